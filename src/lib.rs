@@ -1,0 +1,14 @@
+//! volwb: a GPU volume-raymarching tuning workbench.
+//!
+//! The renderers (WGSL in `shaders/raymarch.wgsl`, the CPU [`reference`]) follow
+//! `SPEC.md`; [`params::RenderParams`] is the one parameter model behind presets,
+//! the CLI and the workbench.
+
+pub mod camera;
+pub mod cli;
+pub mod metrics;
+pub mod params;
+pub mod preset;
+pub mod reference;
+pub mod render;
+pub mod volume;

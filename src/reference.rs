@@ -1,0 +1,151 @@
+//! The CPU reference renderer: SPEC §2-§3 as directly executable code, in f64,
+//! written for clarity rather than speed (rows run in parallel with rayon).
+//! Every GPU mode is checked against it.
+
+use glam::{DVec3, DVec4};
+use image::RgbaImage;
+use rayon::prelude::*;
+
+use crate::camera::{CameraFrame, intersect_box};
+use crate::params::{RenderParams, Stage};
+use crate::volume::Volume;
+use crate::volume::mips::{LevelRef, MipChain};
+
+/// Renders one frame of `volume` with `params` at `width` x `height`.
+pub fn render(volume: &Volume, mips: &MipChain, params: &RenderParams, width: u32, height: u32) -> RgbaImage {
+    let scene = Scene::new(volume, mips, params, width, height);
+    let mut image = RgbaImage::new(width, height);
+    image.par_chunks_mut(width as usize * 4).enumerate().for_each(|(py, row)| {
+        for px in 0..width {
+            let rgb = scene.pixel(px, py as u32);
+            let out = rgb.map(to_unorm8);
+            row[px as usize * 4..px as usize * 4 + 4].copy_from_slice(&[out.x, out.y, out.z, 255.0].map(|v| v as u8));
+        }
+    });
+    image
+}
+
+/// Display value in [0, 1] to the nearest byte.
+fn to_unorm8(v: f64) -> f64 {
+    (v.clamp(0.0, 1.0) * 255.0).round()
+}
+
+/// Everything one pixel needs, fixed for the frame.
+pub struct Scene<'a> {
+    pub params: &'a RenderParams,
+    pub frame: CameraFrame,
+    pub width: u32,
+    pub height: u32,
+    pub box_min: DVec3,
+    pub box_max: DVec3,
+    pub level0: LevelRef<'a>,
+    pub shadow_level: LevelRef<'a>,
+    pub light: DVec3,
+}
+
+impl<'a> Scene<'a> {
+    pub fn new(volume: &'a Volume, mips: &'a MipChain, params: &'a RenderParams, width: u32, height: u32) -> Self {
+        let h = volume.box_half_extent().as_dvec3();
+        Self {
+            params,
+            frame: CameraFrame::new(&params.camera, width, height),
+            width,
+            height,
+            box_min: -h,
+            box_max: h,
+            level0: mips.level(volume, 0),
+            shadow_level: mips.level(volume, params.effective_shadow_mip(mips.level_count())),
+            light: params.light_dir.as_dvec3().normalize(),
+        }
+    }
+
+    /// Texture coordinates of a world point.
+    pub fn uvw(&self, p: DVec3) -> DVec3 {
+        (p - self.box_min) / (self.box_max - self.box_min)
+    }
+
+    /// The display-space RGB of pixel (px, py), unclamped for stages 1-3.
+    pub fn pixel(&self, px: u32, py: u32) -> DVec3 {
+        let p = self.params;
+        let background = p.background.as_dvec3();
+        let (o, d) = self.frame.ray(px, py, self.width, self.height);
+        let Some((tmin, tmax)) = intersect_box(o, d, self.box_min, self.box_max) else {
+            return background;
+        };
+        let dt = tmax - tmin;
+        match p.stage {
+            Stage::Box => DVec3::splat(dt / 3.5),
+            Stage::Texture => sample(self.level0, self.uvw(o + tmax * d)).truncate(),
+            Stage::Average => {
+                let n = p.steps as f64;
+                let mut sum = DVec3::ZERO;
+                for i in 0..p.steps {
+                    let c = sample(self.level0, self.uvw(o + (tmin + dt * (i as f64 + 0.5) / n) * d));
+                    sum += c.w * c.truncate() * dt / n;
+                }
+                sum
+            }
+            Stage::Composite | Stage::Shadows => {
+                let n = p.steps as f64;
+                let c_density = p.density as f64;
+                let mut result = DVec4::ZERO;
+                for i in 0..p.steps {
+                    let pos = o + (tmin + dt * (i as f64 + 0.5) / n) * d;
+                    let c = sample(self.level0, self.uvw(pos));
+                    let mut rgb = c.truncate();
+                    if p.stage == Stage::Shadows {
+                        rgb *= (-self.shadow(pos)).exp();
+                    }
+                    let a = 1.0 - (-c_density * c.w * dt / n).exp();
+                    result += (1.0 - result.w) * (a * rgb).extend(a);
+                }
+                let gamma = p.gamma as f64;
+                let bg_lin = background.powf(gamma);
+                (result.truncate() + (1.0 - result.w) * bg_lin).max(DVec3::ZERO).powf(1.0 / gamma)
+            }
+        }
+    }
+
+    /// `shadow_i` of SPEC §3 stage 5 for a sample at `pos`.
+    pub fn shadow(&self, pos: DVec3) -> f64 {
+        let p = self.params;
+        let Some((_, s)) = intersect_box(pos, self.light, self.box_min, self.box_max) else {
+            return 0.0;
+        };
+        let steps = p.shadow_steps as f64;
+        let mut sum = 0.0;
+        for j in 0..p.shadow_steps {
+            let q = pos + s * (j as f64 + 0.5) / steps * self.light;
+            sum += p.density as f64 * sample(self.shadow_level, self.uvw(q)).w * s / steps;
+        }
+        sum
+    }
+}
+
+/// Trilinear sample of one level at `uvw`, texel centres at `(i + 0.5) / n`,
+/// clamp to edge; RGBA in [0, 1].
+pub fn sample(level: LevelRef<'_>, uvw: DVec3) -> DVec4 {
+    let mut idx = [[0u32; 2]; 3];
+    let mut frac = [0.0f64; 3];
+    for axis in 0..3 {
+        let n = level.dims[axis];
+        let x = uvw[axis] * n as f64 - 0.5;
+        let x0 = x.floor();
+        frac[axis] = x - x0;
+        let clamp = |i: f64| i.clamp(0.0, (n - 1) as f64) as u32;
+        idx[axis] = [clamp(x0), clamp(x0 + 1.0)];
+    }
+    let mut acc = DVec4::ZERO;
+    for dz in 0..2 {
+        let wz = if dz == 0 { 1.0 - frac[2] } else { frac[2] };
+        for dy in 0..2 {
+            let wy = if dy == 0 { 1.0 - frac[1] } else { frac[1] };
+            for dx in 0..2 {
+                let wx = if dx == 0 { 1.0 - frac[0] } else { frac[0] };
+                let v = level.get(idx[0][dx], idx[1][dy], idx[2][dz]);
+                acc += wx * wy * wz * DVec4::new(v[0] as f64, v[1] as f64, v[2] as f64, v[3] as f64);
+            }
+        }
+    }
+    acc / 255.0
+}

@@ -1,0 +1,72 @@
+//! Headless device set-up: prefers a real GPU, falls back to a software
+//! adapter (lavapipe / llvmpipe); respects `WGPU_BACKEND`, `WGPU_ADAPTER_NAME`
+//! and `WGPU_POWER_PREF`.
+
+use super::RenderError;
+
+/// Optional features the renderer uses when the adapter has them.
+pub fn wanted_features(adapter: &wgpu::Adapter) -> wgpu::Features {
+    adapter.features() & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
+}
+
+/// Limits the renderer asks for: the adapter's own 3D texture limit so the
+/// largest volume it can hold can be used.
+pub fn wanted_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
+    let supported = adapter.limits();
+    wgpu::Limits {
+        max_texture_dimension_3d: supported.max_texture_dimension_3d,
+        max_texture_dimension_2d: supported.max_texture_dimension_2d,
+        max_buffer_size: supported.max_buffer_size,
+        ..wgpu::Limits::downlevel_defaults()
+    }
+}
+
+/// A device and queue with what is known about them.
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub adapter_info: wgpu::AdapterInfo,
+}
+
+impl GpuContext {
+    /// Opens a device without a window.
+    pub fn new_headless() -> Result<Self, RenderError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None))
+            .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let adapter_info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("volwb"),
+            required_features: wanted_features(&adapter),
+            required_limits: wanted_limits(&adapter),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::RequestDevice { adapter: adapter_info.name.clone(), message: e.to_string() })?;
+        Ok(Self { device, queue, adapter_info })
+    }
+
+    /// From a device someone else opened (eframe, kittest).
+    pub fn from_parts(device: wgpu::Device, queue: wgpu::Queue, adapter_info: wgpu::AdapterInfo) -> Self {
+        Self { device, queue, adapter_info }
+    }
+
+    pub fn has_timestamps(&self) -> bool {
+        self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+    }
+
+    /// "name (backend)", for logs and the UI.
+    pub fn adapter_label(&self) -> String {
+        format!("{} ({})", self.adapter_info.name, backend_name(self.adapter_info.backend))
+    }
+}
+
+pub fn backend_name(backend: wgpu::Backend) -> &'static str {
+    match backend {
+        wgpu::Backend::Vulkan => "vulkan",
+        wgpu::Backend::Metal => "metal",
+        wgpu::Backend::Dx12 => "dx12",
+        wgpu::Backend::Gl => "gl",
+        wgpu::Backend::BrowserWebGpu => "webgpu",
+        wgpu::Backend::Noop => "noop",
+    }
+}

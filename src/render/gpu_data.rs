@@ -1,0 +1,75 @@
+//! GPU-side structs. Keep in sync with `shaders/raymarch.wgsl`; layouts are
+//! asserted below and by the naga test in `tests/shader.rs`.
+
+use glam::{Vec2, Vec3};
+
+use crate::camera::CameraFrame;
+use crate::params::{RenderParams, Stage};
+use crate::volume::Volume;
+
+/// `Uniforms` in raymarch.wgsl: every vec3 is followed by a 4-byte scalar so
+/// the std140-like uniform layout needs no hidden padding.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct RaymarchUniforms {
+    pub eye: Vec3,
+    pub stage: u32,
+    pub forward: Vec3,
+    pub steps: u32,
+    pub right: Vec3,
+    pub shadow_steps: u32,
+    pub up: Vec3,
+    pub shadow_mip: f32,
+    pub light_dir: Vec3,
+    pub density: f32,
+    pub box_min: Vec3,
+    pub inv_gamma: f32,
+    pub box_max: Vec3,
+    pub tan_half_fov: f32,
+    pub background: Vec3,
+    pub aspect: f32,
+    pub background_linear: Vec3,
+    pub _pad0: f32,
+    pub image_size: Vec2,
+    pub pixel_offset: Vec2,
+}
+
+const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 160);
+const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 144);
+
+/// Stage index as the shader numbers them.
+pub fn stage_index(stage: Stage) -> u32 {
+    stage.number() - 1
+}
+
+impl RaymarchUniforms {
+    /// Uniforms for a `width` x `height` image of `volume` with `params`;
+    /// `level_count` is the number of mip levels of the uploaded texture.
+    pub fn new(params: &RenderParams, volume: &Volume, level_count: u32, width: u32, height: u32) -> Self {
+        let frame = CameraFrame::new(&params.camera, width, height);
+        let h = volume.box_half_extent();
+        let gamma = params.gamma;
+        Self {
+            eye: frame.eye.as_vec3(),
+            stage: stage_index(params.stage),
+            forward: frame.forward.as_vec3(),
+            steps: params.steps,
+            right: frame.right.as_vec3(),
+            shadow_steps: params.shadow_steps,
+            up: frame.up.as_vec3(),
+            shadow_mip: params.effective_shadow_mip(level_count) as f32,
+            light_dir: params.light_dir.normalize(),
+            density: params.density,
+            box_min: -h,
+            inv_gamma: 1.0 / gamma,
+            box_max: h,
+            tan_half_fov: frame.tan_half_fov as f32,
+            background: params.background,
+            aspect: frame.aspect as f32,
+            background_linear: params.background.powf(gamma),
+            _pad0: 0.0,
+            image_size: Vec2::new(width as f32, height as f32),
+            pixel_offset: Vec2::ZERO,
+        }
+    }
+}

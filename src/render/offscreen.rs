@@ -1,0 +1,193 @@
+//! Headless rendering: the raymarch pass into an `Rgba8Unorm` texture of any
+//! size, read back as an image. Used by `volwb render`, `volwb bench` and tests.
+
+use std::time::Instant;
+
+use image::RgbaImage;
+
+use super::gpu_data::RaymarchUniforms;
+use super::raymarch::{RaymarchBindings, RaymarchPipeline};
+use super::timing::PassTimer;
+use super::volume_texture::VolumeTexture;
+use super::{GpuContext, RenderError};
+use crate::params::RenderParams;
+use crate::volume::Volume;
+use crate::volume::mips::MipChain;
+
+pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// Time of one frame: GPU pass time (timestamps) and wall time from encoding
+/// to GPU completion.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameTiming {
+    pub gpu_ms: Option<f64>,
+    pub cpu_ms: f64,
+}
+
+struct Target {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    width: u32,
+    height: u32,
+    padded_row_bytes: u32,
+}
+
+/// The volume currently on the GPU and what the pass needs to draw it.
+struct LoadedVolume {
+    /// Kept for the uniforms (box extents, source name).
+    volume: Volume,
+    texture: VolumeTexture,
+    bindings: RaymarchBindings,
+}
+
+pub struct OffscreenRenderer {
+    pub ctx: GpuContext,
+    pipeline: RaymarchPipeline,
+    loaded: Option<LoadedVolume>,
+    target: Option<Target>,
+    timer: Option<PassTimer>,
+}
+
+impl OffscreenRenderer {
+    pub fn new(ctx: GpuContext) -> Result<Self, RenderError> {
+        let pipeline = RaymarchPipeline::builtin(&ctx.device, TARGET_FORMAT)?;
+        let timer = PassTimer::new(&ctx.device, &ctx.queue);
+        Ok(Self { ctx, pipeline, loaded: None, target: None, timer })
+    }
+
+    /// Opens a headless device and builds the renderer on it.
+    pub fn new_headless() -> Result<Self, RenderError> {
+        Self::new(GpuContext::new_headless()?)
+    }
+
+    pub fn has_timestamps(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    /// Uploads a volume and its mips; on error the previous volume stays.
+    pub fn set_volume(&mut self, volume: &Volume, mips: &MipChain) -> Result<(), RenderError> {
+        let texture = VolumeTexture::upload(&self.ctx.device, &self.ctx.queue, volume, mips)?;
+        let bindings = RaymarchBindings::new(&self.ctx.device, &self.pipeline, &texture);
+        self.loaded = Some(LoadedVolume { volume: volume.clone(), texture, bindings });
+        Ok(())
+    }
+
+    fn ensure_target(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
+        let max = self.ctx.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::BadImageSize { width, height, max });
+        }
+        if self.target.as_ref().is_some_and(|t| t.width == width && t.height == height) {
+            return Ok(());
+        }
+        let device = &self.ctx.device;
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("offscreen target"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: TARGET_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let padded_row_bytes = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("offscreen readback"),
+            size: padded_row_bytes as u64 * height as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.target = Some(Target { texture, view, readback, width, height, padded_row_bytes });
+        Ok(())
+    }
+
+    /// Renders one frame and waits for it; `read_back` also copies the image out.
+    fn frame(&mut self, params: &RenderParams, width: u32, height: u32, read_back: bool) -> Result<(FrameTiming, Option<RgbaImage>), RenderError> {
+        self.ensure_target(width, height)?;
+        let loaded = self.loaded.as_ref().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
+        let target = self.target.as_ref().expect("target exists after ensure_target");
+        let uniforms = RaymarchUniforms::new(params, &loaded.volume, loaded.texture.level_count, width, height);
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+
+        let start = Instant::now();
+        loaded.bindings.write(queue, &uniforms);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raymarch frame") });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("raymarch"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &target.view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: self.timer.as_ref().map(|t| t.timestamp_writes()),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            loaded.bindings.draw(&mut pass, &self.pipeline);
+        }
+        if let Some(timer) = &self.timer {
+            timer.resolve(&mut encoder);
+        }
+        if read_back {
+            encoder.copy_texture_to_buffer(
+                target.texture.as_image_copy(),
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &target.readback,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(target.padded_row_bytes),
+                        rows_per_image: Some(height),
+                    },
+                },
+                target.texture.size(),
+            );
+        }
+        queue.submit([encoder.finish()]);
+        let gpu_ms = match &self.timer {
+            Some(timer) => timer.read_ms(device),
+            None => {
+                device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Gpu(e.to_string()))?;
+                None
+            }
+        };
+        let cpu_ms = start.elapsed().as_secs_f64() * 1e3;
+        let image = if read_back { Some(read_target(device, target)?) } else { None };
+        Ok((FrameTiming { gpu_ms, cpu_ms }, image))
+    }
+
+    /// Renders one frame and returns it as an RGBA8 image (alpha 255).
+    pub fn render(&mut self, params: &RenderParams, width: u32, height: u32) -> Result<RgbaImage, RenderError> {
+        Ok(self.frame(params, width, height, true)?.1.expect("read back"))
+    }
+
+    /// Renders one frame without reading it back, for timing.
+    pub fn render_timed(&mut self, params: &RenderParams, width: u32, height: u32) -> Result<FrameTiming, RenderError> {
+        Ok(self.frame(params, width, height, false)?.0)
+    }
+}
+
+fn read_target(device: &wgpu::Device, target: &Target) -> Result<RgbaImage, RenderError> {
+    let slice = target.readback.slice(..);
+    slice.map_async(wgpu::MapMode::Read, |_| {});
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Gpu(e.to_string()))?;
+    let row_bytes = 4 * target.width as usize;
+    let mut pixels = Vec::with_capacity(row_bytes * target.height as usize);
+    {
+        let data = slice.get_mapped_range().map_err(|e| RenderError::Gpu(e.to_string()))?;
+        for row in data.chunks_exact(target.padded_row_bytes as usize) {
+            pixels.extend_from_slice(&row[..row_bytes]);
+        }
+    }
+    target.readback.unmap();
+    // The shader writes alpha 1; force it so the PNG contract holds on any driver.
+    for px in pixels.chunks_exact_mut(4) {
+        px[3] = 255;
+    }
+    Ok(RgbaImage::from_raw(target.width, target.height, pixels).expect("buffer has width * height pixels"))
+}

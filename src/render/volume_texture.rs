@@ -1,0 +1,69 @@
+//! The volume as a 3D `Rgba8Unorm` texture with the CPU-built mip chain of
+//! SPEC §1, and its sampler (linear within a level, nearest between levels).
+
+use super::RenderError;
+use crate::volume::Volume;
+use crate::volume::mips::MipChain;
+
+pub struct VolumeTexture {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub sampler: wgpu::Sampler,
+    pub dims: [u32; 3],
+    pub level_count: u32,
+}
+
+impl VolumeTexture {
+    /// Uploads `volume` and all levels of `mips`; refuses a volume larger than
+    /// the device's `max_texture_dimension_3d`.
+    pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain) -> Result<Self, RenderError> {
+        let max = device.limits().max_texture_dimension_3d;
+        if volume.dims.iter().any(|&d| d > max) {
+            return Err(RenderError::VolumeTooLarge { volume: volume.source.clone(), dims: volume.dims, max });
+        }
+        let level_count = mips.level_count();
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("volume"),
+            size: wgpu::Extent3d {
+                width: volume.dims[0],
+                height: volume.dims[1],
+                depth_or_array_layers: volume.dims[2],
+            },
+            mip_level_count: level_count,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        for k in 0..level_count {
+            let level = mips.level(volume, k);
+            let [w, h, d] = level.dims;
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: k,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(level.voxels),
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
+                wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
+            );
+        }
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("volume"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            // The course's LINEAR_MIPMAP_NEAREST / LINEAR, with min and mag in
+            // their right places; explicit-level reads ignore both.
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+            ..Default::default()
+        });
+        Ok(Self { texture, view, sampler, dims: volume.dims, level_count })
+    }
+}

@@ -1,0 +1,187 @@
+//! The mip chain of SPEC §1, computed on the CPU so every renderer sees the
+//! same coarse levels: level k has `max(1, n >> k)` texels per axis and texel i
+//! is the rounded mean `(sum + 4) >> 3` of the 2x2x2 block at
+//! `min(2i + d, n_{k-1} - 1)` of level k-1, on straight (not premultiplied) bytes.
+
+use rayon::prelude::*;
+
+use super::{Volume, Voxel, voxel_count};
+
+/// Number of levels of the full chain down to 1x1x1: `floor(log2(max dim)) + 1`.
+pub fn level_count(dims: [u32; 3]) -> u32 {
+    let max = dims.iter().copied().max().unwrap_or(1).max(1);
+    32 - max.leading_zeros()
+}
+
+/// Dims of level `k` of a volume with level-0 dims `dims`.
+pub fn level_dims(dims: [u32; 3], k: u32) -> [u32; 3] {
+    dims.map(|n| (n >> k.min(31)).max(1))
+}
+
+/// One level's texels, borrowed: level 0 is the volume itself.
+#[derive(Clone, Copy)]
+pub struct LevelRef<'a> {
+    pub dims: [u32; 3],
+    pub voxels: &'a [Voxel],
+}
+
+impl LevelRef<'_> {
+    #[inline]
+    pub fn get(&self, x: u32, y: u32, z: u32) -> Voxel {
+        self.voxels[x as usize + self.dims[0] as usize * (y as usize + self.dims[1] as usize * z as usize)]
+    }
+}
+
+/// An owned coarse level (k >= 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MipLevel {
+    pub dims: [u32; 3],
+    pub voxels: Vec<Voxel>,
+}
+
+/// Levels 1.. of a volume's chain (level 0 stays in the [`Volume`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MipChain {
+    coarser: Vec<MipLevel>,
+}
+
+impl MipChain {
+    pub fn build(volume: &Volume) -> Self {
+        let count = volume.mip_level_count();
+        let mut coarser: Vec<MipLevel> = Vec::with_capacity(count.saturating_sub(1) as usize);
+        for _ in 1..count {
+            let finer = match coarser.last() {
+                Some(level) => LevelRef { dims: level.dims, voxels: &level.voxels },
+                None => LevelRef { dims: volume.dims, voxels: &volume.voxels },
+            };
+            let next = downsample(finer);
+            coarser.push(next);
+        }
+        Self { coarser }
+    }
+
+    /// Total number of levels, level 0 included.
+    pub fn level_count(&self) -> u32 {
+        self.coarser.len() as u32 + 1
+    }
+
+    /// Level `k` (clamped to the last level).
+    pub fn level<'a>(&'a self, volume: &'a Volume, k: u32) -> LevelRef<'a> {
+        let k = k.min(self.coarser.len() as u32);
+        if k == 0 {
+            LevelRef { dims: volume.dims, voxels: &volume.voxels }
+        } else {
+            let level = &self.coarser[k as usize - 1];
+            LevelRef { dims: level.dims, voxels: &level.voxels }
+        }
+    }
+}
+
+/// The next coarser level of `finer` (SPEC §1).
+pub fn downsample(finer: LevelRef<'_>) -> MipLevel {
+    let [fx, fy, fz] = finer.dims;
+    let dims = [(fx / 2).max(1), (fy / 2).max(1), (fz / 2).max(1)];
+    let [nx, ny, _] = dims;
+    let mut voxels = vec![[0u8; 4]; voxel_count(dims)];
+    let slice_len = nx as usize * ny as usize;
+    voxels.par_chunks_mut(slice_len).enumerate().for_each(|(z, slice)| {
+        let z = z as u32;
+        let zs = [(2 * z).min(fz - 1), (2 * z + 1).min(fz - 1)];
+        for y in 0..ny {
+            let ys = [(2 * y).min(fy - 1), (2 * y + 1).min(fy - 1)];
+            for x in 0..nx {
+                let xs = [(2 * x).min(fx - 1), (2 * x + 1).min(fx - 1)];
+                let mut sum = [0u32; 4];
+                for &zz in &zs {
+                    for &yy in &ys {
+                        for &xx in &xs {
+                            let v = finer.get(xx, yy, zz);
+                            for c in 0..4 {
+                                sum[c] += v[c] as u32;
+                            }
+                        }
+                    }
+                }
+                slice[(x + nx * y) as usize] = sum.map(|s| ((s + 4) >> 3) as u8);
+            }
+        }
+    });
+    MipLevel { dims, voxels }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SPEC §1 written out directly and recursively, one texel at a time.
+    fn direct_texel(volume: &Volume, k: u32, x: u32, y: u32, z: u32, c: usize) -> u32 {
+        if k == 0 {
+            return volume.get(x, y, z)[c] as u32;
+        }
+        let finer = level_dims(volume.dims, k - 1);
+        let mut sum = 0;
+        for d in 0..8u32 {
+            let xs = (2 * x + (d & 1)).min(finer[0] - 1);
+            let ys = (2 * y + ((d >> 1) & 1)).min(finer[1] - 1);
+            let zs = (2 * z + ((d >> 2) & 1)).min(finer[2] - 1);
+            sum += direct_texel(volume, k - 1, xs, ys, zs, c);
+        }
+        (sum + 4) >> 3
+    }
+
+    fn pattern_volume(dims: [u32; 3]) -> Volume {
+        let voxels = (0..voxel_count(dims) as u32)
+            .map(|i| {
+                let h = i.wrapping_mul(2654435761);
+                [(h >> 24) as u8, (h >> 16) as u8, (h >> 8) as u8, (i % 251) as u8]
+            })
+            .collect();
+        Volume::new(dims, voxels, "pattern")
+    }
+
+    #[test]
+    fn level_counts_and_dims() {
+        assert_eq!(level_count([1, 1, 1]), 1);
+        assert_eq!(level_count([64, 64, 64]), 7);
+        assert_eq!(level_count([64, 64, 32]), 7);
+        assert_eq!(level_count([5, 3, 7]), 3);
+        assert_eq!(level_dims([64, 64, 32], 6), [1, 1, 1]);
+        assert_eq!(level_dims([64, 64, 32], 5), [2, 2, 1]);
+        assert_eq!(level_dims([5, 3, 7], 1), [2, 1, 3]);
+    }
+
+    #[test]
+    fn chain_matches_direct_computation() {
+        for dims in [[8, 8, 8], [5, 3, 7], [16, 4, 9], [1, 6, 2]] {
+            let volume = pattern_volume(dims);
+            let chain = MipChain::build(&volume);
+            assert_eq!(chain.level_count(), level_count(dims));
+            for k in 0..chain.level_count() {
+                let level = chain.level(&volume, k);
+                assert_eq!(level.dims, level_dims(dims, k), "dims of level {k} of {dims:?}");
+                for z in 0..level.dims[2] {
+                    for y in 0..level.dims[1] {
+                        for x in 0..level.dims[0] {
+                            let got = level.get(x, y, z);
+                            for c in 0..4 {
+                                assert_eq!(got[c] as u32, direct_texel(&volume, k, x, y, z, c), "{dims:?} level {k} ({x},{y},{z}) channel {c}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rounds_half_up_on_straight_bytes() {
+        // 2x2x2 block: four 1s and four 0s -> (4 + 4) >> 3 = 1; alpha 0 does not darken rgb.
+        let mut voxels = vec![[0u8, 0, 0, 0]; 8];
+        for v in voxels.iter_mut().take(4) {
+            *v = [1, 255, 3, 0];
+        }
+        let volume = Volume::new([2, 2, 2], voxels, "block");
+        let chain = MipChain::build(&volume);
+        assert_eq!(chain.level(&volume, 1).get(0, 0, 0), [1, 128, 2, 0]);
+    }
+}

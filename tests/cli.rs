@@ -1,0 +1,152 @@
+//! The `volwb` binary as a user runs it: exit codes, one-line errors, no
+//! output file on failure, and the PNG it writes.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use common::{load_png, shared_data};
+use volwb::metrics::psnr_rgb;
+
+fn volwb(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_volwb")).args(args).output().expect("run volwb")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn temp_dir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn presets_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("presets")
+}
+
+/// Bad input: exit 2, one line on stderr containing `needle`, no file at `out`.
+fn assert_bad_input(args: &[&str], out: &Path, needle: &str) {
+    let result = volwb(args);
+    let err = stderr(&result);
+    assert_eq!(result.status.code(), Some(2), "args {args:?}: stderr {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one-line error expected, got {err:?}");
+    assert!(err.contains(needle), "error {err:?} should mention {needle:?}");
+    assert!(!out.exists(), "{} must not be written", out.display());
+}
+
+#[test]
+fn render_gpu_and_cpu_agree_and_write_rgba_png() {
+    let dir = temp_dir();
+    let gpu_png = dir.path().join("gpu.png");
+    let cpu_png = dir.path().join("cpu.png");
+    let volume = shared_data("house64");
+    let common = ["--volume", volume.to_str().unwrap(), "--size", "80x48", "--set", "shadow_mip=2"];
+    let mut gpu_args = vec!["render", "--out", gpu_png.to_str().unwrap()];
+    gpu_args.extend(common);
+    let mut cpu_args = vec!["render", "--cpu", "--out", cpu_png.to_str().unwrap()];
+    cpu_args.extend(common);
+    for args in [&gpu_args, &cpu_args] {
+        let out = volwb(args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    }
+    let (gpu, cpu) = (load_png(&gpu_png), load_png(&cpu_png));
+    assert_eq!(gpu.dimensions(), (80, 48));
+    assert!(gpu.pixels().all(|p| p[3] == 255), "alpha must be 255");
+    let psnr = psnr_rgb(&gpu, &cpu);
+    assert!(psnr >= 40.0, "GPU vs --cpu: {psnr:.1} dB");
+    // No temporary files left beside the output.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+}
+
+#[test]
+fn stage_presets_render_distinct_images() {
+    let dir = temp_dir();
+    let mut images = Vec::new();
+    for name in ["1-box", "2-texture", "3-average", "4-composite", "5-shadows"] {
+        let out = dir.path().join(format!("{name}.png"));
+        let preset = presets_dir().join(format!("{name}.toml"));
+        let result = volwb(&[
+            "render", "--cpu", "--volume", "builtin:house32", "--preset", preset.to_str().unwrap(),
+            "--size", "40x30", "--out", out.to_str().unwrap(),
+        ]);
+        assert!(result.status.success(), "{name}: {}", stderr(&result));
+        images.push(load_png(&out));
+    }
+    for i in 0..images.len() {
+        for j in i + 1..images.len() {
+            assert_ne!(images[i], images[j], "presets {i} and {j} render the same image");
+        }
+    }
+}
+
+#[test]
+fn set_and_stage_override_the_preset() {
+    let dir = temp_dir();
+    let a = dir.path().join("a.png");
+    let b = dir.path().join("b.png");
+    let preset = presets_dir().join("4-composite.toml");
+    let base = ["render", "--cpu", "--volume", "builtin:house32", "--size", "32x32", "--preset", preset.to_str().unwrap()];
+    let mut args_a = base.to_vec();
+    args_a.extend(["--stage", "box", "--out", a.to_str().unwrap()]);
+    let mut args_b = base.to_vec();
+    args_b.extend(["--set", "stage=box", "--set", "camera.yaw_deg=0", "--out", b.to_str().unwrap()]);
+    assert!(volwb(&args_a).status.success());
+    assert!(volwb(&args_b).status.success());
+    let (ia, ib) = (load_png(&a), load_png(&b));
+    assert_eq!(ia, ib);
+    // Stage 1 is grey.
+    assert!(ia.pixels().any(|p| p[0] == p[1] && p[1] == p[2] && p[0] < 200));
+}
+
+#[test]
+fn bad_inputs_exit_2_with_a_one_line_error_and_no_file() {
+    let dir = temp_dir();
+    let out = dir.path().join("out.png");
+    let o = out.to_str().unwrap();
+    let truncated = dir.path().join("truncated.raw");
+    std::fs::write(&truncated, vec![0u8; 1000]).unwrap();
+    let bad_preset = dir.path().join("bad.toml");
+    std::fs::write(&bad_preset, "version = 1\ndensity = -3.0\n").unwrap();
+    let unknown_key = dir.path().join("unknown.toml");
+    std::fs::write(&unknown_key, "version = 1\ndensty = 3.0\n").unwrap();
+
+    assert_bad_input(&["render", "--volume", truncated.to_str().unwrap(), "--cpu", "--out", o], &out, "truncated.raw");
+    assert_bad_input(&["render", "--volume", "/nonexistent/house64", "--cpu", "--out", o], &out, "/nonexistent/house64");
+    assert_bad_input(&["render", "--volume", "builtin:castle", "--cpu", "--out", o], &out, "builtin:castle");
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--preset", bad_preset.to_str().unwrap(), "--cpu", "--out", o], &out, "density");
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--preset", unknown_key.to_str().unwrap(), "--cpu", "--out", o], &out, "densty");
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--set", "steps=0", "--cpu", "--out", o], &out, "steps");
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--set", "gamma=nan", "--cpu", "--out", o], &out, "gamma");
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--stage", "sparkles", "--cpu", "--out", o], &out, "stage");
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--size", "0x10", "--cpu", "--out", o], &out, "--size");
+    assert_bad_input(&["render", "--cpu", "--out", o], &out, "volume");
+}
+
+#[test]
+fn bench_prints_spec_json_lines() {
+    let out = volwb(&[
+        "bench", "--volume", "builtin:house16", "--size", "32x24", "--frames", "2", "--warmup", "1",
+        "--stages", "composite,shadows", "--steps-list", "8,16", "--modes", "naive,faithful", "--json",
+        "--set", "shadow_mip=1",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let records: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(records.len(), 8, "2 stages x 2 step counts x 2 modes");
+    for r in &records {
+        for key in ["adapter", "backend", "volume", "size", "stage", "mode", "steps", "shadow_steps", "shadow_mip", "frames", "gpu_ms", "cpu_ms", "psnr_vs_naive_db"] {
+            assert!(r.get(key).is_some(), "missing {key} in {r}");
+        }
+        assert_eq!(r["size"], serde_json::json!([32, 24]));
+        assert_eq!(r["frames"], 2);
+        assert!(r["cpu_ms"]["median"].as_f64().unwrap() > 0.0);
+        if !r["gpu_ms"].is_null() {
+            assert!(r["gpu_ms"]["p95"].as_f64().unwrap() >= r["gpu_ms"]["median"].as_f64().unwrap());
+        }
+        match r["mode"].as_str().unwrap() {
+            "naive" => assert!(r["psnr_vs_naive_db"].is_null()),
+            _ => assert!(r["psnr_vs_naive_db"].as_f64().unwrap() >= 60.0),
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! The wgpu renderer against the CPU reference: every stage, several volumes,
+//! cameras inside and outside the box, non-cubic boxes. PSNR >= 40 dB each.
+
+mod common;
+
+use common::{random_volume, render_gpu, shared_data};
+use volwb::metrics::psnr_rgb;
+use volwb::params::{RenderParams, Stage};
+use volwb::reference;
+use volwb::volume::mips::MipChain;
+use volwb::volume::{Volume, load};
+
+const MIN_PSNR_DB: f64 = 40.0;
+/// Non-square on purpose.
+const W: u32 = 96;
+const H: u32 = 64;
+
+fn check(name: &str, volume: &Volume, params: &RenderParams) -> f64 {
+    let mips = MipChain::build(volume);
+    let gpu = render_gpu(volume, &mips, params, W, H);
+    let cpu = reference::render(volume, &mips, params, W, H);
+    let psnr = psnr_rgb(&gpu, &cpu);
+    eprintln!("{name} {}: GPU vs reference {psnr:.1} dB", params.stage.name());
+    assert!(psnr >= MIN_PSNR_DB, "{name} {}: {psnr:.1} dB < {MIN_PSNR_DB} dB", params.stage.name());
+    psnr
+}
+
+fn every_stage(name: &str, volume: &Volume, base: RenderParams) {
+    for stage in Stage::ALL {
+        check(name, volume, &RenderParams { stage, ..base.clone() });
+    }
+}
+
+/// Presets for small volumes lower the shadow mip (SPEC §4).
+fn small_volume_params() -> RenderParams {
+    RenderParams { shadow_mip: 2, ..RenderParams::default() }
+}
+
+#[test]
+fn builtin_house_every_stage() {
+    let volume = load::load("builtin:house64").unwrap();
+    every_stage("builtin:house64", &volume, small_volume_params());
+}
+
+#[test]
+fn random_volume_every_stage() {
+    let volume = random_volume([20, 14, 26], 7);
+    let params = RenderParams {
+        camera: volwb::params::Camera { yaw_deg: 30.0, pitch_deg: 20.0, ..Default::default() },
+        shadow_mip: 1,
+        ..RenderParams::default()
+    };
+    every_stage("random", &volume, params);
+}
+
+#[test]
+fn course_house64_every_stage() {
+    let volume = load::load_file(&shared_data("house64")).unwrap();
+    every_stage("house64", &volume, small_volume_params());
+}
+
+#[test]
+fn camera_inside_the_box() {
+    let volume = load::load_file(&shared_data("house64")).unwrap();
+    let camera = volwb::params::Camera { yaw_deg: 150.0, pitch_deg: -15.0, distance: 0.5, ..Default::default() };
+    for stage in [Stage::Box, Stage::Composite, Stage::Shadows] {
+        check("house64 inside", &volume, &RenderParams { stage, camera: camera.clone(), ..small_volume_params() });
+    }
+}
+
+#[test]
+fn non_cubic_box_and_spacing() {
+    let volume = load::load_file(&shared_data("house64_z32_64x64x32_rgba8.raw")).unwrap();
+    assert_eq!(volume.box_half_extent(), glam::Vec3::new(1.0, 1.0, 0.5));
+    let camera = volwb::params::Camera { yaw_deg: -30.0, pitch_deg: 35.0, ..Default::default() };
+    every_stage("house64z32", &volume, RenderParams { camera, shadow_mip: 1, ..RenderParams::default() });
+
+    // Anisotropic spacing stretches the box the same way on both renderers.
+    let mut stretched = random_volume([16, 16, 16], 3);
+    stretched.spacing = glam::Vec3::new(1.0, 2.0, 0.5);
+    assert_eq!(stretched.box_half_extent(), glam::Vec3::new(0.5, 1.0, 0.25));
+    check("random stretched", &stretched, &RenderParams { stage: Stage::Shadows, shadow_mip: 1, ..RenderParams::default() });
+}
+
+#[test]
+fn reference_differs_between_stages() {
+    // Guards against a comparison that passes because everything is background.
+    let volume = load::load_file(&shared_data("house64")).unwrap();
+    let mips = MipChain::build(&volume);
+    let images: Vec<_> = Stage::ALL
+        .iter()
+        .map(|&stage| reference::render(&volume, &mips, &RenderParams { stage, ..small_volume_params() }, W, H))
+        .collect();
+    for i in 0..images.len() {
+        for j in i + 1..images.len() {
+            assert!(psnr_rgb(&images[i], &images[j]) < 35.0, "stages {i} and {j} render alike");
+        }
+    }
+}

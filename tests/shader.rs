@@ -1,0 +1,57 @@
+//! The WGSL without a GPU: it parses and validates with naga, and its uniform
+//! struct has exactly the layout of `RaymarchUniforms`.
+
+use std::mem::{offset_of, size_of};
+
+use volwb::render::gpu_data::RaymarchUniforms;
+use volwb::render::raymarch::{SHADER_PATH, SHADER_SOURCE, validate_wgsl};
+
+#[test]
+fn shader_validates() {
+    validate_wgsl(SHADER_SOURCE, SHADER_PATH).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn broken_shader_is_a_readable_error() {
+    let broken = SHADER_SOURCE.replace("let dt = tmax - tmin;", "let dt = tmax - ;");
+    let err = validate_wgsl(&broken, "raymarch.wgsl").unwrap_err().to_string();
+    assert!(err.starts_with("shader raymarch.wgsl:"), "{err}");
+    assert!(err.contains("expected"), "{err}");
+}
+
+#[test]
+fn uniform_layout_matches_rust() {
+    let module = naga::front::wgsl::parse_str(SHADER_SOURCE).unwrap();
+    let (_, global) = module.global_variables.iter().find(|(_, g)| g.name.as_deref() == Some("u")).expect("uniform `u`");
+    let naga::TypeInner::Struct { members, span } = &module.types[global.ty].inner else {
+        panic!("`u` is not a struct");
+    };
+    assert_eq!(*span as usize, size_of::<RaymarchUniforms>(), "struct size");
+    let rust_offsets = [
+        ("eye", offset_of!(RaymarchUniforms, eye)),
+        ("stage", offset_of!(RaymarchUniforms, stage)),
+        ("forward", offset_of!(RaymarchUniforms, forward)),
+        ("steps", offset_of!(RaymarchUniforms, steps)),
+        ("right", offset_of!(RaymarchUniforms, right)),
+        ("shadow_steps", offset_of!(RaymarchUniforms, shadow_steps)),
+        ("up", offset_of!(RaymarchUniforms, up)),
+        ("shadow_mip", offset_of!(RaymarchUniforms, shadow_mip)),
+        ("light_dir", offset_of!(RaymarchUniforms, light_dir)),
+        ("density", offset_of!(RaymarchUniforms, density)),
+        ("box_min", offset_of!(RaymarchUniforms, box_min)),
+        ("inv_gamma", offset_of!(RaymarchUniforms, inv_gamma)),
+        ("box_max", offset_of!(RaymarchUniforms, box_max)),
+        ("tan_half_fov", offset_of!(RaymarchUniforms, tan_half_fov)),
+        ("background", offset_of!(RaymarchUniforms, background)),
+        ("aspect", offset_of!(RaymarchUniforms, aspect)),
+        ("background_linear", offset_of!(RaymarchUniforms, background_linear)),
+        ("_pad0", offset_of!(RaymarchUniforms, _pad0)),
+        ("image_size", offset_of!(RaymarchUniforms, image_size)),
+        ("pixel_offset", offset_of!(RaymarchUniforms, pixel_offset)),
+    ];
+    assert_eq!(members.len(), rust_offsets.len(), "member count");
+    for (member, (name, offset)) in members.iter().zip(rust_offsets) {
+        assert_eq!(member.name.as_deref(), Some(name), "member order");
+        assert_eq!(member.offset as usize, offset, "offset of {name}");
+    }
+}
