@@ -1,0 +1,1227 @@
+//! Presets: the TOML files of SPEC §4 and the CLI's `--set key=value` (SPEC §5).
+//!
+//! A preset is parsed into a [`toml::Table`] and then walked by hand (not with a
+//! serde derive), so that every error names the file, the key (dotted for the
+//! camera table: `camera.distance`) and the allowed range or values, on one line.
+//! [`apply_set`] goes through the very same validation as [`from_toml_str`], so a
+//! value is accepted on the command line exactly when it is accepted in a file,
+//! and an error leaves the parameters unchanged (nothing is half-applied).
+//!
+//! Rules (SPEC §4 plus the project's decisions, marked *project*):
+//!
+//! | key                | type                     | allowed                                   |
+//! |--------------------|--------------------------|-------------------------------------------|
+//! | `version`          | integer                  | `1`; *project:* a missing version is read as 1 |
+//! | `stage`            | string                   | `box`, `texture`, `average`, `composite`, `shadows` (names only, no numbers) |
+//! | `mode`             | string                   | `naive`, `faithful`, `fast`               |
+//! | `density`          | number                   | `0 <= C <= 1e6` (*project* upper bound: keeps `C * A * s` finite in f32, so the shadow sum cannot turn into inf * 0 = NaN) |
+//! | `steps`            | integer                  | `1..=4096`                                |
+//! | `shadow_steps`     | integer                  | `1..=1024`                                |
+//! | `shadow_mip`       | integer                  | `0..=15` (*project* bound: 16 levels is a 32768^3 volume; clamping to the volume's last level happens where it is used) |
+//! | `light_dir`        | array of 3 numbers       | finite, with a finite non-zero length (it must normalize in f32) |
+//! | `gamma`            | number                   | `0 < gamma <= 100` (*project* upper bound; a subnormal gamma, whose reciprocal overflows, is rejected too) |
+//! | `background`       | array of 3 numbers       | each in `[0, 1]`                          |
+//! | `volume`           | string                   | non-empty (*project*)                     |
+//! | `description`      | string                   | one line: no `\n` or `\r` (*project*)     |
+//! | `camera.yaw_deg`   | number                   | any finite                                |
+//! | `camera.pitch_deg` | number                   | any finite (clamped to [-89, 89] where used, SPEC §2) |
+//! | `camera.distance`  | number                   | `> 0`                                     |
+//! | `camera.fov_y_deg` | number                   | `(0, 180)` exclusive                      |
+//! | `camera.target`    | array of 3 numbers       | finite                                    |
+//!
+//! - Missing keys take [`RenderParams::default()`] values; a key not in the table
+//!   is an error (the project defines no extra keys yet).
+//! - Integers are accepted for float keys, floats are not accepted for integer
+//!   keys (`steps = 64.0` is an error). NaN and infinities (`nan`, `inf`) are
+//!   errors, and so is a number that only overflows when narrowed to f32 (`1e39`).
+//! - [`to_toml_string`] writes every key, in SPEC §4 order (`mode` after
+//!   `background`, `volume` and `description`, which are written only when set),
+//!   the `[camera]` table last. An f32 is written as its shortest decimal that
+//!   reads back to the same f32 (`0.70710677`), always as a TOML float (`16.0`,
+//!   `-0.0`; exponent form such as `1e-7` below 1e-4 and from 1e16 up), so
+//!   `from_toml_str(&to_toml_string(p), None) == Ok(p)` bit for bit.
+//! - [`save`] writes a temporary file in the target's directory and renames it
+//!   over the target, so a failure never leaves a half-written preset.
+//! - `--set` ([`apply_set`]): `key=value`, key dotted (`camera.yaw_deg=30`). The
+//!   value is read as a TOML value; if that fails it is taken as a bare string
+//!   (`stage=shadows`, `volume=builtin:house256`). *Project:* for the string keys
+//!   (`stage`, `mode`, `volume`, `description`) the raw text is used whenever it
+//!   does not parse as a TOML string, so `description=2 lights` or `volume=64`
+//!   are strings. `camera={...}` replaces the whole camera table (missing camera
+//!   keys then take their defaults).
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use toml::{Table, Value};
+
+use crate::params::{Camera, Mode, RenderParams, Stage, limits};
+
+/// The only preset format version.
+pub const VERSION: i64 = 1;
+/// Largest accepted `shadow_mip` (project decision, see the module docs).
+pub const SHADOW_MIP_MAX: u32 = 15;
+/// Largest accepted `density` (project decision, see the module docs).
+pub const DENSITY_MAX: f32 = 1e6;
+/// Largest accepted `gamma` (project decision, see the module docs).
+pub const GAMMA_MAX: f32 = 100.0;
+
+/// Top-level keys, in SPEC §4 order (the order [`to_toml_string`] writes).
+pub const KEYS: [&str; 13] = [
+    "version",
+    "stage",
+    "density",
+    "steps",
+    "shadow_steps",
+    "shadow_mip",
+    "light_dir",
+    "gamma",
+    "background",
+    "volume",
+    "description",
+    "mode",
+    "camera",
+];
+/// Keys of the `[camera]` table, in SPEC §4 order.
+pub const CAMERA_KEYS: [&str; 5] = ["yaw_deg", "pitch_deg", "distance", "fov_y_deg", "target"];
+
+/// Everything that can go wrong with a preset or a `--set`. Every message is one
+/// line naming the file (when there is one), the key and what is allowed.
+#[derive(thiserror::Error, Debug)]
+pub enum PresetError {
+    #[error("{}: cannot {action} preset: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        /// "read" or "write".
+        action: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}invalid TOML{}: {message}", loc(path), position(*line, *column))]
+    Parse {
+        path: Option<PathBuf>,
+        /// 1-based line and column (in characters) of the error, when known.
+        line: Option<usize>,
+        column: Option<usize>,
+        message: String,
+    },
+    #[error("{}unknown key {key} (allowed: {allowed})", loc(path))]
+    UnknownKey { path: Option<PathBuf>, key: String, allowed: String },
+    #[error("{}{key} has the wrong type: expected {expected}, found {found}", loc(path))]
+    WrongType { path: Option<PathBuf>, key: String, expected: String, found: String },
+    #[error("{}{key} = {value} is out of range: allowed {allowed}", loc(path))]
+    OutOfRange { path: Option<PathBuf>, key: String, value: String, allowed: String },
+    #[error(
+        "{}{key} = {value} is not a finite number: NaN and infinities are not allowed (nor values beyond the f32 range)",
+        loc(path)
+    )]
+    NotFinite { path: Option<PathBuf>, key: String, value: String },
+    #[error("{}version = {found} is not supported: allowed 1", loc(path))]
+    BadVersion { path: Option<PathBuf>, found: String },
+    #[error("--set {assignment}: {reason}")]
+    BadAssignment { assignment: String, reason: String },
+}
+
+impl PresetError {
+    /// The file the error is about, if any.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            PresetError::Io { path, .. } => Some(path),
+            PresetError::Parse { path, .. }
+            | PresetError::UnknownKey { path, .. }
+            | PresetError::WrongType { path, .. }
+            | PresetError::OutOfRange { path, .. }
+            | PresetError::NotFinite { path, .. }
+            | PresetError::BadVersion { path, .. } => path.as_deref(),
+            PresetError::BadAssignment { .. } => None,
+        }
+    }
+
+    /// The (dotted) key the error is about, if any.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            PresetError::UnknownKey { key, .. }
+            | PresetError::WrongType { key, .. }
+            | PresetError::OutOfRange { key, .. }
+            | PresetError::NotFinite { key, .. } => Some(key),
+            PresetError::BadVersion { .. } => Some("version"),
+            _ => None,
+        }
+    }
+}
+
+fn loc(path: &Option<PathBuf>) -> String {
+    match path {
+        Some(p) => format!("{}: ", p.display()),
+        None => String::new(),
+    }
+}
+
+fn position(line: Option<usize>, column: Option<usize>) -> String {
+    match (line, column) {
+        (Some(l), Some(c)) => format!(" at line {l}, column {c}"),
+        (Some(l), None) => format!(" at line {l}"),
+        _ => String::new(),
+    }
+}
+
+/// Makes user-supplied text safe for a one-line message.
+fn one_line(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------
+// Reading.
+
+/// Parses preset text. `path` is only used in error messages.
+pub fn from_toml_str(text: &str, path: Option<&Path>) -> Result<RenderParams, PresetError> {
+    let table: Table = text.parse().map_err(|e: toml::de::Error| {
+        let (line, column) = match e.span() {
+            Some(span) => {
+                let (l, c) = line_column(text, span.start);
+                (Some(l), Some(c))
+            }
+            None => (None, None),
+        };
+        let message = e.message().trim().lines().map(str::trim).collect::<Vec<_>>().join("; ");
+        PresetError::Parse { path: path.map(Path::to_path_buf), line, column, message: one_line(&message) }
+    })?;
+    from_table(&table, path)
+}
+
+/// Reads and parses a preset file.
+pub fn load(path: &Path) -> Result<RenderParams, PresetError> {
+    let text = std::fs::read_to_string(path).map_err(|source| PresetError::Io {
+        path: path.to_path_buf(),
+        action: "read",
+        source,
+    })?;
+    from_toml_str(&text, Some(path))
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before[line_start..].chars().count() + 1;
+    (line, column)
+}
+
+/// Validation context: the file and the table prefix ("" or "camera.").
+struct Ctx<'a> {
+    path: Option<&'a Path>,
+    prefix: &'static str,
+}
+
+impl Ctx<'_> {
+    fn path(&self) -> Option<PathBuf> {
+        self.path.map(Path::to_path_buf)
+    }
+
+    fn key(&self, key: &str) -> String {
+        format!("{}{}", self.prefix, one_line(key))
+    }
+
+    fn wrong_type(&self, key: &str, expected: &str, found: &Value) -> PresetError {
+        PresetError::WrongType {
+            path: self.path(),
+            key: self.key(key),
+            expected: expected.to_string(),
+            found: describe(found),
+        }
+    }
+
+    fn out_of_range(&self, key: &str, value: &Value, allowed: impl Into<String>) -> PresetError {
+        PresetError::OutOfRange { path: self.path(), key: self.key(key), value: show(value), allowed: allowed.into() }
+    }
+
+    fn not_finite(&self, key: &str, value: &Value) -> PresetError {
+        PresetError::NotFinite { path: self.path(), key: self.key(key), value: show(value) }
+    }
+
+    fn check_keys(&self, table: &Table, known: &[&str]) -> Result<(), PresetError> {
+        match table.keys().find(|k| !known.contains(&k.as_str())) {
+            Some(k) => Err(PresetError::UnknownKey {
+                path: self.path(),
+                key: self.key(k),
+                allowed: known.iter().map(|k| format!("{}{k}", self.prefix)).collect::<Vec<_>>().join(", "),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// A number (integer or float) as a finite f32.
+    fn number(&self, key: &str, v: &Value, expected: &str) -> Result<f32, PresetError> {
+        match v {
+            Value::Integer(i) => Ok(*i as f32),
+            Value::Float(f) => {
+                let x = *f as f32;
+                if x.is_finite() { Ok(x) } else { Err(self.not_finite(key, v)) }
+            }
+            other => Err(self.wrong_type(key, expected, other)),
+        }
+    }
+
+    fn f32_key(
+        &self,
+        t: &Table,
+        key: &str,
+        default: f32,
+        allowed: &str,
+        ok: impl Fn(f32) -> bool,
+    ) -> Result<f32, PresetError> {
+        let Some(v) = t.get(key) else { return Ok(default) };
+        let x = self.number(key, v, &format!("a number ({allowed})"))?;
+        if ok(x) { Ok(x) } else { Err(self.out_of_range(key, v, allowed)) }
+    }
+
+    fn u32_key(
+        &self,
+        t: &Table,
+        key: &str,
+        default: u32,
+        range: std::ops::RangeInclusive<u32>,
+    ) -> Result<u32, PresetError> {
+        let Some(v) = t.get(key) else { return Ok(default) };
+        let allowed = format!("{}..={}", range.start(), range.end());
+        match v {
+            Value::Integer(i) => match u32::try_from(*i) {
+                Ok(n) if range.contains(&n) => Ok(n),
+                _ => Err(self.out_of_range(key, v, allowed)),
+            },
+            other => Err(self.wrong_type(key, &format!("an integer in {allowed}"), other)),
+        }
+    }
+
+    fn vec3_key(
+        &self,
+        t: &Table,
+        key: &str,
+        default: Vec3,
+        allowed: &str,
+        ok: impl Fn(Vec3) -> bool,
+    ) -> Result<Vec3, PresetError> {
+        let Some(v) = t.get(key) else { return Ok(default) };
+        let expected = format!("an array of 3 numbers ({allowed})");
+        let Value::Array(items) = v else { return Err(self.wrong_type(key, &expected, v)) };
+        if items.len() != 3 {
+            return Err(self.wrong_type(key, &expected, v));
+        }
+        let mut c = [0.0f32; 3];
+        for (slot, item) in c.iter_mut().zip(items) {
+            *slot = match item {
+                Value::Integer(_) | Value::Float(_) => self.number(key, item, &expected).map_err(|e| match e {
+                    PresetError::NotFinite { .. } => self.not_finite(key, v),
+                    e => e,
+                })?,
+                _ => return Err(self.wrong_type(key, &expected, v)),
+            };
+        }
+        let x = Vec3::from_array(c);
+        if ok(x) { Ok(x) } else { Err(self.out_of_range(key, v, allowed)) }
+    }
+
+    fn str_key<'t>(&self, t: &'t Table, key: &str, expected: &str) -> Result<Option<&'t str>, PresetError> {
+        match t.get(key) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s)),
+            Some(other) => Err(self.wrong_type(key, expected, other)),
+        }
+    }
+}
+
+fn names<const N: usize>(all: [&'static str; N]) -> String {
+    all.join(" | ")
+}
+
+fn stage_names() -> String {
+    names(Stage::ALL.map(Stage::name))
+}
+
+fn mode_names() -> String {
+    names(Mode::ALL.map(Mode::name))
+}
+
+/// Validates a whole table (the one code path of files and `--set`).
+fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetError> {
+    let ctx = Ctx { path, prefix: "" };
+    ctx.check_keys(t, &KEYS)?;
+    let d = RenderParams::default();
+
+    if let Some(v) = t.get("version") {
+        match v {
+            Value::Integer(VERSION) => {}
+            Value::Integer(_) => {
+                return Err(PresetError::BadVersion { path: ctx.path(), found: show(v) });
+            }
+            other => return Err(ctx.wrong_type("version", "the integer 1", other)),
+        }
+    }
+
+    let stage = match ctx.str_key(t, "stage", &format!("a string, one of {}", stage_names()))? {
+        None => d.stage,
+        Some(s) => Stage::from_name(s)
+            .ok_or_else(|| ctx.out_of_range("stage", &t["stage"], format!("one of {}", stage_names())))?,
+    };
+    let mode = match ctx.str_key(t, "mode", &format!("a string, one of {}", mode_names()))? {
+        None => d.mode,
+        Some(s) => Mode::from_name(s)
+            .ok_or_else(|| ctx.out_of_range("mode", &t["mode"], format!("one of {}", mode_names())))?,
+    };
+    let density = ctx.f32_key(t, "density", d.density, ">= 0 and <= 1e6", |x| (0.0..=DENSITY_MAX).contains(&x))?;
+    let steps = ctx.u32_key(t, "steps", d.steps, limits::STEPS)?;
+    let shadow_steps = ctx.u32_key(t, "shadow_steps", d.shadow_steps, limits::SHADOW_STEPS)?;
+    let shadow_mip = ctx.u32_key(t, "shadow_mip", d.shadow_mip, 0..=SHADOW_MIP_MAX)?;
+    let light_dir =
+        ctx.vec3_key(t, "light_dir", d.light_dir, "finite, with a non-zero length", |v| v.try_normalize().is_some())?;
+    let gamma =
+        ctx.f32_key(t, "gamma", d.gamma, "> 0 and <= 100", |g| g > 0.0 && g <= GAMMA_MAX && (1.0 / g).is_finite())?;
+    let background = ctx.vec3_key(t, "background", d.background, "each component in [0, 1]", |v| {
+        v.to_array().iter().all(|c| (0.0..=1.0).contains(c))
+    })?;
+    let volume = match ctx.str_key(t, "volume", "a string (a path or builtin:house<N>)")? {
+        None => None,
+        Some("") => {
+            return Err(ctx.out_of_range("volume", &t["volume"], "a non-empty path or builtin:house<N>"));
+        }
+        Some(s) => Some(s.to_string()),
+    };
+    let description = match ctx.str_key(t, "description", "a string (one line)")? {
+        None => None,
+        Some(s) if s.contains(['\n', '\r']) => {
+            return Err(ctx.out_of_range("description", &t["description"], "a single line (no line breaks)"));
+        }
+        Some(s) => Some(s.to_string()),
+    };
+
+    let camera = match t.get("camera") {
+        None => d.camera.clone(),
+        Some(Value::Table(ct)) => camera_from_table(ct, path)?,
+        Some(other) => return Err(ctx.wrong_type("camera", "a table ([camera])", other)),
+    };
+
+    Ok(RenderParams {
+        stage,
+        mode,
+        density,
+        steps,
+        shadow_steps,
+        shadow_mip,
+        light_dir,
+        gamma,
+        background,
+        camera,
+        volume,
+        description,
+    })
+}
+
+fn camera_from_table(t: &Table, path: Option<&Path>) -> Result<Camera, PresetError> {
+    let ctx = Ctx { path, prefix: "camera." };
+    ctx.check_keys(t, &CAMERA_KEYS)?;
+    let d = Camera::default();
+    let any = |_: f32| true;
+    Ok(Camera {
+        yaw_deg: ctx.f32_key(t, "yaw_deg", d.yaw_deg, "any finite number", any)?,
+        pitch_deg: ctx.f32_key(
+            t,
+            "pitch_deg",
+            d.pitch_deg,
+            "any finite number, clamped to [-89, 89] when used",
+            any,
+        )?,
+        distance: ctx.f32_key(t, "distance", d.distance, "> 0", |x| x > 0.0)?,
+        fov_y_deg: ctx.f32_key(t, "fov_y_deg", d.fov_y_deg, "in (0, 180), exclusive", |x| x > 0.0 && x < 180.0)?,
+        target: ctx.vec3_key(t, "target", d.target, "finite", |_| true)?,
+    })
+}
+
+/// "float 64.0", "string \"x\"", ... for wrong-type messages.
+fn describe(v: &Value) -> String {
+    let kind = match v {
+        Value::String(_) => "string",
+        Value::Integer(_) => "integer",
+        Value::Float(_) => "float",
+        Value::Boolean(_) => "boolean",
+        Value::Datetime(_) => "datetime",
+        Value::Array(a) => return format!("an array of {} ({})", a.len(), show(v)),
+        Value::Table(_) => "table",
+    };
+    format!("{kind} {}", show(v))
+}
+
+/// A value as TOML-like text on one line, shortened if long.
+fn show(v: &Value) -> String {
+    let mut s = String::new();
+    show_into(&mut s, v);
+    if s.chars().count() > 80 {
+        s = s.chars().take(77).collect::<String>() + "...";
+    }
+    s
+}
+
+fn show_into(out: &mut String, v: &Value) {
+    match v {
+        Value::String(s) => out.push_str(&quote(s)),
+        Value::Integer(i) => {
+            let _ = write!(out, "{i}");
+        }
+        Value::Float(f) => out.push_str(&fmt_f64(*f)),
+        Value::Boolean(b) => {
+            let _ = write!(out, "{b}");
+        }
+        Value::Datetime(d) => {
+            let _ = write!(out, "{d}");
+        }
+        Value::Array(items) => {
+            out.push('[');
+            for (i, item) in items.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                show_into(out, item);
+            }
+            out.push(']');
+        }
+        Value::Table(t) => {
+            out.push('{');
+            for (i, (k, item)) in t.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                out.push_str(&one_line(k));
+                out.push_str(" = ");
+                show_into(out, item);
+            }
+            out.push('}');
+        }
+    }
+}
+
+fn fmt_f64(f: f64) -> String {
+    if f.is_nan() {
+        "nan".into()
+    } else if f.is_infinite() {
+        if f > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        let a = f.abs();
+        let s = if a != 0.0 && !(1e-4..1e16).contains(&a) { format!("{f:e}") } else { format!("{f}") };
+        if s.contains(['.', 'e', 'E']) { s } else { s + ".0" }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Writing.
+
+/// An f32 as a TOML float: the shortest decimal that reads back to the same f32,
+/// always with a fraction or an exponent (`16.0`, `-0.0`, `1e-7`).
+fn fmt_f32(x: f32) -> String {
+    if x.is_nan() {
+        return "nan".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    let a = x.abs();
+    let s = if a != 0.0 && !(1e-4..1e16).contains(&a) { format!("{x:e}") } else { format!("{x}") };
+    let s = if s.contains(['.', 'e', 'E']) { s } else { s + ".0" };
+    // The reader gets an f64 (the TOML parser rounds the decimal to f64) and
+    // narrows it to f32. That double rounding is wrong for a few shortest f32
+    // decimals (e.g. 7.038531e-26): write those as the exact f64 value instead.
+    if s.parse::<f64>().is_ok_and(|y| (y as f32).to_bits() == x.to_bits()) { s } else { fmt_f64(x as f64) }
+}
+
+fn fmt_vec3(v: Vec3) -> String {
+    format!("[{}, {}, {}]", fmt_f32(v.x), fmt_f32(v.y), fmt_f32(v.z))
+}
+
+/// A TOML basic string.
+fn quote(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if c.is_control() => {
+                let _ = write!(out, "\\u{:04X}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// The preset text of `p`: every key in SPEC §4 order, `[camera]` last; reads
+/// back to exactly `p`.
+pub fn to_toml_string(p: &RenderParams) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "version = {VERSION}");
+    let _ = writeln!(s, "stage = {}", quote(p.stage.name()));
+    let _ = writeln!(s, "density = {}", fmt_f32(p.density));
+    let _ = writeln!(s, "steps = {}", p.steps);
+    let _ = writeln!(s, "shadow_steps = {}", p.shadow_steps);
+    let _ = writeln!(s, "shadow_mip = {}", p.shadow_mip);
+    let _ = writeln!(s, "light_dir = {}", fmt_vec3(p.light_dir));
+    let _ = writeln!(s, "gamma = {}", fmt_f32(p.gamma));
+    let _ = writeln!(s, "background = {}", fmt_vec3(p.background));
+    if let Some(v) = &p.volume {
+        let _ = writeln!(s, "volume = {}", quote(v));
+    }
+    if let Some(d) = &p.description {
+        let _ = writeln!(s, "description = {}", quote(d));
+    }
+    let _ = writeln!(s, "mode = {}", quote(p.mode.name()));
+    let c = &p.camera;
+    let _ = writeln!(s, "\n[camera]");
+    let _ = writeln!(s, "yaw_deg = {}", fmt_f32(c.yaw_deg));
+    let _ = writeln!(s, "pitch_deg = {}", fmt_f32(c.pitch_deg));
+    let _ = writeln!(s, "distance = {}", fmt_f32(c.distance));
+    let _ = writeln!(s, "fov_y_deg = {}", fmt_f32(c.fov_y_deg));
+    let _ = writeln!(s, "target = {}", fmt_vec3(c.target));
+    s
+}
+
+/// Writes `p` to `path` atomically (a temporary file in the same directory,
+/// then a rename), so a failure never leaves a half-written file.
+pub fn save(path: &Path, p: &RenderParams) -> Result<(), PresetError> {
+    let io = |source| PresetError::Io { path: path.to_path_buf(), action: "write", source };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
+    tmp.write_all(to_toml_string(p).as_bytes()).map_err(io)?;
+    tmp.as_file().sync_all().map_err(io)?;
+    // The temporary file is created 0600; a preset is an ordinary file, so keep
+    // the permissions of the file it replaces, or use 0644.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let perms =
+            std::fs::metadata(path).map(|m| m.permissions()).unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644));
+        tmp.as_file().set_permissions(perms).map_err(io)?;
+    }
+    tmp.persist(path).map_err(|e| io(e.error))?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// --set key=value.
+
+/// `p` as the TOML table [`to_toml_string`] writes (f32s widened exactly).
+fn to_table(p: &RenderParams) -> Table {
+    let f = |x: f32| Value::Float(x as f64);
+    let v3 = |v: Vec3| Value::Array(v.to_array().iter().map(|&c| f(c)).collect());
+    let mut t = Table::new();
+    t.insert("version".into(), Value::Integer(VERSION));
+    t.insert("stage".into(), Value::String(p.stage.name().into()));
+    t.insert("density".into(), f(p.density));
+    t.insert("steps".into(), Value::Integer(p.steps.into()));
+    t.insert("shadow_steps".into(), Value::Integer(p.shadow_steps.into()));
+    t.insert("shadow_mip".into(), Value::Integer(p.shadow_mip.into()));
+    t.insert("light_dir".into(), v3(p.light_dir));
+    t.insert("gamma".into(), f(p.gamma));
+    t.insert("background".into(), v3(p.background));
+    if let Some(v) = &p.volume {
+        t.insert("volume".into(), Value::String(v.clone()));
+    }
+    if let Some(d) = &p.description {
+        t.insert("description".into(), Value::String(d.clone()));
+    }
+    t.insert("mode".into(), Value::String(p.mode.name().into()));
+    let c = &p.camera;
+    let mut ct = Table::new();
+    ct.insert("yaw_deg".into(), f(c.yaw_deg));
+    ct.insert("pitch_deg".into(), f(c.pitch_deg));
+    ct.insert("distance".into(), f(c.distance));
+    ct.insert("fov_y_deg".into(), f(c.fov_y_deg));
+    ct.insert("target".into(), v3(c.target));
+    t.insert("camera".into(), Value::Table(ct));
+    t
+}
+
+/// Keys whose value is a string: `--set` uses the raw text for them.
+const STRING_KEYS: [&str; 4] = ["stage", "mode", "volume", "description"];
+
+/// Applies one CLI `--set key=value` (SPEC §5). The key is dotted
+/// (`camera.yaw_deg`); the value is a TOML value or else a bare string. The
+/// result is validated exactly like a preset file; on error `p` is unchanged.
+pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetError> {
+    let bad = |reason: &str| PresetError::BadAssignment { assignment: one_line(assignment), reason: reason.into() };
+    let (key, raw) = assignment.split_once('=').ok_or_else(|| bad("expected key=value (e.g. camera.yaw_deg=30)"))?;
+    let key = key.trim();
+    let raw = raw.trim();
+    if key.is_empty() {
+        return Err(bad("the key is empty (expected key=value)"));
+    }
+    let segments: Vec<&str> = key.split('.').map(str::trim).collect();
+    if segments.iter().any(|s| s.is_empty()) {
+        return Err(bad("the key has an empty part (expected e.g. camera.yaw_deg)"));
+    }
+    let mut value = raw.parse::<Value>().unwrap_or_else(|_| Value::String(raw.to_string()));
+    if segments.len() == 1 && STRING_KEYS.contains(&segments[0]) && !value.is_str() {
+        value = Value::String(raw.to_string());
+    }
+
+    let mut table = to_table(p);
+    let (last, parents) = segments.split_last().expect("at least one segment");
+    let mut cur = &mut table;
+    let mut prefix = String::new();
+    for seg in parents {
+        let allowed = |t: &Table, prefix: &str| t.keys().map(|k| format!("{prefix}{k}")).collect::<Vec<_>>().join(", ");
+        let here = allowed(cur, &prefix);
+        match cur.get_mut(*seg) {
+            Some(Value::Table(t)) => cur = t,
+            Some(_) => {
+                return Err(PresetError::UnknownKey {
+                    path: None,
+                    key: one_line(key),
+                    allowed: format!("none, {prefix}{seg} has no sub-keys"),
+                });
+            }
+            None => return Err(PresetError::UnknownKey { path: None, key: one_line(key), allowed: here }),
+        }
+        prefix.push_str(seg);
+        prefix.push('.');
+    }
+    cur.insert(last.to_string(), value);
+    *p = from_table(&table, None)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(text: &str) -> String {
+        let e = from_toml_str(text, Some(Path::new("presets/test.toml"))).expect_err(text);
+        let msg = e.to_string();
+        assert!(!msg.contains('\n'), "multi-line message: {msg}");
+        assert!(msg.starts_with("presets/test.toml"), "no file in: {msg}");
+        msg
+    }
+
+    fn assert_contains(msg: &str, parts: &[&str]) {
+        for p in parts {
+            assert!(msg.contains(p), "{msg:?} does not contain {p:?}");
+        }
+    }
+
+    fn params(text: &str) -> RenderParams {
+        from_toml_str(text, None).unwrap_or_else(|e| panic!("{text}: {e}"))
+    }
+
+    #[test]
+    fn empty_file_gives_defaults() {
+        assert_eq!(params(""), RenderParams::default());
+        assert_eq!(params("version = 1\n"), RenderParams::default());
+        assert_eq!(params("[camera]\n"), RenderParams::default());
+    }
+
+    #[test]
+    fn spec_example_gives_defaults() {
+        let text = r#"
+version = 1
+stage = "shadows"        # box | texture | average | composite | shadows
+density = 16.0           # C, >= 0
+steps = 64               # N, 1..=4096
+shadow_steps = 16        # S, 1..=1024
+shadow_mip = 4           # M, 0..=levels-1 (clamped to the last level, with a warning)
+light_dir = [0.70710677, 0.70710677, 0.0]   # towards the light, any non-zero length
+gamma = 2.2              # > 0
+background = [0.8, 0.8, 1.0]
+# volume = "house64"
+
+[camera]
+yaw_deg = 0.0
+pitch_deg = 0.0
+distance = 3.0           # > 0
+fov_y_deg = 90.0         # (0, 180)
+target = [0.0, 0.0, 0.0]
+"#;
+        assert_eq!(params(text), RenderParams::default());
+    }
+
+    #[test]
+    fn values_are_read() {
+        let p = params(
+            "stage = \"box\"\nmode = \"naive\"\ndensity = 3.5\nsteps = 4096\nshadow_steps = 1\nshadow_mip = 0\n\
+             light_dir = [0, -1, 0]\ngamma = 1\nbackground = [0, 0.5, 1]\nvolume = \"builtin:house64\"\n\
+             description = \"hi\"\n[camera]\nyaw_deg = -30\npitch_deg = 120\ndistance = 0.5\nfov_y_deg = 179.5\ntarget = [1, 2.5, -3]\n",
+        );
+        assert_eq!(p.stage, Stage::Box);
+        assert_eq!(p.mode, Mode::Naive);
+        assert_eq!(p.density, 3.5);
+        assert_eq!((p.steps, p.shadow_steps, p.shadow_mip), (4096, 1, 0));
+        assert_eq!(p.light_dir, Vec3::new(0.0, -1.0, 0.0));
+        assert_eq!(p.gamma, 1.0);
+        assert_eq!(p.background, Vec3::new(0.0, 0.5, 1.0));
+        assert_eq!(p.volume.as_deref(), Some("builtin:house64"));
+        assert_eq!(p.description.as_deref(), Some("hi"));
+        assert_eq!(p.camera.yaw_deg, -30.0);
+        assert_eq!(p.camera.pitch_deg, 120.0, "pitch is clamped where used, not here");
+        assert_eq!(p.camera.distance, 0.5);
+        assert_eq!(p.camera.fov_y_deg, 179.5);
+        assert_eq!(p.camera.target, Vec3::new(1.0, 2.5, -3.0));
+    }
+
+    #[test]
+    fn all_stage_and_mode_names() {
+        for s in Stage::ALL {
+            assert_eq!(params(&format!("stage = \"{}\"", s.name())).stage, s);
+        }
+        for m in Mode::ALL {
+            assert_eq!(params(&format!("mode = \"{}\"", m.name())).mode, m);
+        }
+        let msg = err("stage = \"shadow\"");
+        assert_contains(&msg, &["stage", "\"shadow\"", "box | texture | average | composite | shadows"]);
+        let msg = err("stage = 5");
+        assert_contains(&msg, &["stage", "wrong type", "box | texture | average | composite | shadows", "integer 5"]);
+        let msg = err("mode = \"quick\"");
+        assert_contains(&msg, &["mode", "naive | faithful | fast"]);
+    }
+
+    #[test]
+    fn ints_for_floats_but_not_floats_for_ints() {
+        assert_eq!(params("density = 16").density, 16.0);
+        assert_eq!(params("gamma = 2").gamma, 2.0);
+        assert_eq!(params("[camera]\ndistance = 4").camera.distance, 4.0);
+        let msg = err("steps = 64.0");
+        assert_contains(&msg, &["steps", "wrong type", "integer in 1..=4096", "float 64.0"]);
+        let msg = err("shadow_steps = 1e1");
+        assert_contains(&msg, &["shadow_steps", "integer in 1..=1024"]);
+        let msg = err("shadow_mip = \"4\"");
+        assert_contains(&msg, &["shadow_mip", "integer in 0..=15", "string \"4\""]);
+        let msg = err("density = \"16\"");
+        assert_contains(&msg, &["density", "wrong type", "a number"]);
+        let msg = err("density = true");
+        assert_contains(&msg, &["density", "boolean true"]);
+    }
+
+    #[test]
+    fn out_of_range_messages() {
+        let cases: &[(&str, &[&str])] = &[
+            ("density = -1", &["density = -1 is out of range: allowed >= 0"]),
+            ("density = -0.5", &["density = -0.5", ">= 0"]),
+            ("density = 2e6", &["density", "<= 1e6"]),
+            ("steps = 0", &["steps = 0 is out of range: allowed 1..=4096"]),
+            ("steps = 4097", &["steps = 4097", "1..=4096"]),
+            ("steps = -3", &["steps = -3", "1..=4096"]),
+            ("steps = 99999999999", &["steps = 99999999999", "1..=4096"]),
+            ("shadow_steps = 0", &["shadow_steps = 0", "1..=1024"]),
+            ("shadow_steps = 1025", &["shadow_steps = 1025", "1..=1024"]),
+            ("shadow_mip = -1", &["shadow_mip = -1", "0..=15"]),
+            ("shadow_mip = 16", &["shadow_mip = 16", "0..=15"]),
+            ("gamma = 0", &["gamma = 0", "> 0"]),
+            ("gamma = -2.2", &["gamma = -2.2", "> 0"]),
+            ("gamma = 1e-40", &["gamma", "> 0"]),
+            ("gamma = 101", &["gamma = 101", "<= 100"]),
+            ("light_dir = [0, 0, 0]", &["light_dir = [0, 0, 0]", "non-zero length"]),
+            ("light_dir = [1e30, 1e30, 0]", &["light_dir", "non-zero length"]),
+            ("background = [1.5, 0, 0]", &["background = [1.5, 0, 0]", "[0, 1]"]),
+            ("background = [0, -0.1, 0]", &["background", "[0, 1]"]),
+            ("volume = \"\"", &["volume", "non-empty"]),
+            ("description = \"two\\nlines\"", &["description", "\"two\\nlines\"", "single line"]),
+            ("[camera]\ndistance = 0", &["camera.distance = 0 is out of range: allowed > 0"]),
+            ("[camera]\ndistance = -3", &["camera.distance = -3", "> 0"]),
+            ("[camera]\nfov_y_deg = 180", &["camera.fov_y_deg = 180", "(0, 180)"]),
+            ("[camera]\nfov_y_deg = 0.0", &["camera.fov_y_deg = 0.0", "(0, 180)"]),
+        ];
+        for (text, parts) in cases {
+            let msg = err(text);
+            assert_contains(&msg, parts);
+            assert!(msg.contains("out of range"), "{msg}");
+        }
+    }
+
+    #[test]
+    fn boundaries_are_accepted() {
+        params("density = 0\nsteps = 1\nshadow_steps = 1024\nshadow_mip = 15\ngamma = 100\nbackground = [0, 1, 1]");
+        params("density = 1e6\nsteps = 4096\nshadow_mip = 0\ngamma = 0.001\nlight_dir = [1e-20, 0, 0]");
+        params("[camera]\nfov_y_deg = 0.001\npitch_deg = -1000\nyaw_deg = 7200\ndistance = 1e-3");
+    }
+
+    #[test]
+    fn wrong_shapes() {
+        let msg = err("light_dir = [1, 0]");
+        assert_contains(&msg, &["light_dir", "array of 3 numbers", "[1, 0]"]);
+        let msg = err("light_dir = [1, 0, 0, 0]");
+        assert_contains(&msg, &["light_dir", "array of 3 numbers"]);
+        let msg = err("light_dir = [1, \"a\", 0]");
+        assert_contains(&msg, &["light_dir", "array of 3 numbers"]);
+        let msg = err("background = 0.5");
+        assert_contains(&msg, &["background", "array of 3 numbers", "[0, 1]", "float 0.5"]);
+        let msg = err("camera = 3");
+        assert_contains(&msg, &["camera", "a table"]);
+        let msg = err("[[camera]]\ndistance = 3");
+        assert_contains(&msg, &["camera", "a table"]);
+        let msg = err("[camera]\ntarget = 0");
+        assert_contains(&msg, &["camera.target", "array of 3 numbers"]);
+        let msg = err("volume = 64");
+        assert_contains(&msg, &["volume", "a string"]);
+        let msg = err("description = [\"a\"]");
+        assert_contains(&msg, &["description", "a string"]);
+    }
+
+    #[test]
+    fn nan_and_inf_are_rejected() {
+        let cases: &[(&str, &str)] = &[
+            ("density = nan", "density = nan"),
+            ("density = inf", "density = inf"),
+            ("density = 1e39", "density = 1e39"),
+            ("gamma = -inf", "gamma = -inf"),
+            ("light_dir = [nan, 1, 0]", "light_dir = [nan, 1, 0]"),
+            ("background = [0, inf, 0]", "background = [0, inf, 0]"),
+            ("[camera]\nyaw_deg = nan", "camera.yaw_deg = nan"),
+            ("[camera]\npitch_deg = +inf", "camera.pitch_deg = inf"),
+            ("[camera]\ndistance = inf", "camera.distance = inf"),
+            ("[camera]\ntarget = [0, 0, -nan]", "camera.target"),
+        ];
+        for (text, part) in cases {
+            let e = from_toml_str(text, Some(Path::new("x.toml"))).expect_err(text);
+            assert!(matches!(e, PresetError::NotFinite { .. }), "{text}: {e:?}");
+            assert_contains(&e.to_string(), &["x.toml: ", part, "not a finite number"]);
+        }
+    }
+
+    #[test]
+    fn unknown_keys() {
+        let msg = err("densty = 3");
+        assert_contains(&msg, &["unknown key densty", "density", "camera"]);
+        let msg = err("[camera]\nroll_deg = 3");
+        assert_contains(&msg, &["unknown key camera.roll_deg", "camera.yaw_deg", "camera.target"]);
+        let msg = err("[light]\ndir = [0, 1, 0]");
+        assert_contains(&msg, &["unknown key light"]);
+        let e = from_toml_str("[camera]\nroll_deg = 3", None).unwrap_err();
+        assert_eq!(e.key(), Some("camera.roll_deg"));
+        assert_eq!(e.path(), None);
+    }
+
+    #[test]
+    fn versions() {
+        assert_eq!(params("version = 1"), RenderParams::default());
+        let msg = err("version = 2");
+        assert_contains(&msg, &["version = 2", "allowed 1"]);
+        let msg = err("version = 0");
+        assert_contains(&msg, &["version = 0", "allowed 1"]);
+        let msg = err("version = 1.0");
+        assert_contains(&msg, &["version", "the integer 1"]);
+        let msg = err("version = \"1\"");
+        assert_contains(&msg, &["version", "the integer 1"]);
+    }
+
+    #[test]
+    fn toml_syntax_errors_are_one_line_with_position() {
+        let msg = err("steps = 64\ndensity = = 3\n");
+        assert_contains(&msg, &["presets/test.toml: invalid TOML at line 2"]);
+        let msg = err("steps = 64\nsteps = 65\n");
+        assert_contains(&msg, &["invalid TOML", "line 2"]);
+        let msg = err("stage = \"unterminated\n");
+        assert_contains(&msg, &["invalid TOML"]);
+    }
+
+    #[test]
+    fn io_error_names_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("missing.toml");
+        let e = load(&path).unwrap_err();
+        assert!(matches!(e, PresetError::Io { .. }));
+        let msg = e.to_string();
+        assert_contains(&msg, &["missing.toml", "cannot read"]);
+        assert!(!msg.contains('\n'));
+    }
+
+    fn weird() -> RenderParams {
+        RenderParams {
+            stage: Stage::Average,
+            mode: Mode::Fast,
+            density: 1e-7,
+            steps: 4096,
+            shadow_steps: 1,
+            shadow_mip: 15,
+            light_dir: Vec3::new(-0.0, 123456.78, 1e-30),
+            gamma: 0.1 + 0.2,
+            background: Vec3::new(1.0 / 3.0, 0.0, 1.0),
+            camera: Camera {
+                yaw_deg: -0.0,
+                pitch_deg: 89.99999,
+                distance: f32::MAX,
+                fov_y_deg: 179.99998,
+                target: Vec3::new(f32::MIN_POSITIVE, -1.0e-45, 16777216.0),
+            },
+            volume: Some("dir with spaces/\"q\" \\ é\t.raw".into()),
+            description: Some("a \"quoted\" one-liner \\ with # and ' and unicode ✓".into()),
+        }
+    }
+
+    fn assert_bits_eq(a: &RenderParams, b: &RenderParams) {
+        assert_eq!(a, b);
+        let bits = |p: &RenderParams| {
+            let c = &p.camera;
+            let mut v = vec![p.density, p.gamma, c.yaw_deg, c.pitch_deg, c.distance, c.fov_y_deg];
+            v.extend(p.light_dir.to_array());
+            v.extend(p.background.to_array());
+            v.extend(c.target.to_array());
+            v.into_iter().map(f32::to_bits).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(a), bits(b));
+    }
+
+    #[test]
+    fn round_trip_defaults_and_weird() {
+        let d = RenderParams::default();
+        let text = to_toml_string(&d);
+        assert_bits_eq(&params(&text), &d);
+        assert!(text.contains("light_dir = [0.70710677, 0.70710677, 0.0]"), "{text}");
+        assert!(text.contains("density = 16.0\n"), "{text}");
+        assert!(text.contains("gamma = 2.2\n"), "{text}");
+        assert!(!text.contains("volume") && !text.contains("description"));
+        assert!(text.trim_end().ends_with("target = [0.0, 0.0, 0.0]"));
+
+        let w = weird();
+        let text = to_toml_string(&w);
+        assert_bits_eq(&params(&text), &w);
+        assert!(text.contains("density = 1e-7\n"), "{text}");
+        assert!(text.contains("yaw_deg = -0.0\n"), "{text}");
+        assert!(text.contains("123456.78"), "{text}");
+    }
+
+    #[test]
+    fn written_keys_are_in_spec_order() {
+        let text = to_toml_string(&weird());
+        let keys: Vec<&str> = text.lines().filter_map(|l| l.split_once(" = ").map(|(k, _)| k)).collect();
+        let mut expected: Vec<&str> = KEYS[..KEYS.len() - 1].to_vec();
+        expected.extend(CAMERA_KEYS);
+        assert_eq!(keys, expected);
+        assert!(text.contains("\n[camera]\n"));
+    }
+
+    #[test]
+    fn f32_round_trip_sampled() {
+        // Spread over all bit patterns; the TOML reader parses as f64, then
+        // narrows. An exhaustive offline run over all 2^32 patterns found only
+        // +-7.038531e-26 where the shortest f32 decimal fails through f64; those
+        // take the exact-f64 fallback of fmt_f32 (checked below).
+        let mut bits: u32 = 0x9E37_79B9;
+        for i in 0..200_000u32 {
+            bits = bits.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let b = if i % 2 == 0 { bits } else { i.wrapping_mul(21_475) };
+            let x = f32::from_bits(b);
+            if !x.is_finite() {
+                continue;
+            }
+            let s = fmt_f32(x);
+            let t: Table = format!("x = {s}").parse().unwrap();
+            let y = t["x"].as_float().unwrap() as f32;
+            assert_eq!(y.to_bits(), x.to_bits(), "{x:?} written as {s}");
+        }
+        for x in [
+            7.038531e-26f32,
+            0.0,
+            -0.0,
+            1.0,
+            16.0,
+            1e16,
+            9.999999e15,
+            1e-4,
+            9.9999e-5,
+            f32::MAX,
+            f32::MIN,
+            f32::EPSILON,
+            1e-45,
+        ] {
+            let s = fmt_f32(x);
+            let t: Table = format!("x = {s}").parse().unwrap();
+            assert!(t["x"].is_float(), "{s}");
+            assert_eq!((t["x"].as_float().unwrap() as f32).to_bits(), x.to_bits(), "{s}");
+        }
+    }
+
+    #[test]
+    fn save_is_atomic_and_round_trips() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.toml");
+        let w = weird();
+        save(&path, &w).unwrap();
+        assert_bits_eq(&load(&path).unwrap(), &w);
+        save(&path, &RenderParams::default()).unwrap();
+        assert_eq!(load(&path).unwrap(), RenderParams::default());
+        // Only the preset is left in the directory: no temporary files.
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("p.toml")]);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt as _;
+            let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+            assert_eq!(mode, 0o644);
+        }
+        // A directory that does not exist: an error naming the file, nothing written.
+        let bad = dir.path().join("no/such/dir/p.toml");
+        let e = save(&bad, &w).unwrap_err();
+        assert_contains(&e.to_string(), &["p.toml", "cannot write"]);
+        assert!(!bad.exists());
+    }
+
+    #[test]
+    fn apply_set_cases() {
+        let mut p = RenderParams::default();
+        apply_set(&mut p, "camera.yaw_deg=30").unwrap();
+        assert_eq!(p.camera.yaw_deg, 30.0);
+        apply_set(&mut p, "stage=box").unwrap();
+        assert_eq!(p.stage, Stage::Box);
+        apply_set(&mut p, "stage=\"texture\"").unwrap();
+        assert_eq!(p.stage, Stage::Texture);
+        apply_set(&mut p, "light_dir=[0, 1, 0]").unwrap();
+        assert_eq!(p.light_dir, Vec3::Y);
+        apply_set(&mut p, " background = [1,1,1] ").unwrap();
+        assert_eq!(p.background, Vec3::ONE);
+        apply_set(&mut p, "steps=128").unwrap();
+        assert_eq!(p.steps, 128);
+        apply_set(&mut p, "density=2.5").unwrap();
+        assert_eq!(p.density, 2.5);
+        apply_set(&mut p, "mode=naive").unwrap();
+        assert_eq!(p.mode, Mode::Naive);
+        apply_set(&mut p, "volume=builtin:house256").unwrap();
+        assert_eq!(p.volume.as_deref(), Some("builtin:house256"));
+        apply_set(&mut p, "volume=64").unwrap();
+        assert_eq!(p.volume.as_deref(), Some("64"));
+        apply_set(&mut p, "description=2 lights, one = sun").unwrap();
+        assert_eq!(p.description.as_deref(), Some("2 lights, one = sun"));
+        apply_set(&mut p, "camera.target=[0, 0.5, 0]").unwrap();
+        assert_eq!(p.camera.target, Vec3::new(0.0, 0.5, 0.0));
+        apply_set(&mut p, "camera={distance = 2}").unwrap();
+        assert_eq!(p.camera, Camera { distance: 2.0, ..Camera::default() });
+        apply_set(&mut p, "version=1").unwrap();
+        // Other values untouched by all of this.
+        assert_eq!(p.shadow_steps, 16);
+        assert_eq!(p.gamma, 2.2);
+    }
+
+    #[test]
+    fn apply_set_errors_leave_params_unchanged() {
+        let mut p = weird();
+        let before = p.clone();
+        let cases: &[(&str, &[&str])] = &[
+            ("steps", &["--set steps", "key=value"]),
+            ("=3", &["empty"]),
+            ("camera..yaw_deg=3", &["empty part"]),
+            ("stage=shadow", &["stage = \"shadow\"", "box | texture"]),
+            ("steps=64.0", &["steps", "integer in 1..=4096"]),
+            ("steps=0", &["steps = 0", "1..=4096"]),
+            ("density=-1", &["density = -1", ">= 0"]),
+            ("density=nan", &["density = nan", "not a finite"]),
+            ("camera.distance=0", &["camera.distance = 0", "> 0"]),
+            ("camera.fov_y_deg=inf", &["camera.fov_y_deg"]),
+            ("camera.roll=1", &["unknown key camera.roll", "camera.yaw_deg"]),
+            ("foo=1", &["unknown key foo", "density"]),
+            ("foo.bar=1", &["unknown key foo.bar"]),
+            ("steps.x=1", &["unknown key steps.x", "no sub-keys"]),
+            ("camera.target.x=1", &["unknown key camera.target.x"]),
+            ("light_dir=[0, 1", &["light_dir", "array of 3 numbers"]),
+            ("light_dir=[0,0,0]", &["light_dir", "non-zero"]),
+            ("version=2", &["version = 2"]),
+            ("camera=3", &["camera", "table"]),
+            ("camera={fov = 3}", &["unknown key camera.fov"]),
+            ("description=", &[]),
+        ];
+        for (a, parts) in cases {
+            match apply_set(&mut p, a) {
+                Ok(()) => {
+                    // Only `description=` (an empty one-liner) is fine.
+                    assert_eq!(*a, "description=");
+                    p = before.clone();
+                }
+                Err(e) => {
+                    let msg = e.to_string();
+                    assert!(!msg.contains('\n'), "{msg}");
+                    assert_contains(&msg, parts);
+                    assert_bits_eq(&p, &before);
+                }
+            }
+        }
+        // `volume=` is an empty volume: an error.
+        assert!(apply_set(&mut p, "volume=").is_err());
+        assert_bits_eq(&p, &before);
+    }
+
+    #[test]
+    fn apply_set_keeps_exact_values() {
+        let mut p = weird();
+        apply_set(&mut p, "steps=7").unwrap();
+        let mut w = weird();
+        w.steps = 7;
+        assert_bits_eq(&p, &w);
+    }
+
+    fn toml_files(dir: &Path) -> Vec<PathBuf> {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        files.sort();
+        files
+    }
+
+    #[test]
+    fn project_presets_parse_and_are_canonical() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
+        let files = toml_files(&dir);
+        assert!(files.len() >= 6, "{files:?}");
+        for f in &files {
+            let p = load(f).unwrap_or_else(|e| panic!("{e}"));
+            // Written as to_toml_string writes them, after a comment header.
+            let text = std::fs::read_to_string(f).unwrap();
+            let body: String = text.lines().skip_while(|l| l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+            assert_eq!(body, to_toml_string(&p), "{} is not in canonical form", f.display());
+        }
+        assert_eq!(load(&dir.join("default.toml")).unwrap(), RenderParams::default());
+        for (i, s) in Stage::ALL.into_iter().enumerate() {
+            let p = load(&dir.join(format!("{}-{}.toml", i + 1, s.name()))).unwrap();
+            assert_eq!(p.stage, s);
+            let desc = p.description.as_deref().unwrap();
+            assert!(desc.starts_with(&format!("Stage {}:", i + 1)), "{desc}");
+            assert_eq!(RenderParams { stage: Stage::Shadows, description: None, ..p }, RenderParams::default());
+        }
+    }
+
+    #[test]
+    fn conformance_presets_parse() {
+        let candidates = [
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("shared/conformance"),
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/conformance"),
+            PathBuf::from("/work/shared/conformance"),
+        ];
+        let Some(dir) = candidates.iter().find(|d| d.is_dir()) else {
+            eprintln!("conformance presets not found, skipped");
+            return;
+        };
+        let files = toml_files(dir);
+        assert!(!files.is_empty());
+        for f in &files {
+            let p = load(f).unwrap_or_else(|e| panic!("{e}"));
+            // And they survive a round trip.
+            assert_bits_eq(&params(&to_toml_string(&p)), &p);
+        }
+    }
+}
