@@ -4,6 +4,7 @@
 //! `SPEC.md`; [`params::RenderParams`] is the one parameter model behind presets,
 //! the CLI and the workbench.
 
+pub mod app;
 pub mod camera;
 pub mod cli;
 pub mod metrics;

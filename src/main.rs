@@ -9,8 +9,15 @@ fn main() {
         Some(Command::Render(args)) => run_render(args),
         Some(Command::Bench(args)) => run_bench(args),
         None => {
-            eprintln!("volwb: the workbench is not built yet; use `volwb render` or `volwb bench` (see --help)");
-            std::process::exit(2);
+            let mut options = volwb::app::AppOptions::default();
+            if let Some(volume) = &cli.volume {
+                options.volume = volume.clone();
+            }
+            if let Err(err) = volwb::app::run(options) {
+                eprintln!("volwb: could not open the workbench window: {err}");
+                std::process::exit(1);
+            }
+            return;
         }
     };
     if let Err(err) = result {

@@ -9,15 +9,15 @@ pub fn wanted_features(adapter: &wgpu::Adapter) -> wgpu::Features {
     adapter.features() & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
 }
 
-/// Limits the renderer asks for: the adapter's own 3D texture limit so the
-/// largest volume it can hold can be used.
-pub fn wanted_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
-    let supported = adapter.limits();
-    wgpu::Limits {
-        max_texture_dimension_3d: supported.max_texture_dimension_3d,
-        max_texture_dimension_2d: supported.max_texture_dimension_2d,
-        max_buffer_size: supported.max_buffer_size,
-        ..wgpu::Limits::downlevel_defaults()
+/// The device the renderer asks for: its optional features, and the adapter's
+/// own limits so the largest volume it can hold can be used. eframe and the
+/// kittest harness open their devices with this too.
+pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
+    wgpu::DeviceDescriptor {
+        label: Some("volwb"),
+        required_features: wanted_features(adapter),
+        required_limits: adapter.limits(),
+        ..Default::default()
     }
 }
 
@@ -35,12 +35,7 @@ impl GpuContext {
         let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None))
             .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
         let adapter_info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("volwb"),
-            required_features: wanted_features(&adapter),
-            required_limits: wanted_limits(&adapter),
-            ..Default::default()
-        }))
+        let (device, queue) = pollster::block_on(adapter.request_device(&device_descriptor(&adapter)))
         .map_err(|e| RenderError::RequestDevice { adapter: adapter_info.name.clone(), message: e.to_string() })?;
         Ok(Self { device, queue, adapter_info })
     }

@@ -5,7 +5,7 @@ use glam::{Vec2, Vec3};
 
 use crate::camera::CameraFrame;
 use crate::params::{RenderParams, Stage};
-use crate::volume::Volume;
+use super::volume_texture::VolumeTexture;
 
 /// `Uniforms` in raymarch.wgsl: every vec3 is followed by a 4-byte scalar so
 /// the std140-like uniform layout needs no hidden padding.
@@ -43,11 +43,10 @@ pub fn stage_index(stage: Stage) -> u32 {
 }
 
 impl RaymarchUniforms {
-    /// Uniforms for a `width` x `height` image of `volume` with `params`;
-    /// `level_count` is the number of mip levels of the uploaded texture.
-    pub fn new(params: &RenderParams, volume: &Volume, level_count: u32, width: u32, height: u32) -> Self {
+    /// Uniforms for a `width` x `height` image of `volume` with `params`.
+    pub fn new(params: &RenderParams, volume: &VolumeTexture, width: u32, height: u32) -> Self {
         let frame = CameraFrame::new(&params.camera, width, height);
-        let h = volume.box_half_extent();
+        let h = volume.half_extent;
         let gamma = params.gamma;
         Self {
             eye: frame.eye.as_vec3(),
@@ -57,7 +56,7 @@ impl RaymarchUniforms {
             right: frame.right.as_vec3(),
             shadow_steps: params.shadow_steps,
             up: frame.up.as_vec3(),
-            shadow_mip: params.effective_shadow_mip(level_count) as f32,
+            shadow_mip: params.effective_shadow_mip(volume.level_count) as f32,
             light_dir: params.light_dir.normalize(),
             density: params.density,
             box_min: -h,

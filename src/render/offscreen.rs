@@ -35,8 +35,6 @@ struct Target {
 
 /// The volume currently on the GPU and what the pass needs to draw it.
 struct LoadedVolume {
-    /// Kept for the uniforms (box extents, source name).
-    volume: Volume,
     texture: VolumeTexture,
     bindings: RaymarchBindings,
 }
@@ -69,7 +67,7 @@ impl OffscreenRenderer {
     pub fn set_volume(&mut self, volume: &Volume, mips: &MipChain) -> Result<(), RenderError> {
         let texture = VolumeTexture::upload(&self.ctx.device, &self.ctx.queue, volume, mips)?;
         let bindings = RaymarchBindings::new(&self.ctx.device, &self.pipeline, &texture);
-        self.loaded = Some(LoadedVolume { volume: volume.clone(), texture, bindings });
+        self.loaded = Some(LoadedVolume { texture, bindings });
         Ok(())
     }
 
@@ -109,7 +107,7 @@ impl OffscreenRenderer {
         self.ensure_target(width, height)?;
         let loaded = self.loaded.as_ref().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
         let target = self.target.as_ref().expect("target exists after ensure_target");
-        let uniforms = RaymarchUniforms::new(params, &loaded.volume, loaded.texture.level_count, width, height);
+        let uniforms = RaymarchUniforms::new(params, &loaded.texture, width, height);
         let (device, queue) = (&self.ctx.device, &self.ctx.queue);
 
         let start = Instant::now();

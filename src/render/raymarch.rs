@@ -31,6 +31,9 @@ impl RaymarchPipeline {
     /// Builds the pipeline from WGSL `source` (validated first) for targets of `target_format`.
     pub fn new(device: &wgpu::Device, source: &str, path: &str, target_format: wgpu::TextureFormat) -> Result<Self, RenderError> {
         validate_wgsl(source, path)?;
+        // Anything naga let through but the backend refuses is caught here
+        // instead of becoming an uncaptured device error.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("raymarch"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -96,6 +99,9 @@ impl RaymarchPipeline {
             multiview_mask: None,
             cache: None,
         });
+        if let Some(error) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Shader { path: path.to_owned(), message: error.to_string() });
+        }
         Ok(Self { pipeline, bind_group_layout, target_format })
     }
 

@@ -11,6 +11,10 @@ pub struct VolumeTexture {
     pub sampler: wgpu::Sampler,
     pub dims: [u32; 3],
     pub level_count: u32,
+    /// Half extents of the world box (SPEC §1).
+    pub half_extent: glam::Vec3,
+    /// Where the volume came from, for messages.
+    pub source: String,
 }
 
 impl VolumeTexture {
@@ -64,6 +68,14 @@ impl VolumeTexture {
             mipmap_filter: wgpu::MipmapFilterMode::Nearest,
             ..Default::default()
         });
-        Ok(Self { texture, view, sampler, dims: volume.dims, level_count })
+        Ok(Self {
+            texture,
+            view,
+            sampler,
+            dims: volume.dims,
+            level_count,
+            half_extent: volume.box_half_extent(),
+            source: volume.source.clone(),
+        })
     }
 }

@@ -1,0 +1,112 @@
+//! Camera and keyboard controls of the view: orbit by dragging, pan with the
+//! right or middle button, zoom with the wheel, double-click to reset; keys
+//! W/S dolly, A/D orbit, Q/E tilt, arrows pan, Space toggles the animated
+//! light, 1-5 pick the stage.
+
+use crate::camera::CameraFrame;
+use crate::params::{Camera, Stage, limits};
+
+use super::WorkbenchApp;
+
+/// Degrees of orbit per dragged point.
+const ORBIT_DEG_PER_POINT: f32 = 0.4;
+/// Keyboard orbit speed, degrees per second.
+const KEY_ORBIT_DEG_PER_S: f32 = 90.0;
+
+fn clamp_camera(camera: &mut Camera) {
+    camera.pitch_deg = camera.pitch_deg.clamp(*limits::PITCH_DEG.start(), *limits::PITCH_DEG.end());
+    camera.distance = camera.distance.clamp(0.05, 100.0);
+    camera.yaw_deg = (camera.yaw_deg + 180.0).rem_euclid(360.0) - 180.0;
+}
+
+/// Moves the orbit target in the view plane by a fraction of the distance.
+fn pan(camera: &mut Camera, right_amount: f32, up_amount: f32) {
+    let frame = CameraFrame::new(camera, 1, 1);
+    let offset = frame.right.as_vec3() * right_amount + frame.up.as_vec3() * up_amount;
+    camera.target += offset * camera.distance;
+}
+
+pub fn camera_from_pointer(camera: &mut Camera, response: &egui::Response, ui: &egui::Ui) {
+    let delta = response.drag_delta();
+    if response.dragged_by(egui::PointerButton::Primary) {
+        camera.yaw_deg -= delta.x * ORBIT_DEG_PER_POINT;
+        camera.pitch_deg += delta.y * ORBIT_DEG_PER_POINT;
+    }
+    if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
+        let height = response.rect.height().max(1.0);
+        pan(camera, -delta.x / height, delta.y / height);
+    }
+    if response.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            camera.distance *= (-scroll * 0.002).exp();
+        }
+    }
+    if response.double_clicked() {
+        *camera = Camera::default();
+    }
+    clamp_camera(camera);
+}
+
+pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) {
+    if ctx.egui_wants_keyboard_input() {
+        return;
+    }
+    let (dt, keys) = ctx.input(|i| (i.stable_dt.min(0.1), i.keys_down.clone()));
+    let camera = &mut app.params.camera;
+    let mut moving = false;
+    let down = |k: egui::Key| keys.contains(&k);
+    let orbit = KEY_ORBIT_DEG_PER_S * dt;
+    if down(egui::Key::W) {
+        camera.distance *= (-dt).exp();
+        moving = true;
+    }
+    if down(egui::Key::S) {
+        camera.distance *= dt.exp();
+        moving = true;
+    }
+    if down(egui::Key::A) {
+        camera.yaw_deg -= orbit;
+        moving = true;
+    }
+    if down(egui::Key::D) {
+        camera.yaw_deg += orbit;
+        moving = true;
+    }
+    if down(egui::Key::Q) {
+        camera.pitch_deg -= orbit;
+        moving = true;
+    }
+    if down(egui::Key::E) {
+        camera.pitch_deg += orbit;
+        moving = true;
+    }
+    let pan_step = 0.5 * dt;
+    for (key, right, up) in [
+        (egui::Key::ArrowLeft, -pan_step, 0.0),
+        (egui::Key::ArrowRight, pan_step, 0.0),
+        (egui::Key::ArrowUp, 0.0, pan_step),
+        (egui::Key::ArrowDown, 0.0, -pan_step),
+    ] {
+        if down(key) {
+            pan(camera, right, up);
+            moving = true;
+        }
+    }
+    clamp_camera(camera);
+    if moving {
+        ctx.request_repaint();
+    }
+    if ctx.input(|i| i.key_pressed(egui::Key::Space)) {
+        app.light_animation = match app.light_animation {
+            Some(_) => None,
+            None => Some(app.now()),
+        };
+    }
+    let stage_keys = [egui::Key::Num1, egui::Key::Num2, egui::Key::Num3, egui::Key::Num4, egui::Key::Num5];
+    for (key, stage) in stage_keys.into_iter().zip(Stage::ALL) {
+        if ctx.input(|i| i.key_pressed(key)) {
+            app.params.stage = stage;
+        }
+    }
+}

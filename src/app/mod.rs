@@ -1,0 +1,344 @@
+//! The workbench: an eframe app whose central view is drawn by the raymarch
+//! paint callback ([`view`]), with every SPEC §3 parameter live in a side
+//! panel ([`panels`]), GPU timing from timestamp queries, volume loading off
+//! the UI thread and shader hot reload.
+
+pub mod hot_reload;
+pub mod input;
+pub mod loader;
+pub mod panels;
+pub mod timing;
+pub mod view;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use egui_wgpu::wgpu;
+
+use crate::params::RenderParams;
+use crate::render::context::{backend_name, device_descriptor};
+use crate::render::raymarch::SHADER_PATH;
+use hot_reload::ShaderWatcher;
+use loader::{Loaded, VolumeLoader};
+use timing::TimingHistory;
+use view::{ViewCallback, ViewResources};
+
+/// The built-in volumes offered in the volume list.
+pub const BUILTIN_VOLUMES: [&str; 3] = ["builtin:house64", "builtin:house128", "builtin:house256"];
+/// The volume opened when none is given.
+pub const DEFAULT_VOLUME: &str = "builtin:house128";
+const MAX_RECENT: usize = 8;
+
+/// How the app starts.
+#[derive(Clone, Debug)]
+pub struct AppOptions {
+    /// The volume to open: a file or `builtin:house<N>`.
+    pub volume: String,
+    /// Starting parameters.
+    pub params: RenderParams,
+    /// Load on the UI thread before the first frame (tests, snapshots).
+    pub load_synchronously: bool,
+    /// Watch `shaders/raymarch.wgsl` for edits.
+    pub hot_reload: bool,
+    /// Hide readouts that differ from run to run (times, adapter name), for snapshots.
+    pub stable_readouts: bool,
+}
+
+impl Default for AppOptions {
+    fn default() -> Self {
+        Self {
+            volume: DEFAULT_VOLUME.to_owned(),
+            params: workbench_default_params(),
+            load_synchronously: false,
+            hot_reload: cfg!(debug_assertions),
+            stable_readouts: false,
+        }
+    }
+}
+
+/// The SPEC defaults, with the shadow mip level the course uses for 128^3.
+pub fn workbench_default_params() -> RenderParams {
+    RenderParams { shadow_mip: 3, ..RenderParams::default() }
+}
+
+/// What is known about the volume on the GPU, for the volume panel.
+#[derive(Clone, Debug)]
+pub struct VolumeInfo {
+    pub source: String,
+    pub dims: [u32; 3],
+    pub bytes: usize,
+    pub level_dims: Vec<[u32; 3]>,
+    pub load_seconds: f64,
+}
+
+/// Light animation of the course: `normalize(cos t, 1, sin t)`.
+pub fn animated_light(t: f64) -> glam::Vec3 {
+    glam::Vec3::new(t.cos() as f32, 1.0, t.sin() as f32).normalize()
+}
+
+pub struct WorkbenchApp {
+    pub params: RenderParams,
+    pub volume: Option<VolumeInfo>,
+    pub load_error: Option<String>,
+    pub loader: VolumeLoader,
+    pub recent: Vec<String>,
+    /// Share of the viewport's pixels rendered, 0.25..=1.
+    pub render_scale: f32,
+    /// Start of the light animation (app clock seconds) while it runs.
+    pub light_animation: Option<f64>,
+    pub gpu_history: TimingHistory,
+    pub cpu_history: TimingHistory,
+    pub shader: ShaderWatcher,
+    pub shader_error: Option<String>,
+    pub shader_reloads: u32,
+    pub adapter_label: String,
+    pub has_timestamps: bool,
+    /// Set when GPU set-up failed: the app explains instead of drawing.
+    pub gpu_error: Option<String>,
+    pub device_lost: Arc<std::sync::Mutex<Option<String>>>,
+    pub stable_readouts: bool,
+    /// Raymarch passes recorded so far (shared with the view resources).
+    pub frames_rendered_probe: Arc<std::sync::atomic::AtomicU64>,
+    render_state: Option<egui_wgpu::RenderState>,
+    /// Where the view was drawn last frame (points) and its image size (pixels).
+    pub view_rect: Option<egui::Rect>,
+    pub view_size: [u32; 2],
+    frame_counter: u64,
+    clock: Instant,
+}
+
+impl WorkbenchApp {
+    pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> Self {
+        let mut app = Self {
+            params: options.params.clone(),
+            volume: None,
+            load_error: None,
+            loader: VolumeLoader::default(),
+            recent: Vec::new(),
+            render_scale: 1.0,
+            light_animation: None,
+            gpu_history: TimingHistory::default(),
+            cpu_history: TimingHistory::default(),
+            shader: ShaderWatcher::new(SHADER_PATH, options.hot_reload),
+            shader_error: None,
+            shader_reloads: 0,
+            adapter_label: "no wgpu device".to_owned(),
+            has_timestamps: false,
+            gpu_error: None,
+            device_lost: Arc::default(),
+            stable_readouts: options.stable_readouts,
+            frames_rendered_probe: Arc::default(),
+            render_state: cc.wgpu_render_state.clone(),
+            view_rect: None,
+            view_size: [0, 0],
+            frame_counter: 0,
+            clock: Instant::now(),
+        };
+        match &cc.wgpu_render_state {
+            Some(rs) => {
+                let info = rs.adapter.get_info();
+                app.adapter_label = format!("{} ({})", info.name, backend_name(info.backend));
+                let lost = app.device_lost.clone();
+                rs.device.set_device_lost_callback(move |reason, message| {
+                    *lost.lock().unwrap() = Some(format!("{reason:?}: {message}"));
+                });
+                match ViewResources::new(&rs.device, rs.target_format) {
+                    Ok(resources) => {
+                        app.has_timestamps = resources.has_timestamps();
+                        app.frames_rendered_probe = resources.frames_rendered_counter();
+                        rs.renderer.write().callback_resources.insert(resources);
+                    }
+                    Err(e) => app.gpu_error = Some(e.to_string()),
+                }
+                if options.load_synchronously {
+                    let loaded = loader::load_now(&options.volume);
+                    app.finish_load(loaded);
+                } else {
+                    app.loader.start(options.volume.clone());
+                }
+            }
+            None => app.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
+        }
+        app
+    }
+
+    /// Seconds since the app started.
+    pub fn now(&self) -> f64 {
+        self.clock.elapsed().as_secs_f64()
+    }
+
+    /// Starts loading a volume in the background; the current one stays until it arrives.
+    pub fn open_volume(&mut self, spec: impl Into<String>) {
+        self.load_error = None;
+        self.loader.start(spec.into());
+    }
+
+    fn remember_recent(&mut self, spec: &str) {
+        self.recent.retain(|r| r != spec);
+        self.recent.insert(0, spec.to_owned());
+        self.recent.truncate(MAX_RECENT);
+    }
+
+    /// Uploads a finished load; a failure keeps the previous volume.
+    pub fn finish_load(&mut self, loaded: Loaded) {
+        let Some(rs) = self.render_state.clone() else { return };
+        let (volume, mips) = match loaded.result {
+            Ok(v) => v,
+            Err(message) => {
+                self.load_error = Some(message);
+                return;
+            }
+        };
+        let mut renderer = rs.renderer.write();
+        let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
+        match resources.set_volume(&rs.device, &rs.queue, &volume, &mips) {
+            Ok(()) => {
+                self.volume = Some(VolumeInfo {
+                    source: volume.source.clone(),
+                    dims: volume.dims,
+                    bytes: volume.size_bytes(),
+                    level_dims: (0..mips.level_count()).map(|k| mips.level(&volume, k).dims).collect(),
+                    load_seconds: loaded.seconds,
+                });
+                self.load_error = None;
+                self.remember_recent(&loaded.spec);
+            }
+            Err(e) => self.load_error = Some(e.to_string()),
+        }
+    }
+
+    /// Number of mip levels of the current volume (1 before one is loaded).
+    pub fn level_count(&self) -> u32 {
+        self.volume.as_ref().map_or(1, |v| v.level_dims.len() as u32)
+    }
+
+    /// Rebuilds the raymarch pipeline from `source`; on error the last good
+    /// pipeline keeps drawing and the error is shown.
+    pub fn reload_shader_source(&mut self, source: &str) -> Result<(), String> {
+        let Some(rs) = self.render_state.clone() else { return Err("no wgpu device".to_owned()) };
+        let path = self.shader.path.display().to_string();
+        let result = {
+            let mut renderer = rs.renderer.write();
+            match renderer.callback_resources.get_mut::<ViewResources>() {
+                Some(resources) => resources.reload_shader(&rs.device, source, &path).map_err(|e| e.to_string()),
+                None => Err("the view resources are missing".to_owned()),
+            }
+        };
+        match &result {
+            Ok(()) => {
+                self.shader_error = None;
+                self.shader_reloads += 1;
+            }
+            Err(e) => self.shader_error = Some(e.clone()),
+        }
+        result
+    }
+
+    fn poll_background_work(&mut self, ctx: &egui::Context) {
+        if let Some(loaded) = self.loader.poll() {
+            self.finish_load(loaded);
+        }
+        if self.loader.in_progress().is_some() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(50));
+        }
+        match self.shader.poll() {
+            Some(Ok(source)) => {
+                let _ = self.reload_shader_source(&source);
+            }
+            Some(Err(e)) => self.shader_error = Some(e),
+            None => {}
+        }
+        if self.shader.enabled {
+            ctx.request_repaint_after(std::time::Duration::from_millis(500));
+        }
+        let Some(rs) = &self.render_state else { return };
+        let now = self.now();
+        let mut renderer = rs.renderer.write();
+        if let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() {
+            for t in resources.take_gpu_times() {
+                if t.view == 0 {
+                    self.gpu_history.push(now, t.ms);
+                }
+            }
+        }
+    }
+
+    /// Files dropped on the window: the first one is opened.
+    fn handle_dropped_files(&mut self, ctx: &egui::Context) {
+        let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+        if let Some(path) = dropped.iter().find_map(|f| (!f.path().as_os_str().is_empty()).then(|| f.path().to_path_buf())) {
+            self.open_volume(path.display().to_string());
+        }
+    }
+
+    /// The central view: interaction, then the paint callback.
+    fn viewport(&mut self, ui: &mut egui::Ui) {
+        let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        input::camera_from_pointer(&mut self.params.camera, &response, ui);
+        if let Some(message) = &self.gpu_error {
+            ui.painter().text(rect.center(), egui::Align2::CENTER_CENTER, message, egui::FontId::proportional(14.0), ui.visuals().error_fg_color);
+            return;
+        }
+        if self.volume.is_none() {
+            let text = match self.loader.in_progress() {
+                Some((spec, secs)) => format!("Loading {spec} ... {secs:.1} s"),
+                None => self.load_error.clone().unwrap_or_else(|| "No volume".to_owned()),
+            };
+            ui.painter().text(rect.center(), egui::Align2::CENTER_CENTER, text, egui::FontId::proportional(16.0), ui.visuals().text_color());
+            return;
+        }
+        let ppp = ui.ctx().pixels_per_point();
+        let size = [
+            ((rect.width() * ppp * self.render_scale).round() as u32).max(1),
+            ((rect.height() * ppp * self.render_scale).round() as u32).max(1),
+        ];
+        self.view_rect = Some(rect);
+        self.view_size = size;
+        let callback = ViewCallback { view: 0, params: self.params.clone(), size, frame: self.frame_counter };
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+    }
+}
+
+impl eframe::App for WorkbenchApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        self.frame_counter += 1;
+        if let Some(cpu) = frame.info().cpu_usage {
+            self.cpu_history.push(self.now(), cpu as f64 * 1e3);
+        }
+        if let Some(reason) = self.device_lost.lock().unwrap().clone() {
+            self.gpu_error = Some(format!("The GPU device was lost ({reason}); restart volwb to recreate it."));
+        }
+        self.poll_background_work(&ctx);
+        self.handle_dropped_files(&ctx);
+        input::keyboard(self, &ctx);
+        if let Some(start) = self.light_animation {
+            self.params.light_dir = animated_light(self.now() - start);
+            ctx.request_repaint();
+        }
+
+        egui::Panel::left("controls").resizable(true).default_size(310.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
+        });
+        egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
+        egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
+    }
+}
+
+/// eframe's wgpu set-up with the renderer's device features (timestamps) and limits.
+pub fn wgpu_configuration() -> egui_wgpu::WgpuConfiguration {
+    let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
+    setup.device_descriptor = Arc::new(|adapter: &wgpu::Adapter| device_descriptor(adapter));
+    egui_wgpu::WgpuConfiguration { wgpu_setup: egui_wgpu::WgpuSetup::CreateNew(setup), ..Default::default() }
+}
+
+/// Opens the workbench window.
+pub fn run(options: AppOptions) -> eframe::Result {
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default().with_title("volwb").with_inner_size([1280.0, 800.0]).with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        wgpu_options: wgpu_configuration(),
+        ..Default::default()
+    };
+    eframe::run_native("volwb", native, Box::new(move |cc| Ok(Box::new(WorkbenchApp::new(cc, options)))))
+}

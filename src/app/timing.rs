@@ -1,0 +1,72 @@
+//! Rolling history of per-frame times for the timing readout and plot.
+
+use std::collections::VecDeque;
+
+/// Samples over the last few seconds, keyed by the app clock (seconds).
+#[derive(Default)]
+pub struct TimingHistory {
+    samples: VecDeque<(f64, f64)>,
+}
+
+/// Seconds of history kept for the plot.
+pub const HISTORY_SECONDS: f64 = 10.0;
+
+/// Mean, min and max of the samples in a window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WindowStats {
+    pub mean: f64,
+    pub min: f64,
+    pub max: f64,
+    pub count: usize,
+}
+
+impl TimingHistory {
+    pub fn push(&mut self, now: f64, ms: f64) {
+        self.samples.push_back((now, ms));
+        while self.samples.front().is_some_and(|&(t, _)| t < now - HISTORY_SECONDS) {
+            self.samples.pop_front();
+        }
+    }
+
+    /// Stats over the last `seconds` before `now`; when nothing fell in that
+    /// window (an idle app renders nothing), the most recent sample alone.
+    pub fn window(&self, now: f64, seconds: f64) -> Option<WindowStats> {
+        let recent: Vec<f64> = self.samples.iter().filter(|&&(t, _)| t >= now - seconds).map(|&(_, ms)| ms).collect();
+        let values = if recent.is_empty() { self.samples.back().map(|&(_, ms)| vec![ms])? } else { recent };
+        let count = values.len();
+        Some(WindowStats {
+            mean: values.iter().sum::<f64>() / count as f64,
+            min: values.iter().copied().fold(f64::INFINITY, f64::min),
+            max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            count,
+        })
+    }
+
+    /// Points (seconds relative to now, ms) for the plot.
+    pub fn points(&self, now: f64) -> Vec<[f64; 2]> {
+        self.samples.iter().map(|&(t, ms)| [t - now, ms]).collect()
+    }
+
+    pub fn last(&self) -> Option<f64> {
+        self.samples.back().map(|&(_, ms)| ms)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_and_expiry() {
+        let mut h = TimingHistory::default();
+        h.push(0.0, 10.0);
+        h.push(5.0, 2.0);
+        h.push(5.5, 4.0);
+        let w = h.window(5.6, 1.0).unwrap();
+        assert_eq!((w.mean, w.min, w.max, w.count), (3.0, 2.0, 4.0, 2));
+        // Idle: the last sample stands.
+        assert_eq!(h.window(60.0, 1.0).unwrap().mean, 4.0);
+        h.push(20.0, 1.0);
+        assert_eq!(h.points(20.0), vec![[0.0, 1.0]]);
+    }
+}

@@ -1,0 +1,362 @@
+//! The raymarch inside egui: [`ViewCallback`] (an `egui_wgpu::CallbackTrait`)
+//! renders each view into its own offscreen texture in `prepare()` (its own
+//! timed render pass, the same pass the CLI uses) and `paint()` only blits that
+//! texture into the view's rect. GPU state lives once in [`ViewResources`],
+//! stored in egui-wgpu's `callback_resources`.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use egui_wgpu::wgpu;
+use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
+
+use crate::params::RenderParams;
+use crate::render::RenderError;
+use crate::render::gpu_data::RaymarchUniforms;
+use crate::render::offscreen::TARGET_FORMAT;
+use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
+use crate::render::volume_texture::VolumeTexture;
+use crate::volume::Volume;
+use crate::volume::mips::MipChain;
+
+const BLIT_SHADER: &str = include_str!("../../shaders/blit.wgsl");
+/// Profiler frames in flight before the oldest is waited for.
+const MAX_PENDING_PROFILER_FRAMES: usize = 4;
+
+/// Draws an offscreen image into the egui target.
+struct BlitPipeline {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+}
+
+impl BlitPipeline {
+    fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("blit"),
+            source: wgpu::ShaderSource::Wgsl(BLIT_SHADER.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("blit"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("blit"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
+        let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("blit"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: options.clone(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: options,
+                targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("blit"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        Self { pipeline, layout, sampler }
+    }
+}
+
+/// What a view's image was rendered from; a frame with the same key is reused.
+#[derive(Clone, PartialEq)]
+struct RenderKey {
+    params: RenderParams,
+    size: [u32; 2],
+    volume_generation: u64,
+    pipeline_generation: u64,
+}
+
+/// One view's offscreen image and bindings.
+struct ViewTarget {
+    bindings: RaymarchBindings,
+    /// Keeps the image texture alive.
+    view: wgpu::TextureView,
+    blit_bind_group: wgpu::BindGroup,
+    size: [u32; 2],
+    rendered: Option<RenderKey>,
+}
+
+/// A GPU time measured for one view's raymarch pass.
+#[derive(Clone, Copy, Debug)]
+pub struct GpuTime {
+    pub view: usize,
+    pub ms: f64,
+}
+
+/// All GPU state of the workbench views, created once.
+pub struct ViewResources {
+    raymarch: RaymarchPipeline,
+    pipeline_generation: u64,
+    blit: BlitPipeline,
+    volume: Option<VolumeTexture>,
+    volume_generation: u64,
+    views: Vec<Option<ViewTarget>>,
+    profiler: Option<GpuProfiler>,
+    /// The app frame whose prepare calls are being recorded.
+    current_frame: u64,
+    /// Queries recorded in `current_frame` (its profiler frame must be ended).
+    frame_has_queries: bool,
+    pending_profiler_frames: usize,
+    gpu_times: VecDeque<GpuTime>,
+    frames_rendered: Arc<AtomicU64>,
+}
+
+impl ViewResources {
+    pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Result<Self, RenderError> {
+        let raymarch = RaymarchPipeline::builtin(device, TARGET_FORMAT)?;
+        let profiler = if device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            let settings = GpuProfilerSettings {
+                enable_timer_queries: true,
+                enable_debug_groups: false,
+                max_num_pending_frames: MAX_PENDING_PROFILER_FRAMES,
+            };
+            GpuProfiler::new(device, settings).ok()
+        } else {
+            None
+        };
+        Ok(Self {
+            raymarch,
+            pipeline_generation: 0,
+            blit: BlitPipeline::new(device, target_format),
+            volume: None,
+            volume_generation: 0,
+            views: Vec::new(),
+            profiler,
+            current_frame: u64::MAX,
+            frame_has_queries: false,
+            pending_profiler_frames: 0,
+            gpu_times: VecDeque::new(),
+            frames_rendered: Arc::default(),
+        })
+    }
+
+    pub fn has_timestamps(&self) -> bool {
+        self.profiler.is_some()
+    }
+
+    pub fn volume(&self) -> Option<&VolumeTexture> {
+        self.volume.as_ref()
+    }
+
+    /// Counts raymarch passes recorded (idle frames add none); shared so the
+    /// app and tests can read it without the renderer lock.
+    pub fn frames_rendered_counter(&self) -> Arc<AtomicU64> {
+        self.frames_rendered.clone()
+    }
+
+    /// Uploads a new volume; on error the previous one stays.
+    pub fn set_volume(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain) -> Result<(), RenderError> {
+        let texture = VolumeTexture::upload(device, queue, volume, mips)?;
+        self.volume = Some(texture);
+        self.volume_generation += 1;
+        self.views.clear();
+        Ok(())
+    }
+
+    /// Rebuilds the raymarch pipeline from new WGSL; on error the last good one stays.
+    pub fn reload_shader(&mut self, device: &wgpu::Device, source: &str, path: &str) -> Result<(), RenderError> {
+        let pipeline = RaymarchPipeline::new(device, source, path, TARGET_FORMAT)?;
+        self.raymarch = pipeline;
+        self.pipeline_generation += 1;
+        self.views.clear();
+        Ok(())
+    }
+
+    /// GPU times measured since the last call.
+    pub fn take_gpu_times(&mut self) -> Vec<GpuTime> {
+        self.gpu_times.drain(..).collect()
+    }
+
+    fn collect_profiler_results(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, wait: bool) {
+        let Some(profiler) = &mut self.profiler else { return };
+        let poll = if wait { wgpu::PollType::wait_indefinitely() } else { wgpu::PollType::Poll };
+        let _ = device.poll(poll);
+        while let Some(results) = profiler.process_finished_frame(queue.get_timestamp_period()) {
+            self.pending_profiler_frames = self.pending_profiler_frames.saturating_sub(1);
+            collect_times(&results, &mut self.gpu_times);
+        }
+    }
+
+    /// Called from the first `prepare` of each app frame: the previous frame's
+    /// command buffers have been submitted by now, so its profiler frame ends.
+    fn begin_frame(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, frame: u64) {
+        if frame == self.current_frame {
+            return;
+        }
+        self.current_frame = frame;
+        if self.frame_has_queries {
+            if let Some(profiler) = &mut self.profiler {
+                if profiler.end_frame().is_ok() {
+                    self.pending_profiler_frames += 1;
+                }
+            }
+            self.frame_has_queries = false;
+        }
+        let must_wait = self.pending_profiler_frames + 1 >= MAX_PENDING_PROFILER_FRAMES;
+        self.collect_profiler_results(device, queue, must_wait);
+    }
+
+    fn ensure_view(&mut self, device: &wgpu::Device, index: usize, size: [u32; 2]) -> Option<&mut ViewTarget> {
+        let volume = self.volume.as_ref()?;
+        if self.views.len() <= index {
+            self.views.resize_with(index + 1, || None);
+        }
+        let slot = &mut self.views[index];
+        if slot.as_ref().is_none_or(|t| t.size != size) {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("view image"),
+                size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: TARGET_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            let blit_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("blit"),
+                layout: &self.blit.layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.blit.sampler) },
+                ],
+            });
+            let bindings = RaymarchBindings::new(device, &self.raymarch, volume);
+            *slot = Some(ViewTarget { bindings, view, blit_bind_group, size, rendered: None });
+        }
+        slot.as_mut()
+    }
+
+    /// Records the raymarch of one view unless its image is already current.
+    fn render_view(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, callback: &ViewCallback) -> Option<wgpu::CommandBuffer> {
+        let key = RenderKey {
+            params: callback.params.clone(),
+            size: callback.size,
+            volume_generation: self.volume_generation,
+            pipeline_generation: self.pipeline_generation,
+        };
+        self.ensure_view(device, callback.view, callback.size)?;
+        let volume = self.volume.as_ref()?;
+        let target = self.views[callback.view].as_mut()?;
+        if target.rendered.as_ref() == Some(&key) {
+            return None;
+        }
+        let uniforms = RaymarchUniforms::new(&callback.params, volume, callback.size[0], callback.size[1]);
+        target.bindings.write(queue, &uniforms);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view raymarch") });
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{}", callback.view), &mut encoder));
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("view raymarch"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &target.view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            target.bindings.draw(&mut pass, &self.raymarch);
+        }
+        if let (Some(profiler), Some(query)) = (&mut self.profiler, query) {
+            profiler.end_query(&mut encoder, query);
+            profiler.resolve_queries(&mut encoder);
+            self.frame_has_queries = true;
+        }
+        target.rendered = Some(key);
+        self.frames_rendered.fetch_add(1, Ordering::Relaxed);
+        Some(encoder.finish())
+    }
+}
+
+fn collect_times(results: &[GpuTimerQueryResult], out: &mut VecDeque<GpuTime>) {
+    for result in results {
+        let view = result.label.strip_prefix("view").and_then(|v| v.parse().ok());
+        if let (Some(view), Some(time)) = (view, &result.time) {
+            out.push_back(GpuTime { view, ms: (time.end - time.start) * 1e3 });
+        }
+        collect_times(&result.nested_queries, out);
+    }
+}
+
+/// One view's draw for one frame: what to render and at what pixel size.
+pub struct ViewCallback {
+    /// Which view (0 in the single view, 0..4 in compare layouts).
+    pub view: usize,
+    pub params: RenderParams,
+    /// Offscreen image size in pixels (viewport size times render scale).
+    pub size: [u32; 2],
+    /// The app's frame counter, so the first prepare of a frame is known.
+    pub frame: u64,
+}
+
+impl egui_wgpu::CallbackTrait for ViewCallback {
+    fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        _screen_descriptor: &egui_wgpu::ScreenDescriptor,
+        _egui_encoder: &mut wgpu::CommandEncoder,
+        callback_resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        let Some(resources) = callback_resources.get_mut::<ViewResources>() else {
+            return Vec::new();
+        };
+        resources.begin_frame(device, queue, self.frame);
+        resources.render_view(device, queue, self).into_iter().collect()
+    }
+
+    fn paint(&self, _info: egui::PaintCallbackInfo, render_pass: &mut wgpu::RenderPass<'static>, callback_resources: &egui_wgpu::CallbackResources) {
+        let Some(resources) = callback_resources.get::<ViewResources>() else { return };
+        let Some(Some(target)) = resources.views.get(self.view) else { return };
+        if target.rendered.is_none() {
+            return;
+        }
+        render_pass.set_pipeline(&resources.blit.pipeline);
+        render_pass.set_bind_group(0, &target.blit_bind_group, &[]);
+        render_pass.draw(0..3, 0..1);
+    }
+}
