@@ -1,7 +1,6 @@
 //! `volwb render` and `volwb bench` (SPEC §5). Bad input is a [`CliError`]
 //! whose one-line message names the file or key; `main` maps it to exit code 2.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand};
@@ -98,6 +97,8 @@ pub enum CliError {
     Volume(#[from] VolumeError),
     #[error(transparent)]
     Render(#[from] RenderError),
+    #[error("{flag}: {source}")]
+    Override { flag: String, source: PresetError },
     #[error("--size {0}: expected WxH with each side in 1..=16384, e.g. 512x512")]
     BadSize(String),
     #[error("no volume: pass --volume or set `volume` in the preset")]
@@ -149,10 +150,12 @@ impl FrameArgs {
             None => RenderParams::default(),
         };
         if let Some(stage) = &self.stage {
-            preset::apply_set(&mut params, &format!("stage={stage}"))?;
+            preset::apply_set(&mut params, &format!("stage={stage}"))
+                .map_err(|source| CliError::Override { flag: format!("--stage {stage}"), source })?;
         }
         for assignment in &self.set {
-            preset::apply_set(&mut params, assignment)?;
+            preset::apply_set(&mut params, assignment)
+                .map_err(|source| CliError::Override { flag: format!("--set {assignment}"), source })?;
         }
         let volume_spec = match (&self.volume, &params.volume) {
             (Some(v), _) => v.clone(),
@@ -201,21 +204,12 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
 /// Writes a PNG through a temporary file in the same folder, so a failure
 /// never leaves a partial file behind.
 pub fn write_png_atomically(path: &Path, image: &RgbaImage) -> Result<(), CliError> {
-    let err = |message: String| CliError::WriteImage { path: path.to_owned(), message };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new().prefix(".volwb-").suffix(".png.tmp").tempfile_in(dir).map_err(|e| err(e.to_string()))?;
-    {
-        let mut writer = std::io::BufWriter::new(tmp.as_file_mut());
-        let encoder = image::codecs::png::PngEncoder::new(&mut writer);
+    crate::atomic_file::write_atomically(path, |w| {
+        let encoder = image::codecs::png::PngEncoder::new(w);
         image::ImageEncoder::write_image(encoder, image.as_raw(), image.width(), image.height(), image::ExtendedColorType::Rgba8)
-            .map_err(|e| err(e.to_string()))?;
-        writer.flush().map_err(|e| err(e.to_string()))?;
-    }
-    tmp.persist(path).map_err(|e| err(e.error.to_string()))?;
-    Ok(())
+            .map_err(std::io::Error::other)
+    })
+    .map_err(|e| CliError::WriteImage { path: path.to_owned(), message: e.to_string() })
 }
 
 /// Median and 95th percentile of a sample.

@@ -5,6 +5,7 @@
 //! the CLI and the workbench.
 
 pub mod app;
+pub mod atomic_file;
 pub mod camera;
 pub mod cli;
 pub mod metrics;

@@ -51,7 +51,6 @@
 //!   keys then take their defaults).
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
@@ -604,25 +603,9 @@ pub fn to_toml_string(p: &RenderParams) -> String {
 /// Writes `p` to `path` atomically (a temporary file in the same directory,
 /// then a rename), so a failure never leaves a half-written file.
 pub fn save(path: &Path, p: &RenderParams) -> Result<(), PresetError> {
-    let io = |source| PresetError::Io { path: path.to_path_buf(), action: "write", source };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
-    tmp.write_all(to_toml_string(p).as_bytes()).map_err(io)?;
-    tmp.as_file().sync_all().map_err(io)?;
-    // The temporary file is created 0600; a preset is an ordinary file, so keep
-    // the permissions of the file it replaces, or use 0644.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt as _;
-        let perms =
-            std::fs::metadata(path).map(|m| m.permissions()).unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644));
-        tmp.as_file().set_permissions(perms).map_err(io)?;
-    }
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
+    let text = to_toml_string(p);
+    crate::atomic_file::write_atomically(path, |w| w.write_all(text.as_bytes()))
+        .map_err(|source| PresetError::Io { path: path.to_path_buf(), action: "write", source })
 }
 
 // ---------------------------------------------------------------------------
