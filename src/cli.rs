@@ -23,6 +23,9 @@ pub struct Cli {
     pub command: Option<Command>,
     /// Volume to open in the workbench (a file or builtin:house<N>).
     pub volume: Option<String>,
+    /// Preset to start the workbench with.
+    #[arg(long)]
+    pub preset: Option<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]

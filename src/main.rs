@@ -10,6 +10,20 @@ fn main() {
         Some(Command::Bench(args)) => run_bench(args),
         None => {
             let mut options = volwb::app::AppOptions::default();
+            if let Some(path) = &cli.preset {
+                match volwb::preset::load(path) {
+                    Ok(params) => {
+                        if let Some(v) = &params.volume {
+                            options.volume = volwb::cli::resolve_relative(v, Some(path));
+                        }
+                        options.params = params;
+                    }
+                    Err(err) => {
+                        eprintln!("volwb: {err}");
+                        std::process::exit(2);
+                    }
+                }
+            }
             if let Some(volume) = &cli.volume {
                 options.volume = volume.clone();
             }

@@ -260,6 +260,9 @@ impl WorkbenchApp {
                     self.gpu_history.push(now, t.ms);
                 }
             }
+            if resources.timing_pending() {
+                ctx.request_repaint_after(std::time::Duration::from_millis(30));
+            }
         }
     }
 

@@ -273,7 +273,11 @@ fn timing_plot(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         .allow_scroll(false)
         .x_axis_label("s")
         .y_axis_label("ms")
-        .show(ui, |plot| plot.line(egui_plot::Line::new(what, egui_plot::PlotPoints::from(points))));
+        .show(ui, |plot| {
+            // Markers too: an idle view renders rarely, and one sample makes no line.
+            plot.points(egui_plot::Points::new(what, egui_plot::PlotPoints::from(points.clone())).radius(2.0));
+            plot.line(egui_plot::Line::new(what, egui_plot::PlotPoints::from(points)));
+        });
 }
 
 fn shader_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {

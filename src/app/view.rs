@@ -201,6 +201,12 @@ impl ViewResources {
         Ok(())
     }
 
+    /// Whether timestamps of a rendered frame are still on their way (the app
+    /// keeps repainting until they arrive, so an idle view still shows its time).
+    pub fn timing_pending(&self) -> bool {
+        self.frame_has_queries || self.pending_profiler_frames > 0
+    }
+
     /// GPU times measured since the last call.
     pub fn take_gpu_times(&mut self) -> Vec<GpuTime> {
         self.gpu_times.drain(..).collect()

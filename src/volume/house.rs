@@ -34,12 +34,12 @@ use rayon::prelude::*;
 
 use super::{Volume, Voxel};
 
-/// Largest `N` accepted by [`parse_builtin`].
-pub const MAX_BUILTIN_N: u32 = 4096;
+/// Largest `N` the generator is offered: 1024^3 RGBA8 is 4 GiB.
+pub const MAX_BUILTIN_N: u32 = 1024;
 
 /// `"builtin:house<N>"` with `N` a positive decimal integer (no sign, no leading
-/// zeros) in `1..=4096` gives `Some(N)`; anything else gives `None` (the caller
-/// reports the error).
+/// zeros) in `1..=MAX_BUILTIN_N` gives `Some(N)`; anything else gives `None`
+/// (the caller reports the error).
 pub fn parse_builtin(name: &str) -> Option<u32> {
     let digits = name.strip_prefix("builtin:house")?;
     if digits.is_empty() || digits.starts_with('0') || !digits.bytes().all(|b| b.is_ascii_digit()) {
@@ -652,7 +652,7 @@ mod tests {
         assert_eq!(parse_builtin("builtin:house64"), Some(64));
         assert_eq!(parse_builtin("builtin:house1"), Some(1));
         assert_eq!(parse_builtin("builtin:house256"), Some(256));
-        assert_eq!(parse_builtin("builtin:house4096"), Some(4096));
+        assert_eq!(parse_builtin("builtin:house1024"), Some(1024));
         for bad in [
             "builtin:house",
             "builtin:housex",
@@ -662,7 +662,7 @@ mod tests {
             "builtin:house-1",
             "builtin:house64x",
             "builtin:house 64",
-            "builtin:house4097",
+            "builtin:house1025",
             "builtin:house99999999999",
             "house64",
             "builtin:bunny64",

@@ -5,8 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::{Volume, Voxel, house, voxel_count};
 
-/// Largest N accepted for `builtin:house<N>` (N^3 RGBA8 = 4 GiB at 1024).
-pub const MAX_BUILTIN_N: u32 = 1024;
+use super::house::MAX_BUILTIN_N;
 
 #[derive(thiserror::Error, Debug)]
 pub enum VolumeError {
@@ -50,8 +49,8 @@ impl RawKind {
 pub fn load(spec: &str) -> Result<Volume, VolumeError> {
     if spec.starts_with("builtin:") {
         return match house::parse_builtin(spec) {
-            Some(n) if (1..=MAX_BUILTIN_N).contains(&n) => Ok(house::house(n)),
-            _ => Err(VolumeError::UnknownBuiltin { name: spec.to_owned() }),
+            Some(n) => Ok(house::house(n)),
+            None => Err(VolumeError::UnknownBuiltin { name: spec.to_owned() }),
         };
     }
     load_file(Path::new(spec))
