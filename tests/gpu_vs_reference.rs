@@ -97,3 +97,17 @@ fn reference_differs_between_stages() {
         }
     }
 }
+
+#[test]
+fn volume_larger_than_the_device_limit_is_refused() {
+    let ctx = volwb::render::GpuContext::new_headless_with(|d| d.required_limits.max_texture_dimension_3d = 32).unwrap();
+    let mut renderer = volwb::render::OffscreenRenderer::new(ctx).unwrap();
+    let small = random_volume([8, 8, 8], 1);
+    renderer.set_volume(&small, &MipChain::build(&small)).unwrap();
+    let big = random_volume([40, 8, 8], 2);
+    let err = renderer.set_volume(&big, &MipChain::build(&big)).unwrap_err().to_string();
+    assert!(err.contains("random[40, 8, 8]") && err.contains("32 per axis"), "{err}");
+    // The previous volume is still there and renders.
+    let image = renderer.render(&RenderParams { stage: Stage::Box, ..RenderParams::default() }, 8, 8).unwrap();
+    assert_eq!(image.dimensions(), (8, 8));
+}

@@ -21,6 +21,27 @@ pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'sta
     }
 }
 
+/// `WGPU_ADAPTER_NAME` picks an adapter by name; otherwise the high-performance
+/// one (a real GPU when there is one; wgpu offers software adapters such as
+/// lavapipe only after hardware ones), or what `WGPU_POWER_PREF` asks for.
+/// `WGPU_BACKEND` limits the backends through the instance.
+async fn select_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter, RenderError> {
+    if std::env::var_os("WGPU_ADAPTER_NAME").is_some() {
+        return wgpu::util::initialize_adapter_from_env(instance, None)
+            .await
+            .map_err(|e| RenderError::NoAdapter(format!("WGPU_ADAPTER_NAME: {e}")));
+    }
+    instance
+        .request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::from_env().unwrap_or(wgpu::PowerPreference::HighPerformance),
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| RenderError::NoAdapter(e.to_string()))
+}
+
 /// A device and queue with what is known about them.
 pub struct GpuContext {
     pub device: wgpu::Device,
@@ -31,11 +52,18 @@ pub struct GpuContext {
 impl GpuContext {
     /// Opens a device without a window.
     pub fn new_headless() -> Result<Self, RenderError> {
+        Self::new_headless_with(|_| {})
+    }
+
+    /// Opens a device without a window, letting `adjust` change the device
+    /// request first (tests use it to lower limits).
+    pub fn new_headless_with(adjust: impl FnOnce(&mut wgpu::DeviceDescriptor<'static>)) -> Result<Self, RenderError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None))
-            .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let adapter = pollster::block_on(select_adapter(&instance))?;
         let adapter_info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&device_descriptor(&adapter)))
+        let mut descriptor = device_descriptor(&adapter);
+        adjust(&mut descriptor);
+        let (device, queue) = pollster::block_on(adapter.request_device(&descriptor))
         .map_err(|e| RenderError::RequestDevice { adapter: adapter_info.name.clone(), message: e.to_string() })?;
         Ok(Self { device, queue, adapter_info })
     }
