@@ -194,14 +194,16 @@ pub fn load_volume(spec: &str, params: &RenderParams) -> Result<(Volume, MipChai
 pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     let frame = args.frame.resolve()?;
     let (volume, mips) = load_volume(&frame.volume_spec, &frame.params)?;
-    let image = if args.cpu {
-        reference::render(&volume, &mips, &frame.params, frame.width, frame.height)
+    let (image, renderer_name) = if args.cpu {
+        (reference::render(&volume, &mips, &frame.params, frame.width, frame.height), "the CPU reference".to_owned())
     } else {
         let mut renderer = OffscreenRenderer::new_headless()?;
         renderer.set_volume(&volume, &mips)?;
-        renderer.render(&frame.params, frame.width, frame.height)?
+        (renderer.render(&frame.params, frame.width, frame.height)?, renderer.ctx.adapter_label())
     };
-    write_png_atomically(&args.out, &image)
+    write_png_atomically(&args.out, &image)?;
+    println!("wrote {} ({}x{}, stage {}, {})", args.out.display(), frame.width, frame.height, frame.params.stage.name(), renderer_name);
+    Ok(())
 }
 
 /// Writes a PNG through a temporary file in the same folder, so a failure

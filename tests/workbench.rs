@@ -28,6 +28,10 @@ fn wgpu_setup() -> egui_wgpu::WgpuSetup {
 }
 
 fn harness(params: RenderParams) -> Harness<'static, WorkbenchApp> {
+    harness_sized(params, egui::vec2(1024.0, 720.0))
+}
+
+fn harness_sized(params: RenderParams, size: egui::Vec2) -> Harness<'static, WorkbenchApp> {
     let options = AppOptions {
         volume: VOLUME.to_owned(),
         params,
@@ -36,7 +40,7 @@ fn harness(params: RenderParams) -> Harness<'static, WorkbenchApp> {
         stable_readouts: true,
     };
     let mut harness = Harness::builder()
-        .with_size(egui::vec2(1024.0, 720.0))
+        .with_size(size)
         .wgpu_setup(wgpu_setup())
         // The panel's sliders sit in label/slider grids without accessible
         // names yet; kittest's accessibility check would flag each of them.
@@ -67,6 +71,14 @@ fn snapshots_of_each_stage() {
     for r in results {
         r.unwrap();
     }
+}
+
+#[test]
+fn snapshot_of_the_whole_panel() {
+    // Tall enough that every section of the side panel shows.
+    let mut harness = harness_sized(params(Stage::Shadows), egui::vec2(900.0, 1000.0));
+    harness.step();
+    harness.snapshot("workbench_panel_layout");
 }
 
 #[test]
