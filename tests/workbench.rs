@@ -38,13 +38,11 @@ fn harness_sized(params: RenderParams, size: egui::Vec2) -> Harness<'static, Wor
         load_synchronously: true,
         hot_reload: false,
         stable_readouts: true,
+        persist_recent: false,
     };
     let mut harness = Harness::builder()
         .with_size(size)
         .wgpu_setup(wgpu_setup())
-        // The panel's sliders sit in label/slider grids without accessible
-        // names yet; kittest's accessibility check would flag each of them.
-        .with_accessibility_check(false)
         .build_eframe(move |cc| WorkbenchApp::new(cc, options));
     harness.run();
     harness

@@ -7,6 +7,7 @@ pub mod hot_reload;
 pub mod input;
 pub mod loader;
 pub mod panels;
+pub mod recent;
 pub mod timing;
 pub mod view;
 
@@ -27,7 +28,6 @@ use view::{ViewCallback, ViewResources};
 pub const BUILTIN_VOLUMES: [&str; 3] = ["builtin:house64", "builtin:house128", "builtin:house256"];
 /// The volume opened when none is given.
 pub const DEFAULT_VOLUME: &str = "builtin:house128";
-const MAX_RECENT: usize = 8;
 
 /// How the app starts.
 #[derive(Clone, Debug)]
@@ -42,6 +42,8 @@ pub struct AppOptions {
     pub hot_reload: bool,
     /// Hide readouts that differ from run to run (times, adapter name), for snapshots.
     pub stable_readouts: bool,
+    /// Keep the recent-volumes list in the user's config folder.
+    pub persist_recent: bool,
 }
 
 impl Default for AppOptions {
@@ -52,6 +54,7 @@ impl Default for AppOptions {
             load_synchronously: false,
             hot_reload: cfg!(debug_assertions),
             stable_readouts: false,
+            persist_recent: true,
         }
     }
 }
@@ -81,7 +84,7 @@ pub struct WorkbenchApp {
     pub volume: Option<VolumeInfo>,
     pub load_error: Option<String>,
     pub loader: VolumeLoader,
-    pub recent: Vec<String>,
+    pub recent: recent::RecentVolumes,
     /// Share of the viewport's pixels rendered, 0.25..=1.
     pub render_scale: f32,
     /// Start of the light animation (app clock seconds) while it runs.
@@ -114,7 +117,7 @@ impl WorkbenchApp {
             volume: None,
             load_error: None,
             loader: VolumeLoader::default(),
-            recent: Vec::new(),
+            recent: if options.persist_recent { recent::RecentVolumes::for_user() } else { recent::RecentVolumes::in_memory() },
             render_scale: 1.0,
             light_animation: None,
             gpu_history: TimingHistory::default(),
@@ -173,12 +176,6 @@ impl WorkbenchApp {
         self.loader.start(spec.into());
     }
 
-    fn remember_recent(&mut self, spec: &str) {
-        self.recent.retain(|r| r != spec);
-        self.recent.insert(0, spec.to_owned());
-        self.recent.truncate(MAX_RECENT);
-    }
-
     /// Uploads a finished load; a failure keeps the previous volume.
     pub fn finish_load(&mut self, loaded: Loaded) {
         let Some(rs) = self.render_state.clone() else { return };
@@ -201,7 +198,7 @@ impl WorkbenchApp {
                     load_seconds: loaded.seconds,
                 });
                 self.load_error = None;
-                self.remember_recent(&loaded.spec);
+                self.recent.add(&loaded.spec);
             }
             Err(e) => self.load_error = Some(e.to_string()),
         }

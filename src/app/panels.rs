@@ -32,22 +32,30 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 app.open_volume(path.display().to_string());
             }
         }
-        egui::ComboBox::from_id_salt("builtin volumes").selected_text("Built-in").show_ui(ui, |ui| {
-            for name in BUILTIN_VOLUMES {
-                if ui.selectable_label(false, name).clicked() {
-                    app.open_volume(name);
-                }
-            }
-        });
-        if !app.recent.is_empty() {
-            let recent = app.recent.clone();
-            egui::ComboBox::from_id_salt("recent volumes").selected_text("Recent").show_ui(ui, |ui| {
-                for spec in recent {
-                    if ui.selectable_label(false, &spec).clicked() {
-                        app.open_volume(spec);
+        egui::ComboBox::from_id_salt("builtin volumes")
+            .selected_text("Built-in")
+            .show_ui(ui, |ui| {
+                for name in BUILTIN_VOLUMES {
+                    if ui.selectable_label(false, name).clicked() {
+                        app.open_volume(name);
                     }
                 }
-            });
+            })
+            .response
+            .accessible_name("Built-in volumes");
+        if !app.recent.entries.is_empty() {
+            let recent = app.recent.entries.clone();
+            egui::ComboBox::from_id_salt("recent volumes")
+                .selected_text("Recent")
+                .show_ui(ui, |ui| {
+                    for spec in recent {
+                        if ui.selectable_label(false, &spec).clicked() {
+                            app.open_volume(spec);
+                        }
+                    }
+                })
+                .response
+                .accessible_name("Recent volumes");
         }
     });
     if let Some((spec, secs)) = app.loader.in_progress() {
@@ -92,12 +100,16 @@ fn stage_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             .on_hover_text(format!("key {}", stage.number()));
     }
     ui.horizontal(|ui| {
-        ui.label("Mode");
-        egui::ComboBox::from_id_salt("mode").selected_text(app.params.mode.name()).show_ui(ui, |ui| {
-            for mode in Mode::ALL {
-                ui.selectable_value(&mut app.params.mode, mode, mode.name());
-            }
-        });
+        let label = ui.label("Mode");
+        egui::ComboBox::from_id_salt("mode")
+            .selected_text(app.params.mode.name())
+            .show_ui(ui, |ui| {
+                for mode in Mode::ALL {
+                    ui.selectable_value(&mut app.params.mode, mode, mode.name());
+                }
+            })
+            .response
+            .labelled_by(label.id);
     });
 }
 
@@ -106,21 +118,21 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let p = &mut app.params;
     ui.label(RichText::new("Raymarch").strong());
     egui::Grid::new("raymarch").num_columns(2).show(ui, |ui| {
-        ui.label("Density C").on_hover_text("a = 1 - exp(-C A dt / N); >= 0");
-        ui.add(egui::Slider::new(&mut p.density, 0.0..=200.0).logarithmic(true).smallest_positive(0.01));
+        let label = ui.label("Density C").on_hover_text("a = 1 - exp(-C A dt / N); >= 0");
+        ui.add(egui::Slider::new(&mut p.density, 0.0..=200.0).logarithmic(true).smallest_positive(0.01)).labelled_by(label.id);
         ui.end_row();
-        ui.label("Steps N");
-        ui.add(egui::Slider::new(&mut p.steps, limits::STEPS).logarithmic(true));
+        let label = ui.label("Steps N");
+        ui.add(egui::Slider::new(&mut p.steps, limits::STEPS).logarithmic(true)).labelled_by(label.id);
         ui.end_row();
-        ui.label("Shadow steps S");
-        ui.add(egui::Slider::new(&mut p.shadow_steps, limits::SHADOW_STEPS).logarithmic(true));
+        let label = ui.label("Shadow steps S");
+        ui.add(egui::Slider::new(&mut p.shadow_steps, limits::SHADOW_STEPS).logarithmic(true)).labelled_by(label.id);
         ui.end_row();
-        ui.label("Shadow mip M");
+        let label = ui.label("Shadow mip M");
         // The range follows the volume's mip count; a larger preset value is
         // clamped where it is used, not here, so it survives a volume switch.
         let last = level_count.saturating_sub(1);
         let mut level = p.effective_shadow_mip(level_count);
-        if ui.add(egui::Slider::new(&mut level, 0..=last)).changed() {
+        if ui.add(egui::Slider::new(&mut level, 0..=last)).labelled_by(label.id).changed() {
             p.shadow_mip = level;
         }
         ui.end_row();
@@ -130,22 +142,22 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.label(format!("level {level} is {} x {} x {}", d[0], d[1], d[2]));
             ui.end_row();
         }
-        ui.label("Gamma");
-        ui.add(egui::Slider::new(&mut p.gamma, 0.2..=4.0));
+        let label = ui.label("Gamma");
+        ui.add(egui::Slider::new(&mut p.gamma, 0.2..=4.0)).labelled_by(label.id);
         ui.end_row();
         ui.label("Background");
         ui.horizontal(|ui| {
             let mut srgb = p.background.to_array().map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
-            if ui.color_edit_button_srgb(&mut srgb).changed() {
+            if ui.color_edit_button_srgb(&mut srgb).accessible_name("Background colour").changed() {
                 p.background = Vec3::from_array(srgb.map(|c| c as f32 / 255.0));
             }
-            for c in [&mut p.background.x, &mut p.background.y, &mut p.background.z] {
-                ui.add(egui::DragValue::new(c).range(0.0..=1.0).speed(0.005).max_decimals(3));
+            for (c, name) in [(&mut p.background.x, "Background red"), (&mut p.background.y, "Background green"), (&mut p.background.z, "Background blue")] {
+                ui.add(egui::DragValue::new(c).range(0.0..=1.0).speed(0.005).max_decimals(3)).accessible_name(name);
             }
         });
         ui.end_row();
-        ui.label("Render scale");
-        ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)));
+        let label = ui.label("Render scale");
+        ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0))).labelled_by(label.id);
         ui.end_row();
     });
 }
@@ -166,11 +178,11 @@ fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let (mut yaw, mut pitch) = light_angles(app.params.light_dir);
     let animating = app.light_animation.is_some();
     egui::Grid::new("light").num_columns(2).show(ui, |ui| {
-        ui.label("Yaw");
-        let a = ui.add_enabled(!animating, egui::Slider::new(&mut yaw, -180.0..=180.0).suffix(" deg"));
+        let label = ui.label("Yaw");
+        let a = ui.add_enabled(!animating, egui::Slider::new(&mut yaw, -180.0..=180.0).suffix(" deg")).labelled_by(label.id);
         ui.end_row();
-        ui.label("Pitch");
-        let b = ui.add_enabled(!animating, egui::Slider::new(&mut pitch, -90.0..=90.0).suffix(" deg"));
+        let label = ui.label("Pitch");
+        let b = ui.add_enabled(!animating, egui::Slider::new(&mut pitch, -90.0..=90.0).suffix(" deg")).labelled_by(label.id);
         ui.end_row();
         if a.changed() || b.changed() {
             app.params.light_dir = light_from_angles(yaw, pitch);
@@ -193,22 +205,22 @@ fn camera_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         "Drag: orbit. Right/middle drag: pan. Wheel: zoom. Double-click: reset.\nW/S dolly, A/D orbit, Q/E tilt, arrows pan.",
     );
     egui::Grid::new("camera").num_columns(2).show(ui, |ui| {
-        ui.label("Yaw");
-        ui.add(egui::Slider::new(&mut c.yaw_deg, -180.0..=180.0).suffix(" deg"));
+        let label = ui.label("Yaw");
+        ui.add(egui::Slider::new(&mut c.yaw_deg, -180.0..=180.0).suffix(" deg")).labelled_by(label.id);
         ui.end_row();
-        ui.label("Pitch");
-        ui.add(egui::Slider::new(&mut c.pitch_deg, limits::PITCH_DEG).suffix(" deg"));
+        let label = ui.label("Pitch");
+        ui.add(egui::Slider::new(&mut c.pitch_deg, limits::PITCH_DEG).suffix(" deg")).labelled_by(label.id);
         ui.end_row();
-        ui.label("Distance");
-        ui.add(egui::Slider::new(&mut c.distance, 0.05..=20.0).logarithmic(true));
+        let label = ui.label("Distance");
+        ui.add(egui::Slider::new(&mut c.distance, 0.05..=20.0).logarithmic(true)).labelled_by(label.id);
         ui.end_row();
-        ui.label("Field of view");
-        ui.add(egui::Slider::new(&mut c.fov_y_deg, 5.0..=170.0).suffix(" deg"));
+        let label = ui.label("Field of view");
+        ui.add(egui::Slider::new(&mut c.fov_y_deg, 5.0..=170.0).suffix(" deg")).labelled_by(label.id);
         ui.end_row();
         ui.label("Target");
         ui.horizontal(|ui| {
-            for v in [&mut c.target.x, &mut c.target.y, &mut c.target.z] {
-                ui.add(egui::DragValue::new(v).speed(0.01).max_decimals(3));
+            for (v, name) in [(&mut c.target.x, "Target x"), (&mut c.target.y, "Target y"), (&mut c.target.z, "Target z")] {
+                ui.add(egui::DragValue::new(v).speed(0.01).max_decimals(3)).accessible_name(name);
             }
         });
         ui.end_row();
