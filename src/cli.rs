@@ -26,6 +26,9 @@ pub struct Cli {
     /// Preset to start the workbench with.
     #[arg(long)]
     pub preset: Option<PathBuf>,
+    /// Start the workbench in compare mode: 2, 3, 4 (side by side), grid, split or diff.
+    #[arg(long, value_name = "LAYOUT", num_args = 0..=1, default_missing_value = "2")]
+    pub compare: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]

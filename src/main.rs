@@ -17,6 +17,7 @@ fn main() {
                             options.volume = volwb::cli::resolve_relative(v, Some(path));
                         }
                         options.params = params;
+                        options.preset_path = Some(path.clone());
                     }
                     Err(err) => {
                         eprintln!("volwb: {err}");
@@ -26,6 +27,15 @@ fn main() {
             }
             if let Some(volume) = &cli.volume {
                 options.volume = volume.clone();
+            }
+            if let Some(name) = &cli.compare {
+                match volwb::app::compare::Layout::from_name(name) {
+                    Some(layout) => options.compare = Some(layout),
+                    None => {
+                        eprintln!("volwb: --compare {name}: expected one of 2, 3, 4, grid, split, diff");
+                        std::process::exit(2);
+                    }
+                }
             }
             if let Err(err) = volwb::app::run(options) {
                 eprintln!("volwb: could not open the workbench window: {err}");

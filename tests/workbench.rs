@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT as _, Queryable};
 use volwb::app::view::ViewResources;
 use volwb::app::{AppOptions, WorkbenchApp, workbench_default_params};
 use volwb::metrics::psnr_rgb;
@@ -32,14 +32,25 @@ fn harness(params: RenderParams) -> Harness<'static, WorkbenchApp> {
 }
 
 fn harness_sized(params: RenderParams, size: egui::Vec2) -> Harness<'static, WorkbenchApp> {
-    let options = AppOptions {
+    harness_with(test_options(params), size)
+}
+
+/// Options for a test app: house64 loaded up front, no hot reload, no
+/// run-to-run readouts, nothing kept in the user's config folder.
+fn test_options(params: RenderParams) -> AppOptions {
+    AppOptions {
         volume: VOLUME.to_owned(),
         params,
         load_synchronously: true,
         hot_reload: false,
         stable_readouts: true,
         persist_recent: false,
-    };
+        user_preset_dir: None,
+        ..AppOptions::default()
+    }
+}
+
+fn harness_with(options: AppOptions, size: egui::Vec2) -> Harness<'static, WorkbenchApp> {
     let mut harness = Harness::builder()
         .with_size(size)
         .wgpu_setup(wgpu_setup())
@@ -73,8 +84,9 @@ fn snapshots_of_each_stage() {
 
 #[test]
 fn snapshot_of_the_whole_panel() {
-    // Tall enough that every section of the side panel shows.
-    let mut harness = harness_sized(params(Stage::Shadows), egui::vec2(900.0, 1000.0));
+    // Tall enough that every section of the side panel shows; stage 4 keeps
+    // the tall view cheap on a software adapter while other tests run.
+    let mut harness = harness_sized(params(Stage::Composite), egui::vec2(900.0, 1300.0));
     harness.step();
     harness.snapshot("workbench_panel_layout");
 }
@@ -199,4 +211,308 @@ fn broken_shader_keeps_the_last_good_pipeline() {
     harness.state_mut().reload_shader_source(SHADER_SOURCE).unwrap();
     assert!(harness.state().shader_error.is_none());
     let _ = ViewResources::has_timestamps;
+}
+
+// ---------------------------------------------------------------------------
+// Presets, undo, compare, export.
+
+use std::path::{Path, PathBuf};
+
+use volwb::app::compare::{Layout, Overrides};
+use volwb::app::export::ExportTarget;
+use volwb::metrics::IDENTICAL_PSNR_DB;
+
+/// A file dropped on the window, as eframe hands it over.
+#[derive(Debug)]
+struct Dropped(PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+fn drop_file(harness: &mut Harness<'_, WorkbenchApp>, path: &Path) {
+    harness.input_mut().dropped_files.push(Arc::new(Dropped(path.to_path_buf())));
+    harness.step();
+}
+
+fn project_preset(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets").join(name)
+}
+
+/// `volwb render` (the CLI binary) of a preset at `w` x `h`.
+fn cli_render(preset: &Path, volume: Option<&str>, w: u32, h: u32, dir: &Path) -> image::RgbaImage {
+    let out = dir.join(format!("{}-{w}x{h}.png", preset.file_stem().unwrap().to_string_lossy()));
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_volwb"));
+    cmd.args(["render", "--preset"]).arg(preset).args(["--size", &format!("{w}x{h}"), "--out"]).arg(&out);
+    if let Some(v) = volume {
+        cmd.args(["--volume", v]);
+    }
+    let result = cmd.output().expect("run volwb render");
+    assert!(result.status.success(), "volwb render failed: {}", String::from_utf8_lossy(&result.stderr));
+    image::open(&out).unwrap().to_rgba8()
+}
+
+/// Waits for background volume loads the app started.
+fn wait_for_loads(harness: &mut Harness<'_, WorkbenchApp>) {
+    for _ in 0..500 {
+        harness.step();
+        if harness.state().loader.in_progress().is_none() && harness.state().presets.pending.is_none() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    harness.run();
+}
+
+#[test]
+fn preset_saved_from_the_app_renders_the_same_with_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = AppOptions { user_preset_dir: Some(dir.path().join("presets")), ..test_options(params(Stage::Composite)) };
+    let mut harness = harness_with(options, egui::vec2(1024.0, 720.0));
+    {
+        let app = harness.state_mut();
+        app.params.steps = 48;
+        app.params.density = 9.5;
+        app.params.camera.yaw_deg = 30.0;
+        app.params.camera.pitch_deg = 15.0;
+        app.params.light_dir = glam::Vec3::new(0.2, 1.0, 0.4);
+        app.presets.save_name = "round trip".to_owned();
+    }
+    harness.run();
+    harness.get_by_label("Save to user presets").click();
+    harness.run();
+    let file = dir.path().join("presets/round trip.toml");
+    assert!(file.is_file(), "saved: {:?}", harness.state().presets.error);
+    let saved = harness.state().params.clone();
+    assert_eq!(saved.volume.as_deref(), Some(VOLUME), "the preset names the volume");
+    assert_eq!(volwb::preset::load(&file).unwrap(), saved, "the file holds the app's parameters");
+    assert!(!harness.state().preset_dirty());
+
+    // Change something, see the marker, then load the preset back by clicking it.
+    harness.state_mut().params.steps = 7;
+    harness.run();
+    assert!(harness.state().preset_dirty());
+    let _ = harness.get_by_label_contains("modified");
+    harness.get_by_label("round trip").scroll_to_me();
+    harness.run();
+    harness.get_by_label("round trip").click();
+    harness.run();
+    assert_eq!(harness.state().params, saved, "loading restores every parameter");
+    assert!(!harness.state().preset_dirty());
+
+    // The CLI renders the saved preset exactly as the app exports its view.
+    let (w, h) = (160, 120);
+    let exported = harness.state().export_image(ExportTarget::View(0), w, h).unwrap();
+    let cli = cli_render(&file, None, w, h, dir.path());
+    let psnr = psnr_rgb(&exported, &cli);
+    eprintln!("app export vs volwb render --preset: {psnr:.1} dB");
+    assert!(psnr >= 60.0, "the CLI render of the saved preset differs: {psnr:.1} dB");
+}
+
+#[test]
+fn invalid_preset_changes_nothing_and_names_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = harness(params(Stage::Composite));
+    harness.state_mut().params.steps = 33;
+    harness.run();
+    let before = harness.state().params.clone();
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "stage = \"box\"\ndensity = 3.0\nsteps = 0\n").unwrap();
+    drop_file(&mut harness, &bad);
+    harness.run();
+    let app = harness.state();
+    assert_eq!(app.params, before, "nothing is half-applied");
+    let error = app.presets.error.clone().expect("an error is shown");
+    assert!(error.contains("bad.toml") && error.contains("steps"), "{error}");
+    assert!(app.presets.loaded.is_none());
+    let _ = harness.get_by_label_contains("steps = 0 is out of range");
+
+    // A valid preset whose volume does not load changes nothing either.
+    let missing = dir.path().join("missing-volume.toml");
+    std::fs::write(&missing, "stage = \"box\"\nvolume = \"no-such.raw\"\n").unwrap();
+    drop_file(&mut harness, &missing);
+    wait_for_loads(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.params, before);
+    assert_eq!(app.volume.as_ref().unwrap().source, VOLUME);
+    let error = app.presets.error.clone().expect("an error is shown");
+    assert!(error.contains("no-such.raw"), "{error}");
+
+    // And a good one applies, volume included.
+    let good = dir.path().join("good.toml");
+    std::fs::write(&good, "stage = \"box\"\nvolume = \"builtin:house32\"\ndescription = \"a test\"\n").unwrap();
+    drop_file(&mut harness, &good);
+    wait_for_loads(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.params.stage, Stage::Box);
+    assert_eq!(app.volume_spec.as_deref(), Some("builtin:house32"));
+    assert!(app.presets.error.is_none());
+    assert_eq!(app.params.description.as_deref(), Some("a test"));
+}
+
+#[test]
+fn undo_and_redo_parameter_changes() {
+    let mut harness = harness(params(Stage::Shadows));
+    let start = harness.state().params.clone();
+    // A slider drag is one undo step, however many frames it takes.
+    harness.get_by_label("Light").scroll_to_me();
+    harness.run();
+    let slider = harness
+        .query_all_by_label("Steps N")
+        .find(|n| n.accesskit_node().role() == egui::accesskit::Role::Slider)
+        .expect("the steps slider")
+        .rect();
+    harness.drag_at(slider.left_center() + egui::vec2(10.0, 0.0));
+    for dx in [30.0, 50.0, 70.0] {
+        harness.hover_at(slider.left_center() + egui::vec2(dx, 0.0));
+        harness.run();
+    }
+    harness.drop_at(slider.left_center() + egui::vec2(70.0, 0.0));
+    harness.run();
+    let dragged = harness.state().params.clone();
+    assert_ne!(dragged.steps, start.steps, "the drag moved the slider");
+    harness.get_by_label("1 Ray-box intersection").scroll_to_me();
+    harness.run();
+    harness.get_by_label("1 Ray-box intersection").click();
+    harness.run();
+    assert_eq!(harness.state().params.stage, Stage::Box);
+    assert_eq!(harness.state().history.undo_len(), 2);
+
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    harness.run();
+    assert_eq!(harness.state().params, dragged);
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    harness.run();
+    assert_eq!(harness.state().params, start, "the whole drag is undone at once");
+    harness.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    harness.run();
+    assert_eq!(harness.state().params, dragged);
+}
+
+fn compare_harness(layout: Layout, size: egui::Vec2) -> Harness<'static, WorkbenchApp> {
+    let options = AppOptions { compare: Some(layout), ..test_options(params(Stage::Shadows)) };
+    let mut harness = harness_with(options, size);
+    {
+        let views = &mut harness.state_mut().compare.settings.views;
+        views[0].overrides.stage = Some(Stage::Composite);
+        views[1].overrides.stage = Some(Stage::Shadows);
+    }
+    harness.run();
+    harness
+}
+
+#[test]
+fn snapshot_of_two_views_stage4_vs_stage5() {
+    let mut harness = compare_harness(Layout::Row(2), egui::vec2(1280.0, 720.0));
+    harness.step();
+    assert_eq!(harness.state().compare.drawn.len(), 2);
+    harness.snapshot("compare_stage4_vs_stage5");
+}
+
+#[test]
+fn snapshot_of_the_split_view_and_its_divider() {
+    let mut harness = compare_harness(Layout::Split, egui::vec2(1280.0, 720.0));
+    let rect = harness.state().compare.drawn[0].rect;
+    // Drag the divider from the middle to 40 %.
+    let from = rect.center();
+    let to = egui::pos2(rect.min.x + 0.4 * rect.width(), rect.center().y);
+    let camera = harness.state().params.camera.clone();
+    harness.drag_at(from);
+    harness.hover_at(to);
+    harness.run();
+    harness.drop_at(to);
+    harness.run();
+    let split = harness.state().compare.split;
+    assert!((split - 0.4).abs() < 0.01, "divider at {split}");
+    assert_eq!(harness.state().params.camera, camera, "dragging the divider does not orbit");
+    harness.step();
+    harness.snapshot("compare_split");
+}
+
+#[test]
+fn unlinked_cameras_orbit_only_the_dragged_view() {
+    let mut harness = compare_harness(Layout::Row(2), egui::vec2(1024.0, 600.0));
+    harness.get_by_label("Link cameras").click();
+    harness.run();
+    assert!(!harness.state().compare.settings.linked_camera);
+    let b = harness.state().compare.drawn[1].rect.center();
+    harness.drag_at(b);
+    harness.hover_at(b + egui::vec2(50.0, 0.0));
+    harness.run();
+    harness.drop_at(b + egui::vec2(50.0, 0.0));
+    harness.run();
+    let app = harness.state();
+    let views = &app.compare.settings.views;
+    assert_ne!(views[1].camera, app.params.camera, "view B orbited");
+    assert_eq!(views[0].camera, app.params.camera, "view A kept its camera");
+}
+
+#[test]
+fn difference_view_psnr_matches_the_cli_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = project_preset("4-composite.toml");
+    let b = project_preset("5-shadows.toml");
+    let options = AppOptions { compare: Some(Layout::Difference), ..test_options(params(Stage::Shadows)) };
+    let mut harness = harness_with(options, egui::vec2(900.0, 600.0));
+    harness.state_mut().load_preset(&a);
+    let shared = harness.state().params.clone();
+    let preset_b = volwb::preset::load(&b).unwrap();
+    harness.state_mut().compare.settings.views[1].overrides = Overrides::from_difference(&shared, &preset_b);
+    harness.set_render_every_step(true);
+    let mut result = None;
+    for _ in 0..50 {
+        harness.step();
+        let app = harness.state();
+        if let (Some(p), Some(drawn)) = (app.compare.psnr, app.compare.drawn.first()) {
+            if p.current && p.size == drawn.size {
+                result = Some(p);
+                break;
+            }
+        }
+    }
+    let psnr = result.expect("the difference view measured a PSNR");
+    let [w, h] = psnr.size;
+    let cli_a = cli_render(&a, Some(VOLUME), w, h, dir.path());
+    let cli_b = cli_render(&b, Some(VOLUME), w, h, dir.path());
+    let expected = psnr_rgb(&cli_a, &cli_b);
+    eprintln!("difference view PSNR {:.3} dB, CLI renders {expected:.3} dB ({w}x{h})", psnr.db);
+    assert!(expected < IDENTICAL_PSNR_DB, "stage 4 and 5 differ");
+    assert!((psnr.db - expected).abs() <= 0.1, "app {:.3} dB vs CLI {expected:.3} dB", psnr.db);
+    let _ = harness.get_by_label_contains("PSNR A vs B");
+
+    // The exported difference is that of the two renders.
+    let exported = harness.state().export_image(ExportTarget::Layout, w, h).unwrap();
+    assert_eq!(exported, volwb::app::compare::difference_image(&cli_a, &cli_b, harness.state().compare.diff_gain));
+}
+
+#[test]
+fn layout_export_tiles_the_views() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut harness = compare_harness(Layout::Row(2), egui::vec2(1024.0, 600.0));
+    let path = dir.path().join("layout.png");
+    {
+        let app = harness.state_mut();
+        app.export.target = ExportTarget::Layout;
+        (app.export.width, app.export.height) = (200, 90);
+        app.export.path = path.display().to_string();
+    }
+    harness.run();
+    harness.get_by_label("Export").scroll_to_me();
+    harness.run();
+    harness.get_by_label("Export").click();
+    harness.run();
+    assert!(matches!(harness.state().export.status, Some(Ok(_))), "{:?}", harness.state().export.status);
+    let image = image::open(&path).unwrap().to_rgba8();
+    assert_eq!(image.dimensions(), (200, 90));
+    let left = harness.state().render_view_image(0, 100, 90).unwrap();
+    let right = harness.state().render_view_image(1, 100, 90).unwrap();
+    assert_eq!(image::imageops::crop_imm(&image, 0, 0, 100, 90).to_image(), left);
+    assert_eq!(image::imageops::crop_imm(&image, 100, 0, 100, 90).to_image(), right);
+    assert_ne!(left, right, "stage 4 and stage 5 views");
 }

@@ -1,7 +1,8 @@
 //! Camera and keyboard controls of the view: orbit by dragging, pan with the
 //! right or middle button, zoom with the wheel, double-click to reset; keys
 //! W/S dolly, A/D orbit, Q/E tilt, arrows pan, Space toggles the animated
-//! light, 1-5 pick the stage.
+//! light, 1-5 pick the stage, C toggles compare mode, Ctrl+Z / Ctrl+Shift+Z
+//! (or Ctrl+Y) undo and redo.
 
 use crate::camera::CameraFrame;
 use crate::params::{Camera, Stage, limits};
@@ -51,6 +52,18 @@ pub fn camera_from_pointer(camera: &mut Camera, response: &egui::Response, ui: &
 pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) {
     if ctx.egui_wants_keyboard_input() {
         return;
+    }
+    // Redo first: Ctrl+Z would also match Ctrl+Shift+Z.
+    let redo = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    let redo_y = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Y);
+    let undo = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Z);
+    if ctx.input_mut(|i| i.consume_shortcut(&redo) || i.consume_shortcut(&redo_y)) {
+        app.redo();
+    } else if ctx.input_mut(|i| i.consume_shortcut(&undo)) {
+        app.undo();
+    }
+    if ctx.input(|i| i.key_pressed(egui::Key::C) && i.modifiers.is_none()) {
+        app.compare.enabled = !app.compare.enabled;
     }
     let (dt, keys) = ctx.input(|i| (i.stable_dt.min(0.1), i.keys_down.clone()));
     let camera = &mut app.params.camera;

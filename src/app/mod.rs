@@ -1,16 +1,27 @@
 //! The workbench: an eframe app whose central view is drawn by the raymarch
 //! paint callback ([`view`]), with every SPEC §3 parameter live in a side
 //! panel ([`panels`]), GPU timing from timestamp queries, volume loading off
-//! the UI thread and shader hot reload.
+//! the UI thread and shader hot reload; presets ([`presets`]) with undo
+//! ([`history`]), compare layouts ([`compare`]) and PNG export ([`export`]).
 
+pub mod compare;
+pub mod compare_panel;
+pub mod compare_view;
+pub mod difference;
+pub mod export;
+pub mod history;
 pub mod hot_reload;
 pub mod input;
 pub mod loader;
 pub mod panels;
+pub mod preset_panel;
+pub mod presets;
+pub mod readback;
 pub mod recent;
 pub mod timing;
 pub mod view;
 
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -44,6 +55,12 @@ pub struct AppOptions {
     pub stable_readouts: bool,
     /// Keep the recent-volumes list in the user's config folder.
     pub persist_recent: bool,
+    /// The user's preset folder (default `~/.config/volwb/presets`).
+    pub user_preset_dir: Option<PathBuf>,
+    /// The preset file `params` came from (`--preset`), for the dirty marker.
+    pub preset_path: Option<PathBuf>,
+    /// Start in compare mode with this layout (`--compare`).
+    pub compare: Option<compare::Layout>,
 }
 
 impl Default for AppOptions {
@@ -55,6 +72,9 @@ impl Default for AppOptions {
             hot_reload: cfg!(debug_assertions),
             stable_readouts: false,
             persist_recent: true,
+            user_preset_dir: presets::user_preset_dir(),
+            preset_path: None,
+            compare: None,
         }
     }
 }
@@ -79,8 +99,23 @@ pub fn animated_light(t: f64) -> glam::Vec3 {
     glam::Vec3::new(t.cos() as f32, 1.0, t.sin() as f32).normalize()
 }
 
+/// What undo restores: the shared parameters and the compare views' settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UndoState {
+    pub params: RenderParams,
+    pub compare: compare::CompareSettings,
+}
+
 pub struct WorkbenchApp {
     pub params: RenderParams,
+    /// The spec of the volume on the GPU (as it was opened).
+    pub volume_spec: Option<String>,
+    pub presets: presets::PresetState,
+    pub history: history::History<UndoState>,
+    pub compare: compare::CompareState,
+    pub export: export::ExportState,
+    /// GPU time of each compare view (view 0 is also the single view).
+    pub view_gpu: [TimingHistory; compare::MAX_VIEWS],
     pub volume: Option<VolumeInfo>,
     pub load_error: Option<String>,
     pub loader: VolumeLoader,
@@ -112,8 +147,24 @@ pub struct WorkbenchApp {
 
 impl WorkbenchApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> Self {
+        let mut presets = presets::PresetState::new(options.user_preset_dir.clone());
+        if let Some(path) = &options.preset_path {
+            let volume = options.params.volume.as_ref().map(|v| crate::cli::resolve_relative(v, Some(path)));
+            presets.loaded = Some(presets::LoadedPreset { path: path.clone(), params: options.params.clone(), volume });
+        }
+        let mut compare = compare::CompareState::default();
+        if let Some(layout) = options.compare {
+            compare.enabled = true;
+            compare.layout = layout;
+        }
         let mut app = Self {
             params: options.params.clone(),
+            volume_spec: None,
+            presets,
+            history: history::History::new(UndoState { params: options.params.clone(), compare: compare.settings.clone() }),
+            compare,
+            export: export::ExportState::default(),
+            view_gpu: Default::default(),
             volume: None,
             load_error: None,
             loader: VolumeLoader::default(),
@@ -182,14 +233,19 @@ impl WorkbenchApp {
         let (volume, mips) = match loaded.result {
             Ok(v) => v,
             Err(message) => {
+                self.finish_pending_preset(&loaded.spec, Some(&message));
                 self.load_error = Some(message);
                 return;
             }
         };
-        let mut renderer = rs.renderer.write();
-        let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
-        match resources.set_volume(&rs.device, &rs.queue, &volume, &mips) {
+        let uploaded = {
+            let mut renderer = rs.renderer.write();
+            let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
+            resources.set_volume(&rs.device, &rs.queue, &volume, &mips)
+        };
+        match uploaded {
             Ok(()) => {
+                self.volume_spec = Some(loaded.spec.clone());
                 self.volume = Some(VolumeInfo {
                     source: volume.source.clone(),
                     dims: volume.dims,
@@ -199,8 +255,39 @@ impl WorkbenchApp {
                 });
                 self.load_error = None;
                 self.recent.add(&loaded.spec);
+                self.finish_pending_preset(&loaded.spec, None);
             }
-            Err(e) => self.load_error = Some(e.to_string()),
+            Err(e) => {
+                self.finish_pending_preset(&loaded.spec, Some(&e.to_string()));
+                self.load_error = Some(e.to_string());
+            }
+        }
+    }
+
+    /// The state undo covers.
+    pub fn undo_state(&self) -> UndoState {
+        UndoState { params: self.params.clone(), compare: self.compare.settings.clone() }
+    }
+
+    fn restore(&mut self, state: UndoState) {
+        self.params = state.params;
+        self.compare.settings = state.compare;
+        self.light_animation = None;
+    }
+
+    /// Ctrl+Z: back to before the last parameter change.
+    pub fn undo(&mut self) {
+        let current = self.undo_state();
+        if let Some(state) = self.history.undo(&current) {
+            self.restore(state);
+        }
+    }
+
+    /// Ctrl+Shift+Z: the change the last undo took back.
+    pub fn redo(&mut self) {
+        let current = self.undo_state();
+        if let Some(state) = self.history.redo(&current) {
+            self.restore(state);
         }
     }
 
@@ -256,25 +343,40 @@ impl WorkbenchApp {
                 if t.view == 0 {
                     self.gpu_history.push(now, t.ms);
                 }
+                if let Some(h) = self.view_gpu.get_mut(t.view) {
+                    h.push(now, t.ms);
+                }
             }
             if resources.timing_pending() {
+                ctx.request_repaint_after(std::time::Duration::from_millis(30));
+            }
+            resources.poll_difference(&rs.device);
+            self.compare.psnr = resources.difference_psnr();
+            if self.compare.enabled && self.compare.layout == compare::Layout::Difference && resources.difference_pending() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));
             }
         }
     }
 
-    /// Files dropped on the window: the first one is opened.
+    /// Files dropped on the window: the first `.toml` is loaded as a preset,
+    /// the first other file is opened as a volume.
     fn handle_dropped_files(&mut self, ctx: &egui::Context) {
         let dropped = ctx.input(|i| i.raw.dropped_files.clone());
-        if let Some(path) = dropped.iter().find_map(|f| (!f.path().as_os_str().is_empty()).then(|| f.path().to_path_buf())) {
+        let paths: Vec<PathBuf> = dropped.iter().map(|f| f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()).collect();
+        if let Some(path) = paths.iter().find(|p| !presets::is_preset_file(p)) {
             self.open_volume(path.display().to_string());
+        }
+        if let Some(path) = paths.iter().find(|p| presets::is_preset_file(p)) {
+            self.load_preset(path);
         }
     }
 
     /// The central view: interaction, then the paint callback.
     fn viewport(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
-        input::camera_from_pointer(&mut self.params.camera, &response, ui);
+        if !self.compare.enabled {
+            input::camera_from_pointer(&mut self.params.camera, &response, ui);
+        }
         if let Some(message) = &self.gpu_error {
             ui.painter().text(rect.center(), egui::Align2::CENTER_CENTER, message, egui::FontId::proportional(14.0), ui.visuals().error_fg_color);
             return;
@@ -293,6 +395,10 @@ impl WorkbenchApp {
             ((rect.height() * ppp * self.render_scale).round() as u32).max(1),
         ];
         self.view_rect = Some(rect);
+        if self.compare.enabled {
+            self.compare_viewport(ui, rect);
+            return;
+        }
         self.view_size = size;
         let callback = ViewCallback { view: 0, params: self.params.clone(), size, frame: self.frame_counter };
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
@@ -317,11 +423,17 @@ impl eframe::App for WorkbenchApp {
             ctx.request_repaint();
         }
 
-        egui::Panel::left("controls").resizable(true).default_size(310.0).show(ui, |ui| {
+        egui::Panel::top("toolbar").show(ui, |ui| compare_panel::toolbar(self, ui));
+        egui::Panel::left("controls").resizable(true).default_size(330.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
         });
         egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
         egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
+
+        // A run of changes while something is held is one undo step.
+        let interacting = self.light_animation.is_some() || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
+        let state = self.undo_state();
+        self.history.observe(&state, interacting);
     }
 }
 

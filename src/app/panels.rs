@@ -11,6 +11,12 @@ use super::{BUILTIN_VOLUMES, WorkbenchApp, animated_light};
 
 pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.heading("volwb");
+    super::preset_panel::section(app, ui);
+    ui.separator();
+    if app.compare.enabled {
+        super::compare_panel::views_section(app, ui);
+        ui.separator();
+    }
     volume_section(app, ui);
     ui.separator();
     stage_section(app, ui);
@@ -20,6 +26,8 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     light_section(app, ui);
     ui.separator();
     camera_section(app, ui);
+    ui.separator();
+    super::export::section(app, ui);
     ui.separator();
     shader_section(app, ui);
 }

@@ -20,6 +20,9 @@ use crate::render::volume_texture::VolumeTexture;
 use crate::volume::Volume;
 use crate::volume::mips::MipChain;
 
+use super::difference::{DifferenceResources, PsnrResult};
+use super::readback::ImageReadback;
+
 const BLIT_SHADER: &str = include_str!("../../shaders/blit.wgsl");
 /// Profiler frames in flight before the oldest is waited for.
 const MAX_PENDING_PROFILER_FRAMES: usize = 4;
@@ -108,8 +111,12 @@ struct RenderKey {
 /// One view's offscreen image and bindings.
 struct ViewTarget {
     bindings: RaymarchBindings,
-    /// Keeps the image texture alive.
+    texture: wgpu::Texture,
     view: wgpu::TextureView,
+    /// Unique per texture (a new size is a new texture).
+    texture_id: u64,
+    /// Unique per rendered image: changes whenever the pixels do.
+    image_id: u64,
     blit_bind_group: wgpu::BindGroup,
     size: [u32; 2],
     rendered: Option<RenderKey>,
@@ -127,6 +134,11 @@ pub struct ViewResources {
     raymarch: RaymarchPipeline,
     pipeline_generation: u64,
     blit: BlitPipeline,
+    target_format: wgpu::TextureFormat,
+    /// The difference view's pipeline and PSNR readback (created on first use).
+    pub(crate) difference: Option<DifferenceResources>,
+    /// Source of `texture_id` / `image_id`.
+    next_id: u64,
     volume: Option<VolumeTexture>,
     volume_generation: u64,
     views: Vec<Option<ViewTarget>>,
@@ -157,6 +169,9 @@ impl ViewResources {
             raymarch,
             pipeline_generation: 0,
             blit: BlitPipeline::new(device, target_format),
+            target_format,
+            difference: None,
+            next_id: 0,
             volume: None,
             volume_generation: 0,
             views: Vec::new(),
@@ -224,11 +239,12 @@ impl ViewResources {
 
     /// Called from the first `prepare` of each app frame: the previous frame's
     /// command buffers have been submitted by now, so its profiler frame ends.
-    fn begin_frame(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, frame: u64) {
+    pub(crate) fn begin_frame(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, frame: u64) {
         if frame == self.current_frame {
             return;
         }
         self.current_frame = frame;
+        self.poll_difference(device);
         if self.frame_has_queries {
             if let Some(profiler) = &mut self.profiler {
                 if profiler.end_frame().is_ok() {
@@ -255,7 +271,7 @@ impl ViewResources {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: TARGET_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
                 view_formats: &[],
             });
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
@@ -268,29 +284,31 @@ impl ViewResources {
                 ],
             });
             let bindings = RaymarchBindings::new(device, &self.raymarch, volume);
-            *slot = Some(ViewTarget { bindings, view, blit_bind_group, size, rendered: None });
+            self.next_id += 1;
+            let texture_id = self.next_id;
+            *slot = Some(ViewTarget { bindings, texture, view, texture_id, image_id: 0, blit_bind_group, size, rendered: None });
         }
         slot.as_mut()
     }
 
-    /// Records the raymarch of one view unless its image is already current.
-    fn render_view(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, callback: &ViewCallback) -> Option<wgpu::CommandBuffer> {
+    /// Records the raymarch of view `index` unless its image is already current.
+    pub(crate) fn render_view(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, index: usize, params: &RenderParams, size: [u32; 2]) -> Option<wgpu::CommandBuffer> {
         let key = RenderKey {
-            params: callback.params.clone(),
-            size: callback.size,
+            params: params.clone(),
+            size,
             volume_generation: self.volume_generation,
             pipeline_generation: self.pipeline_generation,
         };
-        self.ensure_view(device, callback.view, callback.size)?;
+        self.ensure_view(device, index, size)?;
         let volume = self.volume.as_ref()?;
-        let target = self.views[callback.view].as_mut()?;
+        let target = self.views[index].as_mut()?;
         if target.rendered.as_ref() == Some(&key) {
             return None;
         }
-        let uniforms = RaymarchUniforms::new(&callback.params, volume, callback.size[0], callback.size[1]);
+        let uniforms = RaymarchUniforms::new(params, volume, size[0], size[1]);
         target.bindings.write(queue, &uniforms);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view raymarch") });
-        let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{}", callback.view), &mut encoder));
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{index}"), &mut encoder));
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("view raymarch"),
@@ -313,8 +331,92 @@ impl ViewResources {
             self.frame_has_queries = true;
         }
         target.rendered = Some(key);
+        self.next_id += 1;
+        target.image_id = self.next_id;
         self.frames_rendered.fetch_add(1, Ordering::Relaxed);
         Some(encoder.finish())
+    }
+
+    pub(crate) fn blit_target_format(&self) -> wgpu::TextureFormat {
+        self.target_format
+    }
+
+    fn rendered_target(&self, index: usize) -> Option<&ViewTarget> {
+        self.views.get(index)?.as_ref().filter(|t| t.rendered.is_some())
+    }
+
+    /// `(texture_id, image_id)` of a rendered view.
+    pub(crate) fn target_ids(&self, index: usize) -> Option<(u64, u64)> {
+        self.rendered_target(index).map(|t| (t.texture_id, t.image_id))
+    }
+
+    pub(crate) fn image_view(&self, index: usize) -> Option<&wgpu::TextureView> {
+        self.rendered_target(index).map(|t| &t.view)
+    }
+
+    pub(crate) fn image_texture(&self, index: usize) -> Option<&wgpu::Texture> {
+        self.rendered_target(index).map(|t| &t.texture)
+    }
+
+    /// Moves the difference view's PSNR readback along (between frames).
+    pub fn poll_difference(&mut self, device: &wgpu::Device) {
+        if let Some(diff) = &mut self.difference {
+            diff.poll(device);
+        }
+    }
+
+    /// The latest PSNR between the difference view's A and B.
+    pub fn difference_psnr(&self) -> Option<PsnrResult> {
+        self.difference.as_ref()?.psnr()
+    }
+
+    /// Whether the difference view still waits for a PSNR.
+    pub fn difference_pending(&self) -> bool {
+        self.difference.as_ref().is_some_and(DifferenceResources::pending)
+    }
+
+    /// Renders `params` at `width` x `height` into a fresh texture with the
+    /// views' pipeline and volume and reads it back (blocking): the export.
+    /// The same pass as `volwb render`, so the same pixels.
+    pub fn render_image(&self, device: &wgpu::Device, queue: &wgpu::Queue, params: &RenderParams, width: u32, height: u32) -> Result<image::RgbaImage, RenderError> {
+        let volume = self.volume.as_ref().ok_or_else(|| RenderError::Gpu("no volume loaded".into()))?;
+        let max = device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::BadImageSize { width, height, max });
+        }
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("export image"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: TARGET_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let bindings = RaymarchBindings::new(device, &self.raymarch, volume);
+        bindings.write(queue, &RaymarchUniforms::new(params, volume, width, height));
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("export raymarch") });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("export raymarch"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            bindings.draw(&mut pass, &self.raymarch);
+        }
+        let readback = ImageReadback::record(device, &mut encoder, &texture);
+        queue.submit([encoder.finish()]);
+        readback.read_blocking(device).map_err(RenderError::Gpu)
     }
 }
 
@@ -352,7 +454,7 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
             return Vec::new();
         };
         resources.begin_frame(device, queue, self.frame);
-        resources.render_view(device, queue, self).into_iter().collect()
+        resources.render_view(device, queue, self.view, &self.params, self.size).into_iter().collect()
     }
 
     fn paint(&self, _info: egui::PaintCallbackInfo, render_pass: &mut wgpu::RenderPass<'static>, callback_resources: &egui_wgpu::CallbackResources) {

@@ -1,0 +1,302 @@
+//! Compare mode: 2 to 4 views of the same volume, each the shared parameters
+//! with its own overrides (stage, steps, shadow steps, shadow mip, density,
+//! mode), laid out side by side, in a 2x2 grid, as an A/B split with a
+//! draggable divider, or as the amplified difference |A - B| with its PSNR.
+//! The camera is linked across views unless unlinked; then each view keeps
+//! its own.
+
+use crate::params::{Camera, Mode, RenderParams, Stage};
+
+/// How many views compare mode can show.
+pub const MAX_VIEWS: usize = 4;
+/// View names in the UI.
+pub const VIEW_NAMES: [&str; MAX_VIEWS] = ["A", "B", "C", "D"];
+/// Points between cells of the side-by-side and grid layouts.
+pub const CELL_GAP: f32 = 2.0;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    /// 2..=4 views in a row.
+    Row(usize),
+    /// Four views in a 2x2 grid.
+    Grid,
+    /// A left of a draggable divider, B right of it, in one viewport.
+    Split,
+    /// |A - B| amplified, with the PSNR between A and B.
+    Difference,
+}
+
+impl Layout {
+    pub const ALL: [Layout; 6] = [Layout::Row(2), Layout::Row(3), Layout::Row(4), Layout::Grid, Layout::Split, Layout::Difference];
+
+    pub fn title(self) -> &'static str {
+        match self {
+            Layout::Row(2) => "2 side by side",
+            Layout::Row(3) => "3 side by side",
+            Layout::Row(_) => "4 side by side",
+            Layout::Grid => "2x2 grid",
+            Layout::Split => "A/B split",
+            Layout::Difference => "Difference |A - B|",
+        }
+    }
+
+    /// The `--compare` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Row(2) => "2",
+            Layout::Row(3) => "3",
+            Layout::Row(_) => "4",
+            Layout::Grid => "grid",
+            Layout::Split => "split",
+            Layout::Difference => "diff",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Layout> {
+        Layout::ALL.into_iter().find(|l| l.name() == name)
+    }
+
+    /// Views the layout shows (their settings are editable).
+    pub fn view_count(self) -> usize {
+        match self {
+            Layout::Row(n) => n.clamp(2, MAX_VIEWS),
+            Layout::Grid => 4,
+            Layout::Split | Layout::Difference => 2,
+        }
+    }
+
+    /// Where each view goes inside `rect` for the tiled layouts (row, grid),
+    /// `gap` apart; split and difference draw both views over the whole rect.
+    pub fn cells(self, rect: egui::Rect, gap: f32) -> Vec<(usize, egui::Rect)> {
+        match self {
+            Layout::Row(n) => {
+                let n = n.clamp(2, MAX_VIEWS);
+                let w = (rect.width() - gap * (n - 1) as f32) / n as f32;
+                (0..n)
+                    .map(|i| {
+                        let x = rect.min.x + i as f32 * (w + gap);
+                        (i, egui::Rect::from_min_size(egui::pos2(x, rect.min.y), egui::vec2(w, rect.height())))
+                    })
+                    .collect()
+            }
+            Layout::Grid => {
+                let size = egui::vec2((rect.width() - gap) / 2.0, (rect.height() - gap) / 2.0);
+                (0..4)
+                    .map(|i| {
+                        let offset = egui::vec2((i % 2) as f32 * (size.x + gap), (i / 2) as f32 * (size.y + gap));
+                        (i, egui::Rect::from_min_size(rect.min + offset, size))
+                    })
+                    .collect()
+            }
+            Layout::Split | Layout::Difference => vec![(0, rect), (1, rect)],
+        }
+    }
+}
+
+/// Per-view values that replace the shared ones; `None` keeps the shared value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    pub stage: Option<Stage>,
+    pub mode: Option<Mode>,
+    pub density: Option<f32>,
+    pub steps: Option<u32>,
+    pub shadow_steps: Option<u32>,
+    pub shadow_mip: Option<u32>,
+}
+
+impl Overrides {
+    /// `shared` with these overrides applied.
+    pub fn apply(&self, shared: &RenderParams) -> RenderParams {
+        let mut p = shared.clone();
+        if let Some(v) = self.stage {
+            p.stage = v;
+        }
+        if let Some(v) = self.mode {
+            p.mode = v;
+        }
+        if let Some(v) = self.density {
+            p.density = v;
+        }
+        if let Some(v) = self.steps {
+            p.steps = v;
+        }
+        if let Some(v) = self.shadow_steps {
+            p.shadow_steps = v;
+        }
+        if let Some(v) = self.shadow_mip {
+            p.shadow_mip = v;
+        }
+        p
+    }
+
+    /// Overrides that turn `shared` into `preset` for every overridable key
+    /// where they differ.
+    pub fn from_difference(shared: &RenderParams, preset: &RenderParams) -> Self {
+        fn differs<T: PartialEq>(a: T, b: T) -> Option<T> {
+            if a != b { Some(b) } else { None }
+        }
+        Self {
+            stage: differs(shared.stage, preset.stage),
+            mode: differs(shared.mode, preset.mode),
+            density: (shared.density.to_bits() != preset.density.to_bits()).then_some(preset.density),
+            steps: differs(shared.steps, preset.steps),
+            shadow_steps: differs(shared.shadow_steps, preset.shadow_steps),
+            shadow_mip: differs(shared.shadow_mip, preset.shadow_mip),
+        }
+    }
+
+    /// A short summary for the view's caption ("stage 5, N 128").
+    pub fn summary(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(s) = self.stage {
+            parts.push(format!("stage {} {}", s.number(), s.name()));
+        }
+        if let Some(m) = self.mode {
+            parts.push(m.name().to_owned());
+        }
+        if let Some(c) = self.density {
+            parts.push(format!("C {c}"));
+        }
+        if let Some(n) = self.steps {
+            parts.push(format!("N {n}"));
+        }
+        if let Some(s) = self.shadow_steps {
+            parts.push(format!("S {s}"));
+        }
+        if let Some(m) = self.shadow_mip {
+            parts.push(format!("M {m}"));
+        }
+        if parts.is_empty() { "shared".to_owned() } else { parts.join(", ") }
+    }
+}
+
+/// One compare view's settings.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ViewSettings {
+    pub overrides: Overrides,
+    /// The view's own camera, used while cameras are unlinked.
+    pub camera: Camera,
+}
+
+/// Everything about compare mode that undo covers and presets do not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompareSettings {
+    pub views: [ViewSettings; MAX_VIEWS],
+    pub linked_camera: bool,
+}
+
+impl Default for CompareSettings {
+    fn default() -> Self {
+        Self { views: Default::default(), linked_camera: true }
+    }
+}
+
+impl CompareSettings {
+    /// The parameters view `index` renders with.
+    pub fn view_params(&self, shared: &RenderParams, index: usize) -> RenderParams {
+        let view = &self.views[index];
+        let mut p = view.overrides.apply(shared);
+        if !self.linked_camera {
+            p.camera = view.camera.clone();
+        }
+        p
+    }
+
+    /// Links or unlinks the cameras; unlinking starts each view at the shared camera.
+    pub fn set_linked(&mut self, linked: bool, shared_camera: &Camera) {
+        if self.linked_camera && !linked {
+            for v in &mut self.views {
+                v.camera = shared_camera.clone();
+            }
+        }
+        self.linked_camera = linked;
+    }
+}
+
+/// Compare mode's state.
+pub struct CompareState {
+    pub enabled: bool,
+    pub layout: Layout,
+    pub settings: CompareSettings,
+    /// Divider of the split view, as a fraction of the viewport width.
+    pub split: f32,
+    /// Amplification of |A - B| in the difference view.
+    pub diff_gain: f32,
+    /// The latest PSNR between A and B (difference view).
+    pub psnr: Option<super::difference::PsnrResult>,
+    /// Where each view was drawn last frame.
+    pub drawn: Vec<super::compare_view::DrawnView>,
+}
+
+impl Default for CompareState {
+    fn default() -> Self {
+        Self { enabled: false, layout: Layout::Row(2), settings: CompareSettings::default(), split: 0.5, diff_gain: 8.0, psnr: None, drawn: Vec::new() }
+    }
+}
+
+/// The largest difference amplification offered.
+pub const MAX_DIFF_GAIN: f32 = 64.0;
+
+/// The difference image of two views' display bytes: `min(255, |a - b| * gain)`
+/// per RGB channel, alpha 255. The difference view's shader does the same.
+pub fn difference_image(a: &image::RgbaImage, b: &image::RgbaImage, gain: f32) -> image::RgbaImage {
+    assert_eq!(a.dimensions(), b.dimensions(), "images differ in size");
+    let mut out = image::RgbaImage::new(a.width(), a.height());
+    for ((o, pa), pb) in out.pixels_mut().zip(a.pixels()).zip(b.pixels()) {
+        for c in 0..3 {
+            o[c] = ((pa[c].abs_diff(pb[c]) as f32 * gain).round()).min(255.0) as u8;
+        }
+        o[3] = 255;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_apply_on_top_of_the_shared_params() {
+        let shared = RenderParams { steps: 64, ..Default::default() };
+        let o = Overrides { stage: Some(Stage::Composite), steps: Some(256), ..Default::default() };
+        let p = o.apply(&shared);
+        assert_eq!((p.stage, p.steps, p.density), (Stage::Composite, 256, shared.density));
+        let preset = RenderParams { stage: Stage::Box, shadow_mip: 1, ..shared.clone() };
+        let back = Overrides::from_difference(&shared, &preset);
+        assert_eq!(back, Overrides { stage: Some(Stage::Box), shadow_mip: Some(1), ..Default::default() });
+        assert_eq!(back.apply(&shared), preset);
+        assert_eq!(Overrides::default().summary(), "shared");
+    }
+
+    #[test]
+    fn unlinked_views_keep_their_cameras() {
+        let shared = RenderParams::default();
+        let mut s = CompareSettings::default();
+        s.views[1].camera.yaw_deg = 40.0;
+        assert_eq!(s.view_params(&shared, 1).camera, shared.camera, "linked: the shared camera");
+        s.set_linked(false, &shared.camera);
+        s.views[1].camera.yaw_deg = 40.0;
+        assert_eq!(s.view_params(&shared, 1).camera.yaw_deg, 40.0);
+        assert_eq!(s.view_params(&shared, 0).camera, shared.camera);
+    }
+
+    #[test]
+    fn cells_tile_the_rect() {
+        let rect = egui::Rect::from_min_size(egui::pos2(10.0, 20.0), egui::vec2(302.0, 200.0));
+        let cells = Layout::Row(2).cells(rect, 2.0);
+        assert_eq!(cells[0].1, egui::Rect::from_min_size(egui::pos2(10.0, 20.0), egui::vec2(150.0, 200.0)));
+        assert_eq!(cells[1].1.max, rect.max);
+        let grid = Layout::Grid.cells(egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(102.0, 52.0)), 2.0);
+        assert_eq!(grid[3].1, egui::Rect::from_min_max(egui::pos2(52.0, 27.0), egui::pos2(102.0, 52.0)));
+        for l in Layout::ALL {
+            assert_eq!(Layout::from_name(l.name()), Some(l));
+        }
+    }
+
+    #[test]
+    fn difference_is_amplified_and_saturates() {
+        let a = image::RgbaImage::from_pixel(1, 1, image::Rgba([10, 200, 0, 255]));
+        let b = image::RgbaImage::from_pixel(1, 1, image::Rgba([13, 100, 0, 255]));
+        assert_eq!(difference_image(&a, &b, 8.0).get_pixel(0, 0).0, [24, 255, 0, 255]);
+    }
+}

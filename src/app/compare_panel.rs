@@ -1,0 +1,154 @@
+//! Compare controls: the toolbar (compare on/off, layout, linked camera,
+//! split position, difference gain) and, in the side panel, each view's
+//! overrides of the shared parameters.
+
+use egui::RichText;
+
+use crate::params::{Mode, RenderParams, Stage, limits};
+
+use super::WorkbenchApp;
+use super::compare::{Layout, MAX_DIFF_GAIN, Overrides, VIEW_NAMES};
+
+/// The strip above the view.
+pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut app.compare.enabled, "Compare (C)");
+        ui.add_enabled_ui(app.compare.enabled, |ui| {
+            let label = ui.label("Layout");
+            egui::ComboBox::from_id_salt("compare layout")
+                .selected_text(app.compare.layout.title())
+                .show_ui(ui, |ui| {
+                    for layout in Layout::ALL {
+                        ui.selectable_value(&mut app.compare.layout, layout, layout.title());
+                    }
+                })
+                .response
+                .labelled_by(label.id);
+            let mut linked = app.compare.settings.linked_camera;
+            if ui.checkbox(&mut linked, "Link cameras").on_hover_text("Unlinked, dragging in a view orbits that view's camera").changed() {
+                let camera = app.params.camera.clone();
+                app.compare.settings.set_linked(linked, &camera);
+            }
+            match app.compare.layout {
+                Layout::Split => {
+                    let label = ui.label("Divider");
+                    ui.add(egui::Slider::new(&mut app.compare.split, 0.0..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
+                        .labelled_by(label.id);
+                }
+                Layout::Difference => {
+                    let label = ui.label("Gain");
+                    ui.add(egui::Slider::new(&mut app.compare.diff_gain, 1.0..=MAX_DIFF_GAIN).logarithmic(true).prefix("x "))
+                        .labelled_by(label.id);
+                    let psnr = match app.compare.psnr {
+                        Some(p) => format!("PSNR A vs B: {:.2} dB", p.db),
+                        None => "PSNR A vs B: ...".to_owned(),
+                    };
+                    ui.label(RichText::new(psnr).monospace());
+                }
+                _ => {}
+            }
+        });
+    });
+}
+
+/// The side panel's per-view overrides (shown while compare is on).
+pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    ui.label(RichText::new("Compare views").strong())
+        .on_hover_text("Each view renders the shared parameters below with its own overrides");
+    let level_count = app.level_count();
+    let count = app.compare.layout.view_count();
+    let presets: Vec<_> = app.presets.entries.iter().filter(|e| e.error.is_none()).map(|e| (e.name.clone(), e.path.clone())).collect();
+    for i in 0..count {
+        let name = VIEW_NAMES[i];
+        let mut from_preset = None;
+        let shared = &app.params;
+        let overrides = &mut app.compare.settings.views[i].overrides;
+        egui::CollapsingHeader::new(format!("View {name}: {}", overrides.summary()))
+            .id_salt(("compare view settings", i))
+            .default_open(i < 2)
+            .show(ui, |ui| {
+                override_grid(ui, name, overrides, shared, level_count);
+                ui.horizontal(|ui| {
+                    if ui.button("Clear").on_hover_text("Use the shared parameters").clicked() {
+                        *overrides = Overrides::default();
+                    }
+                    egui::ComboBox::from_id_salt(("view from preset", i))
+                        .selected_text("From preset...")
+                        .show_ui(ui, |ui| {
+                            for (preset_name, path) in &presets {
+                                if ui.selectable_label(false, preset_name).clicked() {
+                                    from_preset = Some(path.clone());
+                                }
+                            }
+                        })
+                        .response
+                        .accessible_name(format!("View {name} overrides from a preset"))
+                        .on_hover_text("Override the stage, mode, density and step counts with a preset's");
+                });
+            });
+        if let Some(path) = from_preset {
+            match crate::preset::load(&path) {
+                Ok(p) => app.compare.settings.views[i].overrides = Overrides::from_difference(&app.params, &p),
+                Err(e) => app.presets.error = Some(format!("Not loaded, nothing changed: {e}")),
+            }
+        }
+    }
+}
+
+/// One checkbox per overridable key; its value widget is live while checked
+/// and shows the shared value (where a new override starts) while not.
+fn override_grid(ui: &mut egui::Ui, view: &str, o: &mut Overrides, shared: &RenderParams, level_count: u32) {
+    egui::Grid::new(("overrides", view)).num_columns(2).show(ui, |ui| {
+        override_row(ui, "Stage", &mut o.stage, shared.stage, |ui, v| {
+            egui::ComboBox::from_id_salt(("override stage", view))
+                .selected_text(format!("{} {}", v.number(), v.name()))
+                .show_ui(ui, |ui| {
+                    for s in Stage::ALL {
+                        ui.selectable_value(v, s, format!("{} {}", s.number(), s.name()));
+                    }
+                })
+                .response
+                .accessible_name(format!("View {view} stage"));
+        });
+        override_row(ui, "Mode", &mut o.mode, shared.mode, |ui, v| {
+            egui::ComboBox::from_id_salt(("override mode", view))
+                .selected_text(v.name())
+                .show_ui(ui, |ui| {
+                    for m in Mode::ALL {
+                        ui.selectable_value(v, m, m.name());
+                    }
+                })
+                .response
+                .accessible_name(format!("View {view} mode"));
+        });
+        override_row(ui, "Density C", &mut o.density, shared.density, |ui, v| {
+            ui.add(egui::Slider::new(v, 0.0..=200.0).logarithmic(true).smallest_positive(0.01)).accessible_name(format!("View {view} density"));
+        });
+        override_row(ui, "Steps N", &mut o.steps, shared.steps, |ui, v| {
+            ui.add(egui::Slider::new(v, limits::STEPS).logarithmic(true)).accessible_name(format!("View {view} steps"));
+        });
+        override_row(ui, "Shadow steps S", &mut o.shadow_steps, shared.shadow_steps, |ui, v| {
+            ui.add(egui::Slider::new(v, limits::SHADOW_STEPS).logarithmic(true)).accessible_name(format!("View {view} shadow steps"));
+        });
+        let last = level_count.saturating_sub(1);
+        override_row(ui, "Shadow mip M", &mut o.shadow_mip, shared.effective_shadow_mip(level_count), |ui, v| {
+            *v = (*v).min(last);
+            ui.add(egui::Slider::new(v, 0..=last)).accessible_name(format!("View {view} shadow mip"));
+        });
+    });
+}
+
+fn override_row<T: Clone>(ui: &mut egui::Ui, name: &str, value: &mut Option<T>, default: T, widget: impl FnOnce(&mut egui::Ui, &mut T)) {
+    let mut on = value.is_some();
+    if ui.checkbox(&mut on, name).changed() {
+        *value = on.then(|| default.clone());
+    }
+    match value {
+        Some(v) => widget(ui, v),
+        None => {
+            let mut shown = default;
+            ui.add_enabled_ui(false, |ui| widget(ui, &mut shown));
+        }
+    }
+    ui.end_row();
+}

@@ -1,0 +1,155 @@
+//! The central panel in compare mode: each view's paint callback in its cell
+//! (side by side, 2x2), the A/B split (both views rendered at the full
+//! viewport size, each drawn clipped to its side of a draggable divider) or the
+//! difference view; camera input per view; captions with per-view GPU time.
+
+use egui::{Align2, Color32, FontId, Rect};
+
+use super::compare::{CELL_GAP, Layout, VIEW_NAMES};
+use super::difference::DifferenceCallback;
+use super::view::ViewCallback;
+use super::{WorkbenchApp, input};
+
+/// Width of the split view's divider grip, points.
+const DIVIDER_GRIP: f32 = 12.0;
+
+/// Where a compare view was drawn last frame (tests read it).
+#[derive(Clone, Copy, Debug)]
+pub struct DrawnView {
+    pub view: usize,
+    pub rect: Rect,
+    /// Offscreen image size, pixels.
+    pub size: [u32; 2],
+}
+
+impl WorkbenchApp {
+    fn image_size(&self, rect: Rect, ppp: f32) -> [u32; 2] {
+        [
+            ((rect.width() * ppp * self.render_scale).round() as u32).max(1),
+            ((rect.height() * ppp * self.render_scale).round() as u32).max(1),
+        ]
+    }
+
+    /// Orbit/pan/zoom from `response` on the camera of view `index` (the
+    /// shared one while linked).
+    fn camera_input(&mut self, index: usize, response: &egui::Response, ui: &egui::Ui) {
+        if self.compare.settings.linked_camera {
+            input::camera_from_pointer(&mut self.params.camera, response, ui);
+        } else {
+            input::camera_from_pointer(&mut self.compare.settings.views[index].camera, response, ui);
+        }
+    }
+
+    /// "A  stage 4 composite, N 32  1.23 ms" for a view's caption.
+    fn caption(&self, index: usize) -> String {
+        let o = &self.compare.settings.views[index].overrides;
+        let time = if self.stable_readouts {
+            "-- ms".to_owned()
+        } else {
+            match self.view_gpu[index].window(self.now(), 1.0) {
+                Some(s) => format!("{:.2} ms", s.mean),
+                None if self.has_timestamps => "... ms".to_owned(),
+                None => "no GPU timer".to_owned(),
+            }
+        };
+        format!("{}  {}  {time}", VIEW_NAMES[index], o.summary())
+    }
+
+    pub(super) fn compare_viewport(&mut self, ui: &mut egui::Ui, rect: Rect) {
+        let ppp = ui.ctx().pixels_per_point();
+        let frame = self.frame_counter;
+        self.compare.drawn.clear();
+        let layout = self.compare.layout;
+        match layout {
+            Layout::Row(_) | Layout::Grid => {
+                for (i, cell) in layout.cells(rect, CELL_GAP) {
+                    let response = ui.interact(cell, ui.scope_id().with(("compare view", i)), egui::Sense::click_and_drag());
+                    self.camera_input(i, &response, ui);
+                    let size = self.image_size(cell, ppp);
+                    let params = self.compare.settings.view_params(&self.params, i);
+                    ui.painter().add(egui_wgpu::Callback::new_paint_callback(cell, ViewCallback { view: i, params, size, frame }));
+                    self.compare.drawn.push(DrawnView { view: i, rect: cell, size });
+                    caption(ui, cell, Align2::LEFT_TOP, &self.caption(i));
+                }
+            }
+            Layout::Split => {
+                let response = ui.interact(rect, ui.scope_id().with("split view"), egui::Sense::click_and_drag());
+                let divider_x = rect.min.x + self.compare.split.clamp(0.0, 1.0) * rect.width();
+                let grip = Rect::from_center_size(egui::pos2(divider_x, rect.center().y), egui::vec2(DIVIDER_GRIP, rect.height()));
+                let divider = ui
+                    .interact(grip, ui.scope_id().with("split divider"), egui::Sense::drag())
+                    .on_hover_cursor(egui::CursorIcon::ResizeHorizontal)
+                    .accessible_name("A/B divider");
+                if divider.dragged() {
+                    if let Some(pos) = divider.interact_pointer_pos() {
+                        self.compare.split = ((pos.x - rect.min.x) / rect.width()).clamp(0.0, 1.0);
+                    }
+                }
+                // Unlinked: the drag moves the camera of the side it started on.
+                let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(rect.center());
+                let side = if origin.x < divider_x { 0 } else { 1 };
+                self.camera_input(side, &response, ui);
+                let divider_x = rect.min.x + self.compare.split * rect.width();
+                let size = self.image_size(rect, ppp);
+                let halves = [
+                    Rect::from_min_max(rect.min, egui::pos2(divider_x, rect.max.y)),
+                    Rect::from_min_max(egui::pos2(divider_x, rect.min.y), rect.max),
+                ];
+                for (i, half) in halves.into_iter().enumerate() {
+                    let params = self.compare.settings.view_params(&self.params, i);
+                    let callback = ViewCallback { view: i, params, size, frame };
+                    ui.painter().with_clip_rect(half.intersect(ui.clip_rect())).add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+                    self.compare.drawn.push(DrawnView { view: i, rect, size });
+                }
+                // Dark edge and light core, visible on any background.
+                let core = if divider.hovered() || divider.dragged() { Color32::WHITE } else { Color32::from_gray(220) };
+                let knob = egui::pos2(divider_x, rect.center().y);
+                ui.painter().vline(divider_x, rect.y_range(), egui::Stroke::new(4.0, Color32::from_black_alpha(200)));
+                ui.painter().vline(divider_x, rect.y_range(), egui::Stroke::new(2.0, core));
+                ui.painter().circle(knob, 7.0, core, egui::Stroke::new(2.0, Color32::from_black_alpha(200)));
+                caption(ui, halves[0], Align2::LEFT_TOP, &self.caption(0));
+                caption(ui, halves[1], Align2::RIGHT_TOP, &self.caption(1));
+            }
+            Layout::Difference => {
+                let response = ui.interact(rect, ui.scope_id().with("difference view"), egui::Sense::click_and_drag());
+                // Unlinked: both views' cameras follow, so A and B stay comparable.
+                if self.compare.settings.linked_camera {
+                    self.camera_input(0, &response, ui);
+                } else {
+                    self.camera_input(0, &response, ui);
+                    self.camera_input(1, &response, ui);
+                }
+                let size = self.image_size(rect, ppp);
+                let callback = DifferenceCallback {
+                    a: 0,
+                    b: 1,
+                    params_a: self.compare.settings.view_params(&self.params, 0),
+                    params_b: self.compare.settings.view_params(&self.params, 1),
+                    size,
+                    gain: self.compare.diff_gain,
+                    frame,
+                };
+                ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+                self.compare.drawn.push(DrawnView { view: 0, rect, size });
+                self.compare.drawn.push(DrawnView { view: 1, rect, size });
+                let psnr = match self.compare.psnr {
+                    Some(p) if p.size == size => format!("PSNR {:.2} dB{}", p.db, if p.current { "" } else { " (updating)" }),
+                    _ => "PSNR ...".to_owned(),
+                };
+                let text = format!("|A - B| x {:.0}   {psnr}\n{}\n{}", self.compare.diff_gain, self.caption(0), self.caption(1));
+                caption(ui, rect, Align2::LEFT_TOP, &text);
+            }
+        }
+    }
+}
+
+/// Text on a dark plate in a corner of `rect`.
+fn caption(ui: &egui::Ui, rect: Rect, align: Align2, text: &str) {
+    let painter = ui.painter().with_clip_rect(rect.intersect(ui.clip_rect()));
+    let margin = egui::vec2(6.0, 4.0);
+    let anchor = align.pos_in_rect(&rect.shrink2(margin * 2.0));
+    let galley = painter.layout_no_wrap(text.to_owned(), FontId::monospace(12.0), Color32::WHITE);
+    let text_rect = align.anchor_size(anchor, galley.size());
+    painter.rect_filled(text_rect.expand2(margin), 3.0, Color32::from_black_alpha(160));
+    painter.galley(text_rect.min, galley, Color32::WHITE);
+}

@@ -1,0 +1,200 @@
+//! PNG export of the view or of the whole compare layout at a chosen size,
+//! rendered offscreen on the app's device with the views' pipeline and volume
+//! (the same pass as `volwb render`, so the same pixels), never a screen grab.
+
+use std::path::PathBuf;
+
+use image::RgbaImage;
+
+use super::WorkbenchApp;
+use super::compare::{Layout, difference_image};
+
+/// What to export.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExportTarget {
+    /// One view: the single view, or compare view 0..4.
+    View(usize),
+    /// Every view of the compare layout, tiled as on screen.
+    Layout,
+}
+
+pub struct ExportState {
+    pub width: u32,
+    pub height: u32,
+    pub target: ExportTarget,
+    pub path: String,
+    /// The last export's result.
+    pub status: Option<Result<String, String>>,
+}
+
+impl Default for ExportState {
+    fn default() -> Self {
+        Self { width: 1024, height: 1024, target: ExportTarget::View(0), path: "volwb-export.png".to_owned(), status: None }
+    }
+}
+
+/// Largest exported side (the renderer's `--size` limit).
+pub const MAX_EXPORT_SIDE: u32 = 16384;
+
+/// Pixel rects of a tiled layout of `width` x `height`, cells touching.
+fn pixel_cells(layout: Layout, width: u32, height: u32) -> Vec<(usize, [u32; 4])> {
+    let rect = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(width as f32, height as f32));
+    layout
+        .cells(rect, 0.0)
+        .into_iter()
+        .map(|(i, r)| {
+            let [x0, y0, x1, y1] = [r.min.x, r.min.y, r.max.x, r.max.y].map(|v| v.round() as u32);
+            (i, [x0, y0, x1.max(x0 + 1), y1.max(y0 + 1)])
+        })
+        .collect()
+}
+
+impl WorkbenchApp {
+    /// Renders view `index` (0 = the single view) at `width` x `height`.
+    pub fn render_view_image(&self, index: usize, width: u32, height: u32) -> Result<RgbaImage, String> {
+        let params = if self.compare.enabled { self.compare.settings.view_params(&self.params, index) } else { self.params.clone() };
+        let rs = self.render_state.as_ref().ok_or("no wgpu device")?;
+        let renderer = rs.renderer.read();
+        let resources = renderer.callback_resources.get::<super::view::ViewResources>().ok_or("the view resources are missing")?;
+        resources.render_image(&rs.device, &rs.queue, &params, width, height).map_err(|e| e.to_string())
+    }
+
+    /// The image an export of `target` at `width` x `height` writes.
+    pub fn export_image(&self, target: ExportTarget, width: u32, height: u32) -> Result<RgbaImage, String> {
+        if !(1..=MAX_EXPORT_SIDE).contains(&width) || !(1..=MAX_EXPORT_SIDE).contains(&height) {
+            return Err(format!("size {width}x{height}: each side must be 1..={MAX_EXPORT_SIDE}"));
+        }
+        let layout = self.compare.layout;
+        match target {
+            ExportTarget::View(i) => self.render_view_image(i, width, height),
+            ExportTarget::Layout if !self.compare.enabled => self.render_view_image(0, width, height),
+            ExportTarget::Layout => match layout {
+                Layout::Row(_) | Layout::Grid => {
+                    let mut out = RgbaImage::from_pixel(width, height, image::Rgba([0, 0, 0, 255]));
+                    for (i, [x0, y0, x1, y1]) in pixel_cells(layout, width, height) {
+                        let cell = self.render_view_image(i, x1 - x0, y1 - y0)?;
+                        image::imageops::replace(&mut out, &cell, x0 as i64, y0 as i64);
+                    }
+                    Ok(out)
+                }
+                Layout::Split => {
+                    let (a, b) = (self.render_view_image(0, width, height)?, self.render_view_image(1, width, height)?);
+                    let divider = (self.compare.split.clamp(0.0, 1.0) * width as f32).round() as u32;
+                    Ok(RgbaImage::from_fn(width, height, |x, y| if x < divider { *a.get_pixel(x, y) } else { *b.get_pixel(x, y) }))
+                }
+                Layout::Difference => {
+                    let (a, b) = (self.render_view_image(0, width, height)?, self.render_view_image(1, width, height)?);
+                    Ok(difference_image(&a, &b, self.compare.diff_gain))
+                }
+            },
+        }
+    }
+
+    /// Exports to the chosen path; the result is shown in the panel.
+    pub fn export_png(&mut self) -> Result<PathBuf, String> {
+        let e = &self.export;
+        let path = PathBuf::from(e.path.trim());
+        let result = if e.path.trim().is_empty() {
+            Err("choose a file to export to".to_owned())
+        } else {
+            self.export_image(e.target, e.width, e.height)
+                .and_then(|image| crate::cli::write_png_atomically(&path, &image).map_err(|e| e.to_string()))
+                .map(|()| path)
+        };
+        self.export.status = Some(match &result {
+            Ok(p) => Ok(format!("wrote {} ({}x{})", p.display(), self.export.width, self.export.height)),
+            Err(e) => Err(e.clone()),
+        });
+        result
+    }
+}
+
+/// The Export section of the side panel.
+pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    ui.label(egui::RichText::new("Export PNG").strong()).on_hover_text("Rendered offscreen at the chosen size, not a screen grab");
+    let compare = app.compare.enabled;
+    let views = app.compare.layout.view_count();
+    let e = &mut app.export;
+    if !compare || matches!(e.target, ExportTarget::View(i) if i >= views) {
+        e.target = if compare { ExportTarget::Layout } else { ExportTarget::View(0) };
+    }
+    ui.horizontal(|ui| {
+        let e = &mut app.export;
+        let label = ui.label("Size");
+        ui.add(egui::DragValue::new(&mut e.width).range(1..=MAX_EXPORT_SIDE).suffix(" px")).labelled_by(label.id).on_hover_text("width");
+        ui.label("x");
+        ui.add(egui::DragValue::new(&mut e.height).range(1..=MAX_EXPORT_SIDE).suffix(" px")).accessible_name("Export height");
+        if ui.button("View size").on_hover_text("The size the view has on screen").clicked() {
+            let size = if compare {
+                app.compare.drawn.first().map(|d| d.size)
+            } else {
+                Some(app.view_size)
+            };
+            if let Some([w, h]) = size.filter(|s| s[0] > 0 && s[1] > 0) {
+                let e = &mut app.export;
+                if compare && matches!(e.target, ExportTarget::Layout) && matches!(app.compare.layout, Layout::Row(_) | Layout::Grid) {
+                    let rect = app.compare.drawn.iter().map(|d| d.rect).reduce(|a, b| a.union(b)).unwrap_or(egui::Rect::ZERO);
+                    (e.width, e.height) = ((rect.width().round() as u32).max(1), (rect.height().round() as u32).max(1));
+                } else {
+                    (e.width, e.height) = (w, h);
+                }
+            }
+        }
+    });
+    let e = &mut app.export;
+    if compare {
+        ui.horizontal(|ui| {
+            let label = ui.label("What");
+            let text = match e.target {
+                ExportTarget::Layout => "Whole layout".to_owned(),
+                ExportTarget::View(i) => format!("View {}", super::compare::VIEW_NAMES[i]),
+            };
+            egui::ComboBox::from_id_salt("export target")
+                .selected_text(text)
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut e.target, ExportTarget::Layout, "Whole layout");
+                    for (i, name) in super::compare::VIEW_NAMES.iter().enumerate().take(views) {
+                        ui.selectable_value(&mut e.target, ExportTarget::View(i), format!("View {name}"));
+                    }
+                })
+                .response
+                .labelled_by(label.id);
+        });
+    }
+    ui.horizontal(|ui| {
+        let label = ui.label("File");
+        ui.add(egui::TextEdit::singleline(&mut e.path).desired_width(150.0)).labelled_by(label.id);
+        if ui.button("Choose...").on_hover_text("Pick the file (needs a desktop file dialog)").clicked() {
+            if let Some(path) = rfd::FileDialog::new().set_title("Export PNG").add_filter("PNG image", &["png"]).set_file_name("volwb-export.png").save_file() {
+                e.path = path.display().to_string();
+            }
+        }
+    });
+    if ui.button("Export").clicked() {
+        let _ = app.export_png();
+    }
+    match &app.export.status {
+        Some(Ok(message)) => {
+            ui.label(egui::RichText::new(message).weak());
+        }
+        Some(Err(message)) => {
+            ui.colored_label(ui.visuals().error_fg_color, format!("Export failed: {message}"));
+        }
+        None => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layout_cells_cover_the_image() {
+        let cells = pixel_cells(Layout::Row(3), 100, 50);
+        assert_eq!(cells.iter().map(|(_, r)| r[2] - r[0]).sum::<u32>(), 100);
+        assert_eq!(cells[0].1[0], 0);
+        assert_eq!(cells[2].1[2], 100);
+        let grid = pixel_cells(Layout::Grid, 101, 51);
+        assert_eq!(grid[3].1[2..], [101, 51]);
+    }
+}

@@ -1,0 +1,153 @@
+//! The Presets section of the side panel: the loaded preset with its dirty
+//! marker and description, Save / Save as / Save to user presets, undo/redo,
+//! and the preset list (click to load; dropping a `.toml` on the window works too).
+
+use egui::RichText;
+
+use super::WorkbenchApp;
+
+/// Height of the preset list before it scrolls, points.
+const LIST_HEIGHT: f32 = 170.0;
+
+pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let dirty = app.preset_dirty();
+    ui.horizontal(|ui| {
+        ui.label(RichText::new("Presets").strong());
+        if dirty {
+            ui.label(RichText::new("* modified").color(ui.visuals().warn_fg_color))
+                .on_hover_text("The parameters differ from the loaded preset");
+        }
+    });
+    match &app.presets.loaded {
+        Some(loaded) => {
+            let name = loaded.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            ui.label(format!("Loaded: {name}{}", if dirty { " *" } else { "" })).on_hover_text(loaded.path.display().to_string());
+        }
+        None => {
+            ui.label("Loaded: none (drop a .toml here or pick one below)");
+        }
+    }
+    if let Some(pending) = &app.presets.pending {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(format!("Loading {} for {}", pending.volume, pending.path.display()));
+        });
+    }
+    ui.horizontal(|ui| {
+        let label = ui.label("Description");
+        let mut text = app.params.description.clone().unwrap_or_default();
+        let response = ui.add(egui::TextEdit::singleline(&mut text).hint_text("one line, saved with the preset").desired_width(f32::INFINITY)).labelled_by(label.id);
+        if response.changed() {
+            let line: String = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
+            app.params.description = (!line.is_empty()).then_some(line);
+        }
+    });
+    ui.horizontal(|ui| {
+        let save_target = app.presets.loaded.as_ref().map(|l| l.path.clone());
+        let save = ui.button("Save").on_hover_text(match &save_target {
+            Some(p) => format!("Overwrite {}", p.display()),
+            None => "Save to the user presets under the name below".to_owned(),
+        });
+        if save.clicked() {
+            match save_target.map_or_else(|| app.user_preset_path(), Ok) {
+                Ok(path) => {
+                    let _ = app.save_preset(&path);
+                }
+                Err(e) => app.presets.error = Some(e),
+            }
+        }
+        if ui.button("Save as...").on_hover_text("Choose a file (needs a desktop file dialog)").clicked() {
+            save_as_dialog(app);
+        }
+        if ui.add_enabled(app.history.can_undo(), egui::Button::new("Undo")).on_hover_text("Ctrl+Z").clicked() {
+            app.undo();
+        }
+        if ui.add_enabled(app.history.can_redo(), egui::Button::new("Redo")).on_hover_text("Ctrl+Shift+Z").clicked() {
+            app.redo();
+        }
+    });
+    ui.horizontal(|ui| {
+        let label = ui.label("Name");
+        ui.add(egui::TextEdit::singleline(&mut app.presets.save_name).desired_width(120.0)).labelled_by(label.id);
+        if ui.button("Save to user presets").on_hover_text(user_dir_text(app)).clicked() {
+            match app.user_preset_path() {
+                Ok(path) => {
+                    let _ = app.save_preset(&path);
+                }
+                Err(e) => app.presets.error = Some(e),
+            }
+        }
+    });
+    if let Some(error) = &app.presets.error {
+        ui.colored_label(ui.visuals().error_fg_color, error.as_str());
+    }
+    if let Some(status) = &app.presets.status {
+        ui.label(RichText::new(status).weak());
+    }
+    preset_list(app, ui);
+}
+
+fn user_dir_text(app: &WorkbenchApp) -> String {
+    match &app.presets.user_dir {
+        Some(d) => format!("Save into {}", d.display()),
+        None => "No user preset folder (HOME is not set)".to_owned(),
+    }
+}
+
+fn save_as_dialog(app: &mut WorkbenchApp) {
+    let mut dialog = rfd::FileDialog::new().set_title("Save preset").add_filter("volwb preset", &["toml"]);
+    if let Some(dir) = app.presets.loaded.as_ref().and_then(|l| l.path.parent().map(|p| p.to_path_buf())).or_else(|| app.presets.user_dir.clone()) {
+        let _ = std::fs::create_dir_all(&dir);
+        dialog = dialog.set_directory(dir);
+    }
+    if let Some(name) = super::presets::file_name_for(&app.presets.save_name) {
+        dialog = dialog.set_file_name(name);
+    }
+    match dialog.save_file() {
+        Some(mut path) => {
+            if path.extension().is_none() {
+                path.set_extension("toml");
+            }
+            let _ = app.save_preset(&path);
+        }
+        None => {
+            app.presets.status = Some("Not saved: no file chosen (without a desktop file dialog use Save to user presets)".to_owned());
+        }
+    }
+}
+
+fn preset_list(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let mut clicked = None;
+    let loaded = app.presets.loaded.as_ref().map(|l| l.path.clone());
+    egui::ScrollArea::vertical().id_salt("preset list").max_height(LIST_HEIGHT).show(ui, |ui| {
+        for user in [false, true] {
+            let entries: Vec<_> = app.presets.entries.iter().filter(|e| e.user == user).collect();
+            let heading = if user { "User presets" } else { "Project presets" };
+            let dir = if user { &app.presets.user_dir } else { &app.presets.project_dir };
+            ui.label(RichText::new(heading).small().strong()).on_hover_text(dir.as_ref().map_or("not found".to_owned(), |d| d.display().to_string()));
+            if entries.is_empty() {
+                ui.label(RichText::new("none yet").small().weak());
+            }
+            for entry in entries {
+                let selected = loaded.as_ref() == Some(&entry.path);
+                let response = ui.selectable_label(selected, &entry.name).on_hover_text(entry.path.display().to_string());
+                if response.clicked() {
+                    clicked = Some(entry.path.clone());
+                }
+                // One line each; the whole text shows on hover.
+                let text = match (&entry.description, &entry.error) {
+                    (_, Some(error)) => RichText::new(format!("invalid: {error}")).small().color(ui.visuals().error_fg_color),
+                    (Some(d), None) => RichText::new(d).small().weak(),
+                    (None, None) => RichText::new("(no description)").small().weak(),
+                };
+                ui.add(egui::Label::new(text).truncate());
+            }
+        }
+    });
+    if ui.button("Refresh list").clicked() {
+        app.presets.rescan();
+    }
+    if let Some(path) = clicked {
+        app.load_preset(&path);
+    }
+}

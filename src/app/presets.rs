@@ -1,0 +1,287 @@
+//! Presets in the workbench: the list (the project's `presets/` folder and the
+//! user's `~/.config/volwb/presets`), all-or-nothing loading (an invalid preset
+//! changes nothing and its error names the key; a preset's volume is loaded
+//! before any of its parameters apply), atomic saving with the current volume,
+//! and the dirty marker.
+
+use std::path::{Path, PathBuf};
+
+use crate::params::RenderParams;
+use crate::preset;
+
+use super::WorkbenchApp;
+
+/// A preset file in the list.
+#[derive(Clone, Debug)]
+pub struct PresetEntry {
+    pub path: PathBuf,
+    /// The file name without `.toml`.
+    pub name: String,
+    pub description: Option<String>,
+    /// Why the file does not load, when it does not.
+    pub error: Option<String>,
+    /// From the user's folder (else the project's).
+    pub user: bool,
+}
+
+/// The preset the current parameters came from (or were last saved to).
+#[derive(Clone, Debug)]
+pub struct LoadedPreset {
+    pub path: PathBuf,
+    pub params: RenderParams,
+    /// Its volume, resolved against the preset's folder.
+    pub volume: Option<String>,
+}
+
+/// A valid preset whose volume is still loading; it applies when the volume arrives.
+#[derive(Clone, Debug)]
+pub struct PendingPreset {
+    pub path: PathBuf,
+    pub params: RenderParams,
+    pub volume: String,
+}
+
+pub struct PresetState {
+    pub project_dir: Option<PathBuf>,
+    pub user_dir: Option<PathBuf>,
+    pub entries: Vec<PresetEntry>,
+    pub loaded: Option<LoadedPreset>,
+    pub pending: Option<PendingPreset>,
+    /// The last load or save error (one line, naming the file and key).
+    pub error: Option<String>,
+    /// The last save's confirmation.
+    pub status: Option<String>,
+    /// Name for "Save to user presets".
+    pub save_name: String,
+}
+
+/// The project's `presets/` folder: beside the sources this binary was built
+/// from, else in the current folder.
+pub fn project_preset_dir() -> Option<PathBuf> {
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
+    if built.is_dir() {
+        return Some(built);
+    }
+    let here = std::env::current_dir().ok()?.join("presets");
+    here.is_dir().then_some(here)
+}
+
+/// `~/.config/volwb/presets` (or under `$XDG_CONFIG_HOME`).
+pub fn user_preset_dir() -> Option<PathBuf> {
+    super::recent::config_dir().map(|d| d.join("presets"))
+}
+
+/// The `.toml` files of `dir`, by name.
+fn scan_dir(dir: &Path, user: bool) -> Vec<PresetEntry> {
+    let Ok(read) = std::fs::read_dir(dir) else { return Vec::new() };
+    let mut paths: Vec<PathBuf> = read.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| is_preset_file(p)).collect();
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|path| {
+            let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let (description, error) = match preset::load(&path) {
+                Ok(p) => (p.description, None),
+                Err(e) => (None, Some(e.to_string())),
+            };
+            PresetEntry { path, name, description, error, user }
+        })
+        .collect()
+}
+
+/// Whether `path` names a preset (`.toml`).
+pub fn is_preset_file(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+}
+
+/// A file name for a preset called `name`: letters, digits, `-`, `_`, `.`
+/// and spaces kept, anything else (`/` included) becomes `-`.
+pub fn file_name_for(name: &str) -> Option<String> {
+    let name = name.trim().trim_end_matches(".toml");
+    let clean: String = name.chars().map(|c| if c.is_alphanumeric() || "-_. ".contains(c) { c } else { '-' }).collect();
+    let clean = clean.trim_matches(['.', ' ']).to_owned();
+    (!clean.is_empty()).then(|| format!("{clean}.toml"))
+}
+
+/// How a preset at `preset_path` names the volume `spec`: built-ins as they
+/// are, a file inside the preset's folder relative to it, else absolute.
+pub fn volume_for_preset(spec: &str, preset_path: &Path) -> String {
+    if spec.starts_with("builtin:") {
+        return spec.to_owned();
+    }
+    let volume = std::path::absolute(spec).unwrap_or_else(|_| PathBuf::from(spec));
+    let dir = preset_path.parent().map(|d| std::path::absolute(d).unwrap_or_else(|_| d.to_path_buf()));
+    match dir.as_deref().and_then(|d| volume.strip_prefix(d).ok()) {
+        Some(relative) if !relative.as_os_str().is_empty() => relative.display().to_string(),
+        _ => volume.display().to_string(),
+    }
+}
+
+/// Whether two parameter sets give the same preset, the volume aside.
+fn same_preset(a: &RenderParams, b: &RenderParams) -> bool {
+    RenderParams { volume: None, ..a.clone() } == RenderParams { volume: None, ..b.clone() }
+}
+
+impl PresetState {
+    pub fn new(user_dir: Option<PathBuf>) -> Self {
+        let mut state = Self {
+            project_dir: project_preset_dir(),
+            user_dir,
+            entries: Vec::new(),
+            loaded: None,
+            pending: None,
+            error: None,
+            status: None,
+            save_name: "my-preset".to_owned(),
+        };
+        state.rescan();
+        state
+    }
+
+    /// Re-reads both folders.
+    pub fn rescan(&mut self) {
+        self.entries.clear();
+        if let Some(dir) = &self.project_dir {
+            self.entries.extend(scan_dir(dir, false));
+        }
+        if let Some(dir) = &self.user_dir {
+            let project = self.project_dir.as_ref().and_then(|d| d.canonicalize().ok());
+            if dir.canonicalize().ok().is_none_or(|d| Some(d) != project) {
+                self.entries.extend(scan_dir(dir, true));
+            }
+        }
+    }
+}
+
+impl WorkbenchApp {
+    /// Loads a preset file: all or nothing. An invalid file only shows its
+    /// error; a preset naming another volume applies once that volume loaded.
+    pub fn load_preset(&mut self, path: &Path) {
+        self.presets.status = None;
+        let params = match preset::load(path) {
+            Ok(p) => p,
+            Err(e) => {
+                self.presets.error = Some(format!("Not loaded, nothing changed: {e}"));
+                return;
+            }
+        };
+        let volume = params.volume.as_ref().map(|v| crate::cli::resolve_relative(v, Some(path)));
+        match volume {
+            Some(v) if self.volume_spec.as_deref() != Some(v.as_str()) => {
+                self.presets.error = None;
+                self.presets.pending = Some(PendingPreset { path: path.to_path_buf(), params, volume: v.clone() });
+                self.open_volume(v);
+            }
+            _ => self.apply_preset(path, params),
+        }
+    }
+
+    /// Makes a loaded preset current.
+    fn apply_preset(&mut self, path: &Path, params: RenderParams) {
+        let volume = params.volume.as_ref().map(|v| crate::cli::resolve_relative(v, Some(path)));
+        self.params = params.clone();
+        self.light_animation = None;
+        self.presets.loaded = Some(LoadedPreset { path: path.to_path_buf(), params, volume });
+        self.presets.pending = None;
+        self.presets.error = None;
+    }
+
+    /// After a volume load: applies the preset that waited for it, or drops it
+    /// (with the load error) when the volume failed.
+    pub(super) fn finish_pending_preset(&mut self, spec: &str, error: Option<&str>) {
+        let Some(pending) = self.presets.pending.take_if(|p| p.volume == spec) else { return };
+        match error {
+            None => self.apply_preset(&pending.path, pending.params),
+            Some(e) => {
+                self.presets.error = Some(format!("Not loaded, nothing changed: {}: its volume did not load: {e}", pending.path.display()));
+            }
+        }
+    }
+
+    /// The parameters as a preset saved at `path` writes them: with the current volume.
+    pub fn preset_to_save(&self, path: &Path) -> RenderParams {
+        let mut p = self.params.clone();
+        p.volume = self.volume_spec.as_deref().map(|spec| volume_for_preset(spec, path));
+        p
+    }
+
+    /// Saves the current parameters to `path` (atomically); the preset becomes the loaded one.
+    pub fn save_preset(&mut self, path: &Path) -> Result<(), String> {
+        let params = self.preset_to_save(path);
+        let result = preset::from_toml_str(&preset::to_toml_string(&params), Some(path))
+            .and_then(|_| {
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir)
+                        .map_err(|source| preset::PresetError::Io { path: dir.to_path_buf(), action: "write", source })?;
+                }
+                preset::save(path, &params)
+            })
+            .map_err(|e| e.to_string());
+        match &result {
+            Ok(()) => {
+                let volume = params.volume.as_ref().map(|v| crate::cli::resolve_relative(v, Some(path)));
+                self.params.volume = params.volume.clone();
+                self.presets.loaded = Some(LoadedPreset { path: path.to_path_buf(), params, volume });
+                self.presets.error = None;
+                self.presets.status = Some(format!("saved {}", path.display()));
+                self.presets.rescan();
+            }
+            Err(e) => {
+                self.presets.error = Some(format!("Not saved: {e}"));
+                self.presets.status = None;
+            }
+        }
+        result
+    }
+
+    /// Where "Save to user presets" writes the preset named `save_name`.
+    pub fn user_preset_path(&self) -> Result<PathBuf, String> {
+        let dir = self.presets.user_dir.clone().ok_or("no user preset folder (HOME is not set)")?;
+        let file = file_name_for(&self.presets.save_name).ok_or("give the preset a name")?;
+        Ok(dir.join(file))
+    }
+
+    /// Whether the parameters (or the volume) differ from the loaded preset.
+    pub fn preset_dirty(&self) -> bool {
+        let Some(loaded) = &self.presets.loaded else { return false };
+        let volume_differs = loaded.volume.as_ref().is_some_and(|v| self.volume_spec.as_ref() != Some(v));
+        volume_differs || !same_preset(&self.params, &loaded.params)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_become_safe_file_names() {
+        assert_eq!(file_name_for("fast preview").as_deref(), Some("fast preview.toml"));
+        assert_eq!(file_name_for("a/b.toml").as_deref(), Some("a-b.toml"));
+        assert_eq!(file_name_for("../x").as_deref(), Some("-x.toml"));
+        assert_eq!(file_name_for("  "), None);
+    }
+
+    #[test]
+    fn volumes_are_relative_inside_the_preset_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let preset = dir.path().join("p.toml");
+        assert_eq!(volume_for_preset("builtin:house64", &preset), "builtin:house64");
+        let inside = dir.path().join("data/house64");
+        assert_eq!(volume_for_preset(&inside.display().to_string(), &preset), Path::new("data/house64").display().to_string());
+        let outside = volume_for_preset("/elsewhere/v.raw", &preset);
+        assert_eq!(outside, "/elsewhere/v.raw");
+        assert_eq!(crate::cli::resolve_relative("data/house64", Some(&preset)), inside.display().to_string());
+    }
+
+    #[test]
+    fn project_presets_are_listed_with_descriptions() {
+        let state = PresetState::new(None);
+        let names: Vec<_> = state.entries.iter().map(|e| e.name.as_str()).collect();
+        for name in ["1-box", "5-shadows", "fast-preview", "high-quality"] {
+            assert!(names.contains(&name), "{names:?}");
+        }
+        assert!(state.entries.iter().all(|e| e.error.is_none()), "every project preset loads");
+        let fast = state.entries.iter().find(|e| e.name == "fast-preview").unwrap();
+        assert!(fast.description.is_some());
+    }
+}
