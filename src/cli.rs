@@ -29,6 +29,9 @@ pub struct Cli {
     /// Start the workbench in compare mode: 2, 3, 4 (side by side), grid, split or diff.
     #[arg(long, value_name = "LAYOUT", num_args = 0..=1, default_missing_value = "2")]
     pub compare: Option<String>,
+    /// In compare mode, give views B, C, D the overrides of these presets (repeatable).
+    #[arg(long = "compare-preset", value_name = "PRESET")]
+    pub compare_presets: Vec<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]

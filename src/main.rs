@@ -28,7 +28,17 @@ fn main() {
             if let Some(volume) = &cli.volume {
                 options.volume = volume.clone();
             }
-            if let Some(name) = &cli.compare {
+            for path in cli.compare_presets.iter().take(volwb::app::compare::MAX_VIEWS - 1) {
+                match volwb::preset::load(path) {
+                    Ok(p) => options.view_overrides.push(volwb::app::compare::Overrides::from_difference(&options.params, &p)),
+                    Err(err) => {
+                        eprintln!("volwb: {err}");
+                        std::process::exit(2);
+                    }
+                }
+            }
+            let default_layout = (!options.view_overrides.is_empty()).then(|| (options.view_overrides.len() + 1).to_string());
+            if let Some(name) = cli.compare.as_ref().or(default_layout.as_ref()) {
                 match volwb::app::compare::Layout::from_name(name) {
                     Some(layout) => options.compare = Some(layout),
                     None => {

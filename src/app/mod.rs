@@ -61,6 +61,8 @@ pub struct AppOptions {
     pub preset_path: Option<PathBuf>,
     /// Start in compare mode with this layout (`--compare`).
     pub compare: Option<compare::Layout>,
+    /// Starting overrides of compare views B, C, D (`--compare-preset`).
+    pub view_overrides: Vec<compare::Overrides>,
 }
 
 impl Default for AppOptions {
@@ -75,6 +77,7 @@ impl Default for AppOptions {
             user_preset_dir: presets::user_preset_dir(),
             preset_path: None,
             compare: None,
+            view_overrides: Vec::new(),
         }
     }
 }
@@ -156,6 +159,9 @@ impl WorkbenchApp {
         if let Some(layout) = options.compare {
             compare.enabled = true;
             compare.layout = layout;
+        }
+        for (view, overrides) in compare.settings.views.iter_mut().skip(1).zip(&options.view_overrides) {
+            view.overrides = overrides.clone();
         }
         let mut app = Self {
             params: options.params.clone(),
