@@ -1,5 +1,9 @@
-// The five raymarching stages of SPEC §3 in one fragment shader.
+// The five raymarching stages of SPEC §3 in one shader, with the lossless
+// skipping of the faithful mode and the light volume of the fast mode.
 // Fed by src/render/gpu_data.rs (`RaymarchUniforms`): keep the struct in sync.
+//
+// Entry points: vs_main + fs_main draw a frame; cs_light_volume fills the
+// fast mode's light volume (illumination exp(-shadow) per cell).
 
 struct Uniforms {
     eye: vec3f,
@@ -19,20 +23,42 @@ struct Uniforms {
     background: vec3f,     // display space (stages 1-3, misses)
     aspect: f32,
     background_linear: vec3f, // background ^ gamma (stages 4-5)
-    _pad0: f32,
+    mode: u32,             // 0 naive, 1 faithful, 2 fast
+    volume_dims: vec3f,    // level-0 voxels per axis
+    flags: u32,            // FLAG_* below
+    grid_dims: vec3f,      // macrocells per axis
+    cell_size: f32,        // voxels per macrocell edge
     image_size: vec2f,     // the full image in pixels
     pixel_offset: vec2f,   // where this target's pixel (0, 0) lies in the full image
+    termination_threshold: f32,
+    jitter_seed: u32,
+    light_volume_size: u32,
+    _pad0: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
 @group(0) @binding(1) var volume_texture: texture_3d<f32>;
 @group(0) @binding(2) var volume_sampler: sampler;
+// Max reachable alpha per macrocell (src/volume/macrocells.rs); 0 = empty.
+@group(0) @binding(3) var macrocells: texture_3d<u32>;
+// Fast mode: illumination exp(-shadow) at light-volume cell centres (in .r).
+@group(0) @binding(4) var light_volume: texture_3d<f32>;
+// cs_light_volume writes the light volume here.
+@group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba16float, write>;
 
 const STAGE_BOX: u32 = 0u;
 const STAGE_TEXTURE: u32 = 1u;
 const STAGE_AVERAGE: u32 = 2u;
 const STAGE_COMPOSITE: u32 = 3u;
 const STAGE_SHADOWS: u32 = 4u;
+
+const MODE_NAIVE: u32 = 0u;
+const MODE_FAST: u32 = 2u;
+
+const FLAG_JITTER: u32 = 1u;
+const FLAG_EARLY_TERMINATION: u32 = 2u;
+const FLAG_SKIP_RANGE: u32 = 4u;
+const FLAG_SKIP_CELLS: u32 = 8u;
 
 // Same as camera::MIN_DIR_COMPONENT: keeps 1 / d finite in the slab test.
 const MIN_DIR_COMPONENT: f32 = 1e-12;
@@ -44,11 +70,14 @@ fn vs_main(@builtin(vertex_index) index: u32) -> @builtin(position) vec4f {
     return vec4f(corner * 2.0 - 1.0, 0.0, 1.0);
 }
 
+fn safe_inverse(d: vec3f) -> vec3f {
+    let sign = select(vec3f(MIN_DIR_COMPONENT), vec3f(-MIN_DIR_COMPONENT), d < vec3f(0.0));
+    return 1.0 / select(d, sign, abs(d) < vec3f(MIN_DIR_COMPONENT));
+}
+
 // Slab test; returns (tmin, tmax) with tmin clamped to 0. A miss has tmax <= tmin.
 fn intersect_box(o: vec3f, d: vec3f) -> vec2f {
-    let safe_d = select(d, select(vec3f(MIN_DIR_COMPONENT), vec3f(-MIN_DIR_COMPONENT), d < vec3f(0.0)),
-                        abs(d) < vec3f(MIN_DIR_COMPONENT));
-    let inv_d = 1.0 / safe_d;
+    let inv_d = safe_inverse(d);
     let t1 = (u.box_min - o) * inv_d;
     let t2 = (u.box_max - o) * inv_d;
     let t_near = min(t1, t2);
@@ -82,6 +111,97 @@ fn shadow_depth(p: vec3f) -> f32 {
     return sum * u.density * s / count;
 }
 
+// Illumination exp(-shadow_i): the shadow ray, or the light volume in fast mode.
+fn illumination(p: vec3f) -> f32 {
+    if u.mode == MODE_FAST {
+        return textureSampleLevel(light_volume, volume_sampler, texcoord_from_world(p), 0.0).r;
+    }
+    return exp(-shadow_depth(p));
+}
+
+// Per-pixel sample offset in [0, 1) (PCG hash of pixel and seed), or 0.5.
+// Same as reference::jitter_offset.
+fn sample_offset(pixel: vec2u) -> f32 {
+    if (u.flags & FLAG_JITTER) == 0u {
+        return 0.5;
+    }
+    var h = ((pixel.x * 0x9E3779B9u) ^ ((pixel.y + 0x7F4A7C15u) * 0x85EBCA6Bu)) ^ (u.jitter_seed * 0xC2B2AE35u);
+    h = h * 747796405u + 2891336453u;
+    h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
+    h = (h >> 22u) ^ h;
+    return f32(h >> 8u) * (1.0 / 16777216.0);
+}
+
+fn macrocell_of(voxel: vec3f) -> vec3i {
+    return clamp(vec3i(floor(voxel / u.cell_size)), vec3i(0), vec3i(u.grid_dims) - 1);
+}
+
+fn cell_occupied(cell: vec3i) -> bool {
+    return textureLoad(macrocells, cell, 0).r != 0u;
+}
+
+// Voxel coordinates (level 0, texel units) of a world point.
+fn voxel_from_world(p: vec3f) -> vec3f {
+    return texcoord_from_world(p) * u.volume_dims;
+}
+
+// Walks the macrocells the ray crosses in [tmin, tmax] and returns the span
+// [t_first, t_last] from entering the first occupied cell to leaving the last
+// one (t_first > t_last when every cell is empty).
+fn occupied_span(o: vec3f, d: vec3f, tmin: f32, tmax: f32) -> vec2f {
+    let voxel_per_world = u.volume_dims / (u.box_max - u.box_min);
+    let origin = (o - u.box_min) * voxel_per_world; // voxel coords at t = 0
+    let dir = d * voxel_per_world;
+    let inv = safe_inverse(dir);
+    let step = select(vec3i(-1), vec3i(1), dir >= vec3f(0.0));
+    let t_delta = abs(u.cell_size * inv);
+    var cell = macrocell_of(origin + dir * tmin);
+    let boundary = vec3f(cell + max(step, vec3i(0))) * u.cell_size;
+    var t_next = (boundary - origin) * inv;
+    let last_cell = vec3i(u.grid_dims) - 1;
+    var t = tmin;
+    var first = 1.0;
+    var last = 0.0;
+    var found = false;
+    let max_iterations = u32(u.grid_dims.x + u.grid_dims.y + u.grid_dims.z) + 3u;
+    for (var k = 0u; k < max_iterations; k++) {
+        let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), tmax);
+        if cell_occupied(cell) {
+            if !found {
+                first = t;
+                found = true;
+            }
+            last = t_exit;
+        }
+        if t_exit >= tmax {
+            break;
+        }
+        t = t_exit;
+        if t_next.x <= t_next.y && t_next.x <= t_next.z {
+            cell.x += step.x;
+            t_next.x += t_delta.x;
+        } else if t_next.y <= t_next.z {
+            cell.y += step.y;
+            t_next.y += t_delta.y;
+        } else {
+            cell.z += step.z;
+            t_next.z += t_delta.z;
+        }
+        if any(cell < vec3i(0)) || any(cell > last_cell) {
+            break;
+        }
+    }
+    if !found {
+        return vec2f(1.0, 0.0);
+    }
+    return vec2f(first, last);
+}
+
+// The byte the display conversion gives a linear value (what the target stores).
+fn display_byte(linear: vec3f) -> vec3f {
+    return floor(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)) * 255.0 + 0.5);
+}
+
 @fragment
 fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     // frag_coord.xy is the pixel centre (px + 0.5, py + 0.5).
@@ -108,28 +228,83 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
 
     let count = f32(u.steps);
     let seg = dt / count;
+    let offset = sample_offset(vec2u(pixel));
+    let naive = u.mode == MODE_NAIVE;
+    let skip_cells = !naive && (u.flags & FLAG_SKIP_CELLS) != 0u;
+
+    // Samples outside [first, end) lie in empty macrocells: skipping them adds
+    // exactly nothing. One sample of margin on each side absorbs rounding.
+    var first = 0u;
+    var end = u.steps;
+    if !naive && (u.flags & FLAG_SKIP_RANGE) != 0u {
+        let span = occupied_span(o, d, tmin, tmax);
+        if span.x > span.y {
+            end = 0u;
+        } else {
+            first = u32(max(floor((span.x - tmin) / seg - offset) - 1.0, 0.0));
+            end = u32(clamp(ceil((span.y - tmin) / seg - offset) + 2.0, 0.0, count));
+        }
+    }
+
     if u.stage == STAGE_AVERAGE {
         var sum = vec3f(0.0);
-        for (var i = 0u; i < u.steps; i++) {
-            let c = sample_level(o + (tmin + dt * (f32(i) + 0.5) / count) * d, 0.0);
+        for (var i = first; i < end; i++) {
+            let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
+            if skip_cells && !cell_occupied(macrocell_of(voxel_from_world(p))) {
+                continue;
+            }
+            let c = sample_level(p, 0.0);
             sum += c.a * c.rgb * seg;
         }
         return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
     }
 
     // Composite and shadows: front to back.
+    let early = !naive && (u.flags & FLAG_EARLY_TERMINATION) != 0u;
     var result = vec4f(0.0);
-    for (var i = 0u; i < u.steps; i++) {
-        let p = o + (tmin + dt * (f32(i) + 0.5) / count) * d;
+    for (var i = first; i < end; i++) {
+        let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
+        if skip_cells && !cell_occupied(macrocell_of(voxel_from_world(p))) {
+            continue;
+        }
         let c = sample_level(p, 0.0);
+        // A transparent sample adds exactly nothing: no shadow ray for it.
+        if !naive && c.a == 0.0 {
+            continue;
+        }
         var rgb = c.rgb;
         if u.stage == STAGE_SHADOWS {
-            rgb *= exp(-shadow_depth(p));
+            rgb *= illumination(p);
         }
         let a = 1.0 - exp(-u.density * c.a * seg);
         result += (1.0 - result.a) * vec4f(a * rgb, a);
+        if early && result.a >= u.termination_threshold {
+            break;
+        }
+        // Lossless termination: whatever the rest of the ray adds lies in
+        // [0, 1 - result.a] per channel; once both ends of that interval give
+        // the same display byte, the pixel is decided.
+        if !naive && (i & 3u) == 3u {
+            let rest = 1.0 - result.a;
+            if all(display_byte(result.rgb) == display_byte(result.rgb + rest)) {
+                break;
+            }
+        }
     }
     let linear = result.rgb + (1.0 - result.a) * u.background_linear;
     // max() keeps pow() away from 0, where some drivers return NaN.
     return vec4f(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)), 1.0);
+}
+
+// Fast mode: illumination at the centre of every light-volume cell, computed
+// with the same shadow ray as stage 5.
+@compute @workgroup_size(4, 4, 4)
+fn cs_light_volume(@builtin(global_invocation_id) id: vec3u) {
+    let size = u.light_volume_size;
+    if any(id >= vec3u(size)) {
+        return;
+    }
+    let uvw = (vec3f(id) + 0.5) / f32(size);
+    let p = u.box_min + uvw * (u.box_max - u.box_min);
+    textureStore(light_volume_out, id, vec4f(exp(-shadow_depth(p)), 0.0, 0.0, 1.0));
 }

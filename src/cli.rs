@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use image::RgbaImage;
 
 use crate::metrics::{IDENTICAL_PSNR_DB, psnr_rgb};
-use crate::params::{Mode, RenderParams, Stage};
+use crate::params::{Mode, RenderParams, Skipping, Stage};
 use crate::preset::{self, PresetError};
 use crate::reference;
 use crate::render::context::backend_name;
@@ -54,6 +54,9 @@ pub struct FrameArgs {
     /// Short for `--set stage=...`.
     #[arg(long)]
     pub stage: Option<String>,
+    /// Scale the volume up K times by nearest neighbour before rendering.
+    #[arg(long, value_name = "K")]
+    pub upsample: Option<u32>,
 }
 
 #[derive(Args, Debug)]
@@ -87,6 +90,18 @@ pub struct BenchArgs {
     /// Modes to run, comma separated (default: the preset's).
     #[arg(long, value_delimiter = ',')]
     pub modes: Vec<String>,
+    /// Empty-space skipping variants (off, range, cells, both; default: the preset's).
+    #[arg(long, value_delimiter = ',')]
+    pub skipping: Vec<String>,
+    /// Macrocell sizes (4, 8, 16, 32; default: the preset's).
+    #[arg(long, value_delimiter = ',')]
+    pub cells: Vec<u32>,
+    /// Light-volume sizes for the fast mode (default: the preset's).
+    #[arg(long = "light-sizes", value_delimiter = ',')]
+    pub light_sizes: Vec<u32>,
+    /// Image sizes WxH, comma separated (default: --size).
+    #[arg(long, value_delimiter = ',')]
+    pub sizes: Vec<String>,
     /// Print one JSON object per case and line instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -108,6 +123,8 @@ pub enum CliError {
     NoVolume,
     #[error("{key} {value}: not one of {allowed}")]
     BadListItem { key: String, value: String, allowed: String },
+    #[error("--upsample {0}: must be in 1..=16")]
+    BadUpsample(u32),
     #[error("--frames {0}: must be at least 1")]
     BadFrames(u32),
     #[error("{path}: could not write the image: {message}")]
@@ -141,6 +158,7 @@ pub fn parse_size(text: &str) -> Result<(u32, u32), CliError> {
 pub struct ResolvedFrame {
     pub params: RenderParams,
     pub volume_spec: String,
+    pub upsample: u32,
     pub width: u32,
     pub height: u32,
 }
@@ -165,7 +183,12 @@ impl FrameArgs {
             (None, Some(v)) => resolve_relative(v, self.preset.as_deref()),
             (None, None) => return Err(CliError::NoVolume),
         };
-        Ok(ResolvedFrame { params, volume_spec, width, height })
+        let upsample = match self.upsample {
+            None => 1,
+            Some(k @ 1..=16) => k,
+            Some(k) => return Err(CliError::BadUpsample(k)),
+        };
+        Ok(ResolvedFrame { params, volume_spec, upsample, width, height })
     }
 }
 
@@ -181,8 +204,11 @@ pub fn resolve_relative(volume: &str, preset_path: Option<&Path>) -> String {
 }
 
 /// Loads the volume and builds its mip chain; warns when `shadow_mip` is clamped.
-pub fn load_volume(spec: &str, params: &RenderParams) -> Result<(Volume, MipChain), CliError> {
-    let volume = load::load(spec)?;
+pub fn load_volume(spec: &str, upsample: u32, params: &RenderParams) -> Result<(Volume, MipChain), CliError> {
+    let mut volume = load::load(spec)?;
+    if upsample > 1 {
+        volume = volume.upsample_nearest(upsample);
+    }
     let mips = MipChain::build(&volume);
     let last = mips.level_count() - 1;
     if params.shadow_mip > last {
@@ -193,7 +219,7 @@ pub fn load_volume(spec: &str, params: &RenderParams) -> Result<(Volume, MipChai
 
 pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     let frame = args.frame.resolve()?;
-    let (volume, mips) = load_volume(&frame.volume_spec, &frame.params)?;
+    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, &frame.params)?;
     let (image, renderer_name) = if args.cpu {
         (reference::render(&volume, &mips, &frame.params, frame.width, frame.height), "the CPU reference".to_owned())
     } else {
@@ -236,7 +262,7 @@ impl Summary {
     }
 }
 
-/// One line of `volwb bench --json` (SPEC §5).
+/// One line of `volwb bench --json` (SPEC §5, plus the project's keys).
 #[derive(Debug, serde::Serialize)]
 pub struct BenchRecord {
     pub adapter: String,
@@ -253,6 +279,19 @@ pub struct BenchRecord {
     pub gpu_ms: Option<Summary>,
     pub cpu_ms: Summary,
     pub psnr_vs_naive_db: Option<f64>,
+    /// Bit-identical to the naive image (`psnr_vs_naive_db` then reads 100).
+    pub identical_to_naive: Option<bool>,
+    pub skipping: String,
+    pub macrocell_size: u32,
+    pub light_volume_size: Option<u32>,
+    pub early_termination: Option<f32>,
+    pub jitter: bool,
+    /// CPU time of the macrocell grids (all sizes) for this volume.
+    pub grid_build_ms: f64,
+    /// Light-volume rebuild (fast mode, stage 5): GPU time and wall time.
+    pub light_build_gpu_ms: Option<Summary>,
+    pub light_build_wall_ms: Option<Summary>,
+    /// Volume texture upload including the macrocell grids.
     pub upload_ms: f64,
 }
 
@@ -260,11 +299,56 @@ fn parse_list<T>(names: &[String], key: &str, parse: impl Fn(&str) -> Option<T>,
     names
         .iter()
         .map(|n| {
-            parse(n.trim()).ok_or_else(|| {
-                CliError::BadListItem { key: key.to_owned(), value: n.clone(), allowed: allowed.to_owned() }
-            })
+            parse(n.trim()).ok_or_else(|| CliError::BadListItem { key: key.to_owned(), value: n.clone(), allowed: allowed.to_owned() })
         })
         .collect()
+}
+
+/// `list` or, when it is empty, the one default.
+fn or_default<T: Clone>(list: Vec<T>, default: T) -> Vec<T> {
+    if list.is_empty() { vec![default] } else { list }
+}
+
+/// Every combination of the bench's lists, each validated as a preset.
+fn bench_cases(args: &BenchArgs, base: &RenderParams, default_size: (u32, u32)) -> Result<Vec<(RenderParams, (u32, u32))>, CliError> {
+    let stages = or_default(parse_list(&args.stages, "--stages", Stage::from_name, "box, texture, average, composite, shadows")?, base.stage);
+    let modes = or_default(parse_list(&args.modes, "--modes", Mode::from_name, "naive, faithful, fast")?, base.mode);
+    let skipping = or_default(parse_list(&args.skipping, "--skipping", Skipping::from_name, "off, range, cells, both")?, base.accel.skipping);
+    let steps_list = or_default(args.steps_list.clone(), base.steps);
+    let cells = or_default(args.cells.clone(), base.accel.macrocell_size);
+    let light_sizes = or_default(args.light_sizes.clone(), base.accel.light_volume_size);
+    let sizes = if args.sizes.is_empty() { vec![default_size] } else { args.sizes.iter().map(|s| parse_size(s)).collect::<Result<_, _>>()? };
+    let mut cases = Vec::new();
+    for &size in &sizes {
+        for &stage in &stages {
+            for &steps in &steps_list {
+                for &mode in &modes {
+                    // Variants of the accelerations only matter where they are used.
+                    let skip_variants: &[Skipping] = if mode == Mode::Naive { &skipping[..1] } else { &skipping };
+                    for &skip in skip_variants {
+                        let cell_variants: &[u32] = if mode == Mode::Naive || skip == Skipping::Off { &cells[..1] } else { &cells };
+                        for &cell in cell_variants {
+                            let light_variants: &[u32] =
+                                if mode == Mode::Fast && stage == Stage::Shadows { &light_sizes } else { &light_sizes[..1] };
+                            for &light in light_variants {
+                                let mut params = base.clone();
+                                params.stage = stage;
+                                params.steps = steps;
+                                params.mode = mode;
+                                params.accel.skipping = skip;
+                                params.accel.macrocell_size = cell;
+                                params.accel.light_volume_size = light;
+                                // Re-validate through the preset rules (ranges, cell sizes).
+                                preset::from_toml_str(&preset::to_toml_string(&params), None)?;
+                                cases.push((params, size));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(cases)
 }
 
 pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
@@ -272,47 +356,28 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
         return Err(CliError::BadFrames(0));
     }
     let frame = args.frame.resolve()?;
-    let stages = if args.stages.is_empty() {
-        vec![frame.params.stage]
-    } else {
-        parse_list(&args.stages, "--stages", Stage::from_name, "box, texture, average, composite, shadows")?
-    };
-    let modes = if args.modes.is_empty() {
-        vec![frame.params.mode]
-    } else {
-        parse_list(&args.modes, "--modes", Mode::from_name, "naive, faithful, fast")?
-    };
-    let steps_list = if args.steps_list.is_empty() { vec![frame.params.steps] } else { args.steps_list.clone() };
-    let mut cases = Vec::new();
-    for &stage in &stages {
-        for &steps in &steps_list {
-            for &mode in &modes {
-                let mut params = frame.params.clone();
-                params.stage = stage;
-                params.steps = steps;
-                params.mode = mode;
-                // Re-validate through the preset rules (e.g. steps range).
-                preset::from_toml_str(&preset::to_toml_string(&params), None)?;
-                cases.push(params);
-            }
-        }
-    }
+    let cases = bench_cases(args, &frame.params, (frame.width, frame.height))?;
 
-    let (volume, mips) = load_volume(&frame.volume_spec, &frame.params)?;
+    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, &frame.params)?;
+    let volume_name = if frame.upsample > 1 { format!("{} x{}", frame.volume_spec, frame.upsample) } else { frame.volume_spec.clone() };
     let mut renderer = OffscreenRenderer::new_headless()?;
     let upload_start = std::time::Instant::now();
     renderer.set_volume(&volume, &mips)?;
     let upload_ms = upload_start.elapsed().as_secs_f64() * 1e3;
+    let grid_build_ms = renderer.macrocell_build_ms().unwrap_or(0.0);
     let info = renderer.ctx.adapter_info.clone();
     if !renderer.has_timestamps() && !args.json {
         eprintln!("note: {} has no timestamp queries; gpu_ms is not available, cpu_ms is wall time", info.name);
     }
     if !args.json {
-        println!("adapter: {} ({})   volume: {}   size: {}x{}", info.name, backend_name(info.backend), frame.volume_spec, frame.width, frame.height);
-        println!("{:<10} {:<9} {:>6} {:>6} {:>4} {:>10} {:>10} {:>10} {:>10} {:>9}", "stage", "mode", "steps", "shadow", "mip", "gpu med", "gpu p95", "wall med", "wall p95", "psnr dB");
+        println!("adapter: {} ({})   volume: {}   upload {upload_ms:.0} ms (macrocell grids {grid_build_ms:.1} ms)", info.name, backend_name(info.backend), volume_name);
+        println!(
+            "{:<9} {:>9} {:<10} {:<8} {:>4} {:>5} {:>6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>10}",
+            "size", "stage", "mode", "skip", "cell", "light", "steps", "S/M", "gpu med", "gpu p95", "wall med", "light ms", "psnr dB"
+        );
     }
-    for params in &cases {
-        let (w, h) = (frame.width, frame.height);
+    for (params, (w, h)) in &cases {
+        let (w, h) = (*w, *h);
         for _ in 0..args.warmup {
             renderer.render_timed(params, w, h)?;
         }
@@ -323,16 +388,26 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
             cpu.push(t.cpu_ms);
             gpu.extend(t.gpu_ms);
         }
-        let psnr_vs_naive_db = if params.mode == Mode::Naive {
-            None
+        let uses_light = params.mode == Mode::Fast && params.stage == Stage::Shadows;
+        let (mut light_gpu, mut light_wall) = (Vec::new(), Vec::new());
+        if uses_light {
+            for _ in 0..args.frames.min(10) {
+                let t = renderer.time_light_volume_build(params)?;
+                light_wall.push(t.cpu_ms);
+                light_gpu.extend(t.gpu_ms);
+            }
+        }
+        let (psnr_vs_naive_db, identical_to_naive) = if params.mode == Mode::Naive {
+            (None, None)
         } else {
             let naive = RenderParams { mode: Mode::Naive, ..params.clone() };
-            Some(psnr_rgb(&renderer.render(params, w, h)?, &renderer.render(&naive, w, h)?))
+            let (a, b) = (renderer.render(params, w, h)?, renderer.render(&naive, w, h)?);
+            (Some(psnr_rgb(&a, &b)), Some(a == b))
         };
         let record = BenchRecord {
             adapter: info.name.clone(),
             backend: backend_name(info.backend).to_owned(),
-            volume: frame.volume_spec.clone(),
+            volume: volume_name.clone(),
             size: [w, h],
             stage: params.stage.name().to_owned(),
             mode: params.mode.name().to_owned(),
@@ -344,28 +419,41 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
             gpu_ms: Summary::of(&gpu),
             cpu_ms: Summary::of(&cpu).expect("at least one frame"),
             psnr_vs_naive_db,
+            identical_to_naive,
+            skipping: params.accel.skipping.name().to_owned(),
+            macrocell_size: params.accel.macrocell_size,
+            light_volume_size: uses_light.then_some(params.accel.light_volume_size),
+            early_termination: params.accel.early_termination.then_some(params.accel.termination_threshold),
+            jitter: params.accel.jitter,
+            grid_build_ms,
+            light_build_gpu_ms: Summary::of(&light_gpu),
+            light_build_wall_ms: Summary::of(&light_wall),
             upload_ms,
         };
         if args.json {
             println!("{}", serde_json::to_string(&record).expect("record serialises"));
         } else {
-            let ms = |v: Option<f64>| v.map_or("n/a".to_owned(), |v| format!("{v:.2}"));
-            let psnr = match record.psnr_vs_naive_db {
-                None => "-".to_owned(),
-                Some(p) if p >= IDENTICAL_PSNR_DB => "identical".to_owned(),
-                Some(p) => format!("{p:.1}"),
+            let ms = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.2}"));
+            let psnr = match (record.psnr_vs_naive_db, record.identical_to_naive) {
+                (None, _) => "-".to_owned(),
+                (_, Some(true)) => "identical".to_owned(),
+                (Some(p), _) => format!("{p:.1}"),
             };
+            let skip = if params.mode == Mode::Naive { "-" } else { params.accel.skipping.name() };
             println!(
-                "{:<10} {:<9} {:>6} {:>6} {:>4} {:>10} {:>10} {:>10} {:>10} {:>9}",
+                "{:<9} {:>9} {:<10} {:<8} {:>4} {:>5} {:>6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>10}",
+                format!("{w}x{h}"),
                 record.stage,
                 record.mode,
+                skip,
+                if params.mode == Mode::Naive { "-".to_owned() } else { record.macrocell_size.to_string() },
+                record.light_volume_size.map_or("-".to_owned(), |s| s.to_string()),
                 record.steps,
-                record.shadow_steps,
-                record.shadow_mip,
+                format!("{}/{}", record.shadow_steps, record.shadow_mip),
                 ms(record.gpu_ms.map(|s| s.median)),
                 ms(record.gpu_ms.map(|s| s.p95)),
                 ms(Some(record.cpu_ms.median)),
-                ms(Some(record.cpu_ms.p95)),
+                ms(record.light_build_gpu_ms.map(|s| s.median)),
                 psnr
             );
         }

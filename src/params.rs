@@ -75,6 +75,71 @@ impl Mode {
     }
 }
 
+/// Empty-space skipping of the faithful and fast modes (lossless either way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Skipping {
+    /// March every sample.
+    Off,
+    /// Skip the empty stretch at both ends of the ray (a macrocell walk finds it).
+    Range,
+    /// Look up each sample's macrocell and skip samples in empty cells.
+    Cells,
+    /// Both: the range first, then per-sample lookups inside it.
+    Both,
+}
+
+impl Skipping {
+    pub const ALL: [Skipping; 4] = [Skipping::Off, Skipping::Range, Skipping::Cells, Skipping::Both];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Skipping::Off => "off",
+            Skipping::Range => "range",
+            Skipping::Cells => "cells",
+            Skipping::Both => "both",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Skipping> {
+        Skipping::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
+/// The project's acceleration keys (not in SPEC; documented in the README).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Accel {
+    /// Offset each ray's samples by a per-pixel hash in [0, 1) of a step instead
+    /// of 0.5 (against wood-grain banding); any mode. `jitter` in presets.
+    pub jitter: bool,
+    /// Seed of the jitter hash, so pictures stay reproducible. `jitter_seed`.
+    pub jitter_seed: u32,
+    /// Stop a ray once its opacity reaches `termination_threshold` (approximate;
+    /// faithful and fast modes). `early_termination`.
+    pub early_termination: bool,
+    /// `termination_threshold`, in (0, 1].
+    pub termination_threshold: f32,
+    /// `skipping`: empty-space skipping of faithful and fast.
+    pub skipping: Skipping,
+    /// `macrocell_size`: voxels per macrocell edge, one of 4, 8, 16, 32.
+    pub macrocell_size: u32,
+    /// `light_volume_size`: cells per axis of fast mode's light volume, 8..=512.
+    pub light_volume_size: u32,
+}
+
+impl Default for Accel {
+    fn default() -> Self {
+        Self {
+            jitter: false,
+            jitter_seed: 0,
+            early_termination: false,
+            termination_threshold: 0.99,
+            skipping: Skipping::Both,
+            macrocell_size: 8,
+            light_volume_size: 64,
+        }
+    }
+}
+
 /// The orbit camera of SPEC §2.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
@@ -118,6 +183,8 @@ pub struct RenderParams {
     pub volume: Option<String>,
     /// Optional one-line description shown in the UI.
     pub description: Option<String>,
+    /// Project keys: jitter, early termination, skipping, light volume.
+    pub accel: Accel,
 }
 
 impl Default for RenderParams {
@@ -135,6 +202,7 @@ impl Default for RenderParams {
             camera: Camera::default(),
             volume: None,
             description: None,
+            accel: Accel::default(),
         }
     }
 }

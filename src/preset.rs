@@ -56,7 +56,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use toml::{Table, Value};
 
-use crate::params::{Camera, Mode, RenderParams, Stage, limits};
+use crate::params::{Accel, Camera, Mode, RenderParams, Skipping, Stage, limits};
 
 /// The only preset format version.
 pub const VERSION: i64 = 1;
@@ -68,7 +68,7 @@ pub const DENSITY_MAX: f32 = 1e6;
 pub const GAMMA_MAX: f32 = 100.0;
 
 /// Top-level keys, in SPEC §4 order (the order [`to_toml_string`] writes).
-pub const KEYS: [&str; 13] = [
+pub const KEYS: [&str; 20] = [
     "version",
     "stage",
     "density",
@@ -81,6 +81,15 @@ pub const KEYS: [&str; 13] = [
     "volume",
     "description",
     "mode",
+    // Project keys (README "Preset keys beyond SPEC"), written only when they
+    // differ from their defaults.
+    "jitter",
+    "jitter_seed",
+    "early_termination",
+    "termination_threshold",
+    "skipping",
+    "macrocell_size",
+    "light_volume_size",
     "camera",
 ];
 /// Keys of the `[camera]` table, in SPEC §4 order.
@@ -408,6 +417,8 @@ fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetErro
         Some(s) => Some(s.to_string()),
     };
 
+    let accel = accel_from_table(&ctx, t, &d.accel)?;
+
     let camera = match t.get("camera") {
         None => d.camera.clone(),
         Some(Value::Table(ct)) => camera_from_table(ct, path)?,
@@ -427,6 +438,39 @@ fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetErro
         camera,
         volume,
         description,
+        accel,
+    })
+}
+
+fn bool_key(ctx: &Ctx<'_>, t: &Table, key: &str, default: bool) -> Result<bool, PresetError> {
+    match t.get(key) {
+        None => Ok(default),
+        Some(Value::Boolean(b)) => Ok(*b),
+        Some(other) => Err(ctx.wrong_type(key, "a boolean (true or false)", other)),
+    }
+}
+
+fn accel_from_table(ctx: &Ctx<'_>, t: &Table, d: &Accel) -> Result<Accel, PresetError> {
+    let skipping_names = names(Skipping::ALL.map(Skipping::name));
+    let skipping = match ctx.str_key(t, "skipping", &format!("a string, one of {skipping_names}"))? {
+        None => d.skipping,
+        Some(s) => Skipping::from_name(s)
+            .ok_or_else(|| ctx.out_of_range("skipping", &t["skipping"], format!("one of {skipping_names}")))?,
+    };
+    let macrocell_size = ctx.u32_key(t, "macrocell_size", d.macrocell_size, 4..=32)?;
+    if !crate::volume::macrocells::CELL_SIZES.contains(&macrocell_size) {
+        return Err(ctx.out_of_range("macrocell_size", &t["macrocell_size"], "one of 4, 8, 16, 32"));
+    }
+    Ok(Accel {
+        jitter: bool_key(ctx, t, "jitter", d.jitter)?,
+        jitter_seed: ctx.u32_key(t, "jitter_seed", d.jitter_seed, 0..=u32::MAX)?,
+        early_termination: bool_key(ctx, t, "early_termination", d.early_termination)?,
+        termination_threshold: ctx.f32_key(t, "termination_threshold", d.termination_threshold, "in (0, 1]", |x| {
+            x > 0.0 && x <= 1.0
+        })?,
+        skipping,
+        macrocell_size,
+        light_volume_size: ctx.u32_key(t, "light_volume_size", d.light_volume_size, 8..=512)?,
     })
 }
 
@@ -590,6 +634,28 @@ pub fn to_toml_string(p: &RenderParams) -> String {
         let _ = writeln!(s, "description = {}", quote(d));
     }
     let _ = writeln!(s, "mode = {}", quote(p.mode.name()));
+    let (a, da) = (&p.accel, Accel::default());
+    if a.jitter != da.jitter {
+        let _ = writeln!(s, "jitter = {}", a.jitter);
+    }
+    if a.jitter_seed != da.jitter_seed {
+        let _ = writeln!(s, "jitter_seed = {}", a.jitter_seed);
+    }
+    if a.early_termination != da.early_termination {
+        let _ = writeln!(s, "early_termination = {}", a.early_termination);
+    }
+    if a.termination_threshold.to_bits() != da.termination_threshold.to_bits() {
+        let _ = writeln!(s, "termination_threshold = {}", fmt_f32(a.termination_threshold));
+    }
+    if a.skipping != da.skipping {
+        let _ = writeln!(s, "skipping = {}", quote(a.skipping.name()));
+    }
+    if a.macrocell_size != da.macrocell_size {
+        let _ = writeln!(s, "macrocell_size = {}", a.macrocell_size);
+    }
+    if a.light_volume_size != da.light_volume_size {
+        let _ = writeln!(s, "light_volume_size = {}", a.light_volume_size);
+    }
     let c = &p.camera;
     let _ = writeln!(s, "\n[camera]");
     let _ = writeln!(s, "yaw_deg = {}", fmt_f32(c.yaw_deg));
@@ -632,6 +698,14 @@ fn to_table(p: &RenderParams) -> Table {
         t.insert("description".into(), Value::String(d.clone()));
     }
     t.insert("mode".into(), Value::String(p.mode.name().into()));
+    let a = &p.accel;
+    t.insert("jitter".into(), Value::Boolean(a.jitter));
+    t.insert("jitter_seed".into(), Value::Integer(a.jitter_seed.into()));
+    t.insert("early_termination".into(), Value::Boolean(a.early_termination));
+    t.insert("termination_threshold".into(), f(a.termination_threshold));
+    t.insert("skipping".into(), Value::String(a.skipping.name().into()));
+    t.insert("macrocell_size".into(), Value::Integer(a.macrocell_size.into()));
+    t.insert("light_volume_size".into(), Value::Integer(a.light_volume_size.into()));
     let c = &p.camera;
     let mut ct = Table::new();
     ct.insert("yaw_deg".into(), f(c.yaw_deg));
@@ -644,7 +718,7 @@ fn to_table(p: &RenderParams) -> Table {
 }
 
 /// Keys whose value is a string: `--set` uses the raw text for them.
-const STRING_KEYS: [&str; 4] = ["stage", "mode", "volume", "description"];
+const STRING_KEYS: [&str; 5] = ["stage", "mode", "volume", "description", "skipping"];
 
 /// Applies one CLI `--set key=value` (SPEC §5). The key is dotted
 /// (`camera.yaw_deg`); the value is a TOML value or else a bare string. The
@@ -954,7 +1028,34 @@ target = [0.0, 0.0, 0.0]
             },
             volume: Some("dir with spaces/\"q\" \\ é\t.raw".into()),
             description: Some("a \"quoted\" one-liner \\ with # and ' and unicode ✓".into()),
+            accel: Accel {
+                jitter: true,
+                jitter_seed: u32::MAX,
+                early_termination: true,
+                termination_threshold: 0.999_999,
+                skipping: Skipping::Range,
+                macrocell_size: 16,
+                light_volume_size: 512,
+            },
         }
+    }
+
+    #[test]
+    fn project_keys() {
+        let p = params("jitter = true\nskipping = \"cells\"\nmacrocell_size = 4\nlight_volume_size = 128\nearly_termination = true\ntermination_threshold = 0.95\n");
+        assert!(p.accel.jitter && p.accel.early_termination);
+        assert_eq!((p.accel.skipping, p.accel.macrocell_size, p.accel.light_volume_size), (Skipping::Cells, 4, 128));
+        assert_eq!(p.accel.termination_threshold, 0.95);
+        assert_contains(&err("macrocell_size = 5"), &["macrocell_size", "one of 4, 8, 16, 32"]);
+        assert_contains(&err("skipping = \"fast\""), &["skipping", "off | range | cells | both"]);
+        assert_contains(&err("termination_threshold = 0.0"), &["termination_threshold", "(0, 1]"]);
+        assert_contains(&err("jitter = 1"), &["jitter", "boolean"]);
+        assert_contains(&err("light_volume_size = 4"), &["light_volume_size", "8..=512"]);
+        // Defaults are not written, so SPEC-only presets stay SPEC-only.
+        assert!(!to_toml_string(&RenderParams::default()).contains("jitter"));
+        let mut q = RenderParams::default();
+        apply_set(&mut q, "skipping=range").unwrap();
+        assert_eq!(q.accel.skipping, Skipping::Range);
     }
 
     fn assert_bits_eq(a: &RenderParams, b: &RenderParams) {

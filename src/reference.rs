@@ -73,6 +73,7 @@ impl<'a> Scene<'a> {
             return background;
         };
         let dt = tmax - tmin;
+        let offset = if p.accel.jitter { jitter_offset(px, py, p.accel.jitter_seed) } else { 0.5 };
         match p.stage {
             Stage::Box => DVec3::splat(dt / 3.5),
             Stage::Texture => sample(self.level0, self.uvw(o + tmax * d)).truncate(),
@@ -80,7 +81,7 @@ impl<'a> Scene<'a> {
                 let n = p.steps as f64;
                 let mut sum = DVec3::ZERO;
                 for i in 0..p.steps {
-                    let c = sample(self.level0, self.uvw(o + (tmin + dt * (i as f64 + 0.5) / n) * d));
+                    let c = sample(self.level0, self.uvw(o + (tmin + dt * (i as f64 + offset) / n) * d));
                     sum += c.w * c.truncate() * dt / n;
                 }
                 sum
@@ -90,7 +91,7 @@ impl<'a> Scene<'a> {
                 let c_density = p.density as f64;
                 let mut result = DVec4::ZERO;
                 for i in 0..p.steps {
-                    let pos = o + (tmin + dt * (i as f64 + 0.5) / n) * d;
+                    let pos = o + (tmin + dt * (i as f64 + offset) / n) * d;
                     let c = sample(self.level0, self.uvw(pos));
                     let mut rgb = c.truncate();
                     if p.stage == Stage::Shadows {
@@ -120,6 +121,17 @@ impl<'a> Scene<'a> {
         }
         sum
     }
+}
+
+/// The sample offset in [0, 1) of a jittered pixel (a PCG-style hash of the
+/// pixel and the seed, 24 bits); the shader's `sample_offset` computes the
+/// same bits. Without jitter every renderer uses 0.5 (SPEC §3).
+pub fn jitter_offset(px: u32, py: u32, seed: u32) -> f64 {
+    let mut h = (px.wrapping_mul(0x9E37_79B9) ^ py.wrapping_add(0x7F4A_7C15).wrapping_mul(0x85EB_CA6B)) ^ seed.wrapping_mul(0xC2B2_AE35);
+    h = h.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+    h = ((h >> ((h >> 28) + 4)) ^ h).wrapping_mul(277_803_737);
+    h ^= h >> 22;
+    (h >> 8) as f64 / 16_777_216.0
 }
 
 /// Trilinear sample of one level at `uvw`, texel centres at `(i + 0.5) / n`,

@@ -45,9 +45,17 @@ fn uniform_layout_matches_rust() {
         ("background", offset_of!(RaymarchUniforms, background)),
         ("aspect", offset_of!(RaymarchUniforms, aspect)),
         ("background_linear", offset_of!(RaymarchUniforms, background_linear)),
-        ("_pad0", offset_of!(RaymarchUniforms, _pad0)),
+        ("mode", offset_of!(RaymarchUniforms, mode)),
+        ("volume_dims", offset_of!(RaymarchUniforms, volume_dims)),
+        ("flags", offset_of!(RaymarchUniforms, flags)),
+        ("grid_dims", offset_of!(RaymarchUniforms, grid_dims)),
+        ("cell_size", offset_of!(RaymarchUniforms, cell_size)),
         ("image_size", offset_of!(RaymarchUniforms, image_size)),
         ("pixel_offset", offset_of!(RaymarchUniforms, pixel_offset)),
+        ("termination_threshold", offset_of!(RaymarchUniforms, termination_threshold)),
+        ("jitter_seed", offset_of!(RaymarchUniforms, jitter_seed)),
+        ("light_volume_size", offset_of!(RaymarchUniforms, light_volume_size)),
+        ("_pad0", offset_of!(RaymarchUniforms, _pad0)),
     ];
     assert_eq!(members.len(), rust_offsets.len(), "member count");
     for (member, (name, offset)) in members.iter().zip(rust_offsets) {

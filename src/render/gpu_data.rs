@@ -4,7 +4,7 @@
 use glam::{Vec2, Vec3};
 
 use crate::camera::CameraFrame;
-use crate::params::{RenderParams, Stage};
+use crate::params::{Mode, RenderParams, Skipping, Stage};
 use super::volume_texture::VolumeTexture;
 
 /// `Uniforms` in raymarch.wgsl: every vec3 is followed by a 4-byte scalar so
@@ -29,13 +29,38 @@ pub struct RaymarchUniforms {
     pub background: Vec3,
     pub aspect: f32,
     pub background_linear: Vec3,
-    pub _pad0: f32,
+    pub mode: u32,
+    pub volume_dims: Vec3,
+    pub flags: u32,
+    pub grid_dims: Vec3,
+    pub cell_size: f32,
     pub image_size: Vec2,
     pub pixel_offset: Vec2,
+    pub termination_threshold: f32,
+    pub jitter_seed: u32,
+    pub light_volume_size: u32,
+    pub _pad0: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 160);
-const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 144);
+const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 208);
+const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 176);
+
+/// `flags` bits, as the shader names them.
+pub mod flags {
+    pub const JITTER: u32 = 1;
+    pub const EARLY_TERMINATION: u32 = 2;
+    pub const SKIP_RANGE: u32 = 4;
+    pub const SKIP_CELLS: u32 = 8;
+}
+
+/// Shader index of a mode.
+pub fn mode_index(mode: Mode) -> u32 {
+    match mode {
+        Mode::Naive => 0,
+        Mode::Faithful => 1,
+        Mode::Fast => 2,
+    }
+}
 
 /// Stage index as the shader numbers them.
 pub fn stage_index(stage: Stage) -> u32 {
@@ -48,6 +73,21 @@ impl RaymarchUniforms {
         let frame = CameraFrame::new(&params.camera, width, height);
         let h = volume.half_extent;
         let gamma = params.gamma;
+        let accel = &params.accel;
+        let mut bits = 0;
+        if accel.jitter {
+            bits |= flags::JITTER;
+        }
+        if accel.early_termination {
+            bits |= flags::EARLY_TERMINATION;
+        }
+        if matches!(accel.skipping, Skipping::Range | Skipping::Both) {
+            bits |= flags::SKIP_RANGE;
+        }
+        if matches!(accel.skipping, Skipping::Cells | Skipping::Both) {
+            bits |= flags::SKIP_CELLS;
+        }
+        let grid = volume.macrocells(accel.macrocell_size);
         Self {
             eye: frame.eye.as_vec3(),
             stage: stage_index(params.stage),
@@ -66,9 +106,17 @@ impl RaymarchUniforms {
             background: params.background,
             aspect: frame.aspect as f32,
             background_linear: params.background.powf(gamma),
-            _pad0: 0.0,
+            mode: mode_index(params.mode),
+            volume_dims: Vec3::new(volume.dims[0] as f32, volume.dims[1] as f32, volume.dims[2] as f32),
+            flags: bits,
+            grid_dims: Vec3::new(grid.dims[0] as f32, grid.dims[1] as f32, grid.dims[2] as f32),
+            cell_size: grid.cell as f32,
             image_size: Vec2::new(width as f32, height as f32),
             pixel_offset: Vec2::ZERO,
+            termination_threshold: accel.termination_threshold,
+            jitter_seed: accel.jitter_seed,
+            light_volume_size: accel.light_volume_size,
+            _pad0: 0,
         }
     }
 }

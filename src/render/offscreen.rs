@@ -22,6 +22,8 @@ pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 pub struct FrameTiming {
     pub gpu_ms: Option<f64>,
     pub cpu_ms: f64,
+    /// GPU time of the light-volume build, when this frame rebuilt it.
+    pub light_volume_gpu_ms: Option<f64>,
 }
 
 struct Target {
@@ -45,13 +47,15 @@ pub struct OffscreenRenderer {
     loaded: Option<LoadedVolume>,
     target: Option<Target>,
     timer: Option<PassTimer>,
+    light_timer: Option<PassTimer>,
 }
 
 impl OffscreenRenderer {
     pub fn new(ctx: GpuContext) -> Result<Self, RenderError> {
         let pipeline = RaymarchPipeline::builtin(&ctx.device, TARGET_FORMAT)?;
         let timer = PassTimer::new(&ctx.device, &ctx.queue);
-        Ok(Self { ctx, pipeline, loaded: None, target: None, timer })
+        let light_timer = PassTimer::new(&ctx.device, &ctx.queue);
+        Ok(Self { ctx, pipeline, loaded: None, target: None, timer, light_timer })
     }
 
     /// Opens a headless device and builds the renderer on it.
@@ -105,14 +109,16 @@ impl OffscreenRenderer {
     /// Renders one frame and waits for it; `read_back` also copies the image out.
     fn frame(&mut self, params: &RenderParams, width: u32, height: u32, read_back: bool) -> Result<(FrameTiming, Option<RgbaImage>), RenderError> {
         self.ensure_target(width, height)?;
-        let loaded = self.loaded.as_ref().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
+        let loaded = self.loaded.as_mut().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
         let target = self.target.as_ref().expect("target exists after ensure_target");
         let uniforms = RaymarchUniforms::new(params, &loaded.texture, width, height);
         let (device, queue) = (&self.ctx.device, &self.ctx.queue);
 
         let start = Instant::now();
-        loaded.bindings.write(queue, &uniforms);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raymarch frame") });
+        let light_writes = self.light_timer.as_ref().map(|t| t.compute_timestamp_writes());
+        let light_rebuilt =
+            loaded.bindings.prepare(device, queue, &mut encoder, &self.pipeline, &loaded.texture, params, &uniforms, light_writes);
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("raymarch"),
@@ -130,6 +136,9 @@ impl OffscreenRenderer {
             loaded.bindings.draw(&mut pass, &self.pipeline);
         }
         if let Some(timer) = &self.timer {
+            timer.resolve(&mut encoder);
+        }
+        if let (Some(timer), true) = (&self.light_timer, light_rebuilt) {
             timer.resolve(&mut encoder);
         }
         if read_back {
@@ -155,13 +164,48 @@ impl OffscreenRenderer {
             }
         };
         let cpu_ms = start.elapsed().as_secs_f64() * 1e3;
+        let light_volume_gpu_ms = match (&self.light_timer, light_rebuilt) {
+            (Some(timer), true) => timer.read_ms(device),
+            _ => None,
+        };
         let image = if read_back { Some(read_target(device, target)?) } else { None };
-        Ok((FrameTiming { gpu_ms, cpu_ms }, image))
+        Ok((FrameTiming { gpu_ms, cpu_ms, light_volume_gpu_ms }, image))
     }
 
     /// Renders one frame and returns it as an RGBA8 image (alpha 255).
     pub fn render(&mut self, params: &RenderParams, width: u32, height: u32) -> Result<RgbaImage, RenderError> {
         Ok(self.frame(params, width, height, true)?.1.expect("read back"))
+    }
+
+    /// Rebuilds the light volume of `params` (fast mode, stage 5) on its own and
+    /// times it: GPU time of the compute pass and wall time to completion.
+    pub fn time_light_volume_build(&mut self, params: &RenderParams) -> Result<FrameTiming, RenderError> {
+        let loaded = self.loaded.as_mut().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+        // The light volume does not depend on the image size.
+        let uniforms = RaymarchUniforms::new(params, &loaded.texture, 1, 1);
+        loaded.bindings.invalidate_light_volume();
+        let start = Instant::now();
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("light volume") });
+        let writes = self.light_timer.as_ref().map(|t| t.compute_timestamp_writes());
+        let built = loaded.bindings.prepare(device, queue, &mut encoder, &self.pipeline, &loaded.texture, params, &uniforms, writes);
+        if let (Some(timer), true) = (&self.light_timer, built) {
+            timer.resolve(&mut encoder);
+        }
+        queue.submit([encoder.finish()]);
+        let gpu_ms = match (&self.light_timer, built) {
+            (Some(timer), true) => timer.read_ms(device),
+            _ => {
+                device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Gpu(e.to_string()))?;
+                None
+            }
+        };
+        Ok(FrameTiming { gpu_ms, cpu_ms: start.elapsed().as_secs_f64() * 1e3, light_volume_gpu_ms: gpu_ms })
+    }
+
+    /// CPU time the current volume's macrocell grids took to build.
+    pub fn macrocell_build_ms(&self) -> Option<f64> {
+        self.loaded.as_ref().map(|l| l.texture.macrocell_build_ms)
     }
 
     /// Renders one frame without reading it back, for timing.

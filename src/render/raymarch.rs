@@ -1,14 +1,20 @@
-//! The raymarch pass: its pipeline (from `shaders/raymarch.wgsl`) and the
-//! per-view uniform buffer + bind group.
+//! The raymarch pass: its pipelines (from `shaders/raymarch.wgsl`: the frame
+//! and the fast mode's light-volume compute) and the per-view uniforms, light
+//! volume and bind groups.
 
 use super::RenderError;
 use super::gpu_data::RaymarchUniforms;
 use super::volume_texture::VolumeTexture;
+use crate::params::{Mode, RenderParams, Stage};
 
 /// The shader as built into the binary.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/raymarch.wgsl");
 /// Where the shader lives in the source tree (hot reload, error messages).
 pub const SHADER_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/raymarch.wgsl");
+/// Format of the light volume (filterable and writable as storage everywhere).
+const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Workgroup edge of `cs_light_volume`.
+const LIGHT_WORKGROUP: u32 = 4;
 
 /// Checks WGSL with naga, the same front end wgpu uses, so a broken shader
 /// gives a readable error instead of a device error.
@@ -21,14 +27,42 @@ pub fn validate_wgsl(source: &str, path: &str) -> Result<(), RenderError> {
     Ok(())
 }
 
+fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<RaymarchUniforms>() as u64),
+        },
+        count: None,
+    }
+}
+
+fn texture_entry(binding: u32, visibility: wgpu::ShaderStages, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D3, multisampled: false },
+        count: None,
+    }
+}
+
+fn sampler_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry { binding, visibility, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None }
+}
+
 pub struct RaymarchPipeline {
     pub pipeline: wgpu::RenderPipeline,
     pub bind_group_layout: wgpu::BindGroupLayout,
+    pub light_pipeline: wgpu::ComputePipeline,
+    pub light_bind_group_layout: wgpu::BindGroupLayout,
     pub target_format: wgpu::TextureFormat,
 }
 
 impl RaymarchPipeline {
-    /// Builds the pipeline from WGSL `source` (validated first) for targets of `target_format`.
+    /// Builds the pipelines from WGSL `source` (validated first) for targets of `target_format`.
     pub fn new(device: &wgpu::Device, source: &str, path: &str, target_format: wgpu::TextureFormat) -> Result<Self, RenderError> {
         validate_wgsl(source, path)?;
         // Anything naga let through but the backend refuses is caught here
@@ -38,33 +72,33 @@ impl RaymarchPipeline {
             label: Some("raymarch"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
+        let float = wgpu::TextureSampleType::Float { filterable: true };
+        let fragment = wgpu::ShaderStages::FRAGMENT;
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("raymarch"),
             entries: &[
+                uniform_entry(0, fragment),
+                texture_entry(1, fragment, float),
+                sampler_entry(2, fragment),
+                texture_entry(3, fragment, wgpu::TextureSampleType::Uint),
+                texture_entry(4, fragment, float),
+            ],
+        });
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let light_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("light volume"),
+            entries: &[
+                uniform_entry(0, compute),
+                texture_entry(1, compute, float),
+                sampler_entry(2, compute),
                 wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<RaymarchUniforms>() as u64),
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    binding: 5,
+                    visibility: compute,
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: LIGHT_VOLUME_FORMAT,
                         view_dimension: wgpu::TextureViewDimension::D3,
-                        multisampled: false,
                     },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
             ],
@@ -90,19 +124,28 @@ impl RaymarchPipeline {
                 module: &module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: target_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
+                targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
             }),
             multiview_mask: None,
+            cache: None,
+        });
+        let light_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("light volume"),
+            bind_group_layouts: &[Some(&light_bind_group_layout)],
+            immediate_size: 0,
+        });
+        let light_pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("light volume"),
+            layout: Some(&light_layout),
+            module: &module,
+            entry_point: Some("cs_light_volume"),
+            compilation_options: Default::default(),
             cache: None,
         });
         if let Some(error) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Shader { path: path.to_owned(), message: error.to_string() });
         }
-        Ok(Self { pipeline, bind_group_layout, target_format })
+        Ok(Self { pipeline, bind_group_layout, light_pipeline, light_bind_group_layout, target_format })
     }
 
     /// The built-in shader.
@@ -111,10 +154,55 @@ impl RaymarchPipeline {
     }
 }
 
-/// One view's uniforms and bindings (a compare layout has one per view).
+/// What the light volume was last built from; a change rebuilds it.
+#[derive(Clone, Copy, PartialEq)]
+struct LightKey {
+    density: u32,
+    light_dir: [u32; 3],
+    shadow_steps: u32,
+    shadow_mip: u32,
+    size: u32,
+}
+
+impl LightKey {
+    fn of(uniforms: &RaymarchUniforms) -> Self {
+        Self {
+            density: uniforms.density.to_bits(),
+            light_dir: uniforms.light_dir.to_array().map(f32::to_bits),
+            shadow_steps: uniforms.shadow_steps,
+            shadow_mip: uniforms.shadow_mip.to_bits(),
+            size: uniforms.light_volume_size,
+        }
+    }
+}
+
+struct LightVolume {
+    view: wgpu::TextureView,
+    size: u32,
+}
+
+fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolume {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("light volume"),
+        size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: size },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: LIGHT_VOLUME_FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
+        view_formats: &[],
+    });
+    LightVolume { view: texture.create_view(&Default::default()), size }
+}
+
+/// One view's uniforms, light volume and bindings (a compare layout has one per view).
 pub struct RaymarchBindings {
     uniform_buffer: wgpu::Buffer,
+    light: LightVolume,
+    light_built: Option<LightKey>,
     bind_group: wgpu::BindGroup,
+    /// The macrocell size `bind_group` was made with.
+    bound_cell: u32,
 }
 
 impl RaymarchBindings {
@@ -125,20 +213,98 @@ impl RaymarchBindings {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        // A 1^3 placeholder until the fast mode asks for a light volume.
+        let light = create_light_volume(device, 1);
+        let cell = volume.macrocell_grids[0].cell;
+        let bind_group = Self::make_bind_group(device, pipeline, volume, &uniform_buffer, &light, cell);
+        Self { uniform_buffer, light, light_built: None, bind_group, bound_cell: cell }
+    }
+
+    fn make_bind_group(
+        device: &wgpu::Device,
+        pipeline: &RaymarchPipeline,
+        volume: &VolumeTexture,
+        uniforms: &wgpu::Buffer,
+        light: &LightVolume,
+        cell: u32,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raymarch"),
             layout: &pipeline.bind_group_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniform_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&volume.macrocells(cell).view) },
+                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&light.view) },
             ],
-        });
-        Self { uniform_buffer, bind_group }
+        })
     }
 
+    /// Writes the uniforms and brings the bindings and (in fast mode, stage 5)
+    /// the light volume up to date, recording its compute pass into `encoder`.
+    /// Returns whether the light volume was rebuilt.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &RaymarchPipeline,
+        volume: &VolumeTexture,
+        params: &RenderParams,
+        uniforms: &RaymarchUniforms,
+        light_timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) -> bool {
+        queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(uniforms));
+        let wants_light = params.mode == Mode::Fast && params.stage == Stage::Shadows;
+        let cell = volume.macrocells(params.accel.macrocell_size).cell;
+        let mut rebind = cell != self.bound_cell;
+        if wants_light && self.light.size != uniforms.light_volume_size {
+            self.light = create_light_volume(device, uniforms.light_volume_size);
+            self.light_built = None;
+            rebind = true;
+        }
+        if rebind {
+            self.bind_group = Self::make_bind_group(device, pipeline, volume, &self.uniform_buffer, &self.light, cell);
+            self.bound_cell = cell;
+        }
+        let key = LightKey::of(uniforms);
+        if !wants_light || self.light_built == Some(key) {
+            return false;
+        }
+        let light_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("light volume"),
+            layout: &pipeline.light_bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: self.uniform_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
+                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&self.light.view) },
+            ],
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("light volume"),
+                timestamp_writes: light_timestamps,
+            });
+            pass.set_pipeline(&pipeline.light_pipeline);
+            pass.set_bind_group(0, &light_bind_group, &[]);
+            let groups = self.light.size.div_ceil(LIGHT_WORKGROUP);
+            pass.dispatch_workgroups(groups, groups, groups);
+        }
+        self.light_built = Some(key);
+        true
+    }
+
+    /// Writes only the uniforms (callers that keep the default macrocell size and
+    /// do not use the fast mode's light volume; prefer [`Self::prepare`]).
     pub fn write(&self, queue: &wgpu::Queue, uniforms: &RaymarchUniforms) {
         queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(uniforms));
+    }
+
+    /// Forgets the light volume, so the next `prepare` rebuilds it (benchmarks).
+    pub fn invalidate_light_volume(&mut self) {
+        self.light_built = None;
     }
 
     /// Records the full-screen draw into an open pass.

@@ -1,9 +1,19 @@
 //! The volume as a 3D `Rgba8Unorm` texture with the CPU-built mip chain of
 //! SPEC §1, and its sampler (linear within a level, nearest between levels).
 
+use std::time::Instant;
+
 use super::RenderError;
 use crate::volume::Volume;
+use crate::volume::macrocells::{CELL_SIZES, MacrocellGrid};
 use crate::volume::mips::MipChain;
+
+/// One macrocell grid on the GPU (`R8Uint`, read with `textureLoad`).
+pub struct MacrocellTexture {
+    pub view: wgpu::TextureView,
+    pub dims: [u32; 3],
+    pub cell: u32,
+}
 
 pub struct VolumeTexture {
     pub texture: wgpu::Texture,
@@ -15,6 +25,10 @@ pub struct VolumeTexture {
     pub half_extent: glam::Vec3,
     /// Where the volume came from, for messages.
     pub source: String,
+    /// Macrocell grids of level 0, one per size in [`CELL_SIZES`].
+    pub macrocell_grids: Vec<MacrocellTexture>,
+    /// CPU time spent building the macrocell grids.
+    pub macrocell_build_ms: f64,
 }
 
 impl VolumeTexture {
@@ -56,6 +70,10 @@ impl VolumeTexture {
             );
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let grid_start = Instant::now();
+        let grids = MacrocellGrid::build_all(mips.level(volume, 0));
+        let macrocell_build_ms = grid_start.elapsed().as_secs_f64() * 1e3;
+        let macrocell_grids = grids.iter().map(|g| upload_grid(device, queue, g)).collect();
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("volume"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -76,6 +94,36 @@ impl VolumeTexture {
             level_count,
             half_extent: volume.box_half_extent(),
             source: volume.source.clone(),
+            macrocell_grids,
+            macrocell_build_ms,
         })
     }
+
+    /// The grid with `cell` voxels per edge (the nearest supported size).
+    pub fn macrocells(&self, cell: u32) -> &MacrocellTexture {
+        let index = CELL_SIZES.iter().position(|&c| c >= cell).unwrap_or(CELL_SIZES.len() - 1);
+        &self.macrocell_grids[index]
+    }
+}
+
+fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid) -> MacrocellTexture {
+    let [w, h, d] = grid.dims;
+    let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("macrocells"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: wgpu::TextureFormat::R8Uint,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        texture.as_image_copy(),
+        &grid.max_alpha,
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(w), rows_per_image: Some(h) },
+        size,
+    );
+    MacrocellTexture { view: texture.create_view(&Default::default()), dims: grid.dims, cell: grid.cell }
 }

@@ -5,6 +5,7 @@
 
 pub mod house;
 pub mod load;
+pub mod macrocells;
 pub mod mips;
 
 use glam::Vec3;
@@ -65,6 +66,24 @@ impl Volume {
         extent / extent.max_element()
     }
 
+    /// The volume scaled up `k` times by nearest neighbour: voxel (x, y, z) of
+    /// the result is voxel (x / k, y / k, z / k) of `self` (benchmark scenes).
+    pub fn upsample_nearest(&self, k: u32) -> Volume {
+        assert!(k >= 1);
+        let dims = self.dims.map(|n| n * k);
+        let mut voxels = Vec::with_capacity(voxel_count(dims));
+        for z in 0..dims[2] {
+            for y in 0..dims[1] {
+                for x in 0..dims[0] {
+                    voxels.push(self.get(x / k, y / k, z / k));
+                }
+            }
+        }
+        let mut v = Volume::new(dims, voxels, format!("{} (x{k} nearest)", self.source));
+        v.spacing = self.spacing;
+        v
+    }
+
     /// Number of mip levels of the full chain down to 1x1x1.
     pub fn mip_level_count(&self) -> u32 {
         mips::level_count(self.dims)
@@ -74,4 +93,19 @@ impl Volume {
 /// `nx * ny * nz` as usize.
 pub fn voxel_count(dims: [u32; 3]) -> usize {
     dims.iter().map(|&d| d as usize).product()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn upsampling_repeats_voxels() {
+        let v = Volume::new([2, 1, 1], vec![[1, 2, 3, 4], [5, 6, 7, 8]], "v");
+        let u = v.upsample_nearest(3);
+        assert_eq!(u.dims, [6, 3, 3]);
+        assert_eq!(u.get(2, 2, 2), [1, 2, 3, 4]);
+        assert_eq!(u.get(3, 0, 1), [5, 6, 7, 8]);
+        assert_eq!(u.box_half_extent(), v.box_half_extent());
+    }
 }
