@@ -4,10 +4,16 @@
 //
 // Entry points: vs_main + fs_main draw a frame; cs_light_volume fills the
 // fast mode's light volume (illumination exp(-shadow) per cell).
+//
+// STAGE and MODE are pipeline constants: each (stage, mode) pair gets its own
+// pipeline, so the naive baseline carries none of the skipping code and every
+// variant compiles to just its own loop.
+override STAGE: u32 = 4u;
+override MODE: u32 = 1u;
 
 struct Uniforms {
     eye: vec3f,
-    stage: u32,            // 0 box, 1 texture, 2 average, 3 composite, 4 shadows
+    stage: u32,            // 0 box .. 4 shadows (informational: STAGE decides)
     forward: vec3f,
     steps: u32,            // N
     right: vec3f,
@@ -23,7 +29,7 @@ struct Uniforms {
     background: vec3f,     // display space (stages 1-3, misses)
     aspect: f32,
     background_linear: vec3f, // background ^ gamma (stages 4-5)
-    mode: u32,             // 0 naive, 1 faithful, 2 fast
+    mode: u32,             // 0 naive, 1 faithful, 2 fast (informational: MODE decides)
     volume_dims: vec3f,    // level-0 voxels per axis
     flags: u32,            // FLAG_* below
     grid_dims: vec3f,      // macrocells per axis
@@ -43,6 +49,9 @@ struct Uniforms {
 @group(0) @binding(3) var macrocells: texture_3d<u32>;
 // Fast mode: illumination exp(-shadow) at light-volume cell centres (in .r).
 @group(0) @binding(4) var light_volume: texture_3d<f32>;
+// Level 0 alone: primary samples read this view (a software sampler skips
+// mip selection on a one-level view).
+@group(0) @binding(6) var volume_level0: texture_3d<f32>;
 // cs_light_volume writes the light volume here.
 @group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba16float, write>;
 
@@ -95,6 +104,11 @@ fn sample_level(p: vec3f, level: f32) -> vec4f {
     return textureSampleLevel(volume_texture, volume_sampler, texcoord_from_world(p), level);
 }
 
+// A primary sample: trilinear on level 0.
+fn sample_primary(p: vec3f) -> vec4f {
+    return textureSampleLevel(volume_level0, volume_sampler, texcoord_from_world(p), 0.0);
+}
+
 // shadow_i of SPEC §3 stage 5: optical depth from p towards the light on mip M.
 fn shadow_depth(p: vec3f) -> f32 {
     let t = intersect_box(p, u.light_dir);
@@ -113,7 +127,7 @@ fn shadow_depth(p: vec3f) -> f32 {
 
 // Illumination exp(-shadow_i): the shadow ray, or the light volume in fast mode.
 fn illumination(p: vec3f) -> f32 {
-    if u.mode == MODE_FAST {
+    if MODE == MODE_FAST {
         return textureSampleLevel(light_volume, volume_sampler, texcoord_from_world(p), 0.0).r;
     }
     return exp(-shadow_depth(p));
@@ -145,38 +159,28 @@ fn voxel_from_world(p: vec3f) -> vec3f {
     return texcoord_from_world(p) * u.volume_dims;
 }
 
-// Walks the macrocells the ray crosses in [tmin, tmax] and returns the span
-// [t_first, t_last] from entering the first occupied cell to leaving the last
-// one (t_first > t_last when every cell is empty).
-fn occupied_span(o: vec3f, d: vec3f, tmin: f32, tmax: f32) -> vec2f {
+// Walks the macrocells from `start` along `dir` (unit length in world space)
+// for at most `length` and returns the distance at which the first occupied
+// cell is entered (0 if `start` is in one), or -1 when all are empty.
+fn first_occupied(start: vec3f, dir: vec3f, length: f32) -> f32 {
     let voxel_per_world = u.volume_dims / (u.box_max - u.box_min);
-    let origin = (o - u.box_min) * voxel_per_world; // voxel coords at t = 0
-    let dir = d * voxel_per_world;
-    let inv = safe_inverse(dir);
-    let step = select(vec3i(-1), vec3i(1), dir >= vec3f(0.0));
+    let origin = (start - u.box_min) * voxel_per_world; // voxel coords at distance 0
+    let vdir = dir * voxel_per_world;
+    let inv = safe_inverse(vdir);
+    let step = select(vec3i(-1), vec3i(1), vdir >= vec3f(0.0));
     let t_delta = abs(u.cell_size * inv);
-    var cell = macrocell_of(origin + dir * tmin);
-    let boundary = vec3f(cell + max(step, vec3i(0))) * u.cell_size;
-    var t_next = (boundary - origin) * inv;
+    var cell = macrocell_of(origin);
+    var t_next = (vec3f(cell + max(step, vec3i(0))) * u.cell_size - origin) * inv;
     let last_cell = vec3i(u.grid_dims) - 1;
-    var t = tmin;
-    var first = 1.0;
-    var last = 0.0;
-    var found = false;
-    let max_iterations = u32(u.grid_dims.x + u.grid_dims.y + u.grid_dims.z) + 3u;
-    for (var k = 0u; k < max_iterations; k++) {
-        let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), tmax);
+    var t = 0.0;
+    loop {
         if cell_occupied(cell) {
-            if !found {
-                first = t;
-                found = true;
-            }
-            last = t_exit;
+            return t;
         }
-        if t_exit >= tmax {
-            break;
+        t = min(min(t_next.x, t_next.y), t_next.z);
+        if t >= length {
+            return -1.0;
         }
-        t = t_exit;
         if t_next.x <= t_next.y && t_next.x <= t_next.z {
             cell.x += step.x;
             t_next.x += t_delta.x;
@@ -188,13 +192,23 @@ fn occupied_span(o: vec3f, d: vec3f, tmin: f32, tmax: f32) -> vec2f {
             t_next.z += t_delta.z;
         }
         if any(cell < vec3i(0)) || any(cell > last_cell) {
-            break;
+            return -1.0;
         }
     }
-    if !found {
+    return -1.0;
+}
+
+// The span [t_first, t_last] of the ray inside [tmin, tmax] from entering its
+// first occupied macrocell to leaving its last one (t_first > t_last when all
+// are empty): one walk from each end, each stopping at the first occupied cell.
+fn occupied_span(o: vec3f, d: vec3f, tmin: f32, tmax: f32) -> vec2f {
+    let length = tmax - tmin;
+    let from_front = first_occupied(o + tmin * d, d, length);
+    if from_front < 0.0 {
         return vec2f(1.0, 0.0);
     }
-    return vec2f(first, last);
+    let from_back = first_occupied(o + tmax * d, -d, length - from_front);
+    return vec2f(tmin + from_front, tmax - max(from_back, 0.0));
 }
 
 // The byte the display conversion gives a linear value (what the target stores).
@@ -219,17 +233,17 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     }
     let dt = tmax - tmin;
 
-    if u.stage == STAGE_BOX {
+    if STAGE == STAGE_BOX {
         return vec4f(vec3f(clamp(dt / 3.5, 0.0, 1.0)), 1.0);
     }
-    if u.stage == STAGE_TEXTURE {
-        return vec4f(clamp(sample_level(o + tmax * d, 0.0).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
+    if STAGE == STAGE_TEXTURE {
+        return vec4f(clamp(sample_primary(o + tmax * d).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
     }
 
     let count = f32(u.steps);
     let seg = dt / count;
     let offset = sample_offset(vec2u(pixel));
-    let naive = u.mode == MODE_NAIVE;
+    let naive = MODE == MODE_NAIVE;
     let skip_cells = !naive && (u.flags & FLAG_SKIP_CELLS) != 0u;
 
     // Samples outside [first, end) lie in empty macrocells: skipping them adds
@@ -246,14 +260,14 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
         }
     }
 
-    if u.stage == STAGE_AVERAGE {
+    if STAGE == STAGE_AVERAGE {
         var sum = vec3f(0.0);
         for (var i = first; i < end; i++) {
             let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
             if skip_cells && !cell_occupied(macrocell_of(voxel_from_world(p))) {
                 continue;
             }
-            let c = sample_level(p, 0.0);
+            let c = sample_primary(p);
             sum += c.a * c.rgb * seg;
         }
         return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
@@ -267,13 +281,13 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
         if skip_cells && !cell_occupied(macrocell_of(voxel_from_world(p))) {
             continue;
         }
-        let c = sample_level(p, 0.0);
+        let c = sample_primary(p);
         // A transparent sample adds exactly nothing: no shadow ray for it.
         if !naive && c.a == 0.0 {
             continue;
         }
         var rgb = c.rgb;
-        if u.stage == STAGE_SHADOWS {
+        if STAGE == STAGE_SHADOWS {
             rgb *= illumination(p);
         }
         let a = 1.0 - exp(-u.density * c.a * seg);
@@ -284,11 +298,9 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
         // Lossless termination: whatever the rest of the ray adds lies in
         // [0, 1 - result.a] per channel; once both ends of that interval give
         // the same display byte, the pixel is decided.
-        if !naive && (i & 3u) == 3u {
-            let rest = 1.0 - result.a;
-            if all(display_byte(result.rgb) == display_byte(result.rgb + rest)) {
-                break;
-            }
+        let rest = 1.0 - result.a;
+        if !naive && rest < 0.01 && all(display_byte(result.rgb) == display_byte(result.rgb + rest)) {
+            break;
         }
     }
     let linear = result.rgb + (1.0 - result.a) * u.background_linear;
@@ -298,7 +310,7 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
 
 // Fast mode: illumination at the centre of every light-volume cell, computed
 // with the same shadow ray as stage 5.
-@compute @workgroup_size(4, 4, 4)
+@compute @workgroup_size(8, 8, 1)
 fn cs_light_volume(@builtin(global_invocation_id) id: vec3u) {
     let size = u.light_volume_size;
     if any(id >= vec3u(size)) {

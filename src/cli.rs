@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand};
 use image::RgbaImage;
 
-use crate::metrics::{IDENTICAL_PSNR_DB, psnr_rgb};
+use crate::metrics::psnr_rgb;
 use crate::params::{Mode, RenderParams, Skipping, Stage};
 use crate::preset::{self, PresetError};
 use crate::reference;

@@ -133,7 +133,7 @@ impl Default for Accel {
             jitter_seed: 0,
             early_termination: false,
             termination_threshold: 0.99,
-            skipping: Skipping::Both,
+            skipping: Skipping::Range,
             macrocell_size: 8,
             light_volume_size: 64,
         }

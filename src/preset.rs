@@ -1033,7 +1033,7 @@ target = [0.0, 0.0, 0.0]
                 jitter_seed: u32::MAX,
                 early_termination: true,
                 termination_threshold: 0.999_999,
-                skipping: Skipping::Range,
+                skipping: Skipping::Cells,
                 macrocell_size: 16,
                 light_volume_size: 512,
             },
@@ -1054,8 +1054,8 @@ target = [0.0, 0.0, 0.0]
         // Defaults are not written, so SPEC-only presets stay SPEC-only.
         assert!(!to_toml_string(&RenderParams::default()).contains("jitter"));
         let mut q = RenderParams::default();
-        apply_set(&mut q, "skipping=range").unwrap();
-        assert_eq!(q.accel.skipping, Skipping::Range);
+        apply_set(&mut q, "skipping=both").unwrap();
+        assert_eq!(q.accel.skipping, Skipping::Both);
     }
 
     fn assert_bits_eq(a: &RenderParams, b: &RenderParams) {

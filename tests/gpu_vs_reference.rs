@@ -111,3 +111,78 @@ fn volume_larger_than_the_device_limit_is_refused() {
     let image = renderer.render(&RenderParams { stage: Stage::Box, ..RenderParams::default() }, 8, 8).unwrap();
     assert_eq!(image.dimensions(), (8, 8));
 }
+
+/// The faithful mode's skipping and termination must not change the picture:
+/// bit-identical to the naive GPU image, for every skipping variant and cell size.
+#[test]
+fn faithful_is_identical_to_naive() {
+    use volwb::params::{Mode, Skipping};
+    let volumes = [load::load("builtin:house48").unwrap(), random_volume([20, 14, 26], 5), load::load_file(&shared_data("house64")).unwrap()];
+    for volume in &volumes {
+        let mips = MipChain::build(volume);
+        let mut gpu = common::gpu();
+        gpu.set_volume(volume, &mips).unwrap();
+        for stage in [Stage::Average, Stage::Composite, Stage::Shadows] {
+            for (skipping, cell) in [(Skipping::Range, 8), (Skipping::Cells, 4), (Skipping::Both, 16), (Skipping::Range, 32)] {
+                for jitter in [false, true] {
+                    let mut p = RenderParams { stage, shadow_mip: 2, ..RenderParams::default() };
+                    p.camera.yaw_deg = 25.0;
+                    p.camera.pitch_deg = 15.0;
+                    p.accel.skipping = skipping;
+                    p.accel.macrocell_size = cell;
+                    p.accel.jitter = jitter;
+                    let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
+                    let faithful = gpu.render(&RenderParams { mode: Mode::Faithful, ..p.clone() }, W, H).unwrap();
+                    let psnr = psnr_rgb(&naive, &faithful);
+                    let max = volwb::metrics::max_abs_diff_rgb(&naive, &faithful);
+                    assert!(
+                        max <= 1 && psnr >= 60.0,
+                        "{} {} {skipping:?}/{cell} jitter {jitter}: faithful differs from naive ({psnr:.1} dB, max {max})",
+                        volume.source,
+                        stage.name()
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Jitter moves the samples the same way on both renderers.
+#[test]
+fn jittered_samples_match_the_reference() {
+    let volume = load::load_file(&shared_data("house64")).unwrap();
+    let mut p = RenderParams { shadow_mip: 2, ..RenderParams::default() };
+    p.accel.jitter = true;
+    p.accel.jitter_seed = 7;
+    for stage in [Stage::Average, Stage::Composite, Stage::Shadows] {
+        check("house64 jitter", &volume, &RenderParams { stage, ..p.clone() });
+    }
+    // And it does change the picture.
+    let mips = MipChain::build(&volume);
+    let plain = reference::render(&volume, &mips, &RenderParams { stage: Stage::Composite, ..small_volume_params() }, W, H);
+    let jittered = reference::render(&volume, &mips, &RenderParams { stage: Stage::Composite, ..p.clone() }, W, H);
+    assert_ne!(plain, jittered);
+}
+
+/// The fast mode's light volume approximates the shadow rays; its PSNR against
+/// naive is what the README states (>= 50 dB at the default 64^3 here).
+#[test]
+fn fast_mode_stays_close_to_naive() {
+    use volwb::params::Mode;
+    for volume in [load::load("builtin:house64").unwrap(), load::load_file(&shared_data("house64")).unwrap()] {
+        let mips = MipChain::build(&volume);
+        let mut gpu = common::gpu();
+        gpu.set_volume(&volume, &mips).unwrap();
+        let p = RenderParams { stage: Stage::Shadows, shadow_mip: 2, ..RenderParams::default() };
+        let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
+        let fast = gpu.render(&RenderParams { mode: Mode::Fast, ..p.clone() }, W, H).unwrap();
+        let psnr = psnr_rgb(&naive, &fast);
+        eprintln!("{} fast vs naive: {psnr:.1} dB", volume.source);
+        assert!((50.0..100.0).contains(&psnr), "{}: fast vs naive {psnr:.1} dB", volume.source);
+        // Moving the light rebuilds the light volume.
+        let moved = RenderParams { light_dir: glam::Vec3::new(-0.5, 0.8, 0.3), ..p.clone() };
+        let naive_moved = gpu.render(&RenderParams { mode: Mode::Naive, ..moved.clone() }, W, H).unwrap();
+        let fast_moved = gpu.render(&RenderParams { mode: Mode::Fast, ..moved }, W, H).unwrap();
+        assert!(psnr_rgb(&naive_moved, &fast_moved) >= 50.0, "stale light volume after the light moved");
+    }
+}

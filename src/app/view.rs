@@ -306,8 +306,8 @@ impl ViewResources {
             return None;
         }
         let uniforms = RaymarchUniforms::new(params, volume, size[0], size[1]);
-        target.bindings.write(queue, &uniforms);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view raymarch") });
+        target.bindings.prepare(device, queue, &mut encoder, &self.raymarch, volume, params, &uniforms, None);
         let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{index}"), &mut encoder));
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -323,7 +323,7 @@ impl ViewResources {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            target.bindings.draw(&mut pass, &self.raymarch);
+            target.bindings.draw(device, &mut pass, &self.raymarch, params);
         }
         if let (Some(profiler), Some(query)) = (&mut self.profiler, query) {
             profiler.end_query(&mut encoder, query);
@@ -395,9 +395,10 @@ impl ViewResources {
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let bindings = RaymarchBindings::new(device, &self.raymarch, volume);
-        bindings.write(queue, &RaymarchUniforms::new(params, volume, width, height));
+        let mut bindings = RaymarchBindings::new(device, &self.raymarch, volume);
+        let uniforms = RaymarchUniforms::new(params, volume, width, height);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("export raymarch") });
+        bindings.prepare(device, queue, &mut encoder, &self.raymarch, volume, params, &uniforms, None);
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("export raymarch"),
@@ -412,7 +413,7 @@ impl ViewResources {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            bindings.draw(&mut pass, &self.raymarch);
+            bindings.draw(device, &mut pass, &self.raymarch, params);
         }
         let readback = ImageReadback::record(device, &mut encoder, &texture);
         queue.submit([encoder.finish()]);

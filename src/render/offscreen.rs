@@ -133,7 +133,7 @@ impl OffscreenRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            loaded.bindings.draw(&mut pass, &self.pipeline);
+            loaded.bindings.draw(device, &mut pass, &self.pipeline, params);
         }
         if let Some(timer) = &self.timer {
             timer.resolve(&mut encoder);

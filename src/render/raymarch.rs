@@ -3,7 +3,7 @@
 //! volume and bind groups.
 
 use super::RenderError;
-use super::gpu_data::RaymarchUniforms;
+use super::gpu_data::{self, RaymarchUniforms};
 use super::volume_texture::VolumeTexture;
 use crate::params::{Mode, RenderParams, Stage};
 
@@ -13,8 +13,9 @@ pub const SHADER_SOURCE: &str = include_str!("../../shaders/raymarch.wgsl");
 pub const SHADER_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/raymarch.wgsl");
 /// Format of the light volume (filterable and writable as storage everywhere).
 const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-/// Workgroup edge of `cs_light_volume`.
-const LIGHT_WORKGROUP: u32 = 4;
+/// Workgroup size of `cs_light_volume` (x, y; z is 1): 8 wide so software
+/// rasterisers fill their SIMD lanes along x.
+const LIGHT_WORKGROUP: [u32; 2] = [8, 8];
 
 /// Checks WGSL with naga, the same front end wgpu uses, so a broken shader
 /// gives a readable error instead of a device error.
@@ -53,8 +54,12 @@ fn sampler_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGrou
     wgpu::BindGroupLayoutEntry { binding, visibility, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None }
 }
 
+/// The raymarch pipelines, one per (stage, mode), compiled on first use from
+/// one shader module with the `STAGE` and `MODE` pipeline constants.
 pub struct RaymarchPipeline {
-    pub pipeline: wgpu::RenderPipeline,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    variants: std::sync::Mutex<std::collections::HashMap<(Stage, Mode), wgpu::RenderPipeline>>,
     pub bind_group_layout: wgpu::BindGroupLayout,
     pub light_pipeline: wgpu::ComputePipeline,
     pub light_bind_group_layout: wgpu::BindGroupLayout,
@@ -82,6 +87,7 @@ impl RaymarchPipeline {
                 sampler_entry(2, fragment),
                 texture_entry(3, fragment, wgpu::TextureSampleType::Uint),
                 texture_entry(4, fragment, float),
+                texture_entry(6, fragment, float),
             ],
         });
         let compute = wgpu::ShaderStages::COMPUTE;
@@ -108,27 +114,6 @@ impl RaymarchPipeline {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("raymarch"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
         let light_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("light volume"),
             bind_group_layouts: &[Some(&light_bind_group_layout)],
@@ -142,10 +127,61 @@ impl RaymarchPipeline {
             compilation_options: Default::default(),
             cache: None,
         });
+        let this = Self {
+            module,
+            layout,
+            variants: Default::default(),
+            bind_group_layout,
+            light_pipeline,
+            light_bind_group_layout,
+            target_format,
+        };
+        // Compile one variant now so a shader the backend refuses fails here.
+        this.variant(device, Stage::Shadows, Mode::Faithful);
         if let Some(error) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Shader { path: path.to_owned(), message: error.to_string() });
         }
-        Ok(Self { pipeline, bind_group_layout, light_pipeline, light_bind_group_layout, target_format })
+        Ok(this)
+    }
+
+    /// The pipeline of one stage and mode (compiled on first use).
+    pub fn variant(&self, device: &wgpu::Device, stage: Stage, mode: Mode) -> wgpu::RenderPipeline {
+        let mut variants = self.variants.lock().unwrap_or_else(|p| p.into_inner());
+        variants
+            .entry((stage, mode))
+            .or_insert_with(|| {
+                let constants = [
+                    ("STAGE", gpu_data::stage_index(stage) as f64),
+                    ("MODE", gpu_data::mode_index(mode) as f64),
+                ];
+                let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(&format!("raymarch {} {}", stage.name(), mode.name())),
+                    layout: Some(&self.layout),
+                    vertex: wgpu::VertexState {
+                        module: &self.module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: options.clone(),
+                        buffers: &[],
+                    },
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil: None,
+                    multisample: wgpu::MultisampleState::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &self.module,
+                        entry_point: Some("fs_main"),
+                        compilation_options: options,
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: self.target_format,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            })
+            .clone()
     }
 
     /// The built-in shader.
@@ -237,6 +273,7 @@ impl RaymarchBindings {
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&volume.macrocells(cell).view) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&light.view) },
+                wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
             ],
         })
     }
@@ -289,17 +326,11 @@ impl RaymarchBindings {
             });
             pass.set_pipeline(&pipeline.light_pipeline);
             pass.set_bind_group(0, &light_bind_group, &[]);
-            let groups = self.light.size.div_ceil(LIGHT_WORKGROUP);
-            pass.dispatch_workgroups(groups, groups, groups);
+            let size = self.light.size;
+            pass.dispatch_workgroups(size.div_ceil(LIGHT_WORKGROUP[0]), size.div_ceil(LIGHT_WORKGROUP[1]), size);
         }
         self.light_built = Some(key);
         true
-    }
-
-    /// Writes only the uniforms (callers that keep the default macrocell size and
-    /// do not use the fast mode's light volume; prefer [`Self::prepare`]).
-    pub fn write(&self, queue: &wgpu::Queue, uniforms: &RaymarchUniforms) {
-        queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(uniforms));
     }
 
     /// Forgets the light volume, so the next `prepare` rebuilds it (benchmarks).
@@ -307,9 +338,9 @@ impl RaymarchBindings {
         self.light_built = None;
     }
 
-    /// Records the full-screen draw into an open pass.
-    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, pipeline: &RaymarchPipeline) {
-        pass.set_pipeline(&pipeline.pipeline);
+    /// Records the full-screen draw of `params`' stage and mode into an open pass.
+    pub fn draw(&self, device: &wgpu::Device, pass: &mut wgpu::RenderPass<'_>, pipeline: &RaymarchPipeline, params: &RenderParams) {
+        pass.set_pipeline(&pipeline.variant(device, params.stage, params.mode));
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.draw(0..3, 0..1);
     }

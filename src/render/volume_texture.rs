@@ -18,6 +18,8 @@ pub struct MacrocellTexture {
 pub struct VolumeTexture {
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
+    /// Level 0 only, for primary samples.
+    pub level0_view: wgpu::TextureView,
     pub sampler: wgpu::Sampler,
     pub dims: [u32; 3],
     pub level_count: u32,
@@ -70,6 +72,12 @@ impl VolumeTexture {
             );
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let level0_view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("volume level 0"),
+            base_mip_level: 0,
+            mip_level_count: Some(1),
+            ..Default::default()
+        });
         let grid_start = Instant::now();
         let grids = MacrocellGrid::build_all(mips.level(volume, 0));
         let macrocell_build_ms = grid_start.elapsed().as_secs_f64() * 1e3;
@@ -89,6 +97,7 @@ impl VolumeTexture {
         Ok(Self {
             texture,
             view,
+            level0_view,
             sampler,
             dims: volume.dims,
             level_count,
