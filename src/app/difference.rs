@@ -9,7 +9,7 @@ use egui_wgpu::wgpu;
 use crate::metrics::psnr_rgb;
 use crate::params::RenderParams;
 
-use super::readback::ImageReadback;
+use crate::render::readback::ImageReadback;
 use super::view::ViewResources;
 
 const SHADER: &str = include_str!("../../shaders/difference.wgsl");

@@ -16,7 +16,6 @@ pub mod loader;
 pub mod panels;
 pub mod preset_panel;
 pub mod presets;
-pub mod readback;
 pub mod recent;
 pub mod timing;
 pub mod view;

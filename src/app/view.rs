@@ -14,14 +14,14 @@ use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
 use crate::params::RenderParams;
 use crate::render::RenderError;
 use crate::render::gpu_data::RaymarchUniforms;
-use crate::render::offscreen::TARGET_FORMAT;
+use crate::render::offscreen::{TARGET_FORMAT, check_image_size, create_image_texture};
 use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
 use crate::render::volume_texture::VolumeTexture;
 use crate::volume::Volume;
 use crate::volume::mips::MipChain;
 
 use super::difference::{DifferenceResources, PsnrResult};
-use super::readback::ImageReadback;
+use crate::render::readback::ImageReadback;
 
 const BLIT_SHADER: &str = include_str!("../../shaders/blit.wgsl");
 /// Profiler frames in flight before the oldest is waited for.
@@ -264,17 +264,8 @@ impl ViewResources {
         }
         let slot = &mut self.views[index];
         if slot.as_ref().is_none_or(|t| t.size != size) {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("view image"),
-                size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: TARGET_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
-            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+            let (texture, view) = create_image_texture(device, "view image", size[0], size[1], usage);
             let blit_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("blit"),
                 layout: &self.blit.layout,
@@ -309,22 +300,8 @@ impl ViewResources {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view raymarch") });
         target.bindings.prepare(device, queue, &mut encoder, &self.raymarch, volume, params, &uniforms, None);
         let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{index}"), &mut encoder));
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("view raymarch"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &target.view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            target.bindings.draw(device, &mut pass, &self.raymarch, params);
-        }
+        let writes = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
+        target.bindings.record_pass(device, &mut encoder, &self.raymarch, params, &target.view, writes);
         if let (Some(profiler), Some(query)) = (&mut self.profiler, query) {
             profiler.end_query(&mut encoder, query);
             profiler.resolve_queries(&mut encoder);
@@ -380,41 +357,13 @@ impl ViewResources {
     /// The same pass as `volwb render`, so the same pixels.
     pub fn render_image(&self, device: &wgpu::Device, queue: &wgpu::Queue, params: &RenderParams, width: u32, height: u32) -> Result<image::RgbaImage, RenderError> {
         let volume = self.volume.as_ref().ok_or_else(|| RenderError::Gpu("no volume loaded".into()))?;
-        let max = device.limits().max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(RenderError::BadImageSize { width, height, max });
-        }
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("export image"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: TARGET_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        check_image_size(device, width, height)?;
+        let (texture, view) = create_image_texture(device, "export image", width, height, wgpu::TextureUsages::COPY_SRC);
         let mut bindings = RaymarchBindings::new(device, &self.raymarch, volume);
         let uniforms = RaymarchUniforms::new(params, volume, width, height);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("export raymarch") });
         bindings.prepare(device, queue, &mut encoder, &self.raymarch, volume, params, &uniforms, None);
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("export raymarch"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            bindings.draw(device, &mut pass, &self.raymarch, params);
-        }
+        bindings.record_pass(device, &mut encoder, &self.raymarch, params, &view, None);
         let readback = ImageReadback::record(device, &mut encoder, &texture);
         queue.submit([encoder.finish()]);
         readback.read_blocking(device).map_err(RenderError::Gpu)

@@ -6,6 +6,7 @@ pub mod context;
 pub mod gpu_data;
 pub mod offscreen;
 pub mod raymarch;
+pub mod readback;
 pub mod timing;
 pub mod volume_texture;
 

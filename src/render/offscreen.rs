@@ -7,6 +7,7 @@ use image::RgbaImage;
 
 use super::gpu_data::RaymarchUniforms;
 use super::raymarch::{RaymarchBindings, RaymarchPipeline};
+use super::readback::ImageReadback;
 use super::timing::PassTimer;
 use super::volume_texture::VolumeTexture;
 use super::{GpuContext, RenderError};
@@ -29,10 +30,33 @@ pub struct FrameTiming {
 struct Target {
     texture: wgpu::Texture,
     view: wgpu::TextureView,
-    readback: wgpu::Buffer,
     width: u32,
     height: u32,
-    padded_row_bytes: u32,
+}
+
+/// Refuses image sizes the device cannot render.
+pub fn check_image_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), RenderError> {
+    let max = device.limits().max_texture_dimension_2d;
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(RenderError::BadImageSize { width, height, max });
+    }
+    Ok(())
+}
+
+/// A `TARGET_FORMAT` image the raymarch pass can render into, plus `usage`.
+pub fn create_image_texture(device: &wgpu::Device, label: &str, width: u32, height: u32, usage: wgpu::TextureUsages) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: TARGET_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | usage,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    (texture, view)
 }
 
 /// The volume currently on the GPU and what the pass needs to draw it.
@@ -76,33 +100,12 @@ impl OffscreenRenderer {
     }
 
     fn ensure_target(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
-        let max = self.ctx.device.limits().max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(RenderError::BadImageSize { width, height, max });
-        }
+        check_image_size(&self.ctx.device, width, height)?;
         if self.target.as_ref().is_some_and(|t| t.width == width && t.height == height) {
             return Ok(());
         }
-        let device = &self.ctx.device;
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("offscreen target"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: TARGET_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let padded_row_bytes = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("offscreen readback"),
-            size: padded_row_bytes as u64 * height as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        self.target = Some(Target { texture, view, readback, width, height, padded_row_bytes });
+        let (texture, view) = create_image_texture(&self.ctx.device, "offscreen target", width, height, wgpu::TextureUsages::COPY_SRC);
+        self.target = Some(Target { texture, view, width, height });
         Ok(())
     }
 
@@ -119,42 +122,15 @@ impl OffscreenRenderer {
         let light_writes = self.light_timer.as_ref().map(|t| t.compute_timestamp_writes());
         let light_rebuilt =
             loaded.bindings.prepare(device, queue, &mut encoder, &self.pipeline, &loaded.texture, params, &uniforms, light_writes);
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("raymarch"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &target.view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: self.timer.as_ref().map(|t| t.timestamp_writes()),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            loaded.bindings.draw(device, &mut pass, &self.pipeline, params);
-        }
+        let writes = self.timer.as_ref().map(|t| t.timestamp_writes());
+        loaded.bindings.record_pass(device, &mut encoder, &self.pipeline, params, &target.view, writes);
         if let Some(timer) = &self.timer {
             timer.resolve(&mut encoder);
         }
         if let (Some(timer), true) = (&self.light_timer, light_rebuilt) {
             timer.resolve(&mut encoder);
         }
-        if read_back {
-            encoder.copy_texture_to_buffer(
-                target.texture.as_image_copy(),
-                wgpu::TexelCopyBufferInfo {
-                    buffer: &target.readback,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(target.padded_row_bytes),
-                        rows_per_image: Some(height),
-                    },
-                },
-                target.texture.size(),
-            );
-        }
+        let readback = read_back.then(|| ImageReadback::record(device, &mut encoder, &target.texture));
         queue.submit([encoder.finish()]);
         let gpu_ms = match &self.timer {
             Some(timer) => timer.read_ms(device),
@@ -168,7 +144,10 @@ impl OffscreenRenderer {
             (Some(timer), true) => timer.read_ms(device),
             _ => None,
         };
-        let image = if read_back { Some(read_target(device, target)?) } else { None };
+        let image = match readback {
+            Some(readback) => Some(readback.read_blocking(device).map_err(RenderError::Gpu)?),
+            None => None,
+        };
         Ok((FrameTiming { gpu_ms, cpu_ms, light_volume_gpu_ms }, image))
     }
 
@@ -212,24 +191,4 @@ impl OffscreenRenderer {
     pub fn render_timed(&mut self, params: &RenderParams, width: u32, height: u32) -> Result<FrameTiming, RenderError> {
         Ok(self.frame(params, width, height, false)?.0)
     }
-}
-
-fn read_target(device: &wgpu::Device, target: &Target) -> Result<RgbaImage, RenderError> {
-    let slice = target.readback.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |_| {});
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Gpu(e.to_string()))?;
-    let row_bytes = 4 * target.width as usize;
-    let mut pixels = Vec::with_capacity(row_bytes * target.height as usize);
-    {
-        let data = slice.get_mapped_range().map_err(|e| RenderError::Gpu(e.to_string()))?;
-        for row in data.chunks_exact(target.padded_row_bytes as usize) {
-            pixels.extend_from_slice(&row[..row_bytes]);
-        }
-    }
-    target.readback.unmap();
-    // The shader writes alpha 1; force it so the PNG contract holds on any driver.
-    for px in pixels.chunks_exact_mut(4) {
-        px[3] = 255;
-    }
-    Ok(RgbaImage::from_raw(target.width, target.height, pixels).expect("buffer has width * height pixels"))
 }

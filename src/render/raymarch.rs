@@ -338,6 +338,33 @@ impl RaymarchBindings {
         self.light_built = None;
     }
 
+    /// Records the raymarch of `params` as its own render pass into `target`
+    /// (optionally timed): the one pass the CLI, the views and exports share.
+    pub fn record_pass(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &RaymarchPipeline,
+        params: &RenderParams,
+        target: &wgpu::TextureView,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("raymarch"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.draw(device, &mut pass, pipeline, params);
+    }
+
     /// Records the full-screen draw of `params`' stage and mode into an open pass.
     pub fn draw(&self, device: &wgpu::Device, pass: &mut wgpu::RenderPass<'_>, pipeline: &RaymarchPipeline, params: &RenderParams) {
         pass.set_pipeline(&pipeline.variant(device, params.stage, params.mode));

@@ -1,11 +1,10 @@
-//! Copies of a view's `Rgba8Unorm` image into a mappable buffer, read back as
+//! Copies of an `Rgba8Unorm` image into a mappable buffer, read back as
 //! an [`RgbaImage`] (alpha forced to 255, as the offscreen renderer does), either
 //! blocking (export) or without stalling the UI (the difference view's PSNR).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 
-use egui_wgpu::wgpu;
 use image::RgbaImage;
 
 /// Where a mapping request stands.
@@ -27,7 +26,7 @@ impl ImageReadback {
         let (width, height) = (texture.width(), texture.height());
         let padded_row_bytes = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("view readback"),
+            label: Some("image readback"),
             size: padded_row_bytes as u64 * height as u64,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
