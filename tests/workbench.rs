@@ -516,3 +516,24 @@ fn layout_export_tiles_the_views() {
     assert_eq!(image::imageops::crop_imm(&image, 100, 0, 100, 90).to_image(), right);
     assert_ne!(left, right, "stage 4 and stage 5 views");
 }
+
+#[test]
+fn dragging_previews_at_lower_cost_and_refines_after() {
+    let mut harness = harness(params(Stage::Composite));
+    harness.step();
+    let full = harness.state().view_size;
+    let center = harness.state().view_rect.unwrap().center();
+    harness.drag_at(center);
+    harness.hover_at(center + egui::vec2(30.0, 0.0));
+    harness.step();
+    harness.hover_at(center + egui::vec2(40.0, 5.0));
+    harness.step();
+    let app = harness.state();
+    assert!(app.interacting, "a drag on the view is an interaction");
+    assert_eq!(app.view_size, [(full[0] as f32 * 0.5).round() as u32, (full[1] as f32 * 0.5).round() as u32]);
+    assert_eq!(app.preview(app.params.clone()).steps, app.params.steps / 2);
+    harness.drop_at(center + egui::vec2(40.0, 5.0));
+    harness.run();
+    assert!(!harness.state().interacting);
+    assert_eq!(harness.state().view_size, full, "full quality once the drag ends");
+}

@@ -23,13 +23,6 @@ pub struct DrawnView {
 }
 
 impl WorkbenchApp {
-    fn image_size(&self, rect: Rect, ppp: f32) -> [u32; 2] {
-        [
-            ((rect.width() * ppp * self.render_scale).round() as u32).max(1),
-            ((rect.height() * ppp * self.render_scale).round() as u32).max(1),
-        ]
-    }
-
     /// Orbit/pan/zoom from `response` on the camera of view `index` (the
     /// shared one while linked).
     fn camera_input(&mut self, index: usize, response: &egui::Response, ui: &egui::Ui) {
@@ -66,7 +59,7 @@ impl WorkbenchApp {
                     let response = ui.interact(cell, ui.scope_id().with(("compare view", i)), egui::Sense::click_and_drag());
                     self.camera_input(i, &response, ui);
                     let size = self.image_size(cell, ppp);
-                    let params = self.compare.settings.view_params(&self.params, i);
+                    let params = self.preview(self.compare.settings.view_params(&self.params, i));
                     ui.painter().add(egui_wgpu::Callback::new_paint_callback(cell, ViewCallback { view: i, params, size, frame }));
                     self.compare.drawn.push(DrawnView { view: i, rect: cell, size });
                     caption(ui, cell, Align2::LEFT_TOP, &self.caption(i));
@@ -96,7 +89,7 @@ impl WorkbenchApp {
                     Rect::from_min_max(egui::pos2(divider_x, rect.min.y), rect.max),
                 ];
                 for (i, half) in halves.into_iter().enumerate() {
-                    let params = self.compare.settings.view_params(&self.params, i);
+                    let params = self.preview(self.compare.settings.view_params(&self.params, i));
                     let callback = ViewCallback { view: i, params, size, frame };
                     ui.painter().with_clip_rect(half.intersect(ui.clip_rect())).add(egui_wgpu::Callback::new_paint_callback(rect, callback));
                     self.compare.drawn.push(DrawnView { view: i, rect, size });

@@ -49,9 +49,11 @@ pub fn camera_from_pointer(camera: &mut Camera, response: &egui::Response, ui: &
     clamp_camera(camera);
 }
 
-pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) {
+/// Applies the view keys; returns whether a camera key is held (the view is
+/// being moved).
+pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
     if ctx.egui_wants_keyboard_input() {
-        return;
+        return false;
     }
     // Redo first: Ctrl+Z would also match Ctrl+Shift+Z.
     let redo = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
@@ -110,6 +112,7 @@ pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) {
     if moving {
         ctx.request_repaint();
     }
+    let held = moving;
     if ctx.input(|i| i.key_pressed(egui::Key::Space)) {
         app.light_animation = match app.light_animation {
             Some(_) => None,
@@ -122,4 +125,5 @@ pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) {
             app.params.stage = stage;
         }
     }
+    held
 }

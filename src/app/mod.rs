@@ -124,6 +124,11 @@ pub struct WorkbenchApp {
     pub recent: recent::RecentVolumes,
     /// Share of the viewport's pixels rendered, 0.25..=1.
     pub render_scale: f32,
+    /// While the camera or a control is being dragged, render at half the scale
+    /// with half the steps, and refine once the interaction ends.
+    pub interaction_preview: bool,
+    /// Set for the frames of an interaction (drag or held camera key).
+    pub interacting: bool,
     /// Start of the light animation (app clock seconds) while it runs.
     pub light_animation: Option<f64>,
     pub gpu_history: TimingHistory,
@@ -175,6 +180,8 @@ impl WorkbenchApp {
             loader: VolumeLoader::default(),
             recent: if options.persist_recent { recent::RecentVolumes::for_user() } else { recent::RecentVolumes::in_memory() },
             render_scale: 1.0,
+            interaction_preview: true,
+            interacting: false,
             light_animation: None,
             gpu_history: TimingHistory::default(),
             cpu_history: TimingHistory::default(),
@@ -296,6 +303,28 @@ impl WorkbenchApp {
         }
     }
 
+    /// Share of the view's pixels rendered this frame: the render scale, halved
+    /// during an interaction preview.
+    pub fn effective_render_scale(&self) -> f32 {
+        if self.interacting { (self.render_scale * 0.5).max(0.125) } else { self.render_scale }
+    }
+
+    /// What a view renders this frame: `params`, or during an interaction a
+    /// cheaper preview of them (half the steps and shadow steps).
+    pub fn preview(&self, mut params: RenderParams) -> RenderParams {
+        if self.interacting {
+            params.steps = (params.steps / 2).max(8).min(params.steps);
+            params.shadow_steps = (params.shadow_steps / 2).max(4).min(params.shadow_steps);
+        }
+        params
+    }
+
+    /// Offscreen image size for a view drawn in `rect`.
+    pub(crate) fn image_size(&self, rect: egui::Rect, ppp: f32) -> [u32; 2] {
+        let scale = self.effective_render_scale();
+        [((rect.width() * ppp * scale).round() as u32).max(1), ((rect.height() * ppp * scale).round() as u32).max(1)]
+    }
+
     /// Number of mip levels of the current volume (1 before one is loaded).
     pub fn level_count(&self) -> u32 {
         self.volume.as_ref().map_or(1, |v| v.level_dims.len() as u32)
@@ -395,17 +424,14 @@ impl WorkbenchApp {
             return;
         }
         let ppp = ui.ctx().pixels_per_point();
-        let size = [
-            ((rect.width() * ppp * self.render_scale).round() as u32).max(1),
-            ((rect.height() * ppp * self.render_scale).round() as u32).max(1),
-        ];
+        let size = self.image_size(rect, ppp);
         self.view_rect = Some(rect);
         if self.compare.enabled {
             self.compare_viewport(ui, rect);
             return;
         }
         self.view_size = size;
-        let callback = ViewCallback { view: 0, params: self.params.clone(), size, frame: self.frame_counter };
+        let callback = ViewCallback { view: 0, params: self.preview(self.params.clone()), size, frame: self.frame_counter };
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
     }
 }
@@ -422,7 +448,8 @@ impl eframe::App for WorkbenchApp {
         }
         self.poll_background_work(&ctx);
         self.handle_dropped_files(&ctx);
-        input::keyboard(self, &ctx);
+        let key_moving = input::keyboard(self, &ctx);
+        self.interacting = self.interaction_preview && (key_moving || ctx.dragged_id().is_some());
         if let Some(start) = self.light_animation {
             self.params.light_dir = animated_light(self.now() - start);
             ctx.request_repaint();

@@ -167,6 +167,10 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         let label = ui.label("Render scale");
         ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0))).labelled_by(label.id);
         ui.end_row();
+        ui.label("");
+        ui.checkbox(&mut app.interaction_preview, "Preview while dragging")
+            .on_hover_text("While the camera or a slider moves: half the render scale and half the steps; full quality once it stops");
+        ui.end_row();
     });
 }
 
