@@ -211,6 +211,20 @@ fn occupied_span(o: vec3f, d: vec3f, tmin: f32, tmax: f32) -> vec2f {
     return vec2f(tmin + from_front, tmax - max(from_back, 0.0));
 }
 
+// The index of the first sample past the empty macrocell `cell` that sample i
+// (at `p`) lies in: every sample before it is in the same empty cell, so
+// leaping over them adds exactly nothing.
+fn leap_past_cell(o: vec3f, d: vec3f, cell: vec3i, tmin: f32, seg: f32, offset: f32, i: u32) -> u32 {
+    let world_per_voxel = (u.box_max - u.box_min) / u.volume_dims;
+    let cell_min = u.box_min + vec3f(cell) * u.cell_size * world_per_voxel;
+    let cell_max = min(cell_min + u.cell_size * world_per_voxel, u.box_max);
+    let inv = safe_inverse(d);
+    let t_far = max((cell_min - o) * inv, (cell_max - o) * inv);
+    let t_exit = min(min(t_far.x, t_far.y), t_far.z);
+    let next = ceil((t_exit - tmin) / seg - offset);
+    return max(u32(max(next, 0.0)), i + 1u);
+}
+
 // The byte the display conversion gives a linear value (what the target stores).
 fn display_byte(linear: vec3f) -> vec3f {
     return floor(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)) * 255.0 + 0.5);
@@ -262,13 +276,19 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
 
     if STAGE == STAGE_AVERAGE {
         var sum = vec3f(0.0);
-        for (var i = first; i < end; i++) {
+        var i = first;
+        while i < end {
             let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
-            if skip_cells && !cell_occupied(macrocell_of(voxel_from_world(p))) {
-                continue;
+            if skip_cells {
+                let cell = macrocell_of(voxel_from_world(p));
+                if !cell_occupied(cell) {
+                    i = leap_past_cell(o, d, cell, tmin, seg, offset, i);
+                    continue;
+                }
             }
             let c = sample_primary(p);
             sum += c.a * c.rgb * seg;
+            i++;
         }
         return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
     }
@@ -276,12 +296,18 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     // Composite and shadows: front to back.
     let early = !naive && (u.flags & FLAG_EARLY_TERMINATION) != 0u;
     var result = vec4f(0.0);
-    for (var i = first; i < end; i++) {
+    var i = first;
+    while i < end {
         let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
-        if skip_cells && !cell_occupied(macrocell_of(voxel_from_world(p))) {
-            continue;
+        if skip_cells {
+            let cell = macrocell_of(voxel_from_world(p));
+            if !cell_occupied(cell) {
+                i = leap_past_cell(o, d, cell, tmin, seg, offset, i);
+                continue;
+            }
         }
         let c = sample_primary(p);
+        i++;
         // A transparent sample adds exactly nothing: no shadow ray for it.
         if !naive && c.a == 0.0 {
             continue;
