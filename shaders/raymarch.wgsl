@@ -225,6 +225,25 @@ fn leap_past_cell(o: vec3f, d: vec3f, cell: vec3i, tmin: f32, seg: f32, offset: 
     return max(u32(max(next, 0.0)), i + 1u);
 }
 
+// Sample i, or with cell skipping the first sample at or after i that is not
+// inside an empty macrocell (leaping a whole cell per lookup); `end` if none.
+fn next_sample(o: vec3f, d: vec3f, tmin: f32, dt: f32, seg: f32, offset: f32, i: u32, end: u32, skip_cells: bool) -> u32 {
+    var k = i;
+    if !skip_cells {
+        return k;
+    }
+    let count = f32(u.steps);
+    while k < end {
+        let p = o + (tmin + dt * (f32(k) + offset) / count) * d;
+        let cell = macrocell_of(voxel_from_world(p));
+        if cell_occupied(cell) {
+            return k;
+        }
+        k = leap_past_cell(o, d, cell, tmin, seg, offset, k);
+    }
+    return end;
+}
+
 // The byte the display conversion gives a linear value (what the target stores).
 fn display_byte(linear: vec3f) -> vec3f {
     return floor(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)) * 255.0 + 0.5);
@@ -276,19 +295,11 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
 
     if STAGE == STAGE_AVERAGE {
         var sum = vec3f(0.0);
-        var i = first;
+        var i = next_sample(o, d, tmin, dt, seg, offset, first, end, skip_cells);
         while i < end {
-            let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
-            if skip_cells {
-                let cell = macrocell_of(voxel_from_world(p));
-                if !cell_occupied(cell) {
-                    i = leap_past_cell(o, d, cell, tmin, seg, offset, i);
-                    continue;
-                }
-            }
-            let c = sample_primary(p);
+            let c = sample_primary(o + (tmin + dt * (f32(i) + offset) / count) * d);
             sum += c.a * c.rgb * seg;
-            i++;
+            i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end, skip_cells);
         }
         return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
     }
@@ -296,18 +307,11 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     // Composite and shadows: front to back.
     let early = !naive && (u.flags & FLAG_EARLY_TERMINATION) != 0u;
     var result = vec4f(0.0);
-    var i = first;
+    var i = next_sample(o, d, tmin, dt, seg, offset, first, end, skip_cells);
     while i < end {
         let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
-        if skip_cells {
-            let cell = macrocell_of(voxel_from_world(p));
-            if !cell_occupied(cell) {
-                i = leap_past_cell(o, d, cell, tmin, seg, offset, i);
-                continue;
-            }
-        }
         let c = sample_primary(p);
-        i++;
+        i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end, skip_cells);
         // A transparent sample adds exactly nothing: no shadow ray for it.
         if !naive && c.a == 0.0 {
             continue;
