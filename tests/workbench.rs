@@ -22,7 +22,7 @@ fn wgpu_setup() -> egui_wgpu::WgpuSetup {
     let mut setup = egui_kittest::wgpu::default_wgpu_setup();
     if let egui_wgpu::WgpuSetup::CreateNew(create) = &mut setup {
         // Timestamps and the adapter's limits, as the app asks for them.
-        create.device_descriptor = Arc::new(|adapter| volwb::render::context::device_descriptor(adapter));
+        create.device_descriptor = Arc::new(volwb::render::context::device_descriptor);
     }
     setup
 }
@@ -469,12 +469,11 @@ fn difference_view_psnr_matches_the_cli_renders() {
     for _ in 0..50 {
         harness.step();
         let app = harness.state();
-        if let (Some(p), Some(drawn)) = (app.compare.psnr, app.compare.drawn.first()) {
-            if p.current && p.size == drawn.size {
+        if let (Some(p), Some(drawn)) = (app.compare.psnr, app.compare.drawn.first())
+            && p.current && p.size == drawn.size {
                 result = Some(p);
                 break;
             }
-        }
     }
     let psnr = result.expect("the difference view measured a PSNR");
     let [w, h] = psnr.size;

@@ -73,11 +73,10 @@ impl WorkbenchApp {
                     .interact(grip, ui.scope_id().with("split divider"), egui::Sense::drag())
                     .on_hover_cursor(egui::CursorIcon::ResizeHorizontal)
                     .accessible_name("A/B divider");
-                if divider.dragged() {
-                    if let Some(pos) = divider.interact_pointer_pos() {
+                if divider.dragged()
+                    && let Some(pos) = divider.interact_pointer_pos() {
                         self.compare.split = ((pos.x - rect.min.x) / rect.width()).clamp(0.0, 1.0);
                     }
-                }
                 // Unlinked: the drag moves the camera of the side it started on.
                 let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(rect.center());
                 let side = if origin.x < divider_x { 0 } else { 1 };

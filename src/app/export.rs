@@ -164,11 +164,10 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         let label = ui.label("File");
         ui.add(egui::TextEdit::singleline(&mut e.path).desired_width(150.0)).labelled_by(label.id);
-        if ui.button("Choose...").on_hover_text("Pick the file (needs a desktop file dialog)").clicked() {
-            if let Some(path) = rfd::FileDialog::new().set_title("Export PNG").add_filter("PNG image", &["png"]).set_file_name("volwb-export.png").save_file() {
+        if ui.button("Choose...").on_hover_text("Pick the file (needs a desktop file dialog)").clicked()
+            && let Some(path) = rfd::FileDialog::new().set_title("Export PNG").add_filter("PNG image", &["png"]).set_file_name("volwb-export.png").save_file() {
                 e.path = path.display().to_string();
             }
-        }
     });
     if ui.button("Export").clicked() {
         let _ = app.export_png();

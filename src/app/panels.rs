@@ -35,11 +35,10 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.label(RichText::new("Volume").strong());
     ui.horizontal(|ui| {
-        if ui.button("Open...").on_hover_text("Open a raw volume file (or drop one on the window)").clicked() {
-            if let Some(path) = rfd::FileDialog::new().set_title("Open volume").pick_file() {
+        if ui.button("Open...").on_hover_text("Open a raw volume file (or drop one on the window)").clicked()
+            && let Some(path) = rfd::FileDialog::new().set_title("Open volume").pick_file() {
                 app.open_volume(path.display().to_string());
             }
-        }
         egui::ComboBox::from_id_salt("builtin volumes")
             .selected_text("Built-in")
             .show_ui(ui, |ui| {
@@ -277,11 +276,10 @@ fn timing_readout(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.label(format!("{what}: no frames yet"));
         }
     }
-    if app.has_timestamps {
-        if let Some(cpu) = app.cpu_history.last() {
+    if app.has_timestamps
+        && let Some(cpu) = app.cpu_history.last() {
             ui.label(format!("CPU frame: {cpu:.2} ms"));
         }
-    }
 }
 
 fn timing_plot(app: &mut WorkbenchApp, ui: &mut egui::Ui) {

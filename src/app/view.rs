@@ -246,11 +246,10 @@ impl ViewResources {
         self.current_frame = frame;
         self.poll_difference(device);
         if self.frame_has_queries {
-            if let Some(profiler) = &mut self.profiler {
-                if profiler.end_frame().is_ok() {
+            if let Some(profiler) = &mut self.profiler
+                && profiler.end_frame().is_ok() {
                     self.pending_profiler_frames += 1;
                 }
-            }
             self.frame_has_queries = false;
         }
         let must_wait = self.pending_profiler_frames + 1 >= MAX_PENDING_PROFILER_FRAMES;
@@ -298,7 +297,7 @@ impl ViewResources {
         }
         let uniforms = RaymarchUniforms::new(params, volume, size[0], size[1]);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view raymarch") });
-        target.bindings.prepare(device, queue, &mut encoder, &self.raymarch, volume, params, &uniforms, None);
+        target.bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, &uniforms, None);
         let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{index}"), &mut encoder));
         let writes = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
         target.bindings.record_pass(device, &mut encoder, &self.raymarch, params, &target.view, writes);
@@ -362,7 +361,7 @@ impl ViewResources {
         let mut bindings = RaymarchBindings::new(device, &self.raymarch, volume);
         let uniforms = RaymarchUniforms::new(params, volume, width, height);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("export raymarch") });
-        bindings.prepare(device, queue, &mut encoder, &self.raymarch, volume, params, &uniforms, None);
+        bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, &uniforms, None);
         bindings.record_pass(device, &mut encoder, &self.raymarch, params, &view, None);
         let readback = ImageReadback::record(device, &mut encoder, &texture);
         queue.submit([encoder.finish()]);

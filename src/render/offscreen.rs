@@ -121,7 +121,7 @@ impl OffscreenRenderer {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raymarch frame") });
         let light_writes = self.light_timer.as_ref().map(|t| t.compute_timestamp_writes());
         let light_rebuilt =
-            loaded.bindings.prepare(device, queue, &mut encoder, &self.pipeline, &loaded.texture, params, &uniforms, light_writes);
+            loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, &uniforms, light_writes);
         let writes = self.timer.as_ref().map(|t| t.timestamp_writes());
         loaded.bindings.record_pass(device, &mut encoder, &self.pipeline, params, &target.view, writes);
         if let Some(timer) = &self.timer {
@@ -167,7 +167,7 @@ impl OffscreenRenderer {
         let start = Instant::now();
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("light volume") });
         let writes = self.light_timer.as_ref().map(|t| t.compute_timestamp_writes());
-        let built = loaded.bindings.prepare(device, queue, &mut encoder, &self.pipeline, &loaded.texture, params, &uniforms, writes);
+        let built = loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, &uniforms, writes);
         if let (Some(timer), true) = (&self.light_timer, built) {
             timer.resolve(&mut encoder);
         }

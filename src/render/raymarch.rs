@@ -280,21 +280,20 @@ impl RaymarchBindings {
 
     /// Writes the uniforms and brings the bindings and (in fast mode, stage 5)
     /// the light volume up to date, recording its compute pass into `encoder`.
+    /// Everything it needs to know of the parameters is in `uniforms`.
     /// Returns whether the light volume was rebuilt.
     pub fn prepare(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
         encoder: &mut wgpu::CommandEncoder,
         pipeline: &RaymarchPipeline,
         volume: &VolumeTexture,
-        params: &RenderParams,
         uniforms: &RaymarchUniforms,
         light_timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) -> bool {
         queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(uniforms));
-        let wants_light = params.mode == Mode::Fast && params.stage == Stage::Shadows;
-        let cell = volume.macrocells(params.accel.macrocell_size).cell;
+        let wants_light = uniforms.mode == gpu_data::mode_index(Mode::Fast) && uniforms.stage == gpu_data::stage_index(Stage::Shadows);
+        let cell = volume.macrocells(uniforms.cell_size as u32).cell;
         let mut rebind = cell != self.bound_cell;
         if wants_light && self.light.size != uniforms.light_volume_size {
             self.light = create_light_volume(device, uniforms.light_volume_size);

@@ -94,7 +94,7 @@ fn bytes_to_voxels(bytes: &[u8]) -> Vec<Voxel> {
 
 /// `Some(N)` when `size == N^3 * 4` for some N >= 1.
 fn cube_side(size: u64) -> Option<u32> {
-    if size == 0 || size % 4 != 0 {
+    if size == 0 || !size.is_multiple_of(4) {
         return None;
     }
     let voxels = size / 4;
