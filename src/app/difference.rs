@@ -9,6 +9,7 @@ use egui_wgpu::wgpu;
 use crate::metrics::psnr_rgb;
 use crate::params::RenderParams;
 
+use crate::render::fullscreen::fullscreen_pipeline;
 use crate::render::readback::ImageReadback;
 use super::view::ViewResources;
 
@@ -95,23 +96,7 @@ impl DifferenceResources {
             immediate_size: 0,
         });
         let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
-        let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("difference"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_main"), compilation_options: options.clone(), buffers: &[] },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: options,
-                targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = fullscreen_pipeline(device, "difference", &module, &pipeline_layout, &constants, target_format);
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("difference uniforms"),
             size: std::mem::size_of::<DifferenceUniforms>() as u64,

@@ -14,6 +14,7 @@ use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
 use crate::params::RenderParams;
 use crate::render::RenderError;
 use crate::render::gpu_data::RaymarchUniforms;
+use crate::render::fullscreen::fullscreen_pipeline;
 use crate::render::offscreen::{TARGET_FORMAT, check_image_size, create_image_texture};
 use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
 use crate::render::volume_texture::VolumeTexture;
@@ -67,28 +68,7 @@ impl BlitPipeline {
             immediate_size: 0,
         });
         let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
-        let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("blit"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: options.clone(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: options,
-                targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = fullscreen_pipeline(device, "blit", &module, &pipeline_layout, &constants, target_format);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("blit"),
             mag_filter: wgpu::FilterMode::Linear,

@@ -3,6 +3,7 @@
 //! pieces serve the CLI, the benchmarks, the tests and the workbench.
 
 pub mod context;
+pub mod fullscreen;
 pub mod gpu_data;
 pub mod offscreen;
 pub mod raymarch;

@@ -3,6 +3,7 @@
 //! volume and bind groups.
 
 use super::RenderError;
+use super::fullscreen::fullscreen_pipeline;
 use super::gpu_data::{self, RaymarchUniforms};
 use super::volume_texture::VolumeTexture;
 use crate::params::{Mode, RenderParams, Stage};
@@ -154,32 +155,8 @@ impl RaymarchPipeline {
                     ("STAGE", gpu_data::stage_index(stage) as f64),
                     ("MODE", gpu_data::mode_index(mode) as f64),
                 ];
-                let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(&format!("raymarch {} {}", stage.name(), mode.name())),
-                    layout: Some(&self.layout),
-                    vertex: wgpu::VertexState {
-                        module: &self.module,
-                        entry_point: Some("vs_main"),
-                        compilation_options: options.clone(),
-                        buffers: &[],
-                    },
-                    primitive: wgpu::PrimitiveState::default(),
-                    depth_stencil: None,
-                    multisample: wgpu::MultisampleState::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &self.module,
-                        entry_point: Some("fs_main"),
-                        compilation_options: options,
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: self.target_format,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
+                let label = format!("raymarch {} {}", stage.name(), mode.name());
+                fullscreen_pipeline(device, &label, &self.module, &self.layout, &constants, self.target_format)
             })
             .clone()
     }
