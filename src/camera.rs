@@ -42,6 +42,20 @@ impl CameraFrame {
         let sy = (1.0 - 2.0 * (py as f64 + 0.5) / height as f64) * self.tan_half_fov;
         (self.eye, (self.forward + sx * self.right + sy * self.up).normalize())
     }
+
+    /// Where world point `q` appears in a `width` x `height` image, in
+    /// continuous pixel coordinates (pixel (px, py) covers `[px, px + 1)`, row 0
+    /// at the top): the inverse of [`CameraFrame::ray`]. `None` behind the eye.
+    pub fn project(&self, q: DVec3, width: u32, height: u32) -> Option<glam::DVec2> {
+        let v = q - self.eye;
+        let depth = v.dot(self.forward);
+        if depth <= 1e-9 {
+            return None;
+        }
+        let sx = v.dot(self.right) / depth / (self.tan_half_fov * self.aspect);
+        let sy = v.dot(self.up) / depth / self.tan_half_fov;
+        Some(glam::DVec2::new((sx + 1.0) * 0.5 * width as f64, (1.0 - sy) * 0.5 * height as f64))
+    }
 }
 
 /// Smallest direction component magnitude used by the slab test: a component

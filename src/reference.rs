@@ -26,7 +26,7 @@ pub fn render(volume: &Volume, mips: &MipChain, params: &RenderParams, width: u3
 }
 
 /// Display value in [0, 1] to the nearest byte.
-fn to_unorm8(v: f64) -> f64 {
+pub fn to_unorm8(v: f64) -> f64 {
     (v.clamp(0.0, 1.0) * 255.0).round()
 }
 
@@ -64,44 +64,68 @@ impl<'a> Scene<'a> {
         (p - self.box_min) / (self.box_max - self.box_min)
     }
 
+    /// The primary ray of pixel (px, py): origin and unit direction (SPEC §2).
+    pub fn ray(&self, px: u32, py: u32) -> (DVec3, DVec3) {
+        self.frame.ray(px, py, self.width, self.height)
+    }
+
+    /// Where sample i of pixel (px, py) lies within its step: 0.5 (SPEC §3),
+    /// or the jitter hash.
+    pub fn sample_offset(&self, px: u32, py: u32) -> f64 {
+        let accel = &self.params.accel;
+        if accel.jitter { jitter_offset(px, py, accel.jitter_seed) } else { 0.5 }
+    }
+
     /// The display-space RGB of pixel (px, py), unclamped for stages 1-3.
     pub fn pixel(&self, px: u32, py: u32) -> DVec3 {
+        let (o, d) = self.ray(px, py);
+        match intersect_box(o, d, self.box_min, self.box_max) {
+            Some((tmin, tmax)) => self.shade(o, d, tmin, tmax, self.sample_offset(px, py), |_| {}),
+            None => self.params.background.as_dvec3(),
+        }
+    }
+
+    /// The display-space RGB of a ray that hits the box on `[tmin, tmax]`;
+    /// `visit` sees every sample of stages 3-5 as it is composited (the ray
+    /// inspector records them; the renderer passes a no-op).
+    pub fn shade(&self, o: DVec3, d: DVec3, tmin: f64, tmax: f64, offset: f64, mut visit: impl FnMut(&SampleStep)) -> DVec3 {
         let p = self.params;
-        let background = p.background.as_dvec3();
-        let (o, d) = self.frame.ray(px, py, self.width, self.height);
-        let Some((tmin, tmax)) = intersect_box(o, d, self.box_min, self.box_max) else {
-            return background;
-        };
         let dt = tmax - tmin;
-        let offset = if p.accel.jitter { jitter_offset(px, py, p.accel.jitter_seed) } else { 0.5 };
+        let n = p.steps as f64;
+        let sample_at = |i: u32| {
+            let t = tmin + dt * (i as f64 + offset) / n;
+            let pos = o + t * d;
+            (t, pos, sample(self.level0, self.uvw(pos)))
+        };
         match p.stage {
             Stage::Box => DVec3::splat(dt / 3.5),
             Stage::Texture => sample(self.level0, self.uvw(o + tmax * d)).truncate(),
             Stage::Average => {
-                let n = p.steps as f64;
                 let mut sum = DVec3::ZERO;
                 for i in 0..p.steps {
-                    let c = sample(self.level0, self.uvw(o + (tmin + dt * (i as f64 + offset) / n) * d));
-                    sum += c.w * c.truncate() * dt / n;
+                    let (t, pos, rgba) = sample_at(i);
+                    let weight = rgba.w * dt / n;
+                    let contribution = weight * rgba.truncate();
+                    sum += contribution;
+                    visit(&SampleStep { index: i, t, pos, rgba, illumination: 1.0, opacity: 0.0, weight, contribution, accumulated_alpha: 0.0 });
                 }
                 sum
             }
             Stage::Composite | Stage::Shadows => {
-                let n = p.steps as f64;
                 let c_density = p.density as f64;
                 let mut result = DVec4::ZERO;
                 for i in 0..p.steps {
-                    let pos = o + (tmin + dt * (i as f64 + offset) / n) * d;
-                    let c = sample(self.level0, self.uvw(pos));
-                    let mut rgb = c.truncate();
-                    if p.stage == Stage::Shadows {
-                        rgb *= (-self.shadow(pos)).exp();
-                    }
-                    let a = 1.0 - (-c_density * c.w * dt / n).exp();
+                    let (t, pos, rgba) = sample_at(i);
+                    let illumination = if p.stage == Stage::Shadows { (-self.shadow(pos)).exp() } else { 1.0 };
+                    let rgb = rgba.truncate() * illumination;
+                    let a = 1.0 - (-c_density * rgba.w * dt / n).exp();
+                    let weight = (1.0 - result.w) * a;
                     result += (1.0 - result.w) * (a * rgb).extend(a);
+                    let step = SampleStep { index: i, t, pos, rgba, illumination, opacity: a, weight, contribution: weight * rgb, accumulated_alpha: result.w };
+                    visit(&step);
                 }
                 let gamma = p.gamma as f64;
-                let bg_lin = background.powf(gamma);
+                let bg_lin = p.background.as_dvec3().powf(gamma);
                 (result.truncate() + (1.0 - result.w) * bg_lin).max(DVec3::ZERO).powf(1.0 / gamma)
             }
         }
@@ -109,6 +133,12 @@ impl<'a> Scene<'a> {
 
     /// `shadow_i` of SPEC §3 stage 5 for a sample at `pos`.
     pub fn shadow(&self, pos: DVec3) -> f64 {
+        self.shadow_with(pos, |_| {})
+    }
+
+    /// `shadow_i` for a sample at `pos`, with `visit` seeing each of the S
+    /// light-ray samples.
+    pub fn shadow_with(&self, pos: DVec3, mut visit: impl FnMut(&ShadowStep)) -> f64 {
         let p = self.params;
         let Some((_, s)) = intersect_box(pos, self.light, self.box_min, self.box_max) else {
             return 0.0;
@@ -116,11 +146,56 @@ impl<'a> Scene<'a> {
         let steps = p.shadow_steps as f64;
         let mut sum = 0.0;
         for j in 0..p.shadow_steps {
-            let q = pos + s * (j as f64 + 0.5) / steps * self.light;
-            sum += p.density as f64 * sample(self.shadow_level, self.uvw(q)).w * s / steps;
+            let u = s * (j as f64 + 0.5) / steps;
+            let q = pos + u * self.light;
+            let alpha = sample(self.shadow_level, self.uvw(q)).w;
+            let term = p.density as f64 * alpha * s / steps;
+            sum += term;
+            visit(&ShadowStep { index: j, u, pos: q, alpha, term, shadow: sum });
         }
         sum
     }
+}
+
+/// One sample of the raymarch loop of stages 3-5, as [`Scene::shade`] uses it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleStep {
+    /// i, 0-based.
+    pub index: u32,
+    /// Ray parameter `t_i` (world units from the eye).
+    pub t: f64,
+    /// World position `p_i`.
+    pub pos: DVec3,
+    /// Straight RGBA of level 0 at `p_i`, in [0, 1].
+    pub rgba: DVec4,
+    /// `exp(-shadow_i)` in stage 5, 1 otherwise.
+    pub illumination: f64,
+    /// Segment opacity `a_i = 1 - exp(-C A_i dt / N)`; 0 in stage 3, which does not composite.
+    pub opacity: f64,
+    /// How much of the sample's colour reaches the pixel: `(1 - alpha_before) a_i`
+    /// in stages 4-5, `A_i dt / N` in stage 3.
+    pub weight: f64,
+    /// Linear colour the sample adds to the pixel: `weight * rgb_i * illumination`.
+    pub contribution: DVec3,
+    /// Accumulated opacity after this sample (stages 4-5; 0 in stage 3).
+    pub accumulated_alpha: f64,
+}
+
+/// One sample of a stage-5 light ray, as [`Scene::shadow_with`] uses it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowStep {
+    /// j, 0-based.
+    pub index: u32,
+    /// Distance from the shaded sample along the light direction.
+    pub u: f64,
+    /// World position.
+    pub pos: DVec3,
+    /// A of the shadow mip level at `pos`.
+    pub alpha: f64,
+    /// `C A s / S`: this sample's share of `shadow_i`.
+    pub term: f64,
+    /// `shadow_i` summed up to and including this sample.
+    pub shadow: f64,
 }
 
 /// The sample offset in [0, 1) of a jittered pixel (a PCG-style hash of the

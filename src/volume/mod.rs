@@ -7,6 +7,7 @@ pub mod house;
 pub mod load;
 pub mod macrocells;
 pub mod mips;
+pub mod slices;
 
 use glam::Vec3;
 

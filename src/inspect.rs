@@ -1,0 +1,285 @@
+//! The ray inspector's numbers: one pixel's ray traced by the CPU reference
+//! renderer ([`reference::Scene`]), sample by sample, with the same arithmetic
+//! that renders the reference image, so what the inspector plots is exactly
+//! what makes the pixel.
+
+use glam::{DVec2, DVec3};
+
+use crate::camera::intersect_box;
+use crate::params::Stage;
+use crate::reference::{self, SampleStep, Scene, ShadowStep};
+
+/// Accumulated opacity the inspector marks ("99 % opaque here").
+pub const OPACITY_MARK: f64 = 0.99;
+
+/// The primary ray of one pixel and everything along it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RayTrace {
+    /// The pixel, row 0 at the top, in an image of `size`.
+    pub pixel: [u32; 2],
+    pub size: [u32; 2],
+    pub stage: Stage,
+    /// Ray origin (the eye) and unit direction.
+    pub origin: DVec3,
+    pub dir: DVec3,
+    /// Whether the eye is inside the volume's box (then `tmin` is 0).
+    pub starts_inside: bool,
+    /// `None` when the ray misses the box (the pixel shows the background).
+    pub hit: Option<RayHit>,
+    /// Samples of stages 3-5 in marching order (empty for stages 1-2 and misses).
+    pub samples: Vec<SampleStep>,
+    /// The pixel's display value before rounding (unclamped in stages 1-3).
+    pub display_rgb: DVec3,
+    /// The pixel as the reference image stores it.
+    pub pixel_bytes: [u8; 3],
+    /// The first sample after which the accumulated opacity is at least
+    /// [`OPACITY_MARK`] (stages 4-5), if any.
+    pub opacity_reached: Option<usize>,
+}
+
+/// Where the ray crosses the box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayHit {
+    /// Entry (clamped to 0 when the eye is inside) and exit parameters.
+    pub tmin: f64,
+    pub tmax: f64,
+    /// `tmax - tmin` (SPEC §3's `dt`, the length of the ray inside the box).
+    pub length: f64,
+    /// Distance between samples: `length / N`.
+    pub step: f64,
+    /// Offset of each sample within its step (0.5, or the jitter hash).
+    pub offset: f64,
+}
+
+impl RayTrace {
+    /// The world position at the ray parameter `t`.
+    pub fn at(&self, t: f64) -> DVec3 {
+        self.origin + t * self.dir
+    }
+
+    /// Final accumulated opacity (stages 4-5).
+    pub fn final_alpha(&self) -> f64 {
+        self.samples.last().map_or(0.0, |s| s.accumulated_alpha)
+    }
+
+    /// The sample whose colour reaches the pixel most (for picking a light ray to show).
+    pub fn strongest_sample(&self) -> Option<usize> {
+        self.samples.iter().enumerate().max_by(|a, b| a.1.weight.total_cmp(&b.1.weight)).filter(|(_, s)| s.weight > 0.0).map(|(i, _)| i)
+    }
+}
+
+/// Traces pixel (px, py) of `scene`.
+pub fn trace_pixel(scene: &Scene<'_>, px: u32, py: u32) -> RayTrace {
+    let (origin, dir) = scene.ray(px, py);
+    let starts_inside = origin.cmpge(scene.box_min).all() && origin.cmple(scene.box_max).all();
+    let mut samples = Vec::new();
+    let (hit, display_rgb) = match intersect_box(origin, dir, scene.box_min, scene.box_max) {
+        Some((tmin, tmax)) => {
+            let offset = scene.sample_offset(px, py);
+            let rgb = scene.shade(origin, dir, tmin, tmax, offset, |s| samples.push(*s));
+            let length = tmax - tmin;
+            (Some(RayHit { tmin, tmax, length, step: length / scene.params.steps as f64, offset }), rgb)
+        }
+        None => (None, scene.params.background.as_dvec3()),
+    };
+    let opacity_reached = match scene.params.stage {
+        Stage::Composite | Stage::Shadows => samples.iter().position(|s| s.accumulated_alpha >= OPACITY_MARK),
+        _ => None,
+    };
+    RayTrace {
+        pixel: [px, py],
+        size: [scene.width, scene.height],
+        stage: scene.params.stage,
+        origin,
+        dir,
+        starts_inside,
+        hit,
+        samples,
+        display_rgb,
+        pixel_bytes: display_rgb.to_array().map(|v| reference::to_unorm8(v) as u8),
+        opacity_reached,
+    }
+}
+
+/// The stage-5 light ray of one sample: from the sample towards the light to
+/// where it leaves the box.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightTrace {
+    /// The shaded sample's position.
+    pub from: DVec3,
+    /// Where the light ray leaves the box (`from` itself when it does not enter).
+    pub to: DVec3,
+    /// `s`, the light ray's length inside the box.
+    pub length: f64,
+    pub samples: Vec<ShadowStep>,
+    /// `shadow_i` and `exp(-shadow_i)`.
+    pub shadow: f64,
+    pub illumination: f64,
+}
+
+/// Traces the light ray of the sample at `pos`.
+pub fn trace_light(scene: &Scene<'_>, pos: DVec3) -> LightTrace {
+    let mut samples = Vec::new();
+    let shadow = scene.shadow_with(pos, |s| samples.push(*s));
+    let length = intersect_box(pos, scene.light, scene.box_min, scene.box_max).map_or(0.0, |(_, s)| s);
+    LightTrace { from: pos, to: pos + length * scene.light, length, samples, shadow, illumination: (-shadow).exp() }
+}
+
+/// Where `q` appears in the traced image, as a fraction of its width and
+/// height (0..1 inside the image), or `None` behind the eye.
+pub fn project_to_view(scene: &Scene<'_>, q: DVec3) -> Option<DVec2> {
+    let p = scene.frame.project(q, scene.width, scene.height)?;
+    Some(p / DVec2::new(scene.width as f64, scene.height as f64))
+}
+
+/// The pixel under a point at fraction `uv` (0..1, row 0 at the top) of an
+/// image of `size`, clamped into the image.
+pub fn pixel_at(uv: DVec2, size: [u32; 2]) -> [u32; 2] {
+    [0, 1].map(|k| ((uv[k] * size[k] as f64).floor().max(0.0) as u32).min(size[k].saturating_sub(1)))
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{DVec4, Vec3};
+
+    use super::*;
+    use crate::params::RenderParams;
+    use crate::reference::sample;
+    use crate::volume::Volume;
+    use crate::volume::mips::MipChain;
+
+    /// A 16^3 volume: an opaque orange block in the middle of empty space.
+    fn block() -> (Volume, MipChain) {
+        let n = 16;
+        let mut voxels = vec![[0u8; 4]; n * n * n];
+        for z in 4..12 {
+            for y in 4..12 {
+                for x in 4..12 {
+                    voxels[x + n * (y + n * z)] = [240, 120, 40, 200];
+                }
+            }
+        }
+        let volume = Volume::new([16; 3], voxels, "block");
+        let mips = MipChain::build(&volume);
+        (volume, mips)
+    }
+
+    fn params(stage: Stage) -> RenderParams {
+        RenderParams { stage, steps: 32, shadow_steps: 8, shadow_mip: 1, density: 8.0, ..RenderParams::default() }
+    }
+
+    #[test]
+    fn samples_match_a_direct_computation_of_spec_stage_4() {
+        let (volume, mips) = block();
+        let p = params(Stage::Composite);
+        let scene = Scene::new(&volume, &mips, &p, 32, 32);
+        let trace = trace_pixel(&scene, 16, 16);
+        let hit = trace.hit.expect("the centre ray hits the box");
+        // Direct: the course camera at (0, 0, 3) looks down -z into [-1, 1]^3.
+        assert!((hit.tmin - 2.0).abs() < 0.01 && (hit.tmax - 4.0).abs() < 0.01, "{hit:?}");
+        assert_eq!(trace.samples.len(), 32);
+        let mut alpha = 0.0;
+        for (i, s) in trace.samples.iter().enumerate() {
+            let t = hit.tmin + hit.length * (i as f64 + 0.5) / 32.0;
+            assert_eq!(s.t, t);
+            let c: DVec4 = sample(mips.level(&volume, 0), scene.uvw(trace.at(t)));
+            assert_eq!(s.rgba, c);
+            let a = 1.0 - (-8.0 * c.w * hit.length / 32.0).exp();
+            assert!((s.opacity - a).abs() < 1e-15);
+            assert!((s.weight - (1.0 - alpha) * a).abs() < 1e-15);
+            alpha += (1.0 - alpha) * a;
+            assert!((s.accumulated_alpha - alpha).abs() < 1e-12);
+            assert_eq!(s.illumination, 1.0);
+        }
+        // The block is dense: the ray saturates inside it.
+        let reached = trace.opacity_reached.expect("the ray through the block saturates");
+        assert!(trace.samples[reached].accumulated_alpha >= OPACITY_MARK);
+        assert!(reached == 0 || trace.samples[reached - 1].accumulated_alpha < OPACITY_MARK);
+        assert!(trace.samples[reached].t > 2.0 + 0.5 && trace.samples[reached].t < 3.5);
+    }
+
+    #[test]
+    fn final_pixel_is_the_reference_images_pixel_for_every_stage() {
+        let (volume, mips) = block();
+        for stage in Stage::ALL {
+            let p = RenderParams { light_dir: Vec3::new(1.0, 2.0, 0.5), ..params(stage) };
+            let image = reference::render(&volume, &mips, &p, 24, 20);
+            let scene = Scene::new(&volume, &mips, &p, 24, 20);
+            for (px, py) in [(0, 0), (12, 10), (7, 13), (23, 19), (15, 4)] {
+                let trace = trace_pixel(&scene, px, py);
+                let expected = image.get_pixel(px, py).0;
+                assert_eq!(trace.pixel_bytes, [expected[0], expected[1], expected[2]], "{stage:?} ({px}, {py})");
+            }
+        }
+    }
+
+    #[test]
+    fn a_ray_that_misses_has_no_samples_and_shows_the_background() {
+        let (volume, mips) = block();
+        let p = params(Stage::Shadows);
+        let scene = Scene::new(&volume, &mips, &p, 32, 32);
+        // The corner ray of a 90 degree view from z = 3 passes beside the box.
+        let trace = trace_pixel(&scene, 0, 0);
+        assert!(trace.hit.is_none());
+        assert!(trace.samples.is_empty() && trace.opacity_reached.is_none());
+        assert_eq!(trace.display_rgb, p.background.as_dvec3());
+        assert!(!trace.starts_inside);
+    }
+
+    #[test]
+    fn a_ray_from_inside_the_box_starts_at_zero() {
+        let (volume, mips) = block();
+        let mut p = params(Stage::Composite);
+        p.camera.distance = 0.5;
+        let scene = Scene::new(&volume, &mips, &p, 16, 16);
+        let trace = trace_pixel(&scene, 8, 8);
+        assert!(trace.starts_inside);
+        let hit = trace.hit.unwrap();
+        assert_eq!(hit.tmin, 0.0);
+        // From (0, 0, 0.5) straight down -z (pixel 8 of 16 is just off centre).
+        let exit = trace.at(hit.tmax);
+        assert!((exit.z + 1.0).abs() < 1e-9, "{exit}");
+        assert!((trace.samples[0].t - hit.length * 0.5 / 32.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn light_trace_sums_to_the_samples_shadow() {
+        let (volume, mips) = block();
+        let p = RenderParams { light_dir: Vec3::new(0.0, 1.0, 0.0), ..params(Stage::Shadows) };
+        let scene = Scene::new(&volume, &mips, &p, 32, 32);
+        let trace = trace_pixel(&scene, 16, 16);
+        let shaded = trace.samples.iter().find(|s| s.rgba.w > 0.5).unwrap();
+        let light = trace_light(&scene, shaded.pos);
+        assert_eq!(light.samples.len(), 8);
+        assert!((light.illumination - shaded.illumination).abs() < 1e-15);
+        // Straight up from y = p.y to the top face y = 1.
+        assert!((light.length - (1.0 - shaded.pos.y)).abs() < 1e-12);
+        assert!((light.to.y - 1.0).abs() < 1e-12);
+        let level = mips.level(&volume, 1);
+        let direct: f64 = (0..8)
+            .map(|j| {
+                let q = shaded.pos + light.length * (j as f64 + 0.5) / 8.0 * DVec3::Y;
+                8.0 * sample(level, scene.uvw(q)).w * light.length / 8.0
+            })
+            .sum();
+        assert!((light.shadow - direct).abs() < 1e-12);
+        assert!(light.illumination < 1.0, "the block shadows its own inside");
+    }
+
+    #[test]
+    fn projection_inverts_the_pixel_ray() {
+        let (volume, mips) = block();
+        let mut p = params(Stage::Composite);
+        p.camera.yaw_deg = 30.0;
+        p.camera.pitch_deg = -20.0;
+        let scene = Scene::new(&volume, &mips, &p, 40, 30);
+        for (px, py) in [(0, 0), (39, 29), (17, 5)] {
+            let (o, d) = scene.ray(px, py);
+            let uv = project_to_view(&scene, o + 2.5 * d).unwrap();
+            assert_eq!(pixel_at(uv, [40, 30]), [px, py]);
+            let centre = uv * DVec2::new(40.0, 30.0);
+            assert!((centre - DVec2::new(px as f64 + 0.5, py as f64 + 0.5)).length() < 1e-9);
+        }
+        assert!(project_to_view(&scene, scene.frame.eye - scene.frame.forward).is_none());
+    }
+}
