@@ -1,4 +1,4 @@
-//! `volwb render` and `volwb bench` (SPEC §5). Bad input is a [`CliError`]
+//! `volwb render`, `volwb bench` (SPEC §5) and `volwb converge`. Bad input is a [`CliError`]
 //! whose one-line message names the file or key; `main` maps it to exit code 2.
 
 use std::path::{Path, PathBuf};
@@ -6,11 +6,13 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand};
 use image::RgbaImage;
 
+use crate::converge::{self, Sweep, SweepError, SweepParam};
 use crate::metrics::psnr_rgb;
 use crate::params::{Mode, RenderParams, Skipping, Stage};
 use crate::preset::{self, PresetError};
 use crate::reference;
 use crate::render::context::backend_name;
+use crate::render::offscreen::FrameTiming;
 use crate::render::{OffscreenRenderer, RenderError};
 use crate::volume::load::VolumeError;
 use crate::volume::mips::MipChain;
@@ -40,6 +42,8 @@ pub enum Command {
     Render(RenderArgs),
     /// Time frames of one or more cases and print a table or JSON lines.
     Bench(BenchArgs),
+    /// Sweep steps, shadow steps or shadow mip: PSNR against the most accurate value, and time.
+    Converge(ConvergeArgs),
 }
 
 /// What selects a frame: volume, preset, size and overrides.
@@ -113,6 +117,25 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
+#[derive(Args, Debug)]
+pub struct ConvergeArgs {
+    #[command(flatten)]
+    pub frame: FrameArgs,
+    /// The parameter to sweep: steps, shadow_steps or shadow_mip.
+    #[arg(long)]
+    pub param: String,
+    /// Values to render, comma separated (default: steps 8..1024, shadow_steps 1..256
+    /// in powers of two, every mip level).
+    #[arg(long, value_delimiter = ',')]
+    pub values: Vec<String>,
+    /// Timed frames per value (after one untimed frame that gives the image).
+    #[arg(long, default_value_t = 3)]
+    pub frames: u32,
+    /// Print one JSON object per value and line instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[derive(thiserror::Error, Debug)]
 pub enum CliError {
     #[error(transparent)]
@@ -121,8 +144,11 @@ pub enum CliError {
     Volume(#[from] VolumeError),
     #[error(transparent)]
     Render(#[from] RenderError),
+    #[error(transparent)]
+    Sweep(#[from] SweepError),
+    /// `source` is boxed: a `PresetError` beside the flag would make every `CliError` large.
     #[error("{flag}: {source}")]
-    Override { flag: String, source: PresetError },
+    Override { flag: String, source: Box<PresetError> },
     #[error("--size {0}: expected WxH with each side in 1..=16384, e.g. 512x512")]
     BadSize(String),
     #[error("no volume: pass --volume or set `volume` in the preset")]
@@ -133,6 +159,8 @@ pub enum CliError {
     BadUpsample(u32),
     #[error("--frames {0}: must be at least 1")]
     BadFrames(u32),
+    #[error("--values {0}: expected integers separated by commas, e.g. 8,16,32")]
+    BadValues(String),
     #[error("{path}: could not write the image: {message}")]
     WriteImage { path: PathBuf, message: String },
 }
@@ -141,11 +169,16 @@ impl CliError {
     /// 2 for bad input (SPEC §5), 1 when the machine could not do the work.
     pub fn exit_code(&self) -> i32 {
         match self {
-            CliError::Render(RenderError::NoAdapter(_) | RenderError::RequestDevice { .. } | RenderError::Gpu(_)) => 1,
+            CliError::Render(e) | CliError::Sweep(SweepError::Render(e)) if is_machine_failure(e) => 1,
             CliError::WriteImage { .. } => 1,
             _ => 2,
         }
     }
+}
+
+/// No GPU, or the device failed: not the user's input.
+fn is_machine_failure(e: &RenderError) -> bool {
+    matches!(e, RenderError::NoAdapter(_) | RenderError::RequestDevice { .. } | RenderError::Gpu(_))
 }
 
 /// Parses `WxH`.
@@ -178,11 +211,11 @@ impl FrameArgs {
         };
         if let Some(stage) = &self.stage {
             preset::apply_set(&mut params, &format!("stage={stage}"))
-                .map_err(|source| CliError::Override { flag: format!("--stage {stage}"), source })?;
+                .map_err(|source| CliError::Override { flag: format!("--stage {stage}"), source: Box::new(source) })?;
         }
         for assignment in &self.set {
             preset::apply_set(&mut params, assignment)
-                .map_err(|source| CliError::Override { flag: format!("--set {assignment}"), source })?;
+                .map_err(|source| CliError::Override { flag: format!("--set {assignment}"), source: Box::new(source) })?;
         }
         let volume_spec = match (&self.volume, &params.volume) {
             (Some(v), _) => v.clone(),
@@ -195,6 +228,13 @@ impl FrameArgs {
             Some(k) => return Err(CliError::BadUpsample(k)),
         };
         Ok(ResolvedFrame { params, volume_spec, upsample, width, height })
+    }
+}
+
+impl ResolvedFrame {
+    /// The volume as reports name it: the spec, plus ` xK` when upsampled.
+    pub fn volume_name(&self) -> String {
+        if self.upsample > 1 { format!("{} x{}", self.volume_spec, self.upsample) } else { self.volume_spec.clone() }
     }
 }
 
@@ -268,9 +308,35 @@ impl Summary {
     }
 }
 
-/// One line of `volwb bench --json` (SPEC §5, plus the project's keys).
+/// Times of a series of frames: GPU pass times (only from frames that had
+/// timestamps) and wall times, in ms.
+#[derive(Clone, Debug, Default)]
+pub struct FrameSamples {
+    pub gpu_ms: Vec<f64>,
+    pub wall_ms: Vec<f64>,
+}
+
+impl FrameSamples {
+    pub fn push(&mut self, t: FrameTiming) {
+        self.wall_ms.push(t.cpu_ms);
+        self.gpu_ms.extend(t.gpu_ms);
+    }
+
+    /// `None` when no frame had a GPU time.
+    pub fn gpu_summary(&self) -> Option<Summary> {
+        Summary::of(&self.gpu_ms)
+    }
+
+    /// `None` when no frame was pushed.
+    pub fn wall_summary(&self) -> Option<Summary> {
+        Summary::of(&self.wall_ms)
+    }
+}
+
+/// The keys that say which frame a JSON line of `bench` or `converge` is about
+/// (SPEC §5): the machine, the volume, the size and the parameters that set the cost.
 #[derive(Debug, serde::Serialize)]
-pub struct BenchRecord {
+pub struct FrameKeys {
     pub adapter: String,
     pub backend: String,
     pub volume: String,
@@ -279,7 +345,32 @@ pub struct BenchRecord {
     pub mode: String,
     pub steps: u32,
     pub shadow_steps: u32,
+    /// The level actually used (clamped to the volume's last level).
     pub shadow_mip: u32,
+}
+
+impl FrameKeys {
+    pub fn new(renderer: &OffscreenRenderer, volume: &str, size: (u32, u32), params: &RenderParams) -> Self {
+        let info = &renderer.ctx.adapter_info;
+        Self {
+            adapter: info.name.clone(),
+            backend: backend_name(info.backend).to_owned(),
+            volume: volume.to_owned(),
+            size: [size.0, size.1],
+            stage: params.stage.name().to_owned(),
+            mode: params.mode.name().to_owned(),
+            steps: params.steps,
+            shadow_steps: params.shadow_steps,
+            shadow_mip: params.effective_shadow_mip(renderer.level_count().unwrap_or(1)),
+        }
+    }
+}
+
+/// One line of `volwb bench --json` (SPEC §5, plus the project's keys).
+#[derive(Debug, serde::Serialize)]
+pub struct BenchRecord {
+    #[serde(flatten)]
+    pub frame: FrameKeys,
     pub density: f32,
     pub frames: u32,
     pub gpu_ms: Option<Summary>,
@@ -315,8 +406,11 @@ fn or_default<T: Clone>(list: Vec<T>, default: T) -> Vec<T> {
     if list.is_empty() { vec![default] } else { list }
 }
 
+/// One case of `volwb bench`: its parameters and image size.
+type BenchCase = (RenderParams, (u32, u32));
+
 /// Every combination of the bench's lists, each validated as a preset.
-fn bench_cases(args: &BenchArgs, base: &RenderParams, default_size: (u32, u32)) -> Result<Vec<(RenderParams, (u32, u32))>, CliError> {
+fn bench_cases(args: &BenchArgs, base: &RenderParams, default_size: (u32, u32)) -> Result<Vec<BenchCase>, CliError> {
     let stages = or_default(parse_list(&args.stages, "--stages", Stage::from_name, "box, texture, average, composite, shadows")?, base.stage);
     let modes = or_default(parse_list(&args.modes, "--modes", Mode::from_name, "naive, faithful, fast")?, base.mode);
     let skipping = or_default(parse_list(&args.skipping, "--skipping", Skipping::from_name, "off, range, cells, both")?, base.accel.skipping);
@@ -365,7 +459,7 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
     let cases = bench_cases(args, &frame.params, (frame.width, frame.height))?;
 
     let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, &frame.params)?;
-    let volume_name = if frame.upsample > 1 { format!("{} x{}", frame.volume_spec, frame.upsample) } else { frame.volume_spec.clone() };
+    let volume_name = frame.volume_name();
     let mut renderer = OffscreenRenderer::new_headless()?;
     let upload_start = std::time::Instant::now();
     renderer.set_volume(&volume, &mips)?;
@@ -387,20 +481,15 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
         for _ in 0..args.warmup {
             renderer.render_timed(params, w, h)?;
         }
-        let mut gpu = Vec::new();
-        let mut cpu = Vec::new();
+        let mut frames = FrameSamples::default();
         for _ in 0..args.frames {
-            let t = renderer.render_timed(params, w, h)?;
-            cpu.push(t.cpu_ms);
-            gpu.extend(t.gpu_ms);
+            frames.push(renderer.render_timed(params, w, h)?);
         }
         let uses_light = params.mode == Mode::Fast && params.stage == Stage::Shadows;
-        let (mut light_gpu, mut light_wall) = (Vec::new(), Vec::new());
+        let mut light = FrameSamples::default();
         if uses_light {
             for _ in 0..args.frames.min(10) {
-                let t = renderer.time_light_volume_build(params)?;
-                light_wall.push(t.cpu_ms);
-                light_gpu.extend(t.gpu_ms);
+                light.push(renderer.time_light_volume_build(params)?);
             }
         }
         let (psnr_vs_naive_db, identical_to_naive) = if params.mode == Mode::Naive {
@@ -411,19 +500,11 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
             (Some(psnr_rgb(&a, &b)), Some(a == b))
         };
         let record = BenchRecord {
-            adapter: info.name.clone(),
-            backend: backend_name(info.backend).to_owned(),
-            volume: volume_name.clone(),
-            size: [w, h],
-            stage: params.stage.name().to_owned(),
-            mode: params.mode.name().to_owned(),
-            steps: params.steps,
-            shadow_steps: params.shadow_steps,
-            shadow_mip: params.effective_shadow_mip(mips.level_count()),
+            frame: FrameKeys::new(&renderer, &volume_name, (w, h), params),
             density: params.density,
             frames: args.frames,
-            gpu_ms: Summary::of(&gpu),
-            cpu_ms: Summary::of(&cpu).expect("at least one frame"),
+            gpu_ms: frames.gpu_summary(),
+            cpu_ms: frames.wall_summary().expect("at least one frame"),
             psnr_vs_naive_db,
             identical_to_naive,
             skipping: params.accel.skipping.name().to_owned(),
@@ -432,8 +513,8 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
             early_termination: params.accel.early_termination.then_some(params.accel.termination_threshold),
             jitter: params.accel.jitter,
             grid_build_ms,
-            light_build_gpu_ms: Summary::of(&light_gpu),
-            light_build_wall_ms: Summary::of(&light_wall),
+            light_build_gpu_ms: light.gpu_summary(),
+            light_build_wall_ms: light.wall_summary(),
             upload_ms,
         };
         if args.json {
@@ -449,13 +530,13 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
             println!(
                 "{:<9} {:>9} {:<10} {:<8} {:>4} {:>5} {:>6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>10}",
                 format!("{w}x{h}"),
-                record.stage,
-                record.mode,
+                record.frame.stage,
+                record.frame.mode,
                 skip,
                 if params.mode == Mode::Naive { "-".to_owned() } else { record.macrocell_size.to_string() },
                 record.light_volume_size.map_or("-".to_owned(), |s| s.to_string()),
-                record.steps,
-                format!("{}/{}", record.shadow_steps, record.shadow_mip),
+                record.frame.steps,
+                format!("{}/{}", record.frame.shadow_steps, record.frame.shadow_mip),
                 ms(record.gpu_ms.map(|s| s.median)),
                 ms(record.gpu_ms.map(|s| s.p95)),
                 ms(Some(record.cpu_ms.median)),
@@ -463,6 +544,121 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
                 psnr
             );
         }
+    }
+    Ok(())
+}
+
+/// One line of `volwb converge --json`: one value of a sweep. `steps`,
+/// `shadow_steps` and `shadow_mip` are those this row was rendered with.
+#[derive(Debug, serde::Serialize)]
+pub struct ConvergeRecord {
+    #[serde(flatten)]
+    pub frame: FrameKeys,
+    pub param: &'static str,
+    pub value: u32,
+    pub reference_value: u32,
+    /// PSNR over RGB against the reference value's image (100 for the reference itself).
+    pub psnr_db: f64,
+    /// Median GPU pass time; `None` (null) without timestamp queries.
+    pub gpu_ms: Option<f64>,
+    /// Median wall time per frame, encoding to GPU completion.
+    pub wall_ms: f64,
+    /// Timed frames per value.
+    pub frames: u32,
+}
+
+/// `--param`, checked before anything is loaded.
+fn parse_sweep_param(name: &str) -> Result<SweepParam, CliError> {
+    SweepParam::from_name(name.trim()).ok_or_else(|| CliError::BadListItem {
+        key: "--param".to_owned(),
+        value: name.to_owned(),
+        allowed: SweepParam::ALL.map(SweepParam::name).join(", "),
+    })
+}
+
+/// `--values` as integers (their ranges are checked by [`converge::sweep_values`]).
+fn parse_values(items: &[String]) -> Result<Vec<u32>, CliError> {
+    items.iter().map(|v| v.trim().parse().map_err(|_| CliError::BadValues(v.clone()))).collect()
+}
+
+/// Warns when mip levels past the volume's last level were asked for (they are clamped).
+fn warn_clamped_mips(param: SweepParam, values: &[u32], level_count: u32, volume: &str) {
+    let last = level_count.saturating_sub(1);
+    if let Some(&v) = values.iter().filter(|&&v| v > last).min().filter(|_| param == SweepParam::ShadowMip) {
+        eprintln!("warning: shadow_mip {v} and above clamped to {last}, the last mip level of {volume}");
+    }
+}
+
+/// The JSON lines of a sweep, one per point.
+fn converge_records(renderer: &OffscreenRenderer, frame: &ResolvedFrame, sweep: &Sweep, frames: u32) -> Vec<ConvergeRecord> {
+    let volume = frame.volume_name();
+    sweep
+        .points
+        .iter()
+        .map(|point| {
+            let mut params = frame.params.clone();
+            sweep.param.set(&mut params, point.value);
+            ConvergeRecord {
+                frame: FrameKeys::new(renderer, &volume, (frame.width, frame.height), &params),
+                param: sweep.param.name(),
+                value: point.value,
+                reference_value: sweep.reference_value,
+                psnr_db: point.psnr_db,
+                gpu_ms: point.gpu_ms,
+                wall_ms: point.wall_ms,
+                frames,
+            }
+        })
+        .collect()
+}
+
+/// The readable form of `volwb converge`: a header line, then one row per value.
+fn print_converge_table(renderer: &OffscreenRenderer, frame: &ResolvedFrame, records: &[ConvergeRecord]) {
+    let info = &renderer.ctx.adapter_info;
+    println!(
+        "adapter: {} ({})   volume: {}   {}x{}   stage {}, mode {}",
+        info.name,
+        backend_name(info.backend),
+        frame.volume_name(),
+        frame.width,
+        frame.height,
+        frame.params.stage.name(),
+        frame.params.mode.name()
+    );
+    if !renderer.has_timestamps() {
+        eprintln!("note: {} has no timestamp queries; GPU ms is not available", info.name);
+    }
+    let Some(first) = records.first() else { return };
+    println!("{:>12} {:>9} {:>9} {:>9}", first.param, "PSNR dB", "GPU ms", "wall ms");
+    for r in records {
+        let gpu = r.gpu_ms.map_or("-".to_owned(), |v| format!("{v:.2}"));
+        let mark = if r.value == r.reference_value { "  reference" } else { "" };
+        println!("{:>12} {:>9.2} {:>9} {:>9.2}{mark}", r.value, r.psnr_db, gpu, r.wall_ms);
+    }
+}
+
+pub fn run_converge(args: &ConvergeArgs) -> Result<(), CliError> {
+    if args.frames == 0 {
+        return Err(CliError::BadFrames(0));
+    }
+    let param = parse_sweep_param(&args.param)?;
+    let asked = parse_values(&args.values)?;
+    let frame = args.frame.resolve()?;
+    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, &frame.params)?;
+    // Bad values fail here, before a GPU is opened; run_sweep checks them again.
+    let values = converge::sweep_values(param, frame.params.stage, &asked, mips.level_count())?;
+    warn_clamped_mips(param, &asked, mips.level_count(), &frame.volume_name());
+
+    let mut renderer = OffscreenRenderer::new_headless()?;
+    renderer.set_volume(&volume, &mips)?;
+    let sweep = converge::run_sweep(&mut renderer, &frame.params, frame.width, frame.height, param, &values, args.frames, &mut |_, _| true)?;
+    let records = converge_records(&renderer, &frame, &sweep, args.frames);
+    if args.json {
+        for record in &records {
+            println!("{}", serde_json::to_string(record).expect("record serialises"));
+        }
+    } else {
+        print_converge_table(&renderer, &frame, &records);
     }
     Ok(())
 }

@@ -8,6 +8,7 @@ pub mod app;
 pub mod atomic_file;
 pub mod camera;
 pub mod cli;
+pub mod converge;
 pub mod metrics;
 pub mod params;
 pub mod preset;

@@ -1,13 +1,14 @@
-//! `volwb`: the workbench with no subcommand, `render` and `bench` otherwise.
+//! `volwb`: the workbench with no subcommand, `render`, `bench` and `converge` otherwise.
 
 use clap::Parser;
-use volwb::cli::{Cli, Command, run_bench, run_render};
+use volwb::cli::{Cli, Command, run_bench, run_converge, run_render};
 
 fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Render(args)) => run_render(args),
         Some(Command::Bench(args)) => run_bench(args),
+        Some(Command::Converge(args)) => run_converge(args),
         None => {
             let mut options = volwb::app::AppOptions::default();
             if let Some(path) = &cli.preset {

@@ -1,5 +1,6 @@
 //! The `volwb` binary as a user runs it: exit codes, one-line errors, no
-//! output file on failure, and the PNG it writes.
+//! output file on failure, the PNG it writes, and `converge` with the sweep API
+//! behind it.
 
 mod common;
 
@@ -149,4 +150,94 @@ fn bench_prints_spec_json_lines() {
             _ => assert!(r["psnr_vs_naive_db"].as_f64().unwrap() >= 60.0),
         }
     }
+}
+
+#[test]
+fn converge_prints_a_monotone_steps_sweep_as_json_lines() {
+    let out = volwb(&[
+        "converge", "--volume", "builtin:house64", "--size", "64x64", "--stage", "composite", "--param", "steps",
+        "--values", "8,16,32,64,128,256", "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let values: Vec<u64> = rows.iter().map(|r| r["value"].as_u64().unwrap()).collect();
+    assert_eq!(values, [8, 16, 32, 64, 128, 256], "one row per value, cheapest first");
+    for r in &rows {
+        for key in ["adapter", "backend", "psnr_db", "gpu_ms", "wall_ms", "shadow_steps", "shadow_mip"] {
+            assert!(r.get(key).is_some(), "missing {key} in {r}");
+        }
+        assert_eq!(r["volume"], "builtin:house64");
+        assert_eq!(r["size"], serde_json::json!([64, 64]));
+        assert_eq!((r["stage"].as_str(), r["mode"].as_str(), r["param"].as_str()), (Some("composite"), Some("faithful"), Some("steps")));
+        assert_eq!(r["steps"], r["value"], "steps is the value this row used");
+        assert_eq!(r["reference_value"], 256);
+        assert!(r["wall_ms"].as_f64().unwrap() > 0.0);
+        assert!(r["gpu_ms"].is_null() || r["gpu_ms"].as_f64().unwrap() > 0.0, "{r}");
+    }
+    let psnr: Vec<f64> = rows.iter().map(|r| r["psnr_db"].as_f64().unwrap()).collect();
+    assert_eq!(psnr[5], 100.0, "the reference (256 steps) against itself");
+    assert!(psnr[0] < psnr[2] && psnr[2] < psnr[4], "PSNR should rise with steps: {psnr:?}");
+    for pair in psnr.windows(2) {
+        assert!(pair[1] >= pair[0] - 1.0, "PSNR drops by more than 1 dB: {psnr:?}");
+    }
+}
+
+#[test]
+fn converge_bad_input_exits_2_naming_the_key() {
+    let dir = temp_dir();
+    let none = dir.path().join("none");
+    let base = ["converge", "--volume", "builtin:house16", "--size", "16x16"];
+    let with = |extra: &[&'static str]| [&base[..], extra].concat();
+    assert_bad_input(&with(&["--stage", "composite", "--param", "shadow_steps"]), &none, "shadow_steps");
+    assert_bad_input(&with(&["--param", "steps", "--values", "0"]), &none, "steps");
+    assert_bad_input(&with(&["--param", "steps", "--values", "8,x"]), &none, "--values");
+    assert_bad_input(&with(&["--param", "density"]), &none, "--param");
+    assert_bad_input(&with(&["--param", "shadow_mip", "--values", "16"]), &none, "shadow_mip");
+    assert_bad_input(&with(&["--param", "steps", "--frames", "0"]), &none, "--frames");
+}
+
+/// The library call the workbench makes: progress counts every render, and a
+/// `false` from it cancels.
+#[test]
+fn run_sweep_reports_progress_and_cancels() {
+    use volwb::converge::{SweepError, SweepParam, run_sweep};
+    use volwb::params::{RenderParams, Stage};
+
+    let volume = volwb::volume::load::load("builtin:house16").unwrap();
+    let mips = volwb::volume::mips::MipChain::build(&volume);
+    let mut gpu = common::gpu();
+    gpu.set_volume(&volume, &mips).unwrap();
+    let base = RenderParams { stage: Stage::Shadows, ..RenderParams::default() };
+
+    let mut calls = Vec::new();
+    let sweep = run_sweep(&mut gpu, &base, 16, 16, SweepParam::ShadowMip, &[0, 2, 9], 2, &mut |done, total| {
+        calls.push((done, total));
+        true
+    })
+    .unwrap();
+    // house16 has 5 levels: 9 is clamped to 4; cheapest (coarsest) first.
+    assert_eq!(sweep.points.iter().map(|p| p.value).collect::<Vec<_>>(), [4, 2, 0]);
+    assert_eq!(sweep.reference_value, 0);
+    assert_eq!(sweep.points[2].psnr_db, 100.0);
+    assert!(sweep.points[0].psnr_db < sweep.points[1].psnr_db, "{:?}", sweep.points);
+    let total = 1 + 3 * (1 + 2);
+    assert_eq!(calls, (0..=total).map(|done| (done, total)).collect::<Vec<_>>());
+
+    let mut renders = 0;
+    let cancelled = run_sweep(&mut gpu, &base, 16, 16, SweepParam::Steps, &[8, 16], 1, &mut |done, _| {
+        renders = done;
+        done < 2
+    });
+    assert!(matches!(cancelled, Err(SweepError::Cancelled)), "{cancelled:?}");
+    assert_eq!(renders, 2, "stops at the first false");
+
+    let composite = RenderParams { stage: Stage::Composite, ..base };
+    let mut called = false;
+    let err = run_sweep(&mut gpu, &composite, 16, 16, SweepParam::ShadowSteps, &[], 1, &mut |_, _| {
+        called = true;
+        true
+    });
+    assert!(matches!(err, Err(SweepError::NotApplicable { param: "shadow_steps", stage: "composite", .. })), "{err:?}");
+    assert!(!called, "checked before any render");
 }

@@ -182,6 +182,11 @@ impl OffscreenRenderer {
         Ok(FrameTiming { gpu_ms, cpu_ms: start.elapsed().as_secs_f64() * 1e3, light_volume_gpu_ms: gpu_ms })
     }
 
+    /// Mip levels of the current volume (`None` before [`Self::set_volume`]).
+    pub fn level_count(&self) -> Option<u32> {
+        self.loaded.as_ref().map(|l| l.texture.level_count)
+    }
+
     /// CPU time the current volume's macrocell grids took to build.
     pub fn macrocell_build_ms(&self) -> Option<f64> {
         self.loaded.as_ref().map(|l| l.texture.macrocell_build_ms)

@@ -1,0 +1,361 @@
+//! Step-convergence sweeps: render one view at several values of one
+//! cost parameter (steps N, shadow steps S or shadow mip M), and report each
+//! image's PSNR against the most accurate setting of the sweep together with
+//! its GPU and wall time. `volwb converge` prints them; the workbench plots
+//! them (it calls [`run_sweep`] from a background thread).
+
+use std::ops::RangeInclusive;
+
+use crate::cli::FrameSamples;
+use crate::metrics::psnr_rgb;
+use crate::params::{RenderParams, Stage, limits};
+use crate::preset::SHADOW_MIP_MAX;
+use crate::render::{OffscreenRenderer, RenderError};
+
+/// The parameter a sweep varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SweepParam {
+    /// N, samples along the view ray.
+    Steps,
+    /// S, samples along each shadow ray.
+    ShadowSteps,
+    /// M, the mip level the shadow rays read.
+    ShadowMip,
+}
+
+impl SweepParam {
+    pub const ALL: [SweepParam; 3] = [SweepParam::Steps, SweepParam::ShadowSteps, SweepParam::ShadowMip];
+
+    /// The preset key (and `--param` name).
+    pub fn name(self) -> &'static str {
+        match self {
+            SweepParam::Steps => "steps",
+            SweepParam::ShadowSteps => "shadow_steps",
+            SweepParam::ShadowMip => "shadow_mip",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Self> {
+        SweepParam::ALL.into_iter().find(|p| p.name() == s)
+    }
+
+    /// The label the workbench uses for the parameter.
+    pub fn title(self) -> &'static str {
+        match self {
+            SweepParam::Steps => "Steps N",
+            SweepParam::ShadowSteps => "Shadow steps S",
+            SweepParam::ShadowMip => "Shadow mip M",
+        }
+    }
+
+    /// The values swept when none are given: powers of two 8..=1024 for steps,
+    /// 1..=256 for shadow steps, and every level `0..level_count` for the mip.
+    pub fn default_values(self, level_count: u32) -> Vec<u32> {
+        match self {
+            SweepParam::Steps => powers_of_two(8, 1024),
+            SweepParam::ShadowSteps => powers_of_two(1, 256),
+            SweepParam::ShadowMip => (0..level_count.max(1)).collect(),
+        }
+    }
+
+    /// The most accurate (and most expensive) of `values`, the sweep's
+    /// reference: the largest step count, the finest mip level. 0 for no values.
+    pub fn reference_value(self, values: &[u32]) -> u32 {
+        let best = match self {
+            SweepParam::Steps | SweepParam::ShadowSteps => values.iter().max(),
+            SweepParam::ShadowMip => values.iter().min(),
+        };
+        best.copied().unwrap_or(0)
+    }
+
+    pub fn get(self, p: &RenderParams) -> u32 {
+        match self {
+            SweepParam::Steps => p.steps,
+            SweepParam::ShadowSteps => p.shadow_steps,
+            SweepParam::ShadowMip => p.shadow_mip,
+        }
+    }
+
+    pub fn set(self, p: &mut RenderParams, v: u32) {
+        match self {
+            SweepParam::Steps => p.steps = v,
+            SweepParam::ShadowSteps => p.shadow_steps = v,
+            SweepParam::ShadowMip => p.shadow_mip = v,
+        }
+    }
+
+    /// Whether the parameter changes the image of `stage` (SPEC §3): N is used
+    /// by the stages that march (average, composite, shadows), S and M only by shadows.
+    pub fn affects(self, stage: Stage) -> bool {
+        match self {
+            SweepParam::Steps => matches!(stage, Stage::Average | Stage::Composite | Stage::Shadows),
+            SweepParam::ShadowSteps | SweepParam::ShadowMip => stage == Stage::Shadows,
+        }
+    }
+
+    /// The values a preset accepts for the parameter (SPEC §4, `params::limits`).
+    pub fn allowed(self) -> RangeInclusive<u32> {
+        match self {
+            SweepParam::Steps => limits::STEPS,
+            SweepParam::ShadowSteps => limits::SHADOW_STEPS,
+            SweepParam::ShadowMip => 0..=SHADOW_MIP_MAX,
+        }
+    }
+
+    /// Orders values from the cheapest to the most accurate (the reference last).
+    fn cheapest_first(self, values: &mut [u32]) {
+        match self {
+            SweepParam::Steps | SweepParam::ShadowSteps => values.sort_unstable(),
+            SweepParam::ShadowMip => values.sort_unstable_by(|a, b| b.cmp(a)),
+        }
+    }
+
+    /// The stages the parameter is used by, for error messages.
+    fn used_by(self) -> &'static str {
+        match self {
+            SweepParam::Steps => "average, composite and shadows",
+            SweepParam::ShadowSteps | SweepParam::ShadowMip => "shadows",
+        }
+    }
+}
+
+/// `from, 2 from, 4 from, ...` up to and including `to`.
+fn powers_of_two(from: u32, to: u32) -> Vec<u32> {
+    std::iter::successors(Some(from), |v| v.checked_mul(2)).take_while(|&v| v <= to).collect()
+}
+
+/// One value of a sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepPoint {
+    /// The parameter's value (for the mip: the level actually used).
+    pub value: u32,
+    /// PSNR over RGB against the reference image (`metrics::psnr_rgb`, 100 dB
+    /// for an identical image, so the reference point reads 100).
+    pub psnr_db: f64,
+    /// Median GPU pass time over the timed frames; `None` without timestamp queries.
+    pub gpu_ms: Option<f64>,
+    /// Median wall time per timed frame, from encoding to GPU completion.
+    pub wall_ms: f64,
+}
+
+/// The result of [`run_sweep`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    pub param: SweepParam,
+    /// The value whose image the PSNRs are measured against (see [`SweepParam::reference_value`]).
+    pub reference_value: u32,
+    /// One point per distinct value, cheapest first: ascending steps or shadow
+    /// steps, descending mip level; the reference point is the last.
+    pub points: Vec<SweepPoint>,
+}
+
+#[derive(thiserror::Error, Debug)]
+pub enum SweepError {
+    #[error("the sweep was cancelled")]
+    Cancelled,
+    #[error("{param} does not affect stage {stage}: it is used by {used_by} only")]
+    NotApplicable { param: &'static str, stage: &'static str, used_by: &'static str },
+    #[error("{key} = {value} is out of range: allowed {allowed}")]
+    BadValue { key: &'static str, value: u32, allowed: String },
+    #[error(transparent)]
+    Render(#[from] RenderError),
+}
+
+/// Checks a sweep before anything is rendered and returns the values it will
+/// render, deduplicated and cheapest first (see [`Sweep::points`]).
+///
+/// `values` empty means [`SweepParam::default_values`]. Every value must lie in
+/// [`SweepParam::allowed`], else [`SweepError::BadValue`]; `param` must affect
+/// `stage`, else [`SweepError::NotApplicable`]. Mip levels beyond the volume's
+/// last level are clamped to it, as the renderers do (SPEC §4), and then
+/// deduplicated, so each point is a level that is really rendered.
+pub fn sweep_values(param: SweepParam, stage: Stage, values: &[u32], level_count: u32) -> Result<Vec<u32>, SweepError> {
+    if !param.affects(stage) {
+        return Err(SweepError::NotApplicable { param: param.name(), stage: stage.name(), used_by: param.used_by() });
+    }
+    let allowed = param.allowed();
+    if let Some(&bad) = values.iter().find(|v| !allowed.contains(v)) {
+        let allowed = format!("{}..={}", allowed.start(), allowed.end());
+        return Err(SweepError::BadValue { key: param.name(), value: bad, allowed });
+    }
+    let mut values = if values.is_empty() { param.default_values(level_count) } else { values.to_vec() };
+    if param == SweepParam::ShadowMip {
+        let last = level_count.saturating_sub(1);
+        values.iter_mut().for_each(|v| *v = (*v).min(last));
+    }
+    param.cheapest_first(&mut values);
+    values.dedup();
+    Ok(values)
+}
+
+/// Counts renders for the progress callback; a `false` from it cancels.
+struct Progress<'a> {
+    done: usize,
+    total: usize,
+    report: &'a mut dyn FnMut(usize, usize) -> bool,
+}
+
+impl Progress<'_> {
+    /// Reports `done` renders; the last report cannot cancel finished work.
+    fn report(&mut self) -> Result<(), SweepError> {
+        if (self.report)(self.done, self.total) || self.done == self.total { Ok(()) } else { Err(SweepError::Cancelled) }
+    }
+
+    fn tick(&mut self) -> Result<(), SweepError> {
+        self.done += 1;
+        self.report()
+    }
+}
+
+/// Renders `base` at `width` x `height` with each of `values` of `param` and
+/// measures each image against the reference value's image.
+///
+/// The renderer must hold the volume already ([`OffscreenRenderer::set_volume`]).
+/// Values are checked and ordered by [`sweep_values`] before anything is rendered.
+/// The reference image is rendered first; then, per value, one image for the
+/// PSNR (which also warms up) and `frames` timed frames (at least 1) whose
+/// medians give `gpu_ms` and `wall_ms`.
+///
+/// `progress(done, total)` is called once before the first render and after
+/// every render (`total = 1 + values * (1 + frames)`); returning `false` stops
+/// the sweep with [`SweepError::Cancelled`] (except on the final call).
+#[allow(clippy::too_many_arguments)] // the workbench's fixed signature
+pub fn run_sweep(
+    renderer: &mut OffscreenRenderer,
+    base: &RenderParams,
+    width: u32,
+    height: u32,
+    param: SweepParam,
+    values: &[u32],
+    frames: u32,
+    progress: &mut dyn FnMut(usize, usize) -> bool,
+) -> Result<Sweep, SweepError> {
+    let level_count = renderer.level_count().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
+    let values = sweep_values(param, base.stage, values, level_count)?;
+    let frames = frames.max(1);
+    let mut progress = Progress { done: 0, total: 1 + values.len() * (1 + frames as usize), report: progress };
+    progress.report()?;
+
+    let with = |v: u32| {
+        let mut p = base.clone();
+        param.set(&mut p, v);
+        p
+    };
+    let reference_value = param.reference_value(&values);
+    let reference = renderer.render(&with(reference_value), width, height)?;
+    progress.tick()?;
+
+    let mut points = Vec::with_capacity(values.len());
+    for &value in &values {
+        let params = with(value);
+        let psnr_db = psnr_rgb(&renderer.render(&params, width, height)?, &reference);
+        progress.tick()?;
+        let mut samples = FrameSamples::default();
+        for _ in 0..frames {
+            samples.push(renderer.render_timed(&params, width, height)?);
+            progress.tick()?;
+        }
+        let wall_ms = samples.wall_summary().expect("at least one frame").median;
+        points.push(SweepPoint { value, psnr_db, gpu_ms: samples.gpu_summary().map(|s| s.median), wall_ms });
+    }
+    Ok(Sweep { param, reference_value, points })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_are_preset_keys() {
+        for p in SweepParam::ALL {
+            assert_eq!(SweepParam::from_name(p.name()), Some(p));
+        }
+        assert_eq!(SweepParam::ALL.map(SweepParam::name), ["steps", "shadow_steps", "shadow_mip"]);
+        assert_eq!(SweepParam::ALL.map(SweepParam::title), ["Steps N", "Shadow steps S", "Shadow mip M"]);
+        assert_eq!(SweepParam::from_name("density"), None);
+        assert_eq!(SweepParam::from_name("Steps"), None);
+    }
+
+    #[test]
+    fn default_values() {
+        assert_eq!(SweepParam::Steps.default_values(7), [8, 16, 32, 64, 128, 256, 512, 1024]);
+        assert_eq!(SweepParam::ShadowSteps.default_values(7), [1, 2, 4, 8, 16, 32, 64, 128, 256]);
+        assert_eq!(SweepParam::ShadowMip.default_values(7), [0, 1, 2, 3, 4, 5, 6]);
+        assert_eq!(SweepParam::ShadowMip.default_values(1), [0]);
+        for p in SweepParam::ALL {
+            assert!(p.default_values(16).iter().all(|v| p.allowed().contains(v)), "{p:?}");
+        }
+    }
+
+    #[test]
+    fn reference_is_the_most_accurate_value() {
+        assert_eq!(SweepParam::Steps.reference_value(&[64, 8, 1024, 32]), 1024);
+        assert_eq!(SweepParam::ShadowSteps.reference_value(&[4, 16, 2]), 16);
+        assert_eq!(SweepParam::ShadowMip.reference_value(&[3, 1, 5]), 1);
+        assert_eq!(SweepParam::Steps.reference_value(&[]), 0);
+    }
+
+    #[test]
+    fn affects_follows_the_stages() {
+        let marching = [Stage::Average, Stage::Composite, Stage::Shadows];
+        for stage in Stage::ALL {
+            assert_eq!(SweepParam::Steps.affects(stage), marching.contains(&stage), "{stage:?}");
+            assert_eq!(SweepParam::ShadowSteps.affects(stage), stage == Stage::Shadows, "{stage:?}");
+            assert_eq!(SweepParam::ShadowMip.affects(stage), stage == Stage::Shadows, "{stage:?}");
+        }
+    }
+
+    #[test]
+    fn get_and_set_touch_only_their_field() {
+        for (i, p) in SweepParam::ALL.into_iter().enumerate() {
+            let base = RenderParams::default();
+            let mut changed = base.clone();
+            p.set(&mut changed, 3 + i as u32);
+            assert_eq!(p.get(&changed), 3 + i as u32);
+            for other in SweepParam::ALL.into_iter().filter(|&o| o != p) {
+                assert_eq!(other.get(&changed), other.get(&base), "{p:?} changed {other:?}");
+            }
+            p.set(&mut changed, p.get(&base));
+            assert_eq!(changed, base);
+        }
+        let p = RenderParams { steps: 100, shadow_steps: 20, shadow_mip: 2, ..RenderParams::default() };
+        assert_eq!(SweepParam::ALL.map(|s| s.get(&p)), [100, 20, 2]);
+    }
+
+    #[test]
+    fn sweep_values_checks_sorts_dedupes_and_clamps() {
+        assert_eq!(sweep_values(SweepParam::Steps, Stage::Composite, &[64, 8, 64, 16], 7).unwrap(), [8, 16, 64]);
+        assert_eq!(sweep_values(SweepParam::Steps, Stage::Average, &[], 7).unwrap(), SweepParam::Steps.default_values(7));
+        // Mip: cheapest (coarsest) first, levels past the last clamped and merged.
+        assert_eq!(sweep_values(SweepParam::ShadowMip, Stage::Shadows, &[0, 9, 2, 6, 12], 7).unwrap(), [6, 2, 0]);
+        assert_eq!(sweep_values(SweepParam::ShadowMip, Stage::Shadows, &[], 3).unwrap(), [2, 1, 0]);
+
+        let err = sweep_values(SweepParam::Steps, Stage::Composite, &[8, 0], 7).unwrap_err();
+        assert!(matches!(err, SweepError::BadValue { key: "steps", value: 0, .. }), "{err:?}");
+        assert_eq!(err.to_string(), "steps = 0 is out of range: allowed 1..=4096");
+        let err = sweep_values(SweepParam::ShadowSteps, Stage::Shadows, &[2048], 7).unwrap_err();
+        assert_eq!(err.to_string(), "shadow_steps = 2048 is out of range: allowed 1..=1024");
+        let err = sweep_values(SweepParam::ShadowMip, Stage::Shadows, &[16], 7).unwrap_err();
+        assert_eq!(err.to_string(), "shadow_mip = 16 is out of range: allowed 0..=15");
+
+        let err = sweep_values(SweepParam::ShadowSteps, Stage::Composite, &[4], 7).unwrap_err();
+        assert_eq!(err.to_string(), "shadow_steps does not affect stage composite: it is used by shadows only");
+        let err = sweep_values(SweepParam::Steps, Stage::Box, &[], 7).unwrap_err();
+        assert!(err.to_string().starts_with("steps does not affect stage box"), "{err}");
+    }
+
+    #[test]
+    fn progress_cancels_except_on_the_final_report() {
+        let mut calls = Vec::new();
+        let mut stop_at_2 = |done: usize, total: usize| {
+            calls.push((done, total));
+            done < 2
+        };
+        let mut progress = Progress { done: 0, total: 3, report: &mut stop_at_2 };
+        assert!(progress.report().is_ok());
+        assert!(progress.tick().is_ok());
+        assert!(matches!(progress.tick(), Err(SweepError::Cancelled)));
+        assert!(progress.tick().is_ok(), "the last report cannot cancel");
+        assert_eq!(calls, [(0, 3), (1, 3), (2, 3), (3, 3)]);
+    }
+}
