@@ -9,6 +9,7 @@ pub mod atomic_file;
 pub mod camera;
 pub mod cli;
 pub mod converge;
+pub mod inspect;
 pub mod metrics;
 pub mod params;
 pub mod preset;

@@ -55,14 +55,21 @@ impl WorkbenchApp {
         let layout = self.compare.layout;
         match layout {
             Layout::Row(_) | Layout::Grid => {
+                let mut inspected = Vec::new();
                 for (i, cell) in layout.cells(rect, CELL_GAP) {
                     let response = ui.interact(cell, ui.scope_id().with(("compare view", i)), egui::Sense::click_and_drag());
                     self.camera_input(i, &response, ui);
+                    self.inspect_input(i, &response, cell, ui);
+                    inspected.push((i, self.compare.settings.view_params(&self.params, i), self.full_image_size(cell, ppp)));
                     let size = self.image_size(cell, ppp);
                     let params = self.preview(self.compare.settings.view_params(&self.params, i));
                     ui.painter().add(egui_wgpu::Callback::new_paint_callback(cell, ViewCallback { view: i, params, size, frame }));
                     self.compare.drawn.push(DrawnView { view: i, rect: cell, size });
                     caption(ui, cell, Align2::LEFT_TOP, &self.caption(i));
+                }
+                self.update_inspector(ui.ctx(), &inspected);
+                for d in &self.compare.drawn {
+                    self.inspector.draw_overlay(&ui.painter().with_clip_rect(d.rect.intersect(ui.clip_rect())), d.view, d.rect);
                 }
             }
             Layout::Split => {
@@ -81,6 +88,11 @@ impl WorkbenchApp {
                 let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(rect.center());
                 let side = if origin.x < divider_x { 0 } else { 1 };
                 self.camera_input(side, &response, ui);
+                let pointer_side = match response.hover_pos() {
+                    Some(p) if p.x >= divider_x => 1,
+                    _ => 0,
+                };
+                self.inspect_input(pointer_side, &response, rect, ui);
                 let divider_x = rect.min.x + self.compare.split * rect.width();
                 let size = self.image_size(rect, ppp);
                 let halves = [
@@ -99,6 +111,11 @@ impl WorkbenchApp {
                 ui.painter().vline(divider_x, rect.y_range(), egui::Stroke::new(4.0, Color32::from_black_alpha(200)));
                 ui.painter().vline(divider_x, rect.y_range(), egui::Stroke::new(2.0, core));
                 ui.painter().circle(knob, 7.0, core, egui::Stroke::new(2.0, Color32::from_black_alpha(200)));
+                let inspected: Vec<_> = (0..2).map(|i| (i, self.compare.settings.view_params(&self.params, i), self.full_image_size(rect, ppp))).collect();
+                self.update_inspector(ui.ctx(), &inspected);
+                for (i, half) in halves.into_iter().enumerate() {
+                    self.inspector.draw_overlay(&ui.painter().with_clip_rect(half.intersect(ui.clip_rect())), i, rect);
+                }
                 caption(ui, halves[0], Align2::LEFT_TOP, &self.caption(0));
                 caption(ui, halves[1], Align2::RIGHT_TOP, &self.caption(1));
             }
@@ -111,6 +128,9 @@ impl WorkbenchApp {
                     self.camera_input(0, &response, ui);
                     self.camera_input(1, &response, ui);
                 }
+                self.inspect_input(0, &response, rect, ui);
+                let inspected: Vec<_> = (0..2).map(|i| (i, self.compare.settings.view_params(&self.params, i), self.full_image_size(rect, ppp))).collect();
+                self.update_inspector(ui.ctx(), &inspected);
                 let size = self.image_size(rect, ppp);
                 let callback = DifferenceCallback {
                     a: 0,
@@ -122,6 +142,7 @@ impl WorkbenchApp {
                     frame,
                 };
                 ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+                self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect.intersect(ui.clip_rect())), 0, rect);
                 self.compare.drawn.push(DrawnView { view: 0, rect, size });
                 self.compare.drawn.push(DrawnView { view: 1, rect, size });
                 let psnr = match self.compare.psnr {

@@ -1,7 +1,8 @@
 //! Camera and keyboard controls of the view: orbit by dragging, pan with the
 //! right or middle button, zoom with the wheel, double-click to reset; keys
 //! W/S dolly, A/D orbit, Q/E tilt, arrows pan, Space toggles the animated
-//! light, 1-5 pick the stage, C toggles compare mode, Ctrl+Z / Ctrl+Shift+Z
+//! light, 1-5 pick the stage, C toggles compare mode, I the ray inspector,
+//! Escape unpins the inspected ray, Ctrl+Z / Ctrl+Shift+Z
 //! (or Ctrl+Y) undo and redo.
 
 use crate::camera::CameraFrame;
@@ -66,6 +67,12 @@ pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
     }
     if ctx.input(|i| i.key_pressed(egui::Key::C) && i.modifiers.is_none()) {
         app.compare.enabled = !app.compare.enabled;
+    }
+    if ctx.input(|i| i.key_pressed(egui::Key::I) && i.modifiers.is_none()) {
+        app.inspector.open = !app.inspector.open;
+    }
+    if ctx.input(|i| i.key_pressed(egui::Key::Escape)) && app.inspector.pin.is_some() {
+        app.inspector.unpin();
     }
     let (dt, keys) = ctx.input(|i| (i.stable_dt.min(0.1), i.keys_down.clone()));
     let camera = &mut app.params.camera;

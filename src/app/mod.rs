@@ -7,16 +7,20 @@
 pub mod compare;
 pub mod compare_panel;
 pub mod compare_view;
+pub mod convergence;
 pub mod difference;
 pub mod export;
 pub mod history;
 pub mod hot_reload;
 pub mod input;
+pub mod inspector;
+pub mod inspector_panel;
 pub mod loader;
 pub mod panels;
 pub mod preset_panel;
 pub mod presets;
 pub mod recent;
+pub mod slice_viewer;
 pub mod timing;
 pub mod view;
 
@@ -96,6 +100,14 @@ pub struct VolumeInfo {
     pub load_seconds: f64,
 }
 
+/// The volume on the GPU, kept on the CPU too for the ray inspector and the
+/// slice viewer; `generation` changes with every successful load.
+pub struct CpuVolume {
+    pub volume: crate::volume::Volume,
+    pub mips: crate::volume::mips::MipChain,
+    pub generation: u64,
+}
+
 /// Light animation of the course: `normalize(cos t, 1, sin t)`.
 pub fn animated_light(t: f64) -> glam::Vec3 {
     glam::Vec3::new(t.cos() as f32, 1.0, t.sin() as f32).normalize()
@@ -119,6 +131,11 @@ pub struct WorkbenchApp {
     /// GPU time of each compare view (view 0 is also the single view).
     pub view_gpu: [TimingHistory; compare::MAX_VIEWS],
     pub volume: Option<VolumeInfo>,
+    /// The same volume on the CPU (shared with background work).
+    pub cpu_volume: Option<Arc<CpuVolume>>,
+    pub inspector: inspector::InspectorState,
+    pub slices: slice_viewer::SliceViewerState,
+    pub convergence: convergence::ConvergenceState,
     pub load_error: Option<String>,
     pub loader: VolumeLoader,
     pub recent: recent::RecentVolumes,
@@ -176,6 +193,10 @@ impl WorkbenchApp {
             export: export::ExportState::default(),
             view_gpu: Default::default(),
             volume: None,
+            cpu_volume: None,
+            inspector: inspector::InspectorState::default(),
+            slices: slice_viewer::SliceViewerState::default(),
+            convergence: convergence::ConvergenceState::default(),
             load_error: None,
             loader: VolumeLoader::default(),
             recent: if options.persist_recent { recent::RecentVolumes::for_user() } else { recent::RecentVolumes::in_memory() },
@@ -265,6 +286,8 @@ impl WorkbenchApp {
                     level_dims: (0..mips.level_count()).map(|k| mips.level(&volume, k).dims).collect(),
                     load_seconds: loaded.seconds,
                 });
+                let generation = self.cpu_volume.as_ref().map_or(1, |v| v.generation + 1);
+                self.cpu_volume = Some(Arc::new(CpuVolume { volume, mips, generation }));
                 self.load_error = None;
                 self.recent.add(&loaded.spec);
                 self.finish_pending_preset(&loaded.spec, None);
@@ -319,10 +342,14 @@ impl WorkbenchApp {
         params
     }
 
-    /// Offscreen image size for a view drawn in `rect`.
+    /// Offscreen image size for a view drawn in `rect` this frame.
     pub(crate) fn image_size(&self, rect: egui::Rect, ppp: f32) -> [u32; 2] {
-        let scale = self.effective_render_scale();
-        [((rect.width() * ppp * scale).round() as u32).max(1), ((rect.height() * ppp * scale).round() as u32).max(1)]
+        scaled_size(rect, ppp, self.effective_render_scale())
+    }
+
+    /// The image size of a view in `rect` once refined (no interaction preview).
+    pub(crate) fn full_image_size(&self, rect: egui::Rect, ppp: f32) -> [u32; 2] {
+        scaled_size(rect, ppp, self.render_scale)
     }
 
     /// Number of mip levels of the current volume (1 before one is loaded).
@@ -431,8 +458,36 @@ impl WorkbenchApp {
             return;
         }
         self.view_size = size;
+        self.inspect_input(0, &response, rect, ui);
+        let inspected = vec![(0, self.params.clone(), self.full_image_size(rect, ppp))];
+        self.update_inspector(ui.ctx(), &inspected);
         let callback = ViewCallback { view: 0, params: self.preview(self.params.clone()), size, frame: self.frame_counter };
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+        self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect), 0, rect);
+    }
+
+    /// A click in view `view` (drawn in `rect`) pins the ray under the
+    /// pointer; with Shift held the pin follows the pointer.
+    pub(crate) fn inspect_input(&mut self, view: usize, response: &egui::Response, rect: egui::Rect, ui: &egui::Ui) {
+        let pos = if response.clicked() {
+            response.interact_pointer_pos()
+        } else if ui.input(|i| i.modifiers.shift_only()) && !response.dragged() {
+            response.hover_pos()
+        } else {
+            None
+        };
+        if let Some(pos) = pos {
+            let uv = (pos - rect.min) / rect.size();
+            self.inspector.pin_at(view, glam::DVec2::new(uv.x as f64, uv.y as f64));
+        }
+    }
+
+    /// Retraces the pinned ray of each inspected view (index, full-quality
+    /// parameters, image size) and asks for a frame to show new numbers.
+    pub(crate) fn update_inspector(&mut self, ctx: &egui::Context, views: &[(usize, RenderParams, [u32; 2])]) {
+        if self.inspector.update(self.cpu_volume.as_deref(), views) {
+            ctx.request_repaint();
+        }
     }
 }
 
@@ -460,13 +515,28 @@ impl eframe::App for WorkbenchApp {
             egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
         });
         egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
+        if self.inspector.open {
+            egui::Panel::right("inspector").resizable(true).default_size(440.0).show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| inspector_panel::panel(self, ui));
+            });
+        }
         egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
+        if self.slices.open {
+            slice_viewer::window(self, &ctx);
+        }
+        if self.convergence.open || self.convergence.running.is_some() {
+            convergence::window(self, &ctx);
+        }
 
         // A run of changes while something is held is one undo step.
         let interacting = self.light_animation.is_some() || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
         let state = self.undo_state();
         self.history.observe(&state, interacting);
     }
+}
+
+fn scaled_size(rect: egui::Rect, ppp: f32, scale: f32) -> [u32; 2] {
+    [((rect.width() * ppp * scale).round() as u32).max(1), ((rect.height() * ppp * scale).round() as u32).max(1)]
 }
 
 /// eframe's wgpu set-up with the renderer's device features (timestamps) and limits.
