@@ -536,3 +536,167 @@ fn dragging_previews_at_lower_cost_and_refines_after() {
     assert!(!harness.state().interacting);
     assert_eq!(harness.state().view_size, full, "full quality once the drag ends");
 }
+
+// ---- Ray inspector and slice viewer ----
+
+use volwb::inspect::{self, pixel_at};
+use volwb::reference::Scene;
+
+/// Opens the inspector, then clicks at `uv` (fraction of `rect`).
+fn click_view(harness: &mut Harness<'_, WorkbenchApp>, rect: egui::Rect, uv: egui::Vec2) {
+    let pos = rect.min + uv * rect.size();
+    harness.drag_at(pos);
+    harness.run();
+    harness.drop_at(pos);
+    harness.run();
+}
+
+fn inspector_harness(stage: Stage) -> Harness<'static, WorkbenchApp> {
+    let mut harness = harness_sized(params(stage), egui::vec2(1280.0, 720.0));
+    harness.state_mut().inspector.open = true;
+    harness.run();
+    harness
+}
+
+#[test]
+fn inspector_pins_the_clicked_pixel_and_agrees_with_the_gpu_view() {
+    let mut harness = inspector_harness(Stage::Shadows);
+    let rect = harness.state().view_rect.unwrap();
+    let camera = harness.state().params.camera.clone();
+    click_view(&mut harness, rect, egui::vec2(0.45, 0.6));
+    harness.step();
+    let app = harness.state();
+    assert_eq!(app.params.camera, camera, "a click pins, it does not orbit");
+    let traces = app.inspector.traces();
+    assert_eq!(traces.len(), 1);
+    let t = &traces[0].trace;
+    let size = app.view_size;
+    assert_eq!(t.size, size);
+    // The pinned pixel is the one under the pointer.
+    let uv = glam::DVec2::new(0.45, 0.6);
+    assert_eq!(t.pixel, pixel_at(uv, size));
+    assert!(t.hit.is_some() && t.samples.len() == app.params.steps as usize);
+    // The same trace from scratch on the volume the app loaded.
+    let volume = load::load(VOLUME).unwrap();
+    let mips = MipChain::build(&volume);
+    let scene = Scene::new(&volume, &mips, &app.params, size[0], size[1]);
+    assert_eq!(&inspect::trace_pixel(&scene, t.pixel[0], t.pixel[1]), t);
+    // The light ray shown is that of the strongest sample, and matches its illumination.
+    let light = traces[0].light.as_ref().expect("stage 5 shows a light ray");
+    let strongest = t.strongest_sample().unwrap();
+    assert_eq!(traces[0].light_sample, Some(strongest));
+    assert!((light.illumination - t.samples[strongest].illumination).abs() < 1e-12);
+    // The GPU's pixel under the pin is the CPU reference's (within f32 rounding).
+    let gpu = app.render_view_image(0, size[0], size[1]).unwrap();
+    let g = gpu.get_pixel(t.pixel[0], t.pixel[1]).0;
+    for c in 0..3 {
+        assert!((g[c] as i32 - t.pixel_bytes[c] as i32).abs() <= 2, "GPU {g:?} vs inspector {:?}", t.pixel_bytes);
+    }
+    let _ = harness.get_by_label_contains("99 % opaque at");
+    harness.snapshot("inspector_stage5");
+
+    harness.key_press(egui::Key::Escape);
+    harness.run();
+    assert!(harness.state().inspector.pin.is_none() && harness.state().inspector.traces().is_empty());
+}
+
+#[test]
+fn inspector_in_compare_mode_traces_the_same_pixel_in_every_view() {
+    let options = AppOptions { compare: Some(Layout::Row(2)), ..test_options(params(Stage::Shadows)) };
+    let mut harness = harness_with(options, egui::vec2(1280.0, 720.0));
+    harness.state_mut().compare.settings.views[0].overrides.stage = Some(Stage::Composite);
+    harness.state_mut().inspector.open = true;
+    harness.run();
+    let b = harness.state().compare.drawn[1].rect;
+    click_view(&mut harness, b, egui::vec2(0.5, 0.62));
+    harness.step();
+    let app = harness.state();
+    assert_eq!(app.inspector.pinned_view, 1);
+    let traces = app.inspector.traces();
+    assert_eq!(traces.iter().map(|t| t.view).collect::<Vec<_>>(), [0, 1]);
+    let (a, b) = (&traces[0], &traces[1]);
+    assert_eq!(a.trace.pixel, b.trace.pixel, "the same pixel in both views");
+    assert_eq!((a.params.stage, b.params.stage), (Stage::Composite, Stage::Shadows));
+    // Same camera and steps: the same samples; only stage 5 darkens them.
+    assert_eq!(a.trace.samples.len(), b.trace.samples.len());
+    for (sa, sb) in a.trace.samples.iter().zip(&b.trace.samples) {
+        assert_eq!((sa.t, sa.rgba, sa.opacity), (sb.t, sb.rgba, sb.opacity));
+        assert_eq!(sa.illumination, 1.0);
+        assert!(sb.illumination <= 1.0);
+    }
+    assert!(b.trace.samples.iter().any(|s| s.illumination < 0.99), "the pinned ray is shadowed somewhere");
+    assert!(a.light.is_none() && b.light.is_some());
+    let _ = harness.get_by_label_contains("Views: A solid, B dashed");
+}
+
+#[test]
+fn slice_viewer_shows_the_level_and_marks_the_shadow_mip() {
+    let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1024.0, 720.0));
+    {
+        let app = harness.state_mut();
+        app.slices.open = true;
+        app.slices.level = 2;
+        app.slices.channel = volwb::volume::slices::SliceChannel::Alpha;
+    }
+    harness.run();
+    // house64, level 2: 16^3, and the preset's shadow mip 2 is that level.
+    let _ = harness.get_by_label_contains("level 2 (16 x 16 x 16), z = 8");
+    let _ = harness.get_by_label("2 (shadow mip)");
+    let _ = harness.get_by_label("16.0 KiB");
+    harness.get_by_label("y").click();
+    harness.run();
+    assert_eq!(harness.state().slices.axis, volwb::volume::slices::Axis::Y);
+    harness.step();
+    harness.snapshot("slice_viewer");
+}
+
+#[test]
+fn convergence_sweep_runs_in_the_background_and_matches_the_library() {
+    use volwb::converge::{SweepParam, run_sweep};
+    let mut harness = harness(params(Stage::Composite));
+    {
+        let c = &mut harness.state_mut().convergence;
+        c.open = true;
+        c.values = Some(vec![8, 16, 32, 64]);
+        c.frames = 1;
+        c.scale = 0.5;
+    }
+    harness.run();
+    harness.get_by_label("Run").click();
+    harness.run();
+    assert!(harness.state().convergence.running.is_some() || !harness.state().convergence.results.is_empty());
+    for _ in 0..600 {
+        if harness.state().convergence.running.is_none() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        harness.step();
+    }
+    harness.run();
+    let app = harness.state();
+    assert!(app.convergence.running.is_none(), "the sweep finished");
+    assert_eq!(app.convergence.error, None);
+    let result = &app.convergence.results[0];
+    let values: Vec<u32> = result.sweep.points.iter().map(|p| p.value).collect();
+    assert_eq!(values, [8, 16, 32, 64]);
+    assert_eq!(result.sweep.reference_value, 64);
+    assert_eq!(result.size, app.view_size.map(|v| (v as f32 * 0.5).round() as u32));
+
+    // The same sweep, headless, gives the same PSNRs.
+    let volume = load::load(VOLUME).unwrap();
+    let mips = MipChain::build(&volume);
+    let mut offscreen = OffscreenRenderer::new_headless().unwrap();
+    offscreen.set_volume(&volume, &mips).unwrap();
+    let [w, h] = result.size;
+    let direct = run_sweep(&mut offscreen, &app.params, w, h, SweepParam::Steps, &[8, 16, 32, 64], 1, &mut |_, _| true).unwrap();
+    for (a, b) in result.sweep.points.iter().zip(&direct.points) {
+        assert!((a.psnr_db - b.psnr_db).abs() < 0.01, "N {}: app {:.3} dB, library {:.3} dB", a.value, a.psnr_db, b.psnr_db);
+    }
+    assert!(result.sweep.points[0].psnr_db < result.sweep.points[2].psnr_db);
+
+    // "Use" applies the cheapest value that is good enough.
+    let suggestion = app.convergence.suggestion(&result.sweep).expect("some N reaches 40 dB");
+    harness.get_by_label(&format!("Use {suggestion}")).click();
+    harness.run();
+    assert_eq!(harness.state().params.steps, suggestion);
+}

@@ -12,6 +12,10 @@ use super::compare::{Layout, MAX_DIFF_GAIN, Overrides, VIEW_NAMES};
 /// The strip above the view.
 pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
+        ui.toggle_value(&mut app.inspector.open, "Ray inspector (I)").on_hover_text("Click a pixel to pin its ray; Shift follows the pointer");
+        ui.toggle_value(&mut app.slices.open, "Volume slices").on_hover_text("Slices of every mip level");
+        ui.toggle_value(&mut app.convergence.open, "Step convergence").on_hover_text("PSNR and GPU time against steps, shadow steps or shadow mip");
+        ui.separator();
         ui.checkbox(&mut app.compare.enabled, "Compare (C)");
         ui.add_enabled_ui(app.compare.enabled, |ui| {
             let label = ui.label("Layout");
@@ -58,8 +62,7 @@ pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let level_count = app.level_count();
     let count = app.compare.layout.view_count();
     let presets: Vec<_> = app.presets.entries.iter().filter(|e| e.error.is_none()).map(|e| (e.name.clone(), e.path.clone())).collect();
-    for i in 0..count {
-        let name = VIEW_NAMES[i];
+    for (i, name) in VIEW_NAMES.iter().copied().enumerate().take(count) {
         let mut from_preset = None;
         let shared = &app.params;
         let overrides = &mut app.compare.settings.views[i].overrides;

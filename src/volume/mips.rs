@@ -163,8 +163,8 @@ mod tests {
                     for y in 0..level.dims[1] {
                         for x in 0..level.dims[0] {
                             let got = level.get(x, y, z);
-                            for c in 0..4 {
-                                assert_eq!(got[c] as u32, direct_texel(&volume, k, x, y, z, c), "{dims:?} level {k} ({x},{y},{z}) channel {c}");
+                            for (c, &value) in got.iter().enumerate() {
+                                assert_eq!(value as u32, direct_texel(&volume, k, x, y, z, c), "{dims:?} level {k} ({x},{y},{z}) channel {c}");
                             }
                         }
                     }

@@ -39,11 +39,11 @@ impl Axis {
         }
     }
 
-    /// "x ->, y ^" style caption of the image axes.
+    /// "x right, y up" style caption of the image axes.
     pub fn plane_caption(self) -> String {
         let (col, row, up) = self.plane();
         let names = ["x", "y", "z"];
-        format!("{} \u{2192}, {} {}", names[col], names[row], if up { "\u{2191}" } else { "\u{2193}" })
+        format!("{} right, {} {}", names[col], names[row], if up { "up" } else { "down" })
     }
 }
 
