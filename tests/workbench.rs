@@ -700,3 +700,26 @@ fn convergence_sweep_runs_in_the_background_and_matches_the_library() {
     harness.run();
     assert_eq!(harness.state().params.steps, suggestion);
 }
+
+#[test]
+fn pin_stays_on_its_scene_point_when_the_inspector_narrows_the_view() {
+    let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1280.0, 720.0));
+    assert!(!harness.state().inspector.open);
+    let wide = harness.state().view_rect.unwrap();
+    let uv = egui::vec2(0.42, 0.6);
+    click_view(&mut harness, wide, uv);
+    harness.run();
+    let app = harness.state();
+    assert!(app.inspector.open, "a click opens the inspector");
+    let narrow = app.view_rect.unwrap();
+    assert!(narrow.width() < wide.width() - 100.0, "the panel took room from the view");
+    let pin = app.inspector.pin.unwrap();
+    assert!((pin.x - uv.x as f64).abs() > 0.02, "the pin moved with the scene");
+    let anchor = app.inspector.anchor_point().expect("the pin is anchored to a scene point");
+    let t = &app.inspector.traces()[0].trace;
+    assert_eq!(t.size, app.view_size);
+    // The new pixel's ray passes within a pixel of the anchored point.
+    let to_anchor = (anchor - t.origin).normalize();
+    let pixel_angle = (90f64.to_radians() / t.size[1] as f64) * 1.5;
+    assert!(to_anchor.angle_between(t.dir) < pixel_angle, "ray misses the anchor by {} rad", to_anchor.angle_between(t.dir));
+}

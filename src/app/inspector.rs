@@ -4,7 +4,7 @@
 //! reference renderer ([`crate::inspect`]), recomputed only when the
 //! parameters, the image size, the pixel or the volume change.
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
 use crate::inspect::{self, LightTrace, RayTrace};
 use crate::params::{RenderParams, Stage};
@@ -60,11 +60,23 @@ pub struct InspectorState {
     /// contributes most.
     pub light_sample: Option<usize>,
     traces: Vec<ViewTrace>,
+    /// The scene point under the pin, so the pin stays on it when the view
+    /// changes size (opening the panel narrows the view); taken from the first
+    /// trace after pinning, dropped when the camera moves.
+    anchor: Option<Anchor>,
+    needs_anchor: bool,
+}
+
+#[derive(Clone, Debug)]
+struct Anchor {
+    point: DVec3,
+    size: [u32; 2],
+    camera: crate::params::Camera,
 }
 
 impl Default for InspectorState {
     fn default() -> Self {
-        Self { open: false, pin: None, pinned_view: 0, axis: PlotAxis::T, light_sample: None, traces: Vec::new() }
+        Self { open: false, pin: None, pinned_view: 0, axis: PlotAxis::T, light_sample: None, traces: Vec::new(), anchor: None, needs_anchor: false }
     }
 }
 
@@ -74,16 +86,58 @@ impl InspectorState {
         self.pin = Some(uv.clamp(DVec2::ZERO, DVec2::splat(1.0 - 1e-9)));
         self.pinned_view = view;
         self.open = true;
+        self.anchor = None;
+        self.needs_anchor = true;
     }
 
     pub fn unpin(&mut self) {
         self.pin = None;
         self.traces.clear();
+        self.anchor = None;
+    }
+
+    /// Keeps the pin on its scene point when the pinned view changed size.
+    fn follow_anchor(&mut self, volume: &CpuVolume, views: &[(usize, RenderParams, [u32; 2])]) {
+        let Some((_, params, size)) = views.iter().find(|v| v.0 == self.pinned_view) else { return };
+        let Some(anchor) = &mut self.anchor else { return };
+        if anchor.camera != params.camera {
+            self.anchor = None;
+            return;
+        }
+        if anchor.size == *size {
+            return;
+        }
+        let scene = Scene::new(&volume.volume, &volume.mips, params, size[0], size[1]);
+        if let Some(uv) = inspect::project_to_view(&scene, anchor.point)
+            && uv.cmpge(DVec2::ZERO).all()
+            && uv.cmplt(DVec2::ONE).all()
+        {
+            self.pin = Some(uv);
+        }
+        anchor.size = *size;
+    }
+
+    /// The scene point a fresh pin is anchored to: the sample that adds most
+    /// to the pixel, else the middle of the ray inside the box.
+    fn take_anchor(&mut self) {
+        let Some(t) = self.traces.iter().find(|t| t.view == self.pinned_view) else { return };
+        let point = match (t.trace.strongest_sample(), &t.trace.hit) {
+            (Some(i), _) => Some(t.trace.samples[i].pos),
+            (None, Some(hit)) => Some(t.trace.at(0.5 * (hit.tmin + hit.tmax))),
+            (None, None) => None,
+        };
+        self.anchor = point.map(|point| Anchor { point, size: t.trace.size, camera: t.params.camera.clone() });
+        self.needs_anchor = false;
     }
 
     /// The traced rays, one per view that shows the pin.
     pub fn traces(&self) -> &[ViewTrace] {
         &self.traces
+    }
+
+    /// The scene point the pin stays on while the view changes size.
+    pub fn anchor_point(&self) -> Option<DVec3> {
+        self.anchor.as_ref().map(|a| a.point)
     }
 
     pub fn trace_of(&self, view: usize) -> Option<&ViewTrace> {
@@ -94,11 +148,13 @@ impl InspectorState {
     /// image size) where something changed; drops views no longer shown.
     /// Returns whether any trace changed.
     pub fn update(&mut self, volume: Option<&CpuVolume>, views: &[(usize, RenderParams, [u32; 2])]) -> bool {
-        let (Some(volume), Some(pin)) = (volume, self.pin) else {
+        let (Some(volume), Some(_)) = (volume, self.pin) else {
             let changed = !self.traces.is_empty();
             self.traces.clear();
             return changed;
         };
+        self.follow_anchor(volume, views);
+        let Some(pin) = self.pin else { return false };
         let mut changed = false;
         let mut traces = Vec::with_capacity(views.len());
         for (view, params, size) in views {
@@ -123,6 +179,9 @@ impl InspectorState {
         changed |= !self.traces.is_empty();
         traces.sort_by_key(|t| t.view);
         self.traces = traces;
+        if self.needs_anchor {
+            self.take_anchor();
+        }
         changed
     }
 

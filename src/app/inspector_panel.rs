@@ -148,8 +148,16 @@ fn x_of(s: &SampleStep, axis: PlotAxis) -> f64 {
 fn along_ray_plot(ui: &mut egui::Ui, traces: &[ViewTrace], axis: PlotAxis, multi: bool) -> Option<usize> {
     let mut clicked = None;
     key(ui, traces, multi);
-    Plot::new("inspector plot")
-        .height(220.0)
+    // The whole ray inside the box: tmin to tmax, or sample 0 to N - 1.
+    let (lo, hi) = traces.iter().filter_map(|t| t.trace.hit.as_ref().map(|h| (t, h))).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (t, h)| match axis {
+        PlotAxis::T => (lo.min(h.tmin), hi.max(h.tmax)),
+        PlotAxis::Index => (lo.min(0.0), hi.max(t.params.steps.saturating_sub(1) as f64)),
+    });
+    let mut plot = Plot::new("inspector plot");
+    if lo <= hi {
+        plot = plot.include_x(lo).include_x(hi);
+    }
+    plot.height(220.0)
         .include_y(0.0)
         .include_y(1.0)
         .allow_drag(false)

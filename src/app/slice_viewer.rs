@@ -6,6 +6,7 @@ use egui::{Color32, RichText, TextureOptions};
 
 use crate::volume::slices::{self, Axis, SliceChannel};
 
+use super::compare::VIEW_NAMES;
 use super::{CpuVolume, WorkbenchApp};
 
 /// Longest side of the slice image on screen, points.
@@ -65,7 +66,7 @@ impl SliceViewerState {
 /// The slice viewer window (shown while `open`).
 pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
     let mut open = app.slices.open;
-    egui::Window::new("Volume slices").open(&mut open).default_pos(egui::pos2(360.0, 80.0)).resizable(false).show(ctx, |ui| contents(app, ui));
+    egui::Window::new("Volume slices").open(&mut open).default_pos(egui::pos2(350.0, 40.0)).resizable(false).show(ctx, |ui| contents(app, ui));
     app.slices.open = open;
 }
 
@@ -76,7 +77,14 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     };
     let table = slices::level_table(&volume.volume, &volume.mips);
     let last = table.len() as u32 - 1;
-    let shadow_mip = app.params.effective_shadow_mip(table.len() as u32);
+    let levels = table.len() as u32;
+    let shadow_mip = app.params.effective_shadow_mip(levels);
+    // Which level each view's shadow rays read (compare views may differ).
+    let view_mips: Vec<(&str, u32)> = if app.compare.enabled {
+        (0..app.compare.layout.view_count()).map(|i| (VIEW_NAMES[i], app.compare.settings.view_params(&app.params, i).effective_shadow_mip(levels))).collect()
+    } else {
+        vec![("", shadow_mip)]
+    };
     let state = &mut app.slices;
     state.level = state.level.min(last);
     ui.horizontal(|ui| {
@@ -125,10 +133,12 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         response.on_hover_text_at_pointer(format!("texel ({x}, {y}, {z})\nRGBA {} {} {} {}", v[0], v[1], v[2], v[3]));
     }
     ui.separator();
-    level_grid(ui, &table, state.level, shadow_mip);
+    level_grid(ui, &table, state.level, &view_mips);
 }
 
-fn level_grid(ui: &mut egui::Ui, table: &[slices::LevelInfo], shown: u32, shadow_mip: u32) {
+/// The level table; `view_mips` names the shadow mip level of each view
+/// (one unnamed entry outside compare mode).
+fn level_grid(ui: &mut egui::Ui, table: &[slices::LevelInfo], shown: u32, view_mips: &[(&str, u32)]) {
     egui::Grid::new("mip levels").num_columns(4).striped(true).show(ui, |ui| {
         for heading in ["Level", "Dims", "Memory", "Voxels per texel"] {
             ui.label(RichText::new(heading).strong());
@@ -137,8 +147,9 @@ fn level_grid(ui: &mut egui::Ui, table: &[slices::LevelInfo], shown: u32, shadow
         let total: usize = table.iter().map(|l| l.bytes).sum();
         for info in table {
             let mut name = info.level.to_string();
-            if info.level == shadow_mip {
-                name.push_str(" (shadow mip)");
+            let views: Vec<&str> = view_mips.iter().filter(|(_, m)| *m == info.level).map(|(v, _)| *v).collect();
+            if !views.is_empty() {
+                name.push_str(&format!(" (shadow mip{}{})", if views[0].is_empty() { "" } else { " " }, views.join(" ")));
             }
             let text = |s: String| if info.level == shown { RichText::new(s).color(Color32::from_rgb(120, 190, 255)) } else { RichText::new(s) };
             ui.label(text(name));

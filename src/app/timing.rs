@@ -42,9 +42,10 @@ impl TimingHistory {
         })
     }
 
-    /// Points (seconds relative to now, ms) for the plot.
+    /// Points (seconds relative to now, ms) of the last [`HISTORY_SECONDS`],
+    /// for the plot (samples only expire on a push, and an idle app pushes none).
     pub fn points(&self, now: f64) -> Vec<[f64; 2]> {
-        self.samples.iter().map(|&(t, ms)| [t - now, ms]).collect()
+        self.samples.iter().filter(|&&(t, _)| t >= now - HISTORY_SECONDS).map(|&(t, ms)| [t - now, ms]).collect()
     }
 
     pub fn last(&self) -> Option<f64> {
@@ -66,6 +67,7 @@ mod tests {
         assert_eq!((w.mean, w.min, w.max, w.count), (3.0, 2.0, 4.0, 2));
         // Idle: the last sample stands.
         assert_eq!(h.window(60.0, 1.0).unwrap().mean, 4.0);
+        assert_eq!(h.points(12.0), vec![[-7.0, 2.0], [-6.5, 4.0]], "the sample at 0 s is older than the plot");
         h.push(20.0, 1.0);
         assert_eq!(h.points(20.0), vec![[0.0, 1.0]]);
     }
