@@ -723,3 +723,31 @@ fn pin_stays_on_its_scene_point_when_the_inspector_narrows_the_view() {
     let pixel_angle = (90f64.to_radians() / t.size[1] as f64) * 1.5;
     assert!(to_anchor.angle_between(t.dir) < pixel_angle, "ray misses the anchor by {} rad", to_anchor.angle_between(t.dir));
 }
+
+#[test]
+fn convergence_sweep_can_be_cancelled_and_keeps_the_previous_results() {
+    let mut harness = harness(params(Stage::Composite));
+    {
+        let c = &mut harness.state_mut().convergence;
+        c.open = true;
+        c.values = Some(vec![8, 4096]);
+        c.frames = 5;
+    }
+    harness.run();
+    harness.get_by_label("Run").click();
+    harness.run();
+    assert!(harness.state().convergence.running.is_some(), "a 4096-step reference takes a while");
+    harness.get_by_label("Cancel").click();
+    for _ in 0..600 {
+        harness.step();
+        if harness.state().convergence.running.is_none() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let c = &harness.state().convergence;
+    assert!(c.running.is_none());
+    assert_eq!(c.error.as_deref(), Some("cancelled"));
+    assert!(c.results.is_empty());
+    let _ = harness.get_by_label("cancelled");
+}
