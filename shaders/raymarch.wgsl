@@ -10,6 +10,13 @@
 // variant compiles to just its own loop.
 override STAGE: u32 = 4u;
 override MODE: u32 = 1u;
+// The acceleration switches (project preset keys) are pipeline constants too:
+// a runtime flag inside the sample loop costs a software rasteriser more than
+// the feature saves. The naive mode gets none of them (only JITTER).
+override SKIP_RANGE: bool = false;
+override SKIP_CELLS: bool = false;
+override EARLY_TERMINATION: bool = false;
+override JITTER: bool = false;
 
 struct Uniforms {
     eye: vec3f,
@@ -31,7 +38,7 @@ struct Uniforms {
     background_linear: vec3f, // background ^ gamma (stages 4-5)
     mode: u32,             // 0 naive, 1 faithful, 2 fast (informational: MODE decides)
     volume_dims: vec3f,    // level-0 voxels per axis
-    flags: u32,            // FLAG_* below
+    flags: u32,            // gpu_data::flags (informational: the overrides above decide)
     grid_dims: vec3f,      // macrocells per axis
     cell_size: f32,        // voxels per macrocell edge
     image_size: vec2f,     // the full image in pixels
@@ -40,20 +47,29 @@ struct Uniforms {
     jitter_seed: u32,
     light_volume_size: u32,
     _pad0: u32,
+    reach_cell: vec3f,     // world size of one light-reach cell
+    _pad1: u32,
+    reach_dims: vec3f,     // light-reach cells per axis
+    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
 @group(0) @binding(1) var volume_texture: texture_3d<f32>;
 @group(0) @binding(2) var volume_sampler: sampler;
-// Max reachable alpha per macrocell (src/volume/macrocells.rs); 0 = empty.
+// Per macrocell, the Chebyshev distance in cells to the nearest occupied one
+// (src/volume/macrocells.rs, empty_distance): 0 = occupied (some sample in it
+// may be non-zero); d > 0 = every cell within d - 1 of it is empty.
 @group(0) @binding(3) var macrocells: texture_3d<u32>;
 // Fast mode: illumination exp(-shadow) at light-volume cell centres (in .r).
 @group(0) @binding(4) var light_volume: texture_3d<f32>;
 // Level 0 alone: primary samples read this view (a software sampler skips
 // mip selection on a one-level view).
 @group(0) @binding(6) var volume_level0: texture_3d<f32>;
+// Per cell of the shadow mip level: the distance along the light past which
+// every shadow sample is transparent (src/volume/light_reach.rs).
+@group(0) @binding(7) var light_reach: texture_3d<f32>;
 // cs_light_volume writes the light volume here.
-@group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba16float, write>;
+@group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
 
 const STAGE_BOX: u32 = 0u;
 const STAGE_TEXTURE: u32 = 1u;
@@ -62,12 +78,9 @@ const STAGE_COMPOSITE: u32 = 3u;
 const STAGE_SHADOWS: u32 = 4u;
 
 const MODE_NAIVE: u32 = 0u;
+// Samples between two lossless termination tests.
+const TERMINATION_CHUNK: u32 = 8u;
 const MODE_FAST: u32 = 2u;
-
-const FLAG_JITTER: u32 = 1u;
-const FLAG_EARLY_TERMINATION: u32 = 2u;
-const FLAG_SKIP_RANGE: u32 = 4u;
-const FLAG_SKIP_CELLS: u32 = 8u;
 
 // Same as camera::MIN_DIR_COMPONENT: keeps 1 / d finite in the slab test.
 const MIN_DIR_COMPONENT: f32 = 1e-12;
@@ -117,8 +130,17 @@ fn shadow_depth(p: vec3f) -> f32 {
     }
     let s = t.y;
     let count = f32(u.shadow_steps);
+    // Lossless: samples past the light reach of p's cell each add exactly 0.
+    // The loop's trip count is what a software rasteriser saves.
+    var samples = u.shadow_steps;
+    if MODE != MODE_NAIVE {
+        let cell = clamp(vec3i(floor((p - u.box_min) / u.reach_cell)), vec3i(0), vec3i(u.reach_dims) - 1);
+        let reach = textureLoad(light_reach, cell, 0).r;
+        // u_j = s (j + 0.5) / S <= reach for j < reach S / s + 0.5; one more for rounding.
+        samples = min(samples, u32(clamp(ceil(reach * count / s + 0.5), 0.0, count)) + 1u);
+    }
     var sum = 0.0;
-    for (var j = 0u; j < u.shadow_steps; j++) {
+    for (var j = 0u; j < samples; j++) {
         let q = p + (s * (f32(j) + 0.5) / count) * u.light_dir;
         sum += sample_level(q, u.shadow_mip).a;
     }
@@ -136,7 +158,7 @@ fn illumination(p: vec3f) -> f32 {
 // Per-pixel sample offset in [0, 1) (PCG hash of pixel and seed), or 0.5.
 // Same as reference::jitter_offset.
 fn sample_offset(pixel: vec2u) -> f32 {
-    if (u.flags & FLAG_JITTER) == 0u {
+    if !JITTER {
         return 0.5;
     }
     var h = ((pixel.x * 0x9E3779B9u) ^ ((pixel.y + 0x7F4A7C15u) * 0x85EBCA6Bu)) ^ (u.jitter_seed * 0xC2B2AE35u);
@@ -151,7 +173,7 @@ fn macrocell_of(voxel: vec3f) -> vec3i {
 }
 
 fn cell_occupied(cell: vec3i) -> bool {
-    return textureLoad(macrocells, cell, 0).r != 0u;
+    return textureLoad(macrocells, cell, 0).r == 0u;
 }
 
 // Voxel coordinates (level 0, texel units) of a world point.
@@ -159,43 +181,39 @@ fn voxel_from_world(p: vec3f) -> vec3f {
     return texcoord_from_world(p) * u.volume_dims;
 }
 
-// Walks the macrocells from `start` along `dir` (unit length in world space)
-// for at most `length` and returns the distance at which the first occupied
-// cell is entered (0 if `start` is in one), or -1 when all are empty.
+// Leaps through the macrocells from `start` along `dir` (unit length in world
+// space) for at most `length` and returns the distance at which the first
+// occupied cell is entered (0 if `start` is in one), or -1 when all are empty.
+// Each step jumps to where the ray leaves the cube of cells around the current
+// one that the empty distance guarantees empty: far from anything that is a
+// few steps for the whole ray (on a software rasteriser the walk's cost is its
+// longest lane).
 fn first_occupied(start: vec3f, dir: vec3f, length: f32) -> f32 {
     let voxel_per_world = u.volume_dims / (u.box_max - u.box_min);
     let origin = (start - u.box_min) * voxel_per_world; // voxel coords at distance 0
     let vdir = dir * voxel_per_world;
     let inv = safe_inverse(vdir);
-    let step = select(vec3i(-1), vec3i(1), vdir >= vec3f(0.0));
-    let t_delta = abs(u.cell_size * inv);
-    var cell = macrocell_of(origin);
-    var t_next = (vec3f(cell + max(step, vec3i(0))) * u.cell_size - origin) * inv;
-    let last_cell = vec3i(u.grid_dims) - 1;
+    // Past a cube's face by a ten-thousandth of a voxel, so the next lookup is
+    // in the next cell; less than a sample spacing, which `first` absorbs.
+    let nudge = 1e-4 / max(max(abs(vdir.x), abs(vdir.y)), abs(vdir.z));
     var t = 0.0;
-    loop {
-        if cell_occupied(cell) {
+    for (var k = 0u; k < 512u; k++) {
+        let cell = macrocell_of(origin + t * vdir);
+        let distance = textureLoad(macrocells, cell, 0).r;
+        if distance == 0u {
             return t;
         }
-        t = min(min(t_next.x, t_next.y), t_next.z);
+        let r = f32(distance - 1u);
+        let lo = (vec3f(cell) - r) * u.cell_size;
+        let hi = (vec3f(cell) + 1.0 + r) * u.cell_size;
+        let t_far = max((lo - origin) * inv, (hi - origin) * inv);
+        t = max(min(min(t_far.x, t_far.y), t_far.z), t) + max(nudge, t * 1e-6);
         if t >= length {
             return -1.0;
         }
-        if t_next.x <= t_next.y && t_next.x <= t_next.z {
-            cell.x += step.x;
-            t_next.x += t_delta.x;
-        } else if t_next.y <= t_next.z {
-            cell.y += step.y;
-            t_next.y += t_delta.y;
-        } else {
-            cell.z += step.z;
-            t_next.z += t_delta.z;
-        }
-        if any(cell < vec3i(0)) || any(cell > last_cell) {
-            return -1.0;
-        }
     }
-    return -1.0;
+    // Out of steps (not expected): march from here, which is always safe.
+    return t;
 }
 
 // The span [t_first, t_last] of the ray inside [tmin, tmax] from entering its
@@ -227,9 +245,9 @@ fn leap_past_cell(o: vec3f, d: vec3f, cell: vec3i, tmin: f32, seg: f32, offset: 
 
 // Sample i, or with cell skipping the first sample at or after i that is not
 // inside an empty macrocell (leaping a whole cell per lookup); `end` if none.
-fn next_sample(o: vec3f, d: vec3f, tmin: f32, dt: f32, seg: f32, offset: f32, i: u32, end: u32, skip_cells: bool) -> u32 {
+fn next_sample(o: vec3f, d: vec3f, tmin: f32, dt: f32, seg: f32, offset: f32, i: u32, end: u32) -> u32 {
     var k = i;
-    if !skip_cells {
+    if !SKIP_CELLS {
         return k;
     }
     let count = f32(u.steps);
@@ -277,13 +295,12 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     let seg = dt / count;
     let offset = sample_offset(vec2u(pixel));
     let naive = MODE == MODE_NAIVE;
-    let skip_cells = !naive && (u.flags & FLAG_SKIP_CELLS) != 0u;
 
     // Samples outside [first, end) lie in empty macrocells: skipping them adds
     // exactly nothing. One sample of margin on each side absorbs rounding.
     var first = 0u;
     var end = u.steps;
-    if !naive && (u.flags & FLAG_SKIP_RANGE) != 0u {
+    if SKIP_RANGE {
         let span = occupied_span(o, d, tmin, tmax);
         if span.x > span.y {
             end = 0u;
@@ -295,41 +312,49 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
 
     if STAGE == STAGE_AVERAGE {
         var sum = vec3f(0.0);
-        var i = next_sample(o, d, tmin, dt, seg, offset, first, end, skip_cells);
+        var i = next_sample(o, d, tmin, dt, seg, offset, first, end);
         while i < end {
             let c = sample_primary(o + (tmin + dt * (f32(i) + offset) / count) * d);
             sum += c.a * c.rgb * seg;
-            i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end, skip_cells);
+            i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end);
         }
         return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
     }
 
-    // Composite and shadows: front to back.
-    let early = !naive && (u.flags & FLAG_EARLY_TERMINATION) != 0u;
+    // Composite and shadows: front to back, in chunks of TERMINATION_CHUNK
+    // samples with the lossless termination test between chunks (a software
+    // rasteriser runs the body of an `if` on every lane under a mask, so a
+    // test inside the sample loop would cost its full price on every sample).
     var result = vec4f(0.0);
-    var i = next_sample(o, d, tmin, dt, seg, offset, first, end, skip_cells);
-    while i < end {
-        let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
-        let c = sample_primary(p);
-        i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end, skip_cells);
-        // A transparent sample adds exactly nothing: no shadow ray for it.
-        if !naive && c.a == 0.0 {
-            continue;
+    var i = next_sample(o, d, tmin, dt, seg, offset, first, end);
+    loop {
+        let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
+        while i < chunk_end {
+            let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
+            let c = sample_primary(p);
+            i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end);
+            // A transparent sample adds exactly nothing: no shadow ray for it.
+            if STAGE == STAGE_SHADOWS && !naive && c.a == 0.0 {
+                continue;
+            }
+            var rgb = c.rgb;
+            if STAGE == STAGE_SHADOWS {
+                rgb *= illumination(p);
+            }
+            let a = 1.0 - exp(-u.density * c.a * seg);
+            result += (1.0 - result.a) * vec4f(a * rgb, a);
+            if EARLY_TERMINATION && result.a >= u.termination_threshold {
+                i = end;
+            }
         }
-        var rgb = c.rgb;
-        if STAGE == STAGE_SHADOWS {
-            rgb *= illumination(p);
-        }
-        let a = 1.0 - exp(-u.density * c.a * seg);
-        result += (1.0 - result.a) * vec4f(a * rgb, a);
-        if early && result.a >= u.termination_threshold {
+        if i >= end {
             break;
         }
         // Lossless termination: whatever the rest of the ray adds lies in
         // [0, 1 - result.a] per channel; once both ends of that interval give
         // the same display byte, the pixel is decided.
         let rest = 1.0 - result.a;
-        if !naive && rest < 0.01 && all(display_byte(result.rgb) == display_byte(result.rgb + rest)) {
+        if rest < 0.01 && all(display_byte(result.rgb) == display_byte(result.rgb + rest)) {
             break;
         }
     }

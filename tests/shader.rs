@@ -56,6 +56,10 @@ fn uniform_layout_matches_rust() {
         ("jitter_seed", offset_of!(RaymarchUniforms, jitter_seed)),
         ("light_volume_size", offset_of!(RaymarchUniforms, light_volume_size)),
         ("_pad0", offset_of!(RaymarchUniforms, _pad0)),
+        ("reach_cell", offset_of!(RaymarchUniforms, reach_cell)),
+        ("_pad1", offset_of!(RaymarchUniforms, _pad1)),
+        ("reach_dims", offset_of!(RaymarchUniforms, reach_dims)),
+        ("_pad2", offset_of!(RaymarchUniforms, _pad2)),
     ];
     assert_eq!(members.len(), rust_offsets.len(), "member count");
     for (member, (name, offset)) in members.iter().zip(rust_offsets) {

@@ -40,9 +40,15 @@ pub struct RaymarchUniforms {
     pub jitter_seed: u32,
     pub light_volume_size: u32,
     pub _pad0: u32,
+    /// World size of one cell of the light-reach grid of the shadow mip level.
+    pub reach_cell: Vec3,
+    pub _pad1: u32,
+    /// Cells per axis of that grid.
+    pub reach_dims: Vec3,
+    pub _pad2: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 208);
+const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 240);
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 176);
 
 /// `flags` bits, as the shader names them.
@@ -88,6 +94,9 @@ impl RaymarchUniforms {
             bits |= flags::SKIP_CELLS;
         }
         let grid = volume.macrocells(accel.macrocell_size);
+        let shadow_mip = params.effective_shadow_mip(volume.level_count);
+        let (reach_grid, texel_world) = &volume.shadow_grids[shadow_mip as usize];
+        let as_vec3 = |d: [u32; 3]| Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
         Self {
             eye: frame.eye.as_vec3(),
             stage: stage_index(params.stage),
@@ -96,7 +105,7 @@ impl RaymarchUniforms {
             right: frame.right.as_vec3(),
             shadow_steps: params.shadow_steps,
             up: frame.up.as_vec3(),
-            shadow_mip: params.effective_shadow_mip(volume.level_count) as f32,
+            shadow_mip: shadow_mip as f32,
             light_dir: params.light_dir.normalize(),
             density: params.density,
             box_min: -h,
@@ -117,6 +126,10 @@ impl RaymarchUniforms {
             jitter_seed: accel.jitter_seed,
             light_volume_size: accel.light_volume_size,
             _pad0: 0,
+            reach_cell: *texel_world * reach_grid.cell as f32,
+            _pad1: 0,
+            reach_dims: as_vec3(reach_grid.dims),
+            _pad2: 0,
         }
     }
 }

@@ -6,14 +6,15 @@ use super::RenderError;
 use super::fullscreen::fullscreen_pipeline;
 use super::gpu_data::{self, RaymarchUniforms};
 use super::volume_texture::VolumeTexture;
-use crate::params::{Mode, RenderParams, Stage};
+use crate::volume::light_reach::LightReach;
+use crate::params::{Mode, RenderParams, Skipping, Stage};
 
 /// The shader as built into the binary.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/raymarch.wgsl");
 /// Where the shader lives in the source tree (hot reload, error messages).
 pub const SHADER_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/raymarch.wgsl");
 /// Format of the light volume (filterable and writable as storage everywhere).
-const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Workgroup size of `cs_light_volume` (x, y; z is 1): 8 wide so software
 /// rasterisers fill their SIMD lanes along x.
 const LIGHT_WORKGROUP: [u32; 2] = [8, 8];
@@ -55,12 +56,51 @@ fn sampler_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGrou
     wgpu::BindGroupLayoutEntry { binding, visibility, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None }
 }
 
-/// The raymarch pipelines, one per (stage, mode), compiled on first use from
-/// one shader module with the `STAGE` and `MODE` pipeline constants.
+/// What selects a raymarch pipeline: the shader's pipeline constants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct VariantKey {
+    pub stage: Stage,
+    pub mode: Mode,
+    pub skip_range: bool,
+    pub skip_cells: bool,
+    pub early_termination: bool,
+    pub jitter: bool,
+}
+
+impl VariantKey {
+    /// The variant `params` render with; the naive mode gets no acceleration.
+    pub fn of(params: &RenderParams) -> Self {
+        let accel = &params.accel;
+        let accelerated = params.mode != Mode::Naive;
+        Self {
+            stage: params.stage,
+            mode: params.mode,
+            skip_range: accelerated && matches!(accel.skipping, Skipping::Range | Skipping::Both),
+            skip_cells: accelerated && matches!(accel.skipping, Skipping::Cells | Skipping::Both),
+            early_termination: accelerated && accel.early_termination,
+            jitter: accel.jitter,
+        }
+    }
+
+    fn constants(&self) -> [(&'static str, f64); 6] {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        [
+            ("STAGE", gpu_data::stage_index(self.stage) as f64),
+            ("MODE", gpu_data::mode_index(self.mode) as f64),
+            ("SKIP_RANGE", flag(self.skip_range)),
+            ("SKIP_CELLS", flag(self.skip_cells)),
+            ("EARLY_TERMINATION", flag(self.early_termination)),
+            ("JITTER", flag(self.jitter)),
+        ]
+    }
+}
+
+/// The raymarch pipelines, one per [`VariantKey`], compiled on first use from
+/// one shader module with its pipeline constants.
 pub struct RaymarchPipeline {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
-    variants: std::sync::Mutex<std::collections::HashMap<(Stage, Mode), wgpu::RenderPipeline>>,
+    variants: std::sync::Mutex<std::collections::HashMap<VariantKey, wgpu::RenderPipeline>>,
     pub bind_group_layout: wgpu::BindGroupLayout,
     pub light_pipeline: wgpu::ComputePipeline,
     pub light_bind_group_layout: wgpu::BindGroupLayout,
@@ -79,6 +119,7 @@ impl RaymarchPipeline {
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
         let float = wgpu::TextureSampleType::Float { filterable: true };
+        let unfilterable = wgpu::TextureSampleType::Float { filterable: false };
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("raymarch"),
@@ -89,6 +130,7 @@ impl RaymarchPipeline {
                 texture_entry(3, fragment, wgpu::TextureSampleType::Uint),
                 texture_entry(4, fragment, float),
                 texture_entry(6, fragment, float),
+                texture_entry(7, fragment, unfilterable),
             ],
         });
         let compute = wgpu::ShaderStages::COMPUTE;
@@ -98,6 +140,7 @@ impl RaymarchPipeline {
                 uniform_entry(0, compute),
                 texture_entry(1, compute, float),
                 sampler_entry(2, compute),
+                texture_entry(7, compute, unfilterable),
                 wgpu::BindGroupLayoutEntry {
                     binding: 5,
                     visibility: compute,
@@ -138,25 +181,21 @@ impl RaymarchPipeline {
             target_format,
         };
         // Compile one variant now so a shader the backend refuses fails here.
-        this.variant(device, Stage::Shadows, Mode::Faithful);
+        this.variant(device, &VariantKey::of(&RenderParams { stage: Stage::Shadows, ..RenderParams::default() }));
         if let Some(error) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Shader { path: path.to_owned(), message: error.to_string() });
         }
         Ok(this)
     }
 
-    /// The pipeline of one stage and mode (compiled on first use).
-    pub fn variant(&self, device: &wgpu::Device, stage: Stage, mode: Mode) -> wgpu::RenderPipeline {
+    /// The pipeline of one variant (compiled on first use).
+    pub fn variant(&self, device: &wgpu::Device, key: &VariantKey) -> wgpu::RenderPipeline {
         let mut variants = self.variants.lock().unwrap_or_else(|p| p.into_inner());
         variants
-            .entry((stage, mode))
+            .entry(*key)
             .or_insert_with(|| {
-                let constants = [
-                    ("STAGE", gpu_data::stage_index(stage) as f64),
-                    ("MODE", gpu_data::mode_index(mode) as f64),
-                ];
-                let label = format!("raymarch {} {}", stage.name(), mode.name());
-                fullscreen_pipeline(device, &label, &self.module, &self.layout, &constants, self.target_format)
+                let label = format!("raymarch {} {}", key.stage.name(), key.mode.name());
+                fullscreen_pipeline(device, &label, &self.module, &self.layout, &key.constants(), self.target_format)
             })
             .clone()
     }
@@ -194,6 +233,34 @@ struct LightVolume {
     size: u32,
 }
 
+/// What the light reach was last built from.
+#[derive(Clone, Copy, PartialEq)]
+struct ReachKey {
+    light_dir: [u32; 3],
+    shadow_mip: u32,
+}
+
+/// The light reach of the shadow mip level on the GPU (`R32Float`).
+struct ReachTexture {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    dims: [u32; 3],
+}
+
+fn create_reach_texture(device: &wgpu::Device, dims: [u32; 3]) -> ReachTexture {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("light reach"),
+        size: wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: wgpu::TextureFormat::R32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    ReachTexture { view: texture.create_view(&Default::default()), texture, dims }
+}
+
 fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolume {
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("light volume"),
@@ -213,6 +280,10 @@ pub struct RaymarchBindings {
     uniform_buffer: wgpu::Buffer,
     light: LightVolume,
     light_built: Option<LightKey>,
+    reach: ReachTexture,
+    reach_built: Option<ReachKey>,
+    /// CPU time of the last light-reach build.
+    pub reach_build_ms: Option<f64>,
     bind_group: wgpu::BindGroup,
     /// The macrocell size `bind_group` was made with.
     bound_cell: u32,
@@ -228,9 +299,11 @@ impl RaymarchBindings {
         });
         // A 1^3 placeholder until the fast mode asks for a light volume.
         let light = create_light_volume(device, 1);
+        // Likewise for the light reach until stage 5 asks for it.
+        let reach = create_reach_texture(device, [1, 1, 1]);
         let cell = volume.macrocell_grids[0].cell;
-        let bind_group = Self::make_bind_group(device, pipeline, volume, &uniform_buffer, &light, cell);
-        Self { uniform_buffer, light, light_built: None, bind_group, bound_cell: cell }
+        let bind_group = Self::make_bind_group(device, pipeline, volume, &uniform_buffer, &light, &reach, cell);
+        Self { uniform_buffer, light, light_built: None, reach, reach_built: None, reach_build_ms: None, bind_group, bound_cell: cell }
     }
 
     fn make_bind_group(
@@ -239,6 +312,7 @@ impl RaymarchBindings {
         volume: &VolumeTexture,
         uniforms: &wgpu::Buffer,
         light: &LightVolume,
+        reach: &ReachTexture,
         cell: u32,
     ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -251,8 +325,35 @@ impl RaymarchBindings {
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&volume.macrocells(cell).view) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&light.view) },
                 wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
+                wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&reach.view) },
             ],
         })
+    }
+
+    /// Rebuilds the light reach (CPU) and uploads it when the light or the
+    /// shadow mip changed; returns whether the texture was replaced.
+    fn update_reach(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &VolumeTexture, uniforms: &RaymarchUniforms) -> bool {
+        let key = ReachKey { light_dir: uniforms.light_dir.to_array().map(f32::to_bits), shadow_mip: uniforms.shadow_mip.to_bits() };
+        if self.reach_built == Some(key) {
+            return false;
+        }
+        let start = std::time::Instant::now();
+        let (grid, texel_world) = &volume.shadow_grids[uniforms.shadow_mip as usize];
+        let reach = LightReach::build(grid, *texel_world, uniforms.light_dir);
+        let replaced = self.reach.dims != reach.dims;
+        if replaced {
+            self.reach = create_reach_texture(device, reach.dims);
+        }
+        let [w, h, d] = reach.dims;
+        queue.write_texture(
+            self.reach.texture.as_image_copy(),
+            bytemuck::cast_slice(&reach.reach),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
+        );
+        self.reach_built = Some(key);
+        self.reach_build_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+        replaced
     }
 
     /// Writes the uniforms and brings the bindings and (in fast mode, stage 5)
@@ -272,13 +373,17 @@ impl RaymarchBindings {
         let wants_light = uniforms.mode == gpu_data::mode_index(Mode::Fast) && uniforms.stage == gpu_data::stage_index(Stage::Shadows);
         let cell = volume.macrocells(uniforms.cell_size as u32).cell;
         let mut rebind = cell != self.bound_cell;
+        let wants_reach = uniforms.mode != gpu_data::mode_index(Mode::Naive) && uniforms.stage == gpu_data::stage_index(Stage::Shadows);
+        if wants_reach {
+            rebind |= self.update_reach(device, queue, volume, uniforms);
+        }
         if wants_light && self.light.size != uniforms.light_volume_size {
             self.light = create_light_volume(device, uniforms.light_volume_size);
             self.light_built = None;
             rebind = true;
         }
         if rebind {
-            self.bind_group = Self::make_bind_group(device, pipeline, volume, &self.uniform_buffer, &self.light, cell);
+            self.bind_group = Self::make_bind_group(device, pipeline, volume, &self.uniform_buffer, &self.light, &self.reach, cell);
             self.bound_cell = cell;
         }
         let key = LightKey::of(uniforms);
@@ -293,6 +398,7 @@ impl RaymarchBindings {
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
                 wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&self.light.view) },
+                wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&self.reach.view) },
             ],
         });
         {
@@ -343,7 +449,7 @@ impl RaymarchBindings {
 
     /// Records the full-screen draw of `params`' stage and mode into an open pass.
     pub fn draw(&self, device: &wgpu::Device, pass: &mut wgpu::RenderPass<'_>, pipeline: &RaymarchPipeline, params: &RenderParams) {
-        pass.set_pipeline(&pipeline.variant(device, params.stage, params.mode));
+        pass.set_pipeline(&pipeline.variant(device, &VariantKey::of(params)));
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.draw(0..3, 0..1);
     }

@@ -102,6 +102,53 @@ impl MacrocellGrid {
         self.max_alpha[(cx + self.dims[0] * (cy + self.dims[1] * cz)) as usize]
     }
 
+    /// Per cell, the Chebyshev distance (in cells) to the nearest cell that
+    /// is not empty, saturating at 255: 0 for an occupied cell, and every cell
+    /// within distance `d - 1` of a cell with distance `d` is empty, so a ray
+    /// may leap through that whole cube of cells at once. (An exact L-infinity
+    /// distance transform: two raster passes over the 26-neighbourhood.)
+    pub fn empty_distance(&self) -> Vec<u8> {
+        let [gx, gy, gz] = self.dims.map(|d| d as i32);
+        let index = |x: i32, y: i32, z: i32| (x + gx * (y + gy * z)) as usize;
+        let mut d: Vec<u16> = self.max_alpha.iter().map(|&a| if a > 0 { 0 } else { u16::MAX }).collect();
+        // Neighbours before a cell in raster order (z, then y, then x), and their mirror.
+        let mut before = Vec::new();
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if (dz, dy, dx) < (0, 0, 0) {
+                        before.push((dx, dy, dz));
+                    }
+                }
+            }
+        }
+        let mut relax = |x: i32, y: i32, z: i32, sign: i32, d: &mut Vec<u16>| {
+            let mut best = d[index(x, y, z)];
+            for &(dx, dy, dz) in &before {
+                let (nx, ny, nz) = (x + sign * dx, y + sign * dy, z + sign * dz);
+                if (0..gx).contains(&nx) && (0..gy).contains(&ny) && (0..gz).contains(&nz) {
+                    best = best.min(d[index(nx, ny, nz)].saturating_add(1));
+                }
+            }
+            d[index(x, y, z)] = best;
+        };
+        for z in 0..gz {
+            for y in 0..gy {
+                for x in 0..gx {
+                    relax(x, y, z, 1, &mut d);
+                }
+            }
+        }
+        for z in (0..gz).rev() {
+            for y in (0..gy).rev() {
+                for x in (0..gx).rev() {
+                    relax(x, y, z, -1, &mut d);
+                }
+            }
+        }
+        d.into_iter().map(|v| v.min(255) as u8).collect()
+    }
+
     /// Share of cells that are empty, for reports.
     pub fn empty_fraction(&self) -> f64 {
         self.max_alpha.iter().filter(|&&a| a == 0).count() as f64 / self.max_alpha.len() as f64
@@ -161,6 +208,34 @@ mod tests {
                 assert_eq!(grid, &MacrocellGrid::build(level, cell), "{dims:?} cell {cell}");
             }
         }
+    }
+
+    #[test]
+    fn empty_distance_is_the_chebyshev_distance_to_the_nearest_occupied_cell() {
+        for dims in [[37, 20, 29], [9, 33, 5], [64, 16, 16]] {
+            let volume = sparse_volume(dims);
+            let grid = MacrocellGrid::build(LevelRef { dims: volume.dims, voxels: &volume.voxels }, 4);
+            let distance = grid.empty_distance();
+            let [gx, gy, gz] = grid.dims;
+            let occupied: Vec<[i32; 3]> = (0..gz)
+                .flat_map(|z| (0..gy).flat_map(move |y| (0..gx).map(move |x| [x, y, z])))
+                .filter(|&[x, y, z]| grid.get(x, y, z) > 0)
+                .map(|c| c.map(|v| v as i32))
+                .collect();
+            assert!(!occupied.is_empty());
+            for z in 0..gz {
+                for y in 0..gy {
+                    for x in 0..gx {
+                        let c = [x as i32, y as i32, z as i32];
+                        let direct = occupied.iter().map(|o| (0..3).map(|a| (o[a] - c[a]).abs()).max().unwrap()).min().unwrap();
+                        assert_eq!(distance[(x + gx * (y + gy * z)) as usize] as i32, direct.min(255), "{dims:?} cell {c:?}");
+                    }
+                }
+            }
+        }
+        let empty = Volume::new([8, 8, 8], vec![[9, 9, 9, 0]; 512], "empty");
+        let grid = MacrocellGrid::build(LevelRef { dims: empty.dims, voxels: &empty.voxels }, 4);
+        assert!(grid.empty_distance().iter().all(|&d| d == 255), "no occupied cell: as far as it gets");
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! built from it ([`mips`]), and the GPU texture is uploaded from that chain.
 
 pub mod house;
+pub mod light_reach;
 pub mod load;
 pub mod macrocells;
 pub mod mips;
