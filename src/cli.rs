@@ -451,6 +451,33 @@ fn bench_cases(args: &BenchArgs, base: &RenderParams, default_size: (u32, u32)) 
     Ok(cases)
 }
 
+/// Times every case: warm-up frames for each, then `frames` rounds of one
+/// frame per case in turn, so a machine whose speed drifts (a shared or
+/// throttled CPU running a software GPU) slows every case alike and their
+/// ratios stay meaningful. A fast-mode case whose light-volume size differs
+/// from the last one rendered first gets an untimed frame that rebuilds it.
+fn time_interleaved(renderer: &mut OffscreenRenderer, cases: &[BenchCase], warmup: u32, frames: u32) -> Result<Vec<FrameSamples>, CliError> {
+    for (params, (w, h)) in cases {
+        for _ in 0..warmup {
+            renderer.render_timed(params, *w, *h)?;
+        }
+    }
+    let mut samples: Vec<FrameSamples> = cases.iter().map(|_| FrameSamples::default()).collect();
+    let mut light_size = None;
+    for _ in 0..frames {
+        for ((params, (w, h)), out) in cases.iter().zip(&mut samples) {
+            if params.mode == Mode::Fast && params.stage == Stage::Shadows {
+                if light_size != Some(params.accel.light_volume_size) {
+                    renderer.render_timed(params, *w, *h)?;
+                }
+                light_size = Some(params.accel.light_volume_size);
+            }
+            out.push(renderer.render_timed(params, *w, *h)?);
+        }
+    }
+    Ok(samples)
+}
+
 pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
     if args.frames == 0 {
         return Err(CliError::BadFrames(0));
@@ -476,15 +503,9 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
             "size", "stage", "mode", "skip", "cell", "light", "steps", "S/M", "gpu med", "gpu p95", "wall med", "light ms", "psnr dB"
         );
     }
-    for (params, (w, h)) in &cases {
+    let frame_samples = time_interleaved(&mut renderer, &cases, args.warmup, args.frames)?;
+    for ((params, (w, h)), frames) in cases.iter().zip(frame_samples) {
         let (w, h) = (*w, *h);
-        for _ in 0..args.warmup {
-            renderer.render_timed(params, w, h)?;
-        }
-        let mut frames = FrameSamples::default();
-        for _ in 0..args.frames {
-            frames.push(renderer.render_timed(params, w, h)?);
-        }
         let uses_light = params.mode == Mode::Fast && params.stage == Stage::Shadows;
         let mut light = FrameSamples::default();
         if uses_light {

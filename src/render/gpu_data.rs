@@ -95,7 +95,7 @@ impl RaymarchUniforms {
         }
         let grid = volume.macrocells(accel.macrocell_size);
         let shadow_mip = params.effective_shadow_mip(volume.level_count);
-        let (reach_grid, texel_world) = &volume.shadow_grids[shadow_mip as usize];
+        let reach_grid = &volume.shadow_grids[shadow_mip as usize];
         let as_vec3 = |d: [u32; 3]| Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
         Self {
             eye: frame.eye.as_vec3(),
@@ -126,7 +126,7 @@ impl RaymarchUniforms {
             jitter_seed: accel.jitter_seed,
             light_volume_size: accel.light_volume_size,
             _pad0: 0,
-            reach_cell: *texel_world * reach_grid.cell as f32,
+            reach_cell: reach_grid.cell_world,
             _pad1: 0,
             reach_dims: as_vec3(reach_grid.dims),
             _pad2: 0,

@@ -338,8 +338,7 @@ impl RaymarchBindings {
             return false;
         }
         let start = std::time::Instant::now();
-        let (grid, texel_world) = &volume.shadow_grids[uniforms.shadow_mip as usize];
-        let reach = LightReach::build(grid, *texel_world, uniforms.light_dir);
+        let reach = LightReach::build(&volume.shadow_grids[uniforms.shadow_mip as usize], uniforms.light_dir);
         let replaced = self.reach.dims != reach.dims;
         if replaced {
             self.reach = create_reach_texture(device, reach.dims);

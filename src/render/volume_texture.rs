@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use super::RenderError;
 use crate::volume::Volume;
-use crate::volume::light_reach;
+use crate::volume::light_reach::ReachOccupancy;
 use crate::volume::macrocells::{CELL_SIZES, MacrocellGrid};
 use crate::volume::mips::MipChain;
 
@@ -32,10 +32,9 @@ pub struct VolumeTexture {
     pub source: String,
     /// Macrocell grids of level 0, one per size in [`CELL_SIZES`].
     pub macrocell_grids: Vec<MacrocellTexture>,
-    /// Occupancy grids of every level for the shadow rays' reach
-    /// ([`crate::volume::light_reach`]), level 0 first, with the world size of
-    /// one texel of each level.
-    pub shadow_grids: Vec<(MacrocellGrid, glam::Vec3)>,
+    /// Occupancy of every level for the shadow rays' reach
+    /// ([`crate::volume::light_reach`]), level 0 first.
+    pub shadow_grids: Vec<ReachOccupancy>,
     /// CPU time spent building the macrocell grids (both kinds).
     pub macrocell_build_ms: f64,
 }
@@ -88,15 +87,7 @@ impl VolumeTexture {
         let grid_start = Instant::now();
         let grids = MacrocellGrid::build_all(mips.level(volume, 0));
         let extent = 2.0 * volume.box_half_extent();
-        let shadow_grids = (0..level_count)
-            .map(|k| {
-                let level = mips.level(volume, k);
-                let cell = light_reach::texels_per_cell(k);
-                // Level 0 at 8 voxels is one of the primary grids already.
-                let grid = grids.iter().find(|g| k == 0 && g.cell == cell).cloned().unwrap_or_else(|| MacrocellGrid::build(level, cell));
-                (grid, extent / glam::Vec3::new(level.dims[0] as f32, level.dims[1] as f32, level.dims[2] as f32))
-            })
-            .collect();
+        let shadow_grids = (0..level_count).map(|k| ReachOccupancy::build(mips.level(volume, k), volume.dims, extent)).collect();
         let macrocell_build_ms = grid_start.elapsed().as_secs_f64() * 1e3;
         let macrocell_grids = grids.iter().map(|g| upload_grid(device, queue, g)).collect();
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {

@@ -4,9 +4,13 @@
 //! on level M. The shadow loop stops there; the samples it leaves out would
 //! each add exactly 0 to `shadow_i`, so the image is bit-identical (faithful).
 //!
+//! The grid partitions the world box into cells of about 8 level-0 voxels
+//! whatever M is (finer than a texel of a coarse level: the finer the cells,
+//! the tighter the reach). A cell is occupied when any level-M texel that a
+//! trilinear sample inside it can read has non-zero alpha.
+//!
 //! Why it is conservative: a shadow sample at `q = p + u L` with non-zero
-//! alpha lies in an occupied cell of the level-M macrocell grid (max alpha of
-//! the cell's texels dilated by the trilinear footprint). The same distance u
+//! alpha lies in an occupied cell. The same distance u
 //! along the ray from the centre of p's cell lands within half a cell (per
 //! axis) of q, so in a cell at most one away from q's: with the occupancy
 //! dilated by one more cell, the walk from the centre meets an occupied cell
@@ -15,11 +19,62 @@
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
-use super::macrocells::MacrocellGrid;
+use super::mips::LevelRef;
 
-/// Level-M texels per reach cell edge: cells of at least 8 level-0 voxels.
-pub fn texels_per_cell(level: u32) -> u32 {
-    (8u32 >> level.min(3)).max(1)
+/// Level-0 voxels per reach cell edge (cells get larger past 64 per axis, to
+/// bound the walk's cost).
+pub const CELL_VOXELS: u32 = 8;
+const MAX_CELLS_PER_AXIS: u32 = 64;
+
+/// Which cells of the world box can hold a non-zero shadow sample of one level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReachOccupancy {
+    /// Cells per axis.
+    pub dims: [u32; 3],
+    /// World size of one cell per axis.
+    pub cell_world: Vec3,
+    /// x fastest.
+    pub occupied: Vec<bool>,
+}
+
+impl ReachOccupancy {
+    /// The cells of a box of `extent` (world) over a volume of `level0_dims`,
+    /// occupied where a trilinear read of `level` can be non-zero.
+    pub fn build(level: LevelRef<'_>, level0_dims: [u32; 3], extent: Vec3) -> Self {
+        let cell = CELL_VOXELS.max(level0_dims.iter().max().copied().unwrap_or(1).div_ceil(MAX_CELLS_PER_AXIS));
+        let dims = level0_dims.map(|n| n.div_ceil(cell).max(1));
+        let cell_world = extent / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
+        // Texels a sample at texel coordinate x in [k n / g, (k + 1) n / g) reads:
+        // floor(x - 0.5) and the one after, clamped to the level.
+        let span = |k: u32, g: u32, n: u32| {
+            let lo = (k as f64 * n as f64 / g as f64 - 0.5).floor().max(0.0) as u32;
+            let hi = (((k + 1) as f64 * n as f64 / g as f64 - 0.5).ceil().max(0.0) as u32).min(n - 1);
+            (lo.min(n - 1), hi)
+        };
+        let [nx, ny, nz] = level.dims;
+        let mut occupied = vec![false; dims.iter().map(|&d| d as usize).product()];
+        occupied.par_chunks_mut((dims[0] * dims[1]) as usize).enumerate().for_each(|(cz, slab)| {
+            let (z0, z1) = span(cz as u32, dims[2], nz);
+            for cy in 0..dims[1] {
+                let (y0, y1) = span(cy, dims[1], ny);
+                for cx in 0..dims[0] {
+                    let (x0, x1) = span(cx, dims[0], nx);
+                    slab[(cx + dims[0] * cy) as usize] = (z0..=z1).any(|z| {
+                        (y0..=y1).any(|y| {
+                            let row = (x0 + nx * (y + ny * z)) as usize;
+                            level.voxels[row..=row + (x1 - x0) as usize].iter().any(|v| v[3] > 0)
+                        })
+                    });
+                }
+            }
+        });
+        Self { dims, cell_world, occupied }
+    }
+
+    #[inline]
+    fn get(&self, x: u32, y: u32, z: u32) -> bool {
+        self.occupied[(x + self.dims[0] * (y + self.dims[1] * z)) as usize]
+    }
 }
 
 /// The reach of every cell of an occupancy grid, for one light direction.
@@ -35,10 +90,9 @@ pub struct LightReach {
 }
 
 impl LightReach {
-    /// Reach of `grid` (a macrocell grid of level M, `texel_world` the world
-    /// size of one level-M texel) towards `light` (normalised here).
-    pub fn build(grid: &MacrocellGrid, texel_world: Vec3, light: Vec3) -> Self {
-        let cell_world = texel_world * grid.cell as f32;
+    /// Reach of every cell of `grid` towards `light` (normalised here).
+    pub fn build(grid: &ReachOccupancy, light: Vec3) -> Self {
+        let cell_world = grid.cell_world;
         let dims = grid.dims;
         let occupied = dilated_occupancy(grid);
         let light = light.normalize();
@@ -63,14 +117,14 @@ impl LightReach {
 
 /// Occupancy over the grid padded by one cell on every side (index + 1),
 /// dilated by one cell: true where the cell or a neighbour holds any alpha.
-fn dilated_occupancy(grid: &MacrocellGrid) -> Vec<bool> {
+fn dilated_occupancy(grid: &ReachOccupancy) -> Vec<bool> {
     let [gx, gy, gz] = grid.dims.map(|d| d as i32);
     let (px, py, pz) = (gx + 2, gy + 2, gz + 2);
     let mut out = vec![false; (px * py * pz) as usize];
     for z in 0..gz {
         for y in 0..gy {
             for x in 0..gx {
-                if grid.get(x as u32, y as u32, z as u32) == 0 {
+                if !grid.get(x as u32, y as u32, z as u32) {
                     continue;
                 }
                 // Padded index of (x, y, z) is (x + 1, ...); mark it and its neighbours.
@@ -163,13 +217,12 @@ mod tests {
             (seed >> 8) as f64 / 16_777_216.0
         };
         let mut checked = 0;
-        for level in 0..4 {
+        for level in 0..5 {
             let lvl = mips.level(&volume, level);
-            let grid = MacrocellGrid::build(lvl, texels_per_cell(level));
-            let texel_world = (box_max - box_min).as_vec3() / Vec3::new(lvl.dims[0] as f32, lvl.dims[1] as f32, lvl.dims[2] as f32);
+            let grid = ReachOccupancy::build(lvl, volume.dims, (box_max - box_min).as_vec3());
             for _ in 0..6 {
                 let light = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
-                let reach = LightReach::build(&grid, texel_world, light.as_vec3());
+                let reach = LightReach::build(&grid, light.as_vec3());
                 for _ in 0..300 {
                     let p = box_min + DVec3::new(next(), next(), next()) * (box_max - box_min);
                     let Some((_, s)) = intersect_box(p, light, box_min, box_max) else { continue };
@@ -194,12 +247,11 @@ mod tests {
     fn reach_is_zero_in_empty_space_and_spans_an_occupied_path() {
         let volume = blobs();
         let mips = MipChain::build(&volume);
-        let grid = MacrocellGrid::build(mips.level(&volume, 0), 8);
-        let texel_world = Vec3::splat(2.0 / 32.0);
-        // Straight up: cells under a blob reach at least to it; columns without one reach 0.
-        let reach = LightReach::build(&grid, texel_world, Vec3::Y);
+        let grid = ReachOccupancy::build(mips.level(&volume, 0), volume.dims, Vec3::splat(2.0));
+        assert_eq!(grid.dims, [4, 4, 4]);
+        let reach = LightReach::build(&grid, Vec3::Y);
         let empty = Volume::new([32; 3], vec![[0; 4]; 32 * 32 * 32], "empty");
-        let none = LightReach::build(&MacrocellGrid::build(mips.level(&empty, 0), 8), texel_world, Vec3::Y);
+        let none = LightReach::build(&ReachOccupancy::build(mips.level(&empty, 0), empty.dims, Vec3::splat(2.0)), Vec3::Y);
         assert!(none.reach.iter().all(|&r| r < 1e-3));
         // The blob at voxel (6, 5, 9) is in cell (0, 0, 1); from cell (0, 0, 1) upwards
         // the reach covers at least the cell itself.
@@ -207,7 +259,15 @@ mod tests {
     }
 
     #[test]
-    fn cells_are_at_least_eight_voxels() {
-        assert_eq!((0..6).map(texels_per_cell).collect::<Vec<_>>(), [8, 4, 2, 1, 1, 1]);
+    fn cells_are_eight_voxels_up_to_64_per_axis() {
+        let extent = Vec3::splat(2.0);
+        let small = Volume::new([40, 16, 8], vec![[0; 4]; 40 * 16 * 8], "small");
+        let grid = ReachOccupancy::build(LevelRef { dims: small.dims, voxels: &small.voxels }, small.dims, extent);
+        assert_eq!(grid.dims, [5, 2, 1]);
+        let big = [1024, 512, 256];
+        let coarse = Volume::new([1, 1, 1], vec![[0, 0, 0, 255]], "one texel");
+        let grid = ReachOccupancy::build(LevelRef { dims: coarse.dims, voxels: &coarse.voxels }, big, extent);
+        assert_eq!(grid.dims, [64, 32, 16]);
+        assert!(grid.occupied.iter().all(|&o| o), "a one-texel level reads its texel everywhere");
     }
 }

@@ -122,7 +122,7 @@ impl MacrocellGrid {
                 }
             }
         }
-        let mut relax = |x: i32, y: i32, z: i32, sign: i32, d: &mut Vec<u16>| {
+        let relax = |x: i32, y: i32, z: i32, sign: i32, d: &mut [u16]| {
             let mut best = d[index(x, y, z)];
             for &(dx, dy, dz) in &before {
                 let (nx, ny, nz) = (x + sign * dx, y + sign * dy, z + sign * dz);
