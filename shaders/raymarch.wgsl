@@ -250,9 +250,8 @@ fn next_sample(o: vec3f, d: vec3f, tmin: f32, dt: f32, seg: f32, offset: f32, i:
     if !SKIP_CELLS {
         return k;
     }
-    let count = f32(u.steps);
     while k < end {
-        let p = o + (tmin + dt * (f32(k) + offset) / count) * d;
+        let p = o + (tmin + seg * (f32(k) + offset)) * d;
         let cell = macrocell_of(voxel_from_world(p));
         if cell_occupied(cell) {
             return k;
@@ -314,7 +313,7 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
         var sum = vec3f(0.0);
         var i = next_sample(o, d, tmin, dt, seg, offset, first, end);
         while i < end {
-            let c = sample_primary(o + (tmin + dt * (f32(i) + offset) / count) * d);
+            let c = sample_primary(o + (tmin + seg * (f32(i) + offset)) * d);
             sum += c.a * c.rgb * seg;
             i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end);
         }
@@ -330,7 +329,7 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     loop {
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
-            let p = o + (tmin + dt * (f32(i) + offset) / count) * d;
+            let p = o + (tmin + seg * (f32(i) + offset)) * d;
             let c = sample_primary(p);
             i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end);
             // A transparent sample adds exactly nothing: no shadow ray for it.

@@ -388,6 +388,9 @@ pub struct BenchRecord {
     /// Light-volume rebuild (fast mode, stage 5): GPU time and wall time.
     pub light_build_gpu_ms: Option<Summary>,
     pub light_build_wall_ms: Option<Summary>,
+    /// CPU ms to rebuild the light reach (stage 5, faithful and fast), paid
+    /// whenever the light or the shadow mip changes.
+    pub light_reach_build_ms: Option<f64>,
     /// Volume texture upload including the macrocell grids.
     pub upload_ms: f64,
 }
@@ -499,8 +502,8 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
     if !args.json {
         println!("adapter: {} ({})   volume: {}   upload {upload_ms:.0} ms (macrocell grids {grid_build_ms:.1} ms)", info.name, backend_name(info.backend), volume_name);
         println!(
-            "{:<9} {:>9} {:<10} {:<8} {:>4} {:>5} {:>6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>10}",
-            "size", "stage", "mode", "skip", "cell", "light", "steps", "S/M", "gpu med", "gpu p95", "wall med", "light ms", "psnr dB"
+            "{:<9} {:>9} {:<10} {:<8} {:>4} {:>5} {:>6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
+            "size", "stage", "mode", "skip", "cell", "light", "steps", "S/M", "gpu med", "gpu p95", "wall med", "light ms", "reach ms", "psnr dB"
         );
     }
     let frame_samples = time_interleaved(&mut renderer, &cases, args.warmup, args.frames)?;
@@ -509,6 +512,8 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
         let uses_light = params.mode == Mode::Fast && params.stage == Stage::Shadows;
         let mut light = FrameSamples::default();
         if uses_light {
+            // Frames of other cases may have left a light volume of another size.
+            renderer.render_timed(params, w, h)?;
             for _ in 0..args.frames.min(10) {
                 light.push(renderer.time_light_volume_build(params)?);
             }
@@ -536,6 +541,7 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
             grid_build_ms,
             light_build_gpu_ms: light.gpu_summary(),
             light_build_wall_ms: light.wall_summary(),
+            light_reach_build_ms: renderer.time_light_reach_build(params)?,
             upload_ms,
         };
         if args.json {
@@ -549,7 +555,7 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
             };
             let skip = if params.mode == Mode::Naive { "-" } else { params.accel.skipping.name() };
             println!(
-                "{:<9} {:>9} {:<10} {:<8} {:>4} {:>5} {:>6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>10}",
+                "{:<9} {:>9} {:<10} {:<8} {:>4} {:>5} {:>6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
                 format!("{w}x{h}"),
                 record.frame.stage,
                 record.frame.mode,
@@ -561,7 +567,8 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
                 ms(record.gpu_ms.map(|s| s.median)),
                 ms(record.gpu_ms.map(|s| s.p95)),
                 ms(Some(record.cpu_ms.median)),
-                ms(record.light_build_gpu_ms.map(|s| s.median)),
+                ms(record.light_build_wall_ms.map(|s| s.median)),
+                ms(record.light_reach_build_ms),
                 psnr
             );
         }

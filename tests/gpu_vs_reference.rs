@@ -186,3 +186,25 @@ fn fast_mode_stays_close_to_naive() {
         assert!(psnr_rgb(&naive_moved, &fast_moved) >= 50.0, "stale light volume after the light moved");
     }
 }
+
+/// The light reach clips shadow rays where they can only read 0: stage 5 stays
+/// bit-identical to naive for lights along an axis, on a diagonal and from
+/// below, on every shadow mip level.
+#[test]
+fn light_reach_keeps_stage5_identical_to_naive() {
+    use volwb::params::Mode;
+    let volumes = [load::load("builtin:house48").unwrap(), random_volume([20, 14, 26], 9)];
+    for volume in &volumes {
+        let mips = MipChain::build(volume);
+        let mut gpu = common::gpu();
+        gpu.set_volume(volume, &mips).unwrap();
+        for light in [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.7, 0.7, 0.1], [-0.3, -0.8, 0.5]] {
+            for shadow_mip in 0..mips.level_count().min(5) {
+                let p = RenderParams { stage: Stage::Shadows, shadow_mip, shadow_steps: 24, light_dir: glam::Vec3::from(light), ..RenderParams::default() };
+                let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
+                let faithful = gpu.render(&RenderParams { mode: Mode::Faithful, ..p.clone() }, W, H).unwrap();
+                assert!(naive == faithful, "{} light {light:?} mip {shadow_mip}: {:.1} dB", volume.source, psnr_rgb(&naive, &faithful));
+            }
+        }
+    }
+}

@@ -182,6 +182,20 @@ impl OffscreenRenderer {
         Ok(FrameTiming { gpu_ms, cpu_ms: start.elapsed().as_secs_f64() * 1e3, light_volume_gpu_ms: gpu_ms })
     }
 
+    /// Rebuilds the light reach of `params` (stage 5, faithful or fast) on its
+    /// own and returns its CPU time in ms (`None` when `params` use none).
+    pub fn time_light_reach_build(&mut self, params: &RenderParams) -> Result<Option<f64>, RenderError> {
+        let loaded = self.loaded.as_mut().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+        let uniforms = RaymarchUniforms::new(params, &loaded.texture, 1, 1);
+        loaded.bindings.invalidate_light_reach();
+        loaded.bindings.reach_build_ms = None;
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("light reach") });
+        loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, &uniforms, None);
+        queue.submit([encoder.finish()]);
+        Ok(loaded.bindings.reach_build_ms)
+    }
+
     /// Mip levels of the current volume (`None` before [`Self::set_volume`]).
     pub fn level_count(&self) -> Option<u32> {
         self.loaded.as_ref().map(|l| l.texture.level_count)

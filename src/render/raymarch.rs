@@ -414,6 +414,11 @@ impl RaymarchBindings {
         true
     }
 
+    /// Forgets the light reach, so the next `prepare` of stage 5 rebuilds it (benchmarks).
+    pub fn invalidate_light_reach(&mut self) {
+        self.reach_built = None;
+    }
+
     /// Forgets the light volume, so the next `prepare` rebuilds it (benchmarks).
     pub fn invalidate_light_volume(&mut self) {
         self.light_built = None;
