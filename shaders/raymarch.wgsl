@@ -78,9 +78,10 @@ const STAGE_COMPOSITE: u32 = 3u;
 const STAGE_SHADOWS: u32 = 4u;
 
 const MODE_NAIVE: u32 = 0u;
+const MODE_FAST: u32 = 2u;
+
 // Samples between two lossless termination tests.
 const TERMINATION_CHUNK: u32 = 16u;
-const MODE_FAST: u32 = 2u;
 
 // Same as camera::MIN_DIR_COMPONENT: keeps 1 / d finite in the slab test.
 const MIN_DIR_COMPONENT: f32 = 1e-12;
