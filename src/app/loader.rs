@@ -1,15 +1,17 @@
-//! Loads volumes off the UI thread: file or built-in, then the mip chain.
+//! Loads volumes off the UI thread: file or built-in, then the mip chain and
+//! the skipping grids, so the UI thread only uploads.
 
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
 use std::time::Instant;
 
 use crate::volume::mips::MipChain;
+use crate::volume::skip_grids::SkipGrids;
 use crate::volume::{Volume, load};
 
 /// A finished load: the spec it was started with and the volume or the error.
 pub struct Loaded {
     pub spec: String,
-    pub result: Result<(Volume, MipChain), String>,
+    pub result: Result<(Volume, MipChain, SkipGrids), String>,
     pub seconds: f64,
 }
 
@@ -24,12 +26,13 @@ pub struct VolumeLoader {
     pending: Option<Pending>,
 }
 
-/// Loads `spec` and builds its mips on the calling thread.
+/// Loads `spec` and builds its mips and grids on the calling thread.
 pub fn load_now(spec: &str) -> Loaded {
     let started = Instant::now();
     let result = load::load(spec).map(|v| {
         let mips = MipChain::build(&v);
-        (v, mips)
+        let grids = SkipGrids::build(&v, &mips);
+        (v, mips, grids)
     });
     Loaded { spec: spec.to_owned(), result: result.map_err(|e| e.to_string()), seconds: started.elapsed().as_secs_f64() }
 }

@@ -263,7 +263,7 @@ impl WorkbenchApp {
     /// Uploads a finished load; a failure keeps the previous volume.
     pub fn finish_load(&mut self, loaded: Loaded) {
         let Some(rs) = self.render_state.clone() else { return };
-        let (volume, mips) = match loaded.result {
+        let (volume, mips, grids) = match loaded.result {
             Ok(v) => v,
             Err(message) => {
                 self.finish_pending_preset(&loaded.spec, Some(&message));
@@ -274,7 +274,7 @@ impl WorkbenchApp {
         let uploaded = {
             let mut renderer = rs.renderer.write();
             let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
-            resources.set_volume(&rs.device, &rs.queue, &volume, &mips)
+            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, grids)
         };
         match uploaded {
             Ok(()) => {

@@ -20,6 +20,7 @@ use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
 use crate::render::volume_texture::VolumeTexture;
 use crate::volume::Volume;
 use crate::volume::mips::MipChain;
+use crate::volume::skip_grids::SkipGrids;
 
 use super::difference::{DifferenceResources, PsnrResult};
 use crate::render::readback::ImageReadback;
@@ -179,8 +180,8 @@ impl ViewResources {
     }
 
     /// Uploads a new volume; on error the previous one stays.
-    pub fn set_volume(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain) -> Result<(), RenderError> {
-        let texture = VolumeTexture::upload(device, queue, volume, mips)?;
+    pub fn set_volume(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain, grids: SkipGrids) -> Result<(), RenderError> {
+        let texture = VolumeTexture::upload(device, queue, volume, mips, grids)?;
         self.volume = Some(texture);
         self.volume_generation += 1;
         self.views.clear();

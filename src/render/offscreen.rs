@@ -13,6 +13,7 @@ use super::volume_texture::VolumeTexture;
 use super::{GpuContext, RenderError};
 use crate::params::RenderParams;
 use crate::volume::Volume;
+use crate::volume::skip_grids::SkipGrids;
 use crate::volume::mips::MipChain;
 
 pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -93,7 +94,7 @@ impl OffscreenRenderer {
 
     /// Uploads a volume and its mips; on error the previous volume stays.
     pub fn set_volume(&mut self, volume: &Volume, mips: &MipChain) -> Result<(), RenderError> {
-        let texture = VolumeTexture::upload(&self.ctx.device, &self.ctx.queue, volume, mips)?;
+        let texture = VolumeTexture::upload(&self.ctx.device, &self.ctx.queue, volume, mips, SkipGrids::build(volume, mips))?;
         let bindings = RaymarchBindings::new(&self.ctx.device, &self.pipeline, &texture);
         self.loaded = Some(LoadedVolume { texture, bindings });
         Ok(())

@@ -1,12 +1,11 @@
 //! The volume as a 3D `Rgba8Unorm` texture with the CPU-built mip chain of
 //! SPEC §1, and its sampler (linear within a level, nearest between levels).
 
-use std::time::Instant;
-
 use super::RenderError;
 use crate::volume::Volume;
 use crate::volume::light_reach::ReachOccupancy;
 use crate::volume::macrocells::{CELL_SIZES, MacrocellGrid};
+use crate::volume::skip_grids::SkipGrids;
 use crate::volume::mips::MipChain;
 
 /// One macrocell grid on the GPU (`R8Uint`, read with `textureLoad`): each
@@ -40,9 +39,10 @@ pub struct VolumeTexture {
 }
 
 impl VolumeTexture {
-    /// Uploads `volume` and all levels of `mips`; refuses a volume larger than
-    /// the device's `max_texture_dimension_3d`.
-    pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain) -> Result<Self, RenderError> {
+    /// Uploads `volume`, all levels of `mips` and its skipping `grids` (built
+    /// with [`SkipGrids::build`]); refuses a volume larger than the device's
+    /// `max_texture_dimension_3d`.
+    pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain, grids: SkipGrids) -> Result<Self, RenderError> {
         let max = device.limits().max_texture_dimension_3d;
         if volume.dims.iter().any(|&d| d > max) {
             return Err(RenderError::VolumeTooLarge { volume: volume.source.clone(), dims: volume.dims, max });
@@ -84,12 +84,7 @@ impl VolumeTexture {
             mip_level_count: Some(1),
             ..Default::default()
         });
-        let grid_start = Instant::now();
-        let grids = MacrocellGrid::build_all(mips.level(volume, 0));
-        let extent = 2.0 * volume.box_half_extent();
-        let shadow_grids = (0..level_count).map(|k| ReachOccupancy::build(mips.level(volume, k), volume.dims, extent)).collect();
-        let macrocell_build_ms = grid_start.elapsed().as_secs_f64() * 1e3;
-        let macrocell_grids = grids.iter().map(|g| upload_grid(device, queue, g)).collect();
+        let macrocell_grids = grids.macrocells.iter().map(|g| upload_grid(device, queue, g)).collect();
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("volume"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -112,8 +107,8 @@ impl VolumeTexture {
             half_extent: volume.box_half_extent(),
             source: volume.source.clone(),
             macrocell_grids,
-            shadow_grids,
-            macrocell_build_ms,
+            shadow_grids: grids.shadow,
+            macrocell_build_ms: grids.build_ms,
         })
     }
 

@@ -8,6 +8,7 @@ pub mod light_reach;
 pub mod load;
 pub mod macrocells;
 pub mod mips;
+pub mod skip_grids;
 pub mod slices;
 
 use glam::Vec3;
