@@ -140,9 +140,10 @@ fn shadow_depth(p: vec3f) -> f32 {
         // u_j = s (j + 0.5) / S <= reach for j < reach S / s + 0.5; one more for rounding.
         samples = min(samples, u32(clamp(ceil(reach * count / s + 0.5), 0.0, count)) + 1u);
     }
+    let step = s / count;
     var sum = 0.0;
     for (var j = 0u; j < samples; j++) {
-        let q = p + (s * (f32(j) + 0.5) / count) * u.light_dir;
+        let q = p + (step * (f32(j) + 0.5)) * u.light_dir;
         sum += sample_level(q, u.shadow_mip).a;
     }
     return sum * u.density * s / count;
