@@ -59,6 +59,16 @@ pub fn panel(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let [px, py] = first.trace.pixel;
     let [w, h] = first.trace.size;
     ui.label(format!("Pixel ({px}, {py}) of {w} x {h}: the CPU reference renderer's exact values"));
+    for t in &traces {
+        let p = &t.params;
+        let approximations = [
+            (p.mode == crate::params::Mode::Fast && p.stage == Stage::Shadows, "the fast mode reads illumination from a light volume"),
+            (p.mode != crate::params::Mode::Naive && p.accel.early_termination, "early termination stops rays the reference marches on"),
+        ];
+        for (_, what) in approximations.iter().filter(|(on, _)| *on) {
+            ui.label(RichText::new(format!("{}{what}: the view may differ from these values by a little", view_prefix(t, multi))).small().italics());
+        }
+    }
     summary_grid(ui, &traces);
     ui.horizontal(|ui| {
         ui.label("x axis");
