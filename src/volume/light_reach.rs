@@ -5,7 +5,7 @@
 //! each add exactly 0 to `shadow_i`, so the image is bit-identical (faithful).
 //!
 //! The grid partitions the world box into cells of about 8 level-0 voxels
-//! whatever M is (finer than a texel of a coarse level: the finer the cells,
+//! (at most 32 per axis) whatever M is (finer than a texel of a coarse level: the finer the cells,
 //! the tighter the reach). A cell is occupied when any level-M texel that a
 //! trilinear sample inside it can read has non-zero alpha.
 //!
@@ -21,10 +21,11 @@ use rayon::prelude::*;
 
 use super::mips::LevelRef;
 
-/// Level-0 voxels per reach cell edge (cells get larger past 64 per axis, to
-/// bound the walk's cost).
+/// Level-0 voxels per reach cell edge (cells get larger past 32 per axis: the
+/// reach is rebuilt on the CPU whenever the light moves, in about 3 ms at 32^3
+/// cells and over ten times that at 64^3).
 pub const CELL_VOXELS: u32 = 8;
-const MAX_CELLS_PER_AXIS: u32 = 64;
+const MAX_CELLS_PER_AXIS: u32 = 32;
 
 /// Which cells of the world box can hold a non-zero shadow sample of one level.
 #[derive(Clone, Debug, PartialEq)]
@@ -259,7 +260,7 @@ mod tests {
     }
 
     #[test]
-    fn cells_are_eight_voxels_up_to_64_per_axis() {
+    fn cells_are_eight_voxels_up_to_32_per_axis() {
         let extent = Vec3::splat(2.0);
         let small = Volume::new([40, 16, 8], vec![[0; 4]; 40 * 16 * 8], "small");
         let grid = ReachOccupancy::build(LevelRef { dims: small.dims, voxels: &small.voxels }, small.dims, extent);
@@ -267,7 +268,7 @@ mod tests {
         let big = [1024, 512, 256];
         let coarse = Volume::new([1, 1, 1], vec![[0, 0, 0, 255]], "one texel");
         let grid = ReachOccupancy::build(LevelRef { dims: coarse.dims, voxels: &coarse.voxels }, big, extent);
-        assert_eq!(grid.dims, [64, 32, 16]);
+        assert_eq!(grid.dims, [32, 16, 8]);
         assert!(grid.occupied.iter().all(|&o| o), "a one-texel level reads its texel everywhere");
     }
 }
