@@ -4,10 +4,10 @@
 //! on level M. The shadow loop stops there; the samples it leaves out would
 //! each add exactly 0 to `shadow_i`, so the image is bit-identical (faithful).
 //!
-//! The grid partitions the world box into cells of about 8 level-0 voxels
-//! (at most 32 per axis) whatever M is (finer than a texel of a coarse level: the finer the cells,
-//! the tighter the reach). A cell is occupied when any level-M texel that a
-//! trilinear sample inside it can read has non-zero alpha.
+//! The grid partitions the world box into cells of about 8 level-0 voxels (at
+//! most 32 per axis) whatever M is: finer than a texel of a coarse level, and
+//! the finer the cells, the tighter the reach. A cell is occupied when any
+//! level-M texel that a trilinear sample inside it can read has non-zero alpha.
 //!
 //! Why it is conservative: a shadow sample at `q = p + u L` with non-zero
 //! alpha lies in an occupied cell. The same distance u
