@@ -134,7 +134,7 @@ impl Default for Accel {
             early_termination: false,
             termination_threshold: 0.99,
             skipping: Skipping::Range,
-            macrocell_size: 8,
+            macrocell_size: 4,
             light_volume_size: 64,
         }
     }
