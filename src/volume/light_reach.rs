@@ -19,6 +19,7 @@
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
+use super::macrocells::max_alpha_per_cell;
 use super::mips::LevelRef;
 
 /// Level-0 voxels per reach cell edge (cells get larger past 32 per axis: the
@@ -47,28 +48,13 @@ impl ReachOccupancy {
         let cell_world = extent / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
         // Texels a sample at texel coordinate x in [k n / g, (k + 1) n / g) reads:
         // floor(x - 0.5) and the one after, clamped to the level.
-        let span = |k: u32, g: u32, n: u32| {
-            let lo = (k as f64 * n as f64 / g as f64 - 0.5).floor().max(0.0) as u32;
-            let hi = (((k + 1) as f64 * n as f64 / g as f64 - 0.5).ceil().max(0.0) as u32).min(n - 1);
+        let span = |axis: usize, k: u32| {
+            let (g, n) = (dims[axis] as f64, level.dims[axis]);
+            let lo = (k as f64 * n as f64 / g - 0.5).floor().max(0.0) as u32;
+            let hi = (((k + 1) as f64 * n as f64 / g - 0.5).ceil().max(0.0) as u32).min(n - 1);
             (lo.min(n - 1), hi)
         };
-        let [nx, ny, nz] = level.dims;
-        let mut occupied = vec![false; dims.iter().map(|&d| d as usize).product()];
-        occupied.par_chunks_mut((dims[0] * dims[1]) as usize).enumerate().for_each(|(cz, slab)| {
-            let (z0, z1) = span(cz as u32, dims[2], nz);
-            for cy in 0..dims[1] {
-                let (y0, y1) = span(cy, dims[1], ny);
-                for cx in 0..dims[0] {
-                    let (x0, x1) = span(cx, dims[0], nx);
-                    slab[(cx + dims[0] * cy) as usize] = (z0..=z1).any(|z| {
-                        (y0..=y1).any(|y| {
-                            let row = (x0 + nx * (y + ny * z)) as usize;
-                            level.voxels[row..=row + (x1 - x0) as usize].iter().any(|v| v[3] > 0)
-                        })
-                    });
-                }
-            }
-        });
+        let occupied = max_alpha_per_cell(level, dims, 1, span).into_iter().map(|a| a > 0).collect();
         Self { dims, cell_world, occupied }
     }
 

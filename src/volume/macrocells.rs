@@ -27,36 +27,11 @@ impl MacrocellGrid {
     /// Builds the grid of `level` (level 0 for primary samples).
     pub fn build(level: LevelRef<'_>, cell: u32) -> Self {
         assert!(cell >= 1);
-        let [nx, ny, nz] = level.dims;
         let dims = level.dims.map(|n| n.div_ceil(cell));
-        let [gx, gy, _] = dims;
         // Per-axis dilated voxel range of cell c: [c*cell - 1, (c+1)*cell] clamped.
-        let span = |c: u32, n: u32| ((c * cell).saturating_sub(1), ((c + 1) * cell).min(n - 1));
         // Each cell scans its dilated box: about (1 + 2/cell)^3 passes over the
         // volume, less where a cell saturates at 255 early.
-        let mut max_alpha = vec![0u8; (gx * gy * dims[2]) as usize];
-        max_alpha.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, slab)| {
-            let (z0, z1) = span(cz as u32, nz);
-            for cy in 0..gy {
-                let (y0, y1) = span(cy, ny);
-                for cx in 0..gx {
-                    let (x0, x1) = span(cx, nx);
-                    let mut m = 0u8;
-                    'scan: for z in z0..=z1 {
-                        for y in y0..=y1 {
-                            let row = (x0 + nx * (y + ny * z)) as usize;
-                            for v in &level.voxels[row..=row + (x1 - x0) as usize] {
-                                m = m.max(v[3]);
-                                if m == 255 {
-                                    break 'scan;
-                                }
-                            }
-                        }
-                    }
-                    slab[(cx + gx * cy) as usize] = m;
-                }
-            }
-        });
+        let max_alpha = max_alpha_per_cell(level, dims, 255, |axis, c| ((c * cell).saturating_sub(1), ((c + 1) * cell).min(level.dims[axis] - 1)));
         Self { cell, dims, max_alpha }
     }
 
@@ -153,6 +128,39 @@ impl MacrocellGrid {
     pub fn empty_fraction(&self) -> f64 {
         self.max_alpha.iter().filter(|&&a| a == 0).count() as f64 / self.max_alpha.len() as f64
     }
+}
+
+/// For each cell of a `dims` grid over `level`, the largest alpha among the
+/// texels of its box, `span(axis, c)` giving the inclusive texel range of cell
+/// c along an axis. A cell's scan stops once it reaches `enough` (255 for the
+/// exact max, 1 to learn only whether anything is there). x fastest.
+pub fn max_alpha_per_cell(level: LevelRef<'_>, dims: [u32; 3], enough: u8, span: impl Fn(usize, u32) -> (u32, u32) + Sync) -> Vec<u8> {
+    let [nx, ny, _] = level.dims;
+    let [gx, gy, gz] = dims;
+    let mut out = vec![0u8; (gx * gy * gz) as usize];
+    out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, slab)| {
+        let (z0, z1) = span(2, cz as u32);
+        for cy in 0..gy {
+            let (y0, y1) = span(1, cy);
+            for cx in 0..gx {
+                let (x0, x1) = span(0, cx);
+                let mut m = 0u8;
+                'scan: for z in z0..=z1 {
+                    for y in y0..=y1 {
+                        let row = (x0 + nx * (y + ny * z)) as usize;
+                        for v in &level.voxels[row..=row + (x1 - x0) as usize] {
+                            m = m.max(v[3]);
+                            if m >= enough {
+                                break 'scan;
+                            }
+                        }
+                    }
+                }
+                slab[(cx + gx * cy) as usize] = m;
+            }
+        }
+    });
+    out
 }
 
 #[cfg(test)]
