@@ -13,7 +13,7 @@ use crate::render::fullscreen::fullscreen_pipeline;
 use crate::render::readback::ImageReadback;
 use super::view::ViewResources;
 
-const SHADER: &str = include_str!("../../shaders/difference.wgsl");
+const SHADER: &str = concat!(include_str!("../../shaders/image_quad.wgsl"), include_str!("../../shaders/difference.wgsl"));
 
 /// `DifferenceUniforms` in difference.wgsl.
 #[repr(C)]

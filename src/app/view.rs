@@ -25,7 +25,7 @@ use crate::volume::skip_grids::SkipGrids;
 use super::difference::{DifferenceResources, PsnrResult};
 use crate::render::readback::ImageReadback;
 
-const BLIT_SHADER: &str = include_str!("../../shaders/blit.wgsl");
+const BLIT_SHADER: &str = concat!(include_str!("../../shaders/image_quad.wgsl"), include_str!("../../shaders/blit.wgsl"));
 /// Profiler frames in flight before the oldest is waited for.
 const MAX_PENDING_PROFILER_FRAMES: usize = 4;
 
