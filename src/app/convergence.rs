@@ -115,7 +115,7 @@ pub fn start(state: &mut ConvergenceState, render_state: &egui_wgpu::RenderState
     std::thread::Builder::new()
         .name("convergence sweep".to_owned())
         .spawn(move || {
-            let outcome = sweep_views(ctx, &volume, &views, param, &values, frames, &thread_cancel, &thread_progress);
+            let outcome = run_sweeps(ctx, &volume, &views, param, &values, frames, &thread_cancel, &thread_progress);
             let _ = send.send(outcome);
         })
         .expect("spawn the sweep thread");
@@ -124,7 +124,8 @@ pub fn start(state: &mut ConvergenceState, render_state: &egui_wgpu::RenderState
 }
 
 #[allow(clippy::too_many_arguments)]
-fn sweep_views(
+/// The sweep thread: every view in turn on its own offscreen renderer.
+fn run_sweeps(
     ctx: GpuContext,
     volume: &CpuVolume,
     views: &[(usize, RenderParams, [u32; 2])],
@@ -178,7 +179,7 @@ pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
 }
 
 /// The views to sweep: the shown view, or every compare view, at full quality.
-fn sweep_views_of(app: &WorkbenchApp) -> Vec<(usize, RenderParams, [u32; 2])> {
+fn views_to_sweep(app: &WorkbenchApp) -> Vec<(usize, RenderParams, [u32; 2])> {
     let scale = app.convergence.scale;
     let scaled = |[w, h]: [u32; 2]| [((w as f32 * scale).round() as u32).max(1), ((h as f32 * scale).round() as u32).max(1)];
     if app.compare.enabled {
@@ -237,7 +238,7 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         None => {
             let can_run = app.cpu_volume.is_some() && app.render_state.is_some();
             if ui.add_enabled(can_run, egui::Button::new("Run")).on_hover_text("Render the view at each value (offscreen)").clicked() {
-                let views = sweep_views_of(app);
+                let views = views_to_sweep(app);
                 if let (Some(rs), Some(volume)) = (app.render_state.clone(), app.cpu_volume.clone()) {
                     start(&mut app.convergence, &rs, volume, views);
                 }

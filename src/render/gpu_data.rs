@@ -96,7 +96,7 @@ impl RaymarchUniforms {
         let grid = volume.macrocells(accel.macrocell_size);
         let shadow_mip = params.effective_shadow_mip(volume.level_count);
         let reach_grid = &volume.shadow_grids[shadow_mip as usize];
-        let as_vec3 = |d: [u32; 3]| Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
+        let dims_f32 = |d: [u32; 3]| Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
         Self {
             eye: frame.eye.as_vec3(),
             stage: stage_index(params.stage),
@@ -116,9 +116,9 @@ impl RaymarchUniforms {
             aspect: frame.aspect as f32,
             background_linear: params.background.powf(gamma),
             mode: mode_index(params.mode),
-            volume_dims: Vec3::new(volume.dims[0] as f32, volume.dims[1] as f32, volume.dims[2] as f32),
+            volume_dims: dims_f32(volume.dims),
             flags: bits,
-            grid_dims: Vec3::new(grid.dims[0] as f32, grid.dims[1] as f32, grid.dims[2] as f32),
+            grid_dims: dims_f32(grid.dims),
             cell_size: grid.cell as f32,
             image_size: Vec2::new(width as f32, height as f32),
             pixel_offset: Vec2::ZERO,
@@ -128,7 +128,7 @@ impl RaymarchUniforms {
             _pad0: 0,
             reach_cell: reach_grid.cell_world,
             _pad1: 0,
-            reach_dims: as_vec3(reach_grid.dims),
+            reach_dims: dims_f32(reach_grid.dims),
             _pad2: 0,
         }
     }
