@@ -56,9 +56,11 @@ struct Uniforms {
 @group(0) @binding(0) var<uniform> u: Uniforms;
 @group(0) @binding(1) var volume_texture: texture_3d<f32>;
 @group(0) @binding(2) var volume_sampler: sampler;
-// Per macrocell, the Chebyshev distance in cells to the nearest occupied one
-// (src/volume/macrocells.rs, empty_distance): 0 = occupied (some sample in it
-// may be non-zero); d > 0 = every cell within d - 1 of it is empty.
+// Per macrocell (src/volume/macrocells.rs, gpu_cells): bits 0-7 the Chebyshev
+// distance in cells to the nearest occupied one: 0 = occupied (some sample in
+// it may be non-zero); d > 0 = every cell within d - 1 of it is empty. Bits
+// 8-31 of an occupied cell: the box inside it where samples can be non-zero,
+// six 4-bit fields (lo xyz, hi xyz) in eighths of the cell edge.
 @group(0) @binding(3) var macrocells: texture_3d<u32>;
 // Fast mode: illumination exp(-shadow) at light-volume cell centres (in .r).
 @group(0) @binding(4) var light_volume: texture_3d<f32>;
@@ -174,8 +176,12 @@ fn macrocell_of(voxel: vec3f) -> vec3i {
     return clamp(vec3i(floor(voxel / u.cell_size)), vec3i(0), vec3i(u.grid_dims) - 1);
 }
 
+const DISTANCE_MASK: u32 = 0xffu;
+const SUB_BOX_SHIFT: u32 = 8u;
+const SUB_BOX_STEPS: f32 = 8.0;
+
 fn cell_occupied(cell: vec3i) -> bool {
-    return textureLoad(macrocells, cell, 0).r == 0u;
+    return (textureLoad(macrocells, cell, 0).r & DISTANCE_MASK) == 0u;
 }
 
 // Voxel coordinates (level 0, texel units) of a world point.
@@ -184,31 +190,50 @@ fn voxel_from_world(p: vec3f) -> vec3f {
 }
 
 // Leaps through the macrocells from `start` along `dir` (unit length in world
-// space) for at most `length` and returns the distance at which the first
-// occupied cell is entered (0 if `start` is in one), or -1 when all are empty.
-// Each step jumps to where the ray leaves the cube of cells around the current
-// one that the empty distance guarantees empty: far from anything that is a
-// few steps for the whole ray (on a software rasteriser the walk's cost is its
-// longest lane).
+// space) for at most `length` and returns the distance at which the ray first
+// enters the sub-box of an occupied cell (0 if `start` is in one), or -1 when
+// it meets none. Each step jumps to where the ray leaves the cube of cells
+// around the current one that the empty distance guarantees empty (far from
+// anything that is a few steps for the whole ray: on a software rasteriser the
+// walk's cost is its longest lane), or past an occupied cell whose sub-box the
+// ray misses.
 fn first_occupied(start: vec3f, dir: vec3f, length: f32) -> f32 {
-    let voxel_per_world = u.volume_dims / (u.box_max - u.box_min);
-    let origin = (start - u.box_min) * voxel_per_world; // voxel coords at distance 0
-    let vdir = dir * voxel_per_world;
-    let inv = safe_inverse(vdir);
+    // The walk runs in macrocell units: cell c spans [c, c + 1) on each axis.
+    let cell_per_world = u.volume_dims / ((u.box_max - u.box_min) * u.cell_size);
+    let origin = (start - u.box_min) * cell_per_world; // at distance 0
+    let cdir = dir * cell_per_world;
+    let inv = safe_inverse(cdir);
+    // The corner of a cell the ray leaves it through: +1 where it moves up an
+    // axis (or not at all, as safe_inverse takes that sign), 0 where down.
+    let ahead = select(vec3f(1.0), vec3f(0.0), cdir < vec3f(0.0));
+    let outward = 2.0 * ahead - 1.0;
+    let grid_max = vec3i(u.grid_dims) - 1;
     // Past a cube's face by a ten-thousandth of a voxel, so the next lookup is
     // in the next cell; less than a sample spacing, which `first` absorbs.
-    let nudge = 1e-4 / max(max(abs(vdir.x), abs(vdir.y)), abs(vdir.z));
+    let nudge = 1e-4 / (u.cell_size * max(max(abs(cdir.x), abs(cdir.y)), abs(cdir.z)));
     var t = 0.0;
     for (var k = 0u; k < 512u; k++) {
-        let cell = macrocell_of(origin + t * vdir);
-        let distance = textureLoad(macrocells, cell, 0).r;
+        let cell = clamp(vec3i(floor(origin + t * cdir)), vec3i(0), grid_max);
+        let corner = vec3f(cell);
+        let word = textureLoad(macrocells, cell, 0).r;
+        let distance = word & DISTANCE_MASK;
         if distance == 0u {
-            return t;
+            let fields = vec3u(word >> SUB_BOX_SHIFT, word >> (SUB_BOX_SHIFT + 4u), word >> (SUB_BOX_SHIFT + 8u));
+            let box_lo = corner + vec3f(fields & vec3u(15u)) * (1.0 / SUB_BOX_STEPS);
+            let box_hi = corner + vec3f((fields >> vec3u(12u)) & vec3u(15u)) * (1.0 / SUB_BOX_STEPS);
+            let ta = (box_lo - origin) * inv;
+            let tb = (box_hi - origin) * inv;
+            let t_in = max(max(max(min(ta.x, tb.x), min(ta.y, tb.y)), min(ta.z, tb.z)), t);
+            let t_out = min(min(max(ta.x, tb.x), max(ta.y, tb.y)), max(ta.z, tb.z));
+            // The tolerance keeps a ray that grazes the box counted as inside.
+            if t_in <= t_out + 4.0 * nudge {
+                return t_in;
+            }
         }
-        let r = f32(distance - 1u);
-        let lo = (vec3f(cell) - r) * u.cell_size;
-        let hi = (vec3f(cell) + 1.0 + r) * u.cell_size;
-        let t_far = max((lo - origin) * inv, (hi - origin) * inv);
+        // Leave the cube of cells within distance - 1 (an occupied cell whose
+        // sub-box the ray misses: the cell itself).
+        let r = f32(max(distance, 1u) - 1u);
+        let t_far = (corner + ahead + r * outward - origin) * inv;
         t = max(min(min(t_far.x, t_far.y), t_far.z), t) + max(nudge, t * 1e-6);
         if t >= length {
             return -1.0;
@@ -228,7 +253,9 @@ fn occupied_span(o: vec3f, d: vec3f, tmin: f32, tmax: f32) -> vec2f {
         return vec2f(1.0, 0.0);
     }
     let from_back = first_occupied(o + tmax * d, -d, length - from_front);
-    return vec2f(tmin + from_front, tmax - max(from_back, 0.0));
+    // The back walk stops at the latest where the front one did (a sub-box
+    // entry may land a rounding error beyond it, or the walk find nothing).
+    return vec2f(tmin + from_front, tmax - clamp(from_back, 0.0, length - from_front));
 }
 
 // The index of the first sample past the empty macrocell `cell` that sample i

@@ -8,9 +8,10 @@ use crate::volume::macrocells::{CELL_SIZES, MacrocellGrid};
 use crate::volume::skip_grids::SkipGrids;
 use crate::volume::mips::MipChain;
 
-/// One macrocell grid on the GPU (`R8Uint`, read with `textureLoad`): each
+/// One macrocell grid on the GPU (`R32Uint`, read with `textureLoad`): each
 /// cell's distance to the nearest occupied cell
-/// ([`MacrocellGrid::empty_distance`]), 0 where occupied.
+/// ([`MacrocellGrid::empty_distance`]), 0 where occupied, and an occupied
+/// cell's sub-box ([`MacrocellGrid::gpu_cells`]).
 pub struct MacrocellTexture {
     pub view: wgpu::TextureView,
     pub dims: [u32; 3],
@@ -128,14 +129,14 @@ fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid)
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D3,
-        format: wgpu::TextureFormat::R8Uint,
+        format: wgpu::TextureFormat::R32Uint,
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });
     queue.write_texture(
         texture.as_image_copy(),
-        &grid.empty_distance(),
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(w), rows_per_image: Some(h) },
+        bytemuck::cast_slice(&grid.gpu_cells()),
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
         size,
     );
     MacrocellTexture { view: texture.create_view(&Default::default()), dims: grid.dims, cell: grid.cell }

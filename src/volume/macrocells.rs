@@ -21,6 +21,42 @@ pub struct MacrocellGrid {
     pub dims: [u32; 3],
     /// Max reachable alpha per cell, x fastest.
     pub max_alpha: Vec<u8>,
+    /// Per cell, the box of the voxels with alpha > 0 among those its samples
+    /// read (the cell dilated by one voxel); empty where `max_alpha` is 0.
+    pub occupied: Vec<VoxelBox>,
+}
+
+/// An inclusive box of level-0 voxel indices; empty when `lo > hi` on an axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VoxelBox {
+    pub lo: [u16; 3],
+    pub hi: [u16; 3],
+}
+
+impl VoxelBox {
+    pub const EMPTY: Self = Self { lo: [u16::MAX; 3], hi: [0; 3] };
+
+    pub fn is_empty(&self) -> bool {
+        (0..3).any(|a| self.lo[a] > self.hi[a])
+    }
+
+    fn include(&mut self, other: &Self) {
+        for a in 0..3 {
+            self.lo[a] = self.lo[a].min(other.lo[a]);
+            self.hi[a] = self.hi[a].max(other.hi[a]);
+        }
+    }
+}
+
+/// Bits of a [`MacrocellGrid::gpu_cells`] word.
+pub mod gpu_layout {
+    /// Bits 0-7: the empty distance ([`super::MacrocellGrid::empty_distance`]).
+    pub const DISTANCE_MASK: u32 = 0xff;
+    /// Bits 8-31: the occupied sub-box, six 4-bit fields (lo x, y, z, then hi
+    /// x, y, z) in eighths of the cell edge from the cell's low corner.
+    pub const SUB_BOX_SHIFT: u32 = 8;
+    /// Sub-box units per cell edge.
+    pub const SUB_BOX_STEPS: u32 = 8;
 }
 
 impl MacrocellGrid {
@@ -31,8 +67,10 @@ impl MacrocellGrid {
         // Per-axis dilated voxel range of cell c: [c*cell - 1, (c+1)*cell] clamped.
         // Each cell scans its dilated box: about (1 + 2/cell)^3 passes over the
         // volume, less where a cell saturates at 255 early.
-        let max_alpha = max_alpha_per_cell(level, dims, 255, |axis, c| ((c * cell).saturating_sub(1), ((c + 1) * cell).min(level.dims[axis] - 1)));
-        Self { cell, dims, max_alpha }
+        let scans = scan_cells::<true>(level, dims, 255, |axis, c| ((c * cell).saturating_sub(1), ((c + 1) * cell).min(level.dims[axis] - 1)));
+        let max_alpha = scans.iter().map(|s| s.max_alpha).collect();
+        let occupied = scans.iter().map(|s| s.occupied).collect();
+        Self { cell, dims, max_alpha, occupied }
     }
 
     /// The grid with twice the cell size. The dilated box of a cell of size 2s
@@ -40,26 +78,33 @@ impl MacrocellGrid {
     /// the same grid [`Self::build`] makes with `2 * cell`, at a fraction of the cost.
     pub fn coarsen(&self) -> Self {
         let dims = self.dims.map(|n| n.div_ceil(2));
-        let mut max_alpha = vec![0u8; dims.iter().map(|&d| d as usize).product()];
+        let count = dims.iter().map(|&d| d as usize).product();
+        let mut max_alpha = vec![0u8; count];
+        let mut occupied = vec![VoxelBox::EMPTY; count];
         for cz in 0..dims[2] {
             for cy in 0..dims[1] {
                 for cx in 0..dims[0] {
                     let mut m = 0;
+                    let mut b = VoxelBox::EMPTY;
                     for dz in 0..2 {
                         for dy in 0..2 {
                             for dx in 0..2 {
                                 let (x, y, z) = (2 * cx + dx, 2 * cy + dy, 2 * cz + dz);
                                 if x < self.dims[0] && y < self.dims[1] && z < self.dims[2] {
-                                    m = m.max(self.get(x, y, z));
+                                    let child = self.index(x, y, z);
+                                    m = m.max(self.max_alpha[child]);
+                                    b.include(&self.occupied[child]);
                                 }
                             }
                         }
                     }
-                    max_alpha[(cx + dims[0] * (cy + dims[1] * cz)) as usize] = m;
+                    let i = (cx + dims[0] * (cy + dims[1] * cz)) as usize;
+                    max_alpha[i] = m;
+                    occupied[i] = b;
                 }
             }
         }
-        Self { cell: self.cell * 2, dims, max_alpha }
+        Self { cell: self.cell * 2, dims, max_alpha, occupied }
     }
 
     /// Grids for every size in [`CELL_SIZES`], built once at the smallest.
@@ -73,8 +118,64 @@ impl MacrocellGrid {
     }
 
     #[inline]
+    pub fn index(&self, cx: u32, cy: u32, cz: u32) -> usize {
+        (cx + self.dims[0] * (cy + self.dims[1] * cz)) as usize
+    }
+
+    #[inline]
     pub fn get(&self, cx: u32, cy: u32, cz: u32) -> u8 {
-        self.max_alpha[(cx + self.dims[0] * (cy + self.dims[1] * cz)) as usize]
+        self.max_alpha[self.index(cx, cy, cz)]
+    }
+
+    /// The part of cell `(cx, cy, cz)` where a sample can read a voxel with
+    /// alpha > 0, in level-0 voxel coordinates (texel centres at k + 0.5),
+    /// rounded outwards to eighths of the cell edge as the GPU stores it:
+    /// `(lo, hi)` in units of `cell / 8` from the cell's low corner. A sample
+    /// at x reads voxel v with a non-zero weight only for x in (v - 0.5, v + 1.5),
+    /// so every sample in the cell outside this box is exactly transparent.
+    /// `None` for an empty cell.
+    pub fn sub_box(&self, cx: u32, cy: u32, cz: u32) -> Option<([u32; 3], [u32; 3])> {
+        let b = self.occupied[self.index(cx, cy, cz)];
+        if b.is_empty() {
+            return None;
+        }
+        let cell = [cx, cy, cz];
+        let steps = gpu_layout::SUB_BOX_STEPS as i64;
+        let size = self.cell as i64;
+        let mut lo = [0; 3];
+        let mut hi = [0; 3];
+        for a in 0..3 {
+            // In half voxels from the cell's low corner.
+            let origin = 2 * cell[a] as i64 * size;
+            let lo_half = (2 * b.lo[a] as i64 - 1 - origin).clamp(0, 2 * size);
+            let hi_half = (2 * b.hi[a] as i64 + 3 - origin).clamp(0, 2 * size);
+            // Half voxels to eighths of the cell: * steps / (2 size), outwards.
+            lo[a] = (lo_half * steps).div_euclid(2 * size) as u32;
+            hi[a] = ((hi_half * steps + 2 * size - 1).div_euclid(2 * size)) as u32;
+        }
+        Some((lo, hi))
+    }
+
+    /// The words of the GPU grid ([`gpu_layout`]): each cell's empty distance,
+    /// and for an occupied cell its [`Self::sub_box`].
+    pub fn gpu_cells(&self) -> Vec<u32> {
+        let distance = self.empty_distance();
+        let [gx, gy, gz] = self.dims;
+        let mut out = Vec::with_capacity(distance.len());
+        for cz in 0..gz {
+            for cy in 0..gy {
+                for cx in 0..gx {
+                    let mut word = distance[self.index(cx, cy, cz)] as u32;
+                    if let Some((lo, hi)) = self.sub_box(cx, cy, cz) {
+                        for (k, v) in lo.iter().chain(&hi).enumerate() {
+                            word |= v << (gpu_layout::SUB_BOX_SHIFT + 4 * k as u32);
+                        }
+                    }
+                    out.push(word);
+                }
+            }
+        }
+        out
     }
 
     /// Per cell, the Chebyshev distance (in cells) to the nearest cell that
@@ -135,28 +236,55 @@ impl MacrocellGrid {
 /// c along an axis. A cell's scan stops once it reaches `enough` (255 for the
 /// exact max, 1 to learn only whether anything is there). x fastest.
 pub fn max_alpha_per_cell(level: LevelRef<'_>, dims: [u32; 3], enough: u8, span: impl Fn(usize, u32) -> (u32, u32) + Sync) -> Vec<u8> {
+    scan_cells::<false>(level, dims, enough, span).into_iter().map(|s| s.max_alpha).collect()
+}
+
+/// What one cell's scan found.
+#[derive(Clone, Copy)]
+pub struct CellScan {
+    pub max_alpha: u8,
+    /// The box of its texels with alpha > 0 (only with `BOUNDS`).
+    pub occupied: VoxelBox,
+}
+
+/// [`max_alpha_per_cell`], and with `BOUNDS` each cell's box of texels with
+/// alpha > 0 too (which reads every texel: no early stop).
+pub fn scan_cells<const BOUNDS: bool>(level: LevelRef<'_>, dims: [u32; 3], enough: u8, span: impl Fn(usize, u32) -> (u32, u32) + Sync) -> Vec<CellScan> {
     let [nx, ny, _] = level.dims;
     let [gx, gy, gz] = dims;
-    let mut out = vec![0u8; (gx * gy * gz) as usize];
+    let empty = CellScan { max_alpha: 0, occupied: VoxelBox::EMPTY };
+    let mut out = vec![empty; (gx * gy * gz) as usize];
     out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, slab)| {
         let (z0, z1) = span(2, cz as u32);
         for cy in 0..gy {
             let (y0, y1) = span(1, cy);
             for cx in 0..gx {
                 let (x0, x1) = span(0, cx);
-                let mut m = 0u8;
+                let mut scan = empty;
                 'scan: for z in z0..=z1 {
                     for y in y0..=y1 {
                         let row = (x0 + nx * (y + ny * z)) as usize;
-                        for v in &level.voxels[row..=row + (x1 - x0) as usize] {
-                            m = m.max(v[3]);
-                            if m >= enough {
-                                break 'scan;
+                        let texels = &level.voxels[row..=row + (x1 - x0) as usize];
+                        if BOUNDS {
+                            let Some(first) = texels.iter().position(|v| v[3] > 0) else { continue };
+                            let last = texels.iter().rposition(|v| v[3] > 0).unwrap_or(first);
+                            scan.max_alpha = scan.max_alpha.max(texels[first..=last].iter().map(|v| v[3]).max().unwrap_or(0));
+                            let row_box = VoxelBox {
+                                lo: [(x0 as usize + first) as u16, y as u16, z as u16],
+                                hi: [(x0 as usize + last) as u16, y as u16, z as u16],
+                            };
+                            scan.occupied.include(&row_box);
+                        } else {
+                            for v in texels {
+                                scan.max_alpha = scan.max_alpha.max(v[3]);
+                                if scan.max_alpha >= enough {
+                                    break 'scan;
+                                }
                             }
                         }
                     }
                 }
-                slab[(cx + gx * cy) as usize] = m;
+                slab[(cx + gx * cy) as usize] = scan;
             }
         }
     });
@@ -203,8 +331,48 @@ mod tests {
                 let c = |axis: usize| ((voxel[axis].max(0.0) as u32) / cell).min(grid.dims[axis] - 1);
                 let m = grid.get(c(0), c(1), c(2));
                 assert!(a <= m, "{dims:?}/{cell}: sample alpha {a} above cell max {m} at {uvw:?}");
+                // Inside the volume, a sample that is not exactly transparent
+                // lies in its cell's sub-box, as the GPU decodes it.
+                let inside = (0..3).all(|axis| (0.0..=dims[axis] as f64).contains(&voxel[axis]));
+                if sample(level, uvw).w > 0.0 && inside {
+                    let (lo, hi) = grid.sub_box(c(0), c(1), c(2)).expect("an occupied cell has a sub-box");
+                    for axis in 0..3 {
+                        let corner = (c(axis) * cell) as f64;
+                        let unit = cell as f64 / gpu_layout::SUB_BOX_STEPS as f64;
+                        let (box_lo, box_hi) = (corner + lo[axis] as f64 * unit, corner + hi[axis] as f64 * unit);
+                        assert!(
+                            (box_lo..=box_hi).contains(&voxel[axis]),
+                            "{dims:?}/{cell}: non-zero sample at voxel {voxel:?} outside its cell's sub-box on axis {axis}: {box_lo}..{box_hi}"
+                        );
+                    }
+                }
             }
         }
+    }
+
+    #[test]
+    fn sub_boxes_are_tight_around_a_lone_voxel() {
+        // One voxel at (9, 2, 5): samples reading it lie in (8.5, 10.5) x (1.5, 3.5) x (4.5, 6.5).
+        let dims = [16, 8, 8];
+        let mut volume = Volume::new(dims, vec![[0; 4]; crate::volume::voxel_count(dims)], "lone");
+        let i = volume.index(9, 2, 5);
+        volume.voxels[i] = [255, 255, 255, 255];
+        let grid = MacrocellGrid::build(LevelRef { dims: volume.dims, voxels: &volume.voxels }, 4);
+        // Cell (2, 0, 1) holds x in [8, 12): the sub-box starts at 8.5 (in
+        // half-voxel steps of 1/8 of the cell) and ends at 10.5.
+        assert_eq!(grid.sub_box(2, 0, 1), Some(([1, 3, 1], [5, 7, 5])));
+        // Cell (1, 0, 1), x in [4, 8), reads voxel x = 8 at most, and cell
+        // (2, 0, 0), z in [0, 4), voxel z = 4 at most: both empty.
+        assert_eq!(grid.sub_box(1, 0, 1), None);
+        assert_eq!(grid.sub_box(2, 0, 0), None);
+        // Cell (3, 0, 1), x in [12, 16), reads voxel x = 11 at least: empty.
+        assert_eq!(grid.sub_box(3, 0, 1), None);
+        let words = grid.gpu_cells();
+        let word = words[grid.index(2, 0, 1)];
+        assert_eq!(word & gpu_layout::DISTANCE_MASK, 0, "occupied");
+        let fields: Vec<u32> = (0..6).map(|k| (word >> (gpu_layout::SUB_BOX_SHIFT + 4 * k)) & 15).collect();
+        assert_eq!(fields, [1, 3, 1, 5, 7, 5]);
+        assert_eq!(words[grid.index(0, 0, 1)], 2, "an empty cell holds its distance alone");
     }
 
     #[test]
