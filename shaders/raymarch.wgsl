@@ -290,9 +290,20 @@ fn next_sample(o: vec3f, d: vec3f, tmin: f32, dt: f32, seg: f32, offset: f32, i:
     return end;
 }
 
-// The byte the display conversion gives a linear value (what the target stores).
-fn display_byte(linear: vec3f) -> vec3f {
-    return floor(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)) * 255.0 + 0.5);
+// The display value of a linear one, in bytes before rounding (the target
+// stores it rounded to the nearest byte).
+fn display_bytes(linear: vec3f) -> vec3f {
+    return clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)) * 255.0;
+}
+
+// Whether every linear value in [lo, hi] rounds to the same display byte, with
+// a margin on both sides (1e-5 linear, a thousandth of a byte) for float
+// rounding in the loop's remaining samples, in pow and in the conversion to
+// the target's bytes.
+fn same_display_byte(lo: vec3f, hi: vec3f) -> bool {
+    let low = floor(display_bytes(lo - 1e-5) + (0.5 - 1e-3));
+    let high = floor(display_bytes(hi + 1e-5) + (0.5 + 1e-3));
+    return all(low == high);
 }
 
 @fragment
@@ -324,8 +335,8 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     let offset = sample_offset(vec2u(pixel));
     let naive = MODE == MODE_NAIVE;
 
-    // Samples outside [first, end) lie in empty macrocells: skipping them adds
-    // exactly nothing. One sample of margin on each side absorbs rounding.
+    // Samples outside [first, end) read only transparent voxels: skipping them
+    // adds exactly nothing.
     var first = 0u;
     var end = u.steps;
     if SKIP_RANGE {
@@ -333,8 +344,14 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
         if span.x > span.y {
             end = 0u;
         } else {
-            first = u32(max(floor((span.x - tmin) / seg - offset) - 1.0, 0.0));
-            end = u32(clamp(ceil((span.y - tmin) / seg - offset) + 2.0, 0.0, count));
+            // Sample k lies at tmin + seg (k + offset): take those within the
+            // span widened by a slack (a fiftieth of a voxel and of a sample
+            // step) that covers rounding in the walk and in the sampler's
+            // fixed-point coordinates.
+            let world_per_voxel = (u.box_max - u.box_min) / u.volume_dims;
+            let slack = 0.02 * (max(max(world_per_voxel.x, world_per_voxel.y), world_per_voxel.z) + seg);
+            first = u32(clamp(ceil((span.x - slack - tmin) / seg - offset), 0.0, count));
+            end = u32(clamp(floor((span.y + slack - tmin) / seg - offset) + 1.0, 0.0, count));
         }
     }
 
@@ -382,7 +399,7 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
         // [0, 1 - result.a] per channel; once both ends of that interval give
         // the same display byte, the pixel is decided.
         let rest = 1.0 - result.a;
-        if rest < 0.01 && all(display_byte(result.rgb) == display_byte(result.rgb + rest)) {
+        if rest < 0.01 && same_display_byte(result.rgb, result.rgb + rest) {
             break;
         }
     }

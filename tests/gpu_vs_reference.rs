@@ -113,7 +113,8 @@ fn volume_larger_than_the_device_limit_is_refused() {
 }
 
 /// The faithful mode's skipping and termination must not change the picture:
-/// bit-identical to the naive GPU image, for every skipping variant and cell size.
+/// bit-identical to the naive GPU image (SPEC allows 60 dB; volwb promises
+/// identical), for every skipping variant and cell size.
 #[test]
 fn faithful_is_identical_to_naive() {
     use volwb::params::{Mode, Skipping};
@@ -136,7 +137,7 @@ fn faithful_is_identical_to_naive() {
                     let psnr = psnr_rgb(&naive, &faithful);
                     let max = volwb::metrics::max_abs_diff_rgb(&naive, &faithful);
                     assert!(
-                        max <= 1 && psnr >= 60.0,
+                        max == 0,
                         "{} {} {skipping:?}/{cell} jitter {jitter}: faithful differs from naive ({psnr:.1} dB, max {max})",
                         volume.source,
                         stage.name()
@@ -145,6 +146,27 @@ fn faithful_is_identical_to_naive() {
             }
         }
     }
+}
+
+/// The lossless termination stops a ray only once every value the rest of it
+/// could add rounds to the same byte, with a margin for float rounding: without
+/// the margin this view from inside the house had one pixel a byte off.
+#[test]
+fn termination_keeps_a_view_from_inside_identical() {
+    use volwb::params::{Mode, Skipping};
+    let volume = load::load("builtin:house128").unwrap();
+    let mips = MipChain::build(&volume);
+    let mut gpu = common::gpu();
+    gpu.set_volume(&volume, &mips).unwrap();
+    let mut p = RenderParams { stage: Stage::Composite, steps: 300, ..RenderParams::default() };
+    p.camera.yaw_deg = 72.95;
+    p.camera.pitch_deg = -0.62;
+    p.camera.distance = 0.5;
+    p.accel.skipping = Skipping::Range;
+    p.accel.macrocell_size = 8;
+    let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, 160, 120).unwrap();
+    let faithful = gpu.render(&RenderParams { mode: Mode::Faithful, ..p }, 160, 120).unwrap();
+    assert_eq!(volwb::metrics::max_abs_diff_rgb(&naive, &faithful), 0, "faithful differs from naive");
 }
 
 /// Jitter moves the samples the same way on both renderers.
