@@ -209,7 +209,7 @@ fn first_occupied(start: vec3f, dir: vec3f, length: f32) -> f32 {
     let outward = 2.0 * ahead - 1.0;
     let grid_max = vec3i(u.grid_dims) - 1;
     // Past a cube's face by a ten-thousandth of a voxel, so the next lookup is
-    // in the next cell; less than a sample spacing, which `first` absorbs.
+    // in the next cell; far less than the slack fs_main widens the span by.
     let nudge = 1e-4 / (u.cell_size * max(max(abs(cdir.x), abs(cdir.y)), abs(cdir.z)));
     var t = 0.0;
     for (var k = 0u; k < 512u; k++) {
@@ -244,8 +244,8 @@ fn first_occupied(start: vec3f, dir: vec3f, length: f32) -> f32 {
 }
 
 // The span [t_first, t_last] of the ray inside [tmin, tmax] from entering its
-// first occupied macrocell to leaving its last one (t_first > t_last when all
-// are empty): one walk from each end, each stopping at the first occupied cell.
+// first occupied sub-box to leaving its last one (t_first > t_last when it
+// meets none): one walk from each end, each stopping at the first sub-box.
 fn occupied_span(o: vec3f, d: vec3f, tmin: f32, tmax: f32) -> vec2f {
     let length = tmax - tmin;
     let from_front = first_occupied(o + tmin * d, d, length);
