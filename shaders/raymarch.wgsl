@@ -46,7 +46,7 @@ struct Uniforms {
     termination_threshold: f32,
     jitter_seed: u32,
     light_volume_size: u32,
-    _pad0: u32,
+    segment_samples: u32,  // samples per pass of a split stage 5 (src/render/segments.rs)
     reach_cell: vec3f,     // world size of one light-reach cell
     _pad1: u32,
     reach_dims: vec3f,     // light-reach cells per axis
@@ -72,6 +72,9 @@ struct Uniforms {
 @group(0) @binding(7) var light_reach: texture_3d<f32>;
 // cs_light_volume writes the light volume here.
 @group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
+// A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel
+// (alpha < 0 marks a ray that misses the box).
+@group(1) @binding(0) var previous: texture_2d<f32>;
 
 const STAGE_BOX: u32 = 0u;
 const STAGE_TEXTURE: u32 = 1u;
@@ -88,11 +91,26 @@ const TERMINATION_CHUNK: u32 = 16u;
 // Same as camera::MIN_DIR_COMPONENT: keeps 1 / d finite in the slab test.
 const MIN_DIR_COMPONENT: f32 = 1e-12;
 
-@vertex
-fn vs_main(@builtin(vertex_index) index: u32) -> @builtin(position) vec4f {
-    // One triangle that covers the whole target.
+// One triangle that covers the whole target.
+fn full_screen_corner(index: u32) -> vec4f {
     let corner = vec2f(f32((index << 1u) & 2u), f32(index & 2u));
     return vec4f(corner * 2.0 - 1.0, 0.0, 1.0);
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) index: u32) -> @builtin(position) vec4f {
+    return full_screen_corner(index);
+}
+
+struct SegmentVertex {
+    @builtin(position) position: vec4f,
+    // Which pass of a split stage 5 this is (the draw's instance).
+    @location(0) @interpolate(flat) segment: u32,
+}
+
+@vertex
+fn vs_segment(@builtin(vertex_index) index: u32, @builtin(instance_index) instance: u32) -> SegmentVertex {
+    return SegmentVertex(full_screen_corner(index), instance);
 }
 
 fn safe_inverse(d: vec3f) -> vec3f {
@@ -306,41 +324,33 @@ fn same_display_byte(lo: vec3f, hi: vec3f) -> bool {
     return all(low == high);
 }
 
-@fragment
-fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
-    // frag_coord.xy is the pixel centre (px + 0.5, py + 0.5).
-    let pixel = frag_coord.xy + u.pixel_offset;
+// A pixel's primary ray (SPEC §2) clipped to the box: a miss has tmax <= tmin.
+struct PixelRay {
+    o: vec3f,
+    d: vec3f,
+    tmin: f32,
+    tmax: f32,
+    offset: f32, // the samples' offset within their step (jitter)
+}
+
+fn pixel_ray(frag_xy: vec2f) -> PixelRay {
+    // frag_xy is the pixel centre (px + 0.5, py + 0.5).
+    let pixel = frag_xy + u.pixel_offset;
     let sx = (2.0 * pixel.x / u.image_size.x - 1.0) * u.tan_half_fov * u.aspect;
     let sy = (1.0 - 2.0 * pixel.y / u.image_size.y) * u.tan_half_fov;
-    let o = u.eye;
     let d = normalize(u.forward + sx * u.right + sy * u.up);
+    let t = intersect_box(u.eye, d);
+    return PixelRay(u.eye, d, t.x, t.y, sample_offset(vec2u(pixel)));
+}
 
-    let t = intersect_box(o, d);
-    let tmin = t.x;
-    let tmax = t.y;
-    if tmax <= tmin {
-        return vec4f(u.background, 1.0);
-    }
-    let dt = tmax - tmin;
-
-    if STAGE == STAGE_BOX {
-        return vec4f(vec3f(clamp(dt / 3.5, 0.0, 1.0)), 1.0);
-    }
-    if STAGE == STAGE_TEXTURE {
-        return vec4f(clamp(sample_primary(o + tmax * d).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
-    }
-
-    let count = f32(u.steps);
-    let seg = dt / count;
-    let offset = sample_offset(vec2u(pixel));
-    let naive = MODE == MODE_NAIVE;
-
-    // Samples outside [first, end) read only transparent voxels: skipping them
-    // adds exactly nothing.
+// The samples [first, end) of a ray that can read a non-zero voxel (all of
+// them without range skipping): skipping the others adds exactly nothing.
+fn sample_range(ray: PixelRay, seg: f32) -> vec2u {
     var first = 0u;
     var end = u.steps;
     if SKIP_RANGE {
-        let span = occupied_span(o, d, tmin, tmax);
+        let count = f32(u.steps);
+        let span = occupied_span(ray.o, ray.d, ray.tmin, ray.tmax);
         if span.x > span.y {
             end = 0u;
         } else {
@@ -350,34 +360,41 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
             // fixed-point coordinates.
             let world_per_voxel = (u.box_max - u.box_min) / u.volume_dims;
             let slack = 0.02 * (max(max(world_per_voxel.x, world_per_voxel.y), world_per_voxel.z) + seg);
-            first = u32(clamp(ceil((span.x - slack - tmin) / seg - offset), 0.0, count));
-            end = u32(clamp(floor((span.y + slack - tmin) / seg - offset) + 1.0, 0.0, count));
+            first = u32(clamp(ceil((span.x - slack - ray.tmin) / seg - ray.offset), 0.0, count));
+            end = u32(clamp(floor((span.y + slack - ray.tmin) / seg - ray.offset) + 1.0, 0.0, count));
         }
     }
+    return vec2u(first, end);
+}
 
-    if STAGE == STAGE_AVERAGE {
-        var sum = vec3f(0.0);
-        var i = next_sample(o, d, tmin, dt, seg, offset, first, end);
-        while i < end {
-            let c = sample_primary(o + (tmin + seg * (f32(i) + offset)) * d);
-            sum += c.a * c.rgb * seg;
-            i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end);
-        }
-        return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
+// Whether the rest of a ray can no longer change the pixel: the lossless test
+// (whatever the rest adds lies in [0, 1 - result.a] per channel; once both
+// ends of that interval give the same display byte, the pixel is decided),
+// or the early termination option's threshold.
+fn decided(result: vec4f) -> bool {
+    if MODE == MODE_NAIVE {
+        return false;
     }
+    let rest = 1.0 - result.a;
+    return (EARLY_TERMINATION && result.a >= u.termination_threshold) || (rest < 0.01 && same_display_byte(result.rgb, result.rgb + rest));
+}
 
-    // Composite and shadows: front to back, in chunks of TERMINATION_CHUNK
-    // samples with the lossless termination test between chunks (a software
-    // rasteriser runs the body of an `if` on every lane under a mask, so a
-    // test inside the sample loop would cost its full price on every sample).
-    var result = vec4f(0.0);
-    var i = next_sample(o, d, tmin, dt, seg, offset, first, end);
+// Stages 4 and 5: samples [first, end) composited front to back onto `start`,
+// in chunks of TERMINATION_CHUNK samples with the lossless termination test
+// between chunks (a software rasteriser runs the body of an `if` on every lane
+// under a mask, so a test inside the sample loop would cost its full price on
+// every sample).
+fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec4f {
+    let naive = MODE == MODE_NAIVE;
+    let dt = ray.tmax - ray.tmin;
+    var result = start;
+    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, first, end);
     loop {
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
-            let p = o + (tmin + seg * (f32(i) + offset)) * d;
+            let p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
             let c = sample_primary(p);
-            i = next_sample(o, d, tmin, dt, seg, offset, i + 1u, end);
+            i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
             // A transparent sample adds exactly nothing: no shadow ray for it.
             if STAGE == STAGE_SHADOWS && !naive && c.a == 0.0 {
                 continue;
@@ -392,20 +409,89 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
                 i = end;
             }
         }
-        if i >= end {
-            break;
-        }
-        // Lossless termination: whatever the rest of the ray adds lies in
-        // [0, 1 - result.a] per channel; once both ends of that interval give
-        // the same display byte, the pixel is decided.
-        let rest = 1.0 - result.a;
-        if rest < 0.01 && same_display_byte(result.rgb, result.rgb + rest) {
+        if i >= end || decided(result) {
             break;
         }
     }
+    return result;
+}
+
+// The composite over the background, in display space (SPEC §3).
+fn display(result: vec4f) -> vec4f {
     let linear = result.rgb + (1.0 - result.a) * u.background_linear;
     // max() keeps pow() away from 0, where some drivers return NaN.
     return vec4f(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)), 1.0);
+}
+
+@fragment
+fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
+    let ray = pixel_ray(frag_coord.xy);
+    if ray.tmax <= ray.tmin {
+        return vec4f(u.background, 1.0);
+    }
+    let dt = ray.tmax - ray.tmin;
+
+    if STAGE == STAGE_BOX {
+        return vec4f(vec3f(clamp(dt / 3.5, 0.0, 1.0)), 1.0);
+    }
+    if STAGE == STAGE_TEXTURE {
+        return vec4f(clamp(sample_primary(ray.o + ray.tmax * ray.d).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
+    }
+
+    let seg = dt / f32(u.steps);
+    let range = sample_range(ray, seg);
+
+    if STAGE == STAGE_AVERAGE {
+        var sum = vec3f(0.0);
+        var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
+        while i < range.y {
+            let c = sample_primary(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d);
+            sum += c.a * c.rgb * seg;
+            i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
+        }
+        return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
+    }
+
+    return display(composite(ray, seg, range.x, range.y, vec4f(0.0)));
+}
+
+// Stage 5 split into passes (src/render/segments.rs): a software rasteriser
+// may stop a shader's loops after a fixed number of iterations in all
+// (llvmpipe: 65535), which steps x (1 + shadow steps) can exceed. Pass k
+// composites samples [k M, (k + 1) M) onto the previous pass's result, the same
+// operations in the same order as one pass, into an RGBA32F target.
+@fragment
+fn fs_segment(v: SegmentVertex) -> @location(0) vec4f {
+    let ray = pixel_ray(v.position.xy);
+    if ray.tmax <= ray.tmin {
+        return vec4f(0.0, 0.0, 0.0, -1.0);
+    }
+    var start = vec4f(0.0);
+    if v.segment > 0u {
+        start = textureLoad(previous, vec2i(v.position.xy), 0);
+        if decided(start) {
+            return start;
+        }
+    }
+    let seg = (ray.tmax - ray.tmin) / f32(u.steps);
+    let range = sample_range(ray, seg);
+    let begin = v.segment * u.segment_samples;
+    let first = max(range.x, begin);
+    let end = min(range.y, begin + u.segment_samples);
+    if first >= end {
+        return start;
+    }
+    return composite(ray, seg, first, end, start);
+}
+
+// The last step of a split stage 5: the composite over the background.
+@fragment
+fn fs_resolve(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
+    let result = textureLoad(previous, vec2i(frag_coord.xy), 0);
+    if result.a < 0.0 {
+        return vec4f(u.background, 1.0);
+    }
+    return display(result);
 }
 
 // Fast mode: illumination at the centre of every light-volume cell, computed

@@ -169,6 +169,31 @@ fn termination_keeps_a_view_from_inside_identical() {
     assert_eq!(volwb::metrics::max_abs_diff_rgb(&naive, &faithful), 0, "faithful differs from naive");
 }
 
+/// Stage 5 past llvmpipe's loop budget (steps x (1 + shadow steps) > 65535)
+/// runs as several passes: it still matches the reference, and faithful still
+/// equals naive. In one pass lavapipe stopped the loops early and most pixels
+/// showed the background.
+#[test]
+fn split_stage5_matches_the_reference() {
+    use volwb::params::Mode;
+    use volwb::render::segments::SegmentPlan;
+    let volume = load::load("builtin:house24").unwrap();
+    let mut p = RenderParams { stage: Stage::Shadows, steps: 700, shadow_steps: 120, shadow_mip: 1, ..RenderParams::default() };
+    p.camera.yaw_deg = 30.0;
+    p.camera.pitch_deg = 20.0;
+    let plan = SegmentPlan::of(&p).expect("this frame is past the loop budget");
+    assert!(plan.passes >= 2, "{plan:?}");
+    for mode in [Mode::Naive, Mode::Faithful] {
+        check(&format!("house24 split {}", mode.name()), &volume, &RenderParams { mode, ..p.clone() });
+    }
+    let mips = MipChain::build(&volume);
+    let mut gpu = common::gpu();
+    gpu.set_volume(&volume, &mips).unwrap();
+    let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
+    let faithful = gpu.render(&RenderParams { mode: Mode::Faithful, ..p }, W, H).unwrap();
+    assert_eq!(volwb::metrics::max_abs_diff_rgb(&naive, &faithful), 0, "faithful differs from naive");
+}
+
 /// Jitter moves the samples the same way on both renderers.
 #[test]
 fn jittered_samples_match_the_reference() {

@@ -13,7 +13,9 @@ fn shader_validates() {
 
 #[test]
 fn broken_shader_is_a_readable_error() {
-    let broken = SHADER_SOURCE.replace("let dt = tmax - tmin;", "let dt = tmax - ;");
+    let line = "let dt = ray.tmax - ray.tmin;";
+    assert!(SHADER_SOURCE.contains(line), "the test breaks this line of the shader: {line}");
+    let broken = SHADER_SOURCE.replace(line, "let dt = ray.tmax - ;");
     let err = validate_wgsl(&broken, "raymarch.wgsl").unwrap_err().to_string();
     assert!(err.starts_with("shader raymarch.wgsl:"), "{err}");
     assert!(err.contains("expected"), "{err}");
@@ -55,7 +57,7 @@ fn uniform_layout_matches_rust() {
         ("termination_threshold", offset_of!(RaymarchUniforms, termination_threshold)),
         ("jitter_seed", offset_of!(RaymarchUniforms, jitter_seed)),
         ("light_volume_size", offset_of!(RaymarchUniforms, light_volume_size)),
-        ("_pad0", offset_of!(RaymarchUniforms, _pad0)),
+        ("segment_samples", offset_of!(RaymarchUniforms, segment_samples)),
         ("reach_cell", offset_of!(RaymarchUniforms, reach_cell)),
         ("_pad1", offset_of!(RaymarchUniforms, _pad1)),
         ("reach_dims", offset_of!(RaymarchUniforms, reach_dims)),

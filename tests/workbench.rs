@@ -197,7 +197,9 @@ fn broken_shader_keeps_the_last_good_pipeline() {
     let mut harness = harness(params(Stage::Composite));
     harness.step();
     let before = harness.render().unwrap();
-    let broken = SHADER_SOURCE.replace("let dt = tmax - tmin;", "let dt = tmax - ;");
+    let line = "let dt = ray.tmax - ray.tmin;";
+    assert!(SHADER_SOURCE.contains(line), "the test breaks this line of the shader: {line}");
+    let broken = SHADER_SOURCE.replace(line, "let dt = ray.tmax - ;");
     let err = harness.state_mut().reload_shader_source(&broken).unwrap_err();
     assert!(err.contains("raymarch.wgsl"), "{err}");
     harness.run();

@@ -281,7 +281,7 @@ impl ViewResources {
         target.bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, &uniforms, None);
         let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{index}"), &mut encoder));
         let writes = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
-        target.bindings.record_pass(device, &mut encoder, &self.raymarch, params, &target.view, writes);
+        target.bindings.record_pass(device, &mut encoder, &self.raymarch, params, &target.view, size, writes);
         if let (Some(profiler), Some(query)) = (&mut self.profiler, query) {
             profiler.end_query(&mut encoder, query);
             profiler.resolve_queries(&mut encoder);
@@ -343,7 +343,7 @@ impl ViewResources {
         let uniforms = RaymarchUniforms::new(params, volume, width, height);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("export raymarch") });
         bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, &uniforms, None);
-        bindings.record_pass(device, &mut encoder, &self.raymarch, params, &view, None);
+        bindings.record_pass(device, &mut encoder, &self.raymarch, params, &view, [width, height], None);
         let readback = ImageReadback::record(device, &mut encoder, &texture);
         queue.submit([encoder.finish()]);
         readback.read_blocking(device).map_err(RenderError::Gpu)

@@ -12,17 +12,30 @@ pub fn fullscreen_pipeline(
     constants: &[(&str, f64)],
     target_format: wgpu::TextureFormat,
 ) -> wgpu::RenderPipeline {
+    fullscreen_pipeline_with_entries(device, label, module, layout, constants, target_format, ["vs_main", "fs_main"])
+}
+
+/// [`fullscreen_pipeline`] with other entry points (vertex, fragment).
+pub fn fullscreen_pipeline_with_entries(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    constants: &[(&str, f64)],
+    target_format: wgpu::TextureFormat,
+    [vertex_entry, fragment_entry]: [&str; 2],
+) -> wgpu::RenderPipeline {
     let options = wgpu::PipelineCompilationOptions { constants, ..Default::default() };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(label),
         layout: Some(layout),
-        vertex: wgpu::VertexState { module, entry_point: Some("vs_main"), compilation_options: options.clone(), buffers: &[] },
+        vertex: wgpu::VertexState { module, entry_point: Some(vertex_entry), compilation_options: options.clone(), buffers: &[] },
         primitive: wgpu::PrimitiveState::default(),
         depth_stencil: None,
         multisample: wgpu::MultisampleState::default(),
         fragment: Some(wgpu::FragmentState {
             module,
-            entry_point: Some("fs_main"),
+            entry_point: Some(fragment_entry),
             compilation_options: options,
             targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
         }),

@@ -5,6 +5,7 @@ use glam::{Vec2, Vec3};
 
 use crate::camera::CameraFrame;
 use crate::params::{Mode, RenderParams, Skipping, Stage};
+use super::segments::SegmentPlan;
 use super::volume_texture::VolumeTexture;
 
 /// `Uniforms` in raymarch.wgsl: every vec3 is followed by a 4-byte scalar so
@@ -39,7 +40,8 @@ pub struct RaymarchUniforms {
     pub termination_threshold: f32,
     pub jitter_seed: u32,
     pub light_volume_size: u32,
-    pub _pad0: u32,
+    /// Primary samples per pass of a split stage 5 ([`crate::render::segments`]).
+    pub segment_samples: u32,
     /// World size of one cell of the light-reach grid of the shadow mip level.
     pub reach_cell: Vec3,
     pub _pad1: u32,
@@ -125,7 +127,7 @@ impl RaymarchUniforms {
             termination_threshold: accel.termination_threshold,
             jitter_seed: accel.jitter_seed,
             light_volume_size: accel.light_volume_size,
-            _pad0: 0,
+            segment_samples: SegmentPlan::of(params).map_or(params.steps, |plan| plan.samples),
             reach_cell: reach_grid.cell_world,
             _pad1: 0,
             reach_dims: dims_f32(reach_grid.dims),

@@ -8,6 +8,7 @@ pub mod gpu_data;
 pub mod offscreen;
 pub mod raymarch;
 pub mod readback;
+pub mod segments;
 pub mod timing;
 pub mod volume_texture;
 

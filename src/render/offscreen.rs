@@ -124,7 +124,7 @@ impl OffscreenRenderer {
         let light_rebuilt =
             loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, &uniforms, light_writes);
         let writes = self.timer.as_ref().map(|t| t.timestamp_writes());
-        loaded.bindings.record_pass(device, &mut encoder, &self.pipeline, params, &target.view, writes);
+        loaded.bindings.record_pass(device, &mut encoder, &self.pipeline, params, &target.view, [width, height], writes);
         if let Some(timer) = &self.timer {
             timer.resolve(&mut encoder);
         }

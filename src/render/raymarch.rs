@@ -3,8 +3,9 @@
 //! volume and bind groups.
 
 use super::RenderError;
-use super::fullscreen::fullscreen_pipeline;
+use super::fullscreen::{fullscreen_pipeline, fullscreen_pipeline_with_entries};
 use super::gpu_data::{self, RaymarchUniforms};
+use super::segments::SegmentPlan;
 use super::volume_texture::VolumeTexture;
 use crate::volume::light_reach::LightReach;
 use crate::params::{Mode, RenderParams, Skipping, Stage};
@@ -65,7 +66,12 @@ pub struct VariantKey {
     pub skip_cells: bool,
     pub early_termination: bool,
     pub jitter: bool,
+    /// A pass of a split stage 5 (`vs_segment` + `fs_segment` into RGBA32F).
+    pub segment: bool,
 }
+
+/// Where a split stage 5 keeps the composite between passes.
+const ACCUMULATION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 impl VariantKey {
     /// The variant `params` render with; the naive mode gets no acceleration.
@@ -79,6 +85,7 @@ impl VariantKey {
             skip_cells: accelerated && matches!(accel.skipping, Skipping::Cells | Skipping::Both),
             early_termination: accelerated && accel.early_termination,
             jitter: accel.jitter,
+            segment: SegmentPlan::of(params).is_some(),
         }
     }
 
@@ -101,6 +108,11 @@ pub struct RaymarchPipeline {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     variants: std::sync::Mutex<std::collections::HashMap<VariantKey, wgpu::RenderPipeline>>,
+    /// A split stage 5: group 0 and the previous pass's composite (group 1).
+    segment_layout: wgpu::PipelineLayout,
+    pub accumulation_layout: wgpu::BindGroupLayout,
+    /// The last step of a split stage 5 (`fs_resolve`), compiled on first use.
+    resolve: std::sync::OnceLock<wgpu::RenderPipeline>,
     pub bind_group_layout: wgpu::BindGroupLayout,
     pub light_pipeline: wgpu::ComputePipeline,
     pub light_bind_group_layout: wgpu::BindGroupLayout,
@@ -158,6 +170,20 @@ impl RaymarchPipeline {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
+        let accumulation_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("raymarch accumulation"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: fragment,
+                ty: wgpu::BindingType::Texture { sample_type: unfilterable, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
+                count: None,
+            }],
+        });
+        let segment_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("raymarch segment"),
+            bind_group_layouts: &[Some(&bind_group_layout), Some(&accumulation_layout)],
+            immediate_size: 0,
+        });
         let light_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("light volume"),
             bind_group_layouts: &[Some(&light_bind_group_layout)],
@@ -175,6 +201,9 @@ impl RaymarchPipeline {
             module,
             layout,
             variants: Default::default(),
+            segment_layout,
+            accumulation_layout,
+            resolve: Default::default(),
             bind_group_layout,
             light_pipeline,
             light_bind_group_layout,
@@ -195,9 +224,23 @@ impl RaymarchPipeline {
             .entry(*key)
             .or_insert_with(|| {
                 let label = format!("raymarch {} {}", key.stage.name(), key.mode.name());
-                fullscreen_pipeline(device, &label, &self.module, &self.layout, &key.constants(), self.target_format)
+                if key.segment {
+                    let label = format!("{label} segment");
+                    let entries = ["vs_segment", "fs_segment"];
+                    fullscreen_pipeline_with_entries(device, &label, &self.module, &self.segment_layout, &key.constants(), ACCUMULATION_FORMAT, entries)
+                } else {
+                    fullscreen_pipeline(device, &label, &self.module, &self.layout, &key.constants(), self.target_format)
+                }
             })
             .clone()
+    }
+
+    /// The pipeline that puts a split stage 5's composite over the background.
+    fn resolve(&self, device: &wgpu::Device) -> &wgpu::RenderPipeline {
+        self.resolve.get_or_init(|| {
+            let entries = ["vs_main", "fs_resolve"];
+            fullscreen_pipeline_with_entries(device, "raymarch resolve", &self.module, &self.segment_layout, &[], self.target_format, entries)
+        })
     }
 
     /// The built-in shader.
@@ -287,6 +330,44 @@ pub struct RaymarchBindings {
     bind_group: wgpu::BindGroup,
     /// The macrocell size `bind_group` was made with.
     bound_cell: u32,
+    /// A split stage 5's two composites (made on first use, per target size).
+    accumulation: std::sync::Mutex<Option<Accumulation>>,
+}
+
+/// Two RGBA32F images a split stage 5 ping-pongs between: pass k reads one
+/// (`reads[j]` binds `textures[j]`) and writes the other.
+struct Accumulation {
+    size: [u32; 2],
+    views: [wgpu::TextureView; 2],
+    reads: [wgpu::BindGroup; 2],
+}
+
+impl Accumulation {
+    fn new(device: &wgpu::Device, pipeline: &RaymarchPipeline, size: [u32; 2]) -> Self {
+        let make = |k: usize| {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(["raymarch accumulation 0", "raymarch accumulation 1"][k]),
+                size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: ACCUMULATION_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            texture.create_view(&Default::default())
+        };
+        let views = [make(0), make(1)];
+        let read = |k: usize| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("raymarch accumulation"),
+                layout: &pipeline.accumulation_layout,
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&views[k]) }],
+            })
+        };
+        let reads = [read(0), read(1)];
+        Self { size, views, reads }
+    }
 }
 
 impl RaymarchBindings {
@@ -303,7 +384,17 @@ impl RaymarchBindings {
         let reach = create_reach_texture(device, [1, 1, 1]);
         let cell = volume.macrocell_grids[0].cell;
         let bind_group = Self::make_bind_group(device, pipeline, volume, &uniform_buffer, &light, &reach, cell);
-        Self { uniform_buffer, light, light_built: None, reach, reach_built: None, reach_build_ms: None, bind_group, bound_cell: cell }
+        Self {
+            uniform_buffer,
+            light,
+            light_built: None,
+            reach,
+            reach_built: None,
+            reach_build_ms: None,
+            bind_group,
+            bound_cell: cell,
+            accumulation: Default::default(),
+        }
     }
 
     fn make_bind_group(
@@ -425,7 +516,11 @@ impl RaymarchBindings {
     }
 
     /// Records the raymarch of `params` as its own render pass into `target`
-    /// (optionally timed): the one pass the CLI, the views and exports share.
+    /// of `size` pixels (optionally timed): the one pass the CLI, the views
+    /// and exports share. A stage 5 past the loop budget
+    /// ([`crate::render::segments`]) records its passes and the resolve
+    /// instead, timed from the first pass's start to the resolve's end.
+    #[allow(clippy::too_many_arguments)]
     pub fn record_pass(
         &self,
         device: &wgpu::Device,
@@ -433,22 +528,43 @@ impl RaymarchBindings {
         pipeline: &RaymarchPipeline,
         params: &RenderParams,
         target: &wgpu::TextureView,
+        size: [u32; 2],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("raymarch"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        self.draw(device, &mut pass, pipeline, params);
+        let Some(plan) = SegmentPlan::of(params) else {
+            let mut pass = begin_pass(encoder, "raymarch", target, timestamp_writes);
+            self.draw(device, &mut pass, pipeline, params);
+            return;
+        };
+        let mut accumulation = self.accumulation.lock().unwrap_or_else(|p| p.into_inner());
+        if accumulation.as_ref().is_none_or(|a| a.size != size) {
+            *accumulation = Some(Accumulation::new(device, pipeline, size));
+        }
+        let accumulation = accumulation.as_ref().expect("made above");
+        let (first_writes, last_writes) = match timestamp_writes {
+            Some(w) => (
+                Some(wgpu::RenderPassTimestampWrites { query_set: w.query_set, beginning_of_pass_write_index: w.beginning_of_pass_write_index, end_of_pass_write_index: None }),
+                Some(wgpu::RenderPassTimestampWrites { query_set: w.query_set, beginning_of_pass_write_index: None, end_of_pass_write_index: w.end_of_pass_write_index }),
+            ),
+            None => (None, None),
+        };
+        let segment_pipeline = pipeline.variant(device, &VariantKey::of(params));
+        let mut first_writes = first_writes;
+        // Pass k writes image k % 2 and reads the other (pass 0 reads nothing).
+        for k in 0..plan.passes {
+            let write = (k % 2) as usize;
+            let mut pass = begin_pass(encoder, "raymarch segment", &accumulation.views[write], first_writes.take());
+            pass.set_pipeline(&segment_pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_bind_group(1, &accumulation.reads[1 - write], &[]);
+            pass.draw(0..3, k..k + 1);
+        }
+        let last = ((plan.passes - 1) % 2) as usize;
+        let mut pass = begin_pass(encoder, "raymarch resolve", target, last_writes);
+        pass.set_pipeline(pipeline.resolve(device));
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_bind_group(1, &accumulation.reads[last], &[]);
+        pass.draw(0..3, 0..1);
     }
 
     /// Records the full-screen draw of `params`' stage and mode into an open pass.
@@ -457,4 +573,26 @@ impl RaymarchBindings {
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.draw(0..3, 0..1);
     }
+}
+
+/// A render pass that clears `target` and stores what it draws.
+fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    target: &wgpu::TextureView,
+    timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
