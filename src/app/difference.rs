@@ -9,7 +9,7 @@ use egui_wgpu::wgpu;
 use crate::metrics::psnr_rgb;
 use crate::params::RenderParams;
 
-use crate::render::fullscreen::fullscreen_pipeline;
+use crate::render::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use crate::render::readback::ImageReadback;
 use super::view::ViewResources;
 
@@ -96,7 +96,7 @@ impl DifferenceResources {
             immediate_size: 0,
         });
         let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
-        let pipeline = fullscreen_pipeline(device, "difference", &module, &pipeline_layout, &constants, target_format);
+        let pipeline = fullscreen_pipeline(device, "difference", &module, &pipeline_layout, &constants, target_format, MAIN_ENTRIES);
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("difference uniforms"),
             size: std::mem::size_of::<DifferenceUniforms>() as u64,

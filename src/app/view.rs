@@ -14,7 +14,7 @@ use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
 use crate::params::RenderParams;
 use crate::render::RenderError;
 use crate::render::gpu_data::RaymarchUniforms;
-use crate::render::fullscreen::fullscreen_pipeline;
+use crate::render::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use crate::render::offscreen::{TARGET_FORMAT, check_image_size, create_image_texture};
 use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
 use crate::render::volume_texture::VolumeTexture;
@@ -69,7 +69,7 @@ impl BlitPipeline {
             immediate_size: 0,
         });
         let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
-        let pipeline = fullscreen_pipeline(device, "blit", &module, &pipeline_layout, &constants, target_format);
+        let pipeline = fullscreen_pipeline(device, "blit", &module, &pipeline_layout, &constants, target_format, MAIN_ENTRIES);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("blit"),
             mag_filter: wgpu::FilterMode::Linear,

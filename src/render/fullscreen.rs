@@ -1,22 +1,14 @@
 //! The one shape of render pipeline volwb draws with: a single full-screen
-//! triangle (`vs_main`, no vertex buffers) and `fs_main` writing one colour
-//! target without blending. The raymarch variants, the blit and the
+//! triangle (no vertex buffers) and a fragment shader writing one colour
+//! target without blending (`vs_main` and `fs_main` unless told otherwise). The raymarch variants, the blit and the
 //! difference view differ only in module, layout, constants and format.
 
-/// Builds the full-screen pipeline of `module` with pipeline constants `constants`.
-pub fn fullscreen_pipeline(
-    device: &wgpu::Device,
-    label: &str,
-    module: &wgpu::ShaderModule,
-    layout: &wgpu::PipelineLayout,
-    constants: &[(&str, f64)],
-    target_format: wgpu::TextureFormat,
-) -> wgpu::RenderPipeline {
-    fullscreen_pipeline_with_entries(device, label, module, layout, constants, target_format, ["vs_main", "fs_main"])
-}
+/// The entry points of a plain full-screen pipeline: `vs_main`, `fs_main`.
+pub const MAIN_ENTRIES: [&str; 2] = ["vs_main", "fs_main"];
 
-/// [`fullscreen_pipeline`] with other entry points (vertex, fragment).
-pub fn fullscreen_pipeline_with_entries(
+/// Builds the full-screen pipeline of `module` with pipeline constants
+/// `constants` and entry points `[vertex, fragment]` (usually [`MAIN_ENTRIES`]).
+pub fn fullscreen_pipeline(
     device: &wgpu::Device,
     label: &str,
     module: &wgpu::ShaderModule,

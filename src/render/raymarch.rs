@@ -3,7 +3,7 @@
 //! volume and bind groups.
 
 use super::RenderError;
-use super::fullscreen::{fullscreen_pipeline, fullscreen_pipeline_with_entries};
+use super::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use super::gpu_data::{self, RaymarchUniforms};
 use super::segments::SegmentPlan;
 use super::volume_texture::VolumeTexture;
@@ -227,9 +227,9 @@ impl RaymarchPipeline {
                 if key.segment {
                     let label = format!("{label} segment");
                     let entries = ["vs_segment", "fs_segment"];
-                    fullscreen_pipeline_with_entries(device, &label, &self.module, &self.segment_layout, &key.constants(), ACCUMULATION_FORMAT, entries)
+                    fullscreen_pipeline(device, &label, &self.module, &self.segment_layout, &key.constants(), ACCUMULATION_FORMAT, entries)
                 } else {
-                    fullscreen_pipeline(device, &label, &self.module, &self.layout, &key.constants(), self.target_format)
+                    fullscreen_pipeline(device, &label, &self.module, &self.layout, &key.constants(), self.target_format, MAIN_ENTRIES)
                 }
             })
             .clone()
@@ -239,7 +239,7 @@ impl RaymarchPipeline {
     fn resolve(&self, device: &wgpu::Device) -> &wgpu::RenderPipeline {
         self.resolve.get_or_init(|| {
             let entries = ["vs_main", "fs_resolve"];
-            fullscreen_pipeline_with_entries(device, "raymarch resolve", &self.module, &self.segment_layout, &[], self.target_format, entries)
+            fullscreen_pipeline(device, "raymarch resolve", &self.module, &self.segment_layout, &[], self.target_format, entries)
         })
     }
 
@@ -532,6 +532,8 @@ impl RaymarchBindings {
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let Some(plan) = SegmentPlan::of(params) else {
+            // A frame in one pass frees the split's images (2 x 16 bytes a pixel).
+            self.accumulation.lock().unwrap_or_else(|p| p.into_inner()).take();
             let mut pass = begin_pass(encoder, "raymarch", target, timestamp_writes);
             self.draw(device, &mut pass, pipeline, params);
             return;
