@@ -4,7 +4,7 @@
 use std::mem::{offset_of, size_of};
 
 use volwb::render::gpu_data::RaymarchUniforms;
-use volwb::render::raymarch::{SHADER_PATH, SHADER_SOURCE, validate_wgsl};
+use volwb::render::raymarch::{SHADER_PATH, SHADER_SOURCE, validate_raymarch_wgsl, validate_wgsl};
 
 #[test]
 fn shader_validates() {
@@ -68,4 +68,16 @@ fn uniform_layout_matches_rust() {
         assert_eq!(member.name.as_deref(), Some(name), "member order");
         assert_eq!(member.offset as usize, offset, "offset of {name}");
     }
+}
+
+#[test]
+fn a_shader_without_an_entry_point_the_renderer_needs_is_refused() {
+    // The split stage 5's pipelines are compiled only when a frame needs them:
+    // their entry points are checked when the shader is loaded.
+    let renamed = SHADER_SOURCE.replace("fn fs_resolve(", "fn fs_unused(");
+    assert_ne!(renamed, SHADER_SOURCE, "the test renames fs_resolve");
+    validate_wgsl(&renamed, "raymarch.wgsl").expect("still valid WGSL");
+    let err = validate_raymarch_wgsl(&renamed, "raymarch.wgsl").unwrap_err().to_string();
+    assert!(err.starts_with("shader raymarch.wgsl:") && err.contains("`fs_resolve`"), "{err}");
+    validate_raymarch_wgsl(SHADER_SOURCE, SHADER_PATH).unwrap_or_else(|e| panic!("{e}"));
 }

@@ -21,14 +21,28 @@ const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm
 const LIGHT_WORKGROUP: [u32; 2] = [8, 8];
 
 /// Checks WGSL with naga, the same front end wgpu uses, so a broken shader
-/// gives a readable error instead of a device error.
-pub fn validate_wgsl(source: &str, path: &str) -> Result<(), RenderError> {
+/// gives a readable error instead of a device error; returns the module.
+pub fn validate_wgsl(source: &str, path: &str) -> Result<naga::Module, RenderError> {
     let module = naga::front::wgsl::parse_str(source)
         .map_err(|e| RenderError::Shader { path: path.to_owned(), message: e.emit_to_string(source) })?;
     naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
         .validate(&module)
         .map_err(|e| RenderError::Shader { path: path.to_owned(), message: e.emit_to_string(source) })?;
-    Ok(())
+    Ok(module)
+}
+
+/// The raymarch shader's entry points. The split stage 5's are compiled only
+/// when a frame needs them, so a shader without them is refused up front.
+const ENTRY_POINTS: [&str; 6] = ["vs_main", "fs_main", "vs_segment", "fs_segment", "fs_resolve", "cs_light_volume"];
+
+/// [`validate_wgsl`] for the raymarch shader: also every entry point it needs.
+pub fn validate_raymarch_wgsl(source: &str, path: &str) -> Result<naga::Module, RenderError> {
+    let module = validate_wgsl(source, path)?;
+    if let Some(missing) = ENTRY_POINTS.iter().find(|&&name| !module.entry_points.iter().any(|e| e.name == name)) {
+        let message = format!("no entry point `{missing}` (the raymarch shader needs {})", ENTRY_POINTS.join(", "));
+        return Err(RenderError::Shader { path: path.to_owned(), message });
+    }
+    Ok(module)
 }
 
 fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
@@ -122,7 +136,7 @@ pub struct RaymarchPipeline {
 impl RaymarchPipeline {
     /// Builds the pipelines from WGSL `source` (validated first) for targets of `target_format`.
     pub fn new(device: &wgpu::Device, source: &str, path: &str, target_format: wgpu::TextureFormat) -> Result<Self, RenderError> {
-        validate_wgsl(source, path)?;
+        validate_raymarch_wgsl(source, path)?;
         // Anything naga let through but the backend refuses is caught here
         // instead of becoming an uncaptured device error.
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -335,7 +349,7 @@ pub struct RaymarchBindings {
 }
 
 /// Two RGBA32F images a split stage 5 ping-pongs between: pass k reads one
-/// (`reads[j]` binds `textures[j]`) and writes the other.
+/// (`reads[j]` binds `views[j]`) and writes the other.
 struct Accumulation {
     size: [u32; 2],
     views: [wgpu::TextureView; 2],
@@ -543,7 +557,7 @@ impl RaymarchBindings {
             *accumulation = Some(Accumulation::new(device, pipeline, size));
         }
         let accumulation = accumulation.as_ref().expect("made above");
-        let (first_writes, last_writes) = match timestamp_writes {
+        let (mut first_writes, last_writes) = match timestamp_writes {
             Some(w) => (
                 Some(wgpu::RenderPassTimestampWrites { query_set: w.query_set, beginning_of_pass_write_index: w.beginning_of_pass_write_index, end_of_pass_write_index: None }),
                 Some(wgpu::RenderPassTimestampWrites { query_set: w.query_set, beginning_of_pass_write_index: None, end_of_pass_write_index: w.end_of_pass_write_index }),
@@ -551,7 +565,6 @@ impl RaymarchBindings {
             None => (None, None),
         };
         let segment_pipeline = pipeline.variant(device, &VariantKey::of(params));
-        let mut first_writes = first_writes;
         // Pass k writes image k % 2 and reads the other (pass 0 reads nothing).
         for k in 0..plan.passes {
             let write = (k % 2) as usize;
