@@ -20,7 +20,7 @@ fn volume_work(c: &mut Criterion) {
     group.bench_function("mip_chain_256", |b| b.iter(|| MipChain::build(black_box(&house256))));
     let mips = MipChain::build(&house256);
     group.bench_function("macrocell_grids_256", |b| b.iter(|| MacrocellGrid::build_all(black_box(mips.level(&house256, 0)))));
-    let house64 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/house64");
+    let house64 = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/house64");
     if house64.exists() {
         group.bench_function("load_house64_raw", |b| b.iter(|| load::load_file(black_box(&house64)).unwrap()));
         let course = load::load_file(&house64).unwrap();

@@ -1291,16 +1291,8 @@ target = [0.0, 0.0, 0.0]
 
     #[test]
     fn conformance_presets_parse() {
-        let candidates = [
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("shared/conformance"),
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/conformance"),
-            PathBuf::from("/work/shared/conformance"),
-        ];
-        let Some(dir) = candidates.iter().find(|d| d.is_dir()) else {
-            eprintln!("conformance presets not found, skipped");
-            return;
-        };
-        let files = toml_files(dir);
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/conformance");
+        let files = toml_files(&dir);
         assert!(!files.is_empty());
         for f in &files {
             let p = load(f).unwrap_or_else(|e| panic!("{e}"));

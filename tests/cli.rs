@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::{load_png, shared_data};
+use common::{data, load_png};
 use volwb::metrics::psnr_rgb;
 
 fn volwb(args: &[&str]) -> Output {
@@ -41,7 +41,7 @@ fn render_gpu_and_cpu_agree_and_write_rgba_png() {
     let dir = temp_dir();
     let gpu_png = dir.path().join("gpu.png");
     let cpu_png = dir.path().join("cpu.png");
-    let volume = shared_data("house64");
+    let volume = data("house64");
     let common = ["--volume", volume.to_str().unwrap(), "--size", "80x48", "--set", "shadow_mip=2"];
     let mut gpu_args = vec!["render", "--out", gpu_png.to_str().unwrap()];
     gpu_args.extend(common);

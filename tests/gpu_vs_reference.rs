@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{random_volume, render_gpu, shared_data};
+use common::{data, random_volume, render_gpu};
 use volwb::metrics::psnr_rgb;
 use volwb::params::{RenderParams, Stage};
 use volwb::reference;
@@ -55,13 +55,13 @@ fn random_volume_every_stage() {
 
 #[test]
 fn course_house64_every_stage() {
-    let volume = load::load_file(&shared_data("house64")).unwrap();
+    let volume = load::load_file(&data("house64")).unwrap();
     every_stage("house64", &volume, small_volume_params());
 }
 
 #[test]
 fn camera_inside_the_box() {
-    let volume = load::load_file(&shared_data("house64")).unwrap();
+    let volume = load::load_file(&data("house64")).unwrap();
     let camera = volwb::params::Camera { yaw_deg: 150.0, pitch_deg: -15.0, distance: 0.5, ..Default::default() };
     for stage in [Stage::Box, Stage::Composite, Stage::Shadows] {
         check("house64 inside", &volume, &RenderParams { stage, camera: camera.clone(), ..small_volume_params() });
@@ -70,7 +70,7 @@ fn camera_inside_the_box() {
 
 #[test]
 fn non_cubic_box_and_spacing() {
-    let volume = load::load_file(&shared_data("house64_z32_64x64x32_rgba8.raw")).unwrap();
+    let volume = load::load_file(&data("house64_z32_64x64x32_rgba8.raw")).unwrap();
     assert_eq!(volume.box_half_extent(), glam::Vec3::new(1.0, 1.0, 0.5));
     let camera = volwb::params::Camera { yaw_deg: -30.0, pitch_deg: 35.0, ..Default::default() };
     every_stage("house64z32", &volume, RenderParams { camera, shadow_mip: 1, ..RenderParams::default() });
@@ -85,7 +85,7 @@ fn non_cubic_box_and_spacing() {
 #[test]
 fn reference_differs_between_stages() {
     // Guards against a comparison that passes because everything is background.
-    let volume = load::load_file(&shared_data("house64")).unwrap();
+    let volume = load::load_file(&data("house64")).unwrap();
     let mips = MipChain::build(&volume);
     let images: Vec<_> = Stage::ALL
         .iter()
@@ -118,7 +118,7 @@ fn volume_larger_than_the_device_limit_is_refused() {
 #[test]
 fn faithful_is_identical_to_naive() {
     use volwb::params::{Mode, Skipping};
-    let volumes = [load::load("builtin:house48").unwrap(), random_volume([20, 14, 26], 5), load::load_file(&shared_data("house64")).unwrap()];
+    let volumes = [load::load("builtin:house48").unwrap(), random_volume([20, 14, 26], 5), load::load_file(&data("house64")).unwrap()];
     for volume in &volumes {
         let mips = MipChain::build(volume);
         let mut gpu = common::gpu();
@@ -197,7 +197,7 @@ fn split_stage5_matches_the_reference() {
 /// Jitter moves the samples the same way on both renderers.
 #[test]
 fn jittered_samples_match_the_reference() {
-    let volume = load::load_file(&shared_data("house64")).unwrap();
+    let volume = load::load_file(&data("house64")).unwrap();
     let mut p = RenderParams { shadow_mip: 2, ..RenderParams::default() };
     p.accel.jitter = true;
     p.accel.jitter_seed = 7;
@@ -216,7 +216,7 @@ fn jittered_samples_match_the_reference() {
 #[test]
 fn fast_mode_stays_close_to_naive() {
     use volwb::params::Mode;
-    for volume in [load::load("builtin:house64").unwrap(), load::load_file(&shared_data("house64")).unwrap()] {
+    for volume in [load::load("builtin:house64").unwrap(), load::load_file(&data("house64")).unwrap()] {
         let mips = MipChain::build(&volume);
         let mut gpu = common::gpu();
         gpu.set_volume(&volume, &mips).unwrap();

@@ -1,5 +1,6 @@
 //! Shared pieces of the integration tests: one GPU renderer per test binary,
-//! paths to `../shared`, and small volume makers.
+//! paths to the repository's `data/` and `tests/conformance/`, and small volume
+//! makers. Nothing here reads outside the repository, except [`gpl_data`].
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -11,15 +12,43 @@ use volwb::render::OffscreenRenderer;
 use volwb::volume::Volume;
 use volwb::volume::mips::MipChain;
 
-/// `../shared` beside the project (read-only test data and conformance cases).
-pub fn shared_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    assert!(dir.join("data").is_dir(), "test data not found at {}: the tests need ../shared beside the project", dir.display());
-    dir
+/// The repository's `data/` folder (see `data/README.md`).
+pub fn data_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data")
 }
 
-pub fn shared_data(name: &str) -> PathBuf {
-    shared_dir().join("data").join(name)
+/// A file of the repository's `data/` folder (`house64`, `scalar/...`).
+pub fn data(name: &str) -> PathBuf {
+    let path = data_dir().join(name);
+    assert!(path.exists(), "test volume {} is missing from the repository", path.display());
+    path
+}
+
+/// The conformance cases, copied unchanged into `tests/conformance/`.
+pub fn conformance_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/conformance")
+}
+
+/// A GPL file the repository may not ship (`scalar/cranium_128x128x108_uint8.raw`):
+/// read from `../shared/data` beside the repository when it is there, else
+/// `None` after a message naming the file (the caller skips).
+pub fn gpl_data(name: &str) -> Option<PathBuf> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(name);
+    if path.exists() {
+        Some(path)
+    } else {
+        eprintln!("skipped: {name} is GPL-2 and not in the repository, and {} is missing", path.display());
+        None
+    }
+}
+
+/// The volume a conformance case names (`../data/house64`, `../../data/scalar/x`):
+/// the part after `data/` is a file of the repository's `data/` folder, or of
+/// the GPL files of [`gpl_data`]; `None` means skip.
+pub fn conformance_volume(named: &str) -> Option<PathBuf> {
+    let (_, rest) = named.split_once("data/").unwrap_or_else(|| panic!("conformance volume {named} is not under data/"));
+    let local = data_dir().join(rest);
+    if local.exists() { Some(local) } else { gpl_data(rest) }
 }
 
 /// The one GPU renderer of this test binary (tests take turns on it).
