@@ -1,5 +1,6 @@
-// The five raymarching stages of SPEC §3 in one shader, with the lossless
-// skipping of the faithful mode and the light volume of the fast mode.
+// The raymarching stages of SPEC §3 and §7 in one shader, for RGBA volumes and
+// scalar volumes classified by a transfer function (SPEC §6), with the
+// lossless skipping of the faithful mode and the light volume of the fast mode.
 // Fed by src/render/gpu_data.rs (`RaymarchUniforms`): keep the struct in sync.
 //
 // Entry points: vs_main + fs_main draw a frame; cs_light_volume fills the
@@ -17,10 +18,14 @@ override SKIP_RANGE: bool = false;
 override SKIP_CELLS: bool = false;
 override EARLY_TERMINATION: bool = false;
 override JITTER: bool = false;
+// A scalar volume: samples are data values, classified by the TF table.
+override SCALAR: bool = false;
+// Blinn-Phong shading of composite and shadows (SPEC §7 `shading`).
+override SHADING: bool = false;
 
 struct Uniforms {
     eye: vec3f,
-    stage: u32,            // 0 box .. 4 shadows (informational: STAGE decides)
+    data_lo: f32,          // scalar: data value of a stored 0
     forward: vec3f,
     steps: u32,            // N
     right: vec3f,
@@ -36,9 +41,9 @@ struct Uniforms {
     background: vec3f,     // display space (stages 1-3, misses)
     aspect: f32,
     background_linear: vec3f, // background ^ gamma (stages 4-5)
-    mode: u32,             // 0 naive, 1 faithful, 2 fast (informational: MODE decides)
+    data_scale: f32,       // scalar: data units of a stored 1 above data_lo
     volume_dims: vec3f,    // level-0 voxels per axis
-    flags: u32,            // gpu_data::flags (informational: the overrides above decide)
+    tf_lo: f32,            // the TF range's low end (data units)
     grid_dims: vec3f,      // macrocells per axis
     cell_size: f32,        // voxels per macrocell edge
     image_size: vec2f,     // the full image in pixels
@@ -48,9 +53,15 @@ struct Uniforms {
     light_volume_size: u32,
     segment_samples: u32,  // samples per pass of a split stage 5 (src/render/segments.rs)
     reach_cell: vec3f,     // world size of one light-reach cell
-    _pad1: u32,
+    tf_inv_width: f32,     // 1 / (hi - lo) of the TF range
     reach_dims: vec3f,     // light-reach cells per axis
-    _pad2: u32,
+    iso_value: f32,        // iso stage: data units (RGBA: alpha)
+    iso_color: vec3f,      // iso stage, scalar: the TF's rgb at iso_value
+    ambient: f32,
+    diffuse: f32,
+    specular: f32,
+    shininess: f32,
+    tf_last: f32,          // TF table entries - 1
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
@@ -70,6 +81,9 @@ struct Uniforms {
 // Per cell of the shadow mip level: the distance along the light past which
 // every shadow sample is transparent (src/volume/light_reach.rs).
 @group(0) @binding(7) var light_reach: texture_3d<f32>;
+// The TF table (scalar volumes): (rgb, A) at x = i / tf_last, read with
+// textureLoad and interpolated linearly between neighbouring entries.
+@group(0) @binding(8) var tf_table: texture_2d<f32>;
 // cs_light_volume writes the light volume here.
 @group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
 // A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel
@@ -81,6 +95,9 @@ const STAGE_TEXTURE: u32 = 1u;
 const STAGE_AVERAGE: u32 = 2u;
 const STAGE_COMPOSITE: u32 = 3u;
 const STAGE_SHADOWS: u32 = 4u;
+const STAGE_MIP: u32 = 5u;
+const STAGE_MINIP: u32 = 6u;
+const STAGE_ISO: u32 = 7u;
 
 const MODE_NAIVE: u32 = 0u;
 const MODE_FAST: u32 = 2u;
@@ -138,9 +155,100 @@ fn sample_level(p: vec3f, level: f32) -> vec4f {
     return textureSampleLevel(volume_texture, volume_sampler, texcoord_from_world(p), level);
 }
 
-// A primary sample: trilinear on level 0.
+// A primary sample, unclassified: trilinear on level 0 (RGBA, or a scalar
+// volume's stored value in .r).
 fn sample_primary(p: vec3f) -> vec4f {
     return textureSampleLevel(volume_level0, volume_sampler, texcoord_from_world(p), 0.0);
+}
+
+// A primary sample computed in f32 from the 8 texels with nested lerps
+// a + t (b - a), as the CPU reference does, instead of the sampler's
+// fixed-point weights: for the stages that pick one sample by comparing
+// values (MIP, MinIP, the iso crossing), where a sampler's rounding can
+// change which sample wins.
+fn sample_exact(p: vec3f) -> vec4f {
+    let last = vec3i(u.volume_dims) - 1;
+    let x = texcoord_from_world(p) * u.volume_dims - 0.5;
+    let x0 = floor(x);
+    let t = x - x0;
+    let i0 = clamp(vec3i(x0), vec3i(0), last);
+    let i1 = clamp(vec3i(x0) + 1, vec3i(0), last);
+    let c00 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i0.y, i0.z), 0), textureLoad(volume_level0, vec3i(i1.x, i0.y, i0.z), 0), t.x);
+    let c10 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i1.y, i0.z), 0), textureLoad(volume_level0, vec3i(i1.x, i1.y, i0.z), 0), t.x);
+    let c01 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i0.y, i1.z), 0), textureLoad(volume_level0, vec3i(i1.x, i0.y, i1.z), 0), t.x);
+    let c11 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i1.y, i1.z), 0), textureLoad(volume_level0, vec3i(i1.x, i1.y, i1.z), 0), t.x);
+    return lerp4(lerp4(c00, c10, t.y), lerp4(c01, c11, t.y), t.z);
+}
+
+// a + t (b - a): exactly a (and b) when a == b, unlike mix().
+fn lerp4(a: vec4f, b: vec4f, t: f32) -> vec4f {
+    return a + t * (b - a);
+}
+
+// The TF at position x in [0, 1]: linear between the table's entries.
+fn transfer(x: f32) -> vec4f {
+    let last = u32(u.tf_last);
+    let position = x * u.tf_last;
+    let i = min(u32(position), last);
+    let f = position - f32(i);
+    let a = textureLoad(tf_table, vec2u(i, 0u), 0);
+    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), 0u), 0);
+    return mix(a, b, f);
+}
+
+// The data value of a scalar sample (SPEC §6).
+fn data_value(raw: vec4f) -> f32 {
+    return u.data_lo + raw.r * u.data_scale;
+}
+
+// Straight (rgb, A) of a sample (SPEC §6: post-classification).
+fn classify(raw: vec4f) -> vec4f {
+    if !SCALAR {
+        return raw;
+    }
+    return transfer(clamp((data_value(raw) - u.tf_lo) * u.tf_inv_width, 0.0, 1.0));
+}
+
+// f of SPEC §7, up to a positive scale and offset (what MIP, MinIP and the
+// gradient compare): the stored value of a scalar volume, alpha of RGBA.
+fn f_order(raw: vec4f) -> f32 {
+    if SCALAR {
+        return raw.r;
+    }
+    return raw.a;
+}
+
+// f of SPEC §7 in its own units: the data value, or alpha.
+fn f_value(raw: vec4f) -> f32 {
+    if SCALAR {
+        return data_value(raw);
+    }
+    return raw.a;
+}
+
+// Blinn-Phong (SPEC §7): the normal from the central-difference gradient of
+// f on level 0, one voxel apart, facing the viewer; unlit where it is zero.
+fn lit(rgb: vec3f, p: vec3f, d: vec3f) -> vec3f {
+    let h = (u.box_max - u.box_min) / u.volume_dims;
+    let gx = f_order(sample_primary(p + vec3f(h.x, 0.0, 0.0))) - f_order(sample_primary(p - vec3f(h.x, 0.0, 0.0)));
+    let gy = f_order(sample_primary(p + vec3f(0.0, h.y, 0.0))) - f_order(sample_primary(p - vec3f(0.0, h.y, 0.0)));
+    let gz = f_order(sample_primary(p + vec3f(0.0, 0.0, h.z))) - f_order(sample_primary(p - vec3f(0.0, 0.0, h.z)));
+    let g = vec3f(gx, gy, gz) / (2.0 * h);
+    let len = length(g);
+    if len == 0.0 {
+        return rgb;
+    }
+    var n = -g / len;
+    if dot(n, d) > 0.0 {
+        n = -n;
+    }
+    let to_eye = u.light_dir - d;
+    let half_len = length(to_eye);
+    var specular = 0.0;
+    if half_len > 0.0 {
+        specular = pow(max(dot(n, to_eye / half_len), 0.0), u.shininess);
+    }
+    return rgb * (u.ambient + u.diffuse * max(dot(n, u.light_dir), 0.0)) + vec3f(u.specular * specular);
 }
 
 // shadow_i of SPEC §3 stage 5: optical depth from p towards the light on mip M.
@@ -164,7 +272,7 @@ fn shadow_depth(p: vec3f) -> f32 {
     var sum = 0.0;
     for (var j = 0u; j < samples; j++) {
         let q = p + (step * (f32(j) + 0.5)) * u.light_dir;
-        sum += sample_level(q, u.shadow_mip).a;
+        sum += classify(sample_level(q, u.shadow_mip)).a;
     }
     return sum * u.density * s / count;
 }
@@ -393,13 +501,17 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
             let p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
-            let c = sample_primary(p);
+            let c = classify(sample_primary(p));
             i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
-            // A transparent sample adds exactly nothing: no shadow ray for it.
-            if STAGE == STAGE_SHADOWS && !naive && c.a == 0.0 {
+            // A transparent sample adds exactly nothing: no gradient and no
+            // shadow ray for it.
+            if (STAGE == STAGE_SHADOWS || SHADING) && !naive && c.a == 0.0 {
                 continue;
             }
             var rgb = c.rgb;
+            if SHADING {
+                rgb = lit(rgb, p, ray.d);
+            }
             if STAGE == STAGE_SHADOWS {
                 rgb *= illumination(p);
             }
@@ -423,6 +535,57 @@ fn display(result: vec4f) -> vec4f {
     return vec4f(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)), 1.0);
 }
 
+// MIP and MinIP (SPEC §7): the first sample with the largest (smallest) f
+// goes over the background.
+fn projection(ray: PixelRay, seg: f32) -> vec4f {
+    var best = sample_exact(ray.o + (ray.tmin + seg * ray.offset) * ray.d);
+    var best_f = f_order(best);
+    for (var i = 1u; i < u.steps; i++) {
+        let raw = sample_exact(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d);
+        let f = f_order(raw);
+        if (STAGE == STAGE_MIP && f > best_f) || (STAGE == STAGE_MINIP && f < best_f) {
+            best = raw;
+            best_f = f;
+        }
+    }
+    let c = classify(best);
+    return display(vec4f(c.a * c.rgb, c.a));
+}
+
+// The isosurface (SPEC §7): the first sample with f >= iso_value, refined by
+// 8 bisection steps between it and the sample before, lit and opaque.
+fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
+    var t_prev = -1.0;
+    for (var i = 0u; i < u.steps; i++) {
+        let t = ray.tmin + seg * (f32(i) + ray.offset);
+        if f_value(sample_exact(ray.o + t * ray.d)) >= u.iso_value {
+            var t_hit = t;
+            if i > 0u {
+                var lo = t_prev;
+                var hi = t;
+                for (var k = 0u; k < 8u; k++) {
+                    let mid = 0.5 * (lo + hi);
+                    if f_value(sample_exact(ray.o + mid * ray.d)) >= u.iso_value {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                t_hit = 0.5 * (lo + hi);
+            }
+            let p = ray.o + t_hit * ray.d;
+            var rgb = u.iso_color;
+            if !SCALAR {
+                rgb = sample_exact(p).rgb;
+            }
+            let shaded = clamp(lit(rgb, p, ray.d), vec3f(0.0), vec3f(1.0));
+            return vec4f(pow(max(shaded, vec3f(1e-30)), vec3f(u.inv_gamma)), 1.0);
+        }
+        t_prev = t;
+    }
+    return vec4f(u.background, 1.0);
+}
+
 @fragment
 fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     let ray = pixel_ray(frag_coord.xy);
@@ -435,17 +598,23 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
         return vec4f(vec3f(clamp(dt / 3.5, 0.0, 1.0)), 1.0);
     }
     if STAGE == STAGE_TEXTURE {
-        return vec4f(clamp(sample_primary(ray.o + ray.tmax * ray.d).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
+        return vec4f(clamp(classify(sample_primary(ray.o + ray.tmax * ray.d)).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
     }
 
     let seg = dt / f32(u.steps);
+    if STAGE == STAGE_MIP || STAGE == STAGE_MINIP {
+        return projection(ray, seg);
+    }
+    if STAGE == STAGE_ISO {
+        return isosurface(ray, seg);
+    }
     let range = sample_range(ray, seg);
 
     if STAGE == STAGE_AVERAGE {
         var sum = vec3f(0.0);
         var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
         while i < range.y {
-            let c = sample_primary(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d);
+            let c = classify(sample_primary(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d));
             sum += c.a * c.rgb * seg;
             i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
         }

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 
-/// The five course stages (SPEC §3).
+/// The five course stages (SPEC §3) and the three beyond it (SPEC §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Stage {
     Box,
@@ -11,10 +11,19 @@ pub enum Stage {
     Average,
     Composite,
     Shadows,
+    /// Maximum intensity projection.
+    Mip,
+    /// Minimum intensity projection.
+    Minip,
+    /// First hit of `iso_value`, refined by bisection, Blinn-Phong lit.
+    Iso,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 5] = [Stage::Box, Stage::Texture, Stage::Average, Stage::Composite, Stage::Shadows];
+    pub const ALL: [Stage; 8] =
+        [Stage::Box, Stage::Texture, Stage::Average, Stage::Composite, Stage::Shadows, Stage::Mip, Stage::Minip, Stage::Iso];
+    /// The five stages of the course.
+    pub const COURSE: [Stage; 5] = [Stage::Box, Stage::Texture, Stage::Average, Stage::Composite, Stage::Shadows];
 
     /// The preset/CLI name.
     pub fn name(self) -> &'static str {
@@ -24,10 +33,13 @@ impl Stage {
             Stage::Average => "average",
             Stage::Composite => "composite",
             Stage::Shadows => "shadows",
+            Stage::Mip => "mip",
+            Stage::Minip => "minip",
+            Stage::Iso => "iso",
         }
     }
 
-    /// 1-based course stage number.
+    /// 1-based stage number (1-5 the course, 6-8 SPEC §7; the workbench's keys).
     pub fn number(self) -> u32 {
         self as u32 + 1
     }
@@ -44,7 +56,20 @@ impl Stage {
             Stage::Average => "Sum along the ray",
             Stage::Composite => "Front-to-back compositing",
             Stage::Shadows => "Shadow rays",
+            Stage::Mip => "Maximum intensity projection",
+            Stage::Minip => "Minimum intensity projection",
+            Stage::Iso => "Isosurface",
         }
+    }
+
+    /// Whether the stage composites samples front to back (and so may be shaded, SPEC §7).
+    pub fn composites(self) -> bool {
+        matches!(self, Stage::Composite | Stage::Shadows)
+    }
+
+    /// Whether the stage lights its samples with Blinn-Phong for these params.
+    pub fn lit(self, shading: bool) -> bool {
+        self == Stage::Iso || (shading && self.composites())
     }
 }
 
@@ -159,6 +184,90 @@ impl Default for Camera {
     }
 }
 
+/// The transfer function of a scalar volume (SPEC §6): data values to RGBA.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transfer {
+    /// Data values at TF positions 0 and 1 (`lo < hi`); `None`: the volume's min and max.
+    pub range: Option<[f32; 2]>,
+    /// `[x, alpha]` points, x strictly increasing, 1..=256 of them.
+    pub opacity: Vec<[f32; 2]>,
+    /// `[x, r, g, b]` points (linear light), x strictly increasing, 1..=256 of them.
+    pub color: Vec<[f32; 4]>,
+}
+
+impl Default for Transfer {
+    fn default() -> Self {
+        Self { range: None, opacity: vec![[0.0, 0.0], [1.0, 1.0]], color: vec![[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]] }
+    }
+}
+
+impl Transfer {
+    /// Most points a list may have.
+    pub const MAX_POINTS: usize = 256;
+
+    /// The range used for a volume whose data values span `data_range` (SPEC §6:
+    /// the volume's min and max by default, `[min, min + 1]` for a flat volume).
+    pub fn effective_range(&self, data_range: [f32; 2]) -> [f32; 2] {
+        match self.range {
+            Some(r) => r,
+            None if data_range[1] > data_range[0] => data_range,
+            None => [data_range[0], data_range[0] + 1.0],
+        }
+    }
+
+    /// TF position x of a data value for `range`.
+    #[inline]
+    pub fn position(range: [f32; 2], v: f32) -> f32 {
+        ((v - range[0]) / (range[1] - range[0])).clamp(0.0, 1.0)
+    }
+
+    /// `A(x)`: linear between neighbouring points, the end values beyond them.
+    pub fn alpha_at(&self, x: f32) -> f32 {
+        piecewise(&self.opacity, x, |p| p[0], |p| [p[1]])[0]
+    }
+
+    /// `rgb(x)`, linear light.
+    pub fn rgb_at(&self, x: f32) -> Vec3 {
+        Vec3::from_array(piecewise(&self.color, x, |p| p[0], |p| [p[1], p[2], p[3]]))
+    }
+}
+
+/// A piecewise-linear function of points sorted by x, held constant beyond the ends.
+fn piecewise<P, const K: usize>(points: &[P], x: f32, xof: impl Fn(&P) -> f32, yof: impl Fn(&P) -> [f32; K]) -> [f32; K] {
+    let first = &points[0];
+    if x <= xof(first) {
+        return yof(first);
+    }
+    for pair in points.windows(2) {
+        let (x0, x1) = (xof(&pair[0]), xof(&pair[1]));
+        if x <= x1 {
+            let t = (x - x0) / (x1 - x0);
+            let (y0, y1) = (yof(&pair[0]), yof(&pair[1]));
+            return std::array::from_fn(|i| y0[i] + t * (y1[i] - y0[i]));
+        }
+    }
+    yof(points.last().expect("at least one point"))
+}
+
+/// Blinn-Phong coefficients (SPEC §7 `[lighting]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lighting {
+    /// >= 0.
+    pub ambient: f32,
+    /// >= 0.
+    pub diffuse: f32,
+    /// >= 0.
+    pub specular: f32,
+    /// >= 1.
+    pub shininess: f32,
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Self { ambient: 0.2, diffuse: 0.8, specular: 0.3, shininess: 32.0 }
+    }
+}
+
 /// All parameters of one frame; also the preset model (SPEC §4).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderParams {
@@ -185,6 +294,15 @@ pub struct RenderParams {
     pub description: Option<String>,
     /// Project keys: jitter, early termination, skipping, light volume.
     pub accel: Accel,
+    /// SPEC §7: Blinn-Phong shading of composite and shadows.
+    pub shading: bool,
+    /// SPEC §7: the iso stage's value in data units (RGBA: alpha); `None`: the
+    /// middle of the TF range (RGBA volumes: 0.5).
+    pub iso_value: Option<f32>,
+    /// SPEC §7 `[lighting]`.
+    pub lighting: Lighting,
+    /// SPEC §6 `[transfer]` (ignored for RGBA volumes).
+    pub transfer: Transfer,
 }
 
 impl Default for RenderParams {
@@ -203,6 +321,10 @@ impl Default for RenderParams {
             volume: None,
             description: None,
             accel: Accel::default(),
+            shading: false,
+            iso_value: None,
+            lighting: Lighting::default(),
+            transfer: Transfer::default(),
         }
     }
 }
@@ -218,5 +340,18 @@ impl RenderParams {
     /// The shadow mip level actually used for a volume with `level_count` levels.
     pub fn effective_shadow_mip(&self, level_count: u32) -> u32 {
         self.shadow_mip.min(level_count.saturating_sub(1))
+    }
+
+    /// The iso stage's value for a volume (`data_range` is `None` for RGBA,
+    /// whose f is alpha in [0, 1]).
+    pub fn effective_iso_value(&self, data_range: Option<[f32; 2]>) -> f32 {
+        match (self.iso_value, data_range) {
+            (Some(v), _) => v,
+            (None, None) => 0.5,
+            (None, Some(r)) => {
+                let [lo, hi] = self.transfer.effective_range(r);
+                0.5 * (lo + hi)
+            }
+        }
     }
 }

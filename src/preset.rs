@@ -56,7 +56,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use toml::{Table, Value};
 
-use crate::params::{Accel, Camera, Mode, RenderParams, Skipping, Stage, limits};
+use crate::params::{Accel, Camera, Lighting, Mode, RenderParams, Skipping, Stage, Transfer, limits};
 
 /// The only preset format version.
 pub const VERSION: i64 = 1;
@@ -68,7 +68,7 @@ pub const DENSITY_MAX: f32 = 1e6;
 pub const GAMMA_MAX: f32 = 100.0;
 
 /// Top-level keys, in SPEC §4 order (the order [`to_toml_string`] writes).
-pub const KEYS: [&str; 20] = [
+pub const KEYS: [&str; 24] = [
     "version",
     "stage",
     "density",
@@ -90,10 +90,21 @@ pub const KEYS: [&str; 20] = [
     "skipping",
     "macrocell_size",
     "light_volume_size",
+    // SPEC §7 and §6, written only when they differ from their defaults.
+    "shading",
+    "iso_value",
+    "transfer",
+    "lighting",
     "camera",
 ];
 /// Keys of the `[camera]` table, in SPEC §4 order.
 pub const CAMERA_KEYS: [&str; 5] = ["yaw_deg", "pitch_deg", "distance", "fov_y_deg", "target"];
+/// Keys of the `[transfer]` table (SPEC §6).
+pub const TRANSFER_KEYS: [&str; 3] = ["range", "opacity", "color"];
+/// Keys of the `[lighting]` table (SPEC §7).
+pub const LIGHTING_KEYS: [&str; 4] = ["ambient", "diffuse", "specular", "shininess"];
+/// Largest accepted lighting coefficient (project bound: keeps lit colours finite).
+pub const LIGHTING_MAX: f32 = 1e3;
 
 /// Everything that can go wrong with a preset or a `--set`. Every message is one
 /// line naming the file (when there is one), the key and what is allowed.
@@ -344,6 +355,50 @@ impl Ctx<'_> {
         if ok(x) { Ok(x) } else { Err(self.out_of_range(key, v, allowed)) }
     }
 
+    /// An array of exactly K finite numbers.
+    fn numbers<const K: usize>(&self, key: &str, v: &Value, expected: &str) -> Result<[f32; K], PresetError> {
+        let Value::Array(items) = v else { return Err(self.wrong_type(key, expected, v)) };
+        if items.len() != K {
+            return Err(self.wrong_type(key, expected, v));
+        }
+        let mut out = [0.0f32; K];
+        for (slot, item) in out.iter_mut().zip(items) {
+            *slot = match item {
+                Value::Integer(_) | Value::Float(_) => self.number(key, item, expected).map_err(|e| match e {
+                    PresetError::NotFinite { .. } => self.not_finite(key, v),
+                    e => e,
+                })?,
+                _ => return Err(self.wrong_type(key, expected, v)),
+            };
+        }
+        Ok(out)
+    }
+
+    /// A TF point list (SPEC §6): 1..=256 arrays of K numbers in [0, 1], x strictly increasing.
+    fn points<const K: usize>(&self, t: &Table, key: &str, default: &[[f32; K]], shape: &str) -> Result<Vec<[f32; K]>, PresetError> {
+        let Some(v) = t.get(key) else { return Ok(default.to_vec()) };
+        let expected = format!("an array of 1 to {} points {shape}, each number in [0, 1]", Transfer::MAX_POINTS);
+        let Value::Array(items) = v else { return Err(self.wrong_type(key, &expected, v)) };
+        if items.is_empty() || items.len() > Transfer::MAX_POINTS {
+            return Err(self.out_of_range(key, v, format!("1 to {} points", Transfer::MAX_POINTS)));
+        }
+        let mut points = Vec::with_capacity(items.len());
+        for (i, item) in items.iter().enumerate() {
+            let point_key = format!("{key}[{i}]");
+            let p = self.numbers::<K>(&point_key, item, &format!("a point {shape} of {K} numbers"))?;
+            if p.iter().any(|c| !(0.0..=1.0).contains(c)) {
+                return Err(self.out_of_range(&point_key, item, "each number in [0, 1]"));
+            }
+            if let Some(prev) = points.last().map(|q: &[f32; K]| q[0])
+                && !(p[0] > prev)
+            {
+                return Err(self.out_of_range(&point_key, item, format!("x greater than the previous point's x ({prev})")));
+            }
+            points.push(p);
+        }
+        Ok(points)
+    }
+
     fn str_key<'t>(&self, t: &'t Table, key: &str, expected: &str) -> Result<Option<&'t str>, PresetError> {
         match t.get(key) {
             None => Ok(None),
@@ -424,6 +479,21 @@ fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetErro
         Some(Value::Table(ct)) => camera_from_table(ct, path)?,
         Some(other) => return Err(ctx.wrong_type("camera", "a table ([camera])", other)),
     };
+    let shading = bool_key(&ctx, t, "shading", d.shading)?;
+    let iso_value = match t.get("iso_value") {
+        None => None,
+        Some(v) => Some(ctx.number("iso_value", v, "a number (data units; RGBA volumes: an alpha in [0, 1])")?),
+    };
+    let transfer = match t.get("transfer") {
+        None => d.transfer.clone(),
+        Some(Value::Table(tt)) => transfer_from_table(tt, path)?,
+        Some(other) => return Err(ctx.wrong_type("transfer", "a table ([transfer])", other)),
+    };
+    let lighting = match t.get("lighting") {
+        None => d.lighting.clone(),
+        Some(Value::Table(lt)) => lighting_from_table(lt, path)?,
+        Some(other) => return Err(ctx.wrong_type("lighting", "a table ([lighting])", other)),
+    };
 
     Ok(RenderParams {
         stage,
@@ -439,6 +509,47 @@ fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetErro
         volume,
         description,
         accel,
+        shading,
+        iso_value,
+        lighting,
+        transfer,
+    })
+}
+
+fn lighting_from_table(t: &Table, path: Option<&Path>) -> Result<Lighting, PresetError> {
+    let ctx = Ctx { path, prefix: "lighting." };
+    ctx.check_keys(t, &LIGHTING_KEYS)?;
+    let d = Lighting::default();
+    let coefficient = |key: &str, default: f32| {
+        ctx.f32_key(t, key, default, ">= 0 and <= 1000", |x| (0.0..=LIGHTING_MAX).contains(&x))
+    };
+    Ok(Lighting {
+        ambient: coefficient("ambient", d.ambient)?,
+        diffuse: coefficient("diffuse", d.diffuse)?,
+        specular: coefficient("specular", d.specular)?,
+        shininess: ctx.f32_key(t, "shininess", d.shininess, ">= 1 and <= 1000", |x| (1.0..=LIGHTING_MAX).contains(&x))?,
+    })
+}
+
+fn transfer_from_table(t: &Table, path: Option<&Path>) -> Result<Transfer, PresetError> {
+    let ctx = Ctx { path, prefix: "transfer." };
+    ctx.check_keys(t, &TRANSFER_KEYS)?;
+    let d = Transfer::default();
+    let range = match t.get("range") {
+        None => None,
+        Some(v) => {
+            let expected = "an array of 2 numbers [lo, hi] (data values, lo < hi)";
+            let [lo, hi] = ctx.numbers::<2>("range", v, expected)?;
+            if !(lo < hi) || !(hi - lo).is_finite() {
+                return Err(ctx.out_of_range("range", v, "lo < hi (data values at TF positions 0 and 1)"));
+            }
+            Some([lo, hi])
+        }
+    };
+    Ok(Transfer {
+        range,
+        opacity: ctx.points::<2>(t, "opacity", &d.opacity, "[x, alpha]")?,
+        color: ctx.points::<4>(t, "color", &d.color, "[x, r, g, b]")?,
     })
 }
 
@@ -589,6 +700,12 @@ fn fmt_f32(x: f32) -> String {
     if s.parse::<f64>().is_ok_and(|y| (y as f32).to_bits() == x.to_bits()) { s } else { fmt_f64(x as f64) }
 }
 
+fn fmt_points<const K: usize>(points: &[[f32; K]]) -> String {
+    let items: Vec<String> =
+        points.iter().map(|p| format!("[{}]", p.iter().map(|&c| fmt_f32(c)).collect::<Vec<_>>().join(", "))).collect();
+    format!("[{}]", items.join(", "))
+}
+
 fn fmt_vec3(v: Vec3) -> String {
     format!("[{}, {}, {}]", fmt_f32(v.x), fmt_f32(v.y), fmt_f32(v.z))
 }
@@ -656,6 +773,29 @@ pub fn to_toml_string(p: &RenderParams) -> String {
     if a.light_volume_size != da.light_volume_size {
         let _ = writeln!(s, "light_volume_size = {}", a.light_volume_size);
     }
+    if p.shading {
+        let _ = writeln!(s, "shading = true");
+    }
+    if let Some(v) = p.iso_value {
+        let _ = writeln!(s, "iso_value = {}", fmt_f32(v));
+    }
+    if p.transfer != Transfer::default() {
+        let tf = &p.transfer;
+        let _ = writeln!(s, "\n[transfer]");
+        if let Some([lo, hi]) = tf.range {
+            let _ = writeln!(s, "range = [{}, {}]", fmt_f32(lo), fmt_f32(hi));
+        }
+        let _ = writeln!(s, "opacity = {}", fmt_points(&tf.opacity));
+        let _ = writeln!(s, "color = {}", fmt_points(&tf.color));
+    }
+    if p.lighting != Lighting::default() {
+        let l = &p.lighting;
+        let _ = writeln!(s, "\n[lighting]");
+        let _ = writeln!(s, "ambient = {}", fmt_f32(l.ambient));
+        let _ = writeln!(s, "diffuse = {}", fmt_f32(l.diffuse));
+        let _ = writeln!(s, "specular = {}", fmt_f32(l.specular));
+        let _ = writeln!(s, "shininess = {}", fmt_f32(l.shininess));
+    }
     let c = &p.camera;
     let _ = writeln!(s, "\n[camera]");
     let _ = writeln!(s, "yaw_deg = {}", fmt_f32(c.yaw_deg));
@@ -706,6 +846,25 @@ fn to_table(p: &RenderParams) -> Table {
     t.insert("skipping".into(), Value::String(a.skipping.name().into()));
     t.insert("macrocell_size".into(), Value::Integer(a.macrocell_size.into()));
     t.insert("light_volume_size".into(), Value::Integer(a.light_volume_size.into()));
+    t.insert("shading".into(), Value::Boolean(p.shading));
+    if let Some(v) = p.iso_value {
+        t.insert("iso_value".into(), f(v));
+    }
+    let points = |ps: Vec<Vec<f32>>| Value::Array(ps.into_iter().map(|q| Value::Array(q.into_iter().map(f).collect())).collect());
+    let mut tt = Table::new();
+    if let Some(r) = p.transfer.range {
+        tt.insert("range".into(), Value::Array(r.iter().map(|&c| f(c)).collect()));
+    }
+    tt.insert("opacity".into(), points(p.transfer.opacity.iter().map(|q| q.to_vec()).collect()));
+    tt.insert("color".into(), points(p.transfer.color.iter().map(|q| q.to_vec()).collect()));
+    t.insert("transfer".into(), Value::Table(tt));
+    let l = &p.lighting;
+    let mut lt = Table::new();
+    lt.insert("ambient".into(), f(l.ambient));
+    lt.insert("diffuse".into(), f(l.diffuse));
+    lt.insert("specular".into(), f(l.specular));
+    lt.insert("shininess".into(), f(l.shininess));
+    t.insert("lighting".into(), Value::Table(lt));
     let c = &p.camera;
     let mut ct = Table::new();
     ct.insert("yaw_deg".into(), f(c.yaw_deg));
@@ -1037,6 +1196,14 @@ target = [0.0, 0.0, 0.0]
                 macrocell_size: 16,
                 light_volume_size: 512,
             },
+            shading: true,
+            iso_value: Some(-1.0e-38),
+            lighting: Lighting { ambient: 0.0, diffuse: 1000.0, specular: 1.0 / 3.0, shininess: 1.0 },
+            transfer: Transfer {
+                range: Some([-3071.5, 1e9]),
+                opacity: vec![[0.0, 1.0], [1.0 / 3.0, 0.0], [0.33333337, 1e-7], [1.0, 0.5]],
+                color: vec![[0.1, 0.2, 0.3, 0.4]],
+            },
         }
     }
 
@@ -1094,10 +1261,12 @@ target = [0.0, 0.0, 0.0]
     fn written_keys_are_in_spec_order() {
         let text = to_toml_string(&weird());
         let keys: Vec<&str> = text.lines().filter_map(|l| l.split_once(" = ").map(|(k, _)| k)).collect();
-        let mut expected: Vec<&str> = KEYS[..KEYS.len() - 1].to_vec();
+        let mut expected: Vec<&str> = KEYS.iter().copied().filter(|k| !["transfer", "lighting", "camera"].contains(k)).collect();
+        expected.extend(TRANSFER_KEYS);
+        expected.extend(LIGHTING_KEYS);
         expected.extend(CAMERA_KEYS);
         assert_eq!(keys, expected);
-        assert!(text.contains("\n[camera]\n"));
+        assert!(text.contains("\n[transfer]\n") && text.contains("\n[lighting]\n") && text.contains("\n[camera]\n"));
     }
 
     #[test]
@@ -1280,12 +1449,17 @@ target = [0.0, 0.0, 0.0]
             assert_eq!(body, to_toml_string(&p), "{} is not in canonical form", f.display());
         }
         assert_eq!(load(&dir.join("default.toml")).unwrap(), RenderParams::default());
-        for (i, s) in Stage::ALL.into_iter().enumerate() {
-            let p = load(&dir.join(format!("{}-{}.toml", i + 1, s.name()))).unwrap();
+        for s in Stage::ALL {
+            let p = load(&dir.join(format!("{}-{}.toml", s.number(), s.name()))).unwrap();
             assert_eq!(p.stage, s);
             let desc = p.description.as_deref().unwrap();
-            assert!(desc.starts_with(&format!("Stage {}:", i + 1)), "{desc}");
-            assert_eq!(RenderParams { stage: Stage::Shadows, description: None, ..p }, RenderParams::default());
+            assert!(desc.starts_with(&format!("Stage {}:", s.number())), "{desc}");
+            if Stage::COURSE.contains(&s) {
+                // The course's stage presets differ from the defaults only in stage.
+                assert_eq!(RenderParams { stage: Stage::Shadows, description: None, ..p }, RenderParams::default());
+            } else {
+                assert!(p.volume.is_some(), "{s:?}: the preset opens a volume that suits the stage");
+            }
         }
     }
 

@@ -34,33 +34,71 @@ fn case_header(toml_path: &Path) -> (Option<PathBuf>, u32, u32) {
     (volume.expect("volume in header"), w, h)
 }
 
-#[test]
-fn conformance_cases() {
-    let dir = conformance_dir();
-    let mut cases: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
+/// Share of pixels whose RGB channels are all within `tolerance` levels.
+fn share_within(a: &image::RgbaImage, b: &image::RgbaImage, tolerance: u8) -> f64 {
+    let close = a.pixels().zip(b.pixels()).filter(|(p, q)| (0..3).all(|c| p.0[c].abs_diff(q.0[c]) <= tolerance)).count();
+    close as f64 / (a.width() * a.height()) as f64
+}
+
+/// The pass criterion of a case (the folder's README): 40 dB; an isosurface
+/// flips whole pixels where a ray grazes it, so `iso` cases need 99 % of
+/// pixels within 8 levels and 30 dB.
+fn passes(stage: volwb::params::Stage, image: &image::RgbaImage, expected: &image::RgbaImage) -> (bool, String) {
+    let db = psnr_rgb(image, expected);
+    if stage == volwb::params::Stage::Iso {
+        let share = share_within(image, expected, 8);
+        (db >= ISO_MIN_PSNR_DB && share >= ISO_MIN_SHARE, format!("{db:6.1} dB, {:5.1} % within 8", share * 100.0))
+    } else {
+        (db >= MIN_PSNR_DB, format!("{db:6.1} dB"))
+    }
+}
+
+const ISO_MIN_PSNR_DB: f64 = 30.0;
+const ISO_MIN_SHARE: f64 = 0.99;
+
+/// Runs every case of `dir` on the GPU and the CPU reference.
+fn run_cases(dir: &Path, at_least: usize) {
+    let mut cases: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     cases.sort();
-    assert!(cases.len() >= 10, "expected the conformance cases in {}", dir.display());
+    assert!(cases.len() >= at_least, "expected the conformance cases in {}", dir.display());
     let mut failures = Vec::new();
     for case in &cases {
         let name = case.file_stem().unwrap().to_string_lossy().into_owned();
         let params = preset::load(case).unwrap();
         let (volume_path, w, h) = case_header(case);
         let Some(volume_path) = volume_path else { continue };
-        let volume = load::load_file(&volume_path).unwrap();
+        let volume = load::load_file(&volume_path).unwrap_or_else(|e| panic!("{name}: {e}"));
         let mips = MipChain::build(&volume);
         let expected = load_png(&case.with_extension("png"));
         assert_eq!(expected.dimensions(), (w, h), "{name}: image size");
         let gpu = render_gpu(&volume, &mips, &params, w, h);
         let cpu = reference::render(&volume, &mips, &params, w, h);
-        let (gpu_db, cpu_db) = (psnr_rgb(&gpu, &expected), psnr_rgb(&cpu, &expected));
-        eprintln!("{name:<34} GPU {gpu_db:6.1} dB   CPU reference {cpu_db:6.1} dB");
-        if gpu_db < MIN_PSNR_DB || cpu_db < MIN_PSNR_DB {
-            failures.push(format!("{name}: GPU {gpu_db:.1} dB, CPU {cpu_db:.1} dB"));
+        let ((gpu_ok, gpu_says), (cpu_ok, cpu_says)) = (passes(params.stage, &gpu, &expected), passes(params.stage, &cpu, &expected));
+        eprintln!("{name:<40} GPU {gpu_says}   CPU reference {cpu_says}");
+        if !gpu_ok || !cpu_ok {
+            failures.push(format!("{name}: GPU {gpu_says}, CPU {cpu_says}"));
         }
     }
-    assert!(failures.is_empty(), "below {MIN_PSNR_DB} dB: {failures:#?}");
+    assert!(failures.is_empty(), "below the bar: {failures:#?}");
+}
+
+#[test]
+fn conformance_cases() {
+    run_cases(&conformance_dir(), 10);
+}
+
+/// SPEC §7 on RGBA and scalar volumes.
+#[test]
+fn stage_conformance_cases() {
+    run_cases(&conformance_dir().join("stages"), 6);
+}
+
+/// SPEC §6: every file format, with transfer functions.
+#[test]
+fn scalar_conformance_cases() {
+    run_cases(&conformance_dir().join("scalar"), 8);
 }

@@ -31,7 +31,7 @@ fn uniform_layout_matches_rust() {
     assert_eq!(*span as usize, size_of::<RaymarchUniforms>(), "struct size");
     let rust_offsets = [
         ("eye", offset_of!(RaymarchUniforms, eye)),
-        ("stage", offset_of!(RaymarchUniforms, stage)),
+        ("data_lo", offset_of!(RaymarchUniforms, data_lo)),
         ("forward", offset_of!(RaymarchUniforms, forward)),
         ("steps", offset_of!(RaymarchUniforms, steps)),
         ("right", offset_of!(RaymarchUniforms, right)),
@@ -47,9 +47,9 @@ fn uniform_layout_matches_rust() {
         ("background", offset_of!(RaymarchUniforms, background)),
         ("aspect", offset_of!(RaymarchUniforms, aspect)),
         ("background_linear", offset_of!(RaymarchUniforms, background_linear)),
-        ("mode", offset_of!(RaymarchUniforms, mode)),
+        ("data_scale", offset_of!(RaymarchUniforms, data_scale)),
         ("volume_dims", offset_of!(RaymarchUniforms, volume_dims)),
-        ("flags", offset_of!(RaymarchUniforms, flags)),
+        ("tf_lo", offset_of!(RaymarchUniforms, tf_lo)),
         ("grid_dims", offset_of!(RaymarchUniforms, grid_dims)),
         ("cell_size", offset_of!(RaymarchUniforms, cell_size)),
         ("image_size", offset_of!(RaymarchUniforms, image_size)),
@@ -59,9 +59,15 @@ fn uniform_layout_matches_rust() {
         ("light_volume_size", offset_of!(RaymarchUniforms, light_volume_size)),
         ("segment_samples", offset_of!(RaymarchUniforms, segment_samples)),
         ("reach_cell", offset_of!(RaymarchUniforms, reach_cell)),
-        ("_pad1", offset_of!(RaymarchUniforms, _pad1)),
+        ("tf_inv_width", offset_of!(RaymarchUniforms, tf_inv_width)),
         ("reach_dims", offset_of!(RaymarchUniforms, reach_dims)),
-        ("_pad2", offset_of!(RaymarchUniforms, _pad2)),
+        ("iso_value", offset_of!(RaymarchUniforms, iso_value)),
+        ("iso_color", offset_of!(RaymarchUniforms, iso_color)),
+        ("ambient", offset_of!(RaymarchUniforms, ambient)),
+        ("diffuse", offset_of!(RaymarchUniforms, diffuse)),
+        ("specular", offset_of!(RaymarchUniforms, specular)),
+        ("shininess", offset_of!(RaymarchUniforms, shininess)),
+        ("tf_last", offset_of!(RaymarchUniforms, tf_last)),
     ];
     assert_eq!(members.len(), rust_offsets.len(), "member count");
     for (member, (name, offset)) in members.iter().zip(rust_offsets) {

@@ -4,14 +4,13 @@
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
 use std::time::Instant;
 
-use crate::volume::mips::MipChain;
-use crate::volume::skip_grids::SkipGrids;
-use crate::volume::{Volume, load};
+use crate::volume::load;
+use crate::volume::prepared::PreparedVolume;
 
 /// A finished load: the spec it was started with and the volume or the error.
 pub struct Loaded {
     pub spec: String,
-    pub result: Result<(Volume, MipChain, SkipGrids), String>,
+    pub result: Result<PreparedVolume, String>,
     pub seconds: f64,
 }
 
@@ -29,11 +28,7 @@ pub struct VolumeLoader {
 /// Loads `spec` and builds its mips and grids on the calling thread.
 pub fn load_now(spec: &str) -> Loaded {
     let started = Instant::now();
-    let result = load::load(spec).map(|v| {
-        let mips = MipChain::build(&v);
-        let grids = SkipGrids::build(&v, &mips);
-        (v, mips, grids)
-    });
+    let result = load::load(spec).map(PreparedVolume::new);
     Loaded { spec: spec.to_owned(), result: result.map_err(|e| e.to_string()), seconds: started.elapsed().as_secs_f64() }
 }
 

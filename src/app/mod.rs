@@ -33,6 +33,7 @@ use egui_wgpu::wgpu;
 use crate::params::RenderParams;
 use crate::render::context::{backend_name, device_descriptor};
 use crate::render::raymarch::SHADER_PATH;
+use crate::volume::prepared::PreparedVolume;
 use hot_reload::ShaderWatcher;
 use loader::{Loaded, VolumeLoader};
 use timing::TimingHistory;
@@ -263,7 +264,7 @@ impl WorkbenchApp {
     /// Uploads a finished load; a failure keeps the previous volume.
     pub fn finish_load(&mut self, loaded: Loaded) {
         let Some(rs) = self.render_state.clone() else { return };
-        let (volume, mips, grids) = match loaded.result {
+        let PreparedVolume { volume, mips, skip } = match loaded.result {
             Ok(v) => v,
             Err(message) => {
                 self.finish_pending_preset(&loaded.spec, Some(&message));
@@ -274,7 +275,7 @@ impl WorkbenchApp {
         let uploaded = {
             let mut renderer = rs.renderer.write();
             let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
-            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, grids)
+            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, skip)
         };
         match uploaded {
             Ok(()) => {

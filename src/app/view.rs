@@ -20,7 +20,7 @@ use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
 use crate::render::volume_texture::VolumeTexture;
 use crate::volume::Volume;
 use crate::volume::mips::MipChain;
-use crate::volume::skip_grids::SkipGrids;
+use crate::volume::prepared::SkipData;
 
 use super::difference::{DifferenceResources, PsnrResult};
 use crate::render::readback::ImageReadback;
@@ -180,8 +180,8 @@ impl ViewResources {
     }
 
     /// Uploads a new volume; on error the previous one stays.
-    pub fn set_volume(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain, grids: SkipGrids) -> Result<(), RenderError> {
-        let texture = VolumeTexture::upload(device, queue, volume, mips, grids)?;
+    pub fn set_volume(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain, skip: SkipData) -> Result<(), RenderError> {
+        let texture = VolumeTexture::upload(device, queue, volume, mips, skip)?;
         self.volume = Some(texture);
         self.volume_generation += 1;
         self.views.clear();
@@ -237,7 +237,7 @@ impl ViewResources {
         self.collect_profiler_results(device, queue, must_wait);
     }
 
-    fn ensure_view(&mut self, device: &wgpu::Device, index: usize, size: [u32; 2]) -> Option<&mut ViewTarget> {
+    fn ensure_view(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, index: usize, size: [u32; 2]) -> Option<&mut ViewTarget> {
         let volume = self.volume.as_ref()?;
         if self.views.len() <= index {
             self.views.resize_with(index + 1, || None);
@@ -254,7 +254,7 @@ impl ViewResources {
                     wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.blit.sampler) },
                 ],
             });
-            let bindings = RaymarchBindings::new(device, &self.raymarch, volume);
+            let bindings = RaymarchBindings::new(device, queue, volume);
             self.next_id += 1;
             let texture_id = self.next_id;
             *slot = Some(ViewTarget { bindings, texture, view, texture_id, image_id: 0, blit_bind_group, size, rendered: None });
@@ -270,7 +270,7 @@ impl ViewResources {
             volume_generation: self.volume_generation,
             pipeline_generation: self.pipeline_generation,
         };
-        self.ensure_view(device, index, size)?;
+        self.ensure_view(device, queue, index, size)?;
         let volume = self.volume.as_ref()?;
         let target = self.views[index].as_mut()?;
         if target.rendered.as_ref() == Some(&key) {
@@ -278,7 +278,7 @@ impl ViewResources {
         }
         let uniforms = RaymarchUniforms::new(params, volume, size[0], size[1]);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view raymarch") });
-        target.bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, &uniforms, None);
+        target.bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, params, &uniforms, None);
         let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{index}"), &mut encoder));
         let writes = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
         target.bindings.record_pass(device, &mut encoder, &self.raymarch, params, &target.view, size, writes);
@@ -339,10 +339,10 @@ impl ViewResources {
         let volume = self.volume.as_ref().ok_or_else(|| RenderError::Gpu("no volume loaded".into()))?;
         check_image_size(device, width, height)?;
         let (texture, view) = create_image_texture(device, "export image", width, height, wgpu::TextureUsages::COPY_SRC);
-        let mut bindings = RaymarchBindings::new(device, &self.raymarch, volume);
+        let mut bindings = RaymarchBindings::new(device, queue, volume);
         let uniforms = RaymarchUniforms::new(params, volume, width, height);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("export raymarch") });
-        bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, &uniforms, None);
+        bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, params, &uniforms, None);
         bindings.record_pass(device, &mut encoder, &self.raymarch, params, &view, [width, height], None);
         let readback = ImageReadback::record(device, &mut encoder, &texture);
         queue.submit([encoder.finish()]);

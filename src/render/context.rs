@@ -6,7 +6,13 @@ use super::RenderError;
 
 /// Optional features the renderer uses when the adapter has them.
 pub fn wanted_features(adapter: &wgpu::Adapter) -> wgpu::Features {
-    adapter.features() & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
+    // Timestamps for GPU timing; a filterable single-channel format for scalar
+    // volumes (render::volume_texture::ScalarFormat).
+    adapter.features()
+        & (wgpu::Features::TIMESTAMP_QUERY
+            | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
+            | wgpu::Features::TEXTURE_FORMAT_16BIT_NORM
+            | wgpu::Features::FLOAT32_FILTERABLE)
 }
 
 /// The device the renderer asks for: its optional features, and the adapter's

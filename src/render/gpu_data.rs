@@ -4,7 +4,8 @@
 use glam::{Vec2, Vec3};
 
 use crate::camera::CameraFrame;
-use crate::params::{Mode, RenderParams, Skipping, Stage};
+use crate::params::{Mode, RenderParams, Stage, Transfer};
+use crate::volume::light_reach::ReachOccupancy;
 use super::segments::SegmentPlan;
 use super::volume_texture::VolumeTexture;
 
@@ -14,7 +15,8 @@ use super::volume_texture::VolumeTexture;
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct RaymarchUniforms {
     pub eye: Vec3,
-    pub stage: u32,
+    /// A scalar volume's data value of a stored 0 ([`super::volume_texture::ScalarEncoding`]).
+    pub data_lo: f32,
     pub forward: Vec3,
     pub steps: u32,
     pub right: Vec3,
@@ -30,9 +32,11 @@ pub struct RaymarchUniforms {
     pub background: Vec3,
     pub aspect: f32,
     pub background_linear: Vec3,
-    pub mode: u32,
+    /// Data units of a stored 1 above `data_lo`.
+    pub data_scale: f32,
     pub volume_dims: Vec3,
-    pub flags: u32,
+    /// The TF range's low end (data value at TF position 0).
+    pub tf_lo: f32,
     pub grid_dims: Vec3,
     pub cell_size: f32,
     pub image_size: Vec2,
@@ -44,22 +48,25 @@ pub struct RaymarchUniforms {
     pub segment_samples: u32,
     /// World size of one cell of the light-reach grid of the shadow mip level.
     pub reach_cell: Vec3,
-    pub _pad1: u32,
+    /// `1 / (hi - lo)` of the TF range.
+    pub tf_inv_width: f32,
     /// Cells per axis of that grid.
     pub reach_dims: Vec3,
-    pub _pad2: u32,
+    /// The iso stage's value: data units, or an alpha for RGBA volumes.
+    pub iso_value: f32,
+    /// The iso surface's colour: the TF's rgb at the iso value (scalar volumes).
+    pub iso_color: Vec3,
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+    pub shininess: f32,
+    /// Entries of the TF table minus one.
+    pub tf_last: f32,
 }
 
-const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 240);
+const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 272);
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 176);
-
-/// `flags` bits, as the shader names them.
-pub mod flags {
-    pub const JITTER: u32 = 1;
-    pub const EARLY_TERMINATION: u32 = 2;
-    pub const SKIP_RANGE: u32 = 4;
-    pub const SKIP_CELLS: u32 = 8;
-}
+const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, iso_color) == 240);
 
 /// Shader index of a mode.
 pub fn mode_index(mode: Mode) -> u32 {
@@ -69,6 +76,9 @@ pub fn mode_index(mode: Mode) -> u32 {
         Mode::Fast => 2,
     }
 }
+
+/// Entries of the GPU's TF table (SPEC §6 asks for at least 1024).
+pub const TF_TABLE_SIZE: u32 = 4096;
 
 /// Stage index as the shader numbers them.
 pub fn stage_index(stage: Stage) -> u32 {
@@ -82,26 +92,18 @@ impl RaymarchUniforms {
         let h = volume.half_extent;
         let gamma = params.gamma;
         let accel = &params.accel;
-        let mut bits = 0;
-        if accel.jitter {
-            bits |= flags::JITTER;
-        }
-        if accel.early_termination {
-            bits |= flags::EARLY_TERMINATION;
-        }
-        if matches!(accel.skipping, Skipping::Range | Skipping::Both) {
-            bits |= flags::SKIP_RANGE;
-        }
-        if matches!(accel.skipping, Skipping::Cells | Skipping::Both) {
-            bits |= flags::SKIP_CELLS;
-        }
-        let grid = volume.macrocells(accel.macrocell_size);
+        let (grid_dims, cell) = volume.macrocell_geometry(accel.macrocell_size);
         let shadow_mip = params.effective_shadow_mip(volume.level_count);
-        let reach_grid = &volume.shadow_grids[shadow_mip as usize];
+        let (reach_dims, reach_cell) = ReachOccupancy::geometry(volume.dims, 2.0 * h);
         let dims_f32 = |d: [u32; 3]| Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
+        let (data_lo, data_scale) = volume.scalar_encoding().map_or((0.0, 1.0), |e| (e.lo, e.scale));
+        let tf_range = volume.data_range.map_or([0.0, 1.0], |r| params.transfer.effective_range(r));
+        let iso_value = params.effective_iso_value(volume.data_range);
+        let iso_color = params.transfer.rgb_at(Transfer::position(tf_range, iso_value));
+        let lighting = &params.lighting;
         Self {
             eye: frame.eye.as_vec3(),
-            stage: stage_index(params.stage),
+            data_lo,
             forward: frame.forward.as_vec3(),
             steps: params.steps,
             right: frame.right.as_vec3(),
@@ -117,21 +119,27 @@ impl RaymarchUniforms {
             background: params.background,
             aspect: frame.aspect as f32,
             background_linear: params.background.powf(gamma),
-            mode: mode_index(params.mode),
+            data_scale,
             volume_dims: dims_f32(volume.dims),
-            flags: bits,
-            grid_dims: dims_f32(grid.dims),
-            cell_size: grid.cell as f32,
+            tf_lo: tf_range[0],
+            grid_dims: dims_f32(grid_dims),
+            cell_size: cell as f32,
             image_size: Vec2::new(width as f32, height as f32),
             pixel_offset: Vec2::ZERO,
             termination_threshold: accel.termination_threshold,
             jitter_seed: accel.jitter_seed,
             light_volume_size: accel.light_volume_size,
             segment_samples: SegmentPlan::of(params).map_or(params.steps, |plan| plan.samples),
-            reach_cell: reach_grid.cell_world,
-            _pad1: 0,
-            reach_dims: dims_f32(reach_grid.dims),
-            _pad2: 0,
+            reach_cell,
+            tf_inv_width: 1.0 / (tf_range[1] - tf_range[0]),
+            reach_dims: dims_f32(reach_dims),
+            iso_value,
+            iso_color,
+            ambient: lighting.ambient,
+            diffuse: lighting.diffuse,
+            specular: lighting.specular,
+            shininess: lighting.shininess,
+            tf_last: (TF_TABLE_SIZE - 1) as f32,
         }
     }
 }

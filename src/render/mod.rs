@@ -25,6 +25,8 @@ pub enum RenderError {
     RequestDevice { adapter: String, message: String },
     #[error("{volume}: volume {dims:?} exceeds this adapter's largest 3D texture ({max} per axis)")]
     VolumeTooLarge { volume: String, dims: [u32; 3], max: u32 },
+    #[error("{volume}: this GPU lacks {what}")]
+    MissingFeature { volume: String, what: String },
     #[error("image size {width}x{height} is not supported: each side must be 1..={max}")]
     BadImageSize { width: u32, height: u32, max: u32 },
     #[error("shader {path}: {message}")]

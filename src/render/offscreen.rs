@@ -13,8 +13,8 @@ use super::volume_texture::VolumeTexture;
 use super::{GpuContext, RenderError};
 use crate::params::RenderParams;
 use crate::volume::Volume;
-use crate::volume::skip_grids::SkipGrids;
 use crate::volume::mips::MipChain;
+use crate::volume::prepared::{PreparedVolume, SkipData};
 
 pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
@@ -92,12 +92,27 @@ impl OffscreenRenderer {
         self.timer.is_some()
     }
 
-    /// Uploads a volume and its mips; on error the previous volume stays.
+    /// Uploads a volume and its mips (building its skipping data here); on
+    /// error the previous volume stays.
     pub fn set_volume(&mut self, volume: &Volume, mips: &MipChain) -> Result<(), RenderError> {
-        let texture = VolumeTexture::upload(&self.ctx.device, &self.ctx.queue, volume, mips, SkipGrids::build(volume, mips))?;
-        let bindings = RaymarchBindings::new(&self.ctx.device, &self.pipeline, &texture);
+        self.upload(volume, mips, SkipData::build(volume, mips))
+    }
+
+    /// Uploads a prepared volume, consuming its skipping data; on error the previous volume stays.
+    pub fn set_prepared(&mut self, prepared: PreparedVolume) -> Result<(), RenderError> {
+        self.upload(&prepared.volume, &prepared.mips, prepared.skip)
+    }
+
+    fn upload(&mut self, volume: &Volume, mips: &MipChain, skip: SkipData) -> Result<(), RenderError> {
+        let texture = VolumeTexture::upload(&self.ctx.device, &self.ctx.queue, volume, mips, skip)?;
+        let bindings = RaymarchBindings::new(&self.ctx.device, &self.ctx.queue, &texture);
         self.loaded = Some(LoadedVolume { texture, bindings });
         Ok(())
+    }
+
+    /// CPU time of the last TF rebuild of a scalar volume (table and grids).
+    pub fn transfer_build_ms(&self) -> Option<f64> {
+        self.loaded.as_ref()?.bindings.transfer_build_ms()
     }
 
     fn ensure_target(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
@@ -122,7 +137,7 @@ impl OffscreenRenderer {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raymarch frame") });
         let light_writes = self.light_timer.as_ref().map(|t| t.compute_timestamp_writes());
         let light_rebuilt =
-            loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, &uniforms, light_writes);
+            loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, params, &uniforms, light_writes);
         let writes = self.timer.as_ref().map(|t| t.timestamp_writes());
         loaded.bindings.record_pass(device, &mut encoder, &self.pipeline, params, &target.view, [width, height], writes);
         if let Some(timer) = &self.timer {
@@ -168,7 +183,7 @@ impl OffscreenRenderer {
         let start = Instant::now();
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("light volume") });
         let writes = self.light_timer.as_ref().map(|t| t.compute_timestamp_writes());
-        let built = loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, &uniforms, writes);
+        let built = loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, params, &uniforms, writes);
         if let (Some(timer), true) = (&self.light_timer, built) {
             timer.resolve(&mut encoder);
         }
@@ -192,7 +207,7 @@ impl OffscreenRenderer {
         loaded.bindings.invalidate_light_reach();
         loaded.bindings.reach_build_ms = None;
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("light reach") });
-        loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, &uniforms, None);
+        loaded.bindings.prepare((device, queue), &mut encoder, &self.pipeline, &loaded.texture, params, &uniforms, None);
         queue.submit([encoder.finish()]);
         Ok(loaded.bindings.reach_build_ms)
     }

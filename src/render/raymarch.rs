@@ -6,9 +6,10 @@ use super::RenderError;
 use super::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use super::gpu_data::{self, RaymarchUniforms};
 use super::segments::SegmentPlan;
-use super::volume_texture::VolumeTexture;
-use crate::volume::light_reach::LightReach;
-use crate::params::{Mode, RenderParams, Skipping, Stage};
+use super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids};
+use crate::params::{Mode, RenderParams, Skipping, Stage, Transfer};
+use crate::volume::light_reach::{LightReach, ReachOccupancy};
+use crate::volume::scalar_skip::TfLookup;
 
 /// The shader as built into the binary.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/raymarch.wgsl");
@@ -67,6 +68,20 @@ fn texture_entry(binding: u32, visibility: wgpu::ShaderStages, sample_type: wgpu
     }
 }
 
+/// The TF table: a 2D `Rgba32Float` image one row high, read with `textureLoad`.
+fn table_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
 fn sampler_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry { binding, visibility, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None }
 }
@@ -82,28 +97,37 @@ pub struct VariantKey {
     pub jitter: bool,
     /// A pass of a split stage 5 (`vs_segment` + `fs_segment` into RGBA32F).
     pub segment: bool,
+    /// A scalar volume: samples go through the TF (SPEC §6).
+    pub scalar: bool,
+    /// Blinn-Phong shading of composite and shadows (SPEC §7 `shading`).
+    pub shading: bool,
 }
 
 /// Where a split stage 5 keeps the composite between passes.
 const ACCUMULATION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 impl VariantKey {
-    /// The variant `params` render with; the naive mode gets no acceleration.
-    pub fn of(params: &RenderParams) -> Self {
+    /// The variant `params` render with on a volume of this kind; the naive
+    /// mode gets no acceleration, and the stages of SPEC §7 none yet either
+    /// (their faithful mode runs the naive loop: bit-identical by construction).
+    pub fn of(params: &RenderParams, scalar: bool) -> Self {
         let accel = &params.accel;
         let accelerated = params.mode != Mode::Naive;
+        let skips = accelerated && !matches!(params.stage, Stage::Mip | Stage::Minip | Stage::Iso);
         Self {
             stage: params.stage,
             mode: params.mode,
-            skip_range: accelerated && matches!(accel.skipping, Skipping::Range | Skipping::Both),
-            skip_cells: accelerated && matches!(accel.skipping, Skipping::Cells | Skipping::Both),
-            early_termination: accelerated && accel.early_termination,
+            skip_range: skips && matches!(accel.skipping, Skipping::Range | Skipping::Both),
+            skip_cells: skips && matches!(accel.skipping, Skipping::Cells | Skipping::Both),
+            early_termination: skips && accel.early_termination,
             jitter: accel.jitter,
             segment: SegmentPlan::of(params).is_some(),
+            scalar,
+            shading: params.shading && params.stage.composites(),
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 6] {
+    fn constants(&self) -> [(&'static str, f64); 8] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("STAGE", gpu_data::stage_index(self.stage) as f64),
@@ -112,6 +136,8 @@ impl VariantKey {
             ("SKIP_CELLS", flag(self.skip_cells)),
             ("EARLY_TERMINATION", flag(self.early_termination)),
             ("JITTER", flag(self.jitter)),
+            ("SCALAR", flag(self.scalar)),
+            ("SHADING", flag(self.shading)),
         ]
     }
 }
@@ -128,7 +154,8 @@ pub struct RaymarchPipeline {
     /// The last step of a split stage 5 (`fs_resolve`), compiled on first use.
     resolve: std::sync::OnceLock<wgpu::RenderPipeline>,
     pub bind_group_layout: wgpu::BindGroupLayout,
-    pub light_pipeline: wgpu::ComputePipeline,
+    /// `cs_light_volume` for RGBA (0) and scalar (1) volumes.
+    pub light_pipelines: [wgpu::ComputePipeline; 2],
     pub light_bind_group_layout: wgpu::BindGroupLayout,
     pub target_format: wgpu::TextureFormat,
 }
@@ -157,6 +184,7 @@ impl RaymarchPipeline {
                 texture_entry(4, fragment, float),
                 texture_entry(6, fragment, float),
                 texture_entry(7, fragment, unfilterable),
+                table_entry(8, fragment),
             ],
         });
         let compute = wgpu::ShaderStages::COMPUTE;
@@ -167,6 +195,7 @@ impl RaymarchPipeline {
                 texture_entry(1, compute, float),
                 sampler_entry(2, compute),
                 texture_entry(7, compute, unfilterable),
+                table_entry(8, compute),
                 wgpu::BindGroupLayoutEntry {
                     binding: 5,
                     visibility: compute,
@@ -203,14 +232,18 @@ impl RaymarchPipeline {
             bind_group_layouts: &[Some(&light_bind_group_layout)],
             immediate_size: 0,
         });
-        let light_pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("light volume"),
-            layout: Some(&light_layout),
-            module: &module,
-            entry_point: Some("cs_light_volume"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let light_pipeline = |scalar: bool| {
+            let constants = [("SCALAR", if scalar { 1.0 } else { 0.0 })];
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(if scalar { "light volume (scalar)" } else { "light volume" }),
+                layout: Some(&light_layout),
+                module: &module,
+                entry_point: Some("cs_light_volume"),
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+                cache: None,
+            })
+        };
+        let light_pipelines = [light_pipeline(false), light_pipeline(true)];
         let this = Self {
             module,
             layout,
@@ -219,12 +252,12 @@ impl RaymarchPipeline {
             accumulation_layout,
             resolve: Default::default(),
             bind_group_layout,
-            light_pipeline,
+            light_pipelines,
             light_bind_group_layout,
             target_format,
         };
         // Compile one variant now so a shader the backend refuses fails here.
-        this.variant(device, &VariantKey::of(&RenderParams { stage: Stage::Shadows, ..RenderParams::default() }));
+        this.variant(device, &VariantKey::of(&RenderParams { stage: Stage::Shadows, ..RenderParams::default() }, false));
         if let Some(error) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Shader { path: path.to_owned(), message: error.to_string() });
         }
@@ -266,6 +299,8 @@ impl RaymarchPipeline {
 /// What the light volume was last built from; a change rebuilds it.
 #[derive(Clone, Copy, PartialEq)]
 struct LightKey {
+    /// Which TF the shadow samples were classified with ([`TransferState::generation`]).
+    transfer: u64,
     density: u32,
     light_dir: [u32; 3],
     shadow_steps: u32,
@@ -274,8 +309,9 @@ struct LightKey {
 }
 
 impl LightKey {
-    fn of(uniforms: &RaymarchUniforms) -> Self {
+    fn of(uniforms: &RaymarchUniforms, transfer: u64) -> Self {
         Self {
+            transfer,
             density: uniforms.density.to_bits(),
             light_dir: uniforms.light_dir.to_array().map(f32::to_bits),
             shadow_steps: uniforms.shadow_steps,
@@ -293,6 +329,7 @@ struct LightVolume {
 /// What the light reach was last built from.
 #[derive(Clone, Copy, PartialEq)]
 struct ReachKey {
+    transfer: u64,
     light_dir: [u32; 3],
     shadow_mip: u32,
 }
@@ -332,20 +369,110 @@ fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolume {
     LightVolume { view: texture.create_view(&Default::default()), size }
 }
 
+/// What a TF table and grids were built from.
+#[derive(Clone, PartialEq)]
+struct TransferKey {
+    transfer: Transfer,
+    range: [u32; 2],
+}
+
+/// One view's transfer function on the GPU: the table (`Rgba32Float`,
+/// [`gpu_data::TF_TABLE_SIZE`] x 1) and, for a scalar volume, the skipping
+/// grids that follow it ([`crate::volume::scalar_skip`]). An RGBA volume
+/// gets a one-entry placeholder table and uses the volume's own grids.
+struct TransferState {
+    key: Option<TransferKey>,
+    /// Bumped on every rebuild: the light volume and reach follow it.
+    generation: u64,
+    view: wgpu::TextureView,
+    /// Scalar volumes: level 0's macrocell grids for this TF, one per size.
+    macrocell_grids: Vec<MacrocellTexture>,
+    /// Scalar volumes: each level's light-reach occupancy for this TF.
+    shadow_grids: Vec<ReachOccupancy>,
+    /// CPU time of the last rebuild (table and grids).
+    build_ms: f64,
+}
+
+/// The TF table's texels: `(rgb(x), A(x))` at `x = i / (n - 1)`.
+pub fn transfer_table(transfer: &Transfer, entries: u32) -> Vec<[f32; 4]> {
+    let last = (entries - 1) as f32;
+    (0..entries)
+        .map(|i| {
+            let x = i as f32 / last;
+            let rgb = transfer.rgb_at(x);
+            [rgb.x, rgb.y, rgb.z, transfer.alpha_at(x)]
+        })
+        .collect()
+}
+
+fn create_table(device: &wgpu::Device, queue: &wgpu::Queue, texels: &[[f32; 4]]) -> wgpu::TextureView {
+    let size = wgpu::Extent3d { width: texels.len() as u32, height: 1, depth_or_array_layers: 1 };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("transfer function"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        texture.as_image_copy(),
+        bytemuck::cast_slice(texels),
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * size.width), rows_per_image: Some(1) },
+        size,
+    );
+    texture.create_view(&Default::default())
+}
+
+impl TransferState {
+    fn placeholder(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
+        let view = create_table(device, queue, &[[0.0; 4]]);
+        Self { key: None, generation: 0, view, macrocell_grids: Vec::new(), shadow_grids: Vec::new(), build_ms: 0.0 }
+    }
+
+    /// Rebuilds the table and grids when the TF or its range changed; returns
+    /// whether anything was replaced.
+    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &VolumeTexture, params: &RenderParams) -> bool {
+        let VolumeSkip::Scalar { ranges, encoding } = &volume.skip else { return false };
+        let range = params.transfer.effective_range(volume.data_range.expect("a scalar volume has a data range"));
+        let key = TransferKey { transfer: params.transfer.clone(), range: range.map(f32::to_bits) };
+        if self.key.as_ref() == Some(&key) {
+            return false;
+        }
+        let start = std::time::Instant::now();
+        let table = transfer_table(&params.transfer, gpu_data::TF_TABLE_SIZE);
+        let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
+        let grids = ranges.grids(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() });
+        self.view = create_table(device, queue, &table);
+        self.macrocell_grids = upload_grids(device, queue, &grids.macrocells);
+        self.shadow_grids = grids.shadow;
+        self.key = Some(key);
+        self.generation += 1;
+        self.build_ms = start.elapsed().as_secs_f64() * 1e3;
+        true
+    }
+}
+
 /// One view's uniforms, light volume and bindings (a compare layout has one per view).
 pub struct RaymarchBindings {
     uniform_buffer: wgpu::Buffer,
+    transfer: TransferState,
     light: LightVolume,
     light_built: Option<LightKey>,
     reach: ReachTexture,
     reach_built: Option<ReachKey>,
     /// CPU time of the last light-reach build.
     pub reach_build_ms: Option<f64>,
-    bind_group: wgpu::BindGroup,
+    /// Made by the first [`Self::prepare`], remade when what it binds changes.
+    bind_group: Option<wgpu::BindGroup>,
     /// The macrocell size `bind_group` was made with.
     bound_cell: u32,
     /// A split stage 5's two composites (made on first use, per target size).
     accumulation: std::sync::Mutex<Option<Accumulation>>,
+    /// Whether the volume is scalar (which pipeline variants draw it).
+    transfer_scalar: bool,
 }
 
 /// Two RGBA32F images a split stage 5 ping-pongs between: pass k reads one
@@ -385,7 +512,9 @@ impl Accumulation {
 }
 
 impl RaymarchBindings {
-    pub fn new(device: &wgpu::Device, pipeline: &RaymarchPipeline, volume: &VolumeTexture) -> Self {
+    /// A view's bindings of `volume`; the first [`Self::prepare`] builds the
+    /// TF state and the bind group.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, volume: &VolumeTexture) -> Self {
         let uniform_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("raymarch uniforms"),
             size: std::mem::size_of::<RaymarchUniforms>() as u64,
@@ -396,21 +525,45 @@ impl RaymarchBindings {
         let light = create_light_volume(device, 1);
         // Likewise for the light reach until stage 5 asks for it.
         let reach = create_reach_texture(device, [1, 1, 1]);
-        let cell = volume.macrocell_grids[0].cell;
-        let bind_group = Self::make_bind_group(device, pipeline, volume, &uniform_buffer, &light, &reach, cell);
+        let transfer = TransferState::placeholder(device, queue);
         Self {
             uniform_buffer,
+            transfer,
             light,
             light_built: None,
             reach,
             reach_built: None,
             reach_build_ms: None,
-            bind_group,
-            bound_cell: cell,
+            bind_group: None,
+            bound_cell: 0,
             accumulation: Default::default(),
+            transfer_scalar: volume.data_range.is_some(),
         }
     }
 
+    /// The macrocell grid of `cell` voxels (the volume's, or for a scalar
+    /// volume this view's TF's).
+    fn macrocells<'a>(volume: &'a VolumeTexture, transfer: &'a TransferState, cell: u32) -> &'a MacrocellTexture {
+        match &volume.skip {
+            VolumeSkip::Rgba { macrocell_grids, .. } => &macrocell_grids[cell_index(cell)],
+            VolumeSkip::Scalar { .. } => &transfer.macrocell_grids[cell_index(cell)],
+        }
+    }
+
+    /// The light-reach occupancy of shadow mip `level`.
+    fn shadow_grid<'a>(volume: &'a VolumeTexture, transfer: &'a TransferState, level: usize) -> &'a ReachOccupancy {
+        match &volume.skip {
+            VolumeSkip::Rgba { shadow_grids, .. } => &shadow_grids[level],
+            VolumeSkip::Scalar { .. } => &transfer.shadow_grids[level],
+        }
+    }
+
+    /// CPU time of the last TF rebuild (table and grids; scalar volumes).
+    pub fn transfer_build_ms(&self) -> Option<f64> {
+        self.transfer.key.as_ref().map(|_| self.transfer.build_ms)
+    }
+
+    #[allow(clippy::too_many_arguments)]
     fn make_bind_group(
         device: &wgpu::Device,
         pipeline: &RaymarchPipeline,
@@ -418,6 +571,7 @@ impl RaymarchBindings {
         uniforms: &wgpu::Buffer,
         light: &LightVolume,
         reach: &ReachTexture,
+        transfer: &TransferState,
         cell: u32,
     ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -427,10 +581,11 @@ impl RaymarchBindings {
                 wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&volume.macrocells(cell).view) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&Self::macrocells(volume, transfer, cell).view) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&light.view) },
                 wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
                 wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&reach.view) },
+                wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&transfer.view) },
             ],
         })
     }
@@ -438,12 +593,16 @@ impl RaymarchBindings {
     /// Rebuilds the light reach (CPU) and uploads it when the light or the
     /// shadow mip changed; returns whether the texture was replaced.
     fn update_reach(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &VolumeTexture, uniforms: &RaymarchUniforms) -> bool {
-        let key = ReachKey { light_dir: uniforms.light_dir.to_array().map(f32::to_bits), shadow_mip: uniforms.shadow_mip.to_bits() };
+        let key = ReachKey {
+            transfer: self.transfer.generation,
+            light_dir: uniforms.light_dir.to_array().map(f32::to_bits),
+            shadow_mip: uniforms.shadow_mip.to_bits(),
+        };
         if self.reach_built == Some(key) {
             return false;
         }
         let start = std::time::Instant::now();
-        let reach = LightReach::build(&volume.shadow_grids[uniforms.shadow_mip as usize], uniforms.light_dir);
+        let reach = LightReach::build(Self::shadow_grid(volume, &self.transfer, uniforms.shadow_mip as usize), uniforms.light_dir);
         let replaced = self.reach.dims != reach.dims;
         if replaced {
             self.reach = create_reach_texture(device, reach.dims);
@@ -460,24 +619,29 @@ impl RaymarchBindings {
         replaced
     }
 
-    /// Writes the uniforms and brings the bindings and (in fast mode, stage 5)
-    /// the light volume up to date, recording its compute pass into `encoder`.
-    /// Everything it needs to know of the parameters is in `uniforms`.
+    /// Writes the uniforms and brings the bindings, the TF (table and, for a
+    /// scalar volume, its skipping grids) and (in fast mode, stage 5) the
+    /// light volume up to date, recording its compute pass into `encoder`.
+    /// `uniforms` are those of `params` ([`RaymarchUniforms::new`]).
     /// Returns whether the light volume was rebuilt.
+    #[allow(clippy::too_many_arguments)]
     pub fn prepare(
         &mut self,
         (device, queue): (&wgpu::Device, &wgpu::Queue),
         encoder: &mut wgpu::CommandEncoder,
         pipeline: &RaymarchPipeline,
         volume: &VolumeTexture,
+        params: &RenderParams,
         uniforms: &RaymarchUniforms,
         light_timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) -> bool {
         queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(uniforms));
-        let wants_light = uniforms.mode == gpu_data::mode_index(Mode::Fast) && uniforms.stage == gpu_data::stage_index(Stage::Shadows);
-        let cell = volume.macrocells(uniforms.cell_size as u32).cell;
-        let mut rebind = cell != self.bound_cell;
-        let wants_reach = uniforms.mode != gpu_data::mode_index(Mode::Naive) && uniforms.stage == gpu_data::stage_index(Stage::Shadows);
+        let shadows = params.stage == Stage::Shadows;
+        let wants_light = params.mode == Mode::Fast && shadows;
+        let cell = uniforms.cell_size as u32;
+        let mut rebind = cell != self.bound_cell || self.bind_group.is_none();
+        rebind |= self.transfer.update(device, queue, volume, params);
+        let wants_reach = params.mode != Mode::Naive && shadows;
         if wants_reach {
             rebind |= self.update_reach(device, queue, volume, uniforms);
         }
@@ -487,10 +651,10 @@ impl RaymarchBindings {
             rebind = true;
         }
         if rebind {
-            self.bind_group = Self::make_bind_group(device, pipeline, volume, &self.uniform_buffer, &self.light, &self.reach, cell);
+            self.bind_group = Some(Self::make_bind_group(device, pipeline, volume, &self.uniform_buffer, &self.light, &self.reach, &self.transfer, cell));
             self.bound_cell = cell;
         }
-        let key = LightKey::of(uniforms);
+        let key = LightKey::of(uniforms, self.transfer.generation);
         if !wants_light || self.light_built == Some(key) {
             return false;
         }
@@ -503,6 +667,7 @@ impl RaymarchBindings {
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
                 wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&self.light.view) },
                 wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&self.reach.view) },
+                wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&self.transfer.view) },
             ],
         });
         {
@@ -510,13 +675,17 @@ impl RaymarchBindings {
                 label: Some("light volume"),
                 timestamp_writes: light_timestamps,
             });
-            pass.set_pipeline(&pipeline.light_pipeline);
+            pass.set_pipeline(&pipeline.light_pipelines[usize::from(volume.data_range.is_some())]);
             pass.set_bind_group(0, &light_bind_group, &[]);
             let size = self.light.size;
             pass.dispatch_workgroups(size.div_ceil(LIGHT_WORKGROUP[0]), size.div_ceil(LIGHT_WORKGROUP[1]), size);
         }
         self.light_built = Some(key);
         true
+    }
+
+    fn bind_group(&self) -> &wgpu::BindGroup {
+        self.bind_group.as_ref().expect("RaymarchBindings::prepare before drawing")
     }
 
     /// Forgets the light reach, so the next `prepare` of stage 5 rebuilds it (benchmarks).
@@ -564,28 +733,28 @@ impl RaymarchBindings {
             ),
             None => (None, None),
         };
-        let segment_pipeline = pipeline.variant(device, &VariantKey::of(params));
+        let segment_pipeline = pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar));
         // Pass k writes image k % 2 and reads the other (pass 0 reads nothing).
         for k in 0..plan.passes {
             let write = (k % 2) as usize;
             let mut pass = begin_pass(encoder, "raymarch segment", &accumulation.views[write], first_writes.take());
             pass.set_pipeline(&segment_pipeline);
-            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_bind_group(0, self.bind_group(), &[]);
             pass.set_bind_group(1, &accumulation.reads[1 - write], &[]);
             pass.draw(0..3, k..k + 1);
         }
         let last = ((plan.passes - 1) % 2) as usize;
         let mut pass = begin_pass(encoder, "raymarch resolve", target, last_writes);
         pass.set_pipeline(pipeline.resolve(device));
-        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_bind_group(0, self.bind_group(), &[]);
         pass.set_bind_group(1, &accumulation.reads[last], &[]);
         pass.draw(0..3, 0..1);
     }
 
     /// Records the full-screen draw of `params`' stage and mode into an open pass.
     pub fn draw(&self, device: &wgpu::Device, pass: &mut wgpu::RenderPass<'_>, pipeline: &RaymarchPipeline, params: &RenderParams) {
-        pass.set_pipeline(&pipeline.variant(device, &VariantKey::of(params)));
-        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_pipeline(&pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar)));
+        pass.set_bind_group(0, self.bind_group(), &[]);
         pass.draw(0..3, 0..1);
     }
 }

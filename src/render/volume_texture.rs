@@ -1,12 +1,113 @@
-//! The volume as a 3D `Rgba8Unorm` texture with the CPU-built mip chain of
-//! SPEC §1, and its sampler (linear within a level, nearest between levels).
+//! The volume as a 3D texture with the CPU-built mip chain of SPEC §1 / §6,
+//! and its sampler (linear within a level, nearest between levels): RGBA
+//! volumes as `Rgba8Unorm`; scalar volumes as one normalised channel (see
+//! [`ScalarFormat`]), which the shader maps back to data values.
 
 use super::RenderError;
-use crate::volume::Volume;
 use crate::volume::light_reach::ReachOccupancy;
 use crate::volume::macrocells::{CELL_SIZES, MacrocellGrid};
-use crate::volume::skip_grids::SkipGrids;
-use crate::volume::mips::MipChain;
+use crate::volume::mips::{MipChain, Texels};
+use crate::volume::prepared::SkipData;
+use crate::volume::scalar_skip::ScalarRanges;
+use crate::volume::Volume;
+
+/// How a scalar volume's data values are stored: normalised over the
+/// volume's range, `u = (v - lo) / scale`, and read back as `lo + u scale`.
+///
+/// `R16Unorm` is the first choice: exact for 8- and 16-bit data (most CT and
+/// MRI), half the memory of `R32Float`, and filterable on lavapipe. Where
+/// the adapter lacks 16-bit norm formats, `R32Float` (with
+/// `FLOAT32_FILTERABLE`) holds the values in full f32 precision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScalarFormat {
+    R16Unorm,
+    R32Float,
+}
+
+impl ScalarFormat {
+    /// The format this device can hold and filter, or an error naming what is missing.
+    pub fn for_device(device: &wgpu::Device, volume: &str) -> Result<Self, RenderError> {
+        let features = device.features();
+        if features.contains(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM) {
+            Ok(ScalarFormat::R16Unorm)
+        } else if features.contains(wgpu::Features::FLOAT32_FILTERABLE) {
+            Ok(ScalarFormat::R32Float)
+        } else {
+            Err(RenderError::MissingFeature {
+                volume: volume.to_owned(),
+                what: "a filterable single-channel format for scalar volumes (TEXTURE_FORMAT_16BIT_NORM or FLOAT32_FILTERABLE)".into(),
+            })
+        }
+    }
+
+    pub fn texture_format(self) -> wgpu::TextureFormat {
+        match self {
+            ScalarFormat::R16Unorm => wgpu::TextureFormat::R16Unorm,
+            ScalarFormat::R32Float => wgpu::TextureFormat::R32Float,
+        }
+    }
+
+    fn bytes_per_texel(self) -> u32 {
+        match self {
+            ScalarFormat::R16Unorm => 2,
+            ScalarFormat::R32Float => 4,
+        }
+    }
+}
+
+/// The mapping between data values and what a scalar texture stores.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScalarEncoding {
+    pub format: ScalarFormat,
+    /// Data value of a stored 0.
+    pub lo: f32,
+    /// Data units of a stored 1 above `lo` (> 0).
+    pub scale: f32,
+}
+
+impl ScalarEncoding {
+    pub fn new(format: ScalarFormat, range: [f32; 2]) -> Self {
+        let scale = if range[1] > range[0] { range[1] - range[0] } else { 1.0 };
+        Self { format, lo: range[0], scale }
+    }
+
+    /// The level's texels as the texture's bytes.
+    fn encode(&self, values: &[f32]) -> Vec<u8> {
+        let (lo, inv) = (self.lo as f64, 1.0 / self.scale as f64);
+        match self.format {
+            ScalarFormat::R16Unorm => {
+                let q: Vec<u16> = values.iter().map(|&v| (((v as f64 - lo) * inv).clamp(0.0, 1.0) * 65535.0).round() as u16).collect();
+                bytemuck::cast_slice(&q).to_vec()
+            }
+            ScalarFormat::R32Float => {
+                let q: Vec<f32> = values.iter().map(|&v| ((v as f64 - lo) * inv) as f32).collect();
+                bytemuck::cast_slice(&q).to_vec()
+            }
+        }
+    }
+
+    /// Data units between neighbouring stored values (the GPU's reading error bound).
+    pub fn storage_step(&self) -> f64 {
+        match self.format {
+            ScalarFormat::R16Unorm => self.scale as f64 / 65535.0,
+            ScalarFormat::R32Float => self.scale as f64 * f32::EPSILON as f64,
+        }
+    }
+}
+
+/// What the faithful and fast modes skip with: fixed grids for an RGBA
+/// volume; for a scalar volume, the value ranges each view turns into grids
+/// for its own transfer function ([`crate::render::raymarch::RaymarchBindings`]).
+pub enum VolumeSkip {
+    Rgba {
+        /// Macrocell grids of level 0, one per size in [`CELL_SIZES`].
+        macrocell_grids: Vec<MacrocellTexture>,
+        /// Occupancy of every level for the shadow rays' reach
+        /// ([`crate::volume::light_reach`]), level 0 first.
+        shadow_grids: Vec<ReachOccupancy>,
+    },
+    Scalar { ranges: ScalarRanges, encoding: ScalarEncoding },
+}
 
 /// One macrocell grid on the GPU (`R32Uint`, read with `textureLoad`): each
 /// cell's distance to the nearest occupied cell
@@ -30,24 +131,32 @@ pub struct VolumeTexture {
     pub half_extent: glam::Vec3,
     /// Where the volume came from, for messages.
     pub source: String,
-    /// Macrocell grids of level 0, one per size in [`CELL_SIZES`].
-    pub macrocell_grids: Vec<MacrocellTexture>,
-    /// Occupancy of every level for the shadow rays' reach
-    /// ([`crate::volume::light_reach`]), level 0 first.
-    pub shadow_grids: Vec<ReachOccupancy>,
-    /// CPU time spent building the macrocell grids (both kinds).
+    /// The skipping grids, or what each view builds them from.
+    pub skip: VolumeSkip,
+    /// CPU time spent building the skipping grids or ranges (once per volume).
     pub macrocell_build_ms: f64,
+    /// The data-value range of a scalar volume.
+    pub data_range: Option<[f32; 2]>,
 }
 
 impl VolumeTexture {
-    /// Uploads `volume`, all levels of `mips` and its skipping `grids` (built
-    /// with [`SkipGrids::build`]); refuses a volume larger than the device's
-    /// `max_texture_dimension_3d`.
-    pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain, grids: SkipGrids) -> Result<Self, RenderError> {
+    /// Uploads `volume`, all levels of `mips` and its skipping data (see
+    /// [`crate::volume::prepared::PreparedVolume`]); refuses a volume larger
+    /// than the device's `max_texture_dimension_3d`, or a scalar volume the
+    /// device has no format for.
+    pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain, skip: SkipData) -> Result<Self, RenderError> {
         let max = device.limits().max_texture_dimension_3d;
         if volume.dims.iter().any(|&d| d > max) {
             return Err(RenderError::VolumeTooLarge { volume: volume.source.clone(), dims: volume.dims, max });
         }
+        let encoding = match volume.data_range() {
+            Some(range) => Some(ScalarEncoding::new(ScalarFormat::for_device(device, &volume.source)?, range)),
+            None => None,
+        };
+        let (format, bytes_per_texel) = match encoding {
+            Some(e) => (e.format.texture_format(), e.format.bytes_per_texel()),
+            None => (wgpu::TextureFormat::Rgba8Unorm, 4),
+        };
         let level_count = mips.level_count();
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("volume"),
@@ -59,13 +168,22 @@ impl VolumeTexture {
             mip_level_count: level_count,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::Rgba8Unorm,
+            format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         for k in 0..level_count {
             let level = mips.level(volume, k);
             let [w, h, d] = level.dims;
+            let encoded;
+            let bytes: &[u8] = match (level.texels, encoding) {
+                (Texels::Rgba8(v), _) => bytemuck::cast_slice(v),
+                (Texels::Scalar(v), Some(e)) => {
+                    encoded = e.encode(v);
+                    &encoded
+                }
+                (Texels::Scalar(_), None) => unreachable!("a scalar level of a volume without a data range"),
+            };
             queue.write_texture(
                 wgpu::TexelCopyTextureInfo {
                     texture: &texture,
@@ -73,8 +191,8 @@ impl VolumeTexture {
                     origin: wgpu::Origin3d::ZERO,
                     aspect: wgpu::TextureAspect::All,
                 },
-                bytemuck::cast_slice(level.voxels),
-                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
+                bytes,
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_texel * w), rows_per_image: Some(h) },
                 wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
             );
         }
@@ -85,7 +203,17 @@ impl VolumeTexture {
             mip_level_count: Some(1),
             ..Default::default()
         });
-        let macrocell_grids = grids.macrocells.iter().map(|g| upload_grid(device, queue, g)).collect();
+        let (skip, macrocell_build_ms) = match (skip, encoding) {
+            (SkipData::Rgba(grids), _) => (
+                VolumeSkip::Rgba {
+                    macrocell_grids: grids.macrocells.iter().map(|g| upload_grid(device, queue, g)).collect(),
+                    shadow_grids: grids.shadow,
+                },
+                grids.build_ms,
+            ),
+            (SkipData::Scalar { ranges, build_ms }, Some(encoding)) => (VolumeSkip::Scalar { ranges, encoding }, build_ms),
+            (SkipData::Scalar { .. }, None) => unreachable!("scalar skip data of an RGBA volume"),
+        };
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("volume"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -107,17 +235,36 @@ impl VolumeTexture {
             level_count,
             half_extent: volume.box_half_extent(),
             source: volume.source.clone(),
-            macrocell_grids,
-            shadow_grids: grids.shadow,
-            macrocell_build_ms: grids.build_ms,
+            skip,
+            macrocell_build_ms,
+            data_range: volume.data_range(),
         })
     }
 
-    /// The grid with `cell` voxels per edge (the nearest supported size).
-    pub fn macrocells(&self, cell: u32) -> &MacrocellTexture {
-        let index = CELL_SIZES.iter().position(|&c| c >= cell).unwrap_or(CELL_SIZES.len() - 1);
-        &self.macrocell_grids[index]
+    /// Macrocells per axis of the grid with `cell` voxels per edge (the
+    /// nearest supported size), and that size.
+    pub fn macrocell_geometry(&self, cell: u32) -> ([u32; 3], u32) {
+        let cell = CELL_SIZES[cell_index(cell)];
+        (self.dims.map(|n| n.div_ceil(cell)), cell)
     }
+
+    /// The scalar encoding, `None` for an RGBA volume.
+    pub fn scalar_encoding(&self) -> Option<ScalarEncoding> {
+        match &self.skip {
+            VolumeSkip::Scalar { encoding, .. } => Some(*encoding),
+            VolumeSkip::Rgba { .. } => None,
+        }
+    }
+}
+
+/// Index into [`CELL_SIZES`] of the nearest supported size at or above `cell`.
+pub fn cell_index(cell: u32) -> usize {
+    CELL_SIZES.iter().position(|&c| c >= cell).unwrap_or(CELL_SIZES.len() - 1)
+}
+
+/// Uploads every macrocell grid (one per size in [`CELL_SIZES`]).
+pub fn upload_grids(device: &wgpu::Device, queue: &wgpu::Queue, grids: &[MacrocellGrid]) -> Vec<MacrocellTexture> {
+    grids.iter().map(|g| upload_grid(device, queue, g)).collect()
 }
 
 fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid) -> MacrocellTexture {

@@ -637,7 +637,7 @@ mod tests {
 
     fn counts(v: &Volume) -> (usize, usize, usize) {
         let (mut empty, mut partial, mut full) = (0, 0, 0);
-        for p in &v.voxels {
+        for p in v.rgba().unwrap() {
             match p[3] {
                 0 => empty += 1,
                 255 => full += 1,
@@ -678,7 +678,7 @@ mod tests {
         let b = house(24);
         assert_eq!(a.dims, [24, 24, 24]);
         assert_eq!(a.source, "builtin:house24");
-        assert_eq!(a.voxels.len(), 24 * 24 * 24);
+        assert_eq!(a.voxel_count(), 24 * 24 * 24);
         assert!(a == b);
     }
 
@@ -687,7 +687,7 @@ mod tests {
         for n in 1..=5 {
             let v = house(n);
             assert_eq!(v.dims, [n, n, n]);
-            assert_eq!(v.voxels.len(), (n * n * n) as usize);
+            assert_eq!(v.voxel_count(), (n * n * n) as usize);
         }
     }
 
@@ -700,7 +700,7 @@ mod tests {
             "{empty} {partial} {full}"
         );
         // Empty voxels are all zero.
-        assert!(v.voxels.iter().all(|p| p[3] != 0 || *p == [0; 4]));
+        assert!(v.rgba().unwrap().iter().all(|p| p[3] != 0 || *p == [0; 4]));
         // Above the tree and the chimney there is only smoke: low alpha, 1..=60.
         let n = 32;
         let mut smoke = 0;
@@ -768,7 +768,7 @@ mod tests {
             .unwrap_or(128);
         let v = house(n);
         let nu = n as usize;
-        let at = |x: usize, y: usize, z: usize| v.voxels[x + nu * (y + nu * z)];
+        let at = |x: usize, y: usize, z: usize| v.rgba().unwrap()[x + nu * (y + nu * z)];
         // Slices over a checkerboard.
         let slice = |name: &str, f: &dyn Fn(usize, usize) -> Voxel| {
             let up = (512 / n).max(1);
@@ -888,7 +888,7 @@ mod tests {
             println!(
                 "house({n}): {:.1} ms, {} voxels",
                 t.elapsed().as_secs_f64() * 1e3,
-                v.voxels.len()
+                v.voxel_count()
             );
         }
     }

@@ -43,19 +43,30 @@ impl ReachOccupancy {
     /// The cells of a box of `extent` (world) over a volume of `level0_dims`,
     /// occupied where a trilinear read of `level` can be non-zero.
     pub fn build(level: LevelRef<'_>, level0_dims: [u32; 3], extent: Vec3) -> Self {
+        let (dims, cell_world) = Self::geometry(level0_dims, extent);
+        let occupied = max_alpha_per_cell(level, dims, 1, Self::texel_span(dims, level.dims)).into_iter().map(|a| a > 0).collect();
+        Self { dims, cell_world, occupied }
+    }
+
+    /// Cells per axis and their world size for a volume of `level0_dims`
+    /// filling a box of `extent`.
+    pub fn geometry(level0_dims: [u32; 3], extent: Vec3) -> ([u32; 3], Vec3) {
         let cell = CELL_VOXELS.max(level0_dims.iter().max().copied().unwrap_or(1).div_ceil(MAX_CELLS_PER_AXIS));
         let dims = level0_dims.map(|n| n.div_ceil(cell).max(1));
-        let cell_world = extent / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
-        // Texels a sample at texel coordinate x in [k n / g, (k + 1) n / g) reads:
-        // floor(x - 0.5) and the one after, clamped to the level.
-        let span = |axis: usize, k: u32| {
-            let (g, n) = (dims[axis] as f64, level.dims[axis]);
+        (dims, extent / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32))
+    }
+
+    /// The inclusive texel range of a level of `level_dims` that a trilinear
+    /// sample inside cell k of a `dims` grid (along one axis) can read: at
+    /// texel coordinate x in [k n / g, (k + 1) n / g), floor(x - 0.5) and the
+    /// one after, clamped to the level.
+    pub fn texel_span(dims: [u32; 3], level_dims: [u32; 3]) -> impl Fn(usize, u32) -> (u32, u32) + Sync {
+        move |axis: usize, k: u32| {
+            let (g, n) = (dims[axis] as f64, level_dims[axis]);
             let lo = (k as f64 * n as f64 / g - 0.5).floor().max(0.0) as u32;
             let hi = (((k + 1) as f64 * n as f64 / g - 0.5).ceil().max(0.0) as u32).min(n - 1);
             (lo.min(n - 1), hi)
-        };
-        let occupied = max_alpha_per_cell(level, dims, 1, span).into_iter().map(|a| a > 0).collect();
-        Self { dims, cell_world, occupied }
+        }
     }
 
     #[inline]
@@ -182,7 +193,7 @@ mod tests {
                 for y in cy..cy + 2 {
                     for x in cx..cx + 3 {
                         let i = v.index(x, y, z);
-                        v.voxels[i] = [200, 150, 100, 180];
+                        v.rgba_mut().unwrap()[i] = [200, 150, 100, 180];
                     }
                 }
             }
@@ -249,11 +260,11 @@ mod tests {
     fn cells_are_eight_voxels_up_to_32_per_axis() {
         let extent = Vec3::splat(2.0);
         let small = Volume::new([40, 16, 8], vec![[0; 4]; 40 * 16 * 8], "small");
-        let grid = ReachOccupancy::build(LevelRef { dims: small.dims, voxels: &small.voxels }, small.dims, extent);
+        let grid = ReachOccupancy::build(crate::volume::mips::level0(&small), small.dims, extent);
         assert_eq!(grid.dims, [5, 2, 1]);
         let big = [1024, 512, 256];
         let coarse = Volume::new([1, 1, 1], vec![[0, 0, 0, 255]], "one texel");
-        let grid = ReachOccupancy::build(LevelRef { dims: coarse.dims, voxels: &coarse.voxels }, big, extent);
+        let grid = ReachOccupancy::build(crate::volume::mips::level0(&coarse), big, extent);
         assert_eq!(grid.dims, [32, 16, 8]);
         assert!(grid.occupied.iter().all(|&o| o), "a one-texel level reads its texel everywhere");
     }

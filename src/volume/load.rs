@@ -26,7 +26,7 @@ pub enum VolumeError {
 pub enum RawKind {
     /// 4 bytes a voxel, straight RGBA.
     Rgba8,
-    /// 1 byte a voxel, a scalar mapped by the default grey-ramp transfer function.
+    /// 1 byte a voxel, a scalar data value (SPEC §6).
     Uint8,
 }
 
@@ -71,21 +71,15 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
         if size != expected {
             return Err(VolumeError::SizeMismatch { path: path.to_owned(), size, dims, kind: kind.name(), expected });
         }
-        let voxels = match kind {
-            RawKind::Rgba8 => bytes_to_voxels(&bytes),
-            RawKind::Uint8 => bytes.iter().map(|&v| grey_ramp(v)).collect(),
-        };
-        return Ok(Volume::new(dims, voxels, source));
+        return Ok(match kind {
+            RawKind::Rgba8 => Volume::new(dims, bytes_to_voxels(&bytes), source),
+            RawKind::Uint8 => Volume::scalar(dims, bytes.iter().map(|&v| v as f32).collect(), source),
+        });
     }
     match cube_side(size) {
         Some(n) => Ok(Volume::new([n; 3], bytes_to_voxels(&bytes), source)),
         None => Err(VolumeError::NotACube { path: path.to_owned(), size, expected: nearby_cubes(size) }),
     }
-}
-
-/// The default transfer function for scalar volumes: grey, alpha = value.
-pub fn grey_ramp(v: u8) -> Voxel {
-    [v, v, v, v]
 }
 
 fn bytes_to_voxels(bytes: &[u8]) -> Vec<Voxel> {
@@ -150,7 +144,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let v = load_file(&write(dir.path(), "cube", 12 * 12 * 12 * 4)).unwrap();
         assert_eq!(v.dims, [12, 12, 12]);
-        assert_eq!(v.voxels[1], [4, 5, 6, 7]);
+        assert_eq!(v.rgba().unwrap()[1], [4, 5, 6, 7]);
         assert_eq!(cube_side(64 * 64 * 64 * 4), Some(64));
         assert_eq!(cube_side(4), Some(1));
         assert_eq!(cube_side(64 * 64 * 64 * 4 + 4), None);
@@ -177,7 +171,8 @@ mod tests {
         let v = load_file(&write(dir.path(), "t_3x4x5_rgba8.raw", 3 * 4 * 5 * 4)).unwrap();
         assert_eq!(v.dims, [3, 4, 5]);
         let g = load_file(&write(dir.path(), "s_2x2x3_uint8.raw", 12)).unwrap();
-        assert_eq!(g.voxels[5], [5, 5, 5, 5]);
+        assert_eq!(g.scalar_data().unwrap().values[5], 5.0);
+        assert_eq!(g.data_range(), Some([0.0, 11.0]));
         let msg = load_file(&write(dir.path(), "t_3x4x5_rgba8.raw", 100)).unwrap_err().to_string();
         assert!(msg.contains("t_3x4x5_rgba8.raw") && msg.contains("240 bytes") && msg.contains("100 bytes"), "{msg}");
         let msg = load_file(&write(dir.path(), "z_0x4x5_rgba8.raw", 0)).unwrap_err().to_string();

@@ -67,10 +67,40 @@ impl MacrocellGrid {
         // Per-axis dilated voxel range of cell c: [c*cell - 1, (c+1)*cell] clamped.
         // Each cell scans its dilated box: about (1 + 2/cell)^3 passes over the
         // volume, less where a cell saturates at 255 early.
-        let scans = scan_cells::<true>(level, dims, 255, |axis, c| ((c * cell).saturating_sub(1), ((c + 1) * cell).min(level.dims[axis] - 1)));
+        let scans = scan_cells::<true>(level, dims, 255, Self::dilated_span(cell, level.dims));
         let max_alpha = scans.iter().map(|s| s.max_alpha).collect();
         let occupied = scans.iter().map(|s| s.occupied).collect();
         Self { cell, dims, max_alpha, occupied }
+    }
+
+    /// The inclusive voxel range along an axis that samples inside cell c can
+    /// read: the cell dilated by one voxel, `[c cell - 1, (c + 1) cell]`, clamped.
+    pub fn dilated_span(cell: u32, level_dims: [u32; 3]) -> impl Fn(usize, u32) -> (u32, u32) + Sync {
+        move |axis, c| ((c * cell).saturating_sub(1), ((c + 1) * cell).min(level_dims[axis] - 1))
+    }
+
+    /// A grid from each cell's occupancy alone (scalar volumes, whose
+    /// occupancy follows the transfer function): an occupied cell's sub-box
+    /// is the whole cell.
+    pub fn from_occupancy(cell: u32, level_dims: [u32; 3], dims: [u32; 3], occupied: &[bool]) -> Self {
+        let mut boxes = Vec::with_capacity(occupied.len());
+        for cz in 0..dims[2] {
+            for cy in 0..dims[1] {
+                for cx in 0..dims[0] {
+                    let c = [cx, cy, cz];
+                    boxes.push(if occupied[(cx + dims[0] * (cy + dims[1] * cz)) as usize] {
+                        VoxelBox {
+                            lo: [0, 1, 2].map(|a| (c[a] * cell) as u16),
+                            hi: [0, 1, 2].map(|a| (((c[a] + 1) * cell).min(level_dims[a]) - 1) as u16),
+                        }
+                    } else {
+                        VoxelBox::EMPTY
+                    });
+                }
+            }
+        }
+        let max_alpha = occupied.iter().map(|&o| if o { 255 } else { 0 }).collect();
+        Self { cell, dims, max_alpha, occupied: boxes }
     }
 
     /// The grid with twice the cell size. The dilated box of a cell of size 2s
@@ -264,7 +294,7 @@ pub fn scan_cells<const BOUNDS: bool>(level: LevelRef<'_>, dims: [u32; 3], enoug
                 'scan: for z in z0..=z1 {
                     for y in y0..=y1 {
                         let row = (x0 + nx * (y + ny * z)) as usize;
-                        let texels = &level.voxels[row..=row + (x1 - x0) as usize];
+                        let texels = &level.voxels()[row..=row + (x1 - x0) as usize];
                         if BOUNDS {
                             let Some(first) = texels.iter().position(|v| v[3] > 0) else { continue };
                             let last = texels.iter().rposition(|v| v[3] > 0).unwrap_or(first);
@@ -306,7 +336,7 @@ mod tests {
             h = h.wrapping_mul(1664525).wrapping_add(1013904223);
             let (x, y, z) = (h % dims[0], (h >> 8) % dims[1], (h >> 16) % dims[2]);
             let i = v.index(x, y, z);
-            v.voxels[i] = [200, 100, 50, 1 + (h >> 24) as u8 % 254];
+            v.rgba_mut().unwrap()[i] = [200, 100, 50, 1 + (h >> 24) as u8 % 254];
         }
         v
     }
@@ -315,7 +345,7 @@ mod tests {
     fn empty_cells_only_hold_zero_alpha_samples() {
         for (dims, cell) in [([37, 20, 29], 4), ([37, 20, 29], 8), ([64, 16, 16], 16), ([9, 33, 5], 8)] {
             let volume = sparse_volume(dims);
-            let level = LevelRef { dims: volume.dims, voxels: &volume.voxels };
+            let level = crate::volume::mips::level0(&volume);
             let grid = MacrocellGrid::build(level, cell);
             assert_eq!(grid.dims, dims.map(|n| n.div_ceil(cell)));
             assert!(grid.empty_fraction() > 0.2, "the test volume should have empty cells");
@@ -356,8 +386,8 @@ mod tests {
         let dims = [16, 8, 8];
         let mut volume = Volume::new(dims, vec![[0; 4]; crate::volume::voxel_count(dims)], "lone");
         let i = volume.index(9, 2, 5);
-        volume.voxels[i] = [255, 255, 255, 255];
-        let grid = MacrocellGrid::build(LevelRef { dims: volume.dims, voxels: &volume.voxels }, 4);
+        volume.rgba_mut().unwrap()[i] = [255, 255, 255, 255];
+        let grid = MacrocellGrid::build(crate::volume::mips::level0(&volume), 4);
         // Cell (2, 0, 1) holds x in [8, 12): the sub-box starts at 8.5 (in
         // half-voxel steps of 1/8 of the cell) and ends at 10.5.
         assert_eq!(grid.sub_box(2, 0, 1), Some(([1, 3, 1], [5, 7, 5])));
@@ -379,7 +409,7 @@ mod tests {
     fn coarsening_equals_building_at_the_larger_size() {
         for dims in [[37, 20, 29], [64, 16, 16], [9, 33, 5], [1, 1, 1]] {
             let volume = sparse_volume(dims);
-            let level = LevelRef { dims: volume.dims, voxels: &volume.voxels };
+            let level = crate::volume::mips::level0(&volume);
             for (grid, &cell) in MacrocellGrid::build_all(level).iter().zip(&CELL_SIZES) {
                 assert_eq!(grid, &MacrocellGrid::build(level, cell), "{dims:?} cell {cell}");
             }
@@ -390,7 +420,7 @@ mod tests {
     fn empty_distance_is_the_chebyshev_distance_to_the_nearest_occupied_cell() {
         for dims in [[37, 20, 29], [9, 33, 5], [64, 16, 16]] {
             let volume = sparse_volume(dims);
-            let grid = MacrocellGrid::build(LevelRef { dims: volume.dims, voxels: &volume.voxels }, 4);
+            let grid = MacrocellGrid::build(crate::volume::mips::level0(&volume), 4);
             let distance = grid.empty_distance();
             let [gx, gy, gz] = grid.dims;
             let occupied: Vec<[i32; 3]> = (0..gz)
@@ -410,17 +440,17 @@ mod tests {
             }
         }
         let empty = Volume::new([8, 8, 8], vec![[9, 9, 9, 0]; 512], "empty");
-        let grid = MacrocellGrid::build(LevelRef { dims: empty.dims, voxels: &empty.voxels }, 4);
+        let grid = MacrocellGrid::build(crate::volume::mips::level0(&empty), 4);
         assert!(grid.empty_distance().iter().all(|&d| d == 255), "no occupied cell: as far as it gets");
     }
 
     #[test]
     fn full_and_empty_volumes() {
         let full = Volume::new([8, 8, 8], vec![[1, 2, 3, 255]; 512], "full");
-        let grid = MacrocellGrid::build(LevelRef { dims: full.dims, voxels: &full.voxels }, 4);
+        let grid = MacrocellGrid::build(crate::volume::mips::level0(&full), 4);
         assert!(grid.max_alpha.iter().all(|&a| a == 255));
         let empty = Volume::new([8, 8, 8], vec![[9, 9, 9, 0]; 512], "empty");
-        let grid = MacrocellGrid::build(LevelRef { dims: empty.dims, voxels: &empty.voxels }, 4);
+        let grid = MacrocellGrid::build(crate::volume::mips::level0(&empty), 4);
         assert_eq!(grid.empty_fraction(), 1.0);
     }
 }

@@ -1,11 +1,13 @@
 //! The mip chain of SPEC §1, computed on the CPU so every renderer sees the
 //! same coarse levels: level k has `max(1, n >> k)` texels per axis and texel i
 //! is the rounded mean `(sum + 4) >> 3` of the 2x2x2 block at
-//! `min(2i + d, n_{k-1} - 1)` of level k-1, on straight (not premultiplied) bytes.
+//! `min(2i + d, n_{k-1} - 1)` of level k-1, on straight (not premultiplied)
+//! bytes; for a scalar volume (SPEC §6) the mean of the block's data values in
+//! floating point, not rounded.
 
 use rayon::prelude::*;
 
-use super::{Volume, Voxel, voxel_count};
+use super::{Volume, VoxelData, Voxel, voxel_count};
 
 /// Number of levels of the full chain down to 1x1x1: `floor(log2(max dim)) + 1`.
 pub fn level_count(dims: [u32; 3]) -> u32 {
@@ -18,25 +20,94 @@ pub fn level_dims(dims: [u32; 3], k: u32) -> [u32; 3] {
     dims.map(|n| (n >> k.min(31)).max(1))
 }
 
-/// One level's texels, borrowed: level 0 is the volume itself.
+/// One level's texels, borrowed.
+#[derive(Clone, Copy)]
+pub enum Texels<'a> {
+    Rgba8(&'a [Voxel]),
+    Scalar(&'a [f32]),
+}
+
+/// One level, borrowed: level 0 is the volume itself.
 #[derive(Clone, Copy)]
 pub struct LevelRef<'a> {
     pub dims: [u32; 3],
-    pub voxels: &'a [Voxel],
+    pub texels: Texels<'a>,
 }
 
-impl LevelRef<'_> {
+impl<'a> LevelRef<'a> {
+    /// An RGBA level.
+    pub fn rgba(dims: [u32; 3], voxels: &'a [Voxel]) -> Self {
+        Self { dims, texels: Texels::Rgba8(voxels) }
+    }
+
+    #[inline]
+    pub fn index(&self, x: u32, y: u32, z: u32) -> usize {
+        x as usize + self.dims[0] as usize * (y as usize + self.dims[1] as usize * z as usize)
+    }
+
+    /// The RGBA texels; panics for a scalar level (callers that handle both
+    /// match on [`Self::texels`]).
+    #[inline]
+    pub fn voxels(&self) -> &'a [Voxel] {
+        match self.texels {
+            Texels::Rgba8(v) => v,
+            Texels::Scalar(_) => panic!("RGBA texels asked of a scalar level"),
+        }
+    }
+
+    /// The data values; panics for an RGBA level.
+    #[inline]
+    pub fn values(&self) -> &'a [f32] {
+        match self.texels {
+            Texels::Scalar(v) => v,
+            Texels::Rgba8(_) => panic!("data values asked of an RGBA level"),
+        }
+    }
+
+    /// The RGBA texel at (x, y, z) of an RGBA level.
     #[inline]
     pub fn get(&self, x: u32, y: u32, z: u32) -> Voxel {
-        self.voxels[x as usize + self.dims[0] as usize * (y as usize + self.dims[1] as usize * z as usize)]
+        self.voxels()[self.index(x, y, z)]
     }
+
+    /// The data value at (x, y, z) of a scalar level.
+    #[inline]
+    pub fn value(&self, x: u32, y: u32, z: u32) -> f32 {
+        self.values()[self.index(x, y, z)]
+    }
+}
+
+/// An owned coarse level's texels.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LevelTexels {
+    Rgba8(Vec<Voxel>),
+    Scalar(Vec<f32>),
 }
 
 /// An owned coarse level (k >= 1).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MipLevel {
     pub dims: [u32; 3],
-    pub voxels: Vec<Voxel>,
+    pub texels: LevelTexels,
+}
+
+impl MipLevel {
+    pub fn as_ref(&self) -> LevelRef<'_> {
+        let texels = match &self.texels {
+            LevelTexels::Rgba8(v) => Texels::Rgba8(v),
+            LevelTexels::Scalar(v) => Texels::Scalar(v),
+        };
+        LevelRef { dims: self.dims, texels }
+    }
+}
+
+/// Level 0 of a volume, borrowed.
+pub fn level0(volume: &Volume) -> LevelRef<'_> {
+    let texels = match &volume.data {
+        VoxelData::Rgba8(v) => Texels::Rgba8(v),
+        VoxelData::Scalar(s) => Texels::Scalar(&s.values),
+    };
+    LevelRef { dims: volume.dims, texels }
 }
 
 /// Levels 1.. of a volume's chain (level 0 stays in the [`Volume`]).
@@ -51,10 +122,13 @@ impl MipChain {
         let mut coarser: Vec<MipLevel> = Vec::with_capacity(count.saturating_sub(1) as usize);
         for _ in 1..count {
             let finer = match coarser.last() {
-                Some(level) => LevelRef { dims: level.dims, voxels: &level.voxels },
-                None => LevelRef { dims: volume.dims, voxels: &volume.voxels },
+                Some(level) => level.as_ref(),
+                None => level0(volume),
             };
-            let next = downsample(finer);
+            let next = match finer.texels {
+                Texels::Rgba8(_) => downsample(finer),
+                Texels::Scalar(_) => downsample_scalar(finer),
+            };
             coarser.push(next);
         }
         Self { coarser }
@@ -68,12 +142,7 @@ impl MipChain {
     /// Level `k` (clamped to the last level).
     pub fn level<'a>(&'a self, volume: &'a Volume, k: u32) -> LevelRef<'a> {
         let k = k.min(self.coarser.len() as u32);
-        if k == 0 {
-            LevelRef { dims: volume.dims, voxels: &volume.voxels }
-        } else {
-            let level = &self.coarser[k as usize - 1];
-            LevelRef { dims: level.dims, voxels: &level.voxels }
-        }
+        if k == 0 { level0(volume) } else { self.coarser[k as usize - 1].as_ref() }
     }
 }
 
@@ -106,7 +175,37 @@ pub fn downsample(finer: LevelRef<'_>) -> MipLevel {
             }
         }
     });
-    MipLevel { dims, voxels }
+    MipLevel { dims, texels: LevelTexels::Rgba8(voxels) }
+}
+
+/// The next coarser level of a scalar `finer` (SPEC §6): the mean of each
+/// 2x2x2 block's data values, summed in f64 and not rounded.
+pub fn downsample_scalar(finer: LevelRef<'_>) -> MipLevel {
+    let [fx, fy, fz] = finer.dims;
+    let dims = [(fx / 2).max(1), (fy / 2).max(1), (fz / 2).max(1)];
+    let [nx, ny, _] = dims;
+    let mut values = vec![0f32; voxel_count(dims)];
+    let slice_len = nx as usize * ny as usize;
+    values.par_chunks_mut(slice_len).enumerate().for_each(|(z, slice)| {
+        let z = z as u32;
+        let zs = [(2 * z).min(fz - 1), (2 * z + 1).min(fz - 1)];
+        for y in 0..ny {
+            let ys = [(2 * y).min(fy - 1), (2 * y + 1).min(fy - 1)];
+            for x in 0..nx {
+                let xs = [(2 * x).min(fx - 1), (2 * x + 1).min(fx - 1)];
+                let mut sum = 0f64;
+                for &zz in &zs {
+                    for &yy in &ys {
+                        for &xx in &xs {
+                            sum += finer.value(xx, yy, zz) as f64;
+                        }
+                    }
+                }
+                slice[(x + nx * y) as usize] = (sum / 8.0) as f32;
+            }
+        }
+    });
+    MipLevel { dims, texels: LevelTexels::Scalar(values) }
 }
 
 #[cfg(test)]
@@ -183,5 +282,17 @@ mod tests {
         let volume = Volume::new([2, 2, 2], voxels, "block");
         let chain = MipChain::build(&volume);
         assert_eq!(chain.level(&volume, 1).get(0, 0, 0), [1, 128, 2, 0]);
+    }
+
+    #[test]
+    fn scalar_levels_are_unrounded_means() {
+        // 3x2x2: level 1 is 1x1x1 and reads x in {0, 1} only (x = 2 is not read).
+        let values = vec![1.0, 2.0, 100.0, 4.0, 5.0, 100.0, -1.0, 0.5, 100.0, 7.0, 3.0, 100.0];
+        let volume = Volume::scalar([3, 2, 2], values, "block");
+        let chain = MipChain::build(&volume);
+        assert_eq!(chain.level_count(), 2);
+        let mean = (1.0 + 2.0 + 4.0 + 5.0 - 1.0 + 0.5 + 7.0 + 3.0) / 8.0;
+        assert_eq!(chain.level(&volume, 1).value(0, 0, 0), mean);
+        assert_eq!(chain.level(&volume, 0).value(2, 1, 1), 100.0);
     }
 }

@@ -1,4 +1,5 @@
-//! Volumes on the CPU: RGBA8 voxels with their dimensions and spacing (SPEC §1).
+//! Volumes on the CPU: RGBA8 voxels (SPEC §1) or scalar data values (SPEC §6),
+//! with their dimensions and spacing.
 //!
 //! Data flows one way: a file or generator makes a [`Volume`], the mip chain is
 //! built from it ([`mips`]), and the GPU texture is uploaded from that chain.
@@ -8,6 +9,8 @@ pub mod light_reach;
 pub mod load;
 pub mod macrocells;
 pub mod mips;
+pub mod prepared;
+pub mod scalar_skip;
 pub mod skip_grids;
 pub mod slices;
 
@@ -16,7 +19,43 @@ use glam::Vec3;
 /// One RGBA8 voxel, straight (not premultiplied) colour, unorm.
 pub type Voxel = [u8; 4];
 
-/// An RGBA8 volume, x fastest, then y (up), then z.
+/// The data values of a scalar volume (SPEC §6), after slope and intercept.
+#[derive(Clone, PartialEq)]
+pub struct ScalarData {
+    /// One finite value a voxel, `index = x + nx * (y + ny * z)`.
+    pub values: Vec<f32>,
+    /// The smallest and largest value.
+    pub range: [f32; 2],
+}
+
+impl ScalarData {
+    /// Values with their range; every value must be finite (loaders refuse NaN).
+    pub fn new(values: Vec<f32>) -> Self {
+        let range = values_range(&values);
+        Self { values, range }
+    }
+}
+
+/// The smallest and largest of `values` ([0, 0] when empty).
+pub fn values_range(values: &[f32]) -> [f32; 2] {
+    use rayon::prelude::*;
+    let (lo, hi) = values
+        .par_chunks(1 << 16)
+        .map(|c| c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v))))
+        .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+    if lo <= hi { [lo, hi] } else { [0.0, 0.0] }
+}
+
+/// What a volume's voxels hold.
+#[derive(Clone, PartialEq)]
+pub enum VoxelData {
+    /// Straight RGBA8 (SPEC §1).
+    Rgba8(Vec<Voxel>),
+    /// One data value a voxel, classified by the transfer function (SPEC §6).
+    Scalar(ScalarData),
+}
+
+/// A volume, x fastest, then y (up), then z.
 #[derive(Clone, PartialEq)]
 pub struct Volume {
     /// Voxels per axis, each >= 1.
@@ -24,9 +63,12 @@ pub struct Volume {
     /// Size of one voxel in world units before normalisation (1 by default).
     pub spacing: Vec3,
     /// `dims[0] * dims[1] * dims[2]` voxels, `index = x + nx * (y + ny * z)`.
-    pub voxels: Vec<Voxel>,
+    pub data: VoxelData,
     /// Where the volume came from (a path or `builtin:house64`), for messages and UI.
     pub source: String,
+    /// One-line facts the loader wants the user to see (a 4D file's first
+    /// volume, other DICOM series in the folder, ...).
+    pub notes: Vec<String>,
 }
 
 impl std::fmt::Debug for Volume {
@@ -34,6 +76,7 @@ impl std::fmt::Debug for Volume {
         f.debug_struct("Volume")
             .field("dims", &self.dims)
             .field("spacing", &self.spacing)
+            .field("kind", &self.kind_name())
             .field("source", &self.source)
             .finish_non_exhaustive()
     }
@@ -45,7 +88,54 @@ impl Volume {
     pub fn new(dims: [u32; 3], voxels: Vec<Voxel>, source: impl Into<String>) -> Self {
         assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
         assert_eq!(voxel_count(dims), voxels.len(), "voxel count does not match dims {dims:?}");
-        Self { dims, spacing: Vec3::ONE, voxels, source: source.into() }
+        Self { dims, spacing: Vec3::ONE, data: VoxelData::Rgba8(voxels), source: source.into(), notes: Vec::new() }
+    }
+
+    /// A scalar volume from its data values; panics if the count does not
+    /// match `dims` or a value is not finite (loaders check both first).
+    pub fn scalar(dims: [u32; 3], values: Vec<f32>, source: impl Into<String>) -> Self {
+        assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
+        assert_eq!(voxel_count(dims), values.len(), "voxel count does not match dims {dims:?}");
+        assert!(values.iter().all(|v| v.is_finite()), "scalar volume with a non-finite value");
+        Self { dims, spacing: Vec3::ONE, data: VoxelData::Scalar(ScalarData::new(values)), source: source.into(), notes: Vec::new() }
+    }
+
+    /// The RGBA voxels, `None` for a scalar volume.
+    pub fn rgba(&self) -> Option<&[Voxel]> {
+        match &self.data {
+            VoxelData::Rgba8(v) => Some(v),
+            VoxelData::Scalar(_) => None,
+        }
+    }
+
+    /// The RGBA voxels to change in place, `None` for a scalar volume.
+    pub fn rgba_mut(&mut self) -> Option<&mut Vec<Voxel>> {
+        match &mut self.data {
+            VoxelData::Rgba8(v) => Some(v),
+            VoxelData::Scalar(_) => None,
+        }
+    }
+
+    /// The data values, `None` for an RGBA volume.
+    pub fn scalar_data(&self) -> Option<&ScalarData> {
+        match &self.data {
+            VoxelData::Rgba8(_) => None,
+            VoxelData::Scalar(s) => Some(s),
+        }
+    }
+
+    pub fn is_scalar(&self) -> bool {
+        matches!(self.data, VoxelData::Scalar(_))
+    }
+
+    /// The data-value range of a scalar volume, `None` for RGBA.
+    pub fn data_range(&self) -> Option<[f32; 2]> {
+        self.scalar_data().map(|s| s.range)
+    }
+
+    /// "RGBA8" or "scalar", for messages.
+    pub fn kind_name(&self) -> &'static str {
+        if self.is_scalar() { "scalar" } else { "RGBA8" }
     }
 
     #[inline]
@@ -53,14 +143,20 @@ impl Volume {
         x as usize + self.dims[0] as usize * (y as usize + self.dims[1] as usize * z as usize)
     }
 
+    /// The RGBA voxel at (x, y, z); panics for a scalar volume.
     #[inline]
     pub fn get(&self, x: u32, y: u32, z: u32) -> Voxel {
-        self.voxels[self.index(x, y, z)]
+        self.rgba().expect("Volume::get on a scalar volume")[self.index(x, y, z)]
     }
 
-    /// Bytes of level 0 (RGBA8).
+    /// Voxels of level 0.
+    pub fn voxel_count(&self) -> usize {
+        voxel_count(self.dims)
+    }
+
+    /// Bytes of level 0 on the GPU (RGBA8: 4 a voxel; scalar: 2, as R16Unorm).
     pub fn size_bytes(&self) -> usize {
-        self.voxels.len() * 4
+        self.voxel_count() * if self.is_scalar() { 2 } else { 4 }
     }
 
     /// Half extents of the world box `[-h, h]`: `h = extent / max(extent)`, `extent = dims * spacing`.
@@ -74,16 +170,21 @@ impl Volume {
     pub fn upsample_nearest(&self, k: u32) -> Volume {
         assert!(k >= 1);
         let dims = self.dims.map(|n| n * k);
-        let mut voxels = Vec::with_capacity(voxel_count(dims));
+        let mut indices = Vec::with_capacity(voxel_count(dims));
         for z in 0..dims[2] {
             for y in 0..dims[1] {
                 for x in 0..dims[0] {
-                    voxels.push(self.get(x / k, y / k, z / k));
+                    indices.push(self.index(x / k, y / k, z / k));
                 }
             }
         }
-        let mut v = Volume::new(dims, voxels, format!("{} (x{k} nearest)", self.source));
+        let source = format!("{} (x{k} nearest)", self.source);
+        let mut v = match &self.data {
+            VoxelData::Rgba8(voxels) => Volume::new(dims, indices.iter().map(|&i| voxels[i]).collect(), source),
+            VoxelData::Scalar(s) => Volume::scalar(dims, indices.iter().map(|&i| s.values[i]).collect(), source),
+        };
         v.spacing = self.spacing;
+        v.notes = self.notes.clone();
         v
     }
 

@@ -1,6 +1,16 @@
-//! The CPU reference renderer: SPEC §2-§3 as directly executable code, in f64,
-//! written for clarity rather than speed (rows run in parallel with rayon).
-//! Every GPU mode is checked against it.
+//! The CPU reference renderer: SPEC §2-§3, §6 and §7 as directly executable
+//! code, in f64, written for clarity rather than speed (rows run in parallel
+//! with rayon). Every GPU mode is checked against it.
+//!
+//! - this module: the scene, the course's five stages, sampling;
+//! - [`classify`]: RGBA or data value + TF to `(rgb, A)`, and `f` of §7;
+//! - [`lighting`]: the gradient and Blinn-Phong;
+//! - [`projection`]: MIP and MinIP; [`iso`]: the isosurface.
+
+pub mod classify;
+pub mod iso;
+pub mod lighting;
+pub mod projection;
 
 use glam::{DVec3, DVec4};
 use image::RgbaImage;
@@ -10,6 +20,7 @@ use crate::camera::{CameraFrame, intersect_box};
 use crate::params::{RenderParams, Stage};
 use crate::volume::Volume;
 use crate::volume::mips::{LevelRef, MipChain};
+use classify::{Classifier, RawSample, f_of, sample_raw};
 
 /// Renders one frame of `volume` with `params` at `width` x `height`.
 pub fn render(volume: &Volume, mips: &MipChain, params: &RenderParams, width: u32, height: u32) -> RgbaImage {
@@ -41,6 +52,10 @@ pub struct Scene<'a> {
     pub level0: LevelRef<'a>,
     pub shadow_level: LevelRef<'a>,
     pub light: DVec3,
+    /// RGBA as is, or data values through the TF.
+    pub classifier: Classifier<'a>,
+    /// The iso stage's value (data units; RGBA: alpha).
+    pub iso_value: f64,
 }
 
 impl<'a> Scene<'a> {
@@ -56,7 +71,31 @@ impl<'a> Scene<'a> {
             level0: mips.level(volume, 0),
             shadow_level: mips.level(volume, params.effective_shadow_mip(mips.level_count())),
             light: params.light_dir.as_dvec3().normalize(),
+            classifier: Classifier::new(&params.transfer, volume.data_range()),
+            iso_value: params.effective_iso_value(volume.data_range()) as f64,
         }
+    }
+
+    /// The unclassified trilinear sample of level 0 at a world point.
+    pub fn raw_at(&self, pos: DVec3) -> RawSample {
+        sample_raw(self.level0, self.uvw(pos))
+    }
+
+    /// `f` of SPEC §7 at a world point (level 0).
+    pub fn f_at(&self, pos: DVec3) -> f64 {
+        f_of(self.raw_at(pos))
+    }
+
+    /// Straight `(rgb, A)` of level 0 at a world point.
+    pub fn rgba_at(&self, pos: DVec3) -> DVec4 {
+        self.classifier.rgba(self.raw_at(pos))
+    }
+
+    /// The linear result `rgb + (1 - a) bg_lin` in display space (gamma).
+    pub fn over_background(&self, rgb: DVec3, alpha: f64) -> DVec3 {
+        let gamma = self.params.gamma as f64;
+        let bg_lin = self.params.background.as_dvec3().powf(gamma);
+        (rgb + (1.0 - alpha) * bg_lin).max(DVec3::ZERO).powf(1.0 / gamma)
     }
 
     /// Texture coordinates of a world point.
@@ -92,22 +131,17 @@ impl<'a> Scene<'a> {
         let p = self.params;
         let dt = tmax - tmin;
         let n = p.steps as f64;
-        let sample_at = |i: u32| {
-            let t = tmin + dt * (i as f64 + offset) / n;
-            let pos = o + t * d;
-            (t, pos, sample(self.level0, self.uvw(pos)))
-        };
         match p.stage {
             Stage::Box => DVec3::splat(dt / 3.5),
-            Stage::Texture => sample(self.level0, self.uvw(o + tmax * d)).truncate(),
+            Stage::Texture => self.rgba_at(o + tmax * d).truncate(),
             Stage::Average => {
                 let mut sum = DVec3::ZERO;
                 for i in 0..p.steps {
-                    let (t, pos, rgba) = sample_at(i);
-                    let weight = rgba.w * dt / n;
-                    let contribution = weight * rgba.truncate();
+                    let step = self.sample_step(o, d, tmin, dt, offset, i);
+                    let weight = step.rgba.w * dt / n;
+                    let contribution = weight * step.rgba.truncate();
                     sum += contribution;
-                    visit(&SampleStep { index: i, t, pos, rgba, illumination: 1.0, opacity: 0.0, weight, contribution, accumulated_alpha: 0.0 });
+                    visit(&SampleStep { weight, contribution, ..step });
                 }
                 sum
             }
@@ -115,19 +149,52 @@ impl<'a> Scene<'a> {
                 let c_density = p.density as f64;
                 let mut result = DVec4::ZERO;
                 for i in 0..p.steps {
-                    let (t, pos, rgba) = sample_at(i);
+                    let step = self.sample_step(o, d, tmin, dt, offset, i);
+                    let (pos, rgba) = (step.pos, step.rgba);
+                    let mut rgb = rgba.truncate();
+                    let mut n_dot_l = None;
+                    if p.shading {
+                        rgb = self.lit(rgb, pos, d);
+                        n_dot_l = Some(self.n_dot_l(pos, d));
+                    }
                     let illumination = if p.stage == Stage::Shadows { (-self.shadow(pos)).exp() } else { 1.0 };
-                    let rgb = rgba.truncate() * illumination;
+                    let rgb = rgb * illumination;
                     let a = 1.0 - (-c_density * rgba.w * dt / n).exp();
                     let weight = (1.0 - result.w) * a;
                     result += (1.0 - result.w) * (a * rgb).extend(a);
-                    let step = SampleStep { index: i, t, pos, rgba, illumination, opacity: a, weight, contribution: weight * rgb, accumulated_alpha: result.w };
-                    visit(&step);
+                    visit(&SampleStep { illumination, opacity: a, weight, contribution: weight * rgb, accumulated_alpha: result.w, n_dot_l, ..step });
                 }
-                let gamma = p.gamma as f64;
-                let bg_lin = p.background.as_dvec3().powf(gamma);
-                (result.truncate() + (1.0 - result.w) * bg_lin).max(DVec3::ZERO).powf(1.0 / gamma)
+                self.over_background(result.truncate(), result.w)
             }
+            Stage::Mip | Stage::Minip => self.projection(o, d, tmin, tmax, offset, &mut visit),
+            Stage::Iso => self.iso(o, d, tmin, tmax, offset, &mut visit),
+        }
+    }
+
+    /// Sample i of a ray: where it lies, its value and its classification
+    /// (the other fields are the stage's to fill).
+    pub fn sample_step(&self, o: DVec3, d: DVec3, tmin: f64, dt: f64, offset: f64, i: u32) -> SampleStep {
+        let t = tmin + dt * (i as f64 + offset) / self.params.steps as f64;
+        let pos = o + t * d;
+        let raw = self.raw_at(pos);
+        let value = f_of(raw);
+        let tf_x = match raw {
+            RawSample::Value(v) => self.classifier.position(v),
+            RawSample::Rgba(_) => None,
+        };
+        SampleStep {
+            index: i,
+            t,
+            pos,
+            rgba: self.classifier.rgba(raw),
+            value,
+            tf_x,
+            illumination: 1.0,
+            opacity: 0.0,
+            weight: 0.0,
+            contribution: DVec3::ZERO,
+            accumulated_alpha: 0.0,
+            n_dot_l: None,
         }
     }
 
@@ -148,7 +215,7 @@ impl<'a> Scene<'a> {
         for j in 0..p.shadow_steps {
             let u = s * (j as f64 + 0.5) / steps;
             let q = pos + u * self.light;
-            let alpha = sample(self.shadow_level, self.uvw(q)).w;
+            let alpha = self.classifier.rgba(sample_raw(self.shadow_level, self.uvw(q))).w;
             let term = p.density as f64 * alpha * s / steps;
             sum += term;
             visit(&ShadowStep { index: j, u, pos: q, alpha, term, shadow: sum });
@@ -166,8 +233,12 @@ pub struct SampleStep {
     pub t: f64,
     /// World position `p_i`.
     pub pos: DVec3,
-    /// Straight RGBA of level 0 at `p_i`, in [0, 1].
+    /// Straight `(rgb_i, A_i)` at `p_i` (through the TF for a scalar volume).
     pub rgba: DVec4,
+    /// `f_i` of SPEC §7: the data value `v_i`, or `A_i` of an RGBA volume.
+    pub value: f64,
+    /// The TF position `x_i` of a scalar sample.
+    pub tf_x: Option<f64>,
     /// `exp(-shadow_i)` in stage 5, 1 otherwise.
     pub illumination: f64,
     /// Segment opacity `a_i = 1 - exp(-C A_i dt / N)`; 0 in stage 3, which does not composite.
@@ -179,6 +250,8 @@ pub struct SampleStep {
     pub contribution: DVec3,
     /// Accumulated opacity after this sample (stages 4-5; 0 in stage 3).
     pub accumulated_alpha: f64,
+    /// `n . L` of a shaded sample (0 where the gradient is zero).
+    pub n_dot_l: Option<f64>,
 }
 
 /// One sample of a stage-5 light ray, as [`Scene::shadow_with`] uses it.
@@ -209,30 +282,35 @@ pub fn jitter_offset(px: u32, py: u32, seed: u32) -> f64 {
     (h >> 8) as f64 / 16_777_216.0
 }
 
-/// Trilinear sample of one level at `uvw`, texel centres at `(i + 0.5) / n`,
-/// clamp to edge; RGBA in [0, 1].
-pub fn sample(level: LevelRef<'_>, uvw: DVec3) -> DVec4 {
+/// A trilinear read at `uvw` (texel centres at `(i + 0.5) / n`, clamp to
+/// edge) of `K` channels, `texel(x, y, z)` giving a texel: nested lerps
+/// `a + t (b - a)` along x, then y, then z, so a read between equal texels
+/// gives exactly their value (MIP, MinIP and iso compare values exactly).
+fn trilinear<const K: usize>(dims: [u32; 3], uvw: DVec3, texel: impl Fn(u32, u32, u32) -> [f64; K]) -> [f64; K] {
     let mut idx = [[0u32; 2]; 3];
     let mut frac = [0.0f64; 3];
     for axis in 0..3 {
-        let n = level.dims[axis];
+        let n = dims[axis];
         let x = uvw[axis] * n as f64 - 0.5;
         let x0 = x.floor();
         frac[axis] = x - x0;
         let clamp = |i: f64| i.clamp(0.0, (n - 1) as f64) as u32;
         idx[axis] = [clamp(x0), clamp(x0 + 1.0)];
     }
-    let mut acc = DVec4::ZERO;
-    for dz in 0..2 {
-        let wz = if dz == 0 { 1.0 - frac[2] } else { frac[2] };
-        for dy in 0..2 {
-            let wy = if dy == 0 { 1.0 - frac[1] } else { frac[1] };
-            for dx in 0..2 {
-                let wx = if dx == 0 { 1.0 - frac[0] } else { frac[0] };
-                let v = level.get(idx[0][dx], idx[1][dy], idx[2][dz]);
-                acc += wx * wy * wz * DVec4::new(v[0] as f64, v[1] as f64, v[2] as f64, v[3] as f64);
-            }
-        }
-    }
-    acc / 255.0
+    let lerp = |a: [f64; K], b: [f64; K], t: f64| std::array::from_fn(|c| a[c] + t * (b[c] - a[c]));
+    let row = |y: u32, z: u32| lerp(texel(idx[0][0], y, z), texel(idx[0][1], y, z), frac[0]);
+    let plane = |z: u32| lerp(row(idx[1][0], z), row(idx[1][1], z), frac[1]);
+    lerp(plane(idx[2][0]), plane(idx[2][1]), frac[2])
+}
+
+/// Trilinear sample of a scalar level's data values at `uvw`.
+pub fn sample_value(level: LevelRef<'_>, uvw: DVec3) -> f64 {
+    trilinear(level.dims, uvw, |x, y, z| [level.value(x, y, z) as f64])[0]
+}
+
+/// Trilinear sample of one RGBA level at `uvw`, texel centres at `(i + 0.5) / n`,
+/// clamp to edge; RGBA in [0, 1].
+pub fn sample(level: LevelRef<'_>, uvw: DVec3) -> DVec4 {
+    let c = trilinear(level.dims, uvw, |x, y, z| level.get(x, y, z).map(|b| b as f64));
+    DVec4::from_array(c) / 255.0
 }

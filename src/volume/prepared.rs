@@ -1,0 +1,50 @@
+//! A volume ready for the GPU: the volume, its mip chain and what the
+//! faithful and fast modes skip with. One function builds it
+//! ([`PreparedVolume::new`]), and the workbench's loader thread, the
+//! offscreen renderer and the CLI all call it, so every renderer of a volume
+//! sees the same levels and grids.
+
+use std::time::Instant;
+
+use super::Volume;
+use super::mips::MipChain;
+use super::scalar_skip::ScalarRanges;
+use super::skip_grids::SkipGrids;
+
+/// The skipping data of a volume.
+pub enum SkipData {
+    /// An RGBA volume's fixed grids.
+    Rgba(SkipGrids),
+    /// A scalar volume's per-cell value ranges; each transfer function turns
+    /// them into grids ([`ScalarRanges::grids`]).
+    Scalar { ranges: ScalarRanges, build_ms: f64 },
+}
+
+impl SkipData {
+    /// Builds what `volume` skips with (70-80 ms of CPU at 256^3: callers with
+    /// a UI run it off the UI thread).
+    pub fn build(volume: &Volume, mips: &MipChain) -> Self {
+        if volume.is_scalar() {
+            let start = Instant::now();
+            let ranges = ScalarRanges::build(volume, mips);
+            SkipData::Scalar { ranges, build_ms: start.elapsed().as_secs_f64() * 1e3 }
+        } else {
+            SkipData::Rgba(SkipGrids::build(volume, mips))
+        }
+    }
+}
+
+/// A volume with its mip chain and skipping data.
+pub struct PreparedVolume {
+    pub volume: Volume,
+    pub mips: MipChain,
+    pub skip: SkipData,
+}
+
+impl PreparedVolume {
+    pub fn new(volume: Volume) -> Self {
+        let mips = MipChain::build(&volume);
+        let skip = SkipData::build(&volume, &mips);
+        Self { volume, mips, skip }
+    }
+}
