@@ -95,3 +95,36 @@ pub fn random_volume(dims: [u32; 3], seed: u64) -> Volume {
 pub fn load_png(path: &std::path::Path) -> RgbaImage {
     image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgba8()
 }
+
+/// A seeded scalar volume (int16-like data values from -1000 to 3000): smooth
+/// blobs and a ramp, plus a little noise, non-cubic on purpose.
+pub fn scalar_volume(dims: [u32; 3], seed: u64) -> Volume {
+    let mut state = seed;
+    let mut next = move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let blobs: Vec<([f64; 3], f64, f64)> = (0..5).map(|_| ([next(), next(), next()], 0.1 + 0.25 * next(), 1000.0 + 2000.0 * next())).collect();
+    let mut values = Vec::with_capacity(dims.iter().map(|&d| d as usize).product());
+    for z in 0..dims[2] {
+        for y in 0..dims[1] {
+            for x in 0..dims[0] {
+                let p = [x, y, z].map(|c| c as f64 + 0.5);
+                let p = [p[0] / dims[0] as f64, p[1] / dims[1] as f64, p[2] / dims[2] as f64];
+                let mut v = -1000.0 + 300.0 * p[1];
+                for (c, r, h) in &blobs {
+                    let d2 = (0..3).map(|a| (p[a] - c[a]).powi(2)).sum::<f64>() / (r * r);
+                    if d2 < 1.0 {
+                        v += h * (1.0 - d2);
+                    }
+                }
+                v += 40.0 * (next() - 0.5);
+                values.push(v.round() as f32);
+            }
+        }
+    }
+    Volume::scalar(dims, values, format!("scalar{dims:?}"))
+}

@@ -1,0 +1,149 @@
+//! Scalar volumes with transfer functions (SPEC §6) on the GPU: against the
+//! CPU reference, faithful against naive for many TFs (the skipping grids
+//! follow the TF), and TF edits on a loaded volume.
+
+mod common;
+
+use common::{data, render_gpu, scalar_volume};
+use volwb::metrics::{max_abs_diff_rgb, psnr_rgb};
+use volwb::params::{Mode, RenderParams, Skipping, Stage, Transfer};
+use volwb::reference;
+use volwb::volume::mips::MipChain;
+use volwb::volume::{Volume, load};
+
+/// SPEC §6: a GPU may normalise values to 16 bits and use a TF table, within 40 dB.
+const MIN_PSNR_DB: f64 = 40.0;
+const W: u32 = 80;
+const H: u32 = 64;
+
+/// TFs that exercise the skipping: a ramp, a narrow spike, a window much
+/// narrower than the data, one that hides the top of the range, a constant.
+fn transfers() -> Vec<(&'static str, Transfer)> {
+    vec![
+        ("ramp", Transfer::default()),
+        (
+            "spike",
+            Transfer { range: Some([-1000.0, 3000.0]), opacity: vec![[0.0, 0.0], [0.49, 0.0], [0.5, 0.8], [0.51, 0.0]], color: vec![[0.0, 1.0, 0.5, 0.2]] },
+        ),
+        (
+            "window",
+            Transfer {
+                range: Some([900.0, 1100.0]),
+                opacity: vec![[0.0, 0.0], [0.5, 0.6], [1.0, 0.1]],
+                color: vec![[0.0, 0.2, 0.3, 1.0], [1.0, 1.0, 0.9, 0.3]],
+            },
+        ),
+        ("top hidden", Transfer { range: None, opacity: vec![[0.0, 0.0], [0.3, 0.5], [0.6, 0.0]], ..Transfer::default() }),
+        ("constant", Transfer { range: Some([0.0, 1.0]), opacity: vec![[0.5, 0.05]], color: vec![[0.0, 0.9, 0.9, 0.9]] }),
+    ]
+}
+
+fn base(stage: Stage) -> RenderParams {
+    let mut p = RenderParams { stage, shadow_mip: 1, steps: 96, density: 30.0, ..RenderParams::default() };
+    p.camera.yaw_deg = 35.0;
+    p.camera.pitch_deg = 20.0;
+    p
+}
+
+#[test]
+fn gpu_matches_the_reference_for_every_stage_and_tf() {
+    let volume = scalar_volume([24, 18, 30], 3);
+    let mips = MipChain::build(&volume);
+    for (name, transfer) in transfers() {
+        for stage in Stage::ALL {
+            let p = RenderParams { transfer: transfer.clone(), iso_value: Some(1200.0), ..base(stage) };
+            let gpu = render_gpu(&volume, &mips, &p, W, H);
+            let cpu = reference::render(&volume, &mips, &p, W, H);
+            let psnr = psnr_rgb(&gpu, &cpu);
+            // The isosurface flips whole pixels where a ray grazes it (see tests/conformance/README.md).
+            let bar = if stage == Stage::Iso { 30.0 } else { MIN_PSNR_DB };
+            assert!(psnr >= bar, "{name} {}: GPU vs reference {psnr:.1} dB", stage.name());
+        }
+    }
+}
+
+#[test]
+fn shading_matches_the_reference() {
+    let volume = scalar_volume([24, 18, 30], 4);
+    let mips = MipChain::build(&volume);
+    let (_, transfer) = &transfers()[2];
+    for stage in [Stage::Composite, Stage::Shadows] {
+        let p = RenderParams { transfer: transfer.clone(), shading: true, ..base(stage) };
+        let psnr = psnr_rgb(&render_gpu(&volume, &mips, &p, W, H), &reference::render(&volume, &mips, &p, W, H));
+        assert!(psnr >= MIN_PSNR_DB, "{}: {psnr:.1} dB", stage.name());
+    }
+}
+
+/// The skipping grids of a scalar volume follow the TF: faithful stays
+/// bit-identical to naive for every TF, skipping variant and cell size,
+/// shaded or not, on one loaded volume whose TF changes between frames.
+#[test]
+fn faithful_is_identical_to_naive_for_any_tf() {
+    let volumes = [scalar_volume([24, 18, 30], 5), load::load_file(&data("scalar/stent_64x64x128_uint8.raw")).unwrap()];
+    for volume in &volumes {
+        let mips = MipChain::build(volume);
+        let mut gpu = common::gpu();
+        gpu.set_volume(volume, &mips).unwrap();
+        for (name, transfer) in transfers() {
+            for stage in [Stage::Average, Stage::Composite, Stage::Shadows, Stage::Mip, Stage::Minip, Stage::Iso] {
+                for (skipping, cell, shading) in [(Skipping::Range, 4, false), (Skipping::Both, 8, true), (Skipping::Cells, 16, false)] {
+                    let mut p = RenderParams { transfer: transfer.clone(), shading, iso_value: Some(150.0), ..base(stage) };
+                    p.accel.skipping = skipping;
+                    p.accel.macrocell_size = cell;
+                    let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
+                    let faithful = gpu.render(&RenderParams { mode: Mode::Faithful, ..p.clone() }, W, H).unwrap();
+                    let max = max_abs_diff_rgb(&naive, &faithful);
+                    assert_eq!(max, 0, "{} {name} {} {skipping:?}/{cell} shading {shading}: faithful differs from naive", volume.source, stage.name());
+                }
+            }
+        }
+    }
+}
+
+/// A TF edit on a loaded volume gives the image a fresh upload gives (no
+/// stale table, grids, light reach or light volume).
+#[test]
+fn tf_edits_rebuild_everything_that_follows_the_tf() {
+    let volume = scalar_volume([24, 18, 30], 6);
+    let mips = MipChain::build(&volume);
+    let all = transfers();
+    for mode in [Mode::Faithful, Mode::Fast] {
+        let mut gpu = common::gpu();
+        gpu.set_volume(&volume, &mips).unwrap();
+        for (name, transfer) in &all {
+            let p = RenderParams { transfer: transfer.clone(), mode, ..base(Stage::Shadows) };
+            let edited = gpu.render(&p, W, H).unwrap();
+            gpu.set_volume(&volume, &mips).unwrap();
+            let fresh = gpu.render(&p, W, H).unwrap();
+            assert_eq!(max_abs_diff_rgb(&edited, &fresh), 0, "{name} {}: a TF edit left something stale", mode.name());
+            assert!(gpu.transfer_build_ms().is_some());
+        }
+    }
+}
+
+/// The fast mode's light volume follows the TF and stays close to naive.
+#[test]
+fn fast_mode_stays_close_to_naive() {
+    let volume = scalar_volume([32, 32, 32], 8);
+    let mips = MipChain::build(&volume);
+    let mut gpu = common::gpu();
+    gpu.set_volume(&volume, &mips).unwrap();
+    for (name, transfer) in transfers().into_iter().take(3) {
+        let p = RenderParams { transfer, ..base(Stage::Shadows) };
+        let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
+        let fast = gpu.render(&RenderParams { mode: Mode::Fast, ..p }, W, H).unwrap();
+        let psnr = psnr_rgb(&naive, &fast);
+        assert!(psnr >= 45.0, "{name}: fast vs naive {psnr:.1} dB");
+    }
+}
+
+/// The default TF range is the volume's min and max (SPEC §6); a flat volume gets [min, min + 1].
+#[test]
+fn default_range_and_flat_volumes() {
+    let flat = Volume::scalar([4, 4, 4], vec![7.0; 64], "flat");
+    let mips = MipChain::build(&flat);
+    let p = RenderParams { stage: Stage::Composite, ..RenderParams::default() };
+    let psnr = psnr_rgb(&render_gpu(&flat, &mips, &p, 16, 16), &reference::render(&flat, &mips, &p, 16, 16));
+    assert!(psnr >= MIN_PSNR_DB, "flat volume: {psnr:.1} dB");
+    assert_eq!(p.transfer.effective_range([7.0, 7.0]), [7.0, 8.0]);
+}
