@@ -62,6 +62,9 @@ struct Uniforms {
     specular: f32,
     shininess: f32,
     tf_last: f32,          // TF table entries - 1
+    f_lo: f32,             // smallest f_order of any sample (stored units, widened)
+    f_hi: f32,             // largest
+    _pad: vec2u,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
@@ -84,6 +87,9 @@ struct Uniforms {
 // The TF table (scalar volumes): (rgb, A) at x = i / tf_last, read with
 // textureLoad and interpolated linearly between neighbouring entries.
 @group(0) @binding(8) var tf_table: texture_2d<f32>;
+// Per macrocell (src/volume/f_ranges.rs): [min, max] of f_order over every
+// sample the cell can hold, widened for rounding; MIP, MinIP and iso skip by it.
+@group(0) @binding(9) var f_ranges: texture_3d<f32>;
 // cs_light_volume writes the light volume here.
 @group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
 // A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel
@@ -163,9 +169,11 @@ fn sample_primary(p: vec3f) -> vec4f {
 
 // A primary sample computed in f32 from the 8 texels with nested lerps
 // a + t (b - a), as the CPU reference does, instead of the sampler's
-// fixed-point weights: for the stages that pick one sample by comparing
-// values (MIP, MinIP, the iso crossing), where a sampler's rounding can
-// change which sample wins.
+// fixed-point weights: for MIP and MinIP, which pick one sample by comparing
+// values, where a sampler's rounding changes which of equal samples wins (on
+// lavapipe it cost 40 dB against 100 on house64-mip). Eight loads cost about
+// four sampler reads there, so the isosurface, whose crossing moves only by
+// the rounding, keeps the sampler.
 fn sample_exact(p: vec3f) -> vec4f {
     let last = vec3i(u.volume_dims) - 1;
     let x = texcoord_from_world(p) * u.volume_dims - 0.5;
@@ -535,18 +543,60 @@ fn display(result: vec4f) -> vec4f {
     return vec4f(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)), 1.0);
 }
 
+// Whether no sample in the macrocell of `p` can change a MIP (MinIP) whose
+// best f so far is `best` (the first largest wins: an equal one does not).
+fn cell_cannot_beat(cell: vec3i, best: f32) -> bool {
+    let range = textureLoad(f_ranges, cell, 0).rg;
+    if STAGE == STAGE_MIP {
+        return range.y <= best;
+    }
+    return range.x >= best;
+}
+
 // MIP and MinIP (SPEC §7): the first sample with the largest (smallest) f
-// goes over the background.
+// goes over the background. Faithful: macrocells that cannot beat the best
+// so far are leapt over whole (lossless: every sample in them has f no
+// better than it).
 fn projection(ray: PixelRay, seg: f32) -> vec4f {
-    var best = sample_exact(ray.o + (ray.tmin + seg * ray.offset) * ray.d);
+    // RGBA MIP: a sample outside the occupied span has f = alpha = 0, which
+    // can only win when every sample is 0, and then any winner shows the
+    // background; so the span alone gives the same pixel (SKIP_RANGE is set
+    // for RGBA MIP only).
+    var first = 0u;
+    var end = u.steps;
+    if SKIP_RANGE {
+        let range = sample_range(ray, seg);
+        if range.x >= range.y {
+            return vec4f(u.background, 1.0);
+        }
+        first = range.x;
+        end = range.y;
+    }
+    var best = sample_exact(ray.o + (ray.tmin + seg * (f32(first) + ray.offset)) * ray.d);
     var best_f = f_order(best);
-    for (var i = 1u; i < u.steps; i++) {
-        let raw = sample_exact(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d);
+    var i = first + 1u;
+    while i < end {
+        if MODE != MODE_NAIVE {
+            // Nothing beats the volume's extreme: stop.
+            if (STAGE == STAGE_MIP && best_f >= u.f_hi) || (STAGE == STAGE_MINIP && best_f <= u.f_lo) {
+                break;
+            }
+        }
+        let p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
+        if MODE != MODE_NAIVE {
+            let cell = macrocell_of(voxel_from_world(p));
+            if cell_cannot_beat(cell, best_f) {
+                i = leap_past_cell(ray.o, ray.d, cell, ray.tmin, seg, ray.offset, i);
+                continue;
+            }
+        }
+        let raw = sample_exact(p);
         let f = f_order(raw);
         if (STAGE == STAGE_MIP && f > best_f) || (STAGE == STAGE_MINIP && f < best_f) {
             best = raw;
             best_f = f;
         }
+        i++;
     }
     let c = classify(best);
     return display(vec4f(c.a * c.rgb, c.a));
@@ -554,36 +604,49 @@ fn projection(ray: PixelRay, seg: f32) -> vec4f {
 
 // The isosurface (SPEC §7): the first sample with f >= iso_value, refined by
 // 8 bisection steps between it and the sample before, lit and opaque.
+// The search loop only finds the sample; the bisection and the lighting run
+// after it, so a software rasteriser runs them once per group of lanes, not
+// under a mask at every step where some lane hits.
 fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
-    var t_prev = -1.0;
-    for (var i = 0u; i < u.steps; i++) {
-        let t = ray.tmin + seg * (f32(i) + ray.offset);
-        if f_value(sample_exact(ray.o + t * ray.d)) >= u.iso_value {
-            var t_hit = t;
-            if i > 0u {
-                var lo = t_prev;
-                var hi = t;
-                for (var k = 0u; k < 8u; k++) {
-                    let mid = 0.5 * (lo + hi);
-                    if f_value(sample_exact(ray.o + mid * ray.d)) >= u.iso_value {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                t_hit = 0.5 * (lo + hi);
-            }
-            let p = ray.o + t_hit * ray.d;
-            var rgb = u.iso_color;
-            if !SCALAR {
-                rgb = sample_exact(p).rgb;
-            }
-            let shaded = clamp(lit(rgb, p, ray.d), vec3f(0.0), vec3f(1.0));
-            return vec4f(pow(max(shaded, vec3f(1e-30)), vec3f(u.inv_gamma)), 1.0);
+    // Faithful: the macrocells bound for the iso stage are occupied where a
+    // sample can reach the iso value (src/render/volume_texture.rs,
+    // iso_grids), so the range and cell skipping leave out only samples
+    // below it.
+    let range = sample_range(ray, seg);
+    let dt = ray.tmax - ray.tmin;
+    var hit = u.steps;
+    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
+    while i < range.y {
+        if f_value(sample_primary(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d)) >= u.iso_value {
+            hit = i;
+            break;
         }
-        t_prev = t;
+        i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
     }
-    return vec4f(u.background, 1.0);
+    if hit == u.steps {
+        return vec4f(u.background, 1.0);
+    }
+    var t_hit = ray.tmin + seg * (f32(hit) + ray.offset);
+    if hit > 0u {
+        var lo = t_hit - seg;
+        var hi = t_hit;
+        for (var k = 0u; k < 8u; k++) {
+            let mid = 0.5 * (lo + hi);
+            if f_value(sample_primary(ray.o + mid * ray.d)) >= u.iso_value {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        t_hit = 0.5 * (lo + hi);
+    }
+    let p = ray.o + t_hit * ray.d;
+    var rgb = u.iso_color;
+    if !SCALAR {
+        rgb = sample_primary(p).rgb;
+    }
+    let shaded = clamp(lit(rgb, p, ray.d), vec3f(0.0), vec3f(1.0));
+    return vec4f(pow(max(shaded, vec3f(1e-30)), vec3f(u.inv_gamma)), 1.0);
 }
 
 @fragment

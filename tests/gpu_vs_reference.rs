@@ -123,10 +123,10 @@ fn faithful_is_identical_to_naive() {
         let mips = MipChain::build(volume);
         let mut gpu = common::gpu();
         gpu.set_volume(volume, &mips).unwrap();
-        for stage in [Stage::Average, Stage::Composite, Stage::Shadows] {
+        for stage in [Stage::Average, Stage::Composite, Stage::Shadows, Stage::Mip, Stage::Minip, Stage::Iso] {
             for (skipping, cell) in [(Skipping::Range, 8), (Skipping::Cells, 4), (Skipping::Both, 16), (Skipping::Range, 32)] {
                 for jitter in [false, true] {
-                    let mut p = RenderParams { stage, shadow_mip: 2, ..RenderParams::default() };
+                    let mut p = RenderParams { stage, shadow_mip: 2, shading: cell == 16, iso_value: Some(0.3), ..RenderParams::default() };
                     p.camera.yaw_deg = 25.0;
                     p.camera.pitch_deg = 15.0;
                     p.accel.skipping = skipping;

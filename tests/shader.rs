@@ -68,6 +68,9 @@ fn uniform_layout_matches_rust() {
         ("specular", offset_of!(RaymarchUniforms, specular)),
         ("shininess", offset_of!(RaymarchUniforms, shininess)),
         ("tf_last", offset_of!(RaymarchUniforms, tf_last)),
+        ("f_lo", offset_of!(RaymarchUniforms, f_lo)),
+        ("f_hi", offset_of!(RaymarchUniforms, f_hi)),
+        ("_pad", offset_of!(RaymarchUniforms, _pad)),
     ];
     assert_eq!(members.len(), rust_offsets.len(), "member count");
     for (member, (name, offset)) in members.iter().zip(rust_offsets) {

@@ -62,9 +62,14 @@ pub struct RaymarchUniforms {
     pub shininess: f32,
     /// Entries of the TF table minus one.
     pub tf_last: f32,
+    /// The smallest and largest f_order any sample of the volume can read
+    /// (stored units, widened for rounding): MIP and MinIP stop there.
+    pub f_lo: f32,
+    pub f_hi: f32,
+    pub _pad: [u32; 2],
 }
 
-const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 272);
+const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 288);
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 176);
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, iso_color) == 240);
 
@@ -140,6 +145,9 @@ impl RaymarchUniforms {
             specular: lighting.specular,
             shininess: lighting.shininess,
             tf_last: (TF_TABLE_SIZE - 1) as f32,
+            f_lo: volume.f_extent[0],
+            f_hi: volume.f_extent[1],
+            _pad: [0; 2],
         }
     }
 }

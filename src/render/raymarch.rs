@@ -113,13 +113,15 @@ impl VariantKey {
     pub fn of(params: &RenderParams, scalar: bool) -> Self {
         let accel = &params.accel;
         let accelerated = params.mode != Mode::Naive;
-        let skips = accelerated && !matches!(params.stage, Stage::Mip | Stage::Minip | Stage::Iso);
+        // MIP and MinIP skip by their f ranges instead (in the shader, MODE),
+        // and an RGBA MIP by its occupied span too (see `projection`).
+        let skips = accelerated && (!matches!(params.stage, Stage::Mip | Stage::Minip) || (params.stage == Stage::Mip && !scalar));
         Self {
             stage: params.stage,
             mode: params.mode,
             skip_range: skips && matches!(accel.skipping, Skipping::Range | Skipping::Both),
-            skip_cells: skips && matches!(accel.skipping, Skipping::Cells | Skipping::Both),
-            early_termination: skips && accel.early_termination,
+            skip_cells: skips && params.stage != Stage::Mip && matches!(accel.skipping, Skipping::Cells | Skipping::Both),
+            early_termination: skips && params.stage.composites() && accel.early_termination,
             jitter: accel.jitter,
             segment: SegmentPlan::of(params).is_some(),
             scalar,
@@ -185,6 +187,7 @@ impl RaymarchPipeline {
                 texture_entry(6, fragment, float),
                 texture_entry(7, fragment, unfilterable),
                 table_entry(8, fragment),
+                texture_entry(9, fragment, unfilterable),
             ],
         });
         let compute = wgpu::ShaderStages::COMPUTE;
@@ -469,6 +472,11 @@ pub struct RaymarchBindings {
     bind_group: Option<wgpu::BindGroup>,
     /// The macrocell size `bind_group` was made with.
     bound_cell: u32,
+    /// The isosurface's macrocell grids and the iso value they are for
+    /// (faithful and fast iso bind them instead of the volume's).
+    iso: Option<(u32, Vec<MacrocellTexture>)>,
+    /// Whether `bind_group` binds the iso grids.
+    bound_iso: bool,
     /// A split stage 5's two composites (made on first use, per target size).
     accumulation: std::sync::Mutex<Option<Accumulation>>,
     /// Whether the volume is scalar (which pipeline variants draw it).
@@ -536,6 +544,8 @@ impl RaymarchBindings {
             reach_build_ms: None,
             bind_group: None,
             bound_cell: 0,
+            iso: None,
+            bound_iso: false,
             accumulation: Default::default(),
             transfer_scalar: volume.data_range.is_some(),
         }
@@ -572,8 +582,13 @@ impl RaymarchBindings {
         light: &LightVolume,
         reach: &ReachTexture,
         transfer: &TransferState,
+        iso_grids: Option<&[MacrocellTexture]>,
         cell: u32,
     ) -> wgpu::BindGroup {
+        let macrocells = match iso_grids {
+            Some(grids) => &grids[cell_index(cell)],
+            None => Self::macrocells(volume, transfer, cell),
+        };
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raymarch"),
             layout: &pipeline.bind_group_layout,
@@ -581,11 +596,12 @@ impl RaymarchBindings {
                 wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&Self::macrocells(volume, transfer, cell).view) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&macrocells.view) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&light.view) },
                 wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
                 wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&reach.view) },
                 wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&transfer.view) },
+                wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::TextureView(&volume.f_range_grids[cell_index(cell)]) },
             ],
         })
     }
@@ -641,6 +657,15 @@ impl RaymarchBindings {
         let cell = uniforms.cell_size as u32;
         let mut rebind = cell != self.bound_cell || self.bind_group.is_none();
         rebind |= self.transfer.update(device, queue, volume, params);
+        let wants_iso = params.stage == Stage::Iso && params.mode != Mode::Naive;
+        if wants_iso {
+            let iso = uniforms.iso_value;
+            if self.iso.as_ref().is_none_or(|(bits, _)| *bits != iso.to_bits()) {
+                self.iso = Some((iso.to_bits(), upload_grids(device, queue, &volume.iso_grids(iso))));
+                rebind = true;
+            }
+        }
+        rebind |= wants_iso != self.bound_iso;
         let wants_reach = params.mode != Mode::Naive && shadows;
         if wants_reach {
             rebind |= self.update_reach(device, queue, volume, uniforms);
@@ -651,8 +676,11 @@ impl RaymarchBindings {
             rebind = true;
         }
         if rebind {
-            self.bind_group = Some(Self::make_bind_group(device, pipeline, volume, &self.uniform_buffer, &self.light, &self.reach, &self.transfer, cell));
+            let iso_grids = self.iso.as_ref().filter(|_| wants_iso).map(|(_, grids)| grids.as_slice());
+            let bind_group = Self::make_bind_group(device, pipeline, volume, &self.uniform_buffer, &self.light, &self.reach, &self.transfer, iso_grids, cell);
+            self.bind_group = Some(bind_group);
             self.bound_cell = cell;
+            self.bound_iso = wants_iso;
         }
         let key = LightKey::of(uniforms, self.transfer.generation);
         if !wants_light || self.light_built == Some(key) {

@@ -7,7 +7,8 @@ use super::RenderError;
 use crate::volume::light_reach::ReachOccupancy;
 use crate::volume::macrocells::{CELL_SIZES, MacrocellGrid};
 use crate::volume::mips::{MipChain, Texels};
-use crate::volume::prepared::SkipData;
+use crate::volume::f_ranges::RangeGrid;
+use crate::volume::prepared::{SkipData, SkipKind};
 use crate::volume::scalar_skip::ScalarRanges;
 use crate::volume::Volume;
 
@@ -44,6 +45,14 @@ impl ScalarFormat {
         match self {
             ScalarFormat::R16Unorm => wgpu::TextureFormat::R16Unorm,
             ScalarFormat::R32Float => wgpu::TextureFormat::R32Float,
+        }
+    }
+
+    /// Quantisation steps of a stored 1 (`None`: stored as f32).
+    fn steps(self) -> Option<f64> {
+        match self {
+            ScalarFormat::R16Unorm => Some(65535.0),
+            ScalarFormat::R32Float => None,
         }
     }
 
@@ -133,6 +142,15 @@ pub struct VolumeTexture {
     pub source: String,
     /// The skipping grids, or what each view builds them from.
     pub skip: VolumeSkip,
+    /// The ranges of f per macrocell for the stages of SPEC §7, one per
+    /// size in [`CELL_SIZES`] (`Rg32Float`: min, max in the stored units the
+    /// shader's `f_order` compares, widened for rounding).
+    pub f_range_grids: Vec<wgpu::TextureView>,
+    /// `[min, max]` of every range in `f_range_grids` (stored units, widened).
+    pub f_extent: [f32; 2],
+    /// Level 0's ranges of f at the smallest cell size, on the CPU: the
+    /// isosurface's occupancy for an iso value is derived from them.
+    pub f_ranges: RangeGrid,
     /// CPU time spent building the skipping grids or ranges (once per volume).
     pub macrocell_build_ms: f64,
     /// The data-value range of a scalar volume.
@@ -203,16 +221,21 @@ impl VolumeTexture {
             mip_level_count: Some(1),
             ..Default::default()
         });
-        let (skip, macrocell_build_ms) = match (skip, encoding) {
-            (SkipData::Rgba(grids), _) => (
-                VolumeSkip::Rgba {
-                    macrocell_grids: grids.macrocells.iter().map(|g| upload_grid(device, queue, g)).collect(),
-                    shadow_grids: grids.shadow,
-                },
-                grids.build_ms,
-            ),
-            (SkipData::Scalar { ranges, build_ms }, Some(encoding)) => (VolumeSkip::Scalar { ranges, encoding }, build_ms),
-            (SkipData::Scalar { .. }, None) => unreachable!("scalar skip data of an RGBA volume"),
+        let f_range_grids = skip.f_ranges.iter().map(|g| upload_range_grid(device, queue, g, encoding).0).collect();
+        let coarsest = skip.f_ranges.last().expect("one range grid per cell size");
+        let f_extent = upload_range_grid(device, queue, &RangeGrid { cell: 0, dims: [1, 1, 1], ranges: vec![coarsest.ranges.iter().fold(
+            [f32::INFINITY, f32::NEG_INFINITY],
+            |a, r| [a[0].min(r[0]), a[1].max(r[1])],
+        )] }, encoding).1[0];
+        let f_ranges = skip.f_ranges.into_iter().next().expect("one range grid per cell size");
+        let macrocell_build_ms = skip.build_ms;
+        let skip = match (skip.kind, encoding) {
+            (SkipKind::Rgba(grids), _) => VolumeSkip::Rgba {
+                macrocell_grids: grids.macrocells.iter().map(|g| upload_grid(device, queue, g)).collect(),
+                shadow_grids: grids.shadow,
+            },
+            (SkipKind::Scalar(ranges), Some(encoding)) => VolumeSkip::Scalar { ranges, encoding },
+            (SkipKind::Scalar(_), None) => unreachable!("scalar skip data of an RGBA volume"),
         };
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("volume"),
@@ -236,6 +259,9 @@ impl VolumeTexture {
             half_extent: volume.box_half_extent(),
             source: volume.source.clone(),
             skip,
+            f_range_grids,
+            f_extent,
+            f_ranges,
             macrocell_build_ms,
             data_range: volume.data_range(),
         })
@@ -257,6 +283,27 @@ impl VolumeTexture {
     }
 }
 
+impl VolumeTexture {
+    /// The macrocell grids of the isosurface at `iso_value` (data units; RGBA:
+    /// alpha): a cell is occupied when some sample in it can reach the iso
+    /// value, its f range's max (plus the GPU's reading error) at or above it.
+    pub fn iso_grids(&self, iso_value: f32) -> Vec<MacrocellGrid> {
+        let r = &self.f_ranges;
+        let margin = match self.scalar_encoding() {
+            Some(e) => 2.0 * e.storage_step() + 1e-6 * (e.lo.abs() as f64 + e.scale as f64),
+            None => 1e-6,
+        };
+        let occupied: Vec<bool> = r.ranges.iter().map(|&[_, hi]| hi as f64 + margin >= iso_value as f64).collect();
+        let first = MacrocellGrid::from_occupancy(r.cell, self.dims, r.dims, &occupied);
+        let mut grids = vec![first];
+        for _ in 1..CELL_SIZES.len() {
+            let next = grids.last().expect("one grid").coarsen();
+            grids.push(next);
+        }
+        grids
+    }
+}
+
 /// Index into [`CELL_SIZES`] of the nearest supported size at or above `cell`.
 pub fn cell_index(cell: u32) -> usize {
     CELL_SIZES.iter().position(|&c| c >= cell).unwrap_or(CELL_SIZES.len() - 1)
@@ -265,6 +312,56 @@ pub fn cell_index(cell: u32) -> usize {
 /// Uploads every macrocell grid (one per size in [`CELL_SIZES`]).
 pub fn upload_grids(device: &wgpu::Device, queue: &wgpu::Queue, grids: &[MacrocellGrid]) -> Vec<MacrocellTexture> {
     grids.iter().map(|g| upload_grid(device, queue, g)).collect()
+}
+
+/// A range grid on the GPU, in the units `f_order` compares: stored values
+/// of a scalar volume (normalised as [`ScalarEncoding`]), alphas of an RGBA
+/// one, each range widened so a sample's rounding cannot leave it.
+fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGrid, encoding: Option<ScalarEncoding>) -> (wgpu::TextureView, Vec<[f32; 2]>) {
+    let (lo, inv, steps) = match encoding {
+        Some(e) => (e.lo as f64, 1.0 / e.scale as f64, e.format.steps()),
+        None => (0.0, 1.0, None),
+    };
+    // Stored units: the quantised value as the texture holds it.
+    let stored = |v: f32| {
+        let u = ((v as f64 - lo) * inv).clamp(0.0, 1.0);
+        match steps {
+            Some(n) => (u * n).round() / n,
+            None => u,
+        }
+    };
+    // A cell whose texels are all equal reads exactly that value (the shader's
+    // lerps of equal values are exact); otherwise a sample may round past
+    // its texels' range by an ulp or so.
+    let margin = 1e-6;
+    let texels: Vec<[f32; 2]> = grid
+        .ranges
+        .iter()
+        .map(|&[a, b]| {
+            let (lo, hi) = (stored(a), stored(b));
+            // Stored values lie in [0, 1], and lerps between them stay there.
+            if lo == hi { [lo as f32; 2] } else { [(lo - margin).max(0.0) as f32, (hi + margin).min(1.0) as f32] }
+        })
+        .collect();
+    let [w, h, d] = grid.dims;
+    let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("f ranges"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: wgpu::TextureFormat::Rg32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        texture.as_image_copy(),
+        bytemuck::cast_slice(&texels),
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(8 * w), rows_per_image: Some(h) },
+        size,
+    );
+    (texture.create_view(&Default::default()), texels)
 }
 
 fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid) -> MacrocellTexture {

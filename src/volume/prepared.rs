@@ -7,30 +7,38 @@
 use std::time::Instant;
 
 use super::Volume;
+use super::f_ranges::RangeGrid;
 use super::mips::MipChain;
 use super::scalar_skip::ScalarRanges;
 use super::skip_grids::SkipGrids;
 
-/// The skipping data of a volume.
-pub enum SkipData {
+/// What the faithful mode of the course's stages skips with.
+pub enum SkipKind {
     /// An RGBA volume's fixed grids.
     Rgba(SkipGrids),
     /// A scalar volume's per-cell value ranges; each transfer function turns
     /// them into grids ([`ScalarRanges::grids`]).
-    Scalar { ranges: ScalarRanges, build_ms: f64 },
+    Scalar(ScalarRanges),
+}
+
+/// The skipping data of a volume.
+pub struct SkipData {
+    pub kind: SkipKind,
+    /// The ranges of f per macrocell, one grid per cell size, for the
+    /// stages of SPEC §7 ([`crate::volume::f_ranges`]).
+    pub f_ranges: Vec<RangeGrid>,
+    /// CPU time the build took.
+    pub build_ms: f64,
 }
 
 impl SkipData {
     /// Builds what `volume` skips with (70-80 ms of CPU at 256^3: callers with
     /// a UI run it off the UI thread).
     pub fn build(volume: &Volume, mips: &MipChain) -> Self {
-        if volume.is_scalar() {
-            let start = Instant::now();
-            let ranges = ScalarRanges::build(volume, mips);
-            SkipData::Scalar { ranges, build_ms: start.elapsed().as_secs_f64() * 1e3 }
-        } else {
-            SkipData::Rgba(SkipGrids::build(volume, mips))
-        }
+        let start = Instant::now();
+        let kind = if volume.is_scalar() { SkipKind::Scalar(ScalarRanges::build(volume, mips)) } else { SkipKind::Rgba(SkipGrids::build(volume, mips)) };
+        let f_ranges = RangeGrid::build_all(mips.level(volume, 0));
+        Self { kind, f_ranges, build_ms: start.elapsed().as_secs_f64() * 1e3 }
     }
 }
 

@@ -16,6 +16,7 @@
 
 use rayon::prelude::*;
 
+use super::f_ranges::cell_ranges;
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
 use super::mips::{LevelRef, MipChain};
@@ -123,34 +124,10 @@ impl ScalarRanges {
     }
 }
 
-/// `[min, max]` of the data values of each cell's texel box, `span(axis, c)`
-/// giving the inclusive texel range of cell c along an axis; x fastest.
+/// `[min, max]` of the data values of each cell's texel box (see [`cell_ranges`]).
 fn value_ranges(level: LevelRef<'_>, dims: [u32; 3], span: impl Fn(usize, u32) -> (u32, u32) + Sync) -> Vec<[f32; 2]> {
     let values = level.values();
-    let [nx, ny, _] = level.dims;
-    let [gx, gy, gz] = dims;
-    let mut out = vec![[0f32; 2]; (gx * gy * gz) as usize];
-    out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, slab)| {
-        let (z0, z1) = span(2, cz as u32);
-        for cy in 0..gy {
-            let (y0, y1) = span(1, cy);
-            for cx in 0..gx {
-                let (x0, x1) = span(0, cx);
-                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-                for z in z0..=z1 {
-                    for y in y0..=y1 {
-                        let row = (x0 + nx * (y + ny * z)) as usize;
-                        for &v in &values[row..=row + (x1 - x0) as usize] {
-                            lo = lo.min(v);
-                            hi = hi.max(v);
-                        }
-                    }
-                }
-                slab[(cx + gx * cy) as usize] = [lo, hi];
-            }
-        }
-    });
-    out
+    cell_ranges(level.dims, dims, span, |i| values[i])
 }
 
 #[cfg(test)]

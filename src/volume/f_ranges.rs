@@ -1,0 +1,149 @@
+//! Per-macrocell ranges of `f`, the value the stages of SPEC §7 compare (the
+//! data value of a scalar volume, the alpha of an RGBA one), for their
+//! lossless skipping. Every trilinear sample inside a cell is a convex
+//! combination of the texels of the cell dilated by one voxel, so it lies in
+//! that box's `[min, max]`:
+//!
+//! - MIP skips a cell whose max cannot beat the running maximum (the first
+//!   largest sample wins, so a sample equal to it does not either), MinIP one
+//!   whose min cannot beat the running minimum;
+//! - the isosurface skips a cell whose max is below the iso value.
+//!
+//! The ranges do not depend on the transfer function: built once per volume.
+
+use rayon::prelude::*;
+
+use super::macrocells::{CELL_SIZES, MacrocellGrid};
+use super::mips::{LevelRef, Texels};
+
+/// `[min, max]` of f per cell of `cell^3` voxels (dilated by one voxel).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RangeGrid {
+    /// Voxels per cell edge.
+    pub cell: u32,
+    /// Cells per axis.
+    pub dims: [u32; 3],
+    /// Data values, or alphas in [0, 1]; x fastest.
+    pub ranges: Vec<[f32; 2]>,
+}
+
+impl RangeGrid {
+    /// The grid of level 0 with `cell` voxels per edge.
+    pub fn build(level: LevelRef<'_>, cell: u32) -> Self {
+        let dims = level.dims.map(|n| n.div_ceil(cell));
+        let span = MacrocellGrid::dilated_span(cell, level.dims);
+        let ranges = match level.texels {
+            Texels::Scalar(values) => cell_ranges(level.dims, dims, span, |i| values[i]),
+            Texels::Rgba8(voxels) => cell_ranges(level.dims, dims, span, |i| voxels[i][3] as f32 / 255.0),
+        };
+        Self { cell, dims, ranges }
+    }
+
+    /// The grid with twice the cell size: the dilated box of a cell of size 2s
+    /// is the union of its children's, so its range is theirs combined.
+    pub fn coarsen(&self) -> Self {
+        let dims = self.dims.map(|n| n.div_ceil(2));
+        let mut ranges = Vec::with_capacity(dims.iter().map(|&d| d as usize).product());
+        for cz in 0..dims[2] {
+            for cy in 0..dims[1] {
+                for cx in 0..dims[0] {
+                    let mut r = [f32::INFINITY, f32::NEG_INFINITY];
+                    for d in 0..8u32 {
+                        let (x, y, z) = (2 * cx + (d & 1), 2 * cy + ((d >> 1) & 1), 2 * cz + (d >> 2));
+                        if x < self.dims[0] && y < self.dims[1] && z < self.dims[2] {
+                            let child = self.ranges[(x + self.dims[0] * (y + self.dims[1] * z)) as usize];
+                            r = [r[0].min(child[0]), r[1].max(child[1])];
+                        }
+                    }
+                    ranges.push(r);
+                }
+            }
+        }
+        Self { cell: self.cell * 2, dims, ranges }
+    }
+
+    /// Grids for every size in [`CELL_SIZES`], the first built from `level`.
+    pub fn build_all(level: LevelRef<'_>) -> Vec<Self> {
+        Self::chain(Self::build(level, CELL_SIZES[0]))
+    }
+
+    /// `first` and its coarsenings, one per size in [`CELL_SIZES`].
+    pub fn chain(first: Self) -> Vec<Self> {
+        let mut grids = vec![first];
+        for _ in 1..CELL_SIZES.len() {
+            let next = grids.last().expect("one grid").coarsen();
+            grids.push(next);
+        }
+        grids
+    }
+}
+
+/// `[min, max]` of `value(texel index)` over each cell's texel box, `span(axis, c)`
+/// giving the inclusive texel range of cell c along an axis; x fastest.
+pub fn cell_ranges(
+    level_dims: [u32; 3],
+    dims: [u32; 3],
+    span: impl Fn(usize, u32) -> (u32, u32) + Sync,
+    value: impl Fn(usize) -> f32 + Sync,
+) -> Vec<[f32; 2]> {
+    let [nx, ny, _] = level_dims;
+    let [gx, gy, gz] = dims;
+    let mut out = vec![[0f32; 2]; (gx * gy * gz) as usize];
+    out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, slab)| {
+        let (z0, z1) = span(2, cz as u32);
+        for cy in 0..gy {
+            let (y0, y1) = span(1, cy);
+            for cx in 0..gx {
+                let (x0, x1) = span(0, cx);
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                for z in z0..=z1 {
+                    for y in y0..=y1 {
+                        let row = (x0 + nx * (y + ny * z)) as usize;
+                        for i in row..=row + (x1 - x0) as usize {
+                            let v = value(i);
+                            lo = lo.min(v);
+                            hi = hi.max(v);
+                        }
+                    }
+                }
+                slab[(cx + gx * cy) as usize] = [lo, hi];
+            }
+        }
+    });
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+    use crate::reference::classify::{f_of, sample_raw};
+    use crate::volume::Volume;
+    use crate::volume::mips::level0;
+
+    fn check_bounds(volume: &Volume) {
+        let level = level0(volume);
+        for grid in RangeGrid::build_all(level) {
+            let dims = volume.dims;
+            for k in 0..5000 {
+                let t = k as f64 / 5000.0;
+                let uvw = DVec3::new((t * 7.13).fract(), (t * 3.71).fract(), (t * 5.37).fract());
+                let f = f_of(sample_raw(level, uvw));
+                let voxel = uvw * DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
+                let c = [0, 1, 2].map(|a| ((voxel[a] / grid.cell as f64) as u32).min(grid.dims[a] - 1));
+                let [lo, hi] = grid.ranges[(c[0] + grid.dims[0] * (c[1] + grid.dims[1] * c[2])) as usize];
+                assert!(f >= lo as f64 - 1e-9 && f <= hi as f64 + 1e-9, "cell {} {c:?}: {f} outside [{lo}, {hi}]", grid.cell);
+            }
+        }
+    }
+
+    #[test]
+    fn every_sample_lies_in_its_cells_range() {
+        let dims = [37, 20, 29];
+        let values = (0..dims.iter().product::<u32>()).map(|i| ((i.wrapping_mul(2654435761) >> 20) % 1000) as f32 - 300.0).collect();
+        check_bounds(&Volume::scalar(dims, values, "noise"));
+        let voxels = (0..dims.iter().product::<u32>()).map(|i| [0, 0, 0, ((i.wrapping_mul(2654435761) >> 24) % 7 * 40) as u8]).collect();
+        check_bounds(&Volume::new(dims, voxels, "alpha noise"));
+    }
+}
