@@ -1,0 +1,347 @@
+//! A DICOM series: a folder of single-frame slices (`dicom-object` + `dicom-pixeldata`, the
+//! uncompressed transfer syntaxes only: no JPEG, RLE or deflate codecs are compiled in).
+//!
+//! Every file of the folder (not its subfolders) is tried; files that are not DICOM are ignored,
+//! but a folder with no DICOM file is an error. The files are grouped by SeriesInstanceUID; the
+//! largest series is opened (ties: the smallest UID) and the others are named in the notes. The
+//! slices are sorted by ImagePositionPatient projected on the slice normal
+//! `cross(row direction, column direction)` of ImageOrientationPatient, ascending; every slice must
+//! have the same size, orientation, pixel spacing and pixel format. Each slice's own
+//! RescaleSlope/RescaleIntercept are applied (1 and 0 when absent). Spacing: x = PixelSpacing[1]
+//! (the column spacing), y = PixelSpacing[0] (the row spacing), z = the mean distance between
+//! consecutive slice positions; slices that coincide, or gaps that differ from the mean by more
+//! than 3 %, are an error. A single slice takes SliceThickness (else 1) as its z spacing.
+//! Pixel formats: BitsAllocated 8, 16 or 32 with PixelRepresentation 0 (unsigned) or 1 (signed),
+//! one sample per pixel.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use dicom_object::{DefaultDicomObject, OpenFileOptions, Tag};
+use dicom_pixeldata::{ConvertOptions, ModalityLutOption, PixelDecoder};
+
+use super::{FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, header_err, io_err, sanitize_spacing};
+
+const SERIES_INSTANCE_UID: Tag = Tag(0x0020, 0x000E);
+const IMAGE_POSITION_PATIENT: Tag = Tag(0x0020, 0x0032);
+const IMAGE_ORIENTATION_PATIENT: Tag = Tag(0x0020, 0x0037);
+const SAMPLES_PER_PIXEL: Tag = Tag(0x0028, 0x0002);
+const NUMBER_OF_FRAMES: Tag = Tag(0x0028, 0x0008);
+const ROWS: Tag = Tag(0x0028, 0x0010);
+const COLUMNS: Tag = Tag(0x0028, 0x0011);
+const PIXEL_SPACING: Tag = Tag(0x0028, 0x0030);
+const BITS_ALLOCATED: Tag = Tag(0x0028, 0x0100);
+const PIXEL_REPRESENTATION: Tag = Tag(0x0028, 0x0103);
+const RESCALE_INTERCEPT: Tag = Tag(0x0028, 0x1052);
+const RESCALE_SLOPE: Tag = Tag(0x0028, 0x1053);
+const SLICE_THICKNESS: Tag = Tag(0x0018, 0x0050);
+const PIXEL_DATA: Tag = Tag(0x7FE0, 0x0010);
+
+/// Most files of a folder that are tried.
+const MAX_FILES: usize = 100_000;
+/// Gaps between slices may differ from their mean by this fraction.
+const GAP_TOLERANCE: f64 = 0.03;
+
+/// What one slice's header says.
+#[derive(Clone, Debug)]
+struct Slice {
+    path: PathBuf,
+    series: String,
+    position: Option<[f64; 3]>,
+    orientation: Option<[f64; 6]>,
+    rows: u32,
+    columns: u32,
+    pixel_spacing: Option<[f64; 2]>,
+    bits: u16,
+    signed: bool,
+    samples: u16,
+    frames: u32,
+    slope: f64,
+    intercept: f64,
+    thickness: Option<f64>,
+}
+
+fn floats(obj: &DefaultDicomObject, tag: Tag) -> Option<Vec<f64>> {
+    obj.element_opt(tag).ok().flatten()?.to_multi_float64().ok()
+}
+
+fn float(obj: &DefaultDicomObject, tag: Tag) -> Option<f64> {
+    floats(obj, tag)?.first().copied()
+}
+
+fn int(obj: &DefaultDicomObject, tag: Tag) -> Option<i64> {
+    obj.element_opt(tag).ok().flatten()?.to_int::<i64>().ok()
+}
+
+/// The header of `path` (read up to the pixel data), or `None` when it is not a DICOM image.
+fn read_slice(path: &Path) -> Option<Slice> {
+    let obj = OpenFileOptions::new().read_until(PIXEL_DATA).open_file(path).ok()?;
+    let rows = int(&obj, ROWS)?;
+    let columns = int(&obj, COLUMNS)?;
+    let arr = |v: Vec<f64>| -> Option<Vec<f64>> { v.iter().all(|x| x.is_finite()).then_some(v) };
+    Some(Slice {
+        path: path.to_owned(),
+        series: obj
+            .element_opt(SERIES_INSTANCE_UID)
+            .ok()
+            .flatten()
+            .and_then(|e| e.to_str().ok())
+            .map(|s| s.trim().to_string())
+            .unwrap_or_default(),
+        position: floats(&obj, IMAGE_POSITION_PATIENT).and_then(arr).and_then(|v| v.try_into().ok()),
+        orientation: floats(&obj, IMAGE_ORIENTATION_PATIENT).and_then(arr).and_then(|v| v.try_into().ok()),
+        rows: u32::try_from(rows).ok()?,
+        columns: u32::try_from(columns).ok()?,
+        pixel_spacing: floats(&obj, PIXEL_SPACING).and_then(|v| v.try_into().ok()),
+        bits: int(&obj, BITS_ALLOCATED).and_then(|b| u16::try_from(b).ok()).unwrap_or(0),
+        signed: int(&obj, PIXEL_REPRESENTATION) == Some(1),
+        samples: int(&obj, SAMPLES_PER_PIXEL).and_then(|s| u16::try_from(s).ok()).unwrap_or(1),
+        frames: int(&obj, NUMBER_OF_FRAMES).and_then(|f| u32::try_from(f).ok()).unwrap_or(1),
+        slope: float(&obj, RESCALE_SLOPE).unwrap_or(1.0),
+        intercept: float(&obj, RESCALE_INTERCEPT).unwrap_or(0.0),
+        thickness: float(&obj, SLICE_THICKNESS),
+    })
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn name(p: &Path) -> String {
+    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// Loads the largest DICOM series in the folder `dir`.
+pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let bad = |msg: String| header_err(dir, msg);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(io_err(dir))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .map(|e| e.path())
+        .take(MAX_FILES + 1)
+        .collect();
+    if files.len() > MAX_FILES {
+        return Err(bad(format!("more than {MAX_FILES} files; expected a folder of one DICOM series")));
+    }
+    files.sort();
+    let slices: Vec<Slice> = {
+        use rayon::prelude::*;
+        files.par_iter().filter_map(|p| read_slice(p)).collect()
+    };
+    if slices.is_empty() {
+        return Err(bad(format!("no DICOM image among its {} files; expected a folder of DICOM slices", files.len())));
+    }
+    let mut series: BTreeMap<&str, Vec<&Slice>> = BTreeMap::new();
+    for s in &slices {
+        series.entry(&s.series).or_default().push(s);
+    }
+    let (&uid, _) = series.iter().max_by(|a, b| a.1.len().cmp(&b.1.len()).then(b.0.cmp(a.0))).expect("not empty");
+    let mut notes = Vec::new();
+    let others: Vec<String> = series
+        .iter()
+        .filter(|(u, _)| **u != uid)
+        .map(|(u, s)| format!("{} ({} files)", if u.is_empty() { "<no UID>" } else { u }, s.len()))
+        .collect();
+    if !others.is_empty() {
+        notes.push(format!("{} other series in the folder: {}", others.len(), others.join(", ")));
+    }
+    let mut chosen: Vec<&Slice> = series.remove(uid).expect("chosen series");
+    let first = chosen[0];
+    for s in &chosen {
+        let fail = |what: &str| header_err(&s.path, format!("{what} differs from {} in the same series", name(&first.path)));
+        if (s.rows, s.columns) != (first.rows, first.columns) {
+            return Err(fail("Rows/Columns"));
+        }
+        if (s.bits, s.signed, s.samples) != (first.bits, first.signed, first.samples) {
+            return Err(fail("the pixel format"));
+        }
+        if s.samples != 1 || s.frames != 1 {
+            return Err(header_err(
+                &s.path,
+                format!("{} samples per pixel, {} frames; expected single-frame greyscale slices", s.samples, s.frames),
+            ));
+        }
+        let close = |a: &[f64], b: &[f64], tol: f64| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol);
+        match (s.orientation, first.orientation) {
+            (Some(a), Some(b)) if close(&a, &b, 1e-3) => {}
+            (None, None) => {}
+            _ => return Err(fail("ImageOrientationPatient")),
+        }
+        match (s.pixel_spacing, first.pixel_spacing) {
+            (Some(a), Some(b)) if close(&a, &b, 1e-4 * a[0].abs().max(1.0)) => {}
+            (None, None) => {}
+            _ => return Err(fail("PixelSpacing")),
+        }
+    }
+    let stored_type = match (first.bits, first.signed) {
+        (8, false) => ScalarType::U8,
+        (8, true) => ScalarType::I8,
+        (16, false) => ScalarType::U16,
+        (16, true) => ScalarType::I16,
+        (32, false) => ScalarType::U32,
+        (32, true) => ScalarType::I32,
+        (b, _) => return Err(header_err(&first.path, format!("BitsAllocated {b}; expected 8, 16 or 32"))),
+    };
+    let dims = check_dims(dir, [first.columns as u64, first.rows as u64, chosen.len() as u64], limits)?;
+    // Order along the slice normal.
+    let z_spacing = if chosen.len() == 1 {
+        first.thickness.unwrap_or(1.0)
+    } else {
+        let o = first.orientation.ok_or_else(|| header_err(&first.path, "no ImageOrientationPatient; cannot order the slices"))?;
+        let normal = cross([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
+        let len = dot(normal, normal).sqrt();
+        if len.is_nan() || len <= 0.5 {
+            return Err(header_err(&first.path, format!("ImageOrientationPatient {o:?} has no slice normal (parallel row and column)")));
+        }
+        let mut keyed = Vec::with_capacity(chosen.len());
+        for s in &chosen {
+            let p = s.position.ok_or_else(|| header_err(&s.path, "no ImagePositionPatient; cannot order the slices"))?;
+            keyed.push((dot(p, normal) / len, *s));
+        }
+        keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.path.cmp(&b.1.path)));
+        let gaps: Vec<f64> = keyed.windows(2).map(|w| w[1].0 - w[0].0).collect();
+        let mean = (keyed[keyed.len() - 1].0 - keyed[0].0) / gaps.len() as f64;
+        for (k, &g) in gaps.iter().enumerate() {
+            if g <= 1e-6 * mean.abs().max(1.0) {
+                return Err(bad(format!(
+                    "slices {} and {} are at the same position {:.4} along the normal",
+                    name(&keyed[k].1.path),
+                    name(&keyed[k + 1].1.path),
+                    keyed[k].0
+                )));
+            }
+        }
+        for (k, &g) in gaps.iter().enumerate() {
+            if (g - mean).abs() > GAP_TOLERANCE * mean {
+                return Err(bad(format!(
+                    "slices are not evenly spaced: {} to {} is {g:.4} mm, the mean gap is {mean:.4} mm (tolerance {} %)",
+                    name(&keyed[k].1.path),
+                    name(&keyed[k + 1].1.path),
+                    GAP_TOLERANCE * 100.0
+                )));
+            }
+        }
+        chosen = keyed.into_iter().map(|(_, s)| s).collect();
+        mean
+    };
+    let ps = first.pixel_spacing.map_or([1.0, 1.0], |p| [p[1], p[0]]);
+    if first.pixel_spacing.is_none() {
+        notes.push("no PixelSpacing: 1 used".into());
+    }
+    let spacing = sanitize_spacing([ps[0], ps[1], z_spacing], "the DICOM series", &mut notes);
+    let per_slice = dims[0] as usize * dims[1] as usize;
+    let mut values = Vec::with_capacity(per_slice * chosen.len());
+    let options = ConvertOptions::new().with_modality_lut(ModalityLutOption::None);
+    for s in &chosen {
+        let obj = dicom_object::open_file(&s.path).map_err(|e| header_err(&s.path, format!("cannot read the DICOM file: {e}")))?;
+        let px = obj.decode_pixel_data().map_err(|e| header_err(&s.path, format!("cannot decode the pixel data: {e}")))?;
+        if px.rows() != s.rows || px.columns() != s.columns || px.number_of_frames() != 1 {
+            return Err(header_err(&s.path, "the pixel data does not match Rows/Columns"));
+        }
+        let raw: Vec<f64> =
+            px.to_vec_with_options(&options).map_err(|e| header_err(&s.path, format!("cannot convert the pixel data: {e}")))?;
+        if raw.len() != per_slice {
+            return Err(FormatError::Size {
+                path: s.path.clone(),
+                actual: raw.len() as u64 * first.bits as u64 / 8,
+                expected: per_slice as u64 * first.bits as u64 / 8,
+                what: format!("{} x {} pixels of {stored_type}", s.columns, s.rows),
+            });
+        }
+        if !s.slope.is_finite() || !s.intercept.is_finite() {
+            return Err(header_err(&s.path, format!("RescaleSlope {} / RescaleIntercept {} are not finite", s.slope, s.intercept)));
+        }
+        values.extend(raw.iter().map(|&r| (r * s.slope + s.intercept) as f32));
+    }
+    if chosen.iter().any(|s| s.slope != 1.0 || s.intercept != 0.0) {
+        notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", first.slope, first.intercept));
+    }
+    check_finite(dir, &values, dims)?;
+    notes.push(format!("DICOM series {uid}: {} slices", chosen.len()));
+    Ok(ScalarField { dims, spacing, values, stored_type, notes })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::load_scalar;
+    use super::super::test_util::{data, err_names};
+    use super::*;
+
+    #[test]
+    fn ct5n_out_of_order_files() {
+        let f = load_scalar(&data("scalar/dicom-ct5n"), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!(f.dims, [16, 16, 5]);
+        assert!((f.spacing[0] - 0.488281).abs() < 1e-6 && (f.spacing[1] - 0.488281).abs() < 1e-6, "{:?}", f.spacing);
+        assert!((f.spacing[2] - 2.5).abs() < 1e-5, "{:?}", f.spacing);
+        assert_eq!(f.stored_type, ScalarType::I16);
+        // Independently (pydicom): raw 136..1109, intercept -1024. Slice order by z position:
+        // 3353 (-1.2375), 3023, 2693, 2392, 2062 (8.7625); first pixels 991 and 974.
+        assert_eq!(f.min_max(), (136.0 - 1024.0, 1109.0 - 1024.0));
+        assert_eq!(f.values[0], 991.0 - 1024.0);
+        assert_eq!(f.values[16 * 16 * 4], 974.0 - 1024.0);
+        assert_eq!(f.values[16 * 16 * 4 + 16], 992.0 - 1024.0);
+    }
+
+    fn copy(dir: &Path, files: &[(&str, &str)]) {
+        for (from, to) in files {
+            std::fs::copy(data("scalar/dicom-ct5n").join(from), dir.join(to)).unwrap();
+        }
+    }
+
+    #[test]
+    fn other_files_and_series() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = LoadLimits::default();
+        copy(dir.path(), &[("2062", "a"), ("2392", "b"), ("2693", "c")]);
+        std::fs::write(dir.path().join("README.txt"), "not DICOM").unwrap();
+        // A second series of one slice: the same file with another SeriesInstanceUID.
+        let mut other = std::fs::read(data("scalar/dicom-ct5n/3353")).unwrap();
+        let uid = b"1194734704.16302.0.6";
+        let at = other.windows(uid.len()).position(|w| w == uid).unwrap();
+        other[at + uid.len() - 1] = b'9';
+        std::fs::write(dir.path().join("z"), other).unwrap();
+        let f = load_scalar(dir.path(), &l).unwrap().unwrap();
+        assert_eq!(f.dims, [16, 16, 3]);
+        assert_eq!(f.values[16 * 16 * 2], 974.0 - 1024.0);
+        assert!(
+            f.notes.iter().any(|n| n.starts_with("1 other series in the folder: ") && n.contains("16302.0.9 (1 files)")),
+            "{:?}",
+            f.notes
+        );
+    }
+
+    #[test]
+    fn bad_series() {
+        let l = LoadLimits::default();
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("notes.txt"), "nothing here").unwrap();
+        let msg = err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().display().to_string());
+        assert!(msg.contains("no DICOM"), "{msg}");
+        // Irregular gaps: 8.76, 6.26, -1.24.
+        let dir = tempfile::tempdir().unwrap();
+        copy(dir.path(), &[("2062", "a"), ("2392", "b"), ("3353", "c")]);
+        let msg = err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().display().to_string());
+        assert!(msg.contains("not evenly spaced"), "{msg}");
+        // Two slices at the same place.
+        let dir = tempfile::tempdir().unwrap();
+        copy(dir.path(), &[("2062", "a"), ("2062", "b"), ("2392", "c")]);
+        let msg = err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().display().to_string());
+        assert!(msg.contains("same position"), "{msg}");
+        // A truncated slice is not a DICOM image any more, or fails to decode: never a panic.
+        let dir = tempfile::tempdir().unwrap();
+        copy(dir.path(), &[("2062", "a"), ("2392", "b")]);
+        let b = std::fs::read(dir.path().join("b")).unwrap();
+        std::fs::write(dir.path().join("b"), &b[..b.len() - 100]).unwrap();
+        err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().join("b").display().to_string());
+        // Limits apply to the series' dims.
+        let dir = tempfile::tempdir().unwrap();
+        copy(dir.path(), &[("2062", "a"), ("2392", "b")]);
+        let tight = LoadLimits { max_voxels: 100, max_dim: 4096 };
+        err_names(load_scalar(dir.path(), &tight).unwrap(), &dir.path().display().to_string());
+    }
+}

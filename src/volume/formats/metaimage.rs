@@ -1,0 +1,239 @@
+//! MetaImage (ITK's MetaIO): `.mha` (header and data in one file, `ElementDataFile = LOCAL`)
+//! and `.mhd` with a separate data file.
+//!
+//! The header is `Key = Value` lines up to `ElementDataFile`, which must come last (keys are
+//! matched case-insensitively). Read: `NDims` (3), `DimSize`, `ElementType` (MET_UCHAR, MET_CHAR,
+//! MET_USHORT, MET_SHORT, MET_UINT, MET_INT, MET_FLOAT, MET_DOUBLE), `ElementSpacing` (else
+//! `ElementSize`), `ElementByteOrderMSB` / `BinaryDataByteOrderMSB`, `CompressedData` (a zlib
+//! stream), `HeaderSize` (bytes to skip in the data file; -1: the data is its last bytes, raw
+//! only), `ElementNumberOfChannels` (must be 1). `ElementDataFile = LIST` and file patterns are
+//! refused with a message.
+
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+use super::{
+    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_inflatable, decode_values, file_len, header_err,
+    io_err, read_at, read_decompressed, sanitize_spacing,
+};
+
+const MAX_HEADER: u64 = 1 << 20;
+
+fn met_type(name: &str) -> Option<ScalarType> {
+    Some(match name.to_ascii_uppercase().as_str() {
+        "MET_UCHAR" => ScalarType::U8,
+        "MET_CHAR" => ScalarType::I8,
+        "MET_USHORT" => ScalarType::U16,
+        "MET_SHORT" => ScalarType::I16,
+        "MET_UINT" => ScalarType::U32,
+        "MET_INT" => ScalarType::I32,
+        "MET_FLOAT" => ScalarType::F32,
+        "MET_DOUBLE" => ScalarType::F64,
+        _ => return None,
+    })
+}
+
+fn parse_bool(path: &Path, key: &str, v: &str) -> Result<bool, FormatError> {
+    match v.to_ascii_lowercase().as_str() {
+        "true" | "1" => Ok(true),
+        "false" | "0" => Ok(false),
+        _ => Err(header_err(path, format!("{key} = {v:?}; expected True or False"))),
+    }
+}
+
+/// Loads a `.mha` or `.mhd` file.
+pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let mut head = Vec::new();
+    std::fs::File::open(path).map_err(io_err(path))?.take(MAX_HEADER).read_to_end(&mut head).map_err(io_err(path))?;
+    let bad = |msg: String| header_err(path, msg);
+    let (mut ndims, mut dim_size, mut ty, mut spacing, mut size) = (None, None, None, None, None);
+    let (mut msb, mut compressed, mut header_size, mut data_file, mut channels) = (false, false, 0i64, None, 1u64);
+    let mut pos = 0usize;
+    while pos < head.len() {
+        let end = head[pos..].iter().position(|&b| b == b'\n').map_or(head.len(), |k| pos + k);
+        let line = String::from_utf8_lossy(&head[pos..end]).trim().to_string();
+        pos = (end + 1).min(head.len());
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let Some((key, value)) = line.split_once('=') else {
+            return Err(bad(format!("header line {line:?} is not \"Key = Value\"")));
+        };
+        let (key, value) = (key.trim(), value.trim());
+        let nums = || -> Result<Vec<f64>, FormatError> {
+            value
+                .split_whitespace()
+                .map(|t| t.parse::<f64>().map_err(|_| header_err(path, format!("{key}: {t:?} is not a number"))))
+                .collect()
+        };
+        let whole = |t: &str| t.parse::<u64>().map_err(|_| header_err(path, format!("{key}: {t:?} is not a whole number >= 0")));
+        match key.to_ascii_lowercase().as_str() {
+            "ndims" => ndims = Some(whole(value)?),
+            "dimsize" => dim_size = Some(value.split_whitespace().map(whole).collect::<Result<Vec<_>, _>>()?),
+            "elementtype" => {
+                ty = Some(met_type(value).ok_or_else(|| {
+                    bad(format!("ElementType {value:?} is not supported; expected MET_UCHAR, MET_CHAR, MET_USHORT, MET_SHORT, MET_UINT, MET_INT, MET_FLOAT or MET_DOUBLE"))
+                })?)
+            }
+            "elementspacing" => spacing = Some(nums()?),
+            "elementsize" => size = Some(nums()?),
+            "elementbyteordermsb" | "binarydatabyteordermsb" => msb = parse_bool(path, key, value)?,
+            "compresseddata" => compressed = parse_bool(path, key, value)?,
+            "headersize" => header_size = value.parse::<i64>().ok().filter(|&h| h >= -1).ok_or_else(|| bad(format!("HeaderSize {value:?}; expected -1 or more")))?,
+            "elementnumberofchannels" => channels = whole(value)?,
+            "objecttype" if !value.eq_ignore_ascii_case("image") => return Err(bad(format!("ObjectType {value:?}; expected Image"))),
+            "elementdatafile" => {
+                data_file = Some(value.to_string());
+                break;
+            }
+            _ => {}
+        }
+    }
+    let data_offset = pos as u64;
+    let data_file = data_file.ok_or_else(|| bad(format!("no ElementDataFile line within the first {MAX_HEADER} bytes")))?;
+    let ndims = ndims.ok_or_else(|| bad("no NDims".into()))?;
+    let dim_size = dim_size.ok_or_else(|| bad("no DimSize".into()))?;
+    let ty = ty.ok_or_else(|| bad("no ElementType".into()))?;
+    if ndims != 3 || dim_size.len() != 3 {
+        return Err(bad(format!("NDims {ndims}, DimSize {dim_size:?}; expected a 3D image")));
+    }
+    if channels != 1 {
+        return Err(bad(format!("ElementNumberOfChannels {channels}; expected 1 (a scalar image)")));
+    }
+    let dims = check_dims(path, [dim_size[0], dim_size[1], dim_size[2]], limits)?;
+    let expected = byte_count(path, dims, ty)?;
+    let mut notes = Vec::new();
+    let raw_spacing = match (&spacing, &size) {
+        (Some(s), _) | (None, Some(s)) if s.len() == 3 => [s[0], s[1], s[2]],
+        (Some(s), _) | (None, Some(s)) => return Err(bad(format!("{} spacing values for NDims 3", s.len()))),
+        (None, None) => [1.0; 3],
+    };
+    let spacing = sanitize_spacing(raw_spacing, "the MetaImage header", &mut notes);
+    let (data_path, start): (PathBuf, u64) = if data_file.eq_ignore_ascii_case("LOCAL") {
+        (path.to_owned(), data_offset)
+    } else if data_file.eq_ignore_ascii_case("LIST") || data_file.contains('%') || data_file.split_whitespace().count() > 1 {
+        return Err(bad(format!(
+            "ElementDataFile = {data_file}: lists and file patterns are not supported; expected LOCAL or one file name"
+        )));
+    } else {
+        let p = Path::new(&data_file);
+        (if p.is_absolute() { p.to_owned() } else { path.parent().unwrap_or(Path::new(".")).join(p) }, 0)
+    };
+    let len = file_len(&data_path)?;
+    let bytes = if compressed {
+        if header_size == -1 {
+            return Err(bad("HeaderSize -1 with CompressedData is not supported".into()));
+        }
+        let start = start.saturating_add(header_size as u64);
+        check_inflatable(&data_path, len.saturating_sub(start), expected)?;
+        let mut f = std::fs::File::open(&data_path).map_err(io_err(&data_path))?;
+        f.seek(SeekFrom::Start(start)).map_err(io_err(&data_path))?;
+        read_decompressed(&data_path, "zlib", flate2::read::ZlibDecoder::new(BufReader::new(f)), expected, false)?
+    } else {
+        let start = if header_size == -1 { len.saturating_sub(expected).max(start) } else { start.saturating_add(header_size as u64) };
+        let actual = len.saturating_sub(start);
+        if actual != expected {
+            return Err(FormatError::Size { path: data_path.clone(), actual, expected, what: format!("DimSize {dims:?} of {ty}") });
+        }
+        let mut b = Vec::with_capacity(expected as usize);
+        read_at(&data_path, start, expected, &mut b)?;
+        b
+    };
+    let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
+    Ok(ScalarField { dims, spacing, values, stored_type: ty, notes })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::io::Write;
+
+    use super::super::load_scalar;
+    use super::super::test_util::{data, err_names};
+    use super::*;
+
+    fn zlib(bytes: &[u8]) -> Vec<u8> {
+        let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+        e.write_all(bytes).unwrap();
+        e.finish().unwrap()
+    }
+
+    fn mha(fields: &str, data: &[u8]) -> Vec<u8> {
+        let mut f = format!("ObjectType = Image\nNDims = 3\n{fields}ElementDataFile = LOCAL\n").into_bytes();
+        f.extend(data);
+        f
+    }
+
+    #[test]
+    fn head_mr_volume() {
+        let f = load_scalar(&data("scalar/HeadMRVolume.mhd"), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!(f.dims, [48, 62, 42]);
+        assert_eq!(f.spacing, [4.0; 3]);
+        assert_eq!(f.stored_type, ScalarType::U8);
+        assert_eq!(f.min_max(), (0.0, 255.0));
+    }
+
+    #[test]
+    fn both_byte_orders_zlib_and_element_size() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = LoadLimits::default();
+        let vals = [1u16, 2, 65535, 256];
+        for (msb, bytes) in [("False", vals.map(u16::to_le_bytes)), ("True", vals.map(u16::to_be_bytes))] {
+            let p = dir.path().join(format!("t{msb}.mha"));
+            let fields = format!("DimSize = 2 1 2\nElementType = MET_USHORT\nElementSize = 1 2 3\nBinaryDataByteOrderMSB = {msb}\n");
+            std::fs::write(&p, mha(&fields, &bytes.concat())).unwrap();
+            let f = load_scalar(&p, &l).unwrap().unwrap();
+            assert_eq!((f.dims, f.spacing), ([2, 1, 2], [1.0, 2.0, 3.0]));
+            assert_eq!(f.values, [1.0, 2.0, 65535.0, 256.0]);
+            // The same, zlib-compressed, with ElementSpacing winning over ElementSize.
+            let p = dir.path().join(format!("z{msb}.mha"));
+            let fields = format!("{fields}ElementSpacing = 0.5 0.5 0.5\nCompressedData = True\n");
+            std::fs::write(&p, mha(&fields, &zlib(&bytes.concat()))).unwrap();
+            let f = load_scalar(&p, &l).unwrap().unwrap();
+            assert_eq!((f.spacing, f.values), ([0.5; 3], vec![1.0, 2.0, 65535.0, 256.0]));
+        }
+        // A signed type, big-endian double.
+        let p = dir.path().join("d.mha");
+        let d: Vec<u8> = [-1.25f64, 3e300].iter().flat_map(|v| v.to_be_bytes()).collect();
+        std::fs::write(&p, mha("DimSize = 1 1 2\nElementType = MET_DOUBLE\nElementByteOrderMSB = True\n", &d)).unwrap();
+        // 3e300 does not fit f32: refused as infinite.
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "d.mha");
+        assert!(msg.contains("voxel 1"), "{msg}");
+    }
+
+    #[test]
+    fn bad_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = LoadLimits::default();
+        let write = |name: &str, bytes: &[u8]| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, bytes).unwrap();
+            p
+        };
+        let base = "DimSize = 2 2 2\nElementType = MET_SHORT\n";
+        assert!(load_scalar(&write("ok.mha", &mha(base, &[0; 16])), &l).unwrap().is_ok());
+        err_names(load_scalar(&write("short.mha", &mha(base, &[0; 15])), &l).unwrap(), "short.mha");
+        err_names(load_scalar(&write("long.mha", &mha(base, &[0; 17])), &l).unwrap(), "long.mha");
+        let huge = "DimSize = 99999999999999999999 2 2\nElementType = MET_SHORT\n";
+        err_names(load_scalar(&write("huge.mha", &mha(huge, &[0; 16])), &l).unwrap(), "huge.mha");
+        let big = "DimSize = 4096 4096 4096\nElementType = MET_SHORT\n";
+        err_names(load_scalar(&write("big.mha", &mha(big, &[0; 16])), &l).unwrap(), "big.mha");
+        let ty = "DimSize = 2 2 2\nElementType = MET_LONG_LONG\n";
+        err_names(load_scalar(&write("type.mha", &mha(ty, &[0; 64])), &l).unwrap(), "type.mha");
+        err_names(load_scalar(&write("nodata.mha", b"NDims = 3\nDimSize = 2 2 2\n"), &l).unwrap(), "nodata.mha");
+        // zlib: truncated, corrupt, too long, bomb.
+        let zb = format!("{base}CompressedData = True\n");
+        let z = zlib(&[3u8; 16]);
+        err_names(load_scalar(&write("trunc.mha", &mha(&zb, &z[..z.len() - 5])), &l).unwrap(), "trunc.mha");
+        let mut c = z.clone();
+        c[0] = 0x12;
+        err_names(load_scalar(&write("corrupt.mha", &mha(&zb, &c)), &l).unwrap(), "corrupt.mha");
+        err_names(load_scalar(&write("more.mha", &mha(&zb, &zlib(&[3u8; 64]))), &l).unwrap(), "more.mha");
+        let bomb = "DimSize = 1024 1024 1024\nElementType = MET_SHORT\nCompressedData = True\n";
+        err_names(load_scalar(&write("bomb.mha", &mha(bomb, &z)), &l).unwrap(), "bomb.mha");
+        // A detached data file that is missing or the wrong size.
+        let p = write("det.mhd", format!("NDims = 3\n{base}ElementDataFile = det.raw\n").as_bytes());
+        err_names(load_scalar(&p, &l).unwrap(), "det.raw");
+        write("det.raw", &[0; 10]);
+        err_names(load_scalar(&p, &l).unwrap(), "det.raw");
+    }
+}

@@ -1,0 +1,419 @@
+//! Scalar volume files (SPEC §6), read on the CPU into a [`ScalarField`].
+//!
+//! What each loader reads:
+//! - [`nifti`]: NIfTI-1 `.nii`, `.nii.gz`, `.hdr` + `.img` (or `.img.gz`), both byte orders,
+//!   `scl_slope`/`scl_inter` (applied when the slope is not 0), `pixdim[1..3]` as spacing; a 4D
+//!   file opens its first volume. NIfTI-2 is refused. The header is parsed by the `nifti` crate;
+//!   the data is read here, after the size checks.
+//! - [`nrrd`]: `.nrrd` (attached) and `.nhdr` (detached) headers; `data file:` as one name, `LIST`
+//!   or a `%d` pattern; `spacings` or the lengths of `space directions`; `raw` and `gzip`
+//!   encodings; both endians; `byte skip` and `line skip`; dimension 3, or 4 with a leading axis of
+//!   size 1.
+//! - [`metaimage`]: `.mha` (`ElementDataFile = LOCAL`) and `.mhd` + data file, `CompressedData`
+//!   (zlib), `ElementSpacing` (else `ElementSize`), `ElementByteOrderMSB`/`BinaryDataByteOrderMSB`,
+//!   `HeaderSize`.
+//! - [`dicom`]: a folder of single-frame DICOM slices (uncompressed transfer syntaxes), the largest
+//!   series by SeriesInstanceUID, ordered along the slice normal, RescaleSlope/Intercept applied.
+//! - [`raw`]: `name_64x64x128_int16.raw` (little-endian; rgba8 names are left to `volume::load`).
+//! - [`phantom`]: the generator `builtin:phantom<N>` (3D Shepp-Logan, Kak-Slaney variant).
+//!
+//! Project decisions:
+//! - Values are held as `f32` after `raw * slope + intercept` (computed in `f64`): int32, uint32 and
+//!   float64 values beyond 24 bits of mantissa are rounded to the nearest `f32`.
+//! - A NaN or infinite value (in the file, or after the slope) is refused, naming the first voxel.
+//! - Every size is checked before the data is read: the header's dims are checked against
+//!   [`LoadLimits`], the expected byte count is computed with checked arithmetic and compared with
+//!   the file's real size (a file shorter or longer than the header says is an error), and a
+//!   compressed stream is read through `take(expected + 1)` and must decompress to exactly the
+//!   expected size. A compressed file that could not decompress to the expected size (deflate
+//!   expands at most ~1032 times) is refused before anything is decompressed.
+//! - Every error is one line that starts with the file's path.
+//! - Axes are taken as stored (first index x); orientation matrices are not applied (SPEC §6).
+//! - A spacing that is missing, zero, negative or not finite is taken as 1, with a note.
+
+pub mod dicom;
+pub mod metaimage;
+pub mod nifti;
+pub mod nrrd;
+pub mod phantom;
+pub mod raw;
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+/// The file's element type (SPEC §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ScalarType {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    F32,
+    F64,
+}
+
+impl ScalarType {
+    /// Bytes of one element.
+    pub fn size(self) -> usize {
+        match self {
+            ScalarType::U8 | ScalarType::I8 => 1,
+            ScalarType::U16 | ScalarType::I16 => 2,
+            ScalarType::U32 | ScalarType::I32 | ScalarType::F32 => 4,
+            ScalarType::F64 => 8,
+        }
+    }
+
+    /// The SPEC name (`uint8`, `int16`, `float32`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            ScalarType::U8 => "uint8",
+            ScalarType::I8 => "int8",
+            ScalarType::U16 => "uint16",
+            ScalarType::I16 => "int16",
+            ScalarType::U32 => "uint32",
+            ScalarType::I32 => "int32",
+            ScalarType::F32 => "float32",
+            ScalarType::F64 => "float64",
+        }
+    }
+
+    /// One element from its bytes (`bytes.len() == self.size()`).
+    fn decode(self, b: &[u8], big_endian: bool) -> f64 {
+        macro_rules! num {
+            ($t:ty, $n:literal) => {{
+                let mut a = [0u8; $n];
+                a.copy_from_slice(b);
+                if big_endian { <$t>::from_be_bytes(a) as f64 } else { <$t>::from_le_bytes(a) as f64 }
+            }};
+        }
+        match self {
+            ScalarType::U8 => b[0] as f64,
+            ScalarType::I8 => b[0] as i8 as f64,
+            ScalarType::U16 => num!(u16, 2),
+            ScalarType::I16 => num!(i16, 2),
+            ScalarType::U32 => num!(u32, 4),
+            ScalarType::I32 => num!(i32, 4),
+            ScalarType::F32 => num!(f32, 4),
+            ScalarType::F64 => num!(f64, 8),
+        }
+    }
+}
+
+impl std::fmt::Display for ScalarType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A scalar volume as read from a file: data values after slope/intercept, x fastest, then y, then z.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScalarField {
+    pub dims: [u32; 3],
+    /// World size of a voxel per axis (1 when the file gives none).
+    pub spacing: [f32; 3],
+    /// `v = raw * slope + intercept`, `len = dims[0] * dims[1] * dims[2]`, `index = x + nx * (y + ny * z)`.
+    pub values: Vec<f32>,
+    pub stored_type: ScalarType,
+    /// One-line facts for the UI ("4D file: opened volume 1 of 3", "NIfTI scl_slope 2.5 applied", ...).
+    pub notes: Vec<String>,
+}
+
+impl ScalarField {
+    /// The smallest and largest value (`(0, 0)` for no values, which a loader never returns).
+    pub fn min_max(&self) -> (f32, f32) {
+        let (lo, hi) = self
+            .values
+            .par_iter()
+            .fold(|| (f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+            .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+        if lo > hi { (0.0, 0.0) } else { (lo, hi) }
+    }
+}
+
+/// Limits a header's dims must keep before anything is allocated for them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoadLimits {
+    /// Most voxels in a volume (default 1024^3).
+    pub max_voxels: u64,
+    /// Most voxels along one axis (default 4096).
+    pub max_dim: u32,
+}
+
+impl Default for LoadLimits {
+    fn default() -> Self {
+        Self { max_voxels: 1024 * 1024 * 1024, max_dim: 4096 }
+    }
+}
+
+/// Why a scalar file could not be read; every message is one line that starts with the file.
+#[derive(thiserror::Error, Debug)]
+pub enum FormatError {
+    #[error("{}: {}", path.display(), one_line(&source.to_string()))]
+    Io { path: PathBuf, source: std::io::Error },
+    /// A header that is malformed, or that this loader does not support.
+    #[error("{}: {msg}", path.display())]
+    Header { path: PathBuf, msg: String },
+    #[error("{}: the header's dims {dims:?} are not valid: {why}", path.display())]
+    Dims { path: PathBuf, dims: [u64; 3], why: String },
+    #[error("{}: {actual} bytes of data, but the header says {expected} bytes ({what})", path.display())]
+    Size { path: PathBuf, actual: u64, expected: u64, what: String },
+    #[error("{}: {msg}", path.display())]
+    Compressed { path: PathBuf, msg: String },
+    #[error("{}: voxel {index} (x {}, y {}, z {}) is {value}; NaN and infinite values are not accepted", path.display(), xyz[0], xyz[1], xyz[2])]
+    NonFinite { path: PathBuf, index: u64, xyz: [u64; 3], value: f32 },
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+pub(crate) fn header_err(path: &Path, msg: impl Into<String>) -> FormatError {
+    FormatError::Header { path: path.to_owned(), msg: one_line(&msg.into()) }
+}
+
+pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> FormatError + '_ {
+    move |source| FormatError::Io { path: path.to_owned(), source }
+}
+
+/// Whether `path` is a scalar file these loaders read (by extension / name / directory-of-DICOM),
+/// and if so load it. `builtin:phantom<N>` is generated. `None` for anything else (RGBA raw files,
+/// course cubes, `builtin:house<N>`): those are `volume::load`'s.
+pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarField, FormatError>> {
+    let text = path.to_string_lossy();
+    if text.starts_with("builtin:phantom") {
+        return Some(match phantom::parse_builtin_phantom(&text) {
+            Some(n) => Ok(phantom::phantom(n)),
+            None => Err(header_err(path, format!("not a built-in volume; use builtin:phantom<N> with N in 1..={}", phantom::MAX_N))),
+        });
+    }
+    if text.starts_with("builtin:") {
+        return None;
+    }
+    if path.is_dir() {
+        return Some(dicom::load(path, limits));
+    }
+    let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
+    let ends = |s: &str| name.ends_with(s);
+    if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") {
+        return Some(nifti::load(path, limits));
+    }
+    if ends(".nrrd") || ends(".nhdr") {
+        return Some(nrrd::load(path, limits));
+    }
+    if ends(".mha") || ends(".mhd") {
+        return Some(metaimage::load(path, limits));
+    }
+    if ends(".raw") {
+        let (dims, ty) = raw::dims_and_type_from_name(&path.file_name()?.to_string_lossy())?;
+        return Some(raw::load(path, dims, ty, limits));
+    }
+    None
+}
+
+/// The header's dims checked: each >= 1 and <= `max_dim`, product <= `max_voxels`.
+pub(crate) fn check_dims(path: &Path, dims: [u64; 3], limits: &LoadLimits) -> Result<[u32; 3], FormatError> {
+    let bad = |why: String| FormatError::Dims { path: path.to_owned(), dims, why };
+    if dims.contains(&0) {
+        return Err(bad("each must be >= 1".into()));
+    }
+    if dims.iter().any(|&d| d > limits.max_dim as u64) {
+        return Err(bad(format!("each must be <= {}", limits.max_dim)));
+    }
+    let count = dims.iter().try_fold(1u64, |a, &d| a.checked_mul(d));
+    match count {
+        Some(n) if n <= limits.max_voxels => Ok(dims.map(|d| d as u32)),
+        _ => Err(bad(format!("at most {} voxels are accepted", limits.max_voxels))),
+    }
+}
+
+/// Voxels of `dims` (already checked) times the element size, checked.
+pub(crate) fn byte_count(path: &Path, dims: [u32; 3], ty: ScalarType) -> Result<u64, FormatError> {
+    dims.iter()
+        .try_fold(ty.size() as u64, |a, &d| a.checked_mul(d as u64))
+        .ok_or_else(|| header_err(path, format!("dims {dims:?} of {ty} overflow a 64-bit byte count")))
+}
+
+/// Converts the raw bytes (exactly `dims` elements of `ty`) to data values, refusing NaN/inf.
+pub(crate) fn decode_values(
+    path: &Path,
+    bytes: &[u8],
+    dims: [u32; 3],
+    ty: ScalarType,
+    big_endian: bool,
+    slope: f64,
+    intercept: f64,
+) -> Result<Vec<f32>, FormatError> {
+    let size = ty.size();
+    debug_assert_eq!(bytes.len() as u64, dims.iter().map(|&d| d as u64).product::<u64>() * size as u64);
+    let identity = slope == 1.0 && intercept == 0.0;
+    let values: Vec<f32> = bytes
+        .par_chunks_exact(size)
+        .map(|b| {
+            let raw = ty.decode(b, big_endian);
+            if identity { raw as f32 } else { (raw * slope + intercept) as f32 }
+        })
+        .collect();
+    check_finite(path, &values, dims)?;
+    Ok(values)
+}
+
+/// An error naming the first NaN/inf value, if any.
+pub(crate) fn check_finite(path: &Path, values: &[f32], dims: [u32; 3]) -> Result<(), FormatError> {
+    if let Some(i) = values.par_iter().position_first(|v| !v.is_finite()) {
+        let (nx, ny) = (dims[0] as u64, dims[1] as u64);
+        let index = i as u64;
+        let xyz = [index % nx, (index / nx) % ny, index / (nx * ny)];
+        return Err(FormatError::NonFinite { path: path.to_owned(), index, xyz, value: values[i] });
+    }
+    Ok(())
+}
+
+/// Real size of a file, or an error naming it ("No such file" for a missing detached data file).
+pub(crate) fn file_len(path: &Path) -> Result<u64, FormatError> {
+    std::fs::metadata(path).map(|m| m.len()).map_err(io_err(path))
+}
+
+/// Deflate expands at most ~1032:1; a compressed file this much smaller than what it should
+/// decompress to is refused before it is decompressed.
+pub(crate) fn check_inflatable(path: &Path, compressed: u64, expected: u64) -> Result<(), FormatError> {
+    if expected > compressed.saturating_mul(1100).saturating_add(4096) {
+        return Err(FormatError::Compressed {
+            path: path.to_owned(),
+            msg: format!("{compressed} compressed bytes cannot hold the {expected} bytes the header says"),
+        });
+    }
+    Ok(())
+}
+
+/// Reads exactly `expected` bytes from a decompressing reader, through `take(expected + 1)` so a
+/// longer stream (a decompression bomb) stops there; a shorter, corrupt or longer stream is an
+/// error naming `path`. With `more_allowed` the stream may go on after `expected` bytes (the
+/// other volumes of a 4D file).
+pub(crate) fn read_decompressed(
+    path: &Path,
+    what: &str,
+    reader: impl Read,
+    expected: u64,
+    more_allowed: bool,
+) -> Result<Vec<u8>, FormatError> {
+    let limit = if more_allowed { expected } else { expected.saturating_add(1) };
+    let mut out = Vec::new();
+    let err = |msg: String| FormatError::Compressed { path: path.to_owned(), msg };
+    reader
+        .take(limit)
+        .read_to_end(&mut out)
+        .map_err(|e| err(format!("corrupt {what} stream after {} bytes: {}", out.len(), one_line(&e.to_string()))))?;
+    let got = out.len() as u64;
+    if got < expected {
+        return Err(err(format!("the {what} stream ends after {got} bytes; the header says {expected} bytes")));
+    }
+    if got > expected {
+        return Err(err(format!("the {what} stream holds more than the {expected} bytes the header says")));
+    }
+    Ok(out)
+}
+
+/// Reads `len` bytes at `offset` of `path` into a new buffer (sizes already checked).
+pub(crate) fn read_at(path: &Path, offset: u64, len: u64, out: &mut Vec<u8>) -> Result<(), FormatError> {
+    use std::io::{Seek, SeekFrom};
+    let mut f = std::fs::File::open(path).map_err(io_err(path))?;
+    f.seek(SeekFrom::Start(offset)).map_err(io_err(path))?;
+    let start = out.len();
+    let n = f.take(len).read_to_end(out).map_err(io_err(path))?;
+    if (n as u64) != len {
+        out.truncate(start);
+        return Err(FormatError::Size {
+            path: path.to_owned(),
+            actual: n as u64,
+            expected: len,
+            what: "the file shrank while read".into(),
+        });
+    }
+    Ok(())
+}
+
+/// A spacing value: positive and finite, else 1 with a note.
+pub(crate) fn sanitize_spacing(raw: [f64; 3], source: &str, notes: &mut Vec<String>) -> [f32; 3] {
+    let mut bad = Vec::new();
+    let s = std::array::from_fn(|i| {
+        let v = raw[i] as f32;
+        if v.is_finite() && v > 0.0 {
+            v
+        } else {
+            bad.push(format!("{}", raw[i]));
+            1.0
+        }
+    });
+    if !bad.is_empty() {
+        notes.push(format!("{source} gives no usable spacing on some axes ({}): 1 used there", bad.join(", ")));
+    }
+    s
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    use std::path::PathBuf;
+
+    pub fn data(rel: &str) -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data").join(rel)
+    }
+
+    /// The error message, checked to be one line that names `name`.
+    pub fn err_names(r: Result<super::ScalarField, super::FormatError>, name: &str) -> String {
+        let msg = match r {
+            Ok(f) => panic!("expected an error naming {name}, got a volume {:?}", f.dims),
+            Err(e) => e.to_string(),
+        };
+        assert!(msg.contains(name), "{msg}");
+        assert!(!msg.contains('\n'), "{msg}");
+        msg
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dims_are_checked_against_the_limits() {
+        let p = Path::new("x.nrrd");
+        let l = LoadLimits::default();
+        assert_eq!(check_dims(p, [2, 3, 4], &l).unwrap(), [2, 3, 4]);
+        assert!(check_dims(p, [0, 3, 4], &l).unwrap_err().to_string().contains("x.nrrd"));
+        assert!(check_dims(p, [4097, 1, 1], &l).is_err());
+        assert!(check_dims(p, [4096, 4096, 4096], &l).is_err());
+        assert!(check_dims(p, [u64::MAX, u64::MAX, 2], &LoadLimits { max_voxels: u64::MAX, max_dim: u32::MAX }).is_err());
+        assert_eq!(byte_count(p, [1024, 1024, 1024], ScalarType::F64).unwrap(), 8 << 30);
+    }
+
+    #[test]
+    fn decode_both_byte_orders_and_refuse_nan() {
+        let p = Path::new("v.raw");
+        let le: Vec<u8> = [1i16, -2, 300].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let be: Vec<u8> = [1i16, -2, 300].iter().flat_map(|v| v.to_be_bytes()).collect();
+        assert_eq!(decode_values(p, &le, [3, 1, 1], ScalarType::I16, false, 1.0, 0.0).unwrap(), [1.0, -2.0, 300.0]);
+        assert_eq!(decode_values(p, &be, [3, 1, 1], ScalarType::I16, true, 2.0, 1.0).unwrap(), [3.0, -3.0, 601.0]);
+        let f: Vec<u8> = [0.5f32, f32::NAN, 1.0, 2.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let msg = decode_values(p, &f, [2, 2, 1], ScalarType::F32, false, 1.0, 0.0).unwrap_err().to_string();
+        assert!(msg.contains("v.raw") && msg.contains("voxel 1 (x 1, y 0, z 0)"), "{msg}");
+        // A slope that overflows f32 is refused too.
+        let d: Vec<u8> = 1e300f64.to_le_bytes().to_vec();
+        assert!(decode_values(p, &d, [1, 1, 1], ScalarType::F64, false, 1.0, 0.0).is_err());
+    }
+
+    #[test]
+    fn not_ours_is_none() {
+        let l = LoadLimits::default();
+        assert!(load_scalar(Path::new("data/house64"), &l).is_none());
+        assert!(load_scalar(Path::new("a_64x64x32_rgba8.raw"), &l).is_none());
+        assert!(load_scalar(Path::new("builtin:house64"), &l).is_none());
+        assert!(load_scalar(Path::new("picture.png"), &l).is_none());
+        assert_eq!(load_scalar(Path::new("builtin:phantom8"), &l).unwrap().unwrap().dims, [8, 8, 8]);
+        let msg = load_scalar(Path::new("builtin:phantom0"), &l).unwrap().unwrap_err().to_string();
+        assert!(msg.contains("builtin:phantom0") && msg.contains("builtin:phantom<N>"), "{msg}");
+    }
+}
