@@ -5,6 +5,7 @@
 //! built from it ([`mips`]), and the GPU texture is uploaded from that chain.
 
 pub mod f_ranges;
+pub mod formats;
 pub mod house;
 pub mod light_reach;
 pub mod load;
