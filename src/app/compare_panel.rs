@@ -8,6 +8,7 @@ use crate::params::{Mode, RenderParams, Stage, limits};
 
 use super::WorkbenchApp;
 use super::compare::{Layout, MAX_DIFF_GAIN, Overrides, VIEW_NAMES};
+use super::widgets::log_value;
 
 /// The strip above the view.
 pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
@@ -57,20 +58,20 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// The side panel's per-view overrides (shown while compare is on).
 pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.label(RichText::new("Compare views").strong())
-        .on_hover_text("Each view renders the shared parameters below with its own overrides");
+    ui.label(RichText::new("Each view renders the shared parameters with its own overrides").weak());
     let level_count = app.level_count();
     let count = app.compare.layout.view_count();
     let presets: Vec<_> = app.presets.entries.iter().filter(|e| e.error.is_none()).map(|e| (e.name.clone(), e.path.clone())).collect();
     for (i, name) in VIEW_NAMES.iter().copied().enumerate().take(count) {
         let mut from_preset = None;
         let shared = &app.params;
+        let notice = &mut app.clamp_notice;
         let overrides = &mut app.compare.settings.views[i].overrides;
         egui::CollapsingHeader::new(format!("View {name}: {}", overrides.summary()))
             .id_salt(("compare view settings", i))
             .default_open(i < 2)
             .show(ui, |ui| {
-                override_grid(ui, name, overrides, shared, level_count);
+                override_grid(ui, name, overrides, shared, level_count, notice);
                 ui.horizontal(|ui| {
                     if ui.button("Clear").on_hover_text("Use the shared parameters").clicked() {
                         *overrides = Overrides::default();
@@ -100,7 +101,7 @@ pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// One checkbox per overridable key; its value widget is live while checked
 /// and shows the shared value (where a new override starts) while not.
-fn override_grid(ui: &mut egui::Ui, view: &str, o: &mut Overrides, shared: &RenderParams, level_count: u32) {
+fn override_grid(ui: &mut egui::Ui, view: &str, o: &mut Overrides, shared: &RenderParams, level_count: u32, notice: &mut Option<String>) {
     egui::Grid::new(("overrides", view)).num_columns(2).show(ui, |ui| {
         override_row(ui, "Stage", &mut o.stage, shared.stage, |ui, v| {
             egui::ComboBox::from_id_salt(("override stage", view))
@@ -125,13 +126,13 @@ fn override_grid(ui: &mut egui::Ui, view: &str, o: &mut Overrides, shared: &Rend
                 .accessible_name(format!("View {view} mode"));
         });
         override_row(ui, "Density C", &mut o.density, shared.density, |ui, v| {
-            ui.add(egui::Slider::new(v, 0.0..=200.0).logarithmic(true).smallest_positive(0.01)).accessible_name(format!("View {view} density"));
+            log_value(ui, v, 0.0..=200.0, 0.01, &format!("View {view} density"), None, notice);
         });
         override_row(ui, "Steps N", &mut o.steps, shared.steps, |ui, v| {
-            ui.add(egui::Slider::new(v, limits::STEPS).logarithmic(true)).accessible_name(format!("View {view} steps"));
+            log_value(ui, v, limits::STEPS, 1.0, &format!("View {view} steps"), None, notice);
         });
         override_row(ui, "Shadow steps S", &mut o.shadow_steps, shared.shadow_steps, |ui, v| {
-            ui.add(egui::Slider::new(v, limits::SHADOW_STEPS).logarithmic(true)).accessible_name(format!("View {view} shadow steps"));
+            log_value(ui, v, limits::SHADOW_STEPS, 1.0, &format!("View {view} shadow steps"), None, notice);
         });
         let last = level_count.saturating_sub(1);
         override_row(ui, "Shadow mip M", &mut o.shadow_mip, shared.effective_shadow_mip(level_count), |ui, v| {

@@ -7,7 +7,6 @@ use egui::{Align2, Color32, FontId, Rect};
 
 use super::compare::{CELL_GAP, Layout, VIEW_NAMES};
 use super::difference::DifferenceCallback;
-use super::view::ViewCallback;
 use super::{WorkbenchApp, input};
 
 /// Width of the split view's divider grip, points.
@@ -39,11 +38,7 @@ impl WorkbenchApp {
         let time = if self.stable_readouts {
             "-- ms".to_owned()
         } else {
-            match self.view_gpu[index].window(self.now(), 1.0) {
-                Some(s) => format!("{:.2} ms", s.mean),
-                None if self.has_timestamps => "... ms".to_owned(),
-                None => "no GPU timer".to_owned(),
-            }
+            super::panels::frame_time_text(self.last_gpu[index], self.view_progress[index], self.has_timestamps)
         };
         format!("{}  {}  {time}", VIEW_NAMES[index], o.summary())
     }
@@ -62,8 +57,8 @@ impl WorkbenchApp {
                     self.inspect_input(i, &response, cell, ui);
                     inspected.push((i, self.compare.settings.view_params(&self.params, i), self.full_image_size(cell, ppp)));
                     let size = self.image_size(cell, ppp);
-                    let params = self.preview(self.compare.settings.view_params(&self.params, i));
-                    ui.painter().add(egui_wgpu::Callback::new_paint_callback(cell, ViewCallback { view: i, params, size, frame }));
+                    let callback = self.view_callback(i, self.compare.settings.view_params(&self.params, i), size);
+                    ui.painter().add(egui_wgpu::Callback::new_paint_callback(cell, callback));
                     self.compare.drawn.push(DrawnView { view: i, rect: cell, size });
                     caption(ui, cell, Align2::LEFT_TOP, &self.caption(i));
                 }
@@ -100,8 +95,7 @@ impl WorkbenchApp {
                     Rect::from_min_max(egui::pos2(divider_x, rect.min.y), rect.max),
                 ];
                 for (i, half) in halves.into_iter().enumerate() {
-                    let params = self.preview(self.compare.settings.view_params(&self.params, i));
-                    let callback = ViewCallback { view: i, params, size, frame };
+                    let callback = self.view_callback(i, self.compare.settings.view_params(&self.params, i), size);
                     ui.painter().with_clip_rect(half.intersect(ui.clip_rect())).add(egui_wgpu::Callback::new_paint_callback(rect, callback));
                     self.compare.drawn.push(DrawnView { view: i, rect, size });
                 }
@@ -140,6 +134,7 @@ impl WorkbenchApp {
                     size,
                     gain: self.compare.diff_gain,
                     frame,
+                    tiling: self.tiling,
                 };
                 ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
                 self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect.intersect(ui.clip_rect())), 0, rect);

@@ -174,7 +174,7 @@ pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
         ctx.request_repaint_after(std::time::Duration::from_millis(100));
     }
     let mut open = app.convergence.open;
-    egui::Window::new("Step convergence").open(&mut open).default_pos(egui::pos2(725.0, 40.0)).default_width(460.0).show(ctx, |ui| contents(app, ui));
+    egui::Window::new("Step convergence").open(&mut open).default_pos(egui::pos2(360.0, 320.0)).default_width(460.0).show(ctx, |ui| contents(app, ui));
     app.convergence.open = open;
 }
 

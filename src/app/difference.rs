@@ -195,6 +195,7 @@ pub struct DifferenceCallback {
     pub size: [u32; 2],
     pub gain: f32,
     pub frame: u64,
+    pub tiling: super::view::Tiling,
 }
 
 impl egui_wgpu::CallbackTrait for DifferenceCallback {
@@ -210,8 +211,8 @@ impl egui_wgpu::CallbackTrait for DifferenceCallback {
             return Vec::new();
         };
         resources.begin_frame(device, queue, self.frame);
-        let mut buffers: Vec<_> = resources.render_view(device, queue, self.a, &self.params_a, self.size).into_iter().collect();
-        buffers.extend(resources.render_view(device, queue, self.b, &self.params_b, self.size));
+        let mut buffers: Vec<_> = resources.render_view(device, queue, self.a, &self.params_a, self.size, false, self.tiling).into_iter().collect();
+        buffers.extend(resources.render_view(device, queue, self.b, &self.params_b, self.size, false, self.tiling));
         buffers.extend(resources.prepare_difference(device, queue, self.a, self.b, self.gain));
         buffers
     }

@@ -59,6 +59,18 @@ impl WorkbenchApp {
         resources.render_image(&rs.device, &rs.queue, &params, width, height).map_err(|e| e.to_string())
     }
 
+    /// Reads back what view `index` shows now (its offscreen image), blocking.
+    pub fn read_view_image(&self, index: usize) -> Result<RgbaImage, String> {
+        let rs = self.render_state.as_ref().ok_or("no wgpu device")?;
+        let renderer = rs.renderer.read();
+        let resources = renderer.callback_resources.get::<super::view::ViewResources>().ok_or("the view resources are missing")?;
+        let texture = resources.image_texture(index).ok_or("the view has no finished image")?;
+        let mut encoder = rs.device.create_command_encoder(&Default::default());
+        let readback = crate::render::readback::ImageReadback::record(&rs.device, &mut encoder, texture);
+        rs.queue.submit([encoder.finish()]);
+        readback.read_blocking(&rs.device)
+    }
+
     /// The image an export of `target` at `width` x `height` writes.
     pub fn export_image(&self, target: ExportTarget, width: u32, height: u32) -> Result<RgbaImage, String> {
         if !(1..=MAX_EXPORT_SIDE).contains(&width) || !(1..=MAX_EXPORT_SIDE).contains(&height) {
@@ -111,7 +123,7 @@ impl WorkbenchApp {
 
 /// The Export section of the side panel.
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.label(egui::RichText::new("Export PNG").strong()).on_hover_text("Rendered offscreen at the chosen size, not a screen grab");
+    ui.label(egui::RichText::new("Rendered offscreen at the chosen size, not a screen grab").weak());
     let compare = app.compare.enabled;
     let views = app.compare.layout.view_count();
     let e = &mut app.export;

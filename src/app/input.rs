@@ -12,8 +12,10 @@ use super::WorkbenchApp;
 
 /// Degrees of orbit per dragged point.
 const ORBIT_DEG_PER_POINT: f32 = 0.4;
-/// Keyboard orbit speed, degrees per second.
-const KEY_ORBIT_DEG_PER_S: f32 = 90.0;
+/// Keyboard orbit speed while a key is held, degrees per second.
+const KEY_ORBIT_DEG_PER_S: f32 = 45.0;
+/// What one tap of an orbit or tilt key turns, degrees (a tap may last less than a frame).
+const KEY_TAP_DEG: f32 = 5.0;
 
 fn clamp_camera(camera: &mut Camera) {
     camera.pitch_deg = camera.pitch_deg.clamp(*limits::PITCH_DEG.start(), *limits::PITCH_DEG.end());
@@ -38,8 +40,20 @@ pub fn camera_from_pointer(camera: &mut Camera, response: &egui::Response, ui: &
         let height = response.rect.height().max(1.0);
         pan(camera, -delta.x / height, delta.y / height);
     }
+    // Only wheel events that arrive over the view: egui's smoothed scroll
+    // goes on after a scroll over the side panel ends over the view.
     if response.hovered() {
-        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        let scroll: f32 = ui.input(|i| {
+            i.events
+                .iter()
+                .filter_map(|e| match e {
+                    egui::Event::MouseWheel { unit: egui::MouseWheelUnit::Point, delta, .. } => Some(delta.y),
+                    egui::Event::MouseWheel { unit: egui::MouseWheelUnit::Line, delta, .. } => Some(delta.y * 50.0),
+                    egui::Event::MouseWheel { unit: egui::MouseWheelUnit::Page, delta, .. } => Some(delta.y * 500.0),
+                    _ => None,
+                })
+                .sum()
+        });
         if scroll != 0.0 {
             camera.distance *= (-scroll * 0.002).exp();
         }
@@ -75,7 +89,17 @@ pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
         app.inspector.unpin();
     }
     let (dt, keys) = ctx.input(|i| (i.stable_dt.min(0.1), i.keys_down.clone()));
+    // A fresh press (not the key repeat) turns a fixed step, so a tap does something.
+    let tapped = |key: egui::Key| {
+        ctx.input(|i| i.events.iter().any(|e| matches!(e, egui::Event::Key { key: k, pressed: true, repeat: false, modifiers, .. } if *k == key && modifiers.is_none())))
+    };
     let camera = &mut app.params.camera;
+    for (key, yaw, pitch) in [(egui::Key::A, -1.0, 0.0), (egui::Key::D, 1.0, 0.0), (egui::Key::Q, 0.0, -1.0), (egui::Key::E, 0.0, 1.0)] {
+        if tapped(key) {
+            camera.yaw_deg += yaw * KEY_TAP_DEG;
+            camera.pitch_deg += pitch * KEY_TAP_DEG;
+        }
+    }
     let mut moving = false;
     let down = |k: egui::Key| keys.contains(&k);
     let orbit = KEY_ORBIT_DEG_PER_S * dt;

@@ -67,6 +67,14 @@ pub struct InspectorState {
     needs_anchor: bool,
 }
 
+/// The pin as it was before a click (see [`InspectorState::pin_snapshot`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PinSnapshot {
+    pin: Option<DVec2>,
+    pinned_view: usize,
+    open: bool,
+}
+
 #[derive(Clone, Debug)]
 struct Anchor {
     point: DVec3,
@@ -88,6 +96,25 @@ impl InspectorState {
         self.open = true;
         self.anchor = None;
         self.needs_anchor = true;
+    }
+
+    /// What a click can change: the pin, its view and whether the panel is
+    /// open, so the first click of a double-click can be taken back.
+    pub fn pin_snapshot(&self) -> PinSnapshot {
+        PinSnapshot { pin: self.pin, pinned_view: self.pinned_view, open: self.open }
+    }
+
+    /// Puts back what [`Self::pin_snapshot`] saved.
+    pub fn restore_pin(&mut self, saved: PinSnapshot) {
+        if saved.pin == self.pin && saved.pinned_view == self.pinned_view {
+            self.open = saved.open;
+            return;
+        }
+        match saved.pin {
+            Some(uv) => self.pin_at(saved.pinned_view, uv),
+            None => self.unpin(),
+        }
+        self.open = saved.open;
     }
 
     pub fn unpin(&mut self) {
@@ -187,8 +214,9 @@ impl InspectorState {
 
     /// Draws the pinned pixel of `view` (drawn in `rect`) and, in stage 5, the
     /// light ray of the chosen sample.
+    /// Nothing is drawn while the panel is closed.
     pub fn draw_overlay(&self, painter: &egui::Painter, view: usize, rect: egui::Rect) {
-        let Some(pin) = self.pin else { return };
+        let Some(pin) = self.pin.filter(|_| self.open) else { return };
         let to_screen = |uv: DVec2| rect.min + egui::vec2(uv.x as f32 * rect.width(), uv.y as f32 * rect.height());
         let trace = self.trace_of(view);
         let centre = match trace {

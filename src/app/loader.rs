@@ -29,6 +29,10 @@ pub struct VolumeLoader {
 /// Loads `spec` and builds its mips and grids on the calling thread.
 pub fn load_now(spec: &str) -> Loaded {
     let started = Instant::now();
+    if super::presets::is_preset_file(std::path::Path::new(spec)) {
+        let error = format!("{spec} is a preset, not a volume: start volwb with --preset {spec}, or drop it on the window");
+        return Loaded { spec: spec.to_owned(), result: Err(error), seconds: 0.0 };
+    }
     let result = load::load(spec).map(|v| {
         let mips = MipChain::build(&v);
         let grids = SkipGrids::build(&v, &mips);

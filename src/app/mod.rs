@@ -17,12 +17,15 @@ pub mod inspector;
 pub mod inspector_panel;
 pub mod loader;
 pub mod panels;
+pub mod path_field;
 pub mod preset_panel;
 pub mod presets;
 pub mod recent;
 pub mod slice_viewer;
+pub mod start;
 pub mod timing;
 pub mod view;
+pub mod widgets;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -40,6 +43,9 @@ use view::{ViewCallback, ViewResources};
 
 /// The built-in volumes offered in the volume list.
 pub const BUILTIN_VOLUMES: [&str; 3] = ["builtin:house64", "builtin:house128", "builtin:house256"];
+/// A frame predicted to take longer than this (GPU ms) is rendered in bands
+/// over several UI frames, so the window never blocks on it.
+pub const FRAME_BUDGET_MS: f64 = 100.0;
 /// The volume opened when none is given.
 pub const DEFAULT_VOLUME: &str = "builtin:house128";
 
@@ -66,6 +72,8 @@ pub struct AppOptions {
     pub compare: Option<compare::Layout>,
     /// Starting overrides of compare views B, C, D (`--compare-preset`).
     pub view_overrides: Vec<compare::Overrides>,
+    /// When frames are rendered in bands (tests turn it off or force it).
+    pub tiling: view::Tiling,
 }
 
 impl Default for AppOptions {
@@ -81,6 +89,7 @@ impl Default for AppOptions {
             preset_path: None,
             compare: None,
             view_overrides: Vec::new(),
+            tiling: view::Tiling::Budget(FRAME_BUDGET_MS),
         }
     }
 }
@@ -128,8 +137,15 @@ pub struct WorkbenchApp {
     pub history: history::History<UndoState>,
     pub compare: compare::CompareState,
     pub export: export::ExportState,
-    /// GPU time of each compare view (view 0 is also the single view).
-    pub view_gpu: [TimingHistory; compare::MAX_VIEWS],
+    /// The latest full-quality frame's GPU time of each view (view 0 is also
+    /// the single view): what the current settings cost.
+    pub last_gpu: [Option<view::GpuTime>; compare::MAX_VIEWS],
+    /// The latest drag-preview frame's GPU time of each view.
+    pub last_preview_gpu: [Option<view::GpuTime>; compare::MAX_VIEWS],
+    /// `(bands done, bands)` of each view's progressive frame in progress.
+    pub view_progress: [Option<(u32, u32)>; compare::MAX_VIEWS],
+    /// When a frame is rendered in bands over several UI frames.
+    pub tiling: view::Tiling,
     pub volume: Option<VolumeInfo>,
     /// The same volume on the CPU (shared with background work).
     pub cpu_volume: Option<Arc<CpuVolume>>,
@@ -137,8 +153,16 @@ pub struct WorkbenchApp {
     pub slices: slice_viewer::SliceViewerState,
     pub convergence: convergence::ConvergenceState,
     pub load_error: Option<String>,
+    /// The error of a start-up load that fell back to [`DEFAULT_VOLUME`]; it
+    /// stays shown once the fallback arrives.
+    fallback_error: Option<String>,
+    load_synchronously: bool,
     pub loader: VolumeLoader,
     pub recent: recent::RecentVolumes,
+    /// The typed path of the Volume section.
+    pub path_field: path_field::PathField,
+    /// Says that a typed value was clamped to its range.
+    pub clamp_notice: Option<String>,
     /// Share of the viewport's pixels rendered, 0.25..=1.
     pub render_scale: f32,
     /// While the camera or a control is being dragged, render at half the scale
@@ -148,7 +172,10 @@ pub struct WorkbenchApp {
     pub interacting: bool,
     /// Start of the light animation (app clock seconds) while it runs.
     pub light_animation: Option<f64>,
+    /// Full-quality GPU times of view 0 (the plot).
     pub gpu_history: TimingHistory,
+    /// Drag-preview GPU times of view 0 (the plot, apart).
+    pub preview_history: TimingHistory,
     pub cpu_history: TimingHistory,
     pub shader: ShaderWatcher,
     pub shader_error: Option<String>,
@@ -165,6 +192,9 @@ pub struct WorkbenchApp {
     /// Where the view was drawn last frame (points) and its image size (pixels).
     pub view_rect: Option<egui::Rect>,
     pub view_size: [u32; 2],
+    /// The inspector's pin before the last click that pinned, so a
+    /// double-click (whose first click pinned) can put it back.
+    pin_before_click: Option<inspector::PinSnapshot>,
     frame_counter: u64,
     clock: Instant,
 }
@@ -191,20 +221,28 @@ impl WorkbenchApp {
             history: history::History::new(UndoState { params: options.params.clone(), compare: compare.settings.clone() }),
             compare,
             export: export::ExportState::default(),
-            view_gpu: Default::default(),
+            last_gpu: Default::default(),
+            last_preview_gpu: Default::default(),
+            view_progress: Default::default(),
+            tiling: options.tiling,
             volume: None,
             cpu_volume: None,
             inspector: inspector::InspectorState::default(),
             slices: slice_viewer::SliceViewerState::default(),
             convergence: convergence::ConvergenceState::default(),
             load_error: None,
+            fallback_error: None,
+            load_synchronously: options.load_synchronously,
             loader: VolumeLoader::default(),
+            path_field: path_field::PathField::default(),
             recent: if options.persist_recent { recent::RecentVolumes::for_user() } else { recent::RecentVolumes::in_memory() },
+            clamp_notice: None,
             render_scale: 1.0,
             interaction_preview: true,
             interacting: false,
             light_animation: None,
             gpu_history: TimingHistory::default(),
+            preview_history: TimingHistory::default(),
             cpu_history: TimingHistory::default(),
             shader: ShaderWatcher::new(SHADER_PATH, options.hot_reload),
             shader_error: None,
@@ -218,6 +256,7 @@ impl WorkbenchApp {
             render_state: cc.wgpu_render_state.clone(),
             view_rect: None,
             view_size: [0, 0],
+            pin_before_click: None,
             frame_counter: 0,
             clock: Instant::now(),
         };
@@ -254,10 +293,17 @@ impl WorkbenchApp {
         self.clock.elapsed().as_secs_f64()
     }
 
-    /// Starts loading a volume in the background; the current one stays until it arrives.
+    /// Starts loading a volume in the background; the current one stays until
+    /// it arrives. A `.toml` file is loaded as a preset (with its volume).
     pub fn open_volume(&mut self, spec: impl Into<String>) {
+        let spec = spec.into();
         self.load_error = None;
-        self.loader.start(spec.into());
+        self.fallback_error = None;
+        if presets::is_preset_file(std::path::Path::new(&spec)) && std::path::Path::new(&spec).is_file() {
+            self.load_preset(std::path::Path::new(&spec));
+            return;
+        }
+        self.loader.start(spec);
     }
 
     /// Uploads a finished load; a failure keeps the previous volume.
@@ -267,6 +313,18 @@ impl WorkbenchApp {
             Ok(v) => v,
             Err(message) => {
                 self.finish_pending_preset(&loaded.spec, Some(&message));
+                if self.volume.is_none() && loaded.spec != DEFAULT_VOLUME {
+                    // Nothing to keep showing: fall back to the default volume.
+                    let error = format!("{message}\nShowing {DEFAULT_VOLUME} instead.");
+                    self.load_error = Some(error.clone());
+                    self.fallback_error = Some(error);
+                    if self.load_synchronously {
+                        self.finish_load(loader::load_now(DEFAULT_VOLUME));
+                    } else {
+                        self.loader.start(DEFAULT_VOLUME.to_owned());
+                    }
+                    return;
+                }
                 self.load_error = Some(message);
                 return;
             }
@@ -288,7 +346,7 @@ impl WorkbenchApp {
                 });
                 let generation = self.cpu_volume.as_ref().map_or(1, |v| v.generation + 1);
                 self.cpu_volume = Some(Arc::new(CpuVolume { volume, mips, generation }));
-                self.load_error = None;
+                self.load_error = self.fallback_error.take();
                 self.recent.add(&loaded.spec);
                 self.finish_pending_preset(&loaded.spec, None);
             }
@@ -340,6 +398,11 @@ impl WorkbenchApp {
             params.shadow_steps = (params.shadow_steps / 2).max(4).min(params.shadow_steps);
         }
         params
+    }
+
+    /// The paint callback of view `view` showing `params` (its preview during an interaction).
+    pub(crate) fn view_callback(&self, view: usize, params: RenderParams, size: [u32; 2]) -> ViewCallback {
+        ViewCallback { view, params: self.preview(params), size, frame: self.frame_counter, preview: self.interacting, tiling: self.tiling }
     }
 
     /// Offscreen image size for a view drawn in `rect` this frame.
@@ -402,11 +465,22 @@ impl WorkbenchApp {
         if let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() {
             for t in resources.take_gpu_times() {
                 if t.view == 0 {
-                    self.gpu_history.push(now, t.ms);
+                    let history = if t.preview { &mut self.preview_history } else { &mut self.gpu_history };
+                    history.push(now, t.ms);
                 }
-                if let Some(h) = self.view_gpu.get_mut(t.view) {
-                    h.push(now, t.ms);
+                let slot = if t.preview { &mut self.last_preview_gpu } else { &mut self.last_gpu };
+                if let Some(last) = slot.get_mut(t.view) {
+                    *last = Some(t);
                 }
+            }
+            let mut in_progress = false;
+            for (i, p) in self.view_progress.iter_mut().enumerate() {
+                *p = resources.progress(i);
+                in_progress |= p.is_some();
+            }
+            // A progressive frame goes on in the next UI frames.
+            if in_progress {
+                ctx.request_repaint();
             }
             if resources.timing_pending() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));
@@ -445,9 +519,9 @@ impl WorkbenchApp {
         if self.volume.is_none() {
             let text = match self.loader.in_progress() {
                 Some((spec, secs)) => format!("Loading {spec} ... {secs:.1} s"),
-                None => self.load_error.clone().unwrap_or_else(|| "No volume".to_owned()),
+                None => self.load_error.as_ref().map_or_else(|| "No volume".to_owned(), |e| format!("Could not open: {e}")),
             };
-            ui.painter().text(rect.center(), egui::Align2::CENTER_CENTER, text, egui::FontId::proportional(16.0), ui.visuals().text_color());
+            ui.put(rect.shrink(24.0), egui::Label::new(egui::RichText::new(text).size(16.0)).wrap());
             return;
         }
         let ppp = ui.ctx().pixels_per_point();
@@ -455,23 +529,46 @@ impl WorkbenchApp {
         self.view_rect = Some(rect);
         if self.compare.enabled {
             self.compare_viewport(ui, rect);
+            self.error_plate(ui, rect);
             return;
         }
         self.view_size = size;
         self.inspect_input(0, &response, rect, ui);
         let inspected = vec![(0, self.params.clone(), self.full_image_size(rect, ppp))];
         self.update_inspector(ui.ctx(), &inspected);
-        let callback = ViewCallback { view: 0, params: self.preview(self.params.clone()), size, frame: self.frame_counter };
+        let callback = self.view_callback(0, self.params.clone(), size);
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
         self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect), 0, rect);
+        self.error_plate(ui, rect);
     }
 
-    /// A click in view `view` (drawn in `rect`) pins the ray under the
-    /// pointer; with Shift held the pin follows the pointer.
+    /// A failed load's error over the top of the view, wrapped to its width.
+    fn error_plate(&self, ui: &mut egui::Ui, rect: egui::Rect) {
+        let Some(error) = &self.load_error else { return };
+        let area = egui::Rect::from_min_max(rect.min + egui::vec2(8.0, 8.0), egui::pos2(rect.max.x - 8.0, rect.max.y - 8.0));
+        let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::top_down(egui::Align::Min)));
+        egui::Frame::popup(ui.style()).show(&mut child, |ui| {
+            ui.add(egui::Label::new(egui::RichText::new(format!("Could not open: {error}")).color(ui.visuals().error_fg_color)).wrap());
+        });
+    }
+
+    /// While the inspector is open, a click in view `view` (drawn in `rect`)
+    /// pins the ray under the pointer, and with Shift held the pin follows the
+    /// pointer; Ctrl+click (Cmd on macOS) pins and opens the inspector. A
+    /// double-click only resets the camera: it takes back its first click's pin.
     pub(crate) fn inspect_input(&mut self, view: usize, response: &egui::Response, rect: egui::Rect, ui: &egui::Ui) {
+        if response.double_clicked() {
+            if let Some(saved) = self.pin_before_click.take() {
+                self.inspector.restore_pin(saved);
+            }
+            return;
+        }
+        let open = self.inspector.open;
         let pos = if response.clicked() {
-            response.interact_pointer_pos()
-        } else if ui.input(|i| i.modifiers.shift_only()) && !response.dragged() {
+            let pins = open || ui.input(|i| i.modifiers.command_only());
+            self.pin_before_click = pins.then(|| self.inspector.pin_snapshot());
+            response.interact_pointer_pos().filter(|_| pins)
+        } else if open && ui.input(|i| i.modifiers.shift_only()) && !response.dragged() {
             response.hover_pos()
         } else {
             None
@@ -519,6 +616,10 @@ impl eframe::App for WorkbenchApp {
             egui::Panel::right("inspector").resizable(true).default_size(440.0).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| inspector_panel::panel(self, ui));
             });
+        }
+        // Closing the inspector (button, toolbar or I) takes its pin and overlay away.
+        if !self.inspector.open && self.inspector.pin.is_some() {
+            self.inspector.unpin();
         }
         egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
         if self.slices.open {

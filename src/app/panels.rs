@@ -7,38 +7,50 @@ use glam::Vec3;
 use crate::params::{Camera, Mode, Stage, limits};
 
 use super::timing::HISTORY_SECONDS;
+use super::view::GpuTime;
+use super::widgets::log_value;
 use super::{BUILTIN_VOLUMES, WorkbenchApp, animated_light};
 
+/// The side panel's sections, in a fixed order: each collapses (egui keeps
+/// the state), and compare's views section is always last, so turning compare
+/// on or off moves nothing above it.
 pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.heading("volwb");
-    super::preset_panel::section(app, ui);
-    ui.separator();
-    if app.compare.enabled {
-        super::compare_panel::views_section(app, ui);
-        ui.separator();
-    }
-    volume_section(app, ui);
-    ui.separator();
-    stage_section(app, ui);
-    ui.separator();
-    raymarch_section(app, ui);
-    ui.separator();
-    light_section(app, ui);
-    ui.separator();
-    camera_section(app, ui);
-    ui.separator();
-    super::export::section(app, ui);
-    ui.separator();
-    shader_section(app, ui);
+    section(ui, "Presets", true, |ui| super::preset_panel::section(app, ui));
+    section(ui, "Volume", true, |ui| volume_section(app, ui));
+    section(ui, "Stage", true, |ui| stage_section(app, ui));
+    section(ui, "Raymarch", true, |ui| raymarch_section(app, ui));
+    section(ui, "Light", false, |ui| light_section(app, ui));
+    section(ui, "Camera", false, |ui| camera_section(app, ui));
+    section(ui, "Export PNG", false, |ui| super::export::section(app, ui));
+    section(ui, "Shader", false, |ui| shader_section(app, ui));
+    section(ui, "Compare views", false, |ui| {
+        if app.compare.enabled {
+            super::compare_panel::views_section(app, ui);
+        } else {
+            ui.label(RichText::new("Compare is off: C or the toolbar turns it on").weak());
+        }
+    });
+}
+
+/// The titles of the side panel's sections, top to bottom.
+pub const SECTIONS: [&str; 9] = ["Presets", "Volume", "Stage", "Raymarch", "Light", "Camera", "Export PNG", "Shader", "Compare views"];
+
+fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut egui::Ui)) {
+    egui::CollapsingHeader::new(RichText::new(title).strong()).id_salt(("panel section", title)).default_open(open).show(ui, body);
 }
 
 fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.label(RichText::new("Volume").strong());
     ui.horizontal(|ui| {
-        if ui.button("Open...").on_hover_text("Open a raw volume file (or drop one on the window)").clicked()
-            && let Some(path) = rfd::FileDialog::new().set_title("Open volume").pick_file() {
-                app.open_volume(path.display().to_string());
+        if ui.button("Open...").on_hover_text("Open a raw volume file (or drop one on the window, or type its path below)").clicked() {
+            match rfd::FileDialog::new().set_title("Open volume").pick_file() {
+                Some(path) => app.open_volume(path.display().to_string()),
+                None => {
+                    let note = super::path_field::no_dialog_reason().unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
+                    app.path_field.dialog_note = Some(note.to_owned());
+                }
             }
+        }
         egui::ComboBox::from_id_salt("builtin volumes")
             .selected_text("Built-in")
             .show_ui(ui, |ui| {
@@ -65,6 +77,7 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 .accessible_name("Recent volumes");
         }
     });
+    super::path_field::ui(app, ui);
     if let Some((spec, secs)) = app.loader.in_progress() {
         ui.horizontal(|ui| {
             ui.spinner();
@@ -76,23 +89,18 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     }
     match &app.volume {
         Some(v) => {
-            egui::Grid::new("volume info").num_columns(2).show(ui, |ui| {
-                ui.label("File");
-                ui.label(&v.source);
-                ui.end_row();
-                ui.label("Dims");
-                ui.label(format!("{} x {} x {}", v.dims[0], v.dims[1], v.dims[2]));
-                ui.end_row();
-                ui.label("Size");
-                ui.label(format!("{:.1} MiB (+{:.1} MiB mips)", v.bytes as f64 / 1048576.0, v.bytes as f64 / 7.0 / 1048576.0));
-                ui.end_row();
-                ui.label("Mip levels");
-                ui.label(format!("{}", v.level_dims.len()));
-                ui.end_row();
-                ui.label("Loaded in");
-                ui.label(if app.stable_readouts { "-- ms".to_owned() } else { format!("{:.0} ms", v.load_seconds * 1e3) });
-                ui.end_row();
-            });
+            // Two lines, so the panel fits a 1280x800 window.
+            ui.label(format!("{}: {} x {} x {}", v.source, v.dims[0], v.dims[1], v.dims[2]));
+            let loaded = if app.stable_readouts { "-- ms".to_owned() } else { format!("{:.0} ms", v.load_seconds * 1e3) };
+            ui.label(
+                RichText::new(format!(
+                    "{:.1} MiB (+{:.1} MiB mips), {} mip levels, loaded in {loaded}",
+                    v.bytes as f64 / 1048576.0,
+                    v.bytes as f64 / 7.0 / 1048576.0,
+                    v.level_dims.len()
+                ))
+                .weak(),
+            );
         }
         None => {
             ui.label("No volume loaded");
@@ -101,7 +109,6 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 }
 
 fn stage_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.label(RichText::new("Stage").strong());
     for stage in Stage::ALL {
         ui.radio_value(&mut app.params.stage, stage, format!("{} {}", stage.number(), stage.title()))
             .on_hover_text(format!("key {}", stage.number()));
@@ -123,17 +130,22 @@ fn stage_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let level_count = app.level_count();
     let p = &mut app.params;
-    ui.label(RichText::new("Raymarch").strong());
+    let notice = &mut app.clamp_notice;
     egui::Grid::new("raymarch").num_columns(2).show(ui, |ui| {
         let label = ui.label("Density C").on_hover_text("a = 1 - exp(-C A dt / N); >= 0");
-        ui.add(egui::Slider::new(&mut p.density, 0.0..=200.0).logarithmic(true).smallest_positive(0.01)).labelled_by(label.id);
+        log_value(ui, &mut p.density, 0.0..=200.0, 0.01, "Density C", Some(label.id), notice);
         ui.end_row();
         let label = ui.label("Steps N");
-        ui.add(egui::Slider::new(&mut p.steps, limits::STEPS).logarithmic(true)).labelled_by(label.id);
+        log_value(ui, &mut p.steps, limits::STEPS, 1.0, "Steps N", Some(label.id), notice);
         ui.end_row();
         let label = ui.label("Shadow steps S");
-        ui.add(egui::Slider::new(&mut p.shadow_steps, limits::SHADOW_STEPS).logarithmic(true)).labelled_by(label.id);
+        log_value(ui, &mut p.shadow_steps, limits::SHADOW_STEPS, 1.0, "Shadow steps S", Some(label.id), notice);
         ui.end_row();
+        if let Some(text) = notice.as_ref() {
+            ui.label("");
+            ui.colored_label(ui.visuals().warn_fg_color, text);
+            ui.end_row();
+        }
         let label = ui.label("Shadow mip M");
         // The range follows the volume's mip count; a larger preset value is
         // clamped where it is used, not here, so it survives a volume switch.
@@ -148,6 +160,11 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             let d = v.level_dims[level as usize];
             ui.label(format!("level {level} is {} x {} x {}", d[0], d[1], d[2]));
             ui.end_row();
+            if let Some(warning) = shadow_level_warning(level, d) {
+                ui.label("");
+                ui.colored_label(ui.visuals().warn_fg_color, warning);
+                ui.end_row();
+            }
         }
         let label = ui.label("Gamma");
         ui.add(egui::Slider::new(&mut p.gamma, 0.2..=4.0)).labelled_by(label.id);
@@ -173,6 +190,20 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
 }
 
+/// Fewer texels a side than this on the shadow level gets a warning.
+pub const COARSEST_SHADOW_LEVEL: u32 = 8;
+
+/// A warning when shadow rays read a level coarser than 8^3.
+pub fn shadow_level_warning(level: u32, dims: [u32; 3]) -> Option<String> {
+    let smallest = dims.into_iter().min()?;
+    (smallest < COARSEST_SHADOW_LEVEL).then(|| {
+        format!(
+            "Coarse shadows: level {level} has only {smallest} texels a side (under {n}^3); lower the shadow mip M",
+            n = COARSEST_SHADOW_LEVEL
+        )
+    })
+}
+
 /// Light direction as yaw/pitch degrees (yaw about +y from +z, pitch up).
 pub fn light_angles(dir: Vec3) -> (f32, f32) {
     let d = dir.normalize_or(Vec3::Y);
@@ -185,7 +216,6 @@ pub fn light_from_angles(yaw_deg: f32, pitch_deg: f32) -> Vec3 {
 }
 
 fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.label(RichText::new("Light").strong());
     let (mut yaw, mut pitch) = light_angles(app.params.light_dir);
     let animating = app.light_animation.is_some();
     egui::Grid::new("light").num_columns(2).show(ui, |ui| {
@@ -212,9 +242,7 @@ fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 fn camera_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let c = &mut app.params.camera;
-    ui.label(RichText::new("Camera").strong()).on_hover_text(
-        "Drag: orbit. Right/middle drag: pan. Wheel: zoom. Double-click: reset.\nW/S dolly, A/D orbit, Q/E tilt, arrows pan.",
-    );
+    ui.label(RichText::new("Drag: orbit. Right/middle drag: pan. Wheel: zoom. Double-click: reset. W/S dolly, A/D orbit, Q/E tilt, arrows pan.").weak());
     egui::Grid::new("camera").num_columns(2).show(ui, |ui| {
         let label = ui.label("Yaw");
         ui.add(egui::Slider::new(&mut c.yaw_deg, -180.0..=180.0).suffix(" deg")).labelled_by(label.id);
@@ -223,7 +251,8 @@ fn camera_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.add(egui::Slider::new(&mut c.pitch_deg, limits::PITCH_DEG).suffix(" deg")).labelled_by(label.id);
         ui.end_row();
         let label = ui.label("Distance");
-        ui.add(egui::Slider::new(&mut c.distance, 0.05..=20.0).logarithmic(true)).labelled_by(label.id);
+        ui.add(egui::Slider::new(&mut c.distance, 0.05..=20.0).logarithmic(true).custom_formatter(|v, _| format!("{v:.3}")))
+            .labelled_by(label.id);
         ui.end_row();
         let label = ui.label("Field of view");
         ui.add(egui::Slider::new(&mut c.fov_y_deg, 5.0..=170.0).suffix(" deg")).labelled_by(label.id);
@@ -252,58 +281,107 @@ pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
 }
 
+/// "215.31 ms" for a view's latest full-quality frame (with its bands), or
+/// its progress while a progressive frame comes in.
+pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_timestamps: bool) -> String {
+    let time = match last {
+        Some(t) if t.bands > 1 => format!("{:.2} ms ({} bands)", t.ms, t.bands),
+        Some(t) => format!("{:.2} ms", t.ms),
+        None if has_timestamps => "... ms".to_owned(),
+        None => "no GPU timer".to_owned(),
+    };
+    match progress {
+        Some((done, bands)) => format!("{time}, rendering {done}/{bands}"),
+        None => time,
+    }
+}
+
 fn timing_readout(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.label(RichText::new("Timing").strong());
     if app.stable_readouts {
         ui.label("Adapter: (hidden for snapshots)");
         ui.label("GPU raymarch: -- ms");
+        progress_readout(app, ui);
         return;
     }
     ui.label(format!("Adapter: {}", app.adapter_label));
-    let now = app.now();
-    let (history, what) = if app.has_timestamps {
-        (&app.gpu_history, "GPU raymarch")
-    } else {
+    if !app.has_timestamps {
         ui.colored_label(ui.visuals().warn_fg_color, "This adapter has no timestamp queries: showing CPU frame time instead.");
-        (&app.cpu_history, "CPU frame")
-    };
-    match history.window(now, 1.0) {
-        Some(s) => {
-            ui.label(RichText::new(format!("{what}: {:.2} ms", s.mean)).monospace().size(16.0));
-            ui.label(format!("last second: min {:.2}  max {:.2} ms ({} frames)", s.min, s.max, s.count));
-        }
-        None => {
-            ui.label(format!("{what}: no frames yet"));
+        match app.cpu_history.last() {
+            Some(ms) => ui.label(RichText::new(format!("CPU frame: {ms:.2} ms")).monospace().size(16.0)),
+            None => ui.label("CPU frame: no frames yet"),
+        };
+        return;
+    }
+    let views = if app.compare.enabled { app.compare.layout.view_count() } else { 1 };
+    for i in 0..views {
+        let name = if app.compare.enabled { format!("view {}", super::compare::VIEW_NAMES[i]) } else { "view".to_owned() };
+        let text = frame_time_text(app.last_gpu[i], None, true);
+        let size = app.last_gpu[i].map_or(String::new(), |t| format!(" at {}x{}", t.size[0], t.size[1]));
+        let headline = format!("GPU raymarch, {name}, full quality{size}: {text}");
+        if i == 0 && !app.compare.enabled {
+            ui.label(RichText::new(headline).monospace().size(14.0));
+        } else {
+            ui.label(RichText::new(headline).monospace());
         }
     }
-    if app.has_timestamps
-        && let Some(cpu) = app.cpu_history.last() {
-            ui.label(format!("CPU frame: {cpu:.2} ms"));
+    let previews: Vec<String> = (0..views)
+        .filter_map(|i| app.last_preview_gpu[i].map(|t| (i, t)))
+        .map(|(i, t)| if app.compare.enabled { format!("{} {:.2}", super::compare::VIEW_NAMES[i], t.ms) } else { format!("{:.2}", t.ms) })
+        .collect();
+    if !previews.is_empty() {
+        ui.label(format!("Drag preview (half scale, half steps): {} ms", previews.join(", ")))
+            .on_hover_text("The frames drawn while dragging; not what the settings cost");
+    }
+    progress_readout(app, ui);
+    if let Some(cpu) = app.cpu_history.last() {
+        ui.label(format!("CPU frame: {cpu:.2} ms"));
+    }
+}
+
+/// The progress of frames rendered in bands, with what cancels them.
+fn progress_readout(app: &WorkbenchApp, ui: &mut egui::Ui) {
+    for (i, p) in app.view_progress.iter().enumerate() {
+        if let Some((done, bands)) = p {
+            let name = if app.compare.enabled { super::compare::VIEW_NAMES[i] } else { "view" };
+            ui.horizontal(|ui| {
+                ui.add(egui::ProgressBar::new(*done as f32 / *bands as f32).desired_width(120.0).text(format!("{done}/{bands}")));
+                ui.label(format!("{name}: rendering in bands (the next change restarts it)"));
+            });
         }
+    }
 }
 
 fn timing_plot(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let (history, what) = if app.has_timestamps { (&app.gpu_history, "GPU raymarch") } else { (&app.cpu_history, "CPU frame") };
-    let points = if app.stable_readouts { Vec::new() } else { history.points(app.now()) };
+    let (history, what) = if app.has_timestamps { (&app.gpu_history, "full quality") } else { (&app.cpu_history, "CPU frame") };
+    let now = app.now();
+    let points = if app.stable_readouts { Vec::new() } else { history.points(now) };
+    let previews = if app.stable_readouts || !app.has_timestamps { Vec::new() } else { app.preview_history.points(now) };
+    // Room above the highest point, and a y range even with no points, so the axis always has labels.
+    let top = points.iter().chain(&previews).map(|p| p[1]).fold(1.0, f64::max) * 1.15;
     egui_plot::Plot::new("timing plot")
         .height(110.0)
         .include_x(-HISTORY_SECONDS)
         .include_x(0.0)
         .include_y(0.0)
+        .include_y(top)
         .allow_drag(false)
         .allow_zoom(false)
         .allow_scroll(false)
         .x_axis_label("s")
         .y_axis_label("ms")
+        .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop))
         .show(ui, |plot| {
             // Markers too: an idle view renders rarely, and one sample makes no line.
             plot.points(egui_plot::Points::new(what, egui_plot::PlotPoints::from(points.clone())).radius(2.0));
             plot.line(egui_plot::Line::new(what, egui_plot::PlotPoints::from(points)));
+            if !previews.is_empty() {
+                plot.points(egui_plot::Points::new("drag preview", egui_plot::PlotPoints::from(previews)).radius(2.0));
+            }
         });
 }
 
 fn shader_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.label(RichText::new("Shader").strong());
     ui.checkbox(&mut app.shader.enabled, "Hot reload shaders/raymarch.wgsl");
     if app.shader_reloads > 0 {
         ui.label(format!("reloaded {} times", app.shader_reloads));

@@ -7,17 +7,13 @@ use egui::RichText;
 use super::WorkbenchApp;
 
 /// Height of the preset list before it scrolls, points.
-const LIST_HEIGHT: f32 = 170.0;
+const LIST_HEIGHT: f32 = 80.0;
 
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let dirty = app.preset_dirty();
-    ui.horizontal(|ui| {
-        ui.label(RichText::new("Presets").strong());
-        if dirty {
-            ui.label(RichText::new("* modified").color(ui.visuals().warn_fg_color))
-                .on_hover_text("The parameters differ from the loaded preset");
-        }
-    });
+    if dirty {
+        ui.label(RichText::new("* modified").color(ui.visuals().warn_fg_color)).on_hover_text("The parameters differ from the loaded preset");
+    }
     match &app.presets.loaded {
         Some(loaded) => {
             let name = loaded.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -70,14 +66,35 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         let label = ui.label("Name");
         ui.add(egui::TextEdit::singleline(&mut app.presets.save_name).desired_width(120.0)).labelled_by(label.id);
         if ui.button("Save to user presets").on_hover_text(user_dir_text(app)).clicked() {
-            match app.user_preset_path() {
-                Ok(path) => {
-                    let _ = app.save_preset(&path);
-                }
-                Err(e) => app.presets.error = Some(e),
+            // A new preset gets its own description, not the loaded one's.
+            let loaded = app.presets.loaded.as_ref().and_then(|l| l.params.description.clone());
+            if app.params.description.is_none() || app.params.description == loaded {
+                app.presets.asking_description = Some(String::new());
+            } else {
+                save_to_user_presets(app);
             }
         }
     });
+    if let Some(mut text) = app.presets.asking_description.take() {
+        let mut keep = true;
+        ui.horizontal(|ui| {
+            let label = ui.label("Describe it");
+            let field = ui.add(egui::TextEdit::singleline(&mut text).hint_text("what this preset is for").desired_width(160.0)).labelled_by(label.id);
+            let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+            if ui.button("Save with this description").clicked() || enter {
+                let line: String = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
+                app.params.description = (!line.trim().is_empty()).then_some(line);
+                save_to_user_presets(app);
+                keep = false;
+            }
+            if ui.button("Cancel").clicked() {
+                keep = false;
+            }
+        });
+        if keep {
+            app.presets.asking_description = Some(text);
+        }
+    }
     if let Some(error) = &app.presets.error {
         ui.colored_label(ui.visuals().error_fg_color, error.as_str());
     }
@@ -85,6 +102,15 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.label(RichText::new(status).weak());
     }
     preset_list(app, ui);
+}
+
+fn save_to_user_presets(app: &mut WorkbenchApp) {
+    match app.user_preset_path() {
+        Ok(path) => {
+            let _ = app.save_preset(&path);
+        }
+        Err(e) => app.presets.error = Some(e),
+    }
 }
 
 fn user_dir_text(app: &WorkbenchApp) -> String {
@@ -119,7 +145,9 @@ fn save_as_dialog(app: &mut WorkbenchApp) {
 fn preset_list(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let mut clicked = None;
     let loaded = app.presets.loaded.as_ref().map(|l| l.path.clone());
-    egui::ScrollArea::vertical().id_salt("preset list").max_height(LIST_HEIGHT).show(ui, |ui| {
+    // Drag the bottom edge to show more entries.
+    egui::Resize::default().id_salt("preset list size").default_height(LIST_HEIGHT).min_height(40.0).max_height(800.0).with_stroke(true).show(ui, |ui| {
+    egui::ScrollArea::vertical().id_salt("preset list").auto_shrink(false).show(ui, |ui| {
         for user in [false, true] {
             let entries: Vec<_> = app.presets.entries.iter().filter(|e| e.user == user).collect();
             let heading = if user { "User presets" } else { "Project presets" };
@@ -143,6 +171,7 @@ fn preset_list(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 ui.add(egui::Label::new(text).truncate());
             }
         }
+    });
     });
     if ui.button("Refresh list").clicked() {
         app.presets.rescan();

@@ -53,6 +53,9 @@ pub struct PresetState {
     pub status: Option<String>,
     /// Name for "Save to user presets".
     pub save_name: String,
+    /// The description being asked for before "Save to user presets" (the
+    /// loaded preset's would describe something else).
+    pub asking_description: Option<String>,
 }
 
 /// The project's `presets/` folder: beside the sources this binary was built
@@ -132,6 +135,7 @@ impl PresetState {
             pending: None,
             error: None,
             status: None,
+            asking_description: None,
             save_name: "my-preset".to_owned(),
         };
         state.rescan();

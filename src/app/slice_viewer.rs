@@ -66,7 +66,7 @@ impl SliceViewerState {
 /// The slice viewer window (shown while `open`).
 pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
     let mut open = app.slices.open;
-    egui::Window::new("Volume slices").open(&mut open).default_pos(egui::pos2(350.0, 40.0)).resizable(false).show(ctx, |ui| contents(app, ui));
+    egui::Window::new("Volume slices").open(&mut open).default_pos(egui::pos2(360.0, 60.0)).resizable(false).show(ctx, |ui| contents(app, ui));
     app.slices.open = open;
 }
 

@@ -89,6 +89,20 @@ struct RenderKey {
     pipeline_generation: u64,
 }
 
+/// A frame rendered in horizontal bands, one band per UI frame, so an
+/// expensive frame never blocks the window. Each band is the same pass with
+/// `pixel_offset` set, into a band-sized image copied into the view's image:
+/// the finished image is that of one pass.
+struct Progressive {
+    key: RenderKey,
+    bands: u32,
+    band_height: u32,
+    /// Bands recorded so far.
+    done: u32,
+    /// Which progressive frame this is, for its GPU time (the bands' sum).
+    serial: u64,
+}
+
 /// One view's offscreen image and bindings.
 struct ViewTarget {
     bindings: RaymarchBindings,
@@ -100,14 +114,60 @@ struct ViewTarget {
     image_id: u64,
     blit_bind_group: wgpu::BindGroup,
     size: [u32; 2],
+    /// The key of the finished image in `texture` (`None` while bands come in).
     rendered: Option<RenderKey>,
+    /// `texture` holds something to show (a finished image, or the bands so far over the last one).
+    has_content: bool,
+    progress: Option<Progressive>,
+    /// The band image of a progressive frame (width, band height).
+    band: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
 }
 
-/// A GPU time measured for one view's raymarch pass.
+/// How a view's frame may be split into bands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tiling {
+    /// Always one pass.
+    Off,
+    /// Bands when the frame is predicted to take longer than this many ms
+    /// (from the GPU time per sample of earlier frames), each about half of it.
+    Budget(f64),
+    /// Exactly this many bands (tests).
+    Bands(u32),
+}
+
+/// What a recorded pass was, so its GPU time can be reported as such.
 #[derive(Clone, Copy, Debug)]
+struct QueryInfo {
+    view: usize,
+    preview: bool,
+    size: [u32; 2],
+    /// Samples the frame takes (pixels x steps x shadow samples), for the estimate.
+    work: f64,
+    /// For a band: the progressive frame's serial and band count.
+    band: Option<(u64, u32)>,
+}
+/// A GPU time measured for one view's whole frame (one pass, or the sum of
+/// a progressive frame's bands).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuTime {
     pub view: usize,
     pub ms: f64,
+    /// A drag preview (half scale, half steps), not the settings' full quality.
+    pub preview: bool,
+    /// Image size of the frame.
+    pub size: [u32; 2],
+    /// Bands it was rendered in (1: one pass).
+    pub bands: u32,
+}
+
+/// Samples a frame of `params` at `size` takes, the unit of the cost estimate.
+fn frame_work(params: &RenderParams, size: [u32; 2]) -> f64 {
+    let per_ray = match params.stage {
+        crate::params::Stage::Shadows => params.steps as f64 * (1.0 + params.shadow_steps as f64),
+        crate::params::Stage::Box | crate::params::Stage::Texture => 1.0,
+        _ => params.steps as f64,
+    };
+    size[0] as f64 * size[1] as f64 * per_ray.max(1.0)
 }
 
 /// All GPU state of the workbench views, created once.
@@ -131,6 +191,13 @@ pub struct ViewResources {
     pending_profiler_frames: usize,
     gpu_times: VecDeque<GpuTime>,
     frames_rendered: Arc<AtomicU64>,
+    /// What each timed query in flight measures, by its label.
+    queries: std::collections::HashMap<String, QueryInfo>,
+    next_query: u64,
+    /// Bands of progressive frames measured so far: (view, serial) -> (ms, bands measured).
+    band_sums: std::collections::HashMap<(usize, u64), (f64, u32)>,
+    /// GPU ms per sample of recent full frames (the cost estimate).
+    ms_per_work: Option<f64>,
 }
 
 impl ViewResources {
@@ -162,6 +229,10 @@ impl ViewResources {
             pending_profiler_frames: 0,
             gpu_times: VecDeque::new(),
             frames_rendered: Arc::default(),
+            queries: Default::default(),
+            next_query: 0,
+            band_sums: Default::default(),
+            ms_per_work: None,
         })
     }
 
@@ -212,10 +283,47 @@ impl ViewResources {
         let Some(profiler) = &mut self.profiler else { return };
         let poll = if wait { wgpu::PollType::wait_indefinitely() } else { wgpu::PollType::Poll };
         let _ = device.poll(poll);
+        let mut measured = Vec::new();
         while let Some(results) = profiler.process_finished_frame(queue.get_timestamp_period()) {
             self.pending_profiler_frames = self.pending_profiler_frames.saturating_sub(1);
-            collect_times(&results, &mut self.gpu_times);
+            collect_times(&results, &mut measured);
         }
+        for (label, ms) in measured {
+            let Some(info) = self.queries.remove(&label) else { continue };
+            if info.work > 0.0 && ms > 0.0 {
+                let rate = ms / info.work;
+                self.ms_per_work = Some(self.ms_per_work.map_or(rate, |r| 0.5 * (r + rate)));
+            }
+            let time = |ms, bands| GpuTime { view: info.view, ms, preview: info.preview, size: info.size, bands };
+            match info.band {
+                None => self.gpu_times.push_back(time(ms, 1)),
+                Some((serial, count)) => {
+                    let sum = self.band_sums.entry((info.view, serial)).or_insert((0.0, 0));
+                    sum.0 += ms;
+                    sum.1 += 1;
+                    if sum.1 == count {
+                        let total = sum.0;
+                        self.band_sums.remove(&(info.view, serial));
+                        self.gpu_times.push_back(time(total, count));
+                    }
+                }
+            }
+        }
+        // Bands of a cancelled frame never complete.
+        if self.band_sums.len() > 16 {
+            self.band_sums.clear();
+        }
+    }
+
+    /// Predicted GPU ms of a frame, from the time per sample of earlier frames.
+    pub fn estimate_ms(&self, params: &RenderParams, size: [u32; 2]) -> Option<f64> {
+        self.ms_per_work.map(|r| r * frame_work(params, size))
+    }
+
+    /// `(bands done, bands)` of view `index`'s progressive frame in progress.
+    pub fn progress(&self, index: usize) -> Option<(u32, u32)> {
+        let p = self.views.get(index)?.as_ref()?.progress.as_ref()?;
+        Some((p.done, p.bands))
     }
 
     /// Called from the first `prepare` of each app frame: the previous frame's
@@ -244,7 +352,7 @@ impl ViewResources {
         }
         let slot = &mut self.views[index];
         if slot.as_ref().is_none_or(|t| t.size != size) {
-            let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+            let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST;
             let (texture, view) = create_image_texture(device, "view image", size[0], size[1], usage);
             let blit_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("blit"),
@@ -257,13 +365,37 @@ impl ViewResources {
             let bindings = RaymarchBindings::new(device, &self.raymarch, volume);
             self.next_id += 1;
             let texture_id = self.next_id;
-            *slot = Some(ViewTarget { bindings, texture, view, texture_id, image_id: 0, blit_bind_group, size, rendered: None });
+            *slot = Some(ViewTarget {
+                bindings,
+                texture,
+                view,
+                texture_id,
+                image_id: 0,
+                blit_bind_group,
+                size,
+                rendered: None,
+                has_content: false,
+                progress: None,
+                band: None,
+            });
         }
         slot.as_mut()
     }
 
-    /// Records the raymarch of view `index` unless its image is already current.
-    pub(crate) fn render_view(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, index: usize, params: &RenderParams, size: [u32; 2]) -> Option<wgpu::CommandBuffer> {
+    /// Records the raymarch of view `index` unless its image is already
+    /// current: in one pass, or (see [`Tiling`]) the next band of a
+    /// progressive frame. A change of key abandons a frame in progress.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn render_view(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        index: usize,
+        params: &RenderParams,
+        size: [u32; 2],
+        preview: bool,
+        tiling: Tiling,
+    ) -> Option<wgpu::CommandBuffer> {
         let key = RenderKey {
             params: params.clone(),
             size,
@@ -271,23 +403,80 @@ impl ViewResources {
             pipeline_generation: self.pipeline_generation,
         };
         self.ensure_view(device, index, size)?;
+        let bands = match tiling {
+            Tiling::Off => 1,
+            Tiling::Bands(n) => n,
+            Tiling::Budget(budget) => match self.estimate_ms(params, size) {
+                Some(ms) if ms > budget => (ms / (0.5 * budget)).ceil() as u32,
+                _ => 1,
+            },
+        }
+        .clamp(1, size[1].max(1));
+        let work = frame_work(params, size);
         let volume = self.volume.as_ref()?;
         let target = self.views[index].as_mut()?;
         if target.rendered.as_ref() == Some(&key) {
             return None;
         }
-        let uniforms = RaymarchUniforms::new(params, volume, size[0], size[1]);
+        let continuing = target.progress.as_ref().is_some_and(|p| p.key == key);
+        if !continuing && bands > 1 {
+            self.next_id += 1;
+            let band_height = size[1].div_ceil(bands);
+            target.progress = Some(Progressive { key: key.clone(), bands: size[1].div_ceil(band_height), band_height, done: 0, serial: self.next_id });
+            target.rendered = None;
+        } else if !continuing {
+            target.progress = None;
+        }
+        let mut uniforms = RaymarchUniforms::new(params, volume, size[0], size[1]);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view raymarch") });
+        let band = target.progress.as_ref().map(|p| (p.done, p.band_height, p.bands, p.serial));
+        if let Some((k, band_height, _, _)) = band {
+            uniforms.pixel_offset = glam::Vec2::new(0.0, (k * band_height) as f32);
+        }
         target.bindings.prepare((device, queue), &mut encoder, &self.raymarch, volume, &uniforms, None);
-        let query = self.profiler.as_ref().map(|p| p.begin_pass_query(format!("view{index}"), &mut encoder));
+        self.next_query += 1;
+        let label = format!("view{index} #{}", self.next_query);
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query(label.clone(), &mut encoder));
         let writes = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
-        target.bindings.record_pass(device, &mut encoder, &self.raymarch, params, &target.view, size, writes);
+        match band {
+            None => target.bindings.record_pass(device, &mut encoder, &self.raymarch, params, &target.view, size, writes),
+            Some((k, band_height, _, _)) => {
+                let band_size = [size[0], band_height];
+                if target.band.as_ref().is_none_or(|b| b.2 != band_size) {
+                    let (texture, view) = create_image_texture(device, "view band", band_size[0], band_size[1], wgpu::TextureUsages::COPY_SRC);
+                    target.band = Some((texture, view, band_size));
+                }
+                let (band_texture, band_view, _) = target.band.as_ref().expect("made above");
+                target.bindings.record_pass(device, &mut encoder, &self.raymarch, params, band_view, band_size, writes);
+                let y = k * band_height;
+                encoder.copy_texture_to_texture(
+                    band_texture.as_image_copy(),
+                    wgpu::TexelCopyTextureInfo { texture: &target.texture, mip_level: 0, origin: wgpu::Origin3d { x: 0, y, z: 0 }, aspect: wgpu::TextureAspect::All },
+                    wgpu::Extent3d { width: size[0], height: band_height.min(size[1] - y), depth_or_array_layers: 1 },
+                );
+            }
+        }
         if let (Some(profiler), Some(query)) = (&mut self.profiler, query) {
             profiler.end_query(&mut encoder, query);
             profiler.resolve_queries(&mut encoder);
             self.frame_has_queries = true;
+            let (band_work, band_info) = match band {
+                Some((_, _, bands, serial)) => (work / bands as f64, Some((serial, bands))),
+                None => (work, None),
+            };
+            self.queries.insert(label, QueryInfo { view: index, preview, size, work: band_work, band: band_info });
         }
-        target.rendered = Some(key);
+        target.has_content = true;
+        match &mut target.progress {
+            Some(p) => {
+                p.done += 1;
+                if p.done == p.bands {
+                    target.progress = None;
+                    target.rendered = Some(key);
+                }
+            }
+            None => target.rendered = Some(key),
+        }
         self.next_id += 1;
         target.image_id = self.next_id;
         self.frames_rendered.fetch_add(1, Ordering::Relaxed);
@@ -350,11 +539,10 @@ impl ViewResources {
     }
 }
 
-fn collect_times(results: &[GpuTimerQueryResult], out: &mut VecDeque<GpuTime>) {
+fn collect_times(results: &[GpuTimerQueryResult], out: &mut Vec<(String, f64)>) {
     for result in results {
-        let view = result.label.strip_prefix("view").and_then(|v| v.parse().ok());
-        if let (Some(view), Some(time)) = (view, &result.time) {
-            out.push_back(GpuTime { view, ms: (time.end - time.start) * 1e3 });
+        if let Some(time) = &result.time {
+            out.push((result.label.clone(), (time.end - time.start) * 1e3));
         }
         collect_times(&result.nested_queries, out);
     }
@@ -369,6 +557,9 @@ pub struct ViewCallback {
     pub size: [u32; 2],
     /// The app's frame counter, so the first prepare of a frame is known.
     pub frame: u64,
+    /// `params` are a drag preview's (for the timing readout).
+    pub preview: bool,
+    pub tiling: Tiling,
 }
 
 impl egui_wgpu::CallbackTrait for ViewCallback {
@@ -384,13 +575,13 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
             return Vec::new();
         };
         resources.begin_frame(device, queue, self.frame);
-        resources.render_view(device, queue, self.view, &self.params, self.size).into_iter().collect()
+        resources.render_view(device, queue, self.view, &self.params, self.size, self.preview, self.tiling).into_iter().collect()
     }
 
     fn paint(&self, _info: egui::PaintCallbackInfo, render_pass: &mut wgpu::RenderPass<'static>, callback_resources: &egui_wgpu::CallbackResources) {
         let Some(resources) = callback_resources.get::<ViewResources>() else { return };
         let Some(Some(target)) = resources.views.get(self.view) else { return };
-        if target.rendered.is_none() {
+        if !target.has_content {
             return;
         }
         render_pass.set_pipeline(&resources.blit.pipeline);

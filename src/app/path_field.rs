@@ -1,0 +1,149 @@
+//! Opening a volume by typing its path: for desktops without a file dialog
+//! (no xdg portal, as under Xvfb). Completes directories as you type and
+//! offers the recent volumes and built-ins when empty.
+
+use std::path::Path;
+
+use super::{BUILTIN_VOLUMES, WorkbenchApp};
+
+/// How many completions are listed.
+const MAX_COMPLETIONS: usize = 8;
+
+#[derive(Default)]
+pub struct PathField {
+    pub text: String,
+    /// Why the file dialog gave nothing, shown above the field.
+    pub dialog_note: Option<String>,
+}
+
+/// The entries of `input`'s folder whose names start with its last part,
+/// folders first (with a trailing `/`), then files, each sorted; hidden
+/// entries only when the part starts with a dot.
+pub fn complete_path(input: &str) -> Vec<String> {
+    let (dir, prefix) = match input.rfind('/') {
+        Some(i) => (&input[..=i], &input[i + 1..]),
+        None => ("", input),
+    };
+    let read_dir = if dir.is_empty() { Path::new(".") } else { Path::new(dir) };
+    let Ok(entries) = std::fs::read_dir(read_dir) else { return Vec::new() };
+    let mut folders = Vec::new();
+    let mut files = Vec::new();
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if !name.starts_with(prefix) || (name.starts_with('.') && !prefix.starts_with('.')) {
+            continue;
+        }
+        if entry.path().is_dir() {
+            folders.push(format!("{dir}{name}/"));
+        } else {
+            files.push(format!("{dir}{name}"));
+        }
+    }
+    folders.sort();
+    files.sort();
+    folders.extend(files);
+    folders
+}
+
+/// The longest prefix all of `candidates` share (what Tab completes to).
+pub fn common_prefix(candidates: &[String]) -> Option<String> {
+    let first = candidates.first()?;
+    let mut len = first.len();
+    for c in &candidates[1..] {
+        len = len.min(first.bytes().zip(c.bytes()).take_while(|(a, b)| a == b).count());
+    }
+    while !first.is_char_boundary(len) {
+        len -= 1;
+    }
+    Some(first[..len].to_owned())
+}
+
+/// "name/" of a folder path "a/b/name/", "name" of a file path "a/b/name".
+fn last_part(path: &str) -> String {
+    let trimmed = path.trim_end_matches('/');
+    let name = trimmed.rsplit('/').next().unwrap_or(trimmed);
+    if path.ends_with('/') { format!("{name}/") } else { name.to_owned() }
+}
+
+/// Why no desktop file dialog can be shown here, when that can be told.
+pub fn no_dialog_reason() -> Option<&'static str> {
+    if std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_none_or(|v| v.is_empty()) {
+        Some("No desktop file dialog: there is no D-Bus session, so no xdg portal to ask: type a path below.")
+    } else {
+        None
+    }
+}
+
+/// The Open button, then the path field with its completions.
+pub fn ui(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    if let Some(note) = &app.path_field.dialog_note {
+        ui.colored_label(ui.visuals().warn_fg_color, note.as_str());
+    }
+    let mut open = None;
+    ui.horizontal(|ui| {
+        let label = ui.label("Path");
+        let field = egui::TextEdit::singleline(&mut app.path_field.text)
+            .hint_text("a volume file, a preset .toml or builtin:house64")
+            .desired_width(ui.available_width() - 50.0);
+        let response = ui.add(field).labelled_by(label.id);
+        let enter = response.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if response.has_focus() && ui.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::Tab)) {
+            if let Some(prefix) = common_prefix(&complete_path(&app.path_field.text)) {
+                app.path_field.text = prefix;
+            }
+            response.request_focus();
+        }
+        let go = ui.add_enabled(!app.path_field.text.trim().is_empty(), egui::Button::new("Go")).on_hover_text("Open this path (or press Enter)");
+        if (enter || go.clicked()) && !app.path_field.text.trim().is_empty() {
+            open = Some(app.path_field.text.trim().to_owned());
+        }
+    });
+    let text = app.path_field.text.clone();
+    // Empty: the Recent and Built-in lists above offer those.
+    let suggestions: Vec<String> = if text.is_empty() {
+        Vec::new()
+    } else if text.starts_with("builtin:") {
+        BUILTIN_VOLUMES.iter().filter(|b| b.starts_with(&text) && **b != text).map(|s| s.to_string()).collect()
+    } else {
+        complete_path(&text).into_iter().filter(|c| *c != text).take(MAX_COMPLETIONS).collect()
+    };
+    if !suggestions.is_empty() {
+        ui.indent("path completions", |ui| {
+            for s in suggestions {
+                let shown = if s.starts_with("builtin:") { s.clone() } else { last_part(&s) };
+                if ui.selectable_label(false, egui::RichText::new(shown).small()).on_hover_text(&s).clicked() {
+                    if s.ends_with('/') {
+                        app.path_field.text = s;
+                    } else {
+                        app.path_field.text = s.clone();
+                        open = Some(s);
+                    }
+                }
+            }
+        });
+    }
+    if let Some(spec) = open {
+        app.path_field.dialog_note = None;
+        app.open_volume(spec);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn completes_folders_first_then_files_and_their_common_prefix() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("alpine")).unwrap();
+        std::fs::write(dir.path().join("alpha.raw"), b"").unwrap();
+        std::fs::write(dir.path().join("beta.raw"), b"").unwrap();
+        std::fs::write(dir.path().join(".hidden"), b"").unwrap();
+        let base = format!("{}/", dir.path().display());
+        let got = complete_path(&format!("{base}al"));
+        assert_eq!(got, [format!("{base}alpine/"), format!("{base}alpha.raw")]);
+        assert_eq!(common_prefix(&got), Some(format!("{base}alp")));
+        assert_eq!(complete_path(&base).len(), 3, "hidden entries stay hidden");
+        assert!(complete_path("/no/such/folder/x").is_empty());
+    }
+}
