@@ -900,7 +900,7 @@ fn progressive_frames_equal_one_pass_and_a_change_restarts_them() {
     let one_pass = app.render_view_image(0, w, h).unwrap();
     assert_eq!(banded.dimensions(), (w, h));
     assert!(banded == one_pass, "the bands make the image of one pass ({:.1} dB)", psnr_rgb(&banded, &one_pass));
-    assert!(frames_rendered(&harness) >= before + 5 + 1, "five bands for the new frame, at least one for the cancelled one");
+    assert!(frames_rendered(&harness) > before + 5, "five bands for the new frame, at least one for the cancelled one");
 }
 
 #[test]
