@@ -1,10 +1,13 @@
-//! Volume sources (SPEC §1): course raw cubes (N inferred from the size), raw
-//! files with their dims in the name, and the procedural `builtin:house<N>`.
+//! Volume sources: course raw cubes (N inferred from the size) and RGBA raw
+//! files with their dims in the name (SPEC §1), the scalar formats of SPEC §6
+//! ([`super::formats`]), and the procedural `builtin:house<N>` and
+//! `builtin:phantom<N>`.
 
 use std::path::{Path, PathBuf};
 
 use super::{Volume, Voxel, house, voxel_count};
 
+use super::formats::{LoadLimits, ScalarField, load_scalar};
 use super::house::MAX_BUILTIN_N;
 
 #[derive(thiserror::Error, Debug)]
@@ -15,8 +18,10 @@ pub enum VolumeError {
     NotACube { path: PathBuf, size: u64, expected: String },
     #[error("{path}: {size} bytes does not match the dims in its name {dims:?} ({kind}): expected {expected} bytes")]
     SizeMismatch { path: PathBuf, size: u64, dims: [u32; 3], kind: &'static str, expected: u64 },
-    #[error("{name}: not a built-in volume; use builtin:house<N> with N in 1..={MAX_BUILTIN_N}, e.g. builtin:house256")]
+    #[error("{name}: not a built-in volume; use builtin:house<N> (RGBA) with N in 1..={MAX_BUILTIN_N}, e.g. builtin:house256, or builtin:phantom<N> (scalar)")]
     UnknownBuiltin { name: String },
+    #[error(transparent)]
+    Format(#[from] super::formats::FormatError),
     #[error("{path}: dims {dims:?} in the name are not valid (each must be >= 1)")]
     BadDims { path: PathBuf, dims: [u32; 3] },
 }
@@ -47,6 +52,9 @@ impl RawKind {
 
 /// Loads `spec`: `builtin:house<N>` or a file path.
 pub fn load(spec: &str) -> Result<Volume, VolumeError> {
+    if spec.starts_with("builtin:phantom") {
+        return Ok(from_field(load_scalar(Path::new(spec), &LoadLimits::default()).expect("a phantom spec")?, spec));
+    }
     if spec.starts_with("builtin:") {
         return match house::parse_builtin(spec) {
             Some(n) => Ok(house::house(n)),
@@ -58,6 +66,9 @@ pub fn load(spec: &str) -> Result<Volume, VolumeError> {
 
 /// Loads a raw file: dims from the name when it has them, else a course cube.
 pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
+    if let Some(field) = load_scalar(path, &LoadLimits::default()) {
+        return Ok(from_field(field?, &path.display().to_string()));
+    }
     let io = |source| VolumeError::Io { path: path.to_owned(), source };
     let bytes = std::fs::read(path).map_err(io)?;
     let size = bytes.len() as u64;
@@ -80,6 +91,14 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
         Some(n) => Ok(Volume::new([n; 3], bytes_to_voxels(&bytes), source)),
         None => Err(VolumeError::NotACube { path: path.to_owned(), size, expected: nearby_cubes(size) }),
     }
+}
+
+/// A loaded scalar field as a volume (spacing and notes kept).
+fn from_field(field: ScalarField, source: &str) -> Volume {
+    let mut volume = Volume::scalar(field.dims, field.values, source);
+    volume.spacing = glam::Vec3::from_array(field.spacing);
+    volume.notes = field.notes;
+    volume
 }
 
 fn bytes_to_voxels(bytes: &[u8]) -> Vec<Voxel> {
