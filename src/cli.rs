@@ -260,6 +260,16 @@ pub fn load_volume(spec: &str, upsample: u32, params: &RenderParams) -> Result<(
     if params.shadow_mip > last {
         eprintln!("warning: shadow_mip = {} clamped to {last}, the last mip level of {spec}", params.shadow_mip);
     }
+    for note in &volume.notes {
+        eprintln!("note: {spec}: {note}");
+    }
+    if params.stage == crate::params::Stage::Iso {
+        let iso = params.effective_iso_value(volume.data_range());
+        if !crate::reference::iso::iso_value_in_range(&volume.data, iso) {
+            let range = volume.data_range().unwrap_or([0.0, 1.0]);
+            eprintln!("warning: iso_value = {iso} is outside the data of {spec} ({} to {}): the image shows no surface", range[0], range[1]);
+        }
+    }
     Ok((volume, mips))
 }
 

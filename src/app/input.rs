@@ -150,7 +150,16 @@ pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
             None => Some(app.now()),
         };
     }
-    let stage_keys = [egui::Key::Num1, egui::Key::Num2, egui::Key::Num3, egui::Key::Num4, egui::Key::Num5];
+    let stage_keys = [
+        egui::Key::Num1,
+        egui::Key::Num2,
+        egui::Key::Num3,
+        egui::Key::Num4,
+        egui::Key::Num5,
+        egui::Key::Num6,
+        egui::Key::Num7,
+        egui::Key::Num8,
+    ];
     for (key, stage) in stage_keys.into_iter().zip(Stage::ALL) {
         if ctx.input(|i| i.key_pressed(key)) {
             app.params.stage = stage;

@@ -24,6 +24,7 @@ pub mod recent;
 pub mod slice_viewer;
 pub mod start;
 pub mod timing;
+pub mod transfer_panel;
 pub mod view;
 pub mod widgets;
 

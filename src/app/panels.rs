@@ -4,7 +4,9 @@
 use egui::RichText;
 use glam::Vec3;
 
-use crate::params::{Camera, Mode, Stage, limits};
+use crate::params::{Camera, Mode, Skipping, Stage, limits};
+use crate::reference::iso::iso_value_in_range;
+use crate::volume::macrocells::CELL_SIZES;
 
 use super::timing::HISTORY_SECONDS;
 use super::view::GpuTime;
@@ -20,6 +22,11 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     section(ui, "Volume", true, |ui| volume_section(app, ui));
     section(ui, "Stage", true, |ui| stage_section(app, ui));
     section(ui, "Raymarch", true, |ui| raymarch_section(app, ui));
+    if app.cpu_volume.as_ref().is_some_and(|v| v.volume.is_scalar()) {
+        section(ui, "Transfer function", true, |ui| super::transfer_panel::section(app, ui));
+    }
+    section(ui, "Surface and lighting", false, |ui| surface_section(app, ui));
+    section(ui, "Acceleration", false, |ui| acceleration_section(app, ui));
     section(ui, "Light", false, |ui| light_section(app, ui));
     section(ui, "Camera", false, |ui| camera_section(app, ui));
     section(ui, "Export PNG", false, |ui| super::export::section(app, ui));
@@ -186,6 +193,92 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.label("");
         ui.checkbox(&mut app.interaction_preview, "Preview while dragging")
             .on_hover_text("While the camera or a slider moves: half the render scale and half the steps; full quality once it stops");
+        ui.end_row();
+    });
+}
+
+/// SPEC §7: the iso value, Blinn-Phong shading of composite and shadows, and
+/// the `[lighting]` coefficients.
+fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let volume = app.cpu_volume.clone();
+    let data_range = volume.as_ref().and_then(|v| v.volume.data_range());
+    let p = &mut app.params;
+    egui::Grid::new("surface").num_columns(2).show(ui, |ui| {
+        let label = ui.label("Iso value").on_hover_text("stage 8: the first sample with f >= iso value (data units; RGBA: an alpha)");
+        let (lo, hi) = match data_range {
+            Some(r) => (r[0], r[1].max(r[0] + 1.0)),
+            None => (0.0, 1.0),
+        };
+        let mut iso = p.effective_iso_value(data_range);
+        let slider = ui.add(egui::Slider::new(&mut iso, lo..=hi).clamping(egui::SliderClamping::Never)).labelled_by(label.id);
+        if slider.changed() {
+            p.iso_value = Some(iso);
+        }
+        ui.end_row();
+        if let Some(v) = &volume
+            && !iso_value_in_range(&v.volume.data, iso)
+        {
+            ui.label("");
+            ui.colored_label(ui.visuals().warn_fg_color, format!("iso value {iso} is outside the data ({lo} to {hi}): no surface"));
+            ui.end_row();
+        }
+        ui.label("");
+        ui.checkbox(&mut p.shading, "Shade composite and shadows").on_hover_text("Blinn-Phong with a central-difference gradient (SPEC §7); iso is always lit");
+        ui.end_row();
+        let l = &mut p.lighting;
+        for (name, value, range, tip) in [
+            ("Ambient", &mut l.ambient, 0.0..=2.0, "lit = rgb (ambient + diffuse max(n.L, 0)) + specular max(n.H, 0)^shininess"),
+            ("Diffuse", &mut l.diffuse, 0.0..=2.0, "weight of max(n.L, 0)"),
+            ("Specular", &mut l.specular, 0.0..=2.0, "weight of the highlight"),
+            ("Shininess", &mut l.shininess, 1.0..=256.0, ">= 1: the highlight's exponent"),
+        ] {
+            let label = ui.label(name).on_hover_text(tip);
+            ui.add(egui::Slider::new(value, range).logarithmic(name == "Shininess")).labelled_by(label.id);
+            ui.end_row();
+        }
+    });
+}
+
+/// The project's acceleration keys (README "Preset keys beyond SPEC").
+fn acceleration_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let a = &mut app.params.accel;
+    egui::Grid::new("acceleration").num_columns(2).show(ui, |ui| {
+        let label = ui.label("Skipping").on_hover_text("faithful and fast: lossless empty-space skipping");
+        egui::ComboBox::from_id_salt("skipping")
+            .selected_text(a.skipping.name())
+            .show_ui(ui, |ui| {
+                for s in Skipping::ALL {
+                    ui.selectable_value(&mut a.skipping, s, s.name());
+                }
+            })
+            .response
+            .labelled_by(label.id);
+        ui.end_row();
+        let label = ui.label("Macrocell size");
+        egui::ComboBox::from_id_salt("macrocell size")
+            .selected_text(format!("{} voxels", a.macrocell_size))
+            .show_ui(ui, |ui| {
+                for c in CELL_SIZES {
+                    ui.selectable_value(&mut a.macrocell_size, c, format!("{c} voxels"));
+                }
+            })
+            .response
+            .labelled_by(label.id);
+        ui.end_row();
+        let label = ui.label("Light volume").on_hover_text("fast mode, stage 5: cells per axis of the precomputed illumination");
+        ui.add(egui::Slider::new(&mut a.light_volume_size, 8..=512).logarithmic(true)).labelled_by(label.id);
+        ui.end_row();
+        ui.label("");
+        ui.checkbox(&mut a.early_termination, "Early termination").on_hover_text("approximate: stop a ray once its opacity reaches the threshold");
+        ui.end_row();
+        let label = ui.label("Threshold");
+        ui.add_enabled(a.early_termination, egui::Slider::new(&mut a.termination_threshold, 0.5..=1.0)).labelled_by(label.id);
+        ui.end_row();
+        ui.label("");
+        ui.checkbox(&mut a.jitter, "Jitter").on_hover_text("offset each ray's samples by a per-pixel hash (against wood-grain banding)");
+        ui.end_row();
+        let label = ui.label("Jitter seed");
+        ui.add_enabled(a.jitter, egui::DragValue::new(&mut a.jitter_seed)).labelled_by(label.id);
         ui.end_row();
     });
 }
