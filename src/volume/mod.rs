@@ -4,6 +4,7 @@
 //! Data flows one way: a file or generator makes a [`Volume`], the mip chain is
 //! built from it ([`mips`]), and the GPU texture is uploaded from that chain.
 
+pub mod histogram;
 pub mod house;
 pub mod light_reach;
 pub mod load;
