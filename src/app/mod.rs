@@ -22,6 +22,7 @@ pub mod presets;
 pub mod recent;
 pub mod slice_viewer;
 pub mod timing;
+pub mod transfer_editor;
 pub mod view;
 
 use std::path::PathBuf;

@@ -1,0 +1,936 @@
+//! The transfer function editor (SPEC §6): the histogram of the data values
+//! behind the opacity curve, a colour bar of `rgb(x)` below it with its stops,
+//! the range in data units, colour maps from `colorous`, and Slicer-style
+//! window/level for the view.
+//!
+//! The plot's x axis is in data units and spans the data range and the TF
+//! range together, so the histogram always shows all the data and the range
+//! handles show where the TF sits in it. Every edit keeps the [`Transfer`]
+//! valid ([`is_valid`]); [`TransferResponse`] tells the caller when a drag
+//! starts and stops, so one drag can be one undo step.
+
+use egui::ecolor::{Hsva, HsvaGamma, gamma_u8_from_linear_f32, linear_f32_from_gamma_u8};
+use egui::{Align2, Color32, FontId, Mesh, Pos2, Rect, Sense, Shape, Stroke, StrokeKind, Vec2, pos2, vec2};
+use glam::Vec3;
+
+use crate::params::Transfer;
+use crate::volume::histogram::Histogram;
+
+/// Size of the graph (histogram, curve, colour bar and axis), points.
+pub const GRAPH_SIZE: Vec2 = vec2(260.0, 140.0);
+/// Smallest x gap kept between neighbouring points, so x stays strictly increasing.
+pub const MIN_GAP: f32 = 1e-4;
+/// Colour stops a colour map is sampled to.
+pub const COLORMAP_STOPS: usize = 16;
+/// Radius of an opacity point, points.
+const POINT_RADIUS: f32 = 4.0;
+/// How far from a handle a press still picks it, points.
+const HIT_RADIUS: f32 = 7.0;
+/// Height of a colour stop's marker under the bar, points.
+const MARKER_HEIGHT: f32 = 7.0;
+/// Width of the y axis labels left of the plot, points.
+const Y_AXIS_WIDTH: f32 = 24.0;
+/// Height of the range handles' tabs at the top of the plot, points.
+const TAB_HEIGHT: f32 = 9.0;
+
+/// A thing in the graph that can be picked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Handle {
+    /// `transfer.opacity[i]`.
+    Opacity(usize),
+    /// `transfer.color[i]`.
+    Color(usize),
+    /// The data value at TF position 0.
+    RangeLo,
+    /// The data value at TF position 1.
+    RangeHi,
+}
+
+/// The colour maps the editor offers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Colormap {
+    /// Black to white, even steps in sRGB.
+    #[default]
+    Grey,
+    Viridis,
+    Magma,
+    Inferno,
+    Plasma,
+    Turbo,
+    /// Moreland's diverging cool-warm (2009), interpolated in Msh space
+    /// between his published endpoints.
+    CoolWarm,
+}
+
+impl Colormap {
+    pub const ALL: [Colormap; 7] =
+        [Colormap::Grey, Colormap::Viridis, Colormap::Magma, Colormap::Inferno, Colormap::Plasma, Colormap::Turbo, Colormap::CoolWarm];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Colormap::Grey => "grey",
+            Colormap::Viridis => "viridis",
+            Colormap::Magma => "magma",
+            Colormap::Inferno => "inferno",
+            Colormap::Plasma => "plasma",
+            Colormap::Turbo => "turbo",
+            Colormap::CoolWarm => "cool-warm",
+        }
+    }
+
+    /// The map at `t` in [0, 1], linear-light rgb in [0, 1].
+    pub fn linear(self, t: f32) -> [f32; 3] {
+        let t = t.clamp(0.0, 1.0);
+        let gradient = match self {
+            Colormap::Grey => {
+                let g = linear_f32_from_gamma_u8((t * 255.0).round() as u8);
+                return [g; 3];
+            }
+            Colormap::CoolWarm => return cool_warm(t),
+            Colormap::Viridis => colorous::VIRIDIS,
+            Colormap::Magma => colorous::MAGMA,
+            Colormap::Inferno => colorous::INFERNO,
+            Colormap::Plasma => colorous::PLASMA,
+            Colormap::Turbo => colorous::TURBO,
+        };
+        gradient.eval_continuous(f64::from(t)).as_array().map(linear_f32_from_gamma_u8)
+    }
+
+    /// The map at `t` as sRGB bytes.
+    pub fn srgb(self, t: f32) -> [u8; 3] {
+        self.linear(t).map(gamma_u8_from_linear_f32)
+    }
+}
+
+/// What an edit did, for undo and the preset's dirty mark.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TransferResponse {
+    /// The transfer function differs from the one passed in.
+    pub changed: bool,
+    /// A drag of a point, stop, range handle or value began this frame.
+    pub drag_started: bool,
+    /// That drag ended this frame.
+    pub drag_stopped: bool,
+}
+
+/// Where the graph was drawn, and how data values map onto it (for tests and
+/// callers that want to point at things).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EditorGeometry {
+    /// The histogram and opacity curve: alpha 0 at the bottom, 1 at the top.
+    pub plot: Rect,
+    /// The colour bar under the plot; the stops' markers hang below it.
+    pub bar: Rect,
+    /// Data values at the left and right edges.
+    pub domain: [f32; 2],
+    /// The TF range (data values at x = 0 and 1).
+    pub range: [f32; 2],
+}
+
+impl EditorGeometry {
+    /// Screen x of a data value.
+    pub fn screen_x(&self, v: f32) -> f32 {
+        let [d0, d1] = self.domain;
+        self.plot.left() + (v - d0) / (d1 - d0) * self.plot.width()
+    }
+
+    /// The data value at screen x.
+    pub fn value_at(&self, sx: f32) -> f32 {
+        let [d0, d1] = self.domain;
+        d0 + (sx - self.plot.left()) / self.plot.width() * (d1 - d0)
+    }
+
+    /// The data value at TF position x.
+    pub fn value_of(&self, x: f32) -> f32 {
+        self.range[0] + x * (self.range[1] - self.range[0])
+    }
+
+    /// TF position of screen x, not clamped.
+    pub fn tf_x_at(&self, sx: f32) -> f32 {
+        (self.value_at(sx) - self.range[0]) / (self.range[1] - self.range[0])
+    }
+
+    /// Screen y of an alpha.
+    pub fn screen_y(&self, alpha: f32) -> f32 {
+        self.plot.bottom() - alpha * self.plot.height()
+    }
+
+    /// The alpha at screen y, clamped to [0, 1].
+    pub fn alpha_at(&self, sy: f32) -> f32 {
+        ((self.plot.bottom() - sy) / self.plot.height()).clamp(0.0, 1.0)
+    }
+
+    /// Where an opacity point `[x, alpha]` is drawn.
+    pub fn opacity_pos(&self, p: [f32; 2]) -> Pos2 {
+        pos2(self.screen_x(self.value_of(p[0])), self.screen_y(p[1]))
+    }
+
+    /// The middle of the colour bar at TF position x (where a stop is picked).
+    pub fn stop_pos(&self, x: f32) -> Pos2 {
+        pos2(self.screen_x(self.value_of(x)), self.bar.center().y)
+    }
+
+    /// The middle of a range handle's tab.
+    pub fn range_handle_pos(&self, hi: bool) -> Pos2 {
+        pos2(self.screen_x(self.range[usize::from(hi)]), self.plot.top() + 0.5 * TAB_HEIGHT)
+    }
+
+    /// What a press at `p` picks: a colour stop on or under the bar, else an
+    /// opacity point, else a range handle's tab.
+    pub fn hit(&self, t: &Transfer, p: Pos2) -> Option<Handle> {
+        let stops = Rect::from_min_max(pos2(self.bar.left() - HIT_RADIUS, self.bar.top()), pos2(self.bar.right() + HIT_RADIUS, self.bar.bottom() + MARKER_HEIGHT + 4.0));
+        if stops.contains(p) {
+            return nearest(t.color.iter().map(|c| (self.stop_pos(c[0]).x - p.x).abs())).map(Handle::Color);
+        }
+        if !self.plot.expand(HIT_RADIUS).contains(p) {
+            return None;
+        }
+        if let Some(i) = nearest(t.opacity.iter().map(|&q| self.opacity_pos(q).distance(p))) {
+            return Some(Handle::Opacity(i));
+        }
+        if p.y <= self.plot.top() + TAB_HEIGHT + 2.0 {
+            let dlo = (self.screen_x(self.range[0]) - p.x).abs();
+            let dhi = (self.screen_x(self.range[1]) - p.x).abs();
+            if dlo.min(dhi) < HIT_RADIUS {
+                // On top of each other: the side the press is on.
+                return Some(if dhi < dlo || (dhi == dlo && p.x > self.screen_x(self.range[1])) { Handle::RangeHi } else { Handle::RangeLo });
+            }
+        }
+        None
+    }
+}
+
+/// The index of the smallest distance below [`HIT_RADIUS`].
+fn nearest(distances: impl Iterator<Item = f32>) -> Option<usize> {
+    distances.enumerate().filter(|&(_, d)| d < HIT_RADIUS).min_by(|a, b| a.1.total_cmp(&b.1)).map(|(i, _)| i)
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Drag {
+    handle: Handle,
+    /// The plot's domain when the drag began, kept while it lasts so the axis
+    /// does not move under the pointer when a range handle leaves the data range.
+    domain: [f32; 2],
+}
+
+/// The editor's own state; the [`Transfer`] it edits belongs to the caller.
+#[derive(Clone, Debug, Default)]
+pub struct TransferEditor {
+    /// The picked opacity point or colour stop (never a range handle).
+    pub selected: Option<Handle>,
+    /// Histogram counts on a log scale.
+    pub log_scale: bool,
+    /// The colour map chosen last.
+    pub colormap: Colormap,
+    drag: Option<Drag>,
+    /// The colour picker's HSVA for the selected stop, kept so that hue and
+    /// saturation survive black and grey.
+    picker: Option<(usize, Hsva)>,
+    geometry: Option<EditorGeometry>,
+}
+
+impl TransferEditor {
+    /// Where the graph was drawn last frame.
+    pub fn geometry(&self) -> Option<EditorGeometry> {
+        self.geometry
+    }
+
+    /// Whether a point, stop or range handle is being dragged.
+    pub fn dragging(&self) -> bool {
+        self.drag.is_some()
+    }
+
+    /// The editor for `transfer` of a volume whose values span `data_range`,
+    /// with `histogram` (of those values) behind the curve.
+    pub fn show(&mut self, ui: &mut egui::Ui, transfer: &mut Transfer, data_range: [f32; 2], histogram: &Histogram) -> TransferResponse {
+        let before = transfer.clone();
+        let mut out = TransferResponse::default();
+        self.clamp_selection(transfer);
+        ui.vertical(|ui| {
+            ui.horizontal(|ui| {
+                let id = ui.scope_id().with("transfer colour map");
+                egui::ComboBox::new(id, "colour map").selected_text(self.colormap.name()).width(90.0).show_ui(ui, |ui| {
+                    for map in Colormap::ALL {
+                        // Picking the current map again re-spreads it over the opacity window.
+                        if ui.selectable_label(map == self.colormap, map.name()).clicked() {
+                            self.colormap = map;
+                            apply_colormap(transfer, map);
+                            self.picker = None;
+                            if matches!(self.selected, Some(Handle::Color(_))) {
+                                self.selected = None;
+                            }
+                        }
+                    }
+                });
+                ui.checkbox(&mut self.log_scale, "log").on_hover_text("Histogram counts on a log scale");
+            });
+            self.graph(ui, transfer, data_range, histogram, &mut out);
+            self.range_row(ui, transfer, data_range, histogram, &mut out);
+            self.selection_rows(ui, transfer, data_range, &mut out);
+        });
+        out.changed = *transfer != before;
+        debug_assert!(!is_valid(&before) || is_valid(transfer), "the editor broke the transfer function: {transfer:?}");
+        out
+    }
+
+    fn clamp_selection(&mut self, t: &Transfer) {
+        self.selected = match self.selected {
+            Some(Handle::Opacity(i)) if i < t.opacity.len() => self.selected,
+            Some(Handle::Color(i)) if i < t.color.len() => self.selected,
+            _ => None,
+        };
+        if self.drag.is_some_and(|d| match d.handle {
+            Handle::Opacity(i) => i >= t.opacity.len(),
+            Handle::Color(i) => i >= t.color.len(),
+            _ => false,
+        }) {
+            self.drag = None;
+        }
+    }
+
+    fn select(&mut self, handle: Option<Handle>, t: &Transfer) {
+        match handle {
+            Some(Handle::RangeLo | Handle::RangeHi) => {}
+            Some(Handle::Color(i)) => {
+                self.selected = handle;
+                self.picker = Some((i, Hsva::from_rgb(stop_rgb(&t.color[i]))));
+            }
+            _ => self.selected = handle,
+        }
+    }
+
+    /// The graph: interaction first, so it draws this frame's transfer function.
+    fn graph(&mut self, ui: &mut egui::Ui, t: &mut Transfer, data_range: [f32; 2], histogram: &Histogram, out: &mut TransferResponse) {
+        let width = ui.available_width().clamp(180.0, 1.5 * GRAPH_SIZE.x);
+        let (rect, response) = ui.allocate_exact_size(vec2(width, GRAPH_SIZE.y), Sense::click_and_drag());
+        let plot = Rect::from_min_max(pos2(rect.left() + Y_AXIS_WIDTH, rect.top() + 5.0), pos2(rect.right() - 8.0, rect.top() + 96.0));
+        let bar = Rect::from_min_max(pos2(plot.left(), plot.bottom() + 3.0), pos2(plot.right(), plot.bottom() + 17.0));
+        let range = t.effective_range(data_range);
+        let domain = match self.drag {
+            Some(d) => d.domain,
+            None => plot_domain(data_range, range),
+        };
+        let mut geo = EditorGeometry { plot, bar, domain, range };
+
+        // Input.
+        let pointer = response.interact_pointer_pos();
+        if response.drag_started()
+            && let Some(origin) = ui.input(|i| i.pointer.press_origin())
+            && let Some(handle) = geo.hit(t, origin)
+        {
+            self.drag = Some(Drag { handle, domain });
+            self.select(Some(handle), t);
+            out.drag_started = true;
+        }
+        if let Some(drag) = self.drag
+            && response.dragged()
+            && let Some(p) = pointer
+        {
+            drag_handle(t, &geo, data_range, drag.handle, p);
+        }
+        if response.drag_stopped() && self.drag.take().is_some() {
+            out.drag_stopped = true;
+        }
+        if let Some(p) = pointer {
+            let hit = geo.hit(t, p);
+            if response.double_clicked() {
+                let on_bar = Rect::from_min_max(bar.left_top(), pos2(bar.right(), bar.bottom() + MARKER_HEIGHT + 3.0)).contains(p);
+                let added = match hit {
+                    None if plot.contains(p) => add_opacity_point(t, geo.tf_x_at(p.x), geo.alpha_at(p.y)),
+                    None if on_bar => add_color_stop(t, geo.tf_x_at(p.x)),
+                    _ => None,
+                };
+                if added.is_some() {
+                    self.select(added, t);
+                }
+            } else if response.secondary_clicked() {
+                if let Some(h) = hit {
+                    self.remove(t, h);
+                }
+            } else if response.clicked() {
+                self.select(hit, t);
+                if hit.is_none() {
+                    self.picker = None;
+                }
+            }
+        }
+        geo.range = t.effective_range(data_range);
+        self.geometry = Some(geo);
+        self.paint(ui, rect, &geo, t, histogram, response.hover_pos());
+    }
+
+    fn remove(&mut self, t: &mut Transfer, h: Handle) {
+        let (removed, len) = match h {
+            Handle::Opacity(i) if t.opacity.len() > 1 => {
+                t.opacity.remove(i);
+                (i, t.opacity.len())
+            }
+            Handle::Color(i) if t.color.len() > 1 => {
+                t.color.remove(i);
+                (i, t.color.len())
+            }
+            _ => return,
+        };
+        let shift = |j: usize| if j > removed { Some(j - 1) } else if j == removed { None } else { Some(j) };
+        self.selected = match (self.selected, h) {
+            (Some(Handle::Opacity(j)), Handle::Opacity(_)) => shift(j).map(Handle::Opacity),
+            (Some(Handle::Color(j)), Handle::Color(_)) => shift(j).map(Handle::Color),
+            (s, _) => s,
+        };
+        if let (Some((j, hsva)), Handle::Color(_)) = (self.picker, h) {
+            self.picker = shift(j).map(|j| (j, hsva));
+        }
+        debug_assert!(len >= 1);
+    }
+
+    fn paint(&self, ui: &egui::Ui, rect: Rect, geo: &EditorGeometry, t: &Transfer, histogram: &Histogram, hover: Option<Pos2>) {
+        let painter = ui.painter_at(rect);
+        let visuals = ui.visuals();
+        let (plot, bar) = (geo.plot, geo.bar);
+        let text_color = visuals.text_color();
+        let weak = visuals.weak_text_color();
+        let grid = visuals.widgets.noninteractive.bg_stroke.color;
+        let accent = visuals.selection.stroke.color;
+        let small = FontId::proportional(10.0);
+
+        painter.rect_filled(plot, 0.0, visuals.extreme_bg_color);
+
+        // Histogram bars over their own range.
+        let counts: Vec<f32> = if self.log_scale { histogram.log_counts() } else { histogram.bins.iter().map(|&c| c as f32).collect() };
+        let top = counts.iter().copied().fold(0.0f32, f32::max);
+        if top > 0.0 {
+            let bar_color = if visuals.dark_mode { Color32::from_gray(95) } else { Color32::from_gray(185) };
+            let [h0, h1] = histogram.range;
+            let w = if h1 > h0 { (h1 - h0) / counts.len() as f32 } else { 0.0 };
+            for (i, &c) in counts.iter().enumerate() {
+                if c <= 0.0 {
+                    continue;
+                }
+                let (x0, mut x1) = (geo.screen_x(h0 + i as f32 * w), geo.screen_x(h0 + (i + 1) as f32 * w));
+                x1 = x1.max(x0 + 1.0);
+                let y = plot.bottom() - c / top * (plot.height() - TAB_HEIGHT);
+                painter.rect_filled(Rect::from_min_max(pos2(x0, y), pos2(x1, plot.bottom())), 0.0, bar_color);
+            }
+        }
+
+        // Grid: alpha 0.5 and the x ticks.
+        let ticks = nice_ticks(geo.domain, (plot.width() / 55.0).floor().max(2.0) as usize);
+        for &(v, _) in &ticks {
+            let x = geo.screen_x(v);
+            painter.line_segment([pos2(x, plot.top()), pos2(x, plot.bottom())], Stroke::new(0.5, grid));
+        }
+        painter.line_segment([pos2(plot.left(), geo.screen_y(0.5)), pos2(plot.right(), geo.screen_y(0.5))], Stroke::new(0.5, grid));
+
+        // Outside the TF range: shaded.
+        let (rlo, rhi) = (geo.screen_x(geo.range[0]), geo.screen_x(geo.range[1]));
+        let shade = Color32::from_black_alpha(if visuals.dark_mode { 90 } else { 40 });
+        painter.rect_filled(Rect::from_min_max(plot.left_top(), pos2(rlo.max(plot.left()), plot.bottom())), 0.0, shade);
+        painter.rect_filled(Rect::from_min_max(pos2(rhi.min(plot.right()), plot.top()), plot.right_bottom()), 0.0, shade);
+
+        // The area under the opacity curve in the TF's colours, then the curve.
+        let mut xs: Vec<f32> = (0..=plot.width().ceil() as usize / 2).map(|k| plot.left() + 2.0 * k as f32).collect();
+        xs.push(plot.right());
+        xs.extend(t.opacity.iter().map(|p| geo.opacity_pos(*p).x));
+        xs.retain(|x| (plot.left()..=plot.right()).contains(x));
+        xs.sort_by(f32::total_cmp);
+        xs.dedup();
+        let column = |sx: f32| {
+            let x = Transfer::position(geo.range, geo.value_at(sx));
+            (t.alpha_at(x), t.rgb_at(x))
+        };
+        let mut fill = Mesh::default();
+        for (k, &sx) in xs.iter().enumerate() {
+            let (a, rgb) = column(sx);
+            let [r, g, b] = display_rgb(rgb);
+            let c = Color32::from_rgba_unmultiplied(r, g, b, 110);
+            fill.colored_vertex(pos2(sx, geo.screen_y(a)), c);
+            fill.colored_vertex(pos2(sx, plot.bottom()), c);
+            if k > 0 {
+                let i = 2 * k as u32;
+                fill.add_triangle(i - 2, i - 1, i);
+                fill.add_triangle(i - 1, i, i + 1);
+            }
+        }
+        painter.add(Shape::mesh(fill));
+        let mut curve = vec![pos2(plot.left(), geo.screen_y(t.opacity[0][1]))];
+        curve.extend(t.opacity.iter().map(|p| geo.opacity_pos(*p)));
+        curve.push(pos2(plot.right(), geo.screen_y(t.opacity[t.opacity.len() - 1][1])));
+        painter.line(curve, Stroke::new(1.5, text_color));
+
+        // Range handles: a line and a tab at the top.
+        for (x, hi) in [(rlo, false), (rhi, true)] {
+            let dragged = self.drag.is_some_and(|d| d.handle == if hi { Handle::RangeHi } else { Handle::RangeLo });
+            let stroke = Stroke::new(if dragged { 2.0 } else { 1.0 }, accent);
+            painter.line_segment([pos2(x, plot.top()), pos2(x, plot.bottom())], stroke);
+            let (outer, y0, y1) = (if hi { x + 6.0 } else { x - 6.0 }, plot.top(), plot.top() + TAB_HEIGHT);
+            painter.add(Shape::convex_polygon(vec![pos2(x, y0), pos2(outer, y0), pos2(outer, y1 - 3.0), pos2(x, y1)], accent, Stroke::NONE));
+        }
+
+        // Opacity points.
+        for (i, p) in t.opacity.iter().enumerate() {
+            let selected = self.selected == Some(Handle::Opacity(i));
+            let [r, g, b] = display_rgb(t.rgb_at(p[0]));
+            let (radius, stroke) = if selected { (POINT_RADIUS + 1.5, Stroke::new(2.0, accent)) } else { (POINT_RADIUS, Stroke::new(1.0, text_color)) };
+            painter.circle(geo.opacity_pos(*p), radius, Color32::from_rgb(r, g, b), stroke);
+        }
+        painter.rect_stroke(plot, 0.0, Stroke::new(1.0, grid), StrokeKind::Outside);
+
+        // Y axis.
+        for (a, label) in [(0.0, "0"), (0.5, "0.5"), (1.0, "1")] {
+            painter.text(pos2(plot.left() - 4.0, geo.screen_y(a)), Align2::RIGHT_CENTER, label, small.clone(), text_color);
+        }
+        painter.text(pos2(plot.left().max(rlo + 6.0) + 3.0, plot.top() + 1.0), Align2::LEFT_TOP, "opacity", small.clone(), weak);
+
+        // The colour bar over the whole domain, and the stops' markers under it.
+        let mut strip = Mesh::default();
+        let n = (bar.width() / 2.0).ceil() as u32;
+        for k in 0..=n {
+            let sx = bar.left() + bar.width() * k as f32 / n as f32;
+            let [r, g, b] = display_rgb(t.rgb_at(Transfer::position(geo.range, geo.value_at(sx))));
+            let c = Color32::from_rgb(r, g, b);
+            strip.colored_vertex(pos2(sx, bar.top()), c);
+            strip.colored_vertex(pos2(sx, bar.bottom()), c);
+            if k > 0 {
+                let i = 2 * k;
+                strip.add_triangle(i - 2, i - 1, i);
+                strip.add_triangle(i - 1, i, i + 1);
+            }
+        }
+        painter.add(Shape::mesh(strip));
+        painter.rect_stroke(bar, 0.0, Stroke::new(1.0, grid), StrokeKind::Outside);
+        painter.text(pos2(plot.left() - 4.0, bar.center().y), Align2::RIGHT_CENTER, "rgb", small.clone(), weak);
+        for (i, c) in t.color.iter().enumerate() {
+            let selected = self.selected == Some(Handle::Color(i));
+            let x = geo.stop_pos(c[0]).x;
+            let [r, g, b] = display_rgb(Vec3::new(c[1], c[2], c[3]));
+            let (half, stroke) = if selected { (5.0, Stroke::new(2.0, accent)) } else { (4.0, Stroke::new(1.0, text_color)) };
+            let (y0, y1) = (bar.bottom() + 3.0, bar.bottom() + 3.0 + MARKER_HEIGHT);
+            painter.add(Shape::convex_polygon(vec![pos2(x, y0 - 4.0), pos2(x + half, y0), pos2(x + half, y1), pos2(x - half, y1), pos2(x - half, y0)], Color32::from_rgb(r, g, b), stroke));
+        }
+
+        // X axis labels in data units, kept inside the widget.
+        let y = bar.bottom() + MARKER_HEIGHT + 4.0;
+        for (v, label) in ticks {
+            let galley = painter.layout_no_wrap(label, small.clone(), text_color);
+            let w = galley.size().x;
+            let x = (geo.screen_x(v) - 0.5 * w).clamp(rect.left(), rect.right() - w);
+            painter.galley(pos2(x, y), galley, weak);
+        }
+
+        // What is under the pointer.
+        if let Some(p) = hover
+            && plot.contains(p)
+        {
+            let v = geo.value_at(p.x);
+            let text = format!("{}  α {:.2}", format_value(v, geo.domain), t.alpha_at(Transfer::position(geo.range, v)));
+            painter.text(pos2(plot.right() - 3.0, plot.top() + 1.0), Align2::RIGHT_TOP, text, small, text_color);
+        }
+    }
+
+    fn range_row(&mut self, ui: &mut egui::Ui, t: &mut Transfer, data_range: [f32; 2], histogram: &Histogram, out: &mut TransferResponse) {
+        let [mut lo, mut hi] = t.effective_range(data_range);
+        let span = data_span(data_range);
+        let speed = f64::from(span) / 500.0;
+        let decimals = value_decimals(data_range);
+        ui.horizontal(|ui| {
+            ui.label("range");
+            let r = ui.add(egui::DragValue::new(&mut lo).speed(speed).max_decimals(decimals)).accessible_name("range low");
+            note_drag(&r, out);
+            if r.changed() {
+                let minw = min_width(data_range);
+                set_range(t, lo.min(hi - minw), hi, data_range);
+            }
+            let r = ui.add(egui::DragValue::new(&mut hi).speed(speed).max_decimals(decimals)).accessible_name("range high");
+            note_drag(&r, out);
+            if r.changed() {
+                let [lo, _] = t.effective_range(data_range);
+                set_range(t, lo, hi.max(lo + min_width(data_range)), data_range);
+            }
+        });
+        ui.horizontal(|ui| {
+            if ui.button("Fit to data").on_hover_text("Range = the data's min and max").clicked() {
+                let [lo, hi] = Transfer::default().effective_range(data_range);
+                set_range(t, lo, hi, data_range);
+            }
+            if ui.button("Clip 1-99 %").on_hover_text("Range = the 1st and 99th percentiles of the histogram").clicked() {
+                set_range(t, histogram.percentile(1.0), histogram.percentile(99.0), data_range);
+            }
+        });
+    }
+
+    fn selection_rows(&mut self, ui: &mut egui::Ui, t: &mut Transfer, data_range: [f32; 2], out: &mut TransferResponse) {
+        let range = t.effective_range(data_range);
+        let decimals = value_decimals(data_range);
+        let speed = f64::from(range[1] - range[0]) / 500.0;
+        match self.selected {
+            Some(Handle::Opacity(i)) => {
+                ui.horizontal(|ui| {
+                    ui.label(format!("point {}/{}", i + 1, t.opacity.len()));
+                    let mut v = range[0] + t.opacity[i][0] * (range[1] - range[0]);
+                    let r = ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(decimals)).accessible_name("point value");
+                    note_drag(&r, out);
+                    if r.changed() {
+                        let x = (v - range[0]) / (range[1] - range[0]);
+                        let xs: Vec<f32> = t.opacity.iter().map(|p| p[0]).collect();
+                        t.opacity[i][0] = clamp_between(&xs, i, x);
+                    }
+                    ui.label("α");
+                    let r = ui.add(egui::DragValue::new(&mut t.opacity[i][1]).range(0.0..=1.0).speed(0.005).max_decimals(3)).accessible_name("point alpha");
+                    note_drag(&r, out);
+                });
+            }
+            Some(Handle::Color(i)) => {
+                ui.horizontal(|ui| {
+                    ui.label(format!("stop {}/{}", i + 1, t.color.len()));
+                    let mut v = range[0] + t.color[i][0] * (range[1] - range[0]);
+                    let r = ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(decimals)).accessible_name("stop value");
+                    note_drag(&r, out);
+                    if r.changed() {
+                        let x = (v - range[0]) / (range[1] - range[0]);
+                        let xs: Vec<f32> = t.color.iter().map(|p| p[0]).collect();
+                        t.color[i][0] = clamp_between(&xs, i, x);
+                    }
+                });
+                let rgb = stop_rgb(&t.color[i]);
+                let mut hsva = match self.picker {
+                    // The cached HSVA unless the stop changed colour elsewhere.
+                    Some((j, h)) if j == i && close(h.to_rgb(), rgb) => h,
+                    _ => Hsva::from_rgb(rgb),
+                };
+                if color_sliders(ui, &mut hsva, out) {
+                    let [r, g, b] = hsva.to_rgb().map(|c| c.clamp(0.0, 1.0));
+                    t.color[i][1..].copy_from_slice(&[r, g, b]);
+                }
+                self.picker = Some((i, hsva));
+            }
+            _ => {
+                ui.label(egui::RichText::new("Click a point or stop to edit it; double-click adds, right-click removes").weak().small());
+            }
+        }
+    }
+}
+
+/// The colour picker of a stop: a swatch with its sRGB hex code, and hue,
+/// saturation and value sliders (value gamma-encoded, so its steps look even).
+/// egui's own 2D picker has a copy button whose glyph the default fonts lack.
+fn color_sliders(ui: &mut egui::Ui, hsva: &mut Hsva, out: &mut TransferResponse) -> bool {
+    let mut hsvg = HsvaGamma::from(*hsva);
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        let [r, g, b] = hsva.to_rgb().map(gamma_u8_from_linear_f32);
+        egui::color_picker::show_color(ui, Color32::from_rgb(r, g, b), vec2(36.0, 16.0));
+        ui.monospace(format!("#{r:02x}{g:02x}{b:02x}")).on_hover_text("sRGB; the stop holds linear light");
+    });
+    for (name, value) in [("hue", &mut hsvg.h), ("saturation", &mut hsvg.s), ("value", &mut hsvg.v)] {
+        let r = ui.add(egui::Slider::new(value, 0.0..=1.0).max_decimals(3).text(name)).accessible_name(format!("colour {name}"));
+        note_drag(&r, out);
+        changed |= r.changed();
+    }
+    if changed {
+        *hsva = Hsva::from(hsvg);
+    }
+    changed
+}
+
+fn note_drag(r: &egui::Response, out: &mut TransferResponse) {
+    out.drag_started |= r.drag_started();
+    out.drag_stopped |= r.drag_stopped();
+}
+
+fn close(a: [f32; 3], b: [f32; 3]) -> bool {
+    a.iter().zip(&b).all(|(a, b)| (a - b).abs() < 1e-4)
+}
+
+fn stop_rgb(c: &[f32; 4]) -> [f32; 3] {
+    [c[1], c[2], c[3]]
+}
+
+/// Linear-light rgb to display bytes (gamma 2.2).
+fn display_rgb(rgb: Vec3) -> [u8; 3] {
+    rgb.to_array().map(|c| (c.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0).round() as u8)
+}
+
+/// Width of the data range, 1 for a flat volume.
+fn data_span(data_range: [f32; 2]) -> f32 {
+    let s = data_range[1] - data_range[0];
+    if s > 0.0 && s.is_finite() { s } else { 1.0 }
+}
+
+/// Narrowest TF range the editor makes.
+fn min_width(data_range: [f32; 2]) -> f32 {
+    data_span(data_range) * 1e-4
+}
+
+/// The plot's x extent: the data range and the TF range together.
+fn plot_domain(data_range: [f32; 2], range: [f32; 2]) -> [f32; 2] {
+    let lo = data_range[0].min(range[0]);
+    let hi = data_range[1].max(range[1]);
+    if hi > lo { [lo, hi] } else { [lo, lo + 1.0] }
+}
+
+/// Decimals worth showing for values of this data range.
+fn value_decimals(data_range: [f32; 2]) -> usize {
+    (3.0 - data_span(data_range).log10().floor()).clamp(0.0, 6.0) as usize
+}
+
+fn format_value(v: f32, domain: [f32; 2]) -> String {
+    format!("{v:.*}", value_decimals(domain))
+}
+
+/// About `max` round tick values (1, 2 or 5 times a power of ten) in `domain`, with their labels.
+fn nice_ticks(domain: [f32; 2], max: usize) -> Vec<(f32, String)> {
+    let (lo, hi) = (f64::from(domain[0]), f64::from(domain[1]));
+    let raw = (hi - lo) / max.max(1) as f64;
+    if !(raw > 0.0 && raw.is_finite()) {
+        return Vec::new();
+    }
+    let mag = 10f64.powf(raw.log10().floor());
+    let norm = raw / mag;
+    let step = mag * if norm < 1.5 { 1.0 } else if norm < 3.0 { 2.0 } else if norm < 7.0 { 5.0 } else { 10.0 };
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step + 1e-6).floor() as i64;
+    (first..=last)
+        .map(|k| {
+            let v = k as f64 * step;
+            let label = format!("{:.*}", decimals, if v == 0.0 { 0.0 } else { v });
+            (v as f32, label)
+        })
+        .collect()
+}
+
+/// `x` kept strictly between the x of points `i - 1` and `i + 1` (by [`MIN_GAP`])
+/// and in [0, 1]; the old x where the neighbours leave no room.
+fn clamp_between(xs: &[f32], i: usize, x: f32) -> f32 {
+    let lo = if i > 0 { xs[i - 1] + MIN_GAP } else { 0.0 };
+    let hi = if i + 1 < xs.len() { xs[i + 1] - MIN_GAP } else { 1.0 };
+    if !x.is_finite() || lo > hi { xs[i] } else { x.clamp(lo, hi) }
+}
+
+fn drag_handle(t: &mut Transfer, geo: &EditorGeometry, data_range: [f32; 2], handle: Handle, p: Pos2) {
+    match handle {
+        Handle::Opacity(i) => {
+            let xs: Vec<f32> = t.opacity.iter().map(|q| q[0]).collect();
+            t.opacity[i] = [clamp_between(&xs, i, geo.tf_x_at(p.x)), geo.alpha_at(p.y)];
+        }
+        Handle::Color(i) => {
+            let xs: Vec<f32> = t.color.iter().map(|q| q[0]).collect();
+            t.color[i][0] = clamp_between(&xs, i, geo.tf_x_at(p.x));
+        }
+        Handle::RangeLo | Handle::RangeHi => {
+            let v = geo.value_at(p.x.clamp(geo.plot.left(), geo.plot.right()));
+            let [lo, hi] = geo.range;
+            let minw = min_width(data_range);
+            if handle == Handle::RangeLo { set_range(t, v.min(hi - minw), hi, data_range) } else { set_range(t, lo, v.max(lo + minw), data_range) }
+        }
+    }
+}
+
+/// Adds an opacity point at TF position x (clamped to [0, 1]) unless one is
+/// within [`MIN_GAP`] or the list is full; the new point's handle.
+pub fn add_opacity_point(t: &mut Transfer, x: f32, alpha: f32) -> Option<Handle> {
+    let x = x.clamp(0.0, 1.0);
+    insert_at(&mut t.opacity, [x, alpha.clamp(0.0, 1.0)]).map(Handle::Opacity)
+}
+
+/// Adds a colour stop at TF position x with the colour the TF has there.
+pub fn add_color_stop(t: &mut Transfer, x: f32) -> Option<Handle> {
+    let x = x.clamp(0.0, 1.0);
+    let rgb = t.rgb_at(x).clamp(Vec3::ZERO, Vec3::ONE);
+    insert_at(&mut t.color, [x, rgb.x, rgb.y, rgb.z]).map(Handle::Color)
+}
+
+fn insert_at<const K: usize>(points: &mut Vec<[f32; K]>, p: [f32; K]) -> Option<usize> {
+    if !p[0].is_finite() || points.len() >= Transfer::MAX_POINTS || points.iter().any(|q| (q[0] - p[0]).abs() < MIN_GAP) {
+        return None;
+    }
+    let i = points.partition_point(|q| q[0] < p[0]);
+    points.insert(i, p);
+    Some(i)
+}
+
+/// Sets `transfer.range` to `[lo, hi]`, widened to `lo < hi` where needed;
+/// non-finite values leave it as it was.
+pub fn set_range(t: &mut Transfer, lo: f32, mut hi: f32, data_range: [f32; 2]) {
+    if !lo.is_finite() || !hi.is_finite() {
+        return;
+    }
+    if !(hi - lo >= min_width(data_range)) {
+        hi = lo + min_width(data_range);
+    }
+    if !(hi > lo) {
+        hi = lo.next_up();
+    }
+    if (hi - lo).is_finite() && hi.is_finite() {
+        t.range = Some([lo, hi]);
+    }
+}
+
+/// The TF positions where the opacity is above zero: from the last zero point
+/// before the first non-zero one to the first zero point after the last
+/// non-zero one; [0, 1] when the opacity is zero everywhere.
+pub fn opacity_window(t: &Transfer) -> [f32; 2] {
+    let o = &t.opacity;
+    let (Some(first), Some(last)) = (o.iter().position(|p| p[1] > 0.0), o.iter().rposition(|p| p[1] > 0.0)) else { return [0.0, 1.0] };
+    let start = if first == 0 { 0.0 } else { o[first - 1][0] };
+    let end = if last + 1 == o.len() { 1.0 } else { o[last + 1][0] };
+    if end - start < 1e-3 { [0.0, 1.0] } else { [start, end] }
+}
+
+/// Replaces the colour stops with [`COLORMAP_STOPS`] samples of `map`, spread
+/// over the [`opacity_window`] (vtk-js #554), in linear light.
+pub fn apply_colormap(t: &mut Transfer, map: Colormap) {
+    let [start, end] = opacity_window(t);
+    let last = (COLORMAP_STOPS - 1) as f32;
+    t.color = (0..COLORMAP_STOPS)
+        .map(|i| {
+            let s = i as f32 / last;
+            let [r, g, b] = map.linear(s);
+            [(start + s * (end - start)).clamp(0.0, 1.0), r, g, b]
+        })
+        .collect();
+}
+
+/// Slicer-style window/level from a drag of `delta` points over a view of
+/// `view_size`: right widens the window, left narrows it; up raises the level
+/// (the range's centre), down lowers it. A drag across the whole view moves by
+/// the data range's width. The range stays `lo < hi`.
+pub fn window_level_drag(transfer: &mut Transfer, data_range: [f32; 2], delta: Vec2, view_size: Vec2) {
+    if !delta.is_finite() {
+        return;
+    }
+    let [lo, hi] = transfer.effective_range(data_range);
+    let span = data_span(data_range);
+    let window = (hi - lo + delta.x / view_size.x.max(1.0) * span).max(min_width(data_range));
+    let level = 0.5 * (lo + hi) - delta.y / view_size.y.max(1.0) * span;
+    set_range(transfer, level - 0.5 * window, level + 0.5 * window, data_range);
+}
+
+/// Whether `t` follows SPEC §6: `lo < hi` (finite), 1 to 256 points a list, every
+/// number in [0, 1], x strictly increasing.
+pub fn is_valid(t: &Transfer) -> bool {
+    fn list<const K: usize>(points: &[[f32; K]]) -> bool {
+        (1..=Transfer::MAX_POINTS).contains(&points.len())
+            && points.iter().flatten().all(|c| (0.0..=1.0).contains(c))
+            && points.windows(2).all(|w| w[0][0] < w[1][0])
+    }
+    let range = match t.range {
+        None => true,
+        Some([lo, hi]) => lo.is_finite() && hi.is_finite() && lo < hi && (hi - lo).is_finite(),
+    };
+    range && list(&t.opacity) && list(&t.color)
+}
+
+/// Moreland's cool-warm at `t`, linear rgb: Msh interpolation between
+/// sRGB (59, 76, 192) and (180, 4, 38) through a white of M = 88.
+fn cool_warm(t: f32) -> [f32; 3] {
+    let to_msh = |srgb: [u8; 3]| lab_to_msh(linear_to_lab(srgb.map(linear_f32_from_gamma_u8).map(f64::from)));
+    let (mut a, mut b) = (to_msh([59, 76, 192]), to_msh([180, 4, 38]));
+    let mut t = f64::from(t);
+    // Diverging: through an unsaturated middle.
+    let mid = a[0].max(b[0]).max(88.0);
+    if t < 0.5 {
+        b = [mid, 0.0, 0.0];
+        t *= 2.0;
+    } else {
+        a = [mid, 0.0, 0.0];
+        t = 2.0 * t - 1.0;
+    }
+    if a[1] < 0.05 && b[1] > 0.05 {
+        a[2] = adjust_hue(b, a[0]);
+    } else if b[1] < 0.05 && a[1] > 0.05 {
+        b[2] = adjust_hue(a, b[0]);
+    }
+    let msh: [f64; 3] = std::array::from_fn(|i| (1.0 - t) * a[i] + t * b[i]);
+    lab_to_linear(msh_to_lab(msh)).map(|c| (c as f32).clamp(0.0, 1.0))
+}
+
+/// The hue an unsaturated colour of magnitude `m` takes next to `msh` (Moreland 2009).
+fn adjust_hue(msh: [f64; 3], m: f64) -> f64 {
+    let [mm, s, h] = msh;
+    if mm >= m {
+        return h;
+    }
+    let spin = s * (m * m - mm * mm).sqrt() / (mm * s.sin());
+    if h > -std::f64::consts::FRAC_PI_3 { h + spin } else { h - spin }
+}
+
+const WHITE_D65: [f64; 3] = [0.95047, 1.0, 1.08883];
+
+fn linear_to_lab(rgb: [f64; 3]) -> [f64; 3] {
+    let [r, g, b] = rgb;
+    let xyz = [0.4124 * r + 0.3576 * g + 0.1805 * b, 0.2126 * r + 0.7152 * g + 0.0722 * b, 0.0193 * r + 0.1192 * g + 0.9505 * b];
+    let f = |t: f64| if t > 0.008856 { t.cbrt() } else { 7.787 * t + 16.0 / 116.0 };
+    let [fx, fy, fz] = std::array::from_fn(|i| f(xyz[i] / WHITE_D65[i]));
+    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
+}
+
+fn lab_to_linear(lab: [f64; 3]) -> [f64; 3] {
+    let [l, a, b] = lab;
+    let fy = (l + 16.0) / 116.0;
+    let f = [fy + a / 500.0, fy, fy - b / 200.0];
+    let finv = |t: f64| if t > 0.206893 { t * t * t } else { (t - 16.0 / 116.0) / 7.787 };
+    let [x, y, z]: [f64; 3] = std::array::from_fn(|i| finv(f[i]) * WHITE_D65[i]);
+    [3.2406 * x - 1.5372 * y - 0.4986 * z, -0.9689 * x + 1.8758 * y + 0.0415 * z, 0.0557 * x - 0.2040 * y + 1.0570 * z]
+}
+
+fn lab_to_msh(lab: [f64; 3]) -> [f64; 3] {
+    let [l, a, b] = lab;
+    let m = (l * l + a * a + b * b).sqrt();
+    [m, if m > 0.0 { (l / m).acos() } else { 0.0 }, b.atan2(a)]
+}
+
+fn msh_to_lab(msh: [f64; 3]) -> [f64; 3] {
+    let [m, s, h] = msh;
+    [m * s.cos(), m * s.sin() * h.cos(), m * s.sin() * h.sin()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cool_warm_matches_morelands_table() {
+        // Moreland's published ends and white-ish middle (221, 221, 221).
+        assert_eq!(Colormap::CoolWarm.srgb(0.0).map(i32::from), [59, 76, 192]);
+        assert_eq!(Colormap::CoolWarm.srgb(1.0).map(i32::from), [180, 4, 38]);
+        let mid = Colormap::CoolWarm.srgb(0.5);
+        assert!(mid.iter().all(|&c| (218..=224).contains(&c)), "{mid:?}");
+        // Blue side bluer, red side redder.
+        let (q1, q3) = (Colormap::CoolWarm.srgb(0.25), Colormap::CoolWarm.srgb(0.75));
+        assert!(q1[2] > q1[0] && q3[0] > q3[2], "{q1:?} {q3:?}");
+    }
+
+    #[test]
+    fn colorous_maps_are_converted_to_linear_light() {
+        // viridis starts at #440154: 0x44 = 68 -> linear 0.0578.
+        let v = Colormap::Viridis.linear(0.0);
+        assert!((v[0] - linear_f32_from_gamma_u8(0x44)).abs() < 1e-6, "{v:?}");
+        assert_eq!(Colormap::Viridis.srgb(0.0), [0x44, 0x01, 0x54]);
+        assert_eq!(Colormap::Grey.linear(0.0), [0.0; 3]);
+        assert_eq!(Colormap::Grey.linear(1.0), [1.0; 3]);
+        // Mid grey in sRGB is about 0.21 in linear light, not 0.5.
+        assert!((Colormap::Grey.linear(0.5)[0] - 0.216).abs() < 0.01);
+    }
+
+    #[test]
+    fn nice_ticks_are_round_and_inside() {
+        let t = nice_ticks([-1024.0, 3071.0], 4);
+        let labels: Vec<&str> = t.iter().map(|(_, l)| l.as_str()).collect();
+        assert_eq!(labels, ["-1000", "0", "1000", "2000", "3000"]);
+        let t = nice_ticks([0.0, 1.0], 4);
+        assert_eq!(t.first().unwrap().1, "0.0");
+        assert_eq!(t.last().unwrap().1, "1.0");
+        assert!(nice_ticks([1.0, 1.0], 4).is_empty());
+    }
+
+    #[test]
+    fn clamp_between_keeps_x_strictly_increasing() {
+        let xs = [0.0, 0.5, 1.0];
+        assert_eq!(clamp_between(&xs, 1, 2.0), 1.0 - MIN_GAP);
+        assert_eq!(clamp_between(&xs, 1, -1.0), MIN_GAP);
+        assert_eq!(clamp_between(&xs, 0, -1.0), 0.0);
+        assert_eq!(clamp_between(&xs, 2, 0.2), 0.5 + MIN_GAP);
+        assert_eq!(clamp_between(&xs, 1, f32::NAN), 0.5);
+    }
+}
