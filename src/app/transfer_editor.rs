@@ -178,7 +178,10 @@ impl EditorGeometry {
     /// What a press at `p` picks: a colour stop on or under the bar, else an
     /// opacity point, else a range handle's tab.
     pub fn hit(&self, t: &Transfer, p: Pos2) -> Option<Handle> {
-        let stops = Rect::from_min_max(pos2(self.bar.left() - HIT_RADIUS, self.bar.top()), pos2(self.bar.right() + HIT_RADIUS, self.bar.bottom() + MARKER_HEIGHT + 4.0));
+        let stops = Rect::from_min_max(
+            pos2(self.bar.left() - HIT_RADIUS, self.bar.top()),
+            pos2(self.bar.right() + HIT_RADIUS, self.bar.bottom() + MARKER_HEIGHT + 4.0),
+        );
         if stops.contains(p) {
             return nearest(t.color.iter().map(|c| (self.stop_pos(c[0]).x - p.x).abs())).map(Handle::Color);
         }
@@ -193,7 +196,11 @@ impl EditorGeometry {
             let dhi = (self.screen_x(self.range[1]) - p.x).abs();
             if dlo.min(dhi) < HIT_RADIUS {
                 // On top of each other: the side the press is on.
-                return Some(if dhi < dlo || (dhi == dlo && p.x > self.screen_x(self.range[1])) { Handle::RangeHi } else { Handle::RangeLo });
+                return Some(if dhi < dlo || (dhi == dlo && p.x > self.screen_x(self.range[1])) {
+                    Handle::RangeHi
+                } else {
+                    Handle::RangeLo
+                });
             }
         }
         None
@@ -371,7 +378,15 @@ impl TransferEditor {
             }
             _ => return,
         };
-        let shift = |j: usize| if j > removed { Some(j - 1) } else if j == removed { None } else { Some(j) };
+        let shift = |j: usize| {
+            if j > removed {
+                Some(j - 1)
+            } else if j == removed {
+                None
+            } else {
+                Some(j)
+            }
+        };
         self.selected = match (self.selected, h) {
             (Some(Handle::Opacity(j)), Handle::Opacity(_)) => shift(j).map(Handle::Opacity),
             (Some(Handle::Color(j)), Handle::Color(_)) => shift(j).map(Handle::Color),
@@ -463,14 +478,19 @@ impl TransferEditor {
             let stroke = Stroke::new(if dragged { 2.0 } else { 1.0 }, accent);
             painter.line_segment([pos2(x, plot.top()), pos2(x, plot.bottom())], stroke);
             let (outer, y0, y1) = (if hi { x + 6.0 } else { x - 6.0 }, plot.top(), plot.top() + TAB_HEIGHT);
-            painter.add(Shape::convex_polygon(vec![pos2(x, y0), pos2(outer, y0), pos2(outer, y1 - 3.0), pos2(x, y1)], accent, Stroke::NONE));
+            painter.add(Shape::convex_polygon(
+                vec![pos2(x, y0), pos2(outer, y0), pos2(outer, y1 - 3.0), pos2(x, y1)],
+                accent,
+                Stroke::NONE,
+            ));
         }
 
         // Opacity points.
         for (i, p) in t.opacity.iter().enumerate() {
             let selected = self.selected == Some(Handle::Opacity(i));
             let [r, g, b] = display_rgb(t.rgb_at(p[0]));
-            let (radius, stroke) = if selected { (POINT_RADIUS + 1.5, Stroke::new(2.0, accent)) } else { (POINT_RADIUS, Stroke::new(1.0, text_color)) };
+            let (radius, stroke) =
+                if selected { (POINT_RADIUS + 1.5, Stroke::new(2.0, accent)) } else { (POINT_RADIUS, Stroke::new(1.0, text_color)) };
             painter.circle(geo.opacity_pos(*p), radius, Color32::from_rgb(r, g, b), stroke);
         }
         painter.rect_stroke(plot, 0.0, Stroke::new(1.0, grid), StrokeKind::Outside);
@@ -505,7 +525,11 @@ impl TransferEditor {
             let [r, g, b] = display_rgb(Vec3::new(c[1], c[2], c[3]));
             let (half, stroke) = if selected { (5.0, Stroke::new(2.0, accent)) } else { (4.0, Stroke::new(1.0, text_color)) };
             let (y0, y1) = (bar.bottom() + 3.0, bar.bottom() + 3.0 + MARKER_HEIGHT);
-            painter.add(Shape::convex_polygon(vec![pos2(x, y0 - 4.0), pos2(x + half, y0), pos2(x + half, y1), pos2(x - half, y1), pos2(x - half, y0)], Color32::from_rgb(r, g, b), stroke));
+            painter.add(Shape::convex_polygon(
+                vec![pos2(x, y0 - 4.0), pos2(x + half, y0), pos2(x + half, y1), pos2(x - half, y1), pos2(x - half, y0)],
+                Color32::from_rgb(r, g, b),
+                stroke,
+            ));
         }
 
         // X axis labels in data units, kept inside the widget.
@@ -575,7 +599,9 @@ impl TransferEditor {
                         t.opacity[i][0] = clamp_between(&xs, i, x);
                     }
                     ui.label("α");
-                    let r = ui.add(egui::DragValue::new(&mut t.opacity[i][1]).range(0.0..=1.0).speed(0.005).max_decimals(3)).accessible_name("point alpha");
+                    let r = ui
+                        .add(egui::DragValue::new(&mut t.opacity[i][1]).range(0.0..=1.0).speed(0.005).max_decimals(3))
+                        .accessible_name("point alpha");
                     note_drag(&r, out);
                 });
             }
@@ -686,7 +712,16 @@ fn nice_ticks(domain: [f32; 2], max: usize) -> Vec<(f32, String)> {
     }
     let mag = 10f64.powf(raw.log10().floor());
     let norm = raw / mag;
-    let step = mag * if norm < 1.5 { 1.0 } else if norm < 3.0 { 2.0 } else if norm < 7.0 { 5.0 } else { 10.0 };
+    let step = mag
+        * if norm < 1.5 {
+            1.0
+        } else if norm < 3.0 {
+            2.0
+        } else if norm < 7.0 {
+            5.0
+        } else {
+            10.0
+        };
     let decimals = (-step.log10().floor()).max(0.0) as usize;
     let first = (lo / step).ceil() as i64;
     let last = (hi / step + 1e-6).floor() as i64;
@@ -721,7 +756,11 @@ fn drag_handle(t: &mut Transfer, geo: &EditorGeometry, data_range: [f32; 2], han
             let v = geo.value_at(p.x.clamp(geo.plot.left(), geo.plot.right()));
             let [lo, hi] = geo.range;
             let minw = min_width(data_range);
-            if handle == Handle::RangeLo { set_range(t, v.min(hi - minw), hi, data_range) } else { set_range(t, lo, v.max(lo + minw), data_range) }
+            if handle == Handle::RangeLo {
+                set_range(t, v.min(hi - minw), hi, data_range)
+            } else {
+                set_range(t, lo, v.max(lo + minw), data_range)
+            }
         }
     }
 }
@@ -755,10 +794,11 @@ pub fn set_range(t: &mut Transfer, lo: f32, mut hi: f32, data_range: [f32; 2]) {
     if !lo.is_finite() || !hi.is_finite() {
         return;
     }
-    if !(hi - lo >= min_width(data_range)) {
+    // Both finite: no NaN in these comparisons.
+    if hi - lo < min_width(data_range) {
         hi = lo + min_width(data_range);
     }
-    if !(hi > lo) {
+    if hi <= lo {
         hi = lo.next_up();
     }
     if (hi - lo).is_finite() && hi.is_finite() {
