@@ -25,6 +25,7 @@ pub mod slice_viewer;
 pub mod start;
 pub mod timing;
 pub mod transfer_panel;
+pub mod transfer_editor;
 pub mod view;
 pub mod widgets;
 

@@ -6,6 +6,7 @@
 
 pub mod f_ranges;
 pub mod formats;
+pub mod histogram;
 pub mod house;
 pub mod light_reach;
 pub mod load;
