@@ -166,6 +166,8 @@ pub struct WorkbenchApp {
     pub path_field: path_field::PathField,
     /// Says that a typed value was clamped to its range.
     pub clamp_notice: Option<String>,
+    /// The transfer-function editor (scalar volumes).
+    pub transfer_ui: transfer_panel::TransferUi,
     /// Share of the viewport's pixels rendered, 0.25..=1.
     pub render_scale: f32,
     /// While the camera or a control is being dragged, render at half the scale
@@ -240,6 +242,7 @@ impl WorkbenchApp {
             path_field: path_field::PathField::default(),
             recent: if options.persist_recent { recent::RecentVolumes::for_user() } else { recent::RecentVolumes::in_memory() },
             clamp_notice: None,
+            transfer_ui: Default::default(),
             render_scale: 1.0,
             interaction_preview: true,
             interacting: false,
@@ -512,7 +515,13 @@ impl WorkbenchApp {
     /// The central view: interaction, then the paint callback.
     fn viewport(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
-        if !self.compare.enabled {
+        // Ctrl + right drag on a scalar volume: window/level of the TF range
+        // (as Slicer's window/level drag), instead of panning.
+        let data_range = self.cpu_volume.as_ref().and_then(|v| v.volume.data_range());
+        let window_level = ui.input(|i| i.modifiers.command) && response.dragged_by(egui::PointerButton::Secondary);
+        if let (true, Some(range)) = (window_level, data_range) {
+            transfer_editor::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
+        } else if !self.compare.enabled {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
         if let Some(message) = &self.gpu_error {

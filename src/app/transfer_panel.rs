@@ -1,10 +1,39 @@
-//! The side panel's transfer-function section (scalar volumes).
+//! The side panel's transfer-function section (scalar volumes): the editor
+//! over the volume's histogram. A drag is one undo step and marks the preset
+//! modified through the app's history, like every other control.
 
-use super::WorkbenchApp;
+use std::sync::Arc;
+
+use super::transfer_editor::TransferEditor;
+use super::{CpuVolume, WorkbenchApp};
+use crate::volume::histogram::{DEFAULT_BINS, Histogram};
+
+/// The editor's state and the histogram of the volume it was made for.
+#[derive(Default)]
+pub struct TransferUi {
+    pub editor: TransferEditor,
+    histogram: Option<(u64, Arc<Histogram>)>,
+}
+
+impl TransferUi {
+    /// The histogram of `volume`, computed once per volume.
+    pub fn histogram_for(&mut self, volume: &CpuVolume) -> Option<Arc<Histogram>> {
+        if let Some((generation, h)) = &self.histogram
+            && *generation == volume.generation
+        {
+            return Some(h.clone());
+        }
+        let h = Arc::new(Histogram::of_volume(&volume.volume, DEFAULT_BINS)?);
+        self.histogram = Some((volume.generation, h.clone()));
+        Some(h)
+    }
+}
 
 /// The TF section of a scalar volume.
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let Some(range) = app.cpu_volume.as_ref().and_then(|v| v.volume.data_range()) else { return };
-    let [lo, hi] = app.params.transfer.effective_range(range);
-    ui.label(format!("range {lo} to {hi} (data {} to {})", range[0], range[1]));
+    let Some(volume) = app.cpu_volume.clone() else { return };
+    let Some(data_range) = volume.volume.data_range() else { return };
+    let Some(histogram) = app.transfer_ui.histogram_for(&volume) else { return };
+    app.transfer_ui.editor.show(ui, &mut app.params.transfer, data_range, &histogram);
+    ui.label(egui::RichText::new("Ctrl + right drag in the view: window (left/right) and level (up/down)").weak());
 }
