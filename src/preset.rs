@@ -390,7 +390,7 @@ impl Ctx<'_> {
                 return Err(self.out_of_range(&point_key, item, "each number in [0, 1]"));
             }
             if let Some(prev) = points.last().map(|q: &[f32; K]| q[0])
-                && !(p[0] > prev)
+                && p[0] <= prev
             {
                 return Err(self.out_of_range(&point_key, item, format!("x greater than the previous point's x ({prev})")));
             }
@@ -540,7 +540,7 @@ fn transfer_from_table(t: &Table, path: Option<&Path>) -> Result<Transfer, Prese
         Some(v) => {
             let expected = "an array of 2 numbers [lo, hi] (data values, lo < hi)";
             let [lo, hi] = ctx.numbers::<2>("range", v, expected)?;
-            if !(lo < hi) || !(hi - lo).is_finite() {
+            if lo >= hi || !(hi - lo).is_finite() {
                 return Err(ctx.out_of_range("range", v, "lo < hi (data values at TF positions 0 and 1)"));
             }
             Some([lo, hi])
