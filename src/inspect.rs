@@ -7,6 +7,7 @@ use glam::{DVec2, DVec3};
 
 use crate::camera::intersect_box;
 use crate::params::Stage;
+use crate::reference::iso::IsoHit;
 use crate::reference::{self, SampleStep, Scene, ShadowStep};
 
 /// Accumulated opacity the inspector marks ("99 % opaque here").
@@ -35,6 +36,10 @@ pub struct RayTrace {
     /// The first sample after which the accumulated opacity is at least
     /// [`OPACITY_MARK`] (stages 4-5), if any.
     pub opacity_reached: Option<usize>,
+    /// MIP and MinIP: the sample the ray picks (SPEC §7).
+    pub chosen: Option<usize>,
+    /// The isosurface: the bracketing samples, the bisection, the hit and its normal.
+    pub iso: Option<IsoHit>,
 }
 
 /// Where the ray crosses the box.
@@ -86,6 +91,14 @@ pub fn trace_pixel(scene: &Scene<'_>, px: u32, py: u32) -> RayTrace {
         Stage::Composite | Stage::Shadows => samples.iter().position(|s| s.accumulated_alpha >= OPACITY_MARK),
         _ => None,
     };
+    let chosen = match scene.params.stage {
+        Stage::Mip | Stage::Minip => Scene::projection_choice(&samples, scene.params.stage == Stage::Mip),
+        _ => None,
+    };
+    let iso = match (scene.params.stage, &hit) {
+        (Stage::Iso, Some(h)) => scene.iso_hit(origin, dir, h.tmin, h.tmax, h.offset, &mut |_| {}),
+        _ => None,
+    };
     RayTrace {
         pixel: [px, py],
         size: [scene.width, scene.height],
@@ -98,6 +111,8 @@ pub fn trace_pixel(scene: &Scene<'_>, px: u32, py: u32) -> RayTrace {
         display_rgb,
         pixel_bytes: display_rgb.to_array().map(|v| reference::to_unorm8(v) as u8),
         opacity_reached,
+        chosen,
+        iso,
     }
 }
 
@@ -166,6 +181,32 @@ mod tests {
 
     fn params(stage: Stage) -> RenderParams {
         RenderParams { stage, steps: 32, shadow_steps: 8, shadow_mip: 1, density: 8.0, ..RenderParams::default() }
+    }
+
+    #[test]
+    fn mip_marks_the_first_largest_sample_and_iso_its_hit() {
+        let (volume, mips) = block();
+        let p = params(Stage::Mip);
+        let trace = trace_pixel(&Scene::new(&volume, &mips, &p, 32, 32), 16, 16);
+        let k = trace.chosen.expect("MIP picks a sample");
+        let best = trace.samples.iter().map(|s| s.value).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(trace.samples[k].value, best);
+        assert!(trace.samples[..k].iter().all(|s| s.value < best), "the first largest");
+
+        let p = RenderParams { iso_value: Some(0.5), ..params(Stage::Iso) };
+        let scene = Scene::new(&volume, &mips, &p, 32, 32);
+        let trace = trace_pixel(&scene, 16, 16);
+        let hit = trace.iso.clone().expect("the centre ray meets the block");
+        let i = hit.sample as usize;
+        assert!(trace.samples[i].value >= 0.5 && trace.samples[i - 1].value < 0.5, "the bracket straddles the iso value");
+        assert_eq!(hit.bisection.len(), 8);
+        let [lo, hi] = *hit.bisection.last().unwrap();
+        assert!(scene.f_at(trace.at(lo)) < 0.5 && scene.f_at(trace.at(hi)) >= 0.5);
+        assert_eq!(hit.t, 0.5 * (lo + hi));
+        // The block's front face seen head-on: the normal points at the viewer.
+        let n = hit.normal.expect("a gradient at the surface");
+        assert!(n.z > 0.9, "{n:?}");
+        assert_eq!(trace_pixel(&scene, 0, 0).iso, None, "a corner ray misses the block");
     }
 
     #[test]

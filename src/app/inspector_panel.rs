@@ -21,6 +21,9 @@ const COLOUR_A: Color32 = Color32::from_rgb(170, 170, 170);
 const COLOUR_OPACITY: Color32 = Color32::from_rgb(240, 140, 40);
 const COLOUR_ACCUMULATED: Color32 = Color32::from_rgb(80, 170, 250);
 const COLOUR_ILLUMINATION: Color32 = Color32::from_rgb(235, 215, 60);
+const COLOUR_TF_X: Color32 = Color32::from_rgb(200, 110, 230);
+const COLOUR_N_DOT_L: Color32 = Color32::from_rgb(90, 210, 120);
+const COLOUR_CHOSEN: Color32 = Color32::from_rgb(250, 90, 90);
 /// Height of one colour strip, points.
 const STRIP_HEIGHT: f32 = 14.0;
 
@@ -89,6 +92,55 @@ pub fn panel(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     if traces.iter().any(|t| t.params.stage == Stage::Shadows) {
         ui.separator();
         light_section(app, ui, &traces);
+    }
+    for t in &traces {
+        projection_and_iso(ui, t, multi);
+    }
+}
+
+/// MIP / MinIP: the chosen sample; iso: the bracketing samples, the
+/// bisection's intervals, the hit and its normal (SPEC §7).
+fn projection_and_iso(ui: &mut egui::Ui, t: &ViewTrace, multi: bool) {
+    let prefix = view_prefix(t, multi);
+    let samples = &t.trace.samples;
+    if let Some(i) = t.trace.chosen {
+        let s = &samples[i];
+        let what = if t.params.stage == Stage::Mip { "largest" } else { "smallest" };
+        ui.label(format!("{prefix}chosen: sample {i} (the first with the {what} f = {:.4}), t {:.4}, A {:.4}", s.value, s.t, s.rgba.w));
+    }
+    if t.params.stage == Stage::Iso && t.trace.hit.is_some() {
+        ui.separator();
+        match &t.trace.iso {
+            None => {
+                ui.label(format!("{prefix}no sample reaches the iso value: the pixel is the background"));
+            }
+            Some(hit) => {
+                ui.label(RichText::new(format!("{prefix}isosurface")).strong());
+                let i = hit.sample as usize;
+                if i == 0 {
+                    ui.label(format!("sample 0 already reaches the iso value (f = {:.4}): the hit is t_0", samples[0].value));
+                } else {
+                    ui.label(format!(
+                        "bracket: sample {} (f {:.4}) and sample {i} (f {:.4})",
+                        i - 1,
+                        samples[i - 1].value,
+                        samples[i].value
+                    ));
+                }
+                egui::Grid::new(("iso bisection", t.view)).striped(true).show(ui, |ui| {
+                    for (k, [lo, hi]) in hit.bisection.iter().enumerate() {
+                        ui.label(format!("step {}", k + 1));
+                        ui.label(RichText::new(format!("[{lo:.5}, {hi:.5}]")).monospace());
+                        ui.end_row();
+                    }
+                });
+                ui.label(format!("hit t {:.5} at ({:.3}, {:.3}, {:.3})", hit.t, hit.pos.x, hit.pos.y, hit.pos.z));
+                match hit.normal {
+                    Some(n) => ui.label(format!("normal ({:.3}, {:.3}, {:.3}); lit rgb ({:.3}, {:.3}, {:.3})", n.x, n.y, n.z, hit.lit.x, hit.lit.y, hit.lit.z)),
+                    None => ui.label("zero gradient: unlit"),
+                };
+            }
+        }
     }
 }
 
@@ -187,6 +239,22 @@ fn along_ray_plot(ui: &mut egui::Ui, traces: &[ViewTrace], axis: PlotAxis, multi
                 let style = view_style(t.view);
                 let series = |f: &dyn Fn(&SampleStep) -> f64| PlotPoints::from(samples.iter().map(|s| [x_of(s, axis), f(s)]).collect::<Vec<_>>());
                 plot.line(Line::new(format!("{prefix}A"), series(&|s| s.rgba.w)).color(COLOUR_A).style(style));
+                if samples.iter().any(|s| s.tf_x.is_some()) {
+                    plot.line(Line::new(format!("{prefix}x_i"), series(&|s| s.tf_x.unwrap_or(0.0))).color(COLOUR_TF_X).style(style));
+                }
+                if samples.iter().any(|s| s.n_dot_l.is_some()) {
+                    plot.line(Line::new(format!("{prefix}n . L"), series(&|s| s.n_dot_l.unwrap_or(0.0))).color(COLOUR_N_DOT_L).style(style));
+                }
+                if let Some(i) = t.trace.chosen {
+                    plot.vline(VLine::new(format!("{prefix}chosen sample"), x_of(&samples[i], axis)).color(COLOUR_CHOSEN).style(LineStyle::dotted_loose()));
+                }
+                if let Some(hit) = &t.trace.iso {
+                    let at = match axis {
+                        PlotAxis::T => hit.t,
+                        PlotAxis::Index => hit.sample as f64,
+                    };
+                    plot.vline(VLine::new(format!("{prefix}iso hit"), at).color(COLOUR_CHOSEN).style(LineStyle::dotted_loose()));
+                }
                 if composites(t) {
                     plot.line(Line::new(format!("{prefix}a_i"), series(&|s| s.opacity)).color(COLOUR_OPACITY).style(style));
                     plot.line(Line::new(format!("{prefix}accumulated alpha"), series(&|s| s.accumulated_alpha)).color(COLOUR_ACCUMULATED).style(style).width(2.0));
@@ -219,7 +287,19 @@ fn key(ui: &mut egui::Ui, traces: &[ViewTrace], multi: bool) {
         let mut entry = |colour: Color32, text: &str| {
             ui.label(RichText::new(format!("\u{2014} {text}")).color(colour));
         };
-        entry(COLOUR_A, "A (sampled alpha)");
+        entry(COLOUR_A, "A (sampled alpha, through the TF)");
+        if traces.iter().any(|t| t.trace.samples.iter().any(|s| s.tf_x.is_some())) {
+            entry(COLOUR_TF_X, "x_i (TF position of v_i)");
+        }
+        if traces.iter().any(|t| t.trace.samples.iter().any(|s| s.n_dot_l.is_some())) {
+            entry(COLOUR_N_DOT_L, "n . L (shading)");
+        }
+        if any(|t| t.trace.chosen.is_some()) {
+            entry(COLOUR_CHOSEN, "\u{b7}\u{b7}\u{b7} chosen sample");
+        }
+        if any(|t| t.trace.iso.is_some()) {
+            entry(COLOUR_CHOSEN, "\u{b7}\u{b7}\u{b7} iso hit");
+        }
         if any(composites) {
             entry(COLOUR_OPACITY, "a_i (segment opacity)");
             entry(COLOUR_ACCUMULATED, "accumulated alpha");
