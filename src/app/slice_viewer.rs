@@ -30,13 +30,15 @@ impl Default for SliceViewerState {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 struct SliceKey {
     generation: u64,
     axis: Axis,
     level: u32,
     index: u32,
     channel: SliceChannel,
+    /// The TF a scalar slice was classified with.
+    transfer: Option<(crate::params::Transfer, [u32; 2])>,
 }
 
 impl SliceViewerState {
@@ -46,16 +48,20 @@ impl SliceViewerState {
     }
 
     /// The texture of the current slice of `volume`, made anew when the slice changes.
-    fn texture(&mut self, ctx: &egui::Context, volume: &CpuVolume) -> (egui::TextureHandle, [u32; 2]) {
+    fn texture(&mut self, ctx: &egui::Context, volume: &CpuVolume, transfer: &crate::params::Transfer) -> (egui::TextureHandle, [u32; 2]) {
         let level = volume.mips.level(&volume.volume, self.level);
         let index = self.index(level.dims[self.axis.index()]);
-        let key = SliceKey { generation: volume.generation, axis: self.axis, level: self.level, index, channel: self.channel };
+        let range = volume.volume.data_range().map(|r| transfer.effective_range(r));
+        let scalar = range.map(|range| slices::ScalarView { transfer, range });
+        let tf_key = range.map(|r| (transfer.clone(), r.map(f32::to_bits)));
+        let key = SliceKey { generation: volume.generation, axis: self.axis, level: self.level, index, channel: self.channel, transfer: tf_key };
         let size = slices::slice_size(level.dims, self.axis);
         if let Some((k, handle)) = &self.texture
-            && *k == key {
+            && *k == key
+        {
                 return (handle.clone(), size);
             }
-        let image = slices::slice_image(level, self.axis, index, self.channel);
+        let image = slices::slice_image(level, self.axis, index, self.channel, scalar);
         let colour = egui::ColorImage::from_rgba_unmultiplied([size[0] as usize, size[1] as usize], image.as_raw());
         let handle = ctx.load_texture("volume slice", colour, TextureOptions::NEAREST);
         self.texture = Some((key, handle.clone()));
@@ -120,7 +126,7 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             state.position = (index as f64 + 0.5) / n as f64;
         }
     });
-    let (texture, [w, h]) = state.texture(ui.ctx(), &volume);
+    let (texture, [w, h]) = state.texture(ui.ctx(), &volume, &app.params.transfer);
     let scale = SLICE_VIEW_SIZE / w.max(h) as f32;
     let response = ui.add(egui::Image::new(&texture).fit_to_exact_size(egui::vec2(w as f32 * scale, h as f32 * scale)).sense(egui::Sense::hover()));
     let caption = format!("level {} ({} x {} x {}), {} = {index}: {}", state.level, dims[0], dims[1], dims[2], state.axis.name(), state.axis.plane_caption());
@@ -129,8 +135,20 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         let col = (((pos.x - response.rect.min.x) / scale) as u32).min(w - 1);
         let row = (((pos.y - response.rect.min.y) / scale) as u32).min(h - 1);
         let [x, y, z] = slices::texel_at(dims, state.axis, index, col, row);
-        let v = volume.mips.level(&volume.volume, state.level).get(x, y, z);
-        response.on_hover_text_at_pointer(format!("texel ({x}, {y}, {z})\nRGBA {} {} {} {}", v[0], v[1], v[2], v[3]));
+        let level = volume.mips.level(&volume.volume, state.level);
+        let text = match level.texels {
+            crate::volume::mips::Texels::Rgba8(_) => {
+                let v = level.get(x, y, z);
+                format!("texel ({x}, {y}, {z})\nRGBA {} {} {} {}", v[0], v[1], v[2], v[3])
+            }
+            crate::volume::mips::Texels::Scalar(_) => {
+                let v = level.value(x, y, z);
+                let range = app.params.transfer.effective_range(volume.volume.data_range().unwrap_or([0.0, 1.0]));
+                let x_tf = crate::params::Transfer::position(range, v);
+                format!("texel ({x}, {y}, {z})\nvalue {v}\nTF x {x_tf:.4}, A {:.4}", app.params.transfer.alpha_at(x_tf))
+            }
+        };
+        response.on_hover_text_at_pointer(text);
     }
     ui.separator();
     level_grid(ui, &table, state.level, &view_mips);

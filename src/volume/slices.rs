@@ -7,7 +7,8 @@
 
 use image::RgbaImage;
 
-use super::mips::{LevelRef, MipChain, level_dims};
+use super::mips::{LevelRef, MipChain, Texels, level_dims};
+use crate::params::Transfer;
 use super::{Volume, voxel_count};
 
 /// The axis a slice is perpendicular to.
@@ -47,7 +48,8 @@ impl Axis {
     }
 }
 
-/// What a slice image shows of each texel.
+/// What a slice image shows of each texel (a scalar texel through the TF,
+/// or its TF position as windowed grey).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SliceChannel {
     /// Straight colour, alpha ignored.
@@ -56,16 +58,19 @@ pub enum SliceChannel {
     Alpha,
     /// Colour times alpha: what the texel adds when composited over black.
     Premultiplied,
+    /// A scalar volume's data value as grey over the TF range (window/level).
+    Windowed,
 }
 
 impl SliceChannel {
-    pub const ALL: [SliceChannel; 3] = [SliceChannel::Rgb, SliceChannel::Alpha, SliceChannel::Premultiplied];
+    pub const ALL: [SliceChannel; 4] = [SliceChannel::Rgb, SliceChannel::Alpha, SliceChannel::Premultiplied, SliceChannel::Windowed];
 
     pub fn name(self) -> &'static str {
         match self {
             SliceChannel::Rgb => "RGB",
             SliceChannel::Alpha => "alpha",
             SliceChannel::Premultiplied => "premultiplied",
+            SliceChannel::Windowed => "data, windowed grey",
         }
     }
 
@@ -75,7 +80,36 @@ impl SliceChannel {
             SliceChannel::Rgb => [texel[0], texel[1], texel[2]],
             SliceChannel::Alpha => [texel[3]; 3],
             SliceChannel::Premultiplied => [0, 1, 2].map(|c| ((texel[c] as u32 * texel[3] as u32 + 127) / 255) as u8),
+            // An RGBA texel has no data value: its alpha.
+            SliceChannel::Windowed => [texel[3]; 3],
         }
+    }
+}
+
+/// How a scalar texel is shown: through `transfer` over its effective `range`.
+#[derive(Clone, Copy)]
+pub struct ScalarView<'a> {
+    pub transfer: &'a Transfer,
+    pub range: [f32; 2],
+}
+
+/// The displayed RGB of texel (x, y, z) of `level`: an RGBA texel as
+/// [`SliceChannel::shade`] shows it; a scalar one classified by the TF (its
+/// straight rgb and alpha as bytes), or for [`SliceChannel::Windowed`] its TF
+/// position as grey.
+pub fn texel_rgb(level: LevelRef<'_>, x: u32, y: u32, z: u32, channel: SliceChannel, scalar: Option<ScalarView<'_>>) -> [u8; 3] {
+    match (level.texels, scalar) {
+        (Texels::Scalar(_), Some(view)) => {
+            let position = Transfer::position(view.range, level.value(x, y, z));
+            if channel == SliceChannel::Windowed {
+                return [(position * 255.0).round() as u8; 3];
+            }
+            let rgb = view.transfer.rgb_at(position);
+            let byte = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
+            channel.shade([byte(rgb.x), byte(rgb.y), byte(rgb.z), byte(view.transfer.alpha_at(position))])
+        }
+        (Texels::Scalar(_), None) => panic!("a scalar slice needs its transfer function"),
+        (Texels::Rgba8(_), _) => channel.shade(level.get(x, y, z)),
     }
 }
 
@@ -95,13 +129,14 @@ pub fn texel_at(dims: [u32; 3], axis: Axis, index: u32, col: u32, row: u32) -> [
     texel
 }
 
-/// Slice `index` (clamped to the level) along `axis` of `level` as an opaque image.
-pub fn slice_image(level: LevelRef<'_>, axis: Axis, index: u32, channel: SliceChannel) -> RgbaImage {
+/// Slice `index` (clamped to the level) along `axis` of `level` as an opaque
+/// image (`scalar`: how a scalar level's values are shown).
+pub fn slice_image(level: LevelRef<'_>, axis: Axis, index: u32, channel: SliceChannel, scalar: Option<ScalarView<'_>>) -> RgbaImage {
     let index = index.min(level.dims[axis.index()] - 1);
     let [w, h] = slice_size(level.dims, axis);
     RgbaImage::from_fn(w, h, |col, row| {
         let [x, y, z] = texel_at(level.dims, axis, index, col, row);
-        let [r, g, b] = channel.shade(level.get(x, y, z));
+        let [r, g, b] = texel_rgb(level, x, y, z, channel, scalar);
         image::Rgba([r, g, b, 255])
     })
 }
@@ -122,7 +157,8 @@ pub fn level_table(volume: &Volume, mips: &MipChain) -> Vec<LevelInfo> {
     (0..mips.level_count())
         .map(|level| {
             let dims = level_dims(volume.dims, level);
-            LevelInfo { level, dims, bytes: voxel_count(dims) * 4, voxels_per_texel: 1 << level }
+            let texel_bytes = if volume.is_scalar() { 2 } else { 4 };
+            LevelInfo { level, dims, bytes: voxel_count(dims) * texel_bytes, voxels_per_texel: 1 << level }
         })
         .collect()
 }
@@ -150,16 +186,16 @@ mod tests {
         let volume = coded();
         let mips = MipChain::build(&volume);
         let level = mips.level(&volume, 0);
-        let z = slice_image(level, Axis::Z, 2, SliceChannel::Rgb);
+        let z = slice_image(level, Axis::Z, 2, SliceChannel::Rgb, None);
         assert_eq!(z.dimensions(), (8, 4));
         // Top-left of a z slice is x = 0, y = top.
         assert_eq!(z.get_pixel(0, 0).0, [0, 180, 80, 255]);
         assert_eq!(z.get_pixel(7, 3).0, [210, 0, 80, 255]);
-        let x = slice_image(level, Axis::X, 5, SliceChannel::Alpha);
+        let x = slice_image(level, Axis::X, 5, SliceChannel::Alpha, None);
         assert_eq!(x.dimensions(), (6, 4));
         let v = volume.get(5, 3, 4)[3];
         assert_eq!(x.get_pixel(4, 0).0, [v, v, v, 255]);
-        let y = slice_image(level, Axis::Y, 1, SliceChannel::Rgb);
+        let y = slice_image(level, Axis::Y, 1, SliceChannel::Rgb, None);
         assert_eq!(y.dimensions(), (8, 6));
         assert_eq!(y.get_pixel(3, 5).0, [90, 60, 200, 255]);
     }
@@ -173,7 +209,7 @@ mod tests {
             for axis in Axis::ALL {
                 for index in 0..level.dims[axis.index()] {
                     for channel in SliceChannel::ALL {
-                        let image = slice_image(level, axis, index, channel);
+                        let image = slice_image(level, axis, index, channel, None);
                         for (col, row, px) in image.enumerate_pixels() {
                             let [x, y, z] = texel_at(level.dims, axis, index, col, row);
                             assert_eq!(&px.0[..3], &channel.shade(level.get(x, y, z)), "level {k} {axis:?} {index} ({col}, {row})");
