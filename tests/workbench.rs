@@ -1107,3 +1107,84 @@ fn the_path_field_completes_folders_and_opens_what_is_typed() {
     // And the recent list has both.
     assert_eq!(harness.state().recent.entries[..2], ["builtin:house32".to_owned(), file.display().to_string()]);
 }
+
+/// A scalar CT in the workbench: the TF section with its editor over the
+/// histogram, stages 4 and 5 through the TF, and the view's pixels equal to
+/// the offscreen renderer's for the same parameters (same pass, same bytes).
+#[test]
+fn a_ct_renders_through_its_tf_at_stages_4_and_5_with_the_editor() {
+    let preset = volwb::preset::load(&project_preset("ct-bone.toml")).unwrap();
+    let volume_spec = data_file("scalar/headsq/quarter.nhdr");
+    let mut results = Vec::new();
+    for stage in [Stage::Composite, Stage::Shadows] {
+        let p = RenderParams { stage, volume: None, ..preset.clone() };
+        let options = AppOptions { volume: volume_spec.clone(), ..test_options(p.clone()) };
+        // Tall enough for the TF section under the others.
+        let mut harness = harness_with(options, egui::vec2(1100.0, 1350.0));
+        harness.step();
+        let _ = harness.get_by_label("Transfer function");
+        let _ = harness.get_by_label_contains("window (left/right) and level (up/down)");
+        let screen = harness.render().expect("render");
+        let app = harness.state();
+        let rect = app.view_rect.expect("view drawn");
+        let [w, h] = app.view_size;
+        let view = image::imageops::crop_imm(&screen, rect.min.x.round() as u32, rect.min.y.round() as u32, w, h).to_image();
+        let volume = load::load(&volume_spec).unwrap();
+        let mips = MipChain::build(&volume);
+        let mut offscreen = OffscreenRenderer::new_headless().unwrap();
+        offscreen.set_volume(&volume, &mips).unwrap();
+        let expected = offscreen.render(&app.params, w, h).unwrap();
+        assert_eq!(volwb::metrics::max_abs_diff_rgb(&view, &expected), 0, "{}: the view is the offscreen pass", stage.name());
+        results.push(harness.try_snapshot(format!("workbench_ct_{}", stage.name())));
+    }
+    for r in results {
+        r.unwrap();
+    }
+}
+
+/// A TF edit re-renders the view (one frame), and undo brings the TF back.
+#[test]
+fn a_tf_edit_re_renders_and_undoes_in_one_step() {
+    let preset = volwb::preset::load(&project_preset("ct-bone.toml")).unwrap();
+    let options = AppOptions { volume: data_file("scalar/headsq/quarter.nhdr"), ..test_options(RenderParams { volume: None, ..preset }) };
+    let mut harness = harness_with(options, egui::vec2(1100.0, 900.0));
+    harness.step();
+    harness.render().unwrap();
+    let before = frames_rendered(&harness);
+    assert!(before >= 1, "the first frame renders");
+    let original = harness.state().params.transfer.clone();
+    harness.state_mut().params.transfer.range = Some([1300.0, 2000.0]);
+    harness.step();
+    harness.render().unwrap();
+    assert_eq!(frames_rendered(&harness), before + 1, "one new frame for the edit");
+    for _ in 0..3 {
+        harness.step();
+    }
+    harness.state_mut().undo();
+    harness.step();
+    assert_eq!(harness.state().params.transfer, original);
+}
+
+/// The Surface and lighting section: iso value, shading and the lighting
+/// coefficients, with the iso stage drawn behind it.
+#[test]
+fn snapshot_of_the_lighting_panel_at_the_iso_stage() {
+    let mut harness = harness_sized(RenderParams { iso_value: Some(0.4), ..params(Stage::Iso) }, egui::vec2(1024.0, 900.0));
+    harness.get_by_label("Surface and lighting").click();
+    harness.run();
+    assert!(harness.query_all_by_label("Shininess").count() >= 1);
+    let _ = harness.get_by_label("Shade composite and shadows");
+    assert!(harness.query_by_label_contains("outside the data").is_none(), "0.4 is a valid alpha");
+    harness.state_mut().params.iso_value = Some(3.0);
+    harness.run();
+    let _ = harness.get_by_label_contains("iso value 3 is outside the data");
+    harness.state_mut().params.iso_value = Some(0.4);
+    harness.run();
+    harness.snapshot("workbench_lighting_panel_iso");
+}
+
+/// A file of `data/`, relative to the crate (tests run there), so snapshots
+/// show the same path on every machine.
+fn data_file(name: &str) -> String {
+    format!("data/{name}")
+}

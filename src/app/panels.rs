@@ -41,7 +41,9 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 }
 
 /// The titles of the side panel's sections, top to bottom.
-pub const SECTIONS: [&str; 9] = ["Presets", "Volume", "Stage", "Raymarch", "Light", "Camera", "Export PNG", "Shader", "Compare views"];
+/// (The "Transfer function" section, after Raymarch, shows only for a scalar volume.)
+pub const SECTIONS: [&str; 11] =
+    ["Presets", "Volume", "Stage", "Raymarch", "Surface and lighting", "Acceleration", "Light", "Camera", "Export PNG", "Shader", "Compare views"];
 
 fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut egui::Ui)) {
     egui::CollapsingHeader::new(RichText::new(title).strong()).id_salt(("panel section", title)).default_open(open).show(ui, body);
