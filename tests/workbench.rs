@@ -1117,10 +1117,12 @@ fn a_ct_renders_through_its_tf_at_stages_4_and_5_with_the_editor() {
     let volume_spec = data_file("scalar/headsq/quarter.nhdr");
     let mut results = Vec::new();
     for stage in [Stage::Composite, Stage::Shadows] {
-        let p = RenderParams { stage, volume: None, ..preset.clone() };
+        // Fewer samples than the preset: a software adapter renders the tall
+        // view while other tests run, inside the harness's wait.
+        let p = RenderParams { stage, volume: None, steps: 96, shadow_steps: 8, ..preset.clone() };
         let options = AppOptions { volume: volume_spec.clone(), ..test_options(p.clone()) };
         // Tall enough for the TF section under the others.
-        let mut harness = harness_with(options, egui::vec2(1100.0, 1350.0));
+        let mut harness = harness_with(options, egui::vec2(900.0, 1250.0));
         harness.step();
         let _ = harness.get_by_label("Transfer function");
         let _ = harness.get_by_label_contains("window (left/right) and level (up/down)");
