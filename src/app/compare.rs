@@ -5,7 +5,7 @@
 //! The camera is linked across views unless unlinked; then each view keeps
 //! its own.
 
-use crate::params::{Camera, Mode, RenderParams, Stage};
+use crate::params::{Camera, Mode, RenderParams, Stage, Transfer};
 
 /// How many views compare mode can show.
 pub const MAX_VIEWS: usize = 4;
@@ -102,6 +102,12 @@ pub struct Overrides {
     pub steps: Option<u32>,
     pub shadow_steps: Option<u32>,
     pub shadow_mip: Option<u32>,
+    /// SPEC §7 shading on or off (shaded against unshaded).
+    pub shading: Option<bool>,
+    /// The iso stage's value.
+    pub iso_value: Option<f32>,
+    /// A scalar volume's whole TF (TF A against TF B).
+    pub transfer: Option<Transfer>,
 }
 
 impl Overrides {
@@ -126,6 +132,15 @@ impl Overrides {
         if let Some(v) = self.shadow_mip {
             p.shadow_mip = v;
         }
+        if let Some(v) = self.shading {
+            p.shading = v;
+        }
+        if let Some(v) = self.iso_value {
+            p.iso_value = Some(v);
+        }
+        if let Some(v) = &self.transfer {
+            p.transfer = v.clone();
+        }
         p
     }
 
@@ -142,6 +157,9 @@ impl Overrides {
             steps: differs(shared.steps, preset.steps),
             shadow_steps: differs(shared.shadow_steps, preset.shadow_steps),
             shadow_mip: differs(shared.shadow_mip, preset.shadow_mip),
+            shading: differs(shared.shading, preset.shading),
+            iso_value: if shared.iso_value.map(f32::to_bits) != preset.iso_value.map(f32::to_bits) { preset.iso_value } else { None },
+            transfer: differs(&shared.transfer, &preset.transfer).cloned(),
         }
     }
 
@@ -165,6 +183,18 @@ impl Overrides {
         }
         if let Some(m) = self.shadow_mip {
             parts.push(format!("M {m}"));
+        }
+        if let Some(on) = self.shading {
+            parts.push(if on { "shaded" } else { "unshaded" }.to_owned());
+        }
+        if let Some(v) = self.iso_value {
+            parts.push(format!("iso {v}"));
+        }
+        if let Some(t) = &self.transfer {
+            parts.push(match t.range {
+                Some([lo, hi]) => format!("TF {lo}..{hi}"),
+                None => "own TF".to_owned(),
+            });
         }
         if parts.is_empty() { "shared".to_owned() } else { parts.join(", ") }
     }
@@ -266,6 +296,13 @@ mod tests {
         assert_eq!(back, Overrides { stage: Some(Stage::Box), shadow_mip: Some(1), ..Default::default() });
         assert_eq!(back.apply(&shared), preset);
         assert_eq!(Overrides::default().summary(), "shared");
+        // TF A against TF B, shaded against unshaded, another iso value.
+        let tf_b = Transfer { range: Some([100.0, 300.0]), opacity: vec![[0.0, 0.0], [1.0, 0.5]], ..Transfer::default() };
+        let preset = RenderParams { transfer: tf_b.clone(), shading: true, iso_value: Some(150.0), ..shared.clone() };
+        let back = Overrides::from_difference(&shared, &preset);
+        assert_eq!(back.transfer.as_ref(), Some(&tf_b));
+        assert_eq!(back.apply(&shared), preset);
+        assert!(back.summary().contains("TF 100..300") && back.summary().contains("shaded"), "{}", back.summary());
     }
 
     #[test]

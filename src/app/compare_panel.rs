@@ -60,6 +60,7 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.label(RichText::new("Each view renders the shared parameters with its own overrides").weak());
     let level_count = app.level_count();
+    let data_range = app.cpu_volume.as_ref().and_then(|v| v.volume.data_range());
     let count = app.compare.layout.view_count();
     let presets: Vec<_> = app.presets.entries.iter().filter(|e| e.error.is_none()).map(|e| (e.name.clone(), e.path.clone())).collect();
     for (i, name) in VIEW_NAMES.iter().copied().enumerate().take(count) {
@@ -71,7 +72,7 @@ pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             .id_salt(("compare view settings", i))
             .default_open(i < 2)
             .show(ui, |ui| {
-                override_grid(ui, name, overrides, shared, level_count, notice);
+                override_grid(ui, name, overrides, shared, level_count, data_range, notice);
                 ui.horizontal(|ui| {
                     if ui.button("Clear").on_hover_text("Use the shared parameters").clicked() {
                         *overrides = Overrides::default();
@@ -101,7 +102,16 @@ pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// One checkbox per overridable key; its value widget is live while checked
 /// and shows the shared value (where a new override starts) while not.
-fn override_grid(ui: &mut egui::Ui, view: &str, o: &mut Overrides, shared: &RenderParams, level_count: u32, notice: &mut Option<String>) {
+#[allow(clippy::too_many_arguments)]
+fn override_grid(
+    ui: &mut egui::Ui,
+    view: &str,
+    o: &mut Overrides,
+    shared: &RenderParams,
+    level_count: u32,
+    data_range: Option<[f32; 2]>,
+    notice: &mut Option<String>,
+) {
     egui::Grid::new(("overrides", view)).num_columns(2).show(ui, |ui| {
         override_row(ui, "Stage", &mut o.stage, shared.stage, |ui, v| {
             egui::ComboBox::from_id_salt(("override stage", view))
@@ -139,6 +149,25 @@ fn override_grid(ui: &mut egui::Ui, view: &str, o: &mut Overrides, shared: &Rend
             *v = (*v).min(last);
             ui.add(egui::Slider::new(v, 0..=last)).accessible_name(format!("View {view} shadow mip"));
         });
+        override_row(ui, "Shading", &mut o.shading, shared.shading, |ui, v| {
+            ui.checkbox(v, "Blinn-Phong").on_hover_text("SPEC §7 shading of composite and shadows");
+        });
+        override_row(ui, "Iso value", &mut o.iso_value, shared.effective_iso_value(data_range), |ui, v| {
+            ui.add(egui::DragValue::new(v).speed(0.01 * data_range.map_or(1.0, |r| (r[1] - r[0]).max(1.0)))).accessible_name(format!("View {view} iso value"));
+        });
+        if let Some(range) = data_range {
+            // The view's own TF: its range here (window/level against the
+            // shared TF); a preset's whole TF comes with "From preset".
+            override_row(ui, "Transfer function", &mut o.transfer, shared.transfer.clone(), |ui, t| {
+                let [mut lo, mut hi] = t.effective_range(range);
+                let speed = 0.002 * (range[1] - range[0]).max(1.0);
+                let a = ui.add(egui::DragValue::new(&mut lo).speed(speed).prefix("lo ")).accessible_name(format!("View {view} TF low"));
+                let b = ui.add(egui::DragValue::new(&mut hi).speed(speed).prefix("hi ")).accessible_name(format!("View {view} TF high"));
+                if (a.changed() || b.changed()) && lo < hi {
+                    t.range = Some([lo, hi]);
+                }
+            });
+        }
     });
 }
 
