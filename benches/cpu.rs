@@ -1,5 +1,7 @@
-//! CPU-side work a user waits for when a volume changes: generating the house,
-//! building the mip chain and the macrocell grids, loading a raw file.
+//! CPU-side work a user waits for when a volume changes: generating the house
+//! and the phantom, building the mip chain and the macrocell grids, loading a
+//! raw file; and when a transfer function changes: the TF table and the
+//! skipping grids that follow it.
 //! `cargo bench --bench cpu`; GPU frames are measured by `volwb bench`.
 
 use std::hint::black_box;
@@ -29,5 +31,34 @@ fn volume_work(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, volume_work);
+/// What a TF edit costs on the CPU for a 256^3 scalar volume: the table and
+/// the occupancy-derived grids (macrocells of every size, each level's light
+/// reach), as `RaymarchBindings` rebuilds them (SPEC §6; issue target 5 ms).
+fn transfer_edit(c: &mut Criterion) {
+    use volwb::params::Transfer;
+    use volwb::render::gpu_data::TF_TABLE_SIZE;
+    use volwb::render::raymarch::transfer_table;
+    use volwb::volume::scalar_skip::{ScalarRanges, TfLookup};
+    let mut group = c.benchmark_group("transfer");
+    group.sample_size(20);
+    let phantom = load::load("builtin:phantom256").unwrap();
+    let mips = MipChain::build(&phantom);
+    group.bench_function("phantom_256", |b| b.iter(|| load::load(black_box("builtin:phantom256")).unwrap()));
+    group.bench_function("scalar_ranges_256", |b| b.iter(|| ScalarRanges::build(black_box(&phantom), &mips)));
+    let ranges = ScalarRanges::build(&phantom, &mips);
+    let tf = Transfer { range: Some([990.0, 1050.0]), opacity: vec![[0.0, 0.0], [0.3, 0.05], [1.0, 0.6]], ..Transfer::default() };
+    group.bench_function("tf_edit_256", |b| {
+        b.iter(|| {
+            let table = transfer_table(black_box(&tf), TF_TABLE_SIZE);
+            let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
+            let grids = ranges.grids(&TfLookup { alpha: &alpha, range: [990.0, 1050.0], storage_step: 2000.0 / 65535.0 });
+            // The words uploaded (empty distance + sub-box of every cell).
+            let words: Vec<Vec<u32>> = grids.macrocells.iter().map(|g| g.gpu_cells()).collect();
+            (grids, words)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, volume_work, transfer_edit);
 criterion_main!(benches);

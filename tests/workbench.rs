@@ -553,7 +553,11 @@ fn dragging_previews_at_lower_cost_and_refines_after() {
     harness.step();
     let app = harness.state();
     assert!(app.interacting, "a drag on the view is an interaction");
-    assert_eq!(app.view_size, [(full[0] as f32 * 0.5).round() as u32, (full[1] as f32 * 0.5).round() as u32]);
+    // Half the scale: the view's width in points halved, rounded once (so
+    // within a pixel of half the full-quality size).
+    for axis in 0..2 {
+        assert!(app.view_size[axis].abs_diff((full[axis] as f32 * 0.5).round() as u32) <= 1, "{:?} is not half of {full:?}", app.view_size);
+    }
     assert_eq!(app.preview(app.params.clone()).steps, app.params.steps / 2);
     harness.drop_at(center + egui::vec2(40.0, 5.0));
     harness.run();
@@ -1037,7 +1041,6 @@ fn the_panel_warns_when_shadows_read_a_level_coarser_than_8_cubed() {
 }
 
 #[test]
-#[ignore = "the open sections are still about 110 points too tall for 1280x800: Camera and below need scrolling"]
 fn the_side_panel_fits_1280x800_with_its_sections_and_stays_put_with_compare() {
     let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1280.0, 800.0));
     harness.step();
@@ -1119,10 +1122,10 @@ fn a_ct_renders_through_its_tf_at_stages_4_and_5_with_the_editor() {
     for stage in [Stage::Composite, Stage::Shadows] {
         // Fewer samples than the preset: a software adapter renders the tall
         // view while other tests run, inside the harness's wait.
-        let p = RenderParams { stage, volume: None, steps: 96, shadow_steps: 8, ..preset.clone() };
+        let p = RenderParams { stage, volume: None, steps: 64, shadow_steps: 4, ..preset.clone() };
         let options = AppOptions { volume: volume_spec.clone(), ..test_options(p.clone()) };
         // Tall enough for the TF section under the others.
-        let mut harness = harness_with(options, egui::vec2(900.0, 1250.0));
+        let mut harness = harness_with(options, egui::vec2(760.0, 1150.0));
         harness.step();
         let _ = harness.get_by_label("Transfer function");
         let _ = harness.get_by_label_contains("window (left/right) and level (up/down)");

@@ -98,18 +98,15 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     }
     match &app.volume {
         Some(v) => {
-            // Two lines, so the panel fits a 1280x800 window.
-            ui.label(format!("{}: {} x {} x {}", v.source, v.dims[0], v.dims[1], v.dims[2]));
+            // One line (the rest on hover), so the panel fits a 1280x800 window.
             let loaded = if app.stable_readouts { "-- ms".to_owned() } else { format!("{:.0} ms", v.load_seconds * 1e3) };
-            ui.label(
-                RichText::new(format!(
-                    "{:.1} MiB (+{:.1} MiB mips), {} mip levels, loaded in {loaded}",
-                    v.bytes as f64 / 1048576.0,
-                    v.bytes as f64 / 7.0 / 1048576.0,
-                    v.level_dims.len()
-                ))
-                .weak(),
+            let details = format!(
+                "{:.1} MiB (+{:.1} MiB mips), {} mip levels, loaded in {loaded}",
+                v.bytes as f64 / 1048576.0,
+                v.bytes as f64 / 7.0 / 1048576.0,
+                v.level_dims.len()
             );
+            ui.add(egui::Label::new(format!("{}: {} x {} x {}", v.source, v.dims[0], v.dims[1], v.dims[2])).truncate()).on_hover_text(details);
         }
         None => {
             ui.label("No volume loaded");
@@ -118,10 +115,15 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 }
 
 fn stage_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    for stage in Stage::ALL {
-        ui.radio_value(&mut app.params.stage, stage, format!("{} {}", stage.number(), stage.title()))
-            .on_hover_text(format!("key {}", stage.number()));
-    }
+    // Two columns: the course's five, then the three beyond it.
+    ui.columns(2, |columns| {
+        for stage in Stage::ALL {
+            let column = &mut columns[usize::from(!Stage::COURSE.contains(&stage))];
+            column
+                .radio_value(&mut app.params.stage, stage, format!("{} {}", stage.number(), stage.title()))
+                .on_hover_text(format!("key {}", stage.number()));
+        }
+    });
     ui.horizontal(|ui| {
         let label = ui.label("Mode");
         egui::ComboBox::from_id_salt("mode")
@@ -160,15 +162,14 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         // clamped where it is used, not here, so it survives a volume switch.
         let last = level_count.saturating_sub(1);
         let mut level = p.effective_shadow_mip(level_count);
-        if ui.add(egui::Slider::new(&mut level, 0..=last)).labelled_by(label.id).changed() {
+        // The level's size beside the slider (one row: the panel fits 1280x800).
+        let dims = app.volume.as_ref().map(|v| v.level_dims[level as usize]);
+        let text = dims.map_or(String::new(), |d| format!("level {level} is {} x {} x {}", d[0], d[1], d[2]));
+        if ui.add(egui::Slider::new(&mut level, 0..=last).text(text)).labelled_by(label.id).changed() {
             p.shadow_mip = level;
         }
         ui.end_row();
-        if let Some(v) = &app.volume {
-            ui.label("");
-            let d = v.level_dims[level as usize];
-            ui.label(format!("level {level} is {} x {} x {}", d[0], d[1], d[2]));
-            ui.end_row();
+        if let Some(d) = dims {
             if let Some(warning) = shadow_level_warning(level, d) {
                 ui.label("");
                 ui.colored_label(ui.visuals().warn_fg_color, warning);
@@ -189,14 +190,18 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
         });
         ui.end_row();
-        let label = ui.label("Render scale");
-        ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0))).labelled_by(label.id);
-        ui.end_row();
-        ui.label("");
-        ui.checkbox(&mut app.interaction_preview, "Preview while dragging")
-            .on_hover_text("While the camera or a slider moves: half the render scale and half the steps; full quality once it stops");
-        ui.end_row();
     });
+}
+
+/// How much of the view is rendered, and the cheap preview while dragging.
+fn speed_rows(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let label = ui.label("Render scale");
+    ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0))).labelled_by(label.id);
+    ui.end_row();
+    ui.label("");
+    ui.checkbox(&mut app.interaction_preview, "Preview while dragging")
+        .on_hover_text("While the camera or a slider moves: half the render scale and half the steps; full quality once it stops");
+    ui.end_row();
 }
 
 /// SPEC §7: the iso value, Blinn-Phong shading of composite and shadows, and
@@ -241,10 +246,12 @@ fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
 }
 
-/// The project's acceleration keys (README "Preset keys beyond SPEC").
+/// The project's acceleration keys (README "Preset keys beyond SPEC"), the
+/// render scale and the drag preview.
 fn acceleration_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let a = &mut app.params.accel;
     egui::Grid::new("acceleration").num_columns(2).show(ui, |ui| {
+        speed_rows(app, ui);
+        let a = &mut app.params.accel;
         let label = ui.label("Skipping").on_hover_text("faithful and fast: lossless empty-space skipping");
         egui::ComboBox::from_id_salt("skipping")
             .selected_text(a.skipping.name())

@@ -7,7 +7,7 @@ use egui::RichText;
 use super::WorkbenchApp;
 
 /// Height of the preset list before it scrolls, points.
-const LIST_HEIGHT: f32 = 80.0;
+const LIST_HEIGHT: f32 = 56.0;
 
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let dirty = app.preset_dirty();
@@ -60,6 +60,9 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         }
         if ui.add_enabled(app.history.can_redo(), egui::Button::new("Redo")).on_hover_text("Ctrl+Shift+Z").clicked() {
             app.redo();
+        }
+        if ui.button("Refresh list").on_hover_text("Read the preset folders again").clicked() {
+            app.presets.rescan();
         }
     });
     ui.horizontal(|ui| {
@@ -173,9 +176,6 @@ fn preset_list(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         }
     });
     });
-    if ui.button("Refresh list").clicked() {
-        app.presets.rescan();
-    }
     if let Some(path) = clicked {
         app.load_preset(&path);
     }
