@@ -5,9 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{Volume, Voxel, house, voxel_count};
+use super::{Volume, Voxel, house};
 
-use super::formats::{LoadLimits, ScalarField, load_scalar};
+use super::formats::{LoadLimits, ScalarField, check_dims, load_scalar};
 use super::house::MAX_BUILTIN_N;
 
 #[derive(thiserror::Error, Debug)]
@@ -70,17 +70,25 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
         return Ok(from_field(field?, &path.display().to_string()));
     }
     let io = |source| VolumeError::Io { path: path.to_owned(), source };
-    let bytes = std::fs::read(path).map_err(io)?;
-    let size = bytes.len() as u64;
+    // Every size is checked (against the file's real size and the load limits) before the file is read.
+    let limits = LoadLimits::default();
+    let size = std::fs::metadata(path).map_err(io)?.len();
     let source = path.display().to_string();
     let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     if let Some((dims, kind)) = dims_from_name(&file_name) {
         if dims.contains(&0) {
             return Err(VolumeError::BadDims { path: path.to_owned(), dims });
         }
-        let expected = voxel_count(dims) as u64 * kind.bytes_per_voxel();
-        if size != expected {
+        // Checked: dims like 4294967295x4294967295x2 overflow a 64-bit byte count.
+        let expected = dims.iter().fold(kind.bytes_per_voxel() as u128, |a, &d| a * d as u128);
+        if size as u128 != expected {
+            let expected = u64::try_from(expected).unwrap_or(u64::MAX);
             return Err(VolumeError::SizeMismatch { path: path.to_owned(), size, dims, kind: kind.name(), expected });
+        }
+        check_dims(path, dims.map(u64::from), &limits)?;
+        let bytes = std::fs::read(path).map_err(io)?;
+        if bytes.len() as u64 != size {
+            return Err(VolumeError::SizeMismatch { path: path.to_owned(), size: bytes.len() as u64, dims, kind: kind.name(), expected: size });
         }
         return Ok(match kind {
             RawKind::Rgba8 => Volume::new(dims, bytes_to_voxels(&bytes), source),
@@ -88,7 +96,14 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
         });
     }
     match cube_side(size) {
-        Some(n) => Ok(Volume::new([n; 3], bytes_to_voxels(&bytes), source)),
+        Some(n) => {
+            check_dims(path, [n as u64; 3], &limits)?;
+            let bytes = std::fs::read(path).map_err(io)?;
+            if bytes.len() as u64 != size {
+                return Err(VolumeError::NotACube { path: path.to_owned(), size: bytes.len() as u64, expected: nearby_cubes(size) });
+            }
+            Ok(Volume::new([n; 3], bytes_to_voxels(&bytes), source))
+        }
         None => Err(VolumeError::NotACube { path: path.to_owned(), size, expected: nearby_cubes(size) }),
     }
 }
@@ -128,7 +143,7 @@ fn nearby_cubes(size: u64) -> String {
     sides.extend([n, n + 1]);
     sides.sort_unstable();
     sides.dedup();
-    sides.iter().map(|&s| format!("{s}^3 = {} bytes", s * s * s * 4)).collect::<Vec<_>>().join(", ")
+    sides.iter().map(|&s| format!("{s}^3 = {} bytes", s as u128 * s as u128 * s as u128 * 4)).collect::<Vec<_>>().join(", ")
 }
 
 /// Dims and voxel type from a name like `name_64x64x128_uint8.raw`.

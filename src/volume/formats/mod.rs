@@ -163,6 +163,9 @@ pub enum FormatError {
     Size { path: PathBuf, actual: u64, expected: u64, what: String },
     #[error("{}: {msg}", path.display())]
     Compressed { path: PathBuf, msg: String },
+    /// An error about a data file that a header names (the message of that error, then the header).
+    #[error("{msg} (data file of {})", header.display())]
+    DataFile { msg: String, header: PathBuf },
     #[error("{}: voxel {index} (x {}, y {}, z {}) is {value}; NaN and infinite values are not accepted", path.display(), xyz[0], xyz[1], xyz[2])]
     NonFinite { path: PathBuf, index: u64, xyz: [u64; 3], value: f32 },
 }
@@ -198,36 +201,46 @@ pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFiel
     }
     let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
     let ends = |s: &str| name.ends_with(s);
-    if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") {
-        return Some(nifti::load(path, limits));
-    }
-    if ends(".nrrd") || ends(".nhdr") {
-        return Some(nrrd::load(path, limits));
-    }
-    if ends(".mha") || ends(".mhd") {
-        return Some(metaimage::load(path, limits));
-    }
-    if ends(".raw") {
+    let result = if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") {
+        nifti::load(path, limits)
+    } else if ends(".nrrd") || ends(".nhdr") {
+        nrrd::load(path, limits)
+    } else if ends(".mha") || ends(".mhd") {
+        metaimage::load(path, limits)
+    } else if ends(".raw") {
         let (dims, ty) = raw::dims_and_type_from_name(&path.file_name()?.to_string_lossy())?;
-        return Some(raw::load(path, dims, ty, limits));
+        raw::load(path, dims, ty, limits)
+    } else {
+        return None;
+    };
+    Some(result.map_err(|e| named_by(e, path)))
+}
+
+/// An error about a detached data file (`.raw` of a `.mhd`, slices of a `.nhdr`, `.img` of a
+/// `.hdr`) also names the header that was opened.
+fn named_by(e: FormatError, header: &Path) -> FormatError {
+    let shown = header.display().to_string();
+    let msg = e.to_string();
+    if msg.contains(&shown) {
+        return e;
     }
-    None
+    FormatError::DataFile { msg, header: header.to_owned() }
 }
 
 /// The header's dims checked: each >= 1 and <= `max_dim`, product <= `max_voxels`.
-pub(crate) fn check_dims(path: &Path, dims: [u64; 3], limits: &LoadLimits) -> Result<[u32; 3], FormatError> {
+pub fn check_dims(path: &Path, dims: [u64; 3], limits: &LoadLimits) -> Result<[u32; 3], FormatError> {
     let bad = |why: String| FormatError::Dims { path: path.to_owned(), dims, why };
     if dims.contains(&0) {
         return Err(bad("each must be >= 1".into()));
     }
+    let count = dims.iter().fold(1u128, |a, &d| a.saturating_mul(d as u128));
     if dims.iter().any(|&d| d > limits.max_dim as u64) {
-        return Err(bad(format!("each must be <= {}", limits.max_dim)));
+        return Err(bad(format!("{count} voxels; each dim must be <= {} (the load limit max_dim)", limits.max_dim)));
     }
-    let count = dims.iter().try_fold(1u64, |a, &d| a.checked_mul(d));
-    match count {
-        Some(n) if n <= limits.max_voxels => Ok(dims.map(|d| d as u32)),
-        _ => Err(bad(format!("at most {} voxels are accepted", limits.max_voxels))),
+    if count > limits.max_voxels as u128 {
+        return Err(bad(format!("{count} voxels; at most {} voxels are accepted (the load limit max_voxels)", limits.max_voxels)));
     }
+    Ok(dims.map(|d| d as u32))
 }
 
 /// Voxels of `dims` (already checked) times the element size, checked.
@@ -273,8 +286,14 @@ pub(crate) fn check_finite(path: &Path, values: &[f32], dims: [u32; 3]) -> Resul
 }
 
 /// Real size of a file, or an error naming it ("No such file" for a missing detached data file).
+/// Only regular files: a folder, device or pipe (`/dev/zero`, `/dev/stdin`) named as a data
+/// file would read forever or fail half-way.
 pub(crate) fn file_len(path: &Path) -> Result<u64, FormatError> {
-    std::fs::metadata(path).map(|m| m.len()).map_err(io_err(path))
+    let meta = std::fs::metadata(path).map_err(io_err(path))?;
+    if !meta.is_file() {
+        return Err(header_err(path, "is not a regular file (a folder, device or pipe); expected a data file"));
+    }
+    Ok(meta.len())
 }
 
 /// Deflate expands at most ~1032:1; a compressed file this much smaller than what it should

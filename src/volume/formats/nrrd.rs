@@ -260,12 +260,14 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
                 return Err(bad(format!("data file pattern {df:?}: step {step} does not go from {min} to {max}")));
             }
             let count = (max as i128 - min as i128) / step as i128 + 1;
-            if count as u64 > MAX_FILES.min(dims.iter().map(|&d| d as u64).product()) {
+            // In i128: a count of 2^64 must not wrap to 0, nor `k * step` overflow.
+            if count > MAX_FILES.min(dims.iter().map(|&d| d as u64).product()) as i128 {
                 return Err(bad(format!("data file pattern {df:?} names {count} files, more than the volume has voxels")));
             }
-            (0..count as i64)
+            (0..count)
                 .map(|k| {
-                    format_pattern(parts[0], min + k * step)
+                    // min + k * step lies between min and max, so it fits an i64.
+                    format_pattern(parts[0], (min as i128 + k * step as i128) as i64)
                         .map(|n| (rel(&n), 0))
                         .ok_or_else(|| bad(format!("data file pattern {:?} is not name%d or name%03d", parts[0])))
                 })

@@ -1,0 +1,20 @@
+#![no_main]
+//! `--set key=value`: each input line is one assignment, applied in turn; a failed one must
+//! leave the parameters unchanged and give a one-line error naming its key.
+use volwb::params::RenderParams;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let text = String::from_utf8_lossy(data);
+    let mut p = RenderParams::default();
+    for assignment in text.split('\n').take(8) {
+        let before = p.clone();
+        if let Err(e) = volwb::preset::apply_set(&mut p, assignment) {
+            let msg = e.to_string();
+            assert!(!msg.contains('\n') && !msg.contains('\r'), "multi-line error: {msg:?}");
+            let key = assignment.split_once('=').map_or(assignment, |(k, _)| k).trim();
+            let key: String = key.chars().flat_map(|c| if c.is_control() { c.escape_default().collect::<Vec<_>>() } else { vec![c] }).collect();
+            assert!(msg.contains(&key), "error does not name the key {key:?}: {msg}");
+            assert_eq!(p, before, "a failed --set changed the parameters");
+        }
+    }
+});

@@ -1,0 +1,1 @@
+../../src/atomic_file.rs
