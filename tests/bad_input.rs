@@ -477,10 +477,10 @@ fn data(rel: &str) -> PathBuf {
 /// A scratch folder on tmpfs when there is one.
 fn scratch() -> tempfile::TempDir {
     let shm = Path::new("/dev/shm");
-    if shm.is_dir() {
-        if let Ok(d) = tempfile::Builder::new().prefix("volwb-bad-input").tempdir_in(shm) {
-            return d;
-        }
+    if shm.is_dir()
+        && let Ok(d) = tempfile::Builder::new().prefix("volwb-bad-input").tempdir_in(shm)
+    {
+        return d;
     }
     tempfile::tempdir().unwrap()
 }
@@ -1185,7 +1185,7 @@ fn headers_over_the_limits_or_the_file_are_refused_before_allocating() {
     let (msg, peak) = load_err(&d.join("lie.nrrd"), "lie.nrrd");
     assert!(msg.contains("4 bytes of data") && msg.contains("8388608000 bytes"), "{msg}");
     assert!(peak < 4 * MIB, "{peak}");
-    let (msg, peak) = load_err(&PathBuf::from(d.join("v_1024x1024x1000_float64.raw")), "v_1024x1024x1000_float64.raw");
+    let (msg, peak) = load_err(&d.join("v_1024x1024x1000_float64.raw"), "v_1024x1024x1000_float64.raw");
     assert!(msg.contains("No such file"), "{msg}");
     assert!(peak < 4 * MIB, "{peak}");
     std::fs::write(d.join("v_1024x1024x1000_float64.raw"), [0u8; 16]).unwrap();

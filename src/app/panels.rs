@@ -169,12 +169,10 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             p.shadow_mip = level;
         }
         ui.end_row();
-        if let Some(d) = dims {
-            if let Some(warning) = shadow_level_warning(level, d) {
-                ui.label("");
-                ui.colored_label(ui.visuals().warn_fg_color, warning);
-                ui.end_row();
-            }
+        if let Some(warning) = dims.and_then(|d| shadow_level_warning(level, d)) {
+            ui.label("");
+            ui.colored_label(ui.visuals().warn_fg_color, warning);
+            ui.end_row();
         }
         let label = ui.label("Gamma");
         ui.add(egui::Slider::new(&mut p.gamma, 0.2..=4.0)).labelled_by(label.id);
