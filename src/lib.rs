@@ -6,9 +6,10 @@
 
 pub mod app;
 pub mod atomic_file;
+pub mod bench;
 pub mod camera;
 pub mod cli;
-pub mod converge;
+pub mod files;
 pub mod inspect;
 pub mod metrics;
 pub mod params;
@@ -16,3 +17,6 @@ pub mod preset;
 pub mod reference;
 pub mod render;
 pub mod volume;
+
+/// The sweep's first home: `volwb::converge` is [`bench::converge`].
+pub use bench::converge;

@@ -4,6 +4,8 @@ use clap::Parser;
 use volwb::cli::{Cli, Command, run_bench, run_converge, run_render};
 
 fn main() {
+    // Before any thread or wgpu call: Mesa wants a private XDG_RUNTIME_DIR.
+    volwb::files::ensure_private_runtime_dir();
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Render(args)) => run_render(args),

@@ -26,6 +26,40 @@ fn presets_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("presets")
 }
 
+/// The top-level keys of one JSON object line, in the order they are written
+/// (`serde_json::Value` sorts them, so the line is scanned).
+fn keys_in_order(line: &str) -> Vec<String> {
+    let (mut keys, mut depth, mut in_string, mut escaped) = (Vec::new(), 0, false, false);
+    let (mut current, mut last_string) = (String::new(), None);
+    for c in line.chars() {
+        if in_string {
+            match c {
+                _ if escaped => {
+                    escaped = false;
+                    current.push(c);
+                }
+                '\\' => escaped = true,
+                '"' => {
+                    in_string = false;
+                    last_string = Some(std::mem::take(&mut current));
+                }
+                _ => current.push(c),
+            }
+            continue;
+        }
+        match c {
+            '"' => in_string = true,
+            '{' | '[' => depth += 1,
+            '}' | ']' => depth -= 1,
+            ':' if depth == 1 => keys.extend(last_string.take()),
+            _ => {}
+        }
+    }
+    keys
+}
+
+const FRAME_KEYS: [&str; 9] = ["adapter", "backend", "volume", "size", "stage", "mode", "steps", "shadow_steps", "shadow_mip"];
+
 /// Bad input: exit 2, one line on stderr containing `needle`, no file at `out`.
 fn assert_bad_input(args: &[&str], out: &Path, needle: &str) {
     let result = volwb(args);
@@ -135,6 +169,15 @@ fn bench_prints_spec_json_lines() {
     let stdout = String::from_utf8(out.stdout).unwrap();
     let records: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(records.len(), 8, "2 stages x 2 step counts x 2 modes");
+    // Every line has the same keys in the same order (scripts read them).
+    let bench_keys = [
+        "density", "frames", "gpu_ms", "cpu_ms", "psnr_vs_naive_db", "identical_to_naive", "skipping", "macrocell_size",
+        "light_volume_size", "early_termination", "jitter", "grid_build_ms", "light_build_gpu_ms", "light_build_wall_ms",
+        "light_reach_build_ms", "upload_ms",
+    ];
+    for line in stdout.lines() {
+        assert_eq!(keys_in_order(line), [&FRAME_KEYS[..], &bench_keys[..]].concat(), "{line}");
+    }
     for r in &records {
         for key in ["adapter", "backend", "volume", "size", "stage", "mode", "steps", "shadow_steps", "shadow_mip", "frames", "gpu_ms", "cpu_ms", "psnr_vs_naive_db"] {
             assert!(r.get(key).is_some(), "missing {key} in {r}");
@@ -146,8 +189,12 @@ fn bench_prints_spec_json_lines() {
             assert!(r["gpu_ms"]["p95"].as_f64().unwrap() >= r["gpu_ms"]["median"].as_f64().unwrap());
         }
         match r["mode"].as_str().unwrap() {
-            "naive" => assert!(r["psnr_vs_naive_db"].is_null()),
-            _ => assert!(r["psnr_vs_naive_db"].as_f64().unwrap() >= 60.0),
+            "naive" => assert!(r["psnr_vs_naive_db"].is_null() && r["identical_to_naive"].is_null(), "{r}"),
+            // Faithful skips only what cannot change the image: the same bytes.
+            _ => {
+                assert_eq!(r["identical_to_naive"], true, "faithful must equal naive bit for bit: {r}");
+                assert_eq!(r["psnr_vs_naive_db"], 100.0, "{r}");
+            }
         }
     }
 }
@@ -175,12 +222,50 @@ fn converge_prints_a_monotone_steps_sweep_as_json_lines() {
         assert!(r["wall_ms"].as_f64().unwrap() > 0.0);
         assert!(r["gpu_ms"].is_null() || r["gpu_ms"].as_f64().unwrap() > 0.0, "{r}");
     }
+    let converge_keys = ["param", "value", "reference_value", "psnr_db", "gpu_ms", "wall_ms", "frames"];
+    for line in stdout.lines() {
+        assert_eq!(keys_in_order(line), [&FRAME_KEYS[..], &converge_keys[..]].concat(), "{line}");
+    }
     let psnr: Vec<f64> = rows.iter().map(|r| r["psnr_db"].as_f64().unwrap()).collect();
     assert_eq!(psnr[5], 100.0, "the reference (256 steps) against itself");
     assert!(psnr[0] < psnr[2] && psnr[2] < psnr[4], "PSNR should rise with steps: {psnr:?}");
     for pair in psnr.windows(2) {
         assert!(pair[1] >= pair[0] - 1.0, "PSNR drops by more than 1 dB: {psnr:?}");
     }
+}
+
+/// Without `--param` the sweep is over steps, and `--help` says so.
+#[test]
+fn converge_sweeps_steps_by_default() {
+    let out = volwb(&["converge", "--volume", "builtin:house16", "--size", "16x16", "--stage", "composite", "--values", "8,16", "--frames", "1", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r["param"] == "steps" && r["steps"] == r["value"]), "{rows:?}");
+
+    let help = volwb(&["converge", "--help"]);
+    let text = String::from_utf8(help.stdout).unwrap();
+    let param = text.lines().skip_while(|l| !l.contains("--param")).take(3).collect::<Vec<_>>().join(" ");
+    assert!(param.contains("[default: steps]"), "--help names the default: {param}");
+}
+
+/// The table of `volwb bench`: the header and one row per case, columns as before.
+#[test]
+fn bench_prints_a_table() {
+    let out = volwb(&["bench", "--volume", "builtin:house16", "--size", "16x8", "--frames", "1", "--warmup", "0", "--stages", "composite", "--modes", "naive,faithful"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 4, "{stdout}");
+    assert!(lines[0].starts_with("adapter: ") && lines[0].contains("   volume: builtin:house16   upload "), "{}", lines[0]);
+    assert_eq!(
+        lines[1],
+        "size          stage mode       skip     cell light  steps   S/M   gpu med   gpu p95  wall med  light ms  reach ms    psnr dB"
+    );
+    assert!(lines[2].starts_with("16x8      composite naive      -           -     -     64  16/"), "{}", lines[2]);
+    assert!(lines[3].starts_with("16x8      composite faithful   range       4     -     64  16/"), "{}", lines[3]);
+    assert!(lines[2].ends_with("          -") && lines[3].ends_with("  identical"), "{stdout}");
 }
 
 #[test]
@@ -201,7 +286,7 @@ fn converge_bad_input_exits_2_naming_the_key() {
 /// `false` from it cancels.
 #[test]
 fn run_sweep_reports_progress_and_cancels() {
-    use volwb::converge::{SweepError, SweepParam, run_sweep};
+    use volwb::bench::converge::{SweepError, SweepParam, run_sweep};
     use volwb::params::{RenderParams, Stage};
 
     let volume = volwb::volume::load::load("builtin:house16").unwrap();

@@ -19,6 +19,9 @@ use volwb::volume::mips::MipChain;
 const VOLUME: &str = "builtin:house64";
 
 fn wgpu_setup() -> egui_wgpu::WgpuSetup {
+    // Before the harness's first wgpu call, as `main` does: no
+    // "XDG_RUNTIME_DIR is invalid" from Mesa.
+    volwb::files::ensure_private_runtime_dir();
     let mut setup = egui_kittest::wgpu::default_wgpu_setup();
     if let egui_wgpu::WgpuSetup::CreateNew(create) = &mut setup {
         // Timestamps and the adapter's limits, as the app asks for them.
@@ -110,10 +113,11 @@ fn view_pixels_match_the_offscreen_renderer() {
     let mips = MipChain::build(&volume);
     let mut offscreen = OffscreenRenderer::new_headless().unwrap();
     offscreen.set_volume(&volume, &mips).unwrap();
-    let expected = offscreen.render(&p, w, h).unwrap();
-    let psnr = psnr_rgb(&view, &expected);
-    eprintln!("workbench view vs offscreen: {psnr:.1} dB ({w}x{h})");
-    assert!(psnr >= 40.0, "view differs from the offscreen render: {psnr:.1} dB");
+    assert_eq!(app.params, p, "the view renders the parameters it was given");
+    let expected = offscreen.render(&app.params, w, h).unwrap();
+    // The same pass on the same kind of device: the blit only copies its bytes.
+    let diff = volwb::metrics::max_abs_diff_rgb(&view, &expected);
+    assert_eq!(diff, 0, "the view differs from the offscreen render ({w}x{h}): {:.1} dB", psnr_rgb(&view, &expected));
 }
 
 #[test]
@@ -838,25 +842,45 @@ fn convergence_sweep_can_be_cancelled_and_keeps_the_previous_results() {
     {
         let c = &mut harness.state_mut().convergence;
         c.open = true;
-        c.values = Some(vec![8, 4096]);
-        c.frames = 5;
+        c.values = Some(vec![8, 16]);
+        c.frames = 1;
+        c.scale = 0.25;
     }
+    harness.run();
+    // A first sweep runs to the end: the results to keep.
+    harness.get_by_label("Run").click();
+    harness.run();
+    assert!(step_until(&mut harness, 12000, |app| app.convergence.running.is_none()), "the first sweep finished");
+    let first = harness.state().convergence.results.clone();
+    assert_eq!(first[0].sweep.points.iter().map(|p| p.value).collect::<Vec<_>>(), [8, 16]);
+
+    // The second sweep holds in its progress report after the reference and
+    // the first value's image, until the test has clicked Cancel: no timing.
+    let (release, held) = std::sync::mpsc::channel::<()>();
+    let (reached, at_hold) = std::sync::mpsc::channel::<usize>();
+    let held = std::sync::Mutex::new(held);
+    harness.state_mut().convergence.progress_hook = Some(Arc::new(move |done, _total| {
+        if done == 2 {
+            let _ = reached.send(done);
+            let _ = held.lock().unwrap().recv();
+        }
+    }));
+    harness.state_mut().convergence.values = Some(vec![8, 32]);
     harness.run();
     harness.get_by_label("Run").click();
     harness.run();
-    assert!(harness.state().convergence.running.is_some(), "a 4096-step reference takes a while");
+    assert_eq!(at_hold.recv_timeout(std::time::Duration::from_secs(300)), Ok(2), "the sweep reached the hold");
+    assert!(harness.state().convergence.running.is_some(), "held, so still running");
     harness.get_by_label("Cancel").click();
-    for _ in 0..600 {
-        harness.step();
-        if harness.state().convergence.running.is_none() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
+    harness.run();
+    release.send(()).unwrap();
+    // The next report sees the cancel: the thread ends with it.
+    assert!(step_until(&mut harness, 12000, |app| app.convergence.running.is_none()), "the cancelled sweep ended");
     let c = &harness.state().convergence;
-    assert!(c.running.is_none());
     assert_eq!(c.error.as_deref(), Some("cancelled"));
-    assert!(c.results.is_empty());
+    let kept: Vec<Vec<u32>> = c.results.iter().map(|r| r.sweep.points.iter().map(|p| p.value).collect()).collect();
+    assert_eq!(kept, [vec![8, 16]], "the previous results stay");
+    assert_eq!(c.results[0].sweep, first[0].sweep);
     let _ = harness.get_by_label("cancelled");
 }
 

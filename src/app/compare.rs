@@ -243,6 +243,15 @@ impl CompareSettings {
     }
 }
 
+/// Where a compare view was drawn last frame (tests read it).
+#[derive(Clone, Copy, Debug)]
+pub struct DrawnView {
+    pub view: usize,
+    pub rect: egui::Rect,
+    /// Offscreen image size, pixels.
+    pub size: [u32; 2],
+}
+
 /// Compare mode's state.
 pub struct CompareState {
     pub enabled: bool,
@@ -255,7 +264,7 @@ pub struct CompareState {
     /// The latest PSNR between A and B (difference view).
     pub psnr: Option<super::difference::PsnrResult>,
     /// Where each view was drawn last frame.
-    pub drawn: Vec<super::compare_view::DrawnView>,
+    pub drawn: Vec<DrawnView>,
 }
 
 impl Default for CompareState {

@@ -5,21 +5,12 @@
 
 use egui::{Align2, Color32, FontId, Rect};
 
-use super::compare::{CELL_GAP, Layout, VIEW_NAMES};
+use super::compare::{CELL_GAP, DrawnView, Layout, VIEW_NAMES};
 use super::difference::DifferenceCallback;
 use super::{WorkbenchApp, input};
 
 /// Width of the split view's divider grip, points.
 const DIVIDER_GRIP: f32 = 12.0;
-
-/// Where a compare view was drawn last frame (tests read it).
-#[derive(Clone, Copy, Debug)]
-pub struct DrawnView {
-    pub view: usize,
-    pub rect: Rect,
-    /// Offscreen image size, pixels.
-    pub size: [u32; 2],
-}
 
 impl WorkbenchApp {
     /// Orbit/pan/zoom from `response` on the camera of view `index` (the

@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex};
 use egui::RichText;
 use egui_plot::{Line, Plot, PlotPoints, Points, VLine};
 
-use crate::converge::{self, Sweep, SweepError, SweepParam};
+use crate::bench::converge::{self, Sweep, SweepError, SweepParam};
 use crate::params::RenderParams;
 use crate::render::OffscreenRenderer;
 use crate::render::context::GpuContext;
@@ -57,11 +57,18 @@ pub struct ConvergenceState {
     pub running: Option<RunningSweep>,
     pub results: Vec<ViewSweep>,
     pub error: Option<String>,
+    /// Called on the sweep thread with `(done, total)` of each view's sweep at
+    /// every progress report, before the cancel flag is read (tests hold the
+    /// sweep at a known point with it).
+    pub progress_hook: Option<ProgressHook>,
 }
+
+/// See [`ConvergenceState::progress_hook`].
+pub type ProgressHook = Arc<dyn Fn(usize, usize) + Send + Sync>;
 
 impl Default for ConvergenceState {
     fn default() -> Self {
-        Self { open: false, param: SweepParam::Steps, values: None, frames: 2, scale: 1.0, target_db: 40.0, running: None, results: Vec::new(), error: None }
+        Self { open: false, param: SweepParam::Steps, values: None, frames: 2, scale: 1.0, target_db: 40.0, running: None, results: Vec::new(), error: None, progress_hook: None }
     }
 }
 
@@ -112,10 +119,11 @@ pub fn start(state: &mut ConvergenceState, render_state: &egui_wgpu::RenderState
     let (send, result) = mpsc::channel();
     let frames = state.frames.max(1);
     let (thread_cancel, thread_progress) = (cancel.clone(), progress.clone());
+    let hook = state.progress_hook.clone();
     std::thread::Builder::new()
         .name("convergence sweep".to_owned())
         .spawn(move || {
-            let outcome = run_sweeps(ctx, &volume, &views, param, &values, frames, &thread_cancel, &thread_progress);
+            let outcome = run_sweeps(ctx, &volume, &views, param, &values, frames, &thread_cancel, &thread_progress, hook.as_deref());
             let _ = send.send(outcome);
         })
         .expect("spawn the sweep thread");
@@ -134,6 +142,7 @@ fn run_sweeps(
     frames: u32,
     cancel: &AtomicBool,
     progress: &Mutex<(usize, usize)>,
+    hook: Option<&(dyn Fn(usize, usize) + Send + Sync)>,
 ) -> Result<Vec<ViewSweep>, String> {
     let mut renderer = OffscreenRenderer::new(ctx).map_err(|e| e.to_string())?;
     renderer.set_volume(&volume.volume, &volume.mips).map_err(|e| e.to_string())?;
@@ -142,6 +151,9 @@ fn run_sweeps(
         let mut report = |done: usize, total: usize| {
             // Views run one after another; progress counts over all of them.
             *progress.lock().unwrap() = (k * total + done, views.len() * total);
+            if let Some(hook) = hook {
+                hook(done, total);
+            }
             !cancel.load(Ordering::Relaxed)
         };
         let sweep = converge::run_sweep(&mut renderer, params, size[0], size[1], param, values, frames, &mut report).map_err(|e| match e {

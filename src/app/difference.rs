@@ -3,6 +3,11 @@
 //! from both images (`shaders/difference.wgsl`). Whenever either image changed,
 //! both are copied out and read back without stalling the UI; the PSNR between
 //! them is then [`crate::metrics::psnr_rgb`] of exactly those bytes.
+//!
+//! The difference view is built on the views: this module uses
+//! [`ViewResources`], and its own [`DifferenceResources`] sit beside them in
+//! egui's callback resources (created on first use), so `view` knows nothing
+//! of it.
 
 use egui_wgpu::wgpu;
 
@@ -11,7 +16,8 @@ use crate::params::RenderParams;
 
 use crate::render::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use crate::render::readback::ImageReadback;
-use super::view::ViewResources;
+
+use super::view::{Tiling, ViewResources};
 
 const SHADER: &str = concat!(include_str!("../../shaders/image_quad.wgsl"), include_str!("../../shaders/difference.wgsl"));
 
@@ -144,44 +150,54 @@ impl DifferenceResources {
     }
 }
 
-impl ViewResources {
-    /// The difference resources, created on first use.
-    fn difference(&mut self, device: &wgpu::Device) -> &mut DifferenceResources {
-        let format = self.blit_target_format();
-        self.difference.get_or_insert_with(|| DifferenceResources::new(device, format))
-    }
+/// The two images a difference is drawn from, taken from the views.
+struct Images {
+    /// `ViewResources::target_ids` of A and B: (texture ids, image ids).
+    textures: ImagePair,
+    images: ImagePair,
+    views: (wgpu::TextureView, wgpu::TextureView),
+    textures_gpu: (wgpu::Texture, wgpu::Texture),
+}
 
+impl Images {
+    fn of(resources: &ViewResources, a: usize, b: usize) -> Option<Self> {
+        let (ta, tb) = (resources.target_ids(a)?, resources.target_ids(b)?);
+        Some(Self {
+            textures: (ta.0, tb.0),
+            images: (ta.1, tb.1),
+            views: (resources.image_view(a)?.clone(), resources.image_view(b)?.clone()),
+            textures_gpu: (resources.image_texture(a)?.clone(), resources.image_texture(b)?.clone()),
+        })
+    }
+}
+
+impl DifferenceResources {
     /// Writes the gain, binds the two images and, when they changed since the
     /// last measurement, records their copies for the PSNR.
-    fn prepare_difference(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, a: usize, b: usize, gain: f32) -> Option<wgpu::CommandBuffer> {
-        let (ta, tb) = (self.target_ids(a)?, self.target_ids(b)?);
-        let textures = (ta.0, tb.0);
-        let images = (ta.1, tb.1);
-        let (view_a, view_b) = (self.image_view(a)?.clone(), self.image_view(b)?.clone());
-        let (tex_a, tex_b) = (self.image_texture(a)?.clone(), self.image_texture(b)?.clone());
-        let diff = self.difference(device);
-        queue.write_buffer(&diff.uniforms, 0, bytemuck::bytes_of(&DifferenceUniforms { gain, _pad: [0.0; 3] }));
-        if diff.bind_group.as_ref().is_none_or(|(ids, _)| *ids != textures) {
+    fn prepare_difference(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, inputs: Images, gain: f32) -> Option<wgpu::CommandBuffer> {
+        let Images { textures, images, views: (view_a, view_b), textures_gpu: (tex_a, tex_b) } = inputs;
+        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&DifferenceUniforms { gain, _pad: [0.0; 3] }));
+        if self.bind_group.as_ref().is_none_or(|(ids, _)| *ids != textures) {
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("difference"),
-                layout: &diff.layout,
+                layout: &self.layout,
                 entries: &[
                     wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view_a) },
                     wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view_b) },
-                    wgpu::BindGroupEntry { binding: 2, resource: diff.uniforms.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: self.uniforms.as_entire_binding() },
                 ],
             });
-            diff.bind_group = Some((textures, bind_group));
+            self.bind_group = Some((textures, bind_group));
         }
-        diff.shown = Some(images);
-        let measured = diff.measured.as_ref().is_some_and(|(m, ..)| *m == images);
-        if measured || !matches!(diff.readback, Readback::Idle) {
+        self.shown = Some(images);
+        let measured = self.measured.as_ref().is_some_and(|(m, ..)| *m == images);
+        if measured || !matches!(self.readback, Readback::Idle) {
             return None;
         }
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("difference readback") });
         let ra = ImageReadback::record(device, &mut encoder, &tex_a);
         let rb = ImageReadback::record(device, &mut encoder, &tex_b);
-        diff.readback = Readback::Recorded { images, a: ra, b: rb };
+        self.readback = Readback::Recorded { images, a: ra, b: rb };
         Some(encoder.finish())
     }
 }
@@ -195,7 +211,7 @@ pub struct DifferenceCallback {
     pub size: [u32; 2],
     pub gain: f32,
     pub frame: u64,
-    pub tiling: super::view::Tiling,
+    pub tiling: Tiling,
 }
 
 impl egui_wgpu::CallbackTrait for DifferenceCallback {
@@ -213,13 +229,18 @@ impl egui_wgpu::CallbackTrait for DifferenceCallback {
         resources.begin_frame(device, queue, self.frame);
         let mut buffers: Vec<_> = resources.render_view(device, queue, self.a, &self.params_a, self.size, false, self.tiling).into_iter().collect();
         buffers.extend(resources.render_view(device, queue, self.b, &self.params_b, self.size, false, self.tiling));
-        buffers.extend(resources.prepare_difference(device, queue, self.a, self.b, self.gain));
+        let format = resources.blit_target_format();
+        let Some(inputs) = Images::of(resources, self.a, self.b) else { return buffers };
+        let diff = callback_resources.entry::<DifferenceResources>().or_insert_with(|| DifferenceResources::new(device, format));
+        // The readback recorded in an earlier frame has been submitted by now.
+        diff.poll(device);
+        buffers.extend(diff.prepare_difference(device, queue, inputs, self.gain));
         buffers
     }
 
     fn paint(&self, _info: egui::PaintCallbackInfo, render_pass: &mut wgpu::RenderPass<'static>, callback_resources: &egui_wgpu::CallbackResources) {
         let Some(resources) = callback_resources.get::<ViewResources>() else { return };
-        let Some(diff) = &resources.difference else { return };
+        let Some(diff) = callback_resources.get::<DifferenceResources>() else { return };
         let (Some(ta), Some(tb)) = (resources.target_ids(self.a), resources.target_ids(self.b)) else { return };
         let Some((textures, bind_group)) = &diff.bind_group else { return };
         if *textures != (ta.0, tb.0) {

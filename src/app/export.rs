@@ -110,7 +110,7 @@ impl WorkbenchApp {
             Err("choose a file to export to".to_owned())
         } else {
             self.export_image(e.target, e.width, e.height)
-                .and_then(|image| crate::cli::write_png_atomically(&path, &image).map_err(|e| e.to_string()))
+                .and_then(|image| crate::files::write_png_atomically(&path, &image).map_err(|e| e.to_string()))
                 .map(|()| path)
         };
         self.export.status = Some(match &result {

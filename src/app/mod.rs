@@ -208,7 +208,7 @@ impl WorkbenchApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> Self {
         let mut presets = presets::PresetState::new(options.user_preset_dir.clone());
         if let Some(path) = &options.preset_path {
-            let volume = options.params.volume.as_ref().map(|v| crate::cli::resolve_relative(v, Some(path)));
+            let volume = options.params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
             presets.loaded = Some(presets::LoadedPreset { path: path.clone(), params: options.params.clone(), volume });
         }
         let mut compare = compare::CompareState::default();
@@ -491,9 +491,11 @@ impl WorkbenchApp {
             if resources.timing_pending() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));
             }
-            resources.poll_difference(&rs.device);
-            self.compare.psnr = resources.difference_psnr();
-            if self.compare.enabled && self.compare.layout == compare::Layout::Difference && resources.difference_pending() {
+        }
+        if let Some(diff) = renderer.callback_resources.get_mut::<difference::DifferenceResources>() {
+            diff.poll(&rs.device);
+            self.compare.psnr = diff.psnr();
+            if self.compare.enabled && self.compare.layout == compare::Layout::Difference && diff.pending() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));
             }
         }

@@ -169,7 +169,7 @@ impl WorkbenchApp {
                 return;
             }
         };
-        let volume = params.volume.as_ref().map(|v| crate::cli::resolve_relative(v, Some(path)));
+        let volume = params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
         match volume {
             Some(v) if self.volume_spec.as_deref() != Some(v.as_str()) => {
                 self.presets.error = None;
@@ -182,7 +182,7 @@ impl WorkbenchApp {
 
     /// Makes a loaded preset current.
     fn apply_preset(&mut self, path: &Path, params: RenderParams) {
-        let volume = params.volume.as_ref().map(|v| crate::cli::resolve_relative(v, Some(path)));
+        let volume = params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
         self.params = params.clone();
         self.light_animation = None;
         self.presets.loaded = Some(LoadedPreset { path: path.to_path_buf(), params, volume });
@@ -223,7 +223,7 @@ impl WorkbenchApp {
             .map_err(|e| e.to_string());
         match &result {
             Ok(()) => {
-                let volume = params.volume.as_ref().map(|v| crate::cli::resolve_relative(v, Some(path)));
+                let volume = params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
                 self.params.volume = params.volume.clone();
                 self.presets.loaded = Some(LoadedPreset { path: path.to_path_buf(), params, volume });
                 self.presets.error = None;
@@ -274,7 +274,7 @@ mod tests {
         assert_eq!(volume_for_preset(&inside.display().to_string(), &preset), Path::new("data/house64").display().to_string());
         let outside = volume_for_preset("/elsewhere/v.raw", &preset);
         assert_eq!(outside, "/elsewhere/v.raw");
-        assert_eq!(crate::cli::resolve_relative("data/house64", Some(&preset)), inside.display().to_string());
+        assert_eq!(crate::files::resolve_relative("data/house64", Some(&preset)), inside.display().to_string());
     }
 
     #[test]

@@ -2,18 +2,33 @@
 //! [--preset P] [--compare L] [--compare-preset P]...`. A `.toml` given as
 //! the volume is opened as a preset (with its volume), as a dropped one is.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use crate::cli::Cli;
+use crate::files::resolve_relative;
 
 use super::compare::{Layout, MAX_VIEWS, Overrides};
 use super::{AppOptions, presets};
 
-/// The options `cli` asks for, or the one-line error to exit with (code 2).
-pub fn options_from_cli(cli: &Cli) -> Result<AppOptions, String> {
+/// The workbench's command-line arguments. The CLI module parses them and
+/// converts its `Cli` into these, so the app does not depend on it.
+#[derive(Clone, Debug, Default)]
+pub struct StartArgs {
+    /// A volume file or builtin:house<N>, or a preset `.toml`.
+    pub volume: Option<String>,
+    pub preset: Option<PathBuf>,
+    /// The compare layout's name (2, 3, 4, grid, split, diff).
+    pub compare: Option<String>,
+    /// Presets whose overrides views B, C, D take.
+    pub compare_presets: Vec<PathBuf>,
+}
+
+/// The options the arguments ask for (a parsed `&Cli` converts into
+/// [`StartArgs`]), or the one-line error to exit with (code 2).
+pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String> {
+    let args: StartArgs = args.into();
     let mut options = AppOptions::default();
-    let mut volume = cli.volume.clone();
-    let mut preset_path = cli.preset.clone();
+    let mut volume = args.volume.clone();
+    let mut preset_path = args.preset.clone();
     if let Some(v) = volume.as_deref()
         && presets::is_preset_file(Path::new(v))
     {
@@ -26,7 +41,7 @@ pub fn options_from_cli(cli: &Cli) -> Result<AppOptions, String> {
     if let Some(path) = &preset_path {
         let params = crate::preset::load(path).map_err(|e| e.to_string())?;
         if let Some(v) = &params.volume {
-            options.volume = crate::cli::resolve_relative(v, Some(path));
+            options.volume = resolve_relative(v, Some(path));
         }
         options.params = params;
         options.preset_path = Some(path.clone());
@@ -34,12 +49,12 @@ pub fn options_from_cli(cli: &Cli) -> Result<AppOptions, String> {
     if let Some(v) = volume {
         options.volume = v;
     }
-    for path in cli.compare_presets.iter().take(MAX_VIEWS - 1) {
+    for path in args.compare_presets.iter().take(MAX_VIEWS - 1) {
         let p = crate::preset::load(path).map_err(|e| e.to_string())?;
         options.view_overrides.push(Overrides::from_difference(&options.params, &p));
     }
     let default_layout = (!options.view_overrides.is_empty()).then(|| (options.view_overrides.len() + 1).to_string());
-    if let Some(name) = cli.compare.as_ref().or(default_layout.as_ref()) {
+    if let Some(name) = args.compare.as_ref().or(default_layout.as_ref()) {
         match Layout::from_name(name) {
             Some(layout) => options.compare = Some(layout),
             None => return Err(format!("--compare {name}: expected one of 2, 3, 4, grid, split, diff")),
@@ -50,19 +65,21 @@ pub fn options_from_cli(cli: &Cli) -> Result<AppOptions, String> {
 
 #[cfg(test)]
 mod tests {
-    use clap::Parser;
-
     use super::*;
+
+    fn volume(v: &str) -> StartArgs {
+        StartArgs { volume: Some(v.to_owned()), ..StartArgs::default() }
+    }
 
     #[test]
     fn a_toml_volume_opens_as_a_preset() {
         let preset = concat!(env!("CARGO_MANIFEST_DIR"), "/presets/5-shadows.toml");
-        let options = options_from_cli(&Cli::parse_from(["volwb", preset])).unwrap();
+        let options = options_from_cli(volume(preset)).unwrap();
         assert_eq!(options.preset_path.as_deref(), Some(Path::new(preset)));
         assert_eq!(options.params.stage, crate::params::Stage::Shadows);
-        let err = options_from_cli(&Cli::parse_from(["volwb", "--preset", preset, preset])).unwrap_err();
+        let err = options_from_cli(StartArgs { preset: Some(preset.into()), ..volume(preset) }).unwrap_err();
         assert!(err.contains("is a preset") && err.contains("--preset"), "{err}");
-        let options = options_from_cli(&Cli::parse_from(["volwb", "builtin:house64"])).unwrap();
+        let options = options_from_cli(volume("builtin:house64")).unwrap();
         assert_eq!((options.volume.as_str(), options.preset_path), ("builtin:house64", None));
     }
 }

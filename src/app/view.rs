@@ -22,7 +22,6 @@ use crate::volume::Volume;
 use crate::volume::mips::MipChain;
 use crate::volume::prepared::SkipData;
 
-use super::difference::{DifferenceResources, PsnrResult};
 use crate::render::readback::ImageReadback;
 
 const BLIT_SHADER: &str = concat!(include_str!("../../shaders/image_quad.wgsl"), include_str!("../../shaders/blit.wgsl"));
@@ -176,8 +175,6 @@ pub struct ViewResources {
     pipeline_generation: u64,
     blit: BlitPipeline,
     target_format: wgpu::TextureFormat,
-    /// The difference view's pipeline and PSNR readback (created on first use).
-    pub(crate) difference: Option<DifferenceResources>,
     /// Source of `texture_id` / `image_id`.
     next_id: u64,
     volume: Option<VolumeTexture>,
@@ -218,7 +215,6 @@ impl ViewResources {
             pipeline_generation: 0,
             blit: BlitPipeline::new(device, target_format),
             target_format,
-            difference: None,
             next_id: 0,
             volume: None,
             volume_generation: 0,
@@ -333,7 +329,6 @@ impl ViewResources {
             return;
         }
         self.current_frame = frame;
-        self.poll_difference(device);
         if self.frame_has_queries {
             if let Some(profiler) = &mut self.profiler
                 && profiler.end_frame().is_ok() {
@@ -502,23 +497,6 @@ impl ViewResources {
 
     pub(crate) fn image_texture(&self, index: usize) -> Option<&wgpu::Texture> {
         self.rendered_target(index).map(|t| &t.texture)
-    }
-
-    /// Moves the difference view's PSNR readback along (between frames).
-    pub fn poll_difference(&mut self, device: &wgpu::Device) {
-        if let Some(diff) = &mut self.difference {
-            diff.poll(device);
-        }
-    }
-
-    /// The latest PSNR between the difference view's A and B.
-    pub fn difference_psnr(&self) -> Option<PsnrResult> {
-        self.difference.as_ref()?.psnr()
-    }
-
-    /// Whether the difference view still waits for a PSNR.
-    pub fn difference_pending(&self) -> bool {
-        self.difference.as_ref().is_some_and(DifferenceResources::pending)
     }
 
     /// Renders `params` at `width` x `height` into a fresh texture with the

@@ -56,6 +56,8 @@ pub fn gpu() -> std::sync::MutexGuard<'static, OffscreenRenderer> {
     static RENDERER: OnceLock<Mutex<OffscreenRenderer>> = OnceLock::new();
     RENDERER
         .get_or_init(|| {
+            // As `main` does: no "XDG_RUNTIME_DIR is invalid" from Mesa.
+            volwb::files::ensure_private_runtime_dir();
             let renderer = OffscreenRenderer::new_headless().expect("a GPU adapter (lavapipe on CI)");
             eprintln!("GPU tests on {}", renderer.ctx.adapter_label());
             Mutex::new(renderer)

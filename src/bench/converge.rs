@@ -6,7 +6,7 @@
 
 use std::ops::RangeInclusive;
 
-use crate::cli::FrameSamples;
+use super::summary::FrameSamples;
 use crate::metrics::psnr_rgb;
 use crate::params::{RenderParams, Stage, limits};
 use crate::preset::SHADOW_MIP_MAX;
