@@ -88,7 +88,8 @@ impl SweepParam {
     /// by the stages that march (average, composite, shadows), S and M only by shadows.
     pub fn affects(self, stage: Stage) -> bool {
         match self {
-            SweepParam::Steps => matches!(stage, Stage::Average | Stage::Composite | Stage::Shadows),
+            // Every stage that samples along the ray (SPEC §3, §7).
+            SweepParam::Steps => !matches!(stage, Stage::Box | Stage::Texture),
             SweepParam::ShadowSteps | SweepParam::ShadowMip => stage == Stage::Shadows,
         }
     }
@@ -297,7 +298,7 @@ mod tests {
 
     #[test]
     fn affects_follows_the_stages() {
-        let marching = [Stage::Average, Stage::Composite, Stage::Shadows];
+        let marching = [Stage::Average, Stage::Composite, Stage::Shadows, Stage::Mip, Stage::Minip, Stage::Iso];
         for stage in Stage::ALL {
             assert_eq!(SweepParam::Steps.affects(stage), marching.contains(&stage), "{stage:?}");
             assert_eq!(SweepParam::ShadowSteps.affects(stage), stage == Stage::Shadows, "{stage:?}");

@@ -64,6 +64,8 @@ impl GpuContext {
     /// Opens a device without a window, letting `adjust` change the device
     /// request first (tests use it to lower limits).
     pub fn new_headless_with(adjust: impl FnOnce(&mut wgpu::DeviceDescriptor<'static>)) -> Result<Self, RenderError> {
+        // Mesa complains on stderr without a private runtime folder.
+        crate::files::ensure_private_runtime_dir();
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(select_adapter(&instance))?;
         let adapter_info = adapter.get_info();
