@@ -1,29 +1,84 @@
-//! The WGSL without a GPU: it parses and validates with naga, and its uniform
-//! struct has exactly the layout of `RaymarchUniforms`.
+//! The WGSL without a GPU: the joined shader parses and validates with naga,
+//! its uniform struct has exactly the layout of `RaymarchUniforms`, and its
+//! bindings sit at the slots the Rust side binds.
 
 use std::mem::{offset_of, size_of};
 
 use volwb::render::gpu_data::RaymarchUniforms;
-use volwb::render::raymarch::{SHADER_PATH, SHADER_SOURCE, validate_raymarch_wgsl, validate_wgsl};
+use volwb::render::raymarch::{SHADER_ENTRY, SHADER_PATH, SHADER_SOURCE, slots, validate_raymarch_wgsl, validate_wgsl};
+use volwb::render::shader_lib::{self, BUILTIN_FILES, SHADER_DIR};
 
 #[test]
 fn shader_validates() {
-    validate_wgsl(SHADER_SOURCE, SHADER_PATH).unwrap_or_else(|e| panic!("{e}"));
+    validate_wgsl(&SHADER_SOURCE, SHADER_PATH).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn builtin_shader_is_the_one_on_disk() {
+    // include_str! embeds the files; hot reload reads them from shaders/.
+    let disk = shader_lib::resolve_dir(std::path::Path::new(SHADER_DIR), SHADER_ENTRY).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(disk.source, *SHADER_SOURCE);
+    assert_eq!(disk.files.len(), BUILTIN_FILES.len());
 }
 
 #[test]
 fn broken_shader_is_a_readable_error() {
-    let line = "let dt = ray.tmax - ray.tmin;";
-    assert!(SHADER_SOURCE.contains(line), "the test breaks this line of the shader: {line}");
-    let broken = SHADER_SOURCE.replace(line, "let dt = ray.tmax - ;");
-    let err = validate_wgsl(&broken, "raymarch.wgsl").unwrap_err().to_string();
-    assert!(err.starts_with("shader raymarch.wgsl:"), "{err}");
+    // A module's line, broken through the resolver: the error names the
+    // module and the line in it.
+    let file = "raymarch/skipping.wgsl";
+    let line = "let length = tmax - tmin;";
+    let text = shader_lib::builtin_file(file).unwrap();
+    let number = text.lines().position(|l| l.trim() == line).expect("the test breaks this line of skipping.wgsl") + 1;
+    let broken = text.replace(line, "let length = tmax - ;");
+    let joined = shader_lib::resolve(SHADER_ENTRY, |path| if path == file { Ok(broken.clone()) } else { shader_lib::builtin_file(path) }).unwrap();
+    let err = validate_wgsl(&joined.source, "raymarch.wgsl").unwrap_err().to_string();
+    let place = format!("shader raymarch.wgsl: shaders/raymarch/skipping.wgsl:{number}:");
+    assert!(err.starts_with(&place), "{place}\n{err}");
     assert!(err.contains("expected"), "{err}");
+    assert!(err.contains(&format!("┌─ shaders/raymarch/skipping.wgsl:{number}:")), "naga's location is rewritten: {err}");
+    // A type error is located too.
+    let file = "raymarch/stages/iso.wgsl";
+    let text = shader_lib::builtin_file(file).unwrap();
+    let line = "var hit = u.steps;";
+    assert!(text.contains(line), "the test breaks this line of iso.wgsl: {line}");
+    let broken = text.replace(line, "var hit = 1.5;");
+    let joined = shader_lib::resolve(SHADER_ENTRY, |path| if path == file { Ok(broken.clone()) } else { shader_lib::builtin_file(path) }).unwrap();
+    let err = validate_wgsl(&joined.source, "raymarch.wgsl").unwrap_err().to_string();
+    assert!(err.starts_with("shader raymarch.wgsl: shaders/raymarch/stages/iso.wgsl:"), "{err}");
+}
+
+#[test]
+fn a_broken_include_names_the_file_and_line() {
+    let entry = shader_lib::builtin_file(SHADER_ENTRY).unwrap().replace("raymarch/stages/iso.wgsl", "raymarch/stages/isosurface.wgsl");
+    let number = entry.lines().position(|l| l.contains("isosurface.wgsl")).unwrap() + 1;
+    let err = shader_lib::resolve(SHADER_ENTRY, |path| if path == SHADER_ENTRY { Ok(entry.clone()) } else { shader_lib::builtin_file(path) })
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with(&format!("shaders/raymarch.wgsl:{number}: cannot include \"raymarch/stages/isosurface.wgsl\"")), "{err}");
+}
+
+#[test]
+fn binding_slots_match_rust() {
+    let module = naga::front::wgsl::parse_str(&SHADER_SOURCE).unwrap();
+    let mut bound = Vec::new();
+    for (_, global) in module.global_variables.iter() {
+        let Some(binding) = &global.binding else { continue };
+        let name = global.name.as_deref().unwrap_or("?");
+        let slot = slots::BY_GLOBAL.iter().find(|(n, ..)| *n == name).unwrap_or_else(|| panic!("`{name}` has no constant in raymarch::slots"));
+        assert_eq!((binding.group, binding.binding), (slot.1, slot.2), "@group/@binding of `{name}`");
+        bound.push(name.to_owned());
+    }
+    for (name, ..) in slots::BY_GLOBAL {
+        assert!(bound.iter().any(|b| b == name), "slots names `{name}`, which the shader does not bind");
+    }
+    // The table uses the named constants, one per global.
+    assert_eq!(slots::BY_GLOBAL.iter().find(|(n, ..)| *n == "u").unwrap().2, slots::UNIFORMS);
+    assert_eq!(slots::BY_GLOBAL.iter().find(|(n, ..)| *n == "light_volume_out").unwrap().2, slots::LIGHT_VOLUME_OUT);
 }
 
 #[test]
 fn uniform_layout_matches_rust() {
-    let module = naga::front::wgsl::parse_str(SHADER_SOURCE).unwrap();
+    let module = naga::front::wgsl::parse_str(&SHADER_SOURCE).unwrap();
     let (_, global) = module.global_variables.iter().find(|(_, g)| g.name.as_deref() == Some("u")).expect("uniform `u`");
     let naga::TypeInner::Struct { members, span } = &module.types[global.ty].inner else {
         panic!("`u` is not a struct");
@@ -84,9 +139,9 @@ fn a_shader_without_an_entry_point_the_renderer_needs_is_refused() {
     // The split stage 5's pipelines are compiled only when a frame needs them:
     // their entry points are checked when the shader is loaded.
     let renamed = SHADER_SOURCE.replace("fn fs_resolve(", "fn fs_unused(");
-    assert_ne!(renamed, SHADER_SOURCE, "the test renames fs_resolve");
+    assert_ne!(renamed, *SHADER_SOURCE, "the test renames fs_resolve");
     validate_wgsl(&renamed, "raymarch.wgsl").expect("still valid WGSL");
     let err = validate_raymarch_wgsl(&renamed, "raymarch.wgsl").unwrap_err().to_string();
     assert!(err.starts_with("shader raymarch.wgsl:") && err.contains("`fs_resolve`"), "{err}");
-    validate_raymarch_wgsl(SHADER_SOURCE, SHADER_PATH).unwrap_or_else(|e| panic!("{e}"));
+    validate_raymarch_wgsl(&SHADER_SOURCE, SHADER_PATH).unwrap_or_else(|e| panic!("{e}"));
 }

@@ -1,34 +1,101 @@
-//! Watches `shaders/raymarch.wgsl` on disk (by modification time, polled at
-//! most twice a second) so shader edits show up while the app runs.
+//! Watches the raymarch shader on disk, `shaders/raymarch.wgsl` and every file
+//! it includes (by modification time, polled at most twice a second), so
+//! shader edits show up while the app runs.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime};
 
+use crate::render::shader_lib;
+
 pub struct ShaderWatcher {
+    /// The entry file; the files it includes are resolved beside it.
     pub path: PathBuf,
     pub enabled: bool,
-    last_modified: Option<SystemTime>,
+    /// Every file of the shader (paths under the entry's folder) with the
+    /// modification time last seen.
+    files: Vec<(String, Option<SystemTime>)>,
+    /// Why the last look could not join the shader: until it can, every look
+    /// tries again (the fix may be a file not watched yet).
+    broken: Option<String>,
     last_check: Option<Instant>,
 }
 
 impl ShaderWatcher {
     pub fn new(path: impl Into<PathBuf>, enabled: bool) -> Self {
         let path = path.into();
-        let last_modified = std::fs::metadata(&path).and_then(|m| m.modified()).ok();
-        Self { path, enabled, last_modified, last_check: None }
+        let mut this = Self { path, enabled, files: Vec::new(), broken: None, last_check: None };
+        let entry = this.entry();
+        // The files of the shader as it stands; a broken include watches the
+        // entry until it resolves.
+        let files = this.resolve().map_or_else(|_| vec![entry], |joined| joined.files);
+        this.files = files.into_iter().map(|f| (f.clone(), this.modified(&f))).collect();
+        this
     }
 
-    /// The new source when the file changed since the last look.
+    fn dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+
+    fn entry(&self) -> String {
+        self.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    }
+
+    fn modified(&self, file: &str) -> Option<SystemTime> {
+        std::fs::metadata(self.dir().join(file)).and_then(|m| m.modified()).ok()
+    }
+
+    fn resolve(&self) -> Result<shader_lib::Joined, shader_lib::IncludeError> {
+        shader_lib::resolve_dir(self.dir(), &self.entry())
+    }
+
+    /// The files watched (paths under the entry's folder).
+    pub fn files(&self) -> impl Iterator<Item = &str> {
+        self.files.iter().map(|(f, _)| f.as_str())
+    }
+
+    /// The new joined source when a file of the shader changed since the last
+    /// look, or why it could not be joined (a broken include).
     pub fn poll(&mut self) -> Option<Result<String, String>> {
         if !self.enabled || self.last_check.is_some_and(|t| t.elapsed().as_secs_f64() < 0.5) {
             return None;
         }
         self.last_check = Some(Instant::now());
-        let modified = std::fs::metadata(&self.path).and_then(|m| m.modified()).ok()?;
-        if self.last_modified == Some(modified) {
+        let seen: Vec<Option<SystemTime>> = self.files.iter().map(|(f, _)| self.modified(f)).collect();
+        if self.broken.is_none() && self.files.iter().zip(&seen).all(|((_, before), now)| before == now) {
             return None;
         }
-        self.last_modified = Some(modified);
-        Some(std::fs::read_to_string(&self.path).map_err(|e| format!("{}: {e}", self.path.display())))
+        for ((_, before), now) in self.files.iter_mut().zip(seen) {
+            *before = now;
+        }
+        Some(match self.resolve() {
+            Ok(joined) => {
+                // Watch what the shader includes now (new files, dropped ones).
+                let files: Vec<(String, Option<SystemTime>)> = joined.files.iter().map(|f| (f.clone(), self.modified(f))).collect();
+                self.files = files;
+                self.broken = None;
+                Ok(joined.source)
+            }
+            Err(e) => {
+                let message = e.to_string();
+                if self.broken.as_ref() == Some(&message) {
+                    return None;
+                }
+                self.broken = Some(message.clone());
+                Err(message)
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn watches_every_file_of_the_shader() {
+        let watcher = ShaderWatcher::new(crate::render::raymarch::SHADER_PATH, true);
+        let files: Vec<&str> = watcher.files().collect();
+        assert_eq!(files.len(), shader_lib::BUILTIN_FILES.len(), "{files:?}");
+        assert!(files.contains(&"raymarch/skipping.wgsl"), "{files:?}");
     }
 }

@@ -426,9 +426,11 @@ impl WorkbenchApp {
         self.volume.as_ref().map_or(1, |v| v.level_dims.len() as u32)
     }
 
-    /// Rebuilds the raymarch pipeline from `source`; on error the last good
-    /// pipeline keeps drawing and the error is shown.
-    pub fn reload_shader_source(&mut self, source: &str) -> Result<(), String> {
+    /// Rebuilds the raymarch pipeline from `source` (joined WGSL: the hot
+    /// reload's, or [`crate::render::raymarch::SHADER_SOURCE`]); on error the
+    /// last good pipeline keeps drawing and the error is shown.
+    pub fn reload_shader_source(&mut self, source: impl AsRef<str>) -> Result<(), String> {
+        let source = source.as_ref();
         let Some(rs) = self.render_state.clone() else { return Err("no wgpu device".to_owned()) };
         let path = self.shader.path.display().to_string();
         let result = {

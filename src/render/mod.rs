@@ -9,6 +9,7 @@ pub mod offscreen;
 pub mod raymarch;
 pub mod readback;
 pub mod segments;
+pub mod shader_lib;
 pub mod timing;
 pub mod volume_texture;
 

@@ -1,20 +1,88 @@
-//! The raymarch pass: its pipelines (from `shaders/raymarch.wgsl`: the frame
-//! and the fast mode's light-volume compute) and the per-view uniforms, light
-//! volume and bind groups.
+//! The raymarch pass: its pipelines (from `shaders/raymarch.wgsl` and the
+//! modules it includes under `shaders/raymarch/`, joined by
+//! [`super::shader_lib`]: the frame and the fast mode's light-volume compute)
+//! and the per-view uniforms, light volume and bind groups.
 
 use super::RenderError;
 use super::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use super::gpu_data::{self, RaymarchUniforms};
 use super::segments::SegmentPlan;
+use super::shader_lib;
 use super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids};
 use crate::params::{Mode, RenderParams, Skipping, Stage, Transfer};
 use crate::volume::light_reach::{LightReach, ReachOccupancy};
 use crate::volume::scalar_skip::TfLookup;
 
-/// The shader as built into the binary.
-pub const SHADER_SOURCE: &str = include_str!("../../shaders/raymarch.wgsl");
-/// Where the shader lives in the source tree (hot reload, error messages).
+/// The shader's entry file, under `shaders/` (it includes the rest).
+pub const SHADER_ENTRY: &str = "raymarch.wgsl";
+/// The shader as built into the binary: [`SHADER_ENTRY`] joined with what it
+/// includes from [`shader_lib::BUILTIN_FILES`] (on first use). It derefs to
+/// the joined WGSL.
+pub const SHADER_SOURCE: BuiltinShader = BuiltinShader;
+/// Where the shader's entry file lives in the source tree (hot reload, error
+/// messages); its modules are beside it in `shaders/raymarch/`.
 pub const SHADER_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/raymarch.wgsl");
+
+/// The built-in shader's joined source ([`SHADER_SOURCE`]).
+#[derive(Clone, Copy, Debug)]
+pub struct BuiltinShader;
+
+impl std::ops::Deref for BuiltinShader {
+    type Target = str;
+    fn deref(&self) -> &str {
+        static JOINED: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+            // tests/shader.rs and shader_lib's tests resolve the same table.
+            shader_lib::resolve_builtin(SHADER_ENTRY).unwrap_or_else(|e| panic!("built-in shader: {e}")).source
+        });
+        &JOINED
+    }
+}
+
+impl AsRef<str> for BuiltinShader {
+    fn as_ref(&self) -> &str {
+        self
+    }
+}
+
+/// The raymarch shader's binding slots, named after its WGSL globals
+/// (`shaders/raymarch/prelude.wgsl`); tests/shader.rs checks them against the
+/// shader's reflection.
+pub mod slots {
+    /// The frame's (and the light volume's) bind group.
+    pub const GROUP_MAIN: u32 = 0;
+    /// A split stage 5's composite so far ([`PREVIOUS`]).
+    pub const GROUP_ACCUMULATION: u32 = 1;
+
+    /// `u`, the uniforms.
+    pub const UNIFORMS: u32 = 0;
+    pub const VOLUME_TEXTURE: u32 = 1;
+    pub const VOLUME_SAMPLER: u32 = 2;
+    pub const MACROCELLS: u32 = 3;
+    pub const LIGHT_VOLUME: u32 = 4;
+    /// `cs_light_volume`'s storage target.
+    pub const LIGHT_VOLUME_OUT: u32 = 5;
+    pub const VOLUME_LEVEL0: u32 = 6;
+    pub const LIGHT_REACH: u32 = 7;
+    pub const TF_TABLE: u32 = 8;
+    pub const F_RANGES: u32 = 9;
+    /// In [`GROUP_ACCUMULATION`].
+    pub const PREVIOUS: u32 = 0;
+
+    /// (WGSL global, group, binding) of every binding of the shader.
+    pub const BY_GLOBAL: [(&str, u32, u32); 11] = [
+        ("u", GROUP_MAIN, UNIFORMS),
+        ("volume_texture", GROUP_MAIN, VOLUME_TEXTURE),
+        ("volume_sampler", GROUP_MAIN, VOLUME_SAMPLER),
+        ("macrocells", GROUP_MAIN, MACROCELLS),
+        ("light_volume", GROUP_MAIN, LIGHT_VOLUME),
+        ("light_volume_out", GROUP_MAIN, LIGHT_VOLUME_OUT),
+        ("volume_level0", GROUP_MAIN, VOLUME_LEVEL0),
+        ("light_reach", GROUP_MAIN, LIGHT_REACH),
+        ("tf_table", GROUP_MAIN, TF_TABLE),
+        ("f_ranges", GROUP_MAIN, F_RANGES),
+        ("previous", GROUP_ACCUMULATION, PREVIOUS),
+    ];
+}
 /// Format of the light volume (filterable and writable as storage everywhere).
 const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Workgroup size of `cs_light_volume` (x, y; z is 1): 8 wide so software
@@ -22,14 +90,23 @@ const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm
 const LIGHT_WORKGROUP: [u32; 2] = [8, 8];
 
 /// Checks WGSL with naga, the same front end wgpu uses, so a broken shader
-/// gives a readable error instead of a device error; returns the module.
+/// gives a readable error instead of a device error; returns the module. For
+/// a joined source ([`shader_lib`]) the error starts with the file and line
+/// of the first error, and naga's locations name their files.
 pub fn validate_wgsl(source: &str, path: &str) -> Result<naga::Module, RenderError> {
-    let module = naga::front::wgsl::parse_str(source)
-        .map_err(|e| RenderError::Shader { path: path.to_owned(), message: e.emit_to_string(source) })?;
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| shader_error(source, path, e.location(source), e.emit_to_string(source)))?;
     naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
         .validate(&module)
-        .map_err(|e| RenderError::Shader { path: path.to_owned(), message: e.emit_to_string(source) })?;
+        .map_err(|e| shader_error(source, path, e.location(source), e.emit_to_string(source)))?;
     Ok(module)
+}
+
+fn shader_error(source: &str, path: &str, location: Option<naga::SourceLocation>, emitted: String) -> RenderError {
+    let place = location.and_then(|l| {
+        let (file, line) = shader_lib::origin(source, l.line_number as usize)?;
+        Some(format!("{file}:{line}:{}: ", l.line_position))
+    });
+    RenderError::Shader { path: path.to_owned(), message: format!("{}{}", place.unwrap_or_default(), shader_lib::relocate(source, &emitted)) }
 }
 
 /// The raymarch shader's entry points. The split stage 5's are compiled only
@@ -179,28 +256,28 @@ impl RaymarchPipeline {
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("raymarch"),
             entries: &[
-                uniform_entry(0, fragment),
-                texture_entry(1, fragment, float),
-                sampler_entry(2, fragment),
-                texture_entry(3, fragment, wgpu::TextureSampleType::Uint),
-                texture_entry(4, fragment, float),
-                texture_entry(6, fragment, float),
-                texture_entry(7, fragment, unfilterable),
-                table_entry(8, fragment),
-                texture_entry(9, fragment, unfilterable),
+                uniform_entry(slots::UNIFORMS, fragment),
+                texture_entry(slots::VOLUME_TEXTURE, fragment, float),
+                sampler_entry(slots::VOLUME_SAMPLER, fragment),
+                texture_entry(slots::MACROCELLS, fragment, wgpu::TextureSampleType::Uint),
+                texture_entry(slots::LIGHT_VOLUME, fragment, float),
+                texture_entry(slots::VOLUME_LEVEL0, fragment, float),
+                texture_entry(slots::LIGHT_REACH, fragment, unfilterable),
+                table_entry(slots::TF_TABLE, fragment),
+                texture_entry(slots::F_RANGES, fragment, unfilterable),
             ],
         });
         let compute = wgpu::ShaderStages::COMPUTE;
         let light_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("light volume"),
             entries: &[
-                uniform_entry(0, compute),
-                texture_entry(1, compute, float),
-                sampler_entry(2, compute),
-                texture_entry(7, compute, unfilterable),
-                table_entry(8, compute),
+                uniform_entry(slots::UNIFORMS, compute),
+                texture_entry(slots::VOLUME_TEXTURE, compute, float),
+                sampler_entry(slots::VOLUME_SAMPLER, compute),
+                texture_entry(slots::LIGHT_REACH, compute, unfilterable),
+                table_entry(slots::TF_TABLE, compute),
                 wgpu::BindGroupLayoutEntry {
-                    binding: 5,
+                    binding: slots::LIGHT_VOLUME_OUT,
                     visibility: compute,
                     ty: wgpu::BindingType::StorageTexture {
                         access: wgpu::StorageTextureAccess::WriteOnly,
@@ -219,7 +296,7 @@ impl RaymarchPipeline {
         let accumulation_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("raymarch accumulation"),
             entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
+                binding: slots::PREVIOUS,
                 visibility: fragment,
                 ty: wgpu::BindingType::Texture { sample_type: unfilterable, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
                 count: None,
@@ -295,7 +372,7 @@ impl RaymarchPipeline {
 
     /// The built-in shader.
     pub fn builtin(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Result<Self, RenderError> {
-        Self::new(device, SHADER_SOURCE, SHADER_PATH, target_format)
+        Self::new(device, &SHADER_SOURCE, SHADER_PATH, target_format)
     }
 }
 
@@ -511,7 +588,7 @@ impl Accumulation {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("raymarch accumulation"),
                 layout: &pipeline.accumulation_layout,
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&views[k]) }],
+                entries: &[wgpu::BindGroupEntry { binding: slots::PREVIOUS, resource: wgpu::BindingResource::TextureView(&views[k]) }],
             })
         };
         let reads = [read(0), read(1)];
@@ -593,15 +670,15 @@ impl RaymarchBindings {
             label: Some("raymarch"),
             layout: &pipeline.bind_group_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&macrocells.view) },
-                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&light.view) },
-                wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
-                wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&reach.view) },
-                wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&transfer.view) },
-                wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::TextureView(&volume.f_range_grids[cell_index(cell)]) },
+                wgpu::BindGroupEntry { binding: slots::UNIFORMS, resource: uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: slots::VOLUME_TEXTURE, resource: wgpu::BindingResource::TextureView(&volume.view) },
+                wgpu::BindGroupEntry { binding: slots::VOLUME_SAMPLER, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
+                wgpu::BindGroupEntry { binding: slots::MACROCELLS, resource: wgpu::BindingResource::TextureView(&macrocells.view) },
+                wgpu::BindGroupEntry { binding: slots::LIGHT_VOLUME, resource: wgpu::BindingResource::TextureView(&light.view) },
+                wgpu::BindGroupEntry { binding: slots::VOLUME_LEVEL0, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
+                wgpu::BindGroupEntry { binding: slots::LIGHT_REACH, resource: wgpu::BindingResource::TextureView(&reach.view) },
+                wgpu::BindGroupEntry { binding: slots::TF_TABLE, resource: wgpu::BindingResource::TextureView(&transfer.view) },
+                wgpu::BindGroupEntry { binding: slots::F_RANGES, resource: wgpu::BindingResource::TextureView(&volume.f_range_grids[cell_index(cell)]) },
             ],
         })
     }
@@ -690,12 +767,12 @@ impl RaymarchBindings {
             label: Some("light volume"),
             layout: &pipeline.light_bind_group_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.uniform_buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
-                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&self.light.view) },
-                wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&self.reach.view) },
-                wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&self.transfer.view) },
+                wgpu::BindGroupEntry { binding: slots::UNIFORMS, resource: self.uniform_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: slots::VOLUME_TEXTURE, resource: wgpu::BindingResource::TextureView(&volume.view) },
+                wgpu::BindGroupEntry { binding: slots::VOLUME_SAMPLER, resource: wgpu::BindingResource::Sampler(&volume.sampler) },
+                wgpu::BindGroupEntry { binding: slots::LIGHT_VOLUME_OUT, resource: wgpu::BindingResource::TextureView(&self.light.view) },
+                wgpu::BindGroupEntry { binding: slots::LIGHT_REACH, resource: wgpu::BindingResource::TextureView(&self.reach.view) },
+                wgpu::BindGroupEntry { binding: slots::TF_TABLE, resource: wgpu::BindingResource::TextureView(&self.transfer.view) },
             ],
         });
         {
@@ -704,7 +781,7 @@ impl RaymarchBindings {
                 timestamp_writes: light_timestamps,
             });
             pass.set_pipeline(&pipeline.light_pipelines[usize::from(volume.data_range.is_some())]);
-            pass.set_bind_group(0, &light_bind_group, &[]);
+            pass.set_bind_group(slots::GROUP_MAIN, &light_bind_group, &[]);
             let size = self.light.size;
             pass.dispatch_workgroups(size.div_ceil(LIGHT_WORKGROUP[0]), size.div_ceil(LIGHT_WORKGROUP[1]), size);
         }
@@ -767,22 +844,22 @@ impl RaymarchBindings {
             let write = (k % 2) as usize;
             let mut pass = begin_pass(encoder, "raymarch segment", &accumulation.views[write], first_writes.take());
             pass.set_pipeline(&segment_pipeline);
-            pass.set_bind_group(0, self.bind_group(), &[]);
-            pass.set_bind_group(1, &accumulation.reads[1 - write], &[]);
+            pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
+            pass.set_bind_group(slots::GROUP_ACCUMULATION, &accumulation.reads[1 - write], &[]);
             pass.draw(0..3, k..k + 1);
         }
         let last = ((plan.passes - 1) % 2) as usize;
         let mut pass = begin_pass(encoder, "raymarch resolve", target, last_writes);
         pass.set_pipeline(pipeline.resolve(device));
-        pass.set_bind_group(0, self.bind_group(), &[]);
-        pass.set_bind_group(1, &accumulation.reads[last], &[]);
+        pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
+        pass.set_bind_group(slots::GROUP_ACCUMULATION, &accumulation.reads[last], &[]);
         pass.draw(0..3, 0..1);
     }
 
     /// Records the full-screen draw of `params`' stage and mode into an open pass.
     pub fn draw(&self, device: &wgpu::Device, pass: &mut wgpu::RenderPass<'_>, pipeline: &RaymarchPipeline, params: &RenderParams) {
         pass.set_pipeline(&pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar)));
-        pass.set_bind_group(0, self.bind_group(), &[]);
+        pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
         pass.draw(0..3, 0..1);
     }
 }

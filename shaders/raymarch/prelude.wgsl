@@ -1,0 +1,187 @@
+// Shared by every raymarch module: the pipeline constants, the uniforms, the
+// bindings, the ray through a pixel and the box it meets, and the conversion
+// to display values. Fed by src/render/gpu_data.rs (`RaymarchUniforms`): keep
+// the struct in sync. The bindings' slots are named in src/render/raymarch.rs
+// (`slots`; tests/shader.rs checks they agree).
+
+// STAGE and MODE are pipeline constants: each (stage, mode) pair gets its own
+// pipeline, so the naive baseline carries none of the skipping code and every
+// variant compiles to just its own loop.
+override STAGE: u32 = 4u;
+override MODE: u32 = 1u;
+// The acceleration switches (project preset keys) are pipeline constants too:
+// a runtime flag inside the sample loop costs a software rasteriser more than
+// the feature saves. The naive mode gets none of them (only JITTER).
+override SKIP_RANGE: bool = false;
+override SKIP_CELLS: bool = false;
+override EARLY_TERMINATION: bool = false;
+override JITTER: bool = false;
+// A scalar volume: samples are data values, classified by the TF table.
+override SCALAR: bool = false;
+// Blinn-Phong shading of composite and shadows (SPEC §7 `shading`).
+override SHADING: bool = false;
+
+struct Uniforms {
+    eye: vec3f,
+    data_lo: f32,          // scalar: data value of a stored 0
+    forward: vec3f,
+    steps: u32,            // N
+    right: vec3f,
+    shadow_steps: u32,     // S
+    up: vec3f,
+    shadow_mip: f32,       // M, already clamped to the last level
+    light_dir: vec3f,      // normalised, towards the light
+    density: f32,          // C
+    box_min: vec3f,
+    inv_gamma: f32,
+    box_max: vec3f,
+    tan_half_fov: f32,
+    background: vec3f,     // display space (stages 1-3, misses)
+    aspect: f32,
+    background_linear: vec3f, // background ^ gamma (stages 4-5)
+    data_scale: f32,       // scalar: data units of a stored 1 above data_lo
+    volume_dims: vec3f,    // level-0 voxels per axis
+    tf_lo: f32,            // the TF range's low end (data units)
+    grid_dims: vec3f,      // macrocells per axis
+    cell_size: f32,        // voxels per macrocell edge
+    image_size: vec2f,     // the full image in pixels
+    pixel_offset: vec2f,   // where this target's pixel (0, 0) lies in the full image
+    termination_threshold: f32,
+    jitter_seed: u32,
+    light_volume_size: u32,
+    segment_samples: u32,  // samples per pass of a split stage 5 (src/render/segments.rs)
+    reach_cell: vec3f,     // world size of one light-reach cell
+    tf_inv_width: f32,     // 1 / (hi - lo) of the TF range
+    reach_dims: vec3f,     // light-reach cells per axis
+    iso_value: f32,        // iso stage: data units (RGBA: alpha)
+    iso_color: vec3f,      // iso stage, scalar: the TF's rgb at iso_value
+    ambient: f32,
+    diffuse: f32,
+    specular: f32,
+    shininess: f32,
+    tf_last: f32,          // TF table entries - 1
+    f_lo: f32,             // smallest f_order of any sample (stored units, widened)
+    f_hi: f32,             // largest
+    _pad: vec2u,
+}
+
+@group(0) @binding(0) var<uniform> u: Uniforms;
+@group(0) @binding(1) var volume_texture: texture_3d<f32>;
+@group(0) @binding(2) var volume_sampler: sampler;
+// Per macrocell (src/volume/macrocells.rs, gpu_cells): bits 0-7 the Chebyshev
+// distance in cells to the nearest occupied one: 0 = occupied (some sample in
+// it may be non-zero); d > 0 = every cell within d - 1 of it is empty. Bits
+// 8-31 of an occupied cell: the box inside it where samples can be non-zero,
+// six 4-bit fields (lo xyz, hi xyz) in eighths of the cell edge.
+@group(0) @binding(3) var macrocells: texture_3d<u32>;
+// Fast mode: illumination exp(-shadow) at light-volume cell centres (in .r).
+@group(0) @binding(4) var light_volume: texture_3d<f32>;
+// Level 0 alone: primary samples read this view (a software sampler skips
+// mip selection on a one-level view).
+@group(0) @binding(6) var volume_level0: texture_3d<f32>;
+// Per cell of the shadow mip level: the distance along the light past which
+// every shadow sample is transparent (src/volume/light_reach.rs).
+@group(0) @binding(7) var light_reach: texture_3d<f32>;
+// The TF table (scalar volumes): (rgb, A) at x = i / tf_last, read with
+// textureLoad and interpolated linearly between neighbouring entries.
+@group(0) @binding(8) var tf_table: texture_2d<f32>;
+// Per macrocell (src/volume/f_ranges.rs): [min, max] of f_order over every
+// sample the cell can hold, widened for rounding; MIP, MinIP and iso skip by it.
+@group(0) @binding(9) var f_ranges: texture_3d<f32>;
+// cs_light_volume writes the light volume here.
+@group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
+// A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel
+// (alpha < 0 marks a ray that misses the box).
+@group(1) @binding(0) var previous: texture_2d<f32>;
+
+const STAGE_BOX: u32 = 0u;
+const STAGE_TEXTURE: u32 = 1u;
+const STAGE_AVERAGE: u32 = 2u;
+const STAGE_COMPOSITE: u32 = 3u;
+const STAGE_SHADOWS: u32 = 4u;
+const STAGE_MIP: u32 = 5u;
+const STAGE_MINIP: u32 = 6u;
+const STAGE_ISO: u32 = 7u;
+
+const MODE_NAIVE: u32 = 0u;
+const MODE_FAST: u32 = 2u;
+
+
+// Same as camera::MIN_DIR_COMPONENT: keeps 1 / d finite in the slab test.
+const MIN_DIR_COMPONENT: f32 = 1e-12;
+
+fn safe_inverse(d: vec3f) -> vec3f {
+    let sign = select(vec3f(MIN_DIR_COMPONENT), vec3f(-MIN_DIR_COMPONENT), d < vec3f(0.0));
+    return 1.0 / select(d, sign, abs(d) < vec3f(MIN_DIR_COMPONENT));
+}
+
+// Slab test; returns (tmin, tmax) with tmin clamped to 0. A miss has tmax <= tmin.
+fn intersect_box(o: vec3f, d: vec3f) -> vec2f {
+    let inv_d = safe_inverse(d);
+    let t1 = (u.box_min - o) * inv_d;
+    let t2 = (u.box_max - o) * inv_d;
+    let t_near = min(t1, t2);
+    let t_far = max(t1, t2);
+    let tmin = max(max(max(t_near.x, t_near.y), t_near.z), 0.0);
+    let tmax = min(min(t_far.x, t_far.y), t_far.z);
+    return vec2f(tmin, tmax);
+}
+
+fn texcoord_from_world(p: vec3f) -> vec3f {
+    return (p - u.box_min) / (u.box_max - u.box_min);
+}
+
+// Per-pixel sample offset in [0, 1) (PCG hash of pixel and seed), or 0.5.
+// Same as reference::jitter_offset.
+fn sample_offset(pixel: vec2u) -> f32 {
+    if !JITTER {
+        return 0.5;
+    }
+    var h = ((pixel.x * 0x9E3779B9u) ^ ((pixel.y + 0x7F4A7C15u) * 0x85EBCA6Bu)) ^ (u.jitter_seed * 0xC2B2AE35u);
+    h = h * 747796405u + 2891336453u;
+    h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
+    h = (h >> 22u) ^ h;
+    return f32(h >> 8u) * (1.0 / 16777216.0);
+}
+
+// The display value of a linear one, in bytes before rounding (the target
+// stores it rounded to the nearest byte).
+fn display_bytes(linear: vec3f) -> vec3f {
+    return clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)) * 255.0;
+}
+
+// Whether every linear value in [lo, hi] rounds to the same display byte, with
+// a margin on both sides (1e-5 linear, a thousandth of a byte) for float
+// rounding in the loop's remaining samples, in pow and in the conversion to
+// the target's bytes.
+fn same_display_byte(lo: vec3f, hi: vec3f) -> bool {
+    let low = floor(display_bytes(lo - 1e-5) + (0.5 - 1e-3));
+    let high = floor(display_bytes(hi + 1e-5) + (0.5 + 1e-3));
+    return all(low == high);
+}
+
+// A pixel's primary ray (SPEC §2) clipped to the box: a miss has tmax <= tmin.
+struct PixelRay {
+    o: vec3f,
+    d: vec3f,
+    tmin: f32,
+    tmax: f32,
+    offset: f32, // the samples' offset within their step (jitter)
+}
+
+fn pixel_ray(frag_xy: vec2f) -> PixelRay {
+    // frag_xy is the pixel centre (px + 0.5, py + 0.5).
+    let pixel = frag_xy + u.pixel_offset;
+    let sx = (2.0 * pixel.x / u.image_size.x - 1.0) * u.tan_half_fov * u.aspect;
+    let sy = (1.0 - 2.0 * pixel.y / u.image_size.y) * u.tan_half_fov;
+    let d = normalize(u.forward + sx * u.right + sy * u.up);
+    let t = intersect_box(u.eye, d);
+    return PixelRay(u.eye, d, t.x, t.y, sample_offset(vec2u(pixel)));
+}
+
+// The composite over the background, in display space (SPEC §3).
+fn display(result: vec4f) -> vec4f {
+    let linear = result.rgb + (1.0 - result.a) * u.background_linear;
+    // max() keeps pow() away from 0, where some drivers return NaN.
+    return vec4f(clamp(pow(max(linear, vec3f(1e-30)), vec3f(u.inv_gamma)), vec3f(0.0), vec3f(1.0)), 1.0);
+}

@@ -1,0 +1,110 @@
+// The stages of the course (SPEC §3): the box, a texture sample, the average
+// and the composite (stages 4 and 5), with the passes of a split stage 5.
+
+#include "../classify.wgsl"
+#include "../skipping.wgsl"
+#include "../lighting.wgsl"
+
+// Samples between two lossless termination tests.
+const TERMINATION_CHUNK: u32 = 16u;
+
+// Stages 4 and 5: samples [first, end) composited front to back onto `start`,
+// in chunks of TERMINATION_CHUNK samples with the lossless termination test
+// between chunks (a software rasteriser runs the body of an `if` on every lane
+// under a mask, so a test inside the sample loop would cost its full price on
+// every sample).
+fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec4f {
+    let naive = MODE == MODE_NAIVE;
+    let dt = ray.tmax - ray.tmin;
+    var result = start;
+    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, first, end);
+    loop {
+        let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
+        while i < chunk_end {
+            let p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
+            let c = classify(sample_primary(p));
+            i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
+            // A transparent sample adds exactly nothing: no gradient and no
+            // shadow ray for it.
+            if (STAGE == STAGE_SHADOWS || SHADING) && !naive && c.a == 0.0 {
+                continue;
+            }
+            var rgb = c.rgb;
+            if SHADING {
+                rgb = lit(rgb, p, ray.d);
+            }
+            if STAGE == STAGE_SHADOWS {
+                rgb *= illumination(p);
+            }
+            let a = 1.0 - exp(-u.density * c.a * seg);
+            result += (1.0 - result.a) * vec4f(a * rgb, a);
+            if EARLY_TERMINATION && result.a >= u.termination_threshold {
+                i = end;
+            }
+        }
+        if i >= end || decided(result) {
+            break;
+        }
+    }
+    return result;
+}
+
+// Stage 1: the length of the ray inside the box.
+fn box_stage(dt: f32) -> vec4f {
+    return vec4f(vec3f(clamp(dt / 3.5, 0.0, 1.0)), 1.0);
+}
+
+// Stage 2: the sample where the ray leaves the box.
+fn texture_stage(ray: PixelRay) -> vec4f {
+    return vec4f(clamp(classify(sample_primary(ray.o + ray.tmax * ray.d)).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
+}
+
+// Stage 3: the emission-only average of samples [range.x, range.y).
+fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
+    let dt = ray.tmax - ray.tmin;
+    var sum = vec3f(0.0);
+    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
+    while i < range.y {
+        let c = classify(sample_primary(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d));
+        sum += c.a * c.rgb * seg;
+        i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
+    }
+    return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
+}
+
+// Stage 5 split into passes (src/render/segments.rs): a software rasteriser
+// may stop a shader's loops after a fixed number of iterations in all
+// (llvmpipe: 65535), which steps x (1 + shadow steps) can exceed. Pass k
+// composites samples [k M, (k + 1) M) onto the previous pass's result, the same
+// operations in the same order as one pass, into an RGBA32F target.
+fn composite_segment(position: vec2f, segment: u32) -> vec4f {
+    let ray = pixel_ray(position);
+    if ray.tmax <= ray.tmin {
+        return vec4f(0.0, 0.0, 0.0, -1.0);
+    }
+    var start = vec4f(0.0);
+    if segment > 0u {
+        start = textureLoad(previous, vec2i(position), 0);
+        if decided(start) {
+            return start;
+        }
+    }
+    let seg = (ray.tmax - ray.tmin) / f32(u.steps);
+    let range = sample_range(ray, seg);
+    let begin = segment * u.segment_samples;
+    let first = max(range.x, begin);
+    let end = min(range.y, begin + u.segment_samples);
+    if first >= end {
+        return start;
+    }
+    return composite(ray, seg, first, end, start);
+}
+
+// The last step of a split stage 5: the composite over the background.
+fn resolve_segments(position: vec2f) -> vec4f {
+    let result = textureLoad(previous, vec2i(position), 0);
+    if result.a < 0.0 {
+        return vec4f(u.background, 1.0);
+    }
+    return display(result);
+}

@@ -1,0 +1,297 @@
+//! The shader library: WGSL split into files joined by `#include`, built in
+//! with `include_str!` or read from `shaders/` on disk (hot reload).
+//!
+//! A line `#include "path.wgsl"` (path relative to the including file) is
+//! replaced by that file's text; each file comes in at most once, and a cycle
+//! or a missing file is an error naming the including file and line. The
+//! joined source carries `// #line N "shaders/FILE"` comments (the next line
+//! is line N of FILE), so any joined source maps naga's `wgsl:LINE:COL` back
+//! to the file it came from ([`origin`], [`relocate`]), even one edited after
+//! joining.
+
+use std::path::Path;
+
+/// Where the shader files live in the source tree.
+pub const SHADER_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders");
+
+/// How file names appear in the joined source and in errors: `shaders/` and
+/// the path under it.
+const DISPLAY_ROOT: &str = "shaders";
+
+/// Every file of the raymarch shader as built into the binary: (path under
+/// `shaders/`, source).
+pub const BUILTIN_FILES: &[(&str, &str)] = &[
+    ("raymarch.wgsl", include_str!("../../shaders/raymarch.wgsl")),
+    ("raymarch/prelude.wgsl", include_str!("../../shaders/raymarch/prelude.wgsl")),
+    ("raymarch/classify.wgsl", include_str!("../../shaders/raymarch/classify.wgsl")),
+    ("raymarch/skipping.wgsl", include_str!("../../shaders/raymarch/skipping.wgsl")),
+    ("raymarch/lighting.wgsl", include_str!("../../shaders/raymarch/lighting.wgsl")),
+    ("raymarch/stages/course.wgsl", include_str!("../../shaders/raymarch/stages/course.wgsl")),
+    ("raymarch/stages/projection.wgsl", include_str!("../../shaders/raymarch/stages/projection.wgsl")),
+    ("raymarch/stages/iso.wgsl", include_str!("../../shaders/raymarch/stages/iso.wgsl")),
+];
+
+#[derive(thiserror::Error, Debug, Clone, PartialEq, Eq)]
+pub enum IncludeError {
+    #[error("{file}: {reason}")]
+    Read { file: String, reason: String },
+    #[error("{file}:{line}: cannot include \"{include}\": {reason}")]
+    Missing { file: String, line: usize, include: String, reason: String },
+    #[error("{file}:{line}: including \"{include}\" makes a cycle ({chain})")]
+    Cycle { file: String, line: usize, include: String, chain: String },
+    #[error("{file}:{line}: malformed include (expected #include \"path.wgsl\")")]
+    Malformed { file: String, line: usize },
+}
+
+/// A shader joined from its files.
+#[derive(Clone, Debug)]
+pub struct Joined {
+    /// The WGSL, with `// #line` comments where a file starts or resumes.
+    pub source: String,
+    /// Every file it was joined from (paths under `shaders/`), the entry first.
+    pub files: Vec<String>,
+}
+
+/// `shaders/PATH`, as files are named in the joined source and in errors.
+pub fn display_name(path: &str) -> String {
+    format!("{DISPLAY_ROOT}/{path}")
+}
+
+/// Joins `entry` and what it includes, reading each file (a path under
+/// `shaders/`, `/`-separated) with `load` (`Err` says why it cannot be read).
+pub fn resolve(entry: &str, mut load: impl FnMut(&str) -> Result<String, String>) -> Result<Joined, IncludeError> {
+    let text = load(entry).map_err(|reason| IncludeError::Read { file: display_name(entry), reason })?;
+    let mut joiner = Joiner { source: String::new(), files: Vec::new(), stack: Vec::new() };
+    joiner.add(entry, &text, &mut load)?;
+    Ok(Joined { source: joiner.source, files: joiner.files })
+}
+
+/// [`resolve`] from [`BUILTIN_FILES`].
+pub fn resolve_builtin(entry: &str) -> Result<Joined, IncludeError> {
+    resolve(entry, builtin_file)
+}
+
+/// [`resolve`] from the files under `dir` on disk.
+pub fn resolve_dir(dir: &Path, entry: &str) -> Result<Joined, IncludeError> {
+    resolve(entry, |path| {
+        let file = dir.join(path);
+        std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))
+    })
+}
+
+/// A built-in file's source.
+pub fn builtin_file(path: &str) -> Result<String, String> {
+    BUILTIN_FILES
+        .iter()
+        .find(|(p, _)| *p == path)
+        .map(|(_, source)| (*source).to_owned())
+        .ok_or_else(|| "no such built-in shader file".to_owned())
+}
+
+struct Joiner {
+    source: String,
+    files: Vec<String>,
+    /// The files being joined, outermost first (for cycles).
+    stack: Vec<String>,
+}
+
+impl Joiner {
+    fn add(&mut self, path: &str, text: &str, load: &mut impl FnMut(&str) -> Result<String, String>) -> Result<(), IncludeError> {
+        self.files.push(path.to_owned());
+        self.stack.push(path.to_owned());
+        self.line_marker(1, path);
+        for (index, line) in text.lines().enumerate() {
+            let number = index + 1;
+            let Some(rest) = line.trim_start().strip_prefix("#include") else {
+                self.source.push_str(line);
+                self.source.push('\n');
+                continue;
+            };
+            let malformed = || IncludeError::Malformed { file: display_name(path), line: number };
+            let include = rest.trim().strip_prefix('"').and_then(|r| r.strip_suffix('"')).filter(|r| !r.is_empty()).ok_or_else(malformed)?;
+            let target = join_relative(path, include).ok_or_else(|| IncludeError::Missing {
+                file: display_name(path),
+                line: number,
+                include: include.to_owned(),
+                reason: "outside shaders/".to_owned(),
+            })?;
+            if self.stack.contains(&target) {
+                let mut chain: Vec<String> = self.stack.iter().skip_while(|f| **f != target).map(|f| display_name(f)).collect();
+                chain.push(display_name(&target));
+                return Err(IncludeError::Cycle { file: display_name(path), line: number, include: include.to_owned(), chain: chain.join(" -> ") });
+            }
+            if !self.files.contains(&target) {
+                let text = load(&target).map_err(|reason| IncludeError::Missing {
+                    file: display_name(path),
+                    line: number,
+                    include: include.to_owned(),
+                    reason,
+                })?;
+                self.add(&target, &text, load)?;
+            }
+            self.line_marker(number + 1, path);
+        }
+        self.stack.pop();
+        Ok(())
+    }
+
+    fn line_marker(&mut self, line: usize, path: &str) {
+        self.source.push_str(&format!("{MARKER}{line} \"{}\"\n", display_name(path)));
+    }
+}
+
+const MARKER: &str = "// #line ";
+
+/// `include` relative to the directory of `from` (both under `shaders/`),
+/// with `.` and `..` resolved; `None` if it leaves `shaders/`.
+fn join_relative(from: &str, include: &str) -> Option<String> {
+    let mut parts: Vec<&str> = from.split('/').collect();
+    parts.pop();
+    for part in include.split('/') {
+        match part {
+            "" | "." => {}
+            ".." => {
+                parts.pop()?;
+            }
+            _ => parts.push(part),
+        }
+    }
+    Some(parts.join("/"))
+}
+
+/// Where line `line` (1-based) of a joined source came from: (file as named
+/// in the source, line in it); `None` for a source without `// #line`
+/// comments before that line.
+pub fn origin(source: &str, line: usize) -> Option<(String, usize)> {
+    let mut current: Option<(&str, usize)> = None;
+    for (index, text) in source.lines().enumerate().take(line) {
+        if let Some(rest) = text.strip_prefix(MARKER)
+            && let Some(marker) = rest.split_once(' ').and_then(|(n, f)| Some((f.strip_prefix('"')?.strip_suffix('"')?, n.parse().ok()?)))
+        {
+            current = Some(marker);
+            continue;
+        }
+        if let Some((file, next)) = current.as_mut() {
+            if index + 1 == line {
+                return Some(((*file).to_owned(), *next));
+            }
+            *next += 1;
+        }
+    }
+    None
+}
+
+/// `message` (naga's, about `source`) with each `wgsl:LINE` location in the
+/// joined source rewritten to the file and line it came from.
+pub fn relocate(source: &str, message: &str) -> String {
+    const TAG: &str = "wgsl:";
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(at) = rest.find(TAG) {
+        let before = &rest[..at];
+        let after = &rest[at + TAG.len()..];
+        let digits = after.bytes().take_while(u8::is_ascii_digit).count();
+        let standalone = !before.ends_with(|c: char| c.is_alphanumeric() || c == '.' || c == '/' || c == '_');
+        let found = (standalone && digits > 0).then(|| after[..digits].parse().ok()).flatten().and_then(|line| origin(source, line));
+        out.push_str(before);
+        match found {
+            Some((file, line)) => out.push_str(&format!("{file}:{line}")),
+            None => out.push_str(&rest[at..at + TAG.len() + digits]),
+        }
+        rest = &after[digits..];
+    }
+    out.push_str(rest);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    fn files(list: &[(&str, &str)]) -> impl FnMut(&str) -> Result<String, String> {
+        let map: HashMap<String, String> = list.iter().map(|(p, s)| ((*p).to_owned(), (*s).to_owned())).collect();
+        move |path| map.get(path).cloned().ok_or_else(|| "not found".to_owned())
+    }
+
+    /// The joined text without its `// #line` comments.
+    fn code(joined: &Joined) -> Vec<&str> {
+        joined.source.lines().filter(|l| !l.starts_with(MARKER)).collect()
+    }
+
+    #[test]
+    fn nested_includes_relative_to_the_including_file() {
+        let load = files(&[
+            ("main.wgsl", "#include \"lib/a.wgsl\"\nfn main() {}"),
+            ("lib/a.wgsl", "#include \"b.wgsl\"\nfn a() {}"),
+            ("lib/b.wgsl", "#include \"../top.wgsl\"\nfn b() {}"),
+            ("top.wgsl", "fn top() {}"),
+        ]);
+        let joined = resolve("main.wgsl", load).unwrap();
+        assert_eq!(code(&joined), ["fn top() {}", "fn b() {}", "fn a() {}", "fn main() {}"]);
+        assert_eq!(joined.files, ["main.wgsl", "lib/a.wgsl", "lib/b.wgsl", "top.wgsl"]);
+    }
+
+    #[test]
+    fn each_file_is_included_once() {
+        let load = files(&[
+            ("main.wgsl", "#include \"a.wgsl\"\n#include \"b.wgsl\"\n#include \"a.wgsl\"\nfn main() {}"),
+            ("a.wgsl", "#include \"common.wgsl\"\nfn a() {}"),
+            ("b.wgsl", "#include \"common.wgsl\"\nfn b() {}"),
+            ("common.wgsl", "const C: u32 = 1u;"),
+        ]);
+        let joined = resolve("main.wgsl", load).unwrap();
+        assert_eq!(code(&joined), ["const C: u32 = 1u;", "fn a() {}", "fn b() {}", "fn main() {}"]);
+    }
+
+    #[test]
+    fn a_cycle_is_an_error_naming_the_file_and_line() {
+        let load = files(&[
+            ("main.wgsl", "#include \"a.wgsl\""),
+            ("a.wgsl", "fn a() {}\n#include \"b.wgsl\""),
+            ("b.wgsl", "// b\n\n#include \"a.wgsl\""),
+        ]);
+        let err = resolve("main.wgsl", load).unwrap_err();
+        assert!(matches!(&err, IncludeError::Cycle { file, line: 3, .. } if file == "shaders/b.wgsl"), "{err:?}");
+        let text = err.to_string();
+        assert!(text.starts_with("shaders/b.wgsl:3:") && text.contains("shaders/a.wgsl -> shaders/b.wgsl -> shaders/a.wgsl"), "{text}");
+    }
+
+    #[test]
+    fn a_missing_file_is_an_error_naming_the_including_file_and_line() {
+        let load = files(&[("main.wgsl", "#include \"a.wgsl\""), ("a.wgsl", "fn a() {}\n\n#include \"gone.wgsl\"")]);
+        let err = resolve("main.wgsl", load).unwrap_err().to_string();
+        assert!(err.starts_with("shaders/a.wgsl:3: cannot include \"gone.wgsl\""), "{err}");
+        let err = resolve("main.wgsl", files(&[("main.wgsl", "#include \"../up.wgsl\"")])).unwrap_err().to_string();
+        assert!(err.starts_with("shaders/main.wgsl:1:"), "{err}");
+        let err = resolve("main.wgsl", files(&[("main.wgsl", "\n#include a.wgsl")])).unwrap_err().to_string();
+        assert!(err.starts_with("shaders/main.wgsl:2: malformed"), "{err}");
+        let err = resolve("none.wgsl", files(&[])).unwrap_err().to_string();
+        assert!(err.starts_with("shaders/none.wgsl: "), "{err}");
+    }
+
+    #[test]
+    fn lines_map_back_to_their_files() {
+        let load = files(&[("main.wgsl", "// main\n#include \"a.wgsl\"\nfn main() {}\n"), ("a.wgsl", "// a\nfn a() {}")]);
+        let joined = resolve("main.wgsl", load).unwrap();
+        let line_of = |text: &str| joined.source.lines().position(|l| l == text).unwrap() + 1;
+        assert_eq!(origin(&joined.source, line_of("// main")), Some(("shaders/main.wgsl".to_owned(), 1)));
+        assert_eq!(origin(&joined.source, line_of("fn a() {}")), Some(("shaders/a.wgsl".to_owned(), 2)));
+        assert_eq!(origin(&joined.source, line_of("fn main() {}")), Some(("shaders/main.wgsl".to_owned(), 3)));
+        let line = line_of("fn a() {}");
+        let message = format!("error: x\n  ┌─ wgsl:{line}:4\n   │ raymarch.wgsl:{line}");
+        assert_eq!(relocate(&joined.source, &message), format!("error: x\n  ┌─ shaders/a.wgsl:2:4\n   │ raymarch.wgsl:{line}"));
+        assert_eq!(relocate("fn f() {}", "wgsl:1:1"), "wgsl:1:1", "a plain source keeps its lines");
+    }
+
+    #[test]
+    fn the_builtin_table_holds_every_file_the_shader_includes() {
+        let joined = resolve_builtin("raymarch.wgsl").unwrap();
+        let mut included = joined.files.clone();
+        included.sort();
+        let mut table: Vec<String> = BUILTIN_FILES.iter().map(|(p, _)| (*p).to_owned()).collect();
+        table.sort();
+        assert_eq!(included, table, "BUILTIN_FILES and the includes agree");
+        assert!(Path::new(SHADER_DIR).join("raymarch/prelude.wgsl").exists());
+    }
+}
