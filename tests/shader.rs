@@ -4,6 +4,9 @@
 
 use std::mem::{offset_of, size_of};
 
+use std::collections::HashMap;
+
+use volwb::app::hot_reload::ShaderWatcher;
 use volwb::render::gpu_data::RaymarchUniforms;
 use volwb::render::raymarch::{SHADER_ENTRY, SHADER_PATH, SHADER_SOURCE, slots, validate_raymarch_wgsl, validate_wgsl};
 use volwb::render::shader_lib::{self, BUILTIN_FILES, SHADER_DIR};
@@ -144,4 +147,101 @@ fn a_shader_without_an_entry_point_the_renderer_needs_is_refused() {
     let err = validate_raymarch_wgsl(&renamed, "raymarch.wgsl").unwrap_err().to_string();
     assert!(err.starts_with("shader raymarch.wgsl:") && err.contains("`fs_resolve`"), "{err}");
     validate_raymarch_wgsl(&SHADER_SOURCE, SHADER_PATH).unwrap_or_else(|e| panic!("{e}"));
+}
+
+// ---------------------------------------------------------------------------
+// The include resolver (src/render/shader_lib.rs) and hot reload.
+
+fn files(list: &[(&str, &str)]) -> impl FnMut(&str) -> Result<String, String> {
+    let map: HashMap<String, String> = list.iter().map(|(p, s)| ((*p).to_owned(), (*s).to_owned())).collect();
+    move |path| map.get(path).cloned().ok_or_else(|| "not found".to_owned())
+}
+
+/// The joined text without its `// #line` comments.
+fn code(joined: &shader_lib::Joined) -> Vec<&str> {
+    joined.source.lines().filter(|l| !l.starts_with("// #line ")).collect()
+}
+
+#[test]
+fn nested_includes_relative_to_the_including_file() {
+    let load = files(&[
+        ("main.wgsl", "#include \"lib/a.wgsl\"\nfn main() {}"),
+        ("lib/a.wgsl", "#include \"b.wgsl\"\nfn a() {}"),
+        ("lib/b.wgsl", "#include \"../top.wgsl\"\nfn b() {}"),
+        ("top.wgsl", "fn top() {}"),
+    ]);
+    let joined = shader_lib::resolve("main.wgsl", load).unwrap();
+    assert_eq!(code(&joined), ["fn top() {}", "fn b() {}", "fn a() {}", "fn main() {}"]);
+    assert_eq!(joined.files, ["main.wgsl", "lib/a.wgsl", "lib/b.wgsl", "top.wgsl"]);
+}
+
+#[test]
+fn each_file_is_included_once() {
+    let load = files(&[
+        ("main.wgsl", "#include \"a.wgsl\"\n#include \"b.wgsl\"\n#include \"a.wgsl\"\nfn main() {}"),
+        ("a.wgsl", "#include \"common.wgsl\"\nfn a() {}"),
+        ("b.wgsl", "#include \"common.wgsl\"\nfn b() {}"),
+        ("common.wgsl", "const C: u32 = 1u;"),
+    ]);
+    let joined = shader_lib::resolve("main.wgsl", load).unwrap();
+    assert_eq!(code(&joined), ["const C: u32 = 1u;", "fn a() {}", "fn b() {}", "fn main() {}"]);
+}
+
+#[test]
+fn a_cycle_is_an_error_naming_the_file_and_line() {
+    let load = files(&[
+        ("main.wgsl", "#include \"a.wgsl\""),
+        ("a.wgsl", "fn a() {}\n#include \"b.wgsl\""),
+        ("b.wgsl", "// b\n\n#include \"a.wgsl\""),
+    ]);
+    let err = shader_lib::resolve("main.wgsl", load).unwrap_err();
+    assert!(matches!(&err, shader_lib::IncludeError::Cycle { file, line: 3, .. } if file == "shaders/b.wgsl"), "{err:?}");
+    let text = err.to_string();
+    assert!(text.starts_with("shaders/b.wgsl:3:") && text.contains("shaders/a.wgsl -> shaders/b.wgsl -> shaders/a.wgsl"), "{text}");
+}
+
+#[test]
+fn a_missing_file_is_an_error_naming_the_including_file_and_line() {
+    let load = files(&[("main.wgsl", "#include \"a.wgsl\""), ("a.wgsl", "fn a() {}\n\n#include \"gone.wgsl\"")]);
+    let err = shader_lib::resolve("main.wgsl", load).unwrap_err().to_string();
+    assert!(err.starts_with("shaders/a.wgsl:3: cannot include \"gone.wgsl\""), "{err}");
+    let err = shader_lib::resolve("main.wgsl", files(&[("main.wgsl", "#include \"../up.wgsl\"")])).unwrap_err().to_string();
+    assert!(err.starts_with("shaders/main.wgsl:1:"), "{err}");
+    let err = shader_lib::resolve("main.wgsl", files(&[("main.wgsl", "\n#include a.wgsl")])).unwrap_err().to_string();
+    assert!(err.starts_with("shaders/main.wgsl:2: malformed"), "{err}");
+    let err = shader_lib::resolve("none.wgsl", files(&[])).unwrap_err().to_string();
+    assert!(err.starts_with("shaders/none.wgsl: "), "{err}");
+}
+
+#[test]
+fn lines_map_back_to_their_files() {
+    let load = files(&[("main.wgsl", "// main\n#include \"a.wgsl\"\nfn main() {}\n"), ("a.wgsl", "// a\nfn a() {}")]);
+    let joined = shader_lib::resolve("main.wgsl", load).unwrap();
+    let line_of = |text: &str| joined.source.lines().position(|l| l == text).unwrap() + 1;
+    assert_eq!(shader_lib::origin(&joined.source, line_of("// main")), Some(("shaders/main.wgsl".to_owned(), 1)));
+    assert_eq!(shader_lib::origin(&joined.source, line_of("fn a() {}")), Some(("shaders/a.wgsl".to_owned(), 2)));
+    assert_eq!(shader_lib::origin(&joined.source, line_of("fn main() {}")), Some(("shaders/main.wgsl".to_owned(), 3)));
+    let line = line_of("fn a() {}");
+    let message = format!("error: x\n  ┌─ wgsl:{line}:4\n   │ raymarch.wgsl:{line}");
+    assert_eq!(shader_lib::relocate(&joined.source, &message), format!("error: x\n  ┌─ shaders/a.wgsl:2:4\n   │ raymarch.wgsl:{line}"));
+    assert_eq!(shader_lib::relocate("fn f() {}", "wgsl:1:1"), "wgsl:1:1", "a plain source keeps its lines");
+}
+
+#[test]
+fn the_builtin_table_holds_every_file_the_shader_includes() {
+    let joined = shader_lib::resolve_builtin("raymarch.wgsl").unwrap();
+    let mut included = joined.files.clone();
+    included.sort();
+    let mut table: Vec<String> = BUILTIN_FILES.iter().map(|(p, _)| (*p).to_owned()).collect();
+    table.sort();
+    assert_eq!(included, table, "BUILTIN_FILES and the includes agree");
+    assert!(std::path::Path::new(SHADER_DIR).join("raymarch/prelude.wgsl").exists());
+}
+
+#[test]
+fn hot_reload_watches_every_file_of_the_shader() {
+    let watcher = ShaderWatcher::new(SHADER_PATH, true);
+    let files: Vec<&str> = watcher.files().collect();
+    assert_eq!(files.len(), BUILTIN_FILES.len(), "{files:?}");
+    assert!(files.contains(&"raymarch/skipping.wgsl"), "{files:?}");
 }

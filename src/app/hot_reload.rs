@@ -86,16 +86,3 @@ impl ShaderWatcher {
         })
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn watches_every_file_of_the_shader() {
-        let watcher = ShaderWatcher::new(crate::render::raymarch::SHADER_PATH, true);
-        let files: Vec<&str> = watcher.files().collect();
-        assert_eq!(files.len(), shader_lib::BUILTIN_FILES.len(), "{files:?}");
-        assert!(files.contains(&"raymarch/skipping.wgsl"), "{files:?}");
-    }
-}
