@@ -21,8 +21,7 @@ impl CameraFrame {
         let yaw = (camera.yaw_deg as f64).to_radians();
         let pitch = (camera.pitch_deg.clamp(*limits::PITCH_DEG.start(), *limits::PITCH_DEG.end()) as f64).to_radians();
         let target = camera.target.as_dvec3();
-        let eye = target
-            + camera.distance as f64 * DVec3::new(pitch.cos() * yaw.sin(), pitch.sin(), pitch.cos() * yaw.cos());
+        let eye = target + camera.distance as f64 * DVec3::new(pitch.cos() * yaw.sin(), pitch.sin(), pitch.cos() * yaw.cos());
         let forward = (target - eye).normalize();
         let right = forward.cross(DVec3::Y).normalize();
         let up = right.cross(forward);

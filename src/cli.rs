@@ -258,7 +258,10 @@ pub fn load_volume(spec: &str, upsample: u32, params: &RenderParams) -> Result<(
         let iso = params.effective_iso_value(volume.data_range());
         if !crate::reference::iso::iso_value_in_range(&volume.data, iso) {
             let range = volume.data_range().unwrap_or([0.0, 1.0]);
-            eprintln!("warning: iso_value = {iso} is outside the data of {spec} ({} to {}): the image shows no surface", range[0], range[1]);
+            eprintln!(
+                "warning: iso_value = {iso} is outside the data of {spec} ({} to {}): the image shows no surface",
+                range[0], range[1]
+            );
         }
     }
     Ok((volume, mips))
@@ -327,7 +330,20 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
         );
         println!(
             "{:<9} {:>9} {:<10} {:<8} {:>4} {:>5} {:>6} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
-            "size", "stage", "mode", "skip", "cell", "light", "steps", "S/M", "gpu med", "gpu p95", "wall med", "light ms", "reach ms", "psnr dB"
+            "size",
+            "stage",
+            "mode",
+            "skip",
+            "cell",
+            "light",
+            "steps",
+            "S/M",
+            "gpu med",
+            "gpu p95",
+            "wall med",
+            "light ms",
+            "reach ms",
+            "psnr dB"
         );
     }
     let frame_samples = bench::time_interleaved(&mut renderer, &cases, args.warmup, args.frames)?;
@@ -432,8 +448,10 @@ pub fn run_converge(args: &ConvergeArgs) -> Result<(), CliError> {
 
     let mut renderer = OffscreenRenderer::new_headless()?;
     renderer.set_volume(&volume, &mips)?;
-    let sweep = converge::run_sweep(&mut renderer, &frame.params, frame.width, frame.height, param, &values, args.frames, &mut |_, _| true)?;
-    let records = ConvergeRecord::of_sweep(&renderer, &frame.volume_name(), (frame.width, frame.height), &frame.params, &sweep, args.frames);
+    let sweep =
+        converge::run_sweep(&mut renderer, &frame.params, frame.width, frame.height, param, &values, args.frames, &mut |_, _| true)?;
+    let records =
+        ConvergeRecord::of_sweep(&renderer, &frame.volume_name(), (frame.width, frame.height), &frame.params, &sweep, args.frames);
     if args.json {
         for record in &records {
             println!("{}", serde_json::to_string(record).expect("record serialises"));
@@ -447,6 +465,11 @@ pub fn run_converge(args: &ConvergeArgs) -> Result<(), CliError> {
 /// The workbench's start-up arguments, as the app takes them.
 impl From<&Cli> for StartArgs {
     fn from(cli: &Cli) -> Self {
-        StartArgs { volume: cli.volume.clone(), preset: cli.preset.clone(), compare: cli.compare.clone(), compare_presets: cli.compare_presets.clone() }
+        StartArgs {
+            volume: cli.volume.clone(),
+            preset: cli.preset.clone(),
+            compare: cli.compare.clone(),
+            compare_presets: cli.compare_presets.clone(),
+        }
     }
 }

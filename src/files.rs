@@ -66,9 +66,8 @@ fn private_runtime_dir() -> Option<PathBuf> {
 
     // `/proc/self` belongs to the process's user: its uid without libc.
     let uid = std::fs::metadata("/proc/self").ok()?.uid();
-    let is_private = |dir: &Path| {
-        std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700)
-    };
+    let is_private =
+        |dir: &Path| std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700);
     if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|dir| is_private(Path::new(&dir))) {
         return None;
     }

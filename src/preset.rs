@@ -132,10 +132,7 @@ pub enum PresetError {
     WrongType { path: Option<PathBuf>, key: String, expected: String, found: String },
     #[error("{}{key} = {value} is out of range: allowed {allowed}", loc(path))]
     OutOfRange { path: Option<PathBuf>, key: String, value: String, allowed: String },
-    #[error(
-        "{}{key} = {value} is not a finite number: NaN and infinities are not allowed (nor values beyond the f32 range)",
-        loc(path)
-    )]
+    #[error("{}{key} = {value} is not a finite number: NaN and infinities are not allowed (nor values beyond the f32 range)", loc(path))]
     NotFinite { path: Option<PathBuf>, key: String, value: String },
     #[error("{}version = {found} is not supported: allowed 1", loc(path))]
     BadVersion { path: Option<PathBuf>, found: String },
@@ -220,11 +217,7 @@ pub fn from_toml_str(text: &str, path: Option<&Path>) -> Result<RenderParams, Pr
 
 /// Reads and parses a preset file.
 pub fn load(path: &Path) -> Result<RenderParams, PresetError> {
-    let text = std::fs::read_to_string(path).map_err(|source| PresetError::Io {
-        path: path.to_path_buf(),
-        action: "read",
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| PresetError::Io { path: path.to_path_buf(), action: "read", source })?;
     from_toml_str(&text, Some(path))
 }
 
@@ -257,12 +250,7 @@ impl Ctx<'_> {
     }
 
     fn wrong_type(&self, key: &str, expected: &str, found: &Value) -> PresetError {
-        PresetError::WrongType {
-            path: self.path(),
-            key: self.key(key),
-            expected: expected.to_string(),
-            found: describe(found),
-        }
+        PresetError::WrongType { path: self.path(), key: self.key(key), expected: expected.to_string(), found: describe(found) }
     }
 
     fn out_of_range(&self, key: &str, value: &Value, allowed: impl Into<String>) -> PresetError {
@@ -296,26 +284,13 @@ impl Ctx<'_> {
         }
     }
 
-    fn f32_key(
-        &self,
-        t: &Table,
-        key: &str,
-        default: f32,
-        allowed: &str,
-        ok: impl Fn(f32) -> bool,
-    ) -> Result<f32, PresetError> {
+    fn f32_key(&self, t: &Table, key: &str, default: f32, allowed: &str, ok: impl Fn(f32) -> bool) -> Result<f32, PresetError> {
         let Some(v) = t.get(key) else { return Ok(default) };
         let x = self.number(key, v, &format!("a number ({allowed})"))?;
         if ok(x) { Ok(x) } else { Err(self.out_of_range(key, v, allowed)) }
     }
 
-    fn u32_key(
-        &self,
-        t: &Table,
-        key: &str,
-        default: u32,
-        range: std::ops::RangeInclusive<u32>,
-    ) -> Result<u32, PresetError> {
+    fn u32_key(&self, t: &Table, key: &str, default: u32, range: std::ops::RangeInclusive<u32>) -> Result<u32, PresetError> {
         let Some(v) = t.get(key) else { return Ok(default) };
         let allowed = format!("{}..={}", range.start(), range.end());
         match v {
@@ -327,14 +302,7 @@ impl Ctx<'_> {
         }
     }
 
-    fn vec3_key(
-        &self,
-        t: &Table,
-        key: &str,
-        default: Vec3,
-        allowed: &str,
-        ok: impl Fn(Vec3) -> bool,
-    ) -> Result<Vec3, PresetError> {
+    fn vec3_key(&self, t: &Table, key: &str, default: Vec3, allowed: &str, ok: impl Fn(Vec3) -> bool) -> Result<Vec3, PresetError> {
         let Some(v) = t.get(key) else { return Ok(default) };
         let expected = format!("an array of 3 numbers ({allowed})");
         let Value::Array(items) = v else { return Err(self.wrong_type(key, &expected, v)) };
@@ -438,25 +406,20 @@ fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetErro
 
     let stage = match ctx.str_key(t, "stage", &format!("a string, one of {}", stage_names()))? {
         None => d.stage,
-        Some(s) => Stage::from_name(s)
-            .ok_or_else(|| ctx.out_of_range("stage", &t["stage"], format!("one of {}", stage_names())))?,
+        Some(s) => Stage::from_name(s).ok_or_else(|| ctx.out_of_range("stage", &t["stage"], format!("one of {}", stage_names())))?,
     };
     let mode = match ctx.str_key(t, "mode", &format!("a string, one of {}", mode_names()))? {
         None => d.mode,
-        Some(s) => Mode::from_name(s)
-            .ok_or_else(|| ctx.out_of_range("mode", &t["mode"], format!("one of {}", mode_names())))?,
+        Some(s) => Mode::from_name(s).ok_or_else(|| ctx.out_of_range("mode", &t["mode"], format!("one of {}", mode_names())))?,
     };
     let density = ctx.f32_key(t, "density", d.density, ">= 0 and <= 1e6", |x| (0.0..=DENSITY_MAX).contains(&x))?;
     let steps = ctx.u32_key(t, "steps", d.steps, limits::STEPS)?;
     let shadow_steps = ctx.u32_key(t, "shadow_steps", d.shadow_steps, limits::SHADOW_STEPS)?;
     let shadow_mip = ctx.u32_key(t, "shadow_mip", d.shadow_mip, 0..=SHADOW_MIP_MAX)?;
-    let light_dir =
-        ctx.vec3_key(t, "light_dir", d.light_dir, "finite, with a non-zero length", |v| v.try_normalize().is_some())?;
-    let gamma =
-        ctx.f32_key(t, "gamma", d.gamma, "> 0 and <= 100", |g| g > 0.0 && g <= GAMMA_MAX && (1.0 / g).is_finite())?;
-    let background = ctx.vec3_key(t, "background", d.background, "each component in [0, 1]", |v| {
-        v.to_array().iter().all(|c| (0.0..=1.0).contains(c))
-    })?;
+    let light_dir = ctx.vec3_key(t, "light_dir", d.light_dir, "finite, with a non-zero length", |v| v.try_normalize().is_some())?;
+    let gamma = ctx.f32_key(t, "gamma", d.gamma, "> 0 and <= 100", |g| g > 0.0 && g <= GAMMA_MAX && (1.0 / g).is_finite())?;
+    let background =
+        ctx.vec3_key(t, "background", d.background, "each component in [0, 1]", |v| v.to_array().iter().all(|c| (0.0..=1.0).contains(c)))?;
     let volume = match ctx.str_key(t, "volume", "a string (a path or builtin:house<N>)")? {
         None => None,
         Some("") => {
@@ -520,9 +483,7 @@ fn lighting_from_table(t: &Table, path: Option<&Path>) -> Result<Lighting, Prese
     let ctx = Ctx { path, prefix: "lighting." };
     ctx.check_keys(t, &LIGHTING_KEYS)?;
     let d = Lighting::default();
-    let coefficient = |key: &str, default: f32| {
-        ctx.f32_key(t, key, default, ">= 0 and <= 1000", |x| (0.0..=LIGHTING_MAX).contains(&x))
-    };
+    let coefficient = |key: &str, default: f32| ctx.f32_key(t, key, default, ">= 0 and <= 1000", |x| (0.0..=LIGHTING_MAX).contains(&x));
     Ok(Lighting {
         ambient: coefficient("ambient", d.ambient)?,
         diffuse: coefficient("diffuse", d.diffuse)?,
@@ -565,8 +526,9 @@ fn accel_from_table(ctx: &Ctx<'_>, t: &Table, d: &Accel) -> Result<Accel, Preset
     let skipping_names = names(Skipping::ALL.map(Skipping::name));
     let skipping = match ctx.str_key(t, "skipping", &format!("a string, one of {skipping_names}"))? {
         None => d.skipping,
-        Some(s) => Skipping::from_name(s)
-            .ok_or_else(|| ctx.out_of_range("skipping", &t["skipping"], format!("one of {skipping_names}")))?,
+        Some(s) => {
+            Skipping::from_name(s).ok_or_else(|| ctx.out_of_range("skipping", &t["skipping"], format!("one of {skipping_names}")))?
+        }
     };
     let macrocell_size = ctx.u32_key(t, "macrocell_size", d.macrocell_size, 4..=32)?;
     if !crate::volume::macrocells::CELL_SIZES.contains(&macrocell_size) {
@@ -576,9 +538,7 @@ fn accel_from_table(ctx: &Ctx<'_>, t: &Table, d: &Accel) -> Result<Accel, Preset
         jitter: bool_key(ctx, t, "jitter", d.jitter)?,
         jitter_seed: ctx.u32_key(t, "jitter_seed", d.jitter_seed, 0..=u32::MAX)?,
         early_termination: bool_key(ctx, t, "early_termination", d.early_termination)?,
-        termination_threshold: ctx.f32_key(t, "termination_threshold", d.termination_threshold, "in (0, 1]", |x| {
-            x > 0.0 && x <= 1.0
-        })?,
+        termination_threshold: ctx.f32_key(t, "termination_threshold", d.termination_threshold, "in (0, 1]", |x| x > 0.0 && x <= 1.0)?,
         skipping,
         macrocell_size,
         light_volume_size: ctx.u32_key(t, "light_volume_size", d.light_volume_size, 8..=512)?,
@@ -592,13 +552,7 @@ fn camera_from_table(t: &Table, path: Option<&Path>) -> Result<Camera, PresetErr
     let any = |_: f32| true;
     Ok(Camera {
         yaw_deg: ctx.f32_key(t, "yaw_deg", d.yaw_deg, "any finite number", any)?,
-        pitch_deg: ctx.f32_key(
-            t,
-            "pitch_deg",
-            d.pitch_deg,
-            "any finite number, clamped to [-89, 89] when used",
-            any,
-        )?,
+        pitch_deg: ctx.f32_key(t, "pitch_deg", d.pitch_deg, "any finite number, clamped to [-89, 89] when used", any)?,
         distance: ctx.f32_key(t, "distance", d.distance, "> 0", |x| x > 0.0)?,
         fov_y_deg: ctx.f32_key(t, "fov_y_deg", d.fov_y_deg, "in (0, 180), exclusive", |x| x > 0.0 && x < 180.0)?,
         target: ctx.vec3_key(t, "target", d.target, "finite", |_| true)?,
@@ -701,8 +655,7 @@ fn fmt_f32(x: f32) -> String {
 }
 
 fn fmt_points<const K: usize>(points: &[[f32; K]]) -> String {
-    let items: Vec<String> =
-        points.iter().map(|p| format!("[{}]", p.iter().map(|&c| fmt_f32(c)).collect::<Vec<_>>().join(", "))).collect();
+    let items: Vec<String> = points.iter().map(|p| format!("[{}]", p.iter().map(|&c| fmt_f32(c)).collect::<Vec<_>>().join(", "))).collect();
     format!("[{}]", items.join(", "))
 }
 
@@ -810,8 +763,11 @@ pub fn to_toml_string(p: &RenderParams) -> String {
 /// then a rename), so a failure never leaves a half-written file.
 pub fn save(path: &Path, p: &RenderParams) -> Result<(), PresetError> {
     let text = to_toml_string(p);
-    crate::atomic_file::write_atomically(path, |w| w.write_all(text.as_bytes()))
-        .map_err(|source| PresetError::Io { path: path.to_path_buf(), action: "write", source })
+    crate::atomic_file::write_atomically(path, |w| w.write_all(text.as_bytes())).map_err(|source| PresetError::Io {
+        path: path.to_path_buf(),
+        action: "write",
+        source,
+    })
 }
 
 // ---------------------------------------------------------------------------
@@ -1209,7 +1165,9 @@ target = [0.0, 0.0, 0.0]
 
     #[test]
     fn project_keys() {
-        let p = params("jitter = true\nskipping = \"cells\"\nmacrocell_size = 4\nlight_volume_size = 128\nearly_termination = true\ntermination_threshold = 0.95\n");
+        let p = params(
+            "jitter = true\nskipping = \"cells\"\nmacrocell_size = 4\nlight_volume_size = 128\nearly_termination = true\ntermination_threshold = 0.95\n",
+        );
         assert!(p.accel.jitter && p.accel.early_termination);
         assert_eq!((p.accel.skipping, p.accel.macrocell_size, p.accel.light_volume_size), (Skipping::Cells, 4, 128));
         assert_eq!(p.accel.termination_threshold, 0.95);
@@ -1288,21 +1246,7 @@ target = [0.0, 0.0, 0.0]
             let y = t["x"].as_float().unwrap() as f32;
             assert_eq!(y.to_bits(), x.to_bits(), "{x:?} written as {s}");
         }
-        for x in [
-            7.038531e-26f32,
-            0.0,
-            -0.0,
-            1.0,
-            16.0,
-            1e16,
-            9.999999e15,
-            1e-4,
-            9.9999e-5,
-            f32::MAX,
-            f32::MIN,
-            f32::EPSILON,
-            1e-45,
-        ] {
+        for x in [7.038531e-26f32, 0.0, -0.0, 1.0, 16.0, 1e16, 9.999999e15, 1e-4, 9.9999e-5, f32::MAX, f32::MIN, f32::EPSILON, 1e-45] {
             let s = fmt_f32(x);
             let t: Table = format!("x = {s}").parse().unwrap();
             assert!(t["x"].is_float(), "{s}");

@@ -525,7 +525,21 @@ fn name_dims(rng: &mut Rng, real: [u64; 3]) -> String {
     for _ in 0..n {
         let axis = rng.below(3);
         d[axis] = rng
-            .pick(&["0", "1", "2", "4096", "4097", "65536", "4294967295", "4294967296", "18446744073709551615", "99999999999999999999", "-1", "", "1.5"])
+            .pick(&[
+                "0",
+                "1",
+                "2",
+                "4096",
+                "4097",
+                "65536",
+                "4294967295",
+                "4294967296",
+                "18446744073709551615",
+                "99999999999999999999",
+                "-1",
+                "",
+                "1.5",
+            ])
             .to_string();
     }
     if rng.chance(5) {
@@ -576,7 +590,9 @@ fn named_raw_mutations() {
             let mut b: Vec<u8> = (0..4 * 5 * 6 * size).map(|i| (i * 13 % 251) as u8).collect();
             if ty.starts_with('f') {
                 // Finite floats: small integers.
-                b = (0..4 * 5 * 6).flat_map(|v| if size == 4 { (v as f32).to_le_bytes().to_vec() } else { (v as f64).to_le_bytes().to_vec() }).collect();
+                b = (0..4 * 5 * 6)
+                    .flat_map(|v| if size == 4 { (v as f32).to_le_bytes().to_vec() } else { (v as f64).to_le_bytes().to_vec() })
+                    .collect();
             }
             let (dims, ty2, what) = match rng.below(3) {
                 0 => (format!("{}x{}x{}", real[0], real[1], real[2]), ty.to_string(), mutate_bytes(&mut rng, &mut b, usize::MAX)),
@@ -633,7 +649,25 @@ fn mutate_nifti_header(rng: &mut Rng, b: &mut [u8], big: bool) -> String {
             format!("{name} = {v}")
         }
         _ => {
-            let v = *rng.pick(&[0.0f32, -1.0, 1.0, 0.5, 348.0, 352.0, 353.0, 1e12, 1e13, 4e9, -0.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::MAX, 1e-40, 352.5]);
+            let v = *rng.pick(&[
+                0.0f32,
+                -1.0,
+                1.0,
+                0.5,
+                348.0,
+                352.0,
+                353.0,
+                1e12,
+                1e13,
+                4e9,
+                -0.0,
+                f32::NAN,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                f32::MAX,
+                1e-40,
+                352.5,
+            ]);
             let bytes = if big { v.to_be_bytes() } else { v.to_le_bytes() };
             b[at..at + 4].copy_from_slice(&bytes);
             format!("{name} = {v}")
@@ -709,15 +743,41 @@ fn nifti_mutations() {
     });
 }
 
-const NRRD_TYPES: &[&str] = &["short", "uchar", "signed char", "ushort", "int", "uint", "float", "double", "int64", "longlong", "block", "", "unsigned short int"];
+const NRRD_TYPES: &[&str] =
+    &["short", "uchar", "signed char", "ushort", "int", "uint", "float", "double", "int64", "longlong", "block", "", "unsigned short int"];
 
 fn nrrd_fields() -> Vec<(&'static str, &'static [&'static str])> {
     vec![
         ("dimension", &["3", "4", "2", "1", "0", "-3", "99999999999"]),
         ("type", NRRD_TYPES),
-        ("sizes", &["64 64 3", "64 64 2", "64 64", "1 64 64 3", "4096 4096 4096", "65536 65536 65536", "0 64 3", "18446744073709551615 2 2", "64 64 -3", "64 64 3 1"]),
+        (
+            "sizes",
+            &[
+                "64 64 3",
+                "64 64 2",
+                "64 64",
+                "1 64 64 3",
+                "4096 4096 4096",
+                "65536 65536 65536",
+                "0 64 3",
+                "18446744073709551615 2 2",
+                "64 64 -3",
+                "64 64 3 1",
+            ],
+        ),
         ("spacings", &["3.2 3.2 1.5", "nan nan nan", "0 0 0", "-1 1 1", "1e308 1e308 1e308", "1 1", "inf 1 1"]),
-        ("space directions", &["(1,0,0) (0,1,0) (0,0,1)", "none (1,0,0) (0,1,0) (0,0,1)", "(nan,0,0) (0,1,0) (0,0,1)", "(1,0,0)", "((((", "(1,0,0) (0,1,0) (0,0,1e308)", "(1,0,0 (0,1,0) (0,0,1)"]),
+        (
+            "space directions",
+            &[
+                "(1,0,0) (0,1,0) (0,0,1)",
+                "none (1,0,0) (0,1,0) (0,0,1)",
+                "(nan,0,0) (0,1,0) (0,0,1)",
+                "(1,0,0)",
+                "((((",
+                "(1,0,0) (0,1,0) (0,0,1e308)",
+                "(1,0,0 (0,1,0) (0,0,1)",
+            ],
+        ),
         ("endian", &["little", "big", "middle", ""]),
         ("encoding", &["raw", "gzip", "gz", "ascii", "hex", "bzip2", ""]),
         ("byte skip", &["0", "-1", "-2", "1", "8192", "18446744073709551615", "9223372036854775807"]),
@@ -824,7 +884,10 @@ fn mha_fields() -> Vec<(&'static str, &'static [&'static str])> {
     vec![
         ("ObjectType", &["Image", "Mesh", ""]),
         ("NDims", &["3", "2", "4", "0", "-1", "18446744073709551616"]),
-        ("DimSize", &["48 62 42", "8 6 5", "4096 4096 4096", "65536 65536 65536", "0 1 1", "18446744073709551615 2 2", "1 2", "8 6 -5", "nan 1 1"]),
+        (
+            "DimSize",
+            &["48 62 42", "8 6 5", "4096 4096 4096", "65536 65536 65536", "0 1 1", "18446744073709551615 2 2", "1 2", "8 6 -5", "nan 1 1"],
+        ),
         ("ElementType", &["MET_UCHAR", "MET_SHORT", "MET_FLOAT", "MET_DOUBLE", "MET_UINT", "MET_LONG", "MET_FLOAT_ARRAY", "", "met_char"]),
         ("ElementSpacing", &["4 4 4", "nan nan nan", "0 0 0", "-1 1 1", "1 1", "inf 1 1", "1e308 1 1"]),
         ("ElementSize", &["4 4 4", "nan 1 1", "1"]),
@@ -834,7 +897,23 @@ fn mha_fields() -> Vec<(&'static str, &'static [&'static str])> {
         ("CompressedDataSize", &["1", "0", "18446744073709551615", "-1"]),
         ("HeaderSize", &["0", "-1", "-2", "1", "100000", "18446744073709551615", "9223372036854775807"]),
         ("ElementNumberOfChannels", &["1", "3", "0", "18446744073709551615"]),
-        ("ElementDataFile", &["LOCAL", "HeadMRVolume.raw", "data.raw", "LIST", "slice%03d.raw 1 5 1", "nonexistent.raw", ".", "..", "/dev/zero", "/nonexistent/x", "a b", ""]),
+        (
+            "ElementDataFile",
+            &[
+                "LOCAL",
+                "HeadMRVolume.raw",
+                "data.raw",
+                "LIST",
+                "slice%03d.raw 1 5 1",
+                "nonexistent.raw",
+                ".",
+                "..",
+                "/dev/zero",
+                "/nonexistent/x",
+                "a b",
+                "",
+            ],
+        ),
     ]
 }
 
@@ -915,7 +994,8 @@ fn dicom_mutations() {
     with_watchdog(|| {
         let mut run = Run::new("dicom");
         let src = data("scalar/dicom-ct5n");
-        let mut names: Vec<String> = std::fs::read_dir(&src).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let mut names: Vec<String> =
+            std::fs::read_dir(&src).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         names.sort();
         let files: Vec<Vec<u8>> = names.iter().map(|n| std::fs::read(src.join(n)).unwrap()).collect();
         let total: usize = files.iter().map(Vec::len).sum();
@@ -986,11 +1066,51 @@ fn dicom_mutations() {
 /// TOML values a key is set to: of every type, NaN/inf, huge, nested, long.
 fn toml_value(rng: &mut Rng) -> String {
     let fixed = [
-        "1", "0", "-1", "16.0", "nan", "-nan", "inf", "-inf", "1e39", "-1e39", "1e-46", "3.4028236e38", "9223372036854775807",
-        "9223372036854775808", "-9223372036854775808", "true", "\"shadows\"", "\"\"", "\"a\\nb\"", "[]", "[1]", "[0, 1, 0]",
-        "[nan, 0, 0]", "[0, 0, 0]", "[1, 2, 3, 4]", "[[0.0, 0.0], [1.0, 1.0]]", "[[0.5, 0.5], [0.5, 0.5]]", "[[1.0, 0.0], [0.0, 1.0]]",
-        "[[0.0, 0.0, 0.0, 0.0]]", "{}", "{ a = 1 }", "1979-05-27", "'''x'''", "\"\\u0000\"", "[0, \"a\"]", "[[nan, 1.0]]", "4096", "4097",
-        "1025", "0.0", "-0.0", "180.0", "[-1000, 3000]", "[3000, -1000]", "[5, 5]",
+        "1",
+        "0",
+        "-1",
+        "16.0",
+        "nan",
+        "-nan",
+        "inf",
+        "-inf",
+        "1e39",
+        "-1e39",
+        "1e-46",
+        "3.4028236e38",
+        "9223372036854775807",
+        "9223372036854775808",
+        "-9223372036854775808",
+        "true",
+        "\"shadows\"",
+        "\"\"",
+        "\"a\\nb\"",
+        "[]",
+        "[1]",
+        "[0, 1, 0]",
+        "[nan, 0, 0]",
+        "[0, 0, 0]",
+        "[1, 2, 3, 4]",
+        "[[0.0, 0.0], [1.0, 1.0]]",
+        "[[0.5, 0.5], [0.5, 0.5]]",
+        "[[1.0, 0.0], [0.0, 1.0]]",
+        "[[0.0, 0.0, 0.0, 0.0]]",
+        "{}",
+        "{ a = 1 }",
+        "1979-05-27",
+        "'''x'''",
+        "\"\\u0000\"",
+        "[0, \"a\"]",
+        "[[nan, 1.0]]",
+        "4096",
+        "4097",
+        "1025",
+        "0.0",
+        "-0.0",
+        "180.0",
+        "[-1000, 3000]",
+        "[3000, -1000]",
+        "[5, 5]",
     ];
     match rng.below(10) {
         0 => {
@@ -1099,7 +1219,9 @@ fn preset_toml_mutations() {
             } else {
                 let text = String::from_utf8_lossy(&bytes).into_owned();
                 let path = PathBuf::from(format!("presets/{name}"));
-                run.case(seed, &what, &name, bytes.len(), || preset::from_toml_str(&text, Some(&path)).map(|_| ()).map_err(|e| e.to_string()));
+                run.case(seed, &what, &name, bytes.len(), || {
+                    preset::from_toml_str(&text, Some(&path)).map(|_| ()).map_err(|e| e.to_string())
+                });
             }
         }
         run.finish();

@@ -102,8 +102,16 @@ fn stage_presets_render_distinct_images() {
         let out = dir.path().join(format!("{name}.png"));
         let preset = presets_dir().join(format!("{name}.toml"));
         let result = volwb(&[
-            "render", "--cpu", "--volume", "builtin:house32", "--preset", preset.to_str().unwrap(),
-            "--size", "40x30", "--out", out.to_str().unwrap(),
+            "render",
+            "--cpu",
+            "--volume",
+            "builtin:house32",
+            "--preset",
+            preset.to_str().unwrap(),
+            "--size",
+            "40x30",
+            "--out",
+            out.to_str().unwrap(),
         ]);
         assert!(result.status.success(), "{name}: {}", stderr(&result));
         images.push(load_png(&out));
@@ -149,8 +157,16 @@ fn bad_inputs_exit_2_with_a_one_line_error_and_no_file() {
     assert_bad_input(&["render", "--volume", truncated.to_str().unwrap(), "--cpu", "--out", o], &out, "truncated.raw");
     assert_bad_input(&["render", "--volume", "/nonexistent/house64", "--cpu", "--out", o], &out, "/nonexistent/house64");
     assert_bad_input(&["render", "--volume", "builtin:castle", "--cpu", "--out", o], &out, "builtin:castle");
-    assert_bad_input(&["render", "--volume", "builtin:house16", "--preset", bad_preset.to_str().unwrap(), "--cpu", "--out", o], &out, "density");
-    assert_bad_input(&["render", "--volume", "builtin:house16", "--preset", unknown_key.to_str().unwrap(), "--cpu", "--out", o], &out, "densty");
+    assert_bad_input(
+        &["render", "--volume", "builtin:house16", "--preset", bad_preset.to_str().unwrap(), "--cpu", "--out", o],
+        &out,
+        "density",
+    );
+    assert_bad_input(
+        &["render", "--volume", "builtin:house16", "--preset", unknown_key.to_str().unwrap(), "--cpu", "--out", o],
+        &out,
+        "densty",
+    );
     assert_bad_input(&["render", "--volume", "builtin:house16", "--set", "steps=0", "--cpu", "--out", o], &out, "steps");
     assert_bad_input(&["render", "--volume", "builtin:house16", "--set", "gamma=nan", "--cpu", "--out", o], &out, "gamma");
     assert_bad_input(&["render", "--volume", "builtin:house16", "--stage", "sparkles", "--cpu", "--out", o], &out, "stage");
@@ -161,9 +177,24 @@ fn bad_inputs_exit_2_with_a_one_line_error_and_no_file() {
 #[test]
 fn bench_prints_spec_json_lines() {
     let out = volwb(&[
-        "bench", "--volume", "builtin:house16", "--size", "32x24", "--frames", "2", "--warmup", "1",
-        "--stages", "composite,shadows", "--steps-list", "8,16", "--modes", "naive,faithful", "--json",
-        "--set", "shadow_mip=1",
+        "bench",
+        "--volume",
+        "builtin:house16",
+        "--size",
+        "32x24",
+        "--frames",
+        "2",
+        "--warmup",
+        "1",
+        "--stages",
+        "composite,shadows",
+        "--steps-list",
+        "8,16",
+        "--modes",
+        "naive,faithful",
+        "--json",
+        "--set",
+        "shadow_mip=1",
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let stdout = String::from_utf8(out.stdout).unwrap();
@@ -171,15 +202,42 @@ fn bench_prints_spec_json_lines() {
     assert_eq!(records.len(), 8, "2 stages x 2 step counts x 2 modes");
     // Every line has the same keys in the same order (scripts read them).
     let bench_keys = [
-        "density", "frames", "gpu_ms", "cpu_ms", "psnr_vs_naive_db", "identical_to_naive", "skipping", "macrocell_size",
-        "light_volume_size", "early_termination", "jitter", "grid_build_ms", "light_build_gpu_ms", "light_build_wall_ms",
-        "light_reach_build_ms", "upload_ms",
+        "density",
+        "frames",
+        "gpu_ms",
+        "cpu_ms",
+        "psnr_vs_naive_db",
+        "identical_to_naive",
+        "skipping",
+        "macrocell_size",
+        "light_volume_size",
+        "early_termination",
+        "jitter",
+        "grid_build_ms",
+        "light_build_gpu_ms",
+        "light_build_wall_ms",
+        "light_reach_build_ms",
+        "upload_ms",
     ];
     for line in stdout.lines() {
         assert_eq!(keys_in_order(line), [&FRAME_KEYS[..], &bench_keys[..]].concat(), "{line}");
     }
     for r in &records {
-        for key in ["adapter", "backend", "volume", "size", "stage", "mode", "steps", "shadow_steps", "shadow_mip", "frames", "gpu_ms", "cpu_ms", "psnr_vs_naive_db"] {
+        for key in [
+            "adapter",
+            "backend",
+            "volume",
+            "size",
+            "stage",
+            "mode",
+            "steps",
+            "shadow_steps",
+            "shadow_mip",
+            "frames",
+            "gpu_ms",
+            "cpu_ms",
+            "psnr_vs_naive_db",
+        ] {
             assert!(r.get(key).is_some(), "missing {key} in {r}");
         }
         assert_eq!(r["size"], serde_json::json!([32, 24]));
@@ -202,8 +260,18 @@ fn bench_prints_spec_json_lines() {
 #[test]
 fn converge_prints_a_monotone_steps_sweep_as_json_lines() {
     let out = volwb(&[
-        "converge", "--volume", "builtin:house64", "--size", "64x64", "--stage", "composite", "--param", "steps",
-        "--values", "8,16,32,64,128,256", "--json",
+        "converge",
+        "--volume",
+        "builtin:house64",
+        "--size",
+        "64x64",
+        "--stage",
+        "composite",
+        "--param",
+        "steps",
+        "--values",
+        "8,16,32,64,128,256",
+        "--json",
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let stdout = String::from_utf8(out.stdout).unwrap();
@@ -237,7 +305,20 @@ fn converge_prints_a_monotone_steps_sweep_as_json_lines() {
 /// Without `--param` the sweep is over steps, and `--help` says so.
 #[test]
 fn converge_sweeps_steps_by_default() {
-    let out = volwb(&["converge", "--volume", "builtin:house16", "--size", "16x16", "--stage", "composite", "--values", "8,16", "--frames", "1", "--json"]);
+    let out = volwb(&[
+        "converge",
+        "--volume",
+        "builtin:house16",
+        "--size",
+        "16x16",
+        "--stage",
+        "composite",
+        "--values",
+        "8,16",
+        "--frames",
+        "1",
+        "--json",
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let stdout = String::from_utf8(out.stdout).unwrap();
     let rows: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
@@ -253,7 +334,21 @@ fn converge_sweeps_steps_by_default() {
 /// The table of `volwb bench`: the header and one row per case, columns as before.
 #[test]
 fn bench_prints_a_table() {
-    let out = volwb(&["bench", "--volume", "builtin:house16", "--size", "16x8", "--frames", "1", "--warmup", "0", "--stages", "composite", "--modes", "naive,faithful"]);
+    let out = volwb(&[
+        "bench",
+        "--volume",
+        "builtin:house16",
+        "--size",
+        "16x8",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--stages",
+        "composite",
+        "--modes",
+        "naive,faithful",
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let stdout = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = stdout.lines().collect();

@@ -87,10 +87,8 @@ fn reference_differs_between_stages() {
     // Guards against a comparison that passes because everything is background.
     let volume = load::load_file(&data("house64")).unwrap();
     let mips = MipChain::build(&volume);
-    let images: Vec<_> = Stage::ALL
-        .iter()
-        .map(|&stage| reference::render(&volume, &mips, &RenderParams { stage, ..small_volume_params() }, W, H))
-        .collect();
+    let images: Vec<_> =
+        Stage::ALL.iter().map(|&stage| reference::render(&volume, &mips, &RenderParams { stage, ..small_volume_params() }, W, H)).collect();
     for i in 0..images.len() {
         for j in i + 1..images.len() {
             assert!(psnr_rgb(&images[i], &images[j]) < 35.0, "stages {i} and {j} render alike");
@@ -247,7 +245,13 @@ fn light_reach_keeps_stage5_identical_to_naive() {
         gpu.set_volume(volume, &mips).unwrap();
         for light in [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.7, 0.7, 0.1], [-0.3, -0.8, 0.5]] {
             for shadow_mip in 0..mips.level_count().min(5) {
-                let p = RenderParams { stage: Stage::Shadows, shadow_mip, shadow_steps: 24, light_dir: glam::Vec3::from(light), ..RenderParams::default() };
+                let p = RenderParams {
+                    stage: Stage::Shadows,
+                    shadow_mip,
+                    shadow_steps: 24,
+                    light_dir: glam::Vec3::from(light),
+                    ..RenderParams::default()
+                };
                 let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
                 let faithful = gpu.render(&RenderParams { mode: Mode::Faithful, ..p.clone() }, W, H).unwrap();
                 assert!(naive == faithful, "{} light {light:?} mip {shadow_mip}: {:.1} dB", volume.source, psnr_rgb(&naive, &faithful));

@@ -23,7 +23,11 @@ fn transfers() -> Vec<(&'static str, Transfer)> {
         ("ramp", Transfer::default()),
         (
             "spike",
-            Transfer { range: Some([-1000.0, 3000.0]), opacity: vec![[0.0, 0.0], [0.49, 0.0], [0.5, 0.8], [0.51, 0.0]], color: vec![[0.0, 1.0, 0.5, 0.2]] },
+            Transfer {
+                range: Some([-1000.0, 3000.0]),
+                opacity: vec![[0.0, 0.0], [0.49, 0.0], [0.5, 0.8], [0.51, 0.0]],
+                color: vec![[0.0, 1.0, 0.5, 0.2]],
+            },
         ),
         (
             "window",
@@ -93,7 +97,13 @@ fn faithful_is_identical_to_naive_for_any_tf() {
                     let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
                     let faithful = gpu.render(&RenderParams { mode: Mode::Faithful, ..p.clone() }, W, H).unwrap();
                     let max = max_abs_diff_rgb(&naive, &faithful);
-                    assert_eq!(max, 0, "{} {name} {} {skipping:?}/{cell} shading {shading}: faithful differs from naive", volume.source, stage.name());
+                    assert_eq!(
+                        max,
+                        0,
+                        "{} {name} {} {skipping:?}/{cell} shading {shading}: faithful differs from naive",
+                        volume.source,
+                        stage.name()
+                    );
                 }
             }
         }

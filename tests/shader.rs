@@ -33,7 +33,8 @@ fn broken_shader_is_a_readable_error() {
     let text = shader_lib::builtin_file(file).unwrap();
     let number = text.lines().position(|l| l.trim() == line).expect("the test breaks this line of skipping.wgsl") + 1;
     let broken = text.replace(line, "let length = tmax - ;");
-    let joined = shader_lib::resolve(SHADER_ENTRY, |path| if path == file { Ok(broken.clone()) } else { shader_lib::builtin_file(path) }).unwrap();
+    let joined =
+        shader_lib::resolve(SHADER_ENTRY, |path| if path == file { Ok(broken.clone()) } else { shader_lib::builtin_file(path) }).unwrap();
     let err = validate_wgsl(&joined.source, "raymarch.wgsl").unwrap_err().to_string();
     let place = format!("shader raymarch.wgsl: shaders/raymarch/skipping.wgsl:{number}:");
     assert!(err.starts_with(&place), "{place}\n{err}");
@@ -45,7 +46,8 @@ fn broken_shader_is_a_readable_error() {
     let line = "var hit = u.steps;";
     assert!(text.contains(line), "the test breaks this line of iso.wgsl: {line}");
     let broken = text.replace(line, "var hit = 1.5;");
-    let joined = shader_lib::resolve(SHADER_ENTRY, |path| if path == file { Ok(broken.clone()) } else { shader_lib::builtin_file(path) }).unwrap();
+    let joined =
+        shader_lib::resolve(SHADER_ENTRY, |path| if path == file { Ok(broken.clone()) } else { shader_lib::builtin_file(path) }).unwrap();
     let err = validate_wgsl(&joined.source, "raymarch.wgsl").unwrap_err().to_string();
     assert!(err.starts_with("shader raymarch.wgsl: shaders/raymarch/stages/iso.wgsl:"), "{err}");
 }
@@ -54,9 +56,10 @@ fn broken_shader_is_a_readable_error() {
 fn a_broken_include_names_the_file_and_line() {
     let entry = shader_lib::builtin_file(SHADER_ENTRY).unwrap().replace("raymarch/stages/iso.wgsl", "raymarch/stages/isosurface.wgsl");
     let number = entry.lines().position(|l| l.contains("isosurface.wgsl")).unwrap() + 1;
-    let err = shader_lib::resolve(SHADER_ENTRY, |path| if path == SHADER_ENTRY { Ok(entry.clone()) } else { shader_lib::builtin_file(path) })
-        .unwrap_err()
-        .to_string();
+    let err =
+        shader_lib::resolve(SHADER_ENTRY, |path| if path == SHADER_ENTRY { Ok(entry.clone()) } else { shader_lib::builtin_file(path) })
+            .unwrap_err()
+            .to_string();
     assert!(err.starts_with(&format!("shaders/raymarch.wgsl:{number}: cannot include \"raymarch/stages/isosurface.wgsl\"")), "{err}");
 }
 
@@ -67,7 +70,8 @@ fn binding_slots_match_rust() {
     for (_, global) in module.global_variables.iter() {
         let Some(binding) = &global.binding else { continue };
         let name = global.name.as_deref().unwrap_or("?");
-        let slot = slots::BY_GLOBAL.iter().find(|(n, ..)| *n == name).unwrap_or_else(|| panic!("`{name}` has no constant in raymarch::slots"));
+        let slot =
+            slots::BY_GLOBAL.iter().find(|(n, ..)| *n == name).unwrap_or_else(|| panic!("`{name}` has no constant in raymarch::slots"));
         assert_eq!((binding.group, binding.binding), (slot.1, slot.2), "@group/@binding of `{name}`");
         bound.push(name.to_owned());
     }

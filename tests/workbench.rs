@@ -56,10 +56,7 @@ fn test_options(params: RenderParams) -> AppOptions {
 }
 
 fn harness_with(options: AppOptions, size: egui::Vec2) -> Harness<'static, WorkbenchApp> {
-    let mut harness = Harness::builder()
-        .with_size(size)
-        .wgpu_setup(wgpu_setup())
-        .build_eframe(move |cc| WorkbenchApp::new(cc, options));
+    let mut harness = Harness::builder().with_size(size).wgpu_setup(wgpu_setup()).build_eframe(move |cc| WorkbenchApp::new(cc, options));
     harness.run();
     harness
 }
@@ -494,10 +491,12 @@ fn difference_view_psnr_matches_the_cli_renders() {
         harness.step();
         let app = harness.state();
         if let (Some(p), Some(drawn)) = (app.compare.psnr, app.compare.drawn.first())
-            && p.current && p.size == drawn.size {
-                result = Some(p);
-                break;
-            }
+            && p.current
+            && p.size == drawn.size
+        {
+            result = Some(p);
+            break;
+        }
     }
     let psnr = result.expect("the difference view measured a PSNR");
     let [w, h] = psnr.size;
@@ -664,7 +663,6 @@ fn a_double_click_only_resets_the_camera() {
     let app = harness.state();
     assert_eq!(app.params.camera, volwb::params::Camera::default());
     assert!(app.inspector.pin.is_none(), "the double-click's first click pinned nothing in the end");
-
 }
 
 fn inspector_harness(stage: Stage) -> Harness<'static, WorkbenchApp> {
@@ -1018,7 +1016,11 @@ fn a_failed_start_up_load_falls_back_and_wraps_its_error() {
     let mut harness = harness_with(options, egui::vec2(1024.0, 720.0));
     harness.step();
     let app = harness.state();
-    assert_eq!(app.volume.as_ref().map(|v| v.source.as_str()), Some(volwb::app::DEFAULT_VOLUME), "the default volume instead of a dark view");
+    assert_eq!(
+        app.volume.as_ref().map(|v| v.source.as_str()),
+        Some(volwb::app::DEFAULT_VOLUME),
+        "the default volume instead of a dark view"
+    );
     let error = app.load_error.clone().expect("the error stays shown");
     assert!(error.contains("a-volume-with-a-rather-long-name") && error.contains("instead"), "{error}");
     let view = app.view_rect.unwrap();
@@ -1044,7 +1046,12 @@ fn a_toml_argument_opens_as_a_preset_with_its_volume() {
     let _ = harness.get_by_label("Loaded: 5-shadows");
 
     // With --preset too, the error says what to do.
-    let cli = volwb::cli::Cli::parse_from([std::ffi::OsStr::new("volwb"), std::ffi::OsStr::new("--preset"), preset.as_os_str(), preset.as_os_str()]);
+    let cli = volwb::cli::Cli::parse_from([
+        std::ffi::OsStr::new("volwb"),
+        std::ffi::OsStr::new("--preset"),
+        preset.as_os_str(),
+        preset.as_os_str(),
+    ]);
     let err = volwb::app::start::options_from_cli(&cli).unwrap_err();
     assert!(err.contains("--preset"), "{err}");
     // And a .toml handed to the volume loader says it is a preset.

@@ -269,7 +269,15 @@ pub struct CompareState {
 
 impl Default for CompareState {
     fn default() -> Self {
-        Self { enabled: false, layout: Layout::Row(2), settings: CompareSettings::default(), split: 0.5, diff_gain: 8.0, psnr: None, drawn: Vec::new() }
+        Self {
+            enabled: false,
+            layout: Layout::Row(2),
+            settings: CompareSettings::default(),
+            split: 0.5,
+            diff_gain: 8.0,
+            psnr: None,
+            drawn: Vec::new(),
+        }
     }
 }
 

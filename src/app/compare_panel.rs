@@ -13,9 +13,11 @@ use super::widgets::log_value;
 /// The strip above the view.
 pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
-        ui.toggle_value(&mut app.inspector.open, "Ray inspector (I)").on_hover_text("Click a pixel to pin its ray; Shift follows the pointer");
+        ui.toggle_value(&mut app.inspector.open, "Ray inspector (I)")
+            .on_hover_text("Click a pixel to pin its ray; Shift follows the pointer");
         ui.toggle_value(&mut app.slices.open, "Volume slices").on_hover_text("Slices of every mip level");
-        ui.toggle_value(&mut app.convergence.open, "Step convergence").on_hover_text("PSNR and GPU time against steps, shadow steps or shadow mip");
+        ui.toggle_value(&mut app.convergence.open, "Step convergence")
+            .on_hover_text("PSNR and GPU time against steps, shadow steps or shadow mip");
         ui.separator();
         ui.checkbox(&mut app.compare.enabled, "Compare (C)");
         ui.add_enabled_ui(app.compare.enabled, |ui| {
@@ -153,7 +155,8 @@ fn override_grid(
             ui.checkbox(v, "Blinn-Phong").on_hover_text("SPEC §7 shading of composite and shadows");
         });
         override_row(ui, "Iso value", &mut o.iso_value, shared.effective_iso_value(data_range), |ui, v| {
-            ui.add(egui::DragValue::new(v).speed(0.01 * data_range.map_or(1.0, |r| (r[1] - r[0]).max(1.0)))).accessible_name(format!("View {view} iso value"));
+            ui.add(egui::DragValue::new(v).speed(0.01 * data_range.map_or(1.0, |r| (r[1] - r[0]).max(1.0))))
+                .accessible_name(format!("View {view} iso value"));
         });
         if let Some(range) = data_range {
             // The view's own TF: its range here (window/level against the

@@ -67,9 +67,10 @@ impl WorkbenchApp {
                     .on_hover_cursor(egui::CursorIcon::ResizeHorizontal)
                     .accessible_name("A/B divider");
                 if divider.dragged()
-                    && let Some(pos) = divider.interact_pointer_pos() {
-                        self.compare.split = ((pos.x - rect.min.x) / rect.width()).clamp(0.0, 1.0);
-                    }
+                    && let Some(pos) = divider.interact_pointer_pos()
+                {
+                    self.compare.split = ((pos.x - rect.min.x) / rect.width()).clamp(0.0, 1.0);
+                }
                 // Unlinked: the drag moves the camera of the side it started on.
                 let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(rect.center());
                 let side = if origin.x < divider_x { 0 } else { 1 };
@@ -87,7 +88,9 @@ impl WorkbenchApp {
                 ];
                 for (i, half) in halves.into_iter().enumerate() {
                     let callback = self.view_callback(i, self.compare.settings.view_params(&self.params, i), size);
-                    ui.painter().with_clip_rect(half.intersect(ui.clip_rect())).add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+                    ui.painter()
+                        .with_clip_rect(half.intersect(ui.clip_rect()))
+                        .add(egui_wgpu::Callback::new_paint_callback(rect, callback));
                     self.compare.drawn.push(DrawnView { view: i, rect, size });
                 }
                 // Dark edge and light core, visible on any background.
@@ -96,7 +99,8 @@ impl WorkbenchApp {
                 ui.painter().vline(divider_x, rect.y_range(), egui::Stroke::new(4.0, Color32::from_black_alpha(200)));
                 ui.painter().vline(divider_x, rect.y_range(), egui::Stroke::new(2.0, core));
                 ui.painter().circle(knob, 7.0, core, egui::Stroke::new(2.0, Color32::from_black_alpha(200)));
-                let inspected: Vec<_> = (0..2).map(|i| (i, self.compare.settings.view_params(&self.params, i), self.full_image_size(rect, ppp))).collect();
+                let inspected: Vec<_> =
+                    (0..2).map(|i| (i, self.compare.settings.view_params(&self.params, i), self.full_image_size(rect, ppp))).collect();
                 self.update_inspector(ui.ctx(), &inspected);
                 for (i, half) in halves.into_iter().enumerate() {
                     self.inspector.draw_overlay(&ui.painter().with_clip_rect(half.intersect(ui.clip_rect())), i, rect);
@@ -114,7 +118,8 @@ impl WorkbenchApp {
                     self.camera_input(1, &response, ui);
                 }
                 self.inspect_input(0, &response, rect, ui);
-                let inspected: Vec<_> = (0..2).map(|i| (i, self.compare.settings.view_params(&self.params, i), self.full_image_size(rect, ppp))).collect();
+                let inspected: Vec<_> =
+                    (0..2).map(|i| (i, self.compare.settings.view_params(&self.params, i), self.full_image_size(rect, ppp))).collect();
                 self.update_inspector(ui.ctx(), &inspected);
                 let size = self.image_size(rect, ppp);
                 let callback = DifferenceCallback {

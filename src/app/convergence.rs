@@ -68,7 +68,18 @@ pub type ProgressHook = Arc<dyn Fn(usize, usize) + Send + Sync>;
 
 impl Default for ConvergenceState {
     fn default() -> Self {
-        Self { open: false, param: SweepParam::Steps, values: None, frames: 2, scale: 1.0, target_db: 40.0, running: None, results: Vec::new(), error: None, progress_hook: None }
+        Self {
+            open: false,
+            param: SweepParam::Steps,
+            values: None,
+            frames: 2,
+            scale: 1.0,
+            target_db: 40.0,
+            running: None,
+            results: Vec::new(),
+            error: None,
+            progress_hook: None,
+        }
     }
 }
 
@@ -102,7 +113,12 @@ impl ConvergenceState {
 }
 
 /// Starts sweeping `views` (index, parameters, image size) on a thread.
-pub fn start(state: &mut ConvergenceState, render_state: &egui_wgpu::RenderState, volume: Arc<CpuVolume>, views: Vec<(usize, RenderParams, [u32; 2])>) {
+pub fn start(
+    state: &mut ConvergenceState,
+    render_state: &egui_wgpu::RenderState,
+    volume: Arc<CpuVolume>,
+    views: Vec<(usize, RenderParams, [u32; 2])>,
+) {
     let param = state.param;
     let level_count = volume.mips.level_count();
     let values = state.values.clone().unwrap_or_else(|| param.default_values(level_count));
@@ -156,10 +172,11 @@ fn run_sweeps(
             }
             !cancel.load(Ordering::Relaxed)
         };
-        let sweep = converge::run_sweep(&mut renderer, params, size[0], size[1], param, values, frames, &mut report).map_err(|e| match e {
-            SweepError::Cancelled => "cancelled".to_owned(),
-            e => e.to_string(),
-        })?;
+        let sweep =
+            converge::run_sweep(&mut renderer, params, size[0], size[1], param, values, frames, &mut report).map_err(|e| match e {
+                SweepError::Cancelled => "cancelled".to_owned(),
+                e => e.to_string(),
+            })?;
         results.push(ViewSweep { view: *view, params: params.clone(), size: *size, sweep });
     }
     Ok(results)
@@ -186,7 +203,11 @@ pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
         ctx.request_repaint_after(std::time::Duration::from_millis(100));
     }
     let mut open = app.convergence.open;
-    egui::Window::new("Step convergence").open(&mut open).default_pos(egui::pos2(360.0, 320.0)).default_width(460.0).show(ctx, |ui| contents(app, ui));
+    egui::Window::new("Step convergence")
+        .open(&mut open)
+        .default_pos(egui::pos2(360.0, 320.0))
+        .default_width(460.0)
+        .show(ctx, |ui| contents(app, ui));
     app.convergence.open = open;
 }
 
@@ -195,7 +216,8 @@ fn views_to_sweep(app: &WorkbenchApp) -> Vec<(usize, RenderParams, [u32; 2])> {
     let scale = app.convergence.scale;
     let scaled = |[w, h]: [u32; 2]| [((w as f32 * scale).round() as u32).max(1), ((h as f32 * scale).round() as u32).max(1)];
     if app.compare.enabled {
-        let mut views: Vec<_> = app.compare.drawn.iter().map(|d| (d.view, app.compare.settings.view_params(&app.params, d.view), scaled(d.size))).collect();
+        let mut views: Vec<_> =
+            app.compare.drawn.iter().map(|d| (d.view, app.compare.settings.view_params(&app.params, d.view), scaled(d.size))).collect();
         views.dedup_by_key(|v| v.0);
         views
     } else {

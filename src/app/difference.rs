@@ -37,8 +37,16 @@ type ImagePair = (u64, u64);
 enum Readback {
     Idle,
     /// Copies recorded in a frame's command buffers; mapped once they were submitted.
-    Recorded { images: ImagePair, a: ImageReadback, b: ImageReadback },
-    Mapping { images: ImagePair, a: ImageReadback, b: ImageReadback },
+    Recorded {
+        images: ImagePair,
+        a: ImageReadback,
+        b: ImageReadback,
+    },
+    Mapping {
+        images: ImagePair,
+        a: ImageReadback,
+        b: ImageReadback,
+    },
 }
 
 /// The PSNR between A and B and the size of the images it was measured on.
@@ -227,7 +235,8 @@ impl egui_wgpu::CallbackTrait for DifferenceCallback {
             return Vec::new();
         };
         resources.begin_frame(device, queue, self.frame);
-        let mut buffers: Vec<_> = resources.render_view(device, queue, self.a, &self.params_a, self.size, false, self.tiling).into_iter().collect();
+        let mut buffers: Vec<_> =
+            resources.render_view(device, queue, self.a, &self.params_a, self.size, false, self.tiling).into_iter().collect();
         buffers.extend(resources.render_view(device, queue, self.b, &self.params_b, self.size, false, self.tiling));
         let format = resources.blit_target_format();
         let Some(inputs) = Images::of(resources, self.a, self.b) else { return buffers };
@@ -238,7 +247,12 @@ impl egui_wgpu::CallbackTrait for DifferenceCallback {
         buffers
     }
 
-    fn paint(&self, _info: egui::PaintCallbackInfo, render_pass: &mut wgpu::RenderPass<'static>, callback_resources: &egui_wgpu::CallbackResources) {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        render_pass: &mut wgpu::RenderPass<'static>,
+        callback_resources: &egui_wgpu::CallbackResources,
+    ) {
         let Some(resources) = callback_resources.get::<ViewResources>() else { return };
         let Some(diff) = callback_resources.get::<DifferenceResources>() else { return };
         let (Some(ta), Some(tb)) = (resources.target_ids(self.a), resources.target_ids(self.b)) else { return };

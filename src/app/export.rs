@@ -137,11 +137,7 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.label("x");
         ui.add(egui::DragValue::new(&mut e.height).range(1..=MAX_EXPORT_SIDE).suffix(" px")).accessible_name("Export height");
         if ui.button("View size").on_hover_text("The size the view has on screen").clicked() {
-            let size = if compare {
-                app.compare.drawn.first().map(|d| d.size)
-            } else {
-                Some(app.view_size)
-            };
+            let size = if compare { app.compare.drawn.first().map(|d| d.size) } else { Some(app.view_size) };
             if let Some([w, h]) = size.filter(|s| s[0] > 0 && s[1] > 0) {
                 let e = &mut app.export;
                 if compare && matches!(e.target, ExportTarget::Layout) && matches!(app.compare.layout, Layout::Row(_) | Layout::Grid) {
@@ -177,9 +173,14 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         let label = ui.label("File");
         ui.add(egui::TextEdit::singleline(&mut e.path).desired_width(150.0)).labelled_by(label.id);
         if ui.button("Choose...").on_hover_text("Pick the file (needs a desktop file dialog)").clicked()
-            && let Some(path) = rfd::FileDialog::new().set_title("Export PNG").add_filter("PNG image", &["png"]).set_file_name("volwb-export.png").save_file() {
-                e.path = path.display().to_string();
-            }
+            && let Some(path) = rfd::FileDialog::new()
+                .set_title("Export PNG")
+                .add_filter("PNG image", &["png"])
+                .set_file_name("volwb-export.png")
+                .save_file()
+        {
+            e.path = path.display().to_string();
+        }
     });
     if ui.button("Export").clicked() {
         let _ = app.export_png();

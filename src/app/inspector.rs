@@ -84,7 +84,16 @@ struct Anchor {
 
 impl Default for InspectorState {
     fn default() -> Self {
-        Self { open: false, pin: None, pinned_view: 0, axis: PlotAxis::T, light_sample: None, traces: Vec::new(), anchor: None, needs_anchor: false }
+        Self {
+            open: false,
+            pin: None,
+            pinned_view: 0,
+            axis: PlotAxis::T,
+            light_sample: None,
+            traces: Vec::new(),
+            anchor: None,
+            needs_anchor: false,
+        }
     }
 }
 
@@ -224,16 +233,17 @@ impl InspectorState {
             None => pin,
         };
         if let Some(t) = trace
-            && t.light_in_view.len() >= 2 {
-                let points: Vec<egui::Pos2> = t.light_in_view.iter().map(|&uv| to_screen(uv)).collect();
-                let light = egui::Color32::from_rgb(235, 215, 60);
-                painter.line_segment([points[0], points[points.len() - 1]], egui::Stroke::new(3.0, egui::Color32::from_black_alpha(160)));
-                painter.line_segment([points[0], points[points.len() - 1]], egui::Stroke::new(1.5, light));
-                for p in &points[1..points.len() - 1] {
-                    painter.circle_filled(*p, 2.0, light);
-                }
-                painter.circle_stroke(points[0], 4.0, egui::Stroke::new(1.5, light));
+            && t.light_in_view.len() >= 2
+        {
+            let points: Vec<egui::Pos2> = t.light_in_view.iter().map(|&uv| to_screen(uv)).collect();
+            let light = egui::Color32::from_rgb(235, 215, 60);
+            painter.line_segment([points[0], points[points.len() - 1]], egui::Stroke::new(3.0, egui::Color32::from_black_alpha(160)));
+            painter.line_segment([points[0], points[points.len() - 1]], egui::Stroke::new(1.5, light));
+            for p in &points[1..points.len() - 1] {
+                painter.circle_filled(*p, 2.0, light);
             }
+            painter.circle_stroke(points[0], 4.0, egui::Stroke::new(1.5, light));
+        }
         let c = to_screen(centre);
         let dark = egui::Stroke::new(3.0, egui::Color32::from_black_alpha(180));
         let bright = egui::Stroke::new(1.5, egui::Color32::WHITE);

@@ -69,7 +69,11 @@ pub fn panel(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             (p.mode != crate::params::Mode::Naive && p.accel.early_termination, "early termination stops rays the reference marches on"),
         ];
         for (_, what) in approximations.iter().filter(|(on, _)| *on) {
-            ui.label(RichText::new(format!("{}{what}: the view may differ from these values by a little", view_prefix(t, multi))).small().italics());
+            ui.label(
+                RichText::new(format!("{}{what}: the view may differ from these values by a little", view_prefix(t, multi)))
+                    .small()
+                    .italics(),
+            );
         }
     }
     summary_grid(ui, &traces);
@@ -79,7 +83,11 @@ pub fn panel(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.radio_value(&mut app.inspector.axis, PlotAxis::Index, "sample i");
     });
     if traces.iter().all(|t| t.trace.samples.is_empty()) {
-        let why = if first.trace.hit.is_none() { "The ray misses the box: the pixel is the background." } else { "Stages 1 and 2 take no samples along the ray." };
+        let why = if first.trace.hit.is_none() {
+            "The ray misses the box: the pixel is the background."
+        } else {
+            "Stages 1 and 2 take no samples along the ray."
+        };
         ui.label(why);
         return;
     }
@@ -136,7 +144,10 @@ fn projection_and_iso(ui: &mut egui::Ui, t: &ViewTrace, multi: bool) {
                 });
                 ui.label(format!("hit t {:.5} at ({:.3}, {:.3}, {:.3})", hit.t, hit.pos.x, hit.pos.y, hit.pos.z));
                 match hit.normal {
-                    Some(n) => ui.label(format!("normal ({:.3}, {:.3}, {:.3}); lit rgb ({:.3}, {:.3}, {:.3})", n.x, n.y, n.z, hit.lit.x, hit.lit.y, hit.lit.z)),
+                    Some(n) => ui.label(format!(
+                        "normal ({:.3}, {:.3}, {:.3}); lit rgb ({:.3}, {:.3}, {:.3})",
+                        n.x, n.y, n.z, hit.lit.x, hit.lit.y, hit.lit.z
+                    )),
                     None => ui.label("zero gradient: unlit"),
                 };
             }
@@ -165,7 +176,9 @@ fn summary_grid(ui: &mut egui::Ui, traces: &[ViewTrace]) {
             }
             ui.end_row();
         };
-        let hit = |f: fn(&crate::inspect::RayHit, &ViewTrace) -> String| move |t: &ViewTrace| t.trace.hit.as_ref().map_or("-".to_owned(), |h| f(h, t));
+        let hit = |f: fn(&crate::inspect::RayHit, &ViewTrace) -> String| {
+            move |t: &ViewTrace| t.trace.hit.as_ref().map_or("-".to_owned(), |h| f(h, t))
+        };
         row(ui, "Ray", &|t| match (&t.trace.hit, t.trace.starts_inside) {
             (None, _) => "misses the box".to_owned(),
             (Some(_), true) => "starts inside".to_owned(),
@@ -211,10 +224,13 @@ fn along_ray_plot(ui: &mut egui::Ui, traces: &[ViewTrace], axis: PlotAxis, multi
     let mut clicked = None;
     key(ui, traces, multi);
     // The whole ray inside the box: tmin to tmax, or sample 0 to N - 1.
-    let (lo, hi) = traces.iter().filter_map(|t| t.trace.hit.as_ref().map(|h| (t, h))).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (t, h)| match axis {
-        PlotAxis::T => (lo.min(h.tmin), hi.max(h.tmax)),
-        PlotAxis::Index => (lo.min(0.0), hi.max(t.params.steps.saturating_sub(1) as f64)),
-    });
+    let (lo, hi) =
+        traces.iter().filter_map(|t| t.trace.hit.as_ref().map(|h| (t, h))).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (t, h)| {
+            match axis {
+                PlotAxis::T => (lo.min(h.tmin), hi.max(h.tmax)),
+                PlotAxis::Index => (lo.min(0.0), hi.max(t.params.steps.saturating_sub(1) as f64)),
+            }
+        });
     let mut plot = Plot::new("inspector plot");
     if lo <= hi {
         plot = plot.include_x(lo).include_x(hi);
@@ -237,16 +253,23 @@ fn along_ray_plot(ui: &mut egui::Ui, traces: &[ViewTrace], axis: PlotAxis, multi
                 }
                 let prefix = view_prefix(t, multi);
                 let style = view_style(t.view);
-                let series = |f: &dyn Fn(&SampleStep) -> f64| PlotPoints::from(samples.iter().map(|s| [x_of(s, axis), f(s)]).collect::<Vec<_>>());
+                let series =
+                    |f: &dyn Fn(&SampleStep) -> f64| PlotPoints::from(samples.iter().map(|s| [x_of(s, axis), f(s)]).collect::<Vec<_>>());
                 plot.line(Line::new(format!("{prefix}A"), series(&|s| s.rgba.w)).color(COLOUR_A).style(style));
                 if samples.iter().any(|s| s.tf_x.is_some()) {
                     plot.line(Line::new(format!("{prefix}x_i"), series(&|s| s.tf_x.unwrap_or(0.0))).color(COLOUR_TF_X).style(style));
                 }
                 if samples.iter().any(|s| s.n_dot_l.is_some()) {
-                    plot.line(Line::new(format!("{prefix}n . L"), series(&|s| s.n_dot_l.unwrap_or(0.0))).color(COLOUR_N_DOT_L).style(style));
+                    plot.line(
+                        Line::new(format!("{prefix}n . L"), series(&|s| s.n_dot_l.unwrap_or(0.0))).color(COLOUR_N_DOT_L).style(style),
+                    );
                 }
                 if let Some(i) = t.trace.chosen {
-                    plot.vline(VLine::new(format!("{prefix}chosen sample"), x_of(&samples[i], axis)).color(COLOUR_CHOSEN).style(LineStyle::dotted_loose()));
+                    plot.vline(
+                        VLine::new(format!("{prefix}chosen sample"), x_of(&samples[i], axis))
+                            .color(COLOUR_CHOSEN)
+                            .style(LineStyle::dotted_loose()),
+                    );
                 }
                 if let Some(hit) = &t.trace.iso {
                     let at = match axis {
@@ -257,23 +280,45 @@ fn along_ray_plot(ui: &mut egui::Ui, traces: &[ViewTrace], axis: PlotAxis, multi
                 }
                 if composites(t) {
                     plot.line(Line::new(format!("{prefix}a_i"), series(&|s| s.opacity)).color(COLOUR_OPACITY).style(style));
-                    plot.line(Line::new(format!("{prefix}accumulated alpha"), series(&|s| s.accumulated_alpha)).color(COLOUR_ACCUMULATED).style(style).width(2.0));
+                    plot.line(
+                        Line::new(format!("{prefix}accumulated alpha"), series(&|s| s.accumulated_alpha))
+                            .color(COLOUR_ACCUMULATED)
+                            .style(style)
+                            .width(2.0),
+                    );
                 }
                 if t.params.stage == Stage::Shadows {
-                    plot.line(Line::new(format!("{prefix}illumination"), series(&|s| s.illumination)).color(COLOUR_ILLUMINATION).style(style));
+                    plot.line(
+                        Line::new(format!("{prefix}illumination"), series(&|s| s.illumination)).color(COLOUR_ILLUMINATION).style(style),
+                    );
                 }
                 if let Some(i) = t.trace.opacity_reached {
-                    plot.vline(VLine::new(format!("{prefix}{:.0} % opaque", OPACITY_MARK * 100.0), x_of(&samples[i], axis)).color(COLOUR_ACCUMULATED).style(LineStyle::dotted_loose()));
+                    plot.vline(
+                        VLine::new(format!("{prefix}{:.0} % opaque", OPACITY_MARK * 100.0), x_of(&samples[i], axis))
+                            .color(COLOUR_ACCUMULATED)
+                            .style(LineStyle::dotted_loose()),
+                    );
                 }
                 if let Some(i) = t.light_sample {
-                    plot.vline(VLine::new(format!("{prefix}light ray sample"), x_of(&samples[i], axis)).color(COLOUR_ILLUMINATION).style(LineStyle::dotted_loose()));
+                    plot.vline(
+                        VLine::new(format!("{prefix}light ray sample"), x_of(&samples[i], axis))
+                            .color(COLOUR_ILLUMINATION)
+                            .style(LineStyle::dotted_loose()),
+                    );
                 }
             }
             if plot.response().clicked()
                 && let Some(at) = plot.pointer_coordinate()
-                && let Some(t) = traces.iter().find(|t| !t.trace.samples.is_empty()) {
-                    clicked = t.trace.samples.iter().enumerate().min_by(|a, b| (x_of(a.1, axis) - at.x).abs().total_cmp(&(x_of(b.1, axis) - at.x).abs())).map(|(i, _)| i);
-                }
+                && let Some(t) = traces.iter().find(|t| !t.trace.samples.is_empty())
+            {
+                clicked = t
+                    .trace
+                    .samples
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| (x_of(a.1, axis) - at.x).abs().total_cmp(&(x_of(b.1, axis) - at.x).abs()))
+                    .map(|(i, _)| i);
+            }
         });
     clicked
 }
@@ -368,7 +413,19 @@ fn strip(ui: &mut egui::Ui, t: &ViewTrace, colour: impl Fn(&SampleStep) -> Color
 fn sample_text(s: &SampleStep) -> String {
     format!(
         "sample {}  t {:.4}\nRGBA {:.3} {:.3} {:.3} {:.3}\na_i {:.4}  weight {:.4}\nillumination {:.4}\ncontribution {:.4} {:.4} {:.4}\naccumulated alpha {:.4}",
-        s.index, s.t, s.rgba.x, s.rgba.y, s.rgba.z, s.rgba.w, s.opacity, s.weight, s.illumination, s.contribution.x, s.contribution.y, s.contribution.z, s.accumulated_alpha
+        s.index,
+        s.t,
+        s.rgba.x,
+        s.rgba.y,
+        s.rgba.z,
+        s.rgba.w,
+        s.opacity,
+        s.weight,
+        s.illumination,
+        s.contribution.x,
+        s.contribution.y,
+        s.contribution.z,
+        s.accumulated_alpha
     )
 }
 

@@ -24,8 +24,8 @@ pub mod recent;
 pub mod slice_viewer;
 pub mod start;
 pub mod timing;
-pub mod transfer_panel;
 pub mod transfer_editor;
+pub mod transfer_panel;
 pub mod view;
 pub mod widgets;
 
@@ -529,7 +529,13 @@ impl WorkbenchApp {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
         if let Some(message) = &self.gpu_error {
-            ui.painter().text(rect.center(), egui::Align2::CENTER_CENTER, message, egui::FontId::proportional(14.0), ui.visuals().error_fg_color);
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                message,
+                egui::FontId::proportional(14.0),
+                ui.visuals().error_fg_color,
+            );
             return;
         }
         if self.volume.is_none() {

@@ -42,8 +42,19 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// The titles of the side panel's sections, top to bottom.
 /// (The "Transfer function" section, after Raymarch, shows only for a scalar volume.)
-pub const SECTIONS: [&str; 11] =
-    ["Presets", "Volume", "Stage", "Raymarch", "Surface and lighting", "Acceleration", "Light", "Camera", "Export PNG", "Shader", "Compare views"];
+pub const SECTIONS: [&str; 11] = [
+    "Presets",
+    "Volume",
+    "Stage",
+    "Raymarch",
+    "Surface and lighting",
+    "Acceleration",
+    "Light",
+    "Camera",
+    "Export PNG",
+    "Shader",
+    "Compare views",
+];
 
 fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut egui::Ui)) {
     egui::CollapsingHeader::new(RichText::new(title).strong()).id_salt(("panel section", title)).default_open(open).show(ui, body);
@@ -55,7 +66,8 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             match rfd::FileDialog::new().set_title("Open volume").pick_file() {
                 Some(path) => app.open_volume(path.display().to_string()),
                 None => {
-                    let note = super::path_field::no_dialog_reason().unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
+                    let note =
+                        super::path_field::no_dialog_reason().unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
                     app.path_field.dialog_note = Some(note.to_owned());
                 }
             }
@@ -106,7 +118,8 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 v.bytes as f64 / 7.0 / 1048576.0,
                 v.level_dims.len()
             );
-            ui.add(egui::Label::new(format!("{}: {} x {} x {}", v.source, v.dims[0], v.dims[1], v.dims[2])).truncate()).on_hover_text(details);
+            ui.add(egui::Label::new(format!("{}: {} x {} x {}", v.source, v.dims[0], v.dims[1], v.dims[2])).truncate())
+                .on_hover_text(details);
         }
         None => {
             ui.label("No volume loaded");
@@ -183,7 +196,11 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             if ui.color_edit_button_srgb(&mut srgb).accessible_name("Background colour").changed() {
                 p.background = Vec3::from_array(srgb.map(|c| c as f32 / 255.0));
             }
-            for (c, name) in [(&mut p.background.x, "Background red"), (&mut p.background.y, "Background green"), (&mut p.background.z, "Background blue")] {
+            for (c, name) in [
+                (&mut p.background.x, "Background red"),
+                (&mut p.background.y, "Background green"),
+                (&mut p.background.z, "Background blue"),
+            ] {
                 ui.add(egui::DragValue::new(c).range(0.0..=1.0).speed(0.005).max_decimals(3)).accessible_name(name);
             }
         });
@@ -194,7 +211,8 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 /// How much of the view is rendered, and the cheap preview while dragging.
 fn speed_rows(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let label = ui.label("Render scale");
-    ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0))).labelled_by(label.id);
+    ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
+        .labelled_by(label.id);
     ui.end_row();
     ui.label("");
     ui.checkbox(&mut app.interaction_preview, "Preview while dragging")
@@ -228,7 +246,8 @@ fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.end_row();
         }
         ui.label("");
-        ui.checkbox(&mut p.shading, "Shade composite and shadows").on_hover_text("Blinn-Phong with a central-difference gradient (SPEC §7); iso is always lit");
+        ui.checkbox(&mut p.shading, "Shade composite and shadows")
+            .on_hover_text("Blinn-Phong with a central-difference gradient (SPEC §7); iso is always lit");
         ui.end_row();
         let l = &mut p.lighting;
         for (name, value, range, tip) in [
@@ -276,7 +295,8 @@ fn acceleration_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.add(egui::Slider::new(&mut a.light_volume_size, 8..=512).logarithmic(true)).labelled_by(label.id);
         ui.end_row();
         ui.label("");
-        ui.checkbox(&mut a.early_termination, "Early termination").on_hover_text("approximate: stop a ray once its opacity reaches the threshold");
+        ui.checkbox(&mut a.early_termination, "Early termination")
+            .on_hover_text("approximate: stop a ray once its opacity reaches the threshold");
         ui.end_row();
         let label = ui.label("Threshold");
         ui.add_enabled(a.early_termination, egui::Slider::new(&mut a.termination_threshold, 0.5..=1.0)).labelled_by(label.id);
@@ -342,7 +362,10 @@ fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 fn camera_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let c = &mut app.params.camera;
-    ui.label(RichText::new("Drag: orbit. Right/middle drag: pan. Wheel: zoom. Double-click: reset. W/S dolly, A/D orbit, Q/E tilt, arrows pan.").weak());
+    ui.label(
+        RichText::new("Drag: orbit. Right/middle drag: pan. Wheel: zoom. Double-click: reset. W/S dolly, A/D orbit, Q/E tilt, arrows pan.")
+            .weak(),
+    );
     egui::Grid::new("camera").num_columns(2).show(ui, |ui| {
         let label = ui.label("Yaw");
         ui.add(egui::Slider::new(&mut c.yaw_deg, -180.0..=180.0).suffix(" deg")).labelled_by(label.id);

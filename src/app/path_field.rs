@@ -93,7 +93,9 @@ pub fn ui(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
             response.request_focus();
         }
-        let go = ui.add_enabled(!app.path_field.text.trim().is_empty(), egui::Button::new("Go")).on_hover_text("Open this path (or press Enter)");
+        let go = ui
+            .add_enabled(!app.path_field.text.trim().is_empty(), egui::Button::new("Go"))
+            .on_hover_text("Open this path (or press Enter)");
         if (enter || go.clicked()) && !app.path_field.text.trim().is_empty() {
             open = Some(app.path_field.text.trim().to_owned());
         }

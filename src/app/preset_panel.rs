@@ -12,7 +12,8 @@ const LIST_HEIGHT: f32 = 56.0;
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let dirty = app.preset_dirty();
     if dirty {
-        ui.label(RichText::new("* modified").color(ui.visuals().warn_fg_color)).on_hover_text("The parameters differ from the loaded preset");
+        ui.label(RichText::new("* modified").color(ui.visuals().warn_fg_color))
+            .on_hover_text("The parameters differ from the loaded preset");
     }
     match &app.presets.loaded {
         Some(loaded) => {
@@ -32,7 +33,9 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         let label = ui.label("Description");
         let mut text = app.params.description.clone().unwrap_or_default();
-        let response = ui.add(egui::TextEdit::singleline(&mut text).hint_text("one line, saved with the preset").desired_width(f32::INFINITY)).labelled_by(label.id);
+        let response = ui
+            .add(egui::TextEdit::singleline(&mut text).hint_text("one line, saved with the preset").desired_width(f32::INFINITY))
+            .labelled_by(label.id);
         if response.changed() {
             let line: String = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
             app.params.description = (!line.is_empty()).then_some(line);
@@ -82,7 +85,9 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         let mut keep = true;
         ui.horizontal(|ui| {
             let label = ui.label("Describe it");
-            let field = ui.add(egui::TextEdit::singleline(&mut text).hint_text("what this preset is for").desired_width(160.0)).labelled_by(label.id);
+            let field = ui
+                .add(egui::TextEdit::singleline(&mut text).hint_text("what this preset is for").desired_width(160.0))
+                .labelled_by(label.id);
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
             if ui.button("Save with this description").clicked() || enter {
                 let line: String = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
@@ -125,7 +130,9 @@ fn user_dir_text(app: &WorkbenchApp) -> String {
 
 fn save_as_dialog(app: &mut WorkbenchApp) {
     let mut dialog = rfd::FileDialog::new().set_title("Save preset").add_filter("volwb preset", &["toml"]);
-    if let Some(dir) = app.presets.loaded.as_ref().and_then(|l| l.path.parent().map(|p| p.to_path_buf())).or_else(|| app.presets.user_dir.clone()) {
+    if let Some(dir) =
+        app.presets.loaded.as_ref().and_then(|l| l.path.parent().map(|p| p.to_path_buf())).or_else(|| app.presets.user_dir.clone())
+    {
         let _ = std::fs::create_dir_all(&dir);
         dialog = dialog.set_directory(dir);
     }
@@ -149,33 +156,40 @@ fn preset_list(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let mut clicked = None;
     let loaded = app.presets.loaded.as_ref().map(|l| l.path.clone());
     // Drag the bottom edge to show more entries.
-    egui::Resize::default().id_salt("preset list size").default_height(LIST_HEIGHT).min_height(40.0).max_height(800.0).with_stroke(true).show(ui, |ui| {
-    egui::ScrollArea::vertical().id_salt("preset list").auto_shrink(false).show(ui, |ui| {
-        for user in [false, true] {
-            let entries: Vec<_> = app.presets.entries.iter().filter(|e| e.user == user).collect();
-            let heading = if user { "User presets" } else { "Project presets" };
-            let dir = if user { &app.presets.user_dir } else { &app.presets.project_dir };
-            ui.label(RichText::new(heading).small().strong()).on_hover_text(dir.as_ref().map_or("not found".to_owned(), |d| d.display().to_string()));
-            if entries.is_empty() {
-                ui.label(RichText::new("none yet").small().weak());
-            }
-            for entry in entries {
-                let selected = loaded.as_ref() == Some(&entry.path);
-                let response = ui.selectable_label(selected, &entry.name).on_hover_text(entry.path.display().to_string());
-                if response.clicked() {
-                    clicked = Some(entry.path.clone());
+    egui::Resize::default()
+        .id_salt("preset list size")
+        .default_height(LIST_HEIGHT)
+        .min_height(40.0)
+        .max_height(800.0)
+        .with_stroke(true)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().id_salt("preset list").auto_shrink(false).show(ui, |ui| {
+                for user in [false, true] {
+                    let entries: Vec<_> = app.presets.entries.iter().filter(|e| e.user == user).collect();
+                    let heading = if user { "User presets" } else { "Project presets" };
+                    let dir = if user { &app.presets.user_dir } else { &app.presets.project_dir };
+                    ui.label(RichText::new(heading).small().strong())
+                        .on_hover_text(dir.as_ref().map_or("not found".to_owned(), |d| d.display().to_string()));
+                    if entries.is_empty() {
+                        ui.label(RichText::new("none yet").small().weak());
+                    }
+                    for entry in entries {
+                        let selected = loaded.as_ref() == Some(&entry.path);
+                        let response = ui.selectable_label(selected, &entry.name).on_hover_text(entry.path.display().to_string());
+                        if response.clicked() {
+                            clicked = Some(entry.path.clone());
+                        }
+                        // One line each; the whole text shows on hover.
+                        let text = match (&entry.description, &entry.error) {
+                            (_, Some(error)) => RichText::new(format!("invalid: {error}")).small().color(ui.visuals().error_fg_color),
+                            (Some(d), None) => RichText::new(d).small().weak(),
+                            (None, None) => RichText::new("(no description)").small().weak(),
+                        };
+                        ui.add(egui::Label::new(text).truncate());
+                    }
                 }
-                // One line each; the whole text shows on hover.
-                let text = match (&entry.description, &entry.error) {
-                    (_, Some(error)) => RichText::new(format!("invalid: {error}")).small().color(ui.visuals().error_fg_color),
-                    (Some(d), None) => RichText::new(d).small().weak(),
-                    (None, None) => RichText::new("(no description)").small().weak(),
-                };
-                ui.add(egui::Label::new(text).truncate());
-            }
-        }
-    });
-    });
+            });
+        });
     if let Some(path) = clicked {
         app.load_preset(&path);
     }

@@ -215,8 +215,11 @@ impl WorkbenchApp {
         let result = preset::from_toml_str(&preset::to_toml_string(&params), Some(path))
             .and_then(|_| {
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                    std::fs::create_dir_all(dir)
-                        .map_err(|source| preset::PresetError::Io { path: dir.to_path_buf(), action: "write", source })?;
+                    std::fs::create_dir_all(dir).map_err(|source| preset::PresetError::Io {
+                        path: dir.to_path_buf(),
+                        action: "write",
+                        source,
+                    })?;
                 }
                 preset::save(path, &params)
             })

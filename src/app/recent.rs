@@ -49,9 +49,10 @@ impl RecentVolumes {
         self.entries.truncate(MAX_RECENT);
         if let Some(file) = &self.file {
             let text = self.entries.join("\n") + "\n";
-            let saved = file.parent().map_or(Ok(()), std::fs::create_dir_all).and_then(|()| {
-                crate::atomic_file::write_atomically(file, |w| w.write_all(text.as_bytes()))
-            });
+            let saved = file
+                .parent()
+                .map_or(Ok(()), std::fs::create_dir_all)
+                .and_then(|()| crate::atomic_file::write_atomically(file, |w| w.write_all(text.as_bytes())));
             if let Err(e) = saved {
                 eprintln!("volwb: could not save the recent volumes to {}: {e}", file.display());
             }

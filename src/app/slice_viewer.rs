@@ -54,13 +54,14 @@ impl SliceViewerState {
         let range = volume.volume.data_range().map(|r| transfer.effective_range(r));
         let scalar = range.map(|range| slices::ScalarView { transfer, range });
         let tf_key = range.map(|r| (transfer.clone(), r.map(f32::to_bits)));
-        let key = SliceKey { generation: volume.generation, axis: self.axis, level: self.level, index, channel: self.channel, transfer: tf_key };
+        let key =
+            SliceKey { generation: volume.generation, axis: self.axis, level: self.level, index, channel: self.channel, transfer: tf_key };
         let size = slices::slice_size(level.dims, self.axis);
         if let Some((k, handle)) = &self.texture
             && *k == key
         {
-                return (handle.clone(), size);
-            }
+            return (handle.clone(), size);
+        }
         let image = slices::slice_image(level, self.axis, index, self.channel, scalar);
         let colour = egui::ColorImage::from_rgba_unmultiplied([size[0] as usize, size[1] as usize], image.as_raw());
         let handle = ctx.load_texture("volume slice", colour, TextureOptions::NEAREST);
@@ -72,7 +73,11 @@ impl SliceViewerState {
 /// The slice viewer window (shown while `open`).
 pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
     let mut open = app.slices.open;
-    egui::Window::new("Volume slices").open(&mut open).default_pos(egui::pos2(360.0, 60.0)).resizable(false).show(ctx, |ui| contents(app, ui));
+    egui::Window::new("Volume slices")
+        .open(&mut open)
+        .default_pos(egui::pos2(360.0, 60.0))
+        .resizable(false)
+        .show(ctx, |ui| contents(app, ui));
     app.slices.open = open;
 }
 
@@ -87,7 +92,9 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let shadow_mip = app.params.effective_shadow_mip(levels);
     // Which level each view's shadow rays read (compare views may differ).
     let view_mips: Vec<(&str, u32)> = if app.compare.enabled {
-        (0..app.compare.layout.view_count()).map(|i| (VIEW_NAMES[i], app.compare.settings.view_params(&app.params, i).effective_shadow_mip(levels))).collect()
+        (0..app.compare.layout.view_count())
+            .map(|i| (VIEW_NAMES[i], app.compare.settings.view_params(&app.params, i).effective_shadow_mip(levels)))
+            .collect()
     } else {
         vec![("", shadow_mip)]
     };
@@ -113,7 +120,11 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         let label = ui.label("Level");
         ui.add(egui::Slider::new(&mut state.level, 0..=last)).labelled_by(label.id);
-        if ui.add_enabled(state.level != shadow_mip, egui::Button::new(format!("Shadow mip {shadow_mip}"))).on_hover_text("Show the level stage 5's shadow rays read").clicked() {
+        if ui
+            .add_enabled(state.level != shadow_mip, egui::Button::new(format!("Shadow mip {shadow_mip}")))
+            .on_hover_text("Show the level stage 5's shadow rays read")
+            .clicked()
+        {
             state.level = shadow_mip;
         }
     });
@@ -128,8 +139,17 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
     let (texture, [w, h]) = state.texture(ui.ctx(), &volume, &app.params.transfer);
     let scale = SLICE_VIEW_SIZE / w.max(h) as f32;
-    let response = ui.add(egui::Image::new(&texture).fit_to_exact_size(egui::vec2(w as f32 * scale, h as f32 * scale)).sense(egui::Sense::hover()));
-    let caption = format!("level {} ({} x {} x {}), {} = {index}: {}", state.level, dims[0], dims[1], dims[2], state.axis.name(), state.axis.plane_caption());
+    let response =
+        ui.add(egui::Image::new(&texture).fit_to_exact_size(egui::vec2(w as f32 * scale, h as f32 * scale)).sense(egui::Sense::hover()));
+    let caption = format!(
+        "level {} ({} x {} x {}), {} = {index}: {}",
+        state.level,
+        dims[0],
+        dims[1],
+        dims[2],
+        state.axis.name(),
+        state.axis.plane_caption()
+    );
     ui.label(RichText::new(caption).small());
     if let Some(pos) = response.hover_pos() {
         let col = (((pos.x - response.rect.min.x) / scale) as u32).min(w - 1);
@@ -169,7 +189,8 @@ fn level_grid(ui: &mut egui::Ui, table: &[slices::LevelInfo], shown: u32, view_m
             if !views.is_empty() {
                 name.push_str(&format!(" (shadow mip{}{})", if views[0].is_empty() { "" } else { " " }, views.join(" ")));
             }
-            let text = |s: String| if info.level == shown { RichText::new(s).color(Color32::from_rgb(120, 190, 255)) } else { RichText::new(s) };
+            let text =
+                |s: String| if info.level == shown { RichText::new(s).color(Color32::from_rgb(120, 190, 255)) } else { RichText::new(s) };
             ui.label(text(name));
             ui.label(text(format!("{} x {} x {}", info.dims[0], info.dims[1], info.dims[2])));
             ui.label(text(format_bytes(info.bytes)));

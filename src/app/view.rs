@@ -13,8 +13,8 @@ use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
 
 use crate::params::RenderParams;
 use crate::render::RenderError;
-use crate::render::gpu_data::RaymarchUniforms;
 use crate::render::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
+use crate::render::gpu_data::RaymarchUniforms;
 use crate::render::offscreen::{TARGET_FORMAT, check_image_size, create_image_texture};
 use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
 use crate::render::volume_texture::VolumeTexture;
@@ -247,7 +247,14 @@ impl ViewResources {
     }
 
     /// Uploads a new volume; on error the previous one stays.
-    pub fn set_volume(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain, skip: SkipData) -> Result<(), RenderError> {
+    pub fn set_volume(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        volume: &Volume,
+        mips: &MipChain,
+        skip: SkipData,
+    ) -> Result<(), RenderError> {
         let texture = VolumeTexture::upload(device, queue, volume, mips, skip)?;
         self.volume = Some(texture);
         self.volume_generation += 1;
@@ -331,9 +338,10 @@ impl ViewResources {
         self.current_frame = frame;
         if self.frame_has_queries {
             if let Some(profiler) = &mut self.profiler
-                && profiler.end_frame().is_ok() {
-                    self.pending_profiler_frames += 1;
-                }
+                && profiler.end_frame().is_ok()
+            {
+                self.pending_profiler_frames += 1;
+            }
             self.frame_has_queries = false;
         }
         let must_wait = self.pending_profiler_frames + 1 >= MAX_PENDING_PROFILER_FRAMES;
@@ -417,7 +425,8 @@ impl ViewResources {
         if !continuing && bands > 1 {
             self.next_id += 1;
             let band_height = size[1].div_ceil(bands);
-            target.progress = Some(Progressive { key: key.clone(), bands: size[1].div_ceil(band_height), band_height, done: 0, serial: self.next_id });
+            target.progress =
+                Some(Progressive { key: key.clone(), bands: size[1].div_ceil(band_height), band_height, done: 0, serial: self.next_id });
             target.rendered = None;
         } else if !continuing {
             target.progress = None;
@@ -438,7 +447,8 @@ impl ViewResources {
             Some((k, band_height, _, _)) => {
                 let band_size = [size[0], band_height];
                 if target.band.as_ref().is_none_or(|b| b.2 != band_size) {
-                    let (texture, view) = create_image_texture(device, "view band", band_size[0], band_size[1], wgpu::TextureUsages::COPY_SRC);
+                    let (texture, view) =
+                        create_image_texture(device, "view band", band_size[0], band_size[1], wgpu::TextureUsages::COPY_SRC);
                     target.band = Some((texture, view, band_size));
                 }
                 let (band_texture, band_view, _) = target.band.as_ref().expect("made above");
@@ -446,7 +456,12 @@ impl ViewResources {
                 let y = k * band_height;
                 encoder.copy_texture_to_texture(
                     band_texture.as_image_copy(),
-                    wgpu::TexelCopyTextureInfo { texture: &target.texture, mip_level: 0, origin: wgpu::Origin3d { x: 0, y, z: 0 }, aspect: wgpu::TextureAspect::All },
+                    wgpu::TexelCopyTextureInfo {
+                        texture: &target.texture,
+                        mip_level: 0,
+                        origin: wgpu::Origin3d { x: 0, y, z: 0 },
+                        aspect: wgpu::TextureAspect::All,
+                    },
                     wgpu::Extent3d { width: size[0], height: band_height.min(size[1] - y), depth_or_array_layers: 1 },
                 );
             }
@@ -502,7 +517,14 @@ impl ViewResources {
     /// Renders `params` at `width` x `height` into a fresh texture with the
     /// views' pipeline and volume and reads it back (blocking): the export.
     /// The same pass as `volwb render`, so the same pixels.
-    pub fn render_image(&self, device: &wgpu::Device, queue: &wgpu::Queue, params: &RenderParams, width: u32, height: u32) -> Result<image::RgbaImage, RenderError> {
+    pub fn render_image(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        params: &RenderParams,
+        width: u32,
+        height: u32,
+    ) -> Result<image::RgbaImage, RenderError> {
         let volume = self.volume.as_ref().ok_or_else(|| RenderError::Gpu("no volume loaded".into()))?;
         check_image_size(device, width, height)?;
         let (texture, view) = create_image_texture(device, "export image", width, height, wgpu::TextureUsages::COPY_SRC);
@@ -556,7 +578,12 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
         resources.render_view(device, queue, self.view, &self.params, self.size, self.preview, self.tiling).into_iter().collect()
     }
 
-    fn paint(&self, _info: egui::PaintCallbackInfo, render_pass: &mut wgpu::RenderPass<'static>, callback_resources: &egui_wgpu::CallbackResources) {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        render_pass: &mut wgpu::RenderPass<'static>,
+        callback_resources: &egui_wgpu::CallbackResources,
+    ) {
         let Some(resources) = callback_resources.get::<ViewResources>() else { return };
         let Some(Some(target)) = resources.views.get(self.view) else { return };
         if !target.has_content {

@@ -16,11 +16,7 @@ pub const FINE_DRAG: f64 = 10.0;
 /// Where `value` lies on a log rail over `lo..=hi` (0..1); values at or
 /// below `smallest` (the rail's smallest positive value) are at 0.
 fn to_fraction(value: f64, lo: f64, hi: f64) -> f64 {
-    if value <= lo {
-        0.0
-    } else {
-        ((value.ln() - lo.ln()) / (hi.ln() - lo.ln())).clamp(0.0, 1.0)
-    }
+    if value <= lo { 0.0 } else { ((value.ln() - lo.ln()) / (hi.ln() - lo.ln())).clamp(0.0, 1.0) }
 }
 
 fn from_fraction(fraction: f64, lo: f64, hi: f64) -> f64 {
@@ -93,9 +89,8 @@ pub fn log_value<T: Numeric>(
 
         let mut typed = value.to_f64();
         let speed = (typed.abs() * 0.01).max(if T::INTEGRAL { 0.1 } else { lo * 0.1 });
-        let number = ui
-            .add(egui::DragValue::new(&mut typed).update_while_editing(false).speed(speed).max_decimals(if T::INTEGRAL { 0 } else { 3 }))
-            ;
+        let number =
+            ui.add(egui::DragValue::new(&mut typed).update_while_editing(false).speed(speed).max_decimals(if T::INTEGRAL { 0 } else { 3 }));
         let number = label_or_name(number, label, name);
         if number.changed() {
             let clamped = round(typed).clamp(min, max);

@@ -107,14 +107,21 @@ mod tests {
         let cases = lists.cases(&RenderParams::default(), (16, 16)).unwrap();
         let count = |stage, mode| cases.iter().filter(|c| c.params.stage == stage && c.params.mode == mode).count();
         // Naive: one. Faithful: off + both x 2 cells. Fast: the same, x 2 light sizes at stage 5 only.
-        assert_eq!([count(Stage::Composite, Mode::Naive), count(Stage::Composite, Mode::Faithful), count(Stage::Composite, Mode::Fast)], [1, 3, 3]);
-        assert_eq!([count(Stage::Shadows, Mode::Naive), count(Stage::Shadows, Mode::Faithful), count(Stage::Shadows, Mode::Fast)], [1, 3, 6]);
+        assert_eq!(
+            [count(Stage::Composite, Mode::Naive), count(Stage::Composite, Mode::Faithful), count(Stage::Composite, Mode::Fast)],
+            [1, 3, 3]
+        );
+        assert_eq!(
+            [count(Stage::Shadows, Mode::Naive), count(Stage::Shadows, Mode::Faithful), count(Stage::Shadows, Mode::Fast)],
+            [1, 3, 6]
+        );
         assert!(cases.iter().filter(|c| c.uses_light_volume()).all(|c| c.params.stage == Stage::Shadows && c.params.mode == Mode::Fast));
     }
 
     #[test]
     fn an_invalid_case_is_refused() {
-        let lists = CaseLists { macrocell_sizes: vec![5], skipping: vec![Skipping::Cells], modes: vec![Mode::Faithful], ..CaseLists::default() };
+        let lists =
+            CaseLists { macrocell_sizes: vec![5], skipping: vec![Skipping::Cells], modes: vec![Mode::Faithful], ..CaseLists::default() };
         assert!(lists.cases(&RenderParams::default(), (8, 8)).is_err());
     }
 }

@@ -93,7 +93,14 @@ pub struct ConvergeRecord {
 impl ConvergeRecord {
     /// The records of `sweep`, one per point, swept from `base` at `size` with
     /// `frames` timed frames per value.
-    pub fn of_sweep(renderer: &OffscreenRenderer, volume: &str, size: (u32, u32), base: &RenderParams, sweep: &Sweep, frames: u32) -> Vec<ConvergeRecord> {
+    pub fn of_sweep(
+        renderer: &OffscreenRenderer,
+        volume: &str,
+        size: (u32, u32),
+        base: &RenderParams,
+        sweep: &Sweep,
+        frames: u32,
+    ) -> Vec<ConvergeRecord> {
         sweep
             .points
             .iter()

@@ -36,7 +36,12 @@ pub fn upload(renderer: &mut OffscreenRenderer, volume: &Volume, mips: &MipChain
 /// throttled CPU running a software GPU) slows every case alike and their
 /// ratios stay meaningful. A fast-mode case whose light-volume size differs
 /// from the last one rendered first gets an untimed frame that rebuilds it.
-pub fn time_interleaved(renderer: &mut OffscreenRenderer, cases: &[BenchCase], warmup: u32, frames: u32) -> Result<Vec<FrameSamples>, RenderError> {
+pub fn time_interleaved(
+    renderer: &mut OffscreenRenderer,
+    cases: &[BenchCase],
+    warmup: u32,
+    frames: u32,
+) -> Result<Vec<FrameSamples>, RenderError> {
     for case in cases {
         for _ in 0..warmup {
             renderer.render_timed(&case.params, case.size.0, case.size.1)?;
@@ -69,7 +74,12 @@ pub struct NaiveComparison {
 }
 
 /// Renders `params` and its naive twin and compares them; `None` for a naive case.
-pub fn vs_naive(renderer: &mut OffscreenRenderer, params: &RenderParams, width: u32, height: u32) -> Result<Option<NaiveComparison>, RenderError> {
+pub fn vs_naive(
+    renderer: &mut OffscreenRenderer,
+    params: &RenderParams,
+    width: u32,
+    height: u32,
+) -> Result<Option<NaiveComparison>, RenderError> {
     if params.mode == Mode::Naive {
         return Ok(None);
     }

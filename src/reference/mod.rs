@@ -162,7 +162,15 @@ impl<'a> Scene<'a> {
                     let a = 1.0 - (-c_density * rgba.w * dt / n).exp();
                     let weight = (1.0 - result.w) * a;
                     result += (1.0 - result.w) * (a * rgb).extend(a);
-                    visit(&SampleStep { illumination, opacity: a, weight, contribution: weight * rgb, accumulated_alpha: result.w, n_dot_l, ..step });
+                    visit(&SampleStep {
+                        illumination,
+                        opacity: a,
+                        weight,
+                        contribution: weight * rgb,
+                        accumulated_alpha: result.w,
+                        n_dot_l,
+                        ..step
+                    });
                 }
                 self.over_background(result.truncate(), result.w)
             }

@@ -72,7 +72,7 @@ impl GpuContext {
         let mut descriptor = device_descriptor(&adapter);
         adjust(&mut descriptor);
         let (device, queue) = pollster::block_on(adapter.request_device(&descriptor))
-        .map_err(|e| RenderError::RequestDevice { adapter: adapter_info.name.clone(), message: e.to_string() })?;
+            .map_err(|e| RenderError::RequestDevice { adapter: adapter_info.name.clone(), message: e.to_string() })?;
         Ok(Self { device, queue, adapter_info })
     }
 

@@ -3,11 +3,11 @@
 
 use glam::{Vec2, Vec3};
 
+use super::segments::SegmentPlan;
+use super::volume_texture::VolumeTexture;
 use crate::camera::CameraFrame;
 use crate::params::{Mode, RenderParams, Stage, Transfer};
 use crate::volume::light_reach::ReachOccupancy;
-use super::segments::SegmentPlan;
-use super::volume_texture::VolumeTexture;
 
 /// `Uniforms` in raymarch.wgsl: every vec3 is followed by a 4-byte scalar so
 /// the std140-like uniform layout needs no hidden padding.

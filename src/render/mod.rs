@@ -20,7 +20,9 @@ pub use volume_texture::VolumeTexture;
 
 #[derive(thiserror::Error, Debug)]
 pub enum RenderError {
-    #[error("no GPU adapter found ({0}); on a machine without a GPU install Mesa's software Vulkan driver: apt-get install -y mesa-vulkan-drivers libvulkan1")]
+    #[error(
+        "no GPU adapter found ({0}); on a machine without a GPU install Mesa's software Vulkan driver: apt-get install -y mesa-vulkan-drivers libvulkan1"
+    )]
     NoAdapter(String),
     #[error("could not open the GPU device on {adapter}: {message}")]
     RequestDevice { adapter: String, message: String },

@@ -45,7 +45,13 @@ pub fn check_image_size(device: &wgpu::Device, width: u32, height: u32) -> Resul
 }
 
 /// A `TARGET_FORMAT` image the raymarch pass can render into, plus `usage`.
-pub fn create_image_texture(device: &wgpu::Device, label: &str, width: u32, height: u32, usage: wgpu::TextureUsages) -> (wgpu::Texture, wgpu::TextureView) {
+pub fn create_image_texture(
+    device: &wgpu::Device,
+    label: &str,
+    width: u32,
+    height: u32,
+    usage: wgpu::TextureUsages,
+) -> (wgpu::Texture, wgpu::TextureView) {
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
@@ -126,7 +132,13 @@ impl OffscreenRenderer {
     }
 
     /// Renders one frame and waits for it; `read_back` also copies the image out.
-    fn frame(&mut self, params: &RenderParams, width: u32, height: u32, read_back: bool) -> Result<(FrameTiming, Option<RgbaImage>), RenderError> {
+    fn frame(
+        &mut self,
+        params: &RenderParams,
+        width: u32,
+        height: u32,
+        read_back: bool,
+    ) -> Result<(FrameTiming, Option<RgbaImage>), RenderError> {
         self.ensure_target(width, height)?;
         let loaded = self.loaded.as_mut().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
         let target = self.target.as_ref().expect("target exists after ensure_target");

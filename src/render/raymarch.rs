@@ -94,7 +94,8 @@ const LIGHT_WORKGROUP: [u32; 2] = [8, 8];
 /// a joined source ([`shader_lib`]) the error starts with the file and line
 /// of the first error, and naga's locations name their files.
 pub fn validate_wgsl(source: &str, path: &str) -> Result<naga::Module, RenderError> {
-    let module = naga::front::wgsl::parse_str(source).map_err(|e| shader_error(source, path, e.location(source), e.emit_to_string(source)))?;
+    let module =
+        naga::front::wgsl::parse_str(source).map_err(|e| shader_error(source, path, e.location(source), e.emit_to_string(source)))?;
     naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
         .validate(&module)
         .map_err(|e| shader_error(source, path, e.location(source), e.emit_to_string(source)))?;
@@ -106,7 +107,10 @@ fn shader_error(source: &str, path: &str, location: Option<naga::SourceLocation>
         let (file, line) = shader_lib::origin(source, l.line_number as usize)?;
         Some(format!("{file}:{line}:{}: ", l.line_position))
     });
-    RenderError::Shader { path: path.to_owned(), message: format!("{}{}", place.unwrap_or_default(), shader_lib::relocate(source, &emitted)) }
+    RenderError::Shader {
+        path: path.to_owned(),
+        message: format!("{}{}", place.unwrap_or_default(), shader_lib::relocate(source, &emitted)),
+    }
 }
 
 /// The raymarch shader's entry points. The split stage 5's are compiled only
@@ -298,7 +302,11 @@ impl RaymarchPipeline {
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: slots::PREVIOUS,
                 visibility: fragment,
-                ty: wgpu::BindingType::Texture { sample_type: unfilterable, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
+                ty: wgpu::BindingType::Texture {
+                    sample_type: unfilterable,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
                 count: None,
             }],
         });
@@ -678,7 +686,10 @@ impl RaymarchBindings {
                 wgpu::BindGroupEntry { binding: slots::VOLUME_LEVEL0, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
                 wgpu::BindGroupEntry { binding: slots::LIGHT_REACH, resource: wgpu::BindingResource::TextureView(&reach.view) },
                 wgpu::BindGroupEntry { binding: slots::TF_TABLE, resource: wgpu::BindingResource::TextureView(&transfer.view) },
-                wgpu::BindGroupEntry { binding: slots::F_RANGES, resource: wgpu::BindingResource::TextureView(&volume.f_range_grids[cell_index(cell)]) },
+                wgpu::BindGroupEntry {
+                    binding: slots::F_RANGES,
+                    resource: wgpu::BindingResource::TextureView(&volume.f_range_grids[cell_index(cell)]),
+                },
             ],
         })
     }
@@ -754,7 +765,17 @@ impl RaymarchBindings {
         }
         if rebind {
             let iso_grids = self.iso.as_ref().filter(|_| wants_iso).map(|(_, grids)| grids.as_slice());
-            let bind_group = Self::make_bind_group(device, pipeline, volume, &self.uniform_buffer, &self.light, &self.reach, &self.transfer, iso_grids, cell);
+            let bind_group = Self::make_bind_group(
+                device,
+                pipeline,
+                volume,
+                &self.uniform_buffer,
+                &self.light,
+                &self.reach,
+                &self.transfer,
+                iso_grids,
+                cell,
+            );
             self.bind_group = Some(bind_group);
             self.bound_cell = cell;
             self.bound_iso = wants_iso;
@@ -776,10 +797,8 @@ impl RaymarchBindings {
             ],
         });
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("light volume"),
-                timestamp_writes: light_timestamps,
-            });
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("light volume"), timestamp_writes: light_timestamps });
             pass.set_pipeline(&pipeline.light_pipelines[usize::from(volume.data_range.is_some())]);
             pass.set_bind_group(slots::GROUP_MAIN, &light_bind_group, &[]);
             let size = self.light.size;
@@ -833,8 +852,16 @@ impl RaymarchBindings {
         let accumulation = accumulation.as_ref().expect("made above");
         let (mut first_writes, last_writes) = match timestamp_writes {
             Some(w) => (
-                Some(wgpu::RenderPassTimestampWrites { query_set: w.query_set, beginning_of_pass_write_index: w.beginning_of_pass_write_index, end_of_pass_write_index: None }),
-                Some(wgpu::RenderPassTimestampWrites { query_set: w.query_set, beginning_of_pass_write_index: None, end_of_pass_write_index: w.end_of_pass_write_index }),
+                Some(wgpu::RenderPassTimestampWrites {
+                    query_set: w.query_set,
+                    beginning_of_pass_write_index: w.beginning_of_pass_write_index,
+                    end_of_pass_write_index: None,
+                }),
+                Some(wgpu::RenderPassTimestampWrites {
+                    query_set: w.query_set,
+                    beginning_of_pass_write_index: None,
+                    end_of_pass_write_index: w.end_of_pass_write_index,
+                }),
             ),
             None => (None, None),
         };

@@ -108,7 +108,8 @@ impl Joiner {
                 continue;
             };
             let malformed = || IncludeError::Malformed { file: display_name(path), line: number };
-            let include = rest.trim().strip_prefix('"').and_then(|r| r.strip_suffix('"')).filter(|r| !r.is_empty()).ok_or_else(malformed)?;
+            let include =
+                rest.trim().strip_prefix('"').and_then(|r| r.strip_suffix('"')).filter(|r| !r.is_empty()).ok_or_else(malformed)?;
             let target = join_relative(path, include).ok_or_else(|| IncludeError::Missing {
                 file: display_name(path),
                 line: number,
@@ -118,7 +119,12 @@ impl Joiner {
             if self.stack.contains(&target) {
                 let mut chain: Vec<String> = self.stack.iter().skip_while(|f| **f != target).map(|f| display_name(f)).collect();
                 chain.push(display_name(&target));
-                return Err(IncludeError::Cycle { file: display_name(path), line: number, include: include.to_owned(), chain: chain.join(" -> ") });
+                return Err(IncludeError::Cycle {
+                    file: display_name(path),
+                    line: number,
+                    include: include.to_owned(),
+                    chain: chain.join(" -> "),
+                });
             }
             if !self.files.contains(&target) {
                 let text = load(&target).map_err(|reason| IncludeError::Missing {

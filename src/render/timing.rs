@@ -14,11 +14,8 @@ impl PassTimer {
         if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
             return None;
         }
-        let query_set = device.create_query_set(&wgpu::QuerySetDescriptor {
-            label: Some("pass timer"),
-            ty: wgpu::QueryType::Timestamp,
-            count: 2,
-        });
+        let query_set =
+            device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("pass timer"), ty: wgpu::QueryType::Timestamp, count: 2 });
         let size = 2 * std::mem::size_of::<u64>() as u64;
         let resolve_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("pass timer resolve"),

@@ -4,13 +4,13 @@
 //! [`ScalarFormat`]), which the shader maps back to data values.
 
 use super::RenderError;
+use crate::volume::Volume;
+use crate::volume::f_ranges::RangeGrid;
 use crate::volume::light_reach::ReachOccupancy;
 use crate::volume::macrocells::{CELL_SIZES, MacrocellGrid};
 use crate::volume::mips::{MipChain, Texels};
-use crate::volume::f_ranges::RangeGrid;
 use crate::volume::prepared::{SkipData, SkipKind};
 use crate::volume::scalar_skip::ScalarRanges;
-use crate::volume::Volume;
 
 /// How a scalar volume's data values are stored: normalised over the
 /// volume's range, `u = (v - lo) / scale`, and read back as `lo + u scale`.
@@ -115,7 +115,10 @@ pub enum VolumeSkip {
         /// ([`crate::volume::light_reach`]), level 0 first.
         shadow_grids: Vec<ReachOccupancy>,
     },
-    Scalar { ranges: ScalarRanges, encoding: ScalarEncoding },
+    Scalar {
+        ranges: ScalarRanges,
+        encoding: ScalarEncoding,
+    },
 }
 
 /// One macrocell grid on the GPU (`R32Uint`, read with `textureLoad`): each
@@ -162,7 +165,13 @@ impl VolumeTexture {
     /// [`crate::volume::prepared::PreparedVolume`]); refuses a volume larger
     /// than the device's `max_texture_dimension_3d`, or a scalar volume the
     /// device has no format for.
-    pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, volume: &Volume, mips: &MipChain, skip: SkipData) -> Result<Self, RenderError> {
+    pub fn upload(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        volume: &Volume,
+        mips: &MipChain,
+        skip: SkipData,
+    ) -> Result<Self, RenderError> {
         let max = device.limits().max_texture_dimension_3d;
         if volume.dims.iter().any(|&d| d > max) {
             return Err(RenderError::VolumeTooLarge { volume: volume.source.clone(), dims: volume.dims, max });
@@ -178,11 +187,7 @@ impl VolumeTexture {
         let level_count = mips.level_count();
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("volume"),
-            size: wgpu::Extent3d {
-                width: volume.dims[0],
-                height: volume.dims[1],
-                depth_or_array_layers: volume.dims[2],
-            },
+            size: wgpu::Extent3d { width: volume.dims[0], height: volume.dims[1], depth_or_array_layers: volume.dims[2] },
             mip_level_count: level_count,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
@@ -223,10 +228,17 @@ impl VolumeTexture {
         });
         let f_range_grids = skip.f_ranges.iter().map(|g| upload_range_grid(device, queue, g, encoding).0).collect();
         let coarsest = skip.f_ranges.last().expect("one range grid per cell size");
-        let f_extent = upload_range_grid(device, queue, &RangeGrid { cell: 0, dims: [1, 1, 1], ranges: vec![coarsest.ranges.iter().fold(
-            [f32::INFINITY, f32::NEG_INFINITY],
-            |a, r| [a[0].min(r[0]), a[1].max(r[1])],
-        )] }, encoding).1[0];
+        let f_extent = upload_range_grid(
+            device,
+            queue,
+            &RangeGrid {
+                cell: 0,
+                dims: [1, 1, 1],
+                ranges: vec![coarsest.ranges.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |a, r| [a[0].min(r[0]), a[1].max(r[1])])],
+            },
+            encoding,
+        )
+        .1[0];
         let f_ranges = skip.f_ranges.into_iter().next().expect("one range grid per cell size");
         let macrocell_build_ms = skip.build_ms;
         let skip = match (skip.kind, encoding) {
@@ -317,7 +329,12 @@ pub fn upload_grids(device: &wgpu::Device, queue: &wgpu::Queue, grids: &[Macroce
 /// A range grid on the GPU, in the units `f_order` compares: stored values
 /// of a scalar volume (normalised as [`ScalarEncoding`]), alphas of an RGBA
 /// one, each range widened so a sample's rounding cannot leave it.
-fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGrid, encoding: Option<ScalarEncoding>) -> (wgpu::TextureView, Vec<[f32; 2]>) {
+fn upload_range_grid(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    grid: &RangeGrid,
+    encoding: Option<ScalarEncoding>,
+) -> (wgpu::TextureView, Vec<[f32; 2]>) {
     let (lo, inv, steps) = match encoding {
         Some(e) => (e.lo as f64, 1.0 / e.scale as f64, e.format.steps()),
         None => (0.0, 1.0, None),

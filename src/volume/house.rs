@@ -58,10 +58,7 @@ pub fn house(n: u32) -> Volume {
     let nn = n as usize;
     let mut voxels: Vec<Voxel> = vec![[0; 4]; nn * nn * nn];
     let scene = Scene::new(n);
-    voxels
-        .par_chunks_mut(nn * nn)
-        .enumerate()
-        .for_each(|(z, slice)| scene.fill_slice(z, slice));
+    voxels.par_chunks_mut(nn * nn).enumerate().for_each(|(z, slice)| scene.fill_slice(z, slice));
     Volume::new([n, n, n], voxels, format!("builtin:house{n}"))
 }
 
@@ -130,14 +127,8 @@ const BLOBS: [([f32; 3], f32); 5] = [
     ([0.70, 0.10, 0.20], 0.15),
 ];
 const FOLIAGE_REACH: f32 = 1.2;
-const APPLES: [[f32; 3]; 6] = [
-    [0.66, 0.07, 0.30],
-    [0.50, -0.06, 0.29],
-    [0.78, -0.10, 0.16],
-    [0.60, 0.30, 0.17],
-    [0.86, 0.06, 0.08],
-    [0.43, 0.02, 0.17],
-];
+const APPLES: [[f32; 3]; 6] =
+    [[0.66, 0.07, 0.30], [0.50, -0.06, 0.29], [0.78, -0.10, 0.16], [0.60, 0.30, 0.17], [0.86, 0.06, 0.08], [0.43, 0.02, 0.17]];
 const APPLE_R: f32 = 0.032;
 
 // Colours (linear straight RGB bytes).
@@ -213,11 +204,7 @@ fn frac(x: f32) -> f32 {
 fn value_noise(x: f32, y: f32, z: f32, seed: u32) -> f32 {
     let (ix, iy, iz) = (floor_i(x), floor_i(y), floor_i(z));
     let (tx, ty, tz) = (x - ix as f32, y - iy as f32, z - iz as f32);
-    let (sx, sy, sz) = (
-        tx * tx * (3.0 - 2.0 * tx),
-        ty * ty * (3.0 - 2.0 * ty),
-        tz * tz * (3.0 - 2.0 * tz),
-    );
+    let (sx, sy, sz) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty), tz * tz * (3.0 - 2.0 * tz));
     let c = |dx: i32, dy: i32, dz: i32| unit(hash3(ix + dx, iy + dy, iz + dz, seed));
     let x00 = lerp(c(0, 0, 0), c(1, 0, 0), sx);
     let x10 = lerp(c(0, 1, 0), c(1, 1, 0), sx);
@@ -231,13 +218,7 @@ fn fbm(x: f32, y: f32, z: f32, octaves: u32, seed: u32) -> f32 {
     let (mut sum, mut amp, mut norm, mut f) = (0.0, 1.0, 0.0, 1.0);
     for o in 0..octaves {
         // Offset each octave so lattice points do not line up.
-        sum += amp
-            * value_noise(
-                x * f + 17.3 * o as f32,
-                y * f - 9.1 * o as f32,
-                z * f + 5.7 * o as f32,
-                seed + o,
-            );
+        sum += amp * value_noise(x * f + 17.3 * o as f32, y * f - 9.1 * o as f32, z * f + 5.7 * o as f32, seed + o);
         norm += amp;
         amp *= 0.5;
         f *= 2.03;
@@ -313,26 +294,9 @@ impl Scene {
             }
         }
         let trunk_r = TRUNK_R.max(voxel);
-        let tree_x = [
-            foliage_min[0].min(TRUNK_XZ[0] - trunk_r),
-            foliage_max[0].max(TRUNK_XZ[0] + trunk_r),
-        ];
-        let tree_z = [
-            foliage_min[2].min(TRUNK_XZ[1] - trunk_r),
-            foliage_max[2].max(TRUNK_XZ[1] + trunk_r),
-        ];
-        Self {
-            n: n as usize,
-            voxel,
-            wall,
-            roof_v,
-            trunk_r,
-            grass: GRASS_DEPTH.max(voxel),
-            foliage_min,
-            foliage_max,
-            tree_x,
-            tree_z,
-        }
+        let tree_x = [foliage_min[0].min(TRUNK_XZ[0] - trunk_r), foliage_max[0].max(TRUNK_XZ[0] + trunk_r)];
+        let tree_z = [foliage_min[2].min(TRUNK_XZ[1] - trunk_r), foliage_max[2].max(TRUNK_XZ[1] + trunk_r)];
+        Self { n: n as usize, voxel, wall, roof_v, trunk_r, grass: GRASS_DEPTH.max(voxel), foliage_min, foliage_max, tree_x, tree_z }
     }
 
     #[inline]
@@ -351,9 +315,7 @@ impl Scene {
             let row = &mut slice[y * n..(y + 1) * n];
             if py < GROUND_Y {
                 if columns.is_empty() {
-                    columns = (0..n)
-                        .map(|x| value_noise(self.coord(x) * 14.0, 0.37, pz * 14.0, 1))
-                        .collect();
+                    columns = (0..n).map(|x| value_noise(self.coord(x) * 14.0, 0.37, pz * 14.0, 1)).collect();
                 }
                 let band = value_noise(0.61, py * 14.0, 0.23, 12);
                 for (x, v) in row.iter_mut().enumerate() {
@@ -416,11 +378,7 @@ impl Scene {
             if inside(px, [-0.28, -0.12]) && pz >= HZ1 {
                 // Stepping stones with grass in between.
                 let st = value_noise(px * 16.0, 0.0, pz * 9.0, 2);
-                return if st > 0.4 {
-                    opaque(PATH, 0.85 + 0.25 * nz)
-                } else {
-                    opaque(GRASS, 0.8 + 0.3 * nz)
-                };
+                return if st > 0.4 { opaque(PATH, 0.85 + 0.25 * nz) } else { opaque(GRASS, 0.8 + 0.3 * nz) };
             }
             return opaque(GRASS, 0.75 + 0.4 * nz);
         }
@@ -438,19 +396,11 @@ impl Scene {
         let ry = Self::roof_y(px);
 
         // Chimney (on the +x slope), with a cap and a sooty opening.
-        if inside(px, [CH_X0 - CH_CAP_OUT, CH_X1 + CH_CAP_OUT])
-            && inside(pz, [CH_Z0 - CH_CAP_OUT, CH_Z1 + CH_CAP_OUT])
-            && py <= CH_TOP
-        {
+        if inside(px, [CH_X0 - CH_CAP_OUT, CH_X1 + CH_CAP_OUT]) && inside(pz, [CH_Z0 - CH_CAP_OUT, CH_Z1 + CH_CAP_OUT]) && py <= CH_TOP {
             let in_body = inside(px, [CH_X0, CH_X1]) && inside(pz, [CH_Z0, CH_Z1]);
             if py >= CH_TOP - CH_CAP {
-                let hole = inside(px, [CH_X0 + 0.025, CH_X1 - 0.025])
-                    && inside(pz, [CH_Z0 + 0.025, CH_Z1 - 0.025]);
-                return Some(if hole {
-                    opaque(SOOT, 1.0)
-                } else {
-                    opaque(CAP, 1.0)
-                });
+                let hole = inside(px, [CH_X0 + 0.025, CH_X1 - 0.025]) && inside(pz, [CH_Z0 + 0.025, CH_Z1 - 0.025]);
+                return Some(if hole { opaque(SOOT, 1.0) } else { opaque(CAP, 1.0) });
             }
             if in_body && py >= ry - self.roof_v {
                 let nz = value_noise(px * 30.0, py * 30.0, pz * 30.0, 3);
@@ -468,11 +418,7 @@ impl Scene {
 
         // Roof slab with overhang.
         let dx = (px - RIDGE_X).abs();
-        if dx <= (RIDGE_X - HX0) + OVERHANG
-            && inside(pz, [HZ0 - OVERHANG, HZ1 + OVERHANG])
-            && py <= ry
-            && py >= ry - self.roof_v
-        {
+        if dx <= (RIDGE_X - HX0) + OVERHANG && inside(pz, [HZ0 - OVERHANG, HZ1 + OVERHANG]) && py <= ry && py >= ry - self.roof_v {
             let nz = value_noise(px * 25.0, py * 25.0, pz * 25.0, 4);
             // Rows of tiles along the slope and a darker seam between them.
             let row = frac(dx / 0.1);
@@ -484,8 +430,7 @@ impl Scene {
         if !(inside(px, [HX0, HX1]) && inside(pz, [HZ0, HZ1]) && py >= GROUND_Y && py <= ry) {
             return None;
         }
-        let interior =
-            px > HX0 + t && px < HX1 - t && pz > HZ0 + t && pz < HZ1 - t && py < ry - self.roof_v;
+        let interior = px > HX0 + t && px < HX1 - t && pz > HZ0 + t && pz < HZ1 - t && py < ry - self.roof_v;
         if interior {
             return Some(opaque(ROOM, 1.0));
         }
@@ -519,10 +464,7 @@ impl Scene {
                     return v;
                 }
                 // Shutters either side.
-                if inside(py, [WIN_Y0, WIN_Y1])
-                    && (inside(px, [w[0] - SHUTTER_W, w[0]])
-                        || inside(px, [w[1], w[1] + SHUTTER_W]))
-                {
+                if inside(py, [WIN_Y0, WIN_Y1]) && (inside(px, [w[0] - SHUTTER_W, w[0]]) || inside(px, [w[1], w[1] + SHUTTER_W])) {
                     let slat = frac((py - WIN_Y0) / 0.04) < 0.25;
                     return opaque(SHUTTER, if slat { 0.75 } else { 1.0 });
                 }
@@ -530,13 +472,8 @@ impl Scene {
             let (ax, ay) = (px - ATTIC[0], py - ATTIC[1]);
             let dr = (ax * ax + ay * ay).sqrt();
             if dr <= ATTIC_R {
-                let cross =
-                    (px - ATTIC[0]).abs() < FRAME_W * 0.5 || (py - ATTIC[1]).abs() < FRAME_W * 0.5;
-                return if dr >= ATTIC_R - FRAME_W || cross {
-                    opaque(FRAME, 1.0)
-                } else {
-                    GLASS
-                };
+                let cross = (px - ATTIC[0]).abs() < FRAME_W * 0.5 || (py - ATTIC[1]).abs() < FRAME_W * 0.5;
+                return if dr >= ATTIC_R - FRAME_W || cross { opaque(FRAME, 1.0) } else { GLASS };
             }
         }
         if back && let Some(v) = window(px, py, BACK_WINDOW) {
@@ -620,15 +557,9 @@ fn window(u: f32, py: f32, w: [f32; 2]) -> Option<Voxel> {
     if !(inside(u, w) && inside(py, [WIN_Y0, WIN_Y1])) {
         return None;
     }
-    let border =
-        u - w[0] < FRAME_W || w[1] - u < FRAME_W || py - WIN_Y0 < FRAME_W || WIN_Y1 - py < FRAME_W;
-    let cross = (u - 0.5 * (w[0] + w[1])).abs() < FRAME_W * 0.5
-        || (py - 0.5 * (WIN_Y0 + WIN_Y1)).abs() < FRAME_W * 0.5;
-    Some(if border || cross {
-        opaque(FRAME, 1.0)
-    } else {
-        GLASS
-    })
+    let border = u - w[0] < FRAME_W || w[1] - u < FRAME_W || py - WIN_Y0 < FRAME_W || WIN_Y1 - py < FRAME_W;
+    let cross = (u - 0.5 * (w[0] + w[1])).abs() < FRAME_W * 0.5 || (py - 0.5 * (WIN_Y0 + WIN_Y1)).abs() < FRAME_W * 0.5;
+    Some(if border || cross { opaque(FRAME, 1.0) } else { GLASS })
 }
 
 #[cfg(test)]
@@ -695,10 +626,7 @@ mod tests {
     fn has_empty_partial_and_opaque_voxels() {
         let v = house(32);
         let (empty, partial, full) = counts(&v);
-        assert!(
-            empty > 0 && partial > 0 && full > 0,
-            "{empty} {partial} {full}"
-        );
+        assert!(empty > 0 && partial > 0 && full > 0, "{empty} {partial} {full}");
         // Empty voxels are all zero.
         assert!(v.rgba().unwrap().iter().all(|p| p[3] != 0 || *p == [0; 4]));
         // Above the tree and the chimney there is only smoke: low alpha, 1..=60.
@@ -762,10 +690,7 @@ mod tests {
     #[test]
     #[ignore]
     fn preview() {
-        let n: u32 = std::env::var("HOUSE_N")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(128);
+        let n: u32 = std::env::var("HOUSE_N").ok().and_then(|s| s.parse().ok()).unwrap_or(128);
         let v = house(n);
         let nu = n as usize;
         let at = |x: usize, y: usize, z: usize| v.rgba().unwrap()[x + nu * (y + nu * z)];
@@ -775,29 +700,17 @@ mod tests {
             let img = image::RgbaImage::from_fn(n * up, n * up, |i, j| {
                 let (i, j) = (i / up, j / up);
                 let c = f(i as usize, nu - 1 - j as usize);
-                let bg = if ((i / 4) + (j / 4)) % 2 == 0 {
-                    90.0
-                } else {
-                    160.0
-                };
+                let bg = if ((i / 4) + (j / 4)) % 2 == 0 { 90.0 } else { 160.0 };
                 let a = c[3] as f32 / 255.0;
                 let m = |k: usize| (c[k] as f32 * a + bg * (1.0 - a)) as u8;
                 image::Rgba([m(0), m(1), m(2), 255])
             });
             img.save(format!("/tmp/house_{name}.png")).unwrap();
         };
-        slice("slice_z_front", &|x, y| {
-            at(x, y, ((HZ1 - 0.03 + 1.0) * 0.5 * n as f32) as usize)
-        });
+        slice("slice_z_front", &|x, y| at(x, y, ((HZ1 - 0.03 + 1.0) * 0.5 * n as f32) as usize));
         let idx = |p: f32| (((p + 1.0) * 0.5 * n as f32) as usize).min(nu - 1);
         slice("slice_z_smoke", &|x, y| at(x, y, idx(-0.12)));
-        slice("slice_x_side", &|z, y| {
-            at(
-                ((HX1 - 0.03 + 1.0) * 0.5 * n as f32) as usize,
-                y,
-                nu - 1 - z,
-            )
-        });
+        slice("slice_x_side", &|z, y| at(((HX1 - 0.03 + 1.0) * 0.5 * n as f32) as usize, y, nu - 1 - z));
         slice("slice_y_smoke", &|x, z| at(x, idx(0.6), nu - 1 - z));
         slice("slice_y_door", &|x, z| at(x, idx(-0.5), nu - 1 - z));
         // Light volume towards (1, 1, 0).
@@ -809,8 +722,7 @@ mod tests {
                 for x in (0..nu).rev() {
                     if x + 1 < nu && y + 1 < nu {
                         let a = at(x + 1, y + 1, z)[3] as f32 / 255.0;
-                        light[x + nu * (y + nu * z)] =
-                            light[x + 1 + nu * (y + 1 + nu * z)] * (-c * a * step).exp();
+                        light[x + nu * (y + nu * z)] = light[x + 1 + nu * (y + 1 + nu * z)] * (-c * a * step).exp();
                     }
                 }
             }
@@ -818,11 +730,7 @@ mod tests {
         let render = |name: &str, yaw: f32, pitch: f32| {
             let w = 384u32;
             let (yaw, pitch) = (yaw.to_radians(), pitch.to_radians());
-            let eye = glam::Vec3::new(
-                pitch.cos() * yaw.sin(),
-                pitch.sin(),
-                pitch.cos() * yaw.cos(),
-            ) * 3.0;
+            let eye = glam::Vec3::new(pitch.cos() * yaw.sin(), pitch.sin(), pitch.cos() * yaw.cos()) * 3.0;
             let fwd = (-eye).normalize();
             let right = fwd.cross(glam::Vec3::Y).normalize();
             let up = right.cross(fwd);
@@ -842,9 +750,7 @@ mod tests {
                     let dt = (tmax - tmin) / steps as f32;
                     for s in 0..steps {
                         let p = eye + d * (tmin + dt * (s as f32 + 0.5));
-                        let q = ((p + 1.0) * 0.5 * n as f32)
-                            .as_ivec3()
-                            .clamp(glam::IVec3::ZERO, glam::IVec3::splat(n as i32 - 1));
+                        let q = ((p + 1.0) * 0.5 * n as f32).as_ivec3().clamp(glam::IVec3::ZERO, glam::IVec3::splat(n as i32 - 1));
                         let (x, y, z) = (q.x as usize, q.y as usize, q.z as usize);
                         let vx = at(x, y, z);
                         if vx[3] == 0 {
@@ -852,8 +758,7 @@ mod tests {
                         }
                         let a = 1.0 - (-c * vx[3] as f32 / 255.0 * dt).exp();
                         let l = 0.25 + 0.75 * light[x + nu * (y + nu * z)];
-                        let rgb =
-                            glam::Vec3::new(vx[0] as f32, vx[1] as f32, vx[2] as f32) / 255.0 * l;
+                        let rgb = glam::Vec3::new(vx[0] as f32, vx[1] as f32, vx[2] as f32) / 255.0 * l;
                         acc += (rgb * a).extend(a) * (1.0 - acc.w);
                         if acc.w > 0.995 {
                             break;
@@ -862,12 +767,7 @@ mod tests {
                 }
                 let bg = glam::Vec3::new(0.8, 0.8, 1.0).powf(2.2);
                 let o = (acc.truncate() + (1.0 - acc.w) * bg).powf(1.0 / 2.2);
-                image::Rgba([
-                    (o.x * 255.0) as u8,
-                    (o.y * 255.0) as u8,
-                    (o.z * 255.0) as u8,
-                    255,
-                ])
+                image::Rgba([(o.x * 255.0) as u8, (o.y * 255.0) as u8, (o.z * 255.0) as u8, 255])
             });
             img.save(format!("/tmp/house_{name}.png")).unwrap();
         };
@@ -885,11 +785,7 @@ mod tests {
             let _ = house(n);
             let t = std::time::Instant::now();
             let v = house(n);
-            println!(
-                "house({n}): {:.1} ms, {} voxels",
-                t.elapsed().as_secs_f64() * 1e3,
-                v.voxel_count()
-            );
+            println!("house({n}): {:.1} ms, {} voxels", t.elapsed().as_secs_f64() * 1e3, v.voxel_count());
         }
     }
 }

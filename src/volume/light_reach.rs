@@ -101,7 +101,8 @@ impl LightReach {
             let cy = (r % dims[1] as usize) as i32;
             let cz = (r / dims[1] as usize) as i32;
             for (cx, value) in out.iter_mut().enumerate() {
-                *value = walk(&occupied, dims, IVec3::new(cx as i32, cy, cz), light / cell_world) * 1.0001 + 1e-4 * cell_world.max_element();
+                *value =
+                    walk(&occupied, dims, IVec3::new(cx as i32, cy, cz), light / cell_world) * 1.0001 + 1e-4 * cell_world.max_element();
             }
         });
         Self { dims, cell_world, reach }

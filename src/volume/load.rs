@@ -14,11 +14,15 @@ use super::house::MAX_BUILTIN_N;
 pub enum VolumeError {
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
-    #[error("{path}: {size} bytes is not a course raw cube; expected N*N*N*4 bytes ({expected}), or dims in the name like name_64x64x128_rgba8.raw")]
+    #[error(
+        "{path}: {size} bytes is not a course raw cube; expected N*N*N*4 bytes ({expected}), or dims in the name like name_64x64x128_rgba8.raw"
+    )]
     NotACube { path: PathBuf, size: u64, expected: String },
     #[error("{path}: {size} bytes does not match the dims in its name {dims:?} ({kind}): expected {expected} bytes")]
     SizeMismatch { path: PathBuf, size: u64, dims: [u32; 3], kind: &'static str, expected: u64 },
-    #[error("{name}: not a built-in volume; use builtin:house<N> (RGBA) with N in 1..={MAX_BUILTIN_N}, e.g. builtin:house256, or builtin:phantom<N> (scalar)")]
+    #[error(
+        "{name}: not a built-in volume; use builtin:house<N> (RGBA) with N in 1..={MAX_BUILTIN_N}, e.g. builtin:house256, or builtin:phantom<N> (scalar)"
+    )]
     UnknownBuiltin { name: String },
     #[error(transparent)]
     Format(#[from] super::formats::FormatError),
@@ -88,7 +92,13 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
         check_dims(path, dims.map(u64::from), &limits)?;
         let bytes = std::fs::read(path).map_err(io)?;
         if bytes.len() as u64 != size {
-            return Err(VolumeError::SizeMismatch { path: path.to_owned(), size: bytes.len() as u64, dims, kind: kind.name(), expected: size });
+            return Err(VolumeError::SizeMismatch {
+                path: path.to_owned(),
+                size: bytes.len() as u64,
+                dims,
+                kind: kind.name(),
+                expected: size,
+            });
         }
         return Ok(match kind {
             RawKind::Rgba8 => Volume::new(dims, bytes_to_voxels(&bytes), source),

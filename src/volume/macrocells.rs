@@ -279,7 +279,12 @@ pub struct CellScan {
 
 /// [`max_alpha_per_cell`], and with `BOUNDS` each cell's box of texels with
 /// alpha > 0 too (which reads every texel: no early stop).
-pub fn scan_cells<const BOUNDS: bool>(level: LevelRef<'_>, dims: [u32; 3], enough: u8, span: impl Fn(usize, u32) -> (u32, u32) + Sync) -> Vec<CellScan> {
+pub fn scan_cells<const BOUNDS: bool>(
+    level: LevelRef<'_>,
+    dims: [u32; 3],
+    enough: u8,
+    span: impl Fn(usize, u32) -> (u32, u32) + Sync,
+) -> Vec<CellScan> {
     let [nx, ny, _] = level.dims;
     let [gx, gy, gz] = dims;
     let empty = CellScan { max_alpha: 0, occupied: VoxelBox::EMPTY };

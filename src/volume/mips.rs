@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use super::{Volume, VoxelData, Voxel, voxel_count};
+use super::{Volume, Voxel, VoxelData, voxel_count};
 
 /// Number of levels of the full chain down to 1x1x1: `floor(log2(max dim)) + 1`.
 pub fn level_count(dims: [u32; 3]) -> u32 {
@@ -263,7 +263,11 @@ mod tests {
                         for x in 0..level.dims[0] {
                             let got = level.get(x, y, z);
                             for (c, &value) in got.iter().enumerate() {
-                                assert_eq!(value as u32, direct_texel(&volume, k, x, y, z, c), "{dims:?} level {k} ({x},{y},{z}) channel {c}");
+                                assert_eq!(
+                                    value as u32,
+                                    direct_texel(&volume, k, x, y, z, c),
+                                    "{dims:?} level {k} ({x},{y},{z}) channel {c}"
+                                );
                             }
                         }
                     }

@@ -16,12 +16,12 @@
 
 use rayon::prelude::*;
 
+use super::Volume;
 use super::f_ranges::cell_ranges;
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
 use super::mips::{LevelRef, MipChain};
 use super::skip_grids::SkipGrids;
-use super::Volume;
 
 /// Per cell, `[min, max]` of the data values its samples can read.
 #[derive(Clone, Debug, PartialEq)]
@@ -89,10 +89,8 @@ impl ScalarRanges {
         let level0 = mips.level(volume, 0);
         let cell = CELL_SIZES[0];
         let macro_dims = volume.dims.map(|n| n.div_ceil(cell));
-        let macrocells = CellRanges {
-            dims: macro_dims,
-            ranges: value_ranges(level0, macro_dims, MacrocellGrid::dilated_span(cell, volume.dims)),
-        };
+        let macrocells =
+            CellRanges { dims: macro_dims, ranges: value_ranges(level0, macro_dims, MacrocellGrid::dilated_span(cell, volume.dims)) };
         let extent = 2.0 * volume.box_half_extent();
         let (reach_dims, reach_cell_world) = ReachOccupancy::geometry(volume.dims, extent);
         let reach = (0..mips.level_count())
@@ -115,11 +113,8 @@ impl ScalarRanges {
             let next = macrocells.last().expect("one grid").coarsen();
             macrocells.push(next);
         }
-        let shadow = self
-            .reach
-            .iter()
-            .map(|c| ReachOccupancy { dims: c.dims, cell_world: self.reach_cell_world, occupied: occupancy(c) })
-            .collect();
+        let shadow =
+            self.reach.iter().map(|c| ReachOccupancy { dims: c.dims, cell_world: self.reach_cell_world, occupied: occupancy(c) }).collect();
         SkipGrids { macrocells, shadow, build_ms: start.elapsed().as_secs_f64() * 1e3 }
     }
 }
@@ -168,7 +163,8 @@ mod tests {
         let volume = Volume::scalar(dims, values, "ramp");
         let mips = MipChain::build(&volume);
         let ranges = ScalarRanges::build(&volume, &mips);
-        let tf = Transfer { range: Some([0.0, 200.0]), opacity: vec![[0.0, 0.0], [0.45, 0.0], [0.5, 1.0], [0.55, 0.0]], ..Default::default() };
+        let tf =
+            Transfer { range: Some([0.0, 200.0]), opacity: vec![[0.0, 0.0], [0.45, 0.0], [0.5, 1.0], [0.55, 0.0]], ..Default::default() };
         let alpha: Vec<f32> = (0..1024).map(|i| tf.alpha_at(i as f32 / 1023.0)).collect();
         let grids = ranges.grids(&TfLookup { alpha: &alpha, range: [0.0, 200.0], storage_step: 0.0 });
         let grid = &grids.macrocells[0];

@@ -4,10 +4,10 @@
 
 use std::time::Instant;
 
+use super::Volume;
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
 use super::mips::MipChain;
-use super::Volume;
 
 pub struct SkipGrids {
     /// Level 0's macrocell grids, one per size in [`CELL_SIZES`].

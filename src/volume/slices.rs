@@ -8,8 +8,8 @@
 use image::RgbaImage;
 
 use super::mips::{LevelRef, MipChain, Texels, level_dims};
-use crate::params::Transfer;
 use super::{Volume, voxel_count};
+use crate::params::Transfer;
 
 /// The axis a slice is perpendicular to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

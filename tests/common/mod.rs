@@ -109,7 +109,8 @@ pub fn scalar_volume(dims: [u32; 3], seed: u64) -> Volume {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     };
-    let blobs: Vec<([f64; 3], f64, f64)> = (0..5).map(|_| ([next(), next(), next()], 0.1 + 0.25 * next(), 1000.0 + 2000.0 * next())).collect();
+    let blobs: Vec<([f64; 3], f64, f64)> =
+        (0..5).map(|_| ([next(), next(), next()], 0.1 + 0.25 * next(), 1000.0 + 2000.0 * next())).collect();
     let mut values = Vec::with_capacity(dims.iter().map(|&d| d as usize).product());
     for z in 0..dims[2] {
         for y in 0..dims[1] {
