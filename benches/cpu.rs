@@ -47,6 +47,15 @@ fn transfer_edit(c: &mut Criterion) {
     group.bench_function("scalar_ranges_256", |b| b.iter(|| ScalarRanges::build(black_box(&phantom), &mips)));
     let ranges = ScalarRanges::build(&phantom, &mips);
     let tf = Transfer { range: Some([990.0, 1050.0]), opacity: vec![[0.0, 0.0], [0.3, 0.05], [1.0, 0.6]], ..Transfer::default() };
+    group.bench_function("tf_grids_only_256", |b| {
+        let table = transfer_table(&tf, TF_TABLE_SIZE);
+        let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
+        b.iter(|| ranges.grids(&TfLookup { alpha: black_box(&alpha), range: [990.0, 1050.0], storage_step: 2000.0 / 65535.0 }))
+    });
+    let table = transfer_table(&tf, TF_TABLE_SIZE);
+    let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
+    let grids = ranges.grids(&TfLookup { alpha: &alpha, range: [990.0, 1050.0], storage_step: 2000.0 / 65535.0 });
+    group.bench_function("tf_gpu_words_cell4_256", |b| b.iter(|| black_box(&grids.macrocells[0]).gpu_cells()));
     group.bench_function("tf_edit_256", |b| {
         b.iter(|| {
             let table = transfer_table(black_box(&tf), TF_TABLE_SIZE);

@@ -214,45 +214,69 @@ impl MacrocellGrid {
     /// may leap through that whole cube of cells at once. (An exact L-infinity
     /// distance transform: two raster passes over the 26-neighbourhood.)
     pub fn empty_distance(&self) -> Vec<u8> {
-        let [gx, gy, gz] = self.dims.map(|d| d as i32);
-        let index = |x: i32, y: i32, z: i32| (x + gx * (y + gy * z)) as usize;
-        let mut d: Vec<u16> = self.max_alpha.iter().map(|&a| if a > 0 { 0 } else { u16::MAX }).collect();
-        // Neighbours before a cell in raster order (z, then y, then x), and their mirror.
-        let mut before = Vec::new();
-        for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if (dz, dy, dx) < (0, 0, 0) {
-                        before.push((dx, dy, dz));
+        // On a grid padded by one cell per side whose border never holds an
+        // occupied cell (u16::MAX stays MAX under saturating_add), so the
+        // 13 neighbours of each pass need no bounds checks.
+        let [gx, gy, gz] = self.dims.map(|d| d as usize);
+        let (px, py, pz) = (gx + 2, gy + 2, gz + 2);
+        let plane = px * py;
+        let mut d = vec![u16::MAX; px * py * pz];
+        for z in 0..gz {
+            for y in 0..gy {
+                let row = &self.max_alpha[gx * (y + gy * z)..][..gx];
+                let out = &mut d[1 + px * (y + 1) + plane * (z + 1)..][..gx];
+                for (o, &a) in out.iter_mut().zip(row) {
+                    if a > 0 {
+                        *o = 0;
                     }
                 }
             }
         }
-        let relax = |x: i32, y: i32, z: i32, sign: i32, d: &mut [u16]| {
-            let mut best = d[index(x, y, z)];
-            for &(dx, dy, dz) in &before {
-                let (nx, ny, nz) = (x + sign * dx, y + sign * dy, z + sign * dz);
-                if (0..gx).contains(&nx) && (0..gy).contains(&ny) && (0..gz).contains(&nz) {
-                    best = best.min(d[index(nx, ny, nz)].saturating_add(1));
-                }
-            }
-            d[index(x, y, z)] = best;
-        };
-        for z in 0..gz {
-            for y in 0..gy {
-                for x in 0..gx {
-                    relax(x, y, z, 1, &mut d);
+        // Offsets of the neighbours before a cell in raster order (z, then y, then x).
+        let mut before = [0usize; 13];
+        let mut k = 0;
+        for dz in -1i64..=1 {
+            for dy in -1i64..=1 {
+                for dx in -1i64..=1 {
+                    if (dz, dy, dx) < (0, 0, 0) {
+                        before[k] = (-(dx + px as i64 * dy + plane as i64 * dz)) as usize;
+                        k += 1;
+                    }
                 }
             }
         }
-        for z in (0..gz).rev() {
-            for y in (0..gy).rev() {
-                for x in (0..gx).rev() {
-                    relax(x, y, z, -1, &mut d);
+        for z in 1..=gz {
+            for y in 1..=gy {
+                let base = px * y + plane * z;
+                for i in base + 1..=base + gx {
+                    let mut best = d[i];
+                    for &off in &before {
+                        best = best.min(d[i - off].saturating_add(1));
+                    }
+                    d[i] = best;
                 }
             }
         }
-        d.into_iter().map(|v| v.min(255) as u8).collect()
+        for z in (1..=gz).rev() {
+            for y in (1..=gy).rev() {
+                let base = px * y + plane * z;
+                for i in (base + 1..=base + gx).rev() {
+                    let mut best = d[i];
+                    for &off in &before {
+                        best = best.min(d[i + off].saturating_add(1));
+                    }
+                    d[i] = best;
+                }
+            }
+        }
+        let mut out = Vec::with_capacity(gx * gy * gz);
+        for z in 1..=gz {
+            for y in 1..=gy {
+                let base = px * y + plane * z;
+                out.extend(d[base + 1..=base + gx].iter().map(|&v| v.min(255) as u8));
+            }
+        }
+        out
     }
 
     /// Share of cells that are empty, for reports.
