@@ -67,6 +67,8 @@ fn harness_with(transfer: Transfer) -> Harness<'static, State> {
         histogram: Histogram::of_scalar(data, 256),
         responses: Vec::new(),
     };
+    // Mesa's software adapter wants a private runtime folder (else it complains on stderr).
+    volwb::files::ensure_private_runtime_dir();
     let mut harness = Harness::builder().with_size(vec2(300.0, 300.0)).with_step_dt(1.0 / 60.0).build_ui_state(
         |ui, s: &mut State| {
             // The side panel's margin.
