@@ -146,34 +146,47 @@ impl MipChain {
     }
 }
 
-/// The next coarser level of `finer` (SPEC §1).
-pub fn downsample(finer: LevelRef<'_>) -> MipLevel {
-    let [fx, fy, fz] = finer.dims;
+/// The 2x2x2 blocks of `finer` (SPEC §1: texel i of the coarser level reads
+/// `min(2i + d, n - 1)`, d in {0, 1}, per axis): for each coarser texel in
+/// raster order (slices in parallel), `block(xs, ys, zs)` gives its value.
+fn downsample_blocks<T: Copy + Default + Send>(
+    finer_dims: [u32; 3],
+    block: impl Fn([u32; 2], [u32; 2], [u32; 2]) -> T + Sync,
+) -> ([u32; 3], Vec<T>) {
+    let [fx, fy, fz] = finer_dims;
     let dims = [(fx / 2).max(1), (fy / 2).max(1), (fz / 2).max(1)];
     let [nx, ny, _] = dims;
-    let mut voxels = vec![[0u8; 4]; voxel_count(dims)];
-    let slice_len = nx as usize * ny as usize;
-    voxels.par_chunks_mut(slice_len).enumerate().for_each(|(z, slice)| {
+    let mut texels = vec![T::default(); voxel_count(dims)];
+    texels.par_chunks_mut(nx as usize * ny as usize).enumerate().for_each(|(z, slice)| {
         let z = z as u32;
         let zs = [(2 * z).min(fz - 1), (2 * z + 1).min(fz - 1)];
         for y in 0..ny {
             let ys = [(2 * y).min(fy - 1), (2 * y + 1).min(fy - 1)];
             for x in 0..nx {
                 let xs = [(2 * x).min(fx - 1), (2 * x + 1).min(fx - 1)];
-                let mut sum = [0u32; 4];
-                for &zz in &zs {
-                    for &yy in &ys {
-                        for &xx in &xs {
-                            let v = finer.get(xx, yy, zz);
-                            for c in 0..4 {
-                                sum[c] += v[c] as u32;
-                            }
-                        }
-                    }
-                }
-                slice[(x + nx * y) as usize] = sum.map(|s| ((s + 4) >> 3) as u8);
+                slice[(x + nx * y) as usize] = block(xs, ys, zs);
             }
         }
+    });
+    (dims, texels)
+}
+
+/// The next coarser level of `finer` (SPEC §1): the rounded mean of each
+/// block's straight bytes.
+pub fn downsample(finer: LevelRef<'_>) -> MipLevel {
+    let (dims, voxels) = downsample_blocks(finer.dims, |xs, ys, zs| {
+        let mut sum = [0u32; 4];
+        for &zz in &zs {
+            for &yy in &ys {
+                for &xx in &xs {
+                    let v = finer.get(xx, yy, zz);
+                    for c in 0..4 {
+                        sum[c] += v[c] as u32;
+                    }
+                }
+            }
+        }
+        sum.map(|s| ((s + 4) >> 3) as u8)
     });
     MipLevel { dims, texels: LevelTexels::Rgba8(voxels) }
 }
@@ -181,29 +194,16 @@ pub fn downsample(finer: LevelRef<'_>) -> MipLevel {
 /// The next coarser level of a scalar `finer` (SPEC §6): the mean of each
 /// 2x2x2 block's data values, summed in f64 and not rounded.
 pub fn downsample_scalar(finer: LevelRef<'_>) -> MipLevel {
-    let [fx, fy, fz] = finer.dims;
-    let dims = [(fx / 2).max(1), (fy / 2).max(1), (fz / 2).max(1)];
-    let [nx, ny, _] = dims;
-    let mut values = vec![0f32; voxel_count(dims)];
-    let slice_len = nx as usize * ny as usize;
-    values.par_chunks_mut(slice_len).enumerate().for_each(|(z, slice)| {
-        let z = z as u32;
-        let zs = [(2 * z).min(fz - 1), (2 * z + 1).min(fz - 1)];
-        for y in 0..ny {
-            let ys = [(2 * y).min(fy - 1), (2 * y + 1).min(fy - 1)];
-            for x in 0..nx {
-                let xs = [(2 * x).min(fx - 1), (2 * x + 1).min(fx - 1)];
-                let mut sum = 0f64;
-                for &zz in &zs {
-                    for &yy in &ys {
-                        for &xx in &xs {
-                            sum += finer.value(xx, yy, zz) as f64;
-                        }
-                    }
+    let (dims, values) = downsample_blocks(finer.dims, |xs, ys, zs| {
+        let mut sum = 0f64;
+        for &zz in &zs {
+            for &yy in &ys {
+                for &xx in &xs {
+                    sum += finer.value(xx, yy, zz) as f64;
                 }
-                slice[(x + nx * y) as usize] = (sum / 8.0) as f32;
             }
         }
+        (sum / 8.0) as f32
     });
     MipLevel { dims, texels: LevelTexels::Scalar(values) }
 }

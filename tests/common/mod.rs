@@ -73,16 +73,21 @@ pub fn render_gpu(volume: &Volume, mips: &MipChain, params: &RenderParams, w: u3
     gpu.render(params, w, h).expect("render")
 }
 
-/// A seeded random volume with partial alpha (splitmix64), non-cubic on purpose.
-pub fn random_volume(dims: [u32; 3], seed: u64) -> Volume {
+/// A splitmix64 generator of 64-bit values from `seed`.
+pub fn splitmix64(seed: u64) -> impl FnMut() -> u64 {
     let mut state = seed;
-    let mut next = move || {
+    move || {
         state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = state;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
-    };
+    }
+}
+
+/// A seeded random volume with partial alpha (splitmix64), non-cubic on purpose.
+pub fn random_volume(dims: [u32; 3], seed: u64) -> Volume {
+    let mut next = splitmix64(seed);
     let count = dims.iter().map(|&d| d as usize).product();
     let voxels = (0..count)
         .map(|_| {
@@ -101,14 +106,8 @@ pub fn load_png(path: &std::path::Path) -> RgbaImage {
 /// A seeded scalar volume (int16-like data values from -1000 to 3000): smooth
 /// blobs and a ramp, plus a little noise, non-cubic on purpose.
 pub fn scalar_volume(dims: [u32; 3], seed: u64) -> Volume {
-    let mut state = seed;
-    let mut next = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut bits = splitmix64(seed);
+    let mut next = move || (bits() >> 11) as f64 / (1u64 << 53) as f64;
     let blobs: Vec<([f64; 3], f64, f64)> =
         (0..5).map(|_| ([next(), next(), next()], 0.1 + 0.25 * next(), 1000.0 + 2000.0 * next())).collect();
     let mut values = Vec::with_capacity(dims.iter().map(|&d| d as usize).product());
