@@ -1224,3 +1224,16 @@ fn snapshot_of_the_lighting_panel_at_the_iso_stage() {
 fn data_file(name: &str) -> String {
     format!("data/{name}")
 }
+
+/// The iso stage on a CT: the iso value is marked on the TF histogram (snapshot).
+#[test]
+fn the_iso_value_is_marked_on_the_tf_histogram() {
+    let preset = volwb::preset::load(&project_preset("8-iso.toml")).unwrap();
+    let options =
+        AppOptions { volume: data_file("scalar/headsq/quarter.nhdr"), ..test_options(RenderParams { volume: None, steps: 96, ..preset }) };
+    let mut harness = harness_with(options, egui::vec2(760.0, 1000.0));
+    harness.step();
+    let _ = harness.get_by_label("Transfer function");
+    assert_eq!(harness.state().params.effective_iso_value(Some([0.0, 3926.0])), 1500.0);
+    harness.snapshot("workbench_ct_iso_marker");
+}

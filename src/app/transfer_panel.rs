@@ -35,5 +35,24 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let Some(data_range) = volume.volume.data_range() else { return };
     let Some(histogram) = app.transfer_ui.histogram_for(&volume) else { return };
     app.transfer_ui.editor.show(ui, &mut app.params.transfer, data_range, &histogram);
+    // The iso stage's value, marked on the histogram (SPEC §7: data units).
+    if app.params.stage == crate::params::Stage::Iso
+        && let Some(g) = app.transfer_ui.editor.geometry()
+    {
+        let iso = app.params.effective_iso_value(Some(data_range));
+        let x = g.screen_x(iso);
+        if (g.plot.left()..=g.plot.right()).contains(&x) {
+            let colour = egui::Color32::from_rgb(250, 90, 90);
+            let painter = ui.painter_at(g.plot.union(g.bar));
+            painter.vline(x, g.plot.y_range(), egui::Stroke::new(1.5, colour));
+            painter.text(
+                egui::pos2(x + 3.0, g.plot.top() + 12.0),
+                egui::Align2::LEFT_TOP,
+                format!("iso {iso}"),
+                egui::FontId::proportional(11.0),
+                colour,
+            );
+        }
+    }
     ui.label(egui::RichText::new("Ctrl + right drag in the view: window (left/right) and level (up/down)").weak());
 }
