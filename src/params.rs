@@ -281,6 +281,9 @@ pub struct RenderParams {
     pub shadow_steps: u32,
     /// M; clamped to the volume's last mip level where it is used.
     pub shadow_mip: u32,
+    /// Project key `shadow_mip_auto`: pick M from the volume's size instead
+    /// (see [`RenderParams::effective_shadow_mip`]).
+    pub shadow_mip_auto: bool,
     /// Towards the light, any non-zero length.
     pub light_dir: Vec3,
     /// > 0.
@@ -314,6 +317,7 @@ impl Default for RenderParams {
             steps: 64,
             shadow_steps: 16,
             shadow_mip: 4,
+            shadow_mip_auto: false,
             light_dir: Vec3::new(0.70710677, 0.70710677, 0.0),
             gamma: 2.2,
             background: Vec3::new(0.8, 0.8, 1.0),
@@ -337,9 +341,18 @@ pub mod limits {
 }
 
 impl RenderParams {
-    /// The shadow mip level actually used for a volume with `level_count` levels.
+    /// Levels above the coarsest that `shadow_mip_auto` reads: 16 texels along
+    /// the longest axis of a power-of-two volume (16^3 of the course's 256^3,
+    /// as it intends), 16-31 otherwise.
+    pub const AUTO_SHADOW_LEVELS_ABOVE_COARSEST: u32 = 4;
+
+    /// The shadow mip level actually used for a volume with `level_count`
+    /// levels: `shadow_mip` clamped to the last level, or with
+    /// `shadow_mip_auto` the level four above the coarsest (`level_count - 5`,
+    /// at least 0).
     pub fn effective_shadow_mip(&self, level_count: u32) -> u32 {
-        self.shadow_mip.min(level_count.saturating_sub(1))
+        let last = level_count.saturating_sub(1);
+        if self.shadow_mip_auto { last.saturating_sub(Self::AUTO_SHADOW_LEVELS_ABOVE_COARSEST) } else { self.shadow_mip.min(last) }
     }
 
     /// The iso stage's value for a volume (`data_range` is `None` for RGBA,
@@ -353,5 +366,22 @@ impl RenderParams {
                 0.5 * (lo + hi)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_shadow_mip_reads_the_level_four_above_the_coarsest() {
+        let auto = RenderParams { shadow_mip: 0, shadow_mip_auto: true, ..RenderParams::default() };
+        // 256^3: 9 levels, level 4 is 16^3 (the course's choice); 64^3: level 2 is 16^3.
+        assert_eq!(auto.effective_shadow_mip(9), 4);
+        assert_eq!(auto.effective_shadow_mip(7), 2);
+        assert_eq!(auto.effective_shadow_mip(3), 0, "small volumes read level 0");
+        let fixed = RenderParams { shadow_mip: 6, ..RenderParams::default() };
+        assert_eq!(fixed.effective_shadow_mip(9), 6);
+        assert_eq!(fixed.effective_shadow_mip(5), 4, "clamped to the last level");
     }
 }

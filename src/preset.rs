@@ -23,6 +23,7 @@
 //! | `background`       | array of 3 numbers       | each in `[0, 1]`                          |
 //! | `volume`           | string                   | non-empty (*project*)                     |
 //! | `description`      | string                   | one line: no `\n` or `\r` (*project*)     |
+//! | `shadow_mip_auto`  | boolean                  | *project* key, default false: M is the level four above the coarsest (16^3 of 256^3) instead of `shadow_mip` |
 //! | `camera.yaw_deg`   | number                   | any finite                                |
 //! | `camera.pitch_deg` | number                   | any finite (clamped to [-89, 89] where used, SPEC §2) |
 //! | `camera.distance`  | number                   | `> 0`                                     |
@@ -68,7 +69,7 @@ pub const DENSITY_MAX: f32 = 1e6;
 pub const GAMMA_MAX: f32 = 100.0;
 
 /// Top-level keys, in SPEC §4 order (the order [`to_toml_string`] writes).
-pub const KEYS: [&str; 24] = [
+pub const KEYS: [&str; 25] = [
     "version",
     "stage",
     "density",
@@ -90,6 +91,7 @@ pub const KEYS: [&str; 24] = [
     "skipping",
     "macrocell_size",
     "light_volume_size",
+    "shadow_mip_auto",
     // SPEC §7 and §6, written only when they differ from their defaults.
     "shading",
     "iso_value",
@@ -442,6 +444,7 @@ fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetErro
         Some(Value::Table(ct)) => camera_from_table(ct, path)?,
         Some(other) => return Err(ctx.wrong_type("camera", "a table ([camera])", other)),
     };
+    let shadow_mip_auto = bool_key(&ctx, t, "shadow_mip_auto", d.shadow_mip_auto)?;
     let shading = bool_key(&ctx, t, "shading", d.shading)?;
     let iso_value = match t.get("iso_value") {
         None => None,
@@ -465,6 +468,7 @@ fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetErro
         steps,
         shadow_steps,
         shadow_mip,
+        shadow_mip_auto,
         light_dir,
         gamma,
         background,
@@ -726,6 +730,9 @@ pub fn to_toml_string(p: &RenderParams) -> String {
     if a.light_volume_size != da.light_volume_size {
         let _ = writeln!(s, "light_volume_size = {}", a.light_volume_size);
     }
+    if p.shadow_mip_auto {
+        let _ = writeln!(s, "shadow_mip_auto = true");
+    }
     if p.shading {
         let _ = writeln!(s, "shading = true");
     }
@@ -802,6 +809,7 @@ fn to_table(p: &RenderParams) -> Table {
     t.insert("skipping".into(), Value::String(a.skipping.name().into()));
     t.insert("macrocell_size".into(), Value::Integer(a.macrocell_size.into()));
     t.insert("light_volume_size".into(), Value::Integer(a.light_volume_size.into()));
+    t.insert("shadow_mip_auto".into(), Value::Boolean(p.shadow_mip_auto));
     t.insert("shading".into(), Value::Boolean(p.shading));
     if let Some(v) = p.iso_value {
         t.insert("iso_value".into(), f(v));
@@ -1131,6 +1139,7 @@ target = [0.0, 0.0, 0.0]
             steps: 4096,
             shadow_steps: 1,
             shadow_mip: 15,
+            shadow_mip_auto: true,
             light_dir: Vec3::new(-0.0, 123456.78, 1e-30),
             gamma: 0.1 + 0.2,
             background: Vec3::new(1.0 / 3.0, 0.0, 1.0),
@@ -1399,8 +1408,10 @@ target = [0.0, 0.0, 0.0]
             let desc = p.description.as_deref().unwrap();
             assert!(desc.starts_with(&format!("Stage {}:", s.number())), "{desc}");
             if Stage::COURSE.contains(&s) {
-                // The course's stage presets differ from the defaults only in stage.
-                assert_eq!(RenderParams { stage: Stage::Shadows, description: None, ..p }, RenderParams::default());
+                // The course's stage presets differ from the defaults only in
+                // stage, and pick the shadow level from the volume's size.
+                assert!(p.shadow_mip_auto, "{s:?}");
+                assert_eq!(RenderParams { stage: Stage::Shadows, description: None, shadow_mip_auto: false, ..p }, RenderParams::default());
             } else {
                 assert!(p.volume.is_some(), "{s:?}: the preset opens a volume that suits the stage");
             }

@@ -1237,3 +1237,14 @@ fn the_iso_value_is_marked_on_the_tf_histogram() {
     assert_eq!(harness.state().params.effective_iso_value(Some([0.0, 3926.0])), 1500.0);
     harness.snapshot("workbench_ct_iso_marker");
 }
+
+/// The course's stage 5 preset picks its shadow level from the volume's size
+/// (`shadow_mip_auto`): 16^3 of house64, so no coarse-shadow warning.
+#[test]
+fn the_stage_5_preset_reads_a_16_cubed_level_of_house64() {
+    let preset = volwb::preset::load(&project_preset("5-shadows.toml")).unwrap();
+    assert!(preset.shadow_mip_auto);
+    let harness = harness(preset);
+    let _ = harness.get_by_label("level 2 is 16 x 16 x 16");
+    assert!(harness.query_by_label_contains("Coarse shadows").is_none());
+}

@@ -131,6 +131,7 @@ impl Overrides {
         }
         if let Some(v) = self.shadow_mip {
             p.shadow_mip = v;
+            p.shadow_mip_auto = false;
         }
         if let Some(v) = self.shading {
             p.shading = v;

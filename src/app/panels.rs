@@ -178,9 +178,15 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         // The level's size beside the slider (one row: the panel fits 1280x800).
         let dims = app.volume.as_ref().map(|v| v.level_dims[level as usize]);
         let text = dims.map_or(String::new(), |d| format!("level {level} is {} x {} x {}", d[0], d[1], d[2]));
-        if ui.add(egui::Slider::new(&mut level, 0..=last).text(text)).labelled_by(label.id).changed() {
-            p.shadow_mip = level;
-        }
+        ui.horizontal(|ui| {
+            if ui.add(egui::Slider::new(&mut level, 0..=last).text(text)).labelled_by(label.id).changed() {
+                p.shadow_mip = level;
+                p.shadow_mip_auto = false;
+            }
+            ui.checkbox(&mut p.shadow_mip_auto, "auto").on_hover_text(
+                "shadow_mip_auto: the level four above the coarsest, 16 texels along the longest axis (16^3 of a 256^3 volume)",
+            );
+        });
         ui.end_row();
         if let Some(warning) = dims.and_then(|d| shadow_level_warning(level, d)) {
             ui.label("");
