@@ -507,6 +507,10 @@ fn difference_view_psnr_matches_the_cli_renders() {
     assert!(expected < IDENTICAL_PSNR_DB, "stage 4 and 5 differ");
     assert!((psnr.db - expected).abs() <= 0.1, "app {:.3} dB vs CLI {expected:.3} dB", psnr.db);
     let _ = harness.get_by_label_contains("PSNR A vs B");
+    // The gain starts fitted to this difference, not at a fixed x8.
+    harness.step();
+    assert_eq!(harness.state().compare.diff_gain, volwb::app::compare::fitted_gain(&cli_a, &cli_b));
+    assert!(harness.state().compare.diff_gain_auto);
 
     // The exported difference is that of the two renders.
     let exported = harness.state().export_image(ExportTarget::Layout, w, h).unwrap();

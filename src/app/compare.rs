@@ -262,6 +262,8 @@ pub struct CompareState {
     pub split: f32,
     /// Amplification of |A - B| in the difference view.
     pub diff_gain: f32,
+    /// The gain follows the difference ([`fitted_gain`]) until the user sets it.
+    pub diff_gain_auto: bool,
     /// The latest PSNR between A and B (difference view).
     pub psnr: Option<super::difference::PsnrResult>,
     /// Where each view was drawn last frame.
@@ -276,6 +278,7 @@ impl Default for CompareState {
             settings: CompareSettings::default(),
             split: 0.5,
             diff_gain: 8.0,
+            diff_gain_auto: true,
             psnr: None,
             drawn: Vec::new(),
         }
@@ -284,6 +287,28 @@ impl Default for CompareState {
 
 /// The largest difference amplification offered.
 pub const MAX_DIFF_GAIN: f32 = 64.0;
+
+/// A gain that shows the difference of two images without washing it out:
+/// the 99th percentile of the channel differences maps to 3/4 of full scale
+/// (1 for identical images, at most [`MAX_DIFF_GAIN`]).
+pub fn fitted_gain(a: &image::RgbaImage, b: &image::RgbaImage) -> f32 {
+    let mut counts = [0u64; 256];
+    for (pa, pb) in a.pixels().zip(b.pixels()) {
+        for c in 0..3 {
+            counts[pa[c].abs_diff(pb[c]) as usize] += 1;
+        }
+    }
+    let total: u64 = counts.iter().sum();
+    let mut seen = 0;
+    let p99 = counts.iter().position(|&n| {
+        seen += n;
+        seen * 100 >= total * 99
+    });
+    match p99 {
+        Some(d) if d > 0 => (0.75 * 255.0 / d as f32).clamp(1.0, MAX_DIFF_GAIN),
+        _ => 1.0,
+    }
+}
 
 /// The difference image of two views' display bytes: `min(255, |a - b| * gain)`
 /// per RGB channel, alpha 255. The difference view's shader does the same.
@@ -302,6 +327,17 @@ pub fn difference_image(a: &image::RgbaImage, b: &image::RgbaImage, gain: f32) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fitted_gain_puts_the_99th_percentile_at_three_quarters() {
+        let a = image::RgbaImage::from_pixel(10, 10, image::Rgba([100, 100, 100, 255]));
+        assert_eq!(fitted_gain(&a, &a), 1.0, "identical images");
+        let b = image::RgbaImage::from_pixel(10, 10, image::Rgba([120, 80, 100, 255]));
+        // Channel differences 20, 20, 0: the 99th percentile is 20.
+        assert_eq!(fitted_gain(&a, &b), 0.75 * 255.0 / 20.0);
+        let c = image::RgbaImage::from_pixel(10, 10, image::Rgba([101, 100, 100, 255]));
+        assert_eq!(fitted_gain(&a, &c), MAX_DIFF_GAIN, "a tiny difference gets the largest gain");
+    }
 
     #[test]
     fn overrides_apply_on_top_of_the_shared_params() {

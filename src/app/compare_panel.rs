@@ -44,8 +44,15 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 }
                 Layout::Difference => {
                     let label = ui.label("Gain");
-                    ui.add(egui::Slider::new(&mut app.compare.diff_gain, 1.0..=MAX_DIFF_GAIN).logarithmic(true).prefix("x "))
-                        .labelled_by(label.id);
+                    if ui
+                        .add(egui::Slider::new(&mut app.compare.diff_gain, 1.0..=MAX_DIFF_GAIN).logarithmic(true).prefix("x "))
+                        .labelled_by(label.id)
+                        .changed()
+                    {
+                        app.compare.diff_gain_auto = false;
+                    }
+                    ui.checkbox(&mut app.compare.diff_gain_auto, "fit")
+                        .on_hover_text("Fit the gain to the difference: its 99th percentile at 3/4 of full scale");
                     let psnr = match app.compare.psnr {
                         Some(p) => format!("PSNR A vs B: {:.2} dB", p.db),
                         None => "PSNR A vs B: ...".to_owned(),

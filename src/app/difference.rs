@@ -54,6 +54,8 @@ enum Readback {
 pub struct PsnrResult {
     pub db: f64,
     pub size: [u32; 2],
+    /// The gain that shows this difference well ([`super::compare::fitted_gain`]).
+    pub fitted_gain: f32,
     /// Whether it was measured on the images now shown.
     pub current: bool,
 }
@@ -66,7 +68,7 @@ pub struct DifferenceResources {
     bind_group: Option<(ImagePair, wgpu::BindGroup)>,
     readback: Readback,
     /// The last PSNR and the images it belongs to.
-    measured: Option<(ImagePair, f64, [u32; 2])>,
+    measured: Option<(ImagePair, f64, [u32; 2], f32)>,
     /// The images drawn last.
     shown: Option<ImagePair>,
 }
@@ -138,7 +140,7 @@ impl DifferenceResources {
                 match (a.try_read(), b.try_read()) {
                     (Some(Ok(ia)), Some(Ok(ib))) => {
                         let size = [ia.width(), ia.height()];
-                        self.measured = Some((images, psnr_rgb(&ia, &ib), size));
+                        self.measured = Some((images, psnr_rgb(&ia, &ib), size, super::compare::fitted_gain(&ia, &ib)));
                     }
                     (Some(Err(e)), _) | (_, Some(Err(e))) => eprintln!("volwb: difference view readback: {e}"),
                     _ => self.readback = Readback::Mapping { images, a, b },
@@ -153,8 +155,8 @@ impl DifferenceResources {
     }
 
     pub fn psnr(&self) -> Option<PsnrResult> {
-        let (images, db, size) = self.measured?;
-        Some(PsnrResult { db, size, current: self.shown == Some(images) })
+        let (images, db, size, fitted_gain) = self.measured?;
+        Some(PsnrResult { db, size, current: self.shown == Some(images), fitted_gain })
     }
 }
 

@@ -497,6 +497,9 @@ impl WorkbenchApp {
         if let Some(diff) = renderer.callback_resources.get_mut::<difference::DifferenceResources>() {
             diff.poll(&rs.device);
             self.compare.psnr = diff.psnr();
+            if let Some(p) = self.compare.psnr.filter(|p| p.current && self.compare.diff_gain_auto) {
+                self.compare.diff_gain = p.fitted_gain;
+            }
             if self.compare.enabled && self.compare.layout == compare::Layout::Difference && diff.pending() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));
             }
