@@ -648,9 +648,16 @@ fn a_click_pins_only_while_the_inspector_is_open() {
 }
 
 #[test]
-#[ignore = "the harness's double-click does not reach the view's response yet (egui click count); the code path is inspect_input's double_clicked branch"]
 fn a_double_click_only_resets_the_camera() {
-    let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1280.0, 720.0));
+    // Frames 1/60 s apart (the harness's default 0.25 s puts the two clicks
+    // further apart than egui's double-click window).
+    let options = test_options(params(Stage::Composite));
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(1280.0, 720.0))
+        .with_step_dt(1.0 / 60.0)
+        .wgpu_setup(wgpu_setup())
+        .build_eframe(move |cc| WorkbenchApp::new(cc, options));
+    harness.run();
     let wide = harness.state().view_rect.unwrap();
     // A double-click only resets the camera, closed or open.
     harness.state_mut().params.camera.yaw_deg = 40.0;
