@@ -72,16 +72,17 @@ mod tests {
         assert_eq!(f.min_max(), (0.0, 250.0));
     }
 
+    /// A file shaped like the cranium CT (`cranium_128x128x108_uint8.raw`,
+    /// GPL-2 and so not in the repository), written here.
     #[test]
-    fn cranium_opens_when_present() {
-        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/scalar/cranium_128x128x108_uint8.raw");
-        if !path.exists() {
-            eprintln!("skipped: {} is missing (GPL-2, not in the repository)", path.display());
-            return;
-        }
+    fn a_cranium_shaped_file_opens() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cranium_128x128x108_uint8.raw");
+        std::fs::write(&path, (0..128 * 128 * 108).map(|i| (i % 251) as u8).collect::<Vec<u8>>()).unwrap();
         let f = load_scalar(&path, &LoadLimits::default()).unwrap().unwrap();
         assert_eq!(f.dims, [128, 128, 108]);
         assert_eq!(f.values.len(), 128 * 128 * 108);
+        assert_eq!((f.stored_type, f.min_max()), (ScalarType::U8, (0.0, 250.0)));
     }
 
     #[test]
