@@ -306,13 +306,7 @@ impl VolumeTexture {
             None => 1e-6,
         };
         let occupied: Vec<bool> = r.ranges.iter().map(|&[_, hi]| hi as f64 + margin >= iso_value as f64).collect();
-        let first = MacrocellGrid::from_occupancy(r.cell, self.dims, r.dims, &occupied);
-        let mut grids = vec![first];
-        for _ in 1..CELL_SIZES.len() {
-            let next = grids.last().expect("one grid").coarsen();
-            grids.push(next);
-        }
-        grids
+        MacrocellGrid::chain(MacrocellGrid::from_occupancy(r.cell, self.dims, r.dims, &occupied))
     }
 }
 

@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use super::macrocells::{CELL_SIZES, MacrocellGrid};
+use super::macrocells::{CELL_SIZES, MacrocellGrid, coarsening_chain};
 use super::mips::{LevelRef, Texels};
 
 /// `[min, max]` of f per cell of `cell^3` voxels (dilated by one voxel).
@@ -69,12 +69,7 @@ impl RangeGrid {
 
     /// `first` and its coarsenings, one per size in [`CELL_SIZES`].
     pub fn chain(first: Self) -> Vec<Self> {
-        let mut grids = vec![first];
-        for _ in 1..CELL_SIZES.len() {
-            let next = grids.last().expect("one grid").coarsen();
-            grids.push(next);
-        }
-        grids
+        coarsening_chain(first, Self::coarsen)
     }
 }
 

@@ -139,12 +139,13 @@ impl MacrocellGrid {
 
     /// Grids for every size in [`CELL_SIZES`], built once at the smallest.
     pub fn build_all(level: LevelRef<'_>) -> Vec<Self> {
-        let mut grids = vec![Self::build(level, CELL_SIZES[0])];
-        for _ in 1..CELL_SIZES.len() {
-            let next = grids.last().expect("one grid").coarsen();
-            grids.push(next);
-        }
-        grids
+        Self::chain(Self::build(level, CELL_SIZES[0]))
+    }
+
+    /// `first` (of the smallest size) and its coarsenings: one grid per size
+    /// in [`CELL_SIZES`].
+    pub fn chain(first: Self) -> Vec<Self> {
+        coarsening_chain(first, Self::coarsen)
     }
 
     #[inline]
@@ -283,6 +284,17 @@ impl MacrocellGrid {
     pub fn empty_fraction(&self) -> f64 {
         self.max_alpha.iter().filter(|&&a| a == 0).count() as f64 / self.max_alpha.len() as f64
     }
+}
+
+/// `first` and `CELL_SIZES.len() - 1` coarsenings of it, each of the one
+/// before: a grid per size in [`CELL_SIZES`].
+pub fn coarsening_chain<T>(first: T, coarsen: impl Fn(&T) -> T) -> Vec<T> {
+    let mut grids = vec![first];
+    for _ in 1..CELL_SIZES.len() {
+        let next = coarsen(grids.last().expect("one grid"));
+        grids.push(next);
+    }
+    grids
 }
 
 /// For each cell of a `dims` grid over `level`, the largest alpha among the

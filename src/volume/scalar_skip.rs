@@ -108,11 +108,7 @@ impl ScalarRanges {
         let next = next_nonzero(tf.alpha);
         let occupancy = |c: &CellRanges| -> Vec<bool> { c.ranges.par_iter().map(|&r| tf.can_be_visible(&next, r)).collect() };
         let first = MacrocellGrid::from_occupancy(CELL_SIZES[0], self.level0_dims, self.macrocells.dims, &occupancy(&self.macrocells));
-        let mut macrocells = vec![first];
-        for _ in 1..CELL_SIZES.len() {
-            let next = macrocells.last().expect("one grid").coarsen();
-            macrocells.push(next);
-        }
+        let macrocells = MacrocellGrid::chain(first);
         let shadow =
             self.reach.iter().map(|c| ReachOccupancy { dims: c.dims, cell_world: self.reach_cell_world, occupied: occupancy(c) }).collect();
         SkipGrids { macrocells, shadow, build_ms: start.elapsed().as_secs_f64() * 1e3 }
