@@ -226,19 +226,11 @@ impl VolumeTexture {
             mip_level_count: Some(1),
             ..Default::default()
         });
-        let f_range_grids = skip.f_ranges.iter().map(|g| upload_range_grid(device, queue, g, encoding).0).collect();
+        let f_range_grids = skip.f_ranges.iter().map(|g| upload_range_grid(device, queue, g, encoding)).collect();
+        // The whole volume's range, from the coarsest grid's cells.
         let coarsest = skip.f_ranges.last().expect("one range grid per cell size");
-        let f_extent = upload_range_grid(
-            device,
-            queue,
-            &RangeGrid {
-                cell: 0,
-                dims: [1, 1, 1],
-                ranges: vec![coarsest.ranges.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |a, r| [a[0].min(r[0]), a[1].max(r[1])])],
-            },
-            encoding,
-        )
-        .1[0];
+        let whole = coarsest.ranges.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |a, r| [a[0].min(r[0]), a[1].max(r[1])]);
+        let f_extent = stored_range(whole, encoding);
         let f_ranges = skip.f_ranges.into_iter().next().expect("one range grid per cell size");
         let macrocell_build_ms = skip.build_ms;
         let skip = match (skip.kind, encoding) {
@@ -320,15 +312,11 @@ pub fn upload_grids(device: &wgpu::Device, queue: &wgpu::Queue, grids: &[Macroce
     grids.iter().map(|g| upload_grid(device, queue, g)).collect()
 }
 
-/// A range grid on the GPU, in the units `f_order` compares: stored values
-/// of a scalar volume (normalised as [`ScalarEncoding`]), alphas of an RGBA
-/// one, each range widened so a sample's rounding cannot leave it.
-fn upload_range_grid(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    grid: &RangeGrid,
-    encoding: Option<ScalarEncoding>,
-) -> (wgpu::TextureView, Vec<[f32; 2]>) {
+/// A range of f (data values, or alphas) in the units `f_order` compares:
+/// stored values of a scalar volume (normalised and quantised as
+/// [`ScalarEncoding`]), alphas of an RGBA one, widened so a sample's rounding
+/// cannot leave it.
+fn stored_range([a, b]: [f32; 2], encoding: Option<ScalarEncoding>) -> [f32; 2] {
     let (lo, inv, steps) = match encoding {
         Some(e) => (e.lo as f64, 1.0 / e.scale as f64, e.format.steps()),
         None => (0.0, 1.0, None),
@@ -345,15 +333,14 @@ fn upload_range_grid(
     // lerps of equal values are exact); otherwise a sample may round past
     // its texels' range by an ulp or so.
     let margin = 1e-6;
-    let texels: Vec<[f32; 2]> = grid
-        .ranges
-        .iter()
-        .map(|&[a, b]| {
-            let (lo, hi) = (stored(a), stored(b));
-            // Stored values lie in [0, 1], and lerps between them stay there.
-            if lo == hi { [lo as f32; 2] } else { [(lo - margin).max(0.0) as f32, (hi + margin).min(1.0) as f32] }
-        })
-        .collect();
+    let (lo, hi) = (stored(a), stored(b));
+    // Stored values lie in [0, 1], and lerps between them stay there.
+    if lo == hi { [lo as f32; 2] } else { [(lo - margin).max(0.0) as f32, (hi + margin).min(1.0) as f32] }
+}
+
+/// A range grid on the GPU (`Rg32Float`), each cell's range as [`stored_range`].
+fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGrid, encoding: Option<ScalarEncoding>) -> wgpu::TextureView {
+    let texels: Vec<[f32; 2]> = grid.ranges.iter().map(|&r| stored_range(r, encoding)).collect();
     let [w, h, d] = grid.dims;
     let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d };
     let texture = device.create_texture(&wgpu::TextureDescriptor {
@@ -372,7 +359,7 @@ fn upload_range_grid(
         wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(8 * w), rows_per_image: Some(h) },
         size,
     );
-    (texture.create_view(&Default::default()), texels)
+    texture.create_view(&Default::default())
 }
 
 fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid) -> MacrocellTexture {
