@@ -525,10 +525,13 @@ impl TransferState {
     fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &VolumeTexture, params: &RenderParams) -> bool {
         let VolumeSkip::Scalar { ranges, encoding } = &volume.skip else { return false };
         let range = params.transfer.effective_range(volume.data_range.expect("a scalar volume has a data range"));
-        let key = TransferKey { transfer: params.transfer.clone(), range: range.map(f32::to_bits) };
-        if self.key.as_ref() == Some(&key) {
+        // Compared in place: this runs every frame, and the TF is cloned only
+        // when it changed.
+        let range_bits = range.map(f32::to_bits);
+        if self.key.as_ref().is_some_and(|k| k.range == range_bits && k.transfer == params.transfer) {
             return false;
         }
+        let key = TransferKey { transfer: params.transfer.clone(), range: range_bits };
         let start = std::time::Instant::now();
         let table = transfer_table(&params.transfer, gpu_data::TF_TABLE_SIZE);
         let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
