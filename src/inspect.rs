@@ -78,10 +78,18 @@ pub fn trace_pixel(scene: &Scene<'_>, px: u32, py: u32) -> RayTrace {
     let (origin, dir) = scene.ray(px, py);
     let starts_inside = origin.cmpge(scene.box_min).all() && origin.cmple(scene.box_max).all();
     let mut samples = Vec::new();
+    let mut iso = None;
     let (hit, display_rgb) = match intersect_box(origin, dir, scene.box_min, scene.box_max) {
         Some((tmin, tmax)) => {
             let offset = scene.sample_offset(px, py);
-            let rgb = scene.shade(origin, dir, tmin, tmax, offset, |s| samples.push(*s));
+            let mut record = |s: &SampleStep| samples.push(*s);
+            let rgb = if scene.params.stage == Stage::Iso {
+                // The hit itself is kept for the inspector (shade would drop it).
+                iso = scene.iso_hit(origin, dir, tmin, tmax, offset, &mut record);
+                scene.iso_display(iso.as_ref())
+            } else {
+                scene.shade(origin, dir, tmin, tmax, offset, record)
+            };
             let length = tmax - tmin;
             (Some(RayHit { tmin, tmax, length, step: length / scene.params.steps as f64, offset }), rgb)
         }
@@ -93,10 +101,6 @@ pub fn trace_pixel(scene: &Scene<'_>, px: u32, py: u32) -> RayTrace {
     };
     let chosen = match scene.params.stage {
         Stage::Mip | Stage::Minip => Scene::projection_choice(&samples, scene.params.stage == Stage::Mip),
-        _ => None,
-    };
-    let iso = match (scene.params.stage, &hit) {
-        (Stage::Iso, Some(h)) => scene.iso_hit(origin, dir, h.tmin, h.tmax, h.offset, &mut |_| {}),
         _ => None,
     };
     RayTrace {

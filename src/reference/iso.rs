@@ -74,7 +74,12 @@ impl Scene<'_> {
 
     /// The display-space colour of an iso ray.
     pub(super) fn iso(&self, o: DVec3, d: DVec3, tmin: f64, tmax: f64, offset: f64, visit: &mut impl FnMut(&SampleStep)) -> DVec3 {
-        match self.iso_hit(o, d, tmin, tmax, offset, visit) {
+        self.iso_display(self.iso_hit(o, d, tmin, tmax, offset, visit).as_ref())
+    }
+
+    /// The display-space colour of an iso ray's hit (the background without one).
+    pub fn iso_display(&self, hit: Option<&IsoHit>) -> DVec3 {
+        match hit {
             None => self.params.background.as_dvec3(),
             Some(hit) => hit.lit.clamp(DVec3::ZERO, DVec3::ONE).powf(1.0 / self.params.gamma as f64),
         }
