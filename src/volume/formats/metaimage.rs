@@ -145,17 +145,10 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
 
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names};
+    use super::super::test_util::{data, err_names, zlib};
     use super::*;
-
-    fn zlib(bytes: &[u8]) -> Vec<u8> {
-        let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
-        e.write_all(bytes).unwrap();
-        e.finish().unwrap()
-    }
 
     fn mha(fields: &str, data: &[u8]) -> Vec<u8> {
         let mut f = format!("ObjectType = Image\nNDims = 3\n{fields}ElementDataFile = LOCAL\n").into_bytes();

@@ -375,7 +375,22 @@ pub(crate) fn sanitize_spacing(raw: [f64; 3], source: &str, notes: &mut Vec<Stri
 
 #[cfg(test)]
 pub(crate) mod test_util {
+    use std::io::Write;
     use std::path::PathBuf;
+
+    /// `bytes` as a gzip stream (NIfTI `.nii.gz`, NRRD `encoding: gzip`).
+    pub fn gz(bytes: &[u8]) -> Vec<u8> {
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        e.write_all(bytes).unwrap();
+        e.finish().unwrap()
+    }
+
+    /// `bytes` as a zlib stream (MetaImage `CompressedData`).
+    pub fn zlib(bytes: &[u8]) -> Vec<u8> {
+        let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+        e.write_all(bytes).unwrap();
+        e.finish().unwrap()
+    }
 
     pub fn data(rel: &str) -> PathBuf {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data").join(rel)

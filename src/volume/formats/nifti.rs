@@ -164,7 +164,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 #[cfg(test)]
 mod tests {
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names};
+    use super::super::test_util::{data, err_names, gz};
     use super::*;
 
     /// A 348-byte NIfTI-1 header with the fields these tests use.
@@ -210,13 +210,6 @@ mod tests {
             f.extend(if big { v.to_be_bytes() } else { v.to_le_bytes() });
         }
         f
-    }
-
-    fn gz(bytes: &[u8]) -> Vec<u8> {
-        use std::io::Write;
-        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        e.write_all(bytes).unwrap();
-        e.finish().unwrap()
     }
 
     #[test]

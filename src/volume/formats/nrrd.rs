@@ -343,17 +343,10 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
 
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names};
+    use super::super::test_util::{data, err_names, gz};
     use super::*;
-
-    fn gz(bytes: &[u8]) -> Vec<u8> {
-        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        e.write_all(bytes).unwrap();
-        e.finish().unwrap()
-    }
 
     #[test]
     fn headsq_detached_pattern_with_space_and_spacings() {
