@@ -1128,46 +1128,25 @@ fn toml_value(rng: &mut Rng) -> String {
     }
 }
 
-const PRESET_KEYS: &[&str] = &[
-    "version",
-    "stage",
-    "density",
-    "steps",
-    "shadow_steps",
-    "shadow_mip",
-    "light_dir",
-    "gamma",
-    "background",
-    "volume",
-    "description",
-    "mode",
-    "camera.yaw_deg",
-    "camera.pitch_deg",
-    "camera.distance",
-    "camera.fov_y_deg",
-    "camera.target",
-    "transfer.range",
-    "transfer.opacity",
-    "transfer.color",
-    "lighting.ambient",
-    "lighting.diffuse",
-    "lighting.specular",
-    "lighting.shininess",
-    "iso_value",
-    "skipping",
-    "jitter",
-    "nonsense",
-    "camera.nonsense",
-    "camera",
-    "transfer",
-    "stage.x",
-];
+/// Every preset key (tables' keys dotted), from the preset module's own
+/// tables, plus names that are not keys.
+fn preset_keys() -> Vec<String> {
+    use volwb::preset::{CAMERA_KEYS, KEYS, LIGHTING_KEYS, TRANSFER_KEYS};
+    let tables: [(&str, &[&str]); 3] = [("camera", &CAMERA_KEYS), ("transfer", &TRANSFER_KEYS), ("lighting", &LIGHTING_KEYS)];
+    let mut keys: Vec<String> = KEYS.iter().filter(|k| tables.iter().all(|(t, _)| t != *k)).map(|k| k.to_string()).collect();
+    for (table, table_keys) in tables {
+        keys.extend(table_keys.iter().map(|k| format!("{table}.{k}")));
+    }
+    keys.extend(["nonsense", "camera.nonsense", "camera", "transfer", "stage.x"].map(String::from));
+    keys
+}
 
 #[test]
 fn preset_toml_mutations() {
     let _g = serial();
     with_watchdog(|| {
         let mut run = Run::new("preset_toml");
+        let keys = preset_keys();
         let dir_presets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("presets");
         let mut texts: Vec<String> = std::fs::read_dir(&dir_presets)
             .unwrap()
@@ -1184,7 +1163,7 @@ fn preset_toml_mutations() {
             let (what, bytes) = match rng.below(4) {
                 0 | 1 => {
                     // A key set to a value (in its table when dotted).
-                    let key = *rng.pick(PRESET_KEYS);
+                    let key = rng.pick(&keys).as_str();
                     let value = toml_value(&mut rng);
                     let text = match key.split_once('.') {
                         Some((table, k)) => format!("{base}\n[{table}]\n{k} = {value}\n"),
@@ -1238,10 +1217,11 @@ fn preset_set_mutations() {
     let _g = serial();
     with_watchdog(|| {
         let mut run = Run::new("preset_set");
+        let keys = preset_keys();
         for i in 0..cases(900) {
             let seed = seed_of("preset_set", i);
             let mut rng = Rng(seed);
-            let mut key = rng.pick(PRESET_KEYS).to_string();
+            let mut key = rng.pick(&keys).to_string();
             if rng.chance(15) {
                 let mut b = key.into_bytes();
                 mutate_bytes(&mut rng, &mut b, usize::MAX);
