@@ -663,6 +663,11 @@ fn fmt_points<const K: usize>(points: &[[f32; K]]) -> String {
     format!("[{}]", items.join(", "))
 }
 
+/// A TF point list as a TOML array of arrays (f32s widened exactly).
+fn points_value<const K: usize>(points: &[[f32; K]]) -> Value {
+    Value::Array(points.iter().map(|p| Value::Array(p.iter().map(|&c| Value::Float(c as f64)).collect())).collect())
+}
+
 fn fmt_vec3(v: Vec3) -> String {
     format!("[{}, {}, {}]", fmt_f32(v.x), fmt_f32(v.y), fmt_f32(v.z))
 }
@@ -814,13 +819,12 @@ fn to_table(p: &RenderParams) -> Table {
     if let Some(v) = p.iso_value {
         t.insert("iso_value".into(), f(v));
     }
-    let points = |ps: Vec<Vec<f32>>| Value::Array(ps.into_iter().map(|q| Value::Array(q.into_iter().map(f).collect())).collect());
     let mut tt = Table::new();
     if let Some(r) = p.transfer.range {
         tt.insert("range".into(), Value::Array(r.iter().map(|&c| f(c)).collect()));
     }
-    tt.insert("opacity".into(), points(p.transfer.opacity.iter().map(|q| q.to_vec()).collect()));
-    tt.insert("color".into(), points(p.transfer.color.iter().map(|q| q.to_vec()).collect()));
+    tt.insert("opacity".into(), points_value(&p.transfer.opacity));
+    tt.insert("color".into(), points_value(&p.transfer.color));
     t.insert("transfer".into(), Value::Table(tt));
     let l = &p.lighting;
     let mut lt = Table::new();
