@@ -53,15 +53,19 @@ impl SliceViewerState {
         let index = self.index(level.dims[self.axis.index()]);
         let range = volume.volume.data_range().map(|r| transfer.effective_range(r));
         let scalar = range.map(|range| slices::ScalarView { transfer, range });
-        let tf_key = range.map(|r| (transfer.clone(), r.map(f32::to_bits)));
-        let key =
-            SliceKey { generation: volume.generation, axis: self.axis, level: self.level, index, channel: self.channel, transfer: tf_key };
+        let range_bits = range.map(|r| r.map(f32::to_bits));
         let size = slices::slice_size(level.dims, self.axis);
+        // Compared in place (this runs every frame the window is open); the
+        // TF is cloned into the key only when the slice is made anew.
         if let Some((k, handle)) = &self.texture
-            && *k == key
+            && (k.generation, k.axis, k.level, k.index, k.channel) == (volume.generation, self.axis, self.level, index, self.channel)
+            && k.transfer.as_ref().map(|(t, r)| (t, *r)) == range_bits.map(|r| (transfer, r))
         {
             return (handle.clone(), size);
         }
+        let tf_key = range_bits.map(|r| (transfer.clone(), r));
+        let key =
+            SliceKey { generation: volume.generation, axis: self.axis, level: self.level, index, channel: self.channel, transfer: tf_key };
         let image = slices::slice_image(level, self.axis, index, self.channel, scalar);
         let colour = egui::ColorImage::from_rgba_unmultiplied([size[0] as usize, size[1] as usize], image.as_raw());
         let handle = ctx.load_texture("volume slice", colour, TextureOptions::NEAREST);
