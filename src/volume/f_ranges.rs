@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use super::macrocells::{CELL_SIZES, MacrocellGrid, coarsening_chain};
+use super::macrocells::{CELL_SIZES, MacrocellGrid, coarsen_cells, coarsening_chain};
 use super::mips::{LevelRef, Texels};
 
 /// `[min, max]` of f per cell of `cell^3` voxels (dilated by one voxel).
@@ -42,23 +42,12 @@ impl RangeGrid {
     /// The grid with twice the cell size: the dilated box of a cell of size 2s
     /// is the union of its children's, so its range is theirs combined.
     pub fn coarsen(&self) -> Self {
-        let dims = self.dims.map(|n| n.div_ceil(2));
-        let mut ranges = Vec::with_capacity(dims.iter().map(|&d| d as usize).product());
-        for cz in 0..dims[2] {
-            for cy in 0..dims[1] {
-                for cx in 0..dims[0] {
-                    let mut r = [f32::INFINITY, f32::NEG_INFINITY];
-                    for d in 0..8u32 {
-                        let (x, y, z) = (2 * cx + (d & 1), 2 * cy + ((d >> 1) & 1), 2 * cz + (d >> 2));
-                        if x < self.dims[0] && y < self.dims[1] && z < self.dims[2] {
-                            let child = self.ranges[(x + self.dims[0] * (y + self.dims[1] * z)) as usize];
-                            r = [r[0].min(child[0]), r[1].max(child[1])];
-                        }
-                    }
-                    ranges.push(r);
-                }
-            }
-        }
+        let (dims, ranges) = coarsen_cells(
+            self.dims,
+            [f32::INFINITY, f32::NEG_INFINITY],
+            |child| self.ranges[child],
+            |r, c| [r[0].min(c[0]), r[1].max(c[1])],
+        );
         Self { cell: self.cell * 2, dims, ranges }
     }
 

@@ -107,33 +107,16 @@ impl MacrocellGrid {
     /// is exactly the union of its 2x2x2 children's dilated boxes, so this is
     /// the same grid [`Self::build`] makes with `2 * cell`, at a fraction of the cost.
     pub fn coarsen(&self) -> Self {
-        let dims = self.dims.map(|n| n.div_ceil(2));
-        let count = dims.iter().map(|&d| d as usize).product();
-        let mut max_alpha = vec![0u8; count];
-        let mut occupied = vec![VoxelBox::EMPTY; count];
-        for cz in 0..dims[2] {
-            for cy in 0..dims[1] {
-                for cx in 0..dims[0] {
-                    let mut m = 0;
-                    let mut b = VoxelBox::EMPTY;
-                    for dz in 0..2 {
-                        for dy in 0..2 {
-                            for dx in 0..2 {
-                                let (x, y, z) = (2 * cx + dx, 2 * cy + dy, 2 * cz + dz);
-                                if x < self.dims[0] && y < self.dims[1] && z < self.dims[2] {
-                                    let child = self.index(x, y, z);
-                                    m = m.max(self.max_alpha[child]);
-                                    b.include(&self.occupied[child]);
-                                }
-                            }
-                        }
-                    }
-                    let i = (cx + dims[0] * (cy + dims[1] * cz)) as usize;
-                    max_alpha[i] = m;
-                    occupied[i] = b;
-                }
-            }
-        }
+        let (dims, cells) = coarsen_cells(
+            self.dims,
+            (0u8, VoxelBox::EMPTY),
+            |child| (self.max_alpha[child], self.occupied[child]),
+            |(m, mut b), (cm, cb)| {
+                b.include(&cb);
+                (m.max(cm), b)
+            },
+        );
+        let (max_alpha, occupied) = cells.into_iter().unzip();
         Self { cell: self.cell * 2, dims, max_alpha, occupied }
     }
 
@@ -284,6 +267,29 @@ impl MacrocellGrid {
     pub fn empty_fraction(&self) -> f64 {
         self.max_alpha.iter().filter(|&&a| a == 0).count() as f64 / self.max_alpha.len() as f64
     }
+}
+
+/// A grid of cells with twice the edge of a `dims` grid's: each cell is its
+/// (up to) 2x2x2 children, read by index with `child` and folded from `empty`
+/// with `combine`. Returns the new dims and cells, x fastest.
+pub fn coarsen_cells<T: Copy>(dims: [u32; 3], empty: T, child: impl Fn(usize) -> T, combine: impl Fn(T, T) -> T) -> ([u32; 3], Vec<T>) {
+    let coarse = dims.map(|n| n.div_ceil(2));
+    let mut cells = Vec::with_capacity(coarse.iter().map(|&d| d as usize).product());
+    for cz in 0..coarse[2] {
+        for cy in 0..coarse[1] {
+            for cx in 0..coarse[0] {
+                let mut acc = empty;
+                for d in 0..8u32 {
+                    let (x, y, z) = (2 * cx + (d & 1), 2 * cy + ((d >> 1) & 1), 2 * cz + (d >> 2));
+                    if x < dims[0] && y < dims[1] && z < dims[2] {
+                        acc = combine(acc, child((x + dims[0] * (y + dims[1] * z)) as usize));
+                    }
+                }
+                cells.push(acc);
+            }
+        }
+    }
+    (coarse, cells)
 }
 
 /// `first` and `CELL_SIZES.len() - 1` coarsenings of it, each of the one
