@@ -10,10 +10,7 @@
 //! - the isosurface skips a cell whose max is below the iso value.
 //!
 //! The ranges do not depend on the transfer function: built once per volume.
-
-use rayon::prelude::*;
-
-use super::macrocells::{CELL_SIZES, MacrocellGrid, coarsen_cells, coarsening_chain};
+use super::macrocells::{CELL_SIZES, MacrocellGrid, coarsen_cells, coarsening_chain, map_cells};
 use super::mips::{LevelRef, Texels};
 
 /// `[min, max]` of f per cell of `cell^3` voxels (dilated by one voxel).
@@ -71,30 +68,20 @@ pub fn cell_ranges(
     value: impl Fn(usize) -> f32 + Sync,
 ) -> Vec<[f32; 2]> {
     let [nx, ny, _] = level_dims;
-    let [gx, gy, gz] = dims;
-    let mut out = vec![[0f32; 2]; (gx * gy * gz) as usize];
-    out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, slab)| {
-        let (z0, z1) = span(2, cz as u32);
-        for cy in 0..gy {
-            let (y0, y1) = span(1, cy);
-            for cx in 0..gx {
-                let (x0, x1) = span(0, cx);
-                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-                for z in z0..=z1 {
-                    for y in y0..=y1 {
-                        let row = (x0 + nx * (y + ny * z)) as usize;
-                        for i in row..=row + (x1 - x0) as usize {
-                            let v = value(i);
-                            lo = lo.min(v);
-                            hi = hi.max(v);
-                        }
-                    }
+    map_cells(dims, [0f32; 2], span, |[(x0, x1), (y0, y1), (z0, z1)]| {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for z in z0..=z1 {
+            for y in y0..=y1 {
+                let row = (x0 + nx * (y + ny * z)) as usize;
+                for i in row..=row + (x1 - x0) as usize {
+                    let v = value(i);
+                    lo = lo.min(v);
+                    hi = hi.max(v);
                 }
-                slab[(cx + gx * cy) as usize] = [lo, hi];
             }
         }
-    });
-    out
+        [lo, hi]
+    })
 }
 
 #[cfg(test)]

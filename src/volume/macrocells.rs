@@ -328,40 +328,53 @@ pub fn scan_cells<const BOUNDS: bool>(
     span: impl Fn(usize, u32) -> (u32, u32) + Sync,
 ) -> Vec<CellScan> {
     let [nx, ny, _] = level.dims;
-    let [gx, gy, gz] = dims;
     let empty = CellScan { max_alpha: 0, occupied: VoxelBox::EMPTY };
-    let mut out = vec![empty; (gx * gy * gz) as usize];
-    out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, slab)| {
-        let (z0, z1) = span(2, cz as u32);
-        for cy in 0..gy {
-            let (y0, y1) = span(1, cy);
-            for cx in 0..gx {
-                let (x0, x1) = span(0, cx);
-                let mut scan = empty;
-                'scan: for z in z0..=z1 {
-                    for y in y0..=y1 {
-                        let row = (x0 + nx * (y + ny * z)) as usize;
-                        let texels = &level.voxels()[row..=row + (x1 - x0) as usize];
-                        if BOUNDS {
-                            let Some(first) = texels.iter().position(|v| v[3] > 0) else { continue };
-                            let last = texels.iter().rposition(|v| v[3] > 0).unwrap_or(first);
-                            scan.max_alpha = scan.max_alpha.max(texels[first..=last].iter().map(|v| v[3]).max().unwrap_or(0));
-                            let row_box = VoxelBox {
-                                lo: [(x0 as usize + first) as u16, y as u16, z as u16],
-                                hi: [(x0 as usize + last) as u16, y as u16, z as u16],
-                            };
-                            scan.occupied.include(&row_box);
-                        } else {
-                            for v in texels {
-                                scan.max_alpha = scan.max_alpha.max(v[3]);
-                                if scan.max_alpha >= enough {
-                                    break 'scan;
-                                }
-                            }
+    map_cells(dims, empty, span, |[(x0, x1), (y0, y1), (z0, z1)]| {
+        let mut scan = empty;
+        'scan: for z in z0..=z1 {
+            for y in y0..=y1 {
+                let row = (x0 + nx * (y + ny * z)) as usize;
+                let texels = &level.voxels()[row..=row + (x1 - x0) as usize];
+                if BOUNDS {
+                    let Some(first) = texels.iter().position(|v| v[3] > 0) else { continue };
+                    let last = texels.iter().rposition(|v| v[3] > 0).unwrap_or(first);
+                    scan.max_alpha = scan.max_alpha.max(texels[first..=last].iter().map(|v| v[3]).max().unwrap_or(0));
+                    let row_box = VoxelBox {
+                        lo: [(x0 as usize + first) as u16, y as u16, z as u16],
+                        hi: [(x0 as usize + last) as u16, y as u16, z as u16],
+                    };
+                    scan.occupied.include(&row_box);
+                } else {
+                    for v in texels {
+                        scan.max_alpha = scan.max_alpha.max(v[3]);
+                        if scan.max_alpha >= enough {
+                            break 'scan;
                         }
                     }
                 }
-                slab[(cx + gx * cy) as usize] = scan;
+            }
+        }
+        scan
+    })
+}
+
+/// For each cell of a `dims` grid, `cell` of its inclusive texel ranges
+/// `[(x0, x1), (y0, y1), (z0, z1)]` (`span(axis, c)` gives them per axis);
+/// slabs of z in parallel, x fastest.
+pub fn map_cells<T: Copy + Send + Sync>(
+    dims: [u32; 3],
+    empty: T,
+    span: impl Fn(usize, u32) -> (u32, u32) + Sync,
+    cell: impl Fn([(u32, u32); 3]) -> T + Sync,
+) -> Vec<T> {
+    let [gx, gy, gz] = dims;
+    let mut out = vec![empty; (gx * gy * gz) as usize];
+    out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, slab)| {
+        let z = span(2, cz as u32);
+        for cy in 0..gy {
+            let y = span(1, cy);
+            for cx in 0..gx {
+                slab[(cx + gx * cy) as usize] = cell([span(0, cx), y, z]);
             }
         }
     });
