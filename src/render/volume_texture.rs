@@ -341,45 +341,42 @@ fn stored_range([a, b]: [f32; 2], encoding: Option<ScalarEncoding>) -> [f32; 2] 
 /// A range grid on the GPU (`Rg32Float`), each cell's range as [`stored_range`].
 fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGrid, encoding: Option<ScalarEncoding>) -> wgpu::TextureView {
     let texels: Vec<[f32; 2]> = grid.ranges.iter().map(|&r| stored_range(r, encoding)).collect();
-    let [w, h, d] = grid.dims;
-    let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d };
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("f ranges"),
-        size,
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format: wgpu::TextureFormat::Rg32Float,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    queue.write_texture(
-        texture.as_image_copy(),
-        bytemuck::cast_slice(&texels),
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(8 * w), rows_per_image: Some(h) },
-        size,
-    );
-    texture.create_view(&Default::default())
+    upload_cells(device, queue, "f ranges", grid.dims, wgpu::TextureFormat::Rg32Float, bytemuck::cast_slice(&texels))
 }
 
 fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid) -> MacrocellTexture {
-    let [w, h, d] = grid.dims;
+    let view = upload_cells(device, queue, "macrocells", grid.dims, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(&grid.gpu_cells()));
+    MacrocellTexture { view, dims: grid.dims, cell: grid.cell }
+}
+
+/// A 3D texture of one level holding `texels` (x fastest) of a grid of cells,
+/// read with `textureLoad`.
+fn upload_cells(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    dims: [u32; 3],
+    format: wgpu::TextureFormat,
+    texels: &[u8],
+) -> wgpu::TextureView {
+    let [w, h, d] = dims;
     let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d };
     let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("macrocells"),
+        label: Some(label),
         size,
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D3,
-        format: wgpu::TextureFormat::R32Uint,
+        format,
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });
+    let bytes_per_texel = format.block_copy_size(None).expect("an uncompressed colour format");
     queue.write_texture(
         texture.as_image_copy(),
-        bytemuck::cast_slice(&grid.gpu_cells()),
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
+        texels,
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_texel * w), rows_per_image: Some(h) },
         size,
     );
-    MacrocellTexture { view: texture.create_view(&Default::default()), dims: grid.dims, cell: grid.cell }
+    texture.create_view(&Default::default())
 }
