@@ -48,14 +48,6 @@ impl ScalarFormat {
         }
     }
 
-    /// Quantisation steps of a stored 1 (`None`: stored as f32).
-    fn steps(self) -> Option<f64> {
-        match self {
-            ScalarFormat::R16Unorm => Some(65535.0),
-            ScalarFormat::R32Float => None,
-        }
-    }
-
     fn bytes_per_texel(self) -> u32 {
         match self {
             ScalarFormat::R16Unorm => 2,
@@ -80,16 +72,34 @@ impl ScalarEncoding {
         Self { format, lo: range[0], scale }
     }
 
+    /// `(v - lo) / scale`, unclamped.
+    fn normalised(&self, v: f32) -> f64 {
+        (v as f64 - self.lo as f64) * (1.0 / self.scale as f64)
+    }
+
+    /// The `R16Unorm` texel of a data value.
+    fn unorm16(&self, v: f32) -> u16 {
+        (self.normalised(v).clamp(0.0, 1.0) * 65535.0).round() as u16
+    }
+
+    /// A data value in the units the shader reads it in (the quantised
+    /// texel, in [0, 1]).
+    pub fn stored(&self, v: f32) -> f64 {
+        match self.format {
+            ScalarFormat::R16Unorm => self.unorm16(v) as f64 / 65535.0,
+            ScalarFormat::R32Float => self.normalised(v).clamp(0.0, 1.0),
+        }
+    }
+
     /// The level's texels as the texture's bytes.
     fn encode(&self, values: &[f32]) -> Vec<u8> {
-        let (lo, inv) = (self.lo as f64, 1.0 / self.scale as f64);
         match self.format {
             ScalarFormat::R16Unorm => {
-                let q: Vec<u16> = values.iter().map(|&v| (((v as f64 - lo) * inv).clamp(0.0, 1.0) * 65535.0).round() as u16).collect();
+                let q: Vec<u16> = values.iter().map(|&v| self.unorm16(v)).collect();
                 bytemuck::cast_slice(&q).to_vec()
             }
             ScalarFormat::R32Float => {
-                let q: Vec<f32> = values.iter().map(|&v| ((v as f64 - lo) * inv) as f32).collect();
+                let q: Vec<f32> = values.iter().map(|&v| self.normalised(v) as f32).collect();
                 bytemuck::cast_slice(&q).to_vec()
             }
         }
@@ -317,17 +327,10 @@ pub fn upload_grids(device: &wgpu::Device, queue: &wgpu::Queue, grids: &[Macroce
 /// [`ScalarEncoding`]), alphas of an RGBA one, widened so a sample's rounding
 /// cannot leave it.
 fn stored_range([a, b]: [f32; 2], encoding: Option<ScalarEncoding>) -> [f32; 2] {
-    let (lo, inv, steps) = match encoding {
-        Some(e) => (e.lo as f64, 1.0 / e.scale as f64, e.format.steps()),
-        None => (0.0, 1.0, None),
-    };
     // Stored units: the quantised value as the texture holds it.
-    let stored = |v: f32| {
-        let u = ((v as f64 - lo) * inv).clamp(0.0, 1.0);
-        match steps {
-            Some(n) => (u * n).round() / n,
-            None => u,
-        }
+    let stored = |v: f32| match encoding {
+        Some(e) => e.stored(v),
+        None => (v as f64).clamp(0.0, 1.0),
     };
     // A cell whose texels are all equal reads exactly that value (the shader's
     // lerps of equal values are exact); otherwise a sample may round past
