@@ -38,14 +38,17 @@ fn transfer_edit(c: &mut Criterion) {
     use volwb::params::Transfer;
     use volwb::render::gpu_data::TF_TABLE_SIZE;
     use volwb::render::raymarch::transfer_table;
+    use volwb::volume::f_ranges::RangeGrid;
+    use volwb::volume::macrocells::CELL_SIZES;
     use volwb::volume::scalar_skip::{ScalarRanges, TfLookup};
     let mut group = c.benchmark_group("transfer");
     group.sample_size(20);
     let phantom = load::load("builtin:phantom256").unwrap();
     let mips = MipChain::build(&phantom);
     group.bench_function("phantom_256", |b| b.iter(|| load::load(black_box("builtin:phantom256")).unwrap()));
-    group.bench_function("scalar_ranges_256", |b| b.iter(|| ScalarRanges::build(black_box(&phantom), &mips)));
-    let ranges = ScalarRanges::build(&phantom, &mips);
+    let level0_cells = RangeGrid::build(mips.level(&phantom, 0), CELL_SIZES[0]);
+    group.bench_function("scalar_ranges_256", |b| b.iter(|| ScalarRanges::build(black_box(&phantom), &mips, &level0_cells)));
+    let ranges = ScalarRanges::build(&phantom, &mips, &level0_cells);
     let tf = Transfer { range: Some([990.0, 1050.0]), opacity: vec![[0.0, 0.0], [0.3, 0.05], [1.0, 0.6]], ..Transfer::default() };
     group.bench_function("tf_grids_only_256", |b| {
         let table = transfer_table(&tf, TF_TABLE_SIZE);

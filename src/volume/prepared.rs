@@ -36,12 +36,12 @@ impl SkipData {
     /// a UI run it off the UI thread).
     pub fn build(volume: &Volume, mips: &MipChain) -> Self {
         let start = Instant::now();
+        let f_ranges = RangeGrid::build_all(mips.level(volume, 0));
         let kind = if volume.is_scalar() {
-            SkipKind::Scalar(ScalarRanges::build(volume, mips))
+            SkipKind::Scalar(ScalarRanges::build(volume, mips, &f_ranges[0]))
         } else {
             SkipKind::Rgba(SkipGrids::build(volume, mips))
         };
-        let f_ranges = RangeGrid::build_all(mips.level(volume, 0));
         Self { kind, f_ranges, build_ms: start.elapsed().as_secs_f64() * 1e3 }
     }
 }

@@ -17,7 +17,7 @@
 use rayon::prelude::*;
 
 use super::Volume;
-use super::f_ranges::cell_ranges;
+use super::f_ranges::{RangeGrid, cell_ranges};
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
 use super::mips::{LevelRef, MipChain};
@@ -85,12 +85,14 @@ impl TfLookup<'_> {
 
 impl ScalarRanges {
     /// The ranges of every cell of `volume` (a scalar volume) and its mips.
-    pub fn build(volume: &Volume, mips: &MipChain) -> Self {
-        let level0 = mips.level(volume, 0);
-        let cell = CELL_SIZES[0];
-        let macro_dims = volume.dims.map(|n| n.div_ceil(cell));
-        let macrocells =
-            CellRanges { dims: macro_dims, ranges: value_ranges(level0, macro_dims, MacrocellGrid::dilated_span(cell, volume.dims)) };
+    ///
+    /// `macrocells` are level 0's data-value ranges per macrocell of the
+    /// smallest size, as [`RangeGrid::build`] makes them for the MIP, MinIP and
+    /// iso skipping (the same cells: built once, used by both).
+    pub fn build(volume: &Volume, mips: &MipChain, macrocells: &RangeGrid) -> Self {
+        assert_eq!(macrocells.cell, CELL_SIZES[0], "level 0's ranges at the smallest macrocell size");
+        assert_eq!(macrocells.dims, volume.dims.map(|n| n.div_ceil(CELL_SIZES[0])), "level 0's ranges of this volume");
+        let macrocells = CellRanges { dims: macrocells.dims, ranges: macrocells.ranges.clone() };
         let extent = 2.0 * volume.box_half_extent();
         let (reach_dims, reach_cell_world) = ReachOccupancy::geometry(volume.dims, extent);
         let reach = (0..mips.level_count())
@@ -158,7 +160,7 @@ mod tests {
         let values = (0..dims[0] * dims[1] * dims[2]).map(|i| ((i % dims[0]) as f32 * 7.0) % 200.0).collect();
         let volume = Volume::scalar(dims, values, "ramp");
         let mips = MipChain::build(&volume);
-        let ranges = ScalarRanges::build(&volume, &mips);
+        let ranges = ScalarRanges::build(&volume, &mips, &RangeGrid::build(mips.level(&volume, 0), CELL_SIZES[0]));
         let tf =
             Transfer { range: Some([0.0, 200.0]), opacity: vec![[0.0, 0.0], [0.45, 0.0], [0.5, 1.0], [0.55, 0.0]], ..Default::default() };
         let alpha: Vec<f32> = (0..1024).map(|i| tf.alpha_at(i as f32 / 1023.0)).collect();
