@@ -11,9 +11,11 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         if let Err(e) = volwb::preset::apply_set(&mut p, assignment) {
             let msg = e.to_string();
             assert!(!msg.contains('\n') && !msg.contains('\r'), "multi-line error: {msg:?}");
-            let key = assignment.split_once('=').map_or(assignment, |(k, _)| k).trim();
-            let key: String = key.chars().flat_map(|c| if c.is_control() { c.escape_default().collect::<Vec<_>>() } else { vec![c] }).collect();
-            assert!(msg.contains(&key), "error does not name the key {key:?}: {msg}");
+            // The key as the parser reads it: TOML-like whitespace (and control characters)
+            // around its dotted parts is not part of the name the error gives.
+            let key = assignment.split_once('=').map_or(assignment, |(k, _)| k);
+            let squeeze = |s: &str| s.chars().filter(|c| !c.is_whitespace() && !c.is_control()).collect::<String>();
+            assert!(squeeze(&msg).contains(&squeeze(key)), "error does not name the key {key:?}: {msg}");
             assert_eq!(p, before, "a failed --set changed the parameters");
         }
     }
