@@ -536,7 +536,8 @@ fn layout_export_tiles_the_views() {
     harness.get_by_label("Export").scroll_to_me();
     harness.run();
     harness.get_by_label("Export").click();
-    harness.run();
+    harness.step();
+    assert!(step_until(&mut harness, 400, |app| app.export.writing.is_none()), "the PNG was written");
     assert!(matches!(harness.state().export.status, Some(Ok(_))), "{:?}", harness.state().export.status);
     let image = image::open(&path).unwrap().to_rgba8();
     assert_eq!(image.dimensions(), (200, 90));

@@ -5,7 +5,6 @@
 //! the GPU time of each, so the cheapest good-enough value can be picked.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver};
 use std::sync::{Arc, Mutex};
 
 use egui::RichText;
@@ -16,6 +15,7 @@ use crate::params::RenderParams;
 use crate::render::OffscreenRenderer;
 use crate::render::context::GpuContext;
 
+use super::background::BackgroundTask;
 use super::compare::VIEW_NAMES;
 use super::{CpuVolume, WorkbenchApp};
 
@@ -34,7 +34,7 @@ pub struct RunningSweep {
     cancel: Arc<AtomicBool>,
     /// Renders done and in all.
     progress: Arc<Mutex<(usize, usize)>>,
-    result: Receiver<Result<Vec<ViewSweep>, String>>,
+    task: BackgroundTask<Result<Vec<ViewSweep>, String>>,
 }
 
 impl RunningSweep {
@@ -87,14 +87,14 @@ impl ConvergenceState {
     /// Collects a finished sweep; true while one is still running.
     pub fn poll(&mut self) -> bool {
         let Some(running) = &self.running else { return false };
-        match running.result.try_recv() {
-            Ok(Ok(results)) => {
+        match running.task.poll() {
+            None => return true,
+            Some(Ok(Ok(results))) => {
                 self.results = results;
                 self.error = None;
             }
-            Ok(Err(e)) => self.error = Some(e),
-            Err(mpsc::TryRecvError::Empty) => return true,
-            Err(mpsc::TryRecvError::Disconnected) => self.error = Some("the sweep thread stopped unexpectedly".to_owned()),
+            // The sweep's error, or its thread's panic: shown in the window.
+            Some(Ok(Err(e)) | Err(e)) => self.error = Some(e),
         }
         self.running = None;
         false
@@ -132,19 +132,14 @@ pub fn start(
     let ctx = GpuContext::from_parts(render_state.device.clone(), render_state.queue.clone(), render_state.adapter.get_info());
     let cancel = Arc::new(AtomicBool::new(false));
     let progress = Arc::new(Mutex::new((0, 0)));
-    let (send, result) = mpsc::channel();
     let frames = state.frames.max(1);
     let (thread_cancel, thread_progress) = (cancel.clone(), progress.clone());
     let hook = state.progress_hook.clone();
-    std::thread::Builder::new()
-        .name("convergence sweep".to_owned())
-        .spawn(move || {
-            let outcome = run_sweeps(ctx, &volume, &views, param, &values, frames, &thread_cancel, &thread_progress, hook.as_deref());
-            let _ = send.send(outcome);
-        })
-        .expect("spawn the sweep thread");
+    let task = BackgroundTask::spawn("convergence", move || {
+        run_sweeps(ctx, &volume, &views, param, &values, frames, &thread_cancel, &thread_progress, hook.as_deref())
+    });
     state.error = None;
-    state.running = Some(RunningSweep { cancel, progress, result });
+    state.running = Some(RunningSweep { cancel, progress, task });
 }
 
 #[allow(clippy::too_many_arguments)]

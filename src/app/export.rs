@@ -2,11 +2,12 @@
 //! rendered offscreen on the app's device with the views' pipeline and volume
 //! (the same pass as `volwb render`, so the same pixels), never a screen grab.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 
 use super::WorkbenchApp;
+use super::background::BackgroundTask;
 use super::compare::{Layout, difference_image};
 
 /// What to export.
@@ -25,11 +26,28 @@ pub struct ExportState {
     pub path: String,
     /// The last export's result.
     pub status: Option<Result<String, String>>,
+    /// The PNG being encoded and written on its thread.
+    pub writing: Option<BackgroundTask<Result<String, String>>>,
+    /// What writes the file: [`crate::files::write_png_atomically`] (tests put
+    /// a failing one in its place).
+    pub write_png: fn(&Path, &RgbaImage) -> Result<(), String>,
+}
+
+fn write_png(path: &Path, image: &RgbaImage) -> Result<(), String> {
+    crate::files::write_png_atomically(path, image).map_err(|e| e.to_string())
 }
 
 impl Default for ExportState {
     fn default() -> Self {
-        Self { width: 1024, height: 1024, target: ExportTarget::View(0), path: "volwb-export.png".to_owned(), status: None }
+        Self {
+            width: 1024,
+            height: 1024,
+            target: ExportTarget::View(0),
+            path: "volwb-export.png".to_owned(),
+            status: None,
+            writing: None,
+            write_png,
+        }
     }
 }
 
@@ -102,22 +120,43 @@ impl WorkbenchApp {
         }
     }
 
-    /// Exports to the chosen path; the result is shown in the panel.
-    pub fn export_png(&mut self) -> Result<PathBuf, String> {
+    /// Exports to the chosen path: renders on the GPU here, then encodes and
+    /// writes the PNG on the export thread; the result (a failure or the
+    /// thread's panic included) is shown in the panel.
+    pub fn export_png(&mut self) {
         let e = &self.export;
         let path = PathBuf::from(e.path.trim());
-        let result = if e.path.trim().is_empty() {
+        let (width, height) = (e.width, e.height);
+        let image = if e.path.trim().is_empty() {
             Err("choose a file to export to".to_owned())
         } else {
-            self.export_image(e.target, e.width, e.height)
-                .and_then(|image| crate::files::write_png_atomically(&path, &image).map_err(|e| e.to_string()))
-                .map(|()| path)
+            self.export_image(e.target, width, height)
         };
-        self.export.status = Some(match &result {
-            Ok(p) => Ok(format!("wrote {} ({}x{})", p.display(), self.export.width, self.export.height)),
-            Err(e) => Err(e.clone()),
-        });
-        result
+        match image {
+            Ok(image) => {
+                let write = self.export.write_png;
+                self.export.status = None;
+                self.export.writing = Some(BackgroundTask::spawn("export", move || {
+                    write(&path, &image).map(|()| format!("wrote {} ({width}x{height})", path.display()))
+                }));
+            }
+            Err(e) => self.export.status = Some(Err(e)),
+        }
+    }
+}
+
+impl ExportState {
+    /// Collects a finished write; true while one is still running.
+    pub fn poll(&mut self) -> bool {
+        let Some(outcome) = self.writing.as_ref().map(|w| w.poll()) else { return false };
+        match outcome {
+            None => true,
+            Some(result) => {
+                self.status = Some(result.and_then(|r| r));
+                self.writing = None;
+                false
+            }
+        }
     }
 }
 
@@ -182,9 +221,16 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             e.path = path.display().to_string();
         }
     });
-    if ui.button("Export").clicked() {
-        let _ = app.export_png();
-    }
+    let writing = app.export.writing.is_some();
+    ui.horizontal(|ui| {
+        if ui.add_enabled(!writing, egui::Button::new("Export")).clicked() {
+            app.export_png();
+        }
+        if writing {
+            ui.spinner();
+            ui.label("writing the PNG");
+        }
+    });
     match &app.export.status {
         Some(Ok(message)) => {
             ui.label(egui::RichText::new(message).weak());

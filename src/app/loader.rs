@@ -1,11 +1,15 @@
 //! Loads volumes off the UI thread: file or built-in, then the mip chain and
-//! the skipping grids, so the UI thread only uploads.
+//! the skipping grids, so the UI thread only uploads. A load shows its stage
+//! and progress, can be cancelled (the previous volume stays), and a panic in
+//! it arrives as the load's error.
 
-use std::sync::mpsc::{Receiver, TryRecvError, channel};
+use std::sync::Arc;
 use std::time::Instant;
 
+use super::background::BackgroundTask;
 use crate::volume::load;
 use crate::volume::prepared::PreparedVolume;
+use crate::volume::progress::{self, LoadProgress};
 
 /// A finished load: the spec it was started with and the volume or the error.
 pub struct Loaded {
@@ -14,15 +18,36 @@ pub struct Loaded {
     pub seconds: f64,
 }
 
+/// What a load runs: [`load_now`] (tests put a failing one in its place).
+pub type LoadFn = fn(&str) -> Loaded;
+
 struct Pending {
     spec: String,
     started: Instant,
-    receiver: Receiver<Loaded>,
+    progress: Arc<LoadProgress>,
+    task: BackgroundTask<Loaded>,
 }
 
-#[derive(Default)]
+/// A load in progress, for the progress indicator.
+pub struct LoadStatus<'a> {
+    pub spec: &'a str,
+    pub seconds: f64,
+    /// What it does now ("reading", "building the mip chain", ...).
+    pub stage: String,
+    /// Share of the stage done, when known.
+    pub fraction: Option<f32>,
+}
+
 pub struct VolumeLoader {
     pending: Option<Pending>,
+    /// The function a load runs.
+    pub load_fn: LoadFn,
+}
+
+impl Default for VolumeLoader {
+    fn default() -> Self {
+        Self { pending: None, load_fn: load_now }
+    }
 }
 
 /// Loads `spec` and builds its mips and grids on the calling thread.
@@ -32,46 +57,99 @@ pub fn load_now(spec: &str) -> Loaded {
         let error = format!("{spec} is a preset, not a volume: start volwb with --preset {spec}, or drop it on the window");
         return Loaded { spec: spec.to_owned(), result: Err(error), seconds: 0.0 };
     }
-    let result = load::load(spec).map(PreparedVolume::new);
-    Loaded { spec: spec.to_owned(), result: result.map_err(|e| e.to_string()), seconds: started.elapsed().as_secs_f64() }
+    let result = load::load(spec).map_err(|e| e.to_string()).and_then(|volume| {
+        // A cancelled load stops here rather than build what nobody will see.
+        progress::check().map_err(|e| e.to_string())?;
+        Ok(PreparedVolume::new(volume))
+    });
+    Loaded { spec: spec.to_owned(), result, seconds: started.elapsed().as_secs_f64() }
 }
 
 impl VolumeLoader {
     /// Starts loading `spec` on a worker thread; a load already running is
-    /// abandoned (its result is dropped when it arrives).
+    /// cancelled (and its result dropped).
     pub fn start(&mut self, spec: String) {
-        let (sender, receiver) = channel();
-        let worker_spec = spec.clone();
-        std::thread::spawn(move || {
-            let _ = sender.send(load_now(&worker_spec));
-        });
-        self.pending = Some(Pending { spec, started: Instant::now(), receiver });
+        self.cancel();
+        let progress = LoadProgress::new();
+        let (worker_spec, worker_progress, load_fn) = (spec.clone(), progress.clone(), self.load_fn);
+        let task = BackgroundTask::spawn("loader", move || progress::run_with(worker_progress, || load_fn(&worker_spec)));
+        self.pending = Some(Pending { spec, started: Instant::now(), progress, task });
     }
 
-    /// What is loading and for how long, for the progress indicator.
-    pub fn in_progress(&self) -> Option<(&str, f64)> {
-        self.pending.as_ref().map(|p| (p.spec.as_str(), p.started.elapsed().as_secs_f64()))
-    }
-
-    /// The finished load, if any.
-    pub fn poll(&mut self) -> Option<Loaded> {
-        let pending = self.pending.as_ref()?;
-        match pending.receiver.try_recv() {
-            Ok(loaded) => {
-                self.pending = None;
-                Some(loaded)
-            }
-            Err(TryRecvError::Empty) => None,
-            Err(TryRecvError::Disconnected) => {
-                let spec = self.pending.take().map(|p| p.spec).unwrap_or_default();
-                Some(Loaded { spec: spec.clone(), result: Err(format!("{spec}: the loader stopped unexpectedly")), seconds: 0.0 })
-            }
+    /// Stops the running load: the previous volume stays, and the worker
+    /// stops at its next check.
+    pub fn cancel(&mut self) {
+        if let Some(p) = self.pending.take() {
+            p.progress.cancel();
         }
+    }
+
+    /// What is loading, for how long, and how far it is.
+    pub fn in_progress(&self) -> Option<LoadStatus<'_>> {
+        self.pending.as_ref().map(|p| LoadStatus {
+            spec: p.spec.as_str(),
+            seconds: p.started.elapsed().as_secs_f64(),
+            stage: p.progress.stage(),
+            fraction: p.progress.fraction(),
+        })
+    }
+
+    /// The finished load, if any (a panic in it is its error).
+    pub fn poll(&mut self) -> Option<Loaded> {
+        let outcome = self.pending.as_ref()?.task.poll()?;
+        let pending = self.pending.take()?;
+        Some(Self::finished(pending.spec, outcome))
     }
 
     /// Blocks until the running load finishes (tests, start-up with `--wait`).
     pub fn wait(&mut self) -> Option<Loaded> {
         let pending = self.pending.take()?;
-        pending.receiver.recv().ok()
+        Some(Self::finished(pending.spec, pending.task.wait()))
+    }
+
+    fn finished(spec: String, outcome: Result<Loaded, String>) -> Loaded {
+        outcome.unwrap_or_else(|message| Loaded { result: Err(format!("{spec}: {message}")), spec, seconds: 0.0 })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn panicking_load(_: &str) -> Loaded {
+        panic!("a reader bug")
+    }
+
+    #[test]
+    fn a_panicking_load_arrives_as_its_error() {
+        let mut loader = VolumeLoader { load_fn: panicking_load, ..Default::default() };
+        loader.start("data/house64".to_owned());
+        let loaded = loader.wait().unwrap();
+        assert_eq!(loaded.result.err().unwrap(), "data/house64: the loader thread panicked: a reader bug");
+    }
+
+    #[test]
+    fn a_cancelled_load_is_dropped_and_its_worker_told_to_stop() {
+        let mut loader = VolumeLoader::default();
+        loader.start("builtin:phantom512".to_owned());
+        let progress = loader.pending.as_ref().unwrap().progress.clone();
+        let status = loader.in_progress().unwrap();
+        assert_eq!(status.spec, "builtin:phantom512");
+        loader.cancel();
+        assert!(loader.in_progress().is_none() && loader.poll().is_none(), "nothing left to arrive");
+        assert!(progress.is_cancelled());
+    }
+
+    #[test]
+    fn a_load_reports_its_stages() {
+        let progress = LoadProgress::new();
+        let loaded = progress::run_with(progress.clone(), || load_now("builtin:house16"));
+        assert!(loaded.result.is_ok());
+        // The last stage of a load is the macrocell scan, after the mips.
+        assert_eq!(progress.stage(), "scanning the macrocells");
+        let cancelled = LoadProgress::new();
+        cancelled.cancel();
+        let loaded = progress::run_with(cancelled, || load_now("builtin:house16"));
+        assert_eq!(loaded.result.err().unwrap(), progress::CANCELLED);
     }
 }

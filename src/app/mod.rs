@@ -4,6 +4,7 @@
 //! the UI thread and shader hot reload; presets ([`presets`]) with undo
 //! ([`history`]), compare layouts ([`compare`]) and PNG export ([`export`]).
 
+pub mod background;
 pub mod compare;
 pub mod compare_panel;
 pub mod compare_view;
@@ -19,6 +20,7 @@ pub mod loader;
 pub mod panels;
 pub mod path_field;
 pub mod preset_panel;
+pub mod preset_watch;
 pub mod presets;
 pub mod recent;
 pub mod slice_viewer;
@@ -33,6 +35,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
+use egui::RichText;
 use egui_wgpu::wgpu;
 
 use crate::params::RenderParams;
@@ -77,7 +80,27 @@ pub struct AppOptions {
     pub view_overrides: Vec<compare::Overrides>,
     /// When frames are rendered in bands (tests turn it off or force it).
     pub tiling: view::Tiling,
+    /// The session a recreated app goes on with (after a lost device).
+    pub resume: Option<Resume>,
 }
+
+/// What an app recreated after a lost device keeps beyond [`AppOptions`]'
+/// volume and parameters: the compare views, the loaded preset (so the dirty
+/// marker stays right) and the count of recreations so far.
+#[derive(Clone, Debug)]
+pub struct Resume {
+    pub compare: compare::CompareSettings,
+    pub compare_enabled: bool,
+    pub layout: compare::Layout,
+    pub loaded_preset: Option<presets::LoadedPreset>,
+    /// Why the app was recreated, shown once it runs again.
+    pub notice: String,
+    pub recreations: u32,
+}
+
+/// After this many recreations of a lost device the app stops trying and
+/// says so (a device that is lost again at once would loop for ever).
+pub const MAX_DEVICE_RECREATIONS: u32 = 3;
 
 impl Default for AppOptions {
     fn default() -> Self {
@@ -93,6 +116,7 @@ impl Default for AppOptions {
             compare: None,
             view_overrides: Vec::new(),
             tiling: view::Tiling::Budget(FRAME_BUDGET_MS),
+            resume: None,
         }
     }
 }
@@ -194,6 +218,8 @@ pub struct WorkbenchApp {
     /// Raymarch passes recorded so far (shared with the view resources).
     pub frames_rendered_probe: Arc<std::sync::atomic::AtomicU64>,
     render_state: Option<egui_wgpu::RenderState>,
+    /// Asked before each frame whether the device is lost.
+    device_probe: Option<crate::render::context::DeviceProbe>,
     /// Where the view was drawn last frame (points) and its image size (pixels).
     pub view_rect: Option<egui::Rect>,
     pub view_size: [u32; 2],
@@ -202,14 +228,49 @@ pub struct WorkbenchApp {
     pin_before_click: Option<inspector::PinSnapshot>,
     frame_counter: u64,
     clock: Instant,
+    /// The options this app was started with (the base of [`Self::resume_options`]).
+    options: AppOptions,
+    /// Where [`run`] finds the session to open again after a lost device;
+    /// `None` (tests) leaves it in [`Self::restart`].
+    restart_slot: Option<RestartSlot>,
+    /// Set once the device was lost: the options that recreate this session.
+    pub restart: Option<AppOptions>,
+    /// Says that the device was lost and recreated (shown over the view).
+    pub device_notice: Option<String>,
 }
+
+/// Bytes of GPU memory: in buffers and textures, and held by the allocator's blocks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GpuMemory {
+    pub allocated: u64,
+    pub reserved: u64,
+}
+
+/// What [`run`] shares with its app: the session as of the latest frame, and
+/// whether the device was lost. egui-wgpu panics when it paints on a lost
+/// device, often before the app sees the loss, so `run` takes the session
+/// from here rather than from the app.
+#[derive(Default)]
+pub struct SessionSlot {
+    /// The options that open the session again ([`WorkbenchApp::resume_options`]).
+    pub session: Option<AppOptions>,
+    /// The device's loss, as its callback reported it.
+    pub device_lost: Option<Arc<std::sync::Mutex<Option<String>>>>,
+    /// The app's device and queue (probed after a panic: a loss is often not
+    /// reported yet).
+    pub device: Option<(wgpu::Device, wgpu::Queue)>,
+    /// Set by the app once it saw the loss and closed its window.
+    pub restart: bool,
+}
+
+/// See [`WorkbenchApp::with_restart_slot`].
+pub type RestartSlot = Arc<std::sync::Mutex<SessionSlot>>;
 
 impl WorkbenchApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> Self {
         let mut presets = presets::PresetState::new(options.user_preset_dir.clone());
         if let Some(path) = &options.preset_path {
-            let volume = options.params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
-            presets.loaded = Some(presets::LoadedPreset { path: path.clone(), params: options.params.clone(), volume });
+            presets.loaded = Some(presets::LoadedPreset::new(path, options.params.clone()));
         }
         let mut compare = compare::CompareState::default();
         if let Some(layout) = options.compare {
@@ -260,20 +321,42 @@ impl WorkbenchApp {
             stable_readouts: options.stable_readouts,
             frames_rendered_probe: Arc::default(),
             render_state: cc.wgpu_render_state.clone(),
+            device_probe: cc.wgpu_render_state.as_ref().map(|rs| crate::render::context::DeviceProbe::new(&rs.device)),
             view_rect: None,
             view_size: [0, 0],
             pin_before_click: None,
             frame_counter: 0,
             clock: Instant::now(),
+            options: options.clone(),
+            restart_slot: None,
+            restart: None,
+            device_notice: None,
         };
+        if let Some(resume) = &options.resume {
+            app.compare.settings = resume.compare.clone();
+            app.compare.enabled = resume.compare_enabled;
+            app.compare.layout = resume.layout;
+            app.presets.loaded = resume.loaded_preset.clone();
+            app.history = history::History::new(app.undo_state());
+            app.device_notice = Some(resume.notice.clone());
+        }
         match &cc.wgpu_render_state {
             Some(rs) => {
                 let info = rs.adapter.get_info();
                 app.adapter_label = format!("{} ({})", info.name, backend_name(info.backend));
                 let lost = app.device_lost.clone();
                 rs.device.set_device_lost_callback(move |reason, message| {
-                    *lost.lock().unwrap() = Some(format!("{reason:?}: {message}"));
+                    *lost.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{reason:?}: {message}"));
                 });
+                // wgpu's default panics on an error nobody captured; a lost
+                // device makes every call one, and the app recreates it instead.
+                let lost = app.device_lost.clone();
+                rs.device.on_uncaptured_error(Arc::new(move |error| {
+                    let lost_already = lost.lock().unwrap_or_else(|e| e.into_inner()).is_some();
+                    if !lost_already {
+                        eprintln!("volwb: wgpu error: {error}");
+                    }
+                }));
                 match ViewResources::new(&rs.device, rs.target_format) {
                     Ok(resources) => {
                         app.has_timestamps = resources.has_timestamps();
@@ -292,6 +375,78 @@ impl WorkbenchApp {
             None => app.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
         }
         app
+    }
+
+    /// Hands the options of the app that replaces this one to `slot` when the
+    /// device is lost ([`run`] starts it).
+    pub fn with_restart_slot(mut self, slot: RestartSlot) -> Self {
+        {
+            let mut shared = slot.lock().unwrap_or_else(|e| e.into_inner());
+            shared.device_lost = Some(self.device_lost.clone());
+            shared.device = self.render_state.as_ref().map(|rs| (rs.device.clone(), rs.queue.clone()));
+        }
+        self.restart_slot = Some(slot);
+        self
+    }
+
+    /// GPU memory the app's device holds now, from wgpu's allocator report
+    /// (`None` where the backend gives none).
+    pub fn gpu_memory(&self) -> Option<GpuMemory> {
+        let report = self.wgpu_device()?.generate_allocator_report()?;
+        Some(GpuMemory { allocated: report.total_allocated_bytes, reserved: report.total_reserved_bytes })
+    }
+
+    /// The queue of [`Self::wgpu_device`].
+    pub fn wgpu_queue(&self) -> Option<&wgpu::Queue> {
+        self.render_state.as_ref().map(|rs| &rs.queue)
+    }
+
+    /// The wgpu device the app draws with (tests force a loss with `destroy`).
+    pub fn wgpu_device(&self) -> Option<&wgpu::Device> {
+        self.render_state.as_ref().map(|rs| &rs.device)
+    }
+
+    /// Options that start this session again: the same volume (or the one
+    /// loading), parameters, compare views and loaded preset.
+    pub fn resume_options(&self, notice: String) -> AppOptions {
+        let recreations = self.options.resume.as_ref().map_or(0, |r| r.recreations) + 1;
+        let volume = self.loader.in_progress().map(|l| l.spec.to_owned()).or_else(|| self.volume_spec.clone());
+        AppOptions {
+            volume: volume.unwrap_or_else(|| self.options.volume.clone()),
+            params: self.params.clone(),
+            compare: None,
+            view_overrides: Vec::new(),
+            preset_path: None,
+            resume: Some(Resume {
+                compare: self.compare.settings.clone(),
+                compare_enabled: self.compare.enabled,
+                layout: self.compare.layout,
+                loaded_preset: self.presets.loaded.clone(),
+                notice,
+                recreations,
+            }),
+            ..self.options.clone()
+        }
+    }
+
+    /// The device is gone: close this window so that [`run`] opens the same
+    /// session on a new device, unless that already failed too often.
+    fn device_was_lost(&mut self, ctx: &egui::Context, reason: &str) {
+        let notice = format!("The GPU device was lost ({reason}) and was recreated; the volume and parameters were kept.");
+        let next = self.resume_options(notice);
+        let recreations = next.resume.as_ref().map_or(0, |r| r.recreations);
+        self.gpu_error = Some(if recreations > MAX_DEVICE_RECREATIONS {
+            format!("The GPU device was lost ({reason}) again after {MAX_DEVICE_RECREATIONS} recreations; restart volwb.")
+        } else {
+            format!("The GPU device was lost ({reason}); recreating it...")
+        });
+        if let Some(slot) = &self.restart_slot {
+            let mut slot = slot.lock().unwrap_or_else(|e| e.into_inner());
+            slot.session = Some(next.clone());
+            slot.restart = true;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        self.restart = Some(next);
     }
 
     /// Seconds since the app started.
@@ -454,7 +609,11 @@ impl WorkbenchApp {
         if let Some(loaded) = self.loader.poll() {
             self.finish_load(loaded);
         }
-        if self.loader.in_progress().is_some() {
+        self.check_preset_on_disk();
+        if self.presets.loaded.is_some() {
+            ctx.request_repaint_after(self.presets.watch.interval.max(std::time::Duration::from_millis(250)));
+        }
+        if self.loader.in_progress().is_some() || self.export.poll() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
         match self.shader.poll() {
@@ -542,10 +701,11 @@ impl WorkbenchApp {
             return;
         }
         if self.volume.is_none() {
-            let text = match self.loader.in_progress() {
-                Some((spec, secs)) => format!("Loading {spec} ... {secs:.1} s"),
-                None => self.load_error.as_ref().map_or_else(|| "No volume".to_owned(), |e| format!("Could not open: {e}")),
-            };
+            if self.loader.in_progress().is_some() {
+                ui.scope_builder(egui::UiBuilder::new().max_rect(rect.shrink(24.0)), |ui| panels::load_progress(self, ui));
+                return;
+            }
+            let text = self.load_error.as_ref().map_or_else(|| "No volume".to_owned(), |e| format!("Could not open: {e}"));
             ui.put(rect.shrink(24.0), egui::Label::new(egui::RichText::new(text).size(16.0)).wrap());
             return;
         }
@@ -567,8 +727,22 @@ impl WorkbenchApp {
         self.error_plate(ui, rect);
     }
 
-    /// A failed load's error over the top of the view, wrapped to its width.
-    fn error_plate(&self, ui: &mut egui::Ui, rect: egui::Rect) {
+    /// A failed load's error over the top of the view, wrapped to its width,
+    /// or the notice that the device was recreated (until dismissed).
+    fn error_plate(&mut self, ui: &mut egui::Ui, rect: egui::Rect) {
+        if let Some(notice) = self.device_notice.clone() {
+            let area = egui::Rect::from_min_max(rect.min + egui::vec2(8.0, 8.0), egui::pos2(rect.max.x - 8.0, rect.max.y - 8.0));
+            let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::top_down(egui::Align::Min)));
+            egui::Frame::popup(ui.style()).show(&mut child, |ui| {
+                ui.horizontal_wrapped(|ui| {
+                    ui.label(RichText::new(notice).color(ui.visuals().warn_fg_color));
+                    if ui.button("OK").clicked() {
+                        self.device_notice = None;
+                    }
+                });
+            });
+            return;
+        }
         let Some(error) = &self.load_error else { return };
         let area = egui::Rect::from_min_max(rect.min + egui::vec2(8.0, 8.0), egui::pos2(rect.max.x - 8.0, rect.max.y - 8.0));
         let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::top_down(egui::Align::Min)));
@@ -620,8 +794,21 @@ impl eframe::App for WorkbenchApp {
         if let Some(cpu) = frame.info().cpu_usage {
             self.cpu_history.push(self.now(), cpu as f64 * 1e3);
         }
-        if let Some(reason) = self.device_lost.lock().unwrap().clone() {
-            self.gpu_error = Some(format!("The GPU device was lost ({reason}); restart volwb to recreate it."));
+        let lost_now =
+            self.restart.is_none() && self.device_probe.as_ref().zip(self.wgpu_queue()).is_some_and(|(probe, queue)| probe.is_lost(queue));
+        let mut lost = self.device_lost.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        if lost_now && lost.is_none() {
+            lost = Some("the device stopped working".to_owned());
+            // Also for `run`, which names the reason.
+            self.device_lost.lock().unwrap_or_else(|e| e.into_inner()).clone_from(&lost);
+        }
+        if let (Some(reason), None) = (lost, &self.restart) {
+            self.device_was_lost(&ctx, &reason);
+        }
+        if self.restart.is_some() && self.restart_slot.is_some() {
+            // Nothing is painted on a lost device (egui-wgpu would panic):
+            // empty frames while the window closes and `run` opens a new one.
+            return;
         }
         self.poll_background_work(&ctx);
         self.handle_dropped_files(&ctx);
@@ -658,6 +845,12 @@ impl eframe::App for WorkbenchApp {
         let interacting = self.light_animation.is_some() || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
         let state = self.undo_state();
         self.history.observe(&state, interacting);
+        if let Some(slot) = &self.restart_slot
+            && self.restart.is_none()
+        {
+            let notice = "The GPU device was lost and was recreated; the volume and parameters were kept.".to_owned();
+            slot.lock().unwrap_or_else(|e| e.into_inner()).session = Some(self.resume_options(notice));
+        }
     }
 }
 
@@ -672,13 +865,80 @@ pub fn wgpu_configuration() -> egui_wgpu::WgpuConfiguration {
     egui_wgpu::WgpuConfiguration { wgpu_setup: egui_wgpu::WgpuSetup::CreateNew(setup), ..Default::default() }
 }
 
-/// Opens the workbench window.
-pub fn run(options: AppOptions) -> eframe::Result {
-    let native = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default().with_title("volwb").with_inner_size([1280.0, 800.0]).with_drag_and_drop(true),
-        renderer: eframe::Renderer::Wgpu,
-        wgpu_options: wgpu_configuration(),
-        ..Default::default()
-    };
-    eframe::run_native("volwb", native, Box::new(move |cc| Ok(Box::new(WorkbenchApp::new(cc, options)))))
+/// Writes `session`'s volume and parameters as a preset in the user's config
+/// folder, and says how to open it again.
+fn save_recovered_session(session: Option<AppOptions>) {
+    let Some(session) = session else { return };
+    let Some(path) = recent::config_dir().map(|d| d.join("recovered-session.toml")) else { return };
+    let params = crate::params::RenderParams { volume: Some(presets::volume_for_preset(&session.volume, &path)), ..session.params };
+    let saved = path.parent().map_or(Ok(()), std::fs::create_dir_all).map_err(|e| e.to_string());
+    match saved.and_then(|()| crate::preset::save(&path, &params).map_err(|e| e.to_string())) {
+        Ok(()) => eprintln!(
+            "volwb: the GPU device was lost while a frame was drawn; the volume and parameters are in {0}: open them again with `volwb --preset {0}`",
+            path.display()
+        ),
+        Err(e) => eprintln!("volwb: the GPU device was lost while a frame was drawn, and the session could not be saved: {e}"),
+    }
+}
+
+/// Opens the workbench window. When its GPU device is lost, the window
+/// closes (or egui-wgpu panics while painting on the lost device) and a new
+/// one opens on a new device with the same session
+/// ([`WorkbenchApp::resume_options`]); eframe runs each on the same event loop.
+pub fn run(mut options: AppOptions) -> eframe::Result {
+    loop {
+        let slot = RestartSlot::default();
+        let app_slot = slot.clone();
+        let native = eframe::NativeOptions {
+            viewport: egui::ViewportBuilder::default().with_title("volwb").with_inner_size([1280.0, 800.0]).with_drag_and_drop(true),
+            renderer: eframe::Renderer::Wgpu,
+            wgpu_options: wgpu_configuration(),
+            run_and_return: true,
+            ..Default::default()
+        };
+        let app_options = options.clone();
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            eframe::run_native(
+                "volwb",
+                native,
+                Box::new(move |cc| Ok(Box::new(WorkbenchApp::new(cc, app_options).with_restart_slot(app_slot)))),
+            )
+        }));
+        let mut slot = slot.lock().unwrap_or_else(|e| e.into_inner());
+        let mut lost = slot.device_lost.as_ref().and_then(|l| l.lock().unwrap_or_else(|e| e.into_inner()).clone());
+        if let (None, Err(_), Some((device, queue))) = (&lost, &outcome, slot.device.take())
+            && crate::render::context::device_is_lost(&device, &queue)
+        {
+            lost = Some("the device stopped working".to_owned());
+        }
+        let next = match outcome {
+            Ok(result) => {
+                result?;
+                if !slot.restart {
+                    return Ok(());
+                }
+                slot.session.take()
+            }
+            // A panic with the device lost is egui-wgpu painting on it (a loss
+            // in the middle of a frame). winit cannot run its event loop again
+            // after a panic went through it: keep the session in a preset.
+            Err(_) if lost.is_some() => {
+                save_recovered_session(slot.session.take());
+                std::process::exit(1);
+            }
+            Err(panic) => std::panic::resume_unwind(panic),
+        };
+        let Some(mut next) = next else { return Ok(()) };
+        let recreations = next.resume.as_ref().map_or(0, |r| r.recreations);
+        if recreations > MAX_DEVICE_RECREATIONS {
+            eprintln!("volwb: the GPU device was lost again after {MAX_DEVICE_RECREATIONS} recreations; giving up");
+            return Ok(());
+        }
+        let reason = lost.unwrap_or_else(|| "unknown".to_owned());
+        eprintln!("volwb: the GPU device was lost ({reason}); opening the session again on a new device");
+        if let Some(resume) = &mut next.resume {
+            resume.notice = format!("The GPU device was lost ({reason}) and was recreated; the volume and parameters were kept.");
+        }
+        options = next;
+    }
 }

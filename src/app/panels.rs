@@ -99,12 +99,7 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         }
     });
     super::path_field::ui(app, ui);
-    if let Some((spec, secs)) = app.loader.in_progress() {
-        ui.horizontal(|ui| {
-            ui.spinner();
-            ui.label(format!("Loading {spec} ({secs:.1} s)"));
-        });
-    }
+    load_progress(app, ui);
     if let Some(error) = &app.load_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
     }
@@ -410,6 +405,31 @@ pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
 }
 
+/// The running load: its stage, a progress bar and Cancel (the current volume stays).
+pub fn load_progress(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let Some(status) = app.loader.in_progress() else { return };
+    let seconds = if app.stable_readouts { String::new() } else { format!(" ({:.1} s)", status.seconds) };
+    let text = format!("Loading {}{seconds}: {}", status.spec, if status.stage.is_empty() { "starting" } else { &status.stage });
+    let fraction = status.fraction;
+    ui.horizontal(|ui| {
+        ui.spinner();
+        ui.add(egui::Label::new(text).truncate());
+    });
+    let cancel = ui
+        .horizontal(|ui| {
+            let bar = match fraction {
+                Some(f) => egui::ProgressBar::new(f).show_percentage(),
+                None => egui::ProgressBar::new(0.0).animate(!app.stable_readouts),
+            };
+            ui.add(bar.desired_width(180.0));
+            ui.button("Cancel load").on_hover_text("Stop loading; the current volume stays").clicked()
+        })
+        .inner;
+    if cancel {
+        app.loader.cancel();
+    }
+}
+
 /// "215.31 ms" for a view's latest full-quality frame (with its bands), or
 /// its progress while a progressive frame comes in.
 pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_timestamps: bool) -> String {
@@ -433,7 +453,9 @@ fn timing_readout(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         progress_readout(app, ui);
         return;
     }
-    ui.label(format!("Adapter: {}", app.adapter_label));
+    let memory = app.gpu_memory().map_or(String::new(), |m| format!(", {:.1} MiB of GPU memory", m.allocated as f64 / 1048576.0));
+    ui.label(format!("Adapter: {}{memory}", app.adapter_label))
+        .on_hover_text("Memory: what wgpu's allocator holds for this app's buffers and textures");
     if !app.has_timestamps {
         ui.colored_label(ui.visuals().warn_fg_color, "This adapter has no timestamp queries: showing CPU frame time instead.");
         match app.cpu_history.last() {

@@ -10,6 +10,7 @@ use super::WorkbenchApp;
 const LIST_HEIGHT: f32 = 56.0;
 
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    super::preset_watch::banner(app, ui);
     let dirty = app.preset_dirty();
     if dirty {
         ui.label(RichText::new("* modified").color(ui.visuals().warn_fg_color))

@@ -10,6 +10,7 @@ use crate::params::RenderParams;
 use crate::preset;
 
 use super::WorkbenchApp;
+use super::preset_watch::{ChangedOnDisk, DiskStamp, PresetWatch};
 
 /// A preset file in the list.
 #[derive(Clone, Debug)]
@@ -31,6 +32,16 @@ pub struct LoadedPreset {
     pub params: RenderParams,
     /// Its volume, resolved against the preset's folder.
     pub volume: Option<String>,
+    /// The file as it was when loaded or saved (a change by another program
+    /// is offered for reload, [`super::preset_watch`]).
+    pub disk: Option<DiskStamp>,
+}
+
+impl LoadedPreset {
+    pub fn new(path: &Path, params: RenderParams) -> Self {
+        let volume = params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
+        Self { path: path.to_path_buf(), params, volume, disk: DiskStamp::of(path) }
+    }
 }
 
 /// A valid preset whose volume is still loading; it applies when the volume arrives.
@@ -56,6 +67,11 @@ pub struct PresetState {
     /// The description being asked for before "Save to user presets" (the
     /// loaded preset's would describe something else).
     pub asking_description: Option<String>,
+    /// A change to the loaded preset's file by another program, offered for reload.
+    pub changed_on_disk: Option<ChangedOnDisk>,
+    /// A Save that would overwrite such a change waits for this answer.
+    pub confirm_overwrite: Option<PathBuf>,
+    pub watch: PresetWatch,
 }
 
 /// The project's `presets/` folder: beside the sources this binary was built
@@ -137,6 +153,9 @@ impl PresetState {
             status: None,
             asking_description: None,
             save_name: "my-preset".to_owned(),
+            changed_on_disk: None,
+            confirm_overwrite: None,
+            watch: PresetWatch::default(),
         };
         state.rescan();
         state
@@ -182,10 +201,10 @@ impl WorkbenchApp {
 
     /// Makes a loaded preset current.
     fn apply_preset(&mut self, path: &Path, params: RenderParams) {
-        let volume = params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
         self.params = params.clone();
         self.light_animation = None;
-        self.presets.loaded = Some(LoadedPreset { path: path.to_path_buf(), params, volume });
+        self.presets.loaded = Some(LoadedPreset::new(path, params));
+        self.presets.changed_on_disk = None;
         self.presets.pending = None;
         self.presets.error = None;
     }
@@ -209,8 +228,24 @@ impl WorkbenchApp {
         p
     }
 
-    /// Saves the current parameters to `path` (atomically); the preset becomes the loaded one.
+    /// Saves the current parameters to `path` (atomically); the preset
+    /// becomes the loaded one. When `path` is the loaded preset's file and
+    /// another program changed it since, nothing is written: the user is
+    /// asked first ([`Self::overwrite_preset`]).
     pub fn save_preset(&mut self, path: &Path) -> Result<(), String> {
+        if self.preset_changed_since_loaded(path) {
+            let e = format!("Not saved: {} was changed on disk since it was loaded; reload it, or overwrite it", path.display());
+            self.presets.error = Some(e.clone());
+            self.presets.status = None;
+            self.presets.confirm_overwrite = Some(path.to_path_buf());
+            return Err(e);
+        }
+        self.overwrite_preset(path)
+    }
+
+    /// Saves to `path` whatever is on disk there now.
+    pub fn overwrite_preset(&mut self, path: &Path) -> Result<(), String> {
+        self.presets.confirm_overwrite = None;
         let params = self.preset_to_save(path);
         let result = preset::from_toml_str(&preset::to_toml_string(&params), Some(path))
             .and_then(|_| {
@@ -226,9 +261,9 @@ impl WorkbenchApp {
             .map_err(|e| e.to_string());
         match &result {
             Ok(()) => {
-                let volume = params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
                 self.params.volume = params.volume.clone();
-                self.presets.loaded = Some(LoadedPreset { path: path.to_path_buf(), params, volume });
+                self.presets.loaded = Some(LoadedPreset::new(path, params));
+                self.presets.changed_on_disk = None;
                 self.presets.error = None;
                 self.presets.status = Some(format!("saved {}", path.display()));
                 self.presets.rescan();

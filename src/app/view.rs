@@ -256,6 +256,9 @@ impl ViewResources {
         skip: SkipData,
     ) -> Result<(), RenderError> {
         let texture = VolumeTexture::upload(device, queue, volume, mips, skip)?;
+        // Submits the upload's writes now: until a submit, wgpu keeps them
+        // (and the textures they fill) even when no frame is drawn.
+        queue.submit(std::iter::empty());
         self.volume = Some(texture);
         self.volume_generation += 1;
         self.views.clear();

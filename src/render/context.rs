@@ -101,3 +101,34 @@ pub fn backend_name(backend: wgpu::Backend) -> &'static str {
         wgpu::Backend::Noop => "noop",
     }
 }
+
+/// Tells whether a device is lost or destroyed. wgpu reports no errors on
+/// such a device (as WebGPU says), and a destroyed one calls its lost
+/// callback only once its queue is empty, if ever; but a staging write cannot
+/// be made on it. That is how egui-wgpu's painter meets a lost device (and
+/// panics), so the workbench asks before each frame.
+pub struct DeviceProbe {
+    buffer: wgpu::Buffer,
+}
+
+impl DeviceProbe {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("device probe"),
+            size: 4,
+            usage: wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self { buffer }
+    }
+
+    /// One 4-byte staging write: refused on a lost device.
+    pub fn is_lost(&self, queue: &wgpu::Queue) -> bool {
+        queue.write_buffer_with(&self.buffer, 0, std::num::NonZeroU64::new(4).expect("4 > 0")).is_none()
+    }
+}
+
+/// Whether `device` is lost or destroyed ([`DeviceProbe`]).
+pub fn device_is_lost(device: &wgpu::Device, queue: &wgpu::Queue) -> bool {
+    DeviceProbe::new(device).is_lost(queue)
+}

@@ -58,7 +58,18 @@ pub fn house(n: u32) -> Volume {
     let nn = n as usize;
     let mut voxels: Vec<Voxel> = vec![[0; 4]; nn * nn * nn];
     let scene = Scene::new(n);
-    voxels.par_chunks_mut(nn * nn).enumerate().for_each(|(z, slice)| scene.fill_slice(z, slice));
+    super::progress::begin("generating", n as u64);
+    let progress = super::progress::current();
+    voxels.par_chunks_mut(nn * nn).enumerate().for_each(|(z, slice)| {
+        // A cancelled load's result is dropped: the rest is not worth filling.
+        if progress.as_ref().is_some_and(|p| p.is_cancelled()) {
+            return;
+        }
+        scene.fill_slice(z, slice);
+        if let Some(p) = &progress {
+            p.advance(1);
+        }
+    });
     Volume::new([n, n, n], voxels, format!("builtin:house{n}"))
 }
 

@@ -3,6 +3,7 @@
 //! ([`super::formats`]), and the procedural `builtin:house<N>` and
 //! `builtin:phantom<N>`.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use super::{Volume, Voxel, house};
@@ -90,7 +91,7 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
             return Err(VolumeError::SizeMismatch { path: path.to_owned(), size, dims, kind: kind.name(), expected });
         }
         check_dims(path, dims.map(u64::from), &limits)?;
-        let bytes = std::fs::read(path).map_err(io)?;
+        let bytes = read_counted(path, size)?;
         if bytes.len() as u64 != size {
             return Err(VolumeError::SizeMismatch {
                 path: path.to_owned(),
@@ -108,7 +109,7 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
     match cube_side(size) {
         Some(n) => {
             check_dims(path, [n as u64; 3], &limits)?;
-            let bytes = std::fs::read(path).map_err(io)?;
+            let bytes = read_counted(path, size)?;
             if bytes.len() as u64 != size {
                 return Err(VolumeError::NotACube { path: path.to_owned(), size: bytes.len() as u64, expected: nearby_cubes(size) });
             }
@@ -116,6 +117,17 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
         }
         None => Err(VolumeError::NotACube { path: path.to_owned(), size, expected: nearby_cubes(size) }),
     }
+}
+
+/// The whole file (`size` bytes by its metadata), read in chunks that count
+/// into the load's progress and stop when it is cancelled.
+fn read_counted(path: &Path, size: u64) -> Result<Vec<u8>, VolumeError> {
+    crate::volume::progress::begin("reading", size);
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| crate::volume::progress::ProgressRead::new(f).take(size + 1).read_to_end(&mut bytes))
+        .map_err(|source| VolumeError::Io { path: path.to_owned(), source })?;
+    Ok(bytes)
 }
 
 /// A loaded scalar field as a volume (spacing and notes kept).

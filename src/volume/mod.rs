@@ -13,6 +13,7 @@ pub mod load;
 pub mod macrocells;
 pub mod mips;
 pub mod prepared;
+pub mod progress;
 pub mod scalar_skip;
 pub mod skip_grids;
 pub mod slices;

@@ -13,6 +13,7 @@ use super::scalar_skip::ScalarRanges;
 use super::skip_grids::SkipGrids;
 
 /// What the faithful mode of the course's stages skips with.
+#[derive(Clone)]
 pub enum SkipKind {
     /// An RGBA volume's fixed grids.
     Rgba(SkipGrids),
@@ -22,6 +23,7 @@ pub enum SkipKind {
 }
 
 /// The skipping data of a volume.
+#[derive(Clone)]
 pub struct SkipData {
     pub kind: SkipKind,
     /// The ranges of f per macrocell, one grid per cell size, for the
@@ -46,7 +48,9 @@ impl SkipData {
     }
 }
 
-/// A volume with its mip chain and skipping data.
+/// A volume with its mip chain and skipping data (a clone uploads again
+/// without loading again: the leak tests switch volumes that way).
+#[derive(Clone)]
 pub struct PreparedVolume {
     pub volume: Volume,
     pub mips: MipChain,
@@ -55,7 +59,9 @@ pub struct PreparedVolume {
 
 impl PreparedVolume {
     pub fn new(volume: Volume) -> Self {
+        super::progress::begin("building the mip chain", 0);
         let mips = MipChain::build(&volume);
+        super::progress::begin("scanning the macrocells", 0);
         let skip = SkipData::build(&volume, &mips);
         Self { volume, mips, skip }
     }

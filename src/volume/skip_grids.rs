@@ -9,6 +9,7 @@ use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
 use super::mips::MipChain;
 
+#[derive(Clone)]
 pub struct SkipGrids {
     /// Level 0's macrocell grids, one per size in [`CELL_SIZES`].
     pub macrocells: Vec<MacrocellGrid>,

@@ -237,7 +237,10 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
     let per_slice = dims[0] as usize * dims[1] as usize;
     let mut values = Vec::with_capacity(per_slice * chosen.len());
     let options = ConvertOptions::new().with_modality_lut(ModalityLutOption::None);
+    crate::volume::progress::begin("reading slices", chosen.len() as u64);
     for s in &chosen {
+        crate::volume::progress::check().map_err(|e| header_err(&s.path, e.to_string()))?;
+        crate::volume::progress::advance(1);
         let obj = dicom_object::open_file(&s.path).map_err(|e| header_err(&s.path, format!("cannot read the DICOM file: {e}")))?;
         let px = obj.decode_pixel_data().map_err(|e| header_err(&s.path, format!("cannot decode the pixel data: {e}")))?;
         if px.rows() != s.rows || px.columns() != s.columns || px.number_of_frames() != 1 {

@@ -102,6 +102,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     }
     let dims = check_dims(path, [dim_size[0], dim_size[1], dim_size[2]], limits)?;
     let expected = byte_count(path, dims, ty)?;
+    crate::volume::progress::begin("reading", expected);
     let mut notes = Vec::new();
     let raw_spacing = match (&spacing, &size) {
         (Some(s), _) | (None, Some(s)) if s.len() == 3 => [s[0], s[1], s[2]],

@@ -322,7 +322,7 @@ pub(crate) fn read_decompressed(
     let limit = if more_allowed { expected } else { expected.saturating_add(1) };
     let mut out = Vec::new();
     let err = |msg: String| FormatError::Compressed { path: path.to_owned(), msg };
-    reader
+    crate::volume::progress::ProgressRead::new(reader)
         .take(limit)
         .read_to_end(&mut out)
         .map_err(|e| err(format!("corrupt {what} stream after {} bytes: {}", out.len(), one_line(&e.to_string()))))?;
@@ -342,7 +342,7 @@ pub(crate) fn read_at(path: &Path, offset: u64, len: u64, out: &mut Vec<u8>) -> 
     let mut f = std::fs::File::open(path).map_err(io_err(path))?;
     f.seek(SeekFrom::Start(offset)).map_err(io_err(path))?;
     let start = out.len();
-    let n = f.take(len).read_to_end(out).map_err(io_err(path))?;
+    let n = crate::volume::progress::ProgressRead::new(f).take(len).read_to_end(out).map_err(io_err(path))?;
     if (n as u64) != len {
         out.truncate(start);
         return Err(FormatError::Size {

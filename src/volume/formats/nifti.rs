@@ -103,6 +103,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         return Err(header_err(path, format!("bitpix {} does not match datatype {} ({ty}, {} bits)", h.bitpix, h.datatype, 8 * ty.size())));
     }
     let expected = byte_count(path, dims, ty)?;
+    crate::volume::progress::begin("reading", expected);
     let total = expected.checked_mul(volumes).ok_or_else(|| header_err(path, "the header's dims overflow a 64-bit byte count"))?;
     let vox = h.vox_offset;
     if !vox.is_finite() || vox < 0.0 || vox.fract() != 0.0 || (!pair && vox < HEADER_LEN as f32) || vox > 1e12 {

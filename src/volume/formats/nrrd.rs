@@ -214,6 +214,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     };
     let dims = check_dims(path, [sizes[skip_axis], sizes[skip_axis + 1], sizes[skip_axis + 2]], limits)?;
     let expected = byte_count(path, dims, ty)?;
+    crate::volume::progress::begin("reading", expected);
     let raw_spacing: [f64; 3] = if let Some(s) = &spacings {
         if s.len() != dimension as usize {
             return Err(bad(format!("{} spacings for dimension {dimension}", s.len())));

@@ -81,7 +81,16 @@ pub fn phantom(n: u32) -> ScalarField {
     let nu = n as usize;
     let coord = |i: usize| -1.0 + (i as f64 + 0.5) * 2.0 / n as f64;
     let mut values = vec![0f32; nu * nu * nu];
+    crate::volume::progress::begin("generating", n as u64);
+    let progress = crate::volume::progress::current();
     values.par_chunks_mut(nu * nu).enumerate().for_each(|(z, slice)| {
+        // A cancelled load's result is dropped: the rest is not worth filling.
+        if progress.as_ref().is_some_and(|p| p.is_cancelled()) {
+            return;
+        }
+        if let Some(p) = &progress {
+            p.advance(1);
+        }
         let pz = coord(z);
         // Only the ellipsoids this slice cuts.
         let cut: Vec<&Ellipsoid> = KAK_SLANEY.iter().filter(|e| (pz - e.centre[2]).abs() <= e.semi_axes[2]).collect();

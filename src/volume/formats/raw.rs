@@ -37,6 +37,7 @@ pub fn dims_and_type_from_name(file_name: &str) -> Option<([u64; 3], ScalarType)
 pub fn load(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
     let dims = check_dims(path, dims, limits)?;
     let expected = byte_count(path, dims, ty)?;
+    crate::volume::progress::begin("reading", expected);
     let actual = file_len(path)?;
     if actual != expected {
         return Err(FormatError::Size { path: path.to_owned(), actual, expected, what: format!("dims {dims:?} of {ty} in the name") });

@@ -1,0 +1,1 @@
+../../../src/volume/progress.rs

@@ -1,0 +1,149 @@
+//! Notices when another program changes the loaded preset's file while it is
+//! open: the workbench offers to reload it, and never overwrites it silently
+//! (Save asks first). Files are looked at (metadata only) twice a second.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant, SystemTime};
+
+use crate::preset;
+
+use super::WorkbenchApp;
+
+/// What a file looked like on disk: enough to tell that it was rewritten.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DiskStamp {
+    modified: Option<SystemTime>,
+    len: u64,
+}
+
+impl DiskStamp {
+    /// The file's stamp now; `None` when it is not there.
+    pub fn of(path: &Path) -> Option<Self> {
+        let meta = std::fs::metadata(path).ok()?;
+        Some(Self { modified: meta.modified().ok(), len: meta.len() })
+    }
+}
+
+/// How the loaded preset's file changed.
+#[derive(Clone, Debug)]
+pub enum DiskChange {
+    /// Rewritten with other parameters.
+    Rewritten,
+    /// Rewritten, and no longer loads: why.
+    Unloadable(String),
+    Deleted,
+}
+
+/// A change to the loaded preset's file, waiting for the user's answer.
+#[derive(Clone, Debug)]
+pub struct ChangedOnDisk {
+    pub path: PathBuf,
+    pub change: DiskChange,
+}
+
+#[derive(Debug)]
+pub struct PresetWatch {
+    /// Time between looks at the file.
+    pub interval: Duration,
+    last_look: Option<Instant>,
+    /// The stamp of a change already offered (answered or not), so it is
+    /// offered once.
+    offered: Option<Option<DiskStamp>>,
+}
+
+impl Default for PresetWatch {
+    fn default() -> Self {
+        Self { interval: Duration::from_millis(500), last_look: None, offered: None }
+    }
+}
+
+impl WorkbenchApp {
+    /// Looks at the loaded preset's file (at most every `interval`); a change
+    /// by another program is offered for reload. True when one was found.
+    pub fn check_preset_on_disk(&mut self) -> bool {
+        let watch = &mut self.presets.watch;
+        if watch.last_look.is_some_and(|t| t.elapsed() < watch.interval) {
+            return false;
+        }
+        watch.last_look = Some(Instant::now());
+        let Some(loaded) = &self.presets.loaded else { return false };
+        let now = DiskStamp::of(&loaded.path);
+        if now == loaded.disk || self.presets.watch.offered == Some(now) {
+            return false;
+        }
+        let path = loaded.path.clone();
+        let change = match now {
+            None => DiskChange::Deleted,
+            Some(_) => match preset::load(&path) {
+                // Touched or rewritten with the same parameters: nothing to offer.
+                Ok(params) if params == loaded.params => {
+                    if let Some(loaded) = &mut self.presets.loaded {
+                        loaded.disk = now;
+                    }
+                    return false;
+                }
+                Ok(_) => DiskChange::Rewritten,
+                Err(e) => DiskChange::Unloadable(e.to_string()),
+            },
+        };
+        self.presets.watch.offered = Some(now);
+        self.presets.changed_on_disk = Some(ChangedOnDisk { path, change });
+        true
+    }
+
+    /// Loads the changed file (as any preset load: all or nothing).
+    pub fn reload_changed_preset(&mut self) {
+        if let Some(changed) = self.presets.changed_on_disk.take() {
+            self.presets.confirm_overwrite = None;
+            self.load_preset(&changed.path);
+        }
+    }
+
+    /// Keeps the parameters as they are; a later Save asks before it
+    /// overwrites the changed file.
+    pub fn keep_my_preset(&mut self) {
+        self.presets.changed_on_disk = None;
+    }
+
+    /// Whether `path` is the loaded preset's file and another program changed
+    /// it since it was loaded or saved.
+    pub fn preset_changed_since_loaded(&self, path: &Path) -> bool {
+        self.presets.loaded.as_ref().is_some_and(|l| l.path == path && DiskStamp::of(path) != l.disk)
+    }
+}
+
+/// The banner over the Presets section while a change waits for an answer,
+/// and the overwrite question of a Save that met one.
+pub fn banner(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    if let Some(changed) = app.presets.changed_on_disk.clone() {
+        let name = changed.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let warn = ui.visuals().warn_fg_color;
+        egui::Frame::group(ui.style()).show(ui, |ui| {
+            let (text, loads) = match &changed.change {
+                DiskChange::Rewritten => (format!("{name} was changed on disk by another program."), true),
+                DiskChange::Unloadable(e) => (format!("{name} was changed on disk and no longer loads: {e}"), false),
+                DiskChange::Deleted => (format!("{name} was deleted on disk; Save writes it again."), false),
+            };
+            ui.add(egui::Label::new(egui::RichText::new(text).color(warn)).wrap());
+            ui.horizontal(|ui| {
+                if loads && ui.button("Reload from disk").on_hover_text("Load the file's new parameters").clicked() {
+                    app.reload_changed_preset();
+                }
+                if ui.button("Keep mine").on_hover_text("Keep the parameters as they are; Save will ask before overwriting").clicked() {
+                    app.keep_my_preset();
+                }
+            });
+        });
+    }
+    if let Some(path) = app.presets.confirm_overwrite.clone() {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(format!("{} changed on disk since it was loaded.", path.display()));
+            if ui.button("Overwrite it").clicked() {
+                let _ = app.overwrite_preset(&path);
+            }
+            if ui.button("Don't save").clicked() {
+                app.presets.confirm_overwrite = None;
+            }
+        });
+    }
+}
