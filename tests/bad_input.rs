@@ -1358,3 +1358,35 @@ fn regressions() {
     let (msg, _) = load_err(&regression("named_raw/v_2147483648x2147483648x4_rgba8.raw"), "v_2147483648x2147483648x4_rgba8.raw");
     assert!(msg.contains("0 bytes"), "{msg}");
 }
+
+/// Found by the `preset_set` fuzz target: a key with carriage returns around
+/// its dot (`camera\r\r\r\r\r\r.eye=[1,2\t4`). The fuzz check wanted the
+/// error to name the key byte for byte; the parser reads it as TOML does
+/// (`camera.eye`), so the error names that key, one line, and nothing changes.
+#[test]
+fn set_regressions() {
+    let text = std::fs::read(regression("preset_set/camera_key_with_carriage_returns.txt")).unwrap();
+    let text = String::from_utf8_lossy(&text);
+    let mut p = volwb::params::RenderParams::default();
+    let before = p.clone();
+    let first = text.split('\n').next().unwrap();
+    let msg = preset::apply_set(&mut p, first).unwrap_err().to_string();
+    assert!(msg.contains("camera.eye") && !msg.contains('\n') && !msg.contains('\r'), "{msg}");
+    assert_eq!(p, before);
+}
+
+/// The fuzz build mounts the project's volume modules (links, or a stub for
+/// those the readers do not use): a module added to `src/volume/` without
+/// either broke it once, unseen, since stable CI never builds it.
+#[test]
+fn the_fuzz_build_mounts_every_volume_module() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let declared = std::fs::read_to_string(root.join("src/volume/mod.rs")).unwrap();
+    let modules: Vec<&str> = declared.lines().filter_map(|l| l.strip_prefix("pub mod ")).map(|m| m.trim_end_matches(';')).collect();
+    assert!(modules.len() > 5, "{modules:?}");
+    for m in modules {
+        let file = root.join("fuzz/src/volume").join(format!("{m}.rs"));
+        let folder = root.join("fuzz/src/volume").join(m);
+        assert!(file.exists() || folder.exists(), "fuzz/src/volume has no {m}.rs (link it to src/volume/{m}.rs, or stub it)");
+    }
+}
