@@ -1357,6 +1357,10 @@ fn regressions() {
     // 2^31 x 2^31 x 4 RGBA voxels wrapped the byte count to 0, so an empty file matched (a panic).
     let (msg, _) = load_err(&regression("named_raw/v_2147483648x2147483648x4_rgba8.raw"), "v_2147483648x2147483648x4_rgba8.raw");
     assert!(msg.contains("0 bytes"), "{msg}");
+    // Found by the nrrd fuzz target: a `data file:` name of binary bytes (a CR among them) made
+    // the error two lines; paths in errors are shown with control characters escaped, and cut.
+    let (msg, _) = load_err(&regression("nrrd/data_file_name_with_control_bytes.nrrd"), "data_file_name_with_control_bytes.nrrd");
+    assert!(!msg.contains('\r') && msg.contains("characters)...") && msg.len() < 800, "{msg}");
 }
 
 /// Found by the `preset_set` fuzz target: a key with carriage returns around

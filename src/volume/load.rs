@@ -8,18 +8,19 @@ use std::path::{Path, PathBuf};
 
 use super::{Volume, Voxel, house};
 
-use super::formats::{LoadLimits, ScalarField, check_dims, load_scalar};
+use super::formats::{LoadLimits, ScalarField, check_dims, load_scalar, shown_path};
 use super::house::MAX_BUILTIN_N;
 
 #[derive(thiserror::Error, Debug)]
 pub enum VolumeError {
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", shown_path(path))]
     Io { path: PathBuf, source: std::io::Error },
     #[error(
-        "{path}: {size} bytes is not a course raw cube; expected N*N*N*4 bytes ({expected}), or dims in the name like name_64x64x128_rgba8.raw"
+        "{}: {size} bytes is not a course raw cube; expected N*N*N*4 bytes ({expected}), or dims in the name like name_64x64x128_rgba8.raw",
+        shown_path(path)
     )]
     NotACube { path: PathBuf, size: u64, expected: String },
-    #[error("{path}: {size} bytes does not match the dims in its name {dims:?} ({kind}): expected {expected} bytes")]
+    #[error("{}: {size} bytes does not match the dims in its name {dims:?} ({kind}): expected {expected} bytes", shown_path(path))]
     SizeMismatch { path: PathBuf, size: u64, dims: [u32; 3], kind: &'static str, expected: u64 },
     #[error(
         "{name}: not a built-in volume; use builtin:house<N> (RGBA) with N in 1..={MAX_BUILTIN_N}, e.g. builtin:house256, or builtin:phantom<N> (scalar)"
@@ -27,7 +28,7 @@ pub enum VolumeError {
     UnknownBuiltin { name: String },
     #[error(transparent)]
     Format(#[from] super::formats::FormatError),
-    #[error("{path}: dims {dims:?} in the name are not valid (each must be >= 1)")]
+    #[error("{}: dims {dims:?} in the name are not valid (each must be >= 1)", shown_path(path))]
     BadDims { path: PathBuf, dims: [u32; 3] },
 }
 

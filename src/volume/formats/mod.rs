@@ -152,22 +152,36 @@ impl Default for LoadLimits {
 /// Why a scalar file could not be read; every message is one line that starts with the file.
 #[derive(thiserror::Error, Debug)]
 pub enum FormatError {
-    #[error("{}: {}", path.display(), one_line(&source.to_string()))]
+    #[error("{}: {}", shown_path(path), one_line(&source.to_string()))]
     Io { path: PathBuf, source: std::io::Error },
     /// A header that is malformed, or that this loader does not support.
-    #[error("{}: {msg}", path.display())]
+    #[error("{}: {msg}", shown_path(path))]
     Header { path: PathBuf, msg: String },
-    #[error("{}: the header's dims {dims:?} are not valid: {why}", path.display())]
+    #[error("{}: the header's dims {dims:?} are not valid: {why}", shown_path(path))]
     Dims { path: PathBuf, dims: [u64; 3], why: String },
-    #[error("{}: {actual} bytes of data, but the header says {expected} bytes ({what})", path.display())]
+    #[error("{}: {actual} bytes of data, but the header says {expected} bytes ({what})", shown_path(path))]
     Size { path: PathBuf, actual: u64, expected: u64, what: String },
-    #[error("{}: {msg}", path.display())]
+    #[error("{}: {msg}", shown_path(path))]
     Compressed { path: PathBuf, msg: String },
     /// An error about a data file that a header names (the message of that error, then the header).
-    #[error("{msg} (data file of {})", header.display())]
+    #[error("{msg} (data file of {})", shown_path(header))]
     DataFile { msg: String, header: PathBuf },
-    #[error("{}: voxel {index} (x {}, y {}, z {}) is {value}; NaN and infinite values are not accepted", path.display(), xyz[0], xyz[1], xyz[2])]
+    #[error("{}: voxel {index} (x {}, y {}, z {}) is {value}; NaN and infinite values are not accepted", shown_path(path), xyz[0], xyz[1], xyz[2])]
     NonFinite { path: PathBuf, index: u64, xyz: [u64; 3], value: f32 },
+}
+
+/// A path as error messages show it: control characters escaped (a data
+/// file's name comes from the header's bytes, and a message stays one line),
+/// and a name longer than 240 characters cut in the middle.
+pub fn shown_path(path: &Path) -> String {
+    let text = path.display().to_string();
+    let escaped: String = text.chars().flat_map(|c| if c.is_control() { c.escape_default().collect() } else { vec![c] }).collect();
+    let chars: Vec<char> = escaped.chars().collect();
+    if chars.len() <= 240 {
+        return escaped;
+    }
+    let (head, tail): (String, String) = (chars[..120].iter().collect(), chars[chars.len() - 100..].iter().collect());
+    format!("{head}...({} characters)...{tail}", chars.len() - 220)
 }
 
 fn one_line(s: &str) -> String {
