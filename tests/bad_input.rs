@@ -404,16 +404,12 @@ impl Run {
             Err(_) => Some(format!("panic: {}", LAST_PANIC.lock().unwrap())),
             Ok(Err(msg)) if msg.contains('\n') || msg.contains('\r') => Some(format!("multi-line error: {msg:?}")),
             Ok(Err(msg)) if !msg.contains(name) => Some(format!("error does not name {name:?}: {msg}")),
-            _ if REFUSED.load(Ordering::Relaxed) > 0 && self.reader != "dicom" => {
+            _ if REFUSED.load(Ordering::Relaxed) > 0 => {
                 Some(format!("asked for {} bytes for a {size}-byte input", REFUSED.load(Ordering::Relaxed)))
             }
-            // DICOM: the dicom-parser crate reserves an element's declared length before it reads it
-            // (try_reserve: a lie fails cleanly, but up to the cap is allocated); a known limitation
-            // (README, Reliability), bounded here by HARD_CAP.
-            _ if self.reader == "dicom" && peak > HARD_CAP => Some(format!("allocated {peak} bytes for a {size}-byte input")),
-            _ if self.reader != "dicom" && peak > alloc_bound(size) => Some(format!("allocated {peak} bytes for a {size}-byte input")),
-            // DICOM's oversized reservations (above) also make some cases take seconds.
-            _ if took > SLOW && self.reader != "dicom" => Some(format!("took {took:?}")),
+            // DICOM included: its element lengths are walked before dicom-parser reserves them.
+            _ if peak > alloc_bound(size) => Some(format!("allocated {peak} bytes for a {size}-byte input")),
+            _ if took > SLOW => Some(format!("took {took:?}")),
             _ => None,
         };
         if let Some(why) = fail {
@@ -1361,6 +1357,11 @@ fn regressions() {
     // the error two lines; paths in errors are shown with control characters escaped, and cut.
     let (msg, _) = load_err(&regression("nrrd/data_file_name_with_control_bytes.nrrd"), "data_file_name_with_control_bytes.nrrd");
     assert!(!msg.contains('\r') && msg.contains("characters)...") && msg.len() < 800, "{msg}");
+    // Found by the dicom fuzz target: a slice of 4 KB whose element said it held 3.2 GB, which
+    // dicom-parser reserves before it reads; the lengths are walked first now, and refused.
+    let (msg, peak) = load_err(&regression("dicom/element_length_lie"), "element_length_lie");
+    assert!(msg.contains("bytes remain"), "{msg}");
+    assert!(peak < 16 * MIB, "{peak}");
 }
 
 /// Found by the `preset_set` fuzz target: a key with carriage returns around

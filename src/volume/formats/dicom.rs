@@ -20,7 +20,9 @@ use std::path::{Path, PathBuf};
 use dicom_object::{DefaultDicomObject, OpenFileOptions, Tag};
 use dicom_pixeldata::{ConvertOptions, ModalityLutOption, PixelDecoder};
 
-use super::{FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, header_err, io_err, sanitize_spacing};
+use super::{
+    FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err, sanitize_spacing,
+};
 
 const SERIES_INSTANCE_UID: Tag = Tag(0x0020, 0x000E);
 const IMAGE_POSITION_PATIENT: Tag = Tag(0x0020, 0x0032);
@@ -73,8 +75,25 @@ fn int(obj: &DefaultDicomObject, tag: Tag) -> Option<i64> {
     obj.element_opt(tag).ok().flatten()?.to_int::<i64>().ok()
 }
 
-/// The header of `path` (read up to the pixel data), or `None` when it is not a DICOM image.
-fn read_slice(path: &Path) -> Option<Slice> {
+/// Largest slice file read; a bigger file in the folder is not one of its slices.
+const MAX_SLICE_BYTES: u64 = 256 << 20;
+
+/// The header of `path` (read up to the pixel data), `Ok(None)` when it is
+/// not a DICOM image, and an error when it is one whose element lengths run
+/// past its end ([`dicom_lengths`]: the parser would reserve them).
+fn read_slice(path: &Path) -> Result<Option<Slice>, FormatError> {
+    let size = std::fs::metadata(path).map_err(io_err(path))?.len();
+    if size > MAX_SLICE_BYTES {
+        return Ok(None);
+    }
+    let bytes = std::fs::read(path).map_err(io_err(path))?;
+    if bytes.get(128..132) == Some(b"DICM") {
+        dicom_lengths::check(&bytes).map_err(|e| header_err(path, e))?;
+    }
+    Ok(read_header(path))
+}
+
+fn read_header(path: &Path) -> Option<Slice> {
     let obj = OpenFileOptions::new().read_until(PIXEL_DATA).open_file(path).ok()?;
     let rows = int(&obj, ROWS)?;
     let columns = int(&obj, COLUMNS)?;
@@ -131,7 +150,8 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
     files.sort();
     let slices: Vec<Slice> = {
         use rayon::prelude::*;
-        files.par_iter().filter_map(|p| read_slice(p)).collect()
+        let read: Result<Vec<Option<Slice>>, FormatError> = files.par_iter().map(|p| read_slice(p)).collect();
+        read?.into_iter().flatten().collect()
     };
     if slices.is_empty() {
         return Err(bad(format!("no DICOM image among its {} files; expected a folder of DICOM slices", files.len())));

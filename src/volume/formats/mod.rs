@@ -32,6 +32,7 @@
 //! - A spacing that is missing, zero, negative or not finite is taken as 1, with a note.
 
 pub mod dicom;
+pub mod dicom_lengths;
 pub mod metaimage;
 pub mod nifti;
 pub mod nrrd;

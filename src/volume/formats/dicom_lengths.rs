@@ -1,0 +1,239 @@
+//! A walk over a DICOM file's element lengths before `dicom-object` parses
+//! it. The parser reserves each element's declared length before reading it,
+//! so a 4 KB file that says an element holds 3 GB makes it ask for 3 GB. This
+//! walk refuses any length that runs past its file, its sequence or its item,
+//! so what the parser then reserves is bounded by the file's real size.
+//!
+//! It reads the structure only (tags, VRs, lengths; PS3.5 §7): the file meta
+//! group in explicit VR little endian, then the data set in the transfer
+//! syntax the meta group names. A deflated data set is left to the parser.
+
+const ITEM: (u16, u16) = (0xFFFE, 0xE000);
+const ITEM_END: (u16, u16) = (0xFFFE, 0xE00D);
+const SEQUENCE_END: (u16, u16) = (0xFFFE, 0xE0DD);
+const UNDEFINED: u32 = 0xFFFF_FFFF;
+/// Deeper nesting than real files have; deeper is refused (no stack overflow).
+const MAX_DEPTH: usize = 32;
+
+#[derive(Clone, Copy)]
+struct Syntax {
+    explicit: bool,
+    big_endian: bool,
+}
+
+struct Walk<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+}
+
+impl Walk<'_> {
+    fn u16(&mut self, be: bool) -> Result<u16, String> {
+        let b = self.take(2)?;
+        Ok(if be { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) })
+    }
+
+    fn u32(&mut self, be: bool) -> Result<u32, String> {
+        let b = self.take(4)?;
+        let a = [b[0], b[1], b[2], b[3]];
+        Ok(if be { u32::from_be_bytes(a) } else { u32::from_le_bytes(a) })
+    }
+
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+        let end = self.pos.checked_add(n).filter(|&e| e <= self.bytes.len()).ok_or("the file ends inside an element header")?;
+        let out = &self.bytes[self.pos..end];
+        self.pos = end;
+        Ok(out)
+    }
+
+    /// Skips `len` bytes of a value that must end by `end`.
+    fn value(&mut self, tag: (u16, u16), len: u32, end: usize) -> Result<(), String> {
+        let remaining = end - self.pos;
+        if len as usize > remaining {
+            return Err(format!("element ({:04X},{:04X}) says it holds {len} bytes, but only {remaining} bytes remain", tag.0, tag.1));
+        }
+        self.pos += len as usize;
+        Ok(())
+    }
+
+    /// Elements up to `end`, or up to an item's end marker when `in_item`.
+    fn elements(&mut self, syntax: Syntax, end: usize, in_item: bool, depth: usize) -> Result<(), String> {
+        if depth > MAX_DEPTH {
+            return Err(format!("sequences nested deeper than {MAX_DEPTH}"));
+        }
+        while self.pos < end {
+            let tag = (self.u16(syntax.big_endian)?, self.u16(syntax.big_endian)?);
+            if tag == ITEM_END {
+                self.u32(syntax.big_endian)?;
+                return if in_item { Ok(()) } else { Err("an item end outside an item".into()) };
+            }
+            let (vr, len) = if syntax.explicit && tag.0 != 0xFFFE {
+                let vr = self.take(2)?;
+                let vr = [vr[0], vr[1]];
+                if has_long_length(&vr) {
+                    self.take(2)?;
+                    (Some(vr), self.u32(syntax.big_endian)?)
+                } else {
+                    (Some(vr), self.u16(syntax.big_endian)? as u32)
+                }
+            } else {
+                (None, self.u32(syntax.big_endian)?)
+            };
+            if len == UNDEFINED {
+                // A sequence, encapsulated pixel data or UN: items up to the sequence's end.
+                self.items(syntax, end, None, depth)?;
+                continue;
+            }
+            let value_end = self.pos.saturating_add(len as usize);
+            let is_sequence = vr == Some(*b"SQ") || (vr.is_none() && self.starts_an_item(syntax, len));
+            if is_sequence && value_end <= end {
+                self.items(syntax, value_end, Some(value_end), depth)?;
+            } else {
+                self.value(tag, len, end)?;
+            }
+        }
+        if in_item { Err("the file ends inside an item".into()) } else { Ok(()) }
+    }
+
+    /// Whether an implicit-VR value of `len` bytes starts with an item tag
+    /// (a sequence; implicit VR does not say so).
+    fn starts_an_item(&self, syntax: Syntax, len: u32) -> bool {
+        let Some(b) = self.bytes.get(self.pos..self.pos + 4).filter(|_| len >= 8) else { return false };
+        let read = |i: usize| if syntax.big_endian { u16::from_be_bytes([b[i], b[i + 1]]) } else { u16::from_le_bytes([b[i], b[i + 1]]) };
+        (read(0), read(2)) == ITEM
+    }
+
+    /// The items of a sequence, up to `end` (a defined length) or to the
+    /// sequence end marker.
+    fn items(&mut self, syntax: Syntax, end: usize, defined_end: Option<usize>, depth: usize) -> Result<(), String> {
+        loop {
+            if defined_end == Some(self.pos) {
+                return Ok(());
+            }
+            let tag = (self.u16(syntax.big_endian)?, self.u16(syntax.big_endian)?);
+            let len = self.u32(syntax.big_endian)?;
+            match tag {
+                SEQUENCE_END => return Ok(()),
+                ITEM if len == UNDEFINED => self.elements(syntax, end, true, depth + 1)?,
+                ITEM => {
+                    let item_end = self
+                        .pos
+                        .checked_add(len as usize)
+                        .filter(|&e| e <= end)
+                        .ok_or_else(|| format!("an item says it holds {len} bytes, but only {} bytes remain", end - self.pos))?;
+                    // Encapsulated pixel data fragments are not data sets: only their length matters.
+                    if self.starts_a_data_set(item_end) {
+                        self.elements(syntax, item_end, false, depth + 1)?;
+                    }
+                    self.pos = item_end;
+                }
+                _ => return Err(format!("({:04X},{:04X}) where a sequence item should be", tag.0, tag.1)),
+            }
+        }
+    }
+
+    /// Whether the bytes up to `end` read as elements (an item of a
+    /// sequence) rather than a pixel fragment: a cheap look at the first tag's group.
+    fn starts_a_data_set(&self, end: usize) -> bool {
+        end - self.pos >= 8 && self.bytes[self.pos..self.pos + 2] != [0xFE, 0xFF]
+    }
+}
+
+/// Whether a VR's length takes 4 bytes after 2 reserved ones (PS3.5
+/// §7.1.2): all but the 2-byte-length VRs, and so, as dicom-parser reads
+/// them, every VR it does not know.
+fn has_long_length(vr: &[u8]) -> bool {
+    !matches!(
+        vr,
+        b"AE"
+            | b"AS"
+            | b"AT"
+            | b"CS"
+            | b"DA"
+            | b"DS"
+            | b"DT"
+            | b"FL"
+            | b"FD"
+            | b"IS"
+            | b"LO"
+            | b"LT"
+            | b"PN"
+            | b"SH"
+            | b"SL"
+            | b"SS"
+            | b"ST"
+            | b"TM"
+            | b"UI"
+            | b"UL"
+            | b"US"
+    )
+}
+
+/// `Err` with why when an element, item or sequence of the DICOM file
+/// `bytes` declares more bytes than it can hold.
+pub fn check(bytes: &[u8]) -> Result<(), String> {
+    let start = if bytes.get(128..132) == Some(b"DICM") { 132 } else { 0 };
+    let mut walk = Walk { bytes, pos: start };
+    // The file meta group: explicit VR little endian, group 0002.
+    let mut transfer_syntax = String::new();
+    while walk.bytes.get(walk.pos..walk.pos + 4).is_some_and(|t| t[..2] == [0x02, 0x00]) {
+        let element = u16::from_le_bytes([walk.bytes[walk.pos + 2], walk.bytes[walk.pos + 3]]);
+        walk.pos += 4;
+        let vr = walk.take(2)?;
+        let len = if has_long_length(vr) {
+            walk.take(2)?;
+            walk.u32(false)?
+        } else {
+            walk.u16(false)? as u32
+        };
+        let value_start = walk.pos;
+        walk.value((0x0002, element), len, bytes.len())?;
+        if element == 0x0010 {
+            transfer_syntax = String::from_utf8_lossy(&bytes[value_start..walk.pos]).trim_end_matches(['\0', ' ']).to_owned();
+        }
+    }
+    let syntax = match transfer_syntax.as_str() {
+        "1.2.840.10008.1.2" => Syntax { explicit: false, big_endian: false },
+        "1.2.840.10008.1.2.2" => Syntax { explicit: true, big_endian: true },
+        // Deflated: the parser inflates it (or refuses it); nothing to walk here.
+        "1.2.840.10008.1.2.1.99" => return Ok(()),
+        // Explicit VR little endian, and every compressed syntax (whose data set is).
+        _ => Syntax { explicit: true, big_endian: false },
+    };
+    walk.elements(syntax, bytes.len(), false, 0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(name: &str) -> Vec<u8> {
+        std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scalar/dicom-ct5n").join(name)).unwrap()
+    }
+
+    #[test]
+    fn the_sample_series_walks_cleanly() {
+        for name in ["2062", "2392", "2693", "3023", "3353"] {
+            assert_eq!(check(&data(name)), Ok(()), "{name}");
+        }
+    }
+
+    #[test]
+    fn a_length_past_the_end_is_refused_wherever_it_is() {
+        let bytes = data("2062");
+        // Every 4-byte window set to a huge length: a lie is refused or the
+        // walk still fits the file; it never reads or trusts past the end.
+        let mut refused = 0;
+        for at in (132..bytes.len() - 4).step_by(2) {
+            let mut b = bytes.clone();
+            b[at..at + 4].copy_from_slice(&0xC000_0000u32.to_le_bytes());
+            if check(&b).is_err() {
+                refused += 1;
+            }
+        }
+        assert!(refused > 100, "{refused}");
+        let mut truncated = bytes.clone();
+        truncated.truncate(bytes.len() - 1);
+        let msg = check(&truncated).unwrap_err();
+        assert!(msg.contains("bytes remain"), "{msg}");
+    }
+}
