@@ -392,7 +392,7 @@ fn parse_sweep_param(name: &str) -> Result<SweepParam, CliError> {
     SweepParam::from_name(name.trim()).ok_or_else(|| CliError::BadListItem {
         key: "--param".to_owned(),
         value: name.to_owned(),
-        allowed: SweepParam::ALL.map(SweepParam::name).join(", "),
+        allowed: SweepParam::all().into_iter().map(SweepParam::name).collect::<Vec<_>>().join(", "),
     })
 }
 
@@ -404,7 +404,7 @@ fn parse_values(items: &[String]) -> Result<Vec<u32>, CliError> {
 /// Warns when mip levels past the volume's last level were asked for (they are clamped).
 fn warn_clamped_mips(param: SweepParam, values: &[u32], level_count: u32, volume: &str) {
     let last = level_count.saturating_sub(1);
-    if let Some(&v) = values.iter().filter(|&&v| v > last).min().filter(|_| param == SweepParam::ShadowMip) {
+    if let Some(&v) = values.iter().filter(|&&v| v > last).min().filter(|_| param.levels()) {
         eprintln!("warning: shadow_mip {v} and above clamped to {last}, the last mip level of {volume}");
     }
 }

@@ -15,6 +15,7 @@ pub mod metrics;
 pub mod params;
 pub mod preset;
 pub mod reference;
+pub mod registry;
 pub mod render;
 pub mod volume;
 

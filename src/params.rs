@@ -25,18 +25,12 @@ impl Stage {
     /// The five stages of the course.
     pub const COURSE: [Stage; 5] = [Stage::Box, Stage::Texture, Stage::Average, Stage::Composite, Stage::Shadows];
 
+    /// The preset/CLI names, in the order of [`Stage::ALL`].
+    pub const NAMES: [&'static str; 8] = ["box", "texture", "average", "composite", "shadows", "mip", "minip", "iso"];
+
     /// The preset/CLI name.
     pub fn name(self) -> &'static str {
-        match self {
-            Stage::Box => "box",
-            Stage::Texture => "texture",
-            Stage::Average => "average",
-            Stage::Composite => "composite",
-            Stage::Shadows => "shadows",
-            Stage::Mip => "mip",
-            Stage::Minip => "minip",
-            Stage::Iso => "iso",
-        }
+        Self::NAMES[self as usize]
     }
 
     /// 1-based stage number (1-5 the course, 6-8 SPEC §7; the workbench's keys).
@@ -86,13 +80,11 @@ pub enum Mode {
 
 impl Mode {
     pub const ALL: [Mode; 3] = [Mode::Naive, Mode::Faithful, Mode::Fast];
+    /// The preset names, in the order of [`Mode::ALL`].
+    pub const NAMES: [&'static str; 3] = ["naive", "faithful", "fast"];
 
     pub fn name(self) -> &'static str {
-        match self {
-            Mode::Naive => "naive",
-            Mode::Faithful => "faithful",
-            Mode::Fast => "fast",
-        }
+        Self::NAMES[self as usize]
     }
 
     pub fn from_name(name: &str) -> Option<Mode> {
@@ -115,14 +107,11 @@ pub enum Skipping {
 
 impl Skipping {
     pub const ALL: [Skipping; 4] = [Skipping::Off, Skipping::Range, Skipping::Cells, Skipping::Both];
+    /// The preset names, in the order of [`Skipping::ALL`].
+    pub const NAMES: [&'static str; 4] = ["off", "range", "cells", "both"];
 
     pub fn name(self) -> &'static str {
-        match self {
-            Skipping::Off => "off",
-            Skipping::Range => "range",
-            Skipping::Cells => "cells",
-            Skipping::Both => "both",
-        }
+        Self::NAMES[self as usize]
     }
 
     pub fn from_name(name: &str) -> Option<Skipping> {
@@ -333,11 +322,21 @@ impl Default for RenderParams {
     }
 }
 
-/// Ranges shared by validation, the UI sliders and docs.
+/// Ranges shared by validation, the UI sliders and docs (the parameter
+/// registry, `registry.rs`, names them for each key).
 pub mod limits {
     pub const STEPS: std::ops::RangeInclusive<u32> = 1..=4096;
     pub const SHADOW_STEPS: std::ops::RangeInclusive<u32> = 1..=1024;
     pub const PITCH_DEG: std::ops::RangeInclusive<f32> = -89.0..=89.0;
+    /// Largest accepted `shadow_mip` (project bound: 16 levels is a 32768^3
+    /// volume; clamping to the volume's last level happens where it is used).
+    pub const SHADOW_MIP_MAX: u32 = 15;
+    /// Largest accepted `density` (project bound: keeps `C * A * s` finite in f32).
+    pub const DENSITY_MAX: f32 = 1e6;
+    /// Largest accepted `gamma` (project bound).
+    pub const GAMMA_MAX: f32 = 100.0;
+    /// Largest accepted lighting coefficient (project bound: keeps lit colours finite).
+    pub const LIGHTING_MAX: f32 = 1e3;
 }
 
 impl RenderParams {

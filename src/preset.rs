@@ -7,6 +7,12 @@
 //! value is accepted on the command line exactly when it is accepted in a file,
 //! and an error leaves the parameters unchanged (nothing is half-applied).
 //!
+//! The keys, their order and, for the scalar keys, their types, defaults and
+//! ranges come from the parameter registry ([`crate::registry::PARAMS`]): a
+//! scalar key is read, written and `--set` by the generic code here from its
+//! row; the version, vectors, strings, `iso_value` and the `[transfer]` and
+//! `[camera]` tables are read and written by hand.
+//!
 //! Rules (SPEC §4 plus the project's decisions, marked *project*):
 //!
 //! | key                | type                     | allowed                                   |
@@ -53,60 +59,29 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::LazyLock;
 
 use glam::Vec3;
 use toml::{Table, Value};
 
-use crate::params::{Accel, Camera, Lighting, Mode, RenderParams, Skipping, Stage, Transfer, limits};
+use crate::params::{Camera, RenderParams, Transfer};
+use crate::registry::{self, Kind, PARAMS, Param, Write};
+
+pub use crate::params::limits::{DENSITY_MAX, GAMMA_MAX, LIGHTING_MAX, SHADOW_MIP_MAX};
 
 /// The only preset format version.
 pub const VERSION: i64 = 1;
-/// Largest accepted `shadow_mip` (project decision, see the module docs).
-pub const SHADOW_MIP_MAX: u32 = 15;
-/// Largest accepted `density` (project decision, see the module docs).
-pub const DENSITY_MAX: f32 = 1e6;
-/// Largest accepted `gamma` (project decision, see the module docs).
-pub const GAMMA_MAX: f32 = 100.0;
 
-/// Top-level keys, in SPEC §4 order (the order [`to_toml_string`] writes).
-pub const KEYS: [&str; 25] = [
-    "version",
-    "stage",
-    "density",
-    "steps",
-    "shadow_steps",
-    "shadow_mip",
-    "light_dir",
-    "gamma",
-    "background",
-    "volume",
-    "description",
-    "mode",
-    // Project keys (README "Preset keys beyond SPEC"), written only when they
-    // differ from their defaults.
-    "jitter",
-    "jitter_seed",
-    "early_termination",
-    "termination_threshold",
-    "skipping",
-    "macrocell_size",
-    "light_volume_size",
-    "shadow_mip_auto",
-    // SPEC §7 and §6, written only when they differ from their defaults.
-    "shading",
-    "iso_value",
-    "transfer",
-    "lighting",
-    "camera",
-];
+/// Top-level keys, in SPEC §4 order (the order [`to_toml_string`] writes):
+/// the registry's ([`crate::registry::PARAMS`]).
+pub static KEYS: LazyLock<Vec<&'static str>> = LazyLock::new(registry::top_level_keys);
 /// Keys of the `[camera]` table, in SPEC §4 order.
 pub const CAMERA_KEYS: [&str; 5] = ["yaw_deg", "pitch_deg", "distance", "fov_y_deg", "target"];
 /// Keys of the `[transfer]` table (SPEC §6).
 pub const TRANSFER_KEYS: [&str; 3] = ["range", "opacity", "color"];
-/// Keys of the `[lighting]` table (SPEC §7).
-pub const LIGHTING_KEYS: [&str; 4] = ["ambient", "diffuse", "specular", "shininess"];
-/// Largest accepted lighting coefficient (project bound: keeps lit colours finite).
-pub const LIGHTING_MAX: f32 = 1e3;
+/// Keys of the `[lighting]` table (SPEC §7): the registry's `lighting.*` rows
+/// (the build fails unless the count is theirs).
+pub const LIGHTING_KEYS: [&str; 4] = registry::table_keys("lighting");
 
 /// Everything that can go wrong with a preset or a `--set`. Every message is one
 /// line naming the file (when there is one), the key and what is allowed.
@@ -376,124 +351,115 @@ impl Ctx<'_> {
             Some(other) => Err(self.wrong_type(key, expected, other)),
         }
     }
-}
 
-fn names<const N: usize>(all: [&'static str; N]) -> String {
-    all.join(" | ")
-}
-
-fn stage_names() -> String {
-    names(Stage::ALL.map(Stage::name))
-}
-
-fn mode_names() -> String {
-    names(Mode::ALL.map(Mode::name))
+    /// Reads the registry row `row` from `t` (the row's key inside its table)
+    /// into `p`; a missing key leaves `p` as it is.
+    fn read_row(&self, t: &Table, row: &Param, p: &mut RenderParams) -> Result<(), PresetError> {
+        let key = row.name();
+        let Some(v) = t.get(key) else { return Ok(()) };
+        match row.kind {
+            Kind::Int { min, max, one_of, set, .. } => {
+                let n = self.u32_key(t, key, 0, min..=max)?;
+                if !one_of.is_empty() && !one_of.contains(&n) {
+                    let list = one_of.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
+                    return Err(self.out_of_range(key, v, format!("one of {list}")));
+                }
+                set(p, n);
+            }
+            Kind::Float { valid, set, .. } => set(p, self.f32_key(t, key, 0.0, valid.allowed, |x| valid.contains(x))?),
+            Kind::Bool { set, .. } => match v {
+                Value::Boolean(b) => set(p, *b),
+                other => return Err(self.wrong_type(key, "a boolean (true or false)", other)),
+            },
+            Kind::Choice { names, set, .. } => {
+                let list = names.join(" | ");
+                let name = self.str_key(t, key, &format!("a string, one of {list}"))?.unwrap_or_default();
+                let i = names.iter().position(|n| *n == name).ok_or_else(|| self.out_of_range(key, v, format!("one of {list}")))?;
+                set(p, i);
+            }
+            Kind::Custom { .. } => unreachable!("{} is read by hand", row.key),
+        }
+        Ok(())
+    }
 }
 
 /// Validates a whole table (the one code path of files and `--set`).
 fn from_table(t: &Table, path: Option<&Path>) -> Result<RenderParams, PresetError> {
     let ctx = Ctx { path, prefix: "" };
     ctx.check_keys(t, &KEYS)?;
-    let d = RenderParams::default();
-
-    if let Some(v) = t.get("version") {
-        match v {
-            Value::Integer(VERSION) => {}
-            Value::Integer(_) => {
-                return Err(PresetError::BadVersion { path: ctx.path(), found: show(v) });
-            }
-            other => return Err(ctx.wrong_type("version", "the integer 1", other)),
+    let mut p = RenderParams::default();
+    for row in PARAMS.iter().filter(|r| r.table().is_none()) {
+        if row.is_generic() {
+            ctx.read_row(t, row, &mut p)?;
+        } else {
+            read_custom(&ctx, t, row.key, &mut p)?;
         }
     }
-
-    let stage = match ctx.str_key(t, "stage", &format!("a string, one of {}", stage_names()))? {
-        None => d.stage,
-        Some(s) => Stage::from_name(s).ok_or_else(|| ctx.out_of_range("stage", &t["stage"], format!("one of {}", stage_names())))?,
-    };
-    let mode = match ctx.str_key(t, "mode", &format!("a string, one of {}", mode_names()))? {
-        None => d.mode,
-        Some(s) => Mode::from_name(s).ok_or_else(|| ctx.out_of_range("mode", &t["mode"], format!("one of {}", mode_names())))?,
-    };
-    let density = ctx.f32_key(t, "density", d.density, ">= 0 and <= 1e6", |x| (0.0..=DENSITY_MAX).contains(&x))?;
-    let steps = ctx.u32_key(t, "steps", d.steps, limits::STEPS)?;
-    let shadow_steps = ctx.u32_key(t, "shadow_steps", d.shadow_steps, limits::SHADOW_STEPS)?;
-    let shadow_mip = ctx.u32_key(t, "shadow_mip", d.shadow_mip, 0..=SHADOW_MIP_MAX)?;
-    let light_dir = ctx.vec3_key(t, "light_dir", d.light_dir, "finite, with a non-zero length", |v| v.try_normalize().is_some())?;
-    let gamma = ctx.f32_key(t, "gamma", d.gamma, "> 0 and <= 100", |g| g > 0.0 && g <= GAMMA_MAX && (1.0 / g).is_finite())?;
-    let background =
-        ctx.vec3_key(t, "background", d.background, "each component in [0, 1]", |v| v.to_array().iter().all(|c| (0.0..=1.0).contains(c)))?;
-    let volume = match ctx.str_key(t, "volume", "a string (a path or builtin:house<N>)")? {
-        None => None,
-        Some("") => {
-            return Err(ctx.out_of_range("volume", &t["volume"], "a non-empty path or builtin:house<N>"));
-        }
-        Some(s) => Some(s.to_string()),
-    };
-    let description = match ctx.str_key(t, "description", "a string (one line)")? {
-        None => None,
-        Some(s) if s.contains(['\n', '\r']) => {
-            return Err(ctx.out_of_range("description", &t["description"], "a single line (no line breaks)"));
-        }
-        Some(s) => Some(s.to_string()),
-    };
-
-    let accel = accel_from_table(&ctx, t, &d.accel)?;
-
-    let camera = match t.get("camera") {
-        None => d.camera.clone(),
-        Some(Value::Table(ct)) => camera_from_table(ct, path)?,
-        Some(other) => return Err(ctx.wrong_type("camera", "a table ([camera])", other)),
-    };
-    let shadow_mip_auto = bool_key(&ctx, t, "shadow_mip_auto", d.shadow_mip_auto)?;
-    let shading = bool_key(&ctx, t, "shading", d.shading)?;
-    let iso_value = match t.get("iso_value") {
-        None => None,
-        Some(v) => Some(ctx.number("iso_value", v, "a number (data units; RGBA volumes: an alpha in [0, 1])")?),
-    };
-    let transfer = match t.get("transfer") {
-        None => d.transfer.clone(),
-        Some(Value::Table(tt)) => transfer_from_table(tt, path)?,
-        Some(other) => return Err(ctx.wrong_type("transfer", "a table ([transfer])", other)),
-    };
-    let lighting = match t.get("lighting") {
-        None => d.lighting.clone(),
-        Some(Value::Table(lt)) => lighting_from_table(lt, path)?,
-        Some(other) => return Err(ctx.wrong_type("lighting", "a table ([lighting])", other)),
-    };
-
-    Ok(RenderParams {
-        stage,
-        mode,
-        density,
-        steps,
-        shadow_steps,
-        shadow_mip,
-        shadow_mip_auto,
-        light_dir,
-        gamma,
-        background,
-        camera,
-        volume,
-        description,
-        accel,
-        shading,
-        iso_value,
-        lighting,
-        transfer,
-    })
+    Ok(p)
 }
 
-fn lighting_from_table(t: &Table, path: Option<&Path>) -> Result<Lighting, PresetError> {
-    let ctx = Ctx { path, prefix: "lighting." };
-    ctx.check_keys(t, &LIGHTING_KEYS)?;
-    let d = Lighting::default();
-    let coefficient = |key: &str, default: f32| ctx.f32_key(t, key, default, ">= 0 and <= 1000", |x| (0.0..=LIGHTING_MAX).contains(&x));
-    Ok(Lighting {
-        ambient: coefficient("ambient", d.ambient)?,
-        diffuse: coefficient("diffuse", d.diffuse)?,
-        specular: coefficient("specular", d.specular)?,
-        shininess: ctx.f32_key(t, "shininess", d.shininess, ">= 1 and <= 1000", |x| (1.0..=LIGHTING_MAX).contains(&x))?,
-    })
+/// Reads one key that the registry does not drive ([`Kind::Custom`]).
+fn read_custom(ctx: &Ctx<'_>, t: &Table, key: &str, p: &mut RenderParams) -> Result<(), PresetError> {
+    let path = ctx.path;
+    match key {
+        "version" => match t.get("version") {
+            None | Some(Value::Integer(VERSION)) => {}
+            Some(v @ Value::Integer(_)) => return Err(PresetError::BadVersion { path: ctx.path(), found: show(v) }),
+            Some(other) => return Err(ctx.wrong_type("version", "the integer 1", other)),
+        },
+        "light_dir" => {
+            p.light_dir = ctx.vec3_key(t, "light_dir", p.light_dir, "finite, with a non-zero length", |v| v.try_normalize().is_some())?;
+        }
+        "background" => {
+            let in_unit = |v: Vec3| v.to_array().iter().all(|c| (0.0..=1.0).contains(c));
+            p.background = ctx.vec3_key(t, "background", p.background, "each component in [0, 1]", in_unit)?;
+        }
+        "volume" => {
+            p.volume = match ctx.str_key(t, "volume", "a string (a path or builtin:house<N>)")? {
+                None => None,
+                Some("") => return Err(ctx.out_of_range("volume", &t["volume"], "a non-empty path or builtin:house<N>")),
+                Some(s) => Some(s.to_string()),
+            };
+        }
+        "description" => {
+            p.description = match ctx.str_key(t, "description", "a string (one line)")? {
+                None => None,
+                Some(s) if s.contains(['\n', '\r']) => {
+                    return Err(ctx.out_of_range("description", &t["description"], "a single line (no line breaks)"));
+                }
+                Some(s) => Some(s.to_string()),
+            };
+        }
+        "iso_value" => {
+            p.iso_value = match t.get("iso_value") {
+                None => None,
+                Some(v) => Some(ctx.number("iso_value", v, "a number (data units; RGBA volumes: an alpha in [0, 1])")?),
+            };
+        }
+        "camera" => match t.get("camera") {
+            None => {}
+            Some(Value::Table(ct)) => p.camera = camera_from_table(ct, path)?,
+            Some(other) => return Err(ctx.wrong_type("camera", "a table ([camera])", other)),
+        },
+        "transfer" => match t.get("transfer") {
+            None => {}
+            Some(Value::Table(tt)) => p.transfer = transfer_from_table(tt, path)?,
+            Some(other) => return Err(ctx.wrong_type("transfer", "a table ([transfer])", other)),
+        },
+        "lighting" => match t.get("lighting") {
+            None => {}
+            Some(Value::Table(lt)) => {
+                let ctx = Ctx { path, prefix: "lighting." };
+                ctx.check_keys(lt, &LIGHTING_KEYS)?;
+                for row in registry::table_rows("lighting") {
+                    ctx.read_row(lt, row, p)?;
+                }
+            }
+            Some(other) => return Err(ctx.wrong_type("lighting", "a table ([lighting])", other)),
+        },
+        other => unreachable!("the registry's custom key {other} has no reader"),
+    }
+    Ok(())
 }
 
 fn transfer_from_table(t: &Table, path: Option<&Path>) -> Result<Transfer, PresetError> {
@@ -515,37 +481,6 @@ fn transfer_from_table(t: &Table, path: Option<&Path>) -> Result<Transfer, Prese
         range,
         opacity: ctx.points::<2>(t, "opacity", &d.opacity, "[x, alpha]")?,
         color: ctx.points::<4>(t, "color", &d.color, "[x, r, g, b]")?,
-    })
-}
-
-fn bool_key(ctx: &Ctx<'_>, t: &Table, key: &str, default: bool) -> Result<bool, PresetError> {
-    match t.get(key) {
-        None => Ok(default),
-        Some(Value::Boolean(b)) => Ok(*b),
-        Some(other) => Err(ctx.wrong_type(key, "a boolean (true or false)", other)),
-    }
-}
-
-fn accel_from_table(ctx: &Ctx<'_>, t: &Table, d: &Accel) -> Result<Accel, PresetError> {
-    let skipping_names = names(Skipping::ALL.map(Skipping::name));
-    let skipping = match ctx.str_key(t, "skipping", &format!("a string, one of {skipping_names}"))? {
-        None => d.skipping,
-        Some(s) => {
-            Skipping::from_name(s).ok_or_else(|| ctx.out_of_range("skipping", &t["skipping"], format!("one of {skipping_names}")))?
-        }
-    };
-    let macrocell_size = ctx.u32_key(t, "macrocell_size", d.macrocell_size, 4..=32)?;
-    if !crate::volume::macrocells::CELL_SIZES.contains(&macrocell_size) {
-        return Err(ctx.out_of_range("macrocell_size", &t["macrocell_size"], "one of 4, 8, 16, 32"));
-    }
-    Ok(Accel {
-        jitter: bool_key(ctx, t, "jitter", d.jitter)?,
-        jitter_seed: ctx.u32_key(t, "jitter_seed", d.jitter_seed, 0..=u32::MAX)?,
-        early_termination: bool_key(ctx, t, "early_termination", d.early_termination)?,
-        termination_threshold: ctx.f32_key(t, "termination_threshold", d.termination_threshold, "in (0, 1]", |x| x > 0.0 && x <= 1.0)?,
-        skipping,
-        macrocell_size,
-        light_volume_size: ctx.u32_key(t, "light_volume_size", d.light_volume_size, 8..=512)?,
     })
 }
 
@@ -697,78 +632,98 @@ fn quote(s: &str) -> String {
 /// back to exactly `p`.
 pub fn to_toml_string(p: &RenderParams) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "version = {VERSION}");
-    let _ = writeln!(s, "stage = {}", quote(p.stage.name()));
-    let _ = writeln!(s, "density = {}", fmt_f32(p.density));
-    let _ = writeln!(s, "steps = {}", p.steps);
-    let _ = writeln!(s, "shadow_steps = {}", p.shadow_steps);
-    let _ = writeln!(s, "shadow_mip = {}", p.shadow_mip);
-    let _ = writeln!(s, "light_dir = {}", fmt_vec3(p.light_dir));
-    let _ = writeln!(s, "gamma = {}", fmt_f32(p.gamma));
-    let _ = writeln!(s, "background = {}", fmt_vec3(p.background));
-    if let Some(v) = &p.volume {
-        let _ = writeln!(s, "volume = {}", quote(v));
-    }
-    if let Some(d) = &p.description {
-        let _ = writeln!(s, "description = {}", quote(d));
-    }
-    let _ = writeln!(s, "mode = {}", quote(p.mode.name()));
-    let (a, da) = (&p.accel, Accel::default());
-    if a.jitter != da.jitter {
-        let _ = writeln!(s, "jitter = {}", a.jitter);
-    }
-    if a.jitter_seed != da.jitter_seed {
-        let _ = writeln!(s, "jitter_seed = {}", a.jitter_seed);
-    }
-    if a.early_termination != da.early_termination {
-        let _ = writeln!(s, "early_termination = {}", a.early_termination);
-    }
-    if a.termination_threshold.to_bits() != da.termination_threshold.to_bits() {
-        let _ = writeln!(s, "termination_threshold = {}", fmt_f32(a.termination_threshold));
-    }
-    if a.skipping != da.skipping {
-        let _ = writeln!(s, "skipping = {}", quote(a.skipping.name()));
-    }
-    if a.macrocell_size != da.macrocell_size {
-        let _ = writeln!(s, "macrocell_size = {}", a.macrocell_size);
-    }
-    if a.light_volume_size != da.light_volume_size {
-        let _ = writeln!(s, "light_volume_size = {}", a.light_volume_size);
-    }
-    if p.shadow_mip_auto {
-        let _ = writeln!(s, "shadow_mip_auto = true");
-    }
-    if p.shading {
-        let _ = writeln!(s, "shading = true");
-    }
-    if let Some(v) = p.iso_value {
-        let _ = writeln!(s, "iso_value = {}", fmt_f32(v));
-    }
-    if p.transfer != Transfer::default() {
-        let tf = &p.transfer;
-        let _ = writeln!(s, "\n[transfer]");
-        if let Some([lo, hi]) = tf.range {
-            let _ = writeln!(s, "range = [{}, {}]", fmt_f32(lo), fmt_f32(hi));
+    for row in PARAMS.iter().filter(|r| r.table().is_none()) {
+        if row.is_generic() {
+            if row.write == Write::Always || !row.is_default(p) {
+                let _ = writeln!(s, "{} = {}", row.key, row_text(row, p));
+            }
+        } else {
+            write_custom(&mut s, row.key, p);
         }
-        let _ = writeln!(s, "opacity = {}", fmt_points(&tf.opacity));
-        let _ = writeln!(s, "color = {}", fmt_points(&tf.color));
     }
-    if p.lighting != Lighting::default() {
-        let l = &p.lighting;
-        let _ = writeln!(s, "\n[lighting]");
-        let _ = writeln!(s, "ambient = {}", fmt_f32(l.ambient));
-        let _ = writeln!(s, "diffuse = {}", fmt_f32(l.diffuse));
-        let _ = writeln!(s, "specular = {}", fmt_f32(l.specular));
-        let _ = writeln!(s, "shininess = {}", fmt_f32(l.shininess));
-    }
-    let c = &p.camera;
-    let _ = writeln!(s, "\n[camera]");
-    let _ = writeln!(s, "yaw_deg = {}", fmt_f32(c.yaw_deg));
-    let _ = writeln!(s, "pitch_deg = {}", fmt_f32(c.pitch_deg));
-    let _ = writeln!(s, "distance = {}", fmt_f32(c.distance));
-    let _ = writeln!(s, "fov_y_deg = {}", fmt_f32(c.fov_y_deg));
-    let _ = writeln!(s, "target = {}", fmt_vec3(c.target));
     s
+}
+
+/// A generic row's value as TOML text.
+fn row_text(row: &Param, p: &RenderParams) -> String {
+    match row.kind {
+        Kind::Int { get, .. } => get(p).to_string(),
+        Kind::Float { get, .. } => fmt_f32(get(p)),
+        Kind::Bool { get, .. } => get(p).to_string(),
+        Kind::Choice { names, get, .. } => quote(names[get(p)]),
+        Kind::Custom { .. } => unreachable!("{} is written by hand", row.key),
+    }
+}
+
+/// A generic row's value as a TOML value (f32s widened exactly).
+fn row_value(row: &Param, p: &RenderParams) -> Value {
+    match row.kind {
+        Kind::Int { get, .. } => Value::Integer(get(p).into()),
+        Kind::Float { get, .. } => Value::Float(get(p) as f64),
+        Kind::Bool { get, .. } => Value::Boolean(get(p)),
+        Kind::Choice { names, get, .. } => Value::String(names[get(p)].into()),
+        Kind::Custom { .. } => unreachable!("{} is written by hand", row.key),
+    }
+}
+
+/// Writes a key that the registry does not drive ([`Kind::Custom`]).
+fn write_custom(s: &mut String, key: &str, p: &RenderParams) {
+    match key {
+        "version" => {
+            let _ = writeln!(s, "version = {VERSION}");
+        }
+        "light_dir" => {
+            let _ = writeln!(s, "light_dir = {}", fmt_vec3(p.light_dir));
+        }
+        "background" => {
+            let _ = writeln!(s, "background = {}", fmt_vec3(p.background));
+        }
+        "volume" => {
+            if let Some(v) = &p.volume {
+                let _ = writeln!(s, "volume = {}", quote(v));
+            }
+        }
+        "description" => {
+            if let Some(d) = &p.description {
+                let _ = writeln!(s, "description = {}", quote(d));
+            }
+        }
+        "iso_value" => {
+            if let Some(v) = p.iso_value {
+                let _ = writeln!(s, "iso_value = {}", fmt_f32(v));
+            }
+        }
+        "transfer" => {
+            if p.transfer != Transfer::default() {
+                let tf = &p.transfer;
+                let _ = writeln!(s, "\n[transfer]");
+                if let Some([lo, hi]) = tf.range {
+                    let _ = writeln!(s, "range = [{}, {}]", fmt_f32(lo), fmt_f32(hi));
+                }
+                let _ = writeln!(s, "opacity = {}", fmt_points(&tf.opacity));
+                let _ = writeln!(s, "color = {}", fmt_points(&tf.color));
+            }
+        }
+        "lighting" => {
+            // All of the table's keys, when any of them differs from its default.
+            if registry::table_rows("lighting").any(|r| !r.is_default(p)) {
+                let _ = writeln!(s, "\n[lighting]");
+                for row in registry::table_rows("lighting") {
+                    let _ = writeln!(s, "{} = {}", row.name(), row_text(row, p));
+                }
+            }
+        }
+        "camera" => {
+            let c = &p.camera;
+            let _ = writeln!(s, "\n[camera]");
+            let _ = writeln!(s, "yaw_deg = {}", fmt_f32(c.yaw_deg));
+            let _ = writeln!(s, "pitch_deg = {}", fmt_f32(c.pitch_deg));
+            let _ = writeln!(s, "distance = {}", fmt_f32(c.distance));
+            let _ = writeln!(s, "fov_y_deg = {}", fmt_f32(c.fov_y_deg));
+            let _ = writeln!(s, "target = {}", fmt_vec3(c.target));
+        }
+        other => unreachable!("the registry's custom key {other} has no writer"),
+    }
 }
 
 /// Writes `p` to `path` atomically (a temporary file in the same directory,
@@ -785,67 +740,55 @@ pub fn save(path: &Path, p: &RenderParams) -> Result<(), PresetError> {
 // ---------------------------------------------------------------------------
 // --set key=value.
 
-/// `p` as the TOML table [`to_toml_string`] writes (f32s widened exactly).
+/// `p` as a TOML table with every key (f32s widened exactly).
 fn to_table(p: &RenderParams) -> Table {
     let f = |x: f32| Value::Float(x as f64);
     let v3 = |v: Vec3| Value::Array(v.to_array().iter().map(|&c| f(c)).collect());
     let mut t = Table::new();
-    t.insert("version".into(), Value::Integer(VERSION));
-    t.insert("stage".into(), Value::String(p.stage.name().into()));
-    t.insert("density".into(), f(p.density));
-    t.insert("steps".into(), Value::Integer(p.steps.into()));
-    t.insert("shadow_steps".into(), Value::Integer(p.shadow_steps.into()));
-    t.insert("shadow_mip".into(), Value::Integer(p.shadow_mip.into()));
-    t.insert("light_dir".into(), v3(p.light_dir));
-    t.insert("gamma".into(), f(p.gamma));
-    t.insert("background".into(), v3(p.background));
-    if let Some(v) = &p.volume {
-        t.insert("volume".into(), Value::String(v.clone()));
+    for row in PARAMS.iter().filter(|r| r.table().is_none()) {
+        let value = match row.key {
+            _ if row.is_generic() => row_value(row, p),
+            "version" => Value::Integer(VERSION),
+            "light_dir" => v3(p.light_dir),
+            "background" => v3(p.background),
+            "volume" => match &p.volume {
+                Some(v) => Value::String(v.clone()),
+                None => continue,
+            },
+            "description" => match &p.description {
+                Some(d) => Value::String(d.clone()),
+                None => continue,
+            },
+            "iso_value" => match p.iso_value {
+                Some(v) => f(v),
+                None => continue,
+            },
+            "transfer" => {
+                let mut tt = Table::new();
+                if let Some(r) = p.transfer.range {
+                    tt.insert("range".into(), Value::Array(r.iter().map(|&c| f(c)).collect()));
+                }
+                tt.insert("opacity".into(), points_value(&p.transfer.opacity));
+                tt.insert("color".into(), points_value(&p.transfer.color));
+                Value::Table(tt)
+            }
+            "lighting" => Value::Table(registry::table_rows("lighting").map(|r| (r.name().to_owned(), row_value(r, p))).collect()),
+            "camera" => {
+                let c = &p.camera;
+                let mut ct = Table::new();
+                ct.insert("yaw_deg".into(), f(c.yaw_deg));
+                ct.insert("pitch_deg".into(), f(c.pitch_deg));
+                ct.insert("distance".into(), f(c.distance));
+                ct.insert("fov_y_deg".into(), f(c.fov_y_deg));
+                ct.insert("target".into(), v3(c.target));
+                Value::Table(ct)
+            }
+            other => unreachable!("the registry's custom key {other} has no table form"),
+        };
+        t.insert(row.key.into(), value);
     }
-    if let Some(d) = &p.description {
-        t.insert("description".into(), Value::String(d.clone()));
-    }
-    t.insert("mode".into(), Value::String(p.mode.name().into()));
-    let a = &p.accel;
-    t.insert("jitter".into(), Value::Boolean(a.jitter));
-    t.insert("jitter_seed".into(), Value::Integer(a.jitter_seed.into()));
-    t.insert("early_termination".into(), Value::Boolean(a.early_termination));
-    t.insert("termination_threshold".into(), f(a.termination_threshold));
-    t.insert("skipping".into(), Value::String(a.skipping.name().into()));
-    t.insert("macrocell_size".into(), Value::Integer(a.macrocell_size.into()));
-    t.insert("light_volume_size".into(), Value::Integer(a.light_volume_size.into()));
-    t.insert("shadow_mip_auto".into(), Value::Boolean(p.shadow_mip_auto));
-    t.insert("shading".into(), Value::Boolean(p.shading));
-    if let Some(v) = p.iso_value {
-        t.insert("iso_value".into(), f(v));
-    }
-    let mut tt = Table::new();
-    if let Some(r) = p.transfer.range {
-        tt.insert("range".into(), Value::Array(r.iter().map(|&c| f(c)).collect()));
-    }
-    tt.insert("opacity".into(), points_value(&p.transfer.opacity));
-    tt.insert("color".into(), points_value(&p.transfer.color));
-    t.insert("transfer".into(), Value::Table(tt));
-    let l = &p.lighting;
-    let mut lt = Table::new();
-    lt.insert("ambient".into(), f(l.ambient));
-    lt.insert("diffuse".into(), f(l.diffuse));
-    lt.insert("specular".into(), f(l.specular));
-    lt.insert("shininess".into(), f(l.shininess));
-    t.insert("lighting".into(), Value::Table(lt));
-    let c = &p.camera;
-    let mut ct = Table::new();
-    ct.insert("yaw_deg".into(), f(c.yaw_deg));
-    ct.insert("pitch_deg".into(), f(c.pitch_deg));
-    ct.insert("distance".into(), f(c.distance));
-    ct.insert("fov_y_deg".into(), f(c.fov_y_deg));
-    ct.insert("target".into(), v3(c.target));
-    t.insert("camera".into(), Value::Table(ct));
     t
 }
-
-/// Keys whose value is a string: `--set` uses the raw text for them.
-const STRING_KEYS: [&str; 5] = ["stage", "mode", "volume", "description", "skipping"];
 
 /// Applies one CLI `--set key=value` (SPEC §5). The key is dotted
 /// (`camera.yaw_deg`); the value is a TOML value or else a bare string. The
@@ -863,7 +806,8 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
         return Err(bad("the key has an empty part (expected e.g. camera.yaw_deg)"));
     }
     let mut value = raw.parse::<Value>().unwrap_or_else(|_| Value::String(raw.to_string()));
-    if segments.len() == 1 && STRING_KEYS.contains(&segments[0]) && !value.is_str() {
+    // Keys whose value is a string take the raw text.
+    if registry::param(&segments.join(".")).is_some_and(Param::takes_string) && !value.is_str() {
         value = Value::String(raw.to_string());
     }
 
@@ -896,6 +840,7 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::{Accel, Lighting, Mode, Skipping, Stage};
 
     fn err(text: &str) -> String {
         let e = from_toml_str(text, Some(Path::new("presets/test.toml"))).expect_err(text);
@@ -1432,5 +1377,115 @@ target = [0.0, 0.0, 0.0]
             // And they survive a round trip.
             assert_bits_eq(&params(&to_toml_string(&p)), &p);
         }
+    }
+
+    /// A value of `row` within its range, from `seed`.
+    fn random_value(row: &Param, seed: &mut u64) -> registry::Value {
+        use registry::Value;
+        *seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        let r = (*seed >> 33) as u32;
+        let unit = r as f32 / (1u64 << 31) as f32;
+        match row.kind {
+            Kind::Int { min, max, one_of, .. } if !one_of.is_empty() => Value::Int(one_of[r as usize % one_of.len()].clamp(min, max)),
+            Kind::Int { min, max, .. } => Value::Int(min + (r as u64 % (max as u64 - min as u64 + 1)) as u32),
+            Kind::Float { valid, .. } => {
+                let top = valid.max.min(1e4);
+                let x = valid.min + unit * (top - valid.min);
+                Value::Float(if valid.contains(x) { x } else { top })
+            }
+            Kind::Bool { .. } => Value::Bool(r % 2 == 1),
+            Kind::Choice { names, .. } => Value::Choice(r as usize % names.len()),
+            Kind::Custom { .. } => unreachable!(),
+        }
+    }
+
+    fn generic_rows() -> impl Iterator<Item = &'static Param> {
+        PARAMS.iter().filter(|r| r.is_generic())
+    }
+
+    #[test]
+    fn every_registry_row_round_trips_at_random_values() {
+        let mut seed = 11;
+        for round in 0..200 {
+            let mut p = if round % 2 == 0 { RenderParams::default() } else { weird() };
+            for row in generic_rows() {
+                row.set(&mut p, random_value(row, &mut seed));
+            }
+            let text = to_toml_string(&p);
+            assert_bits_eq(&params(&text), &p);
+            for row in generic_rows() {
+                assert!(row.get(&params(&text)).unwrap().same(row.get(&p).unwrap()), "{}: {text}", row.key);
+            }
+        }
+    }
+
+    #[test]
+    fn every_registry_row_can_be_set() {
+        let mut seed = 5;
+        for row in generic_rows() {
+            for _ in 0..20 {
+                let mut p = weird();
+                let mut expected = p.clone();
+                let v = random_value(row, &mut seed);
+                row.set(&mut expected, v);
+                let text = row_text(row, &expected);
+                apply_set(&mut p, &format!("{}={text}", row.key)).unwrap_or_else(|e| panic!("{}={text}: {e}", row.key));
+                assert_bits_eq(&p, &expected);
+                // A choice's bare name is taken as a string.
+                if let registry::Value::Choice(i) = v {
+                    let mut q = weird();
+                    apply_set(&mut q, &format!("{}={}", row.key, text.trim_matches('"'))).unwrap();
+                    assert!(row.get(&q).unwrap().same(registry::Value::Choice(i)));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_registry_row_rejects_values_outside_its_range_naming_the_key() {
+        for row in generic_rows() {
+            let mut bad: Vec<String> = Vec::new();
+            match row.kind {
+                Kind::Int { min, max, one_of, .. } => {
+                    bad.push((max as i64 + 1).to_string());
+                    bad.push((min as i64 - 1).to_string());
+                    bad.push(format!("{min}.5"));
+                    if let Some(v) = (min..=max).find(|v| !one_of.is_empty() && !one_of.contains(v)) {
+                        bad.push(v.to_string());
+                    }
+                }
+                Kind::Float { valid, .. } => {
+                    bad.push(fmt_f32(valid.max * 2.0));
+                    bad.push(fmt_f32(valid.min - 1.0));
+                    bad.push("nan".into());
+                    bad.push("\"1\"".into());
+                }
+                Kind::Bool { .. } => bad.extend(["1".to_owned(), "\"true\"".to_owned()]),
+                Kind::Choice { .. } => bad.extend(["\"no such name\"".to_owned(), "3".to_owned()]),
+                Kind::Custom { .. } => unreachable!(),
+            }
+            for value in bad {
+                let text = match row.table() {
+                    Some(table) => format!("[{table}]\n{} = {value}\n", row.name()),
+                    None => format!("{} = {value}\n", row.key),
+                };
+                let e = from_toml_str(&text, Some(Path::new("p.toml"))).expect_err(&text);
+                assert_eq!(e.key(), Some(row.key), "{text}: {e}");
+                let msg = e.to_string();
+                assert!(msg.starts_with("p.toml: ") && msg.contains(row.key) && !msg.contains('\n'), "{msg}");
+                let mut p = weird();
+                assert!(apply_set(&mut p, &format!("{}={value}", row.key)).is_err(), "--set {}={value}", row.key);
+                assert_bits_eq(&p, &weird());
+            }
+        }
+    }
+
+    #[test]
+    fn keys_come_from_the_registry() {
+        assert_eq!(KEYS.len(), 25);
+        assert_eq!(&KEYS[..3], ["version", "stage", "density"]);
+        assert_eq!(KEYS.last(), Some(&"camera"));
+        assert_eq!(LIGHTING_KEYS, ["ambient", "diffuse", "specular", "shininess"]);
+        assert!(LIGHTING_KEYS.iter().copied().eq(registry::table_rows("lighting").map(Param::name)));
     }
 }

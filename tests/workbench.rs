@@ -1259,3 +1259,29 @@ fn the_stage_5_preset_reads_a_16_cubed_level_of_house64() {
     let _ = harness.get_by_label("level 2 is 16 x 16 x 16");
     assert!(harness.query_by_label_contains("Coarse shadows").is_none());
 }
+
+/// Every registry row with a generic control has one in its section, and
+/// every overridable row one per compare view.
+#[test]
+fn the_panel_has_a_control_for_every_registry_row() {
+    use volwb::registry::{Control, PARAMS, Section};
+    let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1024.0, 1800.0));
+    for title in ["Surface and lighting", "Acceleration"] {
+        harness.get_by_label(title).scroll_to_me();
+        harness.run();
+        harness.get_by_label(title).click();
+        harness.run();
+    }
+    for row in PARAMS.iter().filter(|r| r.is_generic() && r.section != Section::None && r.control != Control::Custom) {
+        assert!(harness.query_all_by_label(row.label).count() >= 1, "no control labelled {:?} for {}", row.label, row.key);
+    }
+    harness.state_mut().compare.enabled = true;
+    harness.run();
+    harness.get_by_label("Compare views").scroll_to_me();
+    harness.run();
+    harness.get_by_label("Compare views").click();
+    harness.run();
+    for row in volwb::registry::compare_rows() {
+        assert!(harness.query_all_by_label(row.label).count() >= 3, "no override of {} in views A and B", row.key);
+    }
+}

@@ -1,5 +1,5 @@
 //! volwb's readers for the fuzz targets, without its GPU and UI crates: the files are the
-//! project's own (`params.rs`, `preset.rs`, `atomic_file.rs`, `volume/mod.rs`, `volume/load.rs`,
+//! project's own (`params.rs`, `registry.rs`, `preset.rs`, `atomic_file.rs`, `volume/mod.rs`, `volume/load.rs`,
 //! `volume/house.rs`, `volume/mips.rs`, `volume/macrocells.rs` and `volume/formats/` are symbolic
 //! links into `../src`), so what is fuzzed is exactly what `volume::load::load_file`,
 //! `preset::from_toml_str` and `preset::apply_set` run. The volume modules the readers do not
@@ -11,4 +11,5 @@
 pub mod atomic_file;
 pub mod params;
 pub mod preset;
+pub mod registry;
 pub mod volume;

@@ -1,11 +1,15 @@
 //! Compare mode: 2 to 4 views of the same volume, each the shared parameters
-//! with its own overrides (stage, steps, shadow steps, shadow mip, density,
-//! mode), laid out side by side, in a 2x2 grid, as an A/B split with a
+//! with its own overrides (the stage, the registry's keys marked `compare`:
+//! density, steps, shadow steps, shadow mip, mode, shading; the iso value and
+//! the TF), laid out side by side, in a 2x2 grid, as an A/B split with a
 //! draggable divider, or as the amplified difference |A - B| with its PSNR.
 //! The camera is linked across views unless unlinked; then each view keeps
 //! its own.
 
-use crate::params::{Camera, Mode, RenderParams, Stage, Transfer};
+use std::collections::BTreeMap;
+
+use crate::params::{Camera, RenderParams, Stage, Transfer};
+use crate::registry::{self, Value};
 
 /// How many views compare mode can show.
 pub const MAX_VIEWS: usize = 4;
@@ -93,17 +97,14 @@ impl Layout {
     }
 }
 
-/// Per-view values that replace the shared ones; `None` keeps the shared value.
+/// Per-view values that replace the shared ones; `None` (or no entry) keeps
+/// the shared value.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Overrides {
+    /// The views' main axis (stage 4 against stage 5).
     pub stage: Option<Stage>,
-    pub mode: Option<Mode>,
-    pub density: Option<f32>,
-    pub steps: Option<u32>,
-    pub shadow_steps: Option<u32>,
-    pub shadow_mip: Option<u32>,
-    /// SPEC §7 shading on or off (shaded against unshaded).
-    pub shading: Option<bool>,
+    /// Values of the registry's overridable keys ([`registry::compare_rows`]), by key.
+    pub values: BTreeMap<&'static str, Value>,
     /// The iso stage's value.
     pub iso_value: Option<f32>,
     /// A scalar volume's whole TF (TF A against TF B).
@@ -111,30 +112,24 @@ pub struct Overrides {
 }
 
 impl Overrides {
-    /// `shared` with these overrides applied.
+    /// These overrides with `key` (a registry key) set to `value`.
+    pub fn with(mut self, key: &str, value: Value) -> Self {
+        let row = registry::param(key).unwrap_or_else(|| panic!("no parameter {key}"));
+        self.values.insert(row.key, value);
+        self
+    }
+
+    /// `shared` with these overrides applied (a key set by hand, as the
+    /// shadow mip turning `shadow_mip_auto` off).
     pub fn apply(&self, shared: &RenderParams) -> RenderParams {
         let mut p = shared.clone();
         if let Some(v) = self.stage {
             p.stage = v;
         }
-        if let Some(v) = self.mode {
-            p.mode = v;
-        }
-        if let Some(v) = self.density {
-            p.density = v;
-        }
-        if let Some(v) = self.steps {
-            p.steps = v;
-        }
-        if let Some(v) = self.shadow_steps {
-            p.shadow_steps = v;
-        }
-        if let Some(v) = self.shadow_mip {
-            p.shadow_mip = v;
-            p.shadow_mip_auto = false;
-        }
-        if let Some(v) = self.shading {
-            p.shading = v;
+        for row in registry::compare_rows() {
+            if let Some(&v) = self.values.get(row.key) {
+                row.set_by_hand(&mut p, v);
+            }
         }
         if let Some(v) = self.iso_value {
             p.iso_value = Some(v);
@@ -151,14 +146,15 @@ impl Overrides {
         fn differs<T: PartialEq>(a: T, b: T) -> Option<T> {
             if a != b { Some(b) } else { None }
         }
+        let values = registry::compare_rows()
+            .filter_map(|row| {
+                let (a, b) = (row.get(shared)?, row.get(preset)?);
+                (!a.same(b)).then_some((row.key, b))
+            })
+            .collect();
         Self {
             stage: differs(shared.stage, preset.stage),
-            mode: differs(shared.mode, preset.mode),
-            density: (shared.density.to_bits() != preset.density.to_bits()).then_some(preset.density),
-            steps: differs(shared.steps, preset.steps),
-            shadow_steps: differs(shared.shadow_steps, preset.shadow_steps),
-            shadow_mip: differs(shared.shadow_mip, preset.shadow_mip),
-            shading: differs(shared.shading, preset.shading),
+            values,
             iso_value: if shared.iso_value.map(f32::to_bits) != preset.iso_value.map(f32::to_bits) { preset.iso_value } else { None },
             transfer: differs(&shared.transfer, &preset.transfer).cloned(),
         }
@@ -170,23 +166,10 @@ impl Overrides {
         if let Some(s) = self.stage {
             parts.push(format!("stage {} {}", s.number(), s.name()));
         }
-        if let Some(m) = self.mode {
-            parts.push(m.name().to_owned());
-        }
-        if let Some(c) = self.density {
-            parts.push(format!("C {c}"));
-        }
-        if let Some(n) = self.steps {
-            parts.push(format!("N {n}"));
-        }
-        if let Some(s) = self.shadow_steps {
-            parts.push(format!("S {s}"));
-        }
-        if let Some(m) = self.shadow_mip {
-            parts.push(format!("M {m}"));
-        }
-        if let Some(on) = self.shading {
-            parts.push(if on { "shaded" } else { "unshaded" }.to_owned());
+        for row in registry::compare_rows() {
+            if let Some(&v) = self.values.get(row.key) {
+                parts.push(row.caption(v));
+            }
         }
         if let Some(v) = self.iso_value {
             parts.push(format!("iso {v}"));
@@ -342,12 +325,12 @@ mod tests {
     #[test]
     fn overrides_apply_on_top_of_the_shared_params() {
         let shared = RenderParams { steps: 64, ..Default::default() };
-        let o = Overrides { stage: Some(Stage::Composite), steps: Some(256), ..Default::default() };
+        let o = Overrides { stage: Some(Stage::Composite), ..Default::default() }.with("steps", Value::Int(256));
         let p = o.apply(&shared);
         assert_eq!((p.stage, p.steps, p.density), (Stage::Composite, 256, shared.density));
         let preset = RenderParams { stage: Stage::Box, shadow_mip: 1, ..shared.clone() };
         let back = Overrides::from_difference(&shared, &preset);
-        assert_eq!(back, Overrides { stage: Some(Stage::Box), shadow_mip: Some(1), ..Default::default() });
+        assert_eq!(back, Overrides { stage: Some(Stage::Box), ..Default::default() }.with("shadow_mip", Value::Int(1)));
         assert_eq!(back.apply(&shared), preset);
         assert_eq!(Overrides::default().summary(), "shared");
         // TF A against TF B, shaded against unshaded, another iso value.

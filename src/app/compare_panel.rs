@@ -4,11 +4,12 @@
 
 use egui::RichText;
 
-use crate::params::{Mode, RenderParams, Stage, limits};
+use crate::params::{RenderParams, Stage};
+use crate::registry::{self, Control, Value};
 
 use super::WorkbenchApp;
 use super::compare::{Layout, MAX_DIFF_GAIN, Overrides, VIEW_NAMES};
-use super::widgets::log_value;
+use super::param_controls::value_control;
 
 /// The strip above the view.
 pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
@@ -97,7 +98,7 @@ pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                         })
                         .response
                         .accessible_name(format!("View {name} overrides from a preset"))
-                        .on_hover_text("Override the stage, mode, density and step counts with a preset's");
+                        .on_hover_text("Override the stage and every overridable key with a preset's");
                 });
             });
         if let Some(path) = from_preset {
@@ -133,34 +134,21 @@ fn override_grid(
                 .response
                 .accessible_name(format!("View {view} stage"));
         });
-        override_row(ui, "Mode", &mut o.mode, shared.mode, |ui, v| {
-            egui::ComboBox::from_id_salt(("override mode", view))
-                .selected_text(v.name())
-                .show_ui(ui, |ui| {
-                    for m in Mode::ALL {
-                        ui.selectable_value(v, m, m.name());
-                    }
-                })
-                .response
-                .accessible_name(format!("View {view} mode"));
-        });
-        override_row(ui, "Density C", &mut o.density, shared.density, |ui, v| {
-            log_value(ui, v, 0.0..=200.0, 0.01, &format!("View {view} density"), None, notice);
-        });
-        override_row(ui, "Steps N", &mut o.steps, shared.steps, |ui, v| {
-            log_value(ui, v, limits::STEPS, 1.0, &format!("View {view} steps"), None, notice);
-        });
-        override_row(ui, "Shadow steps S", &mut o.shadow_steps, shared.shadow_steps, |ui, v| {
-            log_value(ui, v, limits::SHADOW_STEPS, 1.0, &format!("View {view} shadow steps"), None, notice);
-        });
-        let last = level_count.saturating_sub(1);
-        override_row(ui, "Shadow mip M", &mut o.shadow_mip, shared.effective_shadow_mip(level_count), |ui, v| {
-            *v = (*v).min(last);
-            ui.add(egui::Slider::new(v, 0..=last)).accessible_name(format!("View {view} shadow mip"));
-        });
-        override_row(ui, "Shading", &mut o.shading, shared.shading, |ui, v| {
-            ui.checkbox(v, "Blinn-Phong").on_hover_text("SPEC §7 shading of composite and shadows");
-        });
+        for row in registry::compare_rows() {
+            // A mip level shows the level actually used.
+            let shared_value = match row.control {
+                Control::MipLevel => Some(Value::Int(shared.effective_shadow_mip(level_count))),
+                _ => row.get(shared),
+            };
+            let Some(shared_value) = shared_value else { continue };
+            let mut value = o.values.get(row.key).copied();
+            let name = format!("View {view} {}", row.name().replace('_', " "));
+            override_row(ui, row.label, &mut value, shared_value, |ui, v| value_control(ui, row, v, &name, None, level_count, notice));
+            match value {
+                Some(v) => o.values.insert(row.key, v),
+                None => o.values.remove(row.key),
+            };
+        }
         override_row(ui, "Iso value", &mut o.iso_value, shared.effective_iso_value(data_range), |ui, v| {
             ui.add(egui::DragValue::new(v).speed(0.01 * data_range.map_or(1.0, |r| (r[1] - r[0]).max(1.0))))
                 .accessible_name(format!("View {view} iso value"));

@@ -184,17 +184,11 @@ fn run_sweeps(
 
 /// The x coordinate of a swept value: log2 for step counts, the level for mips.
 fn x_of(param: SweepParam, value: u32) -> f64 {
-    match param {
-        SweepParam::ShadowMip => value as f64,
-        _ => (value.max(1) as f64).log2(),
-    }
+    if param.levels() { value as f64 } else { (value.max(1) as f64).log2() }
 }
 
 fn value_label(param: SweepParam, x: f64) -> String {
-    match param {
-        SweepParam::ShadowMip => format!("{x:.0}"),
-        _ => format!("{:.0}", x.exp2()),
-    }
+    if param.levels() { format!("{x:.0}") } else { format!("{:.0}", x.exp2()) }
 }
 
 /// The convergence window.
@@ -235,7 +229,7 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             egui::ComboBox::from_id_salt("sweep param")
                 .selected_text(state.param.title())
                 .show_ui(ui, |ui| {
-                    for p in SweepParam::ALL {
+                    for p in SweepParam::all() {
                         ui.selectable_value(&mut state.param, p, p.title());
                     }
                 })

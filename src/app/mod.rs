@@ -17,6 +17,7 @@ pub mod inspector;
 pub mod inspector_panel;
 pub mod loader;
 pub mod panels;
+pub mod param_controls;
 pub mod path_field;
 pub mod preset_panel;
 pub mod presets;

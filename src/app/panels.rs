@@ -4,13 +4,13 @@
 use egui::RichText;
 use glam::Vec3;
 
-use crate::params::{Camera, Mode, Skipping, Stage, limits};
+use crate::params::{Camera, RenderParams, Stage, limits};
 use crate::reference::iso::iso_value_in_range;
-use crate::volume::macrocells::CELL_SIZES;
+use crate::registry::{self, Control, Param, Section, Value};
 
+use super::param_controls::{section_grid_rows, value_control};
 use super::timing::HISTORY_SECONDS;
 use super::view::GpuTime;
-use super::widgets::log_value;
 use super::{BUILTIN_VOLUMES, WorkbenchApp, animated_light};
 
 /// The side panel's sections, in a fixed order: each collapses (egui keeps
@@ -137,65 +137,39 @@ fn stage_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 .on_hover_text(format!("key {}", stage.number()));
         }
     });
-    ui.horizontal(|ui| {
-        let label = ui.label("Mode");
-        egui::ComboBox::from_id_salt("mode")
-            .selected_text(app.params.mode.name())
-            .show_ui(ui, |ui| {
-                for mode in Mode::ALL {
-                    ui.selectable_value(&mut app.params.mode, mode, mode.name());
-                }
-            })
-            .response
-            .labelled_by(label.id);
-    });
+    let level_count = app.level_count();
+    for row in registry::section_rows(Section::Stage).filter(|r| r.control != Control::Custom) {
+        ui.horizontal(|ui| {
+            let label = ui.label(row.label).on_hover_text(row.doc);
+            let Some(mut value) = row.get(&app.params) else { return };
+            let before = value;
+            value_control(ui, row, &mut value, row.label, Some(label.id), level_count, &mut app.clamp_notice);
+            if !value.same(before) {
+                row.set_by_hand(&mut app.params, value);
+            }
+        });
+    }
 }
 
 fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let level_count = app.level_count();
+    let dims_of = |level: u32| app.volume.as_ref().map(|v| v.level_dims[level as usize]);
     let p = &mut app.params;
     let notice = &mut app.clamp_notice;
     egui::Grid::new("raymarch").num_columns(2).show(ui, |ui| {
-        let label = ui.label("Density C").on_hover_text("a = 1 - exp(-C A dt / N); >= 0");
-        log_value(ui, &mut p.density, 0.0..=200.0, 0.01, "Density C", Some(label.id), notice);
-        ui.end_row();
-        let label = ui.label("Steps N");
-        log_value(ui, &mut p.steps, limits::STEPS, 1.0, "Steps N", Some(label.id), notice);
-        ui.end_row();
-        let label = ui.label("Shadow steps S");
-        log_value(ui, &mut p.shadow_steps, limits::SHADOW_STEPS, 1.0, "Shadow steps S", Some(label.id), notice);
-        ui.end_row();
-        if let Some(text) = notice.as_ref() {
-            ui.label("");
-            ui.colored_label(ui.visuals().warn_fg_color, text);
-            ui.end_row();
-        }
-        let label = ui.label("Shadow mip M");
-        // The range follows the volume's mip count; a larger preset value is
-        // clamped where it is used, not here, so it survives a volume switch.
-        let last = level_count.saturating_sub(1);
-        let mut level = p.effective_shadow_mip(level_count);
-        // The level's size beside the slider (one row: the panel fits 1280x800).
-        let dims = app.volume.as_ref().map(|v| v.level_dims[level as usize]);
-        let text = dims.map_or(String::new(), |d| format!("level {level} is {} x {} x {}", d[0], d[1], d[2]));
-        ui.horizontal(|ui| {
-            if ui.add(egui::Slider::new(&mut level, 0..=last).text(text)).labelled_by(label.id).changed() {
-                p.shadow_mip = level;
-                p.shadow_mip_auto = false;
+        section_grid_rows(ui, Section::Raymarch, p, level_count, notice, |ui, row, p, notice| {
+            if row.control != Control::MipLevel {
+                return false;
             }
-            ui.checkbox(&mut p.shadow_mip_auto, "auto").on_hover_text(
-                "shadow_mip_auto: the level four above the coarsest, 16 texels along the longest axis (16^3 of a 256^3 volume)",
-            );
+            // The log rails' clamp notice, under them.
+            if let Some(text) = notice.as_ref() {
+                ui.label("");
+                ui.colored_label(ui.visuals().warn_fg_color, text);
+                ui.end_row();
+            }
+            shadow_mip_row(ui, row, p, level_count, &dims_of);
+            true
         });
-        ui.end_row();
-        if let Some(warning) = dims.and_then(|d| shadow_level_warning(level, d)) {
-            ui.label("");
-            ui.colored_label(ui.visuals().warn_fg_color, warning);
-            ui.end_row();
-        }
-        let label = ui.label("Gamma");
-        ui.add(egui::Slider::new(&mut p.gamma, 0.2..=4.0)).labelled_by(label.id);
-        ui.end_row();
         ui.label("Background");
         ui.horizontal(|ui| {
             let mut srgb = p.background.to_array().map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
@@ -212,6 +186,33 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         });
         ui.end_row();
     });
+}
+
+/// The shadow mip: a slider over the volume's levels with the size of the
+/// level used, its `shadow_mip_auto` checkbox, and a warning for a coarse level.
+fn shadow_mip_row(ui: &mut egui::Ui, row: &Param, p: &mut RenderParams, level_count: u32, dims_of: impl Fn(u32) -> Option<[u32; 3]>) {
+    let label = ui.label(row.label).on_hover_text(row.doc);
+    // The range follows the volume's mip count; a larger preset value is
+    // clamped where it is used, not here, so it survives a volume switch.
+    let last = level_count.saturating_sub(1);
+    let mut level = p.effective_shadow_mip(level_count);
+    // The level's size beside the slider (one row: the panel fits 1280x800).
+    let dims = dims_of(level);
+    let text = dims.map_or(String::new(), |d| format!("level {level} is {} x {} x {}", d[0], d[1], d[2]));
+    ui.horizontal(|ui| {
+        if ui.add(egui::Slider::new(&mut level, 0..=last).text(text)).labelled_by(label.id).changed() {
+            row.set_by_hand(p, Value::Int(level));
+        }
+        if let Some(auto) = row.turns_off.and_then(registry::param) {
+            ui.checkbox(&mut p.shadow_mip_auto, auto.label).on_hover_text(auto.doc);
+        }
+    });
+    ui.end_row();
+    if let Some(warning) = dims.and_then(|d| shadow_level_warning(level, d)) {
+        ui.label("");
+        ui.colored_label(ui.visuals().warn_fg_color, warning);
+        ui.end_row();
+    }
 }
 
 /// How much of the view is rendered, and the cheap preview while dragging.
@@ -251,21 +252,7 @@ fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.colored_label(ui.visuals().warn_fg_color, format!("iso value {iso} is outside the data ({lo} to {hi}): no surface"));
             ui.end_row();
         }
-        ui.label("");
-        ui.checkbox(&mut p.shading, "Shade composite and shadows")
-            .on_hover_text("Blinn-Phong with a central-difference gradient (SPEC §7); iso is always lit");
-        ui.end_row();
-        let l = &mut p.lighting;
-        for (name, value, range, tip) in [
-            ("Ambient", &mut l.ambient, 0.0..=2.0, "lit = rgb (ambient + diffuse max(n.L, 0)) + specular max(n.H, 0)^shininess"),
-            ("Diffuse", &mut l.diffuse, 0.0..=2.0, "weight of max(n.L, 0)"),
-            ("Specular", &mut l.specular, 0.0..=2.0, "weight of the highlight"),
-            ("Shininess", &mut l.shininess, 1.0..=256.0, ">= 1: the highlight's exponent"),
-        ] {
-            let label = ui.label(name).on_hover_text(tip);
-            ui.add(egui::Slider::new(value, range).logarithmic(name == "Shininess")).labelled_by(label.id);
-            ui.end_row();
-        }
+        section_grid_rows(ui, Section::Surface, p, 0, &mut None, |_, _, _, _| false);
     });
 }
 
@@ -274,45 +261,8 @@ fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 fn acceleration_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     egui::Grid::new("acceleration").num_columns(2).show(ui, |ui| {
         speed_rows(app, ui);
-        let a = &mut app.params.accel;
-        let label = ui.label("Skipping").on_hover_text("faithful and fast: lossless empty-space skipping");
-        egui::ComboBox::from_id_salt("skipping")
-            .selected_text(a.skipping.name())
-            .show_ui(ui, |ui| {
-                for s in Skipping::ALL {
-                    ui.selectable_value(&mut a.skipping, s, s.name());
-                }
-            })
-            .response
-            .labelled_by(label.id);
-        ui.end_row();
-        let label = ui.label("Macrocell size");
-        egui::ComboBox::from_id_salt("macrocell size")
-            .selected_text(format!("{} voxels", a.macrocell_size))
-            .show_ui(ui, |ui| {
-                for c in CELL_SIZES {
-                    ui.selectable_value(&mut a.macrocell_size, c, format!("{c} voxels"));
-                }
-            })
-            .response
-            .labelled_by(label.id);
-        ui.end_row();
-        let label = ui.label("Light volume").on_hover_text("fast mode, stage 5: cells per axis of the precomputed illumination");
-        ui.add(egui::Slider::new(&mut a.light_volume_size, 8..=512).logarithmic(true)).labelled_by(label.id);
-        ui.end_row();
-        ui.label("");
-        ui.checkbox(&mut a.early_termination, "Early termination")
-            .on_hover_text("approximate: stop a ray once its opacity reaches the threshold");
-        ui.end_row();
-        let label = ui.label("Threshold");
-        ui.add_enabled(a.early_termination, egui::Slider::new(&mut a.termination_threshold, 0.5..=1.0)).labelled_by(label.id);
-        ui.end_row();
-        ui.label("");
-        ui.checkbox(&mut a.jitter, "Jitter").on_hover_text("offset each ray's samples by a per-pixel hash (against wood-grain banding)");
-        ui.end_row();
-        let label = ui.label("Jitter seed");
-        ui.add_enabled(a.jitter, egui::DragValue::new(&mut a.jitter_seed)).labelled_by(label.id);
-        ui.end_row();
+        let level_count = app.level_count();
+        section_grid_rows(ui, Section::Acceleration, &mut app.params, level_count, &mut app.clamp_notice, |_, _, _, _| false);
     });
 }
 

@@ -8,115 +8,107 @@ use std::ops::RangeInclusive;
 
 use super::summary::FrameSamples;
 use crate::metrics::psnr_rgb;
-use crate::params::{RenderParams, Stage, limits};
-use crate::preset::SHADOW_MIP_MAX;
+use crate::params::{RenderParams, Stage};
+use crate::registry::{self, Kind, Param, SweepAxis, Value};
 use crate::render::{OffscreenRenderer, RenderError};
 
-/// The parameter a sweep varies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SweepParam {
-    /// N, samples along the view ray.
-    Steps,
-    /// S, samples along each shadow ray.
-    ShadowSteps,
-    /// M, the mip level the shadow rays read.
-    ShadowMip,
+/// The parameter a sweep varies: a registry row with a [`SweepAxis`]
+/// (`steps`, `shadow_steps`, `shadow_mip`; see [`SweepParam::all`]).
+#[derive(Clone, Copy, Debug)]
+pub struct SweepParam(&'static Param);
+
+impl PartialEq for SweepParam {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.key == other.0.key
+    }
 }
 
+impl Eq for SweepParam {}
+
+#[allow(non_upper_case_globals)] // named like the variants they replace
 impl SweepParam {
-    pub const ALL: [SweepParam; 3] = [SweepParam::Steps, SweepParam::ShadowSteps, SweepParam::ShadowMip];
+    /// N, samples along the view ray.
+    pub const Steps: SweepParam = SweepParam(registry::row("steps"));
+    /// S, samples along each shadow ray.
+    pub const ShadowSteps: SweepParam = SweepParam(registry::row("shadow_steps"));
+    /// M, the mip level the shadow rays read.
+    pub const ShadowMip: SweepParam = SweepParam(registry::row("shadow_mip"));
+
+    /// Every sweepable key, in registry order.
+    pub fn all() -> Vec<SweepParam> {
+        registry::sweep_rows().map(SweepParam).collect()
+    }
 
     /// The preset key (and `--param` name).
     pub fn name(self) -> &'static str {
-        match self {
-            SweepParam::Steps => "steps",
-            SweepParam::ShadowSteps => "shadow_steps",
-            SweepParam::ShadowMip => "shadow_mip",
-        }
+        self.0.key
     }
 
     pub fn from_name(s: &str) -> Option<Self> {
-        SweepParam::ALL.into_iter().find(|p| p.name() == s)
+        registry::param(s).filter(|row| row.sweep.is_some()).map(SweepParam)
     }
 
     /// The label the workbench uses for the parameter.
     pub fn title(self) -> &'static str {
-        match self {
-            SweepParam::Steps => "Steps N",
-            SweepParam::ShadowSteps => "Shadow steps S",
-            SweepParam::ShadowMip => "Shadow mip M",
-        }
+        self.0.label
+    }
+
+    fn axis(self) -> SweepAxis {
+        self.0.sweep.expect("a sweep parameter's row has a sweep axis")
+    }
+
+    /// Whether the values are mip levels (finest most accurate, clamped to the last level).
+    pub fn levels(self) -> bool {
+        self.axis().levels
     }
 
     /// The values swept when none are given: powers of two 8..=1024 for steps,
     /// 1..=256 for shadow steps, and every level `0..level_count` for the mip.
     pub fn default_values(self, level_count: u32) -> Vec<u32> {
-        match self {
-            SweepParam::Steps => powers_of_two(8, 1024),
-            SweepParam::ShadowSteps => powers_of_two(1, 256),
-            SweepParam::ShadowMip => (0..level_count.max(1)).collect(),
-        }
+        let axis = self.axis();
+        if axis.levels { (0..level_count.max(1)).collect() } else { powers_of_two(axis.powers_of_two.0, axis.powers_of_two.1) }
     }
 
     /// The most accurate (and most expensive) of `values`, the sweep's
     /// reference: the largest step count, the finest mip level. 0 for no values.
     pub fn reference_value(self, values: &[u32]) -> u32 {
-        let best = match self {
-            SweepParam::Steps | SweepParam::ShadowSteps => values.iter().max(),
-            SweepParam::ShadowMip => values.iter().min(),
-        };
+        let best = if self.levels() { values.iter().min() } else { values.iter().max() };
         best.copied().unwrap_or(0)
     }
 
     pub fn get(self, p: &RenderParams) -> u32 {
-        match self {
-            SweepParam::Steps => p.steps,
-            SweepParam::ShadowSteps => p.shadow_steps,
-            SweepParam::ShadowMip => p.shadow_mip,
+        match self.0.get(p) {
+            Some(Value::Int(v)) => v,
+            other => unreachable!("{} is not an integer: {other:?}", self.0.key),
         }
     }
 
     pub fn set(self, p: &mut RenderParams, v: u32) {
-        match self {
-            SweepParam::Steps => p.steps = v,
-            SweepParam::ShadowSteps => p.shadow_steps = v,
-            SweepParam::ShadowMip => p.shadow_mip = v,
-        }
+        self.0.set(p, Value::Int(v));
     }
 
     /// Whether the parameter changes the image of `stage` (SPEC §3): N is used
     /// by the stages that march (average, composite, shadows), S and M only by shadows.
     pub fn affects(self, stage: Stage) -> bool {
-        match self {
-            // Every stage that samples along the ray (SPEC §3, §7).
-            SweepParam::Steps => !matches!(stage, Stage::Box | Stage::Texture),
-            SweepParam::ShadowSteps | SweepParam::ShadowMip => stage == Stage::Shadows,
-        }
+        self.axis().stages.contains(&stage)
     }
 
     /// The values a preset accepts for the parameter (SPEC §4, `params::limits`).
     pub fn allowed(self) -> RangeInclusive<u32> {
-        match self {
-            SweepParam::Steps => limits::STEPS,
-            SweepParam::ShadowSteps => limits::SHADOW_STEPS,
-            SweepParam::ShadowMip => 0..=SHADOW_MIP_MAX,
+        match self.0.kind {
+            Kind::Int { min, max, .. } => min..=max,
+            _ => unreachable!("{} is not an integer", self.0.key),
         }
     }
 
     /// Orders values from the cheapest to the most accurate (the reference last).
     fn cheapest_first(self, values: &mut [u32]) {
-        match self {
-            SweepParam::Steps | SweepParam::ShadowSteps => values.sort_unstable(),
-            SweepParam::ShadowMip => values.sort_unstable_by(|a, b| b.cmp(a)),
-        }
+        if self.levels() { values.sort_unstable_by(|a, b| b.cmp(a)) } else { values.sort_unstable() }
     }
 
     /// The stages the parameter is used by, for error messages.
     fn used_by(self) -> &'static str {
-        match self {
-            SweepParam::Steps => "average, composite and shadows",
-            SweepParam::ShadowSteps | SweepParam::ShadowMip => "shadows",
-        }
+        self.axis().used_by
     }
 }
 
@@ -180,7 +172,7 @@ pub fn sweep_values(param: SweepParam, stage: Stage, values: &[u32], level_count
         return Err(SweepError::BadValue { key: param.name(), value: bad, allowed });
     }
     let mut values = if values.is_empty() { param.default_values(level_count) } else { values.to_vec() };
-    if param == SweepParam::ShadowMip {
+    if param.levels() {
         let last = level_count.saturating_sub(1);
         values.iter_mut().for_each(|v| *v = (*v).min(last));
     }
@@ -268,11 +260,12 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_are_preset_keys() {
-        for p in SweepParam::ALL {
+        for p in SweepParam::all() {
             assert_eq!(SweepParam::from_name(p.name()), Some(p));
         }
-        assert_eq!(SweepParam::ALL.map(SweepParam::name), ["steps", "shadow_steps", "shadow_mip"]);
-        assert_eq!(SweepParam::ALL.map(SweepParam::title), ["Steps N", "Shadow steps S", "Shadow mip M"]);
+        assert_eq!(SweepParam::all().into_iter().map(SweepParam::name).collect::<Vec<_>>(), ["steps", "shadow_steps", "shadow_mip"]);
+        assert_eq!(SweepParam::all().into_iter().map(SweepParam::title).collect::<Vec<_>>(), ["Steps N", "Shadow steps S", "Shadow mip M"]);
+        assert_eq!([SweepParam::Steps, SweepParam::ShadowSteps, SweepParam::ShadowMip].to_vec(), SweepParam::all());
         assert_eq!(SweepParam::from_name("density"), None);
         assert_eq!(SweepParam::from_name("Steps"), None);
     }
@@ -283,7 +276,7 @@ mod tests {
         assert_eq!(SweepParam::ShadowSteps.default_values(7), [1, 2, 4, 8, 16, 32, 64, 128, 256]);
         assert_eq!(SweepParam::ShadowMip.default_values(7), [0, 1, 2, 3, 4, 5, 6]);
         assert_eq!(SweepParam::ShadowMip.default_values(1), [0]);
-        for p in SweepParam::ALL {
+        for p in SweepParam::all() {
             assert!(p.default_values(16).iter().all(|v| p.allowed().contains(v)), "{p:?}");
         }
     }
@@ -308,19 +301,19 @@ mod tests {
 
     #[test]
     fn get_and_set_touch_only_their_field() {
-        for (i, p) in SweepParam::ALL.into_iter().enumerate() {
+        for (i, p) in SweepParam::all().into_iter().enumerate() {
             let base = RenderParams::default();
             let mut changed = base.clone();
             p.set(&mut changed, 3 + i as u32);
             assert_eq!(p.get(&changed), 3 + i as u32);
-            for other in SweepParam::ALL.into_iter().filter(|&o| o != p) {
+            for other in SweepParam::all().into_iter().filter(|&o| o != p) {
                 assert_eq!(other.get(&changed), other.get(&base), "{p:?} changed {other:?}");
             }
             p.set(&mut changed, p.get(&base));
             assert_eq!(changed, base);
         }
         let p = RenderParams { steps: 100, shadow_steps: 20, shadow_mip: 2, ..RenderParams::default() };
-        assert_eq!(SweepParam::ALL.map(|s| s.get(&p)), [100, 20, 2]);
+        assert_eq!(SweepParam::all().into_iter().map(|s| s.get(&p)).collect::<Vec<_>>(), [100, 20, 2]);
     }
 
     #[test]

@@ -915,3 +915,41 @@ fn begin_pass<'e>(
         multiview_mask: None,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::registry::{Kind, PARAMS, Value};
+
+    /// A value of `row` next to its default (large step counts would also
+    /// split stage 5 into passes, another variant).
+    fn neighbour(kind: Kind) -> Value {
+        match kind {
+            Kind::Int { default, max, one_of, .. } => {
+                Value::Int(one_of.iter().copied().find(|&v| v != default).unwrap_or(if default < max { default + 1 } else { default - 1 }))
+            }
+            Kind::Float { default, .. } => Value::Float(default * 0.5),
+            Kind::Bool { default, .. } => Value::Bool(!default),
+            Kind::Choice { default, names, .. } => Value::Choice((default + 1) % names.len()),
+            Kind::Custom { .. } => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn registry_pipeline_switches_are_what_selects_a_variant() {
+        for row in PARAMS.iter().filter(|r| r.is_generic()) {
+            let mut selects = false;
+            for stage in Stage::ALL {
+                for mode in Mode::ALL {
+                    for scalar in [false, true] {
+                        let base = RenderParams { stage, mode, ..RenderParams::default() };
+                        let mut changed = base.clone();
+                        row.set(&mut changed, neighbour(row.kind));
+                        selects |= VariantKey::of(&base, scalar) != VariantKey::of(&changed, scalar);
+                    }
+                }
+            }
+            assert_eq!(selects, row.pipeline_switch, "{}: pipeline_switch says {}", row.key, row.pipeline_switch);
+        }
+    }
+}

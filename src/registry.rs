@@ -1,0 +1,731 @@
+//! The parameter registry: every preset key declared once, in [`PARAMS`].
+//!
+//! A row names the key (dotted for a key of a table: `lighting.ambient`), its
+//! type with its default, allowed range and accessors on [`RenderParams`], a
+//! one-line doc, and how the rest of volwb treats it: whether presets write it
+//! always or only when it differs from its default, where and how the
+//! workbench shows it, whether it selects a pipeline variant, whether compare
+//! views may override it and whether `volwb converge` may sweep it.
+//!
+//! What is derived from the table: the preset keys and their order, reading
+//! and writing them (`preset.rs`: its messages come from the row's range),
+//! `--set`, the workbench's controls (`app/param_controls.rs`), compare
+//! overrides (`app/compare.rs`) and the sweep axes (`bench/converge.rs`).
+//! Rows of kind [`Kind::Custom`] (the version, vectors, strings, the optional
+//! iso value and the tables) are read, written and shown by hand; their row
+//! fixes only their place among the keys.
+//!
+//! This module knows nothing of TOML or egui (the fuzz targets build it).
+
+use crate::params::limits::{self, DENSITY_MAX, GAMMA_MAX, LIGHTING_MAX, SHADOW_MIP_MAX};
+use crate::params::{Mode, RenderParams, Skipping, Stage};
+use crate::volume::macrocells::CELL_SIZES;
+
+/// One preset key.
+#[derive(Clone, Copy, Debug)]
+pub struct Param {
+    /// The preset key, dotted for a key of a table (`lighting.ambient`).
+    pub key: &'static str,
+    /// The workbench's label ("Steps N").
+    pub label: &'static str,
+    /// One line: what the key does (the control's hover text).
+    pub doc: &'static str,
+    /// Type, default, range and accessors.
+    pub kind: Kind,
+    /// When a preset file contains the key.
+    pub write: Write,
+    /// The side-panel section that shows the key's control.
+    pub section: Section,
+    /// How the control looks.
+    pub control: Control,
+    /// A unit shown after the value in menus ("voxels").
+    pub unit: &'static str,
+    /// Each value compiles its own raymarch pipeline (WGSL pipeline constants):
+    /// changing it may compile a variant on first use.
+    pub pipeline_switch: bool,
+    /// Compare views may override the key; the text is its tag in a view's
+    /// caption (`C` gives "C 16"; empty: the value's name alone).
+    pub compare: Option<&'static str>,
+    /// `volwb converge --param KEY` (and the workbench's convergence window) may sweep it.
+    pub sweep: Option<SweepAxis>,
+    /// The boolean key that enables the control (the jitter seed needs jitter on).
+    pub enabled_by: Option<&'static str>,
+    /// The boolean key that setting this key by hand turns off
+    /// (moving the shadow mip turns `shadow_mip_auto` off).
+    pub turns_off: Option<&'static str>,
+}
+
+/// A key's type, with its default, its allowed values and its field.
+#[derive(Clone, Copy, Debug)]
+pub enum Kind {
+    /// An integer in `min..=max`, and when `one_of` is not empty one of those.
+    Int { default: u32, min: u32, max: u32, one_of: &'static [u32], get: fn(&RenderParams) -> u32, set: fn(&mut RenderParams, u32) },
+    /// A finite number (integers accepted) in `valid`.
+    Float { default: f32, valid: FloatRange, get: fn(&RenderParams) -> f32, set: fn(&mut RenderParams, f32) },
+    Bool { default: bool, get: fn(&RenderParams) -> bool, set: fn(&mut RenderParams, bool) },
+    /// One of `names` (a string); values are indices into it.
+    Choice { default: usize, names: &'static [&'static str], get: fn(&RenderParams) -> usize, set: fn(&mut RenderParams, usize) },
+    /// Read, written and shown by hand; `string`: its value is a string
+    /// (`--set` then takes the raw text).
+    Custom { string: bool },
+}
+
+/// The allowed numbers of a [`Kind::Float`] key.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloatRange {
+    pub min: f32,
+    /// `min` itself is not allowed.
+    pub min_open: bool,
+    pub max: f32,
+    /// Also reject values whose reciprocal overflows (a subnormal gamma).
+    pub finite_reciprocal: bool,
+    /// The range as error messages state it ("> 0 and <= 100").
+    pub allowed: &'static str,
+}
+
+impl FloatRange {
+    /// `min <= x <= max`.
+    pub const fn closed(min: f32, max: f32, allowed: &'static str) -> Self {
+        Self { min, min_open: false, max, finite_reciprocal: false, allowed }
+    }
+
+    /// `min < x <= max`.
+    pub const fn above(min: f32, max: f32, allowed: &'static str) -> Self {
+        Self { min, min_open: true, max, finite_reciprocal: false, allowed }
+    }
+
+    pub const fn with_finite_reciprocal(self) -> Self {
+        Self { finite_reciprocal: true, ..self }
+    }
+
+    pub fn contains(&self, x: f32) -> bool {
+        let above_min = if self.min_open { x > self.min } else { x >= self.min };
+        above_min && x <= self.max && (!self.finite_reciprocal || (1.0 / x).is_finite())
+    }
+}
+
+/// When presets write a key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Write {
+    /// Every preset (the SPEC §4 keys).
+    Always,
+    /// Only when it differs from its default (bit for bit), so SPEC-only
+    /// presets stay SPEC-only. A table's keys are written all together, when
+    /// any of them differs.
+    UnlessDefault,
+}
+
+/// Where the workbench shows a key's control.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    /// Not by the generic controls (custom keys, or drawn with another key).
+    None,
+    Stage,
+    Raymarch,
+    Surface,
+    Acceleration,
+}
+
+/// How a key's control looks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Control {
+    /// Drawn by its section's own code.
+    Custom,
+    /// A log-scale rail and number box for expensive settings, from the
+    /// range's minimum to `max` (`None`: the range's maximum); `smallest` is
+    /// the rail's lowest positive value.
+    Log { smallest: f64, max: Option<f64> },
+    /// A slider over `min..=max` (values outside stay allowed in presets).
+    Slider { min: f64, max: f64, log: bool },
+    /// A number box over the whole range.
+    Drag,
+    /// A checkbox (booleans).
+    Check,
+    /// A drop-down menu (choices, integers with `one_of`).
+    Menu,
+    /// A mip level of the volume: limited to its levels, showing the level used.
+    MipLevel,
+}
+
+/// How `volwb converge` sweeps an integer key.
+#[derive(Clone, Copy, Debug)]
+pub struct SweepAxis {
+    /// The values are mip levels: the default sweep is every level of the
+    /// volume, the finest (smallest) is the most accurate, and levels past
+    /// the last are clamped to it. Otherwise the default sweep is the powers
+    /// of two in `powers_of_two` and the largest value is the most accurate.
+    pub levels: bool,
+    pub powers_of_two: (u32, u32),
+    /// The stages whose image the key changes.
+    pub stages: &'static [Stage],
+    /// Those stages as error messages name them.
+    pub used_by: &'static str,
+}
+
+/// A value of a non-custom key, as compare overrides hold it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    Int(u32),
+    Float(f32),
+    Bool(bool),
+    /// An index into the key's names.
+    Choice(usize),
+}
+
+impl Value {
+    /// Equal bit for bit (`-0.0` differs from `0.0`).
+    pub fn same(self, other: Value) -> bool {
+        match (self, other) {
+            (Value::Float(a), Value::Float(b)) => a.to_bits() == b.to_bits(),
+            (a, b) => a == b,
+        }
+    }
+}
+
+impl Param {
+    /// The defaults every row starts from (`..Param::BASE`): a custom key,
+    /// written always, shown by hand, not a switch, not overridable.
+    pub const BASE: Param = Param {
+        key: "",
+        label: "",
+        doc: "",
+        kind: Kind::Custom { string: false },
+        write: Write::Always,
+        section: Section::None,
+        control: Control::Custom,
+        unit: "",
+        pipeline_switch: false,
+        compare: None,
+        sweep: None,
+        enabled_by: None,
+        turns_off: None,
+    };
+
+    /// The table the key belongs to (`lighting` of `lighting.ambient`).
+    pub fn table(&self) -> Option<&'static str> {
+        self.key.split_once('.').map(|(t, _)| t)
+    }
+
+    /// The key inside its table (`ambient` of `lighting.ambient`).
+    pub fn name(&self) -> &'static str {
+        self.key.split_once('.').map_or(self.key, |(_, k)| k)
+    }
+
+    /// Whether the table drives the key (it is not [`Kind::Custom`]).
+    pub fn is_generic(&self) -> bool {
+        !matches!(self.kind, Kind::Custom { .. })
+    }
+
+    /// Whether the key's value is a string (choices and custom string keys).
+    pub fn takes_string(&self) -> bool {
+        matches!(self.kind, Kind::Choice { .. } | Kind::Custom { string: true })
+    }
+
+    /// The key's value in `p`; `None` for a custom key.
+    pub fn get(&self, p: &RenderParams) -> Option<Value> {
+        Some(match self.kind {
+            Kind::Int { get, .. } => Value::Int(get(p)),
+            Kind::Float { get, .. } => Value::Float(get(p)),
+            Kind::Bool { get, .. } => Value::Bool(get(p)),
+            Kind::Choice { get, .. } => Value::Choice(get(p)),
+            Kind::Custom { .. } => return None,
+        })
+    }
+
+    /// Sets the key in `p` (a value of another kind, or a choice index out of
+    /// range, is ignored: callers pass values of this key).
+    pub fn set(&self, p: &mut RenderParams, v: Value) {
+        match (self.kind, v) {
+            (Kind::Int { set, .. }, Value::Int(x)) => set(p, x),
+            (Kind::Float { set, .. }, Value::Float(x)) => set(p, x),
+            (Kind::Bool { set, .. }, Value::Bool(x)) => set(p, x),
+            (Kind::Choice { set, names, .. }, Value::Choice(i)) if i < names.len() => set(p, i),
+            _ => {}
+        }
+    }
+
+    /// Sets the key as a user does: also turns off [`Param::turns_off`].
+    pub fn set_by_hand(&self, p: &mut RenderParams, v: Value) {
+        self.set(p, v);
+        if let Some(switch) = self.turns_off.and_then(param) {
+            switch.set(p, Value::Bool(false));
+        }
+    }
+
+    /// The key's default; `None` for a custom key.
+    pub fn default_value(&self) -> Option<Value> {
+        Some(match self.kind {
+            Kind::Int { default, .. } => Value::Int(default),
+            Kind::Float { default, .. } => Value::Float(default),
+            Kind::Bool { default, .. } => Value::Bool(default),
+            Kind::Choice { default, .. } => Value::Choice(default),
+            Kind::Custom { .. } => return None,
+        })
+    }
+
+    /// Whether `p` holds the default, bit for bit (custom keys: true).
+    pub fn is_default(&self, p: &RenderParams) -> bool {
+        match (self.get(p), self.default_value()) {
+            (Some(v), Some(d)) => v.same(d),
+            _ => true,
+        }
+    }
+
+    /// A value as a view's caption shows it ("C 16", "fast", "shaded").
+    pub fn caption(&self, v: Value) -> String {
+        let tag = self.compare.unwrap_or(self.key);
+        match (v, self.kind) {
+            (Value::Choice(i), Kind::Choice { names, .. }) => names.get(i).copied().unwrap_or("?").to_owned(),
+            (Value::Bool(true), _) => tag.to_owned(),
+            (Value::Bool(false), _) => format!("not {tag}"),
+            (Value::Int(n), _) => format!("{tag} {n}"),
+            (Value::Float(x), _) => format!("{tag} {x}"),
+            (Value::Choice(i), _) => format!("{tag} {i}"),
+        }
+    }
+}
+
+/// The row of `key` (dotted for a table's key).
+pub fn param(key: &str) -> Option<&'static Param> {
+    PARAMS.iter().find(|p| p.key == key)
+}
+
+/// The row of `key`, at compile time (panics, so fails to build, if there is none).
+pub const fn row(key: &str) -> &'static Param {
+    let mut i = 0;
+    while i < PARAMS.len() {
+        if str_eq(PARAMS[i].key, key) {
+            return &PARAMS[i];
+        }
+        i += 1;
+    }
+    panic!("no such parameter");
+}
+
+/// The keys of table `table` inside it (`ambient` of `lighting.ambient`), in
+/// order, at compile time; `N` must be their count (else the build fails).
+pub const fn table_keys<const N: usize>(table: &str) -> [&'static str; N] {
+    let mut out = [""; N];
+    let (mut n, mut i) = (0, 0);
+    let t = table.as_bytes();
+    while i < PARAMS.len() {
+        let key = PARAMS[i].key.as_bytes();
+        if key.len() > t.len() + 1 && key[t.len()] == b'.' {
+            let (head, rest) = key.split_at(t.len());
+            if bytes_eq(head, t) {
+                assert!(n < N, "the table has more keys than N");
+                let (_, name) = rest.split_at(1);
+                out[n] = match std::str::from_utf8(name) {
+                    Ok(name) => name,
+                    Err(_) => panic!("a key is not UTF-8"),
+                };
+                n += 1;
+            }
+        }
+        i += 1;
+    }
+    assert!(n == N, "the table has fewer keys than N");
+    out
+}
+
+const fn str_eq(a: &str, b: &str) -> bool {
+    bytes_eq(a.as_bytes(), b.as_bytes())
+}
+
+const fn bytes_eq(a: &[u8], b: &[u8]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// Top-level keys, in the order presets are written.
+pub fn top_level_keys() -> Vec<&'static str> {
+    PARAMS.iter().filter(|p| p.table().is_none()).map(|p| p.key).collect()
+}
+
+/// The rows of table `table` (`lighting`), in order.
+pub fn table_rows(table: &str) -> impl Iterator<Item = &'static Param> + '_ {
+    PARAMS.iter().filter(move |p| p.table() == Some(table))
+}
+
+/// The rows the generic controls of `section` show, in order.
+pub fn section_rows(section: Section) -> impl Iterator<Item = &'static Param> {
+    PARAMS.iter().filter(move |p| p.section == section && p.is_generic())
+}
+
+/// The rows compare views may override, in order.
+pub fn compare_rows() -> impl Iterator<Item = &'static Param> {
+    PARAMS.iter().filter(|p| p.compare.is_some() && p.is_generic())
+}
+
+/// The rows `volwb converge` may sweep, in order.
+pub fn sweep_rows() -> impl Iterator<Item = &'static Param> {
+    PARAMS.iter().filter(|p| p.sweep.is_some())
+}
+
+const MARCHING: &[Stage] = &[Stage::Average, Stage::Composite, Stage::Shadows, Stage::Mip, Stage::Minip, Stage::Iso];
+const SHADOWS: &[Stage] = &[Stage::Shadows];
+
+/// Every preset key, in SPEC §4 order (the order presets are written); a
+/// table's keys follow the table's row.
+pub const PARAMS: &[Param] = &[
+    Param { key: "version", doc: "the preset format version: 1", ..Param::BASE },
+    Param {
+        key: "stage",
+        label: "Stage",
+        doc: "the raymarching stage: the course's five, then MIP, MinIP and isosurface",
+        kind: Kind::Choice { default: Stage::Shadows as usize, names: &Stage::NAMES, get: |p| p.stage as usize, set: |p, i| p.stage = Stage::ALL[i] },
+        section: Section::Stage,
+        pipeline_switch: true,
+        // Compare views override the stage through `Overrides::stage`, their main axis.
+        ..Param::BASE
+    },
+    Param {
+        key: "density",
+        label: "Density C",
+        doc: "a = 1 - exp(-C A dt / N); >= 0",
+        kind: Kind::Float {
+            default: 16.0,
+            valid: FloatRange::closed(0.0, DENSITY_MAX, ">= 0 and <= 1e6"),
+            get: |p| p.density,
+            set: |p, v| p.density = v,
+        },
+        section: Section::Raymarch,
+        control: Control::Log { smallest: 0.01, max: Some(200.0) },
+        compare: Some("C"),
+        ..Param::BASE
+    },
+    Param {
+        key: "steps",
+        label: "Steps N",
+        doc: "samples along each view ray",
+        kind: Kind::Int { default: 64, min: *limits::STEPS.start(), max: *limits::STEPS.end(), one_of: &[], get: |p| p.steps, set: |p, v| p.steps = v },
+        section: Section::Raymarch,
+        control: Control::Log { smallest: 1.0, max: None },
+        compare: Some("N"),
+        sweep: Some(SweepAxis { levels: false, powers_of_two: (8, 1024), stages: MARCHING, used_by: "average, composite and shadows" }),
+        ..Param::BASE
+    },
+    Param {
+        key: "shadow_steps",
+        label: "Shadow steps S",
+        doc: "samples along each shadow ray (stage 5)",
+        kind: Kind::Int { default: 16, min: *limits::SHADOW_STEPS.start(), max: *limits::SHADOW_STEPS.end(), one_of: &[], get: |p| p.shadow_steps, set: |p, v| p.shadow_steps = v },
+        section: Section::Raymarch,
+        control: Control::Log { smallest: 1.0, max: None },
+        compare: Some("S"),
+        sweep: Some(SweepAxis { levels: false, powers_of_two: (1, 256), stages: SHADOWS, used_by: "shadows" }),
+        ..Param::BASE
+    },
+    Param {
+        key: "shadow_mip",
+        label: "Shadow mip M",
+        doc: "the mip level shadow rays read, clamped to the volume's last level",
+        kind: Kind::Int { default: 4, min: 0, max: SHADOW_MIP_MAX, one_of: &[], get: |p| p.shadow_mip, set: |p, v| p.shadow_mip = v },
+        section: Section::Raymarch,
+        control: Control::MipLevel,
+        compare: Some("M"),
+        sweep: Some(SweepAxis { levels: true, powers_of_two: (0, 0), stages: SHADOWS, used_by: "shadows" }),
+        turns_off: Some("shadow_mip_auto"),
+        ..Param::BASE
+    },
+    Param { key: "light_dir", doc: "towards the light, any non-zero length", ..Param::BASE },
+    Param {
+        key: "gamma",
+        label: "Gamma",
+        doc: "display gamma: colour^(1/gamma); > 0",
+        kind: Kind::Float {
+            default: 2.2,
+            valid: FloatRange::above(0.0, GAMMA_MAX, "> 0 and <= 100").with_finite_reciprocal(),
+            get: |p| p.gamma,
+            set: |p, v| p.gamma = v,
+        },
+        section: Section::Raymarch,
+        control: Control::Slider { min: 0.2, max: 4.0, log: false },
+        ..Param::BASE
+    },
+    Param { key: "background", doc: "display-space RGB behind the volume", ..Param::BASE },
+    Param { key: "volume", doc: "a path relative to the preset file, or builtin:house<N>", kind: Kind::Custom { string: true }, ..Param::BASE },
+    Param { key: "description", doc: "one line shown in the UI", kind: Kind::Custom { string: true }, ..Param::BASE },
+    Param {
+        key: "mode",
+        label: "Mode",
+        doc: "naive: SPEC's loops; faithful: the same image, lossless skipping; fast: approximations",
+        kind: Kind::Choice { default: Mode::Faithful as usize, names: &Mode::NAMES, get: |p| p.mode as usize, set: |p, i| p.mode = Mode::ALL[i] },
+        section: Section::Stage,
+        control: Control::Menu,
+        pipeline_switch: true,
+        compare: Some(""),
+        ..Param::BASE
+    },
+    Param {
+        key: "jitter",
+        label: "Jitter",
+        doc: "offset each ray's samples by a per-pixel hash (against wood-grain banding)",
+        kind: Kind::Bool { default: false, get: |p| p.accel.jitter, set: |p, v| p.accel.jitter = v },
+        write: Write::UnlessDefault,
+        section: Section::Acceleration,
+        control: Control::Check,
+        pipeline_switch: true,
+        ..Param::BASE
+    },
+    Param {
+        key: "jitter_seed",
+        label: "Jitter seed",
+        doc: "seed of the jitter hash, so pictures stay reproducible",
+        kind: Kind::Int { default: 0, min: 0, max: u32::MAX, one_of: &[], get: |p| p.accel.jitter_seed, set: |p, v| p.accel.jitter_seed = v },
+        write: Write::UnlessDefault,
+        section: Section::Acceleration,
+        control: Control::Drag,
+        enabled_by: Some("jitter"),
+        ..Param::BASE
+    },
+    Param {
+        key: "early_termination",
+        label: "Early termination",
+        doc: "approximate: stop a ray once its opacity reaches the threshold",
+        kind: Kind::Bool { default: false, get: |p| p.accel.early_termination, set: |p, v| p.accel.early_termination = v },
+        write: Write::UnlessDefault,
+        section: Section::Acceleration,
+        control: Control::Check,
+        pipeline_switch: true,
+        ..Param::BASE
+    },
+    Param {
+        key: "termination_threshold",
+        label: "Threshold",
+        doc: "the opacity at which early termination stops a ray",
+        kind: Kind::Float {
+            default: 0.99,
+            valid: FloatRange::above(0.0, 1.0, "in (0, 1]"),
+            get: |p| p.accel.termination_threshold,
+            set: |p, v| p.accel.termination_threshold = v,
+        },
+        write: Write::UnlessDefault,
+        section: Section::Acceleration,
+        control: Control::Slider { min: 0.5, max: 1.0, log: false },
+        enabled_by: Some("early_termination"),
+        ..Param::BASE
+    },
+    Param {
+        key: "skipping",
+        label: "Skipping",
+        doc: "faithful and fast: lossless empty-space skipping",
+        kind: Kind::Choice {
+            default: Skipping::Range as usize,
+            names: &Skipping::NAMES,
+            get: |p| p.accel.skipping as usize,
+            set: |p, i| p.accel.skipping = Skipping::ALL[i],
+        },
+        write: Write::UnlessDefault,
+        section: Section::Acceleration,
+        control: Control::Menu,
+        pipeline_switch: true,
+        ..Param::BASE
+    },
+    Param {
+        key: "macrocell_size",
+        label: "Macrocell size",
+        doc: "voxels per macrocell edge of the skipping grids",
+        kind: Kind::Int {
+            default: 4,
+            min: 4,
+            max: 32,
+            one_of: &CELL_SIZES,
+            get: |p| p.accel.macrocell_size,
+            set: |p, v| p.accel.macrocell_size = v,
+        },
+        write: Write::UnlessDefault,
+        section: Section::Acceleration,
+        control: Control::Menu,
+        unit: "voxels",
+        ..Param::BASE
+    },
+    Param {
+        key: "light_volume_size",
+        label: "Light volume",
+        doc: "fast mode, stage 5: cells per axis of the precomputed illumination",
+        kind: Kind::Int {
+            default: 64,
+            min: 8,
+            max: 512,
+            one_of: &[],
+            get: |p| p.accel.light_volume_size,
+            set: |p, v| p.accel.light_volume_size = v,
+        },
+        write: Write::UnlessDefault,
+        section: Section::Acceleration,
+        control: Control::Slider { min: 8.0, max: 512.0, log: true },
+        ..Param::BASE
+    },
+    Param {
+        key: "shadow_mip_auto",
+        label: "auto",
+        doc: "shadow_mip_auto: the level four above the coarsest, 16 texels along the longest axis (16^3 of a 256^3 volume)",
+        kind: Kind::Bool { default: false, get: |p| p.shadow_mip_auto, set: |p, v| p.shadow_mip_auto = v },
+        write: Write::UnlessDefault,
+        // Drawn beside the shadow mip slider.
+        ..Param::BASE
+    },
+    Param {
+        key: "shading",
+        label: "Shade composite and shadows",
+        doc: "Blinn-Phong with a central-difference gradient (SPEC §7); iso is always lit",
+        kind: Kind::Bool { default: false, get: |p| p.shading, set: |p, v| p.shading = v },
+        write: Write::UnlessDefault,
+        section: Section::Surface,
+        control: Control::Check,
+        pipeline_switch: true,
+        compare: Some("shaded"),
+        ..Param::BASE
+    },
+    Param { key: "iso_value", doc: "stage 8: the first sample with f >= iso value; absent: the middle of the TF range", ..Param::BASE },
+    Param { key: "transfer", doc: "the transfer function of a scalar volume (SPEC §6)", ..Param::BASE },
+    Param { key: "lighting", doc: "Blinn-Phong coefficients (SPEC §7)", ..Param::BASE },
+    Param {
+        key: "lighting.ambient",
+        label: "Ambient",
+        doc: "lit = rgb (ambient + diffuse max(n.L, 0)) + specular max(n.H, 0)^shininess",
+        kind: Kind::Float {
+            default: 0.2,
+            valid: FloatRange::closed(0.0, LIGHTING_MAX, ">= 0 and <= 1000"),
+            get: |p| p.lighting.ambient,
+            set: |p, v| p.lighting.ambient = v,
+        },
+        write: Write::UnlessDefault,
+        section: Section::Surface,
+        control: Control::Slider { min: 0.0, max: 2.0, log: false },
+        ..Param::BASE
+    },
+    Param {
+        key: "lighting.diffuse",
+        label: "Diffuse",
+        doc: "weight of max(n.L, 0)",
+        kind: Kind::Float {
+            default: 0.8,
+            valid: FloatRange::closed(0.0, LIGHTING_MAX, ">= 0 and <= 1000"),
+            get: |p| p.lighting.diffuse,
+            set: |p, v| p.lighting.diffuse = v,
+        },
+        write: Write::UnlessDefault,
+        section: Section::Surface,
+        control: Control::Slider { min: 0.0, max: 2.0, log: false },
+        ..Param::BASE
+    },
+    Param {
+        key: "lighting.specular",
+        label: "Specular",
+        doc: "weight of the highlight",
+        kind: Kind::Float {
+            default: 0.3,
+            valid: FloatRange::closed(0.0, LIGHTING_MAX, ">= 0 and <= 1000"),
+            get: |p| p.lighting.specular,
+            set: |p, v| p.lighting.specular = v,
+        },
+        write: Write::UnlessDefault,
+        section: Section::Surface,
+        control: Control::Slider { min: 0.0, max: 2.0, log: false },
+        ..Param::BASE
+    },
+    Param {
+        key: "lighting.shininess",
+        label: "Shininess",
+        doc: ">= 1: the highlight's exponent",
+        kind: Kind::Float {
+            default: 32.0,
+            valid: FloatRange::closed(1.0, LIGHTING_MAX, ">= 1 and <= 1000"),
+            get: |p| p.lighting.shininess,
+            set: |p, v| p.lighting.shininess = v,
+        },
+        write: Write::UnlessDefault,
+        section: Section::Surface,
+        control: Control::Slider { min: 1.0, max: 256.0, log: true },
+        ..Param::BASE
+    },
+    Param { key: "camera", doc: "the orbit camera (SPEC §2)", ..Param::BASE },
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_default_is_the_models_default() {
+        let d = RenderParams::default();
+        for row in PARAMS.iter().filter(|r| r.is_generic()) {
+            assert!(row.is_default(&d), "{}: the row's default differs from RenderParams::default()", row.key);
+        }
+    }
+
+    #[test]
+    fn keys_are_unique_and_tables_follow_their_row() {
+        for (i, row) in PARAMS.iter().enumerate() {
+            assert!(PARAMS[..i].iter().all(|r| r.key != row.key), "{} twice", row.key);
+            if let Some(table) = row.table() {
+                let at = PARAMS.iter().position(|r| r.key == table).unwrap_or_else(|| panic!("no row for table {table}"));
+                assert!(at < i && PARAMS[at + 1..i].iter().all(|r| r.table() == Some(table)), "{} is not under its table", row.key);
+            }
+            assert_eq!(param(row.key).map(|r| r.key), Some(row.key));
+        }
+        assert_eq!(row("steps").key, "steps");
+    }
+
+    #[test]
+    fn accessors_touch_only_their_field() {
+        for row in PARAMS.iter().filter(|r| r.is_generic()) {
+            let base = RenderParams::default();
+            let mut changed = base.clone();
+            let other = match row.kind {
+                Kind::Int { min, max, one_of, default, .. } => {
+                    Value::Int(one_of.iter().copied().find(|&v| v != default).unwrap_or(if default == max { min } else { max }))
+                }
+                Kind::Float { valid, .. } => Value::Float(valid.max),
+                Kind::Bool { default, .. } => Value::Bool(!default),
+                Kind::Choice { default, names, .. } => Value::Choice((default + 1) % names.len()),
+                Kind::Custom { .. } => unreachable!(),
+            };
+            row.set(&mut changed, other);
+            assert!(row.get(&changed).unwrap().same(other), "{}", row.key);
+            for r in PARAMS.iter().filter(|r| r.is_generic() && r.key != row.key) {
+                assert!(r.get(&changed).unwrap().same(r.get(&base).unwrap()), "setting {} changed {}", row.key, r.key);
+            }
+            row.set(&mut changed, row.default_value().unwrap());
+            assert_eq!(changed, base, "{}", row.key);
+        }
+    }
+
+    #[test]
+    fn choices_name_their_enum_in_order() {
+        assert!(Stage::ALL.iter().enumerate().all(|(i, s)| *s as usize == i && Stage::from_name(Stage::NAMES[i]) == Some(*s)));
+        assert!(Mode::ALL.iter().enumerate().all(|(i, m)| *m as usize == i && Mode::from_name(Mode::NAMES[i]) == Some(*m)));
+        assert!(Skipping::ALL.iter().enumerate().all(|(i, s)| *s as usize == i && Skipping::from_name(Skipping::NAMES[i]) == Some(*s)));
+    }
+
+    #[test]
+    fn enabling_and_switched_off_keys_are_booleans() {
+        for row in PARAMS {
+            for key in [row.enabled_by, row.turns_off].into_iter().flatten() {
+                assert!(matches!(param(key).map(|r| r.kind), Some(Kind::Bool { .. })), "{}: {key}", row.key);
+            }
+        }
+        let mut p = RenderParams { shadow_mip_auto: true, ..RenderParams::default() };
+        row("shadow_mip").set_by_hand(&mut p, Value::Int(2));
+        assert_eq!((p.shadow_mip, p.shadow_mip_auto), (2, false));
+    }
+
+    #[test]
+    fn acceleration_keys_have_controls() {
+        let keys: Vec<_> = section_rows(Section::Acceleration).map(|r| r.key).collect();
+        for k in ["jitter", "jitter_seed", "early_termination", "termination_threshold", "skipping", "macrocell_size", "light_volume_size"] {
+            assert!(keys.contains(&k), "{k}");
+        }
+    }
+}
