@@ -1285,3 +1285,17 @@ fn the_panel_has_a_control_for_every_registry_row() {
         assert!(harness.query_all_by_label(row.label).count() >= 3, "no override of {} in views A and B", row.key);
     }
 }
+
+/// The Acceleration section: the render scale, then the registry's
+/// acceleration keys (jitter and its seed, early termination and its
+/// threshold, skipping, macrocell size, light-volume size).
+#[test]
+fn snapshot_of_the_acceleration_panel() {
+    let accel = volwb::params::Accel { jitter: true, ..Default::default() };
+    let mut harness = harness_sized(RenderParams { accel, ..params(Stage::Composite) }, egui::vec2(1024.0, 1000.0));
+    harness.get_by_label("Acceleration").click();
+    harness.run();
+    let _ = harness.get_by_label("Jitter seed");
+    let _ = harness.get_by_label("Macrocell size");
+    harness.snapshot("workbench_acceleration_panel");
+}
