@@ -1482,9 +1482,35 @@ target = [0.0, 0.0, 0.0]
 
     #[test]
     fn keys_come_from_the_registry() {
-        assert_eq!(KEYS.len(), 25);
-        assert_eq!(&KEYS[..3], ["version", "stage", "density"]);
-        assert_eq!(KEYS.last(), Some(&"camera"));
+        // The order of SPEC §4, then the project's keys and SPEC §6, §7's.
+        let spec_order = [
+            "version",
+            "stage",
+            "density",
+            "steps",
+            "shadow_steps",
+            "shadow_mip",
+            "light_dir",
+            "gamma",
+            "background",
+            "volume",
+            "description",
+            "mode",
+            "jitter",
+            "jitter_seed",
+            "early_termination",
+            "termination_threshold",
+            "skipping",
+            "macrocell_size",
+            "light_volume_size",
+            "shadow_mip_auto",
+            "shading",
+            "iso_value",
+            "transfer",
+            "lighting",
+            "camera",
+        ];
+        assert_eq!(*KEYS, spec_order);
         assert_eq!(LIGHTING_KEYS, ["ambient", "diffuse", "specular", "shininess"]);
         assert!(LIGHTING_KEYS.iter().copied().eq(registry::table_rows("lighting").map(Param::name)));
     }

@@ -59,15 +59,38 @@ pub struct Param {
 #[derive(Clone, Copy, Debug)]
 pub enum Kind {
     /// An integer in `min..=max`, and when `one_of` is not empty one of those.
-    Int { default: u32, min: u32, max: u32, one_of: &'static [u32], get: fn(&RenderParams) -> u32, set: fn(&mut RenderParams, u32) },
+    Int {
+        default: u32,
+        min: u32,
+        max: u32,
+        one_of: &'static [u32],
+        get: fn(&RenderParams) -> u32,
+        set: fn(&mut RenderParams, u32),
+    },
     /// A finite number (integers accepted) in `valid`.
-    Float { default: f32, valid: FloatRange, get: fn(&RenderParams) -> f32, set: fn(&mut RenderParams, f32) },
-    Bool { default: bool, get: fn(&RenderParams) -> bool, set: fn(&mut RenderParams, bool) },
+    Float {
+        default: f32,
+        valid: FloatRange,
+        get: fn(&RenderParams) -> f32,
+        set: fn(&mut RenderParams, f32),
+    },
+    Bool {
+        default: bool,
+        get: fn(&RenderParams) -> bool,
+        set: fn(&mut RenderParams, bool),
+    },
     /// One of `names` (a string); values are indices into it.
-    Choice { default: usize, names: &'static [&'static str], get: fn(&RenderParams) -> usize, set: fn(&mut RenderParams, usize) },
+    Choice {
+        default: usize,
+        names: &'static [&'static str],
+        get: fn(&RenderParams) -> usize,
+        set: fn(&mut RenderParams, usize),
+    },
     /// Read, written and shown by hand; `string`: its value is a string
     /// (`--set` then takes the raw text).
-    Custom { string: bool },
+    Custom {
+        string: bool,
+    },
 }
 
 /// The allowed numbers of a [`Kind::Float`] key.
@@ -382,7 +405,12 @@ pub const PARAMS: &[Param] = &[
         key: "stage",
         label: "Stage",
         doc: "the raymarching stage: the course's five, then MIP, MinIP and isosurface",
-        kind: Kind::Choice { default: Stage::Shadows as usize, names: &Stage::NAMES, get: |p| p.stage as usize, set: |p, i| p.stage = Stage::ALL[i] },
+        kind: Kind::Choice {
+            default: Stage::Shadows as usize,
+            names: &Stage::NAMES,
+            get: |p| p.stage as usize,
+            set: |p, i| p.stage = Stage::ALL[i],
+        },
         section: Section::Stage,
         pipeline_switch: true,
         // Compare views override the stage through `Overrides::stage`, their main axis.
@@ -407,7 +435,14 @@ pub const PARAMS: &[Param] = &[
         key: "steps",
         label: "Steps N",
         doc: "samples along each view ray",
-        kind: Kind::Int { default: 64, min: *limits::STEPS.start(), max: *limits::STEPS.end(), one_of: &[], get: |p| p.steps, set: |p, v| p.steps = v },
+        kind: Kind::Int {
+            default: 64,
+            min: *limits::STEPS.start(),
+            max: *limits::STEPS.end(),
+            one_of: &[],
+            get: |p| p.steps,
+            set: |p, v| p.steps = v,
+        },
         section: Section::Raymarch,
         control: Control::Log { smallest: 1.0, max: None },
         compare: Some("N"),
@@ -418,7 +453,14 @@ pub const PARAMS: &[Param] = &[
         key: "shadow_steps",
         label: "Shadow steps S",
         doc: "samples along each shadow ray (stage 5)",
-        kind: Kind::Int { default: 16, min: *limits::SHADOW_STEPS.start(), max: *limits::SHADOW_STEPS.end(), one_of: &[], get: |p| p.shadow_steps, set: |p, v| p.shadow_steps = v },
+        kind: Kind::Int {
+            default: 16,
+            min: *limits::SHADOW_STEPS.start(),
+            max: *limits::SHADOW_STEPS.end(),
+            one_of: &[],
+            get: |p| p.shadow_steps,
+            set: |p, v| p.shadow_steps = v,
+        },
         section: Section::Raymarch,
         control: Control::Log { smallest: 1.0, max: None },
         compare: Some("S"),
@@ -453,13 +495,23 @@ pub const PARAMS: &[Param] = &[
         ..Param::BASE
     },
     Param { key: "background", doc: "display-space RGB behind the volume", ..Param::BASE },
-    Param { key: "volume", doc: "a path relative to the preset file, or builtin:house<N>", kind: Kind::Custom { string: true }, ..Param::BASE },
+    Param {
+        key: "volume",
+        doc: "a path relative to the preset file, or builtin:house<N>",
+        kind: Kind::Custom { string: true },
+        ..Param::BASE
+    },
     Param { key: "description", doc: "one line shown in the UI", kind: Kind::Custom { string: true }, ..Param::BASE },
     Param {
         key: "mode",
         label: "Mode",
         doc: "naive: SPEC's loops; faithful: the same image, lossless skipping; fast: approximations",
-        kind: Kind::Choice { default: Mode::Faithful as usize, names: &Mode::NAMES, get: |p| p.mode as usize, set: |p, i| p.mode = Mode::ALL[i] },
+        kind: Kind::Choice {
+            default: Mode::Faithful as usize,
+            names: &Mode::NAMES,
+            get: |p| p.mode as usize,
+            set: |p, i| p.mode = Mode::ALL[i],
+        },
         section: Section::Stage,
         control: Control::Menu,
         pipeline_switch: true,
@@ -481,7 +533,14 @@ pub const PARAMS: &[Param] = &[
         key: "jitter_seed",
         label: "Jitter seed",
         doc: "seed of the jitter hash, so pictures stay reproducible",
-        kind: Kind::Int { default: 0, min: 0, max: u32::MAX, one_of: &[], get: |p| p.accel.jitter_seed, set: |p, v| p.accel.jitter_seed = v },
+        kind: Kind::Int {
+            default: 0,
+            min: 0,
+            max: u32::MAX,
+            one_of: &[],
+            get: |p| p.accel.jitter_seed,
+            set: |p, v| p.accel.jitter_seed = v,
+        },
         write: Write::UnlessDefault,
         section: Section::Acceleration,
         control: Control::Drag,
@@ -724,7 +783,8 @@ mod tests {
     #[test]
     fn acceleration_keys_have_controls() {
         let keys: Vec<_> = section_rows(Section::Acceleration).map(|r| r.key).collect();
-        for k in ["jitter", "jitter_seed", "early_termination", "termination_threshold", "skipping", "macrocell_size", "light_volume_size"] {
+        for k in ["jitter", "jitter_seed", "early_termination", "termination_threshold", "skipping", "macrocell_size", "light_volume_size"]
+        {
             assert!(keys.contains(&k), "{k}");
         }
     }

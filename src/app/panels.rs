@@ -167,7 +167,7 @@ fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 ui.colored_label(ui.visuals().warn_fg_color, text);
                 ui.end_row();
             }
-            shadow_mip_row(ui, row, p, level_count, &dims_of);
+            shadow_mip_row(ui, row, p, level_count, dims_of);
             true
         });
         ui.label("Background");
