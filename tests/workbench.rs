@@ -5,6 +5,10 @@
 
 use std::sync::Arc;
 
+#[path = "common/harness.rs"]
+mod common_harness;
+
+use common_harness::{VOLUME, harness_with, test_options, wgpu_setup};
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT as _, Queryable};
 use volwb::app::view::{Tiling, ViewResources};
@@ -16,49 +20,12 @@ use volwb::render::raymarch::SHADER_SOURCE;
 use volwb::volume::load;
 use volwb::volume::mips::MipChain;
 
-const VOLUME: &str = "builtin:house64";
-
-fn wgpu_setup() -> egui_wgpu::WgpuSetup {
-    // Before the harness's first wgpu call, as `main` does: no
-    // "XDG_RUNTIME_DIR is invalid" from Mesa.
-    volwb::files::ensure_private_runtime_dir();
-    let mut setup = egui_kittest::wgpu::default_wgpu_setup();
-    if let egui_wgpu::WgpuSetup::CreateNew(create) = &mut setup {
-        // Timestamps and the adapter's limits, as the app asks for them.
-        create.device_descriptor = Arc::new(volwb::render::context::device_descriptor);
-    }
-    setup
-}
-
 fn harness(params: RenderParams) -> Harness<'static, WorkbenchApp> {
     harness_sized(params, egui::vec2(1024.0, 720.0))
 }
 
 fn harness_sized(params: RenderParams, size: egui::Vec2) -> Harness<'static, WorkbenchApp> {
     harness_with(test_options(params), size)
-}
-
-/// Options for a test app: house64 loaded up front, no hot reload, no
-/// run-to-run readouts, nothing kept in the user's config folder.
-fn test_options(params: RenderParams) -> AppOptions {
-    AppOptions {
-        volume: VOLUME.to_owned(),
-        params,
-        load_synchronously: true,
-        hot_reload: false,
-        stable_readouts: true,
-        persist_recent: false,
-        user_preset_dir: None,
-        // One pass per frame, so a snapshot never catches a frame half drawn.
-        tiling: Tiling::Off,
-        ..AppOptions::default()
-    }
-}
-
-fn harness_with(options: AppOptions, size: egui::Vec2) -> Harness<'static, WorkbenchApp> {
-    let mut harness = Harness::builder().with_size(size).wgpu_setup(wgpu_setup()).build_eframe(move |cc| WorkbenchApp::new(cc, options));
-    harness.run();
-    harness
 }
 
 fn params(stage: Stage) -> RenderParams {
