@@ -442,6 +442,33 @@ fn unlinked_cameras_orbit_only_the_dragged_view() {
 }
 
 #[test]
+fn unlinked_cameras_in_the_difference_view_move_only_the_dragged_one() {
+    let mut harness = compare_harness(Layout::Difference, egui::vec2(1024.0, 600.0));
+    harness.get_by_label("Link cameras").click();
+    harness.run();
+    let drag = |harness: &mut Harness<'_, WorkbenchApp>, modifiers: egui::Modifiers| {
+        let at = harness.state().compare.drawn[0].rect.center();
+        harness.event(egui::Event::ModifiersChanged(modifiers));
+        harness.drag_at(at);
+        harness.hover_at(at + egui::vec2(40.0, 10.0));
+        harness.run();
+        harness.drop_at(at + egui::vec2(40.0, 10.0));
+        harness.run();
+        harness.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    };
+    let cameras = |harness: &Harness<'_, WorkbenchApp>| harness.state().compare.settings.views.clone().map(|v| v.camera);
+    let before = cameras(&harness);
+    drag(&mut harness, egui::Modifiers::NONE);
+    let after_a = cameras(&harness);
+    assert_ne!(after_a[0], before[0], "a drag orbits A");
+    assert_eq!(after_a[1], before[1], "and leaves B");
+    drag(&mut harness, egui::Modifiers::ALT);
+    let after_b = cameras(&harness);
+    assert_eq!(after_b[0], after_a[0], "Alt + drag leaves A");
+    assert_ne!(after_b[1], after_a[1], "and orbits B");
+}
+
+#[test]
 fn difference_view_psnr_matches_the_cli_renders() {
     let dir = tempfile::tempdir().unwrap();
     let a = project_preset("4-composite.toml");

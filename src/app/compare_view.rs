@@ -110,13 +110,9 @@ impl WorkbenchApp {
             }
             Layout::Difference => {
                 let response = ui.interact(rect, ui.scope_id().with("difference view"), egui::Sense::click_and_drag());
-                // Unlinked: both views' cameras follow, so A and B stay comparable.
-                if self.compare.settings.linked_camera {
-                    self.camera_input(0, &response, ui);
-                } else {
-                    self.camera_input(0, &response, ui);
-                    self.camera_input(1, &response, ui);
-                }
+                // Unlinked: a drag moves A's camera, Alt + drag B's, never both.
+                let view = if !self.compare.settings.linked_camera && ui.input(|i| i.modifiers.alt) { 1 } else { 0 };
+                self.camera_input(view, &response, ui);
                 self.inspect_input(0, &response, rect, ui);
                 let inspected: Vec<_> =
                     (0..2).map(|i| (i, self.compare.settings.view_params(&self.params, i), self.full_image_size(rect, ppp))).collect();
@@ -140,7 +136,8 @@ impl WorkbenchApp {
                     Some(p) if p.size == size => format!("PSNR {:.2} dB{}", p.db, if p.current { "" } else { " (updating)" }),
                     _ => "PSNR ...".to_owned(),
                 };
-                let text = format!("|A - B| x {:.0}   {psnr}\n{}\n{}", self.compare.diff_gain, self.caption(0), self.caption(1));
+                let moves = if self.compare.settings.linked_camera { "" } else { "   (drag: camera A, Alt + drag: camera B)" };
+                let text = format!("|A - B| x {:.0}   {psnr}{moves}\n{}\n{}", self.compare.diff_gain, self.caption(0), self.caption(1));
                 caption(ui, rect, Align2::LEFT_TOP, &text);
             }
         }
