@@ -1378,6 +1378,12 @@ fn set_regressions() {
     let msg = preset::apply_set(&mut p, first).unwrap_err().to_string();
     assert!(msg.contains("camera.eye") && !msg.contains('\n') && !msg.contains('\r'), "{msg}");
     assert_eq!(p, before);
+    // And a key with a control byte and NULs inside a part: named with them escaped.
+    let text = std::fs::read(regression("preset_set/key_with_nul_bytes.txt")).unwrap();
+    let text = String::from_utf8_lossy(&text);
+    let msg = preset::apply_set(&mut p, text.split('\n').next().unwrap()).unwrap_err().to_string();
+    assert!(msg.contains("transfer.ir\\u{18}\\u{0}") && !msg.contains('\0'), "{msg}");
+    assert_eq!(p, before);
 }
 
 /// The fuzz build mounts the project's volume modules (links, or a stub for
