@@ -28,6 +28,8 @@ pub enum RenderError {
     RequestDevice { adapter: String, message: String },
     #[error("{volume}: volume {dims:?} exceeds this adapter's largest 3D texture ({max} per axis)")]
     VolumeTooLarge { volume: String, dims: [u32; 3], max: u32 },
+    #[error("{volume}: its texture and mips take {bytes} bytes, more than the GPU could allocate ({why})")]
+    OutOfGpuMemory { volume: String, bytes: u64, why: String },
     #[error("{volume}: this GPU lacks {what}")]
     MissingFeature { volume: String, what: String },
     #[error("image size {width}x{height} is not supported: each side must be 1..={max}")]

@@ -195,6 +195,9 @@ impl VolumeTexture {
             None => (wgpu::TextureFormat::Rgba8Unorm, 4),
         };
         let level_count = mips.level_count();
+        // An allocation the device cannot make is this volume's error, not an
+        // uncaptured device error.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("volume"),
             size: wgpu::Extent3d { width: volume.dims[0], height: volume.dims[1], depth_or_array_layers: volume.dims[2] },
@@ -205,6 +208,14 @@ impl VolumeTexture {
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
+        if let Some(error) = pollster::block_on(scope.pop()) {
+            let bytes: u64 = (0..level_count).map(|k| mips.level(volume, k).dims.iter().map(|&d| d as u64).product::<u64>()).sum();
+            return Err(RenderError::OutOfGpuMemory {
+                volume: volume.source.clone(),
+                bytes: bytes * bytes_per_texel as u64,
+                why: error.to_string().split_whitespace().collect::<Vec<_>>().join(" "),
+            });
+        }
         for k in 0..level_count {
             let level = mips.level(volume, k);
             let [w, h, d] = level.dims;
