@@ -1384,6 +1384,13 @@ fn set_regressions() {
     let msg = preset::apply_set(&mut p, text.split('\n').next().unwrap()).unwrap_err().to_string();
     assert!(msg.contains("transfer.ir\\u{18}\\u{0}") && !msg.contains('\0'), "{msg}");
     assert_eq!(p, before);
+    // Form feeds around a key are trimmed (TOML whitespace); inside it they are named escaped.
+    let text = std::fs::read(regression("preset_set/key_with_form_feeds.txt")).unwrap();
+    let text = String::from_utf8_lossy(&text);
+    let line = text.split('\n').find(|l| l.contains("sw_w_mip")).unwrap();
+    let msg = preset::apply_set(&mut p, line).unwrap_err().to_string();
+    assert!(msg.contains("unknown key A\\u{c}\\u{c}\\u{c}\\u{c}\\u{c}sw_w_mip"), "{msg}");
+    assert_eq!(p, before);
 }
 
 /// The fuzz build mounts the project's volume modules (links, or a stub for

@@ -11,17 +11,12 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         if let Err(e) = volwb::preset::apply_set(&mut p, assignment) {
             let msg = e.to_string();
             assert!(!msg.contains('\n') && !msg.contains('\r'), "multi-line error: {msg:?}");
-            // The key as the parser reads it: whitespace around its dotted parts is not part of
-            // the name (TOML trims it), and control characters inside a part are shown escaped.
+            // The key as the parser reads it and the error shows it: each dotted part trimmed of
+            // whitespace (as TOML does), control characters inside a part escaped.
             let key = assignment.split_once('=').map_or(assignment, |(k, _)| k);
-            let squeeze = |s: &str| s.chars().filter(|c| !c.is_whitespace()).collect::<String>();
-            let trimmed: String = key.chars().filter(|c| !c.is_whitespace() && !c.is_control()).collect();
-            let escaped: String = key.chars().flat_map(|c| if c.is_control() { c.escape_default().collect() } else { vec![c] }).collect();
-            let shown = squeeze(&msg);
-            assert!(
-                shown.contains(&trimmed) || shown.contains(&squeeze(&escaped)),
-                "error does not name the key {key:?}: {msg}"
-            );
+            let escape = |s: &str| s.chars().flat_map(|c| if c.is_control() { c.escape_default().collect() } else { vec![c] }).collect::<String>();
+            let shown: Vec<String> = key.split('.').map(|part| escape(part.trim())).collect();
+            assert!(msg.contains(&shown.join(".")), "error does not name the key {key:?}: {msg}");
             assert_eq!(p, before, "a failed --set changed the parameters");
         }
     }
