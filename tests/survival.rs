@@ -262,3 +262,23 @@ fn a_hundred_compare_layout_changes_leave_gpu_memory_where_they_started() {
     show(&mut harness, *layouts.last().unwrap());
     assert_within_5_percent("100 compare layout changes", start, gpu_allocated(&harness));
 }
+
+#[test]
+fn a_large_load_shows_its_progress_and_can_be_cancelled() {
+    let mut harness = harness_with(test_options(session_params()), egui::vec2(900.0, 700.0));
+    let generation = harness.state().cpu_volume.as_ref().unwrap().generation;
+    harness.state_mut().open_volume("builtin:phantom512");
+    harness.step();
+    let loading = harness.state().loader.in_progress().map(|s| s.spec.to_owned());
+    assert_eq!(loading.as_deref(), Some("builtin:phantom512"));
+    harness.step();
+    harness.get_by_label_contains("Loading builtin:phantom512");
+    harness.get_by_label("Cancel load").click();
+    harness.step();
+    harness.run();
+    let app = harness.state();
+    assert!(app.loader.in_progress().is_none(), "cancelled at once");
+    assert_eq!(app.volume_spec.as_deref(), Some(VOLUME), "the previous volume stays");
+    assert_eq!(app.cpu_volume.as_ref().unwrap().generation, generation);
+    assert!(app.load_error.is_none(), "a cancel is not an error");
+}
