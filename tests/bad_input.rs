@@ -1391,6 +1391,13 @@ fn set_regressions() {
     let msg = preset::apply_set(&mut p, line).unwrap_err().to_string();
     assert!(msg.contains("unknown key A\\u{c}\\u{c}\\u{c}\\u{c}\\u{c}sw_w_mip"), "{msg}");
     assert_eq!(p, before);
+    // An empty dotted part: the assignment is quoted whole, its control characters escaped.
+    let text = std::fs::read(regression("preset_set/key_with_an_empty_part.txt")).unwrap();
+    let text = String::from_utf8_lossy(&text);
+    let line = text.split('\n').find(|l| l.contains("eye")).unwrap();
+    let msg = preset::apply_set(&mut p, line).unwrap_err().to_string();
+    assert!(msg.contains(". \\u{1f}eye") && msg.contains("empty part"), "{msg}");
+    assert_eq!(p, before);
 }
 
 /// The fuzz build mounts the project's volume modules (links, or a stub for

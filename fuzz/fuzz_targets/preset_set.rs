@@ -11,12 +11,13 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         if let Err(e) = volwb::preset::apply_set(&mut p, assignment) {
             let msg = e.to_string();
             assert!(!msg.contains('\n') && !msg.contains('\r'), "multi-line error: {msg:?}");
-            // The key as the parser reads it and the error shows it: each dotted part trimmed of
-            // whitespace (as TOML does), control characters inside a part escaped.
+            // The key as the parser reads it (each dotted part trimmed of whitespace, as TOML
+            // does) or as typed (a key it cannot read is quoted whole), control characters escaped.
             let key = assignment.split_once('=').map_or(assignment, |(k, _)| k);
             let escape = |s: &str| s.chars().flat_map(|c| if c.is_control() { c.escape_default().collect() } else { vec![c] }).collect::<String>();
-            let shown: Vec<String> = key.split('.').map(|part| escape(part.trim())).collect();
-            assert!(msg.contains(&shown.join(".")), "error does not name the key {key:?}: {msg}");
+            let parsed: Vec<String> = key.split('.').map(|part| escape(part.trim())).collect();
+            let named = msg.contains(&parsed.join(".")) || msg.contains(&escape(key.trim()));
+            assert!(named, "error does not name the key {key:?}: {msg}");
             assert_eq!(p, before, "a failed --set changed the parameters");
         }
     }
