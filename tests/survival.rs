@@ -55,7 +55,7 @@ fn a_lost_device_is_recreated_with_the_same_volume_and_parameters() {
     let mut harness = harness_with(next, size);
     let app = harness.state();
     assert!(app.gpu_error.is_none(), "{:?}", app.gpu_error);
-    assert_eq!(app.volume_spec.as_deref(), Some(VOLUME));
+    assert_eq!(app.volumes.spec.as_deref(), Some(VOLUME));
     assert_eq!(app.params, params);
     assert_eq!(app.compare.settings, compare_before);
     assert!(app.compare.enabled && app.compare.layout == Layout::Row(2));
@@ -74,15 +74,15 @@ fn panicking_load(_: &str) -> volwb::app::loader::Loaded {
 #[test]
 fn a_panic_on_the_loader_thread_is_an_error_and_the_volume_stays() {
     let mut harness = harness_with(test_options(session_params()), egui::vec2(900.0, 600.0));
-    let generation = harness.state().cpu_volume.as_ref().unwrap().generation;
-    harness.state_mut().loader.load_fn = panicking_load;
+    let generation = harness.state().volumes.cpu.as_ref().unwrap().generation;
+    harness.state_mut().volumes.loader.load_fn = panicking_load;
     harness.state_mut().open_volume("builtin:house32");
-    assert!(step_until(&mut harness, 400, |app| app.loader.in_progress().is_none()));
+    assert!(step_until(&mut harness, 400, |app| app.volumes.loader.in_progress().is_none()));
     harness.run();
     let app = harness.state();
-    assert_eq!(app.load_error.as_deref(), Some("builtin:house32: the loader thread panicked: a reader bug"));
-    assert_eq!(app.volume_spec.as_deref(), Some(VOLUME));
-    assert_eq!(app.cpu_volume.as_ref().unwrap().generation, generation);
+    assert_eq!(app.volumes.load_error.as_deref(), Some("builtin:house32: the loader thread panicked: a reader bug"));
+    assert_eq!(app.volumes.spec.as_deref(), Some(VOLUME));
+    assert_eq!(app.volumes.cpu.as_ref().unwrap().generation, generation);
     assert!(harness.query_all_by_label_contains("the loader thread panicked").count() >= 1, "shown");
 }
 
@@ -217,7 +217,7 @@ fn a_hundred_volume_switches_leave_gpu_memory_where_it_started() {
     let mut harness = harness_with(test_options(params), egui::vec2(320.0, 240.0));
     let switch_to = |harness: &mut egui_kittest::Harness<'_, volwb::app::WorkbenchApp>, k: usize| {
         harness.state_mut().finish_load(Loaded { spec: specs[k].to_owned(), result: Ok(prepared[k].clone()), seconds: 0.0 });
-        assert_eq!(harness.state().volume_spec.as_deref(), Some(specs[k]));
+        assert_eq!(harness.state().volumes.spec.as_deref(), Some(specs[k]));
         // A frame, as the app draws one after each load (its submit also ends
         // the upload's pending writes).
         harness.step();
@@ -228,13 +228,13 @@ fn a_hundred_volume_switches_leave_gpu_memory_where_it_started() {
         switch_to(&mut harness, k);
     }
     let start = gpu_allocated(&harness);
-    let generation = harness.state().cpu_volume.as_ref().unwrap().generation;
+    let generation = harness.state().volumes.cpu.as_ref().unwrap().generation;
     for i in 1..=100 {
         switch_to(&mut harness, i % 3);
     }
     // Back on the first volume.
     switch_to(&mut harness, 0);
-    assert_eq!(harness.state().cpu_volume.as_ref().unwrap().generation, generation + 101);
+    assert_eq!(harness.state().volumes.cpu.as_ref().unwrap().generation, generation + 101);
     assert_within_5_percent("101 volume switches", start, gpu_allocated(&harness));
 }
 
@@ -266,10 +266,10 @@ fn a_hundred_compare_layout_changes_leave_gpu_memory_where_they_started() {
 #[test]
 fn a_large_load_shows_its_progress_and_can_be_cancelled() {
     let mut harness = harness_with(test_options(session_params()), egui::vec2(900.0, 700.0));
-    let generation = harness.state().cpu_volume.as_ref().unwrap().generation;
+    let generation = harness.state().volumes.cpu.as_ref().unwrap().generation;
     harness.state_mut().open_volume("builtin:phantom512");
     harness.step();
-    let loading = harness.state().loader.in_progress().map(|s| s.spec.to_owned());
+    let loading = harness.state().volumes.loader.in_progress().map(|s| s.spec.to_owned());
     assert_eq!(loading.as_deref(), Some("builtin:phantom512"));
     harness.step();
     harness.get_by_label_contains("Loading builtin:phantom512");
@@ -277,8 +277,8 @@ fn a_large_load_shows_its_progress_and_can_be_cancelled() {
     harness.step();
     harness.run();
     let app = harness.state();
-    assert!(app.loader.in_progress().is_none(), "cancelled at once");
-    assert_eq!(app.volume_spec.as_deref(), Some(VOLUME), "the previous volume stays");
-    assert_eq!(app.cpu_volume.as_ref().unwrap().generation, generation);
-    assert!(app.load_error.is_none(), "a cancel is not an error");
+    assert!(app.volumes.loader.in_progress().is_none(), "cancelled at once");
+    assert_eq!(app.volumes.spec.as_deref(), Some(VOLUME), "the previous volume stays");
+    assert_eq!(app.volumes.cpu.as_ref().unwrap().generation, generation);
+    assert!(app.volumes.load_error.is_none(), "a cancel is not an error");
 }

@@ -42,7 +42,7 @@ fn snapshots_of_each_stage() {
     let mut results = Vec::new();
     for stage in Stage::ALL {
         let mut harness = harness(params(stage));
-        assert!(harness.state().volume.is_some(), "volume loaded");
+        assert!(harness.state().volumes.info.is_some(), "volume loaded");
         harness.step();
         results.push(harness.try_snapshot(format!("workbench_stage{}_{}", stage.number(), stage.name())));
     }
@@ -153,16 +153,16 @@ fn failed_load_keeps_the_previous_volume() {
     harness.state_mut().open_volume(bad.display().to_string());
     for _ in 0..200 {
         harness.step();
-        if harness.state().loader.in_progress().is_none() {
+        if harness.state().volumes.loader.in_progress().is_none() {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
     harness.run();
     let app = harness.state();
-    let error = app.load_error.as_deref().expect("an error is shown");
+    let error = app.volumes.load_error.as_deref().expect("an error is shown");
     assert!(error.contains("broken.raw"), "{error}");
-    assert_eq!(app.volume.as_ref().unwrap().source, VOLUME, "previous volume kept");
+    assert_eq!(app.volumes.info.as_ref().unwrap().source, VOLUME, "previous volume kept");
     let _ = harness.get_by_label_contains("Load failed");
 }
 
@@ -241,7 +241,7 @@ fn cli_render(preset: &Path, volume: Option<&str>, w: u32, h: u32, dir: &Path) -
 fn wait_for_loads(harness: &mut Harness<'_, WorkbenchApp>) {
     for _ in 0..500 {
         harness.step();
-        if harness.state().loader.in_progress().is_none() && harness.state().presets.pending.is_none() {
+        if harness.state().volumes.loader.in_progress().is_none() && harness.state().presets.pending.is_none() {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
@@ -328,7 +328,7 @@ fn invalid_preset_changes_nothing_and_names_the_key() {
     wait_for_loads(&mut harness);
     let app = harness.state();
     assert_eq!(app.params, before);
-    assert_eq!(app.volume.as_ref().unwrap().source, VOLUME);
+    assert_eq!(app.volumes.info.as_ref().unwrap().source, VOLUME);
     let error = app.presets.error.clone().expect("an error is shown");
     assert!(error.contains("no-such.raw"), "{error}");
 
@@ -339,7 +339,7 @@ fn invalid_preset_changes_nothing_and_names_the_key() {
     wait_for_loads(&mut harness);
     let app = harness.state();
     assert_eq!(app.params.stage, Stage::Box);
-    assert_eq!(app.volume_spec.as_deref(), Some("builtin:house32"));
+    assert_eq!(app.volumes.spec.as_deref(), Some("builtin:house32"));
     assert!(app.presets.error.is_none());
     assert_eq!(app.params.description.as_deref(), Some("a test"));
 }
@@ -1023,11 +1023,11 @@ fn a_failed_start_up_load_falls_back_and_wraps_its_error() {
     harness.step();
     let app = harness.state();
     assert_eq!(
-        app.volume.as_ref().map(|v| v.source.as_str()),
+        app.volumes.info.as_ref().map(|v| v.source.as_str()),
         Some(volwb::app::DEFAULT_VOLUME),
         "the default volume instead of a dark view"
     );
-    let error = app.load_error.clone().expect("the error stays shown");
+    let error = app.volumes.load_error.clone().expect("the error stays shown");
     assert!(error.contains("a-volume-with-a-rather-long-name") && error.contains("instead"), "{error}");
     let view = app.view_rect.unwrap();
     let plate = harness.get_by_label_contains("Could not open: ");
@@ -1128,12 +1128,12 @@ fn the_path_field_completes_folders_and_opens_what_is_typed() {
     assert!(harness.query_by_label("notes.txt").is_none(), "only what matches the typed name");
     harness.get_by_label("volumes/").click();
     harness.run();
-    assert_eq!(harness.state().path_field.text, format!("{}/volumes/", dir.path().display()));
+    assert_eq!(harness.state().volumes.path_field.text, format!("{}/volumes/", dir.path().display()));
     harness.get_by_label("house64").click();
     wait_for_loads(&mut harness);
     let app = harness.state();
-    assert_eq!(app.volume_spec.as_deref(), Some(file.display().to_string().as_str()), "the clicked file is opened");
-    assert_eq!(app.load_error, None);
+    assert_eq!(app.volumes.spec.as_deref(), Some(file.display().to_string().as_str()), "the clicked file is opened");
+    assert_eq!(app.volumes.load_error, None);
 
     // Typing a path and pressing Enter opens it.
     harness.get_by_label("Path").click();
@@ -1143,9 +1143,9 @@ fn the_path_field_completes_folders_and_opens_what_is_typed() {
     harness.run();
     harness.key_press(egui::Key::Enter);
     wait_for_loads(&mut harness);
-    assert_eq!(harness.state().volume_spec.as_deref(), Some("builtin:house32"));
+    assert_eq!(harness.state().volumes.spec.as_deref(), Some("builtin:house32"));
     // And the recent list has both.
-    assert_eq!(harness.state().recent.entries[..2], ["builtin:house32".to_owned(), file.display().to_string()]);
+    assert_eq!(harness.state().volumes.recent.entries[..2], ["builtin:house32".to_owned(), file.display().to_string()]);
 }
 
 /// A scalar CT in the workbench: the TF section with its editor over the

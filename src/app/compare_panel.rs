@@ -70,7 +70,7 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.label(RichText::new("Each view renders the shared parameters with its own overrides").weak());
     let level_count = app.level_count();
-    let data_range = app.cpu_volume.as_ref().and_then(|v| v.volume.data_range());
+    let data_range = app.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
     let count = app.compare.layout.view_count();
     let presets: Vec<_> = app.presets.entries.iter().filter(|e| e.error.is_none()).map(|e| (e.name.clone(), e.path.clone())).collect();
     for (i, name) in VIEW_NAMES.iter().copied().enumerate().take(count) {

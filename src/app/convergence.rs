@@ -259,10 +259,10 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
         }
         None => {
-            let can_run = app.cpu_volume.is_some() && app.render_state.is_some();
+            let can_run = app.volumes.cpu.is_some() && app.render_state.is_some();
             if ui.add_enabled(can_run, egui::Button::new("Run")).on_hover_text("Render the view at each value (offscreen)").clicked() {
                 let views = views_to_sweep(app);
-                if let (Some(rs), Some(volume)) = (app.render_state.clone(), app.cpu_volume.clone()) {
+                if let (Some(rs), Some(volume)) = (app.render_state.clone(), app.volumes.cpu.clone()) {
                     start(&mut app.convergence, &rs, volume, views);
                 }
             }

@@ -30,6 +30,7 @@ pub mod timing;
 pub mod transfer_editor;
 pub mod transfer_panel;
 pub mod view;
+pub mod volume_state;
 pub mod widgets;
 
 use std::path::PathBuf;
@@ -44,9 +45,10 @@ use crate::render::context::{backend_name, device_descriptor};
 use crate::render::raymarch::SHADER_PATH;
 use crate::volume::prepared::PreparedVolume;
 use hot_reload::ShaderWatcher;
-use loader::{Loaded, VolumeLoader};
+use loader::Loaded;
 use timing::TimingHistory;
 use view::{ViewCallback, ViewResources};
+pub use volume_state::{CpuVolume, VolumeInfo, VolumeState};
 
 /// The built-in volumes offered in the volume list.
 pub const BUILTIN_VOLUMES: [&str; 3] = ["builtin:house64", "builtin:house128", "builtin:house256"];
@@ -127,24 +129,6 @@ pub fn workbench_default_params() -> RenderParams {
     RenderParams { shadow_mip: 3, ..RenderParams::default() }
 }
 
-/// What is known about the volume on the GPU, for the volume panel.
-#[derive(Clone, Debug)]
-pub struct VolumeInfo {
-    pub source: String,
-    pub dims: [u32; 3],
-    pub bytes: usize,
-    pub level_dims: Vec<[u32; 3]>,
-    pub load_seconds: f64,
-}
-
-/// The volume on the GPU, kept on the CPU too for the ray inspector and the
-/// slice viewer; `generation` changes with every successful load.
-pub struct CpuVolume {
-    pub volume: crate::volume::Volume,
-    pub mips: crate::volume::mips::MipChain,
-    pub generation: u64,
-}
-
 /// Light animation of the course: `normalize(cos t, 1, sin t)`.
 pub fn animated_light(t: f64) -> glam::Vec3 {
     glam::Vec3::new(t.cos() as f32, 1.0, t.sin() as f32).normalize()
@@ -159,8 +143,8 @@ pub struct UndoState {
 
 pub struct WorkbenchApp {
     pub params: RenderParams,
-    /// The spec of the volume on the GPU (as it was opened).
-    pub volume_spec: Option<String>,
+    /// The volume: on the GPU, on the CPU, loading (the Volume section's).
+    pub volumes: VolumeState,
     pub presets: presets::PresetState,
     pub history: history::History<UndoState>,
     pub compare: compare::CompareState,
@@ -174,21 +158,10 @@ pub struct WorkbenchApp {
     pub view_progress: [Option<(u32, u32)>; compare::MAX_VIEWS],
     /// When a frame is rendered in bands over several UI frames.
     pub tiling: view::Tiling,
-    pub volume: Option<VolumeInfo>,
-    /// The same volume on the CPU (shared with background work).
-    pub cpu_volume: Option<Arc<CpuVolume>>,
     pub inspector: inspector::InspectorState,
     pub slices: slice_viewer::SliceViewerState,
     pub convergence: convergence::ConvergenceState,
-    pub load_error: Option<String>,
-    /// The error of a start-up load that fell back to [`DEFAULT_VOLUME`]; it
-    /// stays shown once the fallback arrives.
-    fallback_error: Option<String>,
     load_synchronously: bool,
-    pub loader: VolumeLoader,
-    pub recent: recent::RecentVolumes,
-    /// The typed path of the Volume section.
-    pub path_field: path_field::PathField,
     /// Says that a typed value was clamped to its range.
     pub clamp_notice: Option<String>,
     /// The transfer-function editor (scalar volumes).
@@ -283,7 +256,6 @@ impl WorkbenchApp {
         }
         let mut app = Self {
             params: options.params.clone(),
-            volume_spec: None,
             presets,
             history: history::History::new(UndoState { params: options.params.clone(), compare: compare.settings.clone() }),
             compare,
@@ -292,17 +264,11 @@ impl WorkbenchApp {
             last_preview_gpu: Default::default(),
             view_progress: Default::default(),
             tiling: options.tiling,
-            volume: None,
-            cpu_volume: None,
             inspector: inspector::InspectorState::default(),
             slices: slice_viewer::SliceViewerState::default(),
             convergence: convergence::ConvergenceState::default(),
-            load_error: None,
-            fallback_error: None,
             load_synchronously: options.load_synchronously,
-            loader: VolumeLoader::default(),
-            path_field: path_field::PathField::default(),
-            recent: if options.persist_recent { recent::RecentVolumes::for_user() } else { recent::RecentVolumes::in_memory() },
+            volumes: VolumeState::new(options.persist_recent),
             clamp_notice: None,
             transfer_ui: Default::default(),
             render_scale: 1.0,
@@ -370,7 +336,7 @@ impl WorkbenchApp {
                     let loaded = loader::load_now(&options.volume);
                     app.finish_load(loaded);
                 } else {
-                    app.loader.start(options.volume.clone());
+                    app.volumes.loader.start(options.volume.clone());
                 }
             }
             None => app.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
@@ -411,7 +377,7 @@ impl WorkbenchApp {
     /// loading), parameters, compare views and loaded preset.
     pub fn resume_options(&self, notice: String) -> AppOptions {
         let recreations = self.options.resume.as_ref().map_or(0, |r| r.recreations) + 1;
-        let volume = self.loader.in_progress().map(|l| l.spec.to_owned()).or_else(|| self.volume_spec.clone());
+        let volume = self.volumes.loader.in_progress().map(|l| l.spec.to_owned()).or_else(|| self.volumes.spec.clone());
         AppOptions {
             volume: volume.unwrap_or_else(|| self.options.volume.clone()),
             params: self.params.clone(),
@@ -459,13 +425,13 @@ impl WorkbenchApp {
     /// it arrives. A `.toml` file is loaded as a preset (with its volume).
     pub fn open_volume(&mut self, spec: impl Into<String>) {
         let spec = spec.into();
-        self.load_error = None;
-        self.fallback_error = None;
+        self.volumes.load_error = None;
+        self.volumes.fallback_error = None;
         if presets::is_preset_file(std::path::Path::new(&spec)) && std::path::Path::new(&spec).is_file() {
             self.load_preset(std::path::Path::new(&spec));
             return;
         }
-        self.loader.start(spec);
+        self.volumes.loader.start(spec);
     }
 
     /// Uploads a finished load; a failure keeps the previous volume.
@@ -475,19 +441,19 @@ impl WorkbenchApp {
             Ok(v) => v,
             Err(message) => {
                 self.finish_pending_preset(&loaded.spec, Some(&message));
-                if self.volume.is_none() && loaded.spec != DEFAULT_VOLUME {
+                if self.volumes.info.is_none() && loaded.spec != DEFAULT_VOLUME {
                     // Nothing to keep showing: fall back to the default volume.
                     let error = format!("{message}\nShowing {DEFAULT_VOLUME} instead.");
-                    self.load_error = Some(error.clone());
-                    self.fallback_error = Some(error);
+                    self.volumes.load_error = Some(error.clone());
+                    self.volumes.fallback_error = Some(error);
                     if self.load_synchronously {
                         self.finish_load(loader::load_now(DEFAULT_VOLUME));
                     } else {
-                        self.loader.start(DEFAULT_VOLUME.to_owned());
+                        self.volumes.loader.start(DEFAULT_VOLUME.to_owned());
                     }
                     return;
                 }
-                self.load_error = Some(message);
+                self.volumes.load_error = Some(message);
                 return;
             }
         };
@@ -498,23 +464,23 @@ impl WorkbenchApp {
         };
         match uploaded {
             Ok(()) => {
-                self.volume_spec = Some(loaded.spec.clone());
-                self.volume = Some(VolumeInfo {
+                self.volumes.spec = Some(loaded.spec.clone());
+                self.volumes.info = Some(VolumeInfo {
                     source: volume.source.clone(),
                     dims: volume.dims,
                     bytes: volume.size_bytes(),
                     level_dims: (0..mips.level_count()).map(|k| mips.level(&volume, k).dims).collect(),
                     load_seconds: loaded.seconds,
                 });
-                let generation = self.cpu_volume.as_ref().map_or(1, |v| v.generation + 1);
-                self.cpu_volume = Some(Arc::new(CpuVolume { volume, mips, generation }));
-                self.load_error = self.fallback_error.take();
-                self.recent.add(&loaded.spec);
+                let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
+                self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, generation }));
+                self.volumes.load_error = self.volumes.fallback_error.take();
+                self.volumes.recent.add(&loaded.spec);
                 self.finish_pending_preset(&loaded.spec, None);
             }
             Err(e) => {
                 self.finish_pending_preset(&loaded.spec, Some(&e.to_string()));
-                self.load_error = Some(e.to_string());
+                self.volumes.load_error = Some(e.to_string());
             }
         }
     }
@@ -579,7 +545,7 @@ impl WorkbenchApp {
 
     /// Number of mip levels of the current volume (1 before one is loaded).
     pub fn level_count(&self) -> u32 {
-        self.volume.as_ref().map_or(1, |v| v.level_dims.len() as u32)
+        self.volumes.info.as_ref().map_or(1, |v| v.level_dims.len() as u32)
     }
 
     /// Rebuilds the raymarch pipeline from `source` (joined WGSL: the hot
@@ -607,14 +573,14 @@ impl WorkbenchApp {
     }
 
     fn poll_background_work(&mut self, ctx: &egui::Context) {
-        if let Some(loaded) = self.loader.poll() {
+        if let Some(loaded) = self.volumes.loader.poll() {
             self.finish_load(loaded);
         }
         self.check_preset_on_disk();
         if self.presets.loaded.is_some() {
             ctx.request_repaint_after(self.presets.watch.interval.max(std::time::Duration::from_millis(250)));
         }
-        if self.loader.in_progress().is_some() || self.export.poll() {
+        if self.volumes.loader.in_progress().is_some() || self.export.poll() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
         match self.shader.poll() {
@@ -684,7 +650,7 @@ impl WorkbenchApp {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         // Ctrl + right drag on a scalar volume: window/level of the TF range
         // (as Slicer's window/level drag), instead of panning.
-        let data_range = self.cpu_volume.as_ref().and_then(|v| v.volume.data_range());
+        let data_range = self.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
         let window_level = ui.input(|i| i.modifiers.command) && response.dragged_by(egui::PointerButton::Secondary);
         if let (true, Some(range)) = (window_level, data_range) {
             transfer_editor::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
@@ -701,12 +667,12 @@ impl WorkbenchApp {
             );
             return;
         }
-        if self.volume.is_none() {
-            if self.loader.in_progress().is_some() {
+        if self.volumes.info.is_none() {
+            if self.volumes.loader.in_progress().is_some() {
                 ui.scope_builder(egui::UiBuilder::new().max_rect(rect.shrink(24.0)), |ui| panels::load_progress(self, ui));
                 return;
             }
-            let text = self.load_error.as_ref().map_or_else(|| "No volume".to_owned(), |e| format!("Could not open: {e}"));
+            let text = self.volumes.load_error.as_ref().map_or_else(|| "No volume".to_owned(), |e| format!("Could not open: {e}"));
             ui.put(rect.shrink(24.0), egui::Label::new(egui::RichText::new(text).size(16.0)).wrap());
             return;
         }
@@ -744,7 +710,7 @@ impl WorkbenchApp {
             });
             return;
         }
-        let Some(error) = &self.load_error else { return };
+        let Some(error) = &self.volumes.load_error else { return };
         let area = egui::Rect::from_min_max(rect.min + egui::vec2(8.0, 8.0), egui::pos2(rect.max.x - 8.0, rect.max.y - 8.0));
         let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::top_down(egui::Align::Min)));
         egui::Frame::popup(ui.style()).show(&mut child, |ui| {
@@ -782,7 +748,7 @@ impl WorkbenchApp {
     /// Retraces the pinned ray of each inspected view (index, full-quality
     /// parameters, image size) and asks for a frame to show new numbers.
     pub(crate) fn update_inspector(&mut self, ctx: &egui::Context, views: &[(usize, RenderParams, [u32; 2])]) {
-        if self.inspector.update(self.cpu_volume.as_deref(), views) {
+        if self.inspector.update(self.volumes.cpu.as_deref(), views) {
             ctx.request_repaint();
         }
     }

@@ -22,7 +22,7 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     section(ui, "Volume", true, |ui| volume_section(app, ui));
     section(ui, "Stage", true, |ui| stage_section(app, ui));
     section(ui, "Raymarch", true, |ui| raymarch_section(app, ui));
-    if app.cpu_volume.as_ref().is_some_and(|v| v.volume.is_scalar()) {
+    if app.volumes.cpu.as_ref().is_some_and(|v| v.volume.is_scalar()) {
         section(ui, "Transfer function", true, |ui| super::transfer_panel::section(app, ui));
     }
     section(ui, "Surface and lighting", false, |ui| surface_section(app, ui));
@@ -68,7 +68,7 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 None => {
                     let note =
                         super::path_field::no_dialog_reason().unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
-                    app.path_field.dialog_note = Some(note.to_owned());
+                    app.volumes.path_field.dialog_note = Some(note.to_owned());
                 }
             }
         }
@@ -83,8 +83,8 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             })
             .response
             .accessible_name("Built-in volumes");
-        if !app.recent.entries.is_empty() {
-            let recent = app.recent.entries.clone();
+        if !app.volumes.recent.entries.is_empty() {
+            let recent = app.volumes.recent.entries.clone();
             egui::ComboBox::from_id_salt("recent volumes")
                 .selected_text("Recent")
                 .show_ui(ui, |ui| {
@@ -100,10 +100,10 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
     super::path_field::ui(app, ui);
     load_progress(app, ui);
-    if let Some(error) = &app.load_error {
+    if let Some(error) = &app.volumes.load_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
     }
-    match &app.volume {
+    match &app.volumes.info {
         Some(v) => {
             // One line (the rest on hover), so the panel fits a 1280x800 window.
             let loaded = if app.stable_readouts { "-- ms".to_owned() } else { format!("{:.0} ms", v.load_seconds * 1e3) };
@@ -148,7 +148,7 @@ fn stage_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let level_count = app.level_count();
-    let dims_of = |level: u32| app.volume.as_ref().map(|v| v.level_dims[level as usize]);
+    let dims_of = |level: u32| app.volumes.info.as_ref().map(|v| v.level_dims[level as usize]);
     let p = &mut app.params;
     let notice = &mut app.clamp_notice;
     egui::Grid::new("raymarch").num_columns(2).show(ui, |ui| {
@@ -225,7 +225,7 @@ fn speed_rows(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 /// SPEC §7: the iso value, Blinn-Phong shading of composite and shadows, and
 /// the `[lighting]` coefficients.
 fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let volume = app.cpu_volume.clone();
+    let volume = app.volumes.cpu.clone();
     let data_range = volume.as_ref().and_then(|v| v.volume.data_range());
     let p = &mut app.params;
     egui::Grid::new("surface").num_columns(2).show(ui, |ui| {
@@ -357,7 +357,7 @@ pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// The running load: its stage, a progress bar and Cancel (the current volume stays).
 pub fn load_progress(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let Some(status) = app.loader.in_progress() else { return };
+    let Some(status) = app.volumes.loader.in_progress() else { return };
     let seconds = if app.stable_readouts { String::new() } else { format!(" ({:.1} s)", status.seconds) };
     let text = format!("Loading {}{seconds}: {}", status.spec, if status.stage.is_empty() { "starting" } else { &status.stage });
     let fraction = status.fraction;
@@ -376,7 +376,7 @@ pub fn load_progress(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         })
         .inner;
     if cancel {
-        app.loader.cancel();
+        app.volumes.loader.cancel();
     }
 }
 

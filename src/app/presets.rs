@@ -190,7 +190,7 @@ impl WorkbenchApp {
         };
         let volume = params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
         match volume {
-            Some(v) if self.volume_spec.as_deref() != Some(v.as_str()) => {
+            Some(v) if self.volumes.spec.as_deref() != Some(v.as_str()) => {
                 self.presets.error = None;
                 self.presets.pending = Some(PendingPreset { path: path.to_path_buf(), params, volume: v.clone() });
                 self.open_volume(v);
@@ -224,7 +224,7 @@ impl WorkbenchApp {
     /// The parameters as a preset saved at `path` writes them: with the current volume.
     pub fn preset_to_save(&self, path: &Path) -> RenderParams {
         let mut p = self.params.clone();
-        p.volume = self.volume_spec.as_deref().map(|spec| volume_for_preset(spec, path));
+        p.volume = self.volumes.spec.as_deref().map(|spec| volume_for_preset(spec, path));
         p
     }
 
@@ -286,7 +286,7 @@ impl WorkbenchApp {
     /// Whether the parameters (or the volume) differ from the loaded preset.
     pub fn preset_dirty(&self) -> bool {
         let Some(loaded) = &self.presets.loaded else { return false };
-        let volume_differs = loaded.volume.as_ref().is_some_and(|v| self.volume_spec.as_ref() != Some(v));
+        let volume_differs = loaded.volume.as_ref().is_some_and(|v| self.volumes.spec.as_ref() != Some(v));
         volume_differs || !same_preset(&self.params, &loaded.params)
     }
 }

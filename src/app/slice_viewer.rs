@@ -86,7 +86,7 @@ pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
 }
 
 fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let Some(volume) = app.cpu_volume.clone() else {
+    let Some(volume) = app.volumes.cpu.clone() else {
         ui.label("No volume loaded");
         return;
     };

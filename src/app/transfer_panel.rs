@@ -31,7 +31,7 @@ impl TransferUi {
 
 /// The TF section of a scalar volume.
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let Some(volume) = app.cpu_volume.clone() else { return };
+    let Some(volume) = app.volumes.cpu.clone() else { return };
     let Some(data_range) = volume.volume.data_range() else { return };
     let Some(histogram) = app.transfer_ui.histogram_for(&volume) else { return };
     app.transfer_ui.editor.show(ui, &mut app.params.transfer, data_range, &histogram);

@@ -1,0 +1,64 @@
+//! What the Volume section owns: the volume on the GPU (as it was opened),
+//! its CPU copy for the inspector, slices and background work, the load in
+//! progress and the last load's error, the recent volumes and the typed path.
+//! The app's loading logic ([`super::WorkbenchApp::open_volume`],
+//! [`super::WorkbenchApp::finish_load`]) fills it.
+
+use std::sync::Arc;
+
+use super::loader::VolumeLoader;
+use super::path_field::PathField;
+use super::recent::RecentVolumes;
+
+/// What is known about the volume on the GPU, for the volume panel.
+#[derive(Clone, Debug)]
+pub struct VolumeInfo {
+    pub source: String,
+    pub dims: [u32; 3],
+    pub bytes: usize,
+    pub level_dims: Vec<[u32; 3]>,
+    pub load_seconds: f64,
+}
+
+/// The volume on the GPU, kept on the CPU too for the ray inspector and the
+/// slice viewer; `generation` changes with every successful load.
+pub struct CpuVolume {
+    pub volume: crate::volume::Volume,
+    pub mips: crate::volume::mips::MipChain,
+    pub generation: u64,
+}
+
+pub struct VolumeState {
+    /// The spec of the volume on the GPU (as it was opened).
+    pub spec: Option<String>,
+    /// What is known about it.
+    pub info: Option<VolumeInfo>,
+    /// The same volume on the CPU (shared with background work).
+    pub cpu: Option<Arc<CpuVolume>>,
+    /// The last load's error (the volume before it stays).
+    pub load_error: Option<String>,
+    /// The error of a start-up load that fell back to
+    /// [`super::DEFAULT_VOLUME`]; it stays shown once the fallback arrives.
+    pub(super) fallback_error: Option<String>,
+    pub loader: VolumeLoader,
+    pub recent: RecentVolumes,
+    /// The typed path of the Volume section.
+    pub path_field: PathField,
+}
+
+impl VolumeState {
+    /// Nothing loaded yet; the recent list kept in the user's config folder
+    /// when `persist_recent`.
+    pub fn new(persist_recent: bool) -> Self {
+        Self {
+            spec: None,
+            info: None,
+            cpu: None,
+            load_error: None,
+            fallback_error: None,
+            loader: VolumeLoader::default(),
+            recent: if persist_recent { RecentVolumes::for_user() } else { RecentVolumes::in_memory() },
+            path_field: PathField::default(),
+        }
+    }
+}
