@@ -177,7 +177,7 @@ fn broken_shader_keeps_the_last_good_pipeline() {
     let err = harness.state_mut().reload_shader_source(&broken).unwrap_err();
     assert!(err.contains("raymarch.wgsl"), "{err}");
     harness.run();
-    assert!(harness.state().shader_error.is_some());
+    assert!(harness.state().shader.error.is_some());
     harness.get_by_label("Shader").scroll_to_me();
     harness.run();
     harness.get_by_label("Shader").click();
@@ -189,7 +189,7 @@ fn broken_shader_keeps_the_last_good_pipeline() {
     assert_ne!(before, after, "still rendering with the last good pipeline");
     // A good shader clears the error.
     harness.state_mut().reload_shader_source(SHADER_SOURCE).unwrap();
-    assert!(harness.state().shader_error.is_none());
+    assert!(harness.state().shader.error.is_none());
     let _ = ViewResources::has_timestamps;
 }
 
@@ -911,21 +911,25 @@ fn progressive_frames_equal_one_pass_and_a_change_restarts_them() {
     let options = AppOptions { tiling: Tiling::Bands(5), ..test_options(params(Stage::Shadows)) };
     let mut harness = harness_with(options, egui::vec2(900.0, 600.0));
     harness.set_render_every_step(true);
-    assert!(step_until(&mut harness, 20, |app| app.view_progress[0].is_none()), "the first frame finishes");
+    assert!(step_until(&mut harness, 20, |app| app.timing.view_progress[0].is_none()), "the first frame finishes");
     let before = frames_rendered(&harness);
 
     harness.state_mut().params.steps = 96;
     harness.step();
     harness.step();
-    let progress = harness.state().view_progress[0];
+    let progress = harness.state().timing.view_progress[0];
     assert!(matches!(progress, Some((done, 5)) if done < 5), "the frame comes in bands: {progress:?}");
     let _ = harness.get_by_label_contains("rendering in bands");
     // A change cancels the frame in progress and starts the new one.
     harness.state_mut().params.density = 12.0;
     harness.step();
     harness.step();
-    assert!(matches!(harness.state().view_progress[0], Some((1 | 2, 5))), "restarted: {:?}", harness.state().view_progress[0]);
-    assert!(step_until(&mut harness, 20, |app| app.view_progress[0].is_none()), "the banded frame finishes");
+    assert!(
+        matches!(harness.state().timing.view_progress[0], Some((1 | 2, 5))),
+        "restarted: {:?}",
+        harness.state().timing.view_progress[0]
+    );
+    assert!(step_until(&mut harness, 20, |app| app.timing.view_progress[0].is_none()), "the banded frame finishes");
     let app = harness.state();
     let [w, h] = app.view_size;
     let banded = app.read_view_image(0).unwrap();
@@ -982,12 +986,12 @@ fn timing_shows_the_latest_full_quality_frame_and_previews_apart() {
         harness.state().view_size
     };
     let arrived = step_until(&mut harness, 200, |app| {
-        app.last_preview_gpu[0].is_some() && app.last_gpu[0].is_some_and(|t| t.size == full_size) && !app.interacting
+        app.timing.last_preview_gpu[0].is_some() && app.timing.last_gpu[0].is_some_and(|t| t.size == full_size) && !app.interacting
     });
     assert!(arrived, "both times arrive");
     harness.run();
     let app = harness.state();
-    let (full, preview) = (app.last_gpu[0].unwrap(), app.last_preview_gpu[0].unwrap());
+    let (full, preview) = (app.timing.last_gpu[0].unwrap(), app.timing.last_preview_gpu[0].unwrap());
     assert!(!full.preview && preview.preview);
     assert_ne!(preview.size, full.size, "the preview is at half scale");
     let headline = format!(
@@ -1005,11 +1009,11 @@ fn compare_captions_and_headline_name_their_view() {
     let options = AppOptions { stable_readouts: false, compare: Some(Layout::Grid), ..test_options(params(Stage::Composite)) };
     let mut harness = harness_with(options, egui::vec2(1280.0, 720.0));
     harness.set_render_every_step(true);
-    assert!(step_until(&mut harness, 200, |app| app.last_gpu.iter().all(Option::is_some)), "every view is timed");
+    assert!(step_until(&mut harness, 200, |app| app.timing.last_gpu.iter().all(Option::is_some)), "every view is timed");
     harness.run();
     let app = harness.state();
     for (i, name) in ["A", "B", "C", "D"].into_iter().enumerate() {
-        let t = app.last_gpu[i].unwrap();
+        let t = app.timing.last_gpu[i].unwrap();
         let _ = harness.get_by_label_contains(&format!("GPU raymarch, view {name}, full quality at {}x{}", t.size[0], t.size[1]));
     }
 }

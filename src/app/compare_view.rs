@@ -29,7 +29,7 @@ impl WorkbenchApp {
         let time = if self.stable_readouts {
             "-- ms".to_owned()
         } else {
-            super::panels::frame_time_text(self.last_gpu[index], self.view_progress[index], self.has_timestamps)
+            super::panels::frame_time_text(self.timing.last_gpu[index], self.timing.view_progress[index], self.timing.has_timestamps)
         };
         format!("{}  {}  {time}", VIEW_NAMES[index], o.summary())
     }

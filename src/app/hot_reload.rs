@@ -7,6 +7,14 @@ use std::time::{Instant, SystemTime};
 
 use crate::render::shader_lib;
 
+/// What the Shader section shows: the watcher, the last reload's error (the
+/// last good pipeline keeps drawing) and the count of good reloads.
+pub struct ShaderState {
+    pub watcher: ShaderWatcher,
+    pub error: Option<String>,
+    pub reloads: u32,
+}
+
 pub struct ShaderWatcher {
     /// The entry file; the files it includes are resolved beside it.
     pub path: PathBuf,

@@ -44,9 +44,9 @@ use crate::params::RenderParams;
 use crate::render::context::{backend_name, device_descriptor};
 use crate::render::raymarch::SHADER_PATH;
 use crate::volume::prepared::PreparedVolume;
-use hot_reload::ShaderWatcher;
+use hot_reload::{ShaderState, ShaderWatcher};
 use loader::Loaded;
-use timing::TimingHistory;
+use timing::TimingState;
 use view::{ViewCallback, ViewResources};
 pub use volume_state::{CpuVolume, VolumeInfo, VolumeState};
 
@@ -149,13 +149,8 @@ pub struct WorkbenchApp {
     pub history: history::History<UndoState>,
     pub compare: compare::CompareState,
     pub export: export::ExportState,
-    /// The latest full-quality frame's GPU time of each view (view 0 is also
-    /// the single view): what the current settings cost.
-    pub last_gpu: [Option<view::GpuTime>; compare::MAX_VIEWS],
-    /// The latest drag-preview frame's GPU time of each view.
-    pub last_preview_gpu: [Option<view::GpuTime>; compare::MAX_VIEWS],
-    /// `(bands done, bands)` of each view's progressive frame in progress.
-    pub view_progress: [Option<(u32, u32)>; compare::MAX_VIEWS],
+    /// GPU times, their history and the adapter (the Timing panel's).
+    pub timing: TimingState,
     /// When a frame is rendered in bands over several UI frames.
     pub tiling: view::Tiling,
     pub inspector: inspector::InspectorState,
@@ -175,16 +170,8 @@ pub struct WorkbenchApp {
     pub interacting: bool,
     /// Start of the light animation (app clock seconds) while it runs.
     pub light_animation: Option<f64>,
-    /// Full-quality GPU times of view 0 (the plot).
-    pub gpu_history: TimingHistory,
-    /// Drag-preview GPU times of view 0 (the plot, apart).
-    pub preview_history: TimingHistory,
-    pub cpu_history: TimingHistory,
-    pub shader: ShaderWatcher,
-    pub shader_error: Option<String>,
-    pub shader_reloads: u32,
-    pub adapter_label: String,
-    pub has_timestamps: bool,
+    /// The shader's hot reload (the Shader section's).
+    pub shader: ShaderState,
     /// Set when GPU set-up failed: the app explains instead of drawing.
     pub gpu_error: Option<String>,
     pub device_lost: Arc<std::sync::Mutex<Option<String>>>,
@@ -260,9 +247,7 @@ impl WorkbenchApp {
             history: history::History::new(UndoState { params: options.params.clone(), compare: compare.settings.clone() }),
             compare,
             export: export::ExportState::default(),
-            last_gpu: Default::default(),
-            last_preview_gpu: Default::default(),
-            view_progress: Default::default(),
+            timing: TimingState::default(),
             tiling: options.tiling,
             inspector: inspector::InspectorState::default(),
             slices: slice_viewer::SliceViewerState::default(),
@@ -275,14 +260,7 @@ impl WorkbenchApp {
             interaction_preview: true,
             interacting: false,
             light_animation: None,
-            gpu_history: TimingHistory::default(),
-            preview_history: TimingHistory::default(),
-            cpu_history: TimingHistory::default(),
-            shader: ShaderWatcher::new(SHADER_PATH, options.hot_reload),
-            shader_error: None,
-            shader_reloads: 0,
-            adapter_label: "no wgpu device".to_owned(),
-            has_timestamps: false,
+            shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
             gpu_error: None,
             device_lost: Arc::default(),
             stable_readouts: options.stable_readouts,
@@ -310,7 +288,7 @@ impl WorkbenchApp {
         match &cc.wgpu_render_state {
             Some(rs) => {
                 let info = rs.adapter.get_info();
-                app.adapter_label = format!("{} ({})", info.name, backend_name(info.backend));
+                app.timing.adapter_label = format!("{} ({})", info.name, backend_name(info.backend));
                 let lost = app.device_lost.clone();
                 rs.device.set_device_lost_callback(move |reason, message| {
                     *lost.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{reason:?}: {message}"));
@@ -326,7 +304,7 @@ impl WorkbenchApp {
                 }));
                 match ViewResources::new(&rs.device, rs.target_format) {
                     Ok(resources) => {
-                        app.has_timestamps = resources.has_timestamps();
+                        app.timing.has_timestamps = resources.has_timestamps();
                         app.frames_rendered_probe = resources.frames_rendered_counter();
                         rs.renderer.write().callback_resources.insert(resources);
                     }
@@ -554,7 +532,7 @@ impl WorkbenchApp {
     pub fn reload_shader_source(&mut self, source: impl AsRef<str>) -> Result<(), String> {
         let source = source.as_ref();
         let Some(rs) = self.render_state.clone() else { return Err("no wgpu device".to_owned()) };
-        let path = self.shader.path.display().to_string();
+        let path = self.shader.watcher.path.display().to_string();
         let result = {
             let mut renderer = rs.renderer.write();
             match renderer.callback_resources.get_mut::<ViewResources>() {
@@ -564,10 +542,10 @@ impl WorkbenchApp {
         };
         match &result {
             Ok(()) => {
-                self.shader_error = None;
-                self.shader_reloads += 1;
+                self.shader.error = None;
+                self.shader.reloads += 1;
             }
-            Err(e) => self.shader_error = Some(e.clone()),
+            Err(e) => self.shader.error = Some(e.clone()),
         }
         result
     }
@@ -583,14 +561,14 @@ impl WorkbenchApp {
         if self.volumes.loader.in_progress().is_some() || self.export.poll() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
-        match self.shader.poll() {
+        match self.shader.watcher.poll() {
             Some(Ok(source)) => {
                 let _ = self.reload_shader_source(&source);
             }
-            Some(Err(e)) => self.shader_error = Some(e),
+            Some(Err(e)) => self.shader.error = Some(e),
             None => {}
         }
-        if self.shader.enabled {
+        if self.shader.watcher.enabled {
             ctx.request_repaint_after(std::time::Duration::from_millis(500));
         }
         let Some(rs) = &self.render_state else { return };
@@ -599,16 +577,16 @@ impl WorkbenchApp {
         if let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() {
             for t in resources.take_gpu_times() {
                 if t.view == 0 {
-                    let history = if t.preview { &mut self.preview_history } else { &mut self.gpu_history };
+                    let history = if t.preview { &mut self.timing.preview } else { &mut self.timing.gpu };
                     history.push(now, t.ms);
                 }
-                let slot = if t.preview { &mut self.last_preview_gpu } else { &mut self.last_gpu };
+                let slot = if t.preview { &mut self.timing.last_preview_gpu } else { &mut self.timing.last_gpu };
                 if let Some(last) = slot.get_mut(t.view) {
                     *last = Some(t);
                 }
             }
             let mut in_progress = false;
-            for (i, p) in self.view_progress.iter_mut().enumerate() {
+            for (i, p) in self.timing.view_progress.iter_mut().enumerate() {
                 *p = resources.progress(i);
                 in_progress |= p.is_some();
             }
@@ -759,7 +737,7 @@ impl eframe::App for WorkbenchApp {
         let ctx = ui.ctx().clone();
         self.frame_counter += 1;
         if let Some(cpu) = frame.info().cpu_usage {
-            self.cpu_history.push(self.now(), cpu as f64 * 1e3);
+            self.timing.cpu.push(self.now(), cpu as f64 * 1e3);
         }
         let lost_now =
             self.restart.is_none() && self.device_probe.as_ref().zip(self.wgpu_queue()).is_some_and(|(probe, queue)| probe.is_lost(queue));

@@ -404,11 +404,11 @@ fn timing_readout(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         return;
     }
     let memory = app.gpu_memory().map_or(String::new(), |m| format!(", {:.1} MiB of GPU memory", m.allocated as f64 / 1048576.0));
-    ui.label(format!("Adapter: {}{memory}", app.adapter_label))
+    ui.label(format!("Adapter: {}{memory}", app.timing.adapter_label))
         .on_hover_text("Memory: what wgpu's allocator holds for this app's buffers and textures");
-    if !app.has_timestamps {
+    if !app.timing.has_timestamps {
         ui.colored_label(ui.visuals().warn_fg_color, "This adapter has no timestamp queries: showing CPU frame time instead.");
-        match app.cpu_history.last() {
+        match app.timing.cpu.last() {
             Some(ms) => ui.label(RichText::new(format!("CPU frame: {ms:.2} ms")).monospace().size(16.0)),
             None => ui.label("CPU frame: no frames yet"),
         };
@@ -417,8 +417,8 @@ fn timing_readout(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let views = if app.compare.enabled { app.compare.layout.view_count() } else { 1 };
     for i in 0..views {
         let name = if app.compare.enabled { format!("view {}", super::compare::VIEW_NAMES[i]) } else { "view".to_owned() };
-        let text = frame_time_text(app.last_gpu[i], None, true);
-        let size = app.last_gpu[i].map_or(String::new(), |t| format!(" at {}x{}", t.size[0], t.size[1]));
+        let text = frame_time_text(app.timing.last_gpu[i], None, true);
+        let size = app.timing.last_gpu[i].map_or(String::new(), |t| format!(" at {}x{}", t.size[0], t.size[1]));
         let headline = format!("GPU raymarch, {name}, full quality{size}: {text}");
         if i == 0 && !app.compare.enabled {
             ui.label(RichText::new(headline).monospace().size(14.0));
@@ -427,7 +427,7 @@ fn timing_readout(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         }
     }
     let previews: Vec<String> = (0..views)
-        .filter_map(|i| app.last_preview_gpu[i].map(|t| (i, t)))
+        .filter_map(|i| app.timing.last_preview_gpu[i].map(|t| (i, t)))
         .map(|(i, t)| if app.compare.enabled { format!("{} {:.2}", super::compare::VIEW_NAMES[i], t.ms) } else { format!("{:.2}", t.ms) })
         .collect();
     if !previews.is_empty() {
@@ -435,14 +435,14 @@ fn timing_readout(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             .on_hover_text("The frames drawn while dragging; not what the settings cost");
     }
     progress_readout(app, ui);
-    if let Some(cpu) = app.cpu_history.last() {
+    if let Some(cpu) = app.timing.cpu.last() {
         ui.label(format!("CPU frame: {cpu:.2} ms"));
     }
 }
 
 /// The progress of frames rendered in bands, with what cancels them.
 fn progress_readout(app: &WorkbenchApp, ui: &mut egui::Ui) {
-    for (i, p) in app.view_progress.iter().enumerate() {
+    for (i, p) in app.timing.view_progress.iter().enumerate() {
         if let Some((done, bands)) = p {
             let name = if app.compare.enabled { super::compare::VIEW_NAMES[i] } else { "view" };
             ui.horizontal(|ui| {
@@ -454,10 +454,10 @@ fn progress_readout(app: &WorkbenchApp, ui: &mut egui::Ui) {
 }
 
 fn timing_plot(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let (history, what) = if app.has_timestamps { (&app.gpu_history, "full quality") } else { (&app.cpu_history, "CPU frame") };
+    let (history, what) = if app.timing.has_timestamps { (&app.timing.gpu, "full quality") } else { (&app.timing.cpu, "CPU frame") };
     let now = app.now();
     let points = if app.stable_readouts { Vec::new() } else { history.points(now) };
-    let previews = if app.stable_readouts || !app.has_timestamps { Vec::new() } else { app.preview_history.points(now) };
+    let previews = if app.stable_readouts || !app.timing.has_timestamps { Vec::new() } else { app.timing.preview.points(now) };
     // Room above the highest point, and a y range even with no points, so the axis always has labels.
     let top = points.iter().chain(&previews).map(|p| p[1]).fold(1.0, f64::max) * 1.15;
     egui_plot::Plot::new("timing plot")
@@ -483,11 +483,11 @@ fn timing_plot(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 }
 
 fn shader_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.checkbox(&mut app.shader.enabled, "Hot reload shaders/raymarch.wgsl");
-    if app.shader_reloads > 0 {
-        ui.label(format!("reloaded {} times", app.shader_reloads));
+    ui.checkbox(&mut app.shader.watcher.enabled, "Hot reload shaders/raymarch.wgsl");
+    if app.shader.reloads > 0 {
+        ui.label(format!("reloaded {} times", app.shader.reloads));
     }
-    if let Some(error) = &app.shader_error {
+    if let Some(error) = &app.shader.error {
         ui.colored_label(ui.visuals().error_fg_color, "Shader error (the last good shader keeps drawing):");
         ui.label(RichText::new(ascii_frames(error)).monospace().small());
     }

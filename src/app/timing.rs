@@ -2,6 +2,44 @@
 
 use std::collections::VecDeque;
 
+use super::compare::MAX_VIEWS;
+use super::view::GpuTime;
+
+/// What the Timing panel shows: each view's latest GPU times, the history of
+/// view 0 for the plot, and the adapter.
+pub struct TimingState {
+    /// The latest full-quality frame's GPU time of each view (view 0 is also
+    /// the single view): what the current settings cost.
+    pub last_gpu: [Option<GpuTime>; MAX_VIEWS],
+    /// The latest drag-preview frame's GPU time of each view.
+    pub last_preview_gpu: [Option<GpuTime>; MAX_VIEWS],
+    /// `(bands done, bands)` of each view's progressive frame in progress.
+    pub view_progress: [Option<(u32, u32)>; MAX_VIEWS],
+    /// Full-quality GPU times of view 0 (the plot).
+    pub gpu: TimingHistory,
+    /// Drag-preview GPU times of view 0 (the plot, apart).
+    pub preview: TimingHistory,
+    /// CPU frame times (adapters without timestamp queries).
+    pub cpu: TimingHistory,
+    pub adapter_label: String,
+    pub has_timestamps: bool,
+}
+
+impl Default for TimingState {
+    fn default() -> Self {
+        Self {
+            last_gpu: Default::default(),
+            last_preview_gpu: Default::default(),
+            view_progress: Default::default(),
+            gpu: TimingHistory::default(),
+            preview: TimingHistory::default(),
+            cpu: TimingHistory::default(),
+            adapter_label: "no wgpu device".to_owned(),
+            has_timestamps: false,
+        }
+    }
+}
+
 /// Samples over the last few seconds, keyed by the app clock (seconds).
 #[derive(Default)]
 pub struct TimingHistory {
