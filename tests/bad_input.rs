@@ -1362,6 +1362,11 @@ fn regressions() {
     let (msg, peak) = load_err(&regression("dicom/element_length_lie"), "element_length_lie");
     assert!(msg.contains("bytes remain"), "{msg}");
     assert!(peak < 16 * MIB, "{peak}");
+    // Its second: an SS element of 575 bytes; dicom-parser read 287 values and went on one
+    // byte early, into a 2.8 GB length. Lengths must be whole values of a binary VR now.
+    let (msg, peak) = load_err(&regression("dicom/odd_length_misaligns_the_parser"), "odd_length_misaligns_the_parser");
+    assert!(msg.contains("not a whole number of 2-byte values"), "{msg}");
+    assert!(peak < 16 * MIB, "{peak}");
 }
 
 /// Found by the `preset_set` fuzz target: a key with carriage returns around

@@ -78,6 +78,14 @@ impl Walk<'_> {
             } else {
                 (None, self.u32(syntax.big_endian)?)
             };
+            if let Some(size) = vr.and_then(|v| value_size(&v)).filter(|&n| len != UNDEFINED && len % n != 0) {
+                // dicom-parser reads whole values and would go on from the wrong byte.
+                let vr = String::from_utf8_lossy(&vr.unwrap_or_default()).into_owned();
+                return Err(format!(
+                    "element ({:04X},{:04X}) of VR {vr} says it holds {len} bytes, not a whole number of {size}-byte values",
+                    tag.0, tag.1
+                ));
+            }
             if len == UNDEFINED {
                 // A sequence, encapsulated pixel data or UN: items up to the sequence's end.
                 self.items(syntax, end, None, depth)?;
@@ -135,6 +143,16 @@ impl Walk<'_> {
     /// sequence) rather than a pixel fragment: a cheap look at the first tag's group.
     fn starts_a_data_set(&self, end: usize) -> bool {
         end - self.pos >= 8 && self.bytes[self.pos..self.pos + 2] != [0xFE, 0xFF]
+    }
+}
+
+/// The size of one value of a binary VR.
+fn value_size(vr: &[u8; 2]) -> Option<u32> {
+    match vr {
+        b"SS" | b"US" | b"OW" => Some(2),
+        b"SL" | b"UL" | b"FL" | b"AT" | b"OF" | b"OL" => Some(4),
+        b"FD" | b"OD" | b"SV" | b"UV" | b"OV" => Some(8),
+        _ => None,
     }
 }
 
@@ -210,6 +228,25 @@ mod tests {
         std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scalar/dicom-ct5n").join(name)).unwrap()
     }
 
+    /// The offset of the 2-byte length of the first top-level element of `vr`
+    /// (explicit VR little endian), and its value length.
+    fn find_short_element(b: &[u8], vr: [u8; 2]) -> Option<(usize, usize)> {
+        let mut pos = 132;
+        while pos + 8 <= b.len() {
+            let this = [b[pos + 4], b[pos + 5]];
+            let (len_at, len, header) = if has_long_length(&this) {
+                (pos + 8, u32::from_le_bytes([b[pos + 8], b[pos + 9], b[pos + 10], b[pos + 11]]) as usize, 12)
+            } else {
+                (pos + 6, u16::from_le_bytes([b[pos + 6], b[pos + 7]]) as usize, 8)
+            };
+            if this == vr {
+                return Some((len_at, len));
+            }
+            pos += header + len;
+        }
+        None
+    }
+
     #[test]
     fn the_sample_series_walks_cleanly() {
         for name in ["2062", "2392", "2693", "3023", "3353"] {
@@ -231,6 +268,11 @@ mod tests {
             }
         }
         assert!(refused > 100, "{refused}");
+        // An odd length of a 2-byte VR: the parser would read on from the wrong byte.
+        let mut odd = bytes.clone();
+        let (at, _) = find_short_element(&odd, *b"US").expect("a US element");
+        odd[at..at + 2].copy_from_slice(&3u16.to_le_bytes());
+        assert!(check(&odd).unwrap_err().contains("not a whole number of 2-byte values"));
         let mut truncated = bytes.clone();
         truncated.truncate(bytes.len() - 1);
         let msg = check(&truncated).unwrap_err();
