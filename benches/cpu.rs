@@ -31,14 +31,19 @@ fn volume_work(c: &mut Criterion) {
     group.finish();
 }
 
-/// What a TF edit costs on the CPU for a 256^3 scalar volume: the table and
-/// the occupancy-derived grids (macrocells of every size, each level's light
-/// reach), as `RaymarchBindings` rebuilds them (SPEC §6; issue target 5 ms).
+/// What a TF edit costs on the CPU for a 256^3 scalar volume (SPEC §6;
+/// issue target 5 ms), as `TransferState::update` in `src/render/raymarch.rs`
+/// does it: the table, the occupancy of the smallest macrocells and the GPU
+/// words of the grid in use (`tf_edit_256`); stage 5 then derives the shadow
+/// mip's light-reach occupancy and the reach (`tf_stage5_reach_256`).
+/// `tf_grids_only_256` builds every grid of every size and level, as a TF edit
+/// did before they were made on demand.
 fn transfer_edit(c: &mut Criterion) {
     use volwb::params::Transfer;
     use volwb::render::gpu_data::TF_TABLE_SIZE;
     use volwb::render::raymarch::transfer_table;
     use volwb::volume::f_ranges::RangeGrid;
+    use volwb::volume::light_reach::LightReach;
     use volwb::volume::macrocells::CELL_SIZES;
     use volwb::volume::scalar_skip::{ScalarRanges, TfLookup};
     let mut group = c.benchmark_group("transfer");
@@ -50,25 +55,27 @@ fn transfer_edit(c: &mut Criterion) {
     group.bench_function("scalar_ranges_256", |b| b.iter(|| ScalarRanges::build(black_box(&phantom), &mips, &level0_cells)));
     let ranges = ScalarRanges::build(&phantom, &mips, &level0_cells);
     let tf = Transfer { range: Some([990.0, 1050.0]), opacity: vec![[0.0, 0.0], [0.3, 0.05], [1.0, 0.6]], ..Transfer::default() };
-    group.bench_function("tf_grids_only_256", |b| {
-        let table = transfer_table(&tf, TF_TABLE_SIZE);
-        let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
-        b.iter(|| ranges.grids(&TfLookup { alpha: black_box(&alpha), range: [990.0, 1050.0], storage_step: 2000.0 / 65535.0 }))
-    });
+    fn lookup(alpha: &[f32]) -> TfLookup<'_> {
+        TfLookup { alpha, range: [990.0, 1050.0], storage_step: 2000.0 / 65535.0 }
+    }
     let table = transfer_table(&tf, TF_TABLE_SIZE);
     let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
-    let grids = ranges.grids(&TfLookup { alpha: &alpha, range: [990.0, 1050.0], storage_step: 2000.0 / 65535.0 });
-    group.bench_function("tf_gpu_words_cell4_256", |b| b.iter(|| black_box(&grids.macrocells[0]).gpu_cells()));
+    group.bench_function("tf_table_4096", |b| b.iter(|| transfer_table(black_box(&tf), TF_TABLE_SIZE)));
+    group.bench_function("tf_grids_only_256", |b| b.iter(|| ranges.grids(&lookup(black_box(&alpha)))));
+    group.bench_function("tf_occupancy_256", |b| b.iter(|| ranges.occupancy(&lookup(black_box(&alpha)))));
+    let occupancy = ranges.occupancy(&lookup(&alpha));
+    group.bench_function("tf_gpu_words_cell4_256", |b| b.iter(|| black_box(&occupancy).macrocell_words(&ranges, 4)));
     group.bench_function("tf_edit_256", |b| {
         b.iter(|| {
             let table = transfer_table(black_box(&tf), TF_TABLE_SIZE);
             let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
-            let grids = ranges.grids(&TfLookup { alpha: &alpha, range: [990.0, 1050.0], storage_step: 2000.0 / 65535.0 });
-            // The words uploaded (empty distance + sub-box of every cell).
-            let words: Vec<Vec<u32>> = grids.macrocells.iter().map(|g| g.gpu_cells()).collect();
-            (grids, words)
+            let occupancy = ranges.occupancy(&lookup(&alpha));
+            let words = occupancy.macrocell_words(&ranges, 4);
+            (table, occupancy, words)
         })
     });
+    let light = glam::Vec3::new(0.3, 1.0, 0.5);
+    group.bench_function("tf_stage5_reach_256", |b| b.iter(|| LightReach::build(&black_box(&occupancy).shadow(&ranges, 4), light)));
     group.finish();
 }
 

@@ -8,10 +8,11 @@ use super::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use super::gpu_data::{self, RaymarchUniforms};
 use super::segments::SegmentPlan;
 use super::shader_lib;
-use super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids};
+use super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids, upload_words};
 use crate::params::{Mode, RenderParams, Skipping, Stage, Transfer};
 use crate::volume::light_reach::{LightReach, ReachOccupancy};
-use crate::volume::scalar_skip::TfLookup;
+use crate::volume::macrocells::CELL_SIZES;
+use crate::volume::scalar_skip::{TfLookup, TfOccupancy};
 
 /// The shader's entry file, under `shaders/` (it includes the rest).
 pub const SHADER_ENTRY: &str = "raymarch.wgsl";
@@ -240,6 +241,7 @@ pub struct RaymarchPipeline {
     /// `cs_light_volume` for RGBA (0) and scalar (1) volumes.
     pub light_pipelines: [wgpu::ComputePipeline; 2],
     pub light_bind_group_layout: wgpu::BindGroupLayout,
+
     pub target_format: wgpu::TextureFormat,
 }
 
@@ -466,18 +468,26 @@ struct TransferKey {
 
 /// One view's transfer function on the GPU: the table (`Rgba32Float`,
 /// [`gpu_data::TF_TABLE_SIZE`] x 1) and, for a scalar volume, the skipping
-/// grids that follow it ([`crate::volume::scalar_skip`]). An RGBA volume
-/// gets a one-entry placeholder table and uses the volume's own grids.
+/// grids that follow it ([`crate::volume::scalar_skip`]). A TF edit rebuilds
+/// the table and the occupancy of the smallest macrocells; the macrocell grid
+/// of a size and the light-reach occupancy of a level are derived (and kept)
+/// when a frame first needs them. An RGBA volume gets a one-entry placeholder
+/// table and uses the volume's own grids.
 struct TransferState {
     key: Option<TransferKey>,
     /// Bumped on every rebuild: the light volume and reach follow it.
     generation: u64,
     view: wgpu::TextureView,
-    /// Scalar volumes: level 0's macrocell grids for this TF, one per size.
-    macrocell_grids: Vec<MacrocellTexture>,
-    /// Scalar volumes: each level's light-reach occupancy for this TF.
-    shadow_grids: Vec<ReachOccupancy>,
-    /// CPU time of the last rebuild (table and grids).
+    /// Scalar volumes: this TF's occupancy of the volume's cells.
+    occupancy: Option<TfOccupancy>,
+    /// Scalar volumes: level 0's macrocell grids for this TF, per size in
+    /// [`CELL_SIZES`], each made when first bound.
+    macrocell_grids: [Option<MacrocellTexture>; CELL_SIZES.len()],
+    /// Scalar volumes: the light-reach occupancy of each level for this TF,
+    /// each made when stage 5 first reads it.
+    shadow_grids: Vec<Option<ReachOccupancy>>,
+    /// CPU time of the last rebuild (the table, the occupancy and the grid of
+    /// the size in use).
     build_ms: f64,
 }
 
@@ -517,32 +527,58 @@ fn create_table(device: &wgpu::Device, queue: &wgpu::Queue, texels: &[[f32; 4]])
 impl TransferState {
     fn placeholder(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
         let view = create_table(device, queue, &[[0.0; 4]]);
-        Self { key: None, generation: 0, view, macrocell_grids: Vec::new(), shadow_grids: Vec::new(), build_ms: 0.0 }
+        Self {
+            key: None,
+            generation: 0,
+            view,
+            occupancy: None,
+            macrocell_grids: Default::default(),
+            shadow_grids: Vec::new(),
+            build_ms: 0.0,
+        }
     }
 
-    /// Rebuilds the table and grids when the TF or its range changed; returns
-    /// whether anything was replaced.
-    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &VolumeTexture, params: &RenderParams) -> bool {
+    /// Rebuilds the table and the occupancy when the TF or its range changed,
+    /// and makes the macrocell grid of `cell` voxels when it is missing;
+    /// returns whether anything bound was replaced.
+    fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &VolumeTexture, params: &RenderParams, cell: u32) -> bool {
         let VolumeSkip::Scalar { ranges, encoding } = &volume.skip else { return false };
         let range = params.transfer.effective_range(volume.data_range.expect("a scalar volume has a data range"));
         // Compared in place: this runs every frame, and the TF is cloned only
         // when it changed.
         let range_bits = range.map(f32::to_bits);
-        if self.key.as_ref().is_some_and(|k| k.range == range_bits && k.transfer == params.transfer) {
-            return false;
-        }
-        let key = TransferKey { transfer: params.transfer.clone(), range: range_bits };
         let start = std::time::Instant::now();
-        let table = transfer_table(&params.transfer, gpu_data::TF_TABLE_SIZE);
-        let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
-        let grids = ranges.grids(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() });
-        self.view = create_table(device, queue, &table);
-        self.macrocell_grids = upload_grids(device, queue, &grids.macrocells);
-        self.shadow_grids = grids.shadow;
-        self.key = Some(key);
-        self.generation += 1;
-        self.build_ms = start.elapsed().as_secs_f64() * 1e3;
-        true
+        let mut replaced = false;
+        if self.key.as_ref().is_none_or(|k| k.range != range_bits || k.transfer != params.transfer) {
+            let key = TransferKey { transfer: params.transfer.clone(), range: range_bits };
+            let table = transfer_table(&params.transfer, gpu_data::TF_TABLE_SIZE);
+            let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
+            self.occupancy = Some(ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() }));
+            self.view = create_table(device, queue, &table);
+            self.macrocell_grids = Default::default();
+            self.shadow_grids = vec![None; ranges.reach.len()];
+            self.key = Some(key);
+            self.generation += 1;
+            replaced = true;
+        }
+        let index = cell_index(cell);
+        if self.macrocell_grids[index].is_none() {
+            let occupancy = self.occupancy.as_ref().expect("built above");
+            let (dims, words) = occupancy.macrocell_words(ranges, CELL_SIZES[index]);
+            self.macrocell_grids[index] = Some(upload_words(device, queue, dims, CELL_SIZES[index], &words));
+            replaced = true;
+        }
+        if replaced {
+            self.build_ms = start.elapsed().as_secs_f64() * 1e3;
+        }
+        replaced
+    }
+
+    /// The light-reach occupancy of mip `level` for this TF (made on first use).
+    fn shadow_grid(&mut self, volume: &VolumeTexture, level: usize) -> &ReachOccupancy {
+        let VolumeSkip::Scalar { ranges, .. } = &volume.skip else { unreachable!("only scalar volumes' grids follow a TF") };
+        let occupancy = self.occupancy.as_ref().expect("TransferState::update first");
+        self.shadow_grids[level].get_or_insert_with(|| occupancy.shadow(ranges, level))
     }
 }
 
@@ -644,15 +680,15 @@ impl RaymarchBindings {
     fn macrocells<'a>(volume: &'a VolumeTexture, transfer: &'a TransferState, cell: u32) -> &'a MacrocellTexture {
         match &volume.skip {
             VolumeSkip::Rgba { macrocell_grids, .. } => &macrocell_grids[cell_index(cell)],
-            VolumeSkip::Scalar { .. } => &transfer.macrocell_grids[cell_index(cell)],
+            VolumeSkip::Scalar { .. } => transfer.macrocell_grids[cell_index(cell)].as_ref().expect("TransferState::update made it"),
         }
     }
 
     /// The light-reach occupancy of shadow mip `level`.
-    fn shadow_grid<'a>(volume: &'a VolumeTexture, transfer: &'a TransferState, level: usize) -> &'a ReachOccupancy {
+    fn shadow_grid<'a>(volume: &'a VolumeTexture, transfer: &'a mut TransferState, level: usize) -> &'a ReachOccupancy {
         match &volume.skip {
             VolumeSkip::Rgba { shadow_grids, .. } => &shadow_grids[level],
-            VolumeSkip::Scalar { .. } => &transfer.shadow_grids[level],
+            VolumeSkip::Scalar { .. } => transfer.shadow_grid(volume, level),
         }
     }
 
@@ -709,7 +745,7 @@ impl RaymarchBindings {
             return false;
         }
         let start = std::time::Instant::now();
-        let reach = LightReach::build(Self::shadow_grid(volume, &self.transfer, uniforms.shadow_mip as usize), uniforms.light_dir);
+        let reach = LightReach::build(Self::shadow_grid(volume, &mut self.transfer, uniforms.shadow_mip as usize), uniforms.light_dir);
         let replaced = self.reach.dims != reach.dims;
         if replaced {
             self.reach = create_reach_texture(device, reach.dims);
@@ -747,7 +783,7 @@ impl RaymarchBindings {
         let wants_light = params.mode == Mode::Fast && shadows;
         let cell = uniforms.cell_size as u32;
         let mut rebind = cell != self.bound_cell || self.bind_group.is_none();
-        rebind |= self.transfer.update(device, queue, volume, params);
+        rebind |= self.transfer.update(device, queue, volume, params, cell);
         let wants_iso = params.stage == Stage::Iso && params.mode != Mode::Naive;
         if wants_iso {
             let iso = uniforms.iso_value;

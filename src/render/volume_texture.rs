@@ -348,8 +348,14 @@ fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGri
 }
 
 fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid) -> MacrocellTexture {
-    let view = upload_cells(device, queue, "macrocells", grid.dims, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(&grid.gpu_cells()));
-    MacrocellTexture { view, dims: grid.dims, cell: grid.cell }
+    upload_words(device, queue, grid.dims, grid.cell, &grid.gpu_cells())
+}
+
+/// A macrocell grid of `dims` cells of `cell` voxels from its GPU words
+/// ([`MacrocellGrid::gpu_cells`]).
+pub fn upload_words(device: &wgpu::Device, queue: &wgpu::Queue, dims: [u32; 3], cell: u32, words: &[u32]) -> MacrocellTexture {
+    let view = upload_cells(device, queue, "macrocells", dims, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(words));
+    MacrocellTexture { view, dims, cell }
 }
 
 /// A 3D texture of one level holding `texels` (x fastest) of a grid of cells,

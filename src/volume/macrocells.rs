@@ -154,18 +154,10 @@ impl MacrocellGrid {
             return None;
         }
         let cell = [cx, cy, cz];
-        let steps = gpu_layout::SUB_BOX_STEPS as i64;
-        let size = self.cell as i64;
         let mut lo = [0; 3];
         let mut hi = [0; 3];
         for a in 0..3 {
-            // In half voxels from the cell's low corner.
-            let origin = 2 * cell[a] as i64 * size;
-            let lo_half = (2 * b.lo[a] as i64 - 1 - origin).clamp(0, 2 * size);
-            let hi_half = (2 * b.hi[a] as i64 + 3 - origin).clamp(0, 2 * size);
-            // Half voxels to eighths of the cell: * steps / (2 size), outwards.
-            lo[a] = (lo_half * steps).div_euclid(2 * size) as u32;
-            hi[a] = ((hi_half * steps + 2 * size - 1).div_euclid(2 * size)) as u32;
+            (lo[a], hi[a]) = sub_box_span(self.cell, cell[a], b.lo[a] as u32, b.hi[a] as u32);
         }
         Some((lo, hi))
     }
@@ -195,78 +187,146 @@ impl MacrocellGrid {
     /// Per cell, the Chebyshev distance (in cells) to the nearest cell that
     /// is not empty, saturating at 255: 0 for an occupied cell, and every cell
     /// within distance `d - 1` of a cell with distance `d` is empty, so a ray
-    /// may leap through that whole cube of cells at once. (An exact L-infinity
-    /// distance transform: two raster passes over the 26-neighbourhood.)
+    /// may leap through that whole cube of cells at once ([`chebyshev_distance`]).
     pub fn empty_distance(&self) -> Vec<u8> {
-        // On a grid padded by one cell per side whose border never holds an
-        // occupied cell (u16::MAX stays MAX under saturating_add), so the
-        // 13 neighbours of each pass need no bounds checks.
-        let [gx, gy, gz] = self.dims.map(|d| d as usize);
-        let (px, py, pz) = (gx + 2, gy + 2, gz + 2);
-        let plane = px * py;
-        let mut d = vec![u16::MAX; px * py * pz];
-        for z in 0..gz {
-            for y in 0..gy {
-                let row = &self.max_alpha[gx * (y + gy * z)..][..gx];
-                let out = &mut d[1 + px * (y + 1) + plane * (z + 1)..][..gx];
-                for (o, &a) in out.iter_mut().zip(row) {
-                    if a > 0 {
-                        *o = 0;
-                    }
-                }
-            }
-        }
-        // Offsets of the neighbours before a cell in raster order (z, then y, then x).
-        let mut before = [0usize; 13];
-        let mut k = 0;
-        for dz in -1i64..=1 {
-            for dy in -1i64..=1 {
-                for dx in -1i64..=1 {
-                    if (dz, dy, dx) < (0, 0, 0) {
-                        before[k] = (-(dx + px as i64 * dy + plane as i64 * dz)) as usize;
-                        k += 1;
-                    }
-                }
-            }
-        }
-        for z in 1..=gz {
-            for y in 1..=gy {
-                let base = px * y + plane * z;
-                for i in base + 1..=base + gx {
-                    let mut best = d[i];
-                    for &off in &before {
-                        best = best.min(d[i - off].saturating_add(1));
-                    }
-                    d[i] = best;
-                }
-            }
-        }
-        for z in (1..=gz).rev() {
-            for y in (1..=gy).rev() {
-                let base = px * y + plane * z;
-                for i in (base + 1..=base + gx).rev() {
-                    let mut best = d[i];
-                    for &off in &before {
-                        best = best.min(d[i + off].saturating_add(1));
-                    }
-                    d[i] = best;
-                }
-            }
-        }
-        let mut out = Vec::with_capacity(gx * gy * gz);
-        for z in 1..=gz {
-            for y in 1..=gy {
-                let base = px * y + plane * z;
-                out.extend(d[base + 1..=base + gx].iter().map(|&v| v.min(255) as u8));
-            }
-        }
-        out
+        chebyshev_distance(self.dims, |i| self.max_alpha[i] > 0)
     }
 
     /// Share of cells that are empty, for reports.
     pub fn empty_fraction(&self) -> f64 {
         self.max_alpha.iter().filter(|&&a| a == 0).count() as f64 / self.max_alpha.len() as f64
     }
+}
+
+/// Along one axis, the part of cell `c` (of `cell` voxels) where a sample
+/// can read a voxel of the inclusive range `[lo, hi]`, in eighths of the cell
+/// edge from its low corner, rounded outwards ([`MacrocellGrid::sub_box`]).
+fn sub_box_span(cell: u32, c: u32, lo: u32, hi: u32) -> (u32, u32) {
+    let steps = gpu_layout::SUB_BOX_STEPS as i64;
+    let size = cell as i64;
+    // In half voxels from the cell's low corner.
+    let origin = 2 * c as i64 * size;
+    let lo_half = (2 * lo as i64 - 1 - origin).clamp(0, 2 * size);
+    let hi_half = (2 * hi as i64 + 3 - origin).clamp(0, 2 * size);
+    // Half voxels to eighths of the cell: * steps / (2 size), outwards.
+    ((lo_half * steps).div_euclid(2 * size) as u32, ((hi_half * steps + 2 * size - 1).div_euclid(2 * size)) as u32)
+}
+
+/// The words [`MacrocellGrid::gpu_cells`] gives for
+/// [`MacrocellGrid::from_occupancy`]`(cell, level_dims, dims, occupied)`,
+/// without building the grid (what a scalar volume's TF edit uploads): an
+/// occupied cell's sub-box is the whole cell, so its fields depend on the
+/// cell's index per axis alone.
+pub fn occupancy_gpu_cells(cell: u32, level_dims: [u32; 3], dims: [u32; 3], occupied: &[bool]) -> Vec<u32> {
+    let distance = chebyshev_distance(dims, |i| occupied[i]);
+    // Per axis and cell index, the whole cell's sub-box fields in place.
+    let fields: [Vec<u32>; 3] = std::array::from_fn(|a| {
+        (0..dims[a])
+            .map(|c| {
+                let (lo, hi) = sub_box_span(cell, c, c * cell, ((c + 1) * cell).min(level_dims[a]) - 1);
+                (lo << (gpu_layout::SUB_BOX_SHIFT + 4 * a as u32)) | (hi << (gpu_layout::SUB_BOX_SHIFT + 4 * (a as u32 + 3)))
+            })
+            .collect()
+    });
+    let [gx, gy, _] = dims.map(|d| d as usize);
+    let mut out = vec![0u32; distance.len()];
+    out.par_chunks_mut(gx * gy).enumerate().for_each(|(cz, slab)| {
+        for cy in 0..gy {
+            let yz = fields[1][cy] | fields[2][cz];
+            let base = gx * (cy + gy * cz);
+            for (cx, word) in slab[gx * cy..][..gx].iter_mut().enumerate() {
+                let i = base + cx;
+                *word = distance[i] as u32 | if occupied[i] { fields[0][cx] | yz } else { 0 };
+            }
+        }
+    });
+    out
+}
+
+/// Per cell of a `dims` grid (x fastest), the Chebyshev (L-infinity) distance
+/// in cells to the nearest cell for which `occupied(index)` holds, saturating
+/// at 255 (also where no cell is occupied).
+///
+/// Exact, by dilation: the cells within distance r of an occupied cell are the
+/// occupied set dilated r times by a 3x3x3 cube, and a cube dilation is three
+/// passes of a 3-wide one along x, y and z. The grid is held as bit rows (64
+/// cells a word), so one dilation costs three passes over `cells / 64` words,
+/// and the distance of a cell is the round in which its bit first turns on.
+pub fn chebyshev_distance(dims: [u32; 3], occupied: impl Fn(usize) -> bool) -> Vec<u8> {
+    let [gx, gy, gz] = dims.map(|d| d as usize);
+    let words = gx.div_ceil(64);
+    let rows = gy * gz;
+    let mut reached = vec![0u64; words * rows];
+    let mut distance = vec![255u8; gx * rows];
+    let mut count = 0;
+    for row in 0..rows {
+        for x in 0..gx {
+            if occupied(x + gx * row) {
+                reached[row * words + x / 64] |= 1 << (x % 64);
+                distance[x + gx * row] = 0;
+                count += 1;
+            }
+        }
+    }
+    // The bits of a row's last word that are cells.
+    let tail = if gx % 64 == 0 { u64::MAX } else { (1u64 << (gx % 64)) - 1 };
+    let mut grown = vec![0u64; reached.len()];
+    let mut along = vec![0u64; reached.len()];
+    let mut round = 1u8;
+    while count > 0 && count < gx * rows && round < 255 {
+        // Along x: each bit and its neighbours, carried across words.
+        for (out, row) in along.chunks_exact_mut(words).zip(reached.chunks_exact(words)) {
+            for w in 0..words {
+                let below = if w > 0 { row[w - 1] >> 63 } else { 0 };
+                let above = if w + 1 < words { row[w + 1] << 63 } else { 0 };
+                out[w] = row[w] | (row[w] << 1) | below | (row[w] >> 1) | above;
+            }
+            out[words - 1] &= tail;
+        }
+        // Along y, within each z plane.
+        let plane = words * gy;
+        for z in 0..gz {
+            for y in 0..gy {
+                let at = |y: usize| z * plane + y * words;
+                for w in 0..words {
+                    let mut m = along[at(y) + w];
+                    if y > 0 {
+                        m |= along[at(y - 1) + w];
+                    }
+                    if y + 1 < gy {
+                        m |= along[at(y + 1) + w];
+                    }
+                    grown[at(y) + w] = m;
+                }
+            }
+        }
+        // Along z, into `along`; then the cells that turned on this round.
+        for z in 0..gz {
+            for i in 0..plane {
+                let mut m = grown[z * plane + i];
+                if z > 0 {
+                    m |= grown[(z - 1) * plane + i];
+                }
+                if z + 1 < gz {
+                    m |= grown[(z + 1) * plane + i];
+                }
+                along[z * plane + i] = m;
+            }
+        }
+        for (k, (&now, &before)) in along.iter().zip(&reached).enumerate() {
+            let mut new = now & !before;
+            let (row, w) = (k / words, k % words);
+            while new != 0 {
+                let bit = new.trailing_zeros() as usize;
+                distance[gx * row + 64 * w + bit] = round;
+                count += 1;
+                new &= new - 1;
+            }
+        }
+        std::mem::swap(&mut reached, &mut along);
+        round += 1;
+    }
+    distance
 }
 
 /// A grid of cells with twice the edge of a `dims` grid's: each cell is its
@@ -512,5 +572,23 @@ mod tests {
         let empty = Volume::new([8, 8, 8], vec![[9, 9, 9, 0]; 512], "empty");
         let grid = MacrocellGrid::build(crate::volume::mips::level0(&empty), 4);
         assert_eq!(grid.empty_fraction(), 1.0);
+    }
+
+    #[test]
+    fn chebyshev_distance_across_several_words_a_row() {
+        for (dims, every) in [([131, 3, 4], 97), ([64, 2, 9], 31), ([200, 1, 1], 150), ([5, 70, 3], 400)] {
+            let n = (dims[0] * dims[1] * dims[2]) as usize;
+            let occupied: Vec<bool> = (0..n).map(|i| (i.wrapping_mul(2654435761) >> 7) % every == 0).collect();
+            assert!(occupied.iter().any(|&o| o));
+            let distance = chebyshev_distance(dims, |i| occupied[i]);
+            let coords = |i: usize| [i % dims[0] as usize, (i / dims[0] as usize) % dims[1] as usize, i / (dims[0] * dims[1]) as usize];
+            for (i, &d) in distance.iter().enumerate() {
+                let c = coords(i);
+                let direct =
+                    (0..n).filter(|&j| occupied[j]).map(|j| (0..3).map(|a| c[a].abs_diff(coords(j)[a])).max().unwrap()).min().unwrap();
+                assert_eq!(d as usize, direct.min(255), "{dims:?} cell {c:?}");
+            }
+        }
+        assert!(chebyshev_distance([300, 1, 1], |i| i == 0)[299] == 255, "saturates");
     }
 }

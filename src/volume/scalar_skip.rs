@@ -6,8 +6,13 @@
 //!   data value among the texels a trilinear sample inside the cell can read.
 //!   A trilinear sample is a convex combination of those texels, so every
 //!   sample in the cell lies in that range.
-//! - On each TF edit ([`ScalarRanges::grids`]): a cell is occupied when the
-//!   GPU's TF table holds a non-zero alpha anywhere its range can reach. The
+//! - On each TF edit ([`ScalarRanges::occupancy`]): a macrocell is occupied
+//!   when the GPU's TF table holds a non-zero alpha anywhere its range can
+//!   reach (one lookup in a table of the next non-zero entry, the
+//!   max-opacity-over-range test). Only level 0's smallest macrocells are
+//!   classified then; the grid of the cell size in use and the light-reach
+//!   occupancy of the shadow mip in use are derived when a frame needs them
+//!   ([`TfOccupancy`]). The
 //!   table is read by linear interpolation between neighbouring entries, so
 //!   the test covers the entries on both sides of the range, one more for
 //!   rounding, and a margin for the 16-bit storage of the data values: a
@@ -19,7 +24,7 @@ use rayon::prelude::*;
 use super::Volume;
 use super::f_ranges::{RangeGrid, cell_ranges};
 use super::light_reach::ReachOccupancy;
-use super::macrocells::{CELL_SIZES, MacrocellGrid};
+use super::macrocells::{CELL_SIZES, MacrocellGrid, occupancy_gpu_cells};
 use super::mips::{LevelRef, MipChain};
 use super::skip_grids::SkipGrids;
 
@@ -69,17 +74,84 @@ fn next_nonzero(alpha: &[f32]) -> Vec<u32> {
     next
 }
 
-impl TfLookup<'_> {
+/// The occupancy test of one TF, owned: [`TfLookup`] with its table of the
+/// next non-zero entry.
+#[derive(Clone, Debug)]
+struct VisibilityTest {
+    next: Vec<u32>,
+    /// Entries - 1.
+    last: f64,
+    range: [f64; 2],
+    margin: f64,
+}
+
+impl VisibilityTest {
+    fn new(tf: &TfLookup<'_>) -> Self {
+        let [r0, r1] = [tf.range[0] as f64, tf.range[1] as f64];
+        let margin = 2.0 * tf.storage_step + 1e-6 * (r0.abs() + r1.abs() + (r1 - r0));
+        Self { next: next_nonzero(tf.alpha), last: (tf.alpha.len() - 1) as f64, range: [r0, r1], margin }
+    }
+
     /// Whether any sample with a data value in `[lo, hi]` can read a non-zero alpha.
-    fn can_be_visible(&self, next: &[u32], [lo, hi]: [f32; 2]) -> bool {
-        let last = (self.alpha.len() - 1) as f64;
-        let [r0, r1] = [self.range[0] as f64, self.range[1] as f64];
-        let width = r1 - r0;
-        let margin = 2.0 * self.storage_step + 1e-6 * (r0.abs() + r1.abs() + width);
-        let position = |v: f64| ((v - r0) / width).clamp(0.0, 1.0) * last;
-        let first = (position(lo as f64 - margin).floor() - 1.0).max(0.0) as usize;
-        let end = ((position(hi as f64 + margin).ceil() + 1.0).min(last)) as usize;
-        next[first] as usize <= end
+    #[inline]
+    fn can_be_visible(&self, [lo, hi]: [f32; 2]) -> bool {
+        let [r0, r1] = self.range;
+        let entries_per_unit = self.last / (r1 - r0);
+        // In [0, last]: floor and ceil by integer conversion (a call to libm
+        // each on a baseline x86-64 target, and this runs per cell).
+        let position = |v: f64| ((v - r0) * entries_per_unit).clamp(0.0, self.last);
+        let first = (position(lo as f64 - self.margin) as usize).saturating_sub(1);
+        let high = position(hi as f64 + self.margin);
+        let ceil = high as usize + usize::from((high as usize as f64) < high);
+        let end = (ceil + 1).min(self.last as usize);
+        self.next[first] as usize <= end
+    }
+
+    fn occupancy(&self, cells: &CellRanges) -> Vec<bool> {
+        let mut out = vec![false; cells.ranges.len()];
+        out.par_chunks_mut(4096).zip(cells.ranges.par_chunks(4096)).for_each(|(o, r)| {
+            for (o, &r) in o.iter_mut().zip(r) {
+                *o = self.can_be_visible(r);
+            }
+        });
+        out
+    }
+}
+
+/// What one TF makes of a scalar volume's cells: the occupancy of level 0's
+/// smallest macrocells, built on each TF edit, and on demand the macrocell
+/// grid of any size and the light-reach occupancy of any level.
+#[derive(Clone, Debug)]
+pub struct TfOccupancy {
+    test: VisibilityTest,
+    /// Level 0's macrocells of [`CELL_SIZES`]`[0]` voxels; x fastest.
+    pub macrocells: Vec<bool>,
+}
+
+impl TfOccupancy {
+    /// The macrocell grid of `cell` voxels, as [`MacrocellGrid::build`]
+    /// would make it from this TF's occupancy (tests, reports).
+    pub fn macrocell_grid(&self, ranges: &ScalarRanges, cell: u32) -> MacrocellGrid {
+        let first = MacrocellGrid::from_occupancy(CELL_SIZES[0], ranges.level0_dims, ranges.macrocells.dims, &self.macrocells);
+        MacrocellGrid::chain(first).into_iter().find(|g| g.cell == cell).expect("a supported macrocell size")
+    }
+
+    /// The GPU words of the grid of `cell` voxels ([`MacrocellGrid::gpu_cells`])
+    /// and its dims: what a TF edit uploads for the size in use.
+    pub fn macrocell_words(&self, ranges: &ScalarRanges, cell: u32) -> ([u32; 3], Vec<u32>) {
+        if cell == CELL_SIZES[0] {
+            let dims = ranges.macrocells.dims;
+            return (dims, occupancy_gpu_cells(cell, ranges.level0_dims, dims, &self.macrocells));
+        }
+        // A coarser cell's sub-box spans its occupied children only.
+        let grid = self.macrocell_grid(ranges, cell);
+        (grid.dims, grid.gpu_cells())
+    }
+
+    /// The light-reach occupancy of mip `level` for this TF.
+    pub fn shadow(&self, ranges: &ScalarRanges, level: usize) -> ReachOccupancy {
+        let cells = &ranges.reach[level];
+        ReachOccupancy { dims: cells.dims, cell_world: ranges.reach_cell_world, occupied: self.test.occupancy(cells) }
     }
 }
 
@@ -104,15 +176,22 @@ impl ScalarRanges {
         Self { level0_dims: volume.dims, macrocells, reach, reach_cell_world }
     }
 
-    /// The skipping grids for one TF.
+    /// What a TF edit rebuilds: the occupancy of level 0's smallest macrocells.
+    pub fn occupancy(&self, tf: &TfLookup<'_>) -> TfOccupancy {
+        let test = VisibilityTest::new(tf);
+        let macrocells = test.occupancy(&self.macrocells);
+        TfOccupancy { test, macrocells }
+    }
+
+    /// Every skipping grid for one TF: the macrocells of every size and the
+    /// light-reach occupancy of every level (tests; a frame builds only what
+    /// it uses, [`TfOccupancy`]).
     pub fn grids(&self, tf: &TfLookup<'_>) -> SkipGrids {
         let start = std::time::Instant::now();
-        let next = next_nonzero(tf.alpha);
-        let occupancy = |c: &CellRanges| -> Vec<bool> { c.ranges.par_iter().map(|&r| tf.can_be_visible(&next, r)).collect() };
-        let first = MacrocellGrid::from_occupancy(CELL_SIZES[0], self.level0_dims, self.macrocells.dims, &occupancy(&self.macrocells));
+        let occupancy = self.occupancy(tf);
+        let first = MacrocellGrid::from_occupancy(CELL_SIZES[0], self.level0_dims, self.macrocells.dims, &occupancy.macrocells);
         let macrocells = MacrocellGrid::chain(first);
-        let shadow =
-            self.reach.iter().map(|c| ReachOccupancy { dims: c.dims, cell_world: self.reach_cell_world, occupied: occupancy(c) }).collect();
+        let shadow = (0..self.reach.len()).map(|level| occupancy.shadow(self, level)).collect();
         SkipGrids { macrocells, shadow, build_ms: start.elapsed().as_secs_f64() * 1e3 }
     }
 }
@@ -138,17 +217,16 @@ mod tests {
         // 11 entries over [0, 10]: only entry 5 (value 5) is visible.
         let mut alpha = vec![0.0; 11];
         alpha[5] = 1.0;
-        let tf = TfLookup { alpha: &alpha, range: [0.0, 10.0], storage_step: 0.0 };
-        let next = next_nonzero(&alpha);
-        assert!(tf.can_be_visible(&next, [5.0, 5.0]));
+        let tf = VisibilityTest::new(&TfLookup { alpha: &alpha, range: [0.0, 10.0], storage_step: 0.0 });
+        assert!(tf.can_be_visible([5.0, 5.0]));
         // Values in (4, 6) read entry 5 through interpolation; one more entry for rounding.
-        assert!(tf.can_be_visible(&next, [3.2, 3.4]));
-        assert!(tf.can_be_visible(&next, [6.6, 7.0]));
-        assert!(!tf.can_be_visible(&next, [0.0, 2.5]));
-        assert!(!tf.can_be_visible(&next, [7.5, 10.0]));
+        assert!(tf.can_be_visible([3.2, 3.4]));
+        assert!(tf.can_be_visible([6.6, 7.0]));
+        assert!(!tf.can_be_visible([0.0, 2.5]));
+        assert!(!tf.can_be_visible([7.5, 10.0]));
         // Values beyond the range clamp to the end entries.
-        assert!(!tf.can_be_visible(&next, [20.0, 30.0]));
-        assert!(!tf.can_be_visible(&next, [-9.0, -1.0]));
+        assert!(!tf.can_be_visible([20.0, 30.0]));
+        assert!(!tf.can_be_visible([-9.0, -1.0]));
     }
 
     #[test]
@@ -177,6 +255,36 @@ mod tests {
             if grid.get(c[0], c[1], c[2]) == 0 {
                 let x = Transfer::position([0.0, 200.0], v as f32);
                 assert_eq!(tf.alpha_at(x), 0.0, "value {v} in an empty cell {c:?} is visible");
+            }
+        }
+    }
+
+    #[test]
+    fn the_words_of_a_tf_edit_are_those_of_the_full_grids() {
+        use crate::params::Transfer;
+        let dims = [37, 21, 70];
+        // A wrapped ramp: each TF below leaves some cells empty.
+        let values = (0..dims[0] * dims[1] * dims[2])
+            .map(|i: u32| {
+                let (x, y, z) = (i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1]));
+                ((x + 2 * y + 3 * z) as f32 * 1.3) % 300.0
+            })
+            .collect();
+        let volume = Volume::scalar(dims, values, "wrapped ramp");
+        let mips = MipChain::build(&volume);
+        let ranges = ScalarRanges::build(&volume, &mips, &RangeGrid::build(mips.level(&volume, 0), CELL_SIZES[0]));
+        for opacity in [vec![[0.0, 0.0], [0.9, 0.0], [0.95, 1.0]], vec![[0.0, 0.0], [0.5, 0.0], [0.52, 0.3], [0.54, 0.0]]] {
+            let tf = Transfer { range: Some([0.0, 300.0]), opacity, ..Default::default() };
+            let alpha: Vec<f32> = (0..1024).map(|i| tf.alpha_at(i as f32 / 1023.0)).collect();
+            let lookup = TfLookup { alpha: &alpha, range: [0.0, 300.0], storage_step: 0.01 };
+            let occupancy = ranges.occupancy(&lookup);
+            let grids = ranges.grids(&lookup);
+            assert!(grids.macrocells[0].empty_fraction() > 0.0 && grids.macrocells[0].empty_fraction() < 1.0);
+            for grid in &grids.macrocells {
+                assert_eq!(occupancy.macrocell_words(&ranges, grid.cell), (grid.dims, grid.gpu_cells()), "cell {}", grid.cell);
+            }
+            for (level, shadow) in grids.shadow.iter().enumerate() {
+                assert_eq!(&occupancy.shadow(&ranges, level), shadow);
             }
         }
     }
