@@ -110,6 +110,30 @@ fn faithful_is_identical_to_naive_for_any_tf() {
     }
 }
 
+/// Lighting that brightens a sample past 1 (ambient + diffuse + specular = 4):
+/// the lossless termination bounds what the rest of a ray can add by that
+/// brightness, so faithful stays identical to naive.
+#[test]
+fn faithful_is_identical_to_naive_with_bright_lighting() {
+    let volume = scalar_volume([24, 18, 30], 7);
+    let mips = MipChain::build(&volume);
+    let mut gpu = common::gpu();
+    gpu.set_volume(&volume, &mips).unwrap();
+    let transfer = Transfer { range: Some([900.0, 1100.0]), opacity: vec![[0.0, 0.0], [0.3, 0.9], [1.0, 1.0]], ..Transfer::default() };
+    for stage in [Stage::Composite, Stage::Shadows] {
+        for density in [30.0, 200.0] {
+            let mut p = RenderParams { transfer: transfer.clone(), shading: true, density, ..base(stage) };
+            p.lighting.ambient = 0.5;
+            p.lighting.diffuse = 1.5;
+            p.lighting.specular = 2.0;
+            p.lighting.shininess = 4.0;
+            let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
+            let faithful = gpu.render(&RenderParams { mode: Mode::Faithful, ..p.clone() }, W, H).unwrap();
+            assert_eq!(max_abs_diff_rgb(&naive, &faithful), 0, "{} density {density}: faithful differs from naive", stage.name());
+        }
+    }
+}
+
 /// A TF edit on a loaded volume gives the image a fresh upload gives (no
 /// stale table, grids, light reach or light volume).
 #[test]

@@ -132,6 +132,7 @@ fn uniform_layout_matches_rust() {
         ("tf_last", offset_of!(RaymarchUniforms, tf_last)),
         ("f_lo", offset_of!(RaymarchUniforms, f_lo)),
         ("f_hi", offset_of!(RaymarchUniforms, f_hi)),
+        ("lit_max", offset_of!(RaymarchUniforms, lit_max)),
         ("_pad", offset_of!(RaymarchUniforms, _pad)),
     ];
     assert_eq!(members.len(), rust_offsets.len(), "member count");

@@ -62,7 +62,8 @@ struct Uniforms {
     tf_last: f32,          // TF table entries - 1
     f_lo: f32,             // smallest f_order of any sample (stored units, widened)
     f_hi: f32,             // largest
-    _pad: vec2u,
+    lit_max: f32,          // the brightest a composited sample's rgb can be (shading: ambient + diffuse + specular)
+    _pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;

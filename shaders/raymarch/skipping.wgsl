@@ -146,13 +146,15 @@ fn sample_range(ray: PixelRay, seg: f32) -> vec2u {
 }
 
 // Whether the rest of a ray can no longer change the pixel: the lossless test
-// (whatever the rest adds lies in [0, 1 - result.a] per channel; once both
-// ends of that interval give the same display byte, the pixel is decided),
-// or the early termination option's threshold.
+// (whatever the rest adds lies in [0, (1 - result.a) lit_max] per channel,
+// lit_max bounding a sample's rgb, which shading can brighten past 1; once
+// both ends of that interval give the same display byte, the pixel is
+// decided), or the early termination option's threshold.
 fn decided(result: vec4f) -> bool {
     if MODE == MODE_NAIVE {
         return false;
     }
     let rest = 1.0 - result.a;
-    return (EARLY_TERMINATION && result.a >= u.termination_threshold) || (rest < 0.01 && same_display_byte(result.rgb, result.rgb + rest));
+    return (EARLY_TERMINATION && result.a >= u.termination_threshold)
+        || (rest < 0.01 && same_display_byte(result.rgb, result.rgb + rest * u.lit_max));
 }

@@ -66,7 +66,11 @@ pub struct RaymarchUniforms {
     /// (stored units, widened for rounding): MIP and MinIP stop there.
     pub f_lo: f32,
     pub f_hi: f32,
-    pub _pad: [u32; 2],
+    /// The brightest a composited sample's rgb can be: 1, or with shading
+    /// `ambient + diffuse + specular` (Blinn-Phong of an rgb in [0, 1]); the
+    /// lossless termination test bounds what the rest of a ray adds with it.
+    pub lit_max: f32,
+    pub _pad: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 288);
@@ -147,7 +151,8 @@ impl RaymarchUniforms {
             tf_last: (TF_TABLE_SIZE - 1) as f32,
             f_lo: volume.f_extent[0],
             f_hi: volume.f_extent[1],
-            _pad: [0; 2],
+            lit_max: if params.shading { lighting.ambient + lighting.diffuse + lighting.specular } else { 1.0 },
+            _pad: 0,
         }
     }
 }
