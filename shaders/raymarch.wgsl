@@ -92,7 +92,8 @@ fn cs_light_volume(@builtin(global_invocation_id) id: vec3u) {
     }
     let uvw = (vec3f(id) + 0.5) / f32(size);
     let p = u.box_min + uvw * (u.box_max - u.box_min);
-    textureStore(light_volume_out, id, vec4f(exp(-shadow_depth(p)), 0.0, 0.0, 1.0));
+    // sqrt(exp(-shadow)): more of the 8 bits for the dark, which gamma brightens.
+    textureStore(light_volume_out, id, vec4f(exp(-0.5 * shadow_depth(p)), 0.0, 0.0, 1.0));
 }
 
 // Fast mode with lighting: the direction of each level-0 voxel's gradient

@@ -66,7 +66,8 @@ fn shadow_depth(p: vec3f) -> f32 {
 // Illumination exp(-shadow_i): the shadow ray, or the light volume in fast mode.
 fn illumination(p: vec3f) -> f32 {
     if MODE == MODE_FAST {
-        return textureSampleLevel(light_volume, volume_sampler, texcoord_from_world(p), 0.0).r;
+        let root = textureSampleLevel(light_volume, volume_sampler, texcoord_from_world(p), 0.0).r;
+        return root * root;
     }
     return exp(-shadow_depth(p));
 }
