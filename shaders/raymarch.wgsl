@@ -6,8 +6,7 @@
 //
 // Entry points: vs_main + fs_main draw a frame; vs_segment + fs_segment and
 // fs_resolve draw a split stage 5; cs_light_volume fills the fast mode's
-// light volume (illumination exp(-shadow) per cell), cs_gradient_volume its
-// gradient volume.
+// light volume (illumination exp(-shadow) per cell).
 
 #include "raymarch/prelude.wgsl"
 #include "raymarch/classify.wgsl"
@@ -94,33 +93,4 @@ fn cs_light_volume(@builtin(global_invocation_id) id: vec3u) {
     let p = u.box_min + uvw * (u.box_max - u.box_min);
     // sqrt(exp(-shadow)): more of the 8 bits for the dark, which gamma brightens.
     textureStore(light_volume_out, id, vec4f(exp(-0.5 * shadow_depth(p)), 0.0, 0.0, 1.0));
-}
-
-// Fast mode with lighting: the direction of each level-0 voxel's gradient
-// (central differences, f[i + 1] - f[i - 1] over 2 h per axis, the
-// neighbours clamped to the volume as the sampler clamps them), as unorm
-// bytes 128 + 127 n; alpha 1 where the gradient is not zero.
-@compute @workgroup_size(8, 8, 1)
-fn cs_gradient_volume(@builtin(global_invocation_id) id: vec3u) {
-    let dims = textureDimensions(volume_level0);
-    if any(id >= dims) {
-        return;
-    }
-    let c = vec3i(id);
-    let last = vec3i(dims) - 1;
-    var differences = vec3f(0.0);
-    for (var a = 0; a < 3; a++) {
-        var e = vec3i(0);
-        e[a] = 1;
-        let above = f_order(textureLoad(volume_level0, min(c + e, last), 0));
-        let below = f_order(textureLoad(volume_level0, max(c - e, vec3i(0)), 0));
-        differences[a] = above - below;
-    }
-    let g = differences / (2.0 * (u.box_max - u.box_min) / u.volume_dims);
-    let len = length(g);
-    if len == 0.0 {
-        textureStore(gradient_volume_out, id, vec4f(vec3f(128.0 / 255.0), 0.0));
-    } else {
-        textureStore(gradient_volume_out, id, vec4f((128.0 + 127.0 * g / len) / 255.0, 1.0));
-    }
 }

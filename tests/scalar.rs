@@ -134,25 +134,6 @@ fn faithful_is_identical_to_naive_with_bright_lighting() {
     }
 }
 
-/// The fast mode lights its samples from the gradient volume: close to naive
-/// (the differences are the same up to half-float storage and rounding).
-#[test]
-fn fast_lighting_from_the_gradient_volume_is_close_to_naive() {
-    let volume = scalar_volume([24, 18, 30], 8);
-    let mips = MipChain::build(&volume);
-    let mut gpu = common::gpu();
-    gpu.set_volume(&volume, &mips).unwrap();
-    let (_, transfer) = &transfers()[2];
-    for stage in [Stage::Composite, Stage::Iso] {
-        let p = RenderParams { transfer: transfer.clone(), shading: true, iso_value: Some(1000.0), ..base(stage) };
-        let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..p.clone() }, W, H).unwrap();
-        let fast = gpu.render(&RenderParams { mode: Mode::Fast, ..p.clone() }, W, H).unwrap();
-        let psnr = psnr_rgb(&fast, &naive);
-        println!("{} fast vs naive: {psnr:.1} dB", stage.name());
-        assert!(psnr >= MIN_PSNR_DB, "{}: fast vs naive {psnr:.1} dB", stage.name());
-    }
-}
-
 /// A TF edit on a loaded volume gives the image a fresh upload gives (no
 /// stale table, grids, light reach or light volume).
 #[test]

@@ -5,21 +5,12 @@
 
 // Blinn-Phong (SPEC §7): the normal from the central-difference gradient of
 // f on level 0, one voxel apart, facing the viewer; unlit where it is zero.
-// The fast mode reads the gradient's direction from the gradient volume
-// instead (src/render/gradient_volume.rs): one filtered read for six.
 fn lit(rgb: vec3f, p: vec3f, d: vec3f) -> vec3f {
-    var g: vec3f;
-    if MODE == MODE_FAST {
-        let t = textureSampleLevel(gradient_volume, volume_sampler, texcoord_from_world(p), 0.0);
-        // Alpha 0: every voxel the read blends has a zero gradient.
-        g = select((t.xyz * 255.0 - 128.0) * (1.0 / 127.0), vec3f(0.0), t.a == 0.0);
-    } else {
-        let h = (u.box_max - u.box_min) / u.volume_dims;
-        let gx = f_order(sample_primary(p + vec3f(h.x, 0.0, 0.0))) - f_order(sample_primary(p - vec3f(h.x, 0.0, 0.0)));
-        let gy = f_order(sample_primary(p + vec3f(0.0, h.y, 0.0))) - f_order(sample_primary(p - vec3f(0.0, h.y, 0.0)));
-        let gz = f_order(sample_primary(p + vec3f(0.0, 0.0, h.z))) - f_order(sample_primary(p - vec3f(0.0, 0.0, h.z)));
-        g = vec3f(gx, gy, gz) / (2.0 * h);
-    }
+    let h = (u.box_max - u.box_min) / u.volume_dims;
+    let gx = f_order(sample_primary(p + vec3f(h.x, 0.0, 0.0))) - f_order(sample_primary(p - vec3f(h.x, 0.0, 0.0)));
+    let gy = f_order(sample_primary(p + vec3f(0.0, h.y, 0.0))) - f_order(sample_primary(p - vec3f(0.0, h.y, 0.0)));
+    let gz = f_order(sample_primary(p + vec3f(0.0, 0.0, h.z))) - f_order(sample_primary(p - vec3f(0.0, 0.0, h.z)));
+    let g = vec3f(gx, gy, gz) / (2.0 * h);
     let len = length(g);
     if len == 0.0 {
         return rgb;

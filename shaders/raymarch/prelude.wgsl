@@ -91,13 +91,6 @@ struct Uniforms {
 @group(0) @binding(9) var f_ranges: texture_3d<f32>;
 // cs_light_volume writes the light volume here.
 @group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
-// Fast mode with lighting: per level-0 voxel, the direction of the gradient
-// of f as unorm bytes 128 + 127 n, alpha 1 where it is not zero
-// (src/render/gradient_volume.rs), read with the sampler in place of the six
-// samples of the gradient.
-@group(0) @binding(10) var gradient_volume: texture_3d<f32>;
-// cs_gradient_volume writes the gradient volume here.
-@group(0) @binding(11) var gradient_volume_out: texture_storage_3d<rgba8unorm, write>;
 // A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel
 // (alpha < 0 marks a ray that misses the box).
 @group(1) @binding(0) var previous: texture_2d<f32>;

@@ -5,7 +5,6 @@
 pub mod context;
 pub mod fullscreen;
 pub mod gpu_data;
-pub mod gradient_volume;
 pub mod offscreen;
 pub mod raymarch;
 pub mod readback;

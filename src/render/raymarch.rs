@@ -6,7 +6,6 @@
 use super::RenderError;
 use super::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use super::gpu_data::{self, RaymarchUniforms};
-use super::gradient_volume::{GRADIENT_VOLUME_FORMAT, GradientVolume};
 use super::segments::SegmentPlan;
 use super::shader_lib;
 use super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids, upload_words};
@@ -67,15 +66,11 @@ pub mod slots {
     pub const LIGHT_REACH: u32 = 7;
     pub const TF_TABLE: u32 = 8;
     pub const F_RANGES: u32 = 9;
-    /// The fast mode's gradient volume ([`crate::render::gradient_volume`]).
-    pub const GRADIENT_VOLUME: u32 = 10;
-    /// `cs_gradient_volume`'s storage target.
-    pub const GRADIENT_VOLUME_OUT: u32 = 11;
     /// In [`GROUP_ACCUMULATION`].
     pub const PREVIOUS: u32 = 0;
 
     /// (WGSL global, group, binding) of every binding of the shader.
-    pub const BY_GLOBAL: [(&str, u32, u32); 13] = [
+    pub const BY_GLOBAL: [(&str, u32, u32); 11] = [
         ("u", GROUP_MAIN, UNIFORMS),
         ("volume_texture", GROUP_MAIN, VOLUME_TEXTURE),
         ("volume_sampler", GROUP_MAIN, VOLUME_SAMPLER),
@@ -86,8 +81,6 @@ pub mod slots {
         ("light_reach", GROUP_MAIN, LIGHT_REACH),
         ("tf_table", GROUP_MAIN, TF_TABLE),
         ("f_ranges", GROUP_MAIN, F_RANGES),
-        ("gradient_volume", GROUP_MAIN, GRADIENT_VOLUME),
-        ("gradient_volume_out", GROUP_MAIN, GRADIENT_VOLUME_OUT),
         ("previous", GROUP_ACCUMULATION, PREVIOUS),
     ];
 }
@@ -123,7 +116,7 @@ fn shader_error(source: &str, path: &str, location: Option<naga::SourceLocation>
 
 /// The raymarch shader's entry points. The split stage 5's are compiled only
 /// when a frame needs them, so a shader without them is refused up front.
-const ENTRY_POINTS: [&str; 7] = ["vs_main", "fs_main", "vs_segment", "fs_segment", "fs_resolve", "cs_light_volume", "cs_gradient_volume"];
+const ENTRY_POINTS: [&str; 6] = ["vs_main", "fs_main", "vs_segment", "fs_segment", "fs_resolve", "cs_light_volume"];
 
 /// [`validate_wgsl`] for the raymarch shader: also every entry point it needs.
 pub fn validate_raymarch_wgsl(source: &str, path: &str) -> Result<naga::Module, RenderError> {
@@ -248,9 +241,7 @@ pub struct RaymarchPipeline {
     /// `cs_light_volume` for RGBA (0) and scalar (1) volumes.
     pub light_pipelines: [wgpu::ComputePipeline; 2],
     pub light_bind_group_layout: wgpu::BindGroupLayout,
-    /// `cs_gradient_volume` for RGBA (0) and scalar (1) volumes.
-    pub gradient_pipelines: [wgpu::ComputePipeline; 2],
-    pub gradient_bind_group_layout: wgpu::BindGroupLayout,
+
     pub target_format: wgpu::TextureFormat,
 }
 
@@ -280,7 +271,6 @@ impl RaymarchPipeline {
                 texture_entry(slots::LIGHT_REACH, fragment, unfilterable),
                 table_entry(slots::TF_TABLE, fragment),
                 texture_entry(slots::F_RANGES, fragment, unfilterable),
-                texture_entry(slots::GRADIENT_VOLUME, fragment, float),
             ],
         });
         let compute = wgpu::ShaderStages::COMPUTE;
@@ -298,23 +288,6 @@ impl RaymarchPipeline {
                     ty: wgpu::BindingType::StorageTexture {
                         access: wgpu::StorageTextureAccess::WriteOnly,
                         format: LIGHT_VOLUME_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D3,
-                    },
-                    count: None,
-                },
-            ],
-        });
-        let gradient_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("gradient volume"),
-            entries: &[
-                uniform_entry(slots::UNIFORMS, compute),
-                texture_entry(slots::VOLUME_LEVEL0, compute, float),
-                wgpu::BindGroupLayoutEntry {
-                    binding: slots::GRADIENT_VOLUME_OUT,
-                    visibility: compute,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: GRADIENT_VOLUME_FORMAT,
                         view_dimension: wgpu::TextureViewDimension::D3,
                     },
                     count: None,
@@ -361,23 +334,6 @@ impl RaymarchPipeline {
             })
         };
         let light_pipelines = [light_pipeline(false), light_pipeline(true)];
-        let gradient_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("gradient volume"),
-            bind_group_layouts: &[Some(&gradient_bind_group_layout)],
-            immediate_size: 0,
-        });
-        let gradient_pipeline = |scalar: bool| {
-            let constants = [("SCALAR", if scalar { 1.0 } else { 0.0 })];
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(if scalar { "gradient volume (scalar)" } else { "gradient volume" }),
-                layout: Some(&gradient_layout),
-                module: &module,
-                entry_point: Some("cs_gradient_volume"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
-                cache: None,
-            })
-        };
-        let gradient_pipelines = [gradient_pipeline(false), gradient_pipeline(true)];
         let this = Self {
             module,
             layout,
@@ -388,8 +344,6 @@ impl RaymarchPipeline {
             bind_group_layout,
             light_pipelines,
             light_bind_group_layout,
-            gradient_pipelines,
-            gradient_bind_group_layout,
             target_format,
         };
         // Compile one variant now so a shader the backend refuses fails here.
@@ -634,10 +588,6 @@ pub struct RaymarchBindings {
     transfer: TransferState,
     light: LightVolume,
     light_built: Option<LightKey>,
-    /// The fast mode's gradient volume (a placeholder until lighting needs it).
-    gradient: GradientVolume,
-    /// Whether `gradient` holds the volume's differences.
-    gradient_built: bool,
     reach: ReachTexture,
     reach_built: Option<ReachKey>,
     /// CPU time of the last light-reach build.
@@ -713,8 +663,6 @@ impl RaymarchBindings {
             transfer,
             light,
             light_built: None,
-            gradient: GradientVolume::new(device, [1, 1, 1]),
-            gradient_built: false,
             reach,
             reach_built: None,
             reach_build_ms: None,
@@ -756,7 +704,6 @@ impl RaymarchBindings {
         volume: &VolumeTexture,
         uniforms: &wgpu::Buffer,
         light: &LightVolume,
-        gradient: &GradientVolume,
         reach: &ReachTexture,
         transfer: &TransferState,
         iso_grids: Option<&[MacrocellTexture]>,
@@ -782,7 +729,6 @@ impl RaymarchBindings {
                     binding: slots::F_RANGES,
                     resource: wgpu::BindingResource::TextureView(&volume.f_range_grids[cell_index(cell)]),
                 },
-                wgpu::BindGroupEntry { binding: slots::GRADIENT_VOLUME, resource: wgpu::BindingResource::TextureView(&gradient.view) },
             ],
         })
     }
@@ -856,11 +802,6 @@ impl RaymarchBindings {
             self.light_built = None;
             rebind = true;
         }
-        let wants_gradient = params.mode == Mode::Fast && params.stage.lit(params.shading);
-        if wants_gradient && !self.gradient_built {
-            self.build_gradient(device, encoder, pipeline, volume);
-            rebind = true;
-        }
         if rebind {
             let iso_grids = self.iso.as_ref().filter(|_| wants_iso).map(|(_, grids)| grids.as_slice());
             let bind_group = Self::make_bind_group(
@@ -869,7 +810,6 @@ impl RaymarchBindings {
                 volume,
                 &self.uniform_buffer,
                 &self.light,
-                &self.gradient,
                 &self.reach,
                 &self.transfer,
                 iso_grids,
@@ -905,36 +845,6 @@ impl RaymarchBindings {
         }
         self.light_built = Some(key);
         true
-    }
-
-    /// Records `cs_gradient_volume` over `volume` into a new gradient volume.
-    fn build_gradient(
-        &mut self,
-        device: &wgpu::Device,
-        encoder: &mut wgpu::CommandEncoder,
-        pipeline: &RaymarchPipeline,
-        volume: &VolumeTexture,
-    ) {
-        self.gradient = GradientVolume::new(device, volume.dims);
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("gradient volume"),
-            layout: &pipeline.gradient_bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: slots::UNIFORMS, resource: self.uniform_buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: slots::VOLUME_LEVEL0, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
-                wgpu::BindGroupEntry {
-                    binding: slots::GRADIENT_VOLUME_OUT,
-                    resource: wgpu::BindingResource::TextureView(&self.gradient.view),
-                },
-            ],
-        });
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("gradient volume"), timestamp_writes: None });
-        pass.set_pipeline(&pipeline.gradient_pipelines[usize::from(volume.data_range.is_some())]);
-        pass.set_bind_group(slots::GROUP_MAIN, &bind_group, &[]);
-        let [x, y, z] = self.gradient.workgroups();
-        pass.dispatch_workgroups(x, y, z);
-        drop(pass);
-        self.gradient_built = true;
     }
 
     fn bind_group(&self) -> &wgpu::BindGroup {
