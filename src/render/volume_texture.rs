@@ -19,6 +19,9 @@ use crate::volume::scalar_skip::ScalarRanges;
 /// MRI), half the memory of `R32Float`, and filterable on lavapipe. Where
 /// the adapter lacks 16-bit norm formats, `R32Float` (with
 /// `FLOAT32_FILTERABLE`) holds the values in full f32 precision.
+/// The environment variable that picks `R32Float` over `R16Unorm` (measurements).
+pub const SCALAR_FORMAT_VAR: &str = "VOLWB_SCALAR_FORMAT";
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ScalarFormat {
     R16Unorm,
@@ -26,10 +29,15 @@ pub enum ScalarFormat {
 }
 
 impl ScalarFormat {
-    /// The format this device can hold and filter, or an error naming what is missing.
+    /// The format this device can hold and filter, or an error naming what is
+    /// missing. `VOLWB_SCALAR_FORMAT=r32float` asks for `R32Float` where the
+    /// device can filter it (to measure one format against the other).
     pub fn for_device(device: &wgpu::Device, volume: &str) -> Result<Self, RenderError> {
         let features = device.features();
-        if features.contains(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM) {
+        let wants_f32 = std::env::var_os(SCALAR_FORMAT_VAR).is_some_and(|v| v == "r32float");
+        if wants_f32 && features.contains(wgpu::Features::FLOAT32_FILTERABLE) {
+            Ok(ScalarFormat::R32Float)
+        } else if features.contains(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM) {
             Ok(ScalarFormat::R16Unorm)
         } else if features.contains(wgpu::Features::FLOAT32_FILTERABLE) {
             Ok(ScalarFormat::R32Float)
