@@ -1367,6 +1367,13 @@ fn regressions() {
     let (msg, peak) = load_err(&regression("dicom/odd_length_misaligns_the_parser"), "odd_length_misaligns_the_parser");
     assert!(msg.contains("not a whole number of 2-byte values"), "{msg}");
     assert!(peak < 16 * MIB, "{peak}");
+    // Three inputs the dicom fuzz target reported as slow (14 to 24 s under its sanitizer): the
+    // same over-reservations; each is now a quick one-line error with a small peak.
+    for k in 1..=3 {
+        let name = format!("slow_{k}");
+        let (_, peak) = load_err(&regression(&format!("dicom/{name}")), &name);
+        assert!(peak < 16 * MIB, "{name}: {peak}");
+    }
 }
 
 /// Found by the `preset_set` fuzz target: a key with carriage returns around
