@@ -67,8 +67,8 @@ fn view_pixels_match_the_offscreen_renderer() {
     harness.step();
     let screen = harness.render().expect("render");
     let app = harness.state();
-    let rect = app.view_rect.expect("view drawn");
-    let [w, h] = app.view_size;
+    let rect = app.viewport.rect.expect("view drawn");
+    let [w, h] = app.viewport.size;
     let ppp = 1.0; // the harness renders at 1 pixel per point
     let (x0, y0) = ((rect.min.x * ppp).round() as u32, (rect.min.y * ppp).round() as u32);
     let view = image::imageops::crop_imm(&screen, x0, y0, w, h).to_image();
@@ -98,16 +98,16 @@ fn controls_change_the_parameters() {
     let light_before = harness.state().params.light_dir;
     harness.key_press(egui::Key::Space);
     harness.run_steps(3);
-    assert!(harness.state().light_animation.is_some(), "Space starts the light animation");
+    assert!(harness.state().viewport.light_animation.is_some(), "Space starts the light animation");
     harness.run_steps(3);
     assert_ne!(harness.state().params.light_dir, light_before, "the animated light moves");
     harness.key_press(egui::Key::Space);
     harness.run_steps(2);
-    assert!(harness.state().light_animation.is_none());
+    assert!(harness.state().viewport.light_animation.is_none());
     harness.run();
 
     let yaw_before = harness.state().params.camera.yaw_deg;
-    let center = harness.state().view_rect.unwrap().center();
+    let center = harness.state().viewport.rect.unwrap().center();
     harness.drag_at(center);
     harness.hover_at(center + egui::vec2(60.0, 0.0));
     harness.drop_at(center + egui::vec2(60.0, 0.0));
@@ -546,25 +546,29 @@ fn layout_export_tiles_the_views() {
 fn dragging_previews_at_lower_cost_and_refines_after() {
     let mut harness = harness(params(Stage::Composite));
     harness.step();
-    let full = harness.state().view_size;
-    let center = harness.state().view_rect.unwrap().center();
+    let full = harness.state().viewport.size;
+    let center = harness.state().viewport.rect.unwrap().center();
     harness.drag_at(center);
     harness.hover_at(center + egui::vec2(30.0, 0.0));
     harness.step();
     harness.hover_at(center + egui::vec2(40.0, 5.0));
     harness.step();
     let app = harness.state();
-    assert!(app.interacting, "a drag on the view is an interaction");
+    assert!(app.viewport.interacting, "a drag on the view is an interaction");
     // Half the scale: the view's width in points halved, rounded once (so
     // within a pixel of half the full-quality size).
     for axis in 0..2 {
-        assert!(app.view_size[axis].abs_diff((full[axis] as f32 * 0.5).round() as u32) <= 1, "{:?} is not half of {full:?}", app.view_size);
+        assert!(
+            app.viewport.size[axis].abs_diff((full[axis] as f32 * 0.5).round() as u32) <= 1,
+            "{:?} is not half of {full:?}",
+            app.viewport.size
+        );
     }
     assert_eq!(app.preview(app.params.clone()).steps, app.params.steps / 2);
     harness.drop_at(center + egui::vec2(40.0, 5.0));
     harness.run();
-    assert!(!harness.state().interacting);
-    assert_eq!(harness.state().view_size, full, "full quality once the drag ends");
+    assert!(!harness.state().viewport.interacting);
+    assert_eq!(harness.state().viewport.size, full, "full quality once the drag ends");
 }
 
 // ---- Ray inspector and slice viewer ----
@@ -612,19 +616,19 @@ fn double_click(harness: &mut Harness<'_, WorkbenchApp>, pos: egui::Pos2) {
 #[test]
 fn a_click_pins_only_while_the_inspector_is_open() {
     let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1280.0, 720.0));
-    let wide = harness.state().view_rect.unwrap();
+    let wide = harness.state().viewport.rect.unwrap();
     let camera = harness.state().params.camera.clone();
     // Closed inspector: a click does nothing to it, nor to the view's size or camera.
     click_view(&mut harness, wide, egui::vec2(0.4, 0.5));
     let app = harness.state();
     assert!(!app.inspector.open && app.inspector.pin.is_none(), "a plain click does not open the inspector");
-    assert_eq!(app.view_rect, Some(wide));
+    assert_eq!(app.viewport.rect, Some(wide));
     assert_eq!(app.params.camera, camera, "a click does not orbit");
 
     harness.key_press(egui::Key::I);
     harness.run();
     assert!(harness.state().inspector.open);
-    let narrow = harness.state().view_rect.unwrap();
+    let narrow = harness.state().viewport.rect.unwrap();
 
     // Open: a click pins; Close takes the pin and its overlay away.
     click_view(&mut harness, narrow, egui::vec2(0.45, 0.6));
@@ -634,7 +638,7 @@ fn a_click_pins_only_while_the_inspector_is_open() {
     harness.run();
     let app = harness.state();
     assert!(!app.inspector.open && app.inspector.pin.is_none() && app.inspector.traces().is_empty(), "closing clears the pin");
-    assert_eq!(app.view_rect, Some(wide));
+    assert_eq!(app.viewport.rect, Some(wide));
 
     // Ctrl+click pins and opens it.
     ctrl_click_view(&mut harness, wide, egui::vec2(0.45, 0.6));
@@ -653,7 +657,7 @@ fn a_double_click_only_resets_the_camera() {
         .wgpu_setup(wgpu_setup())
         .build_eframe(move |cc| WorkbenchApp::new(cc, options));
     harness.run();
-    let wide = harness.state().view_rect.unwrap();
+    let wide = harness.state().viewport.rect.unwrap();
     // A double-click only resets the camera, closed or open.
     harness.state_mut().params.camera.yaw_deg = 40.0;
     double_click(&mut harness, wide.center());
@@ -663,7 +667,7 @@ fn a_double_click_only_resets_the_camera() {
     harness.key_press(egui::Key::I);
     harness.run();
     assert!(harness.state().inspector.open);
-    let narrow = harness.state().view_rect.unwrap();
+    let narrow = harness.state().viewport.rect.unwrap();
     harness.state_mut().params.camera.yaw_deg = 40.0;
     double_click(&mut harness, narrow.center());
     let app = harness.state();
@@ -681,7 +685,7 @@ fn inspector_harness(stage: Stage) -> Harness<'static, WorkbenchApp> {
 #[test]
 fn inspector_pins_the_clicked_pixel_and_agrees_with_the_gpu_view() {
     let mut harness = inspector_harness(Stage::Shadows);
-    let rect = harness.state().view_rect.unwrap();
+    let rect = harness.state().viewport.rect.unwrap();
     let camera = harness.state().params.camera.clone();
     click_view(&mut harness, rect, egui::vec2(0.45, 0.6));
     harness.step();
@@ -690,7 +694,7 @@ fn inspector_pins_the_clicked_pixel_and_agrees_with_the_gpu_view() {
     let traces = app.inspector.traces();
     assert_eq!(traces.len(), 1);
     let t = &traces[0].trace;
-    let size = app.view_size;
+    let size = app.viewport.size;
     assert_eq!(t.size, size);
     // The pinned pixel is the one under the pointer.
     let uv = glam::DVec2::new(0.45, 0.6);
@@ -800,7 +804,7 @@ fn convergence_sweep_runs_in_the_background_and_matches_the_library() {
     let values: Vec<u32> = result.sweep.points.iter().map(|p| p.value).collect();
     assert_eq!(values, [8, 16, 32, 64]);
     assert_eq!(result.sweep.reference_value, 64);
-    assert_eq!(result.size, app.view_size.map(|v| (v as f32 * 0.5).round() as u32));
+    assert_eq!(result.size, app.viewport.size.map(|v| (v as f32 * 0.5).round() as u32));
 
     // The same sweep, headless, gives the same PSNRs.
     let volume = load::load(VOLUME).unwrap();
@@ -825,19 +829,19 @@ fn convergence_sweep_runs_in_the_background_and_matches_the_library() {
 fn pin_stays_on_its_scene_point_when_the_inspector_narrows_the_view() {
     let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1280.0, 720.0));
     assert!(!harness.state().inspector.open);
-    let wide = harness.state().view_rect.unwrap();
+    let wide = harness.state().viewport.rect.unwrap();
     let uv = egui::vec2(0.42, 0.6);
     ctrl_click_view(&mut harness, wide, uv);
     harness.run();
     let app = harness.state();
     assert!(app.inspector.open, "Ctrl+click opens the inspector");
-    let narrow = app.view_rect.unwrap();
+    let narrow = app.viewport.rect.unwrap();
     assert!(narrow.width() < wide.width() - 100.0, "the panel took room from the view");
     let pin = app.inspector.pin.unwrap();
     assert!((pin.x - uv.x as f64).abs() > 0.02, "the pin moved with the scene");
     let anchor = app.inspector.anchor_point().expect("the pin is anchored to a scene point");
     let t = &app.inspector.traces()[0].trace;
-    assert_eq!(t.size, app.view_size);
+    assert_eq!(t.size, app.viewport.size);
     // The new pixel's ray passes within a pixel of the anchored point.
     let to_anchor = (anchor - t.origin).normalize();
     let pixel_angle = (90f64.to_radians() / t.size[1] as f64) * 1.5;
@@ -931,7 +935,7 @@ fn progressive_frames_equal_one_pass_and_a_change_restarts_them() {
     );
     assert!(step_until(&mut harness, 20, |app| app.timing.view_progress[0].is_none()), "the banded frame finishes");
     let app = harness.state();
-    let [w, h] = app.view_size;
+    let [w, h] = app.viewport.size;
     let banded = app.read_view_image(0).unwrap();
     let one_pass = app.render_view_image(0, w, h).unwrap();
     assert_eq!(banded.dimensions(), (w, h));
@@ -973,20 +977,20 @@ fn timing_shows_the_latest_full_quality_frame_and_previews_apart() {
     let options = AppOptions { stable_readouts: false, ..test_options(params(Stage::Composite)) };
     let mut harness = harness_with(options, egui::vec2(1024.0, 720.0));
     harness.set_render_every_step(true);
-    let center = harness.state().view_rect.unwrap().center();
+    let center = harness.state().viewport.rect.unwrap().center();
     harness.drag_at(center);
     for dx in [10.0, 20.0, 30.0] {
         harness.hover_at(center + egui::vec2(dx, 0.0));
         harness.step();
     }
-    assert!(harness.state().interacting);
+    assert!(harness.state().viewport.interacting);
     harness.drop_at(center + egui::vec2(30.0, 0.0));
     let full_size = {
         harness.step();
-        harness.state().view_size
+        harness.state().viewport.size
     };
     let arrived = step_until(&mut harness, 200, |app| {
-        app.timing.last_preview_gpu[0].is_some() && app.timing.last_gpu[0].is_some_and(|t| t.size == full_size) && !app.interacting
+        app.timing.last_preview_gpu[0].is_some() && app.timing.last_gpu[0].is_some_and(|t| t.size == full_size) && !app.viewport.interacting
     });
     assert!(arrived, "both times arrive");
     harness.run();
@@ -1033,7 +1037,7 @@ fn a_failed_start_up_load_falls_back_and_wraps_its_error() {
     );
     let error = app.volumes.load_error.clone().expect("the error stays shown");
     assert!(error.contains("a-volume-with-a-rather-long-name") && error.contains("instead"), "{error}");
-    let view = app.view_rect.unwrap();
+    let view = app.viewport.rect.unwrap();
     let plate = harness.get_by_label_contains("Could not open: ");
     let r = plate.rect();
     assert!(view.contains_rect(r), "the error {r:?} lies inside the view {view:?}");
@@ -1172,8 +1176,8 @@ fn a_ct_renders_through_its_tf_at_stages_4_and_5_with_the_editor() {
         let _ = harness.get_by_label_contains("window (left/right) and level (up/down)");
         let screen = harness.render().expect("render");
         let app = harness.state();
-        let rect = app.view_rect.expect("view drawn");
-        let [w, h] = app.view_size;
+        let rect = app.viewport.rect.expect("view drawn");
+        let [w, h] = app.viewport.size;
         let view = image::imageops::crop_imm(&screen, rect.min.x.round() as u32, rect.min.y.round() as u32, w, h).to_image();
         let volume = load::load(&volume_spec).unwrap();
         let mips = MipChain::build(&volume);

@@ -210,7 +210,7 @@ fn views_to_sweep(app: &WorkbenchApp) -> Vec<(usize, RenderParams, [u32; 2])> {
         views.dedup_by_key(|v| v.0);
         views
     } else {
-        vec![(0, app.params.clone(), scaled(app.view_size))]
+        vec![(0, app.params.clone(), scaled(app.viewport.size))]
     }
 }
 

@@ -176,7 +176,7 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.label("x");
         ui.add(egui::DragValue::new(&mut e.height).range(1..=MAX_EXPORT_SIDE).suffix(" px")).accessible_name("Export height");
         if ui.button("View size").on_hover_text("The size the view has on screen").clicked() {
-            let size = if compare { app.compare.drawn.first().map(|d| d.size) } else { Some(app.view_size) };
+            let size = if compare { app.compare.drawn.first().map(|d| d.size) } else { Some(app.viewport.size) };
             if let Some([w, h]) = size.filter(|s| s[0] > 0 && s[1] > 0) {
                 let e = &mut app.export;
                 if compare && matches!(e.target, ExportTarget::Layout) && matches!(app.compare.layout, Layout::Row(_) | Layout::Grid) {

@@ -145,7 +145,7 @@ pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
     }
     let held = moving;
     if ctx.input(|i| i.key_pressed(egui::Key::Space)) {
-        app.light_animation = match app.light_animation {
+        app.viewport.light_animation = match app.viewport.light_animation {
             Some(_) => None,
             None => Some(app.now()),
         };

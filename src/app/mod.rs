@@ -129,6 +129,30 @@ pub fn workbench_default_params() -> RenderParams {
     RenderParams { shadow_mip: 3, ..RenderParams::default() }
 }
 
+/// How the central view renders, and where it was drawn last frame.
+pub struct ViewportState {
+    /// When a frame is rendered in bands over several UI frames.
+    pub tiling: view::Tiling,
+    /// Share of the viewport's pixels rendered, 0.25..=1.
+    pub render_scale: f32,
+    /// While the camera or a control is being dragged, render at half the scale
+    /// with half the steps, and refine once the interaction ends.
+    pub interaction_preview: bool,
+    /// Set for the frames of an interaction (drag or held camera key).
+    pub interacting: bool,
+    /// Start of the light animation (app clock seconds) while it runs.
+    pub light_animation: Option<f64>,
+    /// Where the view was drawn last frame (points) and its image size (pixels).
+    pub rect: Option<egui::Rect>,
+    pub size: [u32; 2],
+}
+
+impl ViewportState {
+    pub fn new(tiling: view::Tiling) -> Self {
+        Self { tiling, render_scale: 1.0, interaction_preview: true, interacting: false, light_animation: None, rect: None, size: [0, 0] }
+    }
+}
+
 /// Light animation of the course: `normalize(cos t, 1, sin t)`.
 pub fn animated_light(t: f64) -> glam::Vec3 {
     glam::Vec3::new(t.cos() as f32, 1.0, t.sin() as f32).normalize()
@@ -151,8 +175,9 @@ pub struct WorkbenchApp {
     pub export: export::ExportState,
     /// GPU times, their history and the adapter (the Timing panel's).
     pub timing: TimingState,
-    /// When a frame is rendered in bands over several UI frames.
-    pub tiling: view::Tiling,
+    /// How the central view renders: bands, scale, interaction preview,
+    /// where it was drawn (the view's and the Speed rows').
+    pub viewport: ViewportState,
     pub inspector: inspector::InspectorState,
     pub slices: slice_viewer::SliceViewerState,
     pub convergence: convergence::ConvergenceState,
@@ -161,15 +186,6 @@ pub struct WorkbenchApp {
     pub clamp_notice: Option<String>,
     /// The transfer-function editor (scalar volumes).
     pub transfer_ui: transfer_panel::TransferUi,
-    /// Share of the viewport's pixels rendered, 0.25..=1.
-    pub render_scale: f32,
-    /// While the camera or a control is being dragged, render at half the scale
-    /// with half the steps, and refine once the interaction ends.
-    pub interaction_preview: bool,
-    /// Set for the frames of an interaction (drag or held camera key).
-    pub interacting: bool,
-    /// Start of the light animation (app clock seconds) while it runs.
-    pub light_animation: Option<f64>,
     /// The shader's hot reload (the Shader section's).
     pub shader: ShaderState,
     /// Set when GPU set-up failed: the app explains instead of drawing.
@@ -181,9 +197,6 @@ pub struct WorkbenchApp {
     render_state: Option<egui_wgpu::RenderState>,
     /// Asked before each frame whether the device is lost.
     device_probe: Option<crate::render::context::DeviceProbe>,
-    /// Where the view was drawn last frame (points) and its image size (pixels).
-    pub view_rect: Option<egui::Rect>,
-    pub view_size: [u32; 2],
     /// The inspector's pin before the last click that pinned, so a
     /// double-click (whose first click pinned) can put it back.
     pin_before_click: Option<inspector::PinSnapshot>,
@@ -248,7 +261,7 @@ impl WorkbenchApp {
             compare,
             export: export::ExportState::default(),
             timing: TimingState::default(),
-            tiling: options.tiling,
+            viewport: ViewportState::new(options.tiling),
             inspector: inspector::InspectorState::default(),
             slices: slice_viewer::SliceViewerState::default(),
             convergence: convergence::ConvergenceState::default(),
@@ -256,10 +269,6 @@ impl WorkbenchApp {
             volumes: VolumeState::new(options.persist_recent),
             clamp_notice: None,
             transfer_ui: Default::default(),
-            render_scale: 1.0,
-            interaction_preview: true,
-            interacting: false,
-            light_animation: None,
             shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
             gpu_error: None,
             device_lost: Arc::default(),
@@ -267,8 +276,6 @@ impl WorkbenchApp {
             frames_rendered_probe: Arc::default(),
             render_state: cc.wgpu_render_state.clone(),
             device_probe: cc.wgpu_render_state.as_ref().map(|rs| crate::render::context::DeviceProbe::new(&rs.device)),
-            view_rect: None,
-            view_size: [0, 0],
             pin_before_click: None,
             frame_counter: 0,
             clock: Instant::now(),
@@ -471,7 +478,7 @@ impl WorkbenchApp {
     fn restore(&mut self, state: UndoState) {
         self.params = state.params;
         self.compare.settings = state.compare;
-        self.light_animation = None;
+        self.viewport.light_animation = None;
     }
 
     /// Ctrl+Z: back to before the last parameter change.
@@ -493,13 +500,13 @@ impl WorkbenchApp {
     /// Share of the view's pixels rendered this frame: the render scale, halved
     /// during an interaction preview.
     pub fn effective_render_scale(&self) -> f32 {
-        if self.interacting { (self.render_scale * 0.5).max(0.125) } else { self.render_scale }
+        if self.viewport.interacting { (self.viewport.render_scale * 0.5).max(0.125) } else { self.viewport.render_scale }
     }
 
     /// What a view renders this frame: `params`, or during an interaction a
     /// cheaper preview of them (half the steps and shadow steps).
     pub fn preview(&self, mut params: RenderParams) -> RenderParams {
-        if self.interacting {
+        if self.viewport.interacting {
             params.steps = (params.steps / 2).max(8).min(params.steps);
             params.shadow_steps = (params.shadow_steps / 2).max(4).min(params.shadow_steps);
         }
@@ -508,7 +515,14 @@ impl WorkbenchApp {
 
     /// The paint callback of view `view` showing `params` (its preview during an interaction).
     pub(crate) fn view_callback(&self, view: usize, params: RenderParams, size: [u32; 2]) -> ViewCallback {
-        ViewCallback { view, params: self.preview(params), size, frame: self.frame_counter, preview: self.interacting, tiling: self.tiling }
+        ViewCallback {
+            view,
+            params: self.preview(params),
+            size,
+            frame: self.frame_counter,
+            preview: self.viewport.interacting,
+            tiling: self.viewport.tiling,
+        }
     }
 
     /// Offscreen image size for a view drawn in `rect` this frame.
@@ -518,7 +532,7 @@ impl WorkbenchApp {
 
     /// The image size of a view in `rect` once refined (no interaction preview).
     pub(crate) fn full_image_size(&self, rect: egui::Rect, ppp: f32) -> [u32; 2] {
-        scaled_size(rect, ppp, self.render_scale)
+        scaled_size(rect, ppp, self.viewport.render_scale)
     }
 
     /// Number of mip levels of the current volume (1 before one is loaded).
@@ -656,13 +670,13 @@ impl WorkbenchApp {
         }
         let ppp = ui.ctx().pixels_per_point();
         let size = self.image_size(rect, ppp);
-        self.view_rect = Some(rect);
+        self.viewport.rect = Some(rect);
         if self.compare.enabled {
             self.compare_viewport(ui, rect);
             self.error_plate(ui, rect);
             return;
         }
-        self.view_size = size;
+        self.viewport.size = size;
         self.inspect_input(0, &response, rect, ui);
         let inspected = vec![(0, self.params.clone(), self.full_image_size(rect, ppp))];
         self.update_inspector(ui.ctx(), &inspected);
@@ -758,8 +772,8 @@ impl eframe::App for WorkbenchApp {
         self.poll_background_work(&ctx);
         self.handle_dropped_files(&ctx);
         let key_moving = input::keyboard(self, &ctx);
-        self.interacting = self.interaction_preview && (key_moving || ctx.dragged_id().is_some());
-        if let Some(start) = self.light_animation {
+        self.viewport.interacting = self.viewport.interaction_preview && (key_moving || ctx.dragged_id().is_some());
+        if let Some(start) = self.viewport.light_animation {
             self.params.light_dir = animated_light(self.now() - start);
             ctx.request_repaint();
         }
@@ -787,7 +801,7 @@ impl eframe::App for WorkbenchApp {
         }
 
         // A run of changes while something is held is one undo step.
-        let interacting = self.light_animation.is_some() || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
+        let interacting = self.viewport.light_animation.is_some() || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
         let state = self.undo_state();
         self.history.observe(&state, interacting);
         if let Some(slot) = &self.restart_slot

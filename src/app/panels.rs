@@ -213,11 +213,11 @@ fn shadow_mip_row(ui: &mut egui::Ui, row: &Param, p: &mut RenderParams, level_co
 /// How much of the view is rendered, and the cheap preview while dragging.
 fn speed_rows(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let label = ui.label("Render scale");
-    ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
+    ui.add(egui::Slider::new(&mut app.viewport.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
         .labelled_by(label.id);
     ui.end_row();
     ui.label("");
-    ui.checkbox(&mut app.interaction_preview, "Preview while dragging")
+    ui.checkbox(&mut app.viewport.interaction_preview, "Preview while dragging")
         .on_hover_text("While the camera or a slider moves: half the render scale and half the steps; full quality once it stops");
     ui.end_row();
 }
@@ -288,7 +288,7 @@ pub fn light_from_angles(yaw_deg: f32, pitch_deg: f32) -> Vec3 {
 
 fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let (mut yaw, mut pitch) = light_angles(app.params.light_dir);
-    let animating = app.light_animation.is_some();
+    let animating = app.viewport.light_animation.is_some();
     egui::Grid::new("light").num_columns(2).show(ui, |ui| {
         let label = ui.label("Yaw");
         let a = ui.add_enabled(!animating, egui::Slider::new(&mut yaw, -180.0..=180.0).suffix(" deg")).labelled_by(label.id);
@@ -304,7 +304,7 @@ fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.label(format!("towards the light: ({:.3}, {:.3}, {:.3})", d.x, d.y, d.z));
     let mut on = animating;
     if ui.checkbox(&mut on, "Animate (Space): normalize(cos t, 1, sin t)").changed() {
-        app.light_animation = if on { Some(app.now()) } else { None };
+        app.viewport.light_animation = if on { Some(app.now()) } else { None };
         if !on {
             app.params.light_dir = animated_light(0.0).lerp(app.params.light_dir, 1.0);
         }

@@ -202,7 +202,7 @@ impl WorkbenchApp {
     /// Makes a loaded preset current.
     fn apply_preset(&mut self, path: &Path, params: RenderParams) {
         self.params = params.clone();
-        self.light_animation = None;
+        self.viewport.light_animation = None;
         self.presets.loaded = Some(LoadedPreset::new(path, params));
         self.presets.changed_on_disk = None;
         self.presets.pending = None;
