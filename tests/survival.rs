@@ -43,10 +43,10 @@ fn a_lost_device_is_recreated_with_the_same_volume_and_parameters() {
     device.destroy();
     assert!(device_is_lost(&device, &queue), "the probe run() uses after a panic sees it");
     let _ = device.poll(wgpu::PollType::wait_indefinitely());
-    assert!(step_until(&mut harness, 20, |app| app.restart.is_some()), "the loss was noticed");
+    assert!(step_until(&mut harness, 20, |app| app.device.restart.is_some()), "the loss was noticed");
     let app = harness.state();
-    assert!(app.gpu_error.as_deref().unwrap_or_default().contains("was lost"), "{:?}", app.gpu_error);
-    let next = app.restart.clone().unwrap();
+    assert!(app.device.gpu_error.as_deref().unwrap_or_default().contains("was lost"), "{:?}", app.device.gpu_error);
+    let next = app.device.restart.clone().unwrap();
     assert_eq!(next.volume, VOLUME);
     assert_eq!(next.params, params);
     drop(harness);
@@ -54,17 +54,17 @@ fn a_lost_device_is_recreated_with_the_same_volume_and_parameters() {
     // What `run` does with it: a new app on a new device.
     let mut harness = harness_with(next, size);
     let app = harness.state();
-    assert!(app.gpu_error.is_none(), "{:?}", app.gpu_error);
+    assert!(app.device.gpu_error.is_none(), "{:?}", app.device.gpu_error);
     assert_eq!(app.volumes.spec.as_deref(), Some(VOLUME));
     assert_eq!(app.params, params);
     assert_eq!(app.compare.settings, compare_before);
     assert!(app.compare.enabled && app.compare.layout == Layout::Row(2));
-    assert!(app.device_notice.as_deref().unwrap().contains("was recreated"));
+    assert!(app.device.notice.as_deref().unwrap().contains("was recreated"));
     let after = [0, 1].map(|v| harness.state().render_view_image(v, 48, 40).unwrap());
     assert_eq!(before, after, "the same pictures on the new device");
     harness.get_by_label("OK").click();
     harness.run();
-    assert!(harness.state().device_notice.is_none());
+    assert!(harness.state().device.notice.is_none());
 }
 
 fn panicking_load(_: &str) -> volwb::app::loader::Loaded {

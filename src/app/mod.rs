@@ -188,15 +188,12 @@ pub struct WorkbenchApp {
     pub transfer_ui: transfer_panel::TransferUi,
     /// The shader's hot reload (the Shader section's).
     pub shader: ShaderState,
-    /// Set when GPU set-up failed: the app explains instead of drawing.
-    pub gpu_error: Option<String>,
-    pub device_lost: Arc<std::sync::Mutex<Option<String>>>,
+    /// The device's health: a set-up error, its loss and the recreation.
+    pub device: DeviceState,
     pub stable_readouts: bool,
     /// Raymarch passes recorded so far (shared with the view resources).
     pub frames_rendered_probe: Arc<std::sync::atomic::AtomicU64>,
     render_state: Option<egui_wgpu::RenderState>,
-    /// Asked before each frame whether the device is lost.
-    device_probe: Option<crate::render::context::DeviceProbe>,
     /// The inspector's pin before the last click that pinned, so a
     /// double-click (whose first click pinned) can put it back.
     pin_before_click: Option<inspector::PinSnapshot>,
@@ -204,13 +201,24 @@ pub struct WorkbenchApp {
     clock: Instant,
     /// The options this app was started with (the base of [`Self::resume_options`]).
     options: AppOptions,
+}
+
+/// The device's health, and what recreates it after a loss ([`run`]).
+pub struct DeviceState {
+    /// Set when GPU set-up failed or the device was lost: the app explains
+    /// instead of drawing.
+    pub gpu_error: Option<String>,
+    /// The loss, as the device's callback (or the probe) reported it.
+    pub lost: Arc<std::sync::Mutex<Option<String>>>,
+    /// Asked before each frame whether the device is lost.
+    probe: Option<crate::render::context::DeviceProbe>,
     /// Where [`run`] finds the session to open again after a lost device;
-    /// `None` (tests) leaves it in [`Self::restart`].
-    restart_slot: Option<RestartSlot>,
+    /// `None` (tests) leaves it in `restart`.
+    slot: Option<RestartSlot>,
     /// Set once the device was lost: the options that recreate this session.
     pub restart: Option<AppOptions>,
     /// Says that the device was lost and recreated (shown over the view).
-    pub device_notice: Option<String>,
+    pub notice: Option<String>,
 }
 
 /// Bytes of GPU memory: in buffers and textures, and held by the allocator's blocks.
@@ -270,19 +278,21 @@ impl WorkbenchApp {
             clamp_notice: None,
             transfer_ui: Default::default(),
             shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
-            gpu_error: None,
-            device_lost: Arc::default(),
+            device: DeviceState {
+                gpu_error: None,
+                lost: Arc::default(),
+                probe: cc.wgpu_render_state.as_ref().map(|rs| crate::render::context::DeviceProbe::new(&rs.device)),
+                slot: None,
+                restart: None,
+                notice: None,
+            },
             stable_readouts: options.stable_readouts,
             frames_rendered_probe: Arc::default(),
             render_state: cc.wgpu_render_state.clone(),
-            device_probe: cc.wgpu_render_state.as_ref().map(|rs| crate::render::context::DeviceProbe::new(&rs.device)),
             pin_before_click: None,
             frame_counter: 0,
             clock: Instant::now(),
             options: options.clone(),
-            restart_slot: None,
-            restart: None,
-            device_notice: None,
         };
         if let Some(resume) = &options.resume {
             app.compare.settings = resume.compare.clone();
@@ -290,19 +300,19 @@ impl WorkbenchApp {
             app.compare.layout = resume.layout;
             app.presets.loaded = resume.loaded_preset.clone();
             app.history = history::History::new(app.undo_state());
-            app.device_notice = Some(resume.notice.clone());
+            app.device.notice = Some(resume.notice.clone());
         }
         match &cc.wgpu_render_state {
             Some(rs) => {
                 let info = rs.adapter.get_info();
                 app.timing.adapter_label = format!("{} ({})", info.name, backend_name(info.backend));
-                let lost = app.device_lost.clone();
+                let lost = app.device.lost.clone();
                 rs.device.set_device_lost_callback(move |reason, message| {
                     *lost.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{reason:?}: {message}"));
                 });
                 // wgpu's default panics on an error nobody captured; a lost
                 // device makes every call one, and the app recreates it instead.
-                let lost = app.device_lost.clone();
+                let lost = app.device.lost.clone();
                 rs.device.on_uncaptured_error(Arc::new(move |error| {
                     let lost_already = lost.lock().unwrap_or_else(|e| e.into_inner()).is_some();
                     if !lost_already {
@@ -315,7 +325,7 @@ impl WorkbenchApp {
                         app.frames_rendered_probe = resources.frames_rendered_counter();
                         rs.renderer.write().callback_resources.insert(resources);
                     }
-                    Err(e) => app.gpu_error = Some(e.to_string()),
+                    Err(e) => app.device.gpu_error = Some(e.to_string()),
                 }
                 if options.load_synchronously {
                     let loaded = loader::load_now(&options.volume);
@@ -324,7 +334,7 @@ impl WorkbenchApp {
                     app.volumes.loader.start(options.volume.clone());
                 }
             }
-            None => app.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
+            None => app.device.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
         }
         app
     }
@@ -334,10 +344,10 @@ impl WorkbenchApp {
     pub fn with_restart_slot(mut self, slot: RestartSlot) -> Self {
         {
             let mut shared = slot.lock().unwrap_or_else(|e| e.into_inner());
-            shared.device_lost = Some(self.device_lost.clone());
+            shared.device_lost = Some(self.device.lost.clone());
             shared.device = self.render_state.as_ref().map(|rs| (rs.device.clone(), rs.queue.clone()));
         }
-        self.restart_slot = Some(slot);
+        self.device.slot = Some(slot);
         self
     }
 
@@ -387,18 +397,18 @@ impl WorkbenchApp {
         let notice = format!("The GPU device was lost ({reason}) and was recreated; the volume and parameters were kept.");
         let next = self.resume_options(notice);
         let recreations = next.resume.as_ref().map_or(0, |r| r.recreations);
-        self.gpu_error = Some(if recreations > MAX_DEVICE_RECREATIONS {
+        self.device.gpu_error = Some(if recreations > MAX_DEVICE_RECREATIONS {
             format!("The GPU device was lost ({reason}) again after {MAX_DEVICE_RECREATIONS} recreations; restart volwb.")
         } else {
             format!("The GPU device was lost ({reason}); recreating it...")
         });
-        if let Some(slot) = &self.restart_slot {
+        if let Some(slot) = &self.device.slot {
             let mut slot = slot.lock().unwrap_or_else(|e| e.into_inner());
             slot.session = Some(next.clone());
             slot.restart = true;
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
-        self.restart = Some(next);
+        self.device.restart = Some(next);
     }
 
     /// Seconds since the app started.
@@ -649,7 +659,7 @@ impl WorkbenchApp {
         } else if !self.compare.enabled {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
-        if let Some(message) = &self.gpu_error {
+        if let Some(message) = &self.device.gpu_error {
             ui.painter().text(
                 rect.center(),
                 egui::Align2::CENTER_CENTER,
@@ -689,14 +699,14 @@ impl WorkbenchApp {
     /// A failed load's error over the top of the view, wrapped to its width,
     /// or the notice that the device was recreated (until dismissed).
     fn error_plate(&mut self, ui: &mut egui::Ui, rect: egui::Rect) {
-        if let Some(notice) = self.device_notice.clone() {
+        if let Some(notice) = self.device.notice.clone() {
             let area = egui::Rect::from_min_max(rect.min + egui::vec2(8.0, 8.0), egui::pos2(rect.max.x - 8.0, rect.max.y - 8.0));
             let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::top_down(egui::Align::Min)));
             egui::Frame::popup(ui.style()).show(&mut child, |ui| {
                 ui.horizontal_wrapped(|ui| {
                     ui.label(RichText::new(notice).color(ui.visuals().warn_fg_color));
                     if ui.button("OK").clicked() {
-                        self.device_notice = None;
+                        self.device.notice = None;
                     }
                 });
             });
@@ -753,18 +763,18 @@ impl eframe::App for WorkbenchApp {
         if let Some(cpu) = frame.info().cpu_usage {
             self.timing.cpu.push(self.now(), cpu as f64 * 1e3);
         }
-        let lost_now =
-            self.restart.is_none() && self.device_probe.as_ref().zip(self.wgpu_queue()).is_some_and(|(probe, queue)| probe.is_lost(queue));
-        let mut lost = self.device_lost.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let lost_now = self.device.restart.is_none()
+            && self.device.probe.as_ref().zip(self.wgpu_queue()).is_some_and(|(probe, queue)| probe.is_lost(queue));
+        let mut lost = self.device.lost.lock().unwrap_or_else(|e| e.into_inner()).clone();
         if lost_now && lost.is_none() {
             lost = Some("the device stopped working".to_owned());
             // Also for `run`, which names the reason.
-            self.device_lost.lock().unwrap_or_else(|e| e.into_inner()).clone_from(&lost);
+            self.device.lost.lock().unwrap_or_else(|e| e.into_inner()).clone_from(&lost);
         }
-        if let (Some(reason), None) = (lost, &self.restart) {
+        if let (Some(reason), None) = (lost, &self.device.restart) {
             self.device_was_lost(&ctx, &reason);
         }
-        if self.restart.is_some() && self.restart_slot.is_some() {
+        if self.device.restart.is_some() && self.device.slot.is_some() {
             // Nothing is painted on a lost device (egui-wgpu would panic):
             // empty frames while the window closes and `run` opens a new one.
             return;
@@ -804,8 +814,8 @@ impl eframe::App for WorkbenchApp {
         let interacting = self.viewport.light_animation.is_some() || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
         let state = self.undo_state();
         self.history.observe(&state, interacting);
-        if let Some(slot) = &self.restart_slot
-            && self.restart.is_none()
+        if let Some(slot) = &self.device.slot
+            && self.device.restart.is_none()
         {
             let notice = "The GPU device was lost and was recreated; the volume and parameters were kept.".to_owned();
             slot.lock().unwrap_or_else(|e| e.into_inner()).session = Some(self.resume_options(notice));
