@@ -9,7 +9,7 @@ use crate::reference::iso::iso_value_in_range;
 use crate::registry::{self, Control, Param, Section, Value};
 
 use super::param_controls::{section_grid_rows, value_control};
-use super::timing::HISTORY_SECONDS;
+use super::timing::{HISTORY_SECONDS, TimingState};
 use super::view::GpuTime;
 use super::{BUILTIN_VOLUMES, WorkbenchApp, animated_light};
 
@@ -346,13 +346,31 @@ fn camera_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// The timing strip under the view: readout on the left, plot on the right.
 pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let views = if app.compare.enabled { app.compare.layout.view_count() } else { 1 };
+    let shown = TimingShown { views, compare: app.compare.enabled, stable: app.stable_readouts, memory: app.gpu_memory(), now: app.now() };
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
             ui.set_width(300.0);
-            timing_readout(app, ui);
+            timing_readout(&app.timing, &shown, ui);
         });
-        timing_plot(app, ui);
+        timing_plot(&app.timing, &shown, ui);
     });
+}
+
+/// What the Timing panel reads besides its own [`TimingState`]: the views
+/// shown, whether times are hidden (snapshots), the GPU memory, the clock.
+struct TimingShown {
+    views: usize,
+    compare: bool,
+    stable: bool,
+    memory: Option<super::GpuMemory>,
+    now: f64,
+}
+
+impl TimingShown {
+    fn name(&self, view: usize) -> &'static str {
+        if self.compare { super::compare::VIEW_NAMES[view] } else { "view" }
+    }
 }
 
 /// The running load: its stage, a progress bar and Cancel (the current volume stays).
@@ -395,56 +413,55 @@ pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_
     }
 }
 
-fn timing_readout(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
     ui.label(RichText::new("Timing").strong());
-    if app.stable_readouts {
+    if shown.stable {
         ui.label("Adapter: (hidden for snapshots)");
         ui.label("GPU raymarch: -- ms");
-        progress_readout(app, ui);
+        progress_readout(t, shown, ui);
         return;
     }
-    let memory = app.gpu_memory().map_or(String::new(), |m| format!(", {:.1} MiB of GPU memory", m.allocated as f64 / 1048576.0));
-    ui.label(format!("Adapter: {}{memory}", app.timing.adapter_label))
+    let memory = shown.memory.map_or(String::new(), |m| format!(", {:.1} MiB of GPU memory", m.allocated as f64 / 1048576.0));
+    ui.label(format!("Adapter: {}{memory}", t.adapter_label))
         .on_hover_text("Memory: what wgpu's allocator holds for this app's buffers and textures");
-    if !app.timing.has_timestamps {
+    if !t.has_timestamps {
         ui.colored_label(ui.visuals().warn_fg_color, "This adapter has no timestamp queries: showing CPU frame time instead.");
-        match app.timing.cpu.last() {
+        match t.cpu.last() {
             Some(ms) => ui.label(RichText::new(format!("CPU frame: {ms:.2} ms")).monospace().size(16.0)),
             None => ui.label("CPU frame: no frames yet"),
         };
         return;
     }
-    let views = if app.compare.enabled { app.compare.layout.view_count() } else { 1 };
-    for i in 0..views {
-        let name = if app.compare.enabled { format!("view {}", super::compare::VIEW_NAMES[i]) } else { "view".to_owned() };
-        let text = frame_time_text(app.timing.last_gpu[i], None, true);
-        let size = app.timing.last_gpu[i].map_or(String::new(), |t| format!(" at {}x{}", t.size[0], t.size[1]));
+    for i in 0..shown.views {
+        let name = if shown.compare { format!("view {}", shown.name(i)) } else { "view".to_owned() };
+        let text = frame_time_text(t.last_gpu[i], None, true);
+        let size = t.last_gpu[i].map_or(String::new(), |g| format!(" at {}x{}", g.size[0], g.size[1]));
         let headline = format!("GPU raymarch, {name}, full quality{size}: {text}");
-        if i == 0 && !app.compare.enabled {
+        if i == 0 && !shown.compare {
             ui.label(RichText::new(headline).monospace().size(14.0));
         } else {
             ui.label(RichText::new(headline).monospace());
         }
     }
-    let previews: Vec<String> = (0..views)
-        .filter_map(|i| app.timing.last_preview_gpu[i].map(|t| (i, t)))
-        .map(|(i, t)| if app.compare.enabled { format!("{} {:.2}", super::compare::VIEW_NAMES[i], t.ms) } else { format!("{:.2}", t.ms) })
+    let previews: Vec<String> = (0..shown.views)
+        .filter_map(|i| t.last_preview_gpu[i].map(|p| (i, p)))
+        .map(|(i, p)| if shown.compare { format!("{} {:.2}", shown.name(i), p.ms) } else { format!("{:.2}", p.ms) })
         .collect();
     if !previews.is_empty() {
         ui.label(format!("Drag preview (half scale, half steps): {} ms", previews.join(", ")))
             .on_hover_text("The frames drawn while dragging; not what the settings cost");
     }
-    progress_readout(app, ui);
-    if let Some(cpu) = app.timing.cpu.last() {
+    progress_readout(t, shown, ui);
+    if let Some(cpu) = t.cpu.last() {
         ui.label(format!("CPU frame: {cpu:.2} ms"));
     }
 }
 
 /// The progress of frames rendered in bands, with what cancels them.
-fn progress_readout(app: &WorkbenchApp, ui: &mut egui::Ui) {
-    for (i, p) in app.timing.view_progress.iter().enumerate() {
+fn progress_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
+    for (i, p) in t.view_progress.iter().enumerate() {
         if let Some((done, bands)) = p {
-            let name = if app.compare.enabled { super::compare::VIEW_NAMES[i] } else { "view" };
+            let name = shown.name(i);
             ui.horizontal(|ui| {
                 ui.add(egui::ProgressBar::new(*done as f32 / *bands as f32).desired_width(120.0).text(format!("{done}/{bands}")));
                 ui.label(format!("{name}: rendering in bands (the next change restarts it)"));
@@ -453,11 +470,11 @@ fn progress_readout(app: &WorkbenchApp, ui: &mut egui::Ui) {
     }
 }
 
-fn timing_plot(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let (history, what) = if app.timing.has_timestamps { (&app.timing.gpu, "full quality") } else { (&app.timing.cpu, "CPU frame") };
-    let now = app.now();
-    let points = if app.stable_readouts { Vec::new() } else { history.points(now) };
-    let previews = if app.stable_readouts || !app.timing.has_timestamps { Vec::new() } else { app.timing.preview.points(now) };
+fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
+    let (history, what) = if t.has_timestamps { (&t.gpu, "full quality") } else { (&t.cpu, "CPU frame") };
+    let now = shown.now;
+    let points = if shown.stable { Vec::new() } else { history.points(now) };
+    let previews = if shown.stable || !t.has_timestamps { Vec::new() } else { t.preview.points(now) };
     // Room above the highest point, and a y range even with no points, so the axis always has labels.
     let top = points.iter().chain(&previews).map(|p| p[1]).fold(1.0, f64::max) * 1.15;
     egui_plot::Plot::new("timing plot")
