@@ -14,13 +14,20 @@ use super::WorkbenchApp;
 pub struct DiskStamp {
     modified: Option<SystemTime>,
     len: u64,
+    /// The file's inode where there is one: an atomic save (a new file renamed
+    /// over the old) changes it even within one tick of a coarse clock.
+    inode: u64,
 }
 
 impl DiskStamp {
     /// The file's stamp now; `None` when it is not there.
     pub fn of(path: &Path) -> Option<Self> {
         let meta = std::fs::metadata(path).ok()?;
-        Some(Self { modified: meta.modified().ok(), len: meta.len() })
+        #[cfg(unix)]
+        let inode = std::os::unix::fs::MetadataExt::ino(&meta);
+        #[cfg(not(unix))]
+        let inode = 0;
+        Some(Self { modified: meta.modified().ok(), len: meta.len(), inode })
     }
 }
 
