@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::app::start::StartArgs;
 use crate::bench::converge::{self, SweepError, SweepParam};
-use crate::bench::{self, BenchCase, BenchRecord, CaseLists, ConvergeRecord};
+use crate::bench::{self, BenchCase, BenchRecord, CaseLists, ConvergeRecord, VaryAxis};
 use crate::files::{WriteImageError, resolve_relative, write_png_atomically};
 use crate::params::{Mode, RenderParams, Skipping, Stage};
 use crate::preset::{self, PresetError};
@@ -114,6 +114,10 @@ pub struct BenchArgs {
     /// Image sizes WxH, comma separated (default: --size).
     #[arg(long, value_delimiter = ',')]
     pub sizes: Vec<String>,
+    /// Vary any other preset key: `--vary density=4,16,64` (repeatable; each
+    /// value is applied as `--set KEY=VALUE`).
+    #[arg(long, value_name = "KEY=V1,V2,...")]
+    pub vary: Vec<String>,
     /// Print one JSON object per case and line instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -301,6 +305,17 @@ fn case_lists(args: &BenchArgs) -> Result<CaseLists, CliError> {
         macrocell_sizes: args.cells.clone(),
         light_volume_sizes: args.light_sizes.clone(),
         sizes: args.sizes.iter().map(|s| parse_size(s)).collect::<Result<_, _>>()?,
+        vary: args
+            .vary
+            .iter()
+            .map(|v| {
+                VaryAxis::parse(v).ok_or_else(|| CliError::BadListItem {
+                    key: "--vary".to_owned(),
+                    value: v.clone(),
+                    allowed: "KEY=V1,V2,... with KEY a preset key".to_owned(),
+                })
+            })
+            .collect::<Result<_, _>>()?,
     })
 }
 
@@ -385,6 +400,9 @@ fn print_bench_row(case: &BenchCase, record: &BenchRecord) {
         ms(record.light_reach_build_ms),
         psnr
     );
+    if !case.varied.is_empty() {
+        println!("          {}", case.varied.join("  "));
+    }
 }
 
 /// `--param`, checked before anything is loaded.

@@ -421,3 +421,35 @@ fn run_sweep_reports_progress_and_cancels() {
     assert!(matches!(err, Err(SweepError::NotApplicable { param: "shadow_steps", stage: "composite", .. })), "{err:?}");
     assert!(!called, "checked before any render");
 }
+
+#[test]
+fn bench_varies_any_preset_key_through_the_registry() {
+    let out = volwb(&[
+        "bench",
+        "--volume",
+        "builtin:house16",
+        "--size",
+        "16x16",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--vary",
+        "density=2,32",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2);
+    for (line, density) in lines.iter().zip([2.0, 32.0]) {
+        assert_eq!(line["density"], density);
+        assert_eq!(line["varied"][0], format!("density={density}"));
+    }
+    // A value the row refuses is the --set error, naming the key; a malformed axis names --vary.
+    let bad = volwb(&["bench", "--volume", "builtin:house16", "--vary", "density=-3"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("density") && stderr(&bad).lines().count() == 1, "{}", stderr(&bad));
+    let malformed = volwb(&["bench", "--volume", "builtin:house16", "--vary", "density"]);
+    assert_eq!(malformed.status.code(), Some(2));
+    assert!(stderr(&malformed).contains("--vary"), "{}", stderr(&malformed));
+}

@@ -15,6 +15,57 @@ pub struct CaseLists {
     pub macrocell_sizes: Vec<u32>,
     pub light_volume_sizes: Vec<u32>,
     pub sizes: Vec<(u32, u32)>,
+    /// Any other preset key, by its registry row (`--vary KEY=V1,V2`): each
+    /// value is applied as `--set KEY=V` would be, innermost.
+    pub vary: Vec<VaryAxis>,
+}
+
+/// One `--vary` axis: a key and its values, as TOML text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VaryAxis {
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+impl VaryAxis {
+    /// `KEY=V1,V2,...`; commas inside brackets or quotes belong to a value
+    /// (`camera.target=[0,0,0],[0,0.5,0]`).
+    pub fn parse(text: &str) -> Option<Self> {
+        let (key, list) = text.split_once('=')?;
+        let (mut values, mut current, mut depth, mut quoted) = (Vec::new(), String::new(), 0i32, false);
+        for c in list.chars() {
+            match c {
+                '"' => quoted = !quoted,
+                '[' if !quoted => depth += 1,
+                ']' if !quoted => depth -= 1,
+                ',' if !quoted && depth == 0 => {
+                    values.push(std::mem::take(&mut current).trim().to_owned());
+                    continue;
+                }
+                _ => {}
+            }
+            current.push(c);
+        }
+        values.push(current.trim().to_owned());
+        let key = key.trim();
+        (!key.is_empty() && values.iter().all(|v| !v.is_empty())).then(|| Self { key: key.to_owned(), values })
+    }
+}
+
+/// Every combination of the axes' assignments (`KEY=V`), the first axis outermost.
+fn assignments(axes: &[VaryAxis]) -> Vec<Vec<String>> {
+    axes.iter().fold(vec![Vec::new()], |combos, axis| {
+        combos
+            .iter()
+            .flat_map(|combo| {
+                axis.values.iter().map(move |v| {
+                    let mut next = combo.clone();
+                    next.push(format!("{}={v}", axis.key));
+                    next
+                })
+            })
+            .collect()
+    })
 }
 
 /// One case of a bench: its parameters and image size.
@@ -22,6 +73,8 @@ pub struct CaseLists {
 pub struct BenchCase {
     pub params: RenderParams,
     pub size: (u32, u32),
+    /// The `--vary` assignments of this case (`density=4`).
+    pub varied: Vec<String>,
 }
 
 impl BenchCase {
@@ -42,7 +95,8 @@ impl CaseLists {
     /// only where it is used: naive takes the first skipping variant and cell
     /// size, skipping off the first cell size, and only fast stage 5 varies
     /// the light-volume size. Each case is re-validated through the preset
-    /// rules (ranges, cell sizes).
+    /// rules (ranges, cell sizes). The `--vary` axes come innermost, each
+    /// value applied through the registry as `--set` applies it.
     pub fn cases(&self, base: &RenderParams, default_size: (u32, u32)) -> Result<Vec<BenchCase>, PresetError> {
         let stages = or_default(&self.stages, base.stage);
         let steps_list = or_default(&self.steps, base.steps);
@@ -51,6 +105,7 @@ impl CaseLists {
         let cells = or_default(&self.macrocell_sizes, base.accel.macrocell_size);
         let light_sizes = or_default(&self.light_volume_sizes, base.accel.light_volume_size);
         let sizes = or_default(&self.sizes, default_size);
+        let varied = assignments(&self.vary);
         let mut cases = Vec::new();
         for &size in &sizes {
             for &stage in &stages {
@@ -63,15 +118,20 @@ impl CaseLists {
                                 let light_variants: &[u32] =
                                     if mode == Mode::Fast && stage == Stage::Shadows { &light_sizes } else { &light_sizes[..1] };
                                 for &light in light_variants {
-                                    let mut params = base.clone();
-                                    params.stage = stage;
-                                    params.steps = steps;
-                                    params.mode = mode;
-                                    params.accel.skipping = skip;
-                                    params.accel.macrocell_size = cell;
-                                    params.accel.light_volume_size = light;
-                                    preset::from_toml_str(&preset::to_toml_string(&params), None)?;
-                                    cases.push(BenchCase { params, size });
+                                    for assigned in &varied {
+                                        let mut params = base.clone();
+                                        params.stage = stage;
+                                        params.steps = steps;
+                                        params.mode = mode;
+                                        params.accel.skipping = skip;
+                                        params.accel.macrocell_size = cell;
+                                        params.accel.light_volume_size = light;
+                                        for assignment in assigned {
+                                            preset::apply_set(&mut params, assignment)?;
+                                        }
+                                        preset::from_toml_str(&preset::to_toml_string(&params), None)?;
+                                        cases.push(BenchCase { params, size, varied: assigned.clone() });
+                                    }
                                 }
                             }
                         }
@@ -91,7 +151,7 @@ mod tests {
     fn empty_lists_give_the_base_case() {
         let base = RenderParams::default();
         let cases = CaseLists::default().cases(&base, (32, 24)).unwrap();
-        assert_eq!(cases, [BenchCase { params: base, size: (32, 24) }]);
+        assert_eq!(cases, [BenchCase { params: base, size: (32, 24), varied: Vec::new() }]);
     }
 
     #[test]
@@ -116,6 +176,23 @@ mod tests {
             [1, 3, 6]
         );
         assert!(cases.iter().filter(|c| c.uses_light_volume()).all(|c| c.params.stage == Stage::Shadows && c.params.mode == Mode::Fast));
+    }
+
+    #[test]
+    fn vary_axes_combine_innermost_through_the_registry() {
+        let axes = ["density=4,16", "camera.target=[0,0,0],[0, 0.5, 0]"].map(|t| VaryAxis::parse(t).unwrap());
+        assert_eq!(axes[1].values, ["[0,0,0]", "[0, 0.5, 0]"]);
+        let lists = CaseLists { modes: vec![Mode::Naive, Mode::Faithful], vary: axes.to_vec(), ..CaseLists::default() };
+        let cases = lists.cases(&RenderParams::default(), (8, 8)).unwrap();
+        assert_eq!(cases.len(), 8);
+        assert_eq!(cases[1].varied, ["density=4", "camera.target=[0, 0.5, 0]"]);
+        assert_eq!((cases[1].params.density, cases[1].params.camera.target.y), (4.0, 0.5));
+        assert_eq!((cases[4].params.mode, cases[4].params.density), (Mode::Faithful, 4.0));
+        // A value out of the row's range is the --set error, naming the key.
+        let bad = CaseLists { vary: vec![VaryAxis::parse("density=-1").unwrap()], ..CaseLists::default() };
+        assert!(bad.cases(&RenderParams::default(), (8, 8)).unwrap_err().to_string().contains("density"));
+        assert_eq!(VaryAxis::parse("density="), None);
+        assert_eq!(VaryAxis::parse("no equals"), None);
     }
 
     #[test]

@@ -69,6 +69,10 @@ pub struct BenchRecord {
     pub light_reach_build_ms: Option<f64>,
     /// Volume texture upload including the macrocell grids.
     pub upload_ms: f64,
+    /// The case's `--vary` assignments (`density=4`); left out without
+    /// `--vary`, so the default lines keep SPEC §5's keys.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub varied: Vec<String>,
 }
 
 /// One line of `volwb converge --json`: one value of a sweep. `steps`,

@@ -128,5 +128,6 @@ pub fn measure_case(
         light_build_wall_ms: light.wall_summary(),
         light_reach_build_ms: renderer.time_light_reach_build(params)?,
         upload_ms: upload.upload_ms,
+        varied: case.varied.clone(),
     })
 }
