@@ -298,7 +298,7 @@ fn parse_list<T>(names: &[String], key: &str, parse: impl Fn(&str) -> Option<T>,
 /// The lists of `volwb bench`, parsed; the library expands them into cases.
 fn case_lists(args: &BenchArgs) -> Result<CaseLists, CliError> {
     Ok(CaseLists {
-        stages: parse_list(&args.stages, "--stages", Stage::from_name, "box, texture, average, composite, shadows")?,
+        stages: parse_list(&args.stages, "--stages", Stage::from_name, &Stage::ALL.map(Stage::name).join(", "))?,
         steps: args.steps_list.clone(),
         modes: parse_list(&args.modes, "--modes", Mode::from_name, "naive, faithful, fast")?,
         skipping: parse_list(&args.skipping, "--skipping", Skipping::from_name, "off, range, cells, both")?,
