@@ -150,8 +150,10 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
     files.sort();
     let slices: Vec<Slice> = {
         use rayon::prelude::*;
-        let read: Result<Vec<Option<Slice>>, FormatError> = files.par_iter().map(|p| read_slice(p)).collect();
-        read?.into_iter().flatten().collect()
+        // Read in parallel; the first error in file order is the one reported,
+        // whichever thread met it first.
+        let read: Vec<Result<Option<Slice>, FormatError>> = files.par_iter().map(|p| read_slice(p)).collect();
+        read.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect()
     };
     if slices.is_empty() {
         return Err(bad(format!("no DICOM image among its {} files; expected a folder of DICOM slices", files.len())));
