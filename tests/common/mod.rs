@@ -1,6 +1,7 @@
 //! Shared pieces of the integration tests: one GPU renderer per test binary,
 //! paths to the repository's `data/` and `tests/conformance/`, and small volume
-//! makers. Nothing here reads outside the repository, except [`gpl_data`].
+//! makers. Nothing here reads outside the repository, except [`gpl_data`] when
+//! `VOLWB_GPL_DATA` asks for it.
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -30,16 +31,15 @@ pub fn conformance_dir() -> PathBuf {
 }
 
 /// A GPL file the repository may not ship (`scalar/cranium_128x128x108_uint8.raw`):
-/// read from `../shared/data` beside the repository when it is there, else
-/// `None` after a message naming the file (the caller skips).
+/// read from the folder `VOLWB_GPL_DATA` names, when it is set and holds the
+/// file, else `None` after a message naming the file (the caller skips).
+/// Nothing is read from beside the repository unless asked for.
 pub fn gpl_data(name: &str) -> Option<PathBuf> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(name);
-    if path.exists() {
-        Some(path)
-    } else {
-        eprintln!("skipped: {name} is GPL-2 and not in the repository, and {} is missing", path.display());
-        None
+    let found = std::env::var_os("VOLWB_GPL_DATA").map(|dir| PathBuf::from(dir).join(name)).filter(|p| p.exists());
+    if found.is_none() {
+        eprintln!("skipped: {name} is GPL-2 and not in the repository; set VOLWB_GPL_DATA to a folder that holds it to run this case");
     }
+    found
 }
 
 /// The volume a conformance case names (`../data/house64`, `../../data/scalar/x`):
