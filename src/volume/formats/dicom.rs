@@ -61,6 +61,19 @@ struct Slice {
     slope: f64,
     intercept: f64,
     thickness: Option<f64>,
+    /// The file as read (and length-checked) once: its header and its pixel
+    /// data are both parsed from these bytes.
+    bytes: FileBytes,
+}
+
+/// A file's bytes, shared between the copies of its [`Slice`].
+#[derive(Clone)]
+struct FileBytes(std::sync::Arc<Vec<u8>>);
+
+impl std::fmt::Debug for FileBytes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} bytes", self.0.len())
+    }
 }
 
 fn floats(obj: &DefaultDicomObject, tag: Tag) -> Option<Vec<f64>> {
@@ -87,14 +100,15 @@ fn read_slice(path: &Path) -> Result<Option<Slice>, FormatError> {
         return Ok(None);
     }
     let bytes = std::fs::read(path).map_err(io_err(path))?;
-    if bytes.get(128..132) == Some(b"DICM") {
+    // The parser finds the magic code after a preamble or at the start; without it, it reads nothing.
+    if bytes.get(128..132) == Some(b"DICM") || bytes.get(..4) == Some(b"DICM") {
         dicom_lengths::check(&bytes).map_err(|e| header_err(path, e))?;
     }
-    Ok(read_header(path))
+    Ok(read_header(path, FileBytes(std::sync::Arc::new(bytes))))
 }
 
-fn read_header(path: &Path) -> Option<Slice> {
-    let obj = OpenFileOptions::new().read_until(PIXEL_DATA).open_file(path).ok()?;
+fn read_header(path: &Path, bytes: FileBytes) -> Option<Slice> {
+    let obj = OpenFileOptions::new().read_until(PIXEL_DATA).from_reader(&bytes.0[..]).ok()?;
     let rows = int(&obj, ROWS)?;
     let columns = int(&obj, COLUMNS)?;
     let arr = |v: Vec<f64>| -> Option<Vec<f64>> { v.iter().all(|x| x.is_finite()).then_some(v) };
@@ -119,6 +133,7 @@ fn read_header(path: &Path) -> Option<Slice> {
         slope: float(&obj, RESCALE_SLOPE).unwrap_or(1.0),
         intercept: float(&obj, RESCALE_INTERCEPT).unwrap_or(0.0),
         thickness: float(&obj, SLICE_THICKNESS),
+        bytes,
     })
 }
 
@@ -263,7 +278,9 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
     for s in &chosen {
         crate::volume::progress::check().map_err(|e| header_err(&s.path, e.to_string()))?;
         crate::volume::progress::advance(1);
-        let obj = dicom_object::open_file(&s.path).map_err(|e| header_err(&s.path, format!("cannot read the DICOM file: {e}")))?;
+        let obj = OpenFileOptions::new()
+            .from_reader(&s.bytes.0[..])
+            .map_err(|e| header_err(&s.path, format!("cannot read the DICOM file: {e}")))?;
         let px = obj.decode_pixel_data().map_err(|e| header_err(&s.path, format!("cannot decode the pixel data: {e}")))?;
         if px.rows() != s.rows || px.columns() != s.columns || px.number_of_frames() != 1 {
             return Err(header_err(&s.path, "the pixel data does not match Rows/Columns"));

@@ -189,7 +189,14 @@ fn has_long_length(vr: &[u8]) -> bool {
 /// `Err` with why when an element, item or sequence of the DICOM file
 /// `bytes` declares more bytes than it can hold.
 pub fn check(bytes: &[u8]) -> Result<(), String> {
-    let start = if bytes.get(128..132) == Some(b"DICM") { 132 } else { 0 };
+    // After the preamble and magic code, or after the magic code alone (as dicom-object reads them).
+    let start = if bytes.get(128..132) == Some(b"DICM") {
+        132
+    } else if bytes.get(..4) == Some(b"DICM") {
+        4
+    } else {
+        0
+    };
     let mut walk = Walk { bytes, pos: start };
     // The file meta group: explicit VR little endian, group 0002.
     let mut transfer_syntax = String::new();
@@ -277,5 +284,8 @@ mod tests {
         truncated.truncate(bytes.len() - 1);
         let msg = check(&truncated).unwrap_err();
         assert!(msg.contains("bytes remain"), "{msg}");
+        // Without the preamble (the magic code first, as dicom-object also reads files).
+        assert_eq!(check(&bytes[128..]), Ok(()));
+        assert!(check(&truncated[128..]).unwrap_err().contains("bytes remain"));
     }
 }
