@@ -579,6 +579,10 @@ impl WorkbenchApp {
             self.finish_load(loaded);
         }
         self.check_preset_on_disk();
+        let now = self.now();
+        if self.timing.memory.is_none_or(|(at, _)| now - at >= 1.0) {
+            self.timing.memory = self.gpu_memory().map(|m| (now, m));
+        }
         if self.presets.loaded.is_some() {
             ctx.request_repaint_after(self.presets.watch.interval.max(std::time::Duration::from_millis(250)));
         }
@@ -596,7 +600,6 @@ impl WorkbenchApp {
             ctx.request_repaint_after(std::time::Duration::from_millis(500));
         }
         let Some(rs) = &self.render_state else { return };
-        let now = self.now();
         let mut renderer = rs.renderer.write();
         if let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() {
             for t in resources.take_gpu_times() {

@@ -347,7 +347,13 @@ fn camera_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 /// The timing strip under the view: readout on the left, plot on the right.
 pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let views = if app.compare.enabled { app.compare.layout.view_count() } else { 1 };
-    let shown = TimingShown { views, compare: app.compare.enabled, stable: app.stable_readouts, memory: app.gpu_memory(), now: app.now() };
+    let shown = TimingShown {
+        views,
+        compare: app.compare.enabled,
+        stable: app.stable_readouts,
+        memory: app.timing.memory.map(|(_, m)| m),
+        now: app.now(),
+    };
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
             ui.set_width(300.0);

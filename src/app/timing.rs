@@ -23,6 +23,10 @@ pub struct TimingState {
     pub cpu: TimingHistory,
     pub adapter_label: String,
     pub has_timestamps: bool,
+    /// GPU memory held, as last read (app clock seconds, bytes): the
+    /// allocator report lists every allocation, so it is read once a second,
+    /// not every frame.
+    pub memory: Option<(f64, super::GpuMemory)>,
 }
 
 impl Default for TimingState {
@@ -36,6 +40,7 @@ impl Default for TimingState {
             cpu: TimingHistory::default(),
             adapter_label: "no wgpu device".to_owned(),
             has_timestamps: false,
+            memory: None,
         }
     }
 }
