@@ -578,13 +578,10 @@ impl WorkbenchApp {
         if let Some(loaded) = self.volumes.loader.poll() {
             self.finish_load(loaded);
         }
-        self.check_preset_on_disk();
+        self.check_preset_on_disk(ctx);
         let now = self.now();
         if self.timing.memory.is_none_or(|(at, _)| now - at >= 1.0) {
             self.timing.memory = self.gpu_memory().map(|m| (now, m));
-        }
-        if self.presets.loaded.is_some() {
-            ctx.request_repaint_after(self.presets.watch.interval.max(std::time::Duration::from_millis(250)));
         }
         if self.volumes.loader.in_progress().is_some() || self.export.poll() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));

@@ -1,9 +1,12 @@
 //! Notices when another program changes the loaded preset's file while it is
 //! open: the workbench offers to reload it, and never overwrites it silently
-//! (Save asks first). Files are looked at (metadata only) twice a second.
+//! (Save asks first). A watcher thread looks at the file (metadata only) twice
+//! a second and wakes the UI only when it changed, so an idle window stays idle.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant, SystemTime};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, SystemTime};
 
 use crate::preset;
 
@@ -52,28 +55,73 @@ pub struct ChangedOnDisk {
 pub struct PresetWatch {
     /// Time between looks at the file.
     pub interval: Duration,
-    last_look: Option<Instant>,
     /// The stamp of a change already offered (answered or not), so it is
     /// offered once.
     offered: Option<Option<DiskStamp>>,
+    watcher: Option<FileWatcher>,
 }
 
 impl Default for PresetWatch {
     fn default() -> Self {
-        Self { interval: Duration::from_millis(500), last_look: None, offered: None }
+        Self { interval: Duration::from_millis(500), offered: None, watcher: None }
+    }
+}
+
+/// A thread that looks at one file every `interval` and, when its stamp
+/// changes, raises `changed` and asks the UI for a frame. It ends when this
+/// is dropped.
+#[derive(Debug)]
+struct FileWatcher {
+    path: PathBuf,
+    changed: Arc<AtomicBool>,
+    stop: Arc<AtomicBool>,
+}
+
+impl FileWatcher {
+    fn spawn(path: PathBuf, seen: Option<DiskStamp>, interval: Duration, ctx: egui::Context) -> Self {
+        let (changed, stop) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
+        let (thread_path, thread_changed, thread_stop) = (path.clone(), changed.clone(), stop.clone());
+        let spawned = std::thread::Builder::new().name("preset watch".to_owned()).spawn(move || {
+            let mut last = seen;
+            while !thread_stop.load(Ordering::Relaxed) {
+                std::thread::sleep(interval.max(Duration::from_millis(5)));
+                let now = DiskStamp::of(&thread_path);
+                if now != last {
+                    last = now;
+                    thread_changed.store(true, Ordering::Relaxed);
+                    ctx.request_repaint();
+                }
+            }
+        });
+        if spawned.is_err() {
+            // No thread: the file is not watched, and nothing else changes.
+            eprintln!("volwb: could not start the preset watch thread");
+        }
+        Self { path, changed, stop }
+    }
+}
+
+impl Drop for FileWatcher {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
     }
 }
 
 impl WorkbenchApp {
-    /// Looks at the loaded preset's file (at most every `interval`); a change
-    /// by another program is offered for reload. True when one was found.
-    pub fn check_preset_on_disk(&mut self) -> bool {
+    /// Keeps a watcher on the loaded preset's file; once it saw a change, a
+    /// change by another program is offered for reload. True when one was found.
+    pub fn check_preset_on_disk(&mut self, ctx: &egui::Context) -> bool {
+        let Some(loaded) = &self.presets.loaded else {
+            self.presets.watch.watcher = None;
+            return false;
+        };
         let watch = &mut self.presets.watch;
-        if watch.last_look.is_some_and(|t| t.elapsed() < watch.interval) {
+        if watch.watcher.as_ref().is_none_or(|w| w.path != loaded.path) {
+            watch.watcher = Some(FileWatcher::spawn(loaded.path.clone(), loaded.disk, watch.interval, ctx.clone()));
+        }
+        if !watch.watcher.as_ref().is_some_and(|w| w.changed.swap(false, Ordering::Relaxed)) {
             return false;
         }
-        watch.last_look = Some(Instant::now());
-        let Some(loaded) = &self.presets.loaded else { return false };
         let now = DiskStamp::of(&loaded.path);
         if now == loaded.disk || self.presets.watch.offered == Some(now) {
             return false;
