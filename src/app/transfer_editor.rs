@@ -590,13 +590,9 @@ impl TransferEditor {
             Some(Handle::Opacity(i)) => {
                 ui.horizontal(|ui| {
                     ui.label(format!("point {}/{}", i + 1, t.opacity.len()));
-                    let mut v = range[0] + t.opacity[i][0] * (range[1] - range[0]);
-                    let r = ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(decimals)).accessible_name("point value");
-                    note_drag(&r, out);
-                    if r.changed() {
-                        let x = (v - range[0]) / (range[1] - range[0]);
-                        let xs: Vec<f32> = t.opacity.iter().map(|p| p[0]).collect();
-                        t.opacity[i][0] = clamp_between(&xs, i, x);
+                    let xs: Vec<f32> = t.opacity.iter().map(|p| p[0]).collect();
+                    if let Some(x) = position_field(ui, "point value", &xs, i, range, (speed, decimals), out) {
+                        t.opacity[i][0] = x;
                     }
                     ui.label("α");
                     let r = ui
@@ -608,13 +604,9 @@ impl TransferEditor {
             Some(Handle::Color(i)) => {
                 ui.horizontal(|ui| {
                     ui.label(format!("stop {}/{}", i + 1, t.color.len()));
-                    let mut v = range[0] + t.color[i][0] * (range[1] - range[0]);
-                    let r = ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(decimals)).accessible_name("stop value");
-                    note_drag(&r, out);
-                    if r.changed() {
-                        let x = (v - range[0]) / (range[1] - range[0]);
-                        let xs: Vec<f32> = t.color.iter().map(|p| p[0]).collect();
-                        t.color[i][0] = clamp_between(&xs, i, x);
+                    let xs: Vec<f32> = t.color.iter().map(|p| p[0]).collect();
+                    if let Some(x) = position_field(ui, "stop value", &xs, i, range, (speed, decimals), out) {
+                        t.color[i][0] = x;
                     }
                 });
                 let rgb = stop_rgb(&t.color[i]);
@@ -732,6 +724,24 @@ fn nice_ticks(domain: [f32; 2], max: usize) -> Vec<(f32, String)> {
             (v as f32, label)
         })
         .collect()
+}
+
+/// The typed data value of handle `i` of a curve whose positions are `xs`
+/// (0..1 over `range`), named `name` for screen readers: the new position,
+/// kept between its neighbours, when it was edited.
+fn position_field(
+    ui: &mut egui::Ui,
+    name: &str,
+    xs: &[f32],
+    i: usize,
+    range: [f32; 2],
+    (speed, decimals): (f64, usize),
+    out: &mut TransferResponse,
+) -> Option<f32> {
+    let mut v = range[0] + xs[i] * (range[1] - range[0]);
+    let r = ui.add(egui::DragValue::new(&mut v).speed(speed).max_decimals(decimals)).accessible_name(name);
+    note_drag(&r, out);
+    r.changed().then(|| clamp_between(xs, i, (v - range[0]) / (range[1] - range[0])))
 }
 
 /// `x` kept strictly between the x of points `i - 1` and `i + 1` (by [`MIN_GAP`])
