@@ -8,7 +8,7 @@ use std::sync::Arc;
 #[path = "common/harness.rs"]
 mod common_harness;
 
-use common_harness::{VOLUME, harness_with, test_options, wgpu_setup};
+use common_harness::{VOLUME, harness_with, step_until, test_options, wgpu_setup};
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT as _, Queryable};
 use volwb::app::view::{Tiling, ViewResources};
@@ -897,18 +897,6 @@ fn convergence_sweep_can_be_cancelled_and_keeps_the_previous_results() {
 }
 
 // ---- Issue 15: what a first-time user trips over ----
-
-/// Steps (rendering every step) until `done` holds, at most `n` times.
-fn step_until(harness: &mut Harness<'_, WorkbenchApp>, n: usize, mut done: impl FnMut(&WorkbenchApp) -> bool) -> bool {
-    for _ in 0..n {
-        harness.step();
-        if done(harness.state()) {
-            return true;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    false
-}
 
 #[test]
 fn progressive_frames_equal_one_pass_and_a_change_restarts_them() {

@@ -46,14 +46,15 @@ pub fn harness_with(options: AppOptions, size: egui::Vec2) -> Harness<'static, W
     harness
 }
 
-/// Steps (sleeping a little between) until `done` holds, at most `n` frames.
+/// Steps until `done` holds after a step, at most `n` times (sleeping a
+/// little between, for background threads).
 pub fn step_until(harness: &mut Harness<'_, WorkbenchApp>, n: usize, mut done: impl FnMut(&WorkbenchApp) -> bool) -> bool {
     for _ in 0..n {
+        harness.step();
         if done(harness.state()) {
             return true;
         }
-        harness.step();
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    done(harness.state())
+    false
 }
