@@ -1482,7 +1482,9 @@ target = [0.0, 0.0, 0.0]
 
     #[test]
     fn keys_come_from_the_registry() {
-        // The order of SPEC §4, then the project's keys and SPEC §6, §7's.
+        // SPEC's keys in SPEC's order (§4, then §6 and §7's), with the
+        // project's keys (written only when they differ from the default)
+        // anywhere between them.
         let spec_order = [
             "version",
             "stage",
@@ -1496,21 +1498,19 @@ target = [0.0, 0.0, 0.0]
             "volume",
             "description",
             "mode",
-            "jitter",
-            "jitter_seed",
-            "early_termination",
-            "termination_threshold",
-            "skipping",
-            "macrocell_size",
-            "light_volume_size",
-            "shadow_mip_auto",
             "shading",
             "iso_value",
             "transfer",
             "lighting",
             "camera",
         ];
-        assert_eq!(*KEYS, spec_order);
+        let spec_keys: Vec<&str> = KEYS.iter().copied().filter(|k| spec_order.contains(k)).collect();
+        assert_eq!(spec_keys, spec_order);
+        for key in KEYS.iter().filter(|k| !spec_order.contains(k)) {
+            let row = registry::param(key).unwrap_or_else(|| panic!("{key} has no row"));
+            assert_eq!(row.write, registry::Write::UnlessDefault, "{key}: a project key must keep SPEC-only presets SPEC-only");
+        }
+        assert_eq!(&KEYS[..2], ["version", "stage"]);
         assert_eq!(LIGHTING_KEYS, ["ambient", "diffuse", "specular", "shininess"]);
         assert!(LIGHTING_KEYS.iter().copied().eq(registry::table_rows("lighting").map(Param::name)));
     }

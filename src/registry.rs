@@ -40,9 +40,9 @@ pub struct Param {
     pub control: Control,
     /// A unit shown after the value in menus ("voxels").
     pub unit: &'static str,
-    /// Each value compiles its own raymarch pipeline (WGSL pipeline constants):
-    /// changing it may compile a variant on first use.
-    pub pipeline_switch: bool,
+    /// How the raymarch shader sees the key: a member of its uniforms, a
+    /// pipeline constant of its own, or through values `src/render/` derives.
+    pub shader: Shader,
     /// Compare views may override the key; the text is its tag in a view's
     /// caption (`C` gives "C 16"; empty: the value's name alone).
     pub compare: Option<&'static str>,
@@ -53,6 +53,27 @@ pub struct Param {
     /// The boolean key that setting this key by hand turns off
     /// (moving the shadow mip turns `shadow_mip_auto` off).
     pub turns_off: Option<&'static str>,
+}
+
+/// How the raymarch shader (`shaders/raymarch/`) sees a key. The WGSL for
+/// [`Shader::Uniform`] and [`Shader::Switch`] is generated from the table
+/// (`src/render/gpu_data.rs`), so such a key reaches the shader by its row alone.
+#[derive(Clone, Copy, Debug)]
+pub enum Shader {
+    /// Not as itself: unused there, or through a value `src/render/gpu_data.rs`
+    /// derives from it (the gamma as `inv_gamma`, the clamped shadow mip).
+    Derived,
+    /// A member of the shader's `Uniforms`, `u.NAME` with the key's name
+    /// inside its table (`u.ambient` for `lighting.ambient`): `f32` for a
+    /// float, `u32` for an integer, a boolean (0 or 1) or a choice's index.
+    Uniform,
+    /// A boolean pipeline constant, `override NAME: bool`, the key's name in
+    /// capitals (`SHADING`): each value compiles its own pipeline, on when the
+    /// key is on and `applies(params, scalar)` (the stages and modes that read it).
+    Switch { applies: fn(&RenderParams, bool) -> bool },
+    /// Selects pipeline constants that `src/render/raymarch.rs` (`VariantKey`)
+    /// derives by hand (the stage, the mode, the skipping).
+    Variant,
 }
 
 /// A key's type, with its default, its allowed values and its field.
@@ -217,7 +238,7 @@ impl Param {
         section: Section::None,
         control: Control::Custom,
         unit: "",
-        pipeline_switch: false,
+        shader: Shader::Derived,
         compare: None,
         sweep: None,
         enabled_by: None,
@@ -232,6 +253,21 @@ impl Param {
     /// The key inside its table (`ambient` of `lighting.ambient`).
     pub fn name(&self) -> &'static str {
         self.key.split_once('.').map_or(self.key, |(_, k)| k)
+    }
+
+    /// Each value compiles its own raymarch pipeline (WGSL pipeline constants):
+    /// changing it may compile a variant on first use.
+    pub fn pipeline_switch(&self) -> bool {
+        matches!(self.shader, Shader::Switch { .. } | Shader::Variant)
+    }
+
+    /// The key's name in the shader: `ambient` of `lighting.ambient` as a
+    /// uniform member, `SHADING` of `shading` as a pipeline constant.
+    pub fn shader_name(&self) -> String {
+        match self.shader {
+            Shader::Switch { .. } => self.name().to_ascii_uppercase(),
+            _ => self.name().to_owned(),
+        }
     }
 
     /// Whether the table drives the key (it is not [`Kind::Custom`]).
@@ -389,6 +425,28 @@ pub fn compare_rows() -> impl Iterator<Item = &'static Param> {
     PARAMS.iter().filter(|p| p.compare.is_some() && p.is_generic())
 }
 
+/// The rows the shader reads as uniforms ([`Shader::Uniform`]), in order.
+pub fn uniform_rows() -> impl Iterator<Item = &'static Param> {
+    PARAMS.iter().filter(|p| matches!(p.shader, Shader::Uniform))
+}
+
+/// How many rows are [`Shader::Uniform`], at compile time.
+pub const fn uniform_count() -> usize {
+    let (mut n, mut i) = (0, 0);
+    while i < PARAMS.len() {
+        if matches!(PARAMS[i].shader, Shader::Uniform) {
+            n += 1;
+        }
+        i += 1;
+    }
+    n
+}
+
+/// The rows that are pipeline constants of their own ([`Shader::Switch`]), in order.
+pub fn switch_rows() -> impl Iterator<Item = &'static Param> {
+    PARAMS.iter().filter(|p| matches!(p.shader, Shader::Switch { .. }))
+}
+
 /// The rows `volwb converge` may sweep, in order.
 pub fn sweep_rows() -> impl Iterator<Item = &'static Param> {
     PARAMS.iter().filter(|p| p.sweep.is_some())
@@ -412,7 +470,7 @@ pub const PARAMS: &[Param] = &[
             set: |p, i| p.stage = Stage::ALL[i],
         },
         section: Section::Stage,
-        pipeline_switch: true,
+        shader: Shader::Variant,
         // Compare views override the stage through `Overrides::stage`, their main axis.
         ..Param::BASE
     },
@@ -429,6 +487,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Raymarch,
         control: Control::Log { smallest: 0.01, max: Some(200.0) },
         compare: Some("C"),
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -447,6 +506,7 @@ pub const PARAMS: &[Param] = &[
         control: Control::Log { smallest: 1.0, max: None },
         compare: Some("N"),
         sweep: Some(SweepAxis { levels: false, powers_of_two: (8, 1024), stages: MARCHING, used_by: "average, composite and shadows" }),
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -465,6 +525,7 @@ pub const PARAMS: &[Param] = &[
         control: Control::Log { smallest: 1.0, max: None },
         compare: Some("S"),
         sweep: Some(SweepAxis { levels: false, powers_of_two: (1, 256), stages: SHADOWS, used_by: "shadows" }),
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -514,7 +575,7 @@ pub const PARAMS: &[Param] = &[
         },
         section: Section::Stage,
         control: Control::Menu,
-        pipeline_switch: true,
+        shader: Shader::Variant,
         compare: Some(""),
         ..Param::BASE
     },
@@ -526,7 +587,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Acceleration,
         control: Control::Check,
-        pipeline_switch: true,
+        shader: Shader::Switch { applies: |_, _| true },
         ..Param::BASE
     },
     Param {
@@ -545,6 +606,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Acceleration,
         control: Control::Drag,
         enabled_by: Some("jitter"),
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -555,7 +617,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Acceleration,
         control: Control::Check,
-        pipeline_switch: true,
+        shader: Shader::Switch { applies: |p, _| p.mode != Mode::Naive && p.stage.composites() },
         ..Param::BASE
     },
     Param {
@@ -572,6 +634,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Acceleration,
         control: Control::Slider { min: 0.5, max: 1.0, log: false },
         enabled_by: Some("early_termination"),
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -587,7 +650,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Acceleration,
         control: Control::Menu,
-        pipeline_switch: true,
+        shader: Shader::Variant,
         ..Param::BASE
     },
     Param {
@@ -623,6 +686,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Acceleration,
         control: Control::Slider { min: 8.0, max: 512.0, log: true },
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -642,7 +706,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Surface,
         control: Control::Check,
-        pipeline_switch: true,
+        shader: Shader::Switch { applies: |p, _| p.stage.composites() },
         compare: Some("shaded"),
         ..Param::BASE
     },
@@ -662,6 +726,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Surface,
         control: Control::Slider { min: 0.0, max: 2.0, log: false },
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -677,6 +742,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Surface,
         control: Control::Slider { min: 0.0, max: 2.0, log: false },
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -692,6 +758,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Surface,
         control: Control::Slider { min: 0.0, max: 2.0, log: false },
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param {
@@ -707,6 +774,7 @@ pub const PARAMS: &[Param] = &[
         write: Write::UnlessDefault,
         section: Section::Surface,
         control: Control::Slider { min: 1.0, max: 256.0, log: true },
+        shader: Shader::Uniform,
         ..Param::BASE
     },
     Param { key: "camera", doc: "the orbit camera (SPEC §2)", ..Param::BASE },
@@ -778,6 +846,25 @@ mod tests {
         let mut p = RenderParams { shadow_mip_auto: true, ..RenderParams::default() };
         row("shadow_mip").set_by_hand(&mut p, Value::Int(2));
         assert_eq!((p.shadow_mip, p.shadow_mip_auto), (2, false));
+    }
+
+    #[test]
+    fn shader_keys_have_a_kind_the_shader_can_hold() {
+        // A uniform is one 32-bit word of a table-driven value; a switch a boolean.
+        for row in uniform_rows() {
+            assert!(row.is_generic(), "{}: a uniform key must not be custom", row.key);
+        }
+        for row in switch_rows() {
+            assert!(matches!(row.kind, Kind::Bool { .. }), "{}: a switch must be a boolean", row.key);
+            assert!(row.pipeline_switch());
+        }
+        let names: Vec<String> = PARAMS.iter().filter(|r| !matches!(r.shader, Shader::Derived)).map(|r| r.shader_name()).collect();
+        for (i, name) in names.iter().enumerate() {
+            assert!(!names[..i].contains(name), "two keys are `{name}` in the shader");
+        }
+        assert_eq!(uniform_count(), uniform_rows().count());
+        assert_eq!(row("lighting.ambient").shader_name(), "ambient");
+        assert_eq!(row("early_termination").shader_name(), "EARLY_TERMINATION");
     }
 
     #[test]

@@ -7,7 +7,8 @@ use std::mem::{offset_of, size_of};
 use std::collections::HashMap;
 
 use volwb::app::hot_reload::ShaderWatcher;
-use volwb::render::gpu_data::RaymarchUniforms;
+use volwb::registry;
+use volwb::render::gpu_data::{KEY_WORDS, RaymarchUniforms};
 use volwb::render::raymarch::{SHADER_ENTRY, SHADER_PATH, SHADER_SOURCE, slots, validate_raymarch_wgsl, validate_wgsl};
 use volwb::render::shader_lib::{self, BUILTIN_FILES, SHADER_DIR};
 
@@ -91,54 +92,60 @@ fn uniform_layout_matches_rust() {
         panic!("`u` is not a struct");
     };
     assert_eq!(*span as usize, size_of::<RaymarchUniforms>(), "struct size");
-    let rust_offsets = [
+    let derived = [
         ("eye", offset_of!(RaymarchUniforms, eye)),
         ("data_lo", offset_of!(RaymarchUniforms, data_lo)),
         ("forward", offset_of!(RaymarchUniforms, forward)),
-        ("steps", offset_of!(RaymarchUniforms, steps)),
-        ("right", offset_of!(RaymarchUniforms, right)),
-        ("shadow_steps", offset_of!(RaymarchUniforms, shadow_steps)),
-        ("up", offset_of!(RaymarchUniforms, up)),
         ("shadow_mip", offset_of!(RaymarchUniforms, shadow_mip)),
-        ("light_dir", offset_of!(RaymarchUniforms, light_dir)),
-        ("density", offset_of!(RaymarchUniforms, density)),
-        ("box_min", offset_of!(RaymarchUniforms, box_min)),
+        ("right", offset_of!(RaymarchUniforms, right)),
         ("inv_gamma", offset_of!(RaymarchUniforms, inv_gamma)),
-        ("box_max", offset_of!(RaymarchUniforms, box_max)),
+        ("up", offset_of!(RaymarchUniforms, up)),
         ("tan_half_fov", offset_of!(RaymarchUniforms, tan_half_fov)),
-        ("background", offset_of!(RaymarchUniforms, background)),
+        ("light_dir", offset_of!(RaymarchUniforms, light_dir)),
         ("aspect", offset_of!(RaymarchUniforms, aspect)),
-        ("background_linear", offset_of!(RaymarchUniforms, background_linear)),
+        ("box_min", offset_of!(RaymarchUniforms, box_min)),
         ("data_scale", offset_of!(RaymarchUniforms, data_scale)),
-        ("volume_dims", offset_of!(RaymarchUniforms, volume_dims)),
+        ("box_max", offset_of!(RaymarchUniforms, box_max)),
         ("tf_lo", offset_of!(RaymarchUniforms, tf_lo)),
-        ("grid_dims", offset_of!(RaymarchUniforms, grid_dims)),
+        ("background", offset_of!(RaymarchUniforms, background)),
         ("cell_size", offset_of!(RaymarchUniforms, cell_size)),
+        ("background_linear", offset_of!(RaymarchUniforms, background_linear)),
+        ("tf_inv_width", offset_of!(RaymarchUniforms, tf_inv_width)),
+        ("volume_dims", offset_of!(RaymarchUniforms, volume_dims)),
+        ("iso_value", offset_of!(RaymarchUniforms, iso_value)),
+        ("grid_dims", offset_of!(RaymarchUniforms, grid_dims)),
+        ("tf_last", offset_of!(RaymarchUniforms, tf_last)),
+        ("reach_cell", offset_of!(RaymarchUniforms, reach_cell)),
+        ("f_lo", offset_of!(RaymarchUniforms, f_lo)),
+        ("reach_dims", offset_of!(RaymarchUniforms, reach_dims)),
+        ("f_hi", offset_of!(RaymarchUniforms, f_hi)),
+        ("iso_color", offset_of!(RaymarchUniforms, iso_color)),
+        ("lit_max", offset_of!(RaymarchUniforms, lit_max)),
         ("image_size", offset_of!(RaymarchUniforms, image_size)),
         ("pixel_offset", offset_of!(RaymarchUniforms, pixel_offset)),
-        ("termination_threshold", offset_of!(RaymarchUniforms, termination_threshold)),
-        ("jitter_seed", offset_of!(RaymarchUniforms, jitter_seed)),
-        ("light_volume_size", offset_of!(RaymarchUniforms, light_volume_size)),
         ("segment_samples", offset_of!(RaymarchUniforms, segment_samples)),
-        ("reach_cell", offset_of!(RaymarchUniforms, reach_cell)),
-        ("tf_inv_width", offset_of!(RaymarchUniforms, tf_inv_width)),
-        ("reach_dims", offset_of!(RaymarchUniforms, reach_dims)),
-        ("iso_value", offset_of!(RaymarchUniforms, iso_value)),
-        ("iso_color", offset_of!(RaymarchUniforms, iso_color)),
-        ("ambient", offset_of!(RaymarchUniforms, ambient)),
-        ("diffuse", offset_of!(RaymarchUniforms, diffuse)),
-        ("specular", offset_of!(RaymarchUniforms, specular)),
-        ("shininess", offset_of!(RaymarchUniforms, shininess)),
-        ("tf_last", offset_of!(RaymarchUniforms, tf_last)),
-        ("f_lo", offset_of!(RaymarchUniforms, f_lo)),
-        ("f_hi", offset_of!(RaymarchUniforms, f_hi)),
-        ("lit_max", offset_of!(RaymarchUniforms, lit_max)),
-        ("_pad", offset_of!(RaymarchUniforms, _pad)),
     ];
+    // Then the registry's uniform keys, a word each in registry order, and the padding.
+    let keys_at = offset_of!(RaymarchUniforms, keys);
+    let key_names: Vec<String> = registry::uniform_rows()
+        .map(|row| row.shader_name())
+        .chain((registry::uniform_count()..KEY_WORDS).map(|pad| format!("_key_pad{pad}")))
+        .collect();
+    let keys = key_names.iter().enumerate().map(|(i, name)| (name.as_str(), keys_at + 4 * i));
+    let derived_count = derived.len();
+    let rust_offsets: Vec<(&str, usize)> = derived.into_iter().chain(keys).collect();
+    assert!(key_names.iter().any(|n| n == "steps") && key_names.iter().any(|n| n == "shininess"), "{key_names:?}");
     assert_eq!(members.len(), rust_offsets.len(), "member count");
     for (member, (name, offset)) in members.iter().zip(rust_offsets) {
         assert_eq!(member.name.as_deref(), Some(name), "member order");
         assert_eq!(member.offset as usize, offset, "offset of {name}");
+    }
+    // A float key is an f32, every other kind a u32 (the words KeyUniforms writes).
+    for (member, row) in members[derived_count..].iter().zip(registry::uniform_rows()) {
+        let naga::TypeInner::Scalar(scalar) = module.types[member.ty].inner else { panic!("{} is not a scalar", row.key) };
+        let float = matches!(row.kind, registry::Kind::Float { .. });
+        assert_eq!(scalar.kind == naga::ScalarKind::Float, float, "type of {}", row.key);
+        assert_eq!(scalar.width, 4, "width of {}", row.key);
     }
 }
 
@@ -190,6 +197,22 @@ fn each_file_is_included_once() {
     ]);
     let joined = shader_lib::resolve("main.wgsl", load).unwrap();
     assert_eq!(code(&joined), ["const C: u32 = 1u;", "fn a() {}", "fn b() {}", "fn main() {}"]);
+}
+
+#[test]
+fn registry_includes_are_generated_once_and_not_files() {
+    let load = files(&[("main.wgsl", "struct U {\n#include \"registry:uniforms\"\n}\n#include \"registry:uniforms\"\nfn main() {}")]);
+    let joined = shader_lib::resolve("main.wgsl", load).unwrap();
+    assert_eq!(joined.files, ["main.wgsl"], "a generated include is not watched");
+    let members = shader_lib::generated("uniforms").unwrap();
+    assert!(members.contains("    steps: u32,") && members.contains("    density: f32,"), "{members}");
+    assert_eq!(joined.source.matches("    steps: u32,").count(), 1, "joined once");
+    // A naga error inside generated text maps to it, not to a shader file.
+    let line = joined.source.lines().position(|l| l.starts_with("    steps: u32,")).unwrap() + 1;
+    let (file, _) = shader_lib::origin(&joined.source, line).unwrap();
+    assert!(file.starts_with("registry:uniforms"), "{file}");
+    let err = shader_lib::resolve("main.wgsl", files(&[("main.wgsl", "\n#include \"registry:nothing\"")])).unwrap_err().to_string();
+    assert!(err.starts_with("shaders/main.wgsl:2: cannot include \"registry:nothing\""), "{err}");
 }
 
 #[test]

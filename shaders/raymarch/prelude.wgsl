@@ -9,61 +9,54 @@
 // variant compiles to just its own loop.
 override STAGE: u32 = 4u;
 override MODE: u32 = 1u;
-// The acceleration switches (project preset keys) are pipeline constants too:
-// a runtime flag inside the sample loop costs a software rasteriser more than
-// the feature saves. The naive mode gets none of them (only JITTER).
+// The skipping (project key `skipping`) picks SKIP_RANGE and SKIP_CELLS. The
+// naive mode gets none of them.
 override SKIP_RANGE: bool = false;
 override SKIP_CELLS: bool = false;
-override EARLY_TERMINATION: bool = false;
-override JITTER: bool = false;
 // A scalar volume: samples are data values, classified by the TF table.
 override SCALAR: bool = false;
-// Blinn-Phong shading of composite and shadows (SPEC §7 `shading`).
-override SHADING: bool = false;
+// The preset keys that are switches of their own (src/registry.rs,
+// `Shader::Switch`: JITTER, EARLY_TERMINATION, SHADING, ...), as pipeline
+// constants: a runtime flag inside the sample loop costs a software
+// rasteriser more than the feature saves.
+#include "registry:switches"
 
 struct Uniforms {
     eye: vec3f,
     data_lo: f32,          // scalar: data value of a stored 0
     forward: vec3f,
-    steps: u32,            // N
-    right: vec3f,
-    shadow_steps: u32,     // S
-    up: vec3f,
     shadow_mip: f32,       // M, already clamped to the last level
-    light_dir: vec3f,      // normalised, towards the light
-    density: f32,          // C
-    box_min: vec3f,
+    right: vec3f,
     inv_gamma: f32,
-    box_max: vec3f,
+    up: vec3f,
     tan_half_fov: f32,
-    background: vec3f,     // display space (stages 1-3, misses)
+    light_dir: vec3f,      // normalised, towards the light
     aspect: f32,
-    background_linear: vec3f, // background ^ gamma (stages 4-5)
+    box_min: vec3f,
     data_scale: f32,       // scalar: data units of a stored 1 above data_lo
-    volume_dims: vec3f,    // level-0 voxels per axis
+    box_max: vec3f,
     tf_lo: f32,            // the TF range's low end (data units)
-    grid_dims: vec3f,      // macrocells per axis
+    background: vec3f,     // display space (stages 1-3, misses)
     cell_size: f32,        // voxels per macrocell edge
+    background_linear: vec3f, // background ^ gamma (stages 4-5)
+    tf_inv_width: f32,     // 1 / (hi - lo) of the TF range
+    volume_dims: vec3f,    // level-0 voxels per axis
+    iso_value: f32,        // iso stage: data units (RGBA: alpha)
+    grid_dims: vec3f,      // macrocells per axis
+    tf_last: f32,          // TF table entries - 1
+    reach_cell: vec3f,     // world size of one light-reach cell
+    f_lo: f32,             // smallest f_order of any sample (stored units, widened)
+    reach_dims: vec3f,     // light-reach cells per axis
+    f_hi: f32,             // largest
+    iso_color: vec3f,      // iso stage, scalar: the TF's rgb at iso_value
+    lit_max: f32,          // the brightest a composited sample's rgb can be (shading: ambient + diffuse + specular)
     image_size: vec2f,     // the full image in pixels
     pixel_offset: vec2f,   // where this target's pixel (0, 0) lies in the full image
-    termination_threshold: f32,
-    jitter_seed: u32,
-    light_volume_size: u32,
     segment_samples: u32,  // samples per pass of a split stage 5 (src/render/segments.rs)
-    reach_cell: vec3f,     // world size of one light-reach cell
-    tf_inv_width: f32,     // 1 / (hi - lo) of the TF range
-    reach_dims: vec3f,     // light-reach cells per axis
-    iso_value: f32,        // iso stage: data units (RGBA: alpha)
-    iso_color: vec3f,      // iso stage, scalar: the TF's rgb at iso_value
-    ambient: f32,
-    diffuse: f32,
-    specular: f32,
-    shininess: f32,
-    tf_last: f32,          // TF table entries - 1
-    f_lo: f32,             // smallest f_order of any sample (stored units, widened)
-    f_hi: f32,             // largest
-    lit_max: f32,          // the brightest a composited sample's rgb can be (shading: ambient + diffuse + specular)
-    _pad: u32,
+    // The preset keys the shader reads as they are (src/registry.rs,
+    // `Shader::Uniform`), named after the key: steps (N), shadow_steps (S),
+    // density (C), ambient, ...
+#include "registry:uniforms"
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;

@@ -7,10 +7,13 @@ use super::segments::SegmentPlan;
 use super::volume_texture::VolumeTexture;
 use crate::camera::CameraFrame;
 use crate::params::{Mode, RenderParams, Stage, Transfer};
+use crate::registry::{self, Kind, Value};
 use crate::volume::light_reach::ReachOccupancy;
 
-/// `Uniforms` in raymarch.wgsl: every vec3 is followed by a 4-byte scalar so
-/// the std140-like uniform layout needs no hidden padding.
+/// `Uniforms` in raymarch/prelude.wgsl: the values `src/render/` derives
+/// (camera, box, encodings, grids), then the registry's uniform keys
+/// ([`KeyUniforms`]). Every vec3 is followed by a 4-byte scalar so the
+/// uniform layout needs no hidden padding.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct RaymarchUniforms {
@@ -18,64 +21,124 @@ pub struct RaymarchUniforms {
     /// A scalar volume's data value of a stored 0 ([`super::volume_texture::ScalarEncoding`]).
     pub data_lo: f32,
     pub forward: Vec3,
-    pub steps: u32,
-    pub right: Vec3,
-    pub shadow_steps: u32,
-    pub up: Vec3,
+    /// M, already clamped to the volume's last level.
     pub shadow_mip: f32,
-    pub light_dir: Vec3,
-    pub density: f32,
-    pub box_min: Vec3,
+    pub right: Vec3,
     pub inv_gamma: f32,
-    pub box_max: Vec3,
+    pub up: Vec3,
     pub tan_half_fov: f32,
-    pub background: Vec3,
+    /// Normalised, towards the light.
+    pub light_dir: Vec3,
     pub aspect: f32,
-    pub background_linear: Vec3,
+    pub box_min: Vec3,
     /// Data units of a stored 1 above `data_lo`.
     pub data_scale: f32,
-    pub volume_dims: Vec3,
+    pub box_max: Vec3,
     /// The TF range's low end (data value at TF position 0).
     pub tf_lo: f32,
-    pub grid_dims: Vec3,
+    /// Display space (stages 1-3, misses).
+    pub background: Vec3,
+    /// Voxels per macrocell edge.
     pub cell_size: f32,
-    pub image_size: Vec2,
-    pub pixel_offset: Vec2,
-    pub termination_threshold: f32,
-    pub jitter_seed: u32,
-    pub light_volume_size: u32,
-    /// Primary samples per pass of a split stage 5 ([`crate::render::segments`]).
-    pub segment_samples: u32,
-    /// World size of one cell of the light-reach grid of the shadow mip level.
-    pub reach_cell: Vec3,
+    /// `background ^ gamma` (the compositing stages).
+    pub background_linear: Vec3,
     /// `1 / (hi - lo)` of the TF range.
     pub tf_inv_width: f32,
-    /// Cells per axis of that grid.
-    pub reach_dims: Vec3,
+    /// Level-0 voxels per axis.
+    pub volume_dims: Vec3,
     /// The iso stage's value: data units, or an alpha for RGBA volumes.
     pub iso_value: f32,
-    /// The iso surface's colour: the TF's rgb at the iso value (scalar volumes).
-    pub iso_color: Vec3,
-    pub ambient: f32,
-    pub diffuse: f32,
-    pub specular: f32,
-    pub shininess: f32,
+    /// Macrocells per axis.
+    pub grid_dims: Vec3,
     /// Entries of the TF table minus one.
     pub tf_last: f32,
+    /// World size of one cell of the light-reach grid of the shadow mip level.
+    pub reach_cell: Vec3,
     /// The smallest and largest f_order any sample of the volume can read
     /// (stored units, widened for rounding): MIP and MinIP stop there.
     pub f_lo: f32,
+    /// Cells per axis of that grid.
+    pub reach_dims: Vec3,
     pub f_hi: f32,
+    /// The iso surface's colour: the TF's rgb at the iso value (scalar volumes).
+    pub iso_color: Vec3,
     /// The brightest a composited sample's rgb can be: 1, or with shading
     /// `ambient + diffuse + specular` (Blinn-Phong of an rgb in [0, 1]); the
     /// lossless termination test bounds what the rest of a ray adds with it.
     pub lit_max: f32,
-    pub _pad: u32,
+    /// The full image in pixels.
+    pub image_size: Vec2,
+    /// Where this target's pixel (0, 0) lies in the full image.
+    pub pixel_offset: Vec2,
+    /// Primary samples per pass of a split stage 5 ([`crate::render::segments`]).
+    pub segment_samples: u32,
+    pub keys: KeyUniforms,
 }
 
-const _: () = assert!(std::mem::size_of::<RaymarchUniforms>() == 288);
-const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 176);
-const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, iso_color) == 240);
+/// 32-bit words of [`RaymarchUniforms`] before [`KeyUniforms`].
+const DERIVED_WORDS: usize = 61;
+
+/// Words of [`KeyUniforms`]: one per uniform key, then padding that rounds the
+/// struct up to 16 bytes, as WGSL does.
+pub const KEY_WORDS: usize = (DERIVED_WORDS + registry::uniform_count()).div_ceil(4) * 4 - DERIVED_WORDS;
+
+/// The registry's uniform keys ([`registry::Shader::Uniform`]), one word
+/// each in registry order (an `f32`'s bits, a `u32`, a boolean as 0 or 1, a
+/// choice's index), then zero padding. The WGSL members are generated from
+/// the same rows ([`wgsl_key_members`]).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct KeyUniforms {
+    pub words: [u32; KEY_WORDS],
+}
+
+const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, keys) == 4 * DERIVED_WORDS);
+const _: () = assert!(std::mem::size_of::<RaymarchUniforms>().is_multiple_of(16));
+const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 224);
+
+impl KeyUniforms {
+    /// The words of `params`.
+    pub fn new(params: &RenderParams) -> Self {
+        let mut words = [0; KEY_WORDS];
+        for (word, row) in words.iter_mut().zip(registry::uniform_rows()) {
+            *word = match row.get(params) {
+                Some(Value::Int(n)) => n,
+                Some(Value::Float(x)) => x.to_bits(),
+                Some(Value::Bool(b)) => b as u32,
+                Some(Value::Choice(i)) => i as u32,
+                None => unreachable!("a uniform key is not custom (registry test)"),
+            };
+        }
+        Self { words }
+    }
+}
+
+/// The WGSL type of a uniform key's member.
+fn wgsl_type(row: &registry::Param) -> &'static str {
+    match row.kind {
+        Kind::Float { .. } => "f32",
+        _ => "u32",
+    }
+}
+
+/// The members of `Uniforms` that [`KeyUniforms`] fills, as WGSL (the shader
+/// library's generated include `registry:uniforms`).
+pub fn wgsl_key_members() -> String {
+    let mut out = String::new();
+    for row in registry::uniform_rows() {
+        out.push_str(&format!("    {}: {}, // {}: {}\n", row.shader_name(), wgsl_type(row), row.key, row.doc));
+    }
+    for pad in registry::uniform_count()..KEY_WORDS {
+        out.push_str(&format!("    _key_pad{pad}: u32,\n"));
+    }
+    out
+}
+
+/// The pipeline constants of the registry's switch keys
+/// ([`registry::Shader::Switch`]), as WGSL (the generated include `registry:switches`).
+pub fn wgsl_switch_constants() -> String {
+    registry::switch_rows().map(|row| format!("// {}: {}\noverride {}: bool = false;\n", row.key, row.doc, row.shader_name())).collect()
+}
 
 /// Shader index of a mode.
 pub fn mode_index(mode: Mode) -> u32 {
@@ -100,8 +163,7 @@ impl RaymarchUniforms {
         let frame = CameraFrame::new(&params.camera, width, height);
         let h = volume.half_extent;
         let gamma = params.gamma;
-        let accel = &params.accel;
-        let (grid_dims, cell) = volume.macrocell_geometry(accel.macrocell_size);
+        let (grid_dims, cell) = volume.macrocell_geometry(params.accel.macrocell_size);
         let shadow_mip = params.effective_shadow_mip(volume.level_count);
         let (reach_dims, reach_cell) = ReachOccupancy::geometry(volume.dims, 2.0 * h);
         let dims_f32 = |d: [u32; 3]| Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
@@ -114,45 +176,35 @@ impl RaymarchUniforms {
             eye: frame.eye.as_vec3(),
             data_lo,
             forward: frame.forward.as_vec3(),
-            steps: params.steps,
-            right: frame.right.as_vec3(),
-            shadow_steps: params.shadow_steps,
-            up: frame.up.as_vec3(),
             shadow_mip: shadow_mip as f32,
-            light_dir: params.light_dir.normalize(),
-            density: params.density,
-            box_min: -h,
+            right: frame.right.as_vec3(),
             inv_gamma: 1.0 / gamma,
-            box_max: h,
+            up: frame.up.as_vec3(),
             tan_half_fov: frame.tan_half_fov as f32,
-            background: params.background,
+            light_dir: params.light_dir.normalize(),
             aspect: frame.aspect as f32,
-            background_linear: params.background.powf(gamma),
+            box_min: -h,
             data_scale,
-            volume_dims: dims_f32(volume.dims),
+            box_max: h,
             tf_lo: tf_range[0],
-            grid_dims: dims_f32(grid_dims),
+            background: params.background,
             cell_size: cell as f32,
+            background_linear: params.background.powf(gamma),
+            tf_inv_width: 1.0 / (tf_range[1] - tf_range[0]),
+            volume_dims: dims_f32(volume.dims),
+            iso_value,
+            grid_dims: dims_f32(grid_dims),
+            tf_last: (TF_TABLE_SIZE - 1) as f32,
+            reach_cell,
+            f_lo: volume.f_extent[0],
+            reach_dims: dims_f32(reach_dims),
+            f_hi: volume.f_extent[1],
+            iso_color,
+            lit_max: if params.shading { lighting.ambient + lighting.diffuse + lighting.specular } else { 1.0 },
             image_size: Vec2::new(width as f32, height as f32),
             pixel_offset: Vec2::ZERO,
-            termination_threshold: accel.termination_threshold,
-            jitter_seed: accel.jitter_seed,
-            light_volume_size: accel.light_volume_size,
             segment_samples: SegmentPlan::of(params).map_or(params.steps, |plan| plan.samples),
-            reach_cell,
-            tf_inv_width: 1.0 / (tf_range[1] - tf_range[0]),
-            reach_dims: dims_f32(reach_dims),
-            iso_value,
-            iso_color,
-            ambient: lighting.ambient,
-            diffuse: lighting.diffuse,
-            specular: lighting.specular,
-            shininess: lighting.shininess,
-            tf_last: (TF_TABLE_SIZE - 1) as f32,
-            f_lo: volume.f_extent[0],
-            f_hi: volume.f_extent[1],
-            lit_max: if params.shading { lighting.ambient + lighting.diffuse + lighting.specular } else { 1.0 },
-            _pad: 0,
+            keys: KeyUniforms::new(params),
         }
     }
 }

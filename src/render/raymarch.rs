@@ -10,6 +10,7 @@ use super::segments::SegmentPlan;
 use super::shader_lib;
 use super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids, upload_words};
 use crate::params::{Mode, RenderParams, Skipping, Stage, Transfer};
+use crate::registry;
 use crate::volume::light_reach::{LightReach, ReachOccupancy};
 use crate::volume::macrocells::CELL_SIZES;
 use crate::volume::scalar_skip::{TfLookup, TfOccupancy};
@@ -175,14 +176,13 @@ pub struct VariantKey {
     pub mode: Mode,
     pub skip_range: bool,
     pub skip_cells: bool,
-    pub early_termination: bool,
-    pub jitter: bool,
+    /// The registry's switch keys that are on ([`registry::Shader::Switch`]):
+    /// bit i for the i-th of [`registry::switch_rows`].
+    pub switches: u32,
     /// A pass of a split stage 5 (`vs_segment` + `fs_segment` into RGBA32F).
     pub segment: bool,
     /// A scalar volume: samples go through the TF (SPEC §6).
     pub scalar: bool,
-    /// Blinn-Phong shading of composite and shadows (SPEC §7 `shading`).
-    pub shading: bool,
 }
 
 /// Where a split stage 5 keeps the composite between passes.
@@ -203,26 +203,36 @@ impl VariantKey {
             mode: params.mode,
             skip_range: skips && matches!(accel.skipping, Skipping::Range | Skipping::Both),
             skip_cells: skips && params.stage != Stage::Mip && matches!(accel.skipping, Skipping::Cells | Skipping::Both),
-            early_termination: skips && params.stage.composites() && accel.early_termination,
-            jitter: accel.jitter,
+            switches: Self::switches_of(params, scalar),
             segment: SegmentPlan::of(params).is_some(),
             scalar,
-            shading: params.shading && params.stage.composites(),
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 8] {
+    fn switches_of(params: &RenderParams, scalar: bool) -> u32 {
+        let mut bits = 0;
+        for (bit, row) in registry::switch_rows().enumerate() {
+            let registry::Shader::Switch { applies } = row.shader else { unreachable!("switch_rows") };
+            if row.get(params) == Some(registry::Value::Bool(true)) && applies(params, scalar) {
+                bits |= 1 << bit;
+            }
+        }
+        bits
+    }
+
+    fn constants(&self) -> Vec<(String, f64)> {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
-        [
-            ("STAGE", gpu_data::stage_index(self.stage) as f64),
-            ("MODE", gpu_data::mode_index(self.mode) as f64),
-            ("SKIP_RANGE", flag(self.skip_range)),
-            ("SKIP_CELLS", flag(self.skip_cells)),
-            ("EARLY_TERMINATION", flag(self.early_termination)),
-            ("JITTER", flag(self.jitter)),
-            ("SCALAR", flag(self.scalar)),
-            ("SHADING", flag(self.shading)),
-        ]
+        let mut constants = vec![
+            ("STAGE".to_owned(), gpu_data::stage_index(self.stage) as f64),
+            ("MODE".to_owned(), gpu_data::mode_index(self.mode) as f64),
+            ("SKIP_RANGE".to_owned(), flag(self.skip_range)),
+            ("SKIP_CELLS".to_owned(), flag(self.skip_cells)),
+            ("SCALAR".to_owned(), flag(self.scalar)),
+        ];
+        for (bit, row) in registry::switch_rows().enumerate() {
+            constants.push((row.shader_name(), flag(self.switches & (1 << bit) != 0)));
+        }
+        constants
     }
 }
 
@@ -361,12 +371,14 @@ impl RaymarchPipeline {
             .entry(*key)
             .or_insert_with(|| {
                 let label = format!("raymarch {} {}", key.stage.name(), key.mode.name());
+                let named = key.constants();
+                let constants: Vec<(&str, f64)> = named.iter().map(|(name, value)| (name.as_str(), *value)).collect();
                 if key.segment {
                     let label = format!("{label} segment");
                     let entries = ["vs_segment", "fs_segment"];
-                    fullscreen_pipeline(device, &label, &self.module, &self.segment_layout, &key.constants(), ACCUMULATION_FORMAT, entries)
+                    fullscreen_pipeline(device, &label, &self.module, &self.segment_layout, &constants, ACCUMULATION_FORMAT, entries)
                 } else {
-                    fullscreen_pipeline(device, &label, &self.module, &self.layout, &key.constants(), self.target_format, MAIN_ENTRIES)
+                    fullscreen_pipeline(device, &label, &self.module, &self.layout, &constants, self.target_format, MAIN_ENTRIES)
                 }
             })
             .clone()
@@ -399,14 +411,14 @@ struct LightKey {
 }
 
 impl LightKey {
-    fn of(uniforms: &RaymarchUniforms, transfer: u64) -> Self {
+    fn of(params: &RenderParams, uniforms: &RaymarchUniforms, transfer: u64) -> Self {
         Self {
             transfer,
-            density: uniforms.density.to_bits(),
+            density: params.density.to_bits(),
             light_dir: uniforms.light_dir.to_array().map(f32::to_bits),
-            shadow_steps: uniforms.shadow_steps,
+            shadow_steps: params.shadow_steps,
             shadow_mip: uniforms.shadow_mip.to_bits(),
-            size: uniforms.light_volume_size,
+            size: params.accel.light_volume_size,
         }
     }
 }
@@ -797,8 +809,8 @@ impl RaymarchBindings {
         if wants_reach {
             rebind |= self.update_reach(device, queue, volume, uniforms);
         }
-        if wants_light && self.light.size != uniforms.light_volume_size {
-            self.light = create_light_volume(device, uniforms.light_volume_size);
+        if wants_light && self.light.size != params.accel.light_volume_size {
+            self.light = create_light_volume(device, params.accel.light_volume_size);
             self.light_built = None;
             rebind = true;
         }
@@ -819,7 +831,7 @@ impl RaymarchBindings {
             self.bound_cell = cell;
             self.bound_iso = wants_iso;
         }
-        let key = LightKey::of(uniforms, self.transfer.generation);
+        let key = LightKey::of(params, uniforms, self.transfer.generation);
         if !wants_light || self.light_built == Some(key) {
             return false;
         }
@@ -985,7 +997,7 @@ mod tests {
                     }
                 }
             }
-            assert_eq!(selects, row.pipeline_switch, "{}: pipeline_switch says {}", row.key, row.pipeline_switch);
+            assert_eq!(selects, row.pipeline_switch(), "{}: its row's shader says {:?}", row.key, row.shader);
         }
     }
 }

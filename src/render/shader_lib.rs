@@ -3,7 +3,10 @@
 //!
 //! A line `#include "path.wgsl"` (path relative to the including file) is
 //! replaced by that file's text; each file comes in at most once, and a cycle
-//! or a missing file is an error naming the including file and line. The
+//! or a missing file is an error naming the including file and line. A line
+//! `#include "registry:NAME"` is replaced by WGSL generated from the
+//! parameter registry ([`generated`]: the uniform keys' members, the switch
+//! keys' pipeline constants); it is not a file, so hot reload does not watch it. The
 //! joined source carries `// #line N "shaders/FILE"` comments (the next line
 //! is line N of FILE), so any joined source maps naga's `wgsl:LINE:COL` back
 //! to the file it came from ([`origin`], [`relocate`]), even one edited after
@@ -61,7 +64,7 @@ pub fn display_name(path: &str) -> String {
 /// `shaders/`, `/`-separated) with `load` (`Err` says why it cannot be read).
 pub fn resolve(entry: &str, mut load: impl FnMut(&str) -> Result<String, String>) -> Result<Joined, IncludeError> {
     let text = load(entry).map_err(|reason| IncludeError::Read { file: display_name(entry), reason })?;
-    let mut joiner = Joiner { source: String::new(), files: Vec::new(), stack: Vec::new() };
+    let mut joiner = Joiner { source: String::new(), files: Vec::new(), generated: Vec::new(), stack: Vec::new() };
     joiner.add(entry, &text, &mut load)?;
     Ok(Joined { source: joiner.source, files: joiner.files })
 }
@@ -88,9 +91,22 @@ pub fn builtin_file(path: &str) -> Result<String, String> {
         .ok_or_else(|| "no such built-in shader file".to_owned())
 }
 
+/// The WGSL of the generated include `registry:NAME`; `None` for an unknown name.
+pub fn generated(name: &str) -> Option<String> {
+    match name {
+        "uniforms" => Some(super::gpu_data::wgsl_key_members()),
+        "switches" => Some(super::gpu_data::wgsl_switch_constants()),
+        _ => None,
+    }
+}
+
+const GENERATED_PREFIX: &str = "registry:";
+
 struct Joiner {
     source: String,
     files: Vec<String>,
+    /// The generated includes joined so far (`registry:uniforms`).
+    generated: Vec<String>,
     /// The files being joined, outermost first (for cycles).
     stack: Vec<String>,
 }
@@ -110,6 +126,16 @@ impl Joiner {
             let malformed = || IncludeError::Malformed { file: display_name(path), line: number };
             let include =
                 rest.trim().strip_prefix('"').and_then(|r| r.strip_suffix('"')).filter(|r| !r.is_empty()).ok_or_else(malformed)?;
+            if let Some(name) = include.strip_prefix(GENERATED_PREFIX) {
+                self.add_generated(include, name).map_err(|reason| IncludeError::Missing {
+                    file: display_name(path),
+                    line: number,
+                    include: include.to_owned(),
+                    reason,
+                })?;
+                self.line_marker(number + 1, path);
+                continue;
+            }
             let target = join_relative(path, include).ok_or_else(|| IncludeError::Missing {
                 file: display_name(path),
                 line: number,
@@ -138,6 +164,18 @@ impl Joiner {
             self.line_marker(number + 1, path);
         }
         self.stack.pop();
+        Ok(())
+    }
+
+    /// Joins the generated include `include` (`registry:NAME`), once.
+    fn add_generated(&mut self, include: &str, name: &str) -> Result<(), String> {
+        if self.generated.iter().any(|g| g == include) {
+            return Ok(());
+        }
+        let text = generated(name).ok_or_else(|| "no such generated include (registry:uniforms, registry:switches)".to_owned())?;
+        self.generated.push(include.to_owned());
+        self.source.push_str(&format!("{MARKER}1 \"{include} (generated from src/registry.rs)\"\n"));
+        self.source.push_str(&text);
         Ok(())
     }
 
