@@ -546,8 +546,13 @@ impl WorkbenchApp {
     }
 
     /// Number of mip levels of the current volume (1 before one is loaded).
+    /// What the parameter sections of the side panel may touch ([`panels::ParamEdit`]).
+    pub fn param_edit(&mut self) -> panels::ParamEdit<'_> {
+        panels::ParamEdit { params: &mut self.params, clamp_notice: &mut self.clamp_notice, volumes: &self.volumes }
+    }
+
     pub fn level_count(&self) -> u32 {
-        self.volumes.info.as_ref().map_or(1, |v| v.level_dims.len() as u32)
+        self.volumes.level_count()
     }
 
     /// Rebuilds the raymarch pipeline from `source` (joined WGSL: the hot
@@ -671,7 +676,9 @@ impl WorkbenchApp {
         }
         if self.volumes.info.is_none() {
             if self.volumes.loader.in_progress().is_some() {
-                ui.scope_builder(egui::UiBuilder::new().max_rect(rect.shrink(24.0)), |ui| panels::load_progress(self, ui));
+                ui.scope_builder(egui::UiBuilder::new().max_rect(rect.shrink(24.0)), |ui| {
+                    panels::load_progress(&mut self.volumes, self.stable_readouts, ui)
+                });
                 return;
             }
             let text = self.volumes.load_error.as_ref().map_or_else(|| "No volume".to_owned(), |e| format!("Could not open: {e}"));

@@ -8,10 +8,12 @@ use crate::params::{Camera, RenderParams, Stage, limits};
 use crate::reference::iso::iso_value_in_range;
 use crate::registry::{self, Control, Param, Section, Value};
 
+use super::hot_reload::ShaderState;
 use super::param_controls::{section_grid_rows, value_control};
 use super::timing::{HISTORY_SECONDS, TimingState};
 use super::view::GpuTime;
-use super::{BUILTIN_VOLUMES, WorkbenchApp, animated_light};
+use super::volume_state::VolumeState;
+use super::{BUILTIN_VOLUMES, ViewportState, WorkbenchApp, animated_light};
 
 /// The side panel's sections, in a fixed order: each collapses (egui keeps
 /// the state), and compare's views section is always last, so turning compare
@@ -20,17 +22,21 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.heading("volwb");
     section(ui, "Presets", true, |ui| super::preset_panel::section(app, ui));
     section(ui, "Volume", true, |ui| volume_section(app, ui));
-    section(ui, "Stage", true, |ui| stage_section(app, ui));
-    section(ui, "Raymarch", true, |ui| raymarch_section(app, ui));
+    section(ui, "Stage", true, |ui| stage_section(&mut app.param_edit(), ui));
+    section(ui, "Raymarch", true, |ui| raymarch_section(&mut app.param_edit(), ui));
     if app.volumes.cpu.as_ref().is_some_and(|v| v.volume.is_scalar()) {
         section(ui, "Transfer function", true, |ui| super::transfer_panel::section(app, ui));
     }
-    section(ui, "Surface and lighting", false, |ui| surface_section(app, ui));
-    section(ui, "Acceleration", false, |ui| acceleration_section(app, ui));
-    section(ui, "Light", false, |ui| light_section(app, ui));
-    section(ui, "Camera", false, |ui| camera_section(app, ui));
+    section(ui, "Surface and lighting", false, |ui| surface_section(&mut app.param_edit(), ui));
+    section(ui, "Acceleration", false, |ui| {
+        let WorkbenchApp { params, clamp_notice, volumes, viewport, .. } = app;
+        acceleration_section(&mut ParamEdit { params, clamp_notice, volumes }, viewport, ui);
+    });
+    let now = app.now();
+    section(ui, "Light", false, |ui| light_section(&mut app.params.light_dir, &mut app.viewport, now, ui));
+    section(ui, "Camera", false, |ui| camera_section(&mut app.params.camera, ui));
     section(ui, "Export PNG", false, |ui| super::export::section(app, ui));
-    section(ui, "Shader", false, |ui| shader_section(app, ui));
+    section(ui, "Shader", false, |ui| shader_section(&mut app.shader, ui));
     section(ui, "Compare views", false, |ui| {
         if app.compare.enabled {
             super::compare_panel::views_section(app, ui);
@@ -55,6 +61,15 @@ pub const SECTIONS: [&str; 11] = [
     "Shader",
     "Compare views",
 ];
+
+/// What the parameter sections may touch: the parameters and the notice that
+/// a typed value was clamped; the volume they only read (its mip levels and
+/// their sizes, its data range).
+pub struct ParamEdit<'a> {
+    pub params: &'a mut RenderParams,
+    pub clamp_notice: &'a mut Option<String>,
+    pub volumes: &'a VolumeState,
+}
 
 fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut egui::Ui)) {
     egui::CollapsingHeader::new(RichText::new(title).strong()).id_salt(("panel section", title)).default_open(open).show(ui, body);
@@ -99,7 +114,7 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         }
     });
     super::path_field::ui(app, ui);
-    load_progress(app, ui);
+    load_progress(&mut app.volumes, app.stable_readouts, ui);
     if let Some(error) = &app.volumes.load_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
     }
@@ -122,35 +137,36 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     }
 }
 
-fn stage_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+fn stage_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
     // Two columns: the course's five, then the three beyond it.
     ui.columns(2, |columns| {
         for stage in Stage::ALL {
             let column = &mut columns[usize::from(!Stage::COURSE.contains(&stage))];
             column
-                .radio_value(&mut app.params.stage, stage, format!("{} {}", stage.number(), stage.title()))
+                .radio_value(&mut edit.params.stage, stage, format!("{} {}", stage.number(), stage.title()))
                 .on_hover_text(format!("key {}", stage.number()));
         }
     });
-    let level_count = app.level_count();
+    let level_count = edit.volumes.level_count();
     for row in registry::section_rows(Section::Stage).filter(|r| r.control != Control::Custom) {
         ui.horizontal(|ui| {
             let label = ui.label(row.label).on_hover_text(row.doc);
-            let Some(mut value) = row.get(&app.params) else { return };
+            let Some(mut value) = row.get(edit.params) else { return };
             let before = value;
-            value_control(ui, row, &mut value, row.label, Some(label.id), level_count, &mut app.clamp_notice);
+            value_control(ui, row, &mut value, row.label, Some(label.id), level_count, edit.clamp_notice);
             if !value.same(before) {
-                row.set_by_hand(&mut app.params, value);
+                row.set_by_hand(edit.params, value);
             }
         });
     }
 }
 
-fn raymarch_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let level_count = app.level_count();
-    let dims_of = |level: u32| app.volumes.info.as_ref().map(|v| v.level_dims[level as usize]);
-    let p = &mut app.params;
-    let notice = &mut app.clamp_notice;
+fn raymarch_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
+    let level_count = edit.volumes.level_count();
+    let info = edit.volumes.info.as_ref();
+    let dims_of = |level: u32| info.map(|v| v.level_dims[level as usize]);
+    let p = &mut *edit.params;
+    let notice = &mut *edit.clamp_notice;
     egui::Grid::new("raymarch").num_columns(2).show(ui, |ui| {
         section_grid_rows(ui, Section::Raymarch, p, level_count, notice, |ui, row, p, notice| {
             if row.control != Control::MipLevel {
@@ -211,23 +227,23 @@ fn shadow_mip_row(ui: &mut egui::Ui, row: &Param, p: &mut RenderParams, level_co
 }
 
 /// How much of the view is rendered, and the cheap preview while dragging.
-fn speed_rows(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+fn speed_rows(viewport: &mut ViewportState, ui: &mut egui::Ui) {
     let label = ui.label("Render scale");
-    ui.add(egui::Slider::new(&mut app.viewport.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
+    ui.add(egui::Slider::new(&mut viewport.render_scale, 0.25..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
         .labelled_by(label.id);
     ui.end_row();
     ui.label("");
-    ui.checkbox(&mut app.viewport.interaction_preview, "Preview while dragging")
+    ui.checkbox(&mut viewport.interaction_preview, "Preview while dragging")
         .on_hover_text("While the camera or a slider moves: half the render scale and half the steps; full quality once it stops");
     ui.end_row();
 }
 
 /// SPEC §7: the iso value, Blinn-Phong shading of composite and shadows, and
 /// the `[lighting]` coefficients.
-fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let volume = app.volumes.cpu.clone();
-    let data_range = volume.as_ref().and_then(|v| v.volume.data_range());
-    let p = &mut app.params;
+fn surface_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
+    let volume = edit.volumes.cpu.as_ref();
+    let data_range = volume.and_then(|v| v.volume.data_range());
+    let p = &mut *edit.params;
     egui::Grid::new("surface").num_columns(2).show(ui, |ui| {
         let label = ui.label("Iso value").on_hover_text("stage 8: the first sample with f >= iso value (data units; RGBA: an alpha)");
         let (lo, hi) = match data_range {
@@ -240,7 +256,7 @@ fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             p.iso_value = Some(iso);
         }
         ui.end_row();
-        if let Some(v) = &volume
+        if let Some(v) = volume
             && !iso_value_in_range(&v.volume.data, iso)
         {
             ui.label("");
@@ -253,11 +269,11 @@ fn surface_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// The project's acceleration keys (README "Preset keys beyond SPEC"), the
 /// render scale and the drag preview.
-fn acceleration_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+fn acceleration_section(edit: &mut ParamEdit, viewport: &mut ViewportState, ui: &mut egui::Ui) {
     egui::Grid::new("acceleration").num_columns(2).show(ui, |ui| {
-        speed_rows(app, ui);
-        let level_count = app.level_count();
-        section_grid_rows(ui, Section::Acceleration, &mut app.params, level_count, &mut app.clamp_notice, |_, _, _, _| false);
+        speed_rows(viewport, ui);
+        let level_count = edit.volumes.level_count();
+        section_grid_rows(ui, Section::Acceleration, edit.params, level_count, edit.clamp_notice, |_, _, _, _| false);
     });
 }
 
@@ -286,9 +302,10 @@ pub fn light_from_angles(yaw_deg: f32, pitch_deg: f32) -> Vec3 {
     Vec3::new(pitch.cos() * yaw.sin(), pitch.sin(), pitch.cos() * yaw.cos())
 }
 
-fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let (mut yaw, mut pitch) = light_angles(app.params.light_dir);
-    let animating = app.viewport.light_animation.is_some();
+/// The light direction (`light_dir`) and its animation (the viewport's).
+fn light_section(light_dir: &mut Vec3, viewport: &mut ViewportState, now: f64, ui: &mut egui::Ui) {
+    let (mut yaw, mut pitch) = light_angles(*light_dir);
+    let animating = viewport.light_animation.is_some();
     egui::Grid::new("light").num_columns(2).show(ui, |ui| {
         let label = ui.label("Yaw");
         let a = ui.add_enabled(!animating, egui::Slider::new(&mut yaw, -180.0..=180.0).suffix(" deg")).labelled_by(label.id);
@@ -297,22 +314,21 @@ fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         let b = ui.add_enabled(!animating, egui::Slider::new(&mut pitch, -90.0..=90.0).suffix(" deg")).labelled_by(label.id);
         ui.end_row();
         if a.changed() || b.changed() {
-            app.params.light_dir = light_from_angles(yaw, pitch);
+            *light_dir = light_from_angles(yaw, pitch);
         }
     });
-    let d = app.params.light_dir;
+    let d = *light_dir;
     ui.label(format!("towards the light: ({:.3}, {:.3}, {:.3})", d.x, d.y, d.z));
     let mut on = animating;
     if ui.checkbox(&mut on, "Animate (Space): normalize(cos t, 1, sin t)").changed() {
-        app.viewport.light_animation = if on { Some(app.now()) } else { None };
+        viewport.light_animation = if on { Some(now) } else { None };
         if !on {
-            app.params.light_dir = animated_light(0.0).lerp(app.params.light_dir, 1.0);
+            *light_dir = animated_light(0.0).lerp(*light_dir, 1.0);
         }
     }
 }
 
-fn camera_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let c = &mut app.params.camera;
+fn camera_section(c: &mut Camera, ui: &mut egui::Ui) {
     ui.label(
         RichText::new("Drag: orbit. Right/middle drag: pan. Wheel: zoom. Double-click: reset. W/S dolly, A/D orbit, Q/E tilt, arrows pan.")
             .weak(),
@@ -380,9 +396,9 @@ impl TimingShown {
 }
 
 /// The running load: its stage, a progress bar and Cancel (the current volume stays).
-pub fn load_progress(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let Some(status) = app.volumes.loader.in_progress() else { return };
-    let seconds = if app.stable_readouts { String::new() } else { format!(" ({:.1} s)", status.seconds) };
+pub fn load_progress(volumes: &mut VolumeState, stable_readouts: bool, ui: &mut egui::Ui) {
+    let Some(status) = volumes.loader.in_progress() else { return };
+    let seconds = if stable_readouts { String::new() } else { format!(" ({:.1} s)", status.seconds) };
     let text = format!("Loading {}{seconds}: {}", status.spec, if status.stage.is_empty() { "starting" } else { &status.stage });
     let fraction = status.fraction;
     ui.horizontal(|ui| {
@@ -393,14 +409,14 @@ pub fn load_progress(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         .horizontal(|ui| {
             let bar = match fraction {
                 Some(f) => egui::ProgressBar::new(f).show_percentage(),
-                None => egui::ProgressBar::new(0.0).animate(!app.stable_readouts),
+                None => egui::ProgressBar::new(0.0).animate(!stable_readouts),
             };
             ui.add(bar.desired_width(180.0));
             ui.button("Cancel load").on_hover_text("Stop loading; the current volume stays").clicked()
         })
         .inner;
     if cancel {
-        app.volumes.loader.cancel();
+        volumes.loader.cancel();
     }
 }
 
@@ -505,12 +521,12 @@ fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
         });
 }
 
-fn shader_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.checkbox(&mut app.shader.watcher.enabled, "Hot reload shaders/raymarch.wgsl");
-    if app.shader.reloads > 0 {
-        ui.label(format!("reloaded {} times", app.shader.reloads));
+fn shader_section(shader: &mut ShaderState, ui: &mut egui::Ui) {
+    ui.checkbox(&mut shader.watcher.enabled, "Hot reload shaders/raymarch.wgsl");
+    if shader.reloads > 0 {
+        ui.label(format!("reloaded {} times", shader.reloads));
     }
-    if let Some(error) = &app.shader.error {
+    if let Some(error) = &shader.error {
         ui.colored_label(ui.visuals().error_fg_color, "Shader error (the last good shader keeps drawing):");
         ui.label(RichText::new(ascii_frames(error)).monospace().small());
     }

@@ -47,6 +47,11 @@ pub struct VolumeState {
 }
 
 impl VolumeState {
+    /// The volume's mip levels (1 without a volume).
+    pub fn level_count(&self) -> u32 {
+        self.info.as_ref().map_or(1, |v| v.level_dims.len() as u32)
+    }
+
     /// Nothing loaded yet; the recent list kept in the user's config folder
     /// when `persist_recent`.
     pub fn new(persist_recent: bool) -> Self {
