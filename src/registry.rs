@@ -50,6 +50,10 @@ pub struct Param {
     pub sweep: Option<SweepAxis>,
     /// The boolean key that enables the control (the jitter seed needs jitter on).
     pub enabled_by: Option<&'static str>,
+    /// Whether the key can change what `params` render, besides
+    /// `enabled_by` (the shadow steps only at stage 5): `volwb bench` varies a
+    /// key only in the cases where it is used.
+    pub used: fn(&RenderParams) -> bool,
     /// The boolean key that setting this key by hand turns off
     /// (moving the shadow mip turns `shadow_mip_auto` off).
     pub turns_off: Option<&'static str>,
@@ -242,6 +246,7 @@ impl Param {
         compare: None,
         sweep: None,
         enabled_by: None,
+        used: |_| true,
         turns_off: None,
     };
 
@@ -268,6 +273,12 @@ impl Param {
             Shader::Switch { .. } => self.name().to_ascii_uppercase(),
             _ => self.name().to_owned(),
         }
+    }
+
+    /// Whether the key can change what `p` renders: [`Param::used`], and its
+    /// `enabled_by` key is on.
+    pub fn is_used(&self, p: &RenderParams) -> bool {
+        (self.used)(p) && self.enabled_by.and_then(param).is_none_or(|on| on.get(p) == Some(Value::Bool(true)))
     }
 
     /// Whether the table drives the key (it is not [`Kind::Custom`]).
@@ -526,6 +537,7 @@ pub const PARAMS: &[Param] = &[
         compare: Some("S"),
         sweep: Some(SweepAxis { levels: false, powers_of_two: (1, 256), stages: SHADOWS, used_by: "shadows" }),
         shader: Shader::Uniform,
+        used: |p| p.stage == Stage::Shadows,
         ..Param::BASE
     },
     Param {
@@ -538,6 +550,7 @@ pub const PARAMS: &[Param] = &[
         compare: Some("M"),
         sweep: Some(SweepAxis { levels: true, powers_of_two: (0, 0), stages: SHADOWS, used_by: "shadows" }),
         turns_off: Some("shadow_mip_auto"),
+        used: |p| p.stage == Stage::Shadows,
         ..Param::BASE
     },
     Param { key: "light_dir", doc: "towards the light, any non-zero length", ..Param::BASE },
@@ -651,6 +664,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Acceleration,
         control: Control::Menu,
         shader: Shader::Variant,
+        used: |p| p.mode != Mode::Naive,
         ..Param::BASE
     },
     Param {
@@ -669,6 +683,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Acceleration,
         control: Control::Menu,
         unit: "voxels",
+        used: |p| p.mode != Mode::Naive && p.accel.skipping != Skipping::Off,
         ..Param::BASE
     },
     Param {
@@ -687,6 +702,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Acceleration,
         control: Control::Slider { min: 8.0, max: 512.0, log: true },
         shader: Shader::Uniform,
+        used: |p| p.mode == Mode::Fast && p.stage == Stage::Shadows,
         ..Param::BASE
     },
     Param {
@@ -696,6 +712,7 @@ pub const PARAMS: &[Param] = &[
         kind: Kind::Bool { default: false, get: |p| p.shadow_mip_auto, set: |p, v| p.shadow_mip_auto = v },
         write: Write::UnlessDefault,
         // Drawn beside the shadow mip slider.
+        used: |p| p.stage == Stage::Shadows,
         ..Param::BASE
     },
     Param {

@@ -3,6 +3,7 @@
 
 use crate::params::{Mode, RenderParams, Skipping, Stage};
 use crate::preset::{self, PresetError};
+use crate::registry::{self, Param, Value};
 
 /// The lists a bench varies; an empty list means the base parameters' value
 /// (for `sizes`: the default size).
@@ -52,22 +53,6 @@ impl VaryAxis {
     }
 }
 
-/// Every combination of the axes' assignments (`KEY=V`), the first axis outermost.
-fn assignments(axes: &[VaryAxis]) -> Vec<Vec<String>> {
-    axes.iter().fold(vec![Vec::new()], |combos, axis| {
-        combos
-            .iter()
-            .flat_map(|combo| {
-                axis.values.iter().map(move |v| {
-                    let mut next = combo.clone();
-                    next.push(format!("{}={v}", axis.key));
-                    next
-                })
-            })
-            .collect()
-    })
-}
-
 /// One case of a bench: its parameters and image size.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchCase {
@@ -84,62 +69,103 @@ impl BenchCase {
     }
 }
 
-/// `list` or, when it is empty, the one default.
-fn or_default<T: Clone>(list: &[T], default: T) -> Vec<T> {
-    if list.is_empty() { vec![default] } else { list.to_vec() }
+/// One axis of the expansion: a key and its values, each applied in turn.
+struct Axis<'a> {
+    /// The key's row (`None` for a key inside a custom table: `camera.target`).
+    row: Option<&'static Param>,
+    values: AxisValues<'a>,
+}
+
+enum AxisValues<'a> {
+    /// From the typed lists (`--stages`, `--modes`, ...).
+    Typed(Vec<Value>),
+    /// From `--vary KEY=...`: TOML text, applied as `--set` applies it and
+    /// recorded in the case's `varied`.
+    Text(&'a VaryAxis),
+}
+
+impl Axis<'_> {
+    fn typed(key: &str, values: Vec<Value>) -> Option<Self> {
+        let row = registry::param(key).expect("a typed axis is a registry row");
+        (!values.is_empty()).then_some(Self { row: Some(row), values: AxisValues::Typed(values) })
+    }
+
+    fn len(&self) -> usize {
+        match &self.values {
+            AxisValues::Typed(values) => values.len(),
+            AxisValues::Text(axis) => axis.values.len(),
+        }
+    }
+
+    /// Applies value `index` to `params` (a `--vary` value is also recorded in `varied`).
+    fn apply(&self, index: usize, params: &mut RenderParams, varied: &mut Vec<String>) -> Result<(), PresetError> {
+        match &self.values {
+            AxisValues::Typed(values) => {
+                if let Some(row) = self.row {
+                    row.set(params, values[index]);
+                }
+            }
+            AxisValues::Text(axis) => {
+                let assignment = format!("{}={}", axis.key, axis.values[index]);
+                preset::apply_set(params, &assignment)?;
+                varied.push(assignment);
+            }
+        }
+        Ok(())
+    }
 }
 
 impl CaseLists {
-    /// Every combination, size outermost, then stage, steps, mode, skipping,
-    /// cell size and light-volume size. Variants of an acceleration appear
-    /// only where it is used: naive takes the first skipping variant and cell
-    /// size, skipping off the first cell size, and only fast stage 5 varies
-    /// the light-volume size. Each case is re-validated through the preset
-    /// rules (ranges, cell sizes). The `--vary` axes come innermost, each
-    /// value applied through the registry as `--set` applies it.
+    /// The axes in order, outermost first: stage, steps, mode, skipping, cell
+    /// size, light-volume size, then the `--vary` axes (an empty list is no axis).
+    fn axes(&self) -> Vec<Axis<'_>> {
+        let choice = |i: usize| Value::Choice(i);
+        let ints = |list: &[u32]| list.iter().map(|&n| Value::Int(n)).collect();
+        [
+            Axis::typed("stage", self.stages.iter().map(|&s| choice(s as usize)).collect()),
+            Axis::typed("steps", ints(&self.steps)),
+            Axis::typed("mode", self.modes.iter().map(|&m| choice(m as usize)).collect()),
+            Axis::typed("skipping", self.skipping.iter().map(|&s| choice(s as usize)).collect()),
+            Axis::typed("macrocell_size", ints(&self.macrocell_sizes)),
+            Axis::typed("light_volume_size", ints(&self.light_volume_sizes)),
+        ]
+        .into_iter()
+        .flatten()
+        .chain(self.vary.iter().map(|axis| Axis { row: registry::param(&axis.key), values: AxisValues::Text(axis) }))
+        .collect()
+    }
+
+    /// Every combination, size outermost, then the axes in order (see
+    /// [`Self::axes`]). A key's values are varied only in the cases where the
+    /// key is used (its registry row's [`Param::is_used`]): elsewhere the case
+    /// takes its first value, so naive takes the first skipping variant and
+    /// cell size, skipping off the first cell size, only fast stage 5 varies
+    /// the light-volume size, and only stage 5 the shadow steps. Each case is
+    /// re-validated through the preset rules (ranges, cell sizes).
     pub fn cases(&self, base: &RenderParams, default_size: (u32, u32)) -> Result<Vec<BenchCase>, PresetError> {
-        let stages = or_default(&self.stages, base.stage);
-        let steps_list = or_default(&self.steps, base.steps);
-        let modes = or_default(&self.modes, base.mode);
-        let skipping = or_default(&self.skipping, base.accel.skipping);
-        let cells = or_default(&self.macrocell_sizes, base.accel.macrocell_size);
-        let light_sizes = or_default(&self.light_volume_sizes, base.accel.light_volume_size);
-        let sizes = or_default(&self.sizes, default_size);
-        let varied = assignments(&self.vary);
-        let mut cases = Vec::new();
-        for &size in &sizes {
-            for &stage in &stages {
-                for &steps in &steps_list {
-                    for &mode in &modes {
-                        let skip_variants: &[Skipping] = if mode == Mode::Naive { &skipping[..1] } else { &skipping };
-                        for &skip in skip_variants {
-                            let cell_variants: &[u32] = if mode == Mode::Naive || skip == Skipping::Off { &cells[..1] } else { &cells };
-                            for &cell in cell_variants {
-                                let light_variants: &[u32] =
-                                    if mode == Mode::Fast && stage == Stage::Shadows { &light_sizes } else { &light_sizes[..1] };
-                                for &light in light_variants {
-                                    for assigned in &varied {
-                                        let mut params = base.clone();
-                                        params.stage = stage;
-                                        params.steps = steps;
-                                        params.mode = mode;
-                                        params.accel.skipping = skip;
-                                        params.accel.macrocell_size = cell;
-                                        params.accel.light_volume_size = light;
-                                        for assignment in assigned {
-                                            preset::apply_set(&mut params, assignment)?;
-                                        }
-                                        preset::from_toml_str(&preset::to_toml_string(&params), None)?;
-                                        cases.push(BenchCase { params, size, varied: assigned.clone() });
-                                    }
-                                }
-                            }
-                        }
-                    }
+        let mut partial = vec![(base.clone(), Vec::new())];
+        for axis in self.axes() {
+            let mut next = Vec::new();
+            for (params, varied) in partial {
+                let used = axis.row.is_none_or(|row| row.is_used(&params));
+                for index in 0..if used { axis.len() } else { 1 } {
+                    let (mut params, mut varied) = (params.clone(), varied.clone());
+                    axis.apply(index, &mut params, &mut varied)?;
+                    next.push((params, varied));
                 }
             }
+            partial = next;
         }
-        Ok(cases)
+        for (params, _) in &partial {
+            preset::from_toml_str(&preset::to_toml_string(params), None)?;
+        }
+        let sizes = if self.sizes.is_empty() { vec![default_size] } else { self.sizes.clone() };
+        Ok(sizes
+            .iter()
+            .flat_map(|&size| {
+                partial.iter().map(move |(params, varied)| BenchCase { params: params.clone(), size, varied: varied.clone() })
+            })
+            .collect())
     }
 }
 
@@ -193,6 +219,32 @@ mod tests {
         assert!(bad.cases(&RenderParams::default(), (8, 8)).unwrap_err().to_string().contains("density"));
         assert_eq!(VaryAxis::parse("density="), None);
         assert_eq!(VaryAxis::parse("no equals"), None);
+    }
+
+    #[test]
+    fn vary_axes_vary_only_where_their_key_is_used() {
+        let vary = |t: &str| VaryAxis::parse(t).unwrap();
+        let lists = CaseLists {
+            stages: vec![Stage::Composite, Stage::Shadows],
+            vary: vec![vary("shadow_steps=8,16"), vary("jitter=false,true"), vary("jitter_seed=1,2")],
+            ..CaseLists::default()
+        };
+        let cases = lists.cases(&RenderParams::default(), (8, 8)).unwrap();
+        let count = |stage| cases.iter().filter(|c| c.params.stage == stage).count();
+        // Composite: one shadow step count; jitter off takes the first seed only, on both.
+        assert_eq!([count(Stage::Composite), count(Stage::Shadows)], [3, 6]);
+        let composite: Vec<_> = cases.iter().filter(|c| c.params.stage == Stage::Composite).map(|c| c.varied.join(" ")).collect();
+        assert_eq!(
+            composite,
+            [
+                "shadow_steps=8 jitter=false jitter_seed=1",
+                "shadow_steps=8 jitter=true jitter_seed=1",
+                "shadow_steps=8 jitter=true jitter_seed=2"
+            ]
+        );
+        // A key inside a custom table has no row: always varied.
+        let lists = CaseLists { vary: vec![vary("camera.distance=2,3")], ..CaseLists::default() };
+        assert_eq!(lists.cases(&RenderParams::default(), (8, 8)).unwrap().len(), 2);
     }
 
     #[test]
