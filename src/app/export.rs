@@ -8,7 +8,7 @@ use image::RgbaImage;
 
 use super::WorkbenchApp;
 use super::background::BackgroundTask;
-use super::compare::{Layout, difference_image};
+use super::compare::{CompareState, Layout, difference_image};
 
 /// What to export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -160,27 +160,25 @@ impl ExportState {
     }
 }
 
-/// The Export section of the side panel.
-pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+/// The Export section of the side panel: its own settings, and the view's
+/// size and the compare layout to read. Returns whether Export was pressed.
+pub fn section(e: &mut ExportState, compare_state: &CompareState, view_size: [u32; 2], ui: &mut egui::Ui) -> bool {
     ui.label(egui::RichText::new("Rendered offscreen at the chosen size, not a screen grab").weak());
-    let compare = app.compare.enabled;
-    let views = app.compare.layout.view_count();
-    let e = &mut app.export;
+    let compare = compare_state.enabled;
+    let views = compare_state.layout.view_count();
     if !compare || matches!(e.target, ExportTarget::View(i) if i >= views) {
         e.target = if compare { ExportTarget::Layout } else { ExportTarget::View(0) };
     }
     ui.horizontal(|ui| {
-        let e = &mut app.export;
         let label = ui.label("Size");
         ui.add(egui::DragValue::new(&mut e.width).range(1..=MAX_EXPORT_SIDE).suffix(" px")).labelled_by(label.id).on_hover_text("width");
         ui.label("x");
         ui.add(egui::DragValue::new(&mut e.height).range(1..=MAX_EXPORT_SIDE).suffix(" px")).accessible_name("Export height");
         if ui.button("View size").on_hover_text("The size the view has on screen").clicked() {
-            let size = if compare { app.compare.drawn.first().map(|d| d.size) } else { Some(app.viewport.size) };
+            let size = if compare { compare_state.drawn.first().map(|d| d.size) } else { Some(view_size) };
             if let Some([w, h]) = size.filter(|s| s[0] > 0 && s[1] > 0) {
-                let e = &mut app.export;
-                if compare && matches!(e.target, ExportTarget::Layout) && matches!(app.compare.layout, Layout::Row(_) | Layout::Grid) {
-                    let rect = app.compare.drawn.iter().map(|d| d.rect).reduce(|a, b| a.union(b)).unwrap_or(egui::Rect::ZERO);
+                if compare && matches!(e.target, ExportTarget::Layout) && matches!(compare_state.layout, Layout::Row(_) | Layout::Grid) {
+                    let rect = compare_state.drawn.iter().map(|d| d.rect).reduce(|a, b| a.union(b)).unwrap_or(egui::Rect::ZERO);
                     (e.width, e.height) = ((rect.width().round() as u32).max(1), (rect.height().round() as u32).max(1));
                 } else {
                     (e.width, e.height) = (w, h);
@@ -188,7 +186,6 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
         }
     });
-    let e = &mut app.export;
     if compare {
         ui.horizontal(|ui| {
             let label = ui.label("What");
@@ -221,17 +218,18 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             e.path = path.display().to_string();
         }
     });
-    let writing = app.export.writing.is_some();
-    ui.horizontal(|ui| {
-        if ui.add_enabled(!writing, egui::Button::new("Export")).clicked() {
-            app.export_png();
-        }
-        if writing {
-            ui.spinner();
-            ui.label("writing the PNG");
-        }
-    });
-    match &app.export.status {
+    let writing = e.writing.is_some();
+    let pressed = ui
+        .horizontal(|ui| {
+            let pressed = ui.add_enabled(!writing, egui::Button::new("Export")).clicked();
+            if writing {
+                ui.spinner();
+                ui.label("writing the PNG");
+            }
+            pressed
+        })
+        .inner;
+    match &e.status {
         Some(Ok(message)) => {
             ui.label(egui::RichText::new(message).weak());
         }
@@ -240,6 +238,7 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         }
         None => {}
     }
+    pressed
 }
 
 #[cfg(test)]

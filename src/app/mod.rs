@@ -811,7 +811,8 @@ impl eframe::App for WorkbenchApp {
         }
         egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
         if self.slices.open {
-            slice_viewer::window(self, &ctx);
+            let sources = slice_viewer::SliceSources { volume: self.volumes.cpu.as_deref(), params: &self.params, compare: &self.compare };
+            slice_viewer::window(&mut self.slices, sources, &ctx);
         }
         if self.convergence.open || self.convergence.running.is_some() {
             convergence::window(self, &ctx);

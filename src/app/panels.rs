@@ -35,7 +35,11 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let now = app.now();
     section(ui, "Light", false, |ui| light_section(&mut app.params.light_dir, &mut app.viewport, now, ui));
     section(ui, "Camera", false, |ui| camera_section(&mut app.params.camera, ui));
-    section(ui, "Export PNG", false, |ui| super::export::section(app, ui));
+    section(ui, "Export PNG", false, |ui| {
+        if super::export::section(&mut app.export, &app.compare, app.viewport.size, ui) {
+            app.export_png();
+        }
+    });
     section(ui, "Shader", false, |ui| shader_section(&mut app.shader, ui));
     section(ui, "Compare views", false, |ui| {
         if app.compare.enabled {

@@ -6,8 +6,10 @@ use egui::{Color32, RichText, TextureOptions};
 
 use crate::volume::slices::{self, Axis, SliceChannel};
 
+use super::CpuVolume;
+use super::compare::CompareState;
 use super::compare::VIEW_NAMES;
-use super::{CpuVolume, WorkbenchApp};
+use crate::params::RenderParams;
 
 /// Longest side of the slice image on screen, points.
 const SLICE_VIEW_SIZE: f32 = 300.0;
@@ -74,35 +76,43 @@ impl SliceViewerState {
     }
 }
 
-/// The slice viewer window (shown while `open`).
-pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
-    let mut open = app.slices.open;
+/// What the slice viewer reads besides its own state: the volume, the
+/// parameters (TF, shadow mip) and the compare views' shadow mips.
+pub struct SliceSources<'a> {
+    pub volume: Option<&'a CpuVolume>,
+    pub params: &'a RenderParams,
+    pub compare: &'a CompareState,
+}
+
+/// The slice viewer window (shown while `state.open`).
+pub fn window(state: &mut SliceViewerState, sources: SliceSources, ctx: &egui::Context) {
+    let mut open = state.open;
     egui::Window::new("Volume slices")
         .open(&mut open)
         .default_pos(egui::pos2(360.0, 60.0))
         .resizable(false)
-        .show(ctx, |ui| contents(app, ui));
-    app.slices.open = open;
+        .show(ctx, |ui| contents(state, &sources, ui));
+    state.open = open;
 }
 
-fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let Some(volume) = app.volumes.cpu.clone() else {
+fn contents(state: &mut SliceViewerState, sources: &SliceSources, ui: &mut egui::Ui) {
+    let (params, compare) = (sources.params, sources.compare);
+    let Some(volume) = sources.volume else {
         ui.label("No volume loaded");
         return;
     };
     let table = slices::level_table(&volume.volume, &volume.mips);
     let last = table.len() as u32 - 1;
     let levels = table.len() as u32;
-    let shadow_mip = app.params.effective_shadow_mip(levels);
+    let shadow_mip = params.effective_shadow_mip(levels);
     // Which level each view's shadow rays read (compare views may differ).
-    let view_mips: Vec<(&str, u32)> = if app.compare.enabled {
-        (0..app.compare.layout.view_count())
-            .map(|i| (VIEW_NAMES[i], app.compare.settings.view_params(&app.params, i).effective_shadow_mip(levels)))
+    let view_mips: Vec<(&str, u32)> = if compare.enabled {
+        (0..compare.layout.view_count())
+            .map(|i| (VIEW_NAMES[i], compare.settings.view_params(params, i).effective_shadow_mip(levels)))
             .collect()
     } else {
         vec![("", shadow_mip)]
     };
-    let state = &mut app.slices;
     state.level = state.level.min(last);
     ui.horizontal(|ui| {
         ui.label("Axis");
@@ -141,7 +151,7 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             state.position = (index as f64 + 0.5) / n as f64;
         }
     });
-    let (texture, [w, h]) = state.texture(ui.ctx(), &volume, &app.params.transfer);
+    let (texture, [w, h]) = state.texture(ui.ctx(), volume, &params.transfer);
     let scale = SLICE_VIEW_SIZE / w.max(h) as f32;
     let response =
         ui.add(egui::Image::new(&texture).fit_to_exact_size(egui::vec2(w as f32 * scale, h as f32 * scale)).sense(egui::Sense::hover()));
@@ -167,9 +177,9 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
             crate::volume::mips::Texels::Scalar(_) => {
                 let v = level.value(x, y, z);
-                let range = app.params.transfer.effective_range(volume.volume.data_range().unwrap_or([0.0, 1.0]));
+                let range = params.transfer.effective_range(volume.volume.data_range().unwrap_or([0.0, 1.0]));
                 let x_tf = crate::params::Transfer::position(range, v);
-                format!("texel ({x}, {y}, {z})\nvalue {v}\nTF x {x_tf:.4}, A {:.4}", app.params.transfer.alpha_at(x_tf))
+                format!("texel ({x}, {y}, {z})\nvalue {v}\nTF x {x_tf:.4}, A {:.4}", params.transfer.alpha_at(x_tf))
             }
         };
         response.on_hover_text_at_pointer(text);
