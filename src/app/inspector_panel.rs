@@ -12,9 +12,8 @@ use crate::inspect::OPACITY_MARK;
 use crate::params::Stage;
 use crate::reference::SampleStep;
 
-use super::WorkbenchApp;
 use super::compare::VIEW_NAMES;
-use super::inspector::{PlotAxis, ViewTrace};
+use super::inspector::{InspectorState, PlotAxis, ViewTrace};
 
 /// Colours of the plotted quantities.
 const COLOUR_A: Color32 = Color32::from_rgb(170, 170, 170);
@@ -37,23 +36,24 @@ fn view_style(index: usize) -> LineStyle {
     }
 }
 
-pub fn panel(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+/// The inspector's panel: its own state, and the volume's mip levels to read.
+pub fn panel(inspector: &mut InspectorState, level_count: u32, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         ui.heading("Ray inspector");
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
             if ui.button("Close").clicked() {
-                app.inspector.open = false;
+                inspector.open = false;
             }
-            if app.inspector.pin.is_some() && ui.button("Unpin").clicked() {
-                app.inspector.unpin();
+            if inspector.pin.is_some() && ui.button("Unpin").clicked() {
+                inspector.unpin();
             }
         });
     });
-    if app.inspector.pin.is_none() {
+    if inspector.pin.is_none() {
         ui.label("Click a pixel in the view to pin its ray; hold Shift to follow the pointer.");
         return;
     }
-    let traces = app.inspector.traces().to_vec();
+    let traces = inspector.traces().to_vec();
     let Some(first) = traces.first() else {
         ui.label("The pinned ray is traced once a volume is loaded.");
         return;
@@ -79,8 +79,8 @@ pub fn panel(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     summary_grid(ui, &traces);
     ui.horizontal(|ui| {
         ui.label("x axis");
-        ui.radio_value(&mut app.inspector.axis, PlotAxis::T, "t");
-        ui.radio_value(&mut app.inspector.axis, PlotAxis::Index, "sample i");
+        ui.radio_value(&mut inspector.axis, PlotAxis::T, "t");
+        ui.radio_value(&mut inspector.axis, PlotAxis::Index, "sample i");
     });
     if traces.iter().all(|t| t.trace.samples.is_empty()) {
         let why = if first.trace.hit.is_none() {
@@ -91,15 +91,15 @@ pub fn panel(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.label(why);
         return;
     }
-    if let Some(i) = along_ray_plot(ui, &traces, app.inspector.axis, multi) {
-        app.inspector.light_sample = Some(i);
+    if let Some(i) = along_ray_plot(ui, &traces, inspector.axis, multi) {
+        inspector.light_sample = Some(i);
     }
     for t in &traces {
         colour_strips(ui, t, multi);
     }
     if traces.iter().any(|t| t.params.stage == Stage::Shadows) {
         ui.separator();
-        light_section(app, ui, &traces);
+        light_section(inspector, level_count, ui, &traces);
     }
     for t in &traces {
         projection_and_iso(ui, t, multi);
@@ -430,7 +430,7 @@ fn sample_text(s: &SampleStep) -> String {
 }
 
 /// Stage 5: pick a sample and see its light ray (also drawn in the view).
-fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui, traces: &[ViewTrace]) {
+fn light_section(inspector: &mut InspectorState, level_count: u32, ui: &mut egui::Ui, traces: &[ViewTrace]) {
     ui.label(RichText::new("Light ray").strong()).on_hover_text("Click the plot to pick the sample whose light ray is shown");
     let Some(t) = traces.iter().find(|t| t.params.stage == Stage::Shadows && !t.trace.samples.is_empty()) else {
         return;
@@ -440,10 +440,10 @@ fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui, traces: &[ViewTrace]
     ui.horizontal(|ui| {
         let label = ui.label("Sample");
         if ui.add(egui::Slider::new(&mut index, 0..=count - 1)).labelled_by(label.id).changed() {
-            app.inspector.light_sample = Some(index);
+            inspector.light_sample = Some(index);
         }
         if ui.button("Strongest").on_hover_text("The sample that adds most to the pixel").clicked() {
-            app.inspector.light_sample = None;
+            inspector.light_sample = None;
         }
     });
     for t in traces.iter().filter(|t| t.params.stage == Stage::Shadows) {
@@ -457,7 +457,7 @@ fn light_section(app: &mut WorkbenchApp, ui: &mut egui::Ui, traces: &[ViewTrace]
                 s.t,
                 light.length,
                 light.samples.len(),
-                t.params.effective_shadow_mip(app.level_count()),
+                t.params.effective_shadow_mip(level_count),
                 peak,
                 light.shadow,
                 light.illumination

@@ -802,7 +802,7 @@ impl eframe::App for WorkbenchApp {
         egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
         if self.inspector.open {
             egui::Panel::right("inspector").resizable(true).default_size(440.0).show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| inspector_panel::panel(self, ui));
+                egui::ScrollArea::vertical().show(ui, |ui| inspector_panel::panel(&mut self.inspector, self.volumes.level_count(), ui));
             });
         }
         // Closing the inspector (button, toolbar or I) takes its pin and overlay away.

@@ -25,7 +25,9 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     section(ui, "Stage", true, |ui| stage_section(&mut app.param_edit(), ui));
     section(ui, "Raymarch", true, |ui| raymarch_section(&mut app.param_edit(), ui));
     if app.volumes.cpu.as_ref().is_some_and(|v| v.volume.is_scalar()) {
-        section(ui, "Transfer function", true, |ui| super::transfer_panel::section(app, ui));
+        section(ui, "Transfer function", true, |ui| {
+            super::transfer_panel::section(&mut app.transfer_ui, &mut app.params, app.volumes.cpu.as_deref(), ui)
+        });
     }
     section(ui, "Surface and lighting", false, |ui| surface_section(&mut app.param_edit(), ui));
     section(ui, "Acceleration", false, |ui| {

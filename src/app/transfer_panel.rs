@@ -4,8 +4,9 @@
 
 use std::sync::Arc;
 
+use super::CpuVolume;
 use super::transfer_editor::TransferEditor;
-use super::{CpuVolume, WorkbenchApp};
+use crate::params::RenderParams;
 use crate::volume::histogram::{DEFAULT_BINS, Histogram};
 
 /// The editor's state and the histogram of the volume it was made for.
@@ -29,17 +30,18 @@ impl TransferUi {
     }
 }
 
-/// The TF section of a scalar volume.
-pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let Some(volume) = app.volumes.cpu.clone() else { return };
+/// The TF section of a scalar volume: the editor's state, the parameters
+/// whose TF it edits (and whose iso value it marks), the volume to read.
+pub fn section(transfer_ui: &mut TransferUi, params: &mut RenderParams, volume: Option<&CpuVolume>, ui: &mut egui::Ui) {
+    let Some(volume) = volume else { return };
     let Some(data_range) = volume.volume.data_range() else { return };
-    let Some(histogram) = app.transfer_ui.histogram_for(&volume) else { return };
-    app.transfer_ui.editor.show(ui, &mut app.params.transfer, data_range, &histogram);
+    let Some(histogram) = transfer_ui.histogram_for(volume) else { return };
+    transfer_ui.editor.show(ui, &mut params.transfer, data_range, &histogram);
     // The iso stage's value, marked on the histogram (SPEC §7: data units).
-    if app.params.stage == crate::params::Stage::Iso
-        && let Some(g) = app.transfer_ui.editor.geometry()
+    if params.stage == crate::params::Stage::Iso
+        && let Some(g) = transfer_ui.editor.geometry()
     {
-        let iso = app.params.effective_iso_value(Some(data_range));
+        let iso = params.effective_iso_value(Some(data_range));
         let x = g.screen_x(iso);
         if (g.plot.left()..=g.plot.right()).contains(&x) {
             let colour = egui::Color32::from_rgb(250, 90, 90);
