@@ -10,7 +10,10 @@
 //! What is derived from the table: the preset keys and their order, reading
 //! and writing them (`preset.rs`: its messages come from the row's range),
 //! `--set`, the workbench's controls (`app/param_controls.rs`), compare
-//! overrides (`app/compare.rs`) and the sweep axes (`bench/converge.rs`).
+//! overrides (`app/compare.rs`), the sweep axes (`bench/converge.rs`), where
+//! bench varies a key (`bench/cases.rs`), and the shader's view of it: the
+//! uniform members and pipeline constants generated into the WGSL, and the
+//! words written for them (`render/gpu_data.rs`, `render/raymarch.rs`).
 //! Rows of kind [`Kind::Custom`] (the version, vectors, strings, the optional
 //! iso value and the tables) are read, written and shown by hand; their row
 //! fixes only their place among the keys.
