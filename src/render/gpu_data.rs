@@ -1,5 +1,7 @@
-//! GPU-side structs. Keep in sync with `shaders/raymarch.wgsl`; layouts are
-//! asserted below and by the naga test in `tests/shader.rs`.
+//! GPU-side structs. The derived part of `RaymarchUniforms` is kept in sync
+//! with `shaders/raymarch/prelude.wgsl` by hand, the registry's keys are
+//! generated for both sides from the same rows; layouts are asserted below
+//! and by the naga test in `tests/shader.rs`.
 
 use glam::{Vec2, Vec3};
 
