@@ -22,7 +22,7 @@ fn sample_primary(p: vec3f) -> vec4f {
 // the rounding, keeps the sampler.
 fn sample_exact(p: vec3f) -> vec4f {
     let last = vec3i(u.volume_dims) - 1;
-    let x = texcoord_from_world(p) * u.volume_dims - 0.5;
+    let x = trilinear_coordinate(p);
     let x0 = floor(x);
     let t = x - x0;
     let i0 = clamp(vec3i(x0), vec3i(0), last);
@@ -32,6 +32,54 @@ fn sample_exact(p: vec3f) -> vec4f {
     let c01 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i0.y, i1.z), 0), textureLoad(volume_level0, vec3i(i1.x, i0.y, i1.z), 0), t.x);
     let c11 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i1.y, i1.z), 0), textureLoad(volume_level0, vec3i(i1.x, i1.y, i1.z), 0), t.x);
     return lerp4(lerp4(c00, c10, t.y), lerp4(c01, c11, t.y), t.z);
+}
+
+// Where p lies among level 0's texel centres: texel i's centre is at i, so
+// the trilinear cell of p has its first corner at floor of this.
+fn trilinear_coordinate(p: vec3f) -> vec3f {
+    return texcoord_from_world(p) * u.volume_dims - 0.5;
+}
+
+// f_order of level 0's texel i, the index clamped to the volume as the
+// sampler's clamp to edge does.
+fn f_texel(i: vec3i) -> f32 {
+    return f_order(textureLoad(volume_level0, clamp(i, vec3i(0), vec3i(u.volume_dims) - 1), 0));
+}
+
+// f_order at the 8 corners of one trilinear cell of level 0: f anywhere in
+// the cell in f32 from one set of loads (the isosurface's bisection).
+struct FCell {
+    // The first corner, unclamped (trilinear_coordinate's floor).
+    corner: vec3f,
+    // f at x = corner.x, ordered (y0 z0, y1 z0, y0 z1, y1 z1); y1 = corner.y + 1.
+    x0: vec4f,
+    // The same at x = corner.x + 1.
+    x1: vec4f,
+}
+
+fn f_cell(corner: vec3f) -> FCell {
+    let i = vec3i(corner);
+    return FCell(corner, f_texel_square(i, STEP_Y, STEP_Z), f_texel_square(i + STEP_X, STEP_Y, STEP_Z));
+}
+
+const STEP_X = vec3i(1, 0, 0);
+const STEP_Y = vec3i(0, 1, 0);
+const STEP_Z = vec3i(0, 0, 1);
+
+// f_texel at the square i, i + s, i + t, i + s + t (s, t: unit steps on two axes).
+fn f_texel_square(i: vec3i, s: vec3i, t: vec3i) -> vec4f {
+    return vec4f(f_texel(i), f_texel(i + s), f_texel(i + t), f_texel(i + s + t));
+}
+
+// The trilinear f_order at x (a trilinear_coordinate inside the cell).
+fn f_in_cell(cell: FCell, x: vec3f) -> f32 {
+    let t = x - cell.corner;
+    return bilerp(mix(cell.x0, cell.x1, t.x), t.y, t.z);
+}
+
+// Bilinear in a square ordered as FCell's: (s0 t0, s1 t0, s0 t1, s1 t1).
+fn bilerp(q: vec4f, s: f32, t: f32) -> f32 {
+    return mix(mix(q.x, q.y, s), mix(q.z, q.w, s), t);
 }
 
 // a + t (b - a): exactly a (and b) when a == b, unlike mix().
@@ -74,8 +122,13 @@ fn f_order(raw: vec4f) -> f32 {
 
 // f of SPEC §7 in its own units: the data value, or alpha.
 fn f_value(raw: vec4f) -> f32 {
+    return f_value_of_order(f_order(raw));
+}
+
+// f in its own units from f_order.
+fn f_value_of_order(f: f32) -> f32 {
     if SCALAR {
-        return data_value(raw);
+        return u.data_lo + f * u.data_scale;
     }
-    return raw.a;
+    return f;
 }

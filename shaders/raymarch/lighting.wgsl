@@ -3,14 +3,60 @@
 
 #include "classify.wgsl"
 
-// Blinn-Phong (SPEC §7): the normal from the central-difference gradient of
-// f on level 0, one voxel apart, facing the viewer; unlit where it is zero.
+// Blinn-Phong (SPEC §7) of rgb at p seen along d.
 fn lit(rgb: vec3f, p: vec3f, d: vec3f) -> vec3f {
-    let h = (u.box_max - u.box_min) / u.volume_dims;
-    let gx = f_order(sample_primary(p + vec3f(h.x, 0.0, 0.0))) - f_order(sample_primary(p - vec3f(h.x, 0.0, 0.0)));
-    let gy = f_order(sample_primary(p + vec3f(0.0, h.y, 0.0))) - f_order(sample_primary(p - vec3f(0.0, h.y, 0.0)));
-    let gz = f_order(sample_primary(p + vec3f(0.0, 0.0, h.z))) - f_order(sample_primary(p - vec3f(0.0, 0.0, h.z)));
-    let g = vec3f(gx, gy, gz) / (2.0 * h);
+    return blinn_phong(rgb, gradient_at(trilinear_coordinate(p)), d);
+}
+
+// f_order of level 0's texel (x, y, z), indices already clamped.
+fn f_at(x: i32, y: i32, z: i32) -> f32 {
+    return f_order(textureLoad(volume_level0, vec3i(x, y, z), 0));
+}
+
+// The central-difference gradient of f_order on level 0 at x (a
+// trilinear_coordinate), one voxel apart per axis, in world units. One voxel
+// apart, f(x + e) - f(x - e) is the trilinear blend, with x's weights, of the
+// texels' differences v(i + e) - v(i - e) over the corners i of x's cell: 32
+// loads (the cell and the squares beyond its six faces) with the indices
+// clamped to the volume as the sampler's clamp to edge does, instead of six
+// filtered reads of 8 texels each, and exact in f32 like the CPU reference,
+// where the sampler rounds its weights.
+fn gradient_at(x: vec3f) -> vec3f {
+    let corner = floor(x);
+    let t = x - corner;
+    let i = vec3i(corner);
+    let last = vec3i(u.volume_dims) - 1;
+    // Per axis the indices i - 1, i, i + 1, i + 2, clamped.
+    let m = clamp(i - 1, vec3i(0), last);
+    let a = clamp(i, vec3i(0), last);
+    let b = clamp(i + 1, vec3i(0), last);
+    let p = clamp(i + 2, vec3i(0), last);
+    // The cell's corners, ordered (y0 z0, y1 z0, y0 z1, y1 z1) at x0 and x1.
+    let x0 = vec4f(f_at(a.x, a.y, a.z), f_at(a.x, b.y, a.z), f_at(a.x, a.y, b.z), f_at(a.x, b.y, b.z));
+    let x1 = vec4f(f_at(b.x, a.y, a.z), f_at(b.x, b.y, a.z), f_at(b.x, a.y, b.z), f_at(b.x, b.y, b.z));
+    // Along x, per (y, z) corner: v(+1) - v(-1) at the cell's two x, blended by t.x.
+    let xm = vec4f(f_at(m.x, a.y, a.z), f_at(m.x, b.y, a.z), f_at(m.x, a.y, b.z), f_at(m.x, b.y, b.z));
+    let xp = vec4f(f_at(p.x, a.y, a.z), f_at(p.x, b.y, a.z), f_at(p.x, a.y, b.z), f_at(p.x, b.y, b.z));
+    let dx = mix(x1 - xm, xp - x0, t.x);
+    // Along y, per (x, z) corner ordered (x0 z0, x1 z0, x0 z1, x1 z1).
+    let y0 = vec4f(x0.x, x1.x, x0.z, x1.z);
+    let y1 = vec4f(x0.y, x1.y, x0.w, x1.w);
+    let ym = vec4f(f_at(a.x, m.y, a.z), f_at(b.x, m.y, a.z), f_at(a.x, m.y, b.z), f_at(b.x, m.y, b.z));
+    let yp = vec4f(f_at(a.x, p.y, a.z), f_at(b.x, p.y, a.z), f_at(a.x, p.y, b.z), f_at(b.x, p.y, b.z));
+    let dy = mix(y1 - ym, yp - y0, t.y);
+    // Along z, per (x, y) corner ordered (x0 y0, x1 y0, x0 y1, x1 y1).
+    let z0 = vec4f(x0.x, x1.x, x0.y, x1.y);
+    let z1 = vec4f(x0.z, x1.z, x0.w, x1.w);
+    let zm = vec4f(f_at(a.x, a.y, m.z), f_at(b.x, a.y, m.z), f_at(a.x, b.y, m.z), f_at(b.x, b.y, m.z));
+    let zp = vec4f(f_at(a.x, a.y, p.z), f_at(b.x, a.y, p.z), f_at(a.x, b.y, p.z), f_at(b.x, b.y, p.z));
+    let dz = mix(z1 - zm, zp - z0, t.z);
+    let differences = vec3f(bilerp(dx, t.y, t.z), bilerp(dy, t.x, t.z), bilerp(dz, t.x, t.y));
+    return differences / (2.0 * (u.box_max - u.box_min) / u.volume_dims);
+}
+
+// Blinn-Phong from the gradient g: the normal -g / |g| facing the viewer;
+// unlit where g is zero.
+fn blinn_phong(rgb: vec3f, g: vec3f, d: vec3f) -> vec3f {
     let len = length(g);
     if len == 0.0 {
         return rgb;

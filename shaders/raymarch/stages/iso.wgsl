@@ -5,7 +5,10 @@
 #include "../lighting.wgsl"
 
 // The isosurface (SPEC §7): the first sample with f >= iso_value, refined by
-// 8 bisection steps between it and the sample before, lit and opaque.
+// 8 bisection steps between it and the sample before, lit and opaque. The
+// bisection evaluates f in f32 from the 8 texels of the cell its midpoint is
+// in (reloaded only when the midpoint leaves it), instead of a filtered read
+// per step (exact in f32 like the CPU reference).
 // The search loop only finds the sample; the bisection and the lighting run
 // after it, so a software rasteriser runs them once per group of lanes, not
 // under a mask at every step where some lane hits.
@@ -29,12 +32,16 @@ fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
         return vec4f(u.background, 1.0);
     }
     var t_hit = ray.tmin + seg * (f32(hit) + ray.offset);
+    // No cell yet: a corner no point of the box has.
+    var cell = FCell(vec3f(-2.0), vec4f(0.0), vec4f(0.0));
     if hit > 0u {
         var lo = t_hit - seg;
         var hi = t_hit;
         for (var k = 0u; k < 8u; k++) {
             let mid = 0.5 * (lo + hi);
-            if f_value(sample_primary(ray.o + mid * ray.d)) >= u.iso_value {
+            let x = trilinear_coordinate(ray.o + mid * ray.d);
+            cell = cell_holding(cell, x);
+            if f_value_of_order(f_in_cell(cell, x)) >= u.iso_value {
                 hi = mid;
             } else {
                 lo = mid;
@@ -49,4 +56,15 @@ fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
     }
     let shaded = clamp(lit(rgb, p, ray.d), vec3f(0.0), vec3f(1.0));
     return vec4f(pow(max(shaded, vec3f(1e-30)), vec3f(u.inv_gamma)), 1.0);
+}
+
+// The trilinear cell that holds x: `cell` while x stays in it (the
+// bisection's later steps rarely leave the cell of the step before), else
+// the one loaded anew.
+fn cell_holding(cell: FCell, x: vec3f) -> FCell {
+    let corner = floor(x);
+    if all(corner == cell.corner) {
+        return cell;
+    }
+    return f_cell(corner);
 }
