@@ -5,7 +5,26 @@
 
 // Blinn-Phong (SPEC §7) of rgb at p seen along d.
 fn lit(rgb: vec3f, p: vec3f, d: vec3f) -> vec3f {
-    return blinn_phong(rgb, gradient_at(trilinear_coordinate(p)), d);
+    // The gradient is read the way that is faster on lavapipe (README,
+    // Performance): from 32 texel loads for RGBA8 volumes (B2 shaded
+    // composite 2.2x unshaded, against 2.75x with the sampler), through six
+    // filtered reads for the single-channel 16-bit scalar textures, whose
+    // filtered reads cost less than their loads (phantom256 2.9x against
+    // 4.1x). Either way naive and faithful read the same.
+    if !SCALAR {
+        return blinn_phong(rgb, gradient_at(trilinear_coordinate(p)), d);
+    }
+    return blinn_phong(rgb, gradient_sampled(p), d);
+}
+
+// The central-difference gradient of f on level 0 at p, one voxel apart per
+// axis, in world units, from six filtered reads.
+fn gradient_sampled(p: vec3f) -> vec3f {
+    let h = (u.box_max - u.box_min) / u.volume_dims;
+    let gx = f_order(sample_primary(p + vec3f(h.x, 0.0, 0.0))) - f_order(sample_primary(p - vec3f(h.x, 0.0, 0.0)));
+    let gy = f_order(sample_primary(p + vec3f(0.0, h.y, 0.0))) - f_order(sample_primary(p - vec3f(0.0, h.y, 0.0)));
+    let gz = f_order(sample_primary(p + vec3f(0.0, 0.0, h.z))) - f_order(sample_primary(p - vec3f(0.0, 0.0, h.z)));
+    return vec3f(gx, gy, gz) / (2.0 * h);
 }
 
 // f_order of level 0's texel (x, y, z), indices already clamped.
