@@ -21,13 +21,24 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
     loop {
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
-            let p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
-            let c = classify(sample_primary(p));
+            var p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
+            var c = classify(sample_primary(p));
             i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
             // A transparent sample adds exactly nothing: no gradient and no
-            // shadow ray for it.
-            if (STAGE == STAGE_SHADOWS || SHADING) && !naive && c.a == 0.0 {
-                continue;
+            // shadow ray for it. Each lane steps over its transparent samples
+            // in a loop of its own, so that the lanes a software rasteriser
+            // runs together reach the gradient or the shadow ray together,
+            // instead of each paying for the others' (the body of an `if`
+            // runs under a mask on every lane).
+            if (STAGE == STAGE_SHADOWS || SHADING) && !naive {
+                while c.a == 0.0 && i < chunk_end {
+                    p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
+                    c = classify(sample_primary(p));
+                    i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
+                }
+                if c.a == 0.0 {
+                    continue;
+                }
             }
             var rgb = c.rgb;
             if SHADING {
