@@ -29,8 +29,11 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
             // in a loop of its own, so that the lanes a software rasteriser
             // runs together reach the gradient or the shadow ray together,
             // instead of each paying for the others' (the body of an `if`
-            // runs under a mask on every lane).
-            if (STAGE == STAGE_SHADOWS || SHADING) && !naive {
+            // runs under a mask on every lane). The fast mode's light-volume
+            // read is too cheap to be worth the extra loop (B2 stage 5 fast
+            // 40-45 ms with it, 33-36 without).
+            let costly = SHADING || (STAGE == STAGE_SHADOWS && MODE != MODE_FAST);
+            if costly && !naive {
                 while c.a == 0.0 && i < chunk_end {
                     p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
                     c = classify(sample_primary(p));
