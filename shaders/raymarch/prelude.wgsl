@@ -173,6 +173,11 @@ fn pixel_ray(frag_xy: vec2f) -> PixelRay {
     return PixelRay(u.eye, d, t.x, t.y, sample_offset(vec2u(pixel)));
 }
 
+// Sample i of a ray with steps of length seg (SPEC §3: at t = tmin + seg (i + offset)).
+fn sample_point(ray: PixelRay, seg: f32, i: u32) -> vec3f {
+    return ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
+}
+
 // The composite over the background, in display space (SPEC §3).
 fn display(result: vec4f) -> vec4f {
     let linear = result.rgb + (1.0 - result.a) * u.background_linear;

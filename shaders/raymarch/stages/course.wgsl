@@ -21,7 +21,7 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
     loop {
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
-            var p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
+            var p = sample_point(ray, seg, i);
             var c = classify(sample_primary(p));
             i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
             // A transparent sample adds exactly nothing: no gradient and no
@@ -35,7 +35,7 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
             let costly = SHADING || (STAGE == STAGE_SHADOWS && MODE != MODE_FAST);
             if costly && !naive {
                 while c.a == 0.0 && i < chunk_end {
-                    p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
+                    p = sample_point(ray, seg, i);
                     c = classify(sample_primary(p));
                     i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
                 }
@@ -79,7 +79,7 @@ fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
     var sum = vec3f(0.0);
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
     while i < range.y {
-        let c = classify(sample_primary(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d));
+        let c = classify(sample_primary(sample_point(ray, seg, i)));
         sum += c.a * c.rgb * seg;
         i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
     }

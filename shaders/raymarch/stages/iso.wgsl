@@ -22,7 +22,7 @@ fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
     var hit = u.steps;
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
     while i < range.y {
-        if f_value(sample_primary(ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d)) >= u.iso_value {
+        if f_value(sample_primary(sample_point(ray, seg, i))) >= u.iso_value {
             hit = i;
             break;
         }

@@ -32,7 +32,7 @@ fn projection(ray: PixelRay, seg: f32) -> vec4f {
         first = range.x;
         end = range.y;
     }
-    var best = sample_exact(ray.o + (ray.tmin + seg * (f32(first) + ray.offset)) * ray.d);
+    var best = sample_exact(sample_point(ray, seg, first));
     var best_f = f_order(best);
     var i = first + 1u;
     while i < end {
@@ -42,7 +42,7 @@ fn projection(ray: PixelRay, seg: f32) -> vec4f {
                 break;
             }
         }
-        let p = ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
+        let p = sample_point(ray, seg, i);
         if MODE != MODE_NAIVE {
             let cell = macrocell_of(voxel_from_world(p));
             if cell_cannot_beat(cell, best_f) {
