@@ -4,8 +4,8 @@
 //! a second and wakes the UI only when it changed, so an idle window stays idle.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, SystemTime};
 
 use crate::preset;
@@ -68,36 +68,56 @@ impl Default for PresetWatch {
 }
 
 /// A thread that looks at one file every `interval` and, when its stamp
-/// changes, raises `changed` and asks the UI for a frame. It ends when this
-/// is dropped.
+/// changes to one the app did not write itself, raises `changed` and asks
+/// the UI for a frame. It ends when this is dropped.
 #[derive(Debug)]
 struct FileWatcher {
     path: PathBuf,
     changed: Arc<AtomicBool>,
     stop: Arc<AtomicBool>,
+    /// The stamp of the app's own last write ([`PresetWatch::writing`]),
+    /// held while it writes so the thread never looks in between.
+    own_write: Arc<Mutex<Option<DiskStamp>>>,
 }
 
 impl FileWatcher {
     fn spawn(path: PathBuf, seen: Option<DiskStamp>, interval: Duration, ctx: egui::Context) -> Self {
         let (changed, stop) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
-        let (thread_path, thread_changed, thread_stop) = (path.clone(), changed.clone(), stop.clone());
+        let own_write = Arc::new(Mutex::new(seen));
+        let (thread_path, thread_changed, thread_stop, thread_own) = (path.clone(), changed.clone(), stop.clone(), own_write.clone());
         let spawned = std::thread::Builder::new().name("preset watch".to_owned()).spawn(move || {
             let mut last = seen;
             while !thread_stop.load(Ordering::Relaxed) {
                 std::thread::sleep(interval.max(Duration::from_millis(5)));
+                let own = thread_own.lock().unwrap_or_else(PoisonError::into_inner);
                 let now = DiskStamp::of(&thread_path);
-                if now != last {
-                    last = now;
+                if now != last && now != *own {
                     thread_changed.store(true, Ordering::Relaxed);
                     ctx.request_repaint();
                 }
+                last = now;
             }
         });
         if spawned.is_err() {
             // No thread: the file is not watched, and nothing else changes.
             eprintln!("volwb: could not start the preset watch thread");
         }
-        Self { path, changed, stop }
+        Self { path, changed, stop, own_write }
+    }
+}
+
+impl PresetWatch {
+    /// Runs `write`, the app's own write of `path`, so that the watcher of
+    /// that file does not take it for another program's change (no wake-up
+    /// and no second read of the file for it).
+    pub fn writing<T>(&self, path: &Path, write: impl FnOnce() -> T) -> T {
+        let Some(watcher) = self.watcher.as_ref().filter(|w| w.path == path) else {
+            return write();
+        };
+        let mut own = watcher.own_write.lock().unwrap_or_else(PoisonError::into_inner);
+        let result = write();
+        *own = DiskStamp::of(path);
+        result
     }
 }
 

@@ -256,7 +256,7 @@ impl WorkbenchApp {
                         source,
                     })?;
                 }
-                preset::save(path, &params)
+                self.presets.watch.writing(path, || preset::save(path, &params))
             })
             .map_err(|e| e.to_string());
         match &result {
