@@ -932,6 +932,30 @@ fn progressive_frames_equal_one_pass_and_a_change_restarts_them() {
 }
 
 #[test]
+fn a_banded_frame_finishes_on_its_own_at_the_size_it_began() {
+    // The readouts a user sees (the Timing panel at its real height), and
+    // no input at all while the bands come in: the app alone asks for the
+    // frames that draw them.
+    let options = AppOptions { stable_readouts: false, tiling: Tiling::Bands(5), ..test_options(params(Stage::Composite)) };
+    let mut harness = harness_with(options, egui::vec2(1024.0, 720.0));
+    harness.set_render_every_step(true);
+    assert!(step_until(&mut harness, 40, |app| app.timing.view_progress[0].is_none() && app.timing.last_gpu[0].is_some()));
+    harness.run();
+    let size = harness.state().viewport.size;
+    let before = frames_rendered(&harness);
+    harness.state_mut().params.density = 12.0;
+    harness.run();
+    let app = harness.state();
+    assert_eq!(app.timing.view_progress[0], None, "every band was drawn without input");
+    assert_eq!(app.viewport.size, size, "the view kept its size while the bands came in");
+    assert_eq!(frames_rendered(&harness), before + 5, "five bands, none of them drawn twice");
+    let [w, h] = size;
+    let banded = app.read_view_image(0).unwrap();
+    let one_pass = app.render_view_image(0, w, h).unwrap();
+    assert!(banded == one_pass, "the view shows the finished frame ({:.1} dB)", psnr_rgb(&banded, &one_pass));
+}
+
+#[test]
 fn a_typed_value_applies_on_enter_and_says_when_clamped() {
     let mut harness = harness(params(Stage::Composite));
     harness.set_render_every_step(true);

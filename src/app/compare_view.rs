@@ -48,7 +48,7 @@ impl WorkbenchApp {
                     self.inspect_input(i, &response, cell, ui);
                     inspected.push((i, self.compare.settings.view_params(&self.params, i), self.full_image_size(cell, ppp)));
                     let size = self.image_size(cell, ppp);
-                    let callback = self.view_callback(i, self.compare.settings.view_params(&self.params, i), size);
+                    let callback = self.view_callback(ui.ctx(), i, self.compare.settings.view_params(&self.params, i), size);
                     ui.painter().add(egui_wgpu::Callback::new_paint_callback(cell, callback));
                     self.compare.drawn.push(DrawnView { view: i, rect: cell, size });
                     caption(ui, cell, Align2::LEFT_TOP, &self.caption(i));
@@ -87,7 +87,7 @@ impl WorkbenchApp {
                     Rect::from_min_max(egui::pos2(divider_x, rect.min.y), rect.max),
                 ];
                 for (i, half) in halves.into_iter().enumerate() {
-                    let callback = self.view_callback(i, self.compare.settings.view_params(&self.params, i), size);
+                    let callback = self.view_callback(ui.ctx(), i, self.compare.settings.view_params(&self.params, i), size);
                     ui.painter()
                         .with_clip_rect(half.intersect(ui.clip_rect()))
                         .add(egui_wgpu::Callback::new_paint_callback(rect, callback));
@@ -118,11 +118,14 @@ impl WorkbenchApp {
                     (0..2).map(|i| (i, self.compare.settings.view_params(&self.params, i), self.full_image_size(rect, ppp))).collect();
                 self.update_inspector(ui.ctx(), &inspected);
                 let size = self.image_size(rect, ppp);
+                let (params_a, params_b) =
+                    (self.compare.settings.view_params(&self.params, 0), self.compare.settings.view_params(&self.params, 1));
+                self.repaint_until_shown(ui.ctx(), &[(0, &params_a), (1, &params_b)], size);
                 let callback = DifferenceCallback {
                     a: 0,
                     b: 1,
-                    params_a: self.compare.settings.view_params(&self.params, 0),
-                    params_b: self.compare.settings.view_params(&self.params, 1),
+                    params_a,
+                    params_b,
                     size,
                     gain: self.compare.diff_gain,
                     frame,

@@ -523,15 +523,25 @@ impl WorkbenchApp {
         params
     }
 
-    /// The paint callback of view `view` showing `params` (its preview during an interaction).
-    pub(crate) fn view_callback(&self, view: usize, params: RenderParams, size: [u32; 2]) -> ViewCallback {
-        ViewCallback {
-            view,
-            params: self.preview(params),
-            size,
-            frame: self.frame_counter,
-            preview: self.viewport.interacting,
-            tiling: self.viewport.tiling,
+    /// The paint callback of view `view` showing `params` (its preview during
+    /// an interaction); asks for the frames it still needs
+    /// ([`ViewResources::next_frame_wanted`]).
+    pub(crate) fn view_callback(&self, ctx: &egui::Context, view: usize, params: RenderParams, size: [u32; 2]) -> ViewCallback {
+        let params = self.preview(params);
+        self.repaint_until_shown(ctx, &[(view, &params)], size);
+        ViewCallback { view, params, size, frame: self.frame_counter, preview: self.viewport.interacting, tiling: self.viewport.tiling }
+    }
+
+    /// Asks for the frames that `(view, params)` at `size` still need: the
+    /// rest of their bands, and their GPU times.
+    pub(crate) fn repaint_until_shown(&self, ctx: &egui::Context, views: &[(usize, &RenderParams)], size: [u32; 2]) {
+        let Some(rs) = &self.render_state else { return };
+        let renderer = rs.renderer.read();
+        let Some(resources) = renderer.callback_resources.get::<ViewResources>() else { return };
+        let soonest =
+            views.iter().filter_map(|&(view, params)| resources.next_frame_wanted(view, params, size, self.viewport.tiling)).min();
+        if let Some(delay) = soonest {
+            ctx.request_repaint_after(delay);
         }
     }
 
@@ -697,10 +707,26 @@ impl WorkbenchApp {
         self.inspect_input(0, &response, rect, ui);
         let inspected = vec![(0, self.params.clone(), self.full_image_size(rect, ppp))];
         self.update_inspector(ui.ctx(), &inspected);
-        let callback = self.view_callback(0, self.params.clone(), size);
+        let callback = self.view_callback(ui.ctx(), 0, self.params.clone(), size);
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
         self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect), 0, rect);
+        self.band_progress_plate(ui, rect);
         self.error_plate(ui, rect);
+    }
+
+    /// While the view's frame comes in bands, their progress at the bottom of
+    /// the view: over the image, so the panels keep their size (a view that
+    /// changed size would start its frame again).
+    fn band_progress_plate(&self, ui: &mut egui::Ui, rect: egui::Rect) {
+        let Some((done, bands)) = self.timing.view_progress[0] else { return };
+        let area = egui::Rect::from_min_max(egui::pos2(rect.min.x + 8.0, rect.max.y - 40.0), rect.max - egui::vec2(8.0, 8.0));
+        let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::bottom_up(egui::Align::Min)));
+        egui::Frame::popup(ui.style()).show(&mut child, |ui| {
+            ui.horizontal(|ui| {
+                ui.add(egui::ProgressBar::new(done as f32 / bands as f32).desired_width(120.0).text(format!("{done}/{bands}")));
+                ui.label("rendering in bands (the next change restarts it)");
+            });
+        });
     }
 
     /// A failed load's error over the top of the view, wrapped to its width,

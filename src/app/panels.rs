@@ -376,6 +376,11 @@ pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         memory: app.timing.memory.map(|(_, m)| m),
         now: app.now(),
     };
+    // The panel never gets shorter while the views stay the same: a readout
+    // line that comes and goes (a wrapped time, the drag preview's) would
+    // resize the view above it, and a view of a new size renders its frame
+    // again from scratch.
+    ui.set_min_height(app.timing.readout_floor(views));
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
             ui.set_width(300.0);
@@ -383,6 +388,7 @@ pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         });
         timing_plot(&app.timing, &shown, ui);
     });
+    app.timing.note_readout_height(views, ui.min_rect().height());
 }
 
 /// What the Timing panel reads besides its own [`TimingState`]: the views
@@ -446,7 +452,6 @@ fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
     if shown.stable {
         ui.label("Adapter: (hidden for snapshots)");
         ui.label("GPU raymarch: -- ms");
-        progress_readout(t, shown, ui);
         return;
     }
     let memory = shown.memory.map_or(String::new(), |m| format!(", {:.1} MiB of GPU memory", m.allocated as f64 / 1048576.0));
@@ -479,22 +484,8 @@ fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
         ui.label(format!("Drag preview (half scale, half steps): {} ms", previews.join(", ")))
             .on_hover_text("The frames drawn while dragging; not what the settings cost");
     }
-    progress_readout(t, shown, ui);
     if let Some(cpu) = t.cpu.last() {
         ui.label(format!("CPU frame: {cpu:.2} ms"));
-    }
-}
-
-/// The progress of frames rendered in bands, with what cancels them.
-fn progress_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
-    for (i, p) in t.view_progress.iter().enumerate() {
-        if let Some((done, bands)) = p {
-            let name = shown.name(i);
-            ui.horizontal(|ui| {
-                ui.add(egui::ProgressBar::new(*done as f32 / *bands as f32).desired_width(120.0).text(format!("{done}/{bands}")));
-                ui.label(format!("{name}: rendering in bands (the next change restarts it)"));
-            });
-        }
     }
 }
 

@@ -27,6 +27,8 @@ pub struct TimingState {
     /// allocator report lists every allocation, so it is read once a second,
     /// not every frame.
     pub memory: Option<(f64, super::GpuMemory)>,
+    /// The Timing panel's tallest content so far, for how many views.
+    readout_height: (usize, f32),
 }
 
 impl Default for TimingState {
@@ -41,7 +43,22 @@ impl Default for TimingState {
             adapter_label: "no wgpu device".to_owned(),
             has_timestamps: false,
             memory: None,
+            readout_height: (0, 0.0),
         }
+    }
+}
+
+impl TimingState {
+    /// The least height of the Timing panel's content showing `views` views:
+    /// the tallest it has been for them.
+    pub fn readout_floor(&self, views: usize) -> f32 {
+        if self.readout_height.0 == views { self.readout_height.1 } else { 0.0 }
+    }
+
+    /// Records the height the content took this frame.
+    pub fn note_readout_height(&mut self, views: usize, height: f32) {
+        let floor = self.readout_floor(views);
+        self.readout_height = (views, floor.max(height));
     }
 }
 

@@ -122,6 +122,9 @@ struct ViewTarget {
     band: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
 }
 
+/// How soon after a frame the app looks for its GPU time.
+const TIME_COLLECTION_DELAY: std::time::Duration = std::time::Duration::from_millis(30);
+
 /// How a view's frame may be split into bands.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Tiling {
@@ -326,6 +329,45 @@ impl ViewResources {
         self.ms_per_work.map(|r| r * frame_work(params, size))
     }
 
+    fn key(&self, params: &RenderParams, size: [u32; 2]) -> RenderKey {
+        RenderKey { params: params.clone(), size, volume_generation: self.volume_generation, pipeline_generation: self.pipeline_generation }
+    }
+
+    /// Bands a new frame of `params` at `size` is split into.
+    fn band_count(&self, params: &RenderParams, size: [u32; 2], tiling: Tiling) -> u32 {
+        match tiling {
+            Tiling::Off => 1,
+            Tiling::Bands(n) => n,
+            Tiling::Budget(budget) => match self.estimate_ms(params, size) {
+                Some(ms) if ms > budget => (ms / (0.5 * budget)).ceil() as u32,
+                _ => 1,
+            },
+        }
+        .clamp(1, size[1].max(1))
+    }
+
+    /// When the app should draw again for view `index` to show `params` at
+    /// `size`, asked in the UI pass before this frame's paint callback
+    /// renders: at once while a frame comes in bands (the band this frame
+    /// draws is not the last); shortly after a frame drawn in one pass (to
+    /// collect its GPU time); `None` once it is shown. The view renders in
+    /// its paint callback, after the UI pass could ask, so without this the
+    /// next band, or the time, would wait for the next input event.
+    pub fn next_frame_wanted(&self, index: usize, params: &RenderParams, size: [u32; 2], tiling: Tiling) -> Option<std::time::Duration> {
+        self.volume.as_ref()?;
+        let key = self.key(params, size);
+        let target = self.views.get(index).and_then(Option::as_ref).filter(|t| t.size == size);
+        if target.is_some_and(|t| t.rendered.as_ref() == Some(&key)) {
+            return None;
+        }
+        let progress = target.and_then(|t| t.progress.as_ref()).filter(|p| p.key == key);
+        let more_bands = match progress {
+            Some(p) => p.done + 1 < p.bands,
+            None => self.band_count(params, size, tiling) > 1,
+        };
+        Some(if more_bands { std::time::Duration::ZERO } else { TIME_COLLECTION_DELAY })
+    }
+
     /// `(bands done, bands)` of view `index`'s progressive frame in progress.
     pub fn progress(&self, index: usize) -> Option<(u32, u32)> {
         let p = self.views.get(index)?.as_ref()?.progress.as_ref()?;
@@ -402,22 +444,9 @@ impl ViewResources {
         preview: bool,
         tiling: Tiling,
     ) -> Option<wgpu::CommandBuffer> {
-        let key = RenderKey {
-            params: params.clone(),
-            size,
-            volume_generation: self.volume_generation,
-            pipeline_generation: self.pipeline_generation,
-        };
+        let key = self.key(params, size);
         self.ensure_view(device, queue, index, size)?;
-        let bands = match tiling {
-            Tiling::Off => 1,
-            Tiling::Bands(n) => n,
-            Tiling::Budget(budget) => match self.estimate_ms(params, size) {
-                Some(ms) if ms > budget => (ms / (0.5 * budget)).ceil() as u32,
-                _ => 1,
-            },
-        }
-        .clamp(1, size[1].max(1));
+        let bands = self.band_count(params, size, tiling);
         let work = frame_work(params, size);
         let volume = self.volume.as_ref()?;
         let target = self.views[index].as_mut()?;

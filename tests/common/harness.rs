@@ -41,7 +41,15 @@ pub fn test_options(params: RenderParams) -> AppOptions {
 }
 
 pub fn harness_with(options: AppOptions, size: egui::Vec2) -> Harness<'static, WorkbenchApp> {
-    let mut harness = Harness::builder().with_size(size).wgpu_setup(wgpu_setup()).build_eframe(move |cc| WorkbenchApp::new(cc, options));
+    // An app that renders in bands asks for frames until its bands are
+    // drawn, and its views draw when the harness renders.
+    let banded = options.tiling != Tiling::Off;
+    let mut builder = Harness::builder().with_size(size).wgpu_setup(wgpu_setup());
+    if banded {
+        builder = builder.with_max_steps(64);
+    }
+    let mut harness = builder.build_eframe(move |cc| WorkbenchApp::new(cc, options));
+    harness.set_render_every_step(banded);
     harness.run();
     harness
 }
