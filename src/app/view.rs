@@ -145,8 +145,48 @@ struct QueryInfo {
     size: [u32; 2],
     /// Samples the frame takes (pixels x steps x shadow samples), for the estimate.
     work: f64,
+    /// What a sample of it costs like.
+    class: CostClass,
     /// For a band: the progressive frame's serial and band count.
     band: Option<(u64, u32)>,
+}
+
+/// Frames whose samples cost alike: a sample of a shaded composite costs
+/// several of an isosurface's, so each keeps its own rate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct CostClass {
+    stage: crate::params::Stage,
+    mode: crate::params::Mode,
+    shading: bool,
+}
+
+impl CostClass {
+    fn of(params: &RenderParams) -> Self {
+        Self { stage: params.stage, mode: params.mode, shading: params.shading }
+    }
+}
+
+/// GPU ms per sample of recent frames of each [`CostClass`]: the estimate
+/// that splits a frame into bands.
+#[derive(Default)]
+struct CostRates(std::collections::HashMap<CostClass, f64>);
+
+impl CostRates {
+    /// A frame of `class` took `ms` for `work` samples: half its rate, half
+    /// the class's earlier mean.
+    fn record(&mut self, class: CostClass, ms: f64, work: f64) {
+        if work > 0.0 && ms > 0.0 {
+            let rate = ms / work;
+            let mean = self.0.get(&class).map_or(rate, |r| 0.5 * (r + rate));
+            self.0.insert(class, mean);
+        }
+    }
+
+    /// The rate of `class`; of a class not seen yet, the dearest rate seen
+    /// (more bands than it needs rather than a frame that blocks the window).
+    fn rate(&self, class: CostClass) -> Option<f64> {
+        self.0.get(&class).copied().or_else(|| self.0.values().copied().reduce(f64::max))
+    }
 }
 /// A GPU time measured for one view's whole frame (one pass, or the sum of
 /// a progressive frame's bands).
@@ -196,8 +236,8 @@ pub struct ViewResources {
     next_query: u64,
     /// Bands of progressive frames measured so far: (view, serial) -> (ms, bands measured).
     band_sums: std::collections::HashMap<(usize, u64), (f64, u32)>,
-    /// GPU ms per sample of recent full frames (the cost estimate).
-    ms_per_work: Option<f64>,
+    /// The cost estimate.
+    ms_per_work: CostRates,
 }
 
 impl ViewResources {
@@ -231,7 +271,7 @@ impl ViewResources {
             queries: Default::default(),
             next_query: 0,
             band_sums: Default::default(),
-            ms_per_work: None,
+            ms_per_work: Default::default(),
         })
     }
 
@@ -299,10 +339,7 @@ impl ViewResources {
         }
         for (label, ms) in measured {
             let Some(info) = self.queries.remove(&label) else { continue };
-            if info.work > 0.0 && ms > 0.0 {
-                let rate = ms / info.work;
-                self.ms_per_work = Some(self.ms_per_work.map_or(rate, |r| 0.5 * (r + rate)));
-            }
+            self.ms_per_work.record(info.class, ms, info.work);
             let time = |ms, bands| GpuTime { view: info.view, ms, preview: info.preview, size: info.size, bands };
             match info.band {
                 None => self.gpu_times.push_back(time(ms, 1)),
@@ -324,9 +361,10 @@ impl ViewResources {
         }
     }
 
-    /// Predicted GPU ms of a frame, from the time per sample of earlier frames.
+    /// Predicted GPU ms of a frame, from the time per sample of earlier
+    /// frames ([`CostRates`]).
     pub fn estimate_ms(&self, params: &RenderParams, size: [u32; 2]) -> Option<f64> {
-        self.ms_per_work.map(|r| r * frame_work(params, size))
+        Some(self.ms_per_work.rate(CostClass::of(params))? * frame_work(params, size))
     }
 
     fn key(&self, params: &RenderParams, size: [u32; 2]) -> RenderKey {
@@ -506,7 +544,8 @@ impl ViewResources {
                 Some((_, _, bands, serial)) => (work / bands as f64, Some((serial, bands))),
                 None => (work, None),
             };
-            self.queries.insert(label, QueryInfo { view: index, preview, size, work: band_work, band: band_info });
+            let class = CostClass::of(params);
+            self.queries.insert(label, QueryInfo { view: index, preview, size, work: band_work, class, band: band_info });
         }
         target.has_content = true;
         match &mut target.progress {
@@ -624,5 +663,31 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
         render_pass.set_pipeline(&resources.blit.pipeline);
         render_pass.set_bind_group(0, &target.blit_bind_group, &[]);
         render_pass.draw(0..3, 0..1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{CostClass, CostRates};
+    use crate::params::{Mode, Stage};
+
+    fn class(stage: Stage, shading: bool) -> CostClass {
+        CostClass { stage, mode: Mode::Faithful, shading }
+    }
+
+    #[test]
+    fn each_class_keeps_its_own_rate_and_an_unseen_one_takes_the_dearest() {
+        let mut rates = CostRates::default();
+        assert_eq!(rates.rate(class(Stage::Iso, false)), None, "nothing measured: no estimate");
+        rates.record(class(Stage::Composite, true), 300.0, 100.0);
+        rates.record(class(Stage::Iso, false), 50.0, 100.0);
+        assert_eq!(rates.rate(class(Stage::Composite, true)), Some(3.0));
+        assert_eq!(rates.rate(class(Stage::Iso, false)), Some(0.5), "the isosurface's cheaper samples are its own");
+        assert_eq!(rates.rate(class(Stage::Composite, false)), Some(3.0), "unshaded, not seen yet: the dearest rate");
+        rates.record(class(Stage::Iso, false), 150.0, 100.0);
+        assert_eq!(rates.rate(class(Stage::Iso, false)), Some(1.0), "half the new rate, half the earlier mean");
+        rates.record(class(Stage::Iso, false), 0.0, 100.0);
+        rates.record(class(Stage::Iso, false), 10.0, 0.0);
+        assert_eq!(rates.rate(class(Stage::Iso, false)), Some(1.0), "a frame without time or samples says nothing");
     }
 }
