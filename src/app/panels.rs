@@ -480,13 +480,15 @@ fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
         .filter_map(|i| t.last_preview_gpu[i].map(|p| (i, p)))
         .map(|(i, p)| if shown.compare { format!("{} {:.2}", shown.name(i), p.ms) } else { format!("{:.2}", p.ms) })
         .collect();
-    if !previews.is_empty() {
-        ui.label(format!("Drag preview (half scale, half steps): {} ms", previews.join(", ")))
-            .on_hover_text("The frames drawn while dragging; not what the settings cost");
-    }
-    if let Some(cpu) = t.cpu.last() {
-        ui.label(format!("CPU frame: {cpu:.2} ms"));
-    }
+    // Both lines are there from the first frame, so that the panel keeps its
+    // height when they first get a value (the view above it would be resized).
+    let previews = if previews.is_empty() { "--".to_owned() } else { previews.join(", ") };
+    ui.label(format!("Drag preview (half scale, half steps): {previews} ms"))
+        .on_hover_text("The frames drawn while dragging; not what the settings cost");
+    match t.cpu.last() {
+        Some(cpu) => ui.label(format!("CPU frame: {cpu:.2} ms")),
+        None => ui.label("CPU frame: -- ms"),
+    };
 }
 
 fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
