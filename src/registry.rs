@@ -728,9 +728,15 @@ pub const PARAMS: &[Param] = &[
         control: Control::Check,
         shader: Shader::Switch { applies: |p, _| p.stage.composites() },
         compare: Some("shaded"),
+        used: |p| p.stage.composites(),
         ..Param::BASE
     },
-    Param { key: "iso_value", doc: "stage 8: the first sample with f >= iso value; absent: the middle of the TF range", ..Param::BASE },
+    Param {
+        key: "iso_value",
+        doc: "stage 8: the first sample with f >= iso value; absent: the middle of the TF range",
+        used: |p| p.stage == Stage::Iso,
+        ..Param::BASE
+    },
     Param { key: "transfer", doc: "the transfer function of a scalar volume (SPEC §6)", ..Param::BASE },
     Param { key: "lighting", doc: "Blinn-Phong coefficients (SPEC §7)", ..Param::BASE },
     Param {

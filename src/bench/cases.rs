@@ -242,6 +242,18 @@ mod tests {
                 "shadow_steps=8 jitter=true jitter_seed=2"
             ]
         );
+        // Shading lights the composite stages (iso is always lit, MIP never);
+        // the iso value is the isosurface's alone.
+        let lists = CaseLists {
+            stages: vec![Stage::Composite, Stage::Mip, Stage::Iso],
+            vary: vec![vary("shading=false,true"), vary("iso_value=0.3,0.6")],
+            ..CaseLists::default()
+        };
+        let cases = lists.cases(&RenderParams::default(), (8, 8)).unwrap();
+        let varied = |stage| cases.iter().filter(|c| c.params.stage == stage).map(|c| c.varied.join(" ")).collect::<Vec<_>>();
+        assert_eq!(varied(Stage::Composite), ["shading=false iso_value=0.3", "shading=true iso_value=0.3"]);
+        assert_eq!(varied(Stage::Mip), ["shading=false iso_value=0.3"]);
+        assert_eq!(varied(Stage::Iso), ["shading=false iso_value=0.3", "shading=false iso_value=0.6"]);
         // A key inside a custom table has no row: always varied.
         let lists = CaseLists { vary: vec![vary("camera.distance=2,3")], ..CaseLists::default() };
         assert_eq!(lists.cases(&RenderParams::default(), (8, 8)).unwrap().len(), 2);
