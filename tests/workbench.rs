@@ -725,6 +725,39 @@ fn inspector_pins_the_clicked_pixel_and_agrees_with_the_gpu_view() {
 }
 
 #[test]
+fn inspector_shows_what_mip_and_iso_chose_and_no_composite_contributions() {
+    for stage in [Stage::Mip, Stage::Iso, Stage::Composite] {
+        let mut harness = inspector_harness(stage);
+        let rect = harness.state().viewport.rect.unwrap();
+        // The middle of the house.
+        click_view(&mut harness, rect, egui::vec2(0.5, 0.5));
+        harness.step();
+        let t = harness.state().inspector.traces()[0].trace.clone();
+        let has = |text: &str| harness.query_by_label_contains(text).is_some();
+        assert!(has("sample colour rgb x illumination"), "{stage:?}: the samples' colours");
+        assert_eq!(has("contribution to the pixel"), stage == Stage::Composite, "{stage:?}: only compositing adds samples up");
+        match stage {
+            Stage::Mip => {
+                let i = t.chosen.expect("MIP chose a sample");
+                let _ = harness.get_by_label_contains(&format!("chosen: sample {i} (the first with the largest f"));
+            }
+            Stage::Iso => {
+                let hit = t.iso.as_ref().expect("the ray meets the house's surface");
+                assert!(hit.sample > 0, "the box's entry is outside the house");
+                let _ = harness.get_by_label_contains(&format!("bracket: sample {} (f", hit.sample - 1));
+                assert_eq!(hit.bisection.len(), 8, "SPEC §7: eight bisection steps");
+                for k in 1..=8 {
+                    let _ = harness.get_by_label(&format!("step {k}"));
+                }
+                let _ = harness.get_by_label_contains(&format!("hit t {:.5}", hit.t));
+                let _ = harness.get_by_label_contains("normal (");
+            }
+            _ => assert!(t.chosen.is_none() && t.iso.is_none()),
+        }
+    }
+}
+
+#[test]
 fn inspector_in_compare_mode_traces_the_same_pixel_in_every_view() {
     let options = AppOptions { compare: Some(Layout::Row(2)), ..test_options(params(Stage::Shadows)) };
     let mut harness = harness_with(options, egui::vec2(1280.0, 720.0));

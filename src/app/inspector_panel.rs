@@ -374,6 +374,8 @@ fn display_colour(rgb: DVec3, gamma: f64) -> Color32 {
 
 /// Two strips, one cell per sample: the sample's (shadowed) colour, and what it
 /// adds to the pixel, scaled so the largest contribution is full brightness.
+/// MIP, MinIP and iso add no sample to the pixel (they pick one, marked in the
+/// plot above): their strip of colours alone.
 fn colour_strips(ui: &mut egui::Ui, t: &ViewTrace, multi: bool) {
     let samples = &t.trace.samples;
     if samples.is_empty() {
@@ -385,6 +387,9 @@ fn colour_strips(ui: &mut egui::Ui, t: &ViewTrace, multi: bool) {
     let prefix = view_prefix(t, multi);
     ui.label(format!("{prefix}sample colour rgb x illumination"));
     strip(ui, t, |s| display_colour(s.rgba.truncate() * s.illumination, gamma));
+    if !matches!(t.params.stage, Stage::Average | Stage::Composite | Stage::Shadows) {
+        return;
+    }
     ui.label(format!("{prefix}contribution to the pixel (x {scale:.1})"));
     strip(ui, t, |s| display_colour(s.contribution * scale, gamma));
 }
