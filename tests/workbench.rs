@@ -754,7 +754,21 @@ fn inspector_shows_what_mip_and_iso_chose_and_no_composite_contributions() {
             }
             _ => assert!(t.chosen.is_none() && t.iso.is_none()),
         }
+        assert!(!has("n . L (shading)"), "{stage:?} unshaded: no n . L");
     }
+    // Shading: n . L per sample, in the plot's legend.
+    let mut harness = inspector_harness(Stage::Composite);
+    harness.state_mut().params.shading = true;
+    harness.run();
+    let rect = harness.state().viewport.rect.unwrap();
+    click_view(&mut harness, rect, egui::vec2(0.5, 0.5));
+    harness.step();
+    let t = harness.state().inspector.traces()[0].trace.clone();
+    let bad: Vec<_> =
+        t.samples.iter().filter(|s| !s.n_dot_l.is_some_and(|v| v.abs() <= 1.0 + 1e-9)).map(|s| (s.index, s.n_dot_l)).collect();
+    assert!(bad.is_empty(), "n . L of every sample, within [-1, 1]: {bad:?}");
+    assert!(t.samples.iter().any(|s| s.n_dot_l.is_some_and(|v| v != 0.0)), "some sample is lit from an angle");
+    let _ = harness.get_by_label_contains("n . L (shading)");
 }
 
 #[test]
