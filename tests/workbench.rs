@@ -1003,6 +1003,33 @@ fn a_banded_frame_finishes_on_its_own_at_the_size_it_began() {
 }
 
 #[test]
+fn a_frame_at_a_new_size_comes_in_over_the_last_image_stretched() {
+    let options = AppOptions { tiling: Tiling::Bands(5), ..test_options(params(Stage::Composite)) };
+    let mut harness = harness_with(options, egui::vec2(1024.0, 720.0));
+    let before = harness.state().read_view_image(0).unwrap();
+    harness.set_size(egui::vec2(900.0, 640.0));
+    // One UI frame: the first band of the frame at the new size.
+    harness.step();
+    let app = harness.state();
+    assert!(matches!(app.timing.view_progress[0], None | Some((1, 5))), "{:?}", app.timing.view_progress[0]);
+    let shown = app.read_shown_image(0).unwrap();
+    let [w, h] = app.viewport.size;
+    assert_ne!((w, h), before.dimensions(), "the view changed size");
+    assert_eq!(shown.dimensions(), (w, h));
+    // Below the first band: the previous image stretched (within its
+    // resampling), not black.
+    let stretched = image::imageops::resize(&before, w, h, image::imageops::FilterType::Triangle);
+    let rows = |img: &image::RgbaImage| image::imageops::crop_imm(img, 0, h / 2, w, h / 2).to_image();
+    let db = psnr_rgb(&rows(&shown), &rows(&stretched));
+    assert!(db >= 25.0, "the lower half shows the last image ({db:.1} dB against it stretched)");
+    assert!(harness.state().read_view_image(0).is_err(), "the frame at the new size is not finished yet");
+    harness.run();
+    let app = harness.state();
+    let finished = app.read_view_image(0).unwrap();
+    assert!(finished == app.render_view_image(0, w, h).unwrap(), "then the bands make the image of one pass");
+}
+
+#[test]
 fn a_typed_value_applies_on_enter_and_says_when_clamped() {
     let mut harness = harness(params(Stage::Composite));
     harness.set_render_every_step(true);

@@ -77,6 +77,34 @@ impl BlitPipeline {
         });
         Self { pipeline, layout, sampler }
     }
+
+    /// Records a pass drawing `image` stretched over all of `target`.
+    fn draw_into(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, image: &wgpu::TextureView, target: &wgpu::TextureView) {
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("blit"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(image) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+            ],
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("blit"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
 }
 
 /// What a view's image was rendered from; a frame with the same key is reused.
@@ -120,6 +148,11 @@ struct ViewTarget {
     progress: Option<Progressive>,
     /// The band image of a progressive frame (width, band height).
     band: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
+    /// The image the view showed at its previous size: stretched under the
+    /// bands of the first frame at this size, so they come in over it
+    /// instead of over black (a drag's previews and the frame after it
+    /// differ in size).
+    previous: Option<wgpu::TextureView>,
 }
 
 /// How soon after a frame the app looks for its GPU time.
@@ -217,6 +250,8 @@ pub struct ViewResources {
     raymarch: RaymarchPipeline,
     pipeline_generation: u64,
     blit: BlitPipeline,
+    /// Draws a view's previous image into its new one ([`ViewTarget::previous`]).
+    rescale: BlitPipeline,
     target_format: wgpu::TextureFormat,
     /// Source of `texture_id` / `image_id`.
     next_id: u64,
@@ -257,6 +292,7 @@ impl ViewResources {
             raymarch,
             pipeline_generation: 0,
             blit: BlitPipeline::new(device, target_format),
+            rescale: BlitPipeline::new(device, TARGET_FORMAT),
             target_format,
             next_id: 0,
             volume: None,
@@ -438,6 +474,7 @@ impl ViewResources {
         }
         let slot = &mut self.views[index];
         if slot.as_ref().is_none_or(|t| t.size != size) {
+            let previous = slot.take().filter(|t| t.has_content).map(|t| t.view);
             let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST;
             let (texture, view) = create_image_texture(device, "view image", size[0], size[1], usage);
             let blit_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -463,6 +500,7 @@ impl ViewResources {
                 has_content: false,
                 progress: None,
                 band: None,
+                previous,
             });
         }
         slot.as_mut()
@@ -503,6 +541,14 @@ impl ViewResources {
         }
         let mut uniforms = RaymarchUniforms::new(params, volume, size[0], size[1]);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view raymarch") });
+        // The last image goes under a new size's first bands; a frame in one
+        // pass covers it all at once.
+        if let Some(previous) = target.previous.take()
+            && !continuing
+            && bands > 1
+        {
+            self.rescale.draw_into(device, &mut encoder, &previous, &target.view);
+        }
         let band = target.progress.as_ref().map(|p| (p.done, p.band_height, p.bands, p.serial));
         if let Some((k, band_height, _, _)) = band {
             uniforms.pixel_offset = glam::Vec2::new(0.0, (k * band_height) as f32);
@@ -566,6 +612,12 @@ impl ViewResources {
 
     pub(crate) fn blit_target_format(&self) -> wgpu::TextureFormat {
         self.target_format
+    }
+
+    /// The texture view `index` shows now: its finished image, or a
+    /// progressive frame's bands so far over the last one.
+    pub(crate) fn shown_texture(&self, index: usize) -> Option<&wgpu::Texture> {
+        self.views.get(index)?.as_ref().filter(|t| t.has_content).map(|t| &t.texture)
     }
 
     fn rendered_target(&self, index: usize) -> Option<&ViewTarget> {
