@@ -13,7 +13,7 @@ use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
 
 use crate::params::RenderParams;
 use crate::render::RenderError;
-use crate::render::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
+use crate::render::fullscreen::{MAIN_ENTRIES, begin_pass, fullscreen_pipeline};
 use crate::render::gpu_data::RaymarchUniforms;
 use crate::render::offscreen::{TARGET_FORMAT, check_image_size, create_image_texture};
 use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
@@ -78,29 +78,22 @@ impl BlitPipeline {
         Self { pipeline, layout, sampler }
     }
 
-    /// Records a pass drawing `image` stretched over all of `target`.
-    fn draw_into(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, image: &wgpu::TextureView, target: &wgpu::TextureView) {
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+    /// The bindings that draw `image`.
+    fn bind_group(&self, device: &wgpu::Device, image: &wgpu::TextureView) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("blit"),
             layout: &self.layout,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(image) },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
             ],
-        });
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("blit"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        })
+    }
+
+    /// Records a pass drawing `image` stretched over all of `target`.
+    fn draw_into(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, image: &wgpu::TextureView, target: &wgpu::TextureView) {
+        let bind_group = self.bind_group(device, image);
+        let mut pass = begin_pass(encoder, "blit", target, None);
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
         pass.draw(0..3, 0..1);
@@ -477,14 +470,7 @@ impl ViewResources {
             let previous = slot.take().filter(|t| t.has_content).map(|t| t.view);
             let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST;
             let (texture, view) = create_image_texture(device, "view image", size[0], size[1], usage);
-            let blit_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("blit"),
-                layout: &self.blit.layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
-                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.blit.sampler) },
-                ],
-            });
+            let blit_bind_group = self.blit.bind_group(device, &view);
             let bindings = RaymarchBindings::new(device, queue, volume);
             self.next_id += 1;
             let texture_id = self.next_id;

@@ -4,7 +4,7 @@
 //! and the per-view uniforms, light volume and bind groups.
 
 use super::RenderError;
-use super::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
+use super::fullscreen::{MAIN_ENTRIES, begin_pass, fullscreen_pipeline};
 use super::gpu_data::{self, RaymarchUniforms};
 use super::segments::SegmentPlan;
 use super::shader_lib;
@@ -940,28 +940,6 @@ impl RaymarchBindings {
         pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
         pass.draw(0..3, 0..1);
     }
-}
-
-/// A render pass that clears `target` and stores what it draws.
-fn begin_pass<'e>(
-    encoder: &'e mut wgpu::CommandEncoder,
-    label: &str,
-    target: &wgpu::TextureView,
-    timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
-) -> wgpu::RenderPass<'e> {
-    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some(label),
-        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-            view: target,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-        })],
-        depth_stencil_attachment: None,
-        timestamp_writes,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    })
 }
 
 #[cfg(test)]
