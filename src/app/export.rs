@@ -79,21 +79,24 @@ impl WorkbenchApp {
 
     /// Reads back view `index`'s finished offscreen image, blocking.
     pub fn read_view_image(&self, index: usize) -> Result<RgbaImage, String> {
-        self.read_view_texture(index, false)
+        self.read_view_texture(|r| r.image_texture(index).ok_or("the view has no finished image"))
     }
 
     /// What view `index` shows right now, finished or not (a progressive
     /// frame's bands so far over the image before them).
     pub fn read_shown_image(&self, index: usize) -> Result<RgbaImage, String> {
-        self.read_view_texture(index, true)
+        self.read_view_texture(|r| r.shown_texture(index).ok_or("the view shows nothing yet"))
     }
 
-    fn read_view_texture(&self, index: usize, unfinished: bool) -> Result<RgbaImage, String> {
+    /// Reads back the texture `pick` chooses among the views', blocking.
+    fn read_view_texture(
+        &self,
+        pick: impl FnOnce(&super::view::ViewResources) -> Result<&wgpu::Texture, &'static str>,
+    ) -> Result<RgbaImage, String> {
         let rs = self.render_state.as_ref().ok_or("no wgpu device")?;
         let renderer = rs.renderer.read();
         let resources = renderer.callback_resources.get::<super::view::ViewResources>().ok_or("the view resources are missing")?;
-        let texture = if unfinished { resources.shown_texture(index) } else { resources.image_texture(index) };
-        let texture = texture.ok_or(if unfinished { "the view shows nothing yet" } else { "the view has no finished image" })?;
+        let texture = pick(resources)?;
         let mut encoder = rs.device.create_command_encoder(&Default::default());
         let readback = crate::render::readback::ImageReadback::record(&rs.device, &mut encoder, texture);
         rs.queue.submit([encoder.finish()]);

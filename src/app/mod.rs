@@ -624,14 +624,10 @@ impl WorkbenchApp {
                     *last = Some(t);
                 }
             }
-            let mut in_progress = false;
+            // The frames that draw the rest of a progressive frame are asked
+            // for where its views are laid out (`repaint_until_shown`).
             for (i, p) in self.timing.view_progress.iter_mut().enumerate() {
                 *p = resources.progress(i);
-                in_progress |= p.is_some();
-            }
-            // A progressive frame goes on in the next UI frames.
-            if in_progress {
-                ctx.request_repaint();
             }
             if resources.timing_pending() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));

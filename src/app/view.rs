@@ -109,6 +109,17 @@ struct RenderKey {
     pipeline_generation: u64,
 }
 
+impl RenderKey {
+    /// Whether this is the key `resources` would make of `params` at `size`
+    /// (without copying the parameters, as the UI asks every frame).
+    fn is_of(&self, resources: &ViewResources, params: &RenderParams, size: [u32; 2]) -> bool {
+        self.size == size
+            && self.volume_generation == resources.volume_generation
+            && self.pipeline_generation == resources.pipeline_generation
+            && self.params == *params
+    }
+}
+
 /// A frame rendered in horizontal bands, one band per UI frame, so an
 /// expensive frame never blocks the window. Each band is the same pass with
 /// `pixel_offset` set, into a band-sized image copied into the view's image:
@@ -243,8 +254,9 @@ pub struct ViewResources {
     raymarch: RaymarchPipeline,
     pipeline_generation: u64,
     blit: BlitPipeline,
-    /// Draws a view's previous image into its new one ([`ViewTarget::previous`]).
-    rescale: BlitPipeline,
+    /// Draws a view's previous image into its new one ([`ViewTarget::previous`]),
+    /// made the first time a view changes size.
+    rescale: std::sync::OnceLock<BlitPipeline>,
     target_format: wgpu::TextureFormat,
     /// Source of `texture_id` / `image_id`.
     next_id: u64,
@@ -285,7 +297,7 @@ impl ViewResources {
             raymarch,
             pipeline_generation: 0,
             blit: BlitPipeline::new(device, target_format),
-            rescale: BlitPipeline::new(device, TARGET_FORMAT),
+            rescale: std::sync::OnceLock::new(),
             target_format,
             next_id: 0,
             volume: None,
@@ -422,12 +434,11 @@ impl ViewResources {
     /// next band, or the time, would wait for the next input event.
     pub fn next_frame_wanted(&self, index: usize, params: &RenderParams, size: [u32; 2], tiling: Tiling) -> Option<std::time::Duration> {
         self.volume.as_ref()?;
-        let key = self.key(params, size);
         let target = self.views.get(index).and_then(Option::as_ref).filter(|t| t.size == size);
-        if target.is_some_and(|t| t.rendered.as_ref() == Some(&key)) {
+        if target.and_then(|t| t.rendered.as_ref()).is_some_and(|k| k.is_of(self, params, size)) {
             return None;
         }
-        let progress = target.and_then(|t| t.progress.as_ref()).filter(|p| p.key == key);
+        let progress = target.and_then(|t| t.progress.as_ref()).filter(|p| p.key.is_of(self, params, size));
         let more_bands = match progress {
             Some(p) => p.done + 1 < p.bands,
             None => self.band_count(params, size, tiling) > 1,
@@ -533,7 +544,8 @@ impl ViewResources {
             && !continuing
             && bands > 1
         {
-            self.rescale.draw_into(device, &mut encoder, &previous, &target.view);
+            let rescale = self.rescale.get_or_init(|| BlitPipeline::new(device, TARGET_FORMAT));
+            rescale.draw_into(device, &mut encoder, &previous, &target.view);
         }
         let band = target.progress.as_ref().map(|p| (p.done, p.band_height, p.bands, p.serial));
         if let Some((k, band_height, _, _)) = band {
