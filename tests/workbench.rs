@@ -144,6 +144,33 @@ fn idle_frames_do_not_render_again() {
     assert_eq!(frames_rendered(&harness), before + 1, "a parameter change renders once");
 }
 
+/// The GPU memory readout is read once a second, and the volume is uploaded
+/// by the paint callback after the UI pass of the first frame read it. An app
+/// that then goes idle must still come back for a reading that counts the
+/// volume (it once showed 0.5 MiB for `builtin:house128` until the next input).
+#[test]
+fn the_memory_readout_counts_the_volume_once_the_app_is_idle() {
+    let mut harness = harness(params(Stage::Composite));
+    harness.set_render_every_step(true);
+    harness.run();
+    // What the event loop does with no input: wait for the repaint the app
+    // asked for, if any, and draw a frame.
+    for _ in 0..6 {
+        let delay = harness.output().viewport_output[&egui::ViewportId::ROOT].repaint_delay;
+        if delay > std::time::Duration::from_secs(5) {
+            break;
+        }
+        std::thread::sleep(delay);
+        harness.step();
+    }
+    let app = harness.state();
+    let held = app.gpu_memory().expect("lavapipe gives an allocator report").allocated;
+    let (_, shown) = app.timing.memory.expect("a reading");
+    let volume_bytes = 64 * 64 * 64 * 4;
+    assert!(held >= volume_bytes, "the device holds the volume: {held} bytes");
+    assert!(shown.allocated.abs_diff(held) < 64 * 1024, "the readout shows {} bytes, the device holds {held}", shown.allocated);
+}
+
 #[test]
 fn failed_load_keeps_the_previous_volume() {
     let mut harness = harness(params(Stage::Composite));

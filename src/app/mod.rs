@@ -595,9 +595,7 @@ impl WorkbenchApp {
         }
         self.check_preset_on_disk(ctx);
         let now = self.now();
-        if self.timing.memory.is_none_or(|(at, _)| now - at >= 1.0) {
-            self.timing.memory = self.gpu_memory().map(|m| (now, m));
-        }
+        self.sample_gpu_memory(ctx, now);
         if self.volumes.loader.in_progress().is_some() || self.export.poll() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
@@ -641,6 +639,31 @@ impl WorkbenchApp {
             }
             if self.compare.enabled && self.compare.layout == compare::Layout::Difference && diff.pending() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));
+            }
+        }
+    }
+
+    /// Reads the GPU memory at most once a second. Uploads happen in the
+    /// paint callback, after this UI pass, so a reading taken while the app
+    /// was busy may be a frame old: the app comes back for one more reading a
+    /// second after the last frame, and again while the reading still moves by
+    /// more than the readout shows, then goes idle.
+    fn sample_gpu_memory(&mut self, ctx: &egui::Context, now: f64) {
+        const PERIOD_S: f64 = 1.0;
+        let last = self.timing.memory;
+        match last {
+            Some((at, _)) if now - at < PERIOD_S => {
+                ctx.request_repaint_after(std::time::Duration::from_secs_f64(PERIOD_S - (now - at)));
+            }
+            _ => {
+                let fresh = self.gpu_memory();
+                self.timing.memory = fresh.map(|m| (now, m));
+                // egui's own buffers move the figure by a few KiB a frame;
+                // the readout shows tenths of a MiB.
+                let moved = |a: GpuMemory, b: GpuMemory| a.allocated.abs_diff(b.allocated) >= 64 * 1024;
+                if fresh.is_some_and(|f| last.is_none_or(|(_, l)| moved(f, l))) {
+                    ctx.request_repaint_after(std::time::Duration::from_secs_f64(PERIOD_S));
+                }
             }
         }
     }

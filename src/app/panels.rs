@@ -509,6 +509,10 @@ fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
         .allow_scroll(false)
         .x_axis_label("s")
         .y_axis_label("ms")
+        // Room for four digits from the start: egui_plot widens the axis for
+        // longer labels only on the next frame, and an idle app draws none,
+        // so the labels of a first slow frame would stay hidden.
+        .y_axis_min_width(36.0)
         .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop))
         .show(ui, |plot| {
             // Markers too: an idle view renders rarely, and one sample makes no line.
