@@ -200,7 +200,9 @@ impl Transfer {
         match self.range {
             Some(r) => r,
             None if data_range[1] > data_range[0] => data_range,
-            None => [data_range[0], data_range[0] + 1.0],
+            // Above 2^24, min + 1 rounds back to min in f32: the next float up
+            // keeps lo < hi, so the flat volume sits at x = 0 as SPEC says.
+            None => [data_range[0], (data_range[0] + 1.0).max(data_range[0].next_up())],
         }
     }
 
@@ -371,6 +373,17 @@ impl RenderParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_flat_volume_sits_at_x_0_even_above_2_to_the_24() {
+        let t = Transfer::default();
+        for v in [3.5f32, 3e8, -2e9, 1e17] {
+            let [lo, hi] = t.effective_range([v, v]);
+            assert!(lo == v && hi > lo, "{v}: [{lo}, {hi}]");
+            assert_eq!(Transfer::position([lo, hi], v), 0.0, "{v}");
+        }
+        assert_eq!(t.effective_range([3.5, 3.5]), [3.5, 4.5]);
+    }
 
     #[test]
     fn auto_shadow_mip_reads_the_level_four_above_the_coarsest() {

@@ -472,7 +472,14 @@ fn transfer_from_table(t: &Table, path: Option<&Path>) -> Result<Transfer, Prese
             let expected = "an array of 2 numbers [lo, hi] (data values, lo < hi)";
             let [lo, hi] = ctx.numbers::<2>("range", v, expected)?;
             if lo >= hi || !(hi - lo).is_finite() {
-                return Err(ctx.out_of_range("range", v, "lo < hi (data values at TF positions 0 and 1)"));
+                let as_f64 = |i: usize| v.get(i).and_then(|x| x.as_float().or_else(|| x.as_integer().map(|n| n as f64)));
+                let apart = matches!((as_f64(0), as_f64(1)), (Some(a), Some(b)) if a < b);
+                let allowed = if apart {
+                    "lo < hi as 32-bit floats, in which the data values are held"
+                } else {
+                    "lo < hi (data values at TF positions 0 and 1)"
+                };
+                return Err(ctx.out_of_range("range", v, allowed));
             }
             Some([lo, hi])
         }
@@ -975,6 +982,8 @@ target = [0.0, 0.0, 0.0]
             ("[camera]\ndistance = -3", &["camera.distance = -3", "> 0"]),
             ("[camera]\nfov_y_deg = 180", &["camera.fov_y_deg = 180", "(0, 180)"]),
             ("[camera]\nfov_y_deg = 0.0", &["camera.fov_y_deg = 0.0", "(0, 180)"]),
+            ("[transfer]\nrange = [3, 3]", &["transfer.range = [3, 3]", "lo < hi (data values"]),
+            ("[transfer]\nrange = [300000000, 300000001]", &["transfer.range = [300000000, 300000001]", "lo < hi as 32-bit floats"]),
         ];
         for (text, parts) in cases {
             let msg = err(text);

@@ -12,7 +12,9 @@
 //! consecutive slice positions; slices that coincide, or gaps that differ from the mean by more
 //! than 3 %, are an error. A single slice takes SliceThickness (else 1) as its z spacing.
 //! Pixel formats: BitsAllocated 8, 16 or 32 with PixelRepresentation 0 (unsigned) or 1 (signed),
-//! one sample per pixel.
+//! one sample per pixel. A value is the BitsStored bits of its cell ending at HighBit (the top
+//! one its sign when signed): bits outside them, such as overlays, are dropped. PixelData must
+//! hold Rows x Columns cells (plus one byte of padding to an even length).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -135,6 +137,44 @@ fn read_header(path: &Path, bytes: FileBytes) -> Option<Slice> {
         thickness: float(&obj, SLICE_THICKNESS),
         bytes,
     })
+}
+
+/// Where a pixel's value lies in its cell (PS3.5 8.1.1): the `stored` bits
+/// ending at `high_bit`, the highest of them the sign when signed. The bits
+/// above and below (overlays, garbage) are not part of the value.
+#[derive(Clone, Copy, Debug)]
+struct StoredBits {
+    allocated: u16,
+    stored: u16,
+    high_bit: u16,
+    signed: bool,
+}
+
+impl StoredBits {
+    fn of(path: &Path, allocated: u16, stored: u16, high_bit: u16, signed: bool) -> Result<Self, FormatError> {
+        if stored == 0 || stored > allocated || high_bit >= allocated || high_bit + 1 < stored {
+            return Err(header_err(
+                path,
+                format!(
+                    "BitsStored {stored}, HighBit {high_bit} for BitsAllocated {allocated}; expected 1 <= BitsStored <= HighBit + 1 <= BitsAllocated"
+                ),
+            ));
+        }
+        Ok(Self { allocated, stored, high_bit, signed })
+    }
+
+    /// The value of a cell that the decoder read as `raw` (the cell's bits
+    /// as an integer of `allocated` bits, signed or not).
+    fn value(self, raw: f64) -> f64 {
+        if self.stored == self.allocated {
+            return raw;
+        }
+        let cell = (raw as i64) & ((1i64 << self.allocated) - 1);
+        let shift = self.high_bit + 1 - self.stored;
+        let bits = (cell >> shift) & ((1i64 << self.stored) - 1);
+        let sign = 1i64 << (self.stored - 1);
+        (if self.signed && bits & sign != 0 { bits - (sign << 1) } else { bits }) as f64
+    }
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -285,6 +325,18 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
         if px.rows() != s.rows || px.columns() != s.columns || px.number_of_frames() != 1 {
             return Err(header_err(&s.path, "the pixel data does not match Rows/Columns"));
         }
+        // PixelData is padded to an even length.
+        let expected = per_slice as u64 * first.bits as u64 / 8;
+        let actual = px.data().len() as u64;
+        if actual != expected && actual != expected + (expected & 1) {
+            return Err(FormatError::Size {
+                path: s.path.clone(),
+                actual,
+                expected,
+                what: format!("PixelData of {} x {} pixels of {stored_type}", s.columns, s.rows),
+            });
+        }
+        let bits = StoredBits::of(&s.path, first.bits, px.bits_stored(), px.high_bit(), first.signed)?;
         let raw: Vec<f64> =
             px.to_vec_with_options(&options).map_err(|e| header_err(&s.path, format!("cannot convert the pixel data: {e}")))?;
         if raw.len() != per_slice {
@@ -298,7 +350,7 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
         if !s.slope.is_finite() || !s.intercept.is_finite() {
             return Err(header_err(&s.path, format!("RescaleSlope {} / RescaleIntercept {} are not finite", s.slope, s.intercept)));
         }
-        values.extend(raw.iter().map(|&r| (r * s.slope + s.intercept) as f32));
+        values.extend(raw.iter().map(|&r| (bits.value(r) * s.slope + s.intercept) as f32));
     }
     if chosen.iter().any(|s| s.slope != 1.0 || s.intercept != 0.0) {
         notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", first.slope, first.intercept));
@@ -355,6 +407,75 @@ mod tests {
             "{:?}",
             f.notes
         );
+    }
+
+    /// The explicit-VR-little-endian element `(group, elem)` of `b`: where its
+    /// value starts, and its length.
+    fn element(b: &[u8], group: u16, elem: u16) -> (usize, usize) {
+        let tag = [group.to_le_bytes(), elem.to_le_bytes()].concat();
+        let at = b.windows(4).position(|w| w == tag).unwrap();
+        if matches!(&b[at + 4..at + 6], b"OB" | b"OW") {
+            (at + 12, u32::from_le_bytes(b[at + 8..at + 12].try_into().unwrap()) as usize)
+        } else {
+            (at + 8, u16::from_le_bytes(b[at + 6..at + 8].try_into().unwrap()) as usize)
+        }
+    }
+
+    #[test]
+    fn bits_outside_bits_stored_are_not_the_value() {
+        // Both slices say 12 bits stored, high bit 11, signed (PixelRepresentation 1).
+        let dir = tempfile::tempdir().unwrap();
+        copy(dir.path(), &[("2062", "a"), ("2392", "b")]);
+        for f in ["a", "b"] {
+            let p = dir.path().join(f);
+            let mut b = std::fs::read(&p).unwrap();
+            let (at, _) = element(&b, 0x0028, 0x0101);
+            b[at..at + 2].copy_from_slice(&12u16.to_le_bytes());
+            let (at, _) = element(&b, 0x0028, 0x0102);
+            b[at..at + 2].copy_from_slice(&11u16.to_le_bytes());
+            if f == "b" {
+                // 2392 is the first slice along the normal; its pixels lie in 0..4096.
+                let (px, len) = element(&b, 0x7FE0, 0x0010);
+                assert_eq!(len, 512);
+                let first = u16::from_le_bytes([b[px], b[px + 1]]);
+                assert!(first < 0x800, "{first}");
+                // An overlay bit above the stored bits, and a 12-bit -1 that was not sign-extended.
+                b[px..px + 2].copy_from_slice(&(0xF000u16 | first).to_le_bytes());
+                b[px + 2..px + 4].copy_from_slice(&0x0FFFu16.to_le_bytes());
+            }
+            std::fs::write(&p, b).unwrap();
+        }
+        let f = load_scalar(dir.path(), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!(f.dims, [16, 16, 2]);
+        let plain = load_scalar(&data("scalar/dicom-ct5n"), &LoadLimits::default()).unwrap().unwrap();
+        // 2392 is slice 3 of the whole series.
+        let of_2392 = &plain.values[3 * 16 * 16..4 * 16 * 16];
+        assert_eq!(f.values[0], of_2392[0]);
+        assert_eq!(f.values[1], -1.0 - 1024.0);
+        assert_eq!(f.values[2..16 * 16], of_2392[2..], "the other pixels as stored");
+        // A HighBit the stored bits do not fit under.
+        let p = dir.path().join("a");
+        let mut b = std::fs::read(&p).unwrap();
+        let (at, _) = element(&b, 0x0028, 0x0102);
+        b[at..at + 2].copy_from_slice(&16u16.to_le_bytes());
+        std::fs::write(&p, b).unwrap();
+        let msg = err_names(load_scalar(dir.path(), &LoadLimits::default()).unwrap(), "a");
+        assert!(msg.contains("BitsStored 12, HighBit 16"), "{msg}");
+    }
+
+    #[test]
+    fn pixel_data_shorter_than_rows_by_columns_says_what_was_expected() {
+        let dir = tempfile::tempdir().unwrap();
+        copy(dir.path(), &[("2062", "a"), ("2392", "b")]);
+        let p = dir.path().join("b");
+        let mut b = std::fs::read(&p).unwrap();
+        let (px, len) = element(&b, 0x7FE0, 0x0010);
+        assert_eq!(px + len, b.len(), "PixelData ends the file");
+        b[px - 4..px].copy_from_slice(&502u32.to_le_bytes());
+        b.truncate(px + 502);
+        std::fs::write(&p, b).unwrap();
+        let msg = err_names(load_scalar(dir.path(), &LoadLimits::default()).unwrap(), "b");
+        assert!(msg.contains("502 bytes of data, but the header says 512"), "{msg}");
     }
 
     #[test]

@@ -6,8 +6,9 @@
 //! MET_USHORT, MET_SHORT, MET_UINT, MET_INT, MET_FLOAT, MET_DOUBLE), `ElementSpacing` (else
 //! `ElementSize`), `ElementByteOrderMSB` / `BinaryDataByteOrderMSB`, `CompressedData` (a zlib
 //! stream), `HeaderSize` (bytes to skip in the data file; -1: the data is its last bytes, raw
-//! only), `ElementNumberOfChannels` (must be 1). `ElementDataFile = LIST` and file patterns are
-//! refused with a message.
+//! only), `ElementNumberOfChannels` (must be 1), `CompressedDataSize` (checked against the
+//! stream's bytes). `ElementDataFile = LIST` and file patterns (a name with `%`) are refused
+//! with a message; a name with spaces is one file, as in MetaIO.
 
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -48,6 +49,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let bad = |msg: String| header_err(path, msg);
     let (mut ndims, mut dim_size, mut ty, mut spacing, mut size) = (None, None, None, None, None);
     let (mut msb, mut compressed, mut header_size, mut data_file, mut channels) = (false, false, 0i64, None, 1u64);
+    let mut compressed_size = None;
     let mut pos = 0usize;
     while pos < head.len() {
         let end = head[pos..].iter().position(|&b| b == b'\n').map_or(head.len(), |k| pos + k);
@@ -79,6 +81,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
             "elementsize" => size = Some(nums()?),
             "elementbyteordermsb" | "binarydatabyteordermsb" => msb = parse_bool(path, key, value)?,
             "compresseddata" => compressed = parse_bool(path, key, value)?,
+            "compresseddatasize" => compressed_size = Some(whole(value)?),
             "headersize" => header_size = value.parse::<i64>().ok().filter(|&h| h >= -1).ok_or_else(|| bad(format!("HeaderSize {value:?}; expected -1 or more")))?,
             "elementnumberofchannels" => channels = whole(value)?,
             "objecttype" if !value.eq_ignore_ascii_case("image") => return Err(bad(format!("ObjectType {value:?}; expected Image"))),
@@ -112,7 +115,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let spacing = sanitize_spacing(raw_spacing, "the MetaImage header", &mut notes);
     let (data_path, start): (PathBuf, u64) = if data_file.eq_ignore_ascii_case("LOCAL") {
         (path.to_owned(), data_offset)
-    } else if data_file.eq_ignore_ascii_case("LIST") || data_file.contains('%') || data_file.split_whitespace().count() > 1 {
+    } else if data_file.split_whitespace().next().is_some_and(|w| w.eq_ignore_ascii_case("LIST")) || data_file.contains('%') {
         return Err(bad(format!(
             "ElementDataFile = {data_file}: lists and file patterns are not supported; expected LOCAL or one file name"
         )));
@@ -126,6 +129,15 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
             return Err(bad("HeaderSize -1 with CompressedData is not supported".into()));
         }
         let start = start.saturating_add(header_size as u64);
+        let stream = len.saturating_sub(start);
+        if let Some(size) = compressed_size.filter(|&size| size != stream) {
+            return Err(FormatError::Size {
+                path: data_path.clone(),
+                actual: stream,
+                expected: size,
+                what: "CompressedDataSize of the zlib stream".into(),
+            });
+        }
         check_inflatable(&data_path, len.saturating_sub(start), expected)?;
         let mut f = std::fs::File::open(&data_path).map_err(io_err(&data_path))?;
         f.seek(SeekFrom::Start(start)).map_err(io_err(&data_path))?;
@@ -222,6 +234,13 @@ mod tests {
         c[0] = 0x12;
         err_names(load_scalar(&write("corrupt.mha", &mha(&zb, &c)), &l).unwrap(), "corrupt.mha");
         err_names(load_scalar(&write("more.mha", &mha(&zb, &zlib(&[3u8; 64]))), &l).unwrap(), "more.mha");
+        // CompressedDataSize must be the stream's length.
+        let sized = |n: usize| format!("{zb}CompressedDataSize = {n}\n");
+        assert!(load_scalar(&write("sized.mha", &mha(&sized(z.len()), &z)), &l).unwrap().is_ok());
+        for (name, n) in [("sizebig.mha", z.len() + 100), ("sizesmall.mha", z.len() - 10)] {
+            let msg = err_names(load_scalar(&write(name, &mha(&sized(n), &z)), &l).unwrap(), name);
+            assert!(msg.contains(&format!("{} bytes of data, but the header says {n}", z.len())), "{msg}");
+        }
         let bomb = "DimSize = 1024 1024 1024\nElementType = MET_SHORT\nCompressedData = True\n";
         err_names(load_scalar(&write("bomb.mha", &mha(bomb, &z)), &l).unwrap(), "bomb.mha");
         // A detached data file that is missing or the wrong size.
@@ -229,5 +248,12 @@ mod tests {
         err_names(load_scalar(&p, &l).unwrap(), "det.raw");
         write("det.raw", &[0; 10]);
         err_names(load_scalar(&p, &l).unwrap(), "det.raw");
+        // A name with spaces is one file (MetaIO reads a list only after LIST, a pattern only with %).
+        write("my data.raw", &[0; 16]);
+        let p = write("spaced.mhd", format!("NDims = 3\n{base}ElementDataFile = my data.raw\n").as_bytes());
+        assert!(load_scalar(&p, &l).unwrap().is_ok());
+        let p = write("list.mhd", format!("NDims = 3\n{base}ElementDataFile = LIST 2D\n").as_bytes());
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "list.mhd");
+        assert!(msg.contains("not supported"), "{msg}");
     }
 }

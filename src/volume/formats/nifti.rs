@@ -79,11 +79,18 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         .map_err(|e| header_err(path, format!("not a NIfTI-1 file ({e}); expected the magic \"n+1\" or \"ni1\"")))?;
     let big_endian = h.endianness == ::nifti::Endianness::Big;
     let pair = &h.magic == b"ni1\0";
-    let ndim = h.dim[0] as usize;
-    if !(1..=7).contains(&ndim) {
-        return Err(header_err(path, format!("dim[0] is {} (expected 1 to 7 dimensions)", h.dim[0] as i16)));
+    // The nifti crate takes the byte order from dim[0]; sizeof_hdr says it too.
+    // Where they disagree dim[0] is out of range, and is reported as stored.
+    let stored_little = sizeof_hdr[0] == 348;
+    let dim0 = if stored_little { i16::from_le_bytes([raw[40], raw[41]]) } else { i16::from_be_bytes([raw[40], raw[41]]) };
+    if !(1..=7).contains(&dim0) || big_endian == stored_little {
+        return Err(header_err(path, format!("dim[0] is {dim0} (expected 1 to 7 dimensions)")));
     }
-    // dim[] is int16 in the format; a "negative" one is far above any limit here.
+    let ndim = dim0 as usize;
+    // dim[] is int16 in the format.
+    if let Some(k) = (1..=ndim).find(|&k| (h.dim[k] as i16) < 1) {
+        return Err(header_err(path, format!("dim[{k}] is {} (expected 1 or more)", h.dim[k] as i16)));
+    }
     let dims3: [u64; 3] = std::array::from_fn(|i| if i < ndim { h.dim[i + 1] as u64 } else { 1 });
     let dims = check_dims(path, dims3, limits)?;
     let mut volumes = 1u64;
@@ -317,6 +324,17 @@ mod tests {
         let mut lie = good.clone();
         lie[70..72].copy_from_slice(&1792i16.to_le_bytes());
         err_names(load_scalar(&write("complex.nii", &lie), &l).unwrap(), "complex.nii");
+        // dim[0] out of range in either byte order, and a negative dim, reported as stored.
+        for big in [false, true] {
+            let mut lie = nii(big, &[2, 3, 4], &vals, 1.0, 0.0);
+            lie[40..42].copy_from_slice(&if big { 9i16.to_be_bytes() } else { 9i16.to_le_bytes() });
+            let msg = err_names(load_scalar(&write("dim0.nii", &lie), &l).unwrap(), "dim0.nii");
+            assert!(msg.contains("dim[0] is 9 "), "{msg}");
+            let mut lie = nii(big, &[2, 3, 4], &vals, 1.0, 0.0);
+            lie[46..48].copy_from_slice(&if big { (-5i16).to_be_bytes() } else { (-5i16).to_le_bytes() });
+            let msg = err_names(load_scalar(&write("negative.nii", &lie), &l).unwrap(), "negative.nii");
+            assert!(msg.contains("dim[3] is -5 "), "{msg}");
+        }
         // Not NIfTI at all, too short.
         err_names(load_scalar(&write("tiny.nii", b"hello"), &l).unwrap(), "tiny.nii");
         err_names(load_scalar(&write("junk.nii", &[7u8; 400]), &l).unwrap(), "junk.nii");
