@@ -259,3 +259,26 @@ fn light_reach_keeps_stage5_identical_to_naive() {
         }
     }
 }
+
+/// The isosurface at iso values a sampler's rounding reaches: alphas of 254
+/// and 255 at random, iso 1.0 and 0.999 (lavapipe's sampler returns an RGBA8
+/// blend of them as 1, which once put a surface at 43 % of the pixels where
+/// SPEC has none). The search checks such samples exactly.
+#[test]
+fn isosurface_near_an_rgba_volumes_top_alpha_matches_the_reference() {
+    let mut next = common::splitmix64(1);
+    let dims = [9, 7, 11];
+    let voxels = (0..dims.iter().product::<u32>()).map(|_| [200, 120, 60, if next() % 5 < 3 { 255 } else { 254 }]).collect();
+    let volume = Volume::new(dims, voxels, "alphas 254 and 255");
+    let mips = MipChain::build(&volume);
+    for iso in [1.0, 0.999, 0.9985] {
+        let p = RenderParams { stage: Stage::Iso, iso_value: Some(iso), steps: 24, ..small_volume_params() };
+        let gpu = render_gpu(&volume, &mips, &p, W, H);
+        let cpu = reference::render(&volume, &mips, &p, W, H);
+        let within = gpu.pixels().zip(cpu.pixels()).filter(|(a, b)| (0..3).all(|c| a[c].abs_diff(b[c]) <= 8)).count();
+        let share = within as f64 / (W * H) as f64;
+        let psnr = psnr_rgb(&gpu, &cpu);
+        eprintln!("iso {iso}: {psnr:.1} dB, {:.1} % within 8", share * 100.0);
+        assert!(psnr >= 30.0 && share >= 0.99, "iso {iso}: {psnr:.1} dB, {:.1} % of pixels within 8 levels", share * 100.0);
+    }
+}

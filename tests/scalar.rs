@@ -181,3 +181,42 @@ fn default_range_and_flat_volumes() {
     assert!(psnr >= MIN_PSNR_DB, "flat volume: {psnr:.1} dB");
     assert_eq!(p.transfer.effective_range([7.0, 7.0]), [7.0, 8.0]);
 }
+
+/// SPEC §6's 40 dB where 16 bits over the data's range would not do: data
+/// of 1000 to 1050 with outliers at +-1e6, seen through a TF window of that
+/// 50 (16 bits over the range would leave it 2 steps: 37 dB), and data near 1e6
+/// whose range is 2 (the TF position must not be taken from a data value
+/// rebuilt in f32 there, whose step is 1/16). Float data is held as `R32Float`.
+#[test]
+fn narrow_windows_of_wide_or_far_off_data_match_the_reference() {
+    let blobs = scalar_volume([20, 16, 24], 5);
+    let values = &blobs.scalar_data().unwrap().values;
+    let [lo, hi] = blobs.data_range().unwrap();
+    let mut wide: Vec<f32> = values.iter().map(|&v| 1000.0 + 50.0 * (v - lo) / (hi - lo)).collect();
+    wide[0] = -1.0e6;
+    *wide.last_mut().unwrap() = 1.0e6;
+    let far: Vec<f32> = values.iter().map(|&v| (1.0e6 + v as f64 * 5e-4) as f32).collect();
+    let window = Transfer { range: Some([1000.0, 1050.0]), color: vec![[0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 1.0]], ..Transfer::default() };
+    let cases = [("wide", wide, window.clone(), 1030.0), ("far", far, Transfer::default(), 1.0e6 + 0.5)];
+    for (name, values, transfer, iso) in cases {
+        let volume = Volume::scalar(blobs.dims, values, name);
+        assert!(!volume.scalar_data().unwrap().fits_16_bits, "{name}");
+        let mips = MipChain::build(&volume);
+        for stage in [Stage::Average, Stage::Composite, Stage::Mip, Stage::Iso] {
+            let p = RenderParams { transfer: transfer.clone(), iso_value: Some(iso), ..base(stage) };
+            let psnr = psnr_rgb(&render_gpu(&volume, &mips, &p, W, H), &reference::render(&volume, &mips, &p, W, H));
+            eprintln!("{name} {}: {psnr:.1} dB", stage.name());
+            let bar = if stage == Stage::Iso { 30.0 } else { MIN_PSNR_DB };
+            assert!(psnr >= bar, "{name} {}: GPU vs reference {psnr:.1} dB", stage.name());
+        }
+    }
+}
+
+#[test]
+fn whole_numbers_within_65535_fit_16_bits_and_others_do_not() {
+    let fits = |values: Vec<f32>| Volume::scalar([values.len() as u32, 1, 1], values, "v").scalar_data().unwrap().fits_16_bits;
+    assert!(fits(vec![-1024.0, 3071.0, 0.0]));
+    assert!(fits(vec![0.0, 65535.0]));
+    assert!(!fits(vec![0.0, 65536.0]), "a range above 65535");
+    assert!(!fits(vec![0.0, 0.5]), "a fraction");
+}

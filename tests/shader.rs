@@ -44,9 +44,9 @@ fn broken_shader_is_a_readable_error() {
     // A type error is located too.
     let file = "raymarch/stages/iso.wgsl";
     let text = shader_lib::builtin_file(file).unwrap();
-    let line = "var hit = u.steps;";
+    let line = "var hit: u32;";
     assert!(text.contains(line), "the test breaks this line of iso.wgsl: {line}");
-    let broken = text.replace(line, "var hit = 1.5;");
+    let broken = text.replace(line, "var hit: f32;");
     let joined =
         shader_lib::resolve(SHADER_ENTRY, |path| if path == file { Ok(broken.clone()) } else { shader_lib::builtin_file(path) }).unwrap();
     let err = validate_wgsl(&joined.source, "raymarch.wgsl").unwrap_err().to_string();
@@ -94,7 +94,7 @@ fn uniform_layout_matches_rust() {
     assert_eq!(*span as usize, size_of::<RaymarchUniforms>(), "struct size");
     let derived = [
         ("eye", offset_of!(RaymarchUniforms, eye)),
-        ("data_lo", offset_of!(RaymarchUniforms, data_lo)),
+        ("tf_x_offset", offset_of!(RaymarchUniforms, tf_x_offset)),
         ("forward", offset_of!(RaymarchUniforms, forward)),
         ("shadow_mip", offset_of!(RaymarchUniforms, shadow_mip)),
         ("right", offset_of!(RaymarchUniforms, right)),
@@ -104,15 +104,15 @@ fn uniform_layout_matches_rust() {
         ("light_dir", offset_of!(RaymarchUniforms, light_dir)),
         ("aspect", offset_of!(RaymarchUniforms, aspect)),
         ("box_min", offset_of!(RaymarchUniforms, box_min)),
-        ("data_scale", offset_of!(RaymarchUniforms, data_scale)),
+        ("tf_x_scale", offset_of!(RaymarchUniforms, tf_x_scale)),
         ("box_max", offset_of!(RaymarchUniforms, box_max)),
-        ("tf_lo", offset_of!(RaymarchUniforms, tf_lo)),
+        ("iso_margin", offset_of!(RaymarchUniforms, iso_margin)),
         ("background", offset_of!(RaymarchUniforms, background)),
         ("cell_size", offset_of!(RaymarchUniforms, cell_size)),
         ("background_linear", offset_of!(RaymarchUniforms, background_linear)),
-        ("tf_inv_width", offset_of!(RaymarchUniforms, tf_inv_width)),
+        ("spare", offset_of!(RaymarchUniforms, spare)),
         ("volume_dims", offset_of!(RaymarchUniforms, volume_dims)),
-        ("iso_value", offset_of!(RaymarchUniforms, iso_value)),
+        ("iso_order", offset_of!(RaymarchUniforms, iso_order)),
         ("grid_dims", offset_of!(RaymarchUniforms, grid_dims)),
         ("tf_last", offset_of!(RaymarchUniforms, tf_last)),
         ("reach_cell", offset_of!(RaymarchUniforms, reach_cell)),

@@ -71,15 +71,21 @@ fn f_texel_square(i: vec3i, s: vec3i, t: vec3i) -> vec4f {
     return vec4f(f_texel(i), f_texel(i + s), f_texel(i + t), f_texel(i + s + t));
 }
 
-// The trilinear f_order at x (a trilinear_coordinate inside the cell).
+// The trilinear f_order at x (a trilinear_coordinate inside the cell), with
+// the nested lerps of the CPU reference: a cell whose texels all hold the
+// iso value gives exactly it.
 fn f_in_cell(cell: FCell, x: vec3f) -> f32 {
     let t = x - cell.corner;
-    return bilerp(mix(cell.x0, cell.x1, t.x), t.y, t.z);
+    return bilerp(lerp4(cell.x0, cell.x1, t.x), t.y, t.z);
 }
 
 // Bilinear in a square ordered as FCell's: (s0 t0, s1 t0, s0 t1, s1 t1).
 fn bilerp(q: vec4f, s: f32, t: f32) -> f32 {
-    return mix(mix(q.x, q.y, s), mix(q.z, q.w, s), t);
+    return lerp1(lerp1(q.x, q.y, s), lerp1(q.z, q.w, s), t);
+}
+
+fn lerp1(a: f32, b: f32, t: f32) -> f32 {
+    return a + t * (b - a);
 }
 
 // a + t (b - a): exactly a (and b) when a == b, unlike mix().
@@ -98,17 +104,15 @@ fn transfer(x: f32) -> vec4f {
     return mix(a, b, f);
 }
 
-// The data value of a scalar sample (SPEC §6).
-fn data_value(raw: vec4f) -> f32 {
-    return u.data_lo + raw.r * u.data_scale;
-}
-
-// Straight (rgb, A) of a sample (SPEC §6: post-classification).
+// Straight (rgb, A) of a sample (SPEC §6: post-classification). The TF
+// position x = (v - lo) / (hi - lo) comes straight from the stored value,
+// with coefficients made in f64 on the CPU: rebuilding v in f32 first would
+// round a narrow window of data far from 0 away.
 fn classify(raw: vec4f) -> vec4f {
     if !SCALAR {
         return raw;
     }
-    return transfer(clamp((data_value(raw) - u.tf_lo) * u.tf_inv_width, 0.0, 1.0));
+    return transfer(clamp(raw.r * u.tf_x_scale + u.tf_x_offset, 0.0, 1.0));
 }
 
 // f of SPEC §7, up to a positive scale and offset (what MIP, MinIP and the
@@ -120,15 +124,3 @@ fn f_order(raw: vec4f) -> f32 {
     return raw.a;
 }
 
-// f of SPEC §7 in its own units: the data value, or alpha.
-fn f_value(raw: vec4f) -> f32 {
-    return f_value_of_order(f_order(raw));
-}
-
-// f in its own units from f_order.
-fn f_value_of_order(f: f32) -> f32 {
-    if SCALAR {
-        return u.data_lo + f * u.data_scale;
-    }
-    return f;
-}

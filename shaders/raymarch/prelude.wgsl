@@ -23,7 +23,7 @@ override SCALAR: bool = false;
 
 struct Uniforms {
     eye: vec3f,
-    data_lo: f32,          // scalar: data value of a stored 0
+    tf_x_offset: f32,      // scalar: the TF position x of a stored 0
     forward: vec3f,
     shadow_mip: f32,       // M, already clamped to the last level
     right: vec3f,
@@ -33,15 +33,15 @@ struct Uniforms {
     light_dir: vec3f,      // normalised, towards the light
     aspect: f32,
     box_min: vec3f,
-    data_scale: f32,       // scalar: data units of a stored 1 above data_lo
+    tf_x_scale: f32,       // scalar: x per stored unit (x = stored * tf_x_scale + tf_x_offset)
     box_max: vec3f,
-    tf_lo: f32,            // the TF range's low end (data units)
+    iso_margin: f32,       // iso stage: a filtered f below iso_order by less than this is checked exactly
     background: vec3f,     // display space (stages 1-3, misses)
     cell_size: f32,        // voxels per macrocell edge
     background_linear: vec3f, // background ^ gamma (stages 4-5)
-    tf_inv_width: f32,     // 1 / (hi - lo) of the TF range
+    spare: f32,            // unused: keeps the vec3 before it padded
     volume_dims: vec3f,    // level-0 voxels per axis
-    iso_value: f32,        // iso stage: data units (RGBA: alpha)
+    iso_order: f32,        // iso stage: the iso value as f_order (scalar: stored units; RGBA: alpha)
     grid_dims: vec3f,      // macrocells per axis
     tf_last: f32,          // TF table entries - 1
     reach_cell: vec3f,     // world size of one light-reach cell

@@ -20,8 +20,11 @@ use crate::volume::light_reach::ReachOccupancy;
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct RaymarchUniforms {
     pub eye: Vec3,
-    /// A scalar volume's data value of a stored 0 ([`super::volume_texture::ScalarEncoding`]).
-    pub data_lo: f32,
+    /// A scalar volume's TF position x of a stored 0
+    /// ([`super::volume_texture::ScalarEncoding`]), from f64: x is
+    /// `stored * tf_x_scale + tf_x_offset`, never a data value rebuilt in f32
+    /// (which rounds away a narrow window far from 0, e.g. data near 1e6).
+    pub tf_x_offset: f32,
     pub forward: Vec3,
     /// M, already clamped to the volume's last level.
     pub shadow_mip: f32,
@@ -33,23 +36,29 @@ pub struct RaymarchUniforms {
     pub light_dir: Vec3,
     pub aspect: f32,
     pub box_min: Vec3,
-    /// Data units of a stored 1 above `data_lo`.
-    pub data_scale: f32,
+    /// x per stored unit of a scalar volume.
+    pub tf_x_scale: f32,
     pub box_max: Vec3,
-    /// The TF range's low end (data value at TF position 0).
-    pub tf_lo: f32,
+    /// The isosurface's search takes a sample whose filtered f_order lies
+    /// at most this far below `iso_order` to the exact trilinear f of its
+    /// 8 texels: a sampler's fixed-point weights and 8-bit results (lavapipe
+    /// rounds a blend of alphas 254 and 255 to 1) err by less than 3/512 of
+    /// the cell's spread plus 1/255, so every sample whose exact f reaches
+    /// the iso value is checked, and the hit is SPEC's first one.
+    pub iso_margin: f32,
     /// Display space (stages 1-3, misses).
     pub background: Vec3,
     /// Voxels per macrocell edge.
     pub cell_size: f32,
     /// `background ^ gamma` (the compositing stages).
     pub background_linear: Vec3,
-    /// `1 / (hi - lo)` of the TF range.
-    pub tf_inv_width: f32,
+    /// Unused: keeps `background_linear` padded.
+    pub spare: f32,
     /// Level-0 voxels per axis.
     pub volume_dims: Vec3,
-    /// The iso stage's value: data units, or an alpha for RGBA volumes.
-    pub iso_value: f32,
+    /// The iso stage's value as f_order: in stored units for a scalar
+    /// volume, an alpha for RGBA.
+    pub iso_order: f32,
     /// Macrocells per axis.
     pub grid_dims: Vec3,
     /// Entries of the TF table minus one.
@@ -151,6 +160,11 @@ pub fn mode_index(mode: Mode) -> u32 {
     }
 }
 
+/// [`RaymarchUniforms::iso_margin`], in f_order units (alpha, or the stored
+/// value normalised over the data range): 1/64, above the 3/512 + 1/255
+/// that a sampler can err by.
+pub const ISO_MARGIN: f32 = 1.0 / 64.0;
+
 /// Entries of the GPU's TF table (SPEC §6 asks for at least 1024).
 pub const TF_TABLE_SIZE: u32 = 4096;
 
@@ -169,14 +183,17 @@ impl RaymarchUniforms {
         let shadow_mip = params.effective_shadow_mip(volume.level_count);
         let (reach_dims, reach_cell) = ReachOccupancy::geometry(volume.dims, 2.0 * h);
         let dims_f32 = |d: [u32; 3]| Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
-        let (data_lo, data_scale) = volume.scalar_encoding().map_or((0.0, 1.0), |e| (e.lo, e.scale));
+        let encoding = volume.scalar_encoding();
         let tf_range = volume.data_range.map_or([0.0, 1.0], |r| params.transfer.effective_range(r));
+        let [lo, hi] = tf_range.map(f64::from);
+        let (tf_x_scale, tf_x_offset) = encoding.map_or((1.0, 0.0), |e| (e.scale as f64 / (hi - lo), (e.lo as f64 - lo) / (hi - lo)));
         let iso_value = params.effective_iso_value(volume.data_range);
+        let iso_order = encoding.map_or(iso_value as f64, |e| (iso_value as f64 - e.lo as f64) / e.scale as f64);
         let iso_color = params.transfer.rgb_at(Transfer::position(tf_range, iso_value));
         let lighting = &params.lighting;
         Self {
             eye: frame.eye.as_vec3(),
-            data_lo,
+            tf_x_offset: tf_x_offset as f32,
             forward: frame.forward.as_vec3(),
             shadow_mip: shadow_mip as f32,
             right: frame.right.as_vec3(),
@@ -186,15 +203,15 @@ impl RaymarchUniforms {
             light_dir: params.light_dir.normalize(),
             aspect: frame.aspect as f32,
             box_min: -h,
-            data_scale,
+            tf_x_scale: tf_x_scale as f32,
             box_max: h,
-            tf_lo: tf_range[0],
+            iso_margin: ISO_MARGIN,
             background: params.background,
             cell_size: cell as f32,
             background_linear: params.background.powf(gamma),
-            tf_inv_width: 1.0 / (tf_range[1] - tf_range[0]),
+            spare: 0.0,
             volume_dims: dims_f32(volume.dims),
-            iso_value,
+            iso_order: iso_order as f32,
             grid_dims: dims_f32(grid_dims),
             tf_last: (TF_TABLE_SIZE - 1) as f32,
             reach_cell,

@@ -798,7 +798,7 @@ impl RaymarchBindings {
         rebind |= self.transfer.update(device, queue, volume, params, cell);
         let wants_iso = params.stage == Stage::Iso && params.mode != Mode::Naive;
         if wants_iso {
-            let iso = uniforms.iso_value;
+            let iso = params.effective_iso_value(volume.data_range);
             if self.iso.as_ref().is_none_or(|(bits, _)| *bits != iso.to_bits()) {
                 self.iso = Some((iso.to_bits(), upload_grids(device, queue, &volume.iso_grids(iso))));
                 rebind = true;

@@ -15,10 +15,13 @@ use crate::volume::scalar_skip::ScalarRanges;
 /// How a scalar volume's data values are stored: normalised over the
 /// volume's range, `u = (v - lo) / scale`, and read back as `lo + u scale`.
 ///
-/// `R16Unorm` is the first choice: exact for 8- and 16-bit data (most CT and
-/// MRI), half the memory of `R32Float`, and filterable on lavapipe. Where
-/// the adapter lacks 16-bit norm formats, `R32Float` (with
-/// `FLOAT32_FILTERABLE`) holds the values in full f32 precision.
+/// `R16Unorm` is the first choice for whole-number data spanning at most
+/// 65535 (8- and 16-bit files, most CT and MRI): each value within half a
+/// unit, half the memory of `R32Float`, and filterable on lavapipe. Other
+/// data (float, or 32-bit integers spanning more) take `R32Float` (with
+/// `FLOAT32_FILTERABLE`), as do adapters without 16-bit norm formats: 16
+/// bits over a wide range would leave a narrow TF window a few steps of it
+/// (SPEC §6's 40 dB).
 /// The environment variable that picks `R32Float` over `R16Unorm` (measurements).
 pub const SCALAR_FORMAT_VAR: &str = "VOLWB_SCALAR_FORMAT";
 
@@ -32,9 +35,9 @@ impl ScalarFormat {
     /// The format this device can hold and filter, or an error naming what is
     /// missing. `VOLWB_SCALAR_FORMAT=r32float` asks for `R32Float` where the
     /// device can filter it (to measure one format against the other).
-    pub fn for_device(device: &wgpu::Device, volume: &str) -> Result<Self, RenderError> {
+    pub fn for_device(device: &wgpu::Device, volume: &str, fits_16_bits: bool) -> Result<Self, RenderError> {
         let features = device.features();
-        let wants_f32 = std::env::var_os(SCALAR_FORMAT_VAR).is_some_and(|v| v == "r32float");
+        let wants_f32 = !fits_16_bits || std::env::var_os(SCALAR_FORMAT_VAR).is_some_and(|v| v == "r32float");
         if wants_f32 && features.contains(wgpu::Features::FLOAT32_FILTERABLE) {
             Ok(ScalarFormat::R32Float)
         } else if features.contains(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM) {
@@ -194,8 +197,8 @@ impl VolumeTexture {
         if volume.dims.iter().any(|&d| d > max) {
             return Err(RenderError::VolumeTooLarge { volume: volume.source.clone(), dims: volume.dims, max });
         }
-        let encoding = match volume.data_range() {
-            Some(range) => Some(ScalarEncoding::new(ScalarFormat::for_device(device, &volume.source)?, range)),
+        let encoding = match volume.scalar_data() {
+            Some(s) => Some(ScalarEncoding::new(ScalarFormat::for_device(device, &volume.source, s.fits_16_bits)?, s.range)),
             None => None,
         };
         let (format, bytes_per_texel) = match encoding {

@@ -30,13 +30,19 @@ pub struct ScalarData {
     pub values: Vec<f32>,
     /// The smallest and largest value.
     pub range: [f32; 2],
+    /// Whether every value is a whole number and the range spans at most
+    /// 65535: 16 bits over the range then hold each value to within half a
+    /// unit, 8-bit data to within 1/500 of one (most CT and MRI).
+    pub fits_16_bits: bool,
 }
 
 impl ScalarData {
     /// Values with their range; every value must be finite (loaders refuse NaN).
     pub fn new(values: Vec<f32>) -> Self {
+        use rayon::prelude::*;
         let range = values_range(&values);
-        Self { values, range }
+        let fits_16_bits = range[1] as f64 - range[0] as f64 <= 65535.0 && values.par_iter().all(|v| v.fract() == 0.0);
+        Self { values, range, fits_16_bits }
     }
 }
 

@@ -18,15 +18,11 @@ fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
     // iso_grids), so the range and cell skipping leave out only samples
     // below it.
     let range = sample_range(ray, seg);
-    let dt = ray.tmax - ray.tmin;
-    var hit = u.steps;
-    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
-    while i < range.y {
-        if f_value(sample_primary(sample_point(ray, seg, i))) >= u.iso_value {
-            hit = i;
-            break;
-        }
-        i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
+    var hit: u32;
+    if SCALAR {
+        hit = first_hit_sampled(ray, seg, range);
+    } else {
+        hit = first_hit_checked(ray, seg, range);
     }
     if hit == u.steps {
         return vec4f(u.background, 1.0);
@@ -41,7 +37,7 @@ fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
             let mid = 0.5 * (lo + hi);
             let x = trilinear_coordinate(ray.o + mid * ray.d);
             cell = cell_holding(cell, x);
-            if f_value_of_order(f_in_cell(cell, x)) >= u.iso_value {
+            if f_in_cell(cell, x) >= u.iso_order {
                 hi = mid;
             } else {
                 lo = mid;
@@ -56,6 +52,57 @@ fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
     }
     let shaded = clamp(lit(rgb, p, ray.d), vec3f(0.0), vec3f(1.0));
     return vec4f(pow(max(shaded, vec3f(1e-30)), vec3f(u.inv_gamma)), 1.0);
+}
+
+// The first sample in `range` whose sampled f reaches the iso value
+// (u.steps: none). A scalar texture (R16Unorm, R32Float) is filtered in float
+// on lavapipe, so this is SPEC's first hit (cranium-iso: 87 dB against the
+// independent renderer); the check below costs a scalar volume 15-20 % of
+// its frame there, for hits that would not move.
+fn first_hit_sampled(ray: PixelRay, seg: f32, range: vec2u) -> u32 {
+    let dt = ray.tmax - ray.tmin;
+    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
+    while i < range.y {
+        if f_order(sample_primary(sample_point(ray, seg, i))) >= u.iso_order {
+            return i;
+        }
+        i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
+    }
+    return u.steps;
+}
+
+// The same with the sampler's error taken out (RGBA8: lavapipe's sampler
+// returns 8-bit results, so a blend of alphas 254 and 255 reads 1): the
+// sampled f errs by less than u.iso_margin, so below `candidate` a sample is
+// no hit, at `sure` or above it is one, and in between the exact f of its
+// cell decides.
+fn first_hit_checked(ray: PixelRay, seg: f32, range: vec2u) -> u32 {
+    let dt = ray.tmax - ray.tmin;
+    let candidate = u.iso_order - u.iso_margin;
+    let sure = u.iso_order + u.iso_margin;
+    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
+    while i < range.y {
+        // Each lane reaches its own candidate before the lanes check theirs
+        // together.
+        var f = f_order(sample_primary(sample_point(ray, seg, i)));
+        while f < candidate {
+            i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
+            if i >= range.y {
+                return u.steps;
+            }
+            f = f_order(sample_primary(sample_point(ray, seg, i)));
+        }
+        var is_hit = f >= sure;
+        if !is_hit {
+            let x = trilinear_coordinate(sample_point(ray, seg, i));
+            is_hit = f_in_cell(f_cell(floor(x)), x) >= u.iso_order;
+        }
+        if is_hit {
+            return i;
+        }
+        i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
+    }
+    return u.steps;
 }
 
 // The trilinear cell that holds x: `cell` while x stays in it (the
