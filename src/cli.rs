@@ -167,6 +167,9 @@ pub enum CliError {
     BadFrames(u32),
     #[error("--values {0}: expected integers separated by commas, e.g. 8,16,32")]
     BadValues(String),
+    /// `--out` names a place no file can be written: bad input, found before rendering.
+    #[error("--out {}: {why}", path.display())]
+    BadOut { path: std::path::PathBuf, why: String },
     #[error(transparent)]
     WriteImage(#[from] WriteImageError),
 }
@@ -271,7 +274,21 @@ pub fn load_volume(spec: &str, upsample: u32, params: &RenderParams) -> Result<(
     Ok((volume, mips))
 }
 
+/// The folder `--out` writes into must exist, and `out` must not be a folder.
+fn check_out_path(out: &std::path::Path) -> Result<(), CliError> {
+    let bad = |why: String| Err(CliError::BadOut { path: out.to_owned(), why });
+    if out.is_dir() {
+        return bad("is a folder; expected a .png file name".into());
+    }
+    let folder = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !folder.is_dir() {
+        return bad(format!("the folder {} does not exist", folder.display()));
+    }
+    Ok(())
+}
+
 pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
+    check_out_path(&args.out)?;
     let frame = args.frame.resolve()?;
     let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, &frame.params)?;
     let (image, renderer_name) = if args.cpu {

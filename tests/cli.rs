@@ -157,6 +157,11 @@ fn bad_inputs_exit_2_with_a_one_line_error_and_no_file() {
     assert_bad_input(&["render", "--volume", truncated.to_str().unwrap(), "--cpu", "--out", o], &out, "truncated.raw");
     assert_bad_input(&["render", "--volume", "/nonexistent/house64", "--cpu", "--out", o], &out, "/nonexistent/house64");
     assert_bad_input(&["render", "--volume", "builtin:castle", "--cpu", "--out", o], &out, "builtin:castle");
+    // An --out in a folder that does not exist, or that is a folder, is the user's input too.
+    let nowhere = dir.path().join("no-such-folder").join("o.png");
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--cpu", "--out", nowhere.to_str().unwrap()], &nowhere, "no-such-folder");
+    let folder = dir.path().to_str().unwrap();
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--cpu", "--out", folder], &out, "is a folder");
     assert_bad_input(
         &["render", "--volume", "builtin:house16", "--preset", bad_preset.to_str().unwrap(), "--cpu", "--out", o],
         &out,
