@@ -3,7 +3,8 @@
 //!
 //! Every file of the folder (not its subfolders) is tried; files that are not DICOM are ignored,
 //! but a folder with no DICOM file is an error. The files are grouped by SeriesInstanceUID; the
-//! largest series is opened (ties: the smallest UID) and the others are named in the notes. The
+//! largest series is opened (ties: the smallest UID; a DICOM file given alone opens its own series
+//! from its folder) and the others are named in the notes. The
 //! slices are sorted by ImagePositionPatient projected on the slice normal
 //! `cross(row direction, column direction)` of ImageOrientationPatient, ascending; every slice must
 //! have the same size, orientation, pixel spacing and pixel format. Each slice's own
@@ -189,8 +190,27 @@ fn name(p: &Path) -> String {
     p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
 }
 
+/// Whether `path` is a DICOM Part 10 file (the magic `DICM` after the preamble).
+pub fn is_dicom_file(path: &Path) -> bool {
+    let mut head = [0u8; 132];
+    std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head)).is_ok() && &head[128..] == b"DICM"
+}
+
+/// Loads the series that the DICOM file `file` belongs to, from its folder
+/// (as a viewer opens a series from one of its files).
+pub fn load_series_of(file: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let slice = read_slice(file)?.ok_or_else(|| header_err(file, "a DICOM file without an image (no Rows/Columns)"))?;
+    let dir = file.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    load_series(dir, limits, Some(&slice.series))
+}
+
 /// Loads the largest DICOM series in the folder `dir`.
 pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    load_series(dir, limits, None)
+}
+
+/// Loads the series `wanted` of the folder `dir`, or its largest.
+fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<ScalarField, FormatError> {
     let bad = |msg: String| header_err(dir, msg);
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(io_err(dir))?
@@ -217,7 +237,8 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
     for s in &slices {
         series.entry(&s.series).or_default().push(s);
     }
-    let (&uid, _) = series.iter().max_by(|a, b| a.1.len().cmp(&b.1.len()).then(b.0.cmp(a.0))).expect("not empty");
+    let largest = || *series.iter().max_by(|a, b| a.1.len().cmp(&b.1.len()).then(b.0.cmp(a.0))).expect("not empty").0;
+    let uid = wanted.and_then(|w| series.keys().copied().find(|u| *u == w)).unwrap_or_else(largest);
     let mut notes = Vec::new();
     let others: Vec<String> = series
         .iter()
@@ -402,6 +423,11 @@ mod tests {
         let f = load_scalar(dir.path(), &l).unwrap().unwrap();
         assert_eq!(f.dims, [16, 16, 3]);
         assert_eq!(f.values[16 * 16 * 2], 974.0 - 1024.0);
+        // One file opens its own series from its folder: the one-slice series, or the three.
+        let lone = load_scalar(&dir.path().join("z"), &l).unwrap().unwrap();
+        assert_eq!(lone.dims, [16, 16, 1]);
+        assert_eq!(load_scalar(&dir.path().join("b"), &l).unwrap().unwrap().values, f.values);
+        assert!(load_scalar(&dir.path().join("README.txt"), &l).is_none(), "not DICOM: not a scalar format");
         assert!(
             f.notes.iter().any(|n| n.starts_with("1 other series in the folder: ") && n.contains("16302.0.9 (1 files)")),
             "{:?}",

@@ -225,6 +225,8 @@ pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFiel
     } else if ends(".raw") {
         let (dims, ty) = raw::dims_and_type_from_name(&path.file_name()?.to_string_lossy())?;
         raw::load(path, dims, ty, limits)
+    } else if dicom::is_dicom_file(path) {
+        dicom::load_series_of(path, limits)
     } else {
         return None;
     };
