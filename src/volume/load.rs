@@ -80,7 +80,7 @@ pub fn load_file(path: &Path) -> Result<Volume, VolumeError> {
     let limits = LoadLimits::default();
     let size = std::fs::metadata(path).map_err(io)?.len();
     let source = path.display().to_string();
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let file_name = path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     if let Some((dims, kind)) = dims_from_name(&file_name) {
         if dims.contains(&0) {
             return Err(VolumeError::BadDims { path: path.to_owned(), dims });

@@ -223,7 +223,8 @@ pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFiel
     } else if ends(".mha") || ends(".mhd") {
         metaimage::load(path, limits)
     } else if ends(".raw") {
-        let (dims, ty) = raw::dims_and_type_from_name(&path.file_name()?.to_string_lossy())?;
+        // Case does not matter: `CT_64X64X32_INT16.RAW` too.
+        let (dims, ty) = raw::dims_and_type_from_name(&name)?;
         raw::load(path, dims, ty, limits)
     } else if dicom::is_dicom_file(path) {
         dicom::load_series_of(path, limits)

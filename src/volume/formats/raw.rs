@@ -65,6 +65,16 @@ mod tests {
     }
 
     #[test]
+    fn names_in_capitals_open() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("CT_2X3X1_INT16.RAW");
+        std::fs::write(&p, [1u8, 0, 2, 0, 3, 0, 4, 0, 5, 0, 6, 0]).unwrap();
+        let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!((f.dims, f.stored_type), ([2, 3, 1], ScalarType::I16));
+        assert_eq!(f.values, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    }
+
+    #[test]
     fn stent_opens() {
         let f = load_scalar(&data("scalar/stent_64x64x128_uint8.raw"), &LoadLimits::default()).unwrap().unwrap();
         assert_eq!(f.dims, [64, 64, 128]);
