@@ -33,8 +33,14 @@ fn scalar_type(datatype: i16) -> Option<ScalarType> {
     })
 }
 
+/// A gzip stream, by its magic bytes (a `.nii` that is gzipped opens too) or,
+/// where the file cannot be read, by its name.
 fn is_gz(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+    let mut magic = [0u8; 2];
+    match std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut magic)) {
+        Ok(()) => magic == [0x1f, 0x8b],
+        Err(_) => path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")),
+    }
 }
 
 fn open(path: &Path) -> Result<Box<dyn Read>, FormatError> {
@@ -268,6 +274,18 @@ mod tests {
         assert_eq!(f.values.len(), 12);
         assert_eq!(f.values[11], vals[11] as f32);
         assert!(f.notes.iter().any(|n| n == "4D file: opened volume 1 of 2"), "{:?}", f.notes);
+    }
+
+    #[test]
+    fn a_gzipped_file_named_nii_opens() {
+        let dir = tempfile::tempdir().unwrap();
+        let vals: Vec<i16> = (0..24).collect();
+        let plain = dir.path().join("plain.nii");
+        std::fs::write(&plain, nii(false, &[2, 3, 4], &vals, 1.0, 0.0)).unwrap();
+        let zipped = dir.path().join("zipped.nii");
+        std::fs::write(&zipped, gz(&nii(false, &[2, 3, 4], &vals, 1.0, 0.0))).unwrap();
+        let l = LoadLimits::default();
+        assert_eq!(load_scalar(&zipped, &l).unwrap().unwrap().values, load_scalar(&plain, &l).unwrap().unwrap().values);
     }
 
     #[test]
