@@ -227,7 +227,13 @@ fn shadow_mip_row(ui: &mut egui::Ui, row: &Param, p: &mut RenderParams, level_co
     ui.end_row();
     if let Some(warning) = dims.and_then(|d| shadow_level_warning(level, d)) {
         ui.label("");
-        ui.colored_label(ui.visuals().warn_fg_color, warning);
+        // Wrapped to the slider row's width: a grid cell would otherwise
+        // widen the side panel, and with it shrink (and restart) the view.
+        let text = egui::RichText::new(warning).color(ui.visuals().warn_fg_color);
+        ui.scope(|ui| {
+            ui.set_max_width(WARNING_WIDTH);
+            ui.add(egui::Label::new(text).wrap());
+        });
         ui.end_row();
     }
 }
@@ -283,6 +289,9 @@ fn acceleration_section(edit: &mut ParamEdit, viewport: &mut ViewportState, ui: 
     });
 }
 
+/// Width a warning under a slider row wraps at (about the row's).
+const WARNING_WIDTH: f32 = 300.0;
+
 /// Fewer texels a side than this on the shadow level gets a warning.
 pub const COARSEST_SHADOW_LEVEL: u32 = 8;
 
@@ -291,7 +300,8 @@ pub fn shadow_level_warning(level: u32, dims: [u32; 3]) -> Option<String> {
     let smallest = dims.into_iter().min()?;
     (smallest < COARSEST_SHADOW_LEVEL).then(|| {
         format!(
-            "Coarse shadows: level {level} has only {smallest} texels a side (under {n}^3); lower the shadow mip M",
+            "Coarse shadows: level {level} has only {smallest} {texels} a side (under {n}^3); lower the shadow mip M",
+            texels = if smallest == 1 { "texel" } else { "texels" },
             n = COARSEST_SHADOW_LEVEL
         )
     })
@@ -491,6 +501,31 @@ fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
     };
 }
 
+/// Grid lines and labels of the timing plot's ms axis at 1, 2 or 5 times a
+/// power of ten, two to five of them over the range. egui_plot's default
+/// steps are powers of ten, and it hides labels closer than 20 points: in a
+/// plot 70 points high, a range of 0 to 840 ms had its 100 ms labels hidden
+/// and no 1000 to show, so only "0" was labelled.
+pub fn time_grid(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    let (lo, hi) = input.bounds;
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) {
+        return Vec::new();
+    }
+    let target = span / 3.0;
+    let magnitude = 10f64.powf(target.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * magnitude).find(|&s| s >= target).unwrap_or(10.0 * magnitude);
+    let (first, last) = ((lo / step).ceil() as i64, (hi / step).floor() as i64);
+    (first..=last).map(|k| egui_plot::GridMark { value: k as f64 * step, step_size: step }).collect()
+}
+
+/// A mark of [`time_grid`] with the decimals its step needs (egui_plot's
+/// default rounds the decimals of a 0.5 step to none and shows "0").
+pub fn time_label(mark: egui_plot::GridMark) -> String {
+    let decimals = (-mark.step_size.log10()).ceil().max(0.0) as usize;
+    format!("{:.*}", decimals, mark.value)
+}
+
 fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
     let (history, what) = if t.has_timestamps { (&t.gpu, "full quality") } else { (&t.cpu, "CPU frame") };
     let now = shown.now;
@@ -509,10 +544,10 @@ fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
         .allow_scroll(false)
         .x_axis_label("s")
         .y_axis_label("ms")
-        // Room for four digits from the start: egui_plot widens the axis for
-        // longer labels only on the next frame, and an idle app draws none,
-        // so the labels of a first slow frame would stay hidden.
+        // Room for four digits, so the axis keeps its width as the times change.
         .y_axis_min_width(36.0)
+        .y_grid_spacer(time_grid)
+        .y_axis_formatter(|mark, _| time_label(mark))
         .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop))
         .show(ui, |plot| {
             // Markers too: an idle view renders rarely, and one sample makes no line.
@@ -548,4 +583,29 @@ pub fn ascii_frames(text: &str) -> String {
             c => c,
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{time_grid, time_label};
+
+    fn marks(lo: f64, hi: f64) -> Vec<f64> {
+        time_grid(egui_plot::GridInput { bounds: (lo, hi), base_step_size: 1.0 }).iter().map(|m| m.value).collect()
+    }
+
+    #[test]
+    fn the_time_axis_gets_two_to_five_labels_at_1_2_5_steps() {
+        assert_eq!(marks(0.0, 840.0), [0.0, 500.0]);
+        assert_eq!(marks(0.0, 207.0), [0.0, 100.0, 200.0]);
+        assert_eq!(marks(0.0, 80.5), [0.0, 50.0]);
+        assert_eq!(marks(0.0, 1.15), [0.0, 0.5, 1.0]);
+        assert_eq!(marks(-10.0, 4000.0), [0.0, 2000.0, 4000.0]);
+        for hi in [1.0, 3.7, 12.0, 99.0, 150.0, 333.0, 999.0, 12345.0] {
+            let n = marks(0.0, hi).len();
+            assert!((2..=5).contains(&n), "0..{hi}: {n} marks");
+        }
+        assert!(marks(1.0, 1.0).is_empty());
+        let label = |value, step_size| time_label(egui_plot::GridMark { value, step_size });
+        assert_eq!([label(0.5, 0.5), label(1.0, 0.5), label(500.0, 500.0), label(0.05, 0.05)], ["0.5", "1.0", "500", "0.05"]);
+    }
 }
