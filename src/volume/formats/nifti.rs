@@ -33,14 +33,14 @@ fn scalar_type(datatype: i16) -> Option<ScalarType> {
     })
 }
 
-/// A gzip stream, by its magic bytes (a `.nii` that is gzipped opens too) or,
-/// where the file cannot be read, by its name.
+/// A gzip stream: a `.gz` name (whose content must then be gzip), or a file
+/// that starts with gzip's magic bytes (a gzipped file named `.nii`).
 fn is_gz(path: &Path) -> bool {
-    let mut magic = [0u8; 2];
-    match std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut magic)) {
-        Ok(()) => magic == [0x1f, 0x8b],
-        Err(_) => path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")),
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
+        return true;
     }
+    let mut magic = [0u8; 2];
+    std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut magic)).is_ok_and(|()| magic == [0x1f, 0x8b])
 }
 
 fn open(path: &Path) -> Result<Box<dyn Read>, FormatError> {
@@ -286,6 +286,11 @@ mod tests {
         std::fs::write(&zipped, gz(&nii(false, &[2, 3, 4], &vals, 1.0, 0.0))).unwrap();
         let l = LoadLimits::default();
         assert_eq!(load_scalar(&zipped, &l).unwrap().unwrap().values, load_scalar(&plain, &l).unwrap().unwrap().values);
+        // A .gz name must hold gzip.
+        let misnamed = dir.path().join("plain.nii.gz");
+        std::fs::copy(&plain, &misnamed).unwrap();
+        let msg = err_names(load_scalar(&misnamed, &l).unwrap(), "plain.nii.gz");
+        assert!(msg.contains("gzip"), "{msg}");
     }
 
     #[test]
