@@ -691,7 +691,8 @@ fn value_decimals(data_range: [f32; 2]) -> usize {
     (3.0 - data_span(data_range).log10().floor()).clamp(0.0, 6.0) as usize
 }
 
-fn format_value(v: f32, domain: [f32; 2]) -> String {
+/// `v` with the decimals worth showing for data spanning `domain`.
+pub(crate) fn format_value(v: f32, domain: [f32; 2]) -> String {
     format!("{v:.*}", value_decimals(domain))
 }
 

@@ -50,7 +50,7 @@ pub fn section(transfer_ui: &mut TransferUi, params: &mut RenderParams, volume: 
             painter.text(
                 egui::pos2(x + 3.0, g.plot.top() + 12.0),
                 egui::Align2::LEFT_TOP,
-                format!("iso {iso}"),
+                format!("iso {}", super::transfer_editor::format_value(iso, data_range)),
                 egui::FontId::proportional(11.0),
                 colour,
             );
