@@ -458,3 +458,23 @@ fn snapshot_over_a_bimodal_histogram() {
     h.step();
     h.snapshot("transfer_editor");
 }
+
+/// The colour map box names the map the stops hold, not the last one picked:
+/// a preset's own colours read "custom" (it once read "grey" for ct-bone's).
+#[test]
+fn the_colour_map_shown_is_the_one_the_stops_hold() {
+    use volwb::app::transfer_editor::colormap_of;
+    assert_eq!(colormap_of(&Transfer::default()), Some(Colormap::Grey), "the default black-to-white ramp");
+    let mut t = three_point_transfer();
+    t.color = vec![[0.0, 0.9, 0.8, 0.6], [1.0, 1.0, 0.95, 0.9]];
+    assert_eq!(colormap_of(&t), None, "bone colours");
+    apply_colormap(&mut t, Colormap::Viridis);
+    assert_eq!(colormap_of(&t), Some(Colormap::Viridis));
+    // The opacity moves the window the map was spread over, not its colours.
+    t.opacity = vec![[0.0, 0.0], [0.4, 0.0], [1.0, 0.8]];
+    assert_eq!(colormap_of(&t), Some(Colormap::Viridis));
+    t.color[3][1] += 0.1;
+    assert_eq!(colormap_of(&t), None, "an edited stop");
+    let bone = volwb::preset::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/ct-bone.toml")).unwrap();
+    assert_eq!(colormap_of(&bone.transfer), None, "ct-bone's own colours");
+}

@@ -538,8 +538,10 @@ impl WorkbenchApp {
         let Some(rs) = &self.render_state else { return };
         let renderer = rs.renderer.read();
         let Some(resources) = renderer.callback_resources.get::<ViewResources>() else { return };
-        let soonest =
-            views.iter().filter_map(|&(view, params)| resources.next_frame_wanted(view, params, size, self.viewport.tiling)).min();
+        let soonest = views
+            .iter()
+            .filter_map(|&(view, params)| resources.next_frame_wanted(view, params, size, self.viewport.tiling, self.viewport.interacting))
+            .min();
         if let Some(delay) = soonest {
             ctx.request_repaint_after(delay);
         }

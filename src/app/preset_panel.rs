@@ -12,19 +12,23 @@ const LIST_HEIGHT: f32 = 56.0;
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     super::preset_watch::banner(app, ui);
     let dirty = app.preset_dirty();
-    if dirty {
-        ui.label(RichText::new("* modified").color(ui.visuals().warn_fg_color))
-            .on_hover_text("The parameters differ from the loaded preset");
-    }
-    match &app.presets.loaded {
-        Some(loaded) => {
-            let name = loaded.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            ui.label(format!("Loaded: {name}{}", if dirty { " *" } else { "" })).on_hover_text(loaded.path.display().to_string());
+    // The marker shares the preset's line: a line of its own that came and
+    // went would move everything below it under the pointer.
+    ui.horizontal(|ui| {
+        match &app.presets.loaded {
+            Some(loaded) => {
+                let name = loaded.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                ui.label(format!("Loaded: {name}")).on_hover_text(loaded.path.display().to_string());
+            }
+            None => {
+                ui.label("Loaded: none (drop a .toml here or pick one below)");
+            }
         }
-        None => {
-            ui.label("Loaded: none (drop a .toml here or pick one below)");
+        if dirty {
+            ui.label(RichText::new("* modified").color(ui.visuals().warn_fg_color))
+                .on_hover_text("The parameters differ from the loaded preset");
         }
-    }
+    });
     if let Some(pending) = &app.presets.pending {
         ui.horizontal(|ui| {
             ui.spinner();
@@ -84,12 +88,17 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
     if let Some(mut text) = app.presets.asking_description.take() {
         let mut keep = true;
+        // The field and its buttons on two rows, each within the panel's
+        // width: one wider row would widen the panel and shrink the view.
+        let mut enter = false;
         ui.horizontal(|ui| {
             let label = ui.label("Describe it");
             let field = ui
-                .add(egui::TextEdit::singleline(&mut text).hint_text("what this preset is for").desired_width(160.0))
+                .add(egui::TextEdit::singleline(&mut text).hint_text("what this preset is for").desired_width(f32::INFINITY))
                 .labelled_by(label.id);
-            let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+            enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        });
+        ui.horizontal(|ui| {
             if ui.button("Save with this description").clicked() || enter {
                 let line: String = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
                 app.params.description = (!line.trim().is_empty()).then_some(line);

@@ -256,10 +256,13 @@ impl TransferEditor {
         ui.vertical(|ui| {
             ui.horizontal(|ui| {
                 let id = ui.scope_id().with("transfer colour map");
-                egui::ComboBox::new(id, "colour map").selected_text(self.colormap.name()).width(90.0).show_ui(ui, |ui| {
+                // What the stops hold now (a preset's own colours are "custom").
+                let shown = colormap_of(transfer);
+                let text = shown.map_or("custom", Colormap::name);
+                egui::ComboBox::new(id, "colour map").selected_text(text).width(90.0).show_ui(ui, |ui| {
                     for map in Colormap::ALL {
                         // Picking the current map again re-spreads it over the opacity window.
-                        if ui.selectable_label(map == self.colormap, map.name()).clicked() {
+                        if ui.selectable_label(Some(map) == shown, map.name()).clicked() {
                             self.colormap = map;
                             apply_colormap(transfer, map);
                             self.picker = None;
@@ -826,6 +829,31 @@ pub fn opacity_window(t: &Transfer) -> [f32; 2] {
     let start = if first == 0 { 0.0 } else { o[first - 1][0] };
     let end = if last + 1 == o.len() { 1.0 } else { o[last + 1][0] };
     if end - start < 1e-3 { [0.0, 1.0] } else { [start, end] }
+}
+
+/// The colour map whose colours the stops of `t` hold, wherever they sit
+/// (an opacity edit moves the window a map is spread over, not its colours):
+/// [`COLORMAP_STOPS`] samples of the map, or for grey any grey ramp that
+/// rises from black to white (the default TF's two stops). `None`: the
+/// preset's own colours.
+pub fn colormap_of(t: &Transfer) -> Option<Colormap> {
+    let close = |a: f32, b: f32| (a - b).abs() <= 1e-4;
+    let greys = t.color.iter().all(|c| close(c[1], c[2]) && close(c[2], c[3]));
+    let rises = t.color.windows(2).all(|w| w[1][1] >= w[0][1]);
+    let (first, last) = (t.color.first()?, t.color.last()?);
+    if greys && rises && close(first[1], 0.0) && close(last[1], 1.0) {
+        return Some(Colormap::Grey);
+    }
+    if t.color.len() != COLORMAP_STOPS {
+        return None;
+    }
+    let last = (COLORMAP_STOPS - 1) as f32;
+    Colormap::ALL.into_iter().find(|&map| {
+        t.color.iter().enumerate().all(|(i, c)| {
+            let [r, g, b] = map.linear(i as f32 / last);
+            close(c[1], r) && close(c[2], g) && close(c[3], b)
+        })
+    })
 }
 
 /// Replaces the colour stops with [`COLORMAP_STOPS`] samples of `map`, spread

@@ -184,6 +184,8 @@ struct QueryInfo {
     work: f64,
     /// What a sample of it costs like.
     class: CostClass,
+    /// What its skipping depended on ([`ViewResources::cost_context`]).
+    context: u64,
     /// For a band: the progressive frame's serial and band count.
     band: Option<(u64, u32)>,
 }
@@ -204,25 +206,39 @@ impl CostClass {
 }
 
 /// GPU ms per sample of recent frames of each [`CostClass`]: the estimate
-/// that splits a frame into bands.
+/// that splits a frame into bands. Each rate remembers the context it was
+/// measured in (the volume, the TF, the iso value, the skipping keys: what
+/// decides how many samples the faithful and fast modes skip), since a TF
+/// that turns a volume's empty space visible makes its samples many times
+/// dearer.
 #[derive(Default)]
-struct CostRates(std::collections::HashMap<CostClass, f64>);
+struct CostRates(std::collections::HashMap<CostClass, (f64, u64)>);
+
+/// Bands of a frame nothing has been measured for yet (the first one).
+const UNMEASURED_BANDS: u32 = 8;
 
 impl CostRates {
-    /// A frame of `class` took `ms` for `work` samples: half its rate, half
-    /// the class's earlier mean.
-    fn record(&mut self, class: CostClass, ms: f64, work: f64) {
+    /// A frame of `class` in `context` took `ms` for `work` samples: half its
+    /// rate, half the class's earlier mean (in the same context).
+    fn record(&mut self, class: CostClass, context: u64, ms: f64, work: f64) {
         if work > 0.0 && ms > 0.0 {
             let rate = ms / work;
-            let mean = self.0.get(&class).map_or(rate, |r| 0.5 * (r + rate));
-            self.0.insert(class, mean);
+            let mean = self.0.get(&class).filter(|(_, c)| *c == context).map_or(rate, |(r, _)| 0.5 * (r + rate));
+            self.0.insert(class, (mean, context));
         }
     }
 
-    /// The rate of `class`; of a class not seen yet, the dearest rate seen
-    /// (more bands than it needs rather than a frame that blocks the window).
-    fn rate(&self, class: CostClass) -> Option<f64> {
-        self.0.get(&class).copied().or_else(|| self.0.values().copied().reduce(f64::max))
+    /// The rate of `class` in `context`. A class not seen yet, or seen in
+    /// another context, takes the dearest rate seen: more bands than it
+    /// needs rather than a frame that blocks the window. Drag previews take
+    /// the class's rate whatever its context (a TF drag changes it every
+    /// frame, and its previews are cheap).
+    fn rate(&self, class: CostClass, context: u64, preview: bool) -> Option<f64> {
+        let dearest = || self.0.values().map(|(r, _)| *r).reduce(f64::max);
+        match self.0.get(&class) {
+            Some(&(rate, c)) if c == context || preview => Some(rate),
+            _ => dearest(),
+        }
     }
 }
 /// A GPU time measured for one view's whole frame (one pass, or the sum of
@@ -380,7 +396,7 @@ impl ViewResources {
         }
         for (label, ms) in measured {
             let Some(info) = self.queries.remove(&label) else { continue };
-            self.ms_per_work.record(info.class, ms, info.work);
+            self.ms_per_work.record(info.class, info.context, ms, info.work);
             let time = |ms, bands| GpuTime { view: info.view, ms, preview: info.preview, size: info.size, bands };
             match info.band {
                 None => self.gpu_times.push_back(time(ms, 1)),
@@ -404,8 +420,21 @@ impl ViewResources {
 
     /// Predicted GPU ms of a frame, from the time per sample of earlier
     /// frames ([`CostRates`]).
-    pub fn estimate_ms(&self, params: &RenderParams, size: [u32; 2]) -> Option<f64> {
-        Some(self.ms_per_work.rate(CostClass::of(params))? * frame_work(params, size))
+    pub fn estimate_ms(&self, params: &RenderParams, size: [u32; 2], preview: bool) -> Option<f64> {
+        Some(self.ms_per_work.rate(CostClass::of(params), self.cost_context(params), preview)? * frame_work(params, size))
+    }
+
+    /// What the samples a frame skips depend on besides its [`CostClass`]:
+    /// the volume, the TF, the iso value and the acceleration keys.
+    fn cost_context(&self, params: &RenderParams) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        self.volume_generation.hash(&mut h);
+        let t = &params.transfer;
+        let floats = t.range.iter().flatten().chain(t.opacity.iter().flatten()).chain(t.color.iter().flatten());
+        floats.chain(params.iso_value.iter()).for_each(|v| v.to_bits().hash(&mut h));
+        format!("{:?}", params.accel).hash(&mut h);
+        h.finish()
     }
 
     fn key(&self, params: &RenderParams, size: [u32; 2]) -> RenderKey {
@@ -413,13 +442,14 @@ impl ViewResources {
     }
 
     /// Bands a new frame of `params` at `size` is split into.
-    fn band_count(&self, params: &RenderParams, size: [u32; 2], tiling: Tiling) -> u32 {
+    fn band_count(&self, params: &RenderParams, size: [u32; 2], tiling: Tiling, preview: bool) -> u32 {
         match tiling {
             Tiling::Off => 1,
             Tiling::Bands(n) => n,
-            Tiling::Budget(budget) => match self.estimate_ms(params, size) {
+            Tiling::Budget(budget) => match self.estimate_ms(params, size, preview) {
                 Some(ms) if ms > budget => (ms / (0.5 * budget)).ceil() as u32,
-                _ => 1,
+                Some(_) => 1,
+                None => UNMEASURED_BANDS,
             },
         }
         .clamp(1, size[1].max(1))
@@ -432,7 +462,14 @@ impl ViewResources {
     /// collect its GPU time); `None` once it is shown. The view renders in
     /// its paint callback, after the UI pass could ask, so without this the
     /// next band, or the time, would wait for the next input event.
-    pub fn next_frame_wanted(&self, index: usize, params: &RenderParams, size: [u32; 2], tiling: Tiling) -> Option<std::time::Duration> {
+    pub fn next_frame_wanted(
+        &self,
+        index: usize,
+        params: &RenderParams,
+        size: [u32; 2],
+        tiling: Tiling,
+        preview: bool,
+    ) -> Option<std::time::Duration> {
         self.volume.as_ref()?;
         let target = self.views.get(index).and_then(Option::as_ref).filter(|t| t.size == size);
         if target.and_then(|t| t.rendered.as_ref()).is_some_and(|k| k.is_of(self, params, size)) {
@@ -441,7 +478,7 @@ impl ViewResources {
         let progress = target.and_then(|t| t.progress.as_ref()).filter(|p| p.key.is_of(self, params, size));
         let more_bands = match progress {
             Some(p) => p.done + 1 < p.bands,
-            None => self.band_count(params, size, tiling) > 1,
+            None => self.band_count(params, size, tiling, preview) > 1,
         };
         Some(if more_bands { std::time::Duration::ZERO } else { TIME_COLLECTION_DELAY })
     }
@@ -519,8 +556,9 @@ impl ViewResources {
     ) -> Option<wgpu::CommandBuffer> {
         let key = self.key(params, size);
         self.ensure_view(device, queue, index, size)?;
-        let bands = self.band_count(params, size, tiling);
+        let bands = self.band_count(params, size, tiling, preview);
         let work = frame_work(params, size);
+        let context = self.cost_context(params);
         let volume = self.volume.as_ref()?;
         let target = self.views[index].as_mut()?;
         if target.rendered.as_ref() == Some(&key) {
@@ -589,7 +627,7 @@ impl ViewResources {
                 None => (work, None),
             };
             let class = CostClass::of(params);
-            self.queries.insert(label, QueryInfo { view: index, preview, size, work: band_work, class, band: band_info });
+            self.queries.insert(label, QueryInfo { view: index, preview, size, work: band_work, class, context, band: band_info });
         }
         target.has_content = true;
         match &mut target.progress {
@@ -728,16 +766,32 @@ mod tests {
     #[test]
     fn each_class_keeps_its_own_rate_and_an_unseen_one_takes_the_dearest() {
         let mut rates = CostRates::default();
-        assert_eq!(rates.rate(class(Stage::Iso, false)), None, "nothing measured: no estimate");
-        rates.record(class(Stage::Composite, true), 300.0, 100.0);
-        rates.record(class(Stage::Iso, false), 50.0, 100.0);
-        assert_eq!(rates.rate(class(Stage::Composite, true)), Some(3.0));
-        assert_eq!(rates.rate(class(Stage::Iso, false)), Some(0.5), "the isosurface's cheaper samples are its own");
-        assert_eq!(rates.rate(class(Stage::Composite, false)), Some(3.0), "unshaded, not seen yet: the dearest rate");
-        rates.record(class(Stage::Iso, false), 150.0, 100.0);
-        assert_eq!(rates.rate(class(Stage::Iso, false)), Some(1.0), "half the new rate, half the earlier mean");
-        rates.record(class(Stage::Iso, false), 0.0, 100.0);
-        rates.record(class(Stage::Iso, false), 10.0, 0.0);
-        assert_eq!(rates.rate(class(Stage::Iso, false)), Some(1.0), "a frame without time or samples says nothing");
+        let rate = |rates: &CostRates, c| rates.rate(c, 7, false);
+        assert_eq!(rate(&rates, class(Stage::Iso, false)), None, "nothing measured: no estimate");
+        rates.record(class(Stage::Composite, true), 7, 300.0, 100.0);
+        rates.record(class(Stage::Iso, false), 7, 50.0, 100.0);
+        assert_eq!(rate(&rates, class(Stage::Composite, true)), Some(3.0));
+        assert_eq!(rate(&rates, class(Stage::Iso, false)), Some(0.5), "the isosurface's cheaper samples are its own");
+        assert_eq!(rate(&rates, class(Stage::Composite, false)), Some(3.0), "unshaded, not seen yet: the dearest rate");
+        rates.record(class(Stage::Iso, false), 7, 150.0, 100.0);
+        assert_eq!(rate(&rates, class(Stage::Iso, false)), Some(1.0), "half the new rate, half the earlier mean");
+        rates.record(class(Stage::Iso, false), 7, 0.0, 100.0);
+        rates.record(class(Stage::Iso, false), 7, 10.0, 0.0);
+        assert_eq!(rate(&rates, class(Stage::Iso, false)), Some(1.0), "a frame without time or samples says nothing");
+    }
+
+    #[test]
+    fn a_new_volume_or_tf_takes_the_dearest_rate_until_measured_except_in_previews() {
+        let mut rates = CostRates::default();
+        let composite = class(Stage::Composite, false);
+        rates.record(class(Stage::Shadows, false), 1, 800.0, 100.0);
+        rates.record(composite, 1, 10.0, 100.0);
+        assert_eq!(rates.rate(composite, 1, false), Some(0.1));
+        // Another context (a TF that makes the empty space visible): the dearest rate.
+        assert_eq!(rates.rate(composite, 2, false), Some(8.0));
+        assert_eq!(rates.rate(composite, 2, true), Some(0.1), "a drag preview keeps the class's rate");
+        // Measured there, its own rate, not averaged with the other context's.
+        rates.record(composite, 2, 500.0, 100.0);
+        assert_eq!(rates.rate(composite, 2, false), Some(5.0));
     }
 }
