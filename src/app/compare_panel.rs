@@ -54,9 +54,11 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                     }
                     ui.checkbox(&mut app.compare.diff_gain_auto, "fit")
                         .on_hover_text("Fit the gain to the difference: its 99th percentile at 3/4 of full scale");
-                    let psnr = match app.compare.psnr {
+                    // With compare off there are no views to compare: no stale figure.
+                    let psnr = match app.compare.psnr.filter(|_| app.compare.enabled) {
                         Some(p) => format!("PSNR A vs B: {:.2} dB", p.db),
-                        None => "PSNR A vs B: ...".to_owned(),
+                        None if app.compare.enabled => "PSNR A vs B: ...".to_owned(),
+                        None => "PSNR A vs B: --".to_owned(),
                     };
                     ui.label(RichText::new(psnr).monospace());
                 }

@@ -107,7 +107,9 @@ pub fn ui(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     } else if text.starts_with("builtin:") {
         BUILTIN_VOLUMES.iter().filter(|b| b.starts_with(&text) && **b != text).map(|s| s.to_string()).collect()
     } else {
-        complete_path(&text).into_iter().filter(|c| *c != text).take(MAX_COMPLETIONS).collect()
+        // Not the typed folder itself (`dicom-ct5n/` under `dicom-ct5n`, once it is open).
+        let folder = format!("{}/", text.trim_end_matches('/'));
+        complete_path(&text).into_iter().filter(|c| *c != text && *c != folder).take(MAX_COMPLETIONS).collect()
     };
     if !suggestions.is_empty() {
         ui.indent("path completions", |ui| {
