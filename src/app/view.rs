@@ -432,8 +432,18 @@ impl ViewResources {
         self.volume_generation.hash(&mut h);
         let t = &params.transfer;
         let floats = t.range.iter().flatten().chain(t.opacity.iter().flatten()).chain(t.color.iter().flatten());
-        floats.chain(params.iso_value.iter()).for_each(|v| v.to_bits().hash(&mut h));
-        format!("{:?}", params.accel).hash(&mut h);
+        // Destructured, so a new acceleration key cannot be left out.
+        let crate::params::Accel {
+            jitter,
+            jitter_seed,
+            early_termination,
+            termination_threshold,
+            skipping,
+            macrocell_size,
+            light_volume_size,
+        } = &params.accel;
+        floats.chain(params.iso_value.iter()).chain([termination_threshold]).for_each(|v| v.to_bits().hash(&mut h));
+        (jitter, jitter_seed, early_termination, skipping, macrocell_size, light_volume_size).hash(&mut h);
         h.finish()
     }
 
@@ -554,16 +564,18 @@ impl ViewResources {
         preview: bool,
         tiling: Tiling,
     ) -> Option<wgpu::CommandBuffer> {
-        let key = self.key(params, size);
         self.ensure_view(device, queue, index, size)?;
+        // Every paint asks; a current image costs a comparison, not a copy of
+        // the parameters or the cost estimate.
+        if self.views[index].as_ref()?.rendered.as_ref().is_some_and(|k| k.is_of(self, params, size)) {
+            return None;
+        }
+        let key = self.key(params, size);
         let bands = self.band_count(params, size, tiling, preview);
         let work = frame_work(params, size);
         let context = self.cost_context(params);
         let volume = self.volume.as_ref()?;
         let target = self.views[index].as_mut()?;
-        if target.rendered.as_ref() == Some(&key) {
-            return None;
-        }
         let continuing = target.progress.as_ref().is_some_and(|p| p.key == key);
         if !continuing && bands > 1 {
             self.next_id += 1;
