@@ -8,7 +8,8 @@ use egui::{Event, Modifiers, PointerButton, Pos2, pos2, vec2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use volwb::app::transfer_editor::{
-    COLORMAP_STOPS, Colormap, Handle, TransferEditor, TransferResponse, apply_colormap, is_valid, opacity_window, window_level_drag,
+    COLORMAP_STOPS, Colormap, Handle, TransferEditor, TransferResponse, apply_colormap, colormap_of, is_valid, opacity_window,
+    window_level_drag,
 };
 use volwb::params::Transfer;
 use volwb::volume::Volume;
@@ -354,7 +355,7 @@ fn choosing_a_colour_map_replaces_the_stops() {
     h.get_by_label("magma").click();
     h.run();
     let s = h.state();
-    assert_eq!(s.editor.colormap, Colormap::Magma);
+    assert_eq!(colormap_of(&s.transfer), Some(Colormap::Magma), "the box shows what the stops hold");
     let c = &s.transfer.color;
     assert!(is_valid(&s.transfer), "{c:?}");
     assert_eq!(c.len(), COLORMAP_STOPS);
@@ -446,7 +447,6 @@ fn snapshot_over_a_bimodal_histogram() {
     };
     apply_colormap(&mut t, Colormap::Inferno);
     let mut h = harness_with(t);
-    h.state_mut().editor.colormap = Colormap::Inferno;
     h.state_mut().editor.log_scale = true;
     // Select a point, so the snapshot shows a selection and its fields.
     let at0 = geometry(&h).opacity_pos([0.78, 0.85]);
@@ -463,7 +463,6 @@ fn snapshot_over_a_bimodal_histogram() {
 /// a preset's own colours read "custom" (it once read "grey" for ct-bone's).
 #[test]
 fn the_colour_map_shown_is_the_one_the_stops_hold() {
-    use volwb::app::transfer_editor::colormap_of;
     assert_eq!(colormap_of(&Transfer::default()), Some(Colormap::Grey), "the default black-to-white ramp");
     let mut t = three_point_transfer();
     t.color = vec![[0.0, 0.9, 0.8, 0.6], [1.0, 1.0, 0.95, 0.9]];

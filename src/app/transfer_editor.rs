@@ -227,8 +227,6 @@ pub struct TransferEditor {
     pub selected: Option<Handle>,
     /// Histogram counts on a log scale.
     pub log_scale: bool,
-    /// The colour map chosen last.
-    pub colormap: Colormap,
     drag: Option<Drag>,
     /// The colour picker's HSVA for the selected stop, kept so that hue and
     /// saturation survive black and grey.
@@ -263,7 +261,6 @@ impl TransferEditor {
                     for map in Colormap::ALL {
                         // Picking the current map again re-spreads it over the opacity window.
                         if ui.selectable_label(Some(map) == shown, map.name()).clicked() {
-                            self.colormap = map;
                             apply_colormap(transfer, map);
                             self.picker = None;
                             if matches!(self.selected, Some(Handle::Color(_))) {
