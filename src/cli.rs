@@ -9,16 +9,18 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::app::start::StartArgs;
 use crate::bench::converge::{self, SweepError, SweepParam};
-use crate::bench::{self, BenchCase, BenchRecord, CaseLists, ConvergeRecord, VaryAxis};
+use crate::bench::{self, BenchCase, BenchRecord, CaseError, CaseLists, ConvergeRecord, VaryAxis};
 use crate::files::{WriteImageError, resolve_relative, write_png_atomically};
 use crate::params::{Mode, RenderParams, Skipping, Stage};
 use crate::preset::{self, PresetError};
 use crate::reference;
 use crate::render::context::backend_name;
 use crate::render::{OffscreenRenderer, RenderError};
+use crate::text::one_line;
+use crate::volume::formats::{LoadLimits, dims_problem};
 use crate::volume::load::VolumeError;
 use crate::volume::mips::MipChain;
-use crate::volume::{Volume, load};
+use crate::volume::{Volume, VoxelData, load};
 
 #[derive(Parser, Debug)]
 #[command(name = "volwb", version, about = "GPU volume-raymarching tuning workbench")]
@@ -38,6 +40,38 @@ pub struct Cli {
     pub compare_presets: Vec<PathBuf>,
 }
 
+impl Cli {
+    /// Parses the process's arguments (exits on a usage error, as clap does),
+    /// keeping the order of `--stage` among the `--set`s.
+    pub fn parse_ordered() -> Cli {
+        let matches = <Cli as clap::CommandFactory>::command().try_get_matches().unwrap_or_else(|e| exit_on_usage_error(e));
+        let mut cli = <Cli as clap::FromArgMatches>::from_arg_matches(&matches).unwrap_or_else(|e| exit_on_usage_error(e));
+        if let (Some(command), Some((_, sub))) = (&mut cli.command, matches.subcommand()) {
+            command.frame_mut().order_from(sub);
+        }
+        cli
+    }
+}
+
+/// Prints help or the version as clap does; a usage error as one line
+/// (SPEC §5), exit code 2.
+fn exit_on_usage_error(err: clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    if matches!(err.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+        err.exit();
+    }
+    eprintln!("volwb: {} (volwb --help lists the options)", usage_error_line(&err.render().to_string()));
+    std::process::exit(2);
+}
+
+/// A clap error's text as one line: its message and the arguments it lists,
+/// without the tips and the usage block that follow.
+pub fn usage_error_line(text: &str) -> String {
+    let lines: Vec<&str> =
+        text.lines().take_while(|l| !l.starts_with("Usage:")).map(str::trim).filter(|l| !l.is_empty() && !l.starts_with("tip:")).collect();
+    one_line(lines.join(" ").trim_start_matches("error: "))
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Render one frame offscreen to a PNG.
@@ -46,6 +80,16 @@ pub enum Command {
     Bench(BenchArgs),
     /// Sweep steps, shadow steps or shadow mip: PSNR against the most accurate value, and time.
     Converge(ConvergeArgs),
+}
+
+impl Command {
+    fn frame_mut(&mut self) -> &mut FrameArgs {
+        match self {
+            Command::Render(args) => &mut args.frame,
+            Command::Bench(args) => &mut args.frame,
+            Command::Converge(args) => &mut args.frame,
+        }
+    }
 }
 
 /// What selects a frame: volume, preset, size and overrides.
@@ -66,6 +110,11 @@ pub struct FrameArgs {
     /// Short for `--set stage=...`.
     #[arg(long)]
     pub stage: Option<String>,
+    /// How many `--set` come before `--stage` on the command line: the
+    /// assignments apply in their order, so the later of the two wins
+    /// ([`FrameArgs::order_from`]; 0, `--stage` first, when not known).
+    #[arg(skip)]
+    pub sets_before_stage: usize,
     /// Scale the volume up K times by nearest neighbour before rendering.
     #[arg(long, value_name = "K")]
     pub upsample: Option<u32>,
@@ -147,6 +196,8 @@ pub enum CliError {
     #[error(transparent)]
     Preset(#[from] PresetError),
     #[error(transparent)]
+    Cases(#[from] CaseError),
+    #[error(transparent)]
     Volume(#[from] VolumeError),
     #[error(transparent)]
     Render(#[from] RenderError),
@@ -163,6 +214,8 @@ pub enum CliError {
     BadListItem { key: String, value: String, allowed: String },
     #[error("--upsample {0}: must be in 1..=16")]
     BadUpsample(u32),
+    #[error("--upsample {k}: {spec} would become {dims:?}: {why}")]
+    UpsampleTooLarge { k: u32, spec: String, dims: [u64; 3], why: String },
     #[error("--frames {0}: must be at least 1")]
     BadFrames(u32),
     #[error("--values {0}: expected integers separated by commas, e.g. 8,16,32")]
@@ -212,19 +265,39 @@ pub struct ResolvedFrame {
 }
 
 impl FrameArgs {
+    /// Takes from the subcommand's matches where `--stage` stood among the
+    /// `--set`s (SPEC §5: it is short for `--set stage=...`).
+    pub fn order_from(&mut self, matches: &clap::ArgMatches) {
+        if let Some(stage_at) = matches.index_of("stage") {
+            self.sets_before_stage = matches.indices_of("set").map_or(0, |at| at.filter(|&i| i < stage_at).count());
+        }
+    }
+
     pub fn resolve(&self) -> Result<ResolvedFrame, CliError> {
         let (width, height) = parse_size(&self.size)?;
         let mut params = match &self.preset {
             Some(path) => preset::load(path)?,
             None => RenderParams::default(),
         };
-        if let Some(stage) = &self.stage {
-            preset::apply_set(&mut params, &format!("stage={stage}"))
-                .map_err(|source| CliError::Override { flag: format!("--stage {stage}"), source: Box::new(source) })?;
+        // A malformed assignment's error already quotes it.
+        let failed = |flag: String, source: PresetError| match source {
+            PresetError::BadAssignment { .. } => CliError::Preset(source),
+            source => CliError::Override { flag, source: Box::new(source) },
+        };
+        let apply_stage = |params: &mut RenderParams| match &self.stage {
+            Some(stage) => {
+                preset::apply_set(params, &format!("stage={stage}")).map_err(|e| failed(format!("--stage {}", one_line(stage)), e))
+            }
+            None => Ok(()),
+        };
+        for (i, assignment) in self.set.iter().enumerate() {
+            if i == self.sets_before_stage {
+                apply_stage(&mut params)?;
+            }
+            preset::apply_set(&mut params, assignment).map_err(|e| failed(format!("--set {}", one_line(assignment)), e))?;
         }
-        for assignment in &self.set {
-            preset::apply_set(&mut params, assignment)
-                .map_err(|source| CliError::Override { flag: format!("--set {assignment}"), source: Box::new(source) })?;
+        if self.sets_before_stage >= self.set.len() {
+            apply_stage(&mut params)?;
         }
         let volume_spec = match (&self.volume, &params.volume) {
             (Some(v), _) => v.clone(),
@@ -247,31 +320,57 @@ impl ResolvedFrame {
     }
 }
 
-/// Loads the volume and builds its mip chain; warns when `shadow_mip` is clamped.
-pub fn load_volume(spec: &str, upsample: u32, params: &RenderParams) -> Result<(Volume, MipChain), CliError> {
+/// Loads the volume and builds its mip chain, and warns about what the
+/// frames to be rendered with `renders` will meet: a `shadow_mip` past the
+/// last level (clamped), an iso value outside the data.
+pub fn load_volume<'a>(
+    spec: &str,
+    upsample: u32,
+    renders: impl IntoIterator<Item = &'a RenderParams>,
+) -> Result<(Volume, MipChain), CliError> {
     let mut volume = load::load(spec)?;
     if upsample > 1 {
+        // Checked before the copy is allocated, as a file's header is.
+        let dims = volume.dims.map(|n| n as u64 * upsample as u64);
+        if let Some(why) = dims_problem(dims, &LoadLimits::default()) {
+            return Err(CliError::UpsampleTooLarge { k: upsample, spec: spec.to_owned(), dims, why });
+        }
         volume = volume.upsample_nearest(upsample);
     }
     let mips = MipChain::build(&volume);
-    let last = mips.level_count() - 1;
-    if params.shadow_mip > last {
-        eprintln!("warning: shadow_mip = {} clamped to {last}, the last mip level of {spec}", params.shadow_mip);
-    }
     for note in &volume.notes {
         eprintln!("note: {spec}: {note}");
     }
-    if params.stage == crate::params::Stage::Iso {
-        let iso = params.effective_iso_value(volume.data_range());
-        if !crate::reference::iso::iso_value_in_range(&volume.data, iso) {
-            let range = volume.data_range().unwrap_or([0.0, 1.0]);
-            eprintln!(
-                "warning: iso_value = {iso} is outside the data of {spec} ({} to {}): the image shows no surface",
-                range[0], range[1]
-            );
-        }
+    for warning in frame_warnings(spec, &volume, mips.level_count(), renders) {
+        eprintln!("warning: {warning}");
     }
     Ok((volume, mips))
+}
+
+/// The warnings of `load_volume`, each once: only for what a frame reads
+/// (the shadow mip at stage 5 without `shadow_mip_auto`, the iso value at
+/// stage 8).
+fn frame_warnings<'a>(spec: &str, volume: &Volume, level_count: u32, renders: impl IntoIterator<Item = &'a RenderParams>) -> Vec<String> {
+    let last = level_count - 1;
+    let mut warnings = Vec::new();
+    let mut add = |w: String| {
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    };
+    for params in renders {
+        if params.stage == Stage::Shadows && !params.shadow_mip_auto && params.shadow_mip > last {
+            add(format!("shadow_mip = {} clamped to {last}, the last mip level of {spec}", params.shadow_mip));
+        }
+        if params.stage == Stage::Iso {
+            let iso = params.effective_iso_value(volume.data_range());
+            if let Some(side) = reference::iso::iso_outside_data(&volume.data, iso) {
+                let range = volume.data_range().unwrap_or([0.0, 1.0]);
+                add(format!("iso_value = {iso} is outside the data of {spec} ({} to {}): {}", range[0], range[1], side.shows()));
+            }
+        }
+    }
+    warnings
 }
 
 /// The folder `--out` writes into must exist, and `out` must not be a folder.
@@ -290,7 +389,7 @@ fn check_out_path(out: &std::path::Path) -> Result<(), CliError> {
 pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     check_out_path(&args.out)?;
     let frame = args.frame.resolve()?;
-    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, &frame.params)?;
+    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, [&frame.params])?;
     let (image, renderer_name) = if args.cpu {
         (reference::render(&volume, &mips, &frame.params, frame.width, frame.height), "the CPU reference".to_owned())
     } else {
@@ -341,9 +440,16 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
         return Err(CliError::BadFrames(0));
     }
     let frame = args.frame.resolve()?;
-    let cases = case_lists(args)?.cases(&frame.params, (frame.width, frame.height))?;
+    let lists = case_lists(args)?;
+    let cases = lists.cases(&frame.params, (frame.width, frame.height))?;
 
-    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, &frame.params)?;
+    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, cases.iter().map(|c| &c.params))?;
+    if let (VoxelData::Rgba8(_), Some(axis)) =
+        (&volume.data, lists.vary.iter().find(|a| a.values.len() > 1 && a.key.split('.').next() == Some("transfer")))
+    {
+        let why = format!("{} is an RGBA volume, which has no TF", frame.volume_spec);
+        return Err(CaseError::ChangesNothing { key: axis.key.clone(), why }.into());
+    }
     let volume_name = frame.volume_name();
     let mut renderer = OffscreenRenderer::new_headless()?;
     let upload = bench::upload(&mut renderer, &volume, &mips)?;
@@ -476,7 +582,7 @@ pub fn run_converge(args: &ConvergeArgs) -> Result<(), CliError> {
     let param = parse_sweep_param(&args.param)?;
     let asked = parse_values(&args.values)?;
     let frame = args.frame.resolve()?;
-    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, &frame.params)?;
+    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, [&frame.params])?;
     // Bad values fail here, before a GPU is opened; run_sweep checks them again.
     let values = converge::sweep_values(param, frame.params.stage, &asked, mips.level_count())?;
     warn_clamped_mips(param, &asked, mips.level_count(), &frame.volume_name());

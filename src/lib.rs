@@ -17,6 +17,7 @@ pub mod preset;
 pub mod reference;
 pub mod registry;
 pub mod render;
+pub mod text;
 pub mod volume;
 
 /// The sweep's first home: `volwb::converge` is [`bench::converge`].

@@ -24,7 +24,7 @@
 //! | `steps`            | integer                  | `1..=4096`                                |
 //! | `shadow_steps`     | integer                  | `1..=1024`                                |
 //! | `shadow_mip`       | integer                  | `0..=15` (*project* bound: 16 levels is a 32768^3 volume; clamping to the volume's last level happens where it is used) |
-//! | `light_dir`        | array of 3 numbers       | finite, with a finite non-zero length (it must normalize in f32) |
+//! | `light_dir`        | array of 3 numbers       | finite, not all zero as f32 (normalized in f64 where it is used) |
 //! | `gamma`            | number                   | `0 < gamma <= 100` (*project* upper bound; a subnormal gamma, whose reciprocal overflows, is rejected too) |
 //! | `background`       | array of 3 numbers       | each in `[0, 1]`                          |
 //! | `volume`           | string                   | non-empty (*project*)                     |
@@ -66,6 +66,7 @@ use toml::{Table, Value};
 
 use crate::params::{Camera, RenderParams, Transfer};
 use crate::registry::{self, Kind, PARAMS, Param, Write};
+use crate::text::one_line;
 
 pub use crate::params::limits::{DENSITY_MAX, GAMMA_MAX, LIGHTING_MAX, SHADOW_MIP_MAX};
 
@@ -160,19 +161,6 @@ fn position(line: Option<usize>, column: Option<usize>) -> String {
     }
 }
 
-/// Makes user-supplied text safe for a one-line message.
-fn one_line(s: &str) -> String {
-    let mut out = String::new();
-    for c in s.chars() {
-        if c.is_control() {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
-    }
-    out
-}
-
 // ---------------------------------------------------------------------------
 // Reading.
 
@@ -264,7 +252,7 @@ impl Ctx<'_> {
     fn f32_key(&self, t: &Table, key: &str, default: f32, allowed: &str, ok: impl Fn(f32) -> bool) -> Result<f32, PresetError> {
         let Some(v) = t.get(key) else { return Ok(default) };
         let x = self.number(key, v, &format!("a number ({allowed})"))?;
-        if ok(x) { Ok(x) } else { Err(self.out_of_range(key, v, allowed)) }
+        if ok(x) { Ok(x) } else { Err(self.out_of_range(key, v, format!("{allowed}{}", rounding_note(v)))) }
     }
 
     fn u32_key(&self, t: &Table, key: &str, default: u32, range: std::ops::RangeInclusive<u32>) -> Result<u32, PresetError> {
@@ -297,7 +285,7 @@ impl Ctx<'_> {
             };
         }
         let x = Vec3::from_array(c);
-        if ok(x) { Ok(x) } else { Err(self.out_of_range(key, v, allowed)) }
+        if ok(x) { Ok(x) } else { Err(self.out_of_range(key, v, format!("{allowed}{}", rounding_note(v)))) }
     }
 
     /// An array of exactly K finite numbers.
@@ -408,7 +396,9 @@ fn read_custom(ctx: &Ctx<'_>, t: &Table, key: &str, p: &mut RenderParams) -> Res
             Some(other) => return Err(ctx.wrong_type("version", "the integer 1", other)),
         },
         "light_dir" => {
-            p.light_dir = ctx.vec3_key(t, "light_dir", p.light_dir, "finite, with a non-zero length", |v| v.try_normalize().is_some())?;
+            // Normalized in f64 where it is used, so any finite non-zero f32s will do.
+            p.light_dir =
+                ctx.vec3_key(t, "light_dir", p.light_dir, "finite, with a non-zero length", |v| v.as_dvec3().try_normalize().is_some())?;
         }
         "background" => {
             let in_unit = |v: Vec3| v.to_array().iter().all(|c| (0.0..=1.0).contains(c));
@@ -506,6 +496,17 @@ fn camera_from_table(t: &Table, path: Option<&Path>) -> Result<Camera, PresetErr
 }
 
 /// "float 64.0", "string \"x\"", ... for wrong-type messages.
+/// Why a value that reads as allowed may not be: a non-zero number that
+/// rounds to 0 as the f32 the parameters hold (`gamma = 1e-300`).
+fn rounding_note(v: &Value) -> &'static str {
+    let vanishes = |v: &Value| matches!(v, Value::Float(f) if *f != 0.0 && *f as f32 == 0.0);
+    let any = match v {
+        Value::Array(items) => items.iter().any(vanishes),
+        v => vanishes(v),
+    };
+    if any { " (numbers are held as 32-bit floats, and a non-zero number below about 1e-45 in size rounds to 0)" } else { "" }
+}
+
 fn describe(v: &Value) -> String {
     let kind = match v {
         Value::String(_) => "string",
@@ -812,7 +813,14 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
     if segments.iter().any(|s| s.is_empty()) {
         return Err(bad("the key has an empty part (expected e.g. camera.yaw_deg)"));
     }
-    let mut value = raw.parse::<Value>().unwrap_or_else(|_| Value::String(raw.to_string()));
+    let mut value = match raw.parse::<Value>() {
+        Ok(value) => value,
+        // A number TOML cannot hold (`1e400`, an integer past 64 bits) is not a bare word.
+        Err(_) if raw.parse::<f64>().is_ok() && !registry::param(&segments.join(".")).is_some_and(Param::takes_string) => {
+            return Err(bad(&format!("{raw} is beyond the numbers TOML holds (64-bit integers and floats)")));
+        }
+        Err(_) => Value::String(raw.to_string()),
+    };
     // Keys whose value is a string take the raw text.
     if registry::param(&segments.join(".")).is_some_and(Param::takes_string) && !value.is_str() {
         value = Value::String(raw.to_string());
@@ -840,6 +848,11 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
         prefix.push('.');
     }
     cur.insert(last.to_string(), value);
+    // A key set by hand turns off the switch that would override it (the
+    // shadow mip turns `shadow_mip_auto` off), as the workbench's control does.
+    if let Some(switch) = registry::param(&segments.join(".")).and_then(|row| row.turns_off) {
+        table.insert(switch.to_owned(), Value::Boolean(false));
+    }
     *p = from_table(&table, None)?;
     Ok(())
 }
@@ -973,7 +986,8 @@ target = [0.0, 0.0, 0.0]
             ("gamma = 1e-40", &["gamma", "> 0"]),
             ("gamma = 101", &["gamma = 101", "<= 100"]),
             ("light_dir = [0, 0, 0]", &["light_dir = [0, 0, 0]", "non-zero length"]),
-            ("light_dir = [1e30, 1e30, 0]", &["light_dir", "non-zero length"]),
+            ("light_dir = [1e-50, 0, 0]", &["light_dir", "non-zero length", "rounds to 0"]),
+            ("gamma = 1e-300", &["gamma", "> 0", "rounds to 0"]),
             ("background = [1.5, 0, 0]", &["background = [1.5, 0, 0]", "[0, 1]"]),
             ("background = [0, -0.1, 0]", &["background", "[0, 1]"]),
             ("volume = \"\"", &["volume", "non-empty"]),
@@ -997,6 +1011,12 @@ target = [0.0, 0.0, 0.0]
         params("density = 0\nsteps = 1\nshadow_steps = 1024\nshadow_mip = 15\ngamma = 100\nbackground = [0, 1, 1]");
         params("density = 1e6\nsteps = 4096\nshadow_mip = 0\ngamma = 0.001\nlight_dir = [1e-20, 0, 0]");
         params("[camera]\nfov_y_deg = 0.001\npitch_deg = -1000\nyaw_deg = 7200\ndistance = 1e-3");
+        // Their squared lengths leave the f32 range; they normalize in f64.
+        for text in ["light_dir = [1e-30, 0, 0]", "light_dir = [1e20, 1e20, 0]", "light_dir = [3e38, -3e38, 1e-44]"] {
+            let p = params(text);
+            let unit = crate::render::gpu_data::RaymarchUniforms::unit_light(&p);
+            assert!(unit.is_finite() && (unit.length() - 1.0).abs() < 1e-6, "{text}: {unit}");
+        }
     }
 
     #[test]
@@ -1148,6 +1168,15 @@ target = [0.0, 0.0, 0.0]
         let mut q = RenderParams::default();
         apply_set(&mut q, "skipping=both").unwrap();
         assert_eq!(q.accel.skipping, Skipping::Both);
+        // Setting the shadow mip turns its auto switch off, as the workbench's slider does.
+        let mut auto = RenderParams { shadow_mip_auto: true, ..RenderParams::default() };
+        apply_set(&mut auto, "shadow_mip=1").unwrap();
+        assert_eq!((auto.shadow_mip, auto.shadow_mip_auto), (1, false));
+        apply_set(&mut auto, "shadow_mip_auto=true").unwrap();
+        assert!(auto.shadow_mip_auto);
+        // A number TOML cannot hold is not taken as a bare word.
+        let err = apply_set(&mut auto, "steps=99999999999999999999").unwrap_err().to_string();
+        assert!(err.contains("beyond the numbers TOML holds"), "{err}");
     }
 
     fn assert_bits_eq(a: &RenderParams, b: &RenderParams) {
@@ -1436,7 +1465,8 @@ target = [0.0, 0.0, 0.0]
                 let mut p = weird();
                 let mut expected = p.clone();
                 let v = random_value(row, &mut seed);
-                row.set(&mut expected, v);
+                // `--set` sets a key as a user does (the shadow mip turns its auto switch off).
+                row.set_by_hand(&mut expected, v);
                 let text = row_text(row, &expected);
                 apply_set(&mut p, &format!("{}={text}", row.key)).unwrap_or_else(|e| panic!("{}={text}: {e}", row.key));
                 assert_bits_eq(&p, &expected);

@@ -209,8 +209,6 @@ pub struct SweepAxis {
     pub powers_of_two: (u32, u32),
     /// The stages whose image the key changes.
     pub stages: &'static [Stage],
-    /// Those stages as error messages name them.
-    pub used_by: &'static str,
 }
 
 /// A value of a non-custom key, as compare overrides hold it.
@@ -472,7 +470,9 @@ const SHADOWS: &[Stage] = &[Stage::Shadows];
 /// Every preset key, in SPEC §4 order (the order presets are written); a
 /// table's keys follow the table's row.
 pub const PARAMS: &[Param] = &[
-    Param { key: "version", doc: "the preset format version: 1", ..Param::BASE },
+    // Neither this nor the two string keys below change a frame: `volume` is
+    // loaded once, before a bench's cases.
+    Param { key: "version", doc: "the preset format version: 1", used: |_| false, ..Param::BASE },
     Param {
         key: "stage",
         label: "Stage",
@@ -519,7 +519,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Raymarch,
         control: Control::Log { smallest: 1.0, max: None },
         compare: Some("N"),
-        sweep: Some(SweepAxis { levels: false, powers_of_two: (8, 1024), stages: MARCHING, used_by: "average, composite and shadows" }),
+        sweep: Some(SweepAxis { levels: false, powers_of_two: (8, 1024), stages: MARCHING }),
         shader: Shader::Uniform,
         ..Param::BASE
     },
@@ -538,7 +538,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Raymarch,
         control: Control::Log { smallest: 1.0, max: None },
         compare: Some("S"),
-        sweep: Some(SweepAxis { levels: false, powers_of_two: (1, 256), stages: SHADOWS, used_by: "shadows" }),
+        sweep: Some(SweepAxis { levels: false, powers_of_two: (1, 256), stages: SHADOWS }),
         shader: Shader::Uniform,
         used: |p| p.stage == Stage::Shadows,
         ..Param::BASE
@@ -551,7 +551,7 @@ pub const PARAMS: &[Param] = &[
         section: Section::Raymarch,
         control: Control::MipLevel,
         compare: Some("M"),
-        sweep: Some(SweepAxis { levels: true, powers_of_two: (0, 0), stages: SHADOWS, used_by: "shadows" }),
+        sweep: Some(SweepAxis { levels: true, powers_of_two: (0, 0), stages: SHADOWS }),
         turns_off: Some("shadow_mip_auto"),
         used: |p| p.stage == Stage::Shadows,
         ..Param::BASE
@@ -576,9 +576,10 @@ pub const PARAMS: &[Param] = &[
         key: "volume",
         doc: "a path relative to the preset file, or builtin:house<N>",
         kind: Kind::Custom { string: true },
+        used: |_| false,
         ..Param::BASE
     },
-    Param { key: "description", doc: "one line shown in the UI", kind: Kind::Custom { string: true }, ..Param::BASE },
+    Param { key: "description", doc: "one line shown in the UI", kind: Kind::Custom { string: true }, used: |_| false, ..Param::BASE },
     Param {
         key: "mode",
         label: "Mode",

@@ -177,6 +177,63 @@ fn bad_inputs_exit_2_with_a_one_line_error_and_no_file() {
     assert_bad_input(&["render", "--volume", "builtin:house16", "--stage", "sparkles", "--cpu", "--out", o], &out, "stage");
     assert_bad_input(&["render", "--volume", "builtin:house16", "--size", "0x10", "--cpu", "--out", o], &out, "--size");
     assert_bad_input(&["render", "--cpu", "--out", o], &out, "volume");
+    // One line whatever a value, key or path holds.
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--set", "description=a\nb", "--cpu", "--out", o], &out, "a\\nb");
+    let two_lines = dir.path().join("two\nlines.toml");
+    assert_bad_input(
+        &["render", "--volume", "builtin:house16", "--preset", two_lines.to_str().unwrap(), "--cpu", "--out", o],
+        &out,
+        "two\\nlines",
+    );
+    // Usage errors are one line too, and still exit 2.
+    assert_bad_input(&["render", "--volume", "builtin:house16"], &out, "--out");
+    assert_bad_input(&["render", "--bogus", "--out", o], &out, "--bogus");
+    assert_bad_input(&["rendr", "--volume", "builtin:house16"], &out, "--volume");
+    // Numbers TOML cannot hold are not bare words.
+    assert_bad_input(&["render", "--volume", "builtin:house16", "--set", "density=1e400", "--cpu", "--out", o], &out, "1e400");
+    // An upsampled volume meets the load limits before it is allocated
+    // (2048^3 voxels would be 32 GiB).
+    assert_bad_input(&["render", "--volume", "builtin:house128", "--upsample", "16", "--out", o], &out, "--upsample 16");
+}
+
+#[test]
+fn the_later_of_stage_and_set_stage_wins() {
+    let dir = temp_dir();
+    let render = |extra: &[&str]| {
+        let out = dir.path().join("o.png");
+        let mut args = vec!["render", "--cpu", "--volume", "builtin:house16", "--size", "16x16", "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let result = volwb(&args);
+        assert!(result.status.success(), "{extra:?}: {}", stderr(&result));
+        load_png(&out)
+    };
+    let (box_stage, texture) = (render(&["--stage", "box"]), render(&["--stage", "texture"]));
+    assert_ne!(box_stage, texture);
+    assert_eq!(render(&["--set", "stage=texture", "--stage", "box"]), box_stage);
+    assert_eq!(render(&["--stage", "box", "--set", "stage=texture"]), texture);
+    assert_eq!(render(&["--set", "steps=8", "--stage", "box", "--set", "steps=9"]), box_stage);
+}
+
+#[test]
+fn warnings_name_what_the_frame_reads() {
+    let dir = temp_dir();
+    let out = dir.path().join("o.png");
+    let warnings = |extra: &[&str]| {
+        let mut args = vec!["render", "--cpu", "--volume", "builtin:house8", "--size", "8x8", "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let result = volwb(&args);
+        assert!(result.status.success(), "{extra:?}: {}", stderr(&result));
+        stderr(&result).lines().filter(|l| l.starts_with("warning:")).map(str::to_owned).collect::<Vec<_>>()
+    };
+    // house8 has 4 levels: shadow_mip = 4 is clamped only where it is read.
+    assert_eq!(warnings(&["--stage", "shadows"]), ["warning: shadow_mip = 4 clamped to 3, the last mip level of builtin:house8"]);
+    assert!(warnings(&["--stage", "composite"]).is_empty());
+    assert!(warnings(&["--stage", "shadows", "--set", "shadow_mip_auto=true"]).is_empty());
+    // Below the data every ray hits at once; above it none does.
+    let below = warnings(&["--stage", "iso", "--set", "iso_value=-1"]);
+    assert!(below.len() == 1 && below[0].contains("entry face"), "{below:?}");
+    let above = warnings(&["--stage", "iso", "--set", "iso_value=2"]);
+    assert!(above.len() == 1 && above[0].contains("no surface"), "{above:?}");
 }
 
 #[test]

@@ -5,7 +5,7 @@ use egui::RichText;
 use glam::Vec3;
 
 use crate::params::{Camera, RenderParams, Stage, limits};
-use crate::reference::iso::iso_value_in_range;
+use crate::reference::iso::{IsoOutside, iso_outside_data};
 use crate::registry::{self, Control, Param, Section, Value};
 
 use super::hot_reload::ShaderState;
@@ -226,16 +226,21 @@ fn shadow_mip_row(ui: &mut egui::Ui, row: &Param, p: &mut RenderParams, level_co
     });
     ui.end_row();
     if let Some(warning) = dims.and_then(|d| shadow_level_warning(level, d)) {
-        ui.label("");
-        // Wrapped to the slider row's width: a grid cell would otherwise
-        // widen the side panel, and with it shrink (and restart) the view.
-        let text = egui::RichText::new(warning).color(ui.visuals().warn_fg_color);
-        ui.scope(|ui| {
-            ui.set_max_width(WARNING_WIDTH);
-            ui.add(egui::Label::new(text).wrap());
-        });
-        ui.end_row();
+        warning_row(ui, warning);
     }
+}
+
+/// A grid row under a slider row holding a warning, wrapped to the slider
+/// row's width: a grid cell would otherwise widen the side panel, and with it
+/// shrink (and restart) the view.
+fn warning_row(ui: &mut egui::Ui, warning: String) {
+    ui.label("");
+    let text = egui::RichText::new(warning).color(ui.visuals().warn_fg_color);
+    ui.scope(|ui| {
+        ui.set_max_width(WARNING_WIDTH);
+        ui.add(egui::Label::new(text).wrap());
+    });
+    ui.end_row();
 }
 
 /// How much of the view is rendered, and the cheap preview while dragging.
@@ -268,12 +273,12 @@ fn surface_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
             p.iso_value = Some(iso);
         }
         ui.end_row();
-        if let Some(v) = volume
-            && !iso_value_in_range(&v.volume.data, iso)
-        {
-            ui.label("");
-            ui.colored_label(ui.visuals().warn_fg_color, format!("iso value {iso} is outside the data ({lo} to {hi}): no surface"));
-            ui.end_row();
+        if let Some(side) = volume.and_then(|v| iso_outside_data(&v.volume.data, iso)) {
+            let shows = match side {
+                IsoOutside::Below => "every ray hits at once: the box's entry face",
+                IsoOutside::Above => "no surface",
+            };
+            warning_row(ui, format!("iso value {iso} is outside the data ({lo} to {hi}): {shows}"));
         }
         section_grid_rows(ui, Section::Surface, p, 0, &mut None, |_, _, _, _| false);
     });

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::files::resolve_relative;
+use crate::text::one_line;
 
 use super::compare::{Layout, MAX_VIEWS, Overrides};
 use super::{AppOptions, presets};
@@ -47,6 +48,10 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String
         options.preset_path = Some(path.clone());
     }
     if let Some(v) = volume {
+        // A mistyped subcommand lands here too (`volwb rendr ...`).
+        if !v.starts_with("builtin:") && !Path::new(&v).exists() {
+            return Err(format!("{}: no such file or folder (the subcommands are render, bench and converge)", one_line(&v)));
+        }
         options.volume = v;
     }
     for path in args.compare_presets.iter().take(MAX_VIEWS - 1) {
@@ -61,6 +66,15 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String
         }
     }
     Ok(options)
+}
+
+/// Whether a window can be opened: on Linux and the BSDs, winit needs an X
+/// display or a Wayland socket (elsewhere there always is one).
+pub fn has_display() -> bool {
+    if !cfg!(all(unix, not(target_os = "macos"))) {
+        return true;
+    }
+    ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"].iter().any(|name| std::env::var_os(name).is_some_and(|v| !v.is_empty()))
 }
 
 #[cfg(test)]
@@ -81,5 +95,14 @@ mod tests {
         assert!(err.contains("is a preset") && err.contains("--preset"), "{err}");
         let options = options_from_cli(volume("builtin:house64")).unwrap();
         assert_eq!((options.volume.as_str(), options.preset_path), ("builtin:house64", None));
+    }
+
+    #[test]
+    fn a_volume_that_is_not_there_is_refused_before_a_window_opens() {
+        // A mistyped subcommand lands here as a volume.
+        let err = options_from_cli(volume("rendr")).unwrap_err();
+        assert!(err.contains("rendr: no such file") && err.contains("render, bench and converge"), "{err}");
+        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/data/house64");
+        assert_eq!(options_from_cli(volume(data)).unwrap().volume, data);
     }
 }

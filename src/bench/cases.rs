@@ -53,6 +53,20 @@ impl VaryAxis {
     }
 }
 
+/// A bench's lists that cannot make the cases they ask for.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    /// A case, or a `--vary` value, is not a valid preset.
+    #[error(transparent)]
+    Preset(#[from] PresetError),
+    #[error("--vary {key} is given twice: give all its values in one list")]
+    Twice { key: String },
+    #[error("--vary {key} and {flag} both vary {key}: give its values in one of them")]
+    Both { key: String, flag: &'static str },
+    #[error("--vary {key}: {why}, so its cases would all render the same image")]
+    ChangesNothing { key: String, why: String },
+}
+
 /// One case of a bench: its parameters and image size.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchCase {
@@ -68,6 +82,16 @@ impl BenchCase {
         self.params.mode == Mode::Fast && self.params.stage == Stage::Shadows
     }
 }
+
+/// The typed lists' keys and flags, in axis order.
+const TYPED_FLAGS: [(&str, &str); 6] = [
+    ("stage", "--stages"),
+    ("steps", "--steps-list"),
+    ("mode", "--modes"),
+    ("skipping", "--skipping"),
+    ("macrocell_size", "--cells"),
+    ("light_volume_size", "--light-sizes"),
+];
 
 /// One axis of the expansion: a key and its values, each applied in turn.
 struct Axis<'a> {
@@ -119,20 +143,40 @@ impl CaseLists {
     /// The axes in order, outermost first: stage, steps, mode, skipping, cell
     /// size, light-volume size, then the `--vary` axes (an empty list is no axis).
     fn axes(&self) -> Vec<Axis<'_>> {
-        let choice = |i: usize| Value::Choice(i);
+        TYPED_FLAGS
+            .iter()
+            .zip(self.typed_values())
+            .filter_map(|(&(key, _), values)| Axis::typed(key, values))
+            .chain(self.vary.iter().map(|axis| Axis { row: registry::param(&axis.key), values: AxisValues::Text(axis) }))
+            .collect()
+    }
+
+    /// The typed lists' values, in the order of [`TYPED_FLAGS`].
+    fn typed_values(&self) -> [Vec<Value>; 6] {
+        let choices = |list: &mut dyn Iterator<Item = usize>| list.map(Value::Choice).collect();
         let ints = |list: &[u32]| list.iter().map(|&n| Value::Int(n)).collect();
         [
-            Axis::typed("stage", self.stages.iter().map(|&s| choice(s as usize)).collect()),
-            Axis::typed("steps", ints(&self.steps)),
-            Axis::typed("mode", self.modes.iter().map(|&m| choice(m as usize)).collect()),
-            Axis::typed("skipping", self.skipping.iter().map(|&s| choice(s as usize)).collect()),
-            Axis::typed("macrocell_size", ints(&self.macrocell_sizes)),
-            Axis::typed("light_volume_size", ints(&self.light_volume_sizes)),
+            choices(&mut self.stages.iter().map(|&s| s as usize)),
+            ints(&self.steps),
+            choices(&mut self.modes.iter().map(|&m| m as usize)),
+            choices(&mut self.skipping.iter().map(|&s| s as usize)),
+            ints(&self.macrocell_sizes),
+            ints(&self.light_volume_sizes),
         ]
-        .into_iter()
-        .flatten()
-        .chain(self.vary.iter().map(|axis| Axis { row: registry::param(&axis.key), values: AxisValues::Text(axis) }))
-        .collect()
+    }
+
+    /// A key `--vary`ed twice, or also by its typed list.
+    fn check_vary_keys(&self) -> Result<(), CaseError> {
+        let typed = self.typed_values();
+        for (i, axis) in self.vary.iter().enumerate() {
+            if self.vary[..i].iter().any(|earlier| earlier.key == axis.key) {
+                return Err(CaseError::Twice { key: axis.key.clone() });
+            }
+            if let Some(((_, flag), _)) = TYPED_FLAGS.iter().zip(&typed).find(|((key, _), values)| *key == axis.key && !values.is_empty()) {
+                return Err(CaseError::Both { key: axis.key.clone(), flag });
+            }
+        }
+        Ok(())
     }
 
     /// Every combination, size outermost, then the axes in order (see
@@ -142,17 +186,28 @@ impl CaseLists {
     /// cell size, skipping off the first cell size, only fast stage 5 varies
     /// the light-volume size, and only stage 5 the shadow steps. Each case is
     /// re-validated through the preset rules (ranges, cell sizes).
-    pub fn cases(&self, base: &RenderParams, default_size: (u32, u32)) -> Result<Vec<BenchCase>, PresetError> {
+    ///
+    /// A `--vary` key given twice, or also by its typed list, is an error, and
+    /// so is a `--vary` axis of several values that no case varies.
+    pub fn cases(&self, base: &RenderParams, default_size: (u32, u32)) -> Result<Vec<BenchCase>, CaseError> {
+        self.check_vary_keys()?;
         let mut partial = vec![(base.clone(), Vec::new())];
         for axis in self.axes() {
             let mut next = Vec::new();
+            let mut varied_anywhere = false;
             for (params, varied) in partial {
                 let used = axis.row.is_none_or(|row| row.is_used(&params));
+                varied_anywhere |= used;
                 for index in 0..if used { axis.len() } else { 1 } {
                     let (mut params, mut varied) = (params.clone(), varied.clone());
                     axis.apply(index, &mut params, &mut varied)?;
                     next.push((params, varied));
                 }
+            }
+            if let (AxisValues::Text(vary), false) = (&axis.values, varied_anywhere)
+                && vary.values.len() > 1
+            {
+                return Err(CaseError::ChangesNothing { key: vary.key.clone(), why: "no case uses the key".to_owned() });
             }
             partial = next;
         }
@@ -257,6 +312,27 @@ mod tests {
         // A key inside a custom table has no row: always varied.
         let lists = CaseLists { vary: vec![vary("camera.distance=2,3")], ..CaseLists::default() };
         assert_eq!(lists.cases(&RenderParams::default(), (8, 8)).unwrap().len(), 2);
+    }
+
+    #[test]
+    fn vary_axes_that_cannot_make_distinct_cases_are_refused() {
+        let vary = |t: &str| VaryAxis::parse(t).unwrap();
+        let refused = |lists: CaseLists| lists.cases(&RenderParams::default(), (8, 8)).unwrap_err().to_string();
+        let twice = refused(CaseLists { vary: vec![vary("density=4"), vary("density=8")], ..CaseLists::default() });
+        assert!(twice.contains("--vary density is given twice"), "{twice}");
+        let both = refused(CaseLists { stages: vec![Stage::Box], vary: vec![vary("stage=composite,shadows")], ..CaseLists::default() });
+        assert!(both.contains("--vary stage and --stages"), "{both}");
+        for key in ["description=a,b", "volume=a,b", "shadow_steps=4,8"] {
+            let lists = CaseLists { stages: vec![Stage::Composite], vary: vec![vary(key)], ..CaseLists::default() };
+            let nothing = refused(lists);
+            assert!(nothing.contains("no case uses the key"), "{key}: {nothing}");
+        }
+        // One value, or a key some case uses, is fine.
+        let lists = CaseLists { stages: vec![Stage::Composite], vary: vec![vary("description=a")], ..CaseLists::default() };
+        assert_eq!(lists.cases(&RenderParams::default(), (8, 8)).unwrap().len(), 1);
+        let lists =
+            CaseLists { stages: vec![Stage::Composite, Stage::Shadows], vary: vec![vary("shadow_steps=4,8")], ..CaseLists::default() };
+        assert_eq!(lists.cases(&RenderParams::default(), (8, 8)).unwrap().len(), 3);
     }
 
     #[test]

@@ -83,8 +83,10 @@ impl SweepParam {
         }
     }
 
+    /// Sets the value as a user does: a swept shadow mip turns
+    /// `shadow_mip_auto` off, or every point would render the same level.
     pub fn set(self, p: &mut RenderParams, v: u32) {
-        self.0.set(p, Value::Int(v));
+        self.0.set_by_hand(p, Value::Int(v));
     }
 
     /// Whether the parameter changes the image of `stage` (SPEC §3): N is used
@@ -107,8 +109,12 @@ impl SweepParam {
     }
 
     /// The stages the parameter is used by, for error messages.
-    fn used_by(self) -> &'static str {
-        self.axis().used_by
+    fn used_by(self) -> String {
+        let names: Vec<_> = self.axis().stages.iter().map(|s| s.name()).collect();
+        match names.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+            _ => names.join(""),
+        }
     }
 }
 
@@ -147,7 +153,7 @@ pub enum SweepError {
     #[error("the sweep was cancelled")]
     Cancelled,
     #[error("{param} does not affect stage {stage}: it is used by {used_by} only")]
-    NotApplicable { param: &'static str, stage: &'static str, used_by: &'static str },
+    NotApplicable { param: &'static str, stage: &'static str, used_by: String },
     #[error("{key} = {value} is out of range: allowed {allowed}")]
     BadValue { key: &'static str, value: u32, allowed: String },
     #[error(transparent)]
@@ -314,6 +320,10 @@ mod tests {
         }
         let p = RenderParams { steps: 100, shadow_steps: 20, shadow_mip: 2, ..RenderParams::default() };
         assert_eq!(SweepParam::all().into_iter().map(|s| s.get(&p)).collect::<Vec<_>>(), [100, 20, 2]);
+        // A swept shadow mip is rendered: its auto switch goes off.
+        let mut auto = RenderParams { shadow_mip_auto: true, ..RenderParams::default() };
+        SweepParam::ShadowMip.set(&mut auto, 1);
+        assert_eq!((auto.shadow_mip, auto.shadow_mip_auto, auto.effective_shadow_mip(7)), (1, false, 1));
     }
 
     #[test]

@@ -13,7 +13,7 @@ pub mod record;
 pub mod run;
 pub mod summary;
 
-pub use cases::{BenchCase, CaseLists, VaryAxis};
+pub use cases::{BenchCase, CaseError, CaseLists, VaryAxis};
 pub use record::{BenchRecord, ConvergeRecord, FrameKeys};
 pub use run::{NaiveComparison, Upload, measure_case, time_interleaved, upload, vs_naive};
 pub use summary::{FrameSamples, Summary};

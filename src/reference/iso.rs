@@ -86,13 +86,38 @@ impl Scene<'_> {
     }
 }
 
-/// Whether `iso_value` lies within the data a volume holds (SPEC §7: `f` is
-/// the data value, or the alpha of an RGBA volume); a value outside renders
-/// the background (above) or the box's entry surface (below), so the CLI and
-/// the workbench warn.
-pub fn iso_value_in_range(data: &VoxelData, iso_value: f32) -> bool {
-    match data {
-        VoxelData::Rgba8(_) => (0.0..=1.0).contains(&iso_value),
-        VoxelData::Scalar(s) => (s.range[0]..=s.range[1]).contains(&iso_value),
+/// Which side of the data a volume holds (SPEC §7: `f` is the data value, or
+/// the alpha of an RGBA volume) `iso_value` lies on, if outside it: every ray
+/// then answers alike, so the CLI and the workbench warn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IsoOutside {
+    /// Every sample reaches the value: each ray hits at its first sample.
+    Below,
+    /// No sample reaches it: the background.
+    Above,
+}
+
+impl IsoOutside {
+    /// What the image shows.
+    pub fn shows(self) -> &'static str {
+        match self {
+            IsoOutside::Below => "every ray hits at its first sample, so the image shows the box's entry face",
+            IsoOutside::Above => "no sample reaches it, so the image shows no surface",
+        }
+    }
+}
+
+/// Where `iso_value` lies against the data: `None` within it.
+pub fn iso_outside_data(data: &VoxelData, iso_value: f32) -> Option<IsoOutside> {
+    let [lo, hi] = match data {
+        VoxelData::Rgba8(_) => [0.0, 1.0],
+        VoxelData::Scalar(s) => s.range,
+    };
+    if iso_value < lo {
+        Some(IsoOutside::Below)
+    } else if iso_value > hi {
+        Some(IsoOutside::Above)
+    } else {
+        None
     }
 }

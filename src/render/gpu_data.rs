@@ -174,6 +174,12 @@ pub fn stage_index(stage: Stage) -> u32 {
 }
 
 impl RaymarchUniforms {
+    /// The unit vector towards the light, normalized in f64: the squared
+    /// length of an f32 direction can overflow or underflow f32.
+    pub fn unit_light(params: &RenderParams) -> Vec3 {
+        params.light_dir.as_dvec3().normalize().as_vec3()
+    }
+
     /// Uniforms for a `width` x `height` image of `volume` with `params`.
     pub fn new(params: &RenderParams, volume: &VolumeTexture, width: u32, height: u32) -> Self {
         let frame = CameraFrame::new(&params.camera, width, height);
@@ -200,7 +206,7 @@ impl RaymarchUniforms {
             inv_gamma: 1.0 / gamma,
             up: frame.up.as_vec3(),
             tan_half_fov: frame.tan_half_fov as f32,
-            light_dir: params.light_dir.normalize(),
+            light_dir: Self::unit_light(params),
             aspect: frame.aspect as f32,
             box_min: -h,
             tf_x_scale: tf_x_scale as f32,

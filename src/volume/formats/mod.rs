@@ -176,7 +176,7 @@ pub enum FormatError {
 /// and a name longer than 240 characters cut in the middle.
 pub fn shown_path(path: &Path) -> String {
     let text = path.display().to_string();
-    let escaped: String = text.chars().flat_map(|c| if c.is_control() { c.escape_default().collect() } else { vec![c] }).collect();
+    let escaped = crate::text::one_line(&text);
     let chars: Vec<char> = escaped.chars().collect();
     if chars.len() <= 240 {
         return escaped;
@@ -247,18 +247,25 @@ fn named_by(e: FormatError, header: &Path) -> FormatError {
 
 /// The header's dims checked: each >= 1 and <= `max_dim`, product <= `max_voxels`.
 pub fn check_dims(path: &Path, dims: [u64; 3], limits: &LoadLimits) -> Result<[u32; 3], FormatError> {
-    let bad = |why: String| FormatError::Dims { path: path.to_owned(), dims, why };
+    match dims_problem(dims, limits) {
+        Some(why) => Err(FormatError::Dims { path: path.to_owned(), dims, why }),
+        None => Ok(dims.map(|d| d as u32)),
+    }
+}
+
+/// What is wrong with `dims` against `limits`, if anything.
+pub fn dims_problem(dims: [u64; 3], limits: &LoadLimits) -> Option<String> {
     if dims.contains(&0) {
-        return Err(bad("each must be >= 1".into()));
+        return Some("each must be >= 1".into());
     }
     let count = dims.iter().fold(1u128, |a, &d| a.saturating_mul(d as u128));
     if dims.iter().any(|&d| d > limits.max_dim as u64) {
-        return Err(bad(format!("{count} voxels; each dim must be <= {} (the load limit max_dim)", limits.max_dim)));
+        return Some(format!("{count} voxels; each dim must be <= {} (the load limit max_dim)", limits.max_dim));
     }
     if count > limits.max_voxels as u128 {
-        return Err(bad(format!("{count} voxels; at most {} voxels are accepted (the load limit max_voxels)", limits.max_voxels)));
+        return Some(format!("{count} voxels; at most {} voxels are accepted (the load limit max_voxels)", limits.max_voxels));
     }
-    Ok(dims.map(|d| d as u32))
+    None
 }
 
 /// Voxels of `dims` (already checked) times the element size, checked.
