@@ -95,6 +95,26 @@ fn controls_change_the_parameters() {
     harness.run();
     assert_eq!(harness.state().params.stage, Stage::Texture);
 
+    // A click and digits gathered in one frame (typed while a frame was
+    // slow) are for what was clicked, not the stage keys.
+    // (kittest runs a frame per queued event, so the frame's input is filled by hand.)
+    let pos = harness.get_all_by_label("Steps N").last().expect("the steps box").rect().center();
+    let none = egui::Modifiers::NONE;
+    let button = |pressed| egui::Event::PointerButton { pos, button: egui::PointerButton::Primary, pressed, modifiers: none };
+    let key = |key| egui::Event::Key { key, physical_key: None, pressed: true, repeat: false, modifiers: none };
+    harness.input_mut().events.extend([
+        egui::Event::PointerMoved(pos),
+        button(true),
+        button(false),
+        key(egui::Key::Num1),
+        key(egui::Key::Num8),
+    ]);
+    harness.run();
+    assert_eq!(harness.state().params.stage, Stage::Texture, "digits typed after a click are not stage keys");
+    // Enter leaves the box the click opened.
+    harness.key_press(egui::Key::Enter);
+    harness.run();
+
     let light_before = harness.state().params.light_dir;
     harness.key_press(egui::Key::Space);
     harness.run_steps(3);
@@ -399,9 +419,12 @@ fn undo_and_redo_parameter_changes() {
     assert_eq!(harness.state().params.stage, Stage::Box);
     assert_eq!(harness.state().history.undo_len(), 2);
 
+    // A clamp notice speaks of a typed value: undo takes it away.
+    harness.state_mut().clamp_notice = Some("Steps N: 99999 is out of range".to_owned());
     harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     harness.run();
     assert_eq!(harness.state().params, dragged);
+    assert_eq!(harness.state().clamp_notice, None);
     harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     harness.run();
     assert_eq!(harness.state().params, start, "the whole drag is undone at once");
@@ -441,6 +464,8 @@ fn snapshot_of_the_split_view_and_its_divider() {
     harness.drag_at(from);
     harness.hover_at(to);
     harness.run();
+    // The divider changes no parameter: the views keep their full quality.
+    assert!(!harness.state().viewport.interacting, "dragging the divider draws no preview");
     harness.drop_at(to);
     harness.run();
     let split = harness.state().compare.split;

@@ -329,7 +329,10 @@ fn results(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             match app.convergence.suggestion(&r.sweep) {
                 Some(v) => {
                     let ms = r.sweep.points.iter().find(|p| p.value == v).and_then(|p| p.gpu_ms.or(Some(p.wall_ms))).unwrap_or(0.0);
-                    ui.label(format!("{prefix}cheapest at >= {:.0} dB: {} = {v} ({ms:.2} ms)", app.convergence.target_db, param.name()));
+                    // The order of the values, not the measured times, which are
+                    // noisy (a coarser mip level is not always faster on lavapipe).
+                    let which = if param.levels() { "coarsest level" } else { "fewest" };
+                    ui.label(format!("{prefix}{which} at >= {:.0} dB: {} = {v} ({ms:.2} ms)", app.convergence.target_db, param.name()));
                     if ui.button(format!("Use {v}")).clicked() {
                         param.set(&mut app.params, v);
                     }

@@ -29,6 +29,11 @@ pub struct ShaderWatcher {
 }
 
 impl ShaderWatcher {
+    /// How many files the watched shader is made of (the entry and its includes).
+    pub fn file_count(&self) -> usize {
+        self.files.len()
+    }
+
     pub fn new(path: impl Into<PathBuf>, enabled: bool) -> Self {
         let path = path.into();
         let mut this = Self { path, enabled, files: Vec::new(), broken: None, last_check: None };

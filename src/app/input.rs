@@ -64,10 +64,20 @@ pub fn camera_from_pointer(camera: &mut Camera, response: &egui::Response, ui: &
     clamp_camera(camera);
 }
 
+/// Whether this frame's input holds a click followed by key presses or text:
+/// a slow frame gathers what a user clicks and types at once, and the click
+/// may give a number box the focus, which egui decides only while it draws
+/// the panels, after the view keys are read. Such keys are not shortcuts
+/// (typing 128 into a box used to switch to stage 8).
+fn click_then_keys(input: &egui::InputState) -> bool {
+    let click = input.events.iter().position(|e| matches!(e, egui::Event::PointerButton { pressed: true, .. }));
+    click.is_some_and(|at| input.events[at..].iter().any(|e| matches!(e, egui::Event::Key { pressed: true, .. } | egui::Event::Text(_))))
+}
+
 /// Applies the view keys; returns whether a camera key is held (the view is
 /// being moved).
 pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
-    if ctx.egui_wants_keyboard_input() {
+    if ctx.egui_wants_keyboard_input() || ctx.input(click_then_keys) {
         return false;
     }
     // Redo first: Ctrl+Z would also match Ctrl+Shift+Z.

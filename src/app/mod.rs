@@ -138,8 +138,13 @@ pub struct ViewportState {
     /// While the camera or a control is being dragged, render at half the scale
     /// with half the steps, and refine once the interaction ends.
     pub interaction_preview: bool,
-    /// Set for the frames of an interaction (drag or held camera key).
+    /// Set for the frames of an interaction that changes what is drawn (a
+    /// drag that changed a parameter, the camera dragged, a camera key held).
     pub interacting: bool,
+    /// The parameters when the drag in progress began: a drag that has not
+    /// changed them (the split divider, the difference gain, a slice
+    /// window's controls) draws no preview.
+    drag_start: Option<UndoState>,
     /// Start of the light animation (app clock seconds) while it runs.
     pub light_animation: Option<f64>,
     /// Where the view was drawn last frame (points) and its image size (pixels).
@@ -149,7 +154,16 @@ pub struct ViewportState {
 
 impl ViewportState {
     pub fn new(tiling: view::Tiling) -> Self {
-        Self { tiling, render_scale: 1.0, interaction_preview: true, interacting: false, light_animation: None, rect: None, size: [0, 0] }
+        Self {
+            tiling,
+            render_scale: 1.0,
+            interaction_preview: true,
+            interacting: false,
+            drag_start: None,
+            light_animation: None,
+            rect: None,
+            size: [0, 0],
+        }
     }
 }
 
@@ -489,6 +503,13 @@ impl WorkbenchApp {
         self.params = state.params;
         self.compare.settings = state.compare;
         self.viewport.light_animation = None;
+        // It spoke of a value typed before; the restored one is in range.
+        self.clamp_notice = None;
+    }
+
+    /// Whether the drag in progress has changed the parameters.
+    fn drag_changed_something(&self) -> bool {
+        self.viewport.drag_start.as_ref().is_some_and(|start| start.params != self.params || start.compare != self.compare.settings)
     }
 
     /// Ctrl+Z: back to before the last parameter change.
@@ -695,6 +716,7 @@ impl WorkbenchApp {
         } else if !self.compare.enabled {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
+        self.viewport.interacting |= self.viewport.interaction_preview && self.drag_changed_something();
         if let Some(message) = &self.device.gpu_error {
             ui.painter().text(
                 rect.center(),
@@ -836,7 +858,12 @@ impl eframe::App for WorkbenchApp {
         self.poll_background_work(&ctx);
         self.handle_dropped_files(&ctx);
         let key_moving = input::keyboard(self, &ctx);
-        self.viewport.interacting = self.viewport.interaction_preview && (key_moving || ctx.dragged_id().is_some());
+        if ctx.dragged_id().is_none() {
+            self.viewport.drag_start = None;
+        } else if self.viewport.drag_start.is_none() {
+            self.viewport.drag_start = Some(self.undo_state());
+        }
+        self.viewport.interacting = self.viewport.interaction_preview && (key_moving || self.drag_changed_something());
         if let Some(start) = self.viewport.light_animation {
             self.params.light_dir = animated_light(self.now() - start);
             ctx.request_repaint();
@@ -856,6 +883,8 @@ impl eframe::App for WorkbenchApp {
         if !self.inspector.open && self.inspector.pin.is_some() {
             self.inspector.unpin();
         }
+        // The side panels' drags have changed what they change by now.
+        self.viewport.interacting |= self.viewport.interaction_preview && self.drag_changed_something();
         egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
         if self.slices.open {
             let sources = slice_viewer::SliceSources { volume: self.volumes.cpu.as_deref(), params: &self.params, compare: &self.compare };

@@ -565,7 +565,15 @@ fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
 }
 
 fn shader_section(shader: &mut ShaderState, ui: &mut egui::Ui) {
-    ui.checkbox(&mut shader.watcher.enabled, "Hot reload shaders/raymarch.wgsl");
+    ui.checkbox(&mut shader.watcher.enabled, "Hot reload the raymarch shader");
+    // The checkout's files (compiled in), whatever folder the app runs from.
+    let path = shader.watcher.path.display();
+    let watched = if shader.watcher.path.is_file() {
+        format!("watches {path} and its includes ({} files)", shader.watcher.file_count())
+    } else {
+        format!("{path} is not there: hot reload needs the source tree the app was built from")
+    };
+    ui.add(egui::Label::new(RichText::new(watched).small()).wrap());
     if shader.reloads > 0 {
         ui.label(format!("reloaded {} times", shader.reloads));
     }

@@ -236,9 +236,14 @@ impl CostRates {
     fn rate(&self, class: CostClass, context: u64, preview: bool) -> Option<f64> {
         let dearest = || self.0.values().map(|(r, _)| *r).reduce(f64::max);
         match self.0.get(&class) {
-            Some(&(rate, c)) if c == context || preview => Some(rate),
+            Some(&(rate, _)) if self.measured(class, context, preview) => Some(rate),
             _ => dearest(),
         }
+    }
+
+    /// Whether [`Self::rate`] is the class's own, not the dearest rate borrowed.
+    fn measured(&self, class: CostClass, context: u64, preview: bool) -> bool {
+        self.0.get(&class).is_some_and(|&(_, c)| c == context || preview)
     }
 }
 /// A GPU time measured for one view's whole frame (one pass, or the sum of
@@ -457,7 +462,14 @@ impl ViewResources {
             Tiling::Off => 1,
             Tiling::Bands(n) => n,
             Tiling::Budget(budget) => match self.estimate_ms(params, size, preview) {
-                Some(ms) if ms > budget => (ms / (0.5 * budget)).ceil() as u32,
+                Some(ms) if ms > budget => {
+                    let bands = (ms / (0.5 * budget)).ceil() as u32;
+                    // A borrowed rate can be far off (a naive stage 5 rate gave a
+                    // 65 ms composite frame 71 bands): no more bands than a first
+                    // frame gets, until this class is measured in this context.
+                    let own = self.ms_per_work.measured(CostClass::of(params), self.cost_context(params), preview);
+                    if own { bands } else { bands.min(UNMEASURED_BANDS) }
+                }
                 Some(_) => 1,
                 None => UNMEASURED_BANDS,
             },
@@ -802,8 +814,10 @@ mod tests {
         // Another context (a TF that makes the empty space visible): the dearest rate.
         assert_eq!(rates.rate(composite, 2, false), Some(8.0));
         assert_eq!(rates.rate(composite, 2, true), Some(0.1), "a drag preview keeps the class's rate");
+        assert!(!rates.measured(composite, 2, false) && rates.measured(composite, 2, true) && rates.measured(composite, 1, false));
         // Measured there, its own rate, not averaged with the other context's.
         rates.record(composite, 2, 500.0, 100.0);
         assert_eq!(rates.rate(composite, 2, false), Some(5.0));
+        assert!(rates.measured(composite, 2, false));
     }
 }
