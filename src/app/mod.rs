@@ -636,9 +636,10 @@ impl WorkbenchApp {
         let mut renderer = rs.renderer.write();
         if let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() {
             for t in resources.take_gpu_times() {
-                if t.view == 0 {
-                    let history = if t.preview { &mut self.timing.preview } else { &mut self.timing.gpu };
-                    history.push(now, t.ms);
+                match (t.preview, self.timing.gpu.get_mut(t.view)) {
+                    (false, Some(history)) => history.push(now, t.ms),
+                    (true, _) if t.view == 0 => self.timing.preview.push(now, t.ms),
+                    _ => {}
                 }
                 let slot = if t.preview { &mut self.timing.last_preview_gpu } else { &mut self.timing.last_gpu };
                 if let Some(last) = slot.get_mut(t.view) {

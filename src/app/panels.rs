@@ -532,12 +532,19 @@ pub fn time_label(mark: egui_plot::GridMark) -> String {
 }
 
 fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
-    let (history, what) = if t.has_timestamps { (&t.gpu, "full quality") } else { (&t.cpu, "CPU frame") };
     let now = shown.now;
-    let points = if shown.stable { Vec::new() } else { history.points(now) };
+    // One full-quality series per view shown (the CPU frame time without timestamps).
+    let series: Vec<(String, Vec<[f64; 2]>)> = if !t.has_timestamps {
+        vec![("CPU frame".to_owned(), t.cpu.points(now))]
+    } else if shown.compare {
+        (0..shown.views).map(|v| (format!("{} full quality", shown.name(v)), t.gpu[v].points(now))).collect()
+    } else {
+        vec![("full quality".to_owned(), t.gpu[0].points(now))]
+    };
+    let series: Vec<_> = series.into_iter().map(|(what, points)| (what, if shown.stable { Vec::new() } else { points })).collect();
     let previews = if shown.stable || !t.has_timestamps { Vec::new() } else { t.preview.points(now) };
     // Room above the highest point, and a y range even with no points, so the axis always has labels.
-    let top = points.iter().chain(&previews).map(|p| p[1]).fold(1.0, f64::max) * 1.15;
+    let top = series.iter().flat_map(|(_, points)| points).chain(&previews).map(|p| p[1]).fold(1.0, f64::max) * 1.15;
     egui_plot::Plot::new("timing plot")
         .height(110.0)
         .include_x(-HISTORY_SECONDS)
@@ -556,8 +563,10 @@ fn timing_plot(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
         .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop))
         .show(ui, |plot| {
             // Markers too: an idle view renders rarely, and one sample makes no line.
-            plot.points(egui_plot::Points::new(what, egui_plot::PlotPoints::from(points.clone())).radius(2.0));
-            plot.line(egui_plot::Line::new(what, egui_plot::PlotPoints::from(points)));
+            for (what, points) in series {
+                plot.points(egui_plot::Points::new(what.as_str(), egui_plot::PlotPoints::from(points.clone())).radius(2.0));
+                plot.line(egui_plot::Line::new(what, egui_plot::PlotPoints::from(points)));
+            }
             if !previews.is_empty() {
                 plot.points(egui_plot::Points::new("drag preview", egui_plot::PlotPoints::from(previews)).radius(2.0));
             }

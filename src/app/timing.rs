@@ -5,8 +5,8 @@ use std::collections::VecDeque;
 use super::compare::MAX_VIEWS;
 use super::view::GpuTime;
 
-/// What the Timing panel shows: each view's latest GPU times, the history of
-/// view 0 for the plot, and the adapter.
+/// What the Timing panel shows: each view's latest GPU times and history
+/// (the plot), and the adapter.
 pub struct TimingState {
     /// The latest full-quality frame's GPU time of each view (view 0 is also
     /// the single view): what the current settings cost.
@@ -15,8 +15,8 @@ pub struct TimingState {
     pub last_preview_gpu: [Option<GpuTime>; MAX_VIEWS],
     /// `(bands done, bands)` of each view's progressive frame in progress.
     pub view_progress: [Option<(u32, u32)>; MAX_VIEWS],
-    /// Full-quality GPU times of view 0 (the plot).
-    pub gpu: TimingHistory,
+    /// Full-quality GPU times of each view (the plot; in compare mode a series a view).
+    pub gpu: [TimingHistory; MAX_VIEWS],
     /// Drag-preview GPU times of view 0 (the plot, apart).
     pub preview: TimingHistory,
     /// CPU frame times (adapters without timestamp queries).
@@ -37,7 +37,7 @@ impl Default for TimingState {
             last_gpu: Default::default(),
             last_preview_gpu: Default::default(),
             view_progress: Default::default(),
-            gpu: TimingHistory::default(),
+            gpu: Default::default(),
             preview: TimingHistory::default(),
             cpu: TimingHistory::default(),
             adapter_label: "no wgpu device".to_owned(),
