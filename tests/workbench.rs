@@ -786,7 +786,8 @@ fn inspector_shows_what_mip_and_iso_chose_and_no_composite_contributions() {
         harness.step();
         let t = harness.state().inspector.traces()[0].trace.clone();
         let has = |text: &str| harness.query_by_label_contains(text).is_some();
-        assert!(has("sample colour rgb x illumination"), "{stage:?}: the samples' colours");
+        assert!(has("sample colour rgb"), "{stage:?}: the samples' colours");
+        assert!(!has("x illumination"), "{stage:?}: illumination is stage 5's");
         assert_eq!(has("contribution to the pixel"), stage == Stage::Composite, "{stage:?}: only compositing adds samples up");
         match stage {
             Stage::Mip => {

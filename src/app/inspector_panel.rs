@@ -385,7 +385,9 @@ fn colour_strips(ui: &mut egui::Ui, t: &ViewTrace, multi: bool) {
     let max = samples.iter().map(|s| s.contribution.max_element()).fold(0.0, f64::max);
     let scale = if max > 0.0 { 1.0 / max } else { 1.0 };
     let prefix = view_prefix(t, multi);
-    ui.label(format!("{prefix}sample colour rgb x illumination"));
+    // Illumination is stage 5's; elsewhere it is 1 and not worth naming.
+    let what = if t.params.stage == Stage::Shadows { "sample colour rgb x illumination" } else { "sample colour rgb" };
+    ui.label(format!("{prefix}{what}"));
     strip(ui, t, |s| display_colour(s.rgba.truncate() * s.illumination, gamma));
     if !matches!(t.params.stage, Stage::Average | Stage::Composite | Stage::Shadows) {
         return;
