@@ -306,11 +306,17 @@ fn results(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
             plot.vline(VLine::new("current", x_of(param, current)).style(egui_plot::LineStyle::dotted_loose()));
         });
+    // Room above the dearest point for the legend in the top corner.
+    let dearest = results.iter().flat_map(|r| &r.sweep.points).map(|p| p.gpu_ms.unwrap_or(p.wall_ms)).fold(0.0, f64::max);
     Plot::new("convergence ms")
         .height(120.0)
         .link_axis(group, [true, false])
         .include_y(0.0)
+        .include_y(dearest * 1.3)
         .y_axis_label("GPU ms")
+        // 1-2-5 steps with the decimals they need (the default showed only "0").
+        .y_grid_spacer(super::panels::time_grid)
+        .y_axis_formatter(|mark, _| super::panels::time_label(mark))
         .x_axis_label(param.title())
         .x_axis_formatter(formatter)
         .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [1.0, 2.0, 4.0]))
