@@ -35,17 +35,9 @@ fn sample_exact(p: vec3f) -> vec4f {
 }
 
 // Where p lies among level 0's texel centres: texel i's centre is at i, so
-// the trilinear cell of p has its first corner at floor of this. Within
-// TEXEL_SNAP of a plane of centres it lies on the plane, as in the CPU
-// reference (`reference::TEXEL_SNAP`): samples that fall on such planes in
-// exact arithmetic would otherwise weight the next row by f32 noise, and
-// MIP's ties and iso's crossings would follow the noise.
-const TEXEL_SNAP: f32 = 0.0009765625; // 1 / 1024
-
+// the trilinear cell of p has its first corner at floor of this.
 fn trilinear_coordinate(p: vec3f) -> vec3f {
-    let x = texcoord_from_world(p) * u.volume_dims - 0.5;
-    let plane = round(x);
-    return select(x, plane, abs(x - plane) < vec3f(TEXEL_SNAP));
+    return texcoord_from_world(p) * u.volume_dims - 0.5;
 }
 
 // f_order of level 0's texel i, the index clamped to the volume as the

@@ -290,34 +290,16 @@ pub fn jitter_offset(px: u32, py: u32, seed: u32) -> f64 {
     (h >> 8) as f64 / 16_777_216.0
 }
 
-/// How near (in texels) a sample must lie to a plane of texel centres to be
-/// read on it: a ray whose samples fall on such planes in exact arithmetic
-/// (64 steps down through a 64-voxel box) reads them a rounding error off,
-/// which weights the next row by that error and so decides MIP's and
-/// MinIP's ties and iso's crossings by noise, differently in f32 and f64.
-/// `TEXEL_SNAP` in `shaders/raymarch/classify.wgsl` is the same; it covers
-/// the GPU's f32 position error up to about 1024 voxels a side (README,
-/// *Decisions*).
-pub const TEXEL_SNAP: f64 = 1.0 / 1024.0;
-
-/// `x` (a coordinate in texels, centres at integers) on the nearest plane of
-/// texel centres when within [`TEXEL_SNAP`] of it.
-pub fn snap_to_texel_plane(x: f64) -> f64 {
-    let plane = x.round();
-    if (x - plane).abs() < TEXEL_SNAP { plane } else { x }
-}
-
 /// A trilinear read at `uvw` (texel centres at `(i + 0.5) / n`, clamp to
 /// edge) of `K` channels, `texel(x, y, z)` giving a texel: nested lerps
 /// `a + t (b - a)` along x, then y, then z, so a read between equal texels
 /// gives exactly their value (MIP, MinIP and iso compare values exactly).
-/// Positions within [`TEXEL_SNAP`] of a texel plane are read on it.
 fn trilinear<const K: usize>(dims: [u32; 3], uvw: DVec3, texel: impl Fn(u32, u32, u32) -> [f64; K]) -> [f64; K] {
     let mut idx = [[0u32; 2]; 3];
     let mut frac = [0.0f64; 3];
     for axis in 0..3 {
         let n = dims[axis];
-        let x = snap_to_texel_plane(uvw[axis] * n as f64 - 0.5);
+        let x = uvw[axis] * n as f64 - 0.5;
         let x0 = x.floor();
         frac[axis] = x - x0;
         let clamp = |i: f64| i.clamp(0.0, (n - 1) as f64) as u32;
