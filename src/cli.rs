@@ -66,7 +66,7 @@ fn exit_on_usage_error(err: clap::Error) -> ! {
 
 /// A clap error's text as one line: its message and the arguments it lists,
 /// without the tips and the usage block that follow.
-pub fn usage_error_line(text: &str) -> String {
+fn usage_error_line(text: &str) -> String {
     let lines: Vec<&str> =
         text.lines().take_while(|l| !l.starts_with("Usage:")).map(str::trim).filter(|l| !l.is_empty() && !l.starts_with("tip:")).collect();
     one_line(lines.join(" ").trim_start_matches("error: "))

@@ -495,7 +495,6 @@ fn camera_from_table(t: &Table, path: Option<&Path>) -> Result<Camera, PresetErr
     })
 }
 
-/// "float 64.0", "string \"x\"", ... for wrong-type messages.
 /// Why a value that reads as allowed may not be: a non-zero number that
 /// rounds to 0 as the f32 the parameters hold (`gamma = 1e-300`).
 fn rounding_note(v: &Value) -> &'static str {
@@ -507,6 +506,7 @@ fn rounding_note(v: &Value) -> &'static str {
     if any { " (numbers are held as 32-bit floats, and a non-zero number below about 1e-45 in size rounds to 0)" } else { "" }
 }
 
+/// "float 64.0", "string \"x\"", ... for wrong-type messages.
 fn describe(v: &Value) -> String {
     let kind = match v {
         Value::String(_) => "string",
@@ -813,18 +813,18 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
     if segments.iter().any(|s| s.is_empty()) {
         return Err(bad("the key has an empty part (expected e.g. camera.yaw_deg)"));
     }
-    let mut value = match raw.parse::<Value>() {
+    let row = registry::param(&segments.join("."));
+    let takes_string = row.is_some_and(Param::takes_string);
+    let value = match raw.parse::<Value>() {
+        // Keys whose value is a string take a TOML string, or else the raw text.
+        Ok(value) if takes_string && !value.is_str() => Value::String(raw.to_string()),
         Ok(value) => value,
         // A number TOML cannot hold (`1e400`, an integer past 64 bits) is not a bare word.
-        Err(_) if raw.parse::<f64>().is_ok() && !registry::param(&segments.join(".")).is_some_and(Param::takes_string) => {
+        Err(_) if !takes_string && raw.parse::<f64>().is_ok() => {
             return Err(bad(&format!("{raw} is beyond the numbers TOML holds (64-bit integers and floats)")));
         }
         Err(_) => Value::String(raw.to_string()),
     };
-    // Keys whose value is a string take the raw text.
-    if registry::param(&segments.join(".")).is_some_and(Param::takes_string) && !value.is_str() {
-        value = Value::String(raw.to_string());
-    }
 
     let mut table = to_table(p);
     let (last, parents) = segments.split_last().expect("at least one segment");
@@ -850,7 +850,7 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
     cur.insert(last.to_string(), value);
     // A key set by hand turns off the switch that would override it (the
     // shadow mip turns `shadow_mip_auto` off), as the workbench's control does.
-    if let Some(switch) = registry::param(&segments.join(".")).and_then(|row| row.turns_off) {
+    if let Some(switch) = row.and_then(|row| row.turns_off) {
         table.insert(switch.to_owned(), Value::Boolean(false));
     }
     *p = from_table(&table, None)?;

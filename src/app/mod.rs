@@ -717,6 +717,9 @@ impl WorkbenchApp {
         } else if !self.compare.enabled {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
+        // After the side panels and the camera above: what this frame's drag
+        // has changed so far decides the preview (the compare views' camera
+        // drags below count from the next frame).
         self.viewport.interacting |= self.viewport.interaction_preview && self.drag_changed_something();
         if let Some(message) = &self.device.gpu_error {
             ui.painter().text(
@@ -864,7 +867,8 @@ impl eframe::App for WorkbenchApp {
         } else if self.viewport.drag_start.is_none() {
             self.viewport.drag_start = Some(self.undo_state());
         }
-        self.viewport.interacting = self.viewport.interaction_preview && (key_moving || self.drag_changed_something());
+        // A drag joins in the view, once this frame's panels have changed what they change.
+        self.viewport.interacting = self.viewport.interaction_preview && key_moving;
         if let Some(start) = self.viewport.light_animation {
             self.params.light_dir = animated_light(self.now() - start);
             ctx.request_repaint();
@@ -884,8 +888,6 @@ impl eframe::App for WorkbenchApp {
         if !self.inspector.open && self.inspector.pin.is_some() {
             self.inspector.unpin();
         }
-        // The side panels' drags have changed what they change by now.
-        self.viewport.interacting |= self.viewport.interaction_preview && self.drag_changed_something();
         egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
         if self.slices.open {
             let sources = slice_viewer::SliceSources { volume: self.volumes.cpu.as_deref(), params: &self.params, compare: &self.compare };

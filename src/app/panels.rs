@@ -5,7 +5,7 @@ use egui::RichText;
 use glam::Vec3;
 
 use crate::params::{Camera, RenderParams, Stage, limits};
-use crate::reference::iso::{IsoOutside, iso_outside_data};
+use crate::reference::iso::iso_outside_data;
 use crate::registry::{self, Control, Param, Section, Value};
 
 use super::hot_reload::ShaderState;
@@ -274,11 +274,7 @@ fn surface_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
         }
         ui.end_row();
         if let Some(side) = volume.and_then(|v| iso_outside_data(&v.volume.data, iso)) {
-            let shows = match side {
-                IsoOutside::Below => "every ray hits at once: the box's entry face",
-                IsoOutside::Above => "no surface",
-            };
-            warning_row(ui, format!("iso value {iso} is outside the data ({lo} to {hi}): {shows}"));
+            warning_row(ui, format!("iso value {iso} is outside the data ({lo} to {hi}): {}", side.shows()));
         }
         section_grid_rows(ui, Section::Surface, p, 0, &mut None, |_, _, _, _| false);
     });

@@ -423,12 +423,6 @@ impl ViewResources {
         }
     }
 
-    /// Predicted GPU ms of a frame, from the time per sample of earlier
-    /// frames ([`CostRates`]).
-    pub fn estimate_ms(&self, params: &RenderParams, size: [u32; 2], preview: bool) -> Option<f64> {
-        Some(self.ms_per_work.rate(CostClass::of(params), self.cost_context(params), preview)? * frame_work(params, size))
-    }
-
     /// What the samples a frame skips depend on besides its [`CostClass`]:
     /// the volume, the TF, the iso value and the acceleration keys.
     fn cost_context(&self, params: &RenderParams) -> u64 {
@@ -456,19 +450,21 @@ impl ViewResources {
         RenderKey { params: params.clone(), size, volume_generation: self.volume_generation, pipeline_generation: self.pipeline_generation }
     }
 
-    /// Bands a new frame of `params` at `size` is split into.
-    fn band_count(&self, params: &RenderParams, size: [u32; 2], tiling: Tiling, preview: bool) -> u32 {
+    /// Bands a new frame of `params` at `size` is split into: its GPU ms
+    /// predicted from the time per sample of earlier frames ([`CostRates`];
+    /// `context` is [`Self::cost_context`] of `params`).
+    fn band_count(&self, params: &RenderParams, size: [u32; 2], tiling: Tiling, preview: bool, context: u64) -> u32 {
+        let class = CostClass::of(params);
         match tiling {
             Tiling::Off => 1,
             Tiling::Bands(n) => n,
-            Tiling::Budget(budget) => match self.estimate_ms(params, size, preview) {
+            Tiling::Budget(budget) => match self.ms_per_work.rate(class, context, preview).map(|rate| rate * frame_work(params, size)) {
                 Some(ms) if ms > budget => {
                     let bands = (ms / (0.5 * budget)).ceil() as u32;
                     // A borrowed rate can be far off (a naive stage 5 rate gave a
                     // 65 ms composite frame 71 bands): no more bands than a first
                     // frame gets, until this class is measured in this context.
-                    let own = self.ms_per_work.measured(CostClass::of(params), self.cost_context(params), preview);
-                    if own { bands } else { bands.min(UNMEASURED_BANDS) }
+                    if self.ms_per_work.measured(class, context, preview) { bands } else { bands.min(UNMEASURED_BANDS) }
                 }
                 Some(_) => 1,
                 None => UNMEASURED_BANDS,
@@ -500,7 +496,7 @@ impl ViewResources {
         let progress = target.and_then(|t| t.progress.as_ref()).filter(|p| p.key.is_of(self, params, size));
         let more_bands = match progress {
             Some(p) => p.done + 1 < p.bands,
-            None => self.band_count(params, size, tiling, preview) > 1,
+            None => self.band_count(params, size, tiling, preview, self.cost_context(params)) > 1,
         };
         Some(if more_bands { std::time::Duration::ZERO } else { TIME_COLLECTION_DELAY })
     }
@@ -583,9 +579,9 @@ impl ViewResources {
             return None;
         }
         let key = self.key(params, size);
-        let bands = self.band_count(params, size, tiling, preview);
-        let work = frame_work(params, size);
         let context = self.cost_context(params);
+        let bands = self.band_count(params, size, tiling, preview, context);
+        let work = frame_work(params, size);
         let volume = self.volume.as_ref()?;
         let target = self.views[index].as_mut()?;
         let continuing = target.progress.as_ref().is_some_and(|p| p.key == key);
