@@ -10,6 +10,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::app::start::StartArgs;
 use crate::bench::converge::{self, SweepError, SweepParam};
 use crate::bench::{self, BenchCase, BenchRecord, CaseError, CaseLists, ConvergeRecord, VaryAxis};
+use crate::cut::labels::{LabelError, LabelVolume};
 use crate::files::{WriteImageError, resolve_relative, write_png_atomically};
 use crate::params::{Mode, RenderParams, Skipping, Stage};
 use crate::preset::{self, PresetError};
@@ -118,6 +119,9 @@ pub struct FrameArgs {
     /// Scale the volume up K times by nearest neighbour before rendering.
     #[arg(long, value_name = "K")]
     pub upsample: Option<u32>,
+    /// A label volume (SPEC §8) of the volume's dims; wins over the preset's `label_volume`.
+    #[arg(long, value_name = "FILE")]
+    pub labels: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -225,6 +229,8 @@ pub enum CliError {
     BadOut { path: std::path::PathBuf, why: String },
     #[error(transparent)]
     WriteImage(#[from] WriteImageError),
+    #[error(transparent)]
+    Labels(#[from] LabelError),
 }
 
 impl CliError {
@@ -259,6 +265,8 @@ pub fn parse_size(text: &str) -> Result<(u32, u32), CliError> {
 pub struct ResolvedFrame {
     pub params: RenderParams,
     pub volume_spec: String,
+    /// SPEC §8: the label volume, from `--labels` or the preset's `label_volume`.
+    pub labels_spec: Option<String>,
     pub upsample: u32,
     pub width: u32,
     pub height: u32,
@@ -309,7 +317,12 @@ impl FrameArgs {
             Some(k @ 1..=16) => k,
             Some(k) => return Err(CliError::BadUpsample(k)),
         };
-        Ok(ResolvedFrame { params, volume_spec, upsample, width, height })
+        let labels_spec = match (&self.labels, &params.label_volume) {
+            (Some(l), _) => Some(l.clone()),
+            (None, Some(l)) => Some(resolve_relative(l, self.preset.as_deref())),
+            (None, None) => None,
+        };
+        Ok(ResolvedFrame { params, volume_spec, labels_spec, upsample, width, height })
     }
 }
 
@@ -323,12 +336,15 @@ impl ResolvedFrame {
 /// Loads the volume and builds its mip chain, and warns about what the
 /// frames to be rendered with `renders` will meet: a `shadow_mip` past the
 /// last level (clamped), an iso value outside the data.
-pub fn load_volume<'a>(
-    spec: &str,
-    upsample: u32,
-    renders: impl IntoIterator<Item = &'a RenderParams>,
-) -> Result<(Volume, MipChain), CliError> {
+pub fn load_volume<'a>(frame: &ResolvedFrame, renders: impl IntoIterator<Item = &'a RenderParams>) -> Result<(Volume, MipChain), CliError> {
+    let (spec, upsample) = (frame.volume_spec.as_str(), frame.upsample);
     let mut volume = load::load(spec)?;
+    // SPEC §8: a 4D volume renders the frame `time` picks.
+    if let Some(warning) = volume.time_warning(frame.params.time) {
+        eprintln!("warning: {warning}");
+    }
+    volume = volume.at_time(frame.params.time);
+    let mut labels = frame.labels_spec.as_deref().map(load::load).transpose()?;
     if upsample > 1 {
         // Checked before the copy is allocated, as a file's header is.
         let dims = volume.dims.map(|n| n as u64 * upsample as u64);
@@ -336,6 +352,14 @@ pub fn load_volume<'a>(
             return Err(CliError::UpsampleTooLarge { k: upsample, spec: spec.to_owned(), dims, why });
         }
         volume = volume.upsample_nearest(upsample);
+        labels = labels.map(|l| l.upsample_nearest(upsample));
+    }
+    if let Some(labels) = labels {
+        let labels = LabelVolume::new(&labels, &volume)?;
+        for warning in label_warnings(&labels, renders_of(&frame.params)) {
+            eprintln!("warning: {warning}");
+        }
+        volume.labels = Some(std::sync::Arc::new(labels));
     }
     let mips = MipChain::build(&volume);
     for note in &volume.notes {
@@ -345,6 +369,26 @@ pub fn load_volume<'a>(
         eprintln!("warning: {warning}");
     }
     Ok((volume, mips))
+}
+
+fn renders_of(params: &RenderParams) -> [&RenderParams; 1] {
+    [params]
+}
+
+/// Labels a preset colours or weights that the label volume does not hold.
+fn label_warnings<'a>(labels: &LabelVolume, renders: impl IntoIterator<Item = &'a RenderParams>) -> Vec<String> {
+    let mut warnings = Vec::new();
+    for params in renders {
+        let l = &params.labels;
+        let named = l.colors.iter().map(|(k, _)| ("labels.colors", *k)).chain(l.opacity.iter().map(|(k, _)| ("labels.opacity", *k)));
+        for (key, label) in named.chain(l.hidden.iter().map(|&k| ("labels.hidden", k))) {
+            let w = format!("{key} names label {label}, which {} does not hold", labels.source);
+            if !labels.holds(label) && !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+    }
+    warnings
 }
 
 /// The warnings of `load_volume`, each once: only for what a frame reads
@@ -389,7 +433,7 @@ fn check_out_path(out: &std::path::Path) -> Result<(), CliError> {
 pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     check_out_path(&args.out)?;
     let frame = args.frame.resolve()?;
-    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, [&frame.params])?;
+    let (volume, mips) = load_volume(&frame, [&frame.params])?;
     let (image, renderer_name) = if args.cpu {
         (reference::render(&volume, &mips, &frame.params, frame.width, frame.height), "the CPU reference".to_owned())
     } else {
@@ -443,7 +487,7 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
     let lists = case_lists(args)?;
     let cases = lists.cases(&frame.params, (frame.width, frame.height))?;
 
-    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, cases.iter().map(|c| &c.params))?;
+    let (volume, mips) = load_volume(&frame, cases.iter().map(|c| &c.params))?;
     if let (VoxelData::Rgba8(_), Some(axis)) =
         (&volume.data, lists.vary.iter().find(|a| a.values.len() > 1 && a.key.split('.').next() == Some("transfer")))
     {
@@ -582,7 +626,7 @@ pub fn run_converge(args: &ConvergeArgs) -> Result<(), CliError> {
     let param = parse_sweep_param(&args.param)?;
     let asked = parse_values(&args.values)?;
     let frame = args.frame.resolve()?;
-    let (volume, mips) = load_volume(&frame.volume_spec, frame.upsample, [&frame.params])?;
+    let (volume, mips) = load_volume(&frame, [&frame.params])?;
     // Bad values fail here, before a GPU is opened; run_sweep checks them again.
     let values = converge::sweep_values(param, frame.params.stage, &asked, mips.level_count())?;
     warn_clamped_mips(param, &asked, mips.level_count(), &frame.volume_name());

@@ -5,7 +5,6 @@
 
 use glam::{DVec2, DVec3};
 
-use crate::camera::intersect_box;
 use crate::params::Stage;
 use crate::reference::iso::IsoHit;
 use crate::reference::{self, SampleStep, Scene, ShadowStep};
@@ -79,7 +78,7 @@ pub fn trace_pixel(scene: &Scene<'_>, px: u32, py: u32) -> RayTrace {
     let starts_inside = origin.cmpge(scene.box_min).all() && origin.cmple(scene.box_max).all();
     let mut samples = Vec::new();
     let mut iso = None;
-    let (hit, display_rgb) = match intersect_box(origin, dir, scene.box_min, scene.box_max) {
+    let (hit, display_rgb) = match scene.region.ray_interval(origin, dir) {
         Some((tmin, tmax)) => {
             let offset = scene.sample_offset(px, py);
             let mut record = |s: &SampleStep| samples.push(*s);
@@ -100,7 +99,10 @@ pub fn trace_pixel(scene: &Scene<'_>, px: u32, py: u32) -> RayTrace {
         _ => None,
     };
     let chosen = match scene.params.stage {
-        Stage::Mip | Stage::Minip => Scene::projection_choice(&samples, scene.params.stage == Stage::Mip),
+        Stage::Mip | Stage::Minip => {
+            let candidates: Vec<bool> = samples.iter().map(|s| scene.is_candidate(s.pos)).collect();
+            Scene::projection_choice_among(&samples, &candidates, scene.params.stage == Stage::Mip)
+        }
         _ => None,
     };
     RayTrace {
@@ -140,7 +142,7 @@ pub struct LightTrace {
 pub fn trace_light(scene: &Scene<'_>, pos: DVec3) -> LightTrace {
     let mut samples = Vec::new();
     let shadow = scene.shadow_with(pos, |s| samples.push(*s));
-    let length = intersect_box(pos, scene.light, scene.box_min, scene.box_max).map_or(0.0, |(_, s)| s);
+    let length = scene.region.exit(pos, scene.light).unwrap_or(0.0);
     LightTrace { from: pos, to: pos + length * scene.light, length, samples, shadow, illumination: (-shadow).exp() }
 }
 

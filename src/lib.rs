@@ -9,6 +9,7 @@ pub mod atomic_file;
 pub mod bench;
 pub mod camera;
 pub mod cli;
+pub mod cut;
 pub mod files;
 pub mod inspect;
 pub mod metrics;

@@ -3,6 +3,8 @@
 
 use glam::Vec3;
 
+use crate::cut::{ClipPlane, Crop, Labels};
+
 /// The five course stages (SPEC §3) and the three beyond it (SPEC §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Stage {
@@ -182,11 +184,19 @@ pub struct Transfer {
     pub opacity: Vec<[f32; 2]>,
     /// `[x, r, g, b]` points (linear light), x strictly increasing, 1..=256 of them.
     pub color: Vec<[f32; 4]>,
+    /// SPEC §8 `gradient_opacity`: `[g, factor]` points (the rules of
+    /// `opacity`); `None`: factor 1 everywhere, and no gradient is read.
+    pub gradient_opacity: Option<Vec<[f32; 2]>>,
 }
 
 impl Default for Transfer {
     fn default() -> Self {
-        Self { range: None, opacity: vec![[0.0, 0.0], [1.0, 1.0]], color: vec![[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]] }
+        Self {
+            range: None,
+            opacity: vec![[0.0, 0.0], [1.0, 1.0]],
+            color: vec![[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]],
+            gradient_opacity: None,
+        }
     }
 }
 
@@ -215,6 +225,11 @@ impl Transfer {
     /// `A(x)`: linear between neighbouring points, the end values beyond them.
     pub fn alpha_at(&self, x: f32) -> f32 {
         piecewise(&self.opacity, x, |p| p[0], |p| [p[1]])[0]
+    }
+
+    /// The gradient-opacity factor at `g` (SPEC §8), 1 without the curve.
+    pub fn gradient_factor_at(&self, g: f32) -> f32 {
+        self.gradient_opacity.as_ref().map_or(1.0, |points| piecewise(points, g, |p| p[0], |p| [p[1]])[0])
     }
 
     /// `rgb(x)`, linear light.
@@ -297,6 +312,16 @@ pub struct RenderParams {
     pub lighting: Lighting,
     /// SPEC §6 `[transfer]` (ignored for RGBA volumes).
     pub transfer: Transfer,
+    /// SPEC §8 `time`: the frame of a 4D volume (past the last: the last).
+    pub time: u32,
+    /// SPEC §8 `label_volume`: a path relative to the preset file.
+    pub label_volume: Option<String>,
+    /// SPEC §8 `[crop]`.
+    pub crop: Crop,
+    /// SPEC §8 `[[clip]]`, at most [`crate::cut::MAX_CLIP_PLANES`].
+    pub clip: Vec<ClipPlane>,
+    /// SPEC §8 `[labels]`.
+    pub labels: Labels,
 }
 
 impl Default for RenderParams {
@@ -320,6 +345,11 @@ impl Default for RenderParams {
             iso_value: None,
             lighting: Lighting::default(),
             transfer: Transfer::default(),
+            time: 0,
+            label_volume: None,
+            crop: Crop::default(),
+            clip: Vec::new(),
+            labels: Labels::default(),
         }
     }
 }
@@ -335,6 +365,8 @@ pub mod limits {
     pub const SHADOW_MIP_MAX: u32 = 15;
     /// Largest accepted `density` (project bound: keeps `C * A * s` finite in f32).
     pub const DENSITY_MAX: f32 = 1e6;
+    /// Largest accepted `time` (project bound: far past any 4D file's frames).
+    pub const TIME_MAX: u32 = 1 << 20;
     /// Largest accepted `gamma` (project bound).
     pub const GAMMA_MAX: f32 = 100.0;
     /// Largest accepted lighting coefficient (project bound: keeps lit colours finite).

@@ -738,6 +738,21 @@ pub const PARAMS: &[Param] = &[
         used: |p| p.stage == Stage::Iso,
         ..Param::BASE
     },
+    Param {
+        key: "time",
+        label: "Time frame",
+        doc: "SPEC §8: the frame of a 4D volume, 0-based (past the last: the last, with a warning)",
+        kind: Kind::Int { default: 0, min: 0, max: limits::TIME_MAX, one_of: &[], get: |p| p.time, set: |p, v| p.time = v },
+        write: Write::UnlessDefault,
+        ..Param::BASE
+    },
+    Param {
+        key: "label_volume",
+        doc: "SPEC §8: a label volume's path, relative to the preset file",
+        kind: Kind::Custom { string: true },
+        write: Write::UnlessDefault,
+        ..Param::BASE
+    },
     Param { key: "transfer", doc: "the transfer function of a scalar volume (SPEC §6)", ..Param::BASE },
     Param { key: "lighting", doc: "Blinn-Phong coefficients (SPEC §7)", ..Param::BASE },
     Param {
@@ -804,6 +819,9 @@ pub const PARAMS: &[Param] = &[
         shader: Shader::Uniform,
         ..Param::BASE
     },
+    Param { key: "crop", write: Write::UnlessDefault, doc: "SPEC §8: the kept box in texture coordinates", ..Param::BASE },
+    Param { key: "clip", write: Write::UnlessDefault, doc: "SPEC §8: up to 6 clip planes, each keeping n . p <= offset", ..Param::BASE },
+    Param { key: "labels", write: Write::UnlessDefault, doc: "SPEC §8: how a label volume marks the image", ..Param::BASE },
     Param { key: "camera", doc: "the orbit camera (SPEC §2)", ..Param::BASE },
 ];
 

@@ -7,6 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{conformance_dir, conformance_volume, load_png, render_gpu};
+use volwb::cut::labels::LabelVolume;
 use volwb::metrics::psnr_rgb;
 use volwb::preset;
 use volwb::reference;
@@ -56,22 +57,37 @@ fn passes(stage: volwb::params::Stage, image: &image::RgbaImage, expected: &imag
 const ISO_MIN_PSNR_DB: f64 = 30.0;
 const ISO_MIN_SHARE: f64 = 0.99;
 
-/// Runs every case of `dir` on the GPU and the CPU reference.
-fn run_cases(dir: &Path, at_least: usize) {
+/// The volume of a case with what its preset adds (SPEC §8): the label
+/// volume named by `label_volume`, relative to the case, and the frame `time`.
+fn case_volume(case: &Path, volume_path: &Path, params: &volwb::params::RenderParams) -> volwb::volume::Volume {
+    let name = case.display();
+    let mut volume = load::load_file(volume_path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    if let Some(labels) = &params.label_volume {
+        let path = conformance_volume(labels).unwrap_or_else(|| panic!("{name}: no label volume {labels}"));
+        let labels = load::load_file(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        volume.labels = Some(std::sync::Arc::new(LabelVolume::new(&labels, &volume).unwrap_or_else(|e| panic!("{name}: {e}"))));
+    }
+    volume.at_time(params.time)
+}
+
+/// Runs every case of `dir` on the GPU and the CPU reference; exactly
+/// `expected` must run (a case skips only when its volume is a GPL file that
+/// `VOLWB_GPL_DATA` does not provide, and a missing shipped file fails).
+fn run_cases(dir: &Path, expected: usize) {
     let mut cases: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     cases.sort();
-    assert!(cases.len() >= at_least, "expected the conformance cases in {}", dir.display());
     let mut failures = Vec::new();
+    let (mut ran, mut gpl_ran) = (0, 0);
     for case in &cases {
         let name = case.file_stem().unwrap().to_string_lossy().into_owned();
         let params = preset::load(case).unwrap();
         let (volume_path, w, h) = case_header(case);
         let Some(volume_path) = volume_path else { continue };
-        let volume = load::load_file(&volume_path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let volume = case_volume(case, &volume_path, &params);
         let mips = MipChain::build(&volume);
         let expected = load_png(&case.with_extension("png"));
         assert_eq!(expected.dimensions(), (w, h), "{name}: image size");
@@ -82,23 +98,35 @@ fn run_cases(dir: &Path, at_least: usize) {
         if !gpu_ok || !cpu_ok {
             failures.push(format!("{name}: GPU {gpu_says}, CPU {cpu_says}"));
         }
+        if common::is_gpl(&volume_path) {
+            gpl_ran += 1;
+        } else {
+            ran += 1;
+        }
     }
     assert!(failures.is_empty(), "below the bar: {failures:#?}");
+    assert_eq!(ran, expected, "cases of {} that ran without GPL data (plus {gpl_ran} with it)", dir.display());
 }
 
 #[test]
 fn conformance_cases() {
-    run_cases(&conformance_dir(), 10);
+    run_cases(&conformance_dir(), 11);
 }
 
 /// SPEC §7 on RGBA and scalar volumes.
 #[test]
 fn stage_conformance_cases() {
-    run_cases(&conformance_dir().join("stages"), 6);
+    run_cases(&conformance_dir().join("stages"), 7);
 }
 
 /// SPEC §6: every file format, with transfer functions.
 #[test]
 fn scalar_conformance_cases() {
-    run_cases(&conformance_dir().join("scalar"), 8);
+    run_cases(&conformance_dir().join("scalar"), 7);
+}
+
+/// SPEC §8: crop box, clip planes, labels, gradient opacity, time.
+#[test]
+fn cut_conformance_cases() {
+    run_cases(&conformance_dir().join("cut"), 9);
 }

@@ -27,6 +27,7 @@ fn transfers() -> Vec<(&'static str, Transfer)> {
                 range: Some([-1000.0, 3000.0]),
                 opacity: vec![[0.0, 0.0], [0.49, 0.0], [0.5, 0.8], [0.51, 0.0]],
                 color: vec![[0.0, 1.0, 0.5, 0.2]],
+                gradient_opacity: None,
             },
         ),
         (
@@ -35,10 +36,14 @@ fn transfers() -> Vec<(&'static str, Transfer)> {
                 range: Some([900.0, 1100.0]),
                 opacity: vec![[0.0, 0.0], [0.5, 0.6], [1.0, 0.1]],
                 color: vec![[0.0, 0.2, 0.3, 1.0], [1.0, 1.0, 0.9, 0.3]],
+                gradient_opacity: None,
             },
         ),
         ("top hidden", Transfer { range: None, opacity: vec![[0.0, 0.0], [0.3, 0.5], [0.6, 0.0]], ..Transfer::default() }),
-        ("constant", Transfer { range: Some([0.0, 1.0]), opacity: vec![[0.5, 0.05]], color: vec![[0.0, 0.9, 0.9, 0.9]] }),
+        (
+            "constant",
+            Transfer { range: Some([0.0, 1.0]), opacity: vec![[0.5, 0.05]], color: vec![[0.0, 0.9, 0.9, 0.9]], ..Transfer::default() },
+        ),
     ]
 }
 

@@ -124,6 +124,14 @@ fn uniform_layout_matches_rust() {
         ("image_size", offset_of!(RaymarchUniforms, image_size)),
         ("pixel_offset", offset_of!(RaymarchUniforms, pixel_offset)),
         ("segment_samples", offset_of!(RaymarchUniforms, segment_samples)),
+        ("clip_count", offset_of!(RaymarchUniforms, clip_count)),
+        ("label_mix", offset_of!(RaymarchUniforms, label_mix)),
+        ("spare_labels", offset_of!(RaymarchUniforms, spare_labels)),
+        ("cut_min", offset_of!(RaymarchUniforms, cut_min)),
+        ("spare_cut_min", offset_of!(RaymarchUniforms, spare_cut_min)),
+        ("cut_max", offset_of!(RaymarchUniforms, cut_max)),
+        ("spare_cut_max", offset_of!(RaymarchUniforms, spare_cut_max)),
+        ("clip", offset_of!(RaymarchUniforms, clip)),
     ];
     // Then the registry's uniform keys, a word each in registry order, and the padding.
     let keys_at = offset_of!(RaymarchUniforms, keys);

@@ -90,6 +90,7 @@ fn three_point_transfer() -> Transfer {
         range: None,
         opacity: vec![[0.0, 0.0], [0.6, 0.8], [1.0, 0.3]],
         color: vec![[0.0, 0.1, 0.2, 0.8], [0.5, 0.9, 0.9, 0.9], [1.0, 0.8, 0.1, 0.05]],
+        gradient_opacity: None,
     }
 }
 
@@ -444,6 +445,7 @@ fn snapshot_over_a_bimodal_histogram() {
         range: Some([150.0, 1000.0]),
         opacity: vec![[0.0, 0.0], [0.12, 0.0], [0.25, 0.18], [0.45, 0.05], [0.62, 0.1], [0.78, 0.85], [1.0, 0.95]],
         color: Vec::new(),
+        gradient_opacity: None,
     };
     apply_colormap(&mut t, Colormap::Inferno);
     let mut h = harness_with(t);

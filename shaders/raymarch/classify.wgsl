@@ -115,6 +115,72 @@ fn classify(raw: vec4f) -> vec4f {
     return transfer(clamp(raw.r * u.tf_x_scale + u.tf_x_offset, 0.0, 1.0));
 }
 
+// SPEC §8: the label of the level-0 texel nearest to p (the label texture
+// is 1^3 without a label volume: label 0 everywhere).
+fn label_at(p: vec3f) -> u32 {
+    let n = vec3i(textureDimensions(labels));
+    let i = clamp(vec3i(floor(texcoord_from_world(p) * vec3f(n))), vec3i(0), n - 1);
+    return textureLoad(labels, i, 0).r;
+}
+
+// SPEC §8: label l's colour and factor k_l, from the rows of tf_table after
+// the TF (row 0) and the gradient opacity (row 1).
+fn label_entry(l: u32) -> vec4f {
+    let width = u32(u.tf_last) + 1u;
+    return textureLoad(tf_table, vec2u(l % width, 2u + l / width), 0);
+}
+
+// SPEC §8: k_l at p (1 without labels).
+fn label_factor(p: vec3f) -> f32 {
+    if !LABELS {
+        return 1.0;
+    }
+    return label_entry(label_at(p)).a;
+}
+
+// SPEC §8: the label at p marks a classified sample: A <- k_l A and, for a
+// label >= 1, rgb <- (1 - mix) rgb + mix colour.
+fn apply_label(c: vec4f, p: vec3f) -> vec4f {
+    let l = label_at(p);
+    let entry = label_entry(l);
+    var rgb = c.rgb;
+    if l > 0u {
+        rgb = (1.0 - u.label_mix) * rgb + u.label_mix * entry.rgb;
+    }
+    return vec4f(rgb, c.a * entry.a);
+}
+
+// SPEC §8: the gradient-opacity factor at p: g is half the one-voxel central
+// difference of the data value over the TF range (stored units times
+// tf_x_scale), clamped to [0, 1], looked up in row 1 of tf_table.
+fn gradient_opacity_factor(p: vec3f) -> f32 {
+    let h = (u.box_max - u.box_min) / u.volume_dims;
+    let dx = sample_primary(p + vec3f(h.x, 0.0, 0.0)).r - sample_primary(p - vec3f(h.x, 0.0, 0.0)).r;
+    let dy = sample_primary(p + vec3f(0.0, h.y, 0.0)).r - sample_primary(p - vec3f(0.0, h.y, 0.0)).r;
+    let dz = sample_primary(p + vec3f(0.0, 0.0, h.z)).r - sample_primary(p - vec3f(0.0, 0.0, h.z)).r;
+    let g = clamp(0.5 * length(vec3f(dx, dy, dz)) * abs(u.tf_x_scale), 0.0, 1.0);
+    let last = u32(u.tf_last);
+    let position = g * u.tf_last;
+    let i = min(u32(position), last);
+    let f = position - f32(i);
+    let a = textureLoad(tf_table, vec2u(i, 1u), 0).a;
+    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), 1u), 0).a;
+    return mix(a, b, f);
+}
+
+// A primary sample at p classified with SPEC §8's factors: the TF (or the
+// RGBA colour), the gradient opacity, then the label.
+fn classify_at(p: vec3f, raw: vec4f) -> vec4f {
+    var c = classify(raw);
+    if GRADIENT_OPACITY && SCALAR && c.a > 0.0 {
+        c.a *= gradient_opacity_factor(p);
+    }
+    if LABELS {
+        c = apply_label(c, p);
+    }
+    return c;
+}
+
 // f of SPEC §7, up to a positive scale and offset (what MIP, MinIP and the
 // gradient compare): the stored value of a scalar volume, alpha of RGBA.
 fn f_order(raw: vec4f) -> f32 {

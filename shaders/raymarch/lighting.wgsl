@@ -95,7 +95,8 @@ fn blinn_phong(rgb: vec3f, g: vec3f, d: vec3f) -> vec3f {
 
 // shadow_i of SPEC §3 stage 5: optical depth from p towards the light on mip M.
 fn shadow_depth(p: vec3f) -> f32 {
-    let t = intersect_box(p, u.light_dir);
+    // SPEC §8: the shadow ray ends where it leaves the kept region.
+    let t = intersect_kept(p, u.light_dir);
     if t.y <= t.x {
         return 0.0;
     }
@@ -114,7 +115,7 @@ fn shadow_depth(p: vec3f) -> f32 {
     var sum = 0.0;
     for (var j = 0u; j < samples; j++) {
         let q = p + (step * (f32(j) + 0.5)) * u.light_dir;
-        sum += classify(sample_level(q, u.shadow_mip)).a;
+        sum += classify(sample_level(q, u.shadow_mip)).a * label_factor(q);
     }
     return sum * u.density * s / count;
 }

@@ -15,6 +15,11 @@ override SKIP_RANGE: bool = false;
 override SKIP_CELLS: bool = false;
 // A scalar volume: samples are data values, classified by the TF table.
 override SCALAR: bool = false;
+// SPEC §8: a label volume (or labels.only) marks the samples: their factor
+// and colour come from the label table (rows 2 and on of tf_table).
+override LABELS: bool = false;
+// SPEC §8: the gradient-opacity curve (row 1 of tf_table) scales A.
+override GRADIENT_OPACITY: bool = false;
 // The preset keys that are switches of their own (src/registry.rs,
 // `Shader::Switch`: JITTER, EARLY_TERMINATION, SHADING, ...), as pipeline
 // constants: a runtime flag inside the sample loop costs a software
@@ -53,6 +58,14 @@ struct Uniforms {
     image_size: vec2f,     // the full image in pixels
     pixel_offset: vec2f,   // where this target's pixel (0, 0) lies in the full image
     segment_samples: u32,  // samples per pass of a split stage 5 (src/render/segments.rs)
+    clip_count: u32,       // SPEC §8: planes in clip
+    label_mix: f32,        // SPEC §8: labels.mix
+    spare_labels: f32,     // unused: aligns cut_min
+    cut_min: vec3f,        // SPEC §8: the crop box in world units (the rays' box)
+    spare_cut_min: f32,
+    cut_max: vec3f,
+    spare_cut_max: f32,
+    clip: array<vec4f, 6>, // SPEC §8: unit normal and offset; keeps n . p <= offset
     // The preset keys the shader reads as they are (src/registry.rs,
     // `Shader::Uniform`), named after the key: steps (N), shadow_steps (S),
     // density (C), ambient, ...
@@ -82,6 +95,8 @@ struct Uniforms {
 // Per macrocell (src/volume/f_ranges.rs): [min, max] of f_order over every
 // sample the cell can hold, widened for rounding; MIP, MinIP and iso skip by it.
 @group(0) @binding(9) var f_ranges: texture_3d<f32>;
+// SPEC §8: the label of each level-0 voxel (a 1^3 zero without a label volume).
+@group(0) @binding(10) var labels: texture_3d<u32>;
 // cs_light_volume writes the light volume here.
 @group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
 // A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel
@@ -109,16 +124,42 @@ fn safe_inverse(d: vec3f) -> vec3f {
     return 1.0 / select(d, sign, abs(d) < vec3f(MIN_DIR_COMPONENT));
 }
 
-// Slab test; returns (tmin, tmax) with tmin clamped to 0. A miss has tmax <= tmin.
-fn intersect_box(o: vec3f, d: vec3f) -> vec2f {
+// Slab test against the box [lo, hi]; returns (tmin, tmax) with tmin clamped
+// to 0. A miss has tmax <= tmin.
+fn intersect_aabb(o: vec3f, d: vec3f, lo: vec3f, hi: vec3f) -> vec2f {
     let inv_d = safe_inverse(d);
-    let t1 = (u.box_min - o) * inv_d;
-    let t2 = (u.box_max - o) * inv_d;
+    let t1 = (lo - o) * inv_d;
+    let t2 = (hi - o) * inv_d;
     let t_near = min(t1, t2);
     let t_far = max(t1, t2);
     let tmin = max(max(max(t_near.x, t_near.y), t_near.z), 0.0);
     let tmax = min(min(t_far.x, t_far.y), t_far.z);
     return vec2f(tmin, tmax);
+}
+
+// The volume's box.
+fn intersect_box(o: vec3f, d: vec3f) -> vec2f {
+    return intersect_aabb(o, d, u.box_min, u.box_max);
+}
+
+// SPEC §8: the ray's interval in the kept region, the crop box narrowed by
+// each clip plane. A miss has tmax <= tmin.
+fn intersect_kept(o: vec3f, d: vec3f) -> vec2f {
+    var t = intersect_aabb(o, d, u.cut_min, u.cut_max);
+    for (var k = 0u; k < u.clip_count; k++) {
+        let plane = u.clip[k];
+        let nd = dot(plane.xyz, d);
+        let no = dot(plane.xyz, o);
+        let at = (plane.w - no) / nd;
+        if nd > 0.0 {
+            t.y = min(t.y, at);
+        } else if nd < 0.0 {
+            t.x = max(t.x, at);
+        } else if no > plane.w {
+            t = vec2f(1.0, 0.0);
+        }
+    }
+    return t;
 }
 
 fn texcoord_from_world(p: vec3f) -> vec3f {
@@ -169,7 +210,7 @@ fn pixel_ray(frag_xy: vec2f) -> PixelRay {
     let sx = (2.0 * pixel.x / u.image_size.x - 1.0) * u.tan_half_fov * u.aspect;
     let sy = (1.0 - 2.0 * pixel.y / u.image_size.y) * u.tan_half_fov;
     let d = normalize(u.forward + sx * u.right + sy * u.up);
-    let t = intersect_box(u.eye, d);
+    let t = intersect_kept(u.eye, d);
     return PixelRay(u.eye, d, t.x, t.y, sample_offset(vec2u(pixel)));
 }
 

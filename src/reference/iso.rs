@@ -37,7 +37,7 @@ impl Scene<'_> {
         for i in 0..self.params.steps {
             let step = self.sample_step(o, d, tmin, dt, offset, i);
             visit(&step);
-            if step.value >= iso {
+            if step.value >= iso && self.is_candidate(step.pos) {
                 let mut bisection = Vec::new();
                 let t = match previous_t {
                     None => step.t,
@@ -56,10 +56,14 @@ impl Scene<'_> {
                     }
                 };
                 let pos = o + t * d;
-                let rgb = match self.classifier {
+                let mut rgb = match self.classifier {
                     super::classify::Classifier::Rgba => self.rgba_at(pos).truncate(),
                     super::classify::Classifier::Scalar { .. } => self.classifier.rgb_of_value(iso),
                 };
+                // SPEC §8: the label at the hit colours it.
+                if let Some(table) = &self.label_table {
+                    rgb = table.apply(self.label_at(pos), rgb, 1.0).0;
+                }
                 let normal = self.normal(pos, d);
                 let lit = match normal {
                     None => rgb,

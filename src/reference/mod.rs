@@ -16,7 +16,9 @@ use glam::{DVec3, DVec4};
 use image::RgbaImage;
 use rayon::prelude::*;
 
-use crate::camera::{CameraFrame, intersect_box};
+use crate::camera::CameraFrame;
+use crate::cut::labels::{LabelTable, LabelVolume};
+use crate::cut::region::KeptRegion;
 use crate::params::{RenderParams, Stage};
 use crate::volume::Volume;
 use crate::volume::mips::{LevelRef, MipChain};
@@ -56,11 +58,22 @@ pub struct Scene<'a> {
     pub classifier: Classifier<'a>,
     /// The iso stage's value (data units; RGBA: alpha).
     pub iso_value: f64,
+    /// SPEC §8: the crop box and clip planes the rays sample.
+    pub region: KeptRegion,
+    /// SPEC §8: the label volume (none: every voxel is label 0).
+    pub label_volume: Option<&'a LabelVolume>,
+    /// SPEC §8: the label factors and colours, with a label volume or `labels.only`.
+    pub label_table: Option<LabelTable>,
+    /// SPEC §8: a scalar volume's gradient-opacity curve applies.
+    pub gradient_opacity: bool,
 }
 
 impl<'a> Scene<'a> {
     pub fn new(volume: &'a Volume, mips: &'a MipChain, params: &'a RenderParams, width: u32, height: u32) -> Self {
         let h = volume.box_half_extent().as_dvec3();
+        let label_volume = volume.labels.as_deref();
+        let label_table = (label_volume.is_some() || params.labels.only)
+            .then(|| LabelTable::new(&params.labels, label_volume.map_or(0, LabelVolume::max_label)));
         Self {
             params,
             frame: CameraFrame::new(&params.camera, width, height),
@@ -73,7 +86,60 @@ impl<'a> Scene<'a> {
             light: params.light_dir.as_dvec3().normalize(),
             classifier: Classifier::new(&params.transfer, volume.data_range()),
             iso_value: params.effective_iso_value(volume.data_range()) as f64,
+            region: KeptRegion::new(-h, h, &params.crop, &params.clip),
+            label_volume,
+            label_table,
+            gradient_opacity: volume.is_scalar() && params.transfer.gradient_opacity.is_some(),
         }
+    }
+
+    /// The label at a world point: its nearest level-0 texel's (SPEC §8), 0 without a label volume.
+    pub fn label_at(&self, pos: DVec3) -> u32 {
+        self.label_volume.map_or(0, |labels| labels.at(self.uvw(pos)))
+    }
+
+    /// The label factor `k_l` at a world point (1 without labels).
+    pub fn label_factor_at(&self, pos: DVec3) -> f64 {
+        self.label_table.as_ref().map_or(1.0, |t| t.factor(self.label_at(pos)) as f64)
+    }
+
+    /// Whether a sample at `pos` may be chosen by MIP, MinIP or iso (SPEC §8: not with `k_l = 0`).
+    pub fn is_candidate(&self, pos: DVec3) -> bool {
+        self.label_factor_at(pos) != 0.0
+    }
+
+    /// The gradient-opacity magnitude `g` at `pos` (SPEC §8): one-voxel central
+    /// differences of the data value, halved, over the TF range, clamped to [0, 1].
+    pub fn gradient_magnitude(&self, pos: DVec3) -> f64 {
+        let size = self.box_max - self.box_min;
+        let dims = self.level0.dims;
+        let f = |q: DVec3| f_of(sample_raw(self.level0, self.uvw(q)));
+        let mut diff = DVec3::ZERO;
+        for axis in 0..3 {
+            let mut e = DVec3::ZERO;
+            e[axis] = size[axis] / dims[axis] as f64;
+            diff[axis] = (f(pos + e) - f(pos - e)) / 2.0;
+        }
+        let [lo, hi] = match self.classifier {
+            Classifier::Scalar { range, .. } => range,
+            Classifier::Rgba => [0.0, 1.0],
+        };
+        (diff.length() / (hi - lo)).clamp(0.0, 1.0)
+    }
+
+    /// A classified sample `(rgb, A)` at `pos` with SPEC §8's factors: the
+    /// gradient opacity (scalar volumes), then the label's factor and colour.
+    pub fn classify_at(&self, pos: DVec3, raw: RawSample) -> (DVec4, u32) {
+        let mut rgba = self.classifier.rgba(raw);
+        if self.gradient_opacity {
+            rgba.w *= self.params.transfer.gradient_factor_at(self.gradient_magnitude(pos) as f32) as f64;
+        }
+        let label = self.label_at(pos);
+        if let Some(table) = &self.label_table {
+            let (rgb, a) = table.apply(label, rgba.truncate(), rgba.w);
+            rgba = rgb.extend(a);
+        }
+        (rgba, label)
     }
 
     /// The unclassified trilinear sample of level 0 at a world point.
@@ -118,7 +184,7 @@ impl<'a> Scene<'a> {
     /// The display-space RGB of pixel (px, py), unclamped for stages 1-3.
     pub fn pixel(&self, px: u32, py: u32) -> DVec3 {
         let (o, d) = self.ray(px, py);
-        match intersect_box(o, d, self.box_min, self.box_max) {
+        match self.region.ray_interval(o, d) {
             Some((tmin, tmax)) => self.shade(o, d, tmin, tmax, self.sample_offset(px, py), |_| {}),
             None => self.params.background.as_dvec3(),
         }
@@ -133,7 +199,10 @@ impl<'a> Scene<'a> {
         let n = p.steps as f64;
         match p.stage {
             Stage::Box => DVec3::splat(dt / 3.5),
-            Stage::Texture => self.rgba_at(o + tmax * d).truncate(),
+            Stage::Texture => {
+                let exit = o + tmax * d;
+                self.classify_at(exit, self.raw_at(exit)).0.truncate()
+            }
             Stage::Average => {
                 let mut sum = DVec3::ZERO;
                 for i in 0..p.steps {
@@ -190,11 +259,13 @@ impl<'a> Scene<'a> {
             RawSample::Value(v) => self.classifier.position(v),
             RawSample::Rgba(_) => None,
         };
+        let (rgba, label) = self.classify_at(pos, raw);
         SampleStep {
             index: i,
             t,
             pos,
-            rgba: self.classifier.rgba(raw),
+            rgba,
+            label,
             value,
             tf_x,
             illumination: 1.0,
@@ -215,7 +286,7 @@ impl<'a> Scene<'a> {
     /// light-ray samples.
     pub fn shadow_with(&self, pos: DVec3, mut visit: impl FnMut(&ShadowStep)) -> f64 {
         let p = self.params;
-        let Some((_, s)) = intersect_box(pos, self.light, self.box_min, self.box_max) else {
+        let Some(s) = self.region.exit(pos, self.light) else {
             return 0.0;
         };
         let steps = p.shadow_steps as f64;
@@ -223,7 +294,7 @@ impl<'a> Scene<'a> {
         for j in 0..p.shadow_steps {
             let u = s * (j as f64 + 0.5) / steps;
             let q = pos + u * self.light;
-            let alpha = self.classifier.rgba(sample_raw(self.shadow_level, self.uvw(q))).w;
+            let alpha = self.classifier.rgba(sample_raw(self.shadow_level, self.uvw(q))).w * self.label_factor_at(q);
             let term = p.density as f64 * alpha * s / steps;
             sum += term;
             visit(&ShadowStep { index: j, u, pos: q, alpha, term, shadow: sum });
@@ -241,8 +312,11 @@ pub struct SampleStep {
     pub t: f64,
     /// World position `p_i`.
     pub pos: DVec3,
-    /// Straight `(rgb_i, A_i)` at `p_i` (through the TF for a scalar volume).
+    /// Straight `(rgb_i, A_i)` at `p_i` (through the TF for a scalar volume),
+    /// with SPEC §8's gradient-opacity and label factors.
     pub rgba: DVec4,
+    /// The label at `p_i` (0: none, or no label volume).
+    pub label: u32,
     /// `f_i` of SPEC §7: the data value `v_i`, or `A_i` of an RGBA volume.
     pub value: f64,
     /// The TF position `x_i` of a scalar sample.
@@ -271,7 +345,7 @@ pub struct ShadowStep {
     pub u: f64,
     /// World position.
     pub pos: DVec3,
-    /// A of the shadow mip level at `pos`.
+    /// A of the shadow mip level at `pos`, times the label factor there.
     pub alpha: f64,
     /// `C A s / S`: this sample's share of `shadow_i`.
     pub term: f64,

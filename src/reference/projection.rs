@@ -12,7 +12,11 @@ impl Scene<'_> {
         let dt = tmax - tmin;
         let samples: Vec<SampleStep> = (0..self.params.steps).map(|i| self.sample_step(o, d, tmin, dt, offset, i)).collect();
         samples.iter().for_each(&mut *visit);
-        let k = Self::projection_choice(&samples, self.params.stage == Stage::Mip).expect("at least one sample (steps >= 1)");
+        let candidates: Vec<bool> = samples.iter().map(|s| self.is_candidate(s.pos)).collect();
+        // SPEC §8: hidden labels are no candidates; with none left, the background.
+        let Some(k) = Self::projection_choice_among(&samples, &candidates, self.params.stage == Stage::Mip) else {
+            return self.params.background.as_dvec3();
+        };
         let rgba = samples[k].rgba;
         self.over_background(rgba.w * rgba.truncate(), rgba.w)
     }
@@ -20,8 +24,13 @@ impl Scene<'_> {
     /// The index of the sample a MIP / MinIP ray picks (the first with the
     /// largest, or smallest, `f`); `None` without samples.
     pub fn projection_choice(samples: &[SampleStep], largest: bool) -> Option<usize> {
+        Self::projection_choice_among(samples, &vec![true; samples.len()], largest)
+    }
+
+    /// The same among the samples whose `candidate` is true.
+    pub fn projection_choice_among(samples: &[SampleStep], candidate: &[bool], largest: bool) -> Option<usize> {
         let mut best: Option<usize> = None;
-        for (i, s) in samples.iter().enumerate() {
+        for (i, s) in samples.iter().enumerate().filter(|&(i, _)| candidate[i]) {
             let better = match best {
                 None => true,
                 Some(b) => {

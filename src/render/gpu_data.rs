@@ -8,6 +8,8 @@ use glam::{Vec2, Vec3};
 use super::segments::SegmentPlan;
 use super::volume_texture::VolumeTexture;
 use crate::camera::CameraFrame;
+use crate::cut::MAX_CLIP_PLANES;
+use crate::cut::region::KeptRegion;
 use crate::params::{Mode, RenderParams, Stage, Transfer};
 use crate::registry::{self, Kind, Value};
 use crate::volume::light_reach::ReachOccupancy;
@@ -83,11 +85,25 @@ pub struct RaymarchUniforms {
     pub pixel_offset: Vec2,
     /// Primary samples per pass of a split stage 5 ([`crate::render::segments`]).
     pub segment_samples: u32,
+    /// SPEC §8: how many of `clip` are planes.
+    pub clip_count: u32,
+    /// SPEC §8 `labels.mix`.
+    pub label_mix: f32,
+    /// Unused: keeps `cut_min` 16-byte aligned.
+    pub spare_labels: f32,
+    /// SPEC §8: the crop box in world units (the rays' box; `box_min` and
+    /// `box_max` stay the volume's, for texture coordinates).
+    pub cut_min: Vec3,
+    pub spare_cut_min: f32,
+    pub cut_max: Vec3,
+    pub spare_cut_max: f32,
+    /// SPEC §8: the clip planes, unit normal (normalised in f64) and offset.
+    pub clip: [[f32; 4]; MAX_CLIP_PLANES],
     pub keys: KeyUniforms,
 }
 
 /// 32-bit words of [`RaymarchUniforms`] before [`KeyUniforms`].
-const DERIVED_WORDS: usize = 61;
+const DERIVED_WORDS: usize = 96;
 
 /// Words of [`KeyUniforms`]: one per uniform key, then padding that rounds the
 /// struct up to 16 bytes, as WGSL does.
@@ -106,6 +122,8 @@ pub struct KeyUniforms {
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, keys) == 4 * DERIVED_WORDS);
 const _: () = assert!(std::mem::size_of::<RaymarchUniforms>().is_multiple_of(16));
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 224);
+const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, cut_min) == 256);
+const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, clip) == 288);
 
 impl KeyUniforms {
     /// The words of `params`.
@@ -197,6 +215,11 @@ impl RaymarchUniforms {
         let iso_order = encoding.map_or(iso_value as f64, |e| (iso_value as f64 - e.lo as f64) / e.scale as f64);
         let iso_color = params.transfer.rgb_at(Transfer::position(tf_range, iso_value));
         let lighting = &params.lighting;
+        let region = KeptRegion::new(-h.as_dvec3(), h.as_dvec3(), &params.crop, &params.clip);
+        let mut clip = [[0.0; 4]; MAX_CLIP_PLANES];
+        for (slot, (n, offset)) in clip.iter_mut().zip(&region.planes) {
+            *slot = [n.x as f32, n.y as f32, n.z as f32, *offset as f32];
+        }
         Self {
             eye: frame.eye.as_vec3(),
             tf_x_offset: tf_x_offset as f32,
@@ -229,6 +252,14 @@ impl RaymarchUniforms {
             image_size: Vec2::new(width as f32, height as f32),
             pixel_offset: Vec2::ZERO,
             segment_samples: SegmentPlan::of(params).map_or(params.steps, |plan| plan.samples),
+            clip_count: region.planes.len() as u32,
+            label_mix: params.labels.mix,
+            spare_labels: 0.0,
+            cut_min: region.box_min.as_vec3(),
+            spare_cut_min: 0.0,
+            cut_max: region.box_max.as_vec3(),
+            spare_cut_max: 0.0,
+            clip,
             keys: KeyUniforms::new(params),
         }
     }

@@ -9,6 +9,8 @@ use super::gpu_data::{self, RaymarchUniforms};
 use super::segments::SegmentPlan;
 use super::shader_lib;
 use super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids, upload_words};
+use crate::cut::Labels;
+use crate::cut::labels::LabelTable;
 use crate::params::{Mode, RenderParams, Skipping, Stage, Transfer};
 use crate::registry;
 use crate::volume::light_reach::{LightReach, ReachOccupancy};
@@ -67,11 +69,13 @@ pub mod slots {
     pub const LIGHT_REACH: u32 = 7;
     pub const TF_TABLE: u32 = 8;
     pub const F_RANGES: u32 = 9;
+    /// SPEC §8: the label volume.
+    pub const LABELS: u32 = 10;
     /// In [`GROUP_ACCUMULATION`].
     pub const PREVIOUS: u32 = 0;
 
     /// (WGSL global, group, binding) of every binding of the shader.
-    pub const BY_GLOBAL: [(&str, u32, u32); 11] = [
+    pub const BY_GLOBAL: [(&str, u32, u32); 12] = [
         ("u", GROUP_MAIN, UNIFORMS),
         ("volume_texture", GROUP_MAIN, VOLUME_TEXTURE),
         ("volume_sampler", GROUP_MAIN, VOLUME_SAMPLER),
@@ -82,6 +86,7 @@ pub mod slots {
         ("light_reach", GROUP_MAIN, LIGHT_REACH),
         ("tf_table", GROUP_MAIN, TF_TABLE),
         ("f_ranges", GROUP_MAIN, F_RANGES),
+        ("labels", GROUP_MAIN, LABELS),
         ("previous", GROUP_ACCUMULATION, PREVIOUS),
     ];
 }
@@ -183,6 +188,10 @@ pub struct VariantKey {
     pub segment: bool,
     /// A scalar volume: samples go through the TF (SPEC §6).
     pub scalar: bool,
+    /// SPEC §8: a label volume, or `labels.only`, marks the samples.
+    pub labels: bool,
+    /// SPEC §8: a scalar volume's gradient-opacity curve.
+    pub gradient_opacity: bool,
 }
 
 /// Where a split stage 5 keeps the composite between passes.
@@ -192,7 +201,7 @@ impl VariantKey {
     /// The variant `params` render with on a volume of this kind; the naive
     /// mode gets no acceleration, and the stages of SPEC §7 none yet either
     /// (their faithful mode runs the naive loop: bit-identical by construction).
-    pub fn of(params: &RenderParams, scalar: bool) -> Self {
+    pub fn of(params: &RenderParams, scalar: bool, has_labels: bool) -> Self {
         let accel = &params.accel;
         let accelerated = params.mode != Mode::Naive;
         // MIP and MinIP skip by their f ranges instead (in the shader, MODE),
@@ -206,6 +215,8 @@ impl VariantKey {
             switches: Self::switches_of(params, scalar),
             segment: SegmentPlan::of(params).is_some(),
             scalar,
+            labels: has_labels || params.labels.only,
+            gradient_opacity: scalar && params.transfer.gradient_opacity.is_some(),
         }
     }
 
@@ -228,6 +239,8 @@ impl VariantKey {
             ("SKIP_RANGE".to_owned(), flag(self.skip_range)),
             ("SKIP_CELLS".to_owned(), flag(self.skip_cells)),
             ("SCALAR".to_owned(), flag(self.scalar)),
+            ("LABELS".to_owned(), flag(self.labels)),
+            ("GRADIENT_OPACITY".to_owned(), flag(self.gradient_opacity)),
         ];
         for (bit, row) in registry::switch_rows().enumerate() {
             constants.push((row.shader_name(), flag(self.switches & (1 << bit) != 0)));
@@ -281,6 +294,7 @@ impl RaymarchPipeline {
                 texture_entry(slots::LIGHT_REACH, fragment, unfilterable),
                 table_entry(slots::TF_TABLE, fragment),
                 texture_entry(slots::F_RANGES, fragment, unfilterable),
+                texture_entry(slots::LABELS, fragment, wgpu::TextureSampleType::Uint),
             ],
         });
         let compute = wgpu::ShaderStages::COMPUTE;
@@ -292,6 +306,7 @@ impl RaymarchPipeline {
                 sampler_entry(slots::VOLUME_SAMPLER, compute),
                 texture_entry(slots::LIGHT_REACH, compute, unfilterable),
                 table_entry(slots::TF_TABLE, compute),
+                texture_entry(slots::LABELS, compute, wgpu::TextureSampleType::Uint),
                 wgpu::BindGroupLayoutEntry {
                     binding: slots::LIGHT_VOLUME_OUT,
                     visibility: compute,
@@ -357,7 +372,7 @@ impl RaymarchPipeline {
             target_format,
         };
         // Compile one variant now so a shader the backend refuses fails here.
-        this.variant(device, &VariantKey::of(&RenderParams { stage: Stage::Shadows, ..RenderParams::default() }, false));
+        this.variant(device, &VariantKey::of(&RenderParams { stage: Stage::Shadows, ..RenderParams::default() }, false, false));
         if let Some(error) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Shader { path: path.to_owned(), message: error.to_string() });
         }
@@ -489,6 +504,8 @@ struct TransferState {
     key: Option<TransferKey>,
     /// Bumped on every rebuild: the light volume and reach follow it.
     generation: u64,
+    /// The labels the table holds (`None`: no label rows).
+    label_key: Option<LabelKey>,
     view: wgpu::TextureView,
     /// Scalar volumes: this TF's occupancy of the volume's cells.
     occupancy: Option<TfOccupancy>,
@@ -515,8 +532,34 @@ pub fn transfer_table(transfer: &Transfer, entries: u32) -> Vec<[f32; 4]> {
         .collect()
 }
 
-fn create_table(device: &wgpu::Device, queue: &wgpu::Queue, texels: &[[f32; 4]]) -> wgpu::TextureView {
-    let size = wgpu::Extent3d { width: texels.len() as u32, height: 1, depth_or_array_layers: 1 };
+/// The classification table's texels, `entries` a row: row 0 the TF
+/// ([`transfer_table`]; zeros for an RGBA volume), row 1 the gradient-opacity
+/// factor in `.a` at `g = i / (n - 1)` (SPEC §8; 1 without the curve), and
+/// with labels, rows 2 and on label `l`'s (colour, `k_l`) at `l` (SPEC §8).
+pub fn classification_table(transfer: Option<&Transfer>, labels: Option<&LabelTable>, entries: u32) -> (Vec<[f32; 4]>, u32) {
+    let n = entries as usize;
+    let mut texels = match transfer {
+        Some(t) => transfer_table(t, entries),
+        None => vec![[0.0; 4]; n],
+    };
+    let last = (entries - 1) as f32;
+    texels.extend((0..entries).map(|i| [0.0, 0.0, 0.0, transfer.map_or(1.0, |t| t.gradient_factor_at(i as f32 / last))]));
+    if let Some(table) = labels {
+        let rows = table.factor.len().div_ceil(n);
+        texels.extend((0..rows * n).map(|l| match table.factor.get(l) {
+            Some(&k) => {
+                let c = table.color[l];
+                [c[0], c[1], c[2], k]
+            }
+            None => [0.0, 0.0, 0.0, 1.0],
+        }));
+    }
+    let rows = (texels.len() / n) as u32;
+    (texels, rows)
+}
+
+fn create_table(device: &wgpu::Device, queue: &wgpu::Queue, texels: &[[f32; 4]], rows: u32) -> wgpu::TextureView {
+    let size = wgpu::Extent3d { width: texels.len() as u32 / rows, height: rows, depth_or_array_layers: 1 };
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("transfer function"),
         size,
@@ -530,17 +573,26 @@ fn create_table(device: &wgpu::Device, queue: &wgpu::Queue, texels: &[[f32; 4]])
     queue.write_texture(
         texture.as_image_copy(),
         bytemuck::cast_slice(texels),
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * size.width), rows_per_image: Some(1) },
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * size.width), rows_per_image: Some(rows) },
         size,
     );
     texture.create_view(&Default::default())
 }
 
+/// What the classification table was built from besides the TF: the labels
+/// and the largest label value.
+#[derive(Clone, PartialEq)]
+struct LabelKey {
+    labels: Labels,
+    label_max: u32,
+}
+
 impl TransferState {
     fn placeholder(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
-        let view = create_table(device, queue, &[[0.0; 4]]);
+        let view = create_table(device, queue, &[[0.0; 4]], 1);
         Self {
             key: None,
+            label_key: None,
             generation: 0,
             view,
             occupancy: None,
@@ -554,31 +606,56 @@ impl TransferState {
     /// and makes the macrocell grid of `cell` voxels when it is missing;
     /// returns whether anything bound was replaced.
     fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, volume: &VolumeTexture, params: &RenderParams, cell: u32) -> bool {
-        let VolumeSkip::Scalar { ranges, encoding } = &volume.skip else { return false };
-        let range = params.transfer.effective_range(volume.data_range.expect("a scalar volume has a data range"));
-        // Compared in place: this runs every frame, and the TF is cloned only
-        // when it changed.
-        let range_bits = range.map(f32::to_bits);
         let start = std::time::Instant::now();
+        let wants_labels = volume.label_max.is_some() || params.labels.only;
+        let labels_changed = match (&self.label_key, wants_labels) {
+            (None, false) => false,
+            (Some(k), true) => k.label_max != volume.label_max.unwrap_or(0) || k.labels != params.labels,
+            _ => true,
+        };
+        let scalar = match &volume.skip {
+            VolumeSkip::Scalar { ranges, encoding } => Some((ranges, encoding)),
+            VolumeSkip::Rgba { .. } => None,
+        };
         let mut replaced = false;
-        if self.key.as_ref().is_none_or(|k| k.range != range_bits || k.transfer != params.transfer) {
-            let key = TransferKey { transfer: params.transfer.clone(), range: range_bits };
-            let table = transfer_table(&params.transfer, gpu_data::TF_TABLE_SIZE);
-            let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
-            self.occupancy = Some(ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() }));
-            self.view = create_table(device, queue, &table);
-            self.macrocell_grids = Default::default();
-            self.shadow_grids = vec![None; ranges.reach.len()];
-            self.key = Some(key);
-            self.generation += 1;
+        let mut tf_changed = false;
+        if let Some((ranges, encoding)) = scalar {
+            let range = params.transfer.effective_range(volume.data_range.expect("a scalar volume has a data range"));
+            // Compared in place: this runs every frame, and the TF is cloned only
+            // when it changed.
+            let range_bits = range.map(f32::to_bits);
+            if self.key.as_ref().is_none_or(|k| k.range != range_bits || k.transfer != params.transfer) {
+                let key = TransferKey { transfer: params.transfer.clone(), range: range_bits };
+                let table = transfer_table(&params.transfer, gpu_data::TF_TABLE_SIZE);
+                let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
+                self.occupancy = Some(ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() }));
+                self.macrocell_grids = Default::default();
+                self.shadow_grids = vec![None; ranges.reach.len()];
+                self.key = Some(key);
+                self.generation += 1;
+                tf_changed = true;
+            }
+        }
+        if tf_changed || labels_changed {
+            self.label_key = wants_labels.then(|| LabelKey { labels: params.labels.clone(), label_max: volume.label_max.unwrap_or(0) });
+            let label_table = self.label_key.as_ref().map(|k| LabelTable::new(&k.labels, k.label_max));
+            let transfer = self.key.as_ref().map(|k| &k.transfer);
+            let (texels, rows) = classification_table(transfer, label_table.as_ref(), gpu_data::TF_TABLE_SIZE);
+            self.view = create_table(device, queue, &texels, rows);
+            if labels_changed {
+                // The light volume's shadow samples read the label factors.
+                self.generation += 1;
+            }
             replaced = true;
         }
-        let index = cell_index(cell);
-        if self.macrocell_grids[index].is_none() {
-            let occupancy = self.occupancy.as_ref().expect("built above");
-            let (dims, words) = occupancy.macrocell_words(ranges, CELL_SIZES[index]);
-            self.macrocell_grids[index] = Some(upload_words(device, queue, dims, CELL_SIZES[index], &words));
-            replaced = true;
+        if let Some((ranges, _)) = scalar {
+            let index = cell_index(cell);
+            if self.macrocell_grids[index].is_none() {
+                let occupancy = self.occupancy.as_ref().expect("built above");
+                let (dims, words) = occupancy.macrocell_words(ranges, CELL_SIZES[index]);
+                self.macrocell_grids[index] = Some(upload_words(device, queue, dims, CELL_SIZES[index], &words));
+                replaced = true;
+            }
         }
         if replaced {
             self.build_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -617,6 +694,8 @@ pub struct RaymarchBindings {
     accumulation: std::sync::Mutex<Option<Accumulation>>,
     /// Whether the volume is scalar (which pipeline variants draw it).
     transfer_scalar: bool,
+    /// Whether the volume has a label volume (SPEC §8).
+    has_labels: bool,
 }
 
 /// Two RGBA32F images a split stage 5 ping-pongs between: pass k reads one
@@ -684,6 +763,7 @@ impl RaymarchBindings {
             bound_iso: false,
             accumulation: Default::default(),
             transfer_scalar: volume.data_range.is_some(),
+            has_labels: volume.label_max.is_some(),
         }
     }
 
@@ -741,6 +821,7 @@ impl RaymarchBindings {
                     binding: slots::F_RANGES,
                     resource: wgpu::BindingResource::TextureView(&volume.f_range_grids[cell_index(cell)]),
                 },
+                wgpu::BindGroupEntry { binding: slots::LABELS, resource: wgpu::BindingResource::TextureView(&volume.labels_view) },
             ],
         })
     }
@@ -845,6 +926,7 @@ impl RaymarchBindings {
                 wgpu::BindGroupEntry { binding: slots::LIGHT_VOLUME_OUT, resource: wgpu::BindingResource::TextureView(&self.light.view) },
                 wgpu::BindGroupEntry { binding: slots::LIGHT_REACH, resource: wgpu::BindingResource::TextureView(&self.reach.view) },
                 wgpu::BindGroupEntry { binding: slots::TF_TABLE, resource: wgpu::BindingResource::TextureView(&self.transfer.view) },
+                wgpu::BindGroupEntry { binding: slots::LABELS, resource: wgpu::BindingResource::TextureView(&volume.labels_view) },
             ],
         });
         {
@@ -916,7 +998,7 @@ impl RaymarchBindings {
             ),
             None => (None, None),
         };
-        let segment_pipeline = pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar));
+        let segment_pipeline = pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar, self.has_labels));
         // Pass k writes image k % 2 and reads the other (pass 0 reads nothing).
         for k in 0..plan.passes {
             let write = (k % 2) as usize;
@@ -936,7 +1018,7 @@ impl RaymarchBindings {
 
     /// Records the full-screen draw of `params`' stage and mode into an open pass.
     pub fn draw(&self, device: &wgpu::Device, pass: &mut wgpu::RenderPass<'_>, pipeline: &RaymarchPipeline, params: &RenderParams) {
-        pass.set_pipeline(&pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar)));
+        pass.set_pipeline(&pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar, self.has_labels)));
         pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
         pass.draw(0..3, 0..1);
     }
@@ -971,7 +1053,7 @@ mod tests {
                         let base = RenderParams { stage, mode, ..RenderParams::default() };
                         let mut changed = base.clone();
                         row.set(&mut changed, neighbour(row.kind));
-                        selects |= VariantKey::of(&base, scalar) != VariantKey::of(&changed, scalar);
+                        selects |= VariantKey::of(&base, scalar, false) != VariantKey::of(&changed, scalar, false);
                     }
                 }
             }

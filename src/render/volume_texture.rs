@@ -4,6 +4,7 @@
 //! [`ScalarFormat`]), which the shader maps back to data values.
 
 use super::RenderError;
+use crate::cut::labels::LabelVolume;
 use crate::volume::Volume;
 use crate::volume::f_ranges::RangeGrid;
 use crate::volume::light_reach::ReachOccupancy;
@@ -179,6 +180,10 @@ pub struct VolumeTexture {
     pub macrocell_build_ms: f64,
     /// The data-value range of a scalar volume.
     pub data_range: Option<[f32; 2]>,
+    /// SPEC §8: the label of each voxel (`R32Uint`; a 1^3 zero without labels).
+    pub labels_view: wgpu::TextureView,
+    /// The largest label of the label volume, `None` without one.
+    pub label_max: Option<u32>,
 }
 
 impl VolumeTexture {
@@ -300,6 +305,8 @@ impl VolumeTexture {
             f_ranges,
             macrocell_build_ms,
             data_range: volume.data_range(),
+            labels_view: upload_labels(device, queue, volume.labels.as_deref()),
+            label_max: volume.labels.as_ref().map(|l| l.max_label()),
         })
     }
 
@@ -317,6 +324,33 @@ impl VolumeTexture {
             VolumeSkip::Rgba { .. } => None,
         }
     }
+}
+
+/// SPEC §8: a label volume as an `R32Uint` texture (read with textureLoad,
+/// never filtered), or a 1^3 zero without one.
+fn upload_labels(device: &wgpu::Device, queue: &wgpu::Queue, labels: Option<&LabelVolume>) -> wgpu::TextureView {
+    let (dims, values): ([u32; 3], &[u32]) = match labels {
+        Some(l) => (l.dims, &l.values),
+        None => ([1, 1, 1], &[0]),
+    };
+    let size = wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("labels"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: wgpu::TextureFormat::R32Uint,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        texture.as_image_copy(),
+        bytemuck::cast_slice(values),
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * dims[0]), rows_per_image: Some(dims[1]) },
+        size,
+    );
+    texture.create_view(&Default::default())
 }
 
 impl VolumeTexture {

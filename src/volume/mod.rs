@@ -79,6 +79,36 @@ pub struct Volume {
     /// One-line facts the loader wants the user to see (a 4D file's first
     /// volume, other DICOM series in the folder, ...).
     pub notes: Vec<String>,
+    /// SPEC §8: the label volume that marks this one's voxels, when one is loaded.
+    pub labels: Option<std::sync::Arc<crate::cut::labels::LabelVolume>>,
+    /// SPEC §8: every frame of a 4D scalar volume (`data` holds the current one).
+    pub frames: Option<std::sync::Arc<TimeFrames>>,
+}
+
+/// The frames of a 4D scalar volume (SPEC §8 `time`): each frame's values,
+/// and the range over all of them, which every frame's [`ScalarData`] takes so
+/// that the TF's default range does not flicker.
+#[derive(Clone, PartialEq)]
+pub struct TimeFrames {
+    pub frames: Vec<Vec<f32>>,
+    pub range: [f32; 2],
+    /// Whether every frame fits 16 bits over `range` (one encoding for all).
+    pub fits_16_bits: bool,
+}
+
+impl TimeFrames {
+    /// The frames (at least one, each of the same length, finite values).
+    pub fn new(frames: Vec<Vec<f32>>) -> Self {
+        let ranges: Vec<[f32; 2]> = frames.iter().map(|f| values_range(f)).collect();
+        let range = ranges.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |a, r| [a[0].min(r[0]), a[1].max(r[1])]);
+        let fits_16_bits = range[1] as f64 - range[0] as f64 <= 65535.0 && frames.iter().all(|f| f.iter().all(|v| v.fract() == 0.0));
+        Self { frames, range, fits_16_bits }
+    }
+
+    /// Frame `k`'s data, with the range of all frames.
+    pub fn data(&self, k: usize) -> ScalarData {
+        ScalarData { values: self.frames[k].clone(), range: self.range, fits_16_bits: self.fits_16_bits }
+    }
 }
 
 impl std::fmt::Debug for Volume {
@@ -98,7 +128,15 @@ impl Volume {
     pub fn new(dims: [u32; 3], voxels: Vec<Voxel>, source: impl Into<String>) -> Self {
         assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
         assert_eq!(voxel_count(dims), voxels.len(), "voxel count does not match dims {dims:?}");
-        Self { dims, spacing: Vec3::ONE, data: VoxelData::Rgba8(voxels), source: source.into(), notes: Vec::new() }
+        Self {
+            dims,
+            spacing: Vec3::ONE,
+            data: VoxelData::Rgba8(voxels),
+            source: source.into(),
+            notes: Vec::new(),
+            labels: None,
+            frames: None,
+        }
     }
 
     /// A scalar volume from its data values; panics if the count does not
@@ -107,7 +145,62 @@ impl Volume {
         assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
         assert_eq!(voxel_count(dims), values.len(), "voxel count does not match dims {dims:?}");
         assert!(values.iter().all(|v| v.is_finite()), "scalar volume with a non-finite value");
-        Self { dims, spacing: Vec3::ONE, data: VoxelData::Scalar(ScalarData::new(values)), source: source.into(), notes: Vec::new() }
+        Self {
+            dims,
+            spacing: Vec3::ONE,
+            data: VoxelData::Scalar(ScalarData::new(values)),
+            source: source.into(),
+            notes: Vec::new(),
+            labels: None,
+            frames: None,
+        }
+    }
+
+    /// A 4D scalar volume of `dims` from its frames, showing frame 0; panics
+    /// as [`Volume::scalar`] does on a wrong count or a non-finite value.
+    pub fn series(dims: [u32; 3], frames: Vec<Vec<f32>>, source: impl Into<String>) -> Self {
+        assert!(!frames.is_empty(), "a series has at least one frame");
+        let mut volume = Self::scalar(dims, frames[0].clone(), source);
+        for f in &frames[1..] {
+            assert_eq!(voxel_count(dims), f.len(), "voxel count does not match dims {dims:?}");
+            assert!(f.iter().all(|v| v.is_finite()), "scalar volume with a non-finite value");
+        }
+        if frames.len() > 1 {
+            let series = TimeFrames::new(frames);
+            volume.data = VoxelData::Scalar(series.data(0));
+            volume.frames = Some(std::sync::Arc::new(series));
+        }
+        volume
+    }
+
+    /// Frames of the volume (1 for a 3D volume).
+    pub fn frame_count(&self) -> u32 {
+        self.frames.as_ref().map_or(1, |f| f.frames.len() as u32)
+    }
+
+    /// The frame `time` picks (SPEC §8: past the last, the last).
+    pub fn frame_of(&self, time: u32) -> u32 {
+        time.min(self.frame_count() - 1)
+    }
+
+    /// SPEC §8's warning for a `time` past the last frame.
+    pub fn time_warning(&self, time: u32) -> Option<String> {
+        (time >= self.frame_count()).then(|| {
+            format!(
+                "time = {time} is past the last frame of {} ({} frames): showing frame {}",
+                self.source,
+                self.frame_count(),
+                self.frame_of(time)
+            )
+        })
+    }
+
+    /// The volume at frame `time` (the same volume for a 3D one).
+    pub fn at_time(mut self, time: u32) -> Self {
+        if let Some(series) = &self.frames {
+            self.data = VoxelData::Scalar(series.data(self.frame_of(time) as usize));
+        }
+        self
     }
 
     /// The RGBA voxels, `None` for a scalar volume.

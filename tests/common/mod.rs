@@ -42,6 +42,11 @@ pub fn gpl_data(name: &str) -> Option<PathBuf> {
     found
 }
 
+/// Whether `path` is one of the GPL files read through [`gpl_data`].
+pub fn is_gpl(path: &std::path::Path) -> bool {
+    !path.starts_with(data_dir())
+}
+
 /// The volume a conformance case names (`../data/house64`, `../../data/scalar/x`):
 /// the part after `data/` is a file of the repository's `data/` folder, or of
 /// the GPL files of [`gpl_data`]; `None` means skip.

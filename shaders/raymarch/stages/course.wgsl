@@ -22,7 +22,7 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
             var p = sample_point(ray, seg, i);
-            var c = classify(sample_primary(p));
+            var c = classify_at(p, sample_primary(p));
             i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
             // A transparent sample adds exactly nothing: no gradient and no
             // shadow ray for it. Each lane steps over its transparent samples
@@ -36,7 +36,7 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
             if costly && !naive {
                 while c.a == 0.0 && i < chunk_end {
                     p = sample_point(ray, seg, i);
-                    c = classify(sample_primary(p));
+                    c = classify_at(p, sample_primary(p));
                     i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
                 }
                 if c.a == 0.0 {
@@ -70,7 +70,8 @@ fn box_stage(dt: f32) -> vec4f {
 
 // Stage 2: the sample where the ray leaves the box.
 fn texture_stage(ray: PixelRay) -> vec4f {
-    return vec4f(clamp(classify(sample_primary(ray.o + ray.tmax * ray.d)).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
+    let exit = ray.o + ray.tmax * ray.d;
+    return vec4f(clamp(classify_at(exit, sample_primary(exit)).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
 }
 
 // Stage 3: the emission-only average of samples [range.x, range.y).
@@ -79,7 +80,8 @@ fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
     var sum = vec3f(0.0);
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
     while i < range.y {
-        let c = classify(sample_primary(sample_point(ray, seg, i)));
+        let p = sample_point(ray, seg, i);
+        let c = classify_at(p, sample_primary(p));
         sum += c.a * c.rgb * seg;
         i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
     }

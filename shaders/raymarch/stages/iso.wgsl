@@ -50,6 +50,9 @@ fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
     if !SCALAR {
         rgb = sample_primary(p).rgb;
     }
+    if LABELS {
+        rgb = apply_label(vec4f(rgb, 1.0), p).rgb;
+    }
     let shaded = clamp(lit(rgb, p, ray.d), vec3f(0.0), vec3f(1.0));
     return vec4f(pow(max(shaded, vec3f(1e-30)), vec3f(u.inv_gamma)), 1.0);
 }
@@ -63,7 +66,8 @@ fn first_hit_sampled(ray: PixelRay, seg: f32, range: vec2u) -> u32 {
     let dt = ray.tmax - ray.tmin;
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
     while i < range.y {
-        if f_order(sample_primary(sample_point(ray, seg, i))) >= u.iso_order {
+        let p = sample_point(ray, seg, i);
+        if f_order(sample_primary(p)) >= u.iso_order && label_factor(p) != 0.0 {
             return i;
         }
         i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
@@ -97,7 +101,7 @@ fn first_hit_checked(ray: PixelRay, seg: f32, range: vec2u) -> u32 {
             let x = trilinear_coordinate(sample_point(ray, seg, i));
             is_hit = f_in_cell(f_cell(floor(x)), x) >= u.iso_order;
         }
-        if is_hit {
+        if is_hit && label_factor(sample_point(ray, seg, i)) != 0.0 {
             return i;
         }
         i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);

@@ -32,18 +32,26 @@ fn projection(ray: PixelRay, seg: f32) -> vec4f {
         first = range.x;
         end = range.y;
     }
-    var best = sample_exact(sample_point(ray, seg, first));
+    // SPEC §8: samples whose label factor is 0 are no candidates; a ray
+    // with none shows the background. Without labels every sample is one,
+    // and the first is the best so far.
+    var found = !LABELS;
+    var best_p = sample_point(ray, seg, first);
+    var best = sample_exact(best_p);
     var best_f = f_order(best);
     var i = first + 1u;
+    if LABELS {
+        i = first;
+    }
     while i < end {
-        if MODE != MODE_NAIVE {
+        if MODE != MODE_NAIVE && found {
             // Nothing beats the volume's extreme: stop.
             if (STAGE == STAGE_MIP && best_f >= u.f_hi) || (STAGE == STAGE_MINIP && best_f <= u.f_lo) {
                 break;
             }
         }
         let p = sample_point(ray, seg, i);
-        if MODE != MODE_NAIVE {
+        if MODE != MODE_NAIVE && found {
             let cell = macrocell_of(voxel_from_world(p));
             if cell_cannot_beat(cell, best_f) {
                 i = leap_past_cell(ray.o, ray.d, cell, ray.tmin, seg, ray.offset, i);
@@ -52,12 +60,18 @@ fn projection(ray: PixelRay, seg: f32) -> vec4f {
         }
         let raw = sample_exact(p);
         let f = f_order(raw);
-        if (STAGE == STAGE_MIP && f > best_f) || (STAGE == STAGE_MINIP && f < best_f) {
+        let better = (STAGE == STAGE_MIP && f > best_f) || (STAGE == STAGE_MINIP && f < best_f);
+        if (better || !found) && label_factor(p) != 0.0 {
             best = raw;
             best_f = f;
+            best_p = p;
+            found = true;
         }
         i++;
     }
-    let c = classify(best);
+    if !found {
+        return vec4f(u.background, 1.0);
+    }
+    let c = classify_at(best_p, best);
     return display(vec4f(c.a * c.rgb, c.a));
 }

@@ -57,6 +57,8 @@
 //!   are strings. `camera={...}` replaces the whole camera table (missing camera
 //!   keys then take their defaults).
 
+mod cut;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::LazyLock;
@@ -79,7 +81,7 @@ pub static KEYS: LazyLock<Vec<&'static str>> = LazyLock::new(registry::top_level
 /// Keys of the `[camera]` table, in SPEC §4 order.
 pub const CAMERA_KEYS: [&str; 5] = ["yaw_deg", "pitch_deg", "distance", "fov_y_deg", "target"];
 /// Keys of the `[transfer]` table (SPEC §6).
-pub const TRANSFER_KEYS: [&str; 3] = ["range", "opacity", "color"];
+pub const TRANSFER_KEYS: [&str; 4] = ["range", "opacity", "color", "gradient_opacity"];
 /// Keys of the `[lighting]` table (SPEC §7): the registry's `lighting.*` rows
 /// (the build fails unless the count is theirs).
 pub const LIGHTING_KEYS: [&str; 4] = registry::table_keys("lighting");
@@ -447,6 +449,28 @@ fn read_custom(ctx: &Ctx<'_>, t: &Table, key: &str, p: &mut RenderParams) -> Res
             }
             Some(other) => return Err(ctx.wrong_type("lighting", "a table ([lighting])", other)),
         },
+        "label_volume" => {
+            p.label_volume = match ctx.str_key(t, "label_volume", "a string (a path relative to the preset)")? {
+                None => None,
+                Some("") => return Err(ctx.out_of_range("label_volume", &t["label_volume"], "a non-empty path")),
+                Some(s) => Some(s.to_string()),
+            };
+        }
+        "crop" => {
+            if let Some(v) = t.get("crop") {
+                p.crop = cut::read_crop(ctx, v)?;
+            }
+        }
+        "clip" => {
+            if let Some(v) = t.get("clip") {
+                p.clip = cut::read_clip(ctx, v)?;
+            }
+        }
+        "labels" => {
+            if let Some(v) = t.get("labels") {
+                p.labels = cut::read_labels(ctx, v)?;
+            }
+        }
         other => unreachable!("the registry's custom key {other} has no reader"),
     }
     Ok(())
@@ -478,6 +502,10 @@ fn transfer_from_table(t: &Table, path: Option<&Path>) -> Result<Transfer, Prese
         range,
         opacity: ctx.points::<2>(t, "opacity", &d.opacity, "[x, alpha]")?,
         color: ctx.points::<4>(t, "color", &d.color, "[x, r, g, b]")?,
+        gradient_opacity: match t.contains_key("gradient_opacity") {
+            false => None,
+            true => Some(ctx.points::<2>(t, "gradient_opacity", &[], "[g, factor]")?),
+        },
     })
 }
 
@@ -710,6 +738,9 @@ fn write_custom(s: &mut String, key: &str, p: &RenderParams) {
                 }
                 let _ = writeln!(s, "opacity = {}", fmt_points(&tf.opacity));
                 let _ = writeln!(s, "color = {}", fmt_points(&tf.color));
+                if let Some(points) = &tf.gradient_opacity {
+                    let _ = writeln!(s, "gradient_opacity = {}", fmt_points(points));
+                }
             }
         }
         "lighting" => {
@@ -730,6 +761,7 @@ fn write_custom(s: &mut String, key: &str, p: &RenderParams) {
             let _ = writeln!(s, "fov_y_deg = {}", fmt_f32(c.fov_y_deg));
             let _ = writeln!(s, "target = {}", fmt_vec3(c.target));
         }
+        "label_volume" | "crop" | "clip" | "labels" => cut::write(s, key, p),
         other => unreachable!("the registry's custom key {other} has no writer"),
     }
 }
@@ -778,6 +810,9 @@ fn to_table(p: &RenderParams) -> Table {
                 }
                 tt.insert("opacity".into(), points_value(&p.transfer.opacity));
                 tt.insert("color".into(), points_value(&p.transfer.color));
+                if let Some(points) = &p.transfer.gradient_opacity {
+                    tt.insert("gradient_opacity".into(), points_value(points));
+                }
                 Value::Table(tt)
             }
             "lighting" => Value::Table(registry::table_rows("lighting").map(|r| (r.name().to_owned(), row_value(r, p))).collect()),
@@ -791,6 +826,10 @@ fn to_table(p: &RenderParams) -> Table {
                 ct.insert("target".into(), v3(c.target));
                 Value::Table(ct)
             }
+            "label_volume" | "crop" | "clip" | "labels" => match cut::value(row.key, p) {
+                Some(v) => v,
+                None => continue,
+            },
             other => unreachable!("the registry's custom key {other} has no table form"),
         };
         t.insert(row.key.into(), value);
@@ -860,6 +899,7 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cut::{ClipPlane, Crop, Labels};
     use crate::params::{Accel, Lighting, Mode, Skipping, Stage};
 
     fn err(text: &str) -> String {
@@ -1146,8 +1186,66 @@ target = [0.0, 0.0, 0.0]
                 range: Some([-3071.5, 1e9]),
                 opacity: vec![[0.0, 1.0], [1.0 / 3.0, 0.0], [0.33333337, 1e-7], [1.0, 0.5]],
                 color: vec![[0.1, 0.2, 0.3, 0.4]],
+                gradient_opacity: Some(vec![[0.0, 0.0], [0.05, 0.3], [1.0, 1.0]]),
+            },
+            time: 7,
+            label_volume: Some("seg \"1\".nii.gz".into()),
+            crop: Crop { min: Vec3::new(0.1, 0.0, 1.0 / 3.0), max: Vec3::new(0.9, 1e-7, 1.0) },
+            clip: vec![
+                ClipPlane { normal: Vec3::new(1.0, 0.5, -0.0), offset: 0.1 },
+                ClipPlane { normal: Vec3::new(0.0, 0.0, -1e-30), offset: -1e9 },
+            ],
+            labels: Labels {
+                mix: 0.7,
+                only: true,
+                hidden: vec![2, 65535],
+                colors: vec![(3, [1.0, 0.2, 0.6])],
+                opacity: vec![(12, 0.3), (1, 0.0)],
+                names: vec![(1, "liver \"left\"".into())],
             },
         }
+    }
+
+    #[test]
+    fn cut_keys() {
+        let p = params(
+            "time = 2\nlabel_volume = \"seg.nii.gz\"\n[crop]\nmin = [0.25, 0.2, 0.3]\n[[clip]]\nnormal = [1.0, 0.5, 0.0]\noffset = 0.1\n[labels]\nhidden = [2]\ncolors = [[3, 1.0, 0.2, 0.6]]\n",
+        );
+        assert_eq!((p.time, p.label_volume.as_deref()), (2, Some("seg.nii.gz")));
+        assert_eq!((p.crop.min, p.crop.max), (Vec3::new(0.25, 0.2, 0.3), Vec3::ONE));
+        assert_eq!(p.clip, vec![ClipPlane { normal: Vec3::new(1.0, 0.5, 0.0), offset: 0.1 }]);
+        assert_eq!((p.labels.hidden.clone(), p.labels.colors.clone(), p.labels.mix), (vec![2], vec![(3, [1.0, 0.2, 0.6])], 1.0));
+        assert_contains(&err("[crop]\nmin = [0.5, 0.0, 0.0]\nmax = [0.5, 1.0, 1.0]"), &["crop.max", "min < max"]);
+        assert_contains(&err("[crop]\nmin = [-0.5, 0.0, 0.0]"), &["crop.min", "[0, 1]"]);
+        assert_contains(&err("[[clip]]\nnormal = [0.0, 0.0, 0.0]"), &["clip[0].normal", "non-zero"]);
+        assert_contains(&err("[[clip]]\noffset = 1.0"), &["clip[0].normal", "required"]);
+        assert_contains(&err("[[clip]]\nnormal = [1, 0, 0]\nfoo = 1"), &["clip[0].foo"]);
+        let seven = "[[clip]]\nnormal = [1, 0, 0]\n".repeat(7);
+        assert_contains(&err(&seven), &["clip", "at most 6 planes"]);
+        assert_contains(&err("[labels]\nhidden = [0]"), &["labels.hidden[0]", "1..="]);
+        assert_contains(&err("[labels]\nhidden = [-1]"), &["labels.hidden[0]"]);
+        assert_contains(&err("[labels]\nhidden = [1.5]"), &["labels.hidden[0]", "integer"]);
+        assert_contains(&err("[labels]\ncolors = [[3, 1.0, 2.0, 0.0]]"), &["labels.colors[0]", "[0, 1]"]);
+        assert_contains(&err("[labels]\nopacity = [[3, 0.5], [3, 0.2]]"), &["labels.opacity[1]", "once"]);
+        assert_contains(&err("[labels]\nmix = 2"), &["labels.mix", "[0, 1]"]);
+        assert_contains(&err("[transfer]\ngradient_opacity = [[0.5, 0.0], [0.2, 1.0]]"), &["transfer.gradient_opacity[1]"]);
+        assert_contains(&err("time = -1"), &["time"]);
+    }
+
+    #[test]
+    fn cut_keys_can_be_set() {
+        let mut p = RenderParams::default();
+        apply_set(&mut p, "crop.min=[0.25, 0.2, 0.3]").unwrap();
+        assert_eq!(p.crop.min, Vec3::new(0.25, 0.2, 0.3));
+        apply_set(&mut p, "labels.hidden=[2]").unwrap();
+        assert_eq!(p.labels.hidden, vec![2]);
+        apply_set(&mut p, "clip=[{normal = [1.0, 0.5, 0.0], offset = 0.1}]").unwrap();
+        assert_eq!(p.clip, vec![ClipPlane { normal: Vec3::new(1.0, 0.5, 0.0), offset: 0.1 }]);
+        apply_set(&mut p, "time=3").unwrap();
+        assert_eq!(p.time, 3);
+        let before = p.clone();
+        assert!(apply_set(&mut p, "crop.max=[0.1, 1, 1]").unwrap_err().to_string().contains("crop.max"));
+        assert_eq!(p, before);
     }
 
     #[test]
@@ -1215,9 +1313,13 @@ target = [0.0, 0.0, 0.0]
     fn written_keys_are_in_spec_order() {
         let text = to_toml_string(&weird());
         let keys: Vec<&str> = text.lines().filter_map(|l| l.split_once(" = ").map(|(k, _)| k)).collect();
-        let mut expected: Vec<&str> = KEYS.iter().copied().filter(|k| !["transfer", "lighting", "camera"].contains(k)).collect();
+        let tables = ["transfer", "lighting", "crop", "clip", "labels", "camera"];
+        let mut expected: Vec<&str> = KEYS.iter().copied().filter(|k| !tables.contains(k)).collect();
         expected.extend(TRANSFER_KEYS);
         expected.extend(LIGHTING_KEYS);
+        expected.extend(cut::CROP_KEYS);
+        expected.extend(cut::CLIP_KEYS.repeat(2));
+        expected.extend(cut::LABELS_KEYS);
         expected.extend(CAMERA_KEYS);
         assert_eq!(keys, expected);
         assert!(text.contains("\n[transfer]\n") && text.contains("\n[lighting]\n") && text.contains("\n[camera]\n"));
