@@ -18,6 +18,10 @@ fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+fn data_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data").join(name)
+}
+
 fn temp_dir() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
 }
@@ -194,6 +198,55 @@ fn bad_inputs_exit_2_with_a_one_line_error_and_no_file() {
     // An upsampled volume meets the load limits before it is allocated
     // (2048^3 voxels would be 32 GiB).
     assert_bad_input(&["render", "--volume", "builtin:house128", "--upsample", "16", "--out", o], &out, "--upsample 16");
+}
+
+/// SPEC §8 from the command line: `--labels` and the cut keys render, and a
+/// label volume of the wrong size or a bad cut key is bad input.
+#[test]
+fn labels_and_cut_keys_from_the_command_line() {
+    let dir = temp_dir();
+    let out = dir.path().join("out.png");
+    let o = out.to_str().unwrap();
+    let head = data_path("scalar/headsq/quarter.nhdr");
+    let labels = data_path("scalar/headsq_labels.nii.gz");
+    let other = data_path("scalar/HeadMRVolume.mhd");
+    let (h, l, m) = (head.to_str().unwrap(), labels.to_str().unwrap(), other.to_str().unwrap());
+    let ok = volwb(&[
+        "render",
+        "--volume",
+        h,
+        "--labels",
+        l,
+        "--size",
+        "32x32",
+        "--stage",
+        "composite",
+        "--set",
+        "labels.hidden=[2]",
+        "--set",
+        "crop.min=[0.25, 0.2, 0.3]",
+        "--set",
+        "clip=[{normal = [1.0, 0.5, 0.0], offset = 0.1}]",
+        "--set",
+        "labels.colors=[[7, 1.0, 0.0, 0.0]]",
+        "--cpu",
+        "--out",
+        o,
+    ]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    assert!(stderr(&ok).contains("labels.colors names label 7"), "{}", stderr(&ok));
+    assert!(out.exists());
+    std::fs::remove_file(&out).unwrap();
+    assert_bad_input(
+        &["render", "--volume", m, "--labels", l, "--cpu", "--out", o],
+        &out,
+        "headsq_labels.nii.gz: label volume dims [64, 64, 93]",
+    );
+    assert_bad_input(&["render", "--volume", h, "--set", "crop.max=[0.0, 1.0, 1.0]", "--cpu", "--out", o], &out, "crop.max");
+    assert_bad_input(&["render", "--volume", h, "--set", "labels.hidden=[-2]", "--cpu", "--out", o], &out, "labels.hidden[0]");
+    let seven = format!("clip=[{}]", ["{normal = [1, 0, 0]}"; 7].join(", "));
+    assert_bad_input(&["render", "--volume", h, "--set", &seven, "--cpu", "--out", o], &out, "at most 6 planes");
+    assert_bad_input(&["render", "--volume", h, "--labels", m, "--cpu", "--out", o], &out, "HeadMRVolume.mhd");
 }
 
 #[test]
