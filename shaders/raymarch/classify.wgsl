@@ -152,13 +152,16 @@ fn apply_label(c: vec4f, p: vec3f) -> vec4f {
 
 // SPEC §8: the gradient-opacity factor at p: g is half the one-voxel central
 // difference of the data value over the TF range (stored units times
-// tf_x_scale), clamped to [0, 1], looked up in row 1 of tf_table.
+// tf_x_scale), clamped to [0, 1], looked up in row 1 of tf_table. One voxel
+// apart, f(p + h e) - f(p - h e) is the trilinear blend, with p's weights,
+// of the texels' own differences, so one filtered read of gradient_volume
+// (cs_gradient_volume: the differences with a one-texel apron that makes the
+// blend exact in the outer half texel too) gives all three.
 fn gradient_opacity_factor(p: vec3f) -> f32 {
-    let h = (u.box_max - u.box_min) / u.volume_dims;
-    let dx = sample_primary(p + vec3f(h.x, 0.0, 0.0)).r - sample_primary(p - vec3f(h.x, 0.0, 0.0)).r;
-    let dy = sample_primary(p + vec3f(0.0, h.y, 0.0)).r - sample_primary(p - vec3f(0.0, h.y, 0.0)).r;
-    let dz = sample_primary(p + vec3f(0.0, 0.0, h.z)).r - sample_primary(p - vec3f(0.0, 0.0, h.z)).r;
-    let g = clamp(0.5 * length(vec3f(dx, dy, dz)) * abs(u.tf_x_scale), 0.0, 1.0);
+    let n = u.volume_dims;
+    let uvw = (texcoord_from_world(p) * n + 1.0) / (n + 2.0);
+    let half_difference = textureSampleLevel(gradient_volume, volume_sampler, uvw, 0.0).xyz;
+    let g = clamp(length(half_difference) * abs(u.tf_x_scale), 0.0, 1.0);
     let last = u32(u.tf_last);
     let position = g * u.tf_last;
     let i = min(u32(position), last);
@@ -169,13 +172,16 @@ fn gradient_opacity_factor(p: vec3f) -> f32 {
 }
 
 // A primary sample at p classified with SPEC §8's factors: the TF (or the
-// RGBA colour), the gradient opacity, then the label.
+// RGBA colour), the gradient opacity, then the label. A transparent sample
+// stays transparent whatever its factors, and what it adds is nothing
+// whatever its rgb, so neither factor is read for it (the stages that show
+// a transparent sample's rgb, stage 2, apply the label themselves).
 fn classify_at(p: vec3f, raw: vec4f) -> vec4f {
     var c = classify(raw);
     if GRADIENT_OPACITY && SCALAR && c.a > 0.0 {
         c.a *= gradient_opacity_factor(p);
     }
-    if LABELS {
+    if LABELS && c.a > 0.0 {
         c = apply_label(c, p);
     }
     return c;

@@ -97,6 +97,11 @@ struct Uniforms {
 @group(0) @binding(9) var f_ranges: texture_3d<f32>;
 // SPEC §8: the label of each level-0 voxel (a 1^3 zero without a label volume).
 @group(0) @binding(10) var labels: texture_3d<u32>;
+// SPEC §8: half the central differences of level 0 per texel, one texel
+// apart on each axis, indices clamped (cs_gradient_volume fills it).
+@group(0) @binding(12) var gradient_volume: texture_3d<f32>;
+// cs_gradient_volume writes it here.
+@group(0) @binding(11) var gradient_out: texture_storage_3d<rgba16float, write>;
 // cs_light_volume writes the light volume here.
 @group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
 // A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel

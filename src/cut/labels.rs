@@ -47,6 +47,60 @@ pub struct LabelVolume {
     pub source: String,
     /// Every label present (0 included when present) with its voxel count, ascending.
     pub counts: Vec<(u32, u64)>,
+    /// The labels of each skipping cell ([`LabelVolume::CELL`] voxels a side).
+    pub cells: CellLabels,
+}
+
+/// The labels each cell of `cell` voxels a side holds, x fastest: a sample
+/// inside a cell reads the label of one of its voxels (nearest texel), so a
+/// cell whose labels all have `k_l = 0` adds nothing to any stage.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellLabels {
+    pub cell: u32,
+    pub dims: [u32; 3],
+    /// Cell i's labels are `labels[offsets[i]..offsets[i + 1]]`, ascending.
+    pub offsets: Vec<u32>,
+    pub labels: Vec<u32>,
+}
+
+impl CellLabels {
+    fn build(dims: [u32; 3], values: &[u32], cell: u32) -> Self {
+        use rayon::prelude::*;
+        let cells = dims.map(|n| n.div_ceil(cell));
+        let [nx, ny, _] = dims.map(|n| n as usize);
+        let per_cell: Vec<Vec<u32>> = (0..cells.iter().map(|&c| c as usize).product::<usize>())
+            .into_par_iter()
+            .map(|i| {
+                let c = [i % cells[0] as usize, (i / cells[0] as usize) % cells[1] as usize, i / (cells[0] * cells[1]) as usize];
+                let span = |a: usize| (c[a] * cell as usize)..((c[a] + 1) * cell as usize).min(dims[a] as usize);
+                let mut found = Vec::new();
+                for z in span(2) {
+                    for y in span(1) {
+                        for &l in &values[nx * (y + ny * z)..][span(0)] {
+                            if !found.contains(&l) {
+                                found.push(l);
+                            }
+                        }
+                    }
+                }
+                found.sort_unstable();
+                found
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(per_cell.len() + 1);
+        let mut labels = Vec::new();
+        offsets.push(0);
+        for found in per_cell {
+            labels.extend(found);
+            offsets.push(labels.len() as u32);
+        }
+        Self { cell, dims: cells, offsets, labels }
+    }
+
+    /// Per cell: whether some label in it has `k_l > 0` under `table`.
+    pub fn visible(&self, table: &LabelTable) -> Vec<bool> {
+        self.offsets.windows(2).map(|w| self.labels[w[0] as usize..w[1] as usize].iter().any(|&l| table.factor(l) > 0.0)).collect()
+    }
 }
 
 impl LabelVolume {
@@ -77,8 +131,13 @@ impl LabelVolume {
             *counts.entry(l).or_default() += 1;
             values.push(l);
         }
-        Ok(Self { dims: labels.dims, values, source, counts: counts.into_iter().collect() })
+        let cells = CellLabels::build(labels.dims, &values, Self::CELL);
+        Ok(Self { dims: labels.dims, values, source, counts: counts.into_iter().collect(), cells })
     }
+
+    /// Voxels a side of the cells [`LabelVolume::cells`] lists labels for:
+    /// the smallest macrocells, which the skipping grids are built from.
+    pub const CELL: u32 = crate::volume::macrocells::CELL_SIZES[0];
 
     /// The largest label present (0 for none).
     pub fn max_label(&self) -> u32 {
@@ -189,6 +248,10 @@ mod tests {
         assert_eq!(ok.max_label(), 3);
         assert_eq!(ok.at(DVec3::new(0.75, 0.5, 0.5)), 3);
         assert_eq!(ok.at(DVec3::new(1.5, -1.0, 0.5)), 3);
+        assert_eq!((ok.cells.dims, ok.cells.labels.clone()), ([1, 1, 1], vec![0, 3]));
+        let table = LabelTable::new(&Labels { only: true, hidden: vec![3], ..Labels::default() }, 3);
+        assert_eq!(ok.cells.visible(&table), vec![false]);
+        assert_eq!(ok.cells.visible(&LabelTable::new(&Labels { only: true, ..Labels::default() }, 3)), vec![true]);
         let e = LabelVolume::new(&Volume::scalar([1, 2, 1], vec![0.0, 3.0], "seg.nii"), &volume).unwrap_err().to_string();
         assert!(e.contains("seg.nii") && e.contains("[1, 2, 1]") && e.contains("[2, 1, 1]") && e.contains("ct.nii"), "{e}");
         let e = LabelVolume::new(&Volume::scalar([2, 1, 1], vec![0.0, -1.0], "seg.nii"), &volume).unwrap_err().to_string();

@@ -71,11 +71,15 @@ pub mod slots {
     pub const F_RANGES: u32 = 9;
     /// SPEC §8: the label volume.
     pub const LABELS: u32 = 10;
+    /// `cs_gradient_volume`'s storage target.
+    pub const GRADIENT_OUT: u32 = 11;
+    /// SPEC §8: half the central differences per texel (gradient opacity).
+    pub const GRADIENT_VOLUME: u32 = 12;
     /// In [`GROUP_ACCUMULATION`].
     pub const PREVIOUS: u32 = 0;
 
     /// (WGSL global, group, binding) of every binding of the shader.
-    pub const BY_GLOBAL: [(&str, u32, u32); 12] = [
+    pub const BY_GLOBAL: [(&str, u32, u32); 14] = [
         ("u", GROUP_MAIN, UNIFORMS),
         ("volume_texture", GROUP_MAIN, VOLUME_TEXTURE),
         ("volume_sampler", GROUP_MAIN, VOLUME_SAMPLER),
@@ -87,9 +91,14 @@ pub mod slots {
         ("tf_table", GROUP_MAIN, TF_TABLE),
         ("f_ranges", GROUP_MAIN, F_RANGES),
         ("labels", GROUP_MAIN, LABELS),
+        ("gradient_out", GROUP_MAIN, GRADIENT_OUT),
+        ("gradient_volume", GROUP_MAIN, GRADIENT_VOLUME),
         ("previous", GROUP_ACCUMULATION, PREVIOUS),
     ];
 }
+/// Format of the gradient-opacity volume: half the central differences of the
+/// stored values, in float (filterable, and writable as storage everywhere).
+const GRADIENT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Format of the light volume (filterable and writable as storage everywhere).
 const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Workgroup size of `cs_light_volume` (x, y; z is 1): 8 wide so software
@@ -264,6 +273,9 @@ pub struct RaymarchPipeline {
     /// `cs_light_volume` for RGBA (0) and scalar (1) volumes.
     pub light_pipelines: [wgpu::ComputePipeline; 2],
     pub light_bind_group_layout: wgpu::BindGroupLayout,
+    /// `cs_gradient_volume`: the gradient-opacity volume of a scalar volume.
+    pub gradient_pipeline: wgpu::ComputePipeline,
+    pub gradient_bind_group_layout: wgpu::BindGroupLayout,
 
     pub target_format: wgpu::TextureFormat,
 }
@@ -295,6 +307,7 @@ impl RaymarchPipeline {
                 table_entry(slots::TF_TABLE, fragment),
                 texture_entry(slots::F_RANGES, fragment, unfilterable),
                 texture_entry(slots::LABELS, fragment, wgpu::TextureSampleType::Uint),
+                texture_entry(slots::GRADIENT_VOLUME, fragment, float),
             ],
         });
         let compute = wgpu::ShaderStages::COMPUTE;
@@ -359,6 +372,34 @@ impl RaymarchPipeline {
             })
         };
         let light_pipelines = [light_pipeline(false), light_pipeline(true)];
+        let gradient_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("gradient volume"),
+            entries: &[
+                texture_entry(slots::VOLUME_LEVEL0, compute, float),
+                wgpu::BindGroupLayoutEntry {
+                    binding: slots::GRADIENT_OUT,
+                    visibility: compute,
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: GRADIENT_VOLUME_FORMAT,
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let gradient_pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("gradient volume"),
+            layout: Some(&device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("gradient volume"),
+                bind_group_layouts: &[Some(&gradient_bind_group_layout)],
+                immediate_size: 0,
+            })),
+            module: &module,
+            entry_point: Some("cs_gradient_volume"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
         let this = Self {
             module,
             layout,
@@ -369,6 +410,8 @@ impl RaymarchPipeline {
             bind_group_layout,
             light_pipelines,
             light_bind_group_layout,
+            gradient_pipeline,
+            gradient_bind_group_layout,
             target_format,
         };
         // Compile one variant now so a shader the backend refuses fails here.
@@ -472,6 +515,22 @@ fn create_reach_texture(device: &wgpu::Device, dims: [u32; 3]) -> ReachTexture {
     ReachTexture { view: texture.create_view(&Default::default()), texture, dims }
 }
 
+/// A gradient-opacity volume of `dims` texels (texture and view).
+fn create_gradient_volume(device: &wgpu::Device, dims: [u32; 3]) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("gradient volume"),
+        size: wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: GRADIENT_VOLUME_FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    (texture, view)
+}
+
 fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolume {
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("light volume"),
@@ -509,6 +568,9 @@ struct TransferState {
     view: wgpu::TextureView,
     /// Scalar volumes: this TF's occupancy of the volume's cells.
     occupancy: Option<TfOccupancy>,
+    /// Scalar volumes with labels: the TF's occupancy less the cells whose
+    /// labels are all hidden (SPEC §8), which the macrocell grids follow.
+    cut_occupancy: Option<TfOccupancy>,
     /// Scalar volumes: level 0's macrocell grids for this TF, per size in
     /// [`CELL_SIZES`], each made when first bound.
     macrocell_grids: [Option<MacrocellTexture>; CELL_SIZES.len()],
@@ -596,6 +658,7 @@ impl TransferState {
             generation: 0,
             view,
             occupancy: None,
+            cut_occupancy: None,
             macrocell_grids: Default::default(),
             shadow_grids: Vec::new(),
             build_ms: 0.0,
@@ -642,6 +705,18 @@ impl TransferState {
             let transfer = self.key.as_ref().map(|k| &k.transfer);
             let (texels, rows) = classification_table(transfer, label_table.as_ref(), gpu_data::TF_TABLE_SIZE);
             self.view = create_table(device, queue, &texels, rows);
+            // Cells whose labels are all hidden are empty: the primary rays skip them.
+            self.cut_occupancy = match (&self.occupancy, &label_table, &volume.label_cells) {
+                (Some(tf), Some(table), Some(cells)) => {
+                    let mut occupancy = tf.clone();
+                    for (occupied, visible) in occupancy.macrocells.iter_mut().zip(cells.visible(table)) {
+                        *occupied &= visible;
+                    }
+                    Some(occupancy)
+                }
+                _ => None,
+            };
+            self.macrocell_grids = Default::default();
             if labels_changed {
                 // The light volume's shadow samples read the label factors.
                 self.generation += 1;
@@ -651,7 +726,7 @@ impl TransferState {
         if let Some((ranges, _)) = scalar {
             let index = cell_index(cell);
             if self.macrocell_grids[index].is_none() {
-                let occupancy = self.occupancy.as_ref().expect("built above");
+                let occupancy = self.cut_occupancy.as_ref().or(self.occupancy.as_ref()).expect("built above");
                 let (dims, words) = occupancy.macrocell_words(ranges, CELL_SIZES[index]);
                 self.macrocell_grids[index] = Some(upload_words(device, queue, dims, CELL_SIZES[index], &words));
                 replaced = true;
@@ -696,6 +771,10 @@ pub struct RaymarchBindings {
     transfer_scalar: bool,
     /// Whether the volume has a label volume (SPEC §8).
     has_labels: bool,
+    /// SPEC §8: the gradient-opacity volume (`cs_gradient_volume`), made when
+    /// a frame first asks for gradient opacity; a 1^3 placeholder until then.
+    gradient: wgpu::TextureView,
+    gradient_built: bool,
 }
 
 /// Two RGBA32F images a split stage 5 ping-pongs between: pass k reads one
@@ -764,6 +843,8 @@ impl RaymarchBindings {
             accumulation: Default::default(),
             transfer_scalar: volume.data_range.is_some(),
             has_labels: volume.label_max.is_some(),
+            gradient: create_gradient_volume(device, [1, 1, 1]).1,
+            gradient_built: false,
         }
     }
 
@@ -800,6 +881,7 @@ impl RaymarchBindings {
         transfer: &TransferState,
         iso_grids: Option<&[MacrocellTexture]>,
         cell: u32,
+        gradient: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
         let macrocells = match iso_grids {
             Some(grids) => &grids[cell_index(cell)],
@@ -822,6 +904,7 @@ impl RaymarchBindings {
                     resource: wgpu::BindingResource::TextureView(&volume.f_range_grids[cell_index(cell)]),
                 },
                 wgpu::BindGroupEntry { binding: slots::LABELS, resource: wgpu::BindingResource::TextureView(&volume.labels_view) },
+                wgpu::BindGroupEntry { binding: slots::GRADIENT_VOLUME, resource: wgpu::BindingResource::TextureView(gradient) },
             ],
         })
     }
@@ -886,6 +969,10 @@ impl RaymarchBindings {
             }
         }
         rebind |= wants_iso != self.bound_iso;
+        if volume.data_range.is_some() && params.transfer.gradient_opacity.is_some() && !self.gradient_built {
+            self.build_gradient(device, encoder, pipeline, volume);
+            rebind = true;
+        }
         let wants_reach = params.mode != Mode::Naive && shadows;
         if wants_reach {
             rebind |= self.update_reach(device, queue, volume, uniforms);
@@ -907,6 +994,7 @@ impl RaymarchBindings {
                 &self.transfer,
                 iso_grids,
                 cell,
+                &self.gradient,
             );
             self.bind_group = Some(bind_group);
             self.bound_cell = cell;
@@ -939,6 +1027,37 @@ impl RaymarchBindings {
         }
         self.light_built = Some(key);
         true
+    }
+
+    /// Fills the gradient-opacity volume of `volume` (SPEC §8) on the GPU.
+    fn build_gradient(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &RaymarchPipeline,
+        volume: &VolumeTexture,
+    ) {
+        // One texel of apron on every side (cs_gradient_volume).
+        let dims = volume.dims.map(|n| n + 2);
+        let (_texture, view) = create_gradient_volume(device, dims);
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("gradient volume"),
+            layout: &pipeline.gradient_bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: slots::VOLUME_LEVEL0, resource: wgpu::BindingResource::TextureView(&volume.level0_view) },
+                wgpu::BindGroupEntry { binding: slots::GRADIENT_OUT, resource: wgpu::BindingResource::TextureView(&view) },
+            ],
+        });
+        {
+            let mut pass =
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("gradient volume"), timestamp_writes: None });
+            pass.set_pipeline(&pipeline.gradient_pipeline);
+            pass.set_bind_group(slots::GROUP_MAIN, &bind_group, &[]);
+            let [w, h, d] = dims;
+            pass.dispatch_workgroups(w.div_ceil(LIGHT_WORKGROUP[0]), h.div_ceil(LIGHT_WORKGROUP[1]), d);
+        }
+        self.gradient = view;
+        self.gradient_built = true;
     }
 
     fn bind_group(&self) -> &wgpu::BindGroup {

@@ -4,7 +4,7 @@
 //! [`ScalarFormat`]), which the shader maps back to data values.
 
 use super::RenderError;
-use crate::cut::labels::LabelVolume;
+use crate::cut::labels::{CellLabels, LabelVolume};
 use crate::volume::Volume;
 use crate::volume::f_ranges::RangeGrid;
 use crate::volume::light_reach::ReachOccupancy;
@@ -184,6 +184,8 @@ pub struct VolumeTexture {
     pub labels_view: wgpu::TextureView,
     /// The largest label of the label volume, `None` without one.
     pub label_max: Option<u32>,
+    /// The labels of each smallest macrocell (the label-aware skipping).
+    pub label_cells: Option<CellLabels>,
 }
 
 impl VolumeTexture {
@@ -307,6 +309,7 @@ impl VolumeTexture {
             data_range: volume.data_range(),
             labels_view: upload_labels(device, queue, volume.labels.as_deref()),
             label_max: volume.labels.as_ref().map(|l| l.max_label()),
+            label_cells: volume.labels.as_ref().map(|l| l.cells.clone()),
         })
     }
 

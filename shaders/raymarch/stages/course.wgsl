@@ -71,7 +71,11 @@ fn box_stage(dt: f32) -> vec4f {
 // Stage 2: the sample where the ray leaves the box.
 fn texture_stage(ray: PixelRay) -> vec4f {
     let exit = ray.o + ray.tmax * ray.d;
-    return vec4f(clamp(classify_at(exit, sample_primary(exit)).rgb, vec3f(0.0), vec3f(1.0)), 1.0);
+    var c = classify(sample_primary(exit));
+    if LABELS {
+        c = apply_label(c, exit);
+    }
+    return vec4f(clamp(c.rgb, vec3f(0.0), vec3f(1.0)), 1.0);
 }
 
 // Stage 3: the emission-only average of samples [range.x, range.y).
