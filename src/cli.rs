@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::accumulate;
 use crate::app::start::StartArgs;
 use crate::bench::converge::{self, SweepError, SweepParam};
 use crate::bench::{self, BenchCase, BenchRecord, CaseError, CaseLists, ConvergeRecord, VaryAxis};
@@ -434,12 +435,16 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     check_out_path(&args.out)?;
     let frame = args.frame.resolve()?;
     let (volume, mips) = load_volume(&frame, [&frame.params])?;
+    // SPEC §9: `accumulate` frames averaged in linear light (one without jitter).
     let (image, renderer_name) = if args.cpu {
-        (reference::render(&volume, &mips, &frame.params, frame.width, frame.height), "the CPU reference".to_owned())
+        let image =
+            accumulate::accumulate(&frame.params, |p| Ok::<_, CliError>(reference::render(&volume, &mips, p, frame.width, frame.height)))?;
+        (image, "the CPU reference".to_owned())
     } else {
         let mut renderer = OffscreenRenderer::new_headless()?;
         renderer.set_volume(&volume, &mips)?;
-        (renderer.render(&frame.params, frame.width, frame.height)?, renderer.ctx.adapter_label())
+        let image = accumulate::accumulate(&frame.params, |p| renderer.render(p, frame.width, frame.height))?;
+        (image, renderer.ctx.adapter_label())
     };
     write_png_atomically(&args.out, &image)?;
     println!("wrote {} ({}x{}, stage {}, {})", args.out.display(), frame.width, frame.height, frame.params.stage.name(), renderer_name);

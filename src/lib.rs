@@ -4,6 +4,7 @@
 //! `SPEC.md`; [`params::RenderParams`] is the one parameter model behind presets,
 //! the CLI and the workbench.
 
+pub mod accumulate;
 pub mod app;
 pub mod atomic_file;
 pub mod bench;
@@ -14,6 +15,7 @@ pub mod files;
 pub mod inspect;
 pub mod metrics;
 pub mod params;
+pub mod preintegration;
 pub mod preset;
 pub mod reference;
 pub mod registry;

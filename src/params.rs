@@ -121,6 +121,25 @@ impl Skipping {
     }
 }
 
+/// SPEC §9 `classification`: how samples of stages 3-5 meet the TF.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Classification {
+    /// The TF at each sample (SPEC §3-§8).
+    #[default]
+    Post,
+    /// The TF's integral along the segment around each sample ([`crate::preintegration`]).
+    Preintegrated,
+}
+
+impl Classification {
+    pub const ALL: [Classification; 2] = [Classification::Post, Classification::Preintegrated];
+    pub const NAMES: [&'static str; 2] = ["post", "preintegrated"];
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
 /// The project's acceleration keys (not in SPEC; documented in the README).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Accel {
@@ -140,6 +159,10 @@ pub struct Accel {
     pub macrocell_size: u32,
     /// `light_volume_size`: cells per axis of fast mode's light volume, 8..=512.
     pub light_volume_size: u32,
+    /// Not a preset key: which frame of an accumulation this is. Frame k
+    /// moves every pixel's jitter offset by `k` golden-ratio steps (mod 1), so
+    /// the frames of one pixel spread evenly over its step (SPEC §9 `accumulate`).
+    pub jitter_frame: u32,
 }
 
 impl Default for Accel {
@@ -152,6 +175,7 @@ impl Default for Accel {
             skipping: Skipping::Range,
             macrocell_size: 4,
             light_volume_size: 64,
+            jitter_frame: 0,
         }
     }
 }
@@ -322,6 +346,10 @@ pub struct RenderParams {
     pub clip: Vec<ClipPlane>,
     /// SPEC §8 `[labels]`.
     pub labels: Labels,
+    /// SPEC §9 `classification`.
+    pub classification: Classification,
+    /// SPEC §9 `accumulate`: frames the CLI averages in linear light, 1..=1024.
+    pub accumulate: u32,
 }
 
 impl Default for RenderParams {
@@ -350,6 +378,8 @@ impl Default for RenderParams {
             crop: Crop::default(),
             clip: Vec::new(),
             labels: Labels::default(),
+            classification: Classification::Post,
+            accumulate: 1,
         }
     }
 }

@@ -21,7 +21,7 @@
 //! This module knows nothing of TOML or egui (the fuzz targets build it).
 
 use crate::params::limits::{self, DENSITY_MAX, GAMMA_MAX, LIGHTING_MAX, SHADOW_MIP_MAX};
-use crate::params::{Mode, RenderParams, Skipping, Stage};
+use crate::params::{Classification, Mode, RenderParams, Skipping, Stage};
 use crate::volume::macrocells::CELL_SIZES;
 
 /// One preset key.
@@ -750,6 +750,33 @@ pub const PARAMS: &[Param] = &[
         key: "label_volume",
         doc: "SPEC §8: a label volume's path, relative to the preset file",
         kind: Kind::Custom { string: true },
+        write: Write::UnlessDefault,
+        ..Param::BASE
+    },
+    Param {
+        key: "classification",
+        label: "Classification",
+        doc: "SPEC §9: post (the TF at each sample) or preintegrated (its integral along each segment); stages 3-5 of scalar volumes",
+        kind: Kind::Choice {
+            default: 0,
+            names: &Classification::NAMES,
+            get: |p| p.classification as usize,
+            set: |p, i| p.classification = Classification::ALL[i],
+        },
+        write: Write::UnlessDefault,
+        // Beside jitter: both trade quality per step.
+        section: Section::Acceleration,
+        control: Control::Menu,
+        shader: Shader::Variant,
+        compare: Some(""),
+        used: |p| matches!(p.stage, Stage::Average | Stage::Composite | Stage::Shadows),
+        ..Param::BASE
+    },
+    Param {
+        key: "accumulate",
+        label: "Accumulate",
+        doc: "SPEC §9: frames `volwb render` averages in linear light (each moves the jitter on)",
+        kind: Kind::Int { default: 1, min: 1, max: 1024, one_of: &[], get: |p| p.accumulate, set: |p, v| p.accumulate = v },
         write: Write::UnlessDefault,
         ..Param::BASE
     },

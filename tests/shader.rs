@@ -126,7 +126,7 @@ fn uniform_layout_matches_rust() {
         ("segment_samples", offset_of!(RaymarchUniforms, segment_samples)),
         ("clip_count", offset_of!(RaymarchUniforms, clip_count)),
         ("label_mix", offset_of!(RaymarchUniforms, label_mix)),
-        ("spare_labels", offset_of!(RaymarchUniforms, spare_labels)),
+        ("jitter_shift", offset_of!(RaymarchUniforms, jitter_shift)),
         ("cut_min", offset_of!(RaymarchUniforms, cut_min)),
         ("spare_cut_min", offset_of!(RaymarchUniforms, spare_cut_min)),
         ("cut_max", offset_of!(RaymarchUniforms, cut_max)),

@@ -123,11 +123,18 @@ fn label_at(p: vec3f) -> u32 {
     return textureLoad(labels, i, 0).r;
 }
 
-// SPEC §8: label l's colour and factor k_l, from the rows of tf_table after
-// the TF (row 0) and the gradient opacity (row 1).
+// The rows of tf_table (src/render/raymarch.rs, classification_table): the
+// TF, the gradient-opacity curve (.a), the TF's running integral
+// G(x) = (∫ rgb A, ∫ A) from 0 (pre-integration), then the labels.
+const TF_ROW: u32 = 0u;
+const GRADIENT_OPACITY_ROW: u32 = 1u;
+const INTEGRAL_ROW: u32 = 2u;
+const LABEL_ROW: u32 = 3u;
+
+// SPEC §8: label l's colour and factor k_l, from the rows of tf_table from LABEL_ROW on.
 fn label_entry(l: u32) -> vec4f {
     let width = u32(u.tf_last) + 1u;
-    return textureLoad(tf_table, vec2u(l % width, 2u + l / width), 0);
+    return textureLoad(tf_table, vec2u(l % width, LABEL_ROW + l / width), 0);
 }
 
 // SPEC §8: k_l at p (1 without labels).
@@ -166,8 +173,8 @@ fn gradient_opacity_factor(p: vec3f) -> f32 {
     let position = g * u.tf_last;
     let i = min(u32(position), last);
     let f = position - f32(i);
-    let a = textureLoad(tf_table, vec2u(i, 1u), 0).a;
-    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), 1u), 0).a;
+    let a = textureLoad(tf_table, vec2u(i, GRADIENT_OPACITY_ROW), 0).a;
+    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), GRADIENT_OPACITY_ROW), 0).a;
     return mix(a, b, f);
 }
 
@@ -177,7 +184,12 @@ fn gradient_opacity_factor(p: vec3f) -> f32 {
 // whatever its rgb, so neither factor is read for it (the stages that show
 // a transparent sample's rgb, stage 2, apply the label themselves).
 fn classify_at(p: vec3f, raw: vec4f) -> vec4f {
-    var c = classify(raw);
+    return with_factors(p, classify(raw));
+}
+
+// SPEC §8's factors at p on a classified sample (see classify_at).
+fn with_factors(p: vec3f, classified: vec4f) -> vec4f {
+    var c = classified;
     if GRADIENT_OPACITY && SCALAR && c.a > 0.0 {
         c.a *= gradient_opacity_factor(p);
     }
@@ -185,6 +197,58 @@ fn classify_at(p: vec3f, raw: vec4f) -> vec4f {
         c = apply_label(c, p);
     }
     return c;
+}
+
+// SPEC §9: G(x) of the TF at an unclamped position x: row INTEGRAL_ROW
+// between its entries, and beyond [0, 1] the end values' integrand on.
+fn running_integral(x: f32) -> vec4f {
+    if x <= 0.0 {
+        let g = transfer(0.0);
+        return vec4f(g.rgb * g.a, g.a) * x;
+    }
+    let last = u32(u.tf_last);
+    if x >= 1.0 {
+        let g = transfer(1.0);
+        return textureLoad(tf_table, vec2u(last, INTEGRAL_ROW), 0) + vec4f(g.rgb * g.a, g.a) * (x - 1.0);
+    }
+    let position = x * u.tf_last;
+    let i = min(u32(position), last);
+    let f = position - f32(i);
+    let a = textureLoad(tf_table, vec2u(i, INTEGRAL_ROW), 0);
+    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), INTEGRAL_ROW), 0);
+    return mix(a, b, f);
+}
+
+// SPEC §9 pre-integration (src/preintegration.rs): the straight (rgb, A) of
+// the segment whose stored values run linearly from `front` to `back`: A the
+// mean of the TF's A along it, rgb the A-weighted mean colour. A segment
+// within one table entry takes the TF at its middle.
+fn preintegrated(front: f32, back: f32) -> vec4f {
+    let xf = front * u.tf_x_scale + u.tf_x_offset;
+    let xb = back * u.tf_x_scale + u.tf_x_offset;
+    var s: vec4f;
+    if abs(xb - xf) * u.tf_last < 1.0 {
+        let g = transfer(clamp(0.5 * (xf + xb), 0.0, 1.0));
+        s = vec4f(g.rgb * g.a, g.a);
+    } else {
+        s = (running_integral(xb) - running_integral(xf)) / (xb - xf);
+    }
+    if s.a <= 0.0 {
+        return vec4f(0.0);
+    }
+    return vec4f(s.rgb / s.a, s.a);
+}
+
+// The classified sample of stages 3-5 at p on a ray along d with steps of
+// `seg`: post-classified (classify_at), or with PREINTEGRATED the segment
+// from p - seg/2 to p + seg/2; SPEC §8's factors at p either way.
+fn classify_step(p: vec3f, d: vec3f, seg: f32) -> vec4f {
+    if PREINTEGRATED && SCALAR {
+        let front = sample_primary(p - (0.5 * seg) * d).r;
+        let back = sample_primary(p + (0.5 * seg) * d).r;
+        return with_factors(p, preintegrated(front, back));
+    }
+    return classify_at(p, sample_primary(p));
 }
 
 // f of SPEC §7, up to a positive scale and offset (what MIP, MinIP and the

@@ -20,6 +20,8 @@ override SCALAR: bool = false;
 override LABELS: bool = false;
 // SPEC §8: the gradient-opacity curve (row 1 of tf_table) scales A.
 override GRADIENT_OPACITY: bool = false;
+// SPEC §9: stages 3-5 classify each segment by the TF's integral along it.
+override PREINTEGRATED: bool = false;
 // The preset keys that are switches of their own (src/registry.rs,
 // `Shader::Switch`: JITTER, EARLY_TERMINATION, SHADING, ...), as pipeline
 // constants: a runtime flag inside the sample loop costs a software
@@ -60,7 +62,7 @@ struct Uniforms {
     segment_samples: u32,  // samples per pass of a split stage 5 (src/render/segments.rs)
     clip_count: u32,       // SPEC §8: planes in clip
     label_mix: f32,        // SPEC §8: labels.mix
-    spare_labels: f32,     // unused: aligns cut_min
+    jitter_shift: f32,     // SPEC §9: this accumulation frame's shift of every jitter offset
     cut_min: vec3f,        // SPEC §8: the crop box in world units (the rays' box)
     spare_cut_min: f32,
     cut_max: vec3f,
@@ -181,7 +183,7 @@ fn sample_offset(pixel: vec2u) -> f32 {
     h = h * 747796405u + 2891336453u;
     h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
     h = (h >> 22u) ^ h;
-    return f32(h >> 8u) * (1.0 / 16777216.0);
+    return fract(f32(h >> 8u) * (1.0 / 16777216.0) + u.jitter_shift);
 }
 
 // The display value of a linear one, in bytes before rounding (the target

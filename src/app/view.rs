@@ -440,9 +440,11 @@ impl ViewResources {
             skipping,
             macrocell_size,
             light_volume_size,
+            jitter_frame: _,
         } = &params.accel;
         floats.chain(params.iso_value.iter()).chain([termination_threshold]).for_each(|v| v.to_bits().hash(&mut h));
         (jitter, jitter_seed, early_termination, skipping, macrocell_size, light_volume_size).hash(&mut h);
+        params.classification.hash(&mut h);
         h.finish()
     }
 

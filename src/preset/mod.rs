@@ -900,7 +900,7 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
 mod tests {
     use super::*;
     use crate::cut::{ClipPlane, Crop, Labels};
-    use crate::params::{Accel, Lighting, Mode, Skipping, Stage};
+    use crate::params::{Accel, Classification, Lighting, Mode, Skipping, Stage};
 
     fn err(text: &str) -> String {
         let e = from_toml_str(text, Some(Path::new("presets/test.toml"))).expect_err(text);
@@ -1178,6 +1178,7 @@ target = [0.0, 0.0, 0.0]
                 skipping: Skipping::Cells,
                 macrocell_size: 16,
                 light_volume_size: 512,
+                jitter_frame: 0,
             },
             shading: true,
             iso_value: Some(-1.0e-38),
@@ -1203,6 +1204,8 @@ target = [0.0, 0.0, 0.0]
                 opacity: vec![(12, 0.3), (1, 0.0)],
                 names: vec![(1, "liver \"left\"".into())],
             },
+            classification: Classification::Preintegrated,
+            accumulate: 1024,
         }
     }
 

@@ -19,7 +19,8 @@ use rayon::prelude::*;
 use crate::camera::CameraFrame;
 use crate::cut::labels::{LabelTable, LabelVolume};
 use crate::cut::region::KeptRegion;
-use crate::params::{RenderParams, Stage};
+use crate::params::{Classification, RenderParams, Stage};
+use crate::preintegration::TfIntegral;
 use crate::volume::Volume;
 use crate::volume::mips::{LevelRef, MipChain};
 use classify::{Classifier, RawSample, f_of, sample_raw};
@@ -66,6 +67,8 @@ pub struct Scene<'a> {
     pub label_table: Option<LabelTable>,
     /// SPEC §8: a scalar volume's gradient-opacity curve applies.
     pub gradient_opacity: bool,
+    /// SPEC §9: the TF's integrals when stages 3-5 pre-integrate.
+    pub preintegration: Option<TfIntegral>,
 }
 
 impl<'a> Scene<'a> {
@@ -90,6 +93,8 @@ impl<'a> Scene<'a> {
             label_volume,
             label_table,
             gradient_opacity: volume.is_scalar() && params.transfer.gradient_opacity.is_some(),
+            preintegration: (volume.is_scalar() && params.classification == Classification::Preintegrated)
+                .then(|| TfIntegral::new(&params.transfer)),
         }
     }
 
@@ -130,16 +135,20 @@ impl<'a> Scene<'a> {
     /// A classified sample `(rgb, A)` at `pos` with SPEC §8's factors: the
     /// gradient opacity (scalar volumes), then the label's factor and colour.
     pub fn classify_at(&self, pos: DVec3, raw: RawSample) -> (DVec4, u32) {
-        let mut rgba = self.classifier.rgba(raw);
+        (self.with_factors(pos, self.classifier.rgba(raw)), self.label_at(pos))
+    }
+
+    /// SPEC §8's factors at `pos` on a classified `(rgb, A)`.
+    pub fn with_factors(&self, pos: DVec3, classified: DVec4) -> DVec4 {
+        let mut rgba = classified;
         if self.gradient_opacity {
             rgba.w *= self.params.transfer.gradient_factor_at(self.gradient_magnitude(pos) as f32) as f64;
         }
-        let label = self.label_at(pos);
         if let Some(table) = &self.label_table {
-            let (rgb, a) = table.apply(label, rgba.truncate(), rgba.w);
+            let (rgb, a) = table.apply(self.label_at(pos), rgba.truncate(), rgba.w);
             rgba = rgb.extend(a);
         }
-        (rgba, label)
+        rgba
     }
 
     /// The unclassified trilinear sample of level 0 at a world point.
@@ -178,7 +187,7 @@ impl<'a> Scene<'a> {
     /// or the jitter hash.
     pub fn sample_offset(&self, px: u32, py: u32) -> f64 {
         let accel = &self.params.accel;
-        if accel.jitter { jitter_offset(px, py, accel.jitter_seed) } else { 0.5 }
+        if accel.jitter { (jitter_offset(px, py, accel.jitter_seed) + jitter_shift(accel.jitter_frame) as f32 as f64).fract() } else { 0.5 }
     }
 
     /// The display-space RGB of pixel (px, py), unclamped for stages 1-3.
@@ -206,7 +215,7 @@ impl<'a> Scene<'a> {
             Stage::Average => {
                 let mut sum = DVec3::ZERO;
                 for i in 0..p.steps {
-                    let step = self.sample_step(o, d, tmin, dt, offset, i);
+                    let step = self.composite_step(o, d, tmin, dt, offset, i);
                     let weight = step.rgba.w * dt / n;
                     let contribution = weight * step.rgba.truncate();
                     sum += contribution;
@@ -218,7 +227,7 @@ impl<'a> Scene<'a> {
                 let c_density = p.density as f64;
                 let mut result = DVec4::ZERO;
                 for i in 0..p.steps {
-                    let step = self.sample_step(o, d, tmin, dt, offset, i);
+                    let step = self.composite_step(o, d, tmin, dt, offset, i);
                     let (pos, rgba) = (step.pos, step.rgba);
                     let mut rgb = rgba.truncate();
                     let mut n_dot_l = None;
@@ -275,6 +284,20 @@ impl<'a> Scene<'a> {
             accumulated_alpha: 0.0,
             n_dot_l: None,
         }
+    }
+
+    /// Sample i of stages 3-5: [`Self::sample_step`], or with pre-integration
+    /// (SPEC §9, scalar volumes) its rgba from the segment between the data
+    /// values half a step before and after it, with SPEC §8's factors at it.
+    pub fn composite_step(&self, o: DVec3, d: DVec3, tmin: f64, dt: f64, offset: f64, i: u32) -> SampleStep {
+        let mut step = self.sample_step(o, d, tmin, dt, offset, i);
+        let (Some(integral), Classifier::Scalar { range: [lo, hi], .. }) = (&self.preintegration, self.classifier) else { return step };
+        let half = 0.5 * dt / self.params.steps as f64;
+        let position = |q: DVec3| (f_of(self.raw_at(q)) - lo) / (hi - lo);
+        let s = integral.segment(position(step.pos - half * d), position(step.pos + half * d));
+        let classified = if s[3] > 0.0 { DVec4::new(s[0] / s[3], s[1] / s[3], s[2] / s[3], s[3]) } else { DVec4::ZERO };
+        step.rgba = self.with_factors(step.pos, classified);
+        step
     }
 
     /// `shadow_i` of SPEC §3 stage 5 for a sample at `pos`.
@@ -351,6 +374,13 @@ pub struct ShadowStep {
     pub term: f64,
     /// `shadow_i` summed up to and including this sample.
     pub shadow: f64,
+}
+
+/// How far frame `k` of an accumulation moves every jitter offset: `k`
+/// golden-ratio steps, mod 1 (a low-discrepancy sequence: the frames of one
+/// pixel spread evenly over its step). The shader gets it as an f32.
+pub fn jitter_shift(k: u32) -> f64 {
+    (k as f64 * 0.618_033_988_749_894_9).fract()
 }
 
 /// The sample offset in [0, 1) of a jittered pixel (a PCG-style hash of the

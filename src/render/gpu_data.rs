@@ -89,8 +89,9 @@ pub struct RaymarchUniforms {
     pub clip_count: u32,
     /// SPEC §8 `labels.mix`.
     pub label_mix: f32,
-    /// Unused: keeps `cut_min` 16-byte aligned.
-    pub spare_labels: f32,
+    /// SPEC §9: this accumulation frame's shift of every jitter offset
+    /// ([`crate::reference::jitter_shift`]).
+    pub jitter_shift: f32,
     /// SPEC §8: the crop box in world units (the rays' box; `box_min` and
     /// `box_max` stay the volume's, for texture coordinates).
     pub cut_min: Vec3,
@@ -254,7 +255,7 @@ impl RaymarchUniforms {
             segment_samples: SegmentPlan::of(params).map_or(params.steps, |plan| plan.samples),
             clip_count: region.planes.len() as u32,
             label_mix: params.labels.mix,
-            spare_labels: 0.0,
+            jitter_shift: crate::reference::jitter_shift(params.accel.jitter_frame) as f32,
             cut_min: region.box_min.as_vec3(),
             spare_cut_min: 0.0,
             cut_max: region.box_max.as_vec3(),

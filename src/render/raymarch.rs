@@ -11,7 +11,7 @@ use super::shader_lib;
 use super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids, upload_words};
 use crate::cut::Labels;
 use crate::cut::labels::LabelTable;
-use crate::params::{Mode, RenderParams, Skipping, Stage, Transfer};
+use crate::params::{Classification, Mode, RenderParams, Skipping, Stage, Transfer};
 use crate::registry;
 use crate::volume::light_reach::{LightReach, ReachOccupancy};
 use crate::volume::macrocells::CELL_SIZES;
@@ -201,6 +201,8 @@ pub struct VariantKey {
     pub labels: bool,
     /// SPEC §8: a scalar volume's gradient-opacity curve.
     pub gradient_opacity: bool,
+    /// SPEC §9: stages 3-5 of a scalar volume classify segments.
+    pub preintegrated: bool,
 }
 
 /// Where a split stage 5 keeps the composite between passes.
@@ -216,6 +218,11 @@ impl VariantKey {
         // MIP and MinIP skip by their f ranges instead (in the shader, MODE),
         // and an RGBA MIP by its occupied span too (see `projection`).
         let skips = accelerated && (!matches!(params.stage, Stage::Mip | Stage::Minip) || (params.stage == Stage::Mip && !scalar));
+        // A pre-integrated segment between two samples in empty cells can
+        // still cross values the TF shows: no cell or range skipping there
+        // (the lossless termination test stays).
+        let preintegrated = scalar && params.classification == Classification::Preintegrated && Self::classifies_segments(params.stage);
+        let skips = skips && !preintegrated;
         Self {
             stage: params.stage,
             mode: params.mode,
@@ -226,7 +233,14 @@ impl VariantKey {
             scalar,
             labels: has_labels || params.labels.only,
             gradient_opacity: scalar && params.transfer.gradient_opacity.is_some(),
+            preintegrated,
         }
+    }
+
+    /// The stages that pre-integration changes (SPEC §9): those that sum or
+    /// composite samples. MIP, MinIP and iso pick one sample and stay as they are.
+    pub fn classifies_segments(stage: Stage) -> bool {
+        matches!(stage, Stage::Average | Stage::Composite | Stage::Shadows)
     }
 
     fn switches_of(params: &RenderParams, scalar: bool) -> u32 {
@@ -250,6 +264,7 @@ impl VariantKey {
             ("SCALAR".to_owned(), flag(self.scalar)),
             ("LABELS".to_owned(), flag(self.labels)),
             ("GRADIENT_OPACITY".to_owned(), flag(self.gradient_opacity)),
+            ("PREINTEGRATED".to_owned(), flag(self.preintegrated)),
         ];
         for (bit, row) in registry::switch_rows().enumerate() {
             constants.push((row.shader_name(), flag(self.switches & (1 << bit) != 0)));
@@ -596,8 +611,10 @@ pub fn transfer_table(transfer: &Transfer, entries: u32) -> Vec<[f32; 4]> {
 
 /// The classification table's texels, `entries` a row: row 0 the TF
 /// ([`transfer_table`]; zeros for an RGBA volume), row 1 the gradient-opacity
-/// factor in `.a` at `g = i / (n - 1)` (SPEC §8; 1 without the curve), and
-/// with labels, rows 2 and on label `l`'s (colour, `k_l`) at `l` (SPEC §8).
+/// factor in `.a` at `g = i / (n - 1)` (SPEC §8; 1 without the curve), row 2
+/// the TF's running integral for pre-integration (SPEC §9,
+/// [`crate::preintegration::running_table`]), and with labels, rows 3 and on
+/// label `l`'s (colour, `k_l`) at `l` (SPEC §8).
 pub fn classification_table(transfer: Option<&Transfer>, labels: Option<&LabelTable>, entries: u32) -> (Vec<[f32; 4]>, u32) {
     let n = entries as usize;
     let mut texels = match transfer {
@@ -606,6 +623,10 @@ pub fn classification_table(transfer: Option<&Transfer>, labels: Option<&LabelTa
     };
     let last = (entries - 1) as f32;
     texels.extend((0..entries).map(|i| [0.0, 0.0, 0.0, transfer.map_or(1.0, |t| t.gradient_factor_at(i as f32 / last))]));
+    match transfer {
+        Some(t) => texels.extend(crate::preintegration::running_table(t, entries)),
+        None => texels.extend(std::iter::repeat_n([0.0; 4], n)),
+    }
     if let Some(table) = labels {
         let rows = table.factor.len().div_ceil(n);
         texels.extend((0..rows * n).map(|l| match table.factor.get(l) {

@@ -22,7 +22,7 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
             var p = sample_point(ray, seg, i);
-            var c = classify_at(p, sample_primary(p));
+            var c = classify_step(p, ray.d, seg);
             i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
             // A transparent sample adds exactly nothing: no gradient and no
             // shadow ray for it. Each lane steps over its transparent samples
@@ -36,7 +36,7 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
             if costly && !naive {
                 while c.a == 0.0 && i < chunk_end {
                     p = sample_point(ray, seg, i);
-                    c = classify_at(p, sample_primary(p));
+                    c = classify_step(p, ray.d, seg);
                     i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
                 }
                 if c.a == 0.0 {
@@ -85,7 +85,7 @@ fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
     while i < range.y {
         let p = sample_point(ray, seg, i);
-        let c = classify_at(p, sample_primary(p));
+        let c = classify_step(p, ray.d, seg);
         sum += c.a * c.rgb * seg;
         i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
     }
