@@ -378,7 +378,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     }
     check_finite(dir, &values, dims)?;
     notes.push(format!("DICOM series {uid}: {} slices", chosen.len()));
-    Ok(ScalarField { dims, spacing, values, stored_type, notes })
+    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes })
 }
 
 #[cfg(test)]

@@ -153,7 +153,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         b
     };
     let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, stored_type: ty, notes })
+    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type: ty, notes })
 }
 
 #[cfg(test)]

@@ -116,8 +116,12 @@ pub struct ScalarField {
     pub dims: [u32; 3],
     /// World size of a voxel per axis (1 when the file gives none).
     pub spacing: [f32; 3],
-    /// `v = raw * slope + intercept`, `len = dims[0] * dims[1] * dims[2]`, `index = x + nx * (y + ny * z)`.
+    /// `v = raw * slope + intercept`, `len = dims[0] * dims[1] * dims[2] * frames`,
+    /// `index = x + nx * (y + ny * (z + nz * frame))`: the frames of a 4D file one after another,
+    /// frame 0 first.
     pub values: Vec<f32>,
+    /// Volumes in `values` (SPEC §8 "Time"): 1 for a 3D file; a 4D file's frame count.
+    pub frames: u32,
     pub stored_type: ScalarType,
     /// One-line facts for the UI ("4D file: opened volume 1 of 3", "NIfTI scl_slope 2.5 applied", ...).
     pub notes: Vec<String>,
@@ -167,8 +171,8 @@ pub enum FormatError {
     /// An error about a data file that a header names (the message of that error, then the header).
     #[error("{msg} (data file of {})", shown_path(header))]
     DataFile { msg: String, header: PathBuf },
-    #[error("{}: voxel {index} (x {}, y {}, z {}) is {value}; NaN and infinite values are not accepted", shown_path(path), xyz[0], xyz[1], xyz[2])]
-    NonFinite { path: PathBuf, index: u64, xyz: [u64; 3], value: f32 },
+    #[error("{}: voxel {index} (x {}, y {}, z {}{frame}) is {value}; NaN and infinite values are not accepted", shown_path(path), xyz[0], xyz[1], xyz[2])]
+    NonFinite { path: PathBuf, index: u64, xyz: [u64; 3], frame: String, value: f32 },
 }
 
 /// A path as error messages show it: control characters escaped (a data
@@ -268,6 +272,23 @@ pub fn dims_problem(dims: [u64; 3], limits: &LoadLimits) -> Option<String> {
     None
 }
 
+/// The frame count of a 4D file checked: >= 1, and all frames together within `max_voxels`
+/// (the spatial `dims` were checked by [`check_dims`]).
+pub fn check_frames(path: &Path, dims: [u32; 3], frames: u64, limits: &LoadLimits) -> Result<u32, FormatError> {
+    let voxels = dims.iter().fold(frames as u128, |a, &d| a.saturating_mul(d as u128));
+    let why = if frames == 0 {
+        "a frame count of 0 (expected 1 or more)".to_string()
+    } else if voxels > limits.max_voxels as u128 || frames > u32::MAX as u64 {
+        format!(
+            "{frames} frames of {dims:?} are {voxels} voxels; at most {} voxels are accepted (the load limit max_voxels)",
+            limits.max_voxels
+        )
+    } else {
+        return Ok(frames as u32);
+    };
+    Err(header_err(path, why))
+}
+
 /// Voxels of `dims` (already checked) times the element size, checked.
 pub(crate) fn byte_count(path: &Path, dims: [u32; 3], ty: ScalarType) -> Result<u64, FormatError> {
     dims.iter()
@@ -275,7 +296,8 @@ pub(crate) fn byte_count(path: &Path, dims: [u32; 3], ty: ScalarType) -> Result<
         .ok_or_else(|| header_err(path, format!("dims {dims:?} of {ty} overflow a 64-bit byte count")))
 }
 
-/// Converts the raw bytes (exactly `dims` elements of `ty`) to data values, refusing NaN/inf.
+/// Converts the raw bytes (a whole number of frames of `dims` elements of `ty`) to data values,
+/// refusing NaN/inf.
 pub(crate) fn decode_values(
     path: &Path,
     bytes: &[u8],
@@ -286,7 +308,7 @@ pub(crate) fn decode_values(
     intercept: f64,
 ) -> Result<Vec<f32>, FormatError> {
     let size = ty.size();
-    debug_assert_eq!(bytes.len() as u64, dims.iter().map(|&d| d as u64).product::<u64>() * size as u64);
+    debug_assert!((bytes.len() as u64).is_multiple_of(dims.iter().map(|&d| d as u64).product::<u64>() * size as u64));
     let identity = slope == 1.0 && intercept == 0.0;
     let values: Vec<f32> = bytes
         .par_chunks_exact(size)
@@ -299,13 +321,15 @@ pub(crate) fn decode_values(
     Ok(values)
 }
 
-/// An error naming the first NaN/inf value, if any.
+/// An error naming the first NaN/inf value, if any (and its frame, past the first).
 pub(crate) fn check_finite(path: &Path, values: &[f32], dims: [u32; 3]) -> Result<(), FormatError> {
     if let Some(i) = values.par_iter().position_first(|v| !v.is_finite()) {
-        let (nx, ny) = (dims[0] as u64, dims[1] as u64);
+        let (nx, ny, nz) = (dims[0] as u64, dims[1] as u64, dims[2] as u64);
         let index = i as u64;
-        let xyz = [index % nx, (index / nx) % ny, index / (nx * ny)];
-        return Err(FormatError::NonFinite { path: path.to_owned(), index, xyz, value: values[i] });
+        let xyz = [index % nx, (index / nx) % ny, (index / (nx * ny)) % nz];
+        let frame = index / (nx * ny * nz);
+        let frame = if frame > 0 { format!(", frame {frame}") } else { String::new() };
+        return Err(FormatError::NonFinite { path: path.to_owned(), index, xyz, frame, value: values[i] });
     }
     Ok(())
 }
@@ -447,6 +471,12 @@ mod tests {
         assert!(check_dims(p, [4096, 4096, 4096], &l).is_err());
         assert!(check_dims(p, [u64::MAX, u64::MAX, 2], &LoadLimits { max_voxels: u64::MAX, max_dim: u32::MAX }).is_err());
         assert_eq!(byte_count(p, [1024, 1024, 1024], ScalarType::F64).unwrap(), 8 << 30);
+        // Frames count into max_voxels.
+        assert_eq!(check_frames(p, [2, 3, 4], 5, &l).unwrap(), 5);
+        assert!(check_frames(p, [2, 3, 4], 0, &l).unwrap_err().to_string().contains("x.nrrd: a frame count of 0"));
+        let msg = check_frames(p, [1024, 1024, 512], 3, &l).unwrap_err().to_string();
+        assert!(msg.contains("3 frames of [1024, 1024, 512] are 1610612736 voxels"), "{msg}");
+        assert!(check_frames(p, [1, 1, 1], u64::MAX, &LoadLimits { max_voxels: u64::MAX, max_dim: 4096 }).is_err());
     }
 
     #[test]

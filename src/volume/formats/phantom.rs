@@ -106,6 +106,7 @@ pub fn phantom(n: u32) -> ScalarField {
         dims: [n; 3],
         spacing: [1.0; 3],
         values,
+        frames: 1,
         stored_type: ScalarType::I16,
         notes: vec!["3D Shepp-Logan phantom (Kak-Slaney), intensities x1000 as int16".into()],
     }
