@@ -132,7 +132,10 @@ fn read_counted(path: &Path, size: u64) -> Result<Vec<u8>, VolumeError> {
 }
 
 /// A loaded scalar field as a volume (spacing and notes kept).
-fn from_field(field: ScalarField, source: &str) -> Volume {
+fn from_field(mut field: ScalarField, source: &str) -> Volume {
+    // TEMP: first frame only until time lands (SPEC §8; drop at the merge).
+    let per_frame = field.dims.iter().map(|&d| d as usize).product();
+    field.values.truncate(per_frame);
     let mut volume = Volume::scalar(field.dims, field.values, source);
     volume.spacing = glam::Vec3::from_array(field.spacing);
     volume.notes = field.notes;
