@@ -1,10 +1,10 @@
 //! Scalar volume files (SPEC §6), read on the CPU into a [`ScalarField`].
 //!
 //! What each loader reads:
-//! - [`nifti`]: NIfTI-1 `.nii`, `.nii.gz`, `.hdr` + `.img` (or `.img.gz`), both byte orders,
-//!   `scl_slope`/`scl_inter` (applied when the slope is not 0), `pixdim[1..3]` as spacing; a 4D
-//!   file opens its first volume. NIfTI-2 is refused. The header is parsed by the `nifti` crate;
-//!   the data is read here, after the size checks.
+//! - [`nifti`]: NIfTI-1 and NIfTI-2 `.nii`, `.nii.gz`, `.hdr` + `.img` (or `.img.gz`), both byte
+//!   orders, `scl_slope`/`scl_inter` (applied when the slope is neither 0 nor NaN), `pixdim[1..3]`
+//!   as spacing; a 4D file opens all its frames. The NIfTI-1 header is parsed by the `nifti`
+//!   crate, the NIfTI-2 header here; the data is read here, after the size checks.
 //! - [`nrrd`]: `.nrrd` (attached) and `.nhdr` (detached) headers; `data file:` as one name, `LIST`
 //!   or a `%d` pattern; `spacings` or the lengths of `space directions`; `raw` and `gzip`
 //!   encodings; both endians; `byte skip` and `line skip`; dimension 3, or 4 with a leading axis of
@@ -21,6 +21,8 @@
 //! - Values are held as `f32` after `raw * slope + intercept` (computed in `f64`): int32, uint32 and
 //!   float64 values beyond 24 bits of mantissa are rounded to the nearest `f32`.
 //! - A NaN or infinite value (in the file, or after the slope) is refused, naming the first voxel.
+//! - A 4D file (SPEC §8 "Time") gives all its frames in one [`ScalarField`], frame 0 first, with
+//!   [`ScalarField::frames`] counting them; the load limits count the voxels of all frames.
 //! - Every size is checked before the data is read: the header's dims are checked against
 //!   [`LoadLimits`], the expected byte count is computed with checked arithmetic and compared with
 //!   the file's real size (a file shorter or longer than the header says is an error), and a
@@ -123,7 +125,7 @@ pub struct ScalarField {
     /// Volumes in `values` (SPEC §8 "Time"): 1 for a 3D file; a 4D file's frame count.
     pub frames: u32,
     pub stored_type: ScalarType,
-    /// One-line facts for the UI ("4D file: opened volume 1 of 3", "NIfTI scl_slope 2.5 applied", ...).
+    /// One-line facts for the UI ("4D file: 3 frames", "NIfTI scl_slope 2.5 applied", ...).
     pub notes: Vec<String>,
 }
 

@@ -1,10 +1,15 @@
-//! NIfTI-1: `.nii`, `.nii.gz`, `.hdr` + `.img` (or `.hdr.gz` / `.img.gz`), either byte order.
+//! NIfTI-1 and NIfTI-2: `.nii`, `.nii.gz`, `.hdr` + `.img` (or `.hdr.gz` / `.img.gz`), either
+//! byte order.
 //!
-//! The 348-byte header is parsed by the `nifti` crate (which detects the byte order from
-//! `dim[0]`); the data is read here, because the crate's readers allocate the header's full
-//! size before they know whether the file holds it. `scl_slope`/`scl_inter` are applied when the
-//! slope is not 0, `pixdim[1..3]` are the spacing, and a 4D (or 5D..7D) file opens its first
-//! volume, saying so in the notes. NIfTI-2 (`sizeof_hdr` 540) is refused with a clear message.
+//! The 348-byte NIfTI-1 header is parsed by the `nifti` crate (which detects the byte order from
+//! `dim[0]`); the 540-byte NIfTI-2 header (magic `n+2`/`ni2` then `\0\r\n\x1a\n`, int64 dims
+//! and vox_offset, float64 pixdim and scl_slope/scl_inter) is parsed here, its byte order taken
+//! from `sizeof_hdr`. The data is read here, because the crate's readers allocate the header's
+//! full size before they know whether the file holds it. `scl_slope`/`scl_inter` are applied when
+//! the slope is neither 0 nor NaN, `pixdim[1..3]` are the spacing. A 4D file (`dim[4] > 1`) opens
+//! all its frames (SPEC §8 "Time"): `values` holds them one after another and
+//! [`ScalarField::frames`] counts them; of a 5D..7D file the frames of its first volume beyond the
+//! fourth dimension are opened, saying so in the notes.
 //! Supported datatypes: uint8, int8, uint16, int16, uint32, int32, float32, float64.
 
 use std::io::{BufReader, Read};
@@ -13,11 +18,12 @@ use std::path::{Path, PathBuf};
 use flate2::read::GzDecoder;
 
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_inflatable, decode_values, file_len, header_err,
-    io_err, read_at, read_decompressed, sanitize_spacing,
+    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values, file_len,
+    header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
 const HEADER_LEN: usize = 348;
+const HEADER2_LEN: usize = 540;
 
 fn scalar_type(datatype: i16) -> Option<ScalarType> {
     Some(match datatype {
@@ -61,49 +67,137 @@ fn image_file(hdr: &Path) -> PathBuf {
     if lower.ends_with(".gz") || (!plain.exists() && gz.exists()) { gz } else { plain }
 }
 
-/// Loads a NIfTI-1 file (`.nii`, `.nii.gz`, `.hdr`, `.hdr.gz`).
-pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
-    let mut raw = Vec::with_capacity(HEADER_LEN);
-    open(path)?
-        .take(HEADER_LEN as u64)
-        .read_to_end(&mut raw)
-        .map_err(|e| FormatError::Compressed { path: path.to_owned(), msg: format!("corrupt gzip stream in the header: {e}") })?;
-    if raw.len() < HEADER_LEN {
-        return Err(header_err(path, format!("{} bytes is shorter than a NIfTI-1 header (348 bytes)", raw.len())));
-    }
-    let sizeof_hdr = [i32::from_le_bytes(raw[..4].try_into().unwrap()), i32::from_be_bytes(raw[..4].try_into().unwrap())];
-    if sizeof_hdr.contains(&540) {
-        return Err(header_err(
-            path,
-            "NIfTI-2 (sizeof_hdr 540) is not supported; expected NIfTI-1 (sizeof_hdr 348); convert it to NIfTI-1",
-        ));
-    }
-    if !sizeof_hdr.contains(&348) {
-        return Err(header_err(path, format!("not a NIfTI-1 file: sizeof_hdr is {} (expected 348)", sizeof_hdr[0])));
-    }
-    let h = ::nifti::NiftiHeader::from_reader(&raw[..])
+/// What the loader needs of a NIfTI-1 or NIfTI-2 header, in the widths of NIfTI-2.
+struct Header {
+    version: u8,
+    big_endian: bool,
+    /// `ni1`/`ni2`: the data is in a separate `.img`.
+    pair: bool,
+    /// dim[0]: 1 to 7.
+    ndim: usize,
+    /// dim[1..=ndim] (1 beyond), each >= 1.
+    dim: [i64; 8],
+    datatype: i16,
+    bitpix: i16,
+    pixdim: [f64; 8],
+    vox_offset: f64,
+    slope: f64,
+    inter: f64,
+}
+
+/// The NIfTI-1 header (`raw` holds its 348 bytes), parsed by the `nifti` crate.
+fn header_1(path: &Path, raw: &[u8], stored_little: bool) -> Result<Header, FormatError> {
+    let h = ::nifti::NiftiHeader::from_reader(raw)
         .map_err(|e| header_err(path, format!("not a NIfTI-1 file ({e}); expected the magic \"n+1\" or \"ni1\"")))?;
     let big_endian = h.endianness == ::nifti::Endianness::Big;
-    let pair = &h.magic == b"ni1\0";
     // The nifti crate takes the byte order from dim[0]; sizeof_hdr says it too.
     // Where they disagree dim[0] is out of range, and is reported as stored.
-    let stored_little = sizeof_hdr[0] == 348;
     let dim0 = if stored_little { i16::from_le_bytes([raw[40], raw[41]]) } else { i16::from_be_bytes([raw[40], raw[41]]) };
     if !(1..=7).contains(&dim0) || big_endian == stored_little {
         return Err(header_err(path, format!("dim[0] is {dim0} (expected 1 to 7 dimensions)")));
     }
-    let ndim = dim0 as usize;
-    // dim[] is int16 in the format.
-    if let Some(k) = (1..=ndim).find(|&k| (h.dim[k] as i16) < 1) {
-        return Err(header_err(path, format!("dim[{k}] is {} (expected 1 or more)", h.dim[k] as i16)));
+    Ok(Header {
+        version: 1,
+        big_endian,
+        pair: &h.magic == b"ni1\0",
+        ndim: dim0 as usize,
+        // dim[] is int16 in NIfTI-1.
+        dim: h.dim.map(|d| d as i16 as i64),
+        datatype: h.datatype,
+        bitpix: h.bitpix,
+        pixdim: h.pixdim.map(|p| p as f64),
+        vox_offset: h.vox_offset as f64,
+        slope: h.scl_slope as f64,
+        inter: h.scl_inter as f64,
+    })
+}
+
+/// The NIfTI-2 header (`raw` holds its 540 bytes; `big_endian` from sizeof_hdr): int64 dims and
+/// vox_offset, float64 pixdim and scl_slope/scl_inter.
+fn header_2(path: &Path, raw: &[u8], big_endian: bool) -> Result<Header, FormatError> {
+    let magic = &raw[4..12];
+    let pair = match magic {
+        b"n+2\0\r\n\x1a\n" => false,
+        b"ni2\0\r\n\x1a\n" => true,
+        _ => {
+            return Err(header_err(
+                path,
+                format!(
+                    "not a NIfTI-2 file: the magic is {:?}; expected \"n+2\" or \"ni2\" then \\0\\r\\n\\x1a\\n",
+                    String::from_utf8_lossy(magic)
+                ),
+            ));
+        }
+    };
+    let bytes8 = |at: usize| -> [u8; 8] { raw[at..at + 8].try_into().unwrap() };
+    let i64_at = |at: usize| if big_endian { i64::from_be_bytes(bytes8(at)) } else { i64::from_le_bytes(bytes8(at)) };
+    let f64_at = |at: usize| if big_endian { f64::from_be_bytes(bytes8(at)) } else { f64::from_le_bytes(bytes8(at)) };
+    let i16_at = |at: usize| {
+        let b = [raw[at], raw[at + 1]];
+        if big_endian { i16::from_be_bytes(b) } else { i16::from_le_bytes(b) }
+    };
+    let dim: [i64; 8] = std::array::from_fn(|k| i64_at(16 + 8 * k));
+    if !(1..=7).contains(&dim[0]) {
+        return Err(header_err(path, format!("dim[0] is {} (expected 1 to 7 dimensions)", dim[0])));
+    }
+    Ok(Header {
+        version: 2,
+        big_endian,
+        pair,
+        ndim: dim[0] as usize,
+        dim,
+        datatype: i16_at(12),
+        bitpix: i16_at(14),
+        pixdim: std::array::from_fn(|k| f64_at(104 + 8 * k)),
+        vox_offset: i64_at(168) as f64,
+        slope: f64_at(176),
+        inter: f64_at(184),
+    })
+}
+
+/// Loads a NIfTI-1 or NIfTI-2 file (`.nii`, `.nii.gz`, `.hdr`, `.hdr.gz`).
+pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let mut raw = Vec::with_capacity(HEADER2_LEN);
+    open(path)?
+        .take(HEADER2_LEN as u64)
+        .read_to_end(&mut raw)
+        .map_err(|e| FormatError::Compressed { path: path.to_owned(), msg: format!("corrupt gzip stream in the header: {e}") })?;
+    if raw.len() < 4 {
+        return Err(header_err(path, format!("{} bytes is shorter than a NIfTI-1 header (348 bytes)", raw.len())));
+    }
+    let sizeof_hdr = [i32::from_le_bytes(raw[..4].try_into().unwrap()), i32::from_be_bytes(raw[..4].try_into().unwrap())];
+    let h = if sizeof_hdr.contains(&540) {
+        if raw.len() < HEADER2_LEN {
+            return Err(header_err(path, format!("{} bytes is shorter than a NIfTI-2 header (540 bytes)", raw.len())));
+        }
+        header_2(path, &raw, sizeof_hdr[1] == 540)?
+    } else if sizeof_hdr.contains(&348) {
+        if raw.len() < HEADER_LEN {
+            return Err(header_err(path, format!("{} bytes is shorter than a NIfTI-1 header (348 bytes)", raw.len())));
+        }
+        header_1(path, &raw[..HEADER_LEN], sizeof_hdr[0] == 348)?
+    } else if raw.len() < HEADER_LEN {
+        return Err(header_err(path, format!("{} bytes is shorter than a NIfTI-1 header (348 bytes)", raw.len())));
+    } else {
+        return Err(header_err(
+            path,
+            format!("not a NIfTI file: sizeof_hdr is {} (expected 348 for NIfTI-1 or 540 for NIfTI-2)", sizeof_hdr[0]),
+        ));
+    };
+    let header_len = if h.version == 2 { HEADER2_LEN } else { HEADER_LEN };
+    // NIfTI-1's float32 fields as stored (0.35245904, not 0.3524590432643890).
+    let shown = |v: f64| if h.version == 1 { (v as f32).to_string() } else { v.to_string() };
+    let (ndim, big_endian, pair) = (h.ndim, h.big_endian, h.pair);
+    if let Some(k) = (1..=ndim).find(|&k| h.dim[k] < 1) {
+        return Err(header_err(path, format!("dim[{k}] is {} (expected 1 or more)", h.dim[k])));
     }
     let dims3: [u64; 3] = std::array::from_fn(|i| if i < ndim { h.dim[i + 1] as u64 } else { 1 });
     let dims = check_dims(path, dims3, limits)?;
+    // dim[4] is time: its frames are read; dim[5..7] (vectors, ...) are volumes of their own, of
+    // which the first is opened.
+    let frames = check_frames(path, dims, if ndim >= 4 { h.dim[4] as u64 } else { 1 }, limits)?;
     let mut volumes = 1u64;
-    for &d in &h.dim[4..=ndim.max(3)] {
-        if d == 0 || d > i16::MAX as u16 {
-            return Err(header_err(path, format!("dims {:?} beyond the third are not valid (each must be >= 1)", &h.dim[1..=ndim])));
-        }
+    for &d in &h.dim[5..=ndim.max(4)] {
         volumes = volumes.saturating_mul(d as u64);
     }
     let ty = scalar_type(h.datatype).ok_or_else(|| {
@@ -115,21 +209,27 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     if h.bitpix as i64 != 8 * ty.size() as i64 {
         return Err(header_err(path, format!("bitpix {} does not match datatype {} ({ty}, {} bits)", h.bitpix, h.datatype, 8 * ty.size())));
     }
-    let expected = byte_count(path, dims, ty)?;
+    let expected = byte_count(path, dims, ty)?
+        .checked_mul(frames as u64)
+        .ok_or_else(|| header_err(path, "the header's dims overflow a 64-bit byte count"))?;
     crate::volume::progress::begin("reading", expected);
     let total = expected.checked_mul(volumes).ok_or_else(|| header_err(path, "the header's dims overflow a 64-bit byte count"))?;
     let vox = h.vox_offset;
-    if !vox.is_finite() || vox < 0.0 || vox.fract() != 0.0 || (!pair && vox < HEADER_LEN as f32) || vox > 1e12 {
+    if !vox.is_finite() || vox < 0.0 || vox.fract() != 0.0 || (!pair && vox < header_len as f64) || vox > 1e12 {
         return Err(header_err(
             path,
-            format!("vox_offset {vox} is not valid (expected a whole number >= {})", if pair { 0 } else { HEADER_LEN }),
+            format!("vox_offset {vox} is not valid (expected a whole number >= {})", if pair { 0 } else { header_len }),
         ));
     }
     let offset = vox as u64;
-    let (slope, inter) = (h.scl_slope, h.scl_inter);
-    if !slope.is_finite() || (slope != 0.0 && !inter.is_finite()) {
-        return Err(header_err(path, format!("scl_slope {slope} / scl_inter {inter} are not finite")));
+    let (slope, inter) = (h.slope, h.inter);
+    // A slope of 0 means unscaled data; so does NaN, as nibabel writes and reads it (its
+    // example_nifti2.nii.gz has scl_slope NaN).
+    let scaled = slope != 0.0 && !slope.is_nan();
+    if slope.is_infinite() || (scaled && !inter.is_finite()) {
+        return Err(header_err(path, format!("scl_slope {} / scl_inter {} are not finite", shown(slope), shown(inter))));
     }
+    let shown_dims = &h.dim[1..=ndim];
     let data_path = if pair { image_file(path) } else { path.to_owned() };
     let bytes = if is_gz(&data_path) {
         check_inflatable(&data_path, file_len(&data_path)?, offset.saturating_add(expected))?;
@@ -151,7 +251,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
                 path: data_path,
                 actual: actual.saturating_sub(offset),
                 expected: total,
-                what: format!("dims {:?} of {ty} after vox_offset {offset}", &h.dim[1..=ndim]),
+                what: format!("dims {shown_dims:?} of {ty} after vox_offset {offset}"),
             });
         }
         let mut b = Vec::with_capacity(expected as usize);
@@ -159,20 +259,26 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         b
     };
     let mut notes = Vec::new();
-    if volumes > 1 {
-        notes.push(format!("{ndim}D file: opened volume 1 of {volumes}"));
+    if h.version == 2 {
+        notes.push("NIfTI-2".into());
     }
-    let (s, i) = if slope != 0.0 { (slope as f64, inter as f64) } else { (1.0, 0.0) };
+    if frames > 1 {
+        notes.push(format!("4D file: {frames} frames"));
+    }
+    if volumes > 1 {
+        notes.push(format!("{ndim}D file (dims {shown_dims:?}): opened volume 1 of {volumes} beyond the fourth dimension"));
+    }
+    let (s, i) = if scaled { (slope, inter) } else { (1.0, 0.0) };
     if (s, i) != (1.0, 0.0) {
-        notes.push(format!("NIfTI scl_slope {slope} and scl_inter {inter} applied"));
+        notes.push(format!("NIfTI scl_slope {} and scl_inter {} applied", shown(slope), shown(inter)));
     }
     if big_endian {
-        notes.push("big-endian NIfTI-1".into());
+        notes.push(format!("big-endian NIfTI-{}", h.version));
     }
-    let pix: [f64; 3] = std::array::from_fn(|k| if k < ndim { h.pixdim[k + 1] as f64 } else { 1.0 });
+    let pix: [f64; 3] = std::array::from_fn(|k| if k < ndim { h.pixdim[k + 1] } else { 1.0 });
     let spacing = sanitize_spacing(pix, "pixdim", &mut notes);
     let values = decode_values(path, &bytes, dims, ty, big_endian, s, i)?;
-    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type: ty, notes })
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes })
 }
 
 #[cfg(test)]
@@ -266,14 +372,192 @@ mod tests {
             std::fs::write(&p, nii(big, &[2, 3, 4], &vals, 0.0, 5.0)).unwrap();
             assert_eq!(load_scalar(&p, &l).unwrap().unwrap().values[0], -1000.0);
         }
-        // 4D: two volumes of 2x3x2, first one opened.
-        let p = dir.path().join("four.nii.gz");
-        std::fs::write(&p, gz(&nii(false, &[2, 3, 2, 2], &vals, 1.0, 0.0))).unwrap();
+        // 4D: two frames of 2x3x2, both opened, frame 0 first; plain and gzipped.
+        for name in ["four.nii", "four.nii.gz"] {
+            let p = dir.path().join(name);
+            let bytes = nii(false, &[2, 3, 2, 2], &vals, 1.0, 0.0);
+            std::fs::write(&p, if name.ends_with(".gz") { gz(&bytes) } else { bytes }).unwrap();
+            let f = load_scalar(&p, &l).unwrap().unwrap();
+            assert_eq!((f.dims, f.frames), ([2, 3, 2], 2));
+            assert_eq!(f.values, vals.iter().map(|&v| v as f32).collect::<Vec<_>>());
+            assert!(f.notes.iter().any(|n| n == "4D file: 2 frames"), "{:?}", f.notes);
+        }
+        // 5D (2 frames x 2 components): the frames of the first component.
+        let vals48: Vec<i16> = (0..48).collect();
+        let p = dir.path().join("five.nii");
+        std::fs::write(&p, nii(false, &[2, 3, 2, 2, 2], &vals48, 1.0, 0.0)).unwrap();
         let f = load_scalar(&p, &l).unwrap().unwrap();
-        assert_eq!(f.dims, [2, 3, 2]);
-        assert_eq!(f.values.len(), 12);
-        assert_eq!(f.values[11], vals[11] as f32);
-        assert!(f.notes.iter().any(|n| n == "4D file: opened volume 1 of 2"), "{:?}", f.notes);
+        assert_eq!((f.dims, f.frames, f.values.len()), ([2, 3, 2], 2, 24));
+        assert_eq!(f.values[23], 23.0);
+        assert!(f.notes.iter().any(|n| n.contains("opened volume 1 of 2 beyond the fourth")), "{:?}", f.notes);
+        // A 4D dim[4] of 1 is a 3D volume.
+        std::fs::write(&p, nii(false, &[2, 3, 4, 1], &vals, 1.0, 0.0)).unwrap();
+        assert_eq!(load_scalar(&p, &l).unwrap().unwrap().frames, 1);
+        // The limits count every frame: 12 voxels x 2 frames.
+        std::fs::write(&p, nii(false, &[2, 3, 2, 2], &vals, 1.0, 0.0)).unwrap();
+        let tight = LoadLimits { max_voxels: 20, max_dim: 4096 };
+        let msg = err_names(load_scalar(&p, &tight).unwrap(), "five.nii");
+        assert!(msg.contains("2 frames of [2, 3, 2] are 24 voxels"), "{msg}");
+        // A NaN in frame 1 names the frame.
+        let mut f32s = [0.0f32; 24];
+        f32s[12 + 3] = f32::NAN;
+        let mut b = header(false, &[2, 3, 2, 2], 16, 32, [1.0; 3], 352.0, 1.0, 0.0, b"n+1\0");
+        b.extend([0u8; 4]);
+        b.extend(f32s.iter().flat_map(|v| v.to_le_bytes()));
+        std::fs::write(&p, b).unwrap();
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "five.nii");
+        assert!(msg.contains("voxel 15 (x 1, y 1, z 0, frame 1)"), "{msg}");
+    }
+
+    #[test]
+    fn stent_pulse_4d_all_frames() {
+        let f = load_scalar(&data("scalar/stent_pulse_4d.nii.gz"), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!((f.dims, f.frames, f.spacing, f.stored_type), ([64, 64, 128], 4, [1.0; 3], ScalarType::I16));
+        let n = 64 * 64 * 128;
+        assert_eq!(f.values.len(), 4 * n);
+        // Independently (nibabel get_fdata): the sum of each frame, and voxels that change.
+        let sums: Vec<f64> = f.values.chunks(n).map(|c| c.iter().map(|&v| v as f64).sum()).collect();
+        assert_eq!(sums, [2355044.0, 2437824.0, 2520604.0, 2603384.0]);
+        assert_eq!(f.min_max(), (0.0, 347.0));
+        let at = |i: usize| [0, 1, 2, 3].map(|t| f.values[t * n + i]);
+        assert_eq!(at(38 + 64 * (33 + 64 * 23)), [295.0, 235.0, 235.0, 235.0]);
+        assert_eq!(at(30 + 64 * (34 + 64 * 95)), [227.0, 227.0, 227.0, 347.0]);
+    }
+
+    /// A NIfTI-2 file: the 540-byte header, 4 bytes of extension flag, then `values` (int16).
+    #[allow(clippy::too_many_arguments)]
+    fn nii2(big: bool, magic: &[u8; 8], dim: &[i64], pixdim: [f64; 3], vox: i64, slope: f64, inter: f64, values: &[i16]) -> Vec<u8> {
+        let mut h = vec![0u8; HEADER2_LEN];
+        let put = |h: &mut Vec<u8>, at: usize, b: &[u8]| h[at..at + b.len()].copy_from_slice(b);
+        let e = |b: [u8; 8]| if big { b.iter().rev().copied().collect::<Vec<_>>() } else { b.to_vec() };
+        put(&mut h, 0, &if big { 540i32.to_be_bytes() } else { 540i32.to_le_bytes() });
+        put(&mut h, 4, magic);
+        put(&mut h, 12, &if big { 4i16.to_be_bytes() } else { 4i16.to_le_bytes() });
+        put(&mut h, 14, &if big { 16i16.to_be_bytes() } else { 16i16.to_le_bytes() });
+        put(&mut h, 16, &e((dim.len() as i64).to_le_bytes()));
+        for (k, &d) in dim.iter().enumerate() {
+            put(&mut h, 24 + 8 * k, &e(d.to_le_bytes()));
+        }
+        put(&mut h, 104, &e(1f64.to_le_bytes()));
+        for (k, &p) in pixdim.iter().enumerate() {
+            put(&mut h, 112 + 8 * k, &e(p.to_le_bytes()));
+        }
+        put(&mut h, 168, &e(vox.to_le_bytes()));
+        put(&mut h, 176, &e(slope.to_le_bytes()));
+        put(&mut h, 184, &e(inter.to_le_bytes()));
+        if magic.starts_with(b"n+2") {
+            h.extend([0u8; 4]);
+        }
+        h.extend(values.iter().flat_map(|v| if big { v.to_be_bytes() } else { v.to_le_bytes() }));
+        h
+    }
+
+    const N2: &[u8; 8] = b"n+2\0\r\n\x1a\n";
+
+    #[test]
+    fn nifti2_both_byte_orders_gz_pair_and_4d() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = LoadLimits::default();
+        let vals: Vec<i16> = (0..24).map(|v| v * 100 - 1000).collect();
+        for big in [false, true] {
+            // A float64 slope that float32 cannot hold exactly.
+            let bytes = nii2(big, N2, &[2, 3, 4], [0.5, 1.25, 2.0], 544, 0.1, 1024.5, &vals);
+            for name in ["t2.nii", "t2.nii.gz"] {
+                let p = dir.path().join(name);
+                std::fs::write(&p, if name.ends_with(".gz") { gz(&bytes) } else { bytes.clone() }).unwrap();
+                let f = load_scalar(&p, &l).unwrap().unwrap();
+                assert_eq!((f.dims, f.frames, f.spacing, f.stored_type), ([2, 3, 4], 1, [0.5, 1.25, 2.0], ScalarType::I16));
+                let want: Vec<f32> = vals.iter().map(|&v| (v as f64 * 0.1 + 1024.5) as f32).collect();
+                assert_eq!(f.values, want);
+                assert!(f.notes.iter().any(|n| n == "NIfTI-2"), "{:?}", f.notes);
+                assert!(f.notes.iter().any(|n| n == "NIfTI scl_slope 0.1 and scl_inter 1024.5 applied"), "{:?}", f.notes);
+                assert_eq!(f.notes.iter().any(|n| n == "big-endian NIfTI-2"), big, "{:?}", f.notes);
+            }
+            // 4D: 2 frames of 2x3x2; slope NaN (unscaled, as nibabel writes it).
+            let p = dir.path().join("t2_4d.nii");
+            std::fs::write(&p, nii2(big, N2, &[2, 3, 2, 2], [1.0; 3], 544, f64::NAN, f64::NAN, &vals)).unwrap();
+            let f = load_scalar(&p, &l).unwrap().unwrap();
+            assert_eq!((f.dims, f.frames), ([2, 3, 2], 2));
+            assert_eq!(f.values, vals.iter().map(|&v| v as f32).collect::<Vec<_>>());
+            // .hdr + .img (magic ni2, vox_offset 0).
+            let hdr = dir.path().join("pair2.hdr");
+            let all = nii2(big, b"ni2\0\r\n\x1a\n", &[2, 3, 4], [1.0, 2.0, 3.0], 0, 0.0, 0.0, &vals);
+            std::fs::write(&hdr, &all[..HEADER2_LEN]).unwrap();
+            std::fs::write(dir.path().join("pair2.img"), &all[HEADER2_LEN..]).unwrap();
+            let f = load_scalar(&hdr, &l).unwrap().unwrap();
+            assert_eq!((f.dims, f.spacing), ([2, 3, 4], [1.0, 2.0, 3.0]));
+            assert_eq!(f.values[23], 1300.0);
+        }
+    }
+
+    #[test]
+    fn nifti2_bad_headers() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = LoadLimits::default();
+        let vals: Vec<i16> = (0..24).collect();
+        let write = |name: &str, bytes: &[u8]| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, bytes).unwrap();
+            p
+        };
+        let good = nii2(false, N2, &[2, 3, 4], [1.0; 3], 544, 1.0, 0.0, &vals);
+        assert!(load_scalar(&write("good.nii", &good), &l).unwrap().is_ok());
+        let msg = err_names(load_scalar(&write("short2.nii", &good[..500]), &l).unwrap(), "short2.nii");
+        assert!(msg.contains("shorter than a NIfTI-2 header (540 bytes)"), "{msg}");
+        err_names(load_scalar(&write("trunc2.nii", &good[..good.len() - 2]), &l).unwrap(), "trunc2.nii");
+        let msg = err_names(
+            load_scalar(&write("magic2.nii", &nii2(false, b"n+1\0\0\0\0\0", &[2, 3, 4], [1.0; 3], 544, 1.0, 0.0, &vals)), &l).unwrap(),
+            "magic2.nii",
+        );
+        assert!(msg.contains("not a NIfTI-2 file"), "{msg}");
+        let msg = err_names(
+            load_scalar(&write("dim0.nii", &nii2(false, N2, &[2, 3, 4, 1, 1, 1, 1, 1], [1.0; 3], 544, 1.0, 0.0, &vals)), &l).unwrap(),
+            "dim0.nii",
+        );
+        assert!(msg.contains("dim[0] is 8 "), "{msg}");
+        // int64 dims beyond any limit, negative, and a frame count that overflows.
+        let msg = err_names(
+            load_scalar(&write("huge2.nii", &nii2(false, N2, &[1 << 40, 3, 4], [1.0; 3], 544, 1.0, 0.0, &vals)), &l).unwrap(),
+            "huge2.nii",
+        );
+        assert!(msg.contains("max_dim"), "{msg}");
+        let msg = err_names(
+            load_scalar(&write("neg2.nii", &nii2(false, N2, &[2, -3, 4], [1.0; 3], 544, 1.0, 0.0, &vals)), &l).unwrap(),
+            "neg2.nii",
+        );
+        assert!(msg.contains("dim[2] is -3 "), "{msg}");
+        let msg = err_names(
+            load_scalar(&write("t2.nii", &nii2(false, N2, &[2, 3, 4, i64::MAX], [1.0; 3], 544, 1.0, 0.0, &vals)), &l).unwrap(),
+            "t2.nii",
+        );
+        assert!(msg.contains("max_voxels"), "{msg}");
+        let vol6 = nii2(false, N2, &[2, 3, 4, 1, i64::MAX, i64::MAX], [1.0; 3], 544, 1.0, 0.0, &vals);
+        err_names(load_scalar(&write("overflow2.nii", &vol6), &l).unwrap(), "overflow2.nii");
+        // vox_offset inside the header; an infinite slope.
+        let msg = err_names(
+            load_scalar(&write("vox2.nii", &nii2(false, N2, &[2, 3, 4], [1.0; 3], 352, 1.0, 0.0, &vals)), &l).unwrap(),
+            "vox2.nii",
+        );
+        assert!(msg.contains("vox_offset 352 is not valid (expected a whole number >= 540)"), "{msg}");
+        let msg = err_names(
+            load_scalar(&write("inf2.nii", &nii2(false, N2, &[2, 3, 4], [1.0; 3], 544, f64::INFINITY, 0.0, &vals)), &l).unwrap(),
+            "inf2.nii",
+        );
+        assert!(msg.contains("scl_slope inf"), "{msg}");
+    }
+
+    #[test]
+    fn nibabel_example_nifti2() {
+        // nibabel's tests/data/example_nifti2.nii.gz: 32x20x12x2 int16, little-endian, an
+        // extension (vox_offset 608), scl_slope NaN. Expected values from nibabel get_fdata().
+        let f = load_scalar(&data("scalar/example_nifti2.nii.gz"), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!((f.dims, f.frames, f.stored_type), ([32, 20, 12], 2, ScalarType::I16));
+        // pixdim[3] is 2.19999909 as stored.
+        assert_eq!(f.spacing, [2.0, 2.0, 2.199_999_1_f64 as f32]);
+        assert_eq!(f.min_max(), (46.0, 757.0));
+        assert_eq!(f.values.iter().map(|&v| v as f64).sum::<f64>(), 6926802.0);
+        let at = |x: usize, y: usize, z: usize, t: usize| f.values[x + 32 * (y + 20 * (z + 12 * t))];
+        assert_eq!([at(0, 0, 0, 0), at(1, 0, 0, 0), at(31, 19, 11, 1), at(5, 6, 7, 1)], [424.0, 428.0, 457.0, 393.0]);
     }
 
     #[test]
