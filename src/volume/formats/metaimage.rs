@@ -2,7 +2,8 @@
 //! and `.mhd` with a separate data file.
 //!
 //! The header is `Key = Value` lines up to `ElementDataFile`, which must come last (keys are
-//! matched case-insensitively). Read: `NDims` (3), `DimSize`, `ElementType` (MET_UCHAR, MET_CHAR,
+//! matched case-insensitively). Read: `NDims` (3, or 4: the fourth axis, the slowest, is time and
+//! all its frames are read, SPEC §8), `DimSize`, `ElementType` (MET_UCHAR, MET_CHAR,
 //! MET_USHORT, MET_SHORT, MET_UINT, MET_INT, MET_FLOAT, MET_DOUBLE), `ElementSpacing` (else
 //! `ElementSize`), `ElementByteOrderMSB` / `BinaryDataByteOrderMSB`, `CompressedData` (a zlib
 //! stream), `HeaderSize` (bytes to skip in the data file; -1: the data is its last bytes, raw
@@ -14,8 +15,8 @@ use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_inflatable, decode_values, file_len, header_err,
-    io_err, read_at, read_decompressed, sanitize_spacing,
+    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values, file_len,
+    header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
 const MAX_HEADER: u64 = 1 << 20;
@@ -97,19 +98,26 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let ndims = ndims.ok_or_else(|| bad("no NDims".into()))?;
     let dim_size = dim_size.ok_or_else(|| bad("no DimSize".into()))?;
     let ty = ty.ok_or_else(|| bad("no ElementType".into()))?;
-    if ndims != 3 || dim_size.len() != 3 {
-        return Err(bad(format!("NDims {ndims}, DimSize {dim_size:?}; expected a 3D image")));
+    if !(ndims == 3 || ndims == 4) || dim_size.len() as u64 != ndims {
+        return Err(bad(format!("NDims {ndims}, DimSize {dim_size:?}; expected a 3D image (or 4D: x y z, then time)")));
     }
     if channels != 1 {
         return Err(bad(format!("ElementNumberOfChannels {channels}; expected 1 (a scalar image)")));
     }
     let dims = check_dims(path, [dim_size[0], dim_size[1], dim_size[2]], limits)?;
-    let expected = byte_count(path, dims, ty)?;
+    // NDims 4: the fourth axis, the slowest, is time (SPEC §8).
+    let frames = check_frames(path, dims, dim_size.get(3).copied().unwrap_or(1), limits)?;
+    let expected = byte_count(path, dims, ty)?
+        .checked_mul(frames as u64)
+        .ok_or_else(|| bad(format!("DimSize {dim_size:?} of {ty} overflows a 64-bit byte count")))?;
     crate::volume::progress::begin("reading", expected);
     let mut notes = Vec::new();
+    if frames > 1 {
+        notes.push(format!("4D MetaImage: {frames} frames"));
+    }
     let raw_spacing = match (&spacing, &size) {
-        (Some(s), _) | (None, Some(s)) if s.len() == 3 => [s[0], s[1], s[2]],
-        (Some(s), _) | (None, Some(s)) => return Err(bad(format!("{} spacing values for NDims 3", s.len()))),
+        (Some(s), _) | (None, Some(s)) if s.len() as u64 == ndims => [s[0], s[1], s[2]],
+        (Some(s), _) | (None, Some(s)) => return Err(bad(format!("{} spacing values for NDims {ndims}", s.len()))),
         (None, None) => [1.0; 3],
     };
     let spacing = sanitize_spacing(raw_spacing, "the MetaImage header", &mut notes);
@@ -146,14 +154,14 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         let start = if header_size == -1 { len.saturating_sub(expected).max(start) } else { start.saturating_add(header_size as u64) };
         let actual = len.saturating_sub(start);
         if actual != expected {
-            return Err(FormatError::Size { path: data_path.clone(), actual, expected, what: format!("DimSize {dims:?} of {ty}") });
+            return Err(FormatError::Size { path: data_path.clone(), actual, expected, what: format!("DimSize {dim_size:?} of {ty}") });
         }
         let mut b = Vec::with_capacity(expected as usize);
         read_at(&data_path, start, expected, &mut b)?;
         b
     };
     let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type: ty, notes })
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes })
 }
 
 #[cfg(test)]
@@ -204,6 +212,40 @@ mod tests {
         // 3e300 does not fit f32: refused as infinite.
         let msg = err_names(load_scalar(&p, &l).unwrap(), "d.mha");
         assert!(msg.contains("voxel 1"), "{msg}");
+    }
+
+    fn mha4(fields: &str, data: &[u8]) -> Vec<u8> {
+        let mut f = format!("ObjectType = Image\nNDims = 4\n{fields}ElementDataFile = LOCAL\n").into_bytes();
+        f.extend(data);
+        f
+    }
+
+    #[test]
+    fn four_d_frames() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = LoadLimits::default();
+        let vals: Vec<u8> = (0..2 * 2 * 3).flat_map(|v: i16| (v * 10 - 50).to_le_bytes()).collect();
+        let fields = "DimSize = 2 2 1 3\nElementType = MET_SHORT\nElementSpacing = 0.5 0.5 2 1\n";
+        let p = dir.path().join("t.mha");
+        std::fs::write(&p, mha4(fields, &vals)).unwrap();
+        let f = load_scalar(&p, &l).unwrap().unwrap();
+        assert_eq!((f.dims, f.frames, f.spacing), ([2, 2, 1], 3, [0.5, 0.5, 2.0]));
+        assert_eq!(f.values, (0..12).map(|v| (v * 10 - 50) as f32).collect::<Vec<_>>());
+        assert!(f.notes.iter().any(|n| n == "4D MetaImage: 3 frames"), "{:?}", f.notes);
+        // zlib-compressed, the same values.
+        let z = format!("{fields}CompressedData = True\n");
+        std::fs::write(&p, mha4(&z, &zlib(&vals))).unwrap();
+        assert_eq!(load_scalar(&p, &l).unwrap().unwrap().values, f.values);
+        // A frame short; NDims 4 with three sizes; beyond the limits.
+        std::fs::write(&p, mha4(fields, &vals[..16])).unwrap();
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "t.mha");
+        assert!(msg.contains("16 bytes of data, but the header says 24 bytes (DimSize [2, 2, 1, 3] of int16)"), "{msg}");
+        std::fs::write(&p, mha4("DimSize = 2 2 1\nElementType = MET_SHORT\n", &vals)).unwrap();
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "t.mha");
+        assert!(msg.contains("expected a 3D image (or 4D"), "{msg}");
+        std::fs::write(&p, mha4(fields, &vals)).unwrap();
+        let msg = err_names(load_scalar(&p, &LoadLimits { max_voxels: 11, max_dim: 4096 }).unwrap(), "t.mha");
+        assert!(msg.contains("3 frames of [2, 2, 1] are 12 voxels"), "{msg}");
     }
 
     #[test]

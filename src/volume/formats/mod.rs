@@ -7,11 +7,11 @@
 //!   crate, the NIfTI-2 header here; the data is read here, after the size checks.
 //! - [`nrrd`]: `.nrrd` (attached) and `.nhdr` (detached) headers; `data file:` as one name, `LIST`
 //!   or a `%d` pattern; `spacings` or the lengths of `space directions`; `raw` and `gzip`
-//!   encodings; both endians; `byte skip` and `line skip`; dimension 3, or 4 with a leading axis of
-//!   size 1.
+//!   encodings; both endians; `byte skip` and `line skip`; dimension 3, or 4 (a leading axis of
+//!   size 1 is dropped; else the fourth axis is time).
 //! - [`metaimage`]: `.mha` (`ElementDataFile = LOCAL`) and `.mhd` + data file, `CompressedData`
 //!   (zlib), `ElementSpacing` (else `ElementSize`), `ElementByteOrderMSB`/`BinaryDataByteOrderMSB`,
-//!   `HeaderSize`.
+//!   `HeaderSize`; NDims 3 or 4 (time).
 //! - [`dicom`]: a folder of single-frame DICOM slices (uncompressed transfer syntaxes), the largest
 //!   series by SeriesInstanceUID, ordered along the slice normal, RescaleSlope/Intercept applied.
 //! - [`raw`]: `name_64x64x128_int16.raw` (little-endian; rgba8 names are left to `volume::load`).

@@ -3,8 +3,9 @@
 //! Reads `.nrrd` (header and data in one file, the data after the first blank line) and `.nhdr`
 //! (a detached header) with `data file:` as one name, `LIST` (the names on the following header
 //! lines) or a pattern `name.%03d min max step` (`%d`, `%i`, `%u` with an optional zero-padded
-//! width); each data file then holds an equal share of the bytes. Fields: `dimension` (3, or 4 with
-//! a first axis of size 1), `type` (all of NRRD's aliases of the SPEC types: `uchar`, `short`,
+//! width); each data file then holds an equal share of the bytes. Fields: `dimension` (3, or 4:
+//! with a first axis of size 1 it is read as 3D, else the fourth axis, the slowest, is time and
+//! all its frames are read, SPEC §8), `type` (all of NRRD's aliases of the SPEC types: `uchar`, `short`,
 //! `signed short`, `int16`, `float`, `double`, ...), `sizes`, `spacings` or else the lengths of
 //! `space directions` (`space` beside `spacings` is accepted, as VTK does, though the NRRD spec
 //! and ITK do not), `endian` (little when missing, with a note), `encoding` (`raw`, `gzip`/`gz`),
@@ -16,8 +17,8 @@ use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_inflatable, decode_values, file_len, header_err,
-    io_err, read_at, read_decompressed, sanitize_spacing,
+    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values, file_len,
+    header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
 /// Most bytes of a header (a `LIST` of many slice names fits).
@@ -204,16 +205,25 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         return Err(bad(format!("sizes {sizes:?} do not match dimension {dimension}")));
     }
     let mut notes = Vec::new();
-    let skip_axis = match (dimension, sizes.first()) {
-        (3, _) => 0,
+    // Dimension 4: a first axis of size 1 (one component) is dropped; else the fourth axis, the
+    // slowest, is time (SPEC §8).
+    let (skip_axis, frame_count) = match (dimension, sizes.first()) {
+        (3, _) => (0, 1),
         (4, Some(1)) => {
             notes.push("4D NRRD with a first axis of size 1: read as 3D".to_string());
-            1
+            (1, 1)
         }
-        _ => return Err(bad(format!("dimension {dimension} with sizes {sizes:?}; expected 3 (or 4 with a first axis of size 1)"))),
+        (4, _) => (0, sizes[3]),
+        _ => return Err(bad(format!("dimension {dimension} with sizes {sizes:?}; expected 3 or 4 (x y z, then time)"))),
     };
     let dims = check_dims(path, [sizes[skip_axis], sizes[skip_axis + 1], sizes[skip_axis + 2]], limits)?;
-    let expected = byte_count(path, dims, ty)?;
+    let frames = check_frames(path, dims, frame_count, limits)?;
+    if frames > 1 {
+        notes.push(format!("4D NRRD: {frames} frames"));
+    }
+    let expected = byte_count(path, dims, ty)?
+        .checked_mul(frames as u64)
+        .ok_or_else(|| bad(format!("sizes {sizes:?} of {ty} overflow a 64-bit byte count")))?;
     crate::volume::progress::begin("reading", expected);
     let raw_spacing: [f64; 3] = if let Some(s) = &spacings {
         if s.len() != dimension as usize {
@@ -262,7 +272,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
             }
             let count = (max as i128 - min as i128) / step as i128 + 1;
             // In i128: a count of 2^64 must not wrap to 0, nor `k * step` overflow.
-            if count > MAX_FILES.min(dims.iter().map(|&d| d as u64).product()) as i128 {
+            if count > MAX_FILES.min(dims.iter().map(|&d| d as u64).product::<u64>() * frames as u64) as i128 {
                 return Err(bad(format!("data file pattern {df:?} names {count} files, more than the volume has voxels")));
             }
             (0..count)
@@ -289,7 +299,8 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let share = expected / n;
     let what = |header: &Path| {
         let files = if n > 1 { format!(" over {n} files") } else { String::new() };
-        format!("{dims:?} of {ty}{files}, header {}", header.display())
+        let frames = if frames > 1 { format!(" x {frames} frames") } else { String::new() };
+        format!("{dims:?}{frames} of {ty}{files}, header {}", header.display())
     };
     let open_at = |p: &Path, at: u64| -> Result<(BufReader<std::fs::File>, u64), FormatError> {
         let mut f = std::fs::File::open(p).map_err(io_err(p))?;
@@ -339,7 +350,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         }
     }
     let values = decode_values(path, &bytes, dims, ty, big_endian, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type: ty, notes })
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes })
 }
 
 #[cfg(test)]
@@ -412,6 +423,43 @@ mod tests {
         let v = load_scalar(&p, &l).unwrap().unwrap();
         assert_eq!((v.dims, v.spacing, v.stored_type), ([3, 1, 1], [2.0, 3.0, 4.0], ScalarType::F32));
         assert_eq!(v.values, [1.5, -0.5, 1e10]);
+        // 4D with time the fourth axis: 3 frames of 2x1x2, one detached file per frame (a pattern),
+        // the time axis' spacing nan and its direction none.
+        for t in 0..3i16 {
+            let b: Vec<u8> = (0..4i16).flat_map(|v| (100 * t + v).to_le_bytes()).collect();
+            std::fs::write(dir.path().join(format!("frame{t}.raw")), b).unwrap();
+        }
+        let p = dir.path().join("time.nhdr");
+        let h = "type: short\ndimension: 4\nsizes: 2 1 2 3\nspacings: 0.5 1 2 nan\nkinds: domain domain domain time\nendian: little\nencoding: raw\ndata file: frame%d.raw 0 2 1\n";
+        std::fs::write(&p, header(h)).unwrap();
+        let v = load_scalar(&p, &l).unwrap().unwrap();
+        assert_eq!((v.dims, v.frames, v.spacing), ([2, 1, 2], 3, [0.5, 1.0, 2.0]));
+        assert_eq!(v.values, [0.0, 1.0, 2.0, 3.0, 100.0, 101.0, 102.0, 103.0, 200.0, 201.0, 202.0, 203.0]);
+        assert!(v.notes.iter().any(|n| n == "4D NRRD: 3 frames"), "{:?}", v.notes);
+        // The same attached and gzipped, with space directions; a fourth axis of size 1 is 3D.
+        let all: Vec<u8> = (0..3i16).flat_map(|t| (0..4i16).flat_map(move |v| (100 * t + v).to_le_bytes())).collect();
+        let p = dir.path().join("time.nrrd");
+        let mut f = header(
+            "type: short\ndimension: 4\nsizes: 2 1 2 3\nspace directions: (0.5,0,0) (0,1,0) (0,0,2) none\nendian: little\nencoding: gzip\n",
+        )
+        .into_bytes();
+        f.extend(gz(&all));
+        std::fs::write(&p, f).unwrap();
+        let g = load_scalar(&p, &l).unwrap().unwrap();
+        assert_eq!((g.dims, g.frames, g.spacing, &g.values), (v.dims, 3, v.spacing, &v.values));
+        let mut f = header("type: short\ndimension: 4\nsizes: 2 1 2 1\nendian: little\nencoding: raw\n").into_bytes();
+        f.extend(&all[..8]);
+        std::fs::write(&p, f).unwrap();
+        let g = load_scalar(&p, &l).unwrap().unwrap();
+        assert_eq!((g.dims, g.frames, g.values.len()), ([2, 1, 2], 1, 4));
+        // Short by a frame; more frames than the limits allow.
+        let mut f = header("type: short\ndimension: 4\nsizes: 2 1 2 4\nendian: little\nencoding: raw\n").into_bytes();
+        f.extend(&all);
+        std::fs::write(&p, f).unwrap();
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "time.nrrd");
+        assert!(msg.contains("24 bytes of data, but the header says 32 bytes ([2, 1, 2] x 4 frames of int16"), "{msg}");
+        let msg = err_names(load_scalar(&p, &LoadLimits { max_voxels: 15, max_dim: 4096 }).unwrap(), "time.nrrd");
+        assert!(msg.contains("4 frames of [2, 1, 2] are 16 voxels"), "{msg}");
     }
 
     #[test]
