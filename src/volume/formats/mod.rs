@@ -12,6 +12,7 @@
 //! - [`metaimage`]: `.mha` (`ElementDataFile = LOCAL`) and `.mhd` + data file, `CompressedData`
 //!   (zlib), `ElementSpacing` (else `ElementSize`), `ElementByteOrderMSB`/`BinaryDataByteOrderMSB`,
 //!   `HeaderSize`; NDims 3 or 4 (time).
+//! - [`mgh`]: FreeSurfer `.mgh`, `.mgz` (gzip), nframes as frames.
 //! - [`dicom`]: a folder of single-frame DICOM slices (uncompressed transfer syntaxes), the largest
 //!   series by SeriesInstanceUID, ordered along the slice normal, RescaleSlope/Intercept applied.
 //! - [`raw`]: `name_64x64x128_int16.raw` (little-endian; rgba8 names are left to `volume::load`).
@@ -25,7 +26,8 @@
 //!   [`ScalarField::frames`] counting them; the load limits count the voxels of all frames.
 //! - Every size is checked before the data is read: the header's dims are checked against
 //!   [`LoadLimits`], the expected byte count is computed with checked arithmetic and compared with
-//!   the file's real size (a file shorter or longer than the header says is an error), and a
+//!   the file's real size (a file shorter or longer than the header says is an error; MGH's
+//!   optional footer may follow its data), and a
 //!   compressed stream is read through `take(expected + 1)` and must decompress to exactly the
 //!   expected size. A compressed file that could not decompress to the expected size (deflate
 //!   expands at most ~1032 times) is refused before anything is decompressed.
@@ -36,6 +38,7 @@
 pub mod dicom;
 pub mod dicom_lengths;
 pub mod metaimage;
+pub mod mgh;
 pub mod nifti;
 pub mod nrrd;
 pub mod phantom;
@@ -228,6 +231,8 @@ pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFiel
         nrrd::load(path, limits)
     } else if ends(".mha") || ends(".mhd") {
         metaimage::load(path, limits)
+    } else if ends(".mgh") || ends(".mgz") || ends(".mgh.gz") {
+        mgh::load(path, limits)
     } else if ends(".raw") {
         // Case does not matter: `CT_64X64X32_INT16.RAW` too.
         let (dims, ty) = raw::dims_and_type_from_name(&name)?;
