@@ -7,10 +7,19 @@
 //! It reads the structure only (tags, VRs, lengths; PS3.5 §7): the file meta
 //! group in explicit VR little endian, then the data set in the transfer
 //! syntax the meta group names. A deflated data set is left to the parser.
+//! Encapsulated pixel data (PS3.5 §A.4: PixelData of undefined length) is a
+//! sequence of fragments, each an item of defined length whose bytes are
+//! compressed data, never elements: the first (the basic offset table, a
+//! whole number of 4-byte offsets) and every fragment must fit the file, and a
+//! sequence delimiter of length 0 ends them. What follows the top-level
+//! PixelData is walked too: elements such as DataSetTrailingPadding are fine,
+//! and bytes that do not read as elements are reported as trailing, for the
+//! loader to drop with a note.
 
 const ITEM: (u16, u16) = (0xFFFE, 0xE000);
 const ITEM_END: (u16, u16) = (0xFFFE, 0xE00D);
 const SEQUENCE_END: (u16, u16) = (0xFFFE, 0xE0DD);
+const PIXEL_DATA: (u16, u16) = (0x7FE0, 0x0010);
 const UNDEFINED: u32 = 0xFFFF_FFFF;
 /// Deeper nesting than real files have; deeper is refused (no stack overflow).
 const MAX_DEPTH: usize = 32;
@@ -21,9 +30,26 @@ struct Syntax {
     big_endian: bool,
 }
 
+/// What the walk found besides the lengths being sound.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Walked {
+    /// The transfer syntax UID of the file meta group ("" when it names none).
+    pub transfer_syntax: String,
+    /// Where the top-level PixelData ends (`None`: no pixel data, or a deflated data set).
+    pub pixel_data_end: Option<usize>,
+    /// Encapsulated pixel data: the number of fragments after the basic offset table, and their bytes.
+    pub fragments: Option<(usize, u64)>,
+    /// Bytes after the top-level PixelData that do not read as elements (0 when what follows
+    /// it, such as DataSetTrailingPadding, is sound).
+    pub trailing: usize,
+}
+
 struct Walk<'a> {
     bytes: &'a [u8],
     pos: usize,
+    found: Walked,
+    /// Where the last complete top-level element ends.
+    top_end: usize,
 }
 
 impl Walk<'_> {
@@ -86,20 +112,77 @@ impl Walk<'_> {
                     tag.0, tag.1
                 ));
             }
+            let top_pixel_data = tag == PIXEL_DATA && depth == 0 && !in_item;
+            if len == UNDEFINED && tag == PIXEL_DATA {
+                // Encapsulated pixel data (in an icon image sequence too): fragments.
+                let fragments = self.fragments(syntax, end)?;
+                if top_pixel_data {
+                    self.found.fragments = Some(fragments);
+                    self.found.pixel_data_end = Some(self.pos);
+                    return Ok(());
+                }
+                continue;
+            }
             if len == UNDEFINED {
-                // A sequence, encapsulated pixel data or UN: items up to the sequence's end.
+                // A sequence or UN: items up to the sequence's end.
                 self.items(syntax, end, None, depth)?;
                 continue;
             }
             let value_end = self.pos.saturating_add(len as usize);
-            let is_sequence = vr == Some(*b"SQ") || (vr.is_none() && self.starts_an_item(syntax, len));
+            let is_sequence = vr == Some(*b"SQ") || (vr.is_none() && tag != PIXEL_DATA && self.starts_an_item(syntax, len));
             if is_sequence && value_end <= end {
                 self.items(syntax, value_end, Some(value_end), depth)?;
             } else {
                 self.value(tag, len, end)?;
             }
+            if top_pixel_data {
+                self.found.pixel_data_end = Some(self.pos);
+                return Ok(());
+            }
+            if depth == 0 && !in_item {
+                self.top_end = self.pos;
+            }
         }
         if in_item { Err("the file ends inside an item".into()) } else { Ok(()) }
+    }
+
+    /// The items of encapsulated pixel data up to its sequence delimiter: the basic offset
+    /// table, then the fragments (their count and bytes). No item is read as elements.
+    fn fragments(&mut self, syntax: Syntax, end: usize) -> Result<(usize, u64), String> {
+        let (mut count, mut bytes, mut first) = (0usize, 0u64, true);
+        loop {
+            let tag = (self.u16(syntax.big_endian)?, self.u16(syntax.big_endian)?);
+            let len = self.u32(syntax.big_endian)?;
+            match tag {
+                SEQUENCE_END if len == 0 => return Ok((count, bytes)),
+                SEQUENCE_END => {
+                    return Err(format!("the sequence delimiter of the encapsulated PixelData has length {len} (expected 0)"));
+                }
+                ITEM if len == UNDEFINED => return Err("a fragment of the encapsulated PixelData has an undefined length".into()),
+                ITEM => {
+                    let remaining = end - self.pos;
+                    if len as usize > remaining {
+                        return Err(format!(
+                            "a fragment of the encapsulated PixelData says it holds {len} bytes, but only {remaining} bytes remain"
+                        ));
+                    }
+                    if first && !len.is_multiple_of(4) {
+                        return Err(format!(
+                            "the basic offset table of the encapsulated PixelData holds {len} bytes, not a whole number of 4-byte offsets"
+                        ));
+                    }
+                    self.pos += len as usize;
+                    if !first {
+                        count += 1;
+                        bytes += len as u64;
+                    }
+                    first = false;
+                }
+                _ => {
+                    return Err(format!("({:04X},{:04X}) where a fragment of the encapsulated PixelData should be", tag.0, tag.1));
+                }
+            }
+        }
     }
 
     /// Whether an implicit-VR value of `len` bytes starts with an item tag
@@ -187,8 +270,8 @@ fn has_long_length(vr: &[u8]) -> bool {
 }
 
 /// `Err` with why when an element, item or sequence of the DICOM file
-/// `bytes` declares more bytes than it can hold.
-pub fn check(bytes: &[u8]) -> Result<(), String> {
+/// `bytes` declares more bytes than it can hold; else what the walk found.
+pub fn check(bytes: &[u8]) -> Result<Walked, String> {
     // After the preamble and magic code, or after the magic code alone (as dicom-object reads them).
     let start = if bytes.get(128..132) == Some(b"DICM") {
         132
@@ -197,7 +280,7 @@ pub fn check(bytes: &[u8]) -> Result<(), String> {
     } else {
         0
     };
-    let mut walk = Walk { bytes, pos: start };
+    let mut walk = Walk { bytes, pos: start, found: Walked::default(), top_end: start };
     // The file meta group: explicit VR little endian, group 0002.
     let mut transfer_syntax = String::new();
     while walk.bytes.get(walk.pos..walk.pos + 4).is_some_and(|t| t[..2] == [0x02, 0x00]) {
@@ -216,15 +299,26 @@ pub fn check(bytes: &[u8]) -> Result<(), String> {
             transfer_syntax = String::from_utf8_lossy(&bytes[value_start..walk.pos]).trim_end_matches(['\0', ' ']).to_owned();
         }
     }
+    walk.found.transfer_syntax = transfer_syntax.clone();
     let syntax = match transfer_syntax.as_str() {
         "1.2.840.10008.1.2" => Syntax { explicit: false, big_endian: false },
         "1.2.840.10008.1.2.2" => Syntax { explicit: true, big_endian: true },
         // Deflated: the parser inflates it (or refuses it); nothing to walk here.
-        "1.2.840.10008.1.2.1.99" => return Ok(()),
+        "1.2.840.10008.1.2.1.99" => return Ok(walk.found),
         // Explicit VR little endian, and every compressed syntax (whose data set is).
         _ => Syntax { explicit: true, big_endian: false },
     };
-    walk.elements(syntax, bytes.len(), false, 0)
+    walk.elements(syntax, bytes.len(), false, 0)?;
+    if let Some(end) = walk.found.pixel_data_end.filter(|&e| e < bytes.len()) {
+        // What follows the pixel data: sound elements, or bytes the loader drops.
+        let mut rest = Walk { bytes, pos: end, found: Walked::default(), top_end: end };
+        if rest.elements(syntax, bytes.len(), false, 0).is_err() || rest.found.pixel_data_end.is_some() {
+            // Sound elements (such as DataSetTrailingPadding) are kept; the rest is dropped.
+            let kept = if rest.found.pixel_data_end.is_some() { end } else { rest.top_end };
+            walk.found.trailing = bytes.len() - kept;
+        }
+    }
+    Ok(walk.found)
 }
 
 #[cfg(test)]
@@ -257,8 +351,68 @@ mod tests {
     #[test]
     fn the_sample_series_walks_cleanly() {
         for name in ["2062", "2392", "2693", "3023", "3353"] {
-            assert_eq!(check(&data(name)), Ok(()), "{name}");
+            let walked = check(&data(name)).unwrap();
+            assert_eq!(walked.transfer_syntax, "1.2.840.10008.1.2.1", "{name}");
+            assert_eq!((walked.pixel_data_end, walked.trailing), (Some(data(name).len()), 0), "{name}");
         }
+    }
+
+    fn test_file(name: &str) -> Vec<u8> {
+        std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/dicom-tests").join(name)).unwrap()
+    }
+
+    /// Where the first item of the encapsulated PixelData starts (after its 12-byte header).
+    fn first_item(b: &[u8]) -> usize {
+        b.windows(4).rposition(|w| w == [0xE0, 0x7F, 0x10, 0x00]).unwrap() + 12
+    }
+
+    #[test]
+    fn encapsulated_pixel_data_is_fragments_not_elements() {
+        for (name, ts, fragments) in [
+            ("MR_small_RLE.dcm", "1.2.840.10008.1.2.5", 1),
+            ("693_J2KI.dcm", "1.2.840.10008.1.2.4.91", 1),
+            ("JPGExtended.dcm", "1.2.840.10008.1.2.4.51", 1),
+            ("rtdose_rle.dcm", "1.2.840.10008.1.2.5", 15),
+        ] {
+            let b = test_file(name);
+            let walked = check(&b).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(walked.transfer_syntax, ts, "{name}");
+            assert_eq!(walked.fragments.map(|f| f.0), Some(fragments), "{name}");
+            assert_eq!(walked.trailing, 0, "{name}");
+        }
+        // MR_small_RLE.dcm: DataSetTrailingPadding (FFFC,FFFC) follows the pixel data.
+        let b = test_file("MR_small_RLE.dcm");
+        assert_eq!((check(&b).unwrap().pixel_data_end, b.len()), (Some(7652), 7790));
+        let b = test_file("693_J2KI.dcm");
+        let at = first_item(&b);
+        // The basic offset table: an item tag, then its length (0 here).
+        assert_eq!(&b[at..at + 4], &[0xFE, 0xFF, 0x00, 0xE0]);
+        let bot = u32::from_le_bytes(b[at + 4..at + 8].try_into().unwrap()) as usize;
+        let frag = at + 8 + bot;
+        // A fragment longer than the file.
+        let mut lie = b.clone();
+        lie[frag + 4..frag + 8].copy_from_slice(&0x7000_0000u32.to_le_bytes());
+        let msg = check(&lie).unwrap_err();
+        assert!(msg.contains("a fragment of the encapsulated PixelData says it holds 1879048192 bytes"), "{msg}");
+        // The delimiter cut off.
+        let msg = check(&b[..b.len() - 8]).unwrap_err();
+        assert!(msg.contains("ends inside an element header"), "{msg}");
+        // Something else where a fragment should be.
+        let mut lie = b.clone();
+        let n = lie.len();
+        lie[n - 8..n - 4].copy_from_slice(&[0x08, 0x00, 0x10, 0x00]);
+        let msg = check(&lie).unwrap_err();
+        assert!(msg.contains("(0008,0010) where a fragment of the encapsulated PixelData should be"), "{msg}");
+        // An offset table of 6 bytes (a fragment follows right after it in this file).
+        let mut lie = b.clone();
+        lie[at + 4..at + 8].copy_from_slice(&6u32.to_le_bytes());
+        let msg = check(&lie).unwrap_err();
+        assert!(msg.contains("not a whole number of 4-byte offsets"), "{msg}");
+        // Bytes after the pixel data that are no elements: reported, for the loader to drop.
+        let mut more = b.clone();
+        more.extend([0xAB; 37]);
+        let walked = check(&more).unwrap();
+        assert_eq!((walked.pixel_data_end, walked.trailing), (Some(b.len()), 37));
     }
 
     #[test]
@@ -285,7 +439,7 @@ mod tests {
         let msg = check(&truncated).unwrap_err();
         assert!(msg.contains("bytes remain"), "{msg}");
         // Without the preamble (the magic code first, as dicom-object also reads files).
-        assert_eq!(check(&bytes[128..]), Ok(()));
+        assert!(check(&bytes[128..]).is_ok());
         assert!(check(&truncated[128..]).unwrap_err().contains("bytes remain"));
     }
 }
