@@ -1,5 +1,5 @@
-//! A DICOM series: a folder of single-frame slices (`dicom-object` + `dicom-pixeldata`, the
-//! uncompressed transfer syntaxes only: no JPEG, RLE or deflate codecs are compiled in).
+//! DICOM: a folder of single-frame slices of one series, or one multi-frame file
+//! (`dicom-object` + `dicom-pixeldata` and the codecs of `dicom-transfer-syntax-registry`).
 //!
 //! Every file of the folder (not its subfolders) is tried; files that are not DICOM are ignored,
 //! but a folder with no DICOM file is an error. The files are grouped by SeriesInstanceUID; the
@@ -12,16 +12,34 @@
 //! (the column spacing), y = PixelSpacing[0] (the row spacing), z = the mean distance between
 //! consecutive slice positions; slices that coincide, or gaps that differ from the mean by more
 //! than 3 %, are an error. A single slice takes SliceThickness (else 1) as its z spacing.
-//! Pixel formats: BitsAllocated 8, 16 or 32 with PixelRepresentation 0 (unsigned) or 1 (signed),
-//! one sample per pixel. A value is the BitsStored bits of its cell ending at HighBit (the top
-//! one its sign when signed): bits outside them, such as overlays, are dropped. PixelData must
-//! hold Rows x Columns cells (plus one byte of padding to an even length).
+//!
+//! A multi-frame file (NumberOfFrames > 1) is a volume of its own: its frames are the slices,
+//! placed by the ImagePositionPatient of each frame's PlanePositionSequence in the
+//! PerFrameFunctionalGroupsSequence (orientation, pixel spacing and rescale from the shared or
+//! per-frame functional groups), or, for RT dose, by GridFrameOffsetVector along the normal from
+//! ImagePositionPatient, with DoseGridScaling applied (a note says "values in Gy" when DoseUnits
+//! is GY). A multi-frame file without either keeps its frames in stored order, spaced by
+//! SpacingBetweenSlices (else SliceThickness, else 1), with a note.
+//!
+//! Transfer syntaxes ([`TRANSFER_SYNTAXES`]): implicit and explicit VR little endian, explicit VR
+//! big endian, deflated explicit VR little endian, RLE lossless, JPEG baseline, extended and
+//! lossless, JPEG 2000 (and HTJ2K, through the same OpenJPEG decoder). Any other is refused in
+//! one line naming it and its UID before the pixel data is read (JPEG-LS: its decoder, CharLS,
+//! needs cmake to build).
+//!
+//! Pixel formats: BitsAllocated 1 (packed bits, read as 0 and 1), 8, 16 or 32 with
+//! PixelRepresentation 0 (unsigned) or 1 (signed), one sample per pixel. A value is the BitsStored
+//! bits of its cell ending at HighBit (the top one its sign when signed): bits outside them, such as
+//! overlays, are dropped. Native PixelData must hold Rows x Columns x frames cells (plus one byte
+//! of padding to an even length); bytes after the pixel data that are not DICOM elements are
+//! dropped with a note. MONOCHROME1 data is kept as stored (low values are what viewers show
+//! bright), with a note.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use dicom_object::{DefaultDicomObject, OpenFileOptions, Tag};
-use dicom_pixeldata::{ConvertOptions, ModalityLutOption, PixelDecoder};
+use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions, Tag};
+use dicom_pixeldata::{DecodedPixelData, PixelDecoder};
 
 use super::{
     FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err, sanitize_spacing,
@@ -31,39 +49,147 @@ const SERIES_INSTANCE_UID: Tag = Tag(0x0020, 0x000E);
 const IMAGE_POSITION_PATIENT: Tag = Tag(0x0020, 0x0032);
 const IMAGE_ORIENTATION_PATIENT: Tag = Tag(0x0020, 0x0037);
 const SAMPLES_PER_PIXEL: Tag = Tag(0x0028, 0x0002);
+const PHOTOMETRIC_INTERPRETATION: Tag = Tag(0x0028, 0x0004);
 const NUMBER_OF_FRAMES: Tag = Tag(0x0028, 0x0008);
 const ROWS: Tag = Tag(0x0028, 0x0010);
 const COLUMNS: Tag = Tag(0x0028, 0x0011);
 const PIXEL_SPACING: Tag = Tag(0x0028, 0x0030);
 const BITS_ALLOCATED: Tag = Tag(0x0028, 0x0100);
+const BITS_STORED: Tag = Tag(0x0028, 0x0101);
+const HIGH_BIT: Tag = Tag(0x0028, 0x0102);
 const PIXEL_REPRESENTATION: Tag = Tag(0x0028, 0x0103);
 const RESCALE_INTERCEPT: Tag = Tag(0x0028, 0x1052);
 const RESCALE_SLOPE: Tag = Tag(0x0028, 0x1053);
 const SLICE_THICKNESS: Tag = Tag(0x0018, 0x0050);
+const SPACING_BETWEEN_SLICES: Tag = Tag(0x0018, 0x0088);
+const DOSE_UNITS: Tag = Tag(0x3004, 0x0002);
+const GRID_FRAME_OFFSET_VECTOR: Tag = Tag(0x3004, 0x000C);
+const DOSE_GRID_SCALING: Tag = Tag(0x3004, 0x000E);
+const SHARED_FUNCTIONAL_GROUPS: Tag = Tag(0x5200, 0x9229);
+const PER_FRAME_FUNCTIONAL_GROUPS: Tag = Tag(0x5200, 0x9230);
+const PLANE_POSITION_SEQUENCE: Tag = Tag(0x0020, 0x9113);
+const PLANE_ORIENTATION_SEQUENCE: Tag = Tag(0x0020, 0x9116);
+const PIXEL_MEASURES_SEQUENCE: Tag = Tag(0x0028, 0x9110);
+const PIXEL_VALUE_TRANSFORMATION_SEQUENCE: Tag = Tag(0x0028, 0x9145);
 const PIXEL_DATA: Tag = Tag(0x7FE0, 0x0010);
 
 /// Most files of a folder that are tried.
 const MAX_FILES: usize = 100_000;
 /// Gaps between slices may differ from their mean by this fraction.
 const GAP_TOLERANCE: f64 = 0.03;
+/// RLE expands at most 64 times: a replicate run is 2 bytes for up to 128 (PS3.5 §G.3.1).
+const RLE_MAX_RATIO: u64 = 64;
 
-/// What one slice's header says.
+/// How the pixel data of a transfer syntax is read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Codec {
+    /// Uncompressed: read by `dicom-object`.
+    Native,
+    /// Deflated data set (`flate2`, through `dicom-object`'s `deflate` feature); the pixels are native.
+    Deflate,
+    /// RLE, decoded here ([`rle_frame`]: 8, 16 and 32 bits; the registry's decoder has no 32).
+    Rle,
+    /// `jpeg-decoder` (pure Rust).
+    Jpeg,
+    /// OpenJPEG (C, compiled by `openjpeg-sys` with the `cc` crate).
+    Jpeg2000,
+}
+
+/// Transfer syntaxes by UID (PS3.6 names) and how each is read; `None`: refused.
+pub const TRANSFER_SYNTAXES: &[(&str, &str, Option<Codec>)] = &[
+    ("1.2.840.10008.1.2", "Implicit VR Little Endian", Some(Codec::Native)),
+    ("1.2.840.10008.1.2.1", "Explicit VR Little Endian", Some(Codec::Native)),
+    ("1.2.840.10008.1.2.2", "Explicit VR Big Endian", Some(Codec::Native)),
+    ("1.2.840.10008.1.2.1.99", "Deflated Explicit VR Little Endian", Some(Codec::Deflate)),
+    ("1.2.840.10008.1.2.5", "RLE Lossless", Some(Codec::Rle)),
+    ("1.2.840.10008.1.2.4.50", "JPEG Baseline (Process 1)", Some(Codec::Jpeg)),
+    ("1.2.840.10008.1.2.4.51", "JPEG Extended (Process 2 & 4)", Some(Codec::Jpeg)),
+    ("1.2.840.10008.1.2.4.57", "JPEG Lossless, Non-Hierarchical (Process 14)", Some(Codec::Jpeg)),
+    (
+        "1.2.840.10008.1.2.4.70",
+        "JPEG Lossless, Non-Hierarchical, First-Order Prediction (Process 14 [Selection Value 1])",
+        Some(Codec::Jpeg),
+    ),
+    ("1.2.840.10008.1.2.4.90", "JPEG 2000 Image Compression (Lossless Only)", Some(Codec::Jpeg2000)),
+    ("1.2.840.10008.1.2.4.91", "JPEG 2000 Image Compression", Some(Codec::Jpeg2000)),
+    ("1.2.840.10008.1.2.4.201", "High-Throughput JPEG 2000 Image Compression (Lossless Only)", Some(Codec::Jpeg2000)),
+    ("1.2.840.10008.1.2.4.202", "High-Throughput JPEG 2000 with RPCL Options Image Compression (Lossless Only)", Some(Codec::Jpeg2000)),
+    ("1.2.840.10008.1.2.4.203", "High-Throughput JPEG 2000 Image Compression", Some(Codec::Jpeg2000)),
+    ("1.2.840.10008.1.2.1.98", "Encapsulated Uncompressed Explicit VR Little Endian", None),
+    ("1.2.840.10008.1.2.4.80", "JPEG-LS Lossless Image Compression", None),
+    ("1.2.840.10008.1.2.4.81", "JPEG-LS Lossy (Near-Lossless) Image Compression", None),
+    ("1.2.840.10008.1.2.4.92", "JPEG 2000 Part 2 Multi-component Image Compression (Lossless Only)", None),
+    ("1.2.840.10008.1.2.4.93", "JPEG 2000 Part 2 Multi-component Image Compression", None),
+    ("1.2.840.10008.1.2.4.94", "JPIP Referenced", None),
+    ("1.2.840.10008.1.2.4.95", "JPIP Referenced Deflate", None),
+    ("1.2.840.10008.1.2.4.100", "MPEG2 Main Profile / Main Level", None),
+    ("1.2.840.10008.1.2.4.101", "MPEG2 Main Profile / High Level", None),
+    ("1.2.840.10008.1.2.4.102", "MPEG-4 AVC/H.264 High Profile / Level 4.1", None),
+    ("1.2.840.10008.1.2.4.103", "MPEG-4 AVC/H.264 BD-compatible High Profile / Level 4.1", None),
+    ("1.2.840.10008.1.2.4.107", "HEVC/H.265 Main Profile / Level 5.1", None),
+    ("1.2.840.10008.1.2.4.108", "HEVC/H.265 Main 10 Profile / Level 5.1", None),
+    ("1.2.840.10008.1.2.4.110", "JPEG XL Lossless", None),
+    ("1.2.840.10008.1.2.4.111", "JPEG XL JPEG Recompression", None),
+    ("1.2.840.10008.1.2.4.112", "JPEG XL", None),
+    ("1.2.840.10008.1.2.8.1", "Deflated Image Frame Compression", None),
+];
+
+/// How the transfer syntax `uid` is read, or why it is refused (one line naming it and its UID).
+pub fn codec_of(uid: &str) -> Result<Codec, String> {
+    // A file without one in its meta group is read as explicit VR little endian, as the parser does.
+    let uid = if uid.is_empty() { "1.2.840.10008.1.2.1" } else { uid };
+    match TRANSFER_SYNTAXES.iter().find(|t| t.0 == uid) {
+        Some((_, _, Some(codec))) => Ok(*codec),
+        Some((_, name, None)) => {
+            let why = if name.starts_with("JPEG-LS") { " (its decoder, CharLS, needs cmake to build)" } else { "" };
+            Err(format!(
+                "transfer syntax {name} ({uid}) is not supported{why}; expected uncompressed, deflated, RLE, JPEG baseline/extended/lossless or JPEG 2000"
+            ))
+        }
+        None => Err(format!(
+            "transfer syntax {uid} is not one this loader knows; expected uncompressed, deflated, RLE, JPEG baseline/extended/lossless or JPEG 2000"
+        )),
+    }
+}
+
+/// The PS3.6 name of a transfer syntax (its UID when unknown).
+fn syntax_name(uid: &str) -> &str {
+    TRANSFER_SYNTAXES.iter().find(|t| t.0 == uid).map_or(uid, |t| t.1)
+}
+
+/// What one file's header says.
 #[derive(Clone, Debug)]
 struct Slice {
     path: PathBuf,
     series: String,
+    transfer_syntax: String,
     position: Option<[f64; 3]>,
     orientation: Option<[f64; 6]>,
     rows: u32,
     columns: u32,
     pixel_spacing: Option<[f64; 2]>,
     bits: u16,
+    bits_stored: u16,
+    high_bit: u16,
     signed: bool,
     samples: u16,
+    photometric: String,
     frames: u32,
     slope: f64,
     intercept: f64,
     thickness: Option<f64>,
+    spacing_between: Option<f64>,
+    /// Per frame (enhanced multi-frame): the position and rescale of its functional groups.
+    frame_positions: Option<Vec<Option<[f64; 3]>>>,
+    frame_rescale: Vec<Option<(f64, f64)>>,
+    /// RT dose: GridFrameOffsetVector, DoseGridScaling, DoseUnits.
+    grid_offsets: Option<Vec<f64>>,
+    dose_scaling: Option<f64>,
+    dose_units: Option<String>,
+    /// Encapsulated pixel data: the bytes of its fragments.
+    fragment_bytes: Option<u64>,
+    /// Bytes after the pixel data that were dropped.
+    trailing: usize,
     /// The file as read (and length-checked) once: its header and its pixel
     /// data are both parsed from these bytes.
     bytes: FileBytes,
@@ -79,16 +205,64 @@ impl std::fmt::Debug for FileBytes {
     }
 }
 
-fn floats(obj: &DefaultDicomObject, tag: Tag) -> Option<Vec<f64>> {
+/// The bytes of an element stored with VR UN (some writers do so for known attributes), `None`
+/// for another VR.
+fn un_bytes(obj: &InMemDicomObject, tag: Tag) -> Option<Option<Vec<u8>>> {
+    let e = obj.element_opt(tag).ok().flatten()?;
+    if e.vr().to_string() != "UN" {
+        return Some(None);
+    }
+    Some(Some(e.to_bytes().ok()?.into_owned()))
+}
+
+/// UN bytes as the text of a string VR (DS, IS, CS, UI): printable ASCII, padding trimmed.
+fn un_text(bytes: &[u8]) -> Option<String> {
+    let text = std::str::from_utf8(bytes).ok()?.trim_matches(['\0', ' ']);
+    text.bytes().all(|b| (0x20..0x7F).contains(&b)).then(|| text.to_string())
+}
+
+fn floats(obj: &InMemDicomObject, tag: Tag) -> Option<Vec<f64>> {
+    if let Some(bytes) = un_bytes(obj, tag)? {
+        return un_text(&bytes)?.split('\\').map(|t| t.trim().parse().ok()).collect();
+    }
     obj.element_opt(tag).ok().flatten()?.to_multi_float64().ok()
 }
 
-fn float(obj: &DefaultDicomObject, tag: Tag) -> Option<f64> {
+fn float(obj: &InMemDicomObject, tag: Tag) -> Option<f64> {
     floats(obj, tag)?.first().copied()
 }
 
-fn int(obj: &DefaultDicomObject, tag: Tag) -> Option<i64> {
+fn int(obj: &InMemDicomObject, tag: Tag) -> Option<i64> {
+    if let Some(b) = un_bytes(obj, tag)? {
+        // US (2 bytes), UL (4), or IS text.
+        return match b.len() {
+            2 => Some(u16::from_le_bytes([b[0], b[1]]) as i64),
+            4 if un_text(&b).is_none_or(|t| t.parse::<i64>().is_err()) => Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64),
+            _ => un_text(&b)?.split('\\').next()?.trim().parse().ok(),
+        };
+    }
     obj.element_opt(tag).ok().flatten()?.to_int::<i64>().ok()
+}
+
+fn text(obj: &InMemDicomObject, tag: Tag) -> Option<String> {
+    if let Some(bytes) = un_bytes(obj, tag)? {
+        return un_text(&bytes);
+    }
+    Some(obj.element_opt(tag).ok().flatten()?.to_str().ok()?.trim().to_string())
+}
+
+/// The items of the sequence `tag`.
+fn items(obj: &InMemDicomObject, tag: Tag) -> &[InMemDicomObject] {
+    obj.element_opt(tag).ok().flatten().and_then(|e| e.items()).unwrap_or(&[])
+}
+
+/// The first item of the sequence `inner` in the first item of `outer`.
+fn group(outer: Option<&InMemDicomObject>, inner: Tag) -> Option<&InMemDicomObject> {
+    items(outer?, inner).first()
+}
+
+fn finite<const N: usize>(v: Vec<f64>) -> Option<[f64; N]> {
+    if v.iter().all(|x| x.is_finite()) { v.try_into().ok() } else { None }
 }
 
 /// Largest slice file read; a bigger file in the folder is not one of its slices.
@@ -102,40 +276,79 @@ fn read_slice(path: &Path) -> Result<Option<Slice>, FormatError> {
     if size > MAX_SLICE_BYTES {
         return Ok(None);
     }
-    let bytes = std::fs::read(path).map_err(io_err(path))?;
+    let mut bytes = std::fs::read(path).map_err(io_err(path))?;
     // The parser finds the magic code after a preamble or at the start; without it, it reads nothing.
+    let mut walked = dicom_lengths::Walked::default();
     if bytes.get(128..132) == Some(b"DICM") || bytes.get(..4) == Some(b"DICM") {
-        dicom_lengths::check(&bytes).map_err(|e| header_err(path, e))?;
+        walked = dicom_lengths::check(&bytes).map_err(|e| header_err(path, e))?;
     }
-    Ok(read_header(path, FileBytes(std::sync::Arc::new(bytes))))
+    if walked.trailing > 0 {
+        bytes.truncate(bytes.len() - walked.trailing);
+    }
+    let slice = read_header(path, FileBytes(std::sync::Arc::new(bytes)), &walked);
+    if slice.is_none() && !walked.transfer_syntax.is_empty() {
+        // The parser reads no data set of a transfer syntax it does not know.
+        codec_of(&walked.transfer_syntax).map_err(|e| header_err(path, e))?;
+    }
+    Ok(slice)
 }
 
-fn read_header(path: &Path, bytes: FileBytes) -> Option<Slice> {
+fn read_header(path: &Path, bytes: FileBytes, walked: &dicom_lengths::Walked) -> Option<Slice> {
     let obj = OpenFileOptions::new().read_until(PIXEL_DATA).from_reader(&bytes.0[..]).ok()?;
     let rows = int(&obj, ROWS)?;
     let columns = int(&obj, COLUMNS)?;
-    let arr = |v: Vec<f64>| -> Option<Vec<f64>> { v.iter().all(|x| x.is_finite()).then_some(v) };
+    let shared = items(&obj, SHARED_FUNCTIONAL_GROUPS).first();
+    let per_frame = items(&obj, PER_FRAME_FUNCTIONAL_GROUPS);
+    // Enhanced multi-frame files keep these in functional groups: the shared ones, else the first frame's.
+    let in_groups = |seq: Tag, tag: Tag| -> Option<Vec<f64>> {
+        group(shared, seq).and_then(|g| floats(g, tag)).or_else(|| group(per_frame.first(), seq).and_then(|g| floats(g, tag)))
+    };
+    let rescale = |g: Option<&InMemDicomObject>| -> Option<(f64, f64)> {
+        let t = group(g, PIXEL_VALUE_TRANSFORMATION_SEQUENCE)?;
+        Some((float(t, RESCALE_SLOPE).unwrap_or(1.0), float(t, RESCALE_INTERCEPT).unwrap_or(0.0)))
+    };
+    let (slope, intercept) = match (float(&obj, RESCALE_SLOPE), float(&obj, RESCALE_INTERCEPT)) {
+        (None, None) => rescale(shared).unwrap_or((1.0, 0.0)),
+        (s, i) => (s.unwrap_or(1.0), i.unwrap_or(0.0)),
+    };
+    let frame_positions = (!per_frame.is_empty()).then(|| {
+        per_frame
+            .iter()
+            .map(|f| group(Some(f), PLANE_POSITION_SEQUENCE).and_then(|g| floats(g, IMAGE_POSITION_PATIENT)).and_then(finite))
+            .collect()
+    });
     Some(Slice {
         path: path.to_owned(),
-        series: obj
-            .element_opt(SERIES_INSTANCE_UID)
-            .ok()
-            .flatten()
-            .and_then(|e| e.to_str().ok())
-            .map(|s| s.trim().to_string())
-            .unwrap_or_default(),
-        position: floats(&obj, IMAGE_POSITION_PATIENT).and_then(arr).and_then(|v| v.try_into().ok()),
-        orientation: floats(&obj, IMAGE_ORIENTATION_PATIENT).and_then(arr).and_then(|v| v.try_into().ok()),
+        series: text(&obj, SERIES_INSTANCE_UID).unwrap_or_default(),
+        transfer_syntax: obj.meta().transfer_syntax().trim_end_matches(['\0', ' ']).to_string(),
+        position: floats(&obj, IMAGE_POSITION_PATIENT).and_then(finite),
+        orientation: floats(&obj, IMAGE_ORIENTATION_PATIENT)
+            .or_else(|| in_groups(PLANE_ORIENTATION_SEQUENCE, IMAGE_ORIENTATION_PATIENT))
+            .and_then(finite),
         rows: u32::try_from(rows).ok()?,
         columns: u32::try_from(columns).ok()?,
-        pixel_spacing: floats(&obj, PIXEL_SPACING).and_then(|v| v.try_into().ok()),
+        pixel_spacing: floats(&obj, PIXEL_SPACING)
+            .or_else(|| in_groups(PIXEL_MEASURES_SEQUENCE, PIXEL_SPACING))
+            .and_then(|v| v.try_into().ok()),
         bits: int(&obj, BITS_ALLOCATED).and_then(|b| u16::try_from(b).ok()).unwrap_or(0),
+        bits_stored: int(&obj, BITS_STORED).and_then(|b| u16::try_from(b).ok()).unwrap_or(0),
+        high_bit: int(&obj, HIGH_BIT).and_then(|b| u16::try_from(b).ok()).unwrap_or(0),
         signed: int(&obj, PIXEL_REPRESENTATION) == Some(1),
         samples: int(&obj, SAMPLES_PER_PIXEL).and_then(|s| u16::try_from(s).ok()).unwrap_or(1),
+        photometric: text(&obj, PHOTOMETRIC_INTERPRETATION).unwrap_or_default(),
         frames: int(&obj, NUMBER_OF_FRAMES).and_then(|f| u32::try_from(f).ok()).unwrap_or(1),
-        slope: float(&obj, RESCALE_SLOPE).unwrap_or(1.0),
-        intercept: float(&obj, RESCALE_INTERCEPT).unwrap_or(0.0),
-        thickness: float(&obj, SLICE_THICKNESS),
+        slope,
+        intercept,
+        thickness: float(&obj, SLICE_THICKNESS).or_else(|| in_groups(PIXEL_MEASURES_SEQUENCE, SLICE_THICKNESS)?.first().copied()),
+        spacing_between: float(&obj, SPACING_BETWEEN_SLICES)
+            .or_else(|| in_groups(PIXEL_MEASURES_SEQUENCE, SPACING_BETWEEN_SLICES)?.first().copied()),
+        frame_positions,
+        frame_rescale: per_frame.iter().map(|f| rescale(Some(f))).collect(),
+        grid_offsets: floats(&obj, GRID_FRAME_OFFSET_VECTOR),
+        dose_scaling: float(&obj, DOSE_GRID_SCALING),
+        dose_units: text(&obj, DOSE_UNITS),
+        fragment_bytes: walked.fragments.map(|f| f.1),
+        trailing: walked.trailing,
         bytes,
     })
 }
@@ -209,6 +422,214 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
     load_series(dir, limits, None)
 }
 
+/// One slice of the volume: a single-frame file, or a frame of a multi-frame file.
+#[derive(Clone, Copy, Debug)]
+struct Plane<'a> {
+    slice: &'a Slice,
+    frame: u32,
+    position: Option<[f64; 3]>,
+    slope: f64,
+    intercept: f64,
+}
+
+impl Plane<'_> {
+    /// How messages name it: the file, and the frame (from 1) of a multi-frame file.
+    fn label(&self) -> String {
+        if self.slice.frames > 1 { format!("{} frame {}", name(&self.slice.path), self.frame + 1) } else { name(&self.slice.path) }
+    }
+}
+
+/// The planes of the multi-frame file `s`, placed by its per-frame positions or grid frame
+/// offsets (`None` positions: neither), with their rescale; notes say how.
+fn frames_of<'a>(s: &'a Slice, notes: &mut Vec<String>) -> Result<Vec<Plane<'a>>, FormatError> {
+    let n = s.frames as usize;
+    let count_err = |what: &str, k: usize| header_err(&s.path, format!("{what} has {k} entries for NumberOfFrames {n}"));
+    let positions: Vec<Option<[f64; 3]>> = if let Some(p) = s.frame_positions.as_ref().filter(|p| p.iter().any(Option::is_some)) {
+        if p.len() != n {
+            return Err(count_err("PerFrameFunctionalGroupsSequence", p.len()));
+        }
+        if let Some(k) = p.iter().position(Option::is_none) {
+            return Err(header_err(&s.path, format!("frame {} has no PlanePositionSequence ImagePositionPatient", k + 1)));
+        }
+        notes.push(format!("multi-frame DICOM: {n} frames as slices, placed by their PlanePositionSequence"));
+        p.clone()
+    } else if let Some(off) = &s.grid_offsets {
+        if off.len() != n {
+            return Err(count_err("GridFrameOffsetVector", off.len()));
+        }
+        let ipp = s.position.ok_or_else(|| header_err(&s.path, "GridFrameOffsetVector without ImagePositionPatient"))?;
+        let o = s.orientation.ok_or_else(|| header_err(&s.path, "GridFrameOffsetVector without ImageOrientationPatient"))?;
+        let normal = cross([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
+        let len = dot(normal, normal).sqrt();
+        if len.is_nan() || len <= 0.5 || off.iter().any(|v| !v.is_finite()) {
+            return Err(header_err(&s.path, format!("ImageOrientationPatient {o:?} or GridFrameOffsetVector cannot place the frames")));
+        }
+        // Relative offsets start at 0; absolute ones at ImagePositionPatient's (PS3.3 C.8.8.3.2): both from the first.
+        notes.push(format!("multi-frame DICOM: {n} frames as slices, placed by GridFrameOffsetVector"));
+        off.iter().map(|&d| Some(std::array::from_fn(|i| ipp[i] + (d - off[0]) * normal[i] / len))).collect()
+    } else {
+        notes.push(format!("multi-frame DICOM: {n} frames as slices in stored order (no per-frame positions)"));
+        vec![None; n]
+    };
+    let dose = s.dose_scaling.filter(|_| s.grid_offsets.is_some() || s.dose_units.is_some());
+    if let Some(scaling) = dose {
+        let units = s.dose_units.as_deref().unwrap_or("");
+        notes.push(if units.eq_ignore_ascii_case("GY") {
+            format!("RT dose: DoseGridScaling {scaling} applied; values in Gy")
+        } else {
+            format!("RT dose: DoseGridScaling {scaling} applied; DoseUnits {units:?}")
+        });
+    }
+    Ok(positions
+        .into_iter()
+        .enumerate()
+        .map(|(k, position)| {
+            let (slope, intercept) = match dose {
+                Some(scaling) => (scaling, 0.0),
+                None => s.frame_rescale.get(k).copied().flatten().unwrap_or((s.slope, s.intercept)),
+            };
+            Plane { slice: s, frame: k as u32, position, slope, intercept }
+        })
+        .collect())
+}
+
+/// One RLE frame (PS3.5 Annex G): a 64-byte header (the number of segments, then 15 offsets),
+/// one PackBits segment per byte of a cell, most significant first; the frame's cells as
+/// little-endian bytes.
+fn rle_frame(fragment: &[u8], pixels: usize, cell: usize) -> Result<Vec<u8>, String> {
+    let word = |k: usize| fragment.get(4 * k..4 * k + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    let segments = word(0).ok_or("an RLE fragment shorter than its 64-byte header")?;
+    if segments != cell {
+        return Err(format!("{segments} RLE segments for {cell}-byte cells (expected {cell})"));
+    }
+    let mut out = vec![0u8; pixels * cell];
+    for k in 0..segments {
+        let start = word(1 + k).unwrap_or(0);
+        let end = if k + 1 < segments { word(2 + k).unwrap_or(0) } else { fragment.len() };
+        let seg = fragment
+            .get(start..end)
+            .filter(|_| start >= 64)
+            .ok_or_else(|| format!("RLE segment {k} at bytes {start}..{end} is outside its fragment of {} bytes", fragment.len()))?;
+        // Segment k holds byte (cell - 1 - k) of each little-endian cell.
+        let byte = cell - 1 - k;
+        let (mut i, mut n) = (0usize, 0usize);
+        while n < pixels && i < seg.len() {
+            let h = seg[i] as i8;
+            i += 1;
+            if h >= 0 {
+                let run = (h as usize + 1).min(pixels - n);
+                let lit = seg.get(i..i + run).ok_or("an RLE literal run past its segment")?;
+                for (j, &b) in lit.iter().enumerate() {
+                    out[(n + j) * cell + byte] = b;
+                }
+                i += h as usize + 1;
+                n += run;
+            } else if h != -128 {
+                let b = *seg.get(i).ok_or("an RLE replicate run past its segment")?;
+                i += 1;
+                let run = (1 - h as isize) as usize;
+                for j in n..(n + run).min(pixels) {
+                    out[j * cell + byte] = b;
+                }
+                n = (n + run).min(pixels);
+            }
+        }
+        if n < pixels {
+            return Err(format!("RLE segment {k} decodes to {n} of {pixels} bytes"));
+        }
+    }
+    Ok(out)
+}
+
+/// A file's decoded pixel data, kept while its planes are read.
+enum Decoded {
+    Pixels(DecodedPixelData<'static>),
+    /// RLE decoded here: little-endian cells of all frames.
+    Cells(Vec<u8>),
+    /// BitsAllocated 1: the packed bits of all frames, one after another.
+    Bits(Vec<u8>),
+}
+
+/// An error and its sources, one after another ("Could not decode pixel data: ...: why").
+fn causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let more = s.to_string();
+        if !text.ends_with(&more) {
+            text = format!("{text}: {more}");
+        }
+        source = s.source();
+    }
+    text
+}
+
+/// Decodes the pixel data of `s` (all frames), checking its size first.
+fn decode(s: &Slice, codec: Codec) -> Result<Decoded, FormatError> {
+    let cells = s.rows as u64 * s.columns as u64 * s.frames as u64;
+    let expected = if s.bits == 1 { cells.div_ceil(8) } else { cells * (s.bits as u64 / 8) };
+    if codec == Codec::Rle {
+        let compressed = s.fragment_bytes.unwrap_or(0);
+        if expected > compressed.saturating_mul(RLE_MAX_RATIO) {
+            return Err(FormatError::Compressed {
+                path: s.path.clone(),
+                msg: format!("{compressed} bytes of RLE fragments cannot hold the {expected} bytes of {cells} pixels the header says"),
+            });
+        }
+    }
+    let obj: DefaultDicomObject =
+        OpenFileOptions::new().from_reader(&s.bytes.0[..]).map_err(|e| header_err(&s.path, format!("cannot read the DICOM file: {e}")))?;
+    let size_err = |actual: u64| FormatError::Size {
+        path: s.path.clone(),
+        actual,
+        expected,
+        what: format!("PixelData of {} x {} pixels x {} frames of {} bits", s.columns, s.rows, s.frames, s.bits),
+    };
+    // PixelData is padded to an even length.
+    let fits = |actual: u64| actual == expected || actual == expected + (expected & 1);
+    if s.bits == 1 {
+        let px = obj.element(PIXEL_DATA).map_err(|e| header_err(&s.path, format!("no PixelData: {e}")))?;
+        let bytes = px.to_bytes().map_err(|e| header_err(&s.path, format!("cannot read the packed PixelData: {e}")))?.into_owned();
+        if !matches!(codec, Codec::Native | Codec::Deflate) {
+            return Err(header_err(&s.path, "BitsAllocated 1 in a compressed transfer syntax is not supported"));
+        }
+        return if fits(bytes.len() as u64) { Ok(Decoded::Bits(bytes)) } else { Err(size_err(bytes.len() as u64)) };
+    }
+    if codec == Codec::Rle {
+        let e = obj.element(PIXEL_DATA).map_err(|e| header_err(&s.path, format!("no PixelData: {e}")))?;
+        let fragments = e.fragments().ok_or_else(|| header_err(&s.path, "RLE Lossless PixelData that is not encapsulated"))?;
+        if fragments.len() != s.frames as usize {
+            return Err(header_err(&s.path, format!("{} RLE fragments for {} frames (one fragment per frame)", fragments.len(), s.frames)));
+        }
+        let (pixels, cell) = (s.rows as usize * s.columns as usize, s.bits as usize / 8);
+        let mut cells = Vec::with_capacity(expected as usize);
+        for (k, f) in fragments.iter().enumerate() {
+            cells.extend(rle_frame(f, pixels, cell).map_err(|e| header_err(&s.path, format!("frame {}: {e}", k + 1)))?);
+        }
+        return Ok(Decoded::Cells(cells));
+    }
+    let px = obj
+        .decode_pixel_data()
+        .map_err(|e| header_err(&s.path, format!("cannot decode the pixel data ({}): {}", syntax_name(&s.transfer_syntax), causes(&e))))?;
+    if px.rows() != s.rows || px.columns() != s.columns || px.number_of_frames() != s.frames {
+        return Err(header_err(&s.path, "the pixel data does not match Rows/Columns/NumberOfFrames"));
+    }
+    if !fits(px.data().len() as u64) {
+        return Err(size_err(px.data().len() as u64));
+    }
+    let ow = obj.element(PIXEL_DATA).is_ok_and(|e| e.vr().to_string() == "OW");
+    if s.transfer_syntax == "1.2.840.10008.1.2.2" && s.bits == 32 && ow {
+        // Big endian OW: the parser gives each 16-bit word in little-endian order, so a 32-bit
+        // cell comes as its high word, then its low word; put the low word first.
+        let mut cells = px.data().to_vec();
+        for c in cells.chunks_exact_mut(4) {
+            c.rotate_left(2);
+        }
+        return Ok(Decoded::Cells(cells));
+    }
+    Ok(Decoded::Pixels(px.to_owned()))
+}
+
 /// Loads the series `wanted` of the folder `dir`, or its largest.
 fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<ScalarField, FormatError> {
     let bad = |msg: String| header_err(dir, msg);
@@ -248,20 +669,43 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     if !others.is_empty() {
         notes.push(format!("{} other series in the folder: {}", others.len(), others.join(", ")));
     }
-    let mut chosen: Vec<&Slice> = series.remove(uid).expect("chosen series");
+    let chosen: Vec<&Slice> = series.remove(uid).expect("chosen series");
     let first = chosen[0];
+    let codec = codec_of(&first.transfer_syntax).map_err(|e| header_err(&first.path, e))?;
     for s in &chosen {
+        let dct = ["1.2.840.10008.1.2.4.50", "1.2.840.10008.1.2.4.51"].contains(&s.transfer_syntax.as_str());
+        if dct && s.bits_stored > 8 {
+            return Err(header_err(
+                &s.path,
+                format!(
+                    "transfer syntax {} ({}) with BitsStored {} is not supported: jpeg-decoder reads 8-bit DCT JPEG only (12-bit JPEG extended is not)",
+                    syntax_name(&s.transfer_syntax),
+                    s.transfer_syntax,
+                    s.bits_stored
+                ),
+            ));
+        }
         let fail = |what: &str| header_err(&s.path, format!("{what} differs from {} in the same series", name(&first.path)));
+        if s.transfer_syntax != first.transfer_syntax {
+            codec_of(&s.transfer_syntax).map_err(|e| header_err(&s.path, e))?;
+        }
         if (s.rows, s.columns) != (first.rows, first.columns) {
             return Err(fail("Rows/Columns"));
         }
         if (s.bits, s.signed, s.samples) != (first.bits, first.signed, first.samples) {
             return Err(fail("the pixel format"));
         }
-        if s.samples != 1 || s.frames != 1 {
+        if s.samples != 1 {
+            return Err(header_err(&s.path, format!("{} samples per pixel; expected greyscale (1 sample per pixel)", s.samples)));
+        }
+        if s.frames == 0 || (s.frames > 1 && chosen.len() > 1) {
             return Err(header_err(
                 &s.path,
-                format!("{} samples per pixel, {} frames; expected single-frame greyscale slices", s.samples, s.frames),
+                format!(
+                    "NumberOfFrames {} in a series of {} files; expected one multi-frame file or single-frame slices",
+                    s.frames,
+                    chosen.len()
+                ),
             ));
         }
         let close = |a: &[f64], b: &[f64], tol: f64| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol);
@@ -277,18 +721,28 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
         }
     }
     let stored_type = match (first.bits, first.signed) {
+        (1, _) => ScalarType::U8,
         (8, false) => ScalarType::U8,
         (8, true) => ScalarType::I8,
         (16, false) => ScalarType::U16,
         (16, true) => ScalarType::I16,
         (32, false) => ScalarType::U32,
         (32, true) => ScalarType::I32,
-        (b, _) => return Err(header_err(&first.path, format!("BitsAllocated {b}; expected 8, 16 or 32"))),
+        (b, _) => return Err(header_err(&first.path, format!("BitsAllocated {b}; expected 1, 8, 16 or 32"))),
     };
-    let dims = check_dims(dir, [first.columns as u64, first.rows as u64, chosen.len() as u64], limits)?;
+    let depth = if first.frames > 1 { first.frames as u64 } else { chosen.len() as u64 };
+    let dims = check_dims(dir, [first.columns as u64, first.rows as u64, depth], limits)?;
+    let multi_frame = first.frames > 1;
+    let mut planes: Vec<Plane> = if multi_frame {
+        frames_of(first, &mut notes)?
+    } else {
+        chosen.iter().map(|s| Plane { slice: s, frame: 0, position: s.position, slope: s.slope, intercept: s.intercept }).collect()
+    };
     // Order along the slice normal.
-    let z_spacing = if chosen.len() == 1 {
+    let z_spacing = if planes.len() == 1 {
         first.thickness.unwrap_or(1.0)
+    } else if planes.iter().all(|p| p.position.is_none()) && multi_frame {
+        first.spacing_between.or(first.thickness).unwrap_or(1.0)
     } else {
         let o = first.orientation.ok_or_else(|| header_err(&first.path, "no ImageOrientationPatient; cannot order the slices"))?;
         let normal = cross([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
@@ -296,20 +750,20 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
         if len.is_nan() || len <= 0.5 {
             return Err(header_err(&first.path, format!("ImageOrientationPatient {o:?} has no slice normal (parallel row and column)")));
         }
-        let mut keyed = Vec::with_capacity(chosen.len());
-        for s in &chosen {
-            let p = s.position.ok_or_else(|| header_err(&s.path, "no ImagePositionPatient; cannot order the slices"))?;
-            keyed.push((dot(p, normal) / len, *s));
+        let mut keyed = Vec::with_capacity(planes.len());
+        for p in &planes {
+            let at = p.position.ok_or_else(|| header_err(&p.slice.path, "no ImagePositionPatient; cannot order the slices"))?;
+            keyed.push((dot(at, normal) / len, *p));
         }
-        keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.path.cmp(&b.1.path)));
+        keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.slice.path.cmp(&b.1.slice.path)).then(a.1.frame.cmp(&b.1.frame)));
         let gaps: Vec<f64> = keyed.windows(2).map(|w| w[1].0 - w[0].0).collect();
         let mean = (keyed[keyed.len() - 1].0 - keyed[0].0) / gaps.len() as f64;
         for (k, &g) in gaps.iter().enumerate() {
             if g <= 1e-6 * mean.abs().max(1.0) {
                 return Err(bad(format!(
                     "slices {} and {} are at the same position {:.4} along the normal",
-                    name(&keyed[k].1.path),
-                    name(&keyed[k + 1].1.path),
+                    keyed[k].1.label(),
+                    keyed[k + 1].1.label(),
                     keyed[k].0
                 )));
             }
@@ -318,13 +772,13 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
             if (g - mean).abs() > GAP_TOLERANCE * mean {
                 return Err(bad(format!(
                     "slices are not evenly spaced: {} to {} is {g:.4} mm, the mean gap is {mean:.4} mm (tolerance {} %)",
-                    name(&keyed[k].1.path),
-                    name(&keyed[k + 1].1.path),
+                    keyed[k].1.label(),
+                    keyed[k + 1].1.label(),
                     GAP_TOLERANCE * 100.0
                 )));
             }
         }
-        chosen = keyed.into_iter().map(|(_, s)| s).collect();
+        planes = keyed.into_iter().map(|(_, p)| p).collect();
         mean
     };
     let ps = first.pixel_spacing.map_or([1.0, 1.0], |p| [p[1], p[0]]);
@@ -333,51 +787,80 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     }
     let spacing = sanitize_spacing([ps[0], ps[1], z_spacing], "the DICOM series", &mut notes);
     let per_slice = dims[0] as usize * dims[1] as usize;
-    let mut values = Vec::with_capacity(per_slice * chosen.len());
-    let options = ConvertOptions::new().with_modality_lut(ModalityLutOption::None);
-    crate::volume::progress::begin("reading slices", chosen.len() as u64);
-    for s in &chosen {
+    let mut values = Vec::with_capacity(per_slice * planes.len());
+    crate::volume::progress::begin("reading slices", planes.len() as u64);
+    let mut decoded: Option<(&Path, Decoded)> = None;
+    for p in &planes {
+        let s = p.slice;
         crate::volume::progress::check().map_err(|e| header_err(&s.path, e.to_string()))?;
         crate::volume::progress::advance(1);
-        let obj = OpenFileOptions::new()
-            .from_reader(&s.bytes.0[..])
-            .map_err(|e| header_err(&s.path, format!("cannot read the DICOM file: {e}")))?;
-        let px = obj.decode_pixel_data().map_err(|e| header_err(&s.path, format!("cannot decode the pixel data: {e}")))?;
-        if px.rows() != s.rows || px.columns() != s.columns || px.number_of_frames() != 1 {
-            return Err(header_err(&s.path, "the pixel data does not match Rows/Columns"));
+        if !p.slope.is_finite() || !p.intercept.is_finite() {
+            return Err(header_err(&s.path, format!("RescaleSlope {} / RescaleIntercept {} are not finite", p.slope, p.intercept)));
         }
-        // PixelData is padded to an even length.
-        let expected = per_slice as u64 * first.bits as u64 / 8;
-        let actual = px.data().len() as u64;
-        if actual != expected && actual != expected + (expected & 1) {
+        if decoded.as_ref().is_none_or(|d| d.0 != s.path.as_path()) {
+            decoded = Some((&s.path, decode(s, codec_of(&s.transfer_syntax).map_err(|e| header_err(&s.path, e))?)?));
+        }
+        let Some((_, px)) = &decoded else { unreachable!("decoded above") };
+        let cell = first.bits as usize / 8;
+        let (bits, data): (StoredBits, &[u8]) = match px {
+            Decoded::Bits(bytes) => {
+                let start = p.frame as usize * per_slice;
+                values.extend((start..start + per_slice).map(|i| (((bytes[i / 8] >> (i % 8)) & 1) as f64 * p.slope + p.intercept) as f32));
+                continue;
+            }
+            Decoded::Pixels(px) => (
+                StoredBits::of(&s.path, first.bits, px.bits_stored(), px.high_bit(), first.signed)?,
+                px.frame_data(p.frame).map_err(|e| header_err(&s.path, format!("no pixel data for {}: {e}", p.label())))?,
+            ),
+            Decoded::Cells(c) => (
+                StoredBits::of(&s.path, first.bits, s.bits_stored, s.high_bit, first.signed)?,
+                c.get(p.frame as usize * per_slice * cell..).unwrap_or_default(),
+            ),
+        };
+        // The decoded cells, little-endian (as dicom-pixeldata and rle_frame give them).
+        let Some(data) = data.get(..per_slice * cell) else {
             return Err(FormatError::Size {
                 path: s.path.clone(),
-                actual,
-                expected,
-                what: format!("PixelData of {} x {} pixels of {stored_type}", s.columns, s.rows),
+                actual: data.len() as u64,
+                expected: (per_slice * cell) as u64,
+                what: format!("{} x {} pixels of {stored_type} in {}", s.columns, s.rows, p.label()),
             });
-        }
-        let bits = StoredBits::of(&s.path, first.bits, px.bits_stored(), px.high_bit(), first.signed)?;
-        let raw: Vec<f64> =
-            px.to_vec_with_options(&options).map_err(|e| header_err(&s.path, format!("cannot convert the pixel data: {e}")))?;
-        if raw.len() != per_slice {
-            return Err(FormatError::Size {
-                path: s.path.clone(),
-                actual: raw.len() as u64 * first.bits as u64 / 8,
-                expected: per_slice as u64 * first.bits as u64 / 8,
-                what: format!("{} x {} pixels of {stored_type}", s.columns, s.rows),
-            });
-        }
-        if !s.slope.is_finite() || !s.intercept.is_finite() {
-            return Err(header_err(&s.path, format!("RescaleSlope {} / RescaleIntercept {} are not finite", s.slope, s.intercept)));
-        }
-        values.extend(raw.iter().map(|&r| (bits.value(r) * s.slope + s.intercept) as f32));
+        };
+        let signed = first.signed;
+        values.extend(data.chunks_exact(cell).map(|c| {
+            let raw = match (c.len(), signed) {
+                (1, false) => c[0] as f64,
+                (1, true) => c[0] as i8 as f64,
+                (2, false) => u16::from_le_bytes([c[0], c[1]]) as f64,
+                (2, true) => i16::from_le_bytes([c[0], c[1]]) as f64,
+                (_, false) => u32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
+                (_, true) => i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
+            };
+            (bits.value(raw) * p.slope + p.intercept) as f32
+        }));
     }
-    if chosen.iter().any(|s| s.slope != 1.0 || s.intercept != 0.0) {
-        notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", first.slope, first.intercept));
+    drop(decoded);
+    if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
+        notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", planes[0].slope, planes[0].intercept));
     }
     check_finite(dir, &values, dims)?;
-    notes.push(format!("DICOM series {uid}: {} slices", chosen.len()));
+    if codec != Codec::Native {
+        notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
+    }
+    if first.bits == 1 {
+        notes.push("BitsAllocated 1: packed bits read as 0 and 1".into());
+    }
+    if first.photometric.eq_ignore_ascii_case("MONOCHROME1") {
+        notes.push("MONOCHROME1: values kept as stored (DICOM viewers show low values bright; a TF can invert)".into());
+    }
+    for s in chosen.iter().filter(|s| s.trailing > 0) {
+        notes.push(format!("{}: {} bytes after the pixel data that are not DICOM elements were ignored", name(&s.path), s.trailing));
+    }
+    if multi_frame {
+        notes.push(format!("DICOM multi-frame {}: {} frames", name(&first.path), planes.len()));
+    } else {
+        notes.push(format!("DICOM series {uid}: {} slices", planes.len()));
+    }
     Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes })
 }
 
@@ -502,6 +985,202 @@ mod tests {
         std::fs::write(&p, b).unwrap();
         let msg = err_names(load_scalar(dir.path(), &LoadLimits::default()).unwrap(), "b");
         assert!(msg.contains("502 bytes of data, but the header says 512"), "{msg}");
+    }
+
+    /// `name` of data/dicom-tests copied alone into a new folder (the files there share series UIDs).
+    fn alone(name: &str) -> (tempfile::TempDir, PathBuf) {
+        let dir = tempfile::tempdir().unwrap();
+        let to = dir.path().join(name);
+        std::fs::copy(data("dicom-tests").join(name), &to).unwrap();
+        (dir, to)
+    }
+
+    fn open(name: &str) -> ScalarField {
+        let (_dir, p) = alone(name);
+        load_scalar(&p, &LoadLimits::default()).unwrap().unwrap_or_else(|e| panic!("{name}: {e}"))
+    }
+
+    fn sum(f: &ScalarField) -> f64 {
+        f.values.iter().map(|&v| v as f64).sum()
+    }
+
+    /// Expected values are pydicom's `pixel_array` (pydicom 3.0.2 with pylibjpeg for the JPEG and
+    /// JPEG 2000 files), rescaled where the file says so.
+    #[test]
+    fn mr_small_native_rle_and_jpeg2000_lossless_agree_with_pydicom() {
+        for name in ["MR_small.dcm", "MR_small_RLE.dcm", "MR_small_jp2klossless.dcm"] {
+            let f = open(name);
+            assert_eq!((f.dims, f.frames, f.stored_type), ([64, 64, 1], 1, ScalarType::I16), "{name}");
+            assert_eq!(f.spacing, [0.3125, 0.3125, 0.8], "{name}");
+            assert_eq!((f.min_max(), sum(&f)), ((127.0, 2145.0), 2125338.0), "{name}");
+            assert_eq!([f.values[0], f.values[1], f.values[4095]], [905.0, 1019.0, 862.0], "{name}");
+            let decoded = f.notes.iter().any(|n| n.ends_with(": decoded"));
+            assert_eq!(decoded, name != "MR_small.dcm", "{name}: {:?}", f.notes);
+        }
+    }
+
+    #[test]
+    fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
+        let f = open("image_dfl.dcm");
+        assert_eq!((f.dims, f.stored_type, f.spacing), ([512, 512, 1], ScalarType::U8, [1.0; 3]));
+        assert_eq!((f.min_max(), sum(&f)), ((0.0, 255.0), 33322688.0));
+        assert_eq!([f.values[0], f.values[1], f.values[512 * 512 - 1]], [213.0, 213.0, 188.0]);
+        assert!(f.notes.iter().any(|n| n == "DICOM Deflated Explicit VR Little Endian: decoded"), "{:?}", f.notes);
+        // JPEG baseline, made by data/dicom-tests/make_jpeg_baseline.py (lossy: pydicom's two
+        // decoders differ too, the sum 200889 with pylibjpeg, 200740 with Pillow).
+        let f = open("mr_small_jpeg_baseline.dcm");
+        assert_eq!((f.dims, f.stored_type, f.spacing), ([64, 64, 1], ScalarType::U8, [0.3125, 0.3125, 0.8]));
+        assert_eq!(f.min_max(), (0.0, 255.0));
+        assert!((sum(&f) - 200889.0).abs() < 400.0, "{}", sum(&f));
+        for (i, want) in [(0, 94.0), (1, 114.0), (4095, 93.0), (10 * 64 + 20, 21.0)] {
+            assert!((f.values[i] - want).abs() <= 2.0, "voxel {i}: {} against {want}", f.values[i]);
+        }
+        assert!(f.notes.iter().any(|n| n == "DICOM JPEG Baseline (Process 1): decoded"), "{:?}", f.notes);
+        // JPEG extended with 12-bit samples: jpeg-decoder has no 12-bit DCT; refused by name.
+        let (_dir, p) = alone("JPGExtended.dcm");
+        let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "JPGExtended.dcm");
+        assert!(
+            msg.contains("transfer syntax JPEG Extended (Process 2 & 4) (1.2.840.10008.1.2.4.51) with BitsStored 12 is not supported"),
+            "{msg}"
+        );
+        // JPEG 2000 (lossy syntax), 14 bits stored, signed, RescaleIntercept -1024.
+        let f = open("693_J2KI.dcm");
+        assert_eq!((f.dims, f.stored_type), ([512, 512, 1], ScalarType::I16));
+        assert_eq!((f.min_max(), sum(&f)), ((-2971.0 - 1024.0, 2836.0 - 1024.0), -2181784.0 - 1024.0 * 512.0 * 512.0));
+        assert_eq!(f.values[0], -2016.0 - 1024.0);
+    }
+
+    #[test]
+    fn jpeg_ls_and_unknown_syntaxes_are_refused_by_name() {
+        let (_dir, p) = alone("MR_small_jpeg_ls_lossless.dcm");
+        let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
+        assert!(msg.contains("transfer syntax JPEG-LS Lossless Image Compression (1.2.840.10008.1.2.4.80) is not supported"), "{msg}");
+        // The same file naming a syntax nobody knows (same length UID).
+        let mut b = std::fs::read(&p).unwrap();
+        let uid = b"1.2.840.10008.1.2.4.80";
+        let at = b.windows(uid.len()).position(|w| w == uid).unwrap();
+        b[at..at + uid.len()].copy_from_slice(b"1.2.840.10008.1.2.4.99");
+        std::fs::write(&p, b).unwrap();
+        let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
+        assert!(msg.contains("transfer syntax 1.2.840.10008.1.2.4.99 is not one this loader knows"), "{msg}");
+        assert_eq!(codec_of("1.2.840.10008.1.2.4.70"), Ok(Codec::Jpeg));
+        assert!(
+            codec_of("1.2.840.10008.1.2.4.81")
+                .unwrap_err()
+                .contains("JPEG-LS Lossy (Near-Lossless) Image Compression (1.2.840.10008.1.2.4.81)")
+        );
+    }
+
+    #[test]
+    fn rt_dose_frames_by_grid_offsets_with_dose_grid_scaling() {
+        for name in ["rtdose.dcm", "rtdose_rle.dcm", "rtdose_expb.dcm"] {
+            let f = open(name);
+            assert_eq!((f.dims, f.frames, f.stored_type, f.spacing), ([10, 10, 15], 1, ScalarType::U32, [10.0, 10.0, 5.0]), "{name}");
+            let (lo, hi) = f.min_max();
+            assert!((lo - 0.795).abs() < 1e-6 && (hi - 1.254).abs() < 1e-6, "{name}: {lo} {hi}");
+            assert!((sum(&f) - 1519.91).abs() < 1e-3, "{name}: {}", sum(&f));
+            // pixel_array[frame, row, column] * 1e-6.
+            for (i, raw) in [(0, 1249000.0), (1, 1249000.0), (10, 1192000.0), (100, 1248000.0), (1499, 799000.0), (735, 1073000.0)] {
+                assert!((f.values[i] as f64 - raw * 1e-6).abs() < 1e-7, "{name} voxel {i}: {}", f.values[i]);
+            }
+            assert!(f.notes.iter().any(|n| n == "RT dose: DoseGridScaling 0.000001 applied; DoseUnits \"RELATIVE\""), "{:?}", f.notes);
+            assert!(f.notes.iter().any(|n| n.contains("placed by GridFrameOffsetVector")), "{:?}", f.notes);
+        }
+        // DoseUnits GY.
+        let (_dir, p) = alone("rtdose.dcm");
+        let mut b = std::fs::read(&p).unwrap();
+        let at = b.windows(8).position(|w| w == b"RELATIVE").unwrap();
+        b[at..at + 8].copy_from_slice(b"GY      ");
+        std::fs::write(&p, b).unwrap();
+        let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+        assert!(f.notes.iter().any(|n| n.ends_with("applied; values in Gy")), "{:?}", f.notes);
+    }
+
+    #[test]
+    fn enhanced_multi_frame_ordered_by_plane_positions() {
+        // Made by data/dicom-tests/make_enhanced_mr.py: MR_small's pixels + 100 k in frame k, frames
+        // at z = 2, 0, 1 slices, shared PixelSpacing 0.3125 \\ 0.625, SliceThickness 0.8, rescale 2, -10.
+        let f = open("enhanced_mr_3frames.dcm");
+        assert_eq!((f.dims, f.frames, f.stored_type), ([64, 64, 3], 1, ScalarType::I16));
+        assert_eq!(f.spacing, [0.625, 0.3125, 0.8]);
+        let n = 64 * 64;
+        assert_eq!(
+            [f.values[0], f.values[n], f.values[2 * n]],
+            [(905.0 + 100.0) * 2.0 - 10.0, (905.0 + 200.0) * 2.0 - 10.0, 905.0 * 2.0 - 10.0]
+        );
+        assert_eq!(sum(&f), 15086748.0);
+        assert!(f.notes.iter().any(|n| n.contains("3 frames as slices, placed by their PlanePositionSequence")), "{:?}", f.notes);
+    }
+
+    #[test]
+    fn one_bit_segmentation() {
+        // liver_1frame.dcm: a SEG of 512 x 512 packed bits; pydicom: 36233 ones, the first at row 145
+        // column 254, the last at row 366 column 155.
+        let f = open("liver_1frame.dcm");
+        assert_eq!((f.dims, f.stored_type), ([512, 512, 1], ScalarType::U8));
+        assert_eq!((f.min_max(), sum(&f)), ((0.0, 1.0), 36233.0));
+        assert_eq!(f.values.iter().position(|&v| v == 1.0), Some(145 * 512 + 254));
+        assert_eq!(f.values.iter().rposition(|&v| v == 1.0), Some(366 * 512 + 155));
+        assert!((f.spacing[0] - 0.810547).abs() < 1e-6 && f.spacing[2] == 1.0, "{:?}", f.spacing);
+        assert!(f.notes.iter().any(|n| n.starts_with("BitsAllocated 1")), "{:?}", f.notes);
+    }
+
+    #[test]
+    fn monochrome1_and_trailing_bytes_are_notes() {
+        let (_dir, p) = alone("MR_small.dcm");
+        let plain = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+        let mut b = std::fs::read(&p).unwrap();
+        let at = b.windows(11).position(|w| w == b"MONOCHROME2").unwrap();
+        b[at + 10] = b'1';
+        b.extend([0x5Au8; 37]);
+        std::fs::write(&p, b).unwrap();
+        let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!(f.values, plain.values, "kept as stored");
+        assert!(f.notes.iter().any(|n| n.starts_with("MONOCHROME1: values kept as stored")), "{:?}", f.notes);
+        assert!(
+            f.notes.iter().any(|n| n == "MR_small.dcm: 37 bytes after the pixel data that are not DICOM elements were ignored"),
+            "{:?}",
+            f.notes
+        );
+        // Without the garbage (only MR_small's own DataSetTrailingPadding after the pixel data): no such note.
+        assert!(!plain.notes.iter().any(|n| n.contains("after the pixel data")), "{:?}", plain.notes);
+    }
+
+    #[test]
+    fn bad_compressed_files() {
+        let l = LoadLimits::default();
+        // A JPEG 2000 fragment whose length runs past the file.
+        let (_dir, p) = alone("693_J2KI.dcm");
+        let mut b = std::fs::read(&p).unwrap();
+        let at = b.windows(4).rposition(|w| w == [0xE0, 0x7F, 0x10, 0x00]).unwrap() + 12;
+        b[at + 12..at + 16].copy_from_slice(&0x0100_0000u32.to_le_bytes());
+        std::fs::write(&p, b).unwrap();
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "693_J2KI.dcm");
+        assert!(msg.contains("a fragment of the encapsulated PixelData says it holds 16777216 bytes"), "{msg}");
+        // Corrupt JPEG 2000 data: an error from the decoder, one line.
+        let (_dir, p) = alone("MR_small_jp2klossless.dcm");
+        let mut b = std::fs::read(&p).unwrap();
+        let n = b.len();
+        for x in &mut b[n - 2000..n - 1000] {
+            *x ^= 0xA5;
+        }
+        std::fs::write(&p, b).unwrap();
+        if let Err(e) = load_scalar(&p, &l).unwrap() {
+            let msg = e.to_string();
+            assert!(msg.contains("MR_small_jp2klossless.dcm") && !msg.contains('\n'), "{msg}");
+        }
+        // RLE fragments too small for the Rows the header says (10 -> 1000).
+        let (_dir, p) = alone("rtdose_rle.dcm");
+        let mut b = std::fs::read(&p).unwrap();
+        let at = b.windows(8).position(|w| w == [0x28, 0x00, 0x10, 0x00, b'U', b'S', 2, 0]).unwrap() + 8;
+        b[at..at + 2].copy_from_slice(&1000u16.to_le_bytes());
+        std::fs::write(&p, b).unwrap();
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "rtdose_rle.dcm");
+        assert!(msg.contains("bytes of RLE fragments cannot hold the 600000 bytes"), "{msg}");
+        // A multi-frame file that is bigger than the limits.
+        let tight = LoadLimits { max_voxels: 1000, max_dim: 4096 };
+        let (_dir, p) = alone("rtdose.dcm");
+        err_names(load_scalar(&p, &tight).unwrap(), "rtdose.dcm");
     }
 
     #[test]

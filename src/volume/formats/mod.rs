@@ -13,8 +13,10 @@
 //!   (zlib), `ElementSpacing` (else `ElementSize`), `ElementByteOrderMSB`/`BinaryDataByteOrderMSB`,
 //!   `HeaderSize`; NDims 3 or 4 (time).
 //! - [`mgh`]: FreeSurfer `.mgh`, `.mgz` (gzip), nframes as frames.
-//! - [`dicom`]: a folder of single-frame DICOM slices (uncompressed transfer syntaxes), the largest
-//!   series by SeriesInstanceUID, ordered along the slice normal, RescaleSlope/Intercept applied.
+//! - [`dicom`]: a folder of single-frame DICOM slices, the largest series by SeriesInstanceUID,
+//!   ordered along the slice normal, or one multi-frame file (frames placed by their per-frame
+//!   positions, or RT dose grid offsets); RescaleSlope/Intercept (or DoseGridScaling) applied;
+//!   uncompressed, deflated, RLE, JPEG and JPEG 2000 transfer syntaxes (others refused by name).
 //! - [`raw`]: `name_64x64x128_int16.raw` (little-endian; rgba8 names are left to `volume::load`).
 //! - [`phantom`]: the generator `builtin:phantom<N>` (3D Shepp-Logan, Kak-Slaney variant).
 //!
