@@ -7,8 +7,9 @@
 //! MET_USHORT, MET_SHORT, MET_UINT, MET_INT, MET_FLOAT, MET_DOUBLE), `ElementSpacing` (else
 //! `ElementSize`), `ElementByteOrderMSB` / `BinaryDataByteOrderMSB`, `CompressedData` (a zlib
 //! stream), `HeaderSize` (bytes to skip in the data file; -1: the data is its last bytes, raw
-//! only), `ElementNumberOfChannels` (must be 1), `CompressedDataSize` (checked against the
-//! stream's bytes). `ElementDataFile = LIST` and file patterns (a name with `%`) are refused
+//! only), `ElementNumberOfChannels` (must be 1), `CompressedDataSize` (more than the bytes
+//! after the header is refused; less, which ITK reads, is opened with a note when the zlib stream
+//! inflates to exactly the voxels). `ElementDataFile = LIST` and file patterns (a name with `%`) are refused
 //! with a message; a name with spaces is one file, as in MetaIO.
 
 use std::io::{BufReader, Read, Seek, SeekFrom};
@@ -138,7 +139,8 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         }
         let start = start.saturating_add(header_size as u64);
         let stream = len.saturating_sub(start);
-        if let Some(size) = compressed_size.filter(|&size| size != stream) {
+        // More than the bytes after the header is refused: a reader that trusts it reads past the data.
+        if let Some(size) = compressed_size.filter(|&size| size > stream) {
             return Err(FormatError::Size {
                 path: data_path.clone(),
                 actual: stream,
@@ -149,7 +151,15 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         check_inflatable(&data_path, len.saturating_sub(start), expected)?;
         let mut f = std::fs::File::open(&data_path).map_err(io_err(&data_path))?;
         f.seek(SeekFrom::Start(start)).map_err(io_err(&data_path))?;
-        read_decompressed(&data_path, "zlib", flate2::read::ZlibDecoder::new(BufReader::new(f)), expected, false)?
+        let bytes = read_decompressed(&data_path, "zlib", flate2::read::ZlibDecoder::new(BufReader::new(f)), expected, false)?;
+        // Less (a real .mha that ITK reads has one a few KB off) is opened, with
+        // a note, once the stream has inflated to exactly the voxels.
+        if let Some(size) = compressed_size.filter(|&size| size < stream) {
+            notes.push(format!(
+                "CompressedDataSize {size} is less than the {stream} bytes after the header; the zlib stream inflates to exactly the {expected} bytes of the voxels: opened"
+            ));
+        }
+        bytes
     } else {
         let start = if header_size == -1 { len.saturating_sub(expected).max(start) } else { start.saturating_add(header_size as u64) };
         let actual = len.saturating_sub(start);
@@ -279,10 +289,17 @@ mod tests {
         // CompressedDataSize must be the stream's length.
         let sized = |n: usize| format!("{zb}CompressedDataSize = {n}\n");
         assert!(load_scalar(&write("sized.mha", &mha(&sized(z.len()), &z)), &l).unwrap().is_ok());
-        for (name, n) in [("sizebig.mha", z.len() + 100), ("sizesmall.mha", z.len() - 10)] {
-            let msg = err_names(load_scalar(&write(name, &mha(&sized(n), &z)), &l).unwrap(), name);
-            assert!(msg.contains(&format!("{} bytes of data, but the header says {n}", z.len())), "{msg}");
-        }
+        // More than the data: refused; less: opened with a note when the stream inflates exactly.
+        let msg = err_names(load_scalar(&write("sizebig.mha", &mha(&sized(z.len() + 100), &z)), &l).unwrap(), "sizebig.mha");
+        assert!(msg.contains(&format!("{} bytes of data, but the header says {}", z.len(), z.len() + 100)), "{msg}");
+        let f = load_scalar(&write("sizesmall.mha", &mha(&sized(z.len() - 10), &z)), &l).unwrap().unwrap();
+        assert_eq!(f.values, [3.0 * 256.0 + 3.0; 8]);
+        let note = format!("CompressedDataSize {} is less than the {} bytes after the header", z.len() - 10, z.len());
+        assert!(f.notes.iter().any(|n| n.starts_with(&note)), "{:?}", f.notes);
+        // ... but a stream that inflates short is still refused, whatever CompressedDataSize says.
+        let short = zlib(&[3u8; 15]);
+        let msg = err_names(load_scalar(&write("sizeshort.mha", &mha(&sized(short.len() - 4), &short)), &l).unwrap(), "sizeshort.mha");
+        assert!(msg.contains("the zlib stream ends after 15 bytes; the header says 16 bytes"), "{msg}");
         let bomb = "DimSize = 1024 1024 1024\nElementType = MET_SHORT\nCompressedData = True\n";
         err_names(load_scalar(&write("bomb.mha", &mha(bomb, &z)), &l).unwrap(), "bomb.mha");
         // A detached data file that is missing or the wrong size.
