@@ -2,20 +2,22 @@
 //! and `.mhd` with a separate data file.
 //!
 //! The header is `Key = Value` lines up to `ElementDataFile`, which must come last (keys are
-//! matched case-insensitively). Read: `NDims` (3), `DimSize`, `ElementType` (MET_UCHAR, MET_CHAR,
+//! matched case-insensitively). Read: `NDims` (3, or 4: the fourth axis, the slowest, is time and
+//! all its frames are read, SPEC §8), `DimSize`, `ElementType` (MET_UCHAR, MET_CHAR,
 //! MET_USHORT, MET_SHORT, MET_UINT, MET_INT, MET_FLOAT, MET_DOUBLE), `ElementSpacing` (else
 //! `ElementSize`), `ElementByteOrderMSB` / `BinaryDataByteOrderMSB`, `CompressedData` (a zlib
 //! stream), `HeaderSize` (bytes to skip in the data file; -1: the data is its last bytes, raw
-//! only), `ElementNumberOfChannels` (must be 1), `CompressedDataSize` (checked against the
-//! stream's bytes). `ElementDataFile = LIST` and file patterns (a name with `%`) are refused
+//! only), `ElementNumberOfChannels` (must be 1), `CompressedDataSize` (more than the bytes
+//! after the header is refused; less, which ITK reads, is opened with a note when the zlib stream
+//! inflates to exactly the voxels). `ElementDataFile = LIST` and file patterns (a name with `%`) are refused
 //! with a message; a name with spaces is one file, as in MetaIO.
 
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_inflatable, decode_values, file_len, header_err,
-    io_err, read_at, read_decompressed, sanitize_spacing,
+    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values, file_len,
+    header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
 const MAX_HEADER: u64 = 1 << 20;
@@ -97,19 +99,26 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let ndims = ndims.ok_or_else(|| bad("no NDims".into()))?;
     let dim_size = dim_size.ok_or_else(|| bad("no DimSize".into()))?;
     let ty = ty.ok_or_else(|| bad("no ElementType".into()))?;
-    if ndims != 3 || dim_size.len() != 3 {
-        return Err(bad(format!("NDims {ndims}, DimSize {dim_size:?}; expected a 3D image")));
+    if !(ndims == 3 || ndims == 4) || dim_size.len() as u64 != ndims {
+        return Err(bad(format!("NDims {ndims}, DimSize {dim_size:?}; expected a 3D image (or 4D: x y z, then time)")));
     }
     if channels != 1 {
         return Err(bad(format!("ElementNumberOfChannels {channels}; expected 1 (a scalar image)")));
     }
     let dims = check_dims(path, [dim_size[0], dim_size[1], dim_size[2]], limits)?;
-    let expected = byte_count(path, dims, ty)?;
+    // NDims 4: the fourth axis, the slowest, is time (SPEC §8).
+    let frames = check_frames(path, dims, dim_size.get(3).copied().unwrap_or(1), limits)?;
+    let expected = byte_count(path, dims, ty)?
+        .checked_mul(frames as u64)
+        .ok_or_else(|| bad(format!("DimSize {dim_size:?} of {ty} overflows a 64-bit byte count")))?;
     crate::volume::progress::begin("reading", expected);
     let mut notes = Vec::new();
+    if frames > 1 {
+        notes.push(format!("4D MetaImage: {frames} frames"));
+    }
     let raw_spacing = match (&spacing, &size) {
-        (Some(s), _) | (None, Some(s)) if s.len() == 3 => [s[0], s[1], s[2]],
-        (Some(s), _) | (None, Some(s)) => return Err(bad(format!("{} spacing values for NDims 3", s.len()))),
+        (Some(s), _) | (None, Some(s)) if s.len() as u64 == ndims => [s[0], s[1], s[2]],
+        (Some(s), _) | (None, Some(s)) => return Err(bad(format!("{} spacing values for NDims {ndims}", s.len()))),
         (None, None) => [1.0; 3],
     };
     let spacing = sanitize_spacing(raw_spacing, "the MetaImage header", &mut notes);
@@ -130,7 +139,8 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         }
         let start = start.saturating_add(header_size as u64);
         let stream = len.saturating_sub(start);
-        if let Some(size) = compressed_size.filter(|&size| size != stream) {
+        // More than the bytes after the header is refused: a reader that trusts it reads past the data.
+        if let Some(size) = compressed_size.filter(|&size| size > stream) {
             return Err(FormatError::Size {
                 path: data_path.clone(),
                 actual: stream,
@@ -141,19 +151,27 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         check_inflatable(&data_path, len.saturating_sub(start), expected)?;
         let mut f = std::fs::File::open(&data_path).map_err(io_err(&data_path))?;
         f.seek(SeekFrom::Start(start)).map_err(io_err(&data_path))?;
-        read_decompressed(&data_path, "zlib", flate2::read::ZlibDecoder::new(BufReader::new(f)), expected, false)?
+        let bytes = read_decompressed(&data_path, "zlib", flate2::read::ZlibDecoder::new(BufReader::new(f)), expected, false)?;
+        // Less (a real .mha that ITK reads has one a few KB off) is opened, with
+        // a note, once the stream has inflated to exactly the voxels.
+        if let Some(size) = compressed_size.filter(|&size| size < stream) {
+            notes.push(format!(
+                "CompressedDataSize {size} is less than the {stream} bytes after the header; the zlib stream inflates to exactly the {expected} bytes of the voxels: opened"
+            ));
+        }
+        bytes
     } else {
         let start = if header_size == -1 { len.saturating_sub(expected).max(start) } else { start.saturating_add(header_size as u64) };
         let actual = len.saturating_sub(start);
         if actual != expected {
-            return Err(FormatError::Size { path: data_path.clone(), actual, expected, what: format!("DimSize {dims:?} of {ty}") });
+            return Err(FormatError::Size { path: data_path.clone(), actual, expected, what: format!("DimSize {dim_size:?} of {ty}") });
         }
         let mut b = Vec::with_capacity(expected as usize);
         read_at(&data_path, start, expected, &mut b)?;
         b
     };
     let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, stored_type: ty, notes })
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes })
 }
 
 #[cfg(test)]
@@ -206,6 +224,40 @@ mod tests {
         assert!(msg.contains("voxel 1"), "{msg}");
     }
 
+    fn mha4(fields: &str, data: &[u8]) -> Vec<u8> {
+        let mut f = format!("ObjectType = Image\nNDims = 4\n{fields}ElementDataFile = LOCAL\n").into_bytes();
+        f.extend(data);
+        f
+    }
+
+    #[test]
+    fn four_d_frames() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = LoadLimits::default();
+        let vals: Vec<u8> = (0..2 * 2 * 3).flat_map(|v: i16| (v * 10 - 50).to_le_bytes()).collect();
+        let fields = "DimSize = 2 2 1 3\nElementType = MET_SHORT\nElementSpacing = 0.5 0.5 2 1\n";
+        let p = dir.path().join("t.mha");
+        std::fs::write(&p, mha4(fields, &vals)).unwrap();
+        let f = load_scalar(&p, &l).unwrap().unwrap();
+        assert_eq!((f.dims, f.frames, f.spacing), ([2, 2, 1], 3, [0.5, 0.5, 2.0]));
+        assert_eq!(f.values, (0..12).map(|v| (v * 10 - 50) as f32).collect::<Vec<_>>());
+        assert!(f.notes.iter().any(|n| n == "4D MetaImage: 3 frames"), "{:?}", f.notes);
+        // zlib-compressed, the same values.
+        let z = format!("{fields}CompressedData = True\n");
+        std::fs::write(&p, mha4(&z, &zlib(&vals))).unwrap();
+        assert_eq!(load_scalar(&p, &l).unwrap().unwrap().values, f.values);
+        // A frame short; NDims 4 with three sizes; beyond the limits.
+        std::fs::write(&p, mha4(fields, &vals[..16])).unwrap();
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "t.mha");
+        assert!(msg.contains("16 bytes of data, but the header says 24 bytes (DimSize [2, 2, 1, 3] of int16)"), "{msg}");
+        std::fs::write(&p, mha4("DimSize = 2 2 1\nElementType = MET_SHORT\n", &vals)).unwrap();
+        let msg = err_names(load_scalar(&p, &l).unwrap(), "t.mha");
+        assert!(msg.contains("expected a 3D image (or 4D"), "{msg}");
+        std::fs::write(&p, mha4(fields, &vals)).unwrap();
+        let msg = err_names(load_scalar(&p, &LoadLimits { max_voxels: 11, max_dim: 4096 }).unwrap(), "t.mha");
+        assert!(msg.contains("3 frames of [2, 2, 1] are 12 voxels"), "{msg}");
+    }
+
     #[test]
     fn bad_files() {
         let dir = tempfile::tempdir().unwrap();
@@ -237,10 +289,17 @@ mod tests {
         // CompressedDataSize must be the stream's length.
         let sized = |n: usize| format!("{zb}CompressedDataSize = {n}\n");
         assert!(load_scalar(&write("sized.mha", &mha(&sized(z.len()), &z)), &l).unwrap().is_ok());
-        for (name, n) in [("sizebig.mha", z.len() + 100), ("sizesmall.mha", z.len() - 10)] {
-            let msg = err_names(load_scalar(&write(name, &mha(&sized(n), &z)), &l).unwrap(), name);
-            assert!(msg.contains(&format!("{} bytes of data, but the header says {n}", z.len())), "{msg}");
-        }
+        // More than the data: refused; less: opened with a note when the stream inflates exactly.
+        let msg = err_names(load_scalar(&write("sizebig.mha", &mha(&sized(z.len() + 100), &z)), &l).unwrap(), "sizebig.mha");
+        assert!(msg.contains(&format!("{} bytes of data, but the header says {}", z.len(), z.len() + 100)), "{msg}");
+        let f = load_scalar(&write("sizesmall.mha", &mha(&sized(z.len() - 10), &z)), &l).unwrap().unwrap();
+        assert_eq!(f.values, [3.0 * 256.0 + 3.0; 8]);
+        let note = format!("CompressedDataSize {} is less than the {} bytes after the header", z.len() - 10, z.len());
+        assert!(f.notes.iter().any(|n| n.starts_with(&note)), "{:?}", f.notes);
+        // ... but a stream that inflates short is still refused, whatever CompressedDataSize says.
+        let short = zlib(&[3u8; 15]);
+        let msg = err_names(load_scalar(&write("sizeshort.mha", &mha(&sized(short.len() - 4), &short)), &l).unwrap(), "sizeshort.mha");
+        assert!(msg.contains("the zlib stream ends after 15 bytes; the header says 16 bytes"), "{msg}");
         let bomb = "DimSize = 1024 1024 1024\nElementType = MET_SHORT\nCompressedData = True\n";
         err_names(load_scalar(&write("bomb.mha", &mha(bomb, &z)), &l).unwrap(), "bomb.mha");
         // A detached data file that is missing or the wrong size.

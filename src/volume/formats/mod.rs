@@ -1,19 +1,22 @@
 //! Scalar volume files (SPEC §6), read on the CPU into a [`ScalarField`].
 //!
 //! What each loader reads:
-//! - [`nifti`]: NIfTI-1 `.nii`, `.nii.gz`, `.hdr` + `.img` (or `.img.gz`), both byte orders,
-//!   `scl_slope`/`scl_inter` (applied when the slope is not 0), `pixdim[1..3]` as spacing; a 4D
-//!   file opens its first volume. NIfTI-2 is refused. The header is parsed by the `nifti` crate;
-//!   the data is read here, after the size checks.
+//! - [`nifti`]: NIfTI-1 and NIfTI-2 `.nii`, `.nii.gz`, `.hdr` + `.img` (or `.img.gz`), both byte
+//!   orders, `scl_slope`/`scl_inter` (applied when the slope is neither 0 nor NaN), `pixdim[1..3]`
+//!   as spacing; a 4D file opens all its frames. The NIfTI-1 header is parsed by the `nifti`
+//!   crate, the NIfTI-2 header here; the data is read here, after the size checks.
 //! - [`nrrd`]: `.nrrd` (attached) and `.nhdr` (detached) headers; `data file:` as one name, `LIST`
 //!   or a `%d` pattern; `spacings` or the lengths of `space directions`; `raw` and `gzip`
-//!   encodings; both endians; `byte skip` and `line skip`; dimension 3, or 4 with a leading axis of
-//!   size 1.
+//!   encodings; both endians; `byte skip` and `line skip`; dimension 3, or 4 (a leading axis of
+//!   size 1 is dropped; else the fourth axis is time).
 //! - [`metaimage`]: `.mha` (`ElementDataFile = LOCAL`) and `.mhd` + data file, `CompressedData`
 //!   (zlib), `ElementSpacing` (else `ElementSize`), `ElementByteOrderMSB`/`BinaryDataByteOrderMSB`,
-//!   `HeaderSize`.
-//! - [`dicom`]: a folder of single-frame DICOM slices (uncompressed transfer syntaxes), the largest
-//!   series by SeriesInstanceUID, ordered along the slice normal, RescaleSlope/Intercept applied.
+//!   `HeaderSize`; NDims 3 or 4 (time).
+//! - [`mgh`]: FreeSurfer `.mgh`, `.mgz` (gzip), nframes as frames.
+//! - [`dicom`]: a folder of single-frame DICOM slices, the largest series by SeriesInstanceUID,
+//!   ordered along the slice normal, or one multi-frame file (frames placed by their per-frame
+//!   positions, or RT dose grid offsets); RescaleSlope/Intercept (or DoseGridScaling) applied;
+//!   uncompressed, deflated, RLE, JPEG and JPEG 2000 transfer syntaxes (others refused by name).
 //! - [`raw`]: `name_64x64x128_int16.raw` (little-endian; rgba8 names are left to `volume::load`).
 //! - [`phantom`]: the generator `builtin:phantom<N>` (3D Shepp-Logan, Kak-Slaney variant).
 //!
@@ -21,9 +24,12 @@
 //! - Values are held as `f32` after `raw * slope + intercept` (computed in `f64`): int32, uint32 and
 //!   float64 values beyond 24 bits of mantissa are rounded to the nearest `f32`.
 //! - A NaN or infinite value (in the file, or after the slope) is refused, naming the first voxel.
+//! - A 4D file (SPEC §8 "Time") gives all its frames in one [`ScalarField`], frame 0 first, with
+//!   [`ScalarField::frames`] counting them; the load limits count the voxels of all frames.
 //! - Every size is checked before the data is read: the header's dims are checked against
 //!   [`LoadLimits`], the expected byte count is computed with checked arithmetic and compared with
-//!   the file's real size (a file shorter or longer than the header says is an error), and a
+//!   the file's real size (a file shorter or longer than the header says is an error; MGH's
+//!   optional footer may follow its data), and a
 //!   compressed stream is read through `take(expected + 1)` and must decompress to exactly the
 //!   expected size. A compressed file that could not decompress to the expected size (deflate
 //!   expands at most ~1032 times) is refused before anything is decompressed.
@@ -34,6 +40,7 @@
 pub mod dicom;
 pub mod dicom_lengths;
 pub mod metaimage;
+pub mod mgh;
 pub mod nifti;
 pub mod nrrd;
 pub mod phantom;
@@ -116,10 +123,14 @@ pub struct ScalarField {
     pub dims: [u32; 3],
     /// World size of a voxel per axis (1 when the file gives none).
     pub spacing: [f32; 3],
-    /// `v = raw * slope + intercept`, `len = dims[0] * dims[1] * dims[2]`, `index = x + nx * (y + ny * z)`.
+    /// `v = raw * slope + intercept`, `len = dims[0] * dims[1] * dims[2] * frames`,
+    /// `index = x + nx * (y + ny * (z + nz * frame))`: the frames of a 4D file one after another,
+    /// frame 0 first.
     pub values: Vec<f32>,
+    /// Volumes in `values` (SPEC §8 "Time"): 1 for a 3D file; a 4D file's frame count.
+    pub frames: u32,
     pub stored_type: ScalarType,
-    /// One-line facts for the UI ("4D file: opened volume 1 of 3", "NIfTI scl_slope 2.5 applied", ...).
+    /// One-line facts for the UI ("4D file: 3 frames", "NIfTI scl_slope 2.5 applied", ...).
     pub notes: Vec<String>,
 }
 
@@ -167,8 +178,8 @@ pub enum FormatError {
     /// An error about a data file that a header names (the message of that error, then the header).
     #[error("{msg} (data file of {})", shown_path(header))]
     DataFile { msg: String, header: PathBuf },
-    #[error("{}: voxel {index} (x {}, y {}, z {}) is {value}; NaN and infinite values are not accepted", shown_path(path), xyz[0], xyz[1], xyz[2])]
-    NonFinite { path: PathBuf, index: u64, xyz: [u64; 3], value: f32 },
+    #[error("{}: voxel {index} (x {}, y {}, z {}{frame}) is {value}; NaN and infinite values are not accepted", shown_path(path), xyz[0], xyz[1], xyz[2])]
+    NonFinite { path: PathBuf, index: u64, xyz: [u64; 3], frame: String, value: f32 },
 }
 
 /// A path as error messages show it: control characters escaped (a data
@@ -222,6 +233,8 @@ pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFiel
         nrrd::load(path, limits)
     } else if ends(".mha") || ends(".mhd") {
         metaimage::load(path, limits)
+    } else if ends(".mgh") || ends(".mgz") || ends(".mgh.gz") {
+        mgh::load(path, limits)
     } else if ends(".raw") {
         // Case does not matter: `CT_64X64X32_INT16.RAW` too.
         let (dims, ty) = raw::dims_and_type_from_name(&name)?;
@@ -268,6 +281,23 @@ pub fn dims_problem(dims: [u64; 3], limits: &LoadLimits) -> Option<String> {
     None
 }
 
+/// The frame count of a 4D file checked: >= 1, and all frames together within `max_voxels`
+/// (the spatial `dims` were checked by [`check_dims`]).
+pub fn check_frames(path: &Path, dims: [u32; 3], frames: u64, limits: &LoadLimits) -> Result<u32, FormatError> {
+    let voxels = dims.iter().fold(frames as u128, |a, &d| a.saturating_mul(d as u128));
+    let why = if frames == 0 {
+        "a frame count of 0 (expected 1 or more)".to_string()
+    } else if voxels > limits.max_voxels as u128 || frames > u32::MAX as u64 {
+        format!(
+            "{frames} frames of {dims:?} are {voxels} voxels; at most {} voxels are accepted (the load limit max_voxels)",
+            limits.max_voxels
+        )
+    } else {
+        return Ok(frames as u32);
+    };
+    Err(header_err(path, why))
+}
+
 /// Voxels of `dims` (already checked) times the element size, checked.
 pub(crate) fn byte_count(path: &Path, dims: [u32; 3], ty: ScalarType) -> Result<u64, FormatError> {
     dims.iter()
@@ -275,7 +305,8 @@ pub(crate) fn byte_count(path: &Path, dims: [u32; 3], ty: ScalarType) -> Result<
         .ok_or_else(|| header_err(path, format!("dims {dims:?} of {ty} overflow a 64-bit byte count")))
 }
 
-/// Converts the raw bytes (exactly `dims` elements of `ty`) to data values, refusing NaN/inf.
+/// Converts the raw bytes (a whole number of frames of `dims` elements of `ty`) to data values,
+/// refusing NaN/inf.
 pub(crate) fn decode_values(
     path: &Path,
     bytes: &[u8],
@@ -286,7 +317,7 @@ pub(crate) fn decode_values(
     intercept: f64,
 ) -> Result<Vec<f32>, FormatError> {
     let size = ty.size();
-    debug_assert_eq!(bytes.len() as u64, dims.iter().map(|&d| d as u64).product::<u64>() * size as u64);
+    debug_assert!((bytes.len() as u64).is_multiple_of(dims.iter().map(|&d| d as u64).product::<u64>() * size as u64));
     let identity = slope == 1.0 && intercept == 0.0;
     let values: Vec<f32> = bytes
         .par_chunks_exact(size)
@@ -299,13 +330,15 @@ pub(crate) fn decode_values(
     Ok(values)
 }
 
-/// An error naming the first NaN/inf value, if any.
+/// An error naming the first NaN/inf value, if any (and its frame, past the first).
 pub(crate) fn check_finite(path: &Path, values: &[f32], dims: [u32; 3]) -> Result<(), FormatError> {
     if let Some(i) = values.par_iter().position_first(|v| !v.is_finite()) {
-        let (nx, ny) = (dims[0] as u64, dims[1] as u64);
+        let (nx, ny, nz) = (dims[0] as u64, dims[1] as u64, dims[2] as u64);
         let index = i as u64;
-        let xyz = [index % nx, (index / nx) % ny, index / (nx * ny)];
-        return Err(FormatError::NonFinite { path: path.to_owned(), index, xyz, value: values[i] });
+        let xyz = [index % nx, (index / nx) % ny, (index / (nx * ny)) % nz];
+        let frame = index / (nx * ny * nz);
+        let frame = if frame > 0 { format!(", frame {frame}") } else { String::new() };
+        return Err(FormatError::NonFinite { path: path.to_owned(), index, xyz, frame, value: values[i] });
     }
     Ok(())
 }
@@ -447,6 +480,12 @@ mod tests {
         assert!(check_dims(p, [4096, 4096, 4096], &l).is_err());
         assert!(check_dims(p, [u64::MAX, u64::MAX, 2], &LoadLimits { max_voxels: u64::MAX, max_dim: u32::MAX }).is_err());
         assert_eq!(byte_count(p, [1024, 1024, 1024], ScalarType::F64).unwrap(), 8 << 30);
+        // Frames count into max_voxels.
+        assert_eq!(check_frames(p, [2, 3, 4], 5, &l).unwrap(), 5);
+        assert!(check_frames(p, [2, 3, 4], 0, &l).unwrap_err().to_string().contains("x.nrrd: a frame count of 0"));
+        let msg = check_frames(p, [1024, 1024, 512], 3, &l).unwrap_err().to_string();
+        assert!(msg.contains("3 frames of [1024, 1024, 512] are 1610612736 voxels"), "{msg}");
+        assert!(check_frames(p, [1, 1, 1], u64::MAX, &LoadLimits { max_voxels: u64::MAX, max_dim: 4096 }).is_err());
     }
 
     #[test]
