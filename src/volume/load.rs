@@ -131,12 +131,15 @@ fn read_counted(path: &Path, size: u64) -> Result<Vec<u8>, VolumeError> {
     Ok(bytes)
 }
 
-/// A loaded scalar field as a volume (spacing and notes kept).
-fn from_field(mut field: ScalarField, source: &str) -> Volume {
-    // TEMP: first frame only until time lands (SPEC §8; drop at the merge).
-    let per_frame = field.dims.iter().map(|&d| d as usize).product();
-    field.values.truncate(per_frame);
-    let mut volume = Volume::scalar(field.dims, field.values, source);
+/// A loaded scalar field as a volume (spacing and notes kept); a 4D field becomes a series of frames (SPEC §8 `time`).
+fn from_field(field: ScalarField, source: &str) -> Volume {
+    let per_frame: usize = field.dims.iter().map(|&d| d as usize).product();
+    let mut volume = if field.frames > 1 {
+        let frames = field.values.chunks_exact(per_frame).map(<[f32]>::to_vec).collect();
+        Volume::series(field.dims, frames, source)
+    } else {
+        Volume::scalar(field.dims, field.values, source)
+    };
     volume.spacing = glam::Vec3::from_array(field.spacing);
     volume.notes = field.notes;
     volume

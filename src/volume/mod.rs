@@ -307,6 +307,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_series_shows_one_frame_over_the_range_of_all() {
+        let v = Volume::series([2, 1, 1], vec![vec![0.0, 1.0], vec![5.0, -3.0], vec![2.0, 2.0]], "4d.nii");
+        assert_eq!(v.frame_count(), 3);
+        assert_eq!(v.data_range(), Some([-3.0, 5.0]));
+        assert_eq!(v.scalar_data().unwrap().values, vec![0.0, 1.0]);
+        let second = v.clone().at_time(1);
+        assert_eq!((second.scalar_data().unwrap().values.clone(), second.data_range()), (vec![5.0, -3.0], Some([-3.0, 5.0])));
+        assert!(v.time_warning(2).is_none());
+        let warning = v.time_warning(7).unwrap();
+        assert!(warning.contains("time = 7") && warning.contains("4d.nii") && warning.contains("frame 2"), "{warning}");
+        assert_eq!(v.clone().at_time(7).scalar_data().unwrap().values, vec![2.0, 2.0]);
+        let flat = Volume::scalar([1, 1, 1], vec![4.0], "3d");
+        assert_eq!((flat.frame_count(), flat.time_warning(0), flat.time_warning(1).is_some()), (1, None, true));
+    }
+
+    #[test]
     fn upsampling_repeats_voxels() {
         let v = Volume::new([2, 1, 1], vec![[1, 2, 3, 4], [5, 6, 7, 8]], "v");
         let u = v.upsample_nearest(3);
