@@ -135,6 +135,11 @@ pub struct RenderArgs {
     /// Render with the CPU reference renderer instead of the GPU.
     #[arg(long)]
     pub cpu: bool,
+    /// SPEC §8: render frames A..B (inclusive, or one frame A) of a 4D volume,
+    /// one PNG each (frame_0000.png, ...), into the folder `--out` names
+    /// (made if missing); `time` is then each frame in turn.
+    #[arg(long, value_name = "A..B")]
+    pub frames: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -223,6 +228,10 @@ pub enum CliError {
     UpsampleTooLarge { k: u32, spec: String, dims: [u64; 3], why: String },
     #[error("--frames {0}: must be at least 1")]
     BadFrames(u32),
+    #[error("--frames {0}: expected A..B (first and last frame, 0-based, A <= B) or one frame A")]
+    BadFrameRange(String),
+    #[error("--frames {range}: {volume} has {count} frames (0..={})", count - 1)]
+    FramesPastEnd { range: String, volume: String, count: u32 },
     #[error("--values {0}: expected integers separated by commas, e.g. 8,16,32")]
     BadValues(String),
     /// `--out` names a place no file can be written: bad input, found before rendering.
@@ -338,11 +347,26 @@ impl ResolvedFrame {
 /// frames to be rendered with `renders` will meet: a `shadow_mip` past the
 /// last level (clamped), an iso value outside the data.
 pub fn load_volume<'a>(frame: &ResolvedFrame, renders: impl IntoIterator<Item = &'a RenderParams>) -> Result<(Volume, MipChain), CliError> {
+    let (volume, mips, messages) = load_volume_quietly(frame, renders)?;
+    for message in messages {
+        eprintln!("{message}");
+    }
+    Ok((volume, mips))
+}
+
+/// [`load_volume`] with its notes and warnings returned, not printed: a
+/// caller that may still refuse the input prints them after its own checks,
+/// so that an error stays one line.
+fn load_volume_quietly<'a>(
+    frame: &ResolvedFrame,
+    renders: impl IntoIterator<Item = &'a RenderParams>,
+) -> Result<(Volume, MipChain, Vec<String>), CliError> {
     let (spec, upsample) = (frame.volume_spec.as_str(), frame.upsample);
+    let mut messages = Vec::new();
     let mut volume = load::load(spec)?;
     // SPEC §8: a 4D volume renders the frame `time` picks.
     if let Some(warning) = volume.time_warning(frame.params.time) {
-        eprintln!("warning: {warning}");
+        messages.push(format!("warning: {warning}"));
     }
     volume = volume.at_time(frame.params.time);
     let mut labels = frame.labels_spec.as_deref().map(load::load).transpose()?;
@@ -357,19 +381,13 @@ pub fn load_volume<'a>(frame: &ResolvedFrame, renders: impl IntoIterator<Item = 
     }
     if let Some(labels) = labels {
         let labels = LabelVolume::new(&labels, &volume)?;
-        for warning in label_warnings(&labels, renders_of(&frame.params)) {
-            eprintln!("warning: {warning}");
-        }
+        messages.extend(label_warnings(&labels, renders_of(&frame.params)).into_iter().map(|w| format!("warning: {w}")));
         volume.labels = Some(std::sync::Arc::new(labels));
     }
     let mips = MipChain::build(&volume);
-    for note in &volume.notes {
-        eprintln!("note: {spec}: {note}");
-    }
-    for warning in frame_warnings(spec, &volume, mips.level_count(), renders) {
-        eprintln!("warning: {warning}");
-    }
-    Ok((volume, mips))
+    messages.extend(volume.notes.iter().map(|note| format!("note: {spec}: {note}")));
+    messages.extend(frame_warnings(spec, &volume, mips.level_count(), renders).into_iter().map(|w| format!("warning: {w}")));
+    Ok((volume, mips, messages))
 }
 
 fn renders_of(params: &RenderParams) -> [&RenderParams; 1] {
@@ -431,7 +449,64 @@ fn check_out_path(out: &std::path::Path) -> Result<(), CliError> {
     Ok(())
 }
 
+/// `--frames A..B` (or `A`): the first and last frame, inclusive.
+pub fn parse_frame_range(text: &str) -> Result<(u32, u32), CliError> {
+    let bad = || CliError::BadFrameRange(text.to_owned());
+    let number = |t: &str| t.trim().parse::<u32>().map_err(|_| bad());
+    let (first, last) = match text.split_once("..") {
+        Some((a, b)) => (number(a)?, number(b.strip_prefix('=').unwrap_or(b))?),
+        None => (number(text)?, number(text)?),
+    };
+    if first > last {
+        return Err(bad());
+    }
+    Ok((first, last))
+}
+
+/// `volwb render --frames A..B --out DIR`: one PNG per frame of a 4D volume.
+fn run_render_frames(args: &RenderArgs, range: &str) -> Result<(), CliError> {
+    let (first, last) = parse_frame_range(range)?;
+    let dir = &args.out;
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::BadOut { path: dir.clone(), why: "is a file; --frames writes one PNG per frame into a folder".into() });
+    }
+    let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !parent.is_dir() {
+        return Err(CliError::BadOut { path: dir.clone(), why: format!("the folder {} does not exist", parent.display()) });
+    }
+    let frame = args.frame.resolve()?;
+    let (volume, _, messages) = load_volume_quietly(&frame, [&frame.params])?;
+    let count = volume.frame_count();
+    if last >= count {
+        return Err(CliError::FramesPastEnd { range: range.to_owned(), volume: frame.volume_spec.clone(), count });
+    }
+    for message in messages {
+        eprintln!("{message}");
+    }
+    std::fs::create_dir_all(dir).map_err(|e| CliError::BadOut { path: dir.clone(), why: e.to_string() })?;
+    let mut renderer = if args.cpu { None } else { Some(OffscreenRenderer::new_headless()?) };
+    for k in first..=last {
+        let at = volume.clone().at_time(k);
+        let mips = MipChain::build(&at);
+        let params = RenderParams { time: k, ..frame.params.clone() };
+        let image = match renderer.as_mut() {
+            None => accumulate::accumulate(&params, |p| Ok::<_, CliError>(reference::render(&at, &mips, p, frame.width, frame.height)))?,
+            Some(r) => {
+                r.set_volume(&at, &mips)?;
+                accumulate::accumulate(&params, |p| r.render(p, frame.width, frame.height))?
+            }
+        };
+        let path = dir.join(format!("frame_{k:04}.png"));
+        write_png_atomically(&path, &image)?;
+        println!("wrote {} (frame {k} of {count})", path.display());
+    }
+    Ok(())
+}
+
 pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
+    if let Some(range) = &args.frames {
+        return run_render_frames(args, range);
+    }
     check_out_path(&args.out)?;
     let frame = args.frame.resolve()?;
     let (volume, mips) = load_volume(&frame, [&frame.params])?;

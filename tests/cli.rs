@@ -249,6 +249,33 @@ fn labels_and_cut_keys_from_the_command_line() {
     assert_bad_input(&["render", "--volume", h, "--labels", m, "--cpu", "--out", o], &out, "HeadMRVolume.mhd");
 }
 
+/// SPEC §8 time: `--frames A..B` writes one PNG per frame into a folder, the
+/// frames differ, and `time` past the last frame warns.
+#[test]
+fn render_frames_of_a_4d_series() {
+    let dir = temp_dir();
+    let series = data_path("scalar/stent_pulse_4d.nii.gz");
+    let s = series.to_str().unwrap();
+    let out = dir.path().join("frames");
+    let o = out.to_str().unwrap();
+    let result = volwb(&["render", "--volume", s, "--frames", "1..3", "--size", "24x32", "--stage", "mip", "--cpu", "--out", o]);
+    assert!(result.status.success(), "{}", stderr(&result));
+    let images: Vec<_> = (1..=3).map(|k| image::open(out.join(format!("frame_{k:04}.png"))).unwrap().to_rgba8()).collect();
+    assert!(!out.join("frame_0000.png").exists());
+    assert!(images[0] != images[1] && images[1] != images[2], "the ball moves between frames");
+    let one = dir.path().join("one.png");
+    let warned = volwb(&["render", "--volume", s, "--set", "time=9", "--size", "8x8", "--cpu", "--out", one.to_str().unwrap()]);
+    assert!(warned.status.success());
+    assert!(
+        stderr(&warned).contains("time = 9 is past the last frame") && stderr(&warned).contains("showing frame 3"),
+        "{}",
+        stderr(&warned)
+    );
+    let bad = dir.path().join("bad");
+    assert_bad_input(&["render", "--volume", s, "--frames", "2..9", "--cpu", "--out", bad.to_str().unwrap()], &bad, "4 frames");
+    assert_bad_input(&["render", "--volume", s, "--frames", "3..1", "--cpu", "--out", bad.to_str().unwrap()], &bad, "A <= B");
+}
+
 #[test]
 fn the_later_of_stage_and_set_stage_wins() {
     let dir = temp_dir();
