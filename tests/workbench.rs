@@ -1441,3 +1441,56 @@ fn snapshot_of_the_acceleration_panel() {
     let _ = harness.get_by_label("Macrocell size");
     harness.snapshot("workbench_acceleration_panel");
 }
+
+// ---- SPEC §8 in the workbench: label volumes ----
+
+const HEADSQ: &str = "data/scalar/headsq/quarter.nhdr";
+const HEADSQ_LABELS: &str = "data/scalar/headsq_labels.nii.gz";
+
+/// headsq with its label volume, `params` on top.
+fn labels_harness(params: RenderParams) -> Harness<'static, WorkbenchApp> {
+    let params = RenderParams { label_volume: Some(HEADSQ_LABELS.to_owned()), ..params };
+    let mut harness = harness_with(AppOptions { volume: HEADSQ.to_owned(), ..test_options(params) }, egui::vec2(1024.0, 720.0));
+    assert!(harness.state().label_volume().is_some(), "labels attached: {:?}", harness.state().labels.error);
+    harness.run();
+    harness
+}
+
+#[test]
+fn a_label_volume_of_the_wrong_size_says_so_and_keeps_the_labels() {
+    let mut harness = labels_harness(params(Stage::Composite));
+    let wrong = "data/scalar/BallBinary30x30x30_gz.nrrd";
+    harness.state_mut().open_labels(wrong);
+    harness.run();
+    let app = harness.state();
+    let error = app.labels.error.as_deref().expect("an error");
+    assert!(!error.contains('\n'), "one line: {error}");
+    assert!(error.contains(wrong) && error.contains("quarter.nhdr") && error.contains("[30, 30, 30]"), "{error}");
+    assert_eq!(app.label_volume().unwrap().source, HEADSQ_LABELS, "the previous labels stay");
+    assert_eq!(app.params.label_volume.as_deref(), Some(HEADSQ_LABELS));
+
+    // A preset naming it changes nothing either.
+    let dir = tempfile::tempdir().unwrap();
+    let preset = dir.path().join("wrong-labels.toml");
+    let abs = |p: &str| std::path::absolute(p).unwrap().display().to_string();
+    std::fs::write(&preset, format!("volume = {:?}\nlabel_volume = {:?}\ndensity = 3.0\n", abs(HEADSQ), abs(wrong))).unwrap();
+    let density = harness.state().params.density;
+    harness.state_mut().load_preset(&preset);
+    wait_for_loads(&mut harness);
+    let app = harness.state();
+    assert!(app.presets.error.as_deref().is_some_and(|e| e.contains("Not loaded, nothing changed") && e.contains("[30, 30, 30]")));
+    assert_eq!(app.params.density, density);
+    assert_eq!(app.label_volume().unwrap().source, HEADSQ_LABELS);
+
+    // Clear labels, then a preset with the right ones attaches them.
+    harness.state_mut().clear_labels();
+    assert!(harness.state().label_volume().is_none() && harness.state().params.label_volume.is_none());
+    std::fs::write(&preset, format!("volume = {:?}\nlabel_volume = {:?}\ndensity = 3.0\n", abs(HEADSQ), abs(HEADSQ_LABELS))).unwrap();
+    harness.state_mut().load_preset(&preset);
+    wait_for_loads(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.presets.error, None);
+    assert_eq!(app.params.density, 3.0);
+    assert!(app.label_volume().is_some());
+    assert!(!app.preset_dirty(), "the preset as loaded");
+}

@@ -65,14 +65,34 @@ pub fn load_now(spec: &str) -> Loaded {
     Loaded { spec: spec.to_owned(), result, seconds: started.elapsed().as_secs_f64() }
 }
 
+/// `loaded` with the label volume `labels` read and attached (SPEC §8); a
+/// label volume that does not load or match fails the whole load.
+pub fn with_labels(mut loaded: Loaded, labels: Option<&str>) -> Loaded {
+    let (Some(spec), Ok(prepared)) = (labels, &mut loaded.result) else { return loaded };
+    progress::begin("reading the label volume", 0);
+    match super::labels::load_labels(spec, &prepared.volume) {
+        Ok(l) => prepared.volume.labels = Some(Arc::new(l)),
+        Err(e) => loaded.result = Err(e),
+    }
+    loaded
+}
+
 impl VolumeLoader {
     /// Starts loading `spec` on a worker thread; a load already running is
     /// cancelled (and its result dropped).
     pub fn start(&mut self, spec: String) {
+        self.start_with_labels(spec, None);
+    }
+
+    /// [`Self::start`], then the label volume `labels` read and checked
+    /// against the volume on the same worker ([`with_labels`]).
+    pub fn start_with_labels(&mut self, spec: String, labels: Option<String>) {
         self.cancel();
         let progress = LoadProgress::new();
         let (worker_spec, worker_progress, load_fn) = (spec.clone(), progress.clone(), self.load_fn);
-        let task = BackgroundTask::spawn("loader", move || progress::run_with(worker_progress, || load_fn(&worker_spec)));
+        let task = BackgroundTask::spawn("loader", move || {
+            progress::run_with(worker_progress, || with_labels(load_fn(&worker_spec), labels.as_deref()))
+        });
         self.pending = Some(Pending { spec, started: Instant::now(), progress, task });
     }
 

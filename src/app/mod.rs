@@ -16,6 +16,7 @@ pub mod hot_reload;
 pub mod input;
 pub mod inspector;
 pub mod inspector_panel;
+pub mod labels;
 pub mod loader;
 pub mod panels;
 pub mod param_controls;
@@ -200,6 +201,8 @@ pub struct WorkbenchApp {
     pub clamp_notice: Option<String>,
     /// The transfer-function editor (scalar volumes).
     pub transfer_ui: transfer_panel::TransferUi,
+    /// SPEC §8: the label volume attached to the volume, and its loading.
+    pub labels: labels::LabelsState,
     /// The shader's hot reload (the Shader section's).
     pub shader: ShaderState,
     /// The device's health: a set-up error, its loss and the recreation.
@@ -291,6 +294,7 @@ impl WorkbenchApp {
             volumes: VolumeState::new(options.persist_recent),
             clamp_notice: None,
             transfer_ui: Default::default(),
+            labels: Default::default(),
             shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
             device: DeviceState {
                 gpu_error: None,
@@ -341,11 +345,14 @@ impl WorkbenchApp {
                     }
                     Err(e) => app.device.gpu_error = Some(e.to_string()),
                 }
+                // A preset's label volume (SPEC §8) comes with its volume.
+                let labels =
+                    options.params.label_volume.as_ref().map(|l| crate::files::resolve_relative(l, options.preset_path.as_deref()));
                 if options.load_synchronously {
-                    let loaded = loader::load_now(&options.volume);
+                    let loaded = loader::with_labels(loader::load_now(&options.volume), labels.as_deref());
                     app.finish_load(loaded);
                 } else {
-                    app.volumes.loader.start(options.volume.clone());
+                    app.volumes.loader.start_with_labels(options.volume.clone(), labels);
                 }
             }
             None => app.device.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
@@ -434,13 +441,21 @@ impl WorkbenchApp {
     /// it arrives. A `.toml` file is loaded as a preset (with its volume).
     pub fn open_volume(&mut self, spec: impl Into<String>) {
         let spec = spec.into();
-        self.volumes.load_error = None;
-        self.volumes.fallback_error = None;
         if presets::is_preset_file(std::path::Path::new(&spec)) && std::path::Path::new(&spec).is_file() {
+            self.volumes.load_error = None;
+            self.volumes.fallback_error = None;
             self.load_preset(std::path::Path::new(&spec));
             return;
         }
-        self.volumes.loader.start(spec);
+        self.open_volume_with_labels(spec, None);
+    }
+
+    /// Starts loading a volume with the label volume `labels` (SPEC §8),
+    /// both checked before either replaces what is shown.
+    pub fn open_volume_with_labels(&mut self, spec: String, labels: Option<String>) {
+        self.volumes.load_error = None;
+        self.volumes.fallback_error = None;
+        self.volumes.loader.start_with_labels(spec, labels);
     }
 
     /// Uploads a finished load; a failure keeps the previous volume.
@@ -469,7 +484,7 @@ impl WorkbenchApp {
         let uploaded = {
             let mut renderer = rs.renderer.write();
             let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
-            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, skip)
+            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, skip.clone())
         };
         match uploaded {
             Ok(()) => {
@@ -482,10 +497,18 @@ impl WorkbenchApp {
                     load_seconds: loaded.seconds,
                 });
                 let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
-                self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, generation }));
+                // The labels of the volume before are not this one's.
+                self.labels.spec = volume.labels.as_ref().map(|l| l.source.clone());
+                self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
                 self.volumes.load_error = self.volumes.fallback_error.take();
                 self.volumes.recent.add(&loaded.spec);
                 self.finish_pending_preset(&loaded.spec, None);
+                // What `label_volume` says of the volume just shown (the
+                // preset's or the start-up parameters' own path, or none).
+                if self.labels.spec.is_none() {
+                    self.params.label_volume = None;
+                }
+                self.labels.param = self.params.label_volume.clone();
             }
             Err(e) => {
                 self.finish_pending_preset(&loaded.spec, Some(&e.to_string()));
@@ -616,6 +639,7 @@ impl WorkbenchApp {
         if let Some(loaded) = self.volumes.loader.poll() {
             self.finish_load(loaded);
         }
+        self.poll_labels(ctx);
         self.check_preset_on_disk(ctx);
         let now = self.now();
         self.sample_gpu_memory(ctx, now);

@@ -189,18 +189,38 @@ impl WorkbenchApp {
             }
         };
         let volume = params.volume.as_ref().map(|v| crate::files::resolve_relative(v, Some(path)));
+        // SPEC §8: its label volume is read with its volume, or alone when
+        // the volume is the one shown; the preset applies once both arrived.
+        let labels = params.label_volume.as_ref().map(|l| crate::files::resolve_relative(l, Some(path)));
         match volume {
             Some(v) if self.volumes.spec.as_deref() != Some(v.as_str()) => {
                 self.presets.error = None;
                 self.presets.pending = Some(PendingPreset { path: path.to_path_buf(), params, volume: v.clone() });
-                self.open_volume(v);
+                self.open_volume_with_labels(v, labels);
             }
-            _ => self.apply_preset(path, params),
+            _ => match labels {
+                Some(l) if self.labels.spec.as_ref() != Some(&l) || self.label_volume().is_none() => {
+                    self.presets.error = None;
+                    let volume = self.volumes.spec.clone().unwrap_or_default();
+                    self.start_labels(l, Some(PendingPreset { path: path.to_path_buf(), params, volume }), None);
+                }
+                Some(_) => {
+                    // The same label volume: only the path's spelling may differ.
+                    self.labels.param = params.label_volume.clone();
+                    self.apply_preset(path, params);
+                }
+                None => {
+                    if self.label_volume().is_some() {
+                        self.clear_labels();
+                    }
+                    self.apply_preset(path, params);
+                }
+            },
         }
     }
 
     /// Makes a loaded preset current.
-    fn apply_preset(&mut self, path: &Path, params: RenderParams) {
+    pub(super) fn apply_preset(&mut self, path: &Path, params: RenderParams) {
         self.params = params.clone();
         self.viewport.light_animation = None;
         self.presets.loaded = Some(LoadedPreset::new(path, params));
@@ -225,6 +245,7 @@ impl WorkbenchApp {
     pub fn preset_to_save(&self, path: &Path) -> RenderParams {
         let mut p = self.params.clone();
         p.volume = self.volumes.spec.as_deref().map(|spec| volume_for_preset(spec, path));
+        p.label_volume = self.labels.spec.as_deref().map(|spec| volume_for_preset(spec, path));
         p
     }
 
@@ -262,6 +283,8 @@ impl WorkbenchApp {
         match &result {
             Ok(()) => {
                 self.params.volume = params.volume.clone();
+                self.params.label_volume = params.label_volume.clone();
+                self.labels.param = params.label_volume.clone();
                 self.presets.loaded = Some(LoadedPreset::new(path, params));
                 self.presets.changed_on_disk = None;
                 self.presets.error = None;

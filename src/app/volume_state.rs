@@ -25,6 +25,11 @@ pub struct VolumeInfo {
 pub struct CpuVolume {
     pub volume: crate::volume::Volume,
     pub mips: crate::volume::mips::MipChain,
+    /// What the faithful modes skip with (kept so that attaching a label
+    /// volume uploads again without building it again).
+    pub skip: crate::volume::prepared::SkipData,
+    /// SPEC §8: the frame of a 4D volume that `volume.data` holds (0 for 3D).
+    pub frame: u32,
     pub generation: u64,
 }
 
