@@ -1442,7 +1442,9 @@ fn snapshot_of_the_acceleration_panel() {
     harness.snapshot("workbench_acceleration_panel");
 }
 
-// ---- SPEC §8 in the workbench: label volumes ----
+// ---- SPEC §8 in the workbench: crop box, clip planes, labels ----
+
+use volwb::cut::{ClipPlane, Crop};
 
 const HEADSQ: &str = "data/scalar/headsq/quarter.nhdr";
 const HEADSQ_LABELS: &str = "data/scalar/headsq_labels.nii.gz";
@@ -1454,6 +1456,117 @@ fn labels_harness(params: RenderParams) -> Harness<'static, WorkbenchApp> {
     assert!(harness.state().label_volume().is_some(), "labels attached: {:?}", harness.state().labels.error);
     harness.run();
     harness
+}
+
+/// Collapses the sections above "Cut and labels" and opens it.
+fn open_cut_section(harness: &mut Harness<'_, WorkbenchApp>) {
+    for title in ["Presets", "Volume", "Stage", "Raymarch", "Transfer function", "Cut and labels"] {
+        let header = harness.query_all_by_label(title).min_by(|a, b| a.rect().min.x.total_cmp(&b.rect().min.x));
+        if let Some(header) = header {
+            header.click();
+            harness.run();
+        }
+    }
+}
+
+/// The view's pixels as the harness renders them.
+fn view_pixels(harness: &mut Harness<'_, WorkbenchApp>) -> image::RgbaImage {
+    harness.step();
+    let screen = harness.render().expect("render");
+    let rect = harness.state().viewport.rect.expect("view drawn");
+    let [w, h] = harness.state().viewport.size;
+    image::imageops::crop_imm(&screen, rect.min.x.round() as u32, rect.min.y.round() as u32, w, h).to_image()
+}
+
+fn cut_params() -> RenderParams {
+    RenderParams {
+        crop: Crop { min: glam::Vec3::new(0.1, 0.0, 0.0), max: glam::Vec3::new(0.9, 1.0, 0.8) },
+        clip: vec![ClipPlane { normal: glam::Vec3::new(0.0, 0.0, 1.0), offset: 0.2 }],
+        ..params(Stage::Composite)
+    }
+}
+
+#[test]
+fn snapshot_of_the_cut_and_labels_section() {
+    let mut harness = labels_harness(cut_params());
+    open_cut_section(&mut harness);
+    let _ = harness.get_by_label("Crop x min");
+    let _ = harness.get_by_label("Plane 1 offset");
+    let labels = harness.state().label_volume().unwrap().clone();
+    for &(l, _) in labels.counts.iter().filter(|(l, _)| *l >= 1) {
+        let _ = harness.get_by_label(&format!("Show label {l}"));
+    }
+    harness.step();
+    harness.snapshot("workbench_cut_and_labels");
+}
+
+/// Presses at `from`, moves to `to` in `steps` frames, releases (Shift held when `shift`).
+fn drag_with(harness: &mut Harness<'_, WorkbenchApp>, from: egui::Pos2, to: egui::Pos2, steps: usize, shift: bool) {
+    let modifiers = if shift { egui::Modifiers::SHIFT } else { egui::Modifiers::NONE };
+    harness.event(egui::Event::ModifiersChanged(modifiers));
+    harness.hover_at(from);
+    harness.step();
+    harness.event(egui::Event::PointerButton { pos: from, button: egui::PointerButton::Primary, pressed: true, modifiers });
+    harness.step();
+    for k in 1..=steps {
+        harness.event(egui::Event::PointerMoved(from + (to - from) * (k as f32 / steps as f32)));
+        harness.step();
+    }
+    harness.event(egui::Event::PointerButton { pos: to, button: egui::PointerButton::Primary, pressed: false, modifiers });
+    harness.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    harness.run();
+}
+
+#[test]
+fn dragging_a_crop_handle_moves_its_face_and_not_the_camera() {
+    // house64 from the front: +x is to the right on screen.
+    let start = Crop { min: glam::Vec3::ZERO, max: glam::Vec3::new(1.0, 1.0, 0.9) };
+    let mut harness = harness(RenderParams { crop: start, ..params(Stage::Composite) });
+    harness.step();
+    assert!(harness.state().cut.crop_enabled, "a preset's crop box turns the toggle on");
+    let camera = harness.state().params.camera.clone();
+    let handle = harness.state().crop_handle_pos(0, true).expect("the +x face's handle is in the view");
+    // The box spans 2 world units; at distance 3 with a 90 degree field of
+    // view the face centre moves by about a third of the view's half height per unit.
+    drag_with(&mut harness, handle, handle - egui::vec2(60.0, 0.0), 6, false);
+    let app = harness.state();
+    assert_eq!(app.params.camera, camera, "the handle's drag does not orbit the camera");
+    let max_x = app.params.crop.max.x;
+    assert!(max_x < 0.95 && max_x > 0.5, "the +x face moved left: {max_x}");
+    assert_eq!((app.params.crop.min, app.params.crop.max.y, app.params.crop.max.z), (start.min, 1.0, 0.9), "only that face moved");
+    assert_eq!(app.cut.crop_box, app.params.crop);
+    // Far to the right: clamped to the volume.
+    let handle = app.crop_handle_pos(0, true).unwrap();
+    drag_with(&mut harness, handle, handle + egui::vec2(200.0, 0.0), 4, false);
+    assert_eq!(harness.state().params.crop.max.x, 1.0, "clamped to the volume");
+    // Shift snaps to whole voxels (64 across).
+    let handle = harness.state().crop_handle_pos(0, false).unwrap();
+    drag_with(&mut harness, handle, handle + egui::vec2(37.0, 0.0), 3, true);
+    let min_x = harness.state().params.crop.min.x;
+    assert!(min_x > 0.0 && ((min_x * 64.0) - (min_x * 64.0).round()).abs() < 1e-4, "snapped: {min_x}");
+    // One undo step per drag.
+    harness.state_mut().undo();
+    assert_eq!(harness.state().params.crop.min.x, 0.0);
+}
+
+#[test]
+fn hiding_a_label_changes_the_parameters_and_the_view() {
+    let mut harness = labels_harness(params(Stage::Composite));
+    open_cut_section(&mut harness);
+    let before = view_pixels(&mut harness);
+    let labels = harness.state().label_volume().unwrap().clone();
+    let (largest, _) = *labels.counts.iter().filter(|(l, _)| *l >= 1).max_by_key(|(_, n)| *n).expect("labels present");
+    harness.get_by_label(&format!("Show label {largest}")).click();
+    harness.run();
+    assert_eq!(harness.state().params.labels.hidden, vec![largest]);
+    let after = view_pixels(&mut harness);
+    let diff = volwb::metrics::max_abs_diff_rgb(&before, &after);
+    assert!(diff > 0, "hiding label {largest} re-renders the view");
+    // Undo shows it again, and the view with it.
+    harness.state_mut().undo();
+    assert!(harness.state().params.labels.hidden.is_empty());
+    let again = view_pixels(&mut harness);
+    assert_eq!(volwb::metrics::max_abs_diff_rgb(&before, &again), 0);
 }
 
 #[test]
@@ -1468,6 +1581,8 @@ fn a_label_volume_of_the_wrong_size_says_so_and_keeps_the_labels() {
     assert!(error.contains(wrong) && error.contains("quarter.nhdr") && error.contains("[30, 30, 30]"), "{error}");
     assert_eq!(app.label_volume().unwrap().source, HEADSQ_LABELS, "the previous labels stay");
     assert_eq!(app.params.label_volume.as_deref(), Some(HEADSQ_LABELS));
+    open_cut_section(&mut harness);
+    let _ = harness.get_by_label_contains("[30, 30, 30]");
 
     // A preset naming it changes nothing either.
     let dir = tempfile::tempdir().unwrap();

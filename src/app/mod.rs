@@ -9,6 +9,8 @@ pub mod compare;
 pub mod compare_panel;
 pub mod compare_view;
 pub mod convergence;
+pub mod cut;
+pub mod cut_overlay;
 pub mod difference;
 pub mod export;
 pub mod history;
@@ -203,6 +205,11 @@ pub struct WorkbenchApp {
     pub transfer_ui: transfer_panel::TransferUi,
     /// SPEC §8: the label volume attached to the volume, and its loading.
     pub labels: labels::LabelsState,
+    /// SPEC §8: the crop box and clip planes beyond the parameters (the box
+    /// while it is off, disabled planes).
+    pub cut: cut::CutUi,
+    /// The view's crop or plane handle being dragged.
+    pub cut_drag: Option<cut_overlay::HandleDrag>,
     /// The shader's hot reload (the Shader section's).
     pub shader: ShaderState,
     /// The device's health: a set-up error, its loss and the recreation.
@@ -295,6 +302,8 @@ impl WorkbenchApp {
             clamp_notice: None,
             transfer_ui: Default::default(),
             labels: Default::default(),
+            cut: Default::default(),
+            cut_drag: None,
             shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
             device: DeviceState {
                 gpu_error: None,
@@ -732,13 +741,15 @@ impl WorkbenchApp {
     /// The central view: interaction, then the paint callback.
     fn viewport(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        // The crop and plane handles sit over the view: a drag on one is theirs, not the camera's.
+        let handle_busy = self.cut_handles_input(ui, rect);
         // Ctrl + right drag on a scalar volume: window/level of the TF range
         // (as Slicer's window/level drag), instead of panning.
         let data_range = self.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
         let window_level = ui.input(|i| i.modifiers.command) && response.dragged_by(egui::PointerButton::Secondary);
         if let (true, Some(range)) = (window_level, data_range) {
             transfer_editor::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
-        } else if !self.compare.enabled {
+        } else if !self.compare.enabled && !handle_busy {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
         // After the side panels and the camera above: what this frame's drag
@@ -780,6 +791,7 @@ impl WorkbenchApp {
         self.update_inspector(ui.ctx(), &inspected);
         let callback = self.view_callback(ui.ctx(), 0, self.params.clone(), size);
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+        self.draw_cut_overlay(ui, rect);
         self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect), 0, rect);
         self.band_progress_plate(ui, rect);
         self.error_plate(ui, rect);

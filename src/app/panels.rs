@@ -19,7 +19,8 @@ use super::{BUILTIN_VOLUMES, ViewportState, WorkbenchApp, animated_light};
 /// the state), and compare's views section is always last, so turning compare
 /// on or off moves nothing above it.
 pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.heading("volwb");
+    // No heading: the window's title names the app, and the row lets every
+    // section's header fit a 1280x800 window.
     section(ui, "Presets", true, |ui| super::preset_panel::section(app, ui));
     section(ui, "Volume", true, |ui| volume_section(app, ui));
     section(ui, "Stage", true, |ui| stage_section(&mut app.param_edit(), ui));
@@ -37,6 +38,7 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let now = app.now();
     section(ui, "Light", false, |ui| light_section(&mut app.params.light_dir, &mut app.viewport, now, ui));
     section(ui, "Camera", false, |ui| camera_section(&mut app.params.camera, ui));
+    section(ui, "Cut and labels", false, |ui| super::cut::section(app, ui));
     section(ui, "Export PNG", false, |ui| {
         if super::export::section(&mut app.export, &app.compare, app.viewport.size, ui) {
             app.export_png();
@@ -54,7 +56,7 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// The titles of the side panel's sections, top to bottom.
 /// (The "Transfer function" section, after Raymarch, shows only for a scalar volume.)
-pub const SECTIONS: [&str; 11] = [
+pub const SECTIONS: [&str; 12] = [
     "Presets",
     "Volume",
     "Stage",
@@ -63,6 +65,7 @@ pub const SECTIONS: [&str; 11] = [
     "Acceleration",
     "Light",
     "Camera",
+    "Cut and labels",
     "Export PNG",
     "Shader",
     "Compare views",
