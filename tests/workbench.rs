@@ -1609,3 +1609,59 @@ fn a_label_volume_of_the_wrong_size_says_so_and_keeps_the_labels() {
     assert!(app.label_volume().is_some());
     assert!(!app.preset_dirty(), "the preset as loaded");
 }
+
+// ---- SPEC §8 gradient opacity in the TF section ----
+
+#[test]
+fn gradient_opacity_adds_a_curve_over_the_gradient_histogram() {
+    let mut harness =
+        harness_with(AppOptions { volume: HEADSQ.to_owned(), ..test_options(params(Stage::Composite)) }, egui::vec2(1024.0, 720.0));
+    harness.run();
+    for title in ["Presets", "Volume", "Stage", "Raymarch"] {
+        let header = harness.query_all_by_label(title).min_by(|a, b| a.rect().min.x.total_cmp(&b.rect().min.x)).unwrap();
+        header.click();
+        harness.run();
+    }
+    let before = view_pixels(&mut harness);
+    harness.get_by_label("Gradient opacity").click();
+    harness.run();
+    let curve = harness.state().params.transfer.gradient_opacity.clone();
+    assert_eq!(curve, Some(volwb::app::gradient_editor::DEFAULT_CURVE.to_vec()));
+    assert!(harness.state().preset_dirty() || harness.state().presets.loaded.is_none());
+    let flat = view_pixels(&mut harness);
+    assert!(volwb::metrics::psnr_rgb(&before, &flat) >= IDENTICAL_PSNR_DB, "a factor of 1 changes nothing");
+    // Drag the first point (g = 0) from factor 1 down to 0: flat regions fade.
+    let plot = harness.state().transfer_ui.gradient.plot.expect("the curve is drawn");
+    drag_with(&mut harness, plot.left_top(), plot.left_bottom() + egui::vec2(0.0, 10.0), 4, false);
+    let curve = harness.state().params.transfer.gradient_opacity.clone().unwrap();
+    assert_eq!(curve.len(), 2);
+    assert_eq!(curve[0], [0.0, 0.0], "the point went to factor 0 and stays at g = 0");
+    let faded = view_pixels(&mut harness);
+    assert!(volwb::metrics::max_abs_diff_rgb(&flat, &faded) > 0, "the view re-renders with the curve");
+    // A double-click adds a point, a right-click removes it.
+    let at = plot.left_top() + egui::vec2(0.5 * plot.width(), 0.3 * plot.height());
+    // Both clicks in one frame: the harness's frames are a quarter second apart.
+    harness.hover_at(at);
+    harness.step();
+    let button =
+        |pressed| egui::Event::PointerButton { pos: at, button: egui::PointerButton::Primary, pressed, modifiers: egui::Modifiers::NONE };
+    harness.input_mut().events.extend([button(true), button(false), button(true), button(false)]);
+    harness.run();
+    assert_eq!(harness.state().params.transfer.gradient_opacity.as_ref().unwrap().len(), 3);
+    harness.remove_cursor();
+    harness.step();
+    harness.snapshot("workbench_gradient_opacity");
+    harness.hover_at(at);
+    harness.step();
+    for pressed in [true, false] {
+        harness.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Secondary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        harness.step();
+    }
+    harness.run();
+    assert_eq!(harness.state().params.transfer.gradient_opacity.as_ref().unwrap().len(), 2);
+}

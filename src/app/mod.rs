@@ -13,6 +13,7 @@ pub mod cut;
 pub mod cut_overlay;
 pub mod difference;
 pub mod export;
+pub mod gradient_editor;
 pub mod history;
 pub mod hot_reload;
 pub mod input;

@@ -5,6 +5,7 @@
 use std::sync::Arc;
 
 use super::CpuVolume;
+use super::gradient_editor::GradientEditor;
 use super::transfer_editor::TransferEditor;
 use crate::params::RenderParams;
 use crate::volume::histogram::{DEFAULT_BINS, Histogram};
@@ -13,6 +14,8 @@ use crate::volume::histogram::{DEFAULT_BINS, Histogram};
 #[derive(Default)]
 pub struct TransferUi {
     pub editor: TransferEditor,
+    /// SPEC §8's gradient-opacity curve and its histogram of `g`.
+    pub gradient: GradientEditor,
     histogram: Option<(u64, Arc<Histogram>)>,
 }
 
@@ -57,4 +60,7 @@ pub fn section(transfer_ui: &mut TransferUi, params: &mut RenderParams, volume: 
         }
     }
     ui.label(egui::RichText::new("Ctrl + right drag in the view: window (left/right) and level (up/down)").weak());
+    let range = params.transfer.effective_range(data_range);
+    let gradients = transfer_ui.gradient.histogram_for(volume.generation, &volume.volume, range).unwrap_or_default();
+    transfer_ui.gradient.show(ui, &mut params.transfer, &gradients);
 }
