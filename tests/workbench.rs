@@ -1665,3 +1665,68 @@ fn gradient_opacity_adds_a_curve_over_the_gradient_histogram() {
     harness.run();
     assert_eq!(harness.state().params.transfer.gradient_opacity.as_ref().unwrap().len(), 2);
 }
+
+// ---- SPEC §8 time: a 4D volume's frames ----
+
+/// Four frames of 32^3: a ball of 100 in 0 that moves along x, frame by frame.
+fn moving_ball() -> volwb::volume::Volume {
+    let n = 32usize;
+    let frames = (0..4)
+        .map(|k| {
+            let cx = 8.0 + 5.0 * k as f32;
+            (0..n * n * n)
+                .map(|i| {
+                    let (x, y, z) = ((i % n) as f32, ((i / n) % n) as f32, (i / (n * n)) as f32);
+                    if (x - cx).powi(2) + (y - 16.0).powi(2) + (z - 16.0).powi(2) < 36.0 { 100.0 } else { 0.0 }
+                })
+                .collect()
+        })
+        .collect();
+    volwb::volume::Volume::series([32; 3], frames, "moving-ball")
+}
+
+#[test]
+fn a_4d_volume_steps_and_plays_its_frames() {
+    // The loaders open a 4D file's first volume for now: the series is made here.
+    let mut harness = harness(params(Stage::Composite));
+    let prepared = volwb::volume::prepared::PreparedVolume::new(moving_ball());
+    harness.state_mut().finish_load(volwb::app::loader::Loaded { spec: "moving-ball".into(), result: Ok(prepared), seconds: 0.0 });
+    harness.run();
+    assert_eq!(harness.state().time_frames(), Some((0, 4)));
+    let _ = harness.get_by_label("Frame");
+    let _ = harness.get_by_label_contains("time = 0 (frames 0-3)");
+    let first = view_pixels(&mut harness);
+    harness.key_press(egui::Key::CloseBracket);
+    harness.run();
+    assert_eq!(harness.state().params.time, 1);
+    assert_eq!(harness.state().time_frames(), Some((1, 4)), "the frame is uploaded");
+    let _ = harness.get_by_label_contains("time = 1 (frames 0-3)");
+    let second = view_pixels(&mut harness);
+    assert!(volwb::metrics::max_abs_diff_rgb(&first, &second) > 0, "another frame, another image");
+    // The shown frame's data is that frame's, over the range of all frames.
+    let cpu = harness.state().volumes.cpu.clone().unwrap();
+    let series = cpu.volume.frames.clone().unwrap();
+    assert_eq!(cpu.volume.scalar_data().unwrap().values, series.frames[1]);
+    assert_eq!(cpu.volume.data_range(), Some(series.range));
+    harness.key_press(egui::Key::OpenBracket);
+    harness.key_press(egui::Key::OpenBracket);
+    harness.run();
+    assert_eq!(harness.state().params.time, 3, "[ from frame 0 wraps to the last");
+    // Play: one frame per step at 4 fps (the harness's frames are a quarter second apart).
+    harness.state_mut().time.fps = 4.0;
+    harness.get_by_label("Play").click();
+    let mut seen = Vec::new();
+    for _ in 0..12 {
+        harness.step();
+        seen.push(harness.state().params.time);
+    }
+    harness.get_by_label("Pause").click();
+    harness.run();
+    assert!(seen.contains(&0) && seen.contains(&1) && seen.contains(&2), "it loops through the frames: {seen:?}");
+    // A whole playback is one undo step.
+    harness.state_mut().undo();
+    assert_eq!(harness.state().params.time, 3, "undo goes back to before the playback");
+    harness.remove_cursor();
+    harness.run();
+    harness.snapshot("workbench_time_bar");
+}

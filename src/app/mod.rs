@@ -30,6 +30,7 @@ pub mod presets;
 pub mod recent;
 pub mod slice_viewer;
 pub mod start;
+pub mod time;
 pub mod timing;
 pub mod transfer_editor;
 pub mod transfer_panel;
@@ -211,6 +212,8 @@ pub struct WorkbenchApp {
     pub cut: cut::CutUi,
     /// The view's crop or plane handle being dragged.
     pub cut_drag: Option<cut_overlay::HandleDrag>,
+    /// SPEC §8: playback of a 4D volume's frames.
+    pub time: time::TimeState,
     /// The shader's hot reload (the Shader section's).
     pub shader: ShaderState,
     /// The device's health: a set-up error, its loss and the recreation.
@@ -305,6 +308,7 @@ impl WorkbenchApp {
             labels: Default::default(),
             cut: Default::default(),
             cut_drag: None,
+            time: Default::default(),
             shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
             device: DeviceState {
                 gpu_error: None,
@@ -898,6 +902,7 @@ impl eframe::App for WorkbenchApp {
         }
         self.poll_background_work(&ctx);
         self.handle_dropped_files(&ctx);
+        self.follow_time(&ctx);
         let key_moving = input::keyboard(self, &ctx);
         if ctx.dragged_id().is_none() {
             self.viewport.drag_start = None;
@@ -916,6 +921,9 @@ impl eframe::App for WorkbenchApp {
             egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
         });
         egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
+        if self.time_frames().is_some() {
+            egui::Panel::bottom("time").resizable(false).show(ui, |ui| time::bar(self, ui));
+        }
         if self.inspector.open {
             egui::Panel::right("inspector").resizable(true).default_size(440.0).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| inspector_panel::panel(&mut self.inspector, self.volumes.level_count(), ui));
@@ -935,7 +943,8 @@ impl eframe::App for WorkbenchApp {
         }
 
         // A run of changes while something is held is one undo step.
-        let interacting = self.viewport.light_animation.is_some() || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
+        let interacting =
+            self.viewport.light_animation.is_some() || self.time.playing || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
         let state = self.undo_state();
         self.history.observe(&state, interacting);
         if let Some(slot) = &self.device.slot

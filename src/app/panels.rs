@@ -389,6 +389,7 @@ pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         stable: app.stable_readouts,
         memory: app.timing.memory.map(|(_, m)| m),
         now: app.now(),
+        frame: app.time_frames(),
     };
     // The panel never gets shorter while the views stay the same: a readout
     // line that comes and goes (a wrapped time, the drag preview's) would
@@ -413,6 +414,8 @@ struct TimingShown {
     stable: bool,
     memory: Option<super::GpuMemory>,
     now: f64,
+    /// SPEC §8: the frame shown of a 4D volume and the frames it has.
+    frame: Option<(u32, u32)>,
 }
 
 impl TimingShown {
@@ -462,7 +465,10 @@ pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_
 }
 
 fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
-    ui.label(RichText::new("Timing").strong());
+    match shown.frame {
+        Some((k, n)) => ui.label(RichText::new(format!("Timing, time = {k} (frames 0-{})", n - 1)).strong()),
+        None => ui.label(RichText::new("Timing").strong()),
+    };
     if shown.stable {
         ui.label("Adapter: (hidden for snapshots)");
         ui.label("GPU raymarch: -- ms");
