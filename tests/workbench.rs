@@ -1482,6 +1482,12 @@ fn cut_params() -> RenderParams {
     RenderParams {
         crop: Crop { min: glam::Vec3::new(0.1, 0.0, 0.0), max: glam::Vec3::new(0.9, 1.0, 0.8) },
         clip: vec![ClipPlane { normal: glam::Vec3::new(0.0, 0.0, 1.0), offset: 0.2 }],
+        labels: volwb::cut::Labels {
+            names: vec![(1, "skin".to_owned()), (3, "brain".to_owned())],
+            hidden: vec![12],
+            opacity: vec![(2, 0.5)],
+            ..Default::default()
+        },
         ..params(Stage::Composite)
     }
 }
@@ -1729,4 +1735,34 @@ fn a_4d_volume_steps_and_plays_its_frames() {
     harness.remove_cursor();
     harness.run();
     harness.snapshot("workbench_time_bar");
+}
+
+#[test]
+fn dragging_a_plane_handle_moves_it_along_its_normal() {
+    // The plane x = 0 seen edge-on from the front: its handle drags along +x (to the right).
+    let plane = ClipPlane { normal: glam::Vec3::new(2.0, 0.0, 0.0), offset: 0.0 };
+    let mut harness = harness(RenderParams { clip: vec![plane], ..params(Stage::Composite) });
+    harness.step();
+    let camera = harness.state().params.camera.clone();
+    let handle = harness.state().handle_pos(volwb::app::cut_overlay::Handle::Plane(0)).expect("the plane's handle is in the view");
+    let rect = harness.state().viewport.rect.unwrap();
+    assert!((handle - rect.center()).length() < 2.0, "at the middle of the box: {handle:?} {:?}", rect.center());
+    drag_with(&mut harness, handle, handle + egui::vec2(40.0, 0.0), 4, false);
+    let app = harness.state();
+    assert_eq!(app.params.camera, camera, "the camera stays");
+    let moved = app.params.clip[0];
+    assert_eq!(moved.normal, plane.normal);
+    assert!(moved.offset > 0.1 && moved.offset < 0.6, "moved along +x: {}", moved.offset);
+    assert_eq!(app.cut.planes[0].plane, moved, "the list holds the moved plane");
+    // Disabling it keeps it in the list, not in the parameters; enabling brings it back.
+    harness.state_mut().cut.planes[0].enabled = false;
+    let cut = harness.state().cut.clone();
+    cut.apply_planes(&mut harness.state_mut().params);
+    harness.run();
+    assert!(harness.state().params.clip.is_empty());
+    assert_eq!(harness.state().cut.planes.len(), 1);
+    harness.state_mut().undo();
+    harness.run();
+    assert_eq!(harness.state().params.clip, vec![moved]);
+    assert!(harness.state().cut.planes[0].enabled, "undo enables it again");
 }

@@ -338,8 +338,9 @@ fn label_rows(app: &mut WorkbenchApp, labels: Option<&LabelVolume>, ui: &mut egu
                 }
                 ui.label(l.to_string());
                 let mut name = label_name(p, l).to_owned();
+                let size = [90.0, ui.spacing().interact_size.y];
                 if ui
-                    .add(egui::TextEdit::singleline(&mut name).desired_width(90.0).hint_text("name"))
+                    .add_sized(size, egui::TextEdit::singleline(&mut name).hint_text("name"))
                     .accessible_name(format!("Label {l} name"))
                     .changed()
                 {

@@ -264,15 +264,18 @@ impl WorkbenchApp {
         }
     }
 
-    /// Where the crop face handle `axis`/`max` is drawn now (points), for tests.
-    pub fn crop_handle_pos(&self, axis: usize, max: bool) -> Option<Pos2> {
+    /// Where `handle` is drawn now (points), for tests.
+    pub fn handle_pos(&self, handle: Handle) -> Option<Pos2> {
         let rect = self.viewport.rect?;
         let cpu = self.volumes.cpu.as_ref()?;
         let projection = ViewProjection::new(&self.params, rect, 1.0);
-        let (_, at, _) = handles(&self.params, &self.cut, cpu.volume.box_half_extent())
-            .into_iter()
-            .find(|(h, _, _)| *h == Handle::CropFace { axis, max })?;
+        let (_, at, _) = handles(&self.params, &self.cut, cpu.volume.box_half_extent()).into_iter().find(|(h, _, _)| *h == handle)?;
         projection.point(at)
+    }
+
+    /// Where the crop face handle `axis`/`max` is drawn now (points), for tests.
+    pub fn crop_handle_pos(&self, axis: usize, max: bool) -> Option<Pos2> {
+        self.handle_pos(Handle::CropFace { axis, max })
     }
 }
 
