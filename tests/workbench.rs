@@ -1766,3 +1766,36 @@ fn dragging_a_plane_handle_moves_it_along_its_normal() {
     assert_eq!(harness.state().params.clip, vec![moved]);
     assert!(harness.state().cut.planes[0].enabled, "undo enables it again");
 }
+
+#[test]
+fn a_preset_saved_with_labels_and_cuts_reopens_as_it_was() {
+    let mut harness = labels_harness(cut_params());
+    harness.state_mut().params.labels.hidden = vec![2];
+    harness.run();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cut.toml");
+    harness.state_mut().save_preset(&path).unwrap();
+    assert!(!harness.state().preset_dirty(), "saved: not modified");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        text.contains("label_volume = ") && text.contains("[crop]") && text.contains("[[clip]]") && text.contains("hidden = [2]"),
+        "{text}"
+    );
+    let saved = harness.state().params.clone();
+    // Change everything, then load the file again: the labels come back with it.
+    harness.state_mut().clear_labels();
+    harness.state_mut().params.crop = Crop::default();
+    harness.state_mut().params.clip.clear();
+    harness.run();
+    harness.state_mut().load_preset(&path);
+    wait_for_loads(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.presets.error, None);
+    assert!(app.label_volume().is_some());
+    assert_eq!((app.params.crop, &app.params.clip, &app.params.labels), (saved.crop, &saved.clip, &saved.labels));
+    assert!(!app.preset_dirty());
+    // Editing a label's opacity marks it modified.
+    harness.state_mut().params.labels.opacity = vec![(1, 0.5)];
+    harness.run();
+    assert!(harness.state().preset_dirty());
+}

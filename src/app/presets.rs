@@ -136,6 +136,12 @@ pub fn volume_for_preset(spec: &str, preset_path: &Path) -> String {
     }
 }
 
+/// Whether two volume specs name the same file (one may be relative to the
+/// current folder and the other absolute, as a saved preset writes it).
+fn same_file(a: &str, b: &str) -> bool {
+    a == b || std::path::absolute(a).ok().zip(std::path::absolute(b).ok()).is_some_and(|(a, b)| a == b)
+}
+
 /// Whether two parameter sets give the same preset, the volume aside.
 fn same_preset(a: &RenderParams, b: &RenderParams) -> bool {
     RenderParams { volume: None, ..a.clone() } == RenderParams { volume: None, ..b.clone() }
@@ -309,7 +315,7 @@ impl WorkbenchApp {
     /// Whether the parameters (or the volume) differ from the loaded preset.
     pub fn preset_dirty(&self) -> bool {
         let Some(loaded) = &self.presets.loaded else { return false };
-        let volume_differs = loaded.volume.as_ref().is_some_and(|v| self.volumes.spec.as_ref() != Some(v));
+        let volume_differs = loaded.volume.as_ref().is_some_and(|v| !self.volumes.spec.as_deref().is_some_and(|spec| same_file(spec, v)));
         volume_differs || !same_preset(&self.params, &loaded.params)
     }
 }
