@@ -1458,15 +1458,16 @@ fn labels_harness(params: RenderParams) -> Harness<'static, WorkbenchApp> {
     harness
 }
 
-/// Collapses the sections above "Cut and labels" and opens it.
+/// Collapses the sections above "Cut and labels" (which a label volume opened).
 fn open_cut_section(harness: &mut Harness<'_, WorkbenchApp>) {
-    for title in ["Presets", "Volume", "Stage", "Raymarch", "Transfer function", "Cut and labels"] {
+    for title in ["Presets", "Volume", "Stage", "Raymarch", "Transfer function"] {
         let header = harness.query_all_by_label(title).min_by(|a, b| a.rect().min.x.total_cmp(&b.rect().min.x));
         if let Some(header) = header {
             header.click();
             harness.run();
         }
     }
+    let _ = harness.get_by_label("Crop box");
 }
 
 /// The view's pixels as the harness renders them.
@@ -1502,7 +1503,8 @@ fn snapshot_of_the_cut_and_labels_section() {
     for &(l, _) in labels.counts.iter().filter(|(l, _)| *l >= 1) {
         let _ = harness.get_by_label(&format!("Show label {l}"));
     }
-    harness.step();
+    harness.remove_cursor();
+    harness.run();
     harness.snapshot("workbench_cut_and_labels");
 }
 

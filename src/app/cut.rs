@@ -41,11 +41,13 @@ pub struct CutUi {
     pub planes: Vec<ClipEntry>,
     /// Draw the crop box and clip planes with their handles over the view.
     pub show_handles: bool,
+    /// Open the section next frame (a preset's label volume arrived).
+    pub reveal: bool,
 }
 
 impl Default for CutUi {
     fn default() -> Self {
-        Self { crop_enabled: false, crop_box: Crop::default(), planes: Vec::new(), show_handles: true }
+        Self { crop_enabled: false, crop_box: Crop::default(), planes: Vec::new(), show_handles: true, reveal: false }
     }
 }
 

@@ -136,6 +136,7 @@ impl WorkbenchApp {
                     self.labels.spec = Some(spec);
                     match preset {
                         Some(p) => {
+                            self.cut.reveal = true;
                             self.labels.param = p.params.label_volume.clone();
                             self.apply_preset(&p.path, p.params);
                         }

@@ -513,6 +513,7 @@ impl WorkbenchApp {
                 let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
                 // The labels of the volume before are not this one's.
                 self.labels.spec = volume.labels.as_ref().map(|l| l.source.clone());
+                self.cut.reveal |= self.labels.spec.is_some();
                 self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
                 self.volumes.load_error = self.volumes.fallback_error.take();
                 self.volumes.recent.add(&loaded.spec);

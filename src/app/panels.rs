@@ -38,7 +38,9 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let now = app.now();
     section(ui, "Light", false, |ui| light_section(&mut app.params.light_dir, &mut app.viewport, now, ui));
     section(ui, "Camera", false, |ui| camera_section(&mut app.params.camera, ui));
-    section(ui, "Cut and labels", false, |ui| super::cut::section(app, ui));
+    // A label volume that just arrived with a preset opens the section.
+    let reveal = std::mem::take(&mut app.cut.reveal);
+    section_opened(ui, "Cut and labels", false, reveal, |ui| super::cut::section(app, ui));
     section(ui, "Export PNG", false, |ui| {
         if super::export::section(&mut app.export, &app.compare, app.viewport.size, ui) {
             app.export_png();
@@ -81,7 +83,16 @@ pub struct ParamEdit<'a> {
 }
 
 fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut egui::Ui)) {
-    egui::CollapsingHeader::new(RichText::new(title).strong()).id_salt(("panel section", title)).default_open(open).show(ui, body);
+    section_opened(ui, title, open, false, body);
+}
+
+/// [`section`], opened this frame when `reveal`.
+fn section_opened(ui: &mut egui::Ui, title: &str, open: bool, reveal: bool, body: impl FnOnce(&mut egui::Ui)) {
+    egui::CollapsingHeader::new(RichText::new(title).strong())
+        .id_salt(("panel section", title))
+        .default_open(open)
+        .open(reveal.then_some(true))
+        .show(ui, body);
 }
 
 fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
