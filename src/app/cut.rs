@@ -58,14 +58,15 @@ impl CutUi {
     }
 
     /// Takes in parameters changed elsewhere (undo, redo, a preset): a crop
-    /// box turns the toggle on, and clip planes that are not the enabled
-    /// ones of the list replace them (disabled planes stay).
+    /// box turns the toggle on, the whole volume in place of the toggle's
+    /// box turns it off (the box kept for the toggle), and clip planes that
+    /// are not the enabled ones of the list replace them (disabled planes stay).
     pub fn follow(&mut self, params: &RenderParams) {
         if !params.crop.is_whole() {
             self.crop_enabled = true;
             self.crop_box = params.crop;
         } else if self.crop_enabled && self.crop_box != params.crop {
-            self.crop_box = params.crop;
+            self.crop_enabled = false;
         }
         if self.enabled_planes() != params.clip {
             let disabled: Vec<ClipEntry> = self.planes.iter().filter(|e| !e.enabled && !params.clip.contains(&e.plane)).copied().collect();
@@ -404,6 +405,16 @@ mod tests {
         assert_eq!(cut.crop_box, small, "kept while off");
         cut.set_crop_enabled(&mut p, true);
         assert_eq!(p.crop, small);
+        // Undo back to no box (or a preset without one): the toggle goes off, the box stays for it.
+        p.crop = Crop::default();
+        cut.follow(&p);
+        assert!(!cut.crop_enabled && cut.crop_box == small);
+        // A box made whole by hand keeps the toggle on.
+        cut.set_crop_enabled(&mut p, true);
+        cut.crop_box = Crop::default();
+        p.crop = Crop::default();
+        cut.follow(&p);
+        assert!(cut.crop_enabled);
     }
 
     #[test]
