@@ -1801,3 +1801,10 @@ fn a_preset_saved_with_labels_and_cuts_reopens_as_it_was() {
     harness.run();
     assert!(harness.state().preset_dirty());
 }
+
+#[test]
+fn a_time_past_a_3d_volumes_frame_shows_it_with_a_warning() {
+    let harness = harness(RenderParams { time: 3, ..params(Stage::Composite) });
+    let _ = harness.get_by_label_contains("time = 3 is past the last frame of builtin:house64 (1 frames): showing frame 0");
+    assert_eq!(harness.state().time_frames(), None, "no time bar for a 3D volume");
+}

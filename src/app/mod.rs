@@ -2,7 +2,9 @@
 //! paint callback ([`view`]), with every SPEC §3 parameter live in a side
 //! panel ([`panels`]), GPU timing from timestamp queries, volume loading off
 //! the UI thread and shader hot reload; presets ([`presets`]) with undo
-//! ([`history`]), compare layouts ([`compare`]) and PNG export ([`export`]).
+//! ([`history`]), compare layouts ([`compare`]) and PNG export ([`export`]);
+//! SPEC §8's crop box, clip planes and label volumes ([`cut`], [`cut_overlay`],
+//! [`labels`]), gradient opacity ([`gradient_editor`]) and 4D playback ([`time`]).
 
 pub mod background;
 pub mod compare;

@@ -155,6 +155,13 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.label("No volume loaded");
         }
     }
+    // SPEC §8: `time` past a 3D volume's one frame shows it, with a warning
+    // (a 4D volume's time bar says the same under the view).
+    if let Some(volume) = app.volumes.cpu.as_ref().map(|c| &c.volume).filter(|v| v.frame_count() == 1)
+        && let Some(warning) = volume.time_warning(app.params.time)
+    {
+        ui.add(egui::Label::new(RichText::new(warning).color(ui.visuals().warn_fg_color)).wrap());
+    }
 }
 
 fn stage_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
