@@ -1441,3 +1441,370 @@ fn snapshot_of_the_acceleration_panel() {
     let _ = harness.get_by_label("Macrocell size");
     harness.snapshot("workbench_acceleration_panel");
 }
+
+// ---- SPEC §8 in the workbench: crop box, clip planes, labels ----
+
+use volwb::cut::{ClipPlane, Crop};
+
+const HEADSQ: &str = "data/scalar/headsq/quarter.nhdr";
+const HEADSQ_LABELS: &str = "data/scalar/headsq_labels.nii.gz";
+
+/// headsq with its label volume, `params` on top.
+fn labels_harness(params: RenderParams) -> Harness<'static, WorkbenchApp> {
+    let params = RenderParams { label_volume: Some(HEADSQ_LABELS.to_owned()), ..params };
+    let mut harness = harness_with(AppOptions { volume: HEADSQ.to_owned(), ..test_options(params) }, egui::vec2(1024.0, 720.0));
+    assert!(harness.state().label_volume().is_some(), "labels attached: {:?}", harness.state().labels.error);
+    harness.run();
+    harness
+}
+
+/// Collapses the sections above "Cut and labels" (which a label volume opened).
+fn open_cut_section(harness: &mut Harness<'_, WorkbenchApp>) {
+    for title in ["Presets", "Volume", "Stage", "Raymarch", "Transfer function"] {
+        let header = harness.query_all_by_label(title).min_by(|a, b| a.rect().min.x.total_cmp(&b.rect().min.x));
+        if let Some(header) = header {
+            header.click();
+            harness.run();
+        }
+    }
+    let _ = harness.get_by_label("Crop box");
+}
+
+/// The view's pixels as the harness renders them.
+fn view_pixels(harness: &mut Harness<'_, WorkbenchApp>) -> image::RgbaImage {
+    harness.step();
+    let screen = harness.render().expect("render");
+    let rect = harness.state().viewport.rect.expect("view drawn");
+    let [w, h] = harness.state().viewport.size;
+    image::imageops::crop_imm(&screen, rect.min.x.round() as u32, rect.min.y.round() as u32, w, h).to_image()
+}
+
+fn cut_params() -> RenderParams {
+    RenderParams {
+        crop: Crop { min: glam::Vec3::new(0.1, 0.0, 0.0), max: glam::Vec3::new(0.9, 1.0, 0.8) },
+        clip: vec![ClipPlane { normal: glam::Vec3::new(0.0, 0.0, 1.0), offset: 0.2 }],
+        labels: volwb::cut::Labels {
+            names: vec![(1, "skin".to_owned()), (3, "brain".to_owned())],
+            hidden: vec![12],
+            opacity: vec![(2, 0.5)],
+            ..Default::default()
+        },
+        ..params(Stage::Composite)
+    }
+}
+
+#[test]
+fn snapshot_of_the_cut_and_labels_section() {
+    let mut harness = labels_harness(cut_params());
+    open_cut_section(&mut harness);
+    let _ = harness.get_by_label("Crop x min");
+    let _ = harness.get_by_label("Plane 1 offset");
+    let labels = harness.state().label_volume().unwrap().clone();
+    for &(l, _) in labels.counts.iter().filter(|(l, _)| *l >= 1) {
+        let _ = harness.get_by_label(&format!("Show label {l}"));
+    }
+    harness.remove_cursor();
+    harness.run();
+    harness.snapshot("workbench_cut_and_labels");
+}
+
+/// Presses at `from`, moves to `to` in `steps` frames, releases (Shift held when `shift`).
+fn drag_with(harness: &mut Harness<'_, WorkbenchApp>, from: egui::Pos2, to: egui::Pos2, steps: usize, shift: bool) {
+    let modifiers = if shift { egui::Modifiers::SHIFT } else { egui::Modifiers::NONE };
+    harness.event(egui::Event::ModifiersChanged(modifiers));
+    harness.hover_at(from);
+    harness.step();
+    harness.event(egui::Event::PointerButton { pos: from, button: egui::PointerButton::Primary, pressed: true, modifiers });
+    harness.step();
+    for k in 1..=steps {
+        harness.event(egui::Event::PointerMoved(from + (to - from) * (k as f32 / steps as f32)));
+        harness.step();
+    }
+    harness.event(egui::Event::PointerButton { pos: to, button: egui::PointerButton::Primary, pressed: false, modifiers });
+    harness.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    harness.run();
+}
+
+#[test]
+fn dragging_a_crop_handle_moves_its_face_and_not_the_camera() {
+    // house64 from the front: +x is to the right on screen.
+    let start = Crop { min: glam::Vec3::ZERO, max: glam::Vec3::new(1.0, 1.0, 0.9) };
+    let mut harness = harness(RenderParams { crop: start, ..params(Stage::Composite) });
+    harness.step();
+    assert!(harness.state().cut.crop_enabled, "a preset's crop box turns the toggle on");
+    let camera = harness.state().params.camera.clone();
+    let handle = harness.state().crop_handle_pos(0, true).expect("the +x face's handle is in the view");
+    // The box spans 2 world units; at distance 3 with a 90 degree field of
+    // view the face centre moves by about a third of the view's half height per unit.
+    drag_with(&mut harness, handle, handle - egui::vec2(60.0, 0.0), 6, false);
+    let app = harness.state();
+    assert_eq!(app.params.camera, camera, "the handle's drag does not orbit the camera");
+    let max_x = app.params.crop.max.x;
+    assert!(max_x < 0.95 && max_x > 0.5, "the +x face moved left: {max_x}");
+    assert_eq!((app.params.crop.min, app.params.crop.max.y, app.params.crop.max.z), (start.min, 1.0, 0.9), "only that face moved");
+    assert_eq!(app.cut.crop_box, app.params.crop);
+    // Far to the right: clamped to the volume.
+    let handle = app.crop_handle_pos(0, true).unwrap();
+    drag_with(&mut harness, handle, handle + egui::vec2(200.0, 0.0), 4, false);
+    assert_eq!(harness.state().params.crop.max.x, 1.0, "clamped to the volume");
+    // Shift snaps to whole voxels (64 across).
+    let handle = harness.state().crop_handle_pos(0, false).unwrap();
+    drag_with(&mut harness, handle, handle + egui::vec2(37.0, 0.0), 3, true);
+    let min_x = harness.state().params.crop.min.x;
+    assert!(min_x > 0.0 && ((min_x * 64.0) - (min_x * 64.0).round()).abs() < 1e-4, "snapped: {min_x}");
+    // One undo step per drag.
+    harness.state_mut().undo();
+    assert_eq!(harness.state().params.crop.min.x, 0.0);
+}
+
+#[test]
+fn hiding_a_label_changes_the_parameters_and_the_view() {
+    let mut harness = labels_harness(params(Stage::Composite));
+    open_cut_section(&mut harness);
+    let before = view_pixels(&mut harness);
+    let labels = harness.state().label_volume().unwrap().clone();
+    let (largest, _) = *labels.counts.iter().filter(|(l, _)| *l >= 1).max_by_key(|(_, n)| *n).expect("labels present");
+    harness.get_by_label(&format!("Show label {largest}")).click();
+    harness.run();
+    assert_eq!(harness.state().params.labels.hidden, vec![largest]);
+    let after = view_pixels(&mut harness);
+    let diff = volwb::metrics::max_abs_diff_rgb(&before, &after);
+    assert!(diff > 0, "hiding label {largest} re-renders the view");
+    // Undo shows it again, and the view with it.
+    harness.state_mut().undo();
+    assert!(harness.state().params.labels.hidden.is_empty());
+    let again = view_pixels(&mut harness);
+    assert_eq!(volwb::metrics::max_abs_diff_rgb(&before, &again), 0);
+}
+
+#[test]
+fn a_label_volume_of_the_wrong_size_says_so_and_keeps_the_labels() {
+    let mut harness = labels_harness(params(Stage::Composite));
+    let wrong = "data/scalar/BallBinary30x30x30_gz.nrrd";
+    harness.state_mut().open_labels(wrong);
+    harness.run();
+    let app = harness.state();
+    let error = app.labels.error.as_deref().expect("an error");
+    assert!(!error.contains('\n'), "one line: {error}");
+    assert!(error.contains(wrong) && error.contains("quarter.nhdr") && error.contains("[30, 30, 30]"), "{error}");
+    assert_eq!(app.label_volume().unwrap().source, HEADSQ_LABELS, "the previous labels stay");
+    assert_eq!(app.params.label_volume.as_deref(), Some(HEADSQ_LABELS));
+    open_cut_section(&mut harness);
+    let _ = harness.get_by_label_contains("[30, 30, 30]");
+
+    // A preset naming it changes nothing either.
+    let dir = tempfile::tempdir().unwrap();
+    let preset = dir.path().join("wrong-labels.toml");
+    let abs = |p: &str| std::path::absolute(p).unwrap().display().to_string();
+    std::fs::write(&preset, format!("volume = {:?}\nlabel_volume = {:?}\ndensity = 3.0\n", abs(HEADSQ), abs(wrong))).unwrap();
+    let density = harness.state().params.density;
+    harness.state_mut().load_preset(&preset);
+    wait_for_loads(&mut harness);
+    let app = harness.state();
+    assert!(app.presets.error.as_deref().is_some_and(|e| e.contains("Not loaded, nothing changed") && e.contains("[30, 30, 30]")));
+    assert_eq!(app.params.density, density);
+    assert_eq!(app.label_volume().unwrap().source, HEADSQ_LABELS);
+
+    // Clear labels, then a preset with the right ones attaches them.
+    harness.state_mut().clear_labels();
+    assert!(harness.state().label_volume().is_none() && harness.state().params.label_volume.is_none());
+    std::fs::write(&preset, format!("volume = {:?}\nlabel_volume = {:?}\ndensity = 3.0\n", abs(HEADSQ), abs(HEADSQ_LABELS))).unwrap();
+    harness.state_mut().load_preset(&preset);
+    wait_for_loads(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.presets.error, None);
+    assert_eq!(app.params.density, 3.0);
+    assert!(app.label_volume().is_some());
+    assert!(!app.preset_dirty(), "the preset as loaded");
+}
+
+// ---- SPEC §8 gradient opacity in the TF section ----
+
+#[test]
+fn gradient_opacity_adds_a_curve_over_the_gradient_histogram() {
+    let mut harness =
+        harness_with(AppOptions { volume: HEADSQ.to_owned(), ..test_options(params(Stage::Composite)) }, egui::vec2(1024.0, 720.0));
+    harness.run();
+    for title in ["Presets", "Volume", "Stage", "Raymarch"] {
+        let header = harness.query_all_by_label(title).min_by(|a, b| a.rect().min.x.total_cmp(&b.rect().min.x)).unwrap();
+        header.click();
+        harness.run();
+    }
+    let before = view_pixels(&mut harness);
+    harness.get_by_label("Gradient opacity").click();
+    harness.run();
+    let curve = harness.state().params.transfer.gradient_opacity.clone();
+    assert_eq!(curve, Some(volwb::app::gradient_editor::DEFAULT_CURVE.to_vec()));
+    assert!(harness.state().preset_dirty() || harness.state().presets.loaded.is_none());
+    let flat = view_pixels(&mut harness);
+    assert!(volwb::metrics::psnr_rgb(&before, &flat) >= IDENTICAL_PSNR_DB, "a factor of 1 changes nothing");
+    // Drag the first point (g = 0) from factor 1 down to 0: flat regions fade.
+    let plot = harness.state().transfer_ui.gradient.plot.expect("the curve is drawn");
+    drag_with(&mut harness, plot.left_top(), plot.left_bottom() + egui::vec2(0.0, 10.0), 4, false);
+    let curve = harness.state().params.transfer.gradient_opacity.clone().unwrap();
+    assert_eq!(curve.len(), 2);
+    assert_eq!(curve[0], [0.0, 0.0], "the point went to factor 0 and stays at g = 0");
+    let faded = view_pixels(&mut harness);
+    assert!(volwb::metrics::max_abs_diff_rgb(&flat, &faded) > 0, "the view re-renders with the curve");
+    // A double-click adds a point, a right-click removes it.
+    let at = plot.left_top() + egui::vec2(0.5 * plot.width(), 0.3 * plot.height());
+    // Both clicks in one frame: the harness's frames are a quarter second apart.
+    harness.hover_at(at);
+    harness.step();
+    let button =
+        |pressed| egui::Event::PointerButton { pos: at, button: egui::PointerButton::Primary, pressed, modifiers: egui::Modifiers::NONE };
+    harness.input_mut().events.extend([button(true), button(false), button(true), button(false)]);
+    harness.run();
+    assert_eq!(harness.state().params.transfer.gradient_opacity.as_ref().unwrap().len(), 3);
+    harness.remove_cursor();
+    harness.step();
+    harness.snapshot("workbench_gradient_opacity");
+    harness.hover_at(at);
+    harness.step();
+    for pressed in [true, false] {
+        harness.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Secondary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        harness.step();
+    }
+    harness.run();
+    assert_eq!(harness.state().params.transfer.gradient_opacity.as_ref().unwrap().len(), 2);
+}
+
+// ---- SPEC §8 time: a 4D volume's frames ----
+
+/// Four frames of 32^3: a ball of 100 in 0 that moves along x, frame by frame.
+fn moving_ball() -> volwb::volume::Volume {
+    let n = 32usize;
+    let frames = (0..4)
+        .map(|k| {
+            let cx = 8.0 + 5.0 * k as f32;
+            (0..n * n * n)
+                .map(|i| {
+                    let (x, y, z) = ((i % n) as f32, ((i / n) % n) as f32, (i / (n * n)) as f32);
+                    if (x - cx).powi(2) + (y - 16.0).powi(2) + (z - 16.0).powi(2) < 36.0 { 100.0 } else { 0.0 }
+                })
+                .collect()
+        })
+        .collect();
+    volwb::volume::Volume::series([32; 3], frames, "moving-ball")
+}
+
+#[test]
+fn a_4d_volume_steps_and_plays_its_frames() {
+    // The loaders open a 4D file's first volume for now: the series is made here.
+    let mut harness = harness(params(Stage::Composite));
+    let prepared = volwb::volume::prepared::PreparedVolume::new(moving_ball());
+    harness.state_mut().finish_load(volwb::app::loader::Loaded { spec: "moving-ball".into(), result: Ok(prepared), seconds: 0.0 });
+    harness.run();
+    assert_eq!(harness.state().time_frames(), Some((0, 4)));
+    let _ = harness.get_by_label("Frame");
+    let _ = harness.get_by_label_contains("time = 0 (frames 0-3)");
+    let first = view_pixels(&mut harness);
+    harness.key_press(egui::Key::CloseBracket);
+    harness.run();
+    assert_eq!(harness.state().params.time, 1);
+    assert_eq!(harness.state().time_frames(), Some((1, 4)), "the frame is uploaded");
+    let _ = harness.get_by_label_contains("time = 1 (frames 0-3)");
+    let second = view_pixels(&mut harness);
+    assert!(volwb::metrics::max_abs_diff_rgb(&first, &second) > 0, "another frame, another image");
+    // The shown frame's data is that frame's, over the range of all frames.
+    let cpu = harness.state().volumes.cpu.clone().unwrap();
+    let series = cpu.volume.frames.clone().unwrap();
+    assert_eq!(cpu.volume.scalar_data().unwrap().values, series.frames[1]);
+    assert_eq!(cpu.volume.data_range(), Some(series.range));
+    harness.key_press(egui::Key::OpenBracket);
+    harness.key_press(egui::Key::OpenBracket);
+    harness.run();
+    assert_eq!(harness.state().params.time, 3, "[ from frame 0 wraps to the last");
+    // Play: one frame per step at 4 fps (the harness's frames are a quarter second apart).
+    harness.state_mut().time.fps = 4.0;
+    harness.get_by_label("Play").click();
+    let mut seen = Vec::new();
+    for _ in 0..12 {
+        harness.step();
+        seen.push(harness.state().params.time);
+    }
+    harness.get_by_label("Pause").click();
+    harness.run();
+    assert!(seen.contains(&0) && seen.contains(&1) && seen.contains(&2), "it loops through the frames: {seen:?}");
+    // A whole playback is one undo step.
+    harness.state_mut().undo();
+    assert_eq!(harness.state().params.time, 3, "undo goes back to before the playback");
+    harness.remove_cursor();
+    harness.run();
+    harness.snapshot("workbench_time_bar");
+}
+
+#[test]
+fn dragging_a_plane_handle_moves_it_along_its_normal() {
+    // The plane x = 0 seen edge-on from the front: its handle drags along +x (to the right).
+    let plane = ClipPlane { normal: glam::Vec3::new(2.0, 0.0, 0.0), offset: 0.0 };
+    let mut harness = harness(RenderParams { clip: vec![plane], ..params(Stage::Composite) });
+    harness.step();
+    let camera = harness.state().params.camera.clone();
+    let handle = harness.state().handle_pos(volwb::app::cut_overlay::Handle::Plane(0)).expect("the plane's handle is in the view");
+    let rect = harness.state().viewport.rect.unwrap();
+    assert!((handle - rect.center()).length() < 2.0, "at the middle of the box: {handle:?} {:?}", rect.center());
+    drag_with(&mut harness, handle, handle + egui::vec2(40.0, 0.0), 4, false);
+    let app = harness.state();
+    assert_eq!(app.params.camera, camera, "the camera stays");
+    let moved = app.params.clip[0];
+    assert_eq!(moved.normal, plane.normal);
+    assert!(moved.offset > 0.1 && moved.offset < 0.6, "moved along +x: {}", moved.offset);
+    assert_eq!(app.cut.planes[0].plane, moved, "the list holds the moved plane");
+    // Disabling it keeps it in the list, not in the parameters; enabling brings it back.
+    harness.state_mut().cut.planes[0].enabled = false;
+    let cut = harness.state().cut.clone();
+    cut.apply_planes(&mut harness.state_mut().params);
+    harness.run();
+    assert!(harness.state().params.clip.is_empty());
+    assert_eq!(harness.state().cut.planes.len(), 1);
+    harness.state_mut().undo();
+    harness.run();
+    assert_eq!(harness.state().params.clip, vec![moved]);
+    assert!(harness.state().cut.planes[0].enabled, "undo enables it again");
+}
+
+#[test]
+fn a_preset_saved_with_labels_and_cuts_reopens_as_it_was() {
+    let mut harness = labels_harness(cut_params());
+    harness.state_mut().params.labels.hidden = vec![2];
+    harness.run();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cut.toml");
+    harness.state_mut().save_preset(&path).unwrap();
+    assert!(!harness.state().preset_dirty(), "saved: not modified");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        text.contains("label_volume = ") && text.contains("[crop]") && text.contains("[[clip]]") && text.contains("hidden = [2]"),
+        "{text}"
+    );
+    let saved = harness.state().params.clone();
+    // Change everything, then load the file again: the labels come back with it.
+    harness.state_mut().clear_labels();
+    harness.state_mut().params.crop = Crop::default();
+    harness.state_mut().params.clip.clear();
+    harness.run();
+    harness.state_mut().load_preset(&path);
+    wait_for_loads(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.presets.error, None);
+    assert!(app.label_volume().is_some());
+    assert_eq!((app.params.crop, &app.params.clip, &app.params.labels), (saved.crop, &saved.clip, &saved.labels));
+    assert!(!app.preset_dirty());
+    // Editing a label's opacity marks it modified.
+    harness.state_mut().params.labels.opacity = vec![(1, 0.5)];
+    harness.run();
+    assert!(harness.state().preset_dirty());
+}
+
+#[test]
+fn a_time_past_a_3d_volumes_frame_shows_it_with_a_warning() {
+    let harness = harness(RenderParams { time: 3, ..params(Stage::Composite) });
+    let _ = harness.get_by_label_contains("time = 3 is past the last frame of builtin:house64 (1 frames): showing frame 0");
+    assert_eq!(harness.state().time_frames(), None, "no time bar for a 3D volume");
+}

@@ -2,20 +2,26 @@
 //! paint callback ([`view`]), with every SPEC §3 parameter live in a side
 //! panel ([`panels`]), GPU timing from timestamp queries, volume loading off
 //! the UI thread and shader hot reload; presets ([`presets`]) with undo
-//! ([`history`]), compare layouts ([`compare`]) and PNG export ([`export`]).
+//! ([`history`]), compare layouts ([`compare`]) and PNG export ([`export`]);
+//! SPEC §8's crop box, clip planes and label volumes ([`cut`], [`cut_overlay`],
+//! [`labels`]), gradient opacity ([`gradient_editor`]) and 4D playback ([`time`]).
 
 pub mod background;
 pub mod compare;
 pub mod compare_panel;
 pub mod compare_view;
 pub mod convergence;
+pub mod cut;
+pub mod cut_overlay;
 pub mod difference;
 pub mod export;
+pub mod gradient_editor;
 pub mod history;
 pub mod hot_reload;
 pub mod input;
 pub mod inspector;
 pub mod inspector_panel;
+pub mod labels;
 pub mod loader;
 pub mod panels;
 pub mod param_controls;
@@ -26,6 +32,7 @@ pub mod presets;
 pub mod recent;
 pub mod slice_viewer;
 pub mod start;
+pub mod time;
 pub mod timing;
 pub mod transfer_editor;
 pub mod transfer_panel;
@@ -200,6 +207,15 @@ pub struct WorkbenchApp {
     pub clamp_notice: Option<String>,
     /// The transfer-function editor (scalar volumes).
     pub transfer_ui: transfer_panel::TransferUi,
+    /// SPEC §8: the label volume attached to the volume, and its loading.
+    pub labels: labels::LabelsState,
+    /// SPEC §8: the crop box and clip planes beyond the parameters (the box
+    /// while it is off, disabled planes).
+    pub cut: cut::CutUi,
+    /// The view's crop or plane handle being dragged.
+    pub cut_drag: Option<cut_overlay::HandleDrag>,
+    /// SPEC §8: playback of a 4D volume's frames.
+    pub time: time::TimeState,
     /// The shader's hot reload (the Shader section's).
     pub shader: ShaderState,
     /// The device's health: a set-up error, its loss and the recreation.
@@ -291,6 +307,10 @@ impl WorkbenchApp {
             volumes: VolumeState::new(options.persist_recent),
             clamp_notice: None,
             transfer_ui: Default::default(),
+            labels: Default::default(),
+            cut: Default::default(),
+            cut_drag: None,
+            time: Default::default(),
             shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
             device: DeviceState {
                 gpu_error: None,
@@ -341,11 +361,14 @@ impl WorkbenchApp {
                     }
                     Err(e) => app.device.gpu_error = Some(e.to_string()),
                 }
+                // A preset's label volume (SPEC §8) comes with its volume.
+                let labels =
+                    options.params.label_volume.as_ref().map(|l| crate::files::resolve_relative(l, options.preset_path.as_deref()));
                 if options.load_synchronously {
-                    let loaded = loader::load_now(&options.volume);
+                    let loaded = loader::with_labels(loader::load_now(&options.volume), labels.as_deref());
                     app.finish_load(loaded);
                 } else {
-                    app.volumes.loader.start(options.volume.clone());
+                    app.volumes.loader.start_with_labels(options.volume.clone(), labels);
                 }
             }
             None => app.device.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
@@ -434,13 +457,21 @@ impl WorkbenchApp {
     /// it arrives. A `.toml` file is loaded as a preset (with its volume).
     pub fn open_volume(&mut self, spec: impl Into<String>) {
         let spec = spec.into();
-        self.volumes.load_error = None;
-        self.volumes.fallback_error = None;
         if presets::is_preset_file(std::path::Path::new(&spec)) && std::path::Path::new(&spec).is_file() {
+            self.volumes.load_error = None;
+            self.volumes.fallback_error = None;
             self.load_preset(std::path::Path::new(&spec));
             return;
         }
-        self.volumes.loader.start(spec);
+        self.open_volume_with_labels(spec, None);
+    }
+
+    /// Starts loading a volume with the label volume `labels` (SPEC §8),
+    /// both checked before either replaces what is shown.
+    pub fn open_volume_with_labels(&mut self, spec: String, labels: Option<String>) {
+        self.volumes.load_error = None;
+        self.volumes.fallback_error = None;
+        self.volumes.loader.start_with_labels(spec, labels);
     }
 
     /// Uploads a finished load; a failure keeps the previous volume.
@@ -469,7 +500,7 @@ impl WorkbenchApp {
         let uploaded = {
             let mut renderer = rs.renderer.write();
             let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
-            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, skip)
+            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, skip.clone())
         };
         match uploaded {
             Ok(()) => {
@@ -482,10 +513,19 @@ impl WorkbenchApp {
                     load_seconds: loaded.seconds,
                 });
                 let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
-                self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, generation }));
+                // The labels of the volume before are not this one's.
+                self.labels.spec = volume.labels.as_ref().map(|l| l.source.clone());
+                self.cut.reveal |= self.labels.spec.is_some();
+                self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
                 self.volumes.load_error = self.volumes.fallback_error.take();
                 self.volumes.recent.add(&loaded.spec);
                 self.finish_pending_preset(&loaded.spec, None);
+                // What `label_volume` says of the volume just shown (the
+                // preset's or the start-up parameters' own path, or none).
+                if self.labels.spec.is_none() {
+                    self.params.label_volume = None;
+                }
+                self.labels.param = self.params.label_volume.clone();
             }
             Err(e) => {
                 self.finish_pending_preset(&loaded.spec, Some(&e.to_string()));
@@ -616,6 +656,7 @@ impl WorkbenchApp {
         if let Some(loaded) = self.volumes.loader.poll() {
             self.finish_load(loaded);
         }
+        self.poll_labels(ctx);
         self.check_preset_on_disk(ctx);
         let now = self.now();
         self.sample_gpu_memory(ctx, now);
@@ -708,13 +749,15 @@ impl WorkbenchApp {
     /// The central view: interaction, then the paint callback.
     fn viewport(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        // The crop and plane handles sit over the view: a drag on one is theirs, not the camera's.
+        let handle_busy = self.cut_handles_input(ui, rect);
         // Ctrl + right drag on a scalar volume: window/level of the TF range
         // (as Slicer's window/level drag), instead of panning.
         let data_range = self.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
         let window_level = ui.input(|i| i.modifiers.command) && response.dragged_by(egui::PointerButton::Secondary);
         if let (true, Some(range)) = (window_level, data_range) {
             transfer_editor::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
-        } else if !self.compare.enabled {
+        } else if !self.compare.enabled && !handle_busy {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
         // After the side panels and the camera above: what this frame's drag
@@ -756,6 +799,7 @@ impl WorkbenchApp {
         self.update_inspector(ui.ctx(), &inspected);
         let callback = self.view_callback(ui.ctx(), 0, self.params.clone(), size);
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+        self.draw_cut_overlay(ui, rect);
         self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect), 0, rect);
         self.band_progress_plate(ui, rect);
         self.error_plate(ui, rect);
@@ -861,6 +905,7 @@ impl eframe::App for WorkbenchApp {
         }
         self.poll_background_work(&ctx);
         self.handle_dropped_files(&ctx);
+        self.follow_time(&ctx);
         let key_moving = input::keyboard(self, &ctx);
         if ctx.dragged_id().is_none() {
             self.viewport.drag_start = None;
@@ -879,6 +924,9 @@ impl eframe::App for WorkbenchApp {
             egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
         });
         egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
+        if self.time_frames().is_some() {
+            egui::Panel::bottom("time").resizable(false).show(ui, |ui| time::bar(self, ui));
+        }
         if self.inspector.open {
             egui::Panel::right("inspector").resizable(true).default_size(440.0).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| inspector_panel::panel(&mut self.inspector, self.volumes.level_count(), ui));
@@ -898,7 +946,8 @@ impl eframe::App for WorkbenchApp {
         }
 
         // A run of changes while something is held is one undo step.
-        let interacting = self.viewport.light_animation.is_some() || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
+        let interacting =
+            self.viewport.light_animation.is_some() || self.time.playing || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
         let state = self.undo_state();
         self.history.observe(&state, interacting);
         if let Some(slot) = &self.device.slot

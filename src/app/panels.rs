@@ -19,7 +19,8 @@ use super::{BUILTIN_VOLUMES, ViewportState, WorkbenchApp, animated_light};
 /// the state), and compare's views section is always last, so turning compare
 /// on or off moves nothing above it.
 pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    ui.heading("volwb");
+    // No heading: the window's title names the app, and the row lets every
+    // section's header fit a 1280x800 window.
     section(ui, "Presets", true, |ui| super::preset_panel::section(app, ui));
     section(ui, "Volume", true, |ui| volume_section(app, ui));
     section(ui, "Stage", true, |ui| stage_section(&mut app.param_edit(), ui));
@@ -37,6 +38,9 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     let now = app.now();
     section(ui, "Light", false, |ui| light_section(&mut app.params.light_dir, &mut app.viewport, now, ui));
     section(ui, "Camera", false, |ui| camera_section(&mut app.params.camera, ui));
+    // A label volume that just arrived with a preset opens the section.
+    let reveal = std::mem::take(&mut app.cut.reveal);
+    section_opened(ui, "Cut and labels", false, reveal, |ui| super::cut::section(app, ui));
     section(ui, "Export PNG", false, |ui| {
         if super::export::section(&mut app.export, &app.compare, app.viewport.size, ui) {
             app.export_png();
@@ -54,7 +58,7 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
 
 /// The titles of the side panel's sections, top to bottom.
 /// (The "Transfer function" section, after Raymarch, shows only for a scalar volume.)
-pub const SECTIONS: [&str; 11] = [
+pub const SECTIONS: [&str; 12] = [
     "Presets",
     "Volume",
     "Stage",
@@ -63,6 +67,7 @@ pub const SECTIONS: [&str; 11] = [
     "Acceleration",
     "Light",
     "Camera",
+    "Cut and labels",
     "Export PNG",
     "Shader",
     "Compare views",
@@ -78,7 +83,16 @@ pub struct ParamEdit<'a> {
 }
 
 fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut egui::Ui)) {
-    egui::CollapsingHeader::new(RichText::new(title).strong()).id_salt(("panel section", title)).default_open(open).show(ui, body);
+    section_opened(ui, title, open, false, body);
+}
+
+/// [`section`], opened this frame when `reveal`.
+fn section_opened(ui: &mut egui::Ui, title: &str, open: bool, reveal: bool, body: impl FnOnce(&mut egui::Ui)) {
+    egui::CollapsingHeader::new(RichText::new(title).strong())
+        .id_salt(("panel section", title))
+        .default_open(open)
+        .open(reveal.then_some(true))
+        .show(ui, body);
 }
 
 fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
@@ -140,6 +154,13 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         None => {
             ui.label("No volume loaded");
         }
+    }
+    // SPEC §8: `time` past a 3D volume's one frame shows it, with a warning
+    // (a 4D volume's time bar says the same under the view).
+    if let Some(volume) = app.volumes.cpu.as_ref().map(|c| &c.volume).filter(|v| v.frame_count() == 1)
+        && let Some(warning) = volume.time_warning(app.params.time)
+    {
+        ui.add(egui::Label::new(RichText::new(warning).color(ui.visuals().warn_fg_color)).wrap());
     }
 }
 
@@ -386,6 +407,7 @@ pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         stable: app.stable_readouts,
         memory: app.timing.memory.map(|(_, m)| m),
         now: app.now(),
+        frame: app.time_frames(),
     };
     // The panel never gets shorter while the views stay the same: a readout
     // line that comes and goes (a wrapped time, the drag preview's) would
@@ -410,6 +432,8 @@ struct TimingShown {
     stable: bool,
     memory: Option<super::GpuMemory>,
     now: f64,
+    /// SPEC §8: the frame shown of a 4D volume and the frames it has.
+    frame: Option<(u32, u32)>,
 }
 
 impl TimingShown {
@@ -459,7 +483,10 @@ pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_
 }
 
 fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
-    ui.label(RichText::new("Timing").strong());
+    match shown.frame {
+        Some((k, n)) => ui.label(RichText::new(format!("Timing, time = {k} (frames 0-{})", n - 1)).strong()),
+        None => ui.label(RichText::new("Timing").strong()),
+    };
     if shown.stable {
         ui.label("Adapter: (hidden for snapshots)");
         ui.label("GPU raymarch: -- ms");
