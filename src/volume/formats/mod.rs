@@ -454,6 +454,40 @@ pub(crate) mod test_util {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data").join(rel)
     }
 
+    /// A type, its values' bytes little- and big-endian, and the `f32` each must load as.
+    pub type IntegerCase = (super::ScalarType, Vec<u8>, Vec<u8>, Vec<f32>);
+
+    /// Values of the 8- and 32-bit integer types as written to a file (little- and big-endian)
+    /// and the `f32` each must load as, written out by hand: past 2^24 an int32 or uint32 rounds
+    /// to the nearest `f32`, ties to even (2^24 + 1 -> 2^24, 2^24 + 3 -> 2^24 + 4).
+    /// Eight values each, for dims 2 x 2 x 2.
+    pub fn integer_cases() -> Vec<IntegerCase> {
+        use super::ScalarType;
+        let i8s = [-128i8, -1, 0, 1, 127, -100, 64, -2];
+        let i32s = [i32::MIN, -16_777_217, 16_777_217, 16_777_218, 16_777_219, 123_456_789, i32::MAX, -5];
+        let u32s = [0u32, u32::MAX, 16_777_217, 4_294_967_040, 4_294_967_167, 3_000_000_001, 7, 2_147_483_649];
+        vec![
+            (
+                ScalarType::I8,
+                i8s.iter().flat_map(|v| v.to_le_bytes()).collect(),
+                i8s.iter().flat_map(|v| v.to_be_bytes()).collect(),
+                vec![-128.0, -1.0, 0.0, 1.0, 127.0, -100.0, 64.0, -2.0],
+            ),
+            (
+                ScalarType::I32,
+                i32s.iter().flat_map(|v| v.to_le_bytes()).collect(),
+                i32s.iter().flat_map(|v| v.to_be_bytes()).collect(),
+                vec![-2147483648.0, -16777216.0, 16777216.0, 16777218.0, 16777220.0, 123456792.0, 2147483648.0, -5.0],
+            ),
+            (
+                ScalarType::U32,
+                u32s.iter().flat_map(|v| v.to_le_bytes()).collect(),
+                u32s.iter().flat_map(|v| v.to_be_bytes()).collect(),
+                vec![0.0, 4294967296.0, 16777216.0, 4294967040.0, 4294967040.0, 3000000000.0, 7.0, 2147483648.0],
+            ),
+        ]
+    }
+
     /// The error message, checked to be one line that names `name`.
     pub fn err_names(r: Result<super::ScalarField, super::FormatError>, name: &str) -> String {
         let msg = match r {

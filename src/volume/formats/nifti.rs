@@ -284,7 +284,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 #[cfg(test)]
 mod tests {
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names, gz};
+    use super::super::test_util::{data, err_names, gz, integer_cases};
     use super::*;
 
     /// A 348-byte NIfTI-1 header with the fields these tests use.
@@ -661,5 +661,41 @@ mod tests {
         err_names(load_scalar(&write("more.nii.gz", &gz(&more)), &l).unwrap(), "more.nii.gz");
         // Missing file.
         err_names(load_scalar(&dir.path().join("nope.nii"), &l).unwrap(), "nope.nii");
+    }
+
+    #[test]
+    fn int8_int32_and_uint32_values_both_byte_orders() {
+        let dir = tempfile::tempdir().unwrap();
+        for (ty, le, be, want) in integer_cases() {
+            // NIfTI-1 datatype codes: DT_INT8 256, DT_INT32 8, DT_UINT32 768.
+            let (code, bits) = match ty {
+                ScalarType::I8 => (256, 8),
+                ScalarType::I32 => (8, 32),
+                ScalarType::U32 => (768, 32),
+                _ => unreachable!(),
+            };
+            for (big, bytes) in [(false, &le), (true, &be)] {
+                let p = dir.path().join(format!("{ty}{big}.nii"));
+                let mut f = header(big, &[2, 2, 2], code, bits, [1.0; 3], 352.0, 0.0, 0.0, b"n+1\0");
+                f.extend([0u8; 4]);
+                f.extend(bytes);
+                std::fs::write(&p, f).unwrap();
+                let v = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+                assert_eq!((v.dims, v.stored_type), ([2, 2, 2], ty));
+                assert_eq!(v.values, want, "{ty} big-endian {big}");
+            }
+        }
+        // scl_slope on int32: raw * slope + inter in f64, then rounded once to f32.
+        let (_, le, _, _) = &integer_cases()[1];
+        let p = dir.path().join("scaled.nii");
+        let mut f = header(false, &[2, 2, 2], 8, 32, [1.0; 3], 352.0, 0.5, -3.0, b"n+1\0");
+        f.extend([0u8; 4]);
+        f.extend(le);
+        std::fs::write(&p, f).unwrap();
+        let v = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+        // 16777219 * 0.5 - 3 = 8388606.5 (exact in f32); 123456789 * 0.5 - 3 = 61728391.5 -> 61728392.
+        assert_eq!(v.values[4], 8388606.5);
+        assert_eq!(v.values[5], 61728392.0);
+        assert_eq!(v.values[7], -5.5);
     }
 }

@@ -357,7 +357,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 mod tests {
 
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names, gz};
+    use super::super::test_util::{data, err_names, gz, integer_cases};
     use super::*;
 
     #[test]
@@ -537,5 +537,22 @@ mod tests {
         err_names(load_scalar(&write("miss.nhdr", header(&miss).as_bytes()), &l).unwrap(), "gone.raw");
         let three = format!("{base}data file: s%d.raw 1 3 1\n");
         err_names(load_scalar(&write("three.nhdr", header(&three).as_bytes()), &l).unwrap(), "three.nhdr");
+    }
+
+    #[test]
+    fn int8_int32_and_uint32_values_both_endians() {
+        let dir = tempfile::tempdir().unwrap();
+        for (ty, le, be, want) in integer_cases() {
+            for (endian, bytes) in [("little", &le), ("big", &be)] {
+                let p = dir.path().join(format!("{ty}{endian}.nrrd"));
+                let mut f =
+                    header(&format!("type: {}\ndimension: 3\nsizes: 2 2 2\nendian: {endian}\nencoding: raw\n", ty.name())).into_bytes();
+                f.extend(bytes);
+                std::fs::write(&p, f).unwrap();
+                let v = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+                assert_eq!((v.dims, v.stored_type), ([2, 2, 2], ty));
+                assert_eq!(v.values, want, "{ty} {endian}");
+            }
+        }
     }
 }

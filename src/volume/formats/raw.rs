@@ -51,7 +51,7 @@ pub fn load(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) ->
 #[cfg(test)]
 mod tests {
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names};
+    use super::super::test_util::{data, err_names, integer_cases};
     use super::*;
 
     #[test]
@@ -126,5 +126,17 @@ mod tests {
         }
         // Missing file.
         err_names(load_scalar(&dir.path().join("gone_1x1x1_u8.raw"), &l).unwrap(), "gone_1x1x1_u8.raw");
+    }
+
+    #[test]
+    fn int8_int32_and_uint32_values() {
+        let dir = tempfile::tempdir().unwrap();
+        for (ty, le, _, want) in integer_cases() {
+            let p = dir.path().join(format!("v_2x2x2_{}.raw", ty.name()));
+            std::fs::write(&p, &le).unwrap();
+            let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+            assert_eq!((f.dims, f.stored_type), ([2, 2, 2], ty));
+            assert_eq!(f.values, want, "{ty}");
+        }
     }
 }
