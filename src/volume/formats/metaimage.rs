@@ -178,7 +178,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 mod tests {
 
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names, zlib};
+    use super::super::test_util::{data, err_names, integer_cases, zlib};
     use super::*;
 
     fn mha(fields: &str, data: &[u8]) -> Vec<u8> {
@@ -314,5 +314,79 @@ mod tests {
         let p = write("list.mhd", format!("NDims = 3\n{base}ElementDataFile = LIST 2D\n").as_bytes());
         let msg = err_names(load_scalar(&p, &l).unwrap(), "list.mhd");
         assert!(msg.contains("not supported"), "{msg}");
+    }
+
+    #[test]
+    fn header_size_skips_bytes_or_takes_the_last_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = LoadLimits::default();
+        let vals: Vec<u8> = [-300i16, 7, 32767, -1, 0, 1234, -32768, 99].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let want = [-300.0, 7.0, 32767.0, -1.0, 0.0, 1234.0, -32768.0, 99.0];
+        let base = "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_SHORT\n";
+        let write = |name: &str, bytes: &[u8]| std::fs::write(dir.path().join(name), bytes).unwrap();
+        // A positive HeaderSize: that many bytes of the detached file are skipped. The junk is
+        // made of values a loader that reads from the wrong offset would return.
+        let mut raw = vec![0x11u8; 7];
+        raw.extend(&vals);
+        write("skip.raw", &raw);
+        write("skip.mhd", format!("{base}HeaderSize = 7\nElementDataFile = skip.raw\n").as_bytes());
+        let f = load_scalar(&dir.path().join("skip.mhd"), &l).unwrap().unwrap();
+        assert_eq!(f.values, want);
+        // One byte more or less than HeaderSize + data is an error naming the data file.
+        raw.push(0);
+        write("skip.raw", &raw);
+        let msg = err_names(load_scalar(&dir.path().join("skip.mhd"), &l).unwrap(), "skip.raw");
+        assert!(msg.contains("17 bytes of data, but the header says 16 bytes"), "{msg}");
+        write("skip.raw", &raw[..raw.len() - 2]);
+        err_names(load_scalar(&dir.path().join("skip.mhd"), &l).unwrap(), "skip.raw");
+        // HeaderSize = -1 (MetaIO): the data are the last bytes of the file, whatever precedes them.
+        for junk in [0usize, 1, 13, 300] {
+            let mut raw = vec![0x5Au8; junk];
+            raw.extend(&vals);
+            write("tail.raw", &raw);
+            write("tail.mhd", format!("{base}HeaderSize = -1\nElementDataFile = tail.raw\n").as_bytes());
+            let f = load_scalar(&dir.path().join("tail.mhd"), &l).unwrap().unwrap();
+            assert_eq!(f.values, want, "{junk} bytes before the data");
+            // The same in one .mha: the bytes between the header and the data are skipped.
+            let mut mha = format!("{base}HeaderSize = -1\nElementDataFile = LOCAL\n").into_bytes();
+            mha.extend(vec![0x5Au8; junk]);
+            mha.extend(&vals);
+            write("tail.mha", &mha);
+            let f = load_scalar(&dir.path().join("tail.mha"), &l).unwrap().unwrap();
+            assert_eq!(f.values, want, ".mha, {junk} bytes before the data");
+        }
+        // A file shorter than the data is an error, not a read before its start.
+        write("tail.raw", &vals[..15]);
+        let msg = err_names(load_scalar(&dir.path().join("tail.mhd"), &l).unwrap(), "tail.raw");
+        assert!(msg.contains("15 bytes of data, but the header says 16 bytes"), "{msg}");
+        let mut mha = format!("{base}HeaderSize = -1\nElementDataFile = LOCAL\n").into_bytes();
+        mha.extend(&vals[..15]);
+        write("short.mha", &mha);
+        let msg = err_names(load_scalar(&dir.path().join("short.mha"), &l).unwrap(), "short.mha");
+        assert!(msg.contains("15 bytes of data, but the header says 16 bytes"), "{msg}");
+        // Below -1 is refused.
+        write("bad.mhd", format!("{base}HeaderSize = -2\nElementDataFile = tail.raw\n").as_bytes());
+        let msg = err_names(load_scalar(&dir.path().join("bad.mhd"), &l).unwrap(), "bad.mhd");
+        assert!(msg.contains("HeaderSize \"-2\"; expected -1 or more"), "{msg}");
+    }
+
+    #[test]
+    fn met_char_int_and_uint_values_both_byte_orders() {
+        let dir = tempfile::tempdir().unwrap();
+        for (ty, le, be, want) in integer_cases() {
+            let met = match ty {
+                ScalarType::I8 => "MET_CHAR",
+                ScalarType::I32 => "MET_INT",
+                ScalarType::U32 => "MET_UINT",
+                _ => unreachable!(),
+            };
+            for (msb, bytes) in [("False", &le), ("True", &be)] {
+                let p = dir.path().join(format!("{met}{msb}.mha"));
+                std::fs::write(&p, mha(&format!("DimSize = 2 2 2\nElementType = {met}\nElementByteOrderMSB = {msb}\n"), bytes)).unwrap();
+                let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+                assert_eq!((f.dims, f.stored_type), ([2, 2, 2], ty));
+                assert_eq!(f.values, want, "{met} MSB {msb}");
+            }
+        }
     }
 }
