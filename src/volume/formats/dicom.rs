@@ -1212,4 +1212,96 @@ mod tests {
         let tight = LoadLimits { max_voxels: 100, max_dim: 4096 };
         err_names(load_scalar(dir.path(), &tight).unwrap(), &dir.path().display().to_string());
     }
+
+    /// A minimal DICOM Part 10 file, explicit VR little endian, written here: one CT slice of
+    /// `rows` x `columns` signed 16-bit pixels at `z` (axial: orientation 1\0\0\0\1\0), with the
+    /// rescale given (`None`: the element is left out).
+    fn tiny_ct(rows: u16, columns: u16, z: f64, pixels: &[i16], slope: Option<&str>, intercept: Option<&str>) -> Vec<u8> {
+        fn element(out: &mut Vec<u8>, group: u16, elem: u16, vr: &[u8; 2], value: &[u8]) {
+            let mut value = value.to_vec();
+            if value.len() % 2 == 1 {
+                value.push(if vr == b"UI" || vr == b"OB" { 0 } else { b' ' });
+            }
+            out.extend(group.to_le_bytes());
+            out.extend(elem.to_le_bytes());
+            out.extend(vr);
+            if matches!(vr, b"OB" | b"OW" | b"SQ" | b"UN" | b"UT") {
+                out.extend([0, 0]);
+                out.extend((value.len() as u32).to_le_bytes());
+            } else {
+                out.extend((value.len() as u16).to_le_bytes());
+            }
+            out.extend(value);
+        }
+        let us = |v: u16| v.to_le_bytes().to_vec();
+        let instance = format!("1.2.826.0.1.3680043.99.1.{}", (z * 10.0) as i64);
+        let mut meta = Vec::new();
+        element(&mut meta, 0x0002, 0x0001, b"OB", &[0, 1]);
+        element(&mut meta, 0x0002, 0x0002, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
+        element(&mut meta, 0x0002, 0x0003, b"UI", instance.as_bytes());
+        element(&mut meta, 0x0002, 0x0010, b"UI", b"1.2.840.10008.1.2.1");
+        let mut out = vec![0u8; 128];
+        out.extend(b"DICM");
+        element(&mut out, 0x0002, 0x0000, b"UL", &(meta.len() as u32).to_le_bytes());
+        out.extend(meta);
+        element(&mut out, 0x0008, 0x0016, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
+        element(&mut out, 0x0008, 0x0018, b"UI", instance.as_bytes());
+        element(&mut out, 0x0008, 0x0060, b"CS", b"CT");
+        element(&mut out, 0x0020, 0x000E, b"UI", b"1.2.826.0.1.3680043.99.2");
+        element(&mut out, 0x0020, 0x0032, b"DS", format!("-10\\20\\{z}").as_bytes());
+        element(&mut out, 0x0020, 0x0037, b"DS", b"1\\0\\0\\0\\1\\0");
+        element(&mut out, 0x0028, 0x0002, b"US", &us(1));
+        element(&mut out, 0x0028, 0x0004, b"CS", b"MONOCHROME2");
+        element(&mut out, 0x0028, 0x0010, b"US", &us(rows));
+        element(&mut out, 0x0028, 0x0011, b"US", &us(columns));
+        // Row spacing (y) 0.7, column spacing (x) 0.4.
+        element(&mut out, 0x0028, 0x0030, b"DS", b"0.7\\0.4");
+        element(&mut out, 0x0028, 0x0100, b"US", &us(16));
+        element(&mut out, 0x0028, 0x0101, b"US", &us(16));
+        element(&mut out, 0x0028, 0x0102, b"US", &us(15));
+        element(&mut out, 0x0028, 0x0103, b"US", &us(1));
+        if let Some(i) = intercept {
+            element(&mut out, 0x0028, 0x1052, b"DS", i.as_bytes());
+        }
+        if let Some(s) = slope {
+            element(&mut out, 0x0028, 0x1053, b"DS", s.as_bytes());
+        }
+        let px: Vec<u8> = pixels.iter().flat_map(|v| v.to_le_bytes()).collect();
+        element(&mut out, 0x7FE0, 0x0010, b"OW", &px);
+        out
+    }
+
+    #[test]
+    fn rescale_slope_and_intercept_of_each_slice_apply_to_its_own_pixels() {
+        let dir = tempfile::tempdir().unwrap();
+        // 3 columns x 2 rows; the files' names are not in slice order, and each slice has its own
+        // rescale: (2.5, -1024), (0.5, 10), slope 1.25 with no intercept (0).
+        let raw: [[i16; 6]; 3] = [[-2000, -1, 0, 1, 400, 32767], [7, -32768, 1000, 3, -5, 12], [800, 801, -802, 0, 2, -3]];
+        let slices =
+            [("c.dcm", 0.0, Some("2.5"), Some("-1024")), ("a.dcm", 2.5, Some("0.5"), Some("10")), ("b.dcm", 5.0, Some("1.25"), None)];
+        for ((name, z, slope, intercept), px) in slices.iter().zip(&raw) {
+            std::fs::write(dir.path().join(name), tiny_ct(2, 3, *z, px, *slope, *intercept)).unwrap();
+        }
+        let f = load_scalar(dir.path(), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!((f.dims, f.frames, f.stored_type), ([3, 2, 3], 1, ScalarType::I16));
+        assert_eq!(f.spacing, [0.4, 0.7, 2.5]);
+        // By hand: z = 0 first (slope 2.5, intercept -1024), then z = 2.5, then z = 5.
+        #[rustfmt::skip]
+        let want = [
+            -6024.0, -1026.5, -1024.0, -1021.5, -24.0, 80893.5,
+            13.5, -16374.0, 510.0, 11.5, 7.5, 16.0,
+            1000.0, 1001.25, -1002.5, 0.0, 2.5, -3.75,
+        ];
+        assert_eq!(f.values, want);
+        // A slope that is not a binary fraction: raw * 0.1 + 0.3 in f64, rounded once to f32.
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("s0"), tiny_ct(2, 3, 0.0, &raw[0], Some("0.1"), Some("0.3"))).unwrap();
+        std::fs::write(dir.path().join("s1"), tiny_ct(2, 3, 1.0, &raw[1], None, Some("-7"))).unwrap();
+        let f = load_scalar(dir.path(), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!(f.values[..6], [-199.7, 0.2, 0.3, 0.4, 40.3, 3277.0]);
+        assert_eq!(f.values[6..], [0.0, -32775.0, 993.0, -4.0, -12.0, 5.0], "slope absent: 1");
+        assert_eq!(f.spacing, [0.4, 0.7, 1.0]);
+        // The same folder opened from one of its files: the same values.
+        assert_eq!(load_scalar(&dir.path().join("s1"), &LoadLimits::default()).unwrap().unwrap().values, f.values);
+    }
 }
