@@ -171,10 +171,29 @@ mod tests {
     }
 
     #[test]
-    fn big_phantom_is_quick_enough() {
-        let t = std::time::Instant::now();
+    fn known_intensities_at_known_voxels_of_phantom128() {
+        // Voxel i of 128 is at -1 + (i + 0.5) / 64. Each expected value is summed by hand from
+        // Kak & Slaney's table (milli-units), not through `contains`.
         let f = phantom(128);
-        assert_eq!(f.values.len(), 128 * 128 * 128);
-        assert!(t.elapsed().as_secs_f64() < 30.0);
+        assert_eq!((f.dims, f.values.len()), ([128; 3], 128 * 128 * 128));
+        let at = |x: usize, y: usize, z: usize| f.values[x + 128 * (y + 128 * z)];
+        // Near the centre (0.0078 on each axis): skull a (2000) + brain b (-980).
+        assert_eq!(at(64, 64, 64), 1020.0);
+        // x = 0.664: inside a (semi-axis 0.69), outside b (0.6624): the skull alone.
+        assert_eq!(at(106, 64, 64), 2000.0);
+        // x = 0.6953: outside a too.
+        assert_eq!(at(108, 64, 64), 0.0);
+        // z = 0.9922 on the axis: above a's semi-axis 0.9.
+        assert_eq!(at(64, 64, 127), 0.0);
+        // (0.0078, 0.1016, -0.2578): tumour f (+20, radius 0.046 about (0, 0.1, -0.25)) inside e (+20).
+        assert_eq!(at(64, 70, 47), 1060.0);
+        // (0.0078, 0.3516, -0.2578): the middle of e, away from f: 1020 + 20.
+        assert_eq!(at(64, 86, 47), 1040.0);
+        // (-0.2266, -0.0078, -0.2578): near the centre of ventricle c (-20).
+        assert_eq!(at(49, 63, 47), 1000.0);
+        // (0.2266, -0.0078, -0.2578): near the centre of ventricle d (-20).
+        assert_eq!(at(78, 63, 47), 1000.0);
+        // A corner, outside everything.
+        assert_eq!(at(0, 0, 0), 0.0);
     }
 }
