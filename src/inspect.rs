@@ -245,10 +245,13 @@ mod tests {
         assert!(trace.samples[reached].t > 2.0 + 0.5 && trace.samples[reached].t < 3.5);
     }
 
+    /// The stages whose trace takes its own path (the iso hit kept for the inspector, the MIP
+    /// choice made again): the same pixel as the renderer. Stages 1-5 are checked against SPEC
+    /// itself in [`recorded_samples_and_pixels_agree_with_spec_computed_here`].
     #[test]
-    fn final_pixel_is_the_reference_images_pixel_for_every_stage() {
+    fn final_pixel_is_the_reference_images_pixel_for_projections_and_iso() {
         let (volume, mips) = block();
-        for stage in Stage::ALL {
+        for stage in [Stage::Mip, Stage::Minip, Stage::Iso] {
             let p = RenderParams { light_dir: Vec3::new(1.0, 2.0, 0.5), ..params(stage) };
             let image = reference::render(&volume, &mips, &p, 24, 20);
             let scene = Scene::new(&volume, &mips, &p, 24, 20);
@@ -257,6 +260,139 @@ mod tests {
                 let expected = image.get_pixel(px, py).0;
                 assert_eq!(trace.pixel_bytes, [expected[0], expected[1], expected[2]], "{stage:?} ({px}, {py})");
             }
+        }
+    }
+
+    /// The block's voxel (x, y, z) as straight RGBA in [0, 1], from its definition in [`block`].
+    fn block_voxel(x: i64, y: i64, z: i64) -> DVec4 {
+        let inside = |c: i64| (4..12).contains(&c);
+        if inside(x) && inside(y) && inside(z) { DVec4::new(240.0, 120.0, 40.0, 200.0) / 255.0 } else { DVec4::ZERO }
+    }
+
+    /// SPEC §1 trilinear sampling of the block's level 0 at world point `p` (box [-1, 1]^3), written
+    /// out here: texel centres at (i + 0.5) / 16, clamp to edge.
+    fn block_sample(p: DVec3) -> DVec4 {
+        let n = 16.0;
+        let coord = |c: f64| ((c + 1.0) / 2.0 * n - 0.5).clamp(0.0, n - 1.0);
+        let (fx, fy, fz) = (coord(p.x), coord(p.y), coord(p.z));
+        let (x0, y0, z0) = (fx.floor(), fy.floor(), fz.floor());
+        let (wx, wy, wz) = (fx - x0, fy - y0, fz - z0);
+        let mut sum = DVec4::ZERO;
+        for (dz, kz) in [(0, 1.0 - wz), (1, wz)] {
+            for (dy, ky) in [(0, 1.0 - wy), (1, wy)] {
+                for (dx, kx) in [(0, 1.0 - wx), (1, wx)] {
+                    let at = |c0: f64, d: i64| ((c0 as i64) + d).min(15);
+                    sum += kx * ky * kz * block_voxel(at(x0, dx), at(y0, dy), at(z0, dz));
+                }
+            }
+        }
+        sum
+    }
+
+    /// SPEC §2 by hand: the orbit camera's ray through pixel (px, py), and its slab interval
+    /// against [-1, 1]^3 with tmin clamped to 0 (`None`: a miss).
+    fn spec_ray(p: &RenderParams, w: u32, h: u32, px: u32, py: u32) -> (DVec3, DVec3, Option<(f64, f64)>) {
+        let (yaw, pitch) = ((p.camera.yaw_deg as f64).to_radians(), (p.camera.pitch_deg as f64).to_radians());
+        let eye = p.camera.distance as f64 * DVec3::new(pitch.cos() * yaw.sin(), pitch.sin(), pitch.cos() * yaw.cos());
+        let forward = (-eye).normalize();
+        let right = forward.cross(DVec3::Y).normalize();
+        let up = right.cross(forward);
+        let tan = ((p.camera.fov_y_deg as f64).to_radians() / 2.0).tan();
+        let sx = (2.0 * (px as f64 + 0.5) / w as f64 - 1.0) * tan * (w as f64 / h as f64);
+        let sy = (1.0 - 2.0 * (py as f64 + 0.5) / h as f64) * tan;
+        let d = (forward + sx * right + sy * up).normalize();
+        let (mut tmin, mut tmax) = (f64::NEG_INFINITY, f64::INFINITY);
+        for k in 0..3 {
+            let (a, b) = ((-1.0 - eye[k]) / d[k], (1.0 - eye[k]) / d[k]);
+            tmin = tmin.max(a.min(b));
+            tmax = tmax.min(a.max(b));
+        }
+        let tmin = tmin.max(0.0);
+        (eye, d, (tmax > tmin).then_some((tmin, tmax)))
+    }
+
+    #[test]
+    fn recorded_samples_and_pixels_agree_with_spec_computed_here() {
+        let (volume, mips) = block();
+        let (w, h) = (24, 20);
+        for stage in [Stage::Box, Stage::Texture, Stage::Average, Stage::Composite, Stage::Shadows] {
+            let mut p = RenderParams { light_dir: Vec3::new(1.0, 2.0, 0.5), ..params(stage) };
+            p.camera.yaw_deg = 30.0;
+            p.camera.pitch_deg = -20.0;
+            let image = reference::render(&volume, &mips, &p, w, h);
+            let scene = Scene::new(&volume, &mips, &p, w, h);
+            let n = p.steps as usize;
+            let (c, gamma) = (p.density as f64, p.gamma as f64);
+            let bg = p.background.as_dvec3();
+            let mut hits = 0;
+            let pixels = (0..h).step_by(2).flat_map(|py| (0..w).step_by(3).map(move |px| (px + py % 3, py)));
+            for (px, py) in pixels {
+                let trace = trace_pixel(&scene, px, py);
+                let (o, d, interval) = spec_ray(&p, w, h, px, py);
+                assert!((trace.origin - o).length() < 1e-9 && (trace.dir - d).length() < 1e-12, "{stage:?} ({px}, {py}): the ray");
+                let expected = match interval {
+                    None => {
+                        assert!(trace.hit.is_none() && trace.samples.is_empty(), "{stage:?} ({px}, {py}) misses the box");
+                        bg
+                    }
+                    Some((tmin, tmax)) => {
+                        hits += 1;
+                        let hit = trace.hit.unwrap_or_else(|| panic!("{stage:?} ({px}, {py}) hits the box"));
+                        assert!((hit.tmin - tmin).abs() < 1e-9 && (hit.tmax - tmax).abs() < 1e-9, "{hit:?} against {tmin} {tmax}");
+                        let dt = tmax - tmin;
+                        if stage == Stage::Box {
+                            assert!(trace.samples.is_empty());
+                            DVec3::splat(dt / 3.5)
+                        } else if stage == Stage::Texture {
+                            assert!(trace.samples.is_empty());
+                            block_sample(o + tmax * d).truncate()
+                        } else {
+                            assert_eq!(trace.samples.len(), n, "{stage:?} ({px}, {py})");
+                            let (mut rgb, mut alpha) = (DVec3::ZERO, 0.0);
+                            for (i, s) in trace.samples.iter().enumerate() {
+                                let t = tmin + dt * (i as f64 + 0.5) / n as f64;
+                                assert!((s.t - t).abs() < 1e-9, "sample {i}: t {} against {t}", s.t);
+                                assert!((s.pos - (o + t * d)).length() < 1e-9, "sample {i}: position");
+                                let want = block_sample(o + t * d);
+                                assert!((s.rgba - want).abs().max_element() < 1e-9, "sample {i}: {} against {want}", s.rgba);
+                                let a_i = s.rgba.w;
+                                if stage == Stage::Average {
+                                    rgb += a_i * s.rgba.truncate() * dt / n as f64;
+                                    continue;
+                                }
+                                // Stage 5's illumination is the light trace's (checked against
+                                // SPEC in light_trace_sums_to_the_samples_shadow); stage 4 has none.
+                                let lit = if stage == Stage::Shadows {
+                                    assert!(s.illumination > 0.0 && s.illumination <= 1.0);
+                                    s.illumination
+                                } else {
+                                    assert_eq!(s.illumination, 1.0);
+                                    1.0
+                                };
+                                let a = 1.0 - (-c * a_i * dt / n as f64).exp();
+                                rgb += (1.0 - alpha) * a * lit * s.rgba.truncate();
+                                alpha += (1.0 - alpha) * a;
+                            }
+                            if stage == Stage::Average {
+                                rgb
+                            } else {
+                                assert!((trace.final_alpha() - alpha).abs() < 1e-12);
+                                (rgb + (1.0 - alpha) * bg.powf(gamma)).powf(1.0 / gamma)
+                            }
+                        }
+                    }
+                };
+                assert!(
+                    (trace.display_rgb - expected).abs().max_element() < 1e-9,
+                    "{stage:?} ({px}, {py}): {} against {expected}",
+                    trace.display_rgb
+                );
+                let bytes = expected.to_array().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+                let pixel = image.get_pixel(px, py).0;
+                assert_eq!([pixel[0], pixel[1], pixel[2]], bytes, "{stage:?} ({px}, {py}): reference::render");
+                assert_eq!(trace.pixel_bytes, bytes, "{stage:?} ({px}, {py}): the inspector");
+            }
+            assert!((10..80).contains(&hits), "{stage:?}: {hits} of the 80 pixels see the box");
         }
     }
 
