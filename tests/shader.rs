@@ -17,12 +17,121 @@ fn shader_validates() {
     validate_wgsl(&SHADER_SOURCE, SHADER_PATH).unwrap_or_else(|e| panic!("{e}"));
 }
 
+/// Every `.wgsl` file under `dir`, as `/`-separated paths relative to it, sorted.
+fn wgsl_files(dir: &std::path::Path, under: &str, out: &mut Vec<String>) {
+    for entry in std::fs::read_dir(dir.join(under)).unwrap() {
+        let entry = entry.unwrap();
+        let name = entry.file_name().into_string().unwrap();
+        let rel = if under.is_empty() { name.clone() } else { format!("{under}/{name}") };
+        if entry.file_type().unwrap().is_dir() {
+            wgsl_files(dir, &rel, out);
+        } else if name.ends_with(".wgsl") {
+            out.push(rel);
+        }
+    }
+    out.sort();
+}
+
+/// The `#include "..."` targets of a file's text, in order, with their line numbers.
+fn includes_of(text: &str) -> Vec<(usize, String)> {
+    text.lines()
+        .enumerate()
+        .filter_map(|(i, l)| {
+            let rest = l.trim_start().strip_prefix("#include")?;
+            let target = rest.trim().strip_prefix('"').and_then(|r| r.strip_suffix('"'));
+            Some((i + 1, target.unwrap_or_else(|| panic!("line {}: malformed include {l:?}", i + 1)).to_owned()))
+        })
+        .collect()
+}
+
+/// `include` relative to the folder of `from`, `.` and `..` resolved (written here, not the
+/// resolver's).
+fn relative(from: &str, include: &str) -> String {
+    let mut parts: Vec<&str> = from.split('/').collect();
+    parts.pop();
+    for part in include.split('/') {
+        match part {
+            "." | "" => {}
+            ".." => assert!(parts.pop().is_some(), "{include} from {from} leaves shaders/"),
+            p => parts.push(p),
+        }
+    }
+    parts.join("/")
+}
+
+/// A join of `path` as shader_lib's docs describe it, from the files on disk: each include line
+/// replaced by the file's text the first time, by nothing after; generated includes once.
+fn join_from_disk(path: &str, seen: &mut Vec<String>, out: &mut String) {
+    seen.push(path.to_owned());
+    let text = std::fs::read_to_string(std::path::Path::new(SHADER_DIR).join(path)).unwrap();
+    let includes: HashMap<usize, String> = includes_of(&text).into_iter().collect();
+    for (i, line) in text.lines().enumerate() {
+        match includes.get(&(i + 1)) {
+            None => {
+                out.push_str(line);
+                out.push('\n');
+            }
+            Some(target) => {
+                if let Some(name) = target.strip_prefix("registry:") {
+                    if !seen.iter().any(|s| s == target) {
+                        seen.push(target.clone());
+                        out.push_str(&shader_lib::generated(name).unwrap());
+                    }
+                    continue;
+                }
+                let target = relative(path, target);
+                if !seen.contains(&target) {
+                    join_from_disk(&target, seen, out);
+                }
+            }
+        }
+    }
+}
+
 #[test]
-fn builtin_shader_is_the_one_on_disk() {
-    // include_str! embeds the files; hot reload reads them from shaders/.
-    let disk = shader_lib::resolve_dir(std::path::Path::new(SHADER_DIR), SHADER_ENTRY).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(disk.source, *SHADER_SOURCE);
-    assert_eq!(disk.files.len(), BUILTIN_FILES.len());
+fn builtin_shader_is_a_fresh_join_of_the_files_on_disk() {
+    let dir = std::path::Path::new(SHADER_DIR);
+    // Every include of every shader file resolves: to a file on disk, or a generated include.
+    let mut all = Vec::new();
+    wgsl_files(dir, "", &mut all);
+    assert!(all.len() >= 9, "{all:?}");
+    for file in &all {
+        for (line, target) in includes_of(&std::fs::read_to_string(dir.join(file)).unwrap()) {
+            match target.strip_prefix("registry:") {
+                Some(name) => assert!(shader_lib::generated(name).is_some(), "shaders/{file}:{line}: no generated {target}"),
+                None => assert!(dir.join(relative(file, &target)).is_file(), "shaders/{file}:{line}: {target} is not a file"),
+            }
+        }
+    }
+    // The built-in source, its line markers dropped, is the join made here from the disk.
+    let (mut seen, mut fresh) = (Vec::new(), String::new());
+    join_from_disk(SHADER_ENTRY, &mut seen, &mut fresh);
+    let builtin: Vec<&str> = SHADER_SOURCE.lines().filter(|l| !l.starts_with("// #line ")).collect();
+    let fresh: Vec<&str> = fresh.lines().collect();
+    assert_eq!(builtin.len(), fresh.len(), "line count of the built-in join against a fresh one");
+    for (k, (b, f)) in builtin.iter().zip(&fresh).enumerate() {
+        assert_eq!(b, f, "code line {k} of the built-in shader differs from the files on disk");
+    }
+    // Every file under shaders/raymarch is part of the shader, once, and built in with the
+    // text it has on disk.
+    let files: Vec<&String> = seen.iter().filter(|s| !s.starts_with("registry:")).collect();
+    let mut raymarch: Vec<&String> = all.iter().filter(|f| f.starts_with("raymarch/") || *f == SHADER_ENTRY).collect();
+    raymarch.sort();
+    let mut reached = files.clone();
+    reached.sort();
+    assert_eq!(reached, raymarch, "the files the shader includes against the files under shaders/raymarch");
+    for file in files {
+        let built: Vec<&str> = BUILTIN_FILES.iter().filter(|(p, _)| p == file).map(|(_, s)| *s).collect();
+        assert_eq!(built.len(), 1, "{file} in BUILTIN_FILES");
+        assert_eq!(built[0], std::fs::read_to_string(dir.join(file)).unwrap(), "{file}: built in against on disk");
+        // Its text comes in once: a line of its own, unique to it, is in the joined source once.
+        let text = std::fs::read_to_string(dir.join(file)).unwrap();
+        if let Some(line) = text.lines().find(|l| l.trim().starts_with("fn ") || l.trim().starts_with("struct ")) {
+            let count = builtin.iter().filter(|b| *b == &line).count();
+            assert_eq!(count, 1, "{file}: {line:?} is in the joined shader {count} times");
+        }
+    }
+    assert_eq!(BUILTIN_FILES.len(), raymarch.len(), "BUILTIN_FILES holds the raymarch files and nothing else");
 }
 
 #[test]
