@@ -176,15 +176,45 @@ fn fast_mode_stays_close_to_naive() {
     }
 }
 
-/// The default TF range is the volume's min and max (SPEC §6); a flat volume gets [min, min + 1].
+/// The default TF range is the volume's min and max (SPEC §6); a flat volume gets [min, min + 1],
+/// so all of it is at x = 0. With a TF that is opaque there the flat volume shows, on the GPU as
+/// on the CPU, with the colour SPEC §3 gives a uniform medium.
 #[test]
 fn default_range_and_flat_volumes() {
     let flat = Volume::scalar([4, 4, 4], vec![7.0; 64], "flat");
     let mips = MipChain::build(&flat);
-    let p = RenderParams { stage: Stage::Composite, ..RenderParams::default() };
-    let psnr = psnr_rgb(&render_gpu(&flat, &mips, &p, 16, 16), &reference::render(&flat, &mips, &p, 16, 16));
+    let transfer = Transfer {
+        range: None,
+        opacity: vec![[0.0, 0.05], [1.0, 1.0]],
+        color: vec![[0.0, 0.9, 0.3, 0.1], [1.0, 1.0, 1.0, 1.0]],
+        ..Transfer::default()
+    };
+    assert_eq!(transfer.effective_range([7.0, 7.0]), [7.0, 8.0]);
+    let p = RenderParams { stage: Stage::Composite, transfer, ..RenderParams::default() };
+    let (gpu, cpu) = (render_gpu(&flat, &mips, &p, 16, 16), reference::render(&flat, &mips, &p, 16, 16));
+    let psnr = psnr_rgb(&gpu, &cpu);
     assert!(psnr >= MIN_PSNR_DB, "flat volume: {psnr:.1} dB");
-    assert_eq!(p.transfer.effective_range([7.0, 7.0]), [7.0, 8.0]);
+    assert!(max_abs_diff_rgb(&gpu, &cpu) <= 2, "flat volume: GPU against CPU");
+    // Pixel (8, 8) by hand: the camera at (0, 0, 3), 90 degrees, so the ray is
+    // (1/16, -1/16, -1) normalised and crosses z = 1 to z = -1: dt = 2 |(1/16, -1/16, -1)|.
+    // A uniform medium of A = 0.05 and rgb (0.9, 0.3, 0.1): alpha = 1 - exp(-C A dt), over the
+    // background in linear light, then gamma.
+    let dt = 2.0 * (1.0f64 + 2.0 / 256.0).sqrt();
+    let alpha = 1.0 - (-(p.density as f64) * 0.05 * dt).exp();
+    let gamma = p.gamma as f64;
+    let expected: Vec<u8> = [0.9, 0.3, 0.1]
+        .iter()
+        .zip(p.background.to_array())
+        .map(|(&c, bg)| ((c * alpha + (1.0 - alpha) * (bg as f64).powf(gamma)).powf(1.0 / gamma) * 255.0).round() as u8)
+        .collect();
+    let bg: Vec<u8> = p.background.to_array().iter().map(|&c| (c as f64 * 255.0).round() as u8).collect();
+    assert!(expected.iter().zip(&bg).any(|(e, b)| e.abs_diff(*b) > 40), "the flat volume is visible: {expected:?} against {bg:?}");
+    for (name, image) in [("GPU", &gpu), ("CPU", &cpu)] {
+        let centre = &image.get_pixel(8, 8).0[..3];
+        assert!(centre.iter().zip(&expected).all(|(a, b)| a.abs_diff(*b) <= 1), "{name} pixel (8, 8): {centre:?} against {expected:?}");
+        // The corner ray passes beside the box: the background, exactly.
+        assert_eq!(&image.get_pixel(0, 0).0[..3], &bg[..], "{name} corner");
+    }
 }
 
 /// SPEC §6's 40 dB where 16 bits over the data's range would not do: data
