@@ -239,13 +239,27 @@ fn preintegrated(front: f32, back: f32) -> vec4f {
     return vec4f(s.rgb / s.a, s.a);
 }
 
-// The classified sample of stages 3-5 at p on a ray along d with steps of
+// The stored value at the back end of the last pre-integrated segment: the
+// front end of sample `next`'s, read once for both.
+struct SegmentEnd {
+    next: u32,
+    value: f32,
+}
+
+const NO_SAMPLE: u32 = 0xffffffffu;
+
+// The classified sample i of stages 3-5 at p on a ray along d with steps of
 // `seg`: post-classified (classify_at), or with PREINTEGRATED the segment
-// from p - seg/2 to p + seg/2; SPEC §8's factors at p either way.
-fn classify_step(p: vec3f, d: vec3f, seg: f32) -> vec4f {
+// from p - seg/2 to p + seg/2 (its front end taken from `ends` when sample
+// i - 1 was the last one classified); SPEC §8's factors at p either way.
+fn classify_step(p: vec3f, d: vec3f, seg: f32, i: u32, ends: ptr<function, SegmentEnd>) -> vec4f {
     if PREINTEGRATED && SCALAR {
-        let front = sample_primary(p - (0.5 * seg) * d).r;
+        var front = (*ends).value;
+        if (*ends).next != i {
+            front = sample_primary(p - (0.5 * seg) * d).r;
+        }
         let back = sample_primary(p + (0.5 * seg) * d).r;
+        *ends = SegmentEnd(i + 1u, back);
         return with_factors(p, preintegrated(front, back));
     }
     return classify_at(p, sample_primary(p));

@@ -17,12 +17,13 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
     let naive = MODE == MODE_NAIVE;
     let dt = ray.tmax - ray.tmin;
     var result = start;
+    var ends = SegmentEnd(NO_SAMPLE, 0.0);
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, first, end);
     loop {
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
             var p = sample_point(ray, seg, i);
-            var c = classify_step(p, ray.d, seg);
+            var c = classify_step(p, ray.d, seg, i, &ends);
             i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
             // A transparent sample adds exactly nothing: no gradient and no
             // shadow ray for it. Each lane steps over its transparent samples
@@ -36,7 +37,7 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
             if costly && !naive {
                 while c.a == 0.0 && i < chunk_end {
                     p = sample_point(ray, seg, i);
-                    c = classify_step(p, ray.d, seg);
+                    c = classify_step(p, ray.d, seg, i, &ends);
                     i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
                 }
                 if c.a == 0.0 {
@@ -82,10 +83,11 @@ fn texture_stage(ray: PixelRay) -> vec4f {
 fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
     let dt = ray.tmax - ray.tmin;
     var sum = vec3f(0.0);
+    var ends = SegmentEnd(NO_SAMPLE, 0.0);
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
     while i < range.y {
         let p = sample_point(ray, seg, i);
-        let c = classify_step(p, ray.d, seg);
+        let c = classify_step(p, ray.d, seg, i, &ends);
         sum += c.a * c.rgb * seg;
         i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
     }
