@@ -40,6 +40,9 @@ pub struct Cli {
     /// In compare mode, give views B, C, D the overrides of these presets (repeatable).
     #[arg(long = "compare-preset", value_name = "PRESET")]
     pub compare_presets: Vec<PathBuf>,
+    /// A label volume (SPEC §8) for the workbench's volume; wins over the preset's `label_volume`.
+    #[arg(long, value_name = "FILE")]
+    pub labels: Option<String>,
 }
 
 impl Cli {
@@ -735,6 +738,7 @@ impl From<&Cli> for StartArgs {
             preset: cli.preset.clone(),
             compare: cli.compare.clone(),
             compare_presets: cli.compare_presets.clone(),
+            labels: cli.labels.clone(),
         }
     }
 }

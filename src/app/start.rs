@@ -21,6 +21,8 @@ pub struct StartArgs {
     pub compare: Option<String>,
     /// Presets whose overrides views B, C, D take.
     pub compare_presets: Vec<PathBuf>,
+    /// A label volume (SPEC §8), in place of the preset's `label_volume`.
+    pub labels: Option<String>,
 }
 
 /// The options the arguments ask for (a parsed `&Cli` converts into
@@ -53,6 +55,15 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String
             return Err(format!("{}: no such file or folder (the subcommands are render, bench and converge)", one_line(&v)));
         }
         options.volume = v;
+    }
+    if let Some(labels) = &args.labels {
+        let path = Path::new(labels);
+        if !path.exists() {
+            return Err(format!("--labels {}: no such file or folder", one_line(labels)));
+        }
+        // Absolute, so that a preset's folder does not move it.
+        let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        options.params.label_volume = Some(absolute.display().to_string());
     }
     for path in args.compare_presets.iter().take(MAX_VIEWS - 1) {
         let p = crate::preset::load(path).map_err(|e| e.to_string())?;
@@ -104,5 +115,15 @@ mod tests {
         assert!(err.contains("rendr: no such file") && err.contains("render, bench and converge"), "{err}");
         let data = concat!(env!("CARGO_MANIFEST_DIR"), "/data/house64");
         assert_eq!(options_from_cli(volume(data)).unwrap().volume, data);
+    }
+
+    #[test]
+    fn labels_from_the_command_line_win_over_the_preset() {
+        let head = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scalar/headsq/quarter.nhdr");
+        let labels = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scalar/headsq_labels.nii.gz");
+        let options = options_from_cli(StartArgs { labels: Some(labels.into()), ..volume(head) }).unwrap();
+        assert_eq!(options.params.label_volume.as_deref(), Some(labels));
+        let err = options_from_cli(StartArgs { labels: Some("no-such-labels.nii".into()), ..volume(head) }).unwrap_err();
+        assert!(err.starts_with("--labels no-such-labels.nii: no such file"), "{err}");
     }
 }
