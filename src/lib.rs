@@ -12,6 +12,7 @@ pub mod camera;
 pub mod cli;
 pub mod cut;
 pub mod files;
+pub mod first_image;
 pub mod inspect;
 pub mod metrics;
 pub mod params;

@@ -1808,3 +1808,26 @@ fn a_time_past_a_3d_volumes_frame_shows_it_with_a_warning() {
     let _ = harness.get_by_label_contains("time = 3 is past the last frame of builtin:house64 (1 frames): showing frame 0");
     assert_eq!(harness.state().time_frames(), None, "no time bar for a 3D volume");
 }
+
+/// Issue 25: a scalar scan opened without a preset starts from parameters
+/// fitted to its data (a TF over its values, a dark background, composite
+/// with shading, a camera that frames it), which undo takes back; with
+/// `fit_new_volumes` off (a preset, a test) the parameters stay.
+#[test]
+fn a_scan_opened_without_a_preset_starts_from_a_fitted_first_image() {
+    let mr = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scalar/HeadMRVolume.mhd");
+    let start = params(Stage::Shadows);
+    let options = AppOptions { volume: mr.to_owned(), fit_new_volumes: true, ..test_options(start.clone()) };
+    let mut harness = harness_with(options, egui::vec2(1024.0, 720.0));
+    harness.step();
+    let fitted = harness.state().params.clone();
+    let volume = load::load(mr).unwrap();
+    assert_eq!(fitted, volwb::first_image::starting_params(&volume, &start));
+    assert_eq!((fitted.stage, fitted.shading), (Stage::Composite, true));
+    assert!(fitted.transfer.range.is_some() && fitted.background.max_element() < 0.2);
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    harness.run();
+    assert_eq!(harness.state().params, start, "undo goes back to what was there");
+    let kept = harness_with(AppOptions { volume: mr.to_owned(), ..test_options(start.clone()) }, egui::vec2(1024.0, 720.0));
+    assert_eq!(kept.state().params, start);
+}

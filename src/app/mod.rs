@@ -92,6 +92,10 @@ pub struct AppOptions {
     pub tiling: view::Tiling,
     /// The session a recreated app goes on with (after a lost device).
     pub resume: Option<Resume>,
+    /// A scalar volume opened without a preset starts from parameters that
+    /// fit its data ([`crate::first_image`]): set when the command line
+    /// gives no preset; tests keep the parameters they give.
+    pub fit_new_volumes: bool,
 }
 
 /// What an app recreated after a lost device keeps beyond [`AppOptions`]'
@@ -127,6 +131,7 @@ impl Default for AppOptions {
             view_overrides: Vec::new(),
             tiling: view::Tiling::Budget(FRAME_BUDGET_MS),
             resume: None,
+            fit_new_volumes: false,
         }
     }
 }
@@ -416,6 +421,8 @@ impl WorkbenchApp {
             compare: None,
             view_overrides: Vec::new(),
             preset_path: None,
+            // The same session goes on: its parameters are the user's now.
+            fit_new_volumes: false,
             resume: Some(Resume {
                 compare: self.compare.settings.clone(),
                 compare_enabled: self.compare.enabled,
@@ -512,6 +519,13 @@ impl WorkbenchApp {
                     level_dims: (0..mips.level_count()).map(|k| mips.level(&volume, k).dims).collect(),
                     load_seconds: loaded.seconds,
                 });
+                // A volume opened without a preset starts where its data
+                // reads well (issue 25); a preset's volume keeps the preset's.
+                let by_preset = self.presets.pending.as_ref().is_some_and(|p| p.volume == loaded.spec);
+                if self.options.fit_new_volumes && !by_preset && volume.is_scalar() {
+                    // The history sees the change on its next frame: undo goes back.
+                    self.params = crate::first_image::starting_params(&volume, &self.params);
+                }
                 let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
                 // The labels of the volume before are not this one's.
                 self.labels.spec = volume.labels.as_ref().map(|l| l.source.clone());

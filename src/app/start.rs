@@ -65,6 +65,8 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String
         let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
         options.params.label_volume = Some(absolute.display().to_string());
     }
+    // Without a preset, a scalar volume starts from parameters fitted to it.
+    options.fit_new_volumes = preset_path.is_none();
     for path in args.compare_presets.iter().take(MAX_VIEWS - 1) {
         let p = crate::preset::load(path).map_err(|e| e.to_string())?;
         options.view_overrides.push(Overrides::from_difference(&options.params, &p));
@@ -105,7 +107,8 @@ mod tests {
         let err = options_from_cli(StartArgs { preset: Some(preset.into()), ..volume(preset) }).unwrap_err();
         assert!(err.contains("is a preset") && err.contains("--preset"), "{err}");
         let options = options_from_cli(volume("builtin:house64")).unwrap();
-        assert_eq!((options.volume.as_str(), options.preset_path), ("builtin:house64", None));
+        assert_eq!((options.volume.as_str(), options.preset_path, options.fit_new_volumes), ("builtin:house64", None, true));
+        assert!(!options_from_cli(volume(preset)).unwrap().fit_new_volumes, "a preset's parameters stay");
     }
 
     #[test]

@@ -1,0 +1,177 @@
+//! The workbench's starting parameters for a scalar volume opened without a
+//! preset (issue 25): a TF that shows what the data holds, a stage and
+//! density that give a readable first image, a dark background and a camera
+//! that frames the volume. SPEC's defaults for a preset that leaves keys
+//! out, and the CLI's, are not these: only the workbench starts here.
+//!
+//! - A CT in Hounsfield units (air at -1000: the 5th percentile below
+//!   -500 and the range past 500) gets a TF over [-1000, 2000] HU: soft
+//!   tissue faint and warm, bone bright.
+//! - Anything else gets a window from the 1st to the 99.5th percentile,
+//!   transparent up to Otsu's threshold (the background and noise) and a
+//!   warm ramp above it.
+//! - Stage 4 (composite) with shading, faithful; the density puts an optical
+//!   depth of about 3 across the box for the mean voxel; steps follow the
+//!   largest dimension (64 to 384); the shadow mip is chosen from the size.
+//! - The camera looks from yaw 30, pitch 20 with a 45 degree field of view,
+//!   near enough for the box's bounding sphere to fill the view's height.
+//!
+//! An RGBA volume keeps the parameters it is given.
+
+use glam::Vec3;
+
+use crate::cut::Crop;
+use crate::params::{Camera, Mode, RenderParams, Stage, Transfer};
+use crate::volume::{Volume, VoxelData};
+
+/// The starting parameters for `volume`, from `base` (what the workbench has).
+pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
+    let VoxelData::Scalar(data) = &volume.data else { return base.clone() };
+    let sample = subsample(&data.values, 1 << 18);
+    let pct = |q: f64| sample[((sample.len() - 1) as f64 * q).round() as usize];
+    let hounsfield = pct(0.05) < -500.0 && data.range[1] > 500.0;
+    let transfer = if hounsfield {
+        // x = (HU + 1000) / 3000: fat -100 HU at 0.30, soft tissue 0-100 at
+        // 0.33-0.37, bone from 300 HU at 0.43.
+        Transfer {
+            range: Some([-1000.0, 2000.0]),
+            opacity: vec![[0.0, 0.0], [0.31, 0.0], [0.34, 0.04], [0.4, 0.04], [0.43, 0.0], [0.45, 0.35], [0.6, 0.85], [1.0, 0.95]],
+            color: vec![[0.0, 0.55, 0.25, 0.15], [0.36, 0.9, 0.55, 0.4], [0.45, 1.0, 0.93, 0.82], [1.0, 1.0, 1.0, 1.0]],
+            gradient_opacity: None,
+        }
+    } else {
+        let (lo, hi) = (pct(0.01), pct(0.995));
+        let range = if lo < hi { [lo, hi] } else { data.range };
+        // Transparent up to the foreground's threshold (Otsu's, between the
+        // background's values and the rest), then a ramp.
+        let t = if range[0] < range[1] { ((otsu(&sample, range) - range[0]) / (range[1] - range[0])).clamp(0.02, 0.8) } else { 0.2 };
+        Transfer {
+            range: (range[0] < range[1]).then_some(range),
+            opacity: vec![[0.0, 0.0], [t, 0.0], [t + 0.3 * (1.0 - t), 0.3], [1.0, 0.8]],
+            color: vec![[0.0, 0.35, 0.15, 0.1], [0.5, 0.85, 0.6, 0.45], [1.0, 1.0, 0.96, 0.9]],
+            gradient_opacity: None,
+        }
+    };
+    let tf_range = transfer.effective_range(data.range);
+    let mean_alpha = sample.iter().map(|&v| transfer.alpha_at(Transfer::position(tf_range, v)) as f64).sum::<f64>() / sample.len() as f64;
+    let h = volume.box_half_extent();
+    // An optical depth of about 3 across the box (2 max(h) long) for the mean voxel.
+    let density = (3.0 / (mean_alpha.max(1e-4) * 2.0 * h.max_element() as f64)).clamp(2.0, 200.0) as f32;
+    let fov_y_deg = 45.0f32;
+    let radius = h.length();
+    // The box's bounding sphere a little taller than the view: its corners
+    // may leave it, the data inside rarely reaches them.
+    let distance = 0.8 * radius / (0.5 * fov_y_deg.to_radians()).tan();
+    let largest = *volume.dims.iter().max().expect("three dims");
+    RenderParams {
+        stage: Stage::Composite,
+        mode: Mode::Faithful,
+        shading: true,
+        density,
+        steps: largest.clamp(64, 384),
+        shadow_mip_auto: true,
+        background: Vec3::new(0.08, 0.08, 0.1),
+        camera: Camera { yaw_deg: 30.0, pitch_deg: 20.0, distance, fov_y_deg, target: Vec3::ZERO },
+        transfer,
+        iso_value: None,
+        time: 0,
+        crop: Crop::default(),
+        clip: Vec::new(),
+        ..base.clone()
+    }
+}
+
+/// Otsu's threshold of sorted `values` over `range` (256 bins): the value
+/// that best splits them into two classes.
+fn otsu(values: &[f32], range: [f32; 2]) -> f32 {
+    let bins = 256usize;
+    let scale = bins as f32 / (range[1] - range[0]);
+    let mut histogram = vec![0f64; bins];
+    for &v in values {
+        histogram[(((v - range[0]) * scale) as usize).min(bins - 1)] += 1.0;
+    }
+    let total: f64 = histogram.iter().sum();
+    let sum_all: f64 = histogram.iter().enumerate().map(|(i, &c)| i as f64 * c).sum();
+    let (mut weight_below, mut sum_below, mut best, mut best_bin) = (0.0, 0.0, -1.0, 0);
+    for (i, &c) in histogram.iter().enumerate() {
+        weight_below += c;
+        sum_below += i as f64 * c;
+        let weight_above = total - weight_below;
+        if weight_below == 0.0 || weight_above == 0.0 {
+            continue;
+        }
+        let between = weight_below * weight_above * (sum_below / weight_below - (sum_all - sum_below) / weight_above).powi(2);
+        if between > best {
+            best = between;
+            best_bin = i;
+        }
+    }
+    range[0] + (best_bin as f32 + 1.0) / scale
+}
+
+/// Up to `most` values spread evenly over `values`, sorted.
+fn subsample(values: &[f32], most: usize) -> Vec<f32> {
+    let stride = values.len().div_ceil(most).max(1);
+    let mut sample: Vec<f32> = values.iter().step_by(stride).copied().collect();
+    sample.sort_by(f32::total_cmp);
+    sample
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::volume::load;
+    use crate::volume::mips::MipChain;
+
+    /// Share of pixels that differ from the background by more than 16 levels.
+    fn coverage(volume: &Volume, params: &RenderParams) -> f64 {
+        let mips = MipChain::build(volume);
+        let (w, h) = (128, 100);
+        let image = crate::reference::render(volume, &mips, params, w, h);
+        if let Some(dir) = std::env::var_os("VOLWB_SAVE_FIRST") {
+            image.save(std::path::Path::new(&dir).join(format!("{}.png", volume.source.replace('/', "_")))).unwrap();
+        }
+        let bg = (params.background * 255.0).round();
+        let shown = image.pixels().filter(|p| (0..3).any(|c| (p.0[c] as f32 - bg[c]).abs() > 16.0)).count();
+        shown as f64 / (w * h) as f64
+    }
+
+    #[test]
+    fn every_shipped_scan_fills_a_fifth_of_the_view() {
+        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scalar/");
+        for name in [
+            "HeadMRVolume.mhd",
+            "anatomical.nii",
+            "someones_anatomy.nii.gz",
+            "headsq/quarter.nhdr",
+            "stent_64x64x128_uint8.raw",
+            "dicom-ct5n",
+            "BallBinary30x30x30_gz.nrrd",
+        ] {
+            let volume = load::load(&format!("{data}{name}")).unwrap();
+            let params = starting_params(&volume, &RenderParams::default());
+            let share = coverage(&volume, &params);
+            eprintln!("{name}: {:.0} %", share * 100.0);
+            assert!(
+                std::env::var_os("VOLWB_SAVE_FIRST").is_some() || share >= 0.2,
+                "{name}: the volume covers {:.0} % of the view",
+                share * 100.0
+            );
+        }
+    }
+
+    #[test]
+    fn a_hounsfield_ct_gets_the_ct_window_and_rgba_keeps_its_parameters() {
+        let mut values = vec![-1000.0f32; 4096];
+        values[..600].iter_mut().for_each(|v| *v = 40.0);
+        values[..100].iter_mut().for_each(|v| *v = 1200.0);
+        let ct = Volume::scalar([16, 16, 16], values, "ct");
+        assert_eq!(starting_params(&ct, &RenderParams::default()).transfer.range, Some([-1000.0, 2000.0]));
+        let mr = Volume::scalar([2, 2, 2], (0..8).map(|i| i as f32 * 10.0).collect(), "mr");
+        let p = starting_params(&mr, &RenderParams::default());
+        assert_eq!((p.stage, p.shading, p.transfer.range), (Stage::Composite, true, Some([0.0, 70.0])));
+        let house = crate::volume::house::house(8);
+        let base = RenderParams { steps: 77, ..RenderParams::default() };
+        assert_eq!(starting_params(&house, &base), base);
+    }
+}
