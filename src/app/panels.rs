@@ -513,6 +513,15 @@ fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
         } else {
             ui.label(RichText::new(headline).monospace());
         }
+        // Frames of a still view swing on a busy machine: the median says more.
+        if let Some(s) = t.gpu[i].median_spread(shown.now) {
+            let line = format!("median {:.2} ms over {} frames, 10-90 % {:.2}-{:.2} ms", s.median, s.count, s.p10, s.p90);
+            if s.relative() > super::timing::LARGE_SPREAD {
+                ui.colored_label(ui.visuals().warn_fg_color, format!("{line}: a wide spread (a busy machine, or changing settings)"));
+            } else {
+                ui.label(line);
+            }
+        }
     }
     let previews: Vec<String> = (0..shown.views)
         .filter_map(|i| t.last_preview_gpu[i].map(|p| (i, p)))

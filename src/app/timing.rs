@@ -111,6 +111,41 @@ impl TimingHistory {
     pub fn last(&self) -> Option<f64> {
         self.samples.back().map(|&(_, ms)| ms)
     }
+
+    /// The median and the 10th to 90th percentile spread of the samples of
+    /// the last [`HISTORY_SECONDS`] (at least [`SPREAD_MIN_SAMPLES`] of them):
+    /// on a busy machine single frames swing by 30-60 %, the median less.
+    pub fn median_spread(&self, now: f64) -> Option<Spread> {
+        let mut values: Vec<f64> = self.samples.iter().filter(|&&(t, _)| t >= now - HISTORY_SECONDS).map(|&(_, ms)| ms).collect();
+        if values.len() < SPREAD_MIN_SAMPLES {
+            return None;
+        }
+        values.sort_by(f64::total_cmp);
+        let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+        Some(Spread { median: at(0.5), p10: at(0.1), p90: at(0.9), count: values.len() })
+    }
+}
+
+/// Fewest samples a median and spread are shown for.
+pub const SPREAD_MIN_SAMPLES: usize = 5;
+
+/// Above this share of the median, the spread is worth a note.
+pub const LARGE_SPREAD: f64 = 0.3;
+
+/// [`TimingHistory::median_spread`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spread {
+    pub median: f64,
+    pub p10: f64,
+    pub p90: f64,
+    pub count: usize,
+}
+
+impl Spread {
+    /// `(p90 - p10) / median`.
+    pub fn relative(&self) -> f64 {
+        if self.median > 0.0 { (self.p90 - self.p10) / self.median } else { 0.0 }
+    }
 }
 
 #[cfg(test)]
@@ -130,5 +165,19 @@ mod tests {
         assert_eq!(h.points(12.0), vec![[-7.0, 2.0], [-6.5, 4.0]], "the sample at 0 s is older than the plot");
         h.push(20.0, 1.0);
         assert_eq!(h.points(20.0), vec![[0.0, 1.0]]);
+    }
+
+    #[test]
+    fn median_and_spread_of_the_last_seconds() {
+        let mut h = TimingHistory::default();
+        for (k, ms) in [10.0, 11.0, 9.0, 30.0, 10.0, 10.5, 9.5, 10.0, 12.0, 8.0].into_iter().enumerate() {
+            h.push(k as f64 * 0.1, ms);
+        }
+        let s = h.median_spread(1.0).unwrap();
+        assert_eq!((s.median, s.p10, s.p90, s.count), (10.0, 9.0, 12.0, 10));
+        assert!((s.relative() - 0.3).abs() < 1e-12);
+        let mut few = TimingHistory::default();
+        few.push(0.0, 5.0);
+        assert!(few.median_spread(0.0).is_none());
     }
 }
