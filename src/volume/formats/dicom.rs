@@ -35,7 +35,7 @@
 //! dropped with a note. MONOCHROME1 data is kept as stored (low values are what viewers show
 //! bright), with a note.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions, Tag};
@@ -46,6 +46,7 @@ use super::{
 };
 
 const SERIES_INSTANCE_UID: Tag = Tag(0x0020, 0x000E);
+const SOP_CLASS_UID: Tag = Tag(0x0008, 0x0016);
 const IMAGE_POSITION_PATIENT: Tag = Tag(0x0020, 0x0032);
 const IMAGE_ORIENTATION_PATIENT: Tag = Tag(0x0020, 0x0037);
 const SAMPLES_PER_PIXEL: Tag = Tag(0x0028, 0x0002);
@@ -403,6 +404,43 @@ fn name(p: &Path) -> String {
     p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
 }
 
+/// Non-image storage classes by SOP Class UID (DICOM PS3.4 Annex B), named
+/// when a file or folder holds no image; a prefix ending in `.` covers a family.
+const NON_IMAGE_CLASSES: [(&str, &str); 14] = [
+    ("1.2.840.10008.5.1.4.1.1.88.", "structured report"),
+    ("1.2.840.10008.5.1.4.1.1.481.3", "RT structure set"),
+    ("1.2.840.10008.5.1.4.1.1.481.5", "RT plan"),
+    ("1.2.840.10008.5.1.4.1.1.481.8", "RT ion plan"),
+    ("1.2.840.10008.5.1.4.1.1.481.4", "RT beams treatment record"),
+    ("1.2.840.10008.5.1.4.1.1.11.", "presentation state"),
+    ("1.2.840.10008.5.1.4.1.1.104.1", "encapsulated PDF"),
+    ("1.2.840.10008.5.1.4.1.1.104.2", "encapsulated CDA"),
+    ("1.2.840.10008.5.1.4.1.1.66.1", "spatial registration"),
+    ("1.2.840.10008.5.1.4.1.1.66.3", "deformable spatial registration"),
+    ("1.2.840.10008.5.1.4.1.1.66", "raw data"),
+    ("1.2.840.10008.5.1.4.1.1.9.", "waveform"),
+    ("1.2.840.10008.1.3.10", "media storage directory (DICOMDIR)"),
+    ("1.2.840.10008.5.1.4.1.1.104.", "encapsulated document"),
+];
+
+/// What a DICOM object without an image is, for messages: "structured report
+/// (SOP class 1.2.840...)", or "object of SOP class X" for one not in the table.
+fn object_kind(path: &Path) -> String {
+    let uid = std::fs::read(path)
+        .ok()
+        .and_then(|bytes| OpenFileOptions::new().read_until(PIXEL_DATA).from_reader(&bytes[..]).ok())
+        .and_then(|obj| {
+            text(&obj, SOP_CLASS_UID).or_else(|| Some(obj.meta().media_storage_sop_class_uid().trim_end_matches(['\0', ' ']).to_owned()))
+        })
+        .filter(|u| !u.is_empty());
+    let Some(uid) = uid else { return "object".to_owned() };
+    let known = NON_IMAGE_CLASSES.iter().find(|(prefix, _)| if prefix.ends_with('.') { uid.starts_with(prefix) } else { uid == *prefix });
+    match known {
+        Some((_, what)) => format!("{what} (SOP class {uid})"),
+        None => format!("object of SOP class {uid}"),
+    }
+}
+
 /// Whether `path` is a DICOM Part 10 file (the magic `DICM` after the preamble).
 pub fn is_dicom_file(path: &Path) -> bool {
     let mut head = [0u8; 132];
@@ -412,7 +450,8 @@ pub fn is_dicom_file(path: &Path) -> bool {
 /// Loads the series that the DICOM file `file` belongs to, from its folder
 /// (as a viewer opens a series from one of its files).
 pub fn load_series_of(file: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
-    let slice = read_slice(file)?.ok_or_else(|| header_err(file, "a DICOM file without an image (no Rows/Columns)"))?;
+    let slice =
+        read_slice(file)?.ok_or_else(|| header_err(file, format!("a DICOM {} without an image (no Rows/Columns)", object_kind(file))))?;
     let dir = file.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     load_series(dir, limits, Some(&slice.series))
 }
@@ -652,7 +691,11 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
         read.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect()
     };
     if slices.is_empty() {
-        return Err(bad(format!("no DICOM image among its {} files; expected a folder of DICOM slices", files.len())));
+        // Name what the folder holds instead, when it is DICOM (a report, a structure set, ...).
+        let kinds: Vec<String> =
+            files.iter().filter(|f| is_dicom_file(f)).map(|f| object_kind(f)).collect::<BTreeSet<_>>().into_iter().collect();
+        let holds = if kinds.is_empty() { String::new() } else { format!(" (it holds {})", kinds.join(", ")) };
+        return Err(bad(format!("no DICOM image among its {} files{holds}; expected a folder of DICOM slices", files.len())));
     }
     let mut series: BTreeMap<&str, Vec<&Slice>> = BTreeMap::new();
     for s in &slices {
@@ -1213,61 +1256,95 @@ mod tests {
         err_names(load_scalar(dir.path(), &tight).unwrap(), &dir.path().display().to_string());
     }
 
+    /// One element of an explicit VR little endian data set, padded to even length.
+    fn put_element(out: &mut Vec<u8>, group: u16, elem: u16, vr: &[u8; 2], value: &[u8]) {
+        let mut value = value.to_vec();
+        if value.len() % 2 == 1 {
+            value.push(if vr == b"UI" || vr == b"OB" { 0 } else { b' ' });
+        }
+        out.extend(group.to_le_bytes());
+        out.extend(elem.to_le_bytes());
+        out.extend(vr);
+        if matches!(vr, b"OB" | b"OW" | b"SQ" | b"UN" | b"UT") {
+            out.extend([0, 0]);
+            out.extend((value.len() as u32).to_le_bytes());
+        } else {
+            out.extend((value.len() as u16).to_le_bytes());
+        }
+        out.extend(value);
+    }
+
+    /// A DICOM Part 10 file of SOP class `class` with no image (a report, a plan).
+    fn no_image(class: &str) -> Vec<u8> {
+        let mut meta = Vec::new();
+        put_element(&mut meta, 0x0002, 0x0001, b"OB", &[0, 1]);
+        put_element(&mut meta, 0x0002, 0x0002, b"UI", class.as_bytes());
+        put_element(&mut meta, 0x0002, 0x0003, b"UI", b"1.2.826.0.1.3680043.99.9");
+        put_element(&mut meta, 0x0002, 0x0010, b"UI", b"1.2.840.10008.1.2.1");
+        let mut out = vec![0u8; 128];
+        out.extend(b"DICM");
+        put_element(&mut out, 0x0002, 0x0000, b"UL", &(meta.len() as u32).to_le_bytes());
+        out.extend(meta);
+        put_element(&mut out, 0x0008, 0x0016, b"UI", class.as_bytes());
+        put_element(&mut out, 0x0008, 0x0060, b"CS", b"SR");
+        out
+    }
+
+    #[test]
+    fn objects_without_an_image_are_refused_by_their_sop_class() {
+        let dir = tempfile::tempdir().unwrap();
+        let report = dir.path().join("report.dcm");
+        std::fs::write(&report, no_image("1.2.840.10008.5.1.4.1.1.88.33")).unwrap();
+        std::fs::write(dir.path().join("plan.dcm"), no_image("1.2.840.10008.5.1.4.1.1.481.5")).unwrap();
+        let msg = load_series_of(&report, &LoadLimits::default()).unwrap_err().to_string();
+        assert!(msg.contains("report.dcm") && msg.contains("structured report (SOP class 1.2.840.10008.5.1.4.1.1.88.33)"), "{msg}");
+        let msg = load(dir.path(), &LoadLimits::default()).unwrap_err().to_string();
+        assert!(msg.contains("no DICOM image among its 2 files") && msg.contains("RT plan") && msg.contains("structured report"), "{msg}");
+        assert!(!msg.contains('\n'));
+        std::fs::write(dir.path().join("odd.dcm"), no_image("1.2.3.4")).unwrap();
+        let msg = load(dir.path(), &LoadLimits::default()).unwrap_err().to_string();
+        assert!(msg.contains("object of SOP class 1.2.3.4"), "{msg}");
+    }
+
     /// A minimal DICOM Part 10 file, explicit VR little endian, written here: one CT slice of
     /// `rows` x `columns` signed 16-bit pixels at `z` (axial: orientation 1\0\0\0\1\0), with the
     /// rescale given (`None`: the element is left out).
     fn tiny_ct(rows: u16, columns: u16, z: f64, pixels: &[i16], slope: Option<&str>, intercept: Option<&str>) -> Vec<u8> {
-        fn element(out: &mut Vec<u8>, group: u16, elem: u16, vr: &[u8; 2], value: &[u8]) {
-            let mut value = value.to_vec();
-            if value.len() % 2 == 1 {
-                value.push(if vr == b"UI" || vr == b"OB" { 0 } else { b' ' });
-            }
-            out.extend(group.to_le_bytes());
-            out.extend(elem.to_le_bytes());
-            out.extend(vr);
-            if matches!(vr, b"OB" | b"OW" | b"SQ" | b"UN" | b"UT") {
-                out.extend([0, 0]);
-                out.extend((value.len() as u32).to_le_bytes());
-            } else {
-                out.extend((value.len() as u16).to_le_bytes());
-            }
-            out.extend(value);
-        }
         let us = |v: u16| v.to_le_bytes().to_vec();
         let instance = format!("1.2.826.0.1.3680043.99.1.{}", (z * 10.0) as i64);
         let mut meta = Vec::new();
-        element(&mut meta, 0x0002, 0x0001, b"OB", &[0, 1]);
-        element(&mut meta, 0x0002, 0x0002, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
-        element(&mut meta, 0x0002, 0x0003, b"UI", instance.as_bytes());
-        element(&mut meta, 0x0002, 0x0010, b"UI", b"1.2.840.10008.1.2.1");
+        put_element(&mut meta, 0x0002, 0x0001, b"OB", &[0, 1]);
+        put_element(&mut meta, 0x0002, 0x0002, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
+        put_element(&mut meta, 0x0002, 0x0003, b"UI", instance.as_bytes());
+        put_element(&mut meta, 0x0002, 0x0010, b"UI", b"1.2.840.10008.1.2.1");
         let mut out = vec![0u8; 128];
         out.extend(b"DICM");
-        element(&mut out, 0x0002, 0x0000, b"UL", &(meta.len() as u32).to_le_bytes());
+        put_element(&mut out, 0x0002, 0x0000, b"UL", &(meta.len() as u32).to_le_bytes());
         out.extend(meta);
-        element(&mut out, 0x0008, 0x0016, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
-        element(&mut out, 0x0008, 0x0018, b"UI", instance.as_bytes());
-        element(&mut out, 0x0008, 0x0060, b"CS", b"CT");
-        element(&mut out, 0x0020, 0x000E, b"UI", b"1.2.826.0.1.3680043.99.2");
-        element(&mut out, 0x0020, 0x0032, b"DS", format!("-10\\20\\{z}").as_bytes());
-        element(&mut out, 0x0020, 0x0037, b"DS", b"1\\0\\0\\0\\1\\0");
-        element(&mut out, 0x0028, 0x0002, b"US", &us(1));
-        element(&mut out, 0x0028, 0x0004, b"CS", b"MONOCHROME2");
-        element(&mut out, 0x0028, 0x0010, b"US", &us(rows));
-        element(&mut out, 0x0028, 0x0011, b"US", &us(columns));
+        put_element(&mut out, 0x0008, 0x0016, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
+        put_element(&mut out, 0x0008, 0x0018, b"UI", instance.as_bytes());
+        put_element(&mut out, 0x0008, 0x0060, b"CS", b"CT");
+        put_element(&mut out, 0x0020, 0x000E, b"UI", b"1.2.826.0.1.3680043.99.2");
+        put_element(&mut out, 0x0020, 0x0032, b"DS", format!("-10\\20\\{z}").as_bytes());
+        put_element(&mut out, 0x0020, 0x0037, b"DS", b"1\\0\\0\\0\\1\\0");
+        put_element(&mut out, 0x0028, 0x0002, b"US", &us(1));
+        put_element(&mut out, 0x0028, 0x0004, b"CS", b"MONOCHROME2");
+        put_element(&mut out, 0x0028, 0x0010, b"US", &us(rows));
+        put_element(&mut out, 0x0028, 0x0011, b"US", &us(columns));
         // Row spacing (y) 0.7, column spacing (x) 0.4.
-        element(&mut out, 0x0028, 0x0030, b"DS", b"0.7\\0.4");
-        element(&mut out, 0x0028, 0x0100, b"US", &us(16));
-        element(&mut out, 0x0028, 0x0101, b"US", &us(16));
-        element(&mut out, 0x0028, 0x0102, b"US", &us(15));
-        element(&mut out, 0x0028, 0x0103, b"US", &us(1));
+        put_element(&mut out, 0x0028, 0x0030, b"DS", b"0.7\\0.4");
+        put_element(&mut out, 0x0028, 0x0100, b"US", &us(16));
+        put_element(&mut out, 0x0028, 0x0101, b"US", &us(16));
+        put_element(&mut out, 0x0028, 0x0102, b"US", &us(15));
+        put_element(&mut out, 0x0028, 0x0103, b"US", &us(1));
         if let Some(i) = intercept {
-            element(&mut out, 0x0028, 0x1052, b"DS", i.as_bytes());
+            put_element(&mut out, 0x0028, 0x1052, b"DS", i.as_bytes());
         }
         if let Some(s) = slope {
-            element(&mut out, 0x0028, 0x1053, b"DS", s.as_bytes());
+            put_element(&mut out, 0x0028, 0x1053, b"DS", s.as_bytes());
         }
         let px: Vec<u8> = pixels.iter().flat_map(|v| v.to_le_bytes()).collect();
-        element(&mut out, 0x7FE0, 0x0010, b"OW", &px);
+        put_element(&mut out, 0x7FE0, 0x0010, b"OW", &px);
         out
     }
 
