@@ -587,6 +587,8 @@ enum Decoded {
     Cells(Vec<u8>),
     /// BitsAllocated 1: the packed bits of all frames, one after another.
     Bits(Vec<u8>),
+    /// JPEG or JPEG 2000 multi-frame: each frame decoded on its own (in parallel).
+    Frames(Vec<DecodedPixelData<'static>>),
 }
 
 /// An error and its sources, one after another ("Could not decode pixel data: ...: why").
@@ -641,15 +643,35 @@ fn decode(s: &Slice, codec: Codec) -> Result<Decoded, FormatError> {
             return Err(header_err(&s.path, format!("{} RLE fragments for {} frames (one fragment per frame)", fragments.len(), s.frames)));
         }
         let (pixels, cell) = (s.rows as usize * s.columns as usize, s.bits as usize / 8);
-        let mut cells = Vec::with_capacity(expected as usize);
-        for (k, f) in fragments.iter().enumerate() {
-            cells.extend(rle_frame(f, pixels, cell).map_err(|e| header_err(&s.path, format!("frame {}: {e}", k + 1)))?);
-        }
-        return Ok(Decoded::Cells(cells));
+        // The frames decode in parallel and are joined in order.
+        use rayon::prelude::*;
+        let frames: Vec<Vec<u8>> = fragments
+            .par_iter()
+            .enumerate()
+            .map(|(k, f)| rle_frame(f, pixels, cell).map_err(|e| header_err(&s.path, format!("frame {}: {e}", k + 1))))
+            .collect::<Result<_, _>>()?;
+        return Ok(Decoded::Cells(frames.concat()));
     }
-    let px = obj
-        .decode_pixel_data()
-        .map_err(|e| header_err(&s.path, format!("cannot decode the pixel data ({}): {}", syntax_name(&s.transfer_syntax), causes(&e))))?;
+    let decode_err = |e: dicom_pixeldata::Error| {
+        header_err(&s.path, format!("cannot decode the pixel data ({}): {}", syntax_name(&s.transfer_syntax), causes(&e)))
+    };
+    if s.frames > 1 && matches!(codec, Codec::Jpeg | Codec::Jpeg2000) {
+        // The compressed frames of a multi-frame file decode in parallel, kept in order.
+        use rayon::prelude::*;
+        let frames: Vec<DecodedPixelData<'static>> = (0..s.frames)
+            .into_par_iter()
+            .map(|k| {
+                let px = obj.decode_pixel_data_frame(k).map_err(decode_err)?;
+                if px.rows() != s.rows || px.columns() != s.columns {
+                    return Err(header_err(&s.path, format!("frame {}: the pixel data does not match Rows/Columns", k + 1)));
+                }
+                // A short frame is refused when its plane is read (plane_values).
+                Ok(px.to_owned())
+            })
+            .collect::<Result<_, _>>()?;
+        return Ok(Decoded::Frames(frames));
+    }
+    let px = obj.decode_pixel_data().map_err(decode_err)?;
     if px.rows() != s.rows || px.columns() != s.columns || px.number_of_frames() != s.frames {
         return Err(header_err(&s.path, "the pixel data does not match Rows/Columns/NumberOfFrames"));
     }
@@ -667,6 +689,66 @@ fn decode(s: &Slice, codec: Codec) -> Result<Decoded, FormatError> {
         return Ok(Decoded::Cells(cells));
     }
     Ok(Decoded::Pixels(px.to_owned()))
+}
+
+/// Converts plane `p` of the decoded pixel data `px` into `out` (its `per_slice` values):
+/// the stored bits, then the rescale.
+fn plane_values(
+    p: &Plane,
+    px: &Decoded,
+    first: &Slice,
+    per_slice: usize,
+    stored_type: ScalarType,
+    out: &mut [f32],
+) -> Result<(), FormatError> {
+    let s = p.slice;
+    let cell = first.bits as usize / 8;
+    let (bits, data): (StoredBits, &[u8]) = match px {
+        Decoded::Bits(bytes) => {
+            let start = p.frame as usize * per_slice;
+            for (o, i) in out.iter_mut().zip(start..start + per_slice) {
+                *o = (((bytes[i / 8] >> (i % 8)) & 1) as f64 * p.slope + p.intercept) as f32;
+            }
+            return Ok(());
+        }
+        Decoded::Pixels(px) => (
+            StoredBits::of(&s.path, first.bits, px.bits_stored(), px.high_bit(), first.signed)?,
+            px.frame_data(p.frame).map_err(|e| header_err(&s.path, format!("no pixel data for {}: {e}", p.label())))?,
+        ),
+        Decoded::Frames(frames) => {
+            let px = frames.get(p.frame as usize).ok_or_else(|| header_err(&s.path, format!("no pixel data for {}", p.label())))?;
+            (
+                StoredBits::of(&s.path, first.bits, px.bits_stored(), px.high_bit(), first.signed)?,
+                px.frame_data(0).map_err(|e| header_err(&s.path, format!("no pixel data for {}: {e}", p.label())))?,
+            )
+        }
+        Decoded::Cells(c) => (
+            StoredBits::of(&s.path, first.bits, s.bits_stored, s.high_bit, first.signed)?,
+            c.get(p.frame as usize * per_slice * cell..).unwrap_or_default(),
+        ),
+    };
+    // The decoded cells, little-endian (as dicom-pixeldata and rle_frame give them).
+    let Some(data) = data.get(..per_slice * cell) else {
+        return Err(FormatError::Size {
+            path: s.path.clone(),
+            actual: data.len() as u64,
+            expected: (per_slice * cell) as u64,
+            what: format!("{} x {} pixels of {stored_type} in {}", s.columns, s.rows, p.label()),
+        });
+    };
+    let signed = first.signed;
+    for (o, c) in out.iter_mut().zip(data.chunks_exact(cell)) {
+        let raw = match (c.len(), signed) {
+            (1, false) => c[0] as f64,
+            (1, true) => c[0] as i8 as f64,
+            (2, false) => u16::from_le_bytes([c[0], c[1]]) as f64,
+            (2, true) => i16::from_le_bytes([c[0], c[1]]) as f64,
+            (_, false) => u32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
+            (_, true) => i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
+        };
+        *o = (bits.value(raw) * p.slope + p.intercept) as f32;
+    }
+    Ok(())
 }
 
 /// Loads the series `wanted` of the folder `dir`, or its largest.
@@ -830,59 +912,40 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     }
     let spacing = sanitize_spacing([ps[0], ps[1], z_spacing], "the DICOM series", &mut notes);
     let per_slice = dims[0] as usize * dims[1] as usize;
-    let mut values = Vec::with_capacity(per_slice * planes.len());
     crate::volume::progress::begin("reading slices", planes.len() as u64);
-    let mut decoded: Option<(&Path, Decoded)> = None;
-    for p in &planes {
-        let s = p.slice;
-        crate::volume::progress::check().map_err(|e| header_err(&s.path, e.to_string()))?;
-        crate::volume::progress::advance(1);
-        if !p.slope.is_finite() || !p.intercept.is_finite() {
-            return Err(header_err(&s.path, format!("RescaleSlope {} / RescaleIntercept {} are not finite", p.slope, p.intercept)));
-        }
-        if decoded.as_ref().is_none_or(|d| d.0 != s.path.as_path()) {
-            decoded = Some((&s.path, decode(s, codec_of(&s.transfer_syntax).map_err(|e| header_err(&s.path, e))?)?));
-        }
-        let Some((_, px)) = &decoded else { unreachable!("decoded above") };
-        let cell = first.bits as usize / 8;
-        let (bits, data): (StoredBits, &[u8]) = match px {
-            Decoded::Bits(bytes) => {
-                let start = p.frame as usize * per_slice;
-                values.extend((start..start + per_slice).map(|i| (((bytes[i / 8] >> (i % 8)) & 1) as f64 * p.slope + p.intercept) as f32));
-                continue;
+    // Decoding and conversion run in parallel (rayon), each plane into its own place in `values`,
+    // so the result keeps the order of `planes`. A folder's slices are decoded each on its own;
+    // a multi-frame file is decoded once (its RLE frames in parallel), then its frames converted.
+    let progress = crate::volume::progress::current();
+    let whole =
+        if multi_frame { Some(decode(first, codec_of(&first.transfer_syntax).map_err(|e| header_err(&first.path, e))?)?) } else { None };
+    let mut values = vec![0f32; per_slice * planes.len()];
+    {
+        use rayon::prelude::*;
+        let convert = |out: &mut [f32], p: &Plane| -> Result<(), FormatError> {
+            let s = p.slice;
+            crate::volume::progress::check().map_err(|e| header_err(&s.path, e.to_string()))?;
+            if !p.slope.is_finite() || !p.intercept.is_finite() {
+                return Err(header_err(&s.path, format!("RescaleSlope {} / RescaleIntercept {} are not finite", p.slope, p.intercept)));
             }
-            Decoded::Pixels(px) => (
-                StoredBits::of(&s.path, first.bits, px.bits_stored(), px.high_bit(), first.signed)?,
-                px.frame_data(p.frame).map_err(|e| header_err(&s.path, format!("no pixel data for {}: {e}", p.label())))?,
-            ),
-            Decoded::Cells(c) => (
-                StoredBits::of(&s.path, first.bits, s.bits_stored, s.high_bit, first.signed)?,
-                c.get(p.frame as usize * per_slice * cell..).unwrap_or_default(),
-            ),
-        };
-        // The decoded cells, little-endian (as dicom-pixeldata and rle_frame give them).
-        let Some(data) = data.get(..per_slice * cell) else {
-            return Err(FormatError::Size {
-                path: s.path.clone(),
-                actual: data.len() as u64,
-                expected: (per_slice * cell) as u64,
-                what: format!("{} x {} pixels of {stored_type} in {}", s.columns, s.rows, p.label()),
-            });
-        };
-        let signed = first.signed;
-        values.extend(data.chunks_exact(cell).map(|c| {
-            let raw = match (c.len(), signed) {
-                (1, false) => c[0] as f64,
-                (1, true) => c[0] as i8 as f64,
-                (2, false) => u16::from_le_bytes([c[0], c[1]]) as f64,
-                (2, true) => i16::from_le_bytes([c[0], c[1]]) as f64,
-                (_, false) => u32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
-                (_, true) => i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
+            let own;
+            let px = match &whole {
+                Some(px) => px,
+                None => {
+                    own = decode(s, codec_of(&s.transfer_syntax).map_err(|e| header_err(&s.path, e))?)?;
+                    &own
+                }
             };
-            (bits.value(raw) * p.slope + p.intercept) as f32
-        }));
+            plane_values(p, px, first, per_slice, stored_type, out)?;
+            crate::volume::progress::advance(1);
+            Ok(())
+        };
+        values.par_chunks_mut(per_slice.max(1)).zip(planes.par_iter()).try_for_each(|(out, p)| match &progress {
+            Some(pr) => crate::volume::progress::run_with(pr.clone(), || convert(out, p)),
+            None => convert(out, p),
+        })?;
     }
-    drop(decoded);
+    drop(whole);
     if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
         notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", planes[0].slope, planes[0].intercept));
     }
@@ -1060,6 +1123,20 @@ mod tests {
             let decoded = f.notes.iter().any(|n| n.ends_with(": decoded"));
             assert_eq!(decoded, name != "MR_small.dcm", "{name}: {:?}", f.notes);
         }
+    }
+
+    /// The frames of a multi-frame JPEG 2000 file decode in parallel and stay in stored order
+    /// (data/dicom-tests/make_mr_j2k_3frames.py: frame k is MR_small + 100 k).
+    #[test]
+    fn multi_frame_jpeg2000_frames_keep_their_order() {
+        let f = open("mr_small_j2k_3frames.dcm");
+        assert_eq!((f.dims, f.stored_type), ([64, 64, 3], ScalarType::I16));
+        let plane = 64 * 64;
+        for (k, want) in [2125338.0, 2534938.0, 2944538.0].into_iter().enumerate() {
+            let got: f64 = f.values[k * plane..(k + 1) * plane].iter().map(|&v| v as f64).sum();
+            assert_eq!(got, want, "frame {k}");
+        }
+        assert_eq!([f.values[0], f.values[plane], f.values[2 * plane]], [905.0, 1005.0, 1105.0]);
     }
 
     #[test]
