@@ -165,7 +165,21 @@ fn texture_entry(binding: u32, visibility: wgpu::ShaderStages, sample_type: wgpu
     }
 }
 
-/// The TF table: a 2D `Rgba32Float` image one row high, read with `textureLoad`.
+/// A compute pass's write-only 3D storage target of `format`.
+fn storage_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format,
+            view_dimension: wgpu::TextureViewDimension::D3,
+        },
+        count: None,
+    }
+}
+
+/// The classification table ([`classification_table`]): a 2D `Rgba32Float` image, read with `textureLoad`.
 fn table_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
@@ -335,16 +349,7 @@ impl RaymarchPipeline {
                 texture_entry(slots::LIGHT_REACH, compute, unfilterable),
                 table_entry(slots::TF_TABLE, compute),
                 texture_entry(slots::LABELS, compute, wgpu::TextureSampleType::Uint),
-                wgpu::BindGroupLayoutEntry {
-                    binding: slots::LIGHT_VOLUME_OUT,
-                    visibility: compute,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: LIGHT_VOLUME_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D3,
-                    },
-                    count: None,
-                },
+                storage_entry(slots::LIGHT_VOLUME_OUT, LIGHT_VOLUME_FORMAT),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -389,19 +394,7 @@ impl RaymarchPipeline {
         let light_pipelines = [light_pipeline(false), light_pipeline(true)];
         let gradient_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("gradient volume"),
-            entries: &[
-                texture_entry(slots::VOLUME_LEVEL0, compute, float),
-                wgpu::BindGroupLayoutEntry {
-                    binding: slots::GRADIENT_OUT,
-                    visibility: compute,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: GRADIENT_VOLUME_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D3,
-                    },
-                    count: None,
-                },
-            ],
+            entries: &[texture_entry(slots::VOLUME_LEVEL0, compute, float), storage_entry(slots::GRADIENT_OUT, GRADIENT_VOLUME_FORMAT)],
         });
         let gradient_pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("gradient volume"),
@@ -568,7 +561,7 @@ struct TransferKey {
 }
 
 /// One view's transfer function on the GPU: the table (`Rgba32Float`,
-/// [`gpu_data::TF_TABLE_SIZE`] x 1) and, for a scalar volume, the skipping
+/// [`gpu_data::TF_TABLE_SIZE`] wide, the rows of [`classification_table`]) and, for a scalar volume, the skipping
 /// grids that follow it ([`crate::volume::scalar_skip`]). A TF edit rebuilds
 /// the table and the occupancy of the smallest macrocells; the macrocell grid
 /// of a size and the light-reach occupancy of a level are derived (and kept)
@@ -702,29 +695,29 @@ impl TransferState {
             VolumeSkip::Rgba { .. } => None,
         };
         let mut replaced = false;
-        let mut tf_changed = false;
-        if let Some((ranges, encoding)) = scalar {
-            let range = params.transfer.effective_range(volume.data_range.expect("a scalar volume has a data range"));
-            // Compared in place: this runs every frame, and the TF is cloned only
-            // when it changed.
-            let range_bits = range.map(f32::to_bits);
-            if self.key.as_ref().is_none_or(|k| k.range != range_bits || k.transfer != params.transfer) {
-                let key = TransferKey { transfer: params.transfer.clone(), range: range_bits };
-                let table = transfer_table(&params.transfer, gpu_data::TF_TABLE_SIZE);
-                let alpha: Vec<f32> = table.iter().map(|t| t[3]).collect();
-                self.occupancy = Some(ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() }));
-                self.macrocell_grids = Default::default();
-                self.shadow_grids = vec![None; ranges.reach.len()];
-                self.key = Some(key);
-                self.generation += 1;
-                tf_changed = true;
-            }
-        }
+        // Compared in place: this runs every frame, and the TF is cloned only
+        // when it changed.
+        let range = scalar.map(|_| params.transfer.effective_range(volume.data_range.expect("a scalar volume has a data range")));
+        let tf_changed = range.is_some_and(|r| {
+            let range_bits = r.map(f32::to_bits);
+            self.key.as_ref().is_none_or(|k| k.range != range_bits || k.transfer != params.transfer)
+        });
         if tf_changed || labels_changed {
+            if tf_changed {
+                let range = range.expect("a scalar volume's TF changed");
+                self.key = Some(TransferKey { transfer: params.transfer.clone(), range: range.map(f32::to_bits) });
+                self.generation += 1;
+            }
             self.label_key = wants_labels.then(|| LabelKey { labels: params.labels.clone(), label_max: volume.label_max.unwrap_or(0) });
             let label_table = self.label_key.as_ref().map(|k| LabelTable::new(&k.labels, k.label_max));
             let transfer = self.key.as_ref().map(|k| &k.transfer);
             let (texels, rows) = classification_table(transfer, label_table.as_ref(), gpu_data::TF_TABLE_SIZE);
+            if let (true, Some((ranges, encoding)), Some(range)) = (tf_changed, scalar, range) {
+                // Row 0 is the TF table the shader reads: its alpha decides the occupancy.
+                let alpha: Vec<f32> = texels[..gpu_data::TF_TABLE_SIZE as usize].iter().map(|t| t[3]).collect();
+                self.occupancy = Some(ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() }));
+                self.shadow_grids = vec![None; ranges.reach.len()];
+            }
             self.view = create_table(device, queue, &texels, rows);
             // Cells whose labels are all hidden are empty: the primary rays skip them.
             self.cut_occupancy = match (&self.occupancy, &label_table, &volume.label_cells) {
