@@ -116,36 +116,31 @@ impl<'a> Scene<'a> {
     /// The gradient-opacity magnitude `g` at `pos` (SPEC §8): one-voxel central
     /// differences of the data value, halved, over the TF range, clamped to [0, 1].
     pub fn gradient_magnitude(&self, pos: DVec3) -> f64 {
-        let size = self.box_max - self.box_min;
-        let dims = self.level0.dims;
-        let f = |q: DVec3| f_of(sample_raw(self.level0, self.uvw(q)));
-        let mut diff = DVec3::ZERO;
-        for axis in 0..3 {
-            let mut e = DVec3::ZERO;
-            e[axis] = size[axis] / dims[axis] as f64;
-            diff[axis] = (f(pos + e) - f(pos - e)) / 2.0;
-        }
+        // §7's gradient is the same one-voxel difference over 2 h per axis.
+        let voxel = (self.box_max - self.box_min) / DVec3::from_array(self.level0.dims.map(f64::from));
         let [lo, hi] = match self.classifier {
             Classifier::Scalar { range, .. } => range,
             Classifier::Rgba => [0.0, 1.0],
         };
-        (diff.length() / (hi - lo)).clamp(0.0, 1.0)
+        ((self.gradient(pos) * voxel).length() / (hi - lo)).clamp(0.0, 1.0)
     }
 
     /// A classified sample `(rgb, A)` at `pos` with SPEC §8's factors: the
-    /// gradient opacity (scalar volumes), then the label's factor and colour.
+    /// gradient opacity (scalar volumes), then the label's factor and colour;
+    /// and the label there.
     pub fn classify_at(&self, pos: DVec3, raw: RawSample) -> (DVec4, u32) {
-        (self.with_factors(pos, self.classifier.rgba(raw)), self.label_at(pos))
+        let label = self.label_at(pos);
+        (self.with_factors(pos, label, self.classifier.rgba(raw)), label)
     }
 
-    /// SPEC §8's factors at `pos` on a classified `(rgb, A)`.
-    pub fn with_factors(&self, pos: DVec3, classified: DVec4) -> DVec4 {
+    /// SPEC §8's factors at `pos`, whose label is `label`, on a classified `(rgb, A)`.
+    fn with_factors(&self, pos: DVec3, label: u32, classified: DVec4) -> DVec4 {
         let mut rgba = classified;
         if self.gradient_opacity {
             rgba.w *= self.params.transfer.gradient_factor_at(self.gradient_magnitude(pos) as f32) as f64;
         }
         if let Some(table) = &self.label_table {
-            let (rgb, a) = table.apply(self.label_at(pos), rgba.truncate(), rgba.w);
+            let (rgb, a) = table.apply(label, rgba.truncate(), rgba.w);
             rgba = rgb.extend(a);
         }
         rgba
@@ -260,6 +255,18 @@ impl<'a> Scene<'a> {
     /// Sample i of a ray: where it lies, its value and its classification
     /// (the other fields are the stage's to fill).
     pub fn sample_step(&self, o: DVec3, d: DVec3, tmin: f64, dt: f64, offset: f64, i: u32) -> SampleStep {
+        self.step(o, d, tmin, dt, offset, i, false)
+    }
+
+    /// Sample i of stages 3-5: [`Self::sample_step`], or with pre-integration
+    /// (SPEC §9, scalar volumes) its rgba from the segment between the data
+    /// values half a step before and after it, with SPEC §8's factors at it.
+    pub fn composite_step(&self, o: DVec3, d: DVec3, tmin: f64, dt: f64, offset: f64, i: u32) -> SampleStep {
+        self.step(o, d, tmin, dt, offset, i, self.preintegration.is_some())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn step(&self, o: DVec3, d: DVec3, tmin: f64, dt: f64, offset: f64, i: u32, segment: bool) -> SampleStep {
         let t = tmin + dt * (i as f64 + offset) / self.params.steps as f64;
         let pos = o + t * d;
         let raw = self.raw_at(pos);
@@ -268,12 +275,21 @@ impl<'a> Scene<'a> {
             RawSample::Value(v) => self.classifier.position(v),
             RawSample::Rgba(_) => None,
         };
-        let (rgba, label) = self.classify_at(pos, raw);
+        let classified = match (&self.preintegration, self.classifier) {
+            (Some(integral), Classifier::Scalar { range: [lo, hi], .. }) if segment => {
+                let half = 0.5 * dt / self.params.steps as f64;
+                let position = |q: DVec3| (f_of(self.raw_at(q)) - lo) / (hi - lo);
+                let s = integral.segment(position(pos - half * d), position(pos + half * d));
+                if s[3] > 0.0 { DVec4::new(s[0] / s[3], s[1] / s[3], s[2] / s[3], s[3]) } else { DVec4::ZERO }
+            }
+            _ => self.classifier.rgba(raw),
+        };
+        let label = self.label_at(pos);
         SampleStep {
             index: i,
             t,
             pos,
-            rgba,
+            rgba: self.with_factors(pos, label, classified),
             label,
             value,
             tf_x,
@@ -284,20 +300,6 @@ impl<'a> Scene<'a> {
             accumulated_alpha: 0.0,
             n_dot_l: None,
         }
-    }
-
-    /// Sample i of stages 3-5: [`Self::sample_step`], or with pre-integration
-    /// (SPEC §9, scalar volumes) its rgba from the segment between the data
-    /// values half a step before and after it, with SPEC §8's factors at it.
-    pub fn composite_step(&self, o: DVec3, d: DVec3, tmin: f64, dt: f64, offset: f64, i: u32) -> SampleStep {
-        let mut step = self.sample_step(o, d, tmin, dt, offset, i);
-        let (Some(integral), Classifier::Scalar { range: [lo, hi], .. }) = (&self.preintegration, self.classifier) else { return step };
-        let half = 0.5 * dt / self.params.steps as f64;
-        let position = |q: DVec3| (f_of(self.raw_at(q)) - lo) / (hi - lo);
-        let s = integral.segment(position(step.pos - half * d), position(step.pos + half * d));
-        let classified = if s[3] > 0.0 { DVec4::new(s[0] / s[3], s[1] / s[3], s[2] / s[3], s[3]) } else { DVec4::ZERO };
-        step.rgba = self.with_factors(step.pos, classified);
-        step
     }
 
     /// `shadow_i` of SPEC §3 stage 5 for a sample at `pos`.
