@@ -93,15 +93,20 @@ fn lerp4(a: vec4f, b: vec4f, t: f32) -> vec4f {
     return a + t * (b - a);
 }
 
-// The TF at position x in [0, 1]: linear between the table's entries.
-fn transfer(x: f32) -> vec4f {
+// Row `row` of tf_table at position x in [0, 1]: linear between its entries.
+fn table_row(row: u32, x: f32) -> vec4f {
     let last = u32(u.tf_last);
     let position = x * u.tf_last;
     let i = min(u32(position), last);
     let f = position - f32(i);
-    let a = textureLoad(tf_table, vec2u(i, 0u), 0);
-    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), 0u), 0);
+    let a = textureLoad(tf_table, vec2u(i, row), 0);
+    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), row), 0);
     return mix(a, b, f);
+}
+
+// The TF at position x in [0, 1].
+fn transfer(x: f32) -> vec4f {
+    return table_row(TF_ROW, x);
 }
 
 // Straight (rgb, A) of a sample (SPEC §6: post-classification). The TF
@@ -169,13 +174,7 @@ fn gradient_opacity_factor(p: vec3f) -> f32 {
     let uvw = (texcoord_from_world(p) * n + 1.0) / (n + 2.0);
     let half_difference = textureSampleLevel(gradient_volume, volume_sampler, uvw, 0.0).xyz;
     let g = clamp(length(half_difference) * abs(u.tf_x_scale), 0.0, 1.0);
-    let last = u32(u.tf_last);
-    let position = g * u.tf_last;
-    let i = min(u32(position), last);
-    let f = position - f32(i);
-    let a = textureLoad(tf_table, vec2u(i, GRADIENT_OPACITY_ROW), 0).a;
-    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), GRADIENT_OPACITY_ROW), 0).a;
-    return mix(a, b, f);
+    return table_row(GRADIENT_OPACITY_ROW, g).a;
 }
 
 // A primary sample at p classified with SPEC §8's factors: the TF (or the
@@ -211,12 +210,7 @@ fn running_integral(x: f32) -> vec4f {
         let g = transfer(1.0);
         return textureLoad(tf_table, vec2u(last, INTEGRAL_ROW), 0) + vec4f(g.rgb * g.a, g.a) * (x - 1.0);
     }
-    let position = x * u.tf_last;
-    let i = min(u32(position), last);
-    let f = position - f32(i);
-    let a = textureLoad(tf_table, vec2u(i, INTEGRAL_ROW), 0);
-    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), INTEGRAL_ROW), 0);
-    return mix(a, b, f);
+    return table_row(INTEGRAL_ROW, x);
 }
 
 // SPEC §9 pre-integration (src/preintegration.rs): the straight (rgb, A) of
