@@ -365,6 +365,7 @@ fn load_volume_quietly<'a>(
     renders: impl IntoIterator<Item = &'a RenderParams>,
 ) -> Result<(Volume, MipChain, Vec<String>), CliError> {
     let (spec, upsample) = (frame.volume_spec.as_str(), frame.upsample);
+    let renders: Vec<&RenderParams> = renders.into_iter().collect();
     let mut messages = Vec::new();
     let mut volume = load::load(spec)?;
     // SPEC §8: a 4D volume renders the frame `time` picks.
@@ -384,17 +385,13 @@ fn load_volume_quietly<'a>(
     }
     if let Some(labels) = labels {
         let labels = LabelVolume::new(&labels, &volume)?;
-        messages.extend(label_warnings(&labels, renders_of(&frame.params)).into_iter().map(|w| format!("warning: {w}")));
+        messages.extend(label_warnings(&labels, renders.iter().copied()).into_iter().map(|w| format!("warning: {w}")));
         volume.labels = Some(std::sync::Arc::new(labels));
     }
     let mips = MipChain::build(&volume);
     messages.extend(volume.notes.iter().map(|note| format!("note: {spec}: {note}")));
     messages.extend(frame_warnings(spec, &volume, mips.level_count(), renders).into_iter().map(|w| format!("warning: {w}")));
     Ok((volume, mips, messages))
-}
-
-fn renders_of(params: &RenderParams) -> [&RenderParams; 1] {
-    [params]
 }
 
 /// Labels a preset colours or weights that the label volume does not hold.

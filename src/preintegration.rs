@@ -13,7 +13,8 @@
 //! piecewise linear, so `rgb A` is piecewise quadratic and Simpson's rule on
 //! each piece is exact; beyond [0, 1], where the TF position clamps, the
 //! integrand is the end value. The CPU reference evaluates this exactly in
-//! f64; the GPU reads `G` from a table of [`TABLE_ENTRIES`].
+//! f64; the GPU reads `G` from a row of its classification table
+//! ([`running_table`], as wide as the TF's).
 
 use crate::params::Transfer;
 
@@ -105,9 +106,6 @@ impl TfIntegral {
         std::array::from_fn(|i| (gb[i] - gf[i]) / span)
     }
 }
-
-/// Entries of the GPU's table of `G` (row 2 of the classification table).
-pub const TABLE_ENTRIES: u32 = 4096;
 
 /// `G` at `x = i / (n - 1)`, `(∫ rgb A, ∫ A)` as f32 (the GPU's table row).
 pub fn running_table(transfer: &Transfer, entries: u32) -> Vec<[f32; 4]> {

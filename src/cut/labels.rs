@@ -56,7 +56,7 @@ pub struct LabelVolume {
 /// cell whose labels all have `k_l = 0` adds nothing to any stage.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellLabels {
-    pub cell: u32,
+    /// Cells per axis.
     pub dims: [u32; 3],
     /// Cell i's labels are `labels[offsets[i]..offsets[i + 1]]`, ascending.
     pub offsets: Vec<u32>,
@@ -94,7 +94,7 @@ impl CellLabels {
             labels.extend(found);
             offsets.push(labels.len() as u32);
         }
-        Self { cell, dims: cells, offsets, labels }
+        Self { dims: cells, offsets, labels }
     }
 
     /// Per cell: whether some label in it has `k_l > 0` under `table`.

@@ -158,19 +158,26 @@ impl Volume {
 
     /// A 4D scalar volume of `dims` from its frames, showing frame 0; panics
     /// as [`Volume::scalar`] does on a wrong count or a non-finite value.
-    pub fn series(dims: [u32; 3], frames: Vec<Vec<f32>>, source: impl Into<String>) -> Self {
+    pub fn series(dims: [u32; 3], mut frames: Vec<Vec<f32>>, source: impl Into<String>) -> Self {
         assert!(!frames.is_empty(), "a series has at least one frame");
-        let mut volume = Self::scalar(dims, frames[0].clone(), source);
-        for f in &frames[1..] {
+        if frames.len() == 1 {
+            return Self::scalar(dims, frames.pop().expect("one frame"), source);
+        }
+        assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
+        for f in &frames {
             assert_eq!(voxel_count(dims), f.len(), "voxel count does not match dims {dims:?}");
             assert!(f.iter().all(|v| v.is_finite()), "scalar volume with a non-finite value");
         }
-        if frames.len() > 1 {
-            let series = TimeFrames::new(frames);
-            volume.data = VoxelData::Scalar(series.data(0));
-            volume.frames = Some(std::sync::Arc::new(series));
+        let series = TimeFrames::new(frames);
+        Self {
+            dims,
+            spacing: Vec3::ONE,
+            data: VoxelData::Scalar(series.data(0)),
+            source: source.into(),
+            notes: Vec::new(),
+            labels: None,
+            frames: Some(std::sync::Arc::new(series)),
         }
-        volume
     }
 
     /// Frames of the volume (1 for a 3D volume).
