@@ -178,7 +178,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 mod tests {
 
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names, integer_cases, zlib};
+    use super::super::test_util::{data, err_names, integer_cases, write_in, zlib};
     use super::*;
 
     fn mha(fields: &str, data: &[u8]) -> Vec<u8> {
@@ -262,11 +262,7 @@ mod tests {
     fn bad_files() {
         let dir = tempfile::tempdir().unwrap();
         let l = LoadLimits::default();
-        let write = |name: &str, bytes: &[u8]| {
-            let p = dir.path().join(name);
-            std::fs::write(&p, bytes).unwrap();
-            p
-        };
+        let write = |name: &str, bytes: &[u8]| write_in(dir.path(), name, bytes);
         let base = "DimSize = 2 2 2\nElementType = MET_SHORT\n";
         assert!(load_scalar(&write("ok.mha", &mha(base, &[0; 16])), &l).unwrap().is_ok());
         err_names(load_scalar(&write("short.mha", &mha(base, &[0; 15])), &l).unwrap(), "short.mha");

@@ -104,7 +104,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 #[cfg(test)]
 mod tests {
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names, gz};
+    use super::super::test_util::{data, err_names, gz, write_in};
     use super::*;
 
     /// An MGH file: the header with these sizes, type and spacing, then `data` (big-endian bytes).
@@ -185,11 +185,7 @@ mod tests {
     fn bad_files() {
         let dir = tempfile::tempdir().unwrap();
         let l = LoadLimits::default();
-        let write = |name: &str, bytes: &[u8]| {
-            let p = dir.path().join(name);
-            std::fs::write(&p, bytes).unwrap();
-            p
-        };
+        let write = |name: &str, bytes: &[u8]| write_in(dir.path(), name, bytes);
         let good = mgh([2, 2, 2, 1], 4, Some([1.0; 3]), &[0; 16]);
         assert!(load_scalar(&write("ok.mgh", &good), &l).unwrap().is_ok());
         let msg = err_names(load_scalar(&write("short.mgh", &good[..good.len() - 1]), &l).unwrap(), "short.mgh");

@@ -436,6 +436,13 @@ pub(crate) mod test_util {
     use std::io::Write;
     use std::path::PathBuf;
 
+    /// Writes `bytes` to `name` in `dir` and returns its path.
+    pub fn write_in(dir: &std::path::Path, name: &str, bytes: &[u8]) -> PathBuf {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
+    }
+
     /// `bytes` as a gzip stream (NIfTI `.nii.gz`, NRRD `encoding: gzip`).
     pub fn gz(bytes: &[u8]) -> Vec<u8> {
         let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());

@@ -284,7 +284,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 #[cfg(test)]
 mod tests {
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names, gz, integer_cases};
+    use super::super::test_util::{data, err_names, gz, integer_cases, write_in};
     use super::*;
 
     /// A 348-byte NIfTI-1 header with the fields these tests use.
@@ -495,11 +495,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let l = LoadLimits::default();
         let vals: Vec<i16> = (0..24).collect();
-        let write = |name: &str, bytes: &[u8]| {
-            let p = dir.path().join(name);
-            std::fs::write(&p, bytes).unwrap();
-            p
-        };
+        let write = |name: &str, bytes: &[u8]| write_in(dir.path(), name, bytes);
         let good = nii2(false, N2, &[2, 3, 4], [1.0; 3], 544, 1.0, 0.0, &vals);
         assert!(load_scalar(&write("good.nii", &good), &l).unwrap().is_ok());
         let msg = err_names(load_scalar(&write("short2.nii", &good[..500]), &l).unwrap(), "short2.nii");
@@ -609,11 +605,7 @@ mod tests {
         let l = LoadLimits::default();
         let vals: Vec<i16> = (0..24).collect();
         let good = nii(false, &[2, 3, 4], &vals, 1.0, 0.0);
-        let write = |name: &str, bytes: &[u8]| {
-            let p = dir.path().join(name);
-            std::fs::write(&p, bytes).unwrap();
-            p
-        };
+        let write = |name: &str, bytes: &[u8]| write_in(dir.path(), name, bytes);
         // Shorter and longer than the header says.
         err_names(load_scalar(&write("short.nii", &good[..good.len() - 1]), &l).unwrap(), "short.nii");
         let mut long = good.clone();

@@ -357,7 +357,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
 mod tests {
 
     use super::super::load_scalar;
-    use super::super::test_util::{data, err_names, gz, integer_cases};
+    use super::super::test_util::{data, err_names, gz, integer_cases, write_in};
     use super::*;
 
     #[test]
@@ -487,11 +487,7 @@ mod tests {
     fn bad_files() {
         let dir = tempfile::tempdir().unwrap();
         let l = LoadLimits::default();
-        let write = |name: &str, bytes: &[u8]| {
-            let p = dir.path().join(name);
-            std::fs::write(&p, bytes).unwrap();
-            p
-        };
+        let write = |name: &str, bytes: &[u8]| write_in(dir.path(), name, bytes);
         let hdr = |fields: &str, data: &[u8]| {
             let mut f = header(fields).into_bytes();
             f.extend(data);
