@@ -16,6 +16,7 @@
 #include "raymarch/stages/course.wgsl"
 #include "raymarch/stages/projection.wgsl"
 #include "raymarch/stages/iso.wgsl"
+#include "raymarch/stages/slabs.wgsl"
 
 // One triangle that covers the whole target.
 fn full_screen_corner(index: u32) -> vec4f {
@@ -70,9 +71,13 @@ fn fs_main(@builtin(position) frag_coord: vec4f) -> @location(0) vec4f {
     return display(composite(ray, seg, range.x, range.y, vec4f(0.0)));
 }
 
-// A pass of a split stage 5 (composite_segment in stages/course.wgsl).
+// A pass of a split stage 5 (composite_segment in stages/course.wgsl), or
+// of an out-of-core frame (slab_pass in stages/slabs.wgsl).
 @fragment
 fn fs_segment(v: SegmentVertex) -> @location(0) vec4f {
+    if SUBVOLUME {
+        return slab_pass(v.position.xy, v.segment);
+    }
     return composite_segment(v.position.xy, v.segment);
 }
 

@@ -425,6 +425,12 @@ fn frame_warnings<'a>(spec: &str, volume: &Volume, level_count: u32, renders: im
         if params.stage == Stage::Shadows && !params.shadow_mip_auto && params.shadow_mip > last {
             add(format!("shadow_mip = {} clamped to {last}, the last mip level of {spec}", params.shadow_mip));
         }
+        if params.lod == crate::params::Lod::Auto {
+            add("lod = \"auto\" is not built yet: every sample reads level 0, as lod = \"exact\"".to_owned());
+        }
+        if params.ram_budget_mb != 0 {
+            add(format!("ram_budget_mb = {} is not used yet: {spec} is read into RAM whole", params.ram_budget_mb));
+        }
         if params.stage == Stage::Iso {
             let iso = params.effective_iso_value(volume.data_range());
             if let Some(side) = reference::iso::iso_outside_data(&volume.data, iso) {
@@ -492,6 +498,7 @@ fn run_render_frames(args: &RenderArgs, range: &str) -> Result<(), CliError> {
         let image = match renderer.as_mut() {
             None => accumulate::accumulate(&params, |p| Ok::<_, CliError>(reference::render(&at, &mips, p, frame.width, frame.height)))?,
             Some(r) => {
+                r.set_gpu_budget(params.gpu_budget_mb);
                 r.set_volume(&at, &mips)?;
                 accumulate::accumulate(&params, |p| r.render(p, frame.width, frame.height))?
             }
@@ -517,6 +524,7 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
         (image, "the CPU reference".to_owned())
     } else {
         let mut renderer = OffscreenRenderer::new_headless()?;
+        renderer.set_gpu_budget(frame.params.gpu_budget_mb);
         renderer.set_volume(&volume, &mips)?;
         let image = accumulate::accumulate(&frame.params, |p| renderer.render(p, frame.width, frame.height))?;
         (image, renderer.ctx.adapter_label())
@@ -712,6 +720,7 @@ pub fn run_converge(args: &ConvergeArgs) -> Result<(), CliError> {
     warn_clamped_mips(param, &asked, mips.level_count(), &frame.volume_name());
 
     let mut renderer = OffscreenRenderer::new_headless()?;
+    renderer.set_gpu_budget(frame.params.gpu_budget_mb);
     renderer.set_volume(&volume, &mips)?;
     let sweep =
         converge::run_sweep(&mut renderer, &frame.params, frame.width, frame.height, param, &values, args.frames, &mut |_, _| true)?;

@@ -140,6 +140,25 @@ impl Classification {
     }
 }
 
+/// SPEC §9 `lod`: which level primary samples read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Lod {
+    /// Level 0 everywhere (shadows level M), as SPEC §3.
+    #[default]
+    Exact,
+    /// A level whose voxel covers about one pixel (not built yet: renders as `Exact`, with a warning).
+    Auto,
+}
+
+impl Lod {
+    pub const ALL: [Lod; 2] = [Lod::Exact, Lod::Auto];
+    pub const NAMES: [&'static str; 2] = ["exact", "auto"];
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
 /// The project's acceleration keys (not in SPEC; documented in the README).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Accel {
@@ -350,6 +369,13 @@ pub struct RenderParams {
     pub classification: Classification,
     /// SPEC §9 `accumulate`: frames the CLI averages in linear light, 1..=1024.
     pub accumulate: u32,
+    /// SPEC §9 `lod`.
+    pub lod: Lod,
+    /// SPEC §9 `gpu_budget_mb`: GPU memory for volume data in MiB; 0 = no
+    /// limit but the adapter's (the volume goes to the GPU whole when it can).
+    pub gpu_budget_mb: u32,
+    /// SPEC §9 `ram_budget_mb`: RAM for cached volume data in MiB; 0 = chosen from the machine.
+    pub ram_budget_mb: u32,
 }
 
 impl Default for RenderParams {
@@ -380,6 +406,9 @@ impl Default for RenderParams {
             labels: Labels::default(),
             classification: Classification::Post,
             accumulate: 1,
+            lod: Lod::Exact,
+            gpu_budget_mb: 0,
+            ram_budget_mb: 0,
         }
     }
 }
@@ -397,6 +426,8 @@ pub mod limits {
     pub const DENSITY_MAX: f32 = 1e6;
     /// Largest accepted `time` (project bound: far past any 4D file's frames).
     pub const TIME_MAX: u32 = 1 << 20;
+    /// Largest accepted `gpu_budget_mb` and `ram_budget_mb` (project bound: 1 PiB).
+    pub const BUDGET_MB_MAX: u32 = 1 << 30;
     /// Largest accepted `gamma` (project bound).
     pub const GAMMA_MAX: f32 = 100.0;
     /// Largest accepted lighting coefficient (project bound: keeps lit colours finite).

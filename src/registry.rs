@@ -21,7 +21,7 @@
 //! This module knows nothing of TOML or egui (the fuzz targets build it).
 
 use crate::params::limits::{self, DENSITY_MAX, GAMMA_MAX, LIGHTING_MAX, SHADOW_MIP_MAX};
-use crate::params::{Classification, Mode, RenderParams, Skipping, Stage};
+use crate::params::{Classification, Lod, Mode, RenderParams, Skipping, Stage};
 use crate::volume::macrocells::CELL_SIZES;
 
 /// One preset key.
@@ -777,6 +777,41 @@ pub const PARAMS: &[Param] = &[
         label: "Accumulate",
         doc: "SPEC §9: frames `volwb render` averages in linear light (each moves the jitter on)",
         kind: Kind::Int { default: 1, min: 1, max: 1024, one_of: &[], get: |p| p.accumulate, set: |p, v| p.accumulate = v },
+        write: Write::UnlessDefault,
+        ..Param::BASE
+    },
+    Param {
+        key: "lod",
+        doc: "SPEC §9: exact (every sample reads level 0) or auto (a level whose voxel covers about a pixel; not built yet: renders exact)",
+        kind: Kind::Choice { default: 0, names: &Lod::NAMES, get: |p| p.lod as usize, set: |p, i| p.lod = Lod::ALL[i] },
+        write: Write::UnlessDefault,
+        ..Param::BASE
+    },
+    Param {
+        key: "gpu_budget_mb",
+        doc: "SPEC §9: GPU memory for volume data in MiB (0: the adapter's); a smaller budget renders in slabs, the same image",
+        kind: Kind::Int {
+            default: 0,
+            min: 0,
+            max: limits::BUDGET_MB_MAX,
+            one_of: &[],
+            get: |p| p.gpu_budget_mb,
+            set: |p, v| p.gpu_budget_mb = v,
+        },
+        write: Write::UnlessDefault,
+        ..Param::BASE
+    },
+    Param {
+        key: "ram_budget_mb",
+        doc: "SPEC §9: RAM for cached volume data in MiB (0: chosen from the machine)",
+        kind: Kind::Int {
+            default: 0,
+            min: 0,
+            max: limits::BUDGET_MB_MAX,
+            one_of: &[],
+            get: |p| p.ram_budget_mb,
+            set: |p, v| p.ram_budget_mb = v,
+        },
         write: Write::UnlessDefault,
         ..Param::BASE
     },

@@ -241,6 +241,14 @@ fn uniform_layout_matches_rust() {
         ("cut_max", offset_of!(RaymarchUniforms, cut_max)),
         ("spare_cut_max", offset_of!(RaymarchUniforms, spare_cut_max)),
         ("clip", offset_of!(RaymarchUniforms, clip)),
+        ("sub_origin", offset_of!(RaymarchUniforms, sub_origin)),
+        ("slab_axis", offset_of!(RaymarchUniforms, slab_axis)),
+        ("sub_dims", offset_of!(RaymarchUniforms, sub_dims)),
+        ("slab_lo", offset_of!(RaymarchUniforms, slab_lo)),
+        ("slab_hi", offset_of!(RaymarchUniforms, slab_hi)),
+        ("slab_sign", offset_of!(RaymarchUniforms, slab_sign)),
+        ("slab_flags", offset_of!(RaymarchUniforms, slab_flags)),
+        ("spare_slab", offset_of!(RaymarchUniforms, spare_slab)),
     ];
     // Then the registry's uniform keys, a word each in registry order, and the padding.
     let keys_at = offset_of!(RaymarchUniforms, keys);

@@ -4,13 +4,17 @@
 #include "prelude.wgsl"
 
 fn sample_level(p: vec3f, level: f32) -> vec4f {
+    if SUBVOLUME {
+        // The coarse levels' texture starts at level 1 (SUBVOLUME runs with M >= 1).
+        return textureSampleLevel(volume_texture, volume_sampler, texcoord_from_world(p), max(level - 1.0, 0.0));
+    }
     return textureSampleLevel(volume_texture, volume_sampler, texcoord_from_world(p), level);
 }
 
 // A primary sample, unclassified: trilinear on level 0 (RGBA, or a scalar
 // volume's stored value in .r).
 fn sample_primary(p: vec3f) -> vec4f {
-    return textureSampleLevel(volume_level0, volume_sampler, texcoord_from_world(p), 0.0);
+    return textureSampleLevel(volume_level0, volume_sampler, level0_coord(texcoord_from_world(p)), 0.0);
 }
 
 // A primary sample computed in f32 from the 8 texels with nested lerps
@@ -25,8 +29,8 @@ fn sample_exact(p: vec3f) -> vec4f {
     let x = trilinear_coordinate(p);
     let x0 = floor(x);
     let t = x - x0;
-    let i0 = clamp(vec3i(x0), vec3i(0), last);
-    let i1 = clamp(vec3i(x0) + 1, vec3i(0), last);
+    let i0 = level0_index(clamp(vec3i(x0), vec3i(0), last));
+    let i1 = level0_index(clamp(vec3i(x0) + 1, vec3i(0), last));
     let c00 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i0.y, i0.z), 0), textureLoad(volume_level0, vec3i(i1.x, i0.y, i0.z), 0), t.x);
     let c10 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i1.y, i0.z), 0), textureLoad(volume_level0, vec3i(i1.x, i1.y, i0.z), 0), t.x);
     let c01 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i0.y, i1.z), 0), textureLoad(volume_level0, vec3i(i1.x, i0.y, i1.z), 0), t.x);
@@ -43,7 +47,7 @@ fn trilinear_coordinate(p: vec3f) -> vec3f {
 // f_order of level 0's texel i, the index clamped to the volume as the
 // sampler's clamp to edge does.
 fn f_texel(i: vec3i) -> f32 {
-    return f_order(textureLoad(volume_level0, clamp(i, vec3i(0), vec3i(u.volume_dims) - 1), 0));
+    return f_order(textureLoad(volume_level0, level0_index(clamp(i, vec3i(0), vec3i(u.volume_dims) - 1)), 0));
 }
 
 // f_order at the 8 corners of one trilinear cell of level 0: f anywhere in
@@ -124,6 +128,12 @@ fn classify(raw: vec4f) -> vec4f {
 // is 1^3 without a label volume: label 0 everywhere).
 fn label_at(p: vec3f) -> u32 {
     let n = vec3i(textureDimensions(labels));
+    if SUBVOLUME {
+        // The bound labels are the slab's (or a 1^3 zero without a label volume).
+        let whole = vec3i(u.volume_dims);
+        let i = clamp(vec3i(floor(texcoord_from_world(p) * u.volume_dims)), vec3i(0), whole - 1);
+        return textureLoad(labels, clamp(level0_index(i), vec3i(0), n - 1), 0).r;
+    }
     let i = clamp(vec3i(floor(texcoord_from_world(p) * vec3f(n))), vec3i(0), n - 1);
     return textureLoad(labels, i, 0).r;
 }
@@ -171,8 +181,20 @@ fn apply_label(c: vec4f, p: vec3f) -> vec4f {
 // blend exact in the outer half texel too) gives all three.
 fn gradient_opacity_factor(p: vec3f) -> f32 {
     let n = u.volume_dims;
-    let uvw = (texcoord_from_world(p) * n + 1.0) / (n + 2.0);
-    let half_difference = textureSampleLevel(gradient_volume, volume_sampler, uvw, 0.0).xyz;
+    var half_difference: vec3f;
+    if SUBVOLUME {
+        // No gradient volume of the whole: the same differences from six
+        // filtered reads of the slab (equal up to the sampler's rounding).
+        let h = (u.box_max - u.box_min) / n;
+        half_difference = 0.5 * vec3f(
+            sample_primary(p + vec3f(h.x, 0.0, 0.0)).r - sample_primary(p - vec3f(h.x, 0.0, 0.0)).r,
+            sample_primary(p + vec3f(0.0, h.y, 0.0)).r - sample_primary(p - vec3f(0.0, h.y, 0.0)).r,
+            sample_primary(p + vec3f(0.0, 0.0, h.z)).r - sample_primary(p - vec3f(0.0, 0.0, h.z)).r,
+        );
+    } else {
+        let uvw = (texcoord_from_world(p) * n + 1.0) / (n + 2.0);
+        half_difference = textureSampleLevel(gradient_volume, volume_sampler, uvw, 0.0).xyz;
+    }
     let g = clamp(length(half_difference) * abs(u.tf_x_scale), 0.0, 1.0);
     return table_row(GRADIENT_OPACITY_ROW, g).a;
 }

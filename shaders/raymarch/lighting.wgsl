@@ -29,7 +29,7 @@ fn gradient_sampled(p: vec3f) -> vec3f {
 
 // f_order of level 0's texel (x, y, z), indices already clamped.
 fn f_at(x: i32, y: i32, z: i32) -> f32 {
-    return f_order(textureLoad(volume_level0, vec3i(x, y, z), 0));
+    return f_order(textureLoad(volume_level0, level0_index(vec3i(x, y, z)), 0));
 }
 
 // The central-difference gradient of f_order on level 0 at x (a

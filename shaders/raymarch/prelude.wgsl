@@ -22,6 +22,11 @@ override LABELS: bool = false;
 override GRADIENT_OPACITY: bool = false;
 // SPEC §9: stages 3-5 classify each segment by the TF's integral along it.
 override PREINTEGRATED: bool = false;
+// Out-of-core (src/render/slabs.rs): level 0 (and the labels) are bound as one
+// slab at a time, voxels [sub_origin, sub_origin + sub_dims) of the volume,
+// and the coarser levels as their own texture (level k of the volume is its
+// level k - 1); each pass marches the samples that lie in its slab.
+override SUBVOLUME: bool = false;
 // The preset keys that are switches of their own (src/registry.rs,
 // `Shader::Switch`: JITTER, EARLY_TERMINATION, SHADING, ...), as pipeline
 // constants: a runtime flag inside the sample loop costs a software
@@ -68,6 +73,14 @@ struct Uniforms {
     cut_max: vec3f,
     spare_cut_max: f32,
     clip: array<vec4f, 6>, // SPEC §8: unit normal and offset; keeps n . p <= offset
+    sub_origin: vec3f,     // SUBVOLUME: the bound slab's first voxel (level 0)
+    slab_axis: u32,        // SUBVOLUME: the axis the volume is cut along (0 x, 1 y, 2 z)
+    sub_dims: vec3f,       // SUBVOLUME: the bound slab's voxels per axis, apron included
+    slab_lo: f32,          // SUBVOLUME: where this pass's slab starts along slab_axis (world)
+    slab_hi: f32,          // ... and ends
+    slab_sign: f32,        // which rays this pass marches: +1 those along +slab_axis (and 0), -1 the others
+    slab_flags: u32,       // SLAB_FIRST_DRAW | SLAB_NO_LO | SLAB_NO_HI
+    spare_slab: u32,
     // The preset keys the shader reads as they are (src/registry.rs,
     // `Shader::Uniform`), named after the key: steps (N), shadow_steps (S),
     // density (C), ambient, ...
@@ -171,6 +184,24 @@ fn intersect_kept(o: vec3f, d: vec3f) -> vec2f {
 
 fn texcoord_from_world(p: vec3f) -> vec3f {
     return (p - u.box_min) / (u.box_max - u.box_min);
+}
+
+// A volume texture coordinate in the bound level-0 texture: itself, or in
+// SUBVOLUME mode the same point in the slab's own coordinates.
+fn level0_coord(texcoord: vec3f) -> vec3f {
+    if !SUBVOLUME {
+        return texcoord;
+    }
+    return (texcoord * u.volume_dims - u.sub_origin) / u.sub_dims;
+}
+
+// Level-0 texel i of the volume (i already inside the volume) in the bound
+// level-0 texture (SUBVOLUME: i lies in the slab or its apron).
+fn level0_index(i: vec3i) -> vec3i {
+    if !SUBVOLUME {
+        return i;
+    }
+    return i - vec3i(u.sub_origin);
 }
 
 // Per-pixel sample offset in [0, 1) (PCG hash of pixel and seed), or 0.5.

@@ -900,7 +900,7 @@ pub fn apply_set(p: &mut RenderParams, assignment: &str) -> Result<(), PresetErr
 mod tests {
     use super::*;
     use crate::cut::{ClipPlane, Crop, Labels};
-    use crate::params::{Accel, Classification, Lighting, Mode, Skipping, Stage};
+    use crate::params::{Accel, Classification, Lighting, Lod, Mode, Skipping, Stage};
 
     fn err(text: &str) -> String {
         let e = from_toml_str(text, Some(Path::new("presets/test.toml"))).expect_err(text);
@@ -1206,6 +1206,9 @@ target = [0.0, 0.0, 0.0]
             },
             classification: Classification::Preintegrated,
             accumulate: 1024,
+            lod: Lod::Auto,
+            gpu_budget_mb: 1 << 30,
+            ram_budget_mb: 16,
         }
     }
 

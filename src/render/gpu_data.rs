@@ -100,11 +100,26 @@ pub struct RaymarchUniforms {
     pub spare_cut_max: f32,
     /// SPEC §8: the clip planes, unit normal (normalised in f64) and offset.
     pub clip: [[f32; 4]; MAX_CLIP_PLANES],
+    /// Out-of-core passes ([`crate::render::slabs`]): the bound slab's first
+    /// level-0 voxel and its voxels per axis (apron included).
+    pub sub_origin: Vec3,
+    /// The axis the volume is cut along (0 x, 1 y, 2 z).
+    pub slab_axis: u32,
+    pub sub_dims: Vec3,
+    /// Where this pass's slab starts and ends along `slab_axis` (world units).
+    pub slab_lo: f32,
+    pub slab_hi: f32,
+    /// Which rays the pass marches: +1 those with a direction component
+    /// `>= 0` along the axis, -1 the others.
+    pub slab_sign: f32,
+    /// [`crate::render::slabs::SlabPass::flags`].
+    pub slab_flags: u32,
+    pub spare_slab: u32,
     pub keys: KeyUniforms,
 }
 
 /// 32-bit words of [`RaymarchUniforms`] before [`KeyUniforms`].
-const DERIVED_WORDS: usize = 96;
+const DERIVED_WORDS: usize = 108;
 
 /// Words of [`KeyUniforms`]: one per uniform key, then padding that rounds the
 /// struct up to 16 bytes, as WGSL does.
@@ -125,6 +140,7 @@ const _: () = assert!(std::mem::size_of::<RaymarchUniforms>().is_multiple_of(16)
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, image_size) == 224);
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, cut_min) == 256);
 const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, clip) == 288);
+const _: () = assert!(std::mem::offset_of!(RaymarchUniforms, sub_origin) == 384);
 
 impl KeyUniforms {
     /// The words of `params`.
@@ -261,6 +277,14 @@ impl RaymarchUniforms {
             cut_max: region.box_max.as_vec3(),
             spare_cut_max: 0.0,
             clip,
+            sub_origin: Vec3::ZERO,
+            slab_axis: 2,
+            sub_dims: dims_f32(volume.dims),
+            slab_lo: 0.0,
+            slab_hi: 0.0,
+            slab_sign: 1.0,
+            slab_flags: 0,
+            spare_slab: 0,
             keys: KeyUniforms::new(params),
         }
     }

@@ -10,6 +10,8 @@ pub mod raymarch;
 pub mod readback;
 pub mod segments;
 pub mod shader_lib;
+pub mod slab_texture;
+pub mod slabs;
 pub mod timing;
 pub mod volume_texture;
 
@@ -38,4 +40,6 @@ pub enum RenderError {
     Shader { path: String, message: String },
     #[error("GPU error: {0}")]
     Gpu(String),
+    #[error(transparent)]
+    Slabs(#[from] slabs::SlabLimit),
 }

@@ -8,10 +8,11 @@ use image::RgbaImage;
 use super::gpu_data::RaymarchUniforms;
 use super::raymarch::{RaymarchBindings, RaymarchPipeline};
 use super::readback::ImageReadback;
+use super::slabs::{self, SlabLimit};
 use super::timing::PassTimer;
 use super::volume_texture::VolumeTexture;
 use super::{GpuContext, RenderError};
-use crate::params::RenderParams;
+use crate::params::{RenderParams, Stage};
 use crate::volume::Volume;
 use crate::volume::mips::MipChain;
 use crate::volume::prepared::{PreparedVolume, SkipData};
@@ -74,6 +75,8 @@ struct LoadedVolume {
 
 pub struct OffscreenRenderer {
     pub ctx: GpuContext,
+    /// SPEC §9 `gpu_budget_mb` the next upload keeps within (0: none).
+    gpu_budget_mb: u32,
     pipeline: RaymarchPipeline,
     loaded: Option<LoadedVolume>,
     target: Option<Target>,
@@ -86,7 +89,7 @@ impl OffscreenRenderer {
         let pipeline = RaymarchPipeline::builtin(&ctx.device, TARGET_FORMAT)?;
         let timer = PassTimer::new(&ctx.device, &ctx.queue);
         let light_timer = PassTimer::new(&ctx.device, &ctx.queue);
-        Ok(Self { ctx, pipeline, loaded: None, target: None, timer, light_timer })
+        Ok(Self { ctx, gpu_budget_mb: 0, pipeline, loaded: None, target: None, timer, light_timer })
     }
 
     /// Opens a headless device and builds the renderer on it.
@@ -109,8 +112,20 @@ impl OffscreenRenderer {
         self.upload(&prepared.volume, &prepared.mips, prepared.skip)
     }
 
+    /// SPEC §9 `gpu_budget_mb` for the volumes uploaded from now on (0: none):
+    /// a volume past it is drawn in slabs ([`super::slabs`]).
+    pub fn set_gpu_budget(&mut self, budget_mb: u32) {
+        self.gpu_budget_mb = budget_mb;
+    }
+
+    /// Bytes uploaded to the slab textures since the current volume was
+    /// loaded (`None`: the volume is on the GPU whole).
+    pub fn slab_uploaded_bytes(&self) -> Option<u64> {
+        self.loaded.as_ref()?.texture.slabs.as_ref().map(|s| s.uploaded_bytes())
+    }
+
     fn upload(&mut self, volume: &Volume, mips: &MipChain, skip: SkipData) -> Result<(), RenderError> {
-        let texture = VolumeTexture::upload(&self.ctx.device, &self.ctx.queue, volume, mips, skip)?;
+        let texture = VolumeTexture::upload_within(&self.ctx.device, &self.ctx.queue, volume, mips, skip, self.gpu_budget_mb)?;
         let bindings = RaymarchBindings::new(&self.ctx.device, &self.ctx.queue, &texture);
         self.loaded = Some(LoadedVolume { texture, bindings });
         Ok(())
@@ -145,6 +160,10 @@ impl OffscreenRenderer {
         let uniforms = RaymarchUniforms::new(params, &loaded.texture, width, height);
         let (device, queue) = (&self.ctx.device, &self.ctx.queue);
 
+        // Stage 1 reads no voxel: one pass, whatever is held.
+        if loaded.texture.slabs.is_some() && params.stage != Stage::Box {
+            return slab_frame(loaded, &self.pipeline, (device, queue), params, uniforms, target, read_back);
+        }
         let start = Instant::now();
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raymarch frame") });
         let light_writes = self.light_timer.as_ref().map(|t| t.compute_timestamp_writes());
@@ -238,4 +257,84 @@ impl OffscreenRenderer {
     pub fn render_timed(&mut self, params: &RenderParams, width: u32, height: u32) -> Result<FrameTiming, RenderError> {
         Ok(self.frame(params, width, height, false)?.0)
     }
+}
+
+/// An out-of-core frame ([`super::slabs`]): the bindings brought up to date,
+/// then per slab its upload and its passes in a submission of their own,
+/// then the resolve (and the readback). No GPU timestamps: the frame's time
+/// is its wall time.
+fn slab_frame(
+    loaded: &mut LoadedVolume,
+    pipeline: &RaymarchPipeline,
+    (device, queue): (&wgpu::Device, &wgpu::Queue),
+    params: &RenderParams,
+    mut uniforms: RaymarchUniforms,
+    target: &Target,
+    read_back: bool,
+) -> Result<(FrameTiming, Option<RgbaImage>), RenderError> {
+    let texture = &loaded.texture;
+    let store = texture.slabs.as_ref().expect("a volume in slabs");
+    let layout = store.layout;
+    let shadow_mip = uniforms.shadow_mip as u32;
+    if let Err(what) = slabs::check_params(params, texture.label_max.is_some(), shadow_mip) {
+        let volume = texture.source.clone();
+        return Err(SlabLimit::NeedsWholeVolume { volume, budget_mb: layout.budget_mb, needed_mb: layout.whole_mib(), what }.into());
+    }
+    let apron = slabs::apron_for(params, texture.dims, texture.half_extent);
+    let n = texture.dims[slabs::AXIS];
+    let (lo, hi) = (uniforms.box_min[slabs::AXIS], uniforms.box_max[slabs::AXIS]);
+    let plane = |k: u32| lo + (hi - lo) * (k as f32 / n as f32);
+    let voxel_of = |z: f32| (z as f64 - lo as f64) / (hi as f64 - lo as f64) * n as f64;
+    let keep = [
+        voxel_of(uniforms.cut_min[slabs::AXIS]).floor().clamp(0.0, n as f64) as u32,
+        voxel_of(uniforms.cut_max[slabs::AXIS]).ceil().clamp(0.0, n as f64) as u32,
+    ];
+    let mut passes = slabs::passes(&layout, apron, keep, voxel_of(uniforms.eye[slabs::AXIS])).map_err(|apron| SlabLimit::ApronTooWide {
+        volume: texture.source.clone(),
+        apron,
+        steps: params.steps,
+        depth: layout.depth,
+    })?;
+    if matches!(params.stage, Stage::Mip | Stage::Minip) {
+        let colour = slabs::colour_sweep(&passes);
+        passes.extend(colour);
+    }
+    let size = [target.width, target.height];
+    let start = Instant::now();
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("slab frame") });
+    loaded.bindings.prepare((device, queue), &mut encoder, pipeline, texture, params, &uniforms, None);
+    queue.submit([encoder.finish()]);
+    let [w, h, _] = layout.dims;
+    uniforms.sub_dims = glam::Vec3::new(w as f32, h as f32, layout.depth as f32);
+    uniforms.slab_axis = slabs::AXIS as u32;
+    let mut draws = 0;
+    for pass in &passes {
+        store.hold(queue, pass);
+        uniforms.sub_origin = glam::Vec3::new(0.0, 0.0, pass.origin as f32);
+        uniforms.slab_lo = plane(pass.lo);
+        uniforms.slab_hi = plane(pass.hi);
+        uniforms.slab_sign = pass.sign;
+        uniforms.slab_flags = pass.flags;
+        loaded.bindings.write_uniforms(queue, &uniforms);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("slab pass") });
+        loaded.bindings.record_slab_draws(device, &mut encoder, pipeline, params, size, &mut draws);
+        queue.submit([encoder.finish()]);
+    }
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("slab resolve") });
+    if draws == 0 {
+        // Nothing to march (the crop keeps no slab): every pixel is the background.
+        uniforms.slab_flags = slabs::FIRST_DRAW;
+        loaded.bindings.write_uniforms(queue, &uniforms);
+        loaded.bindings.record_slab_draws(device, &mut encoder, pipeline, params, size, &mut draws);
+    }
+    loaded.bindings.record_slab_resolve(device, &mut encoder, pipeline, params, &target.view, size, draws);
+    let readback = read_back.then(|| ImageReadback::record(device, &mut encoder, &target.texture));
+    queue.submit([encoder.finish()]);
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Gpu(e.to_string()))?;
+    let cpu_ms = start.elapsed().as_secs_f64() * 1e3;
+    let image = match readback {
+        Some(readback) => Some(readback.read_blocking(device).map_err(RenderError::Gpu)?),
+        None => None,
+    };
+    Ok((FrameTiming { gpu_ms: None, cpu_ms, light_volume_gpu_ms: None }, image))
 }

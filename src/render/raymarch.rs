@@ -217,6 +217,8 @@ pub struct VariantKey {
     pub gradient_opacity: bool,
     /// SPEC §9: stages 3-5 of a scalar volume classify segments.
     pub preintegrated: bool,
+    /// Out-of-core ([`super::slabs`]): a pass over one slab of level 0.
+    pub subvolume: bool,
 }
 
 /// Where a split stage 5 keeps the composite between passes.
@@ -248,7 +250,13 @@ impl VariantKey {
             labels: has_labels || params.labels.only,
             gradient_opacity: scalar && params.transfer.gradient_opacity.is_some(),
             preintegrated,
+            subvolume: false,
         }
+    }
+
+    /// This variant as a pass over one slab ([`super::slabs`]).
+    pub fn in_slabs(self) -> Self {
+        Self { segment: true, subvolume: true, ..self }
     }
 
     /// The stages that pre-integration changes (SPEC §9): those that sum or
@@ -279,6 +287,7 @@ impl VariantKey {
             ("LABELS".to_owned(), flag(self.labels)),
             ("GRADIENT_OPACITY".to_owned(), flag(self.gradient_opacity)),
             ("PREINTEGRATED".to_owned(), flag(self.preintegrated)),
+            ("SUBVOLUME".to_owned(), flag(self.subvolume)),
         ];
         for (bit, row) in registry::switch_rows().enumerate() {
             constants.push((row.shader_name(), flag(self.switches & (1 << bit) != 0)));
@@ -296,11 +305,17 @@ pub struct RaymarchPipeline {
     /// A split stage 5: group 0 and the previous pass's composite (group 1).
     segment_layout: wgpu::PipelineLayout,
     pub accumulation_layout: wgpu::BindGroupLayout,
-    /// The last step of a split stage 5 (`fs_resolve`), compiled on first use.
-    resolve: std::sync::OnceLock<wgpu::RenderPipeline>,
+    /// The last step of a split stage 5 or of slab passes (`fs_resolve`),
+    /// compiled on first use: for the composite (0), stage 3's sum (1) and
+    /// the stages that pick one sample (2).
+    resolve: [std::sync::OnceLock<wgpu::RenderPipeline>; 3],
     pub bind_group_layout: wgpu::BindGroupLayout,
     /// `cs_light_volume` for RGBA (0) and scalar (1) volumes.
     pub light_pipelines: [wgpu::ComputePipeline; 2],
+    /// The same for a volume held in slabs (SUBVOLUME: the coarse levels' own
+    /// texture), compiled on first use.
+    light_slab_pipelines: std::sync::OnceLock<[wgpu::ComputePipeline; 2]>,
+    light_layout: wgpu::PipelineLayout,
     pub light_bind_group_layout: wgpu::BindGroupLayout,
     /// `cs_gradient_volume`: the gradient-opacity volume of a scalar volume.
     pub gradient_pipeline: wgpu::ComputePipeline,
@@ -380,18 +395,7 @@ impl RaymarchPipeline {
             bind_group_layouts: &[Some(&light_bind_group_layout)],
             immediate_size: 0,
         });
-        let light_pipeline = |scalar: bool| {
-            let constants = [("SCALAR", if scalar { 1.0 } else { 0.0 })];
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(if scalar { "light volume (scalar)" } else { "light volume" }),
-                layout: Some(&light_layout),
-                module: &module,
-                entry_point: Some("cs_light_volume"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
-                cache: None,
-            })
-        };
-        let light_pipelines = [light_pipeline(false), light_pipeline(true)];
+        let light_pipelines = [false, true].map(|scalar| light_pipeline(device, &module, &light_layout, scalar, false));
         let gradient_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("gradient volume"),
             entries: &[texture_entry(slots::VOLUME_LEVEL0, compute, float), storage_entry(slots::GRADIENT_OUT, GRADIENT_VOLUME_FORMAT)],
@@ -417,6 +421,8 @@ impl RaymarchPipeline {
             resolve: Default::default(),
             bind_group_layout,
             light_pipelines,
+            light_slab_pipelines: Default::default(),
+            light_layout,
             light_bind_group_layout,
             gradient_pipeline,
             gradient_bind_group_layout,
@@ -450,18 +456,56 @@ impl RaymarchPipeline {
             .clone()
     }
 
-    /// The pipeline that puts a split stage 5's composite over the background.
-    fn resolve(&self, device: &wgpu::Device) -> &wgpu::RenderPipeline {
-        self.resolve.get_or_init(|| {
+    /// The pipeline that puts a split stage 5's composite over the background
+    /// (or, for `stage` 3, clamps the sum of slab passes).
+    fn resolve(&self, device: &wgpu::Device, stage: Stage) -> &wgpu::RenderPipeline {
+        let (kind, stage) = match stage {
+            Stage::Composite | Stage::Shadows => (0, Stage::Shadows),
+            Stage::Average => (1, Stage::Average),
+            _ => (2, Stage::Mip),
+        };
+        self.resolve[kind].get_or_init(|| {
             let entries = ["vs_main", "fs_resolve"];
-            fullscreen_pipeline(device, "raymarch resolve", &self.module, &self.segment_layout, &[], self.target_format, entries)
+            let constants = [("STAGE", gpu_data::stage_index(stage) as f64)];
+            fullscreen_pipeline(device, "raymarch resolve", &self.module, &self.segment_layout, &constants, self.target_format, entries)
         })
+    }
+
+    /// `cs_light_volume` for a volume of this kind, held whole or in slabs.
+    fn light_pipeline(&self, device: &wgpu::Device, scalar: bool, slabs: bool) -> &wgpu::ComputePipeline {
+        if !slabs {
+            return &self.light_pipelines[usize::from(scalar)];
+        }
+        let pipelines = self
+            .light_slab_pipelines
+            .get_or_init(|| [false, true].map(|scalar| light_pipeline(device, &self.module, &self.light_layout, scalar, true)));
+        &pipelines[usize::from(scalar)]
     }
 
     /// The built-in shader.
     pub fn builtin(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Result<Self, RenderError> {
         Self::new(device, &SHADER_SOURCE, SHADER_PATH, target_format)
     }
+}
+
+/// `cs_light_volume` with its constants.
+fn light_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    scalar: bool,
+    subvolume: bool,
+) -> wgpu::ComputePipeline {
+    let flag = |b: bool| if b { 1.0 } else { 0.0 };
+    let constants = [("SCALAR", flag(scalar)), ("SUBVOLUME", flag(subvolume))];
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(if scalar { "light volume (scalar)" } else { "light volume" }),
+        layout: Some(layout),
+        module,
+        entry_point: Some("cs_light_volume"),
+        compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+        cache: None,
+    })
 }
 
 /// What the light volume was last built from; a change rebuilds it.
@@ -983,7 +1027,9 @@ impl RaymarchBindings {
             }
         }
         rebind |= wants_iso != self.bound_iso;
-        if volume.data_range.is_some() && params.transfer.gradient_opacity.is_some() && !self.gradient_built {
+        // Slabs read gradient opacity's differences from the slab itself.
+        let wants_gradient = volume.data_range.is_some() && params.transfer.gradient_opacity.is_some() && volume.slabs.is_none();
+        if wants_gradient && !self.gradient_built {
             self.build_gradient(device, encoder, pipeline, volume);
             rebind = true;
         }
@@ -1034,7 +1080,7 @@ impl RaymarchBindings {
         {
             let mut pass = encoder
                 .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("light volume"), timestamp_writes: light_timestamps });
-            pass.set_pipeline(&pipeline.light_pipelines[usize::from(volume.data_range.is_some())]);
+            pass.set_pipeline(pipeline.light_pipeline(device, volume.data_range.is_some(), volume.slabs.is_some()));
             pass.set_bind_group(slots::GROUP_MAIN, &light_bind_group, &[]);
             let size = self.light.size;
             pass.dispatch_workgroups(size.div_ceil(LIGHT_WORKGROUP[0]), size.div_ceil(LIGHT_WORKGROUP[1]), size);
@@ -1111,11 +1157,8 @@ impl RaymarchBindings {
             self.draw(device, &mut pass, pipeline, params);
             return;
         };
-        let mut accumulation = self.accumulation.lock().unwrap_or_else(|p| p.into_inner());
-        if accumulation.as_ref().is_none_or(|a| a.size != size) {
-            *accumulation = Some(Accumulation::new(device, pipeline, size));
-        }
-        let accumulation = accumulation.as_ref().expect("made above");
+        let accumulation = self.accumulation_of(device, pipeline, size);
+        let accumulation = accumulation.as_ref().expect("made by accumulation_of");
         let (mut first_writes, last_writes) = match timestamp_writes {
             Some(w) => (
                 Some(wgpu::RenderPassTimestampWrites {
@@ -1142,11 +1185,92 @@ impl RaymarchBindings {
             pass.draw(0..3, k..k + 1);
         }
         let last = ((plan.passes - 1) % 2) as usize;
-        let mut pass = begin_pass(encoder, "raymarch resolve", target, last_writes);
-        pass.set_pipeline(pipeline.resolve(device));
+        self.record_resolve(device, encoder, pipeline, params.stage, target, &accumulation.reads[last], last_writes);
+    }
+
+    /// Records the last step of a multi-pass frame: the image `last` binds over the background into `target`.
+    #[allow(clippy::too_many_arguments)]
+    fn record_resolve(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &RaymarchPipeline,
+        stage: Stage,
+        target: &wgpu::TextureView,
+        last: &wgpu::BindGroup,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let mut pass = begin_pass(encoder, "raymarch resolve", target, timestamp_writes);
+        pass.set_pipeline(pipeline.resolve(device, stage));
         pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
-        pass.set_bind_group(slots::GROUP_ACCUMULATION, &accumulation.reads[last], &[]);
+        pass.set_bind_group(slots::GROUP_ACCUMULATION, last, &[]);
         pass.draw(0..3, 0..1);
+    }
+
+    /// Rewrites the uniforms (the slab fields of each pass of an out-of-core frame).
+    pub fn write_uniforms(&self, queue: &wgpu::Queue, uniforms: &RaymarchUniforms) {
+        queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(uniforms));
+    }
+
+    /// Records one slab's passes of an out-of-core frame ([`super::slabs`]):
+    /// one draw per pass of a split stage 5 (one without a split), each
+    /// continuing the image the draw before wrote; `draws` counts the
+    /// frame's draws so far (the images alternate).
+    pub fn record_slab_draws(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &RaymarchPipeline,
+        params: &RenderParams,
+        size: [u32; 2],
+        draws: &mut u32,
+    ) {
+        let accumulation = self.accumulation_of(device, pipeline, size);
+        let accumulation = accumulation.as_ref().expect("made by accumulation_of");
+        let segments = SegmentPlan::of(params).map_or(1, |plan| plan.passes);
+        let slab_pipeline = pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar, self.has_labels).in_slabs());
+        for segment in 0..segments {
+            let write = (*draws % 2) as usize;
+            let mut pass = begin_pass(encoder, "raymarch slab", &accumulation.views[write], None);
+            pass.set_pipeline(&slab_pipeline);
+            pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
+            pass.set_bind_group(slots::GROUP_ACCUMULATION, &accumulation.reads[1 - write], &[]);
+            pass.draw(0..3, segment..segment + 1);
+            *draws += 1;
+        }
+    }
+
+    /// Records the end of an out-of-core frame of `draws` draws: the last
+    /// image over the background into `target`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_slab_resolve(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &RaymarchPipeline,
+        params: &RenderParams,
+        target: &wgpu::TextureView,
+        size: [u32; 2],
+        draws: u32,
+    ) {
+        let accumulation = self.accumulation_of(device, pipeline, size);
+        let accumulation = accumulation.as_ref().expect("made by accumulation_of");
+        let last = ((draws.max(1) - 1) % 2) as usize;
+        self.record_resolve(device, encoder, pipeline, params.stage, target, &accumulation.reads[last], None);
+    }
+
+    /// The two images of a multi-pass frame, made for `size` when they are not.
+    fn accumulation_of(
+        &self,
+        device: &wgpu::Device,
+        pipeline: &RaymarchPipeline,
+        size: [u32; 2],
+    ) -> std::sync::MutexGuard<'_, Option<Accumulation>> {
+        let mut accumulation = self.accumulation.lock().unwrap_or_else(|p| p.into_inner());
+        if accumulation.as_ref().is_none_or(|a| a.size != size) {
+            *accumulation = Some(Accumulation::new(device, pipeline, size));
+        }
+        accumulation
     }
 
     /// Records the full-screen draw of `params`' stage and mode into an open pass.

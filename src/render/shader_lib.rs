@@ -32,6 +32,7 @@ pub const BUILTIN_FILES: &[(&str, &str)] = &[
     ("raymarch/stages/course.wgsl", include_str!("../../shaders/raymarch/stages/course.wgsl")),
     ("raymarch/stages/projection.wgsl", include_str!("../../shaders/raymarch/stages/projection.wgsl")),
     ("raymarch/stages/iso.wgsl", include_str!("../../shaders/raymarch/stages/iso.wgsl")),
+    ("raymarch/stages/slabs.wgsl", include_str!("../../shaders/raymarch/stages/slabs.wgsl")),
 ];
 
 #[derive(thiserror::Error, Debug, Clone, PartialEq, Eq)]

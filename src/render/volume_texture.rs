@@ -3,7 +3,11 @@
 //! volumes as `Rgba8Unorm`; scalar volumes as one normalised channel (see
 //! [`ScalarFormat`]), which the shader maps back to data values.
 
+use std::borrow::Cow;
+
 use super::RenderError;
+use super::slab_texture::SlabStore;
+use super::slabs::SlabLayout;
 use crate::cut::labels::{CellLabels, LabelVolume};
 use crate::volume::Volume;
 use crate::volume::f_ranges::RangeGrid;
@@ -186,6 +190,10 @@ pub struct VolumeTexture {
     pub label_max: Option<u32>,
     /// The labels of each smallest macrocell (the label-aware skipping).
     pub label_cells: Option<CellLabels>,
+    /// Out-of-core ([`super::slabs`]): level 0 and the labels a slab at a
+    /// time; `texture` and `view` then hold levels 1 and on, and
+    /// `level0_view` and `labels_view` the slab textures.
+    pub slabs: Option<SlabStore>,
 }
 
 impl VolumeTexture {
@@ -200,6 +208,20 @@ impl VolumeTexture {
         mips: &MipChain,
         skip: SkipData,
     ) -> Result<Self, RenderError> {
+        Self::upload_within(device, queue, volume, mips, skip, 0)
+    }
+
+    /// [`Self::upload`] within SPEC §9's `gpu_budget_mb` (0: no budget): a
+    /// volume past it keeps level 0 on the CPU and goes to the GPU a slab at
+    /// a time ([`super::slabs`]).
+    pub fn upload_within(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        volume: &Volume,
+        mips: &MipChain,
+        skip: SkipData,
+        budget_mb: u32,
+    ) -> Result<Self, RenderError> {
         let max = device.limits().max_texture_dimension_3d;
         if volume.dims.iter().any(|&d| d > max) {
             return Err(RenderError::VolumeTooLarge { volume: volume.source.clone(), dims: volume.dims, max });
@@ -213,13 +235,20 @@ impl VolumeTexture {
             None => (wgpu::TextureFormat::Rgba8Unorm, 4),
         };
         let level_count = mips.level_count();
+        let voxels = |k: u32| mips.level(volume, k).dims.iter().map(|&d| d as u64).product::<u64>();
+        let coarse_bytes: u64 = (1..level_count).map(voxels).sum::<u64>() * bytes_per_texel as u64;
+        let voxel_bytes = bytes_per_texel as u64 + if volume.labels.is_some() { 4 } else { 0 };
+        let layout = SlabLayout::for_budget(&volume.source, volume.dims, voxel_bytes, coarse_bytes, budget_mb)?;
+        // With slabs the volume texture holds the coarser levels alone.
+        let first_level = u32::from(layout.is_some());
+        let level_dims = mips.level(volume, first_level).dims;
         // An allocation the device cannot make is this volume's error, not an
         // uncaptured device error.
         let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("volume"),
-            size: wgpu::Extent3d { width: volume.dims[0], height: volume.dims[1], depth_or_array_layers: volume.dims[2] },
-            mip_level_count: level_count,
+            label: Some(if first_level == 0 { "volume" } else { "volume levels 1.." }),
+            size: wgpu::Extent3d { width: level_dims[0], height: level_dims[1], depth_or_array_layers: level_dims[2] },
+            mip_level_count: level_count - first_level,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
             format,
@@ -227,44 +256,45 @@ impl VolumeTexture {
             view_formats: &[],
         });
         if let Some(error) = pollster::block_on(scope.pop()) {
-            let bytes: u64 = (0..level_count).map(|k| mips.level(volume, k).dims.iter().map(|&d| d as u64).product::<u64>()).sum();
+            let bytes: u64 = (first_level..level_count).map(voxels).sum();
             return Err(RenderError::OutOfGpuMemory {
                 volume: volume.source.clone(),
                 bytes: bytes * bytes_per_texel as u64,
                 why: error.to_string().split_whitespace().collect::<Vec<_>>().join(" "),
             });
         }
-        for k in 0..level_count {
+        for k in first_level..level_count {
             let level = mips.level(volume, k);
             let [w, h, d] = level.dims;
-            let encoded;
-            let bytes: &[u8] = match (level.texels, encoding) {
-                (Texels::Rgba8(v), _) => bytemuck::cast_slice(v),
-                (Texels::Scalar(v), Some(e)) => {
-                    encoded = e.encode(v);
-                    &encoded
-                }
-                (Texels::Scalar(_), None) => unreachable!("a scalar level of a volume without a data range"),
-            };
             queue.write_texture(
                 wgpu::TexelCopyTextureInfo {
                     texture: &texture,
-                    mip_level: k,
+                    mip_level: k - first_level,
                     origin: wgpu::Origin3d::ZERO,
                     aspect: wgpu::TextureAspect::All,
                 },
-                bytes,
+                &level_bytes(level.texels, encoding),
                 wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_texel * w), rows_per_image: Some(h) },
                 wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
             );
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let level0_view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("volume level 0"),
-            base_mip_level: 0,
-            mip_level_count: Some(1),
-            ..Default::default()
-        });
+        let (level0_view, labels_view, slabs) = match layout {
+            None => {
+                let level0_view = texture.create_view(&wgpu::TextureViewDescriptor {
+                    label: Some("volume level 0"),
+                    base_mip_level: 0,
+                    mip_level_count: Some(1),
+                    ..Default::default()
+                });
+                (level0_view, upload_labels(device, queue, volume.labels.as_deref()), None)
+            }
+            Some(layout) => {
+                let level0 = level_bytes(mips.level(volume, 0).texels, encoding).into_owned();
+                let (store, view, label_view) = SlabStore::new(device, layout, format, level0, bytes_per_texel, volume.labels.clone());
+                (view, label_view.unwrap_or_else(|| upload_labels(device, queue, None)), Some(store))
+            }
+        };
         let f_range_grids = skip.f_ranges.iter().map(|g| upload_range_grid(device, queue, g, encoding)).collect();
         // The whole volume's range, from the coarsest grid's cells.
         let coarsest = skip.f_ranges.last().expect("one range grid per cell size");
@@ -307,7 +337,8 @@ impl VolumeTexture {
             f_ranges,
             macrocell_build_ms,
             data_range: volume.data_range(),
-            labels_view: upload_labels(device, queue, volume.labels.as_deref()),
+            labels_view,
+            slabs,
             label_max: volume.labels.as_ref().map(|l| l.max_label()),
             label_cells: volume.labels.as_ref().map(|l| l.cells.clone()),
         })
@@ -326,6 +357,15 @@ impl VolumeTexture {
             VolumeSkip::Scalar { encoding, .. } => Some(*encoding),
             VolumeSkip::Rgba { .. } => None,
         }
+    }
+}
+
+/// A level's texels as the texture's bytes.
+fn level_bytes(texels: Texels<'_>, encoding: Option<ScalarEncoding>) -> Cow<'_, [u8]> {
+    match (texels, encoding) {
+        (Texels::Rgba8(v), _) => Cow::Borrowed(bytemuck::cast_slice(v)),
+        (Texels::Scalar(v), Some(e)) => Cow::Owned(e.encode(v)),
+        (Texels::Scalar(_), None) => unreachable!("a scalar level of a volume without a data range"),
     }
 }
 

@@ -81,8 +81,13 @@ fn texture_stage(ray: PixelRay) -> vec4f {
 
 // Stage 3: the emission-only average of samples [range.x, range.y).
 fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
+    return vec4f(clamp(average_sum(ray, seg, range, vec3f(0.0)), vec3f(0.0), vec3f(1.0)), 1.0);
+}
+
+// Stage 3's sum over samples [range.x, range.y), added to `start`.
+fn average_sum(ray: PixelRay, seg: f32, range: vec2u, start: vec3f) -> vec3f {
     let dt = ray.tmax - ray.tmin;
-    var sum = vec3f(0.0);
+    var sum = start;
     var ends = SegmentEnd(NO_SAMPLE, 0.0);
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
     while i < range.y {
@@ -91,7 +96,7 @@ fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
         sum += c.a * c.rgb * seg;
         i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
     }
-    return vec4f(clamp(sum, vec3f(0.0), vec3f(1.0)), 1.0);
+    return sum;
 }
 
 // Stage 5 split into passes (src/render/segments.rs): a software rasteriser
@@ -123,9 +128,23 @@ fn composite_segment(position: vec2f, segment: u32) -> vec4f {
 }
 
 // The last step of a split stage 5: the composite over the background.
+// The last step of slab passes too (stages/slabs.wgsl): stage 3's sum is
+// clamped, the composite of stages 4 and 5 goes over the background.
 fn resolve_segments(position: vec2f) -> vec4f {
     let result = textureLoad(previous, vec2i(position), 0);
     if result.a < 0.0 {
+        return vec4f(u.background, 1.0);
+    }
+    if STAGE == STAGE_AVERAGE {
+        return vec4f(clamp(result.rgb, vec3f(0.0), vec3f(1.0)), 1.0);
+    }
+    let composites = STAGE == STAGE_COMPOSITE || STAGE == STAGE_SHADOWS;
+    if !composites {
+        // A stage that picks one sample (slab passes, stages/slabs.wgsl):
+        // .a is 2 once the pixel is known, else nothing was found.
+        if result.a == 2.0 {
+            return vec4f(result.rgb, 1.0);
+        }
         return vec4f(u.background, 1.0);
     }
     return display(result);

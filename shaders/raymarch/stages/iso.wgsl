@@ -27,6 +27,12 @@ fn isosurface(ray: PixelRay, seg: f32) -> vec4f {
     if hit == u.steps {
         return vec4f(u.background, 1.0);
     }
+    return iso_shade(ray, seg, hit);
+}
+
+// The isosurface's pixel for the hit at sample `hit`: the crossing refined
+// by bisection from the sample before, lit, in display space.
+fn iso_shade(ray: PixelRay, seg: f32, hit: u32) -> vec4f {
     var t_hit = ray.tmin + seg * (f32(hit) + ray.offset);
     // No cell yet: a corner no point of the box has.
     var cell = FCell(vec3f(-2.0), vec4f(0.0), vec4f(0.0));

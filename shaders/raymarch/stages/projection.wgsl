@@ -32,46 +32,50 @@ fn projection(ray: PixelRay, seg: f32) -> vec4f {
         first = range.x;
         end = range.y;
     }
-    // SPEC §8: samples whose label factor is 0 are no candidates; a ray
-    // with none shows the background. Without labels every sample is one,
-    // and the first is the best so far.
-    var found = !LABELS;
-    var best_p = sample_point(ray, seg, first);
-    var best = sample_exact(best_p);
-    var best_f = f_order(best);
-    var i = first + 1u;
-    if LABELS {
-        i = first;
+    let winner = search_winner_in(ray, seg, first, end, Winner(false, 0.0, 0u));
+    if !winner.found {
+        return vec4f(u.background, 1.0);
     }
+    let p = sample_point(ray, seg, winner.index);
+    let c = classify_at(p, sample_exact(p));
+    return display(vec4f(c.a * c.rgb, c.a));
+}
+
+// The best sample so far of a MIP or MinIP.
+struct Winner {
+    found: bool,
+    f: f32,
+    index: u32,
+}
+
+// Samples [first, end) searched after `winner`: the first sample with the
+// largest (smallest) f that is a candidate (SPEC §8: samples whose label
+// factor is 0 are none; a ray with none shows the background). Faithful:
+// macrocells that cannot beat the best so far are leapt over whole, and the
+// volume's extreme stops the search.
+fn search_winner_in(ray: PixelRay, seg: f32, first: u32, end: u32, winner: Winner) -> Winner {
+    var best = winner;
+    var i = first;
     while i < end {
-        if MODE != MODE_NAIVE && found {
-            // Nothing beats the volume's extreme: stop.
-            if (STAGE == STAGE_MIP && best_f >= u.f_hi) || (STAGE == STAGE_MINIP && best_f <= u.f_lo) {
+        if MODE != MODE_NAIVE && best.found {
+            if (STAGE == STAGE_MIP && best.f >= u.f_hi) || (STAGE == STAGE_MINIP && best.f <= u.f_lo) {
                 break;
             }
         }
         let p = sample_point(ray, seg, i);
-        if MODE != MODE_NAIVE && found {
+        if MODE != MODE_NAIVE && best.found {
             let cell = macrocell_of(voxel_from_world(p));
-            if cell_cannot_beat(cell, best_f) {
+            if cell_cannot_beat(cell, best.f) {
                 i = leap_past_cell(ray.o, ray.d, cell, ray.tmin, seg, ray.offset, i);
                 continue;
             }
         }
-        let raw = sample_exact(p);
-        let f = f_order(raw);
-        let better = (STAGE == STAGE_MIP && f > best_f) || (STAGE == STAGE_MINIP && f < best_f);
-        if (better || !found) && label_factor(p) != 0.0 {
-            best = raw;
-            best_f = f;
-            best_p = p;
-            found = true;
+        let f = f_order(sample_exact(p));
+        let better = (STAGE == STAGE_MIP && f > best.f) || (STAGE == STAGE_MINIP && f < best.f);
+        if (better || !best.found) && label_factor(p) != 0.0 {
+            best = Winner(true, f, i);
         }
         i++;
     }
-    if !found {
-        return vec4f(u.background, 1.0);
-    }
-    let c = classify_at(best_p, best);
-    return display(vec4f(c.a * c.rgb, c.a));
+    return best;
 }
