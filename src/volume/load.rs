@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use super::{Volume, Voxel, house};
 
-use super::formats::{LoadLimits, ScalarField, check_dims, load_scalar, shown_path};
+use super::formats::{LoadLimits, ScalarField, check_dims, load_scalar, load_scalar_channel, shown_path};
 use super::house::MAX_BUILTIN_N;
 
 #[derive(thiserror::Error, Debug)]
@@ -56,8 +56,21 @@ impl RawKind {
     }
 }
 
-/// Loads `spec`: `builtin:house<N>` or a file path.
+/// Loads `spec`: `builtin:house<N>`, a file or folder path, or an OME-Zarr store's URL.
 pub fn load(spec: &str) -> Result<Volume, VolumeError> {
+    load_channel(spec, None)
+}
+
+/// [`load`], with one channel of an OME-Zarr store's c axis (0 when `None`; any other volume
+/// refuses a channel).
+pub fn load_channel(spec: &str, channel: Option<u32>) -> Result<Volume, VolumeError> {
+    if let Some(c) = channel {
+        let path = Path::new(spec);
+        return match load_scalar_channel(path, &LoadLimits::default(), Some(c)) {
+            Some(field) => Ok(from_field(field?, spec)),
+            None => Err(super::formats::header_err(path, format!("channel {c} asked for, but only OME-Zarr stores have channels")).into()),
+        };
+    }
     if spec.starts_with("builtin:phantom") {
         return Ok(from_field(load_scalar(Path::new(spec), &LoadLimits::default()).expect("a phantom spec")?, spec));
     }

@@ -17,6 +17,9 @@
 //!   ordered along the slice normal, or one multi-frame file (frames placed by their per-frame
 //!   positions, or RT dose grid offsets); RescaleSlope/Intercept (or DoseGridScaling) applied;
 //!   uncompressed, deflated, RLE, JPEG and JPEG 2000 transfer syntaxes (others refused by name).
+//! - [`omezarr`]: OME-Zarr 0.4 (Zarr v2) and 0.5 (Zarr v3) stores, a folder or an `http(s)://`
+//!   URL: level 0 of the pyramid, all frames of a t axis, one channel of a c axis; its
+//!   [`omezarr::OmeZarr`] reads boxes of any level.
 //! - [`raw`]: `name_64x64x128_int16.raw` (little-endian; rgba8 names are left to `volume::load`).
 //! - [`phantom`]: the generator `builtin:phantom<N>` (3D Shepp-Logan, Kak-Slaney variant).
 //!
@@ -43,6 +46,7 @@ pub mod metaimage;
 pub mod mgh;
 pub mod nifti;
 pub mod nrrd;
+pub mod omezarr;
 pub mod phantom;
 pub mod raw;
 
@@ -212,6 +216,23 @@ pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> FormatError 
 /// and if so load it. `builtin:phantom<N>` is generated. `None` for anything else (RGBA raw files,
 /// course cubes, `builtin:house<N>`): those are `volume::load`'s.
 pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarField, FormatError>> {
+    load_scalar_channel(path, limits, None)
+}
+
+/// [`load_scalar`] with a channel of an OME-Zarr store's c axis (0 when `None`); a channel asked
+/// of any other file is an error.
+pub fn load_scalar_channel(path: &Path, limits: &LoadLimits, channel: Option<u32>) -> Option<Result<ScalarField, FormatError>> {
+    if omezarr::is_store(path) {
+        return Some(omezarr::load(path, limits, channel));
+    }
+    let result = load_scalar_file(path, limits)?;
+    Some(match channel {
+        Some(c) => Err(header_err(path, format!("channel {c} asked for, but only OME-Zarr stores have channels"))),
+        None => result,
+    })
+}
+
+fn load_scalar_file(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarField, FormatError>> {
     let text = path.to_string_lossy();
     if text.starts_with("builtin:phantom") {
         return Some(match phantom::parse_builtin_phantom(&text) {
