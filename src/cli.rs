@@ -126,6 +126,9 @@ pub struct FrameArgs {
     /// A label volume (SPEC §8) of the volume's dims; wins over the preset's `label_volume`.
     #[arg(long, value_name = "FILE")]
     pub labels: Option<String>,
+    /// The channel to read of an OME-Zarr store with a c axis (default 0).
+    #[arg(long, value_name = "N")]
+    pub channel: Option<u32>,
 }
 
 #[derive(Args, Debug)]
@@ -280,6 +283,8 @@ pub struct ResolvedFrame {
     pub volume_spec: String,
     /// SPEC §8: the label volume, from `--labels` or the preset's `label_volume`.
     pub labels_spec: Option<String>,
+    /// `--channel`: the channel of an OME-Zarr store's c axis.
+    pub channel: Option<u32>,
     pub upsample: u32,
     pub width: u32,
     pub height: u32,
@@ -335,7 +340,7 @@ impl FrameArgs {
             (None, Some(l)) => Some(resolve_relative(l, self.preset.as_deref())),
             (None, None) => None,
         };
-        Ok(ResolvedFrame { params, volume_spec, labels_spec, upsample, width, height })
+        Ok(ResolvedFrame { params, volume_spec, labels_spec, channel: self.channel, upsample, width, height })
     }
 }
 
@@ -367,7 +372,7 @@ fn load_volume_quietly<'a>(
     let (spec, upsample) = (frame.volume_spec.as_str(), frame.upsample);
     let renders: Vec<&RenderParams> = renders.into_iter().collect();
     let mut messages = Vec::new();
-    let mut volume = load::load(spec)?;
+    let mut volume = load::load_channel(spec, frame.channel)?;
     // SPEC §8: a 4D volume renders the frame `time` picks.
     if let Some(warning) = volume.time_warning(frame.params.time) {
         messages.push(format!("warning: {warning}"));
