@@ -309,6 +309,12 @@ fn a_store_over_http_equals_the_local_one() {
     let missing = server.url("nothing-here.ome.zarr");
     let msg = one_line_naming(load::load(&missing).unwrap_err(), &["not a Zarr store"]);
     assert!(msg.starts_with(&missing), "{msg}");
+    // No server at all: one line naming the first file asked for.
+    let port = server.port;
+    drop(server);
+    let gone = format!("http://127.0.0.1:{port}/crop-v05.ome.zarr");
+    let msg = one_line_naming(load::load(&gone).unwrap_err(), &[&format!("{gone}/zarr.json: ")]);
+    assert!(msg.starts_with(&gone) && msg.matches(&gone).count() == 1, "{msg}");
 }
 
 fn volwb(args: &[&str]) -> std::process::Output {

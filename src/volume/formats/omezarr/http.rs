@@ -44,9 +44,9 @@ impl HttpStore {
 
 impl ReadableStorageTraits for HttpStore {
     fn get(&self, key: &StoreKey) -> Result<MaybeBytes, StorageError> {
-        let url = self.url_of(key);
-        let failed = |what: String| StorageError::Other(format!("{url}: {what}"));
-        let mut response = self.agent.get(&url).call().map_err(|e| failed(e.to_string()))?;
+        // The messages leave the URL out: the reader's errors start with the key's URL.
+        let failed = |what: String| StorageError::Other(what);
+        let mut response = self.agent.get(&self.url_of(key)).call().map_err(|e| failed(e.to_string()))?;
         match response.status().as_u16() {
             200 => {
                 let body = response.body_mut().with_config().limit(MAX_OBJECT_BYTES).read_to_vec();
@@ -62,11 +62,10 @@ impl ReadableStorageTraits for HttpStore {
             return Ok(None);
         };
         let size = whole.len() as u64;
-        let url = self.url_of(key);
         let parts = byte_ranges.map(move |range| {
             let (start, end) = (range.start(size), range.end(size));
             if start > end || end > size {
-                return Err(StorageError::Other(format!("{url}: byte range {start}..{end} past its {size} bytes")));
+                return Err(StorageError::Other(format!("byte range {start}..{end} past its {size} bytes")));
             }
             Ok(whole.slice(start as usize..end as usize))
         });
