@@ -64,12 +64,9 @@ pub fn load(spec: &str) -> Result<Volume, VolumeError> {
 /// [`load`], with one channel of an OME-Zarr store's c axis (0 when `None`; any other volume
 /// refuses a channel).
 pub fn load_channel(spec: &str, channel: Option<u32>) -> Result<Volume, VolumeError> {
-    if let Some(c) = channel {
-        let path = Path::new(spec);
-        return match load_scalar_channel(path, &LoadLimits::default(), Some(c)) {
-            Some(field) => Ok(from_field(field?, spec)),
-            None => Err(super::formats::header_err(path, format!("channel {c} asked for, but only OME-Zarr stores have channels")).into()),
-        };
+    if channel.is_some() {
+        let field = load_scalar_channel(Path::new(spec), &LoadLimits::default(), channel).expect("a channel is always answered");
+        return Ok(from_field(field?, spec));
     }
     if spec.starts_with("builtin:phantom") {
         return Ok(from_field(load_scalar(Path::new(spec), &LoadLimits::default()).expect("a phantom spec")?, spec));

@@ -220,16 +220,15 @@ pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFiel
 }
 
 /// [`load_scalar`] with a channel of an OME-Zarr store's c axis (0 when `None`); a channel asked
-/// of any other file is an error.
+/// of anything else is an error, before anything is read (so `Some` whenever `channel` is).
 pub fn load_scalar_channel(path: &Path, limits: &LoadLimits, channel: Option<u32>) -> Option<Result<ScalarField, FormatError>> {
     if omezarr::is_store(path) {
         return Some(omezarr::load(path, limits, channel));
     }
-    let result = load_scalar_file(path, limits)?;
-    Some(match channel {
-        Some(c) => Err(header_err(path, format!("channel {c} asked for, but only OME-Zarr stores have channels"))),
-        None => result,
-    })
+    if let Some(c) = channel {
+        return Some(Err(header_err(path, format!("channel {c} asked for, but only OME-Zarr stores have channels"))));
+    }
+    load_scalar_file(path, limits)
 }
 
 fn load_scalar_file(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarField, FormatError>> {
