@@ -4,6 +4,7 @@
 //! one-line message names the file or key; `main` maps it to exit code 2.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use clap::{Args, Parser, Subcommand};
 
@@ -234,6 +235,11 @@ pub enum CliError {
     UpsampleTooLarge { k: u32, spec: String, dims: [u64; 3], why: String },
     #[error("--frames {0}: must be at least 1")]
     BadFrames(u32),
+    /// A volume streamed within `ram_budget_mb` with something that needs it whole.
+    #[error("{volume}: read a slab at a time within ram_budget_mb = {budget_mb}, which {what} does not work with yet")]
+    NotStreamable { volume: String, budget_mb: u32, what: String },
+    #[error(transparent)]
+    Format(#[from] crate::volume::formats::FormatError),
     #[error("--frames {0}: expected A..B (first and last frame, 0-based, A <= B) or one frame A")]
     BadFrameRange(String),
     #[error("--frames {range}: {volume} has {count} frames (0..={})", count - 1)]
@@ -434,7 +440,7 @@ fn frame_warnings<'a>(spec: &str, volume: &Volume, level_count: u32, renders: im
             add("lod = \"auto\" is not built yet: every sample reads level 0, as lod = \"exact\"".to_owned());
         }
         if params.ram_budget_mb != 0 {
-            add(format!("ram_budget_mb = {} is not used yet: {spec} is read into RAM whole", params.ram_budget_mb));
+            add(format!("ram_budget_mb = {}: {spec} is read into RAM whole (OME-Zarr stores past the budget are streamed)", params.ram_budget_mb));
         }
         if params.stage == Stage::Iso {
             let iso = params.effective_iso_value(volume.data_range());
@@ -521,6 +527,9 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     }
     check_out_path(&args.out)?;
     let frame = args.frame.resolve()?;
+    if streams(&frame) {
+        return run_render_streamed(args, &frame);
+    }
     let (volume, mips) = load_volume(&frame, [&frame.params])?;
     // SPEC §9: `accumulate` frames averaged in linear light (one without jitter).
     let (image, renderer_name) = if args.cpu {
@@ -536,6 +545,67 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     };
     write_png_atomically(&args.out, &image)?;
     println!("wrote {} ({}x{}, stage {}, {})", args.out.display(), frame.width, frame.height, frame.params.stage.name(), renderer_name);
+    Ok(())
+}
+
+/// Whether `frame`'s volume is read a slab at a time (issue 28): an
+/// OME-Zarr store whose level 0, as the f32 values volwb holds, passes
+/// `ram_budget_mb`.
+fn streams(frame: &ResolvedFrame) -> bool {
+    let budget = frame.params.ram_budget_mb as u64 * 1024 * 1024;
+    if budget == 0 || !crate::volume::formats::omezarr::is_store(std::path::Path::new(&frame.volume_spec)) {
+        return false;
+    }
+    let limits = crate::volume::formats::LoadLimits { max_voxels: 1 << 40, max_dim: 1 << 20 };
+    match crate::volume::formats::omezarr::OmeZarr::open(&frame.volume_spec, &limits) {
+        Ok(store) => store.levels()[0].dims.iter().product::<u64>() * 4 > budget,
+        // The in-core load says what is wrong with it.
+        Err(_) => false,
+    }
+}
+
+/// `volwb render` of a streamed volume: built in two passes over its
+/// planes (half the RAM budget for the passes' runs, half for the slabs
+/// read last), drawn in slabs.
+fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame) -> Result<(), CliError> {
+    let params = &frame.params;
+    let refuse =
+        |what: &str| CliError::NotStreamable { volume: frame.volume_spec.clone(), budget_mb: params.ram_budget_mb, what: what.to_owned() };
+    if args.cpu {
+        return Err(refuse("the CPU reference (--cpu)"));
+    }
+    if frame.labels_spec.is_some() {
+        return Err(refuse("a label volume"));
+    }
+    if frame.upsample > 1 {
+        return Err(refuse("--upsample"));
+    }
+    let ram = params.ram_budget_mb as u64 * 1024 * 1024;
+    let started = std::time::Instant::now();
+    let source = Arc::new(crate::volume::stream::ZarrPlanes::open(&frame.volume_spec, frame.channel, params.time)?);
+    let streamed = crate::volume::stream::StreamedVolume::build(source.as_ref(), ram / 2)?;
+    eprintln!(
+        "note: {}: {:?} voxels read a slab at a time (ram_budget_mb = {}): built in {:.1} s, {} planes a run",
+        frame.volume_spec,
+        streamed.dims,
+        params.ram_budget_mb,
+        started.elapsed().as_secs_f64(),
+        streamed.run_planes
+    );
+    let mut renderer = OffscreenRenderer::new_headless()?;
+    renderer.set_gpu_budget(params.gpu_budget_mb);
+    renderer.set_streamed(streamed, source, ram / 2)?;
+    let image = accumulate::accumulate(params, |p| renderer.render(p, frame.width, frame.height))?;
+    write_png_atomically(&args.out, &image)?;
+    println!(
+        "wrote {} ({}x{}, stage {}, {}, {:.1} s)",
+        args.out.display(),
+        frame.width,
+        frame.height,
+        params.stage.name(),
+        renderer.ctx.adapter_label(),
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
@@ -589,6 +659,8 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
     }
     let volume_name = frame.volume_name();
     let mut renderer = OffscreenRenderer::new_headless()?;
+    // SPEC §9: every case shares the upload, and so the preset's budget.
+    renderer.set_gpu_budget(frame.params.gpu_budget_mb);
     let upload = bench::upload(&mut renderer, &volume, &mips)?;
     let info = renderer.ctx.adapter_info.clone();
     if !renderer.has_timestamps() && !args.json {

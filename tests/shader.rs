@@ -248,7 +248,7 @@ fn uniform_layout_matches_rust() {
         ("slab_hi", offset_of!(RaymarchUniforms, slab_hi)),
         ("slab_sign", offset_of!(RaymarchUniforms, slab_sign)),
         ("slab_flags", offset_of!(RaymarchUniforms, slab_flags)),
-        ("spare_slab", offset_of!(RaymarchUniforms, spare_slab)),
+        ("coarse_base", offset_of!(RaymarchUniforms, coarse_base)),
     ];
     // Then the registry's uniform keys, a word each in registry order, and the padding.
     let keys_at = offset_of!(RaymarchUniforms, keys);

@@ -5,8 +5,9 @@
 
 fn sample_level(p: vec3f, level: f32) -> vec4f {
     if SUBVOLUME {
-        // The coarse levels' texture starts at level 1 (SUBVOLUME runs with M >= 1).
-        return textureSampleLevel(volume_texture, volume_sampler, texcoord_from_world(p), max(level - 1.0, 0.0));
+        // The coarse levels' texture starts at level coarse_base (SUBVOLUME
+        // runs with M >= coarse_base).
+        return textureSampleLevel(volume_texture, volume_sampler, texcoord_from_world(p), max(level - f32(u.coarse_base), 0.0));
     }
     return textureSampleLevel(volume_texture, volume_sampler, texcoord_from_world(p), level);
 }

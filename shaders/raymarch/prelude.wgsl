@@ -80,7 +80,7 @@ struct Uniforms {
     slab_hi: f32,          // ... and ends
     slab_sign: f32,        // which rays this pass marches: +1 those along +slab_axis (and 0), -1 the others
     slab_flags: u32,       // SLAB_FIRST_DRAW | SLAB_NO_LO | SLAB_NO_HI
-    spare_slab: u32,
+    coarse_base: u32,      // the volume's level that volume_texture's level 0 is (SUBVOLUME: 1 or more)
     // The preset keys the shader reads as they are (src/registry.rs,
     // `Shader::Uniform`), named after the key: steps (N), shadow_steps (S),
     // density (C), ambient, ...

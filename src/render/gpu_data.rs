@@ -114,7 +114,9 @@ pub struct RaymarchUniforms {
     pub slab_sign: f32,
     /// [`crate::render::slabs::SlabPass::flags`].
     pub slab_flags: u32,
-    pub spare_slab: u32,
+    /// The volume's level that the volume texture's level 0 is
+    /// ([`super::volume_texture::VolumeTexture::coarse_base`]).
+    pub coarse_base: u32,
     pub keys: KeyUniforms,
 }
 
@@ -284,7 +286,7 @@ impl RaymarchUniforms {
             slab_hi: 0.0,
             slab_sign: 1.0,
             slab_flags: 0,
-            spare_slab: 0,
+            coarse_base: volume.coarse_base,
             keys: KeyUniforms::new(params),
         }
     }

@@ -42,4 +42,7 @@ pub enum RenderError {
     Gpu(String),
     #[error(transparent)]
     Slabs(#[from] slabs::SlabLimit),
+    /// A streamed volume's planes could not be read.
+    #[error(transparent)]
+    Source(#[from] crate::volume::formats::FormatError),
 }

@@ -1,6 +1,7 @@
 //! Headless rendering: the raymarch pass into an `Rgba8Unorm` texture of any
 //! size, read back as an image. Used by `volwb render`, `volwb bench` and tests.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use image::RgbaImage;
@@ -16,8 +17,13 @@ use crate::params::{RenderParams, Stage};
 use crate::volume::Volume;
 use crate::volume::mips::MipChain;
 use crate::volume::prepared::{PreparedVolume, SkipData};
+use crate::volume::stream::{PlaneSource, StreamedVolume};
 
 pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// The GPU budget of a streamed volume when none is set (SPEC §9: "0 =
+/// chosen from the adapter"; wgpu does not say how much memory it has).
+pub const STREAMED_GPU_BUDGET_MB: u32 = 1024;
 
 /// Time of one frame: GPU pass time (timestamps) and wall time from encoding
 /// to GPU completion.
@@ -122,6 +128,23 @@ impl OffscreenRenderer {
     /// loaded (`None`: the volume is on the GPU whole).
     pub fn slab_uploaded_bytes(&self) -> Option<u64> {
         self.loaded.as_ref()?.texture.slabs.as_ref().map(|s| s.uploaded_bytes())
+    }
+
+    /// Uploads a volume too big for RAM ([`StreamedVolume`]), read from
+    /// `source` a slab at a time within the GPU budget (0: 1 GiB) and
+    /// `cache_bytes` of RAM for the slabs read last; on error the previous
+    /// volume stays.
+    pub fn set_streamed(&mut self, streamed: StreamedVolume, source: Arc<dyn PlaneSource>, cache_bytes: u64) -> Result<(), RenderError> {
+        let budget = if self.gpu_budget_mb == 0 { STREAMED_GPU_BUDGET_MB } else { self.gpu_budget_mb };
+        let texture = VolumeTexture::upload_streamed(&self.ctx.device, &self.ctx.queue, streamed, source, budget, cache_bytes)?;
+        let bindings = RaymarchBindings::new(&self.ctx.device, &self.ctx.queue, &texture);
+        self.loaded = Some(LoadedVolume { texture, bindings });
+        Ok(())
+    }
+
+    /// The slab cache's hits and misses of a streamed volume.
+    pub fn slab_cache_counts(&self) -> Option<(u64, u64)> {
+        self.loaded.as_ref()?.texture.slabs.as_ref()?.cache_counts()
     }
 
     fn upload(&mut self, volume: &Volume, mips: &MipChain, skip: SkipData) -> Result<(), RenderError> {
@@ -276,7 +299,7 @@ fn slab_frame(
     let store = texture.slabs.as_ref().expect("a volume in slabs");
     let layout = store.layout;
     let shadow_mip = uniforms.shadow_mip as u32;
-    if let Err(what) = slabs::check_params(params, texture.label_max.is_some(), shadow_mip) {
+    if let Err(what) = slabs::check_params(params, texture.label_max.is_some(), shadow_mip, texture.coarse_base) {
         let volume = texture.source.clone();
         return Err(SlabLimit::NeedsWholeVolume { volume, budget_mb: layout.budget_mb, needed_mb: layout.whole_mib(), what }.into());
     }
@@ -309,7 +332,7 @@ fn slab_frame(
     uniforms.slab_axis = slabs::AXIS as u32;
     let mut draws = 0;
     for pass in &passes {
-        store.hold(queue, pass);
+        store.hold(device, queue, pass)?;
         uniforms.sub_origin = glam::Vec3::new(0.0, 0.0, pass.origin as f32);
         uniforms.slab_lo = plane(pass.lo);
         uniforms.slab_hi = plane(pass.hi);

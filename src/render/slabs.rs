@@ -118,9 +118,10 @@ impl SlabLayout {
 }
 
 /// Refuses what the slab passes cannot draw (see the module docs).
-pub fn check_params(params: &RenderParams, has_labels: bool, shadow_mip: u32) -> Result<(), String> {
+/// `coarse_base` is the first level the GPU holds whole.
+pub fn check_params(params: &RenderParams, has_labels: bool, shadow_mip: u32, coarse_base: u32) -> Result<(), String> {
     match params.stage {
-        Stage::Shadows if shadow_mip == 0 => Err("stage 5 with shadow_mip 0".into()),
+        Stage::Shadows if shadow_mip < coarse_base => Err(format!("stage 5 with shadow_mip {shadow_mip} (below {coarse_base})")),
         Stage::Shadows if has_labels || params.labels.only => Err("stage 5 with labels".into()),
         _ => Ok(()),
     }

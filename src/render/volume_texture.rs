@@ -4,18 +4,20 @@
 //! [`ScalarFormat`]), which the shader maps back to data values.
 
 use std::borrow::Cow;
+use std::sync::Arc;
 
 use super::RenderError;
-use super::slab_texture::SlabStore;
+use super::slab_texture::{Level0Texels, SlabStore};
 use super::slabs::SlabLayout;
 use crate::cut::labels::{CellLabels, LabelVolume};
 use crate::volume::Volume;
 use crate::volume::f_ranges::RangeGrid;
 use crate::volume::light_reach::ReachOccupancy;
 use crate::volume::macrocells::{CELL_SIZES, MacrocellGrid};
-use crate::volume::mips::{MipChain, Texels};
+use crate::volume::mips::{LevelRef, MipChain, Texels};
 use crate::volume::prepared::{SkipData, SkipKind};
 use crate::volume::scalar_skip::ScalarRanges;
+use crate::volume::stream::{PlaneSource, StreamedVolume};
 
 /// How a scalar volume's data values are stored: normalised over the
 /// volume's range, `u = (v - lo) / scale`, and read back as `lo + u scale`.
@@ -108,7 +110,7 @@ impl ScalarEncoding {
     }
 
     /// The level's texels as the texture's bytes.
-    fn encode(&self, values: &[f32]) -> Vec<u8> {
+    pub fn encode(&self, values: &[f32]) -> Vec<u8> {
         match self.format {
             ScalarFormat::R16Unorm => {
                 let q: Vec<u16> = values.iter().map(|&v| self.unorm16(v)).collect();
@@ -165,6 +167,9 @@ pub struct VolumeTexture {
     pub sampler: wgpu::Sampler,
     pub dims: [u32; 3],
     pub level_count: u32,
+    /// The volume's level that `texture`'s level 0 is: 0 in core, 1 for a
+    /// volume in slabs, [`crate::volume::stream::COARSE_BASE`] for a streamed one.
+    pub coarse_base: u32,
     /// Half extents of the world box (SPEC §1).
     pub half_extent: glam::Vec3,
     /// Where the volume came from, for messages.
@@ -235,50 +240,13 @@ impl VolumeTexture {
             None => (wgpu::TextureFormat::Rgba8Unorm, 4),
         };
         let level_count = mips.level_count();
-        let voxels = |k: u32| mips.level(volume, k).dims.iter().map(|&d| d as u64).product::<u64>();
-        let coarse_bytes: u64 = (1..level_count).map(voxels).sum::<u64>() * bytes_per_texel as u64;
+        let levels: Vec<LevelRef<'_>> = (0..level_count).map(|k| mips.level(volume, k)).collect();
+        let coarse_bytes = levels[1..].iter().map(|l| voxels_of(l.dims)).sum::<u64>() * bytes_per_texel as u64;
         let voxel_bytes = bytes_per_texel as u64 + if volume.labels.is_some() { 4 } else { 0 };
         let layout = SlabLayout::for_budget(&volume.source, volume.dims, voxel_bytes, coarse_bytes, budget_mb)?;
         // With slabs the volume texture holds the coarser levels alone.
-        let first_level = u32::from(layout.is_some());
-        let level_dims = mips.level(volume, first_level).dims;
-        // An allocation the device cannot make is this volume's error, not an
-        // uncaptured device error.
-        let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(if first_level == 0 { "volume" } else { "volume levels 1.." }),
-            size: wgpu::Extent3d { width: level_dims[0], height: level_dims[1], depth_or_array_layers: level_dims[2] },
-            mip_level_count: level_count - first_level,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        if let Some(error) = pollster::block_on(scope.pop()) {
-            let bytes: u64 = (first_level..level_count).map(voxels).sum();
-            return Err(RenderError::OutOfGpuMemory {
-                volume: volume.source.clone(),
-                bytes: bytes * bytes_per_texel as u64,
-                why: error.to_string().split_whitespace().collect::<Vec<_>>().join(" "),
-            });
-        }
-        for k in first_level..level_count {
-            let level = mips.level(volume, k);
-            let [w, h, d] = level.dims;
-            queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &texture,
-                    mip_level: k - first_level,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &level_bytes(level.texels, encoding),
-                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_texel * w), rows_per_image: Some(h) },
-                wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
-            );
-        }
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let coarse_base = u32::from(layout.is_some());
+        let (texture, view) = upload_levels(device, queue, &volume.source, &levels[coarse_base as usize..], format, encoding)?;
         let (level0_view, labels_view, slabs) = match layout {
             None => {
                 let level0_view = texture.create_view(&wgpu::TextureViewDescriptor {
@@ -290,11 +258,80 @@ impl VolumeTexture {
                 (level0_view, upload_labels(device, queue, volume.labels.as_deref()), None)
             }
             Some(layout) => {
-                let level0 = level_bytes(mips.level(volume, 0).texels, encoding).into_owned();
+                let level0 = Level0Texels::InRam(level_bytes(levels[0].texels, encoding).into_owned());
                 let (store, view, label_view) = SlabStore::new(device, layout, format, level0, bytes_per_texel, volume.labels.clone());
                 (view, label_view.unwrap_or_else(|| upload_labels(device, queue, None)), Some(store))
             }
         };
+        let held = Held {
+            texture,
+            view,
+            level0_view,
+            labels_view,
+            slabs,
+            coarse_base,
+            dims: volume.dims,
+            level_count,
+            half_extent: volume.box_half_extent(),
+            source: volume.source.clone(),
+            data_range: volume.data_range(),
+        };
+        Ok(Self::assemble(device, queue, held, skip, encoding, volume.labels.as_deref()))
+    }
+
+    /// A volume too big for RAM ([`StreamedVolume`]) within `budget_mb` of
+    /// GPU memory: its levels from [`crate::volume::stream::COARSE_BASE`] on
+    /// stay whole, level 0 is read from `source` a slab at a time (the last
+    /// slabs read kept within `cache_bytes` of RAM).
+    pub fn upload_streamed(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        streamed: StreamedVolume,
+        source: Arc<dyn PlaneSource>,
+        budget_mb: u32,
+        cache_bytes: u64,
+    ) -> Result<Self, RenderError> {
+        let max = device.limits().max_texture_dimension_3d;
+        let [nx, ny, _] = streamed.dims;
+        if nx > max || ny > max {
+            return Err(RenderError::VolumeTooLarge { volume: streamed.source.clone(), dims: streamed.dims, max });
+        }
+        let encoding = ScalarEncoding::new(ScalarFormat::for_device(device, &streamed.source, streamed.fits_16_bits)?, streamed.range);
+        let (format, bytes_per_texel) = (encoding.format.texture_format(), encoding.format.bytes_per_texel());
+        let levels: Vec<LevelRef<'_>> = streamed.coarse.iter().map(|l| l.as_ref()).collect();
+        let coarse_bytes = levels.iter().map(|l| voxels_of(l.dims)).sum::<u64>() * bytes_per_texel as u64;
+        let layout =
+            SlabLayout::for_budget(&streamed.source, streamed.dims, bytes_per_texel as u64, coarse_bytes, budget_mb.max(1))?.unwrap_or(
+                SlabLayout { dims: streamed.dims, depth: streamed.dims[2], budget_mb, voxel_bytes: bytes_per_texel as u64, coarse_bytes },
+            );
+        let (texture, view) = upload_levels(device, queue, &streamed.source, &levels, format, Some(encoding))?;
+        let level0 = Level0Texels::streamed(source, encoding, cache_bytes);
+        let (slabs, level0_view, _) = SlabStore::new(device, layout, format, level0, bytes_per_texel, None);
+        let held = Held {
+            texture,
+            view,
+            level0_view,
+            labels_view: upload_labels(device, queue, None),
+            slabs: Some(slabs),
+            coarse_base: crate::volume::stream::COARSE_BASE,
+            dims: streamed.dims,
+            level_count: streamed.level_count,
+            half_extent: streamed.box_half_extent(),
+            source: streamed.source.clone(),
+            data_range: Some(streamed.range),
+        };
+        Ok(Self::assemble(device, queue, held, streamed.skip, Some(encoding), None))
+    }
+
+    /// The volume texture from what was uploaded of it and its skipping data.
+    fn assemble(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        held: Held,
+        skip: SkipData,
+        encoding: Option<ScalarEncoding>,
+        labels: Option<&LabelVolume>,
+    ) -> Self {
         let f_range_grids = skip.f_ranges.iter().map(|g| upload_range_grid(device, queue, g, encoding)).collect();
         // The whole volume's range, from the coarsest grid's cells.
         let coarsest = skip.f_ranges.last().expect("one range grid per cell size");
@@ -322,26 +359,27 @@ impl VolumeTexture {
             mipmap_filter: wgpu::MipmapFilterMode::Nearest,
             ..Default::default()
         });
-        Ok(Self {
-            texture,
-            view,
-            level0_view,
+        Self {
+            texture: held.texture,
+            view: held.view,
+            level0_view: held.level0_view,
             sampler,
-            dims: volume.dims,
-            level_count,
-            half_extent: volume.box_half_extent(),
-            source: volume.source.clone(),
+            dims: held.dims,
+            level_count: held.level_count,
+            coarse_base: held.coarse_base,
+            half_extent: held.half_extent,
+            source: held.source,
             skip,
             f_range_grids,
             f_extent,
             f_ranges,
             macrocell_build_ms,
-            data_range: volume.data_range(),
-            labels_view,
-            slabs,
-            label_max: volume.labels.as_ref().map(|l| l.max_label()),
-            label_cells: volume.labels.as_ref().map(|l| l.cells.clone()),
-        })
+            data_range: held.data_range,
+            labels_view: held.labels_view,
+            slabs: held.slabs,
+            label_max: labels.map(|l| l.max_label()),
+            label_cells: labels.map(|l| l.cells.clone()),
+        }
     }
 
     /// Macrocells per axis of the grid with `cell` voxels per edge (the
@@ -358,6 +396,74 @@ impl VolumeTexture {
             VolumeSkip::Rgba { .. } => None,
         }
     }
+}
+
+/// What an upload put on the GPU, before the skipping data joins it.
+struct Held {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    level0_view: wgpu::TextureView,
+    labels_view: wgpu::TextureView,
+    slabs: Option<SlabStore>,
+    coarse_base: u32,
+    dims: [u32; 3],
+    level_count: u32,
+    half_extent: glam::Vec3,
+    source: String,
+    data_range: Option<[f32; 2]>,
+}
+
+fn voxels_of(dims: [u32; 3]) -> u64 {
+    dims.iter().map(|&d| d as u64).product()
+}
+
+/// One texture holding `levels` as its mip levels (the first is its level 0).
+fn upload_levels(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    source: &str,
+    levels: &[LevelRef<'_>],
+    format: wgpu::TextureFormat,
+    encoding: Option<ScalarEncoding>,
+) -> Result<(wgpu::Texture, wgpu::TextureView), RenderError> {
+    let bytes_per_texel = format.block_copy_size(None).expect("an uncompressed format");
+    let [w, h, d] = levels[0].dims;
+    // An allocation the device cannot make is this volume's error, not an
+    // uncaptured device error.
+    let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("volume"),
+        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
+        mip_level_count: levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    if let Some(error) = pollster::block_on(scope.pop()) {
+        return Err(RenderError::OutOfGpuMemory {
+            volume: source.to_owned(),
+            bytes: levels.iter().map(|l| voxels_of(l.dims)).sum::<u64>() * bytes_per_texel as u64,
+            why: error.to_string().split_whitespace().collect::<Vec<_>>().join(" "),
+        });
+    }
+    for (k, level) in levels.iter().enumerate() {
+        let [w, h, d] = level.dims;
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: k as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            &level_bytes(level.texels, encoding),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_texel * w), rows_per_image: Some(h) },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
+        );
+    }
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    Ok((texture, view))
 }
 
 /// A level's texels as the texture's bytes.
@@ -442,8 +548,12 @@ fn stored_range([a, b]: [f32; 2], encoding: Option<ScalarEncoding>) -> [f32; 2] 
 
 /// A range grid on the GPU (`Rg32Float`), each cell's range as [`stored_range`].
 fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGrid, encoding: Option<ScalarEncoding>) -> wgpu::TextureView {
-    let texels: Vec<[f32; 2]> = grid.ranges.iter().map(|&r| stored_range(r, encoding)).collect();
-    upload_cells(device, queue, "f ranges", grid.dims, wgpu::TextureFormat::Rg32Float, bytemuck::cast_slice(&texels))
+    let plane = grid.dims[0] as usize * grid.dims[1] as usize;
+    upload_cells_with(device, queue, "f ranges", grid.dims, wgpu::TextureFormat::Rg32Float, |z0, z1| {
+        let texels: Vec<[f32; 2]> =
+            grid.ranges[z0 as usize * plane..z1 as usize * plane].iter().map(|&r| stored_range(r, encoding)).collect();
+        bytemuck::cast_slice(&texels).to_vec()
+    })
 }
 
 fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid) -> MacrocellTexture {
@@ -467,11 +577,29 @@ fn upload_cells(
     format: wgpu::TextureFormat,
     texels: &[u8],
 ) -> wgpu::TextureView {
+    let plane_bytes = texels.len() / dims[2] as usize;
+    upload_cells_with(device, queue, label, dims, format, |z0, z1| texels[z0 as usize * plane_bytes..z1 as usize * plane_bytes].to_vec())
+}
+
+/// Bytes of a grid an upload writes, submits and waits for at a time: a
+/// large volume's finest grids take hundreds of MB, whose staging copy would
+/// otherwise join the CPU copy all at once.
+const GRID_PIECE_BYTES: usize = 32 << 20;
+
+/// [`upload_cells`] with the texels of planes `[z0, z1)` made by `planes`,
+/// a piece at a time.
+fn upload_cells_with(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    dims: [u32; 3],
+    format: wgpu::TextureFormat,
+    planes: impl Fn(u32, u32) -> Vec<u8>,
+) -> wgpu::TextureView {
     let [w, h, d] = dims;
-    let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d };
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
-        size,
+        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D3,
@@ -480,11 +608,27 @@ fn upload_cells(
         view_formats: &[],
     });
     let bytes_per_texel = format.block_copy_size(None).expect("an uncompressed colour format");
-    queue.write_texture(
-        texture.as_image_copy(),
-        texels,
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_texel * w), rows_per_image: Some(h) },
-        size,
-    );
+    let plane_bytes = (bytes_per_texel * w * h) as usize;
+    let piece = (GRID_PIECE_BYTES / plane_bytes).max(1) as u32;
+    let pieces = d.div_ceil(piece);
+    for k in 0..pieces {
+        let (z0, z1) = (k * piece, ((k + 1) * piece).min(d));
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: 0, y: 0, z: z0 },
+                aspect: wgpu::TextureAspect::All,
+            },
+            &planes(z0, z1),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_texel * w), rows_per_image: Some(h) },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: z1 - z0 },
+        );
+        if pieces > 1 {
+            queue.submit([]);
+            // A lost device shows in the frame's own submission.
+            let _ = device.poll(wgpu::PollType::wait_indefinitely());
+        }
+    }
     texture.create_view(&Default::default())
 }

@@ -21,7 +21,8 @@ pub struct RangeGrid {
     /// Cells per axis.
     pub dims: [u32; 3],
     /// Data values, or alphas in [0, 1]; x fastest.
-    pub ranges: Vec<[f32; 2]>,
+    /// Shared: a scalar volume's finest grid is also its TF occupancy's input.
+    pub ranges: std::sync::Arc<Vec<[f32; 2]>>,
 }
 
 impl RangeGrid {
@@ -33,7 +34,7 @@ impl RangeGrid {
             Texels::Scalar(values) => cell_ranges(level.dims, dims, span, |i| values[i]),
             Texels::Rgba8(voxels) => cell_ranges(level.dims, dims, span, |i| voxels[i][3] as f32 / 255.0),
         };
-        Self { cell, dims, ranges }
+        Self { cell, dims, ranges: ranges.into() }
     }
 
     /// The grid with twice the cell size: the dilated box of a cell of size 2s
@@ -45,7 +46,7 @@ impl RangeGrid {
             |child| self.ranges[child],
             |r, c| [r[0].min(c[0]), r[1].max(c[1])],
         );
-        Self { cell: self.cell * 2, dims, ranges }
+        Self { cell: self.cell * 2, dims, ranges: ranges.into() }
     }
 
     /// Grids for every size in [`CELL_SIZES`], the first built from `level`.

@@ -17,6 +17,7 @@ pub mod progress;
 pub mod scalar_skip;
 pub mod skip_grids;
 pub mod slices;
+pub mod stream;
 
 use glam::Vec3;
 

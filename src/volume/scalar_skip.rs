@@ -34,7 +34,7 @@ pub struct CellRanges {
     /// Cells per axis.
     pub dims: [u32; 3],
     /// x fastest.
-    pub ranges: Vec<[f32; 2]>,
+    pub ranges: std::sync::Arc<Vec<[f32; 2]>>,
 }
 
 /// The value ranges of a scalar volume's skipping cells (built once).
@@ -170,7 +170,10 @@ impl ScalarRanges {
         let reach = (0..mips.level_count())
             .map(|k| {
                 let level = mips.level(volume, k);
-                CellRanges { dims: reach_dims, ranges: value_ranges(level, reach_dims, ReachOccupancy::texel_span(reach_dims, level.dims)) }
+                CellRanges {
+                    dims: reach_dims,
+                    ranges: value_ranges(level, reach_dims, ReachOccupancy::texel_span(reach_dims, level.dims)).into(),
+                }
             })
             .collect();
         Self { level0_dims: volume.dims, macrocells, reach, reach_cell_world }
