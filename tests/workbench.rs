@@ -623,7 +623,7 @@ fn dragging_previews_at_lower_cost_and_refines_after() {
     assert_eq!(harness.state().viewport.size, full, "full quality once the drag ends");
 }
 
-// ---- Ray inspector and slice viewer ----
+// ---- Ray inspector (the slice views are in tests/workbench_slices.rs) ----
 
 use volwb::inspect::{self, pixel_at};
 use volwb::reference::Scene;
@@ -851,27 +851,6 @@ fn inspector_in_compare_mode_traces_the_same_pixel_in_every_view() {
     assert!(b.trace.samples.iter().any(|s| s.illumination < 0.99), "the pinned ray is shadowed somewhere");
     assert!(a.light.is_none() && b.light.is_some());
     let _ = harness.get_by_label_contains("Views: A solid, B dashed");
-}
-
-#[test]
-fn slice_viewer_shows_the_level_and_marks_the_shadow_mip() {
-    let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1024.0, 720.0));
-    {
-        let app = harness.state_mut();
-        app.slices.open = true;
-        app.slices.level = 2;
-        app.slices.channel = volwb::volume::slices::SliceChannel::Alpha;
-    }
-    harness.run();
-    // house64, level 2: 16^3, and the preset's shadow mip 2 is that level.
-    let _ = harness.get_by_label_contains("level 2 (16 x 16 x 16), z = 8");
-    let _ = harness.get_by_label("2 (shadow mip)");
-    let _ = harness.get_by_label("16.0 KiB");
-    harness.get_by_label("y").click();
-    harness.run();
-    assert_eq!(harness.state().slices.axis, volwb::volume::slices::Axis::Y);
-    harness.step();
-    harness.snapshot("slice_viewer");
 }
 
 #[test]

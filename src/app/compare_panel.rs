@@ -16,7 +16,8 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         ui.toggle_value(&mut app.inspector.open, "Ray inspector (I)")
             .on_hover_text("Click a pixel to pin its ray; Shift follows the pointer");
-        ui.toggle_value(&mut app.slices.open, "Volume slices").on_hover_text("Slices of every mip level");
+        ui.toggle_value(&mut app.slices.open, "Volume slices")
+            .on_hover_text("The 3D view with axial, coronal and sagittal slices sharing a crosshair, at any mip level");
         ui.toggle_value(&mut app.convergence.open, "Step convergence")
             .on_hover_text("PSNR and GPU time against steps, shadow steps or shadow mip");
         ui.separator();

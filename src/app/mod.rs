@@ -11,6 +11,7 @@ pub mod compare;
 pub mod compare_panel;
 pub mod compare_view;
 pub mod convergence;
+pub mod crosshair;
 pub mod cut;
 pub mod cut_overlay;
 pub mod difference;
@@ -30,6 +31,7 @@ pub mod preset_panel;
 pub mod preset_watch;
 pub mod presets;
 pub mod recent;
+pub mod slice_layout;
 pub mod slice_viewer;
 pub mod start;
 pub mod time;
@@ -548,6 +550,14 @@ impl WorkbenchApp {
         }
     }
 
+    /// The inspector's pinned ray of the single view inside the box (entry,
+    /// exit), for the slice views.
+    fn inspector_ray(&self) -> Option<(glam::DVec3, glam::DVec3)> {
+        let trace = &self.inspector.trace_of(0).filter(|_| self.inspector.open && self.inspector.pin.is_some())?.trace;
+        let hit = trace.hit?;
+        Some((trace.at(hit.tmin), trace.at(hit.tmax)))
+    }
+
     /// The state undo covers.
     pub fn undo_state(&self) -> UndoState {
         UndoState { params: self.params.clone(), compare: self.compare.settings.clone() }
@@ -814,6 +824,7 @@ impl WorkbenchApp {
         let callback = self.view_callback(ui.ctx(), 0, self.params.clone(), size);
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
         self.draw_cut_overlay(ui, rect);
+        self.draw_crosshair(ui, rect);
         self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect), 0, rect);
         self.band_progress_plate(ui, rect);
         self.error_plate(ui, rect);
@@ -950,11 +961,20 @@ impl eframe::App for WorkbenchApp {
         if !self.inspector.open && self.inspector.pin.is_some() {
             self.inspector.unpin();
         }
-        egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
         if self.slices.open {
-            let sources = slice_viewer::SliceSources { volume: self.volumes.cpu.as_deref(), params: &self.params, compare: &self.compare };
-            slice_viewer::window(&mut self.slices, sources, &ctx);
+            let sources = slice_viewer::SliceSources {
+                volume: self.volumes.cpu.as_deref(),
+                params: &self.params,
+                compare: &self.compare,
+                crop_enabled: self.cut.crop_enabled,
+                inspector_ray: self.inspector_ray().filter(|_| !self.compare.enabled),
+            };
+            egui::Panel::right("slices")
+                .resizable(true)
+                .default_size(300.0)
+                .show(ui, |ui| slice_viewer::panel(&mut self.slices, &sources, ui));
         }
+        egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
         if self.convergence.open || self.convergence.running.is_some() {
             convergence::window(self, &ctx);
         }
