@@ -365,7 +365,9 @@ fn slice_pane(
         moved.set_in_plane(axis, dims, uv_in(image, pos));
         state.crosshair = Some(moved);
     }
-    if response.hovered() {
+    // The pointer's place, not `hovered()`: a frame that gathered a click
+    // elsewhere, a move and wheel events (a slow frame) still steps.
+    if ui.rect_contains_pointer(image) {
         let steps = state.wheel_steps(ui) + page_steps(ui);
         if steps != 0 {
             let mut moved = state.crosshair_for(dims);
