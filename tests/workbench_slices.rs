@@ -206,3 +206,42 @@ fn snapshot_of_the_slice_layout() {
     harness.step();
     harness.snapshot("slice_layout");
 }
+
+/// Pixels of the inspector ray's colour (120, 220, 255, give or take
+/// anti-aliasing) inside `rect` of the rendered window.
+fn ray_pixels(harness: &mut Harness<'_, WorkbenchApp>, rect: egui::Rect) -> usize {
+    harness.step();
+    let screen = harness.render().expect("render");
+    let (x0, y0) = (rect.min.x.ceil() as u32, rect.min.y.ceil() as u32);
+    let (x1, y1) = (rect.max.x.floor() as u32, rect.max.y.floor() as u32);
+    (y0..y1)
+        .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let [r, g, b, _] = screen.get_pixel(x, y).0;
+            r.abs_diff(120) < 30 && g.abs_diff(220) < 30 && b.abs_diff(255) < 30
+        })
+        .count()
+}
+
+#[test]
+fn the_inspectors_pinned_ray_is_drawn_in_the_slices() {
+    let mut harness = slices_harness(test_options(params()));
+    // The crosshair's lines away from the view's centre, where the ray is.
+    harness.state_mut().slices.crosshair = Some(volwb::app::crosshair::Crosshair { voxel: [10, 10, 10] });
+    let coronal = harness.state().slices.shown(Axis::Y).unwrap().rect.unwrap();
+    let before = ray_pixels(&mut harness, coronal);
+    harness.key_press(egui::Key::I);
+    harness.run();
+    let view = harness.state().viewport.rect.expect("the 3D view is drawn");
+    let pos = view.center();
+    harness.drag_at(pos);
+    harness.run();
+    harness.drop_at(pos);
+    harness.run();
+    assert!(harness.state().inspector.pin.is_some(), "the click pinned a ray");
+    // The eye looks along -z at the house: in the coronal slice (x right, z
+    // down) the ray is a line from the front face to the back.
+    let coronal = harness.state().slices.shown(Axis::Y).unwrap().rect.unwrap();
+    let after = ray_pixels(&mut harness, coronal);
+    assert!(after > before + 20, "the ray shows in the coronal slice: {before} -> {after} pixels");
+}
