@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::params::RenderParams;
+use crate::params::{RenderParams, Transfer};
 use crate::preset;
 
 use super::WorkbenchApp;
@@ -23,6 +23,9 @@ pub struct PresetEntry {
     pub error: Option<String>,
     /// From the user's folder (else the project's).
     pub user: bool,
+    /// Whether it sets its own transfer function (SPEC §6 `[transfer]`),
+    /// which only a scalar volume uses ([`super::gallery`] sorts by it).
+    pub sets_transfer: bool,
 }
 
 /// The preset the current parameters came from (or were last saved to).
@@ -99,11 +102,11 @@ fn scan_dir(dir: &Path, user: bool) -> Vec<PresetEntry> {
         .into_iter()
         .map(|path| {
             let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            let (description, error) = match preset::load(&path) {
-                Ok(p) => (p.description, None),
-                Err(e) => (None, Some(e.to_string())),
+            let (description, error, sets_transfer) = match preset::load(&path) {
+                Ok(p) => (p.description, None, p.transfer != Transfer::default()),
+                Err(e) => (None, Some(e.to_string()), false),
             };
-            PresetEntry { path, name, description, error, user }
+            PresetEntry { path, name, description, error, user, sets_transfer }
         })
         .collect()
 }
@@ -222,6 +225,25 @@ impl WorkbenchApp {
                     self.apply_preset(path, params);
                 }
             },
+        }
+    }
+
+    /// Applies a preset to the volume shown (the gallery's click): its
+    /// parameters replace the current ones, but its own volume and label
+    /// volume are not opened. All or nothing, one undo step, as [`Self::load_preset`].
+    pub fn apply_preset_on_current_volume(&mut self, path: &Path) {
+        self.presets.status = None;
+        match preset::load(path) {
+            Ok(params) => {
+                let on_this_volume =
+                    RenderParams { volume: self.params.volume.clone(), label_volume: self.params.label_volume.clone(), ..params };
+                self.apply_preset(path, on_this_volume);
+                // Its volume is not the one shown: the dirty marker compares the parameters only.
+                if let Some(loaded) = &mut self.presets.loaded {
+                    loaded.volume = None;
+                }
+            }
+            Err(e) => self.presets.error = Some(format!("Not loaded, nothing changed: {e}")),
         }
     }
 
