@@ -15,6 +15,7 @@ pub mod cut;
 pub mod cut_overlay;
 pub mod difference;
 pub mod export;
+pub mod gallery;
 pub mod gradient_editor;
 pub mod history;
 pub mod hot_reload;
@@ -207,6 +208,8 @@ pub struct WorkbenchApp {
     pub inspector: inspector::InspectorState,
     pub slices: slice_viewer::SliceViewerState,
     pub convergence: convergence::ConvergenceState,
+    /// The preset gallery's window and thumbnails.
+    pub gallery: gallery::GalleryState,
     load_synchronously: bool,
     /// Says that a typed value was clamped to its range.
     pub clamp_notice: Option<String>,
@@ -308,6 +311,7 @@ impl WorkbenchApp {
             inspector: inspector::InspectorState::default(),
             slices: slice_viewer::SliceViewerState::default(),
             convergence: convergence::ConvergenceState::default(),
+            gallery: gallery::GalleryState::default(),
             load_synchronously: options.load_synchronously,
             volumes: VolumeState::new(options.persist_recent),
             clamp_notice: None,
@@ -957,6 +961,9 @@ impl eframe::App for WorkbenchApp {
         }
         if self.convergence.open || self.convergence.running.is_some() {
             convergence::window(self, &ctx);
+        }
+        if self.gallery.open {
+            gallery::window(self, &ctx);
         }
 
         // A run of changes while something is held is one undo step.

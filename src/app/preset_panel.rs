@@ -72,6 +72,9 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         if ui.button("Refresh list").on_hover_text("Read the preset folders again").clicked() {
             app.presets.rescan();
         }
+        if ui.button("Gallery...").on_hover_text("Thumbnails of every preset on this volume; click one to apply it").clicked() {
+            app.gallery.open = true;
+        }
     });
     ui.horizontal(|ui| {
         let label = ui.label("Name");

@@ -1,0 +1,215 @@
+//! The gallery's thumbnail thread: one long-lived thread with its own
+//! [`OffscreenRenderer`] on the app's device renders the jobs it is sent, one
+//! after another, and sends each image back; the UI thread only sends and
+//! polls, so it never waits for a render.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex};
+use std::time::SystemTime;
+
+use image::RgbaImage;
+
+use crate::params::RenderParams;
+use crate::preset::{self, PresetError};
+use crate::render::context::GpuContext;
+use crate::render::{OffscreenRenderer, RenderError};
+
+use super::super::CpuVolume;
+use super::super::background::panic_message;
+
+/// Thumbnail size in pixels.
+pub const THUMBNAIL_SIZE: [u32; 2] = [96, 96];
+/// At most this many steps along each ray: lavapipe renders a thumbnail of
+/// the 512-step preset in about the time of this many.
+pub const THUMBNAIL_MAX_STEPS: u32 = 96;
+/// At most this many shadow steps per sample.
+pub const THUMBNAIL_MAX_SHADOW_STEPS: u32 = 8;
+
+/// Which volume a thumbnail shows: a load ([`CpuVolume::generation`]) and
+/// the frame of a 4D volume.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct VolumeStamp {
+    pub generation: u64,
+    pub frame: u32,
+}
+
+impl VolumeStamp {
+    pub fn of(volume: &CpuVolume) -> Self {
+        Self { generation: volume.generation, frame: volume.frame }
+    }
+}
+
+/// What a thumbnail is cached by: the volume, and the preset file as it was
+/// on disk (a saved change gives a new key, so it is rendered again).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct ThumbnailKey {
+    pub volume: VolumeStamp,
+    pub path: PathBuf,
+    pub modified: Option<SystemTime>,
+}
+
+impl ThumbnailKey {
+    /// The key of the preset at `path` on the volume `volume` now.
+    pub fn now(volume: VolumeStamp, path: &Path) -> Self {
+        let modified = std::fs::metadata(path).and_then(|m| m.modified()).ok();
+        Self { volume, path: path.to_path_buf(), modified }
+    }
+}
+
+/// Why a thumbnail has no image.
+#[derive(thiserror::Error, Debug)]
+pub enum ThumbnailError {
+    #[error(transparent)]
+    Preset(#[from] PresetError),
+    #[error("could not render: {0}")]
+    Render(#[from] RenderError),
+    #[error("the thumbnail renderer could not start: {0}")]
+    Setup(String),
+    #[error("the thumbnail thread panicked: {0}")]
+    Panicked(String),
+    #[error("could not start the thumbnail thread: {0}")]
+    Spawn(String),
+}
+
+/// A finished thumbnail.
+pub struct RenderedThumbnail {
+    pub key: ThumbnailKey,
+    pub image: Result<RgbaImage, ThumbnailError>,
+}
+
+struct ThumbnailJob {
+    key: ThumbnailKey,
+    volume: Arc<CpuVolume>,
+}
+
+/// What a thumbnail renders of `preset`: the preset on the current volume
+/// (its own volume and label volume are not read), with at most
+/// [`THUMBNAIL_MAX_STEPS`] steps and [`THUMBNAIL_MAX_SHADOW_STEPS`] shadow steps.
+pub fn thumbnail_params(preset: &RenderParams) -> RenderParams {
+    RenderParams {
+        volume: None,
+        label_volume: None,
+        steps: preset.steps.min(THUMBNAIL_MAX_STEPS),
+        shadow_steps: preset.shadow_steps.min(THUMBNAIL_MAX_SHADOW_STEPS),
+        accumulate: 1,
+        ..preset.clone()
+    }
+}
+
+/// The thumbnail thread, as the UI thread sees it.
+pub struct ThumbnailWorker {
+    jobs: Sender<ThumbnailJob>,
+    done: Receiver<RenderedThumbnail>,
+    /// The volume thumbnails are wanted of: jobs of any other are dropped
+    /// unrendered (the volume changed while they waited).
+    wanted: Arc<Mutex<Option<VolumeStamp>>>,
+}
+
+impl ThumbnailWorker {
+    /// Starts the thread; its renderer is built there, on the first job.
+    pub fn spawn(ctx: GpuContext) -> Result<Self, ThumbnailError> {
+        let (jobs, job_receiver) = channel();
+        let (done_sender, done) = channel();
+        let wanted = Arc::new(Mutex::new(None));
+        let thread_wanted = wanted.clone();
+        std::thread::Builder::new()
+            .name("thumbnails".to_owned())
+            .spawn(move || run(ctx, &job_receiver, &done_sender, &thread_wanted))
+            .map_err(|e| ThumbnailError::Spawn(e.to_string()))?;
+        Ok(Self { jobs, done, wanted })
+    }
+
+    /// Drops the jobs of any volume but `volume` that are still waiting.
+    pub fn want(&self, volume: VolumeStamp) {
+        *self.wanted.lock().unwrap_or_else(|e| e.into_inner()) = Some(volume);
+    }
+
+    /// Queues the thumbnail `key` of `volume`; false when the thread is gone.
+    pub fn request(&self, key: ThumbnailKey, volume: Arc<CpuVolume>) -> bool {
+        self.jobs.send(ThumbnailJob { key, volume }).is_ok()
+    }
+
+    /// The thumbnails finished since the last call.
+    pub fn finished(&self) -> Vec<RenderedThumbnail> {
+        self.done.try_iter().collect()
+    }
+}
+
+/// The thread: renders each job whose volume is still wanted, until the app
+/// drops its [`ThumbnailWorker`].
+fn run(ctx: GpuContext, jobs: &Receiver<ThumbnailJob>, done: &Sender<RenderedThumbnail>, wanted: &Mutex<Option<VolumeStamp>>) {
+    let mut ctx = Some(ctx);
+    let mut renderer: Option<Result<OffscreenRenderer, String>> = None;
+    let mut uploaded: Option<VolumeStamp> = None;
+    for job in jobs {
+        if *wanted.lock().unwrap_or_else(|e| e.into_inner()) != Some(job.key.volume) {
+            continue;
+        }
+        let renderer = renderer.get_or_insert_with(|| match ctx.take() {
+            Some(ctx) => OffscreenRenderer::new(ctx).map_err(|e| e.to_string()),
+            None => Err("no device".to_owned()),
+        });
+        let image = match renderer {
+            Ok(renderer) => catch_unwind(AssertUnwindSafe(|| render_job(renderer, &mut uploaded, &job))).unwrap_or_else(|payload| {
+                uploaded = None;
+                Err(ThumbnailError::Panicked(panic_message(payload.as_ref())))
+            }),
+            Err(e) => Err(ThumbnailError::Setup(e.clone())),
+        };
+        if done.send(RenderedThumbnail { key: job.key, image }).is_err() {
+            return;
+        }
+    }
+}
+
+fn render_job(
+    renderer: &mut OffscreenRenderer,
+    uploaded: &mut Option<VolumeStamp>,
+    job: &ThumbnailJob,
+) -> Result<RgbaImage, ThumbnailError> {
+    let params = thumbnail_params(&preset::load(&job.key.path)?);
+    if *uploaded != Some(job.key.volume) {
+        *uploaded = None;
+        renderer.set_volume(&job.volume.volume, &job.volume.mips)?;
+        *uploaded = Some(job.key.volume);
+    }
+    let [w, h] = THUMBNAIL_SIZE;
+    Ok(renderer.render(&params, w, h)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thumbnails_cap_the_steps_and_read_no_other_volume() {
+        let preset = RenderParams {
+            steps: 512,
+            shadow_steps: 64,
+            volume: Some("../data/x.raw".to_owned()),
+            label_volume: Some("l.raw".to_owned()),
+            accumulate: 8,
+            ..RenderParams::default()
+        };
+        let thumb = thumbnail_params(&preset);
+        assert_eq!((thumb.steps, thumb.shadow_steps, thumb.accumulate), (THUMBNAIL_MAX_STEPS, THUMBNAIL_MAX_SHADOW_STEPS, 1));
+        assert_eq!((thumb.volume, thumb.label_volume), (None, None));
+        let cheap = RenderParams { steps: 32, shadow_steps: 4, ..RenderParams::default() };
+        assert_eq!((thumbnail_params(&cheap).steps, thumbnail_params(&cheap).shadow_steps), (32, 4));
+    }
+
+    #[test]
+    fn a_saved_change_gives_a_new_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.toml");
+        std::fs::write(&path, "version = 1\n").unwrap();
+        let volume = VolumeStamp { generation: 1, frame: 0 };
+        let before = ThumbnailKey::now(volume, &path);
+        let file = std::fs::File::options().write(true).open(&path).unwrap();
+        file.set_modified(SystemTime::now() + std::time::Duration::from_secs(5)).unwrap();
+        assert_ne!(ThumbnailKey::now(volume, &path), before);
+        assert_ne!(ThumbnailKey::now(VolumeStamp { generation: 2, frame: 0 }, &path).volume, before.volume);
+    }
+}
