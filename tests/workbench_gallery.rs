@@ -65,8 +65,14 @@ fn wait_for_thumbnails(harness: &mut Harness<'_, WorkbenchApp>) {
 }
 
 fn thumbnail_image(app: &WorkbenchApp, name: &str) -> RgbaImage {
+    thumbnail_at(app, &preset(name))
+}
+
+/// The finished thumbnail of the preset file at `path`.
+fn thumbnail_at(app: &WorkbenchApp, path: &Path) -> RgbaImage {
     let volume = app.volumes.cpu.as_deref().expect("a volume");
-    match app.gallery.thumbnail(volume, &preset(name)) {
+    let name = path.display();
+    match app.gallery.thumbnail(volume, path) {
         Some(Thumbnail::Ready { image, .. }) => image.clone(),
         Some(Thumbnail::Failed(e)) => panic!("{name}: no thumbnail: {e}"),
         Some(Thumbnail::Rendering) => panic!("{name}: still rendering"),
@@ -154,4 +160,37 @@ fn snapshot_of_the_gallery_on_a_scalar_volume() {
     open_gallery(&mut harness);
     wait_for_thumbnails(&mut harness);
     harness.snapshot("gallery_1280x800");
+}
+
+#[test]
+fn a_preset_saved_again_is_rendered_again_and_the_others_are_kept() {
+    let user = tempfile::tempdir().unwrap();
+    let mine = user.path().join("mine.toml");
+    let composite = std::fs::read_to_string(preset("4-composite")).unwrap();
+    let write = |background: &str, modified: std::time::SystemTime| {
+        std::fs::write(&mine, composite.replace("background = [0.8, 0.8, 1.0]", background)).unwrap();
+        std::fs::File::options().write(true).open(&mine).unwrap().set_modified(modified).unwrap();
+    };
+    let saved = std::time::SystemTime::now();
+    write("background = [0.0, 0.0, 0.0]", saved);
+    let options = AppOptions { user_preset_dir: Some(user.path().to_path_buf()), ..options(VOLUME) };
+    let mut harness = harness_with(options, egui::vec2(1280.0, 800.0));
+    open_gallery(&mut harness);
+    let _ = harness.get_by_label("Apply preset mine");
+    wait_for_thumbnails(&mut harness);
+    let black = thumbnail_at(harness.state(), &mine);
+    let shadows = thumbnail_image(harness.state(), "5-shadows");
+    let cached = harness.state().gallery.cached();
+
+    // Saved again (by another program) with another background.
+    write("background = [1.0, 1.0, 1.0]", saved + std::time::Duration::from_secs(10));
+    harness.step();
+    let app = harness.state();
+    let volume = app.volumes.cpu.as_deref().unwrap();
+    assert!(matches!(app.gallery.thumbnail(volume, &mine), Some(Thumbnail::Rendering)), "the changed file renders again");
+    assert_eq!(app.gallery.rendering(), 1, "only it");
+    assert_eq!(app.gallery.cached(), cached, "the old image of it is dropped");
+    assert_eq!(thumbnail_image(app, "5-shadows"), shadows, "the others are kept");
+    wait_for_thumbnails(&mut harness);
+    assert_ne!(thumbnail_at(harness.state(), &mine), black, "the new file's thumbnail");
 }
