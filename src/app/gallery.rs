@@ -35,6 +35,8 @@ pub enum Thumbnail {
     Ready {
         image: RgbaImage,
         texture: egui::TextureHandle,
+        /// Why the preset shows little of this volume, when it is plain.
+        note: Option<String>,
     },
     Failed(String),
 }
@@ -84,12 +86,12 @@ impl GalleryState {
         for done in worker.finished() {
             let Some(slot) = self.thumbnails.get_mut(&done.key) else { continue };
             *slot = match done.image {
-                Ok(image) => {
+                Ok(worker::PresetImage { image, note }) => {
                     let size = [image.width() as usize, image.height() as usize];
                     let pixels = egui::ColorImage::from_rgba_unmultiplied(size, image.as_raw());
                     let name = format!("gallery {}", done.key.path.display());
                     let texture = ctx.load_texture(name, pixels, egui::TextureOptions::LINEAR);
-                    Thumbnail::Ready { image, texture }
+                    Thumbnail::Ready { image, texture, note }
                 }
                 Err(e) => Thumbnail::Failed(e.to_string()),
             };
@@ -192,8 +194,12 @@ fn card(ui: &mut egui::Ui, entry: &PresetEntry, thumbnail: Option<&Thumbnail>, s
          the preset's own settings apply when it is clicked"
     );
     let mut hover = format!("{}\n{}\n{how}", entry.description.as_deref().unwrap_or("(no description)"), entry.path.display());
+    let mut note = None;
     let button = match thumbnail {
-        Some(Thumbnail::Ready { texture, .. }) => egui::Button::image(egui::Image::new((texture.id(), size))),
+        Some(Thumbnail::Ready { texture, note: why, .. }) => {
+            note = why.as_deref();
+            egui::Button::image(egui::Image::new((texture.id(), size)))
+        }
         Some(Thumbnail::Failed(e)) => {
             hover = format!("{hover}\nNo thumbnail: {e}");
             egui::Button::new(RichText::new("no thumbnail").small()).min_size(size)
@@ -203,6 +209,9 @@ fn card(ui: &mut egui::Ui, entry: &PresetEntry, thumbnail: Option<&Thumbnail>, s
     let mut clicked = false;
     ui.allocate_ui_with_layout(egui::vec2(CARD_WIDTH, h as f32 + 60.0), egui::Layout::top_down(egui::Align::Center), |ui| {
         ui.set_width(CARD_WIDTH);
+        if let Some(why) = note {
+            hover = format!("{hover}\nLittle to see on this volume: {why}");
+        }
         let response = ui.add(button.selected(selected)).on_hover_text(hover).accessible_name(format!("Apply preset {}", entry.name));
         clicked = response.clicked();
         let name = if entry.user { format!("{} (user)", entry.name) } else { entry.name.clone() };
@@ -211,7 +220,12 @@ fn card(ui: &mut egui::Ui, entry: &PresetEntry, thumbnail: Option<&Thumbnail>, s
         let (rect, _) = ui.allocate_exact_size(egui::vec2(CARD_WIDTH, height), egui::Sense::hover());
         let mut text = ui.new_child(egui::UiBuilder::new().max_rect(rect).layout(egui::Layout::top_down(egui::Align::Min)));
         text.set_clip_rect(rect.intersect(ui.clip_rect()));
-        text.add(egui::Label::new(RichText::new(entry.description.as_deref().unwrap_or("")).small().weak()).wrap());
+        // Why a thumbnail is empty, in place of the description (which is in the tooltip).
+        let description = match note {
+            Some(why) => RichText::new(format!("Little to see: {why}")).small().color(ui.visuals().warn_fg_color),
+            None => RichText::new(entry.description.as_deref().unwrap_or("")).small().weak(),
+        };
+        text.add(egui::Label::new(description).wrap());
     });
     clicked
 }

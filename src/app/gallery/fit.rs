@@ -3,6 +3,8 @@
 //! written for scalar data), then the stage presets; an RGBA volume only the
 //! stage presets, since SPEC §6 ignores a transfer function there.
 
+use crate::params::RenderParams;
+
 use super::super::presets::PresetEntry;
 
 /// A group of the gallery, shown under its own heading.
@@ -50,9 +52,27 @@ pub fn left_out(entries: &[PresetEntry], scalar: bool) -> usize {
     entries.iter().filter(|e| e.error.is_none()).count() - offered(entries, scalar).len()
 }
 
+/// Why `preset` shows little of a volume whose values span `data_range`:
+/// its transfer function's range lies wholly beside them (a CT window on an
+/// MR volume), so every voxel takes the colour of one end of the TF.
+pub fn transfer_misses_data(preset: &RenderParams, data_range: Option<[f32; 2]>) -> Option<String> {
+    let ([lo, hi], [min, max]) = (preset.transfer.range?, data_range?);
+    (hi < min || lo > max).then(|| format!("its TF range {lo} to {hi} misses the data's {min} to {max}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_ct_window_misses_an_mr_volume() {
+        let ct = crate::preset::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/presets/ct-bone.toml"))).unwrap();
+        let note = transfer_misses_data(&ct, Some([0.0, 255.0])).expect("1100-2600 misses 0-255");
+        assert!(note.contains("1100 to 2600") && note.contains("0 to 255"), "{note}");
+        assert_eq!(transfer_misses_data(&ct, Some([-1000.0, 3000.0])), None);
+        assert_eq!(transfer_misses_data(&ct, None), None, "RGBA volumes have no values to miss");
+        assert_eq!(transfer_misses_data(&RenderParams::default(), Some([0.0, 1.0])), None, "no range: the data's");
+    }
 
     fn entry(name: &str, sets_transfer: bool, user: bool) -> PresetEntry {
         PresetEntry { path: format!("{name}.toml").into(), name: name.to_owned(), description: None, error: None, user, sets_transfer }

@@ -76,7 +76,15 @@ pub enum ThumbnailError {
 /// A finished thumbnail.
 pub struct RenderedThumbnail {
     pub key: ThumbnailKey,
-    pub image: Result<RgbaImage, ThumbnailError>,
+    pub image: Result<PresetImage, ThumbnailError>,
+}
+
+/// A preset's thumbnail and what it says of the preset on this volume.
+pub struct PresetImage {
+    pub image: RgbaImage,
+    /// Why the preset shows little here, when it is plain from its keys
+    /// ([`super::fit::transfer_misses_data`]).
+    pub note: Option<String>,
 }
 
 struct ThumbnailJob {
@@ -168,15 +176,16 @@ fn render_job(
     renderer: &mut OffscreenRenderer,
     uploaded: &mut Option<VolumeStamp>,
     job: &ThumbnailJob,
-) -> Result<RgbaImage, ThumbnailError> {
+) -> Result<PresetImage, ThumbnailError> {
     let params = thumbnail_params(&preset::load(&job.key.path)?);
+    let note = super::fit::transfer_misses_data(&params, job.volume.volume.data_range());
     if *uploaded != Some(job.key.volume) {
         *uploaded = None;
         renderer.set_volume(&job.volume.volume, &job.volume.mips)?;
         *uploaded = Some(job.key.volume);
     }
     let [w, h] = THUMBNAIL_SIZE;
-    Ok(renderer.render(&params, w, h)?)
+    Ok(PresetImage { image: renderer.render(&params, w, h)?, note })
 }
 
 #[cfg(test)]
