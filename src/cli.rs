@@ -440,7 +440,10 @@ fn frame_warnings<'a>(spec: &str, volume: &Volume, level_count: u32, renders: im
             add("lod = \"auto\" is not built yet: every sample reads level 0, as lod = \"exact\"".to_owned());
         }
         if params.ram_budget_mb != 0 {
-            add(format!("ram_budget_mb = {}: {spec} is read into RAM whole (OME-Zarr stores past the budget are streamed)", params.ram_budget_mb));
+            add(format!(
+                "ram_budget_mb = {}: {spec} is read into RAM whole (OME-Zarr stores past the budget are streamed)",
+                params.ram_budget_mb
+            ));
         }
         if params.stage == Stage::Iso {
             let iso = params.effective_iso_value(volume.data_range());
