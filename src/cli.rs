@@ -378,7 +378,7 @@ fn load_volume_quietly<'a>(
     let (spec, upsample) = (frame.volume_spec.as_str(), frame.upsample);
     let renders: Vec<&RenderParams> = renders.into_iter().collect();
     let mut messages = Vec::new();
-    let mut volume = load::load_channel(spec, frame.channel)?;
+    let mut volume = crate::progress_bar::with_progress(|| load::load_channel(spec, frame.channel))?;
     // SPEC §8: a 4D volume renders the frame `time` picks.
     if let Some(warning) = volume.time_warning(frame.params.time) {
         messages.push(format!("warning: {warning}"));
@@ -586,7 +586,7 @@ fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame) -> Result<(), C
     let ram = params.ram_budget_mb as u64 * 1024 * 1024;
     let started = std::time::Instant::now();
     let source = Arc::new(crate::volume::stream::ZarrPlanes::open(&frame.volume_spec, frame.channel, params.time)?);
-    let streamed = crate::volume::stream::StreamedVolume::build(source.as_ref(), ram / 2)?;
+    let streamed = crate::progress_bar::with_progress(|| crate::volume::stream::StreamedVolume::build(source.as_ref(), ram / 2))?;
     eprintln!(
         "note: {}: {:?} voxels read a slab at a time (ram_budget_mb = {}): built in {:.1} s, {} planes a run",
         frame.volume_spec,

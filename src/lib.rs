@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod params;
 pub mod preintegration;
 pub mod preset;
+pub mod progress_bar;
 pub mod reference;
 pub mod registry;
 pub mod render;

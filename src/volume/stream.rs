@@ -130,8 +130,10 @@ impl StreamedVolume {
 
         // Pass 1: the range.
         let (mut lo, mut hi, mut whole) = (f32::INFINITY, f32::NEG_INFINITY, true);
+        super::progress::begin("streaming: the data range", nz as u64);
         for &(z0, z1) in &runs {
             let values = source.read_planes(z0, z1)?;
+            super::progress::advance((z1 - z0) as u64);
             let (l, h, w) = values
                 .par_iter()
                 .fold(|| (f32::INFINITY, f32::NEG_INFINITY, true), |(l, h, w), &v| (l.min(v), h.max(v), w && v.fract() == 0.0))
@@ -153,7 +155,9 @@ impl StreamedVolume {
         let mut reach0 = MergedRanges::new(reach_dims);
         let mut reach1 = MergedRanges::new(reach_dims);
         let mut level2 = Vec::with_capacity(dims2.iter().map(|&d| d as usize).product());
+        super::progress::begin("streaming: levels and skip data", nz as u64);
         for &(z0, z1) in &runs {
+            super::progress::advance((z1 - z0) as u64);
             // One plane of each neighbour for the dilated macrocell spans.
             let (h0, h1) = (z0.saturating_sub(1), (z1 + 1).min(nz));
             let values = source.read_planes(h0, h1)?;
