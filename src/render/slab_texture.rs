@@ -168,7 +168,7 @@ impl SlabStore {
 
     /// Makes the textures hold `pass`'s planes (nothing to do when they
     /// do), a piece at a time: each piece's upload is submitted and waited
-    /// for before the next is read, so its staging copy is gone by then.
+    /// for before the next is written, so its staging copy is gone by then.
     pub fn hold(&self, device: &wgpu::Device, queue: &wgpu::Queue, pass: &SlabPass) -> Result<(), FormatError> {
         let mut resident = self.resident.lock().unwrap_or_else(|p| p.into_inner());
         if *resident == Some((pass.origin, pass.held)) {
@@ -177,7 +177,16 @@ impl SlabStore {
         let [w, h, _] = self.layout.dims;
         let plane = w as usize * h as usize;
         let layout = |bpt: u32| wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bpt * w), rows_per_image: Some(h) };
+        // Each piece after the first waits for the one before: its staging
+        // copy is freed then. A slab of one piece waits for nothing, so its
+        // upload overlaps the pass before it.
+        let written_before = std::cell::Cell::new(false);
         let write = |texture: &wgpu::Texture, z: u32, bytes: &[u8], bpt: u32| {
+            if written_before.replace(true) {
+                queue.submit([]);
+                // A lost device shows in the frame's own submission.
+                let _ = device.poll(wgpu::PollType::wait_indefinitely());
+            }
             let depth = (bytes.len() / (plane * bpt as usize)) as u32;
             let at = wgpu::TexelCopyTextureInfo {
                 texture,
@@ -186,9 +195,6 @@ impl SlabStore {
                 aspect: wgpu::TextureAspect::All,
             };
             queue.write_texture(at, bytes, layout(bpt), wgpu::Extent3d { width: w, height: h, depth_or_array_layers: depth });
-            queue.submit([]);
-            // A lost device shows in the frame's own submission.
-            let _ = device.poll(wgpu::PollType::wait_indefinitely());
         };
         let bpt = self.bytes_per_texel;
         let piece = (PIECE_BYTES / (plane as u64 * bpt as u64)).max(1) as u32;
