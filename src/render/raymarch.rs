@@ -1177,12 +1177,7 @@ impl RaymarchBindings {
         let segment_pipeline = pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar, self.has_labels));
         // Pass k writes image k % 2 and reads the other (pass 0 reads nothing).
         for k in 0..plan.passes {
-            let write = (k % 2) as usize;
-            let mut pass = begin_pass(encoder, "raymarch segment", &accumulation.views[write], first_writes.take());
-            pass.set_pipeline(&segment_pipeline);
-            pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
-            pass.set_bind_group(slots::GROUP_ACCUMULATION, &accumulation.reads[1 - write], &[]);
-            pass.draw(0..3, k..k + 1);
+            self.record_continuing_draw(encoder, &segment_pipeline, accumulation, (k, k), first_writes.take());
         }
         let last = ((plan.passes - 1) % 2) as usize;
         self.record_resolve(device, encoder, pipeline, params.stage, target, &accumulation.reads[last], last_writes);
@@ -1230,14 +1225,28 @@ impl RaymarchBindings {
         let segments = SegmentPlan::of(params).map_or(1, |plan| plan.passes);
         let slab_pipeline = pipeline.variant(device, &VariantKey::of(params, self.transfer_scalar, self.has_labels).in_slabs());
         for segment in 0..segments {
-            let write = (*draws % 2) as usize;
-            let mut pass = begin_pass(encoder, "raymarch slab", &accumulation.views[write], None);
-            pass.set_pipeline(&slab_pipeline);
-            pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
-            pass.set_bind_group(slots::GROUP_ACCUMULATION, &accumulation.reads[1 - write], &[]);
-            pass.draw(0..3, segment..segment + 1);
+            self.record_continuing_draw(encoder, &slab_pipeline, accumulation, (*draws, segment), None);
             *draws += 1;
         }
+    }
+
+    /// Records draw `index` of a multi-pass frame (split stage 5 or slabs)
+    /// with `pipeline`'s instance `instance`: it writes image `index % 2`
+    /// and reads the other, which the draw before wrote.
+    fn record_continuing_draw(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &wgpu::RenderPipeline,
+        accumulation: &Accumulation,
+        (index, instance): (u32, u32),
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let write = (index % 2) as usize;
+        let mut pass = begin_pass(encoder, "raymarch pass", &accumulation.views[write], timestamp_writes);
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(slots::GROUP_MAIN, self.bind_group(), &[]);
+        pass.set_bind_group(slots::GROUP_ACCUMULATION, &accumulation.reads[1 - write], &[]);
+        pass.draw(0..3, instance..instance + 1);
     }
 
     /// Records the end of an out-of-core frame of `draws` draws: the last
