@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
 use super::slabs::{SlabLayout, SlabPass};
-use super::volume_texture::ScalarEncoding;
+use super::volume_texture::{ScalarEncoding, texture_3d};
 use crate::cut::labels::LabelVolume;
 use crate::volume::formats::FormatError;
 use crate::volume::stream::PlaneSource;
@@ -123,18 +123,7 @@ impl SlabStore {
         labels: Option<Arc<LabelVolume>>,
     ) -> (Self, wgpu::TextureView, Option<wgpu::TextureView>) {
         let [w, h, _] = layout.dims;
-        let make = |label: &str, format: wgpu::TextureFormat| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: layout.depth },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D3,
-                format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            })
-        };
+        let make = |label: &str, format| texture_3d(device, label, [w, h, layout.depth], format, 1);
         let texture = make("volume slab", format);
         let view = texture.create_view(&Default::default());
         let labels = labels.map(|l| (l, make("label slab", wgpu::TextureFormat::R32Uint)));

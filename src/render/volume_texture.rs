@@ -431,16 +431,7 @@ fn upload_levels(
     // An allocation the device cannot make is this volume's error, not an
     // uncaptured device error.
     let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("volume"),
-        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
-        mip_level_count: levels.len() as u32,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
+    let texture = texture_3d(device, "volume", [w, h, d], format, levels.len() as u32);
     if let Some(error) = pollster::block_on(scope.pop()) {
         return Err(RenderError::OutOfGpuMemory {
             volume: source.to_owned(),
@@ -466,6 +457,27 @@ fn upload_levels(
     Ok((texture, view))
 }
 
+/// A 3D texture the shaders read and the CPU writes: the volume's levels,
+/// its labels, its grids and its slabs.
+pub(super) fn texture_3d(
+    device: &wgpu::Device,
+    label: &str,
+    [w, h, d]: [u32; 3],
+    format: wgpu::TextureFormat,
+    levels: u32,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
+        mip_level_count: levels,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    })
+}
+
 /// A level's texels as the texture's bytes.
 fn level_bytes(texels: Texels<'_>, encoding: Option<ScalarEncoding>) -> Cow<'_, [u8]> {
     match (texels, encoding) {
@@ -483,16 +495,7 @@ fn upload_labels(device: &wgpu::Device, queue: &wgpu::Queue, labels: Option<&Lab
         None => ([1, 1, 1], &[0]),
     };
     let size = wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] };
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("labels"),
-        size,
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format: wgpu::TextureFormat::R32Uint,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
+    let texture = texture_3d(device, "labels", dims, wgpu::TextureFormat::R32Uint, 1);
     queue.write_texture(
         texture.as_image_copy(),
         bytemuck::cast_slice(values),
@@ -597,16 +600,7 @@ fn upload_cells_with(
     planes: impl Fn(u32, u32) -> Vec<u8>,
 ) -> wgpu::TextureView {
     let [w, h, d] = dims;
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
+    let texture = texture_3d(device, label, dims, format, 1);
     let bytes_per_texel = format.block_copy_size(None).expect("an uncompressed colour format");
     let plane_bytes = (bytes_per_texel * w * h) as usize;
     let piece = (GRID_PIECE_BYTES / plane_bytes).max(1) as u32;
