@@ -23,6 +23,7 @@ use crate::text::one_line;
 use crate::volume::formats::{LoadLimits, dims_problem};
 use crate::volume::load::VolumeError;
 use crate::volume::mips::MipChain;
+use crate::volume::stream::{STREAM_LIMITS, ZarrPlanes};
 use crate::volume::{Volume, VoxelData, load};
 
 #[derive(Parser, Debug)]
@@ -530,8 +531,8 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     }
     check_out_path(&args.out)?;
     let frame = args.frame.resolve()?;
-    if streams(&frame) {
-        return run_render_streamed(args, &frame);
+    if let Some(source) = streamed_source(&frame)? {
+        return run_render_streamed(args, &frame, source);
     }
     let (volume, mips) = load_volume(&frame, [&frame.params])?;
     // SPEC §9: `accumulate` frames averaged in linear light (one without jitter).
@@ -551,26 +552,28 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Whether `frame`'s volume is read a slab at a time (issue 28): an
+/// `frame`'s volume when it is read a slab at a time (issue 28): an
 /// OME-Zarr store whose level 0, as the f32 values volwb holds, passes
-/// `ram_budget_mb`.
-fn streams(frame: &ResolvedFrame) -> bool {
+/// `ram_budget_mb` (its metadata read once, here).
+fn streamed_source(frame: &ResolvedFrame) -> Result<Option<ZarrPlanes>, CliError> {
     let budget = frame.params.ram_budget_mb as u64 * 1024 * 1024;
     if budget == 0 || !crate::volume::formats::omezarr::is_store(std::path::Path::new(&frame.volume_spec)) {
-        return false;
+        return Ok(None);
     }
-    let limits = crate::volume::formats::LoadLimits { max_voxels: 1 << 40, max_dim: 1 << 20 };
-    match crate::volume::formats::omezarr::OmeZarr::open(&frame.volume_spec, &limits) {
-        Ok(store) => store.levels()[0].dims.iter().product::<u64>() * 4 > budget,
-        // The in-core load says what is wrong with it.
-        Err(_) => false,
+    match crate::volume::formats::omezarr::OmeZarr::open(&frame.volume_spec, &STREAM_LIMITS) {
+        Ok(store) if store.levels()[0].dims.iter().product::<u64>() * 4 > budget => {
+            Ok(Some(ZarrPlanes::new(store, frame.channel, frame.params.time)?))
+        }
+        // Within the budget it is read whole; a store that does not open
+        // gets the in-core load's error, which names what is wrong.
+        Ok(_) | Err(_) => Ok(None),
     }
 }
 
 /// `volwb render` of a streamed volume: built in two passes over its
 /// planes (half the RAM budget for the passes' runs, half for the slabs
 /// read last), drawn in slabs.
-fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame) -> Result<(), CliError> {
+fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, source: ZarrPlanes) -> Result<(), CliError> {
     let params = &frame.params;
     let refuse =
         |what: &str| CliError::NotStreamable { volume: frame.volume_spec.clone(), budget_mb: params.ram_budget_mb, what: what.to_owned() };
@@ -585,7 +588,10 @@ fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame) -> Result<(), C
     }
     let ram = params.ram_budget_mb as u64 * 1024 * 1024;
     let started = std::time::Instant::now();
-    let source = Arc::new(crate::volume::stream::ZarrPlanes::open(&frame.volume_spec, frame.channel, params.time)?);
+    for note in &source.notes {
+        eprintln!("note: {note}");
+    }
+    let source = Arc::new(source);
     let streamed = crate::progress_bar::with_progress(|| crate::volume::stream::StreamedVolume::build(source.as_ref(), ram / 2))?;
     eprintln!(
         "note: {}: {:?} voxels read a slab at a time (ram_budget_mb = {}): built in {:.1} s, {} planes a run",

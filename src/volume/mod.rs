@@ -42,9 +42,22 @@ impl ScalarData {
     pub fn new(values: Vec<f32>) -> Self {
         use rayon::prelude::*;
         let range = values_range(&values);
-        let fits_16_bits = range[1] as f64 - range[0] as f64 <= 65535.0 && values.par_iter().all(|v| v.fract() == 0.0);
+        let fits_16_bits = fits_16_bits(range, values.par_iter().all(|v| v.fract() == 0.0));
         Self { values, range, fits_16_bits }
     }
+}
+
+/// Whether data values over `range`, all whole numbers when `whole`, fit a
+/// 16-bit texture exactly ([`ScalarData::fits_16_bits`]).
+pub fn fits_16_bits(range: [f32; 2], whole: bool) -> bool {
+    whole && range[1] as f64 - range[0] as f64 <= 65535.0
+}
+
+/// Half extents of the world box of a volume of `dims` voxels of `spacing`
+/// (SPEC §1: the longest side spans [-1, 1]).
+pub fn box_half_extent(dims: [u32; 3], spacing: Vec3) -> Vec3 {
+    let extent = Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32) * spacing;
+    extent / extent.max_element()
 }
 
 /// The smallest and largest of `values` ([0, 0] when empty).
@@ -102,7 +115,7 @@ impl TimeFrames {
     pub fn new(frames: Vec<Vec<f32>>) -> Self {
         let ranges: Vec<[f32; 2]> = frames.iter().map(|f| values_range(f)).collect();
         let range = ranges.iter().fold([f32::INFINITY, f32::NEG_INFINITY], |a, r| [a[0].min(r[0]), a[1].max(r[1])]);
-        let fits_16_bits = range[1] as f64 - range[0] as f64 <= 65535.0 && frames.iter().all(|f| f.iter().all(|v| v.fract() == 0.0));
+        let fits_16_bits = fits_16_bits(range, frames.iter().all(|f| f.iter().all(|v| v.fract() == 0.0)));
         Self { frames, range, fits_16_bits }
     }
 
@@ -272,8 +285,7 @@ impl Volume {
 
     /// Half extents of the world box `[-h, h]`: `h = extent / max(extent)`, `extent = dims * spacing`.
     pub fn box_half_extent(&self) -> Vec3 {
-        let extent = Vec3::new(self.dims[0] as f32, self.dims[1] as f32, self.dims[2] as f32) * self.spacing;
-        extent / extent.max_element()
+        box_half_extent(self.dims, self.spacing)
     }
 
     /// The volume scaled up `k` times by nearest neighbour: voxel (x, y, z) of

@@ -21,7 +21,7 @@ use rayon::prelude::*;
 
 use super::f_ranges::RangeGrid;
 use super::formats::omezarr::OmeZarr;
-use super::formats::{FormatError, LoadLimits, ScalarType, check_dims};
+use super::formats::{FormatError, LoadLimits, ScalarType, check_dims, sanitize_spacing};
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
 use super::mips::{LevelRef, MipLevel, Texels, downsample_scalar, level_count};
@@ -47,6 +47,10 @@ pub trait PlaneSource: Send + Sync {
     fn read_planes(&self, z0: u32, z1: u32) -> Result<Vec<f32>, FormatError>;
 }
 
+/// What a streamed store may hold: its runs are read within these limits,
+/// the whole may be far larger than an in-core load's.
+pub const STREAM_LIMITS: LoadLimits = LoadLimits { max_voxels: 1 << 40, max_dim: 1 << 20 };
+
 /// One frame and channel of an OME-Zarr store's level 0.
 pub struct ZarrPlanes {
     store: OmeZarr,
@@ -54,20 +58,21 @@ pub struct ZarrPlanes {
     channel: u32,
     dims: [u32; 3],
     spacing: Vec3,
+    /// One-line facts for the user (a spacing that was not usable).
+    pub notes: Vec<String>,
 }
 
 impl ZarrPlanes {
-    /// The store at `location`; `time` past the last frame takes the last.
-    pub fn open(location: &str, channel: Option<u32>, time: u32) -> Result<Self, FormatError> {
-        // Runs are read within these limits; the whole may be far larger.
-        let limits = LoadLimits { max_voxels: 1 << 40, max_dim: 1 << 20 };
-        let store = OmeZarr::open(location, &limits)?;
+    /// Level 0 of `store` (opened within [`STREAM_LIMITS`]); `time` past the
+    /// last frame takes the last.
+    pub fn new(store: OmeZarr, channel: Option<u32>, time: u32) -> Result<Self, FormatError> {
         let channel = store.channel_index(channel)?;
         let level = &store.levels()[0];
-        let dims = check_dims(std::path::Path::new(location), level.dims, &limits)?;
-        let spacing = level.spacing.map(|s| if s.is_finite() && s > 0.0 { s as f32 } else { 1.0 });
+        let dims = check_dims(std::path::Path::new(store.location()), level.dims, &STREAM_LIMITS)?;
+        let mut notes = Vec::new();
+        let spacing = sanitize_spacing(level.spacing, store.location(), &mut notes);
         let frame = time.min(store.frames().saturating_sub(1));
-        Ok(Self { store, frame, channel, dims, spacing: Vec3::from(spacing) })
+        Ok(Self { store, frame, channel, dims, spacing: Vec3::from(spacing), notes })
     }
 }
 
@@ -111,8 +116,7 @@ pub struct StreamedVolume {
 impl StreamedVolume {
     /// Half extents of the world box (SPEC §1), as [`super::Volume::box_half_extent`].
     pub fn box_half_extent(&self) -> Vec3 {
-        let extent = Vec3::new(self.dims[0] as f32, self.dims[1] as f32, self.dims[2] as f32) * self.spacing;
-        extent / extent.max_element()
+        super::box_half_extent(self.dims, self.spacing)
     }
 
     /// The streaming build of `source` holding at most about `ram_bytes` of
@@ -140,15 +144,12 @@ impl StreamedVolume {
                 .reduce(|| (f32::INFINITY, f32::NEG_INFINITY, true), |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 && b.2));
             (lo, hi, whole) = (lo.min(l), hi.max(h), whole && w);
         }
-        let fits_16_bits = whole && hi as f64 - lo as f64 <= 65535.0;
+        let fits_16_bits = super::fits_16_bits([lo, hi], whole);
 
         // Pass 2: levels 1 and 2, and the cell ranges of levels 0 and 1.
         let dims1 = dims.map(|n| (n / 2).max(1));
         let dims2 = dims1.map(|n| (n / 2).max(1));
-        let half_extent = {
-            let e = Vec3::new(nx as f32, ny as f32, nz as f32) * source.spacing();
-            e / e.max_element()
-        };
+        let half_extent = super::box_half_extent(dims, source.spacing());
         let (reach_dims, reach_cell_world) = ReachOccupancy::geometry(dims, 2.0 * half_extent);
         let macro_dims = dims.map(|n| n.div_ceil(CELL_SIZES[0]));
         let mut macro_ranges = MergedRanges::new(macro_dims);
