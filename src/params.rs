@@ -440,6 +440,12 @@ impl RenderParams {
     /// as it intends), 16-31 otherwise.
     pub const AUTO_SHADOW_LEVELS_ABOVE_COARSEST: u32 = 4;
 
+    /// The unit light direction the shaders and the reference use, normalized in
+    /// f64 so that lengths past the f32 range still give a unit vector.
+    pub fn unit_light_dir(&self) -> glam::Vec3 {
+        self.light_dir.as_dvec3().normalize().as_vec3()
+    }
+
     /// The shadow mip level actually used for a volume with `level_count`
     /// levels: `shadow_mip` clamped to the last level, or with
     /// `shadow_mip_auto` the level four above the coarsest (`level_count - 5`,

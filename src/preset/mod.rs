@@ -1054,7 +1054,7 @@ target = [0.0, 0.0, 0.0]
         // Their squared lengths leave the f32 range; they normalize in f64.
         for text in ["light_dir = [1e-30, 0, 0]", "light_dir = [1e20, 1e20, 0]", "light_dir = [3e38, -3e38, 1e-44]"] {
             let p = params(text);
-            let unit = crate::render::gpu_data::RaymarchUniforms::unit_light(&p);
+            let unit = p.unit_light_dir();
             assert!(unit.is_finite() && (unit.length() - 1.0).abs() < 1e-6, "{text}: {unit}");
         }
     }

@@ -214,7 +214,7 @@ impl RaymarchUniforms {
     /// The unit vector towards the light, normalized in f64: the squared
     /// length of an f32 direction can overflow or underflow f32.
     pub fn unit_light(params: &RenderParams) -> Vec3 {
-        params.light_dir.as_dvec3().normalize().as_vec3()
+        params.unit_light_dir()
     }
 
     /// Uniforms for a `width` x `height` image of `volume` with `params`.
