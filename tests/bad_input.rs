@@ -1411,19 +1411,3 @@ fn set_regressions() {
     assert!(msg.contains(". \\u{1f}eye") && msg.contains("empty part"), "{msg}");
     assert_eq!(p, before);
 }
-
-/// The fuzz build mounts the project's volume modules (links, or a stub for
-/// those the readers do not use): a module added to `src/volume/` without
-/// either broke it once, unseen, since stable CI never builds it.
-#[test]
-fn the_fuzz_build_mounts_every_volume_module() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let declared = std::fs::read_to_string(root.join("src/volume/mod.rs")).unwrap();
-    let modules: Vec<&str> = declared.lines().filter_map(|l| l.strip_prefix("pub mod ")).map(|m| m.trim_end_matches(';')).collect();
-    assert!(modules.len() > 5, "{modules:?}");
-    for m in modules {
-        let file = root.join("fuzz/src/volume").join(format!("{m}.rs"));
-        let folder = root.join("fuzz/src/volume").join(m);
-        assert!(file.exists() || folder.exists(), "fuzz/src/volume has no {m}.rs (link it to src/volume/{m}.rs, or stub it)");
-    }
-}

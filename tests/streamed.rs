@@ -1,5 +1,5 @@
 //! Issue 28: a volume that does not fit `ram_budget_mb` is read a run of
-//! planes at a time (src/volume/stream.rs) and drawn in slabs read again for
+//! planes at a time (core/src/volume/stream.rs) and drawn in slabs read again for
 //! each frame (src/render/slab_texture.rs), and the frame is the in-core
 //! one: the same levels, skipping data and encoding, so the same bytes.
 

@@ -49,7 +49,7 @@ pub fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
 
 /// Loads `path` through the one entry point; an error must be one line naming `name`.
 pub fn load_and_check(path: &Path, name: &str) {
-    if let Err(e) = volwb::volume::load::load_file(path) {
+    if let Err(e) = volwb_core::volume::load::load_file(path) {
         let msg = e.to_string();
         assert!(!msg.contains('\n') && !msg.contains('\r'), "multi-line error: {msg:?}");
         assert!(msg.contains(name), "error does not name {name}: {msg}");

@@ -478,7 +478,7 @@ pub(crate) mod test_util {
     }
 
     pub fn data(rel: &str) -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data").join(rel)
+        crate::repo_path("data").join(rel)
     }
 
     /// A type, its values' bytes little- and big-endian, and the `f32` each must load as.

@@ -138,7 +138,7 @@ mod tests {
 
     #[test]
     fn every_shipped_scan_fills_a_fifth_of_the_view() {
-        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scalar/");
+        let data = crate::repo_path("data/scalar/").display().to_string();
         for name in [
             "HeadMRVolume.mhd",
             "anatomical.nii",

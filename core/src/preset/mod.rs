@@ -1486,7 +1486,7 @@ target = [0.0, 0.0, 0.0]
 
     #[test]
     fn project_presets_parse_and_are_canonical() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
+        let dir = crate::repo_path("presets");
         let files = toml_files(&dir);
         assert!(files.len() >= 6, "{files:?}");
         for f in &files {
@@ -1515,7 +1515,7 @@ target = [0.0, 0.0, 0.0]
 
     #[test]
     fn conformance_presets_parse() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/conformance");
+        let dir = crate::repo_path("tests/conformance");
         let files = toml_files(&dir);
         assert!(!files.is_empty());
         for f in &files {

@@ -326,7 +326,7 @@ mod tests {
     use super::*;
 
     fn data(name: &str) -> Vec<u8> {
-        std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scalar/dicom-ct5n").join(name)).unwrap()
+        std::fs::read(crate::repo_path("data/scalar/dicom-ct5n").join(name)).unwrap()
     }
 
     /// The offset of the 2-byte length of the first top-level element of `vr`
@@ -358,7 +358,7 @@ mod tests {
     }
 
     fn test_file(name: &str) -> Vec<u8> {
-        std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/dicom-tests").join(name)).unwrap()
+        std::fs::read(crate::repo_path("data/dicom-tests").join(name)).unwrap()
     }
 
     /// Where the first item of the encapsulated PixelData starts (after its 12-byte header).

@@ -1,1 +1,0 @@
-../../src/atomic_file.rs

@@ -1,1 +1,0 @@
-../../../src/volume/load.rs

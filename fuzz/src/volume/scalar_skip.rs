@@ -1,1 +1,0 @@
-//! Not part of the readers: left out of the fuzz build (see ../../lib.rs).
