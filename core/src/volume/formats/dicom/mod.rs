@@ -1,0 +1,309 @@
+//! DICOM: a folder of single-frame slices of one series, or one multi-frame file
+//! (`dicom-object` + `dicom-pixeldata` and the codecs of `dicom-transfer-syntax-registry`).
+//!
+//! Every file of the folder (not its subfolders) is tried; files that are not DICOM are ignored,
+//! but a folder with no DICOM file is an error. The files are grouped by SeriesInstanceUID; the
+//! largest series is opened (ties: the smallest UID; a DICOM file given alone opens its own series
+//! from its folder) and the others are named in the notes. The
+//! slices are sorted by ImagePositionPatient projected on the slice normal
+//! `cross(row direction, column direction)` of ImageOrientationPatient, ascending; every slice must
+//! have the same size, orientation, pixel spacing and pixel format. Each slice's own
+//! RescaleSlope/RescaleIntercept are applied (1 and 0 when absent). Spacing: x = PixelSpacing[1]
+//! (the column spacing), y = PixelSpacing[0] (the row spacing), z = the mean distance between
+//! consecutive slice positions; slices that coincide, or gaps that differ from the mean by more
+//! than 3 %, are an error. A single slice takes SliceThickness (else 1) as its z spacing.
+//!
+//! A multi-frame file (NumberOfFrames > 1) is a volume of its own: its frames are the slices,
+//! placed by the ImagePositionPatient of each frame's PlanePositionSequence in the
+//! PerFrameFunctionalGroupsSequence (orientation, pixel spacing and rescale from the shared or
+//! per-frame functional groups), or, for RT dose, by GridFrameOffsetVector along the normal from
+//! ImagePositionPatient, with DoseGridScaling applied (a note says "values in Gy" when DoseUnits
+//! is GY). A multi-frame file without either keeps its frames in stored order, spaced by
+//! SpacingBetweenSlices (else SliceThickness, else 1), with a note.
+//!
+//! Transfer syntaxes ([`TRANSFER_SYNTAXES`]): implicit and explicit VR little endian, explicit VR
+//! big endian, deflated explicit VR little endian, RLE lossless, JPEG baseline, extended and
+//! lossless, JPEG 2000 (and HTJ2K, through the same OpenJPEG decoder). Any other is refused in
+//! one line naming it and its UID before the pixel data is read (JPEG-LS: its decoder, CharLS,
+//! needs cmake to build).
+//!
+//! Pixel formats: BitsAllocated 1 (packed bits, read as 0 and 1), 8, 16 or 32 with
+//! PixelRepresentation 0 (unsigned) or 1 (signed), one sample per pixel. A value is the BitsStored
+//! bits of its cell ending at HighBit (the top one its sign when signed): bits outside them, such as
+//! overlays, are dropped. Native PixelData must hold Rows x Columns x frames cells (plus one byte
+//! of padding to an even length); bytes after the pixel data that are not DICOM elements are
+//! dropped with a note. MONOCHROME1 data is kept as stored (low values are what viewers show
+//! bright), with a note.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions, Tag};
+use dicom_pixeldata::{DecodedPixelData, PixelDecoder};
+
+use super::{
+    FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err, sanitize_spacing,
+};
+
+mod header;
+mod pixels;
+mod syntax;
+#[cfg(test)]
+mod tests;
+
+pub use header::is_dicom_file;
+use header::*;
+use pixels::*;
+use syntax::*;
+pub use syntax::{Codec, TRANSFER_SYNTAXES, codec_of};
+
+/// Most files of a folder that are tried.
+const MAX_FILES: usize = 100_000;
+
+/// Gaps between slices may differ from their mean by this fraction.
+const GAP_TOLERANCE: f64 = 0.03;
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn name(p: &Path) -> String {
+    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// Loads the series that the DICOM file `file` belongs to, from its folder
+/// (as a viewer opens a series from one of its files).
+pub fn load_series_of(file: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let slice =
+        read_slice(file)?.ok_or_else(|| header_err(file, format!("a DICOM {} without an image (no Rows/Columns)", object_kind(file))))?;
+    let dir = file.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    load_series(dir, limits, Some(&slice.series))
+}
+
+/// Loads the largest DICOM series in the folder `dir`.
+pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    load_series(dir, limits, None)
+}
+
+/// Loads the series `wanted` of the folder `dir`, or its largest.
+fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<ScalarField, FormatError> {
+    let bad = |msg: String| header_err(dir, msg);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(io_err(dir))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .map(|e| e.path())
+        .take(MAX_FILES + 1)
+        .collect();
+    if files.len() > MAX_FILES {
+        return Err(bad(format!("more than {MAX_FILES} files; expected a folder of one DICOM series")));
+    }
+    files.sort();
+    let slices: Vec<Slice> = {
+        use rayon::prelude::*;
+        // Read in parallel; the first error in file order is the one reported,
+        // whichever thread met it first.
+        let read: Vec<Result<Option<Slice>, FormatError>> = files.par_iter().map(|p| read_slice(p)).collect();
+        read.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect()
+    };
+    if slices.is_empty() {
+        // Name what the folder holds instead, when it is DICOM (a report, a structure set, ...).
+        let kinds: Vec<String> =
+            files.iter().filter(|f| is_dicom_file(f)).map(|f| object_kind(f)).collect::<BTreeSet<_>>().into_iter().collect();
+        let holds = if kinds.is_empty() { String::new() } else { format!(" (it holds {})", kinds.join(", ")) };
+        return Err(bad(format!("no DICOM image among its {} files{holds}; expected a folder of DICOM slices", files.len())));
+    }
+    let mut series: BTreeMap<&str, Vec<&Slice>> = BTreeMap::new();
+    for s in &slices {
+        series.entry(&s.series).or_default().push(s);
+    }
+    let largest = || *series.iter().max_by(|a, b| a.1.len().cmp(&b.1.len()).then(b.0.cmp(a.0))).expect("not empty").0;
+    let uid = wanted.and_then(|w| series.keys().copied().find(|u| *u == w)).unwrap_or_else(largest);
+    let mut notes = Vec::new();
+    let others: Vec<String> = series
+        .iter()
+        .filter(|(u, _)| **u != uid)
+        .map(|(u, s)| format!("{} ({} files)", if u.is_empty() { "<no UID>" } else { u }, s.len()))
+        .collect();
+    if !others.is_empty() {
+        notes.push(format!("{} other series in the folder: {}", others.len(), others.join(", ")));
+    }
+    let chosen: Vec<&Slice> = series.remove(uid).expect("chosen series");
+    let first = chosen[0];
+    let codec = codec_of(&first.transfer_syntax).map_err(|e| header_err(&first.path, e))?;
+    for s in &chosen {
+        let dct = ["1.2.840.10008.1.2.4.50", "1.2.840.10008.1.2.4.51"].contains(&s.transfer_syntax.as_str());
+        if dct && s.bits_stored > 8 {
+            return Err(header_err(
+                &s.path,
+                format!(
+                    "transfer syntax {} ({}) with BitsStored {} is not supported: jpeg-decoder reads 8-bit DCT JPEG only (12-bit JPEG extended is not)",
+                    syntax_name(&s.transfer_syntax),
+                    s.transfer_syntax,
+                    s.bits_stored
+                ),
+            ));
+        }
+        let fail = |what: &str| header_err(&s.path, format!("{what} differs from {} in the same series", name(&first.path)));
+        if s.transfer_syntax != first.transfer_syntax {
+            codec_of(&s.transfer_syntax).map_err(|e| header_err(&s.path, e))?;
+        }
+        if (s.rows, s.columns) != (first.rows, first.columns) {
+            return Err(fail("Rows/Columns"));
+        }
+        if (s.bits, s.signed, s.samples) != (first.bits, first.signed, first.samples) {
+            return Err(fail("the pixel format"));
+        }
+        if s.samples != 1 {
+            return Err(header_err(&s.path, format!("{} samples per pixel; expected greyscale (1 sample per pixel)", s.samples)));
+        }
+        if s.frames == 0 || (s.frames > 1 && chosen.len() > 1) {
+            return Err(header_err(
+                &s.path,
+                format!(
+                    "NumberOfFrames {} in a series of {} files; expected one multi-frame file or single-frame slices",
+                    s.frames,
+                    chosen.len()
+                ),
+            ));
+        }
+        let close = |a: &[f64], b: &[f64], tol: f64| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol);
+        match (s.orientation, first.orientation) {
+            (Some(a), Some(b)) if close(&a, &b, 1e-3) => {}
+            (None, None) => {}
+            _ => return Err(fail("ImageOrientationPatient")),
+        }
+        match (s.pixel_spacing, first.pixel_spacing) {
+            (Some(a), Some(b)) if close(&a, &b, 1e-4 * a[0].abs().max(1.0)) => {}
+            (None, None) => {}
+            _ => return Err(fail("PixelSpacing")),
+        }
+    }
+    let stored_type = match (first.bits, first.signed) {
+        (1, _) => ScalarType::U8,
+        (8, false) => ScalarType::U8,
+        (8, true) => ScalarType::I8,
+        (16, false) => ScalarType::U16,
+        (16, true) => ScalarType::I16,
+        (32, false) => ScalarType::U32,
+        (32, true) => ScalarType::I32,
+        (b, _) => return Err(header_err(&first.path, format!("BitsAllocated {b}; expected 1, 8, 16 or 32"))),
+    };
+    let depth = if first.frames > 1 { first.frames as u64 } else { chosen.len() as u64 };
+    let dims = check_dims(dir, [first.columns as u64, first.rows as u64, depth], limits)?;
+    let multi_frame = first.frames > 1;
+    let mut planes: Vec<Plane> = if multi_frame {
+        frames_of(first, &mut notes)?
+    } else {
+        chosen.iter().map(|s| Plane { slice: s, frame: 0, position: s.position, slope: s.slope, intercept: s.intercept }).collect()
+    };
+    // Order along the slice normal.
+    let z_spacing = if planes.len() == 1 {
+        first.thickness.unwrap_or(1.0)
+    } else if planes.iter().all(|p| p.position.is_none()) && multi_frame {
+        first.spacing_between.or(first.thickness).unwrap_or(1.0)
+    } else {
+        let o = first.orientation.ok_or_else(|| header_err(&first.path, "no ImageOrientationPatient; cannot order the slices"))?;
+        let normal = cross([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
+        let len = dot(normal, normal).sqrt();
+        if len.is_nan() || len <= 0.5 {
+            return Err(header_err(&first.path, format!("ImageOrientationPatient {o:?} has no slice normal (parallel row and column)")));
+        }
+        let mut keyed = Vec::with_capacity(planes.len());
+        for p in &planes {
+            let at = p.position.ok_or_else(|| header_err(&p.slice.path, "no ImagePositionPatient; cannot order the slices"))?;
+            keyed.push((dot(at, normal) / len, *p));
+        }
+        keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.slice.path.cmp(&b.1.slice.path)).then(a.1.frame.cmp(&b.1.frame)));
+        let gaps: Vec<f64> = keyed.windows(2).map(|w| w[1].0 - w[0].0).collect();
+        let mean = (keyed[keyed.len() - 1].0 - keyed[0].0) / gaps.len() as f64;
+        for (k, &g) in gaps.iter().enumerate() {
+            if g <= 1e-6 * mean.abs().max(1.0) {
+                return Err(bad(format!(
+                    "slices {} and {} are at the same position {:.4} along the normal",
+                    keyed[k].1.label(),
+                    keyed[k + 1].1.label(),
+                    keyed[k].0
+                )));
+            }
+        }
+        for (k, &g) in gaps.iter().enumerate() {
+            if (g - mean).abs() > GAP_TOLERANCE * mean {
+                return Err(bad(format!(
+                    "slices are not evenly spaced: {} to {} is {g:.4} mm, the mean gap is {mean:.4} mm (tolerance {} %)",
+                    keyed[k].1.label(),
+                    keyed[k + 1].1.label(),
+                    GAP_TOLERANCE * 100.0
+                )));
+            }
+        }
+        planes = keyed.into_iter().map(|(_, p)| p).collect();
+        mean
+    };
+    let ps = first.pixel_spacing.map_or([1.0, 1.0], |p| [p[1], p[0]]);
+    if first.pixel_spacing.is_none() {
+        notes.push("no PixelSpacing: 1 used".into());
+    }
+    let spacing = sanitize_spacing([ps[0], ps[1], z_spacing], "the DICOM series", &mut notes);
+    let per_slice = dims[0] as usize * dims[1] as usize;
+    crate::volume::progress::begin("reading slices", planes.len() as u64);
+    // Decoding and conversion run in parallel (rayon), each plane into its own place in `values`,
+    // so the result keeps the order of `planes`. A folder's slices are decoded each on its own;
+    // a multi-frame file is decoded once (its RLE frames in parallel), then its frames converted.
+    let progress = crate::volume::progress::current();
+    let whole =
+        if multi_frame { Some(decode(first, codec_of(&first.transfer_syntax).map_err(|e| header_err(&first.path, e))?)?) } else { None };
+    let mut values = vec![0f32; per_slice * planes.len()];
+    {
+        use rayon::prelude::*;
+        let convert = |out: &mut [f32], p: &Plane| -> Result<(), FormatError> {
+            let s = p.slice;
+            crate::volume::progress::check().map_err(|e| header_err(&s.path, e.to_string()))?;
+            if !p.slope.is_finite() || !p.intercept.is_finite() {
+                return Err(header_err(&s.path, format!("RescaleSlope {} / RescaleIntercept {} are not finite", p.slope, p.intercept)));
+            }
+            let own;
+            let px = match &whole {
+                Some(px) => px,
+                None => {
+                    own = decode(s, codec_of(&s.transfer_syntax).map_err(|e| header_err(&s.path, e))?)?;
+                    &own
+                }
+            };
+            plane_values(p, px, first, per_slice, stored_type, out)?;
+            crate::volume::progress::advance(1);
+            Ok(())
+        };
+        values.par_chunks_mut(per_slice.max(1)).zip(planes.par_iter()).try_for_each(|(out, p)| match &progress {
+            Some(pr) => crate::volume::progress::run_with(pr.clone(), || convert(out, p)),
+            None => convert(out, p),
+        })?;
+    }
+    drop(whole);
+    if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
+        notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", planes[0].slope, planes[0].intercept));
+    }
+    check_finite(dir, &values, dims)?;
+    if codec != Codec::Native {
+        notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
+    }
+    if first.bits == 1 {
+        notes.push("BitsAllocated 1: packed bits read as 0 and 1".into());
+    }
+    if first.photometric.eq_ignore_ascii_case("MONOCHROME1") {
+        notes.push("MONOCHROME1: values kept as stored (DICOM viewers show low values bright; a TF can invert)".into());
+    }
+    for s in chosen.iter().filter(|s| s.trailing > 0) {
+        notes.push(format!("{}: {} bytes after the pixel data that are not DICOM elements were ignored", name(&s.path), s.trailing));
+    }
+    if multi_frame {
+        notes.push(format!("DICOM multi-frame {}: {} frames", name(&first.path), planes.len()));
+    } else {
+        notes.push(format!("DICOM series {uid}: {} slices", planes.len()));
+    }
+    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes })
+}

@@ -1,0 +1,484 @@
+//! The DICOM reader against the shipped series and the pydicom test files, and
+//! against files made here with one thing wrong.
+
+use super::super::load_scalar;
+use super::super::test_util::{data, err_names};
+use super::*;
+
+#[test]
+fn ct5n_out_of_order_files() {
+    let f = load_scalar(&data("scalar/dicom-ct5n"), &LoadLimits::default()).unwrap().unwrap();
+    assert_eq!(f.dims, [16, 16, 5]);
+    assert!((f.spacing[0] - 0.488281).abs() < 1e-6 && (f.spacing[1] - 0.488281).abs() < 1e-6, "{:?}", f.spacing);
+    assert!((f.spacing[2] - 2.5).abs() < 1e-5, "{:?}", f.spacing);
+    assert_eq!(f.stored_type, ScalarType::I16);
+    // Independently (pydicom): raw 136..1109, intercept -1024. Slice order by z position:
+    // 3353 (-1.2375), 3023, 2693, 2392, 2062 (8.7625); first pixels 991 and 974.
+    assert_eq!(f.min_max(), (136.0 - 1024.0, 1109.0 - 1024.0));
+    assert_eq!(f.values[0], 991.0 - 1024.0);
+    assert_eq!(f.values[16 * 16 * 4], 974.0 - 1024.0);
+    assert_eq!(f.values[16 * 16 * 4 + 16], 992.0 - 1024.0);
+}
+
+fn copy(dir: &Path, files: &[(&str, &str)]) {
+    for (from, to) in files {
+        std::fs::copy(data("scalar/dicom-ct5n").join(from), dir.join(to)).unwrap();
+    }
+}
+
+#[test]
+fn other_files_and_series() {
+    let dir = tempfile::tempdir().unwrap();
+    let l = LoadLimits::default();
+    copy(dir.path(), &[("2062", "a"), ("2392", "b"), ("2693", "c")]);
+    std::fs::write(dir.path().join("README.txt"), "not DICOM").unwrap();
+    // A second series of one slice: the same file with another SeriesInstanceUID.
+    let mut other = std::fs::read(data("scalar/dicom-ct5n/3353")).unwrap();
+    let uid = b"1194734704.16302.0.6";
+    let at = other.windows(uid.len()).position(|w| w == uid).unwrap();
+    other[at + uid.len() - 1] = b'9';
+    std::fs::write(dir.path().join("z"), other).unwrap();
+    let f = load_scalar(dir.path(), &l).unwrap().unwrap();
+    assert_eq!(f.dims, [16, 16, 3]);
+    assert_eq!(f.values[16 * 16 * 2], 974.0 - 1024.0);
+    // One file opens its own series from its folder: the one-slice series, or the three.
+    let lone = load_scalar(&dir.path().join("z"), &l).unwrap().unwrap();
+    assert_eq!(lone.dims, [16, 16, 1]);
+    assert_eq!(load_scalar(&dir.path().join("b"), &l).unwrap().unwrap().values, f.values);
+    assert!(load_scalar(&dir.path().join("README.txt"), &l).is_none(), "not DICOM: not a scalar format");
+    assert!(f.notes.iter().any(|n| n.starts_with("1 other series in the folder: ") && n.contains("16302.0.9 (1 files)")), "{:?}", f.notes);
+}
+
+/// The explicit-VR-little-endian element `(group, elem)` of `b`: where its
+/// value starts, and its length.
+fn element(b: &[u8], group: u16, elem: u16) -> (usize, usize) {
+    let tag = [group.to_le_bytes(), elem.to_le_bytes()].concat();
+    let at = b.windows(4).position(|w| w == tag).unwrap();
+    if matches!(&b[at + 4..at + 6], b"OB" | b"OW") {
+        (at + 12, u32::from_le_bytes(b[at + 8..at + 12].try_into().unwrap()) as usize)
+    } else {
+        (at + 8, u16::from_le_bytes(b[at + 6..at + 8].try_into().unwrap()) as usize)
+    }
+}
+
+#[test]
+fn bits_outside_bits_stored_are_not_the_value() {
+    // Both slices say 12 bits stored, high bit 11, signed (PixelRepresentation 1).
+    let dir = tempfile::tempdir().unwrap();
+    copy(dir.path(), &[("2062", "a"), ("2392", "b")]);
+    for f in ["a", "b"] {
+        let p = dir.path().join(f);
+        let mut b = std::fs::read(&p).unwrap();
+        let (at, _) = element(&b, 0x0028, 0x0101);
+        b[at..at + 2].copy_from_slice(&12u16.to_le_bytes());
+        let (at, _) = element(&b, 0x0028, 0x0102);
+        b[at..at + 2].copy_from_slice(&11u16.to_le_bytes());
+        if f == "b" {
+            // 2392 is the first slice along the normal; its pixels lie in 0..4096.
+            let (px, len) = element(&b, 0x7FE0, 0x0010);
+            assert_eq!(len, 512);
+            let first = u16::from_le_bytes([b[px], b[px + 1]]);
+            assert!(first < 0x800, "{first}");
+            // An overlay bit above the stored bits, and a 12-bit -1 that was not sign-extended.
+            b[px..px + 2].copy_from_slice(&(0xF000u16 | first).to_le_bytes());
+            b[px + 2..px + 4].copy_from_slice(&0x0FFFu16.to_le_bytes());
+        }
+        std::fs::write(&p, b).unwrap();
+    }
+    let f = load_scalar(dir.path(), &LoadLimits::default()).unwrap().unwrap();
+    assert_eq!(f.dims, [16, 16, 2]);
+    let plain = load_scalar(&data("scalar/dicom-ct5n"), &LoadLimits::default()).unwrap().unwrap();
+    // 2392 is slice 3 of the whole series.
+    let of_2392 = &plain.values[3 * 16 * 16..4 * 16 * 16];
+    assert_eq!(f.values[0], of_2392[0]);
+    assert_eq!(f.values[1], -1.0 - 1024.0);
+    assert_eq!(f.values[2..16 * 16], of_2392[2..], "the other pixels as stored");
+    // A HighBit the stored bits do not fit under.
+    let p = dir.path().join("a");
+    let mut b = std::fs::read(&p).unwrap();
+    let (at, _) = element(&b, 0x0028, 0x0102);
+    b[at..at + 2].copy_from_slice(&16u16.to_le_bytes());
+    std::fs::write(&p, b).unwrap();
+    let msg = err_names(load_scalar(dir.path(), &LoadLimits::default()).unwrap(), "a");
+    assert!(msg.contains("BitsStored 12, HighBit 16"), "{msg}");
+}
+
+#[test]
+fn pixel_data_shorter_than_rows_by_columns_says_what_was_expected() {
+    let dir = tempfile::tempdir().unwrap();
+    copy(dir.path(), &[("2062", "a"), ("2392", "b")]);
+    let p = dir.path().join("b");
+    let mut b = std::fs::read(&p).unwrap();
+    let (px, len) = element(&b, 0x7FE0, 0x0010);
+    assert_eq!(px + len, b.len(), "PixelData ends the file");
+    b[px - 4..px].copy_from_slice(&502u32.to_le_bytes());
+    b.truncate(px + 502);
+    std::fs::write(&p, b).unwrap();
+    let msg = err_names(load_scalar(dir.path(), &LoadLimits::default()).unwrap(), "b");
+    assert!(msg.contains("502 bytes of data, but the header says 512"), "{msg}");
+}
+
+/// `name` of data/dicom-tests copied alone into a new folder (the files there share series UIDs).
+fn alone(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let to = dir.path().join(name);
+    std::fs::copy(data("dicom-tests").join(name), &to).unwrap();
+    (dir, to)
+}
+
+fn open(name: &str) -> ScalarField {
+    let (_dir, p) = alone(name);
+    load_scalar(&p, &LoadLimits::default()).unwrap().unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn sum(f: &ScalarField) -> f64 {
+    f.values.iter().map(|&v| v as f64).sum()
+}
+
+/// Expected values are pydicom's `pixel_array` (pydicom 3.0.2 with pylibjpeg for the JPEG and
+/// JPEG 2000 files), rescaled where the file says so.
+#[test]
+fn mr_small_native_rle_and_jpeg2000_lossless_agree_with_pydicom() {
+    for name in ["MR_small.dcm", "MR_small_RLE.dcm", "MR_small_jp2klossless.dcm"] {
+        let f = open(name);
+        assert_eq!((f.dims, f.frames, f.stored_type), ([64, 64, 1], 1, ScalarType::I16), "{name}");
+        assert_eq!(f.spacing, [0.3125, 0.3125, 0.8], "{name}");
+        assert_eq!((f.min_max(), sum(&f)), ((127.0, 2145.0), 2125338.0), "{name}");
+        assert_eq!([f.values[0], f.values[1], f.values[4095]], [905.0, 1019.0, 862.0], "{name}");
+        let decoded = f.notes.iter().any(|n| n.ends_with(": decoded"));
+        assert_eq!(decoded, name != "MR_small.dcm", "{name}: {:?}", f.notes);
+    }
+}
+
+/// The frames of a multi-frame JPEG 2000 file decode in parallel and stay in stored order
+/// (data/dicom-tests/make_mr_j2k_3frames.py: frame k is MR_small + 100 k).
+#[test]
+fn multi_frame_jpeg2000_frames_keep_their_order() {
+    let f = open("mr_small_j2k_3frames.dcm");
+    assert_eq!((f.dims, f.stored_type), ([64, 64, 3], ScalarType::I16));
+    let plane = 64 * 64;
+    for (k, want) in [2125338.0, 2534938.0, 2944538.0].into_iter().enumerate() {
+        let got: f64 = f.values[k * plane..(k + 1) * plane].iter().map(|&v| v as f64).sum();
+        assert_eq!(got, want, "frame {k}");
+    }
+    assert_eq!([f.values[0], f.values[plane], f.values[2 * plane]], [905.0, 1005.0, 1105.0]);
+}
+
+#[test]
+fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
+    let f = open("image_dfl.dcm");
+    assert_eq!((f.dims, f.stored_type, f.spacing), ([512, 512, 1], ScalarType::U8, [1.0; 3]));
+    assert_eq!((f.min_max(), sum(&f)), ((0.0, 255.0), 33322688.0));
+    assert_eq!([f.values[0], f.values[1], f.values[512 * 512 - 1]], [213.0, 213.0, 188.0]);
+    assert!(f.notes.iter().any(|n| n == "DICOM Deflated Explicit VR Little Endian: decoded"), "{:?}", f.notes);
+    // JPEG baseline, made by data/dicom-tests/make_jpeg_baseline.py (lossy: pydicom's two
+    // decoders differ too, the sum 200889 with pylibjpeg, 200740 with Pillow).
+    let f = open("mr_small_jpeg_baseline.dcm");
+    assert_eq!((f.dims, f.stored_type, f.spacing), ([64, 64, 1], ScalarType::U8, [0.3125, 0.3125, 0.8]));
+    assert_eq!(f.min_max(), (0.0, 255.0));
+    assert!((sum(&f) - 200889.0).abs() < 400.0, "{}", sum(&f));
+    for (i, want) in [(0, 94.0), (1, 114.0), (4095, 93.0), (10 * 64 + 20, 21.0)] {
+        assert!((f.values[i] - want).abs() <= 2.0, "voxel {i}: {} against {want}", f.values[i]);
+    }
+    assert!(f.notes.iter().any(|n| n == "DICOM JPEG Baseline (Process 1): decoded"), "{:?}", f.notes);
+    // JPEG extended with 12-bit samples: jpeg-decoder has no 12-bit DCT; refused by name.
+    let (_dir, p) = alone("JPGExtended.dcm");
+    let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "JPGExtended.dcm");
+    assert!(
+        msg.contains("transfer syntax JPEG Extended (Process 2 & 4) (1.2.840.10008.1.2.4.51) with BitsStored 12 is not supported"),
+        "{msg}"
+    );
+    // JPEG 2000 (lossy syntax), 14 bits stored, signed, RescaleIntercept -1024.
+    let f = open("693_J2KI.dcm");
+    assert_eq!((f.dims, f.stored_type), ([512, 512, 1], ScalarType::I16));
+    assert_eq!((f.min_max(), sum(&f)), ((-2971.0 - 1024.0, 2836.0 - 1024.0), -2181784.0 - 1024.0 * 512.0 * 512.0));
+    assert_eq!(f.values[0], -2016.0 - 1024.0);
+}
+
+#[test]
+fn jpeg_ls_and_unknown_syntaxes_are_refused_by_name() {
+    let (_dir, p) = alone("MR_small_jpeg_ls_lossless.dcm");
+    let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
+    assert!(msg.contains("transfer syntax JPEG-LS Lossless Image Compression (1.2.840.10008.1.2.4.80) is not supported"), "{msg}");
+    // The same file naming a syntax nobody knows (same length UID).
+    let mut b = std::fs::read(&p).unwrap();
+    let uid = b"1.2.840.10008.1.2.4.80";
+    let at = b.windows(uid.len()).position(|w| w == uid).unwrap();
+    b[at..at + uid.len()].copy_from_slice(b"1.2.840.10008.1.2.4.99");
+    std::fs::write(&p, b).unwrap();
+    let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
+    assert!(msg.contains("transfer syntax 1.2.840.10008.1.2.4.99 is not one this loader knows"), "{msg}");
+    assert_eq!(codec_of("1.2.840.10008.1.2.4.70"), Ok(Codec::Jpeg));
+    assert!(
+        codec_of("1.2.840.10008.1.2.4.81")
+            .unwrap_err()
+            .contains("JPEG-LS Lossy (Near-Lossless) Image Compression (1.2.840.10008.1.2.4.81)")
+    );
+}
+
+#[test]
+fn rt_dose_frames_by_grid_offsets_with_dose_grid_scaling() {
+    for name in ["rtdose.dcm", "rtdose_rle.dcm", "rtdose_expb.dcm"] {
+        let f = open(name);
+        assert_eq!((f.dims, f.frames, f.stored_type, f.spacing), ([10, 10, 15], 1, ScalarType::U32, [10.0, 10.0, 5.0]), "{name}");
+        let (lo, hi) = f.min_max();
+        assert!((lo - 0.795).abs() < 1e-6 && (hi - 1.254).abs() < 1e-6, "{name}: {lo} {hi}");
+        assert!((sum(&f) - 1519.91).abs() < 1e-3, "{name}: {}", sum(&f));
+        // pixel_array[frame, row, column] * 1e-6.
+        for (i, raw) in [(0, 1249000.0), (1, 1249000.0), (10, 1192000.0), (100, 1248000.0), (1499, 799000.0), (735, 1073000.0)] {
+            assert!((f.values[i] as f64 - raw * 1e-6).abs() < 1e-7, "{name} voxel {i}: {}", f.values[i]);
+        }
+        assert!(f.notes.iter().any(|n| n == "RT dose: DoseGridScaling 0.000001 applied; DoseUnits \"RELATIVE\""), "{:?}", f.notes);
+        assert!(f.notes.iter().any(|n| n.contains("placed by GridFrameOffsetVector")), "{:?}", f.notes);
+    }
+    // DoseUnits GY.
+    let (_dir, p) = alone("rtdose.dcm");
+    let mut b = std::fs::read(&p).unwrap();
+    let at = b.windows(8).position(|w| w == b"RELATIVE").unwrap();
+    b[at..at + 8].copy_from_slice(b"GY      ");
+    std::fs::write(&p, b).unwrap();
+    let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+    assert!(f.notes.iter().any(|n| n.ends_with("applied; values in Gy")), "{:?}", f.notes);
+}
+
+#[test]
+fn enhanced_multi_frame_ordered_by_plane_positions() {
+    // Made by data/dicom-tests/make_enhanced_mr.py: MR_small's pixels + 100 k in frame k, frames
+    // at z = 2, 0, 1 slices, shared PixelSpacing 0.3125 \\ 0.625, SliceThickness 0.8, rescale 2, -10.
+    let f = open("enhanced_mr_3frames.dcm");
+    assert_eq!((f.dims, f.frames, f.stored_type), ([64, 64, 3], 1, ScalarType::I16));
+    assert_eq!(f.spacing, [0.625, 0.3125, 0.8]);
+    let n = 64 * 64;
+    assert_eq!(
+        [f.values[0], f.values[n], f.values[2 * n]],
+        [(905.0 + 100.0) * 2.0 - 10.0, (905.0 + 200.0) * 2.0 - 10.0, 905.0 * 2.0 - 10.0]
+    );
+    assert_eq!(sum(&f), 15086748.0);
+    assert!(f.notes.iter().any(|n| n.contains("3 frames as slices, placed by their PlanePositionSequence")), "{:?}", f.notes);
+}
+
+#[test]
+fn one_bit_segmentation() {
+    // liver_1frame.dcm: a SEG of 512 x 512 packed bits; pydicom: 36233 ones, the first at row 145
+    // column 254, the last at row 366 column 155.
+    let f = open("liver_1frame.dcm");
+    assert_eq!((f.dims, f.stored_type), ([512, 512, 1], ScalarType::U8));
+    assert_eq!((f.min_max(), sum(&f)), ((0.0, 1.0), 36233.0));
+    assert_eq!(f.values.iter().position(|&v| v == 1.0), Some(145 * 512 + 254));
+    assert_eq!(f.values.iter().rposition(|&v| v == 1.0), Some(366 * 512 + 155));
+    assert!((f.spacing[0] - 0.810547).abs() < 1e-6 && f.spacing[2] == 1.0, "{:?}", f.spacing);
+    assert!(f.notes.iter().any(|n| n.starts_with("BitsAllocated 1")), "{:?}", f.notes);
+}
+
+#[test]
+fn monochrome1_and_trailing_bytes_are_notes() {
+    let (_dir, p) = alone("MR_small.dcm");
+    let plain = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+    let mut b = std::fs::read(&p).unwrap();
+    let at = b.windows(11).position(|w| w == b"MONOCHROME2").unwrap();
+    b[at + 10] = b'1';
+    b.extend([0x5Au8; 37]);
+    std::fs::write(&p, b).unwrap();
+    let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+    assert_eq!(f.values, plain.values, "kept as stored");
+    assert!(f.notes.iter().any(|n| n.starts_with("MONOCHROME1: values kept as stored")), "{:?}", f.notes);
+    assert!(
+        f.notes.iter().any(|n| n == "MR_small.dcm: 37 bytes after the pixel data that are not DICOM elements were ignored"),
+        "{:?}",
+        f.notes
+    );
+    // Without the garbage (only MR_small's own DataSetTrailingPadding after the pixel data): no such note.
+    assert!(!plain.notes.iter().any(|n| n.contains("after the pixel data")), "{:?}", plain.notes);
+}
+
+#[test]
+fn bad_compressed_files() {
+    let l = LoadLimits::default();
+    // A JPEG 2000 fragment whose length runs past the file.
+    let (_dir, p) = alone("693_J2KI.dcm");
+    let mut b = std::fs::read(&p).unwrap();
+    let at = b.windows(4).rposition(|w| w == [0xE0, 0x7F, 0x10, 0x00]).unwrap() + 12;
+    b[at + 12..at + 16].copy_from_slice(&0x0100_0000u32.to_le_bytes());
+    std::fs::write(&p, b).unwrap();
+    let msg = err_names(load_scalar(&p, &l).unwrap(), "693_J2KI.dcm");
+    assert!(msg.contains("a fragment of the encapsulated PixelData says it holds 16777216 bytes"), "{msg}");
+    // Corrupt JPEG 2000 data: an error from the decoder, one line.
+    let (_dir, p) = alone("MR_small_jp2klossless.dcm");
+    let mut b = std::fs::read(&p).unwrap();
+    let n = b.len();
+    for x in &mut b[n - 2000..n - 1000] {
+        *x ^= 0xA5;
+    }
+    std::fs::write(&p, b).unwrap();
+    if let Err(e) = load_scalar(&p, &l).unwrap() {
+        let msg = e.to_string();
+        assert!(msg.contains("MR_small_jp2klossless.dcm") && !msg.contains('\n'), "{msg}");
+    }
+    // RLE fragments too small for the Rows the header says (10 -> 1000).
+    let (_dir, p) = alone("rtdose_rle.dcm");
+    let mut b = std::fs::read(&p).unwrap();
+    let at = b.windows(8).position(|w| w == [0x28, 0x00, 0x10, 0x00, b'U', b'S', 2, 0]).unwrap() + 8;
+    b[at..at + 2].copy_from_slice(&1000u16.to_le_bytes());
+    std::fs::write(&p, b).unwrap();
+    let msg = err_names(load_scalar(&p, &l).unwrap(), "rtdose_rle.dcm");
+    assert!(msg.contains("bytes of RLE fragments cannot hold the 600000 bytes"), "{msg}");
+    // A multi-frame file that is bigger than the limits.
+    let tight = LoadLimits { max_voxels: 1000, max_dim: 4096 };
+    let (_dir, p) = alone("rtdose.dcm");
+    err_names(load_scalar(&p, &tight).unwrap(), "rtdose.dcm");
+}
+
+#[test]
+fn bad_series() {
+    let l = LoadLimits::default();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("notes.txt"), "nothing here").unwrap();
+    let msg = err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().display().to_string());
+    assert!(msg.contains("no DICOM"), "{msg}");
+    // Irregular gaps: 8.76, 6.26, -1.24.
+    let dir = tempfile::tempdir().unwrap();
+    copy(dir.path(), &[("2062", "a"), ("2392", "b"), ("3353", "c")]);
+    let msg = err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().display().to_string());
+    assert!(msg.contains("not evenly spaced"), "{msg}");
+    // Two slices at the same place.
+    let dir = tempfile::tempdir().unwrap();
+    copy(dir.path(), &[("2062", "a"), ("2062", "b"), ("2392", "c")]);
+    let msg = err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().display().to_string());
+    assert!(msg.contains("same position"), "{msg}");
+    // A truncated slice is not a DICOM image any more, or fails to decode: never a panic.
+    let dir = tempfile::tempdir().unwrap();
+    copy(dir.path(), &[("2062", "a"), ("2392", "b")]);
+    let b = std::fs::read(dir.path().join("b")).unwrap();
+    std::fs::write(dir.path().join("b"), &b[..b.len() - 100]).unwrap();
+    err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().join("b").display().to_string());
+    // Limits apply to the series' dims.
+    let dir = tempfile::tempdir().unwrap();
+    copy(dir.path(), &[("2062", "a"), ("2392", "b")]);
+    let tight = LoadLimits { max_voxels: 100, max_dim: 4096 };
+    err_names(load_scalar(dir.path(), &tight).unwrap(), &dir.path().display().to_string());
+}
+
+/// One element of an explicit VR little endian data set, padded to even length.
+fn put_element(out: &mut Vec<u8>, group: u16, elem: u16, vr: &[u8; 2], value: &[u8]) {
+    let mut value = value.to_vec();
+    if value.len() % 2 == 1 {
+        value.push(if vr == b"UI" || vr == b"OB" { 0 } else { b' ' });
+    }
+    out.extend(group.to_le_bytes());
+    out.extend(elem.to_le_bytes());
+    out.extend(vr);
+    if matches!(vr, b"OB" | b"OW" | b"SQ" | b"UN" | b"UT") {
+        out.extend([0, 0]);
+        out.extend((value.len() as u32).to_le_bytes());
+    } else {
+        out.extend((value.len() as u16).to_le_bytes());
+    }
+    out.extend(value);
+}
+
+/// A DICOM Part 10 file of SOP class `class` with no image (a report, a plan).
+fn no_image(class: &str) -> Vec<u8> {
+    let mut meta = Vec::new();
+    put_element(&mut meta, 0x0002, 0x0001, b"OB", &[0, 1]);
+    put_element(&mut meta, 0x0002, 0x0002, b"UI", class.as_bytes());
+    put_element(&mut meta, 0x0002, 0x0003, b"UI", b"1.2.826.0.1.3680043.99.9");
+    put_element(&mut meta, 0x0002, 0x0010, b"UI", b"1.2.840.10008.1.2.1");
+    let mut out = vec![0u8; 128];
+    out.extend(b"DICM");
+    put_element(&mut out, 0x0002, 0x0000, b"UL", &(meta.len() as u32).to_le_bytes());
+    out.extend(meta);
+    put_element(&mut out, 0x0008, 0x0016, b"UI", class.as_bytes());
+    put_element(&mut out, 0x0008, 0x0060, b"CS", b"SR");
+    out
+}
+
+#[test]
+fn objects_without_an_image_are_refused_by_their_sop_class() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("report.dcm");
+    std::fs::write(&report, no_image("1.2.840.10008.5.1.4.1.1.88.33")).unwrap();
+    std::fs::write(dir.path().join("plan.dcm"), no_image("1.2.840.10008.5.1.4.1.1.481.5")).unwrap();
+    let msg = load_series_of(&report, &LoadLimits::default()).unwrap_err().to_string();
+    assert!(msg.contains("report.dcm") && msg.contains("structured report (SOP class 1.2.840.10008.5.1.4.1.1.88.33)"), "{msg}");
+    let msg = load(dir.path(), &LoadLimits::default()).unwrap_err().to_string();
+    assert!(msg.contains("no DICOM image among its 2 files") && msg.contains("RT plan") && msg.contains("structured report"), "{msg}");
+    assert!(!msg.contains('\n'));
+    std::fs::write(dir.path().join("odd.dcm"), no_image("1.2.3.4")).unwrap();
+    let msg = load(dir.path(), &LoadLimits::default()).unwrap_err().to_string();
+    assert!(msg.contains("object of SOP class 1.2.3.4"), "{msg}");
+}
+
+/// A minimal DICOM Part 10 file, explicit VR little endian, written here: one CT slice of
+/// `rows` x `columns` signed 16-bit pixels at `z` (axial: orientation 1\0\0\0\1\0), with the
+/// rescale given (`None`: the element is left out).
+fn tiny_ct(rows: u16, columns: u16, z: f64, pixels: &[i16], slope: Option<&str>, intercept: Option<&str>) -> Vec<u8> {
+    let us = |v: u16| v.to_le_bytes().to_vec();
+    let instance = format!("1.2.826.0.1.3680043.99.1.{}", (z * 10.0) as i64);
+    let mut meta = Vec::new();
+    put_element(&mut meta, 0x0002, 0x0001, b"OB", &[0, 1]);
+    put_element(&mut meta, 0x0002, 0x0002, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
+    put_element(&mut meta, 0x0002, 0x0003, b"UI", instance.as_bytes());
+    put_element(&mut meta, 0x0002, 0x0010, b"UI", b"1.2.840.10008.1.2.1");
+    let mut out = vec![0u8; 128];
+    out.extend(b"DICM");
+    put_element(&mut out, 0x0002, 0x0000, b"UL", &(meta.len() as u32).to_le_bytes());
+    out.extend(meta);
+    put_element(&mut out, 0x0008, 0x0016, b"UI", b"1.2.840.10008.5.1.4.1.1.2");
+    put_element(&mut out, 0x0008, 0x0018, b"UI", instance.as_bytes());
+    put_element(&mut out, 0x0008, 0x0060, b"CS", b"CT");
+    put_element(&mut out, 0x0020, 0x000E, b"UI", b"1.2.826.0.1.3680043.99.2");
+    put_element(&mut out, 0x0020, 0x0032, b"DS", format!("-10\\20\\{z}").as_bytes());
+    put_element(&mut out, 0x0020, 0x0037, b"DS", b"1\\0\\0\\0\\1\\0");
+    put_element(&mut out, 0x0028, 0x0002, b"US", &us(1));
+    put_element(&mut out, 0x0028, 0x0004, b"CS", b"MONOCHROME2");
+    put_element(&mut out, 0x0028, 0x0010, b"US", &us(rows));
+    put_element(&mut out, 0x0028, 0x0011, b"US", &us(columns));
+    // Row spacing (y) 0.7, column spacing (x) 0.4.
+    put_element(&mut out, 0x0028, 0x0030, b"DS", b"0.7\\0.4");
+    put_element(&mut out, 0x0028, 0x0100, b"US", &us(16));
+    put_element(&mut out, 0x0028, 0x0101, b"US", &us(16));
+    put_element(&mut out, 0x0028, 0x0102, b"US", &us(15));
+    put_element(&mut out, 0x0028, 0x0103, b"US", &us(1));
+    if let Some(i) = intercept {
+        put_element(&mut out, 0x0028, 0x1052, b"DS", i.as_bytes());
+    }
+    if let Some(s) = slope {
+        put_element(&mut out, 0x0028, 0x1053, b"DS", s.as_bytes());
+    }
+    let px: Vec<u8> = pixels.iter().flat_map(|v| v.to_le_bytes()).collect();
+    put_element(&mut out, 0x7FE0, 0x0010, b"OW", &px);
+    out
+}
+
+#[test]
+fn rescale_slope_and_intercept_of_each_slice_apply_to_its_own_pixels() {
+    let dir = tempfile::tempdir().unwrap();
+    // 3 columns x 2 rows; the files' names are not in slice order, and each slice has its own
+    // rescale: (2.5, -1024), (0.5, 10), slope 1.25 with no intercept (0).
+    let raw: [[i16; 6]; 3] = [[-2000, -1, 0, 1, 400, 32767], [7, -32768, 1000, 3, -5, 12], [800, 801, -802, 0, 2, -3]];
+    let slices = [("c.dcm", 0.0, Some("2.5"), Some("-1024")), ("a.dcm", 2.5, Some("0.5"), Some("10")), ("b.dcm", 5.0, Some("1.25"), None)];
+    for ((name, z, slope, intercept), px) in slices.iter().zip(&raw) {
+        std::fs::write(dir.path().join(name), tiny_ct(2, 3, *z, px, *slope, *intercept)).unwrap();
+    }
+    let f = load_scalar(dir.path(), &LoadLimits::default()).unwrap().unwrap();
+    assert_eq!((f.dims, f.frames, f.stored_type), ([3, 2, 3], 1, ScalarType::I16));
+    assert_eq!(f.spacing, [0.4, 0.7, 2.5]);
+    // By hand: z = 0 first (slope 2.5, intercept -1024), then z = 2.5, then z = 5.
+    #[rustfmt::skip]
+    let want = [
+        -6024.0, -1026.5, -1024.0, -1021.5, -24.0, 80893.5,
+        13.5, -16374.0, 510.0, 11.5, 7.5, 16.0,
+        1000.0, 1001.25, -1002.5, 0.0, 2.5, -3.75,
+    ];
+    assert_eq!(f.values, want);
+    // A slope that is not a binary fraction: raw * 0.1 + 0.3 in f64, rounded once to f32.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s0"), tiny_ct(2, 3, 0.0, &raw[0], Some("0.1"), Some("0.3"))).unwrap();
+    std::fs::write(dir.path().join("s1"), tiny_ct(2, 3, 1.0, &raw[1], None, Some("-7"))).unwrap();
+    let f = load_scalar(dir.path(), &LoadLimits::default()).unwrap().unwrap();
+    assert_eq!(f.values[..6], [-199.7, 0.2, 0.3, 0.4, 40.3, 3277.0]);
+    assert_eq!(f.values[6..], [0.0, -32775.0, 993.0, -4.0, -12.0, 5.0], "slope absent: 1");
+    assert_eq!(f.spacing, [0.4, 0.7, 1.0]);
+    // The same folder opened from one of its files: the same values.
+    assert_eq!(load_scalar(&dir.path().join("s1"), &LoadLimits::default()).unwrap().unwrap().values, f.values);
+}
