@@ -1,0 +1,165 @@
+//! `volwb render`: one frame, a range of frames, or a volume streamed past
+//! `ram_budget_mb`, to PNG.
+
+use super::*;
+
+/// The folder `--out` writes into must exist, and `out` must not be a folder.
+pub(super) fn check_out_path(out: &std::path::Path) -> Result<(), CliError> {
+    let bad = |why: String| Err(CliError::BadOut { path: out.to_owned(), why });
+    if out.is_dir() {
+        return bad("is a folder; expected a .png file name".into());
+    }
+    let folder = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !folder.is_dir() {
+        return bad(format!("the folder {} does not exist", folder.display()));
+    }
+    Ok(())
+}
+
+/// `--frames A..B` (or `A`): the first and last frame, inclusive.
+pub fn parse_frame_range(text: &str) -> Result<(u32, u32), CliError> {
+    let bad = || CliError::BadFrameRange(text.to_owned());
+    let number = |t: &str| t.trim().parse::<u32>().map_err(|_| bad());
+    let (first, last) = match text.split_once("..") {
+        Some((a, b)) => (number(a)?, number(b.strip_prefix('=').unwrap_or(b))?),
+        None => (number(text)?, number(text)?),
+    };
+    if first > last {
+        return Err(bad());
+    }
+    Ok((first, last))
+}
+
+/// `volwb render --frames A..B --out DIR`: one PNG per frame of a 4D volume.
+pub(super) fn run_render_frames(args: &RenderArgs, range: &str) -> Result<(), CliError> {
+    let (first, last) = parse_frame_range(range)?;
+    let dir = &args.out;
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::BadOut { path: dir.clone(), why: "is a file; --frames writes one PNG per frame into a folder".into() });
+    }
+    let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !parent.is_dir() {
+        return Err(CliError::BadOut { path: dir.clone(), why: format!("the folder {} does not exist", parent.display()) });
+    }
+    let frame = args.frame.resolve()?;
+    let (volume, _, messages) = load_volume_quietly(&frame, [&frame.params])?;
+    let count = volume.frame_count();
+    if last >= count {
+        return Err(CliError::FramesPastEnd { range: range.to_owned(), volume: frame.volume_spec.clone(), count });
+    }
+    for message in messages {
+        eprintln!("{message}");
+    }
+    std::fs::create_dir_all(dir).map_err(|e| CliError::BadOut { path: dir.clone(), why: e.to_string() })?;
+    let mut renderer = if args.cpu { None } else { Some(OffscreenRenderer::new_headless()?) };
+    for k in first..=last {
+        let at = volume.clone().at_time(k);
+        let mips = MipChain::build(&at);
+        let params = RenderParams { time: k, ..frame.params.clone() };
+        let image = match renderer.as_mut() {
+            None => accumulate::accumulate(&params, |p| Ok::<_, CliError>(reference::render(&at, &mips, p, frame.width, frame.height)))?,
+            Some(r) => {
+                r.set_gpu_budget(params.gpu_budget_mb);
+                r.set_volume(&at, &mips)?;
+                accumulate::accumulate(&params, |p| r.render(p, frame.width, frame.height))?
+            }
+        };
+        let path = dir.join(format!("frame_{k:04}.png"));
+        write_png_atomically(&path, &image)?;
+        println!("wrote {} (frame {k} of {count})", path.display());
+    }
+    Ok(())
+}
+
+pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
+    if let Some(range) = &args.frames {
+        return run_render_frames(args, range);
+    }
+    check_out_path(&args.out)?;
+    let frame = args.frame.resolve()?;
+    if let Some(source) = streamed_source(&frame)? {
+        return run_render_streamed(args, &frame, source);
+    }
+    let (volume, mips) = load_volume(&frame, [&frame.params])?;
+    // SPEC §9: `accumulate` frames averaged in linear light (one without jitter).
+    let (image, renderer_name) = if args.cpu {
+        let image =
+            accumulate::accumulate(&frame.params, |p| Ok::<_, CliError>(reference::render(&volume, &mips, p, frame.width, frame.height)))?;
+        (image, "the CPU reference".to_owned())
+    } else {
+        let mut renderer = OffscreenRenderer::new_headless()?;
+        renderer.set_gpu_budget(frame.params.gpu_budget_mb);
+        renderer.set_volume(&volume, &mips)?;
+        let image = accumulate::accumulate(&frame.params, |p| renderer.render(p, frame.width, frame.height))?;
+        (image, renderer.ctx.adapter_label())
+    };
+    write_png_atomically(&args.out, &image)?;
+    println!("wrote {} ({}x{}, stage {}, {})", args.out.display(), frame.width, frame.height, frame.params.stage.name(), renderer_name);
+    Ok(())
+}
+
+/// `frame`'s volume when it is read a slab at a time (issue 28): an
+/// OME-Zarr store whose level 0, as the f32 values volwb holds, passes
+/// `ram_budget_mb` (its metadata read once, here).
+pub(super) fn streamed_source(frame: &ResolvedFrame) -> Result<Option<ZarrPlanes>, CliError> {
+    let budget = frame.params.ram_budget_mb as u64 * 1024 * 1024;
+    if budget == 0 || !crate::volume::formats::omezarr::is_store(std::path::Path::new(&frame.volume_spec)) {
+        return Ok(None);
+    }
+    match crate::volume::formats::omezarr::OmeZarr::open(&frame.volume_spec, &STREAM_LIMITS) {
+        Ok(store) if store.levels()[0].dims.iter().product::<u64>() * 4 > budget => {
+            Ok(Some(ZarrPlanes::new(store, frame.channel, frame.params.time)?))
+        }
+        // Within the budget it is read whole; a store that does not open
+        // gets the in-core load's error, which names what is wrong.
+        Ok(_) | Err(_) => Ok(None),
+    }
+}
+
+/// `volwb render` of a streamed volume: built in two passes over its
+/// planes (half the RAM budget for the passes' runs, half for the slabs
+/// read last), drawn in slabs.
+pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, source: ZarrPlanes) -> Result<(), CliError> {
+    let params = &frame.params;
+    let refuse =
+        |what: &str| CliError::NotStreamable { volume: frame.volume_spec.clone(), budget_mb: params.ram_budget_mb, what: what.to_owned() };
+    if args.cpu {
+        return Err(refuse("the CPU reference (--cpu)"));
+    }
+    if frame.labels_spec.is_some() {
+        return Err(refuse("a label volume"));
+    }
+    if frame.upsample > 1 {
+        return Err(refuse("--upsample"));
+    }
+    let ram = params.ram_budget_mb as u64 * 1024 * 1024;
+    let started = std::time::Instant::now();
+    for note in &source.notes {
+        eprintln!("note: {note}");
+    }
+    let source = Arc::new(source);
+    let streamed = crate::progress_bar::with_progress(|| crate::volume::stream::StreamedVolume::build(source.as_ref(), ram / 2))?;
+    eprintln!(
+        "note: {}: {:?} voxels read a slab at a time (ram_budget_mb = {}): built in {:.1} s, {} planes a run",
+        frame.volume_spec,
+        streamed.dims,
+        params.ram_budget_mb,
+        started.elapsed().as_secs_f64(),
+        streamed.run_planes
+    );
+    let mut renderer = OffscreenRenderer::new_headless()?;
+    renderer.set_gpu_budget(params.gpu_budget_mb);
+    renderer.set_streamed(streamed, source, ram / 2)?;
+    let image = accumulate::accumulate(params, |p| renderer.render(p, frame.width, frame.height))?;
+    write_png_atomically(&args.out, &image)?;
+    println!(
+        "wrote {} ({}x{}, stage {}, {}, {:.1} s)",
+        args.out.display(),
+        frame.width,
+        frame.height,
+        params.stage.name(),
+        renderer.ctx.adapter_label(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
