@@ -9,6 +9,7 @@
 //!   from SPEC, frame accumulation, and the ray inspector's per-sample records;
 //! - [`metrics`], [`first_image`]: image comparison and the workbench's starting
 //!   parameters for a scan;
+//! - [`blue_noise`]: the void-and-cluster mask that jittered samples read;
 //! - [`atomic_file`], [`files`], [`text`]: saves that never leave half a file, the
 //!   process's private folders, and one-line error text.
 //!
@@ -17,6 +18,7 @@
 
 pub mod accumulate;
 pub mod atomic_file;
+pub mod blue_noise;
 pub mod camera;
 pub mod cut;
 pub mod files;
