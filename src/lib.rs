@@ -6,8 +6,8 @@
 
 // The GPU-free core, under the paths the rest of the crate has always used.
 pub use volwb_core::{
-    accumulate, atomic_file, blue_noise, camera, cut, files, first_image, inspect, metrics, params, preintegration, preset, reference,
-    registry, text, volume,
+    accumulate, atomic_file, blue_noise, camera, cut, files, first_image, inspect, limits, metrics, params, preintegration, preset,
+    reference, registry, text, transfer, volume,
 };
 
 pub mod app;

@@ -1,9 +1,28 @@
 //! The orbit camera and ray generation of SPEC §2, in f64 for the CPU
 //! reference; the GPU gets the same basis rounded to f32 (see `render::gpu_data`).
 
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 
-use crate::params::{Camera, limits};
+use crate::limits;
+
+/// The orbit camera of SPEC §2.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    pub yaw_deg: f32,
+    /// Clamped to [-89, 89] where it is used (SPEC §2), not rejected.
+    pub pitch_deg: f32,
+    /// > 0.
+    pub distance: f32,
+    /// In (0, 180).
+    pub fov_y_deg: f32,
+    pub target: Vec3,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Self { yaw_deg: 0.0, pitch_deg: 0.0, distance: 3.0, fov_y_deg: 90.0, target: Vec3::ZERO }
+    }
+}
 
 /// The camera's world-space frame for one image size.
 #[derive(Clone, Copy, Debug)]

@@ -3,8 +3,9 @@
 //! - [`volume`]: volumes, their file formats, the mip chain and the skipping grids;
 //! - [`params`], [`registry`], [`preset`]: the one parameter model behind presets,
 //!   the CLI and the workbench, the SPEC §9 key table, and the preset files;
-//! - [`camera`], [`cut`], [`preintegration`]: SPEC's camera, §8's kept region and
-//!   labels, and the pre-integrated classification;
+//! - [`camera`], [`transfer`], [`cut`], [`preintegration`]: SPEC's camera, §6's
+//!   transfer function, §8's kept region and labels, and the pre-integrated
+//!   classification; [`limits`]: the ranges every key is checked against;
 //! - [`reference`], [`accumulate`], [`inspect`]: the CPU reference renderer written
 //!   from SPEC, frame accumulation, and the ray inspector's per-sample records;
 //! - [`metrics`], [`first_image`]: image comparison and the workbench's starting
@@ -24,6 +25,7 @@ pub mod cut;
 pub mod files;
 pub mod first_image;
 pub mod inspect;
+pub mod limits;
 pub mod metrics;
 pub mod params;
 pub mod preintegration;
@@ -31,6 +33,7 @@ pub mod preset;
 pub mod reference;
 pub mod registry;
 pub mod text;
+pub mod transfer;
 pub mod volume;
 
 /// A file of the repository (`data/...`, `presets/...`), for the unit tests: the

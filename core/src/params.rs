@@ -3,7 +3,10 @@
 
 use glam::Vec3;
 
+pub use crate::camera::Camera;
 use crate::cut::{ClipPlane, Crop, Labels};
+pub use crate::limits;
+pub use crate::transfer::Transfer;
 
 /// The five course stages (SPEC §3) and the three beyond it (SPEC §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -199,105 +202,6 @@ impl Default for Accel {
     }
 }
 
-/// The orbit camera of SPEC §2.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Camera {
-    pub yaw_deg: f32,
-    /// Clamped to [-89, 89] where it is used (SPEC §2), not rejected.
-    pub pitch_deg: f32,
-    /// > 0.
-    pub distance: f32,
-    /// In (0, 180).
-    pub fov_y_deg: f32,
-    pub target: Vec3,
-}
-
-impl Default for Camera {
-    fn default() -> Self {
-        Self { yaw_deg: 0.0, pitch_deg: 0.0, distance: 3.0, fov_y_deg: 90.0, target: Vec3::ZERO }
-    }
-}
-
-/// The transfer function of a scalar volume (SPEC §6): data values to RGBA.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Transfer {
-    /// Data values at TF positions 0 and 1 (`lo < hi`); `None`: the volume's min and max.
-    pub range: Option<[f32; 2]>,
-    /// `[x, alpha]` points, x strictly increasing, 1..=256 of them.
-    pub opacity: Vec<[f32; 2]>,
-    /// `[x, r, g, b]` points (linear light), x strictly increasing, 1..=256 of them.
-    pub color: Vec<[f32; 4]>,
-    /// SPEC §8 `gradient_opacity`: `[g, factor]` points (the rules of
-    /// `opacity`); `None`: factor 1 everywhere, and no gradient is read.
-    pub gradient_opacity: Option<Vec<[f32; 2]>>,
-}
-
-impl Default for Transfer {
-    fn default() -> Self {
-        Self {
-            range: None,
-            opacity: vec![[0.0, 0.0], [1.0, 1.0]],
-            color: vec![[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]],
-            gradient_opacity: None,
-        }
-    }
-}
-
-impl Transfer {
-    /// Most points a list may have.
-    pub const MAX_POINTS: usize = 256;
-
-    /// The range used for a volume whose data values span `data_range` (SPEC §6:
-    /// the volume's min and max by default, `[min, min + 1]` for a flat volume).
-    pub fn effective_range(&self, data_range: [f32; 2]) -> [f32; 2] {
-        match self.range {
-            Some(r) => r,
-            None if data_range[1] > data_range[0] => data_range,
-            // Above 2^24, min + 1 rounds back to min in f32: the next float up
-            // keeps lo < hi, so the flat volume sits at x = 0 as SPEC says.
-            None => [data_range[0], (data_range[0] + 1.0).max(data_range[0].next_up())],
-        }
-    }
-
-    /// TF position x of a data value for `range`.
-    #[inline]
-    pub fn position(range: [f32; 2], v: f32) -> f32 {
-        ((v - range[0]) / (range[1] - range[0])).clamp(0.0, 1.0)
-    }
-
-    /// `A(x)`: linear between neighbouring points, the end values beyond them.
-    pub fn alpha_at(&self, x: f32) -> f32 {
-        piecewise(&self.opacity, x, |p| p[0], |p| [p[1]])[0]
-    }
-
-    /// The gradient-opacity factor at `g` (SPEC §8), 1 without the curve.
-    pub fn gradient_factor_at(&self, g: f32) -> f32 {
-        self.gradient_opacity.as_ref().map_or(1.0, |points| piecewise(points, g, |p| p[0], |p| [p[1]])[0])
-    }
-
-    /// `rgb(x)`, linear light.
-    pub fn rgb_at(&self, x: f32) -> Vec3 {
-        Vec3::from_array(piecewise(&self.color, x, |p| p[0], |p| [p[1], p[2], p[3]]))
-    }
-}
-
-/// A piecewise-linear function of points sorted by x, held constant beyond the ends.
-fn piecewise<P, const K: usize>(points: &[P], x: f32, xof: impl Fn(&P) -> f32, yof: impl Fn(&P) -> [f32; K]) -> [f32; K] {
-    let first = &points[0];
-    if x <= xof(first) {
-        return yof(first);
-    }
-    for pair in points.windows(2) {
-        let (x0, x1) = (xof(&pair[0]), xof(&pair[1]));
-        if x <= x1 {
-            let t = (x - x0) / (x1 - x0);
-            let (y0, y1) = (yof(&pair[0]), yof(&pair[1]));
-            return std::array::from_fn(|i| y0[i] + t * (y1[i] - y0[i]));
-        }
-    }
-    yof(points.last().expect("at least one point"))
-}
-
 /// Blinn-Phong coefficients (SPEC §7 `[lighting]`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Lighting {
@@ -411,27 +315,6 @@ impl Default for RenderParams {
             ram_budget_mb: 0,
         }
     }
-}
-
-/// Ranges shared by validation, the UI sliders and docs (the parameter
-/// registry, `registry.rs`, names them for each key).
-pub mod limits {
-    pub const STEPS: std::ops::RangeInclusive<u32> = 1..=4096;
-    pub const SHADOW_STEPS: std::ops::RangeInclusive<u32> = 1..=1024;
-    pub const PITCH_DEG: std::ops::RangeInclusive<f32> = -89.0..=89.0;
-    /// Largest accepted `shadow_mip` (project bound: 16 levels is a 32768^3
-    /// volume; clamping to the volume's last level happens where it is used).
-    pub const SHADOW_MIP_MAX: u32 = 15;
-    /// Largest accepted `density` (project bound: keeps `C * A * s` finite in f32).
-    pub const DENSITY_MAX: f32 = 1e6;
-    /// Largest accepted `time` (project bound: far past any 4D file's frames).
-    pub const TIME_MAX: u32 = 1 << 20;
-    /// Largest accepted `gpu_budget_mb` and `ram_budget_mb` (project bound: 1 PiB).
-    pub const BUDGET_MB_MAX: u32 = 1 << 30;
-    /// Largest accepted `gamma` (project bound).
-    pub const GAMMA_MAX: f32 = 100.0;
-    /// Largest accepted lighting coefficient (project bound: keeps lit colours finite).
-    pub const LIGHTING_MAX: f32 = 1e3;
 }
 
 impl RenderParams {

@@ -16,7 +16,7 @@
 //! f64; the GPU reads `G` from a row of its classification table
 //! ([`running_table`], as wide as the TF's).
 
-use crate::params::Transfer;
+use crate::transfer::Transfer;
 
 /// The running integrals of a TF: exact at any position.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,7 +4,7 @@
 use glam::{DVec3, DVec4};
 
 use crate::params::Transfer;
-use crate::volume::mips::{LevelRef, Texels};
+pub use crate::volume::sampling::{RawSample, f_of, sample_raw};
 
 /// How samples of a volume become `(rgb, A)`.
 #[derive(Clone, Copy)]
@@ -13,15 +13,6 @@ pub enum Classifier<'a> {
     Rgba,
     /// A scalar volume: the TF maps the data value; `f` is the data value.
     Scalar { transfer: &'a Transfer, range: [f64; 2] },
-}
-
-/// One trilinear sample of a level, before classification.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum RawSample {
-    /// Straight RGBA in [0, 1].
-    Rgba(DVec4),
-    /// A data value.
-    Value(f64),
 }
 
 impl<'a> Classifier<'a> {
@@ -60,22 +51,5 @@ impl<'a> Classifier<'a> {
     /// The TF colour at the data value `v` (the iso surface's colour).
     pub fn rgb_of_value(&self, v: f64) -> DVec3 {
         self.rgba(RawSample::Value(v)).truncate()
-    }
-}
-
-/// `f` of SPEC §7: the data value, or the alpha of an RGBA sample.
-pub fn f_of(s: RawSample) -> f64 {
-    match s {
-        RawSample::Rgba(c) => c.w,
-        RawSample::Value(v) => v,
-    }
-}
-
-/// Trilinear sample of one level at `uvw` (SPEC §1: texel centres at
-/// `(i + 0.5) / n`, clamp to edge), of either kind.
-pub fn sample_raw(level: LevelRef<'_>, uvw: DVec3) -> RawSample {
-    match level.texels {
-        Texels::Rgba8(_) => RawSample::Rgba(super::sample(level, uvw)),
-        Texels::Scalar(_) => RawSample::Value(super::sample_value(level, uvw)),
     }
 }

@@ -90,9 +90,9 @@ mod tests {
     use glam::DVec3;
 
     use super::*;
-    use crate::reference::classify::{f_of, sample_raw};
     use crate::volume::Volume;
     use crate::volume::mips::level0;
+    use crate::volume::sampling::{f_of, sample_raw};
 
     fn check_bounds(volume: &Volume) {
         let level = level0(volume);

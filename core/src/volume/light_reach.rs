@@ -181,9 +181,9 @@ mod tests {
 
     use super::*;
     use crate::camera::intersect_box;
-    use crate::reference::sample;
     use crate::volume::Volume;
     use crate::volume::mips::MipChain;
+    use crate::volume::sampling::sample;
 
     /// A 32^3 volume with a few small opaque blobs.
     fn blobs() -> Volume {

@@ -446,8 +446,8 @@ mod tests {
     use glam::DVec3;
 
     use super::*;
-    use crate::reference::sample;
     use crate::volume::Volume;
+    use crate::volume::sampling::sample;
 
     fn sparse_volume(dims: [u32; 3]) -> Volume {
         let mut v = Volume::new(dims, vec![[0; 4]; crate::volume::voxel_count(dims)], "sparse");

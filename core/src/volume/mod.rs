@@ -8,12 +8,14 @@ pub mod f_ranges;
 pub mod formats;
 pub mod histogram;
 pub mod house;
+pub mod labels;
 pub mod light_reach;
 pub mod load;
 pub mod macrocells;
 pub mod mips;
 pub mod prepared;
 pub mod progress;
+pub mod sampling;
 pub mod scalar_skip;
 pub mod skip_grids;
 pub mod slices;
@@ -94,7 +96,7 @@ pub struct Volume {
     /// volume, other DICOM series in the folder, ...).
     pub notes: Vec<String>,
     /// SPEC §8: the label volume that marks this one's voxels, when one is loaded.
-    pub labels: Option<std::sync::Arc<crate::cut::labels::LabelVolume>>,
+    pub labels: Option<std::sync::Arc<labels::LabelVolume>>,
     /// SPEC §8: every frame of a 4D scalar volume (`data` holds the current one).
     pub frames: Option<std::sync::Arc<TimeFrames>>,
 }

@@ -234,8 +234,8 @@ mod tests {
 
     #[test]
     fn empty_cells_hold_only_transparent_samples() {
-        use crate::params::Transfer;
-        use crate::reference::sample_value;
+        use crate::transfer::Transfer;
+        use crate::volume::sampling::sample_value;
         // A ramp along x with a TF visible only in the middle of the range.
         let dims = [40, 12, 9];
         let values = (0..dims[0] * dims[1] * dims[2]).map(|i| ((i % dims[0]) as f32 * 7.0) % 200.0).collect();
@@ -264,7 +264,7 @@ mod tests {
 
     #[test]
     fn the_words_of_a_tf_edit_are_those_of_the_full_grids() {
-        use crate::params::Transfer;
+        use crate::transfer::Transfer;
         let dims = [37, 21, 70];
         // A wrapped ramp: each TF below leaves some cells empty.
         let values = (0..dims[0] * dims[1] * dims[2])

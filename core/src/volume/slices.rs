@@ -9,7 +9,7 @@ use image::RgbaImage;
 
 use super::mips::{LevelRef, MipChain, Texels, level_dims};
 use super::{Volume, voxel_count};
-use crate::params::Transfer;
+use crate::transfer::Transfer;
 
 /// The axis a slice is perpendicular to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
