@@ -1,0 +1,23 @@
+//! The raymarch pass: its pipelines (from `shaders/raymarch.wgsl` and the
+//! modules it includes under `shaders/raymarch/`, joined by
+//! [`super::shader_lib`]: the frame and the fast mode's light-volume compute)
+//! and the per-view uniforms, light volume and bind groups.
+//!
+//! [`shader`] holds the source and its checks, [`slots`] the bindings,
+//! [`pipeline`] the pipelines and their cache, [`bindings`] a view's bind
+//! group and what it binds ([`transfer`] the TF's table and grids,
+//! [`textures`] the light volume, light reach and gradient volume), and
+//! [`pass`] the recording of the draws.
+
+mod bindings;
+mod pass;
+mod pipeline;
+mod shader;
+pub mod slots;
+mod textures;
+mod transfer;
+
+pub use bindings::RaymarchBindings;
+pub use pipeline::{RaymarchPipeline, VariantKey};
+pub use shader::{BuiltinShader, SHADER_ENTRY, SHADER_PATH, SHADER_SOURCE, validate_raymarch_wgsl, validate_wgsl};
+pub use transfer::{classification_table, transfer_table};

@@ -1,0 +1,104 @@
+//! The textures a view derives for stage 5 and gradient opacity: the light
+//! volume (fast mode), the light reach and the gradient-opacity volume, with
+//! what each was last built from.
+
+use super::super::gpu_data::RaymarchUniforms;
+use crate::params::RenderParams;
+
+/// Format of the gradient-opacity volume: half the central differences of the
+/// stored values, in float (filterable, and writable as storage everywhere).
+pub(super) const GRADIENT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Format of the light volume (filterable and writable as storage everywhere).
+pub(super) const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// Workgroup size of `cs_light_volume` (x, y; z is 1): 8 wide so software
+/// rasterisers fill their SIMD lanes along x.
+pub(super) const LIGHT_WORKGROUP: [u32; 2] = [8, 8];
+
+/// What the light volume was last built from; a change rebuilds it.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) struct LightKey {
+    /// Which TF the shadow samples were classified with ([`TransferState::generation`]).
+    pub(super) transfer: u64,
+    pub(super) density: u32,
+    pub(super) light_dir: [u32; 3],
+    pub(super) shadow_steps: u32,
+    pub(super) shadow_mip: u32,
+    pub(super) size: u32,
+}
+
+impl LightKey {
+    pub(super) fn of(params: &RenderParams, uniforms: &RaymarchUniforms, transfer: u64) -> Self {
+        Self {
+            transfer,
+            density: params.density.to_bits(),
+            light_dir: uniforms.light_dir.to_array().map(f32::to_bits),
+            shadow_steps: params.shadow_steps,
+            shadow_mip: uniforms.shadow_mip.to_bits(),
+            size: params.accel.light_volume_size,
+        }
+    }
+}
+
+pub(super) struct LightVolume {
+    pub(super) view: wgpu::TextureView,
+    pub(super) size: u32,
+}
+
+/// What the light reach was last built from.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) struct ReachKey {
+    pub(super) transfer: u64,
+    pub(super) light_dir: [u32; 3],
+    pub(super) shadow_mip: u32,
+}
+
+/// The light reach of the shadow mip level on the GPU (`R32Float`).
+pub(super) struct ReachTexture {
+    pub(super) texture: wgpu::Texture,
+    pub(super) view: wgpu::TextureView,
+    pub(super) dims: [u32; 3],
+}
+
+pub(super) fn create_reach_texture(device: &wgpu::Device, dims: [u32; 3]) -> ReachTexture {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("light reach"),
+        size: wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: wgpu::TextureFormat::R32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    ReachTexture { view: texture.create_view(&Default::default()), texture, dims }
+}
+
+/// A gradient-opacity volume of `dims` texels (texture and view).
+pub(super) fn create_gradient_volume(device: &wgpu::Device, dims: [u32; 3]) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("gradient volume"),
+        size: wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: GRADIENT_VOLUME_FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    (texture, view)
+}
+
+pub(super) fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolume {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("light volume"),
+        size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: size },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: LIGHT_VOLUME_FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
+        view_formats: &[],
+    });
+    LightVolume { view: texture.create_view(&Default::default()), size }
+}
