@@ -201,55 +201,13 @@ fn uniform_layout_matches_rust() {
         panic!("`u` is not a struct");
     };
     assert_eq!(*span as usize, size_of::<RaymarchUniforms>(), "struct size");
-    let derived = [
-        ("eye", offset_of!(RaymarchUniforms, eye)),
-        ("tf_x_offset", offset_of!(RaymarchUniforms, tf_x_offset)),
-        ("forward", offset_of!(RaymarchUniforms, forward)),
-        ("shadow_mip", offset_of!(RaymarchUniforms, shadow_mip)),
-        ("right", offset_of!(RaymarchUniforms, right)),
-        ("inv_gamma", offset_of!(RaymarchUniforms, inv_gamma)),
-        ("up", offset_of!(RaymarchUniforms, up)),
-        ("tan_half_fov", offset_of!(RaymarchUniforms, tan_half_fov)),
-        ("light_dir", offset_of!(RaymarchUniforms, light_dir)),
-        ("aspect", offset_of!(RaymarchUniforms, aspect)),
-        ("box_min", offset_of!(RaymarchUniforms, box_min)),
-        ("tf_x_scale", offset_of!(RaymarchUniforms, tf_x_scale)),
-        ("box_max", offset_of!(RaymarchUniforms, box_max)),
-        ("iso_margin", offset_of!(RaymarchUniforms, iso_margin)),
-        ("background", offset_of!(RaymarchUniforms, background)),
-        ("cell_size", offset_of!(RaymarchUniforms, cell_size)),
-        ("background_linear", offset_of!(RaymarchUniforms, background_linear)),
-        ("spare", offset_of!(RaymarchUniforms, spare)),
-        ("volume_dims", offset_of!(RaymarchUniforms, volume_dims)),
-        ("iso_order", offset_of!(RaymarchUniforms, iso_order)),
-        ("grid_dims", offset_of!(RaymarchUniforms, grid_dims)),
-        ("tf_last", offset_of!(RaymarchUniforms, tf_last)),
-        ("reach_cell", offset_of!(RaymarchUniforms, reach_cell)),
-        ("f_lo", offset_of!(RaymarchUniforms, f_lo)),
-        ("reach_dims", offset_of!(RaymarchUniforms, reach_dims)),
-        ("f_hi", offset_of!(RaymarchUniforms, f_hi)),
-        ("iso_color", offset_of!(RaymarchUniforms, iso_color)),
-        ("lit_max", offset_of!(RaymarchUniforms, lit_max)),
-        ("image_size", offset_of!(RaymarchUniforms, image_size)),
-        ("pixel_offset", offset_of!(RaymarchUniforms, pixel_offset)),
-        ("segment_samples", offset_of!(RaymarchUniforms, segment_samples)),
-        ("clip_count", offset_of!(RaymarchUniforms, clip_count)),
-        ("label_mix", offset_of!(RaymarchUniforms, label_mix)),
-        ("jitter_shift", offset_of!(RaymarchUniforms, jitter_shift)),
-        ("cut_min", offset_of!(RaymarchUniforms, cut_min)),
-        ("spare_cut_min", offset_of!(RaymarchUniforms, spare_cut_min)),
-        ("cut_max", offset_of!(RaymarchUniforms, cut_max)),
-        ("spare_cut_max", offset_of!(RaymarchUniforms, spare_cut_max)),
-        ("clip", offset_of!(RaymarchUniforms, clip)),
-        ("sub_origin", offset_of!(RaymarchUniforms, sub_origin)),
-        ("slab_axis", offset_of!(RaymarchUniforms, slab_axis)),
-        ("sub_dims", offset_of!(RaymarchUniforms, sub_dims)),
-        ("slab_lo", offset_of!(RaymarchUniforms, slab_lo)),
-        ("slab_hi", offset_of!(RaymarchUniforms, slab_hi)),
-        ("slab_sign", offset_of!(RaymarchUniforms, slab_sign)),
-        ("slab_flags", offset_of!(RaymarchUniforms, slab_flags)),
-        ("coarse_base", offset_of!(RaymarchUniforms, coarse_base)),
-    ];
+    // The rows of the Rust table, at their offsets and of their sizes.
+    let derived: Vec<(&str, usize)> = RaymarchUniforms::DERIVED.iter().map(|row| (row.name, row.offset)).collect();
+    assert!(derived.iter().any(|(n, _)| *n == "eye") && derived.iter().any(|(n, _)| *n == "coarse_base"), "{derived:?}");
+    for (member, row) in members.iter().zip(RaymarchUniforms::DERIVED) {
+        let size = module.types[member.ty].inner.size(module.to_ctx()) as usize;
+        assert_eq!(size, row.size, "size of {}", row.name);
+    }
     // Then the registry's uniform keys, a word each in registry order, and the padding.
     let keys_at = offset_of!(RaymarchUniforms, keys);
     let key_names: Vec<String> = registry::uniform_rows()
@@ -259,6 +217,7 @@ fn uniform_layout_matches_rust() {
     let keys = key_names.iter().enumerate().map(|(i, name)| (name.as_str(), keys_at + 4 * i));
     let derived_count = derived.len();
     let rust_offsets: Vec<(&str, usize)> = derived.into_iter().chain(keys).collect();
+    assert_eq!(keys_at, rust_offsets[derived_count - 1].1 + RaymarchUniforms::DERIVED[derived_count - 1].size, "keys follow the rows");
     assert!(key_names.iter().any(|n| n == "steps") && key_names.iter().any(|n| n == "shininess"), "{key_names:?}");
     assert_eq!(members.len(), rust_offsets.len(), "member count");
     for (member, (name, offset)) in members.iter().zip(rust_offsets) {
@@ -326,7 +285,7 @@ fn each_file_is_included_once() {
 
 #[test]
 fn registry_includes_are_generated_once_and_not_files() {
-    let load = files(&[("main.wgsl", "struct U {\n#include \"registry:uniforms\"\n}\n#include \"registry:uniforms\"\nfn main() {}")]);
+    let load = files(&[("main.wgsl", "#include \"registry:uniforms\"\n#include \"registry:uniforms\"\nfn main() {}")]);
     let joined = shader_lib::resolve("main.wgsl", load).unwrap();
     assert_eq!(joined.files, ["main.wgsl"], "a generated include is not watched");
     let members = shader_lib::generated("uniforms").unwrap();

@@ -1,14 +1,15 @@
 // Shared by every raymarch module: the pipeline constants, the uniforms, the
 // bindings, the ray through a pixel and the box it meets, and the conversion
-// to display values. Fed by src/render/gpu_data.rs (`RaymarchUniforms`): keep
-// the struct in sync. The bindings' slots are named in src/render/raymarch.rs
-// (`slots`; tests/shader.rs checks they agree).
+// to display values. The uniform struct is generated from
+// src/render/gpu_data.rs (`RaymarchUniforms`); the bindings' slots are named
+// in src/render/raymarch/slots.rs (tests/shader.rs checks they agree).
 
 // STAGE and MODE are pipeline constants: each (stage, mode) pair gets its own
 // pipeline, so the naive baseline carries none of the skipping code and every
-// variant compiles to just its own loop.
-override STAGE: u32 = 4u;
-override MODE: u32 = 1u;
+// variant compiles to just its own loop. STAGE_BOX ... STAGE_ISO and
+// MODE_NAIVE, MODE_FAITHFUL, MODE_FAST are their values, numbered in Rust
+// (src/render/gpu_data.rs: `stage_constant`, `mode_constant`).
+#include "registry:stages"
 // The skipping (project key `skipping`) picks SKIP_RANGE and SKIP_CELLS. The
 // naive mode gets none of them.
 override SKIP_RANGE: bool = false;
@@ -33,59 +34,11 @@ override SUBVOLUME: bool = false;
 // rasteriser more than the feature saves.
 #include "registry:switches"
 
-struct Uniforms {
-    eye: vec3f,
-    tf_x_offset: f32,      // scalar: the TF position x of a stored 0
-    forward: vec3f,
-    shadow_mip: f32,       // M, already clamped to the last level
-    right: vec3f,
-    inv_gamma: f32,
-    up: vec3f,
-    tan_half_fov: f32,
-    light_dir: vec3f,      // normalised, towards the light
-    aspect: f32,
-    box_min: vec3f,
-    tf_x_scale: f32,       // scalar: x per stored unit (x = stored * tf_x_scale + tf_x_offset)
-    box_max: vec3f,
-    iso_margin: f32,       // iso stage: a filtered f below iso_order by less than this is checked exactly
-    background: vec3f,     // display space (stages 1-3, misses)
-    cell_size: f32,        // voxels per macrocell edge
-    background_linear: vec3f, // background ^ gamma (stages 4-5)
-    spare: f32,            // unused: keeps the vec3 before it padded
-    volume_dims: vec3f,    // level-0 voxels per axis
-    iso_order: f32,        // iso stage: the iso value as f_order (scalar: stored units; RGBA: alpha)
-    grid_dims: vec3f,      // macrocells per axis
-    tf_last: f32,          // TF table entries - 1
-    reach_cell: vec3f,     // world size of one light-reach cell
-    f_lo: f32,             // smallest f_order of any sample (stored units, widened)
-    reach_dims: vec3f,     // light-reach cells per axis
-    f_hi: f32,             // largest
-    iso_color: vec3f,      // iso stage, scalar: the TF's rgb at iso_value
-    lit_max: f32,          // the brightest a composited sample's rgb can be (shading: ambient + diffuse + specular)
-    image_size: vec2f,     // the full image in pixels
-    pixel_offset: vec2f,   // where this target's pixel (0, 0) lies in the full image
-    segment_samples: u32,  // samples per pass of a split stage 5 (src/render/segments.rs)
-    clip_count: u32,       // SPEC §8: planes in clip
-    label_mix: f32,        // SPEC §8: labels.mix
-    jitter_shift: f32,     // SPEC §9: this accumulation frame's shift of every jitter offset
-    cut_min: vec3f,        // SPEC §8: the crop box in world units (the rays' box)
-    spare_cut_min: f32,
-    cut_max: vec3f,
-    spare_cut_max: f32,
-    clip: array<vec4f, 6>, // SPEC §8: unit normal and offset; keeps n . p <= offset
-    sub_origin: vec3f,     // SUBVOLUME: the bound slab's first voxel (level 0)
-    slab_axis: u32,        // SUBVOLUME: the axis the volume is cut along (0 x, 1 y, 2 z)
-    sub_dims: vec3f,       // SUBVOLUME: the bound slab's voxels per axis, apron included
-    slab_lo: f32,          // SUBVOLUME: where this pass's slab starts along slab_axis (world)
-    slab_hi: f32,          // ... and ends
-    slab_sign: f32,        // which rays this pass marches: +1 those along +slab_axis (and 0), -1 the others
-    slab_flags: u32,       // SLAB_FIRST_DRAW | SLAB_NO_LO | SLAB_NO_HI
-    coarse_base: u32,      // the volume's level that volume_texture's level 0 is (SUBVOLUME: 1 or more)
-    // The preset keys the shader reads as they are (src/registry.rs,
-    // `Shader::Uniform`), named after the key: steps (N), shadow_steps (S),
-    // density (C), ambient, ...
+// `struct Uniforms`, one row of src/render/gpu_data.rs (`RaymarchUniforms`) a
+// member: what src/render/ derives (camera, box, encodings, grids), then the
+// preset keys the shader reads as they are (src/registry.rs,
+// `Shader::Uniform`), named after the key: steps (N), density (C), ...
 #include "registry:uniforms"
-}
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
 @group(0) @binding(1) var volume_texture: texture_3d<f32>;
@@ -123,17 +76,6 @@ struct Uniforms {
 // (alpha < 0 marks a ray that misses the box).
 @group(1) @binding(0) var previous: texture_2d<f32>;
 
-const STAGE_BOX: u32 = 0u;
-const STAGE_TEXTURE: u32 = 1u;
-const STAGE_AVERAGE: u32 = 2u;
-const STAGE_COMPOSITE: u32 = 3u;
-const STAGE_SHADOWS: u32 = 4u;
-const STAGE_MIP: u32 = 5u;
-const STAGE_MINIP: u32 = 6u;
-const STAGE_ISO: u32 = 7u;
-
-const MODE_NAIVE: u32 = 0u;
-const MODE_FAST: u32 = 2u;
 
 
 // Same as camera::MIN_DIR_COMPONENT: keeps 1 / d finite in the slab test.

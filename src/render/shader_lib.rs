@@ -4,8 +4,9 @@
 //! A line `#include "path.wgsl"` (path relative to the including file) is
 //! replaced by that file's text; each file comes in at most once, and a cycle
 //! or a missing file is an error naming the including file and line. A line
-//! `#include "registry:NAME"` is replaced by WGSL generated from the
-//! parameter registry ([`generated`]: the uniform keys' members, the switch
+//! `#include "registry:NAME"` is replaced by WGSL generated in Rust from the
+//! GPU interface's tables and the parameter registry ([`generated`]: the
+//! uniform struct, the stage and mode numbers, the bindings, the switch
 //! keys' pipeline constants); it is not a file, so hot reload does not watch it. The
 //! joined source carries `// #line N "shaders/FILE"` comments (the next line
 //! is line N of FILE), so any joined source maps naga's `wgsl:LINE:COL` back
@@ -92,10 +93,14 @@ pub fn builtin_file(path: &str) -> Result<String, String> {
         .ok_or_else(|| "no such built-in shader file".to_owned())
 }
 
-/// The WGSL of the generated include `registry:NAME`; `None` for an unknown name.
+/// The WGSL of the generated include `registry:NAME`; `None` for an unknown
+/// name. `uniforms`: the uniform struct ([`super::gpu_data::wgsl_uniforms`]);
+/// `stages`: the stage and mode numbers; `switches`: the registry's switch
+/// keys as pipeline constants.
 pub fn generated(name: &str) -> Option<String> {
     match name {
-        "uniforms" => Some(super::gpu_data::wgsl_key_members()),
+        "uniforms" => Some(super::gpu_data::wgsl_uniforms()),
+        "stages" => Some(super::gpu_data::wgsl_stage_mode_constants()),
         "switches" => Some(super::gpu_data::wgsl_switch_constants()),
         _ => None,
     }
@@ -173,9 +178,10 @@ impl Joiner {
         if self.generated.iter().any(|g| g == include) {
             return Ok(());
         }
-        let text = generated(name).ok_or_else(|| "no such generated include (registry:uniforms, registry:switches)".to_owned())?;
+        let text = generated(name)
+            .ok_or_else(|| "no such generated include (registry:uniforms, registry:stages, registry:switches)".to_owned())?;
         self.generated.push(include.to_owned());
-        self.source.push_str(&format!("{MARKER}1 \"{include} (generated from src/registry.rs)\"\n"));
+        self.source.push_str(&format!("{MARKER}1 \"{include} (generated in src/render/)\"\n"));
         self.source.push_str(&text);
         Ok(())
     }

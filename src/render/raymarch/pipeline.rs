@@ -148,8 +148,8 @@ impl VariantKey {
     fn constants(&self) -> Vec<(String, f64)> {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         let mut constants = vec![
-            ("STAGE".to_owned(), gpu_data::stage_index(self.stage) as f64),
-            ("MODE".to_owned(), gpu_data::mode_index(self.mode) as f64),
+            ("STAGE".to_owned(), gpu_data::stage_constant(self.stage) as f64),
+            ("MODE".to_owned(), gpu_data::mode_constant(self.mode) as f64),
             ("SKIP_RANGE".to_owned(), flag(self.skip_range)),
             ("SKIP_CELLS".to_owned(), flag(self.skip_cells)),
             ("SCALAR".to_owned(), flag(self.scalar)),
@@ -335,7 +335,7 @@ impl RaymarchPipeline {
         };
         self.resolve[kind].get_or_init(|| {
             let entries = ["vs_main", "fs_resolve"];
-            let constants = [("STAGE", gpu_data::stage_index(stage) as f64)];
+            let constants = [("STAGE", gpu_data::stage_constant(stage) as f64)];
             fullscreen_pipeline(device, "raymarch resolve", &self.module, &self.segment_layout, &constants, self.target_format, entries)
         })
     }
