@@ -180,17 +180,41 @@ fn binding_slots_match_rust() {
     for (_, global) in module.global_variables.iter() {
         let Some(binding) = &global.binding else { continue };
         let name = global.name.as_deref().unwrap_or("?");
-        let slot =
-            slots::BY_GLOBAL.iter().find(|(n, ..)| *n == name).unwrap_or_else(|| panic!("`{name}` has no constant in raymarch::slots"));
-        assert_eq!((binding.group, binding.binding), (slot.1, slot.2), "@group/@binding of `{name}`");
+        let row = slots::BINDINGS.iter().find(|b| b.global == name).unwrap_or_else(|| panic!("`{name}` has no row in slots::BINDINGS"));
+        assert_eq!((binding.group, binding.binding), (row.group, row.binding), "@group/@binding of `{name}`");
+        // The WGSL type is what the layout entry binds.
+        let inner = &module.types[global.ty].inner;
+        match row.resource {
+            slots::Resource::Uniforms => assert!(matches!(inner, naga::TypeInner::Struct { .. }), "`{name}`: {inner:?}"),
+            slots::Resource::Sampler => assert!(matches!(inner, naga::TypeInner::Sampler { comparison: false }), "`{name}`: {inner:?}"),
+            slots::Resource::Texture(dim, sample) => {
+                let naga::TypeInner::Image { dim: naga_dim, class: naga::ImageClass::Sampled { kind, multi: false }, .. } = *inner else {
+                    panic!("`{name}` is not a sampled texture: {inner:?}");
+                };
+                let dims = match dim {
+                    wgpu::TextureViewDimension::D2 => naga::ImageDimension::D2,
+                    _ => naga::ImageDimension::D3,
+                };
+                assert_eq!(naga_dim, dims, "dimension of `{name}`");
+                let uint = sample == wgpu::TextureSampleType::Uint;
+                assert_eq!(kind == naga::ScalarKind::Uint, uint, "sample type of `{name}`");
+            }
+            slots::Resource::Storage3d(_) => {
+                let is_storage = matches!(inner, naga::TypeInner::Image { class: naga::ImageClass::Storage { .. }, .. });
+                assert!(is_storage, "`{name}`: {inner:?}");
+            }
+        }
         bound.push(name.to_owned());
     }
-    for (name, ..) in slots::BY_GLOBAL {
-        assert!(bound.iter().any(|b| b == name), "slots names `{name}`, which the shader does not bind");
+    for row in &slots::BINDINGS {
+        assert!(bound.iter().any(|b| b == row.global), "slots names `{}`, which the shader does not bind", row.global);
+        let same_slot = slots::BINDINGS.iter().filter(|b| (b.group, b.binding) == (row.group, row.binding)).count();
+        assert_eq!(same_slot, 1, "`{}` shares its slot", row.global);
+        assert!(!row.layouts.is_empty(), "`{}` is in no layout", row.global);
     }
     // The table uses the named constants, one per global.
-    assert_eq!(slots::BY_GLOBAL.iter().find(|(n, ..)| *n == "u").unwrap().2, slots::UNIFORMS);
-    assert_eq!(slots::BY_GLOBAL.iter().find(|(n, ..)| *n == "light_volume_out").unwrap().2, slots::LIGHT_VOLUME_OUT);
+    assert_eq!(slots::BINDINGS.iter().find(|b| b.global == "u").unwrap().binding, slots::UNIFORMS);
+    assert_eq!(slots::BINDINGS.iter().find(|b| b.global == "light_volume_out").unwrap().binding, slots::LIGHT_VOLUME_OUT);
 }
 
 #[test]

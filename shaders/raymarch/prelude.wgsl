@@ -40,43 +40,9 @@ override SUBVOLUME: bool = false;
 // `Shader::Uniform`), named after the key: steps (N), density (C), ...
 #include "registry:uniforms"
 
-@group(0) @binding(0) var<uniform> u: Uniforms;
-@group(0) @binding(1) var volume_texture: texture_3d<f32>;
-@group(0) @binding(2) var volume_sampler: sampler;
-// Per macrocell (src/volume/macrocells.rs, gpu_cells): bits 0-7 the Chebyshev
-// distance in cells to the nearest occupied one: 0 = occupied (some sample in
-// it may be non-zero); d > 0 = every cell within d - 1 of it is empty. Bits
-// 8-31 of an occupied cell: the box inside it where samples can be non-zero,
-// six 4-bit fields (lo xyz, hi xyz) in eighths of the cell edge.
-@group(0) @binding(3) var macrocells: texture_3d<u32>;
-// Fast mode: illumination exp(-shadow) at light-volume cell centres (in .r).
-@group(0) @binding(4) var light_volume: texture_3d<f32>;
-// Level 0 alone: primary samples read this view (a software sampler skips
-// mip selection on a one-level view).
-@group(0) @binding(6) var volume_level0: texture_3d<f32>;
-// Per cell of the shadow mip level: the distance along the light past which
-// every shadow sample is transparent (src/volume/light_reach.rs).
-@group(0) @binding(7) var light_reach: texture_3d<f32>;
-// The TF table (scalar volumes): (rgb, A) at x = i / tf_last, read with
-// textureLoad and interpolated linearly between neighbouring entries.
-@group(0) @binding(8) var tf_table: texture_2d<f32>;
-// Per macrocell (src/volume/f_ranges.rs): [min, max] of f_order over every
-// sample the cell can hold, widened for rounding; MIP, MinIP and iso skip by it.
-@group(0) @binding(9) var f_ranges: texture_3d<f32>;
-// SPEC §8: the label of each level-0 voxel (a 1^3 zero without a label volume).
-@group(0) @binding(10) var labels: texture_3d<u32>;
-// SPEC §8: half the central differences of level 0 per texel, one texel
-// apart on each axis, indices clamped (cs_gradient_volume fills it).
-@group(0) @binding(12) var gradient_volume: texture_3d<f32>;
-// cs_gradient_volume writes it here.
-@group(0) @binding(11) var gradient_out: texture_storage_3d<rgba16float, write>;
-// cs_light_volume writes the light volume here.
-@group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
-// A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel
-// (alpha < 0 marks a ray that misses the box).
-@group(1) @binding(0) var previous: texture_2d<f32>;
-
-
+// The bindings, one row of src/render/raymarch/slots.rs (`BINDINGS`) each:
+// the bind group layouts are made from the same rows.
+#include "registry:bindings"
 
 // Same as camera::MIN_DIR_COMPONENT: keeps 1 / d finite in the slab test.
 const MIN_DIR_COMPONENT: f32 = 1e-12;

@@ -95,12 +95,14 @@ pub fn builtin_file(path: &str) -> Result<String, String> {
 
 /// The WGSL of the generated include `registry:NAME`; `None` for an unknown
 /// name. `uniforms`: the uniform struct ([`super::gpu_data::wgsl_uniforms`]);
-/// `stages`: the stage and mode numbers; `switches`: the registry's switch
+/// `stages`: the stage and mode numbers; `bindings`: the `@group @binding`
+/// declarations ([`super::raymarch::slots::wgsl_bindings`]); `switches`: the registry's switch
 /// keys as pipeline constants.
 pub fn generated(name: &str) -> Option<String> {
     match name {
         "uniforms" => Some(super::gpu_data::wgsl_uniforms()),
         "stages" => Some(super::gpu_data::wgsl_stage_mode_constants()),
+        "bindings" => Some(super::raymarch::slots::wgsl_bindings()),
         "switches" => Some(super::gpu_data::wgsl_switch_constants()),
         _ => None,
     }
@@ -178,8 +180,9 @@ impl Joiner {
         if self.generated.iter().any(|g| g == include) {
             return Ok(());
         }
-        let text = generated(name)
-            .ok_or_else(|| "no such generated include (registry:uniforms, registry:stages, registry:switches)".to_owned())?;
+        let text = generated(name).ok_or_else(|| {
+            "no such generated include (registry:uniforms, registry:stages, registry:bindings, registry:switches)".to_owned()
+        })?;
         self.generated.push(include.to_owned());
         self.source.push_str(&format!("{MARKER}1 \"{include} (generated in src/render/)\"\n"));
         self.source.push_str(&text);

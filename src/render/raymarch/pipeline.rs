@@ -4,67 +4,12 @@
 
 use super::super::RenderError;
 use super::super::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
-use super::super::gpu_data::{self, RaymarchUniforms};
+use super::super::gpu_data;
 use super::super::segments::SegmentPlan;
 use super::shader::{SHADER_PATH, SHADER_SOURCE, validate_raymarch_wgsl};
-use super::slots;
-use super::textures::{GRADIENT_VOLUME_FORMAT, LIGHT_VOLUME_FORMAT};
+use super::slots::{self, Layout};
 use crate::params::{Classification, Mode, RenderParams, Skipping, Stage};
 use crate::registry;
-
-fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<RaymarchUniforms>() as u64),
-        },
-        count: None,
-    }
-}
-
-fn texture_entry(binding: u32, visibility: wgpu::ShaderStages, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D3, multisampled: false },
-        count: None,
-    }
-}
-
-/// A compute pass's write-only 3D storage target of `format`.
-fn storage_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::StorageTexture {
-            access: wgpu::StorageTextureAccess::WriteOnly,
-            format,
-            view_dimension: wgpu::TextureViewDimension::D3,
-        },
-        count: None,
-    }
-}
-
-/// The classification table ([`classification_table`]): a 2D `Rgba32Float` image, read with `textureLoad`.
-fn table_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }
-}
-
-fn sampler_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry { binding, visibility, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None }
-}
 
 /// What selects a raymarch pipeline: the shader's pipeline constants.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -204,56 +149,14 @@ impl RaymarchPipeline {
             label: Some("raymarch"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
-        let float = wgpu::TextureSampleType::Float { filterable: true };
-        let unfilterable = wgpu::TextureSampleType::Float { filterable: false };
-        let fragment = wgpu::ShaderStages::FRAGMENT;
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("raymarch"),
-            entries: &[
-                uniform_entry(slots::UNIFORMS, fragment),
-                texture_entry(slots::VOLUME_TEXTURE, fragment, float),
-                sampler_entry(slots::VOLUME_SAMPLER, fragment),
-                texture_entry(slots::MACROCELLS, fragment, wgpu::TextureSampleType::Uint),
-                texture_entry(slots::LIGHT_VOLUME, fragment, float),
-                texture_entry(slots::VOLUME_LEVEL0, fragment, float),
-                texture_entry(slots::LIGHT_REACH, fragment, unfilterable),
-                table_entry(slots::TF_TABLE, fragment),
-                texture_entry(slots::F_RANGES, fragment, unfilterable),
-                texture_entry(slots::LABELS, fragment, wgpu::TextureSampleType::Uint),
-                texture_entry(slots::GRADIENT_VOLUME, fragment, float),
-            ],
-        });
-        let compute = wgpu::ShaderStages::COMPUTE;
-        let light_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("light volume"),
-            entries: &[
-                uniform_entry(slots::UNIFORMS, compute),
-                texture_entry(slots::VOLUME_TEXTURE, compute, float),
-                sampler_entry(slots::VOLUME_SAMPLER, compute),
-                texture_entry(slots::LIGHT_REACH, compute, unfilterable),
-                table_entry(slots::TF_TABLE, compute),
-                texture_entry(slots::LABELS, compute, wgpu::TextureSampleType::Uint),
-                storage_entry(slots::LIGHT_VOLUME_OUT, LIGHT_VOLUME_FORMAT),
-            ],
-        });
+        let bind_group_layout = slots::create_layout(device, Layout::Frame);
+        let light_bind_group_layout = slots::create_layout(device, Layout::LightVolume);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("raymarch"),
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let accumulation_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("raymarch accumulation"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: slots::PREVIOUS,
-                visibility: fragment,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: unfilterable,
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
+        let accumulation_layout = slots::create_layout(device, Layout::Accumulation);
         let segment_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("raymarch segment"),
             bind_group_layouts: &[Some(&bind_group_layout), Some(&accumulation_layout)],
@@ -265,10 +168,7 @@ impl RaymarchPipeline {
             immediate_size: 0,
         });
         let light_pipelines = [false, true].map(|scalar| light_pipeline(device, &module, &light_layout, scalar, false));
-        let gradient_bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("gradient volume"),
-            entries: &[texture_entry(slots::VOLUME_LEVEL0, compute, float), storage_entry(slots::GRADIENT_OUT, GRADIENT_VOLUME_FORMAT)],
-        });
+        let gradient_bind_group_layout = slots::create_layout(device, Layout::GradientVolume);
         let gradient_pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("gradient volume"),
             layout: Some(&device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
