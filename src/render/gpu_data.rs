@@ -366,11 +366,6 @@ pub const ISO_MARGIN: f32 = 1.0 / 64.0;
 /// Entries of the GPU's TF table (SPEC §6 asks for at least 1024).
 pub const TF_TABLE_SIZE: u32 = 4096;
 
-/// Stage index as the shader numbers them.
-pub fn stage_index(stage: Stage) -> u32 {
-    stage.number() - 1
-}
-
 impl RaymarchUniforms {
     /// The unit vector towards the light, normalized in f64: the squared
     /// length of an f32 direction can overflow or underflow f32.
