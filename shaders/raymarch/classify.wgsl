@@ -139,7 +139,7 @@ fn label_at(p: vec3f) -> u32 {
     return textureLoad(labels, i, 0).r;
 }
 
-// The rows of tf_table (src/render/raymarch.rs, classification_table): the
+// The rows of tf_table (src/render/raymarch/transfer.rs, classification_table): the
 // TF, the gradient-opacity curve (.a), the TF's running integral
 // G(x) = (∫ rgb A, ∫ A) from 0 (pre-integration), then the labels.
 const TF_ROW: u32 = 0u;
