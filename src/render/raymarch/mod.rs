@@ -3,11 +3,11 @@
 //! [`super::shader_lib`]: the frame and the fast mode's light-volume compute)
 //! and the per-view uniforms, light volume and bind groups.
 //!
-//! [`shader`] holds the source and its checks, [`slots`] the bindings,
-//! [`pipeline`] the pipelines and their cache, [`bindings`] a view's bind
-//! group and what it binds ([`transfer`] the TF's table and grids,
-//! [`textures`] the light volume, light reach and gradient volume), and
-//! [`pass`] the recording of the draws.
+//! `shader.rs` holds the source and its checks, [`slots`] the bindings'
+//! table, `pipeline.rs` the pipelines and their cache, `bindings.rs` a view's
+//! bind group and what it binds (`transfer.rs` the TF's table and grids,
+//! `textures.rs` the light volume, light reach and gradient volume), and
+//! `pass.rs` the recording of the draws.
 
 mod bindings;
 mod pass;
