@@ -120,7 +120,7 @@ impl RaymarchBindings {
         queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(uniforms));
     }
 
-    /// Records one slab's passes of an out-of-core frame ([`super::slabs`]):
+    /// Records one slab's passes of an out-of-core frame ([`crate::render::slabs`]):
     /// one draw per pass of a split stage 5 (one without a split), each
     /// continuing the image the draw before wrote; `draws` counts the
     /// frame's draws so far (the images alternate).

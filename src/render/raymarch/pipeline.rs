@@ -31,7 +31,7 @@ pub struct VariantKey {
     pub gradient_opacity: bool,
     /// SPEC §9: stages 3-5 of a scalar volume classify segments.
     pub preintegrated: bool,
-    /// Out-of-core ([`super::slabs`]): a pass over one slab of level 0.
+    /// Out-of-core ([`crate::render::slabs`]): a pass over one slab of level 0.
     pub subvolume: bool,
 }
 
@@ -68,7 +68,7 @@ impl VariantKey {
         }
     }
 
-    /// This variant as a pass over one slab ([`super::slabs`]).
+    /// This variant as a pass over one slab ([`crate::render::slabs`]).
     pub fn in_slabs(self) -> Self {
         Self { segment: true, subvolume: true, ..self }
     }
