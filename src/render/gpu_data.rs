@@ -447,3 +447,29 @@ impl RaymarchUniforms {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(offset: usize, size: usize, align: usize) -> UniformMember {
+        UniformMember { name: "x", wgsl: f32::wgsl, offset, size, align, doc: &[] }
+    }
+
+    #[test]
+    fn check_layout_refuses_rows_that_wgsl_would_pad() {
+        // vec3f then f32: packed the same on both sides.
+        assert!(check_layout(&[row(0, 12, 16), row(12, 4, 4)], 16));
+        // f32 then vec3f: WGSL puts the vec3f at 16, repr(C) at 4.
+        assert!(!check_layout(&[row(0, 4, 4), row(4, 12, 16)], 16));
+        // A gap the Rust struct has (or a wrong total) is refused too.
+        assert!(!check_layout(&[row(0, 4, 4), row(8, 4, 4)], 12));
+        assert!(!check_layout(&[row(0, 4, 4)], 8));
+        // The real table passes, and its generated struct names every row once.
+        assert!(check_layout(RaymarchUniforms::DERIVED, DERIVED_BYTES));
+        let wgsl = wgsl_uniforms();
+        for r in RaymarchUniforms::DERIVED {
+            assert_eq!(wgsl.matches(&format!("\n    {}: {},\n", r.name, (r.wgsl)())).count(), 1, "{}", r.name);
+        }
+    }
+}
