@@ -32,7 +32,7 @@ fn volume_work(c: &mut Criterion) {
 }
 
 /// What a TF edit costs on the CPU for a 256^3 scalar volume (SPEC §6;
-/// issue target 5 ms), as `TransferState::update` in `src/render/raymarch.rs`
+/// issue target 5 ms), as `TransferState::update` in `src/render/raymarch/transfer.rs`
 /// does it: the table, the occupancy of the smallest macrocells and the GPU
 /// words of the grid in use (`tf_edit_256`); stage 5 then derives the shadow
 /// mip's light-reach occupancy and the reach (`tf_stage5_reach_256`).

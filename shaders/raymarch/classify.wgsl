@@ -139,7 +139,7 @@ fn label_at(p: vec3f) -> u32 {
     return textureLoad(labels, i, 0).r;
 }
 
-// The rows of tf_table (src/render/raymarch.rs, classification_table): the
+// The rows of tf_table (src/render/raymarch/transfer.rs, classification_table): the
 // TF, the gradient-opacity curve (.a), the TF's running integral
 // G(x) = (∫ rgb A, ∫ A) from 0 (pre-integration), then the labels.
 const TF_ROW: u32 = 0u;
@@ -236,7 +236,7 @@ fn running_integral(x: f32) -> vec4f {
     return table_row(INTEGRAL_ROW, x);
 }
 
-// SPEC §9 pre-integration (src/preintegration.rs): the straight (rgb, A) of
+// SPEC §9 pre-integration (core/src/preintegration.rs): the straight (rgb, A) of
 // the segment whose stored values run linearly from `front` to `back`: A the
 // mean of the TF's A along it, rgb the A-weighted mean colour. A segment
 // within one table entry takes the TF at its middle.

@@ -1,14 +1,15 @@
 // Shared by every raymarch module: the pipeline constants, the uniforms, the
 // bindings, the ray through a pixel and the box it meets, and the conversion
-// to display values. Fed by src/render/gpu_data.rs (`RaymarchUniforms`): keep
-// the struct in sync. The bindings' slots are named in src/render/raymarch.rs
-// (`slots`; tests/shader.rs checks they agree).
+// to display values. The uniform struct is generated from
+// src/render/gpu_data.rs (`RaymarchUniforms`); the bindings' slots are named
+// in src/render/raymarch/slots.rs (tests/shader.rs checks they agree).
 
 // STAGE and MODE are pipeline constants: each (stage, mode) pair gets its own
 // pipeline, so the naive baseline carries none of the skipping code and every
-// variant compiles to just its own loop.
-override STAGE: u32 = 4u;
-override MODE: u32 = 1u;
+// variant compiles to just its own loop. STAGE_BOX ... STAGE_ISO and
+// MODE_NAIVE, MODE_FAITHFUL, MODE_FAST are their values, numbered in Rust
+// (src/render/gpu_data.rs: `stage_constant`, `mode_constant`).
+#include "registry:stages"
 // The skipping (project key `skipping`) picks SKIP_RANGE and SKIP_CELLS. The
 // naive mode gets none of them.
 override SKIP_RANGE: bool = false;
@@ -27,114 +28,21 @@ override PREINTEGRATED: bool = false;
 // and the coarser levels as their own texture (level k of the volume is its
 // level k - 1); each pass marches the samples that lie in its slab.
 override SUBVOLUME: bool = false;
-// The preset keys that are switches of their own (src/registry.rs,
+// The preset keys that are switches of their own (core/src/registry/rows.rs,
 // `Shader::Switch`: JITTER, EARLY_TERMINATION, SHADING, ...), as pipeline
 // constants: a runtime flag inside the sample loop costs a software
 // rasteriser more than the feature saves.
 #include "registry:switches"
 
-struct Uniforms {
-    eye: vec3f,
-    tf_x_offset: f32,      // scalar: the TF position x of a stored 0
-    forward: vec3f,
-    shadow_mip: f32,       // M, already clamped to the last level
-    right: vec3f,
-    inv_gamma: f32,
-    up: vec3f,
-    tan_half_fov: f32,
-    light_dir: vec3f,      // normalised, towards the light
-    aspect: f32,
-    box_min: vec3f,
-    tf_x_scale: f32,       // scalar: x per stored unit (x = stored * tf_x_scale + tf_x_offset)
-    box_max: vec3f,
-    iso_margin: f32,       // iso stage: a filtered f below iso_order by less than this is checked exactly
-    background: vec3f,     // display space (stages 1-3, misses)
-    cell_size: f32,        // voxels per macrocell edge
-    background_linear: vec3f, // background ^ gamma (stages 4-5)
-    spare: f32,            // unused: keeps the vec3 before it padded
-    volume_dims: vec3f,    // level-0 voxels per axis
-    iso_order: f32,        // iso stage: the iso value as f_order (scalar: stored units; RGBA: alpha)
-    grid_dims: vec3f,      // macrocells per axis
-    tf_last: f32,          // TF table entries - 1
-    reach_cell: vec3f,     // world size of one light-reach cell
-    f_lo: f32,             // smallest f_order of any sample (stored units, widened)
-    reach_dims: vec3f,     // light-reach cells per axis
-    f_hi: f32,             // largest
-    iso_color: vec3f,      // iso stage, scalar: the TF's rgb at iso_value
-    lit_max: f32,          // the brightest a composited sample's rgb can be (shading: ambient + diffuse + specular)
-    image_size: vec2f,     // the full image in pixels
-    pixel_offset: vec2f,   // where this target's pixel (0, 0) lies in the full image
-    segment_samples: u32,  // samples per pass of a split stage 5 (src/render/segments.rs)
-    clip_count: u32,       // SPEC §8: planes in clip
-    label_mix: f32,        // SPEC §8: labels.mix
-    jitter_shift: f32,     // SPEC §9: this accumulation frame's shift of every jitter offset
-    cut_min: vec3f,        // SPEC §8: the crop box in world units (the rays' box)
-    spare_cut_min: f32,
-    cut_max: vec3f,
-    spare_cut_max: f32,
-    clip: array<vec4f, 6>, // SPEC §8: unit normal and offset; keeps n . p <= offset
-    sub_origin: vec3f,     // SUBVOLUME: the bound slab's first voxel (level 0)
-    slab_axis: u32,        // SUBVOLUME: the axis the volume is cut along (0 x, 1 y, 2 z)
-    sub_dims: vec3f,       // SUBVOLUME: the bound slab's voxels per axis, apron included
-    slab_lo: f32,          // SUBVOLUME: where this pass's slab starts along slab_axis (world)
-    slab_hi: f32,          // ... and ends
-    slab_sign: f32,        // which rays this pass marches: +1 those along +slab_axis (and 0), -1 the others
-    slab_flags: u32,       // SLAB_FIRST_DRAW | SLAB_NO_LO | SLAB_NO_HI
-    coarse_base: u32,      // the volume's level that volume_texture's level 0 is (SUBVOLUME: 1 or more)
-    // The preset keys the shader reads as they are (src/registry.rs,
-    // `Shader::Uniform`), named after the key: steps (N), shadow_steps (S),
-    // density (C), ambient, ...
+// `struct Uniforms`, one row of src/render/gpu_data.rs (`RaymarchUniforms`) a
+// member: what src/render/ derives (camera, box, encodings, grids), then the
+// preset keys the shader reads as they are (core/src/registry/rows.rs,
+// `Shader::Uniform`), named after the key: steps (N), density (C), ...
 #include "registry:uniforms"
-}
 
-@group(0) @binding(0) var<uniform> u: Uniforms;
-@group(0) @binding(1) var volume_texture: texture_3d<f32>;
-@group(0) @binding(2) var volume_sampler: sampler;
-// Per macrocell (src/volume/macrocells.rs, gpu_cells): bits 0-7 the Chebyshev
-// distance in cells to the nearest occupied one: 0 = occupied (some sample in
-// it may be non-zero); d > 0 = every cell within d - 1 of it is empty. Bits
-// 8-31 of an occupied cell: the box inside it where samples can be non-zero,
-// six 4-bit fields (lo xyz, hi xyz) in eighths of the cell edge.
-@group(0) @binding(3) var macrocells: texture_3d<u32>;
-// Fast mode: illumination exp(-shadow) at light-volume cell centres (in .r).
-@group(0) @binding(4) var light_volume: texture_3d<f32>;
-// Level 0 alone: primary samples read this view (a software sampler skips
-// mip selection on a one-level view).
-@group(0) @binding(6) var volume_level0: texture_3d<f32>;
-// Per cell of the shadow mip level: the distance along the light past which
-// every shadow sample is transparent (src/volume/light_reach.rs).
-@group(0) @binding(7) var light_reach: texture_3d<f32>;
-// The TF table (scalar volumes): (rgb, A) at x = i / tf_last, read with
-// textureLoad and interpolated linearly between neighbouring entries.
-@group(0) @binding(8) var tf_table: texture_2d<f32>;
-// Per macrocell (src/volume/f_ranges.rs): [min, max] of f_order over every
-// sample the cell can hold, widened for rounding; MIP, MinIP and iso skip by it.
-@group(0) @binding(9) var f_ranges: texture_3d<f32>;
-// SPEC §8: the label of each level-0 voxel (a 1^3 zero without a label volume).
-@group(0) @binding(10) var labels: texture_3d<u32>;
-// SPEC §8: half the central differences of level 0 per texel, one texel
-// apart on each axis, indices clamped (cs_gradient_volume fills it).
-@group(0) @binding(12) var gradient_volume: texture_3d<f32>;
-// cs_gradient_volume writes it here.
-@group(0) @binding(11) var gradient_out: texture_storage_3d<rgba16float, write>;
-// cs_light_volume writes the light volume here.
-@group(0) @binding(5) var light_volume_out: texture_storage_3d<rgba8unorm, write>;
-// A split stage 5 (fs_segment, fs_resolve): the composite so far, per pixel
-// (alpha < 0 marks a ray that misses the box).
-@group(1) @binding(0) var previous: texture_2d<f32>;
-
-const STAGE_BOX: u32 = 0u;
-const STAGE_TEXTURE: u32 = 1u;
-const STAGE_AVERAGE: u32 = 2u;
-const STAGE_COMPOSITE: u32 = 3u;
-const STAGE_SHADOWS: u32 = 4u;
-const STAGE_MIP: u32 = 5u;
-const STAGE_MINIP: u32 = 6u;
-const STAGE_ISO: u32 = 7u;
-
-const MODE_NAIVE: u32 = 0u;
-const MODE_FAST: u32 = 2u;
-
+// The bindings, one row of src/render/raymarch/slots.rs (`BINDINGS`) each:
+// the bind group layouts are made from the same rows.
+#include "registry:bindings"
 
 // Same as camera::MIN_DIR_COMPONENT: keeps 1 / d finite in the slab test.
 const MIN_DIR_COMPONENT: f32 = 1e-12;

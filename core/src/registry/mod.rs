@@ -82,7 +82,7 @@ pub enum Shader {
     /// capitals (`SHADING`): each value compiles its own pipeline, on when the
     /// key is on and `applies(params, scalar)` (the stages and modes that read it).
     Switch { applies: fn(&RenderParams, bool) -> bool },
-    /// Selects pipeline constants that `src/render/raymarch.rs` (`VariantKey`)
+    /// Selects pipeline constants that `src/render/raymarch/pipeline.rs` (`VariantKey`)
     /// derives by hand (the stage, the mode, the skipping).
     Variant,
 }
