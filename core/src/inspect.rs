@@ -51,7 +51,7 @@ pub struct RayHit {
     pub length: f64,
     /// Distance between samples: `length / N`.
     pub step: f64,
-    /// Offset of each sample within its step (0.5, or the jitter hash).
+    /// Offset of each sample within its step (0.5, or the pixel's blue-noise jitter offset).
     pub offset: f64,
 }
 

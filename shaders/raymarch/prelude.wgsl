@@ -112,17 +112,17 @@ fn level0_index(i: vec3i) -> vec3i {
     return i - vec3i(u.sub_origin);
 }
 
-// Per-pixel sample offset in [0, 1) (PCG hash of pixel and seed), or 0.5.
-// Same as reference::jitter_offset.
+// Per-pixel sample offset in (0, 1): the blue-noise mask's value at the
+// pixel, the tile shifted by the seed and the value moved on by this frame's
+// golden-ratio step; or 0.5. Same as reference::jitter_offset (and its shift).
 fn sample_offset(pixel: vec2u) -> f32 {
     if !JITTER {
         return 0.5;
     }
-    var h = ((pixel.x * 0x9E3779B9u) ^ ((pixel.y + 0x7F4A7C15u) * 0x85EBCA6Bu)) ^ (u.jitter_seed * 0xC2B2AE35u);
-    h = h * 747796405u + 2891336453u;
-    h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
-    h = (h >> 22u) ^ h;
-    return fract(f32(h >> 8u) * (1.0 / 16777216.0) + u.jitter_shift);
+    let h = u.jitter_seed * 0x9E3779B9u;
+    let tile = textureDimensions(blue_noise);
+    let texel = (pixel + vec2u(h >> 26u, (h >> 20u) & 63u)) % tile;
+    return fract(textureLoad(blue_noise, texel, 0).r + u.jitter_shift);
 }
 
 // The display value of a linear one, in bytes before rounding (the target

@@ -180,7 +180,7 @@ impl<'a> Scene<'a> {
     }
 
     /// Where sample i of pixel (px, py) lies within its step: 0.5 (SPEC §3),
-    /// or the jitter hash.
+    /// or the pixel's blue-noise jitter offset.
     pub fn sample_offset(&self, px: u32, py: u32) -> f64 {
         let accel = &self.params.accel;
         if accel.jitter { (jitter_offset(px, py, accel.jitter_seed) + jitter_shift(accel.jitter_frame) as f32 as f64).fract() } else { 0.5 }
@@ -386,13 +386,10 @@ pub fn jitter_shift(k: u32) -> f64 {
     (k as f64 * 0.618_033_988_749_894_9).fract()
 }
 
-/// The sample offset in [0, 1) of a jittered pixel (a PCG-style hash of the
-/// pixel and the seed, 24 bits); the shader's `sample_offset` computes the
-/// same bits. Without jitter every renderer uses 0.5 (SPEC §3).
+/// The sample offset in (0, 1) of a jittered pixel (SPEC §9): the blue-noise
+/// mask's value there, the tile shifted by the seed ([`crate::blue_noise`]);
+/// the shader's `sample_offset` reads the same f32 from its texture. Without
+/// jitter every renderer uses 0.5 (SPEC §3).
 pub fn jitter_offset(px: u32, py: u32, seed: u32) -> f64 {
-    let mut h = (px.wrapping_mul(0x9E37_79B9) ^ py.wrapping_add(0x7F4A_7C15).wrapping_mul(0x85EB_CA6B)) ^ seed.wrapping_mul(0xC2B2_AE35);
-    h = h.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
-    h = ((h >> ((h >> 28) + 4)) ^ h).wrapping_mul(277_803_737);
-    h ^= h >> 22;
-    (h >> 8) as f64 / 16_777_216.0
+    crate::blue_noise::offset(px, py, seed) as f64
 }

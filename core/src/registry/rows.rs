@@ -138,7 +138,7 @@ pub const PARAMS: &[Param] = &[
     Param {
         key: "jitter",
         label: "Jitter",
-        doc: "offset each ray's samples by a per-pixel hash (against wood-grain banding)",
+        doc: "offset each ray's samples by a per-pixel blue-noise value (against wood-grain banding)",
         kind: Kind::Bool { default: false, get: |p| p.accel.jitter, set: |p, v| p.accel.jitter = v },
         write: Write::UnlessDefault,
         section: Section::Acceleration,
@@ -149,7 +149,7 @@ pub const PARAMS: &[Param] = &[
     Param {
         key: "jitter_seed",
         label: "Jitter seed",
-        doc: "seed of the jitter hash, so pictures stay reproducible",
+        doc: "shifts the blue-noise mask of the jitter, so pictures stay reproducible",
         kind: Kind::Int {
             default: 0,
             min: 0,

@@ -8,7 +8,8 @@ use super::pass::Accumulation;
 use super::pipeline::RaymarchPipeline;
 use super::slots;
 use super::textures::{
-    LIGHT_WORKGROUP, LightKey, LightVolume, ReachKey, ReachTexture, create_gradient_volume, create_light_volume, create_reach_texture,
+    LIGHT_WORKGROUP, LightKey, LightVolume, ReachKey, ReachTexture, create_blue_noise, create_gradient_volume, create_light_volume,
+    create_reach_texture,
 };
 use super::transfer::TransferState;
 use crate::params::{Mode, RenderParams, Stage};
@@ -43,6 +44,8 @@ pub struct RaymarchBindings {
     /// a frame first asks for gradient opacity; a 1^3 placeholder until then.
     pub(super) gradient: wgpu::TextureView,
     pub(super) gradient_built: bool,
+    /// SPEC §9 jitter's blue-noise mask.
+    pub(super) blue_noise: wgpu::TextureView,
 }
 
 impl RaymarchBindings {
@@ -77,6 +80,7 @@ impl RaymarchBindings {
             has_labels: volume.label_max.is_some(),
             gradient: create_gradient_volume(device, [1, 1, 1]).1,
             gradient_built: false,
+            blue_noise: create_blue_noise(device, queue),
         }
     }
 
@@ -114,6 +118,7 @@ impl RaymarchBindings {
         iso_grids: Option<&[MacrocellTexture]>,
         cell: u32,
         gradient: &wgpu::TextureView,
+        blue_noise: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
         let macrocells = match iso_grids {
             Some(grids) => &grids[cell_index(cell)],
@@ -137,6 +142,7 @@ impl RaymarchBindings {
                 },
                 wgpu::BindGroupEntry { binding: slots::LABELS, resource: wgpu::BindingResource::TextureView(&volume.labels_view) },
                 wgpu::BindGroupEntry { binding: slots::GRADIENT_VOLUME, resource: wgpu::BindingResource::TextureView(gradient) },
+                wgpu::BindGroupEntry { binding: slots::BLUE_NOISE, resource: wgpu::BindingResource::TextureView(blue_noise) },
             ],
         })
     }
@@ -229,6 +235,7 @@ impl RaymarchBindings {
                 iso_grids,
                 cell,
                 &self.gradient,
+                &self.blue_noise,
             );
             self.bind_group = Some(bind_group);
             self.bound_cell = cell;

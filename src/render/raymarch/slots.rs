@@ -31,6 +31,8 @@ pub const LABELS: u32 = 10;
 pub const GRADIENT_OUT: u32 = 11;
 /// SPEC §8: half the central differences per texel (gradient opacity).
 pub const GRADIENT_VOLUME: u32 = 12;
+/// SPEC §9 `jitter`: the blue-noise mask.
+pub const BLUE_NOISE: u32 = 13;
 /// In [`GROUP_ACCUMULATION`].
 pub const PREVIOUS: u32 = 0;
 
@@ -103,7 +105,7 @@ const D3: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D3;
 
 /// Every binding of the raymarch shader, in the order the WGSL declares them
 /// (each layout holds its rows in this order).
-pub const BINDINGS: [Binding; 14] = {
+pub const BINDINGS: [Binding; 15] = {
     use Layout::{Accumulation, Frame, GradientVolume, LightVolume};
     const fn row(
         global: &'static str,
@@ -190,6 +192,16 @@ pub const BINDINGS: [Binding; 14] = {
             &[
                 "SPEC §8: half the central differences of level 0 per texel, one texel",
                 "apart on each axis, indices clamped (cs_gradient_volume fills it).",
+            ],
+        ),
+        row(
+            "blue_noise",
+            (GROUP_MAIN, BLUE_NOISE),
+            Resource::Texture(D2, UNFILTERABLE),
+            &[Frame],
+            &[
+                "SPEC §9 jitter: the void-and-cluster mask of core/src/blue_noise.rs, one",
+                "sample offset (rank + 0.5) / 4096 per texel, tiled over the image.",
             ],
         ),
         row(

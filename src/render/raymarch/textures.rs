@@ -1,6 +1,6 @@
 //! The textures a view derives for stage 5 and gradient opacity: the light
 //! volume (fast mode), the light reach and the gradient-opacity volume, with
-//! what each was last built from.
+//! what each was last built from; and the blue-noise mask that jitter reads.
 
 use super::super::gpu_data::RaymarchUniforms;
 use crate::params::RenderParams;
@@ -101,4 +101,29 @@ pub(super) fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolu
         view_formats: &[],
     });
     LightVolume { view: texture.create_view(&Default::default()), size }
+}
+
+/// The blue-noise mask ([`crate::blue_noise`]) as an R32Float texture of its
+/// offsets: exact f32s, read with `textureLoad`, so each pixel's jitter offset
+/// is the reference's bit for bit.
+pub(super) fn create_blue_noise(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
+    let size = crate::blue_noise::SIZE;
+    let extent = wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("blue noise"),
+        size: extent,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        bytemuck::cast_slice(crate::blue_noise::offsets()),
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * size), rows_per_image: Some(size) },
+        extent,
+    );
+    texture.create_view(&wgpu::TextureViewDescriptor::default())
 }
