@@ -12,6 +12,8 @@ pub mod segments;
 pub mod shader_lib;
 pub mod slab_texture;
 pub mod slabs;
+pub mod slots;
+pub mod texels;
 pub mod timing;
 pub mod volume_texture;
 

@@ -96,13 +96,13 @@ pub fn builtin_file(path: &str) -> Result<String, String> {
 /// The WGSL of the generated include `registry:NAME`; `None` for an unknown
 /// name. `uniforms`: the uniform struct ([`super::gpu_data::wgsl_uniforms`]);
 /// `stages`: the stage and mode numbers; `bindings`: the `@group @binding`
-/// declarations ([`super::raymarch::slots::wgsl_bindings`]); `switches`: the registry's switch
+/// declarations ([`super::slots::wgsl_bindings`]); `switches`: the registry's switch
 /// keys as pipeline constants.
 pub fn generated(name: &str) -> Option<String> {
     match name {
         "uniforms" => Some(super::gpu_data::wgsl_uniforms()),
         "stages" => Some(super::gpu_data::wgsl_stage_mode_constants()),
-        "bindings" => Some(super::raymarch::slots::wgsl_bindings()),
+        "bindings" => Some(super::slots::wgsl_bindings()),
         "switches" => Some(super::gpu_data::wgsl_switch_constants()),
         _ => None,
     }

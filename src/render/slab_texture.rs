@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
 use super::slabs::{SlabLayout, SlabPass};
-use super::volume_texture::{ScalarEncoding, texture_3d};
+use super::texels::{ScalarEncoding, texture_3d};
 use crate::cut::labels::LabelVolume;
 use crate::volume::formats::FormatError;
 use crate::volume::stream::PlaneSource;

@@ -4,7 +4,7 @@
 
 use super::super::gpu_data::RaymarchUniforms;
 use super::super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_grids};
-use super::pass::Accumulation;
+use super::accumulation::Accumulation;
 use super::pipeline::RaymarchPipeline;
 use super::slots;
 use super::textures::{

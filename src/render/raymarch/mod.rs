@@ -9,14 +9,16 @@
 //! `textures.rs` the light volume, light reach and gradient volume), and
 //! `pass.rs` the recording of the draws.
 
+mod accumulation;
 mod bindings;
 mod pass;
 mod pipeline;
 mod shader;
-pub mod slots;
 mod textures;
 mod transfer;
 
+/// The bindings' table, one level up so that the shader library can read it.
+pub use super::slots;
 pub use bindings::RaymarchBindings;
 pub use pipeline::{RaymarchPipeline, VariantKey};
 pub use shader::{BuiltinShader, SHADER_ENTRY, SHADER_PATH, SHADER_SOURCE, validate_raymarch_wgsl, validate_wgsl};

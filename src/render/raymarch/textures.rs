@@ -3,13 +3,9 @@
 //! what each was last built from; and the blue-noise mask that jitter reads.
 
 use super::super::gpu_data::RaymarchUniforms;
+use super::super::slots::{GRADIENT_VOLUME_FORMAT, LIGHT_VOLUME_FORMAT};
 use crate::params::RenderParams;
 
-/// Format of the gradient-opacity volume: half the central differences of the
-/// stored values, in float (filterable, and writable as storage everywhere).
-pub(super) const GRADIENT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-/// Format of the light volume (filterable and writable as storage everywhere).
-pub(super) const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Workgroup size of `cs_light_volume` (x, y; z is 1): 8 wide so software
 /// rasterisers fill their SIMD lanes along x.
 pub(super) const LIGHT_WORKGROUP: [u32; 2] = [8, 8];

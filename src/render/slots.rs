@@ -5,8 +5,13 @@
 //! WGSL globals; tests/shader.rs checks the table against the shader's
 //! reflection.
 
-use super::super::gpu_data::RaymarchUniforms;
-use super::textures::{GRADIENT_VOLUME_FORMAT, LIGHT_VOLUME_FORMAT};
+use super::gpu_data::RaymarchUniforms;
+
+/// Format of the gradient-opacity volume: half the central differences of the
+/// stored values, in float (filterable, and writable as storage everywhere).
+pub const GRADIENT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Format of the light volume (filterable and writable as storage everywhere).
+pub const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 /// The frame's (and the light volume's) bind group.
 pub const GROUP_MAIN: u32 = 0;
