@@ -119,7 +119,24 @@ impl ScalarEncoding {
 
 /// A 3D texture the shaders read and the CPU writes: the volume's levels,
 /// its labels, its grids and its slabs.
-pub fn texture_3d(device: &wgpu::Device, label: &str, [w, h, d]: [u32; 3], format: wgpu::TextureFormat, levels: u32) -> wgpu::Texture {
+pub fn texture_3d(device: &wgpu::Device, label: &str, dims: [u32; 3], format: wgpu::TextureFormat, levels: u32) -> wgpu::Texture {
+    texture_3d_for(device, label, dims, format, levels, wgpu::TextureUsages::COPY_DST)
+}
+
+/// A 3D texture the shaders read and a compute pass writes: the light volume
+/// and the gradient-opacity volume.
+pub fn storage_texture_3d(device: &wgpu::Device, label: &str, dims: [u32; 3], format: wgpu::TextureFormat) -> wgpu::Texture {
+    texture_3d_for(device, label, dims, format, 1, wgpu::TextureUsages::STORAGE_BINDING)
+}
+
+fn texture_3d_for(
+    device: &wgpu::Device,
+    label: &str,
+    [w, h, d]: [u32; 3],
+    format: wgpu::TextureFormat,
+    levels: u32,
+    written_by: wgpu::TextureUsages,
+) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
@@ -127,7 +144,7 @@ pub fn texture_3d(device: &wgpu::Device, label: &str, [w, h, d]: [u32; 3], forma
         sample_count: 1,
         dimension: wgpu::TextureDimension::D3,
         format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | written_by,
         view_formats: &[],
     })
 }

@@ -4,6 +4,7 @@
 
 use super::super::gpu_data::RaymarchUniforms;
 use super::super::slots::{GRADIENT_VOLUME_FORMAT, LIGHT_VOLUME_FORMAT};
+use super::super::texels::{storage_texture_3d, texture_3d};
 use crate::params::RenderParams;
 
 /// Workgroup size of `cs_light_volume` (x, y; z is 1): 8 wide so software
@@ -56,46 +57,19 @@ pub(super) struct ReachTexture {
 }
 
 pub(super) fn create_reach_texture(device: &wgpu::Device, dims: [u32; 3]) -> ReachTexture {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("light reach"),
-        size: wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format: wgpu::TextureFormat::R32Float,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
+    let texture = texture_3d(device, "light reach", dims, wgpu::TextureFormat::R32Float, 1);
     ReachTexture { view: texture.create_view(&Default::default()), texture, dims }
 }
 
 /// A gradient-opacity volume of `dims` texels (texture and view).
 pub(super) fn create_gradient_volume(device: &wgpu::Device, dims: [u32; 3]) -> (wgpu::Texture, wgpu::TextureView) {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("gradient volume"),
-        size: wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format: GRADIENT_VOLUME_FORMAT,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
-        view_formats: &[],
-    });
+    let texture = storage_texture_3d(device, "gradient volume", dims, GRADIENT_VOLUME_FORMAT);
     let view = texture.create_view(&Default::default());
     (texture, view)
 }
 
 pub(super) fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolume {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("light volume"),
-        size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: size },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format: LIGHT_VOLUME_FORMAT,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
-        view_formats: &[],
-    });
+    let texture = storage_texture_3d(device, "light volume", [size; 3], LIGHT_VOLUME_FORMAT);
     LightVolume { view: texture.create_view(&Default::default()), size }
 }
 
