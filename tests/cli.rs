@@ -276,6 +276,59 @@ fn render_frames_of_a_4d_series() {
     assert_bad_input(&["render", "--volume", s, "--frames", "3..1", "--cpu", "--out", bad.to_str().unwrap()], &bad, "A <= B");
 }
 
+/// `--animation FILE.png` writes the frames of `--frames` as one looping APNG
+/// whose frames are the PNGs, at `--fps`; anything else is refused first.
+#[test]
+fn render_frames_as_an_animated_png() {
+    use image::AnimationDecoder;
+    let dir = temp_dir();
+    let series = data_path("scalar/stent_pulse_4d.nii.gz");
+    let s = series.to_str().unwrap();
+    let out = dir.path().join("frames");
+    let anim = dir.path().join("pulse.png");
+    let (o, a) = (out.to_str().unwrap(), anim.to_str().unwrap());
+    let result = volwb(&[
+        "render",
+        "--volume",
+        s,
+        "--frames",
+        "0..2",
+        "--size",
+        "24x16",
+        "--stage",
+        "mip",
+        "--cpu",
+        "--out",
+        o,
+        "--animation",
+        a,
+        "--fps",
+        "5",
+    ]);
+    assert!(result.status.success(), "{}", stderr(&result));
+    let decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(std::fs::File::open(&anim).unwrap())).unwrap();
+    assert!(decoder.is_apng().unwrap());
+    let frames = decoder.apng().unwrap().into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len(), 3);
+    for (k, frame) in frames.iter().enumerate() {
+        let png = image::open(out.join(format!("frame_{k:04}.png"))).unwrap().to_rgba8();
+        assert_eq!(frame.buffer(), &png, "frame {k}");
+        assert_eq!(frame.delay().numer_denom_ms(), (200, 1), "5 fps");
+    }
+    let gif = dir.path().join("pulse.gif");
+    assert_bad_input(
+        &["render", "--volume", s, "--frames", "0..1", "--cpu", "--out", o, "--animation", gif.to_str().unwrap()],
+        &gif,
+        "animated PNG",
+    );
+    let nowhere = dir.path().join("missing/pulse.png");
+    assert_bad_input(
+        &["render", "--volume", s, "--frames", "0..1", "--cpu", "--out", o, "--animation", nowhere.to_str().unwrap()],
+        &nowhere,
+        "does not exist",
+    );
+}
+
 #[test]
 fn the_later_of_stage_and_set_stage_wins() {
     let dir = temp_dir();

@@ -36,6 +36,32 @@ pub fn write_png_atomically(path: &Path, image: &RgbaImage) -> Result<(), WriteI
     .map_err(|e| WriteImageError { path: path.to_owned(), message: e.to_string() })
 }
 
+/// Writes `frames` (RGBA8, all of one size) as an animated PNG (APNG) that
+/// loops forever at `fps` frames per second, through a temporary file as
+/// [`write_png_atomically`] does. Viewers without APNG show the first frame.
+pub fn write_apng_atomically(path: &Path, frames: &[RgbaImage], fps: u16) -> Result<(), WriteImageError> {
+    let fail = |message: String| WriteImageError { path: path.to_owned(), message };
+    let Some(first) = frames.first() else { return Err(fail("no frames to animate".into())) };
+    let (width, height) = first.dimensions();
+    if frames.iter().any(|f| f.dimensions() != (width, height)) {
+        return Err(fail("the frames differ in size".into()));
+    }
+    let count = u32::try_from(frames.len()).map_err(|_| fail("too many frames".into()))?;
+    crate::atomic_file::write_atomically(path, |w| {
+        let mut encoder = png::Encoder::new(w, width, height);
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_animated(count, 0).map_err(std::io::Error::other)?;
+        encoder.set_frame_delay(1, fps.max(1)).map_err(std::io::Error::other)?;
+        let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+        for frame in frames {
+            writer.write_image_data(frame.as_raw()).map_err(std::io::Error::other)?;
+        }
+        writer.finish().map_err(std::io::Error::other)
+    })
+    .map_err(|e| fail(e.to_string()))
+}
+
 /// Makes `XDG_RUNTIME_DIR` name a private folder before the first wgpu call.
 ///
 /// Mesa's Vulkan drivers (lavapipe included) print "XDG_RUNTIME_DIR is invalid

@@ -16,7 +16,7 @@ use crate::app::start::StartArgs;
 use crate::bench::converge::{self, SweepError, SweepParam};
 use crate::bench::{self, BenchCase, BenchRecord, CaseError, CaseLists, ConvergeRecord, VaryAxis};
 use crate::cut::labels::{LabelError, LabelVolume};
-use crate::files::{WriteImageError, resolve_relative, write_png_atomically};
+use crate::files::{WriteImageError, resolve_relative, write_apng_atomically, write_png_atomically};
 use crate::params::{Mode, RenderParams, Skipping, Stage};
 use crate::preset::{self, PresetError};
 use crate::reference;
@@ -162,6 +162,12 @@ pub struct RenderArgs {
     /// (made if missing); `time` is then each frame in turn.
     #[arg(long, value_name = "A..B")]
     pub frames: Option<String>,
+    /// With --frames: also write the frames as one animated PNG (APNG, looping)
+    #[arg(long, value_name = "FILE.png", requires = "frames")]
+    pub animation: Option<PathBuf>,
+    /// Frames per second of --animation
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u16).range(1..=100), requires = "animation")]
+    pub fps: u16,
 }
 
 #[derive(Args, Debug)]
@@ -264,6 +270,9 @@ pub enum CliError {
     /// `--out` names a place no file can be written: bad input, found before rendering.
     #[error("--out {}: {why}", path.display())]
     BadOut { path: std::path::PathBuf, why: String },
+    /// `--animation` names no animated PNG that can be written: found before rendering.
+    #[error("--animation {}: {why}", path.display())]
+    BadAnimation { path: std::path::PathBuf, why: String },
     #[error(transparent)]
     WriteImage(#[from] WriteImageError),
     #[error(transparent)]

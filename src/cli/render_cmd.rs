@@ -41,6 +41,16 @@ pub(super) fn run_render_frames(args: &RenderArgs, range: &str) -> Result<(), Cl
     if !parent.is_dir() {
         return Err(CliError::BadOut { path: dir.clone(), why: format!("the folder {} does not exist", parent.display()) });
     }
+    if let Some(animation) = &args.animation {
+        let bad = |why: String| CliError::BadAnimation { path: animation.clone(), why };
+        if !animation.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+            return Err(bad("an animation is written as an animated PNG: name it .png".into()));
+        }
+        check_out_path(animation).map_err(|e| match e {
+            CliError::BadOut { why, .. } => bad(why),
+            other => other,
+        })?;
+    }
     let frame = args.frame.resolve()?;
     let (volume, _, messages) = load_volume_quietly(&frame, [&frame.params])?;
     let count = volume.frame_count();
@@ -52,6 +62,7 @@ pub(super) fn run_render_frames(args: &RenderArgs, range: &str) -> Result<(), Cl
     }
     std::fs::create_dir_all(dir).map_err(|e| CliError::BadOut { path: dir.clone(), why: e.to_string() })?;
     let mut renderer = if args.cpu { None } else { Some(OffscreenRenderer::new_headless()?) };
+    let mut animated = Vec::new();
     for k in first..=last {
         let at = volume.clone().at_time(k);
         let mips = MipChain::build(&at);
@@ -67,6 +78,13 @@ pub(super) fn run_render_frames(args: &RenderArgs, range: &str) -> Result<(), Cl
         let path = dir.join(format!("frame_{k:04}.png"));
         write_png_atomically(&path, &image)?;
         println!("wrote {} (frame {k} of {count})", path.display());
+        if args.animation.is_some() {
+            animated.push(image);
+        }
+    }
+    if let Some(animation) = &args.animation {
+        write_apng_atomically(animation, &animated, args.fps)?;
+        println!("wrote {} ({} frames at {} fps)", animation.display(), animated.len(), args.fps);
     }
     Ok(())
 }
