@@ -555,12 +555,12 @@ fn difference_view_psnr_matches_the_cli_renders() {
     let _ = harness.get_by_label_contains("PSNR A vs B");
     // The gain starts fitted to this difference, not at a fixed x8.
     harness.step();
-    assert_eq!(harness.state().compare.diff_gain, volwb::app::compare::fitted_gain(&cli_a, &cli_b));
+    assert_eq!(harness.state().compare.diff_gain, volwb::metrics::fitted_gain(&cli_a, &cli_b));
     assert!(harness.state().compare.diff_gain_auto);
 
     // The exported difference is that of the two renders.
     let exported = harness.state().export_image(ExportTarget::Layout, w, h).unwrap();
-    assert_eq!(exported, volwb::app::compare::difference_image(&cli_a, &cli_b, harness.state().compare.diff_gain));
+    assert_eq!(exported, volwb::metrics::difference_image(&cli_a, &cli_b, harness.state().compare.diff_gain));
 }
 
 #[test]

@@ -245,7 +245,7 @@ pub struct CompareState {
     pub split: f32,
     /// Amplification of |A - B| in the difference view.
     pub diff_gain: f32,
-    /// The gain follows the difference ([`fitted_gain`]) until the user sets it.
+    /// The gain follows the difference ([`crate::metrics::fitted_gain`]) until the user sets it.
     pub diff_gain_auto: bool,
     /// The latest PSNR between A and B (difference view).
     pub psnr: Option<super::difference::PsnrResult>,
@@ -268,59 +268,9 @@ impl Default for CompareState {
     }
 }
 
-/// The largest difference amplification offered.
-pub const MAX_DIFF_GAIN: f32 = 64.0;
-
-/// A gain that shows the difference of two images without washing it out:
-/// the 99th percentile of the channel differences maps to 3/4 of full scale
-/// (1 for identical images, at most [`MAX_DIFF_GAIN`]).
-pub fn fitted_gain(a: &image::RgbaImage, b: &image::RgbaImage) -> f32 {
-    let mut counts = [0u64; 256];
-    for (pa, pb) in a.pixels().zip(b.pixels()) {
-        for c in 0..3 {
-            counts[pa[c].abs_diff(pb[c]) as usize] += 1;
-        }
-    }
-    let total: u64 = counts.iter().sum();
-    let mut seen = 0;
-    let p99 = counts.iter().position(|&n| {
-        seen += n;
-        seen * 100 >= total * 99
-    });
-    match p99 {
-        Some(d) if d > 0 => (0.75 * 255.0 / d as f32).clamp(1.0, MAX_DIFF_GAIN),
-        _ => 1.0,
-    }
-}
-
-/// The difference image of two views' display bytes: `min(255, |a - b| * gain)`
-/// per RGB channel, alpha 255. The difference view's shader does the same.
-pub fn difference_image(a: &image::RgbaImage, b: &image::RgbaImage, gain: f32) -> image::RgbaImage {
-    assert_eq!(a.dimensions(), b.dimensions(), "images differ in size");
-    let mut out = image::RgbaImage::new(a.width(), a.height());
-    for ((o, pa), pb) in out.pixels_mut().zip(a.pixels()).zip(b.pixels()) {
-        for c in 0..3 {
-            o[c] = ((pa[c].abs_diff(pb[c]) as f32 * gain).round()).min(255.0) as u8;
-        }
-        o[3] = 255;
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fitted_gain_puts_the_99th_percentile_at_three_quarters() {
-        let a = image::RgbaImage::from_pixel(10, 10, image::Rgba([100, 100, 100, 255]));
-        assert_eq!(fitted_gain(&a, &a), 1.0, "identical images");
-        let b = image::RgbaImage::from_pixel(10, 10, image::Rgba([120, 80, 100, 255]));
-        // Channel differences 20, 20, 0: the 99th percentile is 20.
-        assert_eq!(fitted_gain(&a, &b), 0.75 * 255.0 / 20.0);
-        let c = image::RgbaImage::from_pixel(10, 10, image::Rgba([101, 100, 100, 255]));
-        assert_eq!(fitted_gain(&a, &c), MAX_DIFF_GAIN, "a tiny difference gets the largest gain");
-    }
 
     #[test]
     fn overrides_apply_on_top_of_the_shared_params() {
@@ -365,12 +315,5 @@ mod tests {
         for l in Layout::ALL {
             assert_eq!(Layout::from_name(l.name()), Some(l));
         }
-    }
-
-    #[test]
-    fn difference_is_amplified_and_saturates() {
-        let a = image::RgbaImage::from_pixel(1, 1, image::Rgba([10, 200, 0, 255]));
-        let b = image::RgbaImage::from_pixel(1, 1, image::Rgba([13, 100, 0, 255]));
-        assert_eq!(difference_image(&a, &b, 8.0).get_pixel(0, 0).0, [24, 255, 0, 255]);
     }
 }

@@ -4,11 +4,12 @@
 
 use egui::RichText;
 
+use crate::metrics::MAX_DIFF_GAIN;
 use crate::params::{RenderParams, Stage};
 use crate::registry::{self, Control, Value};
 
 use super::WorkbenchApp;
-use super::compare::{Layout, MAX_DIFF_GAIN, Overrides, VIEW_NAMES};
+use super::compare::{Layout, Overrides, VIEW_NAMES};
 use super::param_controls::value_control;
 
 /// The strip above the view.

@@ -11,7 +11,7 @@
 
 use egui_wgpu::wgpu;
 
-use crate::metrics::psnr_rgb;
+use crate::metrics::{fitted_gain, psnr_rgb};
 use crate::params::RenderParams;
 
 use crate::render::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
@@ -54,7 +54,7 @@ enum Readback {
 pub struct PsnrResult {
     pub db: f64,
     pub size: [u32; 2],
-    /// The gain that shows this difference well ([`super::compare::fitted_gain`]).
+    /// The gain that shows this difference well ([`crate::metrics::fitted_gain`]).
     pub fitted_gain: f32,
     /// Whether it was measured on the images now shown.
     pub current: bool,
@@ -140,7 +140,7 @@ impl DifferenceResources {
                 match (a.try_read(), b.try_read()) {
                     (Some(Ok(ia)), Some(Ok(ib))) => {
                         let size = [ia.width(), ia.height()];
-                        self.measured = Some((images, psnr_rgb(&ia, &ib), size, super::compare::fitted_gain(&ia, &ib)));
+                        self.measured = Some((images, psnr_rgb(&ia, &ib), size, fitted_gain(&ia, &ib)));
                     }
                     (Some(Err(e)), _) | (_, Some(Err(e))) => eprintln!("volwb: difference view readback: {e}"),
                     _ => self.readback = Readback::Mapping { images, a, b },

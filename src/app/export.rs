@@ -6,9 +6,11 @@ use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 
+use crate::metrics::difference_image;
+
 use super::WorkbenchApp;
 use super::background::BackgroundTask;
-use super::compare::{CompareState, Layout, difference_image};
+use super::compare::{CompareState, Layout};
 
 /// What to export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
