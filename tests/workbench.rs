@@ -1187,7 +1187,7 @@ fn a_toml_argument_opens_as_a_preset_with_its_volume() {
     let err = volwb::app::start::options_from_cli(&cli).unwrap_err();
     assert!(err.contains("--preset"), "{err}");
     // And a .toml handed to the volume loader says it is a preset.
-    let loaded = volwb::app::loader::load_now(&preset.display().to_string());
+    let loaded = volwb::app::volumes::loader::load_now(&preset.display().to_string());
     let err = loaded.result.err().expect("not a volume");
     assert!(err.contains("is a preset") && err.contains("--preset"), "{err}");
 }
@@ -1242,7 +1242,7 @@ fn the_path_field_completes_folders_and_opens_what_is_typed() {
     std::fs::write(dir.path().join("notes.txt"), b"").unwrap();
     let mut harness = harness(params(Stage::Composite));
     // A click on Open... without a desktop dialog says why (this machine has no D-Bus session).
-    if volwb::app::path_field::no_dialog_reason().is_some() {
+    if volwb::app::volumes::path_field::no_dialog_reason().is_some() {
         harness.get_by_label("Open...").click();
         harness.run();
         let _ = harness.get_by_label_contains("No desktop file dialog");
@@ -1613,7 +1613,7 @@ fn gradient_opacity_adds_a_curve_over_the_gradient_histogram() {
     harness.get_by_label("Gradient opacity").click();
     harness.run();
     let curve = harness.state().params.transfer.gradient_opacity.clone();
-    assert_eq!(curve, Some(volwb::app::gradient_editor::DEFAULT_CURVE.to_vec()));
+    assert_eq!(curve, Some(volwb::app::transfer::gradient::DEFAULT_CURVE.to_vec()));
     assert!(harness.state().preset_dirty() || harness.state().presets.loaded.is_none());
     let flat = view_pixels(&mut harness);
     assert!(volwb::metrics::psnr_rgb(&before, &flat) >= IDENTICAL_PSNR_DB, "a factor of 1 changes nothing");
@@ -1677,7 +1677,7 @@ fn a_4d_volume_steps_and_plays_its_frames() {
     // The loaders open a 4D file's first volume for now: the series is made here.
     let mut harness = harness(params(Stage::Composite));
     let prepared = volwb::volume::prepared::PreparedVolume::new(moving_ball());
-    harness.state_mut().finish_load(volwb::app::loader::Loaded { spec: "moving-ball".into(), result: Ok(prepared), seconds: 0.0 });
+    harness.state_mut().finish_load(volwb::app::volumes::loader::Loaded { spec: "moving-ball".into(), result: Ok(prepared), seconds: 0.0 });
     harness.run();
     assert_eq!(harness.state().time_frames(), Some((0, 4)));
     let _ = harness.get_by_label("Frame");
@@ -1725,7 +1725,7 @@ fn dragging_a_plane_handle_moves_it_along_its_normal() {
     let mut harness = harness(RenderParams { clip: vec![plane], ..params(Stage::Composite) });
     harness.step();
     let camera = harness.state().params.camera.clone();
-    let handle = harness.state().handle_pos(volwb::app::cut_overlay::Handle::Plane(0)).expect("the plane's handle is in the view");
+    let handle = harness.state().handle_pos(volwb::app::cut::overlay::Handle::Plane(0)).expect("the plane's handle is in the view");
     let rect = harness.state().viewport.rect.unwrap();
     assert!((handle - rect.center()).length() < 2.0, "at the middle of the box: {handle:?} {:?}", rect.center());
     drag_with(&mut harness, handle, handle + egui::vec2(40.0, 0.0), 4, false);

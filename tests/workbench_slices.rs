@@ -227,7 +227,7 @@ fn ray_pixels(harness: &mut Harness<'_, WorkbenchApp>, rect: egui::Rect) -> usiz
 fn the_inspectors_pinned_ray_is_drawn_in_the_slices() {
     let mut harness = slices_harness(test_options(params()));
     // The crosshair's lines away from the view's centre, where the ray is.
-    harness.state_mut().slices.crosshair = Some(volwb::app::crosshair::Crosshair { voxel: [10, 10, 10] });
+    harness.state_mut().slices.crosshair = Some(volwb::app::slices::crosshair::Crosshair { voxel: [10, 10, 10] });
     let coronal = harness.state().slices.shown(Axis::Y).unwrap().rect.unwrap();
     let before = ray_pixels(&mut harness, coronal);
     harness.key_press(egui::Key::I);

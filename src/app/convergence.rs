@@ -15,9 +15,9 @@ use crate::params::RenderParams;
 use crate::render::OffscreenRenderer;
 use crate::render::context::GpuContext;
 
-use super::background::BackgroundTask;
-use super::compare::VIEW_NAMES;
-use super::{CpuVolume, WorkbenchApp};
+use crate::app::background::BackgroundTask;
+use crate::app::compare::VIEW_NAMES;
+use crate::app::{CpuVolume, WorkbenchApp};
 
 /// One view's finished sweep.
 #[derive(Clone, Debug)]
@@ -315,8 +315,8 @@ fn results(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         .include_y(dearest * 1.3)
         .y_axis_label("GPU ms")
         // 1-2-5 steps with the decimals they need (the default showed only "0").
-        .y_grid_spacer(super::panels::time_grid)
-        .y_axis_formatter(|mark, _| super::panels::time_label(mark))
+        .y_grid_spacer(crate::app::panels::time_grid)
+        .y_axis_formatter(|mark, _| crate::app::panels::time_label(mark))
         .x_axis_label(param.title())
         .x_axis_formatter(formatter)
         .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [1.0, 2.0, 4.0]))

@@ -8,9 +8,9 @@ use image::RgbaImage;
 
 use crate::metrics::difference_image;
 
-use super::WorkbenchApp;
-use super::background::BackgroundTask;
-use super::compare::{CompareState, Layout};
+use crate::app::WorkbenchApp;
+use crate::app::background::BackgroundTask;
+use crate::app::compare::{CompareState, Layout};
 
 /// What to export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -75,7 +75,7 @@ impl WorkbenchApp {
         let params = if self.compare.enabled { self.compare.settings.view_params(&self.params, index) } else { self.params.clone() };
         let rs = self.render_state.as_ref().ok_or("no wgpu device")?;
         let renderer = rs.renderer.read();
-        let resources = renderer.callback_resources.get::<super::view::ViewResources>().ok_or("the view resources are missing")?;
+        let resources = renderer.callback_resources.get::<crate::app::view::ViewResources>().ok_or("the view resources are missing")?;
         resources.render_image(&rs.device, &rs.queue, &params, width, height).map_err(|e| e.to_string())
     }
 
@@ -93,11 +93,11 @@ impl WorkbenchApp {
     /// Reads back the texture `pick` chooses among the views', blocking.
     fn read_view_texture(
         &self,
-        pick: impl FnOnce(&super::view::ViewResources) -> Result<&wgpu::Texture, &'static str>,
+        pick: impl FnOnce(&crate::app::view::ViewResources) -> Result<&wgpu::Texture, &'static str>,
     ) -> Result<RgbaImage, String> {
         let rs = self.render_state.as_ref().ok_or("no wgpu device")?;
         let renderer = rs.renderer.read();
-        let resources = renderer.callback_resources.get::<super::view::ViewResources>().ok_or("the view resources are missing")?;
+        let resources = renderer.callback_resources.get::<crate::app::view::ViewResources>().ok_or("the view resources are missing")?;
         let texture = pick(resources)?;
         let mut encoder = rs.device.create_command_encoder(&Default::default());
         let readback = crate::render::readback::ImageReadback::record(&rs.device, &mut encoder, texture);
@@ -207,13 +207,13 @@ pub fn section(e: &mut ExportState, compare_state: &CompareState, view_size: [u3
             let label = ui.label("What");
             let text = match e.target {
                 ExportTarget::Layout => "Whole layout".to_owned(),
-                ExportTarget::View(i) => format!("View {}", super::compare::VIEW_NAMES[i]),
+                ExportTarget::View(i) => format!("View {}", crate::app::compare::VIEW_NAMES[i]),
             };
             egui::ComboBox::from_id_salt("export target")
                 .selected_text(text)
                 .show_ui(ui, |ui| {
                     ui.selectable_value(&mut e.target, ExportTarget::Layout, "Whole layout");
-                    for (i, name) in super::compare::VIEW_NAMES.iter().enumerate().take(views) {
+                    for (i, name) in crate::app::compare::VIEW_NAMES.iter().enumerate().take(views) {
                         ui.selectable_value(&mut e.target, ExportTarget::View(i), format!("View {name}"));
                     }
                 })

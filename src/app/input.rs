@@ -8,7 +8,7 @@
 use crate::camera::CameraFrame;
 use crate::params::{Camera, Stage, limits};
 
-use super::WorkbenchApp;
+use crate::app::WorkbenchApp;
 
 /// Degrees of orbit per dragged point.
 const ORBIT_DEG_PER_POINT: f32 = 0.4;

@@ -1,47 +1,39 @@
 //! The workbench: an eframe app whose central view is drawn by the raymarch
 //! paint callback ([`view`]), with every SPEC §3 parameter live in a side
 //! panel ([`panels`]), GPU timing from timestamp queries, volume loading off
-//! the UI thread and shader hot reload; presets ([`presets`]) with undo
-//! ([`history`]), compare layouts ([`compare`]) and PNG export ([`export`]);
-//! SPEC §8's crop box, clip planes and label volumes ([`cut`], [`cut_overlay`],
-//! [`labels`]), gradient opacity ([`gradient_editor`]) and 4D playback ([`time`]).
+//! the UI thread ([`volumes`]) and shader hot reload; presets ([`presets`])
+//! with undo ([`history`]), compare layouts ([`compare`]) and PNG export
+//! ([`export`]); SPEC §8's crop box, clip planes and label volumes ([`cut`]),
+//! the transfer function and gradient opacity ([`transfer`]), 4D playback
+//! ([`time`]), the ray inspector ([`inspect`]), slice views ([`slices`]) and
+//! the preset gallery ([`gallery`]).
+//!
+//! Each feature is a folder: its state in the folder's `mod.rs`, its panel
+//! or window beside it.
 
 pub mod background;
 pub mod compare;
-pub mod compare_panel;
-pub mod compare_view;
 pub mod convergence;
-pub mod crosshair;
 pub mod cut;
-pub mod cut_overlay;
-pub mod difference;
 pub mod export;
 pub mod gallery;
-pub mod gradient_editor;
 pub mod history;
 pub mod hot_reload;
 pub mod input;
-pub mod inspector;
-pub mod inspector_panel;
-pub mod labels;
-pub mod loader;
+pub mod inspect;
 pub mod panels;
-pub mod param_controls;
-pub mod path_field;
-pub mod preset_panel;
-pub mod preset_watch;
 pub mod presets;
-pub mod recent;
-pub mod slice_layout;
-pub mod slice_viewer;
+pub mod slices;
 pub mod start;
 pub mod time;
-pub mod timing;
-pub mod transfer_editor;
-pub mod transfer_panel;
+pub mod transfer;
 pub mod view;
-pub mod volume_state;
-pub mod widgets;
+pub mod volumes;
+
+// Former paths that integration tests outside the workbench's own still use
+// (tests/survival.rs, tests/transfer_editor.rs).
+pub use transfer::editor as transfer_editor;
+pub use volumes::loader;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -55,10 +47,10 @@ use crate::render::context::{backend_name, device_descriptor};
 use crate::render::raymarch::SHADER_PATH;
 use crate::volume::prepared::PreparedVolume;
 use hot_reload::{ShaderState, ShaderWatcher};
-use loader::Loaded;
-use timing::TimingState;
+use view::timing::TimingState;
 use view::{ViewCallback, ViewResources};
-pub use volume_state::{CpuVolume, VolumeInfo, VolumeState};
+use volumes::loader::Loaded;
+pub use volumes::{CpuVolume, VolumeInfo, VolumeState};
 
 /// The built-in volumes offered in the volume list.
 pub const BUILTIN_VOLUMES: [&str; 3] = ["builtin:house64", "builtin:house128", "builtin:house256"];
@@ -207,8 +199,8 @@ pub struct WorkbenchApp {
     /// How the central view renders: bands, scale, interaction preview,
     /// where it was drawn (the view's and the Speed rows').
     pub viewport: ViewportState,
-    pub inspector: inspector::InspectorState,
-    pub slices: slice_viewer::SliceViewerState,
+    pub inspector: inspect::InspectorState,
+    pub slices: slices::SliceViewerState,
     pub convergence: convergence::ConvergenceState,
     /// The preset gallery's window and thumbnails.
     pub gallery: gallery::GalleryState,
@@ -216,14 +208,14 @@ pub struct WorkbenchApp {
     /// Says that a typed value was clamped to its range.
     pub clamp_notice: Option<String>,
     /// The transfer-function editor (scalar volumes).
-    pub transfer_ui: transfer_panel::TransferUi,
+    pub transfer_ui: transfer::TransferUi,
     /// SPEC §8: the label volume attached to the volume, and its loading.
-    pub labels: labels::LabelsState,
+    pub labels: cut::labels::LabelsState,
     /// SPEC §8: the crop box and clip planes beyond the parameters (the box
     /// while it is off, disabled planes).
     pub cut: cut::CutUi,
     /// The view's crop or plane handle being dragged.
-    pub cut_drag: Option<cut_overlay::HandleDrag>,
+    pub cut_drag: Option<cut::overlay::HandleDrag>,
     /// SPEC §8: playback of a 4D volume's frames.
     pub time: time::TimeState,
     /// The shader's hot reload (the Shader section's).
@@ -236,7 +228,7 @@ pub struct WorkbenchApp {
     render_state: Option<egui_wgpu::RenderState>,
     /// The inspector's pin before the last click that pinned, so a
     /// double-click (whose first click pinned) can put it back.
-    pin_before_click: Option<inspector::PinSnapshot>,
+    pin_before_click: Option<inspect::PinSnapshot>,
     frame_counter: u64,
     clock: Instant,
     /// The options this app was started with (the base of [`Self::resume_options`]).
@@ -310,8 +302,8 @@ impl WorkbenchApp {
             export: export::ExportState::default(),
             timing: TimingState::default(),
             viewport: ViewportState::new(options.tiling),
-            inspector: inspector::InspectorState::default(),
-            slices: slice_viewer::SliceViewerState::default(),
+            inspector: inspect::InspectorState::default(),
+            slices: slices::SliceViewerState::default(),
             convergence: convergence::ConvergenceState::default(),
             gallery: gallery::GalleryState::default(),
             load_synchronously: options.load_synchronously,
@@ -376,7 +368,7 @@ impl WorkbenchApp {
                 let labels =
                     options.params.label_volume.as_ref().map(|l| crate::files::resolve_relative(l, options.preset_path.as_deref()));
                 if options.load_synchronously {
-                    let loaded = loader::with_labels(loader::load_now(&options.volume), labels.as_deref());
+                    let loaded = volumes::loader::with_labels(volumes::loader::load_now(&options.volume), labels.as_deref());
                     app.finish_load(loaded);
                 } else {
                     app.volumes.loader.start_with_labels(options.volume.clone(), labels);
@@ -500,7 +492,7 @@ impl WorkbenchApp {
                     self.volumes.load_error = Some(error.clone());
                     self.volumes.fallback_error = Some(error);
                     if self.load_synchronously {
-                        self.finish_load(loader::load_now(DEFAULT_VOLUME));
+                        self.finish_load(volumes::loader::load_now(DEFAULT_VOLUME));
                     } else {
                         self.volumes.loader.start(DEFAULT_VOLUME.to_owned());
                     }
@@ -724,7 +716,7 @@ impl WorkbenchApp {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));
             }
         }
-        if let Some(diff) = renderer.callback_resources.get_mut::<difference::DifferenceResources>() {
+        if let Some(diff) = renderer.callback_resources.get_mut::<compare::difference::DifferenceResources>() {
             diff.poll(&rs.device);
             self.compare.psnr = diff.psnr();
             if let Some(p) = self.compare.psnr.filter(|p| p.current && self.compare.diff_gain_auto) {
@@ -784,7 +776,7 @@ impl WorkbenchApp {
         let data_range = self.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
         let window_level = ui.input(|i| i.modifiers.command) && response.dragged_by(egui::PointerButton::Secondary);
         if let (true, Some(range)) = (window_level, data_range) {
-            transfer_editor::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
+            transfer::editor::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
         } else if !self.compare.enabled && !handle_busy {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
@@ -948,7 +940,7 @@ impl eframe::App for WorkbenchApp {
             ctx.request_repaint();
         }
 
-        egui::Panel::top("toolbar").show(ui, |ui| compare_panel::toolbar(self, ui));
+        egui::Panel::top("toolbar").show(ui, |ui| compare::panel::toolbar(self, ui));
         egui::Panel::left("controls").resizable(true).default_size(330.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
         });
@@ -958,7 +950,7 @@ impl eframe::App for WorkbenchApp {
         }
         if self.inspector.open {
             egui::Panel::right("inspector").resizable(true).default_size(440.0).show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| inspector_panel::panel(&mut self.inspector, self.volumes.level_count(), ui));
+                egui::ScrollArea::vertical().show(ui, |ui| inspect::panel::panel(&mut self.inspector, self.volumes.level_count(), ui));
             });
         }
         // Closing the inspector (button, toolbar or I) takes its pin and overlay away.
@@ -966,17 +958,14 @@ impl eframe::App for WorkbenchApp {
             self.inspector.unpin();
         }
         if self.slices.open {
-            let sources = slice_viewer::SliceSources {
+            let sources = slices::SliceSources {
                 volume: self.volumes.cpu.as_deref(),
                 params: &self.params,
                 compare: &self.compare,
                 crop_enabled: self.cut.crop_enabled,
                 inspector_ray: self.inspector_ray().filter(|_| !self.compare.enabled),
             };
-            egui::Panel::right("slices")
-                .resizable(true)
-                .default_size(300.0)
-                .show(ui, |ui| slice_viewer::panel(&mut self.slices, &sources, ui));
+            egui::Panel::right("slices").resizable(true).default_size(300.0).show(ui, |ui| slices::panel(&mut self.slices, &sources, ui));
         }
         egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
         if self.convergence.open || self.convergence.running.is_some() {
@@ -1015,7 +1004,7 @@ pub fn wgpu_configuration() -> egui_wgpu::WgpuConfiguration {
 /// folder, and says how to open it again.
 fn save_recovered_session(session: Option<AppOptions>) {
     let Some(session) = session else { return };
-    let Some(path) = recent::config_dir().map(|d| d.join("recovered-session.toml")) else { return };
+    let Some(path) = volumes::recent::config_dir().map(|d| d.join("recovered-session.toml")) else { return };
     let params = crate::params::RenderParams { volume: Some(presets::volume_for_preset(&session.volume, &path)), ..session.params };
     let saved = path.parent().map_or(Ok(()), std::fs::create_dir_all).map_err(|e| e.to_string());
     match saved.and_then(|()| crate::preset::save(&path, &params).map_err(|e| e.to_string())) {

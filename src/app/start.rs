@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use crate::files::resolve_relative;
 use crate::text::one_line;
 
-use super::compare::{Layout, MAX_VIEWS, Overrides};
-use super::{AppOptions, presets};
+use crate::app::compare::{Layout, MAX_VIEWS, Overrides};
+use crate::app::{AppOptions, presets};
 
 /// The workbench's command-line arguments. The CLI module parses them and
 /// converts its `Cli` into these, so the app does not depend on it.

@@ -7,8 +7,8 @@
 //! on a worker thread and uploads it once ready; the frame shown stays until
 //! then, and playback waits for each frame to be shown before the next.
 
-use super::background::BackgroundTask;
-use super::{CpuVolume, WorkbenchApp};
+use crate::app::background::BackgroundTask;
+use crate::app::{CpuVolume, WorkbenchApp};
 use crate::volume::prepared::PreparedVolume;
 
 /// A frame being prepared: which, for which volume.
@@ -54,7 +54,7 @@ impl WorkbenchApp {
 
     /// Called each frame before the panels: the keys, playback, and the
     /// frame `params.time` picks prepared and uploaded when it is not shown.
-    pub(super) fn follow_time(&mut self, ctx: &egui::Context) {
+    pub(in crate::app) fn follow_time(&mut self, ctx: &egui::Context) {
         let Some((_, frames)) = self.time_frames() else {
             self.time.playing = false;
             self.time.pending = None;

@@ -5,7 +5,7 @@
 
 use crate::params::RenderParams;
 
-use super::super::presets::PresetEntry;
+use crate::app::presets::PresetEntry;
 
 /// A group of the gallery, shown under its own heading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,7 +98,7 @@ mod tests {
 
     #[test]
     fn the_shipped_presets_fall_into_both_groups() {
-        let state = super::super::super::presets::PresetState::new(None);
+        let state = crate::app::presets::PresetState::new(None);
         let transfer: Vec<_> = entries_of(&state.entries, PresetGroup::Transfer).iter().map(|e| e.name.clone()).collect();
         let stage: Vec<_> = entries_of(&state.entries, PresetGroup::Stage).iter().map(|e| e.name.clone()).collect();
         for name in ["ct-bone", "ct-soft-tissue", "ct-lung", "mr-default", "mip"] {

@@ -16,8 +16,8 @@ use crate::preset::{self, PresetError};
 use crate::render::context::GpuContext;
 use crate::render::{OffscreenRenderer, RenderError};
 
-use super::super::CpuVolume;
-use super::super::background::panic_message;
+use crate::app::CpuVolume;
+use crate::app::background::panic_message;
 
 /// Thumbnail size in pixels.
 pub const THUMBNAIL_SIZE: [u32; 2] = [96, 96];

@@ -4,13 +4,13 @@
 
 use egui::RichText;
 
-use super::WorkbenchApp;
+use crate::app::WorkbenchApp;
 
 /// Height of the preset list before it scrolls, points.
 const LIST_HEIGHT: f32 = 56.0;
 
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    super::preset_watch::banner(app, ui);
+    crate::app::presets::watch::banner(app, ui);
     let dirty = app.preset_dirty();
     // The marker shares the preset's line: a line of its own that came and
     // went would move everything below it under the pointer.
@@ -149,7 +149,7 @@ fn save_as_dialog(app: &mut WorkbenchApp) {
         let _ = std::fs::create_dir_all(&dir);
         dialog = dialog.set_directory(dir);
     }
-    if let Some(name) = super::presets::file_name_for(&app.presets.save_name) {
+    if let Some(name) = crate::app::presets::file_name_for(&app.presets.save_name) {
         dialog = dialog.set_file_name(name);
     }
     match dialog.save_file() {

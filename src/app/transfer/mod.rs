@@ -2,11 +2,14 @@
 //! over the volume's histogram. A drag is one undo step and marks the preset
 //! modified through the app's history, like every other control.
 
+pub mod editor;
+pub mod gradient;
+
 use std::sync::Arc;
 
-use super::CpuVolume;
-use super::gradient_editor::GradientEditor;
-use super::transfer_editor::TransferEditor;
+use crate::app::CpuVolume;
+use crate::app::transfer::editor::TransferEditor;
+use crate::app::transfer::gradient::GradientEditor;
 use crate::params::RenderParams;
 use crate::volume::histogram::{DEFAULT_BINS, Histogram};
 
@@ -53,7 +56,7 @@ pub fn section(transfer_ui: &mut TransferUi, params: &mut RenderParams, volume: 
             painter.text(
                 egui::pos2(x + 3.0, g.plot.top() + 12.0),
                 egui::Align2::LEFT_TOP,
-                format!("iso {}", super::transfer_editor::format_value(iso, data_range)),
+                format!("iso {}", crate::app::transfer::editor::format_value(iso, data_range)),
                 egui::FontId::proportional(11.0),
                 colour,
             );

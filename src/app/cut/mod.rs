@@ -10,6 +10,9 @@
 //! in `params.clip`). [`CutUi::follow`] keeps it in step with parameters
 //! that change elsewhere (undo, a preset).
 
+pub mod labels;
+pub mod overlay;
+
 use egui::RichText;
 use glam::{DVec3, Vec3};
 
@@ -18,7 +21,7 @@ use crate::cut::labels::{LabelVolume, palette_color};
 use crate::cut::{ClipPlane, Crop, Labels, MAX_CLIP_PLANES};
 use crate::params::RenderParams;
 
-use super::WorkbenchApp;
+use crate::app::WorkbenchApp;
 
 /// Height of the label table before it scrolls, points.
 const LABEL_TABLE_HEIGHT: f32 = 180.0;

@@ -13,8 +13,8 @@ use crate::camera::CameraFrame;
 use crate::cut::{ClipPlane, Crop};
 use crate::params::RenderParams;
 
-use super::WorkbenchApp;
-use super::cut::{CutUi, world_box};
+use crate::app::WorkbenchApp;
+use crate::app::cut::{CutUi, world_box};
 
 /// Radius of a handle's disc, points (its hit area is a little larger).
 pub const HANDLE_RADIUS: f32 = 5.0;
@@ -161,7 +161,7 @@ pub fn move_crop_face(crop: &mut Crop, axis: usize, max: bool, value: f32, dims:
 impl WorkbenchApp {
     /// The handles' input, before the camera's: returns whether a handle
     /// has the pointer (then the camera leaves the drag alone).
-    pub(super) fn cut_handles_input(&mut self, ui: &mut egui::Ui, rect: Rect) -> bool {
+    pub(in crate::app) fn cut_handles_input(&mut self, ui: &mut egui::Ui, rect: Rect) -> bool {
         self.cut.follow(&self.params);
         let Some(cpu) = self.volumes.cpu.clone() else { return false };
         if !self.cut.show_handles || self.compare.enabled {
@@ -230,7 +230,7 @@ impl WorkbenchApp {
     }
 
     /// Draws the crop box and the planes over the view's image.
-    pub(super) fn draw_cut_overlay(&self, ui: &egui::Ui, rect: Rect) {
+    pub(in crate::app) fn draw_cut_overlay(&self, ui: &egui::Ui, rect: Rect) {
         let Some(cpu) = self.volumes.cpu.as_ref() else { return };
         if !self.cut.show_handles || self.compare.enabled || (!self.cut.crop_enabled && self.params.clip.is_empty()) {
             return;

@@ -2,8 +2,8 @@
 
 use std::collections::VecDeque;
 
-use super::compare::MAX_VIEWS;
-use super::view::GpuTime;
+use crate::app::compare::MAX_VIEWS;
+use crate::app::view::GpuTime;
 
 /// What the Timing panel shows: each view's latest GPU times and history
 /// (the plot), and the adapter.
@@ -26,7 +26,7 @@ pub struct TimingState {
     /// GPU memory held, as last read (app clock seconds, bytes): the
     /// allocator report lists every allocation, so it is read once a second,
     /// not every frame.
-    pub memory: Option<(f64, super::GpuMemory)>,
+    pub memory: Option<(f64, crate::app::GpuMemory)>,
     /// The Timing panel's tallest content so far, for how many views.
     readout_height: (usize, f32),
 }

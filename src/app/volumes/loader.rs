@@ -6,7 +6,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::background::BackgroundTask;
+use crate::app::background::BackgroundTask;
 use crate::volume::load;
 use crate::volume::prepared::PreparedVolume;
 use crate::volume::progress::{self, LoadProgress};
@@ -53,7 +53,7 @@ impl Default for VolumeLoader {
 /// Loads `spec` and builds its mips and grids on the calling thread.
 pub fn load_now(spec: &str) -> Loaded {
     let started = Instant::now();
-    if super::presets::is_preset_file(std::path::Path::new(spec)) {
+    if crate::app::presets::is_preset_file(std::path::Path::new(spec)) {
         let error = format!("{spec} is a preset, not a volume: start volwb with --preset {spec}, or drop it on the window");
         return Loaded { spec: spec.to_owned(), result: Err(error), seconds: 0.0 };
     }
@@ -70,7 +70,7 @@ pub fn load_now(spec: &str) -> Loaded {
 pub fn with_labels(mut loaded: Loaded, labels: Option<&str>) -> Loaded {
     let (Some(spec), Ok(prepared)) = (labels, &mut loaded.result) else { return loaded };
     progress::begin("reading the label volume", 0);
-    match super::labels::load_labels(spec, &prepared.volume) {
+    match crate::app::cut::labels::load_labels(spec, &prepared.volume) {
         Ok(l) => prepared.volume.labels = Some(Arc::new(l)),
         Err(e) => loaded.result = Err(e),
     }

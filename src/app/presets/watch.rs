@@ -10,7 +10,7 @@ use std::time::{Duration, SystemTime};
 
 use crate::preset;
 
-use super::WorkbenchApp;
+use crate::app::WorkbenchApp;
 
 /// What a file looked like on disk: enough to tell that it was rewritten.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

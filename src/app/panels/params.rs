@@ -5,7 +5,7 @@
 use crate::params::RenderParams;
 use crate::registry::{self, Control, Kind, Param, Section, Value};
 
-use super::widgets::log_value;
+use crate::app::panels::widgets::log_value;
 
 /// Grid rows (label, control) for the generic rows of `section`, in registry
 /// order. `custom(ui, row, p)` is asked first and draws the row itself when it

@@ -17,9 +17,9 @@ use crate::params::RenderParams;
 use crate::render::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
 use crate::render::readback::ImageReadback;
 
-use super::view::{Tiling, ViewResources};
+use crate::app::view::{Tiling, ViewResources};
 
-const SHADER: &str = concat!(include_str!("../../shaders/image_quad.wgsl"), include_str!("../../shaders/difference.wgsl"));
+const SHADER: &str = concat!(include_str!("../../../shaders/image_quad.wgsl"), include_str!("../../../shaders/difference.wgsl"));
 
 /// `DifferenceUniforms` in difference.wgsl.
 #[repr(C)]

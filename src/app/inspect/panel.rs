@@ -12,8 +12,8 @@ use crate::inspect::OPACITY_MARK;
 use crate::params::Stage;
 use crate::reference::SampleStep;
 
-use super::compare::VIEW_NAMES;
-use super::inspector::{InspectorState, PlotAxis, ViewTrace};
+use crate::app::compare::VIEW_NAMES;
+use crate::app::inspect::{InspectorState, PlotAxis, ViewTrace};
 
 /// Colours of the plotted quantities.
 const COLOUR_A: Color32 = Color32::from_rgb(170, 170, 170);

@@ -8,9 +8,9 @@ use crate::metrics::MAX_DIFF_GAIN;
 use crate::params::{RenderParams, Stage};
 use crate::registry::{self, Control, Value};
 
-use super::WorkbenchApp;
-use super::compare::{Layout, Overrides, VIEW_NAMES};
-use super::param_controls::value_control;
+use crate::app::WorkbenchApp;
+use crate::app::compare::{Layout, Overrides, VIEW_NAMES};
+use crate::app::panels::params::value_control;
 
 /// The strip above the view.
 pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {

@@ -6,9 +6,9 @@
 
 use std::sync::Arc;
 
-use super::background::BackgroundTask;
-use super::presets::PendingPreset;
-use super::{CpuVolume, WorkbenchApp};
+use crate::app::background::BackgroundTask;
+use crate::app::presets::PendingPreset;
+use crate::app::{CpuVolume, WorkbenchApp};
 use crate::cut::labels::LabelVolume;
 use crate::volume::{Volume, load};
 
@@ -78,7 +78,7 @@ impl WorkbenchApp {
 
     /// Reads `spec` in the background (on this thread when the app loads
     /// synchronously); `preset` applies once it arrived.
-    pub(super) fn start_labels(&mut self, spec: String, preset: Option<PendingPreset>, param: Option<String>) {
+    pub(in crate::app) fn start_labels(&mut self, spec: String, preset: Option<PendingPreset>, param: Option<String>) {
         self.labels.error = None;
         let Some(cpu) = self.volumes.cpu.clone() else {
             self.labels.error = Some(format!("{spec}: open a volume first"));
@@ -113,7 +113,7 @@ impl WorkbenchApp {
     }
 
     /// Called each frame: attaches a label volume that arrived.
-    pub(super) fn poll_labels(&mut self, ctx: &egui::Context) {
+    pub(in crate::app) fn poll_labels(&mut self, ctx: &egui::Context) {
         self.follow_label_parameter();
         let Some(t) = &self.labels.task else { return };
         let Some(outcome) = t.task.poll() else {
@@ -179,7 +179,7 @@ impl WorkbenchApp {
 
     /// Uploads the current volume again with `labels` (its mips and skipping
     /// data as they are: neither depends on the labels).
-    pub(super) fn attach_labels(&mut self, labels: Option<Arc<LabelVolume>>) -> Result<(), String> {
+    pub(in crate::app) fn attach_labels(&mut self, labels: Option<Arc<LabelVolume>>) -> Result<(), String> {
         let Some(cpu) = self.volumes.cpu.clone() else { return Err("no volume".to_owned()) };
         let mut volume = cpu.volume.clone();
         volume.labels = labels;
@@ -188,11 +188,11 @@ impl WorkbenchApp {
 
     /// Uploads `next` in place of the current volume (same source, another
     /// frame or label volume); on error the current one stays.
-    pub(super) fn replace_cpu_volume(&mut self, mut next: CpuVolume) -> Result<(), String> {
+    pub(in crate::app) fn replace_cpu_volume(&mut self, mut next: CpuVolume) -> Result<(), String> {
         let Some(rs) = self.render_state.clone() else { return Err("no wgpu device".to_owned()) };
         let uploaded = {
             let mut renderer = rs.renderer.write();
-            let Some(resources) = renderer.callback_resources.get_mut::<super::view::ViewResources>() else {
+            let Some(resources) = renderer.callback_resources.get_mut::<crate::app::view::ViewResources>() else {
                 return Err("the view resources are missing".to_owned());
             };
             resources.set_volume(&rs.device, &rs.queue, &next.volume, &next.mips, next.skip.clone())

@@ -4,13 +4,15 @@
 //! reference renderer ([`crate::inspect`]), recomputed only when the
 //! parameters, the image size, the pixel or the volume change.
 
+pub mod panel;
+
 use glam::{DVec2, DVec3};
 
 use crate::inspect::{self, LightTrace, RayTrace};
 use crate::params::{RenderParams, Stage};
 use crate::reference::Scene;
 
-use super::CpuVolume;
+use crate::app::CpuVolume;
 
 /// What the plots' x axis shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -12,9 +12,9 @@ use crate::cut::Labels;
 use crate::volume::slices::Axis;
 use crate::volume::{Volume, VoxelData};
 
-use super::WorkbenchApp;
-use super::cut::world_box;
-use super::cut_overlay::ViewProjection;
+use crate::app::WorkbenchApp;
+use crate::app::cut::overlay::ViewProjection;
+use crate::app::cut::world_box;
 
 /// How far the crosshair's axis lines reach each way in the 3D view, as a
 /// share of the box's largest half extent.
@@ -109,7 +109,7 @@ impl WorkbenchApp {
     /// The crosshair in the 3D view (drawn in `rect`): a short line through
     /// it along each axis, in the colour of the slice view it steps through
     /// (along z: the axial view's), and a ring at the voxel.
-    pub(super) fn draw_crosshair(&self, ui: &egui::Ui, rect: egui::Rect) {
+    pub(in crate::app) fn draw_crosshair(&self, ui: &egui::Ui, rect: egui::Rect) {
         let (Some(cpu), Some(crosshair)) = (self.volumes.cpu.as_ref(), self.slices.crosshair) else { return };
         if !self.slices.open || self.compare.enabled {
             return;

@@ -14,6 +14,9 @@
 //! 512 x 512 one takes 7 ms as grey, 18 ms through the TF in a debug build.
 //! Each view's texture is kept until its volume, level, index or look changes.
 
+pub mod crosshair;
+pub mod layout;
+
 use egui::{Color32, Rect, RichText, Stroke, TextureOptions};
 use glam::DVec3;
 use image::RgbaImage;
@@ -23,10 +26,10 @@ use crate::params::{RenderParams, Transfer};
 use crate::volume::mips::LevelRef;
 use crate::volume::slices::{self, Axis, SliceChannel};
 
-use super::CpuVolume;
-use super::compare::{CompareState, VIEW_NAMES};
-use super::crosshair::{Crosshair, axis_colour, readout};
-use super::slice_layout::{VIEW_AXES, fit, plane_extent, screen_of, uv_in, view_name};
+use crate::app::CpuVolume;
+use crate::app::compare::{CompareState, VIEW_NAMES};
+use crate::app::slices::crosshair::{Crosshair, axis_colour, readout};
+use crate::app::slices::layout::{VIEW_AXES, fit, plane_extent, screen_of, uv_in, view_name};
 
 /// The largest slice cut on the UI thread (a 1024^2 slice); a finer level's
 /// slices are shown from the first level under it.
@@ -447,7 +450,7 @@ fn draw_crop(painter: &egui::Painter, image: Rect, axis: Axis, crop: &crate::cut
 /// The inspector's ray projected into the slice, with a dot where it
 /// crosses the slice's plane.
 fn draw_ray(painter: &egui::Painter, image: Rect, axis: Axis, volume: &CpuVolume, (entry, exit): (DVec3, DVec3), depth: f64) {
-    let (lo, hi) = super::cut::world_box(volume.volume.box_half_extent());
+    let (lo, hi) = crate::app::cut::world_box(volume.volume.box_half_extent());
     let texcoord = |p: DVec3| (p - lo) / (hi - lo);
     let (p, q) = (texcoord(entry), texcoord(exit));
     let (sp, sq) = (screen_of(image, axis, p), screen_of(image, axis, q));

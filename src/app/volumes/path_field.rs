@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::{BUILTIN_VOLUMES, WorkbenchApp};
+use crate::app::{BUILTIN_VOLUMES, WorkbenchApp};
 
 /// How many completions are listed.
 const MAX_COMPLETIONS: usize = 8;

@@ -4,6 +4,8 @@
 //! texture into the view's rect. GPU state lives once in [`ViewResources`],
 //! stored in egui-wgpu's `callback_resources`.
 
+pub mod timing;
+
 use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -24,7 +26,7 @@ use crate::volume::prepared::SkipData;
 
 use crate::render::readback::ImageReadback;
 
-const BLIT_SHADER: &str = concat!(include_str!("../../shaders/image_quad.wgsl"), include_str!("../../shaders/blit.wgsl"));
+const BLIT_SHADER: &str = concat!(include_str!("../../../shaders/image_quad.wgsl"), include_str!("../../../shaders/blit.wgsl"));
 /// Profiler frames in flight before the oldest is waited for.
 const MAX_PENDING_PROFILER_FRAMES: usize = 4;
 

@@ -16,8 +16,8 @@ use image::RgbaImage;
 
 use crate::render::context::GpuContext;
 
-use super::presets::PresetEntry;
-use super::{CpuVolume, WorkbenchApp};
+use crate::app::presets::PresetEntry;
+use crate::app::{CpuVolume, WorkbenchApp};
 pub use fit::{PresetGroup, groups_for, offered};
 use worker::{THUMBNAIL_MAX_SHADOW_STEPS, THUMBNAIL_MAX_STEPS, THUMBNAIL_SIZE, ThumbnailKey, ThumbnailWorker, VolumeStamp};
 

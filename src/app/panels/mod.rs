@@ -1,6 +1,9 @@
 //! The side panel: every SPEC §3 parameter, grouped, with units and ranges,
 //! plus volume picking, timing and shader status.
 
+pub mod params;
+pub mod widgets;
+
 use egui::RichText;
 use glam::Vec3;
 
@@ -8,12 +11,12 @@ use crate::params::{Camera, RenderParams, Stage, limits};
 use crate::reference::iso::iso_outside_data;
 use crate::registry::{self, Control, Param, Section, Value};
 
-use super::hot_reload::ShaderState;
-use super::param_controls::{section_grid_rows, value_control};
-use super::timing::{HISTORY_SECONDS, TimingState};
-use super::view::GpuTime;
-use super::volume_state::VolumeState;
-use super::{BUILTIN_VOLUMES, ViewportState, WorkbenchApp, animated_light};
+use crate::app::hot_reload::ShaderState;
+use crate::app::panels::params::{section_grid_rows, value_control};
+use crate::app::view::GpuTime;
+use crate::app::view::timing::{HISTORY_SECONDS, TimingState};
+use crate::app::volumes::VolumeState;
+use crate::app::{BUILTIN_VOLUMES, ViewportState, WorkbenchApp, animated_light};
 
 /// The side panel's sections, in a fixed order: each collapses (egui keeps
 /// the state), and compare's views section is always last, so turning compare
@@ -21,13 +24,13 @@ use super::{BUILTIN_VOLUMES, ViewportState, WorkbenchApp, animated_light};
 pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     // No heading: the window's title names the app, and the row lets every
     // section's header fit a 1280x800 window.
-    section(ui, "Presets", true, |ui| super::preset_panel::section(app, ui));
+    section(ui, "Presets", true, |ui| crate::app::presets::panel::section(app, ui));
     section(ui, "Volume", true, |ui| volume_section(app, ui));
     section(ui, "Stage", true, |ui| stage_section(&mut app.param_edit(), ui));
     section(ui, "Raymarch", true, |ui| raymarch_section(&mut app.param_edit(), ui));
     if app.volumes.cpu.as_ref().is_some_and(|v| v.volume.is_scalar()) {
         section(ui, "Transfer function", true, |ui| {
-            super::transfer_panel::section(&mut app.transfer_ui, &mut app.params, app.volumes.cpu.as_deref(), ui)
+            crate::app::transfer::section(&mut app.transfer_ui, &mut app.params, app.volumes.cpu.as_deref(), ui)
         });
     }
     section(ui, "Surface and lighting", false, |ui| surface_section(&mut app.param_edit(), ui));
@@ -40,16 +43,16 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     section(ui, "Camera", false, |ui| camera_section(&mut app.params.camera, ui));
     // A label volume that just arrived with a preset opens the section.
     let reveal = std::mem::take(&mut app.cut.reveal);
-    section_opened(ui, "Cut and labels", false, reveal, |ui| super::cut::section(app, ui));
+    section_opened(ui, "Cut and labels", false, reveal, |ui| crate::app::cut::section(app, ui));
     section(ui, "Export PNG", false, |ui| {
-        if super::export::section(&mut app.export, &app.compare, app.viewport.size, ui) {
+        if crate::app::export::section(&mut app.export, &app.compare, app.viewport.size, ui) {
             app.export_png();
         }
     });
     section(ui, "Shader", false, |ui| shader_section(&mut app.shader, ui));
     section(ui, "Compare views", false, |ui| {
         if app.compare.enabled {
-            super::compare_panel::views_section(app, ui);
+            crate::app::compare::panel::views_section(app, ui);
         } else {
             ui.label(RichText::new("Compare is off: C or the toolbar turns it on").weak());
         }
@@ -101,8 +104,8 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             match rfd::FileDialog::new().set_title("Open volume").pick_file() {
                 Some(path) => app.open_volume(path.display().to_string()),
                 None => {
-                    let note =
-                        super::path_field::no_dialog_reason().unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
+                    let note = crate::app::volumes::path_field::no_dialog_reason()
+                        .unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
                     app.volumes.path_field.dialog_note = Some(note.to_owned());
                 }
             }
@@ -133,7 +136,7 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 .accessible_name("Recent volumes");
         }
     });
-    super::path_field::ui(app, ui);
+    crate::app::volumes::path_field::ui(app, ui);
     load_progress(&mut app.volumes, app.stable_readouts, ui);
     if let Some(error) = &app.volumes.load_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
@@ -430,7 +433,7 @@ struct TimingShown {
     views: usize,
     compare: bool,
     stable: bool,
-    memory: Option<super::GpuMemory>,
+    memory: Option<crate::app::GpuMemory>,
     now: f64,
     /// SPEC §8: the frame shown of a 4D volume and the frames it has.
     frame: Option<(u32, u32)>,
@@ -438,7 +441,7 @@ struct TimingShown {
 
 impl TimingShown {
     fn name(&self, view: usize) -> &'static str {
-        if self.compare { super::compare::VIEW_NAMES[view] } else { "view" }
+        if self.compare { crate::app::compare::VIEW_NAMES[view] } else { "view" }
     }
 }
 
@@ -516,7 +519,7 @@ fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
         // Frames of a still view swing on a busy machine: the median says more.
         if let Some(s) = t.gpu[i].median_spread(shown.now) {
             let line = format!("median {:.2} ms over {} frames, 10-90 % {:.2}-{:.2} ms", s.median, s.count, s.p10, s.p90);
-            if s.relative() > super::timing::LARGE_SPREAD {
+            if s.relative() > crate::app::view::timing::LARGE_SPREAD {
                 ui.colored_label(ui.visuals().warn_fg_color, format!("{line}: a wide spread (a busy machine, or changing settings)"));
             } else {
                 ui.label(line);

@@ -4,13 +4,16 @@
 //! before any of its parameters apply), atomic saving with the current volume,
 //! and the dirty marker.
 
+pub mod panel;
+pub mod watch;
+
 use std::path::{Path, PathBuf};
 
 use crate::params::{RenderParams, Transfer};
 use crate::preset;
 
-use super::WorkbenchApp;
-use super::preset_watch::{ChangedOnDisk, DiskStamp, PresetWatch};
+use crate::app::WorkbenchApp;
+use crate::app::presets::watch::{ChangedOnDisk, DiskStamp, PresetWatch};
 
 /// A preset file in the list.
 #[derive(Clone, Debug)]
@@ -24,7 +27,7 @@ pub struct PresetEntry {
     /// From the user's folder (else the project's).
     pub user: bool,
     /// Whether it sets its own transfer function (SPEC §6 `[transfer]`),
-    /// which only a scalar volume uses ([`super::gallery`] sorts by it).
+    /// which only a scalar volume uses ([`crate::app::gallery`] sorts by it).
     pub sets_transfer: bool,
 }
 
@@ -36,7 +39,7 @@ pub struct LoadedPreset {
     /// Its volume, resolved against the preset's folder.
     pub volume: Option<String>,
     /// The file as it was when loaded or saved (a change by another program
-    /// is offered for reload, [`super::preset_watch`]).
+    /// is offered for reload, [`crate::app::presets::watch`]).
     pub disk: Option<DiskStamp>,
 }
 
@@ -90,7 +93,7 @@ pub fn project_preset_dir() -> Option<PathBuf> {
 
 /// `~/.config/volwb/presets` (or under `$XDG_CONFIG_HOME`).
 pub fn user_preset_dir() -> Option<PathBuf> {
-    super::recent::config_dir().map(|d| d.join("presets"))
+    crate::app::volumes::recent::config_dir().map(|d| d.join("presets"))
 }
 
 /// The `.toml` files of `dir`, by name.
@@ -248,7 +251,7 @@ impl WorkbenchApp {
     }
 
     /// Makes a loaded preset current.
-    pub(super) fn apply_preset(&mut self, path: &Path, params: RenderParams) {
+    pub(in crate::app) fn apply_preset(&mut self, path: &Path, params: RenderParams) {
         self.params = params.clone();
         self.viewport.light_animation = None;
         self.presets.loaded = Some(LoadedPreset::new(path, params));
@@ -259,7 +262,7 @@ impl WorkbenchApp {
 
     /// After a volume load: applies the preset that waited for it, or drops it
     /// (with the load error) when the volume failed.
-    pub(super) fn finish_pending_preset(&mut self, spec: &str, error: Option<&str>) {
+    pub(in crate::app) fn finish_pending_preset(&mut self, spec: &str, error: Option<&str>) {
         let Some(pending) = self.presets.pending.take_if(|p| p.volume == spec) else { return };
         match error {
             None => self.apply_preset(&pending.path, pending.params),

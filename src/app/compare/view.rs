@@ -5,9 +5,9 @@
 
 use egui::{Align2, Color32, FontId, Rect};
 
-use super::compare::{CELL_GAP, DrawnView, Layout, VIEW_NAMES};
-use super::difference::DifferenceCallback;
-use super::{WorkbenchApp, input};
+use crate::app::compare::difference::DifferenceCallback;
+use crate::app::compare::{CELL_GAP, DrawnView, Layout, VIEW_NAMES};
+use crate::app::{WorkbenchApp, input};
 
 /// Width of the split view's divider grip, points.
 const DIVIDER_GRIP: f32 = 12.0;
@@ -29,12 +29,12 @@ impl WorkbenchApp {
         let time = if self.stable_readouts {
             "-- ms".to_owned()
         } else {
-            super::panels::frame_time_text(self.timing.last_gpu[index], self.timing.view_progress[index], self.timing.has_timestamps)
+            crate::app::panels::frame_time_text(self.timing.last_gpu[index], self.timing.view_progress[index], self.timing.has_timestamps)
         };
         format!("{}  {}  {time}", VIEW_NAMES[index], o.summary())
     }
 
-    pub(super) fn compare_viewport(&mut self, ui: &mut egui::Ui, rect: Rect) {
+    pub(in crate::app) fn compare_viewport(&mut self, ui: &mut egui::Ui, rect: Rect) {
         let ppp = ui.ctx().pixels_per_point();
         let frame = self.frame_counter;
         self.compare.drawn.clear();

@@ -6,6 +6,10 @@
 //! The camera is linked across views unless unlinked; then each view keeps
 //! its own.
 
+pub mod difference;
+pub mod panel;
+pub mod view;
+
 use std::collections::BTreeMap;
 
 use crate::params::{Camera, RenderParams, Stage, Transfer};
@@ -248,7 +252,7 @@ pub struct CompareState {
     /// The gain follows the difference ([`crate::metrics::fitted_gain`]) until the user sets it.
     pub diff_gain_auto: bool,
     /// The latest PSNR between A and B (difference view).
-    pub psnr: Option<super::difference::PsnrResult>,
+    pub psnr: Option<crate::app::compare::difference::PsnrResult>,
     /// Where each view was drawn last frame.
     pub drawn: Vec<DrawnView>,
 }

@@ -1,14 +1,18 @@
 //! What the Volume section owns: the volume on the GPU (as it was opened),
 //! its CPU copy for the inspector, slices and background work, the load in
 //! progress and the last load's error, the recent volumes and the typed path.
-//! The app's loading logic ([`super::WorkbenchApp::open_volume`],
-//! [`super::WorkbenchApp::finish_load`]) fills it.
+//! The app's loading logic ([`crate::app::WorkbenchApp::open_volume`],
+//! [`crate::app::WorkbenchApp::finish_load`]) fills it.
+
+pub mod loader;
+pub mod path_field;
+pub mod recent;
 
 use std::sync::Arc;
 
-use super::loader::VolumeLoader;
-use super::path_field::PathField;
-use super::recent::RecentVolumes;
+use crate::app::volumes::loader::VolumeLoader;
+use crate::app::volumes::path_field::PathField;
+use crate::app::volumes::recent::RecentVolumes;
 
 /// What is known about the volume on the GPU, for the volume panel.
 #[derive(Clone, Debug)]
@@ -43,8 +47,8 @@ pub struct VolumeState {
     /// The last load's error (the volume before it stays).
     pub load_error: Option<String>,
     /// The error of a start-up load that fell back to
-    /// [`super::DEFAULT_VOLUME`]; it stays shown once the fallback arrives.
-    pub(super) fallback_error: Option<String>,
+    /// [`crate::app::DEFAULT_VOLUME`]; it stays shown once the fallback arrives.
+    pub(in crate::app) fallback_error: Option<String>,
     pub loader: VolumeLoader,
     pub recent: RecentVolumes,
     /// The typed path of the Volume section.
