@@ -26,7 +26,7 @@ fn main() {
                 );
                 std::process::exit(1);
             }
-            if let Err(err) = volwb::app::run(options) {
+            if let Err(err) = volwb::app::device::run(options) {
                 eprintln!("volwb: could not open the workbench window: {err}");
                 std::process::exit(1);
             }

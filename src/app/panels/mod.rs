@@ -433,7 +433,7 @@ struct TimingShown {
     views: usize,
     compare: bool,
     stable: bool,
-    memory: Option<crate::app::GpuMemory>,
+    memory: Option<crate::app::device::GpuMemory>,
     now: f64,
     /// SPEC §8: the frame shown of a 4D volume and the frames it has.
     frame: Option<(u32, u32)>,

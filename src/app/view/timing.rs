@@ -26,7 +26,7 @@ pub struct TimingState {
     /// GPU memory held, as last read (app clock seconds, bytes): the
     /// allocator report lists every allocation, so it is read once a second,
     /// not every frame.
-    pub memory: Option<(f64, crate::app::GpuMemory)>,
+    pub memory: Option<(f64, crate::app::device::GpuMemory)>,
     /// The Timing panel's tallest content so far, for how many views.
     readout_height: (usize, f32),
 }
