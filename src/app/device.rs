@@ -37,14 +37,46 @@ pub struct DeviceState {
     /// The loss, as the device's callback (or the probe) reported it.
     pub lost: Arc<std::sync::Mutex<Option<String>>>,
     /// Asked before each frame whether the device is lost.
-    pub(in crate::app) probe: Option<crate::render::context::DeviceProbe>,
+    probe: Option<crate::render::context::DeviceProbe>,
     /// Where [`run`] finds the session to open again after a lost device;
     /// `None` (tests) leaves it in `restart`.
-    pub(in crate::app) slot: Option<RestartSlot>,
+    slot: Option<RestartSlot>,
     /// Set once the device was lost: the options that recreate this session.
     pub restart: Option<AppOptions>,
     /// Says that the device was lost and recreated (shown over the view).
     pub notice: Option<String>,
+}
+
+impl DeviceState {
+    /// The health of a new app's `device` (`None`: eframe gave no wgpu state).
+    pub fn new(device: Option<&wgpu::Device>) -> Self {
+        Self {
+            gpu_error: None,
+            lost: Arc::default(),
+            probe: device.map(crate::render::context::DeviceProbe::new),
+            slot: None,
+            restart: None,
+            notice: None,
+        }
+    }
+
+    /// Has `device` report its loss into [`Self::lost`], and keeps wgpu's
+    /// errors from panicking once it is lost.
+    pub fn watch(&self, device: &wgpu::Device) {
+        let lost = self.lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            *lost.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{reason:?}: {message}"));
+        });
+        // wgpu's default panics on an error nobody captured; a lost
+        // device makes every call one, and the app recreates it instead.
+        let lost = self.lost.clone();
+        device.on_uncaptured_error(Arc::new(move |error| {
+            let lost_already = lost.lock().unwrap_or_else(|e| e.into_inner()).is_some();
+            if !lost_already {
+                eprintln!("volwb: wgpu error: {error}");
+            }
+        }));
+    }
 }
 
 /// Bytes of GPU memory: in buffers and textures, and held by the allocator's blocks.
@@ -119,9 +151,39 @@ impl WorkbenchApp {
         }
     }
 
+    /// Asks before a frame whether the device was lost (its callback, or the
+    /// probe), and on the first sign of it prepares the recreation
+    /// ([`Self::device_was_lost`]). True while the window closes for [`run`]
+    /// to open a new one: the frame must paint nothing.
+    pub(in crate::app) fn notice_device_loss(&mut self, ctx: &egui::Context) -> bool {
+        let lost_now = self.device.restart.is_none()
+            && self.device.probe.as_ref().zip(self.wgpu_queue()).is_some_and(|(probe, queue)| probe.is_lost(queue));
+        let mut lost = self.device.lost.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        if lost_now && lost.is_none() {
+            lost = Some("the device stopped working".to_owned());
+            // Also for `run`, which names the reason.
+            self.device.lost.lock().unwrap_or_else(|e| e.into_inner()).clone_from(&lost);
+        }
+        if let (Some(reason), None) = (lost, &self.device.restart) {
+            self.device_was_lost(ctx, &reason);
+        }
+        self.device.restart.is_some() && self.device.slot.is_some()
+    }
+
+    /// Leaves the session as of this frame in the slot [`run`] reads when
+    /// the device is lost while a frame is drawn.
+    pub(in crate::app) fn share_session(&self) {
+        if let Some(slot) = &self.device.slot
+            && self.device.restart.is_none()
+        {
+            let notice = "The GPU device was lost and was recreated; the volume and parameters were kept.".to_owned();
+            slot.lock().unwrap_or_else(|e| e.into_inner()).session = Some(self.resume_options(notice));
+        }
+    }
+
     /// The device is gone: close this window so that [`run`] opens the same
     /// session on a new device, unless that already failed too often.
-    pub(in crate::app) fn device_was_lost(&mut self, ctx: &egui::Context, reason: &str) {
+    fn device_was_lost(&mut self, ctx: &egui::Context, reason: &str) {
         let notice = format!("The GPU device was lost ({reason}) and was recreated; the volume and parameters were kept.");
         let next = self.resume_options(notice);
         let recreations = next.resume.as_ref().map_or(0, |r| r.recreations);

@@ -254,14 +254,7 @@ impl WorkbenchApp {
             cut_drag: None,
             time: Default::default(),
             shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
-            device: DeviceState {
-                gpu_error: None,
-                lost: Arc::default(),
-                probe: cc.wgpu_render_state.as_ref().map(|rs| crate::render::context::DeviceProbe::new(&rs.device)),
-                slot: None,
-                restart: None,
-                notice: None,
-            },
+            device: DeviceState::new(cc.wgpu_render_state.as_ref().map(|rs| &rs.device)),
             stable_readouts: options.stable_readouts,
             frames_rendered_probe: Arc::default(),
             render_state: cc.wgpu_render_state.clone(),
@@ -282,19 +275,7 @@ impl WorkbenchApp {
             Some(rs) => {
                 let info = rs.adapter.get_info();
                 app.timing.adapter_label = format!("{} ({})", info.name, backend_name(info.backend));
-                let lost = app.device.lost.clone();
-                rs.device.set_device_lost_callback(move |reason, message| {
-                    *lost.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{reason:?}: {message}"));
-                });
-                // wgpu's default panics on an error nobody captured; a lost
-                // device makes every call one, and the app recreates it instead.
-                let lost = app.device.lost.clone();
-                rs.device.on_uncaptured_error(Arc::new(move |error| {
-                    let lost_already = lost.lock().unwrap_or_else(|e| e.into_inner()).is_some();
-                    if !lost_already {
-                        eprintln!("volwb: wgpu error: {error}");
-                    }
-                }));
+                app.device.watch(&rs.device);
                 match ViewResources::new(&rs.device, rs.target_format) {
                     Ok(resources) => {
                         app.timing.has_timestamps = resources.has_timestamps();
@@ -758,18 +739,7 @@ impl eframe::App for WorkbenchApp {
         if let Some(cpu) = frame.info().cpu_usage {
             self.timing.cpu.push(self.now(), cpu as f64 * 1e3);
         }
-        let lost_now = self.device.restart.is_none()
-            && self.device.probe.as_ref().zip(self.wgpu_queue()).is_some_and(|(probe, queue)| probe.is_lost(queue));
-        let mut lost = self.device.lost.lock().unwrap_or_else(|e| e.into_inner()).clone();
-        if lost_now && lost.is_none() {
-            lost = Some("the device stopped working".to_owned());
-            // Also for `run`, which names the reason.
-            self.device.lost.lock().unwrap_or_else(|e| e.into_inner()).clone_from(&lost);
-        }
-        if let (Some(reason), None) = (lost, &self.device.restart) {
-            self.device_was_lost(&ctx, &reason);
-        }
-        if self.device.restart.is_some() && self.device.slot.is_some() {
+        if self.notice_device_loss(&ctx) {
             // Nothing is painted on a lost device (egui-wgpu would panic):
             // empty frames while the window closes and `run` opens a new one.
             return;
@@ -830,12 +800,7 @@ impl eframe::App for WorkbenchApp {
             self.viewport.light_animation.is_some() || self.time.playing || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
         let state = self.undo_state();
         self.history.observe(&state, interacting);
-        if let Some(slot) = &self.device.slot
-            && self.device.restart.is_none()
-        {
-            let notice = "The GPU device was lost and was recreated; the volume and parameters were kept.".to_owned();
-            slot.lock().unwrap_or_else(|e| e.into_inner()).session = Some(self.resume_options(notice));
-        }
+        self.share_session();
     }
 }
 
