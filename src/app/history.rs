@@ -2,7 +2,11 @@
 //! ended each frame with ([`History::observe`]); a run of changes without a
 //! settled frame in between (a slider drag, a held key, the animated light) is
 //! one undo step. A step ends once the state was unchanged for a frame while
-//! nothing was held (no pointer button, no key).
+//! nothing was held (no pointer button, no key). What the workbench's undo
+//! covers is [`UndoState`]; the app's undo and redo restore it.
+
+use crate::app::compare;
+use crate::params::RenderParams;
 
 /// Undo steps kept; the oldest go first.
 pub const MAX_UNDO: usize = 200;
@@ -69,6 +73,49 @@ impl<T: Clone + PartialEq> History<T> {
 
     pub fn undo_len(&self) -> usize {
         self.undo.len()
+    }
+}
+
+/// What undo restores: the shared parameters and the compare views' settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UndoState {
+    pub params: RenderParams,
+    pub compare: compare::CompareSettings,
+}
+
+impl crate::app::WorkbenchApp {
+    /// The state undo covers.
+    pub fn undo_state(&self) -> UndoState {
+        UndoState { params: self.params.clone(), compare: self.compare.settings.clone() }
+    }
+
+    fn restore(&mut self, state: UndoState) {
+        self.params = state.params;
+        self.compare.settings = state.compare;
+        self.viewport.light_animation = None;
+        // It spoke of a value typed before; the restored one is in range.
+        self.clamp_notice = None;
+    }
+
+    /// Whether the drag in progress has changed the parameters.
+    pub(in crate::app) fn drag_changed_something(&self) -> bool {
+        self.viewport.drag_start.as_ref().is_some_and(|start| start.params != self.params || start.compare != self.compare.settings)
+    }
+
+    /// Ctrl+Z: back to before the last parameter change.
+    pub fn undo(&mut self) {
+        let current = self.undo_state();
+        if let Some(state) = self.history.undo(&current) {
+            self.restore(state);
+        }
+    }
+
+    /// Ctrl+Shift+Z: the change the last undo took back.
+    pub fn redo(&mut self) {
+        let current = self.undo_state();
+        if let Some(state) = self.history.redo(&current) {
+            self.restore(state);
+        }
     }
 }
 

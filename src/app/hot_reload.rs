@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime};
 
+use crate::app::view::ViewResources;
 use crate::render::shader_lib;
 
 /// What the Shader section shows: the watcher, the last reload's error (the
@@ -97,5 +98,31 @@ impl ShaderWatcher {
                 Err(message)
             }
         })
+    }
+}
+
+impl crate::app::WorkbenchApp {
+    /// Rebuilds the raymarch pipeline from `source` (joined WGSL: the hot
+    /// reload's, or [`crate::render::raymarch::SHADER_SOURCE`]); on error the
+    /// last good pipeline keeps drawing and the error is shown.
+    pub fn reload_shader_source(&mut self, source: impl AsRef<str>) -> Result<(), String> {
+        let source = source.as_ref();
+        let Some(rs) = self.render_state.clone() else { return Err("no wgpu device".to_owned()) };
+        let path = self.shader.watcher.path.display().to_string();
+        let result = {
+            let mut renderer = rs.renderer.write();
+            match renderer.callback_resources.get_mut::<ViewResources>() {
+                Some(resources) => resources.reload_shader(&rs.device, source, &path).map_err(|e| e.to_string()),
+                None => Err("the view resources are missing".to_owned()),
+            }
+        };
+        match &result {
+            Ok(()) => {
+                self.shader.error = None;
+                self.shader.reloads += 1;
+            }
+            Err(e) => self.shader.error = Some(e.clone()),
+        }
+        result
     }
 }

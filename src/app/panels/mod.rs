@@ -15,8 +15,9 @@ use crate::app::hot_reload::ShaderState;
 use crate::app::panels::params::{section_grid_rows, value_control};
 use crate::app::view::GpuTime;
 use crate::app::view::timing::{HISTORY_SECONDS, TimingState};
+use crate::app::view::viewport::{ViewportState, animated_light};
 use crate::app::volumes::VolumeState;
-use crate::app::{BUILTIN_VOLUMES, ViewportState, WorkbenchApp, animated_light};
+use crate::app::{BUILTIN_VOLUMES, WorkbenchApp};
 
 /// The side panel's sections, in a fixed order: each collapses (egui keeps
 /// the state), and compare's views section is always last, so turning compare

@@ -5,6 +5,7 @@
 //! stored in egui-wgpu's `callback_resources`.
 
 pub mod timing;
+pub mod viewport;
 
 use std::collections::VecDeque;
 use std::sync::Arc;

@@ -5,6 +5,7 @@
 //! [`crate::app::WorkbenchApp::finish_load`]) fills it.
 
 pub mod loader;
+pub mod open;
 pub mod path_field;
 pub mod recent;
 
