@@ -1,27 +1,28 @@
-//! The transfer function editor (SPEC §6): the histogram of the data values
-//! behind the opacity curve, a colour bar of `rgb(x)` below it with its stops,
-//! the range in data units, colour maps from `colorous`, and Slicer-style
-//! window/level for the view.
+//! The transfer function editor widget (SPEC §6): the histogram of the data
+//! values behind the opacity curve, a colour bar of `rgb(x)` below it with
+//! its stops, the range in data units and the colour map menu
+//! ([`super::colormap`]).
 //!
 //! The plot's x axis is in data units and spans the data range and the TF
 //! range together, so the histogram always shows all the data and the range
-//! handles show where the TF sits in it. Every edit keeps the [`Transfer`]
-//! valid ([`is_valid`]); [`TransferResponse`] tells the caller when a drag
-//! starts and stops, so one drag can be one undo step.
+//! handles show where the TF sits in it. Every edit goes through
+//! [`super::edits`], which keeps the [`Transfer`] valid ([`is_valid`]);
+//! [`TransferResponse`] tells the caller when a drag starts and stops, so
+//! one drag can be one undo step.
 
-use egui::ecolor::{Hsva, HsvaGamma, gamma_u8_from_linear_f32, linear_f32_from_gamma_u8};
+use egui::ecolor::{Hsva, HsvaGamma, gamma_u8_from_linear_f32};
 use egui::{Align2, Color32, FontId, Mesh, Pos2, Rect, Sense, Shape, Stroke, StrokeKind, Vec2, pos2, vec2};
 use glam::Vec3;
 
+use crate::app::transfer::colormap::Colormap;
+use crate::app::transfer::edits::{
+    Handle, add_color_stop, add_opacity_point, apply_colormap, clamp_between, colormap_of, data_span, is_valid, min_width, set_range,
+};
 use crate::params::Transfer;
 use crate::volume::histogram::Histogram;
 
 /// Size of the graph (histogram, curve, colour bar and axis), points.
 pub const GRAPH_SIZE: Vec2 = vec2(260.0, 140.0);
-/// Smallest x gap kept between neighbouring points, so x stays strictly increasing.
-pub const MIN_GAP: f32 = 1e-4;
-/// Colour stops a colour map is sampled to.
-pub const COLORMAP_STOPS: usize = 16;
 /// Radius of an opacity point, points.
 const POINT_RADIUS: f32 = 4.0;
 /// How far from a handle a press still picks it, points.
@@ -32,75 +33,6 @@ const MARKER_HEIGHT: f32 = 7.0;
 const Y_AXIS_WIDTH: f32 = 24.0;
 /// Height of the range handles' tabs at the top of the plot, points.
 const TAB_HEIGHT: f32 = 9.0;
-
-/// A thing in the graph that can be picked.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Handle {
-    /// `transfer.opacity[i]`.
-    Opacity(usize),
-    /// `transfer.color[i]`.
-    Color(usize),
-    /// The data value at TF position 0.
-    RangeLo,
-    /// The data value at TF position 1.
-    RangeHi,
-}
-
-/// The colour maps the editor offers.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Colormap {
-    /// Black to white, even steps in sRGB.
-    #[default]
-    Grey,
-    Viridis,
-    Magma,
-    Inferno,
-    Plasma,
-    Turbo,
-    /// Moreland's diverging cool-warm (2009), interpolated in Msh space
-    /// between his published endpoints.
-    CoolWarm,
-}
-
-impl Colormap {
-    pub const ALL: [Colormap; 7] =
-        [Colormap::Grey, Colormap::Viridis, Colormap::Magma, Colormap::Inferno, Colormap::Plasma, Colormap::Turbo, Colormap::CoolWarm];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Colormap::Grey => "grey",
-            Colormap::Viridis => "viridis",
-            Colormap::Magma => "magma",
-            Colormap::Inferno => "inferno",
-            Colormap::Plasma => "plasma",
-            Colormap::Turbo => "turbo",
-            Colormap::CoolWarm => "cool-warm",
-        }
-    }
-
-    /// The map at `t` in [0, 1], linear-light rgb in [0, 1].
-    pub fn linear(self, t: f32) -> [f32; 3] {
-        let t = t.clamp(0.0, 1.0);
-        let gradient = match self {
-            Colormap::Grey => {
-                let g = linear_f32_from_gamma_u8((t * 255.0).round() as u8);
-                return [g; 3];
-            }
-            Colormap::CoolWarm => return cool_warm(t),
-            Colormap::Viridis => colorous::VIRIDIS,
-            Colormap::Magma => colorous::MAGMA,
-            Colormap::Inferno => colorous::INFERNO,
-            Colormap::Plasma => colorous::PLASMA,
-            Colormap::Turbo => colorous::TURBO,
-        };
-        gradient.eval_continuous(f64::from(t)).as_array().map(linear_f32_from_gamma_u8)
-    }
-
-    /// The map at `t` as sRGB bytes.
-    pub fn srgb(self, t: f32) -> [u8; 3] {
-        self.linear(t).map(gamma_u8_from_linear_f32)
-    }
-}
 
 /// What an edit did, for undo and the preset's dirty mark.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -668,17 +600,6 @@ fn display_rgb(rgb: Vec3) -> [u8; 3] {
     rgb.to_array().map(|c| (c.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0).round() as u8)
 }
 
-/// Width of the data range, 1 for a flat volume.
-fn data_span(data_range: [f32; 2]) -> f32 {
-    let s = data_range[1] - data_range[0];
-    if s > 0.0 && s.is_finite() { s } else { 1.0 }
-}
-
-/// Narrowest TF range the editor makes.
-fn min_width(data_range: [f32; 2]) -> f32 {
-    data_span(data_range) * 1e-4
-}
-
 /// The plot's x extent: the data range and the TF range together.
 fn plot_domain(data_range: [f32; 2], range: [f32; 2]) -> [f32; 2] {
     let lo = data_range[0].min(range[0]);
@@ -745,14 +666,6 @@ fn position_field(
     r.changed().then(|| clamp_between(xs, i, (v - range[0]) / (range[1] - range[0])))
 }
 
-/// `x` kept strictly between the x of points `i - 1` and `i + 1` (by [`MIN_GAP`])
-/// and in [0, 1]; the old x where the neighbours leave no room.
-fn clamp_between(xs: &[f32], i: usize, x: f32) -> f32 {
-    let lo = if i > 0 { xs[i - 1] + MIN_GAP } else { 0.0 };
-    let hi = if i + 1 < xs.len() { xs[i + 1] - MIN_GAP } else { 1.0 };
-    if !x.is_finite() || lo > hi { xs[i] } else { x.clamp(lo, hi) }
-}
-
 fn drag_handle(t: &mut Transfer, geo: &EditorGeometry, data_range: [f32; 2], handle: Handle, p: Pos2) {
     match handle {
         Handle::Opacity(i) => {
@@ -776,218 +689,9 @@ fn drag_handle(t: &mut Transfer, geo: &EditorGeometry, data_range: [f32; 2], han
     }
 }
 
-/// Adds an opacity point at TF position x (clamped to [0, 1]) unless one is
-/// within [`MIN_GAP`] or the list is full; the new point's handle.
-pub fn add_opacity_point(t: &mut Transfer, x: f32, alpha: f32) -> Option<Handle> {
-    let x = x.clamp(0.0, 1.0);
-    insert_at(&mut t.opacity, [x, alpha.clamp(0.0, 1.0)]).map(Handle::Opacity)
-}
-
-/// Adds a colour stop at TF position x with the colour the TF has there.
-pub fn add_color_stop(t: &mut Transfer, x: f32) -> Option<Handle> {
-    let x = x.clamp(0.0, 1.0);
-    let rgb = t.rgb_at(x).clamp(Vec3::ZERO, Vec3::ONE);
-    insert_at(&mut t.color, [x, rgb.x, rgb.y, rgb.z]).map(Handle::Color)
-}
-
-fn insert_at<const K: usize>(points: &mut Vec<[f32; K]>, p: [f32; K]) -> Option<usize> {
-    if !p[0].is_finite() || points.len() >= Transfer::MAX_POINTS || points.iter().any(|q| (q[0] - p[0]).abs() < MIN_GAP) {
-        return None;
-    }
-    let i = points.partition_point(|q| q[0] < p[0]);
-    points.insert(i, p);
-    Some(i)
-}
-
-/// Sets `transfer.range` to `[lo, hi]`, widened to `lo < hi` where needed;
-/// non-finite values leave it as it was.
-pub fn set_range(t: &mut Transfer, lo: f32, mut hi: f32, data_range: [f32; 2]) {
-    if !lo.is_finite() || !hi.is_finite() {
-        return;
-    }
-    // Both finite: no NaN in these comparisons.
-    if hi - lo < min_width(data_range) {
-        hi = lo + min_width(data_range);
-    }
-    if hi <= lo {
-        hi = lo.next_up();
-    }
-    if (hi - lo).is_finite() && hi.is_finite() {
-        t.range = Some([lo, hi]);
-    }
-}
-
-/// The TF positions where the opacity is above zero: from the last zero point
-/// before the first non-zero one to the first zero point after the last
-/// non-zero one; [0, 1] when the opacity is zero everywhere.
-pub fn opacity_window(t: &Transfer) -> [f32; 2] {
-    let o = &t.opacity;
-    let (Some(first), Some(last)) = (o.iter().position(|p| p[1] > 0.0), o.iter().rposition(|p| p[1] > 0.0)) else { return [0.0, 1.0] };
-    let start = if first == 0 { 0.0 } else { o[first - 1][0] };
-    let end = if last + 1 == o.len() { 1.0 } else { o[last + 1][0] };
-    if end - start < 1e-3 { [0.0, 1.0] } else { [start, end] }
-}
-
-/// The colour map whose colours the stops of `t` hold, wherever they sit
-/// (an opacity edit moves the window a map is spread over, not its colours):
-/// [`COLORMAP_STOPS`] samples of the map, or for grey any grey ramp that
-/// rises from black to white (the default TF's two stops). `None`: the
-/// preset's own colours.
-pub fn colormap_of(t: &Transfer) -> Option<Colormap> {
-    let close = |a: f32, b: f32| (a - b).abs() <= 1e-4;
-    let greys = t.color.iter().all(|c| close(c[1], c[2]) && close(c[2], c[3]));
-    let rises = t.color.windows(2).all(|w| w[1][1] >= w[0][1]);
-    let (first, last) = (t.color.first()?, t.color.last()?);
-    if greys && rises && close(first[1], 0.0) && close(last[1], 1.0) {
-        return Some(Colormap::Grey);
-    }
-    if t.color.len() != COLORMAP_STOPS {
-        return None;
-    }
-    let last = (COLORMAP_STOPS - 1) as f32;
-    Colormap::ALL.into_iter().find(|&map| {
-        t.color.iter().enumerate().all(|(i, c)| {
-            let [r, g, b] = map.linear(i as f32 / last);
-            close(c[1], r) && close(c[2], g) && close(c[3], b)
-        })
-    })
-}
-
-/// Replaces the colour stops with [`COLORMAP_STOPS`] samples of `map`, spread
-/// over the [`opacity_window`] (vtk-js #554), in linear light.
-pub fn apply_colormap(t: &mut Transfer, map: Colormap) {
-    let [start, end] = opacity_window(t);
-    let last = (COLORMAP_STOPS - 1) as f32;
-    t.color = (0..COLORMAP_STOPS)
-        .map(|i| {
-            let s = i as f32 / last;
-            let [r, g, b] = map.linear(s);
-            [(start + s * (end - start)).clamp(0.0, 1.0), r, g, b]
-        })
-        .collect();
-}
-
-/// Slicer-style window/level from a drag of `delta` points over a view of
-/// `view_size`: right widens the window, left narrows it; up raises the level
-/// (the range's centre), down lowers it. A drag across the whole view moves by
-/// the data range's width. The range stays `lo < hi`.
-pub fn window_level_drag(transfer: &mut Transfer, data_range: [f32; 2], delta: Vec2, view_size: Vec2) {
-    if !delta.is_finite() {
-        return;
-    }
-    let [lo, hi] = transfer.effective_range(data_range);
-    let span = data_span(data_range);
-    let window = (hi - lo + delta.x / view_size.x.max(1.0) * span).max(min_width(data_range));
-    let level = 0.5 * (lo + hi) - delta.y / view_size.y.max(1.0) * span;
-    set_range(transfer, level - 0.5 * window, level + 0.5 * window, data_range);
-}
-
-/// Whether `t` follows SPEC §6: `lo < hi` (finite), 1 to 256 points a list, every
-/// number in [0, 1], x strictly increasing.
-pub fn is_valid(t: &Transfer) -> bool {
-    fn list<const K: usize>(points: &[[f32; K]]) -> bool {
-        (1..=Transfer::MAX_POINTS).contains(&points.len())
-            && points.iter().flatten().all(|c| (0.0..=1.0).contains(c))
-            && points.windows(2).all(|w| w[0][0] < w[1][0])
-    }
-    let range = match t.range {
-        None => true,
-        Some([lo, hi]) => lo.is_finite() && hi.is_finite() && lo < hi && (hi - lo).is_finite(),
-    };
-    range && list(&t.opacity) && list(&t.color)
-}
-
-/// Moreland's cool-warm at `t`, linear rgb: Msh interpolation between
-/// sRGB (59, 76, 192) and (180, 4, 38) through a white of M = 88.
-fn cool_warm(t: f32) -> [f32; 3] {
-    let to_msh = |srgb: [u8; 3]| lab_to_msh(linear_to_lab(srgb.map(linear_f32_from_gamma_u8).map(f64::from)));
-    let (mut a, mut b) = (to_msh([59, 76, 192]), to_msh([180, 4, 38]));
-    let mut t = f64::from(t);
-    // Diverging: through an unsaturated middle.
-    let mid = a[0].max(b[0]).max(88.0);
-    if t < 0.5 {
-        b = [mid, 0.0, 0.0];
-        t *= 2.0;
-    } else {
-        a = [mid, 0.0, 0.0];
-        t = 2.0 * t - 1.0;
-    }
-    if a[1] < 0.05 && b[1] > 0.05 {
-        a[2] = adjust_hue(b, a[0]);
-    } else if b[1] < 0.05 && a[1] > 0.05 {
-        b[2] = adjust_hue(a, b[0]);
-    }
-    let msh: [f64; 3] = std::array::from_fn(|i| (1.0 - t) * a[i] + t * b[i]);
-    lab_to_linear(msh_to_lab(msh)).map(|c| (c as f32).clamp(0.0, 1.0))
-}
-
-/// The hue an unsaturated colour of magnitude `m` takes next to `msh` (Moreland 2009).
-fn adjust_hue(msh: [f64; 3], m: f64) -> f64 {
-    let [mm, s, h] = msh;
-    if mm >= m {
-        return h;
-    }
-    let spin = s * (m * m - mm * mm).sqrt() / (mm * s.sin());
-    if h > -std::f64::consts::FRAC_PI_3 { h + spin } else { h - spin }
-}
-
-const WHITE_D65: [f64; 3] = [0.95047, 1.0, 1.08883];
-
-fn linear_to_lab(rgb: [f64; 3]) -> [f64; 3] {
-    let [r, g, b] = rgb;
-    let xyz = [0.4124 * r + 0.3576 * g + 0.1805 * b, 0.2126 * r + 0.7152 * g + 0.0722 * b, 0.0193 * r + 0.1192 * g + 0.9505 * b];
-    let f = |t: f64| if t > 0.008856 { t.cbrt() } else { 7.787 * t + 16.0 / 116.0 };
-    let [fx, fy, fz] = std::array::from_fn(|i| f(xyz[i] / WHITE_D65[i]));
-    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
-}
-
-fn lab_to_linear(lab: [f64; 3]) -> [f64; 3] {
-    let [l, a, b] = lab;
-    let fy = (l + 16.0) / 116.0;
-    let f = [fy + a / 500.0, fy, fy - b / 200.0];
-    let finv = |t: f64| if t > 0.206893 { t * t * t } else { (t - 16.0 / 116.0) / 7.787 };
-    let [x, y, z]: [f64; 3] = std::array::from_fn(|i| finv(f[i]) * WHITE_D65[i]);
-    [3.2406 * x - 1.5372 * y - 0.4986 * z, -0.9689 * x + 1.8758 * y + 0.0415 * z, 0.0557 * x - 0.2040 * y + 1.0570 * z]
-}
-
-fn lab_to_msh(lab: [f64; 3]) -> [f64; 3] {
-    let [l, a, b] = lab;
-    let m = (l * l + a * a + b * b).sqrt();
-    [m, if m > 0.0 { (l / m).acos() } else { 0.0 }, b.atan2(a)]
-}
-
-fn msh_to_lab(msh: [f64; 3]) -> [f64; 3] {
-    let [m, s, h] = msh;
-    [m * s.cos(), m * s.sin() * h.cos(), m * s.sin() * h.sin()]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn cool_warm_matches_morelands_table() {
-        // Moreland's published ends and white-ish middle (221, 221, 221).
-        assert_eq!(Colormap::CoolWarm.srgb(0.0).map(i32::from), [59, 76, 192]);
-        assert_eq!(Colormap::CoolWarm.srgb(1.0).map(i32::from), [180, 4, 38]);
-        let mid = Colormap::CoolWarm.srgb(0.5);
-        assert!(mid.iter().all(|&c| (218..=224).contains(&c)), "{mid:?}");
-        // Blue side bluer, red side redder.
-        let (q1, q3) = (Colormap::CoolWarm.srgb(0.25), Colormap::CoolWarm.srgb(0.75));
-        assert!(q1[2] > q1[0] && q3[0] > q3[2], "{q1:?} {q3:?}");
-    }
-
-    #[test]
-    fn colorous_maps_are_converted_to_linear_light() {
-        // viridis starts at #440154: 0x44 = 68 -> linear 0.0578.
-        let v = Colormap::Viridis.linear(0.0);
-        assert!((v[0] - linear_f32_from_gamma_u8(0x44)).abs() < 1e-6, "{v:?}");
-        assert_eq!(Colormap::Viridis.srgb(0.0), [0x44, 0x01, 0x54]);
-        assert_eq!(Colormap::Grey.linear(0.0), [0.0; 3]);
-        assert_eq!(Colormap::Grey.linear(1.0), [1.0; 3]);
-        // Mid grey in sRGB is about 0.21 in linear light, not 0.5.
-        assert!((Colormap::Grey.linear(0.5)[0] - 0.216).abs() < 0.01);
-    }
 
     #[test]
     fn nice_ticks_are_round_and_inside() {
@@ -998,15 +702,5 @@ mod tests {
         assert_eq!(t.first().unwrap().1, "0.0");
         assert_eq!(t.last().unwrap().1, "1.0");
         assert!(nice_ticks([1.0, 1.0], 4).is_empty());
-    }
-
-    #[test]
-    fn clamp_between_keeps_x_strictly_increasing() {
-        let xs = [0.0, 0.5, 1.0];
-        assert_eq!(clamp_between(&xs, 1, 2.0), 1.0 - MIN_GAP);
-        assert_eq!(clamp_between(&xs, 1, -1.0), MIN_GAP);
-        assert_eq!(clamp_between(&xs, 0, -1.0), 0.0);
-        assert_eq!(clamp_between(&xs, 2, 0.2), 0.5 + MIN_GAP);
-        assert_eq!(clamp_between(&xs, 1, f32::NAN), 0.5);
     }
 }

@@ -1,8 +1,14 @@
 //! The side panel's transfer-function section (scalar volumes): the editor
 //! over the volume's histogram. A drag is one undo step and marks the preset
 //! modified through the app's history, like every other control.
+//!
+//! The editor widget is [`editor`], the edits it makes (GPU- and egui-free
+//! but for a drag's `Vec2`) [`edits`], its colour maps [`colormap`], and the
+//! gradient-opacity curve's editor [`gradient`].
 
+pub mod colormap;
 pub mod editor;
+pub mod edits;
 pub mod gradient;
 
 use std::sync::Arc;

@@ -114,7 +114,7 @@ impl WorkbenchApp {
         let data_range = self.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
         let window_level = ui.input(|i| i.modifiers.command) && response.dragged_by(egui::PointerButton::Secondary);
         if let (true, Some(range)) = (window_level, data_range) {
-            transfer::editor::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
+            transfer::edits::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
         } else if !self.compare.enabled && !handle_busy {
             input::camera_from_pointer(&mut self.params.camera, &response, ui);
         }
