@@ -14,6 +14,7 @@
 //! [`view::viewport`], opening volumes [`volumes::open`], undo [`history`]
 //! and surviving a lost device [`device`].
 
+pub mod action;
 pub mod background;
 pub mod compare;
 pub mod convergence;

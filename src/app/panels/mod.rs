@@ -11,6 +11,7 @@ use crate::params::{Camera, RenderParams, Stage, limits};
 use crate::reference::iso::iso_outside_data;
 use crate::registry::{self, Control, Param, Section, Value};
 
+use crate::app::action::Action;
 use crate::app::hot_reload::ShaderState;
 use crate::app::panels::params::{section_grid_rows, value_control};
 use crate::app::view::GpuTime;
@@ -100,10 +101,11 @@ fn section_opened(ui: &mut egui::Ui, title: &str, open: bool, reveal: bool, body
 }
 
 fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let mut open = None;
     ui.horizontal(|ui| {
         if ui.button("Open...").on_hover_text("Open a raw volume file (or drop one on the window, or type its path below)").clicked() {
             match rfd::FileDialog::new().set_title("Open volume").pick_file() {
-                Some(path) => app.open_volume(path.display().to_string()),
+                Some(path) => open = Some(Action::OpenVolume(path.display().to_string())),
                 None => {
                     let note = crate::app::volumes::path_field::no_dialog_reason()
                         .unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
@@ -116,7 +118,7 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             .show_ui(ui, |ui| {
                 for name in BUILTIN_VOLUMES {
                     if ui.selectable_label(false, name).clicked() {
-                        app.open_volume(name);
+                        open = Some(Action::OpenVolume(name.to_owned()));
                     }
                 }
             })
@@ -129,7 +131,7 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 .show_ui(ui, |ui| {
                     for spec in recent {
                         if ui.selectable_label(false, &spec).clicked() {
-                            app.open_volume(spec);
+                            open = Some(Action::OpenVolume(spec));
                         }
                     }
                 })
@@ -137,7 +139,9 @@ fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 .accessible_name("Recent volumes");
         }
     });
-    crate::app::volumes::path_field::ui(app, ui);
+    app.apply_some(open);
+    let typed = crate::app::volumes::path_field::ui(&mut app.volumes.path_field, ui);
+    app.apply_some(typed);
     load_progress(&mut app.volumes, app.stable_readouts, ui);
     if let Some(error) = &app.volumes.load_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));

@@ -5,12 +5,15 @@
 use egui::RichText;
 
 use crate::app::WorkbenchApp;
+use crate::app::action::Action;
+use crate::app::presets::PresetState;
 
 /// Height of the preset list before it scrolls, points.
 const LIST_HEIGHT: f32 = 56.0;
 
 pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    crate::app::presets::watch::banner(app, ui);
+    let answer = crate::app::presets::watch::banner(&app.presets, ui);
+    app.apply_some(answer);
     let dirty = app.preset_dirty();
     // The marker shares the preset's line: a line of its own that came and
     // went would move everything below it under the pointer.
@@ -64,10 +67,10 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             save_as_dialog(app);
         }
         if ui.add_enabled(app.history.can_undo(), egui::Button::new("Undo")).on_hover_text("Ctrl+Z").clicked() {
-            app.undo();
+            app.apply(Action::Undo);
         }
         if ui.add_enabled(app.history.can_redo(), egui::Button::new("Redo")).on_hover_text("Ctrl+Shift+Z").clicked() {
-            app.redo();
+            app.apply(Action::Redo);
         }
         if ui.button("Refresh list").on_hover_text("Read the preset folders again").clicked() {
             app.presets.rescan();
@@ -122,7 +125,8 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     if let Some(status) = &app.presets.status {
         ui.label(RichText::new(status).weak());
     }
-    preset_list(app, ui);
+    let picked = preset_list(&app.presets, ui);
+    app.apply_some(picked);
 }
 
 fn save_to_user_presets(app: &mut WorkbenchApp) {
@@ -165,9 +169,10 @@ fn save_as_dialog(app: &mut WorkbenchApp) {
     }
 }
 
-fn preset_list(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+/// The project's and the user's presets; the one clicked is loaded.
+fn preset_list(presets: &PresetState, ui: &mut egui::Ui) -> Option<Action> {
     let mut clicked = None;
-    let loaded = app.presets.loaded.as_ref().map(|l| l.path.clone());
+    let loaded = presets.loaded.as_ref().map(|l| l.path.clone());
     // Drag the bottom edge to show more entries.
     egui::Resize::default()
         .id_salt("preset list size")
@@ -178,9 +183,9 @@ fn preset_list(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         .show(ui, |ui| {
             egui::ScrollArea::vertical().id_salt("preset list").auto_shrink(false).show(ui, |ui| {
                 for user in [false, true] {
-                    let entries: Vec<_> = app.presets.entries.iter().filter(|e| e.user == user).collect();
+                    let entries: Vec<_> = presets.entries.iter().filter(|e| e.user == user).collect();
                     let heading = if user { "User presets" } else { "Project presets" };
-                    let dir = if user { &app.presets.user_dir } else { &app.presets.project_dir };
+                    let dir = if user { &presets.user_dir } else { &presets.project_dir };
                     ui.label(RichText::new(heading).small().strong())
                         .on_hover_text(dir.as_ref().map_or("not found".to_owned(), |d| d.display().to_string()));
                     if entries.is_empty() {
@@ -203,7 +208,5 @@ fn preset_list(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 }
             });
         });
-    if let Some(path) = clicked {
-        app.load_preset(&path);
-    }
+    clicked.map(Action::LoadPreset)
 }

@@ -11,6 +11,8 @@ use std::time::{Duration, SystemTime};
 use crate::preset;
 
 use crate::app::WorkbenchApp;
+use crate::app::action::Action;
+use crate::app::presets::PresetState;
 
 /// What a file looked like on disk: enough to tell that it was rewritten.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -188,9 +190,10 @@ impl WorkbenchApp {
 }
 
 /// The banner over the Presets section while a change waits for an answer,
-/// and the overwrite question of a Save that met one.
-pub fn banner(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    if let Some(changed) = app.presets.changed_on_disk.clone() {
+/// and the overwrite question of a Save that met one; the answer given.
+pub fn banner(presets: &PresetState, ui: &mut egui::Ui) -> Option<Action> {
+    let mut action = None;
+    if let Some(changed) = &presets.changed_on_disk {
         let name = changed.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let warn = ui.visuals().warn_fg_color;
         egui::Frame::group(ui.style()).show(ui, |ui| {
@@ -202,23 +205,24 @@ pub fn banner(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.add(egui::Label::new(egui::RichText::new(text).color(warn)).wrap());
             ui.horizontal(|ui| {
                 if loads && ui.button("Reload from disk").on_hover_text("Load the file's new parameters").clicked() {
-                    app.reload_changed_preset();
+                    action = Some(Action::ReloadChangedPreset);
                 }
                 if ui.button("Keep mine").on_hover_text("Keep the parameters as they are; Save will ask before overwriting").clicked() {
-                    app.keep_my_preset();
+                    action = Some(Action::KeepMyPreset);
                 }
             });
         });
     }
-    if let Some(path) = app.presets.confirm_overwrite.clone() {
+    if let Some(path) = &presets.confirm_overwrite {
         ui.horizontal_wrapped(|ui| {
             ui.label(format!("{} changed on disk since it was loaded.", path.display()));
             if ui.button("Overwrite it").clicked() {
-                let _ = app.overwrite_preset(&path);
+                action = Some(Action::OverwritePreset(path.clone()));
             }
             if ui.button("Don't save").clicked() {
-                app.presets.confirm_overwrite = None;
+                action = Some(Action::CancelOverwrite);
             }
         });
     }
+    action
 }

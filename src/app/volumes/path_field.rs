@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use crate::app::{BUILTIN_VOLUMES, WorkbenchApp};
+use crate::app::BUILTIN_VOLUMES;
+use crate::app::action::Action;
 
 /// How many completions are listed.
 const MAX_COMPLETIONS: usize = 8;
@@ -74,33 +75,32 @@ pub fn no_dialog_reason() -> Option<&'static str> {
     }
 }
 
-/// The Open button, then the path field with its completions.
-pub fn ui(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    if let Some(note) = &app.volumes.path_field.dialog_note {
+/// The path field with its completions (and the note of an Open that found
+/// no dialog); the volume to open once one is given.
+pub fn ui(field: &mut PathField, ui: &mut egui::Ui) -> Option<Action> {
+    if let Some(note) = &field.dialog_note {
         ui.colored_label(ui.visuals().warn_fg_color, note.as_str());
     }
     let mut open = None;
     ui.horizontal(|ui| {
         let label = ui.label("Path");
-        let field = egui::TextEdit::singleline(&mut app.volumes.path_field.text)
+        let edit = egui::TextEdit::singleline(&mut field.text)
             .hint_text("a volume file, a preset .toml or builtin:house64")
             .desired_width(ui.available_width() - 50.0);
-        let response = ui.add(field).labelled_by(label.id);
+        let response = ui.add(edit).labelled_by(label.id);
         let enter = response.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
         if response.has_focus() && ui.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::Tab)) {
-            if let Some(prefix) = common_prefix(&complete_path(&app.volumes.path_field.text)) {
-                app.volumes.path_field.text = prefix;
+            if let Some(prefix) = common_prefix(&complete_path(&field.text)) {
+                field.text = prefix;
             }
             response.request_focus();
         }
-        let go = ui
-            .add_enabled(!app.volumes.path_field.text.trim().is_empty(), egui::Button::new("Go"))
-            .on_hover_text("Open this path (or press Enter)");
-        if (enter || go.clicked()) && !app.volumes.path_field.text.trim().is_empty() {
-            open = Some(app.volumes.path_field.text.trim().to_owned());
+        let go = ui.add_enabled(!field.text.trim().is_empty(), egui::Button::new("Go")).on_hover_text("Open this path (or press Enter)");
+        if (enter || go.clicked()) && !field.text.trim().is_empty() {
+            open = Some(field.text.trim().to_owned());
         }
     });
-    let text = app.volumes.path_field.text.clone();
+    let text = field.text.clone();
     // Empty: the Recent and Built-in lists above offer those.
     let suggestions: Vec<String> = if text.is_empty() {
         Vec::new()
@@ -117,19 +117,18 @@ pub fn ui(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 let shown = if s.starts_with("builtin:") { s.clone() } else { last_part(&s) };
                 if ui.selectable_label(false, egui::RichText::new(shown).small()).on_hover_text(&s).clicked() {
                     if s.ends_with('/') {
-                        app.volumes.path_field.text = s;
+                        field.text = s;
                     } else {
-                        app.volumes.path_field.text = s.clone();
+                        field.text = s.clone();
                         open = Some(s);
                     }
                 }
             }
         });
     }
-    if let Some(spec) = open {
-        app.volumes.path_field.dialog_note = None;
-        app.open_volume(spec);
-    }
+    let spec = open?;
+    field.dialog_note = None;
+    Some(Action::OpenVolume(spec))
 }
 
 #[cfg(test)]
