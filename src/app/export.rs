@@ -56,6 +56,27 @@ impl Default for ExportState {
 /// Largest exported side (the renderer's `--size` limit).
 pub const MAX_EXPORT_SIDE: u32 = 16384;
 
+/// Why a view's image could not be rendered or read back.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("size {width}x{height}: each side must be 1..={MAX_EXPORT_SIDE}")]
+    Size { width: u32, height: u32 },
+    #[error("choose a file to export to")]
+    NoPath,
+    #[error("no wgpu device")]
+    NoDevice,
+    #[error("the view resources are missing")]
+    NoViewResources,
+    /// The view has no image of the kind asked for (none finished, none shown).
+    #[error("{0}")]
+    NoImage(&'static str),
+    #[error(transparent)]
+    Render(#[from] crate::render::RenderError),
+    /// Reading the texture back failed (the readback's message).
+    #[error("{0}")]
+    Readback(String),
+}
+
 /// Pixel rects of a tiled layout of `width` x `height`, cells touching.
 fn pixel_cells(layout: Layout, width: u32, height: u32) -> Vec<(usize, [u32; 4])> {
     let rect = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(width as f32, height as f32));
@@ -71,22 +92,22 @@ fn pixel_cells(layout: Layout, width: u32, height: u32) -> Vec<(usize, [u32; 4])
 
 impl WorkbenchApp {
     /// Renders view `index` (0 = the single view) at `width` x `height`.
-    pub fn render_view_image(&self, index: usize, width: u32, height: u32) -> Result<RgbaImage, String> {
+    pub fn render_view_image(&self, index: usize, width: u32, height: u32) -> Result<RgbaImage, ExportError> {
         let params = if self.compare.enabled { self.compare.settings.view_params(&self.params, index) } else { self.params.clone() };
-        let rs = self.render_state.as_ref().ok_or("no wgpu device")?;
+        let rs = self.render_state.as_ref().ok_or(ExportError::NoDevice)?;
         let renderer = rs.renderer.read();
-        let resources = renderer.callback_resources.get::<crate::app::view::ViewResources>().ok_or("the view resources are missing")?;
-        resources.render_image(&rs.device, &rs.queue, &params, width, height).map_err(|e| e.to_string())
+        let resources = renderer.callback_resources.get::<crate::app::view::ViewResources>().ok_or(ExportError::NoViewResources)?;
+        Ok(resources.render_image(&rs.device, &rs.queue, &params, width, height)?)
     }
 
     /// Reads back view `index`'s finished offscreen image, blocking.
-    pub fn read_view_image(&self, index: usize) -> Result<RgbaImage, String> {
+    pub fn read_view_image(&self, index: usize) -> Result<RgbaImage, ExportError> {
         self.read_view_texture(|r| r.image_texture(index).ok_or("the view has no finished image"))
     }
 
     /// What view `index` shows right now, finished or not (a progressive
     /// frame's bands so far over the image before them).
-    pub fn read_shown_image(&self, index: usize) -> Result<RgbaImage, String> {
+    pub fn read_shown_image(&self, index: usize) -> Result<RgbaImage, ExportError> {
         self.read_view_texture(|r| r.shown_texture(index).ok_or("the view shows nothing yet"))
     }
 
@@ -94,21 +115,21 @@ impl WorkbenchApp {
     fn read_view_texture(
         &self,
         pick: impl FnOnce(&crate::app::view::ViewResources) -> Result<&wgpu::Texture, &'static str>,
-    ) -> Result<RgbaImage, String> {
-        let rs = self.render_state.as_ref().ok_or("no wgpu device")?;
+    ) -> Result<RgbaImage, ExportError> {
+        let rs = self.render_state.as_ref().ok_or(ExportError::NoDevice)?;
         let renderer = rs.renderer.read();
-        let resources = renderer.callback_resources.get::<crate::app::view::ViewResources>().ok_or("the view resources are missing")?;
-        let texture = pick(resources)?;
+        let resources = renderer.callback_resources.get::<crate::app::view::ViewResources>().ok_or(ExportError::NoViewResources)?;
+        let texture = pick(resources).map_err(ExportError::NoImage)?;
         let mut encoder = rs.device.create_command_encoder(&Default::default());
         let readback = crate::render::readback::ImageReadback::record(&rs.device, &mut encoder, texture);
         rs.queue.submit([encoder.finish()]);
-        readback.read_blocking(&rs.device)
+        readback.read_blocking(&rs.device).map_err(ExportError::Readback)
     }
 
     /// The image an export of `target` at `width` x `height` writes.
-    pub fn export_image(&self, target: ExportTarget, width: u32, height: u32) -> Result<RgbaImage, String> {
+    pub fn export_image(&self, target: ExportTarget, width: u32, height: u32) -> Result<RgbaImage, ExportError> {
         if !(1..=MAX_EXPORT_SIDE).contains(&width) || !(1..=MAX_EXPORT_SIDE).contains(&height) {
-            return Err(format!("size {width}x{height}: each side must be 1..={MAX_EXPORT_SIDE}"));
+            return Err(ExportError::Size { width, height });
         }
         let layout = self.compare.layout;
         match target {
@@ -143,11 +164,7 @@ impl WorkbenchApp {
         let e = &self.export;
         let path = PathBuf::from(e.path.trim());
         let (width, height) = (e.width, e.height);
-        let image = if e.path.trim().is_empty() {
-            Err("choose a file to export to".to_owned())
-        } else {
-            self.export_image(e.target, width, height)
-        };
+        let image = if e.path.trim().is_empty() { Err(ExportError::NoPath) } else { self.export_image(e.target, width, height) };
         match image {
             Ok(image) => {
                 let write = self.export.write_png;
@@ -156,7 +173,7 @@ impl WorkbenchApp {
                     write(&path, &image).map(|()| format!("wrote {} ({width}x{height})", path.display()))
                 }));
             }
-            Err(e) => self.export.status = Some(Err(e)),
+            Err(e) => self.export.status = Some(Err(e.to_string())),
         }
     }
 }

@@ -188,6 +188,22 @@ impl PresetState {
     }
 }
 
+/// Why a preset was not saved.
+#[derive(Debug, thiserror::Error)]
+pub enum SaveError {
+    /// Another program changed the loaded preset's file since it was loaded;
+    /// the user is asked before it is overwritten.
+    #[error("{} was changed on disk since it was loaded; reload it, or overwrite it", .0.display())]
+    ChangedOnDisk(PathBuf),
+    /// The parameters do not make a valid preset, or the file could not be written.
+    #[error(transparent)]
+    Preset(#[from] preset::PresetError),
+    #[error("no user preset folder (HOME is not set)")]
+    NoUserDir,
+    #[error("give the preset a name")]
+    NoName,
+}
+
 impl WorkbenchApp {
     /// Loads a preset file: all or nothing. An invalid file only shows its
     /// error; a preset naming another volume applies once that volume loaded.
@@ -284,10 +300,10 @@ impl WorkbenchApp {
     /// becomes the loaded one. When `path` is the loaded preset's file and
     /// another program changed it since, nothing is written: the user is
     /// asked first ([`Self::overwrite_preset`]).
-    pub fn save_preset(&mut self, path: &Path) -> Result<(), String> {
+    pub fn save_preset(&mut self, path: &Path) -> Result<(), SaveError> {
         if self.preset_changed_since_loaded(path) {
-            let e = format!("Not saved: {} was changed on disk since it was loaded; reload it, or overwrite it", path.display());
-            self.presets.error = Some(e.clone());
+            let e = SaveError::ChangedOnDisk(path.to_path_buf());
+            self.presets.error = Some(format!("Not saved: {e}"));
             self.presets.status = None;
             self.presets.confirm_overwrite = Some(path.to_path_buf());
             return Err(e);
@@ -296,7 +312,7 @@ impl WorkbenchApp {
     }
 
     /// Saves to `path` whatever is on disk there now.
-    pub fn overwrite_preset(&mut self, path: &Path) -> Result<(), String> {
+    pub fn overwrite_preset(&mut self, path: &Path) -> Result<(), SaveError> {
         self.presets.confirm_overwrite = None;
         let params = self.preset_to_save(path);
         let result = preset::from_toml_str(&preset::to_toml_string(&params), Some(path))
@@ -310,7 +326,7 @@ impl WorkbenchApp {
                 }
                 self.presets.watch.writing(path, || preset::save(path, &params))
             })
-            .map_err(|e| e.to_string());
+            .map_err(SaveError::from);
         match &result {
             Ok(()) => {
                 self.params.volume = params.volume.clone();
@@ -331,9 +347,9 @@ impl WorkbenchApp {
     }
 
     /// Where "Save to user presets" writes the preset named `save_name`.
-    pub fn user_preset_path(&self) -> Result<PathBuf, String> {
-        let dir = self.presets.user_dir.clone().ok_or("no user preset folder (HOME is not set)")?;
-        let file = file_name_for(&self.presets.save_name).ok_or("give the preset a name")?;
+    pub fn user_preset_path(&self) -> Result<PathBuf, SaveError> {
+        let dir = self.presets.user_dir.clone().ok_or(SaveError::NoUserDir)?;
+        let file = file_name_for(&self.presets.save_name).ok_or(SaveError::NoName)?;
         Ok(dir.join(file))
     }
 

@@ -60,7 +60,7 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 Ok(path) => {
                     let _ = app.save_preset(&path);
                 }
-                Err(e) => app.presets.error = Some(e),
+                Err(e) => app.presets.error = Some(e.to_string()),
             }
         }
         if ui.button("Save as...").on_hover_text("Choose a file (needs a desktop file dialog)").clicked() {
@@ -134,7 +134,7 @@ fn save_to_user_presets(app: &mut WorkbenchApp) {
         Ok(path) => {
             let _ = app.save_preset(&path);
         }
-        Err(e) => app.presets.error = Some(e),
+        Err(e) => app.presets.error = Some(e.to_string()),
     }
 }
 
