@@ -28,6 +28,8 @@ pub enum Action {
     OverwritePreset(PathBuf),
     /// Drop the overwrite question: nothing is saved.
     CancelOverwrite,
+    /// Show frame `k` of a 4D volume (`params.time`).
+    SetFrame(u32),
     /// Back to before the last parameter change.
     Undo,
     /// The change the last undo took back.
@@ -47,6 +49,7 @@ impl WorkbenchApp {
                 let _ = self.overwrite_preset(&path);
             }
             Action::CancelOverwrite => self.presets.confirm_overwrite = None,
+            Action::SetFrame(k) => self.params.time = k,
             Action::Undo => self.undo(),
             Action::Redo => self.redo(),
         }

@@ -106,8 +106,12 @@ impl eframe::App for WorkbenchApp {
             egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
         });
         egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
-        if self.time_frames().is_some() {
-            egui::Panel::bottom("time").resizable(false).show(ui, |ui| time::bar(self, ui));
+        if let Some(frames) = self.time_frames() {
+            egui::Panel::bottom("time").resizable(false).show(ui, |ui| {
+                let volume = self.volumes.cpu.as_deref().map(|c| &c.volume);
+                let picked = time::bar(&mut self.time, frames, self.params.time, volume, ui);
+                self.apply_some(picked);
+            });
         }
         if self.inspector.open {
             egui::Panel::right("inspector").resizable(true).default_size(440.0).show(ui, |ui| {

@@ -7,8 +7,10 @@
 //! on a worker thread and uploads it once ready; the frame shown stays until
 //! then, and playback waits for each frame to be shown before the next.
 
+use crate::app::action::Action;
 use crate::app::background::BackgroundTask;
 use crate::app::{CpuVolume, WorkbenchApp};
+use crate::volume::Volume;
 use crate::volume::prepared::PreparedVolume;
 
 /// A frame being prepared: which, for which volume.
@@ -136,38 +138,50 @@ impl WorkbenchApp {
     }
 }
 
-/// The time bar under the view (4D volumes only).
-pub fn bar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let Some((shown, frames)) = app.time_frames() else { return };
+/// The time bar under the view (4D volumes only), for `(shown, frames)` of
+/// [`WorkbenchApp::time_frames`], the frame `time` that `params.time` asks
+/// for, and the volume (its warning for a frame it lacks); the frame to go
+/// to when one was picked. Playback's own settings change in `state`.
+pub fn bar(
+    state: &mut TimeState,
+    (shown, frames): (u32, u32),
+    mut time: u32,
+    volume: Option<&Volume>,
+    ui: &mut egui::Ui,
+) -> Option<Action> {
+    let mut action = None;
     ui.horizontal(|ui| {
-        let play = if app.time.playing { "Pause" } else { "Play" };
+        let play = if state.playing { "Pause" } else { "Play" };
         if ui.button(play).on_hover_text("Play the frames of the 4D volume").clicked() {
-            app.time.playing = !app.time.playing;
-            app.time.last_step = ui.input(|i| i.time);
-            if app.time.playing && app.params.time >= frames - 1 && !app.time.looping {
-                app.params.time = 0;
+            state.playing = !state.playing;
+            state.last_step = ui.input(|i| i.time);
+            if state.playing && time >= frames - 1 && !state.looping {
+                time = 0;
+                action = Some(Action::SetFrame(time));
             }
         }
-        let mut frame = app.params.time.min(frames - 1);
+        let mut frame = time.min(frames - 1);
         let label = ui.label("Frame");
         let slider = egui::Slider::new(&mut frame, 0..=frames - 1).text(format!("of {frames}"));
         if ui.add(slider).labelled_by(label.id).on_hover_text("[ and ]: one frame back or on").changed() {
-            app.params.time = frame;
+            time = frame;
+            action = Some(Action::SetFrame(time));
         }
         let fps = ui.label("fps");
-        ui.add(egui::DragValue::new(&mut app.time.fps).range(0.5..=60.0).speed(0.1).max_decimals(1)).labelled_by(fps.id);
-        ui.checkbox(&mut app.time.looping, "Loop");
-        if let Some(k) = app.time.preparing() {
+        ui.add(egui::DragValue::new(&mut state.fps).range(0.5..=60.0).speed(0.1).max_decimals(1)).labelled_by(fps.id);
+        ui.checkbox(&mut state.looping, "Loop");
+        if let Some(k) = state.preparing() {
             ui.spinner();
             ui.label(format!("preparing frame {k}"));
-        } else if shown != app.params.time.min(frames - 1) {
+        } else if shown != time.min(frames - 1) {
             ui.spinner();
         }
-        if let Some(w) = app.volumes.cpu.as_ref().and_then(|c| c.volume.time_warning(app.params.time)) {
+        if let Some(w) = volume.and_then(|v| v.time_warning(time)) {
             ui.colored_label(ui.visuals().warn_fg_color, w);
         }
-        if let Some(e) = &app.time.error {
+        if let Some(e) = &state.error {
             ui.colored_label(ui.visuals().error_fg_color, e);
         }
     });
+    action
 }
