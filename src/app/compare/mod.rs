@@ -5,6 +5,9 @@
 //! draggable divider, or as the amplified difference |A - B| with its PSNR.
 //! The camera is linked across views unless unlinked; then each view keeps
 //! its own.
+//!
+//! The toolbar and each view's overrides are [`panel`], the compare views' drawing
+//! [`view`], and the difference view's GPU pass and PSNR [`difference`].
 
 pub mod difference;
 pub mod panel;

@@ -9,6 +9,8 @@
 //! the toggle is off, and disabled clip planes (SPEC: only enabled planes are
 //! in `params.clip`). [`CutUi::follow`] keeps it in step with parameters
 //! that change elsewhere (undo, a preset).
+//!
+//! The handles drawn over the view are [`overlay`], label volumes [`labels`].
 
 pub mod labels;
 pub mod overlay;

@@ -3,6 +3,8 @@
 //! changes) and, for each view that shows it, the ray traced by the CPU
 //! reference renderer ([`crate::inspect`]), recomputed only when the
 //! parameters, the image size, the pixel or the volume change.
+//!
+//! Its panel is [`panel`].
 
 pub mod panel;
 

@@ -1,5 +1,8 @@
 //! The side panel: every SPEC §3 parameter, grouped, with units and ranges,
 //! plus volume picking, timing and shader status.
+//!
+//! The registry rows' widgets are [`params`], the log-scale and typed-value
+//! widgets [`widgets`].
 
 pub mod params;
 pub mod widgets;

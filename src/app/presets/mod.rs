@@ -3,6 +3,9 @@
 //! changes nothing and its error names the key; a preset's volume is loaded
 //! before any of its parameters apply), atomic saving with the current volume,
 //! and the dirty marker.
+//!
+//! The Presets section is [`panel`], and a preset changed on disk by another
+//! program [`watch`].
 
 pub mod panel;
 pub mod watch;

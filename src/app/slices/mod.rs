@@ -13,6 +13,8 @@
 //! [`MAX_SLICE_TEXELS`] texels (a coarser level is shown past that); a
 //! 512 x 512 one takes 7 ms as grey, 18 ms through the TF in a debug build.
 //! Each view's texture is kept until its volume, level, index or look changes.
+//!
+//! The slice views' geometry is [`layout`], the shared crosshair [`crosshair`].
 
 pub mod crosshair;
 pub mod layout;

@@ -3,6 +3,9 @@
 //! timed render pass, the same pass the CLI uses) and `paint()` only blits that
 //! texture into the view's rect. GPU state lives once in [`ViewResources`],
 //! stored in egui-wgpu's `callback_resources`.
+//!
+//! The central view that hosts it is [`viewport`], the band cost model
+//! [`cost`] and the timing history [`timing`].
 
 pub mod cost;
 pub mod timing;

@@ -3,6 +3,9 @@
 //! progress and the last load's error, the recent volumes and the typed path.
 //! The app's loading logic ([`crate::app::WorkbenchApp::open_volume`],
 //! [`crate::app::WorkbenchApp::finish_load`]) fills it.
+//!
+//! Loading off the UI thread is [`loader`], starting a load and uploading it
+//! [`open`], the recent list [`recent`] and the typed path [`path_field`].
 
 pub mod loader;
 pub mod open;
