@@ -1162,6 +1162,32 @@ fn a_failed_start_up_load_falls_back_and_wraps_its_error() {
     assert!(r.height() > 3.0 * 14.0, "the message wraps onto several lines: {r:?}");
 }
 
+/// Issue 27: `volwb VOLUME --preset P` where P names another volume shows
+/// P's parameters on VOLUME, and that is the preset as loaded: not "modified".
+#[test]
+fn a_preset_on_the_volume_given_beside_it_is_not_modified() {
+    use clap::Parser;
+    let preset = project_preset("ct-bone.toml");
+    let zarr = "data/zarr/headsq-v04.ome.zarr";
+    let cli = volwb::cli::Cli::parse_from([
+        std::ffi::OsStr::new("volwb"),
+        std::ffi::OsStr::new(zarr),
+        std::ffi::OsStr::new("--preset"),
+        preset.as_os_str(),
+    ]);
+    let from_cli = volwb::app::start::options_from_cli(&cli).unwrap();
+    assert_eq!(from_cli.volume, zarr, "the volume given wins over the preset's");
+    let options =
+        AppOptions { volume: from_cli.volume.clone(), preset_path: from_cli.preset_path.clone(), ..test_options(from_cli.params) };
+    let harness = harness_with(options, egui::vec2(1024.0, 720.0));
+    let app = harness.state();
+    assert_eq!(app.volumes.spec.as_deref(), Some(zarr));
+    assert_eq!(app.volumes.load_error, None);
+    assert!(!app.preset_dirty(), "the preset as loaded, on the volume asked for");
+    let _ = harness.get_by_label("Loaded: ct-bone");
+    assert!(harness.query_by_label_contains("modified").is_none());
+}
+
 #[test]
 fn a_toml_argument_opens_as_a_preset_with_its_volume() {
     use clap::Parser;

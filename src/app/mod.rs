@@ -182,7 +182,15 @@ impl WorkbenchApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> Self {
         let mut presets = presets::PresetState::new(options.user_preset_dir.clone());
         if let Some(path) = &options.preset_path {
-            presets.loaded = Some(presets::LoadedPreset::new(path, options.params.clone()));
+            let mut loaded = presets::LoadedPreset::new(path, options.params.clone());
+            // A volume given beside the preset replaces the preset's own
+            // (`volwb VOLUME --preset P`): the preset is loaded on that
+            // volume, so the dirty marker compares the parameters only, as
+            // for a preset applied from the gallery.
+            if loaded.volume.as_deref().is_some_and(|v| !presets::same_file(&options.volume, v)) {
+                loaded.volume = None;
+            }
+            presets.loaded = Some(loaded);
         }
         let mut compare = compare::CompareState::default();
         if let Some(layout) = options.compare {

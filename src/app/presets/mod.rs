@@ -147,7 +147,7 @@ pub fn volume_for_preset(spec: &str, preset_path: &Path) -> String {
 
 /// Whether two volume specs name the same file (one may be relative to the
 /// current folder and the other absolute, as a saved preset writes it).
-fn same_file(a: &str, b: &str) -> bool {
+pub(in crate::app) fn same_file(a: &str, b: &str) -> bool {
     a == b || std::path::absolute(a).ok().zip(std::path::absolute(b).ok()).is_some_and(|(a, b)| a == b)
 }
 
