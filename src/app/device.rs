@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use egui_wgpu::wgpu;
 
-use crate::app::{AppOptions, WorkbenchApp, compare, presets, volumes};
+use crate::app::{AppOptions, WorkbenchApp, compare, config, presets};
 use crate::render::context::device_descriptor;
 
 /// What an app recreated after a lost device keeps beyond [`AppOptions`]'
@@ -238,7 +238,7 @@ pub fn wgpu_configuration() -> egui_wgpu::WgpuConfiguration {
 /// folder, and says how to open it again.
 fn save_recovered_session(session: Option<AppOptions>) {
     let Some(session) = session else { return };
-    let Some(path) = volumes::recent::config_dir().map(|d| d.join("recovered-session.toml")) else { return };
+    let Some(path) = config::config_dir().map(|d| d.join("recovered-session.toml")) else { return };
     let params = crate::params::RenderParams { volume: Some(presets::volume_for_preset(&session.volume, &path)), ..session.params };
     let saved = path.parent().map_or(Ok(()), std::fs::create_dir_all).map_err(|e| e.to_string());
     match saved.and_then(|()| crate::preset::save(&path, &params).map_err(|e| e.to_string())) {

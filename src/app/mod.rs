@@ -17,6 +17,7 @@
 pub mod action;
 pub mod background;
 pub mod compare;
+pub mod config;
 pub mod convergence;
 pub mod cut;
 pub mod device;

@@ -96,7 +96,7 @@ pub fn project_preset_dir() -> Option<PathBuf> {
 
 /// `~/.config/volwb/presets` (or under `$XDG_CONFIG_HOME`).
 pub fn user_preset_dir() -> Option<PathBuf> {
-    crate::app::volumes::recent::config_dir().map(|d| d.join("presets"))
+    crate::app::config::config_dir().map(|d| d.join("presets"))
 }
 
 /// The `.toml` files of `dir`, by name.

@@ -2,7 +2,9 @@
 //! (`$XDG_CONFIG_HOME/volwb/recent.txt`, else `~/.config/volwb/recent.txt`),
 //! one volume a line, newest first.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+
+use crate::app::config::config_dir;
 
 const MAX_RECENT: usize = 8;
 
@@ -10,15 +12,6 @@ pub struct RecentVolumes {
     /// Where the list is saved; `None` keeps it in memory only (tests).
     file: Option<PathBuf>,
     pub entries: Vec<String>,
-}
-
-/// The user's volwb config folder, when one can be named.
-pub fn config_dir() -> Option<PathBuf> {
-    let base = std::env::var_os("XDG_CONFIG_HOME")
-        .filter(|v| !v.is_empty())
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| Path::new(&h).join(".config")))?;
-    Some(base.join("volwb"))
 }
 
 impl RecentVolumes {
