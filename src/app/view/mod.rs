@@ -168,6 +168,9 @@ struct ViewTarget {
     previous: Option<wgpu::TextureView>,
 }
 
+/// How many views the workbench draws at most: compare mode's A to D.
+pub const MAX_VIEWS: usize = 4;
+
 /// How soon after a frame the app looks for its GPU time.
 const TIME_COLLECTION_DELAY: std::time::Duration = std::time::Duration::from_millis(30);
 

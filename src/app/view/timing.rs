@@ -2,8 +2,7 @@
 
 use std::collections::VecDeque;
 
-use crate::app::compare::MAX_VIEWS;
-use crate::app::view::GpuTime;
+use crate::app::view::{GpuTime, MAX_VIEWS};
 
 /// What the Timing panel shows: each view's latest GPU times and history
 /// (the plot), and the adapter.
