@@ -1120,7 +1120,7 @@ fn timing_shows_the_latest_full_quality_frame_and_previews_apart() {
         "GPU raymarch, view, full quality at {}x{}: {}",
         full.size[0],
         full.size[1],
-        volwb::app::panels::frame_time_text(Some(full), None, true)
+        volwb::app::view::timing::frame_time_text(Some(full), None, true)
     );
     let _ = harness.get_by_label(&headline);
     let _ = harness.get_by_label(&format!("Drag preview (half scale, half steps): {:.2} ms", preview.ms));

@@ -29,7 +29,11 @@ impl WorkbenchApp {
         let time = if self.stable_readouts {
             "-- ms".to_owned()
         } else {
-            crate::app::panels::frame_time_text(self.timing.last_gpu[index], self.timing.view_progress[index], self.timing.has_timestamps)
+            crate::app::view::timing::frame_time_text(
+                self.timing.last_gpu[index],
+                self.timing.view_progress[index],
+                self.timing.has_timestamps,
+            )
         };
         format!("{}  {}  {time}", VIEW_NAMES[index], o.summary())
     }

@@ -14,14 +14,12 @@ use crate::params::{Camera, RenderParams, Stage, limits};
 use crate::reference::iso::iso_outside_data;
 use crate::registry::{self, Control, Param, Section, Value};
 
-use crate::app::action::Action;
+use crate::app::WorkbenchApp;
 use crate::app::hot_reload::ShaderState;
 use crate::app::panels::params::{section_grid_rows, value_control};
-use crate::app::view::GpuTime;
 use crate::app::view::timing::{HISTORY_SECONDS, TimingState};
 use crate::app::view::viewport::{ViewportState, animated_light};
 use crate::app::volumes::VolumeState;
-use crate::app::{BUILTIN_VOLUMES, WorkbenchApp};
 
 /// The side panel's sections, in a fixed order: each collapses (egui keeps
 /// the state), and compare's views section is always last, so turning compare
@@ -30,7 +28,7 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     // No heading: the window's title names the app, and the row lets every
     // section's header fit a 1280x800 window.
     section(ui, "Presets", true, |ui| crate::app::presets::panel::section(app, ui));
-    section(ui, "Volume", true, |ui| volume_section(app, ui));
+    section(ui, "Volume", true, |ui| crate::app::volumes::panel::section(app, ui));
     section(ui, "Stage", true, |ui| stage_section(&mut app.param_edit(), ui));
     section(ui, "Raymarch", true, |ui| raymarch_section(&mut app.param_edit(), ui));
     if app.volumes.cpu.as_ref().is_some_and(|v| v.volume.is_scalar()) {
@@ -101,78 +99,6 @@ fn section_opened(ui: &mut egui::Ui, title: &str, open: bool, reveal: bool, body
         .default_open(open)
         .open(reveal.then_some(true))
         .show(ui, body);
-}
-
-fn volume_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let mut open = None;
-    ui.horizontal(|ui| {
-        if ui.button("Open...").on_hover_text("Open a raw volume file (or drop one on the window, or type its path below)").clicked() {
-            match rfd::FileDialog::new().set_title("Open volume").pick_file() {
-                Some(path) => open = Some(Action::OpenVolume(path.display().to_string())),
-                None => {
-                    let note = crate::app::volumes::path_field::no_dialog_reason()
-                        .unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
-                    app.volumes.path_field.dialog_note = Some(note.to_owned());
-                }
-            }
-        }
-        egui::ComboBox::from_id_salt("builtin volumes")
-            .selected_text("Built-in")
-            .show_ui(ui, |ui| {
-                for name in BUILTIN_VOLUMES {
-                    if ui.selectable_label(false, name).clicked() {
-                        open = Some(Action::OpenVolume(name.to_owned()));
-                    }
-                }
-            })
-            .response
-            .accessible_name("Built-in volumes");
-        if !app.volumes.recent.entries.is_empty() {
-            let recent = app.volumes.recent.entries.clone();
-            egui::ComboBox::from_id_salt("recent volumes")
-                .selected_text("Recent")
-                .show_ui(ui, |ui| {
-                    for spec in recent {
-                        if ui.selectable_label(false, &spec).clicked() {
-                            open = Some(Action::OpenVolume(spec));
-                        }
-                    }
-                })
-                .response
-                .accessible_name("Recent volumes");
-        }
-    });
-    app.apply_some(open);
-    let typed = crate::app::volumes::path_field::ui(&mut app.volumes.path_field, ui);
-    app.apply_some(typed);
-    load_progress(&mut app.volumes, app.stable_readouts, ui);
-    if let Some(error) = &app.volumes.load_error {
-        ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
-    }
-    match &app.volumes.info {
-        Some(v) => {
-            // One line (the rest on hover), so the panel fits a 1280x800 window.
-            let loaded = if app.stable_readouts { "-- ms".to_owned() } else { format!("{:.0} ms", v.load_seconds * 1e3) };
-            let details = format!(
-                "{:.1} MiB (+{:.1} MiB mips), {} mip levels, loaded in {loaded}",
-                v.bytes as f64 / 1048576.0,
-                v.bytes as f64 / 7.0 / 1048576.0,
-                v.level_dims.len()
-            );
-            ui.add(egui::Label::new(format!("{}: {} x {} x {}", v.source, v.dims[0], v.dims[1], v.dims[2])).truncate())
-                .on_hover_text(details);
-        }
-        None => {
-            ui.label("No volume loaded");
-        }
-    }
-    // SPEC §8: `time` past a 3D volume's one frame shows it, with a warning
-    // (a 4D volume's time bar says the same under the view).
-    if let Some(volume) = app.volumes.cpu.as_ref().map(|c| &c.volume).filter(|v| v.frame_count() == 1)
-        && let Some(warning) = volume.time_warning(app.params.time)
-    {
-        ui.add(egui::Label::new(RichText::new(warning).color(ui.visuals().warn_fg_color)).wrap());
-    }
 }
 
 fn stage_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
@@ -453,46 +379,6 @@ impl TimingShown {
     }
 }
 
-/// The running load: its stage, a progress bar and Cancel (the current volume stays).
-pub fn load_progress(volumes: &mut VolumeState, stable_readouts: bool, ui: &mut egui::Ui) {
-    let Some(status) = volumes.loader.in_progress() else { return };
-    let seconds = if stable_readouts { String::new() } else { format!(" ({:.1} s)", status.seconds) };
-    let text = format!("Loading {}{seconds}: {}", status.spec, if status.stage.is_empty() { "starting" } else { &status.stage });
-    let fraction = status.fraction;
-    ui.horizontal(|ui| {
-        ui.spinner();
-        ui.add(egui::Label::new(text).truncate());
-    });
-    let cancel = ui
-        .horizontal(|ui| {
-            let bar = match fraction {
-                Some(f) => egui::ProgressBar::new(f).show_percentage(),
-                None => egui::ProgressBar::new(0.0).animate(!stable_readouts),
-            };
-            ui.add(bar.desired_width(180.0));
-            ui.button("Cancel load").on_hover_text("Stop loading; the current volume stays").clicked()
-        })
-        .inner;
-    if cancel {
-        volumes.loader.cancel();
-    }
-}
-
-/// "215.31 ms" for a view's latest full-quality frame (with its bands), or
-/// its progress while a progressive frame comes in.
-pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_timestamps: bool) -> String {
-    let time = match last {
-        Some(t) if t.bands > 1 => format!("{:.2} ms ({} bands)", t.ms, t.bands),
-        Some(t) => format!("{:.2} ms", t.ms),
-        None if has_timestamps => "... ms".to_owned(),
-        None => "no GPU timer".to_owned(),
-    };
-    match progress {
-        Some((done, bands)) => format!("{time}, rendering {done}/{bands}"),
-        None => time,
-    }
-}
-
 fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
     match shown.frame {
         Some((k, n)) => ui.label(RichText::new(format!("Timing, time = {k} (frames 0-{})", n - 1)).strong()),
@@ -516,7 +402,7 @@ fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
     }
     for i in 0..shown.views {
         let name = if shown.compare { format!("view {}", shown.name(i)) } else { "view".to_owned() };
-        let text = frame_time_text(t.last_gpu[i], None, true);
+        let text = crate::app::view::timing::frame_time_text(t.last_gpu[i], None, true);
         let size = t.last_gpu[i].map_or(String::new(), |g| format!(" at {}x{}", g.size[0], g.size[1]));
         let headline = format!("GPU raymarch, {name}, full quality{size}: {text}");
         if i == 0 && !shown.compare {

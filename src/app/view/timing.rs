@@ -147,6 +147,21 @@ impl Spread {
     }
 }
 
+/// "215.31 ms" for a view's latest full-quality frame (with its bands), or
+/// its progress while a progressive frame comes in.
+pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_timestamps: bool) -> String {
+    let time = match last {
+        Some(t) if t.bands > 1 => format!("{:.2} ms ({} bands)", t.ms, t.bands),
+        Some(t) => format!("{:.2} ms", t.ms),
+        None if has_timestamps => "... ms".to_owned(),
+        None => "no GPU timer".to_owned(),
+    };
+    match progress {
+        Some((done, bands)) => format!("{time}, rendering {done}/{bands}"),
+        None => time,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

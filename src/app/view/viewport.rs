@@ -7,7 +7,7 @@ use egui::RichText;
 
 use crate::app::history::UndoState;
 use crate::app::view::{self, ViewCallback, ViewResources};
-use crate::app::{WorkbenchApp, input, panels, transfer};
+use crate::app::{WorkbenchApp, input, transfer, volumes};
 use crate::params::RenderParams;
 
 /// How the central view renders, and where it was drawn last frame.
@@ -135,7 +135,7 @@ impl WorkbenchApp {
         if self.volumes.info.is_none() {
             if self.volumes.loader.in_progress().is_some() {
                 ui.scope_builder(egui::UiBuilder::new().max_rect(rect.shrink(24.0)), |ui| {
-                    panels::load_progress(&mut self.volumes, self.stable_readouts, ui)
+                    volumes::panel::load_progress(&mut self.volumes, self.stable_readouts, ui)
                 });
                 return;
             }

@@ -9,6 +9,7 @@
 
 pub mod loader;
 pub mod open;
+pub mod panel;
 pub mod path_field;
 pub mod recent;
 

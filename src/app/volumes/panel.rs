@@ -1,0 +1,107 @@
+//! The side panel's Volume section, and the running load's progress (also
+//! shown in the view while nothing else is).
+
+use egui::RichText;
+
+use crate::app::action::Action;
+use crate::app::volumes::VolumeState;
+use crate::app::{BUILTIN_VOLUMES, WorkbenchApp};
+
+/// The Volume section: Open, the built-in and recent volumes, the path
+/// field, the load in progress or its error, and the volume shown.
+pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    let mut open = None;
+    ui.horizontal(|ui| {
+        if ui.button("Open...").on_hover_text("Open a raw volume file (or drop one on the window, or type its path below)").clicked() {
+            match rfd::FileDialog::new().set_title("Open volume").pick_file() {
+                Some(path) => open = Some(Action::OpenVolume(path.display().to_string())),
+                None => {
+                    let note = crate::app::volumes::path_field::no_dialog_reason()
+                        .unwrap_or("No file chosen (or no desktop file dialog): type a path below.");
+                    app.volumes.path_field.dialog_note = Some(note.to_owned());
+                }
+            }
+        }
+        egui::ComboBox::from_id_salt("builtin volumes")
+            .selected_text("Built-in")
+            .show_ui(ui, |ui| {
+                for name in BUILTIN_VOLUMES {
+                    if ui.selectable_label(false, name).clicked() {
+                        open = Some(Action::OpenVolume(name.to_owned()));
+                    }
+                }
+            })
+            .response
+            .accessible_name("Built-in volumes");
+        if !app.volumes.recent.entries.is_empty() {
+            let recent = app.volumes.recent.entries.clone();
+            egui::ComboBox::from_id_salt("recent volumes")
+                .selected_text("Recent")
+                .show_ui(ui, |ui| {
+                    for spec in recent {
+                        if ui.selectable_label(false, &spec).clicked() {
+                            open = Some(Action::OpenVolume(spec));
+                        }
+                    }
+                })
+                .response
+                .accessible_name("Recent volumes");
+        }
+    });
+    app.apply_some(open);
+    let typed = crate::app::volumes::path_field::ui(&mut app.volumes.path_field, ui);
+    app.apply_some(typed);
+    load_progress(&mut app.volumes, app.stable_readouts, ui);
+    if let Some(error) = &app.volumes.load_error {
+        ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
+    }
+    match &app.volumes.info {
+        Some(v) => {
+            // One line (the rest on hover), so the panel fits a 1280x800 window.
+            let loaded = if app.stable_readouts { "-- ms".to_owned() } else { format!("{:.0} ms", v.load_seconds * 1e3) };
+            let details = format!(
+                "{:.1} MiB (+{:.1} MiB mips), {} mip levels, loaded in {loaded}",
+                v.bytes as f64 / 1048576.0,
+                v.bytes as f64 / 7.0 / 1048576.0,
+                v.level_dims.len()
+            );
+            ui.add(egui::Label::new(format!("{}: {} x {} x {}", v.source, v.dims[0], v.dims[1], v.dims[2])).truncate())
+                .on_hover_text(details);
+        }
+        None => {
+            ui.label("No volume loaded");
+        }
+    }
+    // SPEC §8: `time` past a 3D volume's one frame shows it, with a warning
+    // (a 4D volume's time bar says the same under the view).
+    if let Some(volume) = app.volumes.cpu.as_ref().map(|c| &c.volume).filter(|v| v.frame_count() == 1)
+        && let Some(warning) = volume.time_warning(app.params.time)
+    {
+        ui.add(egui::Label::new(RichText::new(warning).color(ui.visuals().warn_fg_color)).wrap());
+    }
+}
+
+/// The running load: its stage, a progress bar and Cancel (the current volume stays).
+pub fn load_progress(volumes: &mut VolumeState, stable_readouts: bool, ui: &mut egui::Ui) {
+    let Some(status) = volumes.loader.in_progress() else { return };
+    let seconds = if stable_readouts { String::new() } else { format!(" ({:.1} s)", status.seconds) };
+    let text = format!("Loading {}{seconds}: {}", status.spec, if status.stage.is_empty() { "starting" } else { &status.stage });
+    let fraction = status.fraction;
+    ui.horizontal(|ui| {
+        ui.spinner();
+        ui.add(egui::Label::new(text).truncate());
+    });
+    let cancel = ui
+        .horizontal(|ui| {
+            let bar = match fraction {
+                Some(f) => egui::ProgressBar::new(f).show_percentage(),
+                None => egui::ProgressBar::new(0.0).animate(!stable_readouts),
+            };
+            ui.add(bar.desired_width(180.0));
+            ui.button("Cancel load").on_hover_text("Stop loading; the current volume stays").clicked()
+        })
+        .inner;
+    if cancel {
+        volumes.loader.cancel();
+    }
+}
