@@ -18,6 +18,7 @@ pub mod action;
 pub mod background;
 pub mod compare;
 pub mod config;
+pub mod controls;
 pub mod convergence;
 pub mod cut;
 pub mod device;

@@ -10,7 +10,7 @@ use crate::registry::{self, Control, Value};
 
 use crate::app::WorkbenchApp;
 use crate::app::compare::{Layout, Overrides, VIEW_NAMES};
-use crate::app::panels::params::value_control;
+use crate::app::controls::value_control;
 
 /// The strip above the view.
 pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {

@@ -1,11 +1,8 @@
 //! The side panel: every SPEC §3 parameter, grouped, with units and ranges,
-//! plus volume picking, timing and shader status.
-//!
-//! The registry rows' widgets are [`params`], the log-scale and typed-value
-//! widgets [`widgets`].
-
-pub mod params;
-pub mod widgets;
+//! plus timing and shader status. The sections of a feature are its folder's
+//! (the Volume section is [`crate::app::volumes::panel`], the Presets section
+//! [`crate::app::presets::panel`]); the registry rows' widgets are
+//! [`crate::app::controls`].
 
 use egui::RichText;
 use glam::Vec3;
@@ -15,8 +12,8 @@ use crate::reference::iso::iso_outside_data;
 use crate::registry::{self, Control, Param, Section, Value};
 
 use crate::app::WorkbenchApp;
+use crate::app::controls::{section_grid_rows, value_control};
 use crate::app::hot_reload::ShaderState;
-use crate::app::panels::params::{section_grid_rows, value_control};
 use crate::app::view::timing::{HISTORY_SECONDS, TimingState};
 use crate::app::view::viewport::{ViewportState, animated_light};
 use crate::app::volumes::VolumeState;

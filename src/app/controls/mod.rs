@@ -1,11 +1,15 @@
 //! The workbench's controls for registry rows ([`crate::registry`]): one
 //! widget per row, chosen by its [`Control`] and bounded by its range, used by
 //! the side panel's sections and by the compare views' overrides.
+//!
+//! The log-scale rail and the typed-value box they use are [`widgets`].
+
+pub mod widgets;
 
 use crate::params::RenderParams;
 use crate::registry::{self, Control, Kind, Param, Section, Value};
 
-use crate::app::panels::widgets::log_value;
+use crate::app::controls::widgets::log_value;
 
 /// Grid rows (label, control) for the generic rows of `section`, in registry
 /// order. `custom(ui, row, p)` is asked first and draws the row itself when it
