@@ -1,13 +1,14 @@
 //! Surviving a lost GPU device: the device's health ([`DeviceState`]), what
 //! a recreated app goes on with ([`Resume`]), the slot [`run`] shares with
 //! its app ([`SessionSlot`]), and [`run`] itself, which opens the same
-//! session again on a new device; also the app's GPU memory readout
-//! ([`GpuMemory`]).
+//! session again on a new device; also the app's GPU memory readings
+//! ([`GpuMemory`], kept with the timing).
 
 use std::sync::Arc;
 
 use egui_wgpu::wgpu;
 
+use crate::app::view::timing::GpuMemory;
 use crate::app::{AppOptions, WorkbenchApp, compare, config, presets};
 use crate::render::context::device_descriptor;
 
@@ -77,13 +78,6 @@ impl DeviceState {
             }
         }));
     }
-}
-
-/// Bytes of GPU memory: in buffers and textures, and held by the allocator's blocks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct GpuMemory {
-    pub allocated: u64,
-    pub reserved: u64,
 }
 
 /// What [`run`] shares with its app: the session as of the latest frame, and

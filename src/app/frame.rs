@@ -4,7 +4,7 @@
 
 use crate::app::compare;
 use crate::app::view::ViewResources;
-use crate::app::view::viewport::animated_light;
+use crate::app::viewport::animated_light;
 use crate::app::{WorkbenchApp, convergence, gallery, input, inspect, panels, slices, time};
 
 impl WorkbenchApp {

@@ -11,7 +11,7 @@
 //! Each feature is a folder: its state in the folder's `mod.rs`, its panel
 //! or window beside it. This file holds the app's options and state
 //! ([`WorkbenchApp`]); one frame of it is [`frame`], the central view
-//! [`view::viewport`], opening volumes [`volumes::open`], undo [`history`]
+//! [`viewport`], opening volumes [`volumes::open`], undo [`history`]
 //! and surviving a lost device [`device`].
 
 pub mod action;
@@ -36,6 +36,7 @@ pub mod start;
 pub mod time;
 pub mod transfer;
 pub mod view;
+pub mod viewport;
 pub mod volumes;
 
 // Former paths that integration tests outside the workbench's own still use
@@ -62,7 +63,7 @@ use history::UndoState;
 use hot_reload::{ShaderState, ShaderWatcher};
 use view::ViewResources;
 use view::timing::TimingState;
-use view::viewport::ViewportState;
+use viewport::ViewportState;
 pub use volumes::{CpuVolume, VolumeInfo, VolumeState};
 
 /// The built-in volumes offered in the volume list.

@@ -15,7 +15,7 @@ use crate::app::WorkbenchApp;
 use crate::app::controls::{section_grid_rows, value_control};
 use crate::app::hot_reload::ShaderState;
 use crate::app::view::timing::{HISTORY_SECONDS, TimingState};
-use crate::app::view::viewport::{ViewportState, animated_light};
+use crate::app::viewport::{ViewportState, animated_light};
 use crate::app::volumes::VolumeState;
 
 /// The side panel's sections, in a fixed order: each collapses (egui keeps
@@ -364,7 +364,7 @@ struct TimingShown {
     views: usize,
     compare: bool,
     stable: bool,
-    memory: Option<crate::app::device::GpuMemory>,
+    memory: Option<crate::app::view::timing::GpuMemory>,
     now: f64,
     /// SPEC §8: the frame shown of a 4D volume and the frames it has.
     frame: Option<(u32, u32)>,

@@ -4,12 +4,11 @@
 //! texture into the view's rect. GPU state lives once in [`ViewResources`],
 //! stored in egui-wgpu's `callback_resources`.
 //!
-//! The central view that hosts it is [`viewport`], the band cost model
+//! The central view that hosts it is [`crate::app::viewport`], the band cost model
 //! [`cost`] and the timing history [`timing`].
 
 pub mod cost;
 pub mod timing;
-pub mod viewport;
 
 use std::collections::VecDeque;
 use std::sync::Arc;

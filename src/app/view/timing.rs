@@ -25,7 +25,7 @@ pub struct TimingState {
     /// GPU memory held, as last read (app clock seconds, bytes): the
     /// allocator report lists every allocation, so it is read once a second,
     /// not every frame.
-    pub memory: Option<(f64, crate::app::device::GpuMemory)>,
+    pub memory: Option<(f64, GpuMemory)>,
     /// The Timing panel's tallest content so far, for how many views.
     readout_height: (usize, f32),
 }
@@ -145,6 +145,13 @@ impl Spread {
     pub fn relative(&self) -> f64 {
         if self.median > 0.0 { (self.p90 - self.p10) / self.median } else { 0.0 }
     }
+}
+
+/// Bytes of GPU memory: in buffers and textures, and held by the allocator's blocks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GpuMemory {
+    pub allocated: u64,
+    pub reserved: u64,
 }
 
 /// "215.31 ms" for a view's latest full-quality frame (with its bands), or
