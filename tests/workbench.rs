@@ -555,12 +555,12 @@ fn difference_view_psnr_matches_the_cli_renders() {
     let _ = harness.get_by_label_contains("PSNR A vs B");
     // The gain starts fitted to this difference, not at a fixed x8.
     harness.step();
-    assert_eq!(harness.state().compare.diff_gain, volwb::app::compare::fitted_gain(&cli_a, &cli_b));
+    assert_eq!(harness.state().compare.diff_gain, volwb::metrics::fitted_gain(&cli_a, &cli_b));
     assert!(harness.state().compare.diff_gain_auto);
 
     // The exported difference is that of the two renders.
     let exported = harness.state().export_image(ExportTarget::Layout, w, h).unwrap();
-    assert_eq!(exported, volwb::app::compare::difference_image(&cli_a, &cli_b, harness.state().compare.diff_gain));
+    assert_eq!(exported, volwb::metrics::difference_image(&cli_a, &cli_b, harness.state().compare.diff_gain));
 }
 
 #[test]
@@ -1120,7 +1120,7 @@ fn timing_shows_the_latest_full_quality_frame_and_previews_apart() {
         "GPU raymarch, view, full quality at {}x{}: {}",
         full.size[0],
         full.size[1],
-        volwb::app::panels::frame_time_text(Some(full), None, true)
+        volwb::app::view::timing::frame_time_text(Some(full), None, true)
     );
     let _ = harness.get_by_label(&headline);
     let _ = harness.get_by_label(&format!("Drag preview (half scale, half steps): {:.2} ms", preview.ms));
@@ -1162,6 +1162,32 @@ fn a_failed_start_up_load_falls_back_and_wraps_its_error() {
     assert!(r.height() > 3.0 * 14.0, "the message wraps onto several lines: {r:?}");
 }
 
+/// Issue 27: `volwb VOLUME --preset P` where P names another volume shows
+/// P's parameters on VOLUME, and that is the preset as loaded: not "modified".
+#[test]
+fn a_preset_on_the_volume_given_beside_it_is_not_modified() {
+    use clap::Parser;
+    let preset = project_preset("ct-bone.toml");
+    let zarr = "data/zarr/headsq-v04.ome.zarr";
+    let cli = volwb::cli::Cli::parse_from([
+        std::ffi::OsStr::new("volwb"),
+        std::ffi::OsStr::new(zarr),
+        std::ffi::OsStr::new("--preset"),
+        preset.as_os_str(),
+    ]);
+    let from_cli = volwb::app::start::options_from_cli(&cli).unwrap();
+    assert_eq!(from_cli.volume, zarr, "the volume given wins over the preset's");
+    let options =
+        AppOptions { volume: from_cli.volume.clone(), preset_path: from_cli.preset_path.clone(), ..test_options(from_cli.params) };
+    let harness = harness_with(options, egui::vec2(1024.0, 720.0));
+    let app = harness.state();
+    assert_eq!(app.volumes.spec.as_deref(), Some(zarr));
+    assert_eq!(app.volumes.load_error, None);
+    assert!(!app.preset_dirty(), "the preset as loaded, on the volume asked for");
+    let _ = harness.get_by_label("Loaded: ct-bone");
+    assert!(harness.query_by_label_contains("modified").is_none());
+}
+
 #[test]
 fn a_toml_argument_opens_as_a_preset_with_its_volume() {
     use clap::Parser;
@@ -1187,7 +1213,7 @@ fn a_toml_argument_opens_as_a_preset_with_its_volume() {
     let err = volwb::app::start::options_from_cli(&cli).unwrap_err();
     assert!(err.contains("--preset"), "{err}");
     // And a .toml handed to the volume loader says it is a preset.
-    let loaded = volwb::app::loader::load_now(&preset.display().to_string());
+    let loaded = volwb::app::volumes::loader::load_now(&preset.display().to_string());
     let err = loaded.result.err().expect("not a volume");
     assert!(err.contains("is a preset") && err.contains("--preset"), "{err}");
 }
@@ -1242,7 +1268,7 @@ fn the_path_field_completes_folders_and_opens_what_is_typed() {
     std::fs::write(dir.path().join("notes.txt"), b"").unwrap();
     let mut harness = harness(params(Stage::Composite));
     // A click on Open... without a desktop dialog says why (this machine has no D-Bus session).
-    if volwb::app::path_field::no_dialog_reason().is_some() {
+    if volwb::app::volumes::path_field::no_dialog_reason().is_some() {
         harness.get_by_label("Open...").click();
         harness.run();
         let _ = harness.get_by_label_contains("No desktop file dialog");
@@ -1613,7 +1639,7 @@ fn gradient_opacity_adds_a_curve_over_the_gradient_histogram() {
     harness.get_by_label("Gradient opacity").click();
     harness.run();
     let curve = harness.state().params.transfer.gradient_opacity.clone();
-    assert_eq!(curve, Some(volwb::app::gradient_editor::DEFAULT_CURVE.to_vec()));
+    assert_eq!(curve, Some(volwb::app::transfer::gradient::DEFAULT_CURVE.to_vec()));
     assert!(harness.state().preset_dirty() || harness.state().presets.loaded.is_none());
     let flat = view_pixels(&mut harness);
     assert!(volwb::metrics::psnr_rgb(&before, &flat) >= IDENTICAL_PSNR_DB, "a factor of 1 changes nothing");
@@ -1677,7 +1703,7 @@ fn a_4d_volume_steps_and_plays_its_frames() {
     // The loaders open a 4D file's first volume for now: the series is made here.
     let mut harness = harness(params(Stage::Composite));
     let prepared = volwb::volume::prepared::PreparedVolume::new(moving_ball());
-    harness.state_mut().finish_load(volwb::app::loader::Loaded { spec: "moving-ball".into(), result: Ok(prepared), seconds: 0.0 });
+    harness.state_mut().finish_load(volwb::app::volumes::loader::Loaded { spec: "moving-ball".into(), result: Ok(prepared), seconds: 0.0 });
     harness.run();
     assert_eq!(harness.state().time_frames(), Some((0, 4)));
     let _ = harness.get_by_label("Frame");
@@ -1725,7 +1751,7 @@ fn dragging_a_plane_handle_moves_it_along_its_normal() {
     let mut harness = harness(RenderParams { clip: vec![plane], ..params(Stage::Composite) });
     harness.step();
     let camera = harness.state().params.camera.clone();
-    let handle = harness.state().handle_pos(volwb::app::cut_overlay::Handle::Plane(0)).expect("the plane's handle is in the view");
+    let handle = harness.state().handle_pos(volwb::app::cut::overlay::Handle::Plane(0)).expect("the plane's handle is in the view");
     let rect = harness.state().viewport.rect.unwrap();
     assert!((handle - rect.center()).length() < 2.0, "at the middle of the box: {handle:?} {:?}", rect.center());
     drag_with(&mut harness, handle, handle + egui::vec2(40.0, 0.0), 4, false);

@@ -1,64 +1,70 @@
 //! The workbench: an eframe app whose central view is drawn by the raymarch
 //! paint callback ([`view`]), with every SPEC §3 parameter live in a side
 //! panel ([`panels`]), GPU timing from timestamp queries, volume loading off
-//! the UI thread and shader hot reload; presets ([`presets`]) with undo
-//! ([`history`]), compare layouts ([`compare`]) and PNG export ([`export`]);
-//! SPEC §8's crop box, clip planes and label volumes ([`cut`], [`cut_overlay`],
-//! [`labels`]), gradient opacity ([`gradient_editor`]) and 4D playback ([`time`]).
+//! the UI thread ([`volumes`]) and shader hot reload; presets ([`presets`])
+//! with undo ([`history`]), compare layouts ([`compare`]) and PNG export
+//! ([`export`]); SPEC §8's crop box, clip planes and label volumes ([`cut`]),
+//! the transfer function and gradient opacity ([`transfer`]), 4D playback
+//! ([`time`]), the ray inspector ([`inspect`]), slice views ([`slices`]) and
+//! the preset gallery ([`gallery`]).
+//!
+//! Each feature is a folder: its state in the folder's `mod.rs`, its panel
+//! or window beside it. This file holds the app's options and state
+//! ([`WorkbenchApp`]); one frame of it is [`frame`], the central view
+//! [`viewport`], opening volumes [`volumes::open`], undo [`history`]
+//! and surviving a lost device [`device`].
 
+pub mod action;
 pub mod background;
 pub mod compare;
-pub mod compare_panel;
-pub mod compare_view;
+pub mod config;
+pub mod controls;
 pub mod convergence;
-pub mod crosshair;
 pub mod cut;
-pub mod cut_overlay;
-pub mod difference;
+pub mod device;
 pub mod export;
+pub mod frame;
 pub mod gallery;
-pub mod gradient_editor;
 pub mod history;
 pub mod hot_reload;
 pub mod input;
-pub mod inspector;
-pub mod inspector_panel;
-pub mod labels;
-pub mod loader;
+pub mod inspect;
 pub mod panels;
-pub mod param_controls;
-pub mod path_field;
-pub mod preset_panel;
-pub mod preset_watch;
 pub mod presets;
-pub mod recent;
-pub mod slice_layout;
-pub mod slice_viewer;
+pub mod slices;
 pub mod start;
 pub mod time;
-pub mod timing;
-pub mod transfer_editor;
-pub mod transfer_panel;
+pub mod transfer;
 pub mod view;
-pub mod volume_state;
-pub mod widgets;
+pub mod viewport;
+pub mod volumes;
+
+// Former paths that integration tests outside the workbench's own still use
+// (tests/survival.rs, tests/transfer_editor.rs).
+pub use volumes::loader;
+/// The transfer-function editor's items under their former path.
+pub mod transfer_editor {
+    pub use super::transfer::colormap::Colormap;
+    pub use super::transfer::editor::{EditorGeometry, TransferEditor, TransferResponse};
+    pub use super::transfer::edits::{COLORMAP_STOPS, Handle, apply_colormap, colormap_of, is_valid, opacity_window, window_level_drag};
+}
 
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use egui::RichText;
 use egui_wgpu::wgpu;
 
 use crate::params::RenderParams;
-use crate::render::context::{backend_name, device_descriptor};
+use crate::render::context::backend_name;
 use crate::render::raymarch::SHADER_PATH;
-use crate::volume::prepared::PreparedVolume;
+use device::{DeviceState, Resume};
+use history::UndoState;
 use hot_reload::{ShaderState, ShaderWatcher};
-use loader::Loaded;
-use timing::TimingState;
-use view::{ViewCallback, ViewResources};
-pub use volume_state::{CpuVolume, VolumeInfo, VolumeState};
+use view::ViewResources;
+use view::timing::TimingState;
+use viewport::ViewportState;
+pub use volumes::{CpuVolume, VolumeInfo, VolumeState};
 
 /// The built-in volumes offered in the volume list.
 pub const BUILTIN_VOLUMES: [&str; 3] = ["builtin:house64", "builtin:house128", "builtin:house256"];
@@ -101,24 +107,6 @@ pub struct AppOptions {
     pub fit_new_volumes: bool,
 }
 
-/// What an app recreated after a lost device keeps beyond [`AppOptions`]'
-/// volume and parameters: the compare views, the loaded preset (so the dirty
-/// marker stays right) and the count of recreations so far.
-#[derive(Clone, Debug)]
-pub struct Resume {
-    pub compare: compare::CompareSettings,
-    pub compare_enabled: bool,
-    pub layout: compare::Layout,
-    pub loaded_preset: Option<presets::LoadedPreset>,
-    /// Why the app was recreated, shown once it runs again.
-    pub notice: String,
-    pub recreations: u32,
-}
-
-/// After this many recreations of a lost device the app stops trying and
-/// says so (a device that is lost again at once would loop for ever).
-pub const MAX_DEVICE_RECREATIONS: u32 = 3;
-
 impl Default for AppOptions {
     fn default() -> Self {
         Self {
@@ -144,56 +132,6 @@ pub fn workbench_default_params() -> RenderParams {
     RenderParams { shadow_mip: 3, ..RenderParams::default() }
 }
 
-/// How the central view renders, and where it was drawn last frame.
-pub struct ViewportState {
-    /// When a frame is rendered in bands over several UI frames.
-    pub tiling: view::Tiling,
-    /// Share of the viewport's pixels rendered, 0.25..=1.
-    pub render_scale: f32,
-    /// While the camera or a control is being dragged, render at half the scale
-    /// with half the steps, and refine once the interaction ends.
-    pub interaction_preview: bool,
-    /// Set for the frames of an interaction that changes what is drawn (a
-    /// drag that changed a parameter, the camera dragged, a camera key held).
-    pub interacting: bool,
-    /// The parameters when the drag in progress began: a drag that has not
-    /// changed them (the split divider, the difference gain, a slice
-    /// window's controls) draws no preview.
-    drag_start: Option<UndoState>,
-    /// Start of the light animation (app clock seconds) while it runs.
-    pub light_animation: Option<f64>,
-    /// Where the view was drawn last frame (points) and its image size (pixels).
-    pub rect: Option<egui::Rect>,
-    pub size: [u32; 2],
-}
-
-impl ViewportState {
-    pub fn new(tiling: view::Tiling) -> Self {
-        Self {
-            tiling,
-            render_scale: 1.0,
-            interaction_preview: true,
-            interacting: false,
-            drag_start: None,
-            light_animation: None,
-            rect: None,
-            size: [0, 0],
-        }
-    }
-}
-
-/// Light animation of the course: `normalize(cos t, 1, sin t)`.
-pub fn animated_light(t: f64) -> glam::Vec3 {
-    glam::Vec3::new(t.cos() as f32, 1.0, t.sin() as f32).normalize()
-}
-
-/// What undo restores: the shared parameters and the compare views' settings.
-#[derive(Clone, Debug, PartialEq)]
-pub struct UndoState {
-    pub params: RenderParams,
-    pub compare: compare::CompareSettings,
-}
-
 pub struct WorkbenchApp {
     pub params: RenderParams,
     /// The volume: on the GPU, on the CPU, loading (the Volume section's).
@@ -207,8 +145,8 @@ pub struct WorkbenchApp {
     /// How the central view renders: bands, scale, interaction preview,
     /// where it was drawn (the view's and the Speed rows').
     pub viewport: ViewportState,
-    pub inspector: inspector::InspectorState,
-    pub slices: slice_viewer::SliceViewerState,
+    pub inspector: inspect::InspectorState,
+    pub slices: slices::SliceViewerState,
     pub convergence: convergence::ConvergenceState,
     /// The preset gallery's window and thumbnails.
     pub gallery: gallery::GalleryState,
@@ -216,14 +154,14 @@ pub struct WorkbenchApp {
     /// Says that a typed value was clamped to its range.
     pub clamp_notice: Option<String>,
     /// The transfer-function editor (scalar volumes).
-    pub transfer_ui: transfer_panel::TransferUi,
+    pub transfer_ui: transfer::TransferUi,
     /// SPEC §8: the label volume attached to the volume, and its loading.
-    pub labels: labels::LabelsState,
+    pub labels: cut::labels::LabelsState,
     /// SPEC §8: the crop box and clip planes beyond the parameters (the box
     /// while it is off, disabled planes).
     pub cut: cut::CutUi,
     /// The view's crop or plane handle being dragged.
-    pub cut_drag: Option<cut_overlay::HandleDrag>,
+    pub cut_drag: Option<cut::overlay::HandleDrag>,
     /// SPEC §8: playback of a 4D volume's frames.
     pub time: time::TimeState,
     /// The shader's hot reload (the Shader section's).
@@ -236,63 +174,26 @@ pub struct WorkbenchApp {
     render_state: Option<egui_wgpu::RenderState>,
     /// The inspector's pin before the last click that pinned, so a
     /// double-click (whose first click pinned) can put it back.
-    pin_before_click: Option<inspector::PinSnapshot>,
+    pin_before_click: Option<inspect::PinSnapshot>,
     frame_counter: u64,
     clock: Instant,
     /// The options this app was started with (the base of [`Self::resume_options`]).
     options: AppOptions,
 }
 
-/// The device's health, and what recreates it after a loss ([`run`]).
-pub struct DeviceState {
-    /// Set when GPU set-up failed or the device was lost: the app explains
-    /// instead of drawing.
-    pub gpu_error: Option<String>,
-    /// The loss, as the device's callback (or the probe) reported it.
-    pub lost: Arc<std::sync::Mutex<Option<String>>>,
-    /// Asked before each frame whether the device is lost.
-    probe: Option<crate::render::context::DeviceProbe>,
-    /// Where [`run`] finds the session to open again after a lost device;
-    /// `None` (tests) leaves it in `restart`.
-    slot: Option<RestartSlot>,
-    /// Set once the device was lost: the options that recreate this session.
-    pub restart: Option<AppOptions>,
-    /// Says that the device was lost and recreated (shown over the view).
-    pub notice: Option<String>,
-}
-
-/// Bytes of GPU memory: in buffers and textures, and held by the allocator's blocks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct GpuMemory {
-    pub allocated: u64,
-    pub reserved: u64,
-}
-
-/// What [`run`] shares with its app: the session as of the latest frame, and
-/// whether the device was lost. egui-wgpu panics when it paints on a lost
-/// device, often before the app sees the loss, so `run` takes the session
-/// from here rather than from the app.
-#[derive(Default)]
-pub struct SessionSlot {
-    /// The options that open the session again ([`WorkbenchApp::resume_options`]).
-    pub session: Option<AppOptions>,
-    /// The device's loss, as its callback reported it.
-    pub device_lost: Option<Arc<std::sync::Mutex<Option<String>>>>,
-    /// The app's device and queue (probed after a panic: a loss is often not
-    /// reported yet).
-    pub device: Option<(wgpu::Device, wgpu::Queue)>,
-    /// Set by the app once it saw the loss and closed its window.
-    pub restart: bool,
-}
-
-/// See [`WorkbenchApp::with_restart_slot`].
-pub type RestartSlot = Arc<std::sync::Mutex<SessionSlot>>;
-
 impl WorkbenchApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> Self {
         let mut presets = presets::PresetState::new(options.user_preset_dir.clone());
         if let Some(path) = &options.preset_path {
-            presets.loaded = Some(presets::LoadedPreset::new(path, options.params.clone()));
+            let mut loaded = presets::LoadedPreset::new(path, options.params.clone());
+            // A volume given beside the preset replaces the preset's own
+            // (`volwb VOLUME --preset P`): the preset is loaded on that
+            // volume, so the dirty marker compares the parameters only, as
+            // for a preset applied from the gallery.
+            if loaded.volume.as_deref().is_some_and(|v| !presets::same_file(&options.volume, v)) {
+                loaded.volume = None;
+            }
+            presets.loaded = Some(loaded);
         }
         let mut compare = compare::CompareState::default();
         if let Some(layout) = options.compare {
@@ -310,8 +211,8 @@ impl WorkbenchApp {
             export: export::ExportState::default(),
             timing: TimingState::default(),
             viewport: ViewportState::new(options.tiling),
-            inspector: inspector::InspectorState::default(),
-            slices: slice_viewer::SliceViewerState::default(),
+            inspector: inspect::InspectorState::default(),
+            slices: slices::SliceViewerState::default(),
             convergence: convergence::ConvergenceState::default(),
             gallery: gallery::GalleryState::default(),
             load_synchronously: options.load_synchronously,
@@ -323,14 +224,7 @@ impl WorkbenchApp {
             cut_drag: None,
             time: Default::default(),
             shader: ShaderState { watcher: ShaderWatcher::new(SHADER_PATH, options.hot_reload), error: None, reloads: 0 },
-            device: DeviceState {
-                gpu_error: None,
-                lost: Arc::default(),
-                probe: cc.wgpu_render_state.as_ref().map(|rs| crate::render::context::DeviceProbe::new(&rs.device)),
-                slot: None,
-                restart: None,
-                notice: None,
-            },
+            device: DeviceState::new(cc.wgpu_render_state.as_ref().map(|rs| &rs.device)),
             stable_readouts: options.stable_readouts,
             frames_rendered_probe: Arc::default(),
             render_state: cc.wgpu_render_state.clone(),
@@ -351,19 +245,7 @@ impl WorkbenchApp {
             Some(rs) => {
                 let info = rs.adapter.get_info();
                 app.timing.adapter_label = format!("{} ({})", info.name, backend_name(info.backend));
-                let lost = app.device.lost.clone();
-                rs.device.set_device_lost_callback(move |reason, message| {
-                    *lost.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{reason:?}: {message}"));
-                });
-                // wgpu's default panics on an error nobody captured; a lost
-                // device makes every call one, and the app recreates it instead.
-                let lost = app.device.lost.clone();
-                rs.device.on_uncaptured_error(Arc::new(move |error| {
-                    let lost_already = lost.lock().unwrap_or_else(|e| e.into_inner()).is_some();
-                    if !lost_already {
-                        eprintln!("volwb: wgpu error: {error}");
-                    }
-                }));
+                app.device.watch(&rs.device);
                 match ViewResources::new(&rs.device, rs.target_format) {
                     Ok(resources) => {
                         app.timing.has_timestamps = resources.has_timestamps();
@@ -376,7 +258,7 @@ impl WorkbenchApp {
                 let labels =
                     options.params.label_volume.as_ref().map(|l| crate::files::resolve_relative(l, options.preset_path.as_deref()));
                 if options.load_synchronously {
-                    let loaded = loader::with_labels(loader::load_now(&options.volume), labels.as_deref());
+                    let loaded = volumes::loader::with_labels(volumes::loader::load_now(&options.volume), labels.as_deref());
                     app.finish_load(loaded);
                 } else {
                     app.volumes.loader.start_with_labels(options.volume.clone(), labels);
@@ -385,25 +267,6 @@ impl WorkbenchApp {
             None => app.device.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
         }
         app
-    }
-
-    /// Hands the options of the app that replaces this one to `slot` when the
-    /// device is lost ([`run`] starts it).
-    pub fn with_restart_slot(mut self, slot: RestartSlot) -> Self {
-        {
-            let mut shared = slot.lock().unwrap_or_else(|e| e.into_inner());
-            shared.device_lost = Some(self.device.lost.clone());
-            shared.device = self.render_state.as_ref().map(|rs| (rs.device.clone(), rs.queue.clone()));
-        }
-        self.device.slot = Some(slot);
-        self
-    }
-
-    /// GPU memory the app's device holds now, from wgpu's allocator report
-    /// (`None` where the backend gives none).
-    pub fn gpu_memory(&self) -> Option<GpuMemory> {
-        let report = self.wgpu_device()?.generate_allocator_report()?;
-        Some(GpuMemory { allocated: report.total_allocated_bytes, reserved: report.total_reserved_bytes })
     }
 
     /// The queue of [`Self::wgpu_device`].
@@ -416,675 +279,18 @@ impl WorkbenchApp {
         self.render_state.as_ref().map(|rs| &rs.device)
     }
 
-    /// Options that start this session again: the same volume (or the one
-    /// loading), parameters, compare views and loaded preset.
-    pub fn resume_options(&self, notice: String) -> AppOptions {
-        let recreations = self.options.resume.as_ref().map_or(0, |r| r.recreations) + 1;
-        let volume = self.volumes.loader.in_progress().map(|l| l.spec.to_owned()).or_else(|| self.volumes.spec.clone());
-        AppOptions {
-            volume: volume.unwrap_or_else(|| self.options.volume.clone()),
-            params: self.params.clone(),
-            compare: None,
-            view_overrides: Vec::new(),
-            preset_path: None,
-            // The same session goes on: its parameters are the user's now.
-            fit_new_volumes: false,
-            resume: Some(Resume {
-                compare: self.compare.settings.clone(),
-                compare_enabled: self.compare.enabled,
-                layout: self.compare.layout,
-                loaded_preset: self.presets.loaded.clone(),
-                notice,
-                recreations,
-            }),
-            ..self.options.clone()
-        }
-    }
-
-    /// The device is gone: close this window so that [`run`] opens the same
-    /// session on a new device, unless that already failed too often.
-    fn device_was_lost(&mut self, ctx: &egui::Context, reason: &str) {
-        let notice = format!("The GPU device was lost ({reason}) and was recreated; the volume and parameters were kept.");
-        let next = self.resume_options(notice);
-        let recreations = next.resume.as_ref().map_or(0, |r| r.recreations);
-        self.device.gpu_error = Some(if recreations > MAX_DEVICE_RECREATIONS {
-            format!("The GPU device was lost ({reason}) again after {MAX_DEVICE_RECREATIONS} recreations; restart volwb.")
-        } else {
-            format!("The GPU device was lost ({reason}); recreating it...")
-        });
-        if let Some(slot) = &self.device.slot {
-            let mut slot = slot.lock().unwrap_or_else(|e| e.into_inner());
-            slot.session = Some(next.clone());
-            slot.restart = true;
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-        }
-        self.device.restart = Some(next);
-    }
-
     /// Seconds since the app started.
     pub fn now(&self) -> f64 {
         self.clock.elapsed().as_secs_f64()
     }
 
-    /// Starts loading a volume in the background; the current one stays until
-    /// it arrives. A `.toml` file is loaded as a preset (with its volume).
-    pub fn open_volume(&mut self, spec: impl Into<String>) {
-        let spec = spec.into();
-        if presets::is_preset_file(std::path::Path::new(&spec)) && std::path::Path::new(&spec).is_file() {
-            self.volumes.load_error = None;
-            self.volumes.fallback_error = None;
-            self.load_preset(std::path::Path::new(&spec));
-            return;
-        }
-        self.open_volume_with_labels(spec, None);
-    }
-
-    /// Starts loading a volume with the label volume `labels` (SPEC §8),
-    /// both checked before either replaces what is shown.
-    pub fn open_volume_with_labels(&mut self, spec: String, labels: Option<String>) {
-        self.volumes.load_error = None;
-        self.volumes.fallback_error = None;
-        self.volumes.loader.start_with_labels(spec, labels);
-    }
-
-    /// Uploads a finished load; a failure keeps the previous volume.
-    pub fn finish_load(&mut self, loaded: Loaded) {
-        let Some(rs) = self.render_state.clone() else { return };
-        let PreparedVolume { volume, mips, skip } = match loaded.result {
-            Ok(v) => v,
-            Err(message) => {
-                self.finish_pending_preset(&loaded.spec, Some(&message));
-                if self.volumes.info.is_none() && loaded.spec != DEFAULT_VOLUME {
-                    // Nothing to keep showing: fall back to the default volume.
-                    let error = format!("{message}\nShowing {DEFAULT_VOLUME} instead.");
-                    self.volumes.load_error = Some(error.clone());
-                    self.volumes.fallback_error = Some(error);
-                    if self.load_synchronously {
-                        self.finish_load(loader::load_now(DEFAULT_VOLUME));
-                    } else {
-                        self.volumes.loader.start(DEFAULT_VOLUME.to_owned());
-                    }
-                    return;
-                }
-                self.volumes.load_error = Some(message);
-                return;
-            }
-        };
-        let uploaded = {
-            let mut renderer = rs.renderer.write();
-            let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
-            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, skip.clone())
-        };
-        match uploaded {
-            Ok(()) => {
-                self.volumes.spec = Some(loaded.spec.clone());
-                self.volumes.info = Some(VolumeInfo {
-                    source: volume.source.clone(),
-                    dims: volume.dims,
-                    bytes: volume.size_bytes(),
-                    level_dims: (0..mips.level_count()).map(|k| mips.level(&volume, k).dims).collect(),
-                    load_seconds: loaded.seconds,
-                });
-                // A volume opened without a preset starts where its data
-                // reads well (issue 25); a preset's volume keeps the preset's.
-                let by_preset = self.presets.pending.as_ref().is_some_and(|p| p.volume == loaded.spec);
-                if self.options.fit_new_volumes && !by_preset && volume.is_scalar() {
-                    // The history sees the change on its next frame: undo goes back.
-                    self.params = crate::first_image::starting_params(&volume, &self.params);
-                }
-                let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
-                // The labels of the volume before are not this one's.
-                self.labels.spec = volume.labels.as_ref().map(|l| l.source.clone());
-                self.cut.reveal |= self.labels.spec.is_some();
-                self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
-                self.volumes.load_error = self.volumes.fallback_error.take();
-                self.volumes.recent.add(&loaded.spec);
-                self.finish_pending_preset(&loaded.spec, None);
-                // What `label_volume` says of the volume just shown (the
-                // preset's or the start-up parameters' own path, or none).
-                if self.labels.spec.is_none() {
-                    self.params.label_volume = None;
-                }
-                self.labels.param = self.params.label_volume.clone();
-            }
-            Err(e) => {
-                self.finish_pending_preset(&loaded.spec, Some(&e.to_string()));
-                self.volumes.load_error = Some(e.to_string());
-            }
-        }
-    }
-
-    /// The inspector's pinned ray of the single view inside the box (entry,
-    /// exit), for the slice views.
-    fn inspector_ray(&self) -> Option<(glam::DVec3, glam::DVec3)> {
-        let trace = &self.inspector.trace_of(0).filter(|_| self.inspector.open && self.inspector.pin.is_some())?.trace;
-        let hit = trace.hit?;
-        Some((trace.at(hit.tmin), trace.at(hit.tmax)))
-    }
-
-    /// The state undo covers.
-    pub fn undo_state(&self) -> UndoState {
-        UndoState { params: self.params.clone(), compare: self.compare.settings.clone() }
-    }
-
-    fn restore(&mut self, state: UndoState) {
-        self.params = state.params;
-        self.compare.settings = state.compare;
-        self.viewport.light_animation = None;
-        // It spoke of a value typed before; the restored one is in range.
-        self.clamp_notice = None;
-    }
-
-    /// Whether the drag in progress has changed the parameters.
-    fn drag_changed_something(&self) -> bool {
-        self.viewport.drag_start.as_ref().is_some_and(|start| start.params != self.params || start.compare != self.compare.settings)
-    }
-
-    /// Ctrl+Z: back to before the last parameter change.
-    pub fn undo(&mut self) {
-        let current = self.undo_state();
-        if let Some(state) = self.history.undo(&current) {
-            self.restore(state);
-        }
-    }
-
-    /// Ctrl+Shift+Z: the change the last undo took back.
-    pub fn redo(&mut self) {
-        let current = self.undo_state();
-        if let Some(state) = self.history.redo(&current) {
-            self.restore(state);
-        }
-    }
-
-    /// Share of the view's pixels rendered this frame: the render scale, halved
-    /// during an interaction preview.
-    pub fn effective_render_scale(&self) -> f32 {
-        if self.viewport.interacting { (self.viewport.render_scale * 0.5).max(0.125) } else { self.viewport.render_scale }
-    }
-
-    /// What a view renders this frame: `params`, or during an interaction a
-    /// cheaper preview of them (half the steps and shadow steps).
-    pub fn preview(&self, mut params: RenderParams) -> RenderParams {
-        if self.viewport.interacting {
-            params.steps = (params.steps / 2).max(8).min(params.steps);
-            params.shadow_steps = (params.shadow_steps / 2).max(4).min(params.shadow_steps);
-        }
-        params
-    }
-
-    /// The paint callback of view `view` showing `params` (its preview during
-    /// an interaction); asks for the frames it still needs
-    /// ([`ViewResources::next_frame_wanted`]).
-    pub(crate) fn view_callback(&self, ctx: &egui::Context, view: usize, params: RenderParams, size: [u32; 2]) -> ViewCallback {
-        let params = self.preview(params);
-        self.repaint_until_shown(ctx, &[(view, &params)], size);
-        ViewCallback { view, params, size, frame: self.frame_counter, preview: self.viewport.interacting, tiling: self.viewport.tiling }
-    }
-
-    /// Asks for the frames that `(view, params)` at `size` still need: the
-    /// rest of their bands, and their GPU times.
-    pub(crate) fn repaint_until_shown(&self, ctx: &egui::Context, views: &[(usize, &RenderParams)], size: [u32; 2]) {
-        let Some(rs) = &self.render_state else { return };
-        let renderer = rs.renderer.read();
-        let Some(resources) = renderer.callback_resources.get::<ViewResources>() else { return };
-        let soonest = views
-            .iter()
-            .filter_map(|&(view, params)| resources.next_frame_wanted(view, params, size, self.viewport.tiling, self.viewport.interacting))
-            .min();
-        if let Some(delay) = soonest {
-            ctx.request_repaint_after(delay);
-        }
-    }
-
-    /// Offscreen image size for a view drawn in `rect` this frame.
-    pub(crate) fn image_size(&self, rect: egui::Rect, ppp: f32) -> [u32; 2] {
-        scaled_size(rect, ppp, self.effective_render_scale())
-    }
-
-    /// The image size of a view in `rect` once refined (no interaction preview).
-    pub(crate) fn full_image_size(&self, rect: egui::Rect, ppp: f32) -> [u32; 2] {
-        scaled_size(rect, ppp, self.viewport.render_scale)
-    }
-
-    /// Number of mip levels of the current volume (1 before one is loaded).
     /// What the parameter sections of the side panel may touch ([`panels::ParamEdit`]).
     pub fn param_edit(&mut self) -> panels::ParamEdit<'_> {
         panels::ParamEdit { params: &mut self.params, clamp_notice: &mut self.clamp_notice, volumes: &self.volumes }
     }
 
+    /// Number of mip levels of the current volume (1 before one is loaded).
     pub fn level_count(&self) -> u32 {
         self.volumes.level_count()
-    }
-
-    /// Rebuilds the raymarch pipeline from `source` (joined WGSL: the hot
-    /// reload's, or [`crate::render::raymarch::SHADER_SOURCE`]); on error the
-    /// last good pipeline keeps drawing and the error is shown.
-    pub fn reload_shader_source(&mut self, source: impl AsRef<str>) -> Result<(), String> {
-        let source = source.as_ref();
-        let Some(rs) = self.render_state.clone() else { return Err("no wgpu device".to_owned()) };
-        let path = self.shader.watcher.path.display().to_string();
-        let result = {
-            let mut renderer = rs.renderer.write();
-            match renderer.callback_resources.get_mut::<ViewResources>() {
-                Some(resources) => resources.reload_shader(&rs.device, source, &path).map_err(|e| e.to_string()),
-                None => Err("the view resources are missing".to_owned()),
-            }
-        };
-        match &result {
-            Ok(()) => {
-                self.shader.error = None;
-                self.shader.reloads += 1;
-            }
-            Err(e) => self.shader.error = Some(e.clone()),
-        }
-        result
-    }
-
-    fn poll_background_work(&mut self, ctx: &egui::Context) {
-        if let Some(loaded) = self.volumes.loader.poll() {
-            self.finish_load(loaded);
-        }
-        self.poll_labels(ctx);
-        self.check_preset_on_disk(ctx);
-        let now = self.now();
-        self.sample_gpu_memory(ctx, now);
-        if self.volumes.loader.in_progress().is_some() || self.export.poll() {
-            ctx.request_repaint_after(std::time::Duration::from_millis(50));
-        }
-        match self.shader.watcher.poll() {
-            Some(Ok(source)) => {
-                let _ = self.reload_shader_source(&source);
-            }
-            Some(Err(e)) => self.shader.error = Some(e),
-            None => {}
-        }
-        if self.shader.watcher.enabled {
-            ctx.request_repaint_after(std::time::Duration::from_millis(500));
-        }
-        let Some(rs) = &self.render_state else { return };
-        let mut renderer = rs.renderer.write();
-        if let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() {
-            for t in resources.take_gpu_times() {
-                match (t.preview, self.timing.gpu.get_mut(t.view)) {
-                    (false, Some(history)) => history.push(now, t.ms),
-                    (true, _) if t.view == 0 => self.timing.preview.push(now, t.ms),
-                    _ => {}
-                }
-                let slot = if t.preview { &mut self.timing.last_preview_gpu } else { &mut self.timing.last_gpu };
-                if let Some(last) = slot.get_mut(t.view) {
-                    *last = Some(t);
-                }
-            }
-            // The frames that draw the rest of a progressive frame are asked
-            // for where its views are laid out (`repaint_until_shown`).
-            for (i, p) in self.timing.view_progress.iter_mut().enumerate() {
-                *p = resources.progress(i);
-            }
-            if resources.timing_pending() {
-                ctx.request_repaint_after(std::time::Duration::from_millis(30));
-            }
-        }
-        if let Some(diff) = renderer.callback_resources.get_mut::<difference::DifferenceResources>() {
-            diff.poll(&rs.device);
-            self.compare.psnr = diff.psnr();
-            if let Some(p) = self.compare.psnr.filter(|p| p.current && self.compare.diff_gain_auto) {
-                self.compare.diff_gain = p.fitted_gain;
-            }
-            if self.compare.enabled && self.compare.layout == compare::Layout::Difference && diff.pending() {
-                ctx.request_repaint_after(std::time::Duration::from_millis(30));
-            }
-        }
-    }
-
-    /// Reads the GPU memory at most once a second. Uploads happen in the
-    /// paint callback, after this UI pass, so a reading taken while the app
-    /// was busy may be a frame old: the app comes back for one more reading a
-    /// second after the last frame, and again while the reading still moves by
-    /// more than the readout shows, then goes idle.
-    fn sample_gpu_memory(&mut self, ctx: &egui::Context, now: f64) {
-        const PERIOD_S: f64 = 1.0;
-        let last = self.timing.memory;
-        match last {
-            Some((at, _)) if now - at < PERIOD_S => {
-                ctx.request_repaint_after(std::time::Duration::from_secs_f64(PERIOD_S - (now - at)));
-            }
-            _ => {
-                let fresh = self.gpu_memory();
-                self.timing.memory = fresh.map(|m| (now, m));
-                // egui's own buffers move the figure by a few KiB a frame;
-                // the readout shows tenths of a MiB.
-                let moved = |a: GpuMemory, b: GpuMemory| a.allocated.abs_diff(b.allocated) >= 64 * 1024;
-                if fresh.is_some_and(|f| last.is_none_or(|(_, l)| moved(f, l))) {
-                    ctx.request_repaint_after(std::time::Duration::from_secs_f64(PERIOD_S));
-                }
-            }
-        }
-    }
-
-    /// Files dropped on the window: the first `.toml` is loaded as a preset,
-    /// the first other file is opened as a volume.
-    fn handle_dropped_files(&mut self, ctx: &egui::Context) {
-        let dropped = ctx.input(|i| i.raw.dropped_files.clone());
-        let paths: Vec<PathBuf> = dropped.iter().map(|f| f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()).collect();
-        if let Some(path) = paths.iter().find(|p| !presets::is_preset_file(p)) {
-            self.open_volume(path.display().to_string());
-        }
-        if let Some(path) = paths.iter().find(|p| presets::is_preset_file(p)) {
-            self.load_preset(path);
-        }
-    }
-
-    /// The central view: interaction, then the paint callback.
-    fn viewport(&mut self, ui: &mut egui::Ui) {
-        let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
-        // The crop and plane handles sit over the view: a drag on one is theirs, not the camera's.
-        let handle_busy = self.cut_handles_input(ui, rect);
-        // Ctrl + right drag on a scalar volume: window/level of the TF range
-        // (as Slicer's window/level drag), instead of panning.
-        let data_range = self.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
-        let window_level = ui.input(|i| i.modifiers.command) && response.dragged_by(egui::PointerButton::Secondary);
-        if let (true, Some(range)) = (window_level, data_range) {
-            transfer_editor::window_level_drag(&mut self.params.transfer, range, response.drag_delta(), rect.size());
-        } else if !self.compare.enabled && !handle_busy {
-            input::camera_from_pointer(&mut self.params.camera, &response, ui);
-        }
-        // After the side panels and the camera above: what this frame's drag
-        // has changed so far decides the preview (the compare views' camera
-        // drags below count from the next frame).
-        self.viewport.interacting |= self.viewport.interaction_preview && self.drag_changed_something();
-        if let Some(message) = &self.device.gpu_error {
-            ui.painter().text(
-                rect.center(),
-                egui::Align2::CENTER_CENTER,
-                message,
-                egui::FontId::proportional(14.0),
-                ui.visuals().error_fg_color,
-            );
-            return;
-        }
-        if self.volumes.info.is_none() {
-            if self.volumes.loader.in_progress().is_some() {
-                ui.scope_builder(egui::UiBuilder::new().max_rect(rect.shrink(24.0)), |ui| {
-                    panels::load_progress(&mut self.volumes, self.stable_readouts, ui)
-                });
-                return;
-            }
-            let text = self.volumes.load_error.as_ref().map_or_else(|| "No volume".to_owned(), |e| format!("Could not open: {e}"));
-            ui.put(rect.shrink(24.0), egui::Label::new(egui::RichText::new(text).size(16.0)).wrap());
-            return;
-        }
-        let ppp = ui.ctx().pixels_per_point();
-        let size = self.image_size(rect, ppp);
-        self.viewport.rect = Some(rect);
-        if self.compare.enabled {
-            self.compare_viewport(ui, rect);
-            self.error_plate(ui, rect);
-            return;
-        }
-        self.viewport.size = size;
-        self.inspect_input(0, &response, rect, ui);
-        let inspected = vec![(0, self.params.clone(), self.full_image_size(rect, ppp))];
-        self.update_inspector(ui.ctx(), &inspected);
-        let callback = self.view_callback(ui.ctx(), 0, self.params.clone(), size);
-        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
-        self.draw_cut_overlay(ui, rect);
-        self.draw_crosshair(ui, rect);
-        self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect), 0, rect);
-        self.band_progress_plate(ui, rect);
-        self.error_plate(ui, rect);
-    }
-
-    /// While the view's frame comes in bands, their progress at the bottom of
-    /// the view: over the image, so the panels keep their size (a view that
-    /// changed size would start its frame again).
-    fn band_progress_plate(&self, ui: &mut egui::Ui, rect: egui::Rect) {
-        let Some((done, bands)) = self.timing.view_progress[0] else { return };
-        let area = egui::Rect::from_min_max(egui::pos2(rect.min.x + 8.0, rect.max.y - 40.0), rect.max - egui::vec2(8.0, 8.0));
-        let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::bottom_up(egui::Align::Min)));
-        egui::Frame::popup(ui.style()).show(&mut child, |ui| {
-            ui.horizontal(|ui| {
-                ui.add(egui::ProgressBar::new(done as f32 / bands as f32).desired_width(120.0).text(format!("{done}/{bands}")));
-                ui.label("rendering in bands (the next change restarts it)");
-            });
-        });
-    }
-
-    /// A failed load's error over the top of the view, wrapped to its width,
-    /// or the notice that the device was recreated (until dismissed).
-    fn error_plate(&mut self, ui: &mut egui::Ui, rect: egui::Rect) {
-        if let Some(notice) = self.device.notice.clone() {
-            let area = egui::Rect::from_min_max(rect.min + egui::vec2(8.0, 8.0), egui::pos2(rect.max.x - 8.0, rect.max.y - 8.0));
-            let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::top_down(egui::Align::Min)));
-            egui::Frame::popup(ui.style()).show(&mut child, |ui| {
-                ui.horizontal_wrapped(|ui| {
-                    ui.label(RichText::new(notice).color(ui.visuals().warn_fg_color));
-                    if ui.button("OK").clicked() {
-                        self.device.notice = None;
-                    }
-                });
-            });
-            return;
-        }
-        let Some(error) = &self.volumes.load_error else { return };
-        let area = egui::Rect::from_min_max(rect.min + egui::vec2(8.0, 8.0), egui::pos2(rect.max.x - 8.0, rect.max.y - 8.0));
-        let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::top_down(egui::Align::Min)));
-        egui::Frame::popup(ui.style()).show(&mut child, |ui| {
-            ui.add(egui::Label::new(egui::RichText::new(format!("Could not open: {error}")).color(ui.visuals().error_fg_color)).wrap());
-        });
-    }
-
-    /// While the inspector is open, a click in view `view` (drawn in `rect`)
-    /// pins the ray under the pointer, and with Shift held the pin follows the
-    /// pointer; Ctrl+click (Cmd on macOS) pins and opens the inspector. A
-    /// double-click only resets the camera: it takes back its first click's pin.
-    pub(crate) fn inspect_input(&mut self, view: usize, response: &egui::Response, rect: egui::Rect, ui: &egui::Ui) {
-        if response.double_clicked() {
-            if let Some(saved) = self.pin_before_click.take() {
-                self.inspector.restore_pin(saved);
-            }
-            return;
-        }
-        let open = self.inspector.open;
-        let pos = if response.clicked() {
-            let pins = open || ui.input(|i| i.modifiers.command_only());
-            self.pin_before_click = pins.then(|| self.inspector.pin_snapshot());
-            response.interact_pointer_pos().filter(|_| pins)
-        } else if open && ui.input(|i| i.modifiers.shift_only()) && !response.dragged() {
-            response.hover_pos()
-        } else {
-            None
-        };
-        if let Some(pos) = pos {
-            let uv = (pos - rect.min) / rect.size();
-            self.inspector.pin_at(view, glam::DVec2::new(uv.x as f64, uv.y as f64));
-        }
-    }
-
-    /// Retraces the pinned ray of each inspected view (index, full-quality
-    /// parameters, image size) and asks for a frame to show new numbers.
-    pub(crate) fn update_inspector(&mut self, ctx: &egui::Context, views: &[(usize, RenderParams, [u32; 2])]) {
-        if self.inspector.update(self.volumes.cpu.as_deref(), views) {
-            ctx.request_repaint();
-        }
-    }
-}
-
-impl eframe::App for WorkbenchApp {
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        let ctx = ui.ctx().clone();
-        self.frame_counter += 1;
-        if let Some(cpu) = frame.info().cpu_usage {
-            self.timing.cpu.push(self.now(), cpu as f64 * 1e3);
-        }
-        let lost_now = self.device.restart.is_none()
-            && self.device.probe.as_ref().zip(self.wgpu_queue()).is_some_and(|(probe, queue)| probe.is_lost(queue));
-        let mut lost = self.device.lost.lock().unwrap_or_else(|e| e.into_inner()).clone();
-        if lost_now && lost.is_none() {
-            lost = Some("the device stopped working".to_owned());
-            // Also for `run`, which names the reason.
-            self.device.lost.lock().unwrap_or_else(|e| e.into_inner()).clone_from(&lost);
-        }
-        if let (Some(reason), None) = (lost, &self.device.restart) {
-            self.device_was_lost(&ctx, &reason);
-        }
-        if self.device.restart.is_some() && self.device.slot.is_some() {
-            // Nothing is painted on a lost device (egui-wgpu would panic):
-            // empty frames while the window closes and `run` opens a new one.
-            return;
-        }
-        self.poll_background_work(&ctx);
-        self.handle_dropped_files(&ctx);
-        self.follow_time(&ctx);
-        let key_moving = input::keyboard(self, &ctx);
-        if ctx.dragged_id().is_none() {
-            self.viewport.drag_start = None;
-        } else if self.viewport.drag_start.is_none() {
-            self.viewport.drag_start = Some(self.undo_state());
-        }
-        // A drag joins in the view, once this frame's panels have changed what they change.
-        self.viewport.interacting = self.viewport.interaction_preview && key_moving;
-        if let Some(start) = self.viewport.light_animation {
-            self.params.light_dir = animated_light(self.now() - start);
-            ctx.request_repaint();
-        }
-
-        egui::Panel::top("toolbar").show(ui, |ui| compare_panel::toolbar(self, ui));
-        egui::Panel::left("controls").resizable(true).default_size(330.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
-        });
-        egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
-        if self.time_frames().is_some() {
-            egui::Panel::bottom("time").resizable(false).show(ui, |ui| time::bar(self, ui));
-        }
-        if self.inspector.open {
-            egui::Panel::right("inspector").resizable(true).default_size(440.0).show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| inspector_panel::panel(&mut self.inspector, self.volumes.level_count(), ui));
-            });
-        }
-        // Closing the inspector (button, toolbar or I) takes its pin and overlay away.
-        if !self.inspector.open && self.inspector.pin.is_some() {
-            self.inspector.unpin();
-        }
-        if self.slices.open {
-            let sources = slice_viewer::SliceSources {
-                volume: self.volumes.cpu.as_deref(),
-                params: &self.params,
-                compare: &self.compare,
-                crop_enabled: self.cut.crop_enabled,
-                inspector_ray: self.inspector_ray().filter(|_| !self.compare.enabled),
-            };
-            egui::Panel::right("slices")
-                .resizable(true)
-                .default_size(300.0)
-                .show(ui, |ui| slice_viewer::panel(&mut self.slices, &sources, ui));
-        }
-        egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
-        if self.convergence.open || self.convergence.running.is_some() {
-            convergence::window(self, &ctx);
-        }
-        if self.gallery.open {
-            gallery::window(self, &ctx);
-        }
-
-        // A run of changes while something is held is one undo step.
-        let interacting =
-            self.viewport.light_animation.is_some() || self.time.playing || ctx.input(|i| i.pointer.any_down() || !i.keys_down.is_empty());
-        let state = self.undo_state();
-        self.history.observe(&state, interacting);
-        if let Some(slot) = &self.device.slot
-            && self.device.restart.is_none()
-        {
-            let notice = "The GPU device was lost and was recreated; the volume and parameters were kept.".to_owned();
-            slot.lock().unwrap_or_else(|e| e.into_inner()).session = Some(self.resume_options(notice));
-        }
-    }
-}
-
-fn scaled_size(rect: egui::Rect, ppp: f32, scale: f32) -> [u32; 2] {
-    [((rect.width() * ppp * scale).round() as u32).max(1), ((rect.height() * ppp * scale).round() as u32).max(1)]
-}
-
-/// eframe's wgpu set-up with the renderer's device features (timestamps) and limits.
-pub fn wgpu_configuration() -> egui_wgpu::WgpuConfiguration {
-    let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
-    setup.device_descriptor = Arc::new(|adapter: &wgpu::Adapter| device_descriptor(adapter));
-    egui_wgpu::WgpuConfiguration { wgpu_setup: egui_wgpu::WgpuSetup::CreateNew(setup), ..Default::default() }
-}
-
-/// Writes `session`'s volume and parameters as a preset in the user's config
-/// folder, and says how to open it again.
-fn save_recovered_session(session: Option<AppOptions>) {
-    let Some(session) = session else { return };
-    let Some(path) = recent::config_dir().map(|d| d.join("recovered-session.toml")) else { return };
-    let params = crate::params::RenderParams { volume: Some(presets::volume_for_preset(&session.volume, &path)), ..session.params };
-    let saved = path.parent().map_or(Ok(()), std::fs::create_dir_all).map_err(|e| e.to_string());
-    match saved.and_then(|()| crate::preset::save(&path, &params).map_err(|e| e.to_string())) {
-        Ok(()) => eprintln!(
-            "volwb: the GPU device was lost while a frame was drawn; the volume and parameters are in {0}: open them again with `volwb --preset {0}`",
-            path.display()
-        ),
-        Err(e) => eprintln!("volwb: the GPU device was lost while a frame was drawn, and the session could not be saved: {e}"),
-    }
-}
-
-/// Opens the workbench window. When its GPU device is lost, the window
-/// closes (or egui-wgpu panics while painting on the lost device) and a new
-/// one opens on a new device with the same session
-/// ([`WorkbenchApp::resume_options`]); eframe runs each on the same event loop.
-pub fn run(mut options: AppOptions) -> eframe::Result {
-    loop {
-        let slot = RestartSlot::default();
-        let app_slot = slot.clone();
-        let native = eframe::NativeOptions {
-            viewport: egui::ViewportBuilder::default().with_title("volwb").with_inner_size([1280.0, 800.0]).with_drag_and_drop(true),
-            renderer: eframe::Renderer::Wgpu,
-            wgpu_options: wgpu_configuration(),
-            run_and_return: true,
-            ..Default::default()
-        };
-        let app_options = options.clone();
-        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            eframe::run_native(
-                "volwb",
-                native,
-                Box::new(move |cc| Ok(Box::new(WorkbenchApp::new(cc, app_options).with_restart_slot(app_slot)))),
-            )
-        }));
-        let mut slot = slot.lock().unwrap_or_else(|e| e.into_inner());
-        let mut lost = slot.device_lost.as_ref().and_then(|l| l.lock().unwrap_or_else(|e| e.into_inner()).clone());
-        if let (None, Err(_), Some((device, queue))) = (&lost, &outcome, slot.device.take())
-            && crate::render::context::device_is_lost(&device, &queue)
-        {
-            lost = Some("the device stopped working".to_owned());
-        }
-        let next = match outcome {
-            Ok(result) => {
-                result?;
-                if !slot.restart {
-                    return Ok(());
-                }
-                slot.session.take()
-            }
-            // A panic with the device lost is egui-wgpu painting on it (a loss
-            // in the middle of a frame). winit cannot run its event loop again
-            // after a panic went through it: keep the session in a preset.
-            Err(_) if lost.is_some() => {
-                save_recovered_session(slot.session.take());
-                std::process::exit(1);
-            }
-            Err(panic) => std::panic::resume_unwind(panic),
-        };
-        let Some(mut next) = next else { return Ok(()) };
-        let recreations = next.resume.as_ref().map_or(0, |r| r.recreations);
-        if recreations > MAX_DEVICE_RECREATIONS {
-            eprintln!("volwb: the GPU device was lost again after {MAX_DEVICE_RECREATIONS} recreations; giving up");
-            return Ok(());
-        }
-        let reason = lost.unwrap_or_else(|| "unknown".to_owned());
-        eprintln!("volwb: the GPU device was lost ({reason}); opening the session again on a new device");
-        if let Some(resume) = &mut next.resume {
-            resume.notice = format!("The GPU device was lost ({reason}) and was recreated; the volume and parameters were kept.");
-        }
-        options = next;
     }
 }

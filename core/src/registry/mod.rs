@@ -9,8 +9,8 @@
 //!
 //! What is derived from the table: the preset keys and their order, reading
 //! and writing them (`preset.rs`: its messages come from the row's range),
-//! `--set`, the workbench's controls (`app/param_controls.rs`), compare
-//! overrides (`app/compare.rs`), the sweep axes (`bench/converge.rs`), where
+//! `--set`, the workbench's controls (`src/app/controls/mod.rs`), compare
+//! overrides (`src/app/compare/`), the sweep axes (`bench/converge.rs`), where
 //! bench varies a key (`bench/cases.rs`), and the shader's view of it: the
 //! uniform members and pipeline constants generated into the WGSL, and the
 //! words written for them (`render/gpu_data.rs`, `render/raymarch.rs`).

@@ -1,0 +1,189 @@
+//! Compare controls: the toolbar (compare on/off, layout, linked camera,
+//! split position, difference gain) and, in the side panel, each view's
+//! overrides of the shared parameters.
+
+use egui::RichText;
+
+use crate::metrics::MAX_DIFF_GAIN;
+use crate::params::{RenderParams, Stage};
+use crate::registry::{self, Control, Value};
+
+use crate::app::WorkbenchApp;
+use crate::app::compare::{Layout, Overrides, VIEW_NAMES};
+use crate::app::controls::value_control;
+
+/// The strip above the view.
+pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    ui.horizontal(|ui| {
+        ui.toggle_value(&mut app.inspector.open, "Ray inspector (I)")
+            .on_hover_text("Click a pixel to pin its ray; Shift follows the pointer");
+        ui.toggle_value(&mut app.slices.open, "Volume slices")
+            .on_hover_text("The 3D view with axial, coronal and sagittal slices sharing a crosshair, at any mip level");
+        ui.toggle_value(&mut app.convergence.open, "Step convergence")
+            .on_hover_text("PSNR and GPU time against steps, shadow steps or shadow mip");
+        ui.separator();
+        ui.checkbox(&mut app.compare.enabled, "Compare (C)");
+        ui.add_enabled_ui(app.compare.enabled, |ui| {
+            let label = ui.label("Layout");
+            egui::ComboBox::from_id_salt("compare layout")
+                .selected_text(app.compare.layout.title())
+                .show_ui(ui, |ui| {
+                    for layout in Layout::ALL {
+                        ui.selectable_value(&mut app.compare.layout, layout, layout.title());
+                    }
+                })
+                .response
+                .labelled_by(label.id);
+            let mut linked = app.compare.settings.linked_camera;
+            if ui.checkbox(&mut linked, "Link cameras").on_hover_text("Unlinked, dragging in a view orbits that view's camera").changed() {
+                let camera = app.params.camera.clone();
+                app.compare.settings.set_linked(linked, &camera);
+            }
+            match app.compare.layout {
+                Layout::Split => {
+                    let label = ui.label("Divider");
+                    ui.add(egui::Slider::new(&mut app.compare.split, 0.0..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
+                        .labelled_by(label.id);
+                }
+                Layout::Difference => {
+                    let label = ui.label("Gain");
+                    if ui
+                        .add(egui::Slider::new(&mut app.compare.diff_gain, 1.0..=MAX_DIFF_GAIN).logarithmic(true).prefix("x "))
+                        .labelled_by(label.id)
+                        .changed()
+                    {
+                        app.compare.diff_gain_auto = false;
+                    }
+                    ui.checkbox(&mut app.compare.diff_gain_auto, "fit")
+                        .on_hover_text("Fit the gain to the difference: its 99th percentile at 3/4 of full scale");
+                    // With compare off there are no views to compare: no stale figure.
+                    let psnr = match app.compare.psnr.filter(|_| app.compare.enabled) {
+                        Some(p) => format!("PSNR A vs B: {:.2} dB", p.db),
+                        None if app.compare.enabled => "PSNR A vs B: ...".to_owned(),
+                        None => "PSNR A vs B: --".to_owned(),
+                    };
+                    ui.label(RichText::new(psnr).monospace());
+                }
+                _ => {}
+            }
+        });
+    });
+}
+
+/// The side panel's per-view overrides (shown while compare is on).
+pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    ui.label(RichText::new("Each view renders the shared parameters with its own overrides").weak());
+    let level_count = app.level_count();
+    let data_range = app.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
+    let count = app.compare.layout.view_count();
+    let presets: Vec<_> = app.presets.entries.iter().filter(|e| e.error.is_none()).map(|e| (e.name.clone(), e.path.clone())).collect();
+    for (i, name) in VIEW_NAMES.iter().copied().enumerate().take(count) {
+        let mut from_preset = None;
+        let shared = &app.params;
+        let notice = &mut app.clamp_notice;
+        let overrides = &mut app.compare.settings.views[i].overrides;
+        egui::CollapsingHeader::new(format!("View {name}: {}", overrides.summary()))
+            .id_salt(("compare view settings", i))
+            .default_open(i < 2)
+            .show(ui, |ui| {
+                override_grid(ui, name, overrides, shared, level_count, data_range, notice);
+                ui.horizontal(|ui| {
+                    if ui.button("Clear").on_hover_text("Use the shared parameters").clicked() {
+                        *overrides = Overrides::default();
+                    }
+                    egui::ComboBox::from_id_salt(("view from preset", i))
+                        .selected_text("From preset...")
+                        .show_ui(ui, |ui| {
+                            for (preset_name, path) in &presets {
+                                if ui.selectable_label(false, preset_name).clicked() {
+                                    from_preset = Some(path.clone());
+                                }
+                            }
+                        })
+                        .response
+                        .accessible_name(format!("View {name} overrides from a preset"))
+                        .on_hover_text("Override the stage and every overridable key with a preset's");
+                });
+            });
+        if let Some(path) = from_preset {
+            match crate::preset::load(&path) {
+                Ok(p) => app.compare.settings.views[i].overrides = Overrides::from_difference(&app.params, &p),
+                Err(e) => app.presets.error = Some(format!("Not loaded, nothing changed: {e}")),
+            }
+        }
+    }
+}
+
+/// One checkbox per overridable key; its value widget is live while checked
+/// and shows the shared value (where a new override starts) while not.
+#[allow(clippy::too_many_arguments)]
+fn override_grid(
+    ui: &mut egui::Ui,
+    view: &str,
+    o: &mut Overrides,
+    shared: &RenderParams,
+    level_count: u32,
+    data_range: Option<[f32; 2]>,
+    notice: &mut Option<String>,
+) {
+    egui::Grid::new(("overrides", view)).num_columns(2).show(ui, |ui| {
+        override_row(ui, "Stage", &mut o.stage, shared.stage, |ui, v| {
+            egui::ComboBox::from_id_salt(("override stage", view))
+                .selected_text(format!("{} {}", v.number(), v.name()))
+                .show_ui(ui, |ui| {
+                    for s in Stage::ALL {
+                        ui.selectable_value(v, s, format!("{} {}", s.number(), s.name()));
+                    }
+                })
+                .response
+                .accessible_name(format!("View {view} stage"));
+        });
+        for row in registry::compare_rows() {
+            // A mip level shows the level actually used.
+            let shared_value = match row.control {
+                Control::MipLevel => Some(Value::Int(shared.effective_shadow_mip(level_count))),
+                _ => row.get(shared),
+            };
+            let Some(shared_value) = shared_value else { continue };
+            let mut value = o.values.get(row.key).copied();
+            let name = format!("View {view} {}", row.name().replace('_', " "));
+            override_row(ui, row.label, &mut value, shared_value, |ui, v| value_control(ui, row, v, &name, None, level_count, notice));
+            match value {
+                Some(v) => o.values.insert(row.key, v),
+                None => o.values.remove(row.key),
+            };
+        }
+        override_row(ui, "Iso value", &mut o.iso_value, shared.effective_iso_value(data_range), |ui, v| {
+            ui.add(egui::DragValue::new(v).speed(0.01 * data_range.map_or(1.0, |r| (r[1] - r[0]).max(1.0))))
+                .accessible_name(format!("View {view} iso value"));
+        });
+        if let Some(range) = data_range {
+            // The view's own TF: its range here (window/level against the
+            // shared TF); a preset's whole TF comes with "From preset".
+            override_row(ui, "Transfer function", &mut o.transfer, shared.transfer.clone(), |ui, t| {
+                let [mut lo, mut hi] = t.effective_range(range);
+                let speed = 0.002 * (range[1] - range[0]).max(1.0);
+                let a = ui.add(egui::DragValue::new(&mut lo).speed(speed).prefix("lo ")).accessible_name(format!("View {view} TF low"));
+                let b = ui.add(egui::DragValue::new(&mut hi).speed(speed).prefix("hi ")).accessible_name(format!("View {view} TF high"));
+                if (a.changed() || b.changed()) && lo < hi {
+                    t.range = Some([lo, hi]);
+                }
+            });
+        }
+    });
+}
+
+fn override_row<T: Clone>(ui: &mut egui::Ui, name: &str, value: &mut Option<T>, default: T, widget: impl FnOnce(&mut egui::Ui, &mut T)) {
+    let mut on = value.is_some();
+    if ui.checkbox(&mut on, name).changed() {
+        *value = on.then(|| default.clone());
+    }
+    match value {
+        Some(v) => widget(ui, v),
+        None => {
+            let mut shown = default;
+            ui.add_enabled_ui(false, |ui| widget(ui, &mut shown));
+        }
+    }
+    ui.end_row();
+}
