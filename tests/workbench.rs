@@ -221,7 +221,7 @@ fn broken_shader_keeps_the_last_good_pipeline() {
     let line = "let dt = ray.tmax - ray.tmin;";
     assert!(SHADER_SOURCE.contains(line), "the test breaks this line of the shader: {line}");
     let broken = SHADER_SOURCE.replace(line, "let dt = ray.tmax - ;");
-    let err = harness.state_mut().reload_shader_source(&broken).unwrap_err();
+    let err = harness.state_mut().reload_shader_source(&broken).unwrap_err().to_string();
     assert!(err.contains("raymarch.wgsl"), "{err}");
     harness.run();
     assert!(harness.state().shader.error.is_some());
@@ -1210,7 +1210,7 @@ fn a_toml_argument_opens_as_a_preset_with_its_volume() {
         preset.as_os_str(),
         preset.as_os_str(),
     ]);
-    let err = volwb::app::start::options_from_cli(&cli).unwrap_err();
+    let err = volwb::app::start::options_from_cli(&cli).unwrap_err().to_string();
     assert!(err.contains("--preset"), "{err}");
     // And a .toml handed to the volume loader says it is a preset.
     let loaded = volwb::app::volumes::loader::load_now(&preset.display().to_string());

@@ -101,19 +101,32 @@ impl ShaderWatcher {
     }
 }
 
+/// Why a shader reload kept the last good pipeline.
+#[derive(thiserror::Error, Debug)]
+pub enum ReloadError {
+    #[error("no wgpu device")]
+    NoDevice,
+    #[error("the view resources are missing")]
+    NoViewResources,
+    /// The new source does not validate or build (naga's message, mapped to
+    /// the shader file and line).
+    #[error(transparent)]
+    Shader(#[from] crate::render::RenderError),
+}
+
 impl crate::app::WorkbenchApp {
     /// Rebuilds the raymarch pipeline from `source` (joined WGSL: the hot
     /// reload's, or [`crate::render::raymarch::SHADER_SOURCE`]); on error the
     /// last good pipeline keeps drawing and the error is shown.
-    pub fn reload_shader_source(&mut self, source: impl AsRef<str>) -> Result<(), String> {
+    pub fn reload_shader_source(&mut self, source: impl AsRef<str>) -> Result<(), ReloadError> {
         let source = source.as_ref();
-        let Some(rs) = self.render_state.clone() else { return Err("no wgpu device".to_owned()) };
+        let Some(rs) = self.render_state.clone() else { return Err(ReloadError::NoDevice) };
         let path = self.shader.watcher.path.display().to_string();
         let result = {
             let mut renderer = rs.renderer.write();
             match renderer.callback_resources.get_mut::<ViewResources>() {
-                Some(resources) => resources.reload_shader(&rs.device, source, &path).map_err(|e| e.to_string()),
-                None => Err("the view resources are missing".to_owned()),
+                Some(resources) => resources.reload_shader(&rs.device, source, &path).map_err(ReloadError::from),
+                None => Err(ReloadError::NoViewResources),
             }
         };
         match &result {
@@ -121,7 +134,7 @@ impl crate::app::WorkbenchApp {
                 self.shader.error = None;
                 self.shader.reloads += 1;
             }
-            Err(e) => self.shader.error = Some(e.clone()),
+            Err(e) => self.shader.error = Some(e.to_string()),
         }
         result
     }

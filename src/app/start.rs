@@ -25,9 +25,25 @@ pub struct StartArgs {
     pub labels: Option<String>,
 }
 
+/// Why the workbench's arguments cannot start it: each a one-line message,
+/// and `main` exits with code 2.
+#[derive(thiserror::Error, Debug)]
+pub enum StartError {
+    #[error("{0} is a preset, not a volume: give one preset with --preset, and a volume file or builtin:house<N>")]
+    TwoPresets(String),
+    #[error(transparent)]
+    Preset(#[from] crate::preset::PresetError),
+    #[error("{0}: no such file or folder (the subcommands are render, bench and converge)")]
+    NoVolume(String),
+    #[error("--labels {0}: no such file or folder")]
+    NoLabels(String),
+    #[error("--compare {0}: expected one of 2, 3, 4, grid, split, diff")]
+    BadLayout(String),
+}
+
 /// The options the arguments ask for (a parsed `&Cli` converts into
 /// [`StartArgs`]), or the one-line error to exit with (code 2).
-pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String> {
+pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, StartError> {
     let args: StartArgs = args.into();
     let mut options = AppOptions::default();
     let mut volume = args.volume.clone();
@@ -36,13 +52,13 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String
         && presets::is_preset_file(Path::new(v))
     {
         if preset_path.is_some() {
-            return Err(format!("{v} is a preset, not a volume: give one preset with --preset, and a volume file or builtin:house<N>"));
+            return Err(StartError::TwoPresets(v.to_owned()));
         }
         preset_path = Some(v.into());
         volume = None;
     }
     if let Some(path) = &preset_path {
-        let params = crate::preset::load(path).map_err(|e| e.to_string())?;
+        let params = crate::preset::load(path)?;
         if let Some(v) = &params.volume {
             options.volume = resolve_relative(v, Some(path));
         }
@@ -52,14 +68,14 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String
     if let Some(v) = volume {
         // A mistyped subcommand lands here too (`volwb rendr ...`).
         if !v.starts_with("builtin:") && !Path::new(&v).exists() {
-            return Err(format!("{}: no such file or folder (the subcommands are render, bench and converge)", one_line(&v)));
+            return Err(StartError::NoVolume(one_line(&v)));
         }
         options.volume = v;
     }
     if let Some(labels) = &args.labels {
         let path = Path::new(labels);
         if !path.exists() {
-            return Err(format!("--labels {}: no such file or folder", one_line(labels)));
+            return Err(StartError::NoLabels(one_line(labels)));
         }
         // Absolute, so that a preset's folder does not move it.
         let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
@@ -68,14 +84,14 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, String
     // Without a preset, a scalar volume starts from parameters fitted to it.
     options.fit_new_volumes = preset_path.is_none();
     for path in args.compare_presets.iter().take(MAX_VIEWS - 1) {
-        let p = crate::preset::load(path).map_err(|e| e.to_string())?;
+        let p = crate::preset::load(path)?;
         options.view_overrides.push(Overrides::from_difference(&options.params, &p));
     }
     let default_layout = (!options.view_overrides.is_empty()).then(|| (options.view_overrides.len() + 1).to_string());
     if let Some(name) = args.compare.as_ref().or(default_layout.as_ref()) {
         match Layout::from_name(name) {
             Some(layout) => options.compare = Some(layout),
-            None => return Err(format!("--compare {name}: expected one of 2, 3, 4, grid, split, diff")),
+            None => return Err(StartError::BadLayout(name.clone())),
         }
     }
     Ok(options)
@@ -104,7 +120,7 @@ mod tests {
         let options = options_from_cli(volume(preset)).unwrap();
         assert_eq!(options.preset_path.as_deref(), Some(Path::new(preset)));
         assert_eq!(options.params.stage, crate::params::Stage::Shadows);
-        let err = options_from_cli(StartArgs { preset: Some(preset.into()), ..volume(preset) }).unwrap_err();
+        let err = options_from_cli(StartArgs { preset: Some(preset.into()), ..volume(preset) }).unwrap_err().to_string();
         assert!(err.contains("is a preset") && err.contains("--preset"), "{err}");
         let options = options_from_cli(volume("builtin:house64")).unwrap();
         assert_eq!((options.volume.as_str(), options.preset_path, options.fit_new_volumes), ("builtin:house64", None, true));
@@ -114,7 +130,7 @@ mod tests {
     #[test]
     fn a_volume_that_is_not_there_is_refused_before_a_window_opens() {
         // A mistyped subcommand lands here as a volume.
-        let err = options_from_cli(volume("rendr")).unwrap_err();
+        let err = options_from_cli(volume("rendr")).unwrap_err().to_string();
         assert!(err.contains("rendr: no such file") && err.contains("render, bench and converge"), "{err}");
         let data = concat!(env!("CARGO_MANIFEST_DIR"), "/data/house64");
         assert_eq!(options_from_cli(volume(data)).unwrap().volume, data);
@@ -126,7 +142,7 @@ mod tests {
         let labels = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scalar/headsq_labels.nii.gz");
         let options = options_from_cli(StartArgs { labels: Some(labels.into()), ..volume(head) }).unwrap();
         assert_eq!(options.params.label_volume.as_deref(), Some(labels));
-        let err = options_from_cli(StartArgs { labels: Some("no-such-labels.nii".into()), ..volume(head) }).unwrap_err();
+        let err = options_from_cli(StartArgs { labels: Some("no-such-labels.nii".into()), ..volume(head) }).unwrap_err().to_string();
         assert!(err.starts_with("--labels no-such-labels.nii: no such file"), "{err}");
     }
 }
