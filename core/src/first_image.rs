@@ -16,6 +16,12 @@
 //! - The camera looks from yaw 30, pitch 20 with a 45 degree field of view,
 //!   near enough for the box's bounding sphere to fill the view's height.
 //!
+//! - A DICOM MONOCHROME1 scan (high values show dark) gets the default grey
+//!   ramp mirrored (low values white and opaque) over the 1st to 99.5th
+//!   percentile window; its values are as stored.
+//! - Voxels the file marks as padding (DICOM PixelPaddingValue) are left out
+//!   of the percentiles, the threshold and the range.
+//!
 //! An RGBA volume keeps the parameters it is given.
 
 use glam::Vec3;
@@ -27,10 +33,31 @@ use crate::volume::{Volume, VoxelData};
 /// The starting parameters for `volume`, from `base` (what the workbench has).
 pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
     let VoxelData::Scalar(data) = &volume.data else { return base.clone() };
-    let sample = subsample(&data.values, 1 << 18);
+    // The range the TF defaults to: without the file's padding, whose voxels the window and
+    // the threshold leave out too.
+    let data_range = volume.data_range().unwrap_or(data.range);
+    let mut sample = subsample(&data.values, 1 << 18);
+    if volume.display.default_range.is_some() {
+        let kept: Vec<f32> = sample.iter().copied().filter(|v| (data_range[0]..=data_range[1]).contains(v)).collect();
+        if !kept.is_empty() {
+            sample = kept;
+        }
+    }
     let pct = |q: f64| sample[((sample.len() - 1) as f64 * q).round() as usize];
-    let hounsfield = pct(0.05) < -500.0 && data.range[1] > 500.0;
-    let transfer = if hounsfield {
+    let hounsfield = pct(0.05) < -500.0 && data_range[1] > 500.0;
+    let transfer = if volume.display.inverted {
+        // MONOCHROME1 (high values show dark): the default grey ramp mirrored, low values
+        // white and opaque, over the window of the values.
+        let (lo, hi) = (pct(0.01), pct(0.995));
+        let range = if lo < hi { [lo, hi] } else { data_range };
+        let grey = Transfer::default();
+        Transfer {
+            range: (range[0] < range[1]).then_some(range),
+            opacity: grey.opacity.iter().rev().map(|&[x, a]| [1.0 - x, a]).collect(),
+            color: grey.color.iter().rev().map(|&[x, r, g, b]| [1.0 - x, r, g, b]).collect(),
+            gradient_opacity: None,
+        }
+    } else if hounsfield {
         // x = (HU + 1000) / 3000: fat -100 HU at 0.30, soft tissue 0-100 at
         // 0.33-0.37, bone from 300 HU at 0.43.
         Transfer {
@@ -41,7 +68,7 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
         }
     } else {
         let (lo, hi) = (pct(0.01), pct(0.995));
-        let range = if lo < hi { [lo, hi] } else { data.range };
+        let range = if lo < hi { [lo, hi] } else { data_range };
         // Transparent up to the foreground's threshold (Otsu's, between the
         // background's values and the rest), then a ramp.
         let t = if range[0] < range[1] { ((otsu(&sample, range) - range[0]) / (range[1] - range[0])).clamp(0.02, 0.8) } else { 0.2 };
@@ -52,7 +79,7 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
             gradient_opacity: None,
         }
     };
-    let tf_range = transfer.effective_range(data.range);
+    let tf_range = transfer.effective_range(data_range);
     let mean_alpha = sample.iter().map(|&v| transfer.alpha_at(Transfer::position(tf_range, v)) as f64).sum::<f64>() / sample.len() as f64;
     let h = volume.box_half_extent();
     // An optical depth of about 3 across the box (2 max(h) long) for the mean voxel.
@@ -170,6 +197,19 @@ mod tests {
         let mr = Volume::scalar([2, 2, 2], (0..8).map(|i| i as f32 * 10.0).collect(), "mr");
         let p = starting_params(&mr, &RenderParams::default());
         assert_eq!((p.stage, p.shading, p.transfer.range), (Stage::Composite, true, Some([0.0, 70.0])));
+        // MONOCHROME1: the default grey ramp mirrored over the window; the values are not.
+        let mut xray = mr.clone();
+        xray.display.inverted = true;
+        let p = starting_params(&xray, &RenderParams::default());
+        assert_eq!(p.transfer.range, Some([0.0, 70.0]));
+        assert_eq!((p.transfer.alpha_at(0.0), p.transfer.alpha_at(1.0)), (1.0, 0.0));
+        assert_eq!((p.transfer.rgb_at(0.0), p.transfer.rgb_at(1.0)), (Vec3::ONE, Vec3::ZERO));
+        assert!(xray.scalar_data() == mr.scalar_data());
+        // Padding kept out of the range: the window is that of the other values.
+        let mut padded = Volume::scalar([2, 2, 2], vec![-2000.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0], "padded");
+        padded.display.default_range = Some([10.0, 70.0]);
+        assert_eq!(padded.data_range(), Some([10.0, 70.0]));
+        assert_eq!(starting_params(&padded, &RenderParams::default()).transfer.range, Some([10.0, 70.0]));
         let house = crate::volume::house::house(8);
         let base = RenderParams { steps: 77, ..RenderParams::default() };
         assert_eq!(starting_params(&house, &base), base);

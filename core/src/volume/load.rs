@@ -141,10 +141,13 @@ fn read_counted(path: &Path, size: u64) -> Result<Vec<u8>, VolumeError> {
     Ok(bytes)
 }
 
-/// A loaded scalar field as a volume (spacing and notes kept); a 4D field becomes a series of frames (SPEC §8 `time`).
+/// A loaded scalar field as a volume (spacing, notes and display hints kept); a 4D field becomes a
+/// series of frames (SPEC §8 `time`), a colour image (DICOM RGB) an RGBA volume.
 fn from_field(field: ScalarField, source: &str) -> Volume {
     let per_frame: usize = field.dims.iter().map(|&d| d as usize).product();
-    let mut volume = if field.frames > 1 {
+    let mut volume = if let Some(rgba) = field.extras.rgba {
+        Volume::new(field.dims, rgba, source)
+    } else if field.frames > 1 {
         let frames = field.values.chunks_exact(per_frame).map(<[f32]>::to_vec).collect();
         Volume::series(field.dims, frames, source)
     } else {
@@ -152,6 +155,7 @@ fn from_field(field: ScalarField, source: &str) -> Volume {
     };
     volume.spacing = glam::Vec3::from_array(field.spacing);
     volume.notes = field.notes;
+    volume.display = field.extras.display;
     volume
 }
 

@@ -81,6 +81,18 @@ pub enum VoxelData {
     Scalar(ScalarData),
 }
 
+/// How a file says its values are meant to be shown (issue 26): where the workbench starts and
+/// the range the TF defaults to. The voxels themselves are as the file stores them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DisplayHints {
+    /// DICOM MONOCHROME1: high values are shown dark, so the workbench starts a scan opened
+    /// without a preset with an inverted grey ramp ([`crate::first_image`]).
+    pub inverted: bool,
+    /// The range the TF defaults to when it is not the values' whole range: the range of the
+    /// values that are not DICOM PixelPaddingValue. `None`: [`ScalarData::range`].
+    pub default_range: Option<[f32; 2]>,
+}
+
 /// A volume, x fastest, then y (up), then z.
 #[derive(Clone, PartialEq)]
 pub struct Volume {
@@ -99,6 +111,8 @@ pub struct Volume {
     pub labels: Option<std::sync::Arc<labels::LabelVolume>>,
     /// SPEC §8: every frame of a 4D scalar volume (`data` holds the current one).
     pub frames: Option<std::sync::Arc<TimeFrames>>,
+    /// How the file says its values are shown (default: as they are).
+    pub display: DisplayHints,
 }
 
 /// The frames of a 4D scalar volume (SPEC §8 `time`): each frame's values,
@@ -152,6 +166,7 @@ impl Volume {
             notes: Vec::new(),
             labels: None,
             frames: None,
+            display: DisplayHints::default(),
         }
     }
 
@@ -169,6 +184,7 @@ impl Volume {
             notes: Vec::new(),
             labels: None,
             frames: None,
+            display: DisplayHints::default(),
         }
     }
 
@@ -193,6 +209,7 @@ impl Volume {
             notes: Vec::new(),
             labels: None,
             frames: Some(std::sync::Arc::new(series)),
+            display: DisplayHints::default(),
         }
     }
 
@@ -254,9 +271,11 @@ impl Volume {
         matches!(self.data, VoxelData::Scalar(_))
     }
 
-    /// The data-value range of a scalar volume, `None` for RGBA.
+    /// The data-value range the TF defaults to for a scalar volume, `None` for RGBA: the values'
+    /// range ([`ScalarData::range`]), or [`DisplayHints::default_range`] when the file keeps
+    /// padding out of it.
     pub fn data_range(&self) -> Option<[f32; 2]> {
-        self.scalar_data().map(|s| s.range)
+        self.scalar_data().map(|s| self.display.default_range.unwrap_or(s.range))
     }
 
     /// "RGBA8" or "scalar", for messages.
@@ -310,6 +329,7 @@ impl Volume {
         };
         v.spacing = self.spacing;
         v.notes = self.notes.clone();
+        v.display = self.display;
         v
     }
 

@@ -171,7 +171,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         b
     };
     let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes })
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: Default::default() })
 }
 
 #[cfg(test)]

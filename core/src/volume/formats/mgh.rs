@@ -98,7 +98,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         notes.push(format!("4D MGH: {frames} frames"));
     }
     let values = decode_values(path, &bytes, dims, ty, true, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes })
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: Default::default() })
 }
 
 #[cfg(test)]

@@ -136,6 +136,18 @@ pub struct ScalarField {
     pub stored_type: ScalarType,
     /// One-line facts for the UI ("4D file: 3 frames", "NIfTI scl_slope 2.5 applied", ...).
     pub notes: Vec<String>,
+    /// What the file says beyond its values (DICOM: MONOCHROME1, padding, a colour image).
+    pub extras: FieldExtras,
+}
+
+/// What a scalar file says beyond its values; most formats say nothing.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FieldExtras {
+    /// How the values are meant to be shown ([`crate::volume::Volume::display`]).
+    pub display: crate::volume::DisplayHints,
+    /// A colour image (DICOM RGB or YBR): its straight RGBA8 voxels, `dims` of them, and then
+    /// [`ScalarField::values`] is empty. The volume opens as an RGBA volume.
+    pub rgba: Option<Vec<crate::volume::Voxel>>,
 }
 
 impl ScalarField {

@@ -278,7 +278,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let pix: [f64; 3] = std::array::from_fn(|k| if k < ndim { h.pixdim[k + 1] } else { 1.0 });
     let spacing = sanitize_spacing(pix, "pixdim", &mut notes);
     let values = decode_values(path, &bytes, dims, ty, big_endian, s, i)?;
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes })
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: Default::default() })
 }
 
 #[cfg(test)]

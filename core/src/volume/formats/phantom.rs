@@ -109,6 +109,7 @@ pub fn phantom(n: u32) -> ScalarField {
         frames: 1,
         stored_type: ScalarType::I16,
         notes: vec!["3D Shepp-Logan phantom (Kak-Slaney), intensities x1000 as int16".into()],
+        extras: Default::default(),
     }
 }
 

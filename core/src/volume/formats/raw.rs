@@ -45,7 +45,7 @@ pub fn load(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) ->
     let mut bytes = Vec::with_capacity(expected as usize);
     read_at(path, 0, expected, &mut bytes)?;
     let values = decode_values(path, &bytes, dims, ty, false, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing: [1.0; 3], values, frames: 1, stored_type: ty, notes: Vec::new() })
+    Ok(ScalarField { dims, spacing: [1.0; 3], values, frames: 1, stored_type: ty, notes: Vec::new(), extras: Default::default() })
 }
 
 #[cfg(test)]

@@ -33,7 +33,8 @@
 //! overlays, are dropped. Native PixelData must hold Rows x Columns x frames cells (plus one byte
 //! of padding to an even length); bytes after the pixel data that are not DICOM elements are
 //! dropped with a note. MONOCHROME1 data is kept as stored (low values are what viewers show
-//! bright), with a note.
+//! bright), with a note, and the volume says so ([`crate::volume::DisplayHints::inverted`]): the
+//! workbench starts it with an inverted grey ramp.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -42,7 +43,8 @@ use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions, Tag};
 use dicom_pixeldata::{DecodedPixelData, PixelDecoder};
 
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err, sanitize_spacing,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err,
+    sanitize_spacing,
 };
 
 mod header;
@@ -294,8 +296,10 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     if first.bits == 1 {
         notes.push("BitsAllocated 1: packed bits read as 0 and 1".into());
     }
+    let mut extras = FieldExtras::default();
     if first.photometric.eq_ignore_ascii_case("MONOCHROME1") {
-        notes.push("MONOCHROME1: values kept as stored (DICOM viewers show low values bright; a TF can invert)".into());
+        extras.display.inverted = true;
+        notes.push("MONOCHROME1: values kept as stored (high values show dark: the workbench starts with an inverted grey ramp)".into());
     }
     for s in chosen.iter().filter(|s| s.trailing > 0) {
         notes.push(format!("{}: {} bytes after the pixel data that are not DICOM elements were ignored", name(&s.path), s.trailing));
@@ -305,5 +309,5 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     } else {
         notes.push(format!("DICOM series {uid}: {} slices", planes.len()));
     }
-    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes })
+    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes, extras })
 }

@@ -282,6 +282,7 @@ fn monochrome1_and_trailing_bytes_are_notes() {
     let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
     assert_eq!(f.values, plain.values, "kept as stored");
     assert!(f.notes.iter().any(|n| n.starts_with("MONOCHROME1: values kept as stored")), "{:?}", f.notes);
+    assert!(f.extras.display.inverted && !plain.extras.display.inverted, "the volume says it is MONOCHROME1");
     assert!(
         f.notes.iter().any(|n| n == "MR_small.dcm: 37 bytes after the pixel data that are not DICOM elements were ignored"),
         "{:?}",
