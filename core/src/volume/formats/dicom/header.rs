@@ -17,6 +17,8 @@ pub(super) const BITS_ALLOCATED: Tag = Tag(0x0028, 0x0100);
 pub(super) const BITS_STORED: Tag = Tag(0x0028, 0x0101);
 pub(super) const HIGH_BIT: Tag = Tag(0x0028, 0x0102);
 pub(super) const PIXEL_REPRESENTATION: Tag = Tag(0x0028, 0x0103);
+pub(super) const PIXEL_PADDING_VALUE: Tag = Tag(0x0028, 0x0120);
+pub(super) const PIXEL_PADDING_RANGE_LIMIT: Tag = Tag(0x0028, 0x0121);
 pub(super) const RESCALE_INTERCEPT: Tag = Tag(0x0028, 0x1052);
 pub(super) const RESCALE_SLOPE: Tag = Tag(0x0028, 0x1053);
 pub(super) const SLICE_THICKNESS: Tag = Tag(0x0018, 0x0050);
@@ -54,6 +56,8 @@ pub(super) struct Slice {
     pub(super) intercept: f64,
     pub(super) thickness: Option<f64>,
     pub(super) spacing_between: Option<f64>,
+    /// PixelPaddingValue and PixelPaddingRangeLimit, in stored units (signed when the pixels are).
+    pub(super) padding: Option<(i64, Option<i64>)>,
     /// Per frame (enhanced multi-frame): the position and rescale of its functional groups.
     pub(super) frame_positions: Option<Vec<Option<[f64; 3]>>>,
     pub(super) frame_rescale: Vec<Option<(f64, f64)>>,
@@ -192,6 +196,11 @@ pub(super) fn read_header(path: &Path, bytes: FileBytes, walked: &dicom_lengths:
             .map(|f| group(Some(f), PLANE_POSITION_SEQUENCE).and_then(|g| floats(g, IMAGE_POSITION_PATIENT)).and_then(finite))
             .collect()
     });
+    let signed = int(&obj, PIXEL_REPRESENTATION) == Some(1);
+    let bits = int(&obj, BITS_ALLOCATED).and_then(|b| u16::try_from(b).ok()).unwrap_or(0);
+    // Writers store these as US (or UN) for signed pixels too: the cell's bits, read as signed.
+    let stored = |v: i64| if signed && (2..=32).contains(&bits) && v >= 1 << (bits - 1) && v < 1 << bits { v - (1 << bits) } else { v };
+    let padding = int(&obj, PIXEL_PADDING_VALUE).map(|v| (stored(v), int(&obj, PIXEL_PADDING_RANGE_LIMIT).map(stored)));
     Some(Slice {
         path: path.to_owned(),
         series: text(&obj, SERIES_INSTANCE_UID).unwrap_or_default(),
@@ -205,10 +214,10 @@ pub(super) fn read_header(path: &Path, bytes: FileBytes, walked: &dicom_lengths:
         pixel_spacing: floats(&obj, PIXEL_SPACING)
             .or_else(|| in_groups(PIXEL_MEASURES_SEQUENCE, PIXEL_SPACING))
             .and_then(|v| v.try_into().ok()),
-        bits: int(&obj, BITS_ALLOCATED).and_then(|b| u16::try_from(b).ok()).unwrap_or(0),
+        bits,
         bits_stored: int(&obj, BITS_STORED).and_then(|b| u16::try_from(b).ok()).unwrap_or(0),
         high_bit: int(&obj, HIGH_BIT).and_then(|b| u16::try_from(b).ok()).unwrap_or(0),
-        signed: int(&obj, PIXEL_REPRESENTATION) == Some(1),
+        signed,
         samples: int(&obj, SAMPLES_PER_PIXEL).and_then(|s| u16::try_from(s).ok()).unwrap_or(1),
         photometric: text(&obj, PHOTOMETRIC_INTERPRETATION).unwrap_or_default(),
         frames: int(&obj, NUMBER_OF_FRAMES).and_then(|f| u32::try_from(f).ok()).unwrap_or(1),
@@ -217,6 +226,7 @@ pub(super) fn read_header(path: &Path, bytes: FileBytes, walked: &dicom_lengths:
         thickness: float(&obj, SLICE_THICKNESS).or_else(|| in_groups(PIXEL_MEASURES_SEQUENCE, SLICE_THICKNESS)?.first().copied()),
         spacing_between: float(&obj, SPACING_BETWEEN_SLICES)
             .or_else(|| in_groups(PIXEL_MEASURES_SEQUENCE, SPACING_BETWEEN_SLICES)?.first().copied()),
+        padding,
         frame_positions,
         frame_rescale: per_frame.iter().map(|f| rescale(Some(f))).collect(),
         grid_offsets: floats(&obj, GRID_FRAME_OFFSET_VECTOR),

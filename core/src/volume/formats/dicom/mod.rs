@@ -8,7 +8,10 @@
 //! slices are sorted by ImagePositionPatient projected on the slice normal
 //! `cross(row direction, column direction)` of ImageOrientationPatient, ascending; every slice must
 //! have the same size, orientation, pixel spacing and pixel format. Each slice's own
-//! RescaleSlope/RescaleIntercept are applied (1 and 0 when absent). Spacing: x = PixelSpacing[1]
+//! RescaleSlope/RescaleIntercept are applied (1 and 0 when absent). Voxels that are
+//! PixelPaddingValue (or between it and PixelPaddingRangeLimit), in stored units rescaled like
+//! the pixels, keep their values but are left out of the range the TF defaults to
+//! ([`crate::volume::DisplayHints::default_range`]), with a note that counts them. Spacing: x = PixelSpacing[1]
 //! (the column spacing), y = PixelSpacing[0] (the row spacing), z = the mean distance between
 //! consecutive slice positions; slices that coincide, or gaps that differ from the mean by more
 //! than 3 %, are an error. A single slice takes SliceThickness (else 1) as its z spacing.
@@ -297,6 +300,20 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
         notes.push("BitsAllocated 1: packed bits read as 0 and 1".into());
     }
     let mut extras = FieldExtras::default();
+    if let (Some((padded, kept)), Some((value, limit))) = (padding_of(&planes, &values, per_slice), first.padding) {
+        let what = match limit {
+            Some(l) => format!("PixelPaddingValue {value} to PixelPaddingRangeLimit {l}"),
+            None => format!("PixelPaddingValue {value}"),
+        };
+        match kept {
+            _ if padded == 0 => notes.push(format!("{what}: no voxel is padding")),
+            Some(range) => {
+                extras.display.default_range = Some(range);
+                notes.push(format!("{what}: {padded} voxels kept out of the default range (values kept)"));
+            }
+            None => notes.push(format!("{what}: every voxel is padding; the default range is theirs")),
+        }
+    }
     if first.photometric.eq_ignore_ascii_case("MONOCHROME1") {
         extras.display.inverted = true;
         notes.push("MONOCHROME1: values kept as stored (high values show dark: the workbench starts with an inverted grey ramp)".into());

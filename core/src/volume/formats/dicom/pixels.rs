@@ -296,3 +296,32 @@ pub(super) fn plane_values(
     }
     Ok(())
 }
+
+/// The padding voxels of `values` (the planes' values, `per_slice` each, in order): those equal
+/// to their file's PixelPaddingValue, or between it and PixelPaddingRangeLimit, both rescaled
+/// as the pixels are. Their count and the range of the other values (`None`: every voxel is
+/// padding); `None` when no file has a PixelPaddingValue.
+pub(super) fn padding_of(planes: &[Plane], values: &[f32], per_slice: usize) -> Option<(u64, Option<[f32; 2]>)> {
+    use rayon::prelude::*;
+    if planes.iter().all(|p| p.slice.padding.is_none()) {
+        return None;
+    }
+    let empty = (0u64, f32::INFINITY, f32::NEG_INFINITY);
+    let (count, lo, hi) = values
+        .par_chunks(per_slice.max(1))
+        .zip(planes.par_iter())
+        .map(|(plane, p)| {
+            // The same f64 arithmetic as plane_values, so a padding cell's value equals these.
+            let value = |v: i64| (v as f64 * p.slope + p.intercept) as f32;
+            let range = p.slice.padding.map(|(v, limit)| {
+                let (a, b) = (value(v), value(limit.unwrap_or(v)));
+                [a.min(b), a.max(b)]
+            });
+            plane.iter().fold(empty, |(n, lo, hi), &v| match range {
+                Some([a, b]) if a <= v && v <= b => (n + 1, lo, hi),
+                _ => (n, lo.min(v), hi.max(v)),
+            })
+        })
+        .reduce(|| empty, |a, b| (a.0 + b.0, a.1.min(b.1), a.2.max(b.2)));
+    Some((count, (lo <= hi).then_some([lo, hi])))
+}

@@ -483,3 +483,33 @@ fn rescale_slope_and_intercept_of_each_slice_apply_to_its_own_pixels() {
     // The same folder opened from one of its files: the same values.
     assert_eq!(load_scalar(&dir.path().join("s1"), &LoadLimits::default()).unwrap().unwrap().values, f.values);
 }
+
+#[test]
+fn pixel_padding_is_kept_out_of_the_default_range_not_out_of_the_values() {
+    // make_dicom_forms.py: MR_small with rows 0..8 set to -2000 (PixelPaddingValue, SS), slope 2,
+    // intercept -10; MR_small's rows 8.. span 127..=2098.
+    let f = open("mr_small_padding.dcm");
+    assert_eq!(f.values[0], -2000.0 * 2.0 - 10.0, "the padding's value is kept");
+    assert_eq!(f.values.iter().filter(|&&v| v == -4010.0).count(), 512);
+    assert_eq!(f.min_max(), (-4010.0, 2098.0 * 2.0 - 10.0));
+    assert_eq!(f.extras.display.default_range, Some([127.0 * 2.0 - 10.0, 2098.0 * 2.0 - 10.0]));
+    assert!(
+        f.notes.iter().any(|n| n == "PixelPaddingValue -2000: 512 voxels kept out of the default range (values kept)"),
+        "{:?}",
+        f.notes
+    );
+    // A range to PixelPaddingRangeLimit, both stored as US for signed pixels (63536 is -2000):
+    // rows 0..8 at -2000 and rows 8..16 at -1500 + column are padding.
+    let r = open("mr_small_padding_range.dcm");
+    assert_eq!(r.values[8 * 64 + 5], -1495.0);
+    assert_eq!(r.extras.display.default_range, Some([127.0, 2098.0]));
+    assert!(
+        r.notes.iter().any(
+            |n| n == "PixelPaddingValue -2000 to PixelPaddingRangeLimit -1000: 1024 voxels kept out of the default range (values kept)"
+        ),
+        "{:?}",
+        r.notes
+    );
+    // Without padding: no hint.
+    assert_eq!(open("MR_small.dcm").extras.display.default_range, None);
+}
