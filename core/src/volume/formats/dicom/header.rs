@@ -9,6 +9,7 @@ pub(super) const IMAGE_POSITION_PATIENT: Tag = Tag(0x0020, 0x0032);
 pub(super) const IMAGE_ORIENTATION_PATIENT: Tag = Tag(0x0020, 0x0037);
 pub(super) const SAMPLES_PER_PIXEL: Tag = Tag(0x0028, 0x0002);
 pub(super) const PHOTOMETRIC_INTERPRETATION: Tag = Tag(0x0028, 0x0004);
+pub(super) const PLANAR_CONFIGURATION: Tag = Tag(0x0028, 0x0006);
 pub(super) const NUMBER_OF_FRAMES: Tag = Tag(0x0028, 0x0008);
 pub(super) const ROWS: Tag = Tag(0x0028, 0x0010);
 pub(super) const COLUMNS: Tag = Tag(0x0028, 0x0011);
@@ -51,6 +52,8 @@ pub(super) struct Slice {
     pub(super) signed: bool,
     pub(super) samples: u16,
     pub(super) photometric: String,
+    /// PlanarConfiguration of a colour image (0: RGBRGB..., 1: RR..GG..BB..).
+    pub(super) planar: u16,
     pub(super) frames: u32,
     pub(super) slope: f64,
     pub(super) intercept: f64,
@@ -219,7 +222,8 @@ pub(super) fn read_header(path: &Path, bytes: FileBytes, walked: &dicom_lengths:
         high_bit: int(&obj, HIGH_BIT).and_then(|b| u16::try_from(b).ok()).unwrap_or(0),
         signed,
         samples: int(&obj, SAMPLES_PER_PIXEL).and_then(|s| u16::try_from(s).ok()).unwrap_or(1),
-        photometric: text(&obj, PHOTOMETRIC_INTERPRETATION).unwrap_or_default(),
+        photometric: text(&obj, PHOTOMETRIC_INTERPRETATION).unwrap_or_default().to_ascii_uppercase(),
+        planar: int(&obj, PLANAR_CONFIGURATION).and_then(|p| u16::try_from(p).ok()).unwrap_or(0),
         frames: int(&obj, NUMBER_OF_FRAMES).and_then(|f| u32::try_from(f).ok()).unwrap_or(1),
         slope,
         intercept,

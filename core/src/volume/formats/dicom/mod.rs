@@ -50,12 +50,14 @@ use super::{
     sanitize_spacing,
 };
 
+mod colour;
 mod header;
 mod pixels;
 mod syntax;
 #[cfg(test)]
 mod tests;
 
+use colour::*;
 pub use header::is_dicom_file;
 use header::*;
 use pixels::*;
@@ -163,8 +165,9 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
         if (s.bits, s.signed, s.samples) != (first.bits, first.signed, first.samples) {
             return Err(fail("the pixel format"));
         }
-        if s.samples != 1 {
-            return Err(header_err(&s.path, format!("{} samples per pixel; expected greyscale (1 sample per pixel)", s.samples)));
+        check_photometric(s, codec_of(&s.transfer_syntax).map_err(|e| header_err(&s.path, e))?)?;
+        if s.samples == 3 && (s.photometric.as_str(), s.planar) != (first.photometric.as_str(), first.planar) {
+            return Err(fail("PhotometricInterpretation/PlanarConfiguration"));
         }
         if s.frames == 0 || (s.frames > 1 && chosen.len() > 1) {
             return Err(header_err(
@@ -256,6 +259,16 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     let spacing = sanitize_spacing([ps[0], ps[1], z_spacing], "the DICOM series", &mut notes);
     let per_slice = dims[0] as usize * dims[1] as usize;
     crate::volume::progress::begin("reading slices", planes.len() as u64);
+    if first.samples == 3 {
+        let rgba = colour_planes(&planes, first, per_slice)?;
+        notes.push(format!("DICOM {}: RGBA8 volume, alpha = luminance (0.299 R + 0.587 G + 0.114 B)", first.photometric));
+        if codec != Codec::Native {
+            notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
+        }
+        notes.push(series_note(multi_frame, first, uid, planes.len()));
+        let extras = FieldExtras { rgba: Some(rgba), ..FieldExtras::default() };
+        return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
+    }
     // Decoding and conversion run in parallel (rayon), each plane into its own place in `values`,
     // so the result keeps the order of `planes`. A folder's slices are decoded each on its own;
     // a multi-frame file is decoded once (its RLE frames in parallel), then its frames converted.
@@ -321,10 +334,40 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     for s in chosen.iter().filter(|s| s.trailing > 0) {
         notes.push(format!("{}: {} bytes after the pixel data that are not DICOM elements were ignored", name(&s.path), s.trailing));
     }
-    if multi_frame {
-        notes.push(format!("DICOM multi-frame {}: {} frames", name(&first.path), planes.len()));
-    } else {
-        notes.push(format!("DICOM series {uid}: {} slices", planes.len()));
-    }
+    notes.push(series_note(multi_frame, first, uid, planes.len()));
     Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes, extras })
+}
+
+/// The last note: what was opened.
+fn series_note(multi_frame: bool, first: &Slice, uid: &str, planes: usize) -> String {
+    if multi_frame {
+        format!("DICOM multi-frame {}: {planes} frames", name(&first.path))
+    } else {
+        format!("DICOM series {uid}: {planes} slices")
+    }
+}
+
+/// Refuses a photometric interpretation this loader does not read, in one line naming it.
+fn check_photometric(s: &Slice, codec: Codec) -> Result<(), FormatError> {
+    let pi = s.photometric.as_str();
+    match s.samples {
+        1 if ["", "MONOCHROME1", "MONOCHROME2"].contains(&pi) => Ok(()),
+        1 => Err(header_err(
+            &s.path,
+            format!("PhotometricInterpretation {pi} is not supported; expected MONOCHROME1 or MONOCHROME2 (or 3 samples of RGB or YBR)"),
+        )),
+        3 if s.bits != 8 => Err(header_err(
+            &s.path,
+            format!("BitsAllocated {} with 3 samples per pixel ({pi}) is not supported; expected 8-bit colour", s.bits),
+        )),
+        3 if colour_supported(pi, codec) => Ok(()),
+        3 => Err(header_err(
+            &s.path,
+            format!(
+                "PhotometricInterpretation {pi} with 3 samples per pixel in {} is not supported; expected RGB, YBR_FULL or YBR_FULL_422",
+                syntax_name(&s.transfer_syntax)
+            ),
+        )),
+        n => Err(header_err(&s.path, format!("{n} samples per pixel; expected 1 (greyscale) or 3 (RGB or YBR colour)"))),
+    }
 }

@@ -513,3 +513,85 @@ fn pixel_padding_is_kept_out_of_the_default_range_not_out_of_the_values() {
     // Without padding: no hint.
     assert_eq!(open("MR_small.dcm").extras.display.default_range, None);
 }
+
+/// pydicom's colour bars (SC_rgb*.dcm, 100 x 100): ten bands of ten rows.
+const BARS: [[u8; 3]; 10] = [
+    [255, 0, 0],
+    [255, 128, 128],
+    [0, 255, 0],
+    [128, 255, 128],
+    [0, 0, 255],
+    [128, 128, 255],
+    [0, 0, 0],
+    [64, 64, 64],
+    [192, 192, 192],
+    [255, 255, 255],
+];
+
+/// The bands of a colour bars volume, at column 50 of rows 5, 15, ..., 95, within `tol`.
+fn assert_bars(f: &ScalarField, tol: u8) {
+    let rgba = f.extras.rgba.as_ref().expect("an RGBA volume");
+    assert_eq!((f.dims, rgba.len(), f.values.len()), ([100, 100, 1], 100 * 100, 0));
+    for (k, want) in BARS.iter().enumerate() {
+        let got = rgba[(10 * k + 5) * 100 + 50];
+        assert!((0..3).all(|c| got[c].abs_diff(want[c]) <= tol), "band {k}: {got:?}, expected {want:?}");
+        let luma = (0.299 * got[0] as f32 + 0.587 * got[1] as f32 + 0.114 * got[2] as f32).round() as u8;
+        assert_eq!(got[3], luma, "alpha is the luminance");
+    }
+}
+
+#[test]
+fn rgb_and_ybr_open_as_rgba() {
+    // RLE (one segment per sample), native planar 1, and YBR_FULL made from the same bars.
+    for name in ["SC_rgb_rle.dcm", "sc_rgb_planar1.dcm"] {
+        let f = open(name);
+        assert_bars(&f, 0);
+        assert!(f.notes.iter().any(|n| n == "DICOM RGB: RGBA8 volume, alpha = luminance (0.299 R + 0.587 G + 0.114 B)"), "{:?}", f.notes);
+    }
+    assert_eq!(open("SC_rgb_rle.dcm").extras.rgba.unwrap()[5 * 100][..], [255, 0, 0, 76]);
+    assert_eq!(open("SC_rgb_rle.dcm").extras.rgba.unwrap()[65 * 100][..], [0, 0, 0, 0], "black is transparent");
+    // YBR to RGB rounds: within 2 of the bars.
+    assert_bars(&open("sc_ybr_full.dcm"), 2);
+    // pydicom's own YBR_FULL_422 file stores the green band's blue a little off: pydicom reads
+    // [0, 255, 5] there too.
+    let ybr422 = open("SC_ybr_full_422_uncompressed.dcm");
+    assert_bars(&ybr422, 5);
+    assert_eq!(ybr422.extras.rgba.unwrap()[25 * 100 + 50][..3], [0, 255, 5]);
+    // JPEG baseline of the bars in YBR_FULL (lossy): within 8 of them.
+    assert_bars(&open("SC_rgb_jpeg_dcmtk.dcm"), 8);
+    // 3 x 3 native RGB planar 0 (pydicom's pixel_array).
+    let odd = open("SC_rgb_small_odd.dcm");
+    assert_eq!(odd.dims, [3, 3, 1]);
+    let rgba = odd.extras.rgba.unwrap();
+    assert_eq!((&rgba[0][..3], &rgba[4][..3], &rgba[8][..3]), (&[166, 141, 52][..], &[63, 87, 176][..], &[158, 158, 158][..]));
+}
+
+#[test]
+fn colour_and_palette_forms_not_read_are_refused_in_one_line() {
+    let l = LoadLimits::default();
+    let (_d, p) = alone("SC_rgb_rle_16bit.dcm");
+    let msg = err_names(load_scalar(&p, &l).unwrap(), "SC_rgb_rle_16bit.dcm");
+    assert!(msg.contains("BitsAllocated 16 with 3 samples per pixel (RGB) is not supported"), "{msg}");
+    let (_d, p) = alone("sc_palette.dcm");
+    let msg = err_names(load_scalar(&p, &l).unwrap(), "sc_palette.dcm");
+    assert!(msg.contains("PhotometricInterpretation PALETTE COLOR is not supported"), "{msg}");
+    // 4 samples per pixel (ARGB, retired), and YBR_PARTIAL_420 in native data.
+    let (_d, p) = alone("SC_rgb_small_odd.dcm");
+    let mut b = std::fs::read(&p).unwrap();
+    let (at, _) = element(&b, 0x0028, 0x0002);
+    b[at..at + 2].copy_from_slice(&4u16.to_le_bytes());
+    std::fs::write(&p, &b).unwrap();
+    let msg = err_names(load_scalar(&p, &l).unwrap(), "SC_rgb_small_odd.dcm");
+    assert!(msg.contains("4 samples per pixel; expected 1 (greyscale) or 3"), "{msg}");
+    let (_d, p) = alone("sc_ybr_full.dcm");
+    let mut b = std::fs::read(&p).unwrap();
+    let (at, len) = element(&b, 0x0028, 0x0004);
+    assert_eq!(&b[at..at + len], b"YBR_FULL");
+    b[at..at + len].copy_from_slice(b"YBR_ICT ");
+    std::fs::write(&p, &b).unwrap();
+    let msg = err_names(load_scalar(&p, &l).unwrap(), "sc_ybr_full.dcm");
+    assert!(
+        msg.contains("PhotometricInterpretation YBR_ICT with 3 samples per pixel in Explicit VR Little Endian is not supported"),
+        "{msg}"
+    );
+}
