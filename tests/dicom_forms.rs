@@ -1,0 +1,107 @@
+//! Issue 26's DICOM pixel forms, opened as the workbench and the CLI open them
+//! (`volume::load::load`): colour images as RGBA volumes, PixelPaddingValue kept
+//! out of the default TF range, and MONOCHROME1's inverted starting ramp.
+
+use std::path::{Path, PathBuf};
+
+use volwb::first_image::starting_params;
+use volwb::params::RenderParams;
+use volwb::transfer::Transfer;
+use volwb::volume::Volume;
+use volwb::volume::load::load;
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/dicom-tests").join(name)
+}
+
+/// `name` copied alone into a folder of its own (several test files share a series UID), with
+/// `edit` applied to its bytes.
+fn alone(name: &str, edit: impl FnOnce(&mut Vec<u8>)) -> (tempfile::TempDir, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bytes = std::fs::read(data(name)).unwrap();
+    edit(&mut bytes);
+    let to = dir.path().join(name);
+    std::fs::write(&to, bytes).unwrap();
+    (dir, to.display().to_string())
+}
+
+fn open(name: &str) -> Volume {
+    let (_dir, p) = alone(name, |_| {});
+    load(&p).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+#[test]
+fn colour_files_open_as_rgba_volumes_with_luminance_alpha() {
+    // pydicom's colour bars: ten bands of ten rows; band 0 red, 2 green, 6 black, 9 white.
+    let v = open("SC_rgb_rle.dcm");
+    assert_eq!((v.kind_name(), v.dims), ("RGBA8", [100, 100, 1]));
+    assert!(v.data_range().is_none());
+    assert_eq!(v.get(50, 5, 0), [255, 0, 0, 76]);
+    assert_eq!(v.get(50, 25, 0), [0, 255, 0, 150]);
+    assert_eq!(v.get(50, 65, 0), [0, 0, 0, 0], "black is transparent");
+    assert_eq!(v.get(50, 95, 0), [255, 255, 255, 255]);
+    assert!(v.notes.iter().any(|n| n.contains("alpha = luminance")), "{:?}", v.notes);
+    // YBR_FULL, converted back to the bars within rounding.
+    let y = open("sc_ybr_full.dcm");
+    for (row, want) in [(5, [255, 0, 0]), (25, [0, 255, 0]), (45, [0, 0, 255]), (75, [64, 64, 64])] {
+        let got = y.get(50, row, 0);
+        assert!((0..3).all(|c| got[c].abs_diff(want[c]) <= 2), "row {row}: {got:?}, expected {want:?}");
+    }
+    // An RGBA volume keeps the workbench's parameters.
+    let base = RenderParams { steps: 91, ..RenderParams::default() };
+    assert_eq!(starting_params(&v, &base), base);
+}
+
+#[test]
+fn padding_stays_in_the_voxels_and_out_of_the_default_range() {
+    let v = open("mr_small_padding.dcm");
+    let s = v.scalar_data().unwrap();
+    // Slope 2, intercept -10: padding -2000 is -4010; MR_small's other rows span 127..=2098.
+    assert_eq!(s.range, [-4010.0, 4186.0], "the values, and so the texture, keep the padding");
+    assert_eq!(s.values.iter().filter(|&&x| x == -4010.0).count(), 512);
+    assert_eq!(v.data_range(), Some([244.0, 4186.0]), "the TF's default range leaves it out");
+    assert_eq!(Transfer::default().effective_range(v.data_range().unwrap()), [244.0, 4186.0]);
+    assert!(v.notes.iter().any(|n| n.starts_with("PixelPaddingValue -2000: 512 voxels kept out of the default range")), "{:?}", v.notes);
+    let start = starting_params(&v, &RenderParams::default()).transfer.range.unwrap();
+    assert!(start[0] >= 244.0 && start[1] <= 4186.0, "{start:?}");
+}
+
+#[test]
+fn monochrome1_starts_inverted_in_the_workbench_not_in_the_cli() {
+    let mono1 = |b: &mut Vec<u8>| {
+        let at = b.windows(11).position(|w| w == b"MONOCHROME2").unwrap();
+        b[at + 10] = b'1';
+    };
+    let (_dir, p) = alone("MR_small.dcm", mono1);
+    let v = load(&p).unwrap();
+    let plain = open("MR_small.dcm");
+    assert!(v.display.inverted && !plain.display.inverted);
+    assert!(v.scalar_data() == plain.scalar_data(), "the values are as stored");
+    // The workbench's start: low values white and opaque, high values dark and clear.
+    let t = starting_params(&v, &RenderParams::default()).transfer;
+    assert_eq!((t.alpha_at(0.0), t.alpha_at(1.0)), (1.0, 0.0));
+    assert_eq!((t.rgb_at(0.0).x, t.rgb_at(1.0).x), (1.0, 0.0));
+    let t2 = starting_params(&plain, &RenderParams::default()).transfer;
+    assert!(t2.alpha_at(0.0) < t2.alpha_at(1.0), "MONOCHROME2 is not inverted");
+    // The CLI and a preset that leaves the TF out: SPEC's default grey ramp, not inverted.
+    assert_eq!(RenderParams::default().transfer, Transfer::default());
+    let preset = volwb::preset::from_toml_str("", None).unwrap();
+    assert_eq!((preset.transfer.alpha_at(0.0), preset.transfer.alpha_at(1.0)), (0.0, 1.0));
+}
+
+#[test]
+fn every_refused_form_is_one_line_naming_the_file_and_the_value() {
+    let cases: [(&str, &str); 2] = [
+        ("SC_rgb_rle_16bit.dcm", "BitsAllocated 16 with 3 samples per pixel"),
+        ("sc_palette.dcm", "PhotometricInterpretation PALETTE COLOR is not supported"),
+    ];
+    for (name, says) in cases {
+        let (_dir, p) = alone(name, |_| {});
+        let msg = load(&p).map(|v| v.dims).unwrap_err().to_string();
+        assert!(msg.contains(name) && msg.contains(says) && !msg.contains('\n'), "{msg}");
+    }
+    // A truncated colour image: the size, naming the file.
+    let (_dir, p) = alone("sc_rgb_planar1.dcm", |b| b.truncate(b.len() - 3000));
+    let msg = load(&p).map(|v| v.dims).unwrap_err().to_string();
+    assert!(msg.contains("sc_rgb_planar1.dcm") && !msg.contains('\n'), "{msg}");
+}
