@@ -564,6 +564,8 @@ fn rgb_and_ybr_open_as_rgba() {
     assert_eq!(odd.dims, [3, 3, 1]);
     let rgba = odd.extras.rgba.unwrap();
     assert_eq!((&rgba[0][..3], &rgba[4][..3], &rgba[8][..3]), (&[166, 141, 52][..], &[63, 87, 176][..], &[158, 158, 158][..]));
+    // The same in explicit VR big endian, PixelData as OW.
+    assert_eq!(open("SC_rgb_small_odd_big_endian.dcm").extras.rgba.unwrap(), rgba);
 }
 
 #[test]
