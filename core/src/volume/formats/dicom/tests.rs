@@ -564,6 +564,12 @@ fn rgb_and_ybr_open_as_rgba() {
     assert_eq!(odd.dims, [3, 3, 1]);
     let rgba = odd.extras.rgba.unwrap();
     assert_eq!((&rgba[0][..3], &rgba[4][..3], &rgba[8][..3]), (&[166, 141, 52][..], &[63, 87, 176][..], &[158, 158, 158][..]));
+    // Two RLE frames in one file: the second is the bars inverted (pydicom's pixel_array).
+    let two = open("SC_rgb_rle_2frame.dcm");
+    assert_eq!(two.dims, [100, 100, 2]);
+    let px = two.extras.rgba.unwrap();
+    let at = |z: usize, y: usize| px[z * 100 * 100 + y * 100 + 50];
+    assert_eq!((at(0, 5), at(1, 5), at(1, 25), at(1, 95)), ([255, 0, 0, 76], [0, 255, 255, 179], [255, 0, 255, 105], [0, 0, 0, 0]));
     // The same in explicit VR big endian, PixelData as OW.
     assert_eq!(open("SC_rgb_small_odd_big_endian.dcm").extras.rgba.unwrap(), rgba);
 }
