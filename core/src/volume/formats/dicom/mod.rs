@@ -8,7 +8,10 @@
 //! slices are sorted by ImagePositionPatient projected on the slice normal
 //! `cross(row direction, column direction)` of ImageOrientationPatient, ascending; every slice must
 //! have the same size, orientation, pixel spacing and pixel format. Each slice's own
-//! RescaleSlope/RescaleIntercept are applied (1 and 0 when absent). Spacing: x = PixelSpacing[1]
+//! RescaleSlope/RescaleIntercept are applied (1 and 0 when absent). Voxels that are
+//! PixelPaddingValue (or between it and PixelPaddingRangeLimit), in stored units rescaled like
+//! the pixels, keep their values but are left out of the range the TF defaults to
+//! ([`crate::volume::DisplayHints::default_range`]), with a note that counts them. Spacing: x = PixelSpacing[1]
 //! (the column spacing), y = PixelSpacing[0] (the row spacing), z = the mean distance between
 //! consecutive slice positions; slices that coincide, or gaps that differ from the mean by more
 //! than 3 %, are an error. A single slice takes SliceThickness (else 1) as its z spacing.
@@ -33,7 +36,8 @@
 //! overlays, are dropped. Native PixelData must hold Rows x Columns x frames cells (plus one byte
 //! of padding to an even length); bytes after the pixel data that are not DICOM elements are
 //! dropped with a note. MONOCHROME1 data is kept as stored (low values are what viewers show
-//! bright), with a note.
+//! bright), with a note, and the volume says so ([`crate::volume::DisplayHints::inverted`]): the
+//! workbench starts it with an inverted grey ramp.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -42,15 +46,18 @@ use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions, Tag};
 use dicom_pixeldata::{DecodedPixelData, PixelDecoder};
 
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err, sanitize_spacing,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err,
+    sanitize_spacing,
 };
 
+mod colour;
 mod header;
 mod pixels;
 mod syntax;
 #[cfg(test)]
 mod tests;
 
+use colour::*;
 pub use header::is_dicom_file;
 use header::*;
 use pixels::*;
@@ -158,8 +165,9 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
         if (s.bits, s.signed, s.samples) != (first.bits, first.signed, first.samples) {
             return Err(fail("the pixel format"));
         }
-        if s.samples != 1 {
-            return Err(header_err(&s.path, format!("{} samples per pixel; expected greyscale (1 sample per pixel)", s.samples)));
+        check_photometric(s, codec_of(&s.transfer_syntax).map_err(|e| header_err(&s.path, e))?)?;
+        if s.samples == 3 && (s.photometric.as_str(), s.planar) != (first.photometric.as_str(), first.planar) {
+            return Err(fail("PhotometricInterpretation/PlanarConfiguration"));
         }
         if s.frames == 0 || (s.frames > 1 && chosen.len() > 1) {
             return Err(header_err(
@@ -251,6 +259,16 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     let spacing = sanitize_spacing([ps[0], ps[1], z_spacing], "the DICOM series", &mut notes);
     let per_slice = dims[0] as usize * dims[1] as usize;
     crate::volume::progress::begin("reading slices", planes.len() as u64);
+    if first.samples == 3 {
+        let rgba = colour_planes(&planes, first, per_slice)?;
+        notes.push(format!("DICOM {}: RGBA8 volume, alpha = luminance (0.299 R + 0.587 G + 0.114 B)", first.photometric));
+        if codec != Codec::Native {
+            notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
+        }
+        notes.push(series_note(multi_frame, first, uid, planes.len()));
+        let extras = FieldExtras { rgba: Some(rgba), ..FieldExtras::default() };
+        return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
+    }
     // Decoding and conversion run in parallel (rayon), each plane into its own place in `values`,
     // so the result keeps the order of `planes`. A folder's slices are decoded each on its own;
     // a multi-frame file is decoded once (its RLE frames in parallel), then its frames converted.
@@ -294,16 +312,62 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     if first.bits == 1 {
         notes.push("BitsAllocated 1: packed bits read as 0 and 1".into());
     }
+    let mut extras = FieldExtras::default();
+    if let (Some((padded, kept)), Some((value, limit))) = (padding_of(&planes, &values, per_slice), first.padding) {
+        let what = match limit {
+            Some(l) => format!("PixelPaddingValue {value} to PixelPaddingRangeLimit {l}"),
+            None => format!("PixelPaddingValue {value}"),
+        };
+        match kept {
+            _ if padded == 0 => notes.push(format!("{what}: no voxel is padding")),
+            Some(range) => {
+                extras.display.default_range = Some(range);
+                notes.push(format!("{what}: {padded} voxels kept out of the default range (values kept)"));
+            }
+            None => notes.push(format!("{what}: every voxel is padding; the default range is theirs")),
+        }
+    }
     if first.photometric.eq_ignore_ascii_case("MONOCHROME1") {
-        notes.push("MONOCHROME1: values kept as stored (DICOM viewers show low values bright; a TF can invert)".into());
+        extras.display.inverted = true;
+        notes.push("MONOCHROME1: values kept as stored (high values show dark: the workbench starts with an inverted grey ramp)".into());
     }
     for s in chosen.iter().filter(|s| s.trailing > 0) {
         notes.push(format!("{}: {} bytes after the pixel data that are not DICOM elements were ignored", name(&s.path), s.trailing));
     }
+    notes.push(series_note(multi_frame, first, uid, planes.len()));
+    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes, extras })
+}
+
+/// The last note: what was opened.
+fn series_note(multi_frame: bool, first: &Slice, uid: &str, planes: usize) -> String {
     if multi_frame {
-        notes.push(format!("DICOM multi-frame {}: {} frames", name(&first.path), planes.len()));
+        format!("DICOM multi-frame {}: {planes} frames", name(&first.path))
     } else {
-        notes.push(format!("DICOM series {uid}: {} slices", planes.len()));
+        format!("DICOM series {uid}: {planes} slices")
     }
-    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes })
+}
+
+/// Refuses a photometric interpretation this loader does not read, in one line naming it.
+fn check_photometric(s: &Slice, codec: Codec) -> Result<(), FormatError> {
+    let pi = s.photometric.as_str();
+    match s.samples {
+        1 if ["", "MONOCHROME1", "MONOCHROME2"].contains(&pi) => Ok(()),
+        1 => Err(header_err(
+            &s.path,
+            format!("PhotometricInterpretation {pi} is not supported; expected MONOCHROME1 or MONOCHROME2 (or 3 samples of RGB or YBR)"),
+        )),
+        3 if s.bits != 8 => Err(header_err(
+            &s.path,
+            format!("BitsAllocated {} with 3 samples per pixel ({pi}) is not supported; expected 8-bit colour", s.bits),
+        )),
+        3 if colour_supported(pi, codec) => Ok(()),
+        3 => Err(header_err(
+            &s.path,
+            format!(
+                "PhotometricInterpretation {pi} with 3 samples per pixel in {} is not supported; expected RGB, YBR_FULL or YBR_FULL_422",
+                syntax_name(&s.transfer_syntax)
+            ),
+        )),
+        n => Err(header_err(&s.path, format!("{n} samples per pixel; expected 1 (greyscale) or 3 (RGB or YBR colour)"))),
+    }
 }
