@@ -1160,6 +1160,12 @@ fn a_failed_start_up_load_falls_back_and_wraps_its_error() {
     let r = plate.rect();
     assert!(view.contains_rect(r), "the error {r:?} lies inside the view {view:?}");
     assert!(r.height() > 3.0 * 14.0, "the message wraps onto several lines: {r:?}");
+    // Issue 25: the message can be dismissed; the fallback volume stays.
+    harness.get_by_label("Dismiss").click();
+    harness.run();
+    assert!(harness.state().volumes.load_error.is_none());
+    assert!(harness.query_by_label_contains("Could not open: ").is_none(), "the error plate is gone");
+    assert_eq!(harness.state().volumes.info.as_ref().map(|v| v.source.as_str()), Some(volwb::app::DEFAULT_VOLUME));
 }
 
 /// Issue 27: `volwb VOLUME --preset P` where P names another volume shows

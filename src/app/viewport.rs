@@ -198,9 +198,15 @@ impl WorkbenchApp {
         let Some(error) = &self.volumes.load_error else { return };
         let area = egui::Rect::from_min_max(rect.min + egui::vec2(8.0, 8.0), egui::pos2(rect.max.x - 8.0, rect.max.y - 8.0));
         let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::top_down(egui::Align::Min)));
+        let mut dismissed = false;
         egui::Frame::popup(ui.style()).show(&mut child, |ui| {
             ui.add(egui::Label::new(egui::RichText::new(format!("Could not open: {error}")).color(ui.visuals().error_fg_color)).wrap());
+            // The volume shown stays; the message goes (the Volume section's copy with it).
+            dismissed = ui.button("Dismiss").on_hover_text("Hide this message; the volume shown stays").clicked();
         });
+        if dismissed {
+            self.volumes.load_error = None;
+        }
     }
 
     /// While the inspector is open, a click in view `view` (drawn in `rect`)
