@@ -1367,6 +1367,12 @@ fn regressions() {
     let (msg, peak) = load_err(&regression("dicom/odd_length_misaligns_the_parser"), "odd_length_misaligns_the_parser");
     assert!(msg.contains("not a whole number of 2-byte values"), "{msg}");
     assert!(peak < 16 * MIB, "{peak}");
+    // Found by the dicom fuzz target (December 24): a deflated data set whose bytes after the
+    // pixel data read as an element of 3.2 GB, which the walk left to the parser, as it left every
+    // deflated data set. The walk inflates it now (at most 256 MiB) and refuses the length.
+    let (msg, peak) = load_err(&regression("dicom/ob_length_past_the_pixels"), "ob_length_past_the_pixels");
+    assert!(msg.contains("deflated data set") && msg.contains("3166485692 bytes"), "{msg}");
+    assert!(peak < 16 * MIB, "{peak}");
     // Three inputs the dicom fuzz target reported as slow (14 to 24 s under its sanitizer): the
     // same over-reservations; each is now a quick one-line error with a small peak.
     for k in 1..=3 {

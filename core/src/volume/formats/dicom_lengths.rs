@@ -6,7 +6,8 @@
 //!
 //! It reads the structure only (tags, VRs, lengths; PS3.5 §7): the file meta
 //! group in explicit VR little endian, then the data set in the transfer
-//! syntax the meta group names. A deflated data set is left to the parser.
+//! syntax the meta group names. A deflated data set is inflated here, at most
+//! [`MAX_INFLATED`] bytes, and its elements walked against the inflated size.
 //! Encapsulated pixel data (PS3.5 §A.4: PixelData of undefined length) is a
 //! sequence of fragments, each an item of defined length whose bytes are
 //! compressed data, never elements: the first (the basic offset table, a
@@ -23,6 +24,9 @@ const PIXEL_DATA: (u16, u16) = (0x7FE0, 0x0010);
 const UNDEFINED: u32 = 0xFFFF_FFFF;
 /// Deeper nesting than real files have; deeper is refused (no stack overflow).
 const MAX_DEPTH: usize = 32;
+/// The most a deflated data set may inflate to: the bound on a stored slice
+/// file, so that no element of either may ask the parser for more.
+pub const MAX_INFLATED: u64 = 256 << 20;
 
 #[derive(Clone, Copy)]
 struct Syntax {
@@ -269,6 +273,21 @@ fn has_long_length(vr: &[u8]) -> bool {
     )
 }
 
+/// The raw deflate stream `bytes` inflated, or why not (corrupt, or past
+/// [`MAX_INFLATED`]).
+fn inflate(bytes: &[u8]) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    flate2::read::DeflateDecoder::new(bytes)
+        .take(MAX_INFLATED + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| format!("the deflated data set does not inflate: {e}"))?;
+    if out.len() as u64 > MAX_INFLATED {
+        return Err(format!("the deflated data set inflates past {} MiB", MAX_INFLATED >> 20));
+    }
+    Ok(out)
+}
+
 /// `Err` with why when an element, item or sequence of the DICOM file
 /// `bytes` declares more bytes than it can hold; else what the walk found.
 pub fn check(bytes: &[u8]) -> Result<Walked, String> {
@@ -303,8 +322,23 @@ pub fn check(bytes: &[u8]) -> Result<Walked, String> {
     let syntax = match transfer_syntax.as_str() {
         "1.2.840.10008.1.2" => Syntax { explicit: false, big_endian: false },
         "1.2.840.10008.1.2.2" => Syntax { explicit: true, big_endian: true },
-        // Deflated: the parser inflates it (or refuses it); nothing to walk here.
-        "1.2.840.10008.1.2.1.99" => return Ok(walk.found),
+        // Deflated: the data set after the meta group is a raw deflate stream
+        // of explicit VR little endian; walk what it inflates to.
+        "1.2.840.10008.1.2.1.99" => {
+            let inflated = inflate(&bytes[walk.pos..])?;
+            let mut inner = Walk { bytes: &inflated, pos: 0, found: Walked::default(), top_end: 0 };
+            let explicit = Syntax { explicit: true, big_endian: false };
+            inner.elements(explicit, inflated.len(), false, 0).map_err(|e| format!("in the deflated data set: {e}"))?;
+            // The parser reads on past the pixel data in the stream, and bytes
+            // there cannot be dropped as a stored file's are: they must be sound.
+            if let Some(end) = inner.found.pixel_data_end.filter(|&e| e < inflated.len()) {
+                let mut rest = Walk { bytes: &inflated, pos: end, found: Walked::default(), top_end: end };
+                rest.elements(explicit, inflated.len(), false, 0)
+                    .map_err(|e| format!("in the deflated data set, after the pixel data: {e}"))?;
+            }
+            walk.found.fragments = inner.found.fragments;
+            return Ok(walk.found);
+        }
         // Explicit VR little endian, and every compressed syntax (whose data set is).
         _ => Syntax { explicit: true, big_endian: false },
     };
