@@ -67,7 +67,7 @@ fn a_lost_device_is_recreated_with_the_same_volume_and_parameters() {
     assert!(harness.state().device.notice.is_none());
 }
 
-fn panicking_load(_: &str) -> volwb::app::loader::Loaded {
+fn panicking_load(_: &str) -> volwb::app::volumes::loader::Loaded {
     panic!("a reader bug")
 }
 
@@ -209,7 +209,7 @@ fn assert_within_5_percent(what: &str, start: u64, end: u64) {
 
 #[test]
 fn a_hundred_volume_switches_leave_gpu_memory_where_it_started() {
-    use volwb::app::loader::{Loaded, load_now};
+    use volwb::app::volumes::loader::{Loaded, load_now};
     // RGBA 64^3, RGBA 256^3 and a scalar file: each kind and size of texture and grid.
     let specs = [VOLUME, "builtin:house256", "data/scalar/HeadMRVolume.mhd"];
     let prepared: Vec<_> = specs.iter().map(|s| load_now(s).result.unwrap()).collect();

@@ -7,10 +7,9 @@
 use egui::{Event, Modifiers, PointerButton, Pos2, pos2, vec2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use volwb::app::transfer_editor::{
-    COLORMAP_STOPS, Colormap, Handle, TransferEditor, TransferResponse, apply_colormap, colormap_of, is_valid, opacity_window,
-    window_level_drag,
-};
+use volwb::app::transfer::colormap::Colormap;
+use volwb::app::transfer::editor::{TransferEditor, TransferResponse};
+use volwb::app::transfer::edits::{COLORMAP_STOPS, Handle, apply_colormap, colormap_of, is_valid, opacity_window, window_level_drag};
 use volwb::params::Transfer;
 use volwb::volume::Volume;
 use volwb::volume::histogram::Histogram;
@@ -94,7 +93,7 @@ fn three_point_transfer() -> Transfer {
     }
 }
 
-fn geometry(h: &Harness<'_, State>) -> volwb::app::transfer_editor::EditorGeometry {
+fn geometry(h: &Harness<'_, State>) -> volwb::app::transfer::editor::EditorGeometry {
     h.state().editor.geometry().expect("the graph was drawn")
 }
 

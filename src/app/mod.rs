@@ -39,16 +39,6 @@ pub mod view;
 pub mod viewport;
 pub mod volumes;
 
-// Former paths that integration tests outside the workbench's own still use
-// (tests/survival.rs, tests/transfer_editor.rs).
-pub use volumes::loader;
-/// The transfer-function editor's items under their former path.
-pub mod transfer_editor {
-    pub use super::transfer::colormap::Colormap;
-    pub use super::transfer::editor::{EditorGeometry, TransferEditor, TransferResponse};
-    pub use super::transfer::edits::{COLORMAP_STOPS, Handle, apply_colormap, colormap_of, is_valid, opacity_window, window_level_drag};
-}
-
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;

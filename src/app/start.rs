@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use crate::files::resolve_relative;
 use crate::text::one_line;
 
-use crate::app::compare::{Layout, MAX_VIEWS, Overrides};
+use crate::app::compare::{Layout, Overrides};
+use crate::app::view::MAX_VIEWS;
 use crate::app::{AppOptions, presets};
 
 /// The workbench's command-line arguments. The CLI module parses them and

@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use crate::params::{Camera, RenderParams, Stage, Transfer};
 use crate::registry::{self, Value};
 
-pub use crate::app::view::MAX_VIEWS;
+use crate::app::view::MAX_VIEWS;
 /// View names in the UI.
 pub const VIEW_NAMES: [&str; MAX_VIEWS] = ["A", "B", "C", "D"];
 /// Points between cells of the side-by-side and grid layouts.
