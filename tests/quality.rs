@@ -101,3 +101,22 @@ fn the_gpu_accumulates_as_the_reference_does_and_a_tf_edit_rebuilds_the_table() 
     assert!(psnr_rgb(&after, &reference::render(&volume, &mips, &edited, W, H)) >= 45.0);
     assert!(psnr_rgb(&before, &after) < 45.0, "the edit shows");
 }
+
+/// The blue-noise mask is made when a frame first asks for jitter: a
+/// renderer that drew unjittered frames first draws the jittered one as a
+/// fresh one does, as the reference does.
+#[test]
+fn jitter_after_unjittered_frames_reads_the_mask() {
+    let volume = scalar_volume([28, 24, 32], 5);
+    let mips = MipChain::build(&volume);
+    let plain = sharp(Stage::Composite);
+    let jittered = RenderParams { accel: volwb::params::Accel { jitter: true, jitter_seed: 7, ..Default::default() }, ..plain.clone() };
+    let mut renderer = common::gpu();
+    renderer.set_volume(&volume, &mips).expect("upload");
+    let unjittered = renderer.render(&plain, W, H).expect("render");
+    let after = renderer.render(&jittered, W, H).expect("render");
+    drop(renderer); // it holds the tests' one GPU
+    assert_eq!(after, render_gpu(&volume, &mips, &jittered, W, H), "as a fresh renderer draws it");
+    assert!(psnr_rgb(&after, &reference::render(&volume, &mips, &jittered, W, H)) >= 45.0);
+    assert!(after != unjittered, "the jitter shows");
+}

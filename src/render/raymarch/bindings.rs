@@ -44,8 +44,10 @@ pub struct RaymarchBindings {
     /// a frame first asks for gradient opacity; a 1^3 placeholder until then.
     pub(super) gradient: wgpu::TextureView,
     pub(super) gradient_built: bool,
-    /// SPEC §9 jitter's blue-noise mask.
+    /// SPEC §9 jitter's blue-noise mask, made when a frame first asks for
+    /// jitter; a 1x1 placeholder until then.
     pub(super) blue_noise: wgpu::TextureView,
+    pub(super) blue_noise_built: bool,
 }
 
 impl RaymarchBindings {
@@ -80,7 +82,8 @@ impl RaymarchBindings {
             has_labels: volume.label_max.is_some(),
             gradient: create_gradient_volume(device, [1, 1, 1]).1,
             gradient_built: false,
-            blue_noise: create_blue_noise(device, queue),
+            blue_noise: create_blue_noise(device, queue, false),
+            blue_noise_built: false,
         }
     }
 
@@ -211,6 +214,11 @@ impl RaymarchBindings {
         let wants_gradient = volume.data_range.is_some() && params.transfer.gradient_opacity.is_some() && volume.slabs.is_none();
         if wants_gradient && !self.gradient_built {
             self.build_gradient(device, encoder, pipeline, volume);
+            rebind = true;
+        }
+        if params.accel.jitter && !self.blue_noise_built {
+            self.blue_noise = create_blue_noise(device, queue, true);
+            self.blue_noise_built = true;
             rebind = true;
         }
         let wants_reach = params.mode != Mode::Naive && shadows;

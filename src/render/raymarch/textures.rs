@@ -75,9 +75,12 @@ pub(super) fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolu
 
 /// The blue-noise mask ([`crate::blue_noise`]) as an R32Float texture of its
 /// offsets: exact f32s, read with `textureLoad`, so each pixel's jitter offset
-/// is the reference's bit for bit.
-pub(super) fn create_blue_noise(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
-    let size = crate::blue_noise::SIZE;
+/// is the reference's bit for bit. `None`: a 1x1 placeholder, for frames
+/// without jitter (the shader reads the mask only with `JITTER` on), so that
+/// neither the mask's making (about 50 ms, once) nor its upload comes before
+/// a frame that asks for it.
+pub(super) fn create_blue_noise(device: &wgpu::Device, queue: &wgpu::Queue, mask: bool) -> wgpu::TextureView {
+    let (size, texels) = if mask { (crate::blue_noise::SIZE, crate::blue_noise::offsets()) } else { (1, &[0.5f32][..]) };
     let extent = wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 };
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("blue noise"),
@@ -91,7 +94,7 @@ pub(super) fn create_blue_noise(device: &wgpu::Device, queue: &wgpu::Queue) -> w
     });
     queue.write_texture(
         wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-        bytemuck::cast_slice(crate::blue_noise::offsets()),
+        bytemuck::cast_slice(texels),
         wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * size), rows_per_image: Some(size) },
         extent,
     );
