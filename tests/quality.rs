@@ -8,8 +8,9 @@ mod common;
 
 use common::{render_gpu, scalar_volume};
 use volwb::accumulate::accumulate;
+use volwb::cut::Crop;
 use volwb::metrics::psnr_rgb;
-use volwb::params::{Camera, Classification, Mode, RenderParams, Stage, Transfer};
+use volwb::params::{Accel, Camera, Classification, Mode, RenderParams, Skipping, Stage, Transfer};
 use volwb::reference;
 use volwb::volume::mips::MipChain;
 
@@ -55,6 +56,44 @@ fn preintegration_on_the_gpu_matches_the_reference_and_faithful_equals_naive() {
         // Stage 3's emission sum is linear in A: the segments' means move it little.
         let bar = if stage == Stage::Average { 100.0 } else { 45.0 };
         assert!(psnr_rgb(&post, &cpu) < bar, "{}: pre-integration changed nothing", stage.name());
+    }
+}
+
+#[test]
+fn preintegrated_skipping_is_lossless_with_jitter_and_a_crop() {
+    // Long segments (few steps) that reach past the crop box and across
+    // empty cells: faithful's range and cell skipping (skipping.wgsl's
+    // next_segment) leave every byte as naive's, and the segments stay
+    // inside the ray's interval as the reference keeps them.
+    let volume = scalar_volume([40, 36, 44], 11);
+    let mips = MipChain::build(&volume);
+    let crop = Crop { min: glam::Vec3::new(0.1, 0.2, 0.05), max: glam::Vec3::new(0.9, 0.85, 0.95) };
+    // The sharp peak, and a ramp under which every occupied cell shows.
+    let ramp = vec![[0.0, 0.0], [0.5, 0.0], [0.6, 0.5], [1.0, 0.8]];
+    let cases = [(Stage::Composite, 12, false), (Stage::Composite, 40, false), (Stage::Average, 20, false), (Stage::Shadows, 16, false)];
+    let ramps = [(Stage::Composite, 12, true), (Stage::Composite, 32, true), (Stage::Average, 20, true)];
+    for (stage, steps, broad) in cases.into_iter().chain(ramps) {
+        let mut base = RenderParams { steps, crop, classification: Classification::Preintegrated, ..sharp(stage) };
+        if broad {
+            base.transfer.opacity = ramp.clone();
+            base.density = 8.0;
+        }
+        for (frame, jitter) in [(0, false), (3, true)] {
+            let accel = Accel { jitter, jitter_frame: frame, ..Default::default() };
+            let naive = render_gpu(&volume, &mips, &RenderParams { mode: Mode::Naive, accel: accel.clone(), ..base.clone() }, W, H);
+            for (skipping, cell) in [(Skipping::Range, 4), (Skipping::Cells, 4), (Skipping::Both, 8), (Skipping::Both, 16)] {
+                let accel = Accel { skipping, macrocell_size: cell, ..accel.clone() };
+                let faithful = render_gpu(&volume, &mips, &RenderParams { accel, ..base.clone() }, W, H);
+                assert!(
+                    faithful == naive,
+                    "{} {steps} steps, jitter {jitter}, {skipping:?} {cell}: faithful differs from naive",
+                    stage.name()
+                );
+            }
+            let cpu = reference::render(&volume, &mips, &RenderParams { accel, ..base.clone() }, W, H);
+            let db = psnr_rgb(&naive, &cpu);
+            assert!(db >= 45.0, "{} {steps} steps, jitter {jitter}: GPU vs reference {db:.1} dB", stage.name());
+        }
     }
 }
 

@@ -222,38 +222,39 @@ fn with_factors(p: vec3f, classified: vec4f) -> vec4f {
 }
 
 // SPEC §9: G(x) of the TF at an unclamped position x: row INTEGRAL_ROW
-// between its entries, and beyond [0, 1] the end values' integrand on.
+// between its entries (by lerp4, so that equal entries give exactly their
+// value and a segment over a flat stretch of G integrates to exactly 0), and
+// beyond [0, 1] on at the slope of the end entry (the TF's end value,
+// averaged over that entry). Branch-free: a software rasteriser runs both
+// sides of a branch its lanes disagree on.
 fn running_integral(x: f32) -> vec4f {
-    if x <= 0.0 {
-        let g = transfer(0.0);
-        return vec4f(g.rgb * g.a, g.a) * x;
-    }
+    let inside = clamp(x, 0.0, 1.0);
     let last = u32(u.tf_last);
-    if x >= 1.0 {
-        let g = transfer(1.0);
-        return textureLoad(tf_table, vec2u(last, INTEGRAL_ROW), 0) + vec4f(g.rgb * g.a, g.a) * (x - 1.0);
-    }
-    return table_row(INTEGRAL_ROW, x);
+    let position = inside * u.tf_last;
+    let i = min(u32(position), last - 1u);
+    let g_lo = textureLoad(tf_table, vec2u(i, INTEGRAL_ROW), 0);
+    let g_hi = textureLoad(tf_table, vec2u(i + 1u, INTEGRAL_ROW), 0);
+    return lerp4(g_lo, g_hi, position - f32(i)) + (g_hi - g_lo) * (u.tf_last * (x - inside));
 }
 
 // SPEC §9 pre-integration (core/src/preintegration.rs): the straight (rgb, A) of
 // the segment whose stored values run linearly from `front` to `back`: A the
 // mean of the TF's A along it, rgb the A-weighted mean colour. A segment
-// within one table entry takes the TF at its middle.
+// within one table entry takes the TF at its middle. Both are computed and
+// one is selected, for the same reason as in running_integral.
 fn preintegrated(front: f32, back: f32) -> vec4f {
     let xf = front * u.tf_x_scale + u.tf_x_offset;
     let xb = back * u.tf_x_scale + u.tf_x_offset;
-    var s: vec4f;
-    if abs(xb - xf) * u.tf_last < 1.0 {
-        let g = transfer(clamp(0.5 * (xf + xb), 0.0, 1.0));
-        s = vec4f(g.rgb * g.a, g.a);
-    } else {
-        s = (running_integral(xb) - running_integral(xf)) / (xb - xf);
-    }
-    if s.a <= 0.0 {
+    let dx = xb - xf;
+    let short = abs(dx) * u.tf_last < 1.0;
+    let g = transfer(clamp(0.5 * (xf + xb), 0.0, 1.0));
+    let dg = running_integral(xb) - running_integral(xf);
+    let a = select(dg.a / select(dx, 1.0, short), g.a, short);
+    if a <= 0.0 {
         return vec4f(0.0);
     }
-    return vec4f(s.rgb / s.a, s.a);
+    // The A-weighted mean colour: the segment's length cancels.
+    return vec4f(select(dg.rgb / dg.a, g.rgb, short), a);
 }
 
 // The stored value at the back end of the last pre-integrated segment: the
@@ -265,17 +266,18 @@ struct SegmentEnd {
 
 const NO_SAMPLE: u32 = 0xffffffffu;
 
-// The classified sample i of stages 3-5 at p on a ray along d with steps of
-// `seg`: post-classified (classify_at), or with PREINTEGRATED the segment
-// from p - seg/2 to p + seg/2 (its front end taken from `ends` when sample
-// i - 1 was the last one classified); SPEC §8's factors at p either way.
-fn classify_step(p: vec3f, d: vec3f, seg: f32, i: u32, ends: ptr<function, SegmentEnd>) -> vec4f {
+// The classified sample i of stages 3-5 at p (sample_point): post-classified
+// (classify_at), or with PREINTEGRATED the segment between segment_end_t i
+// and i + 1 (its front end taken from `ends` when sample i - 1 was the last
+// one classified: the same point, so the same value); SPEC §8's factors at p
+// either way.
+fn classify_step(ray: PixelRay, seg: f32, p: vec3f, i: u32, ends: ptr<function, SegmentEnd>) -> vec4f {
     if PREINTEGRATED && SCALAR {
         var front = (*ends).value;
         if (*ends).next != i {
-            front = sample_primary(p - (0.5 * seg) * d).r;
+            front = sample_primary(ray.o + segment_end_t(ray, seg, i) * ray.d).r;
         }
-        let back = sample_primary(p + (0.5 * seg) * d).r;
+        let back = sample_primary(ray.o + segment_end_t(ray, seg, i + 1u) * ray.d).r;
         *ends = SegmentEnd(i + 1u, back);
         return with_factors(p, preintegrated(front, back));
     }

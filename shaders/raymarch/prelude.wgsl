@@ -165,6 +165,14 @@ fn sample_point(ray: PixelRay, seg: f32, i: u32) -> vec3f {
     return ray.o + (ray.tmin + seg * (f32(i) + ray.offset)) * ray.d;
 }
 
+// Where pre-integrated segment j starts and segment j - 1 ends (SPEC §9,
+// docs/SPEC.md): half a step before sample j, kept inside the ray's
+// [tmin, tmax]. One formula for both, so that a segment's end is the same
+// point whether it is read afresh or kept from the sample before.
+fn segment_end_t(ray: PixelRay, seg: f32, j: u32) -> f32 {
+    return clamp(ray.tmin + seg * (f32(j) + ray.offset - 0.5), ray.tmin, ray.tmax);
+}
+
 // The composite over the background, in display space (SPEC §3).
 fn display(result: vec4f) -> vec4f {
     let linear = result.rgb + (1.0 - result.a) * u.background_linear;

@@ -121,6 +121,49 @@ fn next_sample(o: vec3f, d: vec3f, tmin: f32, dt: f32, seg: f32, offset: f32, i:
     return end;
 }
 
+// With pre-integration (SPEC §9): the first sample at or after i whose
+// segment can add something; `end` if none. A segment whose two ends lie in
+// one box of empty macrocells adds exactly nothing: its ends' values lie in
+// the union of those cells' value ranges (neighbouring cells share texels,
+// so the union is one interval), where the TF's alpha and the running
+// integral's entries are 0 and flat (scalar_skip's test), and the segment
+// takes the values between its ends. The box is the cube of cells that the
+// front end's empty distance guarantees empty; the segments whose back end
+// also lies in it are leapt over at once.
+fn next_segment(ray: PixelRay, seg: f32, i: u32, end: u32) -> u32 {
+    var k = i;
+    if !SKIP_CELLS {
+        return k;
+    }
+    let world_per_voxel = (u.box_max - u.box_min) / u.volume_dims;
+    let world_per_cell = u.cell_size * world_per_voxel;
+    let inv = safe_inverse(ray.d);
+    while k < end {
+        let front = ray.o + segment_end_t(ray, seg, k) * ray.d;
+        let cell = macrocell_of(voxel_from_world(front));
+        let distance = textureLoad(macrocells, cell, 0).r & DISTANCE_MASK;
+        if distance == 0u {
+            return k;
+        }
+        let r = f32(distance - 1u);
+        let cube_min = u.box_min + (vec3f(cell) - r) * world_per_cell;
+        let cube_max = u.box_min + (vec3f(cell) + r + 1.0) * world_per_cell;
+        let t_far = max((cube_min - ray.o) * inv, (cube_max - ray.o) * inv);
+        let t_exit = min(min(t_far.x, t_far.y), t_far.z);
+        // The last segment end j at or before t_exit (all of them once the
+        // cube holds the rest of the ray): segments k..j-1 lie in the cube.
+        var j = end;
+        if t_exit < ray.tmax {
+            j = min(u32(max(floor((t_exit - ray.tmin) / seg - ray.offset + 0.5), 0.0)), end);
+        }
+        if j <= k {
+            return k;
+        }
+        k = j;
+    }
+    return end;
+}
+
 // The samples [first, end) of a ray that can read a non-zero voxel (all of
 // them without range skipping): skipping the others adds exactly nothing.
 fn sample_range(ray: PixelRay, seg: f32) -> vec2u {
@@ -138,8 +181,11 @@ fn sample_range(ray: PixelRay, seg: f32) -> vec2u {
             // fixed-point coordinates.
             let world_per_voxel = (u.box_max - u.box_min) / u.volume_dims;
             let slack = 0.02 * (max(max(world_per_voxel.x, world_per_voxel.y), world_per_voxel.z) + seg);
-            first = u32(clamp(ceil((span.x - slack - ray.tmin) / seg - ray.offset), 0.0, count));
-            end = u32(clamp(floor((span.y + slack - ray.tmin) / seg - ray.offset) + 1.0, 0.0, count));
+            // A pre-integrated sample reaches half a step to either side
+            // (segment_end_t): take those whose segment meets the span.
+            let reach = select(0.0, 0.5, PREINTEGRATED);
+            first = u32(clamp(ceil((span.x - slack - ray.tmin) / seg - ray.offset - reach), 0.0, count));
+            end = u32(clamp(floor((span.y + slack - ray.tmin) / seg - ray.offset + reach) + 1.0, 0.0, count));
         }
     }
     return vec2u(first, end);

@@ -261,7 +261,8 @@ impl<'a> Scene<'a> {
 
     /// Sample i of stages 3-5: [`Self::sample_step`], or with pre-integration
     /// (SPEC §9, scalar volumes) its rgba from the segment between the data
-    /// values half a step before and after it, with SPEC §8's factors at it.
+    /// values half a step before and after it (within the ray's interval),
+    /// with SPEC §8's factors at it.
     pub fn composite_step(&self, o: DVec3, d: DVec3, tmin: f64, dt: f64, offset: f64, i: u32) -> SampleStep {
         self.step(o, d, tmin, dt, offset, i, self.preintegration.is_some())
     }
@@ -278,9 +279,10 @@ impl<'a> Scene<'a> {
         };
         let classified = match (&self.preintegration, self.classifier) {
             (Some(integral), Classifier::Scalar { range: [lo, hi], .. }) if segment => {
+                // Half a step to either side, kept inside [tmin, tmax] (docs/SPEC.md).
                 let half = 0.5 * dt / self.params.steps as f64;
-                let position = |q: DVec3| (f_of(self.raw_at(q)) - lo) / (hi - lo);
-                let s = integral.segment(position(pos - half * d), position(pos + half * d));
+                let position = |t: f64| (f_of(self.raw_at(o + t * d)) - lo) / (hi - lo);
+                let s = integral.segment(position((t - half).max(tmin)), position((t + half).min(tmin + dt)));
                 if s[3] > 0.0 { DVec4::new(s[0] / s[3], s[1] / s[3], s[2] / s[3], s[3]) } else { DVec4::ZERO }
             }
             _ => self.classifier.rgba(raw),

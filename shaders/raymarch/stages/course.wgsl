@@ -8,6 +8,15 @@
 // Samples between two lossless termination tests.
 const TERMINATION_CHUNK: u32 = 16u;
 
+// The next sample at or after i that stages 3-5 must classify: next_sample,
+// or with pre-integration next_segment.
+fn next_composited(ray: PixelRay, seg: f32, i: u32, end: u32) -> u32 {
+    if PREINTEGRATED {
+        return next_segment(ray, seg, i, end);
+    }
+    return next_sample(ray.o, ray.d, ray.tmin, ray.tmax - ray.tmin, seg, ray.offset, i, end);
+}
+
 // Stages 4 and 5: samples [first, end) composited front to back onto `start`,
 // in chunks of TERMINATION_CHUNK samples with the lossless termination test
 // between chunks (a software rasteriser runs the body of an `if` on every lane
@@ -15,16 +24,15 @@ const TERMINATION_CHUNK: u32 = 16u;
 // every sample).
 fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec4f {
     let naive = MODE == MODE_NAIVE;
-    let dt = ray.tmax - ray.tmin;
     var result = start;
     var ends = SegmentEnd(NO_SAMPLE, 0.0);
-    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, first, end);
+    var i = next_composited(ray, seg, first, end);
     loop {
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
             var p = sample_point(ray, seg, i);
-            var c = classify_step(p, ray.d, seg, i, &ends);
-            i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
+            var c = classify_step(ray, seg, p, i, &ends);
+            i = next_composited(ray, seg, i + 1u, end);
             // A transparent sample adds exactly nothing: no gradient and no
             // shadow ray for it. Each lane steps over its transparent samples
             // in a loop of its own, so that the lanes a software rasteriser
@@ -37,8 +45,8 @@ fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec
             if costly && !naive {
                 while c.a == 0.0 && i < chunk_end {
                     p = sample_point(ray, seg, i);
-                    c = classify_step(p, ray.d, seg, i, &ends);
-                    i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, end);
+                    c = classify_step(ray, seg, p, i, &ends);
+                    i = next_composited(ray, seg, i + 1u, end);
                 }
                 if c.a == 0.0 {
                     continue;
@@ -86,15 +94,14 @@ fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
 
 // Stage 3's sum over samples [range.x, range.y), added to `start`.
 fn average_sum(ray: PixelRay, seg: f32, range: vec2u, start: vec3f) -> vec3f {
-    let dt = ray.tmax - ray.tmin;
     var sum = start;
     var ends = SegmentEnd(NO_SAMPLE, 0.0);
-    var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
+    var i = next_composited(ray, seg, range.x, range.y);
     while i < range.y {
         let p = sample_point(ray, seg, i);
-        let c = classify_step(p, ray.d, seg, i, &ends);
+        let c = classify_step(ray, seg, p, i, &ends);
         sum += c.a * c.rgb * seg;
-        i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
+        i = next_composited(ray, seg, i + 1u, range.y);
     }
     return sum;
 }

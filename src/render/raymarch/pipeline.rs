@@ -48,11 +48,14 @@ impl VariantKey {
         // MIP and MinIP skip by their f ranges instead (in the shader, MODE),
         // and an RGBA MIP by its occupied span too (see `projection`).
         let skips = accelerated && (!matches!(params.stage, Stage::Mip | Stage::Minip) || (params.stage == Stage::Mip && !scalar));
-        // A pre-integrated segment between two samples in empty cells can
-        // still cross values the TF shows: no cell or range skipping there
-        // (the lossless termination test stays).
+        // Pre-integrated segments skip by the TF's occupancy alone
+        // (skipping.wgsl's next_segment); with labels the grids also count
+        // cells whose labels are hidden as empty, which holds for a sample's
+        // point but not for the segment around it: no skipping then (the
+        // lossless termination test stays).
+        let labels = has_labels || params.labels.only;
         let preintegrated = scalar && params.classification == Classification::Preintegrated && Self::classifies_segments(params.stage);
-        let skips = skips && !preintegrated;
+        let skips = skips && !(preintegrated && labels);
         Self {
             stage: params.stage,
             mode: params.mode,
@@ -61,7 +64,7 @@ impl VariantKey {
             switches: Self::switches_of(params, scalar),
             segment: SegmentPlan::of(params).is_some(),
             scalar,
-            labels: has_labels || params.labels.only,
+            labels,
             gradient_opacity: scalar && params.transfer.gradient_opacity.is_some(),
             preintegrated,
             subvolume: false,

@@ -91,6 +91,23 @@ pub fn classification_table(transfer: Option<&Transfer>, labels: Option<&LabelTa
     (texels, rows)
 }
 
+/// What decides the occupancy, per entry of the classification table: row
+/// 0's alpha (the TF the shader reads), and 1 wherever row 2's running
+/// integral is not flat on either side of the entry. A pre-integrated
+/// segment reads the integral (SPEC §9), which grows wherever the TF's
+/// opacity is not 0, even between two entries of alpha 0 (a peak narrower
+/// than an entry); over flat entries its lookups give equal values and the
+/// segment exactly nothing.
+fn occupancy_alpha(texels: &[[f32; 4]], entries: usize) -> Vec<f32> {
+    let integral = &texels[2 * entries..3 * entries];
+    (0..entries)
+        .map(|i| {
+            let flat = (i == 0 || integral[i - 1] == integral[i]) && (i + 1 == entries || integral[i + 1] == integral[i]);
+            if flat { texels[i][3] } else { texels[i][3].max(1.0) }
+        })
+        .collect()
+}
+
 fn create_table(device: &wgpu::Device, queue: &wgpu::Queue, texels: &[[f32; 4]], rows: u32) -> wgpu::TextureView {
     let size = wgpu::Extent3d { width: texels.len() as u32 / rows, height: rows, depth_or_array_layers: 1 };
     let texture = device.create_texture(&wgpu::TextureDescriptor {
@@ -177,8 +194,7 @@ impl TransferState {
             let transfer = self.key.as_ref().map(|k| &k.transfer);
             let (texels, rows) = classification_table(transfer, label_table.as_ref(), gpu_data::TF_TABLE_SIZE);
             if let (true, Some((ranges, encoding)), Some(range)) = (tf_changed, scalar, range) {
-                // Row 0 is the TF table the shader reads: its alpha decides the occupancy.
-                let alpha: Vec<f32> = texels[..gpu_data::TF_TABLE_SIZE as usize].iter().map(|t| t[3]).collect();
+                let alpha = occupancy_alpha(&texels, gpu_data::TF_TABLE_SIZE as usize);
                 self.occupancy = Some(ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() }));
                 self.shadow_grids = vec![None; ranges.reach.len()];
             }
