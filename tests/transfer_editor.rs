@@ -7,9 +7,12 @@
 use egui::{Event, Modifiers, PointerButton, Pos2, pos2, vec2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
+use std::sync::Arc;
 use volwb::app::transfer::colormap::Colormap;
+
 use volwb::app::transfer::editor::{TransferEditor, TransferResponse};
 use volwb::app::transfer::edits::{COLORMAP_STOPS, Handle, apply_colormap, colormap_of, is_valid, opacity_window, window_level_drag};
+use volwb::app::transfer::joint::{GRADIENT_BINS, JointHistogram, VALUE_BINS};
 use volwb::params::Transfer;
 use volwb::volume::Volume;
 use volwb::volume::histogram::Histogram;
@@ -19,6 +22,8 @@ struct State {
     transfer: Transfer,
     data_range: [f32; 2],
     histogram: Histogram,
+    /// The joint histogram the editor is given each frame (as the side panel does).
+    joint: Option<Arc<JointHistogram>>,
     responses: Vec<TransferResponse>,
 }
 
@@ -65,6 +70,7 @@ fn harness_with(transfer: Transfer) -> Harness<'static, State> {
         transfer,
         data_range: data.range,
         histogram: Histogram::of_scalar(data, 256),
+        joint: JointHistogram::of_volume(&volume, data.range, VALUE_BINS, GRADIENT_BINS).map(Arc::new),
         responses: Vec::new(),
     };
     // Mesa's software adapter wants a private runtime folder (else it complains on stderr).
@@ -73,6 +79,7 @@ fn harness_with(transfer: Transfer) -> Harness<'static, State> {
         |ui, s: &mut State| {
             // The side panel's margin.
             egui::Frame::new().inner_margin(8.0).show(ui, |ui| {
+                s.editor.set_joint(s.joint.clone());
                 let r = s.editor.show(ui, &mut s.transfer, s.data_range, &s.histogram);
                 s.responses.push(r);
             });
@@ -458,6 +465,29 @@ fn snapshot_over_a_bimodal_histogram() {
     let _: Vec<_> = ["range", "Fit to data", "Clip 1-99 %", "point 6/7"].iter().map(|l| h.get_by_label(l)).collect();
     h.step();
     h.snapshot("transfer_editor");
+}
+
+/// The joint histogram of value and gradient magnitude behind the curve: the
+/// checkbox turns it on, the two materials show as blobs at the bottom and
+/// the sphere's boundary as an arch between them (the snapshot), and the
+/// curve stays editable over it.
+#[test]
+fn the_joint_histogram_shows_behind_the_curve() {
+    let mut h = harness_with(three_point_transfer());
+    assert!(!h.state().editor.shows_joint());
+    h.get_by_label("joint").click();
+    h.run();
+    assert!(h.state().editor.shows_joint());
+    let joint = h.state().joint.clone().expect("a scalar volume");
+    // Tissue (about 300) and bone (about 800) are flat: most voxels in the bottom rows.
+    let bottom: u32 = joint.counts[..joint.value_bins * GRADIENT_BINS / 4].iter().sum();
+    assert!(bottom as usize > 32 * 32 * 32, "{bottom}");
+    let from = geometry(&h).opacity_pos([0.6, 0.8]);
+    drag(&mut h, from, from + vec2(0.0, 20.0));
+    assert!(h.state().transfer.opacity[1][1] < 0.8, "{:?}", h.state().transfer.opacity);
+    h.remove_cursor();
+    h.run();
+    h.snapshot("transfer_editor_joint");
 }
 
 /// The colour map box names the map the stops hold, not the last one picked:

@@ -18,6 +18,7 @@ use crate::app::transfer::colormap::Colormap;
 use crate::app::transfer::edits::{
     Handle, add_color_stop, add_opacity_point, apply_colormap, clamp_between, colormap_of, data_span, is_valid, min_width, set_range,
 };
+use crate::app::transfer::joint::JointHistogram;
 use crate::params::Transfer;
 use crate::volume::histogram::Histogram;
 
@@ -159,11 +160,26 @@ pub struct TransferEditor {
     pub selected: Option<Handle>,
     /// Histogram counts on a log scale.
     pub log_scale: bool,
+    /// Behind the curve: the joint histogram of value and gradient magnitude
+    /// ([`JointHistogram`]) instead of the histogram of values.
+    pub joint_view: bool,
+    /// The joint histogram the caller passed ([`Self::set_joint`]) and its texture.
+    joint: Option<(std::sync::Arc<JointHistogram>, Option<JointTexture>)>,
     drag: Option<Drag>,
     /// The colour picker's HSVA for the selected stop, kept so that hue and
     /// saturation survive black and grey.
     picker: Option<(usize, Hsva)>,
     geometry: Option<EditorGeometry>,
+}
+
+/// The joint histogram's texture (freed with it).
+#[derive(Clone)]
+struct JointTexture(egui::TextureHandle);
+
+impl std::fmt::Debug for JointTexture {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("JointTexture").field(&self.0.id()).finish()
+    }
 }
 
 impl TransferEditor {
@@ -175,6 +191,20 @@ impl TransferEditor {
     /// Whether a point, stop or range handle is being dragged.
     pub fn dragging(&self) -> bool {
         self.drag.is_some()
+    }
+
+    /// The joint histogram to draw while [`Self::joint_view`] is on (its
+    /// texture is made once for each histogram).
+    pub fn set_joint(&mut self, joint: Option<std::sync::Arc<JointHistogram>>) {
+        self.joint = match (self.joint.take(), joint) {
+            (Some((old, texture)), Some(new)) if std::sync::Arc::ptr_eq(&old, &new) => Some((old, texture)),
+            (_, new) => new.map(|h| (h, None)),
+        };
+    }
+
+    /// Whether the graph shows the joint histogram (on, and one was passed).
+    pub fn shows_joint(&self) -> bool {
+        self.joint_view && self.joint.is_some()
     }
 
     /// The editor for `transfer` of a volume whose values span `data_range`,
@@ -202,7 +232,14 @@ impl TransferEditor {
                     }
                 });
                 ui.checkbox(&mut self.log_scale, "log").on_hover_text("Histogram counts on a log scale");
+                ui.checkbox(&mut self.joint_view, "joint").on_hover_text(
+                    "The joint histogram behind the curve: voxels by value (x) and gradient magnitude (y, up to its 99.5th percentile). \
+                     Materials are blobs at the bottom; the boundary between two is an arch joining them",
+                );
             });
+            if self.joint_view {
+                self.prepare_joint_texture(ui);
+            }
             self.graph(ui, transfer, data_range, histogram, &mut out);
             self.range_row(ui, transfer, data_range, histogram, &mut out);
             self.selection_rows(ui, transfer, data_range, &mut out);
@@ -210,6 +247,13 @@ impl TransferEditor {
         out.changed = *transfer != before;
         debug_assert!(!is_valid(&before) || is_valid(transfer), "the editor broke the transfer function: {transfer:?}");
         out
+    }
+
+    fn prepare_joint_texture(&mut self, ui: &egui::Ui) {
+        if let Some((histogram, texture @ None)) = &mut self.joint {
+            let color = if ui.visuals().dark_mode { Color32::from_rgb(150, 200, 255) } else { Color32::from_rgb(20, 60, 140) };
+            *texture = Some(JointTexture(ui.ctx().load_texture("joint histogram", histogram.image(color), egui::TextureOptions::NEAREST)));
+        }
     }
 
     fn clamp_selection(&mut self, t: &Transfer) {
@@ -330,6 +374,44 @@ impl TransferEditor {
         debug_assert!(len >= 1);
     }
 
+    /// The histogram of values: bars over their own range.
+    fn paint_bars(&self, painter: &egui::Painter, plot: Rect, geo: &EditorGeometry, histogram: &Histogram, dark_mode: bool) {
+        let counts: Vec<f32> = if self.log_scale { histogram.log_counts() } else { histogram.bins.iter().map(|&c| c as f32).collect() };
+        let top = counts.iter().copied().fold(0.0f32, f32::max);
+        if top > 0.0 {
+            let bar_color = if dark_mode { Color32::from_gray(95) } else { Color32::from_gray(185) };
+            let [h0, h1] = histogram.range;
+            let w = if h1 > h0 { (h1 - h0) / counts.len() as f32 } else { 0.0 };
+            for (i, &c) in counts.iter().enumerate() {
+                if c <= 0.0 {
+                    continue;
+                }
+                let (x0, mut x1) = (geo.screen_x(h0 + i as f32 * w), geo.screen_x(h0 + (i + 1) as f32 * w));
+                x1 = x1.max(x0 + 1.0);
+                let y = plot.bottom() - c / top * (plot.height() - TAB_HEIGHT);
+                painter.rect_filled(Rect::from_min_max(pos2(x0, y), pos2(x1, plot.bottom())), 0.0, bar_color);
+            }
+        }
+    }
+
+    /// The joint histogram over the values it counts, gradient magnitude up.
+    fn paint_joint(
+        &self,
+        painter: &egui::Painter,
+        plot: Rect,
+        geo: &EditorGeometry,
+        joint: &JointHistogram,
+        texture: egui::TextureId,
+        weak: Color32,
+    ) {
+        let [v0, v1] = joint.value_range;
+        let area = Rect::from_min_max(pos2(geo.screen_x(v0), plot.top() + TAB_HEIGHT), pos2(geo.screen_x(v1), plot.bottom()));
+        let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
+        painter.image(texture, area, uv, Color32::WHITE);
+        let label = format!("gradient 0 to {}/voxel", format_value(joint.gradient_top, joint.value_range));
+        painter.text(pos2(plot.right() - 3.0, plot.top() + TAB_HEIGHT + 1.0), Align2::RIGHT_TOP, label, FontId::proportional(10.0), weak);
+    }
+
     fn paint(&self, ui: &egui::Ui, rect: Rect, geo: &EditorGeometry, t: &Transfer, histogram: &Histogram, hover: Option<Pos2>) {
         let painter = ui.painter_at(rect);
         let visuals = ui.visuals();
@@ -342,22 +424,10 @@ impl TransferEditor {
 
         painter.rect_filled(plot, 0.0, visuals.extreme_bg_color);
 
-        // Histogram bars over their own range.
-        let counts: Vec<f32> = if self.log_scale { histogram.log_counts() } else { histogram.bins.iter().map(|&c| c as f32).collect() };
-        let top = counts.iter().copied().fold(0.0f32, f32::max);
-        if top > 0.0 {
-            let bar_color = if visuals.dark_mode { Color32::from_gray(95) } else { Color32::from_gray(185) };
-            let [h0, h1] = histogram.range;
-            let w = if h1 > h0 { (h1 - h0) / counts.len() as f32 } else { 0.0 };
-            for (i, &c) in counts.iter().enumerate() {
-                if c <= 0.0 {
-                    continue;
-                }
-                let (x0, mut x1) = (geo.screen_x(h0 + i as f32 * w), geo.screen_x(h0 + (i + 1) as f32 * w));
-                x1 = x1.max(x0 + 1.0);
-                let y = plot.bottom() - c / top * (plot.height() - TAB_HEIGHT);
-                painter.rect_filled(Rect::from_min_max(pos2(x0, y), pos2(x1, plot.bottom())), 0.0, bar_color);
-            }
+        if let (true, Some((joint, Some(texture)))) = (self.joint_view, &self.joint) {
+            self.paint_joint(&painter, plot, geo, joint, texture.0.id(), weak);
+        } else {
+            self.paint_bars(&painter, plot, geo, histogram, visuals.dark_mode);
         }
 
         // Grid: alpha 0.5 and the x ticks.

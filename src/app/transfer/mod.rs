@@ -4,18 +4,21 @@
 //!
 //! The editor widget is [`editor`], the edits it makes (GPU- and egui-free
 //! but for a drag's `Vec2`) [`edits`], its colour maps [`colormap`], and the
-//! gradient-opacity curve's editor [`gradient`].
+//! gradient-opacity curve's editor [`gradient`], the joint histogram of value
+//! and gradient magnitude it can show behind the curve [`joint`].
 
 pub mod colormap;
 pub mod editor;
 pub mod edits;
 pub mod gradient;
+pub mod joint;
 
 use std::sync::Arc;
 
 use crate::app::CpuVolume;
 use crate::app::transfer::editor::TransferEditor;
 use crate::app::transfer::gradient::GradientEditor;
+use crate::app::transfer::joint::{GRADIENT_BINS, JointHistogram, VALUE_BINS};
 use crate::params::RenderParams;
 use crate::volume::histogram::{DEFAULT_BINS, Histogram};
 
@@ -26,6 +29,9 @@ pub struct TransferUi {
     /// SPEC §8's gradient-opacity curve and its histogram of `g`.
     pub gradient: GradientEditor,
     histogram: Option<(u64, Arc<Histogram>)>,
+    /// The joint histogram of value and gradient magnitude, made when the
+    /// editor first shows it for a volume.
+    joint: Option<(u64, Arc<JointHistogram>)>,
 }
 
 impl TransferUi {
@@ -40,6 +46,18 @@ impl TransferUi {
         self.histogram = Some((volume.generation, h.clone()));
         Some(h)
     }
+
+    /// The joint histogram of `volume` over `value_range`, computed once per volume.
+    pub fn joint_for(&mut self, volume: &CpuVolume, value_range: [f32; 2]) -> Option<Arc<JointHistogram>> {
+        if let Some((generation, h)) = &self.joint
+            && *generation == volume.generation
+        {
+            return Some(h.clone());
+        }
+        let h = Arc::new(JointHistogram::of_volume(&volume.volume, value_range, VALUE_BINS, GRADIENT_BINS)?);
+        self.joint = Some((volume.generation, h.clone()));
+        Some(h)
+    }
 }
 
 /// The TF section of a scalar volume: the editor's state, the parameters
@@ -48,6 +66,8 @@ pub fn section(transfer_ui: &mut TransferUi, params: &mut RenderParams, volume: 
     let Some(volume) = volume else { return };
     let Some(data_range) = volume.volume.data_range() else { return };
     let Some(histogram) = transfer_ui.histogram_for(volume) else { return };
+    let joint = if transfer_ui.editor.joint_view { transfer_ui.joint_for(volume, histogram.range) } else { None };
+    transfer_ui.editor.set_joint(joint);
     transfer_ui.editor.show(ui, &mut params.transfer, data_range, &histogram);
     // The iso stage's value, marked on the histogram (SPEC §7: data units).
     if params.stage == crate::params::Stage::Iso
