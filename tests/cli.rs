@@ -481,11 +481,15 @@ fn converge_prints_a_monotone_steps_sweep_as_json_lines() {
         assert_eq!(r["size"], serde_json::json!([64, 64]));
         assert_eq!((r["stage"].as_str(), r["mode"].as_str(), r["param"].as_str()), (Some("composite"), Some("faithful"), Some("steps")));
         assert_eq!(r["steps"], r["value"], "steps is the value this row used");
-        assert_eq!(r["reference_value"], 256);
+        assert_eq!(
+            (&r["reference_value"], &r["reference_steps"], &r["classification"]),
+            (&serde_json::json!(256), &serde_json::Value::Null, &serde_json::json!("post"))
+        );
         assert!(r["wall_ms"].as_f64().unwrap() > 0.0);
         assert!(r["gpu_ms"].is_null() || r["gpu_ms"].as_f64().unwrap() > 0.0, "{r}");
     }
-    let converge_keys = ["param", "value", "reference_value", "psnr_db", "gpu_ms", "wall_ms", "frames"];
+    let converge_keys =
+        ["param", "value", "classification", "reference_value", "reference_steps", "psnr_db", "gpu_ms", "wall_ms", "frames"];
     for line in stdout.lines() {
         assert_eq!(keys_in_order(line), [&FRAME_KEYS[..], &converge_keys[..]].concat(), "{line}");
     }
@@ -593,7 +597,7 @@ fn run_sweep_reports_progress_and_cancels() {
     .unwrap();
     // house16 has 5 levels: 9 is clamped to 4; cheapest (coarsest) first.
     assert_eq!(sweep.points.iter().map(|p| p.value).collect::<Vec<_>>(), [4, 2, 0]);
-    assert_eq!(sweep.reference_value, 0);
+    assert_eq!(sweep.reference, volwb::bench::converge::SweepReference::Value(0));
     assert_eq!(sweep.points[2].psnr_db, 100.0);
     assert!(sweep.points[0].psnr_db < sweep.points[1].psnr_db, "{:?}", sweep.points);
     let total = 1 + 3 * (1 + 2);

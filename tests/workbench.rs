@@ -882,7 +882,7 @@ fn convergence_sweep_runs_in_the_background_and_matches_the_library() {
     let result = &app.convergence.results[0];
     let values: Vec<u32> = result.sweep.points.iter().map(|p| p.value).collect();
     assert_eq!(values, [8, 16, 32, 64]);
-    assert_eq!(result.sweep.reference_value, 64);
+    assert_eq!(result.sweep.reference, volwb::converge::SweepReference::Value(64));
     assert_eq!(result.size, app.viewport.size.map(|v| (v as f32 * 0.5).round() as u32));
 
     // The same sweep, headless, gives the same PSNRs.

@@ -1,5 +1,6 @@
 //! Step convergence in the workbench: renders the current view (every view in
-//! compare mode) at each value of steps, shadow steps or shadow mip on a
+//! compare mode) at each value of steps, shadow steps, shadow mip or
+//! accumulated jittered frames on a
 //! background thread with its own offscreen renderer on the app's device, with
 //! progress and cancel, and plots PSNR against the most accurate value beside
 //! the GPU time of each, so the cheapest good-enough value can be picked.
@@ -248,7 +249,12 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
     let level_count = app.level_count();
     let values = app.convergence.values.clone().unwrap_or_else(|| app.convergence.param.default_values(level_count));
-    ui.label(RichText::new(format!("values {values:?}; the most accurate is the reference")).small());
+    let reference = if app.convergence.param == SweepParam::Accumulate {
+        "jitter on; the reference is a many-step render (post, no jitter)"
+    } else {
+        "the most accurate is the reference"
+    };
+    ui.label(RichText::new(format!("values {values:?}; {reference}")).small());
     ui.horizontal(|ui| match &app.convergence.running {
         Some(r) => {
             let (done, total) = r.progress();
@@ -368,5 +374,5 @@ fn results(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         });
     });
     let [w, h] = results[0].size;
-    ui.label(RichText::new(format!("{w} x {h}, reference {} = {}", param.name(), results[0].sweep.reference_value)).small());
+    ui.label(RichText::new(format!("{w} x {h}, reference {}", results[0].sweep.reference.describe(param))).small());
 }

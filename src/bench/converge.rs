@@ -1,14 +1,24 @@
 //! Step-convergence sweeps: render one view at several values of one
-//! cost parameter (steps N, shadow steps S or shadow mip M), and report each
-//! image's PSNR against the most accurate setting of the sweep together with
-//! its GPU and wall time. `volwb converge` prints them; the workbench plots
-//! them (it calls [`run_sweep`] from a background thread).
+//! cost parameter (steps N, shadow steps S, shadow mip M or accumulated
+//! jittered frames K), and report each image's PSNR against a reference
+//! together with its GPU and wall time. `volwb converge` prints them; the
+//! workbench plots them (it calls [`run_sweep`] from a background thread).
+//!
+//! The reference ([`SweepReference`]) is the sweep's most accurate value for
+//! steps, shadow steps and the mip, or a many-step render ([`reference_params`]:
+//! post-classified, unjittered, one frame) for accumulation, where the largest
+//! K is no ground truth, and for a steps sweep when asked
+//! ([`run_sweep_against`]), so that classifications can be judged by one
+//! image (SPEC §9).
 
 use std::ops::RangeInclusive;
 
+use image::RgbaImage;
+
 use super::summary::FrameSamples;
+use crate::accumulate::accumulate;
 use crate::metrics::psnr_rgb;
-use crate::params::{RenderParams, Stage};
+use crate::params::{Classification, RenderParams, Stage};
 use crate::registry::{self, Kind, Param, SweepAxis, Value};
 use crate::render::{OffscreenRenderer, RenderError};
 
@@ -33,6 +43,8 @@ impl SweepParam {
     pub const ShadowSteps: SweepParam = SweepParam(registry::row("shadow_steps"));
     /// M, the mip level the shadow rays read.
     pub const ShadowMip: SweepParam = SweepParam(registry::row("shadow_mip"));
+    /// K, jittered frames averaged (SPEC §9 `accumulate`; jitter is forced on).
+    pub const Accumulate: SweepParam = SweepParam(registry::row("accumulate"));
 
     /// Every sweepable key, in registry order.
     pub fn all() -> Vec<SweepParam> {
@@ -63,7 +75,8 @@ impl SweepParam {
     }
 
     /// The values swept when none are given: powers of two 8..=1024 for steps,
-    /// 1..=256 for shadow steps, and every level `0..level_count` for the mip.
+    /// 1..=256 for shadow steps, 1..=64 for accumulate, and every level
+    /// `0..level_count` for the mip.
     pub fn default_values(self, level_count: u32) -> Vec<u32> {
         let axis = self.axis();
         if axis.levels { (0..level_count.max(1)).collect() } else { powers_of_two(axis.powers_of_two.0, axis.powers_of_two.1) }
@@ -84,9 +97,19 @@ impl SweepParam {
     }
 
     /// Sets the value as a user does: a swept shadow mip turns
-    /// `shadow_mip_auto` off, or every point would render the same level.
+    /// `shadow_mip_auto` off, or every point would render the same level; a
+    /// swept accumulate turns `jitter` on, or every frame would be the same.
     pub fn set(self, p: &mut RenderParams, v: u32) {
         self.0.set_by_hand(p, Value::Int(v));
+        if self == SweepParam::Accumulate {
+            p.accel.jitter = true;
+        }
+    }
+
+    /// Whether the sweep may be measured against a many-step reference
+    /// (steps and accumulate; accumulate always is).
+    pub fn takes_reference_steps(self) -> bool {
+        self == SweepParam::Steps || self == SweepParam::Accumulate
     }
 
     /// Whether the parameter changes the image of `stage` (SPEC §3): N is used
@@ -118,6 +141,94 @@ impl SweepParam {
     }
 }
 
+/// The fewest steps [`default_reference_steps`] gives.
+pub const REFERENCE_STEPS: u32 = 2048;
+
+/// The steps of the many-step reference when none are asked for: 8 times the
+/// preset's steps, at least [`REFERENCE_STEPS`], at most the largest allowed.
+pub fn default_reference_steps(steps: u32) -> u32 {
+    steps.saturating_mul(8).clamp(REFERENCE_STEPS, *crate::limits::STEPS.end())
+}
+
+/// The many-step reference of `base` (SPEC §9): `steps` steps,
+/// post-classified, no jitter, one frame; everything else as `base`.
+pub fn reference_params(base: &RenderParams, steps: u32) -> RenderParams {
+    let mut p = base.clone();
+    p.steps = steps;
+    p.classification = Classification::Post;
+    p.accel.jitter = false;
+    p.accel.jitter_frame = 0;
+    p.accumulate = 1;
+    p
+}
+
+/// Checks `--reference-steps` for a sweep of `param`.
+pub fn check_reference_steps(param: SweepParam, steps: u32) -> Result<(), SweepError> {
+    if !param.takes_reference_steps() {
+        return Err(SweepError::ReferenceNotApplicable { param: param.name() });
+    }
+    let allowed = crate::limits::STEPS;
+    if !allowed.contains(&steps) {
+        let allowed = format!("{}..={}", allowed.start(), allowed.end());
+        return Err(SweepError::BadValue { key: "--reference-steps", value: steps, allowed });
+    }
+    Ok(())
+}
+
+/// Renders the many-step reference ([`reference_params`]).
+pub fn render_reference(
+    renderer: &mut OffscreenRenderer,
+    base: &RenderParams,
+    width: u32,
+    height: u32,
+    steps: u32,
+) -> Result<ReferenceImage, RenderError> {
+    let image = renderer.render(&reference_params(base, steps), width, height)?;
+    Ok(ReferenceImage { steps, image })
+}
+
+/// A many-step reference image and its steps ([`render_reference`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceImage {
+    pub steps: u32,
+    pub image: RgbaImage,
+}
+
+/// What a sweep's PSNRs were measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SweepReference {
+    /// The image of this value of the swept parameter, its most accurate.
+    Value(u32),
+    /// A many-step render of the base parameters ([`reference_params`]).
+    Steps(u32),
+}
+
+impl SweepReference {
+    /// The swept value that is the reference, if one is.
+    pub fn value(self) -> Option<u32> {
+        match self {
+            SweepReference::Value(v) => Some(v),
+            SweepReference::Steps(_) => None,
+        }
+    }
+
+    /// The steps of a many-step reference.
+    pub fn steps(self) -> Option<u32> {
+        match self {
+            SweepReference::Value(_) => None,
+            SweepReference::Steps(n) => Some(n),
+        }
+    }
+
+    /// "steps = 1024" or "2048 steps, post, no jitter".
+    pub fn describe(self, param: SweepParam) -> String {
+        match self {
+            SweepReference::Value(v) => format!("{} = {v}", param.name()),
+            SweepReference::Steps(n) => format!("{n} steps, post, no jitter"),
+        }
+    }
+}
+
 /// `from, 2 from, 4 from, ...` up to and including `to`.
 fn powers_of_two(from: u32, to: u32) -> Vec<u32> {
     std::iter::successors(Some(from), |v| v.checked_mul(2)).take_while(|&v| v <= to).collect()
@@ -141,8 +252,8 @@ pub struct SweepPoint {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
     pub param: SweepParam,
-    /// The value whose image the PSNRs are measured against (see [`SweepParam::reference_value`]).
-    pub reference_value: u32,
+    /// What the PSNRs are measured against.
+    pub reference: SweepReference,
     /// One point per distinct value, cheapest first: ascending steps or shadow
     /// steps, descending mip level; the reference point is the last.
     pub points: Vec<SweepPoint>,
@@ -156,6 +267,14 @@ pub enum SweepError {
     NotApplicable { param: &'static str, stage: &'static str, used_by: String },
     #[error("{key} = {value} is out of range: allowed {allowed}")]
     BadValue { key: &'static str, value: u32, allowed: String },
+    #[error(
+        "--reference-steps: a {param} sweep is measured against its most accurate value; a many-step reference is for steps and accumulate"
+    )]
+    ReferenceNotApplicable { param: &'static str },
+    #[error(
+        "--classifications: classifications are compared against one many-step reference, which a {param} sweep does not take; sweep steps or accumulate"
+    )]
+    CompareNeedsReference { param: &'static str },
     #[error(transparent)]
     Render(#[from] RenderError),
 }
@@ -207,17 +326,9 @@ impl Progress<'_> {
 }
 
 /// Renders `base` at `width` x `height` with each of `values` of `param` and
-/// measures each image against the reference value's image.
-///
-/// The renderer must hold the volume already ([`OffscreenRenderer::set_volume`]).
-/// Values are checked and ordered by [`sweep_values`] before anything is rendered.
-/// The reference image is rendered first; then, per value, one image for the
-/// PSNR (which also warms up) and `frames` timed frames (at least 1) whose
-/// medians give `gpu_ms` and `wall_ms`.
-///
-/// `progress(done, total)` is called once before the first render and after
-/// every render (`total = 1 + values * (1 + frames)`); returning `false` stops
-/// the sweep with [`SweepError::Cancelled`] (except on the final call).
+/// measures each image against the sweep's default reference: the most
+/// accurate value's image, or for accumulate a many-step render of
+/// [`default_reference_steps`] (see [`run_sweep_against`]).
 #[allow(clippy::too_many_arguments)] // the workbench's fixed signature
 pub fn run_sweep(
     renderer: &mut OffscreenRenderer,
@@ -229,10 +340,46 @@ pub fn run_sweep(
     frames: u32,
     progress: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<Sweep, SweepError> {
+    run_sweep_against(renderer, base, width, height, param, values, frames, None, progress)
+}
+
+/// [`run_sweep`], measured against `reference` when one is given (a
+/// [`render_reference`] image of the same size; it must be of `base`, and
+/// only steps and accumulate sweeps take one, [`check_reference_steps`]).
+///
+/// The renderer must hold the volume already ([`OffscreenRenderer::set_volume`]).
+/// Values are checked and ordered by [`sweep_values`] before anything is rendered.
+/// A reference not given is rendered first; then, per value, one image for the
+/// PSNR (which also warms up; for accumulate, the average of K jittered
+/// frames, [`crate::accumulate`]) and `frames` timed frames (at least 1) whose
+/// medians give `gpu_ms` and `wall_ms`, times the frames one image averages
+/// (K for accumulate: its frames cost the same; the averaging on the CPU is
+/// not counted).
+///
+/// `progress(done, total)` is called once before the first render and after
+/// every image (`total = 1 + values * (1 + frames)`, without the 1 when the
+/// reference is given); returning `false` stops the sweep with
+/// [`SweepError::Cancelled`] (except on the final call).
+#[allow(clippy::too_many_arguments)]
+pub fn run_sweep_against(
+    renderer: &mut OffscreenRenderer,
+    base: &RenderParams,
+    width: u32,
+    height: u32,
+    param: SweepParam,
+    values: &[u32],
+    frames: u32,
+    reference: Option<&ReferenceImage>,
+    progress: &mut dyn FnMut(usize, usize) -> bool,
+) -> Result<Sweep, SweepError> {
     let level_count = renderer.level_count().ok_or_else(|| RenderError::Gpu("no volume uploaded".into()))?;
     let values = sweep_values(param, base.stage, values, level_count)?;
+    if let Some(r) = reference {
+        check_reference_steps(param, r.steps)?;
+    }
     let frames = frames.max(1);
-    let mut progress = Progress { done: 0, total: 1 + values.len() * (1 + frames as usize), report: progress };
+    let own_reference = usize::from(reference.is_none());
+    let mut progress = Progress { done: 0, total: own_reference + values.len() * (1 + frames as usize), report: progress };
     progress.report()?;
 
     let with = |v: u32| {
@@ -240,24 +387,42 @@ pub fn run_sweep(
         param.set(&mut p, v);
         p
     };
-    let reference_value = param.reference_value(&values);
-    let reference = renderer.render(&with(reference_value), width, height)?;
-    progress.tick()?;
+    let rendered;
+    let (reference, reference_image) = match reference {
+        Some(r) => (SweepReference::Steps(r.steps), &r.image),
+        None if param == SweepParam::Accumulate => {
+            let steps = default_reference_steps(base.steps);
+            rendered = render_reference(renderer, base, width, height, steps)?.image;
+            progress.tick()?;
+            (SweepReference::Steps(steps), &rendered)
+        }
+        None => {
+            let value = param.reference_value(&values);
+            rendered = renderer.render(&with(value), width, height)?;
+            progress.tick()?;
+            (SweepReference::Value(value), &rendered)
+        }
+    };
 
     let mut points = Vec::with_capacity(values.len());
     for &value in &values {
         let params = with(value);
-        let psnr_db = psnr_rgb(&renderer.render(&params, width, height)?, &reference);
+        let image = accumulate(&params, |p| renderer.render(p, width, height))?;
+        let psnr_db = psnr_rgb(&image, reference_image);
         progress.tick()?;
+        let per_image = if params.accel.jitter { params.accumulate.max(1) } else { 1 } as f64;
         let mut samples = FrameSamples::default();
-        for _ in 0..frames {
-            samples.push(renderer.render_timed(&params, width, height)?);
+        for k in 0..frames {
+            let mut frame = params.clone();
+            frame.accel.jitter_frame = params.accel.jitter_frame.wrapping_add(k);
+            samples.push(renderer.render_timed(&frame, width, height)?);
             progress.tick()?;
         }
-        let wall_ms = samples.wall_summary().expect("at least one frame").median;
-        points.push(SweepPoint { value, psnr_db, gpu_ms: samples.gpu_summary().map(|s| s.median), wall_ms });
+        let wall_ms = samples.wall_summary().expect("at least one frame").median * per_image;
+        let gpu_ms = samples.gpu_summary().map(|s| s.median * per_image);
+        points.push(SweepPoint { value, psnr_db, gpu_ms, wall_ms });
     }
-    Ok(Sweep { param, reference_value, points })
+    Ok(Sweep { param, reference, points })
 }
 
 #[cfg(test)]
@@ -269,9 +434,15 @@ mod tests {
         for p in SweepParam::all() {
             assert_eq!(SweepParam::from_name(p.name()), Some(p));
         }
-        assert_eq!(SweepParam::all().into_iter().map(SweepParam::name).collect::<Vec<_>>(), ["steps", "shadow_steps", "shadow_mip"]);
-        assert_eq!(SweepParam::all().into_iter().map(SweepParam::title).collect::<Vec<_>>(), ["Steps N", "Shadow steps S", "Shadow mip M"]);
-        assert_eq!([SweepParam::Steps, SweepParam::ShadowSteps, SweepParam::ShadowMip].to_vec(), SweepParam::all());
+        assert_eq!(
+            SweepParam::all().into_iter().map(SweepParam::name).collect::<Vec<_>>(),
+            ["steps", "shadow_steps", "shadow_mip", "accumulate"]
+        );
+        assert_eq!(
+            SweepParam::all().into_iter().map(SweepParam::title).collect::<Vec<_>>(),
+            ["Steps N", "Shadow steps S", "Shadow mip M", "Accumulate"]
+        );
+        assert_eq!([SweepParam::Steps, SweepParam::ShadowSteps, SweepParam::ShadowMip, SweepParam::Accumulate].to_vec(), SweepParam::all());
         assert_eq!(SweepParam::from_name("density"), None);
         assert_eq!(SweepParam::from_name("Steps"), None);
     }
@@ -282,6 +453,7 @@ mod tests {
         assert_eq!(SweepParam::ShadowSteps.default_values(7), [1, 2, 4, 8, 16, 32, 64, 128, 256]);
         assert_eq!(SweepParam::ShadowMip.default_values(7), [0, 1, 2, 3, 4, 5, 6]);
         assert_eq!(SweepParam::ShadowMip.default_values(1), [0]);
+        assert_eq!(SweepParam::Accumulate.default_values(7), [1, 2, 4, 8, 16, 32, 64]);
         for p in SweepParam::all() {
             assert!(p.default_values(16).iter().all(|v| p.allowed().contains(v)), "{p:?}");
         }
@@ -302,6 +474,7 @@ mod tests {
             assert_eq!(SweepParam::Steps.affects(stage), marching.contains(&stage), "{stage:?}");
             assert_eq!(SweepParam::ShadowSteps.affects(stage), stage == Stage::Shadows, "{stage:?}");
             assert_eq!(SweepParam::ShadowMip.affects(stage), stage == Stage::Shadows, "{stage:?}");
+            assert_eq!(SweepParam::Accumulate.affects(stage), marching.contains(&stage), "{stage:?}");
         }
     }
 
@@ -318,8 +491,12 @@ mod tests {
             p.set(&mut changed, p.get(&base));
             assert_eq!(changed, base);
         }
-        let p = RenderParams { steps: 100, shadow_steps: 20, shadow_mip: 2, ..RenderParams::default() };
-        assert_eq!(SweepParam::all().into_iter().map(|s| s.get(&p)).collect::<Vec<_>>(), [100, 20, 2]);
+        let p = RenderParams { steps: 100, shadow_steps: 20, shadow_mip: 2, accumulate: 4, ..RenderParams::default() };
+        assert_eq!(SweepParam::all().into_iter().map(|s| s.get(&p)).collect::<Vec<_>>(), [100, 20, 2, 4]);
+        // A swept accumulate is jittered, or its frames would be the same.
+        let mut still = RenderParams::default();
+        SweepParam::Accumulate.set(&mut still, 8);
+        assert_eq!((still.accumulate, still.accel.jitter), (8, true));
         // A swept shadow mip is rendered: its auto switch goes off.
         let mut auto = RenderParams { shadow_mip_auto: true, ..RenderParams::default() };
         SweepParam::ShadowMip.set(&mut auto, 1);
@@ -346,6 +523,36 @@ mod tests {
         assert_eq!(err.to_string(), "shadow_steps does not affect stage composite: it is used by shadows only");
         let err = sweep_values(SweepParam::Steps, Stage::Box, &[], 7).unwrap_err();
         assert!(err.to_string().starts_with("steps does not affect stage box"), "{err}");
+    }
+
+    #[test]
+    fn the_many_step_reference_is_post_unjittered_and_one_frame() {
+        assert_eq!(default_reference_steps(64), 2048);
+        assert_eq!(default_reference_steps(300), 2400);
+        assert_eq!(default_reference_steps(4096), 4096);
+        let base = RenderParams {
+            steps: 32,
+            classification: Classification::Preintegrated,
+            accumulate: 16,
+            accel: crate::params::Accel { jitter: true, jitter_frame: 5, ..Default::default() },
+            density: 7.0,
+            ..RenderParams::default()
+        };
+        let r = reference_params(&base, 2048);
+        assert_eq!(
+            (r.steps, r.classification, r.accel.jitter, r.accel.jitter_frame, r.accumulate),
+            (2048, Classification::Post, false, 0, 1)
+        );
+        assert_eq!(r.density, 7.0, "the rest is the base's");
+
+        check_reference_steps(SweepParam::Steps, 2048).unwrap();
+        check_reference_steps(SweepParam::Accumulate, 1).unwrap();
+        let err = check_reference_steps(SweepParam::Accumulate, 5000).unwrap_err();
+        assert_eq!(err.to_string(), "--reference-steps = 5000 is out of range: allowed 1..=4096");
+        let err = check_reference_steps(SweepParam::ShadowSteps, 2048).unwrap_err();
+        assert!(err.to_string().starts_with("--reference-steps: a shadow_steps sweep"), "{err}");
+        assert_eq!(SweepReference::Steps(2048).describe(SweepParam::Accumulate), "2048 steps, post, no jitter");
+        assert_eq!(SweepReference::Value(1024).describe(SweepParam::Steps), "steps = 1024");
     }
 
     #[test]

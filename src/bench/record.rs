@@ -83,12 +83,17 @@ pub struct ConvergeRecord {
     pub frame: FrameKeys,
     pub param: &'static str,
     pub value: u32,
-    pub reference_value: u32,
-    /// PSNR over RGB against the reference value's image (100 for the reference itself).
+    /// SPEC §9 `classification` of this row ("post", "preintegrated").
+    pub classification: &'static str,
+    /// The swept value whose image is the reference; null against a many-step render.
+    pub reference_value: Option<u32>,
+    /// The steps of the many-step reference (post, no jitter); null against a swept value.
+    pub reference_steps: Option<u32>,
+    /// PSNR over RGB against the reference (100 for the reference itself).
     pub psnr_db: f64,
-    /// Median GPU pass time; `None` (null) without timestamp queries.
+    /// Median GPU pass time (times K for accumulate); `None` (null) without timestamp queries.
     pub gpu_ms: Option<f64>,
-    /// Median wall time per frame, encoding to GPU completion.
+    /// Median wall time per frame, encoding to GPU completion (times K for accumulate).
     pub wall_ms: f64,
     /// Timed frames per value.
     pub frames: u32,
@@ -115,7 +120,9 @@ impl ConvergeRecord {
                     frame: FrameKeys::new(renderer, volume, size, &params),
                     param: sweep.param.name(),
                     value: point.value,
-                    reference_value: sweep.reference_value,
+                    classification: params.classification.name(),
+                    reference_value: sweep.reference.value(),
+                    reference_steps: sweep.reference.steps(),
                     psnr_db: point.psnr_db,
                     gpu_ms: point.gpu_ms,
                     wall_ms: point.wall_ms,

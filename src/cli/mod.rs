@@ -99,7 +99,7 @@ pub enum Command {
     Render(RenderArgs),
     /// Time frames of one or more cases and print a table or JSON lines.
     Bench(BenchArgs),
-    /// Sweep steps, shadow steps or shadow mip: PSNR against the most accurate value, and time.
+    /// Sweep steps, shadow steps, shadow mip or accumulated frames: PSNR against a reference, and time.
     Converge(ConvergeArgs),
 }
 
@@ -214,13 +214,24 @@ pub struct BenchArgs {
 pub struct ConvergeArgs {
     #[command(flatten)]
     pub frame: FrameArgs,
-    /// The parameter to sweep: steps, shadow_steps or shadow_mip.
+    /// The parameter to sweep: steps, shadow_steps, shadow_mip or accumulate
+    /// (K jittered frames averaged; jitter is turned on).
     #[arg(long, default_value = "steps")]
     pub param: String,
-    /// Values to render, comma separated (default: steps 8..1024, shadow_steps 1..256
-    /// in powers of two, every mip level).
+    /// Values to render, comma separated (default: steps 8..1024, shadow_steps 1..256,
+    /// accumulate 1..64 in powers of two, every mip level).
     #[arg(long, value_delimiter = ',')]
     pub values: Vec<String>,
+    /// Measure against a render with this many steps (post, no jitter, one
+    /// frame) instead of the largest value; steps and accumulate sweeps only.
+    /// Accumulate always is: default 8x the preset's steps, 2048..=4096.
+    #[arg(long, value_name = "N")]
+    pub reference_steps: Option<u32>,
+    /// Run the sweep once per classification (post, preintegrated), comma
+    /// separated, in one table; with two or more, every sweep is measured
+    /// against the same many-step reference.
+    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    pub classifications: Vec<String>,
     /// Timed frames per value (after one untimed frame that gives the image).
     #[arg(long, default_value_t = 3)]
     pub frames: u32,

@@ -317,6 +317,8 @@ pub const PARAMS: &[Param] = &[
         doc: "SPEC §9: frames `volwb render` averages in linear light (each moves the jitter on)",
         kind: Kind::Int { default: 1, min: 1, max: 1024, one_of: &[], get: |p| p.accumulate, set: |p, v| p.accumulate = v },
         write: Write::UnlessDefault,
+        // Swept with jitter forced on (`bench::converge`), against a many-step reference.
+        sweep: Some(SweepAxis { levels: false, powers_of_two: (1, 64), stages: MARCHING }),
         ..Param::BASE
     },
     Param {

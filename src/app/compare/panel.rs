@@ -20,7 +20,7 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.toggle_value(&mut app.slices.open, "Volume slices")
             .on_hover_text("The 3D view with axial, coronal and sagittal slices sharing a crosshair, at any mip level");
         ui.toggle_value(&mut app.convergence.open, "Step convergence")
-            .on_hover_text("PSNR and GPU time against steps, shadow steps or shadow mip");
+            .on_hover_text("PSNR and GPU time against steps, shadow steps, shadow mip or accumulated frames");
         ui.separator();
         ui.checkbox(&mut app.compare.enabled, "Compare (C)");
         ui.add_enabled_ui(app.compare.enabled, |ui| {
