@@ -7,15 +7,17 @@
 //! its own.
 //!
 //! The toolbar and each view's overrides are [`panel`], the compare views' drawing
-//! [`view`], and the difference view's GPU pass and PSNR [`difference`].
+//! [`view`], the difference view's GPU pass and PSNR [`difference`], and each
+//! view's PSNR against a many-step reference [`reference`].
 
 pub mod difference;
 pub mod panel;
+pub mod reference;
 pub mod view;
 
 use std::collections::BTreeMap;
 
-use crate::params::{Camera, RenderParams, Stage, Transfer};
+use crate::params::{Camera, Classification, RenderParams, Stage, Transfer};
 use crate::registry::{self, Value};
 
 use crate::app::view::MAX_VIEWS;
@@ -257,6 +259,25 @@ pub struct CompareState {
     pub psnr: Option<crate::app::compare::difference::PsnrResult>,
     /// Where each view was drawn last frame.
     pub drawn: Vec<DrawnView>,
+    /// Each view's PSNR against a many-step reference of view A.
+    pub reference: reference::ReferenceState,
+}
+
+impl CompareState {
+    /// The "post vs pre-integrated" preset: A keeps its overrides with
+    /// `classification = post`, B is A with `preintegrated` (and A's camera),
+    /// shown as the difference view, measured against the reference.
+    pub fn post_vs_preintegrated(&mut self) {
+        let choice = |c: Classification| Value::Choice(c as usize);
+        let a = self.settings.views[0].overrides.clone().with("classification", choice(Classification::Post));
+        let b = a.clone().with("classification", choice(Classification::Preintegrated));
+        let camera = self.settings.views[0].camera.clone();
+        self.settings.views[0].overrides = a;
+        self.settings.views[1] = ViewSettings { overrides: b, camera };
+        self.enabled = true;
+        self.layout = Layout::Difference;
+        self.reference.enabled = true;
+    }
 }
 
 impl Default for CompareState {
@@ -270,6 +291,7 @@ impl Default for CompareState {
             diff_gain_auto: true,
             psnr: None,
             drawn: Vec::new(),
+            reference: reference::ReferenceState::default(),
         }
     }
 }
@@ -308,6 +330,20 @@ mod tests {
         s.views[1].camera.yaw_deg = 40.0;
         assert_eq!(s.view_params(&shared, 1).camera.yaw_deg, 40.0);
         assert_eq!(s.view_params(&shared, 0).camera, shared.camera);
+    }
+
+    #[test]
+    fn post_vs_preintegrated_makes_b_a_with_preintegration() {
+        let shared = RenderParams { steps: 48, ..Default::default() };
+        let mut c = CompareState::default();
+        c.settings.views[0].overrides = Overrides::default().with("density", Value::Float(9.0));
+        c.settings.views[1].overrides = Overrides { stage: Some(Stage::Box), ..Default::default() };
+        c.post_vs_preintegrated();
+        let (a, b) = (c.settings.view_params(&shared, 0), c.settings.view_params(&shared, 1));
+        assert_eq!((a.classification, b.classification), (Classification::Post, Classification::Preintegrated));
+        assert_eq!(RenderParams { classification: Classification::Post, ..b }, a, "B is A but for the classification");
+        assert_eq!(a.density, 9.0);
+        assert!(c.enabled && c.layout == Layout::Difference && c.reference.enabled);
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Compare controls: the toolbar (compare on/off, layout, linked camera,
-//! split position, difference gain) and, in the side panel, each view's
+//! split position, difference gain) and, in the side panel, the "post vs
+//! pre-integrated" preset, the reference measurement and each view's
 //! overrides of the shared parameters.
 
 use egui::RichText;
@@ -9,11 +10,12 @@ use crate::params::{RenderParams, Stage};
 use crate::registry::{self, Control, Value};
 
 use crate::app::WorkbenchApp;
-use crate::app::compare::{Layout, Overrides, VIEW_NAMES};
+use crate::app::compare::{Layout, Overrides, VIEW_NAMES, reference};
 use crate::app::controls::value_control;
 
 /// The strip above the view.
 pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    reference::update(app, ui.ctx());
     ui.horizontal(|ui| {
         ui.toggle_value(&mut app.inspector.open, "Ray inspector (I)")
             .on_hover_text("Click a pixel to pin its ray; Shift follows the pointer");
@@ -70,8 +72,20 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     });
 }
 
+/// The one-click "post vs pre-integrated" comparison (compare on or off).
+pub fn post_vs_preintegrated_button(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    if ui
+        .button("Post vs pre-integrated")
+        .on_hover_text("A post-classified, B the same pre-integrated, as the difference view, each against a many-step reference")
+        .clicked()
+    {
+        app.compare.post_vs_preintegrated();
+    }
+}
+
 /// The side panel's per-view overrides (shown while compare is on).
 pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    reference_section(app, ui);
     ui.label(RichText::new("Each view renders the shared parameters with its own overrides").weak());
     let level_count = app.level_count();
     let data_range = app.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
@@ -112,6 +126,39 @@ pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
         }
     }
+}
+
+/// The reference option: each view's PSNR against a many-step render of view A.
+fn reference_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    post_vs_preintegrated_button(app, ui);
+    let state = &mut app.compare.reference;
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut state.enabled, "Against a reference").on_hover_text(
+            "Each view's PSNR against view A rendered with many steps, post-classified, without jitter (rendered again when A changes)",
+        );
+        ui.add_enabled_ui(state.enabled, |ui| {
+            let label = ui.label("Reference steps");
+            ui.add(egui::DragValue::new(&mut state.steps).range(crate::limits::STEPS)).labelled_by(label.id);
+        });
+    });
+    if !state.enabled {
+        return;
+    }
+    let text = match state.latest() {
+        Some((m, current)) => {
+            let [w, h] = m.key.size;
+            format!("{}{} ({w} x {h})", m.summary(), if current { "" } else { ", updating" })
+        }
+        None if state.error.is_none() => "measuring against the reference...".to_owned(),
+        None => String::new(),
+    };
+    if !text.is_empty() {
+        ui.label(RichText::new(text).monospace());
+    }
+    if let Some(e) = &state.error {
+        ui.colored_label(ui.visuals().error_fg_color, format!("reference: {e}"));
+    }
+    ui.separator();
 }
 
 /// One checkbox per overridable key; its value widget is live while checked

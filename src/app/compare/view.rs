@@ -35,7 +35,7 @@ impl WorkbenchApp {
                 self.timing.has_timestamps,
             )
         };
-        format!("{}  {}  {time}", VIEW_NAMES[index], o.summary())
+        format!("{}  {}  {time}{}", VIEW_NAMES[index], o.summary(), self.compare.reference.caption(index))
     }
 
     pub(in crate::app) fn compare_viewport(&mut self, ui: &mut egui::Ui, rect: Rect) {

@@ -55,6 +55,7 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             crate::app::compare::panel::views_section(app, ui);
         } else {
             ui.label(RichText::new("Compare is off: C or the toolbar turns it on").weak());
+            crate::app::compare::panel::post_vs_preintegrated_button(app, ui);
         }
     });
 }
