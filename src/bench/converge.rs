@@ -489,6 +489,8 @@ mod tests {
                 assert_eq!(other.get(&changed), other.get(&base), "{p:?} changed {other:?}");
             }
             p.set(&mut changed, p.get(&base));
+            // Setting accumulate also turns jitter on (below).
+            changed.accel.jitter = base.accel.jitter;
             assert_eq!(changed, base);
         }
         let p = RenderParams { steps: 100, shadow_steps: 20, shadow_mip: 2, accumulate: 4, ..RenderParams::default() };
