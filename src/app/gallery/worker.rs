@@ -18,6 +18,8 @@ use crate::render::{OffscreenRenderer, RenderError};
 
 use crate::app::CpuVolume;
 use crate::app::background::panic_message;
+use crate::volume::mips::{MipChain, Texels, level_dims};
+use crate::volume::{Volume, VoxelData};
 
 /// Thumbnail size in pixels.
 pub const THUMBNAIL_SIZE: [u32; 2] = [96, 96];
@@ -26,6 +28,9 @@ pub const THUMBNAIL_SIZE: [u32; 2] = [96, 96];
 pub const THUMBNAIL_MAX_STEPS: u32 = 96;
 /// At most this many shadow steps per sample.
 pub const THUMBNAIL_MAX_SHADOW_STEPS: u32 = 8;
+/// At most this many voxels per axis in the volume a thumbnail renders
+/// ([`thumbnail_volume`]).
+pub const THUMBNAIL_VOLUME_MAX: u32 = 128;
 
 /// Which volume a thumbnail shows: a load ([`CpuVolume::generation`]) and
 /// the frame of a 4D volume.
@@ -106,6 +111,38 @@ pub fn thumbnail_params(preset: &RenderParams) -> RenderParams {
     }
 }
 
+/// The volume thumbnails render of `volume`: `None` (the volume itself) when
+/// no axis is longer than [`THUMBNAIL_VOLUME_MAX`], else the finest of its
+/// mip levels within that, with the original's box and value range (so that
+/// a preset's camera and TF frame it alike) and no label volume. A 96-pixel
+/// image shows nothing finer, and the volume itself would be a second full
+/// copy on the GPU beside the view's (past any `gpu_budget_mb`) and seconds
+/// a thumbnail.
+pub fn thumbnail_volume(volume: &Volume, mips: &MipChain) -> Option<(Volume, MipChain)> {
+    let fits = |dims: [u32; 3]| dims.iter().all(|&n| n <= THUMBNAIL_VOLUME_MAX);
+    if fits(volume.dims) {
+        return None;
+    }
+    let k = (1..mips.level_count()).find(|&k| fits(level_dims(volume.dims, k))).unwrap_or(mips.level_count() - 1);
+    let level = mips.level(volume, k);
+    let source = format!("{} (mip level {k})", volume.source);
+    let mut small = match level.texels {
+        Texels::Scalar(values) => {
+            let mut small = Volume::scalar(level.dims, values.to_vec(), source);
+            if let (VoxelData::Scalar(data), Some(range)) = (&mut small.data, volume.data_range()) {
+                data.range = range;
+            }
+            small
+        }
+        Texels::Rgba8(voxels) => Volume::new(level.dims, voxels.to_vec(), source),
+    };
+    let scale = |a: usize| volume.dims[a] as f32 / level.dims[a] as f32;
+    small.spacing = volume.spacing * glam::Vec3::new(scale(0), scale(1), scale(2));
+    small.display = volume.display;
+    let small_mips = MipChain::build(&small);
+    Some((small, small_mips))
+}
+
 /// The thumbnail thread, as the UI thread sees it.
 pub struct ThumbnailWorker {
     jobs: Sender<ThumbnailJob>,
@@ -181,7 +218,10 @@ fn render_job(
     let note = super::fit::transfer_misses_data(&params, job.volume.volume.data_range());
     if *uploaded != Some(job.key.volume) {
         *uploaded = None;
-        renderer.set_volume(&job.volume.volume, &job.volume.mips)?;
+        match thumbnail_volume(&job.volume.volume, &job.volume.mips) {
+            Some((small, mips)) => renderer.set_volume(&small, &mips)?,
+            None => renderer.set_volume(&job.volume.volume, &job.volume.mips)?,
+        }
         *uploaded = Some(job.key.volume);
     }
     let [w, h] = THUMBNAIL_SIZE;
@@ -191,6 +231,19 @@ fn render_job(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn big_volumes_render_their_thumbnails_from_a_mip_level_with_the_same_box() {
+        let volume = crate::volume::Volume::scalar([300, 40, 20], (0..300 * 40 * 20).map(|i| (i % 997) as f32).collect(), "test:long");
+        let mips = MipChain::build(&volume);
+        let (small, small_mips) = thumbnail_volume(&volume, &mips).expect("an axis past the limit");
+        assert_eq!(small.dims, [75, 10, 5]);
+        assert!((small.box_half_extent() - volume.box_half_extent()).abs().max_element() < 1e-6);
+        assert_eq!(small.data_range(), volume.data_range());
+        assert_eq!(small_mips.level_count(), small.mip_level_count());
+        let fits = crate::volume::Volume::scalar([128, 2, 2], vec![0.0; 512], "test:fits");
+        assert!(thumbnail_volume(&fits, &MipChain::build(&fits)).is_none());
+    }
 
     #[test]
     fn thumbnails_cap_the_steps_and_read_no_other_volume() {
