@@ -91,10 +91,7 @@ fn monochrome1_starts_inverted_in_the_workbench_not_in_the_cli() {
 
 #[test]
 fn every_refused_form_is_one_line_naming_the_file_and_the_value() {
-    let cases: [(&str, &str); 2] = [
-        ("SC_rgb_rle_16bit.dcm", "BitsAllocated 16 with 3 samples per pixel"),
-        ("sc_palette.dcm", "PhotometricInterpretation PALETTE COLOR is not supported"),
-    ];
+    let cases: [(&str, &str); 1] = [("SC_rgb_rle_16bit.dcm", "BitsAllocated 16 with 3 samples per pixel")];
     for (name, says) in cases {
         let (_dir, p) = alone(name, |_| {});
         let msg = load(&p).map(|v| v.dims).unwrap_err().to_string();

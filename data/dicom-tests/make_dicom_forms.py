@@ -7,7 +7,7 @@ test files MR_small.dcm and SC_rgb_rle.dcm (run here, with SC_rgb_rle.dcm beside
   -1500 + column, PixelPaddingValue -2000, PixelPaddingRangeLimit -1000 (both stored as US).
 - sc_rgb_planar1.dcm: SC_rgb_rle's colour bars, native RGB, PlanarConfiguration 1.
 - sc_ybr_full.dcm: the same bars as YBR_FULL (pydicom's convert_color_space), planar 0.
-- sc_palette.dcm: 4 x 4 8-bit PALETTE COLOR (refused)."""
+(sc_palette.dcm, once written here, is make_dicom_series.py's now.)"""
 import numpy as np
 import pydicom
 from pydicom.pixels import convert_color_space
@@ -52,16 +52,3 @@ def colour(name, data, photometric, planar):
 
 colour("sc_rgb_planar1.dcm", bars, "RGB", 1)
 colour("sc_ybr_full.dcm", convert_color_space(bars, "RGB", "YBR_FULL"), "YBR_FULL", 0)
-
-ds = pydicom.dcmread("MR_small.dcm")
-ds.file_meta.TransferSyntaxUID = ExplicitVRLittleEndian
-ds.Rows = ds.Columns = 4
-ds.BitsAllocated = ds.BitsStored = 8
-ds.HighBit = 7
-ds.PixelRepresentation = 0
-ds.PhotometricInterpretation = "PALETTE COLOR"
-for k, c in enumerate(["Red", "Green", "Blue"]):
-    ds.add_new(0x00281101 + k, "US", [16, 0, 8])
-    setattr(ds, f"{c}PaletteColorLookupTableData", bytes(range(0, 256, 16)))
-ds.PixelData = bytes(range(16))
-ds.save_as("sc_palette.dcm", enforce_file_format=True)

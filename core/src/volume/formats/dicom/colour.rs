@@ -185,3 +185,23 @@ pub(super) fn colour_planes(planes: &[Plane], first: &Slice, per_slice: usize) -
     })?;
     Ok(out)
 }
+
+/// PALETTE COLOR: the stored values of `planes` (`per_slice` each, in order) through each file's
+/// lookup tables, as RGBA with the luminance as alpha (as RGB is).
+pub(super) fn palette_voxels(planes: &[Plane], values: &[f32], per_slice: usize) -> Result<Vec<Voxel>, FormatError> {
+    use rayon::prelude::*;
+    let mut out = vec![[0u8; 4]; values.len()];
+    out.par_chunks_mut(per_slice.max(1)).zip(values.par_chunks(per_slice.max(1))).zip(planes.par_iter()).try_for_each(
+        |((out, values), p)| {
+            let palette = match &p.slice.palette {
+                Some(Ok(palette)) => palette,
+                _ => return Err(header_err(&p.slice.path, "PALETTE COLOR without its lookup tables")),
+            };
+            for (o, &v) in out.iter_mut().zip(values) {
+                *o = rgba(palette.colour(v as i64));
+            }
+            Ok(())
+        },
+    )?;
+    Ok(out)
+}

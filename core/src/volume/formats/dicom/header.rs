@@ -34,12 +34,24 @@ pub(super) const PLANE_ORIENTATION_SEQUENCE: Tag = Tag(0x0020, 0x9116);
 pub(super) const PIXEL_MEASURES_SEQUENCE: Tag = Tag(0x0028, 0x9110);
 pub(super) const PIXEL_VALUE_TRANSFORMATION_SEQUENCE: Tag = Tag(0x0028, 0x9145);
 pub(super) const PIXEL_DATA: Tag = Tag(0x7FE0, 0x0010);
+pub(super) const MODALITY: Tag = Tag(0x0008, 0x0060);
+pub(super) const SERIES_DESCRIPTION: Tag = Tag(0x0008, 0x103E);
+pub(super) const SERIES_NUMBER: Tag = Tag(0x0020, 0x0011);
+/// Red, green, blue Palette Color Lookup Table Descriptor; the Data and the
+/// Segmented Data are at the same offsets from theirs.
+pub(super) const PALETTE_DESCRIPTORS: [Tag; 3] = [Tag(0x0028, 0x1101), Tag(0x0028, 0x1102), Tag(0x0028, 0x1103)];
+pub(super) const PALETTE_DATA: [Tag; 3] = [Tag(0x0028, 0x1201), Tag(0x0028, 0x1202), Tag(0x0028, 0x1203)];
+pub(super) const SEGMENTED_PALETTE_DATA: [Tag; 3] = [Tag(0x0028, 0x1221), Tag(0x0028, 0x1222), Tag(0x0028, 0x1223)];
 
 /// What one file's header says.
 #[derive(Clone, Debug)]
 pub(super) struct Slice {
     pub(super) path: PathBuf,
     pub(super) series: String,
+    /// Modality, SeriesDescription and SeriesNumber, for the list of series.
+    pub(super) modality: String,
+    pub(super) description: String,
+    pub(super) series_number: Option<i64>,
     pub(super) transfer_syntax: String,
     pub(super) position: Option<[f64; 3]>,
     pub(super) orientation: Option<[f64; 6]>,
@@ -72,6 +84,8 @@ pub(super) struct Slice {
     pub(super) fragment_bytes: Option<u64>,
     /// Bytes after the pixel data that were dropped.
     pub(super) trailing: usize,
+    /// PALETTE COLOR: the red, green and blue tables, or why they cannot be read.
+    pub(super) palette: Option<Result<Palette, String>>,
     /// The file as read (and length-checked) once: its header and its pixel
     /// data are both parsed from these bytes.
     pub(super) bytes: FileBytes,
@@ -207,6 +221,9 @@ pub(super) fn read_header(path: &Path, bytes: FileBytes, walked: &dicom_lengths:
     Some(Slice {
         path: path.to_owned(),
         series: text(&obj, SERIES_INSTANCE_UID).unwrap_or_default(),
+        modality: text(&obj, MODALITY).unwrap_or_default(),
+        description: text(&obj, SERIES_DESCRIPTION).unwrap_or_default(),
+        series_number: int(&obj, SERIES_NUMBER),
         transfer_syntax: obj.meta().transfer_syntax().trim_end_matches(['\0', ' ']).to_string(),
         position: floats(&obj, IMAGE_POSITION_PATIENT).and_then(finite),
         orientation: floats(&obj, IMAGE_ORIENTATION_PATIENT)
@@ -238,8 +255,103 @@ pub(super) fn read_header(path: &Path, bytes: FileBytes, walked: &dicom_lengths:
         dose_units: text(&obj, DOSE_UNITS),
         fragment_bytes: walked.fragments.map(|f| f.1),
         trailing: walked.trailing,
+        palette: photometric_is_palette(&obj).then(|| palette_of(&obj, signed, bits)),
         bytes,
     })
+}
+
+fn photometric_is_palette(obj: &InMemDicomObject) -> bool {
+    text(obj, PHOTOMETRIC_INTERPRETATION).is_some_and(|p| p.eq_ignore_ascii_case("PALETTE COLOR"))
+}
+
+/// A PALETTE COLOR image's lookup tables (PS3.3 C.7.6.3.1.5 and .6): the stored value
+/// `first` maps to entry 0; values below it take entry 0, values past the last entry the last.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Palette {
+    pub(super) first: i64,
+    /// Red, green and blue entries, as 8 bits (16-bit entries scaled by 255 / 65535).
+    pub(super) rgb: [Vec<u8>; 3],
+}
+
+impl Palette {
+    /// The colour of the stored value `v`.
+    pub(super) fn colour(&self, v: i64) -> [u8; 3] {
+        let n = self.rgb[0].len() as i64;
+        let k = (v.saturating_sub(self.first)).clamp(0, n - 1) as usize;
+        [self.rgb[0][k], self.rgb[1][k], self.rgb[2][k]]
+    }
+}
+
+/// Reads the three tables: the descriptor's entry count (0 means 65536), first mapped value
+/// (signed for signed pixels) and bits per entry; the data hold 1 or 2 bytes an entry (8-bit
+/// entries packed, or each in a 16-bit word as some writers do). Segmented tables are refused.
+pub(super) fn palette_of(obj: &InMemDicomObject, signed: bool, bits: u16) -> Result<Palette, String> {
+    let mut first = None;
+    let mut rgb: [Vec<u8>; 3] = Default::default();
+    for (c, colour) in ["Red", "Green", "Blue"].iter().enumerate() {
+        let (dt, data_tag, seg_tag) = (PALETTE_DESCRIPTORS[c], PALETTE_DATA[c], SEGMENTED_PALETTE_DATA[c]);
+        let desc = ints(obj, dt)
+            .filter(|d| d.len() == 3)
+            .ok_or_else(|| format!("{colour}PaletteColorLookupTableDescriptor ({:04X},{:04X}) is missing or not 3 values", dt.0, dt.1))?;
+        // The count and the bits are unsigned even when the VR is SS.
+        let unsigned = |v: i64| if v < 0 { v + 65536 } else { v };
+        let count = if desc[0] == 0 { 65536 } else { unsigned(desc[0]) as usize };
+        // The first mapped value is US or SS: for signed pixels, its 16 bits read as signed.
+        let f = if signed && (32768..65536).contains(&desc[1]) && bits <= 16 { desc[1] - 65536 } else { desc[1] };
+        let nominal = unsigned(desc[2]);
+        if *first.get_or_insert(f) != f {
+            return Err(format!("{colour}PaletteColorLookupTableDescriptor's first mapped value {f} differs from the red table's"));
+        }
+        let Some(e) = obj.element_opt(data_tag).ok().flatten() else {
+            return Err(if obj.element_opt(seg_tag).ok().flatten().is_some() {
+                format!(
+                    "Segmented{colour}PaletteColorLookupTableData ({:04X},{:04X}): segmented palettes are not supported; expected {colour}PaletteColorLookupTableData ({:04X},{:04X})",
+                    seg_tag.0, seg_tag.1, data_tag.0, data_tag.1
+                )
+            } else {
+                format!("no {colour}PaletteColorLookupTableData ({:04X},{:04X}) for PALETTE COLOR", data_tag.0, data_tag.1)
+            });
+        };
+        let bytes = e.to_bytes().map_err(|e| format!("cannot read {colour}PaletteColorLookupTableData: {e}"))?;
+        // 1 or 2 bytes an entry (one padding byte of an odd count allowed).
+        let per = if bytes.len() == count || bytes.len() == count + 1 {
+            1
+        } else if bytes.len() == 2 * count {
+            2
+        } else {
+            return Err(format!(
+                "{colour}PaletteColorLookupTableData ({:04X},{:04X}) holds {} bytes for {count} entries; expected {count} or {}",
+                data_tag.0,
+                data_tag.1,
+                bytes.len(),
+                2 * count
+            ));
+        };
+        rgb[c] = if per == 1 {
+            bytes[..count].to_vec()
+        } else {
+            bytes
+                .chunks_exact(2)
+                .map(|w| {
+                    let v = u16::from_le_bytes([w[0], w[1]]);
+                    // 16-bit entries scale down; 8-bit entries kept in 16-bit words are as they are.
+                    if nominal == 16 { (v as f32 / 257.0).round() as u8 } else { v.min(255) as u8 }
+                })
+                .collect()
+        };
+        if rgb[c].len() != rgb[0].len() {
+            return Err(format!("the {colour} palette has {} entries, the red one {}", rgb[c].len(), rgb[0].len()));
+        }
+    }
+    Ok(Palette { first: first.unwrap_or(0), rgb })
+}
+
+/// The integer values of a US/SS (or UN) multi-valued element.
+fn ints(obj: &InMemDicomObject, tag: Tag) -> Option<Vec<i64>> {
+    if let Some(b) = un_bytes(obj, tag)? {
+        return (b.len() == 6).then(|| b.chunks_exact(2).map(|w| u16::from_le_bytes([w[0], w[1]]) as i64).collect());
+    }
+    obj.element_opt(tag).ok().flatten()?.to_multi_int::<i64>().ok()
 }
 
 /// Where a pixel's value lies in its cell (PS3.5 8.1.1): the `stored` bits

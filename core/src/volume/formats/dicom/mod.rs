@@ -39,7 +39,7 @@
 //! bright), with a note, and the volume says so ([`crate::volume::DisplayHints::inverted`]): the
 //! workbench starts it with an inverted grey ramp.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions, Tag};
@@ -47,12 +47,14 @@ use dicom_pixeldata::{DecodedPixelData, PixelDecoder};
 
 use super::{
     FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err,
-    sanitize_spacing,
+    sanitize_spacing, shown_path,
 };
 
 mod colour;
+mod geometry;
 mod header;
 mod pixels;
+mod series;
 mod syntax;
 #[cfg(test)]
 mod tests;
@@ -61,14 +63,13 @@ use colour::*;
 pub use header::is_dicom_file;
 use header::*;
 use pixels::*;
+use series::folder_of;
+pub use series::{SeriesInfo, choose_series, list_series, listing, pick};
 use syntax::*;
 pub use syntax::{Codec, TRANSFER_SYNTAXES, codec_of};
 
 /// Most files of a folder that are tried.
 const MAX_FILES: usize = 100_000;
-
-/// Gaps between slices may differ from their mean by this fraction.
-const GAP_TOLERANCE: f64 = 0.03;
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
@@ -85,10 +86,10 @@ fn name(p: &Path) -> String {
 /// Loads the series that the DICOM file `file` belongs to, from its folder
 /// (as a viewer opens a series from one of its files).
 pub fn load_series_of(file: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
-    let slice =
-        read_slice(file)?.ok_or_else(|| header_err(file, format!("a DICOM {} without an image (no Rows/Columns)", object_kind(file))))?;
-    let dir = file.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    load_series(dir, limits, Some(&slice.series))
+    if read_slice(file)?.is_none() {
+        return Err(header_err(file, format!("a DICOM {} without an image (no Rows/Columns)", object_kind(file))));
+    }
+    load_series(folder_of(file), limits, Some(file))
 }
 
 /// Loads the largest DICOM series in the folder `dir`.
@@ -96,8 +97,9 @@ pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError>
     load_series(dir, limits, None)
 }
 
-/// Loads the series `wanted` of the folder `dir`, or its largest.
-fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<ScalarField, FormatError> {
+/// Every DICOM image file of the folder `dir` (not its subfolders), in name order; an error
+/// when it holds none.
+fn read_folder(dir: &Path) -> Result<Vec<Slice>, FormatError> {
     let bad = |msg: String| header_err(dir, msg);
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(io_err(dir))?
@@ -124,22 +126,28 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
         let holds = if kinds.is_empty() { String::new() } else { format!(" (it holds {})", kinds.join(", ")) };
         return Err(bad(format!("no DICOM image among its {} files{holds}; expected a folder of DICOM slices", files.len())));
     }
-    let mut series: BTreeMap<&str, Vec<&Slice>> = BTreeMap::new();
-    for s in &slices {
-        series.entry(&s.series).or_default().push(s);
-    }
-    let largest = || *series.iter().max_by(|a, b| a.1.len().cmp(&b.1.len()).then(b.0.cmp(a.0))).expect("not empty").0;
-    let uid = wanted.and_then(|w| series.keys().copied().find(|u| *u == w)).unwrap_or_else(largest);
+    Ok(slices)
+}
+
+/// Loads the series of the folder `dir` that holds the file `wanted` (a file of `dir`), or
+/// its largest.
+fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result<ScalarField, FormatError> {
+    let bad = |msg: String| header_err(dir, msg);
+    let slices = read_folder(dir)?;
+    let mut groups = series::group(&slices);
+    let listed = series::infos(&groups);
+    let at = match wanted.and_then(|w| w.file_name()) {
+        Some(file) => groups.iter().position(|g| g.iter().any(|s| s.path.file_name() == Some(file))).unwrap_or(0),
+        None => series::largest(&listed),
+    };
     let mut notes = Vec::new();
-    let others: Vec<String> = series
-        .iter()
-        .filter(|(u, _)| **u != uid)
-        .map(|(u, s)| format!("{} ({} files)", if u.is_empty() { "<no UID>" } else { u }, s.len()))
-        .collect();
-    if !others.is_empty() {
-        notes.push(format!("{} other series in the folder: {}", others.len(), others.join(", ")));
+    if listed.len() > 1 {
+        let others: Vec<String> = listed.iter().filter(|i| i.number != at + 1).map(SeriesInfo::label).collect();
+        notes.push(format!("{} other series in the folder (--series N or UID opens one): {}", others.len(), others.join("; ")));
     }
-    let chosen: Vec<&Slice> = series.remove(uid).expect("chosen series");
+    let uid = listed[at].uid.clone();
+    let uid = if uid.is_empty() { "<no UID>" } else { uid.as_str() };
+    let chosen: Vec<&Slice> = groups.swap_remove(at);
     let first = chosen[0];
     let codec = codec_of(&first.transfer_syntax).map_err(|e| header_err(&first.path, e))?;
     for s in &chosen {
@@ -209,6 +217,11 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
     } else {
         chosen.iter().map(|s| Plane { slice: s, frame: 0, position: s.position, slope: s.slope, intercept: s.intercept }).collect()
     };
+    let palette = first.photometric == "PALETTE COLOR";
+    if palette {
+        // The tables index the stored values: no rescale applies.
+        planes.iter_mut().for_each(|p| (p.slope, p.intercept) = (1.0, 0.0));
+    }
     // Order along the slice normal.
     let z_spacing = if planes.len() == 1 {
         first.thickness.unwrap_or(1.0)
@@ -227,10 +240,10 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
             keyed.push((dot(at, normal) / len, *p));
         }
         keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.slice.path.cmp(&b.1.slice.path)).then(a.1.frame.cmp(&b.1.frame)));
-        let gaps: Vec<f64> = keyed.windows(2).map(|w| w[1].0 - w[0].0).collect();
-        let mean = (keyed[keyed.len() - 1].0 - keyed[0].0) / gaps.len() as f64;
-        for (k, &g) in gaps.iter().enumerate() {
-            if g <= 1e-6 * mean.abs().max(1.0) {
+        let along: Vec<f64> = keyed.iter().map(|k| k.0).collect();
+        let scale = (along[along.len() - 1] - along[0]).abs() / (along.len() - 1) as f64;
+        for (k, w) in along.windows(2).enumerate() {
+            if w[1] - w[0] <= 1e-6 * scale.max(1.0) {
                 return Err(bad(format!(
                     "slices {} and {} are at the same position {:.4} along the normal",
                     keyed[k].1.label(),
@@ -239,16 +252,10 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
                 )));
             }
         }
-        for (k, &g) in gaps.iter().enumerate() {
-            if (g - mean).abs() > GAP_TOLERANCE * mean {
-                return Err(bad(format!(
-                    "slices are not evenly spaced: {} to {} is {g:.4} mm, the mean gap is {mean:.4} mm (tolerance {} %)",
-                    keyed[k].1.label(),
-                    keyed[k + 1].1.label(),
-                    GAP_TOLERANCE * 100.0
-                )));
-            }
-        }
+        let positions: Vec<[f64; 3]> = keyed.iter().map(|k| k.1.position.expect("placed")).collect();
+        let unit = normal.map(|c| c / len);
+        let (mean, warnings) = geometry::spacing_and_warnings(&shown_path(dir), &along, &positions, unit, |k| keyed[k].1.label());
+        notes.extend(warnings);
         planes = keyed.into_iter().map(|(_, p)| p).collect();
         mean
     };
@@ -302,6 +309,19 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&str>) -> Result<
         })?;
     }
     drop(whole);
+    if palette {
+        let rgba = palette_voxels(&planes, &values, per_slice)?;
+        notes.push(format!(
+            "DICOM PALETTE COLOR: RGBA8 volume through its {}-entry lookup tables, alpha = luminance (0.299 R + 0.587 G + 0.114 B)",
+            planes[0].slice.palette.as_ref().and_then(|p| p.as_ref().ok()).map_or(0, |p| p.rgb[0].len())
+        ));
+        if codec != Codec::Native {
+            notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
+        }
+        notes.push(series_note(multi_frame, first, uid, planes.len()));
+        let extras = FieldExtras { rgba: Some(rgba), ..FieldExtras::default() };
+        return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
+    }
     if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
         notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", planes[0].slope, planes[0].intercept));
     }
@@ -352,9 +372,19 @@ fn check_photometric(s: &Slice, codec: Codec) -> Result<(), FormatError> {
     let pi = s.photometric.as_str();
     match s.samples {
         1 if ["", "MONOCHROME1", "MONOCHROME2"].contains(&pi) => Ok(()),
+        1 if pi == "PALETTE COLOR" => match &s.palette {
+            _ if ![8, 16].contains(&s.bits) => {
+                Err(header_err(&s.path, format!("BitsAllocated {} for PALETTE COLOR is not supported; expected 8 or 16", s.bits)))
+            }
+            Some(Ok(_)) => Ok(()),
+            Some(Err(why)) => Err(header_err(&s.path, format!("PALETTE COLOR: {why}"))),
+            None => Err(header_err(&s.path, "PALETTE COLOR without its lookup tables")),
+        },
         1 => Err(header_err(
             &s.path,
-            format!("PhotometricInterpretation {pi} is not supported; expected MONOCHROME1 or MONOCHROME2 (or 3 samples of RGB or YBR)"),
+            format!(
+                "PhotometricInterpretation {pi} is not supported; expected MONOCHROME1, MONOCHROME2 or PALETTE COLOR (or 3 samples of RGB or YBR)"
+            ),
         )),
         3 if s.bits != 8 => Err(header_err(
             &s.path,

@@ -46,7 +46,12 @@ fn other_files_and_series() {
     assert_eq!(lone.dims, [16, 16, 1]);
     assert_eq!(load_scalar(&dir.path().join("b"), &l).unwrap().unwrap().values, f.values);
     assert!(load_scalar(&dir.path().join("README.txt"), &l).is_none(), "not DICOM: not a scalar format");
-    assert!(f.notes.iter().any(|n| n.starts_with("1 other series in the folder: ") && n.contains("16302.0.9 (1 files)")), "{:?}", f.notes);
+    assert!(
+        f.notes.iter().any(|n| n.starts_with("1 other series in the folder (--series N or UID opens one): ")
+            && n.contains("16 x 16 x 1 (1 file), UID 1.3.6.1.4.1.5962.1.1.0.0.0.1194734704.16302.0.9")),
+        "{:?}",
+        f.notes
+    );
 }
 
 /// The explicit-VR-little-endian element `(group, elem)` of `b`: where its
@@ -336,11 +341,13 @@ fn bad_series() {
     std::fs::write(dir.path().join("notes.txt"), "nothing here").unwrap();
     let msg = err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().display().to_string());
     assert!(msg.contains("no DICOM"), "{msg}");
-    // Irregular gaps: 8.76, 6.26, -1.24.
+    // Irregular gaps (-1.24, 6.26, 8.76): opened 5 mm apart, with a warning.
     let dir = tempfile::tempdir().unwrap();
     copy(dir.path(), &[("2062", "a"), ("2392", "b"), ("3353", "c")]);
-    let msg = err_names(load_scalar(dir.path(), &l).unwrap(), &dir.path().display().to_string());
-    assert!(msg.contains("not evenly spaced"), "{msg}");
+    let f = load_scalar(dir.path(), &l).unwrap().unwrap();
+    assert!((f.spacing[2] - 5.0).abs() < 1e-4, "{:?}", f.spacing);
+    let w = f.notes.iter().find(|n| n.starts_with("warning: ")).unwrap();
+    assert!(w.contains(&dir.path().display().to_string()) && w.contains("slice(s) missing") && w.contains("7.5000 mm from c to b"), "{w}");
     // Two slices at the same place.
     let dir = tempfile::tempdir().unwrap();
     copy(dir.path(), &[("2062", "a"), ("2062", "b"), ("2392", "c")]);
@@ -575,14 +582,11 @@ fn rgb_and_ybr_open_as_rgba() {
 }
 
 #[test]
-fn colour_and_palette_forms_not_read_are_refused_in_one_line() {
+fn colour_forms_not_read_are_refused_in_one_line() {
     let l = LoadLimits::default();
     let (_d, p) = alone("SC_rgb_rle_16bit.dcm");
     let msg = err_names(load_scalar(&p, &l).unwrap(), "SC_rgb_rle_16bit.dcm");
     assert!(msg.contains("BitsAllocated 16 with 3 samples per pixel (RGB) is not supported"), "{msg}");
-    let (_d, p) = alone("sc_palette.dcm");
-    let msg = err_names(load_scalar(&p, &l).unwrap(), "sc_palette.dcm");
-    assert!(msg.contains("PhotometricInterpretation PALETTE COLOR is not supported"), "{msg}");
     // 4 samples per pixel (ARGB, retired), and YBR_PARTIAL_420 in native data.
     let (_d, p) = alone("SC_rgb_small_odd.dcm");
     let mut b = std::fs::read(&p).unwrap();
@@ -602,4 +606,162 @@ fn colour_and_palette_forms_not_read_are_refused_in_one_line() {
         msg.contains("PhotometricInterpretation YBR_ICT with 3 samples per pixel in Explicit VR Little Endian is not supported"),
         "{msg}"
     );
+}
+
+fn series_dir(name: &str) -> PathBuf {
+    data("dicom-tests/series").join(name)
+}
+
+#[test]
+fn even_slices_give_no_warning_and_their_spacing() {
+    let z = [0.0, 2.5, 5.0, 7.5];
+    let at: Vec<[f64; 3]> = z.iter().map(|&z| [1.0, 2.0, z]).collect();
+    let (mean, w) = geometry::spacing_and_warnings("d", &z, &at, [0.0, 0.0, 1.0], |k| k.to_string());
+    assert_eq!((mean, w.len()), (2.5, 0), "{w:?}");
+    // Rounding of the decimal strings (0.004 mm) is within the tolerance.
+    let z = [0.0, 2.504, 5.0, 7.5];
+    assert!(geometry::spacing_and_warnings("d", &z, &at, [0.0, 0.0, 1.0], |k| k.to_string()).1.is_empty());
+    assert_eq!(geometry::tolerance(0.5), 0.01);
+    assert_eq!(geometry::tolerance(5.0), 0.05);
+}
+
+#[test]
+fn uneven_missing_and_tilted_series_open_with_warnings() {
+    let l = LoadLimits::default();
+    let warnings = |f: &ScalarField| f.notes.iter().filter(|n| n.starts_with("warning: ")).cloned().collect::<Vec<_>>();
+    // z = 0, 1, 2.2, 3, 4: mean 1 mm, s3 0.2 mm off.
+    let dir = series_dir("uneven");
+    let f = load_scalar(&dir, &l).unwrap().unwrap();
+    assert_eq!((f.dims, f.spacing), ([8, 8, 5], [0.75, 0.5, 1.0]));
+    let w = warnings(&f);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains(&dir.display().to_string()), "{}", w[0]);
+    assert!(w[0].contains("uneven slice spacing: gaps from 0.8000 mm (s3.dcm to s4.dcm) to 1.2000 mm (s2.dcm to s3.dcm)"), "{}", w[0]);
+    assert!(
+        w[0].contains("stacked 1.0000 mm apart (the mean spacing), s3.dcm is 0.2000 mm from its place (tolerance 0.0100 mm)"),
+        "{}",
+        w[0]
+    );
+    // The voxels keep their order: slice k holds 100 k + index.
+    assert_eq!((f.values[0], f.values[64 * 2 + 9], f.values[64 * 4 + 63]), (0.0, 209.0, 463.0));
+    // z = 0, 1, 2, 4, 5: one missing; 1.25 mm apart.
+    let f = load_scalar(&series_dir("missing"), &l).unwrap().unwrap();
+    assert_eq!(f.spacing[2], 1.25);
+    let w = warnings(&f);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains(
+            "about 1 slice(s) missing: 1 gap(s) wider than 1.5 times the usual 1.0000 mm, the widest 2.0000 mm from s3.dcm to s4.dcm"
+        ),
+        "{}",
+        w[0]
+    );
+    // 2 mm along z, 2 tan(10 deg) along y each step.
+    let f = load_scalar(&series_dir("tilted"), &l).unwrap().unwrap();
+    assert_eq!((f.dims, f.spacing[2]), ([8, 8, 4], 2.0));
+    let w = warnings(&f);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains(
+            "tilted slices (gantry tilt?): the positions step 10.00 degrees off the slice normal, s4.dcm is 1.058 mm sideways of s1.dcm"
+        ),
+        "{}",
+        w[0]
+    );
+    // An even series has none.
+    let f = load_scalar(&data("scalar/dicom-ct5n"), &l).unwrap().unwrap();
+    assert!(warnings(&f).is_empty(), "{:?}", f.notes);
+}
+
+#[test]
+fn a_folder_of_several_series_lists_them_and_opens_the_largest() {
+    let l = LoadLimits::default();
+    let dir = series_dir("two");
+    let listed = list_series(&dir).unwrap();
+    let labels: Vec<String> = listed.iter().map(SeriesInfo::label).collect();
+    let root = "1.2.826.0.1.3680043.8.498.7726.1";
+    assert_eq!(
+        labels,
+        [
+            format!("1: CT \"scout\" 8 x 8 x 2 (2 files), UID {root}.2"),
+            format!("2: CT \"axial\" 8 x 8 x 4 (4 files), UID {root}.1"),
+            format!("3: CT \"axial\" 4 x 4 x 1 (1 file), UID {root}.1"),
+        ]
+    );
+    assert_eq!(listed[0].first_file, dir.join("b1.dcm"));
+    // The largest opens, and the note names the others.
+    let f = load_scalar(&dir, &l).unwrap().unwrap();
+    assert_eq!(f.dims, [8, 8, 4]);
+    let note = f.notes.iter().find(|n| n.contains("other series")).unwrap();
+    assert!(note.starts_with("2 other series in the folder (--series N or UID opens one): 1: CT \"scout\""), "{note}");
+    // By number, by UID, and a file opens its own series (the 4 x 4 one shares a UID).
+    assert_eq!(pick(&listed, "1").unwrap().dims, [8, 8, 2]);
+    assert_eq!(pick(&listed, &format!("{root}.2")).unwrap().number, 1);
+    assert_eq!(load_scalar(&dir.join("c1.dcm"), &l).unwrap().unwrap().dims, [4, 4, 1]);
+    assert_eq!(load_scalar(&dir.join("b2.dcm"), &l).unwrap().unwrap().dims, [8, 8, 2]);
+    // A bad choice: one line listing what is there.
+    for bad in ["4", "0", "1.2.3", &format!("{root}.1")] {
+        let e = pick(&listed, bad).unwrap_err();
+        assert!(e.starts_with(&format!("--series {bad}: ")) && e.contains("the folder holds 3 series: 1: CT") && !e.contains('\n'), "{e}");
+    }
+    assert!(pick(&listed, &format!("{root}.1")).unwrap_err().contains("that UID holds 2 series"));
+    let e = choose_series(&dir, "9").unwrap_err().to_string();
+    assert!(e.starts_with(&dir.display().to_string()) && e.contains("--series 9: no such series"), "{e}");
+}
+
+#[test]
+fn palette_colour_through_its_tables() {
+    // The colours pydicom's apply_color_lut gives (make_dicom_series.py prints them).
+    let (_d, p) = alone("sc_palette.dcm");
+    let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+    let px = f.extras.rgba.unwrap();
+    let rgb = |i: usize| [px[i][0], px[i][1], px[i][2]];
+    assert_eq!(
+        [rgb(0), rgb(1), rgb(2), rgb(5), rgb(9), rgb(15)],
+        [[0, 255, 0], [0, 255, 0], [0, 255, 0], [90, 165, 21], [210, 45, 49], [210, 45, 49]]
+    );
+    assert_eq!(px[5][3], rgba([90, 165, 21])[3], "alpha as RGB's: the luminance");
+    assert!(f.notes.iter().any(|n| n.contains("PALETTE COLOR: RGBA8 volume through its 8-entry lookup tables")), "{:?}", f.notes);
+    // 16-bit pixels and 16-bit entries, scaled to 8 bits (pydicom: 2570 / 257 = 10, ...).
+    let (_d, p) = alone("sc_palette16.dcm");
+    let px = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap().extras.rgba.unwrap();
+    let rgb = |i: usize| [px[i][0], px[i][1], px[i][2]];
+    assert_eq!([rgb(0), rgb(2), rgb(5), rgb(15)], [[0, 255, 128], [10, 245, 128], [40, 215, 128], [140, 115, 128]]);
+}
+
+/// A data set with the three palette descriptors (`count`, 0, 8), and their data or
+/// segmented data, parsed as the reader parses a file.
+fn palette_object(count: u16, data: Option<Vec<u8>>, segmented: bool) -> DefaultDicomObject {
+    let mut out = no_image("1.2.840.10008.5.1.4.1.1.7");
+    let desc: Vec<u8> = [count, 0, 8].iter().flat_map(|v| v.to_le_bytes()).collect();
+    for k in 0..3u16 {
+        put_element(&mut out, 0x0028, 0x1101 + k, b"US", &desc);
+    }
+    for k in 0..3u16 {
+        if let Some(d) = &data {
+            put_element(&mut out, 0x0028, 0x1201 + k, b"OW", d);
+        }
+    }
+    for k in 0..3u16 {
+        if segmented {
+            put_element(&mut out, 0x0028, 0x1221 + k, b"OW", &[0; 8]);
+        }
+    }
+    OpenFileOptions::new().from_reader(&out[..]).unwrap()
+}
+
+#[test]
+fn palette_tables_count_zero_and_refusals() {
+    // A count of 0 is 65536 entries.
+    let table: Vec<u8> = (0..65536u32).map(|v| (v >> 8) as u8).collect();
+    let p = palette_of(&palette_object(0, Some(table), false), false, 16).unwrap();
+    assert_eq!((p.rgb[0].len(), p.colour(0x1234), p.colour(70000)), (65536, [0x12; 3], [0xFF; 3]));
+    // Segmented tables are refused by name.
+    let e = palette_of(&palette_object(16, None, true), false, 8).unwrap_err();
+    assert!(e.starts_with("SegmentedRedPaletteColorLookupTableData (0028,1221): segmented palettes are not supported"), "{e}");
+    let e = palette_of(&palette_object(16, Some(vec![0; 10]), false), false, 8).unwrap_err();
+    assert!(e.contains("holds 10 bytes for 16 entries; expected 16 or 32"), "{e}");
+    // First mapped value and clamping at both ends.
+    let pal = Palette { first: -2, rgb: [vec![1, 2, 3], vec![4, 5, 6], vec![7, 8, 9]] };
+    assert_eq!((pal.colour(-10), pal.colour(-1), pal.colour(99)), ([1, 4, 7], [2, 5, 8], [3, 6, 9]));
 }
