@@ -24,6 +24,8 @@ pub struct StartArgs {
     pub compare_presets: Vec<PathBuf>,
     /// A label volume (SPEC §8), in place of the preset's `label_volume`.
     pub labels: Option<String>,
+    /// `--series N|UID`: the series of a DICOM folder to open.
+    pub series: Option<String>,
 }
 
 /// Why the workbench's arguments cannot start it: each a one-line message,
@@ -40,6 +42,9 @@ pub enum StartError {
     NoLabels(String),
     #[error("--compare {0}: expected one of 2, 3, 4, grid, split, diff")]
     BadLayout(String),
+    /// `--series` names no series of the folder (the message lists them), or the volume is not DICOM.
+    #[error(transparent)]
+    Series(#[from] crate::volume::formats::FormatError),
 }
 
 /// The options the arguments ask for (a parsed `&Cli` converts into
@@ -72,6 +77,11 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, StartE
             return Err(StartError::NoVolume(one_line(&v)));
         }
         options.volume = v;
+    }
+    if let Some(choice) = &args.series {
+        // The series is opened by its first file, so the recent list and a reload keep it.
+        let chosen = crate::volume::formats::dicom::choose_series(Path::new(&options.volume), choice)?;
+        options.volume = chosen.first_file.display().to_string();
     }
     if let Some(labels) = &args.labels {
         let path = Path::new(labels);

@@ -11,6 +11,8 @@ pub struct ResolvedFrame {
     pub labels_spec: Option<String>,
     /// `--channel`: the channel of an OME-Zarr store's c axis.
     pub channel: Option<u32>,
+    /// `--series`: the series of a DICOM folder, by number or UID.
+    pub series: Option<String>,
     pub upsample: u32,
     pub width: u32,
     pub height: u32,
@@ -66,14 +68,34 @@ impl FrameArgs {
             (None, Some(l)) => Some(resolve_relative(l, self.preset.as_deref())),
             (None, None) => None,
         };
-        Ok(ResolvedFrame { params, volume_spec, labels_spec, channel: self.channel, upsample, width, height })
+        Ok(ResolvedFrame { params, volume_spec, labels_spec, channel: self.channel, series: self.series.clone(), upsample, width, height })
     }
 }
 
 impl ResolvedFrame {
-    /// The volume as reports name it: the spec, plus ` xK` when upsampled.
+    /// The volume as reports name it: the spec, plus ` series S` when chosen and ` xK` when
+    /// upsampled.
     pub fn volume_name(&self) -> String {
-        if self.upsample > 1 { format!("{} x{}", self.volume_spec, self.upsample) } else { self.volume_spec.clone() }
+        let mut name = self.volume_spec.clone();
+        if let Some(s) = &self.series {
+            name.push_str(&format!(" series {}", one_line(s)));
+        }
+        if self.upsample > 1 {
+            name.push_str(&format!(" x{}", self.upsample));
+        }
+        name
+    }
+
+    /// What to load: the volume, or with `--series` the first file of that series of the DICOM
+    /// folder (a file opens its own series).
+    fn load_spec(&self) -> Result<String, CliError> {
+        match &self.series {
+            Some(choice) => {
+                let chosen = crate::volume::formats::dicom::choose_series(std::path::Path::new(&self.volume_spec), choice)?;
+                Ok(chosen.first_file.display().to_string())
+            }
+            None => Ok(self.volume_spec.clone()),
+        }
     }
 }
 
@@ -98,7 +120,8 @@ pub(super) fn load_volume_quietly<'a>(
     let (spec, upsample) = (frame.volume_spec.as_str(), frame.upsample);
     let renders: Vec<&RenderParams> = renders.into_iter().collect();
     let mut messages = Vec::new();
-    let mut volume = crate::progress_bar::with_progress(|| load::load_channel(spec, frame.channel))?;
+    let load_spec = frame.load_spec()?;
+    let mut volume = crate::progress_bar::with_progress(|| load::load_channel(&load_spec, frame.channel))?;
     // SPEC §8: a 4D volume renders the frame `time` picks.
     if let Some(warning) = volume.time_warning(frame.params.time) {
         messages.push(format!("warning: {warning}"));
@@ -120,7 +143,11 @@ pub(super) fn load_volume_quietly<'a>(
         volume.labels = Some(std::sync::Arc::new(labels));
     }
     let mips = MipChain::build(&volume);
-    messages.extend(volume.notes.iter().map(|note| format!("note: {spec}: {note}")));
+    // A loader's warnings name their file or folder themselves.
+    messages.extend(volume.notes.iter().map(|note| match note.strip_prefix("warning: ") {
+        Some(_) => note.clone(),
+        None => format!("note: {spec}: {note}"),
+    }));
     messages.extend(frame_warnings(spec, &volume, mips.level_count(), renders).into_iter().map(|w| format!("warning: {w}")));
     Ok((volume, mips, messages))
 }

@@ -59,6 +59,9 @@ pub struct Cli {
     /// A label volume (SPEC §8) for the workbench's volume; wins over the preset's `label_volume`.
     #[arg(long, value_name = "FILE")]
     pub labels: Option<String>,
+    /// The series of a DICOM folder to open, by number (from 1) or SeriesInstanceUID.
+    #[arg(long, value_name = "N|UID")]
+    pub series: Option<String>,
 }
 
 impl Cli {
@@ -145,6 +148,10 @@ pub struct FrameArgs {
     /// The channel to read of an OME-Zarr store with a c axis (default 0).
     #[arg(long, value_name = "N")]
     pub channel: Option<u32>,
+    /// The series of a DICOM folder to open, by its number (from 1, as the notes list them) or
+    /// SeriesInstanceUID (default: the one with the most slices).
+    #[arg(long, value_name = "N|UID")]
+    pub series: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -316,6 +323,7 @@ impl From<&Cli> for StartArgs {
             compare: cli.compare.clone(),
             compare_presets: cli.compare_presets.clone(),
             labels: cli.labels.clone(),
+            series: cli.series.clone(),
         }
     }
 }

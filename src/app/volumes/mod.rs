@@ -5,13 +5,15 @@
 //! [`crate::app::WorkbenchApp::finish_load`]) fills it.
 //!
 //! Loading off the UI thread is [`loader`], starting a load and uploading it
-//! [`open`], the recent list [`recent`] and the typed path [`path_field`].
+//! [`open`], the recent list [`recent`], the typed path [`path_field`] and
+//! the DICOM series picker [`series`].
 
 pub mod loader;
 pub mod open;
 pub mod panel;
 pub mod path_field;
 pub mod recent;
+pub mod series;
 
 use std::sync::Arc;
 
@@ -58,6 +60,8 @@ pub struct VolumeState {
     pub recent: RecentVolumes,
     /// The typed path of the Volume section.
     pub path_field: PathField,
+    /// The series of the shown DICOM volume's folder, for the picker.
+    pub series: series::SeriesPicker,
 }
 
 impl VolumeState {
@@ -78,6 +82,7 @@ impl VolumeState {
             loader: VolumeLoader::default(),
             recent: if persist_recent { RecentVolumes::for_user() } else { RecentVolumes::in_memory() },
             path_field: PathField::default(),
+            series: series::SeriesPicker::default(),
         }
     }
 }

@@ -85,6 +85,7 @@ impl WorkbenchApp {
                 self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
                 self.volumes.load_error = self.volumes.fallback_error.take();
                 self.volumes.recent.add(&loaded.spec);
+                self.volumes.series.volume_loaded(&loaded.spec, self.load_synchronously);
                 self.finish_pending_preset(&loaded.spec, None);
                 // What `label_volume` says of the volume just shown (the
                 // preset's or the start-up parameters' own path, or none).

@@ -72,6 +72,14 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.label("No volume loaded");
         }
     }
+    let series = crate::app::volumes::series::ui(&mut app.volumes.series, ui);
+    app.apply_some(series);
+    // The loader's warnings (uneven or tilted DICOM slices, ...); its other notes go to the CLI only.
+    if let Some(volume) = app.volumes.cpu.as_ref().map(|c| &c.volume) {
+        for warning in volume.notes.iter().filter_map(|n| n.strip_prefix("warning: ")) {
+            ui.add(egui::Label::new(RichText::new(warning).color(ui.visuals().warn_fg_color)).wrap());
+        }
+    }
     // SPEC §8: `time` past a 3D volume's one frame shows it, with a warning
     // (a 4D volume's time bar says the same under the view).
     if let Some(volume) = app.volumes.cpu.as_ref().map(|c| &c.volume).filter(|v| v.frame_count() == 1)

@@ -64,7 +64,7 @@ pub use header::is_dicom_file;
 use header::*;
 use pixels::*;
 use series::folder_of;
-pub use series::{SeriesInfo, choose_series, list_series, listing, pick};
+pub use series::{SeriesInfo, choose_series, list_series, listing, pick, shown};
 use syntax::*;
 pub use syntax::{Codec, TRANSFER_SYNTAXES, codec_of};
 
@@ -145,8 +145,13 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
         let others: Vec<String> = listed.iter().filter(|i| i.number != at + 1).map(SeriesInfo::label).collect();
         notes.push(format!("{} other series in the folder (--series N or UID opens one): {}", others.len(), others.join("; ")));
     }
-    let uid = listed[at].uid.clone();
-    let uid = if uid.is_empty() { "<no UID>" } else { uid.as_str() };
+    let uid = match listed[at].uid.as_str() {
+        "" if listed.len() > 1 => format!("{} of {} (no UID)", at + 1, listed.len()),
+        "" => "<no UID>".to_owned(),
+        u if listed.len() > 1 => format!("{} of {}, UID {u}", at + 1, listed.len()),
+        u => u.to_owned(),
+    };
+    let uid = uid.as_str();
     let chosen: Vec<&Slice> = groups.swap_remove(at);
     let first = chosen[0];
     let codec = codec_of(&first.transfer_syntax).map_err(|e| header_err(&first.path, e))?;

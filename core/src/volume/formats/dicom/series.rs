@@ -19,8 +19,8 @@ pub struct SeriesInfo {
     pub description: String,
     /// Columns, rows, and slices (or the frames of one multi-frame file).
     pub dims: [u32; 3],
-    /// How many files hold it.
-    pub files: usize,
+    /// Its files, by name.
+    pub files: Vec<PathBuf>,
     /// Its first file by name: opening that file opens this series.
     pub first_file: PathBuf,
 }
@@ -36,7 +36,7 @@ impl SeriesInfo {
             text.push_str(&format!(" {:?}", crate::text::one_line(&self.description)));
         }
         let [x, y, z] = self.dims;
-        let files = if self.files == 1 { "1 file".to_owned() } else { format!("{} files", self.files) };
+        let files = if self.files.len() == 1 { "1 file".to_owned() } else { format!("{} files", self.files.len()) };
         let uid = if self.uid.is_empty() { "no UID" } else { &self.uid };
         format!("{text} {x} x {y} x {z} ({files}), UID {uid}")
     }
@@ -89,7 +89,7 @@ pub(super) fn infos(groups: &[Vec<&Slice>]) -> Vec<SeriesInfo> {
                 modality: s.modality.clone(),
                 description: s.description.clone(),
                 dims: [s.columns, s.rows, planes],
-                files: g.len(),
+                files: g.iter().map(|s| s.path.clone()).collect(),
                 first_file: s.path.clone(),
             }
         })
@@ -105,6 +105,15 @@ pub(super) fn largest(infos: &[SeriesInfo]) -> usize {
         }
     }
     best
+}
+
+/// The series that opening `path` shows: a folder its largest, a file its own.
+pub fn shown<'a>(infos: &'a [SeriesInfo], path: &Path) -> Option<&'a SeriesInfo> {
+    if path.is_dir() {
+        return infos.get(largest(infos));
+    }
+    let name = path.file_name()?;
+    infos.iter().find(|i| i.files.iter().any(|f| f.file_name() == Some(name)))
 }
 
 /// Every DICOM image of the folder `dir` (or of the folder of the file `dir`), by series.
@@ -149,6 +158,15 @@ pub fn listing(infos: &[SeriesInfo]) -> String {
 /// The first file of the series `choice` (a number or a UID) of the folder `path` (or of the
 /// folder of the file `path`): opening it opens that series.
 pub fn choose_series(path: &Path, choice: &str) -> Result<SeriesInfo, FormatError> {
+    if !path.is_dir() && !is_dicom_file(path) {
+        return Err(header_err(
+            path,
+            format!(
+                "--series {} picks a series of a DICOM folder (or of one of its files); this is neither",
+                crate::text::one_line(choice)
+            ),
+        ));
+    }
     let infos = list_series(path)?;
     pick(&infos, choice).cloned().map_err(|e| header_err(folder_of(path), e))
 }

@@ -688,7 +688,9 @@ fn a_folder_of_several_series_lists_them_and_opens_the_largest() {
             format!("3: CT \"axial\" 4 x 4 x 1 (1 file), UID {root}.1"),
         ]
     );
-    assert_eq!(listed[0].first_file, dir.join("b1.dcm"));
+    assert_eq!((&listed[0].first_file, listed[0].files.len()), (&dir.join("b1.dcm"), 2));
+    assert_eq!(shown(&listed, &dir).unwrap().number, 2);
+    assert_eq!(shown(&listed, &dir.join("c1.dcm")).unwrap().number, 3);
     // The largest opens, and the note names the others.
     let f = load_scalar(&dir, &l).unwrap().unwrap();
     assert_eq!(f.dims, [8, 8, 4]);
