@@ -2,9 +2,10 @@
 //! (`dicom-object` + `dicom-pixeldata` and the codecs of `dicom-transfer-syntax-registry`).
 //!
 //! Every file of the folder (not its subfolders) is tried; files that are not DICOM are ignored,
-//! but a folder with no DICOM file is an error. The files are grouped by SeriesInstanceUID; the
-//! largest series is opened (ties: the smallest UID; a DICOM file given alone opens its own series
-//! from its folder) and the others are named in the notes. The
+//! but a folder with no DICOM file is an error. The files are grouped into series ([`series`]:
+//! by SeriesInstanceUID, split by image size, pixel format and orientation) and listed; the one
+//! with the most slices opens (a DICOM file given alone opens its own series from its folder;
+//! `--series` opens one by its first file) and the others are named in the notes. The
 //! slices are sorted by ImagePositionPatient projected on the slice normal
 //! `cross(row direction, column direction)` of ImageOrientationPatient, ascending; every slice must
 //! have the same size, orientation, pixel spacing and pixel format. Each slice's own
@@ -13,8 +14,10 @@
 //! the pixels, keep their values but are left out of the range the TF defaults to
 //! ([`crate::volume::DisplayHints::default_range`]), with a note that counts them. Spacing: x = PixelSpacing[1]
 //! (the column spacing), y = PixelSpacing[0] (the row spacing), z = the mean distance between
-//! consecutive slice positions; slices that coincide, or gaps that differ from the mean by more
-//! than 3 %, are an error. A single slice takes SliceThickness (else 1) as its z spacing.
+//! consecutive slice positions along the normal; uneven, missing and tilted slices are warnings
+//! ([`geometry`], notes that start with `warning: `), slices that coincide an error. A single
+//! slice takes SliceThickness (else 1) as its z spacing. PALETTE COLOR images go through their
+//! lookup tables into RGBA8 ([`colour`]).
 //!
 //! A multi-frame file (NumberOfFrames > 1) is a volume of its own: its frames are the slices,
 //! placed by the ImagePositionPatient of each frame's PlanePositionSequence in the
