@@ -145,8 +145,14 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
     };
     let mut notes = Vec::new();
     if listed.len() > 1 {
-        let others: Vec<String> = listed.iter().filter(|i| i.number != at + 1).map(SeriesInfo::label).collect();
-        notes.push(format!("{} other series in the folder (--series N or UID opens one): {}", others.len(), others.join("; ")));
+        let mut others: Vec<String> = listed.iter().filter(|i| i.number != at + 1).map(SeriesInfo::label).collect();
+        let count = others.len();
+        // A folder of many series: the first ten, then how many more (a bad --series lists all).
+        if count > 10 {
+            others.truncate(10);
+            others.push(format!("and {} more", count - 10));
+        }
+        notes.push(format!("{count} other series in the folder (--series N or UID opens one): {}", others.join("; ")));
     }
     let uid = match listed[at].uid.as_str() {
         "" if listed.len() > 1 => format!("{} of {} (no UID)", at + 1, listed.len()),

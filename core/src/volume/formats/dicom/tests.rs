@@ -767,3 +767,18 @@ fn palette_tables_count_zero_and_refusals() {
     let pal = Palette { first: -2, rgb: [vec![1, 2, 3], vec![4, 5, 6], vec![7, 8, 9]] };
     assert_eq!((pal.colour(-10), pal.colour(-1), pal.colour(99)), ([1, 4, 7], [2, 5, 8], [3, 6, 9]));
 }
+
+#[test]
+fn a_note_names_ten_other_series_then_how_many_more() {
+    // One UID, twelve image sizes: twelve series; 1 x 1 has two slices and opens.
+    let dir = tempfile::tempdir().unwrap();
+    for rows in 1..=12u16 {
+        std::fs::write(dir.path().join(format!("r{rows:02}")), tiny_ct(rows, 1, 0.0, &vec![7; rows as usize], None, None)).unwrap();
+    }
+    std::fs::write(dir.path().join("r01b"), tiny_ct(1, 1, 5.0, &[7], None, None)).unwrap();
+    let f = load_scalar(dir.path(), &LoadLimits::default()).unwrap().unwrap();
+    assert_eq!(f.dims, [1, 1, 2]);
+    let note = f.notes.iter().find(|n| n.contains("other series")).unwrap();
+    assert!(note.starts_with("11 other series in the folder") && note.ends_with("; and 1 more"), "{note}");
+    assert_eq!(note.matches("UID 1.2.826.0.1.3680043.99.2").count(), 10, "{note}");
+}
