@@ -56,6 +56,11 @@ impl SeriesPicker {
         }
     }
 
+    /// Whether a listing is still being read.
+    pub fn listing(&self) -> bool {
+        self.task.is_some()
+    }
+
     /// Takes the listing when it has finished.
     pub fn poll(&mut self) {
         if let Some(outcome) = self.task.as_ref().and_then(BackgroundTask::poll) {
