@@ -41,6 +41,7 @@ impl WorkbenchApp {
         let mut renderer = rs.renderer.write();
         if let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() {
             for t in resources.take_gpu_times() {
+                self.viewport.observe_frame_time(&t);
                 match (t.preview, self.timing.gpu.get_mut(t.view)) {
                     (false, Some(history)) => history.push(now, t.ms),
                     (true, _) if t.view == 0 => self.timing.preview.push(now, t.ms),

@@ -6,7 +6,8 @@
 use egui::RichText;
 
 use crate::app::history::UndoState;
-use crate::app::view::{self, ViewCallback, ViewResources};
+use crate::app::view::interaction::{MIN_SCALE, Quality, QualityController};
+use crate::app::view::{self, GpuTime, ViewCallback, ViewResources};
 use crate::app::{WorkbenchApp, input, transfer, volumes};
 use crate::params::RenderParams;
 
@@ -16,9 +17,15 @@ pub struct ViewportState {
     pub tiling: view::Tiling,
     /// Share of the viewport's pixels rendered, 0.25..=1.
     pub render_scale: f32,
-    /// While the camera or a control is being dragged, render at half the scale
-    /// with half the steps, and refine once the interaction ends.
+    /// While the camera or a control is being dragged, render at a lower
+    /// scale and fewer steps that hold [`Self::quality`]'s target frame
+    /// time, and refine once the interaction ends.
     pub interaction_preview: bool,
+    /// The adaptive interaction quality (issue 24): its target frame time
+    /// (the setting) and the cost share it chose from the measured times.
+    pub quality: QualityController,
+    /// Pixel-steps of all the views drawn last frame at full quality (for the controller).
+    pub full_work: f64,
     /// Set for the frames of an interaction that changes what is drawn (a
     /// drag that changed a parameter, the camera dragged, a camera key held).
     pub interacting: bool,
@@ -39,6 +46,8 @@ impl ViewportState {
             tiling,
             render_scale: 1.0,
             interaction_preview: true,
+            quality: QualityController::default(),
+            full_work: 0.0,
             interacting: false,
             drag_start: None,
             light_animation: None,
@@ -48,24 +57,45 @@ impl ViewportState {
     }
 }
 
+impl ViewportState {
+    /// A measured GPU time, for the interaction quality's controller.
+    pub(in crate::app) fn observe_frame_time(&mut self, t: &GpuTime) {
+        let work = t.size[0] as f64 * t.size[1] as f64 * t.steps as f64;
+        self.quality.observe(t.ms, work, self.full_work, t.preview);
+    }
+}
+
 /// Light animation of the course: `normalize(cos t, 1, sin t)`.
 pub fn animated_light(t: f64) -> glam::Vec3 {
     glam::Vec3::new(t.cos() as f32, 1.0, t.sin() as f32).normalize()
 }
 
 impl WorkbenchApp {
-    /// Share of the view's pixels rendered this frame: the render scale, halved
-    /// during an interaction preview.
+    /// What a drag frame renders now (the controller's choice for the
+    /// settings' steps and render scale).
+    pub fn interaction_quality(&self) -> Quality {
+        self.viewport.quality.quality(self.viewport.render_scale, self.params.steps)
+    }
+
+    /// Share of the view's pixels rendered this frame: the render scale,
+    /// lowered by the interaction quality during a drag.
     pub fn effective_render_scale(&self) -> f32 {
-        if self.viewport.interacting { (self.viewport.render_scale * 0.5).max(0.125) } else { self.viewport.render_scale }
+        if self.viewport.interacting {
+            (self.viewport.render_scale * self.interaction_quality().scale).max(MIN_SCALE)
+        } else {
+            self.viewport.render_scale
+        }
     }
 
     /// What a view renders this frame: `params`, or during an interaction a
-    /// cheaper preview of them (half the steps and shadow steps).
+    /// cheaper preview of them (the interaction quality's share of the steps
+    /// and shadow steps).
     pub fn preview(&self, mut params: RenderParams) -> RenderParams {
         if self.viewport.interacting {
-            params.steps = (params.steps / 2).max(8).min(params.steps);
-            params.shadow_steps = (params.shadow_steps / 2).max(4).min(params.shadow_steps);
+            let share = self.viewport.quality.quality(self.viewport.render_scale, params.steps).step_share;
+            let scaled = |steps: u32, least: u32| ((steps as f64 * share).round() as u32).max(least).min(steps);
+            params.steps = scaled(params.steps, interaction_min_steps());
+            params.shadow_steps = scaled(params.shadow_steps, 4);
         }
         params
     }
@@ -92,6 +122,17 @@ impl WorkbenchApp {
         if let Some(delay) = soonest {
             ctx.request_repaint_after(delay);
         }
+    }
+
+    /// The reduced quality a drag is drawn at, for the view's plate:
+    /// "interactive 50 % x 64 steps" (None at full quality).
+    pub fn interaction_text(&self) -> Option<String> {
+        if !self.viewport.interacting {
+            return None;
+        }
+        let steps = self.preview(self.params.clone()).steps;
+        let scale = self.effective_render_scale();
+        Some(format!("interactive {:.0} % x {steps} steps", scale * 100.0))
     }
 
     /// Offscreen image size for a view drawn in `rect` this frame.
@@ -146,8 +187,14 @@ impl WorkbenchApp {
         let ppp = ui.ctx().pixels_per_point();
         let size = self.image_size(rect, ppp);
         self.viewport.rect = Some(rect);
+        let full = self.full_image_size(rect, ppp);
+        let views = if self.compare.enabled { self.compare.layout.view_count() } else { 1 };
+        self.viewport.full_work = views as f64 * full[0] as f64 * full[1] as f64 * self.params.steps as f64;
         if self.compare.enabled {
             self.compare_viewport(ui, rect);
+            let drawn: Vec<_> = self.compare.drawn.iter().map(|d| (d.view, d.size)).collect();
+            self.note_accumulation(&drawn);
+            self.quality_plate(ui, rect);
             self.error_plate(ui, rect);
             return;
         }
@@ -161,7 +208,49 @@ impl WorkbenchApp {
         self.draw_crosshair(ui, rect);
         self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect), 0, rect);
         self.band_progress_plate(ui, rect);
+        self.note_accumulation(&[(0, size)]);
+        self.quality_plate(ui, rect);
         self.error_plate(ui, rect);
+    }
+
+    /// Where the accumulation of each drawn `(view, image size)` stands once
+    /// this frame is painted, for the plate and the captions.
+    fn note_accumulation(&mut self, drawn: &[(usize, [u32; 2])]) {
+        let mut frames = [None; view::MAX_VIEWS];
+        if let Some(rs) = &self.render_state {
+            let renderer = rs.renderer.read();
+            if let Some(resources) = renderer.callback_resources.get::<ViewResources>() {
+                for &(index, size) in drawn {
+                    let shared =
+                        if self.compare.enabled { self.compare.settings.view_params(&self.params, index) } else { self.params.clone() };
+                    let params = self.preview(shared);
+                    if let Some(slot) = frames.get_mut(index) {
+                        *slot = resources.accumulation_after_paint(index, &params, size, self.viewport.interacting);
+                    }
+                }
+            }
+        }
+        self.timing.view_accumulation = frames;
+    }
+
+    /// At the bottom right of the view: "frame k of K" while (and once) it
+    /// accumulates, or the reduced quality of a drag.
+    fn quality_plate(&self, ui: &mut egui::Ui, rect: egui::Rect) {
+        let views = if self.compare.enabled { self.compare.layout.view_count() } else { 1 };
+        let text = self.interaction_text().or_else(|| {
+            let frames: Vec<String> = (0..views)
+                .filter_map(|i| self.timing.view_accumulation.get(i).copied().flatten().map(|a| (i, a)))
+                .map(|(i, (k, n))| {
+                    let name = if self.compare.enabled { format!("{} ", crate::app::compare::VIEW_NAMES[i]) } else { String::new() };
+                    format!("{name}frame {k} of {n}")
+                })
+                .collect();
+            (!frames.is_empty()).then(|| frames.join(", "))
+        });
+        let Some(text) = text else { return };
+        let area = egui::Rect::from_min_max(egui::pos2(rect.min.x + 8.0, rect.max.y - 40.0), rect.max - egui::vec2(8.0, 8.0));
+        let mut child = ui.new_child(egui::UiBuilder::new().max_rect(area).layout(egui::Layout::bottom_up(egui::Align::Max)));
+        egui::Frame::popup(ui.style()).show(&mut child, |ui| ui.label(text));
     }
 
     /// While the view's frame comes in bands, their progress at the bottom of
@@ -243,6 +332,11 @@ impl WorkbenchApp {
             ctx.request_repaint();
         }
     }
+}
+
+/// Fewest steps a drag preview marches.
+fn interaction_min_steps() -> u32 {
+    crate::app::view::interaction::MIN_STEPS
 }
 
 fn scaled_size(rect: egui::Rect, ppp: f32, scale: f32) -> [u32; 2] {

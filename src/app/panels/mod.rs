@@ -205,8 +205,17 @@ fn speed_rows(viewport: &mut ViewportState, ui: &mut egui::Ui) {
         .labelled_by(label.id);
     ui.end_row();
     ui.label("");
-    ui.checkbox(&mut viewport.interaction_preview, "Preview while dragging")
-        .on_hover_text("While the camera or a slider moves: half the render scale and half the steps; full quality once it stops");
+    ui.checkbox(&mut viewport.interaction_preview, "Preview while dragging").on_hover_text(
+        "While the camera, a slider, the TF or a crop handle moves: a lower render scale and fewer steps that hold the target frame time; full quality (and accumulation) once it stops",
+    );
+    ui.end_row();
+    let label = ui.label("Target frame time");
+    ui.add_enabled(
+        viewport.interaction_preview,
+        egui::Slider::new(&mut viewport.quality.target_ms, 5.0..=200.0).logarithmic(true).suffix(" ms").max_decimals(0),
+    )
+    .labelled_by(label.id)
+    .on_hover_text("The GPU time a drag frame aims at (chosen from the measured times: about pixels x steps)");
     ui.end_row();
 }
 
@@ -424,7 +433,7 @@ fn timing_readout(t: &TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
     // Both lines are there from the first frame, so that the panel keeps its
     // height when they first get a value (the view above it would be resized).
     let previews = if previews.is_empty() { "--".to_owned() } else { previews.join(", ") };
-    ui.label(format!("Drag preview (half scale, half steps): {previews} ms"))
+    ui.label(format!("Drag preview (interaction quality): {previews} ms"))
         .on_hover_text("The frames drawn while dragging; not what the settings cost");
     match t.cpu.last() {
         Some(cpu) => ui.label(format!("CPU frame: {cpu:.2} ms")),

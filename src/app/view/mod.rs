@@ -7,7 +7,9 @@
 //! The central view that hosts it is [`crate::app::viewport`], the band cost model
 //! [`cost`] and the timing history [`timing`].
 
+pub mod accumulate;
 pub mod cost;
+pub mod interaction;
 pub mod timing;
 
 use std::collections::VecDeque;
@@ -17,6 +19,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use egui_wgpu::wgpu;
 use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
 
+use accumulate::{AccumTarget, AccumulatePipeline};
 use cost::{CostClass, CostRates, UNMEASURED_BANDS, frame_work};
 
 use crate::params::RenderParams;
@@ -165,6 +168,24 @@ struct ViewTarget {
     /// instead of over black (a drag's previews and the frame after it
     /// differ in size).
     previous: Option<wgpu::TextureView>,
+    /// The running sum and mean image, once the view accumulates.
+    accum: Option<AccumTarget>,
+    /// The accumulation in progress (or done) and what it is of.
+    accumulation: Option<Accumulation>,
+}
+
+impl ViewTarget {
+    /// The mean image, while it holds at least one frame of the current accumulation.
+    fn accumulated(&self) -> Option<&AccumTarget> {
+        self.accum.as_ref().filter(|_| self.accumulation.as_ref().is_some_and(|a| a.done > 0))
+    }
+}
+
+/// A view's accumulation: the key of the parameters as the app gave them
+/// (`jitter_frame` of frame 0) and how many of its frames are in the sum.
+struct Accumulation {
+    base: RenderKey,
+    done: u32,
 }
 
 /// How many views the workbench draws at most: compare mode's A to D.
@@ -199,6 +220,10 @@ struct QueryInfo {
     context: u64,
     /// For a band: the progressive frame's serial and band count.
     band: Option<(u64, u32)>,
+    /// Steps per ray of the frame.
+    steps: u32,
+    /// `(k, K)`: frame k (from 1) of an accumulation of K.
+    frame: Option<(u32, u32)>,
 }
 
 /// A GPU time measured for one view's whole frame (one pass, or the sum of
@@ -213,6 +238,10 @@ pub struct GpuTime {
     pub size: [u32; 2],
     /// Bands it was rendered in (1: one pass).
     pub bands: u32,
+    /// Steps per ray it marched.
+    pub steps: u32,
+    /// `(k, K)`: frame k (from 1) of an accumulation of K frames.
+    pub frame: Option<(u32, u32)>,
 }
 
 /// All GPU state of the workbench views, created once.
@@ -223,6 +252,7 @@ pub struct ViewResources {
     /// Draws a view's previous image into its new one ([`ViewTarget::previous`]),
     /// made the first time a view changes size.
     rescale: std::sync::OnceLock<BlitPipeline>,
+    accumulate: std::sync::OnceLock<AccumulatePipeline>,
     target_format: wgpu::TextureFormat,
     /// Source of `texture_id` / `image_id`.
     next_id: u64,
@@ -264,6 +294,7 @@ impl ViewResources {
             pipeline_generation: 0,
             blit: BlitPipeline::new(device, target_format),
             rescale: std::sync::OnceLock::new(),
+            accumulate: std::sync::OnceLock::new(),
             target_format,
             next_id: 0,
             volume: None,
@@ -347,7 +378,15 @@ impl ViewResources {
         for (label, ms) in measured {
             let Some(info) = self.queries.remove(&label) else { continue };
             self.ms_per_work.record(info.class, info.context, ms, info.work);
-            let time = |ms, bands| GpuTime { view: info.view, ms, preview: info.preview, size: info.size, bands };
+            let time = |ms, bands| GpuTime {
+                view: info.view,
+                ms,
+                preview: info.preview,
+                size: info.size,
+                bands,
+                steps: info.steps,
+                frame: info.frame,
+            };
             match info.band {
                 None => self.gpu_times.push_back(time(ms, 1)),
                 Some((serial, count)) => {
@@ -437,6 +476,32 @@ impl ViewResources {
     ) -> Option<std::time::Duration> {
         self.volume.as_ref()?;
         let target = self.views.get(index).and_then(Option::as_ref).filter(|t| t.size == size);
+        let frames = accumulate::frames_of(params, preview);
+        if frames > 1 {
+            // Accumulating: the next frame at once, until the last is drawn.
+            let done = self.accumulated(index, params, size).filter(|_| target.is_some()).unwrap_or(0);
+            return match frames - done.min(frames) {
+                0 => None,
+                1 => {
+                    let mut last = params.clone();
+                    last.accel.jitter_frame = params.accel.jitter_frame.wrapping_add(done);
+                    self.frame_wanted(target, &last, size, tiling, preview).or(Some(std::time::Duration::ZERO))
+                }
+                _ => Some(std::time::Duration::ZERO),
+            };
+        }
+        self.frame_wanted(target, params, size, tiling, preview)
+    }
+
+    /// [`Self::next_frame_wanted`] of one frame of `params` into `target`.
+    fn frame_wanted(
+        &self,
+        target: Option<&ViewTarget>,
+        params: &RenderParams,
+        size: [u32; 2],
+        tiling: Tiling,
+        preview: bool,
+    ) -> Option<std::time::Duration> {
         if target.and_then(|t| t.rendered.as_ref()).is_some_and(|k| k.is_of(self, params, size)) {
             return None;
         }
@@ -500,6 +565,8 @@ impl ViewResources {
                 progress: None,
                 band: None,
                 previous,
+                accum: None,
+                accumulation: None,
             });
         }
         slot.as_mut()
@@ -508,6 +575,9 @@ impl ViewResources {
     /// Records the raymarch of view `index` unless its image is already
     /// current: in one pass, or (see [`Tiling`]) the next band of a
     /// progressive frame. A change of key abandons a frame in progress.
+    /// With jitter and `accumulate = K > 1` (not in a preview) the image is
+    /// the mean of frames 0..K-1 ([`accumulate`]): each call renders (a band
+    /// of) the next frame, and a finished frame is added to the sum.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn render_view(
         &mut self,
@@ -520,11 +590,90 @@ impl ViewResources {
         tiling: Tiling,
     ) -> Option<wgpu::CommandBuffer> {
         self.ensure_view(device, queue, index, size)?;
-        // Every paint asks; a current image costs a comparison, not a copy of
-        // the parameters or the cost estimate.
-        if self.views[index].as_ref()?.rendered.as_ref().is_some_and(|k| k.is_of(self, params, size)) {
+        let frames = accumulate::frames_of(params, preview);
+        if frames <= 1 {
+            self.views[index].as_mut()?.accumulation = None;
+            // Every paint asks; a current image costs a comparison, not a copy of
+            // the parameters or the cost estimate.
+            if self.views[index].as_ref()?.rendered.as_ref().is_some_and(|k| k.is_of(self, params, size)) {
+                return None;
+            }
+            return self.record_frame(device, queue, index, params, size, preview, tiling, None).map(|e| e.finish());
+        }
+        let done = self.accumulated(index, params, size).unwrap_or(0);
+        if done >= frames {
             return None;
         }
+        let mut frame = params.clone();
+        frame.accel.jitter_frame = params.accel.jitter_frame.wrapping_add(done);
+        let base = self.key(params, size);
+        let already = self.views[index].as_ref()?.rendered.as_ref().is_some_and(|k| k.is_of(self, &frame, size));
+        let mut encoder = if already {
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view accumulate") })
+        } else {
+            self.record_frame(device, queue, index, &frame, size, preview, tiling, Some((done + 1, frames)))?
+        };
+        let finished = self.views[index].as_ref()?.rendered.as_ref().is_some_and(|k| k.is_of(self, &frame, size));
+        let pipeline = self.accumulate.get_or_init(|| AccumulatePipeline::new(device));
+        let blit = &self.blit;
+        let target = self.views[index].as_mut()?;
+        if finished {
+            if target.accum.is_none() {
+                self.next_id += 1;
+                target.accum = Some(AccumTarget::new(device, pipeline, &target.view, size, |v| blit.bind_group(device, v), self.next_id));
+            }
+            let accum = target.accum.as_ref().expect("made above");
+            accum.record(queue, &mut encoder, pipeline, done + 1, params.gamma);
+            self.next_id += 1;
+            target.image_id = self.next_id;
+        }
+        target.accumulation = Some(Accumulation { base, done: done + u32::from(finished) });
+        Some(encoder.finish())
+    }
+
+    /// Frames in view `index`'s sum when it accumulates `params` at `size`
+    /// (`None`: it accumulates something else, or nothing).
+    fn accumulated(&self, index: usize, params: &RenderParams, size: [u32; 2]) -> Option<u32> {
+        let a = self.views.get(index)?.as_ref()?.accumulation.as_ref()?;
+        a.base.is_of(self, params, size).then_some(a.done)
+    }
+
+    /// `(frames in the sum, frames)` of view `index`'s accumulation as it
+    /// will stand once this frame's paint callback showing `params` at
+    /// `size` has run (asked in the UI pass, before it): None while the view
+    /// does not accumulate, or before its first frame is in.
+    pub fn accumulation_after_paint(&self, index: usize, params: &RenderParams, size: [u32; 2], preview: bool) -> Option<(u32, u32)> {
+        let frames = accumulate::frames_of(params, preview);
+        if frames <= 1 || self.volume.is_none() {
+            return None;
+        }
+        let target = self.views.get(index).and_then(Option::as_ref).filter(|t| t.size == size);
+        let done = self.accumulated(index, params, size).filter(|_| target.is_some()).unwrap_or(0);
+        if done >= frames {
+            return Some((frames, frames));
+        }
+        // The frame this paint draws is finished unless bands of it remain.
+        let mut frame = params.clone();
+        frame.accel.jitter_frame = params.accel.jitter_frame.wrapping_add(done);
+        let banded = target.and_then(|t| t.progress.as_ref()).filter(|p| p.key.is_of(self, &frame, size));
+        let finishes = banded.is_none_or(|p| p.done + 1 >= p.bands);
+        let done = done + u32::from(finishes);
+        (done > 0).then_some((done, frames))
+    }
+
+    /// Records frame `params` (or its next band) into view `index`'s image.
+    #[allow(clippy::too_many_arguments)]
+    fn record_frame(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        index: usize,
+        params: &RenderParams,
+        size: [u32; 2],
+        preview: bool,
+        tiling: Tiling,
+        frame: Option<(u32, u32)>,
+    ) -> Option<wgpu::CommandEncoder> {
         let key = self.key(params, size);
         let context = self.cost_context(params);
         let bands = self.band_count(params, size, tiling, preview, context);
@@ -594,7 +743,9 @@ impl ViewResources {
                 None => (work, None),
             };
             let class = CostClass::of(params);
-            self.queries.insert(label, QueryInfo { view: index, preview, size, work: band_work, class, context, band: band_info });
+            let steps = params.steps;
+            self.queries
+                .insert(label, QueryInfo { view: index, preview, size, work: band_work, class, context, band: band_info, steps, frame });
         }
         target.has_content = true;
         match &mut target.progress {
@@ -610,7 +761,7 @@ impl ViewResources {
         self.next_id += 1;
         target.image_id = self.next_id;
         self.frames_rendered.fetch_add(1, Ordering::Relaxed);
-        Some(encoder.finish())
+        Some(encoder)
     }
 
     pub(crate) fn blit_target_format(&self) -> wgpu::TextureFormat {
@@ -620,30 +771,53 @@ impl ViewResources {
     /// The texture view `index` shows now: its finished image, or a
     /// progressive frame's bands so far over the last one.
     pub(crate) fn shown_texture(&self, index: usize) -> Option<&wgpu::Texture> {
-        self.views.get(index)?.as_ref().filter(|t| t.has_content).map(|t| &t.texture)
+        let target = self.views.get(index)?.as_ref()?;
+        match target.accumulated() {
+            Some(accum) => Some(&accum.texture),
+            None => Some(&target.texture).filter(|_| target.has_content),
+        }
     }
 
-    fn rendered_target(&self, index: usize) -> Option<&ViewTarget> {
-        self.views.get(index)?.as_ref().filter(|t| t.rendered.is_some())
+    /// View `index`'s finished image: `(texture id, image id, view, texture)`
+    /// of the accumulated mean so far, or of its last finished frame.
+    fn finished_image(&self, index: usize) -> Option<(u64, u64, &wgpu::TextureView, &wgpu::Texture)> {
+        let target = self.views.get(index)?.as_ref()?;
+        match target.accumulated() {
+            Some(a) => Some((a.texture_id, target.image_id, &a.view, &a.texture)),
+            None => target.rendered.is_some().then_some((target.texture_id, target.image_id, &target.view, &target.texture)),
+        }
     }
 
     /// `(texture_id, image_id)` of a rendered view.
     pub(crate) fn target_ids(&self, index: usize) -> Option<(u64, u64)> {
-        self.rendered_target(index).map(|t| (t.texture_id, t.image_id))
+        self.finished_image(index).map(|(t, i, _, _)| (t, i))
     }
 
     pub(crate) fn image_view(&self, index: usize) -> Option<&wgpu::TextureView> {
-        self.rendered_target(index).map(|t| &t.view)
+        self.finished_image(index).map(|(_, _, v, _)| v)
     }
 
     pub(crate) fn image_texture(&self, index: usize) -> Option<&wgpu::Texture> {
-        self.rendered_target(index).map(|t| &t.texture)
+        self.finished_image(index).map(|(_, _, _, t)| t)
     }
 
     /// Renders `params` at `width` x `height` into a fresh texture with the
     /// views' pipeline and volume and reads it back (blocking): the export.
-    /// The same pass as `volwb render`, so the same pixels.
+    /// The same pass as `volwb render`, so the same pixels (with jitter, the
+    /// mean of `accumulate` frames, as there).
     pub fn render_image(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        params: &RenderParams,
+        width: u32,
+        height: u32,
+    ) -> Result<image::RgbaImage, RenderError> {
+        crate::accumulate::accumulate(params, |frame| self.render_frame_image(device, queue, frame, width, height))
+    }
+
+    /// One frame of [`Self::render_image`].
+    fn render_frame_image(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -712,11 +886,13 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
     ) {
         let Some(resources) = callback_resources.get::<ViewResources>() else { return };
         let Some(Some(target)) = resources.views.get(self.view) else { return };
-        if !target.has_content {
-            return;
-        }
+        let bind_group = match target.accumulated() {
+            Some(accum) => &accum.blit_bind_group,
+            None if target.has_content => &target.blit_bind_group,
+            None => return,
+        };
         render_pass.set_pipeline(&resources.blit.pipeline);
-        render_pass.set_bind_group(0, &target.blit_bind_group, &[]);
+        render_pass.set_bind_group(0, bind_group, &[]);
         render_pass.draw(0..3, 0..1);
     }
 }

@@ -14,6 +14,8 @@ pub struct TimingState {
     pub last_preview_gpu: [Option<GpuTime>; MAX_VIEWS],
     /// `(bands done, bands)` of each view's progressive frame in progress.
     pub view_progress: [Option<(u32, u32)>; MAX_VIEWS],
+    /// `(frames in the sum, frames)` of each view's accumulation (issue 24).
+    pub view_accumulation: [Option<(u32, u32)>; MAX_VIEWS],
     /// Full-quality GPU times of each view (the plot; in compare mode a series a view).
     pub gpu: [TimingHistory; MAX_VIEWS],
     /// Drag-preview GPU times of view 0 (the plot, apart).
@@ -36,6 +38,7 @@ impl Default for TimingState {
             last_gpu: Default::default(),
             last_preview_gpu: Default::default(),
             view_progress: Default::default(),
+            view_accumulation: Default::default(),
             gpu: Default::default(),
             preview: TimingHistory::default(),
             cpu: TimingHistory::default(),
@@ -154,14 +157,20 @@ pub struct GpuMemory {
     pub reserved: u64,
 }
 
-/// "215.31 ms" for a view's latest full-quality frame (with its bands), or
-/// its progress while a progressive frame comes in.
+/// "215.31 ms" for a view's latest full-quality frame (with its bands and,
+/// accumulating, "frame k of K"), or its progress while a progressive frame
+/// comes in.
 pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_timestamps: bool) -> String {
     let time = match last {
         Some(t) if t.bands > 1 => format!("{:.2} ms ({} bands)", t.ms, t.bands),
         Some(t) => format!("{:.2} ms", t.ms),
         None if has_timestamps => "... ms".to_owned(),
         None => "no GPU timer".to_owned(),
+    };
+    // The frame of an accumulation that time is of.
+    let time = match last.and_then(|t| t.frame) {
+        Some((k, n)) => format!("{time}, frame {k} of {n}"),
+        None => time,
     };
     match progress {
         Some((done, bands)) => format!("{time}, rendering {done}/{bands}"),
