@@ -597,7 +597,11 @@ fn layout_export_tiles_the_views() {
 #[test]
 fn dragging_previews_at_lower_cost_and_refines_after() {
     let mut harness = harness(params(Stage::Composite));
-    harness.step();
+    harness.set_render_every_step(true);
+    // A target no frame meets: the drag goes down to the controller's floors
+    // once the still frame's GPU time is in.
+    harness.state_mut().viewport.quality.target_ms = 1.0;
+    assert!(step_until(&mut harness, 200, |app| app.timing.last_gpu[0].is_some()), "the still frame is timed");
     let full = harness.state().viewport.size;
     let center = harness.state().viewport.rect.unwrap().center();
     harness.drag_at(center);
@@ -607,16 +611,15 @@ fn dragging_previews_at_lower_cost_and_refines_after() {
     harness.step();
     let app = harness.state();
     assert!(app.viewport.interacting, "a drag on the view is an interaction");
-    // Half the scale: the view's width in points halved, rounded once (so
-    // within a pixel of half the full-quality size).
+    // The controller's scale: the view's width in points scaled, rounded
+    // once (so within a pixel of the full-quality size scaled).
+    let quality = app.interaction_quality();
+    assert!(quality.scale < 1.0 && quality.steps < app.params.steps, "{quality:?}");
     for axis in 0..2 {
-        assert!(
-            app.viewport.size[axis].abs_diff((full[axis] as f32 * 0.5).round() as u32) <= 1,
-            "{:?} is not half of {full:?}",
-            app.viewport.size
-        );
+        let scaled = (full[axis] as f32 * app.effective_render_scale()).round() as u32;
+        assert!(app.viewport.size[axis].abs_diff(scaled) <= 1, "{:?} is not {scaled} of {full:?}", app.viewport.size);
     }
-    assert_eq!(app.preview(app.params.clone()).steps, app.params.steps / 2);
+    assert_eq!(app.preview(app.params.clone()).steps, quality.steps);
     harness.drop_at(center + egui::vec2(40.0, 5.0));
     harness.run();
     assert!(!harness.state().viewport.interacting);
@@ -1095,6 +1098,8 @@ fn timing_shows_the_latest_full_quality_frame_and_previews_apart() {
     let options = AppOptions { stable_readouts: false, ..test_options(params(Stage::Composite)) };
     let mut harness = harness_with(options, egui::vec2(1024.0, 720.0));
     harness.set_render_every_step(true);
+    // A target no frame meets, so the drag surely draws at a lower quality.
+    harness.state_mut().viewport.quality.target_ms = 1.0;
     let center = harness.state().viewport.rect.unwrap().center();
     harness.drag_at(center);
     for dx in [10.0, 20.0, 30.0] {
@@ -1115,7 +1120,7 @@ fn timing_shows_the_latest_full_quality_frame_and_previews_apart() {
     let app = harness.state();
     let (full, preview) = (app.timing.last_gpu[0].unwrap(), app.timing.last_preview_gpu[0].unwrap());
     assert!(!full.preview && preview.preview);
-    assert_ne!(preview.size, full.size, "the preview is at half scale");
+    assert_ne!(preview.size, full.size, "the preview is at a lower scale");
     let headline = format!(
         "GPU raymarch, view, full quality at {}x{}: {}",
         full.size[0],
@@ -1123,7 +1128,7 @@ fn timing_shows_the_latest_full_quality_frame_and_previews_apart() {
         volwb::app::view::timing::frame_time_text(Some(full), None, true)
     );
     let _ = harness.get_by_label(&headline);
-    let _ = harness.get_by_label(&format!("Drag preview (half scale, half steps): {:.2} ms", preview.ms));
+    let _ = harness.get_by_label(&format!("Drag preview (interaction quality): {:.2} ms", preview.ms));
 }
 
 #[test]

@@ -251,6 +251,13 @@ fn acceleration_section(edit: &mut ParamEdit, viewport: &mut ViewportState, ui: 
         speed_rows(viewport, ui);
         let level_count = edit.volumes.level_count();
         section_grid_rows(ui, Section::Acceleration, edit.params, level_count, edit.clamp_notice, |_, _, _, _| false);
+        // Issue 24: the view accumulates this many jittered frames while still.
+        let label = ui.label("Accumulate");
+        let p = &mut *edit.params;
+        ui.add_enabled(p.accel.jitter, egui::Slider::new(&mut p.accumulate, 1..=1024).logarithmic(true))
+            .labelled_by(label.id)
+            .on_hover_text("With jitter: frames averaged in linear light while the view is still (`accumulate`), as volwb render");
+        ui.end_row();
     });
 }
 
