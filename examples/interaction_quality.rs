@@ -10,7 +10,7 @@
 //! (defaults `builtin:house256 960x720 33 40 64`: the workbench's default
 //! parameters, stage 5, at about the view's size in a 1280x800 window).
 
-use volwb::app::view::interaction::{QualityController, split};
+use volwb::app::view::interaction::QualityController;
 use volwb::app::workbench_default_params;
 use volwb::render::OffscreenRenderer;
 use volwb::volume::load;
@@ -85,15 +85,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         settled.len()
     );
     // The fixed preview the workbench drew before (half scale, half steps).
-    let q = split(0.125, 1.0, params.steps);
     let mut half = params.clone();
     half.steps = (params.steps / 2).max(8);
     half.shadow_steps = (params.shadow_steps / 2).max(4);
     let ms = gpu_ms(&mut renderer, &half, [full[0] / 2, full[1] / 2])?;
-    println!(
-        "fixed half scale, half steps: {ms:.1} ms (the controller at the same cost share: {:.0} % x {} steps)",
-        q.scale * 100.0,
-        q.steps
-    );
+    println!("the fixed preview before issue 24 (half scale, half steps): {ms:.1} ms");
     Ok(())
 }

@@ -26,6 +26,9 @@ const DEAD_BAND: f64 = 1.2;
 const GAIN: f64 = 0.6;
 /// Weight of a new measurement in the smoothed rate.
 const RATE_WEIGHT: f64 = 0.5;
+/// Share of the target the controller aims at: the dead band then leaves a
+/// frame between about 0.75 and 1.08 times the target, under it rather than over.
+const AIM: f64 = 0.9;
 /// The least cost share (a 1/8 scale and 8 of 1024 steps is about 1e-4).
 const MIN_COST: f64 = 1e-4;
 
@@ -92,9 +95,10 @@ impl QualityController {
     }
 }
 
-/// The cost share that lands on `target_ms` at `rate` ms per pixel-step.
+/// The cost share that lands a little under `target_ms` ([`AIM`]) at `rate`
+/// ms per pixel-step.
 pub fn ideal_cost(rate: f64, full_work: f64, target_ms: f64) -> f64 {
-    (target_ms / (rate * full_work)).clamp(MIN_COST, 1.0)
+    (AIM * target_ms / (rate * full_work)).clamp(MIN_COST, 1.0)
 }
 
 /// One controller step from `current` toward `ideal`: none inside the dead
@@ -215,9 +219,9 @@ mod tests {
     fn a_still_frame_sets_the_ideal_at_once() {
         let mut c = QualityController::new(33.0);
         let full_work = 1024.0 * 720.0 * 256.0;
-        // A full frame of 132 ms: a quarter of the work lands on 33 ms.
+        // A full frame of 132 ms: a quarter of the work lands on 33 ms (aimed at 90 % of it).
         c.observe(132.0, full_work, full_work, false);
-        assert!((c.cost() - 0.25).abs() < 1e-12);
+        assert!((c.cost() - 0.25 * AIM).abs() < 1e-12);
         // Off (no target): nothing moves.
         let mut off = QualityController::new(0.0);
         off.observe(132.0, full_work, full_work, false);
