@@ -76,8 +76,19 @@ fn a_still_view_accumulates_to_the_cli_image_and_stops() {
         cli_image(&single, size)
     };
     let (psnr, diff) = (psnr_rgb(&view, &expected), max_abs_diff_rgb(&view, &expected));
+    // Bit for bit on lavapipe; a pow of another GPU may round a level apart.
     assert!(diff <= 1, "the view's mean is the CLI's to within rounding: {psnr:.1} dB, max {diff}");
     assert!(psnr_rgb(&view, &first) < psnr, "the mean is not the first frame alone");
+
+    // The window shows the mean: the blit copies its bytes (above the plate
+    // at the bottom of the view; the harness renders at 1 pixel per point).
+    let screen = harness.render().expect("render");
+    let rect = harness.state().viewport.rect.expect("view drawn");
+    let (x0, y0) = (rect.min.x.round() as u32, rect.min.y.round() as u32);
+    let top = size[1] - 48;
+    let shown = image::imageops::crop_imm(&screen, x0, y0, size[0], top).to_image();
+    let mean_top = image::imageops::crop_imm(&view, 0, 0, size[0], top).to_image();
+    assert_eq!(max_abs_diff_rgb(&shown, &mean_top), 0, "the view shows the accumulated image");
 
     // Converged: no more frames and no more repaints asked for.
     let rendered = frames_rendered(&harness);

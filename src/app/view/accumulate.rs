@@ -31,6 +31,11 @@ pub fn frames_of(params: &RenderParams, preview: bool) -> u32 {
     if preview || !params.accel.jitter { 1 } else { params.accumulate.max(1) }
 }
 
+/// Bytes of the running sum of a view of `size` (an f32 RGBA a pixel).
+pub fn sum_bytes(size: [u32; 2]) -> u64 {
+    size[0] as u64 * size[1] as u64 * 16
+}
+
 /// The compute pipeline that adds a frame to a view's sum, made once.
 pub(super) struct AccumulatePipeline {
     pipeline: wgpu::ComputePipeline,
@@ -120,7 +125,7 @@ impl AccumTarget {
     ) -> Self {
         let sum = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("view accumulation sum"),
-            size: size[0] as u64 * size[1] as u64 * 16,
+            size: sum_bytes(size),
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });

@@ -253,6 +253,8 @@ pub struct ViewResources {
     /// made the first time a view changes size.
     rescale: std::sync::OnceLock<BlitPipeline>,
     accumulate: std::sync::OnceLock<AccumulatePipeline>,
+    /// The largest storage buffer the device binds (a view's running sum).
+    max_storage_bytes: u64,
     target_format: wgpu::TextureFormat,
     /// Source of `texture_id` / `image_id`.
     next_id: u64,
@@ -295,6 +297,7 @@ impl ViewResources {
             blit: BlitPipeline::new(device, target_format),
             rescale: std::sync::OnceLock::new(),
             accumulate: std::sync::OnceLock::new(),
+            max_storage_bytes: (device.limits().max_storage_buffer_binding_size as u64).min(device.limits().max_buffer_size),
             target_format,
             next_id: 0,
             volume: None,
@@ -476,7 +479,7 @@ impl ViewResources {
     ) -> Option<std::time::Duration> {
         self.volume.as_ref()?;
         let target = self.views.get(index).and_then(Option::as_ref).filter(|t| t.size == size);
-        let frames = accumulate::frames_of(params, preview);
+        let frames = self.accumulation_frames(params, preview, size);
         if frames > 1 {
             // Accumulating: the next frame at once, until the last is drawn.
             let done = self.accumulated(index, params, size).filter(|_| target.is_some()).unwrap_or(0);
@@ -590,7 +593,7 @@ impl ViewResources {
         tiling: Tiling,
     ) -> Option<wgpu::CommandBuffer> {
         self.ensure_view(device, queue, index, size)?;
-        let frames = accumulate::frames_of(params, preview);
+        let frames = self.accumulation_frames(params, preview, size);
         if frames <= 1 {
             self.views[index].as_mut()?.accumulation = None;
             // Every paint asks; a current image costs a comparison, not a copy of
@@ -631,6 +634,13 @@ impl ViewResources {
         Some(encoder.finish())
     }
 
+    /// Frames a view of `params` at `size` accumulates ([`accumulate::frames_of`]),
+    /// 1 when its running sum would not fit a storage buffer of the device.
+    fn accumulation_frames(&self, params: &RenderParams, preview: bool, size: [u32; 2]) -> u32 {
+        let bytes = accumulate::sum_bytes(size);
+        if bytes > self.max_storage_bytes { 1 } else { accumulate::frames_of(params, preview) }
+    }
+
     /// Frames in view `index`'s sum when it accumulates `params` at `size`
     /// (`None`: it accumulates something else, or nothing).
     fn accumulated(&self, index: usize, params: &RenderParams, size: [u32; 2]) -> Option<u32> {
@@ -643,7 +653,7 @@ impl ViewResources {
     /// `size` has run (asked in the UI pass, before it): None while the view
     /// does not accumulate, or before its first frame is in.
     pub fn accumulation_after_paint(&self, index: usize, params: &RenderParams, size: [u32; 2], preview: bool) -> Option<(u32, u32)> {
-        let frames = accumulate::frames_of(params, preview);
+        let frames = self.accumulation_frames(params, preview, size);
         if frames <= 1 || self.volume.is_none() {
             return None;
         }

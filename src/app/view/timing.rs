@@ -198,6 +198,14 @@ mod tests {
     }
 
     #[test]
+    fn a_frame_of_an_accumulation_is_named() {
+        let t = GpuTime { view: 0, ms: 12.5, preview: false, size: [8, 8], bands: 1, steps: 64, frame: Some((3, 16)) };
+        assert_eq!(frame_time_text(Some(t), None, true), "12.50 ms, frame 3 of 16");
+        let banded = GpuTime { bands: 2, frame: None, ..t };
+        assert_eq!(frame_time_text(Some(banded), Some((1, 2)), true), "12.50 ms (2 bands), rendering 1/2");
+    }
+
+    #[test]
     fn median_and_spread_of_the_last_seconds() {
         let mut h = TimingHistory::default();
         for (k, ms) in [10.0, 11.0, 9.0, 30.0, 10.0, 10.5, 9.5, 10.0, 12.0, 8.0].into_iter().enumerate() {
