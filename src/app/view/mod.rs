@@ -297,7 +297,7 @@ impl ViewResources {
             blit: BlitPipeline::new(device, target_format),
             rescale: std::sync::OnceLock::new(),
             accumulate: std::sync::OnceLock::new(),
-            max_storage_bytes: (device.limits().max_storage_buffer_binding_size as u64).min(device.limits().max_buffer_size),
+            max_storage_bytes: device.limits().max_storage_buffer_binding_size.min(device.limits().max_buffer_size),
             target_format,
             next_id: 0,
             volume: None,
