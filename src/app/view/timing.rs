@@ -14,6 +14,8 @@ pub struct TimingState {
     pub last_preview_gpu: [Option<GpuTime>; MAX_VIEWS],
     /// `(bands done, bands)` of each view's progressive frame in progress.
     pub view_progress: [Option<(u32, u32)>; MAX_VIEWS],
+    /// `(frames in the sum, frames)` of each view's accumulation (issue 24).
+    pub view_accumulation: [Option<(u32, u32)>; MAX_VIEWS],
     /// Full-quality GPU times of each view (the plot; in compare mode a series a view).
     pub gpu: [TimingHistory; MAX_VIEWS],
     /// Drag-preview GPU times of view 0 (the plot, apart).
@@ -36,6 +38,7 @@ impl Default for TimingState {
             last_gpu: Default::default(),
             last_preview_gpu: Default::default(),
             view_progress: Default::default(),
+            view_accumulation: Default::default(),
             gpu: Default::default(),
             preview: TimingHistory::default(),
             cpu: TimingHistory::default(),
@@ -154,14 +157,20 @@ pub struct GpuMemory {
     pub reserved: u64,
 }
 
-/// "215.31 ms" for a view's latest full-quality frame (with its bands), or
-/// its progress while a progressive frame comes in.
+/// "215.31 ms" for a view's latest full-quality frame (with its bands and,
+/// accumulating, "frame k of K"), or its progress while a progressive frame
+/// comes in.
 pub fn frame_time_text(last: Option<GpuTime>, progress: Option<(u32, u32)>, has_timestamps: bool) -> String {
     let time = match last {
         Some(t) if t.bands > 1 => format!("{:.2} ms ({} bands)", t.ms, t.bands),
         Some(t) => format!("{:.2} ms", t.ms),
         None if has_timestamps => "... ms".to_owned(),
         None => "no GPU timer".to_owned(),
+    };
+    // The frame of an accumulation that time is of.
+    let time = match last.and_then(|t| t.frame) {
+        Some((k, n)) => format!("{time}, frame {k} of {n}"),
+        None => time,
     };
     match progress {
         Some((done, bands)) => format!("{time}, rendering {done}/{bands}"),
@@ -186,6 +195,14 @@ mod tests {
         assert_eq!(h.points(12.0), vec![[-7.0, 2.0], [-6.5, 4.0]], "the sample at 0 s is older than the plot");
         h.push(20.0, 1.0);
         assert_eq!(h.points(20.0), vec![[0.0, 1.0]]);
+    }
+
+    #[test]
+    fn a_frame_of_an_accumulation_is_named() {
+        let t = GpuTime { view: 0, ms: 12.5, preview: false, size: [8, 8], bands: 1, steps: 64, frame: Some((3, 16)) };
+        assert_eq!(frame_time_text(Some(t), None, true), "12.50 ms, frame 3 of 16");
+        let banded = GpuTime { bands: 2, frame: None, ..t };
+        assert_eq!(frame_time_text(Some(banded), Some((1, 2)), true), "12.50 ms (2 bands), rendering 1/2");
     }
 
     #[test]
