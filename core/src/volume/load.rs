@@ -156,6 +156,7 @@ fn from_field(field: ScalarField, source: &str) -> Volume {
     volume.spacing = glam::Vec3::from_array(field.spacing);
     volume.notes = field.notes;
     volume.display = field.extras.display;
+    volume.orientation = field.extras.orientation;
     volume
 }
 

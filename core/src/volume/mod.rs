@@ -13,6 +13,7 @@ pub mod light_reach;
 pub mod load;
 pub mod macrocells;
 pub mod mips;
+pub mod orientation;
 pub mod prepared;
 pub mod progress;
 pub mod sampling;
@@ -113,6 +114,9 @@ pub struct Volume {
     pub frames: Option<std::sync::Arc<TimeFrames>>,
     /// How the file says its values are shown (default: as they are).
     pub display: DisplayHints,
+    /// Where the voxel axes point in the patient (LPS), when the file says: for the slice views'
+    /// names and edge letters only; rendering stays in voxel axes (issue 25).
+    pub orientation: Option<orientation::Orientation>,
 }
 
 /// The frames of a 4D scalar volume (SPEC §8 `time`): each frame's values,
@@ -167,6 +171,7 @@ impl Volume {
             labels: None,
             frames: None,
             display: DisplayHints::default(),
+            orientation: None,
         }
     }
 
@@ -185,6 +190,7 @@ impl Volume {
             labels: None,
             frames: None,
             display: DisplayHints::default(),
+            orientation: None,
         }
     }
 
@@ -210,6 +216,7 @@ impl Volume {
             labels: None,
             frames: Some(std::sync::Arc::new(series)),
             display: DisplayHints::default(),
+            orientation: None,
         }
     }
 
@@ -330,6 +337,7 @@ impl Volume {
         v.spacing = self.spacing;
         v.notes = self.notes.clone();
         v.display = self.display;
+        v.orientation = self.orientation;
         v
     }
 

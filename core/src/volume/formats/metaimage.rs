@@ -10,14 +10,17 @@
 //! only), `ElementNumberOfChannels` (must be 1), `CompressedDataSize` (more than the bytes
 //! after the header is refused; less, which ITK reads, is opened with a note when the zlib stream
 //! inflates to exactly the voxels). `ElementDataFile = LIST` and file patterns (a name with `%`) are refused
-//! with a message; a name with spaces is one file, as in MetaIO.
+//! with a message; a name with spaces is one file, as in MetaIO. `TransformMatrix` (or
+//! `Orientation`, `Rotation`) gives the orientation the slice views show (issue 25, LPS).
 
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
+use crate::volume::orientation::Orientation;
+
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values, file_len,
-    header_err, io_err, read_at, read_decompressed, sanitize_spacing,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
+    file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
 const MAX_HEADER: u64 = 1 << 20;
@@ -51,7 +54,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let bad = |msg: String| header_err(path, msg);
     let (mut ndims, mut dim_size, mut ty, mut spacing, mut size) = (None, None, None, None, None);
     let (mut msb, mut compressed, mut header_size, mut data_file, mut channels) = (false, false, 0i64, None, 1u64);
-    let mut compressed_size = None;
+    let (mut compressed_size, mut transform) = (None, None::<Vec<f64>>);
     let mut pos = 0usize;
     while pos < head.len() {
         let end = head[pos..].iter().position(|&b| b == b'\n').map_or(head.len(), |k| pos + k);
@@ -80,6 +83,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
                 })?)
             }
             "elementspacing" => spacing = Some(nums()?),
+            "transformmatrix" | "orientation" | "rotation" => transform = Some(nums()?),
             "elementsize" => size = Some(nums()?),
             "elementbyteordermsb" | "binarydatabyteordermsb" => msb = parse_bool(path, key, value)?,
             "compresseddata" => compressed = parse_bool(path, key, value)?,
@@ -171,7 +175,20 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         b
     };
     let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: Default::default() })
+    let orientation = transform.and_then(|m| orientation(&m, ndims as usize));
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: FieldExtras { orientation, ..FieldExtras::default() } })
+}
+
+/// Where the voxel axes point (issue 25): ITK's `TransformMatrix` (alias `Orientation`,
+/// `Rotation`) of an `ndims` image, in LPS, axis after axis: entries `n a .. n a + 2` are voxel
+/// axis a's direction (as ITK's MetaImageIO sets its image direction). A 4D image's first three
+/// axes are read. `AnatomicalOrientation` is not used: writers disagree on whether its letters
+/// say where an axis comes from or goes to.
+fn orientation(m: &[f64], ndims: usize) -> Option<Orientation> {
+    if ndims < 3 || m.len() != ndims * ndims {
+        return None;
+    }
+    Orientation::from_lps_columns(std::array::from_fn(|a| std::array::from_fn(|i| m[ndims * a + i])))
 }
 
 #[cfg(test)]
@@ -194,6 +211,22 @@ mod tests {
         assert_eq!(f.spacing, [4.0; 3]);
         assert_eq!(f.stored_type, ScalarType::U8);
         assert_eq!(f.min_max(), (0.0, 255.0));
+    }
+
+    #[test]
+    fn orientation_from_transform_matrix() {
+        assert_eq!(load_scalar(&data("scalar/HeadMRVolume.mhd"), &LoadLimits::default()).unwrap().unwrap().extras.orientation, None);
+        let dir = tempfile::tempdir().unwrap();
+        let open = |name: &str, fields: &str| {
+            let p = write_in(dir.path(), name, &mha(&format!("DimSize = 1 1 1\nElementType = MET_UCHAR\n{fields}"), &[5]));
+            load_scalar(&p, &LoadLimits::default()).unwrap().unwrap().extras.orientation.map(|o| o.code())
+        };
+        assert_eq!(open("id.mha", "TransformMatrix = 1 0 0 0 1 0 0 0 1\n").as_deref(), Some("LPS"));
+        // A coronal image as ITK writes it: x to the left, y inferior, z anterior.
+        assert_eq!(open("cor.mha", "TransformMatrix = 1 0 0 0 0 -1 0 -1 0\n").as_deref(), Some("LIA"));
+        assert_eq!(open("rot.mha", "Rotation = -1 0 0 0 -1 0 0 0 1\n").as_deref(), Some("RAS"));
+        assert_eq!(open("flat.mha", "TransformMatrix = 1 0 0 1 0 0 0 0 1\n"), None, "degenerate");
+        assert_eq!(open("short.mha", "TransformMatrix = 1 0 0 0 1 0\n"), None);
     }
 
     #[test]

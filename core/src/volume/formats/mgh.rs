@@ -2,8 +2,9 @@
 //!
 //! The header is big-endian, 284 bytes: int32 version (1), width, height, depth, nframes, type
 //! (0 uchar, 1 int32, 3 float32, 4 int16, 10 uint16), dof, then int16 goodRASflag and, used when
-//! the flag is > 0, the spacing as 3 float32 (then the direction cosines and centre, which are not
-//! applied: SPEC §6 takes the axes as stored). The data follows at byte 284, big-endian, width
+//! the flag is > 0, the spacing as 3 float32, then the direction cosines `Mdc` (RAS, read as the
+//! orientation the slice views show, issue 25, not applied: SPEC §6 takes the axes as stored) and
+//! the centre. The data follows at byte 284, big-endian, width
 //! fastest, frames slowest; `nframes > 1` opens every frame (SPEC §8 "Time"). What follows the
 //! data (the optional scan parameters TR, flip angle, TE, TI, FoV and the tags FreeSurfer and
 //! nibabel append) is not read. A file shorter than the header says is an error.
@@ -13,9 +14,11 @@ use std::path::Path;
 
 use flate2::read::GzDecoder;
 
+use crate::volume::orientation::Orientation;
+
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values, file_len,
-    header_err, io_err, read_at, read_decompressed, sanitize_spacing,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
+    file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
 /// Where the data starts.
@@ -98,7 +101,11 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         notes.push(format!("4D MGH: {frames} frames"));
     }
     let values = decode_values(path, &bytes, dims, ty, true, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: Default::default() })
+    // Mdc (bytes 42..78): x_r x_a x_s, y_r y_a y_s, z_r z_a z_s: each voxel axis's RAS direction.
+    let orientation = (good_ras > 0)
+        .then(|| Orientation::from_ras_columns(std::array::from_fn(|a| std::array::from_fn(|i| float(42 + 12 * a + 4 * i) as f64))))
+        .flatten();
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: FieldExtras { orientation, ..FieldExtras::default() } })
 }
 
 #[cfg(test)]
@@ -124,6 +131,20 @@ mod tests {
         }
         h.extend(data);
         h
+    }
+
+    #[test]
+    fn orientation_from_mdc() {
+        // nibabel aff2axcodes: short_5x4x3.mgh "RAS" (identity Mdc); test.mgz "SAR" (Mdc rows
+        // (1,2,3), (2,3,1), (3,1,2): every axis more than 30 degrees off, so oblique).
+        let short = load_scalar(&data("scalar/short_5x4x3.mgh"), &LoadLimits::default()).unwrap().unwrap().extras.orientation.unwrap();
+        assert_eq!((short.code().as_str(), short.is_oblique()), ("RAS", false));
+        let test = load_scalar(&data("scalar/test.mgz"), &LoadLimits::default()).unwrap().unwrap().extras.orientation.unwrap();
+        assert_eq!((test.code().as_str(), test.is_oblique()), ("SAR", true));
+        // goodRASflag 0: no orientation.
+        let dir = tempfile::tempdir().unwrap();
+        let p = write_in(dir.path(), "flat.mgh", &mgh([1, 1, 1, 1], 0, None, &[3]));
+        assert_eq!(load_scalar(&p, &LoadLimits::default()).unwrap().unwrap().extras.orientation, None);
     }
 
     #[test]

@@ -38,6 +38,10 @@
 //!   expands at most ~1032 times) is refused before anything is decompressed.
 //! - Every error is one line that starts with the file's path.
 //! - Axes are taken as stored (first index x); orientation matrices are not applied (SPEC §6).
+//!   They are read into [`FieldExtras::orientation`] (LPS) for the slice views' names only: NIfTI
+//!   the sform (`sform_code > 0`), else the qform (`qform_code > 0`); NRRD `space` with `space
+//!   directions`; MetaImage `TransformMatrix` (or `Orientation`, `Rotation`); DICOM
+//!   ImageOrientationPatient with the slice order; MGH `Mdc` when `goodRASFlag` is 1.
 //! - A spacing that is missing, zero, negative or not finite is taken as 1, with a note.
 
 pub mod dicom;
@@ -148,6 +152,8 @@ pub struct FieldExtras {
     /// A colour image (DICOM RGB or YBR): its straight RGBA8 voxels, `dims` of them, and then
     /// [`ScalarField::values`] is empty. The volume opens as an RGBA volume.
     pub rgba: Option<Vec<crate::volume::Voxel>>,
+    /// Where the voxel axes point in the patient, when the header says ([`crate::volume::orientation`]).
+    pub orientation: Option<crate::volume::orientation::Orientation>,
 }
 
 impl ScalarField {

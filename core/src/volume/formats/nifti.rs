@@ -10,6 +10,8 @@
 //! all its frames (SPEC §8 "Time"): `values` holds them one after another and
 //! [`ScalarField::frames`] counts them; of a 5D..7D file the frames of its first volume beyond the
 //! fourth dimension are opened, saying so in the notes.
+//! The orientation (for display, issue 25) is the sform when `sform_code > 0`, else the qform
+//! when `qform_code > 0`, else none; RAS, flipped to LPS.
 //! Supported datatypes: uint8, int8, uint16, int16, uint32, int32, float32, float64.
 
 use std::io::{BufReader, Read};
@@ -17,9 +19,11 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::GzDecoder;
 
+use crate::volume::orientation::Orientation;
+
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values, file_len,
-    header_err, io_err, read_at, read_decompressed, sanitize_spacing,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
+    file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
 const HEADER_LEN: usize = 348;
@@ -83,6 +87,12 @@ struct Header {
     vox_offset: f64,
     slope: f64,
     inter: f64,
+    qform_code: i32,
+    sform_code: i32,
+    /// quatern_b, c, d.
+    quatern: [f64; 3],
+    /// srow_x, srow_y, srow_z: the sform's rows (RAS).
+    srow: [[f64; 4]; 3],
 }
 
 /// The NIfTI-1 header (`raw` holds its 348 bytes), parsed by the `nifti` crate.
@@ -109,6 +119,10 @@ fn header_1(path: &Path, raw: &[u8], stored_little: bool) -> Result<Header, Form
         vox_offset: h.vox_offset as f64,
         slope: h.scl_slope as f64,
         inter: h.scl_inter as f64,
+        qform_code: h.qform_code as i32,
+        sform_code: h.sform_code as i32,
+        quatern: [h.quatern_b, h.quatern_c, h.quatern_d].map(f64::from),
+        srow: [h.srow_x, h.srow_y, h.srow_z].map(|r| r.map(f64::from)),
     })
 }
 
@@ -136,6 +150,10 @@ fn header_2(path: &Path, raw: &[u8], big_endian: bool) -> Result<Header, FormatE
         let b = [raw[at], raw[at + 1]];
         if big_endian { i16::from_be_bytes(b) } else { i16::from_le_bytes(b) }
     };
+    let i32_at = |at: usize| {
+        let b: [u8; 4] = raw[at..at + 4].try_into().unwrap();
+        if big_endian { i32::from_be_bytes(b) } else { i32::from_le_bytes(b) }
+    };
     let dim: [i64; 8] = std::array::from_fn(|k| i64_at(16 + 8 * k));
     if !(1..=7).contains(&dim[0]) {
         return Err(header_err(path, format!("dim[0] is {} (expected 1 to 7 dimensions)", dim[0])));
@@ -152,6 +170,10 @@ fn header_2(path: &Path, raw: &[u8], big_endian: bool) -> Result<Header, FormatE
         vox_offset: i64_at(168) as f64,
         slope: f64_at(176),
         inter: f64_at(184),
+        qform_code: i32_at(344),
+        sform_code: i32_at(348),
+        quatern: [f64_at(352), f64_at(360), f64_at(368)],
+        srow: std::array::from_fn(|r| std::array::from_fn(|c| f64_at(400 + 32 * r + 8 * c))),
     })
 }
 
@@ -278,7 +300,41 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let pix: [f64; 3] = std::array::from_fn(|k| if k < ndim { h.pixdim[k + 1] } else { 1.0 });
     let spacing = sanitize_spacing(pix, "pixdim", &mut notes);
     let values = decode_values(path, &bytes, dims, ty, big_endian, s, i)?;
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: Default::default() })
+    let extras = FieldExtras { orientation: orientation(&h), ..FieldExtras::default() };
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras })
+}
+
+/// Where the voxel axes point (issue 25): the sform's 3x3 part when `sform_code > 0`, else the
+/// qform's rotation (with `qfac = pixdim[0]`'s sign on k) when `qform_code > 0`, else none (method
+/// 1, pixdim only, says nothing of the patient). NIfTI is RAS; the result is LPS.
+fn orientation(h: &Header) -> Option<Orientation> {
+    if h.sform_code > 0 {
+        let rows = h.srow.map(|r| [r[0], r[1], r[2]]);
+        return Orientation::from_ras_rows(rows);
+    }
+    if h.qform_code > 0 {
+        return Orientation::from_ras_rows(quaternion_rotation(h.quatern, h.pixdim[0]));
+    }
+    None
+}
+
+/// The qform's rotation matrix (rows; columns are i, j, k) from quatern_b, c, d and qfac, as the
+/// NIfTI-1 header's comments define it: `a = sqrt(1 - b² - c² - d²)` (0 when that is negative,
+/// with b, c, d normalised), the k column negated when `qfac < 0`.
+pub fn quaternion_rotation([b, c, d]: [f64; 3], qfac: f64) -> [[f64; 3]; 3] {
+    let sum = b * b + c * c + d * d;
+    let (a, b, c, d) = if sum > 1.0 {
+        let n = sum.sqrt();
+        (0.0, b / n, c / n, d / n)
+    } else {
+        ((1.0 - sum).sqrt(), b, c, d)
+    };
+    let k = if qfac < 0.0 { -1.0 } else { 1.0 };
+    [
+        [a * a + b * b - c * c - d * d, 2.0 * (b * c - a * d), k * 2.0 * (b * d + a * c)],
+        [2.0 * (b * c + a * d), a * a + c * c - b * b - d * d, k * 2.0 * (c * d - a * b)],
+        [2.0 * (b * d - a * c), 2.0 * (c * d + a * b), k * (a * a + d * d - c * c - b * b)],
+    ]
 }
 
 #[cfg(test)]
@@ -330,6 +386,68 @@ mod tests {
             f.extend(if big { v.to_be_bytes() } else { v.to_le_bytes() });
         }
         f
+    }
+
+    /// Where each loaded file's voxel axes point, as nibabel's `aff2axcodes` says of its affine
+    /// (`python3 -c "import nibabel as n; print(n.aff2axcodes(n.load(F).affine))"`).
+    #[test]
+    fn orientation_codes_of_the_data_files() {
+        for (file, code) in [
+            ("scalar/anatomical.nii", "LAS"),          // qform and sform 2, x flipped
+            ("scalar/someones_anatomy.nii.gz", "RAS"), // sform 4
+            ("scalar/stent_pulse_4d.nii.gz", "RAS"),   // sform 2 only
+            ("scalar/headsq_labels.nii.gz", "RAS"),    // sform 2 only
+            ("scalar/example_nifti2.nii.gz", "LAS"),   // NIfTI-2, sform 1, tilted 9 degrees
+        ] {
+            let f = load_scalar(&data(file), &LoadLimits::default()).unwrap().unwrap();
+            let o = f.extras.orientation.unwrap_or_else(|| panic!("{file}: no orientation"));
+            assert_eq!((file, o.code().as_str(), o.is_oblique()), (file, code, false));
+        }
+    }
+
+    /// A synthetic 2x2x2 header with a qform and/or an sform (NIfTI-1 offsets 252..328).
+    fn oriented(qform: Option<([f32; 3], f32)>, sform: Option<[[f32; 4]; 3]>) -> Vec<u8> {
+        let mut f = header(false, &[2, 2, 2], 4, 16, [1.0, 1.0, 1.0], 352.0, 1.0, 0.0, b"n+1\0");
+        let put = |f: &mut Vec<u8>, at: usize, b: &[u8]| f[at..at + b.len()].copy_from_slice(b);
+        if let Some((q, qfac)) = qform {
+            put(&mut f, 252, &1i16.to_le_bytes());
+            put(&mut f, 76, &qfac.to_le_bytes());
+            for (k, v) in q.iter().enumerate() {
+                put(&mut f, 256 + 4 * k, &v.to_le_bytes());
+            }
+        }
+        if let Some(rows) = sform {
+            put(&mut f, 254, &2i16.to_le_bytes());
+            for (r, row) in rows.iter().enumerate() {
+                for (c, v) in row.iter().enumerate() {
+                    put(&mut f, 280 + 16 * r + 4 * c, &v.to_le_bytes());
+                }
+            }
+        }
+        f.extend([0u8; 4]);
+        f.extend([0u8; 16]);
+        f
+    }
+
+    #[test]
+    fn qform_sform_and_neither() {
+        let dir = tempfile::tempdir().unwrap();
+        let open = |name: &str, bytes: Vec<u8>| {
+            let p = write_in(dir.path(), name, &bytes);
+            load_scalar(&p, &LoadLimits::default()).unwrap().unwrap().extras.orientation
+        };
+        // 90 degrees about z (quatern_d = sin 45): i to anterior, j to the left; nibabel: "ALS",
+        // and with qfac = pixdim[0] = -1 k runs inferior: "ALI".
+        let d = std::f32::consts::FRAC_1_SQRT_2;
+        assert_eq!(open("q.nii", oriented(Some(([0.0, 0.0, d], 1.0)), None)).unwrap().code(), "ALS");
+        assert_eq!(open("qfac.nii", oriented(Some(([0.0, 0.0, d], -1.0)), None)).unwrap().code(), "ALI");
+        // The sform wins over the qform: 40 degrees about x (nibabel "RAS", oblique).
+        let (c, s) = (40f32.to_radians().cos(), 40f32.to_radians().sin());
+        let tilted = [[2.0, 0.0, 0.0, 0.0], [0.0, 2.0 * c, -2.0 * s, 0.0], [0.0, 2.0 * s, 2.0 * c, 0.0]];
+        let o = open("s.nii", oriented(Some(([0.0, 0.0, d], 1.0)), Some(tilted))).unwrap();
+        assert_eq!((o.code().as_str(), o.is_oblique()), ("RAS", true));
+        // Method 1 (both codes 0): no orientation.
+        assert_eq!(open("none.nii", oriented(None, None)), None);
     }
 
     #[test]

@@ -10,15 +10,19 @@
 //! `space directions` (`space` beside `spacings` is accepted, as VTK does, though the NRRD spec
 //! and ITK do not), `endian` (little when missing, with a note), `encoding` (`raw`, `gzip`/`gz`),
 //! `byte skip` (-1 with raw: the data is the file's last bytes) and `line skip`. Other fields
-//! (`kinds`, `space origin`, `key:=value` pairs, comments) are ignored. `ascii`, `hex` and `bzip2`
+//! (`kinds`, `space origin`, `key:=value` pairs, comments) are ignored. `space` (LPS, RAS, LAS or
+//! their long names) with `space directions` gives the orientation shown in the slice views
+//! (issue 25); other spaces give none. `ascii`, `hex` and `bzip2`
 //! encodings and 64-bit integer types are refused with a message saying so.
 
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
+use crate::volume::orientation::Orientation;
+
 use super::{
-    FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values, file_len,
-    header_err, io_err, read_at, read_decompressed, sanitize_spacing,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
+    file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
 /// Most bytes of a header (a `LIST` of many slice names fits).
@@ -140,6 +144,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         _ => return Err(bad("not a NRRD file: expected the magic NRRD0001..NRRD0005 on the first line".into())),
     }
     let (mut dimension, mut ty, mut sizes, mut spacings, mut directions) = (None, None, None, None, None);
+    let (mut space, mut direction_text): (Option<String>, Option<String>) = (None, None);
     let (mut endian, mut encoding, mut data_file, mut byte_skip, mut line_skip) = (None, None, None, 0i64, 0u64);
     let mut list: Option<Vec<String>> = None;
     for line in &lines[1..] {
@@ -170,7 +175,12 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
                 sizes = Some(value.split_whitespace().map(|t| t.parse::<u64>().map_err(|_| bad(format!("sizes: {t:?} is not a whole number")))).collect::<Result<Vec<_>, _>>()?)
             }
             "spacings" => spacings = Some(nums("spacings")?),
-            "space directions" => directions = Some(parse_directions(value).ok_or_else(|| bad(format!("space directions {value:?} are not (x,y,z) vectors or none")))?),
+            "space" => space = Some(value.to_string()),
+            "space directions" => directions = Some({
+                direction_text = Some(value.to_string());
+                parse_directions(value)
+            }
+            .ok_or_else(|| bad(format!("space directions {value:?} are not (x,y,z) vectors or none")))?),
             "endian" => {
                 endian = Some(match value.to_ascii_lowercase().as_str() {
                     "little" => false,
@@ -350,7 +360,54 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         }
     }
     let values = decode_values(path, &bytes, dims, ty, big_endian, 1.0, 0.0)?;
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: Default::default() })
+    let orientation = space.as_deref().zip(direction_text.as_deref()).and_then(|(s, d)| orientation(s, d, skip_axis));
+    let extras = FieldExtras { orientation, ..FieldExtras::default() };
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras })
+}
+
+/// Where the voxel axes point (issue 25): `space` names the patient frame of `space directions`
+/// (`skip_axis`: a leading axis that is not x); `None` for a space without patient axes
+/// (`scanner-xyz`, `3D-right-handed`), a `none` among x, y, z, or vectors that do not span space.
+fn orientation(space: &str, directions: &str, skip_axis: usize) -> Option<Orientation> {
+    // The sign that turns each component into LPS.
+    let flip: [f64; 3] = match space.trim().to_ascii_lowercase().as_str() {
+        "left-posterior-superior" | "lps" | "left-posterior-superior-time" | "lpst" => [1.0, 1.0, 1.0],
+        "right-anterior-superior" | "ras" | "right-anterior-superior-time" | "rast" => [-1.0, -1.0, 1.0],
+        "left-anterior-superior" | "las" | "left-anterior-superior-time" | "last" => [1.0, -1.0, 1.0],
+        _ => return None,
+    };
+    let vectors = direction_vectors(directions)?;
+    let axes = vectors.get(skip_axis..skip_axis + 3)?;
+    let mut columns = [[0.0; 3]; 3];
+    for (column, axis) in columns.iter_mut().zip(axes) {
+        let v = (*axis)?;
+        *column = std::array::from_fn(|i| v[i] * flip[i]);
+    }
+    Orientation::from_lps_columns(columns)
+}
+
+/// The vectors of `space directions` (`None` for `none`); each has 3 components (a `-time` space's
+/// fourth, 0, is dropped); `None` when the text is not such a list.
+fn direction_vectors(s: &str) -> Option<Vec<Option<[f64; 3]>>> {
+    let mut out = Vec::new();
+    let mut rest = s.trim();
+    while !rest.is_empty() {
+        if let Some(r) = rest.strip_prefix("none") {
+            out.push(None);
+            rest = r.trim_start();
+        } else if rest.starts_with('(') {
+            let end = rest.find(')')?;
+            let comps: Vec<f64> = rest[1..end].split(',').map(|c| c.trim().parse().ok()).collect::<Option<_>>()?;
+            if comps.len() < 3 {
+                return None;
+            }
+            out.push(Some([comps[0], comps[1], comps[2]]));
+            rest = rest[end + 1..].trim_start();
+        } else {
+            return None;
+        }
+    }
+    Some(out)
 }
 
 #[cfg(test)]
@@ -378,6 +435,28 @@ mod tests {
         assert_eq!(f.stored_type, ScalarType::I16);
         // Independently: gzip.decompress of the data after the blank line, '<h'.
         assert_eq!(f.min_max(), (0.0, 257.0));
+    }
+
+    #[test]
+    fn orientation_from_space_and_directions() {
+        // pynrrd: the ball is "left-posterior-superior" with identity directions.
+        let ball = load_scalar(&data("scalar/BallBinary30x30x30_gz.nrrd"), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!(ball.extras.orientation.map(|o| o.code()), Some("LPS".to_string()));
+        // headsq says "3D-left-handed" with spacings: no patient axes.
+        let headsq = load_scalar(&data("scalar/headsq/quarter.nhdr"), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!(headsq.extras.orientation, None);
+        // A RAS space flips x and y; a leading component axis (none) is skipped.
+        let ras = orientation("RAS", "none (-2,0,0) (0,0,3) (0,-1,0)", 1).unwrap();
+        assert_eq!((ras.code().as_str(), ras.columns[0]), ("LSP", [1.0, 0.0, 0.0]));
+        assert_eq!(orientation("left-anterior-superior", "(1,0,0) (0,1,0) (0,0,1)", 0).unwrap().code(), "LAS");
+        assert_eq!(orientation("scanner-xyz", "(1,0,0) (0,1,0) (0,0,1)", 0), None);
+        assert_eq!(orientation("LPS", "(1,0,0) none (0,0,1)", 0), None);
+        // In a file: the orientation comes with the header.
+        let dir = tempfile::tempdir().unwrap();
+        let mut bytes = header("type: uchar\ndimension: 3\nsizes: 1 1 1\nspace: right-anterior-superior\nspace directions: (0,1,0) (1,0,0) (0,0,-1)\nencoding: raw\n").into_bytes();
+        bytes.push(7);
+        let f = load_scalar(&write_in(dir.path(), "ras.nrrd", &bytes), &LoadLimits::default()).unwrap().unwrap();
+        assert_eq!(f.extras.orientation.map(|o| o.code()), Some("ARI".to_string()));
     }
 
     #[test]

@@ -273,6 +273,9 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
         planes = keyed.into_iter().map(|(_, p)| p).collect();
         mean
     };
+    // Where the voxel axes point (issue 25): x along the rows (IOP's row direction), y down the
+    // columns, z along row x column, the direction the planes were sorted in (ascending).
+    let orientation = first.orientation.and_then(crate::volume::orientation::Orientation::from_dicom);
     let ps = first.pixel_spacing.map_or([1.0, 1.0], |p| [p[1], p[0]]);
     if first.pixel_spacing.is_none() {
         notes.push("no PixelSpacing: 1 used".into());
@@ -287,7 +290,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
             notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
         }
         notes.push(series_note(multi_frame, first, uid, planes.len()));
-        let extras = FieldExtras { rgba: Some(rgba), ..FieldExtras::default() };
+        let extras = FieldExtras { rgba: Some(rgba), orientation, ..FieldExtras::default() };
         return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
     }
     // Decoding and conversion run in parallel (rayon), each plane into its own place in `values`,
@@ -333,7 +336,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
             notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
         }
         notes.push(series_note(multi_frame, first, uid, planes.len()));
-        let extras = FieldExtras { rgba: Some(rgba), ..FieldExtras::default() };
+        let extras = FieldExtras { rgba: Some(rgba), orientation, ..FieldExtras::default() };
         return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
     }
     if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
@@ -346,7 +349,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
     if first.bits == 1 {
         notes.push("BitsAllocated 1: packed bits read as 0 and 1".into());
     }
-    let mut extras = FieldExtras::default();
+    let mut extras = FieldExtras { orientation, ..FieldExtras::default() };
     if let (Some((padded, kept)), Some((value, limit))) = (padding_of(&planes, &values, per_slice), first.padding) {
         let what = match limit {
             Some(l) => format!("PixelPaddingValue {value} to PixelPaddingRangeLimit {l}"),

@@ -782,3 +782,20 @@ fn a_note_names_ten_other_series_then_how_many_more() {
     assert!(note.starts_with("11 other series in the folder") && note.ends_with("; and 1 more"), "{note}");
     assert_eq!(note.matches("UID 1.2.826.0.1.3680043.99.2").count(), 10, "{note}");
 }
+
+/// Issue 25: x along the rows, y down the columns, z along row x column (the slice order). Every
+/// shipped file is axial with ImageOrientationPatient (1,0,0, 0,1,0): "LPS" (pydicom reads the
+/// same IOP); a secondary capture without IOP has no orientation.
+#[test]
+fn orientation_from_image_orientation_patient() {
+    let code = |f: &ScalarField| f.extras.orientation.map(|o| o.code());
+    let ct = load_scalar(&data("scalar/dicom-ct5n"), &LoadLimits::default()).unwrap().unwrap();
+    assert_eq!(code(&ct).as_deref(), Some("LPS"));
+    for name in ["MR_small.dcm", "enhanced_mr_3frames.dcm", "rtdose.dcm"] {
+        assert_eq!(code(&open(name)).as_deref(), Some("LPS"), "{name}");
+    }
+    assert_eq!(code(&open("SC_rgb_small_odd.dcm")), None);
+    // The tilted series keeps its IOP's axes (the tilt is a warning, the grid unsheared).
+    let tilted = load_scalar(&series_dir("tilted"), &LoadLimits::default()).unwrap().unwrap();
+    assert_eq!(code(&tilted).as_deref(), Some("LPS"));
+}
