@@ -1,5 +1,7 @@
 //! The linked slice views ("3D + slices"): beside the 3D view, the axial,
-//! coronal and sagittal slices (the volume's z, y and x axes) through a
+//! coronal and sagittal slices (the volume's z, y and x axes; the patient's
+//! planes, with the patient direction at each image edge, when the file
+//! gives its orientation, see [`layout::view_labels`]) through a
 //! shared [`Crosshair`], each with the voxel spacing's aspect, as windowed
 //! grey or through the TF (or a mip level's RGB, alpha, premultiplied
 //! colour), nearest or linear, with the label volume's colours, the crop
@@ -31,7 +33,7 @@ use crate::volume::slices::{self, Axis, SliceChannel};
 use crate::app::CpuVolume;
 use crate::app::compare::{CompareState, VIEW_NAMES};
 use crate::app::slices::crosshair::{Crosshair, axis_colour, readout};
-use crate::app::slices::layout::{VIEW_AXES, fit, plane_extent, screen_of, uv_in, view_name};
+use crate::app::slices::layout::{EdgeLetters, ViewLabels, fit, plane_extent, screen_of, uv_in, view_axes, view_labels, view_name};
 
 /// The largest slice cut on the UI thread (a 1024^2 slice); a finer level's
 /// slices are shown from the first level under it.
@@ -74,6 +76,8 @@ pub struct SliceViewerState {
     textures: [Option<SliceTexture>; 3],
     /// Where each view's image was drawn last frame.
     image_rects: [Option<Rect>; 3],
+    /// Each view's title, caption and edge letters last frame.
+    labels: [Option<ViewLabels>; 3],
     /// Wheel travel not yet a whole slice.
     wheel: f32,
 }
@@ -88,6 +92,7 @@ impl Default for SliceViewerState {
             crosshair: None,
             textures: Default::default(),
             image_rects: [None; 3],
+            labels: Default::default(),
             wheel: 0.0,
         }
     }
@@ -123,13 +128,16 @@ pub struct ShownSlice<'a> {
     pub pixels: &'a RgbaImage,
     /// Where the image was drawn (points).
     pub rect: Option<Rect>,
+    /// Its title, caption and edge letters (patient directions when the volume has an orientation).
+    pub labels: Option<&'a ViewLabels>,
 }
 
 impl SliceViewerState {
     /// The slice the `axis` view shows now, once drawn.
     pub fn shown(&self, axis: Axis) -> Option<ShownSlice<'_>> {
         let t = self.textures[axis.index()].as_ref()?;
-        Some(ShownSlice { level: t.key.level, index: t.key.index, pixels: &t.pixels, rect: self.image_rects[axis.index()] })
+        let (rect, labels) = (self.image_rects[axis.index()], self.labels[axis.index()].as_ref());
+        Some(ShownSlice { level: t.key.level, index: t.key.index, pixels: &t.pixels, rect, labels })
     }
 
     /// The channel shown for a volume that is scalar or not.
@@ -253,8 +261,9 @@ pub fn panel(state: &mut SliceViewerState, sources: &SliceSources, ui: &mut egui
     ui.label(RichText::new(readout(&volume.volume, &sources.params.labels, crosshair)).monospace().small());
     // Each pane is its caption row and its image, with spacing after each.
     let overhead = ui.spacing().interact_size.y + 3.0 * ui.spacing().item_spacing.y;
-    for (k, axis) in VIEW_AXES.into_iter().enumerate() {
-        let panes_left = (VIEW_AXES.len() - k) as f32;
+    let axes = view_axes(volume.volume.orientation.as_ref());
+    for (k, axis) in axes.into_iter().enumerate() {
+        let panes_left = (axes.len() - k) as f32;
         let pane_height = (ui.available_height() / panes_left - overhead).max(48.0);
         slice_pane(state, sources, volume, axis, &look, pane_height, ui);
     }
@@ -338,11 +347,11 @@ fn slice_pane(
     let index = crosshair.index_on_level(axis, dims, level_dims);
     let n = level_dims[axis.index()];
     let level_note = if look.level == 0 { String::new() } else { format!(" (level {})", look.level) };
+    let labels = view_labels(axis, volume.volume.orientation.as_ref(), index, n - 1, &level_note);
     ui.horizontal(|ui| {
         let (swatch, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
         ui.painter().rect_filled(swatch, 2.0, axis_colour(axis));
-        ui.label(format!("{} {} = {index} / {}{level_note}", view_name(axis), axis.name(), n - 1))
-            .on_hover_text(format!("{}; the volume's axes", axis.plane_caption()));
+        ui.label(&labels.caption).on_hover_text(&labels.hover);
     });
     let (area, _) = ui.allocate_exact_size(egui::vec2(ui.available_width(), height), egui::Sense::hover());
     let image = fit(area, plane_extent(dims, volume.volume.spacing, axis));
@@ -361,6 +370,10 @@ fn slice_pane(
         draw_ray(&painter, image, axis, volume, (entry, exit), at[axis.index()]);
     }
     draw_crosshair_lines(&painter, image, axis, at);
+    if let Some(letters) = labels.letters {
+        draw_edge_letters(&painter, image, letters);
+    }
+    state.labels[axis.index()] = Some(labels);
     // A press or drag moves the crosshair in this plane; the wheel and Page
     // Up/Down step through the slices under the pointer.
     if (response.is_pointer_button_down_on() || response.clicked())
@@ -416,6 +429,35 @@ fn page_steps(ui: &egui::Ui) -> i64 {
             })
             .sum()
     })
+}
+
+/// The patient directions at the middle of each edge, inside the image,
+/// light on a dark halo so they read over any slice.
+fn draw_edge_letters(painter: &egui::Painter, image: Rect, letters: EdgeLetters) {
+    let font = egui::FontId::proportional(13.0);
+    let inset = 3.0;
+    let c = image.center();
+    for (letter, pos, align) in [
+        (letters.left, egui::pos2(image.min.x + inset, c.y), egui::Align2::LEFT_CENTER),
+        (letters.right, egui::pos2(image.max.x - inset, c.y), egui::Align2::RIGHT_CENTER),
+        (letters.top, egui::pos2(c.x, image.min.y + inset), egui::Align2::CENTER_TOP),
+        (letters.bottom, egui::pos2(c.x, image.max.y - inset), egui::Align2::CENTER_BOTTOM),
+    ] {
+        let text = letter.to_string();
+        for offset in [egui::vec2(1.0, 1.0), egui::vec2(-1.0, -1.0), egui::vec2(1.0, -1.0), egui::vec2(-1.0, 1.0)] {
+            painter.text(pos + offset, align, &text, font.clone(), Color32::from_black_alpha(200));
+        }
+        painter.text(pos, align, &text, font.clone(), Color32::from_rgb(255, 235, 150));
+    }
+}
+
+/// The volume's orientation code for the Volume section ("Orientation LPS"), when the file gives one.
+pub fn orientation_line(volume: Option<&crate::volume::Volume>, ui: &mut egui::Ui) {
+    let Some(o) = volume.and_then(|v| v.orientation) else { return };
+    let oblique = if o.is_oblique() { " (oblique)" } else { "" };
+    ui.label(format!("Orientation {}{oblique}", o.code())).on_hover_text(
+        "Where the volume's +x, +y, +z point in the patient (L/R, P/A, S/I), as the file says: it names the slice views and their edges; the 3D view stays in the volume's axes",
+    );
 }
 
 /// The two lines through the crosshair, each in the colour of the slice

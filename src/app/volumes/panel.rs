@@ -72,6 +72,7 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.label("No volume loaded");
         }
     }
+    crate::app::slices::orientation_line(app.volumes.cpu.as_ref().map(|c| &c.volume), ui);
     let series = crate::app::volumes::series::ui(&mut app.volumes.series, ui);
     app.apply_some(series);
     // The loader's warnings (uneven or tilted DICOM slices, ...); its other notes go to the CLI only.
