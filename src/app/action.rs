@@ -20,12 +20,22 @@ pub enum Action {
     OpenVolume(String),
     /// Load a preset file (all or nothing).
     LoadPreset(PathBuf),
+    /// Apply a preset's parameters to the volume shown (the gallery's click).
+    ApplyPreset(PathBuf),
+    /// Write the PNG the Export section describes (off the UI thread).
+    ExportPng,
+    /// Start a step-convergence sweep of the views shown.
+    RunConvergence,
     /// Load the loaded preset's file again after another program changed it.
     ReloadChangedPreset,
     /// Keep the parameters despite that change; a later Save asks first.
     KeepMyPreset,
     /// Save the preset to this file over what another program wrote there.
     OverwritePreset(PathBuf),
+    /// Save the preset to this file (a failure shows in the Presets section).
+    SavePreset(PathBuf),
+    /// Save the preset into the user's folder under the typed name.
+    SaveToUserPresets,
     /// Drop the overwrite question: nothing is saved.
     CancelOverwrite,
     /// Show frame `k` of a 4D volume (`params.time`).
@@ -34,6 +44,28 @@ pub enum Action {
     Undo,
     /// The change the last undo took back.
     Redo,
+    /// Read a label volume for the volume shown (SPEC §8).
+    OpenLabels(String),
+    /// Take the label volume away.
+    ClearLabels,
+    /// Open (`true`) or close a window or side view.
+    ShowWindow(Window, bool),
+    /// Compare view `view` overrides the shared parameters where the preset
+    /// at `path` differs from them (an error shows in the Presets section).
+    OverridesFromPreset { view: usize, path: PathBuf },
+}
+
+/// The windows and side views the toolbar opens.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Window {
+    /// The ray inspector (I).
+    Inspector,
+    /// The slice views.
+    Slices,
+    /// Step convergence.
+    Convergence,
+    /// The preset gallery.
+    Gallery,
 }
 
 impl WorkbenchApp {
@@ -42,22 +74,53 @@ impl WorkbenchApp {
         match action {
             Action::OpenVolume(spec) => self.open_volume(spec),
             Action::LoadPreset(path) => self.load_preset(&path),
+            Action::ApplyPreset(path) => self.apply_preset_on_current_volume(&path),
+            Action::RunConvergence => self.run_convergence(),
+            Action::ExportPng => self.export_png(),
             Action::ReloadChangedPreset => self.reload_changed_preset(),
             Action::KeepMyPreset => self.keep_my_preset(),
             // A failure shows in the Presets section (`presets.error`).
             Action::OverwritePreset(path) => {
                 let _ = self.overwrite_preset(&path);
             }
+            Action::SavePreset(path) => {
+                let _ = self.save_preset(&path);
+            }
+            Action::SaveToUserPresets => match self.user_preset_path() {
+                Ok(path) => {
+                    let _ = self.save_preset(&path);
+                }
+                Err(e) => self.presets.error = Some(e.to_string()),
+            },
             Action::CancelOverwrite => self.presets.confirm_overwrite = None,
             Action::SetFrame(k) => self.params.time = k,
             Action::Undo => self.undo(),
             Action::Redo => self.redo(),
+            Action::OpenLabels(spec) => self.open_labels(spec),
+            Action::ClearLabels => self.clear_labels(),
+            Action::ShowWindow(window, open) => match window {
+                Window::Inspector => self.inspector.open = open,
+                Window::Slices => self.slices.open = open,
+                Window::Convergence => self.convergence.open = open,
+                Window::Gallery => self.gallery.open = open,
+            },
+            Action::OverridesFromPreset { view, path } => match crate::preset::load(&path) {
+                Ok(p) => self.compare.settings.views[view].overrides = crate::app::compare::Overrides::from_difference(&self.params, &p),
+                Err(e) => self.presets.error = Some(format!("Not loaded, nothing changed: {e}")),
+            },
         }
     }
 
     /// Carries out the action a panel returned, if any.
     pub fn apply_some(&mut self, action: Option<Action>) {
         if let Some(action) = action {
+            self.apply(action);
+        }
+    }
+
+    /// Carries out the actions a panel returned, in order.
+    pub fn apply_all(&mut self, actions: impl IntoIterator<Item = Action>) {
+        for action in actions {
             self.apply(action);
         }
     }

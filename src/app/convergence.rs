@@ -16,6 +16,7 @@ use crate::params::RenderParams;
 use crate::render::OffscreenRenderer;
 use crate::render::context::GpuContext;
 
+use crate::app::action::Action;
 use crate::app::background::BackgroundTask;
 use crate::app::compare::VIEW_NAMES;
 use crate::app::{CpuVolume, WorkbenchApp};
@@ -187,18 +188,40 @@ fn value_label(param: SweepParam, x: f64) -> String {
     if param.levels() { format!("{x:.0}") } else { format!("{:.0}", x.exp2()) }
 }
 
-/// The convergence window.
-pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
-    if app.convergence.poll() {
+/// What the window reads besides its [`ConvergenceState`]: the parameters
+/// (*Use* sets the swept key in them), the volume's mip levels, and whether
+/// a sweep can start (a volume and a device).
+pub struct ConvergenceContext<'a> {
+    pub params: &'a mut RenderParams,
+    pub level_count: u32,
+    pub can_run: bool,
+}
+
+/// The convergence window; *Run* is the returned action
+/// ([`Action::RunConvergence`], which knows the views shown).
+pub fn window(state: &mut ConvergenceState, cx: ConvergenceContext, ctx: &egui::Context) -> Option<Action> {
+    if state.poll() {
         ctx.request_repaint_after(std::time::Duration::from_millis(100));
     }
-    let mut open = app.convergence.open;
+    let mut open = state.open;
+    let mut action = None;
     egui::Window::new("Step convergence")
         .open(&mut open)
         .default_pos(egui::pos2(360.0, 320.0))
         .default_width(460.0)
-        .show(ctx, |ui| contents(app, ui));
-    app.convergence.open = open;
+        .show(ctx, |ui| action = contents(state, cx, ui));
+    state.open = open;
+    action
+}
+
+impl WorkbenchApp {
+    /// [`Action::RunConvergence`]: sweeps the views shown now.
+    pub(in crate::app) fn run_convergence(&mut self) {
+        let views = views_to_sweep(self);
+        if let (Some(rs), Some(volume)) = (self.render_state.clone(), self.volumes.cpu.clone()) {
+            start(&mut self.convergence, &rs, volume, views);
+        }
+    }
 }
 
 /// The views to sweep: the shown view, or every compare view, at full quality.
@@ -215,12 +238,11 @@ fn views_to_sweep(app: &WorkbenchApp) -> Vec<(usize, RenderParams, [u32; 2])> {
     }
 }
 
-fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let running = app.convergence.running.is_some();
+fn contents(state: &mut ConvergenceState, cx: ConvergenceContext, ui: &mut egui::Ui) -> Option<Action> {
+    let running = state.running.is_some();
     ui.add_enabled_ui(!running, |ui| {
         ui.horizontal(|ui| {
             let label = ui.label("Sweep");
-            let state = &mut app.convergence;
             let before = state.param;
             egui::ComboBox::from_id_salt("sweep param")
                 .selected_text(state.param.title())
@@ -247,52 +269,49 @@ fn contents(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 .labelled_by(label.id);
         });
     });
-    let level_count = app.level_count();
-    let values = app.convergence.values.clone().unwrap_or_else(|| app.convergence.param.default_values(level_count));
-    let reference = if app.convergence.param == SweepParam::Accumulate {
+    let level_count = cx.level_count;
+    let values = state.values.clone().unwrap_or_else(|| state.param.default_values(level_count));
+    let reference = if state.param == SweepParam::Accumulate {
         "jitter on; the reference is a many-step render (post, no jitter)"
     } else {
         "the most accurate is the reference"
     };
     ui.label(RichText::new(format!("values {values:?}; {reference}")).small());
-    ui.horizontal(|ui| match &app.convergence.running {
+    let mut action = None;
+    ui.horizontal(|ui| match &state.running {
         Some(r) => {
             let (done, total) = r.progress();
             let fraction = if total > 0 { done as f32 / total as f32 } else { 0.0 };
             ui.add(egui::ProgressBar::new(fraction).desired_width(260.0).text(format!("{done} / {total} renders")));
             if ui.button("Cancel").clicked() {
-                app.convergence.cancel();
+                state.cancel();
             }
         }
         None => {
-            let can_run = app.volumes.cpu.is_some() && app.render_state.is_some();
-            if ui.add_enabled(can_run, egui::Button::new("Run")).on_hover_text("Render the view at each value (offscreen)").clicked() {
-                let views = views_to_sweep(app);
-                if let (Some(rs), Some(volume)) = (app.render_state.clone(), app.volumes.cpu.clone()) {
-                    start(&mut app.convergence, &rs, volume, views);
-                }
+            if ui.add_enabled(cx.can_run, egui::Button::new("Run")).on_hover_text("Render the view at each value (offscreen)").clicked() {
+                action = Some(Action::RunConvergence);
             }
         }
     });
-    if let Some(e) = &app.convergence.error {
+    if let Some(e) = &state.error {
         ui.colored_label(ui.visuals().error_fg_color, e);
     }
-    if app.convergence.results.is_empty() {
-        return;
+    if !state.results.is_empty() {
+        results(state, cx.params, ui);
     }
-    results(app, ui);
+    action
 }
 
-fn results(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let results = app.convergence.results.clone();
+fn results(state: &mut ConvergenceState, params: &mut RenderParams, ui: &mut egui::Ui) {
+    let results = state.results.clone();
     let param = results[0].sweep.param;
     let multi = results.len() > 1;
     let name = |r: &ViewSweep, what: &str| if multi { format!("{}: {what}", VIEW_NAMES[r.view]) } else { what.to_owned() };
     ui.horizontal(|ui| {
         let label = ui.label("Good enough at");
-        ui.add(egui::DragValue::new(&mut app.convergence.target_db).range(20.0..=99.0).suffix(" dB")).labelled_by(label.id);
+        ui.add(egui::DragValue::new(&mut state.target_db).range(20.0..=99.0).suffix(" dB")).labelled_by(label.id);
     });
-    let current = param.get(&app.params);
+    let current = param.get(params);
     let group = egui::Id::unique("convergence x axis");
     let formatter = move |mark: egui_plot::GridMark, _: &std::ops::RangeInclusive<f64>| value_label(param, mark.value);
     Plot::new("convergence psnr")
@@ -338,19 +357,19 @@ fn results(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     for r in &results {
         ui.horizontal(|ui| {
             let prefix = if multi { format!("{}: ", VIEW_NAMES[r.view]) } else { String::new() };
-            match app.convergence.suggestion(&r.sweep) {
+            match state.suggestion(&r.sweep) {
                 Some(v) => {
                     let ms = r.sweep.points.iter().find(|p| p.value == v).and_then(|p| p.gpu_ms.or(Some(p.wall_ms))).unwrap_or(0.0);
                     // The order of the values, not the measured times, which are
                     // noisy (a coarser mip level is not always faster on lavapipe).
                     let which = if param.levels() { "coarsest level" } else { "fewest" };
-                    ui.label(format!("{prefix}{which} at >= {:.0} dB: {} = {v} ({ms:.2} ms)", app.convergence.target_db, param.name()));
+                    ui.label(format!("{prefix}{which} at >= {:.0} dB: {} = {v} ({ms:.2} ms)", state.target_db, param.name()));
                     if ui.button(format!("Use {v}")).clicked() {
-                        param.set(&mut app.params, v);
+                        param.set(params, v);
                     }
                 }
                 None => {
-                    ui.label(format!("{prefix}no swept value reaches {:.0} dB", app.convergence.target_db));
+                    ui.label(format!("{prefix}no swept value reaches {:.0} dB", state.target_db));
                 }
             }
         });

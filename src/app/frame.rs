@@ -102,11 +102,23 @@ impl eframe::App for WorkbenchApp {
             ctx.request_repaint();
         }
 
-        egui::Panel::top("toolbar").show(ui, |ui| compare::panel::toolbar(self, ui));
+        compare::reference::update(&mut self.compare, &self.params, self.volumes.cpu.as_ref(), self.render_state.as_ref(), &ctx);
+        egui::Panel::top("toolbar").show(ui, |ui| {
+            let windows = compare::panel::OpenWindows {
+                inspector: self.inspector.open,
+                slices: self.slices.open,
+                convergence: self.convergence.open,
+            };
+            let action = compare::panel::toolbar(&mut self.compare, &self.params.camera, windows, ui);
+            self.apply_some(action);
+        });
         egui::Panel::left("controls").resizable(true).default_size(330.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
         });
-        egui::Panel::bottom("timing").resizable(false).show(ui, |ui| panels::timing(self, ui));
+        egui::Panel::bottom("timing").resizable(false).show(ui, |ui| {
+            let shown = self.timing_shown();
+            panels::timing(&mut self.timing, &shown, ui);
+        });
         if let Some(frames) = self.time_frames() {
             egui::Panel::bottom("time").resizable(false).show(ui, |ui| {
                 let volume = self.volumes.cpu.as_deref().map(|c| &c.volume);
@@ -135,10 +147,15 @@ impl eframe::App for WorkbenchApp {
         }
         egui::CentralPanel::default_margins().show(ui, |ui| self.viewport(ui));
         if self.convergence.open || self.convergence.running.is_some() {
-            convergence::window(self, &ctx);
+            let can_run = self.volumes.cpu.is_some() && self.render_state.is_some();
+            let level_count = self.level_count();
+            let cx = convergence::ConvergenceContext { params: &mut self.params, level_count, can_run };
+            let action = convergence::window(&mut self.convergence, cx, &ctx);
+            self.apply_some(action);
         }
         if self.gallery.open {
-            gallery::window(self, &ctx);
+            let action = gallery::window(&mut self.gallery, &self.presets, self.volumes.cpu.as_ref(), self.render_state.as_ref(), &ctx);
+            self.apply_some(action);
         }
 
         // A run of changes while something is held is one undo step.

@@ -9,6 +9,7 @@ use crate::camera::CameraFrame;
 use crate::params::{Camera, Stage, limits};
 
 use crate::app::WorkbenchApp;
+use crate::app::action::Action;
 
 /// Degrees of orbit per dragged point.
 const ORBIT_DEG_PER_POINT: f32 = 0.4;
@@ -76,6 +77,12 @@ fn click_then_keys(input: &egui::InputState) -> bool {
 
 /// Applies the view keys; returns whether a camera key is held (the view is
 /// being moved).
+///
+/// This one takes the whole app, unlike the panels: the keys are app-level
+/// input that no panel owns, read once before the panels draw, and they reach
+/// across features (undo, compare, the inspector, the stage, the camera, the
+/// light, playback), so lending each part would lend the app. Undo and redo
+/// still go through [`WorkbenchApp::apply`].
 pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
     if ctx.egui_wants_keyboard_input() || ctx.input(click_then_keys) {
         return false;
@@ -85,9 +92,9 @@ pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
     let redo_y = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Y);
     let undo = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Z);
     if ctx.input_mut(|i| i.consume_shortcut(&redo) || i.consume_shortcut(&redo_y)) {
-        app.redo();
+        app.apply(Action::Redo);
     } else if ctx.input_mut(|i| i.consume_shortcut(&undo)) {
-        app.undo();
+        app.apply(Action::Undo);
     }
     if ctx.input(|i| i.key_pressed(egui::Key::C) && i.modifiers.is_none()) {
         app.compare.enabled = !app.compare.enabled;

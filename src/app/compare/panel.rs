@@ -1,7 +1,11 @@
-//! Compare controls: the toolbar (compare on/off, layout, linked camera,
-//! split position, difference gain) and, in the side panel, the "post vs
-//! pre-integrated" preset, the reference measurement and each view's
-//! overrides of the shared parameters.
+//! Compare controls: the toolbar (the windows, compare on/off, layout,
+//! linked camera, split position, difference gain) and, in the side panel,
+//! the "post vs pre-integrated" preset, the reference measurement and each
+//! view's overrides of the shared parameters.
+//!
+//! Each edits the [`CompareState`] it is lent (history follows it) and
+//! returns what it cannot do itself as [`Action`]s: opening a window,
+//! overrides read from a preset file.
 
 use egui::RichText;
 
@@ -9,59 +13,87 @@ use crate::metrics::MAX_DIFF_GAIN;
 use crate::params::{RenderParams, Stage};
 use crate::registry::{self, Control, Value};
 
-use crate::app::WorkbenchApp;
-use crate::app::compare::{Layout, Overrides, VIEW_NAMES, reference};
+use crate::app::action::{Action, Window};
+use crate::app::compare::{CompareState, Layout, Overrides, VIEW_NAMES};
 use crate::app::controls::value_control;
+use crate::app::presets::PresetEntry;
+use crate::app::volumes::VolumeState;
+use crate::params::Camera;
+
+/// Which windows are open now (the toolbar's toggles).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OpenWindows {
+    pub inspector: bool,
+    pub slices: bool,
+    pub convergence: bool,
+}
 
 /// The strip above the view.
-pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    reference::update(app, ui.ctx());
+///
+/// `camera` is the shared camera (linking the cameras starts from it); a
+/// window toggled open or closed is the returned action.
+pub fn toolbar(compare: &mut CompareState, camera: &Camera, windows: OpenWindows, ui: &mut egui::Ui) -> Option<Action> {
+    let mut action = None;
     ui.horizontal(|ui| {
-        ui.toggle_value(&mut app.inspector.open, "Ray inspector (I)")
-            .on_hover_text("Click a pixel to pin its ray; Shift follows the pointer");
-        ui.toggle_value(&mut app.slices.open, "Volume slices")
-            .on_hover_text("The 3D view with axial, coronal and sagittal slices sharing a crosshair, at any mip level");
-        ui.toggle_value(&mut app.convergence.open, "Step convergence")
-            .on_hover_text("PSNR and GPU time against steps, shadow steps, shadow mip or accumulated frames");
+        let mut toggle = |ui: &mut egui::Ui, window: Window, open: bool, text: &str, hover: &str| {
+            let mut on = open;
+            if ui.toggle_value(&mut on, text).on_hover_text(hover).changed() {
+                action = Some(Action::ShowWindow(window, on));
+            }
+        };
+        toggle(ui, Window::Inspector, windows.inspector, "Ray inspector (I)", "Click a pixel to pin its ray; Shift follows the pointer");
+        toggle(
+            ui,
+            Window::Slices,
+            windows.slices,
+            "Volume slices",
+            "The 3D view with axial, coronal and sagittal slices sharing a crosshair, at any mip level",
+        );
+        toggle(
+            ui,
+            Window::Convergence,
+            windows.convergence,
+            "Step convergence",
+            "PSNR and GPU time against steps, shadow steps, shadow mip or accumulated frames",
+        );
         ui.separator();
-        ui.checkbox(&mut app.compare.enabled, "Compare (C)");
-        ui.add_enabled_ui(app.compare.enabled, |ui| {
+        ui.checkbox(&mut compare.enabled, "Compare (C)");
+        ui.add_enabled_ui(compare.enabled, |ui| {
             let label = ui.label("Layout");
             egui::ComboBox::from_id_salt("compare layout")
-                .selected_text(app.compare.layout.title())
+                .selected_text(compare.layout.title())
                 .show_ui(ui, |ui| {
                     for layout in Layout::ALL {
-                        ui.selectable_value(&mut app.compare.layout, layout, layout.title());
+                        ui.selectable_value(&mut compare.layout, layout, layout.title());
                     }
                 })
                 .response
                 .labelled_by(label.id);
-            let mut linked = app.compare.settings.linked_camera;
+            let mut linked = compare.settings.linked_camera;
             if ui.checkbox(&mut linked, "Link cameras").on_hover_text("Unlinked, dragging in a view orbits that view's camera").changed() {
-                let camera = app.params.camera.clone();
-                app.compare.settings.set_linked(linked, &camera);
+                compare.settings.set_linked(linked, camera);
             }
-            match app.compare.layout {
+            match compare.layout {
                 Layout::Split => {
                     let label = ui.label("Divider");
-                    ui.add(egui::Slider::new(&mut app.compare.split, 0.0..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
+                    ui.add(egui::Slider::new(&mut compare.split, 0.0..=1.0).custom_formatter(|v, _| format!("{:.0} %", v * 100.0)))
                         .labelled_by(label.id);
                 }
                 Layout::Difference => {
                     let label = ui.label("Gain");
                     if ui
-                        .add(egui::Slider::new(&mut app.compare.diff_gain, 1.0..=MAX_DIFF_GAIN).logarithmic(true).prefix("x "))
+                        .add(egui::Slider::new(&mut compare.diff_gain, 1.0..=MAX_DIFF_GAIN).logarithmic(true).prefix("x "))
                         .labelled_by(label.id)
                         .changed()
                     {
-                        app.compare.diff_gain_auto = false;
+                        compare.diff_gain_auto = false;
                     }
-                    ui.checkbox(&mut app.compare.diff_gain_auto, "fit")
+                    ui.checkbox(&mut compare.diff_gain_auto, "fit")
                         .on_hover_text("Fit the gain to the difference: its 99th percentile at 3/4 of full scale");
                     // With compare off there are no views to compare: no stale figure.
-                    let psnr = match app.compare.psnr.filter(|_| app.compare.enabled) {
+                    let psnr = match compare.psnr.filter(|_| compare.enabled) {
                         Some(p) => format!("PSNR A vs B: {:.2} dB", p.db),
-                        None if app.compare.enabled => "PSNR A vs B: ...".to_owned(),
+                        None if compare.enabled => "PSNR A vs B: ...".to_owned(),
                         None => "PSNR A vs B: --".to_owned(),
                     };
                     ui.label(RichText::new(psnr).monospace());
@@ -70,32 +102,46 @@ pub fn toolbar(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
         });
     });
+    action
 }
 
 /// The one-click "post vs pre-integrated" comparison (compare on or off).
-pub fn post_vs_preintegrated_button(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+pub fn post_vs_preintegrated_button(compare: &mut CompareState, ui: &mut egui::Ui) {
     if ui
         .button("Post vs pre-integrated")
         .on_hover_text("A post-classified, B the same pre-integrated, as the difference view, each against a many-step reference")
         .clicked()
     {
-        app.compare.post_vs_preintegrated();
+        compare.post_vs_preintegrated();
     }
 }
 
-/// The side panel's per-view overrides (shown while compare is on).
-pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    reference_section(app, ui);
+/// What the "Compare views" section reads besides the [`CompareState`] it edits.
+pub struct ViewsContext<'a> {
+    /// The shared parameters the overrides start from.
+    pub params: &'a RenderParams,
+    /// The notice that a typed value was clamped.
+    pub clamp_notice: &'a mut Option<String>,
+    /// The volume's mip levels and data range.
+    pub volumes: &'a VolumeState,
+    /// The presets a view's overrides can come from.
+    pub presets: &'a [PresetEntry],
+}
+
+/// The side panel's per-view overrides (shown while compare is on); a view's
+/// overrides taken from a preset file is the returned action.
+pub fn views_section(compare: &mut CompareState, cx: ViewsContext, ui: &mut egui::Ui) -> Option<Action> {
+    reference_section(compare, ui);
     ui.label(RichText::new("Each view renders the shared parameters with its own overrides").weak());
-    let level_count = app.level_count();
-    let data_range = app.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
-    let count = app.compare.layout.view_count();
-    let presets: Vec<_> = app.presets.entries.iter().filter(|e| e.error.is_none()).map(|e| (e.name.clone(), e.path.clone())).collect();
+    let level_count = cx.volumes.level_count();
+    let data_range = cx.volumes.cpu.as_ref().and_then(|v| v.volume.data_range());
+    let count = compare.layout.view_count();
+    let presets: Vec<_> = cx.presets.iter().filter(|e| e.error.is_none()).map(|e| (e.name.clone(), e.path.clone())).collect();
+    let mut action = None;
     for (i, name) in VIEW_NAMES.iter().copied().enumerate().take(count) {
-        let mut from_preset = None;
-        let shared = &app.params;
-        let notice = &mut app.clamp_notice;
-        let overrides = &mut app.compare.settings.views[i].overrides;
+        let shared = cx.params;
+        let notice = &mut *cx.clamp_notice;
+        let overrides = &mut compare.settings.views[i].overrides;
         egui::CollapsingHeader::new(format!("View {name}: {}", overrides.summary()))
             .id_salt(("compare view settings", i))
             .default_open(i < 2)
@@ -110,7 +156,7 @@ pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                         .show_ui(ui, |ui| {
                             for (preset_name, path) in &presets {
                                 if ui.selectable_label(false, preset_name).clicked() {
-                                    from_preset = Some(path.clone());
+                                    action = Some(Action::OverridesFromPreset { view: i, path: path.clone() });
                                 }
                             }
                         })
@@ -119,19 +165,14 @@ pub fn views_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                         .on_hover_text("Override the stage and every overridable key with a preset's");
                 });
             });
-        if let Some(path) = from_preset {
-            match crate::preset::load(&path) {
-                Ok(p) => app.compare.settings.views[i].overrides = Overrides::from_difference(&app.params, &p),
-                Err(e) => app.presets.error = Some(format!("Not loaded, nothing changed: {e}")),
-            }
-        }
     }
+    action
 }
 
 /// The reference option: each view's PSNR against a many-step render of view A.
-fn reference_section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    post_vs_preintegrated_button(app, ui);
-    let state = &mut app.compare.reference;
+fn reference_section(compare: &mut CompareState, ui: &mut egui::Ui) {
+    post_vs_preintegrated_button(compare, ui);
+    let state = &mut compare.reference;
     ui.horizontal(|ui| {
         ui.checkbox(&mut state.enabled, "Against a reference").on_hover_text(
             "Each view's PSNR against view A rendered with many steps, post-classified, without jitter (rendered again when A changes)",

@@ -18,8 +18,9 @@ use crate::params::RenderParams;
 use crate::render::OffscreenRenderer;
 use crate::render::context::GpuContext;
 
+use crate::app::CpuVolume;
 use crate::app::background::BackgroundTask;
-use crate::app::{CpuVolume, WorkbenchApp};
+use crate::app::compare::CompareState;
 
 /// The longer side of the measured images, at most (a 2048-step reference
 /// of a full-size view would take seconds on a software GPU).
@@ -155,40 +156,45 @@ pub fn measure_size([w, h]: [u32; 2]) -> [u32; 2] {
 
 /// What the views shown now would be measured with; `None` while compare
 /// is off, no volume is loaded or nothing was drawn yet.
-pub fn wanted_key(app: &WorkbenchApp) -> Option<MeasureKey> {
-    if !app.compare.enabled {
+pub fn wanted_key(compare: &CompareState, params: &RenderParams, volume: Option<&CpuVolume>) -> Option<MeasureKey> {
+    if !compare.enabled {
         return None;
     }
-    let volume = app.volumes.cpu.as_ref()?;
-    let size = app.compare.drawn.iter().find(|d| d.view == 0)?.size;
+    let volume = volume?;
+    let size = compare.drawn.iter().find(|d| d.view == 0)?.size;
     let mut views: Vec<(usize, RenderParams)> = Vec::new();
-    for d in &app.compare.drawn {
+    for d in &compare.drawn {
         if !views.iter().any(|(v, _)| *v == d.view) {
-            views.push((d.view, app.compare.settings.view_params(&app.params, d.view)));
+            views.push((d.view, compare.settings.view_params(params, d.view)));
         }
     }
-    let reference = converge::reference_params(&views[0].1, app.compare.reference.steps);
+    let reference = converge::reference_params(&views[0].1, compare.reference.steps);
     Some(MeasureKey { volume: volume.generation, size: measure_size(size), reference, views })
 }
 
-/// Once a frame: collects a finished measurement and, while the reference is
-/// on, starts one when what is shown differs from what was measured.
-pub fn update(app: &mut WorkbenchApp, ctx: &egui::Context) {
-    app.compare.reference.poll();
-    app.compare.reference.shown = if app.compare.reference.enabled { wanted_key(app) } else { None };
-    if app.compare.reference.running() {
+/// Once a frame, before the toolbar: collects a finished measurement and,
+/// while the reference is on, starts one when what is shown differs from
+/// what was measured (on `render_state`'s device, of `volume`).
+pub fn update(
+    compare: &mut CompareState,
+    params: &RenderParams,
+    volume: Option<&Arc<CpuVolume>>,
+    render_state: Option<&egui_wgpu::RenderState>,
+    ctx: &egui::Context,
+) {
+    compare.reference.poll();
+    compare.reference.shown = if compare.reference.enabled { wanted_key(compare, params, volume.map(|v| &**v)) } else { None };
+    if compare.reference.running() {
         ctx.request_repaint_after(std::time::Duration::from_millis(50));
         return;
     }
-    if !app.compare.reference.enabled {
+    if !compare.reference.enabled {
         return;
     }
-    let (Some(key), Some(render_state), Some(volume)) =
-        (app.compare.reference.shown.clone(), app.render_state.clone(), app.volumes.cpu.clone())
-    else {
+    let (Some(key), Some(render_state), Some(volume)) = (compare.reference.shown.clone(), render_state, volume.cloned()) else {
         return;
     };
-    let state = &mut app.compare.reference;
+    let state = &mut compare.reference;
     if state.current(&key).is_some() || state.failed.as_ref() == Some(&key) {
         return;
     }

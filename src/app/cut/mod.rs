@@ -23,7 +23,9 @@ use crate::cut::labels::{LabelVolume, palette_color};
 use crate::cut::{ClipPlane, Crop, Labels, MAX_CLIP_PLANES};
 use crate::params::RenderParams;
 
-use crate::app::WorkbenchApp;
+use crate::app::action::Action;
+use crate::app::cut::labels::LabelsState;
+use crate::app::volumes::CpuVolume;
 
 /// Height of the label table before it scrolls, points.
 const LABEL_TABLE_HEIGHT: f32 = 180.0;
@@ -149,22 +151,29 @@ pub fn set_label_visible(labels: &mut Labels, l: u32, visible: bool) {
     }
 }
 
-pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    app.cut.follow(&app.params);
-    let Some(cpu) = app.volumes.cpu.clone() else {
+/// The section: the crop box and clip planes edit `params` (and `cut`);
+/// opening or clearing a label volume is the [`Action`] returned.
+pub fn section(
+    params: &mut RenderParams,
+    cut: &mut CutUi,
+    labels: &mut LabelsState,
+    cpu: Option<&CpuVolume>,
+    ui: &mut egui::Ui,
+) -> Option<Action> {
+    cut.follow(params);
+    let Some(cpu) = cpu else {
         ui.label("No volume loaded");
-        return;
+        return None;
     };
     let half = cpu.volume.box_half_extent();
-    crop_rows(app, cpu.volume.dims, ui);
+    crop_rows(params, cut, cpu.volume.dims, ui);
     ui.separator();
-    clip_rows(app, half, ui);
+    clip_rows(params, cut, half, ui);
     ui.separator();
-    label_rows(app, cpu.volume.labels.as_deref(), ui);
+    label_rows(params, labels, cpu.volume.labels.as_deref(), ui)
 }
 
-fn crop_rows(app: &mut WorkbenchApp, dims: [u32; 3], ui: &mut egui::Ui) {
-    let WorkbenchApp { params, cut, .. } = app;
+fn crop_rows(params: &mut RenderParams, cut: &mut CutUi, dims: [u32; 3], ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         let mut on = cut.crop_enabled;
         if ui.checkbox(&mut on, "Crop box").on_hover_text("Keep only the box below (texture coordinates, 0-1 per axis)").changed() {
@@ -212,8 +221,7 @@ fn crop_rows(app: &mut WorkbenchApp, dims: [u32; 3], ui: &mut egui::Ui) {
     }
 }
 
-fn clip_rows(app: &mut WorkbenchApp, half: Vec3, ui: &mut egui::Ui) {
-    let WorkbenchApp { params, cut, .. } = app;
+fn clip_rows(params: &mut RenderParams, cut: &mut CutUi, half: Vec3, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         ui.label(format!("Clip planes ({}/{MAX_CLIP_PLANES})", cut.planes.len()));
         let add = ui
@@ -279,42 +287,43 @@ fn clip_rows(app: &mut WorkbenchApp, half: Vec3, ui: &mut egui::Ui) {
     }
 }
 
-fn label_rows(app: &mut WorkbenchApp, labels: Option<&LabelVolume>, ui: &mut egui::Ui) {
+/// The label volume's rows; what to open or clear is the returned action.
+fn label_rows(params: &mut RenderParams, state: &mut LabelsState, labels: Option<&LabelVolume>, ui: &mut egui::Ui) -> Option<Action> {
+    let mut action = None;
     ui.horizontal(|ui| {
         if ui.button("Open labels...").on_hover_text("A label volume of the same size (or type its path beside)").clicked() {
             match rfd::FileDialog::new().set_title("Open label volume").pick_file() {
-                Some(path) => app.open_labels(path.display().to_string()),
-                None => app.labels.error = Some("No file chosen (or no desktop file dialog): type a path beside.".to_owned()),
+                Some(path) => action = Some(Action::OpenLabels(path.display().to_string())),
+                None => state.error = Some("No file chosen (or no desktop file dialog): type a path beside.".to_owned()),
             }
         }
-        let field = ui.add(egui::TextEdit::singleline(&mut app.labels.path_text).hint_text("label volume path").desired_width(140.0));
+        let field = ui.add(egui::TextEdit::singleline(&mut state.path_text).hint_text("label volume path").desired_width(140.0));
         let field = field.accessible_name("Label volume path");
         let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-        if (ui.button("Load").clicked() || enter) && !app.labels.path_text.trim().is_empty() {
-            let spec = app.labels.path_text.trim().to_owned();
-            app.open_labels(spec);
+        if (ui.button("Load").clicked() || enter) && !state.path_text.trim().is_empty() {
+            action = Some(Action::OpenLabels(state.path_text.trim().to_owned()));
         }
         if ui.add_enabled(labels.is_some(), egui::Button::new("Clear labels")).clicked() {
-            app.clear_labels();
+            action = Some(Action::ClearLabels);
         }
     });
-    if let Some(spec) = app.labels.loading() {
+    if let Some(spec) = state.loading() {
         ui.horizontal(|ui| {
             ui.spinner();
             ui.label(format!("Reading {spec}"));
         });
     }
-    if let Some(error) = &app.labels.error {
+    if let Some(error) = &state.error {
         ui.add(egui::Label::new(RichText::new(error).color(ui.visuals().error_fg_color)).wrap());
     }
     let Some(labels) = labels else {
         ui.label(RichText::new("No label volume").weak());
-        return;
+        return action;
     };
     let present: Vec<(u32, u64)> = labels.counts.iter().copied().filter(|&(l, _)| l >= 1).collect();
     let unlabelled = labels.counts.first().filter(|(l, _)| *l == 0).map_or(0, |&(_, n)| n);
     ui.add(egui::Label::new(format!("{}: {} labels, {} voxels without one", labels.source, present.len(), unlabelled)).truncate());
-    let p = &mut app.params.labels;
+    let p = &mut params.labels;
     ui.horizontal(|ui| {
         ui.toggle_value(&mut p.only, "Only labels").on_hover_text("Hide what no label marks (label 0)");
         if ui.button("Show all").clicked() {
@@ -368,6 +377,7 @@ fn label_rows(app: &mut WorkbenchApp, labels: Option<&LabelVolume>, ui: &mut egu
             }
         });
     });
+    action
 }
 
 #[cfg(test)]

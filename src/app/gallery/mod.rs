@@ -2,6 +2,9 @@
 //! current volume ([`fit`]) as a small thumbnail of that volume, rendered on
 //! the thumbnail thread ([`worker`]) and cached by volume and preset file;
 //! one click applies the preset to the volume shown, as one undo step.
+//!
+//! The window draws from the [`GalleryState`] and the presets it is lent;
+//! the card clicked is the [`Action::ApplyPreset`] it returns.
 
 mod fit;
 pub mod worker;
@@ -16,8 +19,9 @@ use image::RgbaImage;
 
 use crate::render::context::GpuContext;
 
-use crate::app::presets::PresetEntry;
-use crate::app::{CpuVolume, WorkbenchApp};
+use crate::app::CpuVolume;
+use crate::app::action::Action;
+use crate::app::presets::{PresetEntry, PresetState};
 pub use fit::{PresetGroup, groups_for, offered};
 use worker::{THUMBNAIL_MAX_SHADOW_STEPS, THUMBNAIL_MAX_STEPS, THUMBNAIL_SIZE, ThumbnailKey, ThumbnailWorker, VolumeStamp};
 
@@ -113,29 +117,34 @@ impl GalleryState {
     }
 }
 
-/// The gallery window (while open).
-pub fn window(app: &mut WorkbenchApp, ctx: &egui::Context) {
-    let scalar = app.volumes.cpu.as_ref().is_some_and(|v| v.volume.is_scalar());
-    let paths: Vec<PathBuf> = offered(&app.presets.entries, scalar).iter().map(|e| e.path.clone()).collect();
-    if let (Some(rs), Some(volume)) = (app.render_state.clone(), app.volumes.cpu.clone()) {
-        app.gallery.refresh(ctx, &rs, &volume, &paths);
+/// The gallery window (while open): thumbnails of `presets` on `volume`,
+/// rendered on `render_state`'s device.
+pub fn window(
+    gallery: &mut GalleryState,
+    presets: &PresetState,
+    volume: Option<&Arc<CpuVolume>>,
+    render_state: Option<&egui_wgpu::RenderState>,
+    ctx: &egui::Context,
+) -> Option<Action> {
+    let scalar = volume.is_some_and(|v| v.volume.is_scalar());
+    let paths: Vec<PathBuf> = offered(&presets.entries, scalar).iter().map(|e| e.path.clone()).collect();
+    if let (Some(rs), Some(volume)) = (render_state, volume) {
+        gallery.refresh(ctx, rs, volume, &paths);
     }
-    let mut open = app.gallery.open;
+    let mut open = gallery.open;
     let mut clicked = None;
     egui::Window::new("Preset gallery")
         .open(&mut open)
         .default_pos(egui::pos2(466.0, 30.0))
         .default_size(egui::vec2(800.0, 730.0))
-        .show(ctx, |ui| clicked = contents(app, scalar, ui));
-    app.gallery.open = open;
-    if let Some(path) = clicked {
-        app.apply_preset_on_current_volume(&path);
-    }
+        .show(ctx, |ui| clicked = contents(gallery, presets, volume.map(|v| &**v), scalar, ui));
+    gallery.open = open;
+    clicked.map(Action::ApplyPreset)
 }
 
 /// The window's contents; returns the preset clicked.
-fn contents(app: &WorkbenchApp, scalar: bool, ui: &mut egui::Ui) -> Option<PathBuf> {
-    let Some(volume) = app.volumes.cpu.as_deref() else {
+fn contents(gallery: &GalleryState, presets: &PresetState, volume: Option<&CpuVolume>, scalar: bool, ui: &mut egui::Ui) -> Option<PathBuf> {
+    let Some(volume) = volume else {
         ui.label("No volume yet: the thumbnails are rendered on the volume shown.");
         return None;
     };
@@ -147,20 +156,20 @@ fn contents(app: &WorkbenchApp, scalar: bool, ui: &mut egui::Ui) -> Option<PathB
         ))
         .wrap(),
     );
-    let left_out = fit::left_out(&app.presets.entries, scalar);
+    let left_out = fit::left_out(&presets.entries, scalar);
     if left_out > 0 {
         ui.label(
             RichText::new(format!("{left_out} presets with a transfer function are left out: an RGBA volume does not use one.")).weak(),
         );
     }
-    if let Some(e) = &app.gallery.error {
+    if let Some(e) = &gallery.error {
         ui.colored_label(ui.visuals().error_fg_color, e);
     }
-    let loaded = app.presets.loaded.as_ref().map(|l| l.path.as_path());
+    let loaded = presets.loaded.as_ref().map(|l| l.path.as_path());
     let mut clicked = None;
     egui::ScrollArea::vertical().auto_shrink(false).show(ui, |ui| {
         for &group in groups_for(scalar) {
-            let entries = fit::entries_of(&app.presets.entries, group);
+            let entries = fit::entries_of(&presets.entries, group);
             if entries.is_empty() {
                 continue;
             }
@@ -169,7 +178,7 @@ fn contents(app: &WorkbenchApp, scalar: bool, ui: &mut egui::Ui) -> Option<PathB
             let columns = (((ui.available_width() + spacing) / (CARD_WIDTH + spacing)).floor() as usize).max(1);
             egui::Grid::new(("gallery", group.heading())).spacing([spacing, 10.0]).show(ui, |ui| {
                 for (i, entry) in entries.iter().enumerate() {
-                    let thumbnail = app.gallery.thumbnail(volume, &entry.path);
+                    let thumbnail = gallery.thumbnail(volume, &entry.path);
                     if card(ui, entry, thumbnail, loaded == Some(entry.path.as_path())) {
                         clicked = Some(entry.path.clone());
                     }

@@ -12,20 +12,40 @@ use crate::reference::iso::iso_outside_data;
 use crate::registry::{self, Control, Param, Section, Value};
 
 use crate::app::WorkbenchApp;
+use crate::app::action::Action;
+use crate::app::compare::panel::ViewsContext;
 use crate::app::controls::{section_grid_rows, value_control};
 use crate::app::hot_reload::ShaderState;
+use crate::app::presets::panel::PresetShown;
 use crate::app::view::timing::{HISTORY_SECONDS, TimingState};
 use crate::app::viewport::{ViewportState, animated_light};
 use crate::app::volumes::VolumeState;
+use crate::app::volumes::panel::VolumeSection;
 
 /// The side panel's sections, in a fixed order: each collapses (egui keeps
 /// the state), and compare's views section is always last, so turning compare
 /// on or off moves nothing above it.
+///
+/// This is the one place that takes the whole app: it lends each section
+/// the parts it edits and applies the [`Action`]s it returns, right after
+/// it (so the sections below see the result). It does nothing else.
 pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     // No heading: the window's title names the app, and the row lets every
     // section's header fit a 1280x800 window.
-    section(ui, "Presets", true, |ui| crate::app::presets::panel::section(app, ui));
-    section(ui, "Volume", true, |ui| crate::app::volumes::panel::section(app, ui));
+    section(ui, "Presets", true, |ui| {
+        // The banner's answer first: the marker shows the state it leaves.
+        let answer = crate::app::presets::watch::banner(&app.presets, ui);
+        app.apply_some(answer);
+        let shown = PresetShown { dirty: app.preset_dirty(), can_undo: app.history.can_undo(), can_redo: app.history.can_redo() };
+        let actions = crate::app::presets::panel::section(&mut app.presets, &mut app.params, shown, ui);
+        app.apply_all(actions);
+    });
+    section(ui, "Volume", true, |ui| {
+        let WorkbenchApp { volumes, stable_readouts, params, .. } = app;
+        let lent = VolumeSection { volumes, stable_readouts: *stable_readouts, params };
+        let actions = crate::app::volumes::panel::section(lent, ui);
+        app.apply_all(actions);
+    });
     section(ui, "Stage", true, |ui| stage_section(&mut app.param_edit(), ui));
     section(ui, "Raymarch", true, |ui| raymarch_section(&mut app.param_edit(), ui));
     if app.volumes.cpu.as_ref().is_some_and(|v| v.volume.is_scalar()) {
@@ -43,19 +63,26 @@ pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     section(ui, "Camera", false, |ui| camera_section(&mut app.params.camera, ui));
     // A label volume that just arrived with a preset opens the section.
     let reveal = std::mem::take(&mut app.cut.reveal);
-    section_opened(ui, "Cut and labels", false, reveal, |ui| crate::app::cut::section(app, ui));
+    section_opened(ui, "Cut and labels", false, reveal, |ui| {
+        let WorkbenchApp { params, cut, labels, volumes, .. } = app;
+        let action = crate::app::cut::section(params, cut, labels, volumes.cpu.as_deref(), ui);
+        app.apply_some(action);
+    });
     section(ui, "Export PNG", false, |ui| {
         if crate::app::export::section(&mut app.export, &app.compare, app.viewport.size, ui) {
-            app.export_png();
+            app.apply(Action::ExportPng);
         }
     });
     section(ui, "Shader", false, |ui| shader_section(&mut app.shader, ui));
     section(ui, "Compare views", false, |ui| {
         if app.compare.enabled {
-            crate::app::compare::panel::views_section(app, ui);
+            let WorkbenchApp { compare, params, clamp_notice, volumes, presets, .. } = app;
+            let cx = ViewsContext { params, clamp_notice, volumes, presets: &presets.entries };
+            let action = crate::app::compare::panel::views_section(compare, cx, ui);
+            app.apply_some(action);
         } else {
             ui.label(RichText::new("Compare is off: C or the toolbar turns it on").weak());
-            crate::app::compare::panel::post_vs_preintegrated_button(app, ui);
+            crate::app::compare::panel::post_vs_preintegrated_button(&mut app.compare, ui);
         }
     });
 }
@@ -349,35 +376,42 @@ fn camera_section(c: &mut Camera, ui: &mut egui::Ui) {
     }
 }
 
+impl WorkbenchApp {
+    /// What the Timing panel shows of the app ([`timing`]).
+    pub fn timing_shown(&self) -> TimingShown {
+        TimingShown {
+            views: if self.compare.enabled { self.compare.layout.view_count() } else { 1 },
+            compare: self.compare.enabled,
+            stable: self.stable_readouts,
+            memory: self.timing.memory.map(|(_, m)| m),
+            now: self.now(),
+            frame: self.time_frames(),
+        }
+    }
+}
+
 /// The timing strip under the view: readout on the left, plot on the right.
-pub fn timing(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let views = if app.compare.enabled { app.compare.layout.view_count() } else { 1 };
-    let shown = TimingShown {
-        views,
-        compare: app.compare.enabled,
-        stable: app.stable_readouts,
-        memory: app.timing.memory.map(|(_, m)| m),
-        now: app.now(),
-        frame: app.time_frames(),
-    };
+/// It only shows: it keeps its own [`TimingState`]'s readout height.
+pub fn timing(t: &mut TimingState, shown: &TimingShown, ui: &mut egui::Ui) {
+    let views = shown.views;
     // The panel never gets shorter while the views stay the same: a readout
     // line that comes and goes (a wrapped time, the drag preview's) would
     // resize the view above it, and a view of a new size renders its frame
     // again from scratch.
-    ui.set_min_height(app.timing.readout_floor(views));
+    ui.set_min_height(t.readout_floor(views));
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
             ui.set_width(300.0);
-            timing_readout(&app.timing, &shown, ui);
+            timing_readout(t, shown, ui);
         });
-        timing_plot(&app.timing, &shown, ui);
+        timing_plot(t, shown, ui);
     });
-    app.timing.note_readout_height(views, ui.min_rect().height());
+    t.note_readout_height(views, ui.min_rect().height());
 }
 
 /// What the Timing panel reads besides its own [`TimingState`]: the views
 /// shown, whether times are hidden (snapshots), the GPU memory, the clock.
-struct TimingShown {
+pub struct TimingShown {
     views: usize,
     compare: bool,
     stable: bool,

@@ -1,24 +1,38 @@
 //! The Presets section of the side panel: the loaded preset with its dirty
 //! marker and description, Save / Save as / Save to user presets, undo/redo,
 //! and the preset list (click to load; dropping a `.toml` on the window works too).
+//!
+//! The section edits its [`PresetState`] (the name field, the description
+//! question, the list) and the preset's description in the parameters; saving,
+//! loading, undo and the gallery are the [`Action`]s it returns. The banner
+//! about a preset changed on disk is [`crate::app::presets::watch::banner`].
 
 use egui::RichText;
 
-use crate::app::WorkbenchApp;
-use crate::app::action::Action;
+use crate::app::action::{Action, Window};
 use crate::app::presets::PresetState;
+use crate::params::RenderParams;
+
+/// What the section shows of the app beyond the presets: the dirty marker
+/// ([`crate::app::WorkbenchApp::preset_dirty`]) and whether undo and redo have a step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PresetShown {
+    pub dirty: bool,
+    pub can_undo: bool,
+    pub can_redo: bool,
+}
 
 /// Height of the preset list before it scrolls, points.
 const LIST_HEIGHT: f32 = 56.0;
 
-pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
-    let answer = crate::app::presets::watch::banner(&app.presets, ui);
-    app.apply_some(answer);
-    let dirty = app.preset_dirty();
+/// The section; what to save, load or undo is returned, in the order asked.
+pub fn section(presets: &mut PresetState, params: &mut RenderParams, shown: PresetShown, ui: &mut egui::Ui) -> Vec<Action> {
+    let mut actions = Vec::new();
+    let dirty = shown.dirty;
     // The marker shares the preset's line: a line of its own that came and
     // went would move everything below it under the pointer.
     ui.horizontal(|ui| {
-        match &app.presets.loaded {
+        match &presets.loaded {
             Some(loaded) => {
                 let name = loaded.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
                 ui.label(format!("Loaded: {name}")).on_hover_text(loaded.path.display().to_string());
@@ -32,7 +46,7 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 .on_hover_text("The parameters differ from the loaded preset");
         }
     });
-    if let Some(pending) = &app.presets.pending {
+    if let Some(pending) = &presets.pending {
         ui.horizontal(|ui| {
             ui.spinner();
             ui.label(format!("Loading {} for {}", pending.volume, pending.path.display()));
@@ -40,59 +54,54 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     }
     ui.horizontal(|ui| {
         let label = ui.label("Description");
-        let mut text = app.params.description.clone().unwrap_or_default();
+        let mut text = params.description.clone().unwrap_or_default();
         let response = ui
             .add(egui::TextEdit::singleline(&mut text).hint_text("one line, saved with the preset").desired_width(f32::INFINITY))
             .labelled_by(label.id);
         if response.changed() {
             let line: String = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
-            app.params.description = (!line.is_empty()).then_some(line);
+            params.description = (!line.is_empty()).then_some(line);
         }
     });
     ui.horizontal(|ui| {
-        let save_target = app.presets.loaded.as_ref().map(|l| l.path.clone());
+        let save_target = presets.loaded.as_ref().map(|l| l.path.clone());
         let save = ui.button("Save").on_hover_text(match &save_target {
             Some(p) => format!("Overwrite {}", p.display()),
             None => "Save to the user presets under the name below".to_owned(),
         });
         if save.clicked() {
-            match save_target.map_or_else(|| app.user_preset_path(), Ok) {
-                Ok(path) => {
-                    let _ = app.save_preset(&path);
-                }
-                Err(e) => app.presets.error = Some(e.to_string()),
-            }
+            actions.push(save_target.map_or(Action::SaveToUserPresets, Action::SavePreset));
         }
         if ui.button("Save as...").on_hover_text("Choose a file (needs a desktop file dialog)").clicked() {
-            save_as_dialog(app);
+            actions.extend(save_as_dialog(presets));
         }
-        if ui.add_enabled(app.history.can_undo(), egui::Button::new("Undo")).on_hover_text("Ctrl+Z").clicked() {
-            app.apply(Action::Undo);
+        if ui.add_enabled(shown.can_undo, egui::Button::new("Undo")).on_hover_text("Ctrl+Z").clicked() {
+            actions.push(Action::Undo);
         }
-        if ui.add_enabled(app.history.can_redo(), egui::Button::new("Redo")).on_hover_text("Ctrl+Shift+Z").clicked() {
-            app.apply(Action::Redo);
+        if ui.add_enabled(shown.can_redo, egui::Button::new("Redo")).on_hover_text("Ctrl+Shift+Z").clicked() {
+            actions.push(Action::Redo);
         }
         if ui.button("Refresh list").on_hover_text("Read the preset folders again").clicked() {
-            app.presets.rescan();
+            presets.rescan();
         }
         if ui.button("Gallery...").on_hover_text("Thumbnails of every preset on this volume; click one to apply it").clicked() {
-            app.gallery.open = true;
+            actions.push(Action::ShowWindow(Window::Gallery, true));
         }
     });
     ui.horizontal(|ui| {
         let label = ui.label("Name");
-        ui.add(egui::TextEdit::singleline(&mut app.presets.save_name).desired_width(120.0)).labelled_by(label.id);
-        if ui.button("Save to user presets").on_hover_text(user_dir_text(app)).clicked() {
+        ui.add(egui::TextEdit::singleline(&mut presets.save_name).desired_width(120.0)).labelled_by(label.id);
+        if ui.button("Save to user presets").on_hover_text(user_dir_text(presets)).clicked() {
             // A new preset gets its own description, not the loaded one's.
-            let loaded = app.presets.loaded.as_ref().and_then(|l| l.params.description.clone());
-            if app.params.description.is_none() || app.params.description == loaded {
-                app.presets.asking_description = Some(String::new());
+            let loaded = presets.loaded.as_ref().and_then(|l| l.params.description.clone());
+            if params.description.is_none() || params.description == loaded {
+                presets.asking_description = Some(String::new());
             } else {
-                save_to_user_presets(app);
+                actions.push(Action::SaveToUserPresets);
             }
         }
     });
-    if let Some(mut text) = app.presets.asking_description.take() {
+    if let Some(mut text) = presets.asking_description.take() {
         let mut keep = true;
         // The field and its buttons on two rows, each within the panel's
         // width: one wider row would widen the panel and shrink the view.
@@ -107,8 +116,8 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             if ui.button("Save with this description").clicked() || enter {
                 let line: String = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
-                app.params.description = (!line.trim().is_empty()).then_some(line);
-                save_to_user_presets(app);
+                params.description = (!line.trim().is_empty()).then_some(line);
+                actions.push(Action::SaveToUserPresets);
                 keep = false;
             }
             if ui.button("Cancel").clicked() {
@@ -116,44 +125,34 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             }
         });
         if keep {
-            app.presets.asking_description = Some(text);
+            presets.asking_description = Some(text);
         }
     }
-    if let Some(error) = &app.presets.error {
+    if let Some(error) = &presets.error {
         ui.colored_label(ui.visuals().error_fg_color, error.as_str());
     }
-    if let Some(status) = &app.presets.status {
+    if let Some(status) = &presets.status {
         ui.label(RichText::new(status).weak());
     }
-    let picked = preset_list(&app.presets, ui);
-    app.apply_some(picked);
+    actions.extend(preset_list(presets, ui));
+    actions
 }
 
-fn save_to_user_presets(app: &mut WorkbenchApp) {
-    match app.user_preset_path() {
-        Ok(path) => {
-            let _ = app.save_preset(&path);
-        }
-        Err(e) => app.presets.error = Some(e.to_string()),
-    }
-}
-
-fn user_dir_text(app: &WorkbenchApp) -> String {
-    match &app.presets.user_dir {
+fn user_dir_text(presets: &PresetState) -> String {
+    match &presets.user_dir {
         Some(d) => format!("Save into {}", d.display()),
         None => "No user preset folder (HOME is not set)".to_owned(),
     }
 }
 
-fn save_as_dialog(app: &mut WorkbenchApp) {
+/// *Save as...*: the file chosen is the returned action (none chosen says so in the status).
+fn save_as_dialog(presets: &mut PresetState) -> Option<Action> {
     let mut dialog = rfd::FileDialog::new().set_title("Save preset").add_filter("volwb preset", &["toml"]);
-    if let Some(dir) =
-        app.presets.loaded.as_ref().and_then(|l| l.path.parent().map(|p| p.to_path_buf())).or_else(|| app.presets.user_dir.clone())
-    {
+    if let Some(dir) = presets.loaded.as_ref().and_then(|l| l.path.parent().map(|p| p.to_path_buf())).or_else(|| presets.user_dir.clone()) {
         let _ = std::fs::create_dir_all(&dir);
         dialog = dialog.set_directory(dir);
     }
-    if let Some(name) = crate::app::presets::file_name_for(&app.presets.save_name) {
+    if let Some(name) = crate::app::presets::file_name_for(&presets.save_name) {
         dialog = dialog.set_file_name(name);
     }
     match dialog.save_file() {
@@ -161,10 +160,11 @@ fn save_as_dialog(app: &mut WorkbenchApp) {
             if path.extension().is_none() {
                 path.set_extension("toml");
             }
-            let _ = app.save_preset(&path);
+            Some(Action::SavePreset(path))
         }
         None => {
-            app.presets.status = Some("Not saved: no file chosen (without a desktop file dialog use Save to user presets)".to_owned());
+            presets.status = Some("Not saved: no file chosen (without a desktop file dialog use Save to user presets)".to_owned());
+            None
         }
     }
 }

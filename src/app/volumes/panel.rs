@@ -1,15 +1,30 @@
 //! The side panel's Volume section, and the running load's progress (also
-//! shown in the view while nothing else is).
+//! shown in the view while nothing else is). The section edits the
+//! [`VolumeState`] it is lent (the path field, a cancelled load); the volume
+//! to open is the [`Action`] it returns.
 
 use egui::RichText;
 
+use crate::app::BUILTIN_VOLUMES;
 use crate::app::action::Action;
 use crate::app::volumes::VolumeState;
-use crate::app::{BUILTIN_VOLUMES, WorkbenchApp};
+use crate::params::RenderParams;
+
+/// What the Volume section is lent. (It is called `app` in [`section`], so
+/// that the lines that show the volume read as they did.)
+pub struct VolumeSection<'a> {
+    pub volumes: &'a mut VolumeState,
+    /// Hide the load time (snapshots).
+    pub stable_readouts: bool,
+    /// The parameters (read: `time` past a 3D volume's frame gets a warning).
+    pub params: &'a RenderParams,
+}
 
 /// The Volume section: Open, the built-in and recent volumes, the path
-/// field, the load in progress or its error, and the volume shown.
-pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+/// field, the load in progress or its error, and the volume shown. Returns
+/// the volumes or series asked for, in order.
+pub fn section(mut app: VolumeSection<'_>, ui: &mut egui::Ui) -> Vec<Action> {
+    let mut actions = Vec::new();
     let mut open = None;
     ui.horizontal(|ui| {
         if ui.button("Open...").on_hover_text("Open a raw volume file (or drop one on the window, or type its path below)").clicked() {
@@ -48,9 +63,8 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
                 .accessible_name("Recent volumes");
         }
     });
-    app.apply_some(open);
-    let typed = crate::app::volumes::path_field::ui(&mut app.volumes.path_field, ui);
-    app.apply_some(typed);
+    actions.extend(open);
+    actions.extend(crate::app::volumes::path_field::ui(&mut app.volumes.path_field, ui));
     load_progress(&mut app.volumes, app.stable_readouts, ui);
     if let Some(error) = &app.volumes.load_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
@@ -72,8 +86,7 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
             ui.label("No volume loaded");
         }
     }
-    let series = crate::app::volumes::series::ui(&mut app.volumes.series, ui);
-    app.apply_some(series);
+    actions.extend(crate::app::volumes::series::ui(&mut app.volumes.series, ui));
     // The loader's warnings (uneven or tilted DICOM slices, ...); its other notes go to the CLI only.
     if let Some(volume) = app.volumes.cpu.as_ref().map(|c| &c.volume) {
         for warning in volume.notes.iter().filter_map(|n| n.strip_prefix("warning: ")) {
@@ -87,6 +100,7 @@ pub fn section(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
     {
         ui.add(egui::Label::new(RichText::new(warning).color(ui.visuals().warn_fg_color)).wrap());
     }
+    actions
 }
 
 /// The running load: its stage, a progress bar and Cancel (the current volume stays).
