@@ -6,10 +6,22 @@ use std::any::Any;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
 
+/// Why a background job gave no result.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TaskError {
+    #[error("could not start the {thread} thread: {reason}")]
+    NotStarted { thread: &'static str, reason: String },
+    /// `message` is the panic's own text (a panic's payload is a string).
+    #[error("the {thread} thread panicked: {message}")]
+    Panicked { thread: &'static str, message: String },
+    #[error("the {thread} thread stopped without a result")]
+    Vanished { thread: &'static str },
+}
+
 /// A job running on its own thread.
 pub struct BackgroundTask<T> {
     name: &'static str,
-    receiver: Receiver<Result<T, String>>,
+    receiver: Receiver<Result<T, TaskError>>,
 }
 
 /// The text of a panic's payload (`panic!` gives a `&str` or a `String`).
@@ -28,13 +40,14 @@ impl<T: Send + 'static> BackgroundTask<T> {
     pub fn spawn(name: &'static str, work: impl FnOnce() -> T + Send + 'static) -> Self {
         let (sender, receiver) = channel();
         let spawned = std::thread::Builder::new().name(name.to_owned()).spawn(move || {
-            let outcome = catch_unwind(AssertUnwindSafe(work)).map_err(|payload| panic_message(payload.as_ref()));
+            let outcome = catch_unwind(AssertUnwindSafe(work))
+                .map_err(|payload| TaskError::Panicked { thread: name, message: panic_message(payload.as_ref()) });
             let _ = sender.send(outcome);
         });
         if let Err(e) = spawned {
             // No thread: the error arrives at the first poll.
             let (sender, failed) = channel();
-            let _ = sender.send(Err(format!("could not start the {name} thread: {e}")));
+            let _ = sender.send(Err(TaskError::NotStarted { thread: name, reason: e.to_string() }));
             return Self { name, receiver: failed };
         }
         Self { name, receiver }
@@ -44,27 +57,17 @@ impl<T: Send + 'static> BackgroundTask<T> {
 impl<T> BackgroundTask<T> {
     /// `None` while the work runs; then its result, or why it stopped (a
     /// panic: "the loader thread panicked: <message>").
-    pub fn poll(&self) -> Option<Result<T, String>> {
+    pub fn poll(&self) -> Option<Result<T, TaskError>> {
         match self.receiver.try_recv() {
-            Ok(outcome) => Some(outcome.map_err(|m| self.panicked(&m))),
+            Ok(outcome) => Some(outcome),
             Err(TryRecvError::Empty) => None,
-            Err(TryRecvError::Disconnected) => Some(Err(format!("the {} thread stopped without a result", self.name))),
+            Err(TryRecvError::Disconnected) => Some(Err(TaskError::Vanished { thread: self.name })),
         }
     }
 
     /// Blocks until the work finishes.
-    pub fn wait(self) -> Result<T, String> {
-        match self.receiver.recv() {
-            Ok(outcome) => outcome.map_err(|m| self.panicked(&m)),
-            Err(_) => Err(format!("the {} thread stopped without a result", self.name)),
-        }
-    }
-
-    fn panicked(&self, message: &str) -> String {
-        if message.starts_with("could not start") {
-            return message.to_owned();
-        }
-        format!("the {} thread panicked: {message}", self.name)
+    pub fn wait(self) -> Result<T, TaskError> {
+        self.receiver.recv().unwrap_or(Err(TaskError::Vanished { thread: self.name }))
     }
 }
 
@@ -72,7 +75,7 @@ impl<T> BackgroundTask<T> {
 mod tests {
     use super::*;
 
-    fn finished<T>(task: &BackgroundTask<T>) -> Result<T, String> {
+    fn finished<T>(task: &BackgroundTask<T>) -> Result<T, TaskError> {
         loop {
             if let Some(r) = task.poll() {
                 return r;
@@ -91,8 +94,8 @@ mod tests {
     #[test]
     fn a_panic_becomes_an_error_naming_the_thread_and_the_message() {
         let task = BackgroundTask::spawn("loader", || -> u32 { panic!("index 9 out of range") });
-        assert_eq!(finished(&task), Err("the loader thread panicked: index 9 out of range".to_owned()));
+        assert_eq!(finished(&task).unwrap_err().to_string(), "the loader thread panicked: index 9 out of range");
         let owned = BackgroundTask::spawn("export", || -> u32 { panic!("{} bytes", 12) }).wait();
-        assert_eq!(owned, Err("the export thread panicked: 12 bytes".to_owned()));
+        assert_eq!(owned.unwrap_err().to_string(), "the export thread panicked: 12 bytes");
     }
 }

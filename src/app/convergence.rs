@@ -21,6 +21,18 @@ use crate::app::background::BackgroundTask;
 use crate::app::compare::VIEW_NAMES;
 use crate::app::{CpuVolume, WorkbenchApp};
 
+/// Why a sweep stopped without its results.
+#[derive(Debug, thiserror::Error)]
+pub enum ConvergenceError {
+    /// The sweep's offscreen renderer could not start or take the volume.
+    #[error(transparent)]
+    Setup(#[from] crate::render::RenderError),
+    #[error("cancelled")]
+    Cancelled,
+    #[error(transparent)]
+    Sweep(SweepError),
+}
+
 /// One view's finished sweep.
 #[derive(Clone, Debug)]
 pub struct ViewSweep {
@@ -36,7 +48,7 @@ pub struct RunningSweep {
     cancel: Arc<AtomicBool>,
     /// Renders done and in all.
     progress: Arc<Mutex<(usize, usize)>>,
-    task: BackgroundTask<Result<Vec<ViewSweep>, String>>,
+    task: BackgroundTask<Result<Vec<ViewSweep>, ConvergenceError>>,
 }
 
 impl RunningSweep {
@@ -96,7 +108,8 @@ impl ConvergenceState {
                 self.error = None;
             }
             // The sweep's error, or its thread's panic: shown in the window.
-            Some(Ok(Err(e)) | Err(e)) => self.error = Some(e),
+            Some(Ok(Err(e))) => self.error = Some(e.to_string()),
+            Some(Err(e)) => self.error = Some(e.to_string()),
         }
         self.running = None;
         false
@@ -156,9 +169,9 @@ fn run_sweeps(
     cancel: &AtomicBool,
     progress: &Mutex<(usize, usize)>,
     hook: Option<&(dyn Fn(usize, usize) + Send + Sync)>,
-) -> Result<Vec<ViewSweep>, String> {
-    let mut renderer = OffscreenRenderer::new(ctx).map_err(|e| e.to_string())?;
-    renderer.set_volume(&volume.volume, &volume.mips).map_err(|e| e.to_string())?;
+) -> Result<Vec<ViewSweep>, ConvergenceError> {
+    let mut renderer = OffscreenRenderer::new(ctx)?;
+    renderer.set_volume(&volume.volume, &volume.mips)?;
     let mut results = Vec::new();
     for (k, (view, params, size)) in views.iter().enumerate() {
         let mut report = |done: usize, total: usize| {
@@ -171,8 +184,8 @@ fn run_sweeps(
         };
         let sweep =
             converge::run_sweep(&mut renderer, params, size[0], size[1], param, values, frames, &mut report).map_err(|e| match e {
-                SweepError::Cancelled => "cancelled".to_owned(),
-                e => e.to_string(),
+                SweepError::Cancelled => ConvergenceError::Cancelled,
+                e => ConvergenceError::Sweep(e),
             })?;
         results.push(ViewSweep { view: *view, params: params.clone(), size: *size, sweep });
     }

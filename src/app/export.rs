@@ -26,15 +26,18 @@ pub struct ExportState {
     pub height: u32,
     pub target: ExportTarget,
     pub path: String,
-    /// The last export's result.
+    /// The last export's result, as the section shows it (egui shows text,
+    /// and `tests/survival.rs` compares it): what was written, or why not.
     pub status: Option<Result<String, String>>,
     /// The PNG being encoded and written on its thread.
     pub writing: Option<BackgroundTask<Result<String, String>>>,
     /// What writes the file: [`crate::files::write_png_atomically`] (tests put
-    /// a failing one in its place).
+    /// a failing one in its place). Its error is the text to show: the tests'
+    /// stand-ins (in `tests/survival.rs`) have this type.
     pub write_png: fn(&Path, &RgbaImage) -> Result<(), String>,
 }
 
+/// [`ExportState::write_png`]'s default; the error as text (see there).
 fn write_png(path: &Path, image: &RgbaImage) -> Result<(), String> {
     crate::files::write_png_atomically(path, image).map_err(|e| e.to_string())
 }
@@ -185,7 +188,8 @@ impl ExportState {
         match outcome {
             None => true,
             Some(result) => {
-                self.status = Some(result.and_then(|r| r));
+                // A panic on the thread is shown as the export's error.
+                self.status = Some(result.map_err(|e| e.to_string()).and_then(|r| r));
                 self.writing = None;
                 false
             }

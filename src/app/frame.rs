@@ -31,7 +31,7 @@ impl WorkbenchApp {
             Some(Ok(source)) => {
                 let _ = self.reload_shader_source(&source);
             }
-            Some(Err(e)) => self.shader.error = Some(e),
+            Some(Err(e)) => self.shader.error = Some(e.to_string()),
             None => {}
         }
         if self.shader.watcher.enabled {

@@ -69,7 +69,7 @@ impl ShaderWatcher {
 
     /// The new joined source when a file of the shader changed since the last
     /// look, or why it could not be joined (a broken include).
-    pub fn poll(&mut self) -> Option<Result<String, String>> {
+    pub fn poll(&mut self) -> Option<Result<String, shader_lib::IncludeError>> {
         if !self.enabled || self.last_check.is_some_and(|t| t.elapsed().as_secs_f64() < 0.5) {
             return None;
         }
@@ -94,8 +94,8 @@ impl ShaderWatcher {
                 if self.broken.as_ref() == Some(&message) {
                     return None;
                 }
-                self.broken = Some(message.clone());
-                Err(message)
+                self.broken = Some(message);
+                Err(e)
             }
         })
     }

@@ -8,7 +8,7 @@
 //! then, and playback waits for each frame to be shown before the next.
 
 use crate::app::action::Action;
-use crate::app::background::BackgroundTask;
+use crate::app::background::{BackgroundTask, TaskError};
 use crate::app::{CpuVolume, WorkbenchApp};
 use crate::volume::Volume;
 use crate::volume::prepared::PreparedVolume;
@@ -126,15 +126,18 @@ impl WorkbenchApp {
         self.finish_frame(p.frame, p.generation, outcome);
     }
 
-    fn finish_frame(&mut self, frame: u32, generation: u64, outcome: Result<PreparedVolume, String>) {
+    fn finish_frame(&mut self, frame: u32, generation: u64, outcome: Result<PreparedVolume, TaskError>) {
         // A volume loaded since (or labels attached since) is not this frame's.
         if self.volumes.cpu.as_ref().map(|c| c.generation) != Some(generation) {
             return;
         }
-        let result = outcome.and_then(|PreparedVolume { volume, mips, skip }| {
-            self.replace_cpu_volume(CpuVolume { volume, mips, skip, frame, generation: 0 })
-        });
-        self.time.error = result.err().map(|e| format!("frame {frame}: {e}"));
+        let error = match outcome {
+            Ok(PreparedVolume { volume, mips, skip }) => {
+                self.replace_cpu_volume(CpuVolume { volume, mips, skip, frame, generation: 0 }).err().map(|e| e.to_string())
+            }
+            Err(e) => Some(e.to_string()),
+        };
+        self.time.error = error.map(|e| format!("frame {frame}: {e}"));
     }
 }
 

@@ -59,7 +59,7 @@ impl Measurement {
     }
 }
 
-type Outcome = Result<(Measurement, Arc<(MeasureKey, ReferenceImage)>), String>;
+type Outcome = Result<(Measurement, Arc<(MeasureKey, ReferenceImage)>), crate::render::RenderError>;
 
 /// The reference option of the compare panel.
 pub struct ReferenceState {
@@ -136,8 +136,12 @@ impl ReferenceState {
                 self.error = None;
                 self.failed = None;
             }
-            Ok(Err(e)) | Err(e) => {
-                self.error = Some(e);
+            Ok(Err(e)) => {
+                self.error = Some(e.to_string());
+                self.failed = Some(key);
+            }
+            Err(e) => {
+                self.error = Some(e.to_string());
                 self.failed = Some(key);
             }
         }
@@ -209,19 +213,19 @@ pub fn update(
 
 /// The measurement thread: the reference (unless cached), then each view.
 fn measure(ctx: GpuContext, volume: &CpuVolume, key: MeasureKey, steps: u32, cached: Option<Arc<(MeasureKey, ReferenceImage)>>) -> Outcome {
-    let mut renderer = OffscreenRenderer::new(ctx).map_err(|e| e.to_string())?;
-    renderer.set_volume(&volume.volume, &volume.mips).map_err(|e| e.to_string())?;
+    let mut renderer = OffscreenRenderer::new(ctx)?;
+    renderer.set_volume(&volume.volume, &volume.mips)?;
     let [w, h] = key.size;
     let reference = match cached {
         Some(c) => c,
         None => {
-            let image = renderer.render(&key.reference, w, h).map_err(|e| e.to_string())?;
+            let image = renderer.render(&key.reference, w, h)?;
             Arc::new((key.clone(), ReferenceImage { steps, image }))
         }
     };
     let mut psnr_db = Vec::new();
     for (view, params) in &key.views {
-        let image: RgbaImage = accumulate(params, |p| renderer.render(p, w, h)).map_err(|e| e.to_string())?;
+        let image: RgbaImage = accumulate(params, |p| renderer.render(p, w, h))?;
         psnr_db.push((*view, psnr_rgb(&image, &reference.1.image)));
     }
     Ok((Measurement { key, steps, psnr_db }, reference))

@@ -6,16 +6,48 @@
 
 use std::sync::Arc;
 
-use crate::app::background::BackgroundTask;
+use crate::app::background::{BackgroundTask, TaskError};
 use crate::app::presets::PendingPreset;
 use crate::app::{CpuVolume, WorkbenchApp};
-use crate::cut::labels::LabelVolume;
+use crate::cut::labels::{LabelError, LabelVolume};
+use crate::render::RenderError;
+use crate::volume::load::VolumeError;
 use crate::volume::{Volume, load};
 
+/// Why a label volume was not attached (each message on one line).
+#[derive(Debug, thiserror::Error)]
+pub enum LabelLoadError {
+    /// The file did not read (the loader's message names it).
+    #[error("{}", one_line(&.0.to_string()))]
+    Read(VolumeError),
+    /// It read, but does not fit the volume (dims, values).
+    #[error("{}", one_line(&.0.to_string()))]
+    Mismatch(LabelError),
+    #[error("{spec}: the volume changed while it was read")]
+    VolumeChanged { spec: String },
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    #[error(transparent)]
+    Upload(#[from] SwapError),
+}
+
+/// Why the volume on the GPU was not replaced (another frame, other labels).
+#[derive(Debug, thiserror::Error)]
+pub enum SwapError {
+    #[error("no volume")]
+    NoVolume,
+    #[error("no wgpu device")]
+    NoDevice,
+    #[error("the view resources are missing")]
+    NoViewResources,
+    #[error(transparent)]
+    Upload(#[from] RenderError),
+}
+
 /// Reads `spec` and checks it against `volume` (same dims, whole numbers >= 0).
-pub fn load_labels(spec: &str, volume: &Volume) -> Result<LabelVolume, String> {
-    let labels = load::load(spec).map_err(|e| one_line(&e.to_string()))?;
-    LabelVolume::new(&labels, volume).map_err(|e| one_line(&e.to_string()))
+pub fn load_labels(spec: &str, volume: &Volume) -> Result<LabelVolume, LabelLoadError> {
+    let labels = load::load(spec).map_err(LabelLoadError::Read)?;
+    LabelVolume::new(&labels, volume).map_err(LabelLoadError::Mismatch)
 }
 
 /// `text` on one line (a loader's error may hold a file's own line breaks).
@@ -26,7 +58,7 @@ pub fn one_line(text: &str) -> String {
 /// A label volume being read for the volume on the GPU.
 struct LabelTask {
     job: LabelJob,
-    task: BackgroundTask<Result<LabelVolume, String>>,
+    task: BackgroundTask<Result<LabelVolume, LabelLoadError>>,
 }
 
 /// What a label read is for.
@@ -124,11 +156,11 @@ impl WorkbenchApp {
         self.finish_labels(t.job, outcome);
     }
 
-    fn finish_labels(&mut self, job: LabelJob, outcome: Result<Result<LabelVolume, String>, String>) {
+    fn finish_labels(&mut self, job: LabelJob, outcome: Result<Result<LabelVolume, LabelLoadError>, TaskError>) {
         let LabelJob { spec, preset, param, generation } = job;
         let current = self.volumes.cpu.as_ref().map(|c| c.generation);
-        let result = outcome.and_then(|r| r).and_then(|labels| {
-            if current == Some(generation) { Ok(labels) } else { Err(format!("{spec}: the volume changed while it was read")) }
+        let result = outcome.map_err(LabelLoadError::from).and_then(|r| r).and_then(|labels| {
+            if current == Some(generation) { Ok(labels) } else { Err(LabelLoadError::VolumeChanged { spec: spec.clone() }) }
         });
         match result {
             Ok(labels) => match self.attach_labels(Some(Arc::new(labels))) {
@@ -146,13 +178,14 @@ impl WorkbenchApp {
                         }
                     }
                 }
-                Err(e) => self.label_load_failed(&spec, preset, e),
+                Err(e) => self.label_load_failed(&spec, preset, e.into()),
             },
             Err(e) => self.label_load_failed(&spec, preset, e),
         }
     }
 
-    fn label_load_failed(&mut self, spec: &str, preset: Option<PendingPreset>, error: String) {
+    fn label_load_failed(&mut self, spec: &str, preset: Option<PendingPreset>, error: LabelLoadError) {
+        let error = error.to_string();
         let error = if error.contains(spec) { error } else { format!("{spec}: {error}") };
         if let Some(p) = preset {
             self.presets.error = Some(format!("Not loaded, nothing changed: {}: its label volume did not load: {error}", p.path.display()));
@@ -169,7 +202,7 @@ impl WorkbenchApp {
         if self.label_volume().is_some()
             && let Err(e) = self.attach_labels(None)
         {
-            self.labels.error = Some(e);
+            self.labels.error = Some(e.to_string());
             return;
         }
         self.labels.spec = None;
@@ -179,8 +212,8 @@ impl WorkbenchApp {
 
     /// Uploads the current volume again with `labels` (its mips and skipping
     /// data as they are: neither depends on the labels).
-    pub(in crate::app) fn attach_labels(&mut self, labels: Option<Arc<LabelVolume>>) -> Result<(), String> {
-        let Some(cpu) = self.volumes.cpu.clone() else { return Err("no volume".to_owned()) };
+    pub(in crate::app) fn attach_labels(&mut self, labels: Option<Arc<LabelVolume>>) -> Result<(), SwapError> {
+        let Some(cpu) = self.volumes.cpu.clone() else { return Err(SwapError::NoVolume) };
         let mut volume = cpu.volume.clone();
         volume.labels = labels;
         self.replace_cpu_volume(CpuVolume { volume, mips: cpu.mips.clone(), skip: cpu.skip.clone(), frame: cpu.frame, generation: 0 })
@@ -188,16 +221,16 @@ impl WorkbenchApp {
 
     /// Uploads `next` in place of the current volume (same source, another
     /// frame or label volume); on error the current one stays.
-    pub(in crate::app) fn replace_cpu_volume(&mut self, mut next: CpuVolume) -> Result<(), String> {
-        let Some(rs) = self.render_state.clone() else { return Err("no wgpu device".to_owned()) };
+    pub(in crate::app) fn replace_cpu_volume(&mut self, mut next: CpuVolume) -> Result<(), SwapError> {
+        let Some(rs) = self.render_state.clone() else { return Err(SwapError::NoDevice) };
         let uploaded = {
             let mut renderer = rs.renderer.write();
             let Some(resources) = renderer.callback_resources.get_mut::<crate::app::view::ViewResources>() else {
-                return Err("the view resources are missing".to_owned());
+                return Err(SwapError::NoViewResources);
             };
             resources.set_volume(&rs.device, &rs.queue, &next.volume, &next.mips, next.skip.clone())
         };
-        uploaded.map_err(|e| e.to_string())?;
+        uploaded?;
         next.generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
         self.volumes.cpu = Some(Arc::new(next));
         Ok(())

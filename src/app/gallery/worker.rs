@@ -63,6 +63,15 @@ impl ThumbnailKey {
     }
 }
 
+/// Why the thumbnail thread has no renderer (every job says it).
+#[derive(Clone, Debug, thiserror::Error)]
+pub enum SetupFailure {
+    #[error("no device")]
+    NoDevice,
+    #[error("{0}")]
+    Renderer(Arc<RenderError>),
+}
+
 /// Why a thumbnail has no image.
 #[derive(thiserror::Error, Debug)]
 pub enum ThumbnailError {
@@ -71,7 +80,7 @@ pub enum ThumbnailError {
     #[error("could not render: {0}")]
     Render(#[from] RenderError),
     #[error("the thumbnail renderer could not start: {0}")]
-    Setup(String),
+    Setup(SetupFailure),
     #[error("the thumbnail thread panicked: {0}")]
     Panicked(String),
     #[error("could not start the thumbnail thread: {0}")]
@@ -186,15 +195,15 @@ impl ThumbnailWorker {
 /// drops its [`ThumbnailWorker`].
 fn run(ctx: GpuContext, jobs: &Receiver<ThumbnailJob>, done: &Sender<RenderedThumbnail>, wanted: &Mutex<Option<VolumeStamp>>) {
     let mut ctx = Some(ctx);
-    let mut renderer: Option<Result<OffscreenRenderer, String>> = None;
+    let mut renderer: Option<Result<OffscreenRenderer, SetupFailure>> = None;
     let mut uploaded: Option<VolumeStamp> = None;
     for job in jobs {
         if *wanted.lock().unwrap_or_else(|e| e.into_inner()) != Some(job.key.volume) {
             continue;
         }
         let renderer = renderer.get_or_insert_with(|| match ctx.take() {
-            Some(ctx) => OffscreenRenderer::new(ctx).map_err(|e| e.to_string()),
-            None => Err("no device".to_owned()),
+            Some(ctx) => OffscreenRenderer::new(ctx).map_err(|e| SetupFailure::Renderer(Arc::new(e))),
+            None => Err(SetupFailure::NoDevice),
         });
         let image = match renderer {
             Ok(renderer) => catch_unwind(AssertUnwindSafe(|| render_job(renderer, &mut uploaded, &job))).unwrap_or_else(|payload| {

@@ -6,14 +6,37 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::app::background::BackgroundTask;
+use crate::app::background::{BackgroundTask, TaskError};
+use crate::app::cut::labels::LabelLoadError;
 use crate::volume::load;
+use crate::volume::load::VolumeError;
 use crate::volume::prepared::PreparedVolume;
 use crate::volume::progress::{self, LoadProgress};
+
+/// Why a load gave no volume.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error("{spec} is a preset, not a volume: start volwb with --preset {spec}, or drop it on the window")]
+    IsPreset { spec: String },
+    /// The file did not read (the loader's message names it).
+    #[error(transparent)]
+    Volume(#[from] VolumeError),
+    /// Cancelled between reading and preparing.
+    #[error("{0}")]
+    Stopped(std::io::Error),
+    /// The label volume loaded with it failed.
+    #[error(transparent)]
+    Labels(#[from] LabelLoadError),
+    /// The loader thread panicked or vanished.
+    #[error("{spec}: {source}")]
+    Task { spec: String, source: TaskError },
+}
 
 /// A finished load: the spec it was started with and the volume or the error.
 pub struct Loaded {
     pub spec: String,
+    /// The volume, or a [`LoadError`]'s message: the text the Volume
+    /// section shows (egui takes a string), which `tests/workbench.rs` reads.
     pub result: Result<PreparedVolume, String>,
     pub seconds: f64,
 }
@@ -54,15 +77,15 @@ impl Default for VolumeLoader {
 pub fn load_now(spec: &str) -> Loaded {
     let started = Instant::now();
     if crate::app::presets::is_preset_file(std::path::Path::new(spec)) {
-        let error = format!("{spec} is a preset, not a volume: start volwb with --preset {spec}, or drop it on the window");
-        return Loaded { spec: spec.to_owned(), result: Err(error), seconds: 0.0 };
+        let error = LoadError::IsPreset { spec: spec.to_owned() };
+        return Loaded { spec: spec.to_owned(), result: Err(error.to_string()), seconds: 0.0 };
     }
-    let result = load::load(spec).map_err(|e| e.to_string()).and_then(|volume| {
+    let result = load::load(spec).map_err(LoadError::Volume).and_then(|volume| {
         // A cancelled load stops here rather than build what nobody will see.
-        progress::check().map_err(|e| e.to_string())?;
+        progress::check().map_err(LoadError::Stopped)?;
         Ok(PreparedVolume::new(volume))
     });
-    Loaded { spec: spec.to_owned(), result, seconds: started.elapsed().as_secs_f64() }
+    Loaded { spec: spec.to_owned(), result: result.map_err(|e| e.to_string()), seconds: started.elapsed().as_secs_f64() }
 }
 
 /// `loaded` with the label volume `labels` read and attached (SPEC §8); a
@@ -72,7 +95,7 @@ pub fn with_labels(mut loaded: Loaded, labels: Option<&str>) -> Loaded {
     progress::begin("reading the label volume", 0);
     match crate::app::cut::labels::load_labels(spec, &prepared.volume) {
         Ok(l) => prepared.volume.labels = Some(Arc::new(l)),
-        Err(e) => loaded.result = Err(e),
+        Err(e) => loaded.result = Err(LoadError::from(e).to_string()),
     }
     loaded
 }
@@ -127,8 +150,12 @@ impl VolumeLoader {
         Some(Self::finished(pending.spec, pending.task.wait()))
     }
 
-    fn finished(spec: String, outcome: Result<Loaded, String>) -> Loaded {
-        outcome.unwrap_or_else(|message| Loaded { result: Err(format!("{spec}: {message}")), spec, seconds: 0.0 })
+    fn finished(spec: String, outcome: Result<Loaded, TaskError>) -> Loaded {
+        outcome.unwrap_or_else(|source| Loaded {
+            result: Err(LoadError::Task { spec: spec.clone(), source }.to_string()),
+            spec,
+            seconds: 0.0,
+        })
     }
 }
 

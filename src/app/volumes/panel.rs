@@ -23,7 +23,7 @@ pub struct VolumeSection<'a> {
 /// The Volume section: Open, the built-in and recent volumes, the path
 /// field, the load in progress or its error, and the volume shown. Returns
 /// the volumes or series asked for, in order.
-pub fn section(mut app: VolumeSection<'_>, ui: &mut egui::Ui) -> Vec<Action> {
+pub fn section(app: VolumeSection<'_>, ui: &mut egui::Ui) -> Vec<Action> {
     let mut actions = Vec::new();
     let mut open = None;
     ui.horizontal(|ui| {
@@ -65,7 +65,7 @@ pub fn section(mut app: VolumeSection<'_>, ui: &mut egui::Ui) -> Vec<Action> {
     });
     actions.extend(open);
     actions.extend(crate::app::volumes::path_field::ui(&mut app.volumes.path_field, ui));
-    load_progress(&mut app.volumes, app.stable_readouts, ui);
+    load_progress(app.volumes, app.stable_readouts, ui);
     if let Some(error) = &app.volumes.load_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
     }

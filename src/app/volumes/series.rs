@@ -7,13 +7,23 @@
 use std::path::{Path, PathBuf};
 
 use crate::app::action::Action;
-use crate::app::background::BackgroundTask;
+use crate::app::background::{BackgroundTask, TaskError};
+use crate::volume::formats::FormatError;
 use crate::volume::formats::dicom::{self, SeriesInfo};
+
+/// Why the folder's series were not listed.
+#[derive(Debug, thiserror::Error)]
+enum SeriesError {
+    #[error(transparent)]
+    List(#[from] FormatError),
+    #[error(transparent)]
+    Task(#[from] TaskError),
+}
 
 /// What the listing found for one load.
 struct Listed {
     spec: String,
-    series: Result<Vec<SeriesInfo>, String>,
+    series: Result<Vec<SeriesInfo>, FormatError>,
 }
 
 #[derive(Default)]
@@ -46,7 +56,7 @@ impl SeriesPicker {
         }
         let spec = spec.to_owned();
         let task = BackgroundTask::spawn("series list", move || {
-            let series = dicom::list_series(Path::new(&spec)).map_err(|e| e.to_string());
+            let series = dicom::list_series(Path::new(&spec));
             Listed { spec, series }
         });
         if wait {
@@ -69,15 +79,15 @@ impl SeriesPicker {
         }
     }
 
-    fn take(&mut self, outcome: Result<Listed, String>) {
-        match outcome.and_then(|l| l.series.map(|s| (l.spec, s))) {
+    fn take(&mut self, outcome: Result<Listed, TaskError>) {
+        match outcome.map_err(SeriesError::from).and_then(|l| Ok((l.spec, l.series?))) {
             Ok((spec, list)) => {
                 self.shown = dicom::shown(&list, Path::new(&spec)).map(|s| s.number);
                 self.list = list;
                 self.error = None;
             }
             Err(e) => {
-                *self = Self { error: Some(e), ..Self::default() };
+                *self = Self { error: Some(e.to_string()), ..Self::default() };
             }
         }
     }
