@@ -1,8 +1,11 @@
-//! What the panels ask of the app. A converted panel draws from the state it
-//! is lent and returns the [`Action`] its widgets asked for instead of
-//! changing the app itself; [`WorkbenchApp::apply`] carries every action out,
-//! in one place, right after the panel that asked (so the rest of the frame
-//! sees the result, as it did when the panel acted itself).
+//! What the panels ask of the app. A panel draws from the state it is lent
+//! (the parameters, its own state, a borrowed context) and returns the
+//! [`Action`]s its widgets asked for instead of changing the app itself;
+//! [`WorkbenchApp::apply`] carries every action out, in one place, right
+//! after the panel that asked (so the rest of the frame sees the result, as
+//! it did when the panel acted itself). The lenders are
+//! [`crate::app::panels::controls`] (the side panel) and the frame
+//! ([`crate::app::frame`]: the toolbar and the windows).
 //!
 //! An action needs no bookkeeping of its own: the undo step and the preset's
 //! dirty marker follow from the state the frame ends with

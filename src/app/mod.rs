@@ -9,7 +9,9 @@
 //! the preset gallery ([`gallery`]).
 //!
 //! Each feature is a folder: its state in the folder's `mod.rs`, its panel
-//! or window beside it. This file holds the app's options and state
+//! or window beside it. A panel takes the parts of the state it reads and
+//! returns what else it asks for as an [`action::Action`], which
+//! [`WorkbenchApp::apply`] carries out in one place. This file holds the app's options and state
 //! ([`WorkbenchApp`]); one frame of it is [`frame`], the central view
 //! [`viewport`], opening volumes [`volumes::open`], undo [`history`]
 //! and surviving a lost device [`device`].
