@@ -1232,12 +1232,19 @@ fn a_toml_argument_opens_as_a_preset_with_its_volume() {
 #[test]
 fn the_panel_warns_when_shadows_read_a_level_coarser_than_8_cubed() {
     let coarse = RenderParams { shadow_mip: 4, ..params(Stage::Shadows) };
-    let harness = harness(coarse);
+    let shadowed = harness(coarse);
     // house64, level 4: 4^3.
-    let _ = harness.get_by_label("level 4 is 4 x 4 x 4");
-    let _ = harness.get_by_label_contains("Coarse shadows: level 4 has only 4 texels a side");
+    let _ = shadowed.get_by_label("level 4 is 4 x 4 x 4");
+    let _ = shadowed.get_by_label_contains("Coarse shadows: level 4 has only 4 texels a side");
     let fine = harness_sized(params(Stage::Shadows), egui::vec2(1024.0, 720.0));
     assert!(fine.query_by_label_contains("Coarse shadows").is_none(), "level 2 (16^3) is fine");
+    // Stage 4 reads no shadow level: the same coarse level says nothing.
+    let unshadowed = harness(RenderParams { shadow_mip: 4, ..params(Stage::Composite) });
+    let _ = unshadowed.get_by_label("level 4 is 4 x 4 x 4");
+    assert!(unshadowed.query_by_label_contains("Coarse shadows").is_none(), "no shadow rays at stage 4");
+    // Level 0 cannot be lowered: a thin volume's level 0 gets no advice.
+    assert!(volwb::app::panels::shadow_level_warning(0, [16, 16, 5]).is_none());
+    assert!(volwb::app::panels::shadow_level_warning(1, [8, 8, 2]).is_some());
 }
 
 #[test]

@@ -208,7 +208,10 @@ fn shadow_mip_row(ui: &mut egui::Ui, row: &Param, p: &mut RenderParams, level_co
         }
     });
     ui.end_row();
-    if let Some(warning) = dims.and_then(|d| shadow_level_warning(level, d)) {
+    // Only stage 5's shadow rays read the level: elsewhere the advice is noise.
+    if p.stage == crate::params::Stage::Shadows
+        && let Some(warning) = dims.and_then(|d| shadow_level_warning(level, d))
+    {
         warning_row(ui, warning);
     }
 }
@@ -295,10 +298,11 @@ const WARNING_WIDTH: f32 = 300.0;
 /// Fewer texels a side than this on the shadow level gets a warning.
 pub const COARSEST_SHADOW_LEVEL: u32 = 8;
 
-/// A warning when shadow rays read a level coarser than 8^3.
+/// A warning when shadow rays read a level coarser than 8^3; none at level 0,
+/// where the advice to lower the level cannot be followed (a 16x16x5 series).
 pub fn shadow_level_warning(level: u32, dims: [u32; 3]) -> Option<String> {
     let smallest = dims.into_iter().min()?;
-    (smallest < COARSEST_SHADOW_LEVEL).then(|| {
+    (level > 0 && smallest < COARSEST_SHADOW_LEVEL).then(|| {
         format!(
             "Coarse shadows: level {level} has only {smallest} {texels} a side (under {n}^3); lower the shadow mip M",
             texels = if smallest == 1 { "texel" } else { "texels" },
