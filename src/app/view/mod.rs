@@ -8,23 +8,28 @@
 //! [`cost`] and the timing history [`timing`].
 
 pub mod accumulate;
+mod blit;
 pub mod cost;
+mod gpu_times;
 pub mod interaction;
 pub mod timing;
+
+use blit::BlitPipeline;
+pub use gpu_times::GpuTime;
+use gpu_times::QueryInfo;
 
 use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use egui_wgpu::wgpu;
-use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
+use wgpu_profiler::{GpuProfiler, GpuProfilerSettings};
 
 use accumulate::{AccumTarget, AccumulatePipeline};
 use cost::{CostClass, CostRates, UNMEASURED_BANDS, frame_work};
 
 use crate::params::RenderParams;
 use crate::render::RenderError;
-use crate::render::fullscreen::{MAIN_ENTRIES, begin_pass, fullscreen_pipeline};
 use crate::render::gpu_data::RaymarchUniforms;
 use crate::render::offscreen::{TARGET_FORMAT, check_image_size, create_image_texture};
 use crate::render::raymarch::{RaymarchBindings, RaymarchPipeline};
@@ -35,81 +40,8 @@ use crate::volume::prepared::SkipData;
 
 use crate::render::readback::ImageReadback;
 
-const BLIT_SHADER: &str = concat!(include_str!("../../../shaders/image_quad.wgsl"), include_str!("../../../shaders/blit.wgsl"));
 /// Profiler frames in flight before the oldest is waited for.
 const MAX_PENDING_PROFILER_FRAMES: usize = 4;
-
-/// Draws an offscreen image into the egui target.
-struct BlitPipeline {
-    pipeline: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
-    sampler: wgpu::Sampler,
-}
-
-impl BlitPipeline {
-    fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blit"),
-            source: wgpu::ShaderSource::Wgsl(BLIT_SHADER.into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("blit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
-        let pipeline = fullscreen_pipeline(device, "blit", &module, &pipeline_layout, &constants, target_format, MAIN_ENTRIES);
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("blit"),
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            ..Default::default()
-        });
-        Self { pipeline, layout, sampler }
-    }
-
-    /// The bindings that draw `image`.
-    fn bind_group(&self, device: &wgpu::Device, image: &wgpu::TextureView) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("blit"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(image) },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
-            ],
-        })
-    }
-
-    /// Records a pass drawing `image` stretched over all of `target`.
-    fn draw_into(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, image: &wgpu::TextureView, target: &wgpu::TextureView) {
-        let bind_group = self.bind_group(device, image);
-        let mut pass = begin_pass(encoder, "blit", target, None);
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.draw(0..3, 0..1);
-    }
-}
 
 /// What a view's image was rendered from; a frame with the same key is reused.
 #[derive(Clone, PartialEq)]
@@ -204,44 +136,6 @@ pub enum Tiling {
     Budget(f64),
     /// Exactly this many bands (tests).
     Bands(u32),
-}
-
-/// What a recorded pass was, so its GPU time can be reported as such.
-#[derive(Clone, Copy, Debug)]
-struct QueryInfo {
-    view: usize,
-    preview: bool,
-    size: [u32; 2],
-    /// Samples the frame takes (pixels x steps x shadow samples), for the estimate.
-    work: f64,
-    /// What a sample of it costs like.
-    class: CostClass,
-    /// What its skipping depended on ([`ViewResources::cost_context`]).
-    context: u64,
-    /// For a band: the progressive frame's serial and band count.
-    band: Option<(u64, u32)>,
-    /// Steps per ray of the frame.
-    steps: u32,
-    /// `(k, K)`: frame k (from 1) of an accumulation of K.
-    frame: Option<(u32, u32)>,
-}
-
-/// A GPU time measured for one view's whole frame (one pass, or the sum of
-/// a progressive frame's bands).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GpuTime {
-    pub view: usize,
-    pub ms: f64,
-    /// A drag preview (half scale, half steps), not the settings' full quality.
-    pub preview: bool,
-    /// Image size of the frame.
-    pub size: [u32; 2],
-    /// Bands it was rendered in (1: one pass).
-    pub bands: u32,
-    /// Steps per ray it marched.
-    pub steps: u32,
-    /// `(k, K)`: frame k (from 1) of an accumulation of K frames.
-    pub frame: Option<(u32, u32)>,
 }
 
 /// All GPU state of the workbench views, created once.
@@ -356,58 +250,6 @@ impl ViewResources {
         self.pipeline_generation += 1;
         self.views.clear();
         Ok(())
-    }
-
-    /// Whether timestamps of a rendered frame are still on their way (the app
-    /// keeps repainting until they arrive, so an idle view still shows its time).
-    pub fn timing_pending(&self) -> bool {
-        self.frame_has_queries || self.pending_profiler_frames > 0
-    }
-
-    /// GPU times measured since the last call.
-    pub fn take_gpu_times(&mut self) -> Vec<GpuTime> {
-        self.gpu_times.drain(..).collect()
-    }
-
-    fn collect_profiler_results(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, wait: bool) {
-        let Some(profiler) = &mut self.profiler else { return };
-        let poll = if wait { wgpu::PollType::wait_indefinitely() } else { wgpu::PollType::Poll };
-        let _ = device.poll(poll);
-        let mut measured = Vec::new();
-        while let Some(results) = profiler.process_finished_frame(queue.get_timestamp_period()) {
-            self.pending_profiler_frames = self.pending_profiler_frames.saturating_sub(1);
-            collect_times(&results, &mut measured);
-        }
-        for (label, ms) in measured {
-            let Some(info) = self.queries.remove(&label) else { continue };
-            self.ms_per_work.record(info.class, info.context, ms, info.work);
-            let time = |ms, bands| GpuTime {
-                view: info.view,
-                ms,
-                preview: info.preview,
-                size: info.size,
-                bands,
-                steps: info.steps,
-                frame: info.frame,
-            };
-            match info.band {
-                None => self.gpu_times.push_back(time(ms, 1)),
-                Some((serial, count)) => {
-                    let sum = self.band_sums.entry((info.view, serial)).or_insert((0.0, 0));
-                    sum.0 += ms;
-                    sum.1 += 1;
-                    if sum.1 == count {
-                        let total = sum.0;
-                        self.band_sums.remove(&(info.view, serial));
-                        self.gpu_times.push_back(time(total, count));
-                    }
-                }
-            }
-        }
-        // Bands of a cancelled frame never complete.
-        if self.band_sums.len() > 16 {
-            self.band_sums.clear();
-        }
     }
 
     /// What the samples a frame skips depend on besides its [`CostClass`]:
@@ -846,15 +688,6 @@ impl ViewResources {
         let readback = ImageReadback::record(device, &mut encoder, &texture);
         queue.submit([encoder.finish()]);
         readback.read_blocking(device).map_err(RenderError::Gpu)
-    }
-}
-
-fn collect_times(results: &[GpuTimerQueryResult], out: &mut Vec<(String, f64)>) {
-    for result in results {
-        if let Some(time) = &result.time {
-            out.push((result.label.clone(), (time.end - time.start) * 1e3));
-        }
-        collect_times(&result.nested_queries, out);
     }
 }
 
