@@ -68,8 +68,9 @@ fn format_pattern(fmt: &str, i: i64) -> Option<String> {
     Some(format!("{}{num}{}", &fmt[..start], &after[1..]))
 }
 
-/// Lengths of the vectors of `space directions` (`None` for `none`).
-fn parse_directions(s: &str) -> Option<Vec<Option<f64>>> {
+/// The vectors of `space directions` as written, each its components
+/// (`None` for `none`); `None` when the text is not such a list.
+fn direction_tuples(s: &str) -> Option<Vec<Option<Vec<f64>>>> {
     let mut out = Vec::new();
     let mut rest = s.trim();
     while !rest.is_empty() {
@@ -78,14 +79,18 @@ fn parse_directions(s: &str) -> Option<Vec<Option<f64>>> {
             rest = r.trim_start();
         } else if rest.starts_with('(') {
             let end = rest.find(')')?;
-            let comps: Vec<f64> = rest[1..end].split(',').map(|c| c.trim().parse().ok()).collect::<Option<_>>()?;
-            out.push(Some(comps.iter().map(|c| c * c).sum::<f64>().sqrt()));
+            out.push(Some(rest[1..end].split(',').map(|c| c.trim().parse().ok()).collect::<Option<_>>()?));
             rest = rest[end + 1..].trim_start();
         } else {
             return None;
         }
     }
     Some(out)
+}
+
+/// Lengths of the vectors of `space directions` (`None` for `none`).
+fn parse_directions(s: &str) -> Option<Vec<Option<f64>>> {
+    Some(direction_tuples(s)?.into_iter().map(|v| v.map(|c| c.iter().map(|c| c * c).sum::<f64>().sqrt())).collect())
 }
 
 /// Skips `n` lines (through `\n`) without keeping them; returns the bytes skipped.
@@ -389,25 +394,7 @@ fn orientation(space: &str, directions: &str, skip_axis: usize) -> Option<Orient
 /// The vectors of `space directions` (`None` for `none`); each has 3 components (a `-time` space's
 /// fourth, 0, is dropped); `None` when the text is not such a list.
 fn direction_vectors(s: &str) -> Option<Vec<Option<[f64; 3]>>> {
-    let mut out = Vec::new();
-    let mut rest = s.trim();
-    while !rest.is_empty() {
-        if let Some(r) = rest.strip_prefix("none") {
-            out.push(None);
-            rest = r.trim_start();
-        } else if rest.starts_with('(') {
-            let end = rest.find(')')?;
-            let comps: Vec<f64> = rest[1..end].split(',').map(|c| c.trim().parse().ok()).collect::<Option<_>>()?;
-            if comps.len() < 3 {
-                return None;
-            }
-            out.push(Some([comps[0], comps[1], comps[2]]));
-            rest = rest[end + 1..].trim_start();
-        } else {
-            return None;
-        }
-    }
-    Some(out)
+    direction_tuples(s)?.into_iter().map(|v| v.map_or(Some(None), |c| (c.len() >= 3).then(|| Some([c[0], c[1], c[2]])))).collect()
 }
 
 #[cfg(test)]
