@@ -171,7 +171,7 @@ fn run_sweeps(
     hook: Option<&(dyn Fn(usize, usize) + Send + Sync)>,
 ) -> Result<Vec<ViewSweep>, ConvergenceError> {
     let mut renderer = OffscreenRenderer::new(ctx)?;
-    renderer.set_volume(&volume.volume, &volume.mips)?;
+    renderer.set_volume_with(&volume.volume, &volume.mips, volume.skip.clone())?;
     let mut results = Vec::new();
     for (k, (view, params, size)) in views.iter().enumerate() {
         let mut report = |done: usize, total: usize| {

@@ -113,6 +113,12 @@ impl OffscreenRenderer {
         self.upload(volume, mips, SkipData::build(volume, mips))
     }
 
+    /// Uploads a volume with the skipping data already built for it (a
+    /// workbench volume keeps its own); on error the previous volume stays.
+    pub fn set_volume_with(&mut self, volume: &Volume, mips: &MipChain, skip: SkipData) -> Result<(), RenderError> {
+        self.upload(volume, mips, skip)
+    }
+
     /// Uploads a prepared volume, consuming its skipping data; on error the previous volume stays.
     pub fn set_prepared(&mut self, prepared: PreparedVolume) -> Result<(), RenderError> {
         self.upload(&prepared.volume, &prepared.mips, prepared.skip)

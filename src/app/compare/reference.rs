@@ -214,7 +214,7 @@ pub fn update(
 /// The measurement thread: the reference (unless cached), then each view.
 fn measure(ctx: GpuContext, volume: &CpuVolume, key: MeasureKey, steps: u32, cached: Option<Arc<(MeasureKey, ReferenceImage)>>) -> Outcome {
     let mut renderer = OffscreenRenderer::new(ctx)?;
-    renderer.set_volume(&volume.volume, &volume.mips)?;
+    renderer.set_volume_with(&volume.volume, &volume.mips, volume.skip.clone())?;
     let [w, h] = key.size;
     let reference = match cached {
         Some(c) => c,

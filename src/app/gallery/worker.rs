@@ -229,7 +229,7 @@ fn render_job(
         *uploaded = None;
         match thumbnail_volume(&job.volume.volume, &job.volume.mips) {
             Some((small, mips)) => renderer.set_volume(&small, &mips)?,
-            None => renderer.set_volume(&job.volume.volume, &job.volume.mips)?,
+            None => renderer.set_volume_with(&job.volume.volume, &job.volume.mips, job.volume.skip.clone())?,
         }
         *uploaded = Some(job.key.volume);
     }
