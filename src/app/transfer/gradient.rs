@@ -44,6 +44,12 @@ pub fn gradient_length(values: &[f32], dims: [u32; 3], [x, y, z]: [u32; 3]) -> f
     (dx * dx + dy * dy + dz * dz).sqrt()
 }
 
+/// Every how many voxels per axis the gradient histograms read a volume of
+/// `voxels` voxels: at most about [`MAX_GRADIENT_SAMPLES`] in all.
+pub fn sample_stride(voxels: usize) -> usize {
+    ((voxels as f64 / MAX_GRADIENT_SAMPLES as f64).cbrt().ceil() as usize).max(1)
+}
+
 /// Counts of `g` in [`GRADIENT_BINS`] bins over [0, 1] for a scalar volume
 /// and TF range (`None` for RGBA); every `stride`-th voxel per axis, the
 /// stride chosen so that at most about [`MAX_GRADIENT_SAMPLES`] are read.
@@ -56,7 +62,7 @@ pub fn gradient_histogram(volume: &Volume, range: [f32; 2]) -> Option<Vec<u32>> 
         return None;
     }
     let total = volume.voxel_count();
-    let stride = ((total as f64 / MAX_GRADIENT_SAMPLES as f64).cbrt().ceil() as u32).max(1);
+    let stride = sample_stride(total) as u32;
     let zs: Vec<u32> = (0..dims[2]).step_by(stride as usize).collect();
     let bins = zs
         .par_iter()

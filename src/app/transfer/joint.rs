@@ -15,7 +15,7 @@
 
 use rayon::prelude::*;
 
-use super::gradient::{MAX_GRADIENT_SAMPLES, gradient_length};
+use super::gradient::{gradient_length, sample_stride};
 use crate::volume::Volume;
 
 /// Bins along the data value (x).
@@ -42,7 +42,7 @@ pub struct JointHistogram {
 impl JointHistogram {
     /// The histogram of a scalar volume over `value_range` (`None` for an
     /// RGBA volume or an empty range), from every `stride`-th voxel per axis,
-    /// the stride chosen so that at most about [`MAX_GRADIENT_SAMPLES`] are read.
+    /// as [`super::gradient::gradient_histogram`] reads it ([`sample_stride`]).
     pub fn of_volume(volume: &Volume, value_range: [f32; 2], value_bins: usize, gradient_bins: usize) -> Option<Self> {
         let data = volume.scalar_data()?;
         let [lo, hi] = value_range;
@@ -50,7 +50,7 @@ impl JointHistogram {
             return None;
         }
         let dims = volume.dims;
-        let stride = ((volume.voxel_count() as f64 / MAX_GRADIENT_SAMPLES as f64).cbrt().ceil() as usize).max(1);
+        let stride = sample_stride(volume.voxel_count());
         let pairs: Vec<(f32, f32)> = (0..dims[2])
             .into_par_iter()
             .step_by(stride)
