@@ -41,11 +41,23 @@ pub struct ScalarData {
 }
 
 impl ScalarData {
-    /// Values with their range; every value must be finite (loaders refuse NaN).
+    /// Values with their range; every value must be finite (loaders refuse
+    /// NaN): panics on one.
     pub fn new(values: Vec<f32>) -> Self {
         use rayon::prelude::*;
-        let range = values_range(&values);
-        let fits_16_bits = fits_16_bits(range, values.par_iter().all(|v| v.fract() == 0.0));
+        // One pass over chunks for the range and wholeness (a per-value rayon
+        // task costs more than the test).
+        let (lo, hi, whole, finite) = values
+            .par_chunks(1 << 16)
+            .map(|c| {
+                c.iter().fold((f32::INFINITY, f32::NEG_INFINITY, true, true), |(lo, hi, whole, finite), &v| {
+                    (lo.min(v), hi.max(v), whole && v.fract() == 0.0, finite && v.is_finite())
+                })
+            })
+            .reduce(|| (f32::INFINITY, f32::NEG_INFINITY, true, true), |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 && b.2, a.3 && b.3));
+        assert!(finite, "scalar volume with a non-finite value");
+        let range = if lo <= hi { [lo, hi] } else { [0.0, 0.0] };
+        let fits_16_bits = fits_16_bits(range, whole);
         Self { values, range, fits_16_bits }
     }
 }
@@ -71,6 +83,12 @@ pub fn values_range(values: &[f32]) -> [f32; 2] {
         .map(|c| c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v))))
         .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
     if lo <= hi { [lo, hi] } else { [0.0, 0.0] }
+}
+
+/// Whether every value is finite (checked in parallel chunks).
+fn all_finite(values: &[f32]) -> bool {
+    use rayon::prelude::*;
+    values.par_chunks(1 << 16).all(|c| c.iter().all(|v| v.is_finite()))
 }
 
 /// What a volume's voxels hold.
@@ -180,7 +198,6 @@ impl Volume {
     pub fn scalar(dims: [u32; 3], values: Vec<f32>, source: impl Into<String>) -> Self {
         assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
         assert_eq!(voxel_count(dims), values.len(), "voxel count does not match dims {dims:?}");
-        assert!(values.iter().all(|v| v.is_finite()), "scalar volume with a non-finite value");
         Self {
             dims,
             spacing: Vec3::ONE,
@@ -204,7 +221,7 @@ impl Volume {
         assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
         for f in &frames {
             assert_eq!(voxel_count(dims), f.len(), "voxel count does not match dims {dims:?}");
-            assert!(f.iter().all(|v| v.is_finite()), "scalar volume with a non-finite value");
+            assert!(all_finite(f), "scalar volume with a non-finite value");
         }
         let series = TimeFrames::new(frames);
         Self {

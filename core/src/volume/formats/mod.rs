@@ -96,27 +96,6 @@ impl ScalarType {
             ScalarType::F64 => "float64",
         }
     }
-
-    /// One element from its bytes (`bytes.len() == self.size()`).
-    fn decode(self, b: &[u8], big_endian: bool) -> f64 {
-        macro_rules! num {
-            ($t:ty, $n:literal) => {{
-                let mut a = [0u8; $n];
-                a.copy_from_slice(b);
-                if big_endian { <$t>::from_be_bytes(a) as f64 } else { <$t>::from_le_bytes(a) as f64 }
-            }};
-        }
-        match self {
-            ScalarType::U8 => b[0] as f64,
-            ScalarType::I8 => b[0] as i8 as f64,
-            ScalarType::U16 => num!(u16, 2),
-            ScalarType::I16 => num!(i16, 2),
-            ScalarType::U32 => num!(u32, 4),
-            ScalarType::I32 => num!(i32, 4),
-            ScalarType::F32 => num!(f32, 4),
-            ScalarType::F64 => num!(f64, 8),
-        }
-    }
 }
 
 impl std::fmt::Display for ScalarType {
@@ -343,6 +322,10 @@ pub(crate) fn byte_count(path: &Path, dims: [u32; 3], ty: ScalarType) -> Result<
         .ok_or_else(|| header_err(path, format!("dims {dims:?} of {ty} overflow a 64-bit byte count")))
 }
 
+/// Elements a decoding or checking task works on at a time: large enough
+/// that rayon's per-task cost vanishes, small enough to share two cores.
+const VALUE_CHUNK: usize = 1 << 16;
+
 /// Converts the raw bytes (a whole number of frames of `dims` elements of `ty`) to data values,
 /// refusing NaN/inf.
 pub(crate) fn decode_values(
@@ -356,21 +339,55 @@ pub(crate) fn decode_values(
 ) -> Result<Vec<f32>, FormatError> {
     let size = ty.size();
     debug_assert!((bytes.len() as u64).is_multiple_of(dims.iter().map(|&d| d as u64).product::<u64>() * size as u64));
-    let identity = slope == 1.0 && intercept == 0.0;
-    let values: Vec<f32> = bytes
-        .par_chunks_exact(size)
-        .map(|b| {
-            let raw = ty.decode(b, big_endian);
-            if identity { raw as f32 } else { (raw * slope + intercept) as f32 }
-        })
-        .collect();
-    check_finite(path, &values, dims)?;
+    let scale = (slope != 1.0 || intercept != 0.0).then_some((slope, intercept));
+    let mut values = vec![0f32; bytes.len() / size];
+    values
+        .par_chunks_mut(VALUE_CHUNK)
+        .zip(bytes.par_chunks(VALUE_CHUNK * size))
+        .for_each(|(out, b)| decode_into(ty, b, big_endian, scale, out));
+    // Integers convert to finite values; only floats, or a scale that overflows f32, can hold
+    // NaN or inf.
+    if matches!(ty, ScalarType::F32 | ScalarType::F64) || scale.is_some() {
+        check_finite(path, &values, dims)?;
+    }
     Ok(values)
+}
+
+/// Decodes `bytes` (elements of `ty`) into `out`, one loop per type and byte order, scaled by
+/// `(slope, intercept)` in f64 when given.
+fn decode_into(ty: ScalarType, bytes: &[u8], big_endian: bool, scale: Option<(f64, f64)>, out: &mut [f32]) {
+    macro_rules! typed {
+        ($t:ty) => {{
+            const N: usize = std::mem::size_of::<$t>();
+            let from = if big_endian { <$t>::from_be_bytes } else { <$t>::from_le_bytes };
+            let elements = bytes.chunks_exact(N).map(|c| from(c.try_into().expect("N bytes")));
+            match scale {
+                // An integer converts to f32 directly as it would through f64 (exact in f64,
+                // then rounded once).
+                None => out.iter_mut().zip(elements).for_each(|(o, v)| *o = v as f32),
+                Some((slope, intercept)) => out.iter_mut().zip(elements).for_each(|(o, v)| *o = (v as f64 * slope + intercept) as f32),
+            }
+        }};
+    }
+    match ty {
+        ScalarType::U8 => typed!(u8),
+        ScalarType::I8 => typed!(i8),
+        ScalarType::U16 => typed!(u16),
+        ScalarType::I16 => typed!(i16),
+        ScalarType::U32 => typed!(u32),
+        ScalarType::I32 => typed!(i32),
+        ScalarType::F32 => typed!(f32),
+        ScalarType::F64 => typed!(f64),
+    }
 }
 
 /// An error naming the first NaN/inf value, if any (and its frame, past the first).
 pub(crate) fn check_finite(path: &Path, values: &[f32], dims: [u32; 3]) -> Result<(), FormatError> {
-    if let Some(i) = values.par_iter().position_first(|v| !v.is_finite()) {
+    let first_bad = values
+        .par_chunks(VALUE_CHUNK)
+        .position_first(|c| !c.iter().all(|v| v.is_finite()))
+        .and_then(|chunk| values[chunk * VALUE_CHUNK..].iter().position(|v| !v.is_finite()).map(|i| chunk * VALUE_CHUNK + i));
+    if let Some(i) = first_bad {
         let (nx, ny, nz) = (dims[0] as u64, dims[1] as u64, dims[2] as u64);
         let index = i as u64;
         let xyz = [index % nx, (index / nx) % ny, (index / (nx * ny)) % nz];
