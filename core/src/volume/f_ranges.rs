@@ -10,7 +10,7 @@
 //! - the isosurface skips a cell whose max is below the iso value.
 //!
 //! The ranges do not depend on the transfer function: built once per volume.
-use super::macrocells::{CELL_SIZES, MacrocellGrid, coarsen_cells, coarsening_chain, map_cells};
+use super::macrocells::{CELL_SIZES, MacrocellGrid, coarsen_cells, coarsening_chain};
 use super::mips::{LevelRef, Texels};
 
 /// `[min, max]` of f per cell of `cell^3` voxels (dilated by one voxel).
@@ -68,21 +68,46 @@ pub fn cell_ranges(
     span: impl Fn(usize, u32) -> (u32, u32) + Sync,
     value: impl Fn(usize) -> f32 + Sync,
 ) -> Vec<[f32; 2]> {
+    use rayon::prelude::*;
+    const EMPTY: [f32; 2] = [f32::INFINITY, f32::NEG_INFINITY];
     let [nx, ny, _] = level_dims;
-    map_cells(dims, [0f32; 2], span, |[(x0, x1), (y0, y1), (z0, z1)]| {
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    let [gx, gy, gz] = dims;
+    let x_spans: Vec<(u32, u32)> = (0..gx).map(|c| span(0, c)).collect();
+    let y_spans: Vec<(u32, u32)> = (0..gy).map(|c| span(1, c)).collect();
+    let mut out = vec![[0f32; 2]; (gx * gy * gz) as usize];
+    // Separably, per layer of cells (in parallel): each row of the layer's
+    // planes reduced over every cell's x span, merged over the planes, then
+    // over each cell's y span. The same ranges as box by box, with each
+    // texel read about (x and z overlap) 2.25 times instead of 3.4 (cells of
+    // 4 dilated by one texel).
+    out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, layer)| {
+        let (z0, z1) = span(2, cz as u32);
+        let mut rows = vec![EMPTY; (gx * ny) as usize];
         for z in z0..=z1 {
-            for y in y0..=y1 {
-                let row = (x0 + nx * (y + ny * z)) as usize;
-                for i in row..=row + (x1 - x0) as usize {
-                    let v = value(i);
-                    lo = lo.min(v);
-                    hi = hi.max(v);
+            for y in 0..ny {
+                let row = (nx * (y + ny * z)) as usize;
+                let merged = &mut rows[(gx * y) as usize..(gx * (y + 1)) as usize];
+                for (r, &(x0, x1)) in merged.iter_mut().zip(&x_spans) {
+                    for i in row + x0 as usize..=row + x1 as usize {
+                        let v = value(i);
+                        r[0] = r[0].min(v);
+                        r[1] = r[1].max(v);
+                    }
                 }
             }
         }
-        [lo, hi]
-    })
+        for (cy, &(y0, y1)) in y_spans.iter().enumerate() {
+            let cells = &mut layer[cy * gx as usize..(cy + 1) * gx as usize];
+            cells.fill(EMPTY);
+            for y in y0..=y1 {
+                for (c, r) in cells.iter_mut().zip(&rows[(gx * y) as usize..(gx * (y + 1)) as usize]) {
+                    c[0] = c[0].min(r[0]);
+                    c[1] = c[1].max(r[1]);
+                }
+            }
+        }
+    });
+    out
 }
 
 #[cfg(test)]
@@ -91,6 +116,7 @@ mod tests {
 
     use super::*;
     use crate::volume::Volume;
+    use crate::volume::macrocells::map_cells;
     use crate::volume::mips::level0;
     use crate::volume::sampling::{f_of, sample_raw};
 
@@ -108,6 +134,35 @@ mod tests {
                 assert!(f >= lo as f64 - 1e-9 && f <= hi as f64 + 1e-9, "cell {} {c:?}: {f} outside [{lo}, {hi}]", grid.cell);
             }
         }
+    }
+
+    /// The separable reduction equals each cell's box read texel by texel,
+    /// for block-aligned (macrocell) and world-sized (light reach) spans.
+    #[test]
+    fn separable_ranges_equal_each_cells_box() {
+        let level_dims = [23, 17, 13];
+        let values: Vec<f32> =
+            (0..level_dims.iter().product::<u32>()).map(|i| ((i.wrapping_mul(2654435761) >> 18) % 997) as f32 - 400.0).collect();
+        let block = (MacrocellGrid::dilated_span(4, level_dims), level_dims.map(|n| n.div_ceil(4)));
+        let world = crate::volume::light_reach::ReachOccupancy::texel_span([7, 5, 4], level_dims);
+        let check = |dims: [u32; 3], span: &(dyn Fn(usize, u32) -> (u32, u32) + Sync)| {
+            let ranges = cell_ranges(level_dims, dims, span, |i| values[i]);
+            let expected = map_cells(dims, [0f32; 2], span, |[(x0, x1), (y0, y1), (z0, z1)]| {
+                let mut r = [f32::INFINITY, f32::NEG_INFINITY];
+                for z in z0..=z1 {
+                    for y in y0..=y1 {
+                        for x in x0..=x1 {
+                            let v = values[(x + level_dims[0] * (y + level_dims[1] * z)) as usize];
+                            r = [r[0].min(v), r[1].max(v)];
+                        }
+                    }
+                }
+                r
+            });
+            assert_eq!(ranges, expected);
+        };
+        check(block.1, &block.0);
+        check([7, 5, 4], &world);
     }
 
     #[test]
