@@ -6,13 +6,10 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
 use super::slabs::{SlabLayout, SlabPass};
-use super::texels::{ScalarEncoding, texture_3d};
+use super::texels::{PieceWriter, ScalarEncoding, planes_per_piece, texture_3d};
 use crate::cut::labels::LabelVolume;
 use crate::volume::formats::FormatError;
 use crate::volume::stream::PlaneSource;
-
-/// Encoded bytes a slab's upload reads, writes and waits for at a time.
-const PIECE_BYTES: u64 = 32 << 20;
 
 /// Where a slab's level-0 texels come from.
 pub enum Level0Texels {
@@ -165,37 +162,18 @@ impl SlabStore {
         }
         let [w, h, _] = self.layout.dims;
         let plane = w as usize * h as usize;
-        let layout = |bpt: u32| wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bpt * w), rows_per_image: Some(h) };
-        // Each piece after the first waits for the one before: its staging
-        // copy is freed then. A slab of one piece waits for nothing, so its
-        // upload overlaps the pass before it.
-        let written_before = std::cell::Cell::new(false);
-        let write = |texture: &wgpu::Texture, z: u32, bytes: &[u8], bpt: u32| {
-            if written_before.replace(true) {
-                queue.submit([]);
-                // A lost device shows in the frame's own submission.
-                let _ = device.poll(wgpu::PollType::wait_indefinitely());
-            }
-            let depth = (bytes.len() / (plane * bpt as usize)) as u32;
-            let at = wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d { x: 0, y: 0, z },
-                aspect: wgpu::TextureAspect::All,
-            };
-            queue.write_texture(at, bytes, layout(bpt), wgpu::Extent3d { width: w, height: h, depth_or_array_layers: depth });
-        };
+        let mut writer = PieceWriter::new(device, queue);
         let bpt = self.bytes_per_texel;
-        let piece = (PIECE_BYTES / (plane as u64 * bpt as u64)).max(1) as u32;
+        let piece = planes_per_piece(plane as u64 * bpt as u64);
         let mut written = 0;
         self.level0.each_piece((pass.origin, pass.held), plane * bpt as usize, piece, |z, bytes| {
-            write(&self.texture, z, bytes, bpt);
+            writer.write(&self.texture, 0, [w, h], bpt, z, bytes);
             written += bytes.len() as u64;
         })?;
         if let Some((labels, texture)) = &self.labels {
             let span = pass.origin as usize * plane..(pass.origin + pass.held) as usize * plane;
             let values = bytemuck::cast_slice(&labels.values[span]);
-            write(texture, 0, values, 4);
+            writer.write(texture, 0, [w, h], 4, 0, values);
             written += values.len() as u64;
         }
         *self.uploaded.lock().unwrap_or_else(|p| p.into_inner()) += written;

@@ -96,15 +96,31 @@ impl ScalarEncoding {
 
     /// The level's texels as the texture's bytes.
     pub fn encode(&self, values: &[f32]) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        self.encode_into(values, &mut bytes);
+        bytes
+    }
+
+    /// [`Self::encode`] into `out` (replacing what it held), in parallel
+    /// chunks and with no copy: a level of 300 MB is encoded in pieces.
+    pub fn encode_into(&self, values: &[f32], out: &mut Vec<u8>) {
+        use rayon::prelude::*;
+        const CHUNK: usize = 1 << 16;
+        let bpt = self.format.bytes_per_texel() as usize;
+        out.clear();
+        out.resize(values.len() * bpt, 0);
+        let chunks = out.par_chunks_mut(CHUNK * bpt).zip(values.par_chunks(CHUNK));
         match self.format {
-            ScalarFormat::R16Unorm => {
-                let q: Vec<u16> = values.iter().map(|&v| self.unorm16(v)).collect();
-                bytemuck::cast_slice(&q).to_vec()
-            }
-            ScalarFormat::R32Float => {
-                let q: Vec<f32> = values.iter().map(|&v| self.normalised(v) as f32).collect();
-                bytemuck::cast_slice(&q).to_vec()
-            }
+            ScalarFormat::R16Unorm => chunks.for_each(|(o, v)| {
+                for (o, &v) in o.chunks_exact_mut(2).zip(v) {
+                    o.copy_from_slice(&self.unorm16(v).to_ne_bytes());
+                }
+            }),
+            ScalarFormat::R32Float => chunks.for_each(|(o, v)| {
+                for (o, &v) in o.chunks_exact_mut(4).zip(v) {
+                    o.copy_from_slice(&(self.normalised(v) as f32).to_ne_bytes());
+                }
+            }),
         }
     }
 
@@ -115,6 +131,45 @@ impl ScalarEncoding {
             ScalarFormat::R32Float => self.scale as f64 * f32::EPSILON as f64,
         }
     }
+}
+
+/// Encoded bytes a texture upload writes and waits for at a time.
+pub const PIECE_BYTES: u64 = 32 << 20;
+
+/// Writes z runs of a 3D texture's levels a piece at a time: each piece
+/// after the first waits for the one before, so that its staging copy is
+/// freed then and an upload holds one piece of staging memory, not the
+/// whole level's. A single piece waits for nothing.
+pub struct PieceWriter<'a> {
+    device: &'a wgpu::Device,
+    queue: &'a wgpu::Queue,
+    written_before: bool,
+}
+
+impl<'a> PieceWriter<'a> {
+    pub fn new(device: &'a wgpu::Device, queue: &'a wgpu::Queue) -> Self {
+        Self { device, queue, written_before: false }
+    }
+
+    /// Planes `z..` of `texture`'s `mip_level`, `[w, h]` texels of `bpt`
+    /// bytes a plane, as many planes as `bytes` holds.
+    pub fn write(&mut self, texture: &wgpu::Texture, mip_level: u32, [w, h]: [u32; 2], bpt: u32, z: u32, bytes: &[u8]) {
+        if std::mem::replace(&mut self.written_before, true) {
+            self.queue.submit([]);
+            // A lost device shows in the frame's own submission.
+            let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+        }
+        let depth = (bytes.len() / (w as usize * h as usize * bpt as usize)) as u32;
+        let at =
+            wgpu::TexelCopyTextureInfo { texture, mip_level, origin: wgpu::Origin3d { x: 0, y: 0, z }, aspect: wgpu::TextureAspect::All };
+        let layout = wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bpt * w), rows_per_image: Some(h) };
+        self.queue.write_texture(at, bytes, layout, wgpu::Extent3d { width: w, height: h, depth_or_array_layers: depth });
+    }
+}
+
+/// Planes a piece of [`PIECE_BYTES`] holds of a plane of `plane_bytes`.
+pub fn planes_per_piece(plane_bytes: u64) -> u32 {
+    (PIECE_BYTES / plane_bytes.max(1)).clamp(1, u32::MAX as u64) as u32
 }
 
 /// A 3D texture the shaders read and the CPU writes: the volume's levels,

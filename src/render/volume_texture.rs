@@ -9,6 +9,7 @@ use std::sync::Arc;
 use super::RenderError;
 use super::slab_texture::{Level0Texels, SlabStore};
 use super::slabs::SlabLayout;
+use super::texels::{PieceWriter, planes_per_piece};
 pub use super::texels::{SCALAR_FORMAT_VAR, ScalarEncoding, ScalarFormat, texture_3d};
 use crate::cut::labels::{CellLabels, LabelVolume};
 use crate::volume::Volume;
@@ -327,19 +328,26 @@ fn upload_levels(
             why: error.to_string().split_whitespace().collect::<Vec<_>>().join(" "),
         });
     }
+    // Each level a piece of planes at a time, encoded per piece: the upload
+    // holds one piece of encoded bytes and of staging memory, not a level's.
+    let mut writer = PieceWriter::new(device, queue);
+    let mut encoded = Vec::new();
     for (k, level) in levels.iter().enumerate() {
         let [w, h, d] = level.dims;
-        queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: k as u32,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            &level_bytes(level.texels, encoding),
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_texel * w), rows_per_image: Some(h) },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
-        );
+        let plane = w as usize * h as usize;
+        let piece = planes_per_piece(plane as u64 * bytes_per_texel as u64);
+        for z0 in (0..d).step_by(piece as usize) {
+            let texels = plane * z0 as usize..plane * (z0 + piece).min(d) as usize;
+            let bytes: &[u8] = match (level.texels, encoding) {
+                (Texels::Rgba8(v), _) => bytemuck::cast_slice(&v[texels]),
+                (Texels::Scalar(v), Some(e)) => {
+                    e.encode_into(&v[texels], &mut encoded);
+                    &encoded
+                }
+                (Texels::Scalar(_), None) => unreachable!("a scalar level of a volume without a data range"),
+            };
+            writer.write(&texture, k as u32, [w, h], bytes_per_texel, z0, bytes);
+        }
     }
     let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
     Ok((texture, view))
