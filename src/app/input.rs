@@ -1,6 +1,7 @@
 //! Camera and keyboard controls of the view: orbit by dragging, pan with the
 //! right or middle button, zoom with the wheel, double-click to reset; keys
-//! W/S dolly, A/D orbit, Q/E tilt, arrows pan, Space toggles the animated
+//! W/S dolly, A/D orbit, Q/E tilt, arrows pan (over a slice view they
+//! step its slice instead), Space toggles the animated
 //! light, 1-5 pick the stage, C toggles compare mode, I the ray inspector,
 //! Escape unpins the inspected ray, Ctrl+Z / Ctrl+Shift+Z
 //! (or Ctrl+Y) undo and redo.
@@ -145,13 +146,16 @@ pub fn keyboard(app: &mut WorkbenchApp, ctx: &egui::Context) -> bool {
         moving = true;
     }
     let pan_step = 0.5 * dt;
+    // Over a slice view the arrows step its slice and move its crosshair
+    // (`slices::slice_pane` reads them); the rest of the window keeps the pan.
+    let arrows_pan = !app.slices.pointer_over_slice(ctx);
     for (key, right, up) in [
         (egui::Key::ArrowLeft, -pan_step, 0.0),
         (egui::Key::ArrowRight, pan_step, 0.0),
         (egui::Key::ArrowUp, 0.0, pan_step),
         (egui::Key::ArrowDown, 0.0, -pan_step),
     ] {
-        if down(key) {
+        if arrows_pan && down(key) {
             pan(camera, right, up);
             moving = true;
         }

@@ -15,6 +15,7 @@ use crate::volume::{Volume, VoxelData};
 use crate::app::WorkbenchApp;
 use crate::app::cut::overlay::ViewProjection;
 use crate::app::cut::world_box;
+use crate::app::slices::layout::ViewMapping;
 
 /// How far the crosshair's axis lines reach each way in the 3D view, as a
 /// share of the box's largest half extent.
@@ -45,14 +46,14 @@ impl Crosshair {
         (index as u32).min(level_dims[a].saturating_sub(1))
     }
 
-    /// Moves the crosshair within the plane of an `axis` slice to the point
-    /// at `uv` (fractions of the slice image: column, row from the top).
-    pub fn set_in_plane(&mut self, axis: Axis, dims: [u32; 3], uv: [f64; 2]) {
-        let (col, row, up) = axis.plane();
-        let v = if up { 1.0 - uv[1] } else { uv[1] };
+    /// Moves the crosshair within the plane of a slice drawn with `mapping`
+    /// to the voxel under the point at `uv` (fractions of the slice image:
+    /// column, row from the top).
+    pub fn set_in_plane(&mut self, mapping: &ViewMapping, dims: [u32; 3], uv: [f64; 2]) {
         let voxel = |f: f64, n: u32| ((f * n as f64).floor().max(0.0) as u32).min(n.saturating_sub(1));
-        self.voxel[col] = voxel(uv[0], dims[col]);
-        self.voxel[row] = voxel(v, dims[row]);
+        for (a, f) in mapping.texcoord_of(uv) {
+            self.voxel[a] = voxel(f, dims[a]);
+        }
     }
 
     /// Moves the crosshair `steps` voxels along `axis`, staying inside `dims`.
@@ -144,14 +145,20 @@ mod tests {
         let mut c = Crosshair::centre(dims);
         assert_eq!(c.voxel, [32, 16, 8]);
         // An axial (z) slice has x right and y up.
-        c.set_in_plane(Axis::Z, dims, [0.25, 0.75]);
+        c.set_in_plane(&ViewMapping::voxel_order(Axis::Z), dims, [0.25, 0.75]);
         assert_eq!(c.voxel, [16, 8, 8]);
         // A coronal (y) slice has x right and z down.
-        c.set_in_plane(Axis::Y, dims, [1.0, 0.0]);
+        c.set_in_plane(&ViewMapping::voxel_order(Axis::Y), dims, [1.0, 0.0]);
         assert_eq!(c.voxel, [63, 8, 0]);
         // A sagittal (x) slice has z right and y up.
-        c.set_in_plane(Axis::X, dims, [0.5, 0.0]);
+        c.set_in_plane(&ViewMapping::voxel_order(Axis::X), dims, [0.5, 0.0]);
         assert_eq!(c.voxel, [63, 31, 8]);
+        // The sagittal view of an LAS volume: y growing leftwards, z up.
+        let las = ViewMapping { axis: Axis::X, across: 1, across_reversed: true, down: 2, down_reversed: true };
+        c.set_in_plane(&las, dims, [0.0, 0.0]);
+        assert_eq!(c.voxel, [63, 31, 15], "the top left corner is the last y and z");
+        c.set_in_plane(&las, dims, [0.9, 0.9]);
+        assert_eq!(c.voxel, [63, 3, 1]);
     }
 
     #[test]

@@ -6,8 +6,11 @@
 //! grey or through the TF (or a mip level's RGB, alpha, premultiplied
 //! colour), nearest or linear, with the label volume's colours, the crop
 //! box and the inspector's ray drawn over it. A click or drag in a slice
-//! moves the crosshair (the other two slices follow), the wheel or Page
-//! Up/Down steps through the slice under the pointer. Any mip level can be
+//! moves the crosshair (the other two slices follow), the wheel, Page
+//! Up/Down or the Up/Down arrows step through the slice under the pointer,
+//! Left/Right move the crosshair one texel across it. With a (non-oblique)
+//! orientation the slices are drawn as radiologists read them
+//! ([`layout::ViewMapping`]). Any mip level can be
 //! shown, with the table of levels and the shadow mip marked, so the
 //! choice of M is visible.
 //!
@@ -33,7 +36,9 @@ use crate::volume::slices::{self, Axis, SliceChannel};
 use crate::app::CpuVolume;
 use crate::app::compare::{CompareState, VIEW_NAMES};
 use crate::app::slices::crosshair::{Crosshair, axis_colour, readout};
-use crate::app::slices::layout::{EdgeLetters, ViewLabels, fit, plane_extent, screen_of, uv_in, view_axes, view_labels, view_name};
+use crate::app::slices::layout::{
+    EdgeLetters, ViewLabels, ViewMapping, fit, plane_extent, screen_of, uv_in, view_axes, view_labels, view_name,
+};
 
 /// The largest slice cut on the UI thread (a 1024^2 slice); a finer level's
 /// slices are shown from the first level under it.
@@ -190,6 +195,8 @@ impl SliceViewerState {
             let table = LabelTable::new(look.labels, label_volume.max_label());
             paint_labels(&mut pixels, level, axis, index, label_volume, &table);
         }
+        // Cut in the volume's layout, drawn in the view's (radiological with an orientation).
+        let pixels = ViewMapping::of(axis, volume.volume.orientation.as_ref()).arrange(pixels, level.dims);
         let colour = egui::ColorImage::from_rgba_unmultiplied([pixels.width() as usize, pixels.height() as usize], pixels.as_raw());
         let handle = ctx.load_texture(format!("{} slice", view_name(axis)), colour, self.filter.options());
         *slot = Some(SliceTexture { key, handle: handle.clone(), pixels });
@@ -347,6 +354,7 @@ fn slice_pane(
     let index = crosshair.index_on_level(axis, dims, level_dims);
     let n = level_dims[axis.index()];
     let level_note = if look.level == 0 { String::new() } else { format!(" (level {})", look.level) };
+    let mapping = ViewMapping::of(axis, volume.volume.orientation.as_ref());
     let labels = view_labels(axis, volume.volume.orientation.as_ref(), index, n - 1, &level_note);
     ui.horizontal(|ui| {
         let (swatch, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
@@ -354,7 +362,7 @@ fn slice_pane(
         ui.label(&labels.caption).on_hover_text(&labels.hover);
     });
     let (area, _) = ui.allocate_exact_size(egui::vec2(ui.available_width(), height), egui::Sense::hover());
-    let image = fit(area, plane_extent(dims, volume.volume.spacing, axis));
+    let image = fit(area, plane_extent(dims, volume.volume.spacing, &mapping));
     state.image_rects[axis.index()] = Some(image);
     let response = ui.interact(image, ui.scope_id().with(("slice view", axis.index())), egui::Sense::click_and_drag());
     let painter = ui.painter().with_clip_rect(area);
@@ -364,39 +372,48 @@ fn slice_pane(
     painter.rect_stroke(image, 0.0, Stroke::new(1.0, axis_colour(axis).gamma_multiply(0.7)), egui::StrokeKind::Outside);
     let at = crosshair.texcoord(dims);
     if sources.crop_enabled {
-        draw_crop(&painter, image, axis, &sources.params.crop, at[axis.index()]);
+        draw_crop(&painter, image, &mapping, &sources.params.crop, at[axis.index()]);
     }
     if let Some((entry, exit)) = sources.inspector_ray {
-        draw_ray(&painter, image, axis, volume, (entry, exit), at[axis.index()]);
+        draw_ray(&painter, image, &mapping, volume, (entry, exit), at[axis.index()]);
     }
-    draw_crosshair_lines(&painter, image, axis, at);
+    draw_crosshair_lines(&painter, image, &mapping, at);
     if let Some(letters) = labels.letters {
         draw_edge_letters(&painter, image, letters);
     }
     state.labels[axis.index()] = Some(labels);
-    // A press or drag moves the crosshair in this plane; the wheel and Page
-    // Up/Down step through the slices under the pointer.
+    // A press or drag moves the crosshair in this plane; the wheel, Page
+    // Up/Down and the Up/Down arrows step through the slices under the
+    // pointer, Left/Right move the crosshair a texel across the image.
     if (response.is_pointer_button_down_on() || response.clicked())
         && let Some(pos) = response.interact_pointer_pos()
     {
         let mut moved = crosshair;
-        moved.set_in_plane(axis, dims, uv_in(image, pos));
+        moved.set_in_plane(&mapping, dims, uv_in(image, pos));
         state.crosshair = Some(moved);
     }
     // The pointer's place, not `hovered()`: a frame that gathered a click
     // elsewhere, a move and wheel events (a slow frame) still steps.
     if ui.rect_contains_pointer(image) {
-        let steps = state.wheel_steps(ui) + page_steps(ui);
-        if steps != 0 {
-            let mut moved = state.crosshair_for(dims);
-            // One texel of the level shown.
-            moved.step(axis, steps * (dims[axis.index()] / n).max(1) as i64, dims);
-            state.crosshair = Some(moved);
-        }
+        let keys = SliceKeys::of(ui);
+        let steps = state.wheel_steps(ui) + keys.slices;
+        // One texel of the level shown along voxel axis `a`.
+        let texel = |a: usize| (dims[a] / level_dims[a]).max(1) as i64;
+        let mut moved = state.crosshair_for(dims);
+        moved.step(axis, steps * texel(axis.index()), dims);
+        let (right, sign) = mapping.right();
+        moved.step(Axis::ALL[right], keys.sideways * sign * texel(right), dims);
+        state.crosshair = Some(moved);
     }
 }
 
 impl SliceViewerState {
+    /// Whether the pointer is over one of the slice images (where they were
+    /// drawn last frame): the arrow keys are the slice view's there.
+    pub fn pointer_over_slice(&self, ctx: &egui::Context) -> bool {
+        self.open && ctx.pointer_hover_pos().is_some_and(|p| self.image_rects.iter().flatten().any(|r| r.contains(p)))
+    }
+
     /// Whole slices of this frame's wheel events (over the slice), keeping the rest.
     fn wheel_steps(&mut self, ui: &egui::Ui) -> i64 {
         let points: f32 = ui.input(|i| {
@@ -417,18 +434,37 @@ impl SliceViewerState {
     }
 }
 
-/// Page Up / Page Down pressed this frame: +1 / -1 slice each.
-fn page_steps(ui: &egui::Ui) -> i64 {
-    ui.input(|i| {
-        i.events
-            .iter()
-            .map(|e| match e {
-                egui::Event::Key { key: egui::Key::PageUp, pressed: true, .. } => 1,
-                egui::Event::Key { key: egui::Key::PageDown, pressed: true, .. } => -1,
-                _ => 0,
-            })
-            .sum()
-    })
+/// The keys a slice view takes while the pointer is over it (the 3D
+/// view's arrow keys give way there, see `app::input::keyboard`).
+#[derive(Default)]
+struct SliceKeys {
+    /// Page Up or Up: +1 slice each press (repeats count); Page Down or Down: -1.
+    slices: i64,
+    /// Right: +1 texel towards the image's right edge; Left: -1.
+    sideways: i64,
+}
+
+impl SliceKeys {
+    /// This frame's presses; none while a text field has the keyboard.
+    fn of(ui: &egui::Ui) -> Self {
+        if ui.ctx().egui_wants_keyboard_input() {
+            return Self::default();
+        }
+        ui.input(|i| {
+            let mut keys = Self::default();
+            for e in &i.events {
+                let egui::Event::Key { key, pressed: true, .. } = e else { continue };
+                match key {
+                    egui::Key::PageUp | egui::Key::ArrowUp => keys.slices += 1,
+                    egui::Key::PageDown | egui::Key::ArrowDown => keys.slices -= 1,
+                    egui::Key::ArrowRight => keys.sideways += 1,
+                    egui::Key::ArrowLeft => keys.sideways -= 1,
+                    _ => {}
+                }
+            }
+            keys
+        })
+    }
 }
 
 /// The patient directions at the middle of each edge, inside the image,
@@ -462,9 +498,9 @@ pub fn orientation_line(volume: Option<&crate::volume::Volume>, ui: &mut egui::U
 
 /// The two lines through the crosshair, each in the colour of the slice
 /// view whose plane it is, with a gap at the voxel.
-fn draw_crosshair_lines(painter: &egui::Painter, image: Rect, axis: Axis, at: DVec3) {
-    let (col, row, _) = axis.plane();
-    let c = screen_of(image, axis, at);
+fn draw_crosshair_lines(painter: &egui::Painter, image: Rect, mapping: &ViewMapping, at: DVec3) {
+    let (col, row) = (mapping.across, mapping.down);
+    let c = screen_of(image, mapping, at);
     let gap = 4.0;
     let shadow = Stroke::new(3.0, Color32::from_black_alpha(140));
     let vertical = Stroke::new(1.0, axis_colour(Axis::ALL[col]));
@@ -482,10 +518,10 @@ fn draw_crosshair_lines(painter: &egui::Painter, image: Rect, axis: Axis, at: DV
 
 /// The crop box's outline in the slice: solid where the slice (at texture
 /// coordinate `depth` along `axis`) cuts the box, faint where it misses it.
-fn draw_crop(painter: &egui::Painter, image: Rect, axis: Axis, crop: &crate::cut::Crop, depth: f64) {
+fn draw_crop(painter: &egui::Painter, image: Rect, mapping: &ViewMapping, crop: &crate::cut::Crop, depth: f64) {
     let (lo, hi) = (crop.min.as_dvec3(), crop.max.as_dvec3());
-    let rect = Rect::from_two_pos(screen_of(image, axis, lo), screen_of(image, axis, hi));
-    let a = axis.index();
+    let rect = Rect::from_two_pos(screen_of(image, mapping, lo), screen_of(image, mapping, hi));
+    let a = mapping.axis.index();
     let inside = (lo[a]..=hi[a]).contains(&depth);
     let colour = if inside { CROP_COLOUR } else { CROP_COLOUR.gamma_multiply(0.35) };
     painter.rect_stroke(rect, 0.0, Stroke::new(1.5, colour), egui::StrokeKind::Middle);
@@ -493,19 +529,19 @@ fn draw_crop(painter: &egui::Painter, image: Rect, axis: Axis, crop: &crate::cut
 
 /// The inspector's ray projected into the slice, with a dot where it
 /// crosses the slice's plane.
-fn draw_ray(painter: &egui::Painter, image: Rect, axis: Axis, volume: &CpuVolume, (entry, exit): (DVec3, DVec3), depth: f64) {
+fn draw_ray(painter: &egui::Painter, image: Rect, mapping: &ViewMapping, volume: &CpuVolume, (entry, exit): (DVec3, DVec3), depth: f64) {
     let (lo, hi) = crate::app::cut::world_box(volume.volume.box_half_extent());
     let texcoord = |p: DVec3| (p - lo) / (hi - lo);
     let (p, q) = (texcoord(entry), texcoord(exit));
-    let (sp, sq) = (screen_of(image, axis, p), screen_of(image, axis, q));
+    let (sp, sq) = (screen_of(image, mapping, p), screen_of(image, mapping, q));
     painter.line_segment([sp, sq], Stroke::new(3.0, Color32::from_black_alpha(140)));
     painter.line_segment([sp, sq], Stroke::new(1.5, RAY_COLOUR));
-    let a = axis.index();
+    let a = mapping.axis.index();
     let along = q[a] - p[a];
     if along.abs() > 1e-12 {
         let t = (depth - p[a]) / along;
         if (0.0..=1.0).contains(&t) {
-            painter.circle_filled(screen_of(image, axis, p + (q - p) * t), 3.0, RAY_COLOUR);
+            painter.circle_filled(screen_of(image, mapping, p + (q - p) * t), 3.0, RAY_COLOUR);
         }
     }
 }
