@@ -9,7 +9,10 @@
 //!   tissue faint and warm, bone bright.
 //! - Anything else gets a window from the 1st to the 99.5th percentile,
 //!   transparent up to Otsu's threshold (the background and noise) and a
-//!   warm ramp above it.
+//!   warm ramp above it. A volume with no background (more than half of its
+//!   box's faces above that threshold: a crop of the body's inside) is
+//!   transparent up to the threshold of the values above it instead, so its
+//!   brightest tissue shows as a shape rather than the box's faces.
 //! - Stage 4 (composite) with shading, faithful; the density puts an optical
 //!   depth of about 3 across the box for the mean voxel; steps follow the
 //!   largest dimension (64 to 384); the shadow mip is chosen from the size.
@@ -71,7 +74,12 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
         let range = if lo < hi { [lo, hi] } else { data_range };
         // Transparent up to the foreground's threshold (Otsu's, between the
         // background's values and the rest), then a ramp.
-        let t = if range[0] < range[1] { ((otsu(&sample, range) - range[0]) / (range[1] - range[0])).clamp(0.02, 0.8) } else { 0.2 };
+        let t = if range[0] < range[1] {
+            (foreground_cut(volume, &data.values, data_range, &sample, range) - range[0]) / (range[1] - range[0])
+        } else {
+            0.2
+        };
+        let t = t.clamp(0.02, 0.8);
         Transfer {
             range: (range[0] < range[1]).then_some(range),
             opacity: vec![[0.0, 0.0], [t, 0.0], [t + 0.3 * (1.0 - t), 0.3], [1.0, 0.8]],
@@ -108,6 +116,23 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
     }
 }
 
+/// Where the TF's ramp starts for a volume that is not a Hounsfield CT:
+/// Otsu's threshold of the `sample` (sorted) over `range`, which splits the
+/// background (air and noise around the body) from the body. When most of
+/// the box's faces are above it, there is no background: the volume is a
+/// crop of the body's inside (`anatomical.nii`, a brain's inside), whose
+/// faces would show as a textured box. The cut is then Otsu's threshold of
+/// the part above the first one, so the brightest class (white matter in a
+/// T1 brain) shows as a shape and the rest is clear.
+fn foreground_cut(volume: &Volume, values: &[f32], kept: [f32; 2], sample: &[f32], range: [f32; 2]) -> f32 {
+    let cut = otsu(sample, range);
+    if shell_share_above(volume, values, kept, cut) <= 0.5 {
+        return cut;
+    }
+    let upper = &sample[sample.partition_point(|&v| v <= cut)..];
+    if upper.is_empty() { cut } else { otsu(upper, [cut, range[1]]) }
+}
+
 /// Otsu's threshold of sorted `values` over `range` (256 bins): the value
 /// that best splits them into two classes.
 fn otsu(values: &[f32], range: [f32; 2]) -> f32 {
@@ -134,6 +159,39 @@ fn otsu(values: &[f32], range: [f32; 2]) -> f32 {
         }
     }
     range[0] + (best_bin as f32 + 1.0) / scale
+}
+
+/// The share of the voxels on the box's six faces (padding left out: those
+/// outside `kept`) whose value is above `cut`.
+fn shell_share_above(volume: &Volume, values: &[f32], kept: [f32; 2], cut: f32) -> f64 {
+    let [nx, ny, nz] = volume.dims;
+    let (mut above, mut all) = (0u64, 0u64);
+    let mut count = |x: u32, y: u32, z: u32| {
+        let v = values[volume.index(x, y, z)];
+        if (kept[0]..=kept[1]).contains(&v) {
+            all += 1;
+            above += u64::from(v > cut);
+        }
+    };
+    // Each face on a grid of at most 128 x 128 voxels.
+    let grid = |n: u32| (0..n).step_by((n as usize).div_ceil(128).max(1));
+    for a in grid(ny) {
+        for b in grid(nz) {
+            count(0, a, b);
+            count(nx - 1, a, b);
+        }
+    }
+    for a in grid(nx) {
+        for b in grid(nz) {
+            count(a, 0, b);
+            count(a, ny - 1, b);
+        }
+        for b in grid(ny) {
+            count(a, b, 0);
+            count(a, b, nz - 1);
+        }
+    }
+    if all == 0 { 0.0 } else { above as f64 / all as f64 }
 }
 
 /// Up to `most` values spread evenly over `values`, sorted.
@@ -185,6 +243,53 @@ mod tests {
                 share * 100.0
             );
         }
+    }
+
+    #[test]
+    fn a_crop_of_a_brain_shows_its_brightest_tissue_not_its_box() {
+        // anatomical.nii: 33 x 41 x 25 voxels inside a T1 brain, its faces tissue, not air.
+        let volume = load::load(&crate::repo_path("data/scalar/anatomical.nii").display().to_string()).unwrap();
+        let params = starting_params(&volume, &RenderParams::default());
+        let VoxelData::Scalar(data) = &volume.data else { panic!("anatomical.nii is scalar") };
+        let range = params.transfer.effective_range(data.range);
+        let clear = data.values.iter().filter(|&&v| params.transfer.alpha_at(Transfer::position(range, v)) == 0.0).count();
+        let clear = clear as f64 / data.values.len() as f64;
+        // Otsu's cut alone left 32 % of the voxels clear and the box's faces showing.
+        assert!(clear > 0.6, "{:.0} % of the voxels are clear", clear * 100.0);
+        // What shows fills a fifth of the view but leaves a good part of the box's outline clear.
+        let first = coverage(&volume, &params);
+        let opaque = Transfer { opacity: vec![[0.0, 1.0], [1.0, 1.0]], ..params.transfer.clone() };
+        let outline = coverage(&volume, &RenderParams { transfer: opaque, density: 200.0, ..params.clone() });
+        eprintln!("anatomical.nii: {:.0} % clear, covers {first:.2} of the view, its box {outline:.2}", clear * 100.0);
+        assert!(first >= 0.2 && first < 0.8 * outline, "the first image covers {first:.2} of the view, the box {outline:.2}");
+    }
+
+    #[test]
+    fn the_shell_tells_a_body_in_air_from_a_crop() {
+        // A bright ball in a dark box: its faces are background.
+        let n = 16u32;
+        let ball: Vec<f32> = (0..n * n * n)
+            .map(|i| {
+                let p = [i % n, i / n % n, i / (n * n)].map(|c| c as f32 - 7.5);
+                if p.iter().map(|c| c * c).sum::<f32>() < 36.0 { 100.0 } else { 5.0 }
+            })
+            .collect();
+        let ball = Volume::scalar([n; 3], ball, "ball");
+        let VoxelData::Scalar(data) = &ball.data else { unreachable!() };
+        assert_eq!(shell_share_above(&ball, &data.values, data.range, 50.0), 0.0);
+        let sample = subsample(&data.values, 1 << 18);
+        let cut = foreground_cut(&ball, &data.values, data.range, &sample, data.range);
+        assert!((5.0..100.0).contains(&cut), "Otsu's cut between the two: {cut}");
+        // The same values with the box's faces bright: every face voxel is above the cut.
+        let mut crop = data.values.clone();
+        for (i, v) in crop.iter_mut().enumerate() {
+            let p = [i as u32 % n, i as u32 / n % n, i as u32 / (n * n)];
+            if p.iter().any(|&c| c == 0 || c == n - 1) {
+                *v = 100.0;
+            }
+        }
+        let crop = Volume::scalar([n; 3], crop, "crop");
+        assert_eq!(shell_share_above(&crop, &crop.scalar_data().unwrap().values, [0.0, 100.0], 50.0), 1.0);
     }
 
     #[test]
