@@ -165,7 +165,17 @@ fn arrow_keys_over_a_slice_step_it_and_pan_the_3d_view_elsewhere() {
         harness.key_up(key);
         harness.run_steps(2);
     };
-    harness.hover_at(point_in(&harness, Axis::Z, egui::vec2(0.5, 0.5)));
+    // A click on the axial view's centre first (it keeps the crosshair): a click takes no
+    // keyboard focus from the keys.
+    let centre = point_in(&harness, Axis::Z, egui::vec2(0.5, 0.5));
+    harness.drag_at(centre);
+    harness.run();
+    harness.drop_at(centre);
+    harness.run();
+    assert_eq!(crosshair(&harness), [16, 20, 12]);
+    assert_eq!(harness.ctx.memory(|m| m.focused()), None, "the slice took no keyboard focus");
+    // kittest's drop ends with the pointer gone: it comes back over the view.
+    harness.hover_at(centre);
     harness.run();
     press(&mut harness, egui::Key::ArrowUp);
     assert_eq!(crosshair(&harness), [16, 20, 13], "Up over the axial view is the next slice");
