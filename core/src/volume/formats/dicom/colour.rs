@@ -15,6 +15,8 @@ pub(super) fn colour_supported(photometric: &str, codec: Codec) -> bool {
         Codec::Jpeg | Codec::Jpeg2000 => {
             ["RGB", "YBR_FULL", "YBR_FULL_422", "YBR_ICT", "YBR_RCT", "YBR_PARTIAL_420"].contains(&photometric)
         }
+        // JPEG-LS has no colour transform: the samples are what PhotometricInterpretation says.
+        Codec::JpegLs => ["RGB", "YBR_FULL"].contains(&photometric),
     }
 }
 
@@ -115,7 +117,17 @@ pub(super) fn decode_rgb(s: &Slice, codec: Codec) -> Result<Vec<u8>, FormatError
             }
             out
         }
-        Codec::Jpeg | Codec::Jpeg2000 => {
+        Codec::Jpeg | Codec::Jpeg2000 | Codec::JpegLs => {
+            // CharLS gives the samples in the stream's interleave: one plane per component for
+            // ILV 0 (dicom-pixeldata says pixel first whatever it is).
+            let jls_planes = match codec {
+                Codec::JpegLs => {
+                    let e = obj.element(PIXEL_DATA).map_err(|e| header_err(&s.path, format!("no PixelData: {e}")))?;
+                    let fragments = e.fragments().ok_or_else(|| header_err(&s.path, "JPEG-LS PixelData that is not encapsulated"))?;
+                    Some(check_jls_frames(s, fragments)?.interleave == 0)
+                }
+                _ => None,
+            };
             let px = obj.decode_pixel_data().map_err(|e| {
                 header_err(&s.path, format!("cannot decode the pixel data ({}): {}", syntax_name(&s.transfer_syntax), causes(&e)))
             })?;
@@ -124,7 +136,7 @@ pub(super) fn decode_rgb(s: &Slice, codec: Codec) -> Result<Vec<u8>, FormatError
             }
             let expected = frame_pixels * 3;
             let data = px.data().get(..expected).ok_or_else(|| size_err(px.data().len(), expected))?;
-            let planes = matches!(px.planar_configuration(), PlanarConfiguration::PixelFirst);
+            let planes = jls_planes.unwrap_or(matches!(px.planar_configuration(), PlanarConfiguration::PixelFirst));
             let mut out = data.to_vec();
             if planes {
                 out.clear();
@@ -134,13 +146,13 @@ pub(super) fn decode_rgb(s: &Slice, codec: Codec) -> Result<Vec<u8>, FormatError
                     }
                 }
             }
-            // The decoders give RGB; convert what one left as YBR_FULL.
-            return Ok(match px.photometric_interpretation() {
-                PhotometricInterpretation::YbrFull | PhotometricInterpretation::YbrFull422 => {
-                    out.chunks_exact(3).flat_map(|p| ybr_to_rgb([p[0], p[1], p[2]])).collect()
-                }
-                _ => out,
-            });
+            // The JPEG and JPEG 2000 decoders give RGB; convert what one left as YBR_FULL, and
+            // JPEG-LS's YBR_FULL samples.
+            let left_ybr = match codec {
+                Codec::JpegLs => ybr,
+                _ => matches!(px.photometric_interpretation(), PhotometricInterpretation::YbrFull | PhotometricInterpretation::YbrFull422),
+            };
+            return Ok(if left_ybr { out.chunks_exact(3).flat_map(|p| ybr_to_rgb([p[0], p[1], p[2]])).collect() } else { out });
         }
     };
     if ybr {

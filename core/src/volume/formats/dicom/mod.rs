@@ -29,9 +29,9 @@
 //!
 //! Transfer syntaxes ([`TRANSFER_SYNTAXES`]): implicit and explicit VR little endian, explicit VR
 //! big endian, deflated explicit VR little endian, RLE lossless, JPEG baseline, extended and
-//! lossless, JPEG 2000 (and HTJ2K, through the same OpenJPEG decoder). Any other is refused in
-//! one line naming it and its UID before the pixel data is read (JPEG-LS: its decoder, CharLS,
-//! needs cmake to build).
+//! lossless, JPEG-LS lossless and near-lossless (CharLS, after [`jpegls`] checks each frame's
+//! header against the DICOM one), JPEG 2000 (and HTJ2K, through the same OpenJPEG decoder). Any
+//! other is refused in one line naming it and its UID before the pixel data is read.
 //!
 //! Pixel formats: BitsAllocated 1 (packed bits, read as 0 and 1), 8, 16 or 32 with
 //! PixelRepresentation 0 (unsigned) or 1 (signed), one sample per pixel. A value is the BitsStored
@@ -56,6 +56,7 @@ use super::{
 mod colour;
 mod geometry;
 mod header;
+mod jpegls;
 mod pixels;
 mod series;
 mod syntax;
@@ -65,6 +66,7 @@ mod tests;
 use colour::*;
 pub use header::is_dicom_file;
 use header::*;
+use jpegls::*;
 use pixels::*;
 use series::folder_of;
 pub use series::{SeriesInfo, choose_series, list_series, listing, pick, shown};

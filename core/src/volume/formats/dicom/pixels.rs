@@ -133,7 +133,7 @@ pub(super) enum Decoded {
     Cells(Vec<u8>),
     /// BitsAllocated 1: the packed bits of all frames, one after another.
     Bits(Vec<u8>),
-    /// JPEG or JPEG 2000 multi-frame: each frame decoded on its own (in parallel).
+    /// JPEG, JPEG-LS or JPEG 2000 multi-frame: each frame decoded on its own (in parallel).
     Frames(Vec<DecodedPixelData<'static>>),
 }
 
@@ -198,10 +198,16 @@ pub(super) fn decode(s: &Slice, codec: Codec) -> Result<Decoded, FormatError> {
             .collect::<Result<_, _>>()?;
         return Ok(Decoded::Cells(frames.concat()));
     }
+    if codec == Codec::JpegLs {
+        // CharLS allocates what the stream's own header says: check it against Rows/Columns first.
+        let e = obj.element(PIXEL_DATA).map_err(|e| header_err(&s.path, format!("no PixelData: {e}")))?;
+        let fragments = e.fragments().ok_or_else(|| header_err(&s.path, "JPEG-LS PixelData that is not encapsulated"))?;
+        check_jls_frames(s, fragments)?;
+    }
     let decode_err = |e: dicom_pixeldata::Error| {
         header_err(&s.path, format!("cannot decode the pixel data ({}): {}", syntax_name(&s.transfer_syntax), causes(&e)))
     };
-    if s.frames > 1 && matches!(codec, Codec::Jpeg | Codec::Jpeg2000) {
+    if s.frames > 1 && matches!(codec, Codec::Jpeg | Codec::Jpeg2000 | Codec::JpegLs) {
         // The compressed frames of a multi-frame file decode in parallel, kept in order.
         use rayon::prelude::*;
         let frames: Vec<DecodedPixelData<'static>> = (0..s.frames)

@@ -13,6 +13,8 @@ pub enum Codec {
     Jpeg,
     /// OpenJPEG (C, compiled by `openjpeg-sys` with the `cc` crate).
     Jpeg2000,
+    /// CharLS (C++, compiled by `charls-sys` with cmake), lossless and near-lossless.
+    JpegLs,
 }
 
 /// Transfer syntaxes by UID (PS3.6 names) and how each is read; `None`: refused.
@@ -35,9 +37,9 @@ pub const TRANSFER_SYNTAXES: &[(&str, &str, Option<Codec>)] = &[
     ("1.2.840.10008.1.2.4.201", "High-Throughput JPEG 2000 Image Compression (Lossless Only)", Some(Codec::Jpeg2000)),
     ("1.2.840.10008.1.2.4.202", "High-Throughput JPEG 2000 with RPCL Options Image Compression (Lossless Only)", Some(Codec::Jpeg2000)),
     ("1.2.840.10008.1.2.4.203", "High-Throughput JPEG 2000 Image Compression", Some(Codec::Jpeg2000)),
+    ("1.2.840.10008.1.2.4.80", "JPEG-LS Lossless Image Compression", Some(Codec::JpegLs)),
+    ("1.2.840.10008.1.2.4.81", "JPEG-LS Lossy (Near-Lossless) Image Compression", Some(Codec::JpegLs)),
     ("1.2.840.10008.1.2.1.98", "Encapsulated Uncompressed Explicit VR Little Endian", None),
-    ("1.2.840.10008.1.2.4.80", "JPEG-LS Lossless Image Compression", None),
-    ("1.2.840.10008.1.2.4.81", "JPEG-LS Lossy (Near-Lossless) Image Compression", None),
     ("1.2.840.10008.1.2.4.92", "JPEG 2000 Part 2 Multi-component Image Compression (Lossless Only)", None),
     ("1.2.840.10008.1.2.4.93", "JPEG 2000 Part 2 Multi-component Image Compression", None),
     ("1.2.840.10008.1.2.4.94", "JPIP Referenced", None),
@@ -54,21 +56,17 @@ pub const TRANSFER_SYNTAXES: &[(&str, &str, Option<Codec>)] = &[
     ("1.2.840.10008.1.2.8.1", "Deflated Image Frame Compression", None),
 ];
 
+/// What the refusals say is read.
+const EXPECTED: &str = "uncompressed, deflated, RLE, JPEG baseline/extended/lossless, JPEG-LS or JPEG 2000";
+
 /// How the transfer syntax `uid` is read, or why it is refused (one line naming it and its UID).
 pub fn codec_of(uid: &str) -> Result<Codec, String> {
     // A file without one in its meta group is read as explicit VR little endian, as the parser does.
     let uid = if uid.is_empty() { "1.2.840.10008.1.2.1" } else { uid };
     match TRANSFER_SYNTAXES.iter().find(|t| t.0 == uid) {
         Some((_, _, Some(codec))) => Ok(*codec),
-        Some((_, name, None)) => {
-            let why = if name.starts_with("JPEG-LS") { " (its decoder, CharLS, needs cmake to build)" } else { "" };
-            Err(format!(
-                "transfer syntax {name} ({uid}) is not supported{why}; expected uncompressed, deflated, RLE, JPEG baseline/extended/lossless or JPEG 2000"
-            ))
-        }
-        None => Err(format!(
-            "transfer syntax {uid} is not one this loader knows; expected uncompressed, deflated, RLE, JPEG baseline/extended/lossless or JPEG 2000"
-        )),
+        Some((_, name, None)) => Err(format!("transfer syntax {name} ({uid}) is not supported; expected {EXPECTED}")),
+        None => Err(format!("transfer syntax {uid} is not one this loader knows; expected {EXPECTED}")),
     }
 }
 

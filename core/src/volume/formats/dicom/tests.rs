@@ -200,12 +200,78 @@ fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
     assert_eq!(f.values[0], -2016.0 - 1024.0);
 }
 
+/// JPEG-LS through CharLS: pydicom's lossless MR_small is MR_small's voxels exactly; the
+/// near-lossless files made by data/dicom-tests/make_jpeg_ls.py (NEAR 3) are within 3 of them,
+/// and pydicom's own near-lossless files (NEAR 2) give what pydicom (pyjpegls) decodes.
 #[test]
-fn jpeg_ls_and_unknown_syntaxes_are_refused_by_name() {
+fn jpeg_ls_lossless_is_exact_and_near_lossless_within_near() {
+    let plain = open("MR_small.dcm");
+    let f = open("MR_small_jpeg_ls_lossless.dcm");
+    assert_eq!((f.dims, f.stored_type, f.spacing), (plain.dims, ScalarType::I16, plain.spacing));
+    assert!(f.values == plain.values, "lossless: every voxel as MR_small's");
+    assert!(f.notes.iter().any(|n| n == "DICOM JPEG-LS Lossless Image Compression: decoded"), "{:?}", f.notes);
+    let near = open("mr_small_jpeg_ls_near3.dcm");
+    assert_eq!((near.dims, near.stored_type), (plain.dims, ScalarType::I16));
+    let worst = near.values.iter().zip(&plain.values).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    assert_eq!(worst, 3.0, "within NEAR 3, and lossy");
+    // pydicom decodes the same file to these.
+    assert_eq!(sum(&near), 2125343.0);
+    assert_eq!([near.values[0], near.values[1], near.values[4095]], [903.0, 1022.0, 863.0]);
+    assert!(near.notes.iter().any(|n| n == "DICOM JPEG-LS Lossy (Near-Lossless) Image Compression: decoded"), "{:?}", near.notes);
+    for (name, dims, stored, max, total) in [
+        ("JPEGLSNearLossless_08.dcm", [10, 45, 1], ScalarType::U8, 255.0, 25000.0),
+        ("JPEGLSNearLossless_16.dcm", [10, 50, 1], ScalarType::U16, 65535.0, 6007250.0),
+    ] {
+        let f = open(name);
+        assert_eq!((f.dims, f.stored_type, f.min_max(), sum(&f)), (dims, stored, (0.0, max), total), "{name}");
+        assert_eq!((f.values[0], f.values[f.values.len() - 1]), (max, 0.0), "{name}");
+    }
+    // Colour: the bars as three scans, one per component (interleave mode 0), lossless.
+    let (_d, p) = alone("sc_rgb_jls_planar.dcm");
+    assert_bars(&load_scalar(&p, &LoadLimits::default()).unwrap().unwrap(), 0);
+}
+
+/// The JPEG-LS frame header is read before CharLS allocates what it says.
+#[test]
+fn jpeg_ls_frame_headers_that_disagree_with_the_dicom_header_are_refused() {
     let (_dir, p) = alone("MR_small_jpeg_ls_lossless.dcm");
-    let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
-    assert!(msg.contains("transfer syntax JPEG-LS Lossless Image Compression (1.2.840.10008.1.2.4.80) is not supported"), "{msg}");
-    // The same file naming a syntax nobody knows (same length UID).
+    let good = std::fs::read(&p).unwrap();
+    // SOF55: FF F7, length, P, Y (2 bytes), X (2 bytes), Nf.
+    let sof = good.windows(2).position(|w| w == [0xFF, 0xF7]).unwrap();
+    assert_eq!(good[sof + 4..sof + 10], [16, 0, 64, 0, 64, 1]);
+    let cases: [(usize, &[u8], &str); 4] = [
+        (5, &[0xFF, 0xFF], "the JPEG-LS frame is 64 x 65535 pixels, but Columns/Rows say 64 x 64"),
+        (7, &[0x40, 0x00], "the JPEG-LS frame is 16384 x 64 pixels"),
+        (4, &[8], "the JPEG-LS frame has 8-bit samples, which do not fill BitsAllocated 16 (expected 9 to 16)"),
+        (2, &[0xFF, 0xF0], "its segment runs past the frame"),
+    ];
+    for (at, bytes, want) in cases {
+        let mut b = good.clone();
+        b[sof + at..sof + at + bytes.len()].copy_from_slice(bytes);
+        std::fs::write(&p, b).unwrap();
+        let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
+        assert!(msg.contains(want) && msg.contains("fragment 1: "), "{msg}");
+    }
+    // Corrupt scan data: CharLS's error, in one line.
+    let mut b = good.clone();
+    let n = b.len();
+    for x in &mut b[n - 3000..n - 2000] {
+        *x ^= 0x5A;
+    }
+    std::fs::write(&p, b).unwrap();
+    if let Err(e) = load_scalar(&p, &LoadLimits::default()).unwrap() {
+        let msg = e.to_string();
+        assert!(msg.contains("MR_small_jpeg_ls_lossless.dcm") && !msg.contains('\n'), "{msg}");
+    }
+    let stream = [0xFF, 0xD8, 0xFF, 0xDA, 0, 8, 1, 1, 0, 0, 0, 0];
+    assert_eq!(jls_header(&stream).unwrap_err(), "a JPEG-LS scan (SOS) before its frame header (SOF55)");
+    assert!(jls_header(&[0xFF, 0xD8, 0xFF, 0xC3, 0, 2]).unwrap_err().contains("a JPEG frame header (FFC3)"));
+}
+
+#[test]
+fn unknown_and_unsupported_syntaxes_are_refused_by_name() {
+    let (_dir, p) = alone("MR_small_jpeg_ls_lossless.dcm");
+    // The file naming a syntax nobody knows (same length UID).
     let mut b = std::fs::read(&p).unwrap();
     let uid = b"1.2.840.10008.1.2.4.80";
     let at = b.windows(uid.len()).position(|w| w == uid).unwrap();
@@ -214,10 +280,11 @@ fn jpeg_ls_and_unknown_syntaxes_are_refused_by_name() {
     let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
     assert!(msg.contains("transfer syntax 1.2.840.10008.1.2.4.99 is not one this loader knows"), "{msg}");
     assert_eq!(codec_of("1.2.840.10008.1.2.4.70"), Ok(Codec::Jpeg));
+    assert_eq!(codec_of("1.2.840.10008.1.2.4.81"), Ok(Codec::JpegLs));
     assert!(
-        codec_of("1.2.840.10008.1.2.4.81")
+        codec_of("1.2.840.10008.1.2.4.110")
             .unwrap_err()
-            .contains("JPEG-LS Lossy (Near-Lossless) Image Compression (1.2.840.10008.1.2.4.81)")
+            .contains("transfer syntax JPEG XL Lossless (1.2.840.10008.1.2.4.110) is not supported")
     );
 }
 
