@@ -284,7 +284,8 @@ impl Palette {
 
 /// Reads the three tables: the descriptor's entry count (0 means 65536), first mapped value
 /// (signed for signed pixels) and bits per entry; the data hold 1 or 2 bytes an entry (8-bit
-/// entries packed, or each in a 16-bit word as some writers do). Segmented tables are refused.
+/// entries packed, or each in a 16-bit word as some writers do), or segments that expand to the
+/// table ([`expand_segmented`]).
 pub(super) fn palette_of(obj: &InMemDicomObject, signed: bool, bits: u16) -> Result<Palette, String> {
     let mut first = None;
     let mut rgb: [Vec<u8>; 3] = Default::default();
@@ -302,15 +303,26 @@ pub(super) fn palette_of(obj: &InMemDicomObject, signed: bool, bits: u16) -> Res
         if *first.get_or_insert(f) != f {
             return Err(format!("{colour}PaletteColorLookupTableDescriptor's first mapped value {f} differs from the red table's"));
         }
+        // 16-bit entries scale down to 8 bits; 8-bit entries kept in 16-bit words are as they are.
+        let to_8 = |v: u16| if nominal == 16 { (v as f32 / 257.0).round() as u8 } else { v.min(255) as u8 };
         let Some(e) = obj.element_opt(data_tag).ok().flatten() else {
-            return Err(if obj.element_opt(seg_tag).ok().flatten().is_some() {
-                format!(
-                    "Segmented{colour}PaletteColorLookupTableData ({:04X},{:04X}): segmented palettes are not supported; expected {colour}PaletteColorLookupTableData ({:04X},{:04X})",
-                    seg_tag.0, seg_tag.1, data_tag.0, data_tag.1
-                )
+            let Some(seg) = obj.element_opt(seg_tag).ok().flatten() else {
+                return Err(format!("no {colour}PaletteColorLookupTableData ({:04X},{:04X}) for PALETTE COLOR", data_tag.0, data_tag.1));
+            };
+            let name = format!("Segmented{colour}PaletteColorLookupTableData ({:04X},{:04X})", seg_tag.0, seg_tag.1);
+            let bytes = seg.to_bytes().map_err(|e| format!("cannot read {name}: {e}"))?;
+            // Items of the entries' size: bytes for 8-bit entries, little-endian words for 16-bit.
+            let items: Vec<u16> = if nominal == 8 {
+                bytes.iter().map(|&b| b as u16).collect()
             } else {
-                format!("no {colour}PaletteColorLookupTableData ({:04X},{:04X}) for PALETTE COLOR", data_tag.0, data_tag.1)
-            });
+                bytes.chunks_exact(2).map(|w| u16::from_le_bytes([w[0], w[1]])).collect()
+            };
+            let table = expand_segmented(&items, nominal != 8, count).map_err(|e| format!("{name}: {e}"))?;
+            rgb[c] = table.into_iter().map(to_8).collect();
+            if rgb[c].len() != rgb[0].len() {
+                return Err(format!("the {colour} palette has {} entries, the red one {}", rgb[c].len(), rgb[0].len()));
+            }
+            continue;
         };
         let bytes = e.to_bytes().map_err(|e| format!("cannot read {colour}PaletteColorLookupTableData: {e}"))?;
         // 1 or 2 bytes an entry (one padding byte of an odd count allowed).
@@ -330,14 +342,7 @@ pub(super) fn palette_of(obj: &InMemDicomObject, signed: bool, bits: u16) -> Res
         rgb[c] = if per == 1 {
             bytes[..count].to_vec()
         } else {
-            bytes
-                .chunks_exact(2)
-                .map(|w| {
-                    let v = u16::from_le_bytes([w[0], w[1]]);
-                    // 16-bit entries scale down; 8-bit entries kept in 16-bit words are as they are.
-                    if nominal == 16 { (v as f32 / 257.0).round() as u8 } else { v.min(255) as u8 }
-                })
-                .collect()
+            bytes.chunks_exact(2).map(|w| to_8(u16::from_le_bytes([w[0], w[1]]))).collect()
         };
         if rgb[c].len() != rgb[0].len() {
             return Err(format!("the {colour} palette has {} entries, the red one {}", rgb[c].len(), rgb[0].len()));

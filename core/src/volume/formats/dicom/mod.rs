@@ -17,7 +17,7 @@
 //! consecutive slice positions along the normal; uneven, missing and tilted slices are warnings
 //! ([`geometry`], notes that start with `warning: `), slices that coincide an error. A single
 //! slice takes SliceThickness (else 1) as its z spacing. PALETTE COLOR images go through their
-//! lookup tables into RGBA8 ([`colour`]).
+//! lookup tables, plain or segmented ([`segmented`]), into RGBA8 ([`colour`]).
 //!
 //! A multi-frame file (NumberOfFrames > 1) is a volume of its own: its frames are the slices,
 //! placed by the ImagePositionPatient of each frame's PlanePositionSequence in the
@@ -58,6 +58,7 @@ mod geometry;
 mod header;
 mod jpegls;
 mod pixels;
+mod segmented;
 mod series;
 mod syntax;
 #[cfg(test)]
@@ -68,6 +69,7 @@ pub use header::is_dicom_file;
 use header::*;
 use jpegls::*;
 use pixels::*;
+use segmented::expand_segmented;
 use series::folder_of;
 pub use series::{SeriesInfo, choose_series, list_series, listing, pick, shown};
 use syntax::*;

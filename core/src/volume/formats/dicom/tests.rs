@@ -798,6 +798,58 @@ fn palette_colour_through_its_tables() {
     assert_eq!([rgb(0), rgb(2), rgb(5), rgb(15)], [[0, 255, 128], [10, 245, 128], [40, 215, 128], [140, 115, 128]]);
 }
 
+/// Segmented tables (PS3.3 C.7.9.2) with discrete, linear and indirect segments, 16-bit and
+/// 8-bit (data/dicom-tests/make_segmented_palette.py): the colours pydicom's apply_color_lut
+/// gives, 16-bit entries scaled to 8 bits as unsegmented ones are.
+#[test]
+fn segmented_palettes_expand_as_pydicom_expands_them() {
+    let wide: [[u16; 3]; 16] = [
+        [0, 65535, 0],
+        [9362, 61166, 4000],
+        [18724, 56797, 8000],
+        [28086, 52428, 12000],
+        [37449, 48059, 16000],
+        [46811, 43690, 20000],
+        [56173, 39321, 24000],
+        [65535, 34952, 28000],
+        [0, 30583, 32000],
+        [9362, 26214, 36000],
+        [18724, 21845, 40000],
+        [28086, 17476, 44000],
+        [37449, 13107, 48000],
+        [46811, 8738, 52000],
+        [56173, 4369, 56000],
+        [65535, 0, 60000],
+    ];
+    let narrow: [[u8; 3]; 16] = [
+        [10, 255, 3],
+        [20, 238, 3],
+        [50, 221, 3],
+        [80, 204, 3],
+        [110, 187, 3],
+        [140, 170, 3],
+        [170, 153, 3],
+        [200, 136, 3],
+        [10, 119, 0],
+        [20, 102, 30],
+        [50, 85, 60],
+        [80, 68, 90],
+        [110, 51, 120],
+        [140, 34, 150],
+        [170, 17, 180],
+        [200, 0, 210],
+    ];
+    let wide_8: Vec<[u8; 3]> = wide.iter().map(|c| c.map(|v| (v as f32 / 257.0).round() as u8)).collect();
+    for (name, want) in [("sc_palette_segmented.dcm", wide_8), ("sc_palette_segmented8.dcm", narrow.to_vec())] {
+        let (_d, p) = alone(name);
+        let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let px = f.extras.rgba.unwrap();
+        let got: Vec<[u8; 3]> = px.iter().map(|p| [p[0], p[1], p[2]]).collect();
+        assert_eq!(got, want, "{name}");
+        assert!(f.notes.iter().any(|n| n.contains("through its 16-entry lookup tables")), "{:?}", f.notes);
+    }
+}
+
 /// A data set with the three palette descriptors (`count`, 0, 8), and their data or
 /// segmented data, parsed as the reader parses a file.
 fn palette_object(count: u16, data: Option<Vec<u8>>, segmented: bool) -> DefaultDicomObject {
@@ -825,9 +877,9 @@ fn palette_tables_count_zero_and_refusals() {
     let table: Vec<u8> = (0..65536u32).map(|v| (v >> 8) as u8).collect();
     let p = palette_of(&palette_object(0, Some(table), false), false, 16).unwrap();
     assert_eq!((p.rgb[0].len(), p.colour(0x1234), p.colour(70000)), (65536, [0x12; 3], [0xFF; 3]));
-    // Segmented tables are refused by name.
+    // Segmented tables that do not expand to the descriptor's count are refused by element.
     let e = palette_of(&palette_object(16, None, true), false, 8).unwrap_err();
-    assert!(e.starts_with("SegmentedRedPaletteColorLookupTableData (0028,1221): segmented palettes are not supported"), "{e}");
+    assert_eq!(e, "SegmentedRedPaletteColorLookupTableData (0028,1221): its segments expand to 0 entries; the descriptor says 16");
     let e = palette_of(&palette_object(16, Some(vec![0; 10]), false), false, 8).unwrap_err();
     assert!(e.contains("holds 10 bytes for 16 entries; expected 16 or 32"), "{e}");
     // First mapped value and clamping at both ends.
