@@ -28,8 +28,8 @@
 //! SpacingBetweenSlices (else SliceThickness, else 1), with a note.
 //!
 //! Transfer syntaxes ([`TRANSFER_SYNTAXES`]): implicit and explicit VR little endian, explicit VR
-//! big endian, deflated explicit VR little endian, RLE lossless, JPEG baseline, extended and
-//! lossless, JPEG-LS lossless and near-lossless (CharLS, after [`jpegls`] checks each frame's
+//! big endian, deflated explicit VR little endian, RLE lossless, JPEG baseline, extended (12-bit
+//! DCT through libjpeg-turbo, [`jpeg12`]) and lossless, JPEG-LS lossless and near-lossless (CharLS, after [`jpegls`] checks each frame's
 //! header against the DICOM one), JPEG 2000 (and HTJ2K, through the same OpenJPEG decoder). Any
 //! other is refused in one line naming it and its UID before the pixel data is read.
 //!
@@ -56,6 +56,7 @@ use super::{
 mod colour;
 mod geometry;
 mod header;
+mod jpeg12;
 mod jpegls;
 mod pixels;
 mod segmented;
@@ -67,6 +68,7 @@ mod tests;
 use colour::*;
 pub use header::is_dicom_file;
 use header::*;
+use jpeg12::decode_jpeg12;
 use jpegls::*;
 use pixels::*;
 use segmented::expand_segmented;
@@ -169,15 +171,15 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
     let first = chosen[0];
     let codec = codec_of(&first.transfer_syntax).map_err(|e| header_err(&first.path, e))?;
     for s in &chosen {
-        let dct = ["1.2.840.10008.1.2.4.50", "1.2.840.10008.1.2.4.51"].contains(&s.transfer_syntax.as_str());
-        if dct && s.bits_stored > 8 {
+        if is_dct(s) && (s.bits_stored > 12 || (s.bits_stored > 8 && s.samples != 1)) {
             return Err(header_err(
                 &s.path,
                 format!(
-                    "transfer syntax {} ({}) with BitsStored {} is not supported: jpeg-decoder reads 8-bit DCT JPEG only (12-bit JPEG extended is not)",
+                    "transfer syntax {} ({}) with BitsStored {} and {} samples per pixel is not supported; DCT JPEG has 8-bit samples, or 12-bit greyscale ones",
                     syntax_name(&s.transfer_syntax),
                     s.transfer_syntax,
-                    s.bits_stored
+                    s.bits_stored,
+                    s.samples
                 ),
             ));
         }

@@ -198,6 +198,25 @@ pub(super) fn decode(s: &Slice, codec: Codec) -> Result<Decoded, FormatError> {
             .collect::<Result<_, _>>()?;
         return Ok(Decoded::Cells(frames.concat()));
     }
+    if codec == Codec::Jpeg && is_dct(s) && s.bits_stored > 8 {
+        // 12-bit DCT: libjpeg-turbo, one frame per fragment (or a single frame in its fragments).
+        let e = obj.element(PIXEL_DATA).map_err(|e| header_err(&s.path, format!("no PixelData: {e}")))?;
+        let fragments = e.fragments().ok_or_else(|| header_err(&s.path, "JPEG PixelData that is not encapsulated"))?;
+        let frames: Vec<std::borrow::Cow<[u8]>> = if fragments.len() == s.frames as usize {
+            fragments.iter().map(|f| std::borrow::Cow::Borrowed(&f[..])).collect()
+        } else if s.frames == 1 {
+            vec![std::borrow::Cow::Owned(fragments.concat())]
+        } else {
+            return Err(header_err(&s.path, format!("{} JPEG fragments for {} frames", fragments.len(), s.frames)));
+        };
+        use rayon::prelude::*;
+        let decoded: Vec<Vec<u16>> = frames
+            .par_iter()
+            .enumerate()
+            .map(|(k, f)| decode_jpeg12(f, s.columns, s.rows).map_err(|e| header_err(&s.path, format!("frame {}: {e}", k + 1))))
+            .collect::<Result<_, _>>()?;
+        return Ok(Decoded::Cells(decoded.iter().flatten().flat_map(|v| v.to_le_bytes()).collect()));
+    }
     if codec == Codec::JpegLs {
         // CharLS allocates what the stream's own header says: check it against Rows/Columns first.
         let e = obj.element(PIXEL_DATA).map_err(|e| header_err(&s.path, format!("no PixelData: {e}")))?;

@@ -9,7 +9,7 @@ pub enum Codec {
     Deflate,
     /// RLE, decoded here ([`rle_frame`]: 8, 16 and 32 bits; the registry's decoder has no 32).
     Rle,
-    /// `jpeg-decoder` (pure Rust).
+    /// `jpeg-decoder` (pure Rust); 12-bit DCT frames by libjpeg-turbo ([`super::jpeg12`]).
     Jpeg,
     /// OpenJPEG (C, compiled by `openjpeg-sys` with the `cc` crate).
     Jpeg2000,
@@ -68,6 +68,12 @@ pub fn codec_of(uid: &str) -> Result<Codec, String> {
         Some((_, name, None)) => Err(format!("transfer syntax {name} ({uid}) is not supported; expected {EXPECTED}")),
         None => Err(format!("transfer syntax {uid} is not one this loader knows; expected {EXPECTED}")),
     }
+}
+
+/// Whether `s` is in a DCT JPEG syntax (baseline or extended), whose 12-bit samples
+/// jpeg-decoder does not read.
+pub(super) fn is_dct(s: &super::Slice) -> bool {
+    ["1.2.840.10008.1.2.4.50", "1.2.840.10008.1.2.4.51"].contains(&s.transfer_syntax.as_str())
 }
 
 /// The PS3.6 name of a transfer syntax (its UID when unknown).

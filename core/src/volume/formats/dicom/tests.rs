@@ -186,13 +186,27 @@ fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
         assert!((f.values[i] - want).abs() <= 2.0, "voxel {i}: {} against {want}", f.values[i]);
     }
     assert!(f.notes.iter().any(|n| n == "DICOM JPEG Baseline (Process 1): decoded"), "{:?}", f.notes);
-    // JPEG extended with 12-bit samples: jpeg-decoder has no 12-bit DCT; refused by name.
+    // JPEG extended with 12-bit samples, through libjpeg-turbo. pydicom (with pylibjpeg-libjpeg,
+    // another IDCT) gives the same range and samples, the sum 3770427: the two differ by 1 in 3612
+    // of the 262144 pixels (67 dB), none by more.
+    let f = open("JPGExtended.dcm");
+    assert_eq!((f.dims, f.stored_type, f.spacing), ([256, 1024, 1], ScalarType::U16, [2.26, 2.26, 1.0]));
+    assert_eq!(f.min_max(), (0.0, 264.0));
+    assert!((sum(&f) - 3770427.0).abs() <= 3612.0, "{}", sum(&f));
+    let at = |i: usize| f.values[i];
+    assert_eq!([at(0), at(1), at(1000), at(128 * 256 + 128), at(512 * 256 + 100), at(262143)], [1.0, 1.0, 1.0, 20.0, 25.0, 1.0]);
+    // libjpeg-turbo 3.1's own output, so a change of decoder shows.
+    assert_eq!(sum(&f), 3767007.0);
+    assert!(f.notes.iter().any(|n| n == "DICOM JPEG Extended (Process 2 & 4): decoded"), "{:?}", f.notes);
+    // A 12-bit frame header that disagrees with Rows: refused before libjpeg-turbo allocates.
     let (_dir, p) = alone("JPGExtended.dcm");
+    let mut b = std::fs::read(&p).unwrap();
+    let sof = b.windows(2).position(|w| w == [0xFF, 0xC1]).unwrap();
+    assert_eq!(b[sof + 4], 12, "precision");
+    b[sof + 5..sof + 7].copy_from_slice(&[0xFF, 0xFF]);
+    std::fs::write(&p, b).unwrap();
     let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "JPGExtended.dcm");
-    assert!(
-        msg.contains("transfer syntax JPEG Extended (Process 2 & 4) (1.2.840.10008.1.2.4.51) with BitsStored 12 is not supported"),
-        "{msg}"
-    );
+    assert!(msg.contains("frame 1: "), "{msg}");
     // JPEG 2000 (lossy syntax), 14 bits stored, signed, RescaleIntercept -1024.
     let f = open("693_J2KI.dcm");
     assert_eq!((f.dims, f.stored_type), ([512, 512, 1], ScalarType::I16));
