@@ -102,3 +102,20 @@ fn every_refused_form_is_one_line_naming_the_file_and_the_value() {
     let msg = load(&p).map(|v| v.dims).unwrap_err().to_string();
     assert!(msg.contains("sc_rgb_planar1.dcm") && !msg.contains('\n'), "{msg}");
 }
+
+/// The last encodings and forms of issue 26, as the workbench and the CLI open them: JPEG-LS
+/// (CharLS) is MR_small's voxels exactly, 12-bit JPEG extended (libjpeg-turbo) opens as u16
+/// data, and a segmented palette opens as RGBA with pydicom's colours.
+#[test]
+fn jpeg_ls_12_bit_jpeg_and_segmented_palettes_open() {
+    let plain = open("MR_small.dcm");
+    let jls = open("MR_small_jpeg_ls_lossless.dcm");
+    assert!(jls.scalar_data() == plain.scalar_data(), "JPEG-LS lossless: the same voxels");
+    let near = open("mr_small_jpeg_ls_near3.dcm");
+    let (a, b) = (near.scalar_data().unwrap(), plain.scalar_data().unwrap());
+    assert!(a.values.iter().zip(&b.values).all(|(x, y)| (x - y).abs() <= 3.0), "within NEAR 3");
+    let ext = open("JPGExtended.dcm");
+    assert_eq!((ext.dims, ext.data_range()), ([256, 1024, 1], Some([0.0, 264.0])));
+    let pal = open("sc_palette_segmented8.dcm");
+    assert_eq!((pal.kind_name(), pal.get(0, 0, 0), pal.get(3, 3, 0)), ("RGBA8", [10, 255, 3, 153], [200, 0, 210, 84]));
+}

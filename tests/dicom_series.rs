@@ -117,3 +117,15 @@ fn palette_colour_opens_as_an_rgba_volume_with_the_tables_colours() {
     let v = load(&dir.path().join("sc_palette16.dcm").display().to_string()).unwrap();
     assert_eq!(v.get(1, 1, 0), [40, 215, 128, 153]);
 }
+
+/// The listing comes with the volume, from the pass that read the folder (the workbench's picker
+/// shows it without reading the headers again); other sources have none.
+#[test]
+fn the_volume_carries_its_folders_series() {
+    let v = load(data("series/two").to_str().unwrap()).unwrap();
+    let numbers: Vec<(usize, [u32; 3])> = v.dicom_series.iter().map(|s| (s.number, s.dims)).collect();
+    assert_eq!(numbers, [(1, [8, 8, 2]), (2, [8, 8, 4]), (3, [4, 4, 1])]);
+    let one = load(data("series/two/c1.dcm").to_str().unwrap()).unwrap();
+    assert_eq!((one.dims, one.dicom_series.len()), ([4, 4, 1], 3));
+    assert!(load("builtin:house64").unwrap().dicom_series.is_empty());
+}

@@ -28,9 +28,9 @@ fn the_picker_opens_the_series_clicked_and_a_failed_one_keeps_the_volume() {
     let dims = |h: &egui_kittest::Harness<'_, volwb::app::WorkbenchApp>| h.state().volumes.info.as_ref().map(|i| i.dims);
     assert_eq!(dims(&harness), Some([8, 8, 4]), "the largest series opens");
     assert_eq!((harness.state().volumes.series.list.len(), harness.state().volumes.series.shown), (3, Some(2)));
-    // The load, and the listing of the new volume's folder that follows it
-    // (a busy machine takes a while: step, never run(), until both are done).
-    let idle = |app: &volwb::app::WorkbenchApp| app.volumes.loader.in_progress().is_none() && !app.volumes.series.listing();
+    // The load, which lists the new volume's folder as it reads it
+    // (a busy machine takes a while: step, never run(), until it is done).
+    let idle = |app: &volwb::app::WorkbenchApp| app.volumes.loader.in_progress().is_none();
     harness.get_by_label("DICOM series").click();
     harness.run();
     harness.get_by_label("1: CT scout 8 x 8 x 2").click();

@@ -157,6 +157,7 @@ fn from_field(field: ScalarField, source: &str) -> Volume {
     volume.notes = field.notes;
     volume.display = field.extras.display;
     volume.orientation = field.extras.orientation;
+    volume.dicom_series = field.extras.dicom_series;
     volume
 }
 

@@ -117,6 +117,9 @@ pub struct Volume {
     /// Where the voxel axes point in the patient (LPS), when the file says: for the slice views'
     /// names and edge letters only; rendering stays in voxel axes (issue 25).
     pub orientation: Option<orientation::Orientation>,
+    /// The series of the DICOM folder it was read from, listed by the pass that read it (empty
+    /// for other sources): the workbench's series picker shows them without reading the folder again.
+    pub dicom_series: Vec<formats::dicom::SeriesInfo>,
 }
 
 /// The frames of a 4D scalar volume (SPEC §8 `time`): each frame's values,
@@ -172,6 +175,7 @@ impl Volume {
             frames: None,
             display: DisplayHints::default(),
             orientation: None,
+            dicom_series: Vec::new(),
         }
     }
 
@@ -191,6 +195,7 @@ impl Volume {
             frames: None,
             display: DisplayHints::default(),
             orientation: None,
+            dicom_series: Vec::new(),
         }
     }
 
@@ -217,6 +222,7 @@ impl Volume {
             frames: Some(std::sync::Arc::new(series)),
             display: DisplayHints::default(),
             orientation: None,
+            dicom_series: Vec::new(),
         }
     }
 
@@ -338,6 +344,7 @@ impl Volume {
         v.notes = self.notes.clone();
         v.display = self.display;
         v.orientation = self.orientation;
+        v.dicom_series = self.dicom_series.clone();
         v
     }
 

@@ -78,6 +78,7 @@ impl WorkbenchApp {
                     // The history sees the change on its next frame: undo goes back.
                     self.params = crate::first_image::starting_params(&volume, &self.params);
                 }
+                let listed = volume.dicom_series.clone();
                 let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
                 // The labels of the volume before are not this one's.
                 self.labels.spec = volume.labels.as_ref().map(|l| l.source.clone());
@@ -85,7 +86,7 @@ impl WorkbenchApp {
                 self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
                 self.volumes.load_error = self.volumes.fallback_error.take();
                 self.volumes.recent.add(&loaded.spec);
-                self.volumes.series.volume_loaded(&loaded.spec, self.load_synchronously);
+                self.volumes.series.volume_loaded(&loaded.spec, &listed);
                 self.finish_pending_preset(&loaded.spec, None);
                 // What `label_volume` says of the volume just shown (the
                 // preset's or the start-up parameters' own path, or none).

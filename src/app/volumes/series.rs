@@ -2,94 +2,27 @@
 //! several series, a combo box lists them and opens the chosen one (by its first file, so the
 //! recent list and a reload keep it; a failed load keeps the volume shown).
 //!
-//! The list is read off the UI thread once a DICOM volume has loaded (the files' headers again).
+//! The list comes with the volume ([`crate::volume::Volume::dicom_series`]): the loader groups the
+//! folder's files into series as it reads them, so nothing reads the headers again.
 
 use std::path::{Path, PathBuf};
 
 use crate::app::action::Action;
-use crate::app::background::{BackgroundTask, TaskError};
-use crate::volume::formats::FormatError;
 use crate::volume::formats::dicom::{self, SeriesInfo};
-
-/// Why the folder's series were not listed.
-#[derive(Debug, thiserror::Error)]
-enum SeriesError {
-    #[error(transparent)]
-    List(#[from] FormatError),
-    #[error(transparent)]
-    Task(#[from] TaskError),
-}
-
-/// What the listing found for one load.
-struct Listed {
-    spec: String,
-    series: Result<Vec<SeriesInfo>, FormatError>,
-}
 
 #[derive(Default)]
 pub struct SeriesPicker {
-    /// The series of the shown volume's folder (empty: not DICOM, or not listed yet).
+    /// The series of the shown volume's folder (empty: not DICOM).
     pub list: Vec<SeriesInfo>,
     /// The number of the series shown.
     pub shown: Option<usize>,
-    /// Why the folder could not be listed.
-    pub error: Option<String>,
-    task: Option<BackgroundTask<Listed>>,
-}
-
-/// Whether `spec` is a DICOM folder or file (what has series to list).
-fn is_dicom(spec: &str) -> bool {
-    let path = Path::new(spec);
-    if path.is_dir() {
-        return !crate::volume::formats::omezarr::is_store(path);
-    }
-    dicom::is_dicom_file(path)
 }
 
 impl SeriesPicker {
-    /// The volume `spec` was loaded: list its folder's series (on a worker; at once when `wait`).
-    pub fn volume_loaded(&mut self, spec: &str, wait: bool) {
-        self.task = None;
-        if !is_dicom(spec) {
-            *self = Self::default();
-            return;
-        }
-        let spec = spec.to_owned();
-        let task = BackgroundTask::spawn("series list", move || {
-            let series = dicom::list_series(Path::new(&spec));
-            Listed { spec, series }
-        });
-        if wait {
-            self.take(task.wait());
-        } else {
-            self.task = Some(task);
-        }
-    }
-
-    /// Whether a listing is still being read.
-    pub fn listing(&self) -> bool {
-        self.task.is_some()
-    }
-
-    /// Takes the listing when it has finished.
-    pub fn poll(&mut self) {
-        if let Some(outcome) = self.task.as_ref().and_then(BackgroundTask::poll) {
-            self.task = None;
-            self.take(outcome);
-        }
-    }
-
-    fn take(&mut self, outcome: Result<Listed, TaskError>) {
-        match outcome.map_err(SeriesError::from).and_then(|l| Ok((l.spec, l.series?))) {
-            Ok((spec, list)) => {
-                self.shown = dicom::shown(&list, Path::new(&spec)).map(|s| s.number);
-                self.list = list;
-                self.error = None;
-            }
-            Err(e) => {
-                *self = Self { error: Some(e.to_string()), ..Self::default() };
-            }
-        }
+    /// The volume `spec` was loaded with the series `list` of its folder (empty when not DICOM).
+    pub fn volume_loaded(&mut self, spec: &str, list: &[SeriesInfo]) {
+        self.shown = dicom::shown(list, Path::new(spec)).map(|s| s.number);
+        self.list = list.to_vec();
     }
 
     /// The file that opens series `number`.
@@ -100,7 +33,6 @@ impl SeriesPicker {
 
 /// The combo box, when there is more than one series; the action opens the chosen one.
 pub fn ui(picker: &mut SeriesPicker, ui: &mut egui::Ui) -> Option<Action> {
-    picker.poll();
     if picker.list.len() < 2 {
         return None;
     }
@@ -149,15 +81,17 @@ mod tests {
 
     #[test]
     fn a_folder_of_three_series_lists_them_and_knows_the_one_shown() {
+        let load = |spec: &str| crate::volume::load::load(spec).unwrap();
         let mut p = SeriesPicker::default();
-        p.volume_loaded(&two(), true);
-        assert_eq!((p.list.len(), p.shown, p.error.as_deref()), (3, Some(2), None));
+        p.volume_loaded(&two(), &load(&two()).dicom_series);
+        assert_eq!((p.list.len(), p.shown), (3, Some(2)));
         assert_eq!(short(&p.list[0]), "1: CT scout 8 x 8 x 2");
         assert_eq!(p.file_of(3), Some(Path::new(&two()).join("c1.dcm")));
-        p.volume_loaded(&format!("{}/c1.dcm", two()), true);
+        let c1 = format!("{}/c1.dcm", two());
+        p.volume_loaded(&c1, &load(&c1).dicom_series);
         assert_eq!(p.shown, Some(3));
         // Not DICOM: no list.
-        p.volume_loaded("builtin:house64", true);
+        p.volume_loaded("builtin:house64", &load("builtin:house64").dicom_series);
         assert!(p.list.is_empty() && p.shown.is_none());
     }
 }

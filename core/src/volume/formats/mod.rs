@@ -154,6 +154,8 @@ pub struct FieldExtras {
     pub rgba: Option<Vec<crate::volume::Voxel>>,
     /// Where the voxel axes point in the patient, when the header says ([`crate::volume::orientation`]).
     pub orientation: Option<crate::volume::orientation::Orientation>,
+    /// DICOM: every series of the folder, as the loader grouped them ([`dicom::SeriesInfo`]).
+    pub dicom_series: Vec<dicom::SeriesInfo>,
 }
 
 impl ScalarField {

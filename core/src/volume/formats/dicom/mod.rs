@@ -296,7 +296,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
             notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
         }
         notes.push(series_note(multi_frame, first, uid, planes.len()));
-        let extras = FieldExtras { rgba: Some(rgba), orientation, ..FieldExtras::default() };
+        let extras = FieldExtras { rgba: Some(rgba), orientation, dicom_series: listed.clone(), ..FieldExtras::default() };
         return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
     }
     // Decoding and conversion run in parallel (rayon), each plane into its own place in `values`,
@@ -342,7 +342,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
             notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
         }
         notes.push(series_note(multi_frame, first, uid, planes.len()));
-        let extras = FieldExtras { rgba: Some(rgba), orientation, ..FieldExtras::default() };
+        let extras = FieldExtras { rgba: Some(rgba), orientation, dicom_series: listed.clone(), ..FieldExtras::default() };
         return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
     }
     if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
@@ -355,7 +355,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
     if first.bits == 1 {
         notes.push("BitsAllocated 1: packed bits read as 0 and 1".into());
     }
-    let mut extras = FieldExtras { orientation, ..FieldExtras::default() };
+    let mut extras = FieldExtras { orientation, dicom_series: listed.clone(), ..FieldExtras::default() };
     if let (Some((padded, kept)), Some((value, limit))) = (padding_of(&planes, &values, per_slice), first.padding) {
         let what = match limit {
             Some(l) => format!("PixelPaddingValue {value} to PixelPaddingRangeLimit {l}"),
