@@ -17,7 +17,7 @@
 //! consecutive slice positions along the normal; uneven, missing and tilted slices are warnings
 //! ([`geometry`], notes that start with `warning: `), slices that coincide an error. A single
 //! slice takes SliceThickness (else 1) as its z spacing. PALETTE COLOR images go through their
-//! lookup tables into RGBA8 ([`colour`]).
+//! lookup tables, plain or segmented ([`segmented`]), into RGBA8 ([`colour`]).
 //!
 //! A multi-frame file (NumberOfFrames > 1) is a volume of its own: its frames are the slices,
 //! placed by the ImagePositionPatient of each frame's PlanePositionSequence in the
@@ -28,10 +28,10 @@
 //! SpacingBetweenSlices (else SliceThickness, else 1), with a note.
 //!
 //! Transfer syntaxes ([`TRANSFER_SYNTAXES`]): implicit and explicit VR little endian, explicit VR
-//! big endian, deflated explicit VR little endian, RLE lossless, JPEG baseline, extended and
-//! lossless, JPEG 2000 (and HTJ2K, through the same OpenJPEG decoder). Any other is refused in
-//! one line naming it and its UID before the pixel data is read (JPEG-LS: its decoder, CharLS,
-//! needs cmake to build).
+//! big endian, deflated explicit VR little endian, RLE lossless, JPEG baseline, extended (12-bit
+//! DCT through libjpeg-turbo, [`jpeg12`]) and lossless, JPEG-LS lossless and near-lossless (CharLS, after [`jpegls`] checks each frame's
+//! header against the DICOM one), JPEG 2000 (and HTJ2K, through the same OpenJPEG decoder). Any
+//! other is refused in one line naming it and its UID before the pixel data is read.
 //!
 //! Pixel formats: BitsAllocated 1 (packed bits, read as 0 and 1), 8, 16 or 32 with
 //! PixelRepresentation 0 (unsigned) or 1 (signed), one sample per pixel. A value is the BitsStored
@@ -56,7 +56,10 @@ use super::{
 mod colour;
 mod geometry;
 mod header;
+mod jpeg12;
+mod jpegls;
 mod pixels;
+mod segmented;
 mod series;
 mod syntax;
 #[cfg(test)]
@@ -65,7 +68,10 @@ mod tests;
 use colour::*;
 pub use header::is_dicom_file;
 use header::*;
+use jpeg12::decode_jpeg12;
+use jpegls::*;
 use pixels::*;
+use segmented::expand_segmented;
 use series::folder_of;
 pub use series::{SeriesInfo, choose_series, list_series, listing, pick, shown};
 use syntax::*;
@@ -165,15 +171,15 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
     let first = chosen[0];
     let codec = codec_of(&first.transfer_syntax).map_err(|e| header_err(&first.path, e))?;
     for s in &chosen {
-        let dct = ["1.2.840.10008.1.2.4.50", "1.2.840.10008.1.2.4.51"].contains(&s.transfer_syntax.as_str());
-        if dct && s.bits_stored > 8 {
+        if is_dct(s) && (s.bits_stored > 12 || (s.bits_stored > 8 && s.samples != 1)) {
             return Err(header_err(
                 &s.path,
                 format!(
-                    "transfer syntax {} ({}) with BitsStored {} is not supported: jpeg-decoder reads 8-bit DCT JPEG only (12-bit JPEG extended is not)",
+                    "transfer syntax {} ({}) with BitsStored {} and {} samples per pixel is not supported; DCT JPEG has 8-bit samples, or 12-bit greyscale ones",
                     syntax_name(&s.transfer_syntax),
                     s.transfer_syntax,
-                    s.bits_stored
+                    s.bits_stored,
+                    s.samples
                 ),
             ));
         }
@@ -290,7 +296,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
             notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
         }
         notes.push(series_note(multi_frame, first, uid, planes.len()));
-        let extras = FieldExtras { rgba: Some(rgba), orientation, ..FieldExtras::default() };
+        let extras = FieldExtras { rgba: Some(rgba), orientation, dicom_series: listed.clone(), ..FieldExtras::default() };
         return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
     }
     // Decoding and conversion run in parallel (rayon), each plane into its own place in `values`,
@@ -336,7 +342,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
             notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
         }
         notes.push(series_note(multi_frame, first, uid, planes.len()));
-        let extras = FieldExtras { rgba: Some(rgba), orientation, ..FieldExtras::default() };
+        let extras = FieldExtras { rgba: Some(rgba), orientation, dicom_series: listed.clone(), ..FieldExtras::default() };
         return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
     }
     if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
@@ -349,7 +355,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
     if first.bits == 1 {
         notes.push("BitsAllocated 1: packed bits read as 0 and 1".into());
     }
-    let mut extras = FieldExtras { orientation, ..FieldExtras::default() };
+    let mut extras = FieldExtras { orientation, dicom_series: listed.clone(), ..FieldExtras::default() };
     if let (Some((padded, kept)), Some((value, limit))) = (padding_of(&planes, &values, per_slice), first.padding) {
         let what = match limit {
             Some(l) => format!("PixelPaddingValue {value} to PixelPaddingRangeLimit {l}"),

@@ -186,13 +186,27 @@ fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
         assert!((f.values[i] - want).abs() <= 2.0, "voxel {i}: {} against {want}", f.values[i]);
     }
     assert!(f.notes.iter().any(|n| n == "DICOM JPEG Baseline (Process 1): decoded"), "{:?}", f.notes);
-    // JPEG extended with 12-bit samples: jpeg-decoder has no 12-bit DCT; refused by name.
+    // JPEG extended with 12-bit samples, through libjpeg-turbo. pydicom (with pylibjpeg-libjpeg,
+    // another IDCT) gives the same range and samples, the sum 3770427: the two differ by 1 in 3612
+    // of the 262144 pixels (67 dB), none by more.
+    let f = open("JPGExtended.dcm");
+    assert_eq!((f.dims, f.stored_type, f.spacing), ([256, 1024, 1], ScalarType::U16, [2.26, 2.26, 1.0]));
+    assert_eq!(f.min_max(), (0.0, 264.0));
+    assert!((sum(&f) - 3770427.0).abs() <= 3612.0, "{}", sum(&f));
+    let at = |i: usize| f.values[i];
+    assert_eq!([at(0), at(1), at(1000), at(128 * 256 + 128), at(512 * 256 + 100), at(262143)], [1.0, 1.0, 1.0, 20.0, 25.0, 1.0]);
+    // libjpeg-turbo 3.1's own output, so a change of decoder shows.
+    assert_eq!(sum(&f), 3767007.0);
+    assert!(f.notes.iter().any(|n| n == "DICOM JPEG Extended (Process 2 & 4): decoded"), "{:?}", f.notes);
+    // A 12-bit frame header that disagrees with Rows: refused before libjpeg-turbo allocates.
     let (_dir, p) = alone("JPGExtended.dcm");
+    let mut b = std::fs::read(&p).unwrap();
+    let sof = b.windows(2).position(|w| w == [0xFF, 0xC1]).unwrap();
+    assert_eq!(b[sof + 4], 12, "precision");
+    b[sof + 5..sof + 7].copy_from_slice(&[0xFF, 0xFF]);
+    std::fs::write(&p, b).unwrap();
     let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "JPGExtended.dcm");
-    assert!(
-        msg.contains("transfer syntax JPEG Extended (Process 2 & 4) (1.2.840.10008.1.2.4.51) with BitsStored 12 is not supported"),
-        "{msg}"
-    );
+    assert!(msg.contains("frame 1: "), "{msg}");
     // JPEG 2000 (lossy syntax), 14 bits stored, signed, RescaleIntercept -1024.
     let f = open("693_J2KI.dcm");
     assert_eq!((f.dims, f.stored_type), ([512, 512, 1], ScalarType::I16));
@@ -200,12 +214,78 @@ fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
     assert_eq!(f.values[0], -2016.0 - 1024.0);
 }
 
+/// JPEG-LS through CharLS: pydicom's lossless MR_small is MR_small's voxels exactly; the
+/// near-lossless files made by data/dicom-tests/make_jpeg_ls.py (NEAR 3) are within 3 of them,
+/// and pydicom's own near-lossless files (NEAR 2) give what pydicom (pyjpegls) decodes.
 #[test]
-fn jpeg_ls_and_unknown_syntaxes_are_refused_by_name() {
+fn jpeg_ls_lossless_is_exact_and_near_lossless_within_near() {
+    let plain = open("MR_small.dcm");
+    let f = open("MR_small_jpeg_ls_lossless.dcm");
+    assert_eq!((f.dims, f.stored_type, f.spacing), (plain.dims, ScalarType::I16, plain.spacing));
+    assert!(f.values == plain.values, "lossless: every voxel as MR_small's");
+    assert!(f.notes.iter().any(|n| n == "DICOM JPEG-LS Lossless Image Compression: decoded"), "{:?}", f.notes);
+    let near = open("mr_small_jpeg_ls_near3.dcm");
+    assert_eq!((near.dims, near.stored_type), (plain.dims, ScalarType::I16));
+    let worst = near.values.iter().zip(&plain.values).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    assert_eq!(worst, 3.0, "within NEAR 3, and lossy");
+    // pydicom decodes the same file to these.
+    assert_eq!(sum(&near), 2125343.0);
+    assert_eq!([near.values[0], near.values[1], near.values[4095]], [903.0, 1022.0, 863.0]);
+    assert!(near.notes.iter().any(|n| n == "DICOM JPEG-LS Lossy (Near-Lossless) Image Compression: decoded"), "{:?}", near.notes);
+    for (name, dims, stored, max, total) in [
+        ("JPEGLSNearLossless_08.dcm", [10, 45, 1], ScalarType::U8, 255.0, 25000.0),
+        ("JPEGLSNearLossless_16.dcm", [10, 50, 1], ScalarType::U16, 65535.0, 6007250.0),
+    ] {
+        let f = open(name);
+        assert_eq!((f.dims, f.stored_type, f.min_max(), sum(&f)), (dims, stored, (0.0, max), total), "{name}");
+        assert_eq!((f.values[0], f.values[f.values.len() - 1]), (max, 0.0), "{name}");
+    }
+    // Colour: the bars as three scans, one per component (interleave mode 0), lossless.
+    let (_d, p) = alone("sc_rgb_jls_planar.dcm");
+    assert_bars(&load_scalar(&p, &LoadLimits::default()).unwrap().unwrap(), 0);
+}
+
+/// The JPEG-LS frame header is read before CharLS allocates what it says.
+#[test]
+fn jpeg_ls_frame_headers_that_disagree_with_the_dicom_header_are_refused() {
     let (_dir, p) = alone("MR_small_jpeg_ls_lossless.dcm");
-    let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
-    assert!(msg.contains("transfer syntax JPEG-LS Lossless Image Compression (1.2.840.10008.1.2.4.80) is not supported"), "{msg}");
-    // The same file naming a syntax nobody knows (same length UID).
+    let good = std::fs::read(&p).unwrap();
+    // SOF55: FF F7, length, P, Y (2 bytes), X (2 bytes), Nf.
+    let sof = good.windows(2).position(|w| w == [0xFF, 0xF7]).unwrap();
+    assert_eq!(good[sof + 4..sof + 10], [16, 0, 64, 0, 64, 1]);
+    let cases: [(usize, &[u8], &str); 4] = [
+        (5, &[0xFF, 0xFF], "the JPEG-LS frame is 64 x 65535 pixels, but Columns/Rows say 64 x 64"),
+        (7, &[0x40, 0x00], "the JPEG-LS frame is 16384 x 64 pixels"),
+        (4, &[8], "the JPEG-LS frame has 8-bit samples, which do not fill BitsAllocated 16 (expected 9 to 16)"),
+        (2, &[0xFF, 0xF0], "its segment runs past the frame"),
+    ];
+    for (at, bytes, want) in cases {
+        let mut b = good.clone();
+        b[sof + at..sof + at + bytes.len()].copy_from_slice(bytes);
+        std::fs::write(&p, b).unwrap();
+        let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
+        assert!(msg.contains(want) && msg.contains("fragment 1: "), "{msg}");
+    }
+    // Corrupt scan data: CharLS's error, in one line.
+    let mut b = good.clone();
+    let n = b.len();
+    for x in &mut b[n - 3000..n - 2000] {
+        *x ^= 0x5A;
+    }
+    std::fs::write(&p, b).unwrap();
+    if let Err(e) = load_scalar(&p, &LoadLimits::default()).unwrap() {
+        let msg = e.to_string();
+        assert!(msg.contains("MR_small_jpeg_ls_lossless.dcm") && !msg.contains('\n'), "{msg}");
+    }
+    let stream = [0xFF, 0xD8, 0xFF, 0xDA, 0, 8, 1, 1, 0, 0, 0, 0];
+    assert_eq!(jls_header(&stream).unwrap_err(), "a JPEG-LS scan (SOS) before its frame header (SOF55)");
+    assert!(jls_header(&[0xFF, 0xD8, 0xFF, 0xC3, 0, 2]).unwrap_err().contains("a JPEG frame header (FFC3)"));
+}
+
+#[test]
+fn unknown_and_unsupported_syntaxes_are_refused_by_name() {
+    let (_dir, p) = alone("MR_small_jpeg_ls_lossless.dcm");
+    // The file naming a syntax nobody knows (same length UID).
     let mut b = std::fs::read(&p).unwrap();
     let uid = b"1.2.840.10008.1.2.4.80";
     let at = b.windows(uid.len()).position(|w| w == uid).unwrap();
@@ -214,10 +294,11 @@ fn jpeg_ls_and_unknown_syntaxes_are_refused_by_name() {
     let msg = err_names(load_scalar(&p, &LoadLimits::default()).unwrap(), "MR_small_jpeg_ls_lossless.dcm");
     assert!(msg.contains("transfer syntax 1.2.840.10008.1.2.4.99 is not one this loader knows"), "{msg}");
     assert_eq!(codec_of("1.2.840.10008.1.2.4.70"), Ok(Codec::Jpeg));
+    assert_eq!(codec_of("1.2.840.10008.1.2.4.81"), Ok(Codec::JpegLs));
     assert!(
-        codec_of("1.2.840.10008.1.2.4.81")
+        codec_of("1.2.840.10008.1.2.4.110")
             .unwrap_err()
-            .contains("JPEG-LS Lossy (Near-Lossless) Image Compression (1.2.840.10008.1.2.4.81)")
+            .contains("transfer syntax JPEG XL Lossless (1.2.840.10008.1.2.4.110) is not supported")
     );
 }
 
@@ -731,6 +812,58 @@ fn palette_colour_through_its_tables() {
     assert_eq!([rgb(0), rgb(2), rgb(5), rgb(15)], [[0, 255, 128], [10, 245, 128], [40, 215, 128], [140, 115, 128]]);
 }
 
+/// Segmented tables (PS3.3 C.7.9.2) with discrete, linear and indirect segments, 16-bit and
+/// 8-bit (data/dicom-tests/make_segmented_palette.py): the colours pydicom's apply_color_lut
+/// gives, 16-bit entries scaled to 8 bits as unsegmented ones are.
+#[test]
+fn segmented_palettes_expand_as_pydicom_expands_them() {
+    let wide: [[u16; 3]; 16] = [
+        [0, 65535, 0],
+        [9362, 61166, 4000],
+        [18724, 56797, 8000],
+        [28086, 52428, 12000],
+        [37449, 48059, 16000],
+        [46811, 43690, 20000],
+        [56173, 39321, 24000],
+        [65535, 34952, 28000],
+        [0, 30583, 32000],
+        [9362, 26214, 36000],
+        [18724, 21845, 40000],
+        [28086, 17476, 44000],
+        [37449, 13107, 48000],
+        [46811, 8738, 52000],
+        [56173, 4369, 56000],
+        [65535, 0, 60000],
+    ];
+    let narrow: [[u8; 3]; 16] = [
+        [10, 255, 3],
+        [20, 238, 3],
+        [50, 221, 3],
+        [80, 204, 3],
+        [110, 187, 3],
+        [140, 170, 3],
+        [170, 153, 3],
+        [200, 136, 3],
+        [10, 119, 0],
+        [20, 102, 30],
+        [50, 85, 60],
+        [80, 68, 90],
+        [110, 51, 120],
+        [140, 34, 150],
+        [170, 17, 180],
+        [200, 0, 210],
+    ];
+    let wide_8: Vec<[u8; 3]> = wide.iter().map(|c| c.map(|v| (v as f32 / 257.0).round() as u8)).collect();
+    for (name, want) in [("sc_palette_segmented.dcm", wide_8), ("sc_palette_segmented8.dcm", narrow.to_vec())] {
+        let (_d, p) = alone(name);
+        let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let px = f.extras.rgba.unwrap();
+        let got: Vec<[u8; 3]> = px.iter().map(|p| [p[0], p[1], p[2]]).collect();
+        assert_eq!(got, want, "{name}");
+        assert!(f.notes.iter().any(|n| n.contains("through its 16-entry lookup tables")), "{:?}", f.notes);
+    }
+}
+
 /// A data set with the three palette descriptors (`count`, 0, 8), and their data or
 /// segmented data, parsed as the reader parses a file.
 fn palette_object(count: u16, data: Option<Vec<u8>>, segmented: bool) -> DefaultDicomObject {
@@ -758,9 +891,9 @@ fn palette_tables_count_zero_and_refusals() {
     let table: Vec<u8> = (0..65536u32).map(|v| (v >> 8) as u8).collect();
     let p = palette_of(&palette_object(0, Some(table), false), false, 16).unwrap();
     assert_eq!((p.rgb[0].len(), p.colour(0x1234), p.colour(70000)), (65536, [0x12; 3], [0xFF; 3]));
-    // Segmented tables are refused by name.
+    // Segmented tables that do not expand to the descriptor's count are refused by element.
     let e = palette_of(&palette_object(16, None, true), false, 8).unwrap_err();
-    assert!(e.starts_with("SegmentedRedPaletteColorLookupTableData (0028,1221): segmented palettes are not supported"), "{e}");
+    assert_eq!(e, "SegmentedRedPaletteColorLookupTableData (0028,1221): its segments expand to 0 entries; the descriptor says 16");
     let e = palette_of(&palette_object(16, Some(vec![0; 10]), false), false, 8).unwrap_err();
     assert!(e.contains("holds 10 bytes for 16 entries; expected 16 or 32"), "{e}");
     // First mapped value and clamping at both ends.
