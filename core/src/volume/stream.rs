@@ -28,6 +28,8 @@ use super::mips::{LevelRef, MipLevel, Texels, downsample_scalar, level_count};
 use super::prepared::{SkipData, SkipKind};
 use super::scalar_skip::{CellRanges, ScalarRanges};
 
+pub mod mapped;
+
 /// The first level kept whole: levels 0 and 1 are streamed.
 pub const COARSE_BASE: u32 = 2;
 

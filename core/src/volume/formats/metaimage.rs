@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 
 use crate::volume::orientation::Orientation;
 
+use super::layout::{DataLayout, Stored};
 use super::{
     FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
     file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
@@ -47,8 +48,80 @@ fn parse_bool(path: &Path, key: &str, v: &str) -> Result<bool, FormatError> {
     }
 }
 
+/// What a MetaImage header says, its sizes checked: shared by [`load`] and [`layout`].
+struct Plan {
+    dims: [u32; 3],
+    frames: u32,
+    ty: ScalarType,
+    msb: bool,
+    spacing: [f32; 3],
+    notes: Vec<String>,
+    ndims: u64,
+    transform: Option<Vec<f64>>,
+    expected: u64,
+    data_path: PathBuf,
+    /// Where the data (raw) or the zlib stream begins in `data_path`.
+    start: u64,
+    compressed: bool,
+    /// The bytes from `start` to the end of `data_path`, and `CompressedDataSize`.
+    stream: u64,
+    compressed_size: Option<u64>,
+}
+
+/// Where a MetaImage file's values lie (issue 28): the header parse of [`load`].
+pub fn layout(path: &Path, limits: &LoadLimits) -> Result<DataLayout, FormatError> {
+    let p = plan(path, limits)?;
+    let stored = if p.compressed {
+        Stored::Deflated { file: p.data_path, offset: p.start, skip: 0, zlib: true, ends: true }
+    } else {
+        Stored::Plain { file: p.data_path, offset: p.start }
+    };
+    let (dims, frames, ty, big_endian, spacing, notes) = (p.dims, p.frames, p.ty, p.msb, p.spacing, p.notes);
+    Ok(DataLayout { header: path.to_owned(), dims, frames, ty, big_endian, slope: 1.0, inter: 0.0, spacing, notes, stored })
+}
+
 /// Loads a `.mha` or `.mhd` file.
 pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let Plan {
+        dims,
+        frames,
+        ty,
+        msb,
+        spacing,
+        mut notes,
+        ndims,
+        transform,
+        expected,
+        data_path,
+        start,
+        compressed,
+        stream,
+        compressed_size,
+    } = plan(path, limits)?;
+    let bytes = if compressed {
+        let mut f = std::fs::File::open(&data_path).map_err(io_err(&data_path))?;
+        f.seek(SeekFrom::Start(start)).map_err(io_err(&data_path))?;
+        let bytes = read_decompressed(&data_path, "zlib", flate2::read::ZlibDecoder::new(BufReader::new(f)), expected, false)?;
+        // Less (a real .mha that ITK reads has one a few KB off) is opened, with
+        // a note, once the stream has inflated to exactly the voxels.
+        if let Some(size) = compressed_size.filter(|&size| size < stream) {
+            notes.push(format!(
+                "CompressedDataSize {size} is less than the {stream} bytes after the header; the zlib stream inflates to exactly the {expected} bytes of the voxels: opened"
+            ));
+        }
+        bytes
+    } else {
+        let mut b = Vec::with_capacity(expected as usize);
+        read_at(&data_path, start, expected, &mut b)?;
+        b
+    };
+    let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
+    let orientation = transform.and_then(|m| orientation(&m, ndims as usize));
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: FieldExtras { orientation, ..FieldExtras::default() } })
+}
+
+/// The header of a `.mha` or `.mhd` file parsed and checked against its data file.
+fn plan(path: &Path, limits: &LoadLimits) -> Result<Plan, FormatError> {
     let mut head = Vec::new();
     std::fs::File::open(path).map_err(io_err(path))?.take(MAX_HEADER).read_to_end(&mut head).map_err(io_err(path))?;
     let bad = |msg: String| header_err(path, msg);
@@ -137,7 +210,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         (if p.is_absolute() { p.to_owned() } else { path.parent().unwrap_or(Path::new(".")).join(p) }, 0)
     };
     let len = file_len(&data_path)?;
-    let bytes = if compressed {
+    let (start, stream) = if compressed {
         if header_size == -1 {
             return Err(bad("HeaderSize -1 with CompressedData is not supported".into()));
         }
@@ -153,30 +226,16 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
             });
         }
         check_inflatable(&data_path, len.saturating_sub(start), expected)?;
-        let mut f = std::fs::File::open(&data_path).map_err(io_err(&data_path))?;
-        f.seek(SeekFrom::Start(start)).map_err(io_err(&data_path))?;
-        let bytes = read_decompressed(&data_path, "zlib", flate2::read::ZlibDecoder::new(BufReader::new(f)), expected, false)?;
-        // Less (a real .mha that ITK reads has one a few KB off) is opened, with
-        // a note, once the stream has inflated to exactly the voxels.
-        if let Some(size) = compressed_size.filter(|&size| size < stream) {
-            notes.push(format!(
-                "CompressedDataSize {size} is less than the {stream} bytes after the header; the zlib stream inflates to exactly the {expected} bytes of the voxels: opened"
-            ));
-        }
-        bytes
+        (start, stream)
     } else {
         let start = if header_size == -1 { len.saturating_sub(expected).max(start) } else { start.saturating_add(header_size as u64) };
         let actual = len.saturating_sub(start);
         if actual != expected {
             return Err(FormatError::Size { path: data_path.clone(), actual, expected, what: format!("DimSize {dim_size:?} of {ty}") });
         }
-        let mut b = Vec::with_capacity(expected as usize);
-        read_at(&data_path, start, expected, &mut b)?;
-        b
+        (start, actual)
     };
-    let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
-    let orientation = transform.and_then(|m| orientation(&m, ndims as usize));
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: FieldExtras { orientation, ..FieldExtras::default() } })
+    Ok(Plan { dims, frames, ty, msb, spacing, notes, ndims, transform, expected, data_path, start, compressed, stream, compressed_size })
 }
 
 /// Where the voxel axes point (issue 25): ITK's `TransformMatrix` (alias `Orientation`,

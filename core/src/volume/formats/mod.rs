@@ -46,6 +46,7 @@
 
 pub mod dicom;
 pub mod dicom_lengths;
+pub mod layout;
 pub mod metaimage;
 pub mod mgh;
 pub mod nifti;

@@ -21,6 +21,7 @@ use flate2::read::GzDecoder;
 
 use crate::volume::orientation::Orientation;
 
+use super::layout::{DataLayout, Stored};
 use super::{
     FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
     file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
@@ -177,8 +178,29 @@ fn header_2(path: &Path, raw: &[u8], big_endian: bool) -> Result<Header, FormatE
     })
 }
 
-/// Loads a NIfTI-1 or NIfTI-2 file (`.nii`, `.nii.gz`, `.hdr`, `.hdr.gz`).
-pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+/// What the header says of a file's values, its sizes checked: shared by
+/// [`load`] and [`layout`].
+struct Plan {
+    h: Header,
+    dims: [u32; 3],
+    frames: u32,
+    /// Volumes beyond the fourth dimension (the first is read).
+    volumes: u64,
+    ty: ScalarType,
+    /// Bytes of all frames of the first volume.
+    expected: u64,
+    offset: u64,
+    data_path: PathBuf,
+    gz: bool,
+    /// The slope and intercept applied (1 and 0 when unscaled).
+    scale: (f64, f64),
+    spacing: [f32; 3],
+    notes: Vec<String>,
+}
+
+/// The header of a NIfTI-1 or NIfTI-2 file parsed and checked against its
+/// data file's size (an uncompressed one) or what it could inflate to.
+fn plan(path: &Path, limits: &LoadLimits) -> Result<Plan, FormatError> {
     let mut raw = Vec::with_capacity(HEADER2_LEN);
     open(path)?
         .take(HEADER2_LEN as u64)
@@ -253,18 +275,9 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     }
     let shown_dims = &h.dim[1..=ndim];
     let data_path = if pair { image_file(path) } else { path.to_owned() };
-    let bytes = if is_gz(&data_path) {
+    let gz = is_gz(&data_path);
+    if gz {
         check_inflatable(&data_path, file_len(&data_path)?, offset.saturating_add(expected))?;
-        let mut r = open(&data_path)?;
-        let skipped = std::io::copy(&mut (&mut r).take(offset), &mut std::io::sink())
-            .map_err(|e| FormatError::Compressed { path: data_path.clone(), msg: format!("corrupt gzip stream: {e}") })?;
-        if skipped != offset {
-            return Err(FormatError::Compressed {
-                path: data_path,
-                msg: format!("the gzip stream ends at {skipped} bytes, before vox_offset {offset}"),
-            });
-        }
-        read_decompressed(&data_path, "gzip", r, expected, volumes > 1)?
     } else {
         let actual = file_len(&data_path)?;
         let want = offset.checked_add(total).ok_or_else(|| header_err(path, "vox_offset + data size overflow"))?;
@@ -276,10 +289,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
                 what: format!("dims {shown_dims:?} of {ty} after vox_offset {offset}"),
             });
         }
-        let mut b = Vec::with_capacity(expected as usize);
-        read_at(&data_path, offset, expected, &mut b)?;
-        b
-    };
+    }
     let mut notes = Vec::new();
     if h.version == 2 {
         notes.push("NIfTI-2".into());
@@ -299,7 +309,42 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     }
     let pix: [f64; 3] = std::array::from_fn(|k| if k < ndim { h.pixdim[k + 1] } else { 1.0 });
     let spacing = sanitize_spacing(pix, "pixdim", &mut notes);
-    let values = decode_values(path, &bytes, dims, ty, big_endian, s, i)?;
+    Ok(Plan { h, dims, frames, volumes, ty, expected, offset, data_path, gz, scale: (s, i), spacing, notes })
+}
+
+/// Where a NIfTI file's values lie (issue 28): the header parse of [`load`].
+pub fn layout(path: &Path, limits: &LoadLimits) -> Result<DataLayout, FormatError> {
+    let p = plan(path, limits)?;
+    let stored = if p.gz {
+        Stored::Deflated { file: p.data_path, offset: 0, skip: p.offset, zlib: false, ends: p.volumes == 1 }
+    } else {
+        Stored::Plain { file: p.data_path, offset: p.offset }
+    };
+    let (slope, inter) = p.scale;
+    let (dims, frames, ty, big_endian, spacing, notes) = (p.dims, p.frames, p.ty, p.h.big_endian, p.spacing, p.notes);
+    Ok(DataLayout { header: path.to_owned(), dims, frames, ty, big_endian, slope, inter, spacing, notes, stored })
+}
+
+/// Loads a NIfTI-1 or NIfTI-2 file (`.nii`, `.nii.gz`, `.hdr`, `.hdr.gz`).
+pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let Plan { h, dims, frames, volumes, ty, expected, offset, data_path, gz, scale: (s, i), spacing, notes } = plan(path, limits)?;
+    let bytes = if gz {
+        let mut r = open(&data_path)?;
+        let skipped = std::io::copy(&mut (&mut r).take(offset), &mut std::io::sink())
+            .map_err(|e| FormatError::Compressed { path: data_path.clone(), msg: format!("corrupt gzip stream: {e}") })?;
+        if skipped != offset {
+            return Err(FormatError::Compressed {
+                path: data_path,
+                msg: format!("the gzip stream ends at {skipped} bytes, before vox_offset {offset}"),
+            });
+        }
+        read_decompressed(&data_path, "gzip", r, expected, volumes > 1)?
+    } else {
+        let mut b = Vec::with_capacity(expected as usize);
+        read_at(&data_path, offset, expected, &mut b)?;
+        b
+    };
+    let values = decode_values(path, &bytes, dims, ty, h.big_endian, s, i)?;
     let extras = FieldExtras { orientation: orientation(&h), ..FieldExtras::default() };
     Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras })
 }

@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 
 use crate::volume::orientation::Orientation;
 
+use super::layout::{DataLayout, Stored};
 use super::{
     FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
     file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
@@ -140,8 +141,111 @@ fn read_header(path: &Path) -> Result<(Vec<String>, u64), FormatError> {
     Ok((lines, bytes.len() as u64))
 }
 
+/// What an NRRD header says, its sizes checked: shared by [`load`] and [`layout`].
+struct Plan {
+    dims: [u32; 3],
+    frames: u32,
+    ty: ScalarType,
+    big_endian: bool,
+    spacing: [f32; 3],
+    notes: Vec<String>,
+    encoding: Encoding,
+    /// The data files and where each one's data begins (before `line skip`).
+    sources: Vec<(PathBuf, u64)>,
+    /// Raw: each data file and where its bytes begin (line and byte skips applied).
+    spans: Vec<(PathBuf, u64)>,
+    /// Bytes of each data file's share, and of all of them.
+    share: u64,
+    expected: u64,
+    byte_skip: i64,
+    line_skip: u64,
+    space: Option<String>,
+    direction_text: Option<String>,
+    skip_axis: usize,
+}
+
+/// Opens `p` at byte `at` and skips `line_skip` lines: the reader and where it is.
+fn open_at(p: &Path, at: u64, line_skip: u64) -> Result<(BufReader<std::fs::File>, u64), FormatError> {
+    let mut f = std::fs::File::open(p).map_err(io_err(p))?;
+    f.seek(SeekFrom::Start(at)).map_err(io_err(p))?;
+    let mut r = BufReader::new(f);
+    let skipped = skip_lines(&mut r, line_skip).map_err(io_err(p))?;
+    Ok((r, at + skipped))
+}
+
+/// Where an NRRD file's values lie (issue 28): the header parse of [`load`].
+pub fn layout(path: &Path, limits: &LoadLimits) -> Result<DataLayout, FormatError> {
+    let p = plan(path, limits)?;
+    let stored = if p.sources.len() > 1 {
+        Stored::Split { files: p.sources.len() }
+    } else {
+        match p.encoding {
+            Encoding::Raw => {
+                let (file, offset) = p.spans.into_iter().next().expect("one data file");
+                Stored::Plain { file, offset }
+            }
+            Encoding::Gzip => {
+                let (file, at) = p.sources.into_iter().next().expect("one data file");
+                let offset = open_at(&file, at, p.line_skip)?.1;
+                Stored::Deflated { file, offset, skip: p.byte_skip as u64, zlib: false, ends: true }
+            }
+        }
+    };
+    let (dims, frames, ty, big_endian, spacing, notes) = (p.dims, p.frames, p.ty, p.big_endian, p.spacing, p.notes);
+    Ok(DataLayout { header: path.to_owned(), dims, frames, ty, big_endian, slope: 1.0, inter: 0.0, spacing, notes, stored })
+}
+
 /// Loads a `.nrrd` or `.nhdr` file.
 pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let Plan {
+        dims,
+        frames,
+        ty,
+        big_endian,
+        spacing,
+        notes,
+        encoding,
+        sources,
+        spans,
+        share,
+        expected,
+        byte_skip,
+        line_skip,
+        space,
+        direction_text,
+        skip_axis,
+    } = plan(path, limits)?;
+    let mut bytes = Vec::new();
+    match encoding {
+        Encoding::Raw => {
+            bytes.reserve_exact(expected as usize);
+            for (p, start) in spans {
+                read_at(&p, start, share, &mut bytes)?;
+            }
+        }
+        Encoding::Gzip => {
+            for (p, at) in &sources {
+                let (r, _) = open_at(p, *at, line_skip)?;
+                let mut gz = flate2::bufread::GzDecoder::new(r);
+                let skip = byte_skip as u64;
+                let skipped = std::io::copy(&mut (&mut gz).take(skip), &mut std::io::sink())
+                    .map_err(|e| FormatError::Compressed { path: p.clone(), msg: format!("corrupt gzip stream: {e}") })?;
+                if skipped != skip {
+                    return Err(FormatError::Compressed { path: p.clone(), msg: format!("the gzip stream ends before byte skip {skip}") });
+                }
+                bytes.extend(read_decompressed(p, "gzip", gz, share, false)?);
+            }
+        }
+    }
+    let values = decode_values(path, &bytes, dims, ty, big_endian, 1.0, 0.0)?;
+    let orientation = space.as_deref().zip(direction_text.as_deref()).and_then(|(s, d)| orientation(s, d, skip_axis));
+    let extras = FieldExtras { orientation, ..FieldExtras::default() };
+    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras })
+}
+
+/// The header of a `.nrrd` or `.nhdr` file parsed and checked (raw: against
+/// each data file's size; gzip: against what the streams could inflate to).
+fn plan(path: &Path, limits: &LoadLimits) -> Result<Plan, FormatError> {
     let (lines, data_offset) = read_header(path)?;
     let bad = |msg: String| header_err(path, msg);
     match lines.first() {
@@ -317,57 +421,45 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         let frames = if frames > 1 { format!(" x {frames} frames") } else { String::new() };
         format!("{dims:?}{frames} of {ty}{files}, header {}", header.display())
     };
-    let open_at = |p: &Path, at: u64| -> Result<(BufReader<std::fs::File>, u64), FormatError> {
-        let mut f = std::fs::File::open(p).map_err(io_err(p))?;
-        f.seek(SeekFrom::Start(at)).map_err(io_err(p))?;
-        let mut r = BufReader::new(f);
-        let skipped = skip_lines(&mut r, line_skip).map_err(io_err(p))?;
-        Ok((r, at + skipped))
-    };
-    let mut bytes = Vec::new();
-    match encoding {
-        Encoding::Raw => {
-            // Check every file's size before reading any.
-            let mut spans = Vec::with_capacity(sources.len());
-            for (p, at) in &sources {
-                let len = file_len(p)?;
-                let start = if line_skip > 0 { open_at(p, *at)?.1 } else { *at };
-                let start = if byte_skip == -1 { len.saturating_sub(share).max(start) } else { start.saturating_add(byte_skip as u64) };
-                let actual = len.saturating_sub(start);
-                if actual != share {
-                    let e = FormatError::Size { path: p.clone(), actual, expected: share, what: what(path) };
-                    return Err(e);
-                }
-                spans.push((p, start));
+    let mut spans = Vec::new();
+    if encoding == Encoding::Raw {
+        // Check every file's size before reading any.
+        for (p, at) in &sources {
+            let len = file_len(p)?;
+            let start = if line_skip > 0 { open_at(p, *at, line_skip)?.1 } else { *at };
+            let start = if byte_skip == -1 { len.saturating_sub(share).max(start) } else { start.saturating_add(byte_skip as u64) };
+            let actual = len.saturating_sub(start);
+            if actual != share {
+                let e = FormatError::Size { path: p.clone(), actual, expected: share, what: what(path) };
+                return Err(e);
             }
-            bytes.reserve_exact(expected as usize);
-            for (p, start) in spans {
-                read_at(p, start, share, &mut bytes)?;
-            }
+            spans.push((p.clone(), start));
         }
-        Encoding::Gzip => {
-            let mut compressed = 0u64;
-            for (p, at) in &sources {
-                compressed = compressed.saturating_add(file_len(p)?.saturating_sub(*at));
-            }
-            check_inflatable(&sources[0].0, compressed, expected)?;
-            for (p, at) in &sources {
-                let (r, _) = open_at(p, *at)?;
-                let mut gz = flate2::bufread::GzDecoder::new(r);
-                let skip = byte_skip as u64;
-                let skipped = std::io::copy(&mut (&mut gz).take(skip), &mut std::io::sink())
-                    .map_err(|e| FormatError::Compressed { path: p.clone(), msg: format!("corrupt gzip stream: {e}") })?;
-                if skipped != skip {
-                    return Err(FormatError::Compressed { path: p.clone(), msg: format!("the gzip stream ends before byte skip {skip}") });
-                }
-                bytes.extend(read_decompressed(p, "gzip", gz, share, false)?);
-            }
+    } else {
+        let mut compressed = 0u64;
+        for (p, at) in &sources {
+            compressed = compressed.saturating_add(file_len(p)?.saturating_sub(*at));
         }
+        check_inflatable(&sources[0].0, compressed, expected)?;
     }
-    let values = decode_values(path, &bytes, dims, ty, big_endian, 1.0, 0.0)?;
-    let orientation = space.as_deref().zip(direction_text.as_deref()).and_then(|(s, d)| orientation(s, d, skip_axis));
-    let extras = FieldExtras { orientation, ..FieldExtras::default() };
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras })
+    Ok(Plan {
+        dims,
+        frames,
+        ty,
+        big_endian,
+        spacing,
+        notes,
+        encoding,
+        sources,
+        spans,
+        share,
+        expected,
+        byte_skip,
+        line_skip,
+        space,
+        direction_text,
+        skip_axis,
+    })
 }
 
 /// Where the voxel axes point (issue 25): `space` names the patient frame of `space directions`

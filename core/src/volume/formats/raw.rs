@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use super::layout::{DataLayout, Stored};
 use super::{FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, decode_values, file_len, read_at};
 
 /// The element type named by a file-name token.
@@ -33,8 +34,8 @@ pub fn dims_and_type_from_name(file_name: &str) -> Option<([u64; 3], ScalarType)
     }
 }
 
-/// Loads a named raw file whose dims and type came from [`dims_and_type_from_name`].
-pub fn load(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+/// The dims of a named raw file checked, and its size against them: its byte count.
+fn plan(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) -> Result<([u32; 3], u64), FormatError> {
     let dims = check_dims(path, dims, limits)?;
     let expected = byte_count(path, dims, ty)?;
     crate::volume::progress::begin("reading", expected);
@@ -42,6 +43,30 @@ pub fn load(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) ->
     if actual != expected {
         return Err(FormatError::Size { path: path.to_owned(), actual, expected, what: format!("dims {dims:?} of {ty} in the name") });
     }
+    Ok((dims, expected))
+}
+
+/// Where a named raw file's values lie (issue 28): all of it, little-endian.
+pub fn layout(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) -> Result<DataLayout, FormatError> {
+    let (dims, _) = plan(path, dims, ty, limits)?;
+    let stored = Stored::Plain { file: path.to_owned(), offset: 0 };
+    Ok(DataLayout {
+        header: path.to_owned(),
+        dims,
+        frames: 1,
+        ty,
+        big_endian: false,
+        slope: 1.0,
+        inter: 0.0,
+        spacing: [1.0; 3],
+        notes: Vec::new(),
+        stored,
+    })
+}
+
+/// Loads a named raw file whose dims and type came from [`dims_and_type_from_name`].
+pub fn load(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    let (dims, expected) = plan(path, dims, ty, limits)?;
     let mut bytes = Vec::with_capacity(expected as usize);
     read_at(path, 0, expected, &mut bytes)?;
     let values = decode_values(path, &bytes, dims, ty, false, 1.0, 0.0)?;
