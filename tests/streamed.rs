@@ -121,3 +121,213 @@ fn the_cli_streams_an_ome_zarr_store_past_the_ram_budget() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("within ram_budget_mb = 1, which the CPU reference (--cpu) does not work with yet"), "{stderr}");
 }
+
+// Files read a run of planes at a time (core/src/volume/stream/mapped.rs):
+// through a memory map when uncompressed, decoded forward when compressed.
+
+use std::io::Write;
+use volwb::volume::formats::{LoadLimits, load_scalar};
+use volwb::volume::stream::mapped::FilePlanes;
+
+const DIMS: [u32; 3] = [24, 20, 18];
+
+/// int16 values with a pattern, `frames` volumes of `DIMS`.
+fn pattern(frames: u32) -> Vec<i16> {
+    let n = DIMS.iter().product::<u32>() * frames;
+    (0..n).map(|i| ((i.wrapping_mul(2654435761) >> 19) as i16) - 4000).collect()
+}
+
+fn bytes(values: &[i16], big: bool) -> Vec<u8> {
+    values.iter().flat_map(|v| if big { v.to_be_bytes() } else { v.to_le_bytes() }).collect()
+}
+
+fn gz(bytes: &[u8]) -> Vec<u8> {
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    e.write_all(bytes).unwrap();
+    e.finish().unwrap()
+}
+
+fn zlib(bytes: &[u8]) -> Vec<u8> {
+    let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+    e.write_all(bytes).unwrap();
+    e.finish().unwrap()
+}
+
+/// A NIfTI-1 `.nii` of int16 `values` (`dims`, then frames), with
+/// scl_slope/scl_inter and pixdim 0.5 1 2: header, 4 bytes of extension flag, data.
+fn nifti1(dims: &[u32], values: &[i16], slope: f32, inter: f32) -> Vec<u8> {
+    let mut h = vec![0u8; 352];
+    let put = |h: &mut Vec<u8>, at: usize, b: &[u8]| h[at..at + b.len()].copy_from_slice(b);
+    put(&mut h, 0, &348i32.to_le_bytes());
+    put(&mut h, 40, &(dims.len() as i16).to_le_bytes());
+    for (k, &d) in dims.iter().enumerate() {
+        put(&mut h, 42 + 2 * k, &(d as i16).to_le_bytes());
+    }
+    put(&mut h, 70, &4i16.to_le_bytes());
+    put(&mut h, 72, &16i16.to_le_bytes());
+    for (k, p) in [1.0f32, 0.5, 1.0, 2.0].iter().enumerate() {
+        put(&mut h, 76 + 4 * k, &p.to_le_bytes());
+    }
+    put(&mut h, 108, &352f32.to_le_bytes());
+    put(&mut h, 112, &slope.to_le_bytes());
+    put(&mut h, 116, &inter.to_le_bytes());
+    put(&mut h, 344, b"n+1\0");
+    h.extend(bytes(values, false));
+    h
+}
+
+/// A NIfTI-2 `.nii` (540-byte header, vox_offset 544), big-endian, with a slope.
+fn nifti2(values: &[i16]) -> Vec<u8> {
+    let mut h = vec![0u8; 544];
+    let put = |h: &mut Vec<u8>, at: usize, b: &[u8]| h[at..at + b.len()].copy_from_slice(b);
+    put(&mut h, 0, &540i32.to_be_bytes());
+    put(&mut h, 4, b"n+2\0\r\n\x1a\n");
+    put(&mut h, 12, &4i16.to_be_bytes());
+    put(&mut h, 14, &16i16.to_be_bytes());
+    put(&mut h, 16, &3i64.to_be_bytes());
+    for (k, &d) in DIMS.iter().enumerate() {
+        put(&mut h, 24 + 8 * k, &(d as i64).to_be_bytes());
+    }
+    for k in 0..4 {
+        put(&mut h, 104 + 8 * k, &1f64.to_be_bytes());
+    }
+    put(&mut h, 168, &544i64.to_be_bytes());
+    put(&mut h, 176, &0.25f64.to_be_bytes());
+    put(&mut h, 184, &7f64.to_be_bytes());
+    h.extend(bytes(values, true));
+    h
+}
+
+fn nrrd_header(encoding: &str, endian: &str, data_file: Option<&str>) -> String {
+    let [x, y, z] = DIMS;
+    let file = data_file.map_or(String::new(), |f| format!("data file: {f}\n"));
+    format!("NRRD0004\ndimension: 3\ntype: short\nsizes: {x} {y} {z}\nspacings: 1 1.5 2\nendian: {endian}\nencoding: {encoding}\n{file}\n")
+}
+
+fn metaimage_header(compressed: bool, data_file: &str) -> String {
+    let [x, y, z] = DIMS;
+    let c = if compressed { "True" } else { "False" };
+    format!(
+        "ObjectType = Image\nNDims = 3\nDimSize = {x} {y} {z}\nElementType = MET_SHORT\nElementSpacing = 1 1 3\nCompressedData = {c}\nElementDataFile = {data_file}\n"
+    )
+}
+
+/// Writes `name` in `dir` and returns its path.
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+/// Every run `[z0, z1)` of `source`'s planes, in orders up and down, equals
+/// the in-core `values`.
+fn assert_every_run(source: &FilePlanes, values: &[f32], what: &str) {
+    let [nx, ny, nz] = source.dims();
+    let plane = (nx * ny) as usize;
+    let mut runs: Vec<(u32, u32)> = (0..nz).flat_map(|z0| (z0..=nz).map(move |z1| (z0, z1))).collect();
+    runs.extend((0..nz).rev().map(|z| (z, z + 1)));
+    for (z0, z1) in runs {
+        let got = source.read_planes(z0, z1).unwrap();
+        assert!(got == values[z0 as usize * plane..z1 as usize * plane], "{what}: planes {z0}..{z1}");
+    }
+}
+
+#[test]
+fn each_file_format_streams_the_in_core_values_for_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let one = pattern(1);
+    let three = pattern(3);
+    let (le, be) = (bytes(&one, false), bytes(&one, true));
+    let nrrd = |encoding: &str, endian: &str, data: &[u8]| [nrrd_header(encoding, endian, None).as_bytes(), data].concat();
+    let files = [
+        (write(d, "a.nii", &nifti1(&DIMS, &one, 2.5, -100.0)), true, 0),
+        (write(d, "a.nii.gz", &gz(&nifti1(&DIMS, &one, 2.5, -100.0))), false, 0),
+        (write(d, "t.nii", &nifti1(&[24, 20, 18, 3], &three, 1.0, 0.0)), true, 1),
+        (write(d, "t.nii.gz", &gz(&nifti1(&[24, 20, 18, 3], &three, 1.0, 0.0))), false, 7),
+        (write(d, "two.nii", &nifti2(&one)), true, 0),
+        (write(d, "big.nrrd", &nrrd("raw", "big", &be)), true, 0),
+        (write(d, "z.nrrd", &nrrd("gzip", "little", &gz(&le))), false, 0),
+        (write(d, "d.nhdr", nrrd_header("raw", "little", Some("d.raw")).as_bytes()), true, 0),
+        (write(d, "r.mha", &[metaimage_header(false, "LOCAL").as_bytes(), &le].concat()), true, 0),
+        (write(d, "c.mhd", metaimage_header(true, "c.zraw").as_bytes()), false, 0),
+        (write(d, "v_24x20x18_int16.raw", &le), true, 0),
+    ];
+    write(d, "d.raw", &le);
+    write(d, "c.zraw", &zlib(&le));
+    for (path, mapped, time) in files {
+        let what = path.file_name().unwrap().to_string_lossy().into_owned();
+        let whole = load_scalar(&path, &LoadLimits::default()).unwrap().unwrap();
+        let source = FilePlanes::open_path(&path, time).unwrap().unwrap();
+        assert_eq!((source.dims(), source.is_mapped()), (DIMS, mapped), "{what}");
+        assert_eq!(source.spacing(), Vec3::from(whole.spacing), "{what}");
+        assert_eq!(source.stored_type(), whole.stored_type, "{what}");
+        // A 4D file streams the frame `time` asks for (the last past the end).
+        let frame = time.min(whole.frames - 1) as usize;
+        let per_frame = DIMS.iter().product::<u32>() as usize;
+        assert_every_run(&source, &whole.values[frame * per_frame..(frame + 1) * per_frame], &what);
+    }
+}
+
+#[test]
+fn a_truncated_nifti_is_one_line_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = nifti1(&DIMS, &pattern(1), 1.0, 0.0);
+    let cut = &full[..full.len() - 100];
+    let path = write(dir.path(), "cut.nii", cut);
+    let msg = FilePlanes::open_path(&path, 0).unwrap().err().expect("refused at open").to_string();
+    assert!(msg.contains("cut.nii: 17180 bytes of data, but the header says 17280 bytes") && !msg.contains('\n'), "{msg}");
+    // Compressed, it is found short when the planes are read.
+    let path = write(dir.path(), "cut.nii.gz", &gz(cut));
+    let source = FilePlanes::open_path(&path, 0).unwrap().unwrap();
+    source.read_planes(0, 10).unwrap();
+    let msg = source.read_planes(10, 18).unwrap_err().to_string();
+    assert!(msg.contains("cut.nii.gz: the gzip stream ends after 17180 bytes") && !msg.contains('\n'), "{msg}");
+}
+
+#[test]
+fn the_cli_streams_nifti_files_past_the_ram_budget() {
+    // headsq's 64 x 64 x 93 values (1.5 MiB as f32) as a NIfTI with a slope.
+    let headsq = load(data("scalar/headsq/quarter.nhdr").to_str().unwrap()).unwrap();
+    let values: Vec<i16> = level0(&headsq).values().iter().map(|&v| v as i16).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let nii = nifti1(&headsq.dims, &values, 1.0, -24.0);
+    let preset = concat!(env!("CARGO_MANIFEST_DIR"), "/presets/ct-bone.toml");
+    for name in ["headsq.nii", "headsq.nii.gz"] {
+        let path = write(dir.path(), name, &if name.ends_with(".gz") { gz(&nii) } else { nii.clone() });
+        let (whole, streamed) = (dir.path().join("whole.png"), dir.path().join("streamed.png"));
+        let run = |out: &Path, sets: &[&str]| {
+            let mut args = vec!["render", "--volume", path.to_str().unwrap(), "--preset", preset, "--size", "96x80"];
+            args.extend(["--out", out.to_str().unwrap()]);
+            for set in sets {
+                args.extend(["--set", set]);
+            }
+            volwb(&args)
+        };
+        let out = run(&whole, &[]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let out = run(&streamed, &["ram_budget_mb=1", "gpu_budget_mb=1"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{stderr}");
+        assert!(stderr.contains("read a slab at a time (ram_budget_mb = 1)"), "{stderr}");
+        let how = if name.ends_with(".gz") { "a gzip stream decoded a run of planes at a time" } else { "read through a memory map" };
+        assert!(stderr.contains(how), "{stderr}");
+        assert_eq!(std::fs::read(&whole).unwrap(), std::fs::read(&streamed).unwrap(), "{name}: the PNGs differ");
+    }
+    // An NRRD split over 93 slice files is refused by name.
+    let out = dir.path().join("split.png");
+    let out = volwb(&[
+        "render",
+        "--volume",
+        data("scalar/headsq/quarter.nhdr").to_str().unwrap(),
+        "--set",
+        "ram_budget_mb=1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("an NRRD whose values are split over 93 data files does not work with yet"),
+        "{stderr}"
+    );
+}

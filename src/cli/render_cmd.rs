@@ -2,6 +2,8 @@
 //! `ram_budget_mb`, to PNG.
 
 use super::*;
+use crate::volume::stream::PlaneSource;
+use crate::volume::stream::mapped::FilePlanes;
 
 /// The folder `--out` writes into must exist, and `out` must not be a folder.
 pub(super) fn check_out_path(out: &std::path::Path) -> Result<(), CliError> {
@@ -116,28 +118,83 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// `frame`'s volume when it is read a slab at a time (issue 28): an
-/// OME-Zarr store whose level 0, as the f32 values volwb holds, passes
-/// `ram_budget_mb` (its metadata read once, here).
-pub(super) fn streamed_source(frame: &ResolvedFrame) -> Result<Option<ZarrPlanes>, CliError> {
+/// A volume read a slab at a time, and what the user is told of it.
+pub(super) struct StreamedSource {
+    pub source: Arc<dyn PlaneSource>,
+    pub notes: Vec<String>,
+}
+
+/// `frame`'s volume when it is read a slab at a time (issue 28): a scalar
+/// volume whose level 0, as the f32 values volwb holds, passes
+/// `ram_budget_mb`: an OME-Zarr store (its metadata read once, here), or a
+/// raw, NIfTI, NRRD or MetaImage file (its header parsed once, here; read
+/// through a memory map when uncompressed, decoded a run of planes at a time
+/// when compressed). An RGBA file past the budget, or an NRRD split over
+/// several data files, is refused; other volumes (DICOM, MGH, built-ins) are
+/// read whole.
+pub(super) fn streamed_source(frame: &ResolvedFrame) -> Result<Option<StreamedSource>, CliError> {
     let budget = frame.params.ram_budget_mb as u64 * 1024 * 1024;
-    if budget == 0 || !crate::volume::formats::omezarr::is_store(std::path::Path::new(&frame.volume_spec)) {
+    if budget == 0 {
         return Ok(None);
     }
-    match crate::volume::formats::omezarr::OmeZarr::open(&frame.volume_spec, &STREAM_LIMITS) {
-        Ok(store) if store.levels()[0].dims.iter().product::<u64>() * 4 > budget => {
-            Ok(Some(ZarrPlanes::new(store, frame.channel, frame.params.time)?))
-        }
-        // Within the budget it is read whole; a store that does not open
-        // gets the in-core load's error, which names what is wrong.
-        Ok(_) | Err(_) => Ok(None),
+    let past = |voxels: u64| voxels.saturating_mul(4) > budget;
+    let refuse = |what: String| CliError::NotStreamable { volume: frame.volume_spec.clone(), budget_mb: frame.params.ram_budget_mb, what };
+    let path = std::path::Path::new(&frame.volume_spec);
+    if crate::volume::formats::omezarr::is_store(path) {
+        return match crate::volume::formats::omezarr::OmeZarr::open(&frame.volume_spec, &STREAM_LIMITS) {
+            Ok(store) if past(store.levels()[0].dims.iter().product::<u64>()) => {
+                let planes = ZarrPlanes::new(store, frame.channel, frame.params.time)?;
+                let notes = planes.notes.clone();
+                Ok(Some(StreamedSource { source: Arc::new(planes), notes }))
+            }
+            // Within the budget it is read whole; a store that does not open
+            // gets the in-core load's error, which names what is wrong.
+            Ok(_) | Err(_) => Ok(None),
+        };
     }
+    if frame.channel.is_some() || !path.is_file() {
+        // The in-core load refuses a file's channel, and names a missing file.
+        return Ok(None);
+    }
+    if let Some(layout) = crate::volume::stream::mapped::layout_of(path) {
+        return match layout {
+            Ok(layout) if past(layout.dims.iter().map(|&d| d as u64).product()) => {
+                if let crate::volume::formats::layout::Stored::Split { files } = layout.stored {
+                    return Err(refuse(format!("an NRRD whose values are split over {files} data files")));
+                }
+                let planes = FilePlanes::open(layout, &frame.volume_spec, frame.params.time)?;
+                let notes = planes.notes.clone();
+                Ok(Some(StreamedSource { source: Arc::new(planes), notes }))
+            }
+            // A header that does not parse gets the in-core load's error.
+            Ok(_) | Err(_) => Ok(None),
+        };
+    }
+    if rgba_file_voxels(path).is_some_and(past) {
+        return Err(refuse("an RGBA volume".into()));
+    }
+    Ok(None)
+}
+
+/// Voxels of an RGBA raw file: dims in its name (`_rgba8.raw`), or a course
+/// cube of `N^3 * 4` bytes; `None` for any other file.
+fn rgba_file_voxels(path: &std::path::Path) -> Option<u64> {
+    let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
+    if !name.ends_with(".raw") {
+        return None;
+    }
+    if let Some((dims, kind)) = crate::volume::load::dims_from_name(&name) {
+        return (kind == crate::volume::load::RawKind::Rgba8).then(|| dims.iter().map(|&d| d as u64).product());
+    }
+    let voxels = std::fs::metadata(path).ok()?.len() / 4;
+    let n = (voxels as f64).cbrt().round() as u64;
+    (n * n * n == voxels).then_some(voxels)
 }
 
 /// `volwb render` of a streamed volume: built in two passes over its
 /// planes (half the RAM budget for the passes' runs, half for the slabs
 /// read last), drawn in slabs.
-pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, source: ZarrPlanes) -> Result<(), CliError> {
+pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, streamed: StreamedSource) -> Result<(), CliError> {
     let params = &frame.params;
     let refuse =
         |what: &str| CliError::NotStreamable { volume: frame.volume_spec.clone(), budget_mb: params.ram_budget_mb, what: what.to_owned() };
@@ -152,10 +209,10 @@ pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, sour
     }
     let ram = params.ram_budget_mb as u64 * 1024 * 1024;
     let started = std::time::Instant::now();
-    for note in &source.notes {
+    for note in &streamed.notes {
         eprintln!("note: {note}");
     }
-    let source = Arc::new(source);
+    let source = streamed.source;
     let streamed = crate::progress_bar::with_progress(|| crate::volume::stream::StreamedVolume::build(source.as_ref(), ram / 2))?;
     eprintln!(
         "note: {}: {:?} voxels read a slab at a time (ram_budget_mb = {}): built in {:.1} s, {} planes a run",

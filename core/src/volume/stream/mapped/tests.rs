@@ -96,7 +96,7 @@ fn a_short_or_long_stream_is_one_line_naming_the_file() {
 #[test]
 fn a_nan_is_named_by_its_voxel_in_the_whole_volume() {
     let dir = tempfile::tempdir().unwrap();
-    let mut values = vec![1.0f32; 2 * 2 * 4];
+    let mut values = [1.0f32; 2 * 2 * 4];
     values[13] = f32::NAN;
     let path = write_in(dir.path(), "n_2x2x4_f32.raw", &values.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>());
     let in_core = load_scalar(&path, &LoadLimits::default()).unwrap().unwrap_err().to_string();
