@@ -312,6 +312,7 @@ fn the_cli_streams_nifti_files_past_the_ram_budget() {
         assert!(stderr.contains("read a slab at a time (ram_budget_mb = 1)"), "{stderr}");
         let how = if name.ends_with(".gz") { "a gzip stream decoded a run of planes at a time" } else { "read through a memory map" };
         assert!(stderr.contains(how), "{stderr}");
+        assert_eq!(stderr.contains("its stream was decoded from the start"), name.ends_with(".gz"), "{stderr}");
         assert_eq!(std::fs::read(&whole).unwrap(), std::fs::read(&streamed).unwrap(), "{name}: the PNGs differ");
     }
     // An NRRD split over 93 slice files is refused by name.

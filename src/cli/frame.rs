@@ -193,7 +193,7 @@ pub(super) fn frame_warnings<'a>(
         }
         if params.ram_budget_mb != 0 {
             add(format!(
-                "ram_budget_mb = {}: {spec} is read into RAM whole (OME-Zarr stores past the budget are streamed)",
+                "ram_budget_mb = {}: {spec} is read into RAM whole (past the budget OME-Zarr stores and raw, NIfTI, NRRD and MetaImage files are streamed)",
                 params.ram_budget_mb
             ));
         }

@@ -122,6 +122,8 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
 pub(super) struct StreamedSource {
     pub source: Arc<dyn PlaneSource>,
     pub notes: Vec<String>,
+    /// A file's source, to say how often a compressed stream was decoded.
+    pub file: Option<Arc<FilePlanes>>,
 }
 
 /// `frame`'s volume when it is read a slab at a time (issue 28): a scalar
@@ -145,7 +147,7 @@ pub(super) fn streamed_source(frame: &ResolvedFrame) -> Result<Option<StreamedSo
             Ok(store) if past(store.levels()[0].dims.iter().product::<u64>()) => {
                 let planes = ZarrPlanes::new(store, frame.channel, frame.params.time)?;
                 let notes = planes.notes.clone();
-                Ok(Some(StreamedSource { source: Arc::new(planes), notes }))
+                Ok(Some(StreamedSource { source: Arc::new(planes), notes, file: None }))
             }
             // Within the budget it is read whole; a store that does not open
             // gets the in-core load's error, which names what is wrong.
@@ -164,7 +166,8 @@ pub(super) fn streamed_source(frame: &ResolvedFrame) -> Result<Option<StreamedSo
                 }
                 let planes = FilePlanes::open(layout, &frame.volume_spec, frame.params.time)?;
                 let notes = planes.notes.clone();
-                Ok(Some(StreamedSource { source: Arc::new(planes), notes }))
+                let planes = Arc::new(planes);
+                Ok(Some(StreamedSource { source: planes.clone(), notes, file: Some(planes) }))
             }
             // A header that does not parse gets the in-core load's error.
             Ok(_) | Err(_) => Ok(None),
@@ -194,7 +197,7 @@ fn rgba_file_voxels(path: &std::path::Path) -> Option<u64> {
 /// `volwb render` of a streamed volume: built in two passes over its
 /// planes (half the RAM budget for the passes' runs, half for the slabs
 /// read last), drawn in slabs.
-pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, streamed: StreamedSource) -> Result<(), CliError> {
+pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, input: StreamedSource) -> Result<(), CliError> {
     let params = &frame.params;
     let refuse =
         |what: &str| CliError::NotStreamable { volume: frame.volume_spec.clone(), budget_mb: params.ram_budget_mb, what: what.to_owned() };
@@ -209,10 +212,10 @@ pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, stre
     }
     let ram = params.ram_budget_mb as u64 * 1024 * 1024;
     let started = std::time::Instant::now();
-    for note in &streamed.notes {
+    for note in &input.notes {
         eprintln!("note: {note}");
     }
-    let source = streamed.source;
+    let source = input.source.clone();
     let streamed = crate::progress_bar::with_progress(|| crate::volume::stream::StreamedVolume::build(source.as_ref(), ram / 2))?;
     eprintln!(
         "note: {}: {:?} voxels read a slab at a time (ram_budget_mb = {}): built in {:.1} s, {} planes a run",
@@ -226,6 +229,9 @@ pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, stre
     renderer.set_gpu_budget(params.gpu_budget_mb);
     renderer.set_streamed(streamed, source, ram / 2)?;
     let image = accumulate::accumulate(params, |p| renderer.render(p, frame.width, frame.height))?;
+    if let Some(file) = input.file.as_ref().filter(|f| !f.is_mapped()) {
+        eprintln!("note: {}: its stream was decoded from the start {} times", frame.volume_spec, file.decoder_starts());
+    }
     write_png_atomically(&args.out, &image)?;
     println!(
         "wrote {} ({}x{}, stage {}, {}, {:.1} s)",

@@ -19,9 +19,12 @@
 //!   planes, which are kept for the streaming build's one-plane halo)
 //!   restarts it from the stream's start: that run costs a decode of
 //!   everything before it. The streaming build reads its two passes upwards
-//!   (two decodes of the stream); a frame's slabs are read upwards, and
-//!   downwards when the eye is past the last plane (`src/render/slabs.rs`):
-//!   there each slab the slab cache misses restarts the decoder.
+//!   (two decodes of the stream). A frame's slabs are read upwards (one
+//!   decode, and one more when the last slab, held down to the volume's top
+//!   plane, starts more than [`TAIL_PLANES`] before where the one below it
+//!   ended), and downwards when the eye is past the first plane
+//!   (`src/render/slabs.rs`): there each slab the slab cache misses
+//!   restarts the decoder.
 
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
@@ -34,8 +37,10 @@ use crate::volume::formats::layout::{DataLayout, Stored};
 use crate::volume::formats::{FormatError, ScalarType, io_err, metaimage, nifti, nrrd, raw};
 
 /// Planes before a decoder's position kept to serve a run that starts
-/// there (the build's pass 2 reads one plane of each neighbour run).
-pub const TAIL_PLANES: u32 = 2;
+/// there: the build's pass 2 reads one plane of each neighbour run, and a
+/// frame's slabs going up overlap by two aprons (`src/render/slabs.rs`
+/// `APRON`, 2 planes).
+pub const TAIL_PLANES: u32 = 4;
 
 /// The layout of `path` when it is one of the files these sources read
 /// (NIfTI `.nii`/`.nii.gz`/`.hdr`, NRRD, MetaImage, a raw file with its dims
@@ -118,6 +123,8 @@ impl FilePlanes {
                         what: format!("{:?} x {} frames of {} mapped", layout.dims, layout.frames, layout.ty),
                     });
                 }
+                #[cfg(unix)]
+                let _ = map.advise(memmap2::Advice::Sequential);
                 notes.push("read through a memory map".into());
                 Reader::Mapped { map, start: start as usize }
             }
@@ -288,8 +295,18 @@ impl PlaneSource for FilePlanes {
         let plane = self.layout.plane_bytes() as usize;
         match &self.reader {
             Reader::Mapped { map, start } => {
-                let bytes = &map[start + z0 as usize * plane..start + z1 as usize * plane];
-                self.layout.decode_planes(bytes, z0, z1)
+                let (from, to) = (start + z0 as usize * plane, start + z1 as usize * plane);
+                let values = self.layout.decode_planes(&map[from..to], z0, z1);
+                // The run's pages leave this process's resident set (they stay
+                // in the page cache): the file is never resident whole here.
+                #[cfg(unix)]
+                if to > from {
+                    // SAFETY: the map is a read-only shared file mapping and
+                    // no borrow of it outlives `decode_planes`; after
+                    // MADV_DONTNEED its pages read the file's bytes again.
+                    let _ = unsafe { map.unchecked_advise_range(memmap2::UncheckedAdvice::DontNeed, from, to - from) };
+                }
+                values
             }
             Reader::Deflated(state) => {
                 let mut state = state.lock().unwrap_or_else(|p| p.into_inner());

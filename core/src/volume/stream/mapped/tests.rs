@@ -64,9 +64,11 @@ fn a_zlib_metaimage_restarts_its_decoder_only_for_runs_behind_it() {
         assert_eq!(source.read_planes(z0, z1).unwrap(), whole.values[z0 as usize * plane..z1 as usize * plane]);
     }
     assert_eq!(source.decoder_starts(), 2);
-    // Downwards: a start for each run.
+    // The last four planes are kept; further down, a start for each run.
     source.read_planes(5, 9).unwrap();
+    assert_eq!(source.decoder_starts(), 2);
     source.read_planes(1, 5).unwrap();
+    source.read_planes(0, 1).unwrap();
     assert_eq!(source.decoder_starts(), 4);
     assert_runs_equal(&source, &whole.values);
 }
