@@ -93,9 +93,15 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
     // An optical depth of about 3 across the box (2 max(h) long) for the mean voxel.
     let density = (3.0 / (mean_alpha.max(1e-4) * 2.0 * h.max_element() as f64)).clamp(2.0, 200.0) as f32;
     let fov_y_deg = 45.0f32;
-    let radius = h.length();
-    // The box's bounding sphere a little taller than the view: its corners
-    // may leave it, the data inside rarely reaches them.
+    // The part of the box the TF shows (a vessel tree or a body in a wide
+    // field of view fills little of its box), framed by its bounding sphere
+    // a little taller than the view: its corners may leave it, the data
+    // inside rarely reaches them. Not below half the box's sphere, so that
+    // a speck does not fill the screen.
+    let (lo, hi) = visible_box(volume, &data.values, &transfer, tf_range);
+    let (world_lo, world_hi) = ((2.0 * lo - Vec3::ONE) * h, (2.0 * hi - Vec3::ONE) * h);
+    let target = 0.5 * (world_lo + world_hi);
+    let radius = (0.5 * (world_hi - world_lo).length()).max(0.5 * h.length());
     let distance = 0.8 * radius / (0.5 * fov_y_deg.to_radians()).tan();
     let largest = *volume.dims.iter().max().expect("three dims");
     RenderParams {
@@ -106,7 +112,7 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
         steps: largest.clamp(64, 384),
         shadow_mip_auto: true,
         background: Vec3::new(0.08, 0.08, 0.1),
-        camera: Camera { yaw_deg: 30.0, pitch_deg: 20.0, distance, fov_y_deg, target: Vec3::ZERO },
+        camera: Camera { yaw_deg: 30.0, pitch_deg: 20.0, distance, fov_y_deg, target },
         transfer,
         iso_value: None,
         time: 0,
@@ -114,6 +120,39 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
         clip: Vec::new(),
         ..base.clone()
     }
+}
+
+/// The texture-coordinate box `(lo, hi)` of the voxels `transfer` gives an
+/// opacity (over `tf_range`), read on a grid of at most about 2^21 voxels;
+/// the whole box `(0, 1)` when none is visible. A voxel's box is its cell
+/// `[i, i + 1) / n`, so a box reaches the faces where the data does.
+fn visible_box(volume: &Volume, values: &[f32], transfer: &Transfer, tf_range: [f32; 2]) -> (Vec3, Vec3) {
+    let [nx, ny, nz] = volume.dims;
+    let stride = ((values.len() as f64 / (1 << 21) as f64).cbrt().ceil() as u32).max(1);
+    let (mut lo, mut hi) = ([u32::MAX; 3], [0u32; 3]);
+    for z in (0..nz).step_by(stride as usize) {
+        for y in (0..ny).step_by(stride as usize) {
+            let row = (nx as usize) * (y as usize + ny as usize * z as usize);
+            for x in (0..nx).step_by(stride as usize) {
+                if transfer.alpha_at(Transfer::position(tf_range, values[row + x as usize])) > 0.0 {
+                    for (a, c) in [x, y, z].into_iter().enumerate() {
+                        lo[a] = lo[a].min(c);
+                        hi[a] = hi[a].max(c);
+                    }
+                }
+            }
+        }
+    }
+    if lo[0] > hi[0] {
+        return (Vec3::ZERO, Vec3::ONE);
+    }
+    // A strided grid can miss up to a stride beyond each found voxel.
+    let dims = volume.dims;
+    let at = |a: usize, c: u32| (c as f32 / dims[a] as f32).clamp(0.0, 1.0);
+    (
+        Vec3::from_array(std::array::from_fn(|a| at(a, lo[a].saturating_sub(stride - 1)))),
+        Vec3::from_array(std::array::from_fn(|a| at(a, hi[a] + stride))),
+    )
 }
 
 /// Where the TF's ramp starts for a volume that is not a Hounsfield CT:
