@@ -153,8 +153,8 @@ impl SlabStore {
     }
 
     /// Makes the textures hold `pass`'s planes (nothing to do when they
-    /// do), a piece at a time: each piece's upload is submitted and waited
-    /// for before the next is written, so its staging copy is gone by then.
+    /// do), a piece at a time ([`PieceWriter`]): a piece's upload is
+    /// waited for before the next is written, so its staging copy is gone by then.
     pub fn hold(&self, device: &wgpu::Device, queue: &wgpu::Queue, pass: &SlabPass) -> Result<(), FormatError> {
         let mut resident = self.resident.lock().unwrap_or_else(|p| p.into_inner());
         if *resident == Some((pass.origin, pass.held)) {

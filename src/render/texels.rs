@@ -136,29 +136,34 @@ impl ScalarEncoding {
 /// Encoded bytes a texture upload writes and waits for at a time.
 pub const PIECE_BYTES: u64 = 32 << 20;
 
-/// Writes z runs of a 3D texture's levels a piece at a time: each piece
-/// after the first waits for the one before, so that its staging copy is
-/// freed then and an upload holds one piece of staging memory, not the
-/// whole level's. A single piece waits for nothing.
+/// Writes z runs of a 3D texture's levels a piece at a time: a write that
+/// would take the bytes staged since the last wait past [`PIECE_BYTES`]
+/// first waits for them, so that their staging copies are freed then and an
+/// upload holds about one piece of staging memory, not the whole level's.
+/// Writes that fit one piece together (a small volume's every level, a time
+/// series' frame) wait for nothing.
 pub struct PieceWriter<'a> {
     device: &'a wgpu::Device,
     queue: &'a wgpu::Queue,
-    written_before: bool,
+    /// Bytes written since the last wait.
+    staged: u64,
 }
 
 impl<'a> PieceWriter<'a> {
     pub fn new(device: &'a wgpu::Device, queue: &'a wgpu::Queue) -> Self {
-        Self { device, queue, written_before: false }
+        Self { device, queue, staged: 0 }
     }
 
     /// Planes `z..` of `texture`'s `mip_level`, `[w, h]` texels of `bpt`
     /// bytes a plane, as many planes as `bytes` holds.
     pub fn write(&mut self, texture: &wgpu::Texture, mip_level: u32, [w, h]: [u32; 2], bpt: u32, z: u32, bytes: &[u8]) {
-        if std::mem::replace(&mut self.written_before, true) {
+        if self.staged > 0 && self.staged + bytes.len() as u64 > PIECE_BYTES {
             self.queue.submit([]);
             // A lost device shows in the frame's own submission.
             let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+            self.staged = 0;
         }
+        self.staged += bytes.len() as u64;
         let depth = (bytes.len() / (w as usize * h as usize * bpt as usize)) as u32;
         let at =
             wgpu::TexelCopyTextureInfo { texture, mip_level, origin: wgpu::Origin3d { x: 0, y: 0, z }, aspect: wgpu::TextureAspect::All };
