@@ -128,7 +128,7 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
 /// `[i, i + 1) / n`, so a box reaches the faces where the data does.
 fn visible_box(volume: &Volume, values: &[f32], transfer: &Transfer, tf_range: [f32; 2]) -> (Vec3, Vec3) {
     let [nx, ny, nz] = volume.dims;
-    let stride = ((values.len() as f64 / (1 << 21) as f64).cbrt().ceil() as u32).max(1);
+    let stride = crate::volume::grid_stride(values.len(), 1 << 21) as u32;
     let (mut lo, mut hi) = ([u32::MAX; 3], [0u32; 3]);
     for z in (0..nz).step_by(stride as usize) {
         for y in (0..ny).step_by(stride as usize) {

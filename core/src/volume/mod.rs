@@ -44,22 +44,37 @@ impl ScalarData {
     /// Values with their range; every value must be finite (loaders refuse
     /// NaN): panics on one.
     pub fn new(values: Vec<f32>) -> Self {
-        use rayon::prelude::*;
-        // One pass over chunks for the range and wholeness (a per-value rayon
-        // task costs more than the test).
-        let (lo, hi, whole, finite) = values
-            .par_chunks(1 << 16)
-            .map(|c| {
-                c.iter().fold((f32::INFINITY, f32::NEG_INFINITY, true, true), |(lo, hi, whole, finite), &v| {
-                    (lo.min(v), hi.max(v), whole && v.fract() == 0.0, finite && v.is_finite())
-                })
-            })
-            .reduce(|| (f32::INFINITY, f32::NEG_INFINITY, true, true), |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 && b.2, a.3 && b.3));
-        assert!(finite, "scalar volume with a non-finite value");
-        let range = if lo <= hi { [lo, hi] } else { [0.0, 0.0] };
-        let fits_16_bits = fits_16_bits(range, whole);
-        Self { values, range, fits_16_bits }
+        let stats = value_stats(&values);
+        assert!(stats.finite, "scalar volume with a non-finite value");
+        let fits_16_bits = fits_16_bits(stats.range, stats.whole);
+        Self { values, range: stats.range, fits_16_bits }
     }
+}
+
+/// What one pass over a volume's values finds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ValueStats {
+    /// The smallest and largest value ([0, 0] when empty).
+    pub range: [f32; 2],
+    /// Every value a whole number.
+    pub whole: bool,
+    /// Every value finite.
+    pub finite: bool,
+}
+
+/// [`ValueStats`] of `values`, in one pass over 64 Ki-value chunks in
+/// parallel (a rayon task per value costs more than the tests).
+pub fn value_stats(values: &[f32]) -> ValueStats {
+    use rayon::prelude::*;
+    let (lo, hi, whole, finite) = values
+        .par_chunks(1 << 16)
+        .map(|c| {
+            c.iter().fold((f32::INFINITY, f32::NEG_INFINITY, true, true), |(lo, hi, whole, finite), &v| {
+                (lo.min(v), hi.max(v), whole && v.fract() == 0.0, finite && v.is_finite())
+            })
+        })
+        .reduce(|| (f32::INFINITY, f32::NEG_INFINITY, true, true), |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 && b.2, a.3 && b.3));
+    ValueStats { range: if lo <= hi { [lo, hi] } else { [0.0, 0.0] }, whole, finite }
 }
 
 /// Whether data values over `range`, all whole numbers when `whole`, fit a
@@ -75,20 +90,15 @@ pub fn box_half_extent(dims: [u32; 3], spacing: Vec3) -> Vec3 {
     extent / extent.max_element()
 }
 
-/// The smallest and largest of `values` ([0, 0] when empty).
-pub fn values_range(values: &[f32]) -> [f32; 2] {
-    use rayon::prelude::*;
-    let (lo, hi) = values
-        .par_chunks(1 << 16)
-        .map(|c| c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v))))
-        .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
-    if lo <= hi { [lo, hi] } else { [0.0, 0.0] }
+/// Every how many voxels per axis a grid over `voxels` voxels reads so
+/// that it reads at most about `most` of them.
+pub fn grid_stride(voxels: usize, most: usize) -> usize {
+    ((voxels as f64 / most.max(1) as f64).cbrt().ceil() as usize).max(1)
 }
 
-/// Whether every value is finite (checked in parallel chunks).
-fn all_finite(values: &[f32]) -> bool {
-    use rayon::prelude::*;
-    values.par_chunks(1 << 16).all(|c| c.iter().all(|v| v.is_finite()))
+/// The smallest and largest of `values` ([0, 0] when empty).
+pub fn values_range(values: &[f32]) -> [f32; 2] {
+    value_stats(values).range
 }
 
 /// What a volume's voxels hold.
@@ -226,7 +236,7 @@ impl Volume {
         assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
         for f in &frames {
             assert_eq!(voxel_count(dims), f.len(), "voxel count does not match dims {dims:?}");
-            assert!(all_finite(f), "scalar volume with a non-finite value");
+            assert!(value_stats(f).finite, "scalar volume with a non-finite value");
         }
         let series = TimeFrames::new(frames);
         Self {

@@ -47,7 +47,7 @@ pub fn gradient_length(values: &[f32], dims: [u32; 3], [x, y, z]: [u32; 3]) -> f
 /// Every how many voxels per axis the gradient histograms read a volume of
 /// `voxels` voxels: at most about [`MAX_GRADIENT_SAMPLES`] in all.
 pub fn sample_stride(voxels: usize) -> usize {
-    ((voxels as f64 / MAX_GRADIENT_SAMPLES as f64).cbrt().ceil() as usize).max(1)
+    crate::volume::grid_stride(voxels, MAX_GRADIENT_SAMPLES)
 }
 
 /// Counts of `g` in [`GRADIENT_BINS`] bins over [0, 1] for a scalar volume

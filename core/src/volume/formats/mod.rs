@@ -141,12 +141,8 @@ pub struct FieldExtras {
 impl ScalarField {
     /// The smallest and largest value (`(0, 0)` for no values, which a loader never returns).
     pub fn min_max(&self) -> (f32, f32) {
-        let (lo, hi) = self
-            .values
-            .par_iter()
-            .fold(|| (f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
-            .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
-        if lo > hi { (0.0, 0.0) } else { (lo, hi) }
+        let [lo, hi] = crate::volume::values_range(&self.values);
+        (lo, hi)
     }
 }
 
