@@ -242,25 +242,56 @@ fn load_scalar_file(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFie
         return Some(dicom::load(path, limits));
     }
     let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
-    let ends = |s: &str| name.ends_with(s);
-    let result = if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") {
-        nifti::load(path, limits)
-    } else if ends(".nrrd") || ends(".nhdr") {
-        nrrd::load(path, limits)
-    } else if ends(".mha") || ends(".mhd") {
-        metaimage::load(path, limits)
-    } else if ends(".mgh") || ends(".mgz") || ends(".mgh.gz") {
-        mgh::load(path, limits)
-    } else if ends(".raw") {
-        // Case does not matter: `CT_64X64X32_INT16.RAW` too.
-        let (dims, ty) = raw::dims_and_type_from_name(&name)?;
-        raw::load(path, dims, ty, limits)
-    } else if dicom::is_dicom_file(path) {
-        dicom::load_series_of(path, limits)
-    } else {
-        return None;
+    let result = match FileFormat::of(&name) {
+        Some(FileFormat::Nifti) => nifti::load(path, limits),
+        Some(FileFormat::Nrrd) => nrrd::load(path, limits),
+        Some(FileFormat::MetaImage) => metaimage::load(path, limits),
+        Some(FileFormat::Mgh) => mgh::load(path, limits),
+        Some(FileFormat::Raw) => {
+            let (dims, ty) = raw::dims_and_type_from_name(&name)?;
+            raw::load(path, dims, ty, limits)
+        }
+        None if dicom::is_dicom_file(path) => dicom::load_series_of(path, limits),
+        None => return None,
     };
     Some(result.map_err(|e| named_by(e, path)))
+}
+
+/// The file formats a file's name says (DICOM files and folders are told by
+/// their contents).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileFormat {
+    /// `.nii`, `.nii.gz`, `.hdr`, `.hdr.gz`.
+    Nifti,
+    /// `.nrrd`, `.nhdr`.
+    Nrrd,
+    /// `.mha`, `.mhd`.
+    MetaImage,
+    /// `.mgh`, `.mgz`, `.mgh.gz`.
+    Mgh,
+    /// `.raw` (dims and type in the name).
+    Raw,
+}
+
+impl FileFormat {
+    /// The format of a file named `lower_name` (lower-cased: case does not
+    /// matter, `CT_64X64X32_INT16.RAW` too).
+    pub fn of(lower_name: &str) -> Option<Self> {
+        let ends = |s: &str| lower_name.ends_with(s);
+        Some(if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") {
+            FileFormat::Nifti
+        } else if ends(".nrrd") || ends(".nhdr") {
+            FileFormat::Nrrd
+        } else if ends(".mha") || ends(".mhd") {
+            FileFormat::MetaImage
+        } else if ends(".mgh") || ends(".mgz") || ends(".mgh.gz") {
+            FileFormat::Mgh
+        } else if ends(".raw") {
+            FileFormat::Raw
+        } else {
+            return None;
+        })
+    }
 }
 
 /// An error about a detached data file (`.raw` of a `.mhd`, slices of a `.nhdr`, `.img` of a

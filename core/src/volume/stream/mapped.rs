@@ -34,7 +34,7 @@ use glam::Vec3;
 
 use super::{PlaneSource, STREAM_LIMITS};
 use crate::volume::formats::layout::{DataLayout, Stored};
-use crate::volume::formats::{FormatError, ScalarType, io_err, metaimage, nifti, nrrd, raw};
+use crate::volume::formats::{FileFormat, FormatError, ScalarType, io_err, metaimage, nifti, nrrd, raw};
 
 /// Planes before a decoder's position kept to serve a run that starts
 /// there: the build's pass 2 reads one plane of each neighbour run, and a
@@ -48,18 +48,15 @@ pub const TAIL_PLANES: u32 = 4;
 /// any other file.
 pub fn layout_of(path: &Path) -> Option<Result<DataLayout, FormatError>> {
     let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
-    let ends = |s: &str| name.ends_with(s);
-    Some(if ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz") {
-        nifti::layout(path, &STREAM_LIMITS)
-    } else if ends(".nrrd") || ends(".nhdr") {
-        nrrd::layout(path, &STREAM_LIMITS)
-    } else if ends(".mha") || ends(".mhd") {
-        metaimage::layout(path, &STREAM_LIMITS)
-    } else if ends(".raw") {
-        let (dims, ty) = raw::dims_and_type_from_name(&name)?;
-        raw::layout(path, dims, ty, &STREAM_LIMITS)
-    } else {
-        return None;
+    Some(match FileFormat::of(&name)? {
+        FileFormat::Nifti => nifti::layout(path, &STREAM_LIMITS),
+        FileFormat::Nrrd => nrrd::layout(path, &STREAM_LIMITS),
+        FileFormat::MetaImage => metaimage::layout(path, &STREAM_LIMITS),
+        FileFormat::Raw => {
+            let (dims, ty) = raw::dims_and_type_from_name(&name)?;
+            raw::layout(path, dims, ty, &STREAM_LIMITS)
+        }
+        FileFormat::Mgh => return None,
     })
 }
 
@@ -219,6 +216,7 @@ impl FilePlanes {
         let what = self.what();
         let reader = state.reader.as_mut().expect("started");
         let frame_bytes = self.layout.frame_bytes();
+        let corrupt = |e: std::io::Error| FormatError::Compressed { path: file.clone(), msg: format!("corrupt {what} stream: {e}") };
         let ends_short = |got: u64| FormatError::Compressed {
             path: file.clone(),
             msg: format!("the {what} stream ends after {got} bytes of the values; the header says {frame_bytes} bytes"),
@@ -226,8 +224,7 @@ impl FilePlanes {
         // Planes skipped up to z0, then those of the run.
         if state.next < z0 {
             let skip = (z0 - state.next) as u64 * plane as u64;
-            let got = std::io::copy(&mut reader.take(skip), &mut std::io::sink())
-                .map_err(|e| FormatError::Compressed { path: file.clone(), msg: format!("corrupt {what} stream: {e}") })?;
+            let got = std::io::copy(&mut reader.take(skip), &mut std::io::sink()).map_err(&corrupt)?;
             if got != skip {
                 state.reader = None;
                 return Err(ends_short(state.next as u64 * plane as u64 + got));
@@ -237,8 +234,7 @@ impl FilePlanes {
         if state.next < z1 {
             let start = out.len();
             out.resize(start + (z1 - state.next) as usize * plane, 0);
-            let got = read_full(reader, &mut out[start..])
-                .map_err(|e| FormatError::Compressed { path: file.clone(), msg: format!("corrupt {what} stream: {e}") })?;
+            let got = read_full(reader, &mut out[start..]).map_err(&corrupt)?;
             if got != out.len() - start {
                 state.reader = None;
                 return Err(ends_short(state.next as u64 * plane as u64 + got as u64));
@@ -250,8 +246,7 @@ impl FilePlanes {
         let last = self.frame + 1 == self.layout.frames;
         if z1 == self.layout.dims[2] && last && matches!(self.layout.stored, Stored::Deflated { ends: true, .. }) {
             let mut more = [0u8; 1];
-            let n = read_full(reader, &mut more)
-                .map_err(|e| FormatError::Compressed { path: file.clone(), msg: format!("corrupt {what} stream: {e}") })?;
+            let n = read_full(reader, &mut more).map_err(&corrupt)?;
             if n > 0 {
                 return Err(FormatError::Compressed {
                     path: file,
