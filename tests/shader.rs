@@ -272,9 +272,9 @@ fn a_shader_without_an_entry_point_the_renderer_needs_is_refused() {
 // ---------------------------------------------------------------------------
 // The include resolver (src/render/shader_lib.rs) and hot reload.
 
-fn files(list: &[(&str, &str)]) -> impl FnMut(&str) -> Result<String, String> {
+fn files(list: &[(&str, &str)]) -> impl FnMut(&str) -> Result<String, shader_lib::ShaderFileError> {
     let map: HashMap<String, String> = list.iter().map(|(p, s)| ((*p).to_owned(), (*s).to_owned())).collect();
-    move |path| map.get(path).cloned().ok_or_else(|| "not found".to_owned())
+    move |path| map.get(path).cloned().ok_or(shader_lib::ShaderFileError::NotBuiltIn)
 }
 
 /// The joined text without its `// #line` comments.

@@ -86,7 +86,7 @@ fn a_panic_on_the_loader_thread_is_an_error_and_the_volume_stays() {
     assert!(harness.query_all_by_label_contains("the loader thread panicked").count() >= 1, "shown");
 }
 
-fn panicking_write(_: &std::path::Path, _: &image::RgbaImage) -> Result<(), String> {
+fn panicking_write(_: &std::path::Path, _: &image::RgbaImage) -> Result<(), volwb::files::WriteImageError> {
     panic!("the encoder ran out of luck")
 }
 
@@ -102,7 +102,7 @@ fn a_panic_on_the_export_thread_is_shown_in_the_export_section() {
         app.export_png();
     }
     assert!(step_until(&mut harness, 400, |app| app.export.writing.is_none()));
-    let status = harness.state().export.status.clone();
+    let status = harness.state().export.status.as_ref().map(|s| s.as_ref().map(|_| ()).map_err(|e| e.to_string()));
     assert_eq!(status, Some(Err("the export thread panicked: the encoder ran out of luck".to_owned())));
     harness.get_by_label("Export PNG").scroll_to_me();
     harness.run();
@@ -110,7 +110,7 @@ fn a_panic_on_the_export_thread_is_shown_in_the_export_section() {
     harness.run();
     harness.get_by_label_contains("the export thread panicked");
     // The app goes on: the next export works.
-    harness.state_mut().export.write_png = |p, i| volwb::files::write_png_atomically(p, i).map_err(|e| e.to_string());
+    harness.state_mut().export.write_png = volwb::files::write_png_atomically;
     harness.state_mut().export_png();
     assert!(step_until(&mut harness, 400, |app| app.export.writing.is_none()));
     assert!(matches!(harness.state().export.status, Some(Ok(_))), "{:?}", harness.state().export.status);

@@ -1225,7 +1225,7 @@ fn a_toml_argument_opens_as_a_preset_with_its_volume() {
     assert!(err.contains("--preset"), "{err}");
     // And a .toml handed to the volume loader says it is a preset.
     let loaded = volwb::app::volumes::loader::load_now(&preset.display().to_string());
-    let err = loaded.result.err().expect("not a volume");
+    let err = loaded.result.err().expect("not a volume").to_string();
     assert!(err.contains("is a preset") && err.contains("--preset"), "{err}");
 }
 

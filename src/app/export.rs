@@ -9,8 +9,9 @@ use image::RgbaImage;
 use crate::metrics::difference_image;
 
 use crate::app::WorkbenchApp;
-use crate::app::background::BackgroundTask;
+use crate::app::background::{BackgroundTask, TaskError};
 use crate::app::compare::{CompareState, Layout};
+use crate::files::WriteImageError;
 
 /// What to export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,20 +27,39 @@ pub struct ExportState {
     pub height: u32,
     pub target: ExportTarget,
     pub path: String,
-    /// The last export's result, as the section shows it (egui shows text,
-    /// and `tests/survival.rs` compares it): what was written, or why not.
-    pub status: Option<Result<String, String>>,
+    /// The last export's result, as the section shows it: what was written,
+    /// or why nothing was.
+    pub status: Option<Result<Written, ExportFailure>>,
     /// The PNG being encoded and written on its thread.
-    pub writing: Option<BackgroundTask<Result<String, String>>>,
+    pub writing: Option<BackgroundTask<Result<Written, WriteImageError>>>,
     /// What writes the file: [`crate::files::write_png_atomically`] (tests put
-    /// a failing one in its place). Its error is the text to show: the tests'
-    /// stand-ins (in `tests/survival.rs`) have this type.
-    pub write_png: fn(&Path, &RgbaImage) -> Result<(), String>,
+    /// a failing one in its place).
+    pub write_png: fn(&Path, &RgbaImage) -> Result<(), WriteImageError>,
 }
 
-/// [`ExportState::write_png`]'s default; the error as text (see there).
-fn write_png(path: &Path, image: &RgbaImage) -> Result<(), String> {
-    crate::files::write_png_atomically(path, image).map_err(|e| e.to_string())
+/// A PNG an export wrote.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Written {
+    pub path: PathBuf,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl std::fmt::Display for Written {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "wrote {} ({}x{})", self.path.display(), self.width, self.height)
+    }
+}
+
+/// Why an export wrote nothing: the image, the file or the export thread.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportFailure {
+    #[error(transparent)]
+    Image(#[from] ExportError),
+    #[error(transparent)]
+    Write(#[from] WriteImageError),
+    #[error(transparent)]
+    Thread(#[from] TaskError),
 }
 
 impl Default for ExportState {
@@ -51,7 +71,7 @@ impl Default for ExportState {
             path: "volwb-export.png".to_owned(),
             status: None,
             writing: None,
-            write_png,
+            write_png: crate::files::write_png_atomically,
         }
     }
 }
@@ -75,9 +95,9 @@ pub enum ExportError {
     NoImage(&'static str),
     #[error(transparent)]
     Render(#[from] crate::render::RenderError),
-    /// Reading the texture back failed (the readback's message).
-    #[error("{0}")]
-    Readback(String),
+    /// Reading the texture back failed.
+    #[error(transparent)]
+    Readback(#[from] crate::render::readback::ReadbackError),
 }
 
 /// Pixel rects of a tiled layout of `width` x `height`, cells touching.
@@ -172,11 +192,10 @@ impl WorkbenchApp {
             Ok(image) => {
                 let write = self.export.write_png;
                 self.export.status = None;
-                self.export.writing = Some(BackgroundTask::spawn("export", move || {
-                    write(&path, &image).map(|()| format!("wrote {} ({width}x{height})", path.display()))
-                }));
+                self.export.writing =
+                    Some(BackgroundTask::spawn("export", move || write(&path, &image).map(|()| Written { path, width, height })));
             }
-            Err(e) => self.export.status = Some(Err(e.to_string())),
+            Err(e) => self.export.status = Some(Err(e.into())),
         }
     }
 }
@@ -189,7 +208,10 @@ impl ExportState {
             None => true,
             Some(result) => {
                 // A panic on the thread is shown as the export's error.
-                self.status = Some(result.map_err(|e| e.to_string()).and_then(|r| r));
+                self.status = Some(match result {
+                    Ok(written) => written.map_err(ExportFailure::Write),
+                    Err(panicked) => Err(panicked.into()),
+                });
                 self.writing = None;
                 false
             }
@@ -267,11 +289,11 @@ pub fn section(e: &mut ExportState, compare_state: &CompareState, view_size: [u3
         })
         .inner;
     match &e.status {
-        Some(Ok(message)) => {
-            ui.label(egui::RichText::new(message).weak());
+        Some(Ok(written)) => {
+            ui.label(egui::RichText::new(written.to_string()).weak());
         }
-        Some(Err(message)) => {
-            ui.colored_label(ui.visuals().error_fg_color, format!("Export failed: {message}"));
+        Some(Err(failure)) => {
+            ui.colored_label(ui.visuals().error_fg_color, format!("Export failed: {failure}"));
         }
         None => {}
     }

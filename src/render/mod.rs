@@ -43,6 +43,8 @@ pub enum RenderError {
     #[error("GPU error: {0}")]
     Gpu(String),
     #[error(transparent)]
+    Readback(#[from] readback::ReadbackError),
+    #[error(transparent)]
     Slabs(#[from] slabs::SlabLimit),
     /// A streamed volume's planes could not be read.
     #[error(transparent)]

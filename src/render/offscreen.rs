@@ -221,7 +221,7 @@ impl OffscreenRenderer {
             _ => None,
         };
         let image = match readback {
-            Some(readback) => Some(readback.read_blocking(device).map_err(RenderError::Gpu)?),
+            Some(readback) => Some(readback.read_blocking(device).map_err(RenderError::Readback)?),
             None => None,
         };
         Ok((FrameTiming { gpu_ms, cpu_ms, light_volume_gpu_ms }, image))
@@ -362,7 +362,7 @@ fn slab_frame(
     device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Gpu(e.to_string()))?;
     let cpu_ms = start.elapsed().as_secs_f64() * 1e3;
     let image = match readback {
-        Some(readback) => Some(readback.read_blocking(device).map_err(RenderError::Gpu)?),
+        Some(readback) => Some(readback.read_blocking(device).map_err(RenderError::Readback)?),
         None => None,
     };
     Ok((FrameTiming { gpu_ms: None, cpu_ms, light_volume_gpu_ms: None }, image))

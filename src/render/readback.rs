@@ -7,6 +7,19 @@ use std::sync::atomic::{AtomicU8, Ordering};
 
 use image::RgbaImage;
 
+/// Why an image could not be read back from the GPU.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadbackError {
+    #[error("mapping the readback buffer failed")]
+    MapFailed,
+    #[error("the readback buffer was not mapped after waiting")]
+    NotMapped,
+    #[error("waiting for the GPU to finish the readback failed: {0}")]
+    Poll(String),
+    #[error("reading the mapped readback buffer failed: {0}")]
+    Mapped(String),
+}
+
 /// Where a mapping request stands.
 const MAP_PENDING: u8 = 0;
 const MAP_DONE: u8 = 1;
@@ -56,26 +69,26 @@ impl ImageReadback {
     }
 
     /// `None` while the mapping is pending, then the image (or the failure).
-    pub fn try_read(&self) -> Option<Result<RgbaImage, String>> {
+    pub fn try_read(&self) -> Option<Result<RgbaImage, ReadbackError>> {
         match self.state.as_ref()?.load(Ordering::Acquire) {
             MAP_PENDING => None,
             MAP_DONE => Some(self.read_mapped()),
-            _ => Some(Err("mapping the readback buffer failed".to_owned())),
+            _ => Some(Err(ReadbackError::MapFailed)),
         }
     }
 
     /// Maps and reads, waiting for the GPU; call only after the copy was submitted.
-    pub fn read_blocking(mut self, device: &wgpu::Device) -> Result<RgbaImage, String> {
+    pub fn read_blocking(mut self, device: &wgpu::Device) -> Result<RgbaImage, ReadbackError> {
         self.request_map();
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| e.to_string())?;
-        self.try_read().unwrap_or_else(|| Err("the readback buffer was not mapped after waiting".to_owned()))
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| ReadbackError::Poll(e.to_string()))?;
+        self.try_read().unwrap_or(Err(ReadbackError::NotMapped))
     }
 
-    fn read_mapped(&self) -> Result<RgbaImage, String> {
+    fn read_mapped(&self) -> Result<RgbaImage, ReadbackError> {
         let row_bytes = 4 * self.width as usize;
         let mut pixels = Vec::with_capacity(row_bytes * self.height as usize);
         {
-            let data = self.buffer.slice(..).get_mapped_range().map_err(|e| e.to_string())?;
+            let data = self.buffer.slice(..).get_mapped_range().map_err(|e| ReadbackError::Mapped(e.to_string()))?;
             for row in data.chunks_exact(self.padded_row_bytes as usize) {
                 pixels.extend_from_slice(&row[..row_bytes]);
             }

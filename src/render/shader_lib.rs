@@ -39,13 +39,27 @@ pub const BUILTIN_FILES: &[(&str, &str)] = &[
 #[derive(thiserror::Error, Debug, Clone, PartialEq, Eq)]
 pub enum IncludeError {
     #[error("{file}: {reason}")]
-    Read { file: String, reason: String },
+    Read { file: String, reason: ShaderFileError },
     #[error("{file}:{line}: cannot include \"{include}\": {reason}")]
-    Missing { file: String, line: usize, include: String, reason: String },
+    Missing { file: String, line: usize, include: String, reason: ShaderFileError },
     #[error("{file}:{line}: including \"{include}\" makes a cycle ({chain})")]
     Cycle { file: String, line: usize, include: String, chain: String },
     #[error("{file}:{line}: malformed include (expected #include \"path.wgsl\")")]
     Malformed { file: String, line: usize },
+}
+
+/// Why one shader file could not be read or included.
+#[derive(thiserror::Error, Debug, Clone, PartialEq, Eq)]
+pub enum ShaderFileError {
+    #[error("no such built-in shader file")]
+    NotBuiltIn,
+    /// `reason`: the I/O error's text (kept as text so the error compares and clones).
+    #[error("{}: {reason}", path.display())]
+    Io { path: std::path::PathBuf, reason: String },
+    #[error("outside shaders/")]
+    OutsideRoot,
+    #[error("no such generated include (registry:uniforms, registry:stages, registry:bindings, registry:switches)")]
+    NoSuchGenerated,
 }
 
 /// A shader joined from its files.
@@ -64,7 +78,7 @@ pub fn display_name(path: &str) -> String {
 
 /// Joins `entry` and what it includes, reading each file (a path under
 /// `shaders/`, `/`-separated) with `load` (`Err` says why it cannot be read).
-pub fn resolve(entry: &str, mut load: impl FnMut(&str) -> Result<String, String>) -> Result<Joined, IncludeError> {
+pub fn resolve(entry: &str, mut load: impl FnMut(&str) -> Result<String, ShaderFileError>) -> Result<Joined, IncludeError> {
     let text = load(entry).map_err(|reason| IncludeError::Read { file: display_name(entry), reason })?;
     let mut joiner = Joiner { source: String::new(), files: Vec::new(), generated: Vec::new(), stack: Vec::new() };
     joiner.add(entry, &text, &mut load)?;
@@ -80,17 +94,13 @@ pub fn resolve_builtin(entry: &str) -> Result<Joined, IncludeError> {
 pub fn resolve_dir(dir: &Path, entry: &str) -> Result<Joined, IncludeError> {
     resolve(entry, |path| {
         let file = dir.join(path);
-        std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))
+        std::fs::read_to_string(&file).map_err(|e| ShaderFileError::Io { path: file, reason: e.to_string() })
     })
 }
 
 /// A built-in file's source.
-pub fn builtin_file(path: &str) -> Result<String, String> {
-    BUILTIN_FILES
-        .iter()
-        .find(|(p, _)| *p == path)
-        .map(|(_, source)| (*source).to_owned())
-        .ok_or_else(|| "no such built-in shader file".to_owned())
+pub fn builtin_file(path: &str) -> Result<String, ShaderFileError> {
+    BUILTIN_FILES.iter().find(|(p, _)| *p == path).map(|(_, source)| (*source).to_owned()).ok_or(ShaderFileError::NotBuiltIn)
 }
 
 /// The WGSL of the generated include `registry:NAME`; `None` for an unknown
@@ -120,7 +130,7 @@ struct Joiner {
 }
 
 impl Joiner {
-    fn add(&mut self, path: &str, text: &str, load: &mut impl FnMut(&str) -> Result<String, String>) -> Result<(), IncludeError> {
+    fn add(&mut self, path: &str, text: &str, load: &mut impl FnMut(&str) -> Result<String, ShaderFileError>) -> Result<(), IncludeError> {
         self.files.push(path.to_owned());
         self.stack.push(path.to_owned());
         self.line_marker(1, path);
@@ -148,7 +158,7 @@ impl Joiner {
                 file: display_name(path),
                 line: number,
                 include: include.to_owned(),
-                reason: "outside shaders/".to_owned(),
+                reason: ShaderFileError::OutsideRoot,
             })?;
             if self.stack.contains(&target) {
                 let mut chain: Vec<String> = self.stack.iter().skip_while(|f| **f != target).map(|f| display_name(f)).collect();
@@ -176,13 +186,11 @@ impl Joiner {
     }
 
     /// Joins the generated include `include` (`registry:NAME`), once.
-    fn add_generated(&mut self, include: &str, name: &str) -> Result<(), String> {
+    fn add_generated(&mut self, include: &str, name: &str) -> Result<(), ShaderFileError> {
         if self.generated.iter().any(|g| g == include) {
             return Ok(());
         }
-        let text = generated(name).ok_or_else(|| {
-            "no such generated include (registry:uniforms, registry:stages, registry:bindings, registry:switches)".to_owned()
-        })?;
+        let text = generated(name).ok_or(ShaderFileError::NoSuchGenerated)?;
         self.generated.push(include.to_owned());
         self.source.push_str(&format!("{MARKER}1 \"{include} (generated in src/render/)\"\n"));
         self.source.push_str(&text);

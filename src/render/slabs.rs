@@ -68,7 +68,7 @@ pub enum SlabLimit {
     #[error(
         "{volume} does not fit gpu_budget_mb = {budget_mb} ({needed_mb:.1} MiB), and {what} needs all of level 0 on the GPU; raise gpu_budget_mb or shadow_mip"
     )]
-    NeedsWholeVolume { volume: String, budget_mb: u32, needed_mb: f64, what: String },
+    NeedsWholeVolume { volume: String, budget_mb: u32, needed_mb: f64, what: NeedsLevel0 },
     #[error(
         "{volume}: the slabs' apron of {apron} voxel planes (pre-integration at {steps} steps) leaves no room in a slab of {depth}; raise gpu_budget_mb or steps"
     )]
@@ -117,12 +117,23 @@ impl SlabLayout {
     }
 }
 
+/// What needs the whole of level 0 on the GPU, so the slab passes cannot draw it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum NeedsLevel0 {
+    /// Shadow rays read a level the slabs hold only in part.
+    #[error("stage 5 with shadow_mip {shadow_mip} (below {coarse_base})")]
+    ShadowsBelowCoarse { shadow_mip: u32, coarse_base: u32 },
+    /// Shadow rays read the labels everywhere.
+    #[error("stage 5 with labels")]
+    ShadowsWithLabels,
+}
+
 /// Refuses what the slab passes cannot draw (see the module docs).
 /// `coarse_base` is the first level the GPU holds whole.
-pub fn check_params(params: &RenderParams, has_labels: bool, shadow_mip: u32, coarse_base: u32) -> Result<(), String> {
+pub fn check_params(params: &RenderParams, has_labels: bool, shadow_mip: u32, coarse_base: u32) -> Result<(), NeedsLevel0> {
     match params.stage {
-        Stage::Shadows if shadow_mip < coarse_base => Err(format!("stage 5 with shadow_mip {shadow_mip} (below {coarse_base})")),
-        Stage::Shadows if has_labels || params.labels.only => Err("stage 5 with labels".into()),
+        Stage::Shadows if shadow_mip < coarse_base => Err(NeedsLevel0::ShadowsBelowCoarse { shadow_mip, coarse_base }),
+        Stage::Shadows if has_labels || params.labels.only => Err(NeedsLevel0::ShadowsWithLabels),
         _ => Ok(()),
     }
 }

@@ -23,6 +23,17 @@ pub enum LabelError {
     TooLarge { labels: String, x: u32, y: u32, z: u32, value: f32 },
 }
 
+/// Why a label file was not read as the label volume of a volume.
+#[derive(thiserror::Error, Debug)]
+pub enum LabelReadError {
+    /// The file did not read (the loader's message names it).
+    #[error(transparent)]
+    Read(#[from] super::load::VolumeError),
+    /// It read, but does not fit the volume (dims, values).
+    #[error(transparent)]
+    Mismatch(#[from] LabelError),
+}
+
 /// A label volume matched to a volume: one label per voxel, `index = x + nx * (y + ny * z)`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LabelVolume {
@@ -85,6 +96,12 @@ impl CellLabels {
 
 impl LabelVolume {
     /// The labels of `labels` for `volume`: the same dims, whole numbers >= 0.
+    /// Reads `spec` with the volume loaders and matches it to `volume` ([`Self::new`]).
+    pub fn read(spec: &str, volume: &Volume) -> Result<Self, LabelReadError> {
+        let labels = super::load::load(spec)?;
+        Ok(Self::new(&labels, volume)?)
+    }
+
     pub fn new(labels: &Volume, volume: &Volume) -> Result<Self, LabelError> {
         let source = labels.source.clone();
         if labels.dims != volume.dims {

@@ -9,20 +9,17 @@ use std::sync::Arc;
 use crate::app::background::{BackgroundTask, TaskError};
 use crate::app::presets::PendingPreset;
 use crate::app::{CpuVolume, WorkbenchApp};
-use crate::cut::labels::{LabelError, LabelVolume};
+use crate::cut::labels::LabelVolume;
 use crate::render::RenderError;
-use crate::volume::load::VolumeError;
-use crate::volume::{Volume, load};
+use crate::volume::Volume;
+use crate::volume::labels::LabelReadError;
 
 /// Why a label volume was not attached (each message on one line).
 #[derive(Debug, thiserror::Error)]
 pub enum LabelLoadError {
-    /// The file did not read (the loader's message names it).
+    /// The file did not read, or does not fit the volume (dims, values).
     #[error("{}", one_line(&.0.to_string()))]
-    Read(VolumeError),
-    /// It read, but does not fit the volume (dims, values).
-    #[error("{}", one_line(&.0.to_string()))]
-    Mismatch(LabelError),
+    Read(#[from] LabelReadError),
     #[error("{spec}: the volume changed while it was read")]
     VolumeChanged { spec: String },
     #[error(transparent)]
@@ -46,8 +43,7 @@ pub enum SwapError {
 
 /// Reads `spec` and checks it against `volume` (same dims, whole numbers >= 0).
 pub fn load_labels(spec: &str, volume: &Volume) -> Result<LabelVolume, LabelLoadError> {
-    let labels = load::load(spec).map_err(LabelLoadError::Read)?;
-    LabelVolume::new(&labels, volume).map_err(LabelLoadError::Mismatch)
+    Ok(LabelVolume::read(spec, volume)?)
 }
 
 /// `text` on one line (a loader's error may hold a file's own line breaks).

@@ -687,7 +687,7 @@ impl ViewResources {
         bindings.record_pass(device, &mut encoder, &self.raymarch, params, &view, [width, height], None);
         let readback = ImageReadback::record(device, &mut encoder, &texture);
         queue.submit([encoder.finish()]);
-        readback.read_blocking(device).map_err(RenderError::Gpu)
+        readback.read_blocking(device).map_err(RenderError::Readback)
     }
 }
 

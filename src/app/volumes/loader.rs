@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::app::background::{BackgroundTask, TaskError};
-use crate::app::cut::labels::LabelLoadError;
+use crate::volume::labels::{LabelReadError, LabelVolume};
 use crate::volume::load;
 use crate::volume::load::VolumeError;
 use crate::volume::prepared::PreparedVolume;
@@ -24,9 +24,10 @@ pub enum LoadError {
     /// Cancelled between reading and preparing.
     #[error("{0}")]
     Stopped(std::io::Error),
-    /// The label volume loaded with it failed.
-    #[error(transparent)]
-    Labels(#[from] LabelLoadError),
+    /// The label volume loaded with it failed (on one line: a loader's
+    /// message may hold a file's own line breaks).
+    #[error("{}", crate::text::one_line(&.0.to_string()))]
+    Labels(#[from] LabelReadError),
     /// The loader thread panicked or vanished.
     #[error("{spec}: {source}")]
     Task { spec: String, source: TaskError },
@@ -35,9 +36,8 @@ pub enum LoadError {
 /// A finished load: the spec it was started with and the volume or the error.
 pub struct Loaded {
     pub spec: String,
-    /// The volume, or a [`LoadError`]'s message: the text the Volume
-    /// section shows (egui takes a string), which `tests/workbench.rs` reads.
-    pub result: Result<PreparedVolume, String>,
+    /// The volume, or why there is none.
+    pub result: Result<PreparedVolume, LoadError>,
     pub seconds: f64,
 }
 
@@ -78,14 +78,14 @@ pub fn load_now(spec: &str) -> Loaded {
     let started = Instant::now();
     if crate::app::presets::is_preset_file(std::path::Path::new(spec)) {
         let error = LoadError::IsPreset { spec: spec.to_owned() };
-        return Loaded { spec: spec.to_owned(), result: Err(error.to_string()), seconds: 0.0 };
+        return Loaded { spec: spec.to_owned(), result: Err(error), seconds: 0.0 };
     }
     let result = load::load(spec).map_err(LoadError::Volume).and_then(|volume| {
         // A cancelled load stops here rather than build what nobody will see.
         progress::check().map_err(LoadError::Stopped)?;
         Ok(PreparedVolume::new(volume))
     });
-    Loaded { spec: spec.to_owned(), result: result.map_err(|e| e.to_string()), seconds: started.elapsed().as_secs_f64() }
+    Loaded { spec: spec.to_owned(), result, seconds: started.elapsed().as_secs_f64() }
 }
 
 /// `loaded` with the label volume `labels` read and attached (SPEC §8); a
@@ -93,9 +93,9 @@ pub fn load_now(spec: &str) -> Loaded {
 pub fn with_labels(mut loaded: Loaded, labels: Option<&str>) -> Loaded {
     let (Some(spec), Ok(prepared)) = (labels, &mut loaded.result) else { return loaded };
     progress::begin("reading the label volume", 0);
-    match crate::app::cut::labels::load_labels(spec, &prepared.volume) {
+    match LabelVolume::read(spec, &prepared.volume) {
         Ok(l) => prepared.volume.labels = Some(Arc::new(l)),
-        Err(e) => loaded.result = Err(LoadError::from(e).to_string()),
+        Err(e) => loaded.result = Err(e.into()),
     }
     loaded
 }
@@ -151,11 +151,7 @@ impl VolumeLoader {
     }
 
     fn finished(spec: String, outcome: Result<Loaded, TaskError>) -> Loaded {
-        outcome.unwrap_or_else(|source| Loaded {
-            result: Err(LoadError::Task { spec: spec.clone(), source }.to_string()),
-            spec,
-            seconds: 0.0,
-        })
+        outcome.unwrap_or_else(|source| Loaded { result: Err(LoadError::Task { spec: spec.clone(), source }), spec, seconds: 0.0 })
     }
 }
 
@@ -172,7 +168,7 @@ mod tests {
         let mut loader = VolumeLoader { load_fn: panicking_load, ..Default::default() };
         loader.start("data/house64".to_owned());
         let loaded = loader.wait().unwrap();
-        assert_eq!(loaded.result.err().unwrap(), "data/house64: the loader thread panicked: a reader bug");
+        assert_eq!(loaded.result.err().unwrap().to_string(), "data/house64: the loader thread panicked: a reader bug");
     }
 
     #[test]
@@ -197,6 +193,6 @@ mod tests {
         let cancelled = LoadProgress::new();
         cancelled.cancel();
         let loaded = progress::run_with(cancelled, || load_now("builtin:house16"));
-        assert_eq!(loaded.result.err().unwrap(), progress::CANCELLED);
+        assert_eq!(loaded.result.err().unwrap().to_string(), progress::CANCELLED);
     }
 }

@@ -38,7 +38,8 @@ impl WorkbenchApp {
         let Some(rs) = self.render_state.clone() else { return };
         let PreparedVolume { volume, mips, skip } = match loaded.result {
             Ok(v) => v,
-            Err(message) => {
+            Err(error) => {
+                let message = error.to_string();
                 self.finish_pending_preset(&loaded.spec, Some(&message));
                 if self.volumes.info.is_none() && loaded.spec != DEFAULT_VOLUME {
                     // Nothing to keep showing: fall back to the default volume.
