@@ -1,7 +1,8 @@
 //! What the panels ask of the app. A panel draws from the state it is lent
 //! (the parameters, its own state, a borrowed context) and returns the
 //! [`Action`]s its widgets asked for instead of changing the app itself;
-//! [`WorkbenchApp::apply`] carries every action out, in one place, right
+//! [`crate::app::WorkbenchApp::apply`] (in [`crate::app::apply`]) carries
+//! every action out, in one place, right
 //! after the panel that asked (so the rest of the frame sees the result, as
 //! it did when the panel acted itself). The lenders are
 //! [`crate::app::panels::controls`] (the side panel) and the frame
@@ -9,12 +10,13 @@
 //!
 //! An action needs no bookkeeping of its own: the undo step and the preset's
 //! dirty marker follow from the state the frame ends with
-//! ([`crate::app::history`], [`WorkbenchApp::preset_dirty`]), and egui draws
-//! again after the input that asked.
+//! ([`crate::app::history`], [`crate::app::WorkbenchApp::preset_dirty`]), and
+//! egui draws again after the input that asked.
+//!
+//! This module holds only the vocabulary, so that every panel can name an
+//! action without the actions' module depending on the panels.
 
 use std::path::PathBuf;
-
-use crate::app::WorkbenchApp;
 
 /// A change a panel asks for.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,62 +71,4 @@ pub enum Window {
     Convergence,
     /// The preset gallery.
     Gallery,
-}
-
-impl WorkbenchApp {
-    /// Carries out `action`.
-    pub fn apply(&mut self, action: Action) {
-        match action {
-            Action::OpenVolume(spec) => self.open_volume(spec),
-            Action::LoadPreset(path) => self.load_preset(&path),
-            Action::ApplyPreset(path) => self.apply_preset_on_current_volume(&path),
-            Action::RunConvergence => self.run_convergence(),
-            Action::ExportPng => self.export_png(),
-            Action::ReloadChangedPreset => self.reload_changed_preset(),
-            Action::KeepMyPreset => self.keep_my_preset(),
-            // A failure shows in the Presets section (`presets.error`).
-            Action::OverwritePreset(path) => {
-                let _ = self.overwrite_preset(&path);
-            }
-            Action::SavePreset(path) => {
-                let _ = self.save_preset(&path);
-            }
-            Action::SaveToUserPresets => match self.user_preset_path() {
-                Ok(path) => {
-                    let _ = self.save_preset(&path);
-                }
-                Err(e) => self.presets.error = Some(e.to_string()),
-            },
-            Action::CancelOverwrite => self.presets.confirm_overwrite = None,
-            Action::SetFrame(k) => self.params.time = k,
-            Action::Undo => self.undo(),
-            Action::Redo => self.redo(),
-            Action::OpenLabels(spec) => self.open_labels(spec),
-            Action::ClearLabels => self.clear_labels(),
-            Action::ShowWindow(window, open) => match window {
-                Window::Inspector => self.inspector.open = open,
-                Window::Slices => self.slices.open = open,
-                Window::Convergence => self.convergence.open = open,
-                Window::Gallery => self.gallery.open = open,
-            },
-            Action::OverridesFromPreset { view, path } => match crate::preset::load(&path) {
-                Ok(p) => self.compare.settings.views[view].overrides = crate::app::compare::Overrides::from_difference(&self.params, &p),
-                Err(e) => self.presets.error = Some(format!("Not loaded, nothing changed: {e}")),
-            },
-        }
-    }
-
-    /// Carries out the action a panel returned, if any.
-    pub fn apply_some(&mut self, action: Option<Action>) {
-        if let Some(action) = action {
-            self.apply(action);
-        }
-    }
-
-    /// Carries out the actions a panel returned, in order.
-    pub fn apply_all(&mut self, actions: impl IntoIterator<Item = Action>) {
-        for action in actions {
-            self.apply(action);
-        }
-    }
 }

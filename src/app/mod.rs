@@ -17,6 +17,7 @@
 //! and surviving a lost device [`device`].
 
 pub mod action;
+pub mod apply;
 pub mod background;
 pub mod compare;
 pub mod config;
