@@ -479,6 +479,19 @@ pub(crate) fn read_decompressed(
     Ok(out)
 }
 
+/// Reads and drops the first `n` bytes of a decompressing `reader` (the
+/// header or the frames before the values wanted); a stream that is corrupt
+/// or ends first is an error naming `path`, `what` the stream is and `before`
+/// what it ends ("vox_offset 352").
+pub(crate) fn skip_decompressed(path: &Path, what: &str, reader: &mut impl Read, n: u64, before: &str) -> Result<(), FormatError> {
+    let err = |msg: String| FormatError::Compressed { path: path.to_owned(), msg };
+    let skipped = std::io::copy(&mut reader.take(n), &mut std::io::sink()).map_err(|e| err(format!("corrupt {what} stream: {e}")))?;
+    if skipped != n {
+        return Err(err(format!("the {what} stream ends at {skipped} bytes, before {before}")));
+    }
+    Ok(())
+}
+
 /// Reads `len` bytes at `offset` of `path` into a new buffer (sizes already checked).
 pub(crate) fn read_at(path: &Path, offset: u64, len: u64, out: &mut Vec<u8>) -> Result<(), FormatError> {
     use std::io::{Seek, SeekFrom};

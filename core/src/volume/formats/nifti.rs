@@ -330,14 +330,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     let Plan { h, dims, frames, volumes, ty, expected, offset, data_path, gz, scale: (s, i), spacing, notes } = plan(path, limits)?;
     let bytes = if gz {
         let mut r = open(&data_path)?;
-        let skipped = std::io::copy(&mut (&mut r).take(offset), &mut std::io::sink())
-            .map_err(|e| FormatError::Compressed { path: data_path.clone(), msg: format!("corrupt gzip stream: {e}") })?;
-        if skipped != offset {
-            return Err(FormatError::Compressed {
-                path: data_path,
-                msg: format!("the gzip stream ends at {skipped} bytes, before vox_offset {offset}"),
-            });
-        }
+        super::skip_decompressed(&data_path, "gzip", &mut r, offset, &format!("vox_offset {offset}"))?;
         read_decompressed(&data_path, "gzip", r, expected, volumes > 1)?
     } else {
         let mut b = Vec::with_capacity(expected as usize);

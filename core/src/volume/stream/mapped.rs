@@ -34,7 +34,7 @@ use glam::Vec3;
 
 use super::{PlaneSource, STREAM_LIMITS};
 use crate::volume::formats::layout::{DataLayout, Stored};
-use crate::volume::formats::{FileFormat, FormatError, ScalarType, io_err, metaimage, nifti, nrrd, raw};
+use crate::volume::formats::{FileFormat, FormatError, ScalarType, io_err, metaimage, nifti, nrrd, raw, skip_decompressed};
 
 /// Planes before a decoder's position kept to serve a run that starts
 /// there: the build's pass 2 reads one plane of each neighbour run, and a
@@ -173,15 +173,8 @@ impl FilePlanes {
         let mut r: Box<dyn Read + Send> =
             if *zlib { Box::new(flate2::read::ZlibDecoder::new(f)) } else { Box::new(flate2::read::GzDecoder::new(f)) };
         let before = skip + self.frame as u64 * self.layout.frame_bytes();
-        let what = self.what();
-        let skipped = std::io::copy(&mut (&mut r).take(before), &mut std::io::sink())
-            .map_err(|e| FormatError::Compressed { path: file.clone(), msg: format!("corrupt {what} stream: {e}") })?;
-        if skipped != before {
-            return Err(FormatError::Compressed {
-                path: file.clone(),
-                msg: format!("the {what} stream ends at {skipped} bytes, before the values of frame {} at byte {before}", self.frame),
-            });
-        }
+        let until = format!("the values of frame {} at byte {before}", self.frame);
+        skip_decompressed(file, self.what(), &mut r, before, &until)?;
         Ok(r)
     }
 
