@@ -57,3 +57,41 @@ pub fn begin_pass<'e>(
         multiview_mask: None,
     })
 }
+
+/// A 2D float texture the fragment stage samples, at `binding`.
+pub fn fragment_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// The pipeline of a shader that draws images into a view's target (its
+/// `source` starts with `shaders/image_quad.wgsl`), with the layout of its one
+/// bind group of `entries`, and its `decode_srgb` constant set from
+/// `target_format`: the blit and the difference view.
+pub fn image_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: &str,
+    entries: &[wgpu::BindGroupLayoutEntry],
+    target_format: wgpu::TextureFormat,
+) -> (wgpu::BindGroupLayout, wgpu::RenderPipeline) {
+    let module =
+        device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(label), source: wgpu::ShaderSource::Wgsl(source.into()) });
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
+    let pipeline = fullscreen_pipeline(device, label, &module, &pipeline_layout, &constants, target_format, MAIN_ENTRIES);
+    (layout, pipeline)
+}

@@ -14,7 +14,7 @@ use egui_wgpu::wgpu;
 use crate::metrics::{fitted_gain, psnr_rgb};
 use crate::params::RenderParams;
 
-use crate::render::fullscreen::{MAIN_ENTRIES, fullscreen_pipeline};
+use crate::render::fullscreen::{fragment_texture_entry, image_pipeline};
 use crate::render::readback::ImageReadback;
 
 use crate::app::view::{Tiling, ViewResources};
@@ -75,44 +75,21 @@ pub struct DifferenceResources {
 
 impl DifferenceResources {
     pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("difference"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-        });
-        let texture = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("difference"),
-            entries: &[
-                texture(0),
-                texture(1),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<DifferenceUniforms>() as u64),
-                    },
-                    count: None,
+        let entries = [
+            fragment_texture_entry(0),
+            fragment_texture_entry(1),
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<DifferenceUniforms>() as u64),
                 },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("difference"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
-        let pipeline = fullscreen_pipeline(device, "difference", &module, &pipeline_layout, &constants, target_format, MAIN_ENTRIES);
+                count: None,
+            },
+        ];
+        let (layout, pipeline) = image_pipeline(device, "difference", SHADER, &entries, target_format);
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("difference uniforms"),
             size: std::mem::size_of::<DifferenceUniforms>() as u64,

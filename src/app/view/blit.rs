@@ -2,7 +2,7 @@
 
 use egui_wgpu::wgpu;
 
-use crate::render::fullscreen::{MAIN_ENTRIES, begin_pass, fullscreen_pipeline};
+use crate::render::fullscreen::{begin_pass, fragment_texture_entry, image_pipeline};
 
 const BLIT_SHADER: &str = concat!(include_str!("../../../shaders/image_quad.wgsl"), include_str!("../../../shaders/blit.wgsl"));
 
@@ -15,38 +15,16 @@ pub(super) struct BlitPipeline {
 
 impl BlitPipeline {
     pub(super) fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blit"),
-            source: wgpu::ShaderSource::Wgsl(BLIT_SHADER.into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("blit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let constants = [("decode_srgb", if target_format.is_srgb() { 1.0 } else { 0.0 })];
-        let pipeline = fullscreen_pipeline(device, "blit", &module, &pipeline_layout, &constants, target_format, MAIN_ENTRIES);
+        let entries = [
+            fragment_texture_entry(0),
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ];
+        let (layout, pipeline) = image_pipeline(device, "blit", BLIT_SHADER, &entries, target_format);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("blit"),
             mag_filter: wgpu::FilterMode::Linear,
