@@ -332,3 +332,17 @@ fn the_cli_streams_nifti_files_past_the_ram_budget() {
         "{stderr}"
     );
 }
+
+#[test]
+fn bench_times_a_file_past_the_ram_budget_in_slabs() {
+    // The stent's 64 x 64 x 128 values take 2 MiB as f32: past a 1 MiB budget.
+    let stent = data("scalar/stent_64x64x128_uint8.raw");
+    let preset = concat!(env!("CARGO_MANIFEST_DIR"), "/presets/ct-bone.toml");
+    let args = ["bench", "--volume", stent.to_str().unwrap(), "--preset", preset, "--size", "48x40", "--frames", "1", "--warmup", "0"];
+    let out = volwb(&[&args[..], &["--modes", "naive,faithful", "--set", "ram_budget_mb=1", "--set", "gpu_budget_mb=1"]].concat());
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("read a slab at a time (ram_budget_mb = 1)"), "{stderr}");
+    let faithful = stdout.lines().find(|l| l.contains(" faithful ")).unwrap_or_else(|| panic!("no faithful row: {stdout}"));
+    assert!(faithful.ends_with("identical"), "the slab frames of faithful are naive's: {faithful}");
+}

@@ -43,18 +43,32 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
     let lists = case_lists(args)?;
     let cases = lists.cases(&frame.params, (frame.width, frame.height))?;
 
-    let (volume, mips) = load_volume(&frame, cases.iter().map(|c| &c.params))?;
-    if let (VoxelData::Rgba8(_), Some(axis)) =
-        (&volume.data, lists.vary.iter().find(|a| a.values.len() > 1 && a.key.split('.').next() == Some("transfer")))
-    {
-        let why = format!("{} is an RGBA volume, which has no TF", frame.volume_spec);
-        return Err(CaseError::ChangesNothing { key: axis.key.clone(), why }.into());
-    }
     let volume_name = frame.volume_name();
-    let mut renderer = OffscreenRenderer::new_headless()?;
-    // SPEC §9: every case shares the upload, and so the preset's budget.
-    renderer.set_gpu_budget(frame.params.gpu_budget_mb);
-    let upload = bench::upload(&mut renderer, &volume, &mips)?;
+    let (mut renderer, upload) = match render_cmd::streamed_source(&frame)? {
+        // Past ram_budget_mb: read a slab at a time, as `volwb render` does; the
+        // "upload" is then the two passes over the planes and the upload.
+        Some(input) => {
+            let started = std::time::Instant::now();
+            let mut renderer = OffscreenRenderer::new_headless()?;
+            renderer.set_gpu_budget(frame.params.gpu_budget_mb);
+            render_cmd::set_streamed(&mut renderer, &frame, &input)?;
+            (renderer, bench::Upload { upload_ms: started.elapsed().as_secs_f64() * 1e3, grid_build_ms: 0.0 })
+        }
+        None => {
+            let (volume, mips) = load_volume(&frame, cases.iter().map(|c| &c.params))?;
+            if let (VoxelData::Rgba8(_), Some(axis)) =
+                (&volume.data, lists.vary.iter().find(|a| a.values.len() > 1 && a.key.split('.').next() == Some("transfer")))
+            {
+                let why = format!("{} is an RGBA volume, which has no TF", frame.volume_spec);
+                return Err(CaseError::ChangesNothing { key: axis.key.clone(), why }.into());
+            }
+            let mut renderer = OffscreenRenderer::new_headless()?;
+            // SPEC §9: every case shares the upload, and so the preset's budget.
+            renderer.set_gpu_budget(frame.params.gpu_budget_mb);
+            let upload = bench::upload(&mut renderer, &volume, &mips)?;
+            (renderer, upload)
+        }
+    };
     let info = renderer.ctx.adapter_info.clone();
     if !renderer.has_timestamps() && !args.json {
         eprintln!("note: {} has no timestamp queries; gpu_ms is not available, cpu_ms is wall time", info.name);

@@ -199,11 +199,41 @@ fn rgba_file_voxels(path: &std::path::Path) -> Option<u64> {
 /// read last), drawn in slabs.
 pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, input: StreamedSource) -> Result<(), CliError> {
     let params = &frame.params;
+    if args.cpu {
+        return Err(CliError::NotStreamable {
+            volume: frame.volume_spec.clone(),
+            budget_mb: params.ram_budget_mb,
+            what: "the CPU reference (--cpu)".to_owned(),
+        });
+    }
+    let started = std::time::Instant::now();
+    let mut renderer = OffscreenRenderer::new_headless()?;
+    renderer.set_gpu_budget(params.gpu_budget_mb);
+    set_streamed(&mut renderer, frame, &input)?;
+    let image = accumulate::accumulate(params, |p| renderer.render(p, frame.width, frame.height))?;
+    if let Some(file) = input.file.as_ref().filter(|f| !f.is_mapped()) {
+        eprintln!("note: {}: its stream was decoded from the start {} times", frame.volume_spec, file.decoder_starts());
+    }
+    write_png_atomically(&args.out, &image)?;
+    println!(
+        "wrote {} ({}x{}, stage {}, {}, {:.1} s)",
+        args.out.display(),
+        frame.width,
+        frame.height,
+        params.stage.name(),
+        renderer.ctx.adapter_label(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Builds a streamed volume from `input` in two passes over its planes (half
+/// the RAM budget for the passes' runs, half for the slabs read last) and
+/// hands it to `renderer`, which draws it in slabs (`render` and `bench`).
+pub(super) fn set_streamed(renderer: &mut OffscreenRenderer, frame: &ResolvedFrame, input: &StreamedSource) -> Result<(), CliError> {
+    let params = &frame.params;
     let refuse =
         |what: &str| CliError::NotStreamable { volume: frame.volume_spec.clone(), budget_mb: params.ram_budget_mb, what: what.to_owned() };
-    if args.cpu {
-        return Err(refuse("the CPU reference (--cpu)"));
-    }
     if frame.labels_spec.is_some() {
         return Err(refuse("a label volume"));
     }
@@ -225,22 +255,6 @@ pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, inpu
         started.elapsed().as_secs_f64(),
         streamed.run_planes
     );
-    let mut renderer = OffscreenRenderer::new_headless()?;
-    renderer.set_gpu_budget(params.gpu_budget_mb);
     renderer.set_streamed(streamed, source, ram / 2)?;
-    let image = accumulate::accumulate(params, |p| renderer.render(p, frame.width, frame.height))?;
-    if let Some(file) = input.file.as_ref().filter(|f| !f.is_mapped()) {
-        eprintln!("note: {}: its stream was decoded from the start {} times", frame.volume_spec, file.decoder_starts());
-    }
-    write_png_atomically(&args.out, &image)?;
-    println!(
-        "wrote {} ({}x{}, stage {}, {}, {:.1} s)",
-        args.out.display(),
-        frame.width,
-        frame.height,
-        params.stage.name(),
-        renderer.ctx.adapter_label(),
-        started.elapsed().as_secs_f64()
-    );
     Ok(())
 }
