@@ -346,3 +346,22 @@ fn bench_times_a_file_past_the_ram_budget_in_slabs() {
     let faithful = stdout.lines().find(|l| l.contains(" faithful ")).unwrap_or_else(|| panic!("no faithful row: {stdout}"));
     assert!(faithful.ends_with("identical"), "the slab frames of faithful are naive's: {faithful}");
 }
+
+#[test]
+fn a_bad_value_in_a_streamed_frame_is_named_as_the_in_core_load_names_it() {
+    // Two frames of 4 x 3 x 5; the slope makes one value of frame 1 overflow f32.
+    let dims = [4u32, 3, 5, 2];
+    let mut values = vec![0i16; 4 * 3 * 5 * 2];
+    let (x, y, z) = (2usize, 1usize, 3usize);
+    let bad = 60 + x + 4 * (y + 3 * z);
+    values[bad] = 30000;
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "overflow.nii", &nifti1(&dims, &values, 1e35, 0.0));
+    let whole = load(path.to_str().unwrap()).unwrap_err().to_string();
+    assert!(whole.contains(&format!("voxel {bad} (x 2, y 1, z 3, frame 1) is inf")), "{whole}");
+    let source = FilePlanes::open_path(&path, 1).unwrap().unwrap();
+    let streamed = source.read_planes(2, 5).unwrap_err().to_string();
+    assert_eq!(streamed, whole, "the streamed frame's error reads as the whole file's");
+    // Frame 0 holds no bad value.
+    FilePlanes::open_path(&path, 0).unwrap().unwrap().read_planes(0, 5).unwrap();
+}

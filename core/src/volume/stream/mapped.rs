@@ -284,7 +284,7 @@ impl PlaneSource for FilePlanes {
         match &self.reader {
             Reader::Mapped { map, start } => {
                 let (from, to) = (start + z0 as usize * plane, start + z1 as usize * plane);
-                let values = self.layout.decode_planes(&map[from..to], z0, z1);
+                let values = self.layout.decode_planes(&map[from..to], self.frame, z0, z1);
                 // The run's pages leave this process's resident set (they stay
                 // in the page cache): the file is never resident whole here.
                 #[cfg(unix)]
@@ -300,7 +300,7 @@ impl PlaneSource for FilePlanes {
                 let mut state = state.lock().unwrap_or_else(|p| p.into_inner());
                 let bytes = self.inflate(&mut state, z0, z1)?;
                 drop(state);
-                self.layout.decode_planes(&bytes, z0, z1)
+                self.layout.decode_planes(&bytes, self.frame, z0, z1)
             }
         }
     }
