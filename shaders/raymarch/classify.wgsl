@@ -20,9 +20,10 @@ fn sample_primary(p: vec3f) -> vec4f {
 
 // A primary sample computed in f32 from the 8 texels with nested lerps
 // a + t (b - a), as the CPU reference does, instead of the sampler's
-// fixed-point weights: for MIP and MinIP, which pick one sample by comparing
-// values, where a sampler's rounding changes which of equal samples wins (on
-// lavapipe it cost 40 dB against 100 on house64-mip). Eight loads cost about
+// fixed-point weights: for an RGBA volume's MIP and MinIP, which pick one
+// sample by comparing values, where a sampler's rounding changes which of
+// equal samples wins (on lavapipe it cost 40 dB against 100 on house64-mip,
+// sample_projection). Eight loads cost about
 // four sampler reads there, so the isosurface, whose crossing moves only by
 // the rounding, keeps the sampler.
 fn sample_exact(p: vec3f) -> vec4f {
@@ -37,6 +38,20 @@ fn sample_exact(p: vec3f) -> vec4f {
     let c01 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i0.y, i1.z), 0), textureLoad(volume_level0, vec3i(i1.x, i0.y, i1.z), 0), t.x);
     let c11 = lerp4(textureLoad(volume_level0, vec3i(i0.x, i1.y, i1.z), 0), textureLoad(volume_level0, vec3i(i1.x, i1.y, i1.z), 0), t.x);
     return lerp4(lerp4(c00, c10, t.y), lerp4(c01, c11, t.y), t.z);
+}
+
+// A sample of MIP and MinIP (SPEC §7), which pick one sample by comparing f:
+// a scalar volume's with the sampler (one filtered read: MIP naive 2.3-3.5x
+// faster than with sample_exact on lavapipe; lavapipe filters its texture in
+// float and 16-bit values seldom tie, so no test's winner moved), an RGBA
+// one's exact, where the sampler's 8-bit results tie often (docs/DECISIONS.md, "MIP and MinIP read their
+// samples with an exact trilinear"). Naive and faithful read the same, so
+// they stay identical.
+fn sample_projection(p: vec3f) -> vec4f {
+    if SCALAR {
+        return sample_primary(p);
+    }
+    return sample_exact(p);
 }
 
 // Where p lies among level 0's texel centres: texel i's centre is at i, so

@@ -37,7 +37,7 @@ fn projection(ray: PixelRay, seg: f32) -> vec4f {
         return vec4f(u.background, 1.0);
     }
     let p = sample_point(ray, seg, winner.index);
-    let c = classify_at(p, sample_exact(p));
+    let c = classify_at(p, sample_projection(p));
     return display(vec4f(c.a * c.rgb, c.a));
 }
 
@@ -70,7 +70,7 @@ fn search_winner_in(ray: PixelRay, seg: f32, first: u32, end: u32, winner: Winne
                 continue;
             }
         }
-        let f = f_order(sample_exact(p));
+        let f = f_order(sample_projection(p));
         let better = (STAGE == STAGE_MIP && f > best.f) || (STAGE == STAGE_MINIP && f < best.f);
         if (better || !best.found) && label_factor(p) != 0.0 {
             best = Winner(true, f, i);

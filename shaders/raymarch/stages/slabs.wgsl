@@ -148,7 +148,7 @@ fn colour_winner(ray: PixelRay, seg: f32, start: vec4f, slab: vec2u) -> vec4f {
         return start;
     }
     let p = sample_point(ray, seg, winner);
-    let c = classify_at(p, sample_exact(p));
+    let c = classify_at(p, sample_projection(p));
     return vec4f(display(vec4f(c.a * c.rgb, c.a)).rgb, PICK_DONE);
 }
 
