@@ -93,9 +93,15 @@ fn occupied_span(o: vec3f, d: vec3f, tmin: f32, tmax: f32) -> vec2f {
 // (at `p`) lies in: every sample before it is in the same empty cell, so
 // leaping over them adds exactly nothing.
 fn leap_past_cell(o: vec3f, d: vec3f, cell: vec3i, tmin: f32, seg: f32, offset: f32, i: u32) -> u32 {
+    return leap_past_cells(o, d, cell, u.cell_size, tmin, seg, offset, i);
+}
+
+// leap_past_cell for a cell of `size` voxels per edge (cell c spans voxels
+// [c size, (c + 1) size), cut at the volume's far faces).
+fn leap_past_cells(o: vec3f, d: vec3f, cell: vec3i, size: f32, tmin: f32, seg: f32, offset: f32, i: u32) -> u32 {
     let world_per_voxel = (u.box_max - u.box_min) / u.volume_dims;
-    let cell_min = u.box_min + vec3f(cell) * u.cell_size * world_per_voxel;
-    let cell_max = min(cell_min + u.cell_size * world_per_voxel, u.box_max);
+    let cell_min = u.box_min + vec3f(cell) * size * world_per_voxel;
+    let cell_max = min(cell_min + size * world_per_voxel, u.box_max);
     let inv = safe_inverse(d);
     let t_far = max((cell_min - o) * inv, (cell_max - o) * inv);
     let t_exit = min(min(t_far.x, t_far.y), t_far.z);

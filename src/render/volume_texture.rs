@@ -424,12 +424,37 @@ fn stored_range([a, b]: [f32; 2], encoding: Option<ScalarEncoding>) -> [f32; 2] 
     if lo == hi { [lo as f32; 2] } else { [(lo - margin).max(0.0) as f32, (hi + margin).min(1.0) as f32] }
 }
 
-/// A range grid on the GPU (`Rg32Float`), each cell's range as [`stored_range`].
+/// Fine cells per coarse cell edge in a range texture's second pair.
+pub const COARSE_RANGE_FACTOR: u32 = 4;
+
+/// A range grid on the GPU (`Rgba32Float`), each cell's range as
+/// [`stored_range`] in `.rg` and the range of the coarse cell of
+/// [`COARSE_RANGE_FACTOR`]^3 cells that holds it in `.ba`: one load gives
+/// MIP and MinIP both levels, so a ray leaps a coarse cell that cannot beat
+/// its best at once and looks at the fine cells only inside one that can.
 fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGrid, encoding: Option<ScalarEncoding>) -> wgpu::TextureView {
-    let plane = grid.dims[0] as usize * grid.dims[1] as usize;
-    upload_cells_with(device, queue, "f ranges", grid.dims, wgpu::TextureFormat::Rg32Float, |z0, z1| {
-        let texels: Vec<[f32; 2]> =
-            grid.ranges[z0 as usize * plane..z1 as usize * plane].iter().map(|&r| stored_range(r, encoding)).collect();
+    let mut coarse = grid.clone();
+    for _ in 0..COARSE_RANGE_FACTOR.trailing_zeros() {
+        coarse = coarse.coarsen();
+    }
+    let [gx, gy, _] = grid.dims;
+    let plane = gx as usize * gy as usize;
+    let coarse_range = |x: u32, y: u32, z: u32| {
+        let f = COARSE_RANGE_FACTOR;
+        let i = (x / f + coarse.dims[0] * (y / f + coarse.dims[1] * (z / f))) as usize;
+        stored_range(coarse.ranges[i], encoding)
+    };
+    upload_cells_with(device, queue, "f ranges", grid.dims, wgpu::TextureFormat::Rgba32Float, |z0, z1| {
+        let mut texels: Vec<[f32; 4]> = Vec::with_capacity((z1 - z0) as usize * plane);
+        for z in z0..z1 {
+            for y in 0..gy {
+                for x in 0..gx {
+                    let [lo, hi] = stored_range(grid.ranges[x as usize + plane * z as usize + gx as usize * y as usize], encoding);
+                    let [clo, chi] = coarse_range(x, y, z);
+                    texels.push([lo, hi, clo, chi]);
+                }
+            }
+        }
         bytemuck::cast_slice(&texels).to_vec()
     })
 }

@@ -1,12 +1,16 @@
 // MIP and MinIP (SPEC §7), skipping by the macrocells' f ranges.
 
+// Fine cells per coarse cell edge in f_ranges' .ba (src/render/volume_texture.rs,
+// COARSE_RANGE_FACTOR).
+const COARSE_RANGE_FACTOR: u32 = 4u;
+
 #include "../classify.wgsl"
 #include "../skipping.wgsl"
 
-// Whether no sample in the macrocell of `p` can change a MIP (MinIP) whose
-// best f so far is `best` (the first largest wins: an equal one does not).
-fn cell_cannot_beat(cell: vec3i, best: f32) -> bool {
-    let range = textureLoad(f_ranges, cell, 0).rg;
+// Whether no sample in a cell whose f range is `range` can change a MIP
+// (MinIP) whose best f so far is `best` (the first largest wins: an equal
+// one does not).
+fn cannot_beat(range: vec2f, best: f32) -> bool {
     if STAGE == STAGE_MIP {
         return range.y <= best;
     }
@@ -51,8 +55,9 @@ struct Winner {
 // Samples [first, end) searched after `winner`: the first sample with the
 // largest (smallest) f that is a candidate (SPEC §8: samples whose label
 // factor is 0 are none; a ray with none shows the background). Faithful:
-// macrocells that cannot beat the best so far are leapt over whole, and the
-// volume's extreme stops the search.
+// macrocells that cannot beat the best so far are leapt over whole, first
+// the coarse cell of COARSE_RANGE_FACTOR^3 of them that holds the sample,
+// else the sample's own cell, and the volume's extreme stops the search.
 fn search_winner_in(ray: PixelRay, seg: f32, first: u32, end: u32, winner: Winner) -> Winner {
     var best = winner;
     var i = first;
@@ -64,8 +69,15 @@ fn search_winner_in(ray: PixelRay, seg: f32, first: u32, end: u32, winner: Winne
         }
         let p = sample_point(ray, seg, i);
         if MODE != MODE_NAIVE && best.found {
+            // The fine cell's range in .rg, its coarse cell's in .ba.
             let cell = macrocell_of(voxel_from_world(p));
-            if cell_cannot_beat(cell, best.f) {
+            let ranges = textureLoad(f_ranges, cell, 0);
+            if cannot_beat(ranges.ba, best.f) {
+                let coarse = cell / i32(COARSE_RANGE_FACTOR);
+                i = leap_past_cells(ray.o, ray.d, coarse, u.cell_size * f32(COARSE_RANGE_FACTOR), ray.tmin, seg, ray.offset, i);
+                continue;
+            }
+            if cannot_beat(ranges.rg, best.f) {
                 i = leap_past_cell(ray.o, ray.d, cell, ray.tmin, seg, ray.offset, i);
                 continue;
             }
