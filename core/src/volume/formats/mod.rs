@@ -13,7 +13,8 @@
 //!   (zlib), `ElementSpacing` (else `ElementSize`), `ElementByteOrderMSB`/`BinaryDataByteOrderMSB`,
 //!   `HeaderSize`; NDims 3 or 4 (time).
 //! - [`mgh`]: FreeSurfer `.mgh`, `.mgz` (gzip), nframes as frames.
-//! - [`dicom`]: a folder of single-frame DICOM slices, the largest series by SeriesInstanceUID,
+//! - [`dicom`]: a folder of single-frame DICOM slices or a DICOMDIR (a file named so, or a folder
+//!   with one at its top), the largest series by SeriesInstanceUID,
 //!   ordered along the slice normal, or one multi-frame file (frames placed by their per-frame
 //!   positions, or RT dose grid offsets); RescaleSlope/Intercept (or DoseGridScaling) applied;
 //!   uncompressed, deflated, RLE, JPEG and JPEG 2000 transfer syntaxes (others refused by name).
@@ -239,7 +240,12 @@ fn load_scalar_file(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFie
         return None;
     }
     if path.is_dir() {
+        // A folder of DICOM files, read through the DICOMDIR at its top when it holds one.
         return Some(dicom::load(path, limits));
+    }
+    if path.file_name().is_some_and(dicom::dicomdir::is_dicomdir_name) {
+        // A DICOMDIR (any case) is DICOM whatever its bytes say: its errors are the DICOMDIR's.
+        return Some(dicom::load_dicomdir(path, limits));
     }
     let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
     let result = match FileFormat::of(&name) {

@@ -54,6 +54,7 @@ use super::{
 };
 
 mod colour;
+pub mod dicomdir;
 mod geometry;
 mod header;
 mod jpeg12;
@@ -92,18 +93,94 @@ fn name(p: &Path) -> String {
     p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
 }
 
-/// Loads the series that the DICOM file `file` belongs to, from its folder
-/// (as a viewer opens a series from one of its files).
+/// Where a series' files come from: the files of a folder, or those a DICOMDIR references.
+#[derive(Clone, Debug, PartialEq)]
+enum Source {
+    Folder(PathBuf),
+    Dicomdir(PathBuf),
+}
+
+impl Source {
+    /// What opening `path` reads: a DICOMDIR (by its name or its SOP class), a folder through the
+    /// DICOMDIR at its top, or else its files; a file the DICOMDIR at or above its folder lists
+    /// through that DICOMDIR, or else the files of its folder. A DICOMDIR above a file that
+    /// cannot be read is a warning, and the folder is read.
+    fn of(path: &Path) -> (Source, Vec<String>) {
+        if path.is_dir() {
+            return (dicomdir::in_folder(path).map_or_else(|| Source::Folder(path.to_owned()), Source::Dicomdir), Vec::new());
+        }
+        if dicomdir::is_dicomdir(path) {
+            return (Source::Dicomdir(path.to_owned()), Vec::new());
+        }
+        let folder = Source::Folder(folder_of(path).to_owned());
+        match dicomdir::set_of(path) {
+            Ok(Some(d)) => (Source::Dicomdir(d), Vec::new()),
+            Ok(None) => (folder, Vec::new()),
+            Err((d, why)) => {
+                (folder, vec![format!("warning: {}: DICOMDIR: {why}; the files of the folder were read instead", shown_path(&d))])
+            }
+        }
+    }
+
+    /// The folder or the DICOMDIR, as messages name it.
+    fn path(&self) -> &Path {
+        match self {
+            Source::Folder(p) | Source::Dicomdir(p) => p,
+        }
+    }
+
+    /// `folder` or `DICOMDIR`.
+    fn word(&self) -> &'static str {
+        match self {
+            Source::Folder(_) => "folder",
+            Source::Dicomdir(_) => "DICOMDIR",
+        }
+    }
+
+    /// Its image slices, and notes on what was left out.
+    fn read(&self) -> Result<(Vec<Slice>, Vec<String>), FormatError> {
+        match self {
+            Source::Folder(dir) => Ok((read_folder(dir)?, Vec::new())),
+            Source::Dicomdir(d) => dicomdir::read(d).map(|r| (r.slices, r.notes)),
+        }
+    }
+
+    fn dicomdir(&self) -> Option<&Path> {
+        match self {
+            Source::Folder(_) => None,
+            Source::Dicomdir(p) => Some(p),
+        }
+    }
+}
+
+/// Whether `a` and `b` name the same file: the same path, or the same name and the same
+/// canonical path.
+fn same_file(a: &Path, b: &Path) -> bool {
+    a == b || (a.file_name() == b.file_name() && matches!((std::fs::canonicalize(a), std::fs::canonicalize(b)), (Ok(x), Ok(y)) if x == y))
+}
+
+/// Loads the series that the DICOM file `file` belongs to, from its folder or from the DICOMDIR
+/// that lists it (as a viewer opens a series from one of its files); a DICOMDIR opens its
+/// largest series.
 pub fn load_series_of(file: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    if dicomdir::is_dicomdir(file) {
+        return load_series(&Source::Dicomdir(file.to_owned()), limits, None, Vec::new());
+    }
     if read_slice(file)?.is_none() {
         return Err(header_err(file, format!("a DICOM {} without an image (no Rows/Columns)", object_kind(file))));
     }
-    load_series(folder_of(file), limits, Some(file))
+    let (source, notes) = Source::of(file);
+    load_series(&source, limits, Some(file), notes)
 }
 
-/// Loads the largest DICOM series in the folder `dir`.
+/// Loads the largest DICOM series in the folder `dir` (through its DICOMDIR when it has one).
 pub fn load(dir: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
-    load_series(dir, limits, None)
+    load_series(&Source::of(dir).0, limits, None, Vec::new())
+}
+
+/// Loads the largest series that the DICOMDIR `path` lists.
+pub fn load_dicomdir(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
+    load_series(&Source::Dicomdir(path.to_owned()), limits, None, Vec::new())
 }
 
 /// Every DICOM image file of the folder `dir` (not its subfolders), in name order; an error
@@ -138,18 +215,26 @@ fn read_folder(dir: &Path) -> Result<Vec<Slice>, FormatError> {
     Ok(slices)
 }
 
-/// Loads the series of the folder `dir` that holds the file `wanted` (a file of `dir`), or
-/// its largest.
-fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result<ScalarField, FormatError> {
+/// Loads the series of `source` that holds the file `wanted`, or its largest; `notes` come first.
+fn load_series(source: &Source, limits: &LoadLimits, wanted: Option<&Path>, notes: Vec<String>) -> Result<ScalarField, FormatError> {
+    let dir = source.path();
     let bad = |msg: String| header_err(dir, msg);
-    let slices = read_folder(dir)?;
+    let (slices, read_notes) = source.read()?;
+    let mut notes = notes;
+    notes.extend(read_notes);
     let mut groups = series::group(&slices);
-    let listed = series::infos(&groups);
-    let at = match wanted.and_then(|w| w.file_name()) {
-        Some(file) => groups.iter().position(|g| g.iter().any(|s| s.path.file_name() == Some(file))).unwrap_or(0),
+    let listed = series::infos(&groups, source.dicomdir());
+    let at = match wanted {
+        Some(file) => match groups.iter().position(|g| g.iter().any(|s| same_file(&s.path, file))) {
+            Some(at) => at,
+            // A file of a series that was left out (its DICOMDIR says why).
+            None => {
+                let why: Vec<&str> = notes.iter().filter(|n| n.starts_with("warning: ")).map(|n| n["warning: ".len()..].trim()).collect();
+                return Err(header_err(file, format!("its series is not among those {} lists; {}", shown_path(dir), why.join("; "))));
+            }
+        },
         None => series::largest(&listed),
     };
-    let mut notes = Vec::new();
     if listed.len() > 1 {
         let mut others: Vec<String> = listed.iter().filter(|i| i.number != at + 1).map(SeriesInfo::label).collect();
         let count = others.len();
@@ -158,7 +243,7 @@ fn load_series(dir: &Path, limits: &LoadLimits, wanted: Option<&Path>) -> Result
             others.truncate(10);
             others.push(format!("and {} more", count - 10));
         }
-        notes.push(format!("{count} other series in the folder (--series N or UID opens one): {}", others.join("; ")));
+        notes.push(format!("{count} other series in the {} (--series N or UID opens one): {}", source.word(), others.join("; ")));
     }
     let uid = match listed[at].uid.as_str() {
         "" if listed.len() > 1 => format!("{} of {} (no UID)", at + 1, listed.len()),

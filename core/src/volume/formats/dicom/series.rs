@@ -1,4 +1,4 @@
-//! The series of a folder: its files grouped, listed and chosen (`--series N|UID`).
+//! The series of a folder or a DICOMDIR: its files grouped, listed and chosen (`--series N|UID`).
 //!
 //! Files are grouped by SeriesInstanceUID and, within one UID, by what must be the same for the
 //! slices to stack (as ITK's series helper and Slicer split them): Rows and Columns, the pixel
@@ -21,8 +21,11 @@ pub struct SeriesInfo {
     pub dims: [u32; 3],
     /// Its files, by name.
     pub files: Vec<PathBuf>,
-    /// Its first file by name: opening that file opens this series.
+    /// Its first file by name: opening that file opens this series (of its DICOMDIR, when the
+    /// series is listed by one).
     pub first_file: PathBuf,
+    /// The DICOMDIR that lists it (`None`: the files of a folder).
+    pub dicomdir: Option<PathBuf>,
 }
 
 impl SeriesInfo {
@@ -76,7 +79,7 @@ pub(super) fn group(slices: &[Slice]) -> Vec<Vec<&Slice>> {
 }
 
 /// What the listing says of each group.
-pub(super) fn infos(groups: &[Vec<&Slice>]) -> Vec<SeriesInfo> {
+pub(super) fn infos(groups: &[Vec<&Slice>], dicomdir: Option<&Path>) -> Vec<SeriesInfo> {
     groups
         .iter()
         .enumerate()
@@ -91,6 +94,7 @@ pub(super) fn infos(groups: &[Vec<&Slice>]) -> Vec<SeriesInfo> {
                 dims: [s.columns, s.rows, planes],
                 files: g.iter().map(|s| s.path.clone()).collect(),
                 first_file: s.path.clone(),
+                dicomdir: dicomdir.map(Path::to_path_buf),
             }
         })
         .collect()
@@ -107,20 +111,21 @@ pub(super) fn largest(infos: &[SeriesInfo]) -> usize {
     best
 }
 
-/// The series that opening `path` shows: a folder its largest, a file its own.
+/// The series that opening `path` shows: a folder or a DICOMDIR its largest, a file its own.
 pub fn shown<'a>(infos: &'a [SeriesInfo], path: &Path) -> Option<&'a SeriesInfo> {
-    if path.is_dir() {
+    let whole_set = infos.first().and_then(|i| i.dicomdir.as_deref()).is_some_and(|d| same_file(d, path));
+    if path.is_dir() || whole_set {
         return infos.get(largest(infos));
     }
-    let name = path.file_name()?;
-    infos.iter().find(|i| i.files.iter().any(|f| f.file_name() == Some(name)))
+    infos.iter().find(|i| i.files.iter().any(|f| same_file(f, path)))
 }
 
-/// Every DICOM image of the folder `dir` (or of the folder of the file `dir`), by series.
+/// Every DICOM image of the folder `path` (or of the folder of the file `path`), or of the
+/// DICOMDIR that lists them ([`Source::of`]), by series.
 pub fn list_series(path: &Path) -> Result<Vec<SeriesInfo>, FormatError> {
-    let dir = folder_of(path);
-    let slices = read_folder(dir)?;
-    Ok(infos(&group(&slices)))
+    let (source, _) = Source::of(path);
+    let (slices, _) = source.read()?;
+    Ok(infos(&group(&slices), source.dicomdir()))
 }
 
 /// The folder a path names: itself, or the folder of a file.
@@ -148,25 +153,29 @@ pub fn pick<'a>(infos: &'a [SeriesInfo], choice: &str) -> Result<&'a SeriesInfo,
     }
 }
 
-/// `the folder holds 2 series: 1: ..., 2: ...`.
+/// `the folder holds 2 series: 1: ..., 2: ...` (`the DICOMDIR holds` for a DICOMDIR's).
 pub fn listing(infos: &[SeriesInfo]) -> String {
     let n = infos.len();
     let what = if n == 1 { "1 series".to_owned() } else { format!("{n} series") };
-    format!("the folder holds {what}: {}", infos.iter().map(SeriesInfo::label).collect::<Vec<_>>().join("; "))
+    let holder = if infos.first().is_some_and(|i| i.dicomdir.is_some()) { "DICOMDIR" } else { "folder" };
+    format!("the {holder} holds {what}: {}", infos.iter().map(SeriesInfo::label).collect::<Vec<_>>().join("; "))
 }
 
 /// The first file of the series `choice` (a number or a UID) of the folder `path` (or of the
-/// folder of the file `path`): opening it opens that series.
+/// folder of the file `path`, or of the DICOMDIR either is read through): opening it opens that
+/// series.
 pub fn choose_series(path: &Path, choice: &str) -> Result<SeriesInfo, FormatError> {
     if !path.is_dir() && !is_dicom_file(path) {
         return Err(header_err(
             path,
             format!(
-                "--series {} picks a series of a DICOM folder (or of one of its files); this is neither",
+                "--series {} picks a series of a DICOM folder or DICOMDIR (or of one of its files); this is neither",
                 crate::text::one_line(choice)
             ),
         ));
     }
-    let infos = list_series(path)?;
-    pick(&infos, choice).cloned().map_err(|e| header_err(folder_of(path), e))
+    let (source, _) = Source::of(path);
+    let (slices, _) = source.read()?;
+    let infos = infos(&group(&slices), source.dicomdir());
+    pick(&infos, choice).cloned().map_err(|e| header_err(source.path(), e))
 }
