@@ -116,6 +116,9 @@ fn lowercase_files_on_disk_open_by_their_uppercase_ids() {
     assert!(lower.path().join("dicomdir").is_file() && lower.path().join("pt000000/st000000/se000001/im000002").is_file());
     assert_eq!(values(&lower.path().join("dicomdir")), values(&set()));
     assert_eq!(values(lower.path()), values(&set()));
+    // A DICOMDIR by another name is told by its SOP class.
+    std::fs::rename(lower.path().join("dicomdir"), lower.path().join("index.dcm")).unwrap();
+    assert_eq!(values(&lower.path().join("index.dcm")), values(&set()));
     // ISO 9660 names, as some media show them: a version after the name.
     let versioned = copy_set(&|n| if n.starts_with("IM") { format!("{n};1") } else { n.to_owned() });
     assert_eq!(values(versioned.path()), values(&set()));

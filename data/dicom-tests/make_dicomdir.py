@@ -7,7 +7,8 @@ One patient, one study, two CT series of int16 images, PixelSpacing 0.5 \\ 0.75:
   100 * slice + row * 16 + column;
 - UID ...9.2, SeriesNumber 2, "coronal", 16 x 16 x 3, at z = 0, 3, 6, value 1000 + 100 * slice +
   row * 16 + column.
-The instances are added out of slice order (so the loader must sort them by position)."""
+The instances are added out of slice order (so the loader must sort them by position). Run again,
+it writes the same bytes."""
 import os
 import shutil
 
@@ -58,6 +59,7 @@ def image(uid, number, description, z, k, base):
 
 
 fs = FileSet()
+fs.UID = ROOT + "5"  # the DICOMDIR's own instance UID; random by default
 for k in [3, 0, 4, 1, 2]:
     fs.add(image(ROOT + "1", 1, "axial", 2 * k, k, 0))
 for k in [2, 0, 1]:

@@ -1,5 +1,5 @@
-//! The series picker of the Volume section: when the DICOM folder of the volume shown holds
-//! several series, a combo box lists them and opens the chosen one (by its first file, so the
+//! The series picker of the Volume section: when the DICOM folder (or DICOMDIR) of the volume
+//! shown holds several series, a combo box lists them and opens the chosen one (by its first file, so the
 //! recent list and a reload keep it; a failed load keeps the volume shown).
 //!
 //! The list comes with the volume ([`crate::volume::Volume::dicom_series`]): the loader groups the
@@ -38,6 +38,7 @@ pub fn ui(picker: &mut SeriesPicker, ui: &mut egui::Ui) -> Option<Action> {
     }
     let shown = picker.shown.and_then(|n| picker.list.iter().find(|s| s.number == n));
     let text = shown.map_or_else(|| "choose one".to_owned(), short);
+    let holder = if picker.list[0].dicomdir.is_some() { "DICOMDIR" } else { "DICOM folder" };
     let mut chosen = None;
     ui.horizontal(|ui| {
         ui.label("Series");
@@ -53,7 +54,7 @@ pub fn ui(picker: &mut SeriesPicker, ui: &mut egui::Ui) -> Option<Action> {
                 }
             })
             .response
-            .on_hover_text(format!("{} series in this DICOM folder (--series N opens one from the command line)", picker.list.len()))
+            .on_hover_text(format!("{} series in this {holder} (--series N opens one from the command line)", picker.list.len()))
             .accessible_name("DICOM series");
     });
     chosen.and_then(|n| picker.file_of(n)).map(|file| Action::OpenVolume(file.display().to_string()))
@@ -90,6 +91,14 @@ mod tests {
         let c1 = format!("{}/c1.dcm", two());
         p.volume_loaded(&c1, &load(&c1).dicom_series);
         assert_eq!(p.shown, Some(3));
+        // A DICOMDIR's series: its first file opens it through the DICOMDIR, which lists both.
+        let dicomdir = concat!(env!("CARGO_MANIFEST_DIR"), "/data/dicom-tests/dicomdir/DICOMDIR");
+        p.volume_loaded(dicomdir, &load(dicomdir).dicom_series);
+        assert_eq!((p.list.len(), p.shown), (2, Some(1)));
+        let second = p.file_of(2).unwrap().display().to_string();
+        assert!(second.ends_with("SE000001/IM000000"), "{second}");
+        p.volume_loaded(&second, &load(&second).dicom_series);
+        assert_eq!((p.list.len(), p.shown), (2, Some(2)));
         // Not DICOM: no list.
         p.volume_loaded("builtin:house64", &load("builtin:house64").dicom_series);
         assert!(p.list.is_empty() && p.shown.is_none());

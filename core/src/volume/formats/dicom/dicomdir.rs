@@ -515,7 +515,7 @@ pub fn is_dicomdir(path: &Path) -> bool {
         return false;
     }
     let uid = DICOMDIR_CLASS.as_bytes();
-    head.windows(uid.len() + 1).any(|w| w.starts_with(uid) && matches!(w[uid.len()], 0 | b' '))
+    head.windows(uid.len() + 1).any(|w| w.starts_with(uid) && !(w[uid.len()].is_ascii_digit() || w[uid.len()] == b'.'))
 }
 
 /// The DICOMDIR at the top of the folder `dir` (its name in any case), if any.
