@@ -232,3 +232,60 @@ fn record_offsets_past_the_end_or_in_a_loop_are_refused() {
     let msg = dicomdir::parse(&b).unwrap_err();
     assert!(msg.contains("has an empty, \".\" or \"..\" component"), "{msg}");
 }
+
+/// A DICOMDIR written here: the meta group, then a Directory Record Sequence of undefined
+/// length holding `records` (each the bytes of one item's elements, explicit VR little endian).
+fn handmade(records: &[Vec<u8>]) -> Vec<u8> {
+    fn element(out: &mut Vec<u8>, tag: (u16, u16), vr: &[u8; 2], value: &[u8]) {
+        out.extend(tag.0.to_le_bytes());
+        out.extend(tag.1.to_le_bytes());
+        out.extend(vr);
+        out.extend((value.len() as u16).to_le_bytes());
+        out.extend(value);
+    }
+    let mut meta = Vec::new();
+    element(&mut meta, (0x0002, 0x0002), b"UI", b"1.2.840.10008.1.3.10");
+    element(&mut meta, (0x0002, 0x0010), b"UI", b"1.2.840.10008.1.2.1\0");
+    let mut out = vec![0u8; 128];
+    out.extend(b"DICM");
+    out.extend(meta);
+    out.extend([0x04, 0x00, 0x20, 0x12, b'S', b'Q', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF]);
+    for r in records {
+        out.extend([0xFE, 0xFF, 0x00, 0xE0]);
+        out.extend((r.len() as u32).to_le_bytes());
+        out.extend(r);
+    }
+    out.extend([0xFE, 0xFF, 0xDD, 0xE0, 0, 0, 0, 0]);
+    out
+}
+
+#[test]
+fn nested_sequences_in_a_record_are_skipped_to_a_bound() {
+    // An IMAGE record with an icon sequence of undefined length nested `depth` deep.
+    let image = |depth: usize| {
+        let mut r = Vec::new();
+        r.extend([0x04, 0x00, 0x30, 0x14, b'C', b'S', 6, 0]);
+        r.extend(b"IMAGE ");
+        r.extend([0x04, 0x00, 0x00, 0x15, b'C', b'S', 4, 0]);
+        r.extend(b"A\\B ");
+        for _ in 0..depth {
+            r.extend([0x88, 0x00, 0x00, 0x02, b'S', b'Q', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF]);
+            r.extend([0xFE, 0xFF, 0x00, 0xE0, 0xFF, 0xFF, 0xFF, 0xFF]);
+        }
+        for _ in 0..depth {
+            r.extend([0xFE, 0xFF, 0x0D, 0xE0, 0, 0, 0, 0]);
+            r.extend([0xFE, 0xFF, 0xDD, 0xE0, 0, 0, 0, 0]);
+        }
+        r
+    };
+    let parsed = dicomdir::parse(&handmade(&[image(3)])).unwrap();
+    assert_eq!((parsed.records.len(), parsed.records[0].file_id.clone()), (1, vec!["A".to_owned(), "B".to_owned()]));
+    let msg = dicomdir::parse(&handmade(&[image(40)])).unwrap_err();
+    assert!(msg.contains("sequences nested deeper than 32"), "{msg}");
+    // No image record: one line saying what the DICOMDIR holds.
+    let report = [0x04, 0x00, 0x30, 0x14, b'C', b'S', 12, 0].iter().copied().chain(*b"SR DOCUMENT ").collect::<Vec<u8>>();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("DICOMDIR"), handmade(&[report])).unwrap();
+    let msg = error_of(dir.path());
+    assert!(msg.ends_with("DICOMDIR: DICOMDIR: no IMAGE record with a file (it holds 1 SR DOCUMENT)"), "{msg}");
+}
