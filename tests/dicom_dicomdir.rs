@@ -289,3 +289,20 @@ fn nested_sequences_in_a_record_are_skipped_to_a_bound() {
     let msg = error_of(dir.path());
     assert!(msg.ends_with("DICOMDIR: DICOMDIR: no IMAGE record with a file (it holds 1 SR DOCUMENT)"), "{msg}");
 }
+
+/// Found by the `dicom` fuzz target (December 2026): a DICOMDIR cut so that an element header
+/// straddles the end of its record, read as a slice of a folder. The length walker read the
+/// header past the item's end, then `end - pos` wrapped, it accepted the next length, and
+/// `dicom-object` asked for 4 GB. Both readers now refuse it in one line.
+#[test]
+fn an_element_header_past_the_end_of_its_item_is_refused_not_allocated() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/dicom-tests/fuzz/header-past-item.dcm");
+    let bytes = std::fs::read(&file).unwrap();
+    let msg = volwb::volume::formats::dicom_lengths::check(&bytes).unwrap_err();
+    assert!(msg.contains("the header of element (0020,4933) runs 2 bytes past the end of its item"), "{msg}");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(&file, dir.path().join("s0")).unwrap();
+    let msg = error_of(dir.path());
+    assert!(msg.starts_with(&format!("{}: the header of element", dir.path().join("s0").display())), "{msg}");
+    assert_eq!(dicomdir::parse(&bytes).unwrap_err(), "an element header runs past the end of its record");
+}

@@ -75,9 +75,26 @@ impl Walk<'_> {
         Ok(out)
     }
 
+    /// An error when the last header read ran past `end` (the reads check the file's end only):
+    /// the walk would go on where the parser does not.
+    fn within(&self, end: usize) -> Result<(), String> {
+        if self.pos > end {
+            return Err(format!("an item or delimiter header runs {} bytes past the end of its item or sequence", self.pos - end));
+        }
+        Ok(())
+    }
+
     /// Skips `len` bytes of a value that must end by `end`.
     fn value(&mut self, tag: (u16, u16), len: u32, end: usize) -> Result<(), String> {
-        let remaining = end - self.pos;
+        // The header itself may have run past the end of its item (the reads check the file only).
+        let Some(remaining) = end.checked_sub(self.pos) else {
+            return Err(format!(
+                "the header of element ({:04X},{:04X}) runs {} bytes past the end of its item",
+                tag.0,
+                tag.1,
+                self.pos - end
+            ));
+        };
         if len as usize > remaining {
             return Err(format!("element ({:04X},{:04X}) says it holds {len} bytes, but only {remaining} bytes remain", tag.0, tag.1));
         }
@@ -94,6 +111,7 @@ impl Walk<'_> {
             let tag = (self.u16(syntax.big_endian)?, self.u16(syntax.big_endian)?);
             if tag == ITEM_END {
                 self.u32(syntax.big_endian)?;
+                self.within(end)?;
                 return if in_item { Ok(()) } else { Err("an item end outside an item".into()) };
             }
             let (vr, len) = if syntax.explicit && tag.0 != 0xFFFE {
@@ -157,6 +175,7 @@ impl Walk<'_> {
         loop {
             let tag = (self.u16(syntax.big_endian)?, self.u16(syntax.big_endian)?);
             let len = self.u32(syntax.big_endian)?;
+            self.within(end)?;
             match tag {
                 SEQUENCE_END if len == 0 => return Ok((count, bytes)),
                 SEQUENCE_END => {
@@ -164,7 +183,8 @@ impl Walk<'_> {
                 }
                 ITEM if len == UNDEFINED => return Err("a fragment of the encapsulated PixelData has an undefined length".into()),
                 ITEM => {
-                    let remaining = end - self.pos;
+                    let remaining =
+                        end.checked_sub(self.pos).ok_or("a fragment header of the encapsulated PixelData runs past the end of its item")?;
                     if len as usize > remaining {
                         return Err(format!(
                             "a fragment of the encapsulated PixelData says it holds {len} bytes, but only {remaining} bytes remain"
@@ -206,15 +226,14 @@ impl Walk<'_> {
             }
             let tag = (self.u16(syntax.big_endian)?, self.u16(syntax.big_endian)?);
             let len = self.u32(syntax.big_endian)?;
+            self.within(end)?;
             match tag {
                 SEQUENCE_END => return Ok(()),
                 ITEM if len == UNDEFINED => self.elements(syntax, end, true, depth + 1)?,
                 ITEM => {
-                    let item_end = self
-                        .pos
-                        .checked_add(len as usize)
-                        .filter(|&e| e <= end)
-                        .ok_or_else(|| format!("an item says it holds {len} bytes, but only {} bytes remain", end - self.pos))?;
+                    let item_end = self.pos.checked_add(len as usize).filter(|&e| e <= end).ok_or_else(|| {
+                        format!("an item says it holds {len} bytes, but only {} bytes remain", end.saturating_sub(self.pos))
+                    })?;
                     // Encapsulated pixel data fragments are not data sets: only their length matters.
                     if self.starts_a_data_set(item_end) {
                         self.elements(syntax, item_end, false, depth + 1)?;
@@ -229,7 +248,7 @@ impl Walk<'_> {
     /// Whether the bytes up to `end` read as elements (an item of a
     /// sequence) rather than a pixel fragment: a cheap look at the first tag's group.
     fn starts_a_data_set(&self, end: usize) -> bool {
-        end - self.pos >= 8 && self.bytes[self.pos..self.pos + 2] != [0xFE, 0xFF]
+        end.saturating_sub(self.pos) >= 8 && self.bytes[self.pos..self.pos + 2] != [0xFE, 0xFF]
     }
 }
 

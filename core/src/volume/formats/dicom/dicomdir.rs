@@ -176,7 +176,13 @@ struct Header {
 
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize, end: usize) -> Result<&'a [u8], String> {
-        let stop = self.pos.checked_add(n).filter(|&e| e <= end).ok_or("the file ends inside an element header")?;
+        let stop = self.pos.checked_add(n).filter(|&e| e <= end).ok_or_else(|| {
+            if end == self.bytes.len() {
+                "the file ends inside an element header"
+            } else {
+                "an element header runs past the end of its record"
+            }
+        })?;
         let out = &self.bytes[self.pos..stop];
         self.pos = stop;
         Ok(out)
