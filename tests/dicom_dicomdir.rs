@@ -4,8 +4,13 @@
 //! The set is pydicom-written (`data/dicom-tests/make_dicomdir.py`): series 1 "axial"
 //! 16 x 16 x 5 in PT000000/ST000000/SE000000, series 2 "coronal" 16 x 16 x 3 in .../SE000001.
 
+#[path = "common/harness.rs"]
+mod common_harness;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+use egui_kittest::kittest::Queryable;
 
 use volwb::volume::formats::dicom::{self, dicomdir};
 use volwb::volume::load::load;
@@ -305,4 +310,27 @@ fn an_element_header_past_the_end_of_its_item_is_refused_not_allocated() {
     let msg = error_of(dir.path());
     assert!(msg.starts_with(&format!("{}: the header of element", dir.path().join("s0").display())), "{msg}");
     assert_eq!(dicomdir::parse(&bytes).unwrap_err(), "an element header runs past the end of its record");
+}
+
+/// The workbench's picker lists a DICOMDIR's series and opens the one clicked through it (by its
+/// first file), keeping the whole listing.
+#[test]
+fn the_workbench_picker_opens_a_dicomdirs_series() {
+    let dd = set().join("DICOMDIR").display().to_string();
+    let options = volwb::app::AppOptions { volume: dd, ..common_harness::test_options(volwb::app::workbench_default_params()) };
+    let mut harness = common_harness::harness_with(options, egui::vec2(1024.0, 720.0));
+    let dims = |h: &egui_kittest::Harness<'_, volwb::app::WorkbenchApp>| h.state().volumes.info.as_ref().map(|i| i.dims);
+    assert_eq!(dims(&harness), Some([16, 16, 5]));
+    assert_eq!((harness.state().volumes.series.list.len(), harness.state().volumes.series.shown), (2, Some(1)));
+    let idle = |app: &volwb::app::WorkbenchApp| app.volumes.loader.in_progress().is_none();
+    harness.get_by_label("DICOM series").click();
+    harness.run();
+    harness.get_by_label("2: CT coronal 16 x 16 x 3").click();
+    harness.step();
+    assert!(common_harness::step_until(&mut harness, 400, idle), "the load finishes");
+    harness.run();
+    assert_eq!(dims(&harness), Some([16, 16, 3]));
+    assert_eq!((harness.state().volumes.series.list.len(), harness.state().volumes.series.shown), (2, Some(2)));
+    let spec = harness.state().volumes.spec.clone().unwrap();
+    assert_eq!(Path::new(&spec), series_folder(1).join("IM000000"));
 }

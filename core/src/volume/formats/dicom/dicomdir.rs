@@ -176,13 +176,12 @@ struct Header {
 
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize, end: usize) -> Result<&'a [u8], String> {
-        let stop = self.pos.checked_add(n).filter(|&e| e <= end).ok_or_else(|| {
-            if end == self.bytes.len() {
-                "the file ends inside an element header"
-            } else {
-                "an element header runs past the end of its record"
-            }
-        })?;
+        let why = if end == self.bytes.len() {
+            "the file ends inside an element header"
+        } else {
+            "an element header runs past the end of its record"
+        };
+        let stop = self.pos.checked_add(n).filter(|&e| e <= end).ok_or(why)?;
         let out = &self.bytes[self.pos..stop];
         self.pos = stop;
         Ok(out)
