@@ -2,7 +2,9 @@
 //! (`dicom-object` + `dicom-pixeldata` and the codecs of `dicom-transfer-syntax-registry`).
 //!
 //! Every file of the folder (not its subfolders) is tried; files that are not DICOM are ignored,
-//! but a folder with no DICOM file is an error. The files are grouped into series ([`series`]:
+//! but a folder with no DICOM file is an error. A DICOMDIR ([`dicomdir`]: a file named so, a
+//! folder with one at its top, or a DICOM file that one lists) is read for the files its image
+//! records name instead, and they go through the same grouping, listing and choice. The files are grouped into series ([`series`]:
 //! by SeriesInstanceUID, split by image size, pixel format and orientation) and listed; the one
 //! with the most slices opens (a DICOM file given alone opens its own series from its folder;
 //! `--series` opens one by its first file) and the others are named in the notes. The
