@@ -353,6 +353,9 @@ pub fn wgsl_stage_mode_constants() -> String {
     for mode in Mode::ALL {
         out.push_str(&format!("const MODE_{}: u32 = {}u;\n", mode.name().to_uppercase(), mode_constant(mode)));
     }
+    // The projections' coarse cells in f_ranges' .ba, as volume_texture uploads them.
+    let coarse = super::volume_texture::COARSE_RANGE_FACTOR;
+    out.push_str(&format!("const COARSE_RANGE_FACTOR: u32 = {coarse}u; // fine cells per coarse cell edge\n"));
     out.push_str(&format!("override STAGE: u32 = {}u; // STAGE_{}\n", stage_constant(DEFAULT_STAGE), DEFAULT_STAGE.name().to_uppercase()));
     out.push_str(&format!("override MODE: u32 = {}u; // MODE_{}\n", mode_constant(DEFAULT_MODE), DEFAULT_MODE.name().to_uppercase()));
     out

@@ -105,9 +105,10 @@ pub fn builtin_file(path: &str) -> Result<String, ShaderFileError> {
 
 /// The WGSL of the generated include `registry:NAME`; `None` for an unknown
 /// name. `uniforms`: the uniform struct ([`super::gpu_data::wgsl_uniforms`]);
-/// `stages`: the stage and mode numbers; `bindings`: the `@group @binding`
-/// declarations ([`super::slots::wgsl_bindings`]); `switches`: the registry's switch
-/// keys as pipeline constants.
+/// `stages`: the stage and mode numbers, and the projections' coarse cell
+/// factor; `bindings`: the `@group @binding` declarations
+/// ([`super::slots::wgsl_bindings`]); `switches`: the registry's switch keys
+/// as pipeline constants.
 pub fn generated(name: &str) -> Option<String> {
     match name {
         "uniforms" => Some(super::gpu_data::wgsl_uniforms()),

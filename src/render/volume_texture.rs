@@ -433,8 +433,10 @@ pub const COARSE_RANGE_FACTOR: u32 = 4;
 /// MIP and MinIP both levels, so a ray leaps a coarse cell that cannot beat
 /// its best at once and looks at the fine cells only inside one that can.
 fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGrid, encoding: Option<ScalarEncoding>) -> wgpu::TextureView {
-    let mut coarse = grid.clone();
-    for _ in 0..COARSE_RANGE_FACTOR.trailing_zeros() {
+    // Coarsened from the grid itself, without a copy of it (a 1024^3 volume's
+    // fine grid is 134 MB).
+    let mut coarse = grid.coarsen();
+    for _ in 1..COARSE_RANGE_FACTOR.trailing_zeros() {
         coarse = coarse.coarsen();
     }
     let [gx, gy, _] = grid.dims;

@@ -1,8 +1,7 @@
 // MIP and MinIP (SPEC §7), skipping by the macrocells' f ranges.
 
-// Fine cells per coarse cell edge in f_ranges' .ba (src/render/volume_texture.rs,
-// COARSE_RANGE_FACTOR).
-const COARSE_RANGE_FACTOR: u32 = 4u;
+// COARSE_RANGE_FACTOR (fine cells per coarse cell edge in f_ranges' .ba) is
+// generated from src/render/volume_texture.rs into registry:stages.
 
 #include "../classify.wgsl"
 #include "../skipping.wgsl"
