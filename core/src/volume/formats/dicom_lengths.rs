@@ -265,7 +265,7 @@ fn value_size(vr: &[u8; 2]) -> Option<u32> {
 /// Whether a VR's length takes 4 bytes after 2 reserved ones (PS3.5
 /// §7.1.2): all but the 2-byte-length VRs, and so, as dicom-parser reads
 /// them, every VR it does not know.
-fn has_long_length(vr: &[u8]) -> bool {
+pub(crate) fn has_long_length(vr: &[u8]) -> bool {
     !matches!(
         vr,
         b"AE"

@@ -205,7 +205,7 @@ impl<'a> Reader<'a> {
         }
         let vr = self.take(2, end)?;
         let vr = [vr[0], vr[1]];
-        let len = if long_length(&vr) {
+        let len = if crate::volume::formats::dicom_lengths::has_long_length(&vr) {
             self.take(2, end)?;
             self.u32(end)?
         } else {
@@ -275,34 +275,6 @@ impl<'a> Reader<'a> {
         }
         Ok(())
     }
-}
-
-/// Whether a VR's length takes 4 bytes after 2 reserved ones (PS3.5 §7.1.2).
-fn long_length(vr: &[u8; 2]) -> bool {
-    !matches!(
-        vr,
-        b"AE"
-            | b"AS"
-            | b"AT"
-            | b"CS"
-            | b"DA"
-            | b"DS"
-            | b"DT"
-            | b"FL"
-            | b"FD"
-            | b"IS"
-            | b"LO"
-            | b"LT"
-            | b"PN"
-            | b"SH"
-            | b"SL"
-            | b"SS"
-            | b"ST"
-            | b"TM"
-            | b"UI"
-            | b"UL"
-            | b"US"
-    )
 }
 
 fn text_of(v: &[u8]) -> String {
@@ -697,15 +669,9 @@ pub(super) fn read(path: &Path) -> Result<Read, FormatError> {
     }
     files.sort();
     files.dedup();
-    let slices: Vec<Slice> = {
-        use rayon::prelude::*;
-        let read: Vec<Result<Option<Slice>, FormatError>> = files.par_iter().map(|p| read_slice(p)).collect();
-        read.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect()
-    };
+    let slices = read_slices(&files)?;
     if slices.is_empty() {
-        let kinds: Vec<String> =
-            files.iter().filter(|f| is_dicom_file(f)).map(|f| object_kind(f)).collect::<BTreeSet<_>>().into_iter().collect();
-        let holds = if kinds.is_empty() { String::new() } else { format!(" (they hold {})", kinds.join(", ")) };
+        let holds = kinds_held(&files, "they hold");
         return Err(bad(format!("DICOMDIR: no DICOM image among its {} referenced files{holds}", files.len())));
     }
     if slices.len() < files.len() {

@@ -200,18 +200,9 @@ fn read_folder(dir: &Path) -> Result<Vec<Slice>, FormatError> {
         return Err(bad(format!("more than {MAX_FILES} files; expected a folder of one DICOM series")));
     }
     files.sort();
-    let slices: Vec<Slice> = {
-        use rayon::prelude::*;
-        // Read in parallel; the first error in file order is the one reported,
-        // whichever thread met it first.
-        let read: Vec<Result<Option<Slice>, FormatError>> = files.par_iter().map(|p| read_slice(p)).collect();
-        read.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect()
-    };
+    let slices = read_slices(&files)?;
     if slices.is_empty() {
-        // Name what the folder holds instead, when it is DICOM (a report, a structure set, ...).
-        let kinds: Vec<String> =
-            files.iter().filter(|f| is_dicom_file(f)).map(|f| object_kind(f)).collect::<BTreeSet<_>>().into_iter().collect();
-        let holds = if kinds.is_empty() { String::new() } else { format!(" (it holds {})", kinds.join(", ")) };
+        let holds = kinds_held(&files, "it holds");
         return Err(bad(format!("no DICOM image among its {} files{holds}; expected a folder of DICOM slices", files.len())));
     }
     Ok(slices)
@@ -510,4 +501,20 @@ fn check_photometric(s: &Slice, codec: Codec) -> Result<(), FormatError> {
         )),
         n => Err(header_err(&s.path, format!("{n} samples per pixel; expected 1 (greyscale) or 3 (RGB or YBR colour)"))),
     }
+}
+
+/// The image slices of `files`, read in parallel; the first error in file
+/// order is the one reported, whichever thread met it first.
+fn read_slices(files: &[PathBuf]) -> Result<Vec<Slice>, FormatError> {
+    use rayon::prelude::*;
+    let read: Vec<Result<Option<Slice>, FormatError>> = files.par_iter().map(|p| read_slice(p)).collect();
+    Ok(read.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect())
+}
+
+/// What the DICOM files among `files` hold when none is an image (a report,
+/// a structure set, ...), as " (`lead` KIND, ...)", or nothing.
+fn kinds_held(files: &[PathBuf], lead: &str) -> String {
+    let kinds: Vec<String> =
+        files.iter().filter(|f| is_dicom_file(f)).map(|f| object_kind(f)).collect::<BTreeSet<_>>().into_iter().collect();
+    if kinds.is_empty() { String::new() } else { format!(" ({lead} {})", kinds.join(", ")) }
 }
