@@ -49,7 +49,7 @@ fn colour_files_open_as_rgba_volumes_with_luminance_alpha() {
     }
     // An RGBA volume keeps the workbench's parameters.
     let base = RenderParams { steps: 91, ..RenderParams::default() };
-    assert_eq!(starting_params(&v, &base), base);
+    assert_eq!(starting_params(&v, &base, 1.6), base);
 }
 
 #[test]
@@ -62,7 +62,7 @@ fn padding_stays_in_the_voxels_and_out_of_the_default_range() {
     assert_eq!(v.data_range(), Some([244.0, 4186.0]), "the TF's default range leaves it out");
     assert_eq!(Transfer::default().effective_range(v.data_range().unwrap()), [244.0, 4186.0]);
     assert!(v.notes.iter().any(|n| n.starts_with("PixelPaddingValue -2000: 512 voxels kept out of the default range")), "{:?}", v.notes);
-    let start = starting_params(&v, &RenderParams::default()).transfer.range.unwrap();
+    let start = starting_params(&v, &RenderParams::default(), 1.6).transfer.range.unwrap();
     assert!(start[0] >= 244.0 && start[1] <= 4186.0, "{start:?}");
 }
 
@@ -78,10 +78,10 @@ fn monochrome1_starts_inverted_in_the_workbench_not_in_the_cli() {
     assert!(v.display.inverted && !plain.display.inverted);
     assert!(v.scalar_data() == plain.scalar_data(), "the values are as stored");
     // The workbench's start: low values white and opaque, high values dark and clear.
-    let t = starting_params(&v, &RenderParams::default()).transfer;
+    let t = starting_params(&v, &RenderParams::default(), 1.6).transfer;
     assert_eq!((t.alpha_at(0.0), t.alpha_at(1.0)), (1.0, 0.0));
     assert_eq!((t.rgb_at(0.0).x, t.rgb_at(1.0).x), (1.0, 0.0));
-    let t2 = starting_params(&plain, &RenderParams::default()).transfer;
+    let t2 = starting_params(&plain, &RenderParams::default(), 1.6).transfer;
     assert!(t2.alpha_at(0.0) < t2.alpha_at(1.0), "MONOCHROME2 is not inverted");
     // The CLI and a preset that leaves the TF out: SPEC's default grey ramp, not inverted.
     assert_eq!(RenderParams::default().transfer, Transfer::default());

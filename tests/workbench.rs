@@ -1845,7 +1845,7 @@ fn a_scan_opened_without_a_preset_starts_from_a_fitted_first_image() {
     harness.step();
     let fitted = harness.state().params.clone();
     let volume = load::load(mr).unwrap();
-    assert_eq!(fitted, volwb::first_image::starting_params(&volume, &start));
+    assert_eq!(fitted, volwb::first_image::starting_params(&volume, &start, harness.state().viewport.aspect));
     assert_eq!((fitted.stage, fitted.shading), (Stage::Composite, true));
     assert!(fitted.transfer.range.is_some() && fitted.background.max_element() < 0.2);
     harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);

@@ -16,8 +16,11 @@
 //! - Stage 4 (composite) with shading, faithful; the density puts an optical
 //!   depth of about 3 across the box for the mean voxel; steps follow the
 //!   largest dimension (64 to 384); the shadow mip is chosen from the size.
-//! - The camera looks from yaw 30, pitch 20 with a 45 degree field of view,
-//!   near enough for the box's bounding sphere to fill the view's height.
+//! - The camera looks from yaw 30, pitch 20 with a 45 degree field of view
+//!   at the part of the box the TF shows (the cells of a coarse grid that
+//!   hold a visible voxel), as near as keeps every corner of those cells
+//!   inside 92 % of the view's width and height at the view's aspect, and
+//!   centred ([`frame_cells`]).
 //!
 //! - A DICOM MONOCHROME1 scan (high values show dark) gets the default grey
 //!   ramp mirrored (low values white and opaque) over the 1st to 99.5th
@@ -33,8 +36,9 @@ use crate::cut::Crop;
 use crate::params::{Camera, Mode, RenderParams, Stage, Transfer};
 use crate::volume::{Volume, VoxelData};
 
-/// The starting parameters for `volume`, from `base` (what the workbench has).
-pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
+/// The starting parameters for `volume`, from `base` (what the workbench has), for a view of
+/// `aspect` (width / height) where the camera frames it.
+pub fn starting_params(volume: &Volume, base: &RenderParams, aspect: f32) -> RenderParams {
     let VoxelData::Scalar(data) = &volume.data else { return base.clone() };
     // The range the TF defaults to: without the file's padding, whose voxels the window and
     // the threshold leave out too.
@@ -93,16 +97,9 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
     // An optical depth of about 3 across the box (2 max(h) long) for the mean voxel.
     let density = (3.0 / (mean_alpha.max(1e-4) * 2.0 * h.max_element() as f64)).clamp(2.0, 200.0) as f32;
     let fov_y_deg = 45.0f32;
-    // The part of the box the TF shows (a vessel tree or a body in a wide
-    // field of view fills little of its box), framed by its bounding sphere
-    // a little taller than the view: its corners may leave it, the data
-    // inside rarely reaches them. Not below half the box's sphere, so that
-    // a speck does not fill the screen.
-    let (lo, hi) = visible_box(volume, &data.values, &transfer, tf_range);
-    let (world_lo, world_hi) = ((2.0 * lo - Vec3::ONE) * h, (2.0 * hi - Vec3::ONE) * h);
-    let target = 0.5 * (world_lo + world_hi);
-    let radius = (0.5 * (world_hi - world_lo).length()).max(0.5 * h.length());
-    let distance = 0.8 * radius / (0.5 * fov_y_deg.to_radians()).tan();
+    let (yaw_deg, pitch_deg) = (30.0f32, 20.0f32);
+    let cells = visible_cells(volume, &data.values, &transfer, tf_range);
+    let (target, distance) = frame_cells(&cells, h, yaw_deg, pitch_deg, fov_y_deg, aspect);
     let largest = *volume.dims.iter().max().expect("three dims");
     RenderParams {
         stage: Stage::Composite,
@@ -112,7 +109,7 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
         steps: largest.clamp(64, 384),
         shadow_mip_auto: true,
         background: Vec3::new(0.08, 0.08, 0.1),
-        camera: Camera { yaw_deg: 30.0, pitch_deg: 20.0, distance, fov_y_deg, target },
+        camera: Camera { yaw_deg, pitch_deg, distance, fov_y_deg, target },
         transfer,
         iso_value: None,
         time: 0,
@@ -122,37 +119,109 @@ pub fn starting_params(volume: &Volume, base: &RenderParams) -> RenderParams {
     }
 }
 
-/// The texture-coordinate box `(lo, hi)` of the voxels `transfer` gives an
-/// opacity (over `tf_range`), read on a grid of at most about 2^21 voxels;
-/// the whole box `(0, 1)` when none is visible. A voxel's box is its cell
-/// `[i, i + 1) / n`, so a box reaches the faces where the data does.
-fn visible_box(volume: &Volume, values: &[f32], transfer: &Transfer, tf_range: [f32; 2]) -> (Vec3, Vec3) {
+/// At most this many cells along each axis in [`visible_cells`].
+const FRAME_CELLS: u32 = 24;
+
+/// The cells of a coarse grid (at most [`FRAME_CELLS`] along each axis) that
+/// hold a voxel `transfer` gives an opacity (over `tf_range`), as
+/// texture-coordinate boxes `(lo, hi)`, read on a grid of at most about 2^21
+/// voxels; the whole box when none is visible. A voxel's box is its cell
+/// `[i, i + 1) / n`, so a cell reaches the faces where the data does.
+fn visible_cells(volume: &Volume, values: &[f32], transfer: &Transfer, tf_range: [f32; 2]) -> Vec<(Vec3, Vec3)> {
     let [nx, ny, nz] = volume.dims;
+    let cells = volume.dims.map(|n| n.min(FRAME_CELLS));
+    let cell_of = |a: usize, c: u32| (c as u64 * cells[a] as u64 / volume.dims[a] as u64) as usize;
+    let mut occupied = vec![false; cells.iter().map(|&c| c as usize).product()];
     let stride = crate::volume::grid_stride(values.len(), 1 << 21) as u32;
-    let (mut lo, mut hi) = ([u32::MAX; 3], [0u32; 3]);
     for z in (0..nz).step_by(stride as usize) {
         for y in (0..ny).step_by(stride as usize) {
             let row = (nx as usize) * (y as usize + ny as usize * z as usize);
+            let cell_row = cells[0] as usize * (cell_of(1, y) + cells[1] as usize * cell_of(2, z));
             for x in (0..nx).step_by(stride as usize) {
                 if transfer.alpha_at(Transfer::position(tf_range, values[row + x as usize])) > 0.0 {
-                    for (a, c) in [x, y, z].into_iter().enumerate() {
-                        lo[a] = lo[a].min(c);
-                        hi[a] = hi[a].max(c);
-                    }
+                    occupied[cell_row + cell_of(0, x)] = true;
                 }
             }
         }
     }
-    if lo[0] > hi[0] {
-        return (Vec3::ZERO, Vec3::ONE);
-    }
-    // A strided grid can miss up to a stride beyond each found voxel.
-    let dims = volume.dims;
-    let at = |a: usize, c: u32| (c as f32 / dims[a] as f32).clamp(0.0, 1.0);
-    (
-        Vec3::from_array(std::array::from_fn(|a| at(a, lo[a].saturating_sub(stride - 1)))),
-        Vec3::from_array(std::array::from_fn(|a| at(a, hi[a] + stride))),
-    )
+    // Cell k along axis a covers voxels [k n / c, (k + 1) n / c): texture coordinates [k / c, (k + 1) / c).
+    let boxes: Vec<(Vec3, Vec3)> = occupied
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| **o)
+        .map(|(i, _)| {
+            let k = [i % cells[0] as usize, i / cells[0] as usize % cells[1] as usize, i / (cells[0] * cells[1]) as usize];
+            let lo = Vec3::from_array(std::array::from_fn(|a| k[a] as f32 / cells[a] as f32));
+            let hi = Vec3::from_array(std::array::from_fn(|a| (k[a] + 1) as f32 / cells[a] as f32));
+            (lo, hi)
+        })
+        .collect();
+    if boxes.is_empty() { vec![(Vec3::ZERO, Vec3::ONE)] } else { boxes }
+}
+
+/// How much of the view's half width and half height the framed data may reach.
+const FRAME_MARGIN: f64 = 0.92;
+
+/// The camera target and distance that frame `cells` (texture-coordinate
+/// boxes of a box of half extent `h`) seen from `yaw_deg`, `pitch_deg`, in a
+/// view of `aspect` (width / height) and a vertical field of view of
+/// `fov_y_deg`: every corner of every cell inside [`FRAME_MARGIN`] of the
+/// view's width and height, centred across and up. Not nearer than frames a
+/// sphere of half the box's bounding sphere, so that a speck does not fill
+/// the view.
+///
+/// With the viewing direction fixed, moving the target across (`right`) or
+/// up (`up`) moves the eye with it and leaves each corner's depth alone. A
+/// corner at `x` across and `z` deeper than the target is inside the view's
+/// half width `t` (the tangent) at distance `d` when `|x - tx| <= t (d + z)`:
+/// `d >= (x - tx) / t - z` and `d >= (tx - x) / t - z`. With `A` the largest
+/// `x / t - z` and `B` the largest `-x / t - z`, the least `d` is
+/// `(A + B) / 2`, at `tx = t (A - B) / 2`; the same holds up the view.
+fn frame_cells(cells: &[(Vec3, Vec3)], h: Vec3, yaw_deg: f32, pitch_deg: f32, fov_y_deg: f32, aspect: f32) -> (Vec3, f32) {
+    let frame = crate::camera::CameraFrame::new(&Camera { yaw_deg, pitch_deg, distance: 1.0, fov_y_deg, target: Vec3::ZERO }, 1, 1);
+    let (right, up, forward) = (frame.right, frame.up, frame.forward);
+    let tan_y = frame.tan_half_fov * FRAME_MARGIN;
+    let tan_x = frame.tan_half_fov * aspect.max(1e-3) as f64 * FRAME_MARGIN;
+    let world = |t: Vec3| ((2.0 * t - Vec3::ONE) * h).as_dvec3();
+    let corners: Vec<glam::DVec3> = cells
+        .iter()
+        .flat_map(|&(lo, hi)| (0..8).map(move |c| Vec3::new([lo.x, hi.x][c & 1], [lo.y, hi.y][c >> 1 & 1], [lo.z, hi.z][c >> 2])))
+        .map(world)
+        .collect();
+    // The least distance and the shift across one view axis `along` with half-view tangent `t`.
+    let fit = |along: glam::DVec3, t: f64| {
+        let (mut a, mut b) = (f64::MIN, f64::MIN);
+        for q in &corners {
+            let (x, z) = (q.dot(along), q.dot(forward));
+            a = a.max(x / t - z);
+            b = b.max(-x / t - z);
+        }
+        (0.5 * (a + b), 0.5 * t * (a - b))
+    };
+    let (dx, dy) = (fit(right, tan_x).0, fit(up, tan_y).0);
+    let floor = 0.5 * h.length() as f64 / frame.tan_half_fov.min(frame.tan_half_fov * aspect as f64).atan().sin();
+    let distance = dx.max(dy).max(floor);
+    // At that distance, the shift that leaves as much room on either side:
+    // the left edge's reach less the right's grows with the shift.
+    let centred = |along: glam::DVec3| {
+        let reach = |shift: f64| {
+            let (mut plus, mut minus) = (f64::MIN, f64::MIN);
+            for q in &corners {
+                let depth = distance + q.dot(forward);
+                let x = q.dot(along) - shift;
+                plus = plus.max(x / depth);
+                minus = minus.max(-x / depth);
+            }
+            minus - plus
+        };
+        let (mut lo, mut hi) = (-2.0 * h.length() as f64, 2.0 * h.length() as f64);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if reach(mid) < 0.0 { lo = mid } else { hi = mid }
+        }
+        0.5 * (lo + hi)
+    };
+    ((centred(right) * right + centred(up) * up).as_vec3(), distance as f32)
 }
 
 /// Where the TF's ramp starts for a volume that is not a Hounsfield CT:
@@ -247,48 +316,92 @@ mod tests {
     use crate::volume::load;
     use crate::volume::mips::MipChain;
 
-    /// Share of pixels that differ from the background by more than 16 levels.
-    fn coverage(volume: &Volume, params: &RenderParams) -> f64 {
+    /// The workbench's 3D view at 1280 x 800 (the window's default size): 802 x 635 pixels, as
+    /// its Timing panel reports; the coverage is measured on a quarter of it at that aspect.
+    const VIEW: (u32, u32) = (802, 635);
+    const ASPECT: f32 = VIEW.0 as f32 / VIEW.1 as f32;
+
+    /// Share of pixels that differ from the background by more than 16 levels, and how many
+    /// of those are on the image's outermost ring of pixels (clipped at the view's edges).
+    fn coverage_and_edge(volume: &Volume, params: &RenderParams) -> (f64, usize) {
         let mips = MipChain::build(volume);
-        let (w, h) = (128, 100);
+        let (w, h) = (VIEW.0 / 4, VIEW.1 / 4);
         let image = crate::reference::render(volume, &mips, params, w, h);
         if let Some(dir) = std::env::var_os("VOLWB_SAVE_FIRST") {
             image.save(std::path::Path::new(&dir).join(format!("{}.png", volume.source.replace('/', "_")))).unwrap();
         }
         let bg = (params.background * 255.0).round();
-        let shown = image.pixels().filter(|p| (0..3).any(|c| (p.0[c] as f32 - bg[c]).abs() > 16.0)).count();
-        shown as f64 / (w * h) as f64
+        let shown = |p: &image::Rgba<u8>| (0..3).any(|c| (p.0[c] as f32 - bg[c]).abs() > 16.0);
+        let count = image.pixels().filter(|p| shown(p)).count();
+        let edge = image.enumerate_pixels().filter(|(x, y, p)| (*x == 0 || *y == 0 || *x == w - 1 || *y == h - 1) && shown(p)).count();
+        (count as f64 / (w * h) as f64, edge)
+    }
+
+    fn coverage(volume: &Volume, params: &RenderParams) -> f64 {
+        coverage_and_edge(volume, params).0
     }
 
     #[test]
-    fn every_shipped_scan_fills_a_fifth_of_the_view() {
+    fn every_shipped_scan_fills_a_fifth_of_the_view_and_stays_whole() {
         let data = crate::repo_path("data/scalar/").display().to_string();
+        // Scans, not label maps; short_5x4x3.mgh (5 x 4 x 3 counting values) and test.mgz
+        // are format tests, measured all the same.
         for name in [
             "HeadMRVolume.mhd",
             "anatomical.nii",
             "someones_anatomy.nii.gz",
             "headsq/quarter.nhdr",
             "stent_64x64x128_uint8.raw",
+            "stent_pulse_4d.nii.gz",
             "dicom-ct5n",
             "BallBinary30x30x30_gz.nrrd",
+            "example_nifti2.nii.gz",
+            "test.mgz",
+            "short_5x4x3.mgh",
         ] {
             let volume = load::load(&format!("{data}{name}")).unwrap();
-            let params = starting_params(&volume, &RenderParams::default());
-            let share = coverage(&volume, &params);
-            eprintln!("{name}: {:.0} %", share * 100.0);
-            assert!(
-                std::env::var_os("VOLWB_SAVE_FIRST").is_some() || share >= 0.2,
-                "{name}: the volume covers {:.0} % of the view",
-                share * 100.0
-            );
+            let params = starting_params(&volume, &RenderParams::default(), ASPECT);
+            let (share, edge) = coverage_and_edge(&volume, &params);
+            eprintln!("{name}: {:.0} %, {edge} pixels on the edge", share * 100.0);
+            if std::env::var_os("VOLWB_SAVE_FIRST").is_none() {
+                assert!(share >= 0.2, "{name}: the volume covers {:.0} % of the view", share * 100.0);
+                assert_eq!(edge, 0, "{name}: the volume reaches the view's edge");
+            }
         }
+    }
+
+    #[test]
+    fn the_framing_fits_the_view_it_is_shown_in() {
+        // A box twice as wide as it is tall and deep, seen in a wide view and a tall one: the
+        // wide view's camera comes nearer, and each keeps every corner inside.
+        let volume = Volume::scalar([64, 32, 32], vec![1.0; 64 * 32 * 32], "slab");
+        let h = volume.box_half_extent();
+        let cells = [(Vec3::ZERO, Vec3::ONE)];
+        let (mut distances, corners) =
+            (Vec::new(), (0..8).map(|c| Vec3::new([-h.x, h.x][c & 1], [-h.y, h.y][c >> 1 & 1], [-h.z, h.z][c >> 2])));
+        let corners: Vec<Vec3> = corners.collect();
+        for (w, ht) in [(1600u32, 800u32), (400, 800)] {
+            let (target, distance) = frame_cells(&cells, h, 30.0, 20.0, 45.0, w as f32 / ht as f32);
+            let frame =
+                crate::camera::CameraFrame::new(&Camera { yaw_deg: 30.0, pitch_deg: 20.0, distance, fov_y_deg: 45.0, target }, w, ht);
+            let points: Vec<glam::DVec2> = corners.iter().map(|c| frame.project(c.as_dvec3(), w, ht).unwrap()).collect();
+            let (min, max) = points.iter().fold((glam::DVec2::MAX, glam::DVec2::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+            let size = glam::DVec2::new(w as f64, ht as f64);
+            // Inside the margin, touching it along one axis, and centred.
+            assert!(min.cmpge(glam::DVec2::ZERO).all() && max.cmple(size).all(), "{w}x{ht}: corners {min} .. {max}");
+            let reach = ((max - min) / (FRAME_MARGIN * size)).max_element();
+            assert!((reach - 1.0).abs() < 1e-3, "{w}x{ht}: the corners span {reach} of the margin");
+            assert!(((min + max) * 0.5 - size * 0.5).abs().max_element() < 1e-3 * size.max_element(), "{w}x{ht}: off centre");
+            distances.push(distance);
+        }
+        assert!(distances[0] < distances[1], "the wide view frames nearer: {distances:?}");
     }
 
     #[test]
     fn a_crop_of_a_brain_shows_its_brightest_tissue_not_its_box() {
         // anatomical.nii: 33 x 41 x 25 voxels inside a T1 brain, its faces tissue, not air.
         let volume = load::load(&crate::repo_path("data/scalar/anatomical.nii").display().to_string()).unwrap();
-        let params = starting_params(&volume, &RenderParams::default());
+        let params = starting_params(&volume, &RenderParams::default(), ASPECT);
         let VoxelData::Scalar(data) = &volume.data else { panic!("anatomical.nii is scalar") };
         let range = params.transfer.effective_range(data.range);
         let clear = data.values.iter().filter(|&&v| params.transfer.alpha_at(Transfer::position(range, v)) == 0.0).count();
@@ -337,14 +450,14 @@ mod tests {
         values[..600].iter_mut().for_each(|v| *v = 40.0);
         values[..100].iter_mut().for_each(|v| *v = 1200.0);
         let ct = Volume::scalar([16, 16, 16], values, "ct");
-        assert_eq!(starting_params(&ct, &RenderParams::default()).transfer.range, Some([-1000.0, 2000.0]));
+        assert_eq!(starting_params(&ct, &RenderParams::default(), ASPECT).transfer.range, Some([-1000.0, 2000.0]));
         let mr = Volume::scalar([2, 2, 2], (0..8).map(|i| i as f32 * 10.0).collect(), "mr");
-        let p = starting_params(&mr, &RenderParams::default());
+        let p = starting_params(&mr, &RenderParams::default(), ASPECT);
         assert_eq!((p.stage, p.shading, p.transfer.range), (Stage::Composite, true, Some([0.0, 70.0])));
         // MONOCHROME1: the default grey ramp mirrored over the window; the values are not.
         let mut xray = mr.clone();
         xray.display.inverted = true;
-        let p = starting_params(&xray, &RenderParams::default());
+        let p = starting_params(&xray, &RenderParams::default(), ASPECT);
         assert_eq!(p.transfer.range, Some([0.0, 70.0]));
         assert_eq!((p.transfer.alpha_at(0.0), p.transfer.alpha_at(1.0)), (1.0, 0.0));
         assert_eq!((p.transfer.rgb_at(0.0), p.transfer.rgb_at(1.0)), (Vec3::ONE, Vec3::ZERO));
@@ -353,9 +466,9 @@ mod tests {
         let mut padded = Volume::scalar([2, 2, 2], vec![-2000.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0], "padded");
         padded.display.default_range = Some([10.0, 70.0]);
         assert_eq!(padded.data_range(), Some([10.0, 70.0]));
-        assert_eq!(starting_params(&padded, &RenderParams::default()).transfer.range, Some([10.0, 70.0]));
+        assert_eq!(starting_params(&padded, &RenderParams::default(), ASPECT).transfer.range, Some([10.0, 70.0]));
         let house = crate::volume::house::house(8);
         let base = RenderParams { steps: 77, ..RenderParams::default() };
-        assert_eq!(starting_params(&house, &base), base);
+        assert_eq!(starting_params(&house, &base, ASPECT), base);
     }
 }

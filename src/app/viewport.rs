@@ -38,6 +38,11 @@ pub struct ViewportState {
     /// Where the view was drawn last frame (points) and its image size (pixels).
     pub rect: Option<egui::Rect>,
     pub size: [u32; 2],
+    /// Width / height of the 3D view last frame (in compare, of its first
+    /// view), drawn or not: a volume opened without a preset is framed for
+    /// it. Before the first frame, that of the 3D view in the default
+    /// 1280 x 800 window (802 x 635 pixels).
+    pub aspect: f32,
 }
 
 impl ViewportState {
@@ -53,6 +58,7 @@ impl ViewportState {
             light_animation: None,
             rect: None,
             size: [0, 0],
+            aspect: 802.0 / 635.0,
         }
     }
 }
@@ -148,6 +154,12 @@ impl WorkbenchApp {
     /// The central view: interaction, then the paint callback.
     pub(in crate::app) fn viewport(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        let first_view =
+            self.compare.drawn.first().filter(|_| self.compare.enabled).map(|d| egui::vec2(d.size[0] as f32, d.size[1] as f32));
+        let shown = first_view.unwrap_or(rect.size());
+        if shown.x > 0.0 && shown.y > 0.0 {
+            self.viewport.aspect = shown.x / shown.y;
+        }
         // The crop and plane handles sit over the view: a drag on one is theirs, not the camera's.
         let handle_busy = self.cut_handles_input(ui, rect);
         // Ctrl + right drag on a scalar volume: window/level of the TF range

@@ -76,7 +76,7 @@ impl WorkbenchApp {
                 let by_preset = self.presets.pending.as_ref().is_some_and(|p| p.volume == loaded.spec);
                 if self.options.fit_new_volumes && !by_preset && volume.is_scalar() {
                     // The history sees the change on its next frame: undo goes back.
-                    self.params = crate::first_image::starting_params(&volume, &self.params);
+                    self.params = crate::first_image::starting_params(&volume, &self.params, self.viewport.aspect);
                 }
                 let listed = volume.dicom_series.clone();
                 let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
