@@ -379,7 +379,7 @@ fn slice_pane(
     }
     draw_crosshair_lines(&painter, image, &mapping, at);
     if let Some(letters) = labels.letters {
-        draw_edge_letters(&painter, image, letters);
+        draw_edge_letters(&painter, image, screen_of(image, &mapping, at), letters);
     }
     state.labels[axis.index()] = Some(labels);
     // A press or drag moves the crosshair in this plane; the wheel, Page
@@ -467,24 +467,71 @@ impl SliceKeys {
     }
 }
 
-/// The patient directions at the middle of each edge, inside the image,
-/// light on a dark halo so they read over any slice.
-fn draw_edge_letters(painter: &egui::Painter, image: Rect, letters: EdgeLetters) {
-    let font = egui::FontId::proportional(13.0);
-    let inset = 3.0;
-    let c = image.center();
-    for (letter, pos, align) in [
-        (letters.left, egui::pos2(image.min.x + inset, c.y), egui::Align2::LEFT_CENTER),
-        (letters.right, egui::pos2(image.max.x - inset, c.y), egui::Align2::RIGHT_CENTER),
-        (letters.top, egui::pos2(c.x, image.min.y + inset), egui::Align2::CENTER_TOP),
-        (letters.bottom, egui::pos2(c.x, image.max.y - inset), egui::Align2::CENTER_BOTTOM),
-    ] {
-        let text = letter.to_string();
-        for offset in [egui::vec2(1.0, 1.0), egui::vec2(-1.0, -1.0), egui::vec2(1.0, -1.0), egui::vec2(-1.0, 1.0)] {
-            painter.text(pos + offset, align, &text, font.clone(), Color32::from_black_alpha(200));
-        }
-        painter.text(pos, align, &text, font.clone(), Color32::from_rgb(255, 235, 150));
+/// The patient directions at the middle of each edge of `image`, on a dark
+/// plate so they read over any slice: kept inside the part of the image the
+/// painter shows, and moved beside the crosshair's lines (through `cross`)
+/// rather than on them ([`letter_rect`]).
+fn draw_edge_letters(painter: &egui::Painter, image: Rect, cross: egui::Pos2, letters: EdgeLetters) {
+    let visible = image.intersect(painter.clip_rect());
+    if !visible.is_positive() {
+        return;
     }
+    let font = egui::FontId::proportional(13.0);
+    for (letter, edge) in
+        [(letters.left, Edge::Left), (letters.right, Edge::Right), (letters.top, Edge::Top), (letters.bottom, Edge::Bottom)]
+    {
+        let galley = painter.layout_no_wrap(letter.to_string(), font.clone(), Color32::from_rgb(255, 235, 150));
+        let rect = letter_rect(edge, galley.size() + 2.0 * LETTER_PAD, visible, cross);
+        painter.rect_filled(rect, 3.0, Color32::from_black_alpha(170));
+        painter.galley(rect.min + LETTER_PAD, galley, Color32::from_rgb(255, 235, 150));
+    }
+}
+
+/// The room around an edge letter inside its plate.
+const LETTER_PAD: egui::Vec2 = egui::vec2(2.0, 0.0);
+
+/// An edge of a slice image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Edge {
+    Left,
+    Right,
+    Top,
+    Bottom,
+}
+
+/// Where an edge letter's plate of `size` goes: at the middle of `edge` of
+/// `visible` (the image as far as it is shown), 2 points in; when that
+/// covers the crosshair's line across the edge (the vertical line through
+/// `cross` for the top and bottom letters, the horizontal one for the left
+/// and right), beside the line with a 3-point gap, on the side with room
+/// (after the line first). Always inside `visible` when it fits.
+fn letter_rect(edge: Edge, size: egui::Vec2, visible: Rect, cross: egui::Pos2) -> Rect {
+    let (inset, gap) = (2.0, 3.0);
+    let c = visible.center();
+    let mut rect = match edge {
+        Edge::Left => Rect::from_min_size(egui::pos2(visible.min.x + inset, c.y - 0.5 * size.y), size),
+        Edge::Right => Rect::from_min_size(egui::pos2(visible.max.x - inset - size.x, c.y - 0.5 * size.y), size),
+        Edge::Top => Rect::from_min_size(egui::pos2(c.x - 0.5 * size.x, visible.min.y + inset), size),
+        Edge::Bottom => Rect::from_min_size(egui::pos2(c.x - 0.5 * size.x, visible.max.y - inset - size.y), size),
+    };
+    // The line the letter would sit on, and which way along the edge it moves.
+    let (line, along) = match edge {
+        Edge::Top | Edge::Bottom => (cross.x, egui::Vec2::X),
+        Edge::Left | Edge::Right => (cross.y, egui::Vec2::Y),
+    };
+    let span = |r: Rect| if along.x > 0.0 { r.x_range() } else { r.y_range() };
+    let (lo, hi) = (span(visible).min, span(visible).max);
+    let extent = span(rect).span();
+    if span(rect).expand(gap).contains(line) {
+        let start = if line + gap + extent <= hi - inset || line - gap - extent < lo + inset { line + gap } else { line - gap - extent };
+        rect = rect.translate(along * (start - span(rect).min));
+    }
+    // Inside what is shown, as far as it fits.
+    let shift = egui::vec2(
+        (visible.min.x - rect.min.x).max(0.0) - (rect.max.x - visible.max.x).max(0.0),
+        (visible.min.y - rect.min.y).max(0.0) - (rect.max.y - visible.max.y).max(0.0),
+    );
+    rect.translate(shift)
 }
 
 /// The volume's orientation code for the Volume section ("Orientation LPS"), when the file gives one.
@@ -588,6 +635,37 @@ pub fn format_bytes(bytes: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn edge_letters_stay_inside_what_is_shown_and_off_the_crosshair() {
+        let image = Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(200.0, 100.0));
+        let size = egui::vec2(12.0, 16.0);
+        let centre = image.center();
+        for edge in [Edge::Left, Edge::Right, Edge::Top, Edge::Bottom] {
+            // Crosshair at the middle, where every letter would sit on a line.
+            let r = letter_rect(edge, size, image, centre);
+            assert!(image.contains_rect(r), "{edge:?}: {r:?}");
+            let line_free = match edge {
+                Edge::Top | Edge::Bottom => !r.x_range().contains(centre.x),
+                Edge::Left | Edge::Right => !r.y_range().contains(centre.y),
+            };
+            assert!(line_free, "{edge:?} on the crosshair: {r:?}");
+            // Crosshair away from the middle: the letter stays at the middle of its edge.
+            let away = letter_rect(edge, size, image, egui::pos2(20.0, 10.0));
+            let mid = match edge {
+                Edge::Top | Edge::Bottom => (away.center().x - centre.x).abs(),
+                Edge::Left | Edge::Right => (away.center().y - centre.y).abs(),
+            };
+            assert!(mid < 1e-3, "{edge:?} moved without a line: {away:?}");
+        }
+        // A line near the right end: the top letter goes to its left, inside the image.
+        let r = letter_rect(Edge::Top, size, Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(20.0, 100.0)), egui::pos2(14.0, 50.0));
+        assert!(r.min.x >= 0.0 && r.max.x <= 20.0, "{r:?}");
+        // An image cut at the bottom (under another panel): the bottom letter sits above the cut.
+        let shown = Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(200.0, 70.0));
+        let r = letter_rect(Edge::Bottom, size, shown, egui::pos2(30.0, 30.0));
+        assert!(shown.contains_rect(r), "{r:?}");
+    }
 
     #[test]
     fn bytes_read_naturally() {
