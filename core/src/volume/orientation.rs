@@ -106,6 +106,33 @@ impl Orientation {
         Self::from_ras_columns(std::array::from_fn(|j| [rows[0][j], rows[1][j], rows[2][j]]))
     }
 
+    /// From a code of three letters, one for each voxel axis, each naming the end the axis
+    /// comes *from*: MetaIO's `AnatomicalOrientation` (its letters stand for `MET_ORIENTATION_RL`,
+    /// `_AP`, `_IS`, ...: "R" is right to left) and ITK's `ITK_COORDINATE_ORIENTATION_*` names.
+    /// So "RAI" is x toward the left, y posterior, z superior: DICOM's LPS, the identity here.
+    /// Case is ignored. An error says what is wrong with any other code (a letter that is not
+    /// one of R L A P S I, two letters on one patient axis, not three letters).
+    pub fn from_origin_letters(code: &str) -> Result<Self, String> {
+        let letters: Vec<char> = code.trim().chars().map(|c| c.to_ascii_uppercase()).collect();
+        if letters.len() != 3 {
+            return Err(format!("{code:?} is not three letters"));
+        }
+        let mut columns = [[0.0; 3]; 3];
+        for (column, &letter) in columns.iter_mut().zip(&letters) {
+            // The direction the axis points to, in LPS: away from the end it comes from.
+            *column = match letter {
+                'R' => [1.0, 0.0, 0.0],
+                'L' => [-1.0, 0.0, 0.0],
+                'A' => [0.0, 1.0, 0.0],
+                'P' => [0.0, -1.0, 0.0],
+                'I' => [0.0, 0.0, 1.0],
+                'S' => [0.0, 0.0, -1.0],
+                other => return Err(format!("{code:?}: {other:?} is not one of R, L, A, P, S, I")),
+            };
+        }
+        Self::from_lps_columns(columns).ok_or_else(|| format!("{code:?} names one patient axis twice"))
+    }
+
     /// DICOM: ImageOrientationPatient's row direction (along x, the columns of a row) and column
     /// direction (along y), and the slice direction (along z): the cross product row x column,
     /// which is the way the loader orders slices (ascending along it).
@@ -168,6 +195,22 @@ mod tests {
         assert!(!Orientation::LPS.is_oblique());
         assert_eq!(Orientation::LPS.normal_axis(PatientPlane::Axial), 2);
         assert_eq!(Orientation::LPS.plane_across(0), PatientPlane::Sagittal);
+    }
+
+    #[test]
+    fn origin_letters_name_where_each_axis_comes_from() {
+        // ITK's MetaImage writer puts "RAI" for the identity direction: LPS.
+        assert_eq!(Orientation::from_origin_letters("RAI"), Ok(Orientation::LPS));
+        // "LPS" read as origins: x toward the right, y anterior, z inferior.
+        let lps = Orientation::from_origin_letters("lps").unwrap();
+        assert_eq!(lps.columns, [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]);
+        assert_eq!(lps.code(), "RAI");
+        // A sagittal stack written PIR: x toward A, y toward S, z toward L.
+        assert_eq!(Orientation::from_origin_letters("PIR").unwrap().code(), "ASL");
+        for bad in ["RAX", "RRI", "RA", "RAIS", "???", ""] {
+            let e = Orientation::from_origin_letters(bad).unwrap_err();
+            assert!(e.contains(&format!("{bad:?}")), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -11,7 +11,8 @@
 //! after the header is refused; less, which ITK reads, is opened with a note when the zlib stream
 //! inflates to exactly the voxels). `ElementDataFile = LIST` and file patterns (a name with `%`) are refused
 //! with a message; a name with spaces is one file, as in MetaIO. `TransformMatrix` (or
-//! `Orientation`, `Rotation`) gives the orientation the slice views show (issue 25, LPS).
+//! `Orientation`, `Rotation`) gives the orientation the slice views show (issue 25, LPS); without
+//! one, `AnatomicalOrientation` (letters naming where each axis comes from, as ITK reads them).
 
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -56,8 +57,8 @@ struct Plan {
     msb: bool,
     spacing: [f32; 3],
     notes: Vec<String>,
-    ndims: u64,
-    transform: Option<Vec<f64>>,
+    /// From `TransformMatrix`, else `AnatomicalOrientation`.
+    orientation: Option<Orientation>,
     expected: u64,
     data_path: PathBuf,
     /// Where the data (raw) or the zlib stream begins in `data_path`.
@@ -82,22 +83,8 @@ pub fn layout(path: &Path, limits: &LoadLimits) -> Result<DataLayout, FormatErro
 
 /// Loads a `.mha` or `.mhd` file.
 pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
-    let Plan {
-        dims,
-        frames,
-        ty,
-        msb,
-        spacing,
-        mut notes,
-        ndims,
-        transform,
-        expected,
-        data_path,
-        start,
-        compressed,
-        stream,
-        compressed_size,
-    } = plan(path, limits)?;
+    let Plan { dims, frames, ty, msb, spacing, mut notes, orientation, expected, data_path, start, compressed, stream, compressed_size } =
+        plan(path, limits)?;
     let bytes = if compressed {
         let mut f = std::fs::File::open(&data_path).map_err(io_err(&data_path))?;
         f.seek(SeekFrom::Start(start)).map_err(io_err(&data_path))?;
@@ -116,7 +103,6 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         b
     };
     let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
-    let orientation = transform.and_then(|m| orientation(&m, ndims as usize));
     Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: FieldExtras { orientation, ..FieldExtras::default() } })
 }
 
@@ -127,7 +113,7 @@ fn plan(path: &Path, limits: &LoadLimits) -> Result<Plan, FormatError> {
     let bad = |msg: String| header_err(path, msg);
     let (mut ndims, mut dim_size, mut ty, mut spacing, mut size) = (None, None, None, None, None);
     let (mut msb, mut compressed, mut header_size, mut data_file, mut channels) = (false, false, 0i64, None, 1u64);
-    let (mut compressed_size, mut transform) = (None, None::<Vec<f64>>);
+    let (mut compressed_size, mut transform, mut anatomical) = (None, None::<Vec<f64>>, None::<String>);
     let mut pos = 0usize;
     while pos < head.len() {
         let end = head[pos..].iter().position(|&b| b == b'\n').map_or(head.len(), |k| pos + k);
@@ -157,6 +143,7 @@ fn plan(path: &Path, limits: &LoadLimits) -> Result<Plan, FormatError> {
             }
             "elementspacing" => spacing = Some(nums()?),
             "transformmatrix" | "orientation" | "rotation" => transform = Some(nums()?),
+            "anatomicalorientation" => anatomical = Some(value.to_string()),
             "elementsize" => size = Some(nums()?),
             "elementbyteordermsb" | "binarydatabyteordermsb" => msb = parse_bool(path, key, value)?,
             "compresseddata" => compressed = parse_bool(path, key, value)?,
@@ -199,6 +186,11 @@ fn plan(path: &Path, limits: &LoadLimits) -> Result<Plan, FormatError> {
         (None, None) => [1.0; 3],
     };
     let spacing = sanitize_spacing(raw_spacing, "the MetaImage header", &mut notes);
+    let orientation = match (transform, anatomical) {
+        (Some(m), _) => orientation(&m, ndims as usize),
+        (None, Some(code)) => anatomical_orientation(&code, ndims as usize, &mut notes),
+        (None, None) => None,
+    };
     let (data_path, start): (PathBuf, u64) = if data_file.eq_ignore_ascii_case("LOCAL") {
         (path.to_owned(), data_offset)
     } else if data_file.split_whitespace().next().is_some_and(|w| w.eq_ignore_ascii_case("LIST")) || data_file.contains('%') {
@@ -235,19 +227,34 @@ fn plan(path: &Path, limits: &LoadLimits) -> Result<Plan, FormatError> {
         }
         (start, actual)
     };
-    Ok(Plan { dims, frames, ty, msb, spacing, notes, ndims, transform, expected, data_path, start, compressed, stream, compressed_size })
+    Ok(Plan { dims, frames, ty, msb, spacing, notes, orientation, expected, data_path, start, compressed, stream, compressed_size })
 }
 
 /// Where the voxel axes point (issue 25): ITK's `TransformMatrix` (alias `Orientation`,
 /// `Rotation`) of an `ndims` image, in LPS, axis after axis: entries `n a .. n a + 2` are voxel
 /// axis a's direction (as ITK's MetaImageIO sets its image direction). A 4D image's first three
-/// axes are read. `AnatomicalOrientation` is not used: writers disagree on whether its letters
-/// say where an axis comes from or goes to.
+/// axes are read. `AnatomicalOrientation` is read only without it ([`anatomical_orientation`]).
 fn orientation(m: &[f64], ndims: usize) -> Option<Orientation> {
     if ndims < 3 || m.len() != ndims * ndims {
         return None;
     }
     Orientation::from_lps_columns(std::array::from_fn(|a| std::array::from_fn(|i| m[ndims * a + i])))
+}
+
+/// `AnatomicalOrientation` of an `ndims` image (issue 25), used when there is no
+/// `TransformMatrix`: a letter for each axis naming where it comes from, as MetaIO's
+/// `MET_ORIENTATION_RL` ("R": right to left) and ITK's MetaImageIO read it, so `RAI` is LPS
+/// ([`Orientation::from_origin_letters`]). A 4D image's fourth letter (time, often `?`) is
+/// ignored. A code that names no orientation leaves it unknown, with a note.
+fn anatomical_orientation(code: &str, ndims: usize, notes: &mut Vec<String>) -> Option<Orientation> {
+    let spatial: String = code.trim().chars().take(if ndims == 4 { 3 } else { usize::MAX }).collect();
+    match Orientation::from_origin_letters(&spatial) {
+        Ok(o) => Some(o),
+        Err(e) => {
+            notes.push(format!("AnatomicalOrientation {e}: orientation unknown"));
+            None
+        }
+    }
 }
 
 #[cfg(test)]
@@ -286,6 +293,27 @@ mod tests {
         assert_eq!(open("rot.mha", "Rotation = -1 0 0 0 -1 0 0 0 1\n").as_deref(), Some("RAS"));
         assert_eq!(open("flat.mha", "TransformMatrix = 1 0 0 1 0 0 0 0 1\n"), None, "degenerate");
         assert_eq!(open("short.mha", "TransformMatrix = 1 0 0 0 1 0\n"), None);
+    }
+
+    #[test]
+    fn orientation_from_anatomical_orientation_without_a_transform_matrix() {
+        let dir = tempfile::tempdir().unwrap();
+        let open = |name: &str, fields: &str| {
+            let p = write_in(dir.path(), name, &mha(&format!("DimSize = 1 1 1\nElementType = MET_UCHAR\n{fields}"), &[5]));
+            let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+            (f.extras.orientation.map(|o| o.code()), f.notes)
+        };
+        // The letters say where each axis comes from: RAI is x toward L, y toward P, z toward S.
+        assert_eq!(open("rai.mha", "AnatomicalOrientation = RAI\n"), (Some("LPS".into()), vec![]));
+        assert_eq!(open("lps.mha", "AnatomicalOrientation = LPS\n"), (Some("RAI".into()), vec![]));
+        // A TransformMatrix wins over the letters.
+        assert_eq!(open("both.mha", "TransformMatrix = -1 0 0 0 -1 0 0 0 1\nAnatomicalOrientation = RAI\n").0.as_deref(), Some("RAS"));
+        // A bad code: a warning naming it, the orientation unknown, the file open.
+        for (name, code) in [("bad.mha", "RXI"), ("twice.mha", "RLI"), ("unknown.mha", "???")] {
+            let (o, notes) = open(name, &format!("AnatomicalOrientation = {code}\n"));
+            assert_eq!(o, None, "{code}");
+            assert!(notes.len() == 1 && notes[0].contains(code) && notes[0].contains("orientation unknown"), "{code}: {notes:?}");
+        }
     }
 
     #[test]
