@@ -1854,3 +1854,32 @@ fn a_scan_opened_without_a_preset_starts_from_a_fitted_first_image() {
     let kept = harness_with(AppOptions { volume: mr.to_owned(), ..test_options(start.clone()) }, egui::vec2(1024.0, 720.0));
     assert_eq!(kept.state().params, start);
 }
+
+/// Issue 25: the side panel keeps its width whatever it shows: a view's
+/// own TF in the compare overrides (its lo and hi once pushed a third grid
+/// column past the panel's edge and widened it for good), a clamp notice,
+/// compare on and off.
+#[test]
+fn the_side_panel_keeps_its_width_across_compare_overrides_and_messages() {
+    // Tall enough that the compare section's grids show below the other sections.
+    let mut harness = harness_sized(params(Stage::Composite), egui::vec2(1280.0, 2000.0));
+    harness.step();
+    let left = |h: &Harness<'static, WorkbenchApp>| h.state().viewport.rect.expect("the view is drawn").min.x;
+    let start = left(&harness);
+    harness.state_mut().compare.enabled = true;
+    harness.run();
+    // Open the compare section and give view B its own TF, as "From preset..." does.
+    harness.get_by_label("Compare views").click();
+    harness.run();
+    let tf = harness.state().params.transfer.clone();
+    harness.state_mut().compare.settings.views[1].overrides.transfer = Some(volwb::params::Transfer { range: Some([0.2, 0.7]), ..tf });
+    harness.run();
+    assert!(harness.query_by_label_contains("View B: ").is_some(), "view B's overrides show");
+    assert_eq!(left(&harness), start, "view B's own TF widened the side panel");
+    harness.state_mut().clamp_notice = Some("steps = 99999 is past the largest, 8192: clamped to 8192 so that a frame ends".repeat(3));
+    harness.run();
+    assert_eq!(left(&harness), start, "a long notice widened the side panel");
+    harness.state_mut().compare.enabled = false;
+    harness.run();
+    assert_eq!(left(&harness), start, "compare off left the side panel wider");
+}

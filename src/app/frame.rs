@@ -112,8 +112,10 @@ impl eframe::App for WorkbenchApp {
             let action = compare::panel::toolbar(&mut self.compare, &self.params.camera, windows, ui);
             self.apply_some(action);
         });
-        egui::Panel::left("controls").resizable(true).default_size(330.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
+        egui::Panel::left("controls").resizable(true).default_size(SIDE_PANEL_WIDTH).show(ui, |ui| {
+            within_room(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| panels::controls(self, ui));
+            });
         });
         egui::Panel::bottom("timing").resizable(false).show(ui, |ui| {
             let shown = self.timing_shown();
@@ -165,4 +167,22 @@ impl eframe::App for WorkbenchApp {
         self.history.observe(&state, interacting);
         self.share_session();
     }
+}
+
+/// The side panel's starting width (points): its sections' widest rows (the
+/// stage list's two columns, the TF editor) at the default font. The user
+/// drags it wider or narrower; nothing in it changes it.
+pub const SIDE_PANEL_WIDTH: f32 = 462.0;
+
+/// Lays `add` out in exactly the room `ui` has left, clipped to it: content
+/// wider than the room (a row of a compare view's overrides, a long message)
+/// is cut at the edge instead of widening the panel, whose width is the
+/// user's to drag (issue 25). A child `Ui` that is not a scope does not grow
+/// its parent; the parent takes the room itself.
+fn within_room(ui: &mut egui::Ui, add: impl FnOnce(&mut egui::Ui)) {
+    let room = ui.available_rect_before_wrap();
+    let mut child = ui.new_child(egui::UiBuilder::new().max_rect(room).layout(*ui.layout()));
+    child.shrink_clip_rect(room);
+    add(&mut child);
+    ui.advance_cursor_after_rect(room);
 }

@@ -266,8 +266,14 @@ fn override_row<T: Clone>(ui: &mut egui::Ui, name: &str, value: &mut Option<T>, 
     if ui.checkbox(&mut on, name).changed() {
         *value = on.then(|| default.clone());
     }
+    // In a grid each widget is a cell of its own: the value's widgets (the
+    // TF's lo and hi) share the second column in one horizontal row, as they
+    // do while disabled. Two cells pushed hi into a third column past the
+    // side panel's edge, and the panel widened to hold it (issue 25).
     match value {
-        Some(v) => widget(ui, v),
+        Some(v) => {
+            ui.horizontal(|ui| widget(ui, v));
+        }
         None => {
             let mut shown = default;
             ui.add_enabled_ui(false, |ui| widget(ui, &mut shown));
