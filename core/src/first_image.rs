@@ -119,6 +119,17 @@ pub fn starting_params(volume: &Volume, base: &RenderParams, aspect: f32) -> Ren
     }
 }
 
+/// A camera for `volume` opened without a preset whose parameters are kept
+/// (an RGBA volume): the first image's angles and field of view, framing
+/// the whole box in a view of `aspect` as [`starting_params`] frames the
+/// part the TF shows. The previous volume's camera (a preset's, close to a
+/// small box or seeing it from below) does not fit a new one.
+pub fn framing_camera(volume: &Volume, aspect: f32) -> Camera {
+    let (yaw_deg, pitch_deg, fov_y_deg) = (30.0, 20.0, 45.0);
+    let (target, distance) = frame_cells(&[(Vec3::ZERO, Vec3::ONE)], volume.box_half_extent(), yaw_deg, pitch_deg, fov_y_deg, aspect);
+    Camera { yaw_deg, pitch_deg, distance, fov_y_deg, target }
+}
+
 /// At most this many cells along each axis in [`visible_cells`].
 const FRAME_CELLS: u32 = 24;
 
@@ -470,5 +481,9 @@ mod tests {
         let house = crate::volume::house::house(8);
         let base = RenderParams { steps: 77, ..RenderParams::default() };
         assert_eq!(starting_params(&house, &base, ASPECT), base);
+        // Its camera alone is fitted, with the whole box in view.
+        let camera = framing_camera(&house, ASPECT);
+        let (share, edge) = coverage_and_edge(&house, &RenderParams { camera, ..base });
+        assert!(share > 0.2 && edge == 0, "the house covers {share:.2} of the view, {edge} pixels on its edge");
     }
 }

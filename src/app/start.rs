@@ -92,8 +92,10 @@ pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, StartE
         let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
         options.params.label_volume = Some(absolute.display().to_string());
     }
-    // Without a preset, a scalar volume starts from parameters fitted to it.
-    options.fit_new_volumes = preset_path.is_none();
+    // A volume opened without a preset starts from parameters fitted to it
+    // (a scalar volume) or a camera that frames it (RGBA); the start-up
+    // preset's own volume keeps the preset's (`volumes::open`).
+    options.fit_new_volumes = true;
     for path in args.compare_presets.iter().take(MAX_VIEWS - 1) {
         let p = crate::preset::load(path)?;
         options.view_overrides.push(Overrides::from_difference(&options.params, &p));
@@ -135,7 +137,8 @@ mod tests {
         assert!(err.contains("is a preset") && err.contains("--preset"), "{err}");
         let options = options_from_cli(volume("builtin:house64")).unwrap();
         assert_eq!((options.volume.as_str(), options.preset_path, options.fit_new_volumes), ("builtin:house64", None, true));
-        assert!(!options_from_cli(volume(preset)).unwrap().fit_new_volumes, "a preset's parameters stay");
+        let with_preset = options_from_cli(volume(preset)).unwrap();
+        assert!(with_preset.fit_new_volumes && with_preset.preset_path.is_some(), "volumes opened later are fitted");
     }
 
     #[test]

@@ -73,10 +73,19 @@ impl WorkbenchApp {
                 });
                 // A volume opened without a preset starts where its data
                 // reads well (issue 25); a preset's volume keeps the preset's.
-                let by_preset = self.presets.pending.as_ref().is_some_and(|p| p.volume == loaded.spec);
-                if self.options.fit_new_volumes && !by_preset && volume.is_scalar() {
+                // The start-up preset's volume is the first one loaded.
+                let start_preset = self.options.preset_path.is_some() && self.volumes.info.is_none();
+                let by_preset = start_preset || self.presets.pending.as_ref().is_some_and(|p| p.volume == loaded.spec);
+                if self.options.fit_new_volumes && !by_preset {
                     // The history sees the change on its next frame: undo goes back.
-                    self.params = crate::first_image::starting_params(&volume, &self.params, self.viewport.aspect);
+                    if volume.is_scalar() {
+                        self.params = crate::first_image::starting_params(&volume, &self.params, self.viewport.aspect);
+                    } else if self.volumes.info.is_some() {
+                        // An RGBA volume that replaces another keeps the
+                        // parameters, not the last volume's camera; the
+                        // first one keeps SPEC's or the command line's.
+                        self.params.camera = crate::first_image::framing_camera(&volume, self.viewport.aspect);
+                    }
                 }
                 let listed = volume.dicom_series.clone();
                 let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
