@@ -73,14 +73,15 @@ impl WorkbenchApp {
                 });
                 // A volume opened without a preset starts where its data
                 // reads well (issue 25); a preset's volume keeps the preset's.
-                // The start-up preset's volume is the first one loaded.
-                let start_preset = self.options.preset_path.is_some() && self.volumes.info.is_none();
+                // The start-up preset's volume is the first one loaded (no
+                // volume is held yet; `info` is set above).
+                let start_preset = self.options.preset_path.is_some() && self.volumes.cpu.is_none();
                 let by_preset = start_preset || self.presets.pending.as_ref().is_some_and(|p| p.volume == loaded.spec);
                 if self.options.fit_new_volumes && !by_preset {
                     // The history sees the change on its next frame: undo goes back.
                     if volume.is_scalar() {
                         self.params = crate::first_image::starting_params(&volume, &self.params, self.viewport.aspect);
-                    } else if self.volumes.info.is_some() {
+                    } else if self.volumes.cpu.is_some() {
                         // An RGBA volume that replaces another keeps the
                         // parameters, not the last volume's camera; the
                         // first one keeps SPEC's or the command line's.
