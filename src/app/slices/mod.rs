@@ -534,15 +534,6 @@ fn letter_rect(edge: Edge, size: egui::Vec2, visible: Rect, cross: egui::Pos2) -
     rect.translate(shift)
 }
 
-/// The volume's orientation code for the Volume section ("Orientation LPS"), when the file gives one.
-pub fn orientation_line(volume: Option<&crate::volume::Volume>, ui: &mut egui::Ui) {
-    let Some(o) = volume.and_then(|v| v.orientation) else { return };
-    let oblique = if o.is_oblique() { " (oblique)" } else { "" };
-    ui.label(format!("Orientation {}{oblique}", o.code())).on_hover_text(
-        "Where the volume's +x, +y, +z point in the patient (L/R, P/A, S/I), as the file says: it names the slice views and their edges; the 3D view stays in the volume's axes",
-    );
-}
-
 /// The two lines through the crosshair, each in the colour of the slice
 /// view whose plane it is, with a gap at the voxel.
 fn draw_crosshair_lines(painter: &egui::Painter, image: Rect, mapping: &ViewMapping, at: DVec3) {

@@ -86,7 +86,7 @@ pub fn section(app: VolumeSection<'_>, ui: &mut egui::Ui) -> Vec<Action> {
             ui.label("No volume loaded");
         }
     }
-    crate::app::slices::orientation_line(app.volumes.cpu.as_ref().map(|c| &c.volume), ui);
+    orientation_line(app.volumes.cpu.as_ref().map(|c| &c.volume), ui);
     actions.extend(crate::app::volumes::series::ui(&mut app.volumes.series, ui));
     // The loader's warnings (uneven or tilted DICOM slices, ...); its other notes go to the CLI only.
     if let Some(volume) = app.volumes.cpu.as_ref().map(|c| &c.volume) {
@@ -127,4 +127,13 @@ pub fn load_progress(volumes: &mut VolumeState, stable_readouts: bool, ui: &mut 
     if cancel {
         volumes.loader.cancel();
     }
+}
+
+/// The volume's orientation code ("Orientation LPS"), when the file gives one.
+fn orientation_line(volume: Option<&crate::volume::Volume>, ui: &mut egui::Ui) {
+    let Some(o) = volume.and_then(|v| v.orientation) else { return };
+    let oblique = if o.is_oblique() { " (oblique)" } else { "" };
+    ui.label(format!("Orientation {}{oblique}", o.code())).on_hover_text(
+        "Where the volume's +x, +y, +z point in the patient (L/R, P/A, S/I), as the file says: it names the slice views and their edges; the 3D view stays in the volume's axes",
+    );
 }
