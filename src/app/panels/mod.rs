@@ -157,15 +157,9 @@ fn raymarch_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
     let p = &mut *edit.params;
     let notice = &mut *edit.clamp_notice;
     egui::Grid::new("raymarch").num_columns(2).show(ui, |ui| {
-        section_grid_rows(ui, Section::Raymarch, p, level_count, notice, |ui, row, p, notice| {
+        section_grid_rows(ui, Section::Raymarch, p, level_count, notice, |ui, row, p, _notice| {
             if row.control != Control::MipLevel {
                 return false;
-            }
-            // The log rails' clamp notice, under them.
-            if let Some(text) = notice.as_ref() {
-                ui.label("");
-                ui.colored_label(ui.visuals().warn_fg_color, text);
-                ui.end_row();
             }
             shadow_mip_row(ui, row, p, level_count, dims_of);
             true
@@ -186,6 +180,11 @@ fn raymarch_section(edit: &mut ParamEdit, ui: &mut egui::Ui) {
         });
         ui.end_row();
     });
+    // The log rails' clamp notice, under the section's grid, whose cells do
+    // not wrap: here it wraps at the panel's width.
+    if let Some(text) = notice.as_ref() {
+        ui.add(egui::Label::new(egui::RichText::new(text).color(ui.visuals().warn_fg_color)).wrap());
+    }
 }
 
 /// The shadow mip: a slider over the volume's levels with the size of the
