@@ -81,7 +81,7 @@ fn the_workbench_command_line_opens_the_series_by_its_first_file() {
     let options = options_from_cli(args("1")).unwrap();
     assert_eq!(Path::new(&options.volume), data("series/two/b1.dcm"));
     assert_eq!(load(&options.volume).unwrap().dims, [8, 8, 2]);
-    let err = options_from_cli(args("0")).unwrap_err().to_string();
+    let err = options_from_cli(args("0")).unwrap().start_error.expect("shown over the default volume");
     assert!(err.contains("--series 0: no such series; the folder holds 3 series") && !err.contains('\n'), "{err}");
 }
 

@@ -1173,6 +1173,28 @@ fn a_failed_start_up_load_falls_back_and_wraps_its_error() {
     assert_eq!(harness.state().volumes.info.as_ref().map(|v| v.source.as_str()), Some(volwb::app::DEFAULT_VOLUME));
 }
 
+/// Issue 25: every start-up failure of a file the command line names (here a
+/// preset that does not parse) opens the window as a failed volume load does:
+/// the default volume, and the error over the view until dismissed.
+#[test]
+fn a_bad_preset_at_start_up_opens_the_window_with_its_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "density = -3").unwrap();
+    let cli = volwb::app::start::StartArgs { preset: Some(bad), ..Default::default() };
+    let from_cli = volwb::app::start::options_from_cli(cli).expect("the window opens");
+    let options = AppOptions { volume: from_cli.volume, start_error: from_cli.start_error, ..test_options(params(Stage::Composite)) };
+    let mut harness = harness_with(options, egui::vec2(1024.0, 720.0));
+    harness.step();
+    assert_eq!(harness.state().volumes.info.as_ref().map(|v| v.source.as_str()), Some(volwb::app::DEFAULT_VOLUME));
+    let text = harness.state().volumes.load_error.clone().expect("the error is shown");
+    assert!(text.contains("bad.toml") && text.contains("density") && text.contains("instead"), "{text}");
+    let _ = harness.get_by_label_contains("Could not open: ");
+    harness.get_by_label("Dismiss").click();
+    harness.run();
+    assert!(harness.query_by_label_contains("Could not open: ").is_none(), "the error plate is gone");
+}
+
 /// Issue 27: `volwb VOLUME --preset P` where P names another volume shows
 /// P's parameters on VOLUME, and that is the preset as loaded: not "modified".
 #[test]

@@ -98,6 +98,10 @@ pub struct AppOptions {
     /// fit its data ([`crate::first_image`]): set when the command line
     /// gives no preset; tests keep the parameters they give.
     pub fit_new_volumes: bool,
+    /// A start-up failure of a file the command line named (a missing volume
+    /// or label file, a bad preset, a series not there): shown over the view,
+    /// as a volume that fails to load is, with the default volume opened.
+    pub start_error: Option<String>,
 }
 
 impl Default for AppOptions {
@@ -116,6 +120,7 @@ impl Default for AppOptions {
             tiling: view::Tiling::Budget(FRAME_BUDGET_MS),
             resume: None,
             fit_new_volumes: false,
+            start_error: None,
         }
     }
 }
@@ -246,6 +251,13 @@ impl WorkbenchApp {
                         rs.renderer.write().callback_resources.insert(resources);
                     }
                     Err(e) => app.device.gpu_error = Some(e.to_string()),
+                }
+                // A file the command line named that failed: shown once the
+                // default volume is up, as a failed load of it would be.
+                if let Some(error) = &options.start_error {
+                    let message = format!("{error}\nShowing {DEFAULT_VOLUME} instead.");
+                    app.volumes.load_error = Some(message.clone());
+                    app.volumes.fallback_error = Some(message);
                 }
                 // A preset's label volume (SPEC §8) comes with its volume.
                 let labels =

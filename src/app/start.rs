@@ -28,15 +28,18 @@ pub struct StartArgs {
     pub series: Option<String>,
 }
 
-/// Why the workbench's arguments cannot start it: each a one-line message,
-/// and `main` exits with code 2.
+/// Why the workbench's arguments cannot start it as asked: each a one-line
+/// message. A file the arguments name that is missing or bad opens the
+/// window anyway, with the message over the view and the default volume
+/// ([`StartError::opens_the_window`]), as a volume that fails to load does;
+/// a malformed command line exits with code 2.
 #[derive(thiserror::Error, Debug)]
 pub enum StartError {
     #[error("{0} is a preset, not a volume: give one preset with --preset, and a volume file or builtin:house<N>")]
     TwoPresets(String),
     #[error(transparent)]
     Preset(#[from] crate::preset::PresetError),
-    #[error("{0}: no such file or folder (the subcommands are render, bench and converge)")]
+    #[error("{}: no such file or folder{}", .0, subcommand_hint(.0))]
     NoVolume(String),
     #[error("--labels {0}: no such file or folder")]
     NoLabels(String),
@@ -47,10 +50,34 @@ pub enum StartError {
     Series(#[from] crate::volume::formats::FormatError),
 }
 
+/// For a missing volume named like a word (`volwb rendr`): the subcommands
+/// it may have meant; nothing for a path.
+fn subcommand_hint(volume: &str) -> &'static str {
+    if volume.contains(['/', '\\', '.']) { "" } else { " (the subcommands are render, bench and converge)" }
+}
+
+impl StartError {
+    /// Whether the window opens with this failure shown (a file's), rather
+    /// than `main` exiting with it (a command line that means nothing).
+    pub fn opens_the_window(&self) -> bool {
+        matches!(self, Self::NoVolume(_) | Self::Preset(_) | Self::NoLabels(_) | Self::Series(_))
+    }
+}
+
 /// The options the arguments ask for (a parsed `&Cli` converts into
-/// [`StartArgs`]), or the one-line error to exit with (code 2).
+/// [`StartArgs`]): with a file's failure in `start_error` and the default
+/// volume, or the one-line error to exit with (code 2).
 pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, StartError> {
-    let args: StartArgs = args.into();
+    match options_as_asked(args.into()) {
+        Err(error) if error.opens_the_window() => {
+            Ok(AppOptions { start_error: Some(one_line(&error.to_string())), fit_new_volumes: true, ..AppOptions::default() })
+        }
+        other => other,
+    }
+}
+
+/// [`options_from_cli`] with every failure an error.
+fn options_as_asked(args: StartArgs) -> Result<AppOptions, StartError> {
     let mut options = AppOptions::default();
     let mut volume = args.volume.clone();
     let mut preset_path = args.preset.clone();
@@ -142,10 +169,20 @@ mod tests {
     }
 
     #[test]
-    fn a_volume_that_is_not_there_is_refused_before_a_window_opens() {
-        // A mistyped subcommand lands here as a volume.
-        let err = options_from_cli(volume("rendr")).unwrap_err().to_string();
+    fn a_volume_that_is_not_there_opens_the_window_with_its_error() {
+        // A mistyped subcommand lands here as a volume, and is named so.
+        let options = options_from_cli(volume("rendr")).unwrap();
+        let err = options.start_error.expect("the failure is shown");
         assert!(err.contains("rendr: no such file") && err.contains("render, bench and converge"), "{err}");
+        assert_eq!(options.volume, crate::app::DEFAULT_VOLUME, "the default volume opens instead");
+        // A preset that does not parse, likewise; two presets mean nothing and exit.
+        let dir = tempfile::tempdir().unwrap();
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(&bad, "steps = \"many\"").unwrap();
+        let err = options_from_cli(StartArgs { preset: Some(bad.clone()), ..StartArgs::default() }).unwrap().start_error.unwrap();
+        assert!(err.contains("bad.toml") && err.contains("steps"), "{err}");
+        let two = StartArgs { preset: Some(bad.clone()), volume: Some(bad.display().to_string()), ..StartArgs::default() };
+        assert!(matches!(options_from_cli(two), Err(StartError::TwoPresets(_))));
         let data = concat!(env!("CARGO_MANIFEST_DIR"), "/data/house64");
         assert_eq!(options_from_cli(volume(data)).unwrap().volume, data);
     }
@@ -156,7 +193,8 @@ mod tests {
         let labels = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scalar/headsq_labels.nii.gz");
         let options = options_from_cli(StartArgs { labels: Some(labels.into()), ..volume(head) }).unwrap();
         assert_eq!(options.params.label_volume.as_deref(), Some(labels));
-        let err = options_from_cli(StartArgs { labels: Some("no-such-labels.nii".into()), ..volume(head) }).unwrap_err().to_string();
+        let options = options_from_cli(StartArgs { labels: Some("no-such-labels.nii".into()), ..volume(head) }).unwrap();
+        let err = options.start_error.expect("the failure is shown");
         assert!(err.starts_with("--labels no-such-labels.nii: no such file"), "{err}");
     }
 }
