@@ -475,6 +475,18 @@ fn snapshot_of_the_split_view_and_its_divider() {
     harness.snapshot("compare_split");
 }
 
+/// Issue 25: at a 30 % split (and at 70 %) neither caption is cut by the
+/// divider: both lie over the whole view, B under A when they do not fit
+/// side by side (the snapshot, checked by eye, shows both whole).
+#[test]
+fn snapshot_of_the_split_view_at_30_percent_keeps_both_captions_whole() {
+    let mut harness = compare_harness(Layout::Split, egui::vec2(1280.0, 800.0));
+    harness.state_mut().compare.split = 0.3;
+    harness.run();
+    harness.step();
+    harness.snapshot("compare_split_30");
+}
+
 #[test]
 fn unlinked_cameras_orbit_only_the_dragged_view() {
     let mut harness = compare_harness(Layout::Row(2), egui::vec2(1024.0, 600.0));

@@ -109,8 +109,7 @@ impl WorkbenchApp {
                 for (i, half) in halves.into_iter().enumerate() {
                     self.inspector.draw_overlay(&ui.painter().with_clip_rect(half.intersect(ui.clip_rect())), i, rect);
                 }
-                caption(ui, halves[0], Align2::LEFT_TOP, &self.caption(0));
-                caption(ui, halves[1], Align2::RIGHT_TOP, &self.caption(1));
+                split_captions(ui, rect, &self.caption(0), &self.caption(1));
             }
             Layout::Difference => {
                 let response = ui.interact(rect, ui.scope_id().with("difference view"), egui::Sense::click_and_drag());
@@ -151,13 +150,36 @@ impl WorkbenchApp {
     }
 }
 
+/// Space between a caption's text and its plate's edge, points.
+const CAPTION_MARGIN: egui::Vec2 = egui::vec2(6.0, 4.0);
+
 /// Text on a dark plate in a corner of `rect`.
 fn caption(ui: &egui::Ui, rect: Rect, align: Align2, text: &str) {
     let painter = ui.painter().with_clip_rect(rect.intersect(ui.clip_rect()));
-    let margin = egui::vec2(6.0, 4.0);
-    let anchor = align.pos_in_rect(&rect.shrink2(margin * 2.0));
+    let anchor = align.pos_in_rect(&rect.shrink2(CAPTION_MARGIN * 2.0));
     let galley = painter.layout_no_wrap(text.to_owned(), FontId::monospace(12.0), Color32::WHITE);
-    let text_rect = align.anchor_size(anchor, galley.size());
-    painter.rect_filled(text_rect.expand2(margin), 3.0, Color32::from_black_alpha(160));
+    plate(&painter, align.anchor_size(anchor, galley.size()), galley);
+}
+
+/// The split view's captions over the whole view, not each in its half, so
+/// the divider never cuts one however far it is dragged: A at the top left,
+/// B at the top right, or under A when the two do not fit side by side (each
+/// wraps at the view's width).
+fn split_captions(ui: &egui::Ui, rect: Rect, a: &str, b: &str) {
+    let painter = ui.painter().with_clip_rect(rect.intersect(ui.clip_rect()));
+    let inner = rect.shrink2(CAPTION_MARGIN * 2.0);
+    let layout = |text: &str| painter.layout(text.to_owned(), FontId::monospace(12.0), Color32::WHITE, inner.width());
+    let (galley_a, galley_b) = (layout(a), layout(b));
+    let a_rect = Align2::LEFT_TOP.anchor_size(inner.left_top(), galley_a.size());
+    let side_by_side = galley_a.size().x + galley_b.size().x + 4.0 * CAPTION_MARGIN.x <= inner.width();
+    let b_anchor = if side_by_side { inner.right_top() } else { egui::pos2(inner.right(), a_rect.bottom() + 3.0 * CAPTION_MARGIN.y) };
+    let b_rect = Align2::RIGHT_TOP.anchor_size(b_anchor, galley_b.size());
+    plate(&painter, a_rect, galley_a);
+    plate(&painter, b_rect, galley_b);
+}
+
+/// `galley` at `text_rect` on a dark plate.
+fn plate(painter: &egui::Painter, text_rect: Rect, galley: std::sync::Arc<egui::Galley>) {
+    painter.rect_filled(text_rect.expand2(CAPTION_MARGIN), 3.0, Color32::from_black_alpha(160));
     painter.galley(text_rect.min, galley, Color32::WHITE);
 }
