@@ -18,8 +18,9 @@ pub struct PathField {
 }
 
 /// The entries of `input`'s folder whose names start with its last part,
-/// folders first (with a trailing `/`), then files, each sorted; hidden
-/// entries only when the part starts with a dot.
+/// folders first (with a trailing `/`), then files that may be a volume or
+/// a preset ([`may_open`]), each sorted; hidden entries only when the part
+/// starts with a dot.
 pub fn complete_path(input: &str) -> Vec<String> {
     let (dir, prefix) = match input.rfind('/') {
         Some(i) => (&input[..=i], &input[i + 1..]),
@@ -36,7 +37,7 @@ pub fn complete_path(input: &str) -> Vec<String> {
         }
         if entry.path().is_dir() {
             folders.push(format!("{dir}{name}/"));
-        } else {
+        } else if may_open(&name) {
             files.push(format!("{dir}{name}"));
         }
     }
@@ -44,6 +45,21 @@ pub fn complete_path(input: &str) -> Vec<String> {
     files.sort();
     folders.extend(files);
     folders
+}
+
+/// Whether a file named `name` may be something volwb opens. Volumes come
+/// under many names (DICOM slices have none, or a UID for one), so only what
+/// is surely not one is left out: licences and read-mes, text, code, images
+/// and documents.
+pub fn may_open(name: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    const NOT_VOLUMES: [&str; 18] =
+        ["md", "txt", "rst", "py", "sh", "rs", "png", "jpg", "jpeg", "gif", "svg", "json", "html", "pdf", "csv", "log", "yml", "yaml"];
+    let documents = ["license", "licence", "copying", "readme", "notice", "authors", "changelog"];
+    if documents.iter().any(|d| lower.starts_with(d)) {
+        return false;
+    }
+    !lower.rsplit_once('.').is_some_and(|(_, ext)| NOT_VOLUMES.contains(&ext))
 }
 
 /// The longest prefix all of `candidates` share (what Tab completes to).
@@ -115,7 +131,7 @@ pub fn ui(field: &mut PathField, ui: &mut egui::Ui) -> Option<Action> {
         ui.indent("path completions", |ui| {
             for s in suggestions {
                 let shown = if s.starts_with("builtin:") { s.clone() } else { last_part(&s) };
-                if ui.selectable_label(false, egui::RichText::new(shown).small()).on_hover_text(&s).clicked() {
+                if ui.selectable_label(false, egui::RichText::new(shown)).on_hover_text(&s).clicked() {
                     if s.ends_with('/') {
                         field.text = s;
                     } else {
@@ -148,5 +164,12 @@ mod tests {
         assert_eq!(common_prefix(&got), Some(format!("{base}alp")));
         assert_eq!(complete_path(&base).len(), 3, "hidden entries stay hidden");
         assert!(complete_path("/no/such/folder/x").is_empty());
+        // Licences, read-mes and scripts are not offered; a DICOM slice with no extension is.
+        for name in ["LICENSE-nibabel", "README.md", "make_series.py", "IM000001", "ct.nii.gz", "1.2.840.1.5"] {
+            std::fs::write(dir.path().join(name), b"").unwrap();
+        }
+        let offered = complete_path(&base);
+        let names: Vec<&str> = offered.iter().map(|p| p.trim_start_matches(&base)).collect();
+        assert_eq!(names, ["alpine/", "1.2.840.1.5", "IM000001", "alpha.raw", "beta.raw", "ct.nii.gz"]);
     }
 }
