@@ -1917,3 +1917,40 @@ fn the_side_panel_keeps_its_width_across_compare_overrides_and_messages() {
     harness.run();
     assert_eq!(left(&harness), start, "compare off left the side panel wider");
 }
+
+/// Issue 25: a scalar volume at start-up as `volwb data/scalar/HeadMRVolume.mhd`
+/// opens it (no preset: the first image fitted to the data and to the view),
+/// at 1280x800. The snapshot was checked by eye: the head fills the view,
+/// centred, with the TF editor over its histogram in the side panel.
+#[test]
+fn snapshot_of_a_scalar_volume_at_start_up_1280x800() {
+    // Relative (tests run in the package's folder), so the path shown is the same in any checkout.
+    let mr = "data/scalar/HeadMRVolume.mhd";
+    let args = volwb::app::start::StartArgs { volume: Some(mr.to_owned()), ..Default::default() };
+    let from_cli = volwb::app::start::options_from_cli(args).unwrap();
+    assert!(from_cli.fit_new_volumes && from_cli.start_error.is_none());
+    let base = test_options(from_cli.params.clone());
+    let options = AppOptions { volume: from_cli.volume, fit_new_volumes: true, ..base };
+    let mut harness = harness_with(options, egui::vec2(1280.0, 800.0));
+    harness.step();
+    assert_eq!(harness.state().volumes.info.as_ref().map(|v| v.source.as_str()), Some(mr));
+    assert_eq!(harness.state().params.stage, Stage::Composite, "the first image's stage, not the default's");
+    harness.snapshot("scalar_start_up_1280x800");
+}
+
+/// Issue 25: compare with a TF per view at 1280x800: the headsq CT through
+/// ct-bone in A and ct-soft-tissue's overrides in B, each caption whole.
+#[test]
+fn snapshot_of_compare_with_per_view_tfs_1280x800() {
+    let bone = volwb::preset::load(&project_preset("ct-bone.toml")).unwrap();
+    let soft = volwb::preset::load(&project_preset("ct-soft-tissue.toml")).unwrap();
+    let head = "data/scalar/headsq/quarter.nhdr";
+    let options = AppOptions { volume: head.to_owned(), compare: Some(volwb::app::compare::Layout::Row(2)), ..test_options(bone.clone()) };
+    let mut harness = harness_with(options, egui::vec2(1280.0, 800.0));
+    harness.state_mut().compare.settings.views[1].overrides = volwb::app::compare::Overrides::from_difference(&bone, &soft);
+    harness.run();
+    harness.step();
+    assert!(harness.state().compare.settings.views[1].overrides.transfer.is_some(), "B has its own TF");
+    assert_eq!(harness.state().compare.drawn.len(), 2);
+    harness.snapshot("compare_per_view_tf_1280x800");
+}
