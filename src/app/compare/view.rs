@@ -153,11 +153,13 @@ impl WorkbenchApp {
 /// Space between a caption's text and its plate's edge, points.
 const CAPTION_MARGIN: egui::Vec2 = egui::vec2(6.0, 4.0);
 
-/// Text on a dark plate in a corner of `rect`.
+/// Text on a dark plate in a corner of `rect`, wrapped at its width (a
+/// narrow view's caption goes on over more lines rather than being cut).
 fn caption(ui: &egui::Ui, rect: Rect, align: Align2, text: &str) {
     let painter = ui.painter().with_clip_rect(rect.intersect(ui.clip_rect()));
-    let anchor = align.pos_in_rect(&rect.shrink2(CAPTION_MARGIN * 2.0));
-    let galley = painter.layout_no_wrap(text.to_owned(), FontId::monospace(12.0), Color32::WHITE);
+    let inner = rect.shrink2(CAPTION_MARGIN * 2.0);
+    let anchor = align.pos_in_rect(&inner);
+    let galley = painter.layout(text.to_owned(), FontId::monospace(12.0), Color32::WHITE, inner.width().max(1.0));
     plate(&painter, align.anchor_size(anchor, galley.size()), galley);
 }
 
