@@ -119,3 +119,39 @@ fn jpeg_ls_12_bit_jpeg_and_segmented_palettes_open() {
     let pal = open("sc_palette_segmented8.dcm");
     assert_eq!((pal.kind_name(), pal.get(0, 0, 0), pal.get(3, 3, 0)), ("RGBA8", [10, 255, 3, 153], [200, 0, 210, 84]));
 }
+
+/// Issue 26: native PixelData longer than its pixels (pydicom's `MR_small_padded.dcm`) opens
+/// with MR_small's voxels and a warning, as pydicom and GDCM read it.
+#[test]
+fn padded_pixel_data_opens_with_a_warning() {
+    let padded = open("MR_small_padded.dcm");
+    let plain = open("MR_small.dcm");
+    assert_eq!(padded.dims, plain.dims);
+    assert_eq!(padded.scalar_data().unwrap().values, plain.scalar_data().unwrap().values);
+    assert!(padded.notes.iter().any(|n| n.contains("128 bytes more than its pixels")), "{:?}", padded.notes);
+}
+
+/// Issue 26: a file named on its own in a folder of unrelated test files (pydicom's folder holds
+/// files that share a series UID and position, and broken ones) opens: the folder's files that
+/// do not read are left out, and when its series does not assemble the file opens alone, each
+/// with a warning. The folder itself, opened as a series, is still refused.
+#[test]
+fn a_file_among_unrelated_and_broken_files_opens_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["MR_small.dcm", "MR_small_RLE.dcm"] {
+        std::fs::copy(data(name), dir.path().join(name)).unwrap();
+    }
+    let mut cut = std::fs::read(data("MR_small.dcm")).unwrap();
+    cut.truncate(cut.len() / 2);
+    std::fs::write(dir.path().join("cut.dcm"), cut).unwrap();
+    let file = dir.path().join("MR_small.dcm");
+    let v = load(file.to_str().unwrap()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(v.dims, [64, 64, 1]);
+    assert_eq!(v.scalar_data().unwrap().values, open("MR_small.dcm").scalar_data().unwrap().values);
+    assert!(v.notes.iter().any(|n| n.contains("opened alone") && n.contains("same position")), "{:?}", v.notes);
+    let folder = load(dir.path().to_str().unwrap()).unwrap_err().to_string();
+    assert!(folder.contains(&dir.path().display().to_string()) && !folder.contains('\n'), "the folder as a series is refused: {folder}");
+    // The named file's own failure is the error.
+    let err = load(dir.path().join("cut.dcm").to_str().unwrap()).unwrap_err().to_string();
+    assert!(err.contains("cut.dcm") && !err.contains('\n'), "{err}");
+}

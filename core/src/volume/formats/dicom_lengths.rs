@@ -46,6 +46,8 @@ pub struct Walked {
     /// Bytes after the top-level PixelData that do not read as elements (0 when what follows
     /// it, such as DataSetTrailingPadding, is sound).
     pub trailing: usize,
+    /// The length of a native (not encapsulated) top-level PixelData value.
+    pub pixel_data_len: Option<u64>,
 }
 
 struct Walk<'a> {
@@ -159,6 +161,7 @@ impl Walk<'_> {
             }
             if top_pixel_data {
                 self.found.pixel_data_end = Some(self.pos);
+                self.found.pixel_data_len = Some(len as u64);
                 return Ok(());
             }
             if depth == 0 && !in_item {

@@ -84,6 +84,9 @@ pub(super) struct Slice {
     pub(super) fragment_bytes: Option<u64>,
     /// Bytes after the pixel data that were dropped.
     pub(super) trailing: usize,
+    /// Native pixel data: the length of its PixelData value (a padded one is longer than the
+    /// pixels it holds).
+    pub(super) pixel_data_len: Option<u64>,
     /// PALETTE COLOR: the red, green and blue tables, or why they cannot be read.
     pub(super) palette: Option<Result<Palette, String>>,
     /// The file as read (and length-checked) once: its header and its pixel
@@ -255,6 +258,7 @@ pub(super) fn read_header(path: &Path, bytes: FileBytes, walked: &dicom_lengths:
         dose_units: text(&obj, DOSE_UNITS),
         fragment_bytes: walked.fragments.map(|f| f.1),
         trailing: walked.trailing,
+        pixel_data_len: walked.pixel_data_len,
         palette: photometric_is_palette(&obj).then(|| palette_of(&obj, signed, bits)),
         bytes,
     })

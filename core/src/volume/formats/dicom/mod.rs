@@ -99,6 +99,11 @@ fn name(p: &Path) -> String {
 #[derive(Clone, Debug, PartialEq)]
 enum Source {
     Folder(PathBuf),
+    /// The folder of a file the user named: its files that do not read are left out with a
+    /// warning (the named file was read on its own first).
+    FolderOfFile(PathBuf),
+    /// A file the user named, alone: its series in its folder did not open.
+    File(PathBuf),
     Dicomdir(PathBuf),
 }
 
@@ -114,7 +119,7 @@ impl Source {
         if dicomdir::is_dicomdir(path) {
             return (Source::Dicomdir(path.to_owned()), Vec::new());
         }
-        let folder = Source::Folder(folder_of(path).to_owned());
+        let folder = Source::FolderOfFile(folder_of(path).to_owned());
         match dicomdir::set_of(path) {
             Ok(Some(d)) => (Source::Dicomdir(d), Vec::new()),
             Ok(None) => (folder, Vec::new()),
@@ -127,14 +132,15 @@ impl Source {
     /// The folder or the DICOMDIR, as messages name it.
     fn path(&self) -> &Path {
         match self {
-            Source::Folder(p) | Source::Dicomdir(p) => p,
+            Source::Folder(p) | Source::FolderOfFile(p) | Source::File(p) | Source::Dicomdir(p) => p,
         }
     }
 
     /// `folder` or `DICOMDIR`.
     fn word(&self) -> &'static str {
         match self {
-            Source::Folder(_) => "folder",
+            Source::Folder(_) | Source::FolderOfFile(_) => "folder",
+            Source::File(_) => "file",
             Source::Dicomdir(_) => "DICOMDIR",
         }
     }
@@ -142,14 +148,16 @@ impl Source {
     /// Its image slices, and notes on what was left out.
     fn read(&self) -> Result<(Vec<Slice>, Vec<String>), FormatError> {
         match self {
-            Source::Folder(dir) => Ok((read_folder(dir)?, Vec::new())),
+            Source::Folder(dir) => read_folder(dir, false),
+            Source::FolderOfFile(dir) => read_folder(dir, true),
+            Source::File(file) => Ok((read_slices(std::slice::from_ref(file))?, Vec::new())),
             Source::Dicomdir(d) => dicomdir::read(d).map(|r| (r.slices, r.notes)),
         }
     }
 
     fn dicomdir(&self) -> Option<&Path> {
         match self {
-            Source::Folder(_) => None,
+            Source::Folder(_) | Source::FolderOfFile(_) | Source::File(_) => None,
             Source::Dicomdir(p) => Some(p),
         }
     }
@@ -172,7 +180,18 @@ pub fn load_series_of(file: &Path, limits: &LoadLimits) -> Result<ScalarField, F
         return Err(header_err(file, format!("a DICOM {} without an image (no Rows/Columns)", object_kind(file))));
     }
     let (source, notes) = Source::of(file);
-    load_series(&source, limits, Some(file), notes)
+    match load_series(&source, limits, Some(file), notes) {
+        Err(series) if matches!(source, Source::FolderOfFile(_)) => {
+            // Its series does not assemble in its folder (slices at one position, no
+            // orientation to order them by, ...): the file alone, as pydicom reads it, with
+            // why its series did not open. Should it fail alone too, the series' error stands.
+            let Ok(mut alone) = load_series(&Source::File(file.to_owned()), limits, Some(file), Vec::new()) else { return Err(series) };
+            let why = crate::text::one_line(&series.to_string());
+            alone.notes.push(format!("warning: {}: opened alone, because its series did not open: {why}", shown_path(file)));
+            Ok(alone)
+        }
+        result => result,
+    }
 }
 
 /// Loads the largest DICOM series in the folder `dir` (through its DICOMDIR when it has one).
@@ -185,9 +204,13 @@ pub fn load_dicomdir(path: &Path, limits: &LoadLimits) -> Result<ScalarField, Fo
     load_series(&Source::Dicomdir(path.to_owned()), limits, None, Vec::new())
 }
 
-/// Every DICOM image file of the folder `dir` (not its subfolders), in name order; an error
-/// when it holds none.
-fn read_folder(dir: &Path) -> Result<Vec<Slice>, FormatError> {
+/// Every DICOM image file of the folder `dir` (not its subfolders), in name order. A file that
+/// does not read is the error (the first in name order), unless `lenient`: then, as when the
+/// user named one file of the folder (read on its own first, so its own failure is the error),
+/// the files that do not read are left out with a warning naming them, so that an unrelated
+/// broken file does not stop the series. An error too when it holds no image, or when no file
+/// read and one failed.
+fn read_folder(dir: &Path, lenient: bool) -> Result<(Vec<Slice>, Vec<String>), FormatError> {
     let bad = |msg: String| header_err(dir, msg);
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(io_err(dir))?
@@ -200,12 +223,34 @@ fn read_folder(dir: &Path) -> Result<Vec<Slice>, FormatError> {
         return Err(bad(format!("more than {MAX_FILES} files; expected a folder of one DICOM series")));
     }
     files.sort();
-    let slices = read_slices(&files)?;
+    let (mut slices, mut first_failure, mut failures) = (Vec::new(), None, 0usize);
+    for read in read_each(&files) {
+        match read {
+            Ok(slice) => slices.extend(slice),
+            Err(e) if !lenient => return Err(e),
+            Err(e) => {
+                failures += 1;
+                first_failure.get_or_insert(e);
+            }
+        }
+    }
     if slices.is_empty() {
+        if let Some(e) = first_failure {
+            return Err(e);
+        }
         let holds = kinds_held(&files, "it holds");
         return Err(bad(format!("no DICOM image among its {} files{holds}; expected a folder of DICOM slices", files.len())));
     }
-    Ok(slices)
+    let notes = match first_failure {
+        Some(e) => vec![format!(
+            "warning: {}: {failures} of its {} files could not be read and were left out (the first: {})",
+            shown_path(dir),
+            files.len(),
+            crate::text::one_line(&e.to_string())
+        )],
+        None => Vec::new(),
+    };
+    Ok((slices, notes))
 }
 
 /// Loads the series of `source` that holds the file `wanted`, or its largest; `notes` come first.
@@ -452,6 +497,13 @@ fn load_series(source: &Source, limits: &LoadLimits, wanted: Option<&Path>, note
         extras.display.inverted = true;
         notes.push("MONOCHROME1: values kept as stored (high values show dark: the workbench starts with an inverted grey ramp)".into());
     }
+    for s in chosen.iter() {
+        let pixels = s.rows as u64 * s.columns as u64 * s.frames as u64 * (s.bits as u64 / 8) * s.samples as u64;
+        let excess = s.pixel_data_len.unwrap_or(0).saturating_sub(pixels.next_multiple_of(2));
+        if s.bits >= 8 && excess > 0 {
+            notes.push(format!("warning: {}: its PixelData holds {excess} bytes more than its pixels; they were ignored", name(&s.path)));
+        }
+    }
     for s in chosen.iter().filter(|s| s.trailing > 0) {
         notes.push(format!("{}: {} bytes after the pixel data that are not DICOM elements were ignored", name(&s.path), s.trailing));
     }
@@ -506,9 +558,13 @@ fn check_photometric(s: &Slice, codec: Codec) -> Result<(), FormatError> {
 /// The image slices of `files`, read in parallel; the first error in file
 /// order is the one reported, whichever thread met it first.
 fn read_slices(files: &[PathBuf]) -> Result<Vec<Slice>, FormatError> {
+    Ok(read_each(files).into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect())
+}
+
+/// Each of `files` read in parallel, in their order: a slice, nothing (no image), or why not.
+fn read_each(files: &[PathBuf]) -> Vec<Result<Option<Slice>, FormatError>> {
     use rayon::prelude::*;
-    let read: Vec<Result<Option<Slice>, FormatError>> = files.par_iter().map(|p| read_slice(p)).collect();
-    Ok(read.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect())
+    files.par_iter().map(|p| read_slice(p)).collect()
 }
 
 /// What the DICOM files among `files` hold when none is an image (a report,

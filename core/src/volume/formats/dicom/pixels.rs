@@ -246,7 +246,10 @@ pub(super) fn decode(s: &Slice, codec: Codec) -> Result<Decoded, FormatError> {
     if px.rows() != s.rows || px.columns() != s.columns || px.number_of_frames() != s.frames {
         return Err(header_err(&s.path, "the pixel data does not match Rows/Columns/NumberOfFrames"));
     }
-    if !fits(px.data().len() as u64) {
+    // Native pixel data longer than its pixels (padding after them, as pydicom and GDCM read
+    // it: the first bytes are the pixels; a note says how many were ignored).
+    let padded = s.samples == 1 && matches!(codec, Codec::Native | Codec::Deflate) && px.data().len() as u64 > expected;
+    if !fits(px.data().len() as u64) && !padded {
         return Err(size_err(px.data().len() as u64));
     }
     let ow = obj.element(PIXEL_DATA).is_ok_and(|e| e.vr().to_string() == "OW");
