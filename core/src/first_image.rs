@@ -96,8 +96,7 @@ pub fn starting_params(volume: &Volume, base: &RenderParams, aspect: f32) -> Ren
     let h = volume.box_half_extent();
     // An optical depth of about 3 across the box (2 max(h) long) for the mean voxel.
     let density = (3.0 / (mean_alpha.max(1e-4) * 2.0 * h.max_element() as f64)).clamp(2.0, 200.0) as f32;
-    let fov_y_deg = 45.0f32;
-    let (yaw_deg, pitch_deg) = (30.0f32, 20.0f32);
+    let (yaw_deg, pitch_deg, fov_y_deg) = FIRST_VIEW;
     let cells = visible_cells(volume, &data.values, &transfer, tf_range);
     let (target, distance) = frame_cells(&cells, h, yaw_deg, pitch_deg, fov_y_deg, aspect);
     let largest = *volume.dims.iter().max().expect("three dims");
@@ -125,10 +124,13 @@ pub fn starting_params(volume: &Volume, base: &RenderParams, aspect: f32) -> Ren
 /// part the TF shows. The previous volume's camera (a preset's, close to a
 /// small box or seeing it from below) does not fit a new one.
 pub fn framing_camera(volume: &Volume, aspect: f32) -> Camera {
-    let (yaw_deg, pitch_deg, fov_y_deg) = (30.0, 20.0, 45.0);
+    let (yaw_deg, pitch_deg, fov_y_deg) = FIRST_VIEW;
     let (target, distance) = frame_cells(&[(Vec3::ZERO, Vec3::ONE)], volume.box_half_extent(), yaw_deg, pitch_deg, fov_y_deg, aspect);
     Camera { yaw_deg, pitch_deg, distance, fov_y_deg, target }
 }
+
+/// The first image's yaw, pitch and vertical field of view, degrees.
+const FIRST_VIEW: (f32, f32, f32) = (30.0, 20.0, 45.0);
 
 /// At most this many cells along each axis in [`visible_cells`].
 const FRAME_CELLS: u32 = 24;
@@ -187,7 +189,9 @@ const FRAME_MARGIN: f64 = 0.92;
 /// half width `t` (the tangent) at distance `d` when `|x - tx| <= t (d + z)`:
 /// `d >= (x - tx) / t - z` and `d >= (tx - x) / t - z`. With `A` the largest
 /// `x / t - z` and `B` the largest `-x / t - z`, the least `d` is
-/// `(A + B) / 2`, at `tx = t (A - B) / 2`; the same holds up the view.
+/// `(A + B) / 2`; the same holds up the view. The distance is the larger of
+/// the two (and the floor), so the shift that centres the data at it is
+/// found afterwards, axis by axis.
 fn frame_cells(cells: &[(Vec3, Vec3)], h: Vec3, yaw_deg: f32, pitch_deg: f32, fov_y_deg: f32, aspect: f32) -> (Vec3, f32) {
     let frame = crate::camera::CameraFrame::new(&Camera { yaw_deg, pitch_deg, distance: 1.0, fov_y_deg, target: Vec3::ZERO }, 1, 1);
     let (right, up, forward) = (frame.right, frame.up, frame.forward);
@@ -199,7 +203,7 @@ fn frame_cells(cells: &[(Vec3, Vec3)], h: Vec3, yaw_deg: f32, pitch_deg: f32, fo
         .flat_map(|&(lo, hi)| (0..8).map(move |c| Vec3::new([lo.x, hi.x][c & 1], [lo.y, hi.y][c >> 1 & 1], [lo.z, hi.z][c >> 2])))
         .map(world)
         .collect();
-    // The least distance and the shift across one view axis `along` with half-view tangent `t`.
+    // The least distance across one view axis `along` with half-view tangent `t`.
     let fit = |along: glam::DVec3, t: f64| {
         let (mut a, mut b) = (f64::MIN, f64::MIN);
         for q in &corners {
@@ -207,9 +211,9 @@ fn frame_cells(cells: &[(Vec3, Vec3)], h: Vec3, yaw_deg: f32, pitch_deg: f32, fo
             a = a.max(x / t - z);
             b = b.max(-x / t - z);
         }
-        (0.5 * (a + b), 0.5 * t * (a - b))
+        0.5 * (a + b)
     };
-    let (dx, dy) = (fit(right, tan_x).0, fit(up, tan_y).0);
+    let (dx, dy) = (fit(right, tan_x), fit(up, tan_y));
     let floor = 0.5 * h.length() as f64 / frame.tan_half_fov.min(frame.tan_half_fov * aspect as f64).atan().sin();
     let distance = dx.max(dy).max(floor);
     // At that distance, the shift that leaves as much room on either side:
