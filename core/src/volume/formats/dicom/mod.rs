@@ -498,9 +498,8 @@ fn load_series(source: &Source, limits: &LoadLimits, wanted: Option<&Path>, note
         notes.push("MONOCHROME1: values kept as stored (high values show dark: the workbench starts with an inverted grey ramp)".into());
     }
     for s in chosen.iter() {
-        let pixels = s.rows as u64 * s.columns as u64 * s.frames as u64 * (s.bits as u64 / 8) * s.samples as u64;
-        let excess = s.pixel_data_len.unwrap_or(0).saturating_sub(pixels.next_multiple_of(2));
-        if s.bits >= 8 && excess > 0 {
+        let excess = excess_bytes(s);
+        if excess > 0 {
             notes.push(format!("warning: {}: its PixelData holds {excess} bytes more than its pixels; they were ignored", name(&s.path)));
         }
     }

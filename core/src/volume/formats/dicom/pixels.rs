@@ -137,6 +137,22 @@ pub(super) enum Decoded {
     Frames(Vec<DecodedPixelData<'static>>),
 }
 
+/// Bytes the pixels of every frame of `s` take natively, one sample a pixel
+/// (BitsAllocated 1: packed bits).
+fn native_bytes(s: &Slice) -> u64 {
+    let cells = s.rows as u64 * s.columns as u64 * s.frames as u64;
+    if s.bits == 1 { cells.div_ceil(8) } else { cells * (s.bits as u64 / 8) }
+}
+
+/// Bytes of a single-sample native PixelData past its pixels (and the byte
+/// that pads them to an even length): the padding [`decode`] ignores.
+pub(super) fn excess_bytes(s: &Slice) -> u64 {
+    if s.samples != 1 || s.bits == 1 {
+        return 0;
+    }
+    s.pixel_data_len.unwrap_or(0).saturating_sub(native_bytes(s).next_multiple_of(2))
+}
+
 /// An error and its sources, one after another ("Could not decode pixel data: ...: why").
 pub(super) fn causes(e: &dyn std::error::Error) -> String {
     let mut text = e.to_string();
@@ -154,7 +170,7 @@ pub(super) fn causes(e: &dyn std::error::Error) -> String {
 /// Decodes the pixel data of `s` (all frames), checking its size first.
 pub(super) fn decode(s: &Slice, codec: Codec) -> Result<Decoded, FormatError> {
     let cells = s.rows as u64 * s.columns as u64 * s.frames as u64;
-    let expected = if s.bits == 1 { cells.div_ceil(8) } else { cells * (s.bits as u64 / 8) };
+    let expected = native_bytes(s);
     if codec == Codec::Rle {
         let compressed = s.fragment_bytes.unwrap_or(0);
         if expected > compressed.saturating_mul(RLE_MAX_RATIO) {
