@@ -252,18 +252,33 @@ fn running_integral(x: f32) -> vec4f {
     return lerp4(g_lo, g_hi, position - f32(i)) + (g_hi - g_lo) * (u.tf_last * (x - inside));
 }
 
+// The TF position of a stored value, unclamped (pre-integration reads G
+// beyond [0, 1] by its end slopes).
+fn tf_position(value: f32) -> f32 {
+    return value * u.tf_x_scale + u.tf_x_offset;
+}
+
+// One end of a pre-integrated segment: its TF position and G there.
+struct SegmentPoint {
+    x: f32,
+    integral: vec4f,
+}
+
+fn segment_point(value: f32) -> SegmentPoint {
+    let x = tf_position(value);
+    return SegmentPoint(x, running_integral(x));
+}
+
 // SPEC §9 pre-integration (core/src/preintegration.rs): the straight (rgb, A) of
 // the segment whose stored values run linearly from `front` to `back`: A the
 // mean of the TF's A along it, rgb the A-weighted mean colour. A segment
 // within one table entry takes the TF at its middle. Both are computed and
 // one is selected, for the same reason as in running_integral.
-fn preintegrated(front: f32, back: f32) -> vec4f {
-    let xf = front * u.tf_x_scale + u.tf_x_offset;
-    let xb = back * u.tf_x_scale + u.tf_x_offset;
-    let dx = xb - xf;
+fn preintegrated(front: SegmentPoint, back: SegmentPoint) -> vec4f {
+    let dx = back.x - front.x;
     let short = abs(dx) * u.tf_last < 1.0;
-    let g = transfer(clamp(0.5 * (xf + xb), 0.0, 1.0));
-    let dg = running_integral(xb) - running_integral(xf);
+    let g = transfer(clamp(0.5 * (front.x + back.x), 0.0, 1.0));
+    let dg = back.integral - front.integral;
     let a = select(dg.a / select(dx, 1.0, short), g.a, short);
     if a <= 0.0 {
         return vec4f(0.0);
@@ -272,29 +287,39 @@ fn preintegrated(front: f32, back: f32) -> vec4f {
     return vec4f(select(dg.rgb / dg.a, g.rgb, short), a);
 }
 
-// The stored value at the back end of the last pre-integrated segment: the
-// front end of sample `next`'s, read once for both.
+// The back end of the last pre-integrated segment: the front end of sample
+// `next`'s, read and looked up once for both.
 struct SegmentEnd {
     next: u32,
-    value: f32,
+    point: SegmentPoint,
 }
 
-const NO_SAMPLE: u32 = 0xffffffffu;
+// The segment end before stages 3-5's first classified sample i: with
+// PREINTEGRATED, its front end, read once per ray outside the sample loop.
+fn first_segment_end(ray: PixelRay, seg: f32, i: u32) -> SegmentEnd {
+    if !(PREINTEGRATED && SCALAR) {
+        return SegmentEnd(i, SegmentPoint(0.0, vec4f(0.0)));
+    }
+    return SegmentEnd(i, segment_point(sample_primary(ray.o + segment_end_t(ray, seg, i) * ray.d).r));
+}
 
 // The classified sample i of stages 3-5 at p (sample_point): post-classified
 // (classify_at), or with PREINTEGRATED the segment between segment_end_t i
-// and i + 1 (its front end taken from `ends` when sample i - 1 was the last
-// one classified: the same point, so the same value); SPEC §8's factors at p
-// either way.
+// and i + 1, whose front end is the back end of sample i - 1 (`ends`: the
+// same point, so the same value and the same G). Each sample reads one
+// value, its back end. Sample i - 1 was not classified only where
+// next_segment leapt to i: then segment i lies in a box of empty cells and
+// adds exactly nothing, and only its back end is read (reading its front
+// end too, in a branch, would cost a second read on every sample: a software
+// rasteriser runs a branch's body on every lane under a mask). SPEC §8's
+// factors at p either way.
 fn classify_step(ray: PixelRay, seg: f32, p: vec3f, i: u32, ends: ptr<function, SegmentEnd>) -> vec4f {
     if PREINTEGRATED && SCALAR {
-        var front = (*ends).value;
-        if (*ends).next != i {
-            front = sample_primary(ray.o + segment_end_t(ray, seg, i) * ray.d).r;
-        }
-        let back = sample_primary(ray.o + segment_end_t(ray, seg, i + 1u) * ray.d).r;
+        let front = (*ends).point;
+        let leapt_to = (*ends).next != i;
+        let back = segment_point(sample_primary(ray.o + segment_end_t(ray, seg, i + 1u) * ray.d).r);
         *ends = SegmentEnd(i + 1u, back);
-        return with_factors(p, preintegrated(front, back));
+        return with_factors(p, select(preintegrated(front, back), vec4f(0.0), leapt_to));
     }
     return classify_at(p, sample_primary(p));
 }

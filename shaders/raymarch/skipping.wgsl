@@ -135,7 +135,10 @@ fn next_sample(o: vec3f, d: vec3f, tmin: f32, dt: f32, seg: f32, offset: f32, i:
 // integral's entries are 0 and flat (scalar_skip's test), and the segment
 // takes the values between its ends. The box is the cube of cells that the
 // front end's empty distance guarantees empty; the segments whose back end
-// also lies in it are leapt over at once.
+// also lies in it are leapt over at once. After a leap the last segment
+// leapt over is returned instead (it lies in the box too, so it adds
+// nothing): classify_step reads its back end, the front end of the first
+// segment that can add something, and classifies it as transparent.
 fn next_segment(ray: PixelRay, seg: f32, i: u32, end: u32) -> u32 {
     var k = i;
     if !SKIP_CELLS {
@@ -149,7 +152,7 @@ fn next_segment(ray: PixelRay, seg: f32, i: u32, end: u32) -> u32 {
         let cell = macrocell_of(voxel_from_world(front));
         let distance = textureLoad(macrocells, cell, 0).r & DISTANCE_MASK;
         if distance == 0u {
-            return k;
+            return last_leapt(i, k);
         }
         let r = f32(distance - 1u);
         let cube_min = u.box_min + (vec3f(cell) - r) * world_per_cell;
@@ -163,11 +166,17 @@ fn next_segment(ray: PixelRay, seg: f32, i: u32, end: u32) -> u32 {
             j = min(u32(max(floor((t_exit - ray.tmin) / seg - ray.offset + 0.5), 0.0)), end);
         }
         if j <= k {
-            return k;
+            return last_leapt(i, k);
         }
         k = j;
     }
     return end;
+}
+
+// next_segment's answer when the walk from i stopped at k: k itself, or,
+// when it leapt, the segment before k (in the last box leapt through).
+fn last_leapt(i: u32, k: u32) -> u32 {
+    return select(k, k - 1u, k > i);
 }
 
 // The samples [first, end) of a ray that can read a non-zero voxel (all of

@@ -25,8 +25,8 @@ fn next_composited(ray: PixelRay, seg: f32, i: u32, end: u32) -> u32 {
 fn composite(ray: PixelRay, seg: f32, first: u32, end: u32, start: vec4f) -> vec4f {
     let naive = MODE == MODE_NAIVE;
     var result = start;
-    var ends = SegmentEnd(NO_SAMPLE, 0.0);
     var i = next_composited(ray, seg, first, end);
+    var ends = first_segment_end(ray, seg, i);
     loop {
         let chunk_end = select(min(i + TERMINATION_CHUNK, end), end, naive);
         while i < chunk_end {
@@ -95,8 +95,8 @@ fn average(ray: PixelRay, seg: f32, range: vec2u) -> vec4f {
 // Stage 3's sum over samples [range.x, range.y), added to `start`.
 fn average_sum(ray: PixelRay, seg: f32, range: vec2u, start: vec3f) -> vec3f {
     var sum = start;
-    var ends = SegmentEnd(NO_SAMPLE, 0.0);
     var i = next_composited(ray, seg, range.x, range.y);
+    var ends = first_segment_end(ray, seg, i);
     while i < range.y {
         let p = sample_point(ray, seg, i);
         let c = classify_step(ray, seg, p, i, &ends);
