@@ -16,12 +16,14 @@
 //! (`src/render/slab_texture.rs`). The result equals what
 //! [`super::prepared::PreparedVolume`] builds from the whole volume.
 
+use std::path::Path;
+
 use glam::Vec3;
 use rayon::prelude::*;
 
 use super::f_ranges::RangeGrid;
 use super::formats::omezarr::OmeZarr;
-use super::formats::{FormatError, LoadLimits, ScalarType, check_dims, sanitize_spacing};
+use super::formats::{FormatError, LoadLimits, ScalarType, check_dims, read_nan_as_zero, refuse_infinite, sanitize_spacing};
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
 use super::mips::{LevelRef, MipLevel, Texels, downsample_scalar, level_count};
@@ -93,7 +95,12 @@ impl PlaneSource for ZarrPlanes {
     }
     fn read_planes(&self, z0: u32, z1: u32) -> Result<Vec<f32>, FormatError> {
         let [nx, ny, _] = self.dims;
-        self.store.read_box(0, self.frame, self.channel, [0, 0, z0 as u64], [nx as u64, ny as u64, z1 as u64])
+        let mut values = self.store.read_box(0, self.frame, self.channel, [0, 0, z0 as u64], [nx as u64, ny as u64, z1 as u64])?;
+        // The in-core load's rules (formats::decode_values, omezarr::load).
+        refuse_infinite(Path::new(self.store.location()), &values, [nx, ny, z1 - z0])
+            .map_err(|e| e.in_whole_volume(self.dims, self.frame, z0))?;
+        read_nan_as_zero(&mut values);
+        Ok(values)
     }
 }
 

@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use super::{FormatError, ScalarType, decode_values};
+use super::{FormatError, ScalarType, decode_values, read_nan_as_zero};
 
 /// The values of a scalar file, described and not yet read.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,20 +52,14 @@ impl DataLayout {
     }
 
     /// The values of planes `[z0, z1)` of `frame` from their stored bytes,
-    /// with the in-core load's rules (byte order, slope and intercept, NaN and
-    /// infinite values refused naming the voxel and frame of the whole file).
+    /// with the in-core load's rules (byte order, slope and intercept, NaN
+    /// read as 0, infinite values refused naming the voxel and frame of the
+    /// whole file).
     pub fn decode_planes(&self, bytes: &[u8], frame: u32, z0: u32, z1: u32) -> Result<Vec<f32>, FormatError> {
-        let [nx, ny, nz] = self.dims;
-        decode_values(&self.header, bytes, [nx, ny, z1 - z0], self.ty, self.big_endian, self.slope, self.inter).map_err(|e| match e {
-            // The run's own index, as the whole file's: the planes and frames before it added,
-            // and the frame named as the in-core load names it.
-            FormatError::NonFinite { path, index, xyz, value, .. } => {
-                let plane = nx as u64 * ny as u64;
-                let before = frame as u64 * plane * nz as u64 + z0 as u64 * plane;
-                let frame = if frame > 0 { format!(", frame {frame}") } else { String::new() };
-                FormatError::NonFinite { path, index: index + before, xyz: [xyz[0], xyz[1], xyz[2] + z0 as u64], frame, value }
-            }
-            other => other,
-        })
+        let [nx, ny, _] = self.dims;
+        let mut values = decode_values(&self.header, bytes, [nx, ny, z1 - z0], self.ty, self.big_endian, self.slope, self.inter)
+            .map_err(|e| e.in_whole_volume(self.dims, frame, z0))?;
+        read_nan_as_zero(&mut values);
+        Ok(values)
     }
 }

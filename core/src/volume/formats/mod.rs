@@ -179,8 +179,25 @@ pub enum FormatError {
     /// An error about a data file that a header names (the message of that error, then the header).
     #[error("{msg} (data file of {})", shown_path(header))]
     DataFile { msg: String, header: PathBuf },
-    #[error("{}: voxel {index} (x {}, y {}, z {}{frame}) is {value}; NaN and infinite values are not accepted", shown_path(path), xyz[0], xyz[1], xyz[2])]
-    NonFinite { path: PathBuf, index: u64, xyz: [u64; 3], frame: String, value: f32 },
+    #[error("{}: voxel {index} (x {}, y {}, z {}{frame}) is {value}; infinite values are not accepted", shown_path(path), xyz[0], xyz[1], xyz[2])]
+    Infinite { path: PathBuf, index: u64, xyz: [u64; 3], frame: String, value: f32 },
+}
+
+impl FormatError {
+    /// An error of planes `[z0, ..)` of `frame` read on their own, as the
+    /// whole volume's (`dims`): an infinite voxel's index and z counted from
+    /// the volume's start, and its frame named as the in-core load names it.
+    pub(crate) fn in_whole_volume(self, dims: [u32; 3], frame: u32, z0: u32) -> Self {
+        match self {
+            FormatError::Infinite { path, index, xyz, value, .. } => {
+                let plane = dims[0] as u64 * dims[1] as u64;
+                let before = (frame as u64 * dims[2] as u64 + z0 as u64) * plane;
+                let frame = if frame > 0 { format!(", frame {frame}") } else { String::new() };
+                FormatError::Infinite { path, index: index + before, xyz: [xyz[0], xyz[1], xyz[2] + z0 as u64], frame, value }
+            }
+            other => other,
+        }
+    }
 }
 
 /// A path as error messages show it: control characters escaped (a data
@@ -219,13 +236,14 @@ pub fn load_scalar(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarFiel
 /// [`load_scalar`] with a channel of an OME-Zarr store's c axis (0 when `None`); a channel asked
 /// of anything else is an error, before anything is read (so `Some` whenever `channel` is).
 pub fn load_scalar_channel(path: &Path, limits: &LoadLimits, channel: Option<u32>) -> Option<Result<ScalarField, FormatError>> {
-    if omezarr::is_store(path) {
-        return Some(omezarr::load(path, limits, channel));
-    }
-    if let Some(c) = channel {
+    let loaded = if omezarr::is_store(path) {
+        Some(omezarr::load(path, limits, channel))
+    } else if let Some(c) = channel {
         return Some(Err(header_err(path, format!("channel {c} asked for, but only OME-Zarr stores have channels"))));
-    }
-    load_scalar_file(path, limits)
+    } else {
+        load_scalar_file(path, limits)
+    };
+    loaded.map(|r| r.map(note_nan))
 }
 
 fn load_scalar_file(path: &Path, limits: &LoadLimits) -> Option<Result<ScalarField, FormatError>> {
@@ -382,9 +400,9 @@ pub(crate) fn decode_values(
         .zip(bytes.par_chunks(VALUE_CHUNK * size))
         .for_each(|(out, b)| decode_into(ty, b, big_endian, scale, out));
     // Integers convert to finite values; only floats, or a scale that overflows f32, can hold
-    // NaN or inf.
+    // inf (or NaN, which the load makes 0: read_nan_as_zero).
     if matches!(ty, ScalarType::F32 | ScalarType::F64) || scale.is_some() {
-        check_finite(path, &values, dims)?;
+        refuse_infinite(path, &values, dims)?;
     }
     Ok(values)
 }
@@ -417,21 +435,61 @@ fn decode_into(ty: ScalarType, bytes: &[u8], big_endian: bool, scale: Option<(f6
     }
 }
 
-/// An error naming the first NaN/inf value, if any (and its frame, past the first).
-pub(crate) fn check_finite(path: &Path, values: &[f32], dims: [u32; 3]) -> Result<(), FormatError> {
+/// An error naming the first infinite value, if any (and its frame, past
+/// the first). NaN passes: [`read_nan_as_zero`] makes it 0.
+pub(crate) fn refuse_infinite(path: &Path, values: &[f32], dims: [u32; 3]) -> Result<(), FormatError> {
     let first_bad = values
         .par_chunks(VALUE_CHUNK)
-        .position_first(|c| !c.iter().all(|v| v.is_finite()))
-        .and_then(|chunk| values[chunk * VALUE_CHUNK..].iter().position(|v| !v.is_finite()).map(|i| chunk * VALUE_CHUNK + i));
+        .position_first(|c| c.iter().any(|v| v.is_infinite()))
+        .and_then(|chunk| values[chunk * VALUE_CHUNK..].iter().position(|v| v.is_infinite()).map(|i| chunk * VALUE_CHUNK + i));
     if let Some(i) = first_bad {
-        let (nx, ny, nz) = (dims[0] as u64, dims[1] as u64, dims[2] as u64);
-        let index = i as u64;
-        let xyz = [index % nx, (index / nx) % ny, (index / (nx * ny)) % nz];
-        let frame = index / (nx * ny * nz);
-        let frame = if frame > 0 { format!(", frame {frame}") } else { String::new() };
-        return Err(FormatError::NonFinite { path: path.to_owned(), index, xyz, frame, value: values[i] });
+        let (index, xyz, frame) = voxel_position(i, dims);
+        return Err(FormatError::Infinite { path: path.to_owned(), index, xyz, frame, value: values[i] });
     }
     Ok(())
+}
+
+/// Index `i` of a field's values as a message names it: the index, (x, y,
+/// z) and ", frame k" past the first frame.
+fn voxel_position(i: usize, dims: [u32; 3]) -> (u64, [u64; 3], String) {
+    let (nx, ny, nz) = (dims[0] as u64, dims[1] as u64, dims[2] as u64);
+    let index = i as u64;
+    let xyz = [index % nx, (index / nx) % ny, (index / (nx * ny)) % nz];
+    let frame = index / (nx * ny * nz);
+    let frame = if frame > 0 { format!(", frame {frame}") } else { String::new() };
+    (index, xyz, frame)
+}
+
+/// NaN voxels, which hold no value (nibabel's resampling leaves NaN
+/// outside the field it resamples, SPM outside its mask): each is made 0,
+/// as AFNI reads them and as resamplers fill where there is no data. The
+/// count and the first one's position, for a note; `None` when there is
+/// none.
+pub(crate) fn read_nan_as_zero(values: &mut [f32]) -> Option<(u64, usize)> {
+    let first = values.par_chunks(VALUE_CHUNK).position_first(|c| c.iter().any(|v| v.is_nan()))?;
+    let first = first * VALUE_CHUNK + values[first * VALUE_CHUNK..].iter().position(|v| v.is_nan())?;
+    let count = values[first..]
+        .par_chunks_mut(VALUE_CHUNK)
+        .map(|c| {
+            let mut n = 0u64;
+            for v in c.iter_mut().filter(|v| v.is_nan()) {
+                *v = 0.0;
+                n += 1;
+            }
+            n
+        })
+        .sum();
+    Some((count, first))
+}
+
+/// [`read_nan_as_zero`] on a loaded field, with its note.
+fn note_nan(mut field: ScalarField) -> ScalarField {
+    if let Some((count, first)) = read_nan_as_zero(&mut field.values) {
+        let (_, [x, y, z], frame) = voxel_position(first, field.dims);
+        let voxels = if count == 1 { "voxel" } else { "voxels" };
+        field.notes.push(format!("{count} NaN {voxels} (the first at x {x}, y {y}, z {z}{frame}) read as 0: NaN holds no value"));
+    }
+    field
 }
 
 /// Real size of a file, or an error naming it ("No such file" for a missing detached data file).
@@ -634,15 +692,15 @@ mod tests {
     }
 
     #[test]
-    fn decode_both_byte_orders_and_refuse_nan() {
+    fn decode_both_byte_orders_and_refuse_inf() {
         let p = Path::new("v.raw");
         let le: Vec<u8> = [1i16, -2, 300].iter().flat_map(|v| v.to_le_bytes()).collect();
         let be: Vec<u8> = [1i16, -2, 300].iter().flat_map(|v| v.to_be_bytes()).collect();
         assert_eq!(decode_values(p, &le, [3, 1, 1], ScalarType::I16, false, 1.0, 0.0).unwrap(), [1.0, -2.0, 300.0]);
         assert_eq!(decode_values(p, &be, [3, 1, 1], ScalarType::I16, true, 2.0, 1.0).unwrap(), [3.0, -3.0, 601.0]);
-        let f: Vec<u8> = [0.5f32, f32::NAN, 1.0, 2.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let f: Vec<u8> = [0.5f32, f32::NEG_INFINITY, 1.0, 2.0].iter().flat_map(|v| v.to_le_bytes()).collect();
         let msg = decode_values(p, &f, [2, 2, 1], ScalarType::F32, false, 1.0, 0.0).unwrap_err().to_string();
-        assert!(msg.contains("v.raw") && msg.contains("voxel 1 (x 1, y 0, z 0)"), "{msg}");
+        assert!(msg.contains("v.raw") && msg.contains("voxel 1 (x 1, y 0, z 0)") && msg.contains("-inf"), "{msg}");
         // A slope that overflows f32 is refused too.
         let d: Vec<u8> = 1e300f64.to_le_bytes().to_vec();
         assert!(decode_values(p, &d, [1, 1, 1], ScalarType::F64, false, 1.0, 0.0).is_err());

@@ -679,11 +679,15 @@ mod tests {
         err_names(load_scalar(&write("more.nrrd", &hdr(gzh, &gz(&[5u8; 40]))), &l).unwrap(), "more.nrrd");
         let bomb = "type: short\ndimension: 3\nsizes: 1024 1024 512\nendian: little\nencoding: gzip\n";
         err_names(load_scalar(&write("bomb.nrrd", &hdr(bomb, &z)), &l).unwrap(), "bomb.nrrd");
-        // NaN in float data names the voxel.
-        let fl = "type: float\ndimension: 3\nsizes: 1 1 2\nendian: little\nencoding: raw\n";
-        let nan: Vec<u8> = [0.0f32, f32::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
-        let msg = err_names(load_scalar(&write("nan.nrrd", &hdr(fl, &nan)), &l).unwrap(), "nan.nrrd");
-        assert!(msg.contains("voxel 1 (x 0, y 0, z 1)"), "{msg}");
+        // An infinite value in float data names the voxel; NaN holds no value and reads as 0.
+        let fl = "type: float\ndimension: 3\nsizes: 1 1 3\nendian: little\nencoding: raw\n";
+        let inf: Vec<u8> = [0.0f32, f32::INFINITY, 1.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let msg = err_names(load_scalar(&write("inf.nrrd", &hdr(fl, &inf)), &l).unwrap(), "inf.nrrd");
+        assert!(msg.contains("voxel 1 (x 0, y 0, z 1) is inf"), "{msg}");
+        let nan: Vec<u8> = [f32::NAN, 2.0, f32::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let f = load_scalar(&write("nan.nrrd", &hdr(fl, &nan)), &l).unwrap().unwrap();
+        assert_eq!(f.values, [0.0, 2.0, 0.0]);
+        assert!(f.notes.iter().any(|n| n == "2 NaN voxels (the first at x 0, y 0, z 0) read as 0: NaN holds no value"), "{:?}", f.notes);
         // A pattern that names far too many files, a missing detached file, a wrong split.
         let pat = format!("{base}data file: s%d.raw 1 1000000000 1\n");
         err_names(load_scalar(&write("pat.nhdr", header(&pat).as_bytes()), &l).unwrap(), "pat.nhdr");

@@ -36,7 +36,7 @@ use zarrs::array::{Array, ArraySubset};
 use zarrs::filesystem::FilesystemStore;
 use zarrs::storage::{ReadableStorageTraits, StoreKey};
 
-use super::{FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, check_frames, header_err, sanitize_spacing};
+use super::{FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_frames, header_err, refuse_infinite, sanitize_spacing};
 use metadata::{AxisLayout, ZarrFormat};
 
 type StoredArray = Array<dyn ReadableStorageTraits>;
@@ -94,7 +94,7 @@ pub fn load(path: &Path, limits: &LoadLimits, channel: Option<u32>) -> Result<Sc
     for (frame, out) in values.chunks_exact_mut(per_frame).enumerate() {
         store.read_box_into(0, frame as u32, channel, [0; 3], level.dims, out)?;
     }
-    check_finite(path, &values, dims)?;
+    refuse_infinite(path, &values, dims)?;
     let mut notes = vec![format!("{}, {} levels; level 0 ({}) read", store.format.name(), store.levels.len(), level.path)];
     if store.channels > 1 {
         notes.push(format!("channel {channel} of {}", store.channels));

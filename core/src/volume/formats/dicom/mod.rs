@@ -51,7 +51,7 @@ use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions, Tag};
 use dicom_pixeldata::{DecodedPixelData, PixelDecoder};
 
 use super::{
-    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, check_dims, check_finite, dicom_lengths, header_err, io_err,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, check_dims, dicom_lengths, header_err, io_err, refuse_infinite,
     sanitize_spacing, shown_path,
 };
 
@@ -471,7 +471,7 @@ fn load_series(source: &Source, limits: &LoadLimits, wanted: Option<&Path>, note
     if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
         notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", planes[0].slope, planes[0].intercept));
     }
-    check_finite(dir, &values, dims)?;
+    refuse_infinite(dir, &values, dims)?;
     if codec != Codec::Native {
         notes.push(format!("DICOM {}: decoded", syntax_name(&first.transfer_syntax)));
     }

@@ -175,9 +175,9 @@ fn both_byte_orders_slope_and_4d() {
     let tight = LoadLimits { max_voxels: 20, max_dim: 4096 };
     let msg = err_names(load_scalar(&p, &tight).unwrap(), "five.nii");
     assert!(msg.contains("2 frames of [2, 3, 2] are 24 voxels"), "{msg}");
-    // A NaN in frame 1 names the frame.
+    // An infinite value in frame 1 names the frame.
     let mut f32s = [0.0f32; 24];
-    f32s[12 + 3] = f32::NAN;
+    f32s[12 + 3] = f32::INFINITY;
     let mut b = header(false, &[2, 3, 2, 2], 16, 32, [1.0; 3], 352.0, 1.0, 0.0, b"n+1\0");
     b.extend([0u8; 4]);
     b.extend(f32s.iter().flat_map(|v| v.to_le_bytes()));
@@ -360,8 +360,8 @@ fn hdr_img_pair() {
     // The .img missing.
     std::fs::remove_file(dir.path().join("pair.img")).unwrap();
     err_names(load_scalar(&hdr, &LoadLimits::default()).unwrap(), "pair.img");
-    // A NaN in the data names the voxel.
-    let nan = [0.0f32, 0.0, f32::NAN, 0.0];
+    // An infinite value in the data names the voxel.
+    let nan = [0.0f32, 0.0, f32::INFINITY, 0.0];
     std::fs::write(dir.path().join("pair.img"), nan.iter().flat_map(|v| v.to_be_bytes()).collect::<Vec<_>>()).unwrap();
     let msg = err_names(load_scalar(&hdr, &LoadLimits::default()).unwrap(), "pair.hdr");
     assert!(msg.contains("voxel 2 (x 0, y 1, z 0)"), "{msg}");

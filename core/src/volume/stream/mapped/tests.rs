@@ -96,13 +96,26 @@ fn a_short_or_long_stream_is_one_line_naming_the_file() {
 }
 
 #[test]
-fn a_nan_is_named_by_its_voxel_in_the_whole_volume() {
+fn an_infinite_value_is_named_by_its_voxel_in_the_whole_volume() {
     let dir = tempfile::tempdir().unwrap();
     let mut values = [1.0f32; 2 * 2 * 4];
-    values[13] = f32::NAN;
+    values[13] = f32::NEG_INFINITY;
     let path = write_in(dir.path(), "n_2x2x4_f32.raw", &values.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>());
     let in_core = load_scalar(&path, &LoadLimits::default()).unwrap().unwrap_err().to_string();
     let source = FilePlanes::open_path(&path, 0).unwrap().unwrap();
     assert_eq!(source.read_planes(2, 4).unwrap_err().to_string(), in_core);
     assert_eq!(source.read_planes(0, 2).unwrap(), vec![1.0; 8]);
+}
+
+#[test]
+fn a_streamed_nan_reads_as_0_as_in_core() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut values = [1.0f32; 2 * 2 * 4];
+    values[13] = f32::NAN;
+    let path = write_in(dir.path(), "n_2x2x4_f32.raw", &values.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>());
+    let in_core = load_scalar(&path, &LoadLimits::default()).unwrap().unwrap().values;
+    assert_eq!(in_core[13], 0.0);
+    let source = FilePlanes::open_path(&path, 0).unwrap().unwrap();
+    let streamed = [source.read_planes(0, 2).unwrap(), source.read_planes(2, 4).unwrap()].concat();
+    assert_eq!(streamed, in_core);
 }
