@@ -120,6 +120,30 @@ fn jpeg_ls_12_bit_jpeg_and_segmented_palettes_open() {
     assert_eq!((pal.kind_name(), pal.get(0, 0, 0), pal.get(3, 3, 0)), ("RGBA8", [10, 255, 3, 153], [200, 0, 210, 84]));
 }
 
+/// Issue 26's HTJ2K "where a maintained decoder exists": OpenJPEG's HT decoder (through
+/// `dicom-pixeldata`'s openjpeg feature) gives MR_small's voxels exactly from a High-Throughput
+/// JPEG 2000 Lossless file that OpenJPH encoded (`make_htj2k.py`).
+#[test]
+fn htj2k_lossless_is_the_voxels_exactly() {
+    let ht = open("mr_small_htj2k.dcm");
+    let plain = open("MR_small.dcm");
+    assert_eq!(ht.dims, plain.dims);
+    assert_eq!(ht.scalar_data().unwrap().values, plain.scalar_data().unwrap().values);
+    assert!(ht.notes.iter().any(|n| n.contains("High-Throughput JPEG 2000") && n.contains("decoded")), "{:?}", ht.notes);
+}
+
+/// JPEG Lossless, Process 14 with first-order prediction and with predictor 6, 16 bits of
+/// signed pixels (`make_jpeg_lossless.py`, libjpeg-turbo's lossless encoder): MR_small's voxels
+/// exactly, through `jpeg-decoder`.
+#[test]
+fn jpeg_lossless_process_14_is_the_voxels_exactly() {
+    let plain = open("MR_small.dcm");
+    for name in ["mr_small_jpeg_lossless_sv1.dcm", "mr_small_jpeg_lossless_p14.dcm"] {
+        let lossless = open(name);
+        assert_eq!(lossless.scalar_data().unwrap().values, plain.scalar_data().unwrap().values, "{name}");
+    }
+}
+
 /// Issue 26: native PixelData longer than its pixels (pydicom's `MR_small_padded.dcm`) opens
 /// with MR_small's voxels and a warning, as pydicom and GDCM read it.
 #[test]
