@@ -41,8 +41,8 @@ pub struct ScalarData {
 }
 
 impl ScalarData {
-    /// Values with their range; every value must be finite (loaders refuse
-    /// NaN): panics on one.
+    /// Values with their range; every value must be finite (loaders make NaN
+    /// 0 and refuse infinite values): panics on one.
     pub fn new(values: Vec<f32>) -> Self {
         let stats = value_stats(&values);
         assert!(stats.finite, "scalar volume with a non-finite value");
