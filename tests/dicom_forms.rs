@@ -52,6 +52,25 @@ fn colour_files_open_as_rgba_volumes_with_luminance_alpha() {
     assert_eq!(starting_params(&v, &base, 1.6), base);
 }
 
+/// 16 and 32-bit RGB open as RGBA8, each sample `round(v 255 / (2^BitsStored - 1))`: pydicom's
+/// 32-bit RLE colour bars, and a 16-bit image whose samples' two bytes differ
+/// (`make_wide_rgb.py`), native with one plane a colour and RLE.
+#[test]
+fn wide_rgb_opens_scaled_to_8_bits() {
+    let bars = open("SC_rgb_rle_32bit.dcm");
+    assert_eq!((bars.kind_name(), bars.get(50, 5, 0), bars.get(50, 95, 0)), ("RGBA8", [255, 0, 0, 76], [255, 255, 255, 255]));
+    assert_eq!(bars.get(50, 75, 0)[..3], [64, 64, 64]);
+    let eight = |v: u32| (v as f64 * 255.0 / 65535.0).round() as u8;
+    for name in ["rgb16_planar1.dcm", "rgb16_rle.dcm"] {
+        let v = open(name);
+        assert_eq!((v.kind_name(), v.dims), ("RGBA8", [24, 8, 1]), "{name}");
+        for (x, y) in [(0, 0), (5, 3), (23, 7), (11, 4)] {
+            let want = [eight(2731 * x + 1), eight(8191 * y + 2), eight(65535 - 2731 * x)];
+            assert_eq!(v.get(x, y, 0)[..3], want, "{name} at ({x}, {y})");
+        }
+    }
+}
+
 #[test]
 fn padding_stays_in_the_voxels_and_out_of_the_default_range() {
     let v = open("mr_small_padding.dcm");
@@ -91,12 +110,20 @@ fn monochrome1_starts_inverted_in_the_workbench_not_in_the_cli() {
 
 #[test]
 fn every_refused_form_is_one_line_naming_the_file_and_the_value() {
-    let cases: [(&str, &str); 1] = [("SC_rgb_rle_16bit.dcm", "BitsAllocated 16 with 3 samples per pixel")];
-    for (name, says) in cases {
-        let (_dir, p) = alone(name, |_| {});
-        let msg = load(&p).map(|v| v.dims).unwrap_err().to_string();
-        assert!(msg.contains(name) && msg.contains(says) && !msg.contains('\n'), "{msg}");
-    }
+    // Wide colour samples open as RGB only: 16-bit YBR_FULL is refused.
+    let ybr = |b: &mut Vec<u8>| {
+        let tag = [0x28, 0x00, 0x04, 0x00, b'C', b'S', 4, 0, b'R', b'G', b'B', b' '];
+        let at = b.windows(tag.len()).position(|w| w == tag).unwrap() + 8;
+        b[at..at + 4].copy_from_slice(b"YBR ");
+    };
+    let (_dir, p) = alone("SC_rgb_rle_16bit.dcm", ybr);
+    let msg = load(&p).map(|v| v.dims).unwrap_err().to_string();
+    assert!(
+        msg.contains("SC_rgb_rle_16bit.dcm")
+            && msg.contains("BitsAllocated 16 with 3 samples per pixel (YBR, RLE Lossless)")
+            && !msg.contains('\n'),
+        "{msg}"
+    );
     // A truncated colour image: the size, naming the file.
     let (_dir, p) = alone("sc_rgb_planar1.dcm", |b| b.truncate(b.len() - 3000));
     let msg = load(&p).map(|v| v.dims).unwrap_err().to_string();

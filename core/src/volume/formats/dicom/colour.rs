@@ -1,4 +1,5 @@
-//! Colour images (SamplesPerPixel 3, 8 bits): RGB, YBR_FULL and YBR_FULL_422, either planar
+//! Colour images (SamplesPerPixel 3): RGB, YBR_FULL and YBR_FULL_422 of 8 bits, and RGB of 16
+//! or 32 bits (native or RLE, each sample scaled to 8 bits: [`narrow`]), either planar
 //! configuration, as straight RGBA8 voxels whose alpha is their luminance.
 
 use dicom_pixeldata::{PhotometricInterpretation, PlanarConfiguration};
@@ -6,9 +7,15 @@ use dicom_pixeldata::{PhotometricInterpretation, PlanarConfiguration};
 use super::*;
 use crate::volume::Voxel;
 
-/// The photometric interpretations read for 3 samples per pixel, by codec: native and RLE data
-/// are converted here; the JPEG and JPEG 2000 decoders give RGB.
-pub(super) fn colour_supported(photometric: &str, codec: Codec) -> bool {
+/// The photometric interpretations read for 3 samples per pixel of `bits` each, by codec: native
+/// and RLE data are converted here; the JPEG and JPEG 2000 decoders give RGB. Samples wider than
+/// 8 bits are read as RGB, native (little endian) or RLE.
+pub(super) fn colour_supported(photometric: &str, codec: Codec, bits: u16, big_endian: bool) -> bool {
+    if bits != 8 {
+        return matches!(bits, 16 | 32)
+            && photometric == "RGB"
+            && (codec == Codec::Rle || (!big_endian && matches!(codec, Codec::Native | Codec::Deflate)));
+    }
     match codec {
         Codec::Native | Codec::Deflate => ["RGB", "YBR_FULL", "YBR_FULL_422"].contains(&photometric),
         Codec::Rle => ["RGB", "YBR_FULL"].contains(&photometric),
@@ -35,6 +42,15 @@ pub(super) fn ybr_to_rgb([y, cb, cr]: [u8; 3]) -> [u8; 3] {
     [c(y + 1.402 * cr), c(y - 0.344_136 * cb - 0.714_136 * cr), c(y + 1.772 * cb)]
 }
 
+/// A wide sample (`bytes`, little endian) in 8 bits: `round(v 255 / (2^BitsStored - 1))`, `v`
+/// the sample's low BitsStored bits. Display takes 8 bits a channel, and RGBA8 volumes hold
+/// nothing finer.
+fn narrow(bytes: &[u8], bits_stored: u16) -> u8 {
+    let raw = bytes.iter().rev().fold(0u64, |v, &b| (v << 8) | b as u64);
+    let max = (1u64 << bits_stored.clamp(1, 32)) - 1;
+    ((raw & max) as f64 * 255.0 / max as f64).round() as u8
+}
+
 /// The pixels of every frame of `s`, 3 bytes each, as RGB.
 pub(super) fn decode_rgb(s: &Slice, codec: Codec) -> Result<Vec<u8>, FormatError> {
     let pixels = s.rows as usize * s.columns as usize;
@@ -45,8 +61,10 @@ pub(super) fn decode_rgb(s: &Slice, codec: Codec) -> Result<Vec<u8>, FormatError
         path: s.path.clone(),
         actual: actual as u64,
         expected: expected as u64,
-        what: format!("PixelData of {} x {} pixels x {} frames of 8-bit {}", s.columns, s.rows, s.frames, s.photometric),
+        what: format!("PixelData of {} x {} pixels x {} frames of {}-bit {}", s.columns, s.rows, s.frames, s.bits, s.photometric),
     };
+    // Bytes a sample: 1, or 2 and 4 for wide RGB (native and RLE only: colour_supported).
+    let width = (s.bits / 8).max(1) as usize;
     let ybr = s.photometric == "YBR_FULL";
     let mut rgb = match codec {
         Codec::Native | Codec::Deflate => {
@@ -72,16 +90,19 @@ pub(super) fn decode_rgb(s: &Slice, codec: Codec) -> Result<Vec<u8>, FormatError
                 }
                 return Ok(out);
             }
-            let expected = frame_pixels * 3;
+            let expected = frame_pixels * 3 * width;
             let data = bytes.get(..expected).filter(|_| bytes.len() <= expected + 1).ok_or_else(|| size_err(bytes.len(), expected))?;
             if s.planar == 1 {
                 // Each frame: its red plane, then green, then blue.
+                let plane = pixels * width;
                 let mut out = Vec::with_capacity(expected);
-                for f in data.chunks_exact(pixels * 3) {
-                    let (r, gb) = f.split_at(pixels);
-                    let (g, b) = gb.split_at(pixels);
-                    for i in 0..pixels {
-                        out.extend([r[i], g[i], b[i]]);
+                for f in data.chunks_exact(plane * 3) {
+                    let (r, gb) = f.split_at(plane);
+                    let (g, b) = gb.split_at(plane);
+                    for i in (0..plane).step_by(width) {
+                        out.extend_from_slice(&r[i..i + width]);
+                        out.extend_from_slice(&g[i..i + width]);
+                        out.extend_from_slice(&b[i..i + width]);
                     }
                 }
                 out
@@ -99,21 +120,26 @@ pub(super) fn decode_rgb(s: &Slice, codec: Codec) -> Result<Vec<u8>, FormatError
                 ));
             }
             let compressed: u64 = fragments.iter().map(|f| f.len() as u64).sum();
-            if (frame_pixels * 3) as u64 > compressed.saturating_mul(RLE_MAX_RATIO) {
+            let cell = 3 * width;
+            if (frame_pixels * cell) as u64 > compressed.saturating_mul(RLE_MAX_RATIO) {
                 return Err(FormatError::Compressed {
                     path: s.path.clone(),
                     msg: format!(
                         "{compressed} bytes of RLE fragments cannot hold the {} bytes of {frame_pixels} RGB pixels",
-                        frame_pixels * 3
+                        frame_pixels * cell
                     ),
                 });
             }
-            let mut out = Vec::with_capacity(frame_pixels * 3);
+            let mut out = Vec::with_capacity(frame_pixels * cell);
             for (k, f) in fragments.iter().enumerate() {
-                // One segment per sample (red, green, blue); rle_frame puts segment k in byte 2 - k.
-                let mut frame = rle_frame(f, pixels, 3).map_err(|e| header_err(&s.path, format!("frame {}: {e}", k + 1)))?;
-                frame.chunks_exact_mut(3).for_each(|p| p.reverse());
-                out.extend(frame);
+                // Segments red (most significant byte first), green, blue; rle_frame puts segment
+                // k in byte cell - 1 - k, so a cell holds blue, green, red, each little endian.
+                let frame = rle_frame(f, pixels, cell).map_err(|e| header_err(&s.path, format!("frame {}: {e}", k + 1)))?;
+                for p in frame.chunks_exact(cell) {
+                    for sample in p.chunks_exact(width).rev() {
+                        out.extend_from_slice(sample);
+                    }
+                }
             }
             out
         }
@@ -155,6 +181,9 @@ pub(super) fn decode_rgb(s: &Slice, codec: Codec) -> Result<Vec<u8>, FormatError
             return Ok(if left_ybr { out.chunks_exact(3).flat_map(|p| ybr_to_rgb([p[0], p[1], p[2]])).collect() } else { out });
         }
     };
+    if width > 1 {
+        rgb = rgb.chunks_exact(width).map(|v| narrow(v, s.bits_stored)).collect();
+    }
     if ybr {
         rgb.chunks_exact_mut(3).for_each(|p| {
             let c = ybr_to_rgb([p[0], p[1], p[2]]);

@@ -522,6 +522,7 @@ fn series_note(multi_frame: bool, first: &Slice, uid: &str, planes: usize) -> St
 /// Refuses a photometric interpretation this loader does not read, in one line naming it.
 fn check_photometric(s: &Slice, codec: Codec) -> Result<(), FormatError> {
     let pi = s.photometric.as_str();
+    let big_endian = s.transfer_syntax == "1.2.840.10008.1.2.2";
     match s.samples {
         1 if ["", "MONOCHROME1", "MONOCHROME2"].contains(&pi) => Ok(()),
         1 if pi == "PALETTE COLOR" => match &s.palette {
@@ -538,11 +539,15 @@ fn check_photometric(s: &Slice, codec: Codec) -> Result<(), FormatError> {
                 "PhotometricInterpretation {pi} is not supported; expected MONOCHROME1, MONOCHROME2 or PALETTE COLOR (or 3 samples of RGB or YBR)"
             ),
         )),
-        3 if s.bits != 8 => Err(header_err(
+        3 if s.bits != 8 && !colour_supported(pi, codec, s.bits, big_endian) => Err(header_err(
             &s.path,
-            format!("BitsAllocated {} with 3 samples per pixel ({pi}) is not supported; expected 8-bit colour", s.bits),
+            format!(
+                "BitsAllocated {} with 3 samples per pixel ({pi}, {}) is not supported; expected 8-bit colour, or 16 or 32-bit RGB uncompressed (little endian) or RLE",
+                s.bits,
+                syntax_name(&s.transfer_syntax)
+            ),
         )),
-        3 if colour_supported(pi, codec) => Ok(()),
+        3 if colour_supported(pi, codec, s.bits, big_endian) => Ok(()),
         3 => Err(header_err(
             &s.path,
             format!(

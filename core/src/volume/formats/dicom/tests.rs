@@ -664,10 +664,8 @@ fn rgb_and_ybr_open_as_rgba() {
 
 #[test]
 fn colour_forms_not_read_are_refused_in_one_line() {
+    // (Wide YBR colour: tests/dicom_forms.rs, beside the wide RGB that opens.)
     let l = LoadLimits::default();
-    let (_d, p) = alone("SC_rgb_rle_16bit.dcm");
-    let msg = err_names(load_scalar(&p, &l).unwrap(), "SC_rgb_rle_16bit.dcm");
-    assert!(msg.contains("BitsAllocated 16 with 3 samples per pixel (RGB) is not supported"), "{msg}");
     // 4 samples per pixel (ARGB, retired), and YBR_PARTIAL_420 in native data.
     let (_d, p) = alone("SC_rgb_small_odd.dcm");
     let mut b = std::fs::read(&p).unwrap();
