@@ -364,6 +364,14 @@ pub fn check(bytes: &[u8]) -> Result<Walked, String> {
         // Explicit VR little endian, and every compressed syntax (whose data set is).
         _ => Syntax { explicit: true, big_endian: false },
     };
+    if syntax.explicit && !syntax.big_endian && implicit_vr_at(bytes, walk.pos) {
+        // Some writers put an implicit VR data set under an explicit syntax; pydicom guesses
+        // so and reads on, but the parser reads it as its syntax says.
+        return Err(format!(
+            "its data set is in implicit VR, but its transfer syntax {} says explicit VR",
+            crate::text::one_line(&transfer_syntax)
+        ));
+    }
     walk.elements(syntax, bytes.len(), false, 0)?;
     if let Some(end) = walk.found.pixel_data_end.filter(|&e| e < bytes.len()) {
         // What follows the pixel data: sound elements, or bytes the loader drops.
@@ -375,6 +383,16 @@ pub fn check(bytes: &[u8]) -> Result<Walked, String> {
         }
     }
     Ok(walk.found)
+}
+
+/// Whether the element at `pos` (little endian) is written in implicit VR: where explicit VR
+/// has its two VR letters, it holds a length's low bytes instead (a first element that is not
+/// an item tag, whose "VR" is not two capital letters).
+fn implicit_vr_at(bytes: &[u8], pos: usize) -> bool {
+    match bytes.get(pos..pos + 6) {
+        Some(e) => e[..2] != [0xFE, 0xFF] && !e[4..6].iter().all(u8::is_ascii_uppercase),
+        None => false,
+    }
 }
 
 #[cfg(test)]
@@ -402,6 +420,32 @@ mod tests {
             pos += header + len;
         }
         None
+    }
+
+    /// The offset of the first element after the file meta group.
+    fn data_set_start(b: &[u8]) -> usize {
+        let mut pos = 132;
+        while b[pos..pos + 2] == [0x02, 0x00] {
+            let long = has_long_length(&b[pos + 4..pos + 6]);
+            pos += if long {
+                12 + u32::from_le_bytes(b[pos + 8..pos + 12].try_into().unwrap()) as usize
+            } else {
+                8 + u16::from_le_bytes([b[pos + 6], b[pos + 7]]) as usize
+            };
+        }
+        pos
+    }
+
+    #[test]
+    fn an_implicit_data_set_under_an_explicit_syntax_is_named() {
+        // The first element rewritten in implicit VR (its 4-byte length where VR and length were).
+        let mut b = data("2062");
+        let at = data_set_start(&b);
+        assert!(!has_long_length(&b[at + 4..at + 6]));
+        let len = u16::from_le_bytes([b[at + 6], b[at + 7]]) as u32;
+        b[at + 4..at + 8].copy_from_slice(&len.to_le_bytes());
+        let msg = check(&b).unwrap_err();
+        assert_eq!(msg, "its data set is in implicit VR, but its transfer syntax 1.2.840.10008.1.2.1 says explicit VR");
     }
 
     #[test]
