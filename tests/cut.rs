@@ -7,12 +7,12 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{render_gpu, scalar_volume};
+use common::{data, gpu, render_gpu, scalar_volume};
 use glam::Vec3;
 use volwb::cut::labels::LabelVolume;
 use volwb::cut::{ClipPlane, Crop, Labels};
 use volwb::metrics::psnr_rgb;
-use volwb::params::{Camera, Mode, RenderParams, Stage, Transfer};
+use volwb::params::{Camera, Classification, Mode, RenderParams, Skipping, Stage, Transfer};
 use volwb::reference;
 use volwb::volume::Volume;
 use volwb::volume::mips::MipChain;
@@ -146,4 +146,122 @@ fn mip_without_candidates_is_the_background_and_hidden_labels_are_skipped() {
         let bg = (base.background * 255.0).round();
         assert!(gpu.pixels().all(|p| (0..3).all(|c| p.0[c] as f32 == bg[c])), "{mode:?}: no candidate shows the background");
     }
+}
+
+/// headsq with its label volume (0 none; 1, 2 bone; 3 a ball; 12 a slab) and
+/// the bone TF of `tests/conformance/cut`.
+fn labelled_headsq() -> (Volume, RenderParams) {
+    use volwb::volume::load::load_file;
+    let mut volume = load_file(&data("scalar/headsq/quarter.nhdr")).unwrap();
+    let labels = load_file(&data("scalar/headsq_labels.nii.gz")).unwrap();
+    volume.labels = Some(Arc::new(LabelVolume::new(&labels, &volume).unwrap()));
+    let params = RenderParams {
+        stage: Stage::Composite,
+        steps: 128,
+        density: 40.0,
+        shadow_steps: 8,
+        camera: Camera { yaw_deg: 30.0, pitch_deg: 25.0, distance: 2.2, fov_y_deg: 60.0, ..Camera::default() },
+        transfer: Transfer {
+            range: Some([0.0, 3000.0]),
+            opacity: vec![[0.0, 0.0], [0.3, 0.0], [0.4, 0.3], [0.55, 0.05], [0.7, 0.8], [1.0, 0.95]],
+            color: vec![[0.0, 0.6, 0.2, 0.1], [0.35, 0.9, 0.5, 0.35], [0.6, 1.0, 0.95, 0.85], [1.0, 1.0, 1.0, 1.0]],
+            gradient_opacity: None,
+        },
+        ..RenderParams::default()
+    };
+    (volume, params)
+}
+
+/// Hidden labels empty the cells where only their samples can be seen, and a
+/// gradient-opacity curve of 0 below some g the cells flatter than that
+/// (issue 23): faithful stays bit-identical to naive with either, with both
+/// kinds of skipping, in each stage that composites, on one renderer whose
+/// label table and curve change between frames.
+#[test]
+fn label_and_gradient_skipping_on_headsq_stays_bit_identical() {
+    let (volume, base) = labelled_headsq();
+    let mips = MipChain::build(&volume);
+    let hidden = Labels { hidden: vec![1, 2, 3], ..Labels::default() };
+    let gradient = Some(vec![[0.0, 0.0], [0.04, 0.0], [0.08, 1.0]]);
+    let cases = [
+        ("labels 1, 2, 3 hidden", hidden.clone(), None),
+        ("labels 1, 2 hidden, only", Labels { only: true, hidden: vec![1, 2], ..Labels::default() }, None),
+        ("gradient 0 below g = 0.04", Labels::default(), gradient.clone()),
+        ("both", hidden, gradient),
+    ];
+    let mut gpu = gpu();
+    gpu.set_volume(&volume, &mips).expect("upload");
+    let shown = gpu.render(&base, W, H).expect("render");
+    for (name, labels, gradient_opacity) in cases {
+        for (stage, shading, classification) in [
+            (Stage::Composite, false, Classification::Post),
+            (Stage::Composite, true, Classification::Post),
+            (Stage::Average, false, Classification::Post),
+            (Stage::Shadows, false, Classification::Post),
+            (Stage::Composite, false, Classification::Preintegrated),
+        ] {
+            let params = RenderParams {
+                stage,
+                shading,
+                classification,
+                labels: labels.clone(),
+                transfer: Transfer { gradient_opacity: gradient_opacity.clone(), ..base.transfer.clone() },
+                ..base.clone()
+            };
+            let naive = gpu.render(&RenderParams { mode: Mode::Naive, ..params.clone() }, W, H).expect("render");
+            for skipping in [Skipping::Range, Skipping::Cells, Skipping::Both] {
+                let mut faithful = RenderParams { mode: Mode::Faithful, ..params.clone() };
+                faithful.accel.skipping = skipping;
+                let image = gpu.render(&faithful, W, H).expect("render");
+                assert!(
+                    image == naive,
+                    "{name}, {} shading {shading} {classification:?}, skipping {skipping:?}: faithful differs from naive ({:.1} dB)",
+                    stage.name(),
+                    psnr_rgb(&naive, &image)
+                );
+            }
+            if stage == Stage::Composite && !shading && classification == Classification::Post {
+                assert!(psnr_rgb(&naive, &shown) < 40.0, "{name}: the cut changes the picture");
+            }
+        }
+    }
+}
+
+/// The label-aware ranges empty cells on headsq that the label-blind test
+/// keeps: cells on a hidden bone's surface whose shown voxels sit within a
+/// voxel of dark texels only.
+#[test]
+fn label_aware_ranges_empty_more_of_headsq_than_hidden_labels_alone() {
+    use volwb::cut::labels::LabelTable;
+    use volwb::volume::prepared::{SkipData, SkipKind};
+    use volwb::volume::scalar_skip::{GradientLookup, TfLookup};
+    let (volume, params) = labelled_headsq();
+    let mips = MipChain::build(&volume);
+    let skip = SkipData::build(&volume, &mips);
+    let SkipKind::Scalar(ranges) = &skip.kind else { panic!("a scalar volume") };
+    let tf = &params.transfer;
+    let alpha: Vec<f32> = (0..1024).map(|i| tf.alpha_at(i as f32 / 1023.0)).collect();
+    let occupancy = ranges.occupancy(&TfLookup { alpha: &alpha, range: [0.0, 3000.0], storage_step: 0.05 });
+    let labels = volume.labels.as_deref().unwrap();
+    let label_ranges = labels.cells.value_ranges(
+        &labels.values,
+        &volume.scalar_data().unwrap().values,
+        labels.dims,
+        LabelVolume::CELL,
+        &ranges.macrocells.ranges,
+    );
+    let table = LabelTable::new(&Labels { hidden: vec![1, 2, 3], ..Labels::default() }, labels.max_label());
+    let count = |cells: &[bool]| cells.iter().zip(&occupancy.macrocells).filter(|(a, b)| **a && **b).count();
+    let blind = count(&labels.cells.visible(&table));
+    let aware = count(&labels.cells.occupancy(&occupancy.visible_ranges(&label_ranges), &table));
+    let all = count(&vec![true; occupancy.macrocells.len()]);
+    eprintln!("headsq, labels 1, 2, 3 hidden: {all} cells the TF shows, {blind} with a shown label, {aware} label-aware");
+    assert!(aware < blind && blind <= all, "{aware} {blind} {all}");
+    // The curve of the GPU test above, 0 below g = 0.04, empties cells too.
+    let curve = Transfer { gradient_opacity: Some(vec![[0.0, 0.0], [0.04, 0.0], [0.08, 1.0]]), ..tf.clone() };
+    let factor: Vec<f32> = (0..1024).map(|i| curve.gradient_factor_at(i as f32 / 1023.0)).collect();
+    let lookup = GradientLookup { factor: &factor, range: [0.0, 3000.0], storage_step: 0.05 };
+    let flat = count(&ranges.gradient_empty(&lookup).unwrap().iter().map(|e| !e).collect::<Vec<_>>());
+    eprintln!("headsq, gradient opacity 0 below g = 0.04: {flat} of {all} cells stay");
+    assert!(flat < all, "{flat} {all}");
 }

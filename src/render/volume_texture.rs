@@ -84,6 +84,12 @@ pub struct VolumeTexture {
     pub label_max: Option<u32>,
     /// The labels of each smallest macrocell (the label-aware skipping).
     pub label_cells: Option<CellLabels>,
+    /// Scalar volumes with labels: per entry of `label_cells`, the data
+    /// values a sample of that label in that cell can read
+    /// ([`CellLabels::value_ranges`]), from the values uploaded.
+    pub label_ranges: Option<Arc<Vec<[f32; 2]>>>,
+    /// CPU time [`Self::label_ranges`] took.
+    pub label_ranges_ms: Option<f64>,
     /// Out-of-core ([`super::slabs`]): level 0 and the labels a slab at a
     /// time; `texture` and `view` then hold levels 1 and on, and
     /// `level0_view` and `labels_view` the slab textures.
@@ -165,7 +171,14 @@ impl VolumeTexture {
             source: volume.source.clone(),
             data_range: volume.data_range(),
         };
-        Ok(Self::assemble(device, queue, held, skip, encoding, volume.labels.as_deref()))
+        let mut uploaded = Self::assemble(device, queue, held, skip, encoding, volume.labels.as_deref());
+        if let (Some(labels), Some(data)) = (volume.labels.as_deref(), volume.scalar_data()) {
+            let start = std::time::Instant::now();
+            let ranges = labels.cells.value_ranges(&labels.values, &data.values, labels.dims, LabelVolume::CELL, &uploaded.f_ranges.ranges);
+            uploaded.label_ranges = Some(Arc::new(ranges));
+            uploaded.label_ranges_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+        }
+        Ok(uploaded)
     }
 
     /// A volume too big for RAM ([`StreamedVolume`]) within `budget_mb` of
@@ -268,6 +281,8 @@ impl VolumeTexture {
             slabs: held.slabs,
             label_max: labels.map(|l| l.max_label()),
             label_cells: labels.map(|l| l.cells.clone()),
+            label_ranges: None,
+            label_ranges_ms: None,
         }
     }
 

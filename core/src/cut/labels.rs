@@ -74,6 +74,27 @@ impl CellLabels {
     pub fn visible(&self, table: &LabelTable) -> Vec<bool> {
         self.offsets.windows(2).map(|w| self.labels[w[0] as usize..w[1] as usize].iter().any(|&l| table.factor(l) > 0.0)).collect()
     }
+
+    /// Per cell: whether some label `l` in it has `k_l > 0` under `table`
+    /// and can be seen there, `seen` holding per entry of
+    /// [`CellLabels::labels`] whether the TF can give a sample of that label
+    /// in that cell a non-zero alpha (its range of
+    /// [`CellLabels::value_ranges`] meets the TF's opacity). A sample in a
+    /// cell takes `k_l A` with `l` its nearest texel's label, one of the
+    /// cell's: where each label is hidden or its samples transparent, every
+    /// sample adds exactly nothing. What a label-table edit rebuilds: one
+    /// pass over the entries.
+    pub fn occupancy(&self, seen: &[bool], table: &LabelTable) -> Vec<bool> {
+        use rayon::prelude::*;
+        assert_eq!(seen.len(), self.labels.len(), "one flag per entry");
+        self.offsets
+            .par_windows(2)
+            .map(|w| {
+                let entries = w[0] as usize..w[1] as usize;
+                self.labels[entries.clone()].iter().zip(&seen[entries]).any(|(&l, &s)| s && table.factor(l) > 0.0)
+            })
+            .collect()
+    }
 }
 
 /// Label `l`'s default colour (label 0 has none: black).
@@ -107,6 +128,51 @@ mod tests {
         assert_eq!(t.apply(0, DVec3::splat(0.3), 0.5), (DVec3::splat(0.3), 0.5));
         let only = LabelTable::new(&Labels { only: true, ..Labels::default() }, 0);
         assert_eq!(only.factor(0), 0.0);
+    }
+
+    /// The occupancy of a two-cell volume (cells of 4 along x) whose cell 0
+    /// holds a bright voxel of label 1 and dark ones of labels 1 and 0, with
+    /// label 1 hidden: `(label-blind, label-aware)` per cell.
+    fn two_cells(bright_x: u32) -> (Vec<bool>, Vec<bool>) {
+        use crate::transfer::Transfer;
+        use crate::volume::f_ranges::RangeGrid;
+        use crate::volume::macrocells::CELL_SIZES;
+        use crate::volume::mips::MipChain;
+        use crate::volume::scalar_skip::{ScalarRanges, TfLookup};
+        let dims = [8, 4, 4];
+        let n = 8 * 4 * 4;
+        // Label 1 at x <= 1, 0 beyond; the data 2000 at x = bright_x, 0 elsewhere.
+        let values = (0..n).map(|i| if i % 8 == bright_x { 2000.0 } else { 0.0 }).collect();
+        let labels = (0..n).map(|i| if i % 8 <= 1 { 1.0 } else { 0.0 }).collect();
+        let volume = Volume::scalar(dims, values, "ct");
+        let labels = LabelVolume::new(&Volume::scalar(dims, labels, "seg"), &volume).unwrap();
+        let mips = MipChain::build(&volume);
+        let ranges = ScalarRanges::build(&volume, &mips, &RangeGrid::build(mips.level(&volume, 0), CELL_SIZES[0]));
+        let tf = Transfer { range: Some([0.0, 2000.0]), opacity: vec![[0.0, 0.0], [0.2, 0.0], [1.0, 1.0]], ..Default::default() };
+        let alpha: Vec<f32> = (0..1024).map(|i| tf.alpha_at(i as f32 / 1023.0)).collect();
+        let occupancy = ranges.occupancy(&TfLookup { alpha: &alpha, range: [0.0, 2000.0], storage_step: 0.0 });
+        assert_eq!(occupancy.macrocells, vec![true, false], "the TF alone sees the bright voxel's cell");
+        let label_ranges = labels.cells.value_ranges(
+            &labels.values,
+            &volume.scalar_data().unwrap().values,
+            dims,
+            LabelVolume::CELL,
+            &ranges.macrocells.ranges,
+        );
+        let table = LabelTable::new(&Labels { hidden: vec![1], ..Labels::default() }, 1);
+        let and = |v: Vec<bool>| v.iter().zip(&occupancy.macrocells).map(|(a, b)| *a && *b).collect::<Vec<_>>();
+        (and(labels.cells.visible(&table)), and(labels.cells.occupancy(&occupancy.visible_ranges(&label_ranges), &table)))
+    }
+
+    #[test]
+    fn a_hidden_bright_voxel_empties_its_cell_unless_a_shown_one_reads_it() {
+        // x = 0 bright and hidden, x = 1 dark and hidden, x = 2, 3 dark and
+        // shown: no sample of label 0 reads the bright texel.
+        assert_eq!(two_cells(0), (vec![true, false], vec![false, false]));
+        // x = 1 bright and hidden beside x = 2 shown: a sample at x = 2.1
+        // (voxel units) has its nearest texel 2, of label 0, and reads
+        // texel 1 with weight 0.4, so the cell stays.
+        assert_eq!(two_cells(1), (vec![true, false], vec![true, false]));
     }
 
     #[test]

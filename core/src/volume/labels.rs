@@ -94,6 +94,103 @@ impl CellLabels {
     }
 }
 
+impl CellLabels {
+    /// Per entry of [`CellLabels::labels`] (cell `c`, label `l`): `[min, max]`
+    /// of the data values that a primary sample inside cell `c` whose nearest
+    /// texel holds `l` can read, from the label volume's `label_values` and the
+    /// volume's level-0 `data` (both `dims`, x fastest); cells of `cell` voxels
+    /// a side (the ones [`CellLabels::build`] made).
+    ///
+    /// Such a sample at voxel coordinate `x` (texel centres at `i + 0.5`) has
+    /// its nearest texel `i = floor(x)` inside the cell, and its trilinear
+    /// read takes texels `i - 1, i` (for `x < i + 0.5`) or `i, i + 1` per axis,
+    /// clamped to the volume as clamp-to-edge reads: a convex combination of
+    /// the 3^3 texels around `i`. So the range is that of the texels within one
+    /// voxel (per axis, clamped) of the cell's voxels of label `l`, and a
+    /// sample of label `l` in the cell lies in it.
+    ///
+    /// `cell_ranges` are the ranges of the cells dilated by one voxel
+    /// ([`crate::volume::f_ranges::RangeGrid`] of level 0 at `cell`): the
+    /// range of a cell that holds one label, worked out per voxel only in
+    /// the cells with more.
+    pub fn value_ranges(&self, label_values: &[u32], data: &[f32], dims: [u32; 3], cell: u32, cell_ranges: &[[f32; 2]]) -> Vec<[f32; 2]> {
+        use rayon::prelude::*;
+        assert_eq!(self.dims, dims.map(|n| n.div_ceil(cell)), "cells of {cell} voxels of a {dims:?} volume");
+        assert_eq!(cell_ranges.len() + 1, self.offsets.len(), "one range per cell");
+        let [gx, gy, gz] = self.dims;
+        let [nx, ny, _] = dims.map(|n| n as usize);
+        const EMPTY: [f32; 2] = [f32::INFINITY, f32::NEG_INFINITY];
+        let join = |a: [f32; 2], b: [f32; 2]| [a[0].min(b[0]), a[1].max(b[1])];
+        let side = cell as usize;
+        let layers: Vec<Vec<[f32; 2]>> = (0..gz)
+            .into_par_iter()
+            .map(|cz| {
+                let first = (gx * gy * cz) as usize;
+                let base = self.offsets[first] as usize;
+                let mut out = vec![EMPTY; self.offsets[first + (gx * gy) as usize] as usize - base];
+                // Per voxel of a cell: the range of its 3^3 texels, reduced
+                // separably over x, then y, then z in the cell's dilated box.
+                let dilated = side + 2;
+                let mut along_x = vec![EMPTY; side * dilated * dilated];
+                let mut along_y = vec![EMPTY; side * side * dilated];
+                for cy in 0..gy {
+                    for cx in 0..gx {
+                        let i = (cx + gx * (cy + gy * cz)) as usize;
+                        let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+                        if hi - lo == 1 {
+                            out[lo - base] = cell_ranges[i];
+                            continue;
+                        }
+                        let c = [cx, cy, cz];
+                        // The cell's voxels [v0, v1) and the texels they reach [d0, d1).
+                        let v0 = c.map(|c| (c * cell) as usize);
+                        let v1: [usize; 3] = std::array::from_fn(|a| ((c[a] + 1) * cell).min(dims[a]) as usize);
+                        let d0 = v0.map(|v| v.saturating_sub(1));
+                        let d1: [usize; 3] = std::array::from_fn(|a| (v1[a] + 1).min(dims[a] as usize));
+                        let reach = |a: usize, v: usize| v.saturating_sub(1).max(d0[a])..(v + 2).min(d1[a]);
+                        let [sx, sy, sz] = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
+                        let [ey, ez] = [d1[1] - d0[1], d1[2] - d0[2]];
+                        for z in 0..ez {
+                            for y in 0..ey {
+                                let row = nx * ((d0[1] + y) + ny * (d0[2] + z));
+                                for x in 0..sx {
+                                    let span = reach(0, v0[0] + x);
+                                    let r = data[row + span.start..row + span.end].iter().fold(EMPTY, |a, &v| join(a, [v, v]));
+                                    along_x[x + side * (y + dilated * z)] = r;
+                                }
+                            }
+                        }
+                        for z in 0..ez {
+                            for y in 0..sy {
+                                for x in 0..sx {
+                                    let r =
+                                        reach(1, v0[1] + y).fold(EMPTY, |r, yy| join(r, along_x[x + side * ((yy - d0[1]) + dilated * z)]));
+                                    along_y[x + side * (y + side * z)] = r;
+                                }
+                            }
+                        }
+                        let found = &self.labels[lo..hi];
+                        let ranges = &mut out[lo - base..hi - base];
+                        for z in 0..sz {
+                            for y in 0..sy {
+                                let row = nx * ((v0[1] + y) + ny * (v0[2] + z));
+                                for x in 0..sx {
+                                    let l = label_values[row + v0[0] + x];
+                                    let k = found.iter().position(|&f| f == l).expect("the cell lists every label in it");
+                                    ranges[k] =
+                                        reach(2, v0[2] + z).fold(ranges[k], |r, zz| join(r, along_y[x + side * (y + side * (zz - d0[2]))]));
+                                }
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        layers.concat()
+    }
+}
+
 impl LabelVolume {
     /// The labels of `labels` for `volume`: the same dims, whole numbers >= 0.
     /// Reads `spec` with the volume loaders and matches it to `volume` ([`Self::new`]).
@@ -155,5 +252,101 @@ impl LabelVolume {
         });
         let [nx, ny, _] = self.dims.map(|n| n as usize);
         self.values[i[0] + nx * (i[1] + ny * i[2])]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+    use crate::volume::mips::level0;
+    use crate::volume::sampling::sample_value;
+
+    fn noise(i: u32, m: u32) -> u32 {
+        (i.wrapping_mul(2654435761) >> 13) % m
+    }
+
+    /// A volume of noise with blobs of labels, its label volume and the cells' ranges.
+    fn labelled(dims: [u32; 3]) -> (Volume, LabelVolume, Vec<[f32; 2]>) {
+        let n = dims.iter().product::<u32>();
+        let volume = Volume::scalar(dims, (0..n).map(|i| noise(i, 1000) as f32 - 200.0).collect(), "noise");
+        // Blobs of 4^3 voxels, two to a cell along x: some cells hold one label.
+        let blob = |i: u32| {
+            let (x, y, z) = ((i % dims[0] + 2) / 4, i / dims[0] % dims[1] / 4, i / (dims[0] * dims[1]) / 4);
+            noise(x + 97 * y + 9973 * z, 5) as usize
+        };
+        let labels = (0..n).map(|i| [0, 0, 1, 2, 7][blob(i)] as f32).collect();
+        let labels = LabelVolume::new(&Volume::scalar(dims, labels, "seg"), &volume).unwrap();
+        let cells = crate::volume::f_ranges::RangeGrid::build(level0(&volume), LabelVolume::CELL);
+        let ranges =
+            labels.cells.value_ranges(&labels.values, &volume.scalar_data().unwrap().values, dims, LabelVolume::CELL, &cells.ranges);
+        (volume, labels, ranges)
+    }
+
+    #[test]
+    fn label_ranges_are_those_of_each_labels_texels_and_their_neighbours() {
+        let dims = [13, 9, 10];
+        let (volume, labels, ranges) = labelled(dims);
+        let values = &volume.scalar_data().unwrap().values;
+        let cell = LabelVolume::CELL;
+        let cells = &labels.cells;
+        assert_eq!(ranges.len(), cells.labels.len());
+        let index = |x: u32, y: u32, z: u32| (x + dims[0] * (y + dims[1] * z)) as usize;
+        for cz in 0..cells.dims[2] {
+            for cy in 0..cells.dims[1] {
+                for cx in 0..cells.dims[0] {
+                    let i = (cx + cells.dims[0] * (cy + cells.dims[1] * cz)) as usize;
+                    for e in cells.offsets[i] as usize..cells.offsets[i + 1] as usize {
+                        let mut expected = [f32::INFINITY, f32::NEG_INFINITY];
+                        let c = [cx, cy, cz];
+                        let span = |a: usize| c[a] * cell..((c[a] + 1) * cell).min(dims[a]);
+                        let near = |a: usize, v: u32| v.saturating_sub(1)..=(v + 1).min(dims[a] - 1);
+                        for z in span(2) {
+                            for y in span(1) {
+                                for x in span(0) {
+                                    if labels.values[index(x, y, z)] != cells.labels[e] {
+                                        continue;
+                                    }
+                                    for zz in near(2, z) {
+                                        for yy in near(1, y) {
+                                            for xx in near(0, x) {
+                                                let v = values[index(xx, yy, zz)];
+                                                expected = [expected[0].min(v), expected[1].max(v)];
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        assert_eq!(ranges[e], expected, "cell {c:?} label {}", cells.labels[e]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Every trilinear sample lies in the range of its cell and its nearest
+    /// texel's label: what makes the label-aware occupancy lossless.
+    #[test]
+    fn every_sample_lies_in_its_cells_range_for_its_label() {
+        let dims = [17, 11, 14];
+        let (volume, labels, ranges) = labelled(dims);
+        let level = level0(&volume);
+        let cells = &labels.cells;
+        let n = DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
+        for k in 0..40_000 {
+            let t = k as f64 / 40_000.0;
+            // Some points outside [0, 1] too: sample and label both clamp.
+            let uvw = DVec3::new((t * 7.13).fract(), (t * 3.71).fract(), (t * 5.37).fract()) * 1.02 - 0.01;
+            let v = sample_value(level, uvw) as f32;
+            let l = labels.at(uvw);
+            let c: [u32; 3] = std::array::from_fn(|a| ((uvw[a] * n[a]).floor().clamp(0.0, n[a] - 1.0) as u32) / LabelVolume::CELL);
+            let i = (c[0] + cells.dims[0] * (c[1] + cells.dims[1] * c[2])) as usize;
+            let e =
+                (cells.offsets[i] as usize..cells.offsets[i + 1] as usize).find(|&e| cells.labels[e] == l).expect("the label is listed");
+            let [lo, hi] = ranges[e];
+            assert!(v >= lo - 1e-3 && v <= hi + 1e-3, "{uvw:?} label {l}: {v} outside [{lo}, {hi}]");
+        }
     }
 }

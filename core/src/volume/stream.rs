@@ -191,7 +191,7 @@ impl StreamedVolume {
             reach.push(CellRanges { dims: reach_dims, ranges: ranges.into() });
         }
         let macrocells = CellRanges { dims: first.dims, ranges: first.ranges.clone() };
-        let ranges = ScalarRanges { level0_dims: dims, macrocells, reach, reach_cell_world };
+        let ranges = ScalarRanges { level0_dims: dims, macrocells, reach, reach_cell_world, gradient_max: None };
         let skip =
             SkipData { kind: SkipKind::Scalar(ranges), f_ranges: RangeGrid::chain(first), build_ms: start.elapsed().as_secs_f64() * 1e3 };
         Ok(Self {

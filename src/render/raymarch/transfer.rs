@@ -5,10 +5,10 @@ use super::super::gpu_data;
 use super::super::volume_texture::{MacrocellTexture, VolumeSkip, VolumeTexture, cell_index, upload_words};
 use crate::cut::Labels;
 use crate::cut::labels::LabelTable;
-use crate::params::{RenderParams, Transfer};
+use crate::params::{Classification, RenderParams, Transfer};
 use crate::volume::light_reach::ReachOccupancy;
 use crate::volume::macrocells::CELL_SIZES;
-use crate::volume::scalar_skip::{TfLookup, TfOccupancy};
+use crate::volume::scalar_skip::{GradientLookup, TfLookup, TfOccupancy};
 
 /// What a TF table and grids were built from.
 #[derive(Clone, PartialEq)]
@@ -33,9 +33,19 @@ pub(super) struct TransferState {
     pub(super) view: wgpu::TextureView,
     /// Scalar volumes: this TF's occupancy of the volume's cells.
     occupancy: Option<TfOccupancy>,
-    /// Scalar volumes with labels: the TF's occupancy less the cells whose
-    /// labels are all hidden (SPEC §8), which the macrocell grids follow.
+    /// Scalar volumes with labels or gradient opacity, post-classified: the
+    /// TF's occupancy less the cells where every label is hidden or its
+    /// samples transparent, and those where the gradient-opacity factor is
+    /// 0 (SPEC §8), which the macrocell grids follow ([`cut_occupancy`]).
     cut_occupancy: Option<TfOccupancy>,
+    /// Per entry of the volume's label cells: whether this TF can show a
+    /// sample of that label in that cell (its label-aware value range).
+    label_seen: Option<Vec<bool>>,
+    /// Per smallest macrocell: whether this TF's gradient-opacity factor is
+    /// 0 across it (`None` without the curve).
+    gradient_empty: Option<Vec<bool>>,
+    /// The classification the cut occupancy was made for.
+    classification: Option<Classification>,
     /// Scalar volumes: level 0's macrocell grids for this TF, per size in
     /// [`CELL_SIZES`], each made when first bound.
     pub(super) macrocell_grids: [Option<MacrocellTexture>; CELL_SIZES.len()],
@@ -137,6 +147,41 @@ struct LabelKey {
     label_max: u32,
 }
 
+/// The primary rays' occupancy of the smallest macrocells under SPEC §8's
+/// factors, `None` where it is the TF's: a cell stays occupied when some
+/// label in it with `k_l > 0` has samples the TF can show (`seen`, per entry
+/// of the cell labels; without it, some label with `k_l > 0`) and the
+/// gradient-opacity factor is not 0 across it. Post-classified only: a
+/// pre-integrated segment is leapt over when both its ends lie in one box of
+/// empty cells (skipping.wgsl's `next_segment`), which holds for cells the TF
+/// leaves empty, whose value ranges join, but not where one end lies in a
+/// cell emptied by a factor at the segment's middle only.
+fn cut_occupancy(
+    tf: &TfOccupancy,
+    classification: Classification,
+    labels: Option<(&LabelTable, &crate::cut::labels::CellLabels)>,
+    seen: Option<&[bool]>,
+    gradient_empty: Option<&[bool]>,
+) -> Option<TfOccupancy> {
+    if classification != Classification::Post || (labels.is_none() && gradient_empty.is_none()) {
+        return None;
+    }
+    let mut occupancy = tf.clone();
+    if let Some((table, cells)) = labels {
+        let visible = match seen {
+            Some(seen) => cells.occupancy(seen, table),
+            None => cells.visible(table),
+        };
+        for (occupied, visible) in occupancy.macrocells.iter_mut().zip(visible) {
+            *occupied &= visible;
+        }
+    }
+    for (occupied, &empty) in occupancy.macrocells.iter_mut().zip(gradient_empty.unwrap_or(&[])) {
+        *occupied &= !empty;
+    }
+    Some(occupancy)
+}
+
 impl TransferState {
     pub(super) fn placeholder(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
         let view = create_table(device, queue, &[[0.0; 4]], 1);
@@ -147,6 +192,9 @@ impl TransferState {
             view,
             occupancy: None,
             cut_occupancy: None,
+            label_seen: None,
+            gradient_empty: None,
+            classification: None,
             macrocell_grids: Default::default(),
             shadow_grids: Vec::new(),
             build_ms: 0.0,
@@ -183,7 +231,9 @@ impl TransferState {
             let range_bits = r.map(f32::to_bits);
             self.key.as_ref().is_none_or(|k| k.range != range_bits || k.transfer != params.transfer)
         });
-        if tf_changed || labels_changed {
+        let classification_changed = self.classification != Some(params.classification);
+        if tf_changed || labels_changed || classification_changed {
+            self.classification = Some(params.classification);
             if tf_changed {
                 let range = range.expect("a scalar volume's TF changed");
                 self.key = Some(TransferKey { transfer: params.transfer.clone(), range: range.map(f32::to_bits) });
@@ -195,21 +245,24 @@ impl TransferState {
             let (texels, rows) = classification_table(transfer, label_table.as_ref(), gpu_data::TF_TABLE_SIZE);
             if let (true, Some((ranges, encoding)), Some(range)) = (tf_changed, scalar, range) {
                 let alpha = occupancy_alpha(&texels, gpu_data::TF_TABLE_SIZE as usize);
-                self.occupancy = Some(ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step: encoding.storage_step() }));
+                let storage_step = encoding.storage_step();
+                let occupancy = ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step });
+                self.label_seen = volume.label_ranges.as_ref().map(|r| occupancy.visible_ranges(r));
+                self.gradient_empty = params.transfer.gradient_opacity.as_ref().and_then(|_| {
+                    let n = gpu_data::TF_TABLE_SIZE as usize;
+                    let factor: Vec<f32> = texels[n..2 * n].iter().map(|t| t[3]).collect();
+                    ranges.gradient_empty(&GradientLookup { factor: &factor, range, storage_step })
+                });
+                self.occupancy = Some(occupancy);
                 self.shadow_grids = vec![None; ranges.reach.len()];
             }
-            self.view = create_table(device, queue, &texels, rows);
-            // Cells whose labels are all hidden are empty: the primary rays skip them.
-            self.cut_occupancy = match (&self.occupancy, &label_table, &volume.label_cells) {
-                (Some(tf), Some(table), Some(cells)) => {
-                    let mut occupancy = tf.clone();
-                    for (occupied, visible) in occupancy.macrocells.iter_mut().zip(cells.visible(table)) {
-                        *occupied &= visible;
-                    }
-                    Some(occupancy)
-                }
-                _ => None,
-            };
+            if tf_changed || labels_changed {
+                self.view = create_table(device, queue, &texels, rows);
+            }
+            self.cut_occupancy = self.occupancy.as_ref().and_then(|tf| {
+                let labels = label_table.as_ref().zip(volume.label_cells.as_ref());
+                cut_occupancy(tf, params.classification, labels, self.label_seen.as_deref(), self.gradient_empty.as_deref())
+            });
             self.macrocell_grids = Default::default();
             if labels_changed {
                 // The light volume's shadow samples read the label factors.
