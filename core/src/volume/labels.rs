@@ -297,7 +297,8 @@ mod tests {
             for cy in 0..cells.dims[1] {
                 for cx in 0..cells.dims[0] {
                     let i = (cx + cells.dims[0] * (cy + cells.dims[1] * cz)) as usize;
-                    for e in cells.offsets[i] as usize..cells.offsets[i + 1] as usize {
+                    let entries = cells.offsets[i] as usize..cells.offsets[i + 1] as usize;
+                    for (&label, &range) in cells.labels[entries.clone()].iter().zip(&ranges[entries]) {
                         let mut expected = [f32::INFINITY, f32::NEG_INFINITY];
                         let c = [cx, cy, cz];
                         let span = |a: usize| c[a] * cell..((c[a] + 1) * cell).min(dims[a]);
@@ -305,7 +306,7 @@ mod tests {
                         for z in span(2) {
                             for y in span(1) {
                                 for x in span(0) {
-                                    if labels.values[index(x, y, z)] != cells.labels[e] {
+                                    if labels.values[index(x, y, z)] != label {
                                         continue;
                                     }
                                     for zz in near(2, z) {
@@ -319,7 +320,7 @@ mod tests {
                                 }
                             }
                         }
-                        assert_eq!(ranges[e], expected, "cell {c:?} label {}", cells.labels[e]);
+                        assert_eq!(range, expected, "cell {c:?} label {label}");
                     }
                 }
             }

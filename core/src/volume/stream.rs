@@ -329,7 +329,9 @@ mod tests {
                     assert_eq!(level.as_ref().values(), want.values(), "{dims:?} level {} run {run_bytes}", COARSE_BASE + k as u32);
                 }
                 assert_eq!(streamed.skip.f_ranges, whole.skip.f_ranges, "{dims:?} run {run_bytes}");
-                assert_eq!(scalar_ranges(&streamed.skip), scalar_ranges(&whole.skip), "{dims:?} run {run_bytes}");
+                // A streamed volume builds no gradient maxima (no cells are gradient-empty).
+                let whole_ranges = ScalarRanges { gradient_max: None, ..scalar_ranges(&whole.skip).clone() };
+                assert_eq!(scalar_ranges(&streamed.skip), &whole_ranges, "{dims:?} run {run_bytes}");
             }
         }
     }
