@@ -261,7 +261,7 @@ fn label_aware_ranges_empty_more_of_headsq_than_hidden_labels_alone() {
     let curve = Transfer { gradient_opacity: Some(vec![[0.0, 0.0], [0.04, 0.0], [0.08, 1.0]]), ..tf.clone() };
     let factor: Vec<f32> = (0..1024).map(|i| curve.gradient_factor_at(i as f32 / 1023.0)).collect();
     let lookup = GradientLookup { factor: &factor, range: [0.0, 3000.0], storage_step: 0.05 };
-    let flat = count(&ranges.gradient_empty(&lookup).unwrap().iter().map(|e| !e).collect::<Vec<_>>());
+    let flat = count(&ranges.gradient_empty(&lookup).iter().map(|e| !e).collect::<Vec<_>>());
     eprintln!("headsq, gradient opacity 0 below g = 0.04: {flat} of {all} cells stay");
     assert!(flat < all, "{flat} {all}");
 }

@@ -48,10 +48,6 @@ pub struct ScalarRanges {
     pub reach: Vec<CellRanges>,
     /// World size of a light-reach cell.
     pub reach_cell_world: glam::Vec3,
-    /// Per macrocell of [`Self::macrocells`]: the largest `|D|` (data units,
-    /// SPEC §8's half differences) of the texels its samples read
-    /// ([`gradient_maxima`]); `None` where it was not built (streamed volumes).
-    pub gradient_max: Option<std::sync::Arc<Vec<f32>>>,
 }
 
 /// How the gradient-opacity curve is looked up on the GPU (row 1 of the
@@ -203,43 +199,56 @@ impl ScalarRanges {
                 }
             })
             .collect();
-        let gradient_max = Some(gradient_maxima(mips.level(volume, 0), macrocells.dims).into());
-        Self { level0_dims: volume.dims, macrocells, reach, reach_cell_world, gradient_max }
+        Self { level0_dims: volume.dims, macrocells, reach, reach_cell_world }
     }
 
     /// Per macrocell of [`Self::macrocells`]: whether the gradient-opacity
-    /// factor is 0 for every primary sample in it (`None` without
-    /// [`Self::gradient_max`]). A sample's half-difference vector is the
-    /// trilinear (convex) blend of its texels' own (SPEC §8; at the faces,
-    /// clamp-to-edge makes the apron's vectors those of the face texels with
-    /// the outward component 0, no longer), so its length is at most the
-    /// cell's largest, and `g <= g_max`: the cell is empty when the curve,
-    /// read linearly between entries as the shader does, is 0 on
-    /// `[0, g_max]`. The margin covers the stored values' quantisation, the
-    /// half floats of the GPU's half differences and the sampler's weights.
-    pub fn gradient_empty(&self, lookup: &GradientLookup<'_>) -> Option<Vec<bool>> {
-        let maxima = self.gradient_max.as_ref()?;
-        let next = next_nonzero(lookup.factor);
-        let first_visible = next[0] as usize;
+    /// factor is 0 for every primary sample in it. A sample's half-difference
+    /// vector is the trilinear (convex) blend of its texels' own (SPEC §8;
+    /// clamp-to-edge at the faces), so each component is at most half the
+    /// spread of the values within two voxels of the cell, which the value
+    /// ranges of the cell and its 26 neighbours cover (a macrocell is at
+    /// least 4 voxels a side, and each range already reaches one voxel out):
+    /// `|D| <= sqrt(3) (hi - lo) / 2` and `g <= g_max`. The cell is empty when
+    /// the curve, read linearly between entries as the shader does, is 0 on
+    /// `[0, g_max]`. The bound needs no pass over the data (only the ranges
+    /// every scalar volume has, streamed ones too) and is tight where the
+    /// curve cuts: in flat regions. The margin covers the stored values'
+    /// quantisation, the half floats of the GPU's half differences and the
+    /// sampler's weights.
+    pub fn gradient_empty(&self, lookup: &GradientLookup<'_>) -> Vec<bool> {
+        let cells = &self.macrocells;
+        let count = cells.ranges.len();
+        let first_visible = next_nonzero(lookup.factor)[0] as usize;
         if first_visible == 0 {
-            return Some(vec![false; maxima.len()]);
+            return vec![false; count];
         }
         let last = (lookup.factor.len() - 1) as f64;
         let span = (lookup.range[1] as f64 - lookup.range[0] as f64).abs();
         let margin = 4.0 * lookup.storage_step + 1e-6 * span;
-        Some(
-            maxima
-                .par_iter()
-                .map(|&d| {
-                    let g = ((d as f64 * (1.0 + 1e-3) + margin) / span).min(1.0);
-                    // Entries up to the one past ceil(g last) are read (one
-                    // more for rounding): all of them 0.
-                    let position = g * last;
-                    let end = (position as usize + usize::from((position as usize as f64) < position) + 1).min(last as usize);
-                    end < first_visible
-                })
-                .collect(),
-        )
+        let [gx, gy, gz] = cells.dims.map(|n| n as i64);
+        (0..count)
+            .into_par_iter()
+            .map(|i| {
+                let c = [i as i64 % gx, (i as i64 / gx) % gy, i as i64 / (gx * gy)];
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                for z in (c[2] - 1).max(0)..=(c[2] + 1).min(gz - 1) {
+                    for y in (c[1] - 1).max(0)..=(c[1] + 1).min(gy - 1) {
+                        for x in (c[0] - 1).max(0)..=(c[0] + 1).min(gx - 1) {
+                            let [a, b] = cells.ranges[(x + gx * (y + gy * z)) as usize];
+                            (lo, hi) = (lo.min(a), hi.max(b));
+                        }
+                    }
+                }
+                let d = 0.5 * 3f64.sqrt() * (hi as f64 - lo as f64);
+                let g = ((d * (1.0 + 1e-3) + margin) / span).min(1.0);
+                // Entries up to the one past ceil(g last) are read (one more
+                // for rounding): all of them 0.
+                let position = g * last;
+                let end = (position as usize + usize::from((position as usize as f64) < position) + 1).min(last as usize);
+                end < first_visible
+            })
+            .collect()
     }
 
     /// What a TF edit rebuilds: the occupancy of level 0's smallest macrocells.
@@ -260,58 +269,6 @@ impl ScalarRanges {
         let shadow = (0..self.reach.len()).map(|level| occupancy.shadow(self, level)).collect();
         SkipGrids { macrocells, shadow, build_ms: start.elapsed().as_secs_f64() * 1e3 }
     }
-}
-
-/// Per macrocell of [`CELL_SIZES`]`[0]` voxels (`dims` of them): the largest
-/// `|D|` (data units) over the texels of the cell dilated by one voxel, the
-/// texels its trilinear samples read, with `D_x = (v[x + 1] - v[x - 1]) / 2`
-/// per axis, indices clamped to the volume (SPEC §8's half differences at a
-/// texel centre).
-pub fn gradient_maxima(level: LevelRef<'_>, dims: [u32; 3]) -> Vec<f32> {
-    let values = level.values();
-    let [nx, ny, nz] = level.dims.map(|n| n as usize);
-    let span = MacrocellGrid::dilated_span(CELL_SIZES[0], level.dims);
-    let [gx, gy, _] = dims.map(|n| n as usize);
-    let x_spans: Vec<(usize, usize)> = (0..gx as u32).map(|c| span(0, c)).map(|(a, b)| (a as usize, b as usize)).collect();
-    let y_spans: Vec<(usize, usize)> = (0..gy as u32).map(|c| span(1, c)).map(|(a, b)| (a as usize, b as usize)).collect();
-    let mut out = vec![0f32; gx * gy * dims[2] as usize];
-    // Per layer of cells (in parallel), row by row: each texel's squared
-    // length (4 |D|^2, in f32), reduced over each cell's x span, merged over
-    // the layer's planes, then over each cell's y span.
-    out.par_chunks_mut(gx * gy).enumerate().for_each(|(cz, layer)| {
-        let (z0, z1) = span(2, cz as u32);
-        let mut rows = vec![0f32; gx * ny];
-        let mut row = vec![0f32; nx];
-        for z in z0 as usize..=z1 as usize {
-            let (below, above) = (nx * ny * z.saturating_sub(1), nx * ny * (z + 1).min(nz - 1));
-            for y in 0..ny {
-                let at = nx * (y + ny * z);
-                let (front, back) = (nx * y.saturating_sub(1), nx * (y + 1).min(ny - 1));
-                let plane = nx * ny * z;
-                for (x, r) in row.iter_mut().enumerate() {
-                    let dx = values[at + (x + 1).min(nx - 1)] - values[at + x.saturating_sub(1)];
-                    let dy = values[plane + back + x] - values[plane + front + x];
-                    let dz = values[above + nx * y + x] - values[below + nx * y + x];
-                    *r = dx * dx + dy * dy + dz * dz;
-                }
-                for (m, &(x0, x1)) in rows[gx * y..gx * (y + 1)].iter_mut().zip(&x_spans) {
-                    *m = row[x0..=x1].iter().fold(*m, |a, &b| a.max(b));
-                }
-            }
-        }
-        for (cy, &(y0, y1)) in y_spans.iter().enumerate() {
-            let cells = &mut layer[cy * gx..(cy + 1) * gx];
-            for y in y0..=y1 {
-                for (c, &r) in cells.iter_mut().zip(&rows[gx * y..gx * (y + 1)]) {
-                    *c = c.max(r);
-                }
-            }
-            for c in cells {
-                *c = 0.5 * c.sqrt();
-            }
-        }
-    });
-    out
 }
 
 /// `[min, max]` of the data values of each cell's texel box (see [`cell_ranges`]).
@@ -401,11 +358,11 @@ mod tests {
             ..Default::default()
         };
         let factor: Vec<f32> = (0..256).map(|i| tf.gradient_factor_at(i as f32 / 255.0)).collect();
-        let empty = ranges.gradient_empty(&GradientLookup { factor: &factor, range: [0.0, 1000.0], storage_step: 0.02 }).unwrap();
+        let empty = ranges.gradient_empty(&GradientLookup { factor: &factor, range: [0.0, 1000.0], storage_step: 0.02 });
         let cells = ranges.macrocells.dims;
         let at = |c: [u32; 3]| empty[(c[0] + cells[0] * (c[1] + cells[1] * c[2])) as usize];
-        // The flat and ramp cells away from the step are empty, the step's are not.
-        assert!(at([0, 2, 2]) && at([4, 2, 2]) && !at([5, 2, 2]) && !at([6, 2, 2]), "{empty:?}");
+        // The flat and ramp cells more than a cell from the step are empty, the step's are not.
+        assert!(at([0, 2, 2]) && at([3, 2, 2]) && !at([4, 2, 2]) && !at([5, 2, 2]) && !at([6, 2, 2]), "{empty:?}");
         let level = mips.level(&volume, 0);
         let n = glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
         for k in 0..20_000 {
@@ -423,12 +380,6 @@ mod tests {
                 assert_eq!(tf.gradient_factor_at(g), 0.0, "g {g} in the empty cell {c:?}");
             }
         }
-        // Without the maxima (a streamed volume) no cell is emptied.
-        assert!(
-            ScalarRanges { gradient_max: None, ..ranges }
-                .gradient_empty(&GradientLookup { factor: &factor, range: [0.0, 1000.0], storage_step: 0.0 })
-                .is_none()
-        );
     }
 
     #[test]

@@ -191,7 +191,7 @@ impl StreamedVolume {
             reach.push(CellRanges { dims: reach_dims, ranges: ranges.into() });
         }
         let macrocells = CellRanges { dims: first.dims, ranges: first.ranges.clone() };
-        let ranges = ScalarRanges { level0_dims: dims, macrocells, reach, reach_cell_world, gradient_max: None };
+        let ranges = ScalarRanges { level0_dims: dims, macrocells, reach, reach_cell_world };
         let skip =
             SkipData { kind: SkipKind::Scalar(ranges), f_ranges: RangeGrid::chain(first), build_ms: start.elapsed().as_secs_f64() * 1e3 };
         Ok(Self {
@@ -329,9 +329,7 @@ mod tests {
                     assert_eq!(level.as_ref().values(), want.values(), "{dims:?} level {} run {run_bytes}", COARSE_BASE + k as u32);
                 }
                 assert_eq!(streamed.skip.f_ranges, whole.skip.f_ranges, "{dims:?} run {run_bytes}");
-                // A streamed volume builds no gradient maxima (no cells are gradient-empty).
-                let whole_ranges = ScalarRanges { gradient_max: None, ..scalar_ranges(&whole.skip).clone() };
-                assert_eq!(scalar_ranges(&streamed.skip), &whole_ranges, "{dims:?} run {run_bytes}");
+                assert_eq!(scalar_ranges(&streamed.skip), scalar_ranges(&whole.skip), "{dims:?} run {run_bytes}");
             }
         }
     }

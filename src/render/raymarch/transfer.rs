@@ -248,7 +248,7 @@ impl TransferState {
                 let storage_step = encoding.storage_step();
                 let occupancy = ranges.occupancy(&TfLookup { alpha: &alpha, range, storage_step });
                 self.label_seen = volume.label_ranges.as_ref().map(|r| occupancy.visible_ranges(r));
-                self.gradient_empty = params.transfer.gradient_opacity.as_ref().and_then(|_| {
+                self.gradient_empty = params.transfer.gradient_opacity.as_ref().map(|_| {
                     let n = gpu_data::TF_TABLE_SIZE as usize;
                     let factor: Vec<f32> = texels[n..2 * n].iter().map(|t| t[3]).collect();
                     ranges.gradient_empty(&GradientLookup { factor: &factor, range, storage_step })
