@@ -50,6 +50,18 @@ pub struct ScalarRanges {
     pub reach_cell_world: glam::Vec3,
 }
 
+/// How the gradient-opacity curve is looked up on the GPU (row 1 of the
+/// classification table, read linearly between entries at `g` in [0, 1]).
+#[derive(Clone, Copy)]
+pub struct GradientLookup<'a> {
+    /// The factor of each entry; entry i sits at g = i / (len - 1).
+    pub factor: &'a [f32],
+    /// TF range `[lo, hi]` in data units: `g = |D| / (hi - lo)`.
+    pub range: [f32; 2],
+    /// Data units of one step of the stored values ([`TfLookup::storage_step`]).
+    pub storage_step: f64,
+}
+
 /// How the TF is looked up on the GPU, as the occupancy test needs it: the
 /// table's alpha column and the mapping from a data value to a position.
 #[derive(Clone, Copy)]
@@ -108,8 +120,12 @@ impl VisibilityTest {
     }
 
     fn occupancy(&self, cells: &CellRanges) -> Vec<bool> {
-        let mut out = vec![false; cells.ranges.len()];
-        out.par_chunks_mut(4096).zip(cells.ranges.par_chunks(4096)).for_each(|(o, r)| {
+        self.visible(&cells.ranges)
+    }
+
+    fn visible(&self, ranges: &[[f32; 2]]) -> Vec<bool> {
+        let mut out = vec![false; ranges.len()];
+        out.par_chunks_mut(4096).zip(ranges.par_chunks(4096)).for_each(|(o, r)| {
             for (o, &r) in o.iter_mut().zip(r) {
                 *o = self.can_be_visible(r);
             }
@@ -148,6 +164,13 @@ impl TfOccupancy {
         (grid.dims, grid.gpu_cells())
     }
 
+    /// Per range (data values): whether a sample in it can read a non-zero
+    /// alpha of this TF, the test the macrocells take (the label-aware
+    /// ranges of [`super::labels::CellLabels::value_ranges`]).
+    pub fn visible_ranges(&self, ranges: &[[f32; 2]]) -> Vec<bool> {
+        self.test.visible(ranges)
+    }
+
     /// The light-reach occupancy of mip `level` for this TF.
     pub fn shadow(&self, ranges: &ScalarRanges, level: usize) -> ReachOccupancy {
         let cells = &ranges.reach[level];
@@ -177,6 +200,55 @@ impl ScalarRanges {
             })
             .collect();
         Self { level0_dims: volume.dims, macrocells, reach, reach_cell_world }
+    }
+
+    /// Per macrocell of [`Self::macrocells`]: whether the gradient-opacity
+    /// factor is 0 for every primary sample in it. A sample's half-difference
+    /// vector is the trilinear (convex) blend of its texels' own (SPEC §8;
+    /// clamp-to-edge at the faces), so each component is at most half the
+    /// spread of the values within two voxels of the cell, which the value
+    /// ranges of the cell and its 26 neighbours cover (a macrocell is at
+    /// least 4 voxels a side, and each range already reaches one voxel out):
+    /// `|D| <= sqrt(3) (hi - lo) / 2` and `g <= g_max`. The cell is empty when
+    /// the curve, read linearly between entries as the shader does, is 0 on
+    /// `[0, g_max]`. The bound needs no pass over the data (only the ranges
+    /// every scalar volume has, streamed ones too) and is tight where the
+    /// curve cuts: in flat regions. The margin covers the stored values'
+    /// quantisation, the half floats of the GPU's half differences and the
+    /// sampler's weights.
+    pub fn gradient_empty(&self, lookup: &GradientLookup<'_>) -> Vec<bool> {
+        let cells = &self.macrocells;
+        let count = cells.ranges.len();
+        let first_visible = next_nonzero(lookup.factor)[0] as usize;
+        if first_visible == 0 {
+            return vec![false; count];
+        }
+        let last = (lookup.factor.len() - 1) as f64;
+        let span = (lookup.range[1] as f64 - lookup.range[0] as f64).abs();
+        let margin = 4.0 * lookup.storage_step + 1e-6 * span;
+        let [gx, gy, gz] = cells.dims.map(|n| n as i64);
+        (0..count)
+            .into_par_iter()
+            .map(|i| {
+                let c = [i as i64 % gx, (i as i64 / gx) % gy, i as i64 / (gx * gy)];
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                for z in (c[2] - 1).max(0)..=(c[2] + 1).min(gz - 1) {
+                    for y in (c[1] - 1).max(0)..=(c[1] + 1).min(gy - 1) {
+                        for x in (c[0] - 1).max(0)..=(c[0] + 1).min(gx - 1) {
+                            let [a, b] = cells.ranges[(x + gx * (y + gy * z)) as usize];
+                            (lo, hi) = (lo.min(a), hi.max(b));
+                        }
+                    }
+                }
+                let d = 0.5 * 3f64.sqrt() * (hi as f64 - lo as f64);
+                let g = ((d * (1.0 + 1e-3) + margin) / span).min(1.0);
+                // Entries up to the one past ceil(g last) are read (one more
+                // for rounding): all of them 0.
+                let position = g * last;
+                let end = (position as usize + usize::from((position as usize as f64) < position) + 1).min(last as usize);
+                end < first_visible
+            })
+            .collect()
     }
 
     /// What a TF edit rebuilds: the occupancy of level 0's smallest macrocells.
@@ -258,6 +330,54 @@ mod tests {
             if grid.get(c[0], c[1], c[2]) == 0 {
                 let x = Transfer::position([0.0, 200.0], v as f32);
                 assert_eq!(tf.alpha_at(x), 0.0, "value {v} in an empty cell {c:?} is visible");
+            }
+        }
+    }
+
+    /// Cells the gradient-opacity curve makes empty hold only samples of
+    /// factor 0: a flat volume with a ramp and a step, and a curve 0 below g = 0.05.
+    #[test]
+    fn gradient_empty_cells_hold_only_samples_of_factor_zero() {
+        use crate::transfer::Transfer;
+        use crate::volume::sampling::sample_value;
+        let dims = [36, 20, 24];
+        // 0 for x < 12, a gentle ramp to x = 24 (1 a voxel: g = 0.001), then a step to 900.
+        let values = (0..dims[0] * dims[1] * dims[2])
+            .map(|i| match i % dims[0] {
+                x if x < 12 => 0.0,
+                x if x < 24 => (x - 12) as f32,
+                _ => 900.0 + (i / dims[0] % 3) as f32,
+            })
+            .collect();
+        let volume = Volume::scalar(dims, values, "steps");
+        let mips = MipChain::build(&volume);
+        let ranges = ScalarRanges::build(&volume, &mips, &RangeGrid::build(mips.level(&volume, 0), CELL_SIZES[0]));
+        let tf = Transfer {
+            range: Some([0.0, 1000.0]),
+            gradient_opacity: Some(vec![[0.0, 0.0], [0.05, 0.0], [0.1, 1.0]]),
+            ..Default::default()
+        };
+        let factor: Vec<f32> = (0..256).map(|i| tf.gradient_factor_at(i as f32 / 255.0)).collect();
+        let empty = ranges.gradient_empty(&GradientLookup { factor: &factor, range: [0.0, 1000.0], storage_step: 0.02 });
+        let cells = ranges.macrocells.dims;
+        let at = |c: [u32; 3]| empty[(c[0] + cells[0] * (c[1] + cells[1] * c[2])) as usize];
+        // The flat and ramp cells more than a cell from the step are empty, the step's are not.
+        assert!(at([0, 2, 2]) && at([3, 2, 2]) && !at([4, 2, 2]) && !at([5, 2, 2]) && !at([6, 2, 2]), "{empty:?}");
+        let level = mips.level(&volume, 0);
+        let n = glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
+        for k in 0..20_000 {
+            let t = k as f64 / 20_000.0;
+            let uvw = glam::DVec3::new((t * 7.13).fract(), (t * 3.71).fract(), (t * 5.37).fract());
+            let c: [u32; 3] = std::array::from_fn(|a| ((uvw[a] * n[a]) as u32 / CELL_SIZES[0]).min(cells[a] - 1));
+            if at(c) {
+                // SPEC §8's half differences of samples one voxel apart.
+                let d = glam::DVec3::from_array(std::array::from_fn(|a| {
+                    let mut h = glam::DVec3::ZERO;
+                    h[a] = 1.0 / n[a];
+                    0.5 * (sample_value(level, uvw + h) - sample_value(level, uvw - h))
+                }));
+                let g = (d.length() / 1000.0).clamp(0.0, 1.0) as f32;
+                assert_eq!(tf.gradient_factor_at(g), 0.0, "g {g} in the empty cell {c:?}");
             }
         }
     }
