@@ -101,28 +101,22 @@ fn cs_light_volume(@builtin(global_invocation_id) id: vec3u) {
     textureStore(light_volume_out, id, vec4f(exp(-0.5 * shadow_depth(p)), 0.0, 0.0, 1.0));
 }
 
-// SPEC §8 gradient opacity: per texel, half the central differences of
-// level 0's stored values one texel apart on each axis, with the indices
-// clamped to the volume as the sampler clamps; with a one-texel apron on
-// every side (texel j holds texel j - 1), where the component along its own
-// axis is 0 and the others repeat the edge. A trilinear read of it at p's
-// texture coordinate (shifted onto the apron) is then exactly half of
-// f(p + h e) - f(p - h e) on each axis, anywhere in the box.
+// SPEC §8 gradient opacity: per texel of level 0, its stored value and half
+// its central differences one texel apart on each axis, with the
+// indices clamped to the volume as the sampler clamps (sample_with_gradient
+// reads it; gradient_opacity_at mends the outer half texel).
 @compute @workgroup_size(8, 8, 1)
 fn cs_gradient_volume(@builtin(global_invocation_id) id: vec3u) {
     let n = vec3i(textureDimensions(volume_level0));
-    let j = vec3i(id);
-    if any(j >= n + 2) {
+    let i = vec3i(id);
+    if any(i >= n) {
         return;
     }
     let last = n - 1;
-    let i = clamp(j - 1, vec3i(0), last);
-    let outside = (j - 1 < vec3i(0)) | (j - 1 > last);
-    var d = vec3f(
+    let d = vec3f(
         textureLoad(volume_level0, min(i + STEP_X, last), 0).r - textureLoad(volume_level0, max(i - STEP_X, vec3i(0)), 0).r,
         textureLoad(volume_level0, min(i + STEP_Y, last), 0).r - textureLoad(volume_level0, max(i - STEP_Y, vec3i(0)), 0).r,
         textureLoad(volume_level0, min(i + STEP_Z, last), 0).r - textureLoad(volume_level0, max(i - STEP_Z, vec3i(0)), 0).r,
     );
-    d = select(d, vec3f(0.0), outside);
-    textureStore(gradient_out, id, vec4f(0.5 * d, 0.0));
+    textureStore(gradient_out, id, vec4f(textureLoad(volume_level0, i, 0).r, 0.5 * d));
 }

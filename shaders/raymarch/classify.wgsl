@@ -13,9 +13,22 @@ fn sample_level(p: vec3f, level: f32) -> vec4f {
 }
 
 // A primary sample, unclassified: trilinear on level 0 (RGBA, or a scalar
-// volume's stored value in .r).
+// volume's stored value in .r). With gradient opacity (whole volumes), the
+// gradient volume's sample instead: the same .r, and the half differences
+// in .gba (sample_with_gradient).
 fn sample_primary(p: vec3f) -> vec4f {
+    if GRADIENT_OPACITY && SCALAR && !SUBVOLUME {
+        return sample_with_gradient(p);
+    }
     return textureSampleLevel(volume_level0, volume_sampler, level0_coord(texcoord_from_world(p)), 0.0);
+}
+
+// SPEC §8, a whole scalar volume with gradient opacity: one filtered read of
+// gradient_volume (cs_gradient_volume), level 0's dims and texels with the
+// stored value in .r (level 0's sample bit for bit: the same texels and
+// weights) and half the texels' central differences in .gba.
+fn sample_with_gradient(p: vec3f) -> vec4f {
+    return textureSampleLevel(gradient_volume, volume_sampler, texcoord_from_world(p), 0.0);
 }
 
 // A primary sample computed in f32 from the 8 texels with nested lerps
@@ -190,27 +203,36 @@ fn apply_label(c: vec4f, p: vec3f) -> vec4f {
 
 // SPEC §8: the gradient-opacity factor at p: g is half the one-voxel central
 // difference of the data value over the TF range (stored units times
-// tf_x_scale), clamped to [0, 1], looked up in row 1 of tf_table. One voxel
-// apart, f(p + h e) - f(p - h e) is the trilinear blend, with p's weights,
-// of the texels' own differences, so one filtered read of gradient_volume
-// (cs_gradient_volume: the differences with a one-texel apron that makes the
-// blend exact in the outer half texel too) gives all three.
+// tf_x_scale), clamped to [0, 1], looked up in row 1 of tf_table.
 fn gradient_opacity_factor(p: vec3f) -> f32 {
-    let n = u.volume_dims;
-    var half_difference: vec3f;
     if SUBVOLUME {
         // No gradient volume of the whole: the same differences from six
         // filtered reads of the slab (equal up to the sampler's rounding).
-        let h = (u.box_max - u.box_min) / n;
-        half_difference = 0.5 * vec3f(
+        let h = (u.box_max - u.box_min) / u.volume_dims;
+        return gradient_opacity_of(0.5 * vec3f(
             sample_primary(p + vec3f(h.x, 0.0, 0.0)).r - sample_primary(p - vec3f(h.x, 0.0, 0.0)).r,
             sample_primary(p + vec3f(0.0, h.y, 0.0)).r - sample_primary(p - vec3f(0.0, h.y, 0.0)).r,
             sample_primary(p + vec3f(0.0, 0.0, h.z)).r - sample_primary(p - vec3f(0.0, 0.0, h.z)).r,
-        );
-    } else {
-        let uvw = (texcoord_from_world(p) * n + 1.0) / (n + 2.0);
-        half_difference = textureSampleLevel(gradient_volume, volume_sampler, uvw, 0.0).xyz;
+        ));
     }
+    return gradient_opacity_at(p, sample_with_gradient(p));
+}
+
+// The factor at p from its sample_with_gradient. One voxel apart,
+// f(p + h e) - f(p - h e) is the trilinear blend, with p's weights, of the
+// texels' own differences (indices clamped as the sampler clamps), except in
+// the outer half texel of an axis, where the sampler's clamp holds the edge
+// texel's difference d but the data's is (x + 1) d at texel coordinate
+// x in [-0.5, 0) (and (n - x) d past n - 1): the component along that axis
+// takes that factor, the other two are right as read.
+fn gradient_opacity_at(p: vec3f, texel: vec4f) -> f32 {
+    let n = u.volume_dims;
+    let x = texcoord_from_world(p) * n - 0.5;
+    let edge = clamp(min(x + 1.0, n - x), vec3f(0.0), vec3f(1.0));
+    return gradient_opacity_of(texel.gba * edge);
+}
+
+fn gradient_opacity_of(half_difference: vec3f) -> f32 {
     let g = clamp(length(half_difference) * abs(u.tf_x_scale), 0.0, 1.0);
     return table_row(GRADIENT_OPACITY_ROW, g).a;
 }
@@ -219,9 +241,18 @@ fn gradient_opacity_factor(p: vec3f) -> f32 {
 // RGBA colour), the gradient opacity, then the label. A transparent sample
 // stays transparent whatever its factors, and what it adds is nothing
 // whatever its rgb, so neither factor is read for it (the stages that show
-// a transparent sample's rgb, stage 2, apply the label themselves).
+// a transparent sample's rgb, stage 2, apply the label themselves). `raw`
+// is sample_primary(p): with gradient opacity on a whole volume it holds
+// the differences too, and no second read is needed.
 fn classify_at(p: vec3f, raw: vec4f) -> vec4f {
-    return with_factors(p, classify(raw));
+    var c = classify(raw);
+    if GRADIENT_OPACITY && SCALAR && !SUBVOLUME {
+        if c.a > 0.0 {
+            c.a *= gradient_opacity_at(p, raw);
+        }
+        return with_label(p, c);
+    }
+    return with_factors(p, c);
 }
 
 // SPEC §8's factors at p on a classified sample (see classify_at).
@@ -230,8 +261,13 @@ fn with_factors(p: vec3f, classified: vec4f) -> vec4f {
     if GRADIENT_OPACITY && SCALAR && c.a > 0.0 {
         c.a *= gradient_opacity_factor(p);
     }
+    return with_label(p, c);
+}
+
+// The label's factor and colour (SPEC §8) on a visible sample.
+fn with_label(p: vec3f, c: vec4f) -> vec4f {
     if LABELS && c.a > 0.0 {
-        c = apply_label(c, p);
+        return apply_label(c, p);
     }
     return c;
 }

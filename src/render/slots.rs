@@ -7,9 +7,12 @@
 
 use super::gpu_data::RaymarchUniforms;
 
-/// Format of the gradient-opacity volume: half the central differences of the
-/// stored values, in float (filterable, and writable as storage everywhere).
-pub const GRADIENT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Format of the gradient-opacity volume: level 0's stored value (an
+/// `R16Unorm` or `R32Float` texel, exact in f32) and half its central
+/// differences (exact in f32 too), filterable with `FLOAT32_FILTERABLE` and
+/// writable as storage everywhere. 16 bytes a voxel, made only for frames
+/// with gradient opacity.
+pub const GRADIENT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 /// Format of the light volume (filterable and writable as storage everywhere).
 pub const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
@@ -196,8 +199,9 @@ pub const BINDINGS: [Binding; 15] = {
             Resource::Texture(D3, FILTERABLE),
             &[Frame],
             &[
-                "SPEC §8: half the central differences of level 0 per texel, one texel",
-                "apart on each axis, indices clamped (cs_gradient_volume fills it).",
+                "SPEC §8: per texel of level 0, its stored value in .r and half its central",
+                "differences one texel apart on each axis, indices clamped, in .gba",
+                "(cs_gradient_volume fills it; gradient opacity's primary samples read it).",
             ],
         ),
         row(
@@ -272,6 +276,7 @@ impl Resource {
             Resource::Storage3d(format) => {
                 let format = match format {
                     wgpu::TextureFormat::Rgba16Float => "rgba16float",
+                    wgpu::TextureFormat::Rgba32Float => "rgba32float",
                     wgpu::TextureFormat::Rgba8Unorm => "rgba8unorm",
                     other => unimplemented!("WGSL's name of {other:?}"),
                 };

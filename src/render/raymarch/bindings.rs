@@ -40,8 +40,10 @@ pub struct RaymarchBindings {
     pub(super) transfer_scalar: bool,
     /// Whether the volume has a label volume (SPEC §8).
     pub(super) has_labels: bool,
-    /// SPEC §8: the gradient-opacity volume (`cs_gradient_volume`), made when
-    /// a frame first asks for gradient opacity; a 1^3 placeholder until then.
+    /// SPEC §8: the gradient-opacity volume (`cs_gradient_volume`: level 0's
+    /// value and half differences per texel, which gradient opacity's primary
+    /// samples read instead of level 0), made when a frame first asks for
+    /// gradient opacity; a 1^3 placeholder until then.
     pub(super) gradient: wgpu::TextureView,
     pub(super) gradient_built: bool,
     /// SPEC §9 jitter's blue-noise mask, made when a frame first asks for
@@ -278,7 +280,8 @@ impl RaymarchBindings {
         true
     }
 
-    /// Fills the gradient-opacity volume of `volume` (SPEC §8) on the GPU.
+    /// Fills the gradient-opacity volume of `volume` (SPEC §8) on the GPU: one
+    /// texel per level-0 texel (16 bytes a voxel).
     fn build_gradient(
         &mut self,
         device: &wgpu::Device,
@@ -286,8 +289,7 @@ impl RaymarchBindings {
         pipeline: &RaymarchPipeline,
         volume: &VolumeTexture,
     ) {
-        // One texel of apron on every side (cs_gradient_volume).
-        let dims = volume.dims.map(|n| n + 2);
+        let dims = volume.dims;
         let (_texture, view) = create_gradient_volume(device, dims);
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("gradient volume"),
