@@ -68,6 +68,14 @@ pub(super) fn create_gradient_volume(device: &wgpu::Device, dims: [u32; 3]) -> (
     (texture, view)
 }
 
+/// The 1^3 stand-in bound until gradient opacity is first asked for: a
+/// format every adapter filters (`GRADIENT_VOLUME_FORMAT`'s `Rgba32Float`
+/// needs `FLOAT32_FILTERABLE`), so frames without gradient opacity bind on
+/// any adapter.
+pub(super) fn gradient_placeholder(device: &wgpu::Device) -> wgpu::TextureView {
+    texture_3d(device, "gradient volume placeholder", [1; 3], wgpu::TextureFormat::Rgba16Float, 1).create_view(&Default::default())
+}
+
 pub(super) fn create_light_volume(device: &wgpu::Device, size: u32) -> LightVolume {
     let texture = storage_texture_3d(device, "light volume", [size; 3], LIGHT_VOLUME_FORMAT);
     LightVolume { view: texture.create_view(&Default::default()), size }
