@@ -232,9 +232,15 @@ fn gradient_opacity_at(p: vec3f, texel: vec4f) -> f32 {
     return gradient_opacity_of(texel.gba * edge);
 }
 
+// Row 1 of tf_table at g, linear between its entries as table_row reads a
+// row, from one load: each texel holds its entry's factor in .a and the
+// next entry's in .b (src/render/raymarch/transfer.rs, classification_table).
 fn gradient_opacity_of(half_difference: vec3f) -> f32 {
     let g = clamp(length(half_difference) * abs(u.tf_x_scale), 0.0, 1.0);
-    return table_row(GRADIENT_OPACITY_ROW, g).a;
+    let position = g * u.tf_last;
+    let i = min(u32(position), u32(u.tf_last));
+    let entry = textureLoad(tf_table, vec2u(i, GRADIENT_OPACITY_ROW), 0);
+    return mix(entry.a, entry.b, position - f32(i));
 }
 
 // A primary sample at p classified with SPEC §8's factors: the TF (or the

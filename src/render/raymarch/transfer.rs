@@ -71,7 +71,9 @@ pub fn transfer_table(transfer: &Transfer, entries: u32) -> Vec<[f32; 4]> {
 
 /// The classification table's texels, `entries` a row: row 0 the TF
 /// ([`transfer_table`]; zeros for an RGBA volume), row 1 the gradient-opacity
-/// factor in `.a` at `g = i / (n - 1)` (SPEC §8; 1 without the curve), row 2
+/// factor in `.a` at `g = i / (n - 1)` (SPEC §8; 1 without the curve) and the
+/// next entry's in `.b` (the last entry's own), so that the shader reads the
+/// two it blends in one load, row 2
 /// the TF's running integral for pre-integration (SPEC §9,
 /// [`crate::preintegration::running_table`]), and with labels, rows 3 and on
 /// label `l`'s (colour, `k_l`) at `l` (SPEC §8).
@@ -82,7 +84,8 @@ pub fn classification_table(transfer: Option<&Transfer>, labels: Option<&LabelTa
         None => vec![[0.0; 4]; n],
     };
     let last = (entries - 1) as f32;
-    texels.extend((0..entries).map(|i| [0.0, 0.0, 0.0, transfer.map_or(1.0, |t| t.gradient_factor_at(i as f32 / last))]));
+    let factors: Vec<f32> = (0..entries).map(|i| transfer.map_or(1.0, |t| t.gradient_factor_at(i as f32 / last))).collect();
+    texels.extend((0..n).map(|i| [0.0, 0.0, factors[(i + 1).min(n - 1)], factors[i]]));
     match transfer {
         Some(t) => texels.extend(crate::preintegration::running_table(t, entries)),
         None => texels.extend(std::iter::repeat_n([0.0; 4], n)),
