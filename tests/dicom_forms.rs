@@ -159,6 +159,20 @@ fn htj2k_lossless_is_the_voxels_exactly() {
     assert!(ht.notes.iter().any(|n| n.contains("High-Throughput JPEG 2000") && n.contains("decoded")), "{:?}", ht.notes);
 }
 
+/// JPEG Extended (Process 2 & 4) at 8 bits (`make_jpeg_extended8.py`: a baseline stream marked
+/// SOF1), through `jpeg-decoder`: pydicom's (libjpeg's) pixels within 1, IDCTs differing.
+#[test]
+fn jpeg_extended_8_bit_gives_pydicoms_pixels() {
+    let v = open("mr_small_jpeg_extended8.dcm");
+    let data = v.scalar_data().unwrap();
+    assert_eq!(v.dims, [64, 64, 1]);
+    for ((x, y), want) in [((0, 0), 94.0), ((10, 20), 12.0), ((32, 32), 6.0), ((63, 40), 12.0)] {
+        let got = data.values[x + 64 * y];
+        assert!((got - want).abs() <= 1.0, "({x}, {y}): {got}, pydicom {want}");
+    }
+    assert!(v.notes.iter().any(|n| n.contains("JPEG Extended") && n.contains("decoded")), "{:?}", v.notes);
+}
+
 /// JPEG Lossless, Process 14 with first-order prediction and with predictor 6, 16 bits of
 /// signed pixels (`make_jpeg_lossless.py`, libjpeg-turbo's lossless encoder): MR_small's voxels
 /// exactly, through `jpeg-decoder`.
