@@ -49,13 +49,12 @@ impl VariantKey {
         // and an RGBA MIP by its occupied span too (see `projection`).
         let skips = accelerated && (!matches!(params.stage, Stage::Mip | Stage::Minip) || (params.stage == Stage::Mip && !scalar));
         // Pre-integrated segments skip by the TF's occupancy alone
-        // (skipping.wgsl's next_segment); with labels the grids also count
-        // cells whose labels are hidden as empty, which holds for a sample's
-        // point but not for the segment around it: no skipping then (the
-        // lossless termination test stays).
+        // (skipping.wgsl's next_segment), which is what their grids hold with
+        // labels and gradient opacity too: the cells those leave empty hold
+        // for a sample's point but not for the segment around it, so
+        // transfer.rs's cut occupancy is for post-classification only.
         let labels = has_labels || params.labels.only;
         let preintegrated = scalar && params.classification == Classification::Preintegrated && Self::classifies_segments(params.stage);
-        let skips = skips && !(preintegrated && labels);
         Self {
             stage: params.stage,
             mode: params.mode,
