@@ -189,11 +189,11 @@ impl FormatError {
     /// the volume's start, and its frame named as the in-core load names it.
     pub(crate) fn in_whole_volume(self, dims: [u32; 3], frame: u32, z0: u32) -> Self {
         match self {
-            FormatError::Infinite { path, index, xyz, value, .. } => {
+            FormatError::Infinite { path, index, value, .. } => {
                 let plane = dims[0] as u64 * dims[1] as u64;
                 let before = (frame as u64 * dims[2] as u64 + z0 as u64) * plane;
-                let frame = if frame > 0 { format!(", frame {frame}") } else { String::new() };
-                FormatError::Infinite { path, index: index + before, xyz: [xyz[0], xyz[1], xyz[2] + z0 as u64], frame, value }
+                let (index, xyz, frame) = voxel_position((index + before) as usize, dims);
+                FormatError::Infinite { path, index, xyz, frame, value }
             }
             other => other,
         }
