@@ -150,7 +150,13 @@ fn classify(raw: vec4f) -> vec4f {
     if !SCALAR {
         return raw;
     }
-    return transfer(clamp(raw.r * u.tf_x_scale + u.tf_x_offset, 0.0, 1.0));
+    return transfer(clamp(tf_position(raw.r), 0.0, 1.0));
+}
+
+// The TF position of a stored value, unclamped (classify clamps it;
+// pre-integration reads G beyond [0, 1] by its end slopes).
+fn tf_position(value: f32) -> f32 {
+    return value * u.tf_x_scale + u.tf_x_offset;
 }
 
 // SPEC §8: the label of the level-0 texel nearest to p (the label texture
@@ -292,12 +298,6 @@ fn running_integral(x: f32) -> vec4f {
     let g_lo = textureLoad(tf_table, vec2u(i, INTEGRAL_ROW), 0);
     let g_hi = textureLoad(tf_table, vec2u(i + 1u, INTEGRAL_ROW), 0);
     return lerp4(g_lo, g_hi, position - f32(i)) + (g_hi - g_lo) * (u.tf_last * (x - inside));
-}
-
-// The TF position of a stored value, unclamped (pre-integration reads G
-// beyond [0, 1] by its end slopes).
-fn tf_position(value: f32) -> f32 {
-    return value * u.tf_x_scale + u.tf_x_offset;
 }
 
 // One end of a pre-integrated segment: its TF position and G there.
