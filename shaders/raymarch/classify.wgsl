@@ -12,14 +12,22 @@ fn sample_level(p: vec3f, level: f32) -> vec4f {
     return textureSampleLevel(volume_texture, volume_sampler, texcoord_from_world(p), level);
 }
 
-// A primary sample, unclassified: trilinear on level 0 (RGBA, or a scalar
-// volume's stored value in .r). With gradient opacity (whole volumes), the
-// gradient volume's sample instead: the same .r, and the half differences
-// in .gba (sample_with_gradient).
+// A primary sample to classify (classify_at), unclassified: trilinear on
+// level 0 (RGBA, or a scalar volume's stored value in .r). With gradient
+// opacity (whole volumes), the gradient volume's sample instead: the same
+// .r, and the half differences in .gba (sample_with_gradient). Reads that
+// need the value alone take sample_level0, two bytes a texel instead of 16.
 fn sample_primary(p: vec3f) -> vec4f {
     if GRADIENT_OPACITY && SCALAR && !SUBVOLUME {
         return sample_with_gradient(p);
     }
+    return sample_level0(p);
+}
+
+// Level 0's filtered sample at p (of the slab, in slab passes): the value
+// alone, for reads that need no differences (pre-integration's segment
+// ends, which take the factors at the sample point instead).
+fn sample_level0(p: vec3f) -> vec4f {
     return textureSampleLevel(volume_level0, volume_sampler, level0_coord(texcoord_from_world(p)), 0.0);
 }
 
@@ -62,7 +70,7 @@ fn sample_exact(p: vec3f) -> vec4f {
 // they stay identical.
 fn sample_projection(p: vec3f) -> vec4f {
     if SCALAR {
-        return sample_primary(p);
+        return sample_level0(p);
     }
     return sample_exact(p);
 }
@@ -128,13 +136,23 @@ fn lerp4(a: vec4f, b: vec4f, t: f32) -> vec4f {
 
 // Row `row` of tf_table at position x in [0, 1]: linear between its entries.
 fn table_row(row: u32, x: f32) -> vec4f {
-    let last = u32(u.tf_last);
+    let at = row_position(x);
+    let a = textureLoad(tf_table, vec2u(at.entry, row), 0);
+    let b = textureLoad(tf_table, vec2u(min(at.entry + 1u, u32(u.tf_last)), row), 0);
+    return mix(a, b, at.fraction);
+}
+
+// Where position x in [0, 1] falls in a row of tf_table: the entry at or
+// before it and how far it lies towards the next.
+struct RowPosition {
+    entry: u32,
+    fraction: f32,
+}
+
+fn row_position(x: f32) -> RowPosition {
     let position = x * u.tf_last;
-    let i = min(u32(position), last);
-    let f = position - f32(i);
-    let a = textureLoad(tf_table, vec2u(i, row), 0);
-    let b = textureLoad(tf_table, vec2u(min(i + 1u, last), row), 0);
-    return mix(a, b, f);
+    let entry = min(u32(position), u32(u.tf_last));
+    return RowPosition(entry, position - f32(entry));
 }
 
 // The TF at position x in [0, 1].
@@ -216,9 +234,9 @@ fn gradient_opacity_factor(p: vec3f) -> f32 {
         // filtered reads of the slab (equal up to the sampler's rounding).
         let h = (u.box_max - u.box_min) / u.volume_dims;
         return gradient_opacity_of(0.5 * vec3f(
-            sample_primary(p + vec3f(h.x, 0.0, 0.0)).r - sample_primary(p - vec3f(h.x, 0.0, 0.0)).r,
-            sample_primary(p + vec3f(0.0, h.y, 0.0)).r - sample_primary(p - vec3f(0.0, h.y, 0.0)).r,
-            sample_primary(p + vec3f(0.0, 0.0, h.z)).r - sample_primary(p - vec3f(0.0, 0.0, h.z)).r,
+            sample_level0(p + vec3f(h.x, 0.0, 0.0)).r - sample_level0(p - vec3f(h.x, 0.0, 0.0)).r,
+            sample_level0(p + vec3f(0.0, h.y, 0.0)).r - sample_level0(p - vec3f(0.0, h.y, 0.0)).r,
+            sample_level0(p + vec3f(0.0, 0.0, h.z)).r - sample_level0(p - vec3f(0.0, 0.0, h.z)).r,
         ));
     }
     return gradient_opacity_at(p, sample_with_gradient(p));
@@ -242,11 +260,9 @@ fn gradient_opacity_at(p: vec3f, texel: vec4f) -> f32 {
 // row, from one load: each texel holds its entry's factor in .a and the
 // next entry's in .b (src/render/raymarch/transfer.rs, classification_table).
 fn gradient_opacity_of(half_difference: vec3f) -> f32 {
-    let g = clamp(length(half_difference) * abs(u.tf_x_scale), 0.0, 1.0);
-    let position = g * u.tf_last;
-    let i = min(u32(position), u32(u.tf_last));
-    let entry = textureLoad(tf_table, vec2u(i, GRADIENT_OPACITY_ROW), 0);
-    return mix(entry.a, entry.b, position - f32(i));
+    let at = row_position(clamp(length(half_difference) * abs(u.tf_x_scale), 0.0, 1.0));
+    let entry = textureLoad(tf_table, vec2u(at.entry, GRADIENT_OPACITY_ROW), 0);
+    return mix(entry.a, entry.b, at.fraction);
 }
 
 // A primary sample at p classified with SPEC §8's factors: the TF (or the
@@ -342,7 +358,7 @@ fn first_segment_end(ray: PixelRay, seg: f32, i: u32) -> SegmentEnd {
     if !(PREINTEGRATED && SCALAR) {
         return SegmentEnd(i, SegmentPoint(0.0, vec4f(0.0)));
     }
-    return SegmentEnd(i, segment_point(sample_primary(ray.o + segment_end_t(ray, seg, i) * ray.d).r));
+    return SegmentEnd(i, segment_point(sample_level0(ray.o + segment_end_t(ray, seg, i) * ray.d).r));
 }
 
 // The classified sample i of stages 3-5 at p (sample_point): post-classified
@@ -359,7 +375,7 @@ fn classify_step(ray: PixelRay, seg: f32, p: vec3f, i: u32, ends: ptr<function, 
     if PREINTEGRATED && SCALAR {
         let front = (*ends).point;
         let leapt_to = (*ends).next != i;
-        let back = segment_point(sample_primary(ray.o + segment_end_t(ray, seg, i + 1u) * ray.d).r);
+        let back = segment_point(sample_level0(ray.o + segment_end_t(ray, seg, i + 1u) * ray.d).r);
         *ends = SegmentEnd(i + 1u, back);
         return with_factors(p, select(preintegrated(front, back), vec4f(0.0), leapt_to));
     }

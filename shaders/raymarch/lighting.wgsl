@@ -21,9 +21,9 @@ fn lit(rgb: vec3f, p: vec3f, d: vec3f) -> vec3f {
 // axis, in world units, from six filtered reads.
 fn gradient_sampled(p: vec3f) -> vec3f {
     let h = (u.box_max - u.box_min) / u.volume_dims;
-    let gx = f_order(sample_primary(p + vec3f(h.x, 0.0, 0.0))) - f_order(sample_primary(p - vec3f(h.x, 0.0, 0.0)));
-    let gy = f_order(sample_primary(p + vec3f(0.0, h.y, 0.0))) - f_order(sample_primary(p - vec3f(0.0, h.y, 0.0)));
-    let gz = f_order(sample_primary(p + vec3f(0.0, 0.0, h.z))) - f_order(sample_primary(p - vec3f(0.0, 0.0, h.z)));
+    let gx = f_order(sample_level0(p + vec3f(h.x, 0.0, 0.0))) - f_order(sample_level0(p - vec3f(h.x, 0.0, 0.0)));
+    let gy = f_order(sample_level0(p + vec3f(0.0, h.y, 0.0))) - f_order(sample_level0(p - vec3f(0.0, h.y, 0.0)));
+    let gz = f_order(sample_level0(p + vec3f(0.0, 0.0, h.z))) - f_order(sample_level0(p - vec3f(0.0, 0.0, h.z)));
     return vec3f(gx, gy, gz) / (2.0 * h);
 }
 

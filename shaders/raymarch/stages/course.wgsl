@@ -80,7 +80,7 @@ fn box_stage(dt: f32) -> vec4f {
 // Stage 2: the sample where the ray leaves the box.
 fn texture_stage(ray: PixelRay) -> vec4f {
     let exit = ray.o + ray.tmax * ray.d;
-    var c = classify(sample_primary(exit));
+    var c = classify(sample_level0(exit));
     if LABELS {
         c = apply_label(c, exit);
     }

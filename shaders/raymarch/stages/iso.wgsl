@@ -54,7 +54,7 @@ fn iso_shade(ray: PixelRay, seg: f32, hit: u32) -> vec4f {
     let p = ray.o + t_hit * ray.d;
     var rgb = u.iso_color;
     if !SCALAR {
-        rgb = sample_primary(p).rgb;
+        rgb = sample_level0(p).rgb;
     }
     if LABELS {
         rgb = apply_label(vec4f(rgb, 1.0), p).rgb;
@@ -73,7 +73,7 @@ fn first_hit_sampled(ray: PixelRay, seg: f32, range: vec2u) -> u32 {
     var i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, range.x, range.y);
     while i < range.y {
         let p = sample_point(ray, seg, i);
-        if f_order(sample_primary(p)) >= u.iso_order && label_factor(p) != 0.0 {
+        if f_order(sample_level0(p)) >= u.iso_order && label_factor(p) != 0.0 {
             return i;
         }
         i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
@@ -94,13 +94,13 @@ fn first_hit_checked(ray: PixelRay, seg: f32, range: vec2u) -> u32 {
     while i < range.y {
         // Each lane reaches its own candidate before the lanes check theirs
         // together.
-        var f = f_order(sample_primary(sample_point(ray, seg, i)));
+        var f = f_order(sample_level0(sample_point(ray, seg, i)));
         while f < candidate {
             i = next_sample(ray.o, ray.d, ray.tmin, dt, seg, ray.offset, i + 1u, range.y);
             if i >= range.y {
                 return u.steps;
             }
-            f = f_order(sample_primary(sample_point(ray, seg, i)));
+            f = f_order(sample_level0(sample_point(ray, seg, i)));
         }
         var is_hit = f >= sure;
         if !is_hit {
