@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use common::{data, gpu, load_png};
 use glam::Vec3;
-use volwb::metrics::max_abs_diff_rgb;
+use volwb::metrics::{max_abs_diff_rgb, psnr_rgb};
 use volwb::params::RenderParams;
 use volwb::preset;
 use volwb::volume::Volume;
@@ -120,6 +120,36 @@ fn the_cli_streams_an_ome_zarr_store_past_the_ram_budget() {
     let out = volwb(&[&common[..], &["--out", streamed.to_str().unwrap(), "--cpu", "--set", "ram_budget_mb=1"]].concat());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("within ram_budget_mb = 1, which the CPU reference (--cpu) does not work with yet"), "{stderr}");
+}
+
+/// SPEC §9 `lod = "auto"`: a small image of headsq (64 x 64 x 93) draws
+/// level 2, whose voxel is at most a pixel, as a volume of its own: the
+/// same image in core, on the CPU reference and from a streamed build's
+/// coarse levels (in core there, without slabs), and not level 0's image.
+#[test]
+fn lod_auto_draws_one_coarse_level_in_core_streamed_and_on_the_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = data("zarr/headsq-v04.ome.zarr");
+    let preset = concat!(env!("CARGO_MANIFEST_DIR"), "/presets/ct-bone.toml");
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args =
+            vec!["render", "--volume", store.to_str().unwrap(), "--preset", preset, "--size", "16x10", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let output = volwb(&args);
+        let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+        assert!(output.status.success(), "{stderr}");
+        (load_png(&out), stderr)
+    };
+    let (exact, _) = run("exact.png", &[]);
+    let (auto, stderr) = run("auto.png", &["--set", "lod=\"auto\""]);
+    assert!(stderr.contains("lod = \"auto\": ") && stderr.contains("at level 2, [16, 16, 23] voxels, for a 16x10 image"), "{stderr}");
+    let (cpu, _) = run("cpu.png", &["--set", "lod=\"auto\"", "--cpu"]);
+    let (streamed, stderr) = run("streamed.png", &["--set", "lod=\"auto\"", "--set", "ram_budget_mb=1", "--set", "gpu_budget_mb=1"]);
+    assert!(stderr.contains("read a slab at a time") && stderr.contains("at level 2"), "{stderr}");
+    assert_eq!(max_abs_diff_rgb(&auto, &streamed), 0, "the streamed build's level 2 is the in-core chain's");
+    assert!(psnr_rgb(&auto, &cpu) >= 40.0, "GPU against the CPU reference: {} dB", psnr_rgb(&auto, &cpu));
+    assert!(max_abs_diff_rgb(&auto, &exact) > 0, "level 2 is not level 0");
 }
 
 // Files read a run of planes at a time (core/src/volume/stream/mapped.rs):

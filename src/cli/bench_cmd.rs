@@ -40,6 +40,9 @@ pub fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
         return Err(CliError::BadFrames(0));
     }
     let frame = args.frame.resolve()?;
+    if let Some(warning) = super::frame::lod_ignored_warning(&frame.params, "`volwb bench`") {
+        eprintln!("{warning}");
+    }
     let lists = case_lists(args)?;
     let cases = lists.cases(&frame.params, (frame.width, frame.height))?;
 

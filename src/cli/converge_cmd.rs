@@ -114,6 +114,9 @@ pub fn run_converge(args: &ConvergeArgs) -> Result<(), CliError> {
     let param = parse_sweep_param(&args.param)?;
     let asked = parse_values(&args.values)?;
     let frame = args.frame.resolve()?;
+    if let Some(warning) = super::frame::lod_ignored_warning(&frame.params, "`volwb converge`") {
+        eprintln!("{warning}");
+    }
     let classifications = parse_classifications(&args.classifications, frame.params.classification)?;
     let reference_steps = reference_steps(param, args.reference_steps, &classifications, frame.params.steps)?;
     let (volume, mips) = load_volume(&frame, [&frame.params])?;

@@ -188,9 +188,6 @@ pub(super) fn frame_warnings<'a>(
         if params.stage == Stage::Shadows && !params.shadow_mip_auto && params.shadow_mip > last {
             add(format!("shadow_mip = {} clamped to {last}, the last mip level of {spec}", params.shadow_mip));
         }
-        if params.lod == crate::params::Lod::Auto {
-            add("lod = \"auto\" is not built yet: every sample reads level 0, as lod = \"exact\"".to_owned());
-        }
         if params.ram_budget_mb != 0 {
             add(format!(
                 "ram_budget_mb = {}: {spec} is read into RAM whole (past the budget OME-Zarr stores and raw, NIfTI, NRRD and MetaImage files are streamed)",
@@ -206,4 +203,41 @@ pub(super) fn frame_warnings<'a>(
         }
     }
     warnings
+}
+
+/// SPEC §9 `lod = "auto"` for one frame of `volwb render`: the volume at the
+/// level L whose voxel covers about a pixel ([`crate::volume::lod`]), with
+/// its own mip chain and the parameters it is drawn with (shadow rays still
+/// read level M of the whole chain, or L where L is coarser: `shadow_mip`
+/// counts from L), and a note that says which. Level 0 stays where L is 0,
+/// and with a label volume (its labels are level 0's).
+pub(super) fn at_auto_level(frame: &ResolvedFrame, volume: Volume, mips: MipChain) -> (Volume, MipChain, RenderParams, Option<String>) {
+    use crate::volume::lod;
+    let mut params = frame.params.clone();
+    if params.lod != crate::params::Lod::Auto {
+        return (volume, mips, params, None);
+    }
+    let level = lod::auto_level(&params.camera, volume.dims, volume.spacing, frame.height, mips.level_count());
+    let spec = &frame.volume_spec;
+    if level == 0 {
+        let note = format!("note: lod = \"auto\": {spec} at level 0 (level 1's voxels would be larger than a pixel)");
+        return (volume, mips, params, Some(note));
+    }
+    if volume.labels.is_some() {
+        let note =
+            format!("note: lod = \"auto\" would read level {level}, but {spec} has a label volume, whose labels are level 0's: level 0");
+        return (volume, mips, params, Some(note));
+    }
+    let at_level = lod::level_volume(&volume, &mips, level);
+    let note =
+        format!("note: lod = \"auto\": {spec} at level {level}, {:?} voxels, for a {}x{} image", at_level.dims, frame.width, frame.height);
+    params.shadow_mip = params.shadow_mip.saturating_sub(level);
+    let level_mips = MipChain::build(&at_level);
+    (at_level, level_mips, params, Some(note))
+}
+
+/// The warning of a command that draws every frame from level 0 whatever `lod` says.
+pub(super) fn lod_ignored_warning(params: &RenderParams, command: &str) -> Option<String> {
+    (params.lod == crate::params::Lod::Auto)
+        .then(|| format!("warning: lod = \"auto\" applies to one frame of `volwb render`; {command} reads level 0, as lod = \"exact\""))
 }

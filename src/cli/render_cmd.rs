@@ -59,7 +59,7 @@ pub(super) fn run_render_frames(args: &RenderArgs, range: &str) -> Result<(), Cl
     if last >= count {
         return Err(CliError::FramesPastEnd { range: range.to_owned(), volume: frame.volume_spec.clone(), count });
     }
-    for message in messages {
+    for message in messages.into_iter().chain(super::frame::lod_ignored_warning(&frame.params, "--frames")) {
         eprintln!("{message}");
     }
     std::fs::create_dir_all(dir).map_err(|e| CliError::BadOut { path: dir.clone(), why: e.to_string() })?;
@@ -101,16 +101,20 @@ pub fn run_render(args: &RenderArgs) -> Result<(), CliError> {
         return run_render_streamed(args, &frame, source);
     }
     let (volume, mips) = load_volume(&frame, [&frame.params])?;
+    let (volume, mips, params, lod_note) = super::frame::at_auto_level(&frame, volume, mips);
+    if let Some(note) = lod_note {
+        eprintln!("{note}");
+    }
     // SPEC §9: `accumulate` frames averaged in linear light (one without jitter).
     let (image, renderer_name) = if args.cpu {
         let image =
-            accumulate::accumulate(&frame.params, |p| Ok::<_, CliError>(reference::render(&volume, &mips, p, frame.width, frame.height)))?;
+            accumulate::accumulate(&params, |p| Ok::<_, CliError>(reference::render(&volume, &mips, p, frame.width, frame.height)))?;
         (image, "the CPU reference".to_owned())
     } else {
         let mut renderer = OffscreenRenderer::new_headless()?;
-        renderer.set_gpu_budget(frame.params.gpu_budget_mb);
+        renderer.set_gpu_budget(params.gpu_budget_mb);
         renderer.set_volume(&volume, &mips)?;
-        let image = accumulate::accumulate(&frame.params, |p| renderer.render(p, frame.width, frame.height))?;
+        let image = accumulate::accumulate(&params, |p| renderer.render(p, frame.width, frame.height))?;
         (image, renderer.ctx.adapter_label())
     };
     write_png_atomically(&args.out, &image)?;
@@ -209,8 +213,17 @@ pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, inpu
     let started = std::time::Instant::now();
     let mut renderer = OffscreenRenderer::new_headless()?;
     renderer.set_gpu_budget(params.gpu_budget_mb);
-    set_streamed(&mut renderer, frame, &input)?;
-    let image = accumulate::accumulate(params, |p| renderer.render(p, frame.width, frame.height))?;
+    let streamed = build_streamed(frame, &input)?;
+    let mut params = params.clone();
+    match streamed_at_auto_level(frame, &streamed) {
+        // SPEC §9 lod = "auto" at a level held whole: one in-core frame, no slabs.
+        Some((volume, level)) => {
+            params.shadow_mip = params.shadow_mip.saturating_sub(level);
+            renderer.set_volume(&volume, &MipChain::build(&volume))?
+        }
+        None => renderer.set_streamed(streamed, input.source.clone(), params.ram_budget_mb as u64 * 1024 * 1024 / 2)?,
+    }
+    let image = accumulate::accumulate(&params, |p| renderer.render(p, frame.width, frame.height))?;
     if let Some(file) = input.file.as_ref().filter(|f| !f.is_mapped()) {
         eprintln!("note: {}: its stream was decoded from the start {} times", frame.volume_spec, file.decoder_starts());
     }
@@ -231,6 +244,46 @@ pub(super) fn run_render_streamed(args: &RenderArgs, frame: &ResolvedFrame, inpu
 /// the RAM budget for the passes' runs, half for the slabs read last) and
 /// hands it to `renderer`, which draws it in slabs (`render` and `bench`).
 pub(super) fn set_streamed(renderer: &mut OffscreenRenderer, frame: &ResolvedFrame, input: &StreamedSource) -> Result<(), CliError> {
+    let streamed = build_streamed(frame, input)?;
+    renderer.set_streamed(streamed, input.source.clone(), frame.params.ram_budget_mb as u64 * 1024 * 1024 / 2)?;
+    Ok(())
+}
+
+/// SPEC §9 `lod = "auto"` of a streamed volume: the level whose voxel
+/// covers about a pixel, as a volume of its own, when the streamed build
+/// holds it whole (levels [`crate::volume::stream::COARSE_BASE`] and on);
+/// `None` for `exact` or a finer level, which level 0's slabs draw. Says which.
+fn streamed_at_auto_level(frame: &ResolvedFrame, streamed: &crate::volume::stream::StreamedVolume) -> Option<(Volume, u32)> {
+    use crate::volume::lod;
+    if frame.params.lod != crate::params::Lod::Auto {
+        return None;
+    }
+    let level = lod::auto_level(&frame.params.camera, streamed.dims, streamed.spacing, frame.height, streamed.level_count);
+    let spec = &frame.volume_spec;
+    match lod::streamed_level_volume(streamed, level) {
+        Some(volume) => {
+            eprintln!(
+                "note: lod = \"auto\": {spec} at level {level}, {:?} voxels, for a {}x{} image",
+                volume.dims, frame.width, frame.height
+            );
+            Some((volume, level))
+        }
+        None if level == 0 => {
+            eprintln!("note: lod = \"auto\": {spec} at level 0 (level 1's voxels would be larger than a pixel), in slabs");
+            None
+        }
+        None => {
+            eprintln!(
+                "note: lod = \"auto\" reads level {level} of {spec}, finer than the levels its streamed build holds whole (from {}): level 0 in slabs",
+                crate::volume::stream::COARSE_BASE
+            );
+            None
+        }
+    }
+}
+
+/// [`set_streamed`]'s build, on its own.
+fn build_streamed(frame: &ResolvedFrame, input: &StreamedSource) -> Result<crate::volume::stream::StreamedVolume, CliError> {
     let params = &frame.params;
     let refuse =
         |what: &str| CliError::NotStreamable { volume: frame.volume_spec.clone(), budget_mb: params.ram_budget_mb, what: what.to_owned() };
@@ -255,6 +308,5 @@ pub(super) fn set_streamed(renderer: &mut OffscreenRenderer, frame: &ResolvedFra
         started.elapsed().as_secs_f64(),
         streamed.run_planes
     );
-    renderer.set_streamed(streamed, source, ram / 2)?;
-    Ok(())
+    Ok(streamed)
 }

@@ -11,6 +11,7 @@ pub mod house;
 pub mod labels;
 pub mod light_reach;
 pub mod load;
+pub mod lod;
 pub mod macrocells;
 pub mod mips;
 pub mod orientation;
