@@ -27,7 +27,8 @@ pub fn auto_level(camera: &Camera, dims: [u32; 3], spacing: Vec3, height: u32, l
     let eye_to_centre = crate::camera::CameraFrame::new(camera, 1, height.max(1)).eye.length();
     let tan_half_fov = (0.5 * (camera.fov_y_deg as f64).to_radians()).tan();
     let pixel = 2.0 * tan_half_fov * eye_to_centre / height.max(1) as f64;
-    let level = (pixel / voxel).log2().floor();
+    // A ratio of exactly 2^L (tan 45 degrees rounds below 1) is level L.
+    let level = ((pixel / voxel).log2() + 1e-9).floor();
     if level.is_nan() || level <= 0.0 { 0 } else { (level as u32).min(level_count.saturating_sub(1)) }
 }
 
