@@ -34,7 +34,7 @@ use glam::Vec3;
 
 use crate::cut::Crop;
 use crate::params::{Camera, Mode, RenderParams, Stage, Transfer};
-use crate::volume::{Volume, VoxelData};
+use crate::volume::{ValuesRef, Volume, VoxelData};
 
 /// The starting parameters for `volume`, from `base` (what the workbench has), for a view of
 /// `aspect` (width / height) where the camera frames it.
@@ -140,18 +140,19 @@ const FRAME_CELLS: u32 = 24;
 /// texture-coordinate boxes `(lo, hi)`, read on a grid of at most about 2^21
 /// voxels; the whole box when none is visible. A voxel's box is its cell
 /// `[i, i + 1) / n`, so a cell reaches the faces where the data does.
-fn visible_cells(volume: &Volume, values: &[f32], transfer: &Transfer, tf_range: [f32; 2]) -> Vec<(Vec3, Vec3)> {
+fn visible_cells<'a>(volume: &Volume, values: impl Into<ValuesRef<'a>>, transfer: &Transfer, tf_range: [f32; 2]) -> Vec<(Vec3, Vec3)> {
     let [nx, ny, nz] = volume.dims;
     let cells = volume.dims.map(|n| n.min(FRAME_CELLS));
     let cell_of = |a: usize, c: u32| (c as u64 * cells[a] as u64 / volume.dims[a] as u64) as usize;
     let mut occupied = vec![false; cells.iter().map(|&c| c as usize).product()];
+    let values = values.into();
     let stride = crate::volume::grid_stride(values.len(), 1 << 21) as u32;
     for z in (0..nz).step_by(stride as usize) {
         for y in (0..ny).step_by(stride as usize) {
             let row = (nx as usize) * (y as usize + ny as usize * z as usize);
             let cell_row = cells[0] as usize * (cell_of(1, y) + cells[1] as usize * cell_of(2, z));
             for x in (0..nx).step_by(stride as usize) {
-                if transfer.alpha_at(Transfer::position(tf_range, values[row + x as usize])) > 0.0 {
+                if transfer.alpha_at(Transfer::position(tf_range, values.get(row + x as usize))) > 0.0 {
                     occupied[cell_row + cell_of(0, x)] = true;
                 }
             }
@@ -247,7 +248,7 @@ fn frame_cells(cells: &[(Vec3, Vec3)], h: Vec3, yaw_deg: f32, pitch_deg: f32, fo
 /// faces would show as a textured box. The cut is then Otsu's threshold of
 /// the part above the first one, so the brightest class (white matter in a
 /// T1 brain) shows as a shape and the rest is clear.
-fn foreground_cut(volume: &Volume, values: &[f32], kept: [f32; 2], sample: &[f32], range: [f32; 2]) -> f32 {
+fn foreground_cut<'a>(volume: &Volume, values: impl Into<ValuesRef<'a>>, kept: [f32; 2], sample: &[f32], range: [f32; 2]) -> f32 {
     let cut = otsu(sample, range);
     if shell_share_above(volume, values, kept, cut) <= 0.5 {
         return cut;
@@ -286,11 +287,12 @@ fn otsu(values: &[f32], range: [f32; 2]) -> f32 {
 
 /// The share of the voxels on the box's six faces (padding left out: those
 /// outside `kept`) whose value is above `cut`.
-fn shell_share_above(volume: &Volume, values: &[f32], kept: [f32; 2], cut: f32) -> f64 {
+fn shell_share_above<'a>(volume: &Volume, values: impl Into<ValuesRef<'a>>, kept: [f32; 2], cut: f32) -> f64 {
+    let values = values.into();
     let [nx, ny, nz] = volume.dims;
     let (mut above, mut all) = (0u64, 0u64);
     let mut count = |x: u32, y: u32, z: u32| {
-        let v = values[volume.index(x, y, z)];
+        let v = values.get(volume.index(x, y, z));
         if (kept[0]..=kept[1]).contains(&v) {
             all += 1;
             above += u64::from(v > cut);
@@ -318,9 +320,10 @@ fn shell_share_above(volume: &Volume, values: &[f32], kept: [f32; 2], cut: f32) 
 }
 
 /// Up to `most` values spread evenly over `values`, sorted.
-fn subsample(values: &[f32], most: usize) -> Vec<f32> {
+fn subsample<'a>(values: impl Into<ValuesRef<'a>>, most: usize) -> Vec<f32> {
+    let values = values.into();
     let stride = values.len().div_ceil(most).max(1);
-    let mut sample: Vec<f32> = values.iter().step_by(stride).copied().collect();
+    let mut sample: Vec<f32> = values.iter().step_by(stride).collect();
     sample.sort_by(f32::total_cmp);
     sample
 }
@@ -419,7 +422,7 @@ mod tests {
         let params = starting_params(&volume, &RenderParams::default(), ASPECT);
         let VoxelData::Scalar(data) = &volume.data else { panic!("anatomical.nii is scalar") };
         let range = params.transfer.effective_range(data.range);
-        let clear = data.values.iter().filter(|&&v| params.transfer.alpha_at(Transfer::position(range, v)) == 0.0).count();
+        let clear = data.values.iter().filter(|&v| params.transfer.alpha_at(Transfer::position(range, v)) == 0.0).count();
         let clear = clear as f64 / data.values.len() as f64;
         // Otsu's cut alone left 32 % of the voxels clear and the box's faces showing.
         assert!(clear > 0.6, "{:.0} % of the voxels are clear", clear * 100.0);
@@ -448,7 +451,7 @@ mod tests {
         let cut = foreground_cut(&ball, &data.values, data.range, &sample, data.range);
         assert!((5.0..100.0).contains(&cut), "Otsu's cut between the two: {cut}");
         // The same values with the box's faces bright: every face voxel is above the cut.
-        let mut crop = data.values.clone();
+        let mut crop = data.values.to_vec();
         for (i, v) in crop.iter_mut().enumerate() {
             let p = [i as u32 % n, i as u32 / n % n, i as u32 / (n * n)];
             if p.iter().any(|&c| c == 0 || c == n - 1) {

@@ -2,6 +2,8 @@
 //! its mapping from data values, and the one constructor of the 3D textures
 //! (levels, labels, grids, slabs). Both the whole volume and its slabs use it.
 
+use crate::volume::ValuesRef;
+
 use super::RenderError;
 
 /// How a scalar volume's data values are stored: normalised over the
@@ -95,7 +97,7 @@ impl ScalarEncoding {
     }
 
     /// The level's texels as the texture's bytes.
-    pub fn encode(&self, values: &[f32]) -> Vec<u8> {
+    pub fn encode<'a>(&self, values: impl Into<ValuesRef<'a>>) -> Vec<u8> {
         let mut bytes = Vec::new();
         self.encode_into(values, &mut bytes);
         bytes
@@ -103,24 +105,29 @@ impl ScalarEncoding {
 
     /// [`Self::encode`] into `out` (replacing what it held), in parallel
     /// chunks and with no copy: a level of 300 MB is encoded in pieces.
-    pub fn encode_into(&self, values: &[f32], out: &mut Vec<u8>) {
+    /// Codes (issue 28) go to `R16Unorm` through a table of their 65536
+    /// texels, with no f32 in between: the same texel as from the value
+    /// `base + code`, which the sum gives exactly.
+    pub fn encode_into<'a>(&self, values: impl Into<ValuesRef<'a>>, out: &mut Vec<u8>) {
         use rayon::prelude::*;
         const CHUNK: usize = 1 << 16;
+        let values = values.into();
         let bpt = self.format.bytes_per_texel() as usize;
         out.clear();
         out.resize(values.len() * bpt, 0);
         let chunks = out.par_chunks_mut(CHUNK * bpt).zip(values.par_chunks(CHUNK));
-        match self.format {
-            ScalarFormat::R16Unorm => chunks.for_each(|(o, v)| {
-                for (o, &v) in o.chunks_exact_mut(2).zip(v) {
-                    o.copy_from_slice(&self.unorm16(v).to_ne_bytes());
-                }
-            }),
-            ScalarFormat::R32Float => chunks.for_each(|(o, v)| {
-                for (o, &v) in o.chunks_exact_mut(4).zip(v) {
-                    o.copy_from_slice(&(self.normalised(v) as f32).to_ne_bytes());
-                }
-            }),
+        match (self.format, values) {
+            (ScalarFormat::R16Unorm, ValuesRef::Codes { base, .. }) => {
+                let table: Vec<u16> = (0..=u16::MAX).map(|c| self.unorm16(base + c as f32)).collect();
+                chunks.for_each(|(o, v)| {
+                    let ValuesRef::Codes { codes, .. } = v else { unreachable!("a piece of codes") };
+                    for (o, &c) in o.chunks_exact_mut(2).zip(codes) {
+                        o.copy_from_slice(&table[c as usize].to_ne_bytes());
+                    }
+                })
+            }
+            (ScalarFormat::R16Unorm, _) => chunks.for_each(|(o, v)| fill(o, v, |v| self.unorm16(v).to_ne_bytes())),
+            (ScalarFormat::R32Float, _) => chunks.for_each(|(o, v)| fill(o, v, |v| (self.normalised(v) as f32).to_ne_bytes())),
         }
     }
 
@@ -130,6 +137,14 @@ impl ScalarEncoding {
             ScalarFormat::R16Unorm => self.scale as f64 / 65535.0,
             ScalarFormat::R32Float => self.scale as f64 * f32::EPSILON as f64,
         }
+    }
+}
+
+/// `out`'s texels of `B` bytes, `texel(v)` of each value (a loop per form).
+fn fill<const B: usize>(out: &mut [u8], values: ValuesRef<'_>, texel: impl Fn(f32) -> [u8; B]) {
+    match values {
+        ValuesRef::F32(v) => out.chunks_exact_mut(B).zip(v).for_each(|(o, &v)| o.copy_from_slice(&texel(v))),
+        ValuesRef::Codes { base, codes } => out.chunks_exact_mut(B).zip(codes).for_each(|(o, &c)| o.copy_from_slice(&texel(base + c as f32))),
     }
 }
 

@@ -356,7 +356,7 @@ fn upload_levels(
             let bytes: &[u8] = match (level.texels, encoding) {
                 (Texels::Rgba8(v), _) => bytemuck::cast_slice(&v[texels]),
                 (Texels::Scalar(v), Some(e)) => {
-                    e.encode_into(&v[texels], &mut encoded);
+                    e.encode_into(v.slice(texels), &mut encoded);
                     &encoded
                 }
                 (Texels::Scalar(_), None) => unreachable!("a scalar level of a volume without a data range"),

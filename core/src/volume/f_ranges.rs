@@ -31,7 +31,7 @@ impl RangeGrid {
         let dims = level.dims.map(|n| n.div_ceil(cell));
         let span = MacrocellGrid::dilated_span(cell, level.dims);
         let ranges = match level.texels {
-            Texels::Scalar(values) => cell_ranges(level.dims, dims, span, |i| values[i]),
+            Texels::Scalar(values) => cell_ranges(level.dims, dims, span, |i| values.get(i)),
             Texels::Rgba8(voxels) => cell_ranges(level.dims, dims, span, |i| voxels[i][3] as f32 / 255.0),
         };
         Self { cell, dims, ranges: ranges.into() }

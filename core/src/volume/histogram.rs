@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::{ScalarData, Volume};
+use super::{ScalarData, ValuesRef, Volume};
 
 /// Bins a histogram gets by default: one per 8-bit step of a byte volume.
 pub const DEFAULT_BINS: usize = 256;
@@ -23,7 +23,8 @@ pub struct Histogram {
 impl Histogram {
     /// The histogram of `values` over `range` in `bins` bins (at least 1); values
     /// outside the range go to the end bins, non-finite ones are not counted.
-    pub fn new(values: &[f32], range: [f32; 2], bins: usize) -> Self {
+    pub fn new<'a>(values: impl Into<ValuesRef<'a>>, range: [f32; 2], bins: usize) -> Self {
+        let values = values.into();
         let n = bins.max(1);
         let [lo, hi] = range;
         let scale = if hi > lo { n as f32 / (hi - lo) } else { 0.0 };
@@ -32,13 +33,13 @@ impl Histogram {
             .fold(
                 || vec![0u32; n],
                 |mut counts, chunk| {
-                    for &v in chunk {
+                    chunk.iter().for_each(|v| {
                         if v.is_finite() {
                             // The float-to-int cast saturates: below lo is bin 0.
                             let i = (((v - lo) * scale) as usize).min(n - 1);
                             counts[i] += 1;
                         }
-                    }
+                    });
                     counts
                 },
             )

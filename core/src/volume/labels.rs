@@ -113,7 +113,15 @@ impl CellLabels {
     /// ([`crate::volume::f_ranges::RangeGrid`] of level 0 at `cell`): the
     /// range of a cell that holds one label, worked out per voxel only in
     /// the cells with more.
-    pub fn value_ranges(&self, label_values: &[u32], data: &[f32], dims: [u32; 3], cell: u32, cell_ranges: &[[f32; 2]]) -> Vec<[f32; 2]> {
+    pub fn value_ranges<'a>(
+        &self,
+        label_values: &[u32],
+        data: impl Into<super::ValuesRef<'a>>,
+        dims: [u32; 3],
+        cell: u32,
+        cell_ranges: &[[f32; 2]],
+    ) -> Vec<[f32; 2]> {
+        let data = data.into();
         use rayon::prelude::*;
         assert_eq!(self.dims, dims.map(|n| n.div_ceil(cell)), "cells of {cell} voxels of a {dims:?} volume");
         assert_eq!(cell_ranges.len() + 1, self.offsets.len(), "one range per cell");
@@ -155,7 +163,7 @@ impl CellLabels {
                                 let row = nx * ((d0[1] + y) + ny * (d0[2] + z));
                                 for x in 0..sx {
                                     let span = reach(0, v0[0] + x);
-                                    let r = data[row + span.start..row + span.end].iter().fold(EMPTY, |a, &v| join(a, [v, v]));
+                                    let r = data.slice(row + span.start..row + span.end).iter().fold(EMPTY, |a, v| join(a, [v, v]));
                                     along_x[x + side * (y + dilated * z)] = r;
                                 }
                             }
@@ -212,7 +220,7 @@ impl LabelVolume {
         };
         let mut values = Vec::with_capacity(data.values.len());
         let mut counts = std::collections::BTreeMap::<u32, u64>::new();
-        for (i, &v) in data.values.iter().enumerate() {
+        for (i, v) in data.values.iter().enumerate() {
             if v < 0.0 || v.fract() != 0.0 {
                 let (x, y, z) = at(i);
                 return Err(LabelError::NotALabel { labels: source, x, y, z, value: v });
@@ -312,7 +320,7 @@ mod tests {
                                     for zz in near(2, z) {
                                         for yy in near(1, y) {
                                             for xx in near(0, x) {
-                                                let v = values[index(xx, yy, zz)];
+                                                let v = values.get(index(xx, yy, zz));
                                                 expected = [expected[0].min(v), expected[1].max(v)];
                                             }
                                         }

@@ -250,7 +250,7 @@ mod tests {
         let v = load_file(&write(dir.path(), "t_3x4x5_rgba8.raw", 3 * 4 * 5 * 4)).unwrap();
         assert_eq!(v.dims, [3, 4, 5]);
         let g = load_file(&write(dir.path(), "s_2x2x3_uint8.raw", 12)).unwrap();
-        assert_eq!(g.scalar_data().unwrap().values[5], 5.0);
+        assert_eq!(g.scalar_data().unwrap().values.get(5), 5.0);
         assert_eq!(g.data_range(), Some([0.0, 11.0]));
         let msg = load_file(&write(dir.path(), "t_3x4x5_rgba8.raw", 100)).unwrap_err().to_string();
         assert!(msg.contains("t_3x4x5_rgba8.raw") && msg.contains("240 bytes") && msg.contains("100 bytes"), "{msg}");

@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use super::{Volume, Voxel, VoxelData, voxel_count};
+use super::{ValuesRef, Volume, Voxel, VoxelData, voxel_count};
 
 /// Number of levels of the full chain down to 1x1x1: `floor(log2(max dim)) + 1`.
 pub fn level_count(dims: [u32; 3]) -> u32 {
@@ -24,7 +24,8 @@ pub fn level_dims(dims: [u32; 3], k: u32) -> [u32; 3] {
 #[derive(Clone, Copy)]
 pub enum Texels<'a> {
     Rgba8(&'a [Voxel]),
-    Scalar(&'a [f32]),
+    /// Data values: level 0 of most scalar volumes as u16 codes, coarser levels as f32.
+    Scalar(ValuesRef<'a>),
 }
 
 /// One level, borrowed: level 0 is the volume itself.
@@ -57,7 +58,7 @@ impl<'a> LevelRef<'a> {
 
     /// The data values; panics for an RGBA level.
     #[inline]
-    pub fn values(&self) -> &'a [f32] {
+    pub fn values(&self) -> ValuesRef<'a> {
         match self.texels {
             Texels::Scalar(v) => v,
             Texels::Rgba8(_) => panic!("data values asked of an RGBA level"),
@@ -73,7 +74,7 @@ impl<'a> LevelRef<'a> {
     /// The data value at (x, y, z) of a scalar level.
     #[inline]
     pub fn value(&self, x: u32, y: u32, z: u32) -> f32 {
-        self.values()[self.index(x, y, z)]
+        self.values().get(self.index(x, y, z))
     }
 }
 
@@ -95,7 +96,7 @@ impl MipLevel {
     pub fn as_ref(&self) -> LevelRef<'_> {
         let texels = match &self.texels {
             LevelTexels::Rgba8(v) => Texels::Rgba8(v),
-            LevelTexels::Scalar(v) => Texels::Scalar(v),
+            LevelTexels::Scalar(v) => Texels::Scalar(ValuesRef::F32(v)),
         };
         LevelRef { dims: self.dims, texels }
     }
@@ -105,7 +106,7 @@ impl MipLevel {
 pub fn level0(volume: &Volume) -> LevelRef<'_> {
     let texels = match &volume.data {
         VoxelData::Rgba8(v) => Texels::Rgba8(v),
-        VoxelData::Scalar(s) => Texels::Scalar(&s.values),
+        VoxelData::Scalar(s) => Texels::Scalar(s.values.as_ref()),
     };
     LevelRef { dims: volume.dims, texels }
 }

@@ -21,6 +21,9 @@ pub mod scalar_skip;
 pub mod skip_grids;
 pub mod slices;
 pub mod stream;
+pub mod values;
+
+pub use values::{Codes, ScalarValues, ValuesRef};
 
 use glam::Vec3;
 
@@ -30,8 +33,9 @@ pub type Voxel = [u8; 4];
 /// The data values of a scalar volume (SPEC §6), after slope and intercept.
 #[derive(Clone, PartialEq)]
 pub struct ScalarData {
-    /// One finite value a voxel, `index = x + nx * (y + ny * z)`.
-    pub values: Vec<f32>,
+    /// One finite value a voxel, `index = x + nx * (y + ny * z)`: as u16
+    /// codes when [`Self::fits_16_bits`] (issue 28), else as f32.
+    pub values: ScalarValues,
     /// The smallest and largest value.
     pub range: [f32; 2],
     /// Whether every value is a whole number and the range spans at most
@@ -44,7 +48,24 @@ impl ScalarData {
     /// Values with their range; every value must be finite (loaders make NaN
     /// 0 and refuse infinite values): panics on one.
     pub fn new(values: Vec<f32>) -> Self {
-        let stats = value_stats(&values);
+        Self::from_values(ScalarValues::F32(values))
+    }
+
+    /// [`Self::new`] from values in either form: f32 values that fit 16 bits
+    /// are made codes (and their f32 form dropped).
+    pub fn from_values(values: ScalarValues) -> Self {
+        let data = Self::as_given(values);
+        let ScalarData { values, range, fits_16_bits } = data;
+        let values = match values {
+            ScalarValues::F32(v) => ScalarValues::compact(v, range, fits_16_bits),
+            codes => codes,
+        };
+        Self { values, range, fits_16_bits }
+    }
+
+    /// Values kept in the form given (tests compare the f32 form with the codes).
+    pub fn as_given(values: ScalarValues) -> Self {
+        let stats = value_stats_of(values.as_ref());
         assert!(stats.finite, "scalar volume with a non-finite value");
         let fits_16_bits = fits_16_bits(stats.range, stats.whole);
         Self { values, range: stats.range, fits_16_bits }
@@ -65,11 +86,25 @@ pub struct ValueStats {
 /// [`ValueStats`] of `values`, in one pass over 64 Ki-value chunks in
 /// parallel (a rayon task per value costs more than the tests).
 pub fn value_stats(values: &[f32]) -> ValueStats {
+    value_stats_of(ValuesRef::F32(values))
+}
+
+/// [`value_stats`] of values in either form.
+pub fn value_stats_of(values: ValuesRef<'_>) -> ValueStats {
     use rayon::prelude::*;
+    if let ValuesRef::Codes { base, codes } = values {
+        // Whole and finite by construction: only the range is left.
+        let (lo, hi) = codes
+            .par_chunks(1 << 16)
+            .map(|c| c.iter().fold((u16::MAX, 0u16), |(lo, hi), &c| (lo.min(c), hi.max(c))))
+            .reduce(|| (u16::MAX, 0), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+        let range = if codes.is_empty() { [0.0, 0.0] } else { [base + lo as f32, base + hi as f32] };
+        return ValueStats { range, whole: base.fract() == 0.0, finite: base.is_finite() };
+    }
     let (lo, hi, whole, finite) = values
         .par_chunks(1 << 16)
         .map(|c| {
-            c.iter().fold((f32::INFINITY, f32::NEG_INFINITY, true, true), |(lo, hi, whole, finite), &v| {
+            c.iter().fold((f32::INFINITY, f32::NEG_INFINITY, true, true), |(lo, hi, whole, finite), v| {
                 (lo.min(v), hi.max(v), whole && v.fract() == 0.0, finite && v.is_finite())
             })
         })
@@ -172,7 +207,8 @@ impl TimeFrames {
 
     /// Frame `k`'s data, with the range of all frames.
     pub fn data(&self, k: usize) -> ScalarData {
-        ScalarData { values: self.frames[k].clone(), range: self.range, fits_16_bits: self.fits_16_bits }
+        let values = ScalarValues::compact(self.frames[k].clone(), self.range, self.fits_16_bits);
+        ScalarData { values, range: self.range, fits_16_bits: self.fits_16_bits }
     }
 }
 
@@ -209,13 +245,24 @@ impl Volume {
 
     /// A scalar volume from its data values; panics if the count does not
     /// match `dims` or a value is not finite (loaders check both first).
+    /// f32 values that fit 16 bits are kept as codes (issue 28).
     pub fn scalar(dims: [u32; 3], values: Vec<f32>, source: impl Into<String>) -> Self {
+        Self::scalar_values(dims, ScalarValues::F32(values), source)
+    }
+
+    /// [`Self::scalar`] from values in either form.
+    pub fn scalar_values(dims: [u32; 3], values: ScalarValues, source: impl Into<String>) -> Self {
+        Self::from_scalar_data(dims, ScalarData::from_values(values), source)
+    }
+
+    /// [`Self::scalar`] from its [`ScalarData`] (in the form it holds).
+    pub fn from_scalar_data(dims: [u32; 3], data: ScalarData, source: impl Into<String>) -> Self {
         assert!(dims.iter().all(|&d| d >= 1), "volume dims must be >= 1: {dims:?}");
-        assert_eq!(voxel_count(dims), values.len(), "voxel count does not match dims {dims:?}");
+        assert_eq!(voxel_count(dims), data.values.len(), "voxel count does not match dims {dims:?}");
         Self {
             dims,
             spacing: Vec3::ONE,
-            data: VoxelData::Scalar(ScalarData::new(values)),
+            data: VoxelData::Scalar(data),
             source: source.into(),
             notes: Vec::new(),
             labels: None,
@@ -365,7 +412,7 @@ impl Volume {
         let source = format!("{} (x{k} nearest)", self.source);
         let mut v = match &self.data {
             VoxelData::Rgba8(voxels) => Volume::new(dims, indices.iter().map(|&i| voxels[i]).collect(), source),
-            VoxelData::Scalar(s) => Volume::scalar(dims, indices.iter().map(|&i| s.values[i]).collect(), source),
+            VoxelData::Scalar(s) => Volume::scalar(dims, indices.iter().map(|&i| s.values.get(i)).collect(), source),
         };
         v.spacing = self.spacing;
         v.notes = self.notes.clone();
@@ -397,7 +444,7 @@ mod tests {
         assert_eq!(v.data_range(), Some([-3.0, 5.0]));
         assert_eq!(v.scalar_data().unwrap().values, vec![0.0, 1.0]);
         let second = v.clone().at_time(1);
-        assert_eq!((second.scalar_data().unwrap().values.clone(), second.data_range()), (vec![5.0, -3.0], Some([-3.0, 5.0])));
+        assert_eq!((second.scalar_data().unwrap().values.to_vec(), second.data_range()), (vec![5.0, -3.0], Some([-3.0, 5.0])));
         assert!(v.time_warning(2).is_none());
         let warning = v.time_warning(7).unwrap();
         assert!(warning.contains("time = 7") && warning.contains("4d.nii") && warning.contains("frame 2"), "{warning}");

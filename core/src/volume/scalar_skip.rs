@@ -274,7 +274,7 @@ impl ScalarRanges {
 /// `[min, max]` of the data values of each cell's texel box (see [`cell_ranges`]).
 fn value_ranges(level: LevelRef<'_>, dims: [u32; 3], span: impl Fn(usize, u32) -> (u32, u32) + Sync) -> Vec<[f32; 2]> {
     let values = level.values();
-    cell_ranges(level.dims, dims, span, |i| values[i])
+    cell_ranges(level.dims, dims, span, |i| values.get(i))
 }
 
 #[cfg(test)]

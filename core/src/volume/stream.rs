@@ -26,6 +26,7 @@ use super::formats::omezarr::OmeZarr;
 use super::formats::{FormatError, LoadLimits, ScalarType, check_dims, read_nan_as_zero, refuse_infinite, sanitize_spacing};
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
+use super::ValuesRef;
 use super::mips::{LevelRef, MipLevel, Texels, downsample_scalar, level_count};
 use super::prepared::{SkipData, SkipKind};
 use super::scalar_skip::{CellRanges, ScalarRanges};
@@ -171,14 +172,14 @@ impl StreamedVolume {
             // One plane of each neighbour for the dilated macrocell spans.
             let (h0, h1) = (z0.saturating_sub(1), (z1 + 1).min(nz));
             let values = source.read_planes(h0, h1)?;
-            let with_halo = Planes { dims: [nx, ny, h1 - h0], z0: h0, values: &values };
+            let with_halo = Planes { dims: [nx, ny, h1 - h0], z0: h0, values: ValuesRef::F32(&values) };
             macro_ranges.merge(&with_halo, MacrocellGrid::dilated_span(CELL_SIZES[0], dims));
             let run = with_halo.sub(z0, z1);
             reach0.merge(&run, ReachOccupancy::texel_span(reach_dims, dims));
             let one = downsample_scalar(run.level());
             let one = Planes { dims: one.dims, z0: z0 / 2, values: one.as_ref().values() };
             reach1.merge(&one, ReachOccupancy::texel_span(reach_dims, dims1));
-            level2.extend_from_slice(downsample_scalar(one.level()).as_ref().values());
+            level2.extend(downsample_scalar(one.level()).as_ref().values().iter());
         }
         // A run whose last level-1 plane had no partner leaves level 2 one
         // plane short only where the chain itself would (n / 2 planes).
@@ -194,7 +195,7 @@ impl StreamedVolume {
             let r = level.as_ref();
             let span = ReachOccupancy::texel_span(reach_dims, r.dims);
             let values = r.values();
-            let ranges = super::f_ranges::cell_ranges(r.dims, reach_dims, span, |i| values[i]);
+            let ranges = super::f_ranges::cell_ranges(r.dims, reach_dims, span, |i| values.get(i));
             reach.push(CellRanges { dims: reach_dims, ranges: ranges.into() });
         }
         let macrocells = CellRanges { dims: first.dims, ranges: first.ranges.clone() };
@@ -219,7 +220,7 @@ impl StreamedVolume {
 struct Planes<'a> {
     dims: [u32; 3],
     z0: u32,
-    values: &'a [f32],
+    values: ValuesRef<'a>,
 }
 
 impl<'a> Planes<'a> {
@@ -227,7 +228,7 @@ impl<'a> Planes<'a> {
     fn sub(&self, z0: u32, z1: u32) -> Planes<'a> {
         let plane = self.dims[0] as usize * self.dims[1] as usize;
         let from = (z0 - self.z0) as usize * plane;
-        Planes { dims: [self.dims[0], self.dims[1], z1 - z0], z0, values: &self.values[from..from + (z1 - z0) as usize * plane] }
+        Planes { dims: [self.dims[0], self.dims[1], z1 - z0], z0, values: self.values.slice(from..from + (z1 - z0) as usize * plane) }
     }
 
     fn level(&self) -> LevelRef<'a> {
@@ -266,7 +267,7 @@ impl MergedRanges {
                     for z in z0..=z1 {
                         for y in y0..=y1 {
                             let at = (x0 + nx * (y + ny * (z - r0))) as usize;
-                            for &v in &run.values[at..=at + (x1 - x0) as usize] {
+                            for v in run.values.slice(at..at + (x1 - x0) as usize + 1).iter() {
                                 cell[0] = cell[0].min(v);
                                 cell[1] = cell[1].max(v);
                             }
@@ -307,7 +308,7 @@ mod tests {
         }
         fn read_planes(&self, z0: u32, z1: u32) -> Result<Vec<f32>, FormatError> {
             let plane = (self.0.dims[0] * self.0.dims[1]) as usize;
-            Ok(crate::volume::mips::level0(&self.0).values()[z0 as usize * plane..z1 as usize * plane].to_vec())
+            Ok(crate::volume::mips::level0(&self.0).values().slice(z0 as usize * plane..z1 as usize * plane).to_vec())
         }
     }
 

@@ -89,7 +89,7 @@ pub fn axis_colour(axis: Axis) -> Color32 {
 pub fn readout(volume: &Volume, labels: &Labels, crosshair: Crosshair) -> String {
     let [x, y, z] = crosshair.voxel;
     let value = match &volume.data {
-        VoxelData::Scalar(s) => format!("value {}", s.values[volume.index(x, y, z)]),
+        VoxelData::Scalar(s) => format!("value {}", s.values.get(volume.index(x, y, z))),
         VoxelData::Rgba8(_) => {
             let [r, g, b, a] = volume.get(x, y, z);
             format!("RGBA {r} {g} {b} {a}")

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use egui::{Color32, Pos2, Rect, Sense, Shape, Stroke, pos2, vec2};
 
 use crate::params::Transfer;
-use crate::volume::Volume;
+use crate::volume::{ValuesRef, Volume};
 
 /// Bins of the gradient-magnitude histogram over g in [0, 1].
 pub const GRADIENT_BINS: usize = 128;
@@ -28,15 +28,16 @@ const PLOT_HEIGHT: f32 = 80.0;
 const Y_AXIS_WIDTH: f32 = 26.0;
 
 /// SPEC §8's `g` at voxel (x, y, z) for a TF range of width `span`.
-pub fn gradient_magnitude(values: &[f32], dims: [u32; 3], voxel: [u32; 3], span: f32) -> f32 {
+pub fn gradient_magnitude<'a>(values: impl Into<ValuesRef<'a>>, dims: [u32; 3], voxel: [u32; 3], span: f32) -> f32 {
     (gradient_length(values, dims, voxel) / span).clamp(0.0, 1.0)
 }
 
 /// `|(D_x, D_y, D_z)|` at voxel (x, y, z), data units per voxel (SPEC §8's
 /// central differences, clamped at the edges).
-pub fn gradient_length(values: &[f32], dims: [u32; 3], [x, y, z]: [u32; 3]) -> f32 {
+pub fn gradient_length<'a>(values: impl Into<ValuesRef<'a>>, dims: [u32; 3], [x, y, z]: [u32; 3]) -> f32 {
     let [nx, ny, nz] = dims;
-    let at = |x: u32, y: u32, z: u32| values[x as usize + nx as usize * (y as usize + ny as usize * z as usize)];
+    let values = values.into();
+    let at = |x: u32, y: u32, z: u32| values.get(x as usize + nx as usize * (y as usize + ny as usize * z as usize));
     let d = |lo: f32, hi: f32| 0.5 * (hi - lo);
     let dx = d(at(x.saturating_sub(1), y, z), at((x + 1).min(nx - 1), y, z));
     let dy = d(at(x, y.saturating_sub(1), z), at(x, (y + 1).min(ny - 1), z));

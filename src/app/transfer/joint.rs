@@ -55,10 +55,10 @@ impl JointHistogram {
             .into_par_iter()
             .step_by(stride)
             .flat_map_iter(|z| {
-                let values = &data.values;
+                let values = data.values.as_ref();
                 (0..dims[1]).step_by(stride).flat_map(move |y| {
                     (0..dims[0]).step_by(stride).map(move |x| {
-                        let v = values[x as usize + dims[0] as usize * (y as usize + dims[1] as usize * z as usize)];
+                        let v = values.get(x as usize + dims[0] as usize * (y as usize + dims[1] as usize * z as usize));
                         (v, gradient_length(values, dims, [x, y, z]))
                     })
                 })
