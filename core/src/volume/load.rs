@@ -148,10 +148,10 @@ fn from_field(field: ScalarField, source: &str) -> Volume {
     let mut volume = if let Some(rgba) = field.extras.rgba {
         Volume::new(field.dims, rgba, source)
     } else if field.frames > 1 {
-        let frames = field.values.chunks_exact(per_frame).map(<[f32]>::to_vec).collect();
+        let frames = field.values.as_ref().chunks(per_frame).map(crate::volume::ValuesRef::to_vec).collect();
         Volume::series(field.dims, frames, source)
     } else {
-        Volume::scalar(field.dims, field.values, source)
+        Volume::scalar_values(field.dims, field.values, source)
     };
     volume.spacing = glam::Vec3::from_array(field.spacing);
     volume.notes = field.notes;

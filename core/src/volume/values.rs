@@ -272,6 +272,12 @@ impl<const N: usize> PartialEq<[f32; N]> for ScalarValues {
     }
 }
 
+impl PartialEq<ScalarValues> for Vec<f32> {
+    fn eq(&self, other: &ScalarValues) -> bool {
+        *other == self[..]
+    }
+}
+
 impl<'a> From<&'a ScalarValues> for ValuesRef<'a> {
     fn from(v: &'a ScalarValues) -> Self {
         v.as_ref()

@@ -21,7 +21,7 @@ use crate::volume::orientation::Orientation;
 
 use super::layout::{DataLayout, Stored};
 use super::{
-    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_scalar,
     file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
@@ -102,7 +102,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         read_at(&data_path, start, expected, &mut b)?;
         b
     };
-    let values = decode_values(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
+    let values = decode_scalar(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
     Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: FieldExtras { orientation, ..FieldExtras::default() } })
 }
 
@@ -333,7 +333,7 @@ mod tests {
             let fields = format!("{fields}ElementSpacing = 0.5 0.5 0.5\nCompressedData = True\n");
             std::fs::write(&p, mha(&fields, &zlib(&bytes.concat()))).unwrap();
             let f = load_scalar(&p, &l).unwrap().unwrap();
-            assert_eq!((f.spacing, f.values), ([0.5; 3], vec![1.0, 2.0, 65535.0, 256.0]));
+            assert_eq!((f.spacing, f.values.to_vec()), ([0.5; 3], vec![1.0, 2.0, 65535.0, 256.0]));
         }
         // A signed type, big-endian double.
         let p = dir.path().join("d.mha");

@@ -17,7 +17,7 @@ use flate2::read::GzDecoder;
 use crate::volume::orientation::Orientation;
 
 use super::{
-    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_scalar,
     file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
@@ -100,7 +100,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
     if frames > 1 {
         notes.push(format!("4D MGH: {frames} frames"));
     }
-    let values = decode_values(path, &bytes, dims, ty, true, 1.0, 0.0)?;
+    let values = decode_scalar(path, &bytes, dims, ty, true, 1.0, 0.0)?;
     // Mdc (bytes 42..78): x_r x_a x_s, y_r y_a y_s, z_r z_a z_s: each voxel axis's RAS direction.
     let orientation = (good_ras > 0)
         .then(|| Orientation::from_ras_columns(std::array::from_fn(|a| std::array::from_fn(|i| float(42 + 12 * a + 4 * i) as f64))))
@@ -156,9 +156,9 @@ mod tests {
         assert_eq!(f.values.len(), 120);
         let (lo, hi) = f.min_max();
         assert_eq!((lo, hi), (-2.4256153, 2.4723177));
-        let sum: f64 = f.values.iter().map(|&v| v as f64).sum();
+        let sum: f64 = f.values.to_vec().iter().map(|&v| v as f64).sum();
         assert!((sum - -15.55657383496873).abs() < 1e-9, "{sum}");
-        let at = |x: usize, y: usize, z: usize, t: usize| f.values[x + 3 * (y + 4 * (z + 5 * t))];
+        let at = |x: usize, y: usize, z: usize, t: usize| f.values.get(x + 3 * (y + 4 * (z + 5 * t)));
         assert_eq!(
             [at(0, 0, 0, 0), at(0, 0, 0, 1), at(1, 2, 3, 0), at(1, 2, 3, 1)],
             [1.2125552892684937f64 as f32, 0.9656998515129089f64 as f32, -0.30470070242881775f64 as f32, 0.0017987990286201239f64 as f32]
@@ -195,7 +195,7 @@ mod tests {
         let p = dir.path().join("flat.mgh");
         std::fs::write(&p, mgh([2, 1, 1, 3], 0, None, &[1, 2, 3, 4, 5, 6])).unwrap();
         let f = load_scalar(&p, &l).unwrap().unwrap();
-        assert_eq!((f.dims, f.frames, f.spacing, &f.values[..]), ([2, 1, 1], 3, [1.0; 3], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0][..]));
+        assert_eq!((f.dims, f.frames, f.spacing, &f.values.to_vec()[..]), ([2, 1, 1], 3, [1.0; 3], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0][..]));
         assert!(f.notes.iter().any(|n| n.contains("goodRASflag is 0")), "{:?}", f.notes);
         let ints: Vec<u8> = [-7i32, 1 << 20].iter().flat_map(|v| v.to_be_bytes()).collect();
         std::fs::write(&p, mgh([1, 1, 1, 2], 1, None, &ints)).unwrap();

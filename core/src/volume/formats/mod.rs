@@ -115,7 +115,9 @@ pub struct ScalarField {
     /// `v = raw * slope + intercept`, `len = dims[0] * dims[1] * dims[2] * frames`,
     /// `index = x + nx * (y + ny * (z + nz * frame))`: the frames of a 4D file one after another,
     /// frame 0 first.
-    pub values: Vec<f32>,
+    /// 8- and 16-bit integers whose slope and intercept keep them whole are
+    /// read straight into u16 codes (issue 28: no f32 copy of the volume).
+    pub values: crate::volume::ScalarValues,
     /// Volumes in `values` (SPEC §8 "Time"): 1 for a 3D file; a 4D file's frame count.
     pub frames: u32,
     pub stored_type: ScalarType,
@@ -142,7 +144,7 @@ pub struct FieldExtras {
 impl ScalarField {
     /// The smallest and largest value (`(0, 0)` for no values, which a loader never returns).
     pub fn min_max(&self) -> (f32, f32) {
-        let [lo, hi] = crate::volume::values_range(&self.values);
+        let [lo, hi] = crate::volume::value_stats_of(self.values.as_ref()).range;
         (lo, hi)
     }
 }
@@ -407,6 +409,59 @@ pub(crate) fn decode_values(
     Ok(values)
 }
 
+/// [`decode_values`] for a whole volume: 8- and 16-bit integers with slope 1
+/// and a whole intercept (NIfTI's common case; the other formats have
+/// neither) as u16 codes over the smallest value, with no f32 copy of the
+/// volume; other data as f32.
+pub(crate) fn decode_scalar(
+    path: &Path,
+    bytes: &[u8],
+    dims: [u32; 3],
+    ty: ScalarType,
+    big_endian: bool,
+    slope: f64,
+    intercept: f64,
+) -> Result<crate::volume::ScalarValues, FormatError> {
+    if let Some(codes) = (slope == 1.0 && intercept.fract() == 0.0).then(|| decode_codes(bytes, ty, big_endian, intercept)).flatten() {
+        return Ok(crate::volume::ScalarValues::Codes(codes));
+    }
+    decode_values(path, bytes, dims, ty, big_endian, slope, intercept).map(crate::volume::ScalarValues::F32)
+}
+
+/// Elements of an 8- or 16-bit integer `ty` as codes over their smallest
+/// value plus `intercept`, when every value `raw + intercept` is a whole
+/// number an f32 holds exactly (|v| <= 2^24): then `base + code` is the f32
+/// [`decode_into`] gives. `None` for other types or values.
+fn decode_codes(bytes: &[u8], ty: ScalarType, big_endian: bool, intercept: f64) -> Option<crate::volume::Codes> {
+    macro_rules! typed {
+        ($t:ty) => {{
+            const N: usize = std::mem::size_of::<$t>();
+            let from = if big_endian { <$t>::from_be_bytes } else { <$t>::from_le_bytes };
+            let raw = |c: &[u8]| from(c.try_into().expect("N bytes")) as i32;
+            let (lo, hi) = bytes
+                .par_chunks(VALUE_CHUNK * N)
+                .map(|b| b.chunks_exact(N).fold((i32::MAX, i32::MIN), |(lo, hi), c| (lo.min(raw(c)), hi.max(raw(c)))))
+                .reduce(|| (i32::MAX, i32::MIN), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+            let exact = |r: i32| (r as f64 + intercept).abs() <= (1u32 << 24) as f64;
+            if lo > hi || !exact(lo) || !exact(hi) {
+                return None;
+            }
+            let mut codes = vec![0u16; bytes.len() / N];
+            codes.par_chunks_mut(VALUE_CHUNK).zip(bytes.par_chunks(VALUE_CHUNK * N)).for_each(|(out, b)| {
+                out.iter_mut().zip(b.chunks_exact(N)).for_each(|(o, c)| *o = (raw(c) - lo) as u16);
+            });
+            Some(crate::volume::Codes { base: (lo as f64 + intercept) as f32, codes })
+        }};
+    }
+    match ty {
+        ScalarType::U8 => typed!(u8),
+        ScalarType::I8 => typed!(i8),
+        ScalarType::U16 => typed!(u16),
+        ScalarType::I16 => typed!(i16),
+        _ => None,
+    }
+}
+
 /// Decodes `bytes` (elements of `ty`) into `out`, one loop per type and byte order, scaled by
 /// `(slope, intercept)` in f64 when given.
 fn decode_into(ty: ScalarType, bytes: &[u8], big_endian: bool, scale: Option<(f64, f64)>, out: &mut [f32]) {
@@ -484,7 +539,8 @@ pub(crate) fn read_nan_as_zero(values: &mut [f32]) -> Option<(u64, usize)> {
 
 /// [`read_nan_as_zero`] on a loaded field, with its note.
 fn note_nan(mut field: ScalarField) -> ScalarField {
-    if let Some((count, first)) = read_nan_as_zero(&mut field.values) {
+    let nan = field.values.f32_mut().and_then(|v| read_nan_as_zero(v));
+    if let Some((count, first)) = nan {
         let (_, [x, y, z], frame) = voxel_position(first, field.dims);
         let voxels = if count == 1 { "voxel" } else { "voxels" };
         field.notes.push(format!("{count} NaN {voxels} (the first at x {x}, y {y}, z {z}{frame}) read as 0: NaN holds no value"));

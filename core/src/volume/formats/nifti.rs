@@ -23,7 +23,7 @@ use crate::volume::orientation::Orientation;
 
 use super::layout::{DataLayout, Stored};
 use super::{
-    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_scalar,
     file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
@@ -337,7 +337,8 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         read_at(&data_path, offset, expected, &mut b)?;
         b
     };
-    let values = decode_values(path, &bytes, dims, ty, h.big_endian, s, i)?;
+    let values = decode_scalar(path, &bytes, dims, ty, h.big_endian, s, i)?;
+    drop(bytes);
     let extras = FieldExtras { orientation: orientation(&h), ..FieldExtras::default() };
     Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras })
 }

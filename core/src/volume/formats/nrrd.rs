@@ -22,7 +22,7 @@ use crate::volume::orientation::Orientation;
 
 use super::layout::{DataLayout, Stored};
 use super::{
-    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_values,
+    FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_scalar,
     file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
 };
 
@@ -237,7 +237,7 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
             }
         }
     }
-    let values = decode_values(path, &bytes, dims, ty, big_endian, 1.0, 0.0)?;
+    let values = decode_scalar(path, &bytes, dims, ty, big_endian, 1.0, 0.0)?;
     let orientation = space.as_deref().zip(direction_text.as_deref()).and_then(|(s, d)| orientation(s, d, skip_axis));
     let extras = FieldExtras { orientation, ..FieldExtras::default() };
     Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras })

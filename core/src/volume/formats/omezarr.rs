@@ -103,7 +103,7 @@ pub fn load(path: &Path, limits: &LoadLimits, channel: Option<u32>) -> Result<Sc
         notes.push(format!("4D store: {frames} frames"));
     }
     let spacing = sanitize_spacing(level.spacing, &store.location, &mut notes);
-    Ok(ScalarField { dims, spacing, values, frames, stored_type: store.stored_type, notes, extras: Default::default() })
+    Ok(ScalarField { dims, spacing, values: values.into(), frames, stored_type: store.stored_type, notes, extras: Default::default() })
 }
 
 impl OmeZarr {

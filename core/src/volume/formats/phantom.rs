@@ -105,7 +105,7 @@ pub fn phantom(n: u32) -> ScalarField {
     ScalarField {
         dims: [n; 3],
         spacing: [1.0; 3],
-        values,
+        values: values.into(),
         frames: 1,
         stored_type: ScalarType::I16,
         notes: vec!["3D Shepp-Logan phantom (Kak-Slaney), intensities x1000 as int16".into()],
@@ -133,12 +133,12 @@ mod tests {
         assert_eq!(f.values.len(), 33 * 33 * 33);
         assert_eq!(f.stored_type, ScalarType::I16);
         // Voxel 16 of 33 is at 0 on each axis: inside ellipsoids a and b only.
-        let centre = f.values[16 + 33 * (16 + 33 * 16)];
+        let centre = f.values.get(16 + 33 * (16 + 33 * 16));
         let expected: i16 = KAK_SLANEY.iter().filter(|e| e.contains([0.0; 3])).map(|e| e.milli).sum();
         assert_eq!(expected, 2000 - 980);
         assert_eq!(centre, expected as f32);
         // Corners are outside the head; the skull shell is the maximum.
-        assert_eq!(f.values[0], 0.0);
+        assert_eq!(f.values.get(0), 0.0);
         let (lo, hi) = f.min_max();
         assert_eq!(hi, 2000.0);
         assert!(lo >= 0.0, "{lo}");
@@ -154,8 +154,8 @@ mod tests {
         for z in 0..n {
             for y in 0..n {
                 for x in 0..n / 2 {
-                    let a = f.values[x + n * (y + n * z)];
-                    let b = f.values[(n - 1 - x) + n * (y + n * z)];
+                    let a = f.values.get(x + n * (y + n * z));
+                    let b = f.values.get((n - 1 - x) + n * (y + n * z));
                     let p = [coord(x), coord(y), coord(z)];
                     let q = [-p[0], p[1], p[2]];
                     let in_asym = asymmetric.iter().any(|&k| KAK_SLANEY[k].contains(p) || KAK_SLANEY[k].contains(q));
@@ -177,7 +177,7 @@ mod tests {
         // Kak & Slaney's table (milli-units), not through `contains`.
         let f = phantom(128);
         assert_eq!((f.dims, f.values.len()), ([128; 3], 128 * 128 * 128));
-        let at = |x: usize, y: usize, z: usize| f.values[x + 128 * (y + 128 * z)];
+        let at = |x: usize, y: usize, z: usize| f.values.get(x + 128 * (y + 128 * z));
         // Near the centre (0.0078 on each axis): skull a (2000) + brain b (-980).
         assert_eq!(at(64, 64, 64), 1020.0);
         // x = 0.664: inside a (semi-axis 0.69), outside b (0.6624): the skull alone.

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use super::layout::{DataLayout, Stored};
-use super::{FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, decode_values, file_len, read_at};
+use super::{FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, decode_scalar, file_len, read_at};
 
 /// The element type named by a file-name token.
 pub fn type_from_name(token: &str) -> Option<ScalarType> {
@@ -69,7 +69,7 @@ pub fn load(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) ->
     let (dims, expected) = plan(path, dims, ty, limits)?;
     let mut bytes = Vec::with_capacity(expected as usize);
     read_at(path, 0, expected, &mut bytes)?;
-    let values = decode_values(path, &bytes, dims, ty, false, 1.0, 0.0)?;
+    let values = decode_scalar(path, &bytes, dims, ty, false, 1.0, 0.0)?;
     Ok(ScalarField { dims, spacing: [1.0; 3], values, frames: 1, stored_type: ty, notes: Vec::new(), extras: Default::default() })
 }
 
@@ -128,7 +128,7 @@ mod tests {
         let p = dir.path().join("t_2x1x1_float64.raw");
         std::fs::write(&p, [1.5f64, -2.0].iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>()).unwrap();
         let f = load_scalar(&p, &l).unwrap().unwrap();
-        assert_eq!((f.values, f.stored_type), (vec![1.5, -2.0], ScalarType::F64));
+        assert_eq!((f.values.to_vec(), f.stored_type), (vec![1.5, -2.0], ScalarType::F64));
         let p = dir.path().join("t_3x1x1_i16.raw");
         std::fs::write(&p, [1i16, -2, 3].iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>()).unwrap();
         assert_eq!(load_scalar(&p, &l).unwrap().unwrap().values, [1.0, -2.0, 3.0]);

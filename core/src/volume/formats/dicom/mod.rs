@@ -420,7 +420,7 @@ fn load_series(source: &Source, limits: &LoadLimits, wanted: Option<&Path>, note
         }
         notes.push(series_note(multi_frame, first, uid, planes.len()));
         let extras = FieldExtras { rgba: Some(rgba), orientation, dicom_series: listed.clone(), ..FieldExtras::default() };
-        return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
+        return Ok(ScalarField { dims, spacing, values: Vec::new().into(), frames: 1, stored_type: ScalarType::U8, notes, extras });
     }
     // Decoding and conversion run in parallel (rayon), each plane into its own place in `values`,
     // so the result keeps the order of `planes`. A folder's slices are decoded each on its own;
@@ -466,7 +466,7 @@ fn load_series(source: &Source, limits: &LoadLimits, wanted: Option<&Path>, note
         }
         notes.push(series_note(multi_frame, first, uid, planes.len()));
         let extras = FieldExtras { rgba: Some(rgba), orientation, dicom_series: listed.clone(), ..FieldExtras::default() };
-        return Ok(ScalarField { dims, spacing, values: Vec::new(), frames: 1, stored_type: ScalarType::U8, notes, extras });
+        return Ok(ScalarField { dims, spacing, values: Vec::new().into(), frames: 1, stored_type: ScalarType::U8, notes, extras });
     }
     if first.grid_offsets.is_none() && planes.iter().any(|p| p.slope != 1.0 || p.intercept != 0.0) {
         notes.push(format!("DICOM RescaleSlope {} and RescaleIntercept {} applied", planes[0].slope, planes[0].intercept));
@@ -507,7 +507,7 @@ fn load_series(source: &Source, limits: &LoadLimits, wanted: Option<&Path>, note
         notes.push(format!("{}: {} bytes after the pixel data that are not DICOM elements were ignored", name(&s.path), s.trailing));
     }
     notes.push(series_note(multi_frame, first, uid, planes.len()));
-    Ok(ScalarField { dims, spacing, values, frames: 1, stored_type, notes, extras })
+    Ok(ScalarField { dims, spacing, values: values.into(), frames: 1, stored_type, notes, extras })
 }
 
 /// The last note: what was opened.

@@ -15,9 +15,9 @@ fn ct5n_out_of_order_files() {
     // Independently (pydicom): raw 136..1109, intercept -1024. Slice order by z position:
     // 3353 (-1.2375), 3023, 2693, 2392, 2062 (8.7625); first pixels 991 and 974.
     assert_eq!(f.min_max(), (136.0 - 1024.0, 1109.0 - 1024.0));
-    assert_eq!(f.values[0], 991.0 - 1024.0);
-    assert_eq!(f.values[16 * 16 * 4], 974.0 - 1024.0);
-    assert_eq!(f.values[16 * 16 * 4 + 16], 992.0 - 1024.0);
+    assert_eq!(f.values.get(0), 991.0 - 1024.0);
+    assert_eq!(f.values.get(16 * 16 * 4), 974.0 - 1024.0);
+    assert_eq!(f.values.get(16 * 16 * 4 + 16), 992.0 - 1024.0);
 }
 
 fn copy(dir: &Path, files: &[(&str, &str)]) {
@@ -40,7 +40,7 @@ fn other_files_and_series() {
     std::fs::write(dir.path().join("z"), other).unwrap();
     let f = load_scalar(dir.path(), &l).unwrap().unwrap();
     assert_eq!(f.dims, [16, 16, 3]);
-    assert_eq!(f.values[16 * 16 * 2], 974.0 - 1024.0);
+    assert_eq!(f.values.get(16 * 16 * 2), 974.0 - 1024.0);
     // One file opens its own series from its folder: the one-slice series, or the three.
     let lone = load_scalar(&dir.path().join("z"), &l).unwrap().unwrap();
     assert_eq!(lone.dims, [16, 16, 1]);
@@ -94,10 +94,10 @@ fn bits_outside_bits_stored_are_not_the_value() {
     assert_eq!(f.dims, [16, 16, 2]);
     let plain = load_scalar(&data("scalar/dicom-ct5n"), &LoadLimits::default()).unwrap().unwrap();
     // 2392 is slice 3 of the whole series.
-    let of_2392 = &plain.values[3 * 16 * 16..4 * 16 * 16];
-    assert_eq!(f.values[0], of_2392[0]);
-    assert_eq!(f.values[1], -1.0 - 1024.0);
-    assert_eq!(f.values[2..16 * 16], of_2392[2..], "the other pixels as stored");
+    let of_2392 = &plain.values.to_vec()[3 * 16 * 16..4 * 16 * 16];
+    assert_eq!(f.values.get(0), of_2392[0]);
+    assert_eq!(f.values.get(1), -1.0 - 1024.0);
+    assert_eq!(f.values.to_vec()[2..16 * 16], of_2392[2..], "the other pixels as stored");
     // A HighBit the stored bits do not fit under.
     let p = dir.path().join("a");
     let mut b = std::fs::read(&p).unwrap();
@@ -137,7 +137,7 @@ fn open(name: &str) -> ScalarField {
 }
 
 fn sum(f: &ScalarField) -> f64 {
-    f.values.iter().map(|&v| v as f64).sum()
+    f.values.to_vec().iter().map(|&v| v as f64).sum()
 }
 
 /// Expected values are pydicom's `pixel_array` (pydicom 3.0.2 with pylibjpeg for the JPEG and
@@ -149,7 +149,7 @@ fn mr_small_native_rle_and_jpeg2000_lossless_agree_with_pydicom() {
         assert_eq!((f.dims, f.frames, f.stored_type), ([64, 64, 1], 1, ScalarType::I16), "{name}");
         assert_eq!(f.spacing, [0.3125, 0.3125, 0.8], "{name}");
         assert_eq!((f.min_max(), sum(&f)), ((127.0, 2145.0), 2125338.0), "{name}");
-        assert_eq!([f.values[0], f.values[1], f.values[4095]], [905.0, 1019.0, 862.0], "{name}");
+        assert_eq!([f.values.get(0), f.values.get(1), f.values.get(4095)], [905.0, 1019.0, 862.0], "{name}");
         let decoded = f.notes.iter().any(|n| n.ends_with(": decoded"));
         assert_eq!(decoded, name != "MR_small.dcm", "{name}: {:?}", f.notes);
     }
@@ -163,10 +163,10 @@ fn multi_frame_jpeg2000_frames_keep_their_order() {
     assert_eq!((f.dims, f.stored_type), ([64, 64, 3], ScalarType::I16));
     let plane = 64 * 64;
     for (k, want) in [2125338.0, 2534938.0, 2944538.0].into_iter().enumerate() {
-        let got: f64 = f.values[k * plane..(k + 1) * plane].iter().map(|&v| v as f64).sum();
+        let got: f64 = f.values.to_vec()[k * plane..(k + 1) * plane].iter().map(|&v| v as f64).sum();
         assert_eq!(got, want, "frame {k}");
     }
-    assert_eq!([f.values[0], f.values[plane], f.values[2 * plane]], [905.0, 1005.0, 1105.0]);
+    assert_eq!([f.values.get(0), f.values.get(plane), f.values.get(2 * plane)], [905.0, 1005.0, 1105.0]);
 }
 
 #[test]
@@ -174,7 +174,7 @@ fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
     let f = open("image_dfl.dcm");
     assert_eq!((f.dims, f.stored_type, f.spacing), ([512, 512, 1], ScalarType::U8, [1.0; 3]));
     assert_eq!((f.min_max(), sum(&f)), ((0.0, 255.0), 33322688.0));
-    assert_eq!([f.values[0], f.values[1], f.values[512 * 512 - 1]], [213.0, 213.0, 188.0]);
+    assert_eq!([f.values.get(0), f.values.get(1), f.values.get(512 * 512 - 1)], [213.0, 213.0, 188.0]);
     assert!(f.notes.iter().any(|n| n == "DICOM Deflated Explicit VR Little Endian: decoded"), "{:?}", f.notes);
     // JPEG baseline, made by data/dicom-tests/make_jpeg_baseline.py (lossy: pydicom's two
     // decoders differ too, the sum 200889 with pylibjpeg, 200740 with Pillow).
@@ -183,7 +183,7 @@ fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
     assert_eq!(f.min_max(), (0.0, 255.0));
     assert!((sum(&f) - 200889.0).abs() < 400.0, "{}", sum(&f));
     for (i, want) in [(0, 94.0), (1, 114.0), (4095, 93.0), (10 * 64 + 20, 21.0)] {
-        assert!((f.values[i] - want).abs() <= 2.0, "voxel {i}: {} against {want}", f.values[i]);
+        assert!((f.values.get(i) - want).abs() <= 2.0, "voxel {i}: {} against {want}", f.values.get(i));
     }
     assert!(f.notes.iter().any(|n| n == "DICOM JPEG Baseline (Process 1): decoded"), "{:?}", f.notes);
     // JPEG extended with 12-bit samples, through libjpeg-turbo. pydicom (with pylibjpeg-libjpeg,
@@ -193,7 +193,7 @@ fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
     assert_eq!((f.dims, f.stored_type, f.spacing), ([256, 1024, 1], ScalarType::U16, [2.26, 2.26, 1.0]));
     assert_eq!(f.min_max(), (0.0, 264.0));
     assert!((sum(&f) - 3770427.0).abs() <= 3612.0, "{}", sum(&f));
-    let at = |i: usize| f.values[i];
+    let at = |i: usize| f.values.get(i);
     assert_eq!([at(0), at(1), at(1000), at(128 * 256 + 128), at(512 * 256 + 100), at(262143)], [1.0, 1.0, 1.0, 20.0, 25.0, 1.0]);
     // libjpeg-turbo 3.1's own output, so a change of decoder shows.
     assert_eq!(sum(&f), 3767007.0);
@@ -211,7 +211,7 @@ fn deflated_jpeg_extended_and_jpeg2000_agree_with_pydicom() {
     let f = open("693_J2KI.dcm");
     assert_eq!((f.dims, f.stored_type), ([512, 512, 1], ScalarType::I16));
     assert_eq!((f.min_max(), sum(&f)), ((-2971.0 - 1024.0, 2836.0 - 1024.0), -2181784.0 - 1024.0 * 512.0 * 512.0));
-    assert_eq!(f.values[0], -2016.0 - 1024.0);
+    assert_eq!(f.values.get(0), -2016.0 - 1024.0);
 }
 
 /// JPEG-LS through CharLS: pydicom's lossless MR_small is MR_small's voxels exactly; the
@@ -226,11 +226,11 @@ fn jpeg_ls_lossless_is_exact_and_near_lossless_within_near() {
     assert!(f.notes.iter().any(|n| n == "DICOM JPEG-LS Lossless Image Compression: decoded"), "{:?}", f.notes);
     let near = open("mr_small_jpeg_ls_near3.dcm");
     assert_eq!((near.dims, near.stored_type), (plain.dims, ScalarType::I16));
-    let worst = near.values.iter().zip(&plain.values).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    let worst = near.values.to_vec().iter().zip(&plain.values.to_vec()).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
     assert_eq!(worst, 3.0, "within NEAR 3, and lossy");
     // pydicom decodes the same file to these.
     assert_eq!(sum(&near), 2125343.0);
-    assert_eq!([near.values[0], near.values[1], near.values[4095]], [903.0, 1022.0, 863.0]);
+    assert_eq!([near.values.get(0), near.values.get(1), near.values.get(4095)], [903.0, 1022.0, 863.0]);
     assert!(near.notes.iter().any(|n| n == "DICOM JPEG-LS Lossy (Near-Lossless) Image Compression: decoded"), "{:?}", near.notes);
     for (name, dims, stored, max, total) in [
         ("JPEGLSNearLossless_08.dcm", [10, 45, 1], ScalarType::U8, 255.0, 25000.0),
@@ -238,7 +238,7 @@ fn jpeg_ls_lossless_is_exact_and_near_lossless_within_near() {
     ] {
         let f = open(name);
         assert_eq!((f.dims, f.stored_type, f.min_max(), sum(&f)), (dims, stored, (0.0, max), total), "{name}");
-        assert_eq!((f.values[0], f.values[f.values.len() - 1]), (max, 0.0), "{name}");
+        assert_eq!((f.values.get(0), f.values.get(f.values.len() - 1)), (max, 0.0), "{name}");
     }
     // Colour: the bars as three scans, one per component (interleave mode 0), lossless.
     let (_d, p) = alone("sc_rgb_jls_planar.dcm");
@@ -312,7 +312,7 @@ fn rt_dose_frames_by_grid_offsets_with_dose_grid_scaling() {
         assert!((sum(&f) - 1519.91).abs() < 1e-3, "{name}: {}", sum(&f));
         // pixel_array[frame, row, column] * 1e-6.
         for (i, raw) in [(0, 1249000.0), (1, 1249000.0), (10, 1192000.0), (100, 1248000.0), (1499, 799000.0), (735, 1073000.0)] {
-            assert!((f.values[i] as f64 - raw * 1e-6).abs() < 1e-7, "{name} voxel {i}: {}", f.values[i]);
+            assert!((f.values.get(i) as f64 - raw * 1e-6).abs() < 1e-7, "{name} voxel {i}: {}", f.values.get(i));
         }
         assert!(f.notes.iter().any(|n| n == "RT dose: DoseGridScaling 0.000001 applied; DoseUnits \"RELATIVE\""), "{:?}", f.notes);
         assert!(f.notes.iter().any(|n| n.contains("placed by GridFrameOffsetVector")), "{:?}", f.notes);
@@ -336,7 +336,7 @@ fn enhanced_multi_frame_ordered_by_plane_positions() {
     assert_eq!(f.spacing, [0.625, 0.3125, 0.8]);
     let n = 64 * 64;
     assert_eq!(
-        [f.values[0], f.values[n], f.values[2 * n]],
+        [f.values.get(0), f.values.get(n), f.values.get(2 * n)],
         [(905.0 + 100.0) * 2.0 - 10.0, (905.0 + 200.0) * 2.0 - 10.0, 905.0 * 2.0 - 10.0]
     );
     assert_eq!(sum(&f), 15086748.0);
@@ -350,8 +350,8 @@ fn one_bit_segmentation() {
     let f = open("liver_1frame.dcm");
     assert_eq!((f.dims, f.stored_type), ([512, 512, 1], ScalarType::U8));
     assert_eq!((f.min_max(), sum(&f)), ((0.0, 1.0), 36233.0));
-    assert_eq!(f.values.iter().position(|&v| v == 1.0), Some(145 * 512 + 254));
-    assert_eq!(f.values.iter().rposition(|&v| v == 1.0), Some(366 * 512 + 155));
+    assert_eq!(f.values.to_vec().iter().position(|&v| v == 1.0), Some(145 * 512 + 254));
+    assert_eq!(f.values.to_vec().iter().rposition(|&v| v == 1.0), Some(366 * 512 + 155));
     assert!((f.spacing[0] - 0.810547).abs() < 1e-6 && f.spacing[2] == 1.0, "{:?}", f.spacing);
     assert!(f.notes.iter().any(|n| n.starts_with("BitsAllocated 1")), "{:?}", f.notes);
 }
@@ -565,8 +565,8 @@ fn rescale_slope_and_intercept_of_each_slice_apply_to_its_own_pixels() {
     std::fs::write(dir.path().join("s0"), tiny_ct(2, 3, 0.0, &raw[0], Some("0.1"), Some("0.3"))).unwrap();
     std::fs::write(dir.path().join("s1"), tiny_ct(2, 3, 1.0, &raw[1], None, Some("-7"))).unwrap();
     let f = load_scalar(dir.path(), &LoadLimits::default()).unwrap().unwrap();
-    assert_eq!(f.values[..6], [-199.7, 0.2, 0.3, 0.4, 40.3, 3277.0]);
-    assert_eq!(f.values[6..], [0.0, -32775.0, 993.0, -4.0, -12.0, 5.0], "slope absent: 1");
+    assert_eq!(f.values.to_vec()[..6], [-199.7, 0.2, 0.3, 0.4, 40.3, 3277.0]);
+    assert_eq!(f.values.to_vec()[6..], [0.0, -32775.0, 993.0, -4.0, -12.0, 5.0], "slope absent: 1");
     assert_eq!(f.spacing, [0.4, 0.7, 1.0]);
     // The same folder opened from one of its files: the same values.
     assert_eq!(load_scalar(&dir.path().join("s1"), &LoadLimits::default()).unwrap().unwrap().values, f.values);
@@ -577,8 +577,8 @@ fn pixel_padding_is_kept_out_of_the_default_range_not_out_of_the_values() {
     // make_dicom_forms.py: MR_small with rows 0..8 set to -2000 (PixelPaddingValue, SS), slope 2,
     // intercept -10; MR_small's rows 8.. span 127..=2098.
     let f = open("mr_small_padding.dcm");
-    assert_eq!(f.values[0], -2000.0 * 2.0 - 10.0, "the padding's value is kept");
-    assert_eq!(f.values.iter().filter(|&&v| v == -4010.0).count(), 512);
+    assert_eq!(f.values.get(0), -2000.0 * 2.0 - 10.0, "the padding's value is kept");
+    assert_eq!(f.values.to_vec().iter().filter(|&&v| v == -4010.0).count(), 512);
     assert_eq!(f.min_max(), (-4010.0, 2098.0 * 2.0 - 10.0));
     assert_eq!(f.extras.display.default_range, Some([127.0 * 2.0 - 10.0, 2098.0 * 2.0 - 10.0]));
     assert!(
@@ -589,7 +589,7 @@ fn pixel_padding_is_kept_out_of_the_default_range_not_out_of_the_values() {
     // A range to PixelPaddingRangeLimit, both stored as US for signed pixels (63536 is -2000):
     // rows 0..8 at -2000 and rows 8..16 at -1500 + column are padding.
     let r = open("mr_small_padding_range.dcm");
-    assert_eq!(r.values[8 * 64 + 5], -1495.0);
+    assert_eq!(r.values.get(8 * 64 + 5), -1495.0);
     assert_eq!(r.extras.display.default_range, Some([127.0, 2098.0]));
     assert!(
         r.notes.iter().any(
@@ -722,7 +722,7 @@ fn uneven_missing_and_tilted_series_open_with_warnings() {
         w[0]
     );
     // The voxels keep their order: slice k holds 100 k + index.
-    assert_eq!((f.values[0], f.values[64 * 2 + 9], f.values[64 * 4 + 63]), (0.0, 209.0, 463.0));
+    assert_eq!((f.values.get(0), f.values.get(64 * 2 + 9), f.values.get(64 * 4 + 63)), (0.0, 209.0, 463.0));
     // z = 0, 1, 2, 4, 5: one missing; 1.25 mm apart.
     let f = load_scalar(&series_dir("missing"), &l).unwrap().unwrap();
     assert_eq!(f.spacing[2], 1.25);

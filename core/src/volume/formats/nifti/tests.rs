@@ -143,11 +143,11 @@ fn both_byte_orders_slope_and_4d() {
         let f = load_scalar(&p, &l).unwrap().unwrap();
         assert_eq!(f.dims, [2, 3, 4]);
         assert_eq!(f.spacing, [0.5, 1.0, 2.0]);
-        assert_eq!(f.values[..3], [-1999.0, -1799.0, -1599.0]);
-        assert_eq!(f.values[23], 2.0 * 1300.0 + 1.0);
+        assert_eq!(f.values.to_vec()[..3], [-1999.0, -1799.0, -1599.0]);
+        assert_eq!(f.values.get(23), 2.0 * 1300.0 + 1.0);
         // slope 0: no scaling.
         std::fs::write(&p, nii(big, &[2, 3, 4], &vals, 0.0, 5.0)).unwrap();
-        assert_eq!(load_scalar(&p, &l).unwrap().unwrap().values[0], -1000.0);
+        assert_eq!(load_scalar(&p, &l).unwrap().unwrap().values.get(0), -1000.0);
     }
     // 4D: two frames of 2x3x2, both opened, frame 0 first; plain and gzipped.
     for name in ["four.nii", "four.nii.gz"] {
@@ -165,7 +165,7 @@ fn both_byte_orders_slope_and_4d() {
     std::fs::write(&p, nii(false, &[2, 3, 2, 2, 2], &vals48, 1.0, 0.0)).unwrap();
     let f = load_scalar(&p, &l).unwrap().unwrap();
     assert_eq!((f.dims, f.frames, f.values.len()), ([2, 3, 2], 2, 24));
-    assert_eq!(f.values[23], 23.0);
+    assert_eq!(f.values.get(23), 23.0);
     assert!(f.notes.iter().any(|n| n.contains("opened volume 1 of 2 beyond the fourth")), "{:?}", f.notes);
     // A 4D dim[4] of 1 is a 3D volume.
     std::fs::write(&p, nii(false, &[2, 3, 4, 1], &vals, 1.0, 0.0)).unwrap();
@@ -193,10 +193,10 @@ fn stent_pulse_4d_all_frames() {
     let n = 64 * 64 * 128;
     assert_eq!(f.values.len(), 4 * n);
     // Independently (nibabel get_fdata): the sum of each frame, and voxels that change.
-    let sums: Vec<f64> = f.values.chunks(n).map(|c| c.iter().map(|&v| v as f64).sum()).collect();
+    let sums: Vec<f64> = f.values.to_vec().chunks(n).map(|c| c.iter().map(|&v| v as f64).sum()).collect();
     assert_eq!(sums, [2355044.0, 2437824.0, 2520604.0, 2603384.0]);
     assert_eq!(f.min_max(), (0.0, 347.0));
-    let at = |i: usize| [0, 1, 2, 3].map(|t| f.values[t * n + i]);
+    let at = |i: usize| [0, 1, 2, 3].map(|t| f.values.get(t * n + i));
     assert_eq!(at(38 + 64 * (33 + 64 * 23)), [295.0, 235.0, 235.0, 235.0]);
     assert_eq!(at(30 + 64 * (34 + 64 * 95)), [227.0, 227.0, 227.0, 347.0]);
 }
@@ -263,7 +263,7 @@ fn nifti2_both_byte_orders_gz_pair_and_4d() {
         std::fs::write(dir.path().join("pair2.img"), &all[HEADER2_LEN..]).unwrap();
         let f = load_scalar(&hdr, &l).unwrap().unwrap();
         assert_eq!((f.dims, f.spacing), ([2, 3, 4], [1.0, 2.0, 3.0]));
-        assert_eq!(f.values[23], 1300.0);
+        assert_eq!(f.values.get(23), 1300.0);
     }
 }
 
@@ -324,8 +324,8 @@ fn nibabel_example_nifti2() {
     // pixdim[3] is 2.19999909 as stored.
     assert_eq!(f.spacing, [2.0, 2.0, 2.199_999_1_f64 as f32]);
     assert_eq!(f.min_max(), (46.0, 757.0));
-    assert_eq!(f.values.iter().map(|&v| v as f64).sum::<f64>(), 6926802.0);
-    let at = |x: usize, y: usize, z: usize, t: usize| f.values[x + 32 * (y + 20 * (z + 12 * t))];
+    assert_eq!(f.values.to_vec().iter().map(|&v| v as f64).sum::<f64>(), 6926802.0);
+    let at = |x: usize, y: usize, z: usize, t: usize| f.values.get(x + 32 * (y + 20 * (z + 12 * t)));
     assert_eq!([at(0, 0, 0, 0), at(1, 0, 0, 0), at(31, 19, 11, 1), at(5, 6, 7, 1)], [424.0, 428.0, 457.0, 393.0]);
 }
 
@@ -459,7 +459,7 @@ fn int8_int32_and_uint32_values_both_byte_orders() {
     std::fs::write(&p, f).unwrap();
     let v = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
     // 16777219 * 0.5 - 3 = 8388606.5 (exact in f32); 123456789 * 0.5 - 3 = 61728391.5 -> 61728392.
-    assert_eq!(v.values[4], 8388606.5);
-    assert_eq!(v.values[5], 61728392.0);
-    assert_eq!(v.values[7], -5.5);
+    assert_eq!(v.values.get(4), 8388606.5);
+    assert_eq!(v.values.get(5), 61728392.0);
+    assert_eq!(v.values.get(7), -5.5);
 }

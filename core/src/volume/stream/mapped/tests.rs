@@ -38,7 +38,7 @@ fn a_mapped_raw_file_gives_the_in_core_values_for_any_run() {
     let source = FilePlanes::open_path(&path, 0).unwrap().unwrap();
     assert!(source.is_mapped());
     assert_eq!((source.dims(), source.stored_type()), (dims, ScalarType::I16));
-    assert_runs_equal(&source, &whole.values);
+    assert_runs_equal(&source, &whole.values.to_vec());
     // Files these sources do not read.
     assert!(layout_of(Path::new("a_2x2x2_rgba8.raw")).is_none());
     assert!(layout_of(Path::new("a.mgz")).is_none());
@@ -58,10 +58,10 @@ fn a_zlib_metaimage_restarts_its_decoder_only_for_runs_behind_it() {
     let plane = (dims[0] * dims[1]) as usize;
     // The build's two passes: runs upwards, then upwards with a one-plane halo: one start each.
     for (z0, z1) in [(0, 4), (4, 8), (8, 9)] {
-        assert_eq!(source.read_planes(z0, z1).unwrap(), whole.values[z0 as usize * plane..z1 as usize * plane]);
+        assert_eq!(source.read_planes(z0, z1).unwrap(), whole.values.to_vec()[z0 as usize * plane..z1 as usize * plane]);
     }
     for (z0, z1) in [(0, 5), (3, 9), (7, 9)] {
-        assert_eq!(source.read_planes(z0, z1).unwrap(), whole.values[z0 as usize * plane..z1 as usize * plane]);
+        assert_eq!(source.read_planes(z0, z1).unwrap(), whole.values.to_vec()[z0 as usize * plane..z1 as usize * plane]);
     }
     assert_eq!(source.decoder_starts(), 2);
     // The last four planes are kept; further down, a start for each run.
@@ -70,7 +70,7 @@ fn a_zlib_metaimage_restarts_its_decoder_only_for_runs_behind_it() {
     source.read_planes(1, 5).unwrap();
     source.read_planes(0, 1).unwrap();
     assert_eq!(source.decoder_starts(), 4);
-    assert_runs_equal(&source, &whole.values);
+    assert_runs_equal(&source, &whole.values.to_vec());
 }
 
 #[test]
@@ -114,7 +114,7 @@ fn a_streamed_nan_reads_as_0_as_in_core() {
     values[13] = f32::NAN;
     let path = write_in(dir.path(), "n_2x2x4_f32.raw", &values.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>());
     let in_core = load_scalar(&path, &LoadLimits::default()).unwrap().unwrap().values;
-    assert_eq!(in_core[13], 0.0);
+    assert_eq!(in_core.get(13), 0.0);
     let source = FilePlanes::open_path(&path, 0).unwrap().unwrap();
     let streamed = [source.read_planes(0, 2).unwrap(), source.read_planes(2, 4).unwrap()].concat();
     assert_eq!(streamed, in_core);
