@@ -327,4 +327,37 @@ mod tests {
         assert_eq!(pieces, vec![vec![-1024.0, 3071.0, 0.0], vec![-1000.0]]);
         assert!(!ScalarValues::compact(vec![0.5], [0.5, 0.5], false).is_compact());
     }
+
+    /// Issue 28: a volume held as codes and the same volume held as f32 give the same mip
+    /// chain, range grids, skipping ranges and histogram (every consumer reads one accessor).
+    #[test]
+    fn codes_and_f32_give_the_same_levels_ranges_and_histogram() {
+        use crate::volume::f_ranges::RangeGrid;
+        use crate::volume::histogram::Histogram;
+        use crate::volume::mips::{MipChain, level0};
+        use crate::volume::prepared::SkipData;
+        use crate::volume::{ScalarData, Volume, VoxelData};
+        let dims = [23, 17, 12];
+        let n = dims.iter().product::<u32>();
+        let values: Vec<f32> = (0..n).map(|i| ((i.wrapping_mul(2654435761) >> 17) % 4000) as f32 - 1024.0).collect();
+        let compact = Volume::scalar(dims, values.clone(), "codes");
+        let mut plain = compact.clone();
+        plain.data = VoxelData::Scalar(ScalarData::as_given(ScalarValues::F32(values.clone())));
+        let (c, p) = (compact.scalar_data().unwrap(), plain.scalar_data().unwrap());
+        assert!(c.values.is_compact() && !p.values.is_compact());
+        assert_eq!((c.range, c.fits_16_bits), (p.range, p.fits_16_bits));
+        assert_eq!(c.values, values);
+        let (mc, mp) = (MipChain::build(&compact), MipChain::build(&plain));
+        assert_eq!(mc, mp, "mip levels");
+        for k in 0..mc.level_count() {
+            assert_eq!(mc.level(&compact, k).values(), mp.level(&plain, k).values(), "level {k}");
+        }
+        for cell in [4, 8, 16] {
+            let (a, b) = (RangeGrid::build(level0(&compact), cell), RangeGrid::build(level0(&plain), cell));
+            assert_eq!(a.ranges, b.ranges, "ranges of cell {cell}");
+        }
+        let (sc, sp) = (SkipData::build(&compact, &mc), SkipData::build(&plain, &mp));
+        assert_eq!(sc.f_ranges.iter().map(|g| g.ranges.clone()).collect::<Vec<_>>(), sp.f_ranges.iter().map(|g| g.ranges.clone()).collect::<Vec<_>>());
+        assert_eq!(Histogram::of_scalar(c, 256).bins, Histogram::of_scalar(p, 256).bins);
+    }
 }

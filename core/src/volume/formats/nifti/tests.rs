@@ -463,3 +463,59 @@ fn int8_int32_and_uint32_values_both_byte_orders() {
     assert_eq!(v.values.get(5), 61728392.0);
     assert_eq!(v.values.get(7), -5.5);
 }
+
+/// A NIfTI-1 file of `dims` with `datatype`/`bitpix` and the given data bytes.
+fn nii_typed(dims: &[i16], datatype: i16, bitpix: i16, data: &[u8], slope: f32, inter: f32) -> Vec<u8> {
+    let mut f = header(false, dims, datatype, bitpix, [1.0; 3], 352.0, slope, inter, b"n+1\0");
+    f.extend([0u8; 4]);
+    f.extend_from_slice(data);
+    f
+}
+
+/// Issue 28: 8- and 16-bit integers with slope 1 and a whole intercept load as u16 codes over
+/// the smallest value, and each reads back as the value the f32 decode gives (base + code).
+#[test]
+fn small_integers_load_as_codes_that_read_back_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let i16s = [-32768i16, -1024, 0, 3071, 32767, -1, 1, 7];
+    let u16s = [0u16, 65535, 1, 40000, 12, 65534, 300, 2];
+    let i8s = [-128i8, -1, 0, 127, 5, -100, 64, -2];
+    let u8s = [0u8, 255, 1, 128, 7, 254, 64, 3];
+    let cases: [(i16, i16, Vec<u8>, Vec<f64>); 4] = [
+        (4, 16, i16s.iter().flat_map(|v| v.to_le_bytes()).collect(), i16s.iter().map(|&v| v as f64).collect()),
+        (512, 16, u16s.iter().flat_map(|v| v.to_le_bytes()).collect(), u16s.iter().map(|&v| v as f64).collect()),
+        (256, 8, i8s.iter().map(|&v| v as u8).collect(), i8s.iter().map(|&v| v as f64).collect()),
+        (2, 8, u8s.to_vec(), u8s.iter().map(|&v| v as f64).collect()),
+    ];
+    for (datatype, bitpix, bytes, raw) in cases {
+        for inter in [0.0f32, -1024.0, 3.0] {
+            let p = write_in(dir.path(), &format!("t{datatype}_{inter}.nii"), &nii_typed(&[2, 2, 2], datatype, bitpix, &bytes, 1.0, inter));
+            let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+            let want: Vec<f32> = raw.iter().map(|&r| (r + inter as f64) as f32).collect();
+            let crate::volume::ScalarValues::Codes(c) = &f.values else { panic!("type {datatype} intercept {inter}: not codes") };
+            let lo = want.iter().copied().fold(f32::INFINITY, f32::min);
+            assert_eq!(c.base, lo, "type {datatype} intercept {inter}");
+            let back: Vec<f32> = c.codes.iter().map(|&code| c.base + code as f32).collect();
+            assert_eq!(back, want, "type {datatype} intercept {inter}");
+            assert_eq!(f.values, want, "type {datatype} intercept {inter}");
+        }
+    }
+}
+
+/// Issue 28: a slope other than 1 or a fractional intercept keeps the f32 form (the values
+/// need not be whole, or span more than 65535).
+#[test]
+fn a_slope_or_a_fractional_intercept_stays_f32() {
+    let dir = tempfile::tempdir().unwrap();
+    let vals: Vec<i16> = (0..8).map(|v| v * 100 - 400).collect();
+    for (slope, inter) in [(2.0f32, 0.0f32), (1.0, 0.5), (0.5, -3.0)] {
+        let p = write_in(dir.path(), "s.nii", &nii(false, &[2, 2, 2], &vals, slope, inter));
+        let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+        assert!(!f.values.is_compact(), "slope {slope} intercept {inter}");
+        let want: Vec<f32> = vals.iter().map(|&v| (v as f64 * slope as f64 + inter as f64) as f32).collect();
+        assert_eq!(f.values, want, "slope {slope} intercept {inter}");
+    }
+    // Slope 1 with a whole intercept is compact.
+    let p = write_in(dir.path(), "w.nii", &nii(false, &[2, 2, 2], &vals, 1.0, -1024.0));
+    assert!(load_scalar(&p, &LoadLimits::default()).unwrap().unwrap().values.is_compact());
+}
