@@ -27,7 +27,7 @@ fn series_folder(k: usize) -> PathBuf {
 
 fn values(spec: &Path) -> ([u32; 3], Vec<f32>) {
     let v = load(spec.to_str().unwrap()).unwrap_or_else(|e| panic!("{e}"));
-    (v.dims, v.scalar_data().expect("scalar").values.clone())
+    (v.dims, v.scalar_data().expect("scalar").values.to_vec())
 }
 
 /// The set copied to a new folder, each name passed through `rename` (folders too).
@@ -95,7 +95,7 @@ fn series_picks_by_number_and_uid_and_a_file_opens_through_its_dicomdir() {
             // The first file opens its series through the DICOMDIR: the same voxels, and the
             // whole set's listing (the workbench's picker keeps both series).
             let v = load(chosen.first_file.to_str().unwrap()).unwrap();
-            assert_eq!((v.dims, v.scalar_data().unwrap().values.clone()), coronal);
+            assert_eq!((v.dims, v.scalar_data().unwrap().values.to_vec()), coronal);
             assert_eq!(v.dicom_series.len(), 2);
             assert_eq!(dicom::shown(&v.dicom_series, &chosen.first_file).unwrap().number, 2);
         }

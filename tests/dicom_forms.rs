@@ -77,7 +77,7 @@ fn padding_stays_in_the_voxels_and_out_of_the_default_range() {
     let s = v.scalar_data().unwrap();
     // Slope 2, intercept -10: padding -2000 is -4010; MR_small's other rows span 127..=2098.
     assert_eq!(s.range, [-4010.0, 4186.0], "the values, and so the texture, keep the padding");
-    assert_eq!(s.values.iter().filter(|&&x| x == -4010.0).count(), 512);
+    assert_eq!(s.values.iter().filter(|&x| x == -4010.0).count(), 512);
     assert_eq!(v.data_range(), Some([244.0, 4186.0]), "the TF's default range leaves it out");
     assert_eq!(Transfer::default().effective_range(v.data_range().unwrap()), [244.0, 4186.0]);
     assert!(v.notes.iter().any(|n| n.starts_with("PixelPaddingValue -2000: 512 voxels kept out of the default range")), "{:?}", v.notes);
@@ -140,7 +140,7 @@ fn jpeg_ls_12_bit_jpeg_and_segmented_palettes_open() {
     assert!(jls.scalar_data() == plain.scalar_data(), "JPEG-LS lossless: the same voxels");
     let near = open("mr_small_jpeg_ls_near3.dcm");
     let (a, b) = (near.scalar_data().unwrap(), plain.scalar_data().unwrap());
-    assert!(a.values.iter().zip(&b.values).all(|(x, y)| (x - y).abs() <= 3.0), "within NEAR 3");
+    assert!(a.values.iter().zip(b.values.iter()).all(|(x, y)| (x - y).abs() <= 3.0), "within NEAR 3");
     let ext = open("JPGExtended.dcm");
     assert_eq!((ext.dims, ext.data_range()), ([256, 1024, 1], Some([0.0, 264.0])));
     let pal = open("sc_palette_segmented8.dcm");
@@ -167,7 +167,7 @@ fn jpeg_extended_8_bit_gives_pydicoms_pixels() {
     let data = v.scalar_data().unwrap();
     assert_eq!(v.dims, [64, 64, 1]);
     for ((x, y), want) in [((0, 0), 94.0), ((10, 20), 12.0), ((32, 32), 6.0), ((63, 40), 12.0)] {
-        let got = data.values[x + 64 * y];
+        let got = data.values.get(x + 64 * y);
         assert!((got - want).abs() <= 1.0, "({x}, {y}): {got}, pydicom {want}");
     }
     assert!(v.notes.iter().any(|n| n.contains("JPEG Extended") && n.contains("decoded")), "{:?}", v.notes);

@@ -32,7 +32,7 @@ fn load_store(path: &Path) -> ScalarField {
 /// headsq from its NRRD header, the source of every store.
 fn headsq() -> (Vec<f32>, [u32; 3]) {
     let volume = load::load(common::data("scalar/headsq/quarter.nhdr").to_str().unwrap()).unwrap();
-    (volume.scalar_data().unwrap().values.clone(), volume.dims)
+    (volume.scalar_data().unwrap().values.to_vec(), volume.dims)
 }
 
 /// The box `min..max` of an x-fastest volume of `dims`.
@@ -102,7 +102,7 @@ fn a_box_equals_the_slice_of_the_full_load() {
     let full = load_store(&location);
     // Crosses chunk borders on every axis (chunks are 32 voxels).
     let (min, max) = ([10, 20, 25], [50, 41, 70]);
-    assert_eq!(store.read_box(0, 0, 0, min, max).unwrap(), cut(&full.values, full.dims, min, max));
+    assert_eq!(store.read_box(0, 0, 0, min, max).unwrap(), cut(&full.values.to_vec(), full.dims, min, max));
     // A box of level 1 is the slice of level 1 read whole.
     let level1 = store.levels()[1].dims;
     let whole = store.read_box(1, 0, 0, [0; 3], level1).unwrap();
@@ -130,7 +130,7 @@ fn time_gives_frames_and_a_channel_is_picked() {
     assert_eq!(volume.frame_count(), 2);
     assert_eq!(volume.scalar_data().unwrap().values, crop);
     let at_2 = load::load_channel(path.to_str().unwrap(), Some(2)).unwrap();
-    assert_eq!(at_2.scalar_data().unwrap().values[0], crop[0] + 2000.0);
+    assert_eq!(at_2.scalar_data().unwrap().values.get(0), crop[0] + 2000.0);
     let msg = one_line_naming(
         omezarr::load(&path, &LoadLimits::default(), Some(3)).unwrap_err(),
         &["tczyx-v05.ome.zarr", "channel 3", "3 channel"],
@@ -186,9 +186,9 @@ fn a_missing_chunk_is_the_fill_value() {
     let field = load_store(&store);
     let original = load_store(&zarr("crop-v04-lz4.ome.zarr"));
     // Chunk (z 0, y 0, x 0) is the 16^3 corner box; the fill value is 0.
-    let corner = cut(&field.values, field.dims, [0; 3], [16; 3]);
+    let corner = cut(&field.values.to_vec(), field.dims, [0; 3], [16; 3]);
     assert!(corner.iter().all(|&v| v == 0.0));
-    assert_eq!(cut(&field.values, field.dims, [16, 0, 0], [24, 24, 24]), cut(&original.values, original.dims, [16, 0, 0], [24, 24, 24]));
+    assert_eq!(cut(&field.values.to_vec(), field.dims, [16, 0, 0], [24, 24, 24]), cut(&original.values.to_vec(), original.dims, [16, 0, 0], [24, 24, 24]));
 }
 
 #[test]

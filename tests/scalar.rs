@@ -9,7 +9,7 @@ use volwb::metrics::{max_abs_diff_rgb, psnr_rgb};
 use volwb::params::{Mode, RenderParams, Skipping, Stage, Transfer};
 use volwb::reference;
 use volwb::volume::mips::MipChain;
-use volwb::volume::{Volume, load};
+use volwb::volume::{ScalarData, ScalarValues, Volume, VoxelData, load};
 
 /// SPEC §6: a GPU may normalise values to 16 bits and use a TF table, within 40 dB.
 const MIN_PSNR_DB: f64 = 40.0;
@@ -227,10 +227,10 @@ fn narrow_windows_of_wide_or_far_off_data_match_the_reference() {
     let blobs = scalar_volume([20, 16, 24], 5);
     let values = &blobs.scalar_data().unwrap().values;
     let [lo, hi] = blobs.data_range().unwrap();
-    let mut wide: Vec<f32> = values.iter().map(|&v| 1000.0 + 50.0 * (v - lo) / (hi - lo)).collect();
+    let mut wide: Vec<f32> = values.iter().map(|v| 1000.0 + 50.0 * (v - lo) / (hi - lo)).collect();
     wide[0] = -1.0e6;
     *wide.last_mut().unwrap() = 1.0e6;
-    let far: Vec<f32> = values.iter().map(|&v| (1.0e6 + v as f64 * 5e-4) as f32).collect();
+    let far: Vec<f32> = values.iter().map(|v| (1.0e6 + v as f64 * 5e-4) as f32).collect();
     let window = Transfer { range: Some([1000.0, 1050.0]), color: vec![[0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 1.0]], ..Transfer::default() };
     let cases = [("wide", wide, window.clone(), 1030.0), ("far", far, Transfer::default(), 1.0e6 + 0.5)];
     for (name, values, transfer, iso) in cases {
@@ -254,4 +254,24 @@ fn whole_numbers_within_65535_fit_16_bits_and_others_do_not() {
     assert!(fits(vec![0.0, 65535.0]));
     assert!(!fits(vec![0.0, 65536.0]), "a range above 65535");
     assert!(!fits(vec![0.0, 0.5]), "a fraction");
+}
+
+/// Issue 28: a volume held as u16 codes renders, on the GPU and in the CPU reference, byte for
+/// byte as the same volume held as f32 (the upload encodes codes to the same R16 texels).
+#[test]
+fn codes_render_as_the_f32_form_does() {
+    let compact = scalar_volume([24, 20, 28], 11);
+    let values = compact.scalar_data().unwrap().values.to_vec();
+    assert!(compact.scalar_data().unwrap().values.is_compact());
+    let mut plain = compact.clone();
+    plain.data = VoxelData::Scalar(ScalarData::as_given(ScalarValues::F32(values)));
+    assert!(!plain.scalar_data().unwrap().values.is_compact());
+    let (mc, mp) = (MipChain::build(&compact), MipChain::build(&plain));
+    for stage in [Stage::Composite, Stage::Shadows, Stage::Mip, Stage::Iso] {
+        let p = base(stage);
+        let (a, b) = (render_gpu(&compact, &mc, &p, W, H), render_gpu(&plain, &mp, &p, W, H));
+        assert!(a.as_raw() == b.as_raw(), "{stage:?}: the GPU images differ");
+        let (a, b) = (reference::render(&compact, &mc, &p, W, H), reference::render(&plain, &mp, &p, W, H));
+        assert!(a.as_raw() == b.as_raw(), "{stage:?}: the reference images differ");
+    }
 }

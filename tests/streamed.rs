@@ -42,7 +42,7 @@ impl PlaneSource for Planes {
     fn read_planes(&self, z0: u32, z1: u32) -> Result<Vec<f32>, FormatError> {
         self.read.fetch_add((z1 - z0) as u64, std::sync::atomic::Ordering::Relaxed);
         let plane = (self.volume.dims[0] * self.volume.dims[1]) as usize;
-        Ok(level0(&self.volume).values()[z0 as usize * plane..z1 as usize * plane].to_vec())
+        Ok(level0(&self.volume).values().slice(z0 as usize * plane..z1 as usize * plane).to_vec())
     }
 }
 
@@ -265,7 +265,7 @@ fn each_file_format_streams_the_in_core_values_for_any_run() {
         // A 4D file streams the frame `time` asks for (the last past the end).
         let frame = time.min(whole.frames - 1) as usize;
         let per_frame = DIMS.iter().product::<u32>() as usize;
-        assert_every_run(&source, &whole.values[frame * per_frame..(frame + 1) * per_frame], &what);
+        assert_every_run(&source, &whole.values.to_vec()[frame * per_frame..(frame + 1) * per_frame], &what);
     }
 }
 
@@ -289,7 +289,7 @@ fn a_truncated_nifti_is_one_line_naming_the_file() {
 fn the_cli_streams_nifti_files_past_the_ram_budget() {
     // headsq's 64 x 64 x 93 values (1.5 MiB as f32) as a NIfTI with a slope.
     let headsq = load(data("scalar/headsq/quarter.nhdr").to_str().unwrap()).unwrap();
-    let values: Vec<i16> = level0(&headsq).values().iter().map(|&v| v as i16).collect();
+    let values: Vec<i16> = level0(&headsq).values().iter().map(|v| v as i16).collect();
     let dir = tempfile::tempdir().unwrap();
     let nii = nifti1(&headsq.dims, &values, 1.0, -24.0);
     let preset = concat!(env!("CARGO_MANIFEST_DIR"), "/presets/ct-bone.toml");
