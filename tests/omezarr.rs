@@ -188,7 +188,10 @@ fn a_missing_chunk_is_the_fill_value() {
     // Chunk (z 0, y 0, x 0) is the 16^3 corner box; the fill value is 0.
     let corner = cut(&field.values.to_vec(), field.dims, [0; 3], [16; 3]);
     assert!(corner.iter().all(|&v| v == 0.0));
-    assert_eq!(cut(&field.values.to_vec(), field.dims, [16, 0, 0], [24, 24, 24]), cut(&original.values.to_vec(), original.dims, [16, 0, 0], [24, 24, 24]));
+    assert_eq!(
+        cut(&field.values.to_vec(), field.dims, [16, 0, 0], [24, 24, 24]),
+        cut(&original.values.to_vec(), original.dims, [16, 0, 0], [24, 24, 24])
+    );
 }
 
 #[test]

@@ -144,7 +144,9 @@ impl ScalarEncoding {
 fn fill<const B: usize>(out: &mut [u8], values: ValuesRef<'_>, texel: impl Fn(f32) -> [u8; B]) {
     match values {
         ValuesRef::F32(v) => out.chunks_exact_mut(B).zip(v).for_each(|(o, &v)| o.copy_from_slice(&texel(v))),
-        ValuesRef::Codes { base, codes } => out.chunks_exact_mut(B).zip(codes).for_each(|(o, &c)| o.copy_from_slice(&texel(base + c as f32))),
+        ValuesRef::Codes { base, codes } => {
+            out.chunks_exact_mut(B).zip(codes).for_each(|(o, &c)| o.copy_from_slice(&texel(base + c as f32)))
+        }
     }
 }
 

@@ -21,12 +21,12 @@ use std::path::Path;
 use glam::Vec3;
 use rayon::prelude::*;
 
+use super::ValuesRef;
 use super::f_ranges::RangeGrid;
 use super::formats::omezarr::OmeZarr;
 use super::formats::{FormatError, LoadLimits, ScalarType, check_dims, read_nan_as_zero, refuse_infinite, sanitize_spacing};
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid};
-use super::ValuesRef;
 use super::mips::{LevelRef, MipLevel, Texels, downsample_scalar, level_count};
 use super::prepared::{SkipData, SkipKind};
 use super::scalar_skip::{CellRanges, ScalarRanges};

@@ -357,7 +357,10 @@ mod tests {
             assert_eq!(a.ranges, b.ranges, "ranges of cell {cell}");
         }
         let (sc, sp) = (SkipData::build(&compact, &mc), SkipData::build(&plain, &mp));
-        assert_eq!(sc.f_ranges.iter().map(|g| g.ranges.clone()).collect::<Vec<_>>(), sp.f_ranges.iter().map(|g| g.ranges.clone()).collect::<Vec<_>>());
+        assert_eq!(
+            sc.f_ranges.iter().map(|g| g.ranges.clone()).collect::<Vec<_>>(),
+            sp.f_ranges.iter().map(|g| g.ranges.clone()).collect::<Vec<_>>()
+        );
         assert_eq!(Histogram::of_scalar(c, 256).bins, Histogram::of_scalar(p, 256).bins);
     }
 }
