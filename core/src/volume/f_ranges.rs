@@ -10,6 +10,7 @@
 //! - the isosurface skips a cell whose max is below the iso value.
 //!
 //! The ranges do not depend on the transfer function: built once per volume.
+use super::ValuesRef;
 use super::macrocells::{CELL_SIZES, MacrocellGrid, coarsen_cells, coarsening_chain};
 use super::mips::{LevelRef, Texels};
 
@@ -31,7 +32,9 @@ impl RangeGrid {
         let dims = level.dims.map(|n| n.div_ceil(cell));
         let span = MacrocellGrid::dilated_span(cell, level.dims);
         let ranges = match level.texels {
-            Texels::Scalar(values) => cell_ranges(level.dims, dims, span, |i| values.get(i)),
+            // One loop per form (a match per value costs the 300 MB case a fifth).
+            Texels::Scalar(ValuesRef::F32(v)) => cell_ranges(level.dims, dims, span, |i| v[i]),
+            Texels::Scalar(ValuesRef::Codes { base, codes }) => cell_ranges(level.dims, dims, span, |i| base + codes[i] as f32),
             Texels::Rgba8(voxels) => cell_ranges(level.dims, dims, span, |i| voxels[i][3] as f32 / 255.0),
         };
         Self { cell, dims, ranges: ranges.into() }

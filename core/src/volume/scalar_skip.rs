@@ -21,12 +21,12 @@
 
 use rayon::prelude::*;
 
-use super::Volume;
 use super::f_ranges::{RangeGrid, cell_ranges};
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid, occupancy_gpu_cells};
 use super::mips::{LevelRef, MipChain};
 use super::skip_grids::SkipGrids;
+use super::{ValuesRef, Volume};
 
 /// Per cell, `[min, max]` of the data values its samples can read.
 #[derive(Clone, Debug, PartialEq)]
@@ -273,8 +273,10 @@ impl ScalarRanges {
 
 /// `[min, max]` of the data values of each cell's texel box (see [`cell_ranges`]).
 fn value_ranges(level: LevelRef<'_>, dims: [u32; 3], span: impl Fn(usize, u32) -> (u32, u32) + Sync) -> Vec<[f32; 2]> {
-    let values = level.values();
-    cell_ranges(level.dims, dims, span, |i| values.get(i))
+    match level.values() {
+        ValuesRef::F32(v) => cell_ranges(level.dims, dims, span, |i| v[i]),
+        ValuesRef::Codes { base, codes } => cell_ranges(level.dims, dims, span, |i| base + codes[i] as f32),
+    }
 }
 
 #[cfg(test)]
