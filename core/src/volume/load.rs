@@ -148,10 +148,10 @@ fn from_field(field: ScalarField, source: &str) -> Volume {
     let mut volume = if let Some(rgba) = field.extras.rgba {
         Volume::new(field.dims, rgba, source)
     } else if field.frames > 1 {
-        let frames = field.values.chunks_exact(per_frame).map(<[f32]>::to_vec).collect();
+        let frames = field.values.as_ref().chunks(per_frame).map(crate::volume::ValuesRef::to_vec).collect();
         Volume::series(field.dims, frames, source)
     } else {
-        Volume::scalar(field.dims, field.values, source)
+        Volume::scalar_values(field.dims, field.values, source)
     };
     volume.spacing = glam::Vec3::from_array(field.spacing);
     volume.notes = field.notes;
@@ -250,7 +250,7 @@ mod tests {
         let v = load_file(&write(dir.path(), "t_3x4x5_rgba8.raw", 3 * 4 * 5 * 4)).unwrap();
         assert_eq!(v.dims, [3, 4, 5]);
         let g = load_file(&write(dir.path(), "s_2x2x3_uint8.raw", 12)).unwrap();
-        assert_eq!(g.scalar_data().unwrap().values[5], 5.0);
+        assert_eq!(g.scalar_data().unwrap().values.get(5), 5.0);
         assert_eq!(g.data_range(), Some([0.0, 11.0]));
         let msg = load_file(&write(dir.path(), "t_3x4x5_rgba8.raw", 100)).unwrap_err().to_string();
         assert!(msg.contains("t_3x4x5_rgba8.raw") && msg.contains("240 bytes") && msg.contains("100 bytes"), "{msg}");

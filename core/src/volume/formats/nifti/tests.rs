@@ -143,11 +143,11 @@ fn both_byte_orders_slope_and_4d() {
         let f = load_scalar(&p, &l).unwrap().unwrap();
         assert_eq!(f.dims, [2, 3, 4]);
         assert_eq!(f.spacing, [0.5, 1.0, 2.0]);
-        assert_eq!(f.values[..3], [-1999.0, -1799.0, -1599.0]);
-        assert_eq!(f.values[23], 2.0 * 1300.0 + 1.0);
+        assert_eq!(f.values.to_vec()[..3], [-1999.0, -1799.0, -1599.0]);
+        assert_eq!(f.values.get(23), 2.0 * 1300.0 + 1.0);
         // slope 0: no scaling.
         std::fs::write(&p, nii(big, &[2, 3, 4], &vals, 0.0, 5.0)).unwrap();
-        assert_eq!(load_scalar(&p, &l).unwrap().unwrap().values[0], -1000.0);
+        assert_eq!(load_scalar(&p, &l).unwrap().unwrap().values.get(0), -1000.0);
     }
     // 4D: two frames of 2x3x2, both opened, frame 0 first; plain and gzipped.
     for name in ["four.nii", "four.nii.gz"] {
@@ -165,7 +165,7 @@ fn both_byte_orders_slope_and_4d() {
     std::fs::write(&p, nii(false, &[2, 3, 2, 2, 2], &vals48, 1.0, 0.0)).unwrap();
     let f = load_scalar(&p, &l).unwrap().unwrap();
     assert_eq!((f.dims, f.frames, f.values.len()), ([2, 3, 2], 2, 24));
-    assert_eq!(f.values[23], 23.0);
+    assert_eq!(f.values.get(23), 23.0);
     assert!(f.notes.iter().any(|n| n.contains("opened volume 1 of 2 beyond the fourth")), "{:?}", f.notes);
     // A 4D dim[4] of 1 is a 3D volume.
     std::fs::write(&p, nii(false, &[2, 3, 4, 1], &vals, 1.0, 0.0)).unwrap();
@@ -193,10 +193,10 @@ fn stent_pulse_4d_all_frames() {
     let n = 64 * 64 * 128;
     assert_eq!(f.values.len(), 4 * n);
     // Independently (nibabel get_fdata): the sum of each frame, and voxels that change.
-    let sums: Vec<f64> = f.values.chunks(n).map(|c| c.iter().map(|&v| v as f64).sum()).collect();
+    let sums: Vec<f64> = f.values.to_vec().chunks(n).map(|c| c.iter().map(|&v| v as f64).sum()).collect();
     assert_eq!(sums, [2355044.0, 2437824.0, 2520604.0, 2603384.0]);
     assert_eq!(f.min_max(), (0.0, 347.0));
-    let at = |i: usize| [0, 1, 2, 3].map(|t| f.values[t * n + i]);
+    let at = |i: usize| [0, 1, 2, 3].map(|t| f.values.get(t * n + i));
     assert_eq!(at(38 + 64 * (33 + 64 * 23)), [295.0, 235.0, 235.0, 235.0]);
     assert_eq!(at(30 + 64 * (34 + 64 * 95)), [227.0, 227.0, 227.0, 347.0]);
 }
@@ -263,7 +263,7 @@ fn nifti2_both_byte_orders_gz_pair_and_4d() {
         std::fs::write(dir.path().join("pair2.img"), &all[HEADER2_LEN..]).unwrap();
         let f = load_scalar(&hdr, &l).unwrap().unwrap();
         assert_eq!((f.dims, f.spacing), ([2, 3, 4], [1.0, 2.0, 3.0]));
-        assert_eq!(f.values[23], 1300.0);
+        assert_eq!(f.values.get(23), 1300.0);
     }
 }
 
@@ -324,8 +324,8 @@ fn nibabel_example_nifti2() {
     // pixdim[3] is 2.19999909 as stored.
     assert_eq!(f.spacing, [2.0, 2.0, 2.199_999_1_f64 as f32]);
     assert_eq!(f.min_max(), (46.0, 757.0));
-    assert_eq!(f.values.iter().map(|&v| v as f64).sum::<f64>(), 6926802.0);
-    let at = |x: usize, y: usize, z: usize, t: usize| f.values[x + 32 * (y + 20 * (z + 12 * t))];
+    assert_eq!(f.values.to_vec().iter().map(|&v| v as f64).sum::<f64>(), 6926802.0);
+    let at = |x: usize, y: usize, z: usize, t: usize| f.values.get(x + 32 * (y + 20 * (z + 12 * t)));
     assert_eq!([at(0, 0, 0, 0), at(1, 0, 0, 0), at(31, 19, 11, 1), at(5, 6, 7, 1)], [424.0, 428.0, 457.0, 393.0]);
 }
 
@@ -459,7 +459,63 @@ fn int8_int32_and_uint32_values_both_byte_orders() {
     std::fs::write(&p, f).unwrap();
     let v = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
     // 16777219 * 0.5 - 3 = 8388606.5 (exact in f32); 123456789 * 0.5 - 3 = 61728391.5 -> 61728392.
-    assert_eq!(v.values[4], 8388606.5);
-    assert_eq!(v.values[5], 61728392.0);
-    assert_eq!(v.values[7], -5.5);
+    assert_eq!(v.values.get(4), 8388606.5);
+    assert_eq!(v.values.get(5), 61728392.0);
+    assert_eq!(v.values.get(7), -5.5);
+}
+
+/// A NIfTI-1 file of `dims` with `datatype`/`bitpix` and the given data bytes.
+fn nii_typed(dims: &[i16], datatype: i16, bitpix: i16, data: &[u8], slope: f32, inter: f32) -> Vec<u8> {
+    let mut f = header(false, dims, datatype, bitpix, [1.0; 3], 352.0, slope, inter, b"n+1\0");
+    f.extend([0u8; 4]);
+    f.extend_from_slice(data);
+    f
+}
+
+/// Issue 28: 8- and 16-bit integers with slope 1 and a whole intercept load as u16 codes over
+/// the smallest value, and each reads back as the value the f32 decode gives (base + code).
+#[test]
+fn small_integers_load_as_codes_that_read_back_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let i16s = [-32768i16, -1024, 0, 3071, 32767, -1, 1, 7];
+    let u16s = [0u16, 65535, 1, 40000, 12, 65534, 300, 2];
+    let i8s = [-128i8, -1, 0, 127, 5, -100, 64, -2];
+    let u8s = [0u8, 255, 1, 128, 7, 254, 64, 3];
+    let cases: [(i16, i16, Vec<u8>, Vec<f64>); 4] = [
+        (4, 16, i16s.iter().flat_map(|v| v.to_le_bytes()).collect(), i16s.iter().map(|&v| v as f64).collect()),
+        (512, 16, u16s.iter().flat_map(|v| v.to_le_bytes()).collect(), u16s.iter().map(|&v| v as f64).collect()),
+        (256, 8, i8s.iter().map(|&v| v as u8).collect(), i8s.iter().map(|&v| v as f64).collect()),
+        (2, 8, u8s.to_vec(), u8s.iter().map(|&v| v as f64).collect()),
+    ];
+    for (datatype, bitpix, bytes, raw) in cases {
+        for inter in [0.0f32, -1024.0, 3.0] {
+            let p = write_in(dir.path(), &format!("t{datatype}_{inter}.nii"), &nii_typed(&[2, 2, 2], datatype, bitpix, &bytes, 1.0, inter));
+            let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+            let want: Vec<f32> = raw.iter().map(|&r| (r + inter as f64) as f32).collect();
+            let crate::volume::ScalarValues::Codes(c) = &f.values else { panic!("type {datatype} intercept {inter}: not codes") };
+            let lo = want.iter().copied().fold(f32::INFINITY, f32::min);
+            assert_eq!(c.base, lo, "type {datatype} intercept {inter}");
+            let back: Vec<f32> = c.codes.iter().map(|&code| c.base + code as f32).collect();
+            assert_eq!(back, want, "type {datatype} intercept {inter}");
+            assert_eq!(f.values, want, "type {datatype} intercept {inter}");
+        }
+    }
+}
+
+/// Issue 28: a slope other than 1 or a fractional intercept keeps the f32 form (the values
+/// need not be whole, or span more than 65535).
+#[test]
+fn a_slope_or_a_fractional_intercept_stays_f32() {
+    let dir = tempfile::tempdir().unwrap();
+    let vals: Vec<i16> = (0..8).map(|v| v * 100 - 400).collect();
+    for (slope, inter) in [(2.0f32, 0.0f32), (1.0, 0.5), (0.5, -3.0)] {
+        let p = write_in(dir.path(), "s.nii", &nii(false, &[2, 2, 2], &vals, slope, inter));
+        let f = load_scalar(&p, &LoadLimits::default()).unwrap().unwrap();
+        assert!(!f.values.is_compact(), "slope {slope} intercept {inter}");
+        let want: Vec<f32> = vals.iter().map(|&v| (v as f64 * slope as f64 + inter as f64) as f32).collect();
+        assert_eq!(f.values, want, "slope {slope} intercept {inter}");
+    }
+    // Slope 1 with a whole intercept is compact.
+    let p = write_in(dir.path(), "w.nii", &nii(false, &[2, 2, 2], &vals, 1.0, -1024.0));
+    assert!(load_scalar(&p, &LoadLimits::default()).unwrap().unwrap().values.is_compact());
 }
