@@ -16,7 +16,7 @@ use glam::Vec3;
 
 use super::mips::{LevelRef, MipChain, Texels};
 use super::stream::{COARSE_BASE, StreamedVolume};
-use super::{Volume, VoxelData};
+use super::{ScalarData, ScalarValues, Volume};
 use crate::camera::Camera;
 
 /// The level `lod = "auto"` draws a volume of `dims` voxels of `spacing` at
@@ -77,15 +77,15 @@ fn from_level(source: &str, level: LevelRef<'_>, range: Option<[f32; 2]>) -> Vol
     let source = source.to_owned();
     match level.texels {
         Texels::Rgba8(voxels) => Volume::new(level.dims, voxels.to_vec(), source),
-        Texels::Scalar(values) => {
-            let mut out = Volume::scalar(level.dims, values.to_vec(), source);
-            if let (VoxelData::Scalar(data), Some(range)) = (&mut out.data, range) {
-                // Means of whole values are not whole.
-                data.range = range;
-                data.fits_16_bits = false;
+        Texels::Scalar(values) => match range {
+            // f32, as a level's means are (not whole, so no 16-bit codes),
+            // over the whole volume's range.
+            Some(range) => {
+                let data = ScalarData { values: ScalarValues::F32(values.to_vec()), range, fits_16_bits: false };
+                Volume::from_scalar_data(level.dims, data, source)
             }
-            out
-        }
+            None => Volume::scalar(level.dims, values.to_vec(), source),
+        },
     }
 }
 
