@@ -102,6 +102,9 @@ pub struct AppOptions {
     /// or label file, a bad preset, a series not there): shown over the view,
     /// as a volume that fails to load is, with the default volume opened.
     pub start_error: Option<String>,
+    /// The load of `volume` started before the window opened
+    /// ([`start::options_from_cli`]), which the app takes over.
+    pub preload: volumes::loader::Preload,
 }
 
 impl Default for AppOptions {
@@ -121,6 +124,7 @@ impl Default for AppOptions {
             resume: None,
             fit_new_volumes: false,
             start_error: None,
+            preload: Default::default(),
         }
     }
 }
@@ -262,12 +266,7 @@ impl WorkbenchApp {
                 // A preset's label volume (SPEC §8) comes with its volume.
                 let labels =
                     options.params.label_volume.as_ref().map(|l| crate::files::resolve_relative(l, options.preset_path.as_deref()));
-                if options.load_synchronously {
-                    let loaded = volumes::loader::with_labels(volumes::loader::load_now(&options.volume), labels.as_deref());
-                    app.finish_load(loaded);
-                } else {
-                    app.volumes.loader.start_with_labels(options.volume.clone(), labels);
-                }
+                app.start_first_load(rs, labels);
             }
             None => app.device.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
         }

@@ -3,12 +3,15 @@
 //! the volume is opened as a preset (with its volume), as a dropped one is.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::Instant;
 
 use crate::files::resolve_relative;
 use crate::text::one_line;
 
 use crate::app::compare::{Layout, Overrides};
 use crate::app::view::MAX_VIEWS;
+use crate::app::volumes::loader::Preload;
 use crate::app::{AppOptions, presets};
 
 /// The workbench's command-line arguments. The CLI module parses them and
@@ -68,12 +71,33 @@ impl StartError {
 /// [`StartArgs`]): with a file's failure in `start_error` and the default
 /// volume, or the one-line error to exit with (code 2).
 pub fn options_from_cli(args: impl Into<StartArgs>) -> Result<AppOptions, StartError> {
-    match options_as_asked(args.into()) {
+    process_clock();
+    let mut options = match options_as_asked(args.into()) {
         Err(error) if error.opens_the_window() => {
-            Ok(AppOptions { start_error: Some(one_line(&error.to_string())), fit_new_volumes: true, ..AppOptions::default() })
+            AppOptions { start_error: Some(one_line(&error.to_string())), fit_new_volumes: true, ..AppOptions::default() }
         }
-        other => other,
-    }
+        other => other?,
+    };
+    preload(&mut options);
+    Ok(options)
+}
+
+/// Starts `options`' volume loading now, while the window and its device
+/// start (issue 28): the app takes the load over ([`AppOptions::preload`]).
+fn preload(options: &mut AppOptions) {
+    let labels = options.params.label_volume.as_ref().map(|l| resolve_relative(l, options.preset_path.as_deref()));
+    // As `WorkbenchApp::fit_for` asks of the first volume: the start-up
+    // preset's keeps the preset's parameters.
+    let fit = (options.fit_new_volumes && options.preset_path.is_none())
+        .then(|| (options.params.clone(), crate::app::viewport::ViewportState::new(options.tiling).aspect));
+    options.preload = Preload::start(&options.volume, labels, fit);
+}
+
+/// The clock of the process's start (first read when the command line is
+/// parsed, a few ms after it starts): the start-up load's image times count from it.
+pub fn process_clock() -> Instant {
+    static START: OnceLock<Instant> = OnceLock::new();
+    *START.get_or_init(Instant::now)
 }
 
 /// [`options_from_cli`] with every failure an error.

@@ -30,6 +30,8 @@ use crate::app::volumes::panel::VolumeSection;
 /// the parts it edits and applies the [`Action`]s it returns, right after
 /// it (so the sections below see the result). It does nothing else.
 pub fn controls(app: &mut WorkbenchApp, ui: &mut egui::Ui) {
+    // Every frame draws this panel: the start-up load's frame times.
+    app.note_load_frame();
     // No heading: the window's title names the app, and the row lets every
     // section's header fit a 1280x800 window.
     section(ui, "Presets", true, |ui| {

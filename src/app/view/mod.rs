@@ -237,10 +237,33 @@ impl ViewResources {
         // Submits the upload's writes now: until a submit, wgpu keeps them
         // (and the textures they fill) even when no frame is drawn.
         queue.submit(std::iter::empty());
-        self.volume = Some(texture);
+        self.swap_volume(Some(texture));
+        Ok(())
+    }
+
+    /// Shows `texture` (uploaded elsewhere: the loader thread makes them;
+    /// `None`: no volume) in place of the volume before, which it returns (a preview's
+    /// previous volume comes back through it when the full load fails).
+    pub fn swap_volume(&mut self, texture: Option<VolumeTexture>) -> Option<VolumeTexture> {
         self.volume_generation += 1;
         self.views.clear();
-        Ok(())
+        std::mem::replace(&mut self.volume, texture)
+    }
+
+    /// Changes with every volume shown ([`Self::swap_volume`]).
+    pub fn volume_generation(&self) -> u64 {
+        self.volume_generation
+    }
+
+    /// The volume generation of view `index`'s finished image (its last
+    /// whole frame, or its accumulated mean): when it is the current one,
+    /// the volume shown has been painted.
+    pub fn shown_generation(&self, index: usize) -> Option<u64> {
+        let target = self.views.get(index)?.as_ref()?;
+        match &target.accumulation {
+            Some(a) if a.done > 0 => Some(a.base.volume_generation),
+            _ => target.rendered.as_ref().map(|k| k.volume_generation),
+        }
     }
 
     /// Rebuilds the raymarch pipeline from new WGSL; on error the last good one stays.

@@ -4,14 +4,15 @@
 //! The app's loading logic ([`crate::app::WorkbenchApp::open_volume`],
 //! [`crate::app::WorkbenchApp::finish_load`]) fills it.
 //!
-//! Loading off the UI thread is [`loader`], starting a load and uploading it
-//! [`open`], the recent list [`recent`], the typed path [`path_field`] and
+//! Loading off the UI thread is [`loader`], starting a load and showing it
+//! [`open`], a large volume's coarse preview [`preview`], the recent list [`recent`], the typed path [`path_field`] and
 //! the DICOM series picker [`series`].
 
 pub mod loader;
 pub mod open;
 pub mod panel;
 pub mod path_field;
+pub mod preview;
 pub mod recent;
 pub mod series;
 
@@ -62,6 +63,11 @@ pub struct VolumeState {
     pub path_field: PathField,
     /// The series of the shown DICOM volume's folder, for the picker.
     pub series: series::SeriesPicker,
+    /// The coarse preview shown while a large volume loads (what `cpu`,
+    /// `info` and the GPU hold then), with what it replaced.
+    pub preview: Option<preview::PreviewShown>,
+    /// When the start-up load's images were painted.
+    pub first_images: preview::FirstImages,
 }
 
 impl VolumeState {
@@ -83,6 +89,8 @@ impl VolumeState {
             recent: if persist_recent { RecentVolumes::for_user() } else { RecentVolumes::in_memory() },
             path_field: PathField::default(),
             series: series::SeriesPicker::default(),
+            preview: None,
+            first_images: preview::FirstImages::default(),
         }
     }
 }

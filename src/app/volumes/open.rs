@@ -1,14 +1,17 @@
 //! Opening a volume in the app: a load started in the background (a `.toml`
-//! opens as a preset), a finished load uploaded to the view's resources (or
-//! its error kept beside the volume still shown), and files dropped on the
+//! opens as a preset), a finished load's textures swapped into the view's
+//! resources (or its error kept beside the volume still shown; a large
+//! load's preview first, [`super::preview`]), and files dropped on the
 //! window.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::app::view::ViewResources;
-use crate::app::volumes::loader::{self, Loaded};
+use crate::app::volumes::loader::{self, LoadError, Loaded};
 use crate::app::{CpuVolume, DEFAULT_VOLUME, VolumeInfo, WorkbenchApp, presets};
+use crate::render::RenderError;
+use crate::render::volume_texture::VolumeTexture;
 use crate::volume::prepared::PreparedVolume;
 
 impl WorkbenchApp {
@@ -30,15 +33,33 @@ impl WorkbenchApp {
     pub fn open_volume_with_labels(&mut self, spec: String, labels: Option<String>) {
         self.volumes.load_error = None;
         self.volumes.fallback_error = None;
-        self.volumes.loader.start_with_labels(spec, labels);
+        let fit = self.fit_for(&spec);
+        self.volumes.loader.start_fitted(spec, labels, fit);
     }
 
-    /// Uploads a finished load; a failure keeps the previous volume.
-    pub fn finish_load(&mut self, loaded: Loaded) {
+    /// Shows what the loader sent: a preview ([`Loaded::preview`]), or the
+    /// finished load, whose textures the loader thread made (the UI thread
+    /// only swaps them in; it uploads itself only a load made without the
+    /// loader's device). A failure keeps the previous volume, or brings it
+    /// back from under a preview.
+    pub fn finish_load(&mut self, mut loaded: Loaded) {
         let Some(rs) = self.render_state.clone() else { return };
+        if let Some(of) = loaded.preview {
+            self.show_preview(loaded, of);
+            return;
+        }
+        let shown = self.volumes.preview.take();
+        let uploaded = loaded.texture.take();
         let PreparedVolume { volume, mips, skip } = match loaded.result {
             Ok(v) => v,
             Err(error) => {
+                if let Some(shown) = shown {
+                    self.restore_previous(shown);
+                }
+                self.volumes.first_images.done = true;
+                if matches!(error, LoadError::Cancelled { .. }) {
+                    return;
+                }
                 let message = error.to_string();
                 self.finish_pending_preset(&loaded.spec, Some(&message));
                 if self.volumes.info.is_none() && loaded.spec != DEFAULT_VOLUME {
@@ -57,12 +78,20 @@ impl WorkbenchApp {
                 return;
             }
         };
-        let uploaded = {
+        let uploaded = uploaded.unwrap_or_else(|| {
+            let texture = VolumeTexture::upload(&rs.device, &rs.queue, &volume, &mips, skip.clone());
+            // Submits the upload's writes now (as `ViewResources::set_volume`).
+            rs.queue.submit(std::iter::empty());
+            texture
+        });
+        let swapped = uploaded.and_then(|texture| {
             let mut renderer = rs.renderer.write();
-            let Some(resources) = renderer.callback_resources.get_mut::<ViewResources>() else { return };
-            resources.set_volume(&rs.device, &rs.queue, &volume, &mips, skip.clone())
-        };
-        match uploaded {
+            let resources = renderer.callback_resources.get_mut::<ViewResources>().ok_or(RenderError::Gpu("no view resources".into()))?;
+            resources.swap_volume(Some(texture));
+            self.volumes.first_images.volume_shown(resources.volume_generation(), false);
+            Ok(())
+        });
+        match swapped {
             Ok(()) => {
                 self.volumes.spec = Some(loaded.spec.clone());
                 self.volumes.info = Some(VolumeInfo {
@@ -75,13 +104,17 @@ impl WorkbenchApp {
                 // A volume opened without a preset starts where its data
                 // reads well (issue 25); a preset's volume keeps the preset's.
                 // The start-up preset's volume is the first one loaded (no
-                // volume is held yet; `info` is set above).
+                // volume is held yet; `info` is set above). A preview
+                // shown of it has set them already (from this volume).
                 let start_preset = self.options.preset_path.is_some() && self.volumes.cpu.is_none();
                 let by_preset = start_preset || self.presets.pending.as_ref().is_some_and(|p| p.volume == loaded.spec);
-                if self.options.fit_new_volumes && !by_preset {
+                if self.options.fit_new_volumes && !by_preset && shown.is_none() {
                     // The history sees the change on its next frame: undo goes back.
                     if volume.is_scalar() {
-                        self.params = crate::first_image::starting_params(&volume, &self.params, self.viewport.aspect);
+                        self.params = loaded
+                            .starting
+                            .take()
+                            .unwrap_or_else(|| crate::first_image::starting_params(&volume, &self.params, self.viewport.aspect));
                     } else if self.volumes.cpu.is_some() {
                         // An RGBA volume that replaces another keeps the
                         // parameters, not the last volume's camera; the
@@ -107,6 +140,10 @@ impl WorkbenchApp {
                 self.labels.param = self.params.label_volume.clone();
             }
             Err(e) => {
+                if let Some(shown) = shown {
+                    self.restore_previous(shown);
+                }
+                self.volumes.first_images.done = true;
                 self.finish_pending_preset(&loaded.spec, Some(&e.to_string()));
                 self.volumes.load_error = Some(e.to_string());
             }

@@ -66,6 +66,18 @@ pub fn section(app: VolumeSection<'_>, ui: &mut egui::Ui) -> Vec<Action> {
     actions.extend(open);
     actions.extend(crate::app::volumes::path_field::ui(&mut app.volumes.path_field, ui));
     load_progress(app.volumes, app.stable_readouts, ui);
+    if let Some(preview) = &app.volumes.preview {
+        ui.add(egui::Label::new(RichText::new(preview.line()).color(ui.visuals().warn_fg_color)).wrap()).on_hover_text(format!(
+            "Mip level {} of the {} x {} x {} volume, shown while the rest loads. Until it lands, export, the gallery, \
+             convergence, the inspector and the slices work on the preview; the parameters are the full volume's already.",
+            preview.of.level, preview.of.full_dims[0], preview.of.full_dims[1], preview.of.full_dims[2]
+        ));
+    }
+    if !app.stable_readouts
+        && let Some(line) = app.volumes.first_images.line()
+    {
+        ui.label(RichText::new(format!("Start-up: {line}")).weak().small());
+    }
     if let Some(error) = &app.volumes.load_error {
         ui.colored_label(ui.visuals().error_fg_color, format!("Load failed: {error}"));
     }
