@@ -1755,7 +1755,7 @@ fn a_4d_volume_steps_and_plays_its_frames() {
     // The loaders open a 4D file's first volume for now: the series is made here.
     let mut harness = harness(params(Stage::Composite));
     let prepared = volwb::volume::prepared::PreparedVolume::new(moving_ball());
-    harness.state_mut().finish_load(volwb::app::volumes::loader::Loaded::new("moving-ball", Ok(prepared), 0.0));
+    harness.state_mut().finish_load(volwb::app::volumes::loader::Loaded { spec: "moving-ball".into(), result: Ok(prepared), seconds: 0.0 });
     harness.run();
     assert_eq!(harness.state().time_frames(), Some((0, 4)));
     let _ = harness.get_by_label("Frame");

@@ -128,10 +128,10 @@ fn the_loader_thread_uploads_and_the_ui_thread_swaps_the_texture_in() {
     loader.provide_gpu(&device, &queue);
     loader.start(BIG.to_owned());
     // `wait` runs nothing on this thread: the texture was made on the loader's.
-    let loaded = loader.wait().unwrap();
-    let texture = loaded.texture.as_ref().expect("uploaded by the loader thread").as_ref().unwrap();
+    let arrival = loader.wait().unwrap();
+    let texture = arrival.texture.as_ref().expect("uploaded by the loader thread").as_ref().unwrap();
     assert_eq!(texture.dims, [64; 3]);
-    harness.state_mut().finish_load(loaded);
+    harness.state_mut().finish_load(arrival);
     harness.run_steps(4);
     assert_eq!(dims(&harness), Some([64; 3]));
     assert!(harness.state().volumes.cpu.as_ref().unwrap().volume.is_scalar());

@@ -69,13 +69,24 @@ pub struct PreviewOf {
     pub full_dims: [u32; 3],
 }
 
-/// A finished load (or a preview of one): the spec it was started with and
-/// the volume or the error.
+/// A finished load: the spec it was started with and the volume or the error.
 pub struct Loaded {
     pub spec: String,
     /// The volume, or why there is none.
     pub result: Result<PreparedVolume, LoadError>,
     pub seconds: f64,
+}
+
+impl Loaded {
+    pub fn new(spec: impl Into<String>, result: Result<PreparedVolume, LoadError>, seconds: f64) -> Self {
+        Self { spec: spec.into(), result, seconds }
+    }
+}
+
+/// What the loader thread hands the app: a load (or a coarse preview of
+/// one), with what it made of it beside the volume.
+pub struct Arrival {
+    pub loaded: Loaded,
     /// Set when this is a coarse preview; the full volume follows.
     pub preview: Option<PreviewOf>,
     /// The volume's textures, uploaded on the loader thread (`None`: not
@@ -87,10 +98,10 @@ pub struct Loaded {
     pub starting: Option<RenderParams>,
 }
 
-impl Loaded {
-    /// A load's outcome with nothing uploaded or computed beside it.
-    pub fn new(spec: impl Into<String>, result: Result<PreparedVolume, LoadError>, seconds: f64) -> Self {
-        Self { spec: spec.into(), result, seconds, preview: None, texture: None, starting: None }
+impl From<Loaded> for Arrival {
+    /// A load with nothing made beside it (a load on the UI thread).
+    fn from(loaded: Loaded) -> Self {
+        Self { loaded, preview: None, texture: None, starting: None }
     }
 }
 
@@ -101,7 +112,10 @@ pub type LoadFn = fn(&str) -> Loaded;
 /// before the window (and its device) exists: its thread waits here once
 /// the volume is prepared, until the app provides them.
 #[derive(Clone, Default)]
-pub struct GpuSlot(Arc<(Mutex<Option<(wgpu::Device, wgpu::Queue)>>, Condvar)>);
+pub struct GpuSlot(Arc<(Mutex<Option<Gpu>>, Condvar)>);
+
+/// A device and its queue.
+type Gpu = (wgpu::Device, wgpu::Queue);
 
 impl GpuSlot {
     /// Gives the loads waiting on this slot (and later ones) the device.
@@ -112,7 +126,7 @@ impl GpuSlot {
     }
 
     /// The device, once provided; a cancelled load stops waiting.
-    fn wait(&self) -> std::io::Result<(wgpu::Device, wgpu::Queue)> {
+    fn wait(&self) -> std::io::Result<Gpu> {
         let (slot, ready) = &*self.0;
         let mut held = slot.lock().unwrap_or_else(|e| e.into_inner());
         loop {
@@ -152,7 +166,7 @@ impl Gate {
 /// parameters, the upload. Installed on the thread for the load, as the
 /// progress is, so that a [`LoadFn`] keeps its signature.
 struct Job {
-    previews: Sender<Loaded>,
+    previews: Sender<Arrival>,
     /// The parameters and view aspect to fit the volume from.
     fit: Option<(RenderParams, f32)>,
     preview_above: usize,
@@ -178,8 +192,8 @@ struct Pending {
     spec: String,
     started: Instant,
     progress: Arc<LoadProgress>,
-    task: BackgroundTask<Loaded>,
-    previews: Receiver<Loaded>,
+    task: BackgroundTask<Arrival>,
+    previews: Receiver<Arrival>,
     /// A preview of this load has been handed to the app.
     preview_sent: bool,
 }
@@ -306,10 +320,8 @@ fn send_preview(job: &Job, spec: &str, volume: &Volume, mips: &MipChain) -> Resu
     let skip = SkipData::build(&small, &small_mips);
     let prepared = PreparedVolume { volume: small, mips: small_mips, skip };
     let texture = upload(job, &prepared).map_err(LoadError::Stopped)?;
-    let preview = Loaded {
-        spec: spec.to_owned(),
-        seconds: job.started.elapsed().as_secs_f64(),
-        result: Ok(prepared),
+    let preview = Arrival {
+        loaded: Loaded::new(spec, Ok(prepared), job.started.elapsed().as_secs_f64()),
         preview: Some(PreviewOf { level, full_dims: volume.dims }),
         texture,
         starting,
@@ -350,20 +362,20 @@ pub fn with_labels(mut loaded: Loaded, labels: Option<&str>) -> Loaded {
 
 /// The loader thread's whole load: `load_fn`, the labels, the starting
 /// parameters and the upload (the preview goes out from inside `load_fn`).
-fn run_job(job: Job, spec: &str, labels: Option<&str>, load_fn: LoadFn) -> Loaded {
+fn run_job(job: Job, spec: &str, labels: Option<&str>, load_fn: LoadFn) -> Arrival {
     let job = Rc::new(job);
     JOB.with(|j| *j.borrow_mut() = Some(job.clone()));
-    let mut loaded = with_labels(load_fn(spec), labels);
+    let mut arrival = Arrival::from(with_labels(load_fn(spec), labels));
     JOB.with(|j| *j.borrow_mut() = None);
     let job: &Job = &job;
-    if let Ok(prepared) = &loaded.result {
-        loaded.starting = fit(job, &prepared.volume);
+    if let Ok(prepared) = &arrival.loaded.result {
+        arrival.starting = fit(job, &prepared.volume);
         match upload(job, prepared) {
-            Ok(texture) => loaded.texture = texture,
-            Err(e) => loaded.result = Err(LoadError::Stopped(e)),
+            Ok(texture) => arrival.texture = texture,
+            Err(e) => arrival.loaded.result = Err(LoadError::Stopped(e)),
         }
     }
-    loaded
+    arrival
 }
 
 impl VolumeLoader {
@@ -442,11 +454,11 @@ impl VolumeLoader {
     }
 
     /// What arrived, if anything: a cancelled load's preview to take back
-    /// ([`LoadError::Cancelled`]), a preview ([`Loaded::preview`]), or the
+    /// ([`LoadError::Cancelled`]), a preview ([`Arrival::preview`]), or the
     /// finished load (a panic in it is its error).
-    pub fn poll(&mut self) -> Option<Loaded> {
+    pub fn poll(&mut self) -> Option<Arrival> {
         if let Some(spec) = self.cancelled_preview.take() {
-            return Some(Loaded::new(spec.clone(), Err(LoadError::Cancelled { spec }), 0.0));
+            return Some(Loaded::new(spec.clone(), Err(LoadError::Cancelled { spec }), 0.0).into());
         }
         let pending = self.pending.as_mut()?;
         if let Ok(preview) = pending.previews.try_recv() {
@@ -460,13 +472,13 @@ impl VolumeLoader {
 
     /// Blocks until the running load finishes (tests, start-up with `--wait`);
     /// its preview, if any, is dropped.
-    pub fn wait(&mut self) -> Option<Loaded> {
+    pub fn wait(&mut self) -> Option<Arrival> {
         let pending = self.pending.take()?;
         Some(Self::finished(pending.spec, pending.task.wait()))
     }
 
-    fn finished(spec: String, outcome: Result<Loaded, TaskError>) -> Loaded {
-        outcome.unwrap_or_else(|source| Loaded::new(spec.clone(), Err(LoadError::Task { spec, source }), 0.0))
+    fn finished(spec: String, outcome: Result<Arrival, TaskError>) -> Arrival {
+        outcome.unwrap_or_else(|source| Loaded::new(spec.clone(), Err(LoadError::Task { spec, source }), 0.0).into())
     }
 }
 
@@ -474,7 +486,10 @@ impl VolumeLoader {
 /// which the app takes over: its thread reads and prepares the volume while
 /// the window opens, and uploads once the app gives it the device.
 #[derive(Clone, Default)]
-pub struct Preload(Arc<Mutex<Option<(Option<String>, VolumeLoader)>>>);
+pub struct Preload(Arc<Mutex<Option<Preloading>>>);
+
+/// A preload's label volume and loader.
+type Preloading = (Option<String>, VolumeLoader);
 
 impl std::fmt::Debug for Preload {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -513,7 +528,7 @@ mod tests {
     fn a_panicking_load_arrives_as_its_error() {
         let mut loader = VolumeLoader { load_fn: panicking_load, ..Default::default() };
         loader.start("data/house64".to_owned());
-        let loaded = loader.wait().unwrap();
+        let loaded = loader.wait().unwrap().loaded;
         assert_eq!(loaded.result.err().unwrap().to_string(), "data/house64: the loader thread panicked: a reader bug");
     }
 

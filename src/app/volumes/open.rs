@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::app::view::ViewResources;
-use crate::app::volumes::loader::{self, LoadError, Loaded};
+use crate::app::volumes::loader::{self, Arrival, LoadError};
 use crate::app::{CpuVolume, DEFAULT_VOLUME, VolumeInfo, WorkbenchApp, presets};
 use crate::render::RenderError;
 use crate::render::volume_texture::VolumeTexture;
@@ -37,19 +37,19 @@ impl WorkbenchApp {
         self.volumes.loader.start_fitted(spec, labels, fit);
     }
 
-    /// Shows what the loader sent: a preview ([`Loaded::preview`]), or the
+    /// Shows what the loader sent: a preview ([`Arrival::preview`]), or the
     /// finished load, whose textures the loader thread made (the UI thread
     /// only swaps them in; it uploads itself only a load made without the
     /// loader's device). A failure keeps the previous volume, or brings it
     /// back from under a preview.
-    pub fn finish_load(&mut self, mut loaded: Loaded) {
+    pub fn finish_load(&mut self, arrival: impl Into<Arrival>) {
         let Some(rs) = self.render_state.clone() else { return };
-        if let Some(of) = loaded.preview {
-            self.show_preview(loaded, of);
+        let Arrival { loaded, preview, texture: uploaded, mut starting } = arrival.into();
+        if let Some(of) = preview {
+            self.show_preview(loaded, of, uploaded, starting);
             return;
         }
         let shown = self.volumes.preview.take();
-        let uploaded = loaded.texture.take();
         let PreparedVolume { volume, mips, skip } = match loaded.result {
             Ok(v) => v,
             Err(error) => {
@@ -111,8 +111,7 @@ impl WorkbenchApp {
                 if self.options.fit_new_volumes && !by_preset && shown.is_none() {
                     // The history sees the change on its next frame: undo goes back.
                     if volume.is_scalar() {
-                        self.params = loaded
-                            .starting
+                        self.params = starting
                             .take()
                             .unwrap_or_else(|| crate::first_image::starting_params(&volume, &self.params, self.viewport.aspect));
                     } else if self.volumes.cpu.is_some() {

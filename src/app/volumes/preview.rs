@@ -15,6 +15,7 @@ use crate::app::view::ViewResources;
 use crate::app::volumes::loader::{self, Loaded, PreviewOf};
 use crate::app::{CpuVolume, VolumeInfo, WorkbenchApp};
 use crate::params::RenderParams;
+use crate::render::RenderError;
 use crate::render::volume_texture::VolumeTexture;
 use crate::volume::prepared::PreparedVolume;
 
@@ -114,7 +115,13 @@ impl WorkbenchApp {
     /// Shows a preview the loader sent: its texture swapped in (the one
     /// before kept aside), and the starting parameters of the full volume
     /// applied now, so the full volume changes nothing but the detail.
-    pub(in crate::app) fn show_preview(&mut self, loaded: Loaded, of: PreviewOf) {
+    pub(in crate::app) fn show_preview(
+        &mut self,
+        loaded: Loaded,
+        of: PreviewOf,
+        texture: Option<Result<VolumeTexture, RenderError>>,
+        starting: Option<RenderParams>,
+    ) {
         let Some(rs) = self.render_state.clone() else { return };
         // A second preview of one load does not happen; a preview's texture
         // that failed to upload is skipped (the full load reports its own).
@@ -124,7 +131,7 @@ impl WorkbenchApp {
         }
         let PreparedVolume { volume, mips, skip } = prepared;
         // A loader without the device: the preview is small enough to upload here.
-        let texture = loaded.texture.unwrap_or_else(|| VolumeTexture::upload(&rs.device, &rs.queue, &volume, &mips, skip.clone()));
+        let texture = texture.unwrap_or_else(|| VolumeTexture::upload(&rs.device, &rs.queue, &volume, &mips, skip.clone()));
         let Ok(texture) = texture else { return };
         let old_texture = {
             let mut renderer = rs.renderer.write();
@@ -141,7 +148,7 @@ impl WorkbenchApp {
             params: None,
         };
         if self.fit_for(&loaded.spec).is_some() {
-            if let Some(starting) = loaded.starting {
+            if let Some(starting) = starting {
                 previous.params = Some(std::mem::replace(&mut self.params, starting));
             } else if !volume.is_scalar() && self.volumes.cpu.is_some() {
                 // As `finish_load` does for an RGBA volume (the same box).
