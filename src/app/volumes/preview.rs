@@ -65,17 +65,22 @@ pub struct FirstImages {
     pub full_s: Option<f64>,
     /// The longest time between two UI frames while the load ran (s).
     pub longest_frame_s: f64,
+    /// When it ended: before the preview, while it showed, or once the full
+    /// volume was swapped in (before its image was painted).
+    pub longest_frame_when: &'static str,
     last_frame: Option<Instant>,
     /// Done (the full image was painted, or the load failed).
     pub done: bool,
 }
 
 impl FirstImages {
-    /// The readout: "first image 1.31 s, full resolution 2.90 s after start; longest UI frame 40 ms".
+    /// The readout: "first image 1.31 s, full resolution 2.90 s after start;
+    /// longest UI frame 40 ms (while the preview showed)".
     pub fn line(&self) -> Option<String> {
         let full = self.full_s?;
         let first = self.preview_s.map_or(String::new(), |p| format!("first image {p:.2} s, "));
-        Some(format!("{first}full resolution {full:.2} s after start; longest UI frame {:.0} ms", self.longest_frame_s * 1e3))
+        let (longest, when) = (self.longest_frame_s * 1e3, self.longest_frame_when);
+        Some(format!("{first}full resolution {full:.2} s after start; longest UI frame {longest:.0} ms ({when})"))
     }
 }
 
@@ -209,8 +214,17 @@ impl WorkbenchApp {
             return;
         }
         let now = Instant::now();
-        if let Some(last) = times.last_frame {
-            times.longest_frame_s = times.longest_frame_s.max((now - last).as_secs_f64());
+        if let Some(last) = times.last_frame
+            && (now - last).as_secs_f64() > times.longest_frame_s
+        {
+            times.longest_frame_s = (now - last).as_secs_f64();
+            times.longest_frame_when = if times.full_generation.is_some() {
+                "as the full volume landed"
+            } else if times.preview_s.is_some() || times.preview_generation.is_some() {
+                "while the preview showed"
+            } else {
+                "before any image"
+            };
         }
         times.last_frame = Some(now);
         let Some(rs) = &self.render_state else { return };
