@@ -6,11 +6,13 @@
 //! eye's distance to the centre), and level `L` has voxels `2^L` times
 //! level 0's largest side. `L = floor(log2(pixel / voxel))`, clamped to the
 //! chain: the coarsest level whose voxel is at most a pixel (between half
-//! a pixel and one), so `auto` never blurs past the image's own grid. The frame then renders level `L` as a volume of its own
-//! ([`level_volume`]): its texels, in the same world box, classified by the
+//! a pixel and one), so `auto` never blurs past the image's own grid. The
+//! frame then renders level `L` as a volume of its own ([`level_volume`]):
+//! its texels, in the same world box, classified by the
 //! full volume's value range, so a TF over the data's range means the same
 //! thing at every level. Every renderer (GPU, CPU reference, streamed) draws
 //! that volume by SPEC §1-8, so an `auto` image is reproducible anywhere.
+//! The workbench's coarse preview of a large load is such a level volume too.
 
 use glam::Vec3;
 

@@ -21,10 +21,10 @@ use crate::render::volume_texture::VolumeTexture;
 use crate::volume::labels::{LabelReadError, LabelVolume};
 use crate::volume::load;
 use crate::volume::load::VolumeError;
-use crate::volume::mips::{MipChain, Texels, level_dims};
+use crate::volume::mips::{MipChain, level_dims};
 use crate::volume::prepared::{PreparedVolume, SkipData};
 use crate::volume::progress::{self, LoadProgress};
-use crate::volume::{Volume, VoxelData, voxel_count};
+use crate::volume::{Volume, voxel_count};
 
 /// Level 0 above this many voxels gets a coarse preview first: at 16 Mi
 /// (256^3) the whole load takes about 0.4 s on lavapipe's 2-core machine,
@@ -279,33 +279,6 @@ pub fn preview_level(dims: [u32; 3], level_count: u32) -> u32 {
     (1..level_count).find(|&k| voxel_count(level_dims(dims, k)) <= PREVIEW_MAX_VOXELS).unwrap_or(level_count.saturating_sub(1))
 }
 
-/// Level `k` of `volume` as a volume of its own, in the same world box: the
-/// spacing grows by `dims / level dims` per axis, so an odd dim's box stays
-/// the full volume's (its last level-0 voxel, which the mean folds into the
-/// last texel, stretches the texels by n / floor(n / 2)). Same value range,
-/// display hints and orientation; no labels, one frame.
-pub fn preview_volume(volume: &Volume, mips: &MipChain, k: u32) -> Volume {
-    let level = mips.level(volume, k);
-    let mut small = match level.texels {
-        Texels::Scalar(values) => {
-            let mut small = Volume::scalar(level.dims, values.to_vec(), volume.source.clone());
-            // The full range, so the TF, the histogram's axis and the
-            // encoding read the values as the full volume's.
-            if let (VoxelData::Scalar(data), Some(range)) = (&mut small.data, volume.scalar_data().map(|s| s.range)) {
-                data.range = range;
-            }
-            small
-        }
-        Texels::Rgba8(voxels) => Volume::new(level.dims, voxels.to_vec(), volume.source.clone()),
-    };
-    let scale = |a: usize| volume.dims[a] as f32 / level.dims[a] as f32;
-    small.spacing = volume.spacing * glam::Vec3::new(scale(0), scale(1), scale(2));
-    small.display = volume.display;
-    small.orientation = volume.orientation;
-    small.notes = volume.notes.clone();
-    small
-}
-
 /// Sends `volume`'s preview when it is large enough: prepared, uploaded and
 /// with the starting parameters of the full volume.
 fn send_preview(job: &Job, spec: &str, volume: &Volume, mips: &MipChain) -> Result<(), LoadError> {
@@ -315,7 +288,7 @@ fn send_preview(job: &Job, spec: &str, volume: &Volume, mips: &MipChain) -> Resu
     }
     progress::begin("preparing a coarse preview", 0);
     let level = preview_level(volume.dims, mips.level_count());
-    let small = preview_volume(volume, mips, level);
+    let small = crate::volume::lod::level_volume(volume, mips, level);
     let small_mips = MipChain::build(&small);
     let skip = SkipData::build(&small, &small_mips);
     let prepared = PreparedVolume { volume: small, mips: small_mips, skip };
@@ -565,7 +538,7 @@ mod tests {
         let mips = MipChain::build(&volume);
         let level = preview_level(volume.dims, mips.level_count());
         assert_eq!(level, 1, "the first level under the cap");
-        let small = preview_volume(&volume, &mips, level);
+        let small = crate::volume::lod::level_volume(&volume, &mips, level);
         assert_eq!(small.dims, [32, 16, 8]);
         assert!((small.box_half_extent() - volume.box_half_extent()).abs().max_element() < 1e-6);
         assert_eq!(small.data_range(), volume.data_range(), "the TF reads the full volume's range");
