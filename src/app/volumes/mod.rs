@@ -32,6 +32,19 @@ pub struct VolumeInfo {
     pub load_seconds: f64,
 }
 
+impl VolumeInfo {
+    /// What the Volume section shows of `volume`, loaded in `load_seconds`.
+    pub fn of(volume: &crate::volume::Volume, mips: &crate::volume::mips::MipChain, load_seconds: f64) -> Self {
+        Self {
+            source: volume.source.clone(),
+            dims: volume.dims,
+            bytes: volume.size_bytes(),
+            level_dims: (0..mips.level_count()).map(|k| mips.level(volume, k).dims).collect(),
+            load_seconds,
+        }
+    }
+}
+
 /// The volume on the GPU, kept on the CPU too for the ray inspector and the
 /// slice viewer; `generation` changes with every successful load.
 pub struct CpuVolume {

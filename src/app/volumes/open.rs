@@ -94,13 +94,7 @@ impl WorkbenchApp {
         match swapped {
             Ok(()) => {
                 self.volumes.spec = Some(loaded.spec.clone());
-                self.volumes.info = Some(VolumeInfo {
-                    source: volume.source.clone(),
-                    dims: volume.dims,
-                    bytes: volume.size_bytes(),
-                    level_dims: (0..mips.level_count()).map(|k| mips.level(&volume, k).dims).collect(),
-                    load_seconds: loaded.seconds,
-                });
+                self.volumes.info = Some(VolumeInfo::of(&volume, &mips, loaded.seconds));
                 // A volume opened without a preset starts where its data
                 // reads well (issue 25); a preset's volume keeps the preset's.
                 // The start-up preset's volume is the first one loaded (no

@@ -163,13 +163,7 @@ impl WorkbenchApp {
         }
         let generation = self.volumes.cpu.as_ref().map_or(1, |v| v.generation + 1);
         self.volumes.spec = Some(loaded.spec.clone());
-        self.volumes.info = Some(VolumeInfo {
-            source: volume.source.clone(),
-            dims: volume.dims,
-            bytes: volume.size_bytes(),
-            level_dims: (0..mips.level_count()).map(|k| mips.level(&volume, k).dims).collect(),
-            load_seconds: loaded.seconds,
-        });
+        self.volumes.info = Some(VolumeInfo::of(&volume, &mips, loaded.seconds));
         let dims = volume.dims;
         self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
         self.volumes.preview = Some(PreviewShown { spec: loaded.spec, of, dims, previous });
