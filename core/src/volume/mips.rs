@@ -195,18 +195,28 @@ pub fn downsample(finer: LevelRef<'_>) -> MipLevel {
 /// The next coarser level of a scalar `finer` (SPEC §6): the mean of each
 /// 2x2x2 block's data values, summed in f64 and not rounded.
 pub fn downsample_scalar(finer: LevelRef<'_>) -> MipLevel {
-    let (dims, values) = downsample_blocks(finer.dims, |xs, ys, zs| {
+    // One loop per form of the values (a match per value costs level 0 of a
+    // large volume about a sixth of the chain's time).
+    let (dims, values) = match finer.values() {
+        ValuesRef::F32(v) => block_means(finer, |i| v[i]),
+        ValuesRef::Codes { base, codes } => block_means(finer, |i| base + codes[i] as f32),
+    };
+    MipLevel { dims, texels: LevelTexels::Scalar(values) }
+}
+
+/// The mean of each 2x2x2 block of `finer`, whose value at index i is `value(i)`.
+fn block_means(finer: LevelRef<'_>, value: impl Fn(usize) -> f32 + Sync) -> ([u32; 3], Vec<f32>) {
+    downsample_blocks(finer.dims, |xs, ys, zs| {
         let mut sum = 0f64;
         for &zz in &zs {
             for &yy in &ys {
                 for &xx in &xs {
-                    sum += finer.value(xx, yy, zz) as f64;
+                    sum += value(finer.index(xx, yy, zz)) as f64;
                 }
             }
         }
         (sum / 8.0) as f32
-    });
-    MipLevel { dims, texels: LevelTexels::Scalar(values) }
+    })
 }
 
 #[cfg(test)]
