@@ -61,6 +61,10 @@ fn a_large_load_shows_its_preview_then_the_full_volume_with_the_same_parameters(
     let cpu = harness.state().volumes.cpu.clone().unwrap();
     let full_box = volwb::volume::box_half_extent([64; 3], glam::Vec3::ONE);
     assert_eq!(cpu.volume.box_half_extent(), full_box);
+    // Drawn at its own scale (level 1: half the pixels a side) in one pass.
+    let app = harness.state();
+    assert_eq!(app.effective_render_scale(), app.viewport.render_scale / 2.0);
+    assert_eq!(app.view_tiling(), volwb::app::view::Tiling::Off);
     let coarse = view(&harness);
     let fitted = harness.state().params.clone();
     assert_ne!(fitted, before, "the phantom gets its starting parameters with the preview");
@@ -69,6 +73,8 @@ fn a_large_load_shows_its_preview_then_the_full_volume_with_the_same_parameters(
     assert!(step_until(&mut harness, 400, idle), "the full volume lands");
     harness.run_steps(4);
     assert_eq!(dims(&harness), Some([64; 3]));
+    let app = harness.state();
+    assert_eq!((app.effective_render_scale(), app.view_tiling()), (app.viewport.render_scale, app.viewport.tiling));
     assert!(harness.query_all_by_label_contains("Coarse preview").next().is_none(), "the preview line goes");
     assert_eq!(harness.state().params, fitted, "nothing jumps when the full volume lands");
     // Computed from the full volume, not the preview.

@@ -38,11 +38,18 @@ pub fn panic_message(payload: &(dyn Any + Send)) -> String {
 impl<T: Send + 'static> BackgroundTask<T> {
     /// Starts `work` on a thread called `name` (shown in the error of a panic).
     pub fn spawn(name: &'static str, work: impl FnOnce() -> T + Send + 'static) -> Self {
+        Self::spawn_then(name, work, || {})
+    }
+
+    /// [`Self::spawn`], calling `done` on the thread once the result (or
+    /// the panic) can be polled: to wake whoever polls.
+    pub fn spawn_then(name: &'static str, work: impl FnOnce() -> T + Send + 'static, done: impl FnOnce() + Send + 'static) -> Self {
         let (sender, receiver) = channel();
         let spawned = std::thread::Builder::new().name(name.to_owned()).spawn(move || {
             let outcome = catch_unwind(AssertUnwindSafe(work))
                 .map_err(|payload| TaskError::Panicked { thread: name, message: panic_message(payload.as_ref()) });
             let _ = sender.send(outcome);
+            done();
         });
         if let Err(e) = spawned {
             // No thread: the error arrives at the first poll.

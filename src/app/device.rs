@@ -260,6 +260,7 @@ pub fn run(mut options: AppOptions) -> eframe::Result {
             ..Default::default()
         };
         let app_options = options.clone();
+        crate::app::start::mark("opening the window");
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             eframe::run_native(
                 "volwb",

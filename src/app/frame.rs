@@ -24,7 +24,12 @@ impl WorkbenchApp {
         self.check_preset_on_disk(ctx);
         let now = self.now();
         self.sample_gpu_memory(ctx, now);
-        if self.volumes.loader.in_progress().is_some() || self.export.poll() {
+        // A load wakes the UI when something arrives (`loader::Waker`);
+        // this only moves its progress readout on.
+        if self.volumes.loader.in_progress().is_some() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(250));
+        }
+        if self.export.poll() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
         match self.shader.watcher.poll() {
@@ -78,6 +83,9 @@ impl eframe::App for WorkbenchApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.frame_counter += 1;
+        if self.frame_counter <= 3 {
+            crate::app::start::mark(&format!("UI frame {} begins", self.frame_counter));
+        }
         if let Some(cpu) = frame.info().cpu_usage {
             self.timing.cpu.push(self.now(), cpu as f64 * 1e3);
         }

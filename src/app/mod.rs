@@ -248,8 +248,16 @@ impl WorkbenchApp {
                 let info = rs.adapter.get_info();
                 app.timing.adapter_label = format!("{} ({})", info.name, backend_name(info.backend));
                 app.device.watch(&rs.device);
+                crate::app::start::mark("the window's device is up");
                 match ViewResources::new(&rs.device, rs.target_format) {
                     Ok(resources) => {
+                        // The start-up volume is still loading: its pipeline
+                        // compiles meanwhile. Its kind is not known before
+                        // it is read; the built-in house is RGBA, and
+                        // anything else is taken as scalar (a wrong guess
+                        // costs one compile on a spare thread).
+                        let scalar = !options.volume.starts_with("builtin:house");
+                        resources.compile_ahead(&rs.device, &options.params, scalar);
                         app.timing.has_timestamps = resources.has_timestamps();
                         app.frames_rendered_probe = resources.frames_rendered_counter();
                         rs.renderer.write().callback_resources.insert(resources);
@@ -266,7 +274,9 @@ impl WorkbenchApp {
                 // A preset's label volume (SPEC §8) comes with its volume.
                 let labels =
                     options.params.label_volume.as_ref().map(|l| crate::files::resolve_relative(l, options.preset_path.as_deref()));
+                crate::app::start::mark("the raymarch pipelines are built");
                 app.start_first_load(rs, labels);
+                app.volumes.loader.waker.set(&cc.egui_ctx);
             }
             None => app.device.gpu_error = Some("eframe started without a wgpu render state".to_owned()),
         }

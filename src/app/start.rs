@@ -100,6 +100,16 @@ pub fn process_clock() -> Instant {
     *START.get_or_init(Instant::now)
 }
 
+/// With `VOLWB_LOAD_TIMES` set, prints "volwb: 1.234 s  WHAT" on stderr:
+/// when each step of the start-up happened, from [`process_clock`]
+/// (docs/PERFORMANCE.md, "A first image while a large file loads").
+pub fn mark(what: &str) {
+    static ON: OnceLock<bool> = OnceLock::new();
+    if *ON.get_or_init(|| std::env::var_os(crate::app::volumes::preview::LOAD_TIMES_VAR).is_some()) {
+        eprintln!("volwb: {:7.3} s  {what}", process_clock().elapsed().as_secs_f64());
+    }
+}
+
 /// [`options_from_cli`] with every failure an error.
 fn options_as_asked(args: StartArgs) -> Result<AppOptions, StartError> {
     let mut options = AppOptions::default();

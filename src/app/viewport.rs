@@ -85,12 +85,26 @@ impl WorkbenchApp {
 
     /// Share of the view's pixels rendered this frame: the render scale,
     /// lowered by the interaction quality during a drag.
+    /// While a coarse preview of level L shows, 1 / 2^L of the render scale
+    /// per axis (at least [`MIN_SCALE`]): its voxels are 2^L times level 0's,
+    /// so about one pixel a voxel, and the first image costs that much less.
     pub fn effective_render_scale(&self) -> f32 {
-        if self.viewport.interacting {
+        let scale = if self.viewport.interacting {
             (self.viewport.render_scale * self.interaction_quality().scale).max(MIN_SCALE)
         } else {
             self.viewport.render_scale
+        };
+        match &self.volumes.preview {
+            Some(shown) => (scale / (1u32 << shown.of.level.min(8)) as f32).max(MIN_SCALE).min(scale),
+            None => scale,
         }
+    }
+
+    /// How a view's frame is split into bands: a coarse preview's, drawn
+    /// at its own low scale, in one pass (its cost is not known yet, and
+    /// bands would each wait for a UI frame).
+    pub fn view_tiling(&self) -> view::Tiling {
+        if self.volumes.preview.is_some() { view::Tiling::Off } else { self.viewport.tiling }
     }
 
     /// What a view renders this frame: `params`, or during an interaction a
@@ -112,7 +126,7 @@ impl WorkbenchApp {
     pub(crate) fn view_callback(&self, ctx: &egui::Context, view: usize, params: RenderParams, size: [u32; 2]) -> ViewCallback {
         let params = self.preview(params);
         self.repaint_until_shown(ctx, &[(view, &params)], size);
-        ViewCallback { view, params, size, frame: self.frame_counter, preview: self.viewport.interacting, tiling: self.viewport.tiling }
+        ViewCallback { view, params, size, frame: self.frame_counter, preview: self.viewport.interacting, tiling: self.view_tiling() }
     }
 
     /// Asks for the frames that `(view, params)` at `size` still need: the
@@ -123,7 +137,7 @@ impl WorkbenchApp {
         let Some(resources) = renderer.callback_resources.get::<ViewResources>() else { return };
         let soonest = views
             .iter()
-            .filter_map(|&(view, params)| resources.next_frame_wanted(view, params, size, self.viewport.tiling, self.viewport.interacting))
+            .filter_map(|&(view, params)| resources.next_frame_wanted(view, params, size, self.view_tiling(), self.viewport.interacting))
             .min();
         if let Some(delay) = soonest {
             ctx.request_repaint_after(delay);

@@ -132,7 +132,7 @@ impl WorkbenchApp {
                     size,
                     gain: self.compare.diff_gain,
                     frame,
-                    tiling: self.viewport.tiling,
+                    tiling: self.view_tiling(),
                 };
                 ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, callback));
                 self.inspector.draw_overlay(&ui.painter().with_clip_rect(rect.intersect(ui.clip_rect())), 0, rect);

@@ -47,6 +47,12 @@ impl TransferUi {
         Some(h)
     }
 
+    /// Takes the histogram of volume `generation` counted elsewhere (the
+    /// loader thread), so the editor need not count it on the UI thread.
+    pub fn seed_histogram(&mut self, generation: u64, histogram: Histogram) {
+        self.histogram = Some((generation, Arc::new(histogram)));
+    }
+
     /// The joint histogram of `volume` over `value_range`, computed once per volume.
     pub fn joint_for(&mut self, volume: &CpuVolume, value_range: [f32; 2]) -> Option<Arc<JointHistogram>> {
         if let Some((generation, h)) = &self.joint

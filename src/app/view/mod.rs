@@ -140,7 +140,9 @@ pub enum Tiling {
 
 /// All GPU state of the workbench views, created once.
 pub struct ViewResources {
-    raymarch: RaymarchPipeline,
+    /// Shared with the thread that compiles a variant ahead of its first
+    /// frame ([`Self::compile_ahead`]).
+    raymarch: Arc<RaymarchPipeline>,
     pipeline_generation: u64,
     blit: BlitPipeline,
     /// Draws a view's previous image into its new one ([`ViewTarget::previous`]),
@@ -174,7 +176,7 @@ pub struct ViewResources {
 
 impl ViewResources {
     pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Result<Self, RenderError> {
-        let raymarch = RaymarchPipeline::builtin(device, TARGET_FORMAT)?;
+        let raymarch = Arc::new(RaymarchPipeline::builtin(device, TARGET_FORMAT)?);
         let profiler = if device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
             let settings = GpuProfilerSettings {
                 enable_timer_queries: true,
@@ -266,10 +268,25 @@ impl ViewResources {
         }
     }
 
+    /// Compiles the pipeline that `params` draw a volume of this kind with
+    /// on a thread of its own, so that the first frame of a volume still
+    /// loading does not wait for it (on lavapipe a variant takes 0.1-0.4 s:
+    /// docs/PERFORMANCE.md, "A first image while a large file loads"). A
+    /// frame that needs it meanwhile waits for that compile, not a second one.
+    pub fn compile_ahead(&self, device: &wgpu::Device, params: &RenderParams, scalar: bool) {
+        let key = crate::render::raymarch::VariantKey::of(params, scalar, params.label_volume.is_some());
+        let (pipeline, device) = (self.raymarch.clone(), device.clone());
+        let spawned = std::thread::Builder::new().name("compile ahead".to_owned()).spawn(move || {
+            pipeline.variant(&device, &key);
+        });
+        // No thread: the first frame compiles it, as without this.
+        drop(spawned);
+    }
+
     /// Rebuilds the raymarch pipeline from new WGSL; on error the last good one stays.
     pub fn reload_shader(&mut self, device: &wgpu::Device, source: &str, path: &str) -> Result<(), RenderError> {
         let pipeline = RaymarchPipeline::new(device, source, path, TARGET_FORMAT)?;
-        self.raymarch = pipeline;
+        self.raymarch = Arc::new(pipeline);
         self.pipeline_generation += 1;
         self.views.clear();
         Ok(())

@@ -18,6 +18,7 @@ use crate::app::background::{BackgroundTask, TaskError};
 use crate::params::RenderParams;
 use crate::render::RenderError;
 use crate::render::volume_texture::VolumeTexture;
+use crate::volume::histogram::{DEFAULT_BINS, Histogram};
 use crate::volume::labels::{LabelReadError, LabelVolume};
 use crate::volume::load;
 use crate::volume::load::VolumeError;
@@ -96,13 +97,21 @@ pub struct Arrival {
     /// (`first_image::starting_params`), computed on the loader thread from
     /// the FULL volume, so that the preview and the full image share them.
     pub starting: Option<RenderParams>,
+    /// The TF editor's histogram of a scalar volume, counted on the loader
+    /// thread (`None`: the editor counts it when it first shows).
+    pub histogram: Option<Histogram>,
 }
 
 impl From<Loaded> for Arrival {
     /// A load with nothing made beside it (a load on the UI thread).
     fn from(loaded: Loaded) -> Self {
-        Self { loaded, preview: None, texture: None, starting: None }
+        Self { loaded, preview: None, texture: None, starting: None, histogram: None }
     }
+}
+
+/// The TF editor's histogram of `volume` ([`crate::app::transfer::TransferUi`]).
+fn editor_histogram(volume: &Volume) -> Option<Histogram> {
+    Histogram::of_volume(volume, DEFAULT_BINS)
 }
 
 /// What a load runs: [`load_now`] (tests put a failing one in its place).
@@ -135,6 +144,27 @@ impl GpuSlot {
             }
             progress::check()?;
             held = ready.wait_timeout(held, Duration::from_millis(20)).unwrap_or_else(|e| e.into_inner()).0;
+        }
+    }
+}
+
+/// Wakes the UI when the loader thread has something for it (a preview, the
+/// finished load), so the UI need not poll at a high rate while a load runs:
+/// on a machine without a GPU every UI frame is drawn on the CPU the load
+/// needs (docs/PERFORMANCE.md, "A first image while a large file loads").
+/// Set once the window exists; a load started before it sees the context
+/// when it comes.
+#[derive(Clone, Default)]
+pub struct Waker(Arc<Mutex<Option<egui::Context>>>);
+
+impl Waker {
+    pub fn set(&self, ctx: &egui::Context) {
+        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = Some(ctx.clone());
+    }
+
+    fn wake(&self) {
+        if let Some(ctx) = &*self.0.lock().unwrap_or_else(|e| e.into_inner()) {
+            ctx.request_repaint();
         }
     }
 }
@@ -172,6 +202,7 @@ struct Job {
     preview_above: usize,
     gpu: Option<GpuSlot>,
     gate: Option<Gate>,
+    waker: Waker,
     started: Instant,
     /// Filled once computed (with the preview, or after the load).
     starting: RefCell<Option<RenderParams>>,
@@ -227,6 +258,8 @@ pub struct VolumeLoader {
     pub preview_above: usize,
     /// Holds each load after its preview until opened (tests).
     pub gate: Option<Gate>,
+    /// Wakes the UI when a preview or the finished load arrives.
+    pub waker: Waker,
     /// A cancelled load had shown its preview: [`Self::poll`] says so once,
     /// so the app brings back what the preview replaced.
     cancelled_preview: Option<String>,
@@ -234,7 +267,15 @@ pub struct VolumeLoader {
 
 impl Default for VolumeLoader {
     fn default() -> Self {
-        Self { pending: None, load_fn: load_now, gpu: None, preview_above: PREVIEW_ABOVE_VOXELS, gate: None, cancelled_preview: None }
+        Self {
+            pending: None,
+            load_fn: load_now,
+            gpu: None,
+            preview_above: PREVIEW_ABOVE_VOXELS,
+            gate: None,
+            waker: Waker::default(),
+            cancelled_preview: None,
+        }
     }
 }
 
@@ -247,6 +288,7 @@ pub fn load_now(spec: &str) -> Loaded {
         return Loaded::new(spec, Err(error), 0.0);
     }
     let result = load::load(spec).map_err(LoadError::Volume).and_then(|volume| {
+        crate::app::start::mark("the volume is read");
         // A cancelled load stops here rather than build what nobody will see.
         progress::check().map_err(LoadError::Stopped)?;
         prepare(spec, volume)
@@ -260,9 +302,11 @@ pub fn load_now(spec: &str) -> Loaded {
 fn prepare(spec: &str, volume: Volume) -> Result<PreparedVolume, LoadError> {
     progress::begin("building the mip chain", 0);
     let mips = MipChain::build(&volume);
+    crate::app::start::mark("its mip chain is built");
     with_job(|job| send_preview(job, spec, &volume, &mips)).transpose()?;
     progress::begin("scanning the macrocells", 0);
     let skip = SkipData::build(&volume, &mips);
+    crate::app::start::mark("its skipping data is built");
     Ok(PreparedVolume { volume, mips, skip })
 }
 
@@ -292,8 +336,11 @@ fn send_preview(job: &Job, spec: &str, volume: &Volume, mips: &MipChain) -> Resu
     let small_mips = MipChain::build(&small);
     let skip = SkipData::build(&small, &small_mips);
     let prepared = PreparedVolume { volume: small, mips: small_mips, skip };
+    crate::app::start::mark("the preview is prepared");
     let texture = upload(job, &prepared).map_err(LoadError::Stopped)?;
+    crate::app::start::mark("the preview is uploaded");
     let preview = Arrival {
+        histogram: editor_histogram(&prepared.volume),
         loaded: Loaded::new(spec, Ok(prepared), job.started.elapsed().as_secs_f64()),
         preview: Some(PreviewOf { level, full_dims: volume.dims }),
         texture,
@@ -301,6 +348,7 @@ fn send_preview(job: &Job, spec: &str, volume: &Volume, mips: &MipChain) -> Resu
     };
     // Nobody listening: the load was dropped, and stops at its next check.
     let _ = job.previews.send(preview);
+    job.waker.wake();
     if let Some(gate) = &job.gate {
         gate.pass().map_err(LoadError::Stopped)?;
     }
@@ -313,6 +361,7 @@ fn upload(job: &Job, prepared: &PreparedVolume) -> std::io::Result<Option<Result
     let Some(slot) = &job.gpu else { return Ok(None) };
     progress::begin("waiting for the window's GPU device", 0);
     let (device, queue) = slot.wait()?;
+    crate::app::start::mark("the loader has the device");
     progress::begin("uploading to the GPU", 0);
     let texture = VolumeTexture::upload(&device, &queue, &prepared.volume, &prepared.mips, prepared.skip.clone());
     // Submits the upload's writes now: until a submit, wgpu keeps them (and
@@ -344,11 +393,30 @@ fn run_job(job: Job, spec: &str, labels: Option<&str>, load_fn: LoadFn) -> Arriv
     if let Ok(prepared) = &arrival.loaded.result {
         arrival.starting = fit(job, &prepared.volume);
         match upload(job, prepared) {
-            Ok(texture) => arrival.texture = texture,
+            Ok(texture) => {
+                crate::app::start::mark("the full volume is uploaded");
+                arrival.texture = texture
+            }
             Err(e) => arrival.loaded.result = Err(LoadError::Stopped(e)),
         }
     }
     arrival
+}
+
+/// The threads a load's parallel work runs on, apart from rayon's global
+/// pool: a UI frame that counts a histogram on the global pool would
+/// otherwise wait until the load's whole parallel step is done (rayon's
+/// workers finish their own queue before they take injected work), which
+/// froze the UI for a second as the preview came in. The OS shares the cores
+/// between the two pools instead.
+fn loader_pool() -> &'static rayon::ThreadPool {
+    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .thread_name(|i| format!("loader-{i}"))
+            .build()
+            .unwrap_or_else(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a one-thread pool"))
+    })
 }
 
 impl VolumeLoader {
@@ -376,13 +444,24 @@ impl VolumeLoader {
             preview_above: self.preview_above,
             gpu: self.gpu.clone(),
             gate: self.gate.clone(),
+            waker: self.waker.clone(),
             started: Instant::now(),
             starting: RefCell::new(None),
         };
-        let (worker_spec, worker_progress, load_fn) = (spec.clone(), progress.clone(), self.load_fn);
-        let task = BackgroundTask::spawn("loader", move || {
-            progress::run_with(worker_progress, || run_job(job, &worker_spec, labels.as_deref(), load_fn))
-        });
+        let (worker_spec, worker_progress, load_fn, waker) = (spec.clone(), progress.clone(), self.load_fn, self.waker.clone());
+        let task = BackgroundTask::spawn_then(
+            "loader",
+            move || {
+                loader_pool().install(|| {
+                    let mut arrival = progress::run_with(worker_progress, || run_job(job, &worker_spec, labels.as_deref(), load_fn));
+                    if let Ok(prepared) = &arrival.loaded.result {
+                        arrival.histogram = editor_histogram(&prepared.volume);
+                    }
+                    arrival
+                })
+            },
+            move || waker.wake(),
+        );
         self.pending = Some(Pending {
             _stop_on_drop: StopOnDrop(progress.clone()),
             spec,
@@ -515,6 +594,26 @@ mod tests {
         loader.cancel();
         assert!(loader.in_progress().is_none() && loader.poll().is_none(), "nothing left to arrive");
         assert!(progress.is_cancelled());
+    }
+
+    #[test]
+    fn a_finished_load_wakes_the_ui_and_brings_the_editors_histogram() {
+        let ctx = egui::Context::default();
+        let woken = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = woken.clone();
+        ctx.set_request_repaint_callback(move |_| flag.store(true, std::sync::atomic::Ordering::SeqCst));
+        let mut loader = VolumeLoader::default();
+        loader.waker.set(&ctx);
+        loader.start("builtin:phantom32".to_owned());
+        let started = Instant::now();
+        while !woken.load(std::sync::atomic::Ordering::SeqCst) {
+            assert!(started.elapsed() < Duration::from_secs(60), "the load wakes the UI");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let arrival = loader.poll().expect("woken once the load can be polled");
+        let volume = &arrival.loaded.result.as_ref().unwrap().volume;
+        assert_eq!(arrival.histogram, Histogram::of_volume(volume, DEFAULT_BINS));
+        assert!(arrival.histogram.is_some());
     }
 
     #[test]

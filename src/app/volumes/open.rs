@@ -44,9 +44,9 @@ impl WorkbenchApp {
     /// back from under a preview.
     pub fn finish_load(&mut self, arrival: impl Into<Arrival>) {
         let Some(rs) = self.render_state.clone() else { return };
-        let Arrival { loaded, preview, texture: uploaded, mut starting } = arrival.into();
+        let Arrival { loaded, preview, texture: uploaded, mut starting, histogram } = arrival.into();
         if let Some(of) = preview {
-            self.show_preview(loaded, of, uploaded, starting);
+            self.show_preview(loaded, of, uploaded, starting, histogram);
             return;
         }
         let shown = self.volumes.preview.take();
@@ -121,6 +121,9 @@ impl WorkbenchApp {
                 self.labels.spec = volume.labels.as_ref().map(|l| l.source.clone());
                 self.cut.reveal |= self.labels.spec.is_some();
                 self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
+                if let Some(histogram) = histogram {
+                    self.transfer_ui.seed_histogram(generation, histogram);
+                }
                 self.volumes.load_error = self.volumes.fallback_error.take();
                 self.volumes.recent.add(&loaded.spec);
                 self.volumes.series.volume_loaded(&loaded.spec, &listed);

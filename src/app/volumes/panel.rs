@@ -123,14 +123,14 @@ pub fn load_progress(volumes: &mut VolumeState, stable_readouts: bool, ui: &mut 
     let text = format!("Loading {}{seconds}: {}", status.spec, if status.stage.is_empty() { "starting" } else { &status.stage });
     let fraction = status.fraction;
     ui.horizontal(|ui| {
-        ui.spinner();
+        stepped_spinner(ui, stable_readouts);
         ui.add(egui::Label::new(text).truncate());
     });
     let cancel = ui
         .horizontal(|ui| {
             let bar = match fraction {
                 Some(f) => egui::ProgressBar::new(f).show_percentage(),
-                None => egui::ProgressBar::new(0.0).animate(!stable_readouts),
+                None => egui::ProgressBar::new(0.0),
             };
             ui.add(bar.desired_width(180.0));
             ui.button("Cancel load").on_hover_text("Stop loading; the current volume stays").clicked()
@@ -138,6 +138,29 @@ pub fn load_progress(volumes: &mut VolumeState, stable_readouts: bool, ui: &mut 
         .inner;
     if cancel {
         volumes.loader.cancel();
+    }
+}
+
+/// Frames a second [`stepped_spinner`] asks for.
+const SPINNER_STEPS_PER_SECOND: f64 = 4.0;
+
+/// A spinner that turns an eighth of a turn at a time, a few times a second.
+/// egui's own spinner (and an animated progress bar) asks for a new frame at
+/// every display refresh; without a GPU each such frame is drawn by the CPU
+/// cores the load itself runs on (docs/PERFORMANCE.md, "A first image while
+/// a large file loads"). `still`: drawn at its first step, for snapshots.
+fn stepped_spinner(ui: &mut egui::Ui, still: bool) {
+    use std::f32::consts::TAU;
+    let side = ui.spacing().interact_size.y;
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(side, side), egui::Sense::hover());
+    let step = if still { 0.0 } else { (ui.input(|i| i.time) * SPINNER_STEPS_PER_SECOND).floor() as f32 };
+    let start = step * TAU / 8.0;
+    let radius = rect.height() / 2.0 - 2.0;
+    let points: Vec<egui::Pos2> =
+        (0..=24).map(|i| rect.center() + radius * egui::Vec2::angled(start + 0.75 * TAU * i as f32 / 24.0)).collect();
+    ui.painter().add(egui::Shape::line(points, egui::Stroke::new(3.0, ui.visuals().strong_text_color())));
+    if !still {
+        ui.ctx().request_repaint_after(std::time::Duration::from_secs_f64(1.0 / SPINNER_STEPS_PER_SECOND));
     }
 }
 

@@ -17,6 +17,7 @@ use crate::app::{CpuVolume, VolumeInfo, WorkbenchApp};
 use crate::params::RenderParams;
 use crate::render::RenderError;
 use crate::render::volume_texture::VolumeTexture;
+use crate::volume::histogram::Histogram;
 use crate::volume::prepared::PreparedVolume;
 
 /// Set to show when the start-up load's images were painted on stderr
@@ -126,6 +127,7 @@ impl WorkbenchApp {
         of: PreviewOf,
         texture: Option<Result<VolumeTexture, RenderError>>,
         starting: Option<RenderParams>,
+        histogram: Option<Histogram>,
     ) {
         let Some(rs) = self.render_state.clone() else { return };
         // A second preview of one load does not happen; a preview's texture
@@ -166,6 +168,9 @@ impl WorkbenchApp {
         self.volumes.info = Some(VolumeInfo::of(&volume, &mips, loaded.seconds));
         let dims = volume.dims;
         self.volumes.cpu = Some(Arc::new(CpuVolume { volume, mips, skip, frame: 0, generation }));
+        if let Some(histogram) = histogram {
+            self.transfer_ui.seed_histogram(generation, histogram);
+        }
         self.volumes.preview = Some(PreviewShown { spec: loaded.spec, of, dims, previous });
     }
 
@@ -209,6 +214,11 @@ impl WorkbenchApp {
         }
         let now = Instant::now();
         if let Some(last) = times.last_frame
+            && (now - last).as_secs_f64() > 0.2
+        {
+            crate::app::start::mark(&format!("a UI frame took {:.0} ms", (now - last).as_secs_f64() * 1e3));
+        }
+        if let Some(last) = times.last_frame
             && (now - last).as_secs_f64() > times.longest_frame_s
         {
             times.longest_frame_s = (now - last).as_secs_f64();
@@ -228,6 +238,7 @@ impl WorkbenchApp {
         if times.preview_generation == Some(shown) {
             times.preview_generation = None;
             times.preview_s = Some(at);
+            crate::app::start::mark("the preview's image is painted");
         }
         if times.full_generation == Some(shown) {
             times.full_generation = None;
@@ -249,6 +260,7 @@ impl FirstImages {
         if self.done {
             return;
         }
+        crate::app::start::mark(if preview { "the preview is swapped in" } else { "the full volume is swapped in" });
         if preview {
             self.preview_generation = Some(generation);
         } else {
