@@ -100,18 +100,18 @@ impl WorkbenchApp {
     /// [`crate::app::start::options_from_cli`]), the loader given the
     /// device to upload with.
     pub(in crate::app) fn start_first_load(&mut self, rs: &egui_wgpu::RenderState, labels: Option<String>) {
-        let adopted = self.options.preload.take(&self.options.volume, labels.as_deref());
+        // A preload is dropped (and stopped) when the load is synchronous.
+        let adopted = self.options.preload.take(&self.options.volume, labels.as_deref()).filter(|_| !self.load_synchronously);
+        let started = adopted.is_some();
+        if let Some(loader) = adopted {
+            self.volumes.loader = loader;
+        }
         self.volumes.loader.provide_gpu(&rs.device, &rs.queue);
         if self.load_synchronously {
             let loaded = loader::with_labels(loader::load_now(&self.options.volume), labels.as_deref());
             self.finish_load(loaded);
             return;
         }
-        let started = adopted.is_some();
-        if let Some(loader) = adopted {
-            self.volumes.loader = loader;
-        }
-        self.volumes.loader.provide_gpu(&rs.device, &rs.queue);
         if !started {
             let fit = self.fit_for(&self.options.volume);
             self.volumes.loader.start_fitted(self.options.volume.clone(), labels, fit);
