@@ -183,7 +183,8 @@ pub const BINDINGS: [Binding; 15] = {
             &[
                 "Per macrocell (core/src/volume/f_ranges.rs): [min, max] of f_order over every",
                 "sample the cell can hold, widened for rounding, in .rg, and in .ba the same for",
-                "the coarse cell of 4^3 cells that holds it; MIP and MinIP skip by them.",
+                "the coarse cell of 4^3 cells that holds it (half floats, rounded outwards); MIP",
+                "and MinIP skip by them.",
             ],
         ),
         row(

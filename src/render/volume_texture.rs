@@ -442,11 +442,14 @@ fn stored_range([a, b]: [f32; 2], encoding: Option<ScalarEncoding>) -> [f32; 2] 
 /// Fine cells per coarse cell edge in a range texture's second pair.
 pub const COARSE_RANGE_FACTOR: u32 = 4;
 
-/// A range grid on the GPU (`Rgba32Float`), each cell's range as
+/// A range grid on the GPU (`Rgba16Float`), each cell's range as
 /// [`stored_range`] in `.rg` and the range of the coarse cell of
 /// [`COARSE_RANGE_FACTOR`]^3 cells that holds it in `.ba`: one load gives
 /// MIP and MinIP both levels, so a ray leaps a coarse cell that cannot beat
 /// its best at once and looks at the fine cells only inside one that can.
+/// Each range is rounded outwards to half floats ([`outward_f16`]): a
+/// looser range only leaps less, never past a sample that could win, and
+/// it halves the grid (a 1024^3 volume's 4-voxel cells: 134 MB, not 268).
 fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGrid, encoding: Option<ScalarEncoding>) -> wgpu::TextureView {
     // Coarsened from the grid itself, without a copy of it (a 1024^3 volume's
     // fine grid is 134 MB).
@@ -461,19 +464,37 @@ fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGri
         let i = (x / f + coarse.dims[0] * (y / f + coarse.dims[1] * (z / f))) as usize;
         stored_range(coarse.ranges[i], encoding)
     };
-    upload_cells_with(device, queue, "f ranges", grid.dims, wgpu::TextureFormat::Rgba32Float, |z0, z1| {
-        let mut texels: Vec<[f32; 4]> = Vec::with_capacity((z1 - z0) as usize * plane);
+    upload_cells_with(device, queue, "f ranges", grid.dims, wgpu::TextureFormat::Rgba16Float, |z0, z1| {
+        let mut texels: Vec<[u16; 4]> = Vec::with_capacity((z1 - z0) as usize * plane);
         for z in z0..z1 {
             for y in 0..gy {
                 for x in 0..gx {
-                    let [lo, hi] = stored_range(grid.ranges[x as usize + plane * z as usize + gx as usize * y as usize], encoding);
-                    let [clo, chi] = coarse_range(x, y, z);
-                    texels.push([lo, hi, clo, chi]);
+                    let fine = outward_f16(stored_range(grid.ranges[x as usize + plane * z as usize + gx as usize * y as usize], encoding));
+                    let coarse = outward_f16(coarse_range(x, y, z));
+                    texels.push([fine[0], fine[1], coarse[0], coarse[1]]);
                 }
             }
         }
         bytemuck::cast_slice(&texels).to_vec()
     })
+}
+
+/// The bits of the half floats nearest `[lo, hi]` that hold it: `lo`
+/// rounded down, `hi` up (a range of stored values, in [0, 1]).
+fn outward_f16([lo, hi]: [f32; 2]) -> [u16; 2] {
+    use half::f16;
+    let down = |v: f32| {
+        let h = f16::from_f32(v);
+        if h.to_f32() > v { f16::from_bits(h.to_bits() - 1) } else { h }
+    };
+    let up = |v: f32| {
+        let h = f16::from_f32(v);
+        if h.to_f32() < v { f16::from_bits(h.to_bits() + 1) } else { h }
+    };
+    // Stored values are >= 0, where the next half float up is one more in
+    // its bits; a value rounded up past its own is > 0, so one less is too.
+    debug_assert!(lo >= 0.0 && hi >= 0.0, "stored ranges lie in [0, 1]: {lo} {hi}");
+    [down(lo).to_bits(), up(hi).to_bits()]
 }
 
 fn upload_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &MacrocellGrid) -> MacrocellTexture {
@@ -542,4 +563,26 @@ fn upload_cells_with(
         }
     }
     texture.create_view(&Default::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::outward_f16;
+    use half::f16;
+
+    #[test]
+    fn half_float_ranges_hold_their_f32_range_within_an_ulp() {
+        let values = [0.0f32, 1.0, 0.5, 1e-6, 0.1, 0.333_333_34, 0.999_999, 0.75 + 1e-5, 12_345.0 / 65_535.0];
+        for &lo in &values {
+            for &hi in values.iter().filter(|&&h| h >= lo) {
+                let [l, h] = outward_f16([lo, hi]).map(|b| f16::from_bits(b).to_f32());
+                assert!(l <= lo && h >= hi, "[{lo}, {hi}] -> [{l}, {h}]");
+                // The nearest such half floats: one step in would leave the range.
+                assert!(f16::from_bits(outward_f16([lo, hi])[0] + 1).to_f32() > lo, "{lo}");
+                assert!(hi == 0.0 || f16::from_bits(outward_f16([lo, hi])[1] - 1).to_f32() < hi, "{hi}");
+            }
+        }
+        // Exact values stay exact (a constant cell keeps its one value).
+        assert_eq!(outward_f16([0.5, 0.5]), [f16::from_f32(0.5).to_bits(); 2]);
+    }
 }
