@@ -323,7 +323,7 @@ pub const PARAMS: &[Param] = &[
     },
     Param {
         key: "lod",
-        doc: "SPEC §9: exact (every sample reads level 0) or auto (a level whose voxel covers about a pixel; not built yet: renders exact)",
+        doc: "SPEC §9: exact (every sample reads level 0) or auto (volwb render draws one level, whose voxel covers about a pixel, as a volume of its own; the workbench, --frames, bench and converge read level 0)",
         kind: Kind::Choice { default: 0, names: &Lod::NAMES, get: |p| p.lod as usize, set: |p, i| p.lod = Lod::ALL[i] },
         write: Write::UnlessDefault,
         ..Param::BASE
