@@ -22,7 +22,7 @@ use crate::volume::orientation::Orientation;
 use super::layout::{DataLayout, Stored};
 use super::{
     FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_scalar,
-    file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
+    file_len, header_err, io_err, load_plain, read_decompressed, sanitize_spacing,
 };
 
 const MAX_HEADER: u64 = 1 << 20;
@@ -85,7 +85,7 @@ pub fn layout(path: &Path, limits: &LoadLimits) -> Result<DataLayout, FormatErro
 pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
     let Plan { dims, frames, ty, msb, spacing, mut notes, orientation, expected, data_path, start, compressed, stream, compressed_size } =
         plan(path, limits)?;
-    let bytes = if compressed {
+    let values = if compressed {
         let mut f = std::fs::File::open(&data_path).map_err(io_err(&data_path))?;
         f.seek(SeekFrom::Start(start)).map_err(io_err(&data_path))?;
         let bytes = read_decompressed(&data_path, "zlib", flate2::read::ZlibDecoder::new(BufReader::new(f)), expected, false)?;
@@ -96,13 +96,10 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
                 "CompressedDataSize {size} is less than the {stream} bytes after the header; the zlib stream inflates to exactly the {expected} bytes of the voxels: opened"
             ));
         }
-        bytes
+        decode_scalar(path, &bytes, dims, ty, msb, 1.0, 0.0)?
     } else {
-        let mut b = Vec::with_capacity(expected as usize);
-        read_at(&data_path, start, expected, &mut b)?;
-        b
+        load_plain(path, &data_path, start, expected, dims, ty, msb, (1.0, 0.0))?
     };
-    let values = decode_scalar(path, &bytes, dims, ty, msb, 1.0, 0.0)?;
     Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras: FieldExtras { orientation, ..FieldExtras::default() } })
 }
 

@@ -18,7 +18,7 @@ use crate::volume::orientation::Orientation;
 
 use super::{
     FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_scalar,
-    file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
+    file_len, header_err, io_err, load_plain, read_decompressed, sanitize_spacing,
 };
 
 /// Where the data starts.
@@ -83,24 +83,21 @@ pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError
         notes.push("MGH goodRASflag is 0: no spacing in the header, 1 used".into());
         [1.0; 3]
     };
-    let bytes = if gz {
+    let values = if gz {
         check_inflatable(path, file_len(path)?, DATA_OFFSET.saturating_add(expected))?;
         // The footer may follow the data in the same stream.
-        read_decompressed(path, "gzip", reader, expected, true)?
+        decode_scalar(path, &read_decompressed(path, "gzip", reader, expected, true)?, dims, ty, true, 1.0, 0.0)?
     } else {
         let actual = file_len(path)?.saturating_sub(DATA_OFFSET);
         if actual < expected {
             let what = format!("{} x {} x {} x {frames} frames of {ty} after the {DATA_OFFSET}-byte header", dims[0], dims[1], dims[2]);
             return Err(FormatError::Size { path: path.to_owned(), actual, expected, what });
         }
-        let mut b = Vec::with_capacity(expected as usize);
-        read_at(path, DATA_OFFSET, expected, &mut b)?;
-        b
+        load_plain(path, path, DATA_OFFSET, expected, dims, ty, true, (1.0, 0.0))?
     };
     if frames > 1 {
         notes.push(format!("4D MGH: {frames} frames"));
     }
-    let values = decode_scalar(path, &bytes, dims, ty, true, 1.0, 0.0)?;
     // Mdc (bytes 42..78): x_r x_a x_s, y_r y_a y_s, z_r z_a z_s: each voxel axis's RAS direction.
     let orientation = (good_ras > 0)
         .then(|| Orientation::from_ras_columns(std::array::from_fn(|a| std::array::from_fn(|i| float(42 + 12 * a + 4 * i) as f64))))

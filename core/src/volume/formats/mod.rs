@@ -433,17 +433,18 @@ pub(crate) fn decode_scalar(
 /// number an f32 holds exactly (|v| <= 2^24): then `base + code` is the f32
 /// [`decode_into`] gives. `None` for other types or values.
 fn decode_codes(bytes: &[u8], ty: ScalarType, big_endian: bool, intercept: f64) -> Option<crate::volume::Codes> {
+    // One loop per type and byte order, its element conversion inlined (a
+    // function pointer chosen at run time is called per element and does not
+    // vectorise).
     macro_rules! typed {
-        ($t:ty) => {{
+        ($t:ty, $from:path) => {{
             const N: usize = std::mem::size_of::<$t>();
-            let from = if big_endian { <$t>::from_be_bytes } else { <$t>::from_le_bytes };
-            let raw = |c: &[u8]| from(c.try_into().expect("N bytes")) as i32;
+            let raw = |c: &[u8]| $from(c.try_into().expect("N bytes")) as i32;
             let (lo, hi) = bytes
                 .par_chunks(VALUE_CHUNK * N)
                 .map(|b| b.chunks_exact(N).fold((i32::MAX, i32::MIN), |(lo, hi), c| (lo.min(raw(c)), hi.max(raw(c)))))
                 .reduce(|| (i32::MAX, i32::MIN), |a, b| (a.0.min(b.0), a.1.max(b.1)));
-            let exact = |r: i32| (r as f64 + intercept).abs() <= (1u32 << 24) as f64;
-            if lo > hi || !exact(lo) || !exact(hi) {
+            if lo > hi || !whole_f32(lo, intercept) || !whole_f32(hi, intercept) {
                 return None;
             }
             let mut codes = vec![0u16; bytes.len() / N];
@@ -453,13 +454,132 @@ fn decode_codes(bytes: &[u8], ty: ScalarType, big_endian: bool, intercept: f64) 
             Some(crate::volume::Codes { base: (lo as f64 + intercept) as f32, codes })
         }};
     }
-    match ty {
-        ScalarType::U8 => typed!(u8),
-        ScalarType::I8 => typed!(i8),
-        ScalarType::U16 => typed!(u16),
-        ScalarType::I16 => typed!(i16),
+    match (ty, big_endian) {
+        (ScalarType::U8, _) => typed!(u8, u8::from_le_bytes),
+        (ScalarType::I8, _) => typed!(i8, i8::from_le_bytes),
+        (ScalarType::U16, false) => typed!(u16, u16::from_le_bytes),
+        (ScalarType::U16, true) => typed!(u16, u16::from_be_bytes),
+        (ScalarType::I16, false) => typed!(i16, i16::from_le_bytes),
+        (ScalarType::I16, true) => typed!(i16, i16::from_be_bytes),
         _ => None,
     }
+}
+
+/// Whether the value `raw + intercept` is a whole number an f32 holds exactly.
+fn whole_f32(raw: i32, intercept: f64) -> bool {
+    (raw as f64 + intercept).abs() <= (1u32 << 24) as f64
+}
+
+/// Bytes a reading task of [`load_plain`] reads at a time: a cancel is seen
+/// within one, and its values are still in the cache for their range.
+const READ_CHUNK: usize = 4 << 20;
+
+/// The values of `len` bytes at `offset` of the uncompressed `data` file (sizes already checked),
+/// decoded as [`decode_scalar`] does (`path` names the file in errors). 16-bit integers with
+/// slope 1 and a whole intercept are read straight into the codes' buffer by all cores, each
+/// chunk's range taken while it is in the cache, and turned into codes in place: one buffer, and
+/// no copy of the bytes.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn load_plain(
+    path: &Path,
+    data: &Path,
+    offset: u64,
+    len: u64,
+    dims: [u32; 3],
+    ty: ScalarType,
+    big_endian: bool,
+    (slope, intercept): (f64, f64),
+) -> Result<crate::volume::ScalarValues, FormatError> {
+    if matches!(ty, ScalarType::U16 | ScalarType::I16) && slope == 1.0 && intercept.fract() == 0.0 {
+        let mut elements = vec![0u16; (len / 2) as usize];
+        let (lo, hi) = read_u16_range(data, offset, &mut elements, ty == ScalarType::I16, big_endian)?;
+        if lo <= hi && whole_f32(lo, intercept) && whole_f32(hi, intercept) {
+            codes_in_place(&mut elements, lo, big_endian);
+            let base = (lo as f64 + intercept) as f32;
+            return Ok(crate::volume::ScalarValues::Codes(crate::volume::Codes { base, codes: elements }));
+        }
+        // An intercept too large for f32 to hold the values exactly: f32 values, as decode_scalar.
+        return decode_values(path, bytemuck::cast_slice(&elements), dims, ty, big_endian, slope, intercept)
+            .map(crate::volume::ScalarValues::F32);
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    read_at(data, offset, len, &mut bytes)?;
+    decode_scalar(path, &bytes, dims, ty, big_endian, slope, intercept)
+}
+
+/// Reads `out.len()` 16-bit elements at `offset` of `path` into `out` (as stored), in
+/// [`READ_CHUNK`] pieces on all cores (counted into the load's progress, stopping when it is
+/// cancelled), and returns the smallest and largest element as `signed` or unsigned integers in
+/// the given byte order (`(i32::MAX, i32::MIN)` when empty).
+#[cfg(unix)]
+fn read_u16_range(path: &Path, offset: u64, out: &mut [u16], signed: bool, big_endian: bool) -> Result<(i32, i32), FormatError> {
+    use std::os::unix::fs::FileExt;
+    let file = std::fs::File::open(path).map_err(io_err(path))?;
+    let progress = crate::volume::progress::current();
+    let expected = 2 * out.len() as u64;
+    let shrank = |e: std::io::Error| match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => FormatError::Size {
+            path: path.to_owned(),
+            actual: file.metadata().map_or(0, |m| m.len().saturating_sub(offset)),
+            expected,
+            what: "the file shrank while read".into(),
+        },
+        _ => io_err(path)(e),
+    };
+    out.par_chunks_mut(READ_CHUNK / 2)
+        .enumerate()
+        .map(|(k, chunk)| {
+            if progress.as_ref().is_some_and(|p| p.is_cancelled()) {
+                return Err(io_err(path)(std::io::Error::other(crate::volume::progress::CANCELLED)));
+            }
+            let bytes: &mut [u8] = bytemuck::cast_slice_mut(chunk);
+            file.read_exact_at(bytes, offset + (k * READ_CHUNK) as u64).map_err(shrank)?;
+            if let Some(p) = &progress {
+                p.advance(bytes.len() as u64);
+            }
+            Ok(u16_range(chunk, signed, big_endian))
+        })
+        .try_reduce(|| (i32::MAX, i32::MIN), |a, b| Ok((a.0.min(b.0), a.1.max(b.1))))
+}
+
+#[cfg(not(unix))]
+fn read_u16_range(path: &Path, offset: u64, out: &mut [u16], signed: bool, big_endian: bool) -> Result<(i32, i32), FormatError> {
+    let mut bytes = Vec::with_capacity(2 * out.len());
+    read_at(path, offset, 2 * out.len() as u64, &mut bytes)?;
+    bytemuck::cast_slice_mut::<u16, u8>(out).copy_from_slice(&bytes);
+    Ok(u16_range(out, signed, big_endian))
+}
+
+/// The smallest and largest of 16-bit elements as stored (`(i32::MAX, i32::MIN)` when empty).
+fn u16_range(stored: &[u16], signed: bool, big_endian: bool) -> (i32, i32) {
+    macro_rules! fold {
+        ($value:expr) => {
+            stored.iter().fold((i32::MAX, i32::MIN), |(lo, hi), &c| {
+                let v = $value(c) as i32;
+                (lo.min(v), hi.max(v))
+            })
+        };
+    }
+    // u16::from_le / from_be turn the element as stored into its value on any host.
+    match (signed, big_endian) {
+        (false, false) => fold!(u16::from_le),
+        (false, true) => fold!(u16::from_be),
+        (true, false) => fold!(|c| u16::from_le(c) as i16),
+        (true, true) => fold!(|c| u16::from_be(c) as i16),
+    }
+}
+
+/// Stored 16-bit elements turned into codes over `lo` (their smallest value, as [`u16_range`]
+/// gives it), in place: `value - lo` in 16 bits is the value's bits minus `lo`'s, wrapping.
+fn codes_in_place(stored: &mut [u16], lo: i32, big_endian: bool) {
+    let lo = lo as u16;
+    stored.par_chunks_mut(VALUE_CHUNK).for_each(|c| {
+        if big_endian {
+            c.iter_mut().for_each(|v| *v = u16::from_be(*v).wrapping_sub(lo));
+        } else {
+            c.iter_mut().for_each(|v| *v = u16::from_le(*v).wrapping_sub(lo));
+        }
+    });
 }
 
 /// Decodes `bytes` (elements of `ty`) into `out`, one loop per type and byte order, scaled by
@@ -468,14 +588,22 @@ fn decode_into(ty: ScalarType, bytes: &[u8], big_endian: bool, scale: Option<(f6
     macro_rules! typed {
         ($t:ty) => {{
             const N: usize = std::mem::size_of::<$t>();
-            let from = if big_endian { <$t>::from_be_bytes } else { <$t>::from_le_bytes };
-            let elements = bytes.chunks_exact(N).map(|c| from(c.try_into().expect("N bytes")));
-            match scale {
-                // An integer converts to f32 directly as it would through f64 (exact in f64,
-                // then rounded once).
-                None => out.iter_mut().zip(elements).for_each(|(o, v)| *o = v as f32),
-                Some((slope, intercept)) => out.iter_mut().zip(elements).for_each(|(o, v)| *o = (v as f64 * slope + intercept) as f32),
+            // One loop per byte order: a function pointer chosen at run time is called per
+            // element and does not vectorise.
+            macro_rules! each {
+                ($from:expr) => {{
+                    let elements = bytes.chunks_exact(N).map(|c| $from(c.try_into().expect("N bytes")));
+                    match scale {
+                        // An integer converts to f32 directly as it would through f64 (exact in
+                        // f64, then rounded once).
+                        None => out.iter_mut().zip(elements).for_each(|(o, v)| *o = v as f32),
+                        Some((slope, intercept)) => {
+                            out.iter_mut().zip(elements).for_each(|(o, v)| *o = (v as f64 * slope + intercept) as f32)
+                        }
+                    }
+                }};
             }
+            if big_endian { each!(<$t>::from_be_bytes) } else { each!(<$t>::from_le_bytes) }
         }};
     }
     match ty {

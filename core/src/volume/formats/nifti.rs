@@ -24,7 +24,7 @@ use crate::volume::orientation::Orientation;
 use super::layout::{DataLayout, Stored};
 use super::{
     FieldExtras, FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, check_frames, check_inflatable, decode_scalar,
-    file_len, header_err, io_err, read_at, read_decompressed, sanitize_spacing,
+    file_len, header_err, io_err, load_plain, read_decompressed, sanitize_spacing,
 };
 
 const HEADER_LEN: usize = 348;
@@ -328,17 +328,14 @@ pub fn layout(path: &Path, limits: &LoadLimits) -> Result<DataLayout, FormatErro
 /// Loads a NIfTI-1 or NIfTI-2 file (`.nii`, `.nii.gz`, `.hdr`, `.hdr.gz`).
 pub fn load(path: &Path, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
     let Plan { h, dims, frames, volumes, ty, expected, offset, data_path, gz, scale: (s, i), spacing, notes } = plan(path, limits)?;
-    let bytes = if gz {
+    let values = if gz {
         let mut r = open(&data_path)?;
         super::skip_decompressed(&data_path, "gzip", &mut r, offset, &format!("vox_offset {offset}"))?;
-        read_decompressed(&data_path, "gzip", r, expected, volumes > 1)?
+        let bytes = read_decompressed(&data_path, "gzip", r, expected, volumes > 1)?;
+        decode_scalar(path, &bytes, dims, ty, h.big_endian, s, i)?
     } else {
-        let mut b = Vec::with_capacity(expected as usize);
-        read_at(&data_path, offset, expected, &mut b)?;
-        b
+        load_plain(path, &data_path, offset, expected, dims, ty, h.big_endian, (s, i))?
     };
-    let values = decode_scalar(path, &bytes, dims, ty, h.big_endian, s, i)?;
-    drop(bytes);
     let extras = FieldExtras { orientation: orientation(&h), ..FieldExtras::default() };
     Ok(ScalarField { dims, spacing, values, frames, stored_type: ty, notes, extras })
 }

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use super::layout::{DataLayout, Stored};
-use super::{FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, decode_scalar, file_len, read_at};
+use super::{FormatError, LoadLimits, ScalarField, ScalarType, byte_count, check_dims, file_len, load_plain};
 
 /// The element type named by a file-name token.
 pub fn type_from_name(token: &str) -> Option<ScalarType> {
@@ -67,9 +67,7 @@ pub fn layout(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) 
 /// Loads a named raw file whose dims and type came from [`dims_and_type_from_name`].
 pub fn load(path: &Path, dims: [u64; 3], ty: ScalarType, limits: &LoadLimits) -> Result<ScalarField, FormatError> {
     let (dims, expected) = plan(path, dims, ty, limits)?;
-    let mut bytes = Vec::with_capacity(expected as usize);
-    read_at(path, 0, expected, &mut bytes)?;
-    let values = decode_scalar(path, &bytes, dims, ty, false, 1.0, 0.0)?;
+    let values = load_plain(path, path, 0, expected, dims, ty, false, (1.0, 0.0))?;
     Ok(ScalarField { dims, spacing: [1.0; 3], values, frames: 1, stored_type: ty, notes: Vec::new(), extras: Default::default() })
 }
 
