@@ -33,9 +33,11 @@ impl RangeGrid {
         let span = MacrocellGrid::dilated_span(cell, level.dims);
         let ranges = match level.texels {
             // One loop per form (a match per value costs the 300 MB case a fifth).
-            Texels::Scalar(ValuesRef::F32(v)) => cell_ranges(level.dims, dims, span, |i| v[i]),
-            Texels::Scalar(ValuesRef::Codes { base, codes }) => cell_ranges(level.dims, dims, span, |i| base + codes[i] as f32),
-            Texels::Rgba8(voxels) => cell_ranges(level.dims, dims, span, |i| voxels[i][3] as f32 / 255.0),
+            Texels::Scalar(values) => value_cell_ranges(level.dims, dims, span, values),
+            // Alpha bytes ranged as bytes: `a / 255` keeps their order.
+            Texels::Rgba8(voxels) => {
+                cell_ranges(level.dims, dims, span, |i| voxels[i][3]).into_iter().map(|r| r.map(|a| a as f32 / 255.0)).collect()
+            }
         };
         Self { cell, dims, ranges: ranges.into() }
     }
@@ -63,21 +65,110 @@ impl RangeGrid {
     }
 }
 
-/// `[min, max]` of `value(texel index)` over each cell's texel box, `span(axis, c)`
-/// giving the inclusive texel range of cell c along an axis; x fastest.
-pub fn cell_ranges(
+/// A value whose `[min, max]` per cell [`cell_ranges`] takes: data values as
+/// f32, 16-bit codes and alpha bytes (an order-keeping map of the integers
+/// gives the ranges of what they stand for, at a fraction of the cost).
+pub trait RangeValue: Copy + Send + Sync {
+    /// The range of no value.
+    const EMPTY: [Self; 2];
+    fn lo(self, other: Self) -> Self;
+    fn hi(self, other: Self) -> Self;
+}
+
+impl RangeValue for f32 {
+    const EMPTY: [f32; 2] = [f32::INFINITY, f32::NEG_INFINITY];
+    #[inline]
+    fn lo(self, other: Self) -> Self {
+        self.min(other)
+    }
+    #[inline]
+    fn hi(self, other: Self) -> Self {
+        self.max(other)
+    }
+}
+
+macro_rules! integer_range_value {
+    ($t:ty) => {
+        impl RangeValue for $t {
+            const EMPTY: [$t; 2] = [<$t>::MAX, <$t>::MIN];
+            #[inline]
+            fn lo(self, other: Self) -> Self {
+                Ord::min(self, other)
+            }
+            #[inline]
+            fn hi(self, other: Self) -> Self {
+                Ord::max(self, other)
+            }
+        }
+    };
+}
+integer_range_value!(u8);
+integer_range_value!(u16);
+
+/// `[min, max]` of data values per cell ([`cell_ranges_of`]): codes are
+/// ranged as integers, then mapped (`base + code` keeps their order, exactly).
+pub fn value_cell_ranges(
     level_dims: [u32; 3],
     dims: [u32; 3],
     span: impl Fn(usize, u32) -> (u32, u32) + Sync,
-    value: impl Fn(usize) -> f32 + Sync,
+    values: ValuesRef<'_>,
 ) -> Vec<[f32; 2]> {
+    match values {
+        ValuesRef::F32(v) => cell_ranges_of(level_dims, dims, span, v),
+        ValuesRef::Codes { base, codes } => {
+            use rayon::prelude::*;
+            let ranges = cell_ranges_of(level_dims, dims, span, codes);
+            ranges.par_iter().map(|&[lo, hi]| [base + lo as f32, base + hi as f32]).collect()
+        }
+    }
+}
+
+/// `[min, max]` of `values` (a level's texels) over each cell's texel box ([`cell_ranges`]).
+pub fn cell_ranges_of<T: RangeValue>(
+    level_dims: [u32; 3],
+    dims: [u32; 3],
+    span: impl Fn(usize, u32) -> (u32, u32) + Sync,
+    values: &[T],
+) -> Vec<[T; 2]> {
+    reduce_cells(level_dims, dims, span, |first, last, r: &mut [T; 2]| {
+        for &v in &values[first..=last] {
+            r[0] = r[0].lo(v);
+            r[1] = r[1].hi(v);
+        }
+    })
+}
+
+/// `[min, max]` of `value(texel index)` over each cell's texel box, `span(axis, c)`
+/// giving the inclusive texel range of cell c along an axis; x fastest.
+pub fn cell_ranges<T: RangeValue>(
+    level_dims: [u32; 3],
+    dims: [u32; 3],
+    span: impl Fn(usize, u32) -> (u32, u32) + Sync,
+    value: impl Fn(usize) -> T + Sync,
+) -> Vec<[T; 2]> {
+    reduce_cells(level_dims, dims, span, |first, last, r: &mut [T; 2]| {
+        for i in first..=last {
+            let v = value(i);
+            r[0] = r[0].lo(v);
+            r[1] = r[1].hi(v);
+        }
+    })
+}
+
+/// [`cell_ranges`] with `row(first, last, range)` merging texels `first..=last` (of one row) into
+/// `range`.
+fn reduce_cells<T: RangeValue>(
+    level_dims: [u32; 3],
+    dims: [u32; 3],
+    span: impl Fn(usize, u32) -> (u32, u32) + Sync,
+    row: impl Fn(usize, usize, &mut [T; 2]) + Sync,
+) -> Vec<[T; 2]> {
     use rayon::prelude::*;
-    const EMPTY: [f32; 2] = [f32::INFINITY, f32::NEG_INFINITY];
     let [nx, ny, _] = level_dims;
     let [gx, gy, gz] = dims;
     let x_spans: Vec<(u32, u32)> = (0..gx).map(|c| span(0, c)).collect();
     let y_spans: Vec<(u32, u32)> = (0..gy).map(|c| span(1, c)).collect();
-    let mut out = vec![[0f32; 2]; (gx * gy * gz) as usize];
+    let mut out = vec![T::EMPTY; (gx * gy * gz) as usize];
     // Separably, per layer of cells (in parallel): each row of the layer's
     // planes reduced over every cell's x span, merged over the planes, then
     // over each cell's y span. The same ranges as box by box, with each
@@ -85,27 +176,23 @@ pub fn cell_ranges(
     // 4 dilated by one texel).
     out.par_chunks_mut((gx * gy) as usize).enumerate().for_each(|(cz, layer)| {
         let (z0, z1) = span(2, cz as u32);
-        let mut rows = vec![EMPTY; (gx * ny) as usize];
+        let mut rows = vec![T::EMPTY; (gx * ny) as usize];
         for z in z0..=z1 {
             for y in 0..ny {
-                let row = (nx * (y + ny * z)) as usize;
+                let start = (nx * (y + ny * z)) as usize;
                 let merged = &mut rows[(gx * y) as usize..(gx * (y + 1)) as usize];
                 for (r, &(x0, x1)) in merged.iter_mut().zip(&x_spans) {
-                    for i in row + x0 as usize..=row + x1 as usize {
-                        let v = value(i);
-                        r[0] = r[0].min(v);
-                        r[1] = r[1].max(v);
-                    }
+                    row(start + x0 as usize, start + x1 as usize, r);
                 }
             }
         }
         for (cy, &(y0, y1)) in y_spans.iter().enumerate() {
             let cells = &mut layer[cy * gx as usize..(cy + 1) * gx as usize];
-            cells.fill(EMPTY);
+            cells.fill(T::EMPTY);
             for y in y0..=y1 {
                 for (c, r) in cells.iter_mut().zip(&rows[(gx * y) as usize..(gx * (y + 1)) as usize]) {
-                    c[0] = c[0].min(r[0]);
-                    c[1] = c[1].max(r[1]);
+                    c[0] = c[0].lo(r[0]);
+                    c[1] = c[1].hi(r[1]);
                 }
             }
         }

@@ -21,12 +21,12 @@
 
 use rayon::prelude::*;
 
-use super::f_ranges::{RangeGrid, cell_ranges};
+use super::f_ranges::{RangeGrid, value_cell_ranges};
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid, occupancy_gpu_cells};
 use super::mips::{LevelRef, MipChain};
 use super::skip_grids::SkipGrids;
-use super::{ValuesRef, Volume};
+use super::Volume;
 
 /// Per cell, `[min, max]` of the data values its samples can read.
 #[derive(Clone, Debug, PartialEq)]
@@ -273,10 +273,7 @@ impl ScalarRanges {
 
 /// `[min, max]` of the data values of each cell's texel box (see [`cell_ranges`]).
 fn value_ranges(level: LevelRef<'_>, dims: [u32; 3], span: impl Fn(usize, u32) -> (u32, u32) + Sync) -> Vec<[f32; 2]> {
-    match level.values() {
-        ValuesRef::F32(v) => cell_ranges(level.dims, dims, span, |i| v[i]),
-        ValuesRef::Codes { base, codes } => cell_ranges(level.dims, dims, span, |i| base + codes[i] as f32),
-    }
+    value_cell_ranges(level.dims, dims, span, level.values())
 }
 
 #[cfg(test)]

@@ -194,8 +194,7 @@ impl StreamedVolume {
         for level in &coarse {
             let r = level.as_ref();
             let span = ReachOccupancy::texel_span(reach_dims, r.dims);
-            let values = r.values();
-            let ranges = super::f_ranges::cell_ranges(r.dims, reach_dims, span, |i| values.get(i));
+            let ranges = super::f_ranges::value_cell_ranges(r.dims, reach_dims, span, r.values());
             reach.push(CellRanges { dims: reach_dims, ranges: ranges.into() });
         }
         let macrocells = CellRanges { dims: first.dims, ranges: first.ranges.clone() };
