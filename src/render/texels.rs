@@ -118,11 +118,23 @@ impl ScalarEncoding {
         let chunks = out.par_chunks_mut(CHUNK * bpt).zip(values.par_chunks(CHUNK));
         match (self.format, values) {
             (ScalarFormat::R16Unorm, ValuesRef::Codes { base, .. }) => {
-                let table: Vec<u16> = (0..=u16::MAX).map(|c| self.unorm16(base + c as f32)).collect();
+                // A fixed-size table: indexing it by a u16 needs no bounds check.
+                let mut table = vec![0u16; 1 << 16].into_boxed_slice();
+                table.par_chunks_mut(CHUNK / 16).enumerate().for_each(|(k, t)| {
+                    for (i, t) in t.iter_mut().enumerate() {
+                        *t = self.unorm16(base + (k * (CHUNK / 16) + i) as f32);
+                    }
+                });
+                let table: &[u16; 1 << 16] = (&*table).try_into().expect("65536 entries");
                 chunks.for_each(|(o, v)| {
                     let ValuesRef::Codes { codes, .. } = v else { unreachable!("a piece of codes") };
-                    for (o, &c) in o.chunks_exact_mut(2).zip(codes) {
-                        o.copy_from_slice(&table[c as usize].to_ne_bytes());
+                    match bytemuck::try_cast_slice_mut::<u8, u16>(o) {
+                        Ok(o) => o.iter_mut().zip(codes).for_each(|(o, &c)| *o = table[c as usize]),
+                        Err(_) => {
+                            for (o, &c) in o.chunks_exact_mut(2).zip(codes) {
+                                o.copy_from_slice(&table[c as usize].to_ne_bytes());
+                            }
+                        }
                     }
                 })
             }
@@ -151,33 +163,44 @@ fn fill<const B: usize>(out: &mut [u8], values: ValuesRef<'_>, texel: impl Fn(f3
 }
 
 /// Encoded bytes a texture upload writes and waits for at a time.
-pub const PIECE_BYTES: u64 = 32 << 20;
+pub const PIECE_BYTES: u64 = 16 << 20;
 
 /// Writes z runs of a 3D texture's levels a piece at a time: a write that
-/// would take the bytes staged since the last wait past [`PIECE_BYTES`]
-/// first waits for them, so that their staging copies are freed then and an
-/// upload holds about one piece of staging memory, not the whole level's.
+/// would take the bytes staged since the last submission past
+/// [`PIECE_BYTES`] first waits for the piece submitted before and submits
+/// the staged one, so that staging copies are freed as the device copies
+/// them, an upload holds about two pieces of staging memory, not the whole
+/// level's, and the device's copy of one piece runs beside the encoding of
+/// the next.
 /// Writes that fit one piece together (a small volume's every level, a time
 /// series' frame) wait for nothing.
 pub struct PieceWriter<'a> {
     device: &'a wgpu::Device,
     queue: &'a wgpu::Queue,
-    /// Bytes written since the last wait.
+    /// Bytes written since the last submission.
     staged: u64,
+    /// A piece was submitted and not yet waited for.
+    submitted: bool,
 }
 
 impl<'a> PieceWriter<'a> {
     pub fn new(device: &'a wgpu::Device, queue: &'a wgpu::Queue) -> Self {
-        Self { device, queue, staged: 0 }
+        Self { device, queue, staged: 0, submitted: false }
     }
 
     /// Planes `z..` of `texture`'s `mip_level`, `[w, h]` texels of `bpt`
     /// bytes a plane, as many planes as `bytes` holds.
     pub fn write(&mut self, texture: &wgpu::Texture, mip_level: u32, [w, h]: [u32; 2], bpt: u32, z: u32, bytes: &[u8]) {
         if self.staged > 0 && self.staged + bytes.len() as u64 > PIECE_BYTES {
+            // The piece submitted before is waited for, and the staged one
+            // submitted without waiting: the device copies it while the
+            // caller encodes the next (two half pieces of staging memory).
+            if self.submitted {
+                // A lost device shows in the frame's own submission.
+                let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+            }
             self.queue.submit([]);
-            // A lost device shows in the frame's own submission.
-            let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+            self.submitted = true;
             self.staged = 0;
         }
         self.staged += bytes.len() as u64;

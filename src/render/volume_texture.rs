@@ -462,16 +462,19 @@ fn upload_range_grid(device: &wgpu::Device, queue: &wgpu::Queue, grid: &RangeGri
         stored_range(coarse.ranges[i], encoding)
     };
     upload_cells_with(device, queue, "f ranges", grid.dims, wgpu::TextureFormat::Rgba32Float, |z0, z1| {
-        let mut texels: Vec<[f32; 4]> = Vec::with_capacity((z1 - z0) as usize * plane);
-        for z in z0..z1 {
+        use rayon::prelude::*;
+        // A plane of cells a task (a 300 MB volume has 2.4 M cells).
+        let mut texels = vec![[0f32; 4]; (z1 - z0) as usize * plane];
+        texels.par_chunks_mut(plane).enumerate().for_each(|(k, texels)| {
+            let z = z0 + k as u32;
             for y in 0..gy {
                 for x in 0..gx {
                     let [lo, hi] = stored_range(grid.ranges[x as usize + plane * z as usize + gx as usize * y as usize], encoding);
                     let [clo, chi] = coarse_range(x, y, z);
-                    texels.push([lo, hi, clo, chi]);
+                    texels[(x + gx * y) as usize] = [lo, hi, clo, chi];
                 }
             }
-        }
+        });
         bytemuck::cast_slice(&texels).to_vec()
     })
 }

@@ -21,12 +21,12 @@
 
 use rayon::prelude::*;
 
+use super::Volume;
 use super::f_ranges::{RangeGrid, value_cell_ranges};
 use super::light_reach::ReachOccupancy;
 use super::macrocells::{CELL_SIZES, MacrocellGrid, occupancy_gpu_cells};
 use super::mips::{LevelRef, MipChain};
 use super::skip_grids::SkipGrids;
-use super::Volume;
 
 /// Per cell, `[min, max]` of the data values its samples can read.
 #[derive(Clone, Debug, PartialEq)]
