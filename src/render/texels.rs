@@ -166,41 +166,30 @@ fn fill<const B: usize>(out: &mut [u8], values: ValuesRef<'_>, texel: impl Fn(f3
 pub const PIECE_BYTES: u64 = 16 << 20;
 
 /// Writes z runs of a 3D texture's levels a piece at a time: a write that
-/// would take the bytes staged since the last submission past
-/// [`PIECE_BYTES`] first waits for the piece submitted before and submits
-/// the staged one, so that staging copies are freed as the device copies
-/// them, an upload holds about two pieces of staging memory, not the whole
-/// level's, and the device's copy of one piece runs beside the encoding of
-/// the next.
+/// would take the bytes staged since the last wait past [`PIECE_BYTES`]
+/// first waits for them, so that their staging copies are freed then and an
+/// upload holds about one piece of staging memory, not the whole level's.
 /// Writes that fit one piece together (a small volume's every level, a time
 /// series' frame) wait for nothing.
 pub struct PieceWriter<'a> {
     device: &'a wgpu::Device,
     queue: &'a wgpu::Queue,
-    /// Bytes written since the last submission.
+    /// Bytes written since the last wait.
     staged: u64,
-    /// A piece was submitted and not yet waited for.
-    submitted: bool,
 }
 
 impl<'a> PieceWriter<'a> {
     pub fn new(device: &'a wgpu::Device, queue: &'a wgpu::Queue) -> Self {
-        Self { device, queue, staged: 0, submitted: false }
+        Self { device, queue, staged: 0 }
     }
 
     /// Planes `z..` of `texture`'s `mip_level`, `[w, h]` texels of `bpt`
     /// bytes a plane, as many planes as `bytes` holds.
     pub fn write(&mut self, texture: &wgpu::Texture, mip_level: u32, [w, h]: [u32; 2], bpt: u32, z: u32, bytes: &[u8]) {
         if self.staged > 0 && self.staged + bytes.len() as u64 > PIECE_BYTES {
-            // The piece submitted before is waited for, and the staged one
-            // submitted without waiting: the device copies it while the
-            // caller encodes the next (two half pieces of staging memory).
-            if self.submitted {
-                // A lost device shows in the frame's own submission.
-                let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
-            }
             self.queue.submit([]);
-            self.submitted = true;
+            // A lost device shows in the frame's own submission.
+            let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
             self.staged = 0;
         }
         self.staged += bytes.len() as u64;
