@@ -890,6 +890,39 @@ mod tests {
         assert!(decode_values(p, &d, [1, 1, 1], ScalarType::F64, false, 1.0, 0.0).is_err());
     }
 
+    /// 16-bit files read straight into codes ([`load_plain`]) give what decoding their bytes
+    /// gives, over two read pieces (the second short), both byte orders, with an intercept
+    /// and with one too large for codes; a file shorter than its header says is an error naming it.
+    #[test]
+    fn sixteen_bit_reads_equal_the_byte_decode() {
+        let dir = tempfile::tempdir().unwrap();
+        let n = READ_CHUNK + READ_CHUNK / 2 + 3;
+        let raw: Vec<u16> = (0..n).map(|i| ((i as u64).wrapping_mul(2654435761) >> 9) as u16 % 40000).collect();
+        let header = 352;
+        for ty in [ScalarType::I16, ScalarType::U16] {
+            for big_endian in [false, true] {
+                let mut bytes = vec![7u8; header];
+                bytes.extend(raw.iter().flat_map(|v| if big_endian { v.to_be_bytes() } else { v.to_le_bytes() }));
+                let path = test_util::write_in(dir.path(), "v.nii", &bytes);
+                for intercept in [0.0, -1024.0, 3e7] {
+                    let (len, dims) = (2 * n as u64, [n as u32, 1, 1]);
+                    let read = load_plain(&path, &path, header as u64, len, dims, ty, big_endian, (1.0, intercept)).unwrap();
+                    let want = decode_scalar(&path, &bytes[header..], dims, ty, big_endian, 1.0, intercept).unwrap();
+                    let case = format!("{ty} big-endian {big_endian} intercept {intercept}");
+                    assert_eq!(read.as_ref().is_compact(), want.as_ref().is_compact(), "{case}");
+                    assert_eq!(read.as_ref().is_compact(), intercept != 3e7, "{case}");
+                    if let (crate::volume::ScalarValues::Codes(r), crate::volume::ScalarValues::Codes(w)) = (&read, &want) {
+                        assert_eq!((r.base, &r.codes), (w.base, &w.codes), "{case}");
+                    }
+                    assert_eq!(read.as_ref().to_vec(), want.as_ref().to_vec(), "{case}");
+                }
+                let err = load_plain(&path, &path, header as u64 + 2, 2 * n as u64, [n as u32, 1, 1], ty, big_endian, (1.0, 0.0));
+                let msg = err.err().expect("a file shorter than the header says").to_string();
+                assert!(msg.contains("v.nii"), "{msg}");
+            }
+        }
+    }
+
     #[test]
     fn not_ours_is_none() {
         let l = LoadLimits::default();
