@@ -917,7 +917,8 @@ mod tests {
                     assert_eq!(read.as_ref().to_vec(), want.as_ref().to_vec(), "{case}");
                 }
                 let err = load_plain(&path, &path, header as u64 + 2, 2 * n as u64, [n as u32, 1, 1], ty, big_endian, (1.0, 0.0));
-                let msg = err.err().expect("a file shorter than the header says").to_string();
+                let Err(e) = err else { panic!("a file shorter than the header says was read") };
+                let msg = e.to_string();
                 assert!(msg.contains("v.nii"), "{msg}");
             }
         }
