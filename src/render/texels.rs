@@ -118,11 +118,23 @@ impl ScalarEncoding {
         let chunks = out.par_chunks_mut(CHUNK * bpt).zip(values.par_chunks(CHUNK));
         match (self.format, values) {
             (ScalarFormat::R16Unorm, ValuesRef::Codes { base, .. }) => {
-                let table: Vec<u16> = (0..=u16::MAX).map(|c| self.unorm16(base + c as f32)).collect();
+                // A fixed-size table: indexing it by a u16 needs no bounds check.
+                let mut table = vec![0u16; 1 << 16].into_boxed_slice();
+                table.par_chunks_mut(CHUNK / 16).enumerate().for_each(|(k, t)| {
+                    for (i, t) in t.iter_mut().enumerate() {
+                        *t = self.unorm16(base + (k * (CHUNK / 16) + i) as f32);
+                    }
+                });
+                let table: &[u16; 1 << 16] = (&*table).try_into().expect("65536 entries");
                 chunks.for_each(|(o, v)| {
                     let ValuesRef::Codes { codes, .. } = v else { unreachable!("a piece of codes") };
-                    for (o, &c) in o.chunks_exact_mut(2).zip(codes) {
-                        o.copy_from_slice(&table[c as usize].to_ne_bytes());
+                    match bytemuck::try_cast_slice_mut::<u8, u16>(o) {
+                        Ok(o) => o.iter_mut().zip(codes).for_each(|(o, &c)| *o = table[c as usize]),
+                        Err(_) => {
+                            for (o, &c) in o.chunks_exact_mut(2).zip(codes) {
+                                o.copy_from_slice(&table[c as usize].to_ne_bytes());
+                            }
+                        }
                     }
                 })
             }
@@ -151,7 +163,7 @@ fn fill<const B: usize>(out: &mut [u8], values: ValuesRef<'_>, texel: impl Fn(f3
 }
 
 /// Encoded bytes a texture upload writes and waits for at a time.
-pub const PIECE_BYTES: u64 = 32 << 20;
+pub const PIECE_BYTES: u64 = 16 << 20;
 
 /// Writes z runs of a 3D texture's levels a piece at a time: a write that
 /// would take the bytes staged since the last wait past [`PIECE_BYTES`]
