@@ -392,7 +392,14 @@ fn run_job(job: Job, spec: &str, labels: Option<&str>, load_fn: LoadFn) -> Arriv
     let job: &Job = &job;
     if let Ok(prepared) = &arrival.loaded.result {
         arrival.starting = fit(job, &prepared.volume);
-        match upload(job, prepared) {
+        // The TF editor's histogram is counted while the upload runs (mostly
+        // one thread: the texture writes), on the loader's own pool.
+        let (uploaded, histogram) = std::thread::scope(|scope| {
+            let counting = scope.spawn(|| loader_pool().install(|| editor_histogram(&prepared.volume)));
+            (upload(job, prepared), counting.join().ok().flatten())
+        });
+        arrival.histogram = histogram;
+        match uploaded {
             Ok(texture) => {
                 crate::app::start::mark("the full volume is uploaded");
                 arrival.texture = texture
@@ -452,13 +459,7 @@ impl VolumeLoader {
         let task = BackgroundTask::spawn_then(
             "loader",
             move || {
-                loader_pool().install(|| {
-                    let mut arrival = progress::run_with(worker_progress, || run_job(job, &worker_spec, labels.as_deref(), load_fn));
-                    if let Ok(prepared) = &arrival.loaded.result {
-                        arrival.histogram = editor_histogram(&prepared.volume);
-                    }
-                    arrival
-                })
+                loader_pool().install(|| progress::run_with(worker_progress, || run_job(job, &worker_spec, labels.as_deref(), load_fn)))
             },
             move || waker.wake(),
         );
