@@ -287,7 +287,7 @@ pub fn load_now(spec: &str) -> Loaded {
         let error = LoadError::IsPreset { spec: spec.to_owned() };
         return Loaded::new(spec, Err(error), 0.0);
     }
-    let result = load::load(spec).map_err(LoadError::Volume).and_then(|volume| {
+    let result = in_loader_pool(|| load::load(spec)).map_err(LoadError::Volume).and_then(|volume| {
         crate::app::start::mark("the volume is read");
         // A cancelled load stops here rather than build what nobody will see.
         progress::check().map_err(LoadError::Stopped)?;
@@ -301,11 +301,11 @@ pub fn load_now(spec: &str) -> Loaded {
 /// loader thread asks for one.
 fn prepare(spec: &str, volume: Volume) -> Result<PreparedVolume, LoadError> {
     progress::begin("building the mip chain", 0);
-    let mips = MipChain::build(&volume);
+    let mips = in_loader_pool(|| MipChain::build(&volume));
     crate::app::start::mark("its mip chain is built");
     with_job(|job| send_preview(job, spec, &volume, &mips)).transpose()?;
     progress::begin("scanning the macrocells", 0);
-    let skip = SkipData::build(&volume, &mips);
+    let skip = in_loader_pool(|| SkipData::build(&volume, &mips));
     crate::app::start::mark("its skipping data is built");
     Ok(PreparedVolume { volume, mips, skip })
 }
@@ -363,7 +363,7 @@ fn upload(job: &Job, prepared: &PreparedVolume) -> std::io::Result<Option<Result
     let (device, queue) = slot.wait()?;
     crate::app::start::mark("the loader has the device");
     progress::begin("uploading to the GPU", 0);
-    let texture = VolumeTexture::upload(&device, &queue, &prepared.volume, &prepared.mips, prepared.skip.clone());
+    let texture = in_loader_pool(|| VolumeTexture::upload(&device, &queue, &prepared.volume, &prepared.mips, prepared.skip.clone()));
     // Submits the upload's writes now: until a submit, wgpu keeps them (and
     // the textures they fill) even when no frame is drawn.
     queue.submit(std::iter::empty());
@@ -395,7 +395,7 @@ fn run_job(job: Job, spec: &str, labels: Option<&str>, load_fn: LoadFn) -> Arriv
         // The TF editor's histogram is counted while the upload runs (mostly
         // one thread: the texture writes), on the loader's own pool.
         let (uploaded, histogram) = std::thread::scope(|scope| {
-            let counting = scope.spawn(|| loader_pool().install(|| editor_histogram(&prepared.volume)));
+            let counting = scope.spawn(|| in_loader_pool(|| editor_histogram(&prepared.volume)));
             (upload(job, prepared), counting.join().ok().flatten())
         });
         arrival.histogram = histogram;
@@ -410,12 +410,23 @@ fn run_job(job: Job, spec: &str, labels: Option<&str>, load_fn: LoadFn) -> Arriv
     arrival
 }
 
-/// The threads a load's parallel work runs on, apart from rayon's global
-/// pool: a UI frame that counts a histogram on the global pool would
-/// otherwise wait until the load's whole parallel step is done (rayon's
-/// workers finish their own queue before they take injected work), which
-/// froze the UI for a second as the preview came in. The OS shares the cores
-/// between the two pools instead.
+/// Runs `work`, a load's parallel step, on the loader's own threads, apart
+/// from rayon's global pool: a UI frame that counts a histogram on the
+/// global pool would otherwise wait until the load's whole parallel step is
+/// done (rayon's workers finish their own queue before they take injected
+/// work), which froze the UI for a second as the preview came in; the OS
+/// shares the cores between the two pools instead. Only steps that compute
+/// go there, never a wait for the device or a gate: a load blocked on its
+/// pool's threads would hold up every other load's steps. The load's
+/// progress (its stage, its cancel) goes with the work.
+fn in_loader_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    let load = progress::current();
+    loader_pool().install(move || match load {
+        Some(load) => progress::run_with(load, work),
+        None => work(),
+    })
+}
+
 fn loader_pool() -> &'static rayon::ThreadPool {
     static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
     POOL.get_or_init(|| {
@@ -458,9 +469,7 @@ impl VolumeLoader {
         let (worker_spec, worker_progress, load_fn, waker) = (spec.clone(), progress.clone(), self.load_fn, self.waker.clone());
         let task = BackgroundTask::spawn_then(
             "loader",
-            move || {
-                loader_pool().install(|| progress::run_with(worker_progress, || run_job(job, &worker_spec, labels.as_deref(), load_fn)))
-            },
+            move || progress::run_with(worker_progress, || run_job(job, &worker_spec, labels.as_deref(), load_fn)),
             move || waker.wake(),
         );
         self.pending = Some(Pending {
