@@ -418,13 +418,13 @@ fn run_job(job: Job, spec: &str, labels: Option<&str>, load_fn: LoadFn) -> Arriv
 /// shares the cores between the two pools instead. Only steps that compute
 /// go there, never a wait for the device or a gate: a load blocked on its
 /// pool's threads would hold up every other load's steps. The load's
-/// progress (its stage, its cancel) goes with the work.
+/// progress (its stage, its cancel) goes with the work, and a step with
+/// none (a load on the UI thread) gets a progress of its own: a pool thread
+/// may run it while it waits inside another load's step, whose progress
+/// (cancelled, perhaps) is the thread's own then.
 fn in_loader_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
-    let load = progress::current();
-    loader_pool().install(move || match load {
-        Some(load) => progress::run_with(load, work),
-        None => work(),
-    })
+    let load = progress::current().unwrap_or_else(LoadProgress::new);
+    loader_pool().install(move || progress::run_with(load, work))
 }
 
 fn loader_pool() -> &'static rayon::ThreadPool {
