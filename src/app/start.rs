@@ -104,10 +104,15 @@ pub fn process_clock() -> Instant {
 /// when each step of the start-up happened, from [`process_clock`]
 /// (docs/PERFORMANCE.md, "A first image while a large file loads").
 pub fn mark(what: &str) {
-    static ON: OnceLock<bool> = OnceLock::new();
-    if *ON.get_or_init(|| std::env::var_os(crate::app::volumes::preview::LOAD_TIMES_VAR).is_some()) {
+    if load_times_on() {
         eprintln!("volwb: {:7.3} s  {what}", process_clock().elapsed().as_secs_f64());
     }
+}
+
+/// Whether `VOLWB_LOAD_TIMES` asks for the start-up's times (read once).
+pub fn load_times_on() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os(crate::app::volumes::preview::LOAD_TIMES_VAR).is_some())
 }
 
 /// [`options_from_cli`] with every failure an error.

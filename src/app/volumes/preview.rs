@@ -244,7 +244,7 @@ impl WorkbenchApp {
             times.full_generation = None;
             times.full_s = Some(at);
             times.done = true;
-            if std::env::var_os(LOAD_TIMES_VAR).is_some()
+            if crate::app::start::load_times_on()
                 && let Some(line) = times.line()
             {
                 eprintln!("volwb: {line}");
