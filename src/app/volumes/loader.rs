@@ -423,7 +423,7 @@ fn run_job(job: Job, spec: &str, labels: Option<&str>, load_fn: LoadFn) -> Arriv
 /// may run it while it waits inside another load's step, whose progress
 /// (cancelled, perhaps) is the thread's own then.
 fn in_loader_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
-    let load = progress::current().unwrap_or_else(LoadProgress::new);
+    let load = progress::current().unwrap_or_default();
     loader_pool().install(move || progress::run_with(load, work))
 }
 
